@@ -1,0 +1,256 @@
+//! The small expression language of the model files: `R*cos(phi)*psi_dot`, `Trans(0, 0, l)`.
+//!
+//! Parsed by hand (a Pratt parser) so that every error carries the column where it happens,
+//! which the model loader turns into `file:line:column`.
+
+use std::fmt;
+
+/// A parsed expression. Numbers are kept as exact decimals (`0.5` is 1/2).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Ast {
+    Num(crate::ir::Rational),
+    Ident(String, usize),
+    Neg(Box<Ast>),
+    Add(Box<Ast>, Box<Ast>),
+    Sub(Box<Ast>, Box<Ast>),
+    Mul(Box<Ast>, Box<Ast>),
+    Div(Box<Ast>, Box<Ast>),
+    Pow(Box<Ast>, u32),
+    /// A call `name(args)`; the offset of the name is kept for error messages.
+    Call(String, Vec<Ast>, usize),
+}
+
+/// A parse error at a byte offset inside the expression text.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ParseError {
+    pub offset: usize,
+    pub message: String,
+}
+
+impl fmt::Display for ParseError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.message)
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+enum Tok {
+    Num(String),
+    Ident(String),
+    Op(char),
+    End,
+}
+
+struct Lexer {
+    toks: Vec<(Tok, usize)>,
+    pos: usize,
+}
+
+fn lex(src: &str) -> Result<Vec<(Tok, usize)>, ParseError> {
+    let bytes = src.as_bytes();
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < bytes.len() {
+        let c = bytes[i] as char;
+        if c.is_ascii_whitespace() {
+            i += 1;
+        } else if c.is_ascii_digit() || c == '.' {
+            let start = i;
+            while i < bytes.len() && (bytes[i].is_ascii_digit() || bytes[i] == b'.') {
+                i += 1;
+            }
+            out.push((Tok::Num(src[start..i].to_string()), start));
+        } else if c.is_ascii_alphabetic() || c == '_' {
+            let start = i;
+            while i < bytes.len() && (bytes[i].is_ascii_alphanumeric() || bytes[i] == b'_') {
+                i += 1;
+            }
+            out.push((Tok::Ident(src[start..i].to_string()), start));
+        } else if "+-*/^(),".contains(c) {
+            out.push((Tok::Op(c), i));
+            i += 1;
+        } else {
+            let ch = src[i..].chars().next().unwrap_or('?');
+            return Err(ParseError {
+                offset: i,
+                message: format!("unexpected character '{ch}'"),
+            });
+        }
+    }
+    out.push((Tok::End, src.len()));
+    Ok(out)
+}
+
+/// Parses one expression; the whole text must be consumed.
+pub fn parse(src: &str) -> Result<Ast, ParseError> {
+    let mut lx = Lexer {
+        toks: lex(src)?,
+        pos: 0,
+    };
+    if matches!(lx.peek().0, Tok::End) {
+        return Err(ParseError {
+            offset: 0,
+            message: "empty expression".into(),
+        });
+    }
+    let e = lx.expr(0)?;
+    match lx.peek() {
+        (Tok::End, _) => Ok(e),
+        (Tok::Op(')'), off) => Err(ParseError {
+            offset: off,
+            message: "unbalanced parenthesis: ')' without '('".into(),
+        }),
+        (t, off) => Err(ParseError {
+            offset: off,
+            message: format!("unexpected {}", describe(&t)),
+        }),
+    }
+}
+
+fn describe(t: &Tok) -> String {
+    match t {
+        Tok::Num(n) => format!("number '{n}'"),
+        Tok::Ident(n) => format!("name '{n}'"),
+        Tok::Op(c) => format!("'{c}'"),
+        Tok::End => "end of expression".into(),
+    }
+}
+
+impl Lexer {
+    fn peek(&self) -> (Tok, usize) {
+        self.toks[self.pos.min(self.toks.len() - 1)].clone()
+    }
+    fn next(&mut self) -> (Tok, usize) {
+        let t = self.peek();
+        if self.pos < self.toks.len() - 1 {
+            self.pos += 1;
+        }
+        t
+    }
+
+    fn expr(&mut self, min_bp: u8) -> Result<Ast, ParseError> {
+        let mut lhs = self.prefix()?;
+        loop {
+            let (op, bp) = match self.peek().0 {
+                Tok::Op(c @ ('+' | '-')) => (c, 1),
+                Tok::Op(c @ ('*' | '/')) => (c, 3),
+                Tok::Op('^') => ('^', 5),
+                _ => break,
+            };
+            if bp < min_bp {
+                break;
+            }
+            let (_, off) = self.next();
+            if op == '^' {
+                lhs = Ast::Pow(Box::new(lhs), self.exponent(off)?);
+                continue;
+            }
+            let rhs = self.expr(bp + 1)?;
+            lhs = match op {
+                '+' => Ast::Add(Box::new(lhs), Box::new(rhs)),
+                '-' => Ast::Sub(Box::new(lhs), Box::new(rhs)),
+                '*' => Ast::Mul(Box::new(lhs), Box::new(rhs)),
+                _ => Ast::Div(Box::new(lhs), Box::new(rhs)),
+            };
+        }
+        Ok(lhs)
+    }
+
+    fn exponent(&mut self, caret: usize) -> Result<u32, ParseError> {
+        match self.next() {
+            (Tok::Num(n), off) => n.parse::<u32>().map_err(|_| ParseError {
+                offset: off,
+                message: format!("exponent '{n}' must be a small non-negative integer"),
+            }),
+            (t, off) => Err(ParseError {
+                offset: if matches!(t, Tok::End) { caret } else { off },
+                message: format!(
+                    "exponent must be a non-negative integer, found {}",
+                    describe(&t)
+                ),
+            }),
+        }
+    }
+
+    fn prefix(&mut self) -> Result<Ast, ParseError> {
+        match self.next() {
+            (Tok::Num(n), off) => crate::ir::Rational::parse_decimal(&n)
+                .map(Ast::Num)
+                .ok_or(ParseError {
+                    offset: off,
+                    message: format!("malformed number '{n}'"),
+                }),
+            (Tok::Op('-'), _) => Ok(Ast::Neg(Box::new(self.expr(4)?))),
+            (Tok::Op('+'), _) => self.expr(4),
+            (Tok::Op('('), off) => {
+                let e = self.expr(0)?;
+                match self.next() {
+                    (Tok::Op(')'), _) => Ok(e),
+                    (t, at) => Err(ParseError {
+                        offset: if matches!(t, Tok::End) { off } else { at },
+                        message: format!(
+                            "unbalanced parenthesis: '(' is not closed (found {})",
+                            describe(&t)
+                        ),
+                    }),
+                }
+            }
+            (Tok::Ident(name), off) => {
+                if self.peek().0 != Tok::Op('(') {
+                    return Ok(Ast::Ident(name, off));
+                }
+                let (_, open) = self.next();
+                let mut args = Vec::new();
+                if self.peek().0 == Tok::Op(')') {
+                    self.next();
+                    return Ok(Ast::Call(name, args, off));
+                }
+                loop {
+                    args.push(self.expr(0)?);
+                    match self.next() {
+                        (Tok::Op(','), _) => continue,
+                        (Tok::Op(')'), _) => break,
+                        (t, at) => {
+                            return Err(ParseError {
+                                offset: if matches!(t, Tok::End) { open } else { at },
+                                message: format!(
+                                    "unbalanced parenthesis in call of '{name}' (found {})",
+                                    describe(&t)
+                                ),
+                            })
+                        }
+                    }
+                }
+                Ok(Ast::Call(name, args, off))
+            }
+            (t, off) => Err(ParseError {
+                offset: off,
+                message: format!("expected a number, a name or '(', found {}", describe(&t)),
+            }),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn precedence_and_calls() {
+        let e = parse("R*cos(phi)*psi_dot + -2^2").unwrap();
+        let Ast::Add(_, rhs) = e else {
+            panic!("not a sum")
+        };
+        assert!(matches!(*rhs, Ast::Neg(ref p) if matches!(**p, Ast::Pow(_, 2))));
+    }
+
+    #[test]
+    fn errors_have_offsets() {
+        assert_eq!(parse("cos(phi").unwrap_err().offset, 3);
+        assert_eq!(parse("a + )").unwrap_err().offset, 4);
+        assert_eq!(parse("a b").unwrap_err().offset, 2);
+        assert!(parse("").is_err());
+        assert_eq!(parse("x $ y").unwrap_err().offset, 2);
+        assert!(parse("x^y").unwrap_err().message.contains("exponent"));
+    }
+}

@@ -1,0 +1,282 @@
+//! The backend-neutral result of a derivation: exact sparse polynomials.
+//!
+//! Every quantity of the thesis' models (mass matrix, bias vectors, energy, contact rates) is a
+//! polynomial with rational coefficients in the parameters, sin and cos of the coordinates, the
+//! generalized speeds, accelerations and inputs. In the normal form used here no monomial holds
+//! `sin(q)^2` (it is rewritten as `1 - cos(q)^2`), so two expressions are equal exactly when
+//! their term maps are equal. No CAS type appears here: codegen and tests link only this.
+
+use std::collections::BTreeMap;
+use std::fmt::{self, Write as _};
+
+/// An exact rational `num / den`, `den > 0`, in lowest terms.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct Rational {
+    pub num: i64,
+    pub den: i64,
+}
+
+fn gcd(mut a: i128, mut b: i128) -> i128 {
+    while b != 0 {
+        (a, b) = (b, a % b);
+    }
+    a.abs()
+}
+
+impl Rational {
+    pub const ZERO: Rational = Rational { num: 0, den: 1 };
+    pub const ONE: Rational = Rational { num: 1, den: 1 };
+
+    /// Builds `num / den` in lowest terms; `None` when `den == 0` or it does not fit in i64.
+    pub fn new(num: i128, den: i128) -> Option<Rational> {
+        if den == 0 {
+            return None;
+        }
+        let g = gcd(num, den).max(1);
+        let (mut n, mut d) = (num / g, den / g);
+        if d < 0 {
+            (n, d) = (-n, -d);
+        }
+        Some(Rational {
+            num: i64::try_from(n).ok()?,
+            den: i64::try_from(d).ok()?,
+        })
+    }
+
+    pub fn integer(n: i64) -> Rational {
+        Rational { num: n, den: 1 }
+    }
+
+    /// Reads an exact decimal such as `0.25` or `12`.
+    pub fn parse_decimal(s: &str) -> Option<Rational> {
+        let (int, frac) = s.split_once('.').unwrap_or((s, ""));
+        if int.is_empty() && frac.is_empty() || frac.contains('.') || frac.len() > 15 {
+            return None;
+        }
+        let digits = format!("{int}{frac}");
+        let num: i128 = digits.parse().ok()?;
+        Rational::new(num, 10i128.pow(frac.len() as u32))
+    }
+
+    pub fn to_f64(self) -> f64 {
+        self.num as f64 / self.den as f64
+    }
+
+    pub fn is_zero(self) -> bool {
+        self.num == 0
+    }
+
+    pub fn neg(self) -> Rational {
+        Rational { num: -self.num, den: self.den }
+    }
+
+    pub fn checked_mul(self, o: Rational) -> Option<Rational> {
+        Rational::new(
+            self.num as i128 * o.num as i128,
+            self.den as i128 * o.den as i128,
+        )
+    }
+
+    pub fn checked_add(self, o: Rational) -> Option<Rational> {
+        Rational::new(
+            self.num as i128 * o.den as i128 + o.num as i128 * self.den as i128,
+            self.den as i128 * o.den as i128,
+        )
+    }
+}
+
+impl fmt::Display for Rational {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.den == 1 {
+            write!(f, "{}", self.num)
+        } else {
+            write!(f, "{}/{}", self.num, self.den)
+        }
+    }
+}
+
+/// A variable of the result polynomials. Indices refer to the model's lists: parameters,
+/// coordinates (generalized first, then contact), inputs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Var {
+    Param(usize),
+    Sin(usize),
+    Cos(usize),
+    /// A coordinate appearing outside sin/cos (only the contact point x, y in positions).
+    Coord(usize),
+    Rate(usize),
+    Accel(usize),
+    Input(usize),
+    /// An unknown of a derivation, such as a reaction force of Newton–Euler.
+    Extra(usize),
+}
+
+/// A monomial: variables with positive exponents, sorted by variable.
+pub type Monomial = Vec<(Var, u32)>;
+
+/// A polynomial in normal form: monomial → non-zero coefficient, in a fixed order.
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct Poly {
+    pub terms: BTreeMap<Monomial, Rational>,
+}
+
+/// Names for printing a polynomial.
+#[derive(Clone, Debug, Default)]
+pub struct Names {
+    pub params: Vec<String>,
+    pub coords: Vec<String>,
+    pub inputs: Vec<String>,
+    pub extras: Vec<String>,
+}
+
+impl Names {
+    pub fn var(&self, v: Var) -> String {
+        let get = |list: &[String], i: usize| list.get(i).cloned().unwrap_or_else(|| format!("?{i}"));
+        match v {
+            Var::Param(i) => get(&self.params, i),
+            Var::Sin(i) => format!("sin({})", get(&self.coords, i)),
+            Var::Cos(i) => format!("cos({})", get(&self.coords, i)),
+            Var::Coord(i) => get(&self.coords, i),
+            Var::Rate(i) => format!("{}_dot", get(&self.coords, i)),
+            Var::Accel(i) => format!("{}_ddot", get(&self.coords, i)),
+            Var::Input(i) => get(&self.inputs, i),
+            Var::Extra(i) => get(&self.extras, i),
+        }
+    }
+}
+
+/// Numeric values of every variable kind, for evaluation.
+pub struct Values<'a> {
+    pub params: &'a [f64],
+    /// Coordinates (generalized, then contact).
+    pub coords: &'a [f64],
+    pub rates: &'a [f64],
+    pub accels: &'a [f64],
+    pub inputs: &'a [f64],
+    pub extras: &'a [f64],
+}
+
+impl Values<'_> {
+    fn get(&self, v: Var) -> f64 {
+        let at = |s: &[f64], i: usize| s.get(i).copied().unwrap_or(f64::NAN);
+        match v {
+            Var::Param(i) => at(self.params, i),
+            Var::Sin(i) => at(self.coords, i).sin(),
+            Var::Cos(i) => at(self.coords, i).cos(),
+            Var::Coord(i) => at(self.coords, i),
+            Var::Rate(i) => at(self.rates, i),
+            Var::Accel(i) => at(self.accels, i),
+            Var::Input(i) => at(self.inputs, i),
+            Var::Extra(i) => at(self.extras, i),
+        }
+    }
+}
+
+impl Poly {
+    pub fn zero() -> Poly {
+        Poly::default()
+    }
+
+    pub fn is_zero(&self) -> bool {
+        self.terms.is_empty()
+    }
+
+    /// Adds `c · m` to the polynomial, dropping terms that cancel.
+    pub fn add_term(&mut self, m: Monomial, c: Rational) -> Option<()> {
+        if c.is_zero() {
+            return Some(());
+        }
+        let sum = match self.terms.get(&m) {
+            Some(old) => old.checked_add(c)?,
+            None => c,
+        };
+        if sum.is_zero() {
+            self.terms.remove(&m);
+        } else {
+            self.terms.insert(m, sum);
+        }
+        Some(())
+    }
+
+    /// Evaluates in f64 (exact coefficients, float variables).
+    pub fn eval(&self, v: &Values<'_>) -> f64 {
+        self.terms
+            .iter()
+            .map(|(m, c)| {
+                m.iter()
+                    .fold(c.to_f64(), |acc, &(var, e)| acc * v.get(var).powi(e as i32))
+            })
+            .sum()
+    }
+
+    /// The coefficient of `v` in a polynomial that is linear in `v`: the terms holding `v¹`,
+    /// with `v` removed.
+    pub fn coefficient_of_linear(&self, v: Var) -> Poly {
+        let mut out = Poly::zero();
+        for (m, c) in &self.terms {
+            if m.contains(&(v, 1)) {
+                let rest = m.iter().copied().filter(|&(w, _)| w != v).collect();
+                out.terms.insert(rest, *c);
+            }
+        }
+        out
+    }
+
+    /// Whether any monomial contains a variable for which `pred` holds.
+    pub fn mentions(&self, pred: impl Fn(Var) -> bool) -> bool {
+        self.terms.keys().flatten().any(|&(v, _)| pred(v))
+    }
+
+    /// The canonical text form: terms in the fixed monomial order, `c*x^e*...`.
+    pub fn display(&self, names: &Names) -> String {
+        if self.terms.is_empty() {
+            return "0".into();
+        }
+        let mut s = String::new();
+        for (i, (m, c)) in self.terms.iter().enumerate() {
+            let neg = c.num < 0;
+            let abs = Rational {
+                num: c.num.abs(),
+                den: c.den,
+            };
+            match (i, neg) {
+                (0, true) => s.push('-'),
+                (0, false) => {}
+                (_, true) => s.push_str(" - "),
+                (_, false) => s.push_str(" + "),
+            }
+            let mut factors: Vec<String> = Vec::new();
+            if abs != Rational::ONE || m.is_empty() {
+                factors.push(abs.to_string());
+            }
+            for &(v, e) in m {
+                let name = names.var(v);
+                factors.push(if e == 1 { name } else { format!("{name}^{e}") });
+            }
+            let _ = write!(s, "{}", factors.join("*"));
+        }
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn decimals_are_exact() {
+        assert_eq!(Rational::parse_decimal("0.25"), Rational::new(1, 4));
+        assert_eq!(Rational::parse_decimal("12"), Some(Rational::integer(12)));
+        assert_eq!(Rational::parse_decimal("1.2.3"), None);
+        assert_eq!(Rational::parse_decimal("."), None);
+    }
+
+    #[test]
+    fn terms_cancel() {
+        let mut p = Poly::zero();
+        let m = vec![(Var::Param(0), 2)];
+        p.add_term(m.clone(), Rational::ONE).unwrap();
+        p.add_term(m, Rational::integer(-1)).unwrap();
+        assert!(p.is_zero());
+    }
+}

@@ -1,0 +1,90 @@
+//! Frames, positions and velocities from the thesis' products of homogeneous transforms.
+
+use symbolica::atom::{Atom, AtomCore};
+
+use crate::error::Error;
+use crate::model::{Factor, Model};
+use crate::symbolic::{identity, mat_mul, Ctx, Mat4, Vec3};
+
+/// Each frame's 4×4 transform from the ground frame, in model order.
+pub fn frames(ctx: &Ctx<'_>) -> Result<Vec<Mat4>, Error> {
+    let model: &Model = ctx.model;
+    let mut out: Vec<Mat4> = Vec::with_capacity(model.frames.len());
+    for frame in &model.frames {
+        let mut t = identity();
+        for f in &frame.factors {
+            let m = match f {
+                Factor::Frame(i) => out[*i].clone(),
+                Factor::Trans(v) => {
+                    let mut m = identity();
+                    for (r, a) in v.iter().enumerate() {
+                        m[r][3] = ctx.atom(a)?;
+                    }
+                    m
+                }
+                Factor::Rot(axis, q) => rotation(ctx, *axis, *q),
+            };
+            t = mat_mul(&t, &m);
+        }
+        out.push(t);
+    }
+    Ok(out)
+}
+
+/// `RotX`, `RotY`, `RotZ` of, (B-2), (A-3).
+fn rotation(ctx: &Ctx<'_>, axis: usize, q: usize) -> Mat4 {
+    let (s, c) = (ctx.sin(q), ctx.cos(q));
+    let mut m = identity();
+    let (a, b) = match axis {
+        0 => (1, 2),
+        1 => (2, 0),
+        _ => (0, 1),
+    };
+    m[a][a] = c.clone();
+    m[b][b] = c;
+    m[a][b] = -s.clone();
+    m[b][a] = s;
+    m
+}
+
+/// The origin of a frame (its translation column).
+pub fn origin(m: &Mat4) -> Vec3 {
+    [m[0][3].clone(), m[1][3].clone(), m[2][3].clone()]
+}
+
+/// The angular velocity of a frame, components in that frame: the axial vector of Rᵀ·Ṙ.
+pub fn frame_rate(ctx: &Ctx<'_>, m: &Mat4) -> Vec3 {
+    let rd: Vec<Vec<Atom>> = (0..3)
+        .map(|i| (0..3).map(|j| ctx.dt(&m[i][j])).collect())
+        .collect();
+    let w = |i: usize, j: usize| {
+        let mut s = Atom::num(0);
+        for k in 0..3 {
+            s = s + &m[k][i] * &rd[k][j];
+        }
+        s.expand()
+    };
+    [w(2, 1), w(0, 2), w(1, 0)]
+}
+
+pub fn dot(a: &Vec3, b: &Vec3) -> Atom {
+    (&a[0] * &b[0] + &a[1] * &b[1] + &a[2] * &b[2]).expand()
+}
+
+pub fn cross(a: &Vec3, b: &Vec3) -> Vec3 {
+    [
+        (&a[1] * &b[2] - &a[2] * &b[1]).expand(),
+        (&a[2] * &b[0] - &a[0] * &b[2]).expand(),
+        (&a[0] * &b[1] - &a[1] * &b[0]).expand(),
+    ]
+}
+
+/// `Rᵀ·v`: ground components of `v` expressed in the frame `m`.
+pub fn to_frame(m: &Mat4, v: &Vec3) -> Vec3 {
+    std::array::from_fn(|i| (&m[0][i] * &v[0] + &m[1][i] * &v[1] + &m[2][i] * &v[2]).expand())
+}
+
+/// `R·v`: frame components of `v` expressed in the ground frame.
+pub fn to_ground(m: &Mat4, v: &Vec3) -> Vec3 {
+    std::array::from_fn(|i| (&m[i][0] * &v[0] + &m[i][1] * &v[1] + &m[i][2] * &v[2]).expand())
+}

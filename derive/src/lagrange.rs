@@ -1,0 +1,96 @@
+//! Lagrange's equations with the rolling constraints (2-40): one equation per coordinate
+//! (contact coordinates included), then the multipliers and the contact accelerations
+//! eliminated with the constraints.
+//!
+//! With constraints `ẋ_k = Σ_j B_kj u_j`, the multiplier equations give `λ_k = E_k`, and row
+//! `j` becomes `E_j + Σ_k B_kj E_k = Q_j`, where `E_i = d/dt ∂T/∂q̇_i − ∂T/∂q_i + ∂V/∂q_i`.
+
+use symbolica::atom::{Atom, AtomCore};
+
+use crate::equations::{Equations, Method};
+use crate::error::Error;
+use crate::ir::Poly;
+use crate::kinematics::{dot, frames, origin};
+use crate::symbolic::Ctx;
+
+/// What the Lagrangian derivation hands on besides the equations.
+pub struct Lagrangian {
+    pub equations: Equations,
+    /// Kinetic plus potential energy, contact speeds eliminated.
+    pub energy: Poly,
+    /// `ẋ, ẏ` of the contact point, from the constraints.
+    pub contact_rates: Vec<Poly>,
+    /// `Σ τ·Ω` over the bodies: the power of the applied torques.
+    pub torque_power: Poly,
+}
+
+/// The constraint data: for each contact coordinate `k`, its rate and acceleration.
+pub fn contact(ctx: &Ctx<'_>) -> Result<Vec<(usize, Atom, Atom)>, Error> {
+    ctx.model
+        .constraints
+        .iter()
+        .map(|c| {
+            let rate = ctx.atom(&c.rate)?.expand();
+            let accel = ctx.dt(&rate);
+            Ok((c.coord, rate, accel))
+        })
+        .collect()
+}
+
+/// `T` and `V` of the model, with the contact speeds still free.
+pub fn energies(ctx: &Ctx<'_>) -> Result<(Atom, Atom), Error> {
+    let model = ctx.model;
+    let frames = frames(ctx)?;
+    let gravity = ctx.vec3(&model.gravity)?;
+    let mut t = Atom::num(0);
+    let mut v = Atom::num(0);
+    for b in &model.bodies {
+        let p = origin(&frames[b.frame]);
+        let vel = [ctx.dt(&p[0]), ctx.dt(&p[1]), ctx.dt(&p[2])];
+        let mass = ctx.atom(&b.mass)?;
+        let w = ctx.vec3(&b.omega)?;
+        let inertia = ctx.vec3(&b.inertia)?;
+        let rot = &inertia[0] * &w[0] * &w[0] + &inertia[1] * &w[1] * &w[1] + &inertia[2] * &w[2] * &w[2];
+        t = t + (&mass * dot(&vel, &vel) + rot) / Atom::num(2);
+        v = v - &mass * dot(&gravity, &p);
+    }
+    Ok((t.expand(), v.expand()))
+}
+
+/// Derives the model's equations by Lagrange's method.
+pub fn derive(ctx: &Ctx<'_>) -> Result<Lagrangian, Error> {
+    let model = ctx.model;
+    let n = model.n();
+    let (t, v) = energies(ctx)?;
+    let rolling = contact(ctx)?;
+
+    let e = |i: usize| -> Atom {
+        let p = ctx.d_rate(&t, i);
+        (ctx.dt(&p) - ctx.d_coord(&t, i) + ctx.d_coord(&v, i)).expand()
+    };
+    let e_contact: Vec<Atom> = rolling.iter().map(|(k, _, _)| e(*k)).collect();
+    let mut rows = Vec::with_capacity(n);
+    for j in 0..n {
+        let mut row = e(j);
+        for ((_, rate, _), ek) in rolling.iter().zip(&e_contact) {
+            row = row + ctx.d_rate(rate, j) * ek;
+        }
+        let forces = ctx.atom(&model.forces[j])?;
+        let row = ctx.eliminate_contact(&(row - forces), &rolling);
+        rows.push(ctx.poly(&row)?);
+    }
+    let equations = Equations::from_rows(&model.name, Method::Lagrange, model.names(), &rows)?;
+
+    let energy = ctx.poly(&ctx.eliminate_contact(&(t + v), &rolling))?;
+    let contact_rates = rolling.iter().map(|(_, r, _)| ctx.poly(r)).collect::<Result<_, _>>()?;
+    let mut power = Atom::num(0);
+    for b in &model.bodies {
+        power = power + dot(&ctx.vec3(&b.torque)?, &ctx.vec3(&b.omega)?);
+    }
+    Ok(Lagrangian {
+        equations,
+        energy,
+        contact_rates,
+        torque_power: ctx.poly(&power)?,
+    })
+}

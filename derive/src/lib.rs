@@ -1,0 +1,109 @@
+//! Symbolic derivation of the equations of motion of the thesis' unicycle models.
+//!
+//! A model file ([`model`]) describes frames, bodies and rolling constraints; the derivation
+//! builds the transforms ([`kinematics`]), Lagrange's equations ([`lagrange`]) and hands back
+//! backend-neutral polynomials ([`ir`]). Symbolica does the algebra on one worker thread at a
+//! time ([`cas`]); nothing of it leaks into the results.
+
+pub mod cas;
+pub mod equations;
+pub mod error;
+pub mod expr;
+pub mod ir;
+pub mod kinematics;
+pub mod lagrange;
+pub mod model;
+pub mod output;
+pub mod symbolic;
+
+pub use equations::{Equations, Method};
+pub use error::Error;
+pub use ir::{Names, Poly, Rational, Values, Var};
+pub use model::Model;
+
+use symbolica::atom::AtomCore;
+
+/// Everything derived from one model.
+#[derive(Clone, Debug)]
+pub struct Derivation {
+    pub model: Model,
+    pub lagrange: Equations,
+    /// `T + V` in the generalized coordinates and speeds.
+    pub energy: Poly,
+    /// `ẋ, ẏ` of the contact point.
+    pub contact_rates: Vec<Poly>,
+}
+
+/// Derives a model: Lagrange's equations, the energy and the contact rates, after checking
+/// the model's declared angular velocities and generalized forces against its kinematics.
+pub fn derive(model: &Model) -> Result<Derivation, Error> {
+    cas::run(|| derive_on_worker(model))?
+}
+
+fn derive_on_worker(model: &Model) -> Result<Derivation, Error> {
+    let ctx = symbolic::Ctx::new(model, 0);
+    check_frame_rates(&ctx)?;
+    let l = lagrange::derive(&ctx)?;
+    check_forces(model, &l)?;
+    Ok(Derivation {
+        model: model.clone(),
+        lagrange: l.equations,
+        energy: l.energy,
+        contact_rates: l.contact_rates,
+    })
+}
+
+/// Each body's `frame_angular_velocity` must be the rate of its frame's rotation (Rᵀ Ṙ).
+fn check_frame_rates(ctx: &symbolic::Ctx<'_>) -> Result<(), Error> {
+    let frames = kinematics::frames(ctx)?;
+    for b in &ctx.model.bodies {
+        let derived = kinematics::frame_rate(ctx, &frames[b.frame]);
+        let declared = ctx.vec3(&b.frame_omega)?;
+        for (axis, (d, w)) in derived.iter().zip(&declared).enumerate() {
+            let diff = ctx.poly(&(d - w).expand())?;
+            if !diff.is_zero() {
+                return Err(Error::Mismatch(format!(
+                    "{}: body '{}': frame_angular_velocity[{axis}] is not the rate of frame '{}' (R^T dR/dt gives {})",
+                    model_file(ctx.model),
+                    b.name,
+                    ctx.model.frames[b.frame].name,
+                    ctx.poly(d)?.display(&ctx.model.names())
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The declared generalized forces must equal ∂(Σ τ·Ω)/∂u_j, the torques' virtual power.
+fn check_forces(model: &Model, l: &lagrange::Lagrangian) -> Result<(), Error> {
+    let names = model.names();
+    for j in 0..model.n() {
+        let from_power = l.torque_power.coefficient_of_linear(Var::Rate(j));
+        if from_power != l.equations.forces[j] {
+            return Err(Error::Mismatch(format!(
+                "{}: generalized force for '{}' is declared as {}, but the applied torques give {}",
+                model_file(model),
+                model.coords[j],
+                l.equations.forces[j].display(&names),
+                from_power.display(&names)
+            )));
+        }
+    }
+    Ok(())
+}
+
+fn model_file(model: &Model) -> String {
+    model.file.display().to_string()
+}
+
+/// The canonical text files of a derivation: `(method slug, contents)`.
+pub fn outputs(d: &Derivation) -> Vec<(&'static str, String)> {
+    let names = d.model.names();
+    let mut lagrange = d.lagrange.canonical();
+    lagrange.push_str(&format!("T+V = {}\n", d.energy.display(&names)));
+    for (c, r) in d.model.constraints.iter().zip(&d.contact_rates) {
+        lagrange.push_str(&format!("{}_dot = {}\n", d.model.coords[c.coord], r.display(&names)));
+    }
+    vec![("lagrange", lagrange)]
+}

@@ -1,0 +1,540 @@
+//! Models as data: the TOML schema of `models/*.toml` and its validation.
+//!
+//! A model names its parameters, coordinates, frames (products of `Trans`, `RotX`, `RotY`,
+//! `RotZ` and earlier frames), bodies, rolling constraints and generalized forces. Loading
+//! checks every expression against the declared symbols, so that the derivation that follows
+//! cannot meet an unknown name; each error names `file:line:column`.
+
+use std::collections::HashSet;
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+use toml::Spanned;
+
+use crate::error::Error;
+use crate::expr::{self, Ast};
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawModel {
+    name: Spanned<String>,
+    title: String,
+    chapter: Option<u32>,
+    inputs: Vec<Spanned<String>>,
+    parameters: Spanned<indexmap::IndexMap<String, Spanned<RawParam>>>,
+    coordinates: RawCoordinates,
+    gravity: Spanned<Vec<Spanned<String>>>,
+    constraints: Vec<RawConstraint>,
+    frames: Vec<RawFrame>,
+    bodies: Vec<RawBody>,
+    generalized_forces: Spanned<indexmap::IndexMap<String, Spanned<String>>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawParam {
+    value: Spanned<f64>,
+    doc: String,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawCoordinates {
+    generalized: Vec<Spanned<String>>,
+    contact: Vec<Spanned<String>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawConstraint {
+    coordinate: Spanned<String>,
+    rate: Spanned<String>,
+    thesis: String,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawFrame {
+    name: Spanned<String>,
+    transform: Spanned<String>,
+    thesis: String,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawBody {
+    name: Spanned<String>,
+    frame: Spanned<String>,
+    mass: Spanned<String>,
+    inertia: Spanned<Vec<Spanned<String>>>,
+    angular_velocity: Spanned<Vec<Spanned<String>>>,
+    frame_angular_velocity: Spanned<Vec<Spanned<String>>>,
+    torque: Spanned<Vec<Spanned<String>>>,
+    thesis: String,
+}
+
+/// A parameter with its default value (thesis symbol, e.g. `Iw1`).
+#[derive(Clone, Debug)]
+pub struct Param {
+    pub name: String,
+    pub value: f64,
+    pub doc: String,
+}
+
+/// One factor of a frame's transform product.
+#[derive(Clone, Debug)]
+pub enum Factor {
+    /// An earlier frame, by index.
+    Frame(usize),
+    Trans([Ast; 3]),
+    /// Rotation about axis 0 (X), 1 (Y) or 2 (Z) by a coordinate (index).
+    Rot(usize, usize),
+}
+
+#[derive(Clone, Debug)]
+pub struct Frame {
+    pub name: String,
+    pub factors: Vec<Factor>,
+    pub thesis: String,
+}
+
+/// A rigid body whose centre of mass is its frame's origin, with principal inertias about the
+/// frame's axes.
+#[derive(Clone, Debug)]
+pub struct Body {
+    pub name: String,
+    pub frame: usize,
+    pub mass: Ast,
+    pub inertia: [Ast; 3],
+    /// The body's angular velocity, components in its frame.
+    pub omega: [Ast; 3],
+    /// The angular velocity of the frame the components are taken in (for Euler's equations).
+    pub frame_omega: [Ast; 3],
+    /// Applied torque on the body, components in its frame.
+    pub torque: [Ast; 3],
+    pub thesis: String,
+}
+
+/// A rolling constraint `d(coordinate)/dt = rate`, for a contact coordinate.
+#[derive(Clone, Debug)]
+pub struct Constraint {
+    pub coord: usize,
+    pub rate: Ast,
+    pub thesis: String,
+}
+
+/// A validated model.
+#[derive(Clone, Debug)]
+pub struct Model {
+    pub file: PathBuf,
+    pub name: String,
+    pub title: String,
+    pub chapter: Option<u32>,
+    pub params: Vec<Param>,
+    /// Generalized coordinates first (thesis equation order), then contact coordinates.
+    pub coords: Vec<String>,
+    pub n_generalized: usize,
+    pub inputs: Vec<String>,
+    /// Gravitational acceleration, components in the ground frame.
+    pub gravity: [Ast; 3],
+    pub constraints: Vec<Constraint>,
+    pub frames: Vec<Frame>,
+    pub bodies: Vec<Body>,
+    /// Declared generalized force per generalized coordinate.
+    pub forces: Vec<Ast>,
+}
+
+/// What a name in an expression refers to.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Symbol {
+    Param(usize),
+    Coord(usize),
+    Rate(usize),
+    Input(usize),
+}
+
+impl Model {
+    /// Reads and validates a model file.
+    pub fn load(path: &Path) -> Result<Model, Error> {
+        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+        let text = match String::from_utf8(bytes) {
+            Ok(t) => t,
+            Err(e) => {
+                let valid = e.utf8_error().valid_up_to();
+                let prefix = String::from_utf8_lossy(&e.as_bytes()[..valid]).into_owned();
+                return Err(Error::at(
+                    path,
+                    &prefix,
+                    valid,
+                    "not a text file: invalid UTF-8 (expected a TOML model)",
+                ));
+            }
+        };
+        Model::parse(path, &text)
+    }
+
+    /// Validates model text; `path` is only used in error messages.
+    pub fn parse(path: &Path, text: &str) -> Result<Model, Error> {
+        if text.contains('\0') {
+            let at = text.find('\0').unwrap_or(0);
+            return Err(Error::at(path, text, at, "not a text file: NUL byte (expected a TOML model)"));
+        }
+        if text.trim().is_empty() {
+            return Err(Error::at(path, text, 0, "empty model file"));
+        }
+        let raw: RawModel = toml::from_str(text).map_err(|e| {
+            let at = e.span().map_or(0, |s| s.start);
+            let msg = e.message().trim().replace('\n', " ");
+            Error::at(path, text, at, format!("invalid model: {msg}"))
+        })?;
+        Loader { path, text }.build(raw)
+    }
+
+    pub fn n(&self) -> usize {
+        self.n_generalized
+    }
+
+    /// Resolves a name used in an expression.
+    pub fn lookup(&self, name: &str) -> Option<Symbol> {
+        if let Some(i) = self.params.iter().position(|p| p.name == name) {
+            return Some(Symbol::Param(i));
+        }
+        if let Some(i) = self.coords.iter().position(|c| c == name) {
+            return Some(Symbol::Coord(i));
+        }
+        if let Some(base) = name.strip_suffix("_dot") {
+            if let Some(i) = self.coords.iter().position(|c| c == base) {
+                return Some(Symbol::Rate(i));
+            }
+        }
+        self.inputs
+            .iter()
+            .position(|c| c == name)
+            .map(Symbol::Input)
+    }
+
+    /// The names used when printing results.
+    pub fn names(&self) -> crate::ir::Names {
+        crate::ir::Names {
+            params: self.params.iter().map(|p| p.name.clone()).collect(),
+            coords: self.coords.clone(),
+            inputs: self.inputs.clone(),
+            extras: Vec::new(),
+        }
+    }
+
+    /// Default parameter values, in declaration order.
+    pub fn default_values(&self) -> Vec<f64> {
+        self.params.iter().map(|p| p.value).collect()
+    }
+}
+
+struct Loader<'a> {
+    path: &'a Path,
+    text: &'a str,
+}
+
+const KEYWORDS: [&str; 6] = ["sin", "cos", "Trans", "RotX", "RotY", "RotZ"];
+
+impl Loader<'_> {
+    fn err(&self, at: usize, msg: impl Into<String>) -> Error {
+        Error::at(self.path, self.text, at, msg)
+    }
+
+    /// Parses the expression in a TOML string whose value spans `span` (quotes included).
+    fn parse_expr(&self, s: &Spanned<String>) -> Result<(Ast, usize), Error> {
+        let base = s.span().start + 1;
+        expr::parse(s.get_ref())
+            .map(|a| (a, base))
+            .map_err(|e| self.err(base + e.offset, format!("in expression \"{}\": {}", s.get_ref(), e.message)))
+    }
+
+    fn name(&self, s: &Spanned<String>, what: &str, seen: &mut HashSet<String>) -> Result<String, Error> {
+        let n = s.get_ref();
+        let ok = n.chars().next().is_some_and(|c| c.is_ascii_alphabetic())
+            && n.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
+        if !ok {
+            return Err(self.err(s.span().start, format!("{what} name '{n}' must be an identifier (letters, digits, _)")));
+        }
+        if KEYWORDS.contains(&n.as_str()) || n.ends_with("_dot") || n.ends_with("_ddot") {
+            return Err(self.err(s.span().start, format!("{what} name '{n}' is reserved")));
+        }
+        if !seen.insert(n.clone()) {
+            return Err(self.err(s.span().start, format!("duplicate name '{n}' ({what})")));
+        }
+        Ok(n.clone())
+    }
+
+    fn build(&self, raw: RawModel) -> Result<Model, Error> {
+        let mut seen = HashSet::new();
+        let mut params = Vec::new();
+        for (name, p) in raw.parameters.get_ref() {
+            let at = p.span().start;
+            let named = Spanned::new(at..at, name.clone());
+            let name = self.name(&named, "parameter", &mut seen)?;
+            let v = *p.get_ref().value.get_ref();
+            if !v.is_finite() {
+                return Err(self.err(p.get_ref().value.span().start, format!("parameter '{name}' must be finite")));
+            }
+            params.push(Param { name, value: v, doc: p.get_ref().doc.clone() });
+        }
+        let mut coords = Vec::new();
+        for c in raw.coordinates.generalized.iter().chain(&raw.coordinates.contact) {
+            coords.push(self.name(c, "coordinate", &mut seen).map_err(|e| match e {
+                Error::Model { file, line, column, message } if message.starts_with("duplicate") => Error::Model {
+                    file,
+                    line,
+                    column,
+                    message: format!("duplicate coordinate '{}'", c.get_ref()),
+                },
+                e => e,
+            })?);
+        }
+        let n_generalized = raw.coordinates.generalized.len();
+        if n_generalized == 0 {
+            return Err(self.err(0, "no generalized coordinates"));
+        }
+        let mut inputs = Vec::new();
+        for i in &raw.inputs {
+            inputs.push(self.name(i, "input", &mut seen)?);
+        }
+        let mut model = Model {
+            file: self.path.to_path_buf(),
+            name: raw.name.get_ref().clone(),
+            title: raw.title,
+            chapter: raw.chapter,
+            params,
+            coords,
+            n_generalized,
+            inputs,
+            gravity: [Ast::Num(crate::ir::Rational::ZERO), Ast::Num(crate::ir::Rational::ZERO), Ast::Num(crate::ir::Rational::ZERO)],
+            constraints: Vec::new(),
+            frames: Vec::new(),
+            bodies: Vec::new(),
+            forces: Vec::new(),
+        };
+        if !model.name.chars().all(|c| c.is_ascii_lowercase() || c == '_' || c.is_ascii_digit())
+            || model.name.is_empty()
+        {
+            return Err(self.err(raw.name.span().start, "model name must be a snake_case identifier"));
+        }
+
+        model.gravity = self.vector(&model, &raw.gravity, "gravity", false)?;
+
+        // Rolling constraints: exactly one per contact coordinate.
+        for c in &raw.constraints {
+            let idx = model.coords.iter().position(|x| x == c.coordinate.get_ref());
+            let idx = match idx {
+                Some(i) if i >= n_generalized => i,
+                _ => {
+                    return Err(self.err(
+                        c.coordinate.span().start,
+                        format!("constraint coordinate '{}' is not a contact coordinate", c.coordinate.get_ref()),
+                    ))
+                }
+            };
+            if model.constraints.iter().any(|k: &Constraint| k.coord == idx) {
+                return Err(self.err(c.coordinate.span().start, "second constraint for the same coordinate"));
+            }
+            let rate = self.scalar(&model, &c.rate, true)?;
+            model.constraints.push(Constraint { coord: idx, rate, thesis: c.thesis.clone() });
+        }
+        if model.constraints.len() != model.coords.len() - n_generalized {
+            return Err(self.err(0, "every contact coordinate needs one [[constraints]] entry"));
+        }
+
+        let mut frame_names = HashSet::new();
+        for f in &raw.frames {
+            let name = self.name(&f.name, "frame", &mut frame_names)?;
+            let factors = self.transform(&model, &f.transform)?;
+            model.frames.push(Frame { name, factors, thesis: f.thesis.clone() });
+        }
+
+        let mut body_names = HashSet::new();
+        for b in &raw.bodies {
+            let name = self.name(&b.name, "body", &mut body_names)?;
+            let frame = model
+                .frames
+                .iter()
+                .position(|f| &f.name == b.frame.get_ref())
+                .ok_or_else(|| self.err(b.frame.span().start, format!("unknown frame '{}'", b.frame.get_ref())))?;
+            let mass = self.scalar(&model, &b.mass, false)?;
+            self.positive(&model, &mass, &b.mass, "mass")?;
+            let inertia = self.vector(&model, &b.inertia, "inertia", false)?;
+            for (a, s) in inertia.iter().zip(b.inertia.get_ref()) {
+                self.positive(&model, a, s, "inertia")?;
+            }
+            let omega = self.vector(&model, &b.angular_velocity, "angular_velocity", true)?;
+            let frame_omega = self.vector(&model, &b.frame_angular_velocity, "frame_angular_velocity", true)?;
+            let torque = self.vector(&model, &b.torque, "torque", true)?;
+            model.bodies.push(Body {
+                name,
+                frame,
+                mass,
+                inertia,
+                omega,
+                frame_omega,
+                torque,
+                thesis: b.thesis.clone(),
+            });
+        }
+        if model.bodies.is_empty() {
+            return Err(self.err(0, "a model needs at least one [[bodies]] entry"));
+        }
+
+        let gf = raw.generalized_forces.get_ref();
+        for (key, _) in gf {
+            if !model.coords[..n_generalized].contains(key) {
+                return Err(self.err(
+                    raw.generalized_forces.span().start,
+                    format!("generalized force for '{key}', which is not a generalized coordinate"),
+                ));
+            }
+        }
+        for q in model.coords[..n_generalized].to_vec() {
+            let s = gf.get(&q).ok_or_else(|| {
+                self.err(raw.generalized_forces.span().start, format!("missing generalized force for '{q}'"))
+            })?;
+            let f = self.scalar(&model, s, true)?;
+            model.forces.push(f);
+        }
+        Ok(model)
+    }
+
+    /// Parses a scalar expression and checks its names; `rates_ok` allows speeds and inputs.
+    fn scalar(&self, model: &Model, s: &Spanned<String>, rates_ok: bool) -> Result<Ast, Error> {
+        let (ast, base) = self.parse_expr(s)?;
+        self.check(model, &ast, base, rates_ok)?;
+        Ok(ast)
+    }
+
+    fn vector(&self, model: &Model, v: &Spanned<Vec<Spanned<String>>>, what: &str, rates_ok: bool) -> Result<[Ast; 3], Error> {
+        let items = v.get_ref();
+        if items.len() != 3 {
+            return Err(self.err(v.span().start, format!("{what} needs 3 components (X, Y, Z), found {}", items.len())));
+        }
+        Ok([
+            self.scalar(model, &items[0], rates_ok)?,
+            self.scalar(model, &items[1], rates_ok)?,
+            self.scalar(model, &items[2], rates_ok)?,
+        ])
+    }
+
+    fn check(&self, model: &Model, ast: &Ast, base: usize, rates_ok: bool) -> Result<(), Error> {
+        match ast {
+            Ast::Num(_) => Ok(()),
+            Ast::Ident(name, off) => match model.lookup(name) {
+                Some(Symbol::Rate(_) | Symbol::Input(_)) if !rates_ok => Err(self.err(
+                    base + off,
+                    format!("'{name}' is not allowed here: this expression may use parameters and coordinates only"),
+                )),
+                Some(_) => Ok(()),
+                None => Err(self.err(base + off, format!("unknown symbol '{name}'"))),
+            },
+            Ast::Neg(a) | Ast::Pow(a, _) => self.check(model, a, base, rates_ok),
+            Ast::Add(a, b) | Ast::Sub(a, b) | Ast::Mul(a, b) => {
+                self.check(model, a, base, rates_ok)?;
+                self.check(model, b, base, rates_ok)
+            }
+            Ast::Div(a, b) => {
+                self.check(model, a, base, rates_ok)?;
+                match **b {
+                    Ast::Num(r) if !r.is_zero() => Ok(()),
+                    _ => Err(self.err(base, "division is only allowed by a non-zero number")),
+                }
+            }
+            Ast::Call(f, args, off) if f == "sin" || f == "cos" => match args.as_slice() {
+                [Ast::Ident(c, _)] if matches!(model.lookup(c), Some(Symbol::Coord(_))) => Ok(()),
+                _ => Err(self.err(base + off, format!("{f}() takes one coordinate, e.g. {f}(theta)"))),
+            },
+            Ast::Call(f, _, off) => Err(self.err(base + off, format!("unknown function '{f}' (expected sin or cos)"))),
+        }
+    }
+
+    /// A frame transform: a product of earlier frames, `Trans(a, b, c)` and `RotX/RotY/RotZ(q)`.
+    fn transform(&self, model: &Model, s: &Spanned<String>) -> Result<Vec<Factor>, Error> {
+        let (ast, base) = self.parse_expr(s)?;
+        let mut factors = Vec::new();
+        self.factors(model, &ast, base, &mut factors)?;
+        Ok(factors)
+    }
+
+    fn factors(&self, model: &Model, ast: &Ast, base: usize, out: &mut Vec<Factor>) -> Result<(), Error> {
+        match ast {
+            Ast::Mul(a, b) => {
+                self.factors(model, a, base, out)?;
+                self.factors(model, b, base, out)
+            }
+            Ast::Ident(name, off) => match model.frames.iter().position(|f| &f.name == name) {
+                Some(i) => {
+                    out.push(Factor::Frame(i));
+                    Ok(())
+                }
+                None => Err(self.err(base + off, format!("unknown frame '{name}' (frames may only use frames defined above them)"))),
+            },
+            Ast::Call(f, args, off) => match (f.as_str(), args.as_slice()) {
+                ("Trans", [a, b, c]) => {
+                    for x in [a, b, c] {
+                        self.check(model, x, base, false)?;
+                    }
+                    out.push(Factor::Trans([a.clone(), b.clone(), c.clone()]));
+                    Ok(())
+                }
+                ("RotX" | "RotY" | "RotZ", [Ast::Ident(q, qoff)]) => match model.lookup(q) {
+                    Some(Symbol::Coord(i)) => {
+                        let axis = match f.as_str() {
+                            "RotX" => 0,
+                            "RotY" => 1,
+                            _ => 2,
+                        };
+                        out.push(Factor::Rot(axis, i));
+                        Ok(())
+                    }
+                    _ => Err(self.err(base + qoff, format!("{f}() takes a coordinate, found '{q}'"))),
+                },
+                ("Trans", _) => Err(self.err(base + off, "Trans() takes 3 arguments")),
+                ("RotX" | "RotY" | "RotZ", _) => Err(self.err(base + off, format!("{f}() takes one coordinate"))),
+                _ => Err(self.err(
+                    base + off,
+                    format!("unknown transform '{f}' (expected Trans, RotX, RotY, RotZ or a frame name)"),
+                )),
+            },
+            _ => Err(self.err(base, "a transform must be a product of Trans(..), RotX/RotY/RotZ(..) and frame names")),
+        }
+    }
+
+    /// Checks that a mass or inertia is positive at the default parameter values.
+    fn positive(&self, model: &Model, ast: &Ast, s: &Spanned<String>, what: &str) -> Result<(), Error> {
+        let v = eval_constant(model, ast);
+        match v {
+            Some(v) if v > 0.0 && v.is_finite() => Ok(()),
+            Some(v) => Err(self.err(
+                s.span().start + 1,
+                format!("{what} \"{}\" must be positive, is {v} with the default parameter values", s.get_ref()),
+            )),
+            None => Err(self.err(s.span().start + 1, format!("{what} must depend on parameters only"))),
+        }
+    }
+}
+
+/// Evaluates a parameter-only expression at the default values.
+pub fn eval_constant(model: &Model, ast: &Ast) -> Option<f64> {
+    Some(match ast {
+        Ast::Num(r) => r.to_f64(),
+        Ast::Ident(n, _) => match model.lookup(n)? {
+            Symbol::Param(i) => model.params[i].value,
+            _ => return None,
+        },
+        Ast::Neg(a) => -eval_constant(model, a)?,
+        Ast::Add(a, b) => eval_constant(model, a)? + eval_constant(model, b)?,
+        Ast::Sub(a, b) => eval_constant(model, a)? - eval_constant(model, b)?,
+        Ast::Mul(a, b) => eval_constant(model, a)? * eval_constant(model, b)?,
+        Ast::Div(a, b) => eval_constant(model, a)? / eval_constant(model, b)?,
+        Ast::Pow(a, e) => eval_constant(model, a)?.powi(*e as i32),
+        Ast::Call(..) => return None,
+    })
+}
+
+/// The bundled models, in chapter order, relative to the workspace root.
+pub const BUNDLED: [&str; 3] = ["models/wheel.toml", "models/wheel_frame.toml", "models/unicycle.toml"];
+

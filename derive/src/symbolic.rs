@@ -1,0 +1,283 @@
+//! The Symbolica side of a derivation: symbols of a model, expressions, `d/dt`, and the way
+//! back to the backend-neutral [`Poly`]. Everything here lives on the CAS worker thread.
+//!
+//! sin and cos of each coordinate are independent symbols `s_q`, `c_q`; differentiation with
+//! respect to `q` applies the chain rule (`d s_q/dq = c_q`, `d c_q/dq = -s_q`). Expressions
+//! therefore stay polynomials, and the normal form of [`Poly`] (no `sin^2`) makes equality exact.
+
+use std::collections::HashMap;
+
+use symbolica::atom::{Atom, AtomCore, AtomView, Symbol};
+use symbolica::coefficient::CoefficientView;
+use symbolica::symbol;
+
+use crate::error::Error;
+use crate::expr::Ast;
+use crate::ir::{Monomial, Poly, Rational, Var};
+use crate::model::{Model, Symbol as Name};
+
+/// The symbols of one model, on the CAS thread.
+pub struct Ctx<'m> {
+    pub model: &'m Model,
+    params: Vec<Atom>,
+    sin: Vec<Atom>,
+    cos: Vec<Atom>,
+    coord: Vec<Atom>,
+    rate: Vec<Atom>,
+    accel: Vec<Atom>,
+    input: Vec<Atom>,
+    extra: Vec<Atom>,
+    syms: Syms,
+    vars: HashMap<Symbol, Var>,
+}
+
+struct Syms {
+    sin: Vec<Symbol>,
+    cos: Vec<Symbol>,
+    coord: Vec<Symbol>,
+    rate: Vec<Symbol>,
+    accel: Vec<Symbol>,
+    extra: Vec<Symbol>,
+}
+
+/// A 3-vector of expressions.
+pub type Vec3 = [Atom; 3];
+
+impl<'m> Ctx<'m> {
+    /// Creates the model's symbols and `n_extra` unknowns (reactions) `r0, r1, ...`.
+    pub fn new(model: &'m Model, n_extra: usize) -> Ctx<'m> {
+        let mut vars = HashMap::new();
+        let mut mk = |name: String, v: Var| {
+            let s = symbol!(&name);
+            vars.insert(s, v);
+            s
+        };
+        let params: Vec<Symbol> = (0..model.params.len())
+            .map(|i| mk(format!("unicycle::p_{}", model.params[i].name), Var::Param(i)))
+            .collect();
+        let nc = model.coords.len();
+        let c = &model.coords;
+        let sin: Vec<Symbol> = (0..nc).map(|i| mk(format!("unicycle::s_{}", c[i]), Var::Sin(i))).collect();
+        let cos: Vec<Symbol> = (0..nc).map(|i| mk(format!("unicycle::c_{}", c[i]), Var::Cos(i))).collect();
+        let coord: Vec<Symbol> = (0..nc).map(|i| mk(format!("unicycle::q_{}", c[i]), Var::Coord(i))).collect();
+        let rate: Vec<Symbol> = (0..nc).map(|i| mk(format!("unicycle::u_{}", c[i]), Var::Rate(i))).collect();
+        let accel: Vec<Symbol> = (0..nc).map(|i| mk(format!("unicycle::a_{}", c[i]), Var::Accel(i))).collect();
+        let input: Vec<Symbol> = (0..model.inputs.len())
+            .map(|i| mk(format!("unicycle::in_{}", model.inputs[i]), Var::Input(i)))
+            .collect();
+        let extra: Vec<Symbol> = (0..n_extra).map(|i| mk(format!("unicycle::r{i}"), Var::Extra(i))).collect();
+        let atoms = |s: &[Symbol]| s.iter().map(|&s| Atom::var(s)).collect::<Vec<_>>();
+        Ctx {
+            model,
+            params: atoms(&params),
+            sin: atoms(&sin),
+            cos: atoms(&cos),
+            coord: atoms(&coord),
+            rate: atoms(&rate),
+            accel: atoms(&accel),
+            input: atoms(&input),
+            extra: atoms(&extra),
+            syms: Syms { sin, cos, coord, rate, accel, extra },
+            vars,
+        }
+    }
+
+    pub fn sin(&self, i: usize) -> Atom {
+        self.sin[i].clone()
+    }
+    pub fn cos(&self, i: usize) -> Atom {
+        self.cos[i].clone()
+    }
+    pub fn rate(&self, i: usize) -> Atom {
+        self.rate[i].clone()
+    }
+    pub fn accel(&self, i: usize) -> Atom {
+        self.accel[i].clone()
+    }
+    pub fn extra(&self, i: usize) -> Atom {
+        self.extra[i].clone()
+    }
+    pub fn extra_symbol(&self, i: usize) -> Symbol {
+        self.syms.extra[i]
+    }
+    pub fn rate_symbol(&self, i: usize) -> Symbol {
+        self.syms.rate[i]
+    }
+    pub fn accel_symbol(&self, i: usize) -> Symbol {
+        self.syms.accel[i]
+    }
+
+    /// A model expression as an atom (names were checked when the model was loaded).
+    pub fn atom(&self, ast: &Ast) -> Result<Atom, Error> {
+        Ok(match ast {
+            Ast::Num(r) => Atom::num(r.num) / Atom::num(r.den),
+            Ast::Ident(name, _) => match self.model.lookup(name) {
+                Some(Name::Param(i)) => self.params[i].clone(),
+                Some(Name::Coord(i)) => self.coord[i].clone(),
+                Some(Name::Rate(i)) => self.rate[i].clone(),
+                Some(Name::Input(i)) => self.input[i].clone(),
+                None => return Err(Error::Derivation(format!("unknown symbol '{name}'"))),
+            },
+            Ast::Neg(a) => -self.atom(a)?,
+            Ast::Add(a, b) => self.atom(a)? + self.atom(b)?,
+            Ast::Sub(a, b) => self.atom(a)? - self.atom(b)?,
+            Ast::Mul(a, b) => self.atom(a)? * self.atom(b)?,
+            Ast::Div(a, b) => self.atom(a)? / self.atom(b)?,
+            Ast::Pow(a, e) => self.atom(a)?.pow(Atom::num(*e as i64)),
+            Ast::Call(f, args, _) => match (f.as_str(), args.as_slice()) {
+                (fname @ ("sin" | "cos"), [Ast::Ident(c, _)]) => match self.model.lookup(c) {
+                    Some(Name::Coord(i)) if fname == "sin" => self.sin(i),
+                    Some(Name::Coord(i)) => self.cos(i),
+                    _ => return Err(Error::Derivation(format!("{f}({c}): not a coordinate"))),
+                },
+                _ => return Err(Error::Derivation(format!("unexpected call '{f}'"))),
+            },
+        })
+    }
+
+    pub fn vec3(&self, v: &[Ast; 3]) -> Result<Vec3, Error> {
+        Ok([self.atom(&v[0])?, self.atom(&v[1])?, self.atom(&v[2])?])
+    }
+
+    /// ∂f/∂q_i, with sin and cos of q_i differentiated by the chain rule.
+    pub fn d_coord(&self, f: &Atom, i: usize) -> Atom {
+        f.derivative(self.syms.sin[i]) * &self.cos[i] - f.derivative(self.syms.cos[i]) * &self.sin[i]
+            + f.derivative(self.syms.coord[i])
+    }
+
+    /// ∂f/∂u_i.
+    pub fn d_rate(&self, f: &Atom, i: usize) -> Atom {
+        f.derivative(self.syms.rate[i])
+    }
+
+    /// The total time derivative along the motion, over every coordinate and speed.
+    pub fn dt(&self, f: &Atom) -> Atom {
+        let mut out = Atom::num(0);
+        for i in 0..self.model.coords.len() {
+            out = out + self.d_coord(f, i) * &self.rate[i] + self.d_rate(f, i) * &self.accel[i];
+        }
+        out.expand()
+    }
+
+    /// Substitutes the contact speeds and accelerations by the rolling constraints.
+    pub fn eliminate_contact(&self, f: &Atom, rates: &[(usize, Atom, Atom)]) -> Atom {
+        let mut out = f.clone();
+        for (k, rate, accel) in rates {
+            out = out.replace(self.rate[*k].clone()).with(rate.clone());
+            out = out.replace(self.accel[*k].clone()).with(accel.clone());
+        }
+        out.expand()
+    }
+
+    /// The normal form of an expression, as a backend-neutral polynomial.
+    pub fn poly(&self, f: &Atom) -> Result<Poly, Error> {
+        let e = f.expand();
+        let mut p = Poly::zero();
+        match e.as_view() {
+            AtomView::Add(add) => {
+                for t in add.iter() {
+                    self.add_term(&mut p, t)?;
+                }
+            }
+            t => self.add_term(&mut p, t)?,
+        }
+        Ok(p)
+    }
+
+    fn add_term(&self, p: &mut Poly, t: AtomView<'_>) -> Result<(), Error> {
+        let mut coeff = Rational::ONE;
+        let mut mono: Vec<(Var, u32)> = Vec::new();
+        let factors: Vec<AtomView<'_>> = match t {
+            AtomView::Mul(m) => m.iter().collect(),
+            other => vec![other],
+        };
+        for f in factors {
+            match f {
+                AtomView::Num(_) => {
+                    coeff = coeff
+                        .checked_mul(number(f)?)
+                        .ok_or_else(|| Error::Derivation("coefficient overflow".into()))?
+                }
+                AtomView::Var(v) => mono.push((self.var(v.get_symbol())?, 1)),
+                AtomView::Pow(pw) => {
+                    let (base, exp) = pw.get_base_exp();
+                    let e = number(exp)?;
+                    let (AtomView::Var(v), true) = (base, e.den == 1 && e.num > 0) else {
+                        return Err(Error::Derivation(format!("not a polynomial term: {t}")));
+                    };
+                    mono.push((self.var(v.get_symbol())?, e.num as u32));
+                }
+                _ => return Err(Error::Derivation(format!("not a polynomial term: {t}"))),
+            }
+        }
+        mono.sort();
+        add_reduced(p, mono, coeff)
+    }
+
+    fn var(&self, s: Symbol) -> Result<Var, Error> {
+        self.vars
+            .get(&s)
+            .copied()
+            .ok_or_else(|| Error::Derivation(format!("unexpected symbol {s}")))
+    }
+}
+
+fn number(v: AtomView<'_>) -> Result<Rational, Error> {
+    if let AtomView::Num(n) = v {
+        if let CoefficientView::Natural(num, den, 0, _) = n.get_coeff_view() {
+            return Rational::new(num as i128, den as i128)
+                .ok_or_else(|| Error::Derivation("coefficient overflow".into()));
+        }
+    }
+    Err(Error::Derivation(format!("unsupported number {v}")))
+}
+
+/// Adds `c · m` in normal form: `sin(q)^e` with `e ≥ 2` becomes `sin(q)^(e-2) (1 - cos(q)^2)`.
+fn add_reduced(p: &mut Poly, m: Monomial, c: Rational) -> Result<(), Error> {
+    let pos = m
+        .iter()
+        .position(|&(v, e)| matches!(v, Var::Sin(_)) && e >= 2);
+    let Some(pos) = pos else {
+        return p
+            .add_term(m, c)
+            .ok_or_else(|| Error::Derivation("coefficient overflow".into()));
+    };
+    let (Var::Sin(i), e) = m[pos] else {
+        unreachable!("position matched a sine")
+    };
+    let mut rest = m.clone();
+    if e == 2 {
+        rest.remove(pos);
+    } else {
+        rest[pos].1 = e - 2;
+    }
+    add_reduced(p, rest.clone(), c)?;
+    let cos = Var::Cos(i);
+    match rest.iter_mut().find(|(v, _)| *v == cos) {
+        Some(entry) => entry.1 += 2,
+        None => {
+            rest.push((cos, 2));
+            rest.sort();
+        }
+    }
+    add_reduced(p, rest, Rational { num: -c.num, den: c.den })
+}
+
+/// A 4×4 homogeneous transform.
+pub type Mat4 = [[Atom; 4]; 4];
+
+pub fn identity() -> Mat4 {
+    std::array::from_fn(|i| std::array::from_fn(|j| Atom::num(i64::from(i == j))))
+}
+
+pub fn mat_mul(a: &Mat4, b: &Mat4) -> Mat4 {
+    std::array::from_fn(|i| {
+        std::array::from_fn(|j| {
+            let mut s = Atom::num(0);
+            for k in 0..4 {
+                s = s + &a[i][k] * &b[k][j];
+            }
+            s.expand()
+        })
+    })
+}
