@@ -42,7 +42,12 @@ pub struct Equations {
 
 impl Equations {
     /// Splits each row `M u̇ + C + G − Q` by its accelerations, speeds and inputs.
-    pub fn from_rows(model: &str, method: Method, names: Names, rows: &[Poly]) -> Result<Equations, Error> {
+    pub fn from_rows(
+        model: &str,
+        method: Method,
+        names: Names,
+        rows: &[Poly],
+    ) -> Result<Equations, Error> {
         let n = rows.len();
         let mut eq = Equations {
             model: model.to_string(),
@@ -60,7 +65,9 @@ impl Equations {
                     .iter()
                     .filter_map(|&(v, _)| if let Var::Accel(k) = v { Some(k) } else { None })
                     .collect();
-                let bad = m.iter().find(|(v, _)| matches!(v, Var::Coord(_) | Var::Extra(_)));
+                let bad = m
+                    .iter()
+                    .find(|(v, _)| matches!(v, Var::Coord(_) | Var::Extra(_)));
                 if let Some(&(v, _)) = bad {
                     return Err(Error::Derivation(format!(
                         "row {} still holds {} after elimination",
@@ -78,13 +85,26 @@ impl Equations {
                     }
                     [] => eq.gravity[i].add_term(m.clone(), *c).ok_or_else(ovf)?,
                     [k] if m.iter().any(|&(v, e)| v == Var::Accel(*k) && e == 1) => {
-                        let rest: Vec<_> = m.iter().copied().filter(|(v, _)| *v != Var::Accel(*k)).collect();
-                        if rest.iter().any(|(v, _)| matches!(v, Var::Rate(_) | Var::Input(_))) {
-                            return Err(Error::Derivation("a row is not linear in the accelerations".into()));
+                        let rest: Vec<_> = m
+                            .iter()
+                            .copied()
+                            .filter(|(v, _)| *v != Var::Accel(*k))
+                            .collect();
+                        if rest
+                            .iter()
+                            .any(|(v, _)| matches!(v, Var::Rate(_) | Var::Input(_)))
+                        {
+                            return Err(Error::Derivation(
+                                "a row is not linear in the accelerations".into(),
+                            ));
                         }
                         eq.mass[i][*k].add_term(rest, *c).ok_or_else(ovf)?
                     }
-                    _ => return Err(Error::Derivation("a row is not linear in the accelerations".into())),
+                    _ => {
+                        return Err(Error::Derivation(
+                            "a row is not linear in the accelerations".into(),
+                        ))
+                    }
                 }
             }
         }
@@ -95,12 +115,26 @@ impl Equations {
     pub fn canonical(&self) -> String {
         let q = &self.names.coords[..self.n];
         let mut s = String::new();
-        let _ = writeln!(s, "# {}: equations of motion by {}", self.model, self.method.slug());
-        let _ = writeln!(s, "# M(q) q_ddot + C(q, q_dot) + G(q) = Q(q, tau); rows and columns in thesis order");
+        let _ = writeln!(
+            s,
+            "# {}: equations of motion by {}",
+            self.model,
+            self.method.slug()
+        );
+        let _ = writeln!(
+            s,
+            "# M(q) q_ddot + C(q, q_dot) + G(q) = Q(q, tau); rows and columns in thesis order"
+        );
         let _ = writeln!(s, "coordinates: {}", q.join(", "));
         for i in 0..self.n {
             for j in 0..self.n {
-                let _ = writeln!(s, "M[{},{}] = {}", q[i], q[j], self.mass[i][j].display(&self.names));
+                let _ = writeln!(
+                    s,
+                    "M[{},{}] = {}",
+                    q[i],
+                    q[j],
+                    self.mass[i][j].display(&self.names)
+                );
             }
         }
         for i in 0..self.n {
@@ -121,27 +155,51 @@ impl Equations {
         let mut entries: Vec<(String, &Poly, &Poly)> = Vec::new();
         for i in 0..self.n {
             for j in 0..self.n {
-                entries.push((format!("M[{},{}]", q[i], q[j]), &self.mass[i][j], &other.mass[i][j]));
+                entries.push((
+                    format!("M[{},{}]", q[i], q[j]),
+                    &self.mass[i][j],
+                    &other.mass[i][j],
+                ));
             }
-            entries.push((format!("C[{}]", q[i]), &self.coriolis[i], &other.coriolis[i]));
+            entries.push((
+                format!("C[{}]", q[i]),
+                &self.coriolis[i],
+                &other.coriolis[i],
+            ));
             entries.push((format!("G[{}]", q[i]), &self.gravity[i], &other.gravity[i]));
             entries.push((format!("Q[{}]", q[i]), &self.forces[i], &other.forces[i]));
         }
-        entries.into_iter().find(|(_, a, b)| a != b).map(|(name, a, b)| {
-            let term = a
-                .terms
-                .iter()
-                .find(|(m, c)| b.terms.get(*m) != Some(c))
-                .map(|(m, c)| format!("{c}*{}", m.iter().map(|&(v, e)| format!("{}^{e}", self.names.var(v))).collect::<Vec<_>>().join("*")))
-                .or_else(|| b.terms.iter().find(|(m, _)| !a.terms.contains_key(*m)).map(|(m, c)| format!("(missing on the left) {c}*{m:?}")))
-                .unwrap_or_default();
-            format!(
-                "row {name}: first differing term {term}\n  {}: {}\n  {}: {}",
-                self.method.slug(),
-                a.display(&self.names),
-                other.method.slug(),
-                b.display(&self.names)
-            )
-        })
+        entries
+            .into_iter()
+            .find(|(_, a, b)| a != b)
+            .map(|(name, a, b)| {
+                let term = a
+                    .terms
+                    .iter()
+                    .find(|(m, c)| b.terms.get(*m) != Some(c))
+                    .map(|(m, c)| {
+                        format!(
+                            "{c}*{}",
+                            m.iter()
+                                .map(|&(v, e)| format!("{}^{e}", self.names.var(v)))
+                                .collect::<Vec<_>>()
+                                .join("*")
+                        )
+                    })
+                    .or_else(|| {
+                        b.terms
+                            .iter()
+                            .find(|(m, _)| !a.terms.contains_key(*m))
+                            .map(|(m, c)| format!("(missing on the left) {c}*{m:?}"))
+                    })
+                    .unwrap_or_default();
+                format!(
+                    "row {name}: first differing term {term}\n  {}: {}\n  {}: {}",
+                    self.method.slug(),
+                    a.display(&self.names),
+                    other.method.slug(),
+                    b.display(&self.names)
+                )
+            })
     }
 }

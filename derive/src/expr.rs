@@ -174,12 +174,14 @@ impl Lexer {
 
     fn prefix(&mut self) -> Result<Ast, ParseError> {
         match self.next() {
-            (Tok::Num(n), off) => crate::ir::Rational::parse_decimal(&n)
-                .map(Ast::Num)
-                .ok_or(ParseError {
-                    offset: off,
-                    message: format!("malformed number '{n}'"),
-                }),
+            (Tok::Num(n), off) => {
+                crate::ir::Rational::parse_decimal(&n)
+                    .map(Ast::Num)
+                    .ok_or(ParseError {
+                        offset: off,
+                        message: format!("malformed number '{n}'"),
+                    })
+            }
             (Tok::Op('-'), _) => Ok(Ast::Neg(Box::new(self.expr(4)?))),
             (Tok::Op('+'), _) => self.expr(4),
             (Tok::Op('('), off) => {

@@ -67,7 +67,10 @@ impl Rational {
     }
 
     pub fn neg(self) -> Rational {
-        Rational { num: -self.num, den: self.den }
+        Rational {
+            num: -self.num,
+            den: self.den,
+        }
     }
 
     pub fn checked_mul(self, o: Rational) -> Option<Rational> {
@@ -131,7 +134,8 @@ pub struct Names {
 
 impl Names {
     pub fn var(&self, v: Var) -> String {
-        let get = |list: &[String], i: usize| list.get(i).cloned().unwrap_or_else(|| format!("?{i}"));
+        let get =
+            |list: &[String], i: usize| list.get(i).cloned().unwrap_or_else(|| format!("?{i}"));
         match v {
             Var::Param(i) => get(&self.params, i),
             Var::Sin(i) => format!("sin({})", get(&self.coords, i)),

@@ -18,6 +18,8 @@ pub struct Lagrangian {
     pub equations: Equations,
     /// Kinetic plus potential energy, contact speeds eliminated.
     pub energy: Poly,
+    /// `d(T + V)/dt` along the motion, in the generalized speeds and accelerations.
+    pub energy_rate: Poly,
     /// `ẋ, ẏ` of the contact point, from the constraints.
     pub contact_rates: Vec<Poly>,
     /// `Σ τ·Ω` over the bodies: the power of the applied torques.
@@ -50,7 +52,8 @@ pub fn energies(ctx: &Ctx<'_>) -> Result<(Atom, Atom), Error> {
         let mass = ctx.atom(&b.mass)?;
         let w = ctx.vec3(&b.omega)?;
         let inertia = ctx.vec3(&b.inertia)?;
-        let rot = &inertia[0] * &w[0] * &w[0] + &inertia[1] * &w[1] * &w[1] + &inertia[2] * &w[2] * &w[2];
+        let rot =
+            &inertia[0] * &w[0] * &w[0] + &inertia[1] * &w[1] * &w[1] + &inertia[2] * &w[2] * &w[2];
         t = t + (&mass * dot(&vel, &vel) + rot) / Atom::num(2);
         v = v - &mass * dot(&gravity, &p);
     }
@@ -81,8 +84,13 @@ pub fn derive(ctx: &Ctx<'_>) -> Result<Lagrangian, Error> {
     }
     let equations = Equations::from_rows(&model.name, Method::Lagrange, model.names(), &rows)?;
 
-    let energy = ctx.poly(&ctx.eliminate_contact(&(t + v), &rolling))?;
-    let contact_rates = rolling.iter().map(|(_, r, _)| ctx.poly(r)).collect::<Result<_, _>>()?;
+    let energy_atom = ctx.eliminate_contact(&(t + v), &rolling);
+    let energy = ctx.poly(&energy_atom)?;
+    let energy_rate = ctx.poly(&ctx.dt(&energy_atom))?;
+    let contact_rates = rolling
+        .iter()
+        .map(|(_, r, _)| ctx.poly(r))
+        .collect::<Result<_, _>>()?;
     let mut power = Atom::num(0);
     for b in &model.bodies {
         power = power + dot(&ctx.vec3(&b.torque)?, &ctx.vec3(&b.omega)?);
@@ -90,6 +98,7 @@ pub fn derive(ctx: &Ctx<'_>) -> Result<Lagrangian, Error> {
     Ok(Lagrangian {
         equations,
         energy,
+        energy_rate,
         contact_rates,
         torque_power: ctx.poly(&power)?,
     })

@@ -30,6 +30,8 @@ pub struct Derivation {
     pub lagrange: Equations,
     /// `T + V` in the generalized coordinates and speeds.
     pub energy: Poly,
+    /// `d(T + V)/dt`, linear in the accelerations (for the power-balance check).
+    pub energy_rate: Poly,
     /// `ẋ, ẏ` of the contact point.
     pub contact_rates: Vec<Poly>,
 }
@@ -38,6 +40,14 @@ pub struct Derivation {
 /// the model's declared angular velocities and generalized forces against its kinematics.
 pub fn derive(model: &Model) -> Result<Derivation, Error> {
     cas::run(|| derive_on_worker(model))?
+}
+
+/// The normal forms of expressions over a model's symbols (to compare with printed results).
+pub fn normal_forms(model: &Model, exprs: &[expr::Ast]) -> Result<Vec<Poly>, Error> {
+    cas::run(|| {
+        let ctx = symbolic::Ctx::new(model, 0);
+        exprs.iter().map(|e| ctx.poly(&ctx.atom(e)?)).collect()
+    })?
 }
 
 fn derive_on_worker(model: &Model) -> Result<Derivation, Error> {
@@ -49,6 +59,7 @@ fn derive_on_worker(model: &Model) -> Result<Derivation, Error> {
         model: model.clone(),
         lagrange: l.equations,
         energy: l.energy,
+        energy_rate: l.energy_rate,
         contact_rates: l.contact_rates,
     })
 }
@@ -103,7 +114,11 @@ pub fn outputs(d: &Derivation) -> Vec<(&'static str, String)> {
     let mut lagrange = d.lagrange.canonical();
     lagrange.push_str(&format!("T+V = {}\n", d.energy.display(&names)));
     for (c, r) in d.model.constraints.iter().zip(&d.contact_rates) {
-        lagrange.push_str(&format!("{}_dot = {}\n", d.model.coords[c.coord], r.display(&names)));
+        lagrange.push_str(&format!(
+            "{}_dot = {}\n",
+            d.model.coords[c.coord],
+            r.display(&names)
+        ));
     }
     vec![("lagrange", lagrange)]
 }

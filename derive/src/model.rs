@@ -177,7 +177,12 @@ impl Model {
     pub fn parse(path: &Path, text: &str) -> Result<Model, Error> {
         if text.contains('\0') {
             let at = text.find('\0').unwrap_or(0);
-            return Err(Error::at(path, text, at, "not a text file: NUL byte (expected a TOML model)"));
+            return Err(Error::at(
+                path,
+                text,
+                at,
+                "not a text file: NUL byte (expected a TOML model)",
+            ));
         }
         if text.trim().is_empty() {
             return Err(Error::at(path, text, 0, "empty model file"));
@@ -213,6 +218,21 @@ impl Model {
             .map(Symbol::Input)
     }
 
+    /// Parses and checks an expression over this model's symbols (for tests and tools).
+    pub fn expression(&self, text: &str) -> Result<Ast, Error> {
+        let loader = Loader {
+            path: &self.file,
+            text,
+        };
+        let spanned = Spanned::new(0..text.len(), text.to_string());
+        // The span of a TOML string includes its opening quote; this text has none.
+        let (ast, _) = loader
+            .parse_expr(&spanned)
+            .map_err(|e| shift_column(e, -1))?;
+        loader.check(self, &ast, 0, true)?;
+        Ok(ast)
+    }
+
     /// The names used when printing results.
     pub fn names(&self) -> crate::ir::Names {
         crate::ir::Names {
@@ -244,17 +264,28 @@ impl Loader<'_> {
     /// Parses the expression in a TOML string whose value spans `span` (quotes included).
     fn parse_expr(&self, s: &Spanned<String>) -> Result<(Ast, usize), Error> {
         let base = s.span().start + 1;
-        expr::parse(s.get_ref())
-            .map(|a| (a, base))
-            .map_err(|e| self.err(base + e.offset, format!("in expression \"{}\": {}", s.get_ref(), e.message)))
+        expr::parse(s.get_ref()).map(|a| (a, base)).map_err(|e| {
+            self.err(
+                base + e.offset,
+                format!("in expression \"{}\": {}", s.get_ref(), e.message),
+            )
+        })
     }
 
-    fn name(&self, s: &Spanned<String>, what: &str, seen: &mut HashSet<String>) -> Result<String, Error> {
+    fn name(
+        &self,
+        s: &Spanned<String>,
+        what: &str,
+        seen: &mut HashSet<String>,
+    ) -> Result<String, Error> {
         let n = s.get_ref();
         let ok = n.chars().next().is_some_and(|c| c.is_ascii_alphabetic())
             && n.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
         if !ok {
-            return Err(self.err(s.span().start, format!("{what} name '{n}' must be an identifier (letters, digits, _)")));
+            return Err(self.err(
+                s.span().start,
+                format!("{what} name '{n}' must be an identifier (letters, digits, _)"),
+            ));
         }
         if KEYWORDS.contains(&n.as_str()) || n.ends_with("_dot") || n.ends_with("_ddot") {
             return Err(self.err(s.span().start, format!("{what} name '{n}' is reserved")));
@@ -274,14 +305,31 @@ impl Loader<'_> {
             let name = self.name(&named, "parameter", &mut seen)?;
             let v = *p.get_ref().value.get_ref();
             if !v.is_finite() {
-                return Err(self.err(p.get_ref().value.span().start, format!("parameter '{name}' must be finite")));
+                return Err(self.err(
+                    p.get_ref().value.span().start,
+                    format!("parameter '{name}' must be finite"),
+                ));
             }
-            params.push(Param { name, value: v, doc: p.get_ref().doc.clone() });
+            params.push(Param {
+                name,
+                value: v,
+                doc: p.get_ref().doc.clone(),
+            });
         }
         let mut coords = Vec::new();
-        for c in raw.coordinates.generalized.iter().chain(&raw.coordinates.contact) {
+        for c in raw
+            .coordinates
+            .generalized
+            .iter()
+            .chain(&raw.coordinates.contact)
+        {
             coords.push(self.name(c, "coordinate", &mut seen).map_err(|e| match e {
-                Error::Model { file, line, column, message } if message.starts_with("duplicate") => Error::Model {
+                Error::Model {
+                    file,
+                    line,
+                    column,
+                    message,
+                } if message.starts_with("duplicate") => Error::Model {
                     file,
                     line,
                     column,
@@ -307,47 +355,81 @@ impl Loader<'_> {
             coords,
             n_generalized,
             inputs,
-            gravity: [Ast::Num(crate::ir::Rational::ZERO), Ast::Num(crate::ir::Rational::ZERO), Ast::Num(crate::ir::Rational::ZERO)],
+            gravity: [
+                Ast::Num(crate::ir::Rational::ZERO),
+                Ast::Num(crate::ir::Rational::ZERO),
+                Ast::Num(crate::ir::Rational::ZERO),
+            ],
             constraints: Vec::new(),
             frames: Vec::new(),
             bodies: Vec::new(),
             forces: Vec::new(),
         };
-        if !model.name.chars().all(|c| c.is_ascii_lowercase() || c == '_' || c.is_ascii_digit())
+        if !model
+            .name
+            .chars()
+            .all(|c| c.is_ascii_lowercase() || c == '_' || c.is_ascii_digit())
             || model.name.is_empty()
         {
-            return Err(self.err(raw.name.span().start, "model name must be a snake_case identifier"));
+            return Err(self.err(
+                raw.name.span().start,
+                "model name must be a snake_case identifier",
+            ));
         }
 
         model.gravity = self.vector(&model, &raw.gravity, "gravity", false)?;
 
         // Rolling constraints: exactly one per contact coordinate.
         for c in &raw.constraints {
-            let idx = model.coords.iter().position(|x| x == c.coordinate.get_ref());
+            let idx = model
+                .coords
+                .iter()
+                .position(|x| x == c.coordinate.get_ref());
             let idx = match idx {
                 Some(i) if i >= n_generalized => i,
                 _ => {
                     return Err(self.err(
                         c.coordinate.span().start,
-                        format!("constraint coordinate '{}' is not a contact coordinate", c.coordinate.get_ref()),
+                        format!(
+                            "constraint coordinate '{}' is not a contact coordinate",
+                            c.coordinate.get_ref()
+                        ),
                     ))
                 }
             };
-            if model.constraints.iter().any(|k: &Constraint| k.coord == idx) {
-                return Err(self.err(c.coordinate.span().start, "second constraint for the same coordinate"));
+            if model
+                .constraints
+                .iter()
+                .any(|k: &Constraint| k.coord == idx)
+            {
+                return Err(self.err(
+                    c.coordinate.span().start,
+                    "second constraint for the same coordinate",
+                ));
             }
             let rate = self.scalar(&model, &c.rate, true)?;
-            model.constraints.push(Constraint { coord: idx, rate, thesis: c.thesis.clone() });
+            model.constraints.push(Constraint {
+                coord: idx,
+                rate,
+                thesis: c.thesis.clone(),
+            });
         }
         if model.constraints.len() != model.coords.len() - n_generalized {
-            return Err(self.err(0, "every contact coordinate needs one [[constraints]] entry"));
+            return Err(self.err(
+                0,
+                "every contact coordinate needs one [[constraints]] entry",
+            ));
         }
 
         let mut frame_names = HashSet::new();
         for f in &raw.frames {
             let name = self.name(&f.name, "frame", &mut frame_names)?;
             let factors = self.transform(&model, &f.transform)?;
-            model.frames.push(Frame { name, factors, thesis: f.thesis.clone() });
+            model.frames.push(Frame {
+                name,
+                factors,
+                thesis: f.thesis.clone(),
+            });
         }
 
         let mut body_names = HashSet::new();
@@ -357,7 +439,12 @@ impl Loader<'_> {
                 .frames
                 .iter()
                 .position(|f| &f.name == b.frame.get_ref())
-                .ok_or_else(|| self.err(b.frame.span().start, format!("unknown frame '{}'", b.frame.get_ref())))?;
+                .ok_or_else(|| {
+                    self.err(
+                        b.frame.span().start,
+                        format!("unknown frame '{}'", b.frame.get_ref()),
+                    )
+                })?;
             let mass = self.scalar(&model, &b.mass, false)?;
             self.positive(&model, &mass, &b.mass, "mass")?;
             let inertia = self.vector(&model, &b.inertia, "inertia", false)?;
@@ -365,7 +452,12 @@ impl Loader<'_> {
                 self.positive(&model, a, s, "inertia")?;
             }
             let omega = self.vector(&model, &b.angular_velocity, "angular_velocity", true)?;
-            let frame_omega = self.vector(&model, &b.frame_angular_velocity, "frame_angular_velocity", true)?;
+            let frame_omega = self.vector(
+                &model,
+                &b.frame_angular_velocity,
+                "frame_angular_velocity",
+                true,
+            )?;
             let torque = self.vector(&model, &b.torque, "torque", true)?;
             model.bodies.push(Body {
                 name,
@@ -393,7 +485,10 @@ impl Loader<'_> {
         }
         for q in model.coords[..n_generalized].to_vec() {
             let s = gf.get(&q).ok_or_else(|| {
-                self.err(raw.generalized_forces.span().start, format!("missing generalized force for '{q}'"))
+                self.err(
+                    raw.generalized_forces.span().start,
+                    format!("missing generalized force for '{q}'"),
+                )
             })?;
             let f = self.scalar(&model, s, true)?;
             model.forces.push(f);
@@ -408,10 +503,19 @@ impl Loader<'_> {
         Ok(ast)
     }
 
-    fn vector(&self, model: &Model, v: &Spanned<Vec<Spanned<String>>>, what: &str, rates_ok: bool) -> Result<[Ast; 3], Error> {
+    fn vector(
+        &self,
+        model: &Model,
+        v: &Spanned<Vec<Spanned<String>>>,
+        what: &str,
+        rates_ok: bool,
+    ) -> Result<[Ast; 3], Error> {
         let items = v.get_ref();
         if items.len() != 3 {
-            return Err(self.err(v.span().start, format!("{what} needs 3 components (X, Y, Z), found {}", items.len())));
+            return Err(self.err(
+                v.span().start,
+                format!("{what} needs 3 components (X, Y, Z), found {}", items.len()),
+            ));
         }
         Ok([
             self.scalar(model, &items[0], rates_ok)?,
@@ -459,7 +563,13 @@ impl Loader<'_> {
         Ok(factors)
     }
 
-    fn factors(&self, model: &Model, ast: &Ast, base: usize, out: &mut Vec<Factor>) -> Result<(), Error> {
+    fn factors(
+        &self,
+        model: &Model,
+        ast: &Ast,
+        base: usize,
+        out: &mut Vec<Factor>,
+    ) -> Result<(), Error> {
         match ast {
             Ast::Mul(a, b) => {
                 self.factors(model, a, base, out)?;
@@ -504,16 +614,45 @@ impl Loader<'_> {
     }
 
     /// Checks that a mass or inertia is positive at the default parameter values.
-    fn positive(&self, model: &Model, ast: &Ast, s: &Spanned<String>, what: &str) -> Result<(), Error> {
+    fn positive(
+        &self,
+        model: &Model,
+        ast: &Ast,
+        s: &Spanned<String>,
+        what: &str,
+    ) -> Result<(), Error> {
         let v = eval_constant(model, ast);
         match v {
             Some(v) if v > 0.0 && v.is_finite() => Ok(()),
             Some(v) => Err(self.err(
                 s.span().start + 1,
-                format!("{what} \"{}\" must be positive, is {v} with the default parameter values", s.get_ref()),
+                format!(
+                    "{what} \"{}\" must be positive, is {v} with the default parameter values",
+                    s.get_ref()
+                ),
             )),
-            None => Err(self.err(s.span().start + 1, format!("{what} must depend on parameters only"))),
+            None => Err(self.err(
+                s.span().start + 1,
+                format!("{what} must depend on parameters only"),
+            )),
         }
+    }
+}
+
+fn shift_column(e: Error, by: isize) -> Error {
+    match e {
+        Error::Model {
+            file,
+            line,
+            column,
+            message,
+        } => Error::Model {
+            file,
+            line,
+            column: column.saturating_add_signed(by).max(1),
+            message,
+        },
+        e => e,
     }
 }
 
@@ -536,5 +675,8 @@ pub fn eval_constant(model: &Model, ast: &Ast) -> Option<f64> {
 }
 
 /// The bundled models, in chapter order, relative to the workspace root.
-pub const BUNDLED: [&str; 3] = ["models/wheel.toml", "models/wheel_frame.toml", "models/unicycle.toml"];
-
+pub const BUNDLED: [&str; 3] = [
+    "models/wheel.toml",
+    "models/wheel_frame.toml",
+    "models/unicycle.toml",
+];

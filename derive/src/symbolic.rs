@@ -53,19 +53,36 @@ impl<'m> Ctx<'m> {
             s
         };
         let params: Vec<Symbol> = (0..model.params.len())
-            .map(|i| mk(format!("unicycle::p_{}", model.params[i].name), Var::Param(i)))
+            .map(|i| {
+                mk(
+                    format!("unicycle::p_{}", model.params[i].name),
+                    Var::Param(i),
+                )
+            })
             .collect();
         let nc = model.coords.len();
         let c = &model.coords;
-        let sin: Vec<Symbol> = (0..nc).map(|i| mk(format!("unicycle::s_{}", c[i]), Var::Sin(i))).collect();
-        let cos: Vec<Symbol> = (0..nc).map(|i| mk(format!("unicycle::c_{}", c[i]), Var::Cos(i))).collect();
-        let coord: Vec<Symbol> = (0..nc).map(|i| mk(format!("unicycle::q_{}", c[i]), Var::Coord(i))).collect();
-        let rate: Vec<Symbol> = (0..nc).map(|i| mk(format!("unicycle::u_{}", c[i]), Var::Rate(i))).collect();
-        let accel: Vec<Symbol> = (0..nc).map(|i| mk(format!("unicycle::a_{}", c[i]), Var::Accel(i))).collect();
+        let sin: Vec<Symbol> = (0..nc)
+            .map(|i| mk(format!("unicycle::s_{}", c[i]), Var::Sin(i)))
+            .collect();
+        let cos: Vec<Symbol> = (0..nc)
+            .map(|i| mk(format!("unicycle::c_{}", c[i]), Var::Cos(i)))
+            .collect();
+        let coord: Vec<Symbol> = (0..nc)
+            .map(|i| mk(format!("unicycle::q_{}", c[i]), Var::Coord(i)))
+            .collect();
+        let rate: Vec<Symbol> = (0..nc)
+            .map(|i| mk(format!("unicycle::u_{}", c[i]), Var::Rate(i)))
+            .collect();
+        let accel: Vec<Symbol> = (0..nc)
+            .map(|i| mk(format!("unicycle::a_{}", c[i]), Var::Accel(i)))
+            .collect();
         let input: Vec<Symbol> = (0..model.inputs.len())
             .map(|i| mk(format!("unicycle::in_{}", model.inputs[i]), Var::Input(i)))
             .collect();
-        let extra: Vec<Symbol> = (0..n_extra).map(|i| mk(format!("unicycle::r{i}"), Var::Extra(i))).collect();
+        let extra: Vec<Symbol> = (0..n_extra)
+            .map(|i| mk(format!("unicycle::r{i}"), Var::Extra(i)))
+            .collect();
         let atoms = |s: &[Symbol]| s.iter().map(|&s| Atom::var(s)).collect::<Vec<_>>();
         Ctx {
             model,
@@ -77,7 +94,14 @@ impl<'m> Ctx<'m> {
             accel: atoms(&accel),
             input: atoms(&input),
             extra: atoms(&extra),
-            syms: Syms { sin, cos, coord, rate, accel, extra },
+            syms: Syms {
+                sin,
+                cos,
+                coord,
+                rate,
+                accel,
+                extra,
+            },
             vars,
         }
     }
@@ -141,7 +165,8 @@ impl<'m> Ctx<'m> {
 
     /// ∂f/∂q_i, with sin and cos of q_i differentiated by the chain rule.
     pub fn d_coord(&self, f: &Atom, i: usize) -> Atom {
-        f.derivative(self.syms.sin[i]) * &self.cos[i] - f.derivative(self.syms.cos[i]) * &self.sin[i]
+        f.derivative(self.syms.sin[i]) * &self.cos[i]
+            - f.derivative(self.syms.cos[i]) * &self.sin[i]
             + f.derivative(self.syms.coord[i])
     }
 
@@ -260,7 +285,14 @@ fn add_reduced(p: &mut Poly, m: Monomial, c: Rational) -> Result<(), Error> {
             rest.sort();
         }
     }
-    add_reduced(p, rest, Rational { num: -c.num, den: c.den })
+    add_reduced(
+        p,
+        rest,
+        Rational {
+            num: -c.num,
+            den: c.den,
+        },
+    )
 }
 
 /// A 4×4 homogeneous transform.

@@ -7,7 +7,11 @@ use clap::{Parser, Subcommand};
 use unicycle_derive::{derive, output, Error, Model};
 
 #[derive(Parser)]
-#[command(name = "unicycle", version, about = "Equations of motion of the thesis' unicycle models")]
+#[command(
+    name = "unicycle",
+    version,
+    about = "Equations of motion of the thesis' unicycle models"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -44,7 +48,10 @@ fn bundled() -> Vec<PathBuf> {
     } else {
         Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
     };
-    unicycle_derive::model::BUNDLED.iter().map(|m| root.join(m)).collect()
+    unicycle_derive::model::BUNDLED
+        .iter()
+        .map(|m| root.join(m))
+        .collect()
 }
 
 fn run(cli: Cli) -> Result<(), Error> {

@@ -1,0 +1,224 @@
+//! The `unicycle` binary: outputs, bad input, and queuing for Symbolica across processes.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn unicycle(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_unicycle"))
+        .args(args)
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+        .output()
+        .expect("run unicycle")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("unicycle-cli-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn files_in(dir: &Path) -> Vec<String> {
+    match std::fs::read_dir(dir) {
+        Ok(rd) => rd
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect(),
+        Err(_) => Vec::new(),
+    }
+}
+
+#[test]
+fn derive_all_bundled_models() {
+    let out = scratch("all");
+    let o = unicycle(&["derive", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for m in common::MODELS {
+        let text = std::fs::read_to_string(out.join(format!("{m}.lagrange.txt"))).unwrap();
+        assert!(text.starts_with(&format!("# {m}: equations of motion by lagrange")));
+        assert!(text.contains("M[psi,psi] = "));
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+/// Each malformed model, with the text that must appear in the error.
+fn bad_models() -> Vec<(&'static str, Vec<u8>, &'static str)> {
+    let good = std::fs::read_to_string(common::model_path("unicycle")).unwrap();
+    let replace = |a: &str, b: &str| {
+        assert!(good.contains(a), "fixture: '{a}' not in the model");
+        good.replacen(a, b, 1).into_bytes()
+    };
+    let cut = good.len() / 2 + 7;
+    vec![
+        (
+            "truncated",
+            good.as_bytes()[..cut].to_vec(),
+            "invalid model",
+        ),
+        ("empty", Vec::new(), "empty model file"),
+        (
+            "garbage",
+            vec![0x89, b'P', b'N', b'G', 0xff, 0xfe, 0x00, 0x13, 0x37],
+            "not a text file",
+        ),
+        ("nul", b"name = \"x\"\n\0\0\0".to_vec(), "not a text file"),
+        (
+            "transform",
+            replace("RotY(beta) * Trans(0, 0, l)", "RotW(beta) * Trans(0, 0, l)"),
+            "unknown transform 'RotW'",
+        ),
+        (
+            "paren",
+            replace("R*cos(phi)*psi_dot", "R*cos(phi*psi_dot"),
+            "unbalanced parenthesis",
+        ),
+        (
+            "symbol",
+            replace("mass = \"m2\"", "mass = \"m3\""),
+            "unknown symbol 'm3'",
+        ),
+        (
+            "duplicate",
+            replace("\"beta\", \"eta\"]", "\"beta\", \"beta\"]"),
+            "duplicate coordinate 'beta'",
+        ),
+        (
+            "inertia",
+            replace("inertia = [\"Il1\", \"Il2\", \"Il3\"]\n", ""),
+            "missing field `inertia`",
+        ),
+        (
+            "short-inertia",
+            replace("[\"Il1\", \"Il2\", \"Il3\"]", "[\"Il1\", \"Il2\"]"),
+            "inertia needs 3 components",
+        ),
+        (
+            "negative",
+            replace("m = { value = 2.0", "m = { value = -2.0"),
+            "mass \"m\" must be positive",
+        ),
+        (
+            "bad-frame-rate",
+            replace(
+                "frame_angular_velocity = [\"theta_dot\", \"phi_dot*sin(theta)\"",
+                "frame_angular_velocity = [\"theta_dot\", \"phi_dot*cos(theta)\"",
+            ),
+            "frame_angular_velocity[1]",
+        ),
+        (
+            "bad-force",
+            replace("beta = \"-tau2\"", "beta = \"tau2\""),
+            "generalized force for 'beta'",
+        ),
+    ]
+}
+
+#[test]
+fn bad_input_names_file_line_column_and_leaves_no_output() {
+    let dir = scratch("bad");
+    for (name, bytes, expected) in bad_models() {
+        let file = dir.join(format!("{name}.toml"));
+        std::fs::write(&file, &bytes).unwrap();
+        let out = dir.join(format!("out-{name}"));
+        let o = unicycle(&[
+            "derive",
+            file.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success(), "{name}: accepted");
+        assert!(
+            !err.contains("panicked") && !err.contains("RUST_BACKTRACE"),
+            "{name}: panic: {err}"
+        );
+        assert!(
+            err.contains(expected),
+            "{name}: expected '{expected}' in: {err}"
+        );
+        assert!(
+            err.lines().count() <= 3,
+            "{name}: error is not short: {err}"
+        );
+        if !name.starts_with("bad-") {
+            let prefix = format!("error: {}:", file.display());
+            let rest = err
+                .strip_prefix(&prefix)
+                .unwrap_or_else(|| panic!("{name}: no file in: {err}"));
+            let mut parts = rest.splitn(3, ':');
+            let line: usize = parts
+                .next()
+                .unwrap()
+                .parse()
+                .unwrap_or_else(|_| panic!("{name}: no line: {err}"));
+            let col: usize = parts
+                .next()
+                .unwrap()
+                .parse()
+                .unwrap_or_else(|_| panic!("{name}: no column: {err}"));
+            assert!(line >= 1 && col >= 1);
+        }
+        assert!(files_in(&out).is_empty(), "{name}: left files in --out");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn error_positions_point_at_the_mistake() {
+    let dir = scratch("pos");
+    for (name, bytes, _) in bad_models() {
+        let text = String::from_utf8_lossy(&bytes).into_owned();
+        let (needle, col_of) = match name {
+            "symbol" => ("mass = \"m3\"", "m3"),
+            "paren" => ("rate = \"R*cos(phi*psi_dot\"", "(phi"),
+            "transform" => ("RotW", "RotW"),
+            _ => continue,
+        };
+        let line_no = text.lines().position(|l| l.contains(needle)).unwrap() + 1;
+        let line = text.lines().nth(line_no - 1).unwrap();
+        let col = line.find(col_of).unwrap() + 1;
+        let file = dir.join(format!("{name}.toml"));
+        std::fs::write(&file, &bytes).unwrap();
+        let o = unicycle(&[
+            "derive",
+            file.to_str().unwrap(),
+            "--out",
+            dir.join("o").to_str().unwrap(),
+        ]);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            err.contains(&format!("{}:{line_no}:{col}:", file.display())),
+            "{name}: want {line_no}:{col} in {err}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn two_processes_queue_and_agree() {
+    let dir = scratch("procs");
+    let spawn = |sub: &str| {
+        Command::new(env!("CARGO_BIN_EXE_unicycle"))
+            .args([
+                "derive",
+                "models/unicycle.toml",
+                "--out",
+                dir.join(sub).to_str().unwrap(),
+            ])
+            .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+            .stdout(std::process::Stdio::null())
+            .spawn()
+            .expect("spawn")
+    };
+    let (a, b) = (spawn("a"), spawn("b"));
+    let (a, b) = (a.wait_with_output().unwrap(), b.wait_with_output().unwrap());
+    assert!(
+        a.status.success() && b.status.success(),
+        "a process failed (aborted?)"
+    );
+    let ta = std::fs::read(dir.join("a/unicycle.lagrange.txt")).unwrap();
+    let tb = std::fs::read(dir.join("b/unicycle.lagrange.txt")).unwrap();
+    assert_eq!(ta, tb);
+    let _ = std::fs::remove_dir_all(&dir);
+}
