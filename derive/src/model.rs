@@ -35,6 +35,8 @@ struct RawModel {
 struct RawParam {
     value: Spanned<f64>,
     doc: String,
+    #[serde(default)]
+    positive: bool,
 }
 
 #[derive(Deserialize)]
@@ -79,6 +81,8 @@ pub struct Param {
     pub name: String,
     pub value: f64,
     pub doc: String,
+    /// Must be > 0: declared `positive = true`, or used as a body's mass or inertia.
+    pub positive: bool,
 }
 
 /// One factor of a frame's transform product.
@@ -310,10 +314,18 @@ impl Loader<'_> {
                     format!("parameter '{name}' must be finite"),
                 ));
             }
+            let positive = p.get_ref().positive;
+            if positive && v <= 0.0 {
+                return Err(self.err(
+                    p.get_ref().value.span().start,
+                    format!("parameter '{name}' must be positive, is {v}"),
+                ));
+            }
             params.push(Param {
                 name,
                 value: v,
                 doc: p.get_ref().doc.clone(),
+                positive,
             });
         }
         let mut coords = Vec::new();
@@ -446,10 +458,10 @@ impl Loader<'_> {
                     )
                 })?;
             let mass = self.scalar(&model, &b.mass, false)?;
-            self.positive(&model, &mass, &b.mass, "mass")?;
+            self.positive(&mut model, &mass, &b.mass, "mass")?;
             let inertia = self.vector(&model, &b.inertia, "inertia", false)?;
             for (a, s) in inertia.iter().zip(b.inertia.get_ref()) {
-                self.positive(&model, a, s, "inertia")?;
+                self.positive(&mut model, a, s, "inertia")?;
             }
             let omega = self.vector(&model, &b.angular_velocity, "angular_velocity", true)?;
             let frame_omega = self.vector(
@@ -616,11 +628,16 @@ impl Loader<'_> {
     /// Checks that a mass or inertia is positive at the default parameter values.
     fn positive(
         &self,
-        model: &Model,
+        model: &mut Model,
         ast: &Ast,
         s: &Spanned<String>,
         what: &str,
     ) -> Result<(), Error> {
+        if let Ast::Ident(name, _) = ast {
+            if let Some(Symbol::Param(i)) = model.lookup(name) {
+                model.params[i].positive = true;
+            }
+        }
         let v = eval_constant(model, ast);
         match v {
             Some(v) if v > 0.0 && v.is_finite() => Ok(()),

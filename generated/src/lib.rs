@@ -1,3 +1,63 @@
-//! Dynamics of the thesis' unicycle models, generated from `models/` (see the codegen crate).
+//! Dynamics of the thesis' unicycle models, `M(q) u̇ + C(q, u) + G(q) = Q(q, τ)`, as flattened,
+//! allocation-free code generated from `models/` by `unicycle-codegen`.
+//!
+//! `#![no_std]`, no heap, no panics, no unsafe, no CAS: import it on a microcontroller or in a
+//! simulator. Coordinates are in the thesis' equation order (ψ, θ, φ, β, η).
+//!
+//! ```
+//! use unicycle_dynamics::unicycle::{Model, Params};
+//! let model = Model::new(Params::default()).unwrap();
+//! let q = [0.0, 0.05, 0.0, 0.1, 0.0];
+//! let u = [1.0, 0.0, 0.2, 0.0, 3.0];
+//! let accel = model.forward_dynamics(&q, &u, &[0.0, 0.1]).unwrap();
+//! assert!(accel.iter().all(|a| a.is_finite()));
+//! ```
 #![no_std]
 #![forbid(unsafe_code)]
+
+#[cfg(feature = "std")]
+extern crate std;
+
+mod error;
+#[cfg(feature = "nalgebra")]
+pub mod na;
+pub mod solve;
+pub mod trig;
+
+pub use error::Error;
+
+/// The rolling wheel (thesis chapter 2): coordinates ψ, θ, φ; input τ2.
+#[allow(clippy::all, unused_parens)]
+pub mod wheel {
+    #[cfg(not(feature = "regenerate"))]
+    include!("wheel.rs");
+    #[cfg(feature = "regenerate")]
+    include!(concat!(env!("OUT_DIR"), "/wheel.rs"));
+}
+
+/// The wheel with a frame (thesis chapter 3): coordinates ψ, θ, φ, β; input τ2.
+#[allow(clippy::all, unused_parens)]
+pub mod wheel_frame {
+    #[cfg(not(feature = "regenerate"))]
+    include!("wheel_frame.rs");
+    #[cfg(feature = "regenerate")]
+    include!(concat!(env!("OUT_DIR"), "/wheel_frame.rs"));
+}
+
+/// The full unicycle with reaction disk (thesis chapter 4): ψ, θ, φ, β, η; inputs τ1, τ2.
+#[allow(clippy::all, unused_parens)]
+pub mod unicycle {
+    #[cfg(not(feature = "regenerate"))]
+    include!("unicycle.rs");
+    #[cfg(feature = "regenerate")]
+    include!(concat!(env!("OUT_DIR"), "/unicycle.rs"));
+}
+
+/// `Err` naming the argument and index of the first non-finite value.
+#[inline]
+pub(crate) fn check_finite<const N: usize>(what: &'static str, v: &[f64; N]) -> Result<(), Error> {
+    match v.iter().position(|x| !x.is_finite()) {
+        Some(index) => Err(Error::NonFinite { what, index }),
+        None => Ok(()),
+    }
+}

@@ -1,1 +1,17 @@
+//! Shared helpers for the cross-crate tests in `tests/tests/`.
 
+use std::path::PathBuf;
+
+use unicycle_derive::{derive, Derivation, Model};
+
+/// The workspace root.
+pub fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// Loads and derives a bundled model.
+pub fn derived(name: &str) -> Derivation {
+    let path = root().join("models").join(format!("{name}.toml"));
+    let model = Model::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    derive(&model).unwrap_or_else(|e| panic!("{e}"))
+}

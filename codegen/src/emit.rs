@@ -1,0 +1,541 @@
+//! The module source: items built with `quote`, formatted with `prettyplease`.
+
+use std::collections::BTreeSet;
+
+use proc_macro2::{Literal, TokenStream};
+use quote::{format_ident, quote};
+use unicycle_derive::ir::{Poly, Var};
+use unicycle_derive::Derivation;
+
+use crate::dag::{Dag, Id, Node, Ops};
+use crate::horner::{build, Constants};
+use crate::{Error, Module};
+
+/// Which arguments a generated function takes.
+#[derive(Clone, Copy)]
+struct Args {
+    u: bool,
+    tau: bool,
+}
+
+/// A generated function body: its `let`s and one expression per output (`None`: zero).
+struct Body {
+    stmts: TokenStream,
+    outputs: Vec<TokenStream>,
+    ops: Ops,
+}
+
+fn lit(v: f64) -> TokenStream {
+    let l = Literal::f64_suffixed(v);
+    quote!(#l)
+}
+
+fn ident(prefix: &str, i: usize) -> TokenStream {
+    let id = format_ident!("{}{}", prefix, i);
+    quote!(#id)
+}
+
+fn leaf_tokens(n: &Node) -> Option<TokenStream> {
+    Some(match *n {
+        Node::Lit(bits) => lit(f64::from_bits(bits)),
+        Node::Const(i) => {
+            let k = format_ident!("k{}", i);
+            quote!(k.#k)
+        }
+        Node::Sin(i) => ident("s", i),
+        Node::Cos(i) => ident("c", i),
+        Node::Rate(i) => ident("u", i),
+        Node::Input(i) => ident("tau", i),
+        _ => return None,
+    })
+}
+
+/// Builds the polynomials into one DAG and emits straight-line code for them.
+fn body(
+    polys: &[&Poly],
+    consts: &mut Constants,
+    n: usize,
+    n_in: usize,
+    args: Args,
+) -> Result<Body, Error> {
+    let mut dag = Dag::default();
+    let mut roots: Vec<Option<Id>> = Vec::new();
+    for p in polys {
+        roots.push(build(&mut dag, consts, p)?);
+    }
+    let live: Vec<Id> = dag.reachable(&roots.iter().flatten().copied().collect::<Vec<_>>());
+    let ops = Ops::of(&dag, &live);
+    let tok = |id: Id| leaf_tokens(&dag.nodes[id]).unwrap_or_else(|| ident("t", id));
+
+    let mut angles = BTreeSet::new();
+    let mut used_trig = BTreeSet::new();
+    let mut rates = BTreeSet::new();
+    let mut inputs = BTreeSet::new();
+    let mut uses_k = false;
+    for &id in &live {
+        match dag.nodes[id] {
+            Node::Sin(i) | Node::Cos(i) => {
+                angles.insert(i);
+                used_trig.insert(dag.nodes[id].clone());
+            }
+            Node::Rate(i) => {
+                rates.insert(i);
+            }
+            Node::Input(i) => {
+                inputs.insert(i);
+            }
+            Node::Const(_) => uses_k = true,
+            _ => {}
+        }
+    }
+    let mut stmts = TokenStream::new();
+    if uses_k {
+        stmts.extend(quote!(let k = &self.k;));
+    }
+    let pattern = |name: &str, used: &BTreeSet<usize>, len: usize| {
+        let pats = (0..len).map(|i| {
+            if used.contains(&i) {
+                let id = format_ident!("{}{}", name, i);
+                quote!(#id)
+            } else {
+                quote!(_)
+            }
+        });
+        quote!([#(#pats),*])
+    };
+    if !angles.is_empty() {
+        let pq = pattern("q", &angles, n);
+        stmts.extend(quote!(let #pq = *q;));
+        for &i in &angles {
+            let q = format_ident!("q{}", i);
+            let s = if used_trig.contains(&Node::Sin(i)) {
+                ident("s", i)
+            } else {
+                quote!(_)
+            };
+            let c = if used_trig.contains(&Node::Cos(i)) {
+                ident("c", i)
+            } else {
+                quote!(_)
+            };
+            stmts.extend(quote!(let (#s, #c) = crate::trig::sin_cos(#q);));
+        }
+    }
+    if args.u && !rates.is_empty() {
+        let pu = pattern("u", &rates, n);
+        stmts.extend(quote!(let #pu = *u;));
+    }
+    if args.tau && !inputs.is_empty() {
+        let pt = pattern("tau", &inputs, n_in);
+        stmts.extend(quote!(let #pt = *tau;));
+    }
+    for &id in &live {
+        let rhs = match dag.nodes[id] {
+            Node::Add(a, b) => {
+                let (a, b) = (tok(a), tok(b));
+                quote!(#a + #b)
+            }
+            Node::Sub(a, b) => {
+                let (a, b) = (tok(a), tok(b));
+                quote!(#a - #b)
+            }
+            Node::Mul(a, b) => {
+                let (a, b) = (tok(a), tok(b));
+                quote!(#a * #b)
+            }
+            Node::Neg(a) => {
+                let a = tok(a);
+                quote!(-#a)
+            }
+            _ => continue,
+        };
+        let t = format_ident!("t{}", id);
+        stmts.extend(quote!(let #t = #rhs;));
+    }
+    let outputs = roots
+        .iter()
+        .map(|r| r.map_or_else(|| lit(0.0), tok))
+        .collect();
+    Ok(Body {
+        stmts,
+        outputs,
+        ops,
+    })
+}
+
+fn snake(name: &str) -> String {
+    name.to_lowercase()
+}
+
+pub fn module(d: &Derivation, source: &str) -> Result<Module, Error> {
+    let model = &d.model;
+    let n = model.n();
+    let n_in = model.inputs.len();
+    let eq = &d.lagrange;
+    let mut consts = Constants::default();
+    let mut ops = Vec::new();
+
+    let field_names: Vec<String> = model.params.iter().map(|p| snake(&p.name)).collect();
+    for (i, f) in field_names.iter().enumerate() {
+        if field_names[..i].contains(f) {
+            return Err(Error(format!("parameters collide in snake case: '{f}'")));
+        }
+    }
+    let fields: Vec<proc_macro2::Ident> =
+        field_names.iter().map(|f| format_ident!("{}", f)).collect();
+
+    let upper: Vec<(usize, usize)> = (0..n).flat_map(|i| (i..n).map(move |j| (i, j))).collect();
+    let args_q = Args {
+        u: false,
+        tau: false,
+    };
+    let args_qu = Args {
+        u: true,
+        tau: false,
+    };
+    let args_qt = Args {
+        u: false,
+        tau: true,
+    };
+    let args_all = Args { u: true, tau: true };
+
+    // M, upper triangle.
+    let mass_polys: Vec<&Poly> = upper.iter().map(|&(i, j)| &eq.mass[i][j]).collect();
+    let mass = body(&mass_polys, &mut consts, n, n_in, args_q)?;
+    ops.push(("mass_matrix", mass.ops));
+    let coriolis = body(
+        &eq.coriolis.iter().collect::<Vec<_>>(),
+        &mut consts,
+        n,
+        n_in,
+        args_qu,
+    )?;
+    ops.push(("coriolis", coriolis.ops));
+    let gravity = body(
+        &eq.gravity.iter().collect::<Vec<_>>(),
+        &mut consts,
+        n,
+        n_in,
+        args_q,
+    )?;
+    ops.push(("gravity", gravity.ops));
+    let forces = body(
+        &eq.forces.iter().collect::<Vec<_>>(),
+        &mut consts,
+        n,
+        n_in,
+        args_qt,
+    )?;
+    ops.push(("generalized_forces", forces.ops));
+    // Fused M and rhs = Q - C - G for forward dynamics.
+    let rhs: Vec<Poly> = (0..n)
+        .map(|i| {
+            let mut r = eq.forces[i].clone();
+            for p in [&eq.coriolis[i], &eq.gravity[i]] {
+                for (m, c) in &p.terms {
+                    r.add_term(m.clone(), c.neg())
+                        .ok_or_else(|| Error("coefficient overflow".into()))?;
+                }
+            }
+            Ok(r)
+        })
+        .collect::<Result<_, Error>>()?;
+    let mut fused_polys = mass_polys.clone();
+    fused_polys.extend(rhs.iter());
+    let fused = body(&fused_polys, &mut consts, n, n_in, args_all)?;
+    ops.push(("mass_and_rhs", fused.ops));
+    let energy = body(&[&d.energy], &mut consts, n, n_in, args_qu)?;
+    ops.push(("energy", energy.ops));
+    let contact = body(
+        &d.contact_rates.iter().collect::<Vec<_>>(),
+        &mut consts,
+        n,
+        n_in,
+        args_qu,
+    )?;
+    ops.push(("contact_velocity", contact.ops));
+
+    let matrix = |outs: &[TokenStream]| {
+        let rows = (0..n).map(|i| {
+            let cols = (0..n).map(|j| {
+                let (a, b) = (i.min(j), i.max(j));
+                let k = upper
+                    .iter()
+                    .position(|&p| p == (a, b))
+                    .expect("upper entry");
+                outs[k].clone()
+            });
+            quote!([#(#cols),*])
+        });
+        quote!([#(#rows),*])
+    };
+
+    let Body {
+        stmts: m_stmts,
+        outputs: m_out,
+        ..
+    } = mass;
+    let m_value = matrix(&m_out);
+    let Body {
+        stmts: c_stmts,
+        outputs: c_out,
+        ..
+    } = coriolis;
+    let Body {
+        stmts: g_stmts,
+        outputs: g_out,
+        ..
+    } = gravity;
+    let Body {
+        stmts: f_stmts,
+        outputs: f_out,
+        ..
+    } = forces;
+    let Body {
+        stmts: x_stmts,
+        outputs: x_out,
+        ..
+    } = fused;
+    let x_m = matrix(&x_out[..upper.len()]);
+    let x_r = &x_out[upper.len()..];
+    let Body {
+        stmts: e_stmts,
+        outputs: e_out,
+        ..
+    } = energy;
+    let e_value = &e_out[0];
+    let Body {
+        stmts: v_stmts,
+        outputs: v_out,
+        ..
+    } = contact;
+
+    let k_fields: Vec<proc_macro2::Ident> = (0..consts.polys.len())
+        .map(|i| format_ident!("k{}", i))
+        .collect();
+    let k_values: Vec<TokenStream> = consts
+        .polys
+        .iter()
+        .map(|p| product_sum(p, &fields))
+        .collect();
+
+    let np = model.params.len();
+    let param_names: Vec<&str> = model.params.iter().map(|p| p.name.as_str()).collect();
+    let param_docs: Vec<String> = model
+        .params
+        .iter()
+        .map(|p| format!("`{}`: {}", p.name, p.doc))
+        .collect();
+    let defaults: Vec<TokenStream> = model.params.iter().map(|p| lit(p.value)).collect();
+    let checks: Vec<TokenStream> = model
+        .params
+        .iter()
+        .zip(&fields)
+        .map(|(p, f)| {
+            let name = &p.name;
+            if p.positive {
+                quote! {
+                    if !p.#f.is_finite() { return Err(Error::InvalidParameter { name: #name, reason: "not finite" }); }
+                    if p.#f <= 0.0 { return Err(Error::InvalidParameter { name: #name, reason: "must be positive" }); }
+                }
+            } else {
+                quote! {
+                    if !p.#f.is_finite() { return Err(Error::InvalidParameter { name: #name, reason: "not finite" }); }
+                }
+            }
+        })
+        .collect();
+    let coords_doc = format!(
+        "Generalized coordinates, in the thesis' equation order: {}.",
+        model.coords[..n].join(", ")
+    );
+    let inputs_doc = format!(
+        "Inputs (applied torques), in order: {}.",
+        model.inputs.join(", ")
+    );
+    let contact_doc = format!(
+        "Velocity of the ground contact point ({}), from the rolling constraints.",
+        model.coords[n..]
+            .iter()
+            .map(|c| format!("{c}_dot"))
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
+    let nc = d.contact_rates.len();
+    let ops_doc: Vec<String> = ops.iter().map(|(f, o)| format!("`{f}`: {o}")).collect();
+    let ops_doc = format!(
+        "Operation counts of the generated functions: {}.",
+        ops_doc.join("; ")
+    );
+
+    let tokens = quote! {
+        use crate::Error;
+
+        #[doc = #coords_doc]
+        pub const DOF: usize = #n;
+        #[doc = #inputs_doc]
+        pub const INPUTS: usize = #n_in;
+
+        /// Model parameters: the thesis' symbols in snake case.
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        pub struct Params {
+            #( #[doc = #param_docs] pub #fields: f64, )*
+        }
+
+        impl Params {
+            /// The thesis symbols of the fields, in model-file order.
+            pub const NAMES: [&'static str; #np] = [#(#param_names),*];
+
+            /// The fields in the order of [`Params::NAMES`].
+            pub fn to_array(&self) -> [f64; #np] {
+                [#(self.#fields),*]
+            }
+
+            /// Parameters from values in the order of [`Params::NAMES`].
+            pub fn from_array(v: [f64; #np]) -> Params {
+                let [#(#fields),*] = v;
+                Params { #(#fields),* }
+            }
+        }
+
+        impl Default for Params {
+            /// The defaults of the model file.
+            fn default() -> Params {
+                Params { #( #fields: #defaults, )* }
+            }
+        }
+
+        /// Parameter-only subexpressions, computed once in [`Model::new`].
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        struct Constants {
+            #( #k_fields: f64, )*
+        }
+
+        #[doc = #ops_doc]
+        #[derive(Clone, Copy, Debug, PartialEq)]
+        pub struct Model {
+            p: Params,
+            k: Constants,
+        }
+
+        impl Model {
+            /// Validates the parameters (finite; masses, inertias and declared-positive ones
+            /// positive) and hoists the constants.
+            pub fn new(p: Params) -> Result<Model, Error> {
+                #(#checks)*
+                let k = Constants { #( #k_fields: #k_values, )* };
+                Ok(Model { p, k })
+            }
+
+            /// The parameters this model was built with.
+            pub fn params(&self) -> &Params {
+                &self.p
+            }
+
+            /// The mass matrix `M(q)`, symmetric positive definite.
+            #[inline]
+            pub fn mass_matrix(&self, q: &[f64; DOF]) -> [[f64; DOF]; DOF] {
+                #m_stmts
+                #m_value
+            }
+
+            /// Coriolis, centrifugal and gyroscopic terms `C(q, u)`.
+            #[inline]
+            pub fn coriolis(&self, q: &[f64; DOF], u: &[f64; DOF]) -> [f64; DOF] {
+                #c_stmts
+                [#(#c_out),*]
+            }
+
+            /// Gravity terms `G(q)`.
+            #[inline]
+            pub fn gravity(&self, q: &[f64; DOF]) -> [f64; DOF] {
+                #g_stmts
+                [#(#g_out),*]
+            }
+
+            /// Generalized forces `Q(q, tau)` of the inputs.
+            #[inline]
+            pub fn generalized_forces(&self, q: &[f64; DOF], tau: &[f64; INPUTS]) -> [f64; DOF] {
+                let _ = q;
+                #f_stmts
+                [#(#f_out),*]
+            }
+
+            /// `M` and `Q - C - G` in one pass, sharing subexpressions.
+            #[inline]
+            pub fn mass_and_rhs(&self, q: &[f64; DOF], u: &[f64; DOF], tau: &[f64; INPUTS]) -> ([[f64; DOF]; DOF], [f64; DOF]) {
+                #x_stmts
+                (#x_m, [#(#x_r),*])
+            }
+
+            /// The accelerations `u_dot` from `M u_dot + C + G = Q`. Errors on non-finite
+            /// input or a mass matrix that is not positive definite.
+            #[inline]
+            pub fn forward_dynamics(&self, q: &[f64; DOF], u: &[f64; DOF], tau: &[f64; INPUTS]) -> Result<[f64; DOF], Error> {
+                crate::check_finite("q", q)?;
+                crate::check_finite("u", u)?;
+                crate::check_finite("tau", tau)?;
+                let (m, rhs) = self.mass_and_rhs(q, u, tau);
+                crate::solve::cholesky_solve(&m, &rhs)
+            }
+
+            /// Total energy `T + V`.
+            #[inline]
+            pub fn energy(&self, q: &[f64; DOF], u: &[f64; DOF]) -> f64 {
+                #e_stmts
+                #e_value
+            }
+
+            #[doc = #contact_doc]
+            #[inline]
+            pub fn contact_velocity(&self, q: &[f64; DOF], u: &[f64; DOF]) -> [f64; #nc] {
+                #v_stmts
+                [#(#v_out),*]
+            }
+        }
+    };
+    let file: syn::File = syn::parse2(tokens.clone()).map_err(|e| {
+        if std::env::var_os("UNICYCLE_CODEGEN_DEBUG").is_some() {
+            eprintln!("{tokens}");
+        }
+        Error(format!(
+            "generated code does not parse: {e} (set UNICYCLE_CODEGEN_DEBUG=1 to print it)"
+        ))
+    })?;
+    let mut code = format!(
+        "// @generated by unicycle-codegen from {source}. Do not edit.\n\
+         // Regenerate: UNICYCLE_BLESS=1 cargo build -p unicycle-dynamics --features regenerate\n\n"
+    );
+    code.push_str(&prettyplease::unparse(&file));
+    Ok(Module {
+        file_name: format!("{}.rs", model.name),
+        code,
+        ops,
+    })
+}
+
+/// A parameter polynomial as `c * p.a * p.b + ...`.
+fn product_sum(p: &Poly, fields: &[proc_macro2::Ident]) -> TokenStream {
+    let terms: Vec<TokenStream> = p
+        .terms
+        .iter()
+        .map(|(m, c)| {
+            let mut factors: Vec<TokenStream> = Vec::new();
+            if c.to_f64() != 1.0 || m.is_empty() {
+                factors.push(lit(c.to_f64()));
+            }
+            for &(v, e) in m {
+                if let Var::Param(i) = v {
+                    let f = &fields[i];
+                    for _ in 0..e {
+                        factors.push(quote!(p.#f));
+                    }
+                }
+            }
+            let mut it = factors.into_iter();
+            let first = it.next().unwrap_or_else(|| lit(1.0));
+            it.fold(first, |acc, f| quote!(#acc * #f))
+        })
+        .collect();
+    quote!(#(#terms)+*)
+}

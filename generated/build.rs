@@ -1,0 +1,42 @@
+//! With feature `regenerate`: derive every model of `../models` and generate its module into
+//! `OUT_DIR` (which the crate then compiles). With `UNICYCLE_BLESS=1` the committed copies in
+//! `src/` are updated too. Without the feature nothing happens and no CAS is compiled.
+
+fn main() {
+    #[cfg(feature = "regenerate")]
+    regenerate::run();
+}
+
+#[cfg(feature = "regenerate")]
+mod regenerate {
+    use std::path::{Path, PathBuf};
+
+    pub fn run() {
+        let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets it"));
+        let out = PathBuf::from(std::env::var("OUT_DIR").expect("cargo sets it"));
+        let bless = std::env::var_os("UNICYCLE_BLESS").is_some_and(|v| v == "1");
+        println!("cargo:rerun-if-env-changed=UNICYCLE_BLESS");
+        println!("cargo:rerun-if-changed=../models");
+        for name in ["wheel", "wheel_frame", "unicycle"] {
+            let rel = format!("models/{name}.toml");
+            let path = root.join("..").join(&rel);
+            println!("cargo:rerun-if-changed={}", path.display());
+            if let Err(e) = one(&path, &rel, &out, bless.then(|| root.join("src"))) {
+                // cargo shows this line as the build error.
+                println!("cargo:warning={e}");
+                std::process::exit(1);
+            }
+        }
+    }
+
+    fn one(path: &Path, rel: &str, out: &Path, bless: Option<PathBuf>) -> Result<(), String> {
+        let model = unicycle_derive::Model::load(path).map_err(|e| e.to_string())?;
+        let d = unicycle_derive::derive(&model).map_err(|e| e.to_string())?;
+        let m = unicycle_codegen::generate(&d, rel).map_err(|e| e.to_string())?;
+        for dir in std::iter::once(out.to_path_buf()).chain(bless) {
+            unicycle_derive::output::write_atomic(&dir.join(&m.file_name), m.code.as_bytes())
+                .map_err(|e| e.to_string())?;
+        }
+        Ok(())
+    }
+}

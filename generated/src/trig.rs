@@ -1,0 +1,119 @@
+//! sin, cos and sqrt without `std`.
+//!
+//! The generated functions each need sin and cos of a few angles. `sin_cos` is inlined pure
+//! arithmetic for |x| ≤ 2^19 (Cody–Waite reduction by π/2 in three parts, then fdlibm's
+//! kernels, as libm uses them: within 1 ulp), so the compiler can share it between
+//! `mass_matrix`, `coriolis` and `gravity` evaluated at the same `q`; larger or non-finite
+//! arguments go to `libm`. With the `std` feature, std's `sin_cos` is used instead.
+
+#[cfg(not(feature = "std"))]
+const FRAC_2_PI: f64 = core::f64::consts::FRAC_2_PI;
+// π/2 = P1 + P2 + P3, each with 33 significant bits or fewer, so n·P1 and n·P2 are exact.
+#[cfg(not(feature = "std"))]
+const P1: f64 = 1.570_796_326_734_125_614_17e+00;
+#[cfg(not(feature = "std"))]
+const P2: f64 = 6.077_100_506_303_965_976_60e-11;
+#[cfg(not(feature = "std"))]
+const P3: f64 = 2.022_266_248_711_166_455_80e-21;
+
+/// `(sin x, cos x)`.
+#[cfg(not(feature = "std"))]
+#[inline(always)]
+pub fn sin_cos(x: f64) -> (f64, f64) {
+    if !(x.abs() <= 524_288.0) {
+        return (libm::sin(x), libm::cos(x));
+    }
+    let n = round(x * FRAC_2_PI);
+    let y = ((x - n * P1) - n * P2) - n * P3;
+    let (s, c) = (kernel_sin(y), kernel_cos(y));
+    // n fits easily in i64 for |x| ≤ 2^19.
+    match (n as i64) & 3 {
+        0 => (s, c),
+        1 => (c, -s),
+        2 => (-s, -c),
+        _ => (-c, s),
+    }
+}
+
+/// `(sin x, cos x)`.
+#[cfg(feature = "std")]
+#[inline(always)]
+pub fn sin_cos(x: f64) -> (f64, f64) {
+    x.sin_cos()
+}
+
+/// Round half away from zero, for |x| < 2^52.
+#[cfg(not(feature = "std"))]
+#[inline(always)]
+fn round(x: f64) -> f64 {
+    const SHIFT: f64 = 6_755_399_441_055_744.0; // 1.5 · 2^52
+    (x + SHIFT) - SHIFT
+}
+
+/// sin on [-π/4, π/4] (fdlibm __kernel_sin).
+#[cfg(not(feature = "std"))]
+#[inline(always)]
+fn kernel_sin(x: f64) -> f64 {
+    const S1: f64 = -1.666_666_666_666_663_243_48e-01;
+    const S2: f64 = 8.333_333_333_322_489_461_24e-03;
+    const S3: f64 = -1.984_126_982_985_794_931_34e-04;
+    const S4: f64 = 2.755_731_370_707_006_767_89e-06;
+    const S5: f64 = -2.505_076_025_340_686_341_95e-08;
+    const S6: f64 = 1.589_690_995_211_550_102_21e-10;
+    let z = x * x;
+    let w = z * z;
+    let r = S2 + z * (S3 + z * S4) + z * w * (S5 + z * S6);
+    let v = z * x;
+    x + v * (S1 + z * r)
+}
+
+/// cos on [-π/4, π/4] (fdlibm __kernel_cos).
+#[cfg(not(feature = "std"))]
+#[inline(always)]
+fn kernel_cos(x: f64) -> f64 {
+    const C1: f64 = 4.166_666_666_666_660_190_37e-02;
+    const C2: f64 = -1.388_888_888_887_410_957_49e-03;
+    const C3: f64 = 2.480_158_728_947_672_941_78e-05;
+    const C4: f64 = -2.755_731_435_139_066_330_35e-07;
+    const C5: f64 = 2.087_572_321_298_174_827_90e-09;
+    const C6: f64 = -1.135_964_755_778_819_482_65e-11;
+    let z = x * x;
+    let w = z * z;
+    let r = z * (C1 + z * (C2 + z * C3)) + w * w * (C4 + z * (C5 + z * C6));
+    let hz = 0.5 * z;
+    let w = 1.0 - hz;
+    w + (((1.0 - w) - hz) + z * r)
+}
+
+/// Square root.
+#[inline(always)]
+pub fn sqrt(x: f64) -> f64 {
+    #[cfg(feature = "std")]
+    {
+        x.sqrt()
+    }
+    #[cfg(not(feature = "std"))]
+    {
+        libm::sqrt(x)
+    }
+}
+
+#[cfg(all(test, not(feature = "std")))]
+mod tests {
+    #[test]
+    fn matches_libm_within_an_ulp_or_two() {
+        let mut x = -1000.0f64;
+        while x < 1000.0 {
+            let (s, c) = super::sin_cos(x);
+            assert!((s - libm::sin(x)).abs() <= 4.0 * f64::EPSILON, "sin({x})");
+            assert!((c - libm::cos(x)).abs() <= 4.0 * f64::EPSILON, "cos({x})");
+            x += 0.012_345_678_9;
+        }
+        for x in [0.0, -0.0, 1e-300, 524_287.9, 7.0e5, 1e300] {
+            let (s, c) = super::sin_cos(x);
+            assert!((s - libm::sin(x)).abs() <= 4.0 * f64::EPSILON * (1.0 + x.abs() / 1e5));
+            assert!((c - libm::cos(x)).abs() <= 4.0 * f64::EPSILON * (1.0 + x.abs() / 1e5));
+        }
+        assert!(super::sin_cos(f64::NAN).0.is_nan());
+    }
+}
