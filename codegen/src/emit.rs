@@ -433,28 +433,28 @@ pub fn module(d: &Derivation, source: &str) -> Result<Module, Error> {
             }
 
             /// The mass matrix `M(q)`, symmetric positive definite.
-            #[inline]
+            #[inline(always)]
             pub fn mass_matrix(&self, q: &[f64; DOF]) -> [[f64; DOF]; DOF] {
                 #m_stmts
                 #m_value
             }
 
             /// Coriolis, centrifugal and gyroscopic terms `C(q, u)`.
-            #[inline]
+            #[inline(always)]
             pub fn coriolis(&self, q: &[f64; DOF], u: &[f64; DOF]) -> [f64; DOF] {
                 #c_stmts
                 [#(#c_out),*]
             }
 
             /// Gravity terms `G(q)`.
-            #[inline]
+            #[inline(always)]
             pub fn gravity(&self, q: &[f64; DOF]) -> [f64; DOF] {
                 #g_stmts
                 [#(#g_out),*]
             }
 
             /// Generalized forces `Q(q, tau)` of the inputs.
-            #[inline]
+            #[inline(always)]
             pub fn generalized_forces(&self, q: &[f64; DOF], tau: &[f64; INPUTS]) -> [f64; DOF] {
                 let _ = q;
                 #f_stmts

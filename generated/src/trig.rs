@@ -20,18 +20,23 @@ const P3: f64 = 2.022_266_248_711_166_455_80e-21;
 #[cfg(not(feature = "std"))]
 #[inline(always)]
 pub fn sin_cos(x: f64) -> (f64, f64) {
-    if !(x.abs() <= 524_288.0) {
-        return (libm::sin(x), libm::cos(x));
-    }
+    // Branch-free fast path first, so that calls at the same x are one computation.
     let n = round(x * FRAC_2_PI);
     let y = ((x - n * P1) - n * P2) - n * P3;
     let (s, c) = (kernel_sin(y), kernel_cos(y));
-    // n fits easily in i64 for |x| ≤ 2^19.
-    match (n as i64) & 3 {
-        0 => (s, c),
-        1 => (c, -s),
-        2 => (-s, -c),
-        _ => (-c, s),
+    let quadrant = n as i64;
+    let swap = quadrant & 1 != 0;
+    let (s, c) = if swap { (c, s) } else { (s, c) };
+    let sin_sign = ((quadrant as u64) & 2) << 62;
+    let cos_sign = ((quadrant.wrapping_add(1) as u64) & 2) << 62;
+    let fast = (
+        f64::from_bits(s.to_bits() ^ sin_sign),
+        f64::from_bits(c.to_bits() ^ cos_sign),
+    );
+    if x.abs() <= 524_288.0 {
+        fast
+    } else {
+        (libm::sin(x), libm::cos(x))
     }
 }
 

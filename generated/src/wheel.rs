@@ -159,7 +159,7 @@ impl Model {
         &self.p
     }
     /// The mass matrix `M(q)`, symmetric positive definite.
-    #[inline]
+    #[inline(always)]
     pub fn mass_matrix(&self, q: &[f64; DOF]) -> [[f64; DOF]; DOF] {
         let k = &self.k;
         let [_, q1, _] = *q;
@@ -171,7 +171,7 @@ impl Model {
         [[k.k0, 0f64, t2], [0f64, k.k1, 0f64], [t2, 0f64, t8]]
     }
     /// Coriolis, centrifugal and gyroscopic terms `C(q, u)`.
-    #[inline]
+    #[inline(always)]
     pub fn coriolis(&self, q: &[f64; DOF], u: &[f64; DOF]) -> [f64; DOF] {
         let k = &self.k;
         let [_, q1, _] = *q;
@@ -195,7 +195,7 @@ impl Model {
         [t6, t17, t24]
     }
     /// Gravity terms `G(q)`.
-    #[inline]
+    #[inline(always)]
     pub fn gravity(&self, q: &[f64; DOF]) -> [f64; DOF] {
         let k = &self.k;
         let [_, q1, _] = *q;
@@ -205,7 +205,7 @@ impl Model {
         [0f64, t3, 0f64]
     }
     /// Generalized forces `Q(q, tau)` of the inputs.
-    #[inline]
+    #[inline(always)]
     pub fn generalized_forces(&self, q: &[f64; DOF], tau: &[f64; INPUTS]) -> [f64; DOF] {
         let _ = q;
         let [_, q1, _] = *q;

@@ -295,7 +295,7 @@ impl Model {
         &self.p
     }
     /// The mass matrix `M(q)`, symmetric positive definite.
-    #[inline]
+    #[inline(always)]
     pub fn mass_matrix(&self, q: &[f64; DOF]) -> [[f64; DOF]; DOF] {
         let k = &self.k;
         let [_, q1, _, q3] = *q;
@@ -328,7 +328,7 @@ impl Model {
         ]
     }
     /// Coriolis, centrifugal and gyroscopic terms `C(q, u)`.
-    #[inline]
+    #[inline(always)]
     pub fn coriolis(&self, q: &[f64; DOF], u: &[f64; DOF]) -> [f64; DOF] {
         let k = &self.k;
         let [_, q1, _, q3] = *q;
@@ -426,7 +426,7 @@ impl Model {
         [t24, t53, t88, t107]
     }
     /// Gravity terms `G(q)`.
-    #[inline]
+    #[inline(always)]
     pub fn gravity(&self, q: &[f64; DOF]) -> [f64; DOF] {
         let k = &self.k;
         let [_, q1, _, q3] = *q;
@@ -442,7 +442,7 @@ impl Model {
         [0f64, t7, 0f64, t12]
     }
     /// Generalized forces `Q(q, tau)` of the inputs.
-    #[inline]
+    #[inline(always)]
     pub fn generalized_forces(&self, q: &[f64; DOF], tau: &[f64; INPUTS]) -> [f64; DOF] {
         let _ = q;
         let [tau0] = *tau;
