@@ -222,3 +222,35 @@ fn two_processes_queue_and_agree() {
     assert_eq!(ta, tb);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_new_model_needs_no_rust_code() {
+    // A fourth assembly written as data only: the wheel with a mast fixed above its axle.
+    let wheel = std::fs::read_to_string(common::model_path("wheel")).unwrap();
+    let text = wheel
+        .replace("name = \"wheel\"", "name = \"wheel_with_mast\"")
+        .replace(
+            "[[bodies]]",
+            "[[frames]]\nname = \"MCF\"\ntransform = \"WCF * Trans(0, 0, h)\"\nthesis = \"-\"\n\n[[bodies]]\nname = \"mast\"\nframe = \"MCF\"\nmass = \"mm\"\ninertia = [\"Im\", \"Im\", \"Im\"]\nangular_velocity = [\"theta_dot\", \"phi_dot*sin(theta)\", \"phi_dot*cos(theta)\"]\nframe_angular_velocity = [\"theta_dot\", \"phi_dot*sin(theta)\", \"phi_dot*cos(theta)\"]\ntorque = [\"0\", \"0\", \"0\"]\nthesis = \"-\"\n\n[[bodies]]",
+        )
+        .replace(
+            "Iw1 = {",
+            "h = { value = 0.4, doc = \"mast height\" }\nmm = { value = 0.3, doc = \"mast mass\" }\nIm = { value = 0.001, doc = \"mast inertia\" }\nIw1 = {",
+        );
+    let dir = scratch("fourth");
+    let file = dir.join("wheel_with_mast.toml");
+    std::fs::write(&file, text).unwrap();
+    let o = unicycle(&[
+        "derive",
+        file.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = std::fs::read_to_string(dir.join("wheel_with_mast.lagrange.txt")).unwrap();
+    // The mast adds mm (R + h)^2 to the tilt inertia and mm g (R + h) to the gravity term.
+    assert!(out.contains("M[theta,theta] = "), "{out}");
+    let theta_row = out.lines().find(|l| l.starts_with("G[theta]")).unwrap();
+    assert!(theta_row.contains("g*h*mm*sin(theta)"), "{theta_row}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
