@@ -20,7 +20,10 @@ const P3: f64 = 2.022_266_248_711_166_455_80e-21;
 #[cfg(not(feature = "std"))]
 #[inline(always)]
 pub fn sin_cos(x: f64) -> (f64, f64) {
-    // Branch-free fast path first, so that calls at the same x are one computation.
+    // Small angles (tilts, rod angles) need no reduction: keep them off its latency chain.
+    if x.abs() <= core::f64::consts::FRAC_PI_4 {
+        return (kernel_sin(x), kernel_cos(x));
+    }
     let n = round(x * FRAC_2_PI);
     let y = ((x - n * P1) - n * P2) - n * P3;
     let (s, c) = (kernel_sin(y), kernel_cos(y));
@@ -67,7 +70,8 @@ fn kernel_sin(x: f64) -> f64 {
     const S6: f64 = 1.589_690_995_211_550_102_21e-10;
     let z = x * x;
     let w = z * z;
-    let r = S2 + z * (S3 + z * S4) + z * w * (S5 + z * S6);
+    // Estrin's scheme: shorter dependency chains than Horner, same terms as fdlibm.
+    let r = (S2 + z * S3) + w * (S4 + z * S5) + w * w * S6;
     let v = z * x;
     x + v * (S1 + z * r)
 }
@@ -84,7 +88,7 @@ fn kernel_cos(x: f64) -> f64 {
     const C6: f64 = -1.135_964_755_778_819_482_65e-11;
     let z = x * x;
     let w = z * z;
-    let r = z * (C1 + z * (C2 + z * C3)) + w * w * (C4 + z * (C5 + z * C6));
+    let r = z * ((C1 + z * C2) + w * C3) + w * w * ((C4 + z * C5) + w * C6);
     let hz = 0.5 * z;
     let w = 1.0 - hz;
     w + (((1.0 - w) - hz) + z * r)
