@@ -1,10 +1,11 @@
 //! sin, cos and sqrt without `std`.
 //!
-//! The generated functions each need sin and cos of a few angles. `sin_cos` is inlined pure
-//! arithmetic for |x| ≤ 2^19 (Cody–Waite reduction by π/2 in three parts, then fdlibm's
-//! kernels, as libm uses them: within 1 ulp), so the compiler can share it between
-//! `mass_matrix`, `coriolis` and `gravity` evaluated at the same `q`; larger or non-finite
-//! arguments go to `libm`. With the `std` feature, std's `sin_cos` is used instead.
+//! The generated functions each need sin and cos of a few angles, and trig dominates their
+//! time. `sin_cos` is inlined arithmetic: for |x| ≤ π/4 (the usual tilt and rod angles)
+//! fdlibm's kernels directly, for |x| ≤ 2^19 after a Cody–Waite reduction by π/2 in three
+//! parts; larger or non-finite arguments go to `libm`. The kernels are evaluated by Estrin's
+//! scheme, which shortens their dependency chains; the unit test holds them within 4 ulp of
+//! libm. With the `std` feature, std's `sin_cos` is used instead.
 
 #[cfg(not(feature = "std"))]
 const FRAC_2_PI: f64 = core::f64::consts::FRAC_2_PI;
