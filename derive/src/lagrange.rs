@@ -22,6 +22,8 @@ pub struct Lagrangian {
     pub energy_rate: Poly,
     /// `ẋ, ẏ` of the contact point, from the constraints.
     pub contact_rates: Vec<Poly>,
+    /// `ẍ, ÿ`: the time derivatives of the constraints, which, (A-26) print.
+    pub contact_accels: Vec<Poly>,
     /// `Σ τ·Ω` over the bodies: the power of the applied torques.
     pub torque_power: Poly,
 }
@@ -87,6 +89,10 @@ pub fn derive(ctx: &Ctx<'_>) -> Result<Lagrangian, Error> {
     let energy_atom = ctx.eliminate_contact(&(t + v), &rolling);
     let energy = ctx.poly(&energy_atom)?;
     let energy_rate = ctx.poly(&ctx.dt(&energy_atom))?;
+    let contact_accels = rolling
+        .iter()
+        .map(|(_, _, a)| ctx.poly(a))
+        .collect::<Result<_, _>>()?;
     let contact_rates = rolling
         .iter()
         .map(|(_, r, _)| ctx.poly(r))
@@ -100,6 +106,7 @@ pub fn derive(ctx: &Ctx<'_>) -> Result<Lagrangian, Error> {
         energy,
         energy_rate,
         contact_rates,
+        contact_accels,
         torque_power: ctx.poly(&power)?,
     })
 }

@@ -34,6 +34,8 @@ pub struct Derivation {
     pub energy_rate: Poly,
     /// `ẋ, ẏ` of the contact point.
     pub contact_rates: Vec<Poly>,
+    /// `ẍ, ÿ` of the contact point (the differentiated constraints).
+    pub contact_accels: Vec<Poly>,
 }
 
 /// Derives a model: Lagrange's equations, the energy and the contact rates, after checking
@@ -61,6 +63,7 @@ fn derive_on_worker(model: &Model) -> Result<Derivation, Error> {
         energy: l.energy,
         energy_rate: l.energy_rate,
         contact_rates: l.contact_rates,
+        contact_accels: l.contact_accels,
     })
 }
 

@@ -154,6 +154,8 @@ pub enum Symbol {
     Param(usize),
     Coord(usize),
     Rate(usize),
+    /// `<coordinate>_ddot`: only in expressions given to [`Model::expression`].
+    Accel(usize),
     Input(usize),
 }
 
@@ -196,7 +198,12 @@ impl Model {
             let msg = e.message().trim().replace('\n', " ");
             Error::at(path, text, at, format!("invalid model: {msg}"))
         })?;
-        Loader { path, text }.build(raw)
+        Loader {
+            path,
+            text,
+            accels_ok: false,
+        }
+        .build(raw)
     }
 
     pub fn n(&self) -> usize {
@@ -210,6 +217,11 @@ impl Model {
         }
         if let Some(i) = self.coords.iter().position(|c| c == name) {
             return Some(Symbol::Coord(i));
+        }
+        if let Some(base) = name.strip_suffix("_ddot") {
+            if let Some(i) = self.coords.iter().position(|c| c == base) {
+                return Some(Symbol::Accel(i));
+            }
         }
         if let Some(base) = name.strip_suffix("_dot") {
             if let Some(i) = self.coords.iter().position(|c| c == base) {
@@ -227,6 +239,7 @@ impl Model {
         let loader = Loader {
             path: &self.file,
             text,
+            accels_ok: true,
         };
         let spanned = Spanned::new(0..text.len(), text.to_string());
         // The span of a TOML string includes its opening quote; this text has none.
@@ -256,6 +269,8 @@ impl Model {
 struct Loader<'a> {
     path: &'a Path,
     text: &'a str,
+    /// Accelerations are for checking printed equations, not for model files.
+    accels_ok: bool,
 }
 
 const KEYWORDS: [&str; 6] = ["sin", "cos", "Trans", "RotX", "RotY", "RotZ"];
@@ -540,7 +555,11 @@ impl Loader<'_> {
         match ast {
             Ast::Num(_) => Ok(()),
             Ast::Ident(name, off) => match model.lookup(name) {
-                Some(Symbol::Rate(_) | Symbol::Input(_)) if !rates_ok => Err(self.err(
+                Some(Symbol::Accel(_)) if !self.accels_ok => Err(self.err(
+                    base + off,
+                    format!("'{name}': accelerations are not allowed in a model file"),
+                )),
+                Some(Symbol::Rate(_) | Symbol::Input(_) | Symbol::Accel(_)) if !rates_ok => Err(self.err(
                     base + off,
                     format!("'{name}' is not allowed here: this expression may use parameters and coordinates only"),
                 )),

@@ -139,6 +139,7 @@ impl<'m> Ctx<'m> {
                 Some(Name::Param(i)) => self.params[i].clone(),
                 Some(Name::Coord(i)) => self.coord[i].clone(),
                 Some(Name::Rate(i)) => self.rate[i].clone(),
+                Some(Name::Accel(i)) => self.accel[i].clone(),
                 Some(Name::Input(i)) => self.input[i].clone(),
                 None => return Err(Error::Derivation(format!("unknown symbol '{name}'"))),
             },
