@@ -368,6 +368,11 @@ pub fn module(d: &Derivation, source: &str) -> Result<Module, Error> {
         ops_doc.join("; ")
     );
 
+    let pattern: Vec<Vec<bool>> = (0..n)
+        .map(|i| (0..n).map(|j| !eq.mass[i][j].is_zero()).collect())
+        .collect();
+    let solve = crate::ldlt::solve(&pattern);
+
     let tokens = quote! {
         use crate::Error;
 
@@ -468,15 +473,14 @@ pub fn module(d: &Derivation, source: &str) -> Result<Module, Error> {
                 (#x_m, [#(#x_r),*])
             }
 
-            /// The accelerations `u_dot` from `M u_dot + C + G = Q`. Errors on non-finite
-            /// input or a mass matrix that is not positive definite.
+            /// The accelerations `u_dot` from `M u_dot + C + G = Q`, by an unrolled LDLᵀ
+            /// solve that skips M's structural zeros. Errors on non-finite input or a mass
+            /// matrix that is not positive definite.
             #[inline]
             pub fn forward_dynamics(&self, q: &[f64; DOF], u: &[f64; DOF], tau: &[f64; INPUTS]) -> Result<[f64; DOF], Error> {
-                crate::check_finite("q", q)?;
-                crate::check_finite("u", u)?;
-                crate::check_finite("tau", tau)?;
+                crate::check_inputs(q, u, tau)?;
                 let (m, rhs) = self.mass_and_rhs(q, u, tau);
-                crate::solve::cholesky_solve(&m, &rhs)
+                #solve
             }
 
             /// Total energy `T + V`.

@@ -8,6 +8,7 @@
 pub mod dag;
 mod emit;
 pub mod horner;
+mod ldlt;
 
 use std::fmt;
 

@@ -21,7 +21,6 @@ extern crate std;
 mod error;
 #[cfg(feature = "nalgebra")]
 pub mod na;
-pub mod solve;
 pub mod trig;
 
 pub use error::Error;
@@ -53,11 +52,39 @@ pub mod unicycle {
     include!(concat!(env!("OUT_DIR"), "/unicycle.rs"));
 }
 
-/// `Err` naming the argument and index of the first non-finite value.
-#[inline]
-pub(crate) fn check_finite<const N: usize>(what: &'static str, v: &[f64; N]) -> Result<(), Error> {
-    match v.iter().position(|x| !x.is_finite()) {
-        Some(index) => Err(Error::NonFinite { what, index }),
-        None => Ok(()),
+/// `Err` naming the argument and index of the first non-finite value of `q`, `u`, `tau`.
+///
+/// The hot path is one sum of `x * 0.0` (0 for finite x, NaN otherwise) and one predicted
+/// branch; the search for the culprit runs only when something is not finite.
+#[inline(always)]
+pub(crate) fn check_inputs<const N: usize, const M: usize>(
+    q: &[f64; N],
+    u: &[f64; N],
+    tau: &[f64; M],
+) -> Result<(), Error> {
+    let probe = q
+        .iter()
+        .chain(u)
+        .chain(tau)
+        .fold(0.0, |acc, &x| acc + x * 0.0);
+    if probe == 0.0 {
+        Ok(())
+    } else {
+        first_non_finite(q, u, tau)
     }
+}
+
+#[cold]
+#[inline(never)]
+fn first_non_finite<const N: usize, const M: usize>(
+    q: &[f64; N],
+    u: &[f64; N],
+    tau: &[f64; M],
+) -> Result<(), Error> {
+    for (what, v) in [("q", &q[..]), ("u", &u[..]), ("tau", &tau[..])] {
+        if let Some(index) = v.iter().position(|x| !x.is_finite()) {
+            return Err(Error::NonFinite { what, index });
+        }
+    }
+    Ok(())
 }

@@ -737,8 +737,9 @@ impl Model {
             [t55, t93, t132, t150, t162],
         )
     }
-    /// The accelerations `u_dot` from `M u_dot + C + G = Q`. Errors on non-finite
-    /// input or a mass matrix that is not positive definite.
+    /// The accelerations `u_dot` from `M u_dot + C + G = Q`, by an unrolled LDLᵀ
+    /// solve that skips M's structural zeros. Errors on non-finite input or a mass
+    /// matrix that is not positive definite.
     #[inline]
     pub fn forward_dynamics(
         &self,
@@ -746,11 +747,64 @@ impl Model {
         u: &[f64; DOF],
         tau: &[f64; INPUTS],
     ) -> Result<[f64; DOF], Error> {
-        crate::check_finite("q", q)?;
-        crate::check_finite("u", u)?;
-        crate::check_finite("tau", tau)?;
+        crate::check_inputs(q, u, tau)?;
         let (m, rhs) = self.mass_and_rhs(q, u, tau);
-        crate::solve::cholesky_solve(&m, &rhs)
+        let [[m0_0, _, _, _, _], [_, m1_1, _, _, _], [m2_0, m2_1, m2_2, _, _], [m3_0, _,
+        m3_2, m3_3, _], [_, m4_1, m4_2, _, m4_4]] = m;
+        let [b0, b1, b2, b3, b4] = rhs;
+        let d0 = m0_0;
+        if !(d0 > 0.0 && d0.is_finite()) {
+            return Err(Error::NotPositiveDefinite);
+        }
+        let inv0 = 1.0 / d0;
+        let w2_0 = m3_0;
+        let l2_0 = w2_0 * inv0;
+        let w4_0 = m2_0;
+        let l4_0 = w4_0 * inv0;
+        let d1 = m1_1;
+        if !(d1 > 0.0 && d1.is_finite()) {
+            return Err(Error::NotPositiveDefinite);
+        }
+        let inv1 = 1.0 / d1;
+        let w3_1 = m4_1;
+        let l3_1 = w3_1 * inv1;
+        let w4_1 = m2_1;
+        let l4_1 = w4_1 * inv1;
+        let d2 = m3_3 - l2_0 * w2_0;
+        if !(d2 > 0.0 && d2.is_finite()) {
+            return Err(Error::NotPositiveDefinite);
+        }
+        let inv2 = 1.0 / d2;
+        let w4_2 = m3_2 - l4_0 * w2_0;
+        let l4_2 = w4_2 * inv2;
+        let d3 = m4_4 - l3_1 * w3_1;
+        if !(d3 > 0.0 && d3.is_finite()) {
+            return Err(Error::NotPositiveDefinite);
+        }
+        let inv3 = 1.0 / d3;
+        let w4_3 = m4_2 - l4_1 * w3_1;
+        let l4_3 = w4_3 * inv3;
+        let d4 = m2_2 - l4_0 * w4_0 - l4_1 * w4_1 - l4_2 * w4_2 - l4_3 * w4_3;
+        if !(d4 > 0.0 && d4.is_finite()) {
+            return Err(Error::NotPositiveDefinite);
+        }
+        let inv4 = 1.0 / d4;
+        let y0 = b0;
+        let y1 = b1;
+        let y2 = b3 - l2_0 * y0;
+        let y3 = b4 - l3_1 * y1;
+        let y4 = b2 - l4_0 * y0 - l4_1 * y1 - l4_2 * y2 - l4_3 * y3;
+        let x4 = y4 * inv4;
+        let x3 = y3 * inv3 - l4_3 * x4;
+        let x2 = y2 * inv2 - l4_2 * x4;
+        let x1 = y1 * inv1 - l3_1 * x3 - l4_1 * x4;
+        let x0 = y0 * inv0 - l2_0 * x2 - l4_0 * x4;
+        let x = [x0, x1, x4, x2, x3];
+        if x.iter().all(|v| v.is_finite()) {
+            Ok(x)
+        } else {
+            Err(Error::NotPositiveDefinite)
+        }
     }
     /// Total energy `T + V`.
     #[inline]

@@ -252,8 +252,9 @@ impl Model {
         let t35 = t31 - t34;
         ([[k.k0, 0f64, t2], [0f64, k.k1, 0f64], [t2, 0f64, t8]], [t16, t27, t35])
     }
-    /// The accelerations `u_dot` from `M u_dot + C + G = Q`. Errors on non-finite
-    /// input or a mass matrix that is not positive definite.
+    /// The accelerations `u_dot` from `M u_dot + C + G = Q`, by an unrolled LDLᵀ
+    /// solve that skips M's structural zeros. Errors on non-finite input or a mass
+    /// matrix that is not positive definite.
     #[inline]
     pub fn forward_dynamics(
         &self,
@@ -261,11 +262,39 @@ impl Model {
         u: &[f64; DOF],
         tau: &[f64; INPUTS],
     ) -> Result<[f64; DOF], Error> {
-        crate::check_finite("q", q)?;
-        crate::check_finite("u", u)?;
-        crate::check_finite("tau", tau)?;
+        crate::check_inputs(q, u, tau)?;
         let (m, rhs) = self.mass_and_rhs(q, u, tau);
-        crate::solve::cholesky_solve(&m, &rhs)
+        let [[m0_0, _, _], [_, m1_1, _], [m2_0, _, m2_2]] = m;
+        let [b0, b1, b2] = rhs;
+        let d0 = m1_1;
+        if !(d0 > 0.0 && d0.is_finite()) {
+            return Err(Error::NotPositiveDefinite);
+        }
+        let inv0 = 1.0 / d0;
+        let d1 = m0_0;
+        if !(d1 > 0.0 && d1.is_finite()) {
+            return Err(Error::NotPositiveDefinite);
+        }
+        let inv1 = 1.0 / d1;
+        let w2_1 = m2_0;
+        let l2_1 = w2_1 * inv1;
+        let d2 = m2_2 - l2_1 * w2_1;
+        if !(d2 > 0.0 && d2.is_finite()) {
+            return Err(Error::NotPositiveDefinite);
+        }
+        let inv2 = 1.0 / d2;
+        let y0 = b1;
+        let y1 = b0;
+        let y2 = b2 - l2_1 * y1;
+        let x2 = y2 * inv2;
+        let x1 = y1 * inv1 - l2_1 * x2;
+        let x0 = y0 * inv0;
+        let x = [x1, x0, x2];
+        if x.iter().all(|v| v.is_finite()) {
+            Ok(x)
+        } else {
+            Err(Error::NotPositiveDefinite)
+        }
     }
     /// Total energy `T + V`.
     #[inline]

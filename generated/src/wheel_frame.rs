@@ -580,8 +580,9 @@ impl Model {
             [t50, t80, t114, t132],
         )
     }
-    /// The accelerations `u_dot` from `M u_dot + C + G = Q`. Errors on non-finite
-    /// input or a mass matrix that is not positive definite.
+    /// The accelerations `u_dot` from `M u_dot + C + G = Q`, by an unrolled LDLᵀ
+    /// solve that skips M's structural zeros. Errors on non-finite input or a mass
+    /// matrix that is not positive definite.
     #[inline]
     pub fn forward_dynamics(
         &self,
@@ -589,11 +590,53 @@ impl Model {
         u: &[f64; DOF],
         tau: &[f64; INPUTS],
     ) -> Result<[f64; DOF], Error> {
-        crate::check_finite("q", q)?;
-        crate::check_finite("u", u)?;
-        crate::check_finite("tau", tau)?;
+        crate::check_inputs(q, u, tau)?;
         let (m, rhs) = self.mass_and_rhs(q, u, tau);
-        crate::solve::cholesky_solve(&m, &rhs)
+        let [[m0_0, _, _, _], [_, m1_1, _, _], [m2_0, m2_1, m2_2, _], [m3_0, _, m3_2,
+        m3_3]] = m;
+        let [b0, b1, b2, b3] = rhs;
+        let d0 = m1_1;
+        if !(d0 > 0.0 && d0.is_finite()) {
+            return Err(Error::NotPositiveDefinite);
+        }
+        let inv0 = 1.0 / d0;
+        let w3_0 = m2_1;
+        let l3_0 = w3_0 * inv0;
+        let d1 = m0_0;
+        if !(d1 > 0.0 && d1.is_finite()) {
+            return Err(Error::NotPositiveDefinite);
+        }
+        let inv1 = 1.0 / d1;
+        let w2_1 = m3_0;
+        let l2_1 = w2_1 * inv1;
+        let w3_1 = m2_0;
+        let l3_1 = w3_1 * inv1;
+        let d2 = m3_3 - l2_1 * w2_1;
+        if !(d2 > 0.0 && d2.is_finite()) {
+            return Err(Error::NotPositiveDefinite);
+        }
+        let inv2 = 1.0 / d2;
+        let w3_2 = m3_2 - l3_1 * w2_1;
+        let l3_2 = w3_2 * inv2;
+        let d3 = m2_2 - l3_0 * w3_0 - l3_1 * w3_1 - l3_2 * w3_2;
+        if !(d3 > 0.0 && d3.is_finite()) {
+            return Err(Error::NotPositiveDefinite);
+        }
+        let inv3 = 1.0 / d3;
+        let y0 = b1;
+        let y1 = b0;
+        let y2 = b3 - l2_1 * y1;
+        let y3 = b2 - l3_0 * y0 - l3_1 * y1 - l3_2 * y2;
+        let x3 = y3 * inv3;
+        let x2 = y2 * inv2 - l3_2 * x3;
+        let x1 = y1 * inv1 - l2_1 * x2 - l3_1 * x3;
+        let x0 = y0 * inv0 - l3_0 * x3;
+        let x = [x1, x0, x3, x2];
+        if x.iter().all(|v| v.is_finite()) {
+            Ok(x)
+        } else {
+            Err(Error::NotPositiveDefinite)
+        }
     }
     /// Total energy `T + V`.
     #[inline]
