@@ -6,6 +6,8 @@
 //! parts; larger or non-finite arguments go to `libm`. The kernels are evaluated by Estrin's
 //! scheme, which shortens their dependency chains; the unit test holds them within 4 ulp of
 //! libm. With the `std` feature, std's `sin_cos` is used instead.
+// The constants are fdlibm's, digit for digit.
+#![allow(clippy::excessive_precision)]
 
 #[cfg(not(feature = "std"))]
 const FRAC_2_PI: f64 = core::f64::consts::FRAC_2_PI;
