@@ -518,28 +518,32 @@ pub fn module(d: &Derivation, source: &str) -> Result<Module, Error> {
     })
 }
 
-/// A parameter polynomial as `c * p.a * p.b + ...`.
+/// A parameter polynomial as `c * p.a * p.b + ... - ...`.
 fn product_sum(p: &Poly, fields: &[proc_macro2::Ident]) -> TokenStream {
-    let terms: Vec<TokenStream> = p
-        .terms
-        .iter()
-        .map(|(m, c)| {
-            let mut factors: Vec<TokenStream> = Vec::new();
-            if c.to_f64() != 1.0 || m.is_empty() {
-                factors.push(lit(c.to_f64()));
-            }
-            for &(v, e) in m {
-                if let Var::Param(i) = v {
-                    let f = &fields[i];
-                    for _ in 0..e {
-                        factors.push(quote!(p.#f));
-                    }
+    let mut out: Option<TokenStream> = None;
+    for (m, c) in &p.terms {
+        let mag = c.to_f64().abs();
+        let mut factors: Vec<TokenStream> = Vec::new();
+        if mag != 1.0 || m.is_empty() {
+            factors.push(lit(mag));
+        }
+        for &(v, e) in m {
+            if let Var::Param(i) = v {
+                let f = &fields[i];
+                for _ in 0..e {
+                    factors.push(quote!(p.#f));
                 }
             }
-            let mut it = factors.into_iter();
-            let first = it.next().unwrap_or_else(|| lit(1.0));
-            it.fold(first, |acc, f| quote!(#acc * #f))
-        })
-        .collect();
-    quote!(#(#terms)+*)
+        }
+        let mut it = factors.into_iter();
+        let first = it.next().unwrap_or_else(|| lit(1.0));
+        let term = it.fold(first, |acc, f| quote!(#acc * #f));
+        out = Some(match (out, c.num < 0) {
+            (None, false) => term,
+            (None, true) => quote!(-#term),
+            (Some(acc), false) => quote!(#acc + #term),
+            (Some(acc), true) => quote!(#acc - #term),
+        });
+    }
+    out.unwrap_or_else(|| lit(0.0))
 }

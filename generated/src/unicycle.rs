@@ -349,34 +349,32 @@ impl Model {
             k2: p.r * p.r * p.m + p.r * p.r * p.m2 + p.r * p.r * p.md + p.iw1 + p.il3
                 + p.id3,
             k3: 2f64 * p.r * p.m2 * p.l + 2f64 * p.r * p.md * p.ld,
-            k4: p.m2 * p.l * p.l + p.il1 + -1f64 * p.il3 + p.md * p.ld * p.ld + p.id1
-                + -1f64 * p.id3,
+            k4: p.m2 * p.l * p.l + p.il1 - p.il3 + p.md * p.ld * p.ld + p.id1 - p.id3,
             k5: p.id1,
             k6: p.r * p.r * p.m + p.r * p.r * p.m2 + p.r * p.r * p.md + p.m2 * p.l * p.l
                 + p.iw2 + p.il2 + p.md * p.ld * p.ld + p.id2,
-            k7: p.r * p.r * p.m + p.r * p.r * p.m2 + p.r * p.r * p.md + p.iw2
-                + -1f64 * p.iw3 + -1f64 * p.il1 + p.il2 + -1f64 * p.id1 + p.id2,
+            k7: p.r * p.r * p.m + p.r * p.r * p.m2 + p.r * p.r * p.md + p.iw2 - p.iw3
+                - p.il1 + p.il2 - p.id1 + p.id2,
             k8: p.m2 * p.l * p.l + p.il2 + p.md * p.ld * p.ld + p.id2,
             k9: 2f64 * p.r * p.r * p.m + 2f64 * p.r * p.r * p.m2
                 + 2f64 * p.r * p.r * p.md + p.iw2,
-            k10: 2f64 * p.m2 * p.l * p.l + 2f64 * p.il1 + -2f64 * p.il3
-                + 2f64 * p.md * p.ld * p.ld + 2f64 * p.id1 + -2f64 * p.id3,
-            k11: p.il1 + -1f64 * p.il2 + -1f64 * p.il3 + p.id1 + -1f64 * p.id2
-                + -1f64 * p.id3,
+            k10: 2f64 * p.m2 * p.l * p.l + 2f64 * p.il1 - 2f64 * p.il3
+                + 2f64 * p.md * p.ld * p.ld + 2f64 * p.id1 - 2f64 * p.id3,
+            k11: p.il1 - p.il2 - p.il3 + p.id1 - p.id2 - p.id3,
             k12: 4f64 * p.r * p.m2 * p.l + 4f64 * p.r * p.md * p.ld,
             k13: 2f64 * p.r * p.r * p.m + 2f64 * p.r * p.r * p.m2
-                + 2f64 * p.r * p.r * p.md + 2f64 * p.iw2 + -2f64 * p.iw3 + -2f64 * p.il1
-                + 2f64 * p.il2 + -2f64 * p.id1 + 2f64 * p.id2,
+                + 2f64 * p.r * p.r * p.md + 2f64 * p.iw2 - 2f64 * p.iw3 - 2f64 * p.il1
+                + 2f64 * p.il2 - 2f64 * p.id1 + 2f64 * p.id2,
             k14: p.iw2,
-            k15: 2f64 * p.m2 * p.l * p.l + p.il1 + p.il2 + -1f64 * p.il3
-                + 2f64 * p.md * p.ld * p.ld + p.id1 + p.id2 + -1f64 * p.id3,
+            k15: 2f64 * p.m2 * p.l * p.l + p.il1 + p.il2 - p.il3
+                + 2f64 * p.md * p.ld * p.ld + p.id1 + p.id2 - p.id3,
             k16: p.g * p.r * p.m + p.g * p.r * p.m2 + p.g * p.r * p.md,
             k17: p.g * p.m2 * p.l + p.g * p.md * p.ld,
-            k18: 0.5f64 * p.m2 * p.l * p.l + 0.5f64 * p.il1 + -0.5f64 * p.il3
-                + 0.5f64 * p.md * p.ld * p.ld + 0.5f64 * p.id1 + -0.5f64 * p.id3,
+            k18: 0.5f64 * p.m2 * p.l * p.l + 0.5f64 * p.il1 - 0.5f64 * p.il3
+                + 0.5f64 * p.md * p.ld * p.ld + 0.5f64 * p.id1 - 0.5f64 * p.id3,
             k19: 0.5f64 * p.r * p.r * p.m + 0.5f64 * p.r * p.r * p.m2
-                + 0.5f64 * p.r * p.r * p.md + 0.5f64 * p.iw2 + -0.5f64 * p.iw3
-                + -0.5f64 * p.il1 + 0.5f64 * p.il2 + -0.5f64 * p.id1 + 0.5f64 * p.id2,
+                + 0.5f64 * p.r * p.r * p.md + 0.5f64 * p.iw2 - 0.5f64 * p.iw3
+                - 0.5f64 * p.il1 + 0.5f64 * p.il2 - 0.5f64 * p.id1 + 0.5f64 * p.id2,
             k20: 0.5f64 * p.r * p.r * p.m + 0.5f64 * p.r * p.r * p.m2
                 + 0.5f64 * p.r * p.r * p.md + 0.5f64 * p.iw2,
             k21: 0.5f64 * p.r * p.r * p.m + 0.5f64 * p.r * p.r * p.m2
