@@ -36,18 +36,23 @@ fn no_std_staticlib_links() {
     )
     .unwrap();
     let exe = target.join("main");
-    match Command::new("cc")
+    // --gc-sections drops core's unused unwinding references (the staticlib aborts on panic).
+    let linked = Command::new("cc")
         .arg(&c)
         .arg(&lib)
-        .arg("-lm")
-        .arg("-o")
+        .args(["-lm", "-Wl,--gc-sections", "-o"])
         .arg(&exe)
-        .status()
-    {
-        Ok(s) if s.success() => {
+        .output();
+    match linked {
+        Ok(o) => {
+            assert!(
+                o.status.success(),
+                "linking the staticlib into C failed: {}",
+                String::from_utf8_lossy(&o.stderr)
+            );
             let run = Command::new(&exe).status().unwrap();
             assert!(run.success(), "C caller got {run:?}");
         }
-        _ => eprintln!("no C compiler: linked the staticlib only"),
+        Err(_) => eprintln!("no C compiler: built the staticlib only"),
     }
 }
