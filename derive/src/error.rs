@@ -17,7 +17,7 @@ pub enum Error {
     Io { path: PathBuf, message: String },
     /// The derivation itself failed (a coefficient overflowed, a CAS worker died, ...).
     Derivation(String),
-    /// The two methods disagree: the first differing row and term.
+    /// A consistency check failed (declared vs derived quantities, or two methods).
     Mismatch(String),
 }
 
@@ -64,7 +64,7 @@ impl fmt::Display for Error {
             } => write!(f, "{}:{line}:{column}: {message}", file.display()),
             Error::Io { path, message } => write!(f, "{}: {message}", path.display()),
             Error::Derivation(m) => write!(f, "derivation failed: {m}"),
-            Error::Mismatch(m) => write!(f, "methods disagree: {m}"),
+            Error::Mismatch(m) => write!(f, "check failed: {m}"),
         }
     }
 }
