@@ -70,21 +70,3 @@ pub fn frame_rate(ctx: &Ctx<'_>, m: &Mat4) -> Vec3 {
 pub fn dot(a: &Vec3, b: &Vec3) -> Atom {
     (&a[0] * &b[0] + &a[1] * &b[1] + &a[2] * &b[2]).expand()
 }
-
-pub fn cross(a: &Vec3, b: &Vec3) -> Vec3 {
-    [
-        (&a[1] * &b[2] - &a[2] * &b[1]).expand(),
-        (&a[2] * &b[0] - &a[0] * &b[2]).expand(),
-        (&a[0] * &b[1] - &a[1] * &b[0]).expand(),
-    ]
-}
-
-/// `Rᵀ·v`: ground components of `v` expressed in the frame `m`.
-pub fn to_frame(m: &Mat4, v: &Vec3) -> Vec3 {
-    std::array::from_fn(|i| (&m[0][i] * &v[0] + &m[1][i] * &v[1] + &m[2][i] * &v[2]).expand())
-}
-
-/// `R·v`: frame components of `v` expressed in the ground frame.
-pub fn to_ground(m: &Mat4, v: &Vec3) -> Vec3 {
-    std::array::from_fn(|i| (&m[i][0] * &v[0] + &m[i][1] * &v[1] + &m[i][2] * &v[2]).expand())
-}

@@ -47,13 +47,13 @@ pub fn derive(model: &Model) -> Result<Derivation, Error> {
 /// The normal forms of expressions over a model's symbols (to compare with printed results).
 pub fn normal_forms(model: &Model, exprs: &[expr::Ast]) -> Result<Vec<Poly>, Error> {
     cas::run(|| {
-        let ctx = symbolic::Ctx::new(model, 0);
+        let ctx = symbolic::Ctx::new(model);
         exprs.iter().map(|e| ctx.poly(&ctx.atom(e)?)).collect()
     })?
 }
 
 fn derive_on_worker(model: &Model) -> Result<Derivation, Error> {
-    let ctx = symbolic::Ctx::new(model, 0);
+    let ctx = symbolic::Ctx::new(model);
     check_frame_rates(&ctx)?;
     let l = lagrange::derive(&ctx)?;
     check_forces(model, &l)?;

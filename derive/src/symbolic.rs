@@ -26,7 +26,6 @@ pub struct Ctx<'m> {
     rate: Vec<Atom>,
     accel: Vec<Atom>,
     input: Vec<Atom>,
-    extra: Vec<Atom>,
     syms: Syms,
     vars: HashMap<Symbol, Var>,
 }
@@ -36,16 +35,14 @@ struct Syms {
     cos: Vec<Symbol>,
     coord: Vec<Symbol>,
     rate: Vec<Symbol>,
-    accel: Vec<Symbol>,
-    extra: Vec<Symbol>,
 }
 
 /// A 3-vector of expressions.
 pub type Vec3 = [Atom; 3];
 
 impl<'m> Ctx<'m> {
-    /// Creates the model's symbols and `n_extra` unknowns (reactions) `r0, r1, ...`.
-    pub fn new(model: &'m Model, n_extra: usize) -> Ctx<'m> {
+    /// Creates the model's symbols.
+    pub fn new(model: &'m Model) -> Ctx<'m> {
         let mut vars = HashMap::new();
         let mut mk = |name: String, v: Var| {
             let s = symbol!(&name);
@@ -80,9 +77,6 @@ impl<'m> Ctx<'m> {
         let input: Vec<Symbol> = (0..model.inputs.len())
             .map(|i| mk(format!("unicycle::in_{}", model.inputs[i]), Var::Input(i)))
             .collect();
-        let extra: Vec<Symbol> = (0..n_extra)
-            .map(|i| mk(format!("unicycle::r{i}"), Var::Extra(i)))
-            .collect();
         let atoms = |s: &[Symbol]| s.iter().map(|&s| Atom::var(s)).collect::<Vec<_>>();
         Ctx {
             model,
@@ -93,14 +87,11 @@ impl<'m> Ctx<'m> {
             rate: atoms(&rate),
             accel: atoms(&accel),
             input: atoms(&input),
-            extra: atoms(&extra),
             syms: Syms {
                 sin,
                 cos,
                 coord,
                 rate,
-                accel,
-                extra,
             },
             vars,
         }
@@ -117,18 +108,6 @@ impl<'m> Ctx<'m> {
     }
     pub fn accel(&self, i: usize) -> Atom {
         self.accel[i].clone()
-    }
-    pub fn extra(&self, i: usize) -> Atom {
-        self.extra[i].clone()
-    }
-    pub fn extra_symbol(&self, i: usize) -> Symbol {
-        self.syms.extra[i]
-    }
-    pub fn rate_symbol(&self, i: usize) -> Symbol {
-        self.syms.rate[i]
-    }
-    pub fn accel_symbol(&self, i: usize) -> Symbol {
-        self.syms.accel[i]
     }
 
     /// A model expression as an atom (names were checked when the model was loaded).

@@ -51,7 +51,7 @@ macro_rules! check_model {
                 let w = d.contact_rates[k].eval(&v);
                 assert!(close(cv[k], w, w.abs()), "{} contact velocity", $name);
             }
-            // Symmetric positive definite: Cholesky succeeds, and forward dynamics solves M a = rhs.
+            // Symmetric positive definite: the LDLᵀ solve succeeds, and forward dynamics solves M a = rhs.
             let a = model.forward_dynamics(&q, &u, &tau).expect("M positive definite");
             for i in 0..DOF {
                 let r: f64 = (0..DOF).map(|j| m[i][j] * a[j]).sum();
