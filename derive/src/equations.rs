@@ -111,16 +111,40 @@ impl Equations {
         Ok(eq)
     }
 
+    /// Row `i` as one polynomial, `Σ_j M_ij u̇_j + C_i + G_i − Q_i`.
+    pub fn row(&self, i: usize) -> Option<Poly> {
+        let mut p = self.coriolis[i].clone();
+        for (j, m) in self.mass[i].iter().enumerate() {
+            for (mono, c) in &m.terms {
+                let mut t = mono.clone();
+                t.push((Var::Accel(j), 1));
+                t.sort();
+                p.add_term(t, *c)?;
+            }
+        }
+        for (m, c) in &self.gravity[i].terms {
+            p.add_term(m.clone(), *c)?;
+        }
+        p.sub(&self.forces[i])
+    }
+
+    /// The entries of row `i`, named: `M[i,j]`, `C[i]`, `G[i]`, `Q[i]`.
+    fn entries(&self, i: usize) -> Vec<(String, &Poly)> {
+        let q = &self.names.coords;
+        let mut out: Vec<(String, &Poly)> = (0..self.n)
+            .map(|j| (format!("M[{},{}]", q[i], q[j]), &self.mass[i][j]))
+            .collect();
+        out.push((format!("C[{}]", q[i]), &self.coriolis[i]));
+        out.push((format!("G[{}]", q[i]), &self.gravity[i]));
+        out.push((format!("Q[{}]", q[i]), &self.forces[i]));
+        out
+    }
+
     /// The canonical text: one line per entry, fixed order, fixed term order.
     pub fn canonical(&self) -> String {
         let q = &self.names.coords[..self.n];
         let mut s = String::new();
-        let _ = writeln!(
-            s,
-            "# {}: equations of motion by {}",
-            self.model,
-            self.method.slug()
-        );
+        let _ = writeln!(s, "# {}: equations of motion", self.model);
         let _ = writeln!(
             s,
             "# M(q) q_ddot + C(q, q_dot) + G(q) = Q(q, tau); rows and columns in thesis order"
@@ -148,4 +172,38 @@ impl Equations {
         }
         s
     }
+}
+
+/// The first entry where two sets of equations differ, and its first differing term:
+/// `row psi, C[psi]: term Iw1*theta_dot*phi_dot*cos(theta) is 0 by lagrange, 1 by newton_euler`.
+pub fn first_difference(a: &Equations, b: &Equations) -> Option<String> {
+    if a.n != b.n {
+        return Some(format!("{} rows against {}", a.n, b.n));
+    }
+    for i in 0..a.n {
+        for ((name, pa), (_, pb)) in a.entries(i).into_iter().zip(b.entries(i)) {
+            if pa == pb {
+                continue;
+            }
+            let zero = crate::ir::Rational::ZERO;
+            let term = pa
+                .terms
+                .keys()
+                .chain(pb.terms.keys())
+                .filter(|m| pa.terms.get(*m) != pb.terms.get(*m))
+                .min()?;
+            let ca = pa.terms.get(term).copied().unwrap_or(zero);
+            let cb = pb.terms.get(term).copied().unwrap_or(zero);
+            let mut unit = Poly::zero();
+            unit.terms.insert(term.clone(), crate::ir::Rational::ONE);
+            return Some(format!(
+                "row {}, {name}: the coefficient of {} is {ca} by {} but {cb} by {}",
+                a.names.coords[i],
+                unit.display(&a.names),
+                a.method.slug(),
+                b.method.slug()
+            ));
+        }
+    }
+    None
 }

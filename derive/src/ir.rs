@@ -202,6 +202,15 @@ impl Poly {
         Some(())
     }
 
+    /// `self − other` (None on coefficient overflow).
+    pub fn sub(&self, other: &Poly) -> Option<Poly> {
+        let mut out = self.clone();
+        for (m, c) in &other.terms {
+            out.add_term(m.clone(), c.neg())?;
+        }
+        Some(out)
+    }
+
     /// Evaluates in f64 (exact coefficients, float variables).
     pub fn eval(&self, v: &Values<'_>) -> f64 {
         self.terms

@@ -6,13 +6,16 @@
 //! time ([`cas`]); nothing of it leaks into the results.
 
 pub mod cas;
+pub mod docs;
 pub mod equations;
 pub mod error;
 pub mod expr;
 pub mod ir;
 pub mod kinematics;
 pub mod lagrange;
+pub mod latex;
 pub mod model;
+pub mod newton_euler;
 pub mod output;
 pub mod symbolic;
 
@@ -28,6 +31,13 @@ use symbolica::atom::AtomCore;
 pub struct Derivation {
     pub model: Model,
     pub lagrange: Equations,
+    /// The same equations by Newton–Euler and the transformations (checked equal).
+    pub newton_euler: Equations,
+    /// Per joint, the reaction force on its child, components in the joint's frame, in
+    /// q, u, u̇ (`model.joints[k].forces` names them).
+    pub reactions: Vec<[Poly; 3]>,
+    /// The Newton–Euler transformation rows, found from the partial angular velocities.
+    pub transformations: Vec<std::collections::BTreeMap<newton_euler::EqKey, Poly>>,
     /// `T + V` in the generalized coordinates and speeds.
     pub energy: Poly,
     /// `d(T + V)/dt`, linear in the accelerations (for the power-balance check).
@@ -44,6 +54,14 @@ pub fn derive(model: &Model) -> Result<Derivation, Error> {
     cas::run(|| derive_on_worker(model))?
 }
 
+/// Newton–Euler alone, in either variant (the thesis as printed, for the errata).
+pub fn newton_euler(
+    model: &Model,
+    variant: newton_euler::Variant,
+) -> Result<newton_euler::NewtonEuler, Error> {
+    cas::run(|| newton_euler::derive(&symbolic::Ctx::new(model), variant))?
+}
+
 /// The normal forms of expressions over a model's symbols (to compare with printed results).
 pub fn normal_forms(model: &Model, exprs: &[expr::Ast]) -> Result<Vec<Poly>, Error> {
     cas::run(|| {
@@ -57,9 +75,14 @@ fn derive_on_worker(model: &Model) -> Result<Derivation, Error> {
     check_frame_rates(&ctx)?;
     let l = lagrange::derive(&ctx)?;
     check_forces(model, &l)?;
+    let ne = newton_euler::derive(&ctx, newton_euler::Variant::Gyrostat)?;
+    check_methods(model, &l.equations, &ne.equations)?;
     Ok(Derivation {
         model: model.clone(),
         lagrange: l.equations,
+        newton_euler: ne.equations,
+        reactions: ne.reactions,
+        transformations: ne.found,
         energy: l.energy,
         energy_rate: l.energy_rate,
         contact_rates: l.contact_rates,
@@ -107,14 +130,28 @@ fn check_forces(model: &Model, l: &lagrange::Lagrangian) -> Result<(), Error> {
     Ok(())
 }
 
+/// Newton–Euler and Lagrange must agree exactly, entry by entry; the error names the first
+/// differing row, part and term.
+fn check_methods(model: &Model, l: &Equations, ne: &Equations) -> Result<(), Error> {
+    if let Some(d) = equations::first_difference(l, ne) {
+        return Err(Error::Mismatch(format!(
+            "{}: Newton-Euler and Lagrange disagree: {d}",
+            model_file(model)
+        )));
+    }
+    Ok(())
+}
+
 fn model_file(model: &Model) -> String {
     model.file.display().to_string()
 }
 
-/// The canonical text files of a derivation: `(method slug, contents)`.
+/// The canonical text files of a derivation: `(method slug, contents)`. Both start with the
+/// same canonical equations (the snapshot tests compare them), then what only that method
+/// gives: energy and contact rates, or the reaction forces.
 pub fn outputs(d: &Derivation) -> Vec<(&'static str, String)> {
     let names = d.model.names();
-    let mut lagrange = d.lagrange.canonical();
+    let mut lagrange = format!("# method: lagrange\n{}", d.lagrange.canonical());
     lagrange.push_str(&format!("T+V = {}\n", d.energy.display(&names)));
     for (c, r) in d.model.constraints.iter().zip(&d.contact_rates) {
         lagrange.push_str(&format!(
@@ -123,5 +160,11 @@ pub fn outputs(d: &Derivation) -> Vec<(&'static str, String)> {
             r.display(&names)
         ));
     }
-    vec![("lagrange", lagrange)]
+    let mut ne = format!("# method: newton_euler\n{}", d.newton_euler.canonical());
+    for (j, f) in d.model.joints.iter().zip(&d.reactions) {
+        for (name, p) in j.forces.iter().zip(f) {
+            ne.push_str(&format!("{name} = {}\n", p.display(&names)));
+        }
+    }
+    vec![("lagrange", lagrange), ("newton_euler", ne)]
 }

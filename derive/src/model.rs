@@ -27,7 +27,40 @@ struct RawModel {
     constraints: Vec<RawConstraint>,
     frames: Vec<RawFrame>,
     bodies: Vec<RawBody>,
+    #[serde(default)]
+    joints: Vec<RawJoint>,
     generalized_forces: Spanned<indexmap::IndexMap<String, Spanned<String>>>,
+    transformations: Option<Spanned<indexmap::IndexMap<String, RawRow>>>,
+    printed: Option<Printed>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawJoint {
+    name: Spanned<String>,
+    parent: Spanned<String>,
+    child: Spanned<String>,
+    at: Spanned<String>,
+    forces: Spanned<Vec<Spanned<String>>>,
+    #[serde(default)]
+    moments: Vec<Spanned<Vec<Spanned<String>>>>,
+    thesis: String,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSpin {
+    coordinate: Spanned<String>,
+    axis: Spanned<String>,
+    #[serde(default)]
+    housing: Vec<Spanned<Vec<Spanned<String>>>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawRow {
+    thesis: String,
+    terms: Vec<Spanned<Vec<Spanned<String>>>>,
 }
 
 #[derive(Deserialize)]
@@ -72,7 +105,19 @@ struct RawBody {
     angular_velocity: Spanned<Vec<Spanned<String>>>,
     frame_angular_velocity: Spanned<Vec<Spanned<String>>>,
     torque: Spanned<Vec<Spanned<String>>>,
+    euler: Option<Spanned<Vec<Spanned<String>>>>,
+    spin: Option<RawSpin>,
     thesis: String,
+}
+
+/// The thesis numbers of a model's printed matrix form (for the equations documents).
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Printed {
+    pub mass: String,
+    pub coriolis: String,
+    pub gravity: String,
+    pub forces: String,
 }
 
 /// A parameter with its default value (thesis symbol, e.g. `Iw1`).
@@ -116,7 +161,44 @@ pub struct Body {
     pub frame_omega: [Ast; 3],
     /// Applied torque on the body, components in its frame.
     pub torque: [Ast; 3],
+    /// Thesis labels of the body's Euler equations about its X, Y, Z axes.
+    pub euler: [String; 3],
+    /// Set when the inertia is written in a frame that does not spin with the body.
+    pub spin: Option<Spin>,
     pub thesis: String,
+}
+
+/// A body whose inertia is written in a non-spinning frame is a gyrostat: a housing that
+/// turns with the frame and a rotor symmetric about `axis`, spun by coordinate `coord`.
+/// Exact for a symmetric rotor; for unequal transverse inertias the housing needs the
+/// constraint moments `housing` (directions in the body frame, unknown magnitudes).
+#[derive(Clone, Debug)]
+pub struct Spin {
+    pub coord: usize,
+    pub axis: usize,
+    pub housing: Vec<[Ast; 3]>,
+}
+
+/// A connection of `child` to `parent` (`None`: the ground) at the origin of frame `at`:
+/// an unknown force (components in `at`, named `forces`) and unknown reaction moments along
+/// `moments` (directions in the child's frame), equal and opposite on the parent.
+#[derive(Clone, Debug)]
+pub struct Joint {
+    pub name: String,
+    pub parent: Option<usize>,
+    pub child: usize,
+    pub at: usize,
+    pub forces: [String; 3],
+    pub moments: Vec<[Ast; 3]>,
+    pub thesis: String,
+}
+
+/// A row of the thesis' transformation: `Σ coefficient · (Euler equation of body, axis)`.
+#[derive(Clone, Debug)]
+pub struct Row {
+    pub thesis: String,
+    /// `(body, axis, coefficient)`.
+    pub terms: Vec<(usize, usize, Ast)>,
 }
 
 /// A rolling constraint `d(coordinate)/dt = rate`, for a contact coordinate.
@@ -146,6 +228,10 @@ pub struct Model {
     pub bodies: Vec<Body>,
     /// Declared generalized force per generalized coordinate.
     pub forces: Vec<Ast>,
+    pub joints: Vec<Joint>,
+    /// The thesis' transformations of the Euler equations, one row per coordinate, if given.
+    pub transformations: Option<Vec<Row>>,
+    pub printed: Option<Printed>,
 }
 
 /// What a name in an expression refers to.
@@ -256,8 +342,29 @@ impl Model {
             params: self.params.iter().map(|p| p.name.clone()).collect(),
             coords: self.coords.clone(),
             inputs: self.inputs.clone(),
-            extras: Vec::new(),
+            extras: self.moment_unknowns(),
         }
+    }
+
+    /// The unknown reaction moments of the joints and housings, in derivation order.
+    pub fn moment_unknowns(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        for j in &self.joints {
+            for k in 0..j.moments.len() {
+                out.push(format!("M_{}_{}", j.name, k + 1));
+            }
+        }
+        for b in &self.bodies {
+            for k in 0..b.spin.as_ref().map_or(0, |s| s.housing.len()) {
+                out.push(format!("H_{}_{}", b.name, k + 1));
+            }
+        }
+        out
+    }
+
+    /// The joint that carries body `b`.
+    pub fn inbound(&self, b: usize) -> Option<&Joint> {
+        self.joints.iter().find(|j| j.child == b)
     }
 
     /// Default parameter values, in declaration order.
@@ -391,6 +498,9 @@ impl Loader<'_> {
             frames: Vec::new(),
             bodies: Vec::new(),
             forces: Vec::new(),
+            joints: Vec::new(),
+            transformations: None,
+            printed: raw.printed,
         };
         if !model
             .name
@@ -486,6 +596,23 @@ impl Loader<'_> {
                 true,
             )?;
             let torque = self.vector(&model, &b.torque, "torque", true)?;
+            let euler = match &b.euler {
+                None => ["X", "Y", "Z"].map(|a| format!("{name}.{a}")),
+                Some(v) if v.get_ref().len() == 3 => {
+                    let l = v.get_ref();
+                    [0, 1, 2].map(|i| l[i].get_ref().clone())
+                }
+                Some(v) => {
+                    return Err(self.err(
+                        v.span().start,
+                        "euler needs 3 labels (the equations about X, Y, Z)",
+                    ))
+                }
+            };
+            let spin = match &b.spin {
+                None => None,
+                Some(sp) => Some(self.spin(&model, sp)?),
+            };
             model.bodies.push(Body {
                 name,
                 frame,
@@ -494,12 +621,24 @@ impl Loader<'_> {
                 omega,
                 frame_omega,
                 torque,
+                euler,
+                spin,
                 thesis: b.thesis.clone(),
             });
         }
         if model.bodies.is_empty() {
             return Err(self.err(0, "a model needs at least one [[bodies]] entry"));
         }
+        let mut labels = HashSet::new();
+        for (b, raw_b) in model.bodies.iter().zip(&raw.bodies) {
+            for l in &b.euler {
+                if !labels.insert(l.clone()) {
+                    let at = raw_b.euler.as_ref().map_or(0, |e| e.span().start);
+                    return Err(self.err(at, format!("Euler equation label '{l}' is used twice")));
+                }
+            }
+        }
+        self.joints(&mut model, &raw.joints, &mut seen)?;
 
         let gf = raw.generalized_forces.get_ref();
         for (key, _) in gf {
@@ -520,7 +659,208 @@ impl Loader<'_> {
             let f = self.scalar(&model, s, true)?;
             model.forces.push(f);
         }
+        if let Some(t) = &raw.transformations {
+            model.transformations = Some(self.transformations(&model, t)?);
+        }
         Ok(model)
+    }
+
+    fn spin(&self, model: &Model, sp: &RawSpin) -> Result<Spin, Error> {
+        let coord = match model.lookup(sp.coordinate.get_ref()) {
+            Some(Symbol::Coord(i)) if i < model.n_generalized => i,
+            _ => {
+                return Err(self.err(
+                    sp.coordinate.span().start,
+                    format!(
+                        "spin coordinate '{}' is not a generalized coordinate",
+                        sp.coordinate.get_ref()
+                    ),
+                ))
+            }
+        };
+        let axis = match sp.axis.get_ref().as_str() {
+            "X" => 0,
+            "Y" => 1,
+            "Z" => 2,
+            a => {
+                return Err(self.err(
+                    sp.axis.span().start,
+                    format!("spin axis '{a}': expected X, Y or Z"),
+                ))
+            }
+        };
+        let housing = sp
+            .housing
+            .iter()
+            .map(|v| self.vector(model, v, "housing moment direction", false))
+            .collect::<Result<_, _>>()?;
+        Ok(Spin {
+            coord,
+            axis,
+            housing,
+        })
+    }
+
+    /// Joints: every body hangs from exactly one joint, and following parents reaches the
+    /// ground (the bodies form a tree, which makes Newton's equations triangular).
+    fn joints(
+        &self,
+        model: &mut Model,
+        raw: &[RawJoint],
+        seen: &mut HashSet<String>,
+    ) -> Result<(), Error> {
+        let body = |s: &Spanned<String>| model.bodies.iter().position(|b| &b.name == s.get_ref());
+        let mut joint_names = HashSet::new();
+        let mut joints = Vec::new();
+        for j in raw {
+            let name = self.name(&j.name, "joint", &mut joint_names)?;
+            let parent = match j.parent.get_ref().as_str() {
+                "ground" => None,
+                _ => Some(body(&j.parent).ok_or_else(|| {
+                    self.err(
+                        j.parent.span().start,
+                        format!("unknown body '{}' (or \"ground\")", j.parent.get_ref()),
+                    )
+                })?),
+            };
+            let child = body(&j.child).ok_or_else(|| {
+                self.err(
+                    j.child.span().start,
+                    format!("unknown body '{}'", j.child.get_ref()),
+                )
+            })?;
+            if joints.iter().any(|k: &Joint| k.child == child) {
+                return Err(self.err(
+                    j.child.span().start,
+                    format!(
+                        "body '{}' hangs from two joints (the bodies must form a tree)",
+                        j.child.get_ref()
+                    ),
+                ));
+            }
+            let at = model
+                .frames
+                .iter()
+                .position(|f| &f.name == j.at.get_ref())
+                .ok_or_else(|| {
+                    self.err(
+                        j.at.span().start,
+                        format!("unknown frame '{}'", j.at.get_ref()),
+                    )
+                })?;
+            let f = j.forces.get_ref();
+            if f.len() != 3 {
+                return Err(self.err(
+                    j.forces.span().start,
+                    "forces needs 3 names (the reaction force's components in frame 'at')",
+                ));
+            }
+            let forces = [
+                self.name(&f[0], "reaction force", seen)?,
+                self.name(&f[1], "reaction force", seen)?,
+                self.name(&f[2], "reaction force", seen)?,
+            ];
+            let moments = j
+                .moments
+                .iter()
+                .map(|v| self.vector(model, v, "reaction moment direction", false))
+                .collect::<Result<_, _>>()?;
+            joints.push(Joint {
+                name,
+                parent,
+                child,
+                at,
+                forces,
+                moments,
+                thesis: j.thesis.clone(),
+            });
+        }
+        for (b, body) in model.bodies.iter().enumerate() {
+            if !joints.iter().any(|j| j.child == b) {
+                return Err(self.err(
+                    0,
+                    format!(
+                        "body '{}' hangs from no [[joints]] entry (parent body or \"ground\")",
+                        body.name
+                    ),
+                ));
+            }
+        }
+        for (i, j) in joints.iter().enumerate() {
+            let mut at = j.parent;
+            for _ in 0..=joints.len() {
+                match at {
+                    None => break,
+                    Some(p) => at = joints.iter().find(|k| k.child == p).and_then(|k| k.parent),
+                }
+            }
+            if at.is_some() {
+                return Err(self.err(
+                    raw[i].parent.span().start,
+                    format!(
+                        "joint '{}' is part of a loop (the bodies must form a tree)",
+                        j.name
+                    ),
+                ));
+            }
+        }
+        model.joints = joints;
+        Ok(())
+    }
+
+    fn transformations(
+        &self,
+        model: &Model,
+        t: &Spanned<indexmap::IndexMap<String, RawRow>>,
+    ) -> Result<Vec<Row>, Error> {
+        let n = model.n_generalized;
+        for key in t.get_ref().keys() {
+            if !model.coords[..n].contains(key) {
+                return Err(self.err(
+                    t.span().start,
+                    format!("transformation row '{key}' is not a generalized coordinate"),
+                ));
+            }
+        }
+        let mut rows = Vec::new();
+        for q in &model.coords[..n] {
+            let raw = t.get_ref().get(q).ok_or_else(|| {
+                self.err(
+                    t.span().start,
+                    format!("missing transformation row for '{q}'"),
+                )
+            })?;
+            let mut terms = Vec::new();
+            for term in &raw.terms {
+                let [label, coefficient] = term.get_ref().as_slice() else {
+                    return Err(self.err(
+                        term.span().start,
+                        "a term is [\"equation label\", \"coefficient\"]",
+                    ));
+                };
+                let found = model.bodies.iter().enumerate().find_map(|(b, body)| {
+                    body.euler
+                        .iter()
+                        .position(|l| l == label.get_ref())
+                        .map(|axis| (b, axis))
+                });
+                let (b, axis) = found.ok_or_else(|| {
+                    self.err(
+                        label.span().start,
+                        format!(
+                            "unknown Euler equation '{}' (labels are set by each body's euler)",
+                            label.get_ref()
+                        ),
+                    )
+                })?;
+                terms.push((b, axis, self.scalar(model, coefficient, false)?));
+            }
+            rows.push(Row {
+                thesis: raw.thesis.clone(),
+                terms,
+            });
+        }
+        Ok(rows)
     }
 
     /// Parses a scalar expression and checks its names; `rates_ok` allows speeds and inputs.

@@ -26,6 +26,7 @@ pub struct Ctx<'m> {
     rate: Vec<Atom>,
     accel: Vec<Atom>,
     input: Vec<Atom>,
+    extra: Vec<Atom>,
     syms: Syms,
     vars: HashMap<Symbol, Var>,
 }
@@ -77,6 +78,12 @@ impl<'m> Ctx<'m> {
         let input: Vec<Symbol> = (0..model.inputs.len())
             .map(|i| mk(format!("unicycle::in_{}", model.inputs[i]), Var::Input(i)))
             .collect();
+        let extra: Vec<Symbol> = model
+            .moment_unknowns()
+            .iter()
+            .enumerate()
+            .map(|(i, name)| mk(format!("unicycle::x_{name}"), Var::Extra(i)))
+            .collect();
         let atoms = |s: &[Symbol]| s.iter().map(|&s| Atom::var(s)).collect::<Vec<_>>();
         Ctx {
             model,
@@ -87,6 +94,7 @@ impl<'m> Ctx<'m> {
             rate: atoms(&rate),
             accel: atoms(&accel),
             input: atoms(&input),
+            extra: atoms(&extra),
             syms: Syms {
                 sin,
                 cos,
@@ -108,6 +116,10 @@ impl<'m> Ctx<'m> {
     }
     pub fn accel(&self, i: usize) -> Atom {
         self.accel[i].clone()
+    }
+    /// The `i`-th unknown reaction moment ([`Model::moment_unknowns`]).
+    pub fn extra(&self, i: usize) -> Atom {
+        self.extra[i].clone()
     }
 
     /// A model expression as an atom (names were checked when the model was loaded).
@@ -187,6 +199,29 @@ impl<'m> Ctx<'m> {
             t => self.add_term(&mut p, t)?,
         }
         Ok(p)
+    }
+
+    /// A polynomial back as an atom (to combine derived coefficients with expressions).
+    pub fn poly_atom(&self, p: &Poly) -> Atom {
+        let mut out = Atom::num(0);
+        for (m, c) in &p.terms {
+            let mut t = Atom::num(c.num) / Atom::num(c.den);
+            for &(v, e) in m {
+                let x = match v {
+                    Var::Param(i) => self.params[i].clone(),
+                    Var::Sin(i) => self.sin[i].clone(),
+                    Var::Cos(i) => self.cos[i].clone(),
+                    Var::Coord(i) => self.coord[i].clone(),
+                    Var::Rate(i) => self.rate[i].clone(),
+                    Var::Accel(i) => self.accel[i].clone(),
+                    Var::Input(i) => self.input[i].clone(),
+                    Var::Extra(i) => self.extra[i].clone(),
+                };
+                t = t * x.pow(Atom::num(i64::from(e)));
+            }
+            out = out + t;
+        }
+        out
     }
 
     fn add_term(&self, p: &mut Poly, t: AtomView<'_>) -> Result<(), Error> {

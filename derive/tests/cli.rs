@@ -36,8 +36,10 @@ fn derive_all_bundled_models() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     for m in common::MODELS {
         let text = std::fs::read_to_string(out.join(format!("{m}.lagrange.txt"))).unwrap();
-        assert!(text.starts_with(&format!("# {m}: equations of motion by lagrange")));
+        assert!(text.starts_with(&format!("# method: lagrange\n# {m}: equations of motion")));
         assert!(text.contains("M[psi,psi] = "));
+        let ne = std::fs::read_to_string(out.join(format!("{m}.newton_euler.txt"))).unwrap();
+        assert!(ne.contains("\nN = "), "{ne}");
     }
     let _ = std::fs::remove_dir_all(&out);
 }
@@ -227,8 +229,16 @@ fn two_processes_queue_and_agree() {
 fn a_new_model_needs_no_rust_code() {
     // A fourth assembly written as data only: the wheel with a mast fixed above its axle.
     let wheel = std::fs::read_to_string(common::model_path("wheel")).unwrap();
+    // No transformations written: they are found from the partial angular velocities.
+    let cut = wheel.find("[transformations]").unwrap();
+    let end = cut + wheel[cut..].find("\n\n").unwrap();
+    let wheel = format!("{}{}", &wheel[..cut], &wheel[end..]);
     let text = wheel
-        .replace("name = \"wheel\"", "name = \"wheel_with_mast\"")
+        .replacen("name = \"wheel\"", "name = \"wheel_with_mast\"", 1)
+        .replace(
+            "[generalized_forces]",
+            "[[joints]]\nname = \"mount\"\nparent = \"wheel\"\nchild = \"mast\"\nat = \"MCF\"\nforces = [\"Sm_X\", \"Sm_Y\", \"Sm_Z\"]\nmoments = [[\"1\", \"0\", \"0\"], [\"0\", \"1\", \"0\"], [\"0\", \"0\", \"1\"]]\nthesis = \"-\"\n\n[generalized_forces]",
+        )
         .replace(
             "[[bodies]]",
             "[[frames]]\nname = \"MCF\"\ntransform = \"WCF * Trans(0, 0, h)\"\nthesis = \"-\"\n\n[[bodies]]\nname = \"mast\"\nframe = \"MCF\"\nmass = \"mm\"\ninertia = [\"Im\", \"Im\", \"Im\"]\nangular_velocity = [\"theta_dot\", \"phi_dot*sin(theta)\", \"phi_dot*cos(theta)\"]\nframe_angular_velocity = [\"theta_dot\", \"phi_dot*sin(theta)\", \"phi_dot*cos(theta)\"]\ntorque = [\"0\", \"0\", \"0\"]\nthesis = \"-\"\n\n[[bodies]]",
@@ -252,5 +262,33 @@ fn a_new_model_needs_no_rust_code() {
     assert!(out.contains("M[theta,theta] = "), "{out}");
     let theta_row = out.lines().find(|l| l.starts_with("G[theta]")).unwrap();
     assert!(theta_row.contains("g*h*mm*sin(theta)"), "{theta_row}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn methods_that_disagree_fail_the_run() {
+    // The rod's joint placed at its own centre: Newton–Euler no longer describes the machine
+    // of the frames, and the run must say where the methods part.
+    let good = std::fs::read_to_string(common::model_path("wheel_frame")).unwrap();
+    let bad = good.replacen(
+        "child = \"rod\"\nat = \"WCF\"",
+        "child = \"rod\"\nat = \"LCF\"",
+        1,
+    );
+    assert_ne!(good, bad);
+    let dir = scratch("disagree");
+    let file = dir.join("wheel_frame.toml");
+    std::fs::write(&file, bad).unwrap();
+    let out = dir.join("out");
+    let o = unicycle(&[
+        "derive",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("Newton-Euler and Lagrange disagree: row beta, M[beta,psi]: the coefficient of R*m2*l*cos(beta) is 1 by lagrange but 0 by newton_euler"), "{err}");
+    assert!(files_in(&out).is_empty());
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -23,9 +23,12 @@ enum Command {
     Derive {
         /// Model files (TOML); default: models/wheel.toml, models/wheel_frame.toml, models/unicycle.toml
         models: Vec<PathBuf>,
-        /// Output directory, created if missing.
+        /// Directory for the canonical equations `<model>.<method>.txt`, created if missing.
+        #[arg(long, value_name = "DIR", required_unless_present = "docs")]
+        out: Option<PathBuf>,
+        /// Directory for the equations documents `<model>.md` (LaTeX; docs/equations).
         #[arg(long, value_name = "DIR")]
-        out: PathBuf,
+        docs: Option<PathBuf>,
     },
 }
 
@@ -56,18 +59,26 @@ fn bundled() -> Vec<PathBuf> {
 
 fn run(cli: Cli) -> Result<(), Error> {
     match cli.command {
-        Command::Derive { models, out } => {
+        Command::Derive { models, out, docs } => {
             let models = if models.is_empty() { bundled() } else { models };
             // Derive everything first, so that a failing model leaves no output at all.
             let mut files = Vec::new();
             for path in &models {
                 let model = Model::load(path)?;
                 let d = derive(&model)?;
-                for (slug, text) in unicycle_derive::outputs(&d) {
-                    files.push((out.join(format!("{}.{slug}.txt", model.name)), text));
+                if let Some(out) = &out {
+                    for (slug, text) in unicycle_derive::outputs(&d) {
+                        files.push((out.join(format!("{}.{slug}.txt", model.name)), text));
+                    }
+                }
+                if let Some(docs) = &docs {
+                    let text = unicycle_derive::docs::document(&d);
+                    files.push((docs.join(format!("{}.md", model.name)), text));
                 }
             }
-            std::fs::create_dir_all(&out).map_err(|e| Error::io(&out, e))?;
+            for dir in out.iter().chain(&docs) {
+                std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+            }
             for (path, text) in &files {
                 output::write_atomic(path, text.as_bytes())?;
             }

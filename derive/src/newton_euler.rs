@@ -1,0 +1,399 @@
+//! Newton–Euler per body, as the thesis does it (2-25..2-34, 3-19..3-39, 4-19..4-45).
+//!
+//! Each body has Newton's equation `m a = m g + F_in − Σ F_children` with the unknown force
+//! `F_in` of the joint it hangs from, and Euler's equation in its frame,
+//! `I Ω̇ + ω × (I Ω) = τ + moments of the joint forces + reaction moments`. The bodies form a
+//! tree, so Newton's equations are triangular: from the outermost body inwards each gives its
+//! joint force, `F_in(b) = m_b (a_b − g) + Σ F_in(children)`, with no solve. Substituted into
+//! the Euler equations, that leaves the unknown reaction moments, which the transformations
+//! (sums of Euler equations weighted by partial angular velocities) cancel.
+//!
+//! A body whose inertia is written in a non-spinning frame (the thesis' wheel and disk) is a
+//! gyrostat: housing plus symmetric rotor. Its spin row is the rotor's own axial equation
+//! `I_a Ω̇_a = (moments on the rotor)_a` — the applied torque and what comes through the joint
+//! the body hangs from (the wheel's contact acts on its rim); bodies hung from it sit on the
+//! housing. The total Euler equation serves the other rows. With a symmetric rotor the spin
+//! row is the thesis' equation.
+
+use std::collections::BTreeMap;
+
+use symbolica::atom::{Atom, AtomCore};
+
+use crate::equations::{Equations, Method};
+use crate::error::Error;
+use crate::ir::{Poly, Var};
+use crate::kinematics::{frames, origin};
+use crate::lagrange::contact;
+use crate::symbolic::{Ctx, Mat4, Vec3};
+
+/// One Euler equation: body, axis (0..3 = X, Y, Z), and whether it is the rotor's own.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub struct EqKey {
+    pub body: usize,
+    pub axis: usize,
+    pub rotor: bool,
+}
+
+/// Which Euler equation a spinning body's spin row uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Variant {
+    /// The rotor's axial equation, with the housing's constraint moments as unknowns.
+    Gyrostat,
+    /// The thesis as printed: the total equation about the spin axis, no housing moments.
+    AsPrinted,
+}
+
+/// The result of the Newton–Euler derivation.
+pub struct NewtonEuler {
+    pub equations: Equations,
+    /// Per joint, its force on the child, components in the joint's frame `at`, in q, u, u̇.
+    pub reactions: Vec<[Poly; 3]>,
+    /// The transformations found from the partial angular velocities: per row, the
+    /// coefficient of each Euler equation.
+    pub found: Vec<BTreeMap<EqKey, Poly>>,
+    /// Each Euler equation `I Ω̇ + ω × (I Ω) − moments` with the joint forces substituted
+    /// (the unknown reaction moments remain).
+    pub euler: BTreeMap<EqKey, Poly>,
+}
+
+/// The rotation part of a homogeneous transform: columns are the frame's axes in ground.
+fn rotation(m: &Mat4) -> [[Atom; 3]; 3] {
+    std::array::from_fn(|i| std::array::from_fn(|j| m[i][j].clone()))
+}
+
+/// `Rᵀ v`: ground components to frame components.
+fn to_frame(r: &[[Atom; 3]; 3], v: &Vec3) -> Vec3 {
+    std::array::from_fn(|i| (&r[0][i] * &v[0] + &r[1][i] * &v[1] + &r[2][i] * &v[2]).expand())
+}
+
+/// `R v`: frame components to ground components.
+fn to_ground(r: &[[Atom; 3]; 3], v: &Vec3) -> Vec3 {
+    std::array::from_fn(|i| (&r[i][0] * &v[0] + &r[i][1] * &v[1] + &r[i][2] * &v[2]).expand())
+}
+
+fn cross(a: &Vec3, b: &Vec3) -> Vec3 {
+    [
+        (&a[1] * &b[2] - &a[2] * &b[1]).expand(),
+        (&a[2] * &b[0] - &a[0] * &b[2]).expand(),
+        (&a[0] * &b[1] - &a[1] * &b[0]).expand(),
+    ]
+}
+
+fn sub(a: &Vec3, b: &Vec3) -> Vec3 {
+    std::array::from_fn(|i| (&a[i] - &b[i]).expand())
+}
+
+fn zero3() -> Vec3 {
+    [Atom::num(0), Atom::num(0), Atom::num(0)]
+}
+
+/// Σ μ_k d_k over unknown magnitudes `first..` and directions `dirs` (frame components).
+fn unknown_moment(ctx: &Ctx<'_>, first: usize, dirs: &[Vec3]) -> Vec3 {
+    let mut m = zero3();
+    for (k, d) in dirs.iter().enumerate() {
+        let mu = ctx.extra(first + k);
+        m = std::array::from_fn(|i| &m[i] + &mu * &d[i]);
+    }
+    m
+}
+
+/// Derives the model's equations by Newton–Euler and the transformations.
+pub fn derive(ctx: &Ctx<'_>, variant: Variant) -> Result<NewtonEuler, Error> {
+    let model = ctx.model;
+    let file = model.file.display().to_string();
+    let names = model.names();
+    let n = model.n();
+    let tf = frames(ctx)?;
+    let rolling = contact(ctx)?;
+    let gravity = ctx.vec3(&model.gravity)?;
+    let nb = model.bodies.len();
+
+    // Kinematics of each body: rotation, centre, acceleration of the centre (ground).
+    let rot: Vec<_> = model
+        .bodies
+        .iter()
+        .map(|b| rotation(&tf[b.frame]))
+        .collect();
+    let centre: Vec<Vec3> = model.bodies.iter().map(|b| origin(&tf[b.frame])).collect();
+    let accel: Vec<Vec3> = centre
+        .iter()
+        .map(|c| {
+            std::array::from_fn(|i| {
+                let v = ctx.eliminate_contact(&ctx.dt(&c[i]), &rolling);
+                ctx.eliminate_contact(&ctx.dt(&v), &rolling)
+            })
+        })
+        .collect();
+
+    // Newton, outermost body first: the force of each body's joint on it.
+    let depth = |mut b: usize| {
+        let mut d = 0;
+        while let Some(p) = model.inbound(b).and_then(|j| j.parent) {
+            b = p;
+            d += 1;
+        }
+        d
+    };
+    let mut order: Vec<usize> = (0..nb).collect();
+    order.sort_by_key(|&b| std::cmp::Reverse(depth(b)));
+    let mut f_in: Vec<Vec3> = vec![zero3(); nb];
+    for &b in &order {
+        let body = &model.bodies[b];
+        let m = ctx.atom(&body.mass)?;
+        let mut f: Vec3 = std::array::from_fn(|i| &m * (&accel[b][i] - &gravity[i]));
+        for j in model.joints.iter().filter(|j| j.parent == Some(b)) {
+            f = std::array::from_fn(|i| &f[i] + &f_in[j.child][i]);
+        }
+        f_in[b] = f.map(|x| x.expand());
+    }
+
+    // Where each body's unknown moments start in the list of unknowns.
+    let mut joint_first = Vec::new();
+    let mut next = 0;
+    for j in &model.joints {
+        joint_first.push(next);
+        next += j.moments.len();
+    }
+    let mut housing_first = Vec::new();
+    for b in &model.bodies {
+        housing_first.push(next);
+        next += b.spin.as_ref().map_or(0, |s| s.housing.len());
+    }
+    let housing = |b: usize| -> Result<Vec3, Error> {
+        match (&model.bodies[b].spin, variant) {
+            (Some(s), Variant::Gyrostat) => {
+                let dirs = s
+                    .housing
+                    .iter()
+                    .map(|d| ctx.vec3(d))
+                    .collect::<Result<Vec<_>, _>>()?;
+                Ok(unknown_moment(ctx, housing_first[b], &dirs))
+            }
+            _ => Ok(zero3()),
+        }
+    };
+    let joint_moment = |ji: usize| -> Result<Vec3, Error> {
+        let dirs = model.joints[ji]
+            .moments
+            .iter()
+            .map(|d| ctx.vec3(d))
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(unknown_moment(ctx, joint_first[ji], &dirs))
+    };
+
+    // Euler, per body, in its frame: E = I Ω̇ + ω × (I Ω) − moments.
+    let mut euler: BTreeMap<EqKey, Atom> = BTreeMap::new();
+    for (b, body) in model.bodies.iter().enumerate() {
+        let r = &rot[b];
+        // What acts on the body through the joint it hangs from, plus its applied torque:
+        // for a gyrostat, the rotor's share (the contact acts on the wheel's rim).
+        let mut own = ctx.vec3(&body.torque)?;
+        // What its children's joints apply: on the housing of a gyrostat.
+        let mut from_children = zero3();
+        let mut housing_moment = housing(b)?;
+        for (ji, j) in model.joints.iter().enumerate() {
+            let at = origin(&tf[j.at]);
+            if j.child == b {
+                let arm = to_frame(r, &cross(&sub(&at, &centre[b]), &f_in[b]));
+                let mu = joint_moment(ji)?;
+                own = std::array::from_fn(|i| &own[i] + &arm[i] + &mu[i]);
+            } else if j.parent == Some(b) {
+                let c = j.child;
+                let arm = to_frame(r, &cross(&sub(&at, &centre[b]), &f_in[c]));
+                // The child's reaction moments and housing moments, seen from this body.
+                let mu = to_frame(r, &to_ground(&rot[c], &joint_moment(ji)?));
+                from_children = std::array::from_fn(|i| &from_children[i] - &arm[i] - &mu[i]);
+                let h = to_frame(r, &to_ground(&rot[c], &housing(c)?));
+                housing_moment = std::array::from_fn(|i| &housing_moment[i] - &h[i]);
+            }
+        }
+        let moment: Vec3 = std::array::from_fn(|i| (&own[i] + &from_children[i]).expand());
+        let inertia = ctx.vec3(&body.inertia)?;
+        let big_omega = ctx.vec3(&body.omega)?;
+        let omega = ctx.vec3(&body.frame_omega)?;
+        let h: Vec3 = std::array::from_fn(|i| &inertia[i] * &big_omega[i]);
+        let gyro = cross(&omega, &h);
+        for axis in 0..3 {
+            let rate = &inertia[axis] * ctx.dt(&big_omega[axis]);
+            let total = &rate + &gyro[axis] - &moment[axis] - &housing_moment[axis];
+            euler.insert(
+                EqKey {
+                    body: b,
+                    axis,
+                    rotor: false,
+                },
+                total.expand(),
+            );
+            if body.spin.as_ref().is_some_and(|s| s.axis == axis) {
+                let rotor = match variant {
+                    Variant::Gyrostat => &rate - &own[axis],
+                    Variant::AsPrinted => rate + &gyro[axis] - &moment[axis],
+                };
+                euler.insert(
+                    EqKey {
+                        body: b,
+                        axis,
+                        rotor: true,
+                    },
+                    rotor.expand(),
+                );
+            }
+        }
+    }
+
+    let found = partial_rates(ctx)?;
+    if let Some(rows) = &model.transformations {
+        check_thesis_rows(ctx, rows, &found)?;
+    }
+
+    // The transformed rows: Σ coefficient · Euler equation.
+    let mut rows = Vec::with_capacity(n);
+    for (j, row) in found.iter().enumerate() {
+        let mut sum = Atom::num(0);
+        for (key, c) in row {
+            sum = sum + ctx.poly_atom(c) * &euler[key];
+        }
+        let p = ctx.poly(&ctx.eliminate_contact(&sum, &rolling))?;
+        if let Some((m, _)) = p
+            .terms
+            .iter()
+            .find(|(m, _)| m.iter().any(|(v, _)| matches!(v, Var::Extra(_))))
+        {
+            let v = m
+                .iter()
+                .find(|(v, _)| matches!(v, Var::Extra(_)))
+                .map(|x| x.0);
+            return Err(Error::Mismatch(format!(
+                "{file}: Newton-Euler row '{}': the reaction moment {} does not drop out",
+                model.coords[j],
+                v.map_or(String::new(), |v| names.var(v))
+            )));
+        }
+        rows.push(p);
+    }
+    let equations = Equations::from_rows(&model.name, Method::NewtonEuler, names, &rows)?;
+
+    let mut reactions = Vec::new();
+    for j in &model.joints {
+        let f = to_frame(&rotation(&tf[j.at]), &f_in[j.child]);
+        let mut out = [Poly::zero(), Poly::zero(), Poly::zero()];
+        for (o, x) in out.iter_mut().zip(&f) {
+            *o = ctx.poly(&ctx.eliminate_contact(x, &rolling))?;
+        }
+        reactions.push(out);
+    }
+    let euler = euler
+        .iter()
+        .map(|(k, e)| Ok((*k, ctx.poly(&ctx.eliminate_contact(e, &rolling))?)))
+        .collect::<Result<_, Error>>()?;
+    Ok(NewtonEuler {
+        equations,
+        reactions,
+        found,
+        euler,
+    })
+}
+
+/// The transformation rows from the partial angular velocities: in row `j`, the total Euler
+/// equation of body `b` about axis `k` has coefficient `∂ω_b,k/∂u_j` (ω the rate of the frame
+/// its components are taken in), and a rotor's own equation `∂(Ω_b − ω_b)_a/∂u_j`.
+pub fn partial_rates(ctx: &Ctx<'_>) -> Result<Vec<BTreeMap<EqKey, Poly>>, Error> {
+    let model = ctx.model;
+    let file = model.file.display().to_string();
+    let mut rows = vec![BTreeMap::new(); model.n()];
+    for (b, body) in model.bodies.iter().enumerate() {
+        let big = ctx.vec3(&body.omega)?;
+        let frame = ctx.vec3(&body.frame_omega)?;
+        for axis in 0..3 {
+            let spin_here = body.spin.as_ref().is_some_and(|s| s.axis == axis);
+            let rel = ctx.poly(&(&big[axis] - &frame[axis]).expand())?;
+            if !spin_here && !rel.is_zero() {
+                return Err(Error::Mismatch(format!(
+                    "{file}: body '{}': angular_velocity and frame_angular_velocity differ about {} \
+                     (declare `spin` for a body whose inertia is written in a non-spinning frame)",
+                    body.name,
+                    ["X", "Y", "Z"][axis]
+                )));
+            }
+            for (j, row) in rows.iter_mut().enumerate() {
+                let c = ctx.poly(&ctx.d_rate(&frame[axis], j))?;
+                if !c.is_zero() {
+                    row.insert(
+                        EqKey {
+                            body: b,
+                            axis,
+                            rotor: false,
+                        },
+                        c,
+                    );
+                }
+                if spin_here {
+                    let c = ctx.poly(&ctx.d_rate(&(&big[axis] - &frame[axis]), j))?;
+                    if !c.is_zero() {
+                        row.insert(
+                            EqKey {
+                                body: b,
+                                axis,
+                                rotor: true,
+                            },
+                            c,
+                        );
+                    }
+                }
+            }
+        }
+    }
+    Ok(rows)
+}
+
+/// The thesis' transformations, as the model file lists them, must be the ones found. In the
+/// row of a body's spin coordinate, that body's spin-axis label names its rotor's equation.
+fn check_thesis_rows(
+    ctx: &Ctx<'_>,
+    rows: &[crate::model::Row],
+    found: &[BTreeMap<EqKey, Poly>],
+) -> Result<(), Error> {
+    let model = ctx.model;
+    let names = model.names();
+    for (j, (row, auto)) in rows.iter().zip(found).enumerate() {
+        let mut listed: BTreeMap<EqKey, Poly> = BTreeMap::new();
+        for (b, axis, c) in &row.terms {
+            let rotor = model.bodies[*b]
+                .spin
+                .as_ref()
+                .is_some_and(|s| s.coord == j && s.axis == *axis);
+            let key = EqKey {
+                body: *b,
+                axis: *axis,
+                rotor,
+            };
+            let c = ctx
+                .poly(&(ctx.poly_atom(listed.get(&key).unwrap_or(&Poly::zero())) + ctx.atom(c)?))?;
+            listed.insert(key, c);
+        }
+        listed.retain(|_, c| !c.is_zero());
+        if &listed != auto {
+            let keys: std::collections::BTreeSet<_> = listed.keys().chain(auto.keys()).collect();
+            for key in keys {
+                let zero = Poly::zero();
+                let (a, b) = (
+                    listed.get(key).unwrap_or(&zero),
+                    auto.get(key).unwrap_or(&zero),
+                );
+                if a != b {
+                    return Err(Error::Mismatch(format!(
+                        "{}: transformation row '{}' (thesis {}): equation ({}){} has coefficient {} in the model file, but the partial angular velocities give {}",
+                        model.file.display(),
+                        model.coords[j],
+                        row.thesis,
+                        model.bodies[key.body].euler[key.axis],
+                        if key.rotor { " (rotor)" } else { "" },
+                        a.display(&names),
+                        b.display(&names)
+                    )));
+                }
+            }
+        }
+    }
+    Ok(())
+}
