@@ -16,6 +16,7 @@ pub enum Node {
     Sin(usize),
     Cos(usize),
     Rate(usize),
+    Accel(usize),
     Input(usize),
     Add(Id, Id),
     Sub(Id, Id),

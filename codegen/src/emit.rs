@@ -16,6 +16,7 @@ use crate::{Error, Module};
 struct Args {
     u: bool,
     tau: bool,
+    a: bool,
 }
 
 /// A generated function body: its `let`s and one expression per output (`None`: zero).
@@ -45,6 +46,7 @@ fn leaf_tokens(n: &Node) -> Option<TokenStream> {
         Node::Sin(i) => ident("s", i),
         Node::Cos(i) => ident("c", i),
         Node::Rate(i) => ident("u", i),
+        Node::Accel(i) => ident("a", i),
         Node::Input(i) => ident("tau", i),
         _ => return None,
     })
@@ -71,6 +73,7 @@ fn body(
     let mut used_trig = BTreeSet::new();
     let mut rates = BTreeSet::new();
     let mut inputs = BTreeSet::new();
+    let mut accels = BTreeSet::new();
     let mut uses_k = false;
     for &id in &live {
         match dag.nodes[id] {
@@ -83,6 +86,9 @@ fn body(
             }
             Node::Input(i) => {
                 inputs.insert(i);
+            }
+            Node::Accel(i) => {
+                accels.insert(i);
             }
             Node::Const(_) => uses_k = true,
             _ => {}
@@ -124,6 +130,10 @@ fn body(
     if args.u && !rates.is_empty() {
         let pu = pattern("u", &rates, n);
         stmts.extend(quote!(let #pu = *u;));
+    }
+    if args.a && !accels.is_empty() {
+        let pa = pattern("a", &accels, n);
+        stmts.extend(quote!(let #pa = *udot;));
     }
     if args.tau && !inputs.is_empty() {
         let pt = pattern("tau", &inputs, n_in);
@@ -188,16 +198,19 @@ pub fn module(d: &Derivation, source: &str) -> Result<Module, Error> {
     let args_q = Args {
         u: false,
         tau: false,
+        a: false,
     };
-    let args_qu = Args {
-        u: true,
-        tau: false,
-    };
+    let args_qu = Args { u: true, ..args_q };
     let args_qt = Args {
-        u: false,
         tau: true,
+        ..args_q
     };
-    let args_all = Args { u: true, tau: true };
+    let args_all = Args {
+        u: true,
+        tau: true,
+        a: false,
+    };
+    let args_qua = Args { a: true, ..args_qu };
 
     // M, upper triangle.
     let mass_polys: Vec<&Poly> = upper.iter().map(|&(i, j)| &eq.mass[i][j]).collect();
@@ -254,6 +267,9 @@ pub fn module(d: &Derivation, source: &str) -> Result<Module, Error> {
         args_qu,
     )?;
     ops.push(("contact_velocity", contact.ops));
+    let reaction_polys: Vec<&Poly> = d.reactions.iter().flatten().collect();
+    let reactions = body(&reaction_polys, &mut consts, n, n_in, args_qua)?;
+    ops.push(("reactions", reactions.ops));
 
     let matrix = |outs: &[TokenStream]| {
         let rows = (0..n).map(|i| {
@@ -310,6 +326,34 @@ pub fn module(d: &Derivation, source: &str) -> Result<Module, Error> {
         ..
     } = contact;
 
+    let Body {
+        stmts: r_stmts,
+        outputs: r_out,
+        ..
+    } = reactions;
+    let nr = reaction_polys.len();
+    let reaction_names: Vec<&str> = model
+        .joints
+        .iter()
+        .flat_map(|j| j.forces.iter().map(String::as_str))
+        .collect();
+    let reactions_doc = format!(
+        "Reaction forces from Newton's equations, in the order of [`REACTIONS`]: {}. \
+         The rolling model holds while the normal force is positive and the contact force \
+         stays inside the friction cone.",
+        model
+            .joints
+            .iter()
+            .map(|j| format!(
+                "joint `{}` on body `{}` ({}), components in frame {}",
+                j.name,
+                model.bodies[j.child].name,
+                j.forces.join(", "),
+                model.frames[j.at].name
+            ))
+            .collect::<Vec<_>>()
+            .join("; ")
+    );
     let k_fields: Vec<proc_macro2::Ident> = (0..consts.polys.len())
         .map(|i| format_ident!("k{}", i))
         .collect();
@@ -380,6 +424,8 @@ pub fn module(d: &Derivation, source: &str) -> Result<Module, Error> {
         pub const DOF: usize = #n;
         #[doc = #inputs_doc]
         pub const INPUTS: usize = #n_in;
+        /// Names of the reaction force components that [`Model::reactions`] returns.
+        pub const REACTIONS: [&str; #nr] = [#(#reaction_names),*];
 
         /// Model parameters: the thesis' symbols in snake case.
         #[derive(Clone, Copy, Debug, PartialEq)]
@@ -495,6 +541,13 @@ pub fn module(d: &Derivation, source: &str) -> Result<Module, Error> {
             pub fn contact_velocity(&self, q: &[f64; DOF], u: &[f64; DOF]) -> [f64; #nc] {
                 #v_stmts
                 [#(#v_out),*]
+            }
+
+            #[doc = #reactions_doc]
+            #[inline]
+            pub fn reactions(&self, q: &[f64; DOF], u: &[f64; DOF], udot: &[f64; DOF]) -> [f64; REACTIONS.len()] {
+                #r_stmts
+                [#(#r_out),*]
             }
         }
     };

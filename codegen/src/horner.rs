@@ -58,10 +58,12 @@ pub fn build(dag: &mut Dag, consts: &mut Constants, p: &Poly) -> Result<Option<I
     for (m, c) in &p.terms {
         let (params, state): (Monomial, Monomial) =
             m.iter().partition(|(v, _)| matches!(v, Var::Param(_)));
-        if let Some((v, _)) = state
-            .iter()
-            .find(|(v, _)| !matches!(v, Var::Sin(_) | Var::Cos(_) | Var::Rate(_) | Var::Input(_)))
-        {
+        if let Some((v, _)) = state.iter().find(|(v, _)| {
+            !matches!(
+                v,
+                Var::Sin(_) | Var::Cos(_) | Var::Rate(_) | Var::Accel(_) | Var::Input(_)
+            )
+        }) {
             return Err(Error(format!("cannot generate code for variable {v:?}")));
         }
         let k = groups.entry(state).or_default();
@@ -85,6 +87,7 @@ fn leaf(dag: &mut Dag, v: Var) -> Id {
         Var::Sin(i) => Node::Sin(i),
         Var::Cos(i) => Node::Cos(i),
         Var::Rate(i) => Node::Rate(i),
+        Var::Accel(i) => Node::Accel(i),
         Var::Input(i) => Node::Input(i),
         _ => unreachable!("state variables only"),
     })

@@ -6,6 +6,8 @@ use crate::Error;
 pub const DOF: usize = 3usize;
 ///Inputs (applied torques), in order: tau2.
 pub const INPUTS: usize = 1usize;
+/// Names of the reaction force components that [`Model::reactions`] returns.
+pub const REACTIONS: [&str; 3usize] = ["F_X", "F_Y", "N"];
 /// Model parameters: the thesis' symbols in snake case.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Params {
@@ -62,8 +64,11 @@ struct Constants {
     k8: f64,
     k9: f64,
     k10: f64,
+    k11: f64,
+    k12: f64,
+    k13: f64,
 }
-///Operation counts of the generated functions: `mass_matrix`: 5 operations: 1 adds/subs, 3 muls, 0 negs, 1 sin_cos; `coriolis`: 16 operations: 2 adds/subs, 12 muls, 1 negs, 1 sin_cos; `gravity`: 3 operations: 0 adds/subs, 1 muls, 1 negs, 1 sin_cos; `generalized_forces`: 2 operations: 0 adds/subs, 1 muls, 0 negs, 1 sin_cos; `mass_and_rhs`: 24 operations: 6 adds/subs, 17 muls, 0 negs, 1 sin_cos; `energy`: 17 operations: 5 adds/subs, 11 muls, 0 negs, 1 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos.
+///Operation counts of the generated functions: `mass_matrix`: 5 operations: 1 adds/subs, 3 muls, 0 negs, 1 sin_cos; `coriolis`: 16 operations: 2 adds/subs, 12 muls, 1 negs, 1 sin_cos; `gravity`: 3 operations: 0 adds/subs, 1 muls, 1 negs, 1 sin_cos; `generalized_forces`: 2 operations: 0 adds/subs, 1 muls, 0 negs, 1 sin_cos; `mass_and_rhs`: 24 operations: 6 adds/subs, 17 muls, 0 negs, 1 sin_cos; `energy`: 17 operations: 5 adds/subs, 11 muls, 0 negs, 1 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `reactions`: 36 operations: 11 adds/subs, 23 muls, 0 negs, 2 sin_cos.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Model {
     p: Params,
@@ -151,6 +156,9 @@ impl Model {
             k8: 0.5f64 * p.r * p.r * p.m + 0.5f64 * p.iw2,
             k9: 0.5f64 * p.r * p.r * p.m + 0.5f64 * p.iw1,
             k10: p.r,
+            k11: p.r * p.m,
+            k12: 2f64 * p.r * p.m,
+            k13: p.g * p.m,
         };
         Ok(Model { p, k })
     }
@@ -333,5 +341,55 @@ impl Model {
         let t6 = u0 * s2;
         let t7 = k.k10 * t6;
         [t4, t7]
+    }
+    ///Reaction forces from Newton's equations, in the order of [`REACTIONS`]: joint `contact` on body `wheel` (F_X, F_Y, N), components in frame PoC. The rolling model holds while the normal force is positive and the contact force stays inside the friction cone.
+    #[inline]
+    pub fn reactions(
+        &self,
+        q: &[f64; DOF],
+        u: &[f64; DOF],
+        udot: &[f64; DOF],
+    ) -> [f64; REACTIONS.len()] {
+        let k = &self.k;
+        let [_, q1, q2] = *q;
+        let (s1, c1) = crate::trig::sin_cos(q1);
+        let (s2, c2) = crate::trig::sin_cos(q2);
+        let [u0, u1, u2] = *u;
+        let [a0, a1, a2] = *udot;
+        let t1 = u1 * u1;
+        let t3 = t1 * k.k11;
+        let t5 = u2 * u2;
+        let t6 = k.k11 * t5;
+        let t7 = t3 + t6;
+        let t9 = t7 * s1;
+        let t12 = c1 * a1;
+        let t13 = k.k11 * t12;
+        let t15 = u2 * u0;
+        let t16 = k.k11 * t15;
+        let t17 = t13 - t16;
+        let t18 = t17 - t9;
+        let t20 = t18 * s2;
+        let t22 = s1 * a2;
+        let t23 = k.k11 * t22;
+        let t24 = u1 * c1;
+        let t25 = u2 * t24;
+        let t27 = t25 * k.k12;
+        let t28 = t23 + t27;
+        let t30 = k.k11 * a0;
+        let t31 = t28 + t30;
+        let t33 = t31 * c2;
+        let t34 = t20 + t33;
+        let t35 = t16 - t13;
+        let t36 = t9 + t35;
+        let t37 = c2 * t36;
+        let t38 = s2 * t31;
+        let t39 = t37 + t38;
+        let t41 = s1 * a1;
+        let t42 = k.k11 * t41;
+        let t43 = k.k13 - t42;
+        let t44 = u1 * t24;
+        let t45 = k.k11 * t44;
+        let t46 = t43 - t45;
+        [t34, t39, t46]
     }
 }

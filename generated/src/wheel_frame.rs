@@ -6,6 +6,8 @@ use crate::Error;
 pub const DOF: usize = 4usize;
 ///Inputs (applied torques), in order: tau2.
 pub const INPUTS: usize = 1usize;
+/// Names of the reaction force components that [`Model::reactions`] returns.
+pub const REACTIONS: [&str; 6usize] = ["F_X", "F_Y", "N", "S_X", "S_Y", "S_Z"];
 /// Model parameters: the thesis' symbols in snake case.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Params {
@@ -126,8 +128,16 @@ struct Constants {
     k21: f64,
     k22: f64,
     k23: f64,
+    k24: f64,
+    k25: f64,
+    k26: f64,
+    k27: f64,
+    k28: f64,
+    k29: f64,
+    k30: f64,
+    k31: f64,
 }
-///Operation counts of the generated functions: `mass_matrix`: 21 operations: 8 adds/subs, 10 muls, 1 negs, 2 sin_cos; `coriolis`: 90 operations: 29 adds/subs, 59 muls, 0 negs, 2 sin_cos; `gravity`: 9 operations: 1 adds/subs, 4 muls, 2 negs, 2 sin_cos; `generalized_forces`: 1 operations: 0 adds/subs, 0 muls, 1 negs, 0 sin_cos; `mass_and_rhs`: 109 operations: 39 adds/subs, 67 muls, 1 negs, 2 sin_cos; `energy`: 52 operations: 17 adds/subs, 33 muls, 0 negs, 2 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos.
+///Operation counts of the generated functions: `mass_matrix`: 21 operations: 8 adds/subs, 10 muls, 1 negs, 2 sin_cos; `coriolis`: 90 operations: 29 adds/subs, 59 muls, 0 negs, 2 sin_cos; `gravity`: 9 operations: 1 adds/subs, 4 muls, 2 negs, 2 sin_cos; `generalized_forces`: 1 operations: 0 adds/subs, 0 muls, 1 negs, 0 sin_cos; `mass_and_rhs`: 109 operations: 39 adds/subs, 67 muls, 1 negs, 2 sin_cos; `energy`: 52 operations: 17 adds/subs, 33 muls, 0 negs, 2 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `reactions`: 121 operations: 46 adds/subs, 72 muls, 0 negs, 3 sin_cos.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Model {
     p: Params,
@@ -286,6 +296,14 @@ impl Model {
                 + 0.5f64 * p.m2 * p.l * p.l + 0.5f64 * p.iw2 + 0.5f64 * p.il2,
             k22: 0.5f64 * p.m2 * p.l * p.l + 0.5f64 * p.il2,
             k23: p.r,
+            k24: p.m2 * p.l,
+            k25: p.r * p.m + p.r * p.m2,
+            k26: 2f64 * p.m2 * p.l,
+            k27: 2f64 * p.r * p.m + 2f64 * p.r * p.m2,
+            k28: p.g * p.m + p.g * p.m2,
+            k29: p.r * p.m2,
+            k30: 2f64 * p.r * p.m2,
+            k31: p.g * p.m2,
         };
         Ok(Model { p, k })
     }
@@ -709,5 +727,140 @@ impl Model {
         let t6 = u0 * s2;
         let t7 = k.k23 * t6;
         [t4, t7]
+    }
+    ///Reaction forces from Newton's equations, in the order of [`REACTIONS`]: joint `contact` on body `wheel` (F_X, F_Y, N), components in frame PoC; joint `axle` on body `rod` (S_X, S_Y, S_Z), components in frame WCF. The rolling model holds while the normal force is positive and the contact force stays inside the friction cone.
+    #[inline]
+    pub fn reactions(
+        &self,
+        q: &[f64; DOF],
+        u: &[f64; DOF],
+        udot: &[f64; DOF],
+    ) -> [f64; REACTIONS.len()] {
+        let k = &self.k;
+        let [_, q1, q2, q3] = *q;
+        let (s1, c1) = crate::trig::sin_cos(q1);
+        let (s2, c2) = crate::trig::sin_cos(q2);
+        let (s3, c3) = crate::trig::sin_cos(q3);
+        let [u0, u1, u2, u3] = *u;
+        let [a0, a1, a2, a3] = *udot;
+        let t1 = u1 * u1;
+        let t3 = t1 * k.k24;
+        let t5 = u2 * u2;
+        let t6 = k.k24 * t5;
+        let t7 = t3 + t6;
+        let t9 = u3 * u3;
+        let t10 = k.k24 * t9;
+        let t11 = t7 + t10;
+        let t13 = t11 * c3;
+        let t16 = s3 * a3;
+        let t17 = k.k24 * t16;
+        let t19 = t1 * k.k25;
+        let t20 = t17 + t19;
+        let t21 = t5 * k.k25;
+        let t22 = t20 + t21;
+        let t23 = t13 + t22;
+        let t25 = t23 * s1;
+        let t26 = k.k24 * c3;
+        let t27 = k.k25 + t26;
+        let t29 = t27 * a1;
+        let t30 = u1 * s3;
+        let t31 = u3 * t30;
+        let t33 = t31 * k.k26;
+        let t34 = t29 - t33;
+        let t36 = t34 * c1;
+        let t37 = u3 * c3;
+        let t38 = k.k26 * t37;
+        let t40 = k.k25 * u0;
+        let t41 = t38 + t40;
+        let t42 = u2 * t41;
+        let t44 = s3 * a2;
+        let t45 = k.k24 * t44;
+        let t46 = t42 + t45;
+        let t47 = t36 - t46;
+        let t48 = t47 - t25;
+        let t50 = t48 * s2;
+        let t51 = u3 * s1;
+        let t52 = k.k26 * t51;
+        let t53 = k.k24 * u2;
+        let t54 = t52 + t53;
+        let t55 = s3 * t54;
+        let t56 = c3 * k.k26;
+        let t58 = t56 + k.k27;
+        let t59 = u1 * t58;
+        let t60 = c1 * t59;
+        let t61 = t60 - t55;
+        let t62 = u2 * t61;
+        let t63 = t27 * a2;
+        let t64 = s1 * t63;
+        let t65 = u3 * s3;
+        let t66 = u3 * t65;
+        let t67 = k.k24 * t66;
+        let t68 = c3 * a3;
+        let t69 = k.k24 * t68;
+        let t70 = t69 - t67;
+        let t72 = k.k25 * a0;
+        let t73 = t70 + t72;
+        let t74 = t64 + t73;
+        let t75 = t62 + t74;
+        let t77 = t75 * c2;
+        let t78 = t50 + t77;
+        let t79 = t33 - t29;
+        let t80 = c1 * t79;
+        let t81 = t46 + t80;
+        let t82 = t25 + t81;
+        let t83 = c2 * t82;
+        let t84 = s2 * t75;
+        let t85 = t83 + t84;
+        let t86 = t3 + t10;
+        let t87 = c3 * t86;
+        let t88 = t20 + t87;
+        let t89 = c1 * t88;
+        let t90 = s1 * t79;
+        let t92 = t90 + k.k28;
+        let t93 = t92 - t89;
+        let t95 = t56 + k.k30;
+        let t96 = u1 * t95;
+        let t97 = c1 * t96;
+        let t98 = t97 - t55;
+        let t99 = u2 * t98;
+        let t101 = t26 + k.k29;
+        let t102 = a2 * t101;
+        let t103 = s1 * t102;
+        let t104 = a0 * k.k29;
+        let t105 = t70 + t104;
+        let t106 = t103 + t105;
+        let t107 = t99 + t106;
+        let t108 = u2 * t101;
+        let t109 = s1 * t108;
+        let t110 = u0 * k.k29;
+        let t111 = t38 + t110;
+        let t112 = t109 + t111;
+        let t113 = u2 * t112;
+        let t114 = t45 + t113;
+        let t115 = c1 * t114;
+        let t116 = a1 * t101;
+        let t118 = s1 * k.k31;
+        let t119 = t33 + t118;
+        let t120 = t119 - t116;
+        let t121 = t115 + t120;
+        let t122 = c1 * t101;
+        let t123 = c1 * t122;
+        let t124 = t123 - t101;
+        let t125 = u2 * t124;
+        let t126 = s1 * t111;
+        let t127 = t125 - t126;
+        let t128 = u2 * t127;
+        let t129 = s1 * a2;
+        let t130 = k.k24 * t129;
+        let t131 = k.k24 * a3;
+        let t132 = t130 + t131;
+        let t133 = s3 * t132;
+        let t134 = c1 * k.k31;
+        let t135 = t1 * k.k29;
+        let t136 = t134 - t135;
+        let t137 = t136 - t87;
+        let t138 = t137 - t133;
+        let t139 = t128 + t138;
+        [t78, t85, t93, t107, t121, t139]
     }
 }

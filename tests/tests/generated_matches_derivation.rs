@@ -51,6 +51,17 @@ macro_rules! check_model {
                 let w = d.contact_rates[k].eval(&v);
                 assert!(close(cv[k], w, w.abs()), "{} contact velocity", $name);
             }
+            // Reaction forces at the accelerations of the motion.
+            let udot = model.forward_dynamics(&q, &u, &tau).expect("M positive definite");
+            let va = Values { accels: &udot, ..v };
+            let react = model.reactions(&q, &u, &udot);
+            let want: Vec<f64> = d.reactions.iter().flatten().map(|p| p.eval(&va)).collect();
+            assert_eq!(react.len(), want.len());
+            // Both sides evaluate the same polynomials in the same u̇: rounding grows with u̇.
+            let scale: f64 = 1.0 + udot.iter().map(|a| a.abs()).sum::<f64>();
+            for (k, (r, w)) in react.iter().zip(&want).enumerate() {
+                assert!(close(*r, *w, scale * (1.0 + w.abs())), "{} reaction {k}: {r} vs {w}", $name);
+            }
             // Symmetric positive definite: the LDLᵀ solve succeeds, and forward dynamics solves M a = rhs.
             let a = model.forward_dynamics(&q, &u, &tau).expect("M positive definite");
             for i in 0..DOF {
