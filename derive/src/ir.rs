@@ -202,6 +202,70 @@ impl Poly {
         Some(())
     }
 
+    /// Adds `c · m` in normal form: `sin(q)^e` with `e ≥ 2` becomes `sin(q)^(e-2) (1 - cos(q)^2)`.
+    pub fn add_reduced(&mut self, m: Monomial, c: Rational) -> Option<()> {
+        let Some(pos) = m
+            .iter()
+            .position(|&(v, e)| matches!(v, Var::Sin(_)) && e >= 2)
+        else {
+            return self.add_term(m, c);
+        };
+        let (v, e) = m[pos];
+        let Var::Sin(i) = v else { return None };
+        let mut rest = m;
+        if e == 2 {
+            rest.remove(pos);
+        } else {
+            rest[pos].1 = e - 2;
+        }
+        self.add_reduced(rest.clone(), c)?;
+        let cos = Var::Cos(i);
+        match rest.iter_mut().find(|(v, _)| *v == cos) {
+            Some(entry) => entry.1 += 2,
+            None => {
+                rest.push((cos, 2));
+                rest.sort();
+            }
+        }
+        self.add_reduced(rest, c.neg())
+    }
+
+    /// `∂/∂v` of the polynomial, where `v` is a coordinate (through its sin and cos), a speed or
+    /// an input; the result is in normal form again.
+    pub fn derivative(&self, v: Var) -> Option<Poly> {
+        let mut out = Poly::zero();
+        for (m, c) in &self.terms {
+            for (k, &(w, e)) in m.iter().enumerate() {
+                // d(w^e) = e w^(e-1) dw, with dw a single signed variable.
+                let (dw, sign) = match (v, w) {
+                    (Var::Coord(i), Var::Sin(j)) if i == j => (Some(Var::Cos(i)), 1),
+                    (Var::Coord(i), Var::Cos(j)) if i == j => (Some(Var::Sin(i)), -1),
+                    (Var::Coord(i), Var::Coord(j)) if i == j => (None, 1),
+                    (a, b) if a == b && !matches!(a, Var::Coord(_)) => (None, 1),
+                    _ => continue,
+                };
+                let mut t: Monomial = m.clone();
+                if e == 1 {
+                    t.remove(k);
+                } else {
+                    t[k].1 = e - 1;
+                }
+                if let Some(dw) = dw {
+                    match t.iter_mut().find(|(x, _)| *x == dw) {
+                        Some(entry) => entry.1 += 1,
+                        None => {
+                            t.push((dw, 1));
+                            t.sort();
+                        }
+                    }
+                }
+                let f = c.checked_mul(Rational::integer(sign * i64::from(e)))?;
+                out.add_reduced(t, f)?;
+            }
+        }
+        Some(out)
+    }
+
     /// `self − other` (None on coefficient overflow).
     pub fn sub(&self, other: &Poly) -> Option<Poly> {
         let mut out = self.clone();
@@ -282,6 +346,21 @@ mod tests {
         assert_eq!(Rational::parse_decimal("12"), Some(Rational::integer(12)));
         assert_eq!(Rational::parse_decimal("1.2.3"), None);
         assert_eq!(Rational::parse_decimal("."), None);
+    }
+
+    #[test]
+    fn derivative_keeps_the_normal_form() {
+        // d/dq (sin q cos q) = cos^2 q - sin^2 q = 2 cos^2 q - 1.
+        let mut p = Poly::zero();
+        p.add_term(vec![(Var::Sin(0), 1), (Var::Cos(0), 1)], Rational::ONE)
+            .unwrap();
+        let d = p.derivative(Var::Coord(0)).unwrap();
+        let mut want = Poly::zero();
+        want.add_term(vec![(Var::Cos(0), 2)], Rational::integer(2))
+            .unwrap();
+        want.add_term(vec![], Rational::integer(-1)).unwrap();
+        assert_eq!(d, want);
+        assert!(p.derivative(Var::Rate(0)).unwrap().is_zero());
     }
 
     #[test]

@@ -13,7 +13,7 @@ use symbolica::symbol;
 
 use crate::error::Error;
 use crate::expr::Ast;
-use crate::ir::{Monomial, Poly, Rational, Var};
+use crate::ir::{Poly, Rational, Var};
 use crate::model::{Model, Symbol as Name};
 
 /// The symbols of one model, on the CAS thread.
@@ -251,7 +251,8 @@ impl<'m> Ctx<'m> {
             }
         }
         mono.sort();
-        add_reduced(p, mono, coeff)
+        p.add_reduced(mono, coeff)
+            .ok_or_else(|| Error::Derivation("coefficient overflow".into()))
     }
 
     fn var(&self, s: Symbol) -> Result<Var, Error> {
@@ -270,44 +271,6 @@ fn number(v: AtomView<'_>) -> Result<Rational, Error> {
         }
     }
     Err(Error::Derivation(format!("unsupported number {v}")))
-}
-
-/// Adds `c · m` in normal form: `sin(q)^e` with `e ≥ 2` becomes `sin(q)^(e-2) (1 - cos(q)^2)`.
-fn add_reduced(p: &mut Poly, m: Monomial, c: Rational) -> Result<(), Error> {
-    let pos = m
-        .iter()
-        .position(|&(v, e)| matches!(v, Var::Sin(_)) && e >= 2);
-    let Some(pos) = pos else {
-        return p
-            .add_term(m, c)
-            .ok_or_else(|| Error::Derivation("coefficient overflow".into()));
-    };
-    let (Var::Sin(i), e) = m[pos] else {
-        unreachable!("position matched a sine")
-    };
-    let mut rest = m.clone();
-    if e == 2 {
-        rest.remove(pos);
-    } else {
-        rest[pos].1 = e - 2;
-    }
-    add_reduced(p, rest.clone(), c)?;
-    let cos = Var::Cos(i);
-    match rest.iter_mut().find(|(v, _)| *v == cos) {
-        Some(entry) => entry.1 += 2,
-        None => {
-            rest.push((cos, 2));
-            rest.sort();
-        }
-    }
-    add_reduced(
-        p,
-        rest,
-        Rational {
-            num: -c.num,
-            den: c.den,
-        },
-    )
 }
 
 /// A 4×4 homogeneous transform.
