@@ -131,6 +131,16 @@ fn body(
         let pu = pattern("u", &rates, n);
         stmts.extend(quote!(let #pu = *u;));
     }
+    // An argument that these outputs happen not to use (e.g. τ in ∂r/∂q).
+    if args.u && rates.is_empty() {
+        stmts.extend(quote!(let _ = u;));
+    }
+    if args.tau && inputs.is_empty() {
+        stmts.extend(quote!(let _ = tau;));
+    }
+    if args.a && accels.is_empty() {
+        stmts.extend(quote!(let _ = udot;));
+    }
     if args.a && !accels.is_empty() {
         let pa = pattern("a", &accels, n);
         stmts.extend(quote!(let #pa = *udot;));
@@ -267,6 +277,54 @@ pub fn module(d: &Derivation, source: &str) -> Result<Module, Error> {
         args_qu,
     )?;
     ops.push(("contact_velocity", contact.ops));
+    // Exact Jacobians for linearization: ∂r/∂q, ∂r/∂u, ∂r/∂τ of r = Q − C − G, and
+    // (∂M/∂q_k u̇)_i, from which A and B follow with one solve per column.
+    let ovf = || Error("coefficient overflow".into());
+    let mut jac_polys: Vec<Poly> = Vec::new();
+    for vars in [
+        (0..n).map(Var::Coord).collect::<Vec<_>>(),
+        (0..n).map(Var::Rate).collect(),
+        (0..n_in).map(Var::Input).collect(),
+    ] {
+        for r in &rhs {
+            for &v in &vars {
+                jac_polys.push(r.derivative(v).ok_or_else(ovf)?);
+            }
+        }
+    }
+    let jac = body(
+        &jac_polys.iter().collect::<Vec<_>>(),
+        &mut consts,
+        n,
+        n_in,
+        args_all,
+    )?;
+    ops.push(("rhs_jacobian", jac.ops));
+    let mut dm_polys: Vec<Poly> = Vec::new();
+    for i in 0..n {
+        for k in 0..n {
+            let mut p = Poly::zero();
+            for j in 0..n {
+                let dm = eq.mass[i][j].derivative(Var::Coord(k)).ok_or_else(ovf)?;
+                for (m, c) in &dm.terms {
+                    let mut t = m.clone();
+                    t.push((Var::Accel(j), 1));
+                    t.sort();
+                    p.add_term(t, *c).ok_or_else(ovf)?;
+                }
+            }
+            dm_polys.push(p);
+        }
+    }
+    let args_qa = Args { a: true, ..args_q };
+    let dm = body(
+        &dm_polys.iter().collect::<Vec<_>>(),
+        &mut consts,
+        n,
+        n_in,
+        args_qa,
+    )?;
+    ops.push(("mass_matrix_derivative", dm.ops));
     let reaction_polys: Vec<&Poly> = d.reactions.iter().flatten().collect();
     let reactions = body(&reaction_polys, &mut consts, n, n_in, args_qua)?;
     ops.push(("reactions", reactions.ops));
@@ -331,6 +389,29 @@ pub fn module(d: &Derivation, source: &str) -> Result<Module, Error> {
         outputs: r_out,
         ..
     } = reactions;
+    let grid = |outs: &[TokenStream], rows: usize, cols: usize| {
+        let rs = (0..rows).map(|i| {
+            let cs = &outs[i * cols..(i + 1) * cols];
+            quote!([#(#cs),*])
+        });
+        quote!([#(#rs),*])
+    };
+    let Body {
+        stmts: j_stmts,
+        outputs: j_out,
+        ..
+    } = jac;
+    let j_q = grid(&j_out[..n * n], n, n);
+    let j_u = grid(&j_out[n * n..2 * n * n], n, n);
+    let j_t = grid(&j_out[2 * n * n..], n, n_in);
+    let Body {
+        stmts: dm_stmts,
+        outputs: dm_out,
+        ..
+    } = dm;
+    let dm_value = grid(&dm_out, n, n);
+    let coord_names: Vec<&str> = model.coords[..n].iter().map(String::as_str).collect();
+    let input_names: Vec<&str> = model.inputs.iter().map(String::as_str).collect();
     let nr = reaction_polys.len();
     let reaction_names: Vec<&str> = model
         .joints
@@ -424,6 +505,10 @@ pub fn module(d: &Derivation, source: &str) -> Result<Module, Error> {
         pub const DOF: usize = #n;
         #[doc = #inputs_doc]
         pub const INPUTS: usize = #n_in;
+        /// The generalized coordinates' names, in order (as in the model file).
+        pub const COORDINATES: [&str; DOF] = [#(#coord_names),*];
+        /// The inputs' names, in order.
+        pub const INPUT_NAMES: [&str; INPUTS] = [#(#input_names),*];
         /// Names of the reaction force components that [`Model::reactions`] returns.
         pub const REACTIONS: [&str; #nr] = [#(#reaction_names),*];
 
@@ -541,6 +626,21 @@ pub fn module(d: &Derivation, source: &str) -> Result<Module, Error> {
             pub fn contact_velocity(&self, q: &[f64; DOF], u: &[f64; DOF]) -> [f64; #nc] {
                 #v_stmts
                 [#(#v_out),*]
+            }
+
+            /// Exact Jacobians of `r = Q − C − G`: `(∂r_i/∂q_k, ∂r_i/∂u_k, ∂r_i/∂τ_k)`.
+            #[inline]
+            pub fn rhs_jacobian(&self, q: &[f64; DOF], u: &[f64; DOF], tau: &[f64; INPUTS]) -> ([[f64; DOF]; DOF], [[f64; DOF]; DOF], [[f64; INPUTS]; DOF]) {
+                #j_stmts
+                (#j_q, #j_u, #j_t)
+            }
+
+            /// `D_ik = Σ_j ∂M_ij/∂q_k · u̇_j`: with [`Model::rhs_jacobian`], the linearization
+            /// `∂u̇/∂q = M⁻¹ (∂r/∂q − D)`.
+            #[inline]
+            pub fn mass_matrix_derivative(&self, q: &[f64; DOF], udot: &[f64; DOF]) -> [[f64; DOF]; DOF] {
+                #dm_stmts
+                #dm_value
             }
 
             #[doc = #reactions_doc]

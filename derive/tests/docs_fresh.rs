@@ -24,6 +24,6 @@ fn equations_documents_are_fresh() {
     }
     assert!(
         stale.is_empty(),
-        "stale: {stale:?}; run `cargo run -p unicycle-derive --bin unicycle -- derive --docs docs/equations` (or UNICYCLE_BLESS=1 cargo test)"
+        "stale: {stale:?}; run `cargo run -p unicycle -- derive --docs docs/equations` (or UNICYCLE_BLESS=1 cargo test)"
     );
 }

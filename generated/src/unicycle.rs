@@ -6,6 +6,10 @@ use crate::Error;
 pub const DOF: usize = 5usize;
 ///Inputs (applied torques), in order: tau1, tau2.
 pub const INPUTS: usize = 2usize;
+/// The generalized coordinates' names, in order (as in the model file).
+pub const COORDINATES: [&str; DOF] = ["psi", "theta", "phi", "beta", "eta"];
+/// The inputs' names, in order.
+pub const INPUT_NAMES: [&str; INPUTS] = ["tau1", "tau2"];
 /// Names of the reaction force components that [`Model::reactions`] returns.
 pub const REACTIONS: [&str; 9usize] = [
     "F_X",
@@ -183,8 +187,11 @@ struct Constants {
     k36: f64,
     k37: f64,
     k38: f64,
+    k39: f64,
+    k40: f64,
+    k41: f64,
 }
-///Operation counts of the generated functions: `mass_matrix`: 25 operations: 8 adds/subs, 13 muls, 2 negs, 2 sin_cos; `coriolis`: 112 operations: 36 adds/subs, 74 muls, 0 negs, 2 sin_cos; `gravity`: 9 operations: 1 adds/subs, 4 muls, 2 negs, 2 sin_cos; `generalized_forces`: 1 operations: 0 adds/subs, 0 muls, 1 negs, 0 sin_cos; `mass_and_rhs`: 136 operations: 46 adds/subs, 86 muls, 2 negs, 2 sin_cos; `energy`: 55 operations: 20 adds/subs, 33 muls, 0 negs, 2 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `reactions`: 193 operations: 74 adds/subs, 116 muls, 0 negs, 3 sin_cos.
+///Operation counts of the generated functions: `mass_matrix`: 25 operations: 8 adds/subs, 13 muls, 2 negs, 2 sin_cos; `coriolis`: 112 operations: 36 adds/subs, 74 muls, 0 negs, 2 sin_cos; `gravity`: 9 operations: 1 adds/subs, 4 muls, 2 negs, 2 sin_cos; `generalized_forces`: 1 operations: 0 adds/subs, 0 muls, 1 negs, 0 sin_cos; `mass_and_rhs`: 136 operations: 46 adds/subs, 86 muls, 2 negs, 2 sin_cos; `energy`: 55 operations: 20 adds/subs, 33 muls, 0 negs, 2 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `rhs_jacobian`: 313 operations: 105 adds/subs, 200 muls, 6 negs, 2 sin_cos; `mass_matrix_derivative`: 81 operations: 25 adds/subs, 51 muls, 3 negs, 2 sin_cos; `reactions`: 193 operations: 74 adds/subs, 116 muls, 0 negs, 3 sin_cos.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Model {
     p: Params,
@@ -412,19 +419,25 @@ impl Model {
                 + 0.5f64 * p.id2,
             k24: 0.5f64 * p.id1,
             k25: p.r,
-            k26: p.m2 * p.l + p.md * p.ld,
-            k27: p.r * p.m + p.r * p.m2 + p.r * p.md,
-            k28: 2f64 * p.m2 * p.l + 2f64 * p.md * p.ld,
-            k29: 2f64 * p.r * p.m + 2f64 * p.r * p.m2 + 2f64 * p.r * p.md,
-            k30: p.g * p.m + p.g * p.m2 + p.g * p.md,
-            k31: p.r * p.m2 + p.r * p.md,
-            k32: 2f64 * p.r * p.m2 + 2f64 * p.r * p.md,
-            k33: p.g * p.m2 + p.g * p.md,
-            k34: p.r * p.md,
-            k35: p.md * p.ld,
-            k36: p.g * p.md,
-            k37: 2f64 * p.r * p.md,
-            k38: 2f64 * p.md * p.ld,
+            k26: 4f64 * p.m2 * p.l * p.l + 4f64 * p.il1 - 4f64 * p.il3
+                + 4f64 * p.md * p.ld * p.ld + 4f64 * p.id1 - 4f64 * p.id3,
+            k27: 8f64 * p.r * p.m2 * p.l + 8f64 * p.r * p.md * p.ld,
+            k28: 4f64 * p.r * p.r * p.m + 4f64 * p.r * p.r * p.m2
+                + 4f64 * p.r * p.r * p.md + 4f64 * p.iw2 - 4f64 * p.iw3 - 4f64 * p.il1
+                + 4f64 * p.il2 - 4f64 * p.id1 + 4f64 * p.id2,
+            k29: p.m2 * p.l + p.md * p.ld,
+            k30: p.r * p.m + p.r * p.m2 + p.r * p.md,
+            k31: 2f64 * p.m2 * p.l + 2f64 * p.md * p.ld,
+            k32: 2f64 * p.r * p.m + 2f64 * p.r * p.m2 + 2f64 * p.r * p.md,
+            k33: p.g * p.m + p.g * p.m2 + p.g * p.md,
+            k34: p.r * p.m2 + p.r * p.md,
+            k35: 2f64 * p.r * p.m2 + 2f64 * p.r * p.md,
+            k36: p.g * p.m2 + p.g * p.md,
+            k37: p.r * p.md,
+            k38: p.md * p.ld,
+            k39: p.g * p.md,
+            k40: 2f64 * p.r * p.md,
+            k41: 2f64 * p.md * p.ld,
         };
         Ok(Model { p, k })
     }
@@ -918,6 +931,449 @@ impl Model {
         let t7 = k.k25 * t6;
         [t4, t7]
     }
+    /// Exact Jacobians of `r = Q − C − G`: `(∂r_i/∂q_k, ∂r_i/∂u_k, ∂r_i/∂τ_k)`.
+    #[inline]
+    pub fn rhs_jacobian(
+        &self,
+        q: &[f64; DOF],
+        u: &[f64; DOF],
+        tau: &[f64; INPUTS],
+    ) -> ([[f64; DOF]; DOF], [[f64; DOF]; DOF], [[f64; INPUTS]; DOF]) {
+        let k = &self.k;
+        let [_, q1, _, q3, _] = *q;
+        let (s1, c1) = crate::trig::sin_cos(q1);
+        let (s3, c3) = crate::trig::sin_cos(q3);
+        let [u0, u1, u2, u3, u4] = *u;
+        let _ = tau;
+        let t2 = c3 * k.k3;
+        let t4 = t2 + k.k9;
+        let t6 = t4 * u1;
+        let t8 = t6 * s1;
+        let t11 = s3 * c1;
+        let t13 = t11 * u3;
+        let t14 = k.k3 * t13;
+        let t15 = t8 + t14;
+        let t17 = t15 * u2;
+        let t18 = s1 * u3;
+        let t19 = k.k3 * t18;
+        let t21 = u2 * k.k1;
+        let t22 = t19 + t21;
+        let t23 = u2 * t22;
+        let t24 = u3 * u3;
+        let t25 = k.k1 * t24;
+        let t26 = t23 + t25;
+        let t27 = c3 * t26;
+        let t28 = u1 * t11;
+        let t29 = u2 * t28;
+        let t30 = k.k3 * t29;
+        let t31 = t27 + t30;
+        let t34 = c3 * k.k10;
+        let t35 = k.k12 + t34;
+        let t36 = c1 * t35;
+        let t37 = c1 * t36;
+        let t39 = c3 * k.k4;
+        let t40 = k.k3 + t39;
+        let t41 = t37 - t40;
+        let t42 = u2 * t41;
+        let t43 = k.k3 + t34;
+        let t44 = u3 * t43;
+        let t46 = k.k1 * u0;
+        let t47 = t44 + t46;
+        let t48 = s1 * t47;
+        let t49 = t42 - t48;
+        let t50 = c3 * t49;
+        let t52 = u0 * k.k0;
+        let t54 = u3 * k.k11;
+        let t55 = t54 - t52;
+        let t56 = s1 * t55;
+        let t58 = s3 * u4;
+        let t60 = t58 * k.k5;
+        let t61 = c1 * u2;
+        let t63 = t61 * k.k13;
+        let t64 = t60 + t63;
+        let t65 = c1 * t64;
+        let t67 = u2 * k.k7;
+        let t68 = t65 - t67;
+        let t69 = t56 + t68;
+        let t70 = t50 + t69;
+        let t71 = u2 * t70;
+        let t74 = c3 * k.k17;
+        let t75 = k.k16 + t74;
+        let t76 = c1 * t75;
+        let t77 = t71 + t76;
+        let t78 = u2 * t43;
+        let t79 = s1 * t78;
+        let t81 = c3 * k.k26;
+        let t82 = k.k3 + t81;
+        let t83 = u3 * t82;
+        let t84 = t46 + t83;
+        let t85 = t79 + t84;
+        let t86 = u2 * t85;
+        let t87 = c1 * t86;
+        let t88 = s1 * k.k17;
+        let t89 = t87 + t88;
+        let t90 = s3 * t89;
+        let t91 = u1 * t82;
+        let t92 = u4 * k.k5;
+        let t93 = t91 + t92;
+        let t94 = u3 * t93;
+        let t95 = s1 * u2;
+        let t96 = u4 * t95;
+        let t97 = k.k5 * t96;
+        let t98 = t94 + t97;
+        let t99 = c3 * t98;
+        let t100 = u1 * u3;
+        let t101 = k.k10 * t100;
+        let t102 = t99 - t101;
+        let t103 = t102 - t90;
+        let t104 = k.k1 + t39;
+        let t105 = u1 * t104;
+        let t106 = t92 + t105;
+        let t107 = s3 * t106;
+        let t109 = t81 + k.k27;
+        let t110 = c3 * t109;
+        let t112 = t110 + k.k28;
+        let t113 = u2 * t112;
+        let t114 = c1 * t113;
+        let t115 = t107 + t114;
+        let t116 = c1 * t115;
+        let t117 = c3 * c3;
+        let t118 = k.k10 * t117;
+        let t120 = k.k15 - t118;
+        let t121 = u3 * t120;
+        let t123 = u0 * k.k14;
+        let t124 = t121 + t123;
+        let t125 = s1 * t124;
+        let t126 = c3 * t35;
+        let t127 = k.k13 + t126;
+        let t128 = u2 * t127;
+        let t129 = t125 + t128;
+        let t130 = t129 - t116;
+        let t131 = u1 * t130;
+        let t132 = k.k12 + t81;
+        let t133 = u2 * t132;
+        let t134 = c1 * t133;
+        let t135 = s3 * t134;
+        let t136 = c3 * u4;
+        let t137 = k.k5 * t136;
+        let t138 = t135 - t137;
+        let t139 = s1 * t138;
+        let t140 = t13 * k.k1;
+        let t141 = t139 + t140;
+        let t142 = u3 * t141;
+        let t143 = t131 + t142;
+        let t144 = k.k1 + t34;
+        let t145 = u1 * t144;
+        let t146 = t11 * u2;
+        let t147 = k.k26 * t146;
+        let t148 = t147 - t92;
+        let t149 = t148 - t145;
+        let t150 = u1 * t149;
+        let t151 = t25 + t150;
+        let t152 = s1 * t151;
+        let t153 = c1 * t82;
+        let t154 = c1 * t153;
+        let t155 = k.k3 - t154;
+        let t156 = u3 * t155;
+        let t157 = t156 - t46;
+        let t158 = u2 * t157;
+        let t159 = u3 * t28;
+        let t160 = k.k26 * t159;
+        let t161 = t158 - t160;
+        let t162 = t152 + t161;
+        let t163 = c3 * t162;
+        let t164 = u1 * s1;
+        let t165 = u2 * t164;
+        let t166 = k.k12 * t165;
+        let t167 = u3 * u4;
+        let t168 = k.k5 * t167;
+        let t169 = t166 - t168;
+        let t170 = s3 * t169;
+        let t171 = u3 * t61;
+        let t172 = k.k10 * t171;
+        let t173 = t170 + t172;
+        let t174 = c1 * t173;
+        let t175 = u1 * t164;
+        let t176 = k.k4 * t175;
+        let t177 = t174 + t176;
+        let t178 = t163 + t177;
+        let t179 = u1 * t43;
+        let t180 = k.k10 * t146;
+        let t181 = t92 - t180;
+        let t182 = t179 + t181;
+        let t183 = c3 * t182;
+        let t184 = k.k3 * t146;
+        let t185 = u1 * k.k11;
+        let t186 = t184 + t185;
+        let t187 = t183 - t186;
+        let t188 = u2 * t187;
+        let t189 = s3 * k.k17;
+        let t190 = t188 - t189;
+        let t191 = s1 * t190;
+        let t192 = t11 * u0;
+        let t193 = u2 * t192;
+        let t194 = k.k1 * t193;
+        let t195 = t191 - t194;
+        let t196 = u2 * t144;
+        let t197 = c1 * t196;
+        let t198 = u1 * s3;
+        let t199 = k.k26 * t198;
+        let t200 = t197 + t199;
+        let t201 = c1 * t200;
+        let t202 = s1 * u0;
+        let t203 = k.k1 * t202;
+        let t204 = t21 + t203;
+        let t205 = t201 - t204;
+        let t206 = u2 * t205;
+        let t207 = t92 + t145;
+        let t208 = u1 * t207;
+        let t209 = c1 * k.k17;
+        let t210 = t209 - t208;
+        let t211 = t206 + t210;
+        let t212 = c3 * t211;
+        let t213 = k.k3 * u1;
+        let t214 = t92 + t213;
+        let t215 = s3 * t214;
+        let t216 = k.k4 * t61;
+        let t217 = t215 - t216;
+        let t218 = u2 * t217;
+        let t219 = c1 * t218;
+        let t220 = u1 * u1;
+        let t221 = k.k4 * t220;
+        let t222 = t219 + t221;
+        let t223 = t212 + t222;
+        let t224 = c3 * s1;
+        let t225 = u3 * t224;
+        let t226 = k.k5 * t225;
+        let t227 = t28 * k.k5;
+        let t228 = t226 + t227;
+        let t229 = u2 * t228;
+        let t230 = -t229;
+        let t231 = k.k5 * t95;
+        let t232 = u3 * k.k5;
+        let t233 = t232 - t231;
+        let t234 = u1 * t233;
+        let t235 = c3 * t234;
+        let t236 = u3 * t146;
+        let t237 = k.k5 * t236;
+        let t238 = t235 - t237;
+        let t239 = t4 * u2;
+        let t240 = c1 * t239;
+        let t241 = -t240;
+        let t242 = k.k3 * u2;
+        let t243 = t19 + t242;
+        let t244 = s3 * t243;
+        let t245 = t6 * c1;
+        let t246 = t244 - t245;
+        let t247 = k.k3 * t95;
+        let t248 = k.k3 * u3;
+        let t249 = t247 + t248;
+        let t250 = s3 * t249;
+        let t251 = c3 * k.k1;
+        let t252 = k.k0 + t251;
+        let t253 = u2 * t252;
+        let t254 = c1 * t253;
+        let t255 = s3 * t44;
+        let t256 = u2 * t35;
+        let t257 = s1 * t256;
+        let t258 = t47 + t257;
+        let t259 = c3 * t258;
+        let t260 = k.k13 * t95;
+        let t261 = t52 + t260;
+        let t262 = t261 - t54;
+        let t263 = t259 + t262;
+        let t264 = c1 * t263;
+        let t265 = s1 * s3;
+        let t266 = u4 * t265;
+        let t267 = k.k5 * t266;
+        let t268 = t264 + t267;
+        let t269 = t92 + t179;
+        let t270 = s3 * t269;
+        let t271 = c3 * t43;
+        let t272 = t271 - k.k11;
+        let t273 = u2 * t272;
+        let t274 = c1 * t273;
+        let t275 = t270 + t274;
+        let t276 = t231 + t232;
+        let t277 = s3 * t276;
+        let t278 = s3 * u2;
+        let t279 = k.k1 * t278;
+        let t280 = u1 * c1;
+        let t281 = k.k14 * t280;
+        let t282 = t279 + t281;
+        let t283 = -t282;
+        let t284 = c1 * t128;
+        let t285 = t270 + t284;
+        let t286 = s1 * t285;
+        let t287 = t118 - k.k15;
+        let t288 = u3 * t287;
+        let t289 = t288 - t123;
+        let t290 = c1 * t289;
+        let t291 = t290 - t286;
+        let t292 = u1 * t127;
+        let t293 = s1 * t292;
+        let t294 = c1 * t44;
+        let t295 = s3 * t294;
+        let t296 = t293 + t295;
+        let t297 = c1 * t296;
+        let t298 = t248 - t46;
+        let t299 = s3 * t298;
+        let t300 = t299 - t297;
+        let t301 = c3 * u1;
+        let t302 = k.k10 * t301;
+        let t303 = t181 + t302;
+        let t304 = c3 * t303;
+        let t305 = u1 * k.k15;
+        let t306 = t184 + t305;
+        let t307 = t304 - t306;
+        let t308 = c1 * t307;
+        let t309 = t244 + t308;
+        let t310 = u1 * t265;
+        let t311 = k.k5 * t310;
+        let t312 = c3 * c1;
+        let t313 = u3 * t312;
+        let t314 = k.k5 * t313;
+        let t315 = t314 - t311;
+        let t316 = u2 * t265;
+        let t317 = k.k1 * t316;
+        let t318 = -t317;
+        let t319 = k.k11 - t271;
+        let t320 = u2 * t319;
+        let t321 = c1 * t320;
+        let t322 = t321 - t270;
+        let t323 = t180 - t92;
+        let t324 = t323 - t179;
+        let t325 = c3 * t324;
+        let t326 = t186 + t325;
+        let t327 = c1 * t326;
+        let t328 = t203 + t242;
+        let t329 = s3 * t328;
+        let t330 = t327 - t329;
+        let t331 = k.k5 * t198;
+        let t332 = u2 * t312;
+        let t333 = k.k5 * t332;
+        let t334 = t331 + t333;
+        let t335 = -t334;
+        let t336 = s3 * t233;
+        let t338 = -1f64;
+        (
+            [
+                [0f64, t17, 0f64, t31, 0f64],
+                [0f64, t77, 0f64, t103, 0f64],
+                [0f64, t143, 0f64, t178, 0f64],
+                [0f64, t195, 0f64, t223, 0f64],
+                [0f64, t230, 0f64, t238, 0f64],
+            ],
+            [
+                [0f64, t241, t246, t250, 0f64],
+                [t254, t255, t268, t275, t277],
+                [t283, t291, t300, t309, t315],
+                [t318, t322, t330, 0f64, t335],
+                [0f64, t336, t315, t334, 0f64],
+            ],
+            [[0f64, 1f64], [0f64, 0f64], [0f64, 0f64], [0f64, t338], [1f64, 0f64]],
+        )
+    }
+    /// `D_ik = Σ_j ∂M_ij/∂q_k · u̇_j`: with [`Model::rhs_jacobian`], the linearization
+    /// `∂u̇/∂q = M⁻¹ (∂r/∂q − D)`.
+    #[inline]
+    pub fn mass_matrix_derivative(
+        &self,
+        q: &[f64; DOF],
+        udot: &[f64; DOF],
+    ) -> [[f64; DOF]; DOF] {
+        let k = &self.k;
+        let [_, q1, _, q3, _] = *q;
+        let (s1, c1) = crate::trig::sin_cos(q1);
+        let (s3, c3) = crate::trig::sin_cos(q3);
+        let [a0, a1, a2, a3, a4] = *udot;
+        let t2 = c3 * k.k1;
+        let t4 = t2 + k.k0;
+        let t6 = t4 * a2;
+        let t8 = t6 * c1;
+        let t10 = a2 * s1;
+        let t11 = k.k1 * t10;
+        let t13 = k.k1 * a3;
+        let t14 = t11 + t13;
+        let t16 = t14 * s3;
+        let t17 = -t16;
+        let t19 = c3 * k.k4;
+        let t20 = k.k1 + t19;
+        let t21 = a2 * t20;
+        let t22 = s3 * t21;
+        let t23 = s1 * t22;
+        let t25 = c3 * k.k10;
+        let t27 = t25 + k.k3;
+        let t29 = t27 * a1;
+        let t32 = a4 * k.k5;
+        let t33 = t29 + t32;
+        let t34 = s3 * t33;
+        let t35 = k.k1 + t25;
+        let t36 = c3 * t35;
+        let t37 = k.k4 - t36;
+        let t38 = a2 * t37;
+        let t39 = c1 * t38;
+        let t40 = t39 - t34;
+        let t42 = t25 + k.k12;
+        let t43 = a2 * t42;
+        let t44 = s1 * t43;
+        let t46 = k.k1 * a0;
+        let t47 = t13 + t46;
+        let t48 = t44 + t47;
+        let t49 = c3 * t48;
+        let t51 = t10 * k.k13;
+        let t52 = k.k0 * a0;
+        let t53 = t51 + t52;
+        let t55 = a3 * k.k8;
+        let t56 = t53 + t55;
+        let t57 = t49 + t56;
+        let t58 = c1 * t57;
+        let t59 = t20 * a1;
+        let t60 = t32 + t59;
+        let t61 = s3 * t60;
+        let t62 = s1 * t61;
+        let t63 = t58 + t62;
+        let t64 = a1 * t35;
+        let t65 = c1 * s3;
+        let t66 = a2 * t65;
+        let t67 = k.k10 * t66;
+        let t68 = t67 - t32;
+        let t69 = t68 - t64;
+        let t70 = c3 * t69;
+        let t71 = k.k3 * t66;
+        let t72 = k.k4 * a1;
+        let t73 = t71 + t72;
+        let t74 = t70 + t73;
+        let t75 = c1 * t74;
+        let t76 = s1 * t47;
+        let t77 = a2 * k.k3;
+        let t78 = t76 + t77;
+        let t79 = s3 * t78;
+        let t80 = t75 - t79;
+        let t81 = t2 + k.k8;
+        let t82 = a2 * t81;
+        let t83 = c1 * t82;
+        let t84 = t11 + t46;
+        let t85 = s3 * t84;
+        let t86 = -t85;
+        let t87 = s1 * s3;
+        let t88 = a2 * t87;
+        let t89 = k.k5 * t88;
+        let t90 = s3 * a1;
+        let t91 = k.k5 * t90;
+        let t92 = c3 * c1;
+        let t93 = a2 * t92;
+        let t94 = k.k5 * t93;
+        let t95 = t91 + t94;
+        let t96 = -t95;
+        [
+            [0f64, t8, 0f64, t17, 0f64],
+            [0f64, t23, 0f64, t40, 0f64],
+            [0f64, t63, 0f64, t80, 0f64],
+            [0f64, t83, 0f64, t86, 0f64],
+            [0f64, t89, 0f64, t96, 0f64],
+        ]
+    }
     ///Reaction forces from Newton's equations, in the order of [`REACTIONS`]: joint `contact` on body `wheel` (F_X, F_Y, N), components in frame PoC; joint `axle` on body `rod` (S_X, S_Y, S_Z), components in frame WCF; joint `disk_axle` on body `disk` (Sd_X, Sd_Y, Sd_Z), components in frame DCF. The rolling model holds while the normal force is positive and the contact force stays inside the friction cone.
     #[inline]
     pub fn reactions(
@@ -934,48 +1390,48 @@ impl Model {
         let [u0, u1, u2, u3, _] = *u;
         let [a0, a1, a2, a3, _] = *udot;
         let t1 = u1 * u1;
-        let t3 = t1 * k.k26;
+        let t3 = t1 * k.k29;
         let t5 = u2 * u2;
-        let t6 = k.k26 * t5;
+        let t6 = k.k29 * t5;
         let t7 = t3 + t6;
         let t9 = u3 * u3;
-        let t10 = k.k26 * t9;
+        let t10 = k.k29 * t9;
         let t11 = t7 + t10;
         let t13 = t11 * c3;
         let t16 = s3 * a3;
-        let t17 = k.k26 * t16;
-        let t19 = t1 * k.k27;
+        let t17 = k.k29 * t16;
+        let t19 = t1 * k.k30;
         let t20 = t17 + t19;
-        let t21 = t5 * k.k27;
+        let t21 = t5 * k.k30;
         let t22 = t20 + t21;
         let t23 = t13 + t22;
         let t25 = t23 * s1;
-        let t26 = k.k26 * c3;
-        let t27 = k.k27 + t26;
+        let t26 = k.k29 * c3;
+        let t27 = k.k30 + t26;
         let t29 = t27 * a1;
         let t30 = u1 * s3;
         let t31 = u3 * t30;
-        let t33 = t31 * k.k28;
+        let t33 = t31 * k.k31;
         let t34 = t29 - t33;
         let t36 = t34 * c1;
         let t37 = u3 * c3;
-        let t38 = k.k28 * t37;
-        let t40 = k.k27 * u0;
+        let t38 = k.k31 * t37;
+        let t40 = k.k30 * u0;
         let t41 = t38 + t40;
         let t42 = u2 * t41;
         let t44 = s3 * a2;
-        let t45 = k.k26 * t44;
+        let t45 = k.k29 * t44;
         let t46 = t42 + t45;
         let t47 = t36 - t46;
         let t48 = t47 - t25;
         let t50 = t48 * s2;
         let t51 = u3 * s1;
-        let t52 = k.k28 * t51;
-        let t53 = k.k26 * u2;
+        let t52 = k.k31 * t51;
+        let t53 = k.k29 * u2;
         let t54 = t52 + t53;
         let t55 = s3 * t54;
-        let t56 = c3 * k.k28;
-        let t58 = t56 + k.k29;
+        let t56 = c3 * k.k31;
+        let t58 = t56 + k.k32;
         let t59 = u1 * t58;
         let t60 = c1 * t59;
         let t61 = t60 - t55;
@@ -984,11 +1440,11 @@ impl Model {
         let t64 = s1 * t63;
         let t65 = u3 * s3;
         let t66 = u3 * t65;
-        let t67 = k.k26 * t66;
+        let t67 = k.k29 * t66;
         let t68 = c3 * a3;
-        let t69 = k.k26 * t68;
+        let t69 = k.k29 * t68;
         let t70 = t69 - t67;
-        let t72 = k.k27 * a0;
+        let t72 = k.k30 * a0;
         let t73 = t70 + t72;
         let t74 = t64 + t73;
         let t75 = t62 + t74;
@@ -1006,30 +1462,30 @@ impl Model {
         let t88 = t20 + t87;
         let t89 = c1 * t88;
         let t90 = s1 * t79;
-        let t92 = t90 + k.k30;
+        let t92 = t90 + k.k33;
         let t93 = t92 - t89;
-        let t95 = t56 + k.k32;
+        let t95 = t56 + k.k35;
         let t96 = u1 * t95;
         let t97 = c1 * t96;
         let t98 = t97 - t55;
         let t99 = u2 * t98;
-        let t101 = t26 + k.k31;
+        let t101 = t26 + k.k34;
         let t102 = a2 * t101;
         let t103 = s1 * t102;
-        let t104 = a0 * k.k31;
+        let t104 = a0 * k.k34;
         let t105 = t70 + t104;
         let t106 = t103 + t105;
         let t107 = t99 + t106;
         let t108 = u2 * t101;
         let t109 = s1 * t108;
-        let t110 = u0 * k.k31;
+        let t110 = u0 * k.k34;
         let t111 = t38 + t110;
         let t112 = t109 + t111;
         let t113 = u2 * t112;
         let t114 = t45 + t113;
         let t115 = c1 * t114;
         let t116 = a1 * t101;
-        let t118 = s1 * k.k33;
+        let t118 = s1 * k.k36;
         let t119 = t33 + t118;
         let t120 = t119 - t116;
         let t121 = t115 + t120;
@@ -1041,68 +1497,68 @@ impl Model {
         let t127 = t125 - t126;
         let t128 = u2 * t127;
         let t129 = s1 * a2;
-        let t130 = k.k26 * t129;
-        let t131 = k.k26 * a3;
+        let t130 = k.k29 * t129;
+        let t131 = k.k29 * a3;
         let t132 = t130 + t131;
         let t133 = s3 * t132;
-        let t134 = c1 * k.k33;
-        let t135 = t1 * k.k31;
+        let t134 = c1 * k.k36;
+        let t135 = t1 * k.k34;
         let t136 = t134 - t135;
         let t137 = t136 - t87;
         let t138 = t137 - t133;
         let t139 = t128 + t138;
-        let t141 = c3 * k.k35;
-        let t143 = t141 + k.k34;
+        let t141 = c3 * k.k38;
+        let t143 = t141 + k.k37;
         let t144 = c1 * t143;
         let t145 = c1 * t144;
-        let t146 = k.k34 - t145;
+        let t146 = k.k37 - t145;
         let t147 = u2 * t146;
         let t148 = s1 * u0;
-        let t149 = k.k34 * t148;
+        let t149 = k.k37 * t148;
         let t150 = t147 + t149;
         let t151 = u2 * t150;
         let t152 = u1 * t143;
         let t153 = u1 * t152;
-        let t155 = c1 * k.k36;
+        let t155 = c1 * k.k39;
         let t156 = t153 - t155;
         let t157 = t151 + t156;
         let t158 = s3 * t157;
-        let t161 = c3 * k.k38;
-        let t162 = k.k37 + t161;
+        let t161 = c3 * k.k41;
+        let t162 = k.k40 + t161;
         let t163 = u2 * t162;
         let t164 = u1 * t163;
         let t165 = c1 * t164;
-        let t166 = t129 * k.k34;
-        let t167 = a0 * k.k34;
+        let t166 = t129 * k.k37;
+        let t167 = a0 * k.k37;
         let t168 = t166 + t167;
         let t169 = t165 + t168;
         let t170 = c3 * t169;
-        let t171 = t129 * k.k35;
-        let t172 = a3 * k.k35;
+        let t171 = t129 * k.k38;
+        let t172 = a3 * k.k38;
         let t173 = t171 + t172;
         let t174 = t170 + t173;
         let t175 = t158 + t174;
         let t176 = u2 * t143;
         let t177 = s1 * t176;
-        let t178 = t37 * k.k38;
-        let t179 = u0 * k.k34;
+        let t178 = t37 * k.k41;
+        let t179 = u0 * k.k37;
         let t180 = t178 + t179;
         let t181 = t177 + t180;
         let t182 = u2 * t181;
-        let t183 = t44 * k.k35;
+        let t183 = t44 * k.k38;
         let t184 = t182 + t183;
         let t185 = c1 * t184;
         let t186 = a1 * t143;
-        let t187 = s1 * k.k36;
-        let t188 = t31 * k.k38;
+        let t187 = s1 * k.k39;
+        let t188 = t31 * k.k41;
         let t189 = t187 + t188;
         let t190 = t189 - t186;
         let t191 = t185 + t190;
         let t192 = c1 * t176;
-        let t193 = t30 * k.k38;
+        let t193 = t30 * k.k41;
         let t194 = t192 + t193;
         let t195 = c1 * t194;
-        let t196 = u2 * k.k34;
+        let t196 = u2 * k.k37;
         let t197 = t149 + t196;
         let t198 = t195 - t197;
         let t199 = u2 * t198;
@@ -1111,15 +1567,15 @@ impl Model {
         let t202 = c3 * t201;
         let t203 = u1 * c1;
         let t204 = u2 * t203;
-        let t205 = k.k37 * t204;
+        let t205 = k.k40 * t204;
         let t206 = t166 + t205;
         let t207 = t167 + t206;
         let t208 = s3 * t207;
-        let t209 = t51 * k.k38;
-        let t210 = u2 * k.k35;
+        let t209 = t51 * k.k41;
+        let t210 = u2 * k.k38;
         let t211 = t209 + t210;
         let t212 = u2 * t211;
-        let t213 = t9 * k.k35;
+        let t213 = t9 * k.k38;
         let t214 = t212 + t213;
         let t215 = t208 - t214;
         let t216 = t202 + t215;

@@ -6,6 +6,10 @@ use crate::Error;
 pub const DOF: usize = 3usize;
 ///Inputs (applied torques), in order: tau2.
 pub const INPUTS: usize = 1usize;
+/// The generalized coordinates' names, in order (as in the model file).
+pub const COORDINATES: [&str; DOF] = ["psi", "theta", "phi"];
+/// The inputs' names, in order.
+pub const INPUT_NAMES: [&str; INPUTS] = ["tau2"];
 /// Names of the reaction force components that [`Model::reactions`] returns.
 pub const REACTIONS: [&str; 3usize] = ["F_X", "F_Y", "N"];
 /// Model parameters: the thesis' symbols in snake case.
@@ -67,8 +71,9 @@ struct Constants {
     k11: f64,
     k12: f64,
     k13: f64,
+    k14: f64,
 }
-///Operation counts of the generated functions: `mass_matrix`: 5 operations: 1 adds/subs, 3 muls, 0 negs, 1 sin_cos; `coriolis`: 16 operations: 2 adds/subs, 12 muls, 1 negs, 1 sin_cos; `gravity`: 3 operations: 0 adds/subs, 1 muls, 1 negs, 1 sin_cos; `generalized_forces`: 2 operations: 0 adds/subs, 1 muls, 0 negs, 1 sin_cos; `mass_and_rhs`: 24 operations: 6 adds/subs, 17 muls, 0 negs, 1 sin_cos; `energy`: 17 operations: 5 adds/subs, 11 muls, 0 negs, 1 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `reactions`: 36 operations: 11 adds/subs, 23 muls, 0 negs, 2 sin_cos.
+///Operation counts of the generated functions: `mass_matrix`: 5 operations: 1 adds/subs, 3 muls, 0 negs, 1 sin_cos; `coriolis`: 16 operations: 2 adds/subs, 12 muls, 1 negs, 1 sin_cos; `gravity`: 3 operations: 0 adds/subs, 1 muls, 1 negs, 1 sin_cos; `generalized_forces`: 2 operations: 0 adds/subs, 1 muls, 0 negs, 1 sin_cos; `mass_and_rhs`: 24 operations: 6 adds/subs, 17 muls, 0 negs, 1 sin_cos; `energy`: 17 operations: 5 adds/subs, 11 muls, 0 negs, 1 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `rhs_jacobian`: 44 operations: 8 adds/subs, 30 muls, 5 negs, 1 sin_cos; `mass_matrix_derivative`: 8 operations: 1 adds/subs, 6 muls, 0 negs, 1 sin_cos; `reactions`: 36 operations: 11 adds/subs, 23 muls, 0 negs, 2 sin_cos.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Model {
     p: Params,
@@ -156,9 +161,10 @@ impl Model {
             k8: 0.5f64 * p.r * p.r * p.m + 0.5f64 * p.iw2,
             k9: 0.5f64 * p.r * p.r * p.m + 0.5f64 * p.iw1,
             k10: p.r,
-            k11: p.r * p.m,
-            k12: 2f64 * p.r * p.m,
-            k13: p.g * p.m,
+            k11: 4f64 * p.r * p.r * p.m + 4f64 * p.iw2 - 4f64 * p.iw3,
+            k12: p.r * p.m,
+            k13: 2f64 * p.r * p.m,
+            k14: p.g * p.m,
         };
         Ok(Model { p, k })
     }
@@ -342,6 +348,89 @@ impl Model {
         let t7 = k.k10 * t6;
         [t4, t7]
     }
+    /// Exact Jacobians of `r = Q − C − G`: `(∂r_i/∂q_k, ∂r_i/∂u_k, ∂r_i/∂τ_k)`.
+    #[inline]
+    pub fn rhs_jacobian(
+        &self,
+        q: &[f64; DOF],
+        u: &[f64; DOF],
+        tau: &[f64; INPUTS],
+    ) -> ([[f64; DOF]; DOF], [[f64; DOF]; DOF], [[f64; INPUTS]; DOF]) {
+        let k = &self.k;
+        let [_, q1, _] = *q;
+        let (s1, c1) = crate::trig::sin_cos(q1);
+        let [u0, u1, u2] = *u;
+        let [tau0] = *tau;
+        let t2 = s1 * u1;
+        let t4 = t2 * u2;
+        let t6 = t4 * k.k3;
+        let t8 = c1 * c1;
+        let t10 = t8 * k.k4;
+        let t12 = t10 - k.k2;
+        let t13 = u2 * t12;
+        let t15 = s1 * u0;
+        let t17 = t15 * k.k0;
+        let t18 = t13 - t17;
+        let t19 = u2 * t18;
+        let t21 = c1 * k.k6;
+        let t22 = t19 + t21;
+        let t24 = t8 * k.k11;
+        let t25 = k.k4 - t24;
+        let t26 = u2 * t25;
+        let t28 = t15 * k.k5;
+        let t29 = t26 + t28;
+        let t30 = u1 * t29;
+        let t32 = c1 * tau0;
+        let t33 = t30 + t32;
+        let t34 = u2 * c1;
+        let t35 = k.k3 * t34;
+        let t36 = -t35;
+        let t37 = u1 * c1;
+        let t38 = k.k3 * t37;
+        let t39 = -t38;
+        let t40 = k.k0 * t34;
+        let t41 = s1 * u2;
+        let t42 = k.k4 * t41;
+        let t43 = u0 * k.k0;
+        let t44 = t42 + t43;
+        let t45 = c1 * t44;
+        let t46 = k.k5 * t37;
+        let t47 = -t46;
+        let t48 = u0 * k.k5;
+        let t49 = t42 + t48;
+        let t50 = c1 * t49;
+        let t51 = -t50;
+        let t52 = s1 * c1;
+        let t53 = u1 * t52;
+        let t54 = k.k4 * t53;
+        let t55 = -t54;
+        (
+            [[0f64, t6, 0f64], [0f64, t22, 0f64], [0f64, t33, 0f64]],
+            [[0f64, t36, t39], [t40, 0f64, t45], [t47, t51, t55]],
+            [[1f64], [0f64], [s1]],
+        )
+    }
+    /// `D_ik = Σ_j ∂M_ij/∂q_k · u̇_j`: with [`Model::rhs_jacobian`], the linearization
+    /// `∂u̇/∂q = M⁻¹ (∂r/∂q − D)`.
+    #[inline]
+    pub fn mass_matrix_derivative(
+        &self,
+        q: &[f64; DOF],
+        udot: &[f64; DOF],
+    ) -> [[f64; DOF]; DOF] {
+        let k = &self.k;
+        let [_, q1, _] = *q;
+        let (s1, c1) = crate::trig::sin_cos(q1);
+        let [a0, _, a2] = *udot;
+        let t2 = c1 * a2;
+        let t4 = t2 * k.k0;
+        let t6 = a2 * s1;
+        let t8 = t6 * k.k4;
+        let t10 = k.k0 * a0;
+        let t11 = t8 + t10;
+        let t12 = c1 * t11;
+        [[0f64, t4, 0f64], [0f64, 0f64, 0f64], [0f64, t12, 0f64]]
+    }
     ///Reaction forces from Newton's equations, in the order of [`REACTIONS`]: joint `contact` on body `wheel` (F_X, F_Y, N), components in frame PoC. The rolling model holds while the normal force is positive and the contact force stays inside the friction cone.
     #[inline]
     pub fn reactions(
@@ -357,25 +446,25 @@ impl Model {
         let [u0, u1, u2] = *u;
         let [a0, a1, a2] = *udot;
         let t1 = u1 * u1;
-        let t3 = t1 * k.k11;
+        let t3 = t1 * k.k12;
         let t5 = u2 * u2;
-        let t6 = k.k11 * t5;
+        let t6 = k.k12 * t5;
         let t7 = t3 + t6;
         let t9 = t7 * s1;
         let t12 = c1 * a1;
-        let t13 = k.k11 * t12;
+        let t13 = k.k12 * t12;
         let t15 = u2 * u0;
-        let t16 = k.k11 * t15;
+        let t16 = k.k12 * t15;
         let t17 = t13 - t16;
         let t18 = t17 - t9;
         let t20 = t18 * s2;
         let t22 = s1 * a2;
-        let t23 = k.k11 * t22;
+        let t23 = k.k12 * t22;
         let t24 = u1 * c1;
         let t25 = u2 * t24;
-        let t27 = t25 * k.k12;
+        let t27 = t25 * k.k13;
         let t28 = t23 + t27;
-        let t30 = k.k11 * a0;
+        let t30 = k.k12 * a0;
         let t31 = t28 + t30;
         let t33 = t31 * c2;
         let t34 = t20 + t33;
@@ -385,10 +474,10 @@ impl Model {
         let t38 = s2 * t31;
         let t39 = t37 + t38;
         let t41 = s1 * a1;
-        let t42 = k.k11 * t41;
-        let t43 = k.k13 - t42;
+        let t42 = k.k12 * t41;
+        let t43 = k.k14 - t42;
         let t44 = u1 * t24;
-        let t45 = k.k11 * t44;
+        let t45 = k.k12 * t44;
         let t46 = t43 - t45;
         [t34, t39, t46]
     }

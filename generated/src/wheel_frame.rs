@@ -6,6 +6,10 @@ use crate::Error;
 pub const DOF: usize = 4usize;
 ///Inputs (applied torques), in order: tau2.
 pub const INPUTS: usize = 1usize;
+/// The generalized coordinates' names, in order (as in the model file).
+pub const COORDINATES: [&str; DOF] = ["psi", "theta", "phi", "beta"];
+/// The inputs' names, in order.
+pub const INPUT_NAMES: [&str; INPUTS] = ["tau2"];
 /// Names of the reaction force components that [`Model::reactions`] returns.
 pub const REACTIONS: [&str; 6usize] = ["F_X", "F_Y", "N", "S_X", "S_Y", "S_Z"];
 /// Model parameters: the thesis' symbols in snake case.
@@ -136,8 +140,11 @@ struct Constants {
     k29: f64,
     k30: f64,
     k31: f64,
+    k32: f64,
+    k33: f64,
+    k34: f64,
 }
-///Operation counts of the generated functions: `mass_matrix`: 21 operations: 8 adds/subs, 10 muls, 1 negs, 2 sin_cos; `coriolis`: 90 operations: 29 adds/subs, 59 muls, 0 negs, 2 sin_cos; `gravity`: 9 operations: 1 adds/subs, 4 muls, 2 negs, 2 sin_cos; `generalized_forces`: 1 operations: 0 adds/subs, 0 muls, 1 negs, 0 sin_cos; `mass_and_rhs`: 109 operations: 39 adds/subs, 67 muls, 1 negs, 2 sin_cos; `energy`: 52 operations: 17 adds/subs, 33 muls, 0 negs, 2 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `reactions`: 121 operations: 46 adds/subs, 72 muls, 0 negs, 3 sin_cos.
+///Operation counts of the generated functions: `mass_matrix`: 21 operations: 8 adds/subs, 10 muls, 1 negs, 2 sin_cos; `coriolis`: 90 operations: 29 adds/subs, 59 muls, 0 negs, 2 sin_cos; `gravity`: 9 operations: 1 adds/subs, 4 muls, 2 negs, 2 sin_cos; `generalized_forces`: 1 operations: 0 adds/subs, 0 muls, 1 negs, 0 sin_cos; `mass_and_rhs`: 109 operations: 39 adds/subs, 67 muls, 1 negs, 2 sin_cos; `energy`: 52 operations: 17 adds/subs, 33 muls, 0 negs, 2 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `rhs_jacobian`: 260 operations: 85 adds/subs, 169 muls, 4 negs, 2 sin_cos; `mass_matrix_derivative`: 61 operations: 19 adds/subs, 38 muls, 2 negs, 2 sin_cos; `reactions`: 121 operations: 46 adds/subs, 72 muls, 0 negs, 3 sin_cos.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Model {
     p: Params,
@@ -296,14 +303,18 @@ impl Model {
                 + 0.5f64 * p.m2 * p.l * p.l + 0.5f64 * p.iw2 + 0.5f64 * p.il2,
             k22: 0.5f64 * p.m2 * p.l * p.l + 0.5f64 * p.il2,
             k23: p.r,
-            k24: p.m2 * p.l,
-            k25: p.r * p.m + p.r * p.m2,
-            k26: 2f64 * p.m2 * p.l,
-            k27: 2f64 * p.r * p.m + 2f64 * p.r * p.m2,
-            k28: p.g * p.m + p.g * p.m2,
-            k29: p.r * p.m2,
-            k30: 2f64 * p.r * p.m2,
-            k31: p.g * p.m2,
+            k24: 4f64 * p.m2 * p.l * p.l + 4f64 * p.il1 - 4f64 * p.il3,
+            k25: 8f64 * p.r * p.m2 * p.l,
+            k26: 4f64 * p.r * p.r * p.m + 4f64 * p.r * p.r * p.m2 + 4f64 * p.iw2
+                - 4f64 * p.iw3 - 4f64 * p.il1 + 4f64 * p.il2,
+            k27: p.m2 * p.l,
+            k28: p.r * p.m + p.r * p.m2,
+            k29: 2f64 * p.m2 * p.l,
+            k30: 2f64 * p.r * p.m + 2f64 * p.r * p.m2,
+            k31: p.g * p.m + p.g * p.m2,
+            k32: p.r * p.m2,
+            k33: 2f64 * p.r * p.m2,
+            k34: p.g * p.m2,
         };
         Ok(Model { p, k })
     }
@@ -728,6 +739,373 @@ impl Model {
         let t7 = k.k23 * t6;
         [t4, t7]
     }
+    /// Exact Jacobians of `r = Q − C − G`: `(∂r_i/∂q_k, ∂r_i/∂u_k, ∂r_i/∂τ_k)`.
+    #[inline]
+    pub fn rhs_jacobian(
+        &self,
+        q: &[f64; DOF],
+        u: &[f64; DOF],
+        tau: &[f64; INPUTS],
+    ) -> ([[f64; DOF]; DOF], [[f64; DOF]; DOF], [[f64; INPUTS]; DOF]) {
+        let k = &self.k;
+        let [_, q1, _, q3] = *q;
+        let (s1, c1) = crate::trig::sin_cos(q1);
+        let (s3, c3) = crate::trig::sin_cos(q3);
+        let [u0, u1, u2, u3] = *u;
+        let _ = tau;
+        let t2 = c3 * k.k3;
+        let t4 = t2 + k.k8;
+        let t6 = t4 * u1;
+        let t8 = t6 * s1;
+        let t11 = s3 * c1;
+        let t13 = t11 * u3;
+        let t14 = k.k3 * t13;
+        let t15 = t8 + t14;
+        let t17 = t15 * u2;
+        let t18 = s1 * u3;
+        let t19 = k.k3 * t18;
+        let t21 = u2 * k.k1;
+        let t22 = t19 + t21;
+        let t23 = u2 * t22;
+        let t24 = u3 * u3;
+        let t25 = k.k1 * t24;
+        let t26 = t23 + t25;
+        let t27 = c3 * t26;
+        let t28 = u1 * t11;
+        let t29 = u2 * t28;
+        let t30 = k.k3 * t29;
+        let t31 = t27 + t30;
+        let t34 = c3 * k.k9;
+        let t35 = k.k11 + t34;
+        let t36 = c1 * t35;
+        let t37 = c1 * t36;
+        let t39 = c3 * k.k4;
+        let t40 = k.k3 + t39;
+        let t41 = t37 - t40;
+        let t42 = u2 * t41;
+        let t43 = k.k3 + t34;
+        let t44 = u3 * t43;
+        let t46 = k.k1 * u0;
+        let t47 = t44 + t46;
+        let t48 = s1 * t47;
+        let t49 = t42 - t48;
+        let t50 = c3 * t49;
+        let t52 = u0 * k.k0;
+        let t54 = u3 * k.k10;
+        let t55 = t54 - t52;
+        let t56 = s1 * t55;
+        let t57 = c1 * c1;
+        let t59 = t57 * k.k12;
+        let t61 = t59 - k.k6;
+        let t62 = u2 * t61;
+        let t63 = t56 + t62;
+        let t64 = t50 + t63;
+        let t65 = u2 * t64;
+        let t68 = c3 * k.k16;
+        let t69 = k.k15 + t68;
+        let t70 = c1 * t69;
+        let t71 = t65 + t70;
+        let t72 = u2 * t43;
+        let t73 = s1 * t72;
+        let t75 = c3 * k.k24;
+        let t76 = k.k3 + t75;
+        let t77 = u3 * t76;
+        let t78 = t46 + t77;
+        let t79 = t73 + t78;
+        let t80 = u2 * t79;
+        let t81 = c1 * t80;
+        let t82 = s1 * k.k16;
+        let t83 = t81 + t82;
+        let t84 = s3 * t83;
+        let t85 = c3 * t76;
+        let t86 = t85 - k.k9;
+        let t87 = u3 * t86;
+        let t88 = u1 * t87;
+        let t89 = t88 - t84;
+        let t91 = t75 + k.k25;
+        let t92 = c1 * t91;
+        let t93 = c1 * t92;
+        let t94 = t35 - t93;
+        let t95 = u2 * t94;
+        let t96 = c3 * s1;
+        let t97 = u3 * t96;
+        let t98 = k.k9 * t97;
+        let t99 = t28 * k.k4;
+        let t100 = t98 + t99;
+        let t101 = t95 - t100;
+        let t102 = c3 * t101;
+        let t104 = u0 * k.k13;
+        let t106 = u3 * k.k14;
+        let t107 = t104 + t106;
+        let t108 = s1 * t107;
+        let t109 = u1 * s3;
+        let t110 = k.k1 * t109;
+        let t111 = c1 * u2;
+        let t113 = t111 * k.k26;
+        let t114 = t110 + t113;
+        let t115 = c1 * t114;
+        let t116 = u2 * k.k12;
+        let t117 = t116 - t115;
+        let t118 = t108 + t117;
+        let t119 = t102 + t118;
+        let t120 = u1 * t119;
+        let t121 = k.k11 + t75;
+        let t122 = u2 * t121;
+        let t123 = s1 * t122;
+        let t124 = u3 * k.k1;
+        let t125 = t123 + t124;
+        let t126 = u3 * t125;
+        let t127 = c1 * t126;
+        let t128 = s3 * t127;
+        let t129 = t120 + t128;
+        let t130 = c1 * t77;
+        let t131 = s1 * s3;
+        let t132 = u1 * t131;
+        let t133 = k.k24 * t132;
+        let t134 = t133 - t130;
+        let t135 = c1 * t134;
+        let t136 = k.k3 * u3;
+        let t137 = t136 - t46;
+        let t138 = t135 + t137;
+        let t139 = u2 * t138;
+        let t140 = k.k1 + t34;
+        let t141 = u1 * t140;
+        let t142 = u1 * t141;
+        let t143 = t25 - t142;
+        let t144 = s1 * t143;
+        let t145 = u3 * t28;
+        let t146 = k.k24 * t145;
+        let t147 = t144 - t146;
+        let t148 = t139 + t147;
+        let t149 = c3 * t148;
+        let t150 = t11 * u2;
+        let t151 = k.k11 * t150;
+        let t152 = u1 * k.k4;
+        let t153 = t151 + t152;
+        let t154 = u1 * t153;
+        let t155 = s1 * t154;
+        let t156 = u2 * t57;
+        let t157 = u3 * t156;
+        let t158 = k.k9 * t157;
+        let t159 = t155 + t158;
+        let t160 = t149 + t159;
+        let t161 = u1 * t43;
+        let t162 = k.k9 * t150;
+        let t163 = t161 - t162;
+        let t164 = c3 * t163;
+        let t165 = k.k3 * t150;
+        let t166 = u1 * k.k10;
+        let t167 = t165 + t166;
+        let t168 = t164 - t167;
+        let t169 = u2 * t168;
+        let t170 = s3 * k.k16;
+        let t171 = t169 - t170;
+        let t172 = s1 * t171;
+        let t173 = t11 * u0;
+        let t174 = u2 * t173;
+        let t175 = k.k1 * t174;
+        let t176 = t172 - t175;
+        let t177 = u2 * t140;
+        let t178 = c1 * t177;
+        let t179 = k.k24 * t109;
+        let t180 = t178 + t179;
+        let t181 = c1 * t180;
+        let t182 = s1 * u0;
+        let t183 = k.k1 * t182;
+        let t184 = t21 + t183;
+        let t185 = t181 - t184;
+        let t186 = u2 * t185;
+        let t187 = c1 * k.k16;
+        let t188 = t187 - t142;
+        let t189 = t186 + t188;
+        let t190 = c3 * t189;
+        let t191 = k.k3 * t109;
+        let t192 = k.k4 * t111;
+        let t193 = t191 - t192;
+        let t194 = u2 * t193;
+        let t195 = c1 * t194;
+        let t196 = u1 * u1;
+        let t197 = k.k4 * t196;
+        let t198 = t195 + t197;
+        let t199 = t190 + t198;
+        let t200 = t4 * u2;
+        let t201 = c1 * t200;
+        let t202 = -t201;
+        let t203 = k.k3 * u2;
+        let t204 = t19 + t203;
+        let t205 = s3 * t204;
+        let t206 = t6 * c1;
+        let t207 = t205 - t206;
+        let t208 = s1 * u2;
+        let t209 = k.k3 * t208;
+        let t210 = t136 + t209;
+        let t211 = s3 * t210;
+        let t212 = c3 * k.k1;
+        let t213 = k.k0 + t212;
+        let t214 = u2 * t213;
+        let t215 = c1 * t214;
+        let t216 = s3 * t44;
+        let t217 = u2 * t35;
+        let t218 = s1 * t217;
+        let t219 = t47 + t218;
+        let t220 = c3 * t219;
+        let t221 = k.k12 * t208;
+        let t222 = t52 + t221;
+        let t223 = t222 - t54;
+        let t224 = t220 + t223;
+        let t225 = c1 * t224;
+        let t226 = c3 * t43;
+        let t227 = t226 - k.k10;
+        let t228 = u2 * t227;
+        let t229 = c1 * t228;
+        let t230 = s3 * t161;
+        let t231 = t229 + t230;
+        let t232 = s3 * u2;
+        let t233 = k.k1 * t232;
+        let t234 = u1 * c1;
+        let t235 = k.k13 * t234;
+        let t236 = t233 + t235;
+        let t237 = -t236;
+        let t238 = c3 * t35;
+        let t239 = k.k12 + t238;
+        let t240 = u2 * t239;
+        let t241 = s1 * t240;
+        let t242 = c3 * c3;
+        let t243 = k.k9 * t242;
+        let t244 = t243 - k.k14;
+        let t245 = u3 * t244;
+        let t246 = t245 - t104;
+        let t247 = t246 - t241;
+        let t248 = c1 * t247;
+        let t249 = s1 * t230;
+        let t250 = t248 - t249;
+        let t251 = u1 * t239;
+        let t252 = s1 * t251;
+        let t253 = c1 * t44;
+        let t254 = s3 * t253;
+        let t255 = t252 + t254;
+        let t256 = c1 * t255;
+        let t257 = s3 * t137;
+        let t258 = t257 - t256;
+        let t259 = c1 * t43;
+        let t260 = c1 * t259;
+        let t261 = k.k3 - t260;
+        let t262 = u2 * t261;
+        let t263 = t19 + t262;
+        let t264 = s3 * t263;
+        let t265 = u1 * t244;
+        let t266 = c1 * t265;
+        let t267 = t264 + t266;
+        let t268 = u2 * t131;
+        let t269 = k.k1 * t268;
+        let t270 = -t269;
+        let t271 = k.k10 - t226;
+        let t272 = u2 * t271;
+        let t273 = c1 * t272;
+        let t274 = t273 - t230;
+        let t275 = t162 - t161;
+        let t276 = c3 * t275;
+        let t277 = t167 + t276;
+        let t278 = c1 * t277;
+        let t279 = t183 + t203;
+        let t280 = s3 * t279;
+        let t281 = t278 - t280;
+        let t283 = -1f64;
+        (
+            [
+                [0f64, t17, 0f64, t31],
+                [0f64, t71, 0f64, t89],
+                [0f64, t129, 0f64, t160],
+                [0f64, t176, 0f64, t199],
+            ],
+            [
+                [0f64, t202, t207, t211],
+                [t215, t216, t225, t231],
+                [t237, t250, t258, t267],
+                [t270, t274, t281, 0f64],
+            ],
+            [[1f64], [0f64], [0f64], [t283]],
+        )
+    }
+    /// `D_ik = Σ_j ∂M_ij/∂q_k · u̇_j`: with [`Model::rhs_jacobian`], the linearization
+    /// `∂u̇/∂q = M⁻¹ (∂r/∂q − D)`.
+    #[inline]
+    pub fn mass_matrix_derivative(
+        &self,
+        q: &[f64; DOF],
+        udot: &[f64; DOF],
+    ) -> [[f64; DOF]; DOF] {
+        let k = &self.k;
+        let [_, q1, _, q3] = *q;
+        let (s1, c1) = crate::trig::sin_cos(q1);
+        let (s3, c3) = crate::trig::sin_cos(q3);
+        let [a0, a1, a2, a3] = *udot;
+        let t2 = c3 * k.k1;
+        let t4 = t2 + k.k0;
+        let t6 = t4 * a2;
+        let t8 = t6 * c1;
+        let t10 = a2 * s1;
+        let t11 = k.k1 * t10;
+        let t13 = k.k1 * a3;
+        let t14 = t11 + t13;
+        let t16 = t14 * s3;
+        let t17 = -t16;
+        let t19 = c3 * k.k4;
+        let t20 = k.k1 + t19;
+        let t21 = a2 * t20;
+        let t22 = s3 * t21;
+        let t23 = s1 * t22;
+        let t25 = c3 * k.k9;
+        let t26 = k.k1 + t25;
+        let t27 = c3 * t26;
+        let t28 = k.k4 - t27;
+        let t29 = a2 * t28;
+        let t30 = c1 * t29;
+        let t32 = t25 + k.k3;
+        let t34 = t32 * a1;
+        let t35 = s3 * t34;
+        let t36 = t30 - t35;
+        let t38 = t25 + k.k11;
+        let t39 = a2 * t38;
+        let t40 = s1 * t39;
+        let t42 = k.k1 * a0;
+        let t43 = t13 + t42;
+        let t44 = t40 + t43;
+        let t45 = c3 * t44;
+        let t47 = t10 * k.k12;
+        let t48 = k.k0 * a0;
+        let t49 = t47 + t48;
+        let t51 = a3 * k.k7;
+        let t52 = t49 + t51;
+        let t53 = t45 + t52;
+        let t54 = c1 * t53;
+        let t55 = t20 * a1;
+        let t56 = s3 * t55;
+        let t57 = s1 * t56;
+        let t58 = t54 + t57;
+        let t59 = c1 * t32;
+        let t60 = c1 * t59;
+        let t61 = t60 - k.k3;
+        let t62 = a2 * t61;
+        let t63 = s1 * t43;
+        let t64 = t62 - t63;
+        let t65 = s3 * t64;
+        let t66 = t28 * a1;
+        let t67 = c1 * t66;
+        let t68 = t65 + t67;
+        let t69 = t2 + k.k7;
+        let t70 = a2 * t69;
+        let t71 = c1 * t70;
+        let t72 = t11 + t42;
+        let t73 = s3 * t72;
+        let t74 = -t73;
+        [
+            [0f64, t8, 0f64, t17],
+            [0f64, t23, 0f64, t36],
+            [0f64, t58, 0f64, t68],
+            [0f64, t71, 0f64, t74],
+        ]
+    }
     ///Reaction forces from Newton's equations, in the order of [`REACTIONS`]: joint `contact` on body `wheel` (F_X, F_Y, N), components in frame PoC; joint `axle` on body `rod` (S_X, S_Y, S_Z), components in frame WCF. The rolling model holds while the normal force is positive and the contact force stays inside the friction cone.
     #[inline]
     pub fn reactions(
@@ -744,48 +1122,48 @@ impl Model {
         let [u0, u1, u2, u3] = *u;
         let [a0, a1, a2, a3] = *udot;
         let t1 = u1 * u1;
-        let t3 = t1 * k.k24;
+        let t3 = t1 * k.k27;
         let t5 = u2 * u2;
-        let t6 = k.k24 * t5;
+        let t6 = k.k27 * t5;
         let t7 = t3 + t6;
         let t9 = u3 * u3;
-        let t10 = k.k24 * t9;
+        let t10 = k.k27 * t9;
         let t11 = t7 + t10;
         let t13 = t11 * c3;
         let t16 = s3 * a3;
-        let t17 = k.k24 * t16;
-        let t19 = t1 * k.k25;
+        let t17 = k.k27 * t16;
+        let t19 = t1 * k.k28;
         let t20 = t17 + t19;
-        let t21 = t5 * k.k25;
+        let t21 = t5 * k.k28;
         let t22 = t20 + t21;
         let t23 = t13 + t22;
         let t25 = t23 * s1;
-        let t26 = k.k24 * c3;
-        let t27 = k.k25 + t26;
+        let t26 = k.k27 * c3;
+        let t27 = k.k28 + t26;
         let t29 = t27 * a1;
         let t30 = u1 * s3;
         let t31 = u3 * t30;
-        let t33 = t31 * k.k26;
+        let t33 = t31 * k.k29;
         let t34 = t29 - t33;
         let t36 = t34 * c1;
         let t37 = u3 * c3;
-        let t38 = k.k26 * t37;
-        let t40 = k.k25 * u0;
+        let t38 = k.k29 * t37;
+        let t40 = k.k28 * u0;
         let t41 = t38 + t40;
         let t42 = u2 * t41;
         let t44 = s3 * a2;
-        let t45 = k.k24 * t44;
+        let t45 = k.k27 * t44;
         let t46 = t42 + t45;
         let t47 = t36 - t46;
         let t48 = t47 - t25;
         let t50 = t48 * s2;
         let t51 = u3 * s1;
-        let t52 = k.k26 * t51;
-        let t53 = k.k24 * u2;
+        let t52 = k.k29 * t51;
+        let t53 = k.k27 * u2;
         let t54 = t52 + t53;
         let t55 = s3 * t54;
-        let t56 = c3 * k.k26;
-        let t58 = t56 + k.k27;
+        let t56 = c3 * k.k29;
+        let t58 = t56 + k.k30;
         let t59 = u1 * t58;
         let t60 = c1 * t59;
         let t61 = t60 - t55;
@@ -794,11 +1172,11 @@ impl Model {
         let t64 = s1 * t63;
         let t65 = u3 * s3;
         let t66 = u3 * t65;
-        let t67 = k.k24 * t66;
+        let t67 = k.k27 * t66;
         let t68 = c3 * a3;
-        let t69 = k.k24 * t68;
+        let t69 = k.k27 * t68;
         let t70 = t69 - t67;
-        let t72 = k.k25 * a0;
+        let t72 = k.k28 * a0;
         let t73 = t70 + t72;
         let t74 = t64 + t73;
         let t75 = t62 + t74;
@@ -816,30 +1194,30 @@ impl Model {
         let t88 = t20 + t87;
         let t89 = c1 * t88;
         let t90 = s1 * t79;
-        let t92 = t90 + k.k28;
+        let t92 = t90 + k.k31;
         let t93 = t92 - t89;
-        let t95 = t56 + k.k30;
+        let t95 = t56 + k.k33;
         let t96 = u1 * t95;
         let t97 = c1 * t96;
         let t98 = t97 - t55;
         let t99 = u2 * t98;
-        let t101 = t26 + k.k29;
+        let t101 = t26 + k.k32;
         let t102 = a2 * t101;
         let t103 = s1 * t102;
-        let t104 = a0 * k.k29;
+        let t104 = a0 * k.k32;
         let t105 = t70 + t104;
         let t106 = t103 + t105;
         let t107 = t99 + t106;
         let t108 = u2 * t101;
         let t109 = s1 * t108;
-        let t110 = u0 * k.k29;
+        let t110 = u0 * k.k32;
         let t111 = t38 + t110;
         let t112 = t109 + t111;
         let t113 = u2 * t112;
         let t114 = t45 + t113;
         let t115 = c1 * t114;
         let t116 = a1 * t101;
-        let t118 = s1 * k.k31;
+        let t118 = s1 * k.k34;
         let t119 = t33 + t118;
         let t120 = t119 - t116;
         let t121 = t115 + t120;
@@ -851,12 +1229,12 @@ impl Model {
         let t127 = t125 - t126;
         let t128 = u2 * t127;
         let t129 = s1 * a2;
-        let t130 = k.k24 * t129;
-        let t131 = k.k24 * a3;
+        let t130 = k.k27 * t129;
+        let t131 = k.k27 * a3;
         let t132 = t130 + t131;
         let t133 = s3 * t132;
-        let t134 = c1 * k.k31;
-        let t135 = t1 * k.k29;
+        let t134 = c1 * k.k34;
+        let t135 = t1 * k.k32;
         let t136 = t134 - t135;
         let t137 = t136 - t87;
         let t138 = t137 - t133;

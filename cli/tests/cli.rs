@@ -292,3 +292,124 @@ fn methods_that_disagree_fail_the_run() {
     assert!(files_in(&out).is_empty());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn simulate_writes_the_csv_and_plot() {
+    let dir = scratch("simulate");
+    let (csv, svg) = (dir.join("run.csv"), dir.join("run.svg"));
+    let o = unicycle(&[
+        "simulate",
+        "unicycle",
+        "--init",
+        "theta=0.0873",
+        "--init",
+        "beta=0.0873",
+        "--t-end",
+        "5",
+        "--dt",
+        "0.01",
+        "--controller",
+        "lqr",
+        "--out",
+        csv.to_str().unwrap(),
+        "--plot",
+        svg.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "t,psi,theta,phi,beta,eta,x,y,psi_dot,theta_dot,phi_dot,beta_dot,eta_dot,energy"
+    );
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(rows.len(), 501);
+    assert!(rows.iter().flatten().all(|v| v.is_finite()));
+    // The controller has brought the tilt down from 5°.
+    assert!(rows.last().unwrap()[2].abs() < 0.02, "{:?}", rows.last());
+    assert!(std::fs::read_to_string(&svg).unwrap().starts_with("<svg"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn simulate_rejects_bad_requests_by_name() {
+    let dir = scratch("simulate-bad");
+    let out = dir.join("x.csv");
+    let o_ = out.to_str().unwrap();
+    let cases: [(&[&str], &str); 5] = [
+        (
+            &["--set", "Q=1"],
+            "'Q' is not a parameter of wheel (parameters: g, R, m, Iw1, Iw2, Iw3)",
+        ),
+        (&["--set", "R=-1"], "parameter R: must be positive"),
+        (&["--set", "R=abc"], "--set R=abc: 'abc' is not a number"),
+        (
+            &["--init", "omega=1"],
+            "'omega' is not a coordinate of wheel",
+        ),
+        (&["--dt", "0"], "--dt must be a positive number"),
+    ];
+    for (extra, expect) in cases {
+        let mut args = vec!["simulate", "wheel", "--t-end", "1", "--out", o_];
+        if !extra.contains(&"--dt") {
+            args.extend(["--dt", "0.01"]);
+        }
+        args.extend(extra);
+        let o = unicycle(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{extra:?}: {err}");
+        assert!(err.contains(expect), "{extra:?}: {err}");
+        assert!(!out.exists(), "{extra:?} left a file");
+    }
+    let o = unicycle(&[
+        "simulate", "bicycle", "--t-end", "1", "--dt", "0.1", "--out", o_,
+    ]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("unknown model 'bicycle'"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_falling_wheel_stops_with_the_reason_and_keeps_the_samples() {
+    let dir = scratch("simulate-fall");
+    let out = dir.join("fall.csv");
+    let o = unicycle(&[
+        "simulate",
+        "wheel",
+        "--init",
+        "theta=0.1",
+        "--t-end",
+        "5",
+        "--dt",
+        "0.01",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("the wheel leaves the ground"), "{err}");
+    let rows = std::fs::read_to_string(&out).unwrap().lines().count();
+    assert!(rows > 10 && rows < 100, "{rows}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn linearize_prints_a_b_and_eigenvalues() {
+    let o = unicycle(&[
+        "linearize",
+        "wheel",
+        "--at",
+        "psi_dot=10",
+        "--set",
+        "Iw3=0.045",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("A =\n") && text.contains("B =\n") && text.contains("eigenvalues of A =\n")
+    );
+    // Above the critical spin the tilt-yaw pair is imaginary: ±11.29i for these values.
+    assert!(text.contains("+1.129135172e1i"), "{text}");
+}

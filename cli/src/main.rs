@@ -1,0 +1,106 @@
+//! `unicycle`: derive the thesis' models and write their equations; simulate and linearize
+//! the generated dynamics (which needs no CAS).
+
+mod run;
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+use unicycle_derive::{derive, output, Error, Model};
+
+#[derive(Parser)]
+#[command(
+    name = "unicycle",
+    version,
+    about = "Equations of motion of the thesis' unicycle models"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Derive models (all bundled ones when none is given) and write their equations to DIR.
+    Derive {
+        /// Model files (TOML); default: models/wheel.toml, models/wheel_frame.toml, models/unicycle.toml
+        models: Vec<PathBuf>,
+        /// Directory for the canonical equations `<model>.<method>.txt`, created if missing.
+        #[arg(long, value_name = "DIR", required_unless_present = "docs")]
+        out: Option<PathBuf>,
+        /// Directory for the equations documents `<model>.md` (LaTeX; docs/equations).
+        #[arg(long, value_name = "DIR")]
+        docs: Option<PathBuf>,
+    },
+    /// Simulate a model with the generated dynamics; write a CSV (and optionally an SVG plot).
+    Simulate(run::SimulateArgs),
+    /// Linearize a model about an operating point: print A, B and the eigenvalues of A.
+    Linearize(run::LinearizeArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+/// The bundled model files: under ./models when run from the project root, else beside the crate.
+fn bundled() -> Vec<PathBuf> {
+    let local = Path::new("models");
+    let root = if local.join("unicycle.toml").is_file() {
+        PathBuf::new()
+    } else {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+    };
+    unicycle_derive::model::BUNDLED
+        .iter()
+        .map(|m| root.join(m))
+        .collect()
+}
+
+fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
+    match cli.command {
+        Command::Simulate(a) => Ok(run::simulate(&a)?),
+        Command::Linearize(a) => Ok(run::linearize(&a)?),
+        Command::Derive { models, out, docs } => Ok(derive_models(models, out, docs)?),
+    }
+}
+
+fn derive_models(
+    models: Vec<PathBuf>,
+    out: Option<PathBuf>,
+    docs: Option<PathBuf>,
+) -> Result<(), Error> {
+    let models = if models.is_empty() { bundled() } else { models };
+    // Derive everything first, so that a failing model leaves no output at all.
+    let mut files = Vec::new();
+    for path in &models {
+        let model = Model::load(path)?;
+        let d = derive(&model)?;
+        if let Some(out) = &out {
+            for (slug, text) in unicycle_derive::outputs(&d) {
+                files.push((out.join(format!("{}.{slug}.txt", model.name)), text));
+            }
+        }
+        if let Some(docs) = &docs {
+            let text = unicycle_derive::docs::document(&d);
+            files.push((docs.join(format!("{}.md", model.name)), text));
+        }
+    }
+    for dir in out.iter().chain(&docs) {
+        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    }
+    for (path, text) in &files {
+        output::write_atomic(path, text.as_bytes())?;
+    }
+    for (path, _) in &files {
+        eprintln!("wrote {}", path.display());
+    }
+    Ok(())
+}

@@ -1,0 +1,311 @@
+//! `unicycle simulate` and `unicycle linearize`: parse names and values against the compiled
+//! model, run, write the files. Everything here uses the generated runtime, not the CAS.
+
+use std::path::{Path, PathBuf};
+
+use clap::{Args, ValueEnum};
+use unicycle_dynamics::{unicycle, wheel, wheel_frame};
+use unicycle_sim::linearize::{eigenvalues, linearize as lin};
+use unicycle_sim::lqr::Lqr;
+use unicycle_sim::output::{plot, write_atomic, Table};
+use unicycle_sim::{Controller, Error, Method, Options, State, System, ZeroTorque};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum ControllerKind {
+    /// No torques.
+    None,
+    /// LQR balance about the upright rest state (disk τ1 lateral, wheel τ2 longitudinal).
+    Lqr,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum MethodKind {
+    /// Fixed-step RK4 with step --dt.
+    Rk4,
+    /// Adaptive Dormand–Prince 5(4), output every --dt.
+    Dopri,
+}
+
+#[derive(Args, Debug)]
+pub struct SimulateArgs {
+    /// Model: wheel, wheel_frame, unicycle (or models/<name>.toml).
+    pub model: String,
+    /// A parameter by its thesis symbol, e.g. --set R=0.3 --set Iw1=0.02.
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    pub set: Vec<String>,
+    /// An initial coordinate or speed, e.g. --init theta=0.1 --init psi_dot=5 (also x, y).
+    #[arg(long = "init", value_name = "NAME=VALUE")]
+    pub init: Vec<String>,
+    #[arg(long, value_name = "T")]
+    pub t_end: f64,
+    /// Output step (the RK4 step).
+    #[arg(long, value_name = "DT")]
+    pub dt: f64,
+    #[arg(long, value_name = "FILE.csv")]
+    pub out: PathBuf,
+    #[arg(long, value_enum, default_value_t = ControllerKind::None)]
+    pub controller: ControllerKind,
+    #[arg(long, value_name = "FILE.svg")]
+    pub plot: Option<PathBuf>,
+    #[arg(long, value_enum, default_value_t = MethodKind::Rk4)]
+    pub method: MethodKind,
+    /// Relative tolerance of --method dopri (absolute: 1e-3 of it).
+    #[arg(long, default_value_t = 1e-9)]
+    pub rtol: f64,
+    /// Friction coefficient: stop when |F_t| > mu N (default: only N > 0 is checked).
+    #[arg(long)]
+    pub mu: Option<f64>,
+}
+
+#[derive(Args, Debug)]
+pub struct LinearizeArgs {
+    /// Model: wheel, wheel_frame, unicycle (or models/<name>.toml).
+    pub model: String,
+    #[arg(long = "set", value_name = "NAME=VALUE")]
+    pub set: Vec<String>,
+    /// The operating point: coordinates and speeds, e.g. --at psi_dot=10 (default 0).
+    #[arg(long = "at", value_name = "NAME=VALUE")]
+    pub at: Vec<String>,
+    /// Inputs at the operating point, e.g. --input tau2=0.1 (default 0).
+    #[arg(long = "input", value_name = "NAME=VALUE")]
+    pub input: Vec<String>,
+}
+
+/// The compiled model a name or a model file path refers to.
+fn model_name(arg: &str) -> Result<&'static str, Error> {
+    let stem = Path::new(arg)
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .unwrap_or(arg);
+    ["wheel", "wheel_frame", "unicycle"]
+        .into_iter()
+        .find(|m| *m == stem)
+        .ok_or_else(|| {
+            Error::Input(format!(
+                "unknown model '{arg}': the runtime has wheel, wheel_frame and unicycle compiled in (a new model file must be generated into unicycle-dynamics first)"
+            ))
+        })
+}
+
+fn pair<'a>(arg: &'a str, flag: &str) -> Result<(&'a str, f64), Error> {
+    let (name, value) = arg
+        .split_once('=')
+        .ok_or_else(|| Error::Input(format!("{flag} {arg}: expected NAME=VALUE")))?;
+    let v: f64 = value
+        .trim()
+        .parse()
+        .map_err(|_| Error::Input(format!("{flag} {arg}: '{value}' is not a number")))?;
+    if !v.is_finite() {
+        return Err(Error::Input(format!(
+            "{flag} {arg}: the value must be finite"
+        )));
+    }
+    Ok((name.trim(), v))
+}
+
+fn params<const N: usize, const I: usize, S: System<N, I>>(set: &[String]) -> Result<S, Error> {
+    let names = S::param_names();
+    let mut values = S::default_params();
+    for a in set {
+        let (name, v) = pair(a, "--set")?;
+        let k = names.iter().position(|n| *n == name).ok_or_else(|| {
+            Error::Input(format!(
+                "--set {a}: '{name}' is not a parameter of {} (parameters: {})",
+                S::NAME,
+                names.join(", ")
+            ))
+        })?;
+        values[k] = v;
+    }
+    S::with_params(&values)
+}
+
+fn state<const N: usize, const I: usize, S: System<N, I>>(
+    init: &[String],
+    flag: &str,
+) -> Result<State<N>, Error> {
+    let mut x = State {
+        q: [0.0; N],
+        u: [0.0; N],
+        xy: [0.0; 2],
+    };
+    for a in init {
+        let (name, v) = pair(a, flag)?;
+        if let Some(k) = S::COORDINATES.iter().position(|c| *c == name) {
+            x.q[k] = v;
+        } else if let Some(k) = name
+            .strip_suffix("_dot")
+            .and_then(|b| S::COORDINATES.iter().position(|c| *c == b))
+        {
+            x.u[k] = v;
+        } else if name == "x" || name == "y" {
+            x.xy[usize::from(name == "y")] = v;
+        } else {
+            return Err(Error::Input(format!(
+                "{flag} {a}: '{name}' is not a coordinate of {} (coordinates: {}, x, y, and <coordinate>_dot)",
+                S::NAME,
+                S::COORDINATES.join(", ")
+            )));
+        }
+    }
+    Ok(x)
+}
+
+/// Either controller behind one type.
+enum Ctrl<const N: usize, const I: usize> {
+    None(ZeroTorque),
+    Lqr(Box<Lqr<N, I>>),
+}
+
+impl<const N: usize, const I: usize> Controller<N, I> for Ctrl<N, I> {
+    fn torque(&mut self, t: f64, q: &[f64; N], u: &[f64; N]) -> [f64; I] {
+        match self {
+            Ctrl::None(c) => c.torque(t, q, u),
+            Ctrl::Lqr(c) => c.torque(t, q, u),
+        }
+    }
+}
+
+fn simulate_model<const N: usize, const I: usize, S: System<N, I>>(
+    a: &SimulateArgs,
+) -> Result<(), Error> {
+    let sys: S = params(&a.set)?;
+    let x0 = state::<N, I, S>(&a.init, "--init")?;
+    let mut ctrl = match a.controller {
+        ControllerKind::None => Ctrl::None(ZeroTorque),
+        ControllerKind::Lqr => {
+            let l = Lqr::design(&sys, [0.0; N])?;
+            eprintln!(
+                "LQR on {}; closed-loop eigenvalues: {}",
+                l.names.join(", "),
+                l.closed_loop
+                    .iter()
+                    .map(|(re, im)| format!("{re:.3}{im:+.3}i"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            );
+            Ctrl::Lqr(Box::new(l))
+        }
+    };
+    let method = match a.method {
+        MethodKind::Rk4 => Method::Rk4,
+        MethodKind::Dopri => Method::DormandPrince {
+            rtol: a.rtol,
+            atol: 1e-3 * a.rtol,
+        },
+    };
+    let opts = Options {
+        t_end: a.t_end,
+        dt: a.dt,
+        method,
+        mu: a.mu,
+    };
+    let mut table = Table::default();
+    table.header.push("t".into());
+    table
+        .header
+        .extend(S::COORDINATES.iter().map(|c| c.to_string()));
+    table.header.extend(["x".to_string(), "y".to_string()]);
+    table
+        .header
+        .extend(S::COORDINATES.iter().map(|c| format!("{c}_dot")));
+    table.header.push("energy".into());
+    let result = unicycle_sim::simulate(&sys, &mut ctrl, x0, &opts, |s| {
+        let mut row = vec![s.t];
+        row.extend(s.state.q);
+        row.extend(s.state.xy);
+        row.extend(s.state.u);
+        row.push(s.energy);
+        table.rows.push(row);
+        Ok(())
+    });
+    // The samples up to a stop are written too: they show how the motion got there.
+    if !table.rows.is_empty() {
+        if let Some(dir) = a.out.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(|e| Error::Io {
+                path: dir.display().to_string(),
+                message: e.to_string(),
+            })?;
+        }
+        write_atomic(&a.out, &table.csv()?)?;
+        eprintln!("wrote {} ({} samples)", a.out.display(), table.rows.len());
+        if let Some(p) = &a.plot {
+            let angles: Vec<&str> = S::COORDINATES
+                .iter()
+                .copied()
+                .filter(|c| !matches!(*c, "psi" | "eta"))
+                .collect();
+            write_atomic(p, plot(&table, &angles, S::NAME)?.as_bytes())?;
+            eprintln!("wrote {}", p.display());
+        }
+    }
+    let summary = result?;
+    eprintln!(
+        "{} right-hand-side evaluations; largest change of energy {:e} J (the work of the torques, or the integration error when there are none); smallest normal force {:.4} N",
+        summary.evaluations, summary.max_energy_drift, summary.min_normal
+    );
+    Ok(())
+}
+
+pub fn simulate(a: &SimulateArgs) -> Result<(), Error> {
+    match model_name(&a.model)? {
+        "wheel" => simulate_model::<3, 1, wheel::Model>(a),
+        "wheel_frame" => simulate_model::<4, 1, wheel_frame::Model>(a),
+        _ => simulate_model::<5, 2, unicycle::Model>(a),
+    }
+}
+
+fn linearize_model<const N: usize, const I: usize, S: System<N, I>>(
+    a: &LinearizeArgs,
+) -> Result<(), Error> {
+    let sys: S = params(&a.set)?;
+    let x = state::<N, I, S>(&a.at, "--at")?;
+    let mut tau = [0.0; I];
+    for arg in &a.input {
+        let (name, v) = pair(arg, "--input")?;
+        let k = S::INPUTS.iter().position(|n| *n == name).ok_or_else(|| {
+            Error::Input(format!(
+                "--input {arg}: '{name}' is not an input of {} (inputs: {})",
+                S::NAME,
+                S::INPUTS.join(", ")
+            ))
+        })?;
+        tau[k] = v;
+    }
+    let l = lin(&sys, &x.q, &x.u, &tau)?;
+    let mut s = String::new();
+    s.push_str(&format!(
+        "# {}: x_dot = A x + B tau about the operating point; x = ({}), tau = ({})\n",
+        S::NAME,
+        l.states.join(", "),
+        l.inputs.join(", ")
+    ));
+    s.push_str("A =\n");
+    for r in 0..l.a.nrows() {
+        let row: Vec<String> = (0..l.a.ncols())
+            .map(|c| format!("{:>13.6e}", l.a[(r, c)]))
+            .collect();
+        s.push_str(&format!("  {:<12} {}\n", l.states[r], row.join(" ")));
+    }
+    s.push_str("B =\n");
+    for r in 0..l.b.nrows() {
+        let row: Vec<String> = (0..l.b.ncols())
+            .map(|c| format!("{:>13.6e}", l.b[(r, c)]))
+            .collect();
+        s.push_str(&format!("  {:<12} {}\n", l.states[r], row.join(" ")));
+    }
+    s.push_str("eigenvalues of A =\n");
+    for (re, im) in eigenvalues(&l.a)? {
+        s.push_str(&format!("  {re:.9e} {im:+.9e}i\n"));
+    }
+    print!("{s}");
+    Ok(())
+}
+
+pub fn linearize(a: &LinearizeArgs) -> Result<(), Error> {
+    match model_name(&a.model)? {
+        "wheel" => linearize_model::<3, 1, wheel::Model>(a),
+        "wheel_frame" => linearize_model::<4, 1, wheel_frame::Model>(a),
+        _ => linearize_model::<5, 2, unicycle::Model>(a),
+    }
+}

@@ -1,0 +1,51 @@
+//! Simulation throughput on one core: right-hand-side evaluations (forward dynamics plus the
+//! contact velocity) and RK4 steps of the unicycle. Goal: ≥ 10⁷ evaluations per second.
+
+use divan::{black_box, Bencher};
+use unicycle_dynamics::unicycle::{Model, Params};
+use unicycle_sim::integrate::rk4_step;
+use unicycle_sim::{Error, State, System};
+
+fn main() {
+    divan::main();
+}
+
+fn x0() -> State<5> {
+    State {
+        q: [0.1, 0.05, 0.2, 0.1, 0.3],
+        u: [3.0, 0.1, 0.4, -0.2, 8.0],
+        xy: [0.0, 0.0],
+    }
+}
+
+#[divan::bench(sample_count = 200, sample_size = 2000)]
+fn rhs_evaluation(b: Bencher) {
+    let m = Model::new(Params::default()).unwrap();
+    let x = x0();
+    b.counter(divan::counter::ItemsCount::new(1usize))
+        .bench(|| {
+            let x = black_box(&x);
+            let a = m.forward_dynamics(&x.q, &x.u, &[0.1, 0.2]).unwrap();
+            (a, System::contact_velocity(&m, &x.q, &x.u))
+        });
+}
+
+#[divan::bench(sample_count = 200, sample_size = 2000)]
+fn rk4_steps(b: Bencher) {
+    let m = Model::new(Params::default()).unwrap();
+    let mut f = |_t: f64, x: &State<5>| -> Result<State<5>, Error> {
+        let a = m
+            .forward_dynamics(&x.q, &x.u, &[0.1, 0.2])
+            .map_err(|e| Error::Dynamics {
+                t: 0.0,
+                message: e.to_string(),
+            })?;
+        Ok(State {
+            q: x.u,
+            u: a,
+            xy: System::contact_velocity(&m, &x.q, &x.u),
+        })
+    };
+    b.counter(divan::counter::ItemsCount::new(1usize))
+        .bench_local(|| rk4_step(&mut f, 0.0, black_box(&x0()), 1e-3).unwrap());
+}

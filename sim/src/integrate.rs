@@ -1,0 +1,212 @@
+//! Fixed-step RK4 and adaptive Dormand–Prince 5(4) over the state `(q, u, x, y)`.
+//!
+//! Hand-written rather than taken from an ODE crate because every stage can fail (the dynamics
+//! return `Err` for a singular `M` or non-finite input) and that error must stop the run with
+//! its time, not turn into NaN inside a solver that cannot report it.
+
+use crate::Error;
+
+/// The integrated state: coordinates, speeds and the contact point.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct State<const N: usize> {
+    pub q: [f64; N],
+    pub u: [f64; N],
+    /// Contact point `x, y`, from the rolling constraints.
+    pub xy: [f64; 2],
+}
+
+impl<const N: usize> State<N> {
+    /// `self + h · d`.
+    pub fn add(&self, h: f64, d: &State<N>) -> State<N> {
+        State {
+            q: std::array::from_fn(|i| self.q[i] + h * d.q[i]),
+            u: std::array::from_fn(|i| self.u[i] + h * d.u[i]),
+            xy: std::array::from_fn(|i| self.xy[i] + h * d.xy[i]),
+        }
+    }
+
+    /// `self + Σ c_k · d_k`.
+    fn combine(&self, h: f64, terms: &[(f64, &State<N>)]) -> State<N> {
+        let mut out = *self;
+        for (c, d) in terms {
+            if *c != 0.0 {
+                out = out.add(h * c, d);
+            }
+        }
+        out
+    }
+
+    /// `self + h Σ w_k d_k`.
+    fn weighted(&self, h: f64, w: &[f64], d: &[State<N>]) -> State<N> {
+        let mut out = *self;
+        for (c, d) in w.iter().zip(d) {
+            if *c != 0.0 {
+                out = out.add(h * c, d);
+            }
+        }
+        out
+    }
+
+    fn values(&self) -> impl Iterator<Item = f64> + '_ {
+        self.q.iter().chain(&self.u).chain(&self.xy).copied()
+    }
+}
+
+/// Time derivative of the state at `(t, x)`; errors stop the integration.
+pub trait Rhs<const N: usize> {
+    fn eval(&mut self, t: f64, x: &State<N>) -> Result<State<N>, Error>;
+}
+
+impl<const N: usize, F: FnMut(f64, &State<N>) -> Result<State<N>, Error>> Rhs<N> for F {
+    fn eval(&mut self, t: f64, x: &State<N>) -> Result<State<N>, Error> {
+        self(t, x)
+    }
+}
+
+/// How to advance between output times.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Method {
+    /// Classical fourth-order Runge–Kutta with the output step.
+    Rk4,
+    /// Dormand–Prince 5(4) with error control (relative and absolute tolerance).
+    DormandPrince { rtol: f64, atol: f64 },
+}
+
+/// One RK4 step of size `h`.
+pub fn rk4_step<const N: usize>(
+    f: &mut impl Rhs<N>,
+    t: f64,
+    x: &State<N>,
+    h: f64,
+) -> Result<State<N>, Error> {
+    let k1 = f.eval(t, x)?;
+    let k2 = f.eval(t + h / 2.0, &x.add(h / 2.0, &k1))?;
+    let k3 = f.eval(t + h / 2.0, &x.add(h / 2.0, &k2))?;
+    let k4 = f.eval(t + h, &x.add(h, &k3))?;
+    Ok(x.combine(
+        h,
+        &[
+            (1.0 / 6.0, &k1),
+            (1.0 / 3.0, &k2),
+            (1.0 / 3.0, &k3),
+            (1.0 / 6.0, &k4),
+        ],
+    ))
+}
+
+// Dormand–Prince 5(4) coefficients (Hairer, Nørsett, Wanner, Solving ODE I, table 5.2).
+const C: [f64; 7] = [0.0, 1.0 / 5.0, 3.0 / 10.0, 4.0 / 5.0, 8.0 / 9.0, 1.0, 1.0];
+const A: [[f64; 6]; 7] = [
+    [0.0; 6],
+    [1.0 / 5.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+    [3.0 / 40.0, 9.0 / 40.0, 0.0, 0.0, 0.0, 0.0],
+    [44.0 / 45.0, -56.0 / 15.0, 32.0 / 9.0, 0.0, 0.0, 0.0],
+    [
+        19372.0 / 6561.0,
+        -25360.0 / 2187.0,
+        64448.0 / 6561.0,
+        -212.0 / 729.0,
+        0.0,
+        0.0,
+    ],
+    [
+        9017.0 / 3168.0,
+        -355.0 / 33.0,
+        46732.0 / 5247.0,
+        49.0 / 176.0,
+        -5103.0 / 18656.0,
+        0.0,
+    ],
+    [
+        35.0 / 384.0,
+        0.0,
+        500.0 / 1113.0,
+        125.0 / 192.0,
+        -2187.0 / 6784.0,
+        11.0 / 84.0,
+    ],
+];
+/// Fifth-order weights are the last row of `A` (first same as last); the embedded fourth order:
+const E4: [f64; 7] = [
+    5179.0 / 57600.0,
+    0.0,
+    7571.0 / 16695.0,
+    393.0 / 640.0,
+    -92097.0 / 339200.0,
+    187.0 / 2100.0,
+    1.0 / 40.0,
+];
+
+/// Adaptive step statistics.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Stats {
+    pub accepted: usize,
+    pub rejected: usize,
+    pub evaluations: usize,
+}
+
+/// Advances from `t0` to `t1` with Dormand–Prince; `h` carries the step size between calls.
+pub fn dopri_to<const N: usize>(
+    f: &mut impl Rhs<N>,
+    t0: f64,
+    t1: f64,
+    x: &State<N>,
+    h: &mut f64,
+    rtol: f64,
+    atol: f64,
+    stats: &mut Stats,
+) -> Result<State<N>, Error> {
+    let mut t = t0;
+    let mut x = *x;
+    let h_min = 1e-12 * (1.0 + t1.abs());
+    while t1 - t > 1e-14 * t1.abs().max(1.0) {
+        // The last step lands exactly on t1 (no sliver steps that cannot advance t).
+        let last = *h >= t1 - t;
+        let step = if last { t1 - t } else { *h };
+        let mut k = [x; 7];
+        k[0] = f.eval(t, &x)?;
+        for s in 1..7 {
+            let xs = x.weighted(step, &A[s][..s], &k[..s]);
+            k[s] = f.eval(t + C[s] * step, &xs)?;
+        }
+        stats.evaluations += 7;
+        let x5 = x.weighted(step, &A[6], &k[..6]);
+        let x4 = x.weighted(step, &E4, &k);
+        // Scaled RMS error norm.
+        let mut sum = 0.0;
+        let mut count = 0.0;
+        for ((a, b), y0) in x5.values().zip(x4.values()).zip(x.values()) {
+            let sc = atol + rtol * a.abs().max(y0.abs());
+            sum += ((a - b) / sc).powi(2);
+            count += 1.0;
+        }
+        let err = (sum / count).sqrt();
+        if !err.is_finite() {
+            return Err(Error::Dynamics {
+                t,
+                message: "the state became non-finite".into(),
+            });
+        }
+        let factor = if err == 0.0 {
+            5.0
+        } else {
+            (0.9 * err.powf(-0.2)).clamp(0.2, 5.0)
+        };
+        if err <= 1.0 {
+            t = if last { t1 } else { t + step };
+            x = x5;
+            stats.accepted += 1;
+            // A shortened last step says nothing about the step size that works.
+            if !last {
+                *h = step * factor;
+            }
+        } else {
+            stats.rejected += 1;
+            *h = step * factor.min(1.0);
+            if *h < h_min {
+                return Err(Error::StepTooSmall { t, h: *h });
+            }
+        }
+    }
+    Ok(x)
+}

@@ -1,0 +1,24 @@
+//! Simulation, linearization and LQR balance on the generated dynamics (`unicycle-dynamics`).
+//!
+//! - [`system`]: one trait, [`System`], over the three generated models, so that everything
+//!   here is written once for any number of coordinates.
+//! - [`integrate`]: fixed-step RK4 and adaptive Dormand–Prince 5(4); the state carries the
+//!   contact point `x, y`, integrated from the rolling constraints.
+//! - [`simulate`]: the loop with its stop conditions (singular `M`, non-finite values, the
+//!   wheel flat on the ground, lost contact or slip) and a [`Controller`] for the torques.
+//! - [`linearize`]: `A, B` about an operating point from the generated exact Jacobians.
+//! - [`lqr`]: the continuous algebraic Riccati equation and the balance controller.
+//! - [`output`]: CSV and SVG plots.
+
+pub mod error;
+pub mod integrate;
+pub mod linearize;
+pub mod lqr;
+pub mod output;
+pub mod simulate;
+pub mod system;
+
+pub use error::Error;
+pub use integrate::{Method, State};
+pub use simulate::{simulate, Controller, Options, Sample, Summary, ZeroTorque};
+pub use system::System;

@@ -1,0 +1,213 @@
+//! LQR: the continuous algebraic Riccati equation `AᵀX + XA − XBR⁻¹BᵀX + Q = 0`, solved by the
+//! matrix sign function of the Hamiltonian (Roberts; Byers' determinant scaling), and the balance
+//! controller `τ = τ₀ − K (x − x₀)` on the states that the linearization can move.
+
+use nalgebra::DMatrix;
+
+use crate::linearize::{linearize, Linearization};
+use crate::simulate::Controller;
+use crate::system::System;
+use crate::Error;
+
+/// The stabilising solution `X` of the CARE, checked by its residual and the closed loop.
+pub fn care(
+    a: &DMatrix<f64>,
+    b: &DMatrix<f64>,
+    q: &DMatrix<f64>,
+    r: &DMatrix<f64>,
+) -> Result<DMatrix<f64>, Error> {
+    let n = a.nrows();
+    let r_inv = r
+        .clone()
+        .try_inverse()
+        .ok_or_else(|| Error::Design("R is singular".into()))?;
+    let g = b * &r_inv * b.transpose();
+    let mut h = DMatrix::zeros(2 * n, 2 * n);
+    h.view_mut((0, 0), (n, n)).copy_from(a);
+    h.view_mut((0, n), (n, n)).copy_from(&(-&g));
+    h.view_mut((n, 0), (n, n)).copy_from(&(-q));
+    h.view_mut((n, n), (n, n)).copy_from(&(-a.transpose()));
+    let mut z = h;
+    let mut converged = false;
+    for _ in 0..100 {
+        let det = z.determinant();
+        let inv = z.clone().try_inverse().ok_or_else(|| {
+            Error::Design(
+                "the Hamiltonian has eigenvalues on the imaginary axis (a mode that is neither stabilisable nor detectable)".into(),
+            )
+        })?;
+        let c = det.abs().powf(1.0 / (2 * n) as f64);
+        let c = if c.is_finite() && c > 0.0 { c } else { 1.0 };
+        let next = (&z / c + &inv * c) * 0.5;
+        let change = (&next - &z).norm();
+        z = next;
+        if change <= 1e-12 * z.norm() {
+            converged = true;
+            break;
+        }
+    }
+    if !converged {
+        return Err(Error::Design("the sign iteration did not converge".into()));
+    }
+    let eye = DMatrix::<f64>::identity(n, n);
+    let w11 = z.view((0, 0), (n, n)).into_owned();
+    let w12 = z.view((0, n), (n, n)).into_owned();
+    let w21 = z.view((n, 0), (n, n)).into_owned();
+    let w22 = z.view((n, n), (n, n)).into_owned();
+    let mut lhs = DMatrix::zeros(2 * n, n);
+    lhs.view_mut((0, 0), (n, n)).copy_from(&w12);
+    lhs.view_mut((n, 0), (n, n)).copy_from(&(w22 + &eye));
+    let mut rhs = DMatrix::zeros(2 * n, n);
+    rhs.view_mut((0, 0), (n, n)).copy_from(&(-(w11 + &eye)));
+    rhs.view_mut((n, 0), (n, n)).copy_from(&(-w21));
+    let x = lhs
+        .svd(true, true)
+        .solve(&rhs, 1e-14)
+        .map_err(|e| Error::Design(format!("least squares for X: {e}")))?;
+    let x = (&x + x.transpose()) * 0.5;
+    let residual = a.transpose() * &x + &x * a - &x * &g * &x + q;
+    let scale = 1.0 + q.norm() + (a.transpose() * &x).norm();
+    if !(residual.norm() <= 1e-8 * scale) {
+        return Err(Error::Design(format!(
+            "Riccati residual {:e} too large (no stabilising solution)",
+            residual.norm()
+        )));
+    }
+    Ok(x)
+}
+
+/// One state of the controller: a coordinate or a speed, by index.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StateRef {
+    Coordinate(usize),
+    Speed(usize),
+}
+
+/// A full-state LQR on a subset of the states.
+#[derive(Clone, Debug)]
+pub struct Lqr<const N: usize, const I: usize> {
+    pub states: Vec<StateRef>,
+    pub names: Vec<String>,
+    /// `I × states.len()`.
+    pub gain: DMatrix<f64>,
+    pub q0: [f64; N],
+    pub u0: [f64; N],
+    pub tau0: [f64; I],
+    /// Closed-loop eigenvalues of the linearization on the chosen states.
+    pub closed_loop: Vec<(f64, f64)>,
+}
+
+/// The states the LQR acts on: coordinates whose column of `A` is non-zero (not cyclic), and
+/// speeds whose row of `[A B]` is non-zero (the others, like the upright yaw rate, are neither
+/// driven nor driving: an uncontrollable neutral mode that no Riccati solution can weigh).
+pub fn chosen_states(lin: &Linearization, n: usize) -> Vec<StateRef> {
+    let tol = 1e-12;
+    let mut out = Vec::new();
+    for i in 0..n {
+        if (n..2 * n).any(|r| lin.a[(r, i)].abs() > tol) {
+            out.push(StateRef::Coordinate(i));
+        }
+    }
+    for i in 0..n {
+        let r = n + i;
+        let row_a = (0..2 * n).any(|c| c != r && lin.a[(r, c)].abs() > tol);
+        let row_b = (0..lin.b.ncols()).any(|c| lin.b[(r, c)].abs() > tol);
+        if row_a || row_b {
+            out.push(StateRef::Speed(i));
+        }
+    }
+    out
+}
+
+/// Diagonal LQR weights: `Q` on coordinates and on speeds, `R` on every input.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Weights {
+    pub coordinate: f64,
+    pub speed: f64,
+    pub input: f64,
+}
+
+impl Default for Weights {
+    /// Gentle enough that the default unicycle recovers from 5° of tilt and rod offset with
+    /// under 9 N m and |F_t|/N < 0.4 (R = 10 needs 22 N m and |F_t|/N = 0.95).
+    fn default() -> Weights {
+        Weights {
+            coordinate: 10.0,
+            speed: 1.0,
+            input: 100.0,
+        }
+    }
+}
+
+impl<const N: usize, const I: usize> Lqr<N, I> {
+    /// Designs the controller about `(q0, u0 = 0, τ0 = 0)` with the default [`Weights`].
+    pub fn design<S: System<N, I>>(sys: &S, q0: [f64; N]) -> Result<Lqr<N, I>, Error> {
+        Lqr::design_with(sys, q0, Weights::default())
+    }
+
+    /// Designs the controller with the given weights.
+    pub fn design_with<S: System<N, I>>(
+        sys: &S,
+        q0: [f64; N],
+        w: Weights,
+    ) -> Result<Lqr<N, I>, Error> {
+        let u0 = [0.0; N];
+        let tau0 = [0.0; I];
+        let lin = linearize(sys, &q0, &u0, &tau0)?;
+        let states = chosen_states(&lin, N);
+        let idx: Vec<usize> = states
+            .iter()
+            .map(|s| match *s {
+                StateRef::Coordinate(i) => i,
+                StateRef::Speed(i) => N + i,
+            })
+            .collect();
+        let m = idx.len();
+        let a = DMatrix::from_fn(m, m, |i, j| lin.a[(idx[i], idx[j])]);
+        let b = DMatrix::from_fn(m, I, |i, j| lin.b[(idx[i], j)]);
+        let q = DMatrix::from_fn(m, m, |i, j| {
+            if i != j {
+                0.0
+            } else if idx[i] < N {
+                w.coordinate
+            } else {
+                w.speed
+            }
+        });
+        let r = DMatrix::<f64>::identity(I, I) * w.input;
+        let x = care(&a, &b, &q, &r)?;
+        let gain = b.transpose() * &x / w.input;
+        let closed_loop = crate::linearize::eigenvalues(&(&a - &b * &gain))?;
+        if let Some(bad) = closed_loop.iter().find(|e| e.0 >= 0.0) {
+            return Err(Error::Design(format!(
+                "closed loop not stable: eigenvalue {} + {}i",
+                bad.0, bad.1
+            )));
+        }
+        Ok(Lqr {
+            names: idx.iter().map(|&k| lin.states[k].clone()).collect(),
+            states,
+            gain,
+            q0,
+            u0,
+            tau0,
+            closed_loop,
+        })
+    }
+}
+
+impl<const N: usize, const I: usize> Controller<N, I> for Lqr<N, I> {
+    fn torque(&mut self, _t: f64, q: &[f64; N], u: &[f64; N]) -> [f64; I] {
+        std::array::from_fn(|k| {
+            let mut tau = self.tau0[k];
+            for (j, s) in self.states.iter().enumerate() {
+                let dev = match *s {
+                    StateRef::Coordinate(i) => q[i] - self.q0[i],
+                    StateRef::Speed(i) => u[i] - self.u0[i],
+                };
+                tau -= self.gain[(k, j)] * dev;
+            }
+            tau
+        })
+    }
+}

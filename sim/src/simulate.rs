@@ -1,0 +1,169 @@
+//! The simulation loop: integrate, sample at the output step, stop with a reason.
+
+use crate::integrate::{dopri_to, rk4_step, Method, State, Stats};
+use crate::system::{index_of, System};
+use crate::Error;
+
+/// Torques as a function of time and state (evaluated at every stage of the integrator).
+pub trait Controller<const N: usize, const I: usize> {
+    fn torque(&mut self, t: f64, q: &[f64; N], u: &[f64; N]) -> [f64; I];
+}
+
+/// No torque at all.
+pub struct ZeroTorque;
+
+impl<const N: usize, const I: usize> Controller<N, I> for ZeroTorque {
+    fn torque(&mut self, _t: f64, _q: &[f64; N], _u: &[f64; N]) -> [f64; I] {
+        [0.0; I]
+    }
+}
+
+/// What to integrate and what to check.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Options {
+    pub t_end: f64,
+    /// Output step (and the step of RK4).
+    pub dt: f64,
+    pub method: Method,
+    /// Friction coefficient for the slip check; `None` checks only `N > 0`.
+    pub mu: Option<f64>,
+}
+
+/// One output row.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Sample<const N: usize, const I: usize> {
+    pub t: f64,
+    pub state: State<N>,
+    pub energy: f64,
+    pub tau: [f64; I],
+    /// Contact force `(F_X, F_Y, N)`.
+    pub contact: [f64; 3],
+}
+
+/// What a finished run measured.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Summary {
+    pub samples: usize,
+    /// Right-hand-side evaluations.
+    pub evaluations: usize,
+    /// Largest `|E(t) − E(0)|` seen at the samples.
+    pub max_energy_drift: f64,
+    pub min_normal: f64,
+    pub stats: Stats,
+}
+
+fn dyn_err(t: f64, e: unicycle_dynamics::Error) -> Error {
+    Error::Dynamics {
+        t,
+        message: e.to_string(),
+    }
+}
+
+/// Runs a simulation from `x0`, calling `sample` at `t = 0, dt, 2 dt, ...`.
+pub fn simulate<const N: usize, const I: usize, S, C>(
+    sys: &S,
+    ctrl: &mut C,
+    x0: State<N>,
+    opts: &Options,
+    mut sample: impl FnMut(&Sample<N, I>) -> Result<(), Error>,
+) -> Result<Summary, Error>
+where
+    S: System<N, I>,
+    C: Controller<N, I>,
+{
+    let Options {
+        t_end, dt, method, ..
+    } = *opts;
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(Error::Input(format!(
+            "--dt must be a positive number, is {dt}"
+        )));
+    }
+    if !(t_end.is_finite() && t_end > 0.0) {
+        return Err(Error::Input(format!(
+            "--t-end must be a positive number, is {t_end}"
+        )));
+    }
+    let steps = (t_end / dt).round();
+    if steps > 1e9 {
+        return Err(Error::Input(format!(
+            "t_end / dt = {steps} steps is too many"
+        )));
+    }
+    let steps = steps.max(1.0) as usize;
+    if let Some(mu) = opts.mu {
+        if !(mu.is_finite() && mu >= 0.0) {
+            return Err(Error::Input(format!(
+                "--mu must be a non-negative number, is {mu}"
+            )));
+        }
+    }
+    let theta = index_of(&S::COORDINATES, "theta");
+    let mut evaluations = 0usize;
+    let mut summary = Summary {
+        min_normal: f64::INFINITY,
+        ..Summary::default()
+    };
+    let e0 = sys.energy(&x0.q, &x0.u);
+    let mut x = x0;
+    let mut h = dt;
+    for k in 0..=steps {
+        let t = k as f64 * dt;
+        if k > 0 {
+            let t0 = (k - 1) as f64 * dt;
+            let mut rhs = |t: f64, x: &State<N>| -> Result<State<N>, Error> {
+                evaluations += 1;
+                let tau = ctrl.torque(t, &x.q, &x.u);
+                let a = sys
+                    .forward_dynamics(&x.q, &x.u, &tau)
+                    .map_err(|e| dyn_err(t, e))?;
+                Ok(State {
+                    q: x.u,
+                    u: a,
+                    xy: sys.contact_velocity(&x.q, &x.u),
+                })
+            };
+
+            x = match method {
+                Method::Rk4 => rk4_step(&mut rhs, t0, &x, dt)?,
+                Method::DormandPrince { rtol, atol } => {
+                    dopri_to(&mut rhs, t0, t, &x, &mut h, rtol, atol, &mut summary.stats)?
+                }
+            };
+        }
+        if let Some(i) = theta {
+            if x.q[i].abs() >= std::f64::consts::FRAC_PI_2 {
+                return Err(Error::Fell { t, theta: x.q[i] });
+            }
+        }
+        // The torque and the contact force at the sample (outside the integrator's count).
+        let tau = ctrl.torque(t, &x.q, &x.u);
+        let a = sys
+            .forward_dynamics(&x.q, &x.u, &tau)
+            .map_err(|e| dyn_err(t, e))?;
+        let contact = sys.contact_force(&x.q, &x.u, &a);
+        let normal = contact[2];
+        if normal <= 0.0 {
+            return Err(Error::LostContact { t, normal });
+        }
+        if let Some(mu) = opts.mu {
+            let ratio = contact[0].hypot(contact[1]) / normal;
+            if ratio > mu {
+                return Err(Error::Slipping { t, ratio, mu });
+            }
+        }
+        let energy = sys.energy(&x.q, &x.u);
+        summary.max_energy_drift = summary.max_energy_drift.max((energy - e0).abs());
+        summary.min_normal = summary.min_normal.min(normal);
+        summary.samples += 1;
+        sample(&Sample {
+            t,
+            state: x,
+            energy,
+            tau,
+            contact,
+        })?;
+    }
+    summary.evaluations = evaluations;
+    Ok(summary)
+}
