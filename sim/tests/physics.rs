@@ -123,12 +123,9 @@ fn upright_wheel_is_stable_above_the_critical_spin() {
     }
 }
 
-/// Steady circular rolling of the tilted wheel: θ = θ₀, φ̇ = w, ψ̇ = Ω, θ̇ = 0 with
-/// `(I_w3 − I_w2 − mR²) sin θ cos θ w² − (mR² + I_w2) cos θ Ω w − m g R sin θ = 0`
-/// (the tilt row of the derived equations; the other rows vanish for θ̇ = 0). The contact point
-/// then runs on a circle of radius `R Ω / w`.
-#[test]
-fn steady_circular_rolling_stays_steady() {
+/// The steady turn of the gyrostat wheel at tilt 0.2 rad and yaw rate 4 rad/s: the spin from
+/// the tilt row `(I_w3 − I_w2 − mR²) sin θ cos θ w² − (mR² + I_w2) cos θ Ω w − m g R sin θ = 0`.
+fn steady_turn() -> (wheel::Model, wheel::Params, State<3>) {
     let (sys, p) = gyro_wheel();
     let mr2 = p.m * p.r * p.r;
     let (th, w) = (0.2_f64, 4.0_f64);
@@ -139,6 +136,17 @@ fn steady_circular_rolling_stays_steady() {
         u: [omega, 0.0, w],
         xy: [0.0, 0.0],
     };
+    (sys, p, x0)
+}
+
+/// Steady circular rolling of the tilted wheel: θ = θ₀, φ̇ = w, ψ̇ = Ω, θ̇ = 0 with
+/// `(I_w3 − I_w2 − mR²) sin θ cos θ w² − (mR² + I_w2) cos θ Ω w − m g R sin θ = 0`
+/// (the tilt row of the derived equations; the other rows vanish for θ̇ = 0). The contact point
+/// then runs on a circle of radius `R Ω / w`.
+#[test]
+fn steady_circular_rolling_stays_steady() {
+    let (sys, p, x0) = steady_turn();
+    let (th, omega, w) = (x0.q[1], x0.u[0], x0.u[2]);
     let (out, _) = run(&sys, &mut ZeroTorque, x0, rk4(3.0, 1e-3)).unwrap();
     let rho = p.r * omega / w;
     let mut worst: f64 = 0.0;
@@ -205,16 +213,7 @@ fn non_finite_torque_stops_the_run() {
 
 #[test]
 fn leaving_the_friction_cone_is_reported() {
-    let (sys, p) = gyro_wheel();
-    let mr2 = p.m * p.r * p.r;
-    let (th, w) = (0.2_f64, 4.0_f64);
-    let omega = ((p.iw3 - p.iw2 - mr2) * th.sin() * th.cos() * w * w - p.m * p.g * p.r * th.sin())
-        / ((mr2 + p.iw2) * th.cos() * w);
-    let x0 = State {
-        q: [0.0, th, 0.0],
-        u: [omega, 0.0, w],
-        xy: [0.0, 0.0],
-    };
+    let (sys, _, x0) = steady_turn();
     // The steady turn needs |F_t| / N = tan(lean of the resultant); a slick floor cannot give it.
     let opts = Options {
         mu: Some(0.01),
