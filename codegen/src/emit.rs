@@ -496,7 +496,26 @@ pub fn module(d: &Derivation, source: &str) -> Result<Module, Error> {
     let pattern: Vec<Vec<bool>> = (0..n)
         .map(|i| (0..n).map(|j| !eq.mass[i][j].is_zero()).collect())
         .collect();
-    let solve = crate::ldlt::solve(&pattern);
+    let constant: Vec<bool> = (0..n)
+        .map(|i| {
+            eq.mass[i][i]
+                .terms
+                .keys()
+                .flatten()
+                .all(|(v, _)| matches!(v, Var::Param(_)))
+        })
+        .collect();
+    let hoisted = crate::ldlt::hoistable(&pattern, &constant);
+    let solve = crate::ldlt::solve(&pattern, &hoisted);
+    let inv_fields: Vec<proc_macro2::Ident> =
+        hoisted.iter().map(|i| format_ident!("inv{}", i)).collect();
+    let inv_values: Vec<TokenStream> = hoisted
+        .iter()
+        .map(|&i| {
+            let d = product_sum(&eq.mass[i][i], &fields);
+            quote!(1.0 / (#d))
+        })
+        .collect();
 
     let tokens = quote! {
         use crate::Error;
@@ -545,6 +564,8 @@ pub fn module(d: &Derivation, source: &str) -> Result<Module, Error> {
         #[derive(Clone, Copy, Debug, PartialEq)]
         struct Constants {
             #( #k_fields: f64, )*
+            /// Reciprocals of the constant pivots of M (hoisted out of `forward_dynamics`).
+            #( #inv_fields: f64, )*
         }
 
         #[doc = #ops_doc]
@@ -559,7 +580,8 @@ pub fn module(d: &Derivation, source: &str) -> Result<Module, Error> {
             /// positive) and hoists the constants.
             pub fn new(p: Params) -> Result<Model, Error> {
                 #(#checks)*
-                let k = Constants { #( #k_fields: #k_values, )* };
+                let k = Constants { #( #k_fields: #k_values, )* #( #inv_fields: #inv_values, )* };
+                #( if !(k.#inv_fields > 0.0 && k.#inv_fields.is_finite()) { return Err(Error::NotPositiveDefinite); } )*
                 Ok(Model { p, k })
             }
 

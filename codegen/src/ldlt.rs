@@ -1,24 +1,48 @@
 //! An unrolled LDLᵀ solve specialised to the mass matrix's structural zeros.
 //!
-//! Pivots are ordered by row density (sparse rows first, the dense yaw row last), which keeps
-//! fill-in and the chain of dependent divisions short; structurally zero entries of L are
-//! never computed. No square roots: `M = L D Lᵀ` with unit lower triangular L.
+//! Pivots whose diagonal entry is a parameter-only constant and which are mutually uncoupled
+//! come first: their pivot is that constant, so its reciprocal is hoisted into `Model::new`
+//! (`self.k.inv<i>`) and costs no division per call. The other rows follow by density (sparse
+//! rows first, the dense yaw row last), which keeps fill-in and the chain of dependent
+//! divisions short — for the unicycle ψ, η hoisted, then θ and β independent, then φ: two
+//! divisions deep. Structurally zero entries of L are never computed. No square roots:
+//! `M = L D Lᵀ` with unit lower triangular L.
 
 use proc_macro2::TokenStream;
 use quote::{format_ident, quote};
 
-/// Pivot order: rows with fewer structural non-zeros first (ties: original order).
-fn order(nz: &[Vec<bool>]) -> Vec<usize> {
+/// Pivot order: hoisted rows first, then rows with fewer structural non-zeros (ties: original
+/// order).
+fn order(nz: &[Vec<bool>], hoisted: &[usize]) -> Vec<usize> {
     let mut p: Vec<usize> = (0..nz.len()).collect();
-    p.sort_by_key(|&i| (nz[i].iter().filter(|&&b| b).count(), i));
+    p.sort_by_key(|&i| {
+        (
+            !hoisted.contains(&i),
+            nz[i].iter().filter(|&&b| b).count(),
+            i,
+        )
+    });
     p
 }
 
+/// The rows whose pivots can be hoisted: constant diagonal (`constant[i]`), greedily chosen so
+/// that no two are coupled (then no elimination step changes them).
+pub fn hoistable(nz: &[Vec<bool>], constant: &[bool]) -> Vec<usize> {
+    let mut out: Vec<usize> = Vec::new();
+    for i in 0..nz.len() {
+        if constant[i] && nz[i][i] && out.iter().all(|&j| !nz[i][j]) {
+            out.push(i);
+        }
+    }
+    out
+}
+
 /// Statements that solve `m x = rhs` (arrays named `m`, `rhs` in scope) and return
-/// `Ok(x)`, or `Err(Error::NotPositiveDefinite)` for a non-positive or non-finite pivot.
-pub fn solve(nz: &[Vec<bool>]) -> TokenStream {
+/// `Ok(x)`, or `Err(Error::NotPositiveDefinite)` for a non-positive or non-finite pivot. The
+/// `hoisted` rows take their reciprocal pivot from `self.k.inv<row>`.
+pub fn solve(nz: &[Vec<bool>], hoisted: &[usize]) -> TokenStream {
     let n = nz.len();
-    let p = order(nz);
+    let p = order(nz, hoisted);
     let a = |i: usize, j: usize| nz[p[i]][p[j]];
     // Structural pattern of L (strictly lower), with fill-in.
     let mut l = vec![vec![false; n]; n];
@@ -36,7 +60,7 @@ pub fn solve(nz: &[Vec<bool>]) -> TokenStream {
     // Destructure the lower triangle of M and the right-hand side.
     let rows = (0..n).map(|r| {
         let cols = (0..n).map(|c| {
-            if c <= r && nz[r][c] {
+            if c <= r && nz[r][c] && !(r == c && hoisted.contains(&r)) {
                 let id = format_ident!("m{}_{}", r, c);
                 quote!(#id)
             } else {
@@ -50,18 +74,23 @@ pub fn solve(nz: &[Vec<bool>]) -> TokenStream {
     s.extend(quote!(let [#(#bs),*] = rhs;));
     for j in 0..n {
         let (d, inv) = (format_ident!("d{}", j), format_ident!("inv{}", j));
-        let mut expr = m_at(j, j);
-        for k in 0..j {
-            if l[j][k] {
-                let (lk, wk) = (format_ident!("l{}_{}", j, k), format_ident!("w{}_{}", j, k));
-                expr = quote!(#expr - #lk * #wk);
+        if hoisted.contains(&p[j]) {
+            let k = format_ident!("inv{}", p[j]);
+            s.extend(quote!(let #inv = self.k.#k;));
+        } else {
+            let mut expr = m_at(j, j);
+            for k in 0..j {
+                if l[j][k] {
+                    let (lk, wk) = (format_ident!("l{}_{}", j, k), format_ident!("w{}_{}", j, k));
+                    expr = quote!(#expr - #lk * #wk);
+                }
             }
+            s.extend(quote! {
+                let #d = #expr;
+                if !(#d > 0.0 && #d.is_finite()) { return Err(Error::NotPositiveDefinite); }
+                let #inv = 1.0 / #d;
+            });
         }
-        s.extend(quote! {
-            let #d = #expr;
-            if !(#d > 0.0 && #d.is_finite()) { return Err(Error::NotPositiveDefinite); }
-            let #inv = 1.0 / #d;
-        });
         for i in (j + 1)..n {
             if !l[i][j] {
                 continue;

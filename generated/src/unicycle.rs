@@ -190,6 +190,9 @@ struct Constants {
     k39: f64,
     k40: f64,
     k41: f64,
+    /// Reciprocals of the constant pivots of M (hoisted out of `forward_dynamics`).
+    inv0: f64,
+    inv4: f64,
 }
 ///Operation counts of the generated functions: `mass_matrix`: 25 operations: 8 adds/subs, 13 muls, 2 negs, 2 sin_cos; `coriolis`: 112 operations: 36 adds/subs, 74 muls, 0 negs, 2 sin_cos; `gravity`: 9 operations: 1 adds/subs, 4 muls, 2 negs, 2 sin_cos; `generalized_forces`: 1 operations: 0 adds/subs, 0 muls, 1 negs, 0 sin_cos; `mass_and_rhs`: 136 operations: 46 adds/subs, 86 muls, 2 negs, 2 sin_cos; `energy`: 55 operations: 20 adds/subs, 33 muls, 0 negs, 2 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `rhs_jacobian`: 313 operations: 105 adds/subs, 200 muls, 6 negs, 2 sin_cos; `mass_matrix_derivative`: 81 operations: 25 adds/subs, 51 muls, 3 negs, 2 sin_cos; `reactions`: 193 operations: 74 adds/subs, 116 muls, 0 negs, 3 sin_cos.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -438,7 +441,15 @@ impl Model {
             k39: p.g * p.md,
             k40: 2f64 * p.r * p.md,
             k41: 2f64 * p.md * p.ld,
+            inv0: 1.0 / (p.r * p.r * p.m + p.r * p.r * p.m2 + p.r * p.r * p.md + p.iw2),
+            inv4: 1.0 / (p.id1),
         };
+        if !(k.inv0 > 0.0 && k.inv0.is_finite()) {
+            return Err(Error::NotPositiveDefinite);
+        }
+        if !(k.inv4 > 0.0 && k.inv4.is_finite()) {
+            return Err(Error::NotPositiveDefinite);
+        }
         Ok(Model { p, k })
     }
     /// The parameters this model was built with.
@@ -798,40 +809,32 @@ impl Model {
     ) -> Result<[f64; DOF], Error> {
         crate::check_inputs(q, u, tau)?;
         let (m, rhs) = self.mass_and_rhs(q, u, tau);
-        let [[m0_0, _, _, _, _], [_, m1_1, _, _, _], [m2_0, m2_1, m2_2, _, _], [m3_0, _,
-        m3_2, m3_3, _], [_, m4_1, m4_2, _, m4_4]] = m;
+        let [[_, _, _, _, _], [_, m1_1, _, _, _], [m2_0, m2_1, m2_2, _, _], [m3_0, _,
+        m3_2, m3_3, _], [_, m4_1, m4_2, _, _]] = m;
         let [b0, b1, b2, b3, b4] = rhs;
-        let d0 = m0_0;
-        if !(d0 > 0.0 && d0.is_finite()) {
-            return Err(Error::NotPositiveDefinite);
-        }
-        let inv0 = 1.0 / d0;
-        let w2_0 = m3_0;
-        let l2_0 = w2_0 * inv0;
+        let inv0 = self.k.inv0;
+        let w3_0 = m3_0;
+        let l3_0 = w3_0 * inv0;
         let w4_0 = m2_0;
         let l4_0 = w4_0 * inv0;
-        let d1 = m1_1;
-        if !(d1 > 0.0 && d1.is_finite()) {
-            return Err(Error::NotPositiveDefinite);
-        }
-        let inv1 = 1.0 / d1;
-        let w3_1 = m4_1;
-        let l3_1 = w3_1 * inv1;
-        let w4_1 = m2_1;
+        let inv1 = self.k.inv4;
+        let w2_1 = m4_1;
+        let l2_1 = w2_1 * inv1;
+        let w4_1 = m4_2;
         let l4_1 = w4_1 * inv1;
-        let d2 = m3_3 - l2_0 * w2_0;
+        let d2 = m1_1 - l2_1 * w2_1;
         if !(d2 > 0.0 && d2.is_finite()) {
             return Err(Error::NotPositiveDefinite);
         }
         let inv2 = 1.0 / d2;
-        let w4_2 = m3_2 - l4_0 * w2_0;
+        let w4_2 = m2_1 - l4_1 * w2_1;
         let l4_2 = w4_2 * inv2;
-        let d3 = m4_4 - l3_1 * w3_1;
+        let d3 = m3_3 - l3_0 * w3_0;
         if !(d3 > 0.0 && d3.is_finite()) {
             return Err(Error::NotPositiveDefinite);
         }
         let inv3 = 1.0 / d3;
-        let w4_3 = m4_2 - l4_1 * w3_1;
+        let w4_3 = m3_2 - l4_0 * w3_0;
         let l4_3 = w4_3 * inv3;
         let d4 = m2_2 - l4_0 * w4_0 - l4_1 * w4_1 - l4_2 * w4_2 - l4_3 * w4_3;
         if !(d4 > 0.0 && d4.is_finite()) {
@@ -839,16 +842,16 @@ impl Model {
         }
         let inv4 = 1.0 / d4;
         let y0 = b0;
-        let y1 = b1;
-        let y2 = b3 - l2_0 * y0;
-        let y3 = b4 - l3_1 * y1;
+        let y1 = b4;
+        let y2 = b1 - l2_1 * y1;
+        let y3 = b3 - l3_0 * y0;
         let y4 = b2 - l4_0 * y0 - l4_1 * y1 - l4_2 * y2 - l4_3 * y3;
         let x4 = y4 * inv4;
         let x3 = y3 * inv3 - l4_3 * x4;
         let x2 = y2 * inv2 - l4_2 * x4;
-        let x1 = y1 * inv1 - l3_1 * x3 - l4_1 * x4;
-        let x0 = y0 * inv0 - l2_0 * x2 - l4_0 * x4;
-        let x = [x0, x1, x4, x2, x3];
+        let x1 = y1 * inv1 - l2_1 * x2 - l4_1 * x4;
+        let x0 = y0 * inv0 - l3_0 * x3 - l4_0 * x4;
+        let x = [x0, x2, x4, x3, x1];
         if x.iter().all(|v| v.is_finite()) {
             Ok(x)
         } else {

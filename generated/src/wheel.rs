@@ -72,6 +72,9 @@ struct Constants {
     k12: f64,
     k13: f64,
     k14: f64,
+    /// Reciprocals of the constant pivots of M (hoisted out of `forward_dynamics`).
+    inv0: f64,
+    inv1: f64,
 }
 ///Operation counts of the generated functions: `mass_matrix`: 5 operations: 1 adds/subs, 3 muls, 0 negs, 1 sin_cos; `coriolis`: 16 operations: 2 adds/subs, 12 muls, 1 negs, 1 sin_cos; `gravity`: 3 operations: 0 adds/subs, 1 muls, 1 negs, 1 sin_cos; `generalized_forces`: 2 operations: 0 adds/subs, 1 muls, 0 negs, 1 sin_cos; `mass_and_rhs`: 24 operations: 6 adds/subs, 17 muls, 0 negs, 1 sin_cos; `energy`: 17 operations: 5 adds/subs, 11 muls, 0 negs, 1 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `rhs_jacobian`: 44 operations: 8 adds/subs, 30 muls, 5 negs, 1 sin_cos; `mass_matrix_derivative`: 8 operations: 1 adds/subs, 6 muls, 0 negs, 1 sin_cos; `reactions`: 36 operations: 11 adds/subs, 23 muls, 0 negs, 2 sin_cos.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -165,7 +168,15 @@ impl Model {
             k12: p.r * p.m,
             k13: 2f64 * p.r * p.m,
             k14: p.g * p.m,
+            inv0: 1.0 / (p.r * p.r * p.m + p.iw2),
+            inv1: 1.0 / (p.r * p.r * p.m + p.iw1),
         };
+        if !(k.inv0 > 0.0 && k.inv0.is_finite()) {
+            return Err(Error::NotPositiveDefinite);
+        }
+        if !(k.inv1 > 0.0 && k.inv1.is_finite()) {
+            return Err(Error::NotPositiveDefinite);
+        }
         Ok(Model { p, k })
     }
     /// The parameters this model was built with.
@@ -278,18 +289,10 @@ impl Model {
     ) -> Result<[f64; DOF], Error> {
         crate::check_inputs(q, u, tau)?;
         let (m, rhs) = self.mass_and_rhs(q, u, tau);
-        let [[m0_0, _, _], [_, m1_1, _], [m2_0, _, m2_2]] = m;
+        let [[_, _, _], [_, _, _], [m2_0, _, m2_2]] = m;
         let [b0, b1, b2] = rhs;
-        let d0 = m1_1;
-        if !(d0 > 0.0 && d0.is_finite()) {
-            return Err(Error::NotPositiveDefinite);
-        }
-        let inv0 = 1.0 / d0;
-        let d1 = m0_0;
-        if !(d1 > 0.0 && d1.is_finite()) {
-            return Err(Error::NotPositiveDefinite);
-        }
-        let inv1 = 1.0 / d1;
+        let inv0 = self.k.inv1;
+        let inv1 = self.k.inv0;
         let w2_1 = m2_0;
         let l2_1 = w2_1 * inv1;
         let d2 = m2_2 - l2_1 * w2_1;

@@ -143,6 +143,8 @@ struct Constants {
     k32: f64,
     k33: f64,
     k34: f64,
+    /// Reciprocals of the constant pivots of M (hoisted out of `forward_dynamics`).
+    inv0: f64,
 }
 ///Operation counts of the generated functions: `mass_matrix`: 21 operations: 8 adds/subs, 10 muls, 1 negs, 2 sin_cos; `coriolis`: 90 operations: 29 adds/subs, 59 muls, 0 negs, 2 sin_cos; `gravity`: 9 operations: 1 adds/subs, 4 muls, 2 negs, 2 sin_cos; `generalized_forces`: 1 operations: 0 adds/subs, 0 muls, 1 negs, 0 sin_cos; `mass_and_rhs`: 109 operations: 39 adds/subs, 67 muls, 1 negs, 2 sin_cos; `energy`: 52 operations: 17 adds/subs, 33 muls, 0 negs, 2 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `rhs_jacobian`: 260 operations: 85 adds/subs, 169 muls, 4 negs, 2 sin_cos; `mass_matrix_derivative`: 61 operations: 19 adds/subs, 38 muls, 2 negs, 2 sin_cos; `reactions`: 121 operations: 46 adds/subs, 72 muls, 0 negs, 3 sin_cos.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -315,7 +317,11 @@ impl Model {
             k32: p.r * p.m2,
             k33: 2f64 * p.r * p.m2,
             k34: p.g * p.m2,
+            inv0: 1.0 / (p.r * p.r * p.m + p.r * p.r * p.m2 + p.iw2),
         };
+        if !(k.inv0 > 0.0 && k.inv0.is_finite()) {
+            return Err(Error::NotPositiveDefinite);
+        }
         Ok(Model { p, k })
     }
     /// The parameters this model was built with.
@@ -620,46 +626,42 @@ impl Model {
     ) -> Result<[f64; DOF], Error> {
         crate::check_inputs(q, u, tau)?;
         let (m, rhs) = self.mass_and_rhs(q, u, tau);
-        let [[m0_0, _, _, _], [_, m1_1, _, _], [m2_0, m2_1, m2_2, _], [m3_0, _, m3_2,
-        m3_3]] = m;
+        let [[_, _, _, _], [_, m1_1, _, _], [m2_0, m2_1, m2_2, _], [m3_0, _, m3_2, m3_3],
+        ] = m;
         let [b0, b1, b2, b3] = rhs;
-        let d0 = m1_1;
-        if !(d0 > 0.0 && d0.is_finite()) {
-            return Err(Error::NotPositiveDefinite);
-        }
-        let inv0 = 1.0 / d0;
-        let w3_0 = m2_1;
+        let inv0 = self.k.inv0;
+        let w2_0 = m3_0;
+        let l2_0 = w2_0 * inv0;
+        let w3_0 = m2_0;
         let l3_0 = w3_0 * inv0;
-        let d1 = m0_0;
+        let d1 = m1_1;
         if !(d1 > 0.0 && d1.is_finite()) {
             return Err(Error::NotPositiveDefinite);
         }
         let inv1 = 1.0 / d1;
-        let w2_1 = m3_0;
-        let l2_1 = w2_1 * inv1;
-        let w3_1 = m2_0;
+        let w3_1 = m2_1;
         let l3_1 = w3_1 * inv1;
-        let d2 = m3_3 - l2_1 * w2_1;
+        let d2 = m3_3 - l2_0 * w2_0;
         if !(d2 > 0.0 && d2.is_finite()) {
             return Err(Error::NotPositiveDefinite);
         }
         let inv2 = 1.0 / d2;
-        let w3_2 = m3_2 - l3_1 * w2_1;
+        let w3_2 = m3_2 - l3_0 * w2_0;
         let l3_2 = w3_2 * inv2;
         let d3 = m2_2 - l3_0 * w3_0 - l3_1 * w3_1 - l3_2 * w3_2;
         if !(d3 > 0.0 && d3.is_finite()) {
             return Err(Error::NotPositiveDefinite);
         }
         let inv3 = 1.0 / d3;
-        let y0 = b1;
-        let y1 = b0;
-        let y2 = b3 - l2_1 * y1;
+        let y0 = b0;
+        let y1 = b1;
+        let y2 = b3 - l2_0 * y0;
         let y3 = b2 - l3_0 * y0 - l3_1 * y1 - l3_2 * y2;
         let x3 = y3 * inv3;
         let x2 = y2 * inv2 - l3_2 * x3;
-        let x1 = y1 * inv1 - l2_1 * x2 - l3_1 * x3;
-        let x0 = y0 * inv0 - l3_0 * x3;
-        let x = [x1, x0, x3, x2];
+        let x1 = y1 * inv1 - l3_1 * x3;
+        let x0 = y0 * inv0 - l2_0 * x2 - l3_0 * x3;
+        let x = [x0, x1, x3, x2];
         if x.iter().all(|v| v.is_finite()) {
             Ok(x)
         } else {
