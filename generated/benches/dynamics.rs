@@ -5,7 +5,10 @@
 use divan::black_box as bb;
 
 fn main() {
-    divan::main();
+    divan::Divan::from_args()
+        .sample_count(200)
+        .sample_size(2000)
+        .main();
 }
 
 macro_rules! bench_model {
