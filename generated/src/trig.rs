@@ -2,8 +2,9 @@
 //!
 //! The generated functions each need sin and cos of a few angles, and trig dominates their
 //! time. `sin_cos` is inlined arithmetic: for |x| ≤ π/4 (the usual tilt and rod angles)
-//! fdlibm's kernels directly, for |x| ≤ 2^19 after a Cody–Waite reduction by π/2 in three
-//! parts; larger or non-finite arguments go to `libm`. The kernels are evaluated by Estrin's
+//! fdlibm's sine kernel directly and the cosine as √(1 − sin²), for |x| ≤ 2^19 fdlibm's two
+//! kernels after a Cody–Waite reduction by π/2 in three parts; larger or non-finite arguments
+//! go to `libm`. The kernels are evaluated by Estrin's
 //! scheme, which shortens their dependency chains; the unit test holds them within 4 ulp of
 //! libm. With the `std` feature, std's `sin_cos` is used instead.
 // The constants are fdlibm's, digit for digit.
@@ -25,7 +26,10 @@ const P3: f64 = 2.022_266_248_711_166_455_80e-21;
 pub fn sin_cos(x: f64) -> (f64, f64) {
     // Small angles (tilts, rod angles) need no reduction: keep them off its latency chain.
     if x.abs() <= core::f64::consts::FRAC_PI_4 {
-        return (kernel_sin(x), kernel_cos(x));
+        // cos ≥ 1/√2 here, so √(1 − sin²) is accurate (within 2 ulp) and one square root is
+        // cheaper than the cosine polynomial.
+        let s = kernel_sin(x);
+        return (s, sqrt((1.0 - s) * (1.0 + s)));
     }
     let n = round(x * FRAC_2_PI);
     let y = ((x - n * P1) - n * P2) - n * P3;
