@@ -112,8 +112,7 @@ fn body(
     if !angles.is_empty() {
         let pq = pattern("q", &angles, n);
         stmts.extend(quote!(let #pq = *q;));
-        for &i in &angles {
-            let q = format_ident!("q{}", i);
+        let pair = |i: usize| {
             let s = if used_trig.contains(&Node::Sin(i)) {
                 ident("s", i)
             } else {
@@ -124,7 +123,24 @@ fn body(
             } else {
                 quote!(_)
             };
-            stmts.extend(quote!(let (#s, #c) = crate::trig::sin_cos(#q);));
+            quote!((#s, #c))
+        };
+        // Angles two at a time: the small-angle kernels then run as two-wide vectors.
+        let list: Vec<usize> = angles.iter().copied().collect();
+        for chunk in list.chunks(2) {
+            match chunk {
+                [a, b] => {
+                    let (qa, qb) = (format_ident!("q{}", a), format_ident!("q{}", b));
+                    let (pa, pb) = (pair(*a), pair(*b));
+                    stmts.extend(quote!(let (#pa, #pb) = crate::trig::sin_cos2(#qa, #qb);));
+                }
+                [a] => {
+                    let qa = format_ident!("q{}", a);
+                    let pa = pair(*a);
+                    stmts.extend(quote!(let #pa = crate::trig::sin_cos(#qa);));
+                }
+                _ => {}
+            }
         }
     }
     if args.u && !rates.is_empty() {

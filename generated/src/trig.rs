@@ -50,6 +50,51 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     }
 }
 
+/// `((sin a, cos a), (sin b, cos b))`: two angles side by side, so that for small angles the
+/// two sine kernels and square roots run as two-wide vector operations.
+#[cfg(not(feature = "std"))]
+#[inline(always)]
+pub fn sin_cos2(a: f64, b: f64) -> ((f64, f64), (f64, f64)) {
+    const LIMIT: f64 = core::f64::consts::FRAC_PI_4;
+    if a.abs() <= LIMIT && b.abs() <= LIMIT {
+        let [sa, sb] = kernel_sin2([a, b]);
+        let ca = sqrt((1.0 - sa) * (1.0 + sa));
+        let cb = sqrt((1.0 - sb) * (1.0 + sb));
+        return ((sa, ca), (sb, cb));
+    }
+    (sin_cos(a), sin_cos(b))
+}
+
+/// `((sin a, cos a), (sin b, cos b))`.
+#[cfg(feature = "std")]
+#[inline(always)]
+pub fn sin_cos2(a: f64, b: f64) -> ((f64, f64), (f64, f64)) {
+    (a.sin_cos(), b.sin_cos())
+}
+
+/// [`kernel_sin`] of two arguments, lane by lane.
+#[cfg(not(feature = "std"))]
+#[inline(always)]
+fn kernel_sin2(x: [f64; 2]) -> [f64; 2] {
+    const S1: f64 = -1.666_666_666_666_663_243_48e-01;
+    const S2: f64 = 8.333_333_333_322_489_461_24e-03;
+    const S3: f64 = -1.984_126_982_985_794_931_34e-04;
+    const S4: f64 = 2.755_731_370_707_006_767_89e-06;
+    const S5: f64 = -2.505_076_025_340_686_341_95e-08;
+    const S6: f64 = 1.589_690_995_211_550_102_21e-10;
+    let z = [x[0] * x[0], x[1] * x[1]];
+    let w = [z[0] * z[0], z[1] * z[1]];
+    let r = [
+        (S2 + z[0] * S3) + w[0] * (S4 + z[0] * S5) + w[0] * w[0] * S6,
+        (S2 + z[1] * S3) + w[1] * (S4 + z[1] * S5) + w[1] * w[1] * S6,
+    ];
+    let v = [z[0] * x[0], z[1] * x[1]];
+    [
+        x[0] + v[0] * (S1 + z[0] * r[0]),
+        x[1] + v[1] * (S1 + z[1] * r[1]),
+    ]
+}
+
 /// `(sin x, cos x)`.
 #[cfg(feature = "std")]
 #[inline(always)]
@@ -131,5 +176,18 @@ mod tests {
             assert!((c - libm::cos(x)).abs() <= 4.0 * f64::EPSILON * (1.0 + x.abs() / 1e5));
         }
         assert!(super::sin_cos(f64::NAN).0.is_nan());
+    }
+
+    #[test]
+    fn pairs_are_two_single_calls() {
+        let mut x = -3.0f64;
+        while x < 3.0 {
+            for y in [0.1, -0.7, 0.785, 2.0, 1e6] {
+                let (a, b) = super::sin_cos2(x, y);
+                assert_eq!(a, super::sin_cos(x), "{x}");
+                assert_eq!(b, super::sin_cos(y), "{y}");
+            }
+            x += 0.0123;
+        }
     }
 }

@@ -461,8 +461,7 @@ impl Model {
     pub fn mass_matrix(&self, q: &[f64; DOF]) -> [[f64; DOF]; DOF] {
         let k = &self.k;
         let [_, q1, _, q3, _] = *q;
-        let (s1, c1) = crate::trig::sin_cos(q1);
-        let (s3, c3) = crate::trig::sin_cos(q3);
+        let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
         let t3 = c3 * k.k1;
         let t4 = k.k0 + t3;
         let t6 = t4 * s1;
@@ -499,8 +498,7 @@ impl Model {
     pub fn coriolis(&self, q: &[f64; DOF], u: &[f64; DOF]) -> [f64; DOF] {
         let k = &self.k;
         let [_, q1, _, q3, _] = *q;
-        let (s1, c1) = crate::trig::sin_cos(q1);
-        let (s3, c3) = crate::trig::sin_cos(q3);
+        let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
         let [u0, u1, u2, u3, u4] = *u;
         let t2 = s1 * u3;
         let t4 = t2 * k.k3;
@@ -619,8 +617,7 @@ impl Model {
     pub fn gravity(&self, q: &[f64; DOF]) -> [f64; DOF] {
         let k = &self.k;
         let [_, q1, _, q3, _] = *q;
-        let (s1, c1) = crate::trig::sin_cos(q1);
-        let (s3, c3) = crate::trig::sin_cos(q3);
+        let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
         let t3 = c3 * k.k17;
         let t4 = k.k16 + t3;
         let t6 = t4 * s1;
@@ -648,8 +645,7 @@ impl Model {
     ) -> ([[f64; DOF]; DOF], [f64; DOF]) {
         let k = &self.k;
         let [_, q1, _, q3, _] = *q;
-        let (s1, c1) = crate::trig::sin_cos(q1);
-        let (s3, c3) = crate::trig::sin_cos(q3);
+        let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
         let [u0, u1, u2, u3, u4] = *u;
         let [tau0, tau1] = *tau;
         let t3 = c3 * k.k1;
@@ -863,8 +859,7 @@ impl Model {
     pub fn energy(&self, q: &[f64; DOF], u: &[f64; DOF]) -> f64 {
         let k = &self.k;
         let [_, q1, _, q3, _] = *q;
-        let (s1, c1) = crate::trig::sin_cos(q1);
-        let (s3, c3) = crate::trig::sin_cos(q3);
+        let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
         let [u0, u1, u2, u3, u4] = *u;
         let t2 = c3 * k.k4;
         let t4 = t2 + k.k1;
@@ -944,8 +939,7 @@ impl Model {
     ) -> ([[f64; DOF]; DOF], [[f64; DOF]; DOF], [[f64; INPUTS]; DOF]) {
         let k = &self.k;
         let [_, q1, _, q3, _] = *q;
-        let (s1, c1) = crate::trig::sin_cos(q1);
-        let (s3, c3) = crate::trig::sin_cos(q3);
+        let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
         let [u0, u1, u2, u3, u4] = *u;
         let _ = tau;
         let t2 = c3 * k.k3;
@@ -1287,8 +1281,7 @@ impl Model {
     ) -> [[f64; DOF]; DOF] {
         let k = &self.k;
         let [_, q1, _, q3, _] = *q;
-        let (s1, c1) = crate::trig::sin_cos(q1);
-        let (s3, c3) = crate::trig::sin_cos(q3);
+        let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
         let [a0, a1, a2, a3, a4] = *udot;
         let t2 = c3 * k.k1;
         let t4 = t2 + k.k0;
@@ -1387,8 +1380,7 @@ impl Model {
     ) -> [f64; REACTIONS.len()] {
         let k = &self.k;
         let [_, q1, q2, q3, _] = *q;
-        let (s1, c1) = crate::trig::sin_cos(q1);
-        let (s2, c2) = crate::trig::sin_cos(q2);
+        let ((s1, c1), (s2, c2)) = crate::trig::sin_cos2(q1, q2);
         let (s3, c3) = crate::trig::sin_cos(q3);
         let [u0, u1, u2, u3, _] = *u;
         let [a0, a1, a2, a3, _] = *udot;

@@ -444,8 +444,7 @@ impl Model {
     ) -> [f64; REACTIONS.len()] {
         let k = &self.k;
         let [_, q1, q2] = *q;
-        let (s1, c1) = crate::trig::sin_cos(q1);
-        let (s2, c2) = crate::trig::sin_cos(q2);
+        let ((s1, c1), (s2, c2)) = crate::trig::sin_cos2(q1, q2);
         let [u0, u1, u2] = *u;
         let [a0, a1, a2] = *udot;
         let t1 = u1 * u1;

@@ -333,8 +333,7 @@ impl Model {
     pub fn mass_matrix(&self, q: &[f64; DOF]) -> [[f64; DOF]; DOF] {
         let k = &self.k;
         let [_, q1, _, q3] = *q;
-        let (s1, c1) = crate::trig::sin_cos(q1);
-        let (s3, c3) = crate::trig::sin_cos(q3);
+        let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
         let t3 = c3 * k.k1;
         let t4 = k.k0 + t3;
         let t6 = t4 * s1;
@@ -366,8 +365,7 @@ impl Model {
     pub fn coriolis(&self, q: &[f64; DOF], u: &[f64; DOF]) -> [f64; DOF] {
         let k = &self.k;
         let [_, q1, _, q3] = *q;
-        let (s1, c1) = crate::trig::sin_cos(q1);
-        let (s3, c3) = crate::trig::sin_cos(q3);
+        let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
         let [u0, u1, u2, u3] = *u;
         let t2 = s1 * u3;
         let t4 = t2 * k.k3;
@@ -464,8 +462,7 @@ impl Model {
     pub fn gravity(&self, q: &[f64; DOF]) -> [f64; DOF] {
         let k = &self.k;
         let [_, q1, _, q3] = *q;
-        let (s1, c1) = crate::trig::sin_cos(q1);
-        let (s3, c3) = crate::trig::sin_cos(q3);
+        let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
         let t3 = c3 * k.k16;
         let t4 = k.k15 + t3;
         let t6 = t4 * s1;
@@ -493,8 +490,7 @@ impl Model {
     ) -> ([[f64; DOF]; DOF], [f64; DOF]) {
         let k = &self.k;
         let [_, q1, _, q3] = *q;
-        let (s1, c1) = crate::trig::sin_cos(q1);
-        let (s3, c3) = crate::trig::sin_cos(q3);
+        let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
         let [u0, u1, u2, u3] = *u;
         let [tau0] = *tau;
         let t3 = c3 * k.k1;
@@ -673,8 +669,7 @@ impl Model {
     pub fn energy(&self, q: &[f64; DOF], u: &[f64; DOF]) -> f64 {
         let k = &self.k;
         let [_, q1, _, q3] = *q;
-        let (s1, c1) = crate::trig::sin_cos(q1);
-        let (s3, c3) = crate::trig::sin_cos(q3);
+        let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
         let [u0, u1, u2, u3] = *u;
         let t3 = c3 * k.k17;
         let t4 = k.k1 + t3;
@@ -751,8 +746,7 @@ impl Model {
     ) -> ([[f64; DOF]; DOF], [[f64; DOF]; DOF], [[f64; INPUTS]; DOF]) {
         let k = &self.k;
         let [_, q1, _, q3] = *q;
-        let (s1, c1) = crate::trig::sin_cos(q1);
-        let (s3, c3) = crate::trig::sin_cos(q3);
+        let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
         let [u0, u1, u2, u3] = *u;
         let _ = tau;
         let t2 = c3 * k.k3;
@@ -1039,8 +1033,7 @@ impl Model {
     ) -> [[f64; DOF]; DOF] {
         let k = &self.k;
         let [_, q1, _, q3] = *q;
-        let (s1, c1) = crate::trig::sin_cos(q1);
-        let (s3, c3) = crate::trig::sin_cos(q3);
+        let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
         let [a0, a1, a2, a3] = *udot;
         let t2 = c3 * k.k1;
         let t4 = t2 + k.k0;
@@ -1118,8 +1111,7 @@ impl Model {
     ) -> [f64; REACTIONS.len()] {
         let k = &self.k;
         let [_, q1, q2, q3] = *q;
-        let (s1, c1) = crate::trig::sin_cos(q1);
-        let (s2, c2) = crate::trig::sin_cos(q2);
+        let ((s1, c1), (s2, c2)) = crate::trig::sin_cos2(q1, q2);
         let (s3, c3) = crate::trig::sin_cos(q3);
         let [u0, u1, u2, u3] = *u;
         let [a0, a1, a2, a3] = *udot;
