@@ -47,6 +47,9 @@ pub struct SimulateArgs {
     pub controller: ControllerKind,
     #[arg(long, value_name = "FILE.svg")]
     pub plot: Option<PathBuf>,
+    /// Coordinates to plot, comma separated (default: all but the spin angles psi, eta).
+    #[arg(long, value_name = "NAMES", value_delimiter = ',')]
+    pub plot_angles: Vec<String>,
     #[arg(long, value_enum, default_value_t = MethodKind::Rk4)]
     pub method: MethodKind,
     /// Relative tolerance of --method dopri (absolute: 1e-3 of it).
@@ -171,6 +174,17 @@ fn simulate_model<const N: usize, const I: usize, S: System<N, I>>(
 ) -> Result<(), Error> {
     let sys: S = params(&a.set)?;
     let x0 = state::<N, I, S>(&a.init, "--init")?;
+    if let Some(bad) = a
+        .plot_angles
+        .iter()
+        .find(|n| !S::COORDINATES.contains(&n.as_str()))
+    {
+        return Err(Error::Input(format!(
+            "--plot-angles: '{bad}' is not a coordinate of {} (coordinates: {})",
+            S::NAME,
+            S::COORDINATES.join(", ")
+        )));
+    }
     let mut ctrl = match a.controller {
         ControllerKind::None => Ctrl::None(ZeroTorque),
         ControllerKind::Lqr => {
@@ -230,11 +244,15 @@ fn simulate_model<const N: usize, const I: usize, S: System<N, I>>(
         write_atomic(&a.out, &table.csv()?)?;
         eprintln!("wrote {} ({} samples)", a.out.display(), table.rows.len());
         if let Some(p) = &a.plot {
-            let angles: Vec<&str> = S::COORDINATES
-                .iter()
-                .copied()
-                .filter(|c| !matches!(*c, "psi" | "eta"))
-                .collect();
+            let angles: Vec<&str> = if a.plot_angles.is_empty() {
+                S::COORDINATES
+                    .iter()
+                    .copied()
+                    .filter(|c| !matches!(*c, "psi" | "eta"))
+                    .collect()
+            } else {
+                a.plot_angles.iter().map(String::as_str).collect()
+            };
             write_atomic(p, plot(&table, &angles, S::NAME)?.as_bytes())?;
             eprintln!("wrote {}", p.display());
         }
