@@ -113,6 +113,31 @@ fn bad_models() -> Vec<(&'static str, Vec<u8>, &'static str)> {
             replace("beta = \"-tau2\"", "beta = \"tau2\""),
             "generalized force for 'beta'",
         ),
+        (
+            "joint-unknown-body",
+            replace("parent = \"rod\"", "parent = \"frame\""),
+            "unknown body 'frame' (or \"ground\")",
+        ),
+        (
+            "joint-loop",
+            replace("parent = \"wheel\"", "parent = \"disk\""),
+            "joint 'axle' is part of a loop",
+        ),
+        (
+            "body-without-joint",
+            replace("child = \"disk\"", "child = \"rod\""),
+            "body 'rod' hangs from two joints",
+        ),
+        (
+            "transformation-label",
+            replace("[\"4-39\", \"sin(beta)\"]", "[\"4-99\", \"sin(beta)\"]"),
+            "unknown Euler equation '4-99'",
+        ),
+        (
+            "spin-axis",
+            replace("axis = \"X\"", "axis = \"W\""),
+            "spin axis 'W': expected X, Y or Z",
+        ),
     ]
 }
 
