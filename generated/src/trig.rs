@@ -29,7 +29,7 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
         // cos ≥ 1/√2 here, so √(1 − sin²) is accurate (within 2 ulp) and one square root is
         // cheaper than the cosine polynomial.
         let s = kernel_sin(x);
-        return (s, sqrt((1.0 - s) * (1.0 + s)));
+        return (s, sqrt(1.0 - s * s));
     }
     let n = round(x * FRAC_2_PI);
     let y = ((x - n * P1) - n * P2) - n * P3;
@@ -56,10 +56,10 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 #[inline(always)]
 pub fn sin_cos2(a: f64, b: f64) -> ((f64, f64), (f64, f64)) {
     const LIMIT: f64 = core::f64::consts::FRAC_PI_4;
-    if a.abs() <= LIMIT && b.abs() <= LIMIT {
+    if (a.abs() <= LIMIT) & (b.abs() <= LIMIT) {
         let [sa, sb] = kernel_sin2([a, b]);
-        let ca = sqrt((1.0 - sa) * (1.0 + sa));
-        let cb = sqrt((1.0 - sb) * (1.0 + sb));
+        let ca = sqrt(1.0 - sa * sa);
+        let cb = sqrt(1.0 - sb * sb);
         return ((sa, ca), (sb, cb));
     }
     (sin_cos(a), sin_cos(b))
