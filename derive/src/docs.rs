@@ -57,23 +57,31 @@ pub fn document(d: &Derivation) -> String {
             .transformations
             .as_ref()
             .map_or(String::new(), |t| format!(" — thesis ({})", t[j].thesis));
-        let terms: Vec<String> = row
-            .iter()
-            .map(|(k, c)| {
-                let label = format!(
-                    "({}){}",
-                    m.bodies[k.body].euler[k.axis],
-                    if k.rotor { " rotor" } else { "" }
-                );
-                let c = latex::poly(c, &names);
-                if c == "1" {
-                    label
-                } else {
-                    format!("${c}$ · {label}")
-                }
-            })
-            .collect();
-        let _ = writeln!(s, "| ${}$ | {}{thesis} |", q[j], terms.join(" + "));
+        let mut terms = String::new();
+        for (i, (k, c)) in row.iter().enumerate() {
+            let label = format!(
+                "({}){}",
+                m.bodies[k.body].euler[k.axis],
+                if k.rotor { " rotor" } else { "" }
+            );
+            let c = latex::poly(c, &names);
+            let (neg, c) = match c.strip_prefix('-') {
+                Some(rest) => (true, rest.to_string()),
+                None => (false, c),
+            };
+            terms.push_str(match (i, neg) {
+                (0, false) => "",
+                (0, true) => "− ",
+                (_, false) => " + ",
+                (_, true) => " − ",
+            });
+            if c == "1" {
+                terms.push_str(&label);
+            } else {
+                let _ = write!(terms, "${c}$ · {label}");
+            }
+        }
+        let _ = writeln!(s, "| ${}$ | {terms}{thesis} |", q[j]);
     }
     let _ = writeln!(
         s,
