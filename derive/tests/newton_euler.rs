@@ -164,7 +164,7 @@ fn a_wrong_thesis_transformation_is_caught() {
         "unicycle",
         r#"["4-36", "sin(beta)"]"#,
         r#"["4-36", "cos(beta)"]"#,
-        "transformation row 'theta' (thesis 4-41): equation (4-36) has coefficient cos(beta) in the model file",
+        "transformation row 'theta' (thesis 4-40, giving 4-41): equation (4-36) has coefficient cos(beta) in the model file",
     );
 }
 
