@@ -26,8 +26,8 @@ const P3: f64 = 2.022_266_248_711_166_455_80e-21;
 pub fn sin_cos(x: f64) -> (f64, f64) {
     // Small angles (tilts, rod angles) need no reduction: keep them off its latency chain.
     if x.abs() <= core::f64::consts::FRAC_PI_4 {
-        // cos ≥ 1/√2 here, so √(1 − sin²) is accurate (within 2 ulp) and one square root is
-        // cheaper than the cosine polynomial.
+        // cos ≥ 1/√2 here, so √(1 − sin²) is accurate (the unit test holds it within 4 ulp of
+        // libm) and one square root is cheaper than the cosine polynomial.
         let s = kernel_sin(x);
         return (s, sqrt(1.0 - s * s));
     }

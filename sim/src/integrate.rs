@@ -25,17 +25,6 @@ impl<const N: usize> State<N> {
         }
     }
 
-    /// `self + Σ c_k · d_k`.
-    fn combine(&self, h: f64, terms: &[(f64, &State<N>)]) -> State<N> {
-        let mut out = *self;
-        for (c, d) in terms {
-            if *c != 0.0 {
-                out = out.add(h * c, d);
-            }
-        }
-        out
-    }
-
     /// `self + h Σ w_k d_k`.
     fn weighted(&self, h: f64, w: &[f64], d: &[State<N>]) -> State<N> {
         let mut out = *self;
@@ -83,14 +72,10 @@ pub fn rk4_step<const N: usize>(
     let k2 = f.eval(t + h / 2.0, &x.add(h / 2.0, &k1))?;
     let k3 = f.eval(t + h / 2.0, &x.add(h / 2.0, &k2))?;
     let k4 = f.eval(t + h, &x.add(h, &k3))?;
-    Ok(x.combine(
+    Ok(x.weighted(
         h,
-        &[
-            (1.0 / 6.0, &k1),
-            (1.0 / 3.0, &k2),
-            (1.0 / 3.0, &k3),
-            (1.0 / 6.0, &k4),
-        ],
+        &[1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0],
+        &[k1, k2, k3, k4],
     ))
 }
 

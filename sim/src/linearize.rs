@@ -26,7 +26,8 @@ pub fn linearize<const N: usize, const I: usize, S: System<N, I>>(
     let accel = sys
         .forward_dynamics(q, u, tau)
         .map_err(|e| Error::Design(format!("at the operating point: {e}")))?;
-    let m = DMatrix::from_fn(N, N, |i, j| sys.mass_matrix(q)[i][j]);
+    let mq = sys.mass_matrix(q);
+    let m = DMatrix::from_fn(N, N, |i, j| mq[i][j]);
     let chol = m
         .cholesky()
         .ok_or_else(|| Error::Design("M is not positive definite at the operating point".into()))?;
