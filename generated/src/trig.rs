@@ -1,12 +1,11 @@
-//! sin, cos and sqrt without `std`.
+//! sin and cos without `std`.
 //!
 //! The generated functions each need sin and cos of a few angles, and trig dominates their
 //! time. `sin_cos` is inlined arithmetic: for |x| ≤ π/4 (the usual tilt and rod angles)
-//! fdlibm's sine kernel directly and the cosine as √(1 − sin²), for |x| ≤ 2^19 fdlibm's two
-//! kernels after a Cody–Waite reduction by π/2 in three parts; larger or non-finite arguments
-//! go to `libm`. The kernels are evaluated by Estrin's
-//! scheme, which shortens their dependency chains; the unit test holds them within 4 ulp of
-//! libm. With the `std` feature, std's `sin_cos` is used instead.
+//! fdlibm's two kernels directly, evaluated by Estrin's scheme (shorter dependency chains than
+//! Horner, same terms); for |x| ≤ 2^19 the kernels after a Cody–Waite reduction by π/2 in
+//! three parts; larger or non-finite arguments go to `libm`. The unit test holds the results
+//! within 4 ulp of libm. With the `std` feature, std's `sin_cos` is used instead.
 // The constants are fdlibm's, digit for digit.
 #![allow(clippy::excessive_precision)]
 
@@ -24,12 +23,40 @@ const P3: f64 = 2.022_266_248_711_166_455_80e-21;
 #[cfg(not(feature = "std"))]
 #[inline(always)]
 pub fn sin_cos(x: f64) -> (f64, f64) {
-    // Small angles (tilts, rod angles) need no reduction: keep them off its latency chain.
+    // The generated functions are inlined side by side, each with its own call here. The
+    // compiler shares arithmetic between them only where it dominates both, so the small-angle
+    // values are computed before the test and handed to the cold path too (which keeps them
+    // from being moved back into one branch).
+    let small = small_sin_cos(x);
     if x.abs() <= core::f64::consts::FRAC_PI_4 {
-        // cos ≥ 1/√2 here, so √(1 − sin²) is accurate (the unit test holds it within 4 ulp of
-        // libm) and one square root is cheaper than the cosine polynomial.
-        let s = kernel_sin(x);
-        return (s, sqrt(1.0 - s * s));
+        small
+    } else {
+        reduced_sin_cos(x, small)
+    }
+}
+
+/// `(sin x, cos x)` for |x| ≤ π/4: fdlibm's two kernels. (The cosine as √(1 − sin²) would be
+/// a little shorter, but the square root is inline assembly in `libm`, which the compiler does
+/// not share between the inlined functions.)
+#[cfg(not(feature = "std"))]
+#[inline(always)]
+fn small_sin_cos(x: f64) -> (f64, f64) {
+    (kernel_sin(x), kernel_cos(x))
+}
+
+/// `(sin x, cos x)`, given `small = small_sin_cos(x)`: out of line, so that the inlined
+/// small-angle path stays short.
+#[cfg(not(feature = "std"))]
+#[cold]
+#[inline(never)]
+fn reduced_sin_cos(x: f64, small: (f64, f64)) -> (f64, f64) {
+    if x.abs() <= core::f64::consts::FRAC_PI_4 {
+        return small;
+    }
+    // Beyond 2^19 (and for NaN and infinities) the three-part reduction loses accuracy.
+    let reducible = x.abs() <= 524_288.0;
+    if !reducible {
+        return (libm::sin(x), libm::cos(x));
     }
     let n = round(x * FRAC_2_PI);
     let y = ((x - n * P1) - n * P2) - n * P3;
@@ -39,30 +66,26 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
     let (s, c) = if swap { (c, s) } else { (s, c) };
     let sin_sign = ((quadrant as u64) & 2) << 62;
     let cos_sign = ((quadrant.wrapping_add(1) as u64) & 2) << 62;
-    let fast = (
+    (
         f64::from_bits(s.to_bits() ^ sin_sign),
         f64::from_bits(c.to_bits() ^ cos_sign),
-    );
-    if x.abs() <= 524_288.0 {
-        fast
-    } else {
-        (libm::sin(x), libm::cos(x))
-    }
+    )
 }
 
 /// `((sin a, cos a), (sin b, cos b))`: two angles side by side, so that for small angles the
-/// two sine kernels and square roots run as two-wide vector operations.
+/// two sine kernels run as two-wide vector operations.
 #[cfg(not(feature = "std"))]
 #[inline(always)]
 pub fn sin_cos2(a: f64, b: f64) -> ((f64, f64), (f64, f64)) {
     const LIMIT: f64 = core::f64::consts::FRAC_PI_4;
+    // Computed before the test, and handed to the cold path, for the reason given in `sin_cos`.
+    let [sa, sb] = kernel_sin2([a, b]);
+    let [ca, cb] = kernel_cos2([a, b]);
     if (a.abs() <= LIMIT) & (b.abs() <= LIMIT) {
-        let [sa, sb] = kernel_sin2([a, b]);
-        let ca = sqrt(1.0 - sa * sa);
-        let cb = sqrt(1.0 - sb * sb);
-        return ((sa, ca), (sb, cb));
+        ((sa, ca), (sb, cb))
+    } else {
+        (reduced_sin_cos(a, (sa, ca)), reduced_sin_cos(b, (sb, cb)))
     }
-    (sin_cos(a), sin_cos(b))
 }
 
 /// `((sin a, cos a), (sin b, cos b))`.
@@ -70,6 +93,13 @@ pub fn sin_cos2(a: f64, b: f64) -> ((f64, f64), (f64, f64)) {
 #[inline(always)]
 pub fn sin_cos2(a: f64, b: f64) -> ((f64, f64), (f64, f64)) {
     (a.sin_cos(), b.sin_cos())
+}
+
+/// [`kernel_cos`] of two arguments, lane by lane.
+#[cfg(not(feature = "std"))]
+#[inline(always)]
+fn kernel_cos2(x: [f64; 2]) -> [f64; 2] {
+    [kernel_cos(x[0]), kernel_cos(x[1])]
 }
 
 /// [`kernel_sin`] of two arguments, lane by lane.
@@ -144,19 +174,6 @@ fn kernel_cos(x: f64) -> f64 {
     let hz = 0.5 * z;
     let w = 1.0 - hz;
     w + (((1.0 - w) - hz) + z * r)
-}
-
-/// Square root.
-#[inline(always)]
-pub fn sqrt(x: f64) -> f64 {
-    #[cfg(feature = "std")]
-    {
-        x.sqrt()
-    }
-    #[cfg(not(feature = "std"))]
-    {
-        libm::sqrt(x)
-    }
 }
 
 #[cfg(all(test, not(feature = "std")))]
