@@ -272,7 +272,7 @@ pub fn module(d: &Derivation, source: &str) -> Result<Module, Error> {
             let mut r = eq.forces[i].clone();
             for p in [&eq.coriolis[i], &eq.gravity[i]] {
                 for (m, c) in &p.terms {
-                    r.add_term(m.clone(), c.neg())
+                    r.add_term(m.clone(), -*c)
                         .ok_or_else(|| Error("coefficient overflow".into()))?;
                 }
             }

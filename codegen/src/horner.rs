@@ -37,7 +37,7 @@ impl Constants {
         let key: Vec<(Monomial, Rational)> = k
             .terms
             .iter()
-            .map(|(m, c)| (m.clone(), if neg { c.neg() } else { *c }))
+            .map(|(m, c)| (m.clone(), if neg { -*c } else { *c }))
             .collect();
         let next = self.polys.len();
         let idx = *self.index.entry(key.clone()).or_insert(next);
@@ -108,6 +108,7 @@ fn monomial(dag: &mut Dag, m: &Monomial) -> Option<Id> {
     acc
 }
 
+#[allow(clippy::redundant_guards)] // float guards, not float patterns: meant as `==`
 fn term(dag: &mut Dag, (m, c): Term) -> Signed {
     let mono = monomial(dag, &m);
     let (cid, neg) = match c {

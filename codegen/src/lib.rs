@@ -4,6 +4,8 @@
 //! whose `new` hoists every parameter-only coefficient, and flattened, allocation-free
 //! functions for `M`, `C`, `G`, `Q`, the energy and the contact velocity. Built with `quote`,
 //! checked by `syn`, formatted by `prettyplease`: the output is byte-identical on every run.
+// Matrix code indexes rows and columns together, as the formulas do.
+#![allow(clippy::needless_range_loop)]
 
 pub mod dag;
 mod emit;

@@ -78,7 +78,7 @@ impl Equations {
                 let ovf = || Error::Derivation("coefficient overflow".into());
                 match accel.as_slice() {
                     [] if m.iter().any(|(v, _)| matches!(v, Var::Input(_))) => {
-                        eq.forces[i].add_term(m.clone(), c.neg()).ok_or_else(ovf)?
+                        eq.forces[i].add_term(m.clone(), -*c).ok_or_else(ovf)?
                     }
                     [] if m.iter().any(|(v, _)| matches!(v, Var::Rate(_))) => {
                         eq.coriolis[i].add_term(m.clone(), *c).ok_or_else(ovf)?

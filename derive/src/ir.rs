@@ -66,13 +66,6 @@ impl Rational {
         self.num == 0
     }
 
-    pub fn neg(self) -> Rational {
-        Rational {
-            num: -self.num,
-            den: self.den,
-        }
-    }
-
     pub fn checked_mul(self, o: Rational) -> Option<Rational> {
         Rational::new(
             self.num as i128 * o.num as i128,
@@ -100,6 +93,17 @@ impl fmt::Display for Rational {
 
 /// A variable of the result polynomials. Indices refer to the model's lists: parameters,
 /// coordinates (generalized first, then contact), inputs.
+impl std::ops::Neg for Rational {
+    type Output = Rational;
+
+    fn neg(self) -> Rational {
+        Rational {
+            num: -self.num,
+            den: self.den,
+        }
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub enum Var {
     Param(usize),
@@ -227,7 +231,7 @@ impl Poly {
                 rest.sort();
             }
         }
-        self.add_reduced(rest, c.neg())
+        self.add_reduced(rest, -c)
     }
 
     /// `∂/∂v` of the polynomial, where `v` is a coordinate (through its sin and cos), a speed or
@@ -270,7 +274,7 @@ impl Poly {
     pub fn sub(&self, other: &Poly) -> Option<Poly> {
         let mut out = self.clone();
         for (m, c) in &other.terms {
-            out.add_term(m.clone(), c.neg())?;
+            out.add_term(m.clone(), -*c)?;
         }
         Some(out)
     }

@@ -60,7 +60,7 @@ pub fn frame_rate(ctx: &Ctx<'_>, m: &Mat4) -> Vec3 {
     let w = |i: usize, j: usize| {
         let mut s = Atom::num(0);
         for k in 0..3 {
-            s = s + &m[k][i] * &rd[k][j];
+            s += &m[k][i] * &rd[k][j];
         }
         s.expand()
     };

@@ -56,8 +56,8 @@ pub fn energies(ctx: &Ctx<'_>) -> Result<(Atom, Atom), Error> {
         let inertia = ctx.vec3(&b.inertia)?;
         let rot =
             &inertia[0] * &w[0] * &w[0] + &inertia[1] * &w[1] * &w[1] + &inertia[2] * &w[2] * &w[2];
-        t = t + (&mass * dot(&vel, &vel) + rot) / Atom::num(2);
-        v = v - &mass * dot(&gravity, &p);
+        t += (&mass * dot(&vel, &vel) + rot) / Atom::num(2);
+        v -= &mass * dot(&gravity, &p);
     }
     Ok((t.expand(), v.expand()))
 }
@@ -78,7 +78,7 @@ pub fn derive(ctx: &Ctx<'_>) -> Result<Lagrangian, Error> {
     for j in 0..n {
         let mut row = e(j);
         for ((_, rate, _), ek) in rolling.iter().zip(&e_contact) {
-            row = row + ctx.d_rate(rate, j) * ek;
+            row += ctx.d_rate(rate, j) * ek;
         }
         let forces = ctx.atom(&model.forces[j])?;
         let row = ctx.eliminate_contact(&(row - forces), &rolling);
@@ -99,7 +99,7 @@ pub fn derive(ctx: &Ctx<'_>) -> Result<Lagrangian, Error> {
         .collect::<Result<_, _>>()?;
     let mut power = Atom::num(0);
     for b in &model.bodies {
-        power = power + dot(&ctx.vec3(&b.torque)?, &ctx.vec3(&b.omega)?);
+        power += dot(&ctx.vec3(&b.torque)?, &ctx.vec3(&b.omega)?);
     }
     Ok(Lagrangian {
         equations,

@@ -4,6 +4,8 @@
 //! builds the transforms ([`kinematics`]), Lagrange's equations ([`lagrange`]) and hands back
 //! backend-neutral polynomials ([`ir`]). Symbolica does the algebra on one worker thread at a
 //! time ([`cas`]); nothing of it leaks into the results.
+// Matrix code indexes rows and columns together, as the formulas do.
+#![allow(clippy::needless_range_loop)]
 
 pub mod cas;
 pub mod docs;

@@ -649,8 +649,8 @@ impl Loader<'_> {
                 ));
             }
         }
-        for q in model.coords[..n_generalized].to_vec() {
-            let s = gf.get(&q).ok_or_else(|| {
+        for q in &model.coords[..n_generalized] {
+            let s = gf.get(q).ok_or_else(|| {
                 self.err(
                     raw.generalized_forces.span().start,
                     format!("missing generalized force for '{q}'"),

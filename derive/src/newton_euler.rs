@@ -251,7 +251,7 @@ pub fn derive(ctx: &Ctx<'_>, variant: Variant) -> Result<NewtonEuler, Error> {
     for (j, row) in found.iter().enumerate() {
         let mut sum = Atom::num(0);
         for (key, c) in row {
-            sum = sum + ctx.poly_atom(c) * &euler[key];
+            sum += ctx.poly_atom(c) * &euler[key];
         }
         let p = ctx.poly(&ctx.eliminate_contact(&sum, &rolling))?;
         if let Some((m, _)) = p

@@ -217,9 +217,9 @@ impl<'m> Ctx<'m> {
                     Var::Input(i) => self.input[i].clone(),
                     Var::Extra(i) => self.extra[i].clone(),
                 };
-                t = t * x.pow(Atom::num(i64::from(e)));
+                t *= x.pow(Atom::num(i64::from(e)));
             }
-            out = out + t;
+            out += t;
         }
         out
     }
@@ -285,7 +285,7 @@ pub fn mat_mul(a: &Mat4, b: &Mat4) -> Mat4 {
         std::array::from_fn(|j| {
             let mut s = Atom::num(0);
             for k in 0..4 {
-                s = s + &a[i][k] * &b[k][j];
+                s += &a[i][k] * &b[k][j];
             }
             s.expand()
         })

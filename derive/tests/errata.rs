@@ -1,5 +1,6 @@
 //! Evidence for docs/ERRATA.md: printed equations of the thesis that the derivation
 //! contradicts, each compared exactly (normal forms) and, where it matters, by power balance.
+#![allow(clippy::needless_range_loop)] // entries are compared by row and column
 
 mod common;
 

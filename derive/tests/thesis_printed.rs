@@ -1,5 +1,6 @@
 //! The derived mass matrices and gravity vectors equal the thesis' printed ones exactly
 //! ((2-48), (2-50), (3-50), (3-52), (4-53), (4-55)), after sin² + cos² = 1.
+#![allow(clippy::needless_range_loop)] // entries are compared by row and column
 
 mod common;
 

@@ -131,6 +131,7 @@ pub struct Stats {
 }
 
 /// Advances from `t0` to `t1` with Dormand–Prince; `h` carries the step size between calls.
+#[allow(clippy::too_many_arguments)] // each is one quantity of the step; a struct would only rename them
 pub fn dopri_to<const N: usize>(
     f: &mut impl Rhs<N>,
     t0: f64,

@@ -67,7 +67,8 @@ pub fn care(
     let x = (&x + x.transpose()) * 0.5;
     let residual = a.transpose() * &x + &x * a - &x * &g * &x + q;
     let scale = 1.0 + q.norm() + (a.transpose() * &x).norm();
-    if !(residual.norm() <= 1e-8 * scale) {
+    let small = residual.norm() <= 1e-8 * scale; // false for NaN too
+    if !small {
         return Err(Error::Design(format!(
             "Riccati residual {:e} too large (no stabilising solution)",
             residual.norm()

@@ -6,12 +6,15 @@ use unicycle_dynamics::{unicycle, wheel};
 use unicycle_sim::linearize::{eigenvalues, linearize};
 use unicycle_sim::{simulate, Controller, Error, Method, Options, State, System, ZeroTorque};
 
+/// The samples of a run: time, state and energy.
+type Samples<const N: usize> = Vec<(f64, State<N>, f64)>;
+
 fn run<const N: usize, const I: usize, S: System<N, I>>(
     sys: &S,
     ctrl: &mut impl Controller<N, I>,
     x0: State<N>,
     opts: Options,
-) -> Result<(Vec<(f64, State<N>, f64)>, unicycle_sim::Summary), Error> {
+) -> Result<(Samples<N>, unicycle_sim::Summary), Error> {
     let mut out = Vec::new();
     let s = simulate(sys, ctrl, x0, &opts, |s| {
         out.push((s.t, s.state, s.energy));
