@@ -63,8 +63,39 @@ mod kernels {
         if (a.abs() <= SMALL) & (b.abs() <= SMALL) {
             ((sa, ca), (sb, cb))
         } else {
-            (reduced(a, (sa, ca)), reduced(b, (sb, cb)))
+            reduced2([a, b], [sa, ca, sb, cb])
         }
+    }
+
+    /// [`sin_cos2`] when an angle exceeds π/4: one call for both (the usual case, both within
+    /// 2^19, runs two-wide), given the kernels at a and b.
+    #[cold]
+    #[inline]
+    fn reduced2(x: [f64; 2], small: [f64; 4]) -> ((f64, f64), (f64, f64)) {
+        if (x[0].abs() <= CODY_WAITE_LIMIT) & (x[1].abs() <= CODY_WAITE_LIMIT) {
+            let [ra, rb] = x.map(|x| {
+                let (quadrant, y) = cody_waite(x);
+                rotate(quadrant, kernel_sin(y), kernel_cos(y))
+            });
+            (ra, rb)
+        } else {
+            (
+                reduced(x[0], (small[0], small[1])),
+                reduced(x[1], (small[2], small[3])),
+            )
+        }
+    }
+
+    /// (sin, cos) of y + quadrant · π/2 from `s`, `c` = (sin y, cos y): a quarter turn swaps
+    /// them, and the quadrant sets the signs; without branches.
+    #[inline(always)]
+    fn rotate(quadrant: u64, s: f64, c: f64) -> (f64, f64) {
+        let (s, c) = (s.to_bits(), c.to_bits());
+        let swap = 0u64.wrapping_sub(quadrant & 1);
+        let (s, c) = ((s & !swap) | (c & swap), (c & !swap) | (s & swap));
+        let sin_sign = (quadrant & 2) << 62;
+        let cos_sign = (quadrant.wrapping_add(1) & 2) << 62;
+        (f64::from_bits(s ^ sin_sign), f64::from_bits(c ^ cos_sign))
     }
 
     /// `(sin x, cos x)` for any x, given `small` = the kernels at x (right when |x| ≤ π/4).
@@ -80,14 +111,7 @@ mod kernels {
         } else {
             return (f64::NAN, f64::NAN); // NaN and ±∞
         };
-        let (s, c) = (kernel_sin(y), kernel_cos(y));
-        // x = quadrant · π/2 + y: rotate (sin y, cos y) by quadrant quarter turns.
-        match quadrant & 3 {
-            0 => (s, c),
-            1 => (c, -s),
-            2 => (-s, -c),
-            _ => (-c, s),
-        }
+        rotate(quadrant, kernel_sin(y), kernel_cos(y))
     }
 
     /// x = n · π/2 + y, |y| ≤ π/4, for |x| ≤ 2^19.
