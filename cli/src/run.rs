@@ -7,8 +7,20 @@ use clap::{Args, ValueEnum};
 use unicycle_dynamics::{unicycle, wheel, wheel_frame};
 use unicycle_sim::linearize::{eigenvalues, linearize as lin};
 use unicycle_sim::lqr::Lqr;
-use unicycle_sim::output::{plot, write_atomic, Table};
+use unicycle_sim::output::{plot, Table};
 use unicycle_sim::{Controller, Error, Method, Options, State, System, ZeroTorque};
+
+/// Writes a whole file or nothing (see `unicycle_derive::output::write_atomic`).
+fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
+    use unicycle_derive::error::Error as DeriveError;
+    unicycle_derive::output::write_atomic(path, bytes).map_err(|e| Error::Io {
+        path: path.display().to_string(),
+        message: match e {
+            DeriveError::Io { message, .. } => message,
+            other => other.to_string(),
+        },
+    })
+}
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum ControllerKind {

@@ -1,39 +1,10 @@
-//! Output files: the CSV of a run and an SVG plot of angles and ground track. Both are written
-//! to a temporary file beside the target and renamed, so a failed run leaves no partial file.
-
-use std::io::Write;
-use std::path::Path;
+//! Output of a run as bytes: the CSV of its samples and an SVG plot of angles and ground track.
+//! Writing them (whole files or nothing) is the caller's: the `unicycle` command uses
+//! `unicycle_derive::output::write_atomic`.
 
 use plotters::prelude::*;
 
 use crate::Error;
-
-fn io(path: &Path, e: impl std::fmt::Display) -> Error {
-    Error::Io {
-        path: path.display().to_string(),
-        message: e.to_string(),
-    }
-}
-
-/// Writes `bytes` to `path` atomically.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    let mut tmp = tempfile::NamedTempFile::new_in(dir).map_err(|e| io(path, e))?;
-    tmp.write_all(bytes).map_err(|e| io(path, e))?;
-    // A temporary file is private (0600); the result is an ordinary file.
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        tmp.as_file()
-            .set_permissions(std::fs::Permissions::from_mode(0o644))
-            .map_err(|e| io(path, e))?;
-    }
-    tmp.persist(path).map_err(|e| io(path, e.error))?;
-    Ok(())
-}
 
 /// A table of samples: a header and one row of numbers per sample.
 #[derive(Clone, Debug, Default)]
