@@ -40,7 +40,7 @@ pub enum MethodKind {
 
 #[derive(Args, Debug)]
 pub struct SimulateArgs {
-    /// Model: wheel, wheel_frame, unicycle (or models/<name>.toml).
+    /// Model: wheel, wheel_frame, unicycle (or models/NAME.toml).
     pub model: String,
     /// A parameter by its thesis symbol, e.g. --set R=0.3 --set Iw1=0.02.
     #[arg(long = "set", value_name = "NAME=VALUE")]
@@ -74,7 +74,7 @@ pub struct SimulateArgs {
 
 #[derive(Args, Debug)]
 pub struct LinearizeArgs {
-    /// Model: wheel, wheel_frame, unicycle (or models/<name>.toml).
+    /// Model: wheel, wheel_frame, unicycle (or models/NAME.toml).
     pub model: String,
     #[arg(long = "set", value_name = "NAME=VALUE")]
     pub set: Vec<String>,

@@ -465,7 +465,11 @@ pub fn module(d: &Derivation, source: &str) -> Result<Module, Error> {
     let param_docs: Vec<String> = model
         .params
         .iter()
-        .map(|p| format!("`{}`: {}", p.name, p.doc))
+        // Units stand in brackets ("[kg]"); escaped, so rustdoc does not read them as links.
+        .map(|p| {
+            let doc = p.doc.replace('[', "\\[").replace(']', "\\]");
+            format!("`{}`: {doc}", p.name)
+        })
         .collect();
     let defaults: Vec<TokenStream> = model.params.iter().map(|p| lit(p.value)).collect();
     let checks: Vec<TokenStream> = model

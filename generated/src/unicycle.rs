@@ -25,37 +25,37 @@ pub const REACTIONS: [&str; 9usize] = [
 /// Model parameters: the thesis' symbols in snake case.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Params {
-    ///`g`: gravitational acceleration [m/s^2]
+    ///`g`: gravitational acceleration \[m/s^2\]
     pub g: f64,
-    ///`R`: wheel radius [m]
+    ///`R`: wheel radius \[m\]
     pub r: f64,
-    ///`m`: wheel mass [kg]
+    ///`m`: wheel mass \[kg\]
     pub m: f64,
-    ///`m2`: rod (frame) mass [kg]
+    ///`m2`: rod (frame) mass \[kg\]
     pub m2: f64,
-    ///`l`: wheel centre to rod centre of mass, along Z'' [m]
+    ///`l`: wheel centre to rod centre of mass, along Z'' \[m\]
     pub l: f64,
-    ///`Iw1`: wheel inertia about X' (diameter) [kg m^2]
+    ///`Iw1`: wheel inertia about X' (diameter) \[kg m^2\]
     pub iw1: f64,
-    ///`Iw2`: wheel inertia about Y' (axle) [kg m^2]
+    ///`Iw2`: wheel inertia about Y' (axle) \[kg m^2\]
     pub iw2: f64,
-    ///`Iw3`: wheel inertia about Z' (diameter) [kg m^2]
+    ///`Iw3`: wheel inertia about Z' (diameter) \[kg m^2\]
     pub iw3: f64,
-    ///`Il1`: rod inertia about X'' [kg m^2]
+    ///`Il1`: rod inertia about X'' \[kg m^2\]
     pub il1: f64,
-    ///`Il2`: rod inertia about Y'' [kg m^2]
+    ///`Il2`: rod inertia about Y'' \[kg m^2\]
     pub il2: f64,
-    ///`Il3`: rod inertia about Z'' [kg m^2]
+    ///`Il3`: rod inertia about Z'' \[kg m^2\]
     pub il3: f64,
-    ///`md`: reaction disk mass [kg]
+    ///`md`: reaction disk mass \[kg\]
     pub md: f64,
-    ///`ld`: wheel centre to disk centre, along Z'' [m]
+    ///`ld`: wheel centre to disk centre, along Z'' \[m\]
     pub ld: f64,
-    ///`Id1`: disk inertia about X''' (its spin axis) [kg m^2]
+    ///`Id1`: disk inertia about X''' (its spin axis) \[kg m^2\]
     pub id1: f64,
-    ///`Id2`: disk inertia about Y''' [kg m^2]
+    ///`Id2`: disk inertia about Y''' \[kg m^2\]
     pub id2: f64,
-    ///`Id3`: disk inertia about Z''' [kg m^2]
+    ///`Id3`: disk inertia about Z''' \[kg m^2\]
     pub id3: f64,
 }
 impl Params {

@@ -15,17 +15,17 @@ pub const REACTIONS: [&str; 3usize] = ["F_X", "F_Y", "N"];
 /// Model parameters: the thesis' symbols in snake case.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Params {
-    ///`g`: gravitational acceleration [m/s^2]
+    ///`g`: gravitational acceleration \[m/s^2\]
     pub g: f64,
-    ///`R`: wheel radius [m]
+    ///`R`: wheel radius \[m\]
     pub r: f64,
-    ///`m`: wheel mass [kg]
+    ///`m`: wheel mass \[kg\]
     pub m: f64,
-    ///`Iw1`: wheel inertia about X' (diameter) [kg m^2]
+    ///`Iw1`: wheel inertia about X' (diameter) \[kg m^2\]
     pub iw1: f64,
-    ///`Iw2`: wheel inertia about Y' (axle) [kg m^2]
+    ///`Iw2`: wheel inertia about Y' (axle) \[kg m^2\]
     pub iw2: f64,
-    ///`Iw3`: wheel inertia about Z' (diameter) [kg m^2]
+    ///`Iw3`: wheel inertia about Z' (diameter) \[kg m^2\]
     pub iw3: f64,
 }
 impl Params {

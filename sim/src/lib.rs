@@ -4,7 +4,7 @@
 //!   here is written once for any number of coordinates.
 //! - [`integrate`]: fixed-step RK4 and adaptive Dormand–Prince 5(4); the state carries the
 //!   contact point `x, y`, integrated from the rolling constraints.
-//! - [`simulate`]: the loop with its stop conditions (singular `M`, non-finite values, the
+//! - [`simulate`](mod@simulate): the loop with its stop conditions (singular `M`, non-finite values, the
 //!   wheel flat on the ground, lost contact or slip) and a [`Controller`] for the torques.
 //! - [`linearize`]: `A, B` about an operating point from the generated exact Jacobians.
 //! - [`lqr`]: the continuous algebraic Riccati equation and the balance controller.
