@@ -1,8 +1,9 @@
 //! Dynamics of the thesis' unicycle models, `M(q) u̇ + C(q, u) + G(q) = Q(q, τ)`, as flattened,
 //! allocation-free code generated from `models/` by `unicycle-codegen`.
 //!
-//! `#![no_std]`, no heap, no panics, no unsafe, no CAS: import it on a microcontroller or in a
-//! simulator. Coordinates are in the thesis' equation order (ψ, θ, φ, β, η).
+//! `#![no_std]`, no heap, no panics, no unsafe, no CAS, no dependencies (its sin and cos are
+//! pure Rust, [`trig`]): import it on a microcontroller or in a simulator. Coordinates are in
+//! the thesis' equation order (ψ, θ, φ, β, η).
 //!
 //! ```
 //! use unicycle_dynamics::unicycle::{Model, Params};
