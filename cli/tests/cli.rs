@@ -13,6 +13,16 @@ fn unicycle(args: &[&str]) -> Output {
         .expect("run unicycle")
 }
 
+/// `unicycle derive FILE --out OUT`.
+fn derive_to(file: &Path, out: &Path) -> Output {
+    unicycle(&[
+        "derive",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ])
+}
+
 fn scratch(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("unicycle-cli-test-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
@@ -148,12 +158,7 @@ fn bad_input_names_file_line_column_and_leaves_no_output() {
         let file = dir.join(format!("{name}.toml"));
         std::fs::write(&file, &bytes).unwrap();
         let out = dir.join(format!("out-{name}"));
-        let o = unicycle(&[
-            "derive",
-            file.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ]);
+        let o = derive_to(&file, &out);
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(!o.status.success(), "{name}: accepted");
         assert!(
@@ -207,12 +212,7 @@ fn error_positions_point_at_the_mistake() {
         let col = line.find(col_of).unwrap() + 1;
         let file = dir.join(format!("{name}.toml"));
         std::fs::write(&file, &bytes).unwrap();
-        let o = unicycle(&[
-            "derive",
-            file.to_str().unwrap(),
-            "--out",
-            dir.join("o").to_str().unwrap(),
-        ]);
+        let o = derive_to(&file, &dir.join("o"));
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(
             err.contains(&format!("{}:{line_no}:{col}:", file.display())),
@@ -275,12 +275,7 @@ fn a_new_model_needs_no_rust_code() {
     let dir = scratch("fourth");
     let file = dir.join("wheel_with_mast.toml");
     std::fs::write(&file, text).unwrap();
-    let o = unicycle(&[
-        "derive",
-        file.to_str().unwrap(),
-        "--out",
-        dir.to_str().unwrap(),
-    ]);
+    let o = derive_to(&file, &dir);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let out = std::fs::read_to_string(dir.join("wheel_with_mast.lagrange.txt")).unwrap();
     // The mast adds mm (R + h)^2 to the tilt inertia and mm g (R + h) to the gravity term.
@@ -305,12 +300,7 @@ fn methods_that_disagree_fail_the_run() {
     let file = dir.join("wheel_frame.toml");
     std::fs::write(&file, bad).unwrap();
     let out = dir.join("out");
-    let o = unicycle(&[
-        "derive",
-        file.to_str().unwrap(),
-        "--out",
-        out.to_str().unwrap(),
-    ]);
+    let o = derive_to(&file, &out);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{err}");
     assert!(err.contains("Newton-Euler and Lagrange disagree: row beta, M[beta,psi]: the coefficient of R*m2*l*cos(beta) is 1 by lagrange but 0 by newton_euler"), "{err}");

@@ -1,9 +1,9 @@
 //! Writing results: whole files or nothing (temp file in the same directory, then rename).
 
 use std::io::Write as _;
+use std::path::Path;
 
 use atomic_write_file::AtomicWriteFile;
-use std::path::Path;
 
 use crate::error::Error;
 
