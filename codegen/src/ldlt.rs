@@ -2,14 +2,11 @@
 //!
 //! Pivots whose diagonal entry is a parameter-only constant and which are mutually uncoupled
 //! come first: their pivot is that constant, so its reciprocal is hoisted into `Model::new`
-//! (`self.k.inv<i>`) and costs no division per call. The other rows follow by density (sparse
+//! (the constants' `inv<i>`) and costs no division per call. The other rows follow by density (sparse
 //! rows first, the dense yaw row last), which keeps fill-in and the chain of dependent
 //! divisions short — for the unicycle ψ, η hoisted, then θ and β independent, then φ: two
 //! divisions deep. Structurally zero entries of L are never computed. No square roots:
 //! `M = L D Lᵀ` with unit lower triangular L.
-
-use proc_macro2::TokenStream;
-use quote::{format_ident, quote};
 
 /// Pivot order: hoisted rows first, then rows with fewer structural non-zeros (ties: original
 /// order).
@@ -37,10 +34,42 @@ pub fn hoistable(nz: &[Vec<bool>], constant: &[bool]) -> Vec<usize> {
     out
 }
 
-/// Statements that solve `m x = rhs` (arrays named `m`, `rhs` in scope) and return
-/// `Ok(x)`, or `Err(Error::NotPositiveDefinite)` for a non-positive or non-finite pivot. The
-/// `hoisted` rows take their reciprocal pivot from `self.k.inv<row>`.
-pub fn solve(nz: &[Vec<bool>], hoisted: &[usize]) -> TokenStream {
+/// The solve of `m x = rhs` as language-neutral steps.
+#[derive(Clone, Debug)]
+pub struct Solve {
+    /// Entries `(r, c)`, `c <= r`, of M's lower triangle that the solve reads (`m<r>_<c>`).
+    pub reads: Vec<(usize, usize)>,
+    pub steps: Vec<Step>,
+    /// The solution's variables in the original coordinate order.
+    pub outputs: Vec<String>,
+}
+
+/// One step of the solve. Names: `m<r>_<c>` (entries of M), `b<i>` (rhs), then the steps' own.
+#[derive(Clone, Debug)]
+pub enum Step {
+    /// `name = base − Σ a·b`.
+    Let {
+        name: String,
+        base: Base,
+        minus: Vec<(String, String)>,
+    },
+    /// Fail unless `d` is positive and finite (`NotPositiveDefinite`); then `inv = 1 / d`.
+    Pivot { d: String, inv: String },
+}
+
+/// The first term of a [`Step::Let`].
+#[derive(Clone, Debug)]
+pub enum Base {
+    Var(String),
+    Zero,
+    Product(String, String),
+    /// The hoisted reciprocal pivot of this row of M (`inv<row>` of the constants).
+    Hoisted(usize),
+}
+
+/// Solves `m x = rhs`; a non-positive or non-finite pivot fails. The `hoisted` rows take
+/// their reciprocal pivot from the constants.
+pub fn solve(nz: &[Vec<bool>], hoisted: &[usize]) -> Solve {
     let n = nz.len();
     let p = order(nz, hoisted);
     let a = |i: usize, j: usize| nz[p[i]][p[j]];
@@ -51,101 +80,78 @@ pub fn solve(nz: &[Vec<bool>], hoisted: &[usize]) -> TokenStream {
             l[i][j] = a(i, j) || (0..j).any(|k| l[i][k] && l[j][k]);
         }
     }
-    let m_at = |i: usize, j: usize| {
-        let (r, c) = (p[i].max(p[j]), p[i].min(p[j]));
-        let id = format_ident!("m{}_{}", r, c);
-        quote!(#id)
+    let m_at = |i: usize, j: usize| format!("m{}_{}", p[i].max(p[j]), p[i].min(p[j]));
+    let mut reads = Vec::new();
+    for r in 0..n {
+        for c in 0..=r {
+            if nz[r][c] && !(r == c && hoisted.contains(&r)) {
+                reads.push((r, c));
+            }
+        }
+    }
+    let mut steps = Vec::new();
+    let let_ = |name: String, base: Base, minus: Vec<(String, String)>| Step::Let {
+        name,
+        base,
+        minus,
     };
-    let mut s = TokenStream::new();
-    // Destructure the lower triangle of M and the right-hand side.
-    let rows = (0..n).map(|r| {
-        let cols = (0..n).map(|c| {
-            if c <= r && nz[r][c] && !(r == c && hoisted.contains(&r)) {
-                let id = format_ident!("m{}_{}", r, c);
-                quote!(#id)
-            } else {
-                quote!(_)
-            }
-        });
-        quote!([#(#cols),*])
-    });
-    s.extend(quote!(let [#(#rows),*] = m;));
-    let bs = (0..n).map(|i| format_ident!("b{}", i));
-    s.extend(quote!(let [#(#bs),*] = rhs;));
     for j in 0..n {
-        let (d, inv) = (format_ident!("d{}", j), format_ident!("inv{}", j));
+        let (d, inv) = (format!("d{j}"), format!("inv{j}"));
         if hoisted.contains(&p[j]) {
-            let k = format_ident!("inv{}", p[j]);
-            s.extend(quote!(let #inv = self.k.#k;));
+            steps.push(let_(inv.clone(), Base::Hoisted(p[j]), vec![]));
         } else {
-            let mut expr = m_at(j, j);
-            for k in 0..j {
-                if l[j][k] {
-                    let (lk, wk) = (format_ident!("l{}_{}", j, k), format_ident!("w{}_{}", j, k));
-                    expr = quote!(#expr - #lk * #wk);
-                }
-            }
-            s.extend(quote! {
-                let #d = #expr;
-                if !(#d > 0.0 && #d.is_finite()) { return Err(Error::NotPositiveDefinite); }
-                let #inv = 1.0 / #d;
-            });
+            let minus = (0..j)
+                .filter(|&k| l[j][k])
+                .map(|k| (format!("l{j}_{k}"), format!("w{j}_{k}")))
+                .collect();
+            steps.push(let_(d.clone(), Base::Var(m_at(j, j)), minus));
+            steps.push(Step::Pivot { d, inv: inv.clone() });
         }
         for i in (j + 1)..n {
             if !l[i][j] {
                 continue;
             }
-            let mut expr = if a(i, j) { m_at(i, j) } else { quote!(0.0) };
-            for k in 0..j {
-                if l[i][k] && l[j][k] {
-                    let (lik, wjk) = (format_ident!("l{}_{}", i, k), format_ident!("w{}_{}", j, k));
-                    expr = quote!(#expr - #lik * #wjk);
-                }
-            }
-            let (lij, wij) = (format_ident!("l{}_{}", i, j), format_ident!("w{}_{}", i, j));
+            let base = if a(i, j) {
+                Base::Var(m_at(i, j))
+            } else {
+                Base::Zero
+            };
+            let minus = (0..j)
+                .filter(|&k| l[i][k] && l[j][k])
+                .map(|k| (format!("l{i}_{k}"), format!("w{j}_{k}")))
+                .collect();
             // w = L·D, kept for the later columns.
-            s.extend(quote! {
-                let #wij = #expr;
-                let #lij = #wij * #inv;
-            });
+            let (lij, wij) = (format!("l{i}_{j}"), format!("w{i}_{j}"));
+            steps.push(let_(wij.clone(), base, minus));
+            steps.push(let_(lij, Base::Product(wij, inv.clone()), vec![]));
         }
     }
     // L y = P b; z = D⁻¹ y; Lᵀ x = z.
     for i in 0..n {
-        let y = format_ident!("y{}", i);
-        let b = format_ident!("b{}", p[i]);
-        let mut expr = quote!(#b);
-        for k in 0..i {
-            if l[i][k] {
-                let (lk, yk) = (format_ident!("l{}_{}", i, k), format_ident!("y{}", k));
-                expr = quote!(#expr - #lk * #yk);
-            }
-        }
-        s.extend(quote!(let #y = #expr;));
+        let minus = (0..i)
+            .filter(|&k| l[i][k])
+            .map(|k| (format!("l{i}_{k}"), format!("y{k}")))
+            .collect();
+        steps.push(let_(format!("y{i}"), Base::Var(format!("b{}", p[i])), minus));
     }
     for i in (0..n).rev() {
-        let (x, y, inv) = (
-            format_ident!("x{}", i),
-            format_ident!("y{}", i),
-            format_ident!("inv{}", i),
-        );
-        let mut expr = quote!(#y * #inv);
-        for k in (i + 1)..n {
-            if l[k][i] {
-                let (lk, xk) = (format_ident!("l{}_{}", k, i), format_ident!("x{}", k));
-                expr = quote!(#expr - #lk * #xk);
-            }
-        }
-        s.extend(quote!(let #x = #expr;));
+        let minus = ((i + 1)..n)
+            .filter(|&k| l[k][i])
+            .map(|k| (format!("l{k}_{i}"), format!("x{k}")))
+            .collect();
+        steps.push(let_(
+            format!("x{i}"),
+            Base::Product(format!("y{i}"), format!("inv{i}")),
+            minus,
+        ));
     }
     let mut inv_p = vec![0; n];
     for (i, &pi) in p.iter().enumerate() {
         inv_p[pi] = i;
     }
-    let outs = (0..n).map(|r| format_ident!("x{}", inv_p[r]));
-    s.extend(quote! {
-        let x = [#(#outs),*];
-        if x.iter().all(|v| v.is_finite()) { Ok(x) } else { Err(Error::NotPositiveDefinite) }
-    });
-    s
+    Solve {
+        reads,
+        steps,
+        outputs: (0..n).map(|r| format!("x{}", inv_p[r])).collect(),
+    }
 }

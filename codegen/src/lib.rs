@@ -8,9 +8,10 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod dag;
-mod emit;
 pub mod horner;
 mod ldlt;
+mod plan;
+mod rust;
 
 use std::fmt;
 
@@ -42,5 +43,5 @@ pub struct Module {
 
 /// Generates the module for a derivation; `source` names the model file in the header.
 pub fn generate(d: &Derivation, source: &str) -> Result<Module, Error> {
-    emit::module(d, source)
+    rust::module(&plan::plan(d)?, source)
 }

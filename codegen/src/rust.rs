@@ -1,29 +1,41 @@
-//! The module source: items built with `quote`, formatted with `prettyplease`.
+//! The Rust printer: a [`Plan`] as a module of items built with `quote`, formatted with
+//! `prettyplease`.
 
 use std::collections::BTreeSet;
 
 use proc_macro2::{Literal, TokenStream};
 use quote::{format_ident, quote};
 use unicycle_derive::ir::{Poly, Var};
-use unicycle_derive::Derivation;
 
-use crate::dag::{Dag, Id, Node, Ops};
-use crate::horner::{build, Constants};
+use crate::dag::{Id, Node};
+use crate::ldlt::{Base, Solve, Step};
+use crate::plan::{Function, Plan};
 use crate::{Error, Module};
 
-/// Which arguments a generated function takes.
-#[derive(Clone, Copy)]
-struct Args {
-    u: bool,
-    tau: bool,
-    a: bool,
+/// The float type printed: the f64 model, or its single-precision twin.
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Float {
+    F64,
+    F32,
 }
 
-/// A generated function body: its `let`s and one expression per output (`None`: zero).
-struct Body {
-    stmts: TokenStream,
-    outputs: Vec<TokenStream>,
-    ops: Ops,
+impl Float {
+    fn lit(self, v: f64) -> TokenStream {
+        match self {
+            Float::F64 => lit(v),
+            Float::F32 => {
+                let l = Literal::f32_suffixed(v as f32);
+                quote!(#l)
+            }
+        }
+    }
+
+    fn ty(self) -> TokenStream {
+        match self {
+            Float::F64 => quote!(f64),
+            Float::F32 => quote!(f32),
+        }
+    }
 }
 
 fn lit(v: f64) -> TokenStream {
@@ -36,9 +48,9 @@ fn ident(prefix: &str, i: usize) -> TokenStream {
     quote!(#id)
 }
 
-fn leaf_tokens(n: &Node) -> Option<TokenStream> {
+fn leaf_tokens(n: &Node, fl: Float) -> Option<TokenStream> {
     Some(match *n {
-        Node::Lit(bits) => lit(f64::from_bits(bits)),
+        Node::Lit(bits) => fl.lit(f64::from_bits(bits)),
         Node::Const(i) => {
             let k = format_ident!("k{}", i);
             quote!(k.#k)
@@ -52,50 +64,19 @@ fn leaf_tokens(n: &Node) -> Option<TokenStream> {
     })
 }
 
-/// Builds the polynomials into one DAG and emits straight-line code for them.
-fn body(
-    polys: &[&Poly],
-    consts: &mut Constants,
-    n: usize,
-    n_in: usize,
-    args: Args,
-) -> Result<Body, Error> {
-    let mut dag = Dag::default();
-    let mut roots: Vec<Option<Id>> = Vec::new();
-    for p in polys {
-        roots.push(build(&mut dag, consts, p)?);
-    }
-    let live: Vec<Id> = dag.reachable(&roots.iter().flatten().copied().collect::<Vec<_>>());
-    let ops = Ops::of(&dag, &live);
-    let tok = |id: Id| leaf_tokens(&dag.nodes[id]).unwrap_or_else(|| ident("t", id));
+/// A function's `let`s and one expression per output (zero outputs as literals).
+struct Body {
+    stmts: TokenStream,
+    outputs: Vec<TokenStream>,
+}
 
-    let mut angles = BTreeSet::new();
-    let mut used_trig = BTreeSet::new();
-    let mut rates = BTreeSet::new();
-    let mut inputs = BTreeSet::new();
-    let mut accels = BTreeSet::new();
-    let mut uses_k = false;
-    for &id in &live {
-        match dag.nodes[id] {
-            Node::Sin(i) | Node::Cos(i) => {
-                angles.insert(i);
-                used_trig.insert(dag.nodes[id].clone());
-            }
-            Node::Rate(i) => {
-                rates.insert(i);
-            }
-            Node::Input(i) => {
-                inputs.insert(i);
-            }
-            Node::Accel(i) => {
-                accels.insert(i);
-            }
-            Node::Const(_) => uses_k = true,
-            _ => {}
-        }
-    }
+/// Straight-line code for a planned function.
+fn body(f: &Function, n: usize, n_in: usize, fl: Float) -> Body {
+    let dag = &f.dag;
+    let args = f.args;
+    let tok = |id: Id| leaf_tokens(&dag.nodes[id], fl).unwrap_or_else(|| ident("t", id));
     let mut stmts = TokenStream::new();
-    if uses_k {
+    if !f.consts.is_empty() {
         stmts.extend(quote!(let k = &self.k;));
     }
     let pattern = |name: &str, used: &BTreeSet<usize>, len: usize| {
@@ -109,16 +90,20 @@ fn body(
         });
         quote!([#(#pats),*])
     };
-    if !angles.is_empty() {
-        let pq = pattern("q", &angles, n);
+    let (sin_cos, sin_cos2) = match fl {
+        Float::F64 => (quote!(sin_cos), quote!(sin_cos2)),
+        Float::F32 => (quote!(sin_cos_f32), quote!(sin_cos2_f32)),
+    };
+    if !f.angles.is_empty() {
+        let pq = pattern("q", &f.angles, n);
         stmts.extend(quote!(let #pq = *q;));
         let pair = |i: usize| {
-            let s = if used_trig.contains(&Node::Sin(i)) {
+            let s = if f.used_trig.contains(&Node::Sin(i)) {
                 ident("s", i)
             } else {
                 quote!(_)
             };
-            let c = if used_trig.contains(&Node::Cos(i)) {
+            let c = if f.used_trig.contains(&Node::Cos(i)) {
                 ident("c", i)
             } else {
                 quote!(_)
@@ -126,46 +111,46 @@ fn body(
             quote!((#s, #c))
         };
         // Angles two at a time: the small-angle kernels then run as two-wide vectors.
-        let list: Vec<usize> = angles.iter().copied().collect();
+        let list: Vec<usize> = f.angles.iter().copied().collect();
         for chunk in list.chunks(2) {
             match chunk {
                 [a, b] => {
                     let (qa, qb) = (format_ident!("q{}", a), format_ident!("q{}", b));
                     let (pa, pb) = (pair(*a), pair(*b));
-                    stmts.extend(quote!(let (#pa, #pb) = crate::trig::sin_cos2(#qa, #qb);));
+                    stmts.extend(quote!(let (#pa, #pb) = crate::trig::#sin_cos2(#qa, #qb);));
                 }
                 [a] => {
                     let qa = format_ident!("q{}", a);
                     let pa = pair(*a);
-                    stmts.extend(quote!(let #pa = crate::trig::sin_cos(#qa);));
+                    stmts.extend(quote!(let #pa = crate::trig::#sin_cos(#qa);));
                 }
                 _ => {}
             }
         }
     }
-    if args.u && !rates.is_empty() {
-        let pu = pattern("u", &rates, n);
+    if args.u && !f.rates.is_empty() {
+        let pu = pattern("u", &f.rates, n);
         stmts.extend(quote!(let #pu = *u;));
     }
     // An argument that these outputs happen not to use (e.g. τ in ∂r/∂q).
-    if args.u && rates.is_empty() {
+    if args.u && f.rates.is_empty() {
         stmts.extend(quote!(let _ = u;));
     }
-    if args.tau && inputs.is_empty() {
+    if args.tau && f.inputs.is_empty() {
         stmts.extend(quote!(let _ = tau;));
     }
-    if args.a && accels.is_empty() {
+    if args.a && f.accels.is_empty() {
         stmts.extend(quote!(let _ = udot;));
     }
-    if args.a && !accels.is_empty() {
-        let pa = pattern("a", &accels, n);
+    if args.a && !f.accels.is_empty() {
+        let pa = pattern("a", &f.accels, n);
         stmts.extend(quote!(let #pa = *udot;));
     }
-    if args.tau && !inputs.is_empty() {
-        let pt = pattern("tau", &inputs, n_in);
+    if args.tau && !f.inputs.is_empty() {
+        let pt = pattern("tau", &f.inputs, n_in);
         stmts.extend(quote!(let #pt = *tau;));
     }
-    for &id in &live {
+    for &id in &f.live {
         let rhs = match dag.nodes[id] {
             Node::Add(a, b) => {
                 let (a, b) = (tok(a), tok(b));
@@ -188,28 +173,89 @@ fn body(
         let t = format_ident!("t{}", id);
         stmts.extend(quote!(let #t = #rhs;));
     }
-    let outputs = roots
+    let outputs = f
+        .roots
         .iter()
-        .map(|r| r.map_or_else(|| lit(0.0), tok))
+        .map(|r| r.map_or_else(|| fl.lit(0.0), tok))
         .collect();
-    Ok(Body {
-        stmts,
-        outputs,
-        ops,
-    })
+    Body { stmts, outputs }
+}
+
+/// The LDLᵀ steps as Rust statements ending in `Ok(x)` or `Err(NotPositiveDefinite)`.
+fn solve_tokens(s: &Solve, n: usize) -> TokenStream {
+    let name = |s: &str| {
+        let id = format_ident!("{}", s);
+        quote!(#id)
+    };
+    let mut out = TokenStream::new();
+    let rows = (0..n).map(|r| {
+        let cols = (0..n).map(|c| {
+            if s.reads.contains(&(r, c)) {
+                let id = format_ident!("m{}_{}", r, c);
+                quote!(#id)
+            } else {
+                quote!(_)
+            }
+        });
+        quote!([#(#cols),*])
+    });
+    out.extend(quote!(let [#(#rows),*] = m;));
+    let bs = (0..n).map(|i| format_ident!("b{}", i));
+    out.extend(quote!(let [#(#bs),*] = rhs;));
+    for step in &s.steps {
+        match step {
+            Step::Let {
+                name: target,
+                base,
+                minus,
+            } => {
+                let mut expr = match base {
+                    Base::Var(v) => name(v),
+                    Base::Zero => quote!(0.0),
+                    Base::Product(a, b) => {
+                        let (a, b) = (name(a), name(b));
+                        quote!(#a * #b)
+                    }
+                    Base::Hoisted(row) => {
+                        let k = format_ident!("inv{}", row);
+                        quote!(self.k.#k)
+                    }
+                };
+                for (a, b) in minus {
+                    let (a, b) = (name(a), name(b));
+                    expr = quote!(#expr - #a * #b);
+                }
+                let t = name(target);
+                out.extend(quote!(let #t = #expr;));
+            }
+            Step::Pivot { d, inv } => {
+                let (d, inv) = (name(d), name(inv));
+                out.extend(quote! {
+                    if !(#d > 0.0 && #d.is_finite()) { return Err(Error::NotPositiveDefinite); }
+                    let #inv = 1.0 / #d;
+                });
+            }
+        }
+    }
+    let outs = s.outputs.iter().map(|x| name(x));
+    out.extend(quote! {
+        let x = [#(#outs),*];
+        if x.iter().all(|v| v.is_finite()) { Ok(x) } else { Err(Error::NotPositiveDefinite) }
+    });
+    out
 }
 
 fn snake(name: &str) -> String {
     name.to_lowercase()
 }
 
-pub fn module(d: &Derivation, source: &str) -> Result<Module, Error> {
+/// The Rust module of a model: the f64 `Model` and its single-precision twin `f32::Model`.
+pub fn module(plan: &Plan<'_>, source: &str) -> Result<Module, Error> {
+    let d = plan.d;
     let model = &d.model;
-    let n = model.n();
-    let n_in = model.inputs.len();
-    let eq = &d.lagrange;
-    let mut consts = Constants::default();
-    let mut ops = Vec::new();
+    let (n, n_in) = (plan.n, plan.n_in);
+    let consts = &plan.consts;
+    let ops = &plan.ops;
 
     let field_names: Vec<String> = model.params.iter().map(|p| snake(&p.name)).collect();
     for (i, f) in field_names.iter().enumerate() {
@@ -220,191 +266,51 @@ pub fn module(d: &Derivation, source: &str) -> Result<Module, Error> {
     let fields: Vec<proc_macro2::Ident> =
         field_names.iter().map(|f| format_ident!("{}", f)).collect();
 
-    let upper: Vec<(usize, usize)> = (0..n).flat_map(|i| (i..n).map(move |j| (i, j))).collect();
-    let args_q = Args {
-        u: false,
-        tau: false,
-        a: false,
-    };
-    let args_qu = Args { u: true, ..args_q };
-    let args_qt = Args {
-        tau: true,
-        ..args_q
-    };
-    let args_all = Args {
-        u: true,
-        tau: true,
-        a: false,
-    };
-    let args_qua = Args { a: true, ..args_qu };
-
-    // M, upper triangle.
-    let mass_polys: Vec<&Poly> = upper.iter().map(|&(i, j)| &eq.mass[i][j]).collect();
-    let mass = body(&mass_polys, &mut consts, n, n_in, args_q)?;
-    ops.push(("mass_matrix", mass.ops));
-    let coriolis = body(
-        &eq.coriolis.iter().collect::<Vec<_>>(),
-        &mut consts,
-        n,
-        n_in,
-        args_qu,
-    )?;
-    ops.push(("coriolis", coriolis.ops));
-    let gravity = body(
-        &eq.gravity.iter().collect::<Vec<_>>(),
-        &mut consts,
-        n,
-        n_in,
-        args_q,
-    )?;
-    ops.push(("gravity", gravity.ops));
-    let forces = body(
-        &eq.forces.iter().collect::<Vec<_>>(),
-        &mut consts,
-        n,
-        n_in,
-        args_qt,
-    )?;
-    ops.push(("generalized_forces", forces.ops));
-    // Fused M and rhs = Q - C - G for forward dynamics.
-    let rhs: Vec<Poly> = (0..n)
-        .map(|i| {
-            let mut r = eq.forces[i].clone();
-            for p in [&eq.coriolis[i], &eq.gravity[i]] {
-                for (m, c) in &p.terms {
-                    r.add_term(m.clone(), -*c)
-                        .ok_or_else(|| Error("coefficient overflow".into()))?;
-                }
-            }
-            Ok(r)
-        })
-        .collect::<Result<_, Error>>()?;
-    let mut fused_polys = mass_polys.clone();
-    fused_polys.extend(rhs.iter());
-    let fused = body(&fused_polys, &mut consts, n, n_in, args_all)?;
-    ops.push(("mass_and_rhs", fused.ops));
-    let energy = body(&[&d.energy], &mut consts, n, n_in, args_qu)?;
-    ops.push(("energy", energy.ops));
-    let contact = body(
-        &d.contact_rates.iter().collect::<Vec<_>>(),
-        &mut consts,
-        n,
-        n_in,
-        args_qu,
-    )?;
-    ops.push(("contact_velocity", contact.ops));
-    // Exact Jacobians for linearization: ∂r/∂q, ∂r/∂u, ∂r/∂τ of r = Q − C − G, and
-    // (∂M/∂q_k u̇)_i, from which A and B follow with one solve per column.
-    let ovf = || Error("coefficient overflow".into());
-    let mut jac_polys: Vec<Poly> = Vec::new();
-    for vars in [
-        (0..n).map(Var::Coord).collect::<Vec<_>>(),
-        (0..n).map(Var::Rate).collect(),
-        (0..n_in).map(Var::Input).collect(),
-    ] {
-        for r in &rhs {
-            for &v in &vars {
-                jac_polys.push(r.derivative(v).ok_or_else(ovf)?);
-            }
-        }
-    }
-    let jac = body(
-        &jac_polys.iter().collect::<Vec<_>>(),
-        &mut consts,
-        n,
-        n_in,
-        args_all,
-    )?;
-    ops.push(("rhs_jacobian", jac.ops));
-    let mut dm_polys: Vec<Poly> = Vec::new();
-    for i in 0..n {
-        for k in 0..n {
-            let mut p = Poly::zero();
-            for j in 0..n {
-                let dm = eq.mass[i][j].derivative(Var::Coord(k)).ok_or_else(ovf)?;
-                for (m, c) in &dm.terms {
-                    let mut t = m.clone();
-                    t.push((Var::Accel(j), 1));
-                    t.sort();
-                    p.add_term(t, *c).ok_or_else(ovf)?;
-                }
-            }
-            dm_polys.push(p);
-        }
-    }
-    let args_qa = Args { a: true, ..args_q };
-    let dm = body(
-        &dm_polys.iter().collect::<Vec<_>>(),
-        &mut consts,
-        n,
-        n_in,
-        args_qa,
-    )?;
-    ops.push(("mass_matrix_derivative", dm.ops));
-    let reaction_polys: Vec<&Poly> = d.reactions.iter().flatten().collect();
-    let reactions = body(&reaction_polys, &mut consts, n, n_in, args_qua)?;
-    ops.push(("reactions", reactions.ops));
-
     let matrix = |outs: &[TokenStream]| {
         let rows = (0..n).map(|i| {
-            let cols = (0..n).map(|j| {
-                let (a, b) = (i.min(j), i.max(j));
-                let k = upper
-                    .iter()
-                    .position(|&p| p == (a, b))
-                    .expect("upper entry");
-                outs[k].clone()
-            });
+            let cols = (0..n).map(|j| outs[plan.upper_index(i, j)].clone());
             quote!([#(#cols),*])
         });
         quote!([#(#rows),*])
     };
-
+    let fl = Float::F64;
     let Body {
         stmts: m_stmts,
         outputs: m_out,
-        ..
-    } = mass;
+    } = body(&plan.mass, n, n_in, fl);
     let m_value = matrix(&m_out);
     let Body {
         stmts: c_stmts,
         outputs: c_out,
-        ..
-    } = coriolis;
+    } = body(&plan.coriolis, n, n_in, fl);
     let Body {
         stmts: g_stmts,
         outputs: g_out,
-        ..
-    } = gravity;
+    } = body(&plan.gravity, n, n_in, fl);
     let Body {
         stmts: f_stmts,
         outputs: f_out,
-        ..
-    } = forces;
+    } = body(&plan.forces, n, n_in, fl);
     let Body {
         stmts: x_stmts,
         outputs: x_out,
-        ..
-    } = fused;
-    let x_m = matrix(&x_out[..upper.len()]);
-    let x_r = &x_out[upper.len()..];
+    } = body(&plan.fused, n, n_in, fl);
+    let nu = plan.upper.len();
+    let x_m = matrix(&x_out[..nu]);
+    let x_r = &x_out[nu..];
     let Body {
         stmts: e_stmts,
         outputs: e_out,
-        ..
-    } = energy;
+    } = body(&plan.energy, n, n_in, fl);
     let e_value = &e_out[0];
     let Body {
         stmts: v_stmts,
         outputs: v_out,
-        ..
-    } = contact;
-
+    } = body(&plan.contact, n, n_in, fl);
     let Body {
         stmts: r_stmts,
         outputs: r_out,
-        ..
-    } = reactions;
+    } = body(&plan.reactions, n, n_in, fl);
     let grid = |outs: &[TokenStream], rows: usize, cols: usize| {
         let rs = (0..rows).map(|i| {
             let cs = &outs[i * cols..(i + 1) * cols];
@@ -415,20 +321,18 @@ pub fn module(d: &Derivation, source: &str) -> Result<Module, Error> {
     let Body {
         stmts: j_stmts,
         outputs: j_out,
-        ..
-    } = jac;
+    } = body(&plan.jac, n, n_in, fl);
     let j_q = grid(&j_out[..n * n], n, n);
     let j_u = grid(&j_out[n * n..2 * n * n], n, n);
     let j_t = grid(&j_out[2 * n * n..], n, n_in);
     let Body {
         stmts: dm_stmts,
         outputs: dm_out,
-        ..
-    } = dm;
+    } = body(&plan.dm, n, n_in, fl);
     let dm_value = grid(&dm_out, n, n);
     let coord_names: Vec<&str> = model.coords[..n].iter().map(String::as_str).collect();
     let input_names: Vec<&str> = model.inputs.iter().map(String::as_str).collect();
-    let nr = reaction_polys.len();
+    let nr = plan.reactions.roots.len();
     let reaction_names: Vec<&str> = model
         .joints
         .iter()
@@ -506,33 +410,21 @@ pub fn module(d: &Derivation, source: &str) -> Result<Module, Error> {
             .collect::<Vec<_>>()
             .join(", ")
     );
-    let nc = d.contact_rates.len();
+    let nc = plan.contact.roots.len();
     let ops_doc: Vec<String> = ops.iter().map(|(f, o)| format!("`{f}`: {o}")).collect();
     let ops_doc = format!(
         "Operation counts of the generated functions: {}.",
         ops_doc.join("; ")
     );
 
-    let pattern: Vec<Vec<bool>> = (0..n)
-        .map(|i| (0..n).map(|j| !eq.mass[i][j].is_zero()).collect())
-        .collect();
-    let constant: Vec<bool> = (0..n)
-        .map(|i| {
-            eq.mass[i][i]
-                .terms
-                .keys()
-                .flatten()
-                .all(|(v, _)| matches!(v, Var::Param(_)))
-        })
-        .collect();
-    let hoisted = crate::ldlt::hoistable(&pattern, &constant);
-    let solve = crate::ldlt::solve(&pattern, &hoisted);
+    let hoisted = &plan.hoisted;
+    let solve = solve_tokens(&plan.solve, n);
     let inv_fields: Vec<proc_macro2::Ident> =
         hoisted.iter().map(|i| format_ident!("inv{}", i)).collect();
     let inv_values: Vec<TokenStream> = hoisted
         .iter()
         .map(|&i| {
-            let d = product_sum(&eq.mass[i][i], &fields);
+            let d = product_sum(&d.lagrange.mass[i][i], &fields);
             quote!(1.0 / (#d))
         })
         .collect();
@@ -709,7 +601,7 @@ pub fn module(d: &Derivation, source: &str) -> Result<Module, Error> {
     Ok(Module {
         file_name: format!("{}.rs", model.name),
         code,
-        ops,
+        ops: ops.clone(),
     })
 }
 

@@ -1,0 +1,254 @@
+//! The language-neutral plan of a model's generated code: one hash-consed DAG per function,
+//! the hoisted parameter constants, the LDLᵀ solve. Every printer (Rust, C, MATLAB) prints
+//! this same plan, so all languages share the CSE, the hoisting and the operation counts.
+
+use std::collections::BTreeSet;
+
+use unicycle_derive::ir::{Poly, Var};
+use unicycle_derive::Derivation;
+
+use crate::dag::{Dag, Id, Node, Ops};
+use crate::horner::{build, Constants};
+use crate::ldlt::{self, Solve};
+use crate::Error;
+
+/// Which arguments a generated function takes.
+#[derive(Clone, Copy, Debug)]
+pub struct Args {
+    pub u: bool,
+    pub tau: bool,
+    pub a: bool,
+}
+
+const Q: Args = Args {
+    u: false,
+    tau: false,
+    a: false,
+};
+const QU: Args = Args { u: true, ..Q };
+const QT: Args = Args { tau: true, ..Q };
+const QUT: Args = Args {
+    u: true,
+    tau: true,
+    a: false,
+};
+const QA: Args = Args { a: true, ..Q };
+const QUA: Args = Args { a: true, ..QU };
+
+/// One generated function: straight-line code over its DAG.
+pub struct Function {
+    pub args: Args,
+    pub dag: Dag,
+    /// The nodes to evaluate, children first.
+    pub live: Vec<Id>,
+    /// One root per output (`None`: the output is zero).
+    pub roots: Vec<Option<Id>>,
+    pub ops: Ops,
+    /// Coordinates whose sin or cos is used, and which of the two.
+    pub angles: BTreeSet<usize>,
+    pub used_trig: BTreeSet<Node>,
+    pub rates: BTreeSet<usize>,
+    pub inputs: BTreeSet<usize>,
+    pub accels: BTreeSet<usize>,
+    /// Hoisted constants used, by index.
+    pub consts: BTreeSet<usize>,
+}
+
+impl Function {
+    fn new(polys: &[&Poly], consts: &mut Constants, args: Args) -> Result<Function, Error> {
+        let mut dag = Dag::default();
+        let mut roots: Vec<Option<Id>> = Vec::new();
+        for p in polys {
+            roots.push(build(&mut dag, consts, p)?);
+        }
+        let live: Vec<Id> = dag.reachable(&roots.iter().flatten().copied().collect::<Vec<_>>());
+        let ops = Ops::of(&dag, &live);
+        let mut f = Function {
+            args,
+            dag,
+            live,
+            roots,
+            ops,
+            angles: BTreeSet::new(),
+            used_trig: BTreeSet::new(),
+            rates: BTreeSet::new(),
+            inputs: BTreeSet::new(),
+            accels: BTreeSet::new(),
+            consts: BTreeSet::new(),
+        };
+        for &id in &f.live {
+            match f.dag.nodes[id] {
+                Node::Sin(i) | Node::Cos(i) => {
+                    f.angles.insert(i);
+                    f.used_trig.insert(f.dag.nodes[id].clone());
+                }
+                Node::Rate(i) => {
+                    f.rates.insert(i);
+                }
+                Node::Input(i) => {
+                    f.inputs.insert(i);
+                }
+                Node::Accel(i) => {
+                    f.accels.insert(i);
+                }
+                Node::Const(i) => {
+                    f.consts.insert(i);
+                }
+                _ => {}
+            }
+        }
+        Ok(f)
+    }
+}
+
+/// Everything the printers need for one model.
+pub struct Plan<'a> {
+    pub d: &'a Derivation,
+    pub n: usize,
+    pub n_in: usize,
+    /// Upper-triangle entries of M, in the order of `mass` outputs.
+    pub upper: Vec<(usize, usize)>,
+    pub consts: Constants,
+    pub mass: Function,
+    pub coriolis: Function,
+    pub gravity: Function,
+    pub forces: Function,
+    /// M (upper triangle) then `Q − C − G`, sharing subexpressions.
+    pub fused: Function,
+    pub energy: Function,
+    pub contact: Function,
+    /// `∂r/∂q`, `∂r/∂u`, `∂r/∂τ` of `r = Q − C − G`, row-major blocks.
+    pub jac: Function,
+    /// `(∂M/∂q_k u̇)_i`, row-major.
+    pub dm: Function,
+    pub reactions: Function,
+    /// The mass matrix's constant, uncoupled pivot rows (reciprocals hoisted).
+    pub hoisted: Vec<usize>,
+    pub solve: Solve,
+    pub ops: Vec<(&'static str, Ops)>,
+}
+
+impl Plan<'_> {
+    /// Index into `upper` (and the mass outputs) of entry `(i, j)` of the symmetric M.
+    pub fn upper_index(&self, i: usize, j: usize) -> usize {
+        let key = (i.min(j), i.max(j));
+        self.upper
+            .iter()
+            .position(|&p| p == key)
+            .unwrap_or_default()
+    }
+}
+
+fn ovf() -> Error {
+    Error("coefficient overflow".into())
+}
+
+/// Plans a derivation's generated functions (the order fixes the constants' numbering).
+pub fn plan(d: &Derivation) -> Result<Plan<'_>, Error> {
+    let model = &d.model;
+    let n = model.n();
+    let n_in = model.inputs.len();
+    let eq = &d.lagrange;
+    let mut consts = Constants::default();
+    let mut ops = Vec::new();
+
+    let upper: Vec<(usize, usize)> = (0..n).flat_map(|i| (i..n).map(move |j| (i, j))).collect();
+    let mass_polys: Vec<&Poly> = upper.iter().map(|&(i, j)| &eq.mass[i][j]).collect();
+    let mass = Function::new(&mass_polys, &mut consts, Q)?;
+    ops.push(("mass_matrix", mass.ops));
+    let coriolis = Function::new(&eq.coriolis.iter().collect::<Vec<_>>(), &mut consts, QU)?;
+    ops.push(("coriolis", coriolis.ops));
+    let gravity = Function::new(&eq.gravity.iter().collect::<Vec<_>>(), &mut consts, Q)?;
+    ops.push(("gravity", gravity.ops));
+    let forces = Function::new(&eq.forces.iter().collect::<Vec<_>>(), &mut consts, QT)?;
+    ops.push(("generalized_forces", forces.ops));
+    let rhs: Vec<Poly> = (0..n)
+        .map(|i| {
+            let mut r = eq.forces[i].clone();
+            for p in [&eq.coriolis[i], &eq.gravity[i]] {
+                for (m, c) in &p.terms {
+                    r.add_term(m.clone(), -*c).ok_or_else(ovf)?;
+                }
+            }
+            Ok(r)
+        })
+        .collect::<Result<_, Error>>()?;
+    let mut fused_polys = mass_polys.clone();
+    fused_polys.extend(rhs.iter());
+    let fused = Function::new(&fused_polys, &mut consts, QUT)?;
+    ops.push(("mass_and_rhs", fused.ops));
+    let energy = Function::new(&[&d.energy], &mut consts, QU)?;
+    ops.push(("energy", energy.ops));
+    let contact = Function::new(&d.contact_rates.iter().collect::<Vec<_>>(), &mut consts, QU)?;
+    ops.push(("contact_velocity", contact.ops));
+    let mut jac_polys: Vec<Poly> = Vec::new();
+    for vars in [
+        (0..n).map(Var::Coord).collect::<Vec<_>>(),
+        (0..n).map(Var::Rate).collect(),
+        (0..n_in).map(Var::Input).collect(),
+    ] {
+        for r in &rhs {
+            for &v in &vars {
+                jac_polys.push(r.derivative(v).ok_or_else(ovf)?);
+            }
+        }
+    }
+    let jac = Function::new(&jac_polys.iter().collect::<Vec<_>>(), &mut consts, QUT)?;
+    ops.push(("rhs_jacobian", jac.ops));
+    let mut dm_polys: Vec<Poly> = Vec::new();
+    for i in 0..n {
+        for k in 0..n {
+            let mut p = Poly::zero();
+            for j in 0..n {
+                let dm = eq.mass[i][j].derivative(Var::Coord(k)).ok_or_else(ovf)?;
+                for (m, c) in &dm.terms {
+                    let mut t = m.clone();
+                    t.push((Var::Accel(j), 1));
+                    t.sort();
+                    p.add_term(t, *c).ok_or_else(ovf)?;
+                }
+            }
+            dm_polys.push(p);
+        }
+    }
+    let dm = Function::new(&dm_polys.iter().collect::<Vec<_>>(), &mut consts, QA)?;
+    ops.push(("mass_matrix_derivative", dm.ops));
+    let reaction_polys: Vec<&Poly> = d.reactions.iter().flatten().collect();
+    let reactions = Function::new(&reaction_polys, &mut consts, QUA)?;
+    ops.push(("reactions", reactions.ops));
+
+    let pattern: Vec<Vec<bool>> = (0..n)
+        .map(|i| (0..n).map(|j| !eq.mass[i][j].is_zero()).collect())
+        .collect();
+    let constant: Vec<bool> = (0..n)
+        .map(|i| {
+            eq.mass[i][i]
+                .terms
+                .keys()
+                .flatten()
+                .all(|(v, _)| matches!(v, Var::Param(_)))
+        })
+        .collect();
+    let hoisted = ldlt::hoistable(&pattern, &constant);
+    let solve = ldlt::solve(&pattern, &hoisted);
+    Ok(Plan {
+        d,
+        n,
+        n_in,
+        upper,
+        consts,
+        mass,
+        coriolis,
+        gravity,
+        forces,
+        fused,
+        energy,
+        contact,
+        jac,
+        dm,
+        reactions,
+        hoisted,
+        solve,
+        ops,
+    })
+}
