@@ -429,6 +429,7 @@ pub fn module(plan: &Plan<'_>, source: &str) -> Result<Module, Error> {
         })
         .collect();
 
+    let f32_module = single_module(plan, &k_fields, &inv_fields, &solve);
     let tokens = quote! {
         use crate::Error;
 
@@ -584,6 +585,8 @@ pub fn module(plan: &Plan<'_>, source: &str) -> Result<Module, Error> {
                 [#(#r_out),*]
             }
         }
+
+        #f32_module
     };
     let file: syn::File = syn::parse2(tokens.clone()).map_err(|e| {
         if std::env::var_os("UNICYCLE_CODEGEN_DEBUG").is_some() {
@@ -603,6 +606,134 @@ pub fn module(plan: &Plan<'_>, source: &str) -> Result<Module, Error> {
         code,
         ops: ops.clone(),
     })
+}
+
+/// `pub mod f32`: the same functions in single precision. The constants are computed in f64
+/// by the f64 `Model::new` (which also validates) and rounded once.
+fn single_module(
+    plan: &Plan<'_>,
+    k_fields: &[proc_macro2::Ident],
+    inv_fields: &[proc_macro2::Ident],
+    solve: &TokenStream,
+) -> TokenStream {
+    let (n, n_in) = (plan.n, plan.n_in);
+    let fl = Float::F32;
+    let ty = fl.ty();
+    let b = |f: &Function| body(f, n, n_in, fl);
+    let matrix = |outs: &[TokenStream]| {
+        let rows = (0..n).map(|i| {
+            let cols = (0..n).map(|j| outs[plan.upper_index(i, j)].clone());
+            quote!([#(#cols),*])
+        });
+        quote!([#(#rows),*])
+    };
+    let Body { stmts: m_stmts, outputs: m_out } = b(&plan.mass);
+    let m_value = matrix(&m_out);
+    let Body { stmts: c_stmts, outputs: c_out } = b(&plan.coriolis);
+    let Body { stmts: g_stmts, outputs: g_out } = b(&plan.gravity);
+    let Body { stmts: f_stmts, outputs: f_out } = b(&plan.forces);
+    let Body { stmts: x_stmts, outputs: x_out } = b(&plan.fused);
+    let nu = plan.upper.len();
+    let x_m = matrix(&x_out[..nu]);
+    let x_r = &x_out[nu..];
+    let Body { stmts: e_stmts, outputs: e_out } = b(&plan.energy);
+    let e_value = &e_out[0];
+    let Body { stmts: v_stmts, outputs: v_out } = b(&plan.contact);
+    let nc = plan.contact.roots.len();
+    quote! {
+        /// The model in single precision (for FPUs without double precision): the same
+        /// functions as the f64 [`Model`](super::Model), with the parameter-only constants
+        /// computed in f64 at [`Model::new`] and rounded once.
+        pub mod f32 {
+            use super::{Params, DOF, INPUTS};
+            use crate::Error;
+
+            #[derive(Clone, Copy, Debug, PartialEq)]
+            struct Constants {
+                #( #k_fields: #ty, )*
+                #( #inv_fields: #ty, )*
+            }
+
+            /// The single-precision model.
+            #[derive(Clone, Copy, Debug, PartialEq)]
+            pub struct Model {
+                p: Params,
+                k: Constants,
+            }
+
+            impl Model {
+                /// Validates the parameters as the f64 model does and rounds its constants.
+                pub fn new(p: Params) -> Result<Model, Error> {
+                    let m = super::Model::new(p)?;
+                    let k = Constants { #( #k_fields: m.k.#k_fields as #ty, )* #( #inv_fields: m.k.#inv_fields as #ty, )* };
+                    Ok(Model { p, k })
+                }
+
+                /// The parameters this model was built with.
+                pub fn params(&self) -> &Params {
+                    &self.p
+                }
+
+                /// The mass matrix `M(q)`.
+                #[inline(always)]
+                pub fn mass_matrix(&self, q: &[#ty; DOF]) -> [[#ty; DOF]; DOF] {
+                    #m_stmts
+                    #m_value
+                }
+
+                /// `C(q, u)`.
+                #[inline(always)]
+                pub fn coriolis(&self, q: &[#ty; DOF], u: &[#ty; DOF]) -> [#ty; DOF] {
+                    #c_stmts
+                    [#(#c_out),*]
+                }
+
+                /// `G(q)`.
+                #[inline(always)]
+                pub fn gravity(&self, q: &[#ty; DOF]) -> [#ty; DOF] {
+                    #g_stmts
+                    [#(#g_out),*]
+                }
+
+                /// `Q(q, tau)`.
+                #[inline(always)]
+                pub fn generalized_forces(&self, q: &[#ty; DOF], tau: &[#ty; INPUTS]) -> [#ty; DOF] {
+                    let _ = q;
+                    #f_stmts
+                    [#(#f_out),*]
+                }
+
+                /// `M` and `Q - C - G` in one pass.
+                #[inline]
+                pub fn mass_and_rhs(&self, q: &[#ty; DOF], u: &[#ty; DOF], tau: &[#ty; INPUTS]) -> ([[#ty; DOF]; DOF], [#ty; DOF]) {
+                    #x_stmts
+                    (#x_m, [#(#x_r),*])
+                }
+
+                /// The accelerations, by the same unrolled LDLᵀ as the f64 model.
+                #[inline]
+                pub fn forward_dynamics(&self, q: &[#ty; DOF], u: &[#ty; DOF], tau: &[#ty; INPUTS]) -> Result<[#ty; DOF], Error> {
+                    crate::check_inputs(q, u, tau)?;
+                    let (m, rhs) = self.mass_and_rhs(q, u, tau);
+                    #solve
+                }
+
+                /// Total energy `T + V`.
+                #[inline]
+                pub fn energy(&self, q: &[#ty; DOF], u: &[#ty; DOF]) -> #ty {
+                    #e_stmts
+                    #e_value
+                }
+
+                /// Velocity of the ground contact point.
+                #[inline]
+                pub fn contact_velocity(&self, q: &[#ty; DOF], u: &[#ty; DOF]) -> [#ty; #nc] {
+                    #v_stmts
+                    [#(#v_out),*]
+                }
+            }
+        }
+    }
 }
 
 /// A parameter polynomial as `c * p.a * p.b + ... - ...`.

@@ -53,22 +53,44 @@ pub mod unicycle {
     include!(concat!(env!("OUT_DIR"), "/unicycle.rs"));
 }
 
+/// The float types the generated models come in.
+pub(crate) trait Real: Copy + PartialEq + core::ops::Add<Output = Self> + core::ops::Mul<Output = Self> {
+    const ZERO: Self;
+    fn finite(self) -> bool;
+}
+
+impl Real for f64 {
+    const ZERO: f64 = 0.0;
+    #[inline(always)]
+    fn finite(self) -> bool {
+        self.is_finite()
+    }
+}
+
+impl Real for f32 {
+    const ZERO: f32 = 0.0;
+    #[inline(always)]
+    fn finite(self) -> bool {
+        self.is_finite()
+    }
+}
+
 /// `Err` naming the argument and index of the first non-finite value of `q`, `u`, `tau`.
 ///
 /// The hot path is one sum of `x * 0.0` (0 for finite x, NaN otherwise) and one predicted
 /// branch; the search for the culprit runs only when something is not finite.
 #[inline(always)]
-pub(crate) fn check_inputs<const N: usize, const M: usize>(
-    q: &[f64; N],
-    u: &[f64; N],
-    tau: &[f64; M],
+pub(crate) fn check_inputs<T: Real, const N: usize, const M: usize>(
+    q: &[T; N],
+    u: &[T; N],
+    tau: &[T; M],
 ) -> Result<(), Error> {
     let probe = q
         .iter()
         .chain(u)
         .chain(tau)
-        .fold(0.0, |acc, &x| acc + x * 0.0);
-    if probe == 0.0 {
+        .fold(T::ZERO, |acc, &x| acc + x * T::ZERO);
+    if probe == T::ZERO {
         Ok(())
     } else {
         first_non_finite(q, u, tau)
@@ -77,13 +99,13 @@ pub(crate) fn check_inputs<const N: usize, const M: usize>(
 
 #[cold]
 #[inline(never)]
-fn first_non_finite<const N: usize, const M: usize>(
-    q: &[f64; N],
-    u: &[f64; N],
-    tau: &[f64; M],
+fn first_non_finite<T: Real, const N: usize, const M: usize>(
+    q: &[T; N],
+    u: &[T; N],
+    tau: &[T; M],
 ) -> Result<(), Error> {
     for (what, v) in [("q", &q[..]), ("u", &u[..]), ("tau", &tau[..])] {
-        if let Some(index) = v.iter().position(|x| !x.is_finite()) {
+        if let Some(index) = v.iter().position(|x| !x.finite()) {
             return Err(Error::NonFinite { what, index });
         }
     }

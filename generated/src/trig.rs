@@ -21,6 +21,109 @@
 pub use self::kernels::{sin_cos, sin_cos2};
 #[cfg(feature = "std")]
 pub use self::platform::{sin_cos, sin_cos2};
+pub use self::single::{sin_cos2_f32, sin_cos_f32};
+
+/// Single precision, for the `f32` models: f32 arithmetic throughout (an FPU without double
+/// precision, such as a Cortex-M4F's, runs it natively). Cephes' minimax kernels on
+/// [−π/4, π/4] and a three-part Cody–Waite reduction by π/2 up to 8192; beyond that (rare for
+/// an angle of a robot) the f64 path, rounded. The tests hold it within 2⁻²² of libm's sin
+/// and cos.
+mod single {
+    use core::f32::consts::{FRAC_2_PI, FRAC_PI_4};
+
+    /// Up to here `n · P1` is exact and the reduction accurate (Cephes' bound).
+    const CODY_WAITE_LIMIT: f32 = 8192.0;
+    const P1: f32 = 1.570_312_5;
+    const P2: f32 = 4.837_512_969_970_703_125e-4;
+    const P3: f32 = 7.549_789_954_891_882_16e-8;
+
+    /// `(sin x, cos x)` in single precision.
+    #[inline(always)]
+    pub fn sin_cos_f32(x: f32) -> (f32, f32) {
+        let small = (kernel_sin(x), kernel_cos(x));
+        if x.abs() <= FRAC_PI_4 {
+            small
+        } else {
+            reduced(x)
+        }
+    }
+
+    /// `((sin a, cos a), (sin b, cos b))` in single precision.
+    #[inline(always)]
+    pub fn sin_cos2_f32(a: f32, b: f32) -> ((f32, f32), (f32, f32)) {
+        (sin_cos_f32(a), sin_cos_f32(b))
+    }
+
+    #[inline]
+    fn reduced(x: f32) -> (f32, f32) {
+        // Also NaN and the infinities: the f64 path gives NaN for them.
+        if !(x.abs() <= CODY_WAITE_LIMIT) {
+            let (s, c) = super::sin_cos(f64::from(x));
+            return (s as f32, c as f32);
+        }
+        let half = if x < 0.0 { -0.5 } else { 0.5 };
+        let n = (x * FRAC_2_PI + half) as i32;
+        let nf = n as f32;
+        let r = ((x - nf * P1) - nf * P2) - nf * P3;
+        let (s, c) = (kernel_sin(r), kernel_cos(r));
+        match n & 3 {
+            0 => (s, c),
+            1 => (c, -s),
+            2 => (-s, -c),
+            _ => (-c, s),
+        }
+    }
+
+    /// sin on [−π/4, π/4] (Cephes sinf).
+    #[inline(always)]
+    fn kernel_sin(x: f32) -> f32 {
+        let z = x * x;
+        ((-1.951_529_589_1e-4 * z + 8.332_160_873_6e-3) * z - 1.666_665_461_1e-1) * z * x + x
+    }
+
+    /// cos on [−π/4, π/4] (Cephes cosf).
+    #[inline(always)]
+    fn kernel_cos(x: f32) -> f32 {
+        let z = x * x;
+        1.0 - 0.5 * z
+            + z * z * ((2.443_315_711_809_948e-5 * z - 1.388_731_625_493_765e-3) * z
+                + 4.166_664_568_298_827e-2)
+    }
+
+    #[cfg(test)]
+    mod tests {
+        use super::{sin_cos2_f32, sin_cos_f32};
+
+        fn assert_close(x: f32) {
+            let (s, c) = sin_cos_f32(x);
+            let tol = 2.0 * f64::from(f32::EPSILON);
+            let xd = f64::from(x);
+            assert!((f64::from(s) - libm::sin(xd)).abs() <= tol, "sin({x:e})");
+            assert!((f64::from(c) - libm::cos(xd)).abs() <= tol, "cos({x:e})");
+        }
+
+        #[test]
+        fn matches_libm_within_two_single_ulps() {
+            let mut x = -9000.0f32;
+            while x < 9000.0 {
+                assert_close(x);
+                x += 0.0123;
+            }
+            for x in [0.0, 1e-30, 0.785_398_2, 8191.9, 8192.0, 8192.5, 1e7, 3e38] {
+                assert_close(x);
+                assert_close(-x);
+            }
+            assert!(sin_cos_f32(f32::NAN).0.is_nan() && sin_cos_f32(f32::INFINITY).1.is_nan());
+        }
+
+        #[test]
+        fn pairs_equal_single_calls() {
+            for (a, b) in [(0.1f32, -2.0f32), (5.0, 0.7), (-1e4, 3.0)] {
+                assert_eq!(sin_cos2_f32(a, b), (sin_cos_f32(a), sin_cos_f32(b)));
+            }
+        }
+    }
+}
 
 #[cfg(feature = "std")]
 mod platform {

@@ -1577,3 +1577,595 @@ impl Model {
         [t78, t85, t93, t107, t121, t139, t175, t191, t216]
     }
 }
+/// The model in single precision (for FPUs without double precision): the same
+/// functions as the f64 [`Model`](super::Model), with the parameter-only constants
+/// computed in f64 at [`Model::new`] and rounded once.
+pub mod f32 {
+    use super::{Params, DOF, INPUTS};
+    use crate::Error;
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    struct Constants {
+        k0: f32,
+        k1: f32,
+        k2: f32,
+        k3: f32,
+        k4: f32,
+        k5: f32,
+        k6: f32,
+        k7: f32,
+        k8: f32,
+        k9: f32,
+        k10: f32,
+        k11: f32,
+        k12: f32,
+        k13: f32,
+        k14: f32,
+        k15: f32,
+        k16: f32,
+        k17: f32,
+        k18: f32,
+        k19: f32,
+        k20: f32,
+        k21: f32,
+        k22: f32,
+        k23: f32,
+        k24: f32,
+        k25: f32,
+        k26: f32,
+        k27: f32,
+        k28: f32,
+        k29: f32,
+        k30: f32,
+        k31: f32,
+        k32: f32,
+        k33: f32,
+        k34: f32,
+        k35: f32,
+        k36: f32,
+        k37: f32,
+        k38: f32,
+        k39: f32,
+        k40: f32,
+        k41: f32,
+        inv0: f32,
+        inv4: f32,
+    }
+    /// The single-precision model.
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct Model {
+        p: Params,
+        k: Constants,
+    }
+    impl Model {
+        /// Validates the parameters as the f64 model does and rounds its constants.
+        pub fn new(p: Params) -> Result<Model, Error> {
+            let m = super::Model::new(p)?;
+            let k = Constants {
+                k0: m.k.k0 as f32,
+                k1: m.k.k1 as f32,
+                k2: m.k.k2 as f32,
+                k3: m.k.k3 as f32,
+                k4: m.k.k4 as f32,
+                k5: m.k.k5 as f32,
+                k6: m.k.k6 as f32,
+                k7: m.k.k7 as f32,
+                k8: m.k.k8 as f32,
+                k9: m.k.k9 as f32,
+                k10: m.k.k10 as f32,
+                k11: m.k.k11 as f32,
+                k12: m.k.k12 as f32,
+                k13: m.k.k13 as f32,
+                k14: m.k.k14 as f32,
+                k15: m.k.k15 as f32,
+                k16: m.k.k16 as f32,
+                k17: m.k.k17 as f32,
+                k18: m.k.k18 as f32,
+                k19: m.k.k19 as f32,
+                k20: m.k.k20 as f32,
+                k21: m.k.k21 as f32,
+                k22: m.k.k22 as f32,
+                k23: m.k.k23 as f32,
+                k24: m.k.k24 as f32,
+                k25: m.k.k25 as f32,
+                k26: m.k.k26 as f32,
+                k27: m.k.k27 as f32,
+                k28: m.k.k28 as f32,
+                k29: m.k.k29 as f32,
+                k30: m.k.k30 as f32,
+                k31: m.k.k31 as f32,
+                k32: m.k.k32 as f32,
+                k33: m.k.k33 as f32,
+                k34: m.k.k34 as f32,
+                k35: m.k.k35 as f32,
+                k36: m.k.k36 as f32,
+                k37: m.k.k37 as f32,
+                k38: m.k.k38 as f32,
+                k39: m.k.k39 as f32,
+                k40: m.k.k40 as f32,
+                k41: m.k.k41 as f32,
+                inv0: m.k.inv0 as f32,
+                inv4: m.k.inv4 as f32,
+            };
+            Ok(Model { p, k })
+        }
+        /// The parameters this model was built with.
+        pub fn params(&self) -> &Params {
+            &self.p
+        }
+        /// The mass matrix `M(q)`.
+        #[inline(always)]
+        pub fn mass_matrix(&self, q: &[f32; DOF]) -> [[f32; DOF]; DOF] {
+            let k = &self.k;
+            let [_, q1, _, q3, _] = *q;
+            let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2_f32(q1, q3);
+            let t3 = c3 * k.k1;
+            let t4 = k.k0 + t3;
+            let t6 = t4 * s1;
+            let t9 = c3 * k.k4;
+            let t10 = k.k3 + t9;
+            let t11 = c3 * t10;
+            let t13 = t11 + k.k2;
+            let t14 = k.k1 + t9;
+            let t16 = t14 * c1;
+            let t18 = t16 * s3;
+            let t19 = -t18;
+            let t21 = c3 * k.k5;
+            let t23 = t11 + k.k7;
+            let t24 = c1 * t23;
+            let t25 = c1 * t24;
+            let t27 = c3 * k.k3;
+            let t28 = k.k6 + t27;
+            let t29 = t28 - t25;
+            let t31 = t3 + k.k8;
+            let t32 = s1 * t31;
+            let t33 = c1 * s3;
+            let t34 = k.k5 * t33;
+            let t35 = -t34;
+            [
+                [k.k0, 0f32, t6, t3, 0f32],
+                [0f32, t13, t19, 0f32, t21],
+                [t6, t19, t29, t32, t35],
+                [t3, 0f32, t32, k.k8, 0f32],
+                [0f32, t21, t35, 0f32, k.k5],
+            ]
+        }
+        /// `C(q, u)`.
+        #[inline(always)]
+        pub fn coriolis(&self, q: &[f32; DOF], u: &[f32; DOF]) -> [f32; DOF] {
+            let k = &self.k;
+            let [_, q1, _, q3, _] = *q;
+            let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2_f32(q1, q3);
+            let [u0, u1, u2, u3, u4] = *u;
+            let t2 = s1 * u3;
+            let t4 = t2 * k.k3;
+            let t7 = u2 * k.k1;
+            let t8 = t4 + t7;
+            let t10 = t8 * s3;
+            let t12 = k.k3 * c3;
+            let t14 = t12 + k.k9;
+            let t16 = t14 * u1;
+            let t18 = t16 * c1;
+            let t19 = t18 - t10;
+            let t20 = u2 * t19;
+            let t21 = u3 * s3;
+            let t22 = u3 * t21;
+            let t23 = k.k1 * t22;
+            let t24 = t20 - t23;
+            let t26 = c3 * k.k4;
+            let t27 = k.k3 + t26;
+            let t28 = u2 * t27;
+            let t29 = s1 * t28;
+            let t31 = c3 * k.k10;
+            let t32 = k.k3 + t31;
+            let t33 = u3 * t32;
+            let t35 = k.k1 * u0;
+            let t36 = t33 + t35;
+            let t37 = t29 + t36;
+            let t38 = c3 * t37;
+            let t39 = s1 * u2;
+            let t41 = t39 * k.k7;
+            let t43 = u0 * k.k0;
+            let t44 = t41 + t43;
+            let t46 = u3 * k.k11;
+            let t47 = t46 - t44;
+            let t48 = t47 - t38;
+            let t49 = c1 * t48;
+            let t50 = s1 * s3;
+            let t52 = t50 * u4;
+            let t54 = t52 * k.k5;
+            let t55 = t49 - t54;
+            let t56 = u2 * t55;
+            let t57 = u1 * t32;
+            let t58 = u4 * k.k5;
+            let t59 = t57 + t58;
+            let t60 = u3 * t59;
+            let t61 = s3 * t60;
+            let t62 = t56 - t61;
+            let t64 = t31 + k.k12;
+            let t65 = c3 * t64;
+            let t67 = t65 + k.k13;
+            let t68 = u2 * t67;
+            let t69 = s1 * t68;
+            let t70 = c3 * c3;
+            let t71 = k.k10 * t70;
+            let t73 = k.k15 - t71;
+            let t74 = u3 * t73;
+            let t76 = u0 * k.k14;
+            let t77 = t74 + t76;
+            let t78 = t69 + t77;
+            let t79 = u1 * t78;
+            let t80 = u2 * t32;
+            let t81 = c1 * t80;
+            let t82 = s3 * t81;
+            let t83 = c3 * u4;
+            let t84 = k.k5 * t83;
+            let t85 = t82 - t84;
+            let t86 = u3 * t85;
+            let t87 = t79 + t86;
+            let t88 = c1 * t87;
+            let t89 = k.k1 + t26;
+            let t90 = u1 * t89;
+            let t91 = t58 + t90;
+            let t92 = u1 * t91;
+            let t93 = u3 * u3;
+            let t94 = k.k1 * t93;
+            let t95 = t92 - t94;
+            let t96 = s1 * t95;
+            let t97 = u3 * k.k3;
+            let t98 = t35 - t97;
+            let t99 = u2 * t98;
+            let t100 = t96 + t99;
+            let t101 = s3 * t100;
+            let t102 = t88 + t101;
+            let t103 = s3 * c1;
+            let t104 = u2 * t103;
+            let t105 = k.k4 * t104;
+            let t106 = t58 - t105;
+            let t107 = t57 + t106;
+            let t108 = c3 * t107;
+            let t109 = k.k1 * t104;
+            let t110 = u1 * k.k11;
+            let t111 = t109 + t110;
+            let t112 = t108 - t111;
+            let t113 = c1 * t112;
+            let t114 = s1 * u0;
+            let t115 = k.k1 * t114;
+            let t116 = t7 + t115;
+            let t117 = s3 * t116;
+            let t118 = t113 + t117;
+            let t119 = u2 * t118;
+            let t120 = s3 * t92;
+            let t121 = t119 + t120;
+            let t122 = t39 * k.k5;
+            let t123 = u3 * k.k5;
+            let t124 = t122 - t123;
+            let t125 = u1 * t124;
+            let t126 = s3 * t125;
+            let t127 = c3 * c1;
+            let t128 = u2 * t127;
+            let t129 = u3 * t128;
+            let t130 = k.k5 * t129;
+            let t131 = t126 - t130;
+            [t24, t62, t102, t121, t131]
+        }
+        /// `G(q)`.
+        #[inline(always)]
+        pub fn gravity(&self, q: &[f32; DOF]) -> [f32; DOF] {
+            let k = &self.k;
+            let [_, q1, _, q3, _] = *q;
+            let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2_f32(q1, q3);
+            let t3 = c3 * k.k17;
+            let t4 = k.k16 + t3;
+            let t6 = t4 * s1;
+            let t7 = -t6;
+            let t10 = s3 * c1;
+            let t11 = k.k17 * t10;
+            let t12 = -t11;
+            [0f32, t7, 0f32, t12, 0f32]
+        }
+        /// `Q(q, tau)`.
+        #[inline(always)]
+        pub fn generalized_forces(
+            &self,
+            q: &[f32; DOF],
+            tau: &[f32; INPUTS],
+        ) -> [f32; DOF] {
+            let _ = q;
+            let [tau0, tau1] = *tau;
+            let t1 = -tau1;
+            [tau1, 0f32, 0f32, t1, tau0]
+        }
+        /// `M` and `Q - C - G` in one pass.
+        #[inline]
+        pub fn mass_and_rhs(
+            &self,
+            q: &[f32; DOF],
+            u: &[f32; DOF],
+            tau: &[f32; INPUTS],
+        ) -> ([[f32; DOF]; DOF], [f32; DOF]) {
+            let k = &self.k;
+            let [_, q1, _, q3, _] = *q;
+            let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2_f32(q1, q3);
+            let [u0, u1, u2, u3, u4] = *u;
+            let [tau0, tau1] = *tau;
+            let t3 = c3 * k.k1;
+            let t4 = k.k0 + t3;
+            let t6 = t4 * s1;
+            let t9 = c3 * k.k4;
+            let t10 = k.k3 + t9;
+            let t11 = c3 * t10;
+            let t13 = t11 + k.k2;
+            let t14 = k.k1 + t9;
+            let t16 = t14 * c1;
+            let t18 = t16 * s3;
+            let t19 = -t18;
+            let t21 = c3 * k.k5;
+            let t23 = t11 + k.k7;
+            let t24 = c1 * t23;
+            let t25 = c1 * t24;
+            let t27 = c3 * k.k3;
+            let t28 = k.k6 + t27;
+            let t29 = t28 - t25;
+            let t31 = t3 + k.k8;
+            let t32 = s1 * t31;
+            let t33 = c1 * s3;
+            let t34 = k.k5 * t33;
+            let t35 = -t34;
+            let t37 = s1 * u3;
+            let t38 = k.k3 * t37;
+            let t40 = k.k1 * u2;
+            let t41 = t38 + t40;
+            let t42 = s3 * t41;
+            let t44 = t27 + k.k9;
+            let t46 = t44 * u1;
+            let t47 = c1 * t46;
+            let t48 = t42 - t47;
+            let t49 = u2 * t48;
+            let t50 = s3 * u3;
+            let t51 = u3 * t50;
+            let t52 = k.k1 * t51;
+            let t54 = t52 + tau1;
+            let t55 = t49 + t54;
+            let t56 = t10 * u2;
+            let t57 = s1 * t56;
+            let t59 = c3 * k.k10;
+            let t60 = k.k3 + t59;
+            let t61 = u3 * t60;
+            let t63 = k.k1 * u0;
+            let t64 = t61 + t63;
+            let t65 = t57 + t64;
+            let t66 = c3 * t65;
+            let t67 = s1 * u2;
+            let t68 = k.k7 * t67;
+            let t69 = k.k0 * u0;
+            let t70 = t68 + t69;
+            let t72 = u3 * k.k11;
+            let t73 = t70 - t72;
+            let t74 = t66 + t73;
+            let t75 = c1 * t74;
+            let t76 = s1 * s3;
+            let t78 = t76 * u4;
+            let t79 = k.k5 * t78;
+            let t80 = t75 + t79;
+            let t81 = u2 * t80;
+            let t82 = u1 * t60;
+            let t83 = k.k5 * u4;
+            let t84 = t82 + t83;
+            let t85 = u3 * t84;
+            let t86 = s3 * t85;
+            let t89 = c3 * k.k17;
+            let t90 = k.k16 + t89;
+            let t91 = s1 * t90;
+            let t92 = t86 + t91;
+            let t93 = t81 + t92;
+            let t95 = t59 + k.k12;
+            let t96 = c3 * t95;
+            let t98 = t96 + k.k13;
+            let t99 = u2 * t98;
+            let t100 = s1 * t99;
+            let t101 = c3 * c3;
+            let t102 = k.k10 * t101;
+            let t104 = t102 - k.k15;
+            let t105 = u3 * t104;
+            let t107 = u0 * k.k14;
+            let t108 = t105 - t107;
+            let t109 = t108 - t100;
+            let t110 = u1 * t109;
+            let t111 = u2 * t60;
+            let t112 = c1 * t111;
+            let t113 = s3 * t112;
+            let t114 = c3 * u4;
+            let t115 = k.k5 * t114;
+            let t116 = t115 - t113;
+            let t117 = u3 * t116;
+            let t118 = t110 + t117;
+            let t119 = c1 * t118;
+            let t120 = t14 * u1;
+            let t121 = t83 + t120;
+            let t122 = u1 * t121;
+            let t123 = u3 * u3;
+            let t124 = k.k1 * t123;
+            let t125 = t124 - t122;
+            let t126 = s1 * t125;
+            let t127 = k.k3 * u3;
+            let t128 = t127 - t63;
+            let t129 = u2 * t128;
+            let t130 = t126 + t129;
+            let t131 = s3 * t130;
+            let t132 = t119 + t131;
+            let t133 = c1 * t16;
+            let t134 = t133 - k.k1;
+            let t135 = u2 * t134;
+            let t136 = s1 * u0;
+            let t137 = k.k1 * t136;
+            let t138 = t135 - t137;
+            let t139 = u2 * t138;
+            let t140 = c1 * k.k17;
+            let t141 = t140 - t122;
+            let t142 = t139 + t141;
+            let t143 = s3 * t142;
+            let t144 = c3 * t84;
+            let t145 = u1 * k.k11;
+            let t146 = t145 - t144;
+            let t147 = u2 * t146;
+            let t148 = c1 * t147;
+            let t149 = t148 - tau1;
+            let t150 = t143 + t149;
+            let t151 = k.k5 * t67;
+            let t152 = k.k5 * u3;
+            let t153 = t152 - t151;
+            let t154 = u1 * t153;
+            let t155 = s3 * t154;
+            let t156 = c3 * c1;
+            let t157 = u2 * t156;
+            let t158 = u3 * t157;
+            let t159 = k.k5 * t158;
+            let t161 = t159 + tau0;
+            let t162 = t155 + t161;
+            (
+                [
+                    [k.k0, 0f32, t6, t3, 0f32],
+                    [0f32, t13, t19, 0f32, t21],
+                    [t6, t19, t29, t32, t35],
+                    [t3, 0f32, t32, k.k8, 0f32],
+                    [0f32, t21, t35, 0f32, k.k5],
+                ],
+                [t55, t93, t132, t150, t162],
+            )
+        }
+        /// The accelerations, by the same unrolled LDLᵀ as the f64 model.
+        #[inline]
+        pub fn forward_dynamics(
+            &self,
+            q: &[f32; DOF],
+            u: &[f32; DOF],
+            tau: &[f32; INPUTS],
+        ) -> Result<[f32; DOF], Error> {
+            crate::check_inputs(q, u, tau)?;
+            let (m, rhs) = self.mass_and_rhs(q, u, tau);
+            let [[_, _, _, _, _], [_, m1_1, _, _, _], [m2_0, m2_1, m2_2, _, _], [m3_0, _,
+            m3_2, m3_3, _], [_, m4_1, m4_2, _, _]] = m;
+            let [b0, b1, b2, b3, b4] = rhs;
+            let inv0 = self.k.inv0;
+            let w3_0 = m3_0;
+            let l3_0 = w3_0 * inv0;
+            let w4_0 = m2_0;
+            let l4_0 = w4_0 * inv0;
+            let inv1 = self.k.inv4;
+            let w2_1 = m4_1;
+            let l2_1 = w2_1 * inv1;
+            let w4_1 = m4_2;
+            let l4_1 = w4_1 * inv1;
+            let d2 = m1_1 - l2_1 * w2_1;
+            if !(d2 > 0.0 && d2.is_finite()) {
+                return Err(Error::NotPositiveDefinite);
+            }
+            let inv2 = 1.0 / d2;
+            let w4_2 = m2_1 - l4_1 * w2_1;
+            let l4_2 = w4_2 * inv2;
+            let d3 = m3_3 - l3_0 * w3_0;
+            if !(d3 > 0.0 && d3.is_finite()) {
+                return Err(Error::NotPositiveDefinite);
+            }
+            let inv3 = 1.0 / d3;
+            let w4_3 = m3_2 - l4_0 * w3_0;
+            let l4_3 = w4_3 * inv3;
+            let d4 = m2_2 - l4_0 * w4_0 - l4_1 * w4_1 - l4_2 * w4_2 - l4_3 * w4_3;
+            if !(d4 > 0.0 && d4.is_finite()) {
+                return Err(Error::NotPositiveDefinite);
+            }
+            let inv4 = 1.0 / d4;
+            let y0 = b0;
+            let y1 = b4;
+            let y2 = b1 - l2_1 * y1;
+            let y3 = b3 - l3_0 * y0;
+            let y4 = b2 - l4_0 * y0 - l4_1 * y1 - l4_2 * y2 - l4_3 * y3;
+            let x4 = y4 * inv4;
+            let x3 = y3 * inv3 - l4_3 * x4;
+            let x2 = y2 * inv2 - l4_2 * x4;
+            let x1 = y1 * inv1 - l2_1 * x2 - l4_1 * x4;
+            let x0 = y0 * inv0 - l3_0 * x3 - l4_0 * x4;
+            let x = [x0, x2, x4, x3, x1];
+            if x.iter().all(|v| v.is_finite()) {
+                Ok(x)
+            } else {
+                Err(Error::NotPositiveDefinite)
+            }
+        }
+        /// Total energy `T + V`.
+        #[inline]
+        pub fn energy(&self, q: &[f32; DOF], u: &[f32; DOF]) -> f32 {
+            let k = &self.k;
+            let [_, q1, _, q3, _] = *q;
+            let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2_f32(q1, q3);
+            let [u0, u1, u2, u3, u4] = *u;
+            let t2 = c3 * k.k4;
+            let t4 = t2 + k.k1;
+            let t6 = t4 * u1;
+            let t9 = u4 * k.k5;
+            let t10 = t6 + t9;
+            let t12 = t10 * s3;
+            let t14 = c3 * k.k18;
+            let t15 = k.k1 + t14;
+            let t16 = c3 * t15;
+            let t18 = t16 + k.k19;
+            let t20 = t18 * u2;
+            let t22 = t20 * c1;
+            let t23 = t12 + t22;
+            let t24 = c1 * t23;
+            let t26 = k.k1 * u0;
+            let t28 = k.k1 * u3;
+            let t29 = t26 + t28;
+            let t30 = c3 * t29;
+            let t32 = u0 * k.k0;
+            let t34 = u3 * k.k8;
+            let t35 = t32 + t34;
+            let t36 = t30 + t35;
+            let t38 = t36 * s1;
+            let t39 = c3 * k.k1;
+            let t41 = t39 + k.k22;
+            let t42 = u2 * t41;
+            let t43 = t38 + t42;
+            let t44 = t43 - t24;
+            let t45 = u2 * t44;
+            let t46 = u1 * t15;
+            let t47 = t9 + t46;
+            let t48 = u1 * t47;
+            let t50 = c1 * k.k17;
+            let t51 = u0 * u3;
+            let t52 = k.k1 * t51;
+            let t53 = t50 + t52;
+            let t54 = t48 + t53;
+            let t55 = c3 * t54;
+            let t57 = c1 * k.k16;
+            let t58 = u0 * u0;
+            let t60 = t58 * k.k20;
+            let t61 = t57 + t60;
+            let t62 = u1 * u1;
+            let t64 = t62 * k.k21;
+            let t65 = t61 + t64;
+            let t66 = u3 * u3;
+            let t68 = t66 * k.k23;
+            let t69 = t65 + t68;
+            let t70 = u4 * u4;
+            let t72 = t70 * k.k24;
+            let t73 = t69 + t72;
+            let t74 = t55 + t73;
+            let t75 = t45 + t74;
+            t75
+        }
+        /// Velocity of the ground contact point.
+        #[inline]
+        pub fn contact_velocity(&self, q: &[f32; DOF], u: &[f32; DOF]) -> [f32; 2usize] {
+            let k = &self.k;
+            let [_, _, q2, _, _] = *q;
+            let (s2, c2) = crate::trig::sin_cos_f32(q2);
+            let [u0, _, _, _, _] = *u;
+            let t2 = c2 * u0;
+            let t4 = t2 * k.k25;
+            let t6 = u0 * s2;
+            let t7 = k.k25 * t6;
+            [t4, t7]
+        }
+    }
+}

@@ -484,3 +484,236 @@ impl Model {
         [t34, t39, t46]
     }
 }
+/// The model in single precision (for FPUs without double precision): the same
+/// functions as the f64 [`Model`](super::Model), with the parameter-only constants
+/// computed in f64 at [`Model::new`] and rounded once.
+pub mod f32 {
+    use super::{Params, DOF, INPUTS};
+    use crate::Error;
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    struct Constants {
+        k0: f32,
+        k1: f32,
+        k2: f32,
+        k3: f32,
+        k4: f32,
+        k5: f32,
+        k6: f32,
+        k7: f32,
+        k8: f32,
+        k9: f32,
+        k10: f32,
+        k11: f32,
+        k12: f32,
+        k13: f32,
+        k14: f32,
+        inv0: f32,
+        inv1: f32,
+    }
+    /// The single-precision model.
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct Model {
+        p: Params,
+        k: Constants,
+    }
+    impl Model {
+        /// Validates the parameters as the f64 model does and rounds its constants.
+        pub fn new(p: Params) -> Result<Model, Error> {
+            let m = super::Model::new(p)?;
+            let k = Constants {
+                k0: m.k.k0 as f32,
+                k1: m.k.k1 as f32,
+                k2: m.k.k2 as f32,
+                k3: m.k.k3 as f32,
+                k4: m.k.k4 as f32,
+                k5: m.k.k5 as f32,
+                k6: m.k.k6 as f32,
+                k7: m.k.k7 as f32,
+                k8: m.k.k8 as f32,
+                k9: m.k.k9 as f32,
+                k10: m.k.k10 as f32,
+                k11: m.k.k11 as f32,
+                k12: m.k.k12 as f32,
+                k13: m.k.k13 as f32,
+                k14: m.k.k14 as f32,
+                inv0: m.k.inv0 as f32,
+                inv1: m.k.inv1 as f32,
+            };
+            Ok(Model { p, k })
+        }
+        /// The parameters this model was built with.
+        pub fn params(&self) -> &Params {
+            &self.p
+        }
+        /// The mass matrix `M(q)`.
+        #[inline(always)]
+        pub fn mass_matrix(&self, q: &[f32; DOF]) -> [[f32; DOF]; DOF] {
+            let k = &self.k;
+            let [_, q1, _] = *q;
+            let (s1, c1) = crate::trig::sin_cos_f32(q1);
+            let t2 = k.k0 * s1;
+            let t5 = c1 * c1;
+            let t7 = t5 * k.k2;
+            let t8 = k.k0 - t7;
+            [[k.k0, 0f32, t2], [0f32, k.k1, 0f32], [t2, 0f32, t8]]
+        }
+        /// `C(q, u)`.
+        #[inline(always)]
+        pub fn coriolis(&self, q: &[f32; DOF], u: &[f32; DOF]) -> [f32; DOF] {
+            let k = &self.k;
+            let [_, q1, _] = *q;
+            let (s1, c1) = crate::trig::sin_cos_f32(q1);
+            let [u0, u1, u2] = *u;
+            let t2 = c1 * u1;
+            let t4 = t2 * u2;
+            let t6 = t4 * k.k3;
+            let t8 = u2 * s1;
+            let t10 = t8 * k.k2;
+            let t13 = u0 * k.k0;
+            let t14 = t10 + t13;
+            let t15 = u2 * t14;
+            let t16 = c1 * t15;
+            let t17 = -t16;
+            let t19 = t8 * k.k4;
+            let t21 = u0 * k.k5;
+            let t22 = t19 + t21;
+            let t23 = u1 * t22;
+            let t24 = c1 * t23;
+            [t6, t17, t24]
+        }
+        /// `G(q)`.
+        #[inline(always)]
+        pub fn gravity(&self, q: &[f32; DOF]) -> [f32; DOF] {
+            let k = &self.k;
+            let [_, q1, _] = *q;
+            let (s1, _) = crate::trig::sin_cos_f32(q1);
+            let t2 = s1 * k.k6;
+            let t3 = -t2;
+            [0f32, t3, 0f32]
+        }
+        /// `Q(q, tau)`.
+        #[inline(always)]
+        pub fn generalized_forces(
+            &self,
+            q: &[f32; DOF],
+            tau: &[f32; INPUTS],
+        ) -> [f32; DOF] {
+            let _ = q;
+            let [_, q1, _] = *q;
+            let (s1, _) = crate::trig::sin_cos_f32(q1);
+            let [tau0] = *tau;
+            let t2 = tau0 * s1;
+            [tau0, 0f32, t2]
+        }
+        /// `M` and `Q - C - G` in one pass.
+        #[inline]
+        pub fn mass_and_rhs(
+            &self,
+            q: &[f32; DOF],
+            u: &[f32; DOF],
+            tau: &[f32; INPUTS],
+        ) -> ([[f32; DOF]; DOF], [f32; DOF]) {
+            let k = &self.k;
+            let [_, q1, _] = *q;
+            let (s1, c1) = crate::trig::sin_cos_f32(q1);
+            let [u0, u1, u2] = *u;
+            let [tau0] = *tau;
+            let t2 = k.k0 * s1;
+            let t5 = c1 * c1;
+            let t7 = t5 * k.k2;
+            let t8 = k.k0 - t7;
+            let t10 = c1 * u1;
+            let t12 = t10 * u2;
+            let t14 = t12 * k.k3;
+            let t16 = tau0 - t14;
+            let t18 = c1 * u2;
+            let t19 = u2 * t18;
+            let t20 = k.k2 * t19;
+            let t21 = k.k6 + t20;
+            let t22 = s1 * t21;
+            let t24 = c1 * u0;
+            let t25 = u2 * t24;
+            let t26 = k.k0 * t25;
+            let t27 = t22 + t26;
+            let t29 = t12 * k.k4;
+            let t30 = tau0 - t29;
+            let t31 = s1 * t30;
+            let t32 = u1 * t24;
+            let t34 = t32 * k.k5;
+            let t35 = t31 - t34;
+            ([[k.k0, 0f32, t2], [0f32, k.k1, 0f32], [t2, 0f32, t8]], [t16, t27, t35])
+        }
+        /// The accelerations, by the same unrolled LDLᵀ as the f64 model.
+        #[inline]
+        pub fn forward_dynamics(
+            &self,
+            q: &[f32; DOF],
+            u: &[f32; DOF],
+            tau: &[f32; INPUTS],
+        ) -> Result<[f32; DOF], Error> {
+            crate::check_inputs(q, u, tau)?;
+            let (m, rhs) = self.mass_and_rhs(q, u, tau);
+            let [[_, _, _], [_, _, _], [m2_0, _, m2_2]] = m;
+            let [b0, b1, b2] = rhs;
+            let inv0 = self.k.inv1;
+            let inv1 = self.k.inv0;
+            let w2_1 = m2_0;
+            let l2_1 = w2_1 * inv1;
+            let d2 = m2_2 - l2_1 * w2_1;
+            if !(d2 > 0.0 && d2.is_finite()) {
+                return Err(Error::NotPositiveDefinite);
+            }
+            let inv2 = 1.0 / d2;
+            let y0 = b1;
+            let y1 = b0;
+            let y2 = b2 - l2_1 * y1;
+            let x2 = y2 * inv2;
+            let x1 = y1 * inv1 - l2_1 * x2;
+            let x0 = y0 * inv0;
+            let x = [x1, x0, x2];
+            if x.iter().all(|v| v.is_finite()) {
+                Ok(x)
+            } else {
+                Err(Error::NotPositiveDefinite)
+            }
+        }
+        /// Total energy `T + V`.
+        #[inline]
+        pub fn energy(&self, q: &[f32; DOF], u: &[f32; DOF]) -> f32 {
+            let k = &self.k;
+            let [_, q1, _] = *q;
+            let (s1, c1) = crate::trig::sin_cos_f32(q1);
+            let [u0, u1, u2] = *u;
+            let t1 = c1 * c1;
+            let t3 = t1 * k.k7;
+            let t5 = k.k8 - t3;
+            let t7 = t5 * u2;
+            let t10 = s1 * u0;
+            let t12 = t10 * k.k0;
+            let t13 = t7 + t12;
+            let t14 = u2 * t13;
+            let t16 = c1 * k.k6;
+            let t17 = u0 * u0;
+            let t18 = k.k8 * t17;
+            let t19 = t16 + t18;
+            let t21 = u1 * u1;
+            let t23 = t21 * k.k9;
+            let t24 = t19 + t23;
+            let t25 = t14 + t24;
+            t25
+        }
+        /// Velocity of the ground contact point.
+        #[inline]
+        pub fn contact_velocity(&self, q: &[f32; DOF], u: &[f32; DOF]) -> [f32; 2usize] {
+            let k = &self.k;
+            let [_, _, q2] = *q;
+            let (s2, c2) = crate::trig::sin_cos_f32(q2);
+            let [u0, _, _] = *u;
+            let t2 = c2 * u0;
+            let t4 = t2 * k.k10;
+            let t6 = u0 * s2;
+            let t7 = k.k10 * t6;
+            [t4, t7]
+        }
+    }
+}

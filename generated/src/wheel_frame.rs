@@ -1236,3 +1236,514 @@ impl Model {
         [t78, t85, t93, t107, t121, t139]
     }
 }
+/// The model in single precision (for FPUs without double precision): the same
+/// functions as the f64 [`Model`](super::Model), with the parameter-only constants
+/// computed in f64 at [`Model::new`] and rounded once.
+pub mod f32 {
+    use super::{Params, DOF, INPUTS};
+    use crate::Error;
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    struct Constants {
+        k0: f32,
+        k1: f32,
+        k2: f32,
+        k3: f32,
+        k4: f32,
+        k5: f32,
+        k6: f32,
+        k7: f32,
+        k8: f32,
+        k9: f32,
+        k10: f32,
+        k11: f32,
+        k12: f32,
+        k13: f32,
+        k14: f32,
+        k15: f32,
+        k16: f32,
+        k17: f32,
+        k18: f32,
+        k19: f32,
+        k20: f32,
+        k21: f32,
+        k22: f32,
+        k23: f32,
+        k24: f32,
+        k25: f32,
+        k26: f32,
+        k27: f32,
+        k28: f32,
+        k29: f32,
+        k30: f32,
+        k31: f32,
+        k32: f32,
+        k33: f32,
+        k34: f32,
+        inv0: f32,
+    }
+    /// The single-precision model.
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct Model {
+        p: Params,
+        k: Constants,
+    }
+    impl Model {
+        /// Validates the parameters as the f64 model does and rounds its constants.
+        pub fn new(p: Params) -> Result<Model, Error> {
+            let m = super::Model::new(p)?;
+            let k = Constants {
+                k0: m.k.k0 as f32,
+                k1: m.k.k1 as f32,
+                k2: m.k.k2 as f32,
+                k3: m.k.k3 as f32,
+                k4: m.k.k4 as f32,
+                k5: m.k.k5 as f32,
+                k6: m.k.k6 as f32,
+                k7: m.k.k7 as f32,
+                k8: m.k.k8 as f32,
+                k9: m.k.k9 as f32,
+                k10: m.k.k10 as f32,
+                k11: m.k.k11 as f32,
+                k12: m.k.k12 as f32,
+                k13: m.k.k13 as f32,
+                k14: m.k.k14 as f32,
+                k15: m.k.k15 as f32,
+                k16: m.k.k16 as f32,
+                k17: m.k.k17 as f32,
+                k18: m.k.k18 as f32,
+                k19: m.k.k19 as f32,
+                k20: m.k.k20 as f32,
+                k21: m.k.k21 as f32,
+                k22: m.k.k22 as f32,
+                k23: m.k.k23 as f32,
+                k24: m.k.k24 as f32,
+                k25: m.k.k25 as f32,
+                k26: m.k.k26 as f32,
+                k27: m.k.k27 as f32,
+                k28: m.k.k28 as f32,
+                k29: m.k.k29 as f32,
+                k30: m.k.k30 as f32,
+                k31: m.k.k31 as f32,
+                k32: m.k.k32 as f32,
+                k33: m.k.k33 as f32,
+                k34: m.k.k34 as f32,
+                inv0: m.k.inv0 as f32,
+            };
+            Ok(Model { p, k })
+        }
+        /// The parameters this model was built with.
+        pub fn params(&self) -> &Params {
+            &self.p
+        }
+        /// The mass matrix `M(q)`.
+        #[inline(always)]
+        pub fn mass_matrix(&self, q: &[f32; DOF]) -> [[f32; DOF]; DOF] {
+            let k = &self.k;
+            let [_, q1, _, q3] = *q;
+            let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2_f32(q1, q3);
+            let t3 = c3 * k.k1;
+            let t4 = k.k0 + t3;
+            let t6 = t4 * s1;
+            let t9 = c3 * k.k4;
+            let t10 = k.k3 + t9;
+            let t11 = c3 * t10;
+            let t13 = t11 + k.k2;
+            let t14 = k.k1 + t9;
+            let t16 = t14 * c1;
+            let t18 = t16 * s3;
+            let t19 = -t18;
+            let t21 = t11 + k.k6;
+            let t22 = c1 * t21;
+            let t23 = c1 * t22;
+            let t25 = c3 * k.k3;
+            let t26 = k.k5 + t25;
+            let t27 = t26 - t23;
+            let t29 = t3 + k.k7;
+            let t30 = s1 * t29;
+            [
+                [k.k0, 0f32, t6, t3],
+                [0f32, t13, t19, 0f32],
+                [t6, t19, t27, t30],
+                [t3, 0f32, t30, k.k7],
+            ]
+        }
+        /// `C(q, u)`.
+        #[inline(always)]
+        pub fn coriolis(&self, q: &[f32; DOF], u: &[f32; DOF]) -> [f32; DOF] {
+            let k = &self.k;
+            let [_, q1, _, q3] = *q;
+            let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2_f32(q1, q3);
+            let [u0, u1, u2, u3] = *u;
+            let t2 = s1 * u3;
+            let t4 = t2 * k.k3;
+            let t7 = u2 * k.k1;
+            let t8 = t4 + t7;
+            let t10 = t8 * s3;
+            let t12 = k.k3 * c3;
+            let t14 = t12 + k.k8;
+            let t16 = t14 * u1;
+            let t18 = t16 * c1;
+            let t19 = t18 - t10;
+            let t20 = u2 * t19;
+            let t21 = u3 * s3;
+            let t22 = u3 * t21;
+            let t23 = k.k1 * t22;
+            let t24 = t20 - t23;
+            let t26 = c3 * k.k4;
+            let t27 = k.k3 + t26;
+            let t28 = u2 * t27;
+            let t29 = s1 * t28;
+            let t31 = c3 * k.k9;
+            let t32 = k.k3 + t31;
+            let t33 = u3 * t32;
+            let t35 = k.k1 * u0;
+            let t36 = t33 + t35;
+            let t37 = t29 + t36;
+            let t38 = c3 * t37;
+            let t39 = s1 * u2;
+            let t41 = t39 * k.k6;
+            let t43 = u0 * k.k0;
+            let t44 = t41 + t43;
+            let t46 = u3 * k.k10;
+            let t47 = t46 - t44;
+            let t48 = t47 - t38;
+            let t49 = u2 * t48;
+            let t50 = c1 * t49;
+            let t51 = u1 * t33;
+            let t52 = s3 * t51;
+            let t53 = t50 - t52;
+            let t55 = t31 + k.k11;
+            let t56 = c3 * t55;
+            let t58 = t56 + k.k12;
+            let t59 = u2 * t58;
+            let t60 = s1 * t59;
+            let t61 = c3 * c3;
+            let t62 = k.k9 * t61;
+            let t64 = k.k14 - t62;
+            let t65 = u3 * t64;
+            let t67 = u0 * k.k13;
+            let t68 = t65 + t67;
+            let t69 = t60 + t68;
+            let t70 = u1 * t69;
+            let t71 = u2 * t33;
+            let t72 = c1 * t71;
+            let t73 = s3 * t72;
+            let t74 = t70 + t73;
+            let t75 = c1 * t74;
+            let t76 = k.k1 + t26;
+            let t77 = u1 * t76;
+            let t78 = u1 * t77;
+            let t79 = u3 * u3;
+            let t80 = k.k1 * t79;
+            let t81 = t78 - t80;
+            let t82 = s1 * t81;
+            let t83 = u3 * k.k3;
+            let t84 = t35 - t83;
+            let t85 = u2 * t84;
+            let t86 = t82 + t85;
+            let t87 = s3 * t86;
+            let t88 = t75 + t87;
+            let t89 = u1 * t32;
+            let t90 = s3 * c1;
+            let t91 = u2 * t90;
+            let t92 = k.k4 * t91;
+            let t93 = t89 - t92;
+            let t94 = c3 * t93;
+            let t95 = k.k1 * t91;
+            let t96 = u1 * k.k10;
+            let t97 = t95 + t96;
+            let t98 = t94 - t97;
+            let t99 = c1 * t98;
+            let t100 = s1 * u0;
+            let t101 = k.k1 * t100;
+            let t102 = t7 + t101;
+            let t103 = s3 * t102;
+            let t104 = t99 + t103;
+            let t105 = u2 * t104;
+            let t106 = s3 * t78;
+            let t107 = t105 + t106;
+            [t24, t53, t88, t107]
+        }
+        /// `G(q)`.
+        #[inline(always)]
+        pub fn gravity(&self, q: &[f32; DOF]) -> [f32; DOF] {
+            let k = &self.k;
+            let [_, q1, _, q3] = *q;
+            let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2_f32(q1, q3);
+            let t3 = c3 * k.k16;
+            let t4 = k.k15 + t3;
+            let t6 = t4 * s1;
+            let t7 = -t6;
+            let t10 = s3 * c1;
+            let t11 = k.k16 * t10;
+            let t12 = -t11;
+            [0f32, t7, 0f32, t12]
+        }
+        /// `Q(q, tau)`.
+        #[inline(always)]
+        pub fn generalized_forces(
+            &self,
+            q: &[f32; DOF],
+            tau: &[f32; INPUTS],
+        ) -> [f32; DOF] {
+            let _ = q;
+            let [tau0] = *tau;
+            let t1 = -tau0;
+            [tau0, 0f32, 0f32, t1]
+        }
+        /// `M` and `Q - C - G` in one pass.
+        #[inline]
+        pub fn mass_and_rhs(
+            &self,
+            q: &[f32; DOF],
+            u: &[f32; DOF],
+            tau: &[f32; INPUTS],
+        ) -> ([[f32; DOF]; DOF], [f32; DOF]) {
+            let k = &self.k;
+            let [_, q1, _, q3] = *q;
+            let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2_f32(q1, q3);
+            let [u0, u1, u2, u3] = *u;
+            let [tau0] = *tau;
+            let t3 = c3 * k.k1;
+            let t4 = k.k0 + t3;
+            let t6 = t4 * s1;
+            let t9 = c3 * k.k4;
+            let t10 = k.k3 + t9;
+            let t11 = c3 * t10;
+            let t13 = t11 + k.k2;
+            let t14 = k.k1 + t9;
+            let t16 = t14 * c1;
+            let t18 = t16 * s3;
+            let t19 = -t18;
+            let t21 = t11 + k.k6;
+            let t22 = c1 * t21;
+            let t23 = c1 * t22;
+            let t25 = c3 * k.k3;
+            let t26 = k.k5 + t25;
+            let t27 = t26 - t23;
+            let t29 = t3 + k.k7;
+            let t30 = s1 * t29;
+            let t32 = s1 * u3;
+            let t33 = k.k3 * t32;
+            let t35 = k.k1 * u2;
+            let t36 = t33 + t35;
+            let t37 = s3 * t36;
+            let t39 = t25 + k.k8;
+            let t41 = t39 * u1;
+            let t42 = c1 * t41;
+            let t43 = t37 - t42;
+            let t44 = u2 * t43;
+            let t45 = s3 * u3;
+            let t46 = u3 * t45;
+            let t47 = k.k1 * t46;
+            let t49 = t47 + tau0;
+            let t50 = t44 + t49;
+            let t51 = t10 * u2;
+            let t52 = s1 * t51;
+            let t54 = c3 * k.k9;
+            let t55 = k.k3 + t54;
+            let t56 = u3 * t55;
+            let t58 = k.k1 * u0;
+            let t59 = t56 + t58;
+            let t60 = t52 + t59;
+            let t61 = c3 * t60;
+            let t62 = s1 * u2;
+            let t63 = k.k6 * t62;
+            let t64 = k.k0 * u0;
+            let t65 = t63 + t64;
+            let t67 = u3 * k.k10;
+            let t68 = t65 - t67;
+            let t69 = t61 + t68;
+            let t70 = u2 * t69;
+            let t71 = c1 * t70;
+            let t74 = c3 * k.k16;
+            let t75 = k.k15 + t74;
+            let t76 = s1 * t75;
+            let t77 = u1 * t56;
+            let t78 = s3 * t77;
+            let t79 = t76 + t78;
+            let t80 = t71 + t79;
+            let t82 = t54 + k.k11;
+            let t83 = c3 * t82;
+            let t85 = t83 + k.k12;
+            let t86 = u2 * t85;
+            let t87 = s1 * t86;
+            let t88 = c3 * c3;
+            let t89 = k.k9 * t88;
+            let t91 = t89 - k.k14;
+            let t92 = u3 * t91;
+            let t94 = u0 * k.k13;
+            let t95 = t92 - t94;
+            let t96 = t95 - t87;
+            let t97 = u1 * t96;
+            let t98 = u2 * t56;
+            let t99 = c1 * t98;
+            let t100 = s3 * t99;
+            let t101 = t97 - t100;
+            let t102 = c1 * t101;
+            let t103 = t14 * u1;
+            let t104 = u1 * t103;
+            let t105 = u3 * u3;
+            let t106 = k.k1 * t105;
+            let t107 = t106 - t104;
+            let t108 = s1 * t107;
+            let t109 = k.k3 * u3;
+            let t110 = t109 - t58;
+            let t111 = u2 * t110;
+            let t112 = t108 + t111;
+            let t113 = s3 * t112;
+            let t114 = t102 + t113;
+            let t115 = c1 * t16;
+            let t116 = t115 - k.k1;
+            let t117 = u2 * t116;
+            let t118 = s1 * u0;
+            let t119 = k.k1 * t118;
+            let t120 = t117 - t119;
+            let t121 = u2 * t120;
+            let t122 = c1 * k.k16;
+            let t123 = t122 - t104;
+            let t124 = t121 + t123;
+            let t125 = s3 * t124;
+            let t126 = c3 * t55;
+            let t127 = k.k10 - t126;
+            let t128 = u2 * t127;
+            let t129 = u1 * t128;
+            let t130 = c1 * t129;
+            let t131 = t130 - tau0;
+            let t132 = t125 + t131;
+            (
+                [
+                    [k.k0, 0f32, t6, t3],
+                    [0f32, t13, t19, 0f32],
+                    [t6, t19, t27, t30],
+                    [t3, 0f32, t30, k.k7],
+                ],
+                [t50, t80, t114, t132],
+            )
+        }
+        /// The accelerations, by the same unrolled LDLᵀ as the f64 model.
+        #[inline]
+        pub fn forward_dynamics(
+            &self,
+            q: &[f32; DOF],
+            u: &[f32; DOF],
+            tau: &[f32; INPUTS],
+        ) -> Result<[f32; DOF], Error> {
+            crate::check_inputs(q, u, tau)?;
+            let (m, rhs) = self.mass_and_rhs(q, u, tau);
+            let [[_, _, _, _], [_, m1_1, _, _], [m2_0, m2_1, m2_2, _], [m3_0, _, m3_2,
+            m3_3]] = m;
+            let [b0, b1, b2, b3] = rhs;
+            let inv0 = self.k.inv0;
+            let w2_0 = m3_0;
+            let l2_0 = w2_0 * inv0;
+            let w3_0 = m2_0;
+            let l3_0 = w3_0 * inv0;
+            let d1 = m1_1;
+            if !(d1 > 0.0 && d1.is_finite()) {
+                return Err(Error::NotPositiveDefinite);
+            }
+            let inv1 = 1.0 / d1;
+            let w3_1 = m2_1;
+            let l3_1 = w3_1 * inv1;
+            let d2 = m3_3 - l2_0 * w2_0;
+            if !(d2 > 0.0 && d2.is_finite()) {
+                return Err(Error::NotPositiveDefinite);
+            }
+            let inv2 = 1.0 / d2;
+            let w3_2 = m3_2 - l3_0 * w2_0;
+            let l3_2 = w3_2 * inv2;
+            let d3 = m2_2 - l3_0 * w3_0 - l3_1 * w3_1 - l3_2 * w3_2;
+            if !(d3 > 0.0 && d3.is_finite()) {
+                return Err(Error::NotPositiveDefinite);
+            }
+            let inv3 = 1.0 / d3;
+            let y0 = b0;
+            let y1 = b1;
+            let y2 = b3 - l2_0 * y0;
+            let y3 = b2 - l3_0 * y0 - l3_1 * y1 - l3_2 * y2;
+            let x3 = y3 * inv3;
+            let x2 = y2 * inv2 - l3_2 * x3;
+            let x1 = y1 * inv1 - l3_1 * x3;
+            let x0 = y0 * inv0 - l2_0 * x2 - l3_0 * x3;
+            let x = [x0, x1, x3, x2];
+            if x.iter().all(|v| v.is_finite()) {
+                Ok(x)
+            } else {
+                Err(Error::NotPositiveDefinite)
+            }
+        }
+        /// Total energy `T + V`.
+        #[inline]
+        pub fn energy(&self, q: &[f32; DOF], u: &[f32; DOF]) -> f32 {
+            let k = &self.k;
+            let [_, q1, _, q3] = *q;
+            let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2_f32(q1, q3);
+            let [u0, u1, u2, u3] = *u;
+            let t3 = c3 * k.k17;
+            let t4 = k.k1 + t3;
+            let t6 = t4 * u2;
+            let t8 = t6 * c1;
+            let t11 = s3 * u1;
+            let t13 = t11 * k.k4;
+            let t14 = t8 + t13;
+            let t15 = c1 * t14;
+            let t17 = k.k1 * u0;
+            let t19 = k.k1 * u3;
+            let t20 = t17 + t19;
+            let t22 = t20 * s1;
+            let t23 = k.k1 * u2;
+            let t24 = t22 + t23;
+            let t25 = t24 - t15;
+            let t26 = c3 * t25;
+            let t28 = u0 * k.k0;
+            let t30 = u3 * k.k7;
+            let t31 = t28 + t30;
+            let t32 = s1 * t31;
+            let t33 = k.k1 * t11;
+            let t34 = u2 * c1;
+            let t36 = t34 * k.k18;
+            let t37 = t33 + t36;
+            let t38 = c1 * t37;
+            let t40 = u2 * k.k21;
+            let t41 = t40 - t38;
+            let t42 = t32 + t41;
+            let t43 = t26 + t42;
+            let t44 = u2 * t43;
+            let t45 = t4 * u1;
+            let t46 = u1 * t45;
+            let t48 = c1 * k.k16;
+            let t49 = u0 * u3;
+            let t50 = k.k1 * t49;
+            let t51 = t48 + t50;
+            let t52 = t46 + t51;
+            let t53 = c3 * t52;
+            let t55 = c1 * k.k15;
+            let t56 = u0 * u0;
+            let t58 = t56 * k.k19;
+            let t59 = t55 + t58;
+            let t60 = u1 * u1;
+            let t62 = t60 * k.k20;
+            let t63 = t59 + t62;
+            let t64 = u3 * u3;
+            let t66 = t64 * k.k22;
+            let t67 = t63 + t66;
+            let t68 = t53 + t67;
+            let t69 = t44 + t68;
+            t69
+        }
+        /// Velocity of the ground contact point.
+        #[inline]
+        pub fn contact_velocity(&self, q: &[f32; DOF], u: &[f32; DOF]) -> [f32; 2usize] {
+            let k = &self.k;
+            let [_, _, q2, _] = *q;
+            let (s2, c2) = crate::trig::sin_cos_f32(q2);
+            let [u0, _, _, _] = *u;
+            let t2 = c2 * u0;
+            let t4 = t2 * k.k23;
+            let t6 = u0 * s2;
+            let t7 = k.k23 * t6;
+            [t4, t7]
+        }
+    }
+}
