@@ -7,11 +7,14 @@
 // Matrix code indexes rows and columns together, as the formulas do.
 #![allow(clippy::needless_range_loop)]
 
+mod c;
 pub mod dag;
 pub mod horner;
 mod ldlt;
+mod matlab;
 mod plan;
 mod rust;
+mod text;
 
 use std::fmt;
 
@@ -44,4 +47,82 @@ pub struct Module {
 /// Generates the module for a derivation; `source` names the model file in the header.
 pub fn generate(d: &Derivation, source: &str) -> Result<Module, Error> {
     rust::module(&plan::plan(d)?, source)
+}
+
+/// The languages printed from one plan.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Language {
+    /// `<model>.rs` for the runtime crate.
+    Rust,
+    /// `<model>.h`, `<model>.c` and the single-precision `<model>_f32.h`, `<model>_f32.c`.
+    C,
+    /// A folder `<model>/` of MATLAB/Octave function files and an example script.
+    Matlab,
+}
+
+impl Language {
+    /// Every language, in the order `--emit` lists them.
+    pub const ALL: [Language; 3] = [Language::Rust, Language::C, Language::Matlab];
+
+    /// The language for a name on the command line (`rust`, `c`, `matlab`).
+    pub fn parse(s: &str) -> Option<Language> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "rust" | "rs" => Some(Language::Rust),
+            "c" => Some(Language::C),
+            "matlab" | "octave" | "m" => Some(Language::Matlab),
+            _ => None,
+        }
+    }
+
+    /// The folder under `generated/` (and under `--out`) this language's files go to.
+    pub fn dir(self) -> &'static str {
+        match self {
+            Language::Rust => "src",
+            Language::C => "c",
+            Language::Matlab => "matlab",
+        }
+    }
+}
+
+/// One generated file: its path relative to the language's folder, and its contents.
+pub struct File {
+    pub language: Language,
+    pub path: String,
+    pub code: String,
+}
+
+/// Prints a derivation in the given languages, all from one plan (same CSE, hoisting and
+/// operation counts).
+pub fn emit(d: &Derivation, source: &str, languages: &[Language]) -> Result<Vec<File>, Error> {
+    let plan = plan::plan(d)?;
+    let mut out = Vec::new();
+    for &language in languages {
+        let files = match language {
+            Language::Rust => {
+                let m = rust::module(&plan, source)?;
+                vec![(m.file_name, m.code)]
+            }
+            Language::C => c::files(&plan, source)?,
+            Language::Matlab => matlab::files(&plan, source)?,
+        };
+        out.extend(files.into_iter().map(|(path, code)| File {
+            language,
+            path,
+            code,
+        }));
+    }
+    Ok(out)
+}
+
+/// Writes each file to `root/<language dir>/<path>`, creating folders, each file atomically
+/// (whole or not at all).
+pub fn write_all(root: &std::path::Path, files: &[File]) -> Result<(), unicycle_derive::Error> {
+    for f in files {
+        let path = root.join(f.language.dir()).join(&f.path);
+        if let Some(dir) = path.parent() {
+            std::fs::create_dir_all(dir).map_err(|e| unicycle_derive::Error::io(dir, e))?;
+        }
+        unicycle_derive::output::write_atomic(&path, f.code.as_bytes())?;
+    }
+    Ok(())
 }

@@ -32,7 +32,7 @@ pub mod wheel {
     #[cfg(not(feature = "regenerate"))]
     include!("wheel.rs");
     #[cfg(feature = "regenerate")]
-    include!(concat!(env!("OUT_DIR"), "/wheel.rs"));
+    include!(concat!(env!("OUT_DIR"), "/src/wheel.rs"));
 }
 
 /// The wheel with a frame (thesis chapter 3): coordinates ψ, θ, φ, β; input τ2.
@@ -41,7 +41,7 @@ pub mod wheel_frame {
     #[cfg(not(feature = "regenerate"))]
     include!("wheel_frame.rs");
     #[cfg(feature = "regenerate")]
-    include!(concat!(env!("OUT_DIR"), "/wheel_frame.rs"));
+    include!(concat!(env!("OUT_DIR"), "/src/wheel_frame.rs"));
 }
 
 /// The full unicycle with reaction disk (thesis chapter 4): ψ, θ, φ, β, η; inputs τ1, τ2.
@@ -50,7 +50,7 @@ pub mod unicycle {
     #[cfg(not(feature = "regenerate"))]
     include!("unicycle.rs");
     #[cfg(feature = "regenerate")]
-    include!(concat!(env!("OUT_DIR"), "/unicycle.rs"));
+    include!(concat!(env!("OUT_DIR"), "/src/unicycle.rs"));
 }
 
 /// The float types the generated models come in.

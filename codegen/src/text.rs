@@ -1,0 +1,96 @@
+//! Pieces the text printers (C, MATLAB) share: how a DAG node, a parameter polynomial and an
+//! LDLᵀ step read in an infix language whose statements differ only in their decoration.
+
+use unicycle_derive::ir::{Poly, Var};
+
+use crate::dag::{Dag, Id, Node};
+use crate::ldlt::{Base, Step};
+
+/// How a language spells the leaves.
+pub struct Spelling<'a> {
+    /// A positive literal.
+    pub lit: &'a dyn Fn(f64) -> String,
+    /// Hoisted constant `i`.
+    pub konst: &'a dyn Fn(usize) -> String,
+    /// Parameter `i`, in constants' formulas.
+    pub param: &'a dyn Fn(usize) -> String,
+    /// The hoisted reciprocal pivot of row `i` of M.
+    pub hoisted_inv: &'a dyn Fn(usize) -> String,
+}
+
+/// The name of a node: a leaf's spelling, or `t<id>` for an operation.
+pub fn name(dag: &Dag, id: Id, sp: &Spelling<'_>) -> String {
+    match dag.nodes[id] {
+        Node::Lit(bits) => (sp.lit)(f64::from_bits(bits)),
+        Node::Const(i) => (sp.konst)(i),
+        Node::Sin(i) => format!("s{i}"),
+        Node::Cos(i) => format!("c{i}"),
+        Node::Rate(i) => format!("u{i}"),
+        Node::Accel(i) => format!("a{i}"),
+        Node::Input(i) => format!("tau{i}"),
+        _ => format!("t{id}"),
+    }
+}
+
+/// The right-hand side of an operation node (`None` for leaves).
+pub fn rhs(dag: &Dag, id: Id, sp: &Spelling<'_>) -> Option<String> {
+    let n = |i: Id| name(dag, i, sp);
+    Some(match dag.nodes[id] {
+        Node::Add(a, b) => format!("{} + {}", n(a), n(b)),
+        Node::Sub(a, b) => format!("{} - {}", n(a), n(b)),
+        Node::Mul(a, b) => format!("{} * {}", n(a), n(b)),
+        Node::Neg(a) => format!("-{}", n(a)),
+        _ => return None,
+    })
+}
+
+/// A parameter polynomial as `c * a * b + ... - ...`.
+pub fn param_poly(p: &Poly, sp: &Spelling<'_>) -> String {
+    let mut out = String::new();
+    for (i, (m, c)) in p.terms.iter().enumerate() {
+        let mag = c.to_f64().abs();
+        let mut factors: Vec<String> = Vec::new();
+        if mag != 1.0 || m.is_empty() {
+            factors.push((sp.lit)(mag));
+        }
+        for &(v, e) in m {
+            if let Var::Param(k) = v {
+                for _ in 0..e {
+                    factors.push((sp.param)(k));
+                }
+            }
+        }
+        let term = factors.join(" * ");
+        match (i, c.num < 0) {
+            (0, false) => out.push_str(&term),
+            (0, true) => out.push_str(&format!("-{term}")),
+            (_, false) => out.push_str(&format!(" + {term}")),
+            (_, true) => out.push_str(&format!(" - {term}")),
+        }
+    }
+    if out.is_empty() {
+        (sp.lit)(0.0)
+    } else {
+        out
+    }
+}
+
+/// One LDLᵀ step: `Ok((target, expression))` for an assignment, `Err((d, inv))` for a pivot
+/// check followed by `inv = 1 / d`.
+pub fn step(s: &Step, sp: &Spelling<'_>) -> Result<(String, String), (String, String)> {
+    match s {
+        Step::Let { name, base, minus } => {
+            let mut e = match base {
+                Base::Var(v) => v.clone(),
+                Base::Zero => (sp.lit)(0.0),
+                Base::Product(a, b) => format!("{a} * {b}"),
+                Base::Hoisted(row) => (sp.hoisted_inv)(*row),
+            };
+            for (a, b) in minus {
+                e.push_str(&format!(" - {a} * {b}"));
+            }
+            Ok((name.clone(), e))
+        }
+        Step::Pivot { d, inv } => Err((d.clone(), inv.clone())),
+    }
+}
