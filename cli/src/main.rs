@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
+use unicycle_codegen::Language;
 use unicycle_derive::{derive, output, Error, Model};
 
 #[derive(Parser)]
@@ -32,6 +33,10 @@ enum Command {
         /// Directory for the equations documents `<model>.md` (LaTeX; docs/equations).
         #[arg(long, value_name = "DIR")]
         docs: Option<PathBuf>,
+        /// Also print the dynamics as code into DIR/<language>/: rust, c (double and f32),
+        /// matlab (MATLAB/Octave functions), comma separated.
+        #[arg(long, value_name = "LANGS", value_delimiter = ',', requires = "out")]
+        emit: Vec<String>,
     },
     /// Simulate a model with the generated dynamics; write a CSV (and optionally an SVG plot).
     Simulate(run::SimulateArgs),
@@ -68,15 +73,32 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
     match cli.command {
         Command::Simulate(a) => Ok(run::simulate(&a)?),
         Command::Linearize(a) => Ok(run::linearize(&a)?),
-        Command::Derive { models, out, docs } => Ok(derive_models(models, out, docs)?),
+        Command::Derive {
+            models,
+            out,
+            docs,
+            emit,
+        } => Ok(derive_models(models, out, docs, &emit)?),
     }
+}
+
+/// The languages of `--emit`, or an error naming the unknown one.
+fn languages(emit: &[String]) -> Result<Vec<Language>, String> {
+    emit.iter()
+        .map(|s| {
+            Language::parse(s)
+                .ok_or_else(|| format!("--emit {s}: unknown language (choose from rust, c, matlab)"))
+        })
+        .collect()
 }
 
 fn derive_models(
     models: Vec<PathBuf>,
     out: Option<PathBuf>,
     docs: Option<PathBuf>,
-) -> Result<(), Error> {
+    emit: &[String],
+) -> Result<(), Box<dyn std::error::Error>> {
+    let langs = languages(emit)?;
     let models = if models.is_empty() { bundled() } else { models };
     // Derive everything first, so that a failing model leaves no output at all.
     let mut files = Vec::new();
@@ -92,9 +114,22 @@ fn derive_models(
             let text = unicycle_derive::docs::document(&d);
             files.push((docs.join(format!("{}.md", model.name)), text));
         }
+        if let (Some(out), false) = (&out, langs.is_empty()) {
+            let source = path.display().to_string();
+            let code = unicycle_codegen::emit(&d, &source, &langs)
+                .map_err(|e| Error::Derivation(format!("{}: {e}", path.display())))?;
+            for f in code {
+                files.push((out.join(f.language.name()).join(&f.path), f.code));
+            }
+        }
     }
     for dir in out.iter().chain(&docs) {
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    }
+    for (path, _) in &files {
+        if let Some(dir) = path.parent() {
+            std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+        }
     }
     for (path, text) in &files {
         output::write_atomic(path, text.as_bytes())?;

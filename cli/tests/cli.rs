@@ -250,15 +250,14 @@ fn two_processes_queue_and_agree() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-#[test]
-fn a_new_model_needs_no_rust_code() {
-    // A fourth assembly written as data only: the wheel with a mast fixed above its axle.
+/// A fourth assembly written as data only: the wheel with a mast fixed above its axle.
+fn mast_model() -> String {
     let wheel = std::fs::read_to_string(common::model_path("wheel")).unwrap();
     // No transformations written: they are found from the partial angular velocities.
     let cut = wheel.find("[transformations]").unwrap();
     let end = cut + wheel[cut..].find("\n\n").unwrap();
     let wheel = format!("{}{}", &wheel[..cut], &wheel[end..]);
-    let text = wheel
+    wheel
         .replacen("name = \"wheel\"", "name = \"wheel_with_mast\"", 1)
         .replace(
             "[generalized_forces]",
@@ -271,7 +270,12 @@ fn a_new_model_needs_no_rust_code() {
         .replace(
             "Iw1 = {",
             "h = { value = 0.4, doc = \"mast height\" }\nmm = { value = 0.3, doc = \"mast mass\" }\nIm = { value = 0.001, doc = \"mast inertia\" }\nIw1 = {",
-        );
+        )
+}
+
+#[test]
+fn a_new_model_needs_no_rust_code() {
+    let text = mast_model();
     let dir = scratch("fourth");
     let file = dir.join("wheel_with_mast.toml");
     std::fs::write(&file, text).unwrap();
@@ -282,6 +286,59 @@ fn a_new_model_needs_no_rust_code() {
     assert!(out.contains("M[theta,theta] = "), "{out}");
     let theta_row = out.lines().find(|l| l.starts_with("G[theta]")).unwrap();
     assert!(theta_row.contains("g*h*mm*sin(theta)"), "{theta_row}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn emit_prints_a_new_model_in_c_and_matlab() {
+    let dir = scratch("emit");
+    let file = dir.join("wheel_with_mast.toml");
+    std::fs::write(&file, mast_model()).unwrap();
+    let out = dir.join("out");
+    let o = unicycle(&[
+        "derive",
+        file.to_str().unwrap(),
+        "--emit",
+        "c,matlab,rust",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in [
+        "c/wheel_with_mast.h",
+        "c/wheel_with_mast.c",
+        "c/wheel_with_mast_f32.c",
+        "matlab/wheel_with_mast/wheel_with_mast_forward_dynamics.m",
+        "rust/wheel_with_mast.rs",
+    ] {
+        assert!(out.join(f).is_file(), "missing {f}");
+    }
+    // The C compiles as strictly as the bundled models' does.
+    for unit in ["wheel_with_mast", "wheel_with_mast_f32"] {
+        let c = Command::new("gcc")
+            .args(["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic", "-c"])
+            .arg(out.join(format!("c/{unit}.c")))
+            .arg("-o")
+            .arg(dir.join(format!("{unit}.o")))
+            .output()
+            .expect("gcc runs");
+        assert!(c.status.success(), "{}", String::from_utf8_lossy(&c.stderr));
+    }
+    let header = std::fs::read_to_string(out.join("c/wheel_with_mast.h")).unwrap();
+    assert!(header.contains("#define WHEEL_WITH_MAST_NPARAMS 9"), "{header}");
+    // An unknown language is refused before anything is written.
+    let bad = dir.join("bad");
+    let o = unicycle(&[
+        "derive",
+        file.to_str().unwrap(),
+        "--emit",
+        "c,fortran",
+        "--out",
+        bad.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--emit fortran: unknown language"));
+    assert!(!bad.exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -74,7 +74,16 @@ impl Language {
         }
     }
 
-    /// The folder under `generated/` (and under `--out`) this language's files go to.
+    /// The language's name on the command line and its folder under `--out`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Language::Rust => "rust",
+            Language::C => "c",
+            Language::Matlab => "matlab",
+        }
+    }
+
+    /// The folder under `generated/` this language's files go to.
     pub fn dir(self) -> &'static str {
         match self {
             Language::Rust => "src",

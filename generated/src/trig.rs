@@ -57,7 +57,7 @@ mod single {
     #[inline]
     fn reduced(x: f32) -> (f32, f32) {
         // Also NaN and the infinities: the f64 path gives NaN for them.
-        if !(x.abs() <= CODY_WAITE_LIMIT) {
+        if x.is_nan() || x.abs() > CODY_WAITE_LIMIT {
             let (s, c) = super::sin_cos(f64::from(x));
             return (s as f32, c as f32);
         }
@@ -93,6 +93,7 @@ mod single {
     #[cfg(test)]
     mod tests {
         use super::{sin_cos2_f32, sin_cos_f32};
+        use core::f32::consts::FRAC_PI_4;
 
         fn assert_close(x: f32) {
             let (s, c) = sin_cos_f32(x);
@@ -109,7 +110,7 @@ mod single {
                 assert_close(x);
                 x += 0.0123;
             }
-            for x in [0.0, 1e-30, 0.785_398_2, 8191.9, 8192.0, 8192.5, 1e7, 3e38] {
+            for x in [0.0, 1e-30, FRAC_PI_4, 8191.9, 8192.0, 8192.5, 1e7, 3e38] {
                 assert_close(x);
                 assert_close(-x);
             }

@@ -1,5 +1,7 @@
 //! Shared helpers for the cross-crate tests in `tests/tests/`.
 
+pub mod foreign;
+
 use std::path::PathBuf;
 
 use unicycle_derive::{derive, Derivation, Model};

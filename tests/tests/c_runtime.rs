@@ -1,0 +1,158 @@
+//! The committed C code (`generated/c/`) compiles with `gcc -std=c99 -O2 -Wall -Wextra
+//! -Werror -pedantic` and, at 300 random states and parameter sets per model, every function
+//! equals the Rust runtime (f64: relative error ≤ 1e-12 of each function's output; f32:
+//! ≤ 1e-4 at tilts up to 1 rad). The error paths — a negative inertia, a NaN coordinate —
+//! return the codes the header documents.
+
+use std::path::Path;
+use std::process::Command;
+
+use unicycle_tests::foreign::{compare, samples, segments, Sample};
+use unicycle_tests::{reference_line, root};
+
+const STRICT: [&str; 7] = [
+    "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic", "-c",
+];
+
+/// A driver that reads samples from argv[1] and prints one line per sample
+/// (see `unicycle_tests::foreign`).
+fn driver(prefix: &str, ty: &str) -> String {
+    let up = prefix.to_uppercase();
+    format!(
+        r#"#include <stdio.h>
+#include "{prefix}.h"
+static int rd(FILE *f, double *v) {{ return fscanf(f, "%lf", v) == 1; }}
+int main(int argc, char **argv) {{
+    FILE *f = fopen(argv[argc - 1], "r");
+    double params[{up}_NPARAMS], v;
+    {ty} q[{up}_DOF], u[{up}_DOF], tau[{up}_INPUTS], out[{up}_DOF * {up}_DOF];
+    {prefix}_model m;
+    int i, rc;
+    if (!f) return 2;
+    while (rd(f, &params[0])) {{
+        for (i = 1; i < {up}_NPARAMS; ++i) if (!rd(f, &params[i])) return 3;
+        for (i = 0; i < {up}_DOF; ++i) {{ if (!rd(f, &v)) return 3; q[i] = ({ty})v; }}
+        for (i = 0; i < {up}_DOF; ++i) {{ if (!rd(f, &v)) return 3; u[i] = ({ty})v; }}
+        for (i = 0; i < {up}_INPUTS; ++i) {{ if (!rd(f, &v)) return 3; tau[i] = ({ty})v; }}
+        rc = {prefix}_init(&m, params);
+        printf("%d", rc);
+        if (rc == 0) {{
+            {prefix}_mass_matrix(&m, q, out);
+            for (i = 0; i < {up}_DOF * {up}_DOF; ++i) printf(" %.17g", (double)out[i]);
+            {prefix}_coriolis(&m, q, u, out);
+            for (i = 0; i < {up}_DOF; ++i) printf(" %.17g", (double)out[i]);
+            {prefix}_gravity(&m, q, out);
+            for (i = 0; i < {up}_DOF; ++i) printf(" %.17g", (double)out[i]);
+            {prefix}_generalized_forces(&m, q, tau, out);
+            for (i = 0; i < {up}_DOF; ++i) printf(" %.17g", (double)out[i]);
+            printf(" %.17g", (double){prefix}_energy(&m, q, u));
+            {prefix}_contact_velocity(&m, q, u, out);
+            for (i = 0; i < {up}_NCONTACT; ++i) printf(" %.17g", (double)out[i]);
+            rc = {prefix}_forward_dynamics(&m, q, u, tau, out);
+            printf(" %d", rc);
+            if (rc == 0) for (i = 0; i < {up}_DOF; ++i) printf(" %.17g", (double)out[i]);
+        }}
+        printf("\n");
+    }}
+    fclose(f);
+    return 0;
+}}
+"#
+    )
+}
+
+fn run(cmd: &mut Command, what: &str) -> String {
+    let out = cmd
+        .output()
+        .unwrap_or_else(|e| panic!("{what}: cannot run ({e}); is gcc installed?"));
+    assert!(
+        out.status.success(),
+        "{what} failed ({}):\n{}{}",
+        out.status,
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// Compiles `<prefix>.c` strictly, links the driver, runs it on the samples.
+fn c_output(dir: &Path, prefix: &str, ty: &str, samples: &[Sample]) -> String {
+    let c_dir = root().join("generated/c");
+    let obj = dir.join(format!("{prefix}.o"));
+    run(
+        Command::new("gcc")
+            .args(STRICT)
+            .arg(c_dir.join(format!("{prefix}.c")))
+            .arg("-o")
+            .arg(&obj),
+        &format!("gcc (strict) {prefix}.c"),
+    );
+    let drv = dir.join(format!("{prefix}_driver.c"));
+    std::fs::write(&drv, driver(prefix, ty)).unwrap();
+    let exe = dir.join(format!("{prefix}_driver"));
+    run(
+        Command::new("gcc")
+            .args(["-std=c99", "-O2", "-Wall", "-I"])
+            .arg(&c_dir)
+            .arg(&drv)
+            .arg(&obj)
+            .arg("-lm")
+            .arg("-o")
+            .arg(&exe),
+        &format!("gcc driver {prefix}"),
+    );
+    let input = dir.join(format!("{prefix}.in"));
+    let text: Vec<String> = samples.iter().map(Sample::line).collect();
+    std::fs::write(&input, text.join("\n") + "\n").unwrap();
+    run(Command::new(&exe).arg(&input), &format!("{prefix}_driver"))
+}
+
+macro_rules! check {
+    ($name:literal, $m:ident) => {{
+        use unicycle_dynamics::$m::{Params, DOF, INPUTS};
+        let dir = tempfile::tempdir().unwrap();
+        let segs = segments(DOF, 2);
+        let defaults = Params::default().to_array();
+        // f64: broad states (tilt up to 1.5 rad), all functions, 1e-12.
+        let s = samples(&defaults, DOF, INPUTS, 300, 1.5, 12);
+        let want: Vec<Vec<f64>> = s
+            .iter()
+            .map(|x| reference_line!($m, unicycle_dynamics::$m::Model, f64, x))
+            .collect();
+        let got = c_output(dir.path(), $name, "double", &s);
+        let worst = compare(concat!($name, ".c"), &want, &got, &segs, 1e-12).unwrap_or_else(|e| panic!("{e}"));
+        eprintln!("{}.c: worst relative difference from Rust {worst:.1e}", $name);
+        // The error cases are in the output: a bad parameter and a NaN coordinate.
+        let lines: Vec<&str> = got.lines().collect();
+        let n = lines.len();
+        let bad = (-100 - (defaults.len() as i64 - 1)).to_string();
+        assert_eq!(lines[n - 2], bad, "{}: init code for a negative inertia", $name);
+        assert!(lines[n - 1].ends_with(" -1"), "{}: NaN coordinate: {}", $name, lines[n - 1]);
+        // f32: tilt up to 1 rad, against the f64 runtime, 1e-4.
+        let s = samples(&defaults, DOF, INPUTS, 300, 1.0, 13);
+        let want: Vec<Vec<f64>> = s
+            .iter()
+            .map(|x| {
+                // The f64 reference at the f32-rounded state (the C code sees that state).
+                let r = Sample {
+                    q: x.q.iter().map(|v| *v as f32 as f64).collect(),
+                    u: x.u.iter().map(|v| *v as f32 as f64).collect(),
+                    tau: x.tau.iter().map(|v| *v as f32 as f64).collect(),
+                    ..x.clone()
+                };
+                reference_line!($m, unicycle_dynamics::$m::Model, f64, &r)
+            })
+            .collect();
+        let got = c_output(dir.path(), concat!($name, "_f32"), "float", &s);
+        let worst = compare(concat!($name, "_f32.c"), &want, &got, &segs, 1e-4).unwrap_or_else(|e| panic!("{e}"));
+        eprintln!("{}_f32.c: worst relative difference from the f64 runtime {worst:.1e}", $name);
+        assert!(worst > 1e-10, "{}_f32.c: does not look like single precision", $name);
+    }};
+}
+
+#[test]
+fn c_equals_rust_runtime() {
+    check!("wheel", wheel);
+    check!("wheel_frame", wheel_frame);
+    check!("unicycle", unicycle);
+}
