@@ -250,35 +250,20 @@ impl Unit<'_> {
             hoisted_inv: &none,
         };
         let (sin, cos) = self.prec.trig();
+        let assign = |t: &str, e: &str| format!("    const {ty} {t} = {e};");
+        let element = |a: &str, i: usize| format!("{a}[{i}]");
+        let st = text::Statements {
+            assign: &assign,
+            element: &element,
+            sin,
+            cos,
+        };
+        let (body, outs) = text::body(f, &sp, &st);
         let mut s = String::new();
         if !f.consts.is_empty() {
             let _ = writeln!(s, "    const {ty} *k = m->k;");
         }
-        for &i in &f.angles {
-            let _ = writeln!(s, "    const {ty} q{i} = q[{i}];");
-            if f.used_trig.contains(&crate::dag::Node::Sin(i)) {
-                let _ = writeln!(s, "    const {ty} s{i} = {sin}(q{i});");
-            }
-            if f.used_trig.contains(&crate::dag::Node::Cos(i)) {
-                let _ = writeln!(s, "    const {ty} c{i} = {cos}(q{i});");
-            }
-        }
-        for &i in &f.rates {
-            let _ = writeln!(s, "    const {ty} u{i} = u[{i}];");
-        }
-        for &i in &f.inputs {
-            let _ = writeln!(s, "    const {ty} tau{i} = tau[{i}];");
-        }
-        for &id in &f.live {
-            if let Some(r) = text::rhs(&f.dag, id, &sp) {
-                let _ = writeln!(s, "    const {ty} t{id} = {r};");
-            }
-        }
-        let outs = f
-            .roots
-            .iter()
-            .map(|r| r.map_or_else(|| lit(0.0), |id| text::name(&f.dag, id, &sp)))
-            .collect();
+        s.push_str(&body);
         (s, outs)
     }
 

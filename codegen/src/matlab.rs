@@ -170,34 +170,16 @@ impl Printer<'_> {
             param: &none,
             hoisted_inv: &none,
         };
-        let mut s = self.constants(f);
-        for &i in &f.angles {
-            let mut line = format!("q{i} = q({});", i + 1);
-            if f.used_trig.contains(&crate::dag::Node::Sin(i)) {
-                let _ = write!(line, " s{i} = sin(q{i});");
-            }
-            if f.used_trig.contains(&crate::dag::Node::Cos(i)) {
-                let _ = write!(line, " c{i} = cos(q{i});");
-            }
-            let _ = writeln!(s, "{line}");
-        }
-        for &i in &f.rates {
-            let _ = writeln!(s, "u{i} = u({});", i + 1);
-        }
-        for &i in &f.inputs {
-            let _ = writeln!(s, "tau{i} = tau({});", i + 1);
-        }
-        for &id in &f.live {
-            if let Some(r) = text::rhs(&f.dag, id, &sp) {
-                let _ = writeln!(s, "t{id} = {r};");
-            }
-        }
-        let outs = f
-            .roots
-            .iter()
-            .map(|r| r.map_or_else(|| lit(0.0), |id| text::name(&f.dag, id, &sp)))
-            .collect();
-        (s, outs)
+        let assign = |t: &str, e: &str| format!("{t} = {e};");
+        let element = |a: &str, i: usize| format!("{a}({})", i + 1);
+        let st = text::Statements {
+            assign: &assign,
+            element: &element,
+            sin: "sin",
+            cos: "cos",
+        };
+        let (body, outs) = text::body(f, &sp, &st);
+        (self.constants(f) + body.as_str(), outs)
     }
 
     fn function(

@@ -266,13 +266,7 @@ pub fn module(plan: &Plan<'_>, source: &str) -> Result<Module, Error> {
     let fields: Vec<proc_macro2::Ident> =
         field_names.iter().map(|f| format_ident!("{}", f)).collect();
 
-    let matrix = |outs: &[TokenStream]| {
-        let rows = (0..n).map(|i| {
-            let cols = (0..n).map(|j| outs[plan.upper_index(i, j)].clone());
-            quote!([#(#cols),*])
-        });
-        quote!([#(#rows),*])
-    };
+    let matrix = |outs: &[TokenStream]| symmetric(plan, outs);
     let fl = Float::F64;
     let Body {
         stmts: m_stmts,
@@ -620,13 +614,7 @@ fn single_module(
     let fl = Float::F32;
     let ty = fl.ty();
     let b = |f: &Function| body(f, n, n_in, fl);
-    let matrix = |outs: &[TokenStream]| {
-        let rows = (0..n).map(|i| {
-            let cols = (0..n).map(|j| outs[plan.upper_index(i, j)].clone());
-            quote!([#(#cols),*])
-        });
-        quote!([#(#rows),*])
-    };
+    let matrix = |outs: &[TokenStream]| symmetric(plan, outs);
     let Body { stmts: m_stmts, outputs: m_out } = b(&plan.mass);
     let m_value = matrix(&m_out);
     let Body { stmts: c_stmts, outputs: c_out } = b(&plan.coriolis);
@@ -734,6 +722,16 @@ fn single_module(
             }
         }
     }
+}
+
+/// The symmetric `[[T; n]; n]` literal from the upper-triangle outputs.
+fn symmetric(plan: &Plan<'_>, outs: &[TokenStream]) -> TokenStream {
+    let n = plan.n;
+    let rows = (0..n).map(|i| {
+        let cols = (0..n).map(|j| outs[plan.upper_index(i, j)].clone());
+        quote!([#(#cols),*])
+    });
+    quote!([#(#rows),*])
 }
 
 /// A parameter polynomial as `c * p.a * p.b + ... - ...`.

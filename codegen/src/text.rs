@@ -5,6 +5,7 @@ use unicycle_derive::ir::{Poly, Var};
 
 use crate::dag::{Dag, Id, Node};
 use crate::ldlt::{Base, Step};
+use crate::plan::Function;
 
 /// How a language spells the leaves.
 pub struct Spelling<'a> {
@@ -93,4 +94,51 @@ pub fn step(s: &Step, sp: &Spelling<'_>) -> Result<(String, String), (String, St
         }
         Step::Pivot { d, inv } => Err((d.clone(), inv.clone())),
     }
+}
+
+/// How a language writes a function body's statements.
+pub struct Statements<'a> {
+    /// `target = expression` as one statement line.
+    pub assign: &'a dyn Fn(&str, &str) -> String,
+    /// Element `i` (0-based) of argument array `array`.
+    pub element: &'a dyn Fn(&str, usize) -> String,
+    /// The sine and cosine functions.
+    pub sin: &'a str,
+    pub cos: &'a str,
+}
+
+/// A planned function's body: the loads of the angles (with their sin and cos), speeds and
+/// inputs it uses, one statement per operation; and one expression per output.
+pub fn body(f: &Function, sp: &Spelling<'_>, st: &Statements<'_>) -> (String, Vec<String>) {
+    let mut s = String::new();
+    let mut line = |target: &str, e: &str| {
+        s.push_str(&(st.assign)(target, e));
+        s.push('\n');
+    };
+    for &i in &f.angles {
+        line(&format!("q{i}"), &(st.element)("q", i));
+        if f.used_trig.contains(&Node::Sin(i)) {
+            line(&format!("s{i}"), &format!("{}(q{i})", st.sin));
+        }
+        if f.used_trig.contains(&Node::Cos(i)) {
+            line(&format!("c{i}"), &format!("{}(q{i})", st.cos));
+        }
+    }
+    for &i in &f.rates {
+        line(&format!("u{i}"), &(st.element)("u", i));
+    }
+    for &i in &f.inputs {
+        line(&format!("tau{i}"), &(st.element)("tau", i));
+    }
+    for &id in &f.live {
+        if let Some(r) = rhs(&f.dag, id, sp) {
+            line(&format!("t{id}"), &r);
+        }
+    }
+    let outs = f
+        .roots
+        .iter()
+        .map(|r| r.map_or_else(|| (sp.lit)(0.0), |id| name(&f.dag, id, sp)))
+        .collect();
+    (s, outs)
 }

@@ -17,8 +17,12 @@ k21 = 0.5 * p.R * p.R * p.m + 0.5 * p.R * p.R * p.m2 + 0.5 * p.R * p.R * p.md + 
 k22 = 0.5 * p.R * p.R * p.m + 0.5 * p.R * p.R * p.m2 + 0.5 * p.R * p.R * p.md + 0.5 * p.m2 * p.l * p.l + 0.5 * p.Iw2 + 0.5 * p.Il2 + 0.5 * p.md * p.ld * p.ld + 0.5 * p.Id2;
 k23 = 0.5 * p.m2 * p.l * p.l + 0.5 * p.Il2 + 0.5 * p.md * p.ld * p.ld + 0.5 * p.Id2;
 k24 = 0.5 * p.Id1;
-q1 = q(2); s1 = sin(q1); c1 = cos(q1);
-q3 = q(4); s3 = sin(q3); c3 = cos(q3);
+q1 = q(2);
+s1 = sin(q1);
+c1 = cos(q1);
+q3 = q(4);
+s3 = sin(q3);
+c3 = cos(q3);
 u0 = u(1);
 u1 = u(2);
 u2 = u(3);

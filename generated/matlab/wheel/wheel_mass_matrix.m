@@ -6,7 +6,9 @@ function M = wheel_mass_matrix(p, q)
 k0 = p.R * p.R * p.m + p.Iw2;
 k1 = p.R * p.R * p.m + p.Iw1;
 k2 = p.R * p.R * p.m + p.Iw2 - p.Iw3;
-q1 = q(2); s1 = sin(q1); c1 = cos(q1);
+q1 = q(2);
+s1 = sin(q1);
+c1 = cos(q1);
 t2 = k0 * s1;
 t5 = c1 * c1;
 t7 = t5 * k2;
