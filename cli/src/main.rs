@@ -1,6 +1,7 @@
 //! `unicycle`: derive the thesis' models and write their equations; simulate and linearize
 //! the generated dynamics (which needs no CAS).
 
+mod animate;
 mod run;
 
 use std::path::{Path, PathBuf};
@@ -55,17 +56,22 @@ fn main() -> ExitCode {
     }
 }
 
-/// The bundled model files: under ./models when run from the project root, else beside the crate.
-fn bundled() -> Vec<PathBuf> {
+/// The bundled models' folder: ./models when run from the project root, else beside the crate.
+fn models_dir() -> PathBuf {
     let local = Path::new("models");
-    let root = if local.join("unicycle.toml").is_file() {
-        PathBuf::new()
+    if local.join("unicycle.toml").is_file() {
+        local.to_path_buf()
     } else {
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-    };
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../models")
+    }
+}
+
+/// The bundled model files.
+fn bundled() -> Vec<PathBuf> {
+    let dir = models_dir();
     unicycle_derive::model::BUNDLED
         .iter()
-        .map(|m| root.join(m))
+        .map(|m| dir.join(m.trim_start_matches("models/")))
         .collect()
 }
 

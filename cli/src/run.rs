@@ -70,6 +70,10 @@ pub struct SimulateArgs {
     /// Friction coefficient: stop when |F_t| > mu N (default: only N > 0 is checked).
     #[arg(long)]
     pub mu: Option<f64>,
+    /// Also write a self-contained 3D animation (HTML, opens offline; add #t=SECONDS to the
+    /// address to open paused at that time).
+    #[arg(long, value_name = "FILE.html")]
+    pub animate: Option<PathBuf>,
 }
 
 #[derive(Args, Debug)]
@@ -119,6 +123,13 @@ fn pair<'a>(arg: &'a str, flag: &str) -> Result<(&'a str, f64), Error> {
 }
 
 fn params<const N: usize, const I: usize, S: System<N, I>>(set: &[String]) -> Result<S, Error> {
+    S::with_params(&param_values::<N, I, S>(set)?)
+}
+
+/// The parameter values (in [`System::param_names`] order) after `--set`.
+fn param_values<const N: usize, const I: usize, S: System<N, I>>(
+    set: &[String],
+) -> Result<Vec<f64>, Error> {
     let names = S::param_names();
     let mut values = S::default_params();
     for a in set {
@@ -132,7 +143,7 @@ fn params<const N: usize, const I: usize, S: System<N, I>>(set: &[String]) -> Re
         })?;
         values[k] = v;
     }
-    S::with_params(&values)
+    Ok(values)
 }
 
 fn state<const N: usize, const I: usize, S: System<N, I>>(
@@ -269,12 +280,61 @@ fn simulate_model<const N: usize, const I: usize, S: System<N, I>>(
             eprintln!("wrote {}", p.display());
         }
     }
+    if let (Some(path), false) = (&a.animate, table.rows.is_empty()) {
+        let page = animation::<N, I, S>(a, &table)?;
+        write_atomic(path, page.as_bytes())?;
+        eprintln!("wrote {}", path.display());
+    }
     let summary = result?;
     eprintln!(
         "{} right-hand-side evaluations; largest change of energy {:e} J (the work of the torques, or the integration error when there are none); smallest normal force {:.4} N",
         summary.evaluations, summary.max_energy_drift, summary.min_normal
     );
     Ok(())
+}
+
+/// The model file of a model argument: the path itself, or `models/<name>.toml`.
+fn model_file(arg: &str) -> PathBuf {
+    let p = Path::new(arg);
+    if p.extension().is_some_and(|e| e == "toml") && p.is_file() {
+        return p.to_path_buf();
+    }
+    let stem = p.file_stem().and_then(|s| s.to_str()).unwrap_or(arg);
+    crate::models_dir().join(format!("{stem}.toml"))
+}
+
+/// The animation page of a simulated run (the table's rows: t, q, x, y, u, energy).
+fn animation<const N: usize, const I: usize, S: System<N, I>>(
+    a: &SimulateArgs,
+    table: &Table,
+) -> Result<String, Error> {
+    let file = model_file(&a.model);
+    let model = unicycle_derive::Model::load(&file).map_err(|e| Error::Input(e.to_string()))?;
+    let by_name = param_values::<N, I, S>(&a.set)?;
+    let names = S::param_names();
+    let values: Vec<f64> = model
+        .params
+        .iter()
+        .map(|p| {
+            names
+                .iter()
+                .position(|n| *n == p.name)
+                .map(|k| by_name[k])
+                .ok_or_else(|| {
+                    Error::Input(format!(
+                        "{}: parameter '{}' is not in the compiled model",
+                        file.display(),
+                        p.name
+                    ))
+                })
+        })
+        .collect::<Result<_, _>>()?;
+    let rows: Vec<(f64, Vec<f64>)> = table
+        .rows
+        .iter()
+        .map(|r| (r[0], r[1..N + 3].to_vec()))
+        .collect();
+    crate::animate::page(&model, &values, &rows).map_err(Error::Input)
 }
 
 pub fn simulate(a: &SimulateArgs) -> Result<(), Error> {

@@ -19,6 +19,7 @@ pub mod latex;
 pub mod model;
 pub mod newton_euler;
 pub mod output;
+pub mod pose;
 pub mod symbolic;
 
 pub use equations::{Equations, Method};

@@ -107,7 +107,22 @@ struct RawBody {
     torque: Spanned<Vec<Spanned<String>>>,
     euler: Option<Spanned<Vec<Spanned<String>>>>,
     spin: Option<RawSpin>,
+    shape: Option<Spanned<RawShape>>,
     thesis: String,
+}
+
+/// How a body is drawn: `{ kind = "disk", radius = "R", axis = "Y" }` (optional
+/// `thickness`), `{ kind = "cylinder", radius = "r", length = "2*l", axis = "Z" }` or
+/// `{ kind = "box", size = ["a", "b", "c"] }`; dimensions are parameter expressions.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawShape {
+    kind: Spanned<String>,
+    radius: Option<Spanned<String>>,
+    thickness: Option<Spanned<String>>,
+    length: Option<Spanned<String>>,
+    axis: Option<Spanned<String>>,
+    size: Option<Spanned<Vec<Spanned<String>>>>,
 }
 
 /// The thesis numbers of a model's printed matrix form (for the equations documents).
@@ -165,7 +180,25 @@ pub struct Body {
     pub euler: [String; 3],
     /// Set when the inertia is written in a frame that does not spin with the body.
     pub spin: Option<Spin>,
+    /// How to draw it; `None`: the box with the body's inertia.
+    pub shape: Option<Shape>,
     pub thesis: String,
+}
+
+/// How a body is drawn (for animations), dimensions as parameter expressions, axes of the
+/// body's frame (0 = X, 1 = Y, 2 = Z).
+#[derive(Clone, Debug)]
+pub enum Shape {
+    /// A thin disk (a wheel) about `axis`; `thickness` defaults to a tenth of the radius.
+    Disk {
+        radius: Ast,
+        thickness: Option<Ast>,
+        axis: usize,
+    },
+    /// A cylinder (a rod) along `axis`, centred on the frame origin.
+    Cylinder { radius: Ast, length: Ast, axis: usize },
+    /// A box with edges along the frame's axes, centred on the frame origin.
+    Box { size: [Ast; 3] },
 }
 
 /// A body whose inertia is written in a non-spinning frame is a gyrostat: a housing that
@@ -613,6 +646,10 @@ impl Loader<'_> {
                 None => None,
                 Some(sp) => Some(self.spin(&model, sp)?),
             };
+            let shape = match &b.shape {
+                None => None,
+                Some(s) => Some(self.shape(&model, s)?),
+            };
             model.bodies.push(Body {
                 name,
                 frame,
@@ -623,6 +660,7 @@ impl Loader<'_> {
                 torque,
                 euler,
                 spin,
+                shape,
                 thesis: b.thesis.clone(),
             });
         }
@@ -663,6 +701,111 @@ impl Loader<'_> {
             model.transformations = Some(self.transformations(&model, t)?);
         }
         Ok(model)
+    }
+
+    fn axis(&self, s: &Spanned<String>, what: &str) -> Result<usize, Error> {
+        match s.get_ref().as_str() {
+            "X" => Ok(0),
+            "Y" => Ok(1),
+            "Z" => Ok(2),
+            a => Err(self.err(
+                s.span().start,
+                format!("{what} '{a}': expected X, Y or Z"),
+            )),
+        }
+    }
+
+    /// A shape dimension: a parameter expression, positive at the defaults.
+    fn dimension(&self, model: &Model, s: &Spanned<String>, what: &str) -> Result<Ast, Error> {
+        let ast = self.scalar(model, s, false)?;
+        match eval_constant(model, &ast) {
+            Some(v) if v > 0.0 && v.is_finite() => Ok(ast),
+            Some(v) => Err(self.err(
+                s.span().start + 1,
+                format!("shape {what} \"{}\" must be positive, is {v} with the default parameter values", s.get_ref()),
+            )),
+            None => Err(self.err(
+                s.span().start + 1,
+                format!("shape {what} must depend on parameters only"),
+            )),
+        }
+    }
+
+    fn shape(&self, model: &Model, s: &Spanned<RawShape>) -> Result<Shape, Error> {
+        let r = s.get_ref();
+        let at = s.span().start;
+        fn need_of<'a>(
+            this: &Loader<'_>,
+            at: usize,
+            kind: &str,
+            f: &'a Option<Spanned<String>>,
+            what: &str,
+        ) -> Result<&'a Spanned<String>, Error> {
+            f.as_ref().ok_or_else(|| this.err(at, format!("a {kind} shape needs '{what}'")))
+        }
+        let need = |f, what| need_of(self, at, r.kind.get_ref(), f, what);
+        let no = |present: bool, what: &str| {
+            if present {
+                Err(self.err(
+                    at,
+                    format!("a {} shape takes no '{what}'", r.kind.get_ref()),
+                ))
+            } else {
+                Ok(())
+            }
+        };
+        match r.kind.get_ref().as_str() {
+            "disk" => {
+                no(r.length.is_some(), "length")?;
+                no(r.size.is_some(), "size")?;
+                Ok(Shape::Disk {
+                    radius: self.dimension(model, need(&r.radius, "radius")?, "radius")?,
+                    thickness: match &r.thickness {
+                        Some(t) => Some(self.dimension(model, t, "thickness")?),
+                        None => None,
+                    },
+                    axis: self.axis(need(&r.axis, "axis")?, "shape axis")?,
+                })
+            }
+            "cylinder" => {
+                no(r.thickness.is_some(), "thickness")?;
+                no(r.size.is_some(), "size")?;
+                Ok(Shape::Cylinder {
+                    radius: self.dimension(model, need(&r.radius, "radius")?, "radius")?,
+                    length: self.dimension(model, need(&r.length, "length")?, "length")?,
+                    axis: self.axis(need(&r.axis, "axis")?, "shape axis")?,
+                })
+            }
+            "box" => {
+                for (p, w) in [
+                    (r.radius.is_some(), "radius"),
+                    (r.thickness.is_some(), "thickness"),
+                    (r.length.is_some(), "length"),
+                    (r.axis.is_some(), "axis"),
+                ] {
+                    no(p, w)?;
+                }
+                let size = r.size.as_ref().ok_or_else(|| self.err(at, "a box shape needs 'size'"))?;
+                let items = size.get_ref();
+                if items.len() != 3 {
+                    return Err(self.err(
+                        size.span().start,
+                        format!("size needs 3 edges (X, Y, Z), found {}", items.len()),
+                    ));
+                }
+                Ok(Shape::Box {
+                    size: [
+                        self.dimension(model, &items[0], "size")?,
+                        self.dimension(model, &items[1], "size")?,
+                        self.dimension(model, &items[2], "size")?,
+                    ],
+                })
+            }
+            k => Err(self.err(
+                r.kind.span().start,
+                format!("unknown shape kind '{k}' (expected disk, cylinder or box)"),
+            )),
+        }
     }
 
     fn spin(&self, model: &Model, sp: &RawSpin) -> Result<Spin, Error> {
