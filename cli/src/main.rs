@@ -2,6 +2,7 @@
 //! the generated dynamics (which needs no CAS).
 
 mod animate;
+mod report;
 mod run;
 
 use std::path::{Path, PathBuf};
@@ -25,6 +26,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Derive models (all bundled ones when none is given) and write their equations to DIR.
+    #[command(after_help = "Examples:\n  unicycle derive --out out\n  unicycle derive models/unicycle.toml --emit c,matlab --out out")]
     Derive {
         /// Model files (TOML); default: models/wheel.toml, models/wheel_frame.toml, models/unicycle.toml
         models: Vec<PathBuf>,
@@ -40,8 +42,10 @@ enum Command {
         emit: Vec<String>,
     },
     /// Simulate a model with the generated dynamics; write a CSV (and optionally an SVG plot).
+    #[command(after_help = "Example:\n  unicycle simulate unicycle --init theta=0.0873 --init beta=0.0873 --t-end 20 --dt 0.005 \\\n      --controller lqr --out out/lqr.csv --plot out/lqr.svg --animate out/lqr.html")]
     Simulate(run::SimulateArgs),
     /// Linearize a model about an operating point: print A, B and the eigenvalues of A.
+    #[command(after_help = "Example:\n  unicycle linearize wheel --at psi_dot=10 --set Iw3=0.045 [--format json]")]
     Linearize(run::LinearizeArgs),
 }
 

@@ -88,6 +88,15 @@ pub struct LinearizeArgs {
     /// Inputs at the operating point, e.g. --input tau2=0.1 (default 0).
     #[arg(long = "input", value_name = "NAME=VALUE")]
     pub input: Vec<String>,
+    /// text (aligned, for people) or json (one object: state, inputs, A, B, eigenvalues).
+    #[arg(long, value_enum, default_value_t = Format::Text)]
+    pub format: Format,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Format {
+    Text,
+    Json,
 }
 
 /// The compiled model a name or a model file path refers to.
@@ -286,9 +295,19 @@ fn simulate_model<const N: usize, const I: usize, S: System<N, I>>(
         eprintln!("wrote {}", path.display());
     }
     let summary = result?;
+    let last_t = table.rows.last().map_or(0.0, |r| r[0]);
     eprintln!(
-        "{} right-hand-side evaluations; largest change of energy {:e} J (the work of the torques, or the integration error when there are none); smallest normal force {:.4} N",
-        summary.evaluations, summary.max_energy_drift, summary.min_normal
+        "simulated {last_t} s of {}: {} samples, {} evaluations of the dynamics; the energy changed by at most {} J ({}); the smallest normal force was {:.4} N",
+        S::NAME,
+        summary.samples,
+        summary.evaluations,
+        crate::report::sci(summary.max_energy_drift, 3),
+        if matches!(a.controller, ControllerKind::None) {
+            "integration error: no torques act"
+        } else {
+            "the work of the torques and the integration error"
+        },
+        summary.min_normal
     );
     Ok(())
 }
@@ -363,31 +382,14 @@ fn linearize_model<const N: usize, const I: usize, S: System<N, I>>(
         tau[k] = v;
     }
     let l = lin(&sys, &x.q, &x.u, &tau)?;
-    let mut s = String::new();
-    s.push_str(&format!(
-        "# {}: x_dot = A x + B tau about the operating point; x = ({}), tau = ({})\n",
-        S::NAME,
-        l.states.join(", "),
-        l.inputs.join(", ")
-    ));
-    s.push_str("A =\n");
-    for r in 0..l.a.nrows() {
-        let row: Vec<String> = (0..l.a.ncols())
-            .map(|c| format!("{:>13.6e}", l.a[(r, c)]))
-            .collect();
-        s.push_str(&format!("  {:<12} {}\n", l.states[r], row.join(" ")));
-    }
-    s.push_str("B =\n");
-    for r in 0..l.b.nrows() {
-        let row: Vec<String> = (0..l.b.ncols())
-            .map(|c| format!("{:>13.6e}", l.b[(r, c)]))
-            .collect();
-        s.push_str(&format!("  {:<12} {}\n", l.states[r], row.join(" ")));
-    }
-    s.push_str("eigenvalues of A =\n");
-    for (re, im) in eigenvalues(&l.a)? {
-        s.push_str(&format!("  {re:.9e} {im:+.9e}i\n"));
-    }
+    let ev = crate::report::sorted(eigenvalues(&l.a)?);
+    let states: Vec<String> = l.states.iter().map(|s| s.to_string()).collect();
+    let inputs: Vec<String> = l.inputs.iter().map(|s| s.to_string()).collect();
+    let (am, bm) = (|r, c| l.a[(r, c)], |r, c| l.b[(r, c)]);
+    let s = match a.format {
+        Format::Text => crate::report::linearization_text(S::NAME, &states, &inputs, am, bm, &ev),
+        Format::Json => crate::report::linearization_json(S::NAME, &states, &inputs, am, bm, &ev),
+    };
     print!("{s}");
     Ok(())
 }

@@ -145,8 +145,33 @@ fn bad_models() -> Vec<(&'static str, Vec<u8>, &'static str)> {
         ),
         (
             "spin-axis",
-            replace("axis = \"X\"", "axis = \"W\""),
+            replace("axis = \"X\", housing", "axis = \"W\", housing"),
             "spin axis 'W': expected X, Y or Z",
+        ),
+        (
+            "shape-kind",
+            replace("kind = \"cylinder\"", "kind = \"cone\""),
+            "unknown shape kind 'cone' (expected disk, cylinder or box)",
+        ),
+        (
+            "shape-missing-radius",
+            replace("kind = \"disk\", radius = \"R\",", "kind = \"disk\","),
+            "a disk shape needs 'radius'",
+        ),
+        (
+            "shape-negative",
+            replace("length = \"2*l\"", "length = \"-l\""),
+            "shape length \"-l\" must be positive",
+        ),
+        (
+            "shape-coordinate",
+            replace("length = \"2*l\"", "length = \"2*theta\""),
+            "shape length must depend on parameters only",
+        ),
+        (
+            "shape-axis",
+            replace("thickness = \"0.02\", axis = \"X\"", "thickness = \"0.02\", axis = \"V\""),
+            "shape axis 'V': expected X, Y or Z",
         ),
     ]
 }
@@ -400,6 +425,12 @@ fn simulate_writes_the_csv_and_plot() {
         .collect();
     assert_eq!(rows.len(), 501);
     assert!(rows.iter().flatten().all(|v| v.is_finite()));
+    // One summary line in plain words.
+    let summary = err.lines().find(|l| l.starts_with("simulated ")).unwrap_or_else(|| panic!("{err}"));
+    assert!(summary.starts_with("simulated 5 s of unicycle: 501 samples, "), "{summary}");
+    for words in ["evaluations of the dynamics", "the energy changed by at most", "the smallest normal force was"] {
+        assert!(summary.contains(words), "{summary}");
+    }
     // The controller has brought the tilt down from 5°.
     assert!(rows.last().unwrap()[2].abs() < 0.02, "{:?}", rows.last());
     assert!(std::fs::read_to_string(&svg).unwrap().starts_with("<svg"));
@@ -480,8 +511,31 @@ fn linearize_prints_a_b_and_eigenvalues() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(
-        text.contains("A =\n") && text.contains("B =\n") && text.contains("eigenvalues of A =\n")
+        text.contains("\nA   ") && text.contains("\nB   ") && text.contains("\neigenvalues of A ")
     );
     // Above the critical spin the tilt-yaw pair is imaginary: ±11.29i for these values.
-    assert!(text.contains("+1.129135172e1i"), "{text}");
+    assert!(text.contains("+1.129135172e+01i  oscillates at 1.7971 Hz"), "{text}");
+    // One number style, never a negative zero; the pair sorts before the zero eigenvalues.
+    assert!(text.contains("3.164516e+01") && !text.contains("-0.0"), "{text}");
+    let osc = text.find("oscillates").unwrap();
+    assert!(text.find("neutral").unwrap() > osc, "{text}");
+
+    let o = unicycle(&["linearize", "wheel", "--at", "psi_dot=10", "--set", "Iw3=0.045", "--format", "json"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("one JSON object");
+    assert_eq!(v["state"][1], "theta");
+    assert_eq!(v["inputs"][0], "tau2");
+    assert_eq!(v["A"].as_array().unwrap().len(), 6);
+    assert!((v["A"][4][1].as_f64().unwrap() - 31.64516129032258).abs() < 1e-12);
+    assert!((v["eigenvalues"][0][1].as_f64().unwrap() - 11.291351719608864).abs() < 1e-9);
+}
+
+#[test]
+fn every_subcommand_help_shows_an_example() {
+    for sub in ["derive", "simulate", "linearize"] {
+        let o = unicycle(&[sub, "--help"]);
+        let text = String::from_utf8_lossy(&o.stdout);
+        assert!(o.status.success());
+        assert!(text.contains(&format!("Example")) && text.contains(&format!("unicycle {sub} ")), "{sub}: {text}");
+    }
 }
