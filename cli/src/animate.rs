@@ -27,11 +27,7 @@ pub struct Camera {
 }
 
 /// The page for a simulated motion: `rows` are `(t, coordinates (generalized, then contact))`.
-pub fn page(
-    model: &Model,
-    params: &[f64],
-    rows: &[(f64, Vec<f64>)],
-) -> Result<String, String> {
+pub fn page(model: &Model, params: &[f64], rows: &[(f64, Vec<f64>)]) -> Result<String, String> {
     let solids = pose::solids(model, params)
         .ok_or_else(|| format!("{}: cannot evaluate the body shapes", model.name))?;
     let mut times = Vec::new();
@@ -108,7 +104,9 @@ fn round(v: f64) -> f64 {
 }
 
 fn html_escape(s: &str) -> String {
-    s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+    s.replace('&', "&amp;")
+        .replace('<', "&lt;")
+        .replace('>', "&gt;")
 }
 
 /// The largest half-size of a solid.
@@ -140,10 +138,7 @@ fn solid_json(s: &Solid) -> Value {
 /// above, far enough that the box (grown by the bodies' reach) fits a 45° view.
 pub fn camera(lo: [f64; 3], hi: [f64; 3], reach: f64) -> Camera {
     let target = [0, 1, 2].map(|i| round(0.5 * (lo[i] + hi[i])));
-    let span = (0..3)
-        .map(|i| hi[i] - lo[i])
-        .fold(0.0f64, f64::max)
-        + 2.0 * reach;
+    let span = (0..3).map(|i| hi[i] - lo[i]).fold(0.0f64, f64::max) + 2.0 * reach;
     let dist = (1.6 * span).max(1.0);
     let dir = [0.55, -0.75, 0.37];
     let norm = dir.iter().map(|d| d * d).sum::<f64>().sqrt();

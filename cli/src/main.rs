@@ -26,7 +26,9 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Derive models (all bundled ones when none is given) and write their equations to DIR.
-    #[command(after_help = "Examples:\n  unicycle derive --out out\n  unicycle derive models/unicycle.toml --emit c,matlab --out out")]
+    #[command(
+        after_help = "Examples:\n  unicycle derive --out out\n  unicycle derive models/unicycle.toml --emit c,matlab --out out"
+    )]
     Derive {
         /// Model files (TOML); default: models/wheel.toml, models/wheel_frame.toml, models/unicycle.toml
         models: Vec<PathBuf>,
@@ -42,10 +44,14 @@ enum Command {
         emit: Vec<String>,
     },
     /// Simulate a model with the generated dynamics; write a CSV (and optionally an SVG plot).
-    #[command(after_help = "Example:\n  unicycle simulate unicycle --init theta=0.0873 --init beta=0.0873 --t-end 20 --dt 0.005 \\\n      --controller lqr --out out/lqr.csv --plot out/lqr.svg --animate out/lqr.html")]
+    #[command(
+        after_help = "Example:\n  unicycle simulate unicycle --init theta=0.0873 --init beta=0.0873 --t-end 20 --dt 0.005 \\\n      --controller lqr --out out/lqr.csv --plot out/lqr.svg --animate out/lqr.html"
+    )]
     Simulate(run::SimulateArgs),
     /// Linearize a model about an operating point: print A, B and the eigenvalues of A.
-    #[command(after_help = "Example:\n  unicycle linearize wheel --at psi_dot=10 --set Iw3=0.045 [--format json]")]
+    #[command(
+        after_help = "Example:\n  unicycle linearize wheel --at psi_dot=10 --set Iw3=0.045 [--format json]"
+    )]
     Linearize(run::LinearizeArgs),
 }
 
@@ -96,8 +102,9 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
 fn languages(emit: &[String]) -> Result<Vec<Language>, String> {
     emit.iter()
         .map(|s| {
-            Language::parse(s)
-                .ok_or_else(|| format!("--emit {s}: unknown language (choose from rust, c, matlab)"))
+            Language::parse(s).ok_or_else(|| {
+                format!("--emit {s}: unknown language (choose from rust, c, matlab)")
+            })
         })
         .collect()
 }

@@ -20,7 +20,12 @@ pub fn sci(v: f64, digits: usize) -> String {
 }
 
 /// A matrix with row names on the left and column names above, every column the same width.
-pub fn matrix(name: &str, rows: &[String], cols: &[String], value: impl Fn(usize, usize) -> f64) -> String {
+pub fn matrix(
+    name: &str,
+    rows: &[String],
+    cols: &[String],
+    value: impl Fn(usize, usize) -> f64,
+) -> String {
     let cells: Vec<Vec<String>> = (0..rows.len())
         .map(|r| (0..cols.len()).map(|c| sci(value(r, c), 6)).collect())
         .collect();
@@ -31,7 +36,12 @@ pub fn matrix(name: &str, rows: &[String], cols: &[String], value: impl Fn(usize
         .chain(cols.iter().map(String::len))
         .max()
         .unwrap_or(0);
-    let label = rows.iter().map(String::len).max().unwrap_or(0).max(name.len());
+    let label = rows
+        .iter()
+        .map(String::len)
+        .max()
+        .unwrap_or(0)
+        .max(name.len());
     let mut s = format!("{name:<label$}");
     for c in cols {
         let _ = write!(s, "  {c:>width$}");
@@ -117,7 +127,11 @@ pub fn linearization_text(
         .unwrap_or(0);
     let _ = writeln!(s, "  {:>w$}  {:>w$}", "re", "im");
     for ((re, im), (rs, is)) in eigenvalues.iter().zip(&parts) {
-        let is = if im.is_sign_negative() { is.clone() } else { format!("+{is}") };
+        let is = if im.is_sign_negative() {
+            is.clone()
+        } else {
+            format!("+{is}")
+        };
         let _ = writeln!(s, "  {rs:>w$}  {is:>w$}i  {}", meaning(*re, *im, tiny));
     }
     s
@@ -135,11 +149,16 @@ pub fn linearization_json(
 ) -> String {
     let n = states.len();
     let zero = |v: f64| if v == 0.0 { 0.0 } else { v };
-    let a: Vec<Vec<f64>> = (0..n).map(|r| (0..n).map(|c| zero(a(r, c))).collect()).collect();
+    let a: Vec<Vec<f64>> = (0..n)
+        .map(|r| (0..n).map(|c| zero(a(r, c))).collect())
+        .collect();
     let b: Vec<Vec<f64>> = (0..n)
         .map(|r| (0..inputs.len()).map(|c| zero(b(r, c))).collect())
         .collect();
-    let ev: Vec<[f64; 2]> = eigenvalues.iter().map(|(r, i)| [zero(*r), zero(*i)]).collect();
+    let ev: Vec<[f64; 2]> = eigenvalues
+        .iter()
+        .map(|(r, i)| [zero(*r), zero(*i)])
+        .collect();
     let v = json!({ "model": model, "state": states, "inputs": inputs, "A": a, "B": b, "eigenvalues": ev });
     format!("{v}\n")
 }

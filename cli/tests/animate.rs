@@ -31,7 +31,12 @@ fn scratch(name: &str) -> PathBuf {
 fn chromium() -> Option<&'static str> {
     let found = ["chromium", "chromium-browser", "google-chrome"]
         .into_iter()
-        .find(|c| Command::new(c).arg("--version").output().is_ok_and(|o| o.status.success()));
+        .find(|c| {
+            Command::new(c)
+                .arg("--version")
+                .output()
+                .is_ok_and(|o| o.status.success())
+        });
     if found.is_none() {
         assert!(
             std::env::var_os("UNICYCLE_REQUIRE_BROWSER").is_none_or(|v| v != "1"),
@@ -70,13 +75,20 @@ fn browse(browser: &str, page: &Path, t: f64, png: Option<&Path>, dir: &Path) ->
     };
     cmd.arg(format!("file://{}#t={t}", page.display()));
     let out = cmd.output().expect("chromium runs");
-    assert!(out.status.success(), "chromium failed: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "chromium failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let console: Vec<String> = String::from_utf8_lossy(&out.stderr)
         .lines()
         .filter(|l| l.contains("CONSOLE"))
         .map(str::to_string)
         .collect();
-    (String::from_utf8_lossy(&out.stdout).into_owned(), console.join("\n"))
+    (
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        console.join("\n"),
+    )
 }
 
 /// The page's DATA object.
@@ -96,7 +108,11 @@ fn project(p: [f64; 3], eye: [f64; 3], target: [f64; 3], fov: f64) -> (f64, f64)
     let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
     let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
     let cross = |a: [f64; 3], b: [f64; 3]| {
-        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+        [
+            a[1] * b[2] - a[2] * b[1],
+            a[2] * b[0] - a[0] * b[2],
+            a[0] * b[1] - a[1] * b[0],
+        ]
     };
     let norm = |a: [f64; 3]| {
         let n = dot(a, a).sqrt();
@@ -110,7 +126,10 @@ fn project(p: [f64; 3], eye: [f64; 3], target: [f64; 3], fov: f64) -> (f64, f64)
     let f = 1.0 / (fov.to_radians() / 2.0).tan();
     let aspect = f64::from(W) / f64::from(H);
     let (nx, ny) = (f * x / (aspect * z), f * y / z);
-    ((nx + 1.0) / 2.0 * f64::from(W), (1.0 - ny) / 2.0 * f64::from(H))
+    (
+        (nx + 1.0) / 2.0 * f64::from(W),
+        (1.0 - ny) / 2.0 * f64::from(H),
+    )
 }
 
 fn pixels(png: &Path) -> (u32, u32, Vec<u8>) {
@@ -122,7 +141,10 @@ fn pixels(png: &Path) -> (u32, u32, Vec<u8>) {
     // As RGBA, whichever of RGB and RGBA the browser wrote.
     let rgba = match info.color_type {
         png::ColorType::Rgba => buf,
-        png::ColorType::Rgb => buf.chunks(3).flat_map(|p| [p[0], p[1], p[2], 255]).collect(),
+        png::ColorType::Rgb => buf
+            .chunks(3)
+            .flat_map(|p| [p[0], p[1], p[2], 255])
+            .collect(),
         other => panic!("screenshot colour type {other:?}"),
     };
     (info.width, info.height, rgba)
@@ -151,7 +173,12 @@ fn wheel_pixels(img: &(u32, u32, Vec<u8>), (cx, cy): (f64, f64), radius: f64) ->
 }
 
 /// Pixels that differ between the two images within `radius` of `(cx, cy)`.
-fn changed(a: &(u32, u32, Vec<u8>), b: &(u32, u32, Vec<u8>), (cx, cy): (f64, f64), radius: f64) -> usize {
+fn changed(
+    a: &(u32, u32, Vec<u8>),
+    b: &(u32, u32, Vec<u8>),
+    (cx, cy): (f64, f64),
+    radius: f64,
+) -> usize {
     let (w, h, _) = a;
     let mut n = 0;
     for y in 0..*h {
@@ -172,15 +199,33 @@ fn a_rolling_wheel_plays_in_chromium_where_the_model_puts_it() {
     let dir = scratch("wheel");
     let (csv, page) = (dir.join("wheel.csv"), dir.join("wheel.html"));
     let o = unicycle(&[
-        "simulate", "wheel", "--init", "theta=0.05", "--init", "psi_dot=8", "--t-end", "1.5",
-        "--dt", "0.005", "--out", csv.to_str().unwrap(), "--animate", page.to_str().unwrap(),
+        "simulate",
+        "wheel",
+        "--init",
+        "theta=0.05",
+        "--init",
+        "psi_dot=8",
+        "--t-end",
+        "1.5",
+        "--dt",
+        "0.005",
+        "--out",
+        csv.to_str().unwrap(),
+        "--animate",
+        page.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let html = std::fs::read_to_string(&page).unwrap();
     // Self-contained: no external script, style or module (the library is inlined).
-    assert!(!html.contains("<script src") && !html.contains("<link") && !html.contains("https://cdn"));
+    assert!(
+        !html.contains("<script src") && !html.contains("<link") && !html.contains("https://cdn")
+    );
     let d = data(&html);
-    let (eye, target, fov) = (v3(&d["camera"]["position"]), v3(&d["camera"]["target"]), d["camera"]["fov"].as_f64().unwrap());
+    let (eye, target, fov) = (
+        v3(&d["camera"]["position"]),
+        v3(&d["camera"]["target"]),
+        d["camera"]["fov"].as_f64().unwrap(),
+    );
 
     // The wheel centre from the CSV: (x + R sin(theta) sin(phi), y - R sin(theta) cos(phi),
     // R cos(theta)), R = 0.25 (the default), by Trans(x, y, 0) RotZ(phi) RotX(theta) Trans(0, 0, R).
@@ -188,10 +233,16 @@ fn a_rolling_wheel_plays_in_chromium_where_the_model_puts_it() {
     let mut lines = text.lines();
     let head: Vec<&str> = lines.next().unwrap().split(',').collect();
     let col = |n: &str| head.iter().position(|h| *h == n).unwrap();
-    let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|v| v.parse().unwrap()).collect()).collect();
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
     let centre = |r: &[f64]| {
         let (x, y, th, ph) = (r[col("x")], r[col("y")], r[col("theta")], r[col("phi")]);
-        [x + 0.25 * th.sin() * ph.sin(), y - 0.25 * th.sin() * ph.cos(), 0.25 * th.cos()]
+        [
+            x + 0.25 * th.sin() * ph.sin(),
+            y - 0.25 * th.sin() * ph.cos(),
+            0.25 * th.cos(),
+        ]
     };
     let (first, last) = (&rows[0], rows.last().unwrap());
     let t1 = last[col("t")];
@@ -205,8 +256,14 @@ fn a_rolling_wheel_plays_in_chromium_where_the_model_puts_it() {
     assert!(r_px > 5.0, "wheel too small on screen: {r_px} px");
 
     let (dom, console) = browse(browser, &page, 0.0, None, &dir);
-    assert!(dom.contains("data-status=\"ready\""), "page not ready:\n{console}");
-    assert!(console.contains("animation ready: wheel"), "console not captured:\n{console}");
+    assert!(
+        dom.contains("data-status=\"ready\""),
+        "page not ready:\n{console}"
+    );
+    assert!(
+        console.contains("animation ready: wheel"),
+        "console not captured:\n{console}"
+    );
     for bad in ["Uncaught", ":ERROR:CONSOLE", "error:"] {
         assert!(!console.contains(bad), "console error:\n{console}");
     }
@@ -220,12 +277,24 @@ fn a_rolling_wheel_plays_in_chromium_where_the_model_puts_it() {
     let at0 = wheel_pixels(&i0, p0, 1.3 * r_px);
     let at1 = wheel_pixels(&i1, p1, 1.3 * r_px);
     eprintln!("wheel radius {r_px:.1} px; wheel pixels at t=0: {at0}, at t={t1}: {at1} (disk area {area:.0})");
-    assert!(at0 as f64 > 0.15 * area, "t = 0: {at0} wheel pixels near {p0:?}");
-    assert!(at1 as f64 > 0.15 * area, "t = {t1}: {at1} wheel pixels near {p1:?}");
-    assert!(wheel_pixels(&i0, p1, 0.8 * r_px) * 10 < at1, "t = 0: a wheel where it arrives later");
+    assert!(
+        at0 as f64 > 0.15 * area,
+        "t = 0: {at0} wheel pixels near {p0:?}"
+    );
+    assert!(
+        at1 as f64 > 0.15 * area,
+        "t = {t1}: {at1} wheel pixels near {p1:?}"
+    );
+    assert!(
+        wheel_pixels(&i0, p1, 0.8 * r_px) * 10 < at1,
+        "t = 0: a wheel where it arrives later"
+    );
     // The screenshots differ where it moved.
     let diff = changed(&i0, &i1, p1, r_px);
-    assert!(diff as f64 > 0.3 * area, "only {diff} pixels changed near {p1:?}");
+    assert!(
+        diff as f64 > 0.3 * area,
+        "only {diff} pixels changed near {p1:?}"
+    );
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -234,8 +303,11 @@ fn every_bundled_model_and_default_shapes_animate() {
     let Some(browser) = chromium() else { return };
     let dir = scratch("all");
     // A model file without any `shape`: every body is drawn as its inertia box.
-    let unicycle_toml =
-        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../models/unicycle.toml")).unwrap();
+    let unicycle_toml = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../models/unicycle.toml"
+    ))
+    .unwrap();
     let plain: String = unicycle_toml
         .lines()
         .filter(|l| !l.starts_with("shape = "))
@@ -253,10 +325,24 @@ fn every_bundled_model_and_default_shapes_animate() {
     ] {
         let page = dir.join(format!("{}.html", model.replace('/', "_")));
         let o = unicycle(&[
-            "simulate", model, "--init", init, "--t-end", "0.5", "--dt", "0.01",
-            "--out", dir.join("run.csv").to_str().unwrap(), "--animate", page.to_str().unwrap(),
+            "simulate",
+            model,
+            "--init",
+            init,
+            "--t-end",
+            "0.5",
+            "--dt",
+            "0.01",
+            "--out",
+            dir.join("run.csv").to_str().unwrap(),
+            "--animate",
+            page.to_str().unwrap(),
         ]);
-        assert!(o.status.success(), "{model}: {}", String::from_utf8_lossy(&o.stderr));
+        assert!(
+            o.status.success(),
+            "{model}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
         let html = std::fs::read_to_string(&page).unwrap();
         let kinds: Vec<String> = data(&html)["bodies"]
             .as_array()
@@ -270,7 +356,10 @@ fn every_bundled_model_and_default_shapes_animate() {
             assert_eq!(kinds[0], "disk", "{model}: the wheel is a disk");
         }
         let (dom, console) = browse(browser, &page, 0.25, None, &dir);
-        assert!(dom.contains("data-status=\"ready\""), "{model}: not ready:\n{console}");
+        assert!(
+            dom.contains("data-status=\"ready\""),
+            "{model}: not ready:\n{console}"
+        );
         assert!(!console.contains("Uncaught"), "{model}:\n{console}");
     }
     let _ = std::fs::remove_dir_all(&dir);

@@ -170,7 +170,10 @@ fn bad_models() -> Vec<(&'static str, Vec<u8>, &'static str)> {
         ),
         (
             "shape-axis",
-            replace("thickness = \"0.02\", axis = \"X\"", "thickness = \"0.02\", axis = \"V\""),
+            replace(
+                "thickness = \"0.02\", axis = \"X\"",
+                "thickness = \"0.02\", axis = \"V\"",
+            ),
             "shape axis 'V': expected X, Y or Z",
         ),
     ]
@@ -341,7 +344,15 @@ fn emit_prints_a_new_model_in_c_and_matlab() {
     // The C compiles as strictly as the bundled models' does.
     for unit in ["wheel_with_mast", "wheel_with_mast_f32"] {
         let c = Command::new("gcc")
-            .args(["-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic", "-c"])
+            .args([
+                "-std=c99",
+                "-O2",
+                "-Wall",
+                "-Wextra",
+                "-Werror",
+                "-pedantic",
+                "-c",
+            ])
             .arg(out.join(format!("c/{unit}.c")))
             .arg("-o")
             .arg(dir.join(format!("{unit}.o")))
@@ -350,7 +361,10 @@ fn emit_prints_a_new_model_in_c_and_matlab() {
         assert!(c.status.success(), "{}", String::from_utf8_lossy(&c.stderr));
     }
     let header = std::fs::read_to_string(out.join("c/wheel_with_mast.h")).unwrap();
-    assert!(header.contains("#define WHEEL_WITH_MAST_NPARAMS 9"), "{header}");
+    assert!(
+        header.contains("#define WHEEL_WITH_MAST_NPARAMS 9"),
+        "{header}"
+    );
     // An unknown language is refused before anything is written.
     let bad = dir.join("bad");
     let o = unicycle(&[
@@ -426,9 +440,19 @@ fn simulate_writes_the_csv_and_plot() {
     assert_eq!(rows.len(), 501);
     assert!(rows.iter().flatten().all(|v| v.is_finite()));
     // One summary line in plain words.
-    let summary = err.lines().find(|l| l.starts_with("simulated ")).unwrap_or_else(|| panic!("{err}"));
-    assert!(summary.starts_with("simulated 5 s of unicycle: 501 samples, "), "{summary}");
-    for words in ["evaluations of the dynamics", "the energy changed by at most", "the smallest normal force was"] {
+    let summary = err
+        .lines()
+        .find(|l| l.starts_with("simulated "))
+        .unwrap_or_else(|| panic!("{err}"));
+    assert!(
+        summary.starts_with("simulated 5 s of unicycle: 501 samples, "),
+        "{summary}"
+    );
+    for words in [
+        "evaluations of the dynamics",
+        "the energy changed by at most",
+        "the smallest normal force was",
+    ] {
         assert!(summary.contains(words), "{summary}");
     }
     // The controller has brought the tilt down from 5°.
@@ -514,13 +538,28 @@ fn linearize_prints_a_b_and_eigenvalues() {
         text.contains("\nA   ") && text.contains("\nB   ") && text.contains("\neigenvalues of A ")
     );
     // Above the critical spin the tilt-yaw pair is imaginary: ±11.29i for these values.
-    assert!(text.contains("+1.129135172e+01i  oscillates at 1.7971 Hz"), "{text}");
+    assert!(
+        text.contains("+1.129135172e+01i  oscillates at 1.7971 Hz"),
+        "{text}"
+    );
     // One number style, never a negative zero; the pair sorts before the zero eigenvalues.
-    assert!(text.contains("3.164516e+01") && !text.contains("-0.0"), "{text}");
+    assert!(
+        text.contains("3.164516e+01") && !text.contains("-0.0"),
+        "{text}"
+    );
     let osc = text.find("oscillates").unwrap();
     assert!(text.find("neutral").unwrap() > osc, "{text}");
 
-    let o = unicycle(&["linearize", "wheel", "--at", "psi_dot=10", "--set", "Iw3=0.045", "--format", "json"]);
+    let o = unicycle(&[
+        "linearize",
+        "wheel",
+        "--at",
+        "psi_dot=10",
+        "--set",
+        "Iw3=0.045",
+        "--format",
+        "json",
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).expect("one JSON object");
     assert_eq!(v["state"][1], "theta");
@@ -536,6 +575,9 @@ fn every_subcommand_help_shows_an_example() {
         let o = unicycle(&[sub, "--help"]);
         let text = String::from_utf8_lossy(&o.stdout);
         assert!(o.status.success());
-        assert!(text.contains(&format!("Example")) && text.contains(&format!("unicycle {sub} ")), "{sub}: {text}");
+        assert!(
+            text.contains("Example") && text.contains(&format!("unicycle {sub} ")),
+            "{sub}: {text}"
+        );
     }
 }

@@ -42,9 +42,7 @@ impl Prec {
 pub fn files(plan: &Plan<'_>, source: &str) -> Result<Vec<(String, String)>, Error> {
     let name = &plan.d.model.name;
     if !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
-        return Err(Error(format!(
-            "model name '{name}' is not a C identifier"
-        )));
+        return Err(Error(format!("model name '{name}' is not a C identifier")));
     }
     let mut out = Vec::new();
     for (prec, prefix) in [
@@ -218,10 +216,7 @@ impl Unit<'_> {
         );
         let _ = writeln!(h, "const char *{p}_param_names(int i);");
         let _ = writeln!(h, "/* The model file's default parameters. */");
-        let _ = writeln!(
-            h,
-            "void {p}_default_params(double params[{up}_NPARAMS]);"
-        );
+        let _ = writeln!(h, "void {p}_default_params(double params[{up}_NPARAMS]);");
         for s in &SIGS {
             let doc = s
                 .doc
@@ -329,11 +324,7 @@ impl Unit<'_> {
             hoisted_inv: &none,
         };
         for (i, k) in plan.consts.polys.iter().enumerate() {
-            let _ = writeln!(
-                c,
-                "    r.k[{i}] = ({ty})({});",
-                text::param_poly(k, &sp)
-            );
+            let _ = writeln!(c, "    r.k[{i}] = ({ty})({});", text::param_poly(k, &sp));
         }
         if plan.consts.polys.is_empty() {
             let _ = writeln!(c, "    r.k[0] = 0;");
@@ -350,7 +341,10 @@ impl Unit<'_> {
         }
         let _ = writeln!(c, "    *m = r;\n    return {up}_OK;\n}}\n");
 
-        let _ = writeln!(c, "const char *{p}_param_names(int i)\n{{\n    switch (i) {{");
+        let _ = writeln!(
+            c,
+            "const char *{p}_param_names(int i)\n{{\n    switch (i) {{"
+        );
         for (i, q) in model.params.iter().enumerate() {
             let _ = writeln!(c, "    case {i}: return \"{}\";", q.name);
         }

@@ -90,11 +90,8 @@ pub fn solve(nz: &[Vec<bool>], hoisted: &[usize]) -> Solve {
         }
     }
     let mut steps = Vec::new();
-    let let_ = |name: String, base: Base, minus: Vec<(String, String)>| Step::Let {
-        name,
-        base,
-        minus,
-    };
+    let let_ =
+        |name: String, base: Base, minus: Vec<(String, String)>| Step::Let { name, base, minus };
     for j in 0..n {
         let (d, inv) = (format!("d{j}"), format!("inv{j}"));
         if hoisted.contains(&p[j]) {
@@ -105,7 +102,10 @@ pub fn solve(nz: &[Vec<bool>], hoisted: &[usize]) -> Solve {
                 .map(|k| (format!("l{j}_{k}"), format!("w{j}_{k}")))
                 .collect();
             steps.push(let_(d.clone(), Base::Var(m_at(j, j)), minus));
-            steps.push(Step::Pivot { d, inv: inv.clone() });
+            steps.push(Step::Pivot {
+                d,
+                inv: inv.clone(),
+            });
         }
         for i in (j + 1)..n {
             if !l[i][j] {
@@ -132,7 +132,11 @@ pub fn solve(nz: &[Vec<bool>], hoisted: &[usize]) -> Solve {
             .filter(|&k| l[i][k])
             .map(|k| (format!("l{i}_{k}"), format!("y{k}")))
             .collect();
-        steps.push(let_(format!("y{i}"), Base::Var(format!("b{}", p[i])), minus));
+        steps.push(let_(
+            format!("y{i}"),
+            Base::Var(format!("b{}", p[i])),
+            minus,
+        ));
     }
     for i in (0..n).rev() {
         let minus = ((i + 1)..n)

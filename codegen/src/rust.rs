@@ -615,18 +615,39 @@ fn single_module(
     let ty = fl.ty();
     let b = |f: &Function| body(f, n, n_in, fl);
     let matrix = |outs: &[TokenStream]| symmetric(plan, outs);
-    let Body { stmts: m_stmts, outputs: m_out } = b(&plan.mass);
+    let Body {
+        stmts: m_stmts,
+        outputs: m_out,
+    } = b(&plan.mass);
     let m_value = matrix(&m_out);
-    let Body { stmts: c_stmts, outputs: c_out } = b(&plan.coriolis);
-    let Body { stmts: g_stmts, outputs: g_out } = b(&plan.gravity);
-    let Body { stmts: f_stmts, outputs: f_out } = b(&plan.forces);
-    let Body { stmts: x_stmts, outputs: x_out } = b(&plan.fused);
+    let Body {
+        stmts: c_stmts,
+        outputs: c_out,
+    } = b(&plan.coriolis);
+    let Body {
+        stmts: g_stmts,
+        outputs: g_out,
+    } = b(&plan.gravity);
+    let Body {
+        stmts: f_stmts,
+        outputs: f_out,
+    } = b(&plan.forces);
+    let Body {
+        stmts: x_stmts,
+        outputs: x_out,
+    } = b(&plan.fused);
     let nu = plan.upper.len();
     let x_m = matrix(&x_out[..nu]);
     let x_r = &x_out[nu..];
-    let Body { stmts: e_stmts, outputs: e_out } = b(&plan.energy);
+    let Body {
+        stmts: e_stmts,
+        outputs: e_out,
+    } = b(&plan.energy);
     let e_value = &e_out[0];
-    let Body { stmts: v_stmts, outputs: v_out } = b(&plan.contact);
+    let Body {
+        stmts: v_stmts,
+        outputs: v_out,
+    } = b(&plan.contact);
     let nc = plan.contact.roots.len();
     quote! {
         /// The model in single precision (for FPUs without double precision): the same

@@ -196,7 +196,11 @@ pub enum Shape {
         axis: usize,
     },
     /// A cylinder (a rod) along `axis`, centred on the frame origin.
-    Cylinder { radius: Ast, length: Ast, axis: usize },
+    Cylinder {
+        radius: Ast,
+        length: Ast,
+        axis: usize,
+    },
     /// A box with edges along the frame's axes, centred on the frame origin.
     Box { size: [Ast; 3] },
 }
@@ -708,10 +712,7 @@ impl Loader<'_> {
             "X" => Ok(0),
             "Y" => Ok(1),
             "Z" => Ok(2),
-            a => Err(self.err(
-                s.span().start,
-                format!("{what} '{a}': expected X, Y or Z"),
-            )),
+            a => Err(self.err(s.span().start, format!("{what} '{a}': expected X, Y or Z"))),
         }
     }
 
@@ -741,7 +742,8 @@ impl Loader<'_> {
             f: &'a Option<Spanned<String>>,
             what: &str,
         ) -> Result<&'a Spanned<String>, Error> {
-            f.as_ref().ok_or_else(|| this.err(at, format!("a {kind} shape needs '{what}'")))
+            f.as_ref()
+                .ok_or_else(|| this.err(at, format!("a {kind} shape needs '{what}'")))
         }
         let need = |f, what| need_of(self, at, r.kind.get_ref(), f, what);
         let no = |present: bool, what: &str| {
@@ -785,7 +787,10 @@ impl Loader<'_> {
                 ] {
                     no(p, w)?;
                 }
-                let size = r.size.as_ref().ok_or_else(|| self.err(at, "a box shape needs 'size'"))?;
+                let size = r
+                    .size
+                    .as_ref()
+                    .ok_or_else(|| self.err(at, "a box shape needs 'size'"))?;
                 let items = size.get_ref();
                 if items.len() != 3 {
                     return Err(self.err(

@@ -23,7 +23,9 @@ impl Pose {
         let mut out = Pose::IDENTITY;
         for i in 0..3 {
             for j in 0..3 {
-                out.rotation[i][j] = (0..3).map(|k| self.rotation[i][k] * other.rotation[k][j]).sum();
+                out.rotation[i][j] = (0..3)
+                    .map(|k| self.rotation[i][k] * other.rotation[k][j])
+                    .sum();
             }
             out.origin[i] = self.origin[i]
                 + (0..3)
@@ -90,7 +92,11 @@ pub fn frames(model: &Model, at: &At<'_>) -> Option<Vec<Pose>> {
             let m = match f {
                 Factor::Frame(i) => *out.get(*i)?,
                 Factor::Trans(v) => Pose {
-                    origin: [eval(model, &v[0], at)?, eval(model, &v[1], at)?, eval(model, &v[2], at)?],
+                    origin: [
+                        eval(model, &v[0], at)?,
+                        eval(model, &v[1], at)?,
+                        eval(model, &v[2], at)?,
+                    ],
                     ..Pose::IDENTITY
                 },
                 Factor::Rot(axis, q) => Pose::rotation_about(*axis, *at.coords.get(*q)?),
@@ -122,15 +128,28 @@ pub fn bodies(model: &Model, at: &At<'_>) -> Option<Vec<Pose>> {
 /// A shape with its dimensions evaluated.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Solid {
-    Disk { radius: f64, thickness: f64, axis: usize },
-    Cylinder { radius: f64, length: f64, axis: usize },
-    Box { size: [f64; 3] },
+    Disk {
+        radius: f64,
+        thickness: f64,
+        axis: usize,
+    },
+    Cylinder {
+        radius: f64,
+        length: f64,
+        axis: usize,
+    },
+    Box {
+        size: [f64; 3],
+    },
 }
 
 /// How to draw each body at these parameters: its declared shape, or the uniform box with the
 /// same principal inertias (`a² = 6 (I_y + I_z − I_x) / m`, ...), so that any model draws.
 pub fn solids(model: &Model, params: &[f64]) -> Option<Vec<Solid>> {
-    let at = At { params, coords: &[] };
+    let at = At {
+        params,
+        coords: &[],
+    };
     let e = |a: &Ast| eval(model, a, &at);
     model
         .bodies

@@ -70,7 +70,11 @@ macro_rules! bench_model {
             #[divan::bench]
             fn forward_dynamics_f32(b: divan::Bencher) {
                 let m = unicycle_dynamics::$m::f32::Model::new(Params::default()).unwrap();
-                let (q, u, tau) = ($q.map(|v: f64| v as f32), $u.map(|v: f64| v as f32), $tau.map(|v: f64| v as f32));
+                let (q, u, tau) = (
+                    $q.map(|v: f64| v as f32),
+                    $u.map(|v: f64| v as f32),
+                    $tau.map(|v: f64| v as f32),
+                );
                 b.bench(|| m.forward_dynamics(bb(&q), bb(&u), bb(&tau)));
             }
 

@@ -54,7 +54,9 @@ pub mod unicycle {
 }
 
 /// The float types the generated models come in.
-pub(crate) trait Real: Copy + PartialEq + core::ops::Add<Output = Self> + core::ops::Mul<Output = Self> {
+pub(crate) trait Real:
+    Copy + PartialEq + core::ops::Add<Output = Self> + core::ops::Mul<Output = Self>
+{
     const ZERO: Self;
     fn finite(self) -> bool;
 }

@@ -88,7 +88,10 @@ macro_rules! reference_line {
         let mut line: Vec<f64> = Vec::new();
         match <$model>::new(params) {
             Err(unicycle_dynamics::Error::InvalidParameter { name, .. }) => {
-                let i = model_mod::Params::NAMES.iter().position(|n| *n == name).unwrap();
+                let i = model_mod::Params::NAMES
+                    .iter()
+                    .position(|n| *n == name)
+                    .unwrap();
                 line.push(-100.0 - i as f64);
             }
             Err(e) => panic!("unexpected {e}"),
@@ -151,7 +154,10 @@ pub fn compare(
     for (k, (line, want)) in lines.iter().zip(reference).enumerate() {
         let got: Vec<f64> = line
             .split_whitespace()
-            .map(|t| t.parse::<f64>().map_err(|_| format!("{what}: sample {k}: '{t}'")))
+            .map(|t| {
+                t.parse::<f64>()
+                    .map_err(|_| format!("{what}: sample {k}: '{t}'"))
+            })
             .collect::<Result<_, _>>()?;
         if got.len() != want.len() || got.first() != want.first() {
             return Err(format!(
@@ -171,11 +177,16 @@ pub fn compare(
             at += len;
             if si == 6 {
                 if g != w {
-                    return Err(format!("{what}: sample {k}: forward_dynamics code {g:?}, want {w:?}"));
+                    return Err(format!(
+                        "{what}: sample {k}: forward_dynamics code {g:?}, want {w:?}"
+                    ));
                 }
                 continue;
             }
-            let scale = w.iter().filter(|v| !v.is_nan()).fold(0.0f64, |m, v| m.max(v.abs()));
+            let scale = w
+                .iter()
+                .filter(|v| !v.is_nan())
+                .fold(0.0f64, |m, v| m.max(v.abs()));
             for (i, (a, b)) in g.iter().zip(w).enumerate() {
                 if a.is_nan() && b.is_nan() {
                     continue;

@@ -11,7 +11,13 @@ use unicycle_tests::foreign::{compare, samples, segments, Sample};
 use unicycle_tests::{reference_line, root};
 
 const STRICT: [&str; 7] = [
-    "-std=c99", "-O2", "-Wall", "-Wextra", "-Werror", "-pedantic", "-c",
+    "-std=c99",
+    "-O2",
+    "-Wall",
+    "-Wextra",
+    "-Werror",
+    "-pedantic",
+    "-c",
 ];
 
 /// A driver that reads samples from argv[1] and prints one line per sample
@@ -120,14 +126,28 @@ macro_rules! check {
             .map(|x| reference_line!($m, unicycle_dynamics::$m::Model, f64, x))
             .collect();
         let got = c_output(dir.path(), $name, "double", &s);
-        let worst = compare(concat!($name, ".c"), &want, &got, &segs, 1e-12).unwrap_or_else(|e| panic!("{e}"));
-        eprintln!("{}.c: worst relative difference from Rust {worst:.1e}", $name);
+        let worst = compare(concat!($name, ".c"), &want, &got, &segs, 1e-12)
+            .unwrap_or_else(|e| panic!("{e}"));
+        eprintln!(
+            "{}.c: worst relative difference from Rust {worst:.1e}",
+            $name
+        );
         // The error cases are in the output: a bad parameter and a NaN coordinate.
         let lines: Vec<&str> = got.lines().collect();
         let n = lines.len();
         let bad = (-100 - (defaults.len() as i64 - 1)).to_string();
-        assert_eq!(lines[n - 2], bad, "{}: init code for a negative inertia", $name);
-        assert!(lines[n - 1].ends_with(" -1"), "{}: NaN coordinate: {}", $name, lines[n - 1]);
+        assert_eq!(
+            lines[n - 2],
+            bad,
+            "{}: init code for a negative inertia",
+            $name
+        );
+        assert!(
+            lines[n - 1].ends_with(" -1"),
+            "{}: NaN coordinate: {}",
+            $name,
+            lines[n - 1]
+        );
         // f32: tilt up to 1 rad, against the f64 runtime, 1e-4.
         let s = samples(&defaults, DOF, INPUTS, 300, 1.0, 13);
         let want: Vec<Vec<f64>> = s
@@ -144,9 +164,17 @@ macro_rules! check {
             })
             .collect();
         let got = c_output(dir.path(), concat!($name, "_f32"), "float", &s);
-        let worst = compare(concat!($name, "_f32.c"), &want, &got, &segs, 1e-4).unwrap_or_else(|e| panic!("{e}"));
-        eprintln!("{}_f32.c: worst relative difference from the f64 runtime {worst:.1e}", $name);
-        assert!(worst > 1e-10, "{}_f32.c: does not look like single precision", $name);
+        let worst = compare(concat!($name, "_f32.c"), &want, &got, &segs, 1e-4)
+            .unwrap_or_else(|e| panic!("{e}"));
+        eprintln!(
+            "{}_f32.c: worst relative difference from the f64 runtime {worst:.1e}",
+            $name
+        );
+        assert!(
+            worst > 1e-10,
+            "{}_f32.c: does not look like single precision",
+            $name
+        );
     }};
 }
 

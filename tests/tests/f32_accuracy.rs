@@ -14,7 +14,9 @@ macro_rules! worst_error {
         let mut rng = StdRng::seed_from_u64(32);
         let mut worst = 0.0f64;
         for _ in 0..2000 {
-            let pv = Params::default().to_array().map(|v| v * rng.random_range(0.7..1.3));
+            let pv = Params::default()
+                .to_array()
+                .map(|v| v * rng.random_range(0.7..1.3));
             let p = Params::from_array(pv);
             let (m64, m32) = (Model::new(p).unwrap(), f32::Model::new(p).unwrap());
             // Tilt (theta) and the other angles within 1 rad of upright; spin angles anywhere.
@@ -58,12 +60,18 @@ fn f32_forward_dynamics_within_1e_4_of_f64() {
 #[test]
 fn f32_model_rejects_what_the_f64_model_rejects() {
     use unicycle_dynamics::unicycle::{f32, Params};
-    let p = Params { m: -1.0, ..Params::default() };
+    let p = Params {
+        m: -1.0,
+        ..Params::default()
+    };
     assert!(f32::Model::new(p).is_err());
     let m = f32::Model::new(Params::default()).unwrap();
     let e = m.forward_dynamics(&[0.0, f32::NAN, 0.0, 0.0, 0.0], &[0.0; 5], &[0.0; 2]);
     assert_eq!(
         e,
-        Err(unicycle_dynamics::Error::NonFinite { what: "q", index: 1 })
+        Err(unicycle_dynamics::Error::NonFinite {
+            what: "q",
+            index: 1
+        })
     );
 }

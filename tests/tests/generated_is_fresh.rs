@@ -37,10 +37,16 @@ fn committed_c_and_matlab_are_fresh_and_deterministic() {
         assert_eq!(a.len(), b.len());
         // Header, source and their f32 twins; nine MATLAB files.
         assert_eq!(a.iter().filter(|f| f.language == Language::C).count(), 4);
-        assert_eq!(a.iter().filter(|f| f.language == Language::Matlab).count(), 9);
+        assert_eq!(
+            a.iter().filter(|f| f.language == Language::Matlab).count(),
+            9
+        );
         for (f, g) in a.iter().zip(&b) {
             assert!(f.code == g.code, "{name}: {} is not deterministic", f.path);
-            let path = root().join("generated").join(f.language.dir()).join(&f.path);
+            let path = root()
+                .join("generated")
+                .join(f.language.dir())
+                .join(&f.path);
             let committed = std::fs::read_to_string(&path).unwrap_or_default();
             assert!(
                 committed == f.code,
@@ -49,7 +55,13 @@ fn committed_c_and_matlab_are_fresh_and_deterministic() {
             );
             if f.language == Language::C {
                 // No heap, no mutable globals, nothing but <math.h>.
-                for banned in ["malloc", "free(", "static ", "#include <stdio", "#include <stdlib"] {
+                for banned in [
+                    "malloc",
+                    "free(",
+                    "static ",
+                    "#include <stdio",
+                    "#include <stdlib",
+                ] {
                     assert!(!f.code.contains(banned), "{}: contains {banned}", f.path);
                 }
             }

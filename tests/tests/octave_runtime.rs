@@ -88,7 +88,13 @@ macro_rules! check {
         let file = dir.path().join("check.m");
         std::fs::write(
             &file,
-            script($name, &Params::NAMES, DOF, INPUTS, &input.display().to_string()),
+            script(
+                $name,
+                &Params::NAMES,
+                DOF,
+                INPUTS,
+                &input.display().to_string(),
+            ),
         )
         .unwrap();
         let out = Command::new("octave")
@@ -107,10 +113,23 @@ macro_rules! check {
         let (data, report) = stdout.trim_end().rsplit_once('\n').expect("lines");
         assert!(report.starts_with(concat!($name, ":")), "{report}");
         eprintln!("{report}");
-        let worst = compare(concat!($name, " (Octave)"), &want, data, &segments(DOF, 2), 1e-12)
-            .unwrap_or_else(|e| panic!("{e}"));
-        eprintln!("{} (Octave): worst relative difference from Rust {worst:.1e}", $name);
-        assert!(data.trim_end().ends_with(" -1"), "{}: NaN coordinate not rejected", $name);
+        let worst = compare(
+            concat!($name, " (Octave)"),
+            &want,
+            data,
+            &segments(DOF, 2),
+            1e-12,
+        )
+        .unwrap_or_else(|e| panic!("{e}"));
+        eprintln!(
+            "{} (Octave): worst relative difference from Rust {worst:.1e}",
+            $name
+        );
+        assert!(
+            data.trim_end().ends_with(" -1"),
+            "{}: NaN coordinate not rejected",
+            $name
+        );
     }};
 }
 

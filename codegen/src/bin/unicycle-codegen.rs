@@ -8,16 +8,22 @@ use std::process::ExitCode;
 use unicycle_codegen::Language;
 
 fn main() -> ExitCode {
-    let dir = PathBuf::from(std::env::args().nth(1).unwrap_or_else(|| "generated".into()));
+    let dir = PathBuf::from(
+        std::env::args()
+            .nth(1)
+            .unwrap_or_else(|| "generated".into()),
+    );
     for rel in unicycle_derive::model::BUNDLED {
         let name = rel.trim_start_matches("models/").trim_end_matches(".toml");
         let result = unicycle_derive::Model::load(rel.as_ref())
             .and_then(|m| unicycle_derive::derive(&m))
             .map_err(|e| e.to_string())
             .and_then(|d| {
-                let ops = unicycle_codegen::generate(&d, rel).map_err(|e| e.to_string())?.ops;
-                let files = unicycle_codegen::emit(&d, rel, &Language::ALL)
-                    .map_err(|e| e.to_string())?;
+                let ops = unicycle_codegen::generate(&d, rel)
+                    .map_err(|e| e.to_string())?
+                    .ops;
+                let files =
+                    unicycle_codegen::emit(&d, rel, &Language::ALL).map_err(|e| e.to_string())?;
                 unicycle_codegen::write_all(&dir, &files).map_err(|e| e.to_string())?;
                 Ok(ops)
             });
