@@ -70,3 +70,51 @@ pub fn frame_rate(ctx: &Ctx<'_>, m: &Mat4) -> Vec3 {
 pub fn dot(a: &Vec3, b: &Vec3) -> Atom {
     (&a[0] * &b[0] + &a[1] * &b[1] + &a[2] * &b[2]).expand()
 }
+
+/// A body's angular velocity and its frame's, components in the body's frame.
+pub struct Rates {
+    pub omega: Vec3,
+    pub frame: Vec3,
+}
+
+/// Each body's rates as the kinematics give them: the frame's `Rᵀ Ṙ`, and for a gyrostat the
+/// rotor's spin rate added about its axis.
+pub fn derived_rates(ctx: &Ctx<'_>) -> Result<Vec<Rates>, Error> {
+    let frames = frames(ctx)?;
+    Ok(ctx
+        .model
+        .bodies
+        .iter()
+        .map(|b| {
+            let frame = frame_rate(ctx, &frames[b.frame]);
+            let mut omega = frame.clone();
+            if let Some(s) = &b.spin {
+                omega[s.axis] = (&omega[s.axis] + ctx.rate(s.coord)).expand();
+            }
+            Rates { omega, frame }
+        })
+        .collect())
+}
+
+/// The rates the derivation uses: the model file's where it writes them (checked equal to the
+/// derived ones before any derivation, see `crate::derive`), else the derived ones.
+pub fn rates(ctx: &Ctx<'_>) -> Result<Vec<Rates>, Error> {
+    let derived = derived_rates(ctx)?;
+    ctx.model
+        .bodies
+        .iter()
+        .zip(derived)
+        .map(|(b, d)| {
+            Ok(Rates {
+                omega: match &b.omega {
+                    Some(w) => ctx.vec3(&w.value)?,
+                    None => d.omega,
+                },
+                frame: match &b.frame_omega {
+                    Some(w) => ctx.vec3(&w.value)?,
+                    None => d.frame,
+                },
+            })
+        })
+        .collect()
+}

@@ -10,7 +10,7 @@ use symbolica::atom::{Atom, AtomCore};
 use crate::equations::{Equations, Method};
 use crate::error::Error;
 use crate::ir::Poly;
-use crate::kinematics::{dot, frames, origin};
+use crate::kinematics::{dot, frames, origin, rates};
 use crate::symbolic::Ctx;
 
 /// What the Lagrangian derivation hands on besides the equations.
@@ -46,13 +46,14 @@ pub fn energies(ctx: &Ctx<'_>) -> Result<(Atom, Atom), Error> {
     let model = ctx.model;
     let frames = frames(ctx)?;
     let gravity = ctx.vec3(&model.gravity)?;
+    let rates = rates(ctx)?;
     let mut t = Atom::num(0);
     let mut v = Atom::num(0);
-    for b in &model.bodies {
+    for (b, r) in model.bodies.iter().zip(&rates) {
         let p = origin(&frames[b.frame]);
         let vel = [ctx.dt(&p[0]), ctx.dt(&p[1]), ctx.dt(&p[2])];
         let mass = ctx.atom(&b.mass)?;
-        let w = ctx.vec3(&b.omega)?;
+        let w = &r.omega;
         let inertia = ctx.vec3(&b.inertia)?;
         let rot =
             &inertia[0] * &w[0] * &w[0] + &inertia[1] * &w[1] * &w[1] + &inertia[2] * &w[2] * &w[2];
@@ -74,13 +75,22 @@ pub fn derive(ctx: &Ctx<'_>) -> Result<Lagrangian, Error> {
         (ctx.dt(&p) - ctx.d_coord(&t, i) + ctx.d_coord(&v, i)).expand()
     };
     let e_contact: Vec<Atom> = rolling.iter().map(|(k, _, _)| e(*k)).collect();
+    // Σ τ·Ω: the applied torques' power, linear in the speeds; its coefficients are the
+    // generalized forces (the model file's, where written, are checked against them).
+    let mut power = Atom::num(0);
+    for (b, r) in model.bodies.iter().zip(rates(ctx)?) {
+        power += dot(&ctx.vec3(&b.torque)?, &r.omega);
+    }
     let mut rows = Vec::with_capacity(n);
     for j in 0..n {
         let mut row = e(j);
         for ((_, rate, _), ek) in rolling.iter().zip(&e_contact) {
             row += ctx.d_rate(rate, j) * ek;
         }
-        let forces = ctx.atom(&model.forces[j])?;
+        let forces = match &model.forces {
+            Some(f) => ctx.atom(&f.value[j])?,
+            None => ctx.d_rate(&power, j),
+        };
         let row = ctx.eliminate_contact(&(row - forces), &rolling);
         rows.push(ctx.poly(&row)?);
     }
@@ -97,10 +107,6 @@ pub fn derive(ctx: &Ctx<'_>) -> Result<Lagrangian, Error> {
         .iter()
         .map(|(_, r, _)| ctx.poly(r))
         .collect::<Result<_, _>>()?;
-    let mut power = Atom::num(0);
-    for b in &model.bodies {
-        power += dot(&ctx.vec3(&b.torque)?, &ctx.vec3(&b.omega)?);
-    }
     Ok(Lagrangian {
         equations,
         energy,

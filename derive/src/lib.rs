@@ -75,7 +75,7 @@ pub fn normal_forms(model: &Model, exprs: &[expr::Ast]) -> Result<Vec<Poly>, Err
 
 fn derive_on_worker(model: &Model) -> Result<Derivation, Error> {
     let ctx = symbolic::Ctx::new(model);
-    check_frame_rates(&ctx)?;
+    check_rates(&ctx)?;
     let l = lagrange::derive(&ctx)?;
     check_forces(model, &l)?;
     let ne = newton_euler::derive(&ctx, newton_euler::Variant::Gyrostat)?;
@@ -93,41 +93,91 @@ fn derive_on_worker(model: &Model) -> Result<Derivation, Error> {
     })
 }
 
-/// Each body's `frame_angular_velocity` must be the rate of its frame's rotation (Rᵀ Ṙ).
-fn check_frame_rates(ctx: &symbolic::Ctx<'_>) -> Result<(), Error> {
-    let frames = kinematics::frames(ctx)?;
-    for b in &ctx.model.bodies {
-        let derived = kinematics::frame_rate(ctx, &frames[b.frame]);
-        let declared = ctx.vec3(&b.frame_omega)?;
-        for (axis, (d, w)) in derived.iter().zip(&declared).enumerate() {
-            let diff = ctx.poly(&(d - w).expand())?;
-            if !diff.is_zero() {
-                return Err(Error::Mismatch(format!(
-                    "{}: body '{}': frame_angular_velocity[{axis}] is not the rate of frame '{}' (R^T dR/dt gives {})",
-                    model_file(ctx.model),
-                    b.name,
-                    ctx.model.frames[b.frame].name,
-                    ctx.poly(d)?.display(&ctx.model.names())
-                )));
+/// A declared component that differs from the derived value, reported where it is written.
+fn mismatch_at(model: &Model, at: Option<&model::Position>, message: String) -> Error {
+    match at {
+        Some(p) => Error::Model {
+            file: model.file.clone(),
+            line: p.line,
+            column: p.column,
+            message,
+        },
+        None => Error::Mismatch(format!("{}: {message}", model_file(model))),
+    }
+}
+
+/// Where a body writes `angular_velocity` or `frame_angular_velocity`, every component must be
+/// the derived one: the frame's rate `Rᵀ Ṙ`, plus the rotor's spin about its axis.
+fn check_rates(ctx: &symbolic::Ctx<'_>) -> Result<(), Error> {
+    let model = ctx.model;
+    let names = model.names();
+    let derived = kinematics::derived_rates(ctx)?;
+    for (b, d) in model.bodies.iter().zip(&derived) {
+        for (key, declared, want, how) in [
+            (
+                "frame_angular_velocity",
+                &b.frame_omega,
+                &d.frame,
+                format!(
+                    "the rate of frame '{}' (R^T dR/dt)",
+                    model.frames[b.frame].name
+                ),
+            ),
+            (
+                "angular_velocity",
+                &b.omega,
+                &d.omega,
+                match &b.spin {
+                    Some(s) => format!(
+                        "the rate of frame '{}' plus {}_dot about {}",
+                        model.frames[b.frame].name,
+                        model.coords[s.coord],
+                        ["X", "Y", "Z"][s.axis]
+                    ),
+                    None => format!(
+                        "the rate of frame '{}' (R^T dR/dt; declare `spin` for a rotor)",
+                        model.frames[b.frame].name
+                    ),
+                },
+            ),
+        ] {
+            let Some(declared) = declared else { continue };
+            for axis in 0..3 {
+                let w = ctx.atom(&declared.value[axis])?;
+                let diff = ctx.poly(&(&want[axis] - &w).expand())?;
+                if !diff.is_zero() {
+                    return Err(mismatch_at(
+                        model,
+                        declared.at.get(axis),
+                        format!(
+                            "body '{}': {key}[{axis}] does not match the kinematics: {how} gives {}",
+                            b.name,
+                            ctx.poly(&want[axis])?.display(&names)
+                        ),
+                    ));
+                }
             }
         }
     }
     Ok(())
 }
 
-/// The declared generalized forces must equal ∂(Σ τ·Ω)/∂u_j, the torques' virtual power.
+/// Written generalized forces must equal ∂(Σ τ·Ω)/∂u_j, the torques' virtual power.
 fn check_forces(model: &Model, l: &lagrange::Lagrangian) -> Result<(), Error> {
     let names = model.names();
     for j in 0..model.n() {
         let from_power = l.torque_power.coefficient_of_linear(Var::Rate(j));
         if from_power != l.equations.forces[j] {
-            return Err(Error::Mismatch(format!(
-                "{}: generalized force for '{}' is declared as {}, but the applied torques give {}",
-                model_file(model),
-                model.coords[j],
-                l.equations.forces[j].display(&names),
-                from_power.display(&names)
-            )));
+            return Err(mismatch_at(
+                model,
+                model.forces.as_ref().and_then(|f| f.at.get(j)),
+                format!(
+                    "generalized force for '{}' is declared as {}, but the applied torques give {}",
+                    model.coords[j],
+                    l.equations.forces[j].display(&names),
+                    from_power.display(&names)
+                ),
+            ));
         }
     }
     Ok(())

@@ -29,7 +29,7 @@ struct RawModel {
     bodies: Vec<RawBody>,
     #[serde(default)]
     joints: Vec<RawJoint>,
-    generalized_forces: Spanned<indexmap::IndexMap<String, Spanned<String>>>,
+    generalized_forces: Option<Spanned<indexmap::IndexMap<String, Spanned<String>>>>,
     transformations: Option<Spanned<indexmap::IndexMap<String, RawRow>>>,
     printed: Option<Printed>,
 }
@@ -42,8 +42,12 @@ struct RawJoint {
     child: Spanned<String>,
     at: Spanned<String>,
     forces: Spanned<Vec<Spanned<String>>>,
+    /// A revolute joint's axis in the child's frame (X, Y or Z): the reaction moments are
+    /// then derived (the other two axes).
+    axis: Option<Spanned<String>>,
     #[serde(default)]
     moments: Vec<Spanned<Vec<Spanned<String>>>>,
+    #[serde(default)]
     thesis: String,
 }
 
@@ -52,8 +56,8 @@ struct RawJoint {
 struct RawSpin {
     coordinate: Spanned<String>,
     axis: Spanned<String>,
-    #[serde(default)]
-    housing: Vec<Spanned<Vec<Spanned<String>>>>,
+    /// Omitted: derived (the directions the frame cannot turn about).
+    housing: Option<Vec<Spanned<Vec<Spanned<String>>>>>,
 }
 
 #[derive(Deserialize)]
@@ -67,6 +71,7 @@ struct RawRow {
 #[serde(deny_unknown_fields)]
 struct RawParam {
     value: Spanned<f64>,
+    #[serde(default)]
     doc: String,
     #[serde(default)]
     positive: bool,
@@ -84,6 +89,7 @@ struct RawCoordinates {
 struct RawConstraint {
     coordinate: Spanned<String>,
     rate: Spanned<String>,
+    #[serde(default)]
     thesis: String,
 }
 
@@ -92,6 +98,7 @@ struct RawConstraint {
 struct RawFrame {
     name: Spanned<String>,
     transform: Spanned<String>,
+    #[serde(default)]
     thesis: String,
 }
 
@@ -102,12 +109,13 @@ struct RawBody {
     frame: Spanned<String>,
     mass: Spanned<String>,
     inertia: Spanned<Vec<Spanned<String>>>,
-    angular_velocity: Spanned<Vec<Spanned<String>>>,
-    frame_angular_velocity: Spanned<Vec<Spanned<String>>>,
-    torque: Spanned<Vec<Spanned<String>>>,
+    angular_velocity: Option<Spanned<Vec<Spanned<String>>>>,
+    frame_angular_velocity: Option<Spanned<Vec<Spanned<String>>>>,
+    torque: Option<Spanned<Vec<Spanned<String>>>>,
     euler: Option<Spanned<Vec<Spanned<String>>>>,
     spin: Option<RawSpin>,
     shape: Option<Spanned<RawShape>>,
+    #[serde(default)]
     thesis: String,
 }
 
@@ -170,10 +178,12 @@ pub struct Body {
     pub frame: usize,
     pub mass: Ast,
     pub inertia: [Ast; 3],
-    /// The body's angular velocity, components in its frame.
-    pub omega: [Ast; 3],
-    /// The angular velocity of the frame the components are taken in (for Euler's equations).
-    pub frame_omega: [Ast; 3],
+    /// The body's angular velocity, components in its frame, if the file writes it (else
+    /// derived: the frame's rate plus the rotor's spin; where written, checked against that).
+    pub omega: Option<Declared<[Ast; 3]>>,
+    /// The angular velocity of the frame the components are taken in (for Euler's equations),
+    /// if written (else derived, Rᵀ Ṙ; where written, checked).
+    pub frame_omega: Option<Declared<[Ast; 3]>>,
     /// Applied torque on the body, components in its frame.
     pub torque: [Ast; 3],
     /// Thesis labels of the body's Euler equations about its X, Y, Z axes.
@@ -183,6 +193,22 @@ pub struct Body {
     /// How to draw it; `None`: the box with the body's inertia.
     pub shape: Option<Shape>,
     pub thesis: String,
+}
+
+/// Where something stands in the model file (1-based).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Position {
+    pub line: usize,
+    pub column: usize,
+}
+
+/// A quantity the tool derives but the model file may also write (the thesis models do, with
+/// their equation numbers): the written value, and where each of its components stands, so
+/// that a mismatch with the derived value can be reported there.
+#[derive(Clone, Debug)]
+pub struct Declared<T> {
+    pub value: T,
+    pub at: Vec<Position>,
 }
 
 /// How a body is drawn (for animations), dimensions as parameter expressions, axes of the
@@ -208,12 +234,13 @@ pub enum Shape {
 /// A body whose inertia is written in a non-spinning frame is a gyrostat: a housing that
 /// turns with the frame and a rotor symmetric about `axis`, spun by coordinate `coord`.
 /// Exact for a symmetric rotor; for unequal transverse inertias the housing needs the
-/// constraint moments `housing` (directions in the body frame, unknown magnitudes).
+/// constraint moments `housing` (directions in the body frame, unknown magnitudes): written, or
+/// (`None`) derived as the directions the frame cannot turn about.
 #[derive(Clone, Debug)]
 pub struct Spin {
     pub coord: usize,
     pub axis: usize,
-    pub housing: Vec<[Ast; 3]>,
+    pub housing: Option<Vec<[Ast; 3]>>,
 }
 
 /// A connection of `child` to `parent` (`None`: the ground) at the origin of frame `at`:
@@ -263,8 +290,9 @@ pub struct Model {
     pub constraints: Vec<Constraint>,
     pub frames: Vec<Frame>,
     pub bodies: Vec<Body>,
-    /// Declared generalized force per generalized coordinate.
-    pub forces: Vec<Ast>,
+    /// Generalized force per generalized coordinate, if the file writes them (else derived: the
+    /// applied torques' virtual power; where written, checked).
+    pub forces: Option<Declared<Vec<Ast>>>,
     pub joints: Vec<Joint>,
     /// The thesis' transformations of the Euler equations, one row per coordinate, if given.
     pub transformations: Option<Vec<Row>>,
@@ -392,11 +420,41 @@ impl Model {
             }
         }
         for b in &self.bodies {
-            for k in 0..b.spin.as_ref().map_or(0, |s| s.housing.len()) {
+            for k in 0..self.housing_count(b) {
                 out.push(format!("H_{}_{}", b.name, k + 1));
             }
         }
         out
+    }
+
+    /// The rotations of a frame's transform chain, in order: `(axis, coordinate)`.
+    pub fn rotations(&self, frame: usize) -> Vec<(usize, usize)> {
+        let mut out = Vec::new();
+        for f in &self.frames[frame].factors {
+            match f {
+                Factor::Frame(i) => out.extend(self.rotations(*i)),
+                Factor::Rot(axis, q) => out.push((*axis, *q)),
+                Factor::Trans(_) => {}
+            }
+        }
+        out
+    }
+
+    /// How many housing constraint moments a gyrostat body has: as written, or, derived, one per
+    /// direction its frame cannot turn about (3 minus the distinct coordinates its frame turns by).
+    pub fn housing_count(&self, b: &Body) -> usize {
+        match &b.spin {
+            None => 0,
+            Some(Spin {
+                housing: Some(h), ..
+            }) => h.len(),
+            Some(_) => {
+                let mut coords: Vec<usize> = self.rotations(b.frame).iter().map(|r| r.1).collect();
+                coords.sort_unstable();
+                coords.dedup();
+                3usize.saturating_sub(coords.len())
+            }
+        }
     }
 
     /// The joint that carries body `b`.
@@ -534,7 +592,7 @@ impl Loader<'_> {
             constraints: Vec::new(),
             frames: Vec::new(),
             bodies: Vec::new(),
-            forces: Vec::new(),
+            forces: None,
             joints: Vec::new(),
             transformations: None,
             printed: raw.printed,
@@ -625,14 +683,18 @@ impl Loader<'_> {
             for (a, s) in inertia.iter().zip(b.inertia.get_ref()) {
                 self.positive(&mut model, a, s, "inertia")?;
             }
-            let omega = self.vector(&model, &b.angular_velocity, "angular_velocity", true)?;
-            let frame_omega = self.vector(
-                &model,
-                &b.frame_angular_velocity,
-                "frame_angular_velocity",
-                true,
-            )?;
-            let torque = self.vector(&model, &b.torque, "torque", true)?;
+            let omega = match &b.angular_velocity {
+                Some(v) => Some(self.declared(&model, v, "angular_velocity")?),
+                None => None,
+            };
+            let frame_omega = match &b.frame_angular_velocity {
+                Some(v) => Some(self.declared(&model, v, "frame_angular_velocity")?),
+                None => None,
+            };
+            let torque = match &b.torque {
+                Some(t) => self.vector(&model, t, "torque", true)?,
+                None => std::array::from_fn(|_| Ast::Num(crate::ir::Rational::ZERO)),
+            };
             let euler = match &b.euler {
                 None => ["X", "Y", "Z"].map(|a| format!("{name}.{a}")),
                 Some(v) if v.get_ref().len() == 3 => {
@@ -682,29 +744,57 @@ impl Loader<'_> {
         }
         self.joints(&mut model, &raw.joints, &mut seen)?;
 
-        let gf = raw.generalized_forces.get_ref();
-        for (key, _) in gf {
-            if !model.coords[..n_generalized].contains(key) {
-                return Err(self.err(
-                    raw.generalized_forces.span().start,
-                    format!("generalized force for '{key}', which is not a generalized coordinate"),
-                ));
+        if let Some(gf_raw) = &raw.generalized_forces {
+            let gf = gf_raw.get_ref();
+            let mut forces = Vec::new();
+            let mut at = Vec::new();
+            for (key, _) in gf {
+                if !model.coords[..n_generalized].contains(key) {
+                    return Err(self.err(
+                        gf_raw.span().start,
+                        format!(
+                            "generalized force for '{key}', which is not a generalized coordinate"
+                        ),
+                    ));
+                }
             }
-        }
-        for q in &model.coords[..n_generalized] {
-            let s = gf.get(q).ok_or_else(|| {
-                self.err(
-                    raw.generalized_forces.span().start,
-                    format!("missing generalized force for '{q}'"),
-                )
-            })?;
-            let f = self.scalar(&model, s, true)?;
-            model.forces.push(f);
+            for q in &model.coords[..n_generalized] {
+                let s = gf.get(q).ok_or_else(|| {
+                    self.err(
+                        gf_raw.span().start,
+                        format!("missing generalized force for '{q}'"),
+                    )
+                })?;
+                forces.push(self.scalar(&model, s, true)?);
+                at.push(self.position(s.span().start + 1));
+            }
+            model.forces = Some(Declared { value: forces, at });
         }
         if let Some(t) = &raw.transformations {
             model.transformations = Some(self.transformations(&model, t)?);
         }
         Ok(model)
+    }
+
+    fn position(&self, offset: usize) -> Position {
+        let (line, column) = crate::error::line_col(self.text, offset);
+        Position { line, column }
+    }
+
+    /// A written 3-vector that is also derived: the value and where each component stands.
+    fn declared(
+        &self,
+        model: &Model,
+        v: &Spanned<Vec<Spanned<String>>>,
+        what: &str,
+    ) -> Result<Declared<[Ast; 3]>, Error> {
+        let value = self.vector(model, v, what, true)?;
+        let at = v
+            .get_ref()
+            .iter()
+            .map(|s| self.position(s.span().start + 1))
+            .collect();
+        Ok(Declared { value, at })
     }
 
     fn axis(&self, s: &Spanned<String>, what: &str) -> Result<usize, Error> {
@@ -837,11 +927,14 @@ impl Loader<'_> {
                 ))
             }
         };
-        let housing = sp
-            .housing
-            .iter()
-            .map(|v| self.vector(model, v, "housing moment direction", false))
-            .collect::<Result<_, _>>()?;
+        let housing = match &sp.housing {
+            None => None,
+            Some(h) => Some(
+                h.iter()
+                    .map(|v| self.vector(model, v, "housing moment direction", false))
+                    .collect::<Result<_, _>>()?,
+            ),
+        };
         Ok(Spin {
             coord,
             axis,
@@ -908,11 +1001,54 @@ impl Loader<'_> {
                 self.name(&f[1], "reaction force", seen)?,
                 self.name(&f[2], "reaction force", seen)?,
             ];
-            let moments = j
+            let declared: Vec<[Ast; 3]> = j
                 .moments
                 .iter()
                 .map(|v| self.vector(model, v, "reaction moment direction", false))
                 .collect::<Result<_, _>>()?;
+            let moments = match &j.axis {
+                None => declared,
+                Some(a) => {
+                    // A revolute joint turns freely about its axis: the reaction moments are
+                    // along the other two axes of the child's frame.
+                    let axis = self.axis(a, "joint axis")?;
+                    let unit = |k: usize| {
+                        std::array::from_fn(|i| {
+                            Ast::Num(crate::ir::Rational::integer(i64::from(i == k)))
+                        })
+                    };
+                    let derived: Vec<[Ast; 3]> = (0..3).filter(|&k| k != axis).map(unit).collect();
+                    if !j.moments.is_empty() {
+                        let value = |d: &[Ast; 3]| d.each_ref().map(|c| eval_constant(model, c));
+                        let same = declared.len() == derived.len()
+                            && declared
+                                .iter()
+                                .zip(&derived)
+                                .all(|(d, e)| value(d) == value(e));
+                        if !same {
+                            let names = ["X", "Y", "Z"];
+                            let want: Vec<String> = (0..3)
+                                .filter(|&k| k != axis)
+                                .map(|k| {
+                                    let v: Vec<&str> = (0..3)
+                                        .map(|i| if i == k { "\"1\"" } else { "\"0\"" })
+                                        .collect();
+                                    format!("[{}] ({})", v.join(", "), names[k])
+                                })
+                                .collect();
+                            return Err(self.err(
+                                j.moments[0].span().start,
+                                format!(
+                                    "joint '{name}': the reaction moments of a joint turning about {} are along {} (in that order)",
+                                    names[axis],
+                                    want.join(" and ")
+                                ),
+                            ));
+                        }
+                    }
+                    derived
+                }
+            };
             joints.push(Joint {
                 name,
                 parent,

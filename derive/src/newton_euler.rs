@@ -154,19 +154,22 @@ pub fn derive(ctx: &Ctx<'_>, variant: Variant) -> Result<NewtonEuler, Error> {
         joint_first.push(next);
         next += j.moments.len();
     }
+    let rates = crate::kinematics::rates(ctx)?;
     let mut housing_first = Vec::new();
     for b in &model.bodies {
         housing_first.push(next);
-        next += b.spin.as_ref().map_or(0, |s| s.housing.len());
+        next += model.housing_count(b);
     }
     let housing = |b: usize| -> Result<Vec3, Error> {
         match (&model.bodies[b].spin, variant) {
             (Some(s), Variant::Gyrostat) => {
-                let dirs = s
-                    .housing
-                    .iter()
-                    .map(|d| ctx.vec3(d))
-                    .collect::<Result<Vec<_>, _>>()?;
+                let dirs = match &s.housing {
+                    Some(h) => h
+                        .iter()
+                        .map(|d| ctx.vec3(d))
+                        .collect::<Result<Vec<_>, _>>()?,
+                    None => housing_directions(ctx, b, &rates[b].frame)?,
+                };
                 Ok(unknown_moment(ctx, housing_first[b], &dirs))
             }
             _ => Ok(zero3()),
@@ -209,8 +212,7 @@ pub fn derive(ctx: &Ctx<'_>, variant: Variant) -> Result<NewtonEuler, Error> {
         }
         let moment: Vec3 = std::array::from_fn(|i| (&own[i] + &from_children[i]).expand());
         let inertia = ctx.vec3(&body.inertia)?;
-        let big_omega = ctx.vec3(&body.omega)?;
-        let omega = ctx.vec3(&body.frame_omega)?;
+        let (big_omega, omega) = (&rates[b].omega, &rates[b].frame);
         let h: Vec3 = std::array::from_fn(|i| &inertia[i] * &big_omega[i]);
         let gyro = cross(&omega, &h);
         for axis in 0..3 {
@@ -301,9 +303,9 @@ pub fn partial_rates(ctx: &Ctx<'_>) -> Result<Vec<BTreeMap<EqKey, Poly>>, Error>
     let model = ctx.model;
     let file = model.file.display().to_string();
     let mut rows = vec![BTreeMap::new(); model.n()];
+    let rates = crate::kinematics::rates(ctx)?;
     for (b, body) in model.bodies.iter().enumerate() {
-        let big = ctx.vec3(&body.omega)?;
-        let frame = ctx.vec3(&body.frame_omega)?;
+        let (big, frame) = (&rates[b].omega, &rates[b].frame);
         for axis in 0..3 {
             let spin_here = body.spin.as_ref().is_some_and(|s| s.axis == axis);
             let rel = ctx.poly(&(&big[axis] - &frame[axis]).expand())?;
@@ -396,4 +398,64 @@ fn check_thesis_rows(
         }
     }
     Ok(())
+}
+
+/// A gyrostat's housing constraint moments, where the model does not write them: the
+/// directions the housing frame cannot turn about, i.e. the complement of its partial angular
+/// velocities `∂ω/∂u_j`. With two independent ones (a wheel's non-spinning frame, turned by
+/// tilt and yaw) that is their cross product, later × earlier; with one constant axis, the
+/// other two axes.
+fn housing_directions(ctx: &Ctx<'_>, b: usize, frame_rate: &Vec3) -> Result<Vec<Vec3>, Error> {
+    let model = ctx.model;
+    let body = &model.bodies[b];
+    let count = model.housing_count(body);
+    let mut partials: Vec<Vec3> = Vec::new();
+    for j in 0..model.n() {
+        let p: Vec3 = std::array::from_fn(|i| ctx.d_rate(&frame_rate[i], j).expand());
+        let nonzero = p
+            .iter()
+            .map(|c| ctx.poly(c).map(|q| !q.is_zero()))
+            .collect::<Result<Vec<_>, _>>()?;
+        if nonzero.contains(&true) {
+            partials.push(p);
+        }
+    }
+    let fail = || {
+        Error::Derivation(format!(
+            "{}: body '{}': cannot derive its housing moments from the frame's rates; write `housing` in its `spin`",
+            model.file.display(),
+            body.name
+        ))
+    };
+    match (count, partials.as_slice()) {
+        (0, _) => Ok(Vec::new()),
+        (1, [p1, p2, ..]) => {
+            let c = cross(p2, p1).map(|x| x.expand());
+            let zero = c
+                .iter()
+                .map(|x| ctx.poly(x).map(|q| q.is_zero()))
+                .collect::<Result<Vec<_>, _>>()?;
+            if zero.iter().all(|z| *z) {
+                Err(fail())
+            } else {
+                Ok(vec![c])
+            }
+        }
+        (2, [p]) => {
+            let polys = p
+                .iter()
+                .map(|x| ctx.poly(x))
+                .collect::<Result<Vec<_>, _>>()?;
+            let axis = (0..3).find(|&k| {
+                (0..3).all(|i| (i == k) != polys[i].is_zero())
+                    && polys[k].terms.keys().all(|m| m.is_empty())
+            });
+            let Some(axis) = axis else { return Err(fail()) };
+            Ok((0..3)
+                .filter(|&k| k != axis)
+                .map(|k| std::array::from_fn(|i| Atom::num(i64::from(i == k))))
+                .collect())
+        }
+        _ => Err(fail()),
+    }
 }

@@ -170,10 +170,11 @@ fn a_wrong_thesis_transformation_is_caught() {
 
 #[test]
 fn reaction_moments_must_drop_out() {
-    // A reaction moment about the axle's free axis does work: it cannot cancel.
+    // A reaction moment about the axle's free axis does work: it cannot cancel. (Without the
+    // joint's `axis`, which would reject these directions when the file is loaded.)
     fails_with(
         "wheel_frame",
-        r#"moments = [["1", "0", "0"], ["0", "0", "1"]]"#,
+        "axis = \"Y\"\nmoments = [[\"1\", \"0\", \"0\"], [\"0\", \"0\", \"1\"]]",
         r#"moments = [["1", "0", "0"], ["0", "1", "0"]]"#,
         "row 'beta': the reaction moment M_axle_2 does not drop out",
     );
