@@ -96,7 +96,7 @@ fn error_at(text: &str, needle: &str) -> String {
         + 1;
     let e = match parse(text) {
         Err(e) => e,
-        Ok(m) => derive(&m).err().expect("rejected"),
+        Ok(m) => derive(&m).expect_err("rejected"),
     };
     let s = e.to_string();
     match e {
