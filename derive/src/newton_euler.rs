@@ -214,7 +214,7 @@ pub fn derive(ctx: &Ctx<'_>, variant: Variant) -> Result<NewtonEuler, Error> {
         let inertia = ctx.vec3(&body.inertia)?;
         let (big_omega, omega) = (&rates[b].omega, &rates[b].frame);
         let h: Vec3 = std::array::from_fn(|i| &inertia[i] * &big_omega[i]);
-        let gyro = cross(&omega, &h);
+        let gyro = cross(omega, &h);
         for axis in 0..3 {
             let rate = &inertia[axis] * ctx.dt(&big_omega[axis]);
             let total = &rate + &gyro[axis] - &moment[axis] - &housing_moment[axis];
