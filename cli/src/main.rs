@@ -69,20 +69,19 @@ fn main() -> ExitCode {
 /// The bundled models' folder: ./models when run from the project root, else beside the crate.
 fn models_dir() -> PathBuf {
     let local = Path::new("models");
-    if local.join("unicycle.toml").is_file() {
+    if local.is_dir() {
         local.to_path_buf()
     } else {
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../models")
     }
 }
 
-/// The bundled model files.
-fn bundled() -> Vec<PathBuf> {
-    let dir = models_dir();
-    unicycle_derive::model::BUNDLED
-        .iter()
-        .map(|m| dir.join(m.trim_start_matches("models/")))
-        .collect()
+/// The bundled model files: every model file in the models folder, in chapter order.
+fn bundled() -> Result<Vec<PathBuf>, Error> {
+    Ok(unicycle_derive::model::bundled(&models_dir())?
+        .into_iter()
+        .map(|m| m.file)
+        .collect())
 }
 
 fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
@@ -116,7 +115,11 @@ fn derive_models(
     emit: &[String],
 ) -> Result<(), Box<dyn std::error::Error>> {
     let langs = languages(emit)?;
-    let models = if models.is_empty() { bundled() } else { models };
+    let models = if models.is_empty() {
+        bundled()?
+    } else {
+        models
+    };
     // Derive everything first, so that a failing model leaves no output at all.
     let mut files = Vec::new();
     for path in &models {

@@ -4,7 +4,6 @@
 use std::path::{Path, PathBuf};
 
 use clap::{Args, ValueEnum};
-use unicycle_dynamics::{unicycle, wheel, wheel_frame};
 use unicycle_sim::linearize::{eigenvalues, linearize as lin};
 use unicycle_sim::lqr::Lqr;
 use unicycle_sim::output::{plot, Table};
@@ -105,14 +104,17 @@ fn model_name(arg: &str) -> Result<&'static str, Error> {
         .file_stem()
         .and_then(|s| s.to_str())
         .unwrap_or(arg);
-    ["wheel", "wheel_frame", "unicycle"]
+    unicycle_dynamics::MODELS
         .into_iter()
         .find(|m| *m == stem)
-        .ok_or_else(|| {
-            Error::Input(format!(
-                "unknown model '{arg}': the runtime has wheel, wheel_frame and unicycle compiled in (a new model file must be generated into unicycle-dynamics first)"
-            ))
-        })
+        .ok_or_else(|| unknown(arg))
+}
+
+fn unknown(arg: &str) -> Error {
+    Error::Input(format!(
+        "unknown model '{arg}': the runtime has {} compiled in (a new model file must be generated into unicycle-dynamics first)",
+        unicycle_dynamics::MODELS.join(", ")
+    ))
 }
 
 fn pair<'a>(arg: &'a str, flag: &str) -> Result<(&'a str, f64), Error> {
@@ -132,15 +134,15 @@ fn pair<'a>(arg: &'a str, flag: &str) -> Result<(&'a str, f64), Error> {
 }
 
 fn params<const N: usize, const I: usize, S: System<N, I>>(set: &[String]) -> Result<S, Error> {
-    S::with_params(&param_values::<N, I, S>(set)?)
+    unicycle_sim::system::with_params::<N, I, S>(&param_values::<N, I, S>(set)?)
 }
 
-/// The parameter values (in [`System::param_names`] order) after `--set`.
+/// The parameter values (in [`System::PARAMETERS`] order) after `--set`.
 fn param_values<const N: usize, const I: usize, S: System<N, I>>(
     set: &[String],
 ) -> Result<Vec<f64>, Error> {
-    let names = S::param_names();
-    let mut values = S::default_params();
+    let names = S::PARAMETERS;
+    let mut values = S::DEFAULTS.to_vec();
     for a in set {
         let (name, v) = pair(a, "--set")?;
         let k = names.iter().position(|n| *n == name).ok_or_else(|| {
@@ -279,8 +281,9 @@ fn simulate_model<const N: usize, const I: usize, S: System<N, I>>(
             let angles: Vec<&str> = if a.plot_angles.is_empty() {
                 S::COORDINATES
                     .iter()
-                    .copied()
-                    .filter(|c| !matches!(*c, "psi" | "eta"))
+                    .enumerate()
+                    .filter(|(k, _)| !S::SPIN_COORDINATES.contains(k))
+                    .map(|(_, c)| *c)
                     .collect()
             } else {
                 a.plot_angles.iter().map(String::as_str).collect()
@@ -330,7 +333,7 @@ fn animation<const N: usize, const I: usize, S: System<N, I>>(
     let file = model_file(&a.model);
     let model = unicycle_derive::Model::load(&file).map_err(|e| Error::Input(e.to_string()))?;
     let by_name = param_values::<N, I, S>(&a.set)?;
-    let names = S::param_names();
+    let names = S::PARAMETERS;
     let values: Vec<f64> = model
         .params
         .iter()
@@ -357,11 +360,8 @@ fn animation<const N: usize, const I: usize, S: System<N, I>>(
 }
 
 pub fn simulate(a: &SimulateArgs) -> Result<(), Error> {
-    match model_name(&a.model)? {
-        "wheel" => simulate_model::<3, 1, wheel::Model>(a),
-        "wheel_frame" => simulate_model::<4, 1, wheel_frame::Model>(a),
-        _ => simulate_model::<5, 2, unicycle::Model>(a),
-    }
+    let name = model_name(&a.model)?;
+    unicycle_dynamics::dispatch!(name, simulate_model(a)).unwrap_or_else(|| Err(unknown(&a.model)))
 }
 
 fn linearize_model<const N: usize, const I: usize, S: System<N, I>>(
@@ -395,9 +395,6 @@ fn linearize_model<const N: usize, const I: usize, S: System<N, I>>(
 }
 
 pub fn linearize(a: &LinearizeArgs) -> Result<(), Error> {
-    match model_name(&a.model)? {
-        "wheel" => linearize_model::<3, 1, wheel::Model>(a),
-        "wheel_frame" => linearize_model::<4, 1, wheel_frame::Model>(a),
-        _ => linearize_model::<5, 2, unicycle::Model>(a),
-    }
+    let name = model_name(&a.model)?;
+    unicycle_dynamics::dispatch!(name, linearize_model(a)).unwrap_or_else(|| Err(unknown(&a.model)))
 }

@@ -13,6 +13,7 @@ pub mod horner;
 mod ldlt;
 mod matlab;
 mod plan;
+pub mod registry;
 mod rust;
 mod text;
 
@@ -119,6 +120,38 @@ pub fn emit(d: &Derivation, source: &str, languages: &[Language]) -> Result<Vec<
             path,
             code,
         }));
+    }
+    Ok(out)
+}
+
+/// Derives every model file of `models` (in the registry's order) and prints each in `languages`,
+/// plus the runtime's `registry.rs` when Rust is among them: the one code path of the
+/// `unicycle-codegen` binary and of the runtime's build.rs. `on_model` sees each derivation's
+/// operation counts.
+pub fn emit_bundled(
+    models: &std::path::Path,
+    languages: &[Language],
+    mut on_model: impl FnMut(&str, &[(&'static str, Ops)]),
+) -> Result<Vec<File>, String> {
+    let found = unicycle_derive::model::bundled(models).map_err(|e| e.to_string())?;
+    let mut out = Vec::new();
+    for model in &found {
+        let file = model
+            .file
+            .file_name()
+            .map_or_else(String::new, |f| f.to_string_lossy().into_owned());
+        let source = format!("models/{file}");
+        let d = unicycle_derive::derive(model).map_err(|e| e.to_string())?;
+        let plan = plan::plan(&d).map_err(|e| e.to_string())?;
+        on_model(&model.name, &plan.ops);
+        out.extend(emit(&d, &source, languages).map_err(|e| e.to_string())?);
+    }
+    if languages.contains(&Language::Rust) {
+        out.push(File {
+            language: Language::Rust,
+            path: "registry.rs".into(),
+            code: registry::source(&found.iter().collect::<Vec<_>>()),
+        });
     }
     Ok(out)
 }

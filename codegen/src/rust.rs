@@ -424,6 +424,7 @@ pub fn module(plan: &Plan<'_>, source: &str) -> Result<Module, Error> {
         .collect();
 
     let f32_module = single_module(plan, &k_fields, &inv_fields, &solve);
+    let dynamics_impl = dynamics_impl(plan)?;
     let tokens = quote! {
         use crate::Error;
 
@@ -579,6 +580,8 @@ pub fn module(plan: &Plan<'_>, source: &str) -> Result<Module, Error> {
                 [#(#r_out),*]
             }
         }
+
+        #dynamics_impl
 
         #f32_module
     };
@@ -743,6 +746,106 @@ fn single_module(
             }
         }
     }
+}
+
+/// `impl crate::Dynamics for Model`: the model behind the one runtime trait, with what generic
+/// code needs to know of it taken from the model file (spin coordinates, the tilt of the
+/// ground-contact body, where the contact force is among the reactions).
+fn dynamics_impl(plan: &Plan<'_>) -> Result<TokenStream, Error> {
+    let model = &plan.d.model;
+    let n = plan.n;
+    if plan.contact.roots.len() != 2 {
+        return Err(Error(format!(
+            "model '{}': the runtime trait needs two contact coordinates, found {}",
+            model.name,
+            plan.contact.roots.len()
+        )));
+    }
+    let name = &model.name;
+    let np = model.params.len();
+    let defaults: Vec<TokenStream> = model.params.iter().map(|p| lit(p.value)).collect();
+    let spins: Vec<usize> = model
+        .bodies
+        .iter()
+        .filter_map(|b| b.spin.as_ref().map(|s| s.coord))
+        .collect();
+    let ground = model.joints.iter().position(|j| j.parent.is_none());
+    let tilt = ground
+        .and_then(|g| {
+            let body = model.joints[g].child;
+            model
+                .rotations(model.bodies[body].frame)
+                .into_iter()
+                .find(|&(axis, q)| axis == 0 && q < n)
+                .map(|(_, q)| q)
+        })
+        .map_or_else(|| quote!(None), |q| quote!(Some(#q)));
+    let contact_force = match ground {
+        Some(g) => {
+            let (a, b, c) = (3 * g, 3 * g + 1, 3 * g + 2);
+            quote! {
+                let r = Model::reactions(self, q, u, udot);
+                Some([r[#a], r[#b], r[#c]])
+            }
+        }
+        None => quote! {
+            let _ = (q, u, udot);
+            None
+        },
+    };
+    let count = format!("expected {np} values");
+    Ok(quote! {
+        impl crate::Dynamics<DOF, INPUTS> for Model {
+            const NAME: &'static str = #name;
+            const COORDINATES: [&'static str; DOF] = COORDINATES;
+            const INPUTS: [&'static str; INPUTS] = INPUT_NAMES;
+            const PARAMETERS: &'static [&'static str] = &Params::NAMES;
+            const DEFAULTS: &'static [f64] = &[#(#defaults),*];
+            const REACTIONS: &'static [&'static str] = &REACTIONS;
+            const SPIN_COORDINATES: &'static [usize] = &[#(#spins),*];
+            const TILT: Option<usize> = #tilt;
+
+            fn from_params(values: &[f64]) -> Result<Model, Error> {
+                let v: [f64; #np] = values.try_into().map_err(|_| Error::InvalidParameter { name: "parameters", reason: #count })?;
+                Model::new(Params::from_array(v))
+            }
+            fn mass_matrix(&self, q: &[f64; DOF]) -> [[f64; DOF]; DOF] {
+                Model::mass_matrix(self, q)
+            }
+            fn coriolis(&self, q: &[f64; DOF], u: &[f64; DOF]) -> [f64; DOF] {
+                Model::coriolis(self, q, u)
+            }
+            fn gravity(&self, q: &[f64; DOF]) -> [f64; DOF] {
+                Model::gravity(self, q)
+            }
+            fn generalized_forces(&self, q: &[f64; DOF], tau: &[f64; INPUTS]) -> [f64; DOF] {
+                Model::generalized_forces(self, q, tau)
+            }
+            fn forward_dynamics(&self, q: &[f64; DOF], u: &[f64; DOF], tau: &[f64; INPUTS]) -> Result<[f64; DOF], Error> {
+                Model::forward_dynamics(self, q, u, tau)
+            }
+            fn energy(&self, q: &[f64; DOF], u: &[f64; DOF]) -> f64 {
+                Model::energy(self, q, u)
+            }
+            fn contact_velocity(&self, q: &[f64; DOF], u: &[f64; DOF]) -> [f64; 2] {
+                Model::contact_velocity(self, q, u)
+            }
+            fn rhs_jacobian(&self, q: &[f64; DOF], u: &[f64; DOF], tau: &[f64; INPUTS]) -> ([[f64; DOF]; DOF], [[f64; DOF]; DOF], [[f64; INPUTS]; DOF]) {
+                Model::rhs_jacobian(self, q, u, tau)
+            }
+            fn mass_matrix_derivative(&self, q: &[f64; DOF], udot: &[f64; DOF]) -> [[f64; DOF]; DOF] {
+                Model::mass_matrix_derivative(self, q, udot)
+            }
+            fn reactions(&self, q: &[f64; DOF], u: &[f64; DOF], udot: &[f64; DOF], out: &mut [f64]) {
+                for (o, v) in out.iter_mut().zip(Model::reactions(self, q, u, udot)) {
+                    *o = v;
+                }
+            }
+            fn contact_force(&self, q: &[f64; DOF], u: &[f64; DOF], udot: &[f64; DOF]) -> Option<[f64; 3]> {
+                #contact_force
+            }
+        }
+    })
 }
 
 /// The symmetric `[[T; n]; n]` literal from the upper-triangle outputs.

@@ -1334,9 +1334,36 @@ pub fn eval_constant(model: &Model, ast: &Ast) -> Option<f64> {
     })
 }
 
-/// The bundled models, in chapter order, relative to the workspace root.
-pub const BUNDLED: [&str; 3] = [
-    "models/wheel.toml",
-    "models/wheel_frame.toml",
-    "models/unicycle.toml",
-];
+/// The model files of a folder (`models/`): every `*.toml` in it, in chapter order (models
+/// without a chapter last), then by name. This is the one list of bundled models: the code
+/// generator, the runtime's registry and the CLI all take it from here.
+pub fn bundled(dir: &Path) -> Result<Vec<Model>, Error> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(|e| Error::io(dir, e))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+    let mut models = files
+        .iter()
+        .map(|f| Model::load(f))
+        .collect::<Result<Vec<_>, _>>()?;
+    models.sort_by(|a, b| {
+        (a.chapter.unwrap_or(u32::MAX), &a.name).cmp(&(b.chapter.unwrap_or(u32::MAX), &b.name))
+    });
+    for w in models.windows(2) {
+        if w[0].name == w[1].name {
+            return Err(Error::Model {
+                file: w[1].file.clone(),
+                line: 1,
+                column: 1,
+                message: format!(
+                    "model name '{}' is also used by {}",
+                    w[1].name,
+                    w[0].file.display()
+                ),
+            });
+        }
+    }
+    Ok(models)
+}

@@ -19,39 +19,20 @@
 #[cfg(feature = "std")]
 extern crate std;
 
+mod dynamics;
 mod error;
 #[cfg(feature = "nalgebra")]
 pub mod na;
 pub mod trig;
 
+pub use dynamics::Dynamics;
 pub use error::Error;
 
-/// The rolling wheel (thesis chapter 2): coordinates ψ, θ, φ; input τ2.
-#[allow(clippy::all, unused_parens)]
-pub mod wheel {
-    #[cfg(not(feature = "regenerate"))]
-    include!("wheel.rs");
-    #[cfg(feature = "regenerate")]
-    include!(concat!(env!("OUT_DIR"), "/src/wheel.rs"));
-}
-
-/// The wheel with a frame (thesis chapter 3): coordinates ψ, θ, φ, β; input τ2.
-#[allow(clippy::all, unused_parens)]
-pub mod wheel_frame {
-    #[cfg(not(feature = "regenerate"))]
-    include!("wheel_frame.rs");
-    #[cfg(feature = "regenerate")]
-    include!(concat!(env!("OUT_DIR"), "/src/wheel_frame.rs"));
-}
-
-/// The full unicycle with reaction disk (thesis chapter 4): ψ, θ, φ, β, η; inputs τ1, τ2.
-#[allow(clippy::all, unused_parens)]
-pub mod unicycle {
-    #[cfg(not(feature = "regenerate"))]
-    include!("unicycle.rs");
-    #[cfg(feature = "regenerate")]
-    include!(concat!(env!("OUT_DIR"), "/src/unicycle.rs"));
-}
+// The models, one module each, `MODELS` and `dispatch!`: generated from the files in models/.
+#[cfg(not(feature = "regenerate"))]
+include!("registry.rs");
+#[cfg(feature = "regenerate")]
+include!(concat!(env!("OUT_DIR"), "/src/registry.rs"));
 
 /// The float types the generated models come in.
 pub(crate) trait Real:

@@ -1577,6 +1577,103 @@ impl Model {
         [t78, t85, t93, t107, t121, t139, t175, t191, t216]
     }
 }
+impl crate::Dynamics<DOF, INPUTS> for Model {
+    const NAME: &'static str = "unicycle";
+    const COORDINATES: [&'static str; DOF] = COORDINATES;
+    const INPUTS: [&'static str; INPUTS] = INPUT_NAMES;
+    const PARAMETERS: &'static [&'static str] = &Params::NAMES;
+    const DEFAULTS: &'static [f64] = &[
+        9.81f64,
+        0.25f64,
+        2f64,
+        1f64,
+        0.3f64,
+        0.03f64,
+        0.06f64,
+        0.03f64,
+        0.02f64,
+        0.02f64,
+        0.004f64,
+        0.5f64,
+        0.6f64,
+        0.01f64,
+        0.005f64,
+        0.005f64,
+    ];
+    const REACTIONS: &'static [&'static str] = &REACTIONS;
+    const SPIN_COORDINATES: &'static [usize] = &[0usize, 4usize];
+    const TILT: Option<usize> = Some(1usize);
+    fn from_params(values: &[f64]) -> Result<Model, Error> {
+        let v: [f64; 16usize] = values
+            .try_into()
+            .map_err(|_| Error::InvalidParameter {
+                name: "parameters",
+                reason: "expected 16 values",
+            })?;
+        Model::new(Params::from_array(v))
+    }
+    fn mass_matrix(&self, q: &[f64; DOF]) -> [[f64; DOF]; DOF] {
+        Model::mass_matrix(self, q)
+    }
+    fn coriolis(&self, q: &[f64; DOF], u: &[f64; DOF]) -> [f64; DOF] {
+        Model::coriolis(self, q, u)
+    }
+    fn gravity(&self, q: &[f64; DOF]) -> [f64; DOF] {
+        Model::gravity(self, q)
+    }
+    fn generalized_forces(&self, q: &[f64; DOF], tau: &[f64; INPUTS]) -> [f64; DOF] {
+        Model::generalized_forces(self, q, tau)
+    }
+    fn forward_dynamics(
+        &self,
+        q: &[f64; DOF],
+        u: &[f64; DOF],
+        tau: &[f64; INPUTS],
+    ) -> Result<[f64; DOF], Error> {
+        Model::forward_dynamics(self, q, u, tau)
+    }
+    fn energy(&self, q: &[f64; DOF], u: &[f64; DOF]) -> f64 {
+        Model::energy(self, q, u)
+    }
+    fn contact_velocity(&self, q: &[f64; DOF], u: &[f64; DOF]) -> [f64; 2] {
+        Model::contact_velocity(self, q, u)
+    }
+    fn rhs_jacobian(
+        &self,
+        q: &[f64; DOF],
+        u: &[f64; DOF],
+        tau: &[f64; INPUTS],
+    ) -> ([[f64; DOF]; DOF], [[f64; DOF]; DOF], [[f64; INPUTS]; DOF]) {
+        Model::rhs_jacobian(self, q, u, tau)
+    }
+    fn mass_matrix_derivative(
+        &self,
+        q: &[f64; DOF],
+        udot: &[f64; DOF],
+    ) -> [[f64; DOF]; DOF] {
+        Model::mass_matrix_derivative(self, q, udot)
+    }
+    fn reactions(
+        &self,
+        q: &[f64; DOF],
+        u: &[f64; DOF],
+        udot: &[f64; DOF],
+        out: &mut [f64],
+    ) {
+        for (o, v) in out.iter_mut().zip(Model::reactions(self, q, u, udot)) {
+            *o = v;
+        }
+    }
+    fn contact_force(
+        &self,
+        q: &[f64; DOF],
+        u: &[f64; DOF],
+        udot: &[f64; DOF],
+    ) -> Option<[f64; 3]> {
+        let r = Model::reactions(self, q, u, udot);
+        Some([r[0usize], r[1usize], r[2usize]])
+    }
+}
 /// The model in single precision (for FPUs without double precision): the same
 /// functions as the f64 [`Model`](super::Model), with the parameter-only constants
 /// computed in f64 at [`Model::new`] and rounded once.

@@ -28,7 +28,7 @@ fn main() -> Result<(), Error> {
         if ((s.t * 1000.0).round() as u64).is_multiple_of(2000) {
             println!(
                 "t = {:5.1} s  theta = {:+.2e}  beta = {:+.2e}  tau = ({:+.3}, {:+.3}) N m  N = {:.2} N",
-                s.t, s.state.q[1], s.state.q[3], s.tau[0], s.tau[1], s.contact[2]
+                s.t, s.state.q[1], s.state.q[3], s.tau[0], s.tau[1], s.contact.map_or(f64::NAN, |c| c[2])
             );
         }
         Ok(())

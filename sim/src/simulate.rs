@@ -1,7 +1,7 @@
 //! The simulation loop: integrate, sample at the output step, stop with a reason.
 
 use crate::integrate::{dopri_to, rk4_step, Method, State, Stats};
-use crate::system::{index_of, System};
+use crate::system::System;
 use crate::Error;
 
 /// Torques as a function of time and state (evaluated at every stage of the integrator).
@@ -36,8 +36,9 @@ pub struct Sample<const N: usize, const I: usize> {
     pub state: State<N>,
     pub energy: f64,
     pub tau: [f64; I],
-    /// Contact force `(F_X, F_Y, N)`.
-    pub contact: [f64; 3],
+    /// Contact force (components in the contact joint's frame, normal last), if the model has
+    /// a joint to the ground.
+    pub contact: Option<[f64; 3]>,
 }
 
 /// What a finished run measured.
@@ -98,7 +99,8 @@ where
             )));
         }
     }
-    let theta = index_of(&S::COORDINATES, "theta");
+    // The tilt of the ground-contact body (the model's RotX of that body's frame): flat at ±π/2.
+    let theta = S::TILT;
     let mut evaluations = 0usize;
     let mut summary = Summary {
         min_normal: f64::INFINITY,
@@ -141,15 +143,18 @@ where
         let a = sys
             .forward_dynamics(&x.q, &x.u, &tau)
             .map_err(|e| dyn_err(t, e))?;
+        // A model without a joint to the ground has no contact force to check.
         let contact = sys.contact_force(&x.q, &x.u, &a);
-        let normal = contact[2];
-        if normal <= 0.0 {
-            return Err(Error::LostContact { t, normal });
-        }
-        if let Some(mu) = opts.mu {
-            let ratio = contact[0].hypot(contact[1]) / normal;
-            if ratio > mu {
-                return Err(Error::Slipping { t, ratio, mu });
+        let normal = contact.map_or(f64::INFINITY, |c| c[2]);
+        if let Some(c) = contact {
+            if normal <= 0.0 {
+                return Err(Error::LostContact { t, normal });
+            }
+            if let Some(mu) = opts.mu {
+                let ratio = c[0].hypot(c[1]) / normal;
+                if ratio > mu {
+                    return Err(Error::Slipping { t, ratio, mu });
+                }
             }
         }
         let energy = sys.energy(&x.q, &x.u);

@@ -57,7 +57,8 @@ fn lqr_balances_the_unicycle() {
     let mut slip: f64 = 0.0;
     simulate(&sys, &mut lqr, x0, &opts, |s| {
         peak_tau = peak_tau.max(s.tau[0].abs()).max(s.tau[1].abs());
-        slip = slip.max(s.contact[0].hypot(s.contact[1]) / s.contact[2]);
+        let c = s.contact.expect("the unicycle touches the ground");
+        slip = slip.max(c[0].hypot(c[1]) / c[2]);
         if s.t >= 17.0 {
             late = late.max(s.state.q[1].abs()).max(s.state.q[3].abs());
         }

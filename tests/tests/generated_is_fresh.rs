@@ -7,7 +7,7 @@ use unicycle_tests::{derived, root};
 
 #[test]
 fn committed_code_is_fresh_and_deterministic() {
-    for name in ["wheel", "wheel_frame", "unicycle"] {
+    for name in unicycle_dynamics::MODELS {
         let d = derived(name);
         let source = format!("models/{name}.toml");
         let a = unicycle_codegen::generate(&d, &source).unwrap();
@@ -29,7 +29,7 @@ fn committed_code_is_fresh_and_deterministic() {
 #[test]
 fn committed_c_and_matlab_are_fresh_and_deterministic() {
     use unicycle_codegen::{emit, Language};
-    for name in ["wheel", "wheel_frame", "unicycle"] {
+    for name in unicycle_dynamics::MODELS {
         let d = derived(name);
         let source = format!("models/{name}.toml");
         let a = emit(&d, &source, &[Language::C, Language::Matlab]).unwrap();
@@ -71,7 +71,7 @@ fn committed_c_and_matlab_are_fresh_and_deterministic() {
 
 #[test]
 fn generated_code_has_no_heap_panics_or_unsafe() {
-    for name in ["wheel", "wheel_frame", "unicycle"] {
+    for name in unicycle_dynamics::MODELS {
         let code =
             std::fs::read_to_string(root().join(format!("generated/src/{name}.rs"))).unwrap();
         for banned in [
@@ -88,4 +88,18 @@ fn generated_code_has_no_heap_panics_or_unsafe() {
             );
         }
     }
+}
+
+#[test]
+fn the_registry_lists_the_model_files_of_models() {
+    let models = unicycle_derive::model::bundled(&root().join("models")).unwrap();
+    let names: Vec<&str> = models.iter().map(|m| m.name.as_str()).collect();
+    assert_eq!(
+        names,
+        unicycle_dynamics::MODELS,
+        "models/ and the compiled registry differ"
+    );
+    let want = unicycle_codegen::registry::source(&models.iter().collect::<Vec<_>>());
+    let committed = std::fs::read_to_string(root().join("generated/src/registry.rs")).unwrap();
+    assert!(committed == want, "generated/src/registry.rs is stale: regenerate with `UNICYCLE_BLESS=1 cargo build -p unicycle-dynamics --features regenerate`");
 }

@@ -1,8 +1,9 @@
-//! `unicycle-codegen [DIR]`: derive the bundled models and write their generated code into
-//! DIR (default `generated`): Rust in `DIR/src`, C in `DIR/c`, MATLAB/Octave in `DIR/matlab`,
-//! each file atomically. Run from the project root. Prints operation counts on stderr.
+//! `unicycle-codegen [DIR]`: derive every model file in `models/` and write the generated code
+//! into DIR (default `generated`): Rust in `DIR/src` (with `registry.rs`), C in `DIR/c`,
+//! MATLAB/Octave in `DIR/matlab`, each file atomically. Run from the project root. Prints
+//! operation counts on stderr.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use unicycle_codegen::Language;
@@ -13,31 +14,18 @@ fn main() -> ExitCode {
             .nth(1)
             .unwrap_or_else(|| "generated".into()),
     );
-    for rel in unicycle_derive::model::BUNDLED {
-        let name = rel.trim_start_matches("models/").trim_end_matches(".toml");
-        let result = unicycle_derive::Model::load(rel.as_ref())
-            .and_then(|m| unicycle_derive::derive(&m))
-            .map_err(|e| e.to_string())
-            .and_then(|d| {
-                let ops = unicycle_codegen::generate(&d, rel)
-                    .map_err(|e| e.to_string())?
-                    .ops;
-                let files =
-                    unicycle_codegen::emit(&d, rel, &Language::ALL).map_err(|e| e.to_string())?;
-                unicycle_codegen::write_all(&dir, &files).map_err(|e| e.to_string())?;
-                Ok(ops)
-            });
-        match result {
-            Ok(ops) => {
-                for (f, ops) in &ops {
-                    eprintln!("{name}::{f}: {ops}");
-                }
+    let result =
+        unicycle_codegen::emit_bundled(Path::new("models"), &Language::ALL, |name, ops| {
+            for (f, o) in ops {
+                eprintln!("{name}::{f}: {o}");
             }
-            Err(e) => {
-                eprintln!("error: {e}");
-                return ExitCode::FAILURE;
-            }
+        })
+        .and_then(|files| unicycle_codegen::write_all(&dir, &files).map_err(|e| e.to_string()));
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e}");
+            ExitCode::FAILURE
         }
     }
-    ExitCode::SUCCESS
 }

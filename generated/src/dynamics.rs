@@ -1,0 +1,59 @@
+//! [`Dynamics`]: the one trait every generated model implements, so that simulation,
+//! linearization, control and tools are written once for any model — generic over the number
+//! of coordinates `N` and inputs `I`, with everything model-specific (names, which coordinate
+//! tilts, which are rotor spins, where the ground contact force is) coming from the model.
+
+use crate::Error;
+
+/// A generated model: `M(q) u̇ + C(q, u) + G(q) = Q(q, τ)` with rolling contact.
+pub trait Dynamics<const N: usize, const I: usize>: Sized {
+    /// The model's name (its file's `name`).
+    const NAME: &'static str;
+    /// Generalized coordinates, in the model file's order.
+    const COORDINATES: [&'static str; N];
+    /// Inputs (applied torques), in order.
+    const INPUTS: [&'static str; I];
+    /// Parameter names (the model file's), in order.
+    const PARAMETERS: &'static [&'static str];
+    /// The model file's default parameter values, in the order of [`Dynamics::PARAMETERS`].
+    const DEFAULTS: &'static [f64];
+    /// Names of the reaction force components of [`Dynamics::reactions`].
+    const REACTIONS: &'static [&'static str];
+    /// Coordinates that are rotor spin angles (of gyrostat bodies).
+    const SPIN_COORDINATES: &'static [usize];
+    /// The coordinate that tilts the ground-contact body about its forward (X) axis, if its
+    /// frame has one: at ±π/2 a wheel lies flat.
+    const TILT: Option<usize>;
+
+    /// The model with parameters in the order of [`Dynamics::PARAMETERS`] (validated).
+    fn from_params(values: &[f64]) -> Result<Self, Error>;
+    fn mass_matrix(&self, q: &[f64; N]) -> [[f64; N]; N];
+    fn coriolis(&self, q: &[f64; N], u: &[f64; N]) -> [f64; N];
+    fn gravity(&self, q: &[f64; N]) -> [f64; N];
+    fn generalized_forces(&self, q: &[f64; N], tau: &[f64; I]) -> [f64; N];
+    /// `u̇` from `M u̇ + C + G = Q`; errors on non-finite input or a singular `M`.
+    fn forward_dynamics(
+        &self,
+        q: &[f64; N],
+        u: &[f64; N],
+        tau: &[f64; I],
+    ) -> Result<[f64; N], Error>;
+    fn energy(&self, q: &[f64; N], u: &[f64; N]) -> f64;
+    /// Velocity of the ground contact point (its two coordinates' rates).
+    fn contact_velocity(&self, q: &[f64; N], u: &[f64; N]) -> [f64; 2];
+    /// `(∂r/∂q, ∂r/∂u, ∂r/∂τ)` of `r = Q − C − G`.
+    #[allow(clippy::type_complexity)]
+    fn rhs_jacobian(
+        &self,
+        q: &[f64; N],
+        u: &[f64; N],
+        tau: &[f64; I],
+    ) -> ([[f64; N]; N], [[f64; N]; N], [[f64; I]; N]);
+    /// `Σ_j ∂M_ij/∂q_k · u̇_j`.
+    fn mass_matrix_derivative(&self, q: &[f64; N], udot: &[f64; N]) -> [[f64; N]; N];
+    /// The reaction forces named by [`Dynamics::REACTIONS`], written to the front of `out`.
+    fn reactions(&self, q: &[f64; N], u: &[f64; N], udot: &[f64; N], out: &mut [f64]);
+    /// The ground contact force (components in the contact joint's frame, e.g. `F_X, F_Y, N`:
+    /// the last is the normal force), if the model has a joint to the ground.
+    fn contact_force(&self, q: &[f64; N], u: &[f64; N], udot: &[f64; N]) -> Option<[f64; 3]>;
+}
