@@ -8,6 +8,7 @@
 #![allow(clippy::needless_range_loop)]
 
 mod c;
+mod config;
 pub mod dag;
 pub mod horner;
 mod ldlt;
@@ -21,6 +22,7 @@ use std::fmt;
 
 use unicycle_derive::Derivation;
 
+pub use config::Config;
 pub use dag::Ops;
 
 /// A code generation failure.
@@ -47,7 +49,7 @@ pub struct Module {
 
 /// Generates the module for a derivation; `source` names the model file in the header.
 pub fn generate(d: &Derivation, source: &str) -> Result<Module, Error> {
-    rust::module(&plan::plan(d)?, source)
+    rust::module(&plan::plan(d)?, source, None)
 }
 
 /// The languages printed from one plan.
@@ -109,7 +111,7 @@ pub fn emit(d: &Derivation, source: &str, languages: &[Language]) -> Result<Vec<
     for &language in languages {
         let files = match language {
             Language::Rust => {
-                let m = rust::module(&plan, source)?;
+                let m = rust::module(&plan, source, None)?;
                 vec![(m.file_name, m.code)]
             }
             Language::C => c::files(&plan, source)?,

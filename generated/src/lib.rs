@@ -34,8 +34,8 @@ include!("registry.rs");
 #[cfg(feature = "regenerate")]
 include!(concat!(env!("OUT_DIR"), "/src/registry.rs"));
 
-/// The float types the generated models come in.
-pub(crate) trait Real:
+/// The float types the generated models come in (f64, f32).
+pub trait Real:
     Copy + PartialEq + core::ops::Add<Output = Self> + core::ops::Mul<Output = Self>
 {
     const ZERO: Self;
@@ -58,12 +58,14 @@ impl Real for f32 {
     }
 }
 
-/// `Err` naming the argument and index of the first non-finite value of `q`, `u`, `tau`.
+/// `Err` naming the argument and index of the first non-finite value of `q`, `u`, `tau`:
+/// the input check of every generated `forward_dynamics` (public, so that modules generated
+/// into other crates by `unicycle_codegen::Config` use it too).
 ///
 /// The hot path is one sum of `x * 0.0` (0 for finite x, NaN otherwise) and one predicted
 /// branch; the search for the culprit runs only when something is not finite.
 #[inline(always)]
-pub(crate) fn check_inputs<T: Real, const N: usize, const M: usize>(
+pub fn check_inputs<T: Real, const N: usize, const M: usize>(
     q: &[T; N],
     u: &[T; N],
     tau: &[T; M],
