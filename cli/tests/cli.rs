@@ -169,6 +169,30 @@ fn bad_models() -> Vec<(&'static str, Vec<u8>, &'static str)> {
             "shape length must depend on parameters only",
         ),
         (
+            "com-coordinate",
+            replace(
+                "inertia = [\"Il1\", \"Il2\", \"Il3\"]\n",
+                "inertia = [\"Il1\", \"Il2\", \"Il3\"]\ncom = [\"0\", \"theta\", \"0\"]\n",
+            ),
+            "com (centre of mass) must depend on parameters only",
+        ),
+        (
+            "products-rotor",
+            replace(
+                "inertia = [\"Iw1\", \"Iw2\", \"Iw3\"]\n",
+                "inertia = [\"Iw1\", \"Iw2\", \"Iw3\"]\nproducts = [\"0.001\", \"0\", \"0\"]\n",
+            ),
+            "a rotor (`spin`) must be symmetric about its axis: no products of inertia",
+        ),
+        (
+            "products-not-definite",
+            replace(
+                "inertia = [\"Il1\", \"Il2\", \"Il3\"]\n",
+                "inertia = [\"Il1\", \"Il2\", \"Il3\"]\nproducts = [\"0.5\", \"0\", \"0\"]\n",
+            ),
+            "the inertia matrix of body 'rod' is not positive definite",
+        ),
+        (
             "shape-axis",
             replace(
                 "thickness = \"0.02\", axis = \"X\"",

@@ -118,3 +118,37 @@ pub fn rates(ctx: &Ctx<'_>) -> Result<Vec<Rates>, Error> {
         })
         .collect()
 }
+
+/// A body's centre of mass in ground coordinates: its frame's origin plus `R · com`.
+pub fn centre(ctx: &Ctx<'_>, frame: &Mat4, body: &crate::model::Body) -> Result<Vec3, Error> {
+    let o = origin(frame);
+    Ok(match &body.com {
+        None => o,
+        Some(c) => {
+            let c = ctx.vec3(c)?;
+            std::array::from_fn(|i| {
+                (&o[i] + &frame[i][0] * &c[0] + &frame[i][1] * &c[1] + &frame[i][2] * &c[2])
+                    .expand()
+            })
+        }
+    })
+}
+
+/// A body's inertia matrix about its centre of mass, frame axes.
+pub fn inertia(ctx: &Ctx<'_>, body: &crate::model::Body) -> Result<[[Atom; 3]; 3], Error> {
+    let d = ctx.vec3(&body.inertia)?;
+    let p = match &body.products {
+        Some(p) => ctx.vec3(p)?,
+        None => [Atom::num(0), Atom::num(0), Atom::num(0)],
+    };
+    Ok([
+        [d[0].clone(), p[0].clone(), p[1].clone()],
+        [p[0].clone(), d[1].clone(), p[2].clone()],
+        [p[1].clone(), p[2].clone(), d[2].clone()],
+    ])
+}
+
+/// `I v` for an inertia matrix.
+pub fn apply(i: &[[Atom; 3]; 3], v: &Vec3) -> Vec3 {
+    std::array::from_fn(|r| (&i[r][0] * &v[0] + &i[r][1] * &v[1] + &i[r][2] * &v[2]).expand())
+}

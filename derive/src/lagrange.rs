@@ -10,7 +10,7 @@ use symbolica::atom::{Atom, AtomCore};
 use crate::equations::{Equations, Method};
 use crate::error::Error;
 use crate::ir::Poly;
-use crate::kinematics::{dot, frames, origin, rates};
+use crate::kinematics::{dot, frames, rates};
 use crate::symbolic::Ctx;
 
 /// What the Lagrangian derivation hands on besides the equations.
@@ -50,13 +50,23 @@ pub fn energies(ctx: &Ctx<'_>) -> Result<(Atom, Atom), Error> {
     let mut t = Atom::num(0);
     let mut v = Atom::num(0);
     for (b, r) in model.bodies.iter().zip(&rates) {
-        let p = origin(&frames[b.frame]);
+        let p = crate::kinematics::centre(ctx, &frames[b.frame], b)?;
         let vel = [ctx.dt(&p[0]), ctx.dt(&p[1]), ctx.dt(&p[2])];
         let mass = ctx.atom(&b.mass)?;
         let w = &r.omega;
-        let inertia = ctx.vec3(&b.inertia)?;
-        let rot =
-            &inertia[0] * &w[0] * &w[0] + &inertia[1] * &w[1] * &w[1] + &inertia[2] * &w[2] * &w[2];
+        let rot = match &b.products {
+            // Principal axes: the thesis' form, term by term.
+            None => {
+                let inertia = ctx.vec3(&b.inertia)?;
+                &inertia[0] * &w[0] * &w[0]
+                    + &inertia[1] * &w[1] * &w[1]
+                    + &inertia[2] * &w[2] * &w[2]
+            }
+            Some(_) => dot(
+                w,
+                &crate::kinematics::apply(&crate::kinematics::inertia(ctx, b)?, w),
+            ),
+        };
         t += (&mass * dot(&vel, &vel) + rot) / Atom::num(2);
         v -= &mass * dot(&gravity, &p);
     }

@@ -109,6 +109,11 @@ struct RawBody {
     frame: Spanned<String>,
     mass: Spanned<String>,
     inertia: Spanned<Vec<Spanned<String>>>,
+    /// Products of inertia `[Ixy, Ixz, Iyz]`: the off-diagonal entries of the inertia matrix
+    /// about the centre of mass, in the body's frame.
+    products: Option<Spanned<Vec<Spanned<String>>>>,
+    /// The centre of mass in the body's frame (default: its origin).
+    com: Option<Spanned<Vec<Spanned<String>>>>,
     angular_velocity: Option<Spanned<Vec<Spanned<String>>>>,
     frame_angular_velocity: Option<Spanned<Vec<Spanned<String>>>>,
     torque: Option<Spanned<Vec<Spanned<String>>>>,
@@ -170,14 +175,19 @@ pub struct Frame {
     pub thesis: String,
 }
 
-/// A rigid body whose centre of mass is its frame's origin, with principal inertias about the
-/// frame's axes.
+/// A rigid body: its frame, its centre of mass in that frame (default: the origin) and its
+/// inertia matrix about the centre of mass in the frame's axes (diagonal `inertia`, optional
+/// off-diagonal `products`).
 #[derive(Clone, Debug)]
 pub struct Body {
     pub name: String,
     pub frame: usize,
     pub mass: Ast,
     pub inertia: [Ast; 3],
+    /// `[Ixy, Ixz, Iyz]`, if any.
+    pub products: Option<[Ast; 3]>,
+    /// Centre of mass in the body's frame, if not its origin.
+    pub com: Option<[Ast; 3]>,
     /// The body's angular velocity, components in its frame, if the file writes it (else
     /// derived: the frame's rate plus the rotor's spin; where written, checked against that).
     pub omega: Option<Declared<[Ast; 3]>>,
@@ -683,6 +693,49 @@ impl Loader<'_> {
             for (a, s) in inertia.iter().zip(b.inertia.get_ref()) {
                 self.positive(&mut model, a, s, "inertia")?;
             }
+            let constant =
+                |what: &str, v: &Spanned<Vec<Spanned<String>>>| -> Result<[Ast; 3], Error> {
+                    let a = self.vector(&model, v, what, false)?;
+                    for (c, s) in a.iter().zip(v.get_ref()) {
+                        if eval_constant(&model, c).is_none() {
+                            return Err(self.err(
+                                s.span().start + 1,
+                                format!("{what} must depend on parameters only"),
+                            ));
+                        }
+                    }
+                    Ok(a)
+                };
+            let com = match &b.com {
+                Some(v) => Some(constant("com (centre of mass)", v)?),
+                None => None,
+            };
+            let products = match &b.products {
+                Some(v) => {
+                    if b.spin.is_some() {
+                        return Err(self.err(
+                            v.span().start,
+                            "a rotor (`spin`) must be symmetric about its axis: no products of inertia",
+                        ));
+                    }
+                    let p = constant("products of inertia", v)?;
+                    // Positive definite at the defaults (Sylvester's criterion).
+                    let val = |a: &Ast| eval_constant(&model, a).unwrap_or(f64::NAN);
+                    let (xx, yy, zz) = (val(&inertia[0]), val(&inertia[1]), val(&inertia[2]));
+                    let (xy, xz, yz) = (val(&p[0]), val(&p[1]), val(&p[2]));
+                    let minor2 = xx * yy - xy * xy;
+                    let det = xx * (yy * zz - yz * yz) - xy * (xy * zz - yz * xz)
+                        + xz * (xy * yz - yy * xz);
+                    if !(minor2 > 0.0 && det > 0.0) {
+                        return Err(self.err(
+                            v.span().start,
+                            format!("the inertia matrix of body '{name}' is not positive definite with the default parameter values"),
+                        ));
+                    }
+                    Some(p)
+                }
+                None => None,
+            };
             let omega = match &b.angular_velocity {
                 Some(v) => Some(self.declared(&model, v, "angular_velocity")?),
                 None => None,
@@ -721,6 +774,8 @@ impl Loader<'_> {
                 frame,
                 mass,
                 inertia,
+                products,
+                com,
                 omega,
                 frame_omega,
                 torque,

@@ -114,7 +114,11 @@ pub fn derive(ctx: &Ctx<'_>, variant: Variant) -> Result<NewtonEuler, Error> {
         .iter()
         .map(|b| rotation(&tf[b.frame]))
         .collect();
-    let centre: Vec<Vec3> = model.bodies.iter().map(|b| origin(&tf[b.frame])).collect();
+    let centre: Vec<Vec3> = model
+        .bodies
+        .iter()
+        .map(|b| crate::kinematics::centre(ctx, &tf[b.frame], b))
+        .collect::<Result<_, _>>()?;
     let accel: Vec<Vec3> = centre
         .iter()
         .map(|c| {
@@ -211,12 +215,14 @@ pub fn derive(ctx: &Ctx<'_>, variant: Variant) -> Result<NewtonEuler, Error> {
             }
         }
         let moment: Vec3 = std::array::from_fn(|i| (&own[i] + &from_children[i]).expand());
-        let inertia = ctx.vec3(&body.inertia)?;
+        let inertia = crate::kinematics::inertia(ctx, body)?;
         let (big_omega, omega) = (&rates[b].omega, &rates[b].frame);
-        let h: Vec3 = std::array::from_fn(|i| &inertia[i] * &big_omega[i]);
+        let h = crate::kinematics::apply(&inertia, big_omega);
         let gyro = cross(omega, &h);
+        let omega_dot: Vec3 = std::array::from_fn(|i| ctx.dt(&big_omega[i]));
+        let i_omega_dot = crate::kinematics::apply(&inertia, &omega_dot);
         for axis in 0..3 {
-            let rate = &inertia[axis] * ctx.dt(&big_omega[axis]);
+            let rate = i_omega_dot[axis].clone();
             let total = &rate + &gyro[axis] - &moment[axis] - &housing_moment[axis];
             euler.insert(
                 EqKey {
