@@ -4,6 +4,7 @@
 use std::path::{Path, PathBuf};
 
 use clap::{Args, ValueEnum};
+use unicycle_dynamics::Dynamics;
 use unicycle_sim::linearize::{eigenvalues, linearize as lin};
 use unicycle_sim::lqr::Lqr;
 use unicycle_sim::output::{plot, Table};
@@ -133,22 +134,27 @@ fn pair<'a>(arg: &'a str, flag: &str) -> Result<(&'a str, f64), Error> {
     Ok((name.trim(), v))
 }
 
-fn params<const N: usize, const I: usize, S: System<N, I>>(set: &[String]) -> Result<S, Error> {
-    unicycle_sim::system::with_params::<N, I, S>(&param_values::<N, I, S>(set)?)
+/// The model with `--set` applied.
+fn params<const N: usize, const I: usize, S: System<N, I>>(
+    base: &S,
+    set: &[String],
+) -> Result<S, Error> {
+    base.with_params(&param_values(base, set)?)
 }
 
-/// The parameter values (in [`System::PARAMETERS`] order) after `--set`.
+/// The parameter values (in the model's order) after `--set`.
 fn param_values<const N: usize, const I: usize, S: System<N, I>>(
+    base: &S,
     set: &[String],
 ) -> Result<Vec<f64>, Error> {
-    let names = S::PARAMETERS;
-    let mut values = S::DEFAULTS.to_vec();
+    let names = base.parameters();
+    let mut values = base.param_values();
     for a in set {
         let (name, v) = pair(a, "--set")?;
         let k = names.iter().position(|n| *n == name).ok_or_else(|| {
             Error::Input(format!(
                 "--set {a}: '{name}' is not a parameter of {} (parameters: {})",
-                S::NAME,
+                base.name(),
                 names.join(", ")
             ))
         })?;
@@ -158,9 +164,11 @@ fn param_values<const N: usize, const I: usize, S: System<N, I>>(
 }
 
 fn state<const N: usize, const I: usize, S: System<N, I>>(
+    sys: &S,
     init: &[String],
     flag: &str,
 ) -> Result<State<N>, Error> {
+    let coords = sys.coordinates();
     let mut x = State {
         q: [0.0; N],
         u: [0.0; N],
@@ -168,11 +176,11 @@ fn state<const N: usize, const I: usize, S: System<N, I>>(
     };
     for a in init {
         let (name, v) = pair(a, flag)?;
-        if let Some(k) = S::COORDINATES.iter().position(|c| *c == name) {
+        if let Some(k) = coords.iter().position(|c| *c == name) {
             x.q[k] = v;
         } else if let Some(k) = name
             .strip_suffix("_dot")
-            .and_then(|b| S::COORDINATES.iter().position(|c| *c == b))
+            .and_then(|b| coords.iter().position(|c| *c == b))
         {
             x.u[k] = v;
         } else if name == "x" || name == "y" {
@@ -180,8 +188,8 @@ fn state<const N: usize, const I: usize, S: System<N, I>>(
         } else {
             return Err(Error::Input(format!(
                 "{flag} {a}: '{name}' is not a coordinate of {} (coordinates: {}, x, y, and <coordinate>_dot)",
-                S::NAME,
-                S::COORDINATES.join(", ")
+                sys.name(),
+                coords.join(", ")
             )));
         }
     }
@@ -205,18 +213,16 @@ impl<const N: usize, const I: usize> Controller<N, I> for Ctrl<N, I> {
 
 fn simulate_model<const N: usize, const I: usize, S: System<N, I>>(
     a: &SimulateArgs,
+    base: S,
 ) -> Result<(), Error> {
-    let sys: S = params(&a.set)?;
-    let x0 = state::<N, I, S>(&a.init, "--init")?;
-    if let Some(bad) = a
-        .plot_angles
-        .iter()
-        .find(|n| !S::COORDINATES.contains(&n.as_str()))
-    {
+    let sys: S = params(&base, &a.set)?;
+    let x0 = state(&sys, &a.init, "--init")?;
+    let coords = sys.coordinates();
+    if let Some(bad) = a.plot_angles.iter().find(|n| !coords.contains(&n.as_str())) {
         return Err(Error::Input(format!(
             "--plot-angles: '{bad}' is not a coordinate of {} (coordinates: {})",
-            S::NAME,
-            S::COORDINATES.join(", ")
+            sys.name(),
+            coords.join(", ")
         )));
     }
     let mut ctrl = match a.controller {
@@ -250,13 +256,11 @@ fn simulate_model<const N: usize, const I: usize, S: System<N, I>>(
     };
     let mut table = Table::default();
     table.header.push("t".into());
-    table
-        .header
-        .extend(S::COORDINATES.iter().map(|c| c.to_string()));
+    table.header.extend(coords.iter().map(|c| c.to_string()));
     table.header.extend(["x".to_string(), "y".to_string()]);
     table
         .header
-        .extend(S::COORDINATES.iter().map(|c| format!("{c}_dot")));
+        .extend(coords.iter().map(|c| format!("{c}_dot")));
     table.header.push("energy".into());
     let result = unicycle_sim::simulate(&sys, &mut ctrl, x0, &opts, |s| {
         let mut row = vec![s.t];
@@ -279,21 +283,22 @@ fn simulate_model<const N: usize, const I: usize, S: System<N, I>>(
         eprintln!("wrote {} ({} samples)", a.out.display(), table.rows.len());
         if let Some(p) = &a.plot {
             let angles: Vec<&str> = if a.plot_angles.is_empty() {
-                S::COORDINATES
+                let spins = sys.spin_coordinates();
+                coords
                     .iter()
                     .enumerate()
-                    .filter(|(k, _)| !S::SPIN_COORDINATES.contains(k))
+                    .filter(|(k, _)| !spins.contains(k))
                     .map(|(_, c)| *c)
                     .collect()
             } else {
                 a.plot_angles.iter().map(String::as_str).collect()
             };
-            write_atomic(p, plot(&table, &angles, S::NAME)?.as_bytes())?;
+            write_atomic(p, plot(&table, &angles, sys.name())?.as_bytes())?;
             eprintln!("wrote {}", p.display());
         }
     }
     if let (Some(path), false) = (&a.animate, table.rows.is_empty()) {
-        let page = animation::<N, I, S>(a, &table)?;
+        let page = animation(a, &sys, &table)?;
         write_atomic(path, page.as_bytes())?;
         eprintln!("wrote {}", path.display());
     }
@@ -301,7 +306,7 @@ fn simulate_model<const N: usize, const I: usize, S: System<N, I>>(
     let last_t = table.rows.last().map_or(0.0, |r| r[0]);
     eprintln!(
         "simulated {last_t} s of {}: {} samples, {} evaluations of the dynamics; the energy changed by at most {} J ({}); the smallest normal force was {:.4} N",
-        S::NAME,
+        sys.name(),
         summary.samples,
         summary.evaluations,
         crate::report::sci(summary.max_energy_drift, 3),
@@ -328,12 +333,13 @@ fn model_file(arg: &str) -> PathBuf {
 /// The animation page of a simulated run (the table's rows: t, q, x, y, u, energy).
 fn animation<const N: usize, const I: usize, S: System<N, I>>(
     a: &SimulateArgs,
+    sys: &S,
     table: &Table,
 ) -> Result<String, Error> {
     let file = model_file(&a.model);
     let model = unicycle_derive::Model::load(&file).map_err(|e| Error::Input(e.to_string()))?;
-    let by_name = param_values::<N, I, S>(&a.set)?;
-    let names = S::PARAMETERS;
+    let by_name = sys.param_values();
+    let names = sys.parameters();
     let values: Vec<f64> = model
         .params
         .iter()
@@ -359,24 +365,44 @@ fn animation<const N: usize, const I: usize, S: System<N, I>>(
     crate::animate::page(&model, &values, &rows).map_err(Error::Input)
 }
 
+/// A compiled model with its default parameters.
+fn compiled<const N: usize, const I: usize, D: Dynamics<N, I>>() -> Result<D, Error> {
+    D::from_params(D::DEFAULTS).map_err(|e| Error::Input(format!("{}: {e}", D::NAME)))
+}
+
+fn simulate_compiled<const N: usize, const I: usize, D: Dynamics<N, I>>(
+    a: &SimulateArgs,
+) -> Result<(), Error> {
+    simulate_model::<N, I, D>(a, compiled()?)
+}
+
+fn linearize_compiled<const N: usize, const I: usize, D: Dynamics<N, I>>(
+    a: &LinearizeArgs,
+) -> Result<(), Error> {
+    linearize_model::<N, I, D>(a, compiled()?)
+}
+
 pub fn simulate(a: &SimulateArgs) -> Result<(), Error> {
     let name = model_name(&a.model)?;
-    unicycle_dynamics::dispatch!(name, simulate_model(a)).unwrap_or_else(|| Err(unknown(&a.model)))
+    unicycle_dynamics::dispatch!(name, simulate_compiled(a))
+        .unwrap_or_else(|| Err(unknown(&a.model)))
 }
 
 fn linearize_model<const N: usize, const I: usize, S: System<N, I>>(
     a: &LinearizeArgs,
+    base: S,
 ) -> Result<(), Error> {
-    let sys: S = params(&a.set)?;
-    let x = state::<N, I, S>(&a.at, "--at")?;
+    let sys: S = params(&base, &a.set)?;
+    let x = state(&sys, &a.at, "--at")?;
+    let input_names = sys.inputs();
     let mut tau = [0.0; I];
     for arg in &a.input {
         let (name, v) = pair(arg, "--input")?;
-        let k = S::INPUTS.iter().position(|n| *n == name).ok_or_else(|| {
+        let k = input_names.iter().position(|n| *n == name).ok_or_else(|| {
             Error::Input(format!(
                 "--input {arg}: '{name}' is not an input of {} (inputs: {})",
-                S::NAME,
-                S::INPUTS.join(", ")
+                sys.name(),
+                input_names.join(", ")
             ))
         })?;
         tau[k] = v;
@@ -387,8 +413,12 @@ fn linearize_model<const N: usize, const I: usize, S: System<N, I>>(
     let inputs: Vec<String> = l.inputs.iter().map(|s| s.to_string()).collect();
     let (am, bm) = (|r, c| l.a[(r, c)], |r, c| l.b[(r, c)]);
     let s = match a.format {
-        Format::Text => crate::report::linearization_text(S::NAME, &states, &inputs, am, bm, &ev),
-        Format::Json => crate::report::linearization_json(S::NAME, &states, &inputs, am, bm, &ev),
+        Format::Text => {
+            crate::report::linearization_text(sys.name(), &states, &inputs, am, bm, &ev)
+        }
+        Format::Json => {
+            crate::report::linearization_json(sys.name(), &states, &inputs, am, bm, &ev)
+        }
     };
     print!("{s}");
     Ok(())
@@ -396,5 +426,6 @@ fn linearize_model<const N: usize, const I: usize, S: System<N, I>>(
 
 pub fn linearize(a: &LinearizeArgs) -> Result<(), Error> {
     let name = model_name(&a.model)?;
-    unicycle_dynamics::dispatch!(name, linearize_model(a)).unwrap_or_else(|| Err(unknown(&a.model)))
+    unicycle_dynamics::dispatch!(name, linearize_compiled(a))
+        .unwrap_or_else(|| Err(unknown(&a.model)))
 }

@@ -845,6 +845,11 @@ fn dynamics_impl(plan: &Plan<'_>) -> Result<TokenStream, Error> {
                 let v: [f64; #np] = values.try_into().map_err(|_| Error::InvalidParameter { name: "parameters", reason: #count })?;
                 Model::new(Params::from_array(v))
             }
+            fn write_params(&self, out: &mut [f64]) {
+                for (o, v) in out.iter_mut().zip(self.p.to_array()) {
+                    *o = v;
+                }
+            }
             fn mass_matrix(&self, q: &[f64; DOF]) -> [[f64; DOF]; DOF] {
                 Model::mass_matrix(self, q)
             }

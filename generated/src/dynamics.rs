@@ -27,6 +27,8 @@ pub trait Dynamics<const N: usize, const I: usize>: Sized {
 
     /// The model with parameters in the order of [`Dynamics::PARAMETERS`] (validated).
     fn from_params(values: &[f64]) -> Result<Self, Error>;
+    /// Writes the model's parameter values (in that order) to the front of `out`.
+    fn write_params(&self, out: &mut [f64]);
     fn mass_matrix(&self, q: &[f64; N]) -> [[f64; N]; N];
     fn coriolis(&self, q: &[f64; N], u: &[f64; N]) -> [f64; N];
     fn gravity(&self, q: &[f64; N]) -> [f64; N];

@@ -509,6 +509,11 @@ impl crate::Dynamics<DOF, INPUTS> for Model {
             })?;
         Model::new(Params::from_array(v))
     }
+    fn write_params(&self, out: &mut [f64]) {
+        for (o, v) in out.iter_mut().zip(self.p.to_array()) {
+            *o = v;
+        }
+    }
     fn mass_matrix(&self, q: &[f64; DOF]) -> [[f64; DOF]; DOF] {
         Model::mass_matrix(self, q)
     }

@@ -44,13 +44,14 @@ pub fn linearize<const N: usize, const I: usize, S: System<N, I>>(
     a.view_mut((N, 0), (N, N)).copy_from(&dq);
     a.view_mut((N, N), (N, N)).copy_from(&du);
     b.view_mut((N, 0), (N, I)).copy_from(&dt);
-    let mut states: Vec<String> = S::COORDINATES.iter().map(|c| c.to_string()).collect();
-    states.extend(S::COORDINATES.iter().map(|c| format!("{c}_dot")));
+    let coords = sys.coordinates();
+    let mut states: Vec<String> = coords.iter().map(|c| c.to_string()).collect();
+    states.extend(coords.iter().map(|c| format!("{c}_dot")));
     Ok(Linearization {
         a,
         b,
         states,
-        inputs: S::INPUTS.iter().map(|s| s.to_string()).collect(),
+        inputs: sys.inputs().iter().map(|s| s.to_string()).collect(),
     })
 }
 

@@ -100,7 +100,7 @@ where
         }
     }
     // The tilt of the ground-contact body (the model's RotX of that body's frame): flat at ±π/2.
-    let theta = S::TILT;
+    let theta = sys.tilt();
     let mut evaluations = 0usize;
     let mut summary = Summary {
         min_normal: f64::INFINITY,

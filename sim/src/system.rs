@@ -1,20 +1,112 @@
-//! The generated models behind one trait: [`System`] is the runtime's
-//! [`Dynamics`](unicycle_dynamics::Dynamics), generic over the number of coordinates `N` and
-//! inputs `I`, so that integrators, linearization and LQR are written once for any model.
+//! [`System`]: what the simulation, linearization and LQR need of a model, generic over the
+//! number of coordinates `N` and inputs `I`, so that they are written once. Every generated
+//! model is one (through its [`Dynamics`] impl); a model interpreted at run time from a model
+//! file (the CLI's) is another. Names and the rest of the model's description are methods, so
+//! that a model known only at run time can answer them.
 
-pub use unicycle_dynamics::Dynamics as System;
+use unicycle_dynamics::Dynamics;
 
 use crate::Error;
+
+/// A model the simulation can run. Every generated model is one (blanket impl over
+/// [`Dynamics`]).
+pub trait System<const N: usize, const I: usize>: Sized {
+    /// The model's name.
+    fn name(&self) -> &str;
+    fn coordinates(&self) -> [&str; N];
+    fn inputs(&self) -> [&str; I];
+    /// Parameter names, in the model file's order.
+    fn parameters(&self) -> Vec<&str>;
+    /// The parameter values this model was built with, in that order.
+    fn param_values(&self) -> Vec<f64>;
+    /// The same model with other parameter values (validated).
+    fn with_params(&self, values: &[f64]) -> Result<Self, Error>;
+    /// Coordinates that are rotor spin angles.
+    fn spin_coordinates(&self) -> Vec<usize>;
+    /// The coordinate that tilts the ground-contact body about its forward axis, if any.
+    fn tilt(&self) -> Option<usize>;
+    fn forward_dynamics(
+        &self,
+        q: &[f64; N],
+        u: &[f64; N],
+        tau: &[f64; I],
+    ) -> Result<[f64; N], unicycle_dynamics::Error>;
+    fn mass_matrix(&self, q: &[f64; N]) -> [[f64; N]; N];
+    fn energy(&self, q: &[f64; N], u: &[f64; N]) -> f64;
+    fn contact_velocity(&self, q: &[f64; N], u: &[f64; N]) -> [f64; 2];
+    /// The ground contact force (normal last), if the model has a joint to the ground.
+    fn contact_force(&self, q: &[f64; N], u: &[f64; N], a: &[f64; N]) -> Option<[f64; 3]>;
+    #[allow(clippy::type_complexity)]
+    fn rhs_jacobian(
+        &self,
+        q: &[f64; N],
+        u: &[f64; N],
+        tau: &[f64; I],
+    ) -> ([[f64; N]; N], [[f64; N]; N], [[f64; I]; N]);
+    fn mass_matrix_derivative(&self, q: &[f64; N], a: &[f64; N]) -> [[f64; N]; N];
+}
+
+impl<const N: usize, const I: usize, D: Dynamics<N, I>> System<N, I> for D {
+    fn name(&self) -> &str {
+        D::NAME
+    }
+    fn coordinates(&self) -> [&str; N] {
+        D::COORDINATES
+    }
+    fn inputs(&self) -> [&str; I] {
+        D::INPUTS
+    }
+    fn parameters(&self) -> Vec<&str> {
+        D::PARAMETERS.to_vec()
+    }
+    fn param_values(&self) -> Vec<f64> {
+        let mut v = vec![0.0; D::PARAMETERS.len()];
+        self.write_params(&mut v);
+        v
+    }
+    fn with_params(&self, values: &[f64]) -> Result<Self, Error> {
+        D::from_params(values).map_err(|e| Error::Input(format!("{}: {e}", D::NAME)))
+    }
+    fn spin_coordinates(&self) -> Vec<usize> {
+        D::SPIN_COORDINATES.to_vec()
+    }
+    fn tilt(&self) -> Option<usize> {
+        D::TILT
+    }
+    fn forward_dynamics(
+        &self,
+        q: &[f64; N],
+        u: &[f64; N],
+        tau: &[f64; I],
+    ) -> Result<[f64; N], unicycle_dynamics::Error> {
+        Dynamics::forward_dynamics(self, q, u, tau)
+    }
+    fn mass_matrix(&self, q: &[f64; N]) -> [[f64; N]; N] {
+        Dynamics::mass_matrix(self, q)
+    }
+    fn energy(&self, q: &[f64; N], u: &[f64; N]) -> f64 {
+        Dynamics::energy(self, q, u)
+    }
+    fn contact_velocity(&self, q: &[f64; N], u: &[f64; N]) -> [f64; 2] {
+        Dynamics::contact_velocity(self, q, u)
+    }
+    fn contact_force(&self, q: &[f64; N], u: &[f64; N], a: &[f64; N]) -> Option<[f64; 3]> {
+        Dynamics::contact_force(self, q, u, a)
+    }
+    fn rhs_jacobian(
+        &self,
+        q: &[f64; N],
+        u: &[f64; N],
+        tau: &[f64; I],
+    ) -> ([[f64; N]; N], [[f64; N]; N], [[f64; I]; N]) {
+        Dynamics::rhs_jacobian(self, q, u, tau)
+    }
+    fn mass_matrix_derivative(&self, q: &[f64; N], a: &[f64; N]) -> [[f64; N]; N] {
+        Dynamics::mass_matrix_derivative(self, q, a)
+    }
+}
 
 /// Index of a name in a list, for the coordinates and reactions.
 pub fn index_of(names: &[&str], name: &str) -> Option<usize> {
     names.iter().position(|n| *n == name)
-}
-
-/// The model with parameter values in [`System::PARAMETERS`] order; an invalid value is an
-/// input error naming the model.
-pub fn with_params<const N: usize, const I: usize, S: System<N, I>>(
-    values: &[f64],
-) -> Result<S, Error> {
-    S::from_params(values).map_err(|e| Error::Input(format!("{}: {e}", S::NAME)))
 }
