@@ -2,6 +2,7 @@
 //! the generated dynamics (which needs no CAS).
 
 mod animate;
+mod interpreted;
 mod report;
 mod run;
 

@@ -57,9 +57,10 @@ pub fn matrix(
     s
 }
 
-/// Below this, a part of an eigenvalue is roundoff: 1e-9 of the largest magnitude (or of 1).
+/// Below this, a part of an eigenvalue is roundoff: 1e-7 of the largest magnitude (or of 1) —
+/// a multiple zero eigenvalue splits by about the square root of the rounding error.
 pub fn tiny(ev: &[(f64, f64)]) -> f64 {
-    1e-9 * ev.iter().map(|(r, i)| r.hypot(*i)).fold(1.0f64, f64::max)
+    1e-7 * ev.iter().map(|(r, i)| r.hypot(*i)).fold(1.0f64, f64::max)
 }
 
 /// Eigenvalues sorted by real part, largest first (then by imaginary part, largest first);

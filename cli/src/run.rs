@@ -91,6 +91,10 @@ pub struct LinearizeArgs {
     /// text (aligned, for people) or json (one object: state, inputs, A, B, eigenvalues).
     #[arg(long, value_enum, default_value_t = Format::Text)]
     pub format: Format,
+    /// Write the result to FILE instead of stdout (for a model file that is derived
+    /// in-process, Symbolica's licence banner goes to stdout).
+    #[arg(long, value_name = "FILE")]
+    pub out: Option<PathBuf>,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -382,7 +386,89 @@ fn linearize_compiled<const N: usize, const I: usize, D: Dynamics<N, I>>(
     linearize_model::<N, I, D>(a, compiled()?)
 }
 
+/// Calls `f(a, model)` with the interpreted model at its sizes as type parameters (up to 10
+/// coordinates and 3 inputs: each size is compiled into the CLI once).
+macro_rules! by_size {
+    ($p:expr, $f:ident($a:expr)) => {
+        match ($p.n, $p.i) {
+            (1, 0) => $f($a, crate::interpreted::Interpreted::<1, 0>::new($p)?),
+            (1, 1) => $f($a, crate::interpreted::Interpreted::<1, 1>::new($p)?),
+            (1, 2) => $f($a, crate::interpreted::Interpreted::<1, 2>::new($p)?),
+            (1, 3) => $f($a, crate::interpreted::Interpreted::<1, 3>::new($p)?),
+            (2, 0) => $f($a, crate::interpreted::Interpreted::<2, 0>::new($p)?),
+            (2, 1) => $f($a, crate::interpreted::Interpreted::<2, 1>::new($p)?),
+            (2, 2) => $f($a, crate::interpreted::Interpreted::<2, 2>::new($p)?),
+            (2, 3) => $f($a, crate::interpreted::Interpreted::<2, 3>::new($p)?),
+            (3, 0) => $f($a, crate::interpreted::Interpreted::<3, 0>::new($p)?),
+            (3, 1) => $f($a, crate::interpreted::Interpreted::<3, 1>::new($p)?),
+            (3, 2) => $f($a, crate::interpreted::Interpreted::<3, 2>::new($p)?),
+            (3, 3) => $f($a, crate::interpreted::Interpreted::<3, 3>::new($p)?),
+            (4, 0) => $f($a, crate::interpreted::Interpreted::<4, 0>::new($p)?),
+            (4, 1) => $f($a, crate::interpreted::Interpreted::<4, 1>::new($p)?),
+            (4, 2) => $f($a, crate::interpreted::Interpreted::<4, 2>::new($p)?),
+            (4, 3) => $f($a, crate::interpreted::Interpreted::<4, 3>::new($p)?),
+            (5, 0) => $f($a, crate::interpreted::Interpreted::<5, 0>::new($p)?),
+            (5, 1) => $f($a, crate::interpreted::Interpreted::<5, 1>::new($p)?),
+            (5, 2) => $f($a, crate::interpreted::Interpreted::<5, 2>::new($p)?),
+            (5, 3) => $f($a, crate::interpreted::Interpreted::<5, 3>::new($p)?),
+            (6, 0) => $f($a, crate::interpreted::Interpreted::<6, 0>::new($p)?),
+            (6, 1) => $f($a, crate::interpreted::Interpreted::<6, 1>::new($p)?),
+            (6, 2) => $f($a, crate::interpreted::Interpreted::<6, 2>::new($p)?),
+            (6, 3) => $f($a, crate::interpreted::Interpreted::<6, 3>::new($p)?),
+            (7, 0) => $f($a, crate::interpreted::Interpreted::<7, 0>::new($p)?),
+            (7, 1) => $f($a, crate::interpreted::Interpreted::<7, 1>::new($p)?),
+            (7, 2) => $f($a, crate::interpreted::Interpreted::<7, 2>::new($p)?),
+            (7, 3) => $f($a, crate::interpreted::Interpreted::<7, 3>::new($p)?),
+            (8, 0) => $f($a, crate::interpreted::Interpreted::<8, 0>::new($p)?),
+            (8, 1) => $f($a, crate::interpreted::Interpreted::<8, 1>::new($p)?),
+            (8, 2) => $f($a, crate::interpreted::Interpreted::<8, 2>::new($p)?),
+            (8, 3) => $f($a, crate::interpreted::Interpreted::<8, 3>::new($p)?),
+            (9, 0) => $f($a, crate::interpreted::Interpreted::<9, 0>::new($p)?),
+            (9, 1) => $f($a, crate::interpreted::Interpreted::<9, 1>::new($p)?),
+            (9, 2) => $f($a, crate::interpreted::Interpreted::<9, 2>::new($p)?),
+            (9, 3) => $f($a, crate::interpreted::Interpreted::<9, 3>::new($p)?),
+            (10, 0) => $f($a, crate::interpreted::Interpreted::<10, 0>::new($p)?),
+            (10, 1) => $f($a, crate::interpreted::Interpreted::<10, 1>::new($p)?),
+            (10, 2) => $f($a, crate::interpreted::Interpreted::<10, 2>::new($p)?),
+            (10, 3) => $f($a, crate::interpreted::Interpreted::<10, 3>::new($p)?),
+            (n, i) => Err(Error::Input(format!(
+                "a model file with {n} coordinates and {i} inputs is beyond what the CLI interprets (10 and 3): generate its code into a crate with unicycle_codegen::Config"
+            ))),
+        }
+    };
+}
+
+/// A model argument that is a model file, not the bundled file of a compiled model: it is
+/// derived in-process (both methods and their check) and interpreted.
+fn model_file_to_derive(arg: &str) -> Result<Option<crate::interpreted::Prepared>, Error> {
+    let p = Path::new(arg);
+    if !(p.extension().is_some_and(|e| e == "toml") && p.is_file()) {
+        return Ok(None);
+    }
+    let stem = p.file_stem().and_then(|s| s.to_str()).unwrap_or_default();
+    let bundled = crate::models_dir().join(format!("{stem}.toml"));
+    let same = |a: &Path, b: &Path| match (a.canonicalize(), b.canonicalize()) {
+        (Ok(x), Ok(y)) => x == y,
+        _ => false,
+    };
+    if unicycle_dynamics::MODELS.contains(&stem) && same(p, &bundled) {
+        return Ok(None);
+    }
+    let model = unicycle_derive::Model::load(p).map_err(|e| Error::Input(e.to_string()))?;
+    let d = unicycle_derive::derive(&model).map_err(|e| Error::Input(e.to_string()))?;
+    eprintln!(
+        "{}: derived in-process (not compiled into the runtime): evaluated by interpreting the generated code's plan",
+        p.display()
+    );
+    crate::interpreted::prepare(&d)
+        .map(Some)
+        .map_err(Error::Input)
+}
+
 pub fn simulate(a: &SimulateArgs) -> Result<(), Error> {
+    if let Some(p) = model_file_to_derive(&a.model)? {
+        return by_size!(&p, simulate_model(a));
+    }
     let name = model_name(&a.model)?;
     unicycle_dynamics::dispatch!(name, simulate_compiled(a))
         .unwrap_or_else(|| Err(unknown(&a.model)))
@@ -420,11 +506,20 @@ fn linearize_model<const N: usize, const I: usize, S: System<N, I>>(
             crate::report::linearization_json(sys.name(), &states, &inputs, am, bm, &ev)
         }
     };
-    print!("{s}");
+    match &a.out {
+        Some(path) => {
+            write_atomic(path, s.as_bytes())?;
+            eprintln!("wrote {}", path.display());
+        }
+        None => print!("{s}"),
+    }
     Ok(())
 }
 
 pub fn linearize(a: &LinearizeArgs) -> Result<(), Error> {
+    if let Some(p) = model_file_to_derive(&a.model)? {
+        return by_size!(&p, linearize_model(a));
+    }
     let name = model_name(&a.model)?;
     unicycle_dynamics::dispatch!(name, linearize_compiled(a))
         .unwrap_or_else(|| Err(unknown(&a.model)))

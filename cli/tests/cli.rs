@@ -605,3 +605,127 @@ fn every_subcommand_help_shows_an_example() {
         );
     }
 }
+
+fn csv_rows(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let head = lines
+        .next()
+        .unwrap()
+        .split(',')
+        .map(str::to_string)
+        .collect();
+    let rows = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    (head, rows)
+}
+
+#[test]
+fn a_model_file_that_is_not_compiled_in_simulates_and_linearizes() {
+    // The example crate's model: a wheel with a two-link pendulum, not in the runtime.
+    let file = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../tests/wheel-pendulum/models/wheel_pendulum.toml"
+    );
+    let dir = scratch("interpreted");
+    let csv = dir.join("run.csv");
+    let o = unicycle(&[
+        "simulate",
+        file,
+        "--init",
+        "theta=0.05",
+        "--init",
+        "b1=0.1",
+        "--init",
+        "b2=-0.05",
+        "--init",
+        "psi_dot=6",
+        "--init",
+        "phi_dot=0.3",
+        "--init",
+        "b2_dot=0.2",
+        "--t-end",
+        "3",
+        "--dt",
+        "0.001",
+        "--out",
+        csv.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("derived in-process"), "{err}");
+    let (head, rows) = csv_rows(&csv);
+    assert_eq!(rows.len(), 3001);
+    assert!(head.contains(&"b2_dot".to_string()));
+    // Torque free: the energy is conserved (RK4, 1 ms, 3 s).
+    let e = head.iter().position(|h| h == "energy").unwrap();
+    let e0 = rows[0][e];
+    let drift = rows
+        .iter()
+        .map(|r| ((r[e] - e0) / e0).abs())
+        .fold(0.0, f64::max);
+    assert!(drift <= 1e-9, "relative energy drift {drift:e}");
+
+    let json = dir.join("lin.json");
+    let o = unicycle(&[
+        "linearize",
+        file,
+        "--at",
+        "psi_dot=6",
+        "--format",
+        "json",
+        "--out",
+        json.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(v["model"], "wheel_pendulum");
+    assert_eq!(v["state"].as_array().unwrap().len(), 10);
+    // The hanging pendulum swings: a pair of imaginary eigenvalues near sqrt(g / length).
+    let ev = v["eigenvalues"].as_array().unwrap();
+    assert!(ev.iter().any(|p| p[1].as_f64().unwrap() > 5.0), "{ev:?}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn an_interpreted_model_file_moves_like_the_compiled_model() {
+    // The bundled unicycle, copied elsewhere: the CLI derives and interprets it.
+    let dir = scratch("same");
+    let copy = dir.join("unicycle.toml");
+    std::fs::copy(common::model_path("unicycle"), &copy).unwrap();
+    let run = |model: &str, out: &Path| {
+        let o = unicycle(&[
+            "simulate",
+            model,
+            "--init",
+            "theta=0.0873",
+            "--init",
+            "beta=0.0873",
+            "--t-end",
+            "2",
+            "--dt",
+            "0.005",
+            "--controller",
+            "lqr",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stderr).into_owned()
+    };
+    let (a, b) = (dir.join("compiled.csv"), dir.join("interpreted.csv"));
+    assert!(!run("unicycle", &a).contains("derived in-process"));
+    assert!(run(copy.to_str().unwrap(), &b).contains("derived in-process"));
+    let ((_, ra), (_, rb)) = (csv_rows(&a), csv_rows(&b));
+    assert_eq!(ra.len(), rb.len());
+    let worst = ra
+        .iter()
+        .flatten()
+        .zip(rb.iter().flatten())
+        .map(|(x, y)| (x - y).abs() / (1.0 + x.abs()))
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-9, "compiled and interpreted differ by {worst:e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

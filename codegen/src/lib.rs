@@ -13,9 +13,10 @@ pub mod dag;
 pub mod horner;
 mod ldlt;
 mod matlab;
-mod plan;
+pub mod plan;
 pub mod registry;
 mod rust;
+pub mod tape;
 mod text;
 
 use std::fmt;

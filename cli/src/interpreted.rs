@@ -1,0 +1,277 @@
+//! A model file that is not compiled into the runtime, run anyway: derived in-process (both
+//! methods and their check, as `unicycle derive` does), then evaluated through the code
+//! generator's tapes (`unicycle_codegen::tape`) — the same plan the generated code is printed
+//! from, interpreted instead of compiled. Generated code stays the fast path.
+
+use std::sync::Arc;
+
+use unicycle_codegen::plan;
+use unicycle_codegen::tape::{Args, Tape};
+use unicycle_derive::{Derivation, Poly, Values};
+use unicycle_dynamics::Error as DynError;
+use unicycle_sim::{Error, System};
+
+/// Everything that does not change with the parameters.
+struct Shared {
+    name: String,
+    coords: Vec<String>,
+    inputs: Vec<String>,
+    params: Vec<String>,
+    positive: Vec<bool>,
+    spins: Vec<usize>,
+    tilt: Option<usize>,
+    /// Index of the ground joint's first force among the reactions.
+    contact: Option<usize>,
+    upper: Vec<(usize, usize)>,
+    const_polys: Vec<Poly>,
+    mass: Tape,
+    fused: Tape,
+    energy: Tape,
+    contact_rates: Tape,
+    jac: Tape,
+    dm: Tape,
+    reactions: Tape,
+}
+
+/// A derived model evaluated by tapes, with `N` coordinates and `I` inputs.
+#[derive(Clone)]
+pub struct Interpreted<const N: usize, const I: usize> {
+    shared: Arc<Shared>,
+    values: Vec<f64>,
+    consts: Vec<f64>,
+}
+
+/// A derived model's tapes, before its sizes become type parameters.
+pub struct Prepared {
+    /// Generalized coordinates and inputs: the `N` and `I` to instantiate with.
+    pub n: usize,
+    pub i: usize,
+    shared: Arc<Shared>,
+    defaults: Vec<f64>,
+}
+
+/// The tapes of a derivation.
+pub fn prepare(d: &Derivation) -> Result<Prepared, String> {
+    let p = plan::plan(d).map_err(|e| e.to_string())?;
+    let model = &d.model;
+    if p.contact.roots.len() != 2 {
+        return Err(format!(
+            "{}: the simulation needs two contact coordinates, found {}",
+            model.file.display(),
+            p.contact.roots.len()
+        ));
+    }
+    let ground = model.joints.iter().position(|j| j.parent.is_none());
+    let tilt = ground.and_then(|g| {
+        model
+            .rotations(model.bodies[model.joints[g].child].frame)
+            .into_iter()
+            .find(|&(axis, q)| axis == 0 && q < model.n())
+            .map(|(_, q)| q)
+    });
+    let shared = Arc::new(Shared {
+        name: model.name.clone(),
+        coords: model.coords[..model.n()].to_vec(),
+        inputs: model.inputs.clone(),
+        params: model.params.iter().map(|q| q.name.clone()).collect(),
+        positive: model.params.iter().map(|q| q.positive).collect(),
+        spins: model
+            .bodies
+            .iter()
+            .filter_map(|b| b.spin.as_ref().map(|s| s.coord))
+            .collect(),
+        tilt,
+        contact: ground.map(|g| 3 * g),
+        upper: p.upper.clone(),
+        const_polys: p.consts.polys.clone(),
+        mass: Tape::new(&p.mass),
+        fused: Tape::new(&p.fused),
+        energy: Tape::new(&p.energy),
+        contact_rates: Tape::new(&p.contact),
+        jac: Tape::new(&p.jac),
+        dm: Tape::new(&p.dm),
+        reactions: Tape::new(&p.reactions),
+    });
+    Ok(Prepared {
+        n: p.n,
+        i: p.n_in,
+        shared,
+        defaults: model.default_values(),
+    })
+}
+
+impl<const N: usize, const I: usize> Interpreted<N, I> {
+    /// The model at its default parameters (`N`, `I` must be the prepared sizes).
+    pub fn new(p: &Prepared) -> Result<Interpreted<N, I>, Error> {
+        if (p.n, p.i) != (N, I) {
+            return Err(Error::Input(format!(
+                "{}: {} coordinates and {} inputs, not {N} and {I}",
+                p.shared.name, p.n, p.i
+            )));
+        }
+        let base = Interpreted {
+            shared: p.shared.clone(),
+            values: Vec::new(),
+            consts: Vec::new(),
+        };
+        base.with_params(&p.defaults)
+    }
+
+    fn args<'a>(&'a self, q: &'a [f64], u: &'a [f64], tau: &'a [f64], udot: &'a [f64]) -> Args<'a> {
+        Args {
+            consts: &self.consts,
+            q,
+            u,
+            tau,
+            udot,
+        }
+    }
+
+    fn run(&self, t: &Tape, a: &Args<'_>) -> Vec<f64> {
+        let mut out = vec![0.0; t.len()];
+        t.eval(a, &mut Vec::new(), &mut out);
+        out
+    }
+
+    fn symmetric(&self, upper: &[f64]) -> [[f64; N]; N] {
+        let mut m = [[0.0; N]; N];
+        for (k, &(i, j)) in self.shared.upper.iter().enumerate() {
+            m[i][j] = upper[k];
+            m[j][i] = upper[k];
+        }
+        m
+    }
+
+    fn grid<const C: usize>(v: &[f64]) -> [[f64; C]; N] {
+        std::array::from_fn(|r| std::array::from_fn(|c| v[r * C + c]))
+    }
+}
+
+/// `M x = b` by Cholesky (`M` symmetric positive definite).
+fn solve<const N: usize>(m: &[[f64; N]; N], b: &[f64; N]) -> Result<[f64; N], DynError> {
+    let mut l = [[0.0; N]; N];
+    for j in 0..N {
+        let d = m[j][j] - (0..j).map(|k| l[j][k] * l[j][k]).sum::<f64>();
+        if !(d > 0.0 && d.is_finite()) {
+            return Err(DynError::NotPositiveDefinite);
+        }
+        l[j][j] = d.sqrt();
+        for i in (j + 1)..N {
+            l[i][j] = (m[i][j] - (0..j).map(|k| l[i][k] * l[j][k]).sum::<f64>()) / l[j][j];
+        }
+    }
+    let mut y = [0.0; N];
+    for i in 0..N {
+        y[i] = (b[i] - (0..i).map(|k| l[i][k] * y[k]).sum::<f64>()) / l[i][i];
+    }
+    let mut x = [0.0; N];
+    for i in (0..N).rev() {
+        x[i] = (y[i] - ((i + 1)..N).map(|k| l[k][i] * x[k]).sum::<f64>()) / l[i][i];
+    }
+    if x.iter().all(|v| v.is_finite()) {
+        Ok(x)
+    } else {
+        Err(DynError::NotPositiveDefinite)
+    }
+}
+
+impl<const N: usize, const I: usize> System<N, I> for Interpreted<N, I> {
+    fn name(&self) -> &str {
+        &self.shared.name
+    }
+    fn coordinates(&self) -> [&str; N] {
+        std::array::from_fn(|i| self.shared.coords[i].as_str())
+    }
+    fn inputs(&self) -> [&str; I] {
+        std::array::from_fn(|i| self.shared.inputs[i].as_str())
+    }
+    fn parameters(&self) -> Vec<&str> {
+        self.shared.params.iter().map(String::as_str).collect()
+    }
+    fn param_values(&self) -> Vec<f64> {
+        self.values.clone()
+    }
+    fn with_params(&self, values: &[f64]) -> Result<Self, Error> {
+        let s = &self.shared;
+        if values.len() != s.params.len() {
+            return Err(Error::Input(format!(
+                "{}: expected {} parameters",
+                s.name,
+                s.params.len()
+            )));
+        }
+        for ((name, v), positive) in s.params.iter().zip(values).zip(&s.positive) {
+            if !v.is_finite() || (*positive && *v <= 0.0) {
+                return Err(Error::Input(format!(
+                    "{}: parameter {name} = {v}: must be finite{}",
+                    s.name,
+                    if *positive { " and positive" } else { "" }
+                )));
+            }
+        }
+        let v = Values {
+            params: values,
+            coords: &[],
+            rates: &[],
+            accels: &[],
+            inputs: &[],
+            extras: &[],
+        };
+        Ok(Interpreted {
+            shared: s.clone(),
+            values: values.to_vec(),
+            consts: s.const_polys.iter().map(|p| p.eval(&v)).collect(),
+        })
+    }
+    fn spin_coordinates(&self) -> Vec<usize> {
+        self.shared.spins.clone()
+    }
+    fn tilt(&self) -> Option<usize> {
+        self.shared.tilt
+    }
+    fn forward_dynamics(
+        &self,
+        q: &[f64; N],
+        u: &[f64; N],
+        tau: &[f64; I],
+    ) -> Result<[f64; N], DynError> {
+        unicycle_dynamics::check_inputs(q, u, tau)?;
+        let out = self.run(&self.shared.fused, &self.args(q, u, tau, &[]));
+        let nu = self.shared.upper.len();
+        let m = self.symmetric(&out[..nu]);
+        let rhs: [f64; N] = std::array::from_fn(|i| out[nu + i]);
+        solve(&m, &rhs)
+    }
+    fn mass_matrix(&self, q: &[f64; N]) -> [[f64; N]; N] {
+        self.symmetric(&self.run(&self.shared.mass, &self.args(q, &[], &[], &[])))
+    }
+    fn energy(&self, q: &[f64; N], u: &[f64; N]) -> f64 {
+        self.run(&self.shared.energy, &self.args(q, u, &[], &[]))[0]
+    }
+    fn contact_velocity(&self, q: &[f64; N], u: &[f64; N]) -> [f64; 2] {
+        let v = self.run(&self.shared.contact_rates, &self.args(q, u, &[], &[]));
+        [v[0], v[1]]
+    }
+    fn contact_force(&self, q: &[f64; N], u: &[f64; N], a: &[f64; N]) -> Option<[f64; 3]> {
+        let k = self.shared.contact?;
+        let r = self.run(&self.shared.reactions, &self.args(q, u, &[], a));
+        Some([r[k], r[k + 1], r[k + 2]])
+    }
+    fn rhs_jacobian(
+        &self,
+        q: &[f64; N],
+        u: &[f64; N],
+        tau: &[f64; I],
+    ) -> ([[f64; N]; N], [[f64; N]; N], [[f64; I]; N]) {
+        let v = self.run(&self.shared.jac, &self.args(q, u, tau, &[]));
+        let nn = N * N;
+        (
+            Self::grid::<N>(&v[..nn]),
+            Self::grid::<N>(&v[nn..2 * nn]),
+            Self::grid::<I>(&v[2 * nn..]),
+        )
+    }
+    fn mass_matrix_derivative(&self, q: &[f64; N], a: &[f64; N]) -> [[f64; N]; N] {
+        Self::grid::<N>(&self.run(&self.shared.dm, &self.args(q, &[], &[], a)))
+    }
+}

@@ -1,0 +1,113 @@
+//! A planned function as a tape for numeric evaluation, without compiling anything: what the
+//! CLI runs for a model file that is not compiled into the runtime. Same DAG, same hoisted
+//! constants, same operation counts as the generated code — interpreted instead of compiled.
+
+use unicycle_derive::ir::Values;
+
+use crate::dag::Node;
+use crate::plan::{Function, Plan};
+
+#[derive(Clone, Copy, Debug)]
+enum Instr {
+    Lit(f64),
+    Const(u32),
+    Sin(u32),
+    Cos(u32),
+    Rate(u32),
+    Accel(u32),
+    Input(u32),
+    Add(u32, u32),
+    Sub(u32, u32),
+    Mul(u32, u32),
+    Neg(u32),
+}
+
+/// One function's instructions, each writing the next slot, and the slots of its outputs.
+#[derive(Clone, Debug)]
+pub struct Tape {
+    code: Vec<Instr>,
+    outputs: Vec<Option<u32>>,
+}
+
+/// The inputs of an evaluation.
+pub struct Args<'a> {
+    pub consts: &'a [f64],
+    pub q: &'a [f64],
+    pub u: &'a [f64],
+    pub tau: &'a [f64],
+    pub udot: &'a [f64],
+}
+
+impl Tape {
+    pub fn new(f: &Function) -> Tape {
+        let mut slot = vec![u32::MAX; f.dag.nodes.len()];
+        let mut code = Vec::with_capacity(f.live.len());
+        for &id in &f.live {
+            let s = |i: usize| slot[i];
+            let ins = match f.dag.nodes[id] {
+                Node::Lit(bits) => Instr::Lit(f64::from_bits(bits)),
+                Node::Const(i) => Instr::Const(i as u32),
+                Node::Sin(i) => Instr::Sin(i as u32),
+                Node::Cos(i) => Instr::Cos(i as u32),
+                Node::Rate(i) => Instr::Rate(i as u32),
+                Node::Accel(i) => Instr::Accel(i as u32),
+                Node::Input(i) => Instr::Input(i as u32),
+                Node::Add(a, b) => Instr::Add(s(a), s(b)),
+                Node::Sub(a, b) => Instr::Sub(s(a), s(b)),
+                Node::Mul(a, b) => Instr::Mul(s(a), s(b)),
+                Node::Neg(a) => Instr::Neg(s(a)),
+            };
+            slot[id] = code.len() as u32;
+            code.push(ins);
+        }
+        let outputs = f.roots.iter().map(|r| r.map(|id| slot[id])).collect();
+        Tape { code, outputs }
+    }
+
+    /// Number of outputs.
+    pub fn len(&self) -> usize {
+        self.outputs.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.outputs.is_empty()
+    }
+
+    /// Evaluates into `out` (one value per output); `scratch` is reused between calls.
+    pub fn eval(&self, a: &Args<'_>, scratch: &mut Vec<f64>, out: &mut [f64]) {
+        scratch.clear();
+        for ins in &self.code {
+            let v = |i: u32| scratch[i as usize];
+            let x = match *ins {
+                Instr::Lit(c) => c,
+                Instr::Const(i) => a.consts[i as usize],
+                Instr::Sin(i) => a.q[i as usize].sin(),
+                Instr::Cos(i) => a.q[i as usize].cos(),
+                Instr::Rate(i) => a.u[i as usize],
+                Instr::Accel(i) => a.udot[i as usize],
+                Instr::Input(i) => a.tau[i as usize],
+                Instr::Add(p, q) => v(p) + v(q),
+                Instr::Sub(p, q) => v(p) - v(q),
+                Instr::Mul(p, q) => v(p) * v(q),
+                Instr::Neg(p) => -v(p),
+            };
+            scratch.push(x);
+        }
+        for (o, r) in out.iter_mut().zip(&self.outputs) {
+            *o = r.map_or(0.0, |i| scratch[i as usize]);
+        }
+    }
+}
+
+/// The hoisted parameter constants of a plan at these parameter values.
+pub fn constants(plan: &Plan<'_>, params: &[f64]) -> Vec<f64> {
+    let v = Values {
+        params,
+        coords: &[],
+        rates: &[],
+        accels: &[],
+        inputs: &[],
+        extras: &[],
+    };
+    plan.consts.polys.iter().map(|p| p.eval(&v)).collect()
+}
