@@ -1,26 +1,28 @@
 //! Symbolic derivation of the equations of motion of the thesis' unicycle models.
 //!
 //! A model file ([`model`]) describes frames, bodies and rolling constraints; the derivation
-//! builds the transforms ([`kinematics`]), Lagrange's equations ([`lagrange`]) and hands back
-//! backend-neutral polynomials ([`ir`]). Symbolica does the algebra on one worker thread at a
-//! time ([`cas`]); nothing of it leaks into the results.
+//! builds the transforms (`kinematics`), Lagrange's equations (`lagrange`) and Newton–Euler
+//! ([`newton_euler`](mod@newton_euler)) and hands back backend-neutral polynomials ([`ir`]). Symbolica does the
+//! algebra on one worker thread at a time (`cas`); nothing of it leaks into the results, and
+//! the modules that hold Symbolica values are private, so that no caller can create one on
+//! another thread (which would abort a restricted Symbolica).
 // Matrix code indexes rows and columns together, as the formulas do.
 #![allow(clippy::needless_range_loop)]
 
-pub mod cas;
+pub(crate) mod cas;
 pub mod docs;
 pub mod equations;
 pub mod error;
 pub mod expr;
 pub mod ir;
-pub mod kinematics;
-pub mod lagrange;
+pub(crate) mod kinematics;
+pub(crate) mod lagrange;
 pub mod latex;
 pub mod model;
 pub mod newton_euler;
 pub mod output;
 pub mod pose;
-pub mod symbolic;
+pub(crate) mod symbolic;
 
 pub use equations::{Equations, Method};
 pub use error::Error;

@@ -98,7 +98,7 @@ fn unknown_moment(ctx: &Ctx<'_>, first: usize, dirs: &[Vec3]) -> Vec3 {
 }
 
 /// Derives the model's equations by Newton–Euler and the transformations.
-pub fn derive(ctx: &Ctx<'_>, variant: Variant) -> Result<NewtonEuler, Error> {
+pub(crate) fn derive(ctx: &Ctx<'_>, variant: Variant) -> Result<NewtonEuler, Error> {
     let model = ctx.model;
     let file = model.file.display().to_string();
     let names = model.names();
@@ -305,7 +305,7 @@ pub fn derive(ctx: &Ctx<'_>, variant: Variant) -> Result<NewtonEuler, Error> {
 /// The transformation rows from the partial angular velocities: in row `j`, the total Euler
 /// equation of body `b` about axis `k` has coefficient `∂ω_b,k/∂u_j` (ω the rate of the frame
 /// its components are taken in), and a rotor's own equation `∂(Ω_b − ω_b)_a/∂u_j`.
-pub fn partial_rates(ctx: &Ctx<'_>) -> Result<Vec<BTreeMap<EqKey, Poly>>, Error> {
+pub(crate) fn partial_rates(ctx: &Ctx<'_>) -> Result<Vec<BTreeMap<EqKey, Poly>>, Error> {
     let model = ctx.model;
     let file = model.file.display().to_string();
     let mut rows = vec![BTreeMap::new(); model.n()];

@@ -114,9 +114,6 @@ impl<'m> Ctx<'m> {
     pub fn rate(&self, i: usize) -> Atom {
         self.rate[i].clone()
     }
-    pub fn accel(&self, i: usize) -> Atom {
-        self.accel[i].clone()
-    }
     /// The `i`-th unknown reaction moment ([`Model::moment_unknowns`]).
     pub fn extra(&self, i: usize) -> Atom {
         self.extra[i].clone()
