@@ -169,6 +169,14 @@ fn bad_models() -> Vec<(&'static str, Vec<u8>, &'static str)> {
             "shape length must depend on parameters only",
         ),
         (
+            "rotation-by-input",
+            replace(
+                "WCF * RotY(beta) * Trans(0, 0, l)",
+                "WCF * RotY(tau2) * Trans(0, 0, l)",
+            ),
+            "RotY() takes a coordinate or a parameter (a constant angle), found 'tau2'",
+        ),
+        (
             "com-coordinate",
             replace(
                 "inertia = [\"Il1\", \"Il2\", \"Il3\"]\n",

@@ -243,6 +243,8 @@ impl Unit<'_> {
             konst: &konst,
             param: &none,
             hoisted_inv: &none,
+            sin: "sin",
+            cos: "cos",
         };
         let (sin, cos) = self.prec.trig();
         let assign = |t: &str, e: &str| format!("    const {ty} {t} = {e};");
@@ -322,6 +324,8 @@ impl Unit<'_> {
             konst: &none,
             param: &param,
             hoisted_inv: &none,
+            sin: "sin",
+            cos: "cos",
         };
         for (i, k) in plan.consts.polys.iter().enumerate() {
             let _ = writeln!(c, "    r.k[{i}] = ({ty})({});", text::param_poly(k, &sp));
@@ -443,6 +447,8 @@ impl Unit<'_> {
             konst: &none,
             param: &none,
             hoisted_inv: &hoisted,
+            sin: "sin",
+            cos: "cos",
         };
         let one = self.prec.lit(1.0);
         let zero = self.prec.lit(0.0);

@@ -56,8 +56,7 @@ type Term = (Monomial, Coef);
 pub fn build(dag: &mut Dag, consts: &mut Constants, p: &Poly) -> Result<Option<Id>, Error> {
     let mut groups: BTreeMap<Monomial, Poly> = BTreeMap::new();
     for (m, c) in &p.terms {
-        let (params, state): (Monomial, Monomial) =
-            m.iter().partition(|(v, _)| matches!(v, Var::Param(_)));
+        let (params, state): (Monomial, Monomial) = m.iter().partition(|(v, _)| v.is_parameter());
         if let Some((v, _)) = state.iter().find(|(v, _)| {
             !matches!(
                 v,

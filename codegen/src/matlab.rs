@@ -145,6 +145,8 @@ impl Printer<'_> {
             konst: &none,
             param: &param,
             hoisted_inv: &none,
+            sin: "sin",
+            cos: "cos",
         };
         let mut s = String::new();
         for &i in &f.consts {
@@ -165,6 +167,8 @@ impl Printer<'_> {
             konst: &konst,
             param: &none,
             hoisted_inv: &none,
+            sin: "sin",
+            cos: "cos",
         };
         let assign = |t: &str, e: &str| format!("{t} = {e};");
         let element = |a: &str, i: usize| format!("{a}({})", i + 1);
@@ -235,6 +239,8 @@ impl Printer<'_> {
             konst: &none,
             param: &param,
             hoisted_inv: &none,
+            sin: "sin",
+            cos: "cos",
         };
         for &row in &plan.hoisted {
             let _ = writeln!(
@@ -258,6 +264,8 @@ impl Printer<'_> {
             konst: &none,
             param: &none,
             hoisted_inv: &hoisted,
+            sin: "sin",
+            cos: "cos",
         };
         let npd = format!(
             "error('{name}:notPositiveDefinite', '{name}_forward_dynamics: the mass matrix is not positive definite');"

@@ -226,7 +226,7 @@ pub fn plan(d: &Derivation) -> Result<Plan<'_>, Error> {
                 .terms
                 .keys()
                 .flatten()
-                .all(|(v, _)| matches!(v, Var::Param(_)))
+                .all(|(v, _)| v.is_parameter())
         })
         .collect();
     let hoisted = ldlt::hoistable(&pattern, &constant);

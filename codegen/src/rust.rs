@@ -909,11 +909,24 @@ fn product_sum(p: &Poly, fields: &[proc_macro2::Ident]) -> TokenStream {
             factors.push(lit(mag));
         }
         for &(v, e) in m {
-            if let Var::Param(i) = v {
-                let f = &fields[i];
-                for _ in 0..e {
-                    factors.push(quote!(p.#f));
+            let factor = match v {
+                Var::Param(i) => {
+                    let f = &fields[i];
+                    quote!(p.#f)
                 }
+                // Constant angles: their sine and cosine once, in `Model::new`.
+                Var::SinP(i) => {
+                    let f = &fields[i];
+                    quote!(crate::trig::sin_cos(p.#f).0)
+                }
+                Var::CosP(i) => {
+                    let f = &fields[i];
+                    quote!(crate::trig::sin_cos(p.#f).1)
+                }
+                _ => continue,
+            };
+            for _ in 0..e {
+                factors.push(factor.clone());
             }
         }
         let mut it = factors.into_iter();

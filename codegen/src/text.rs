@@ -17,6 +17,9 @@ pub struct Spelling<'a> {
     pub param: &'a dyn Fn(usize) -> String,
     /// The hoisted reciprocal pivot of row `i` of M.
     pub hoisted_inv: &'a dyn Fn(usize) -> String,
+    /// The sine and cosine functions (for constant angles in parameter formulas).
+    pub sin: &'a str,
+    pub cos: &'a str,
 }
 
 /// The name of a node: a leaf's spelling, or `t<id>` for an operation.
@@ -55,10 +58,14 @@ pub fn param_poly(p: &Poly, sp: &Spelling<'_>) -> String {
             factors.push((sp.lit)(mag));
         }
         for &(v, e) in m {
-            if let Var::Param(k) = v {
-                for _ in 0..e {
-                    factors.push((sp.param)(k));
-                }
+            let factor = match v {
+                Var::Param(k) => (sp.param)(k),
+                Var::SinP(k) => format!("{}({})", sp.sin, (sp.param)(k)),
+                Var::CosP(k) => format!("{}({})", sp.cos, (sp.param)(k)),
+                _ => continue,
+            };
+            for _ in 0..e {
+                factors.push(factor.clone());
             }
         }
         let term = factors.join(" * ");

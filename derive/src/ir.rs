@@ -116,6 +116,10 @@ pub enum Var {
     Input(usize),
     /// An unknown of a derivation, such as a reaction force of Newton–Euler.
     Extra(usize),
+    /// sin and cos of a parameter (a constant angle, e.g. of a tilted axis): parameter-only,
+    /// reduced like those of a coordinate (`sin² = 1 − cos²`).
+    SinP(usize),
+    CosP(usize),
 }
 
 /// A monomial: variables with positive exponents, sorted by variable.
@@ -149,6 +153,8 @@ impl Names {
             Var::Accel(i) => format!("{}_ddot", get(&self.coords, i)),
             Var::Input(i) => get(&self.inputs, i),
             Var::Extra(i) => get(&self.extras, i),
+            Var::SinP(i) => format!("sin({})", get(&self.params, i)),
+            Var::CosP(i) => format!("cos({})", get(&self.params, i)),
         }
     }
 }
@@ -176,7 +182,17 @@ impl Values<'_> {
             Var::Accel(i) => at(self.accels, i),
             Var::Input(i) => at(self.inputs, i),
             Var::Extra(i) => at(self.extras, i),
+            Var::SinP(i) => at(self.params, i).sin(),
+            Var::CosP(i) => at(self.params, i).cos(),
         }
+    }
+}
+
+impl Var {
+    /// A parameter or a function of parameters only: a constant of the motion, hoisted by the
+    /// code generator.
+    pub fn is_parameter(self) -> bool {
+        matches!(self, Var::Param(_) | Var::SinP(_) | Var::CosP(_))
     }
 }
 
@@ -210,12 +226,16 @@ impl Poly {
     pub fn add_reduced(&mut self, m: Monomial, c: Rational) -> Option<()> {
         let Some(pos) = m
             .iter()
-            .position(|&(v, e)| matches!(v, Var::Sin(_)) && e >= 2)
+            .position(|&(v, e)| matches!(v, Var::Sin(_) | Var::SinP(_)) && e >= 2)
         else {
             return self.add_term(m, c);
         };
         let (v, e) = m[pos];
-        let Var::Sin(i) = v else { return None };
+        let cos = match v {
+            Var::Sin(i) => Var::Cos(i),
+            Var::SinP(i) => Var::CosP(i),
+            _ => return None,
+        };
         let mut rest = m;
         if e == 2 {
             rest.remove(pos);
@@ -223,7 +243,6 @@ impl Poly {
             rest[pos].1 = e - 2;
         }
         self.add_reduced(rest.clone(), c)?;
-        let cos = Var::Cos(i);
         match rest.iter_mut().find(|(v, _)| *v == cos) {
             Some(entry) => entry.1 += 2,
             None => {

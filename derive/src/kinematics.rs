@@ -3,7 +3,7 @@
 use symbolica::atom::{Atom, AtomCore};
 
 use crate::error::Error;
-use crate::model::{Factor, Model};
+use crate::model::{Angle, Factor, Model};
 use crate::symbolic::{identity, mat_mul, Ctx, Mat4, Vec3};
 
 /// Each frame's 4×4 transform from the ground frame, in model order.
@@ -22,7 +22,8 @@ pub fn frames(ctx: &Ctx<'_>) -> Result<Vec<Mat4>, Error> {
                     }
                     m
                 }
-                Factor::Rot(axis, q) => rotation(ctx, *axis, *q),
+                Factor::Rot(axis, Angle::Coord(q)) => rotation(*axis, ctx.sin(*q), ctx.cos(*q)),
+                Factor::Rot(axis, Angle::Param(p)) => rotation(*axis, ctx.sin_p(*p), ctx.cos_p(*p)),
             };
             t = mat_mul(&t, &m);
         }
@@ -31,9 +32,8 @@ pub fn frames(ctx: &Ctx<'_>) -> Result<Vec<Mat4>, Error> {
     Ok(out)
 }
 
-/// `RotX`, `RotY`, `RotZ` of, (B-2), (A-3).
-fn rotation(ctx: &Ctx<'_>, axis: usize, q: usize) -> Mat4 {
-    let (s, c) = (ctx.sin(q), ctx.cos(q));
+/// `RotX`, `RotY`, `RotZ` of, (B-2), (A-3), by the angle whose sine and cosine are given.
+fn rotation(axis: usize, s: Atom, c: Atom) -> Mat4 {
     let mut m = identity();
     let (a, b) = match axis {
         0 => (1, 2),

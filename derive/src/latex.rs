@@ -53,6 +53,14 @@ fn var(names: &Names, v: Var) -> String {
             "\\mathrm{{{}}}",
             names.extras.get(i).map_or("?", String::as_str)
         ),
+        Var::SinP(i) => format!(
+            "\\sin {}",
+            symbol(names.params.get(i).map_or("?", String::as_str))
+        ),
+        Var::CosP(i) => format!(
+            "\\cos {}",
+            symbol(names.params.get(i).map_or("?", String::as_str))
+        ),
     }
 }
 

@@ -164,8 +164,16 @@ pub enum Factor {
     /// An earlier frame, by index.
     Frame(usize),
     Trans([Ast; 3]),
-    /// Rotation about axis 0 (X), 1 (Y) or 2 (Z) by a coordinate (index).
-    Rot(usize, usize),
+    /// Rotation about axis 0 (X), 1 (Y) or 2 (Z) by an angle.
+    Rot(usize, Angle),
+}
+
+/// The angle of a rotation factor: a coordinate, or a parameter (a constant angle, such as a
+/// tilted axis).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Angle {
+    Coord(usize),
+    Param(usize),
 }
 
 #[derive(Clone, Debug)]
@@ -443,7 +451,8 @@ impl Model {
         for f in &self.frames[frame].factors {
             match f {
                 Factor::Frame(i) => out.extend(self.rotations(*i)),
-                Factor::Rot(axis, q) => out.push((*axis, *q)),
+                Factor::Rot(axis, Angle::Coord(q)) => out.push((*axis, *q)),
+                Factor::Rot(_, Angle::Param(_)) => {}
                 Factor::Trans(_) => {}
             }
         }
@@ -1300,18 +1309,20 @@ impl Loader<'_> {
                     out.push(Factor::Trans([a.clone(), b.clone(), c.clone()]));
                     Ok(())
                 }
-                ("RotX" | "RotY" | "RotZ", [Ast::Ident(q, qoff)]) => match model.lookup(q) {
-                    Some(Symbol::Coord(i)) => {
-                        let axis = match f.as_str() {
-                            "RotX" => 0,
-                            "RotY" => 1,
-                            _ => 2,
-                        };
-                        out.push(Factor::Rot(axis, i));
-                        Ok(())
-                    }
-                    _ => Err(self.err(base + qoff, format!("{f}() takes a coordinate, found '{q}'"))),
-                },
+                ("RotX" | "RotY" | "RotZ", [Ast::Ident(q, qoff)]) => {
+                    let angle = match model.lookup(q) {
+                        Some(Symbol::Coord(i)) => Angle::Coord(i),
+                        Some(Symbol::Param(i)) => Angle::Param(i),
+                        _ => return Err(self.err(base + qoff, format!("{f}() takes a coordinate or a parameter (a constant angle), found '{q}'"))),
+                    };
+                    let axis = match f.as_str() {
+                        "RotX" => 0,
+                        "RotY" => 1,
+                        _ => 2,
+                    };
+                    out.push(Factor::Rot(axis, angle));
+                    Ok(())
+                }
                 ("Trans", _) => Err(self.err(base + off, "Trans() takes 3 arguments")),
                 ("RotX" | "RotY" | "RotZ", _) => Err(self.err(base + off, format!("{f}() takes one coordinate"))),
                 _ => Err(self.err(

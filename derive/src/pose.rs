@@ -3,7 +3,7 @@
 //! For animations and tools that need where things are, not the equations.
 
 use crate::expr::Ast;
-use crate::model::{Factor, Model, Shape, Symbol};
+use crate::model::{Angle, Factor, Model, Shape, Symbol};
 
 /// A rigid transform: rotation (rows) and origin, in ground coordinates.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -99,7 +99,12 @@ pub fn frames(model: &Model, at: &At<'_>) -> Option<Vec<Pose>> {
                     ],
                     ..Pose::IDENTITY
                 },
-                Factor::Rot(axis, q) => Pose::rotation_about(*axis, *at.coords.get(*q)?),
+                Factor::Rot(axis, Angle::Coord(q)) => {
+                    Pose::rotation_about(*axis, *at.coords.get(*q)?)
+                }
+                Factor::Rot(axis, Angle::Param(p)) => {
+                    Pose::rotation_about(*axis, *at.params.get(*p)?)
+                }
             };
             t = t.then(&m);
         }

@@ -27,6 +27,9 @@ pub struct Ctx<'m> {
     accel: Vec<Atom>,
     input: Vec<Atom>,
     extra: Vec<Atom>,
+    /// sin and cos of each parameter (constants: for rotations by parameter angles).
+    sin_p: Vec<Atom>,
+    cos_p: Vec<Atom>,
     syms: Syms,
     vars: HashMap<Symbol, Var>,
 }
@@ -84,6 +87,23 @@ impl<'m> Ctx<'m> {
             .enumerate()
             .map(|(i, name)| mk(format!("unicycle::x_{name}"), Var::Extra(i)))
             .collect();
+        let np = model.params.len();
+        let sin_p: Vec<Symbol> = (0..np)
+            .map(|i| {
+                mk(
+                    format!("unicycle::sp_{}", model.params[i].name),
+                    Var::SinP(i),
+                )
+            })
+            .collect();
+        let cos_p: Vec<Symbol> = (0..np)
+            .map(|i| {
+                mk(
+                    format!("unicycle::cp_{}", model.params[i].name),
+                    Var::CosP(i),
+                )
+            })
+            .collect();
         let atoms = |s: &[Symbol]| s.iter().map(|&s| Atom::var(s)).collect::<Vec<_>>();
         Ctx {
             model,
@@ -95,6 +115,8 @@ impl<'m> Ctx<'m> {
             accel: atoms(&accel),
             input: atoms(&input),
             extra: atoms(&extra),
+            sin_p: atoms(&sin_p),
+            cos_p: atoms(&cos_p),
             syms: Syms {
                 sin,
                 cos,
@@ -103,6 +125,14 @@ impl<'m> Ctx<'m> {
             },
             vars,
         }
+    }
+
+    /// sin and cos of parameter `i` (constants).
+    pub fn sin_p(&self, i: usize) -> Atom {
+        self.sin_p[i].clone()
+    }
+    pub fn cos_p(&self, i: usize) -> Atom {
+        self.cos_p[i].clone()
     }
 
     pub fn sin(&self, i: usize) -> Atom {
@@ -213,6 +243,8 @@ impl<'m> Ctx<'m> {
                     Var::Accel(i) => self.accel[i].clone(),
                     Var::Input(i) => self.input[i].clone(),
                     Var::Extra(i) => self.extra[i].clone(),
+                    Var::SinP(i) => self.sin_p[i].clone(),
+                    Var::CosP(i) => self.cos_p[i].clone(),
                 };
                 t *= x.pow(Atom::num(i64::from(e)));
             }

@@ -132,3 +132,73 @@ fn products_of_inertia_in_a_turned_frame_give_the_same_dynamics() {
     let p = |n: &str| base.params.iter().find(|q| q.name == n).unwrap().value;
     assert!((12.0 / 25.0 * (p("Il1") - p("Il3"))).abs() > 1e-3);
 }
+
+#[test]
+fn rotations_by_parameter_angles_cancel_where_the_geometry_says() {
+    // The rod's frame turned by a constant angle alpha and back by nu about the same axle:
+    // with nu = -alpha it is the bundled rod, whatever alpha. Both methods derive it with
+    // sin(alpha), cos(alpha), sin(nu), cos(nu) as their own (constant) quantities.
+    let d = variant(|t| {
+        t.replace(
+            "transform = \"WCF * RotY(beta) * Trans(0, 0, l)\"",
+            "transform = \"WCF * RotY(alpha) * RotY(beta) * RotY(nu) * Trans(0, 0, l)\"",
+        )
+        .replace(
+            "[parameters]\n",
+            "[parameters]\nalpha = { value = 0.4, doc = \"a constant angle [rad]\" }\nnu = { value = -0.4, doc = \"another one [rad]\" }\n",
+        )
+    });
+    let names = d.model.names();
+    let text = d.lagrange.canonical();
+    assert!(
+        text.contains("sin(alpha)") && text.contains("cos(nu)"),
+        "{text}"
+    );
+    let b = derive(&common::load("wheel_frame")).unwrap();
+    let mut rng = StdRng::seed_from_u64(9);
+    let base = b.model.default_values();
+    let mut worst = 0.0f64;
+    for _ in 0..100 {
+        let alpha = rng.random_range(-3.0..3.0);
+        let mut params = vec![alpha, -alpha];
+        params.extend(&base);
+        let q: Vec<f64> = (0..6).map(|_| rng.random_range(-1.2..1.2)).collect();
+        let u: Vec<f64> = (0..6).map(|_| rng.random_range(-3.0..3.0)).collect();
+        let tau = [rng.random_range(-1.0..1.0)];
+        let va = Values {
+            params: &params,
+            coords: &q,
+            rates: &u,
+            accels: &[],
+            inputs: &tau,
+            extras: &[],
+        };
+        let vb = Values {
+            params: &base,
+            ..va
+        };
+        for i in 0..4 {
+            let pairs = [
+                (&d.lagrange.coriolis[i], &b.lagrange.coriolis[i]),
+                (&d.lagrange.gravity[i], &b.lagrange.gravity[i]),
+                (&d.lagrange.mass[i][i], &b.lagrange.mass[i][i]),
+                (
+                    &d.lagrange.mass[i][(i + 1) % 4],
+                    &b.lagrange.mass[i][(i + 1) % 4],
+                ),
+            ];
+            for (x, y) in pairs {
+                let (a, c) = (x.eval(&va), y.eval(&vb));
+                let err = (a - c).abs() / (1.0 + c.abs());
+                worst = worst.max(err);
+                assert!(
+                    err < 1e-12,
+                    "{} vs {}",
+                    x.display(&names),
+                    y.display(&b.model.names())
+                );
+            }
+        }
+    }
+    eprintln!("rotations by parameter angles: worst relative difference {worst:.1e}");
+}
