@@ -169,6 +169,16 @@ fn bad_models() -> Vec<(&'static str, Vec<u8>, &'static str)> {
             "shape length must depend on parameters only",
         ),
         (
+            "divide-by-coordinate",
+            replace("Trans(0, 0, l)", "Trans(0, 0, l/theta)"),
+            "division by 'theta': only numbers and parameters may divide",
+        ),
+        (
+            "divide-by-free-parameter",
+            replace("Trans(0, 0, l)", "Trans(0, 0, 1/l)"),
+            "division by parameter 'l': declare it `positive = true`",
+        ),
+        (
             "rotation-by-input",
             replace(
                 "WCF * RotY(beta) * Trans(0, 0, l)",

@@ -923,6 +923,10 @@ fn product_sum(p: &Poly, fields: &[proc_macro2::Ident]) -> TokenStream {
                     let f = &fields[i];
                     quote!(crate::trig::sin_cos(p.#f).1)
                 }
+                Var::InvP(i) => {
+                    let f = &fields[i];
+                    quote!((1.0 / p.#f))
+                }
                 _ => continue,
             };
             for _ in 0..e {

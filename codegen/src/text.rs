@@ -62,6 +62,7 @@ pub fn param_poly(p: &Poly, sp: &Spelling<'_>) -> String {
                 Var::Param(k) => (sp.param)(k),
                 Var::SinP(k) => format!("{}({})", sp.sin, (sp.param)(k)),
                 Var::CosP(k) => format!("{}({})", sp.cos, (sp.param)(k)),
+                Var::InvP(k) => format!("(1.0 / {})", (sp.param)(k)),
                 _ => continue,
             };
             for _ in 0..e {

@@ -120,6 +120,8 @@ pub enum Var {
     /// reduced like those of a coordinate (`sin² = 1 − cos²`).
     SinP(usize),
     CosP(usize),
+    /// The reciprocal of a parameter (declared positive), for division by parameters.
+    InvP(usize),
 }
 
 /// A monomial: variables with positive exponents, sorted by variable.
@@ -155,6 +157,7 @@ impl Names {
             Var::Extra(i) => get(&self.extras, i),
             Var::SinP(i) => format!("sin({})", get(&self.params, i)),
             Var::CosP(i) => format!("cos({})", get(&self.params, i)),
+            Var::InvP(i) => format!("(1/{})", get(&self.params, i)),
         }
     }
 }
@@ -184,6 +187,7 @@ impl Values<'_> {
             Var::Extra(i) => at(self.extras, i),
             Var::SinP(i) => at(self.params, i).sin(),
             Var::CosP(i) => at(self.params, i).cos(),
+            Var::InvP(i) => 1.0 / at(self.params, i),
         }
     }
 }
@@ -192,7 +196,10 @@ impl Var {
     /// A parameter or a function of parameters only: a constant of the motion, hoisted by the
     /// code generator.
     pub fn is_parameter(self) -> bool {
-        matches!(self, Var::Param(_) | Var::SinP(_) | Var::CosP(_))
+        matches!(
+            self,
+            Var::Param(_) | Var::SinP(_) | Var::CosP(_) | Var::InvP(_)
+        )
     }
 }
 

@@ -61,6 +61,10 @@ fn var(names: &Names, v: Var) -> String {
             "\\cos {}",
             symbol(names.params.get(i).map_or("?", String::as_str))
         ),
+        Var::InvP(i) => format!(
+            "{}^{{-1}}",
+            symbol(names.params.get(i).map_or("?", String::as_str))
+        ),
     }
 }
 

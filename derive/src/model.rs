@@ -1261,16 +1261,39 @@ impl Loader<'_> {
             }
             Ast::Div(a, b) => {
                 self.check(model, a, base, rates_ok)?;
-                match **b {
-                    Ast::Num(r) if !r.is_zero() => Ok(()),
-                    _ => Err(self.err(base, "division is only allowed by a non-zero number")),
-                }
+                self.divisor(model, b, base)
             }
             Ast::Call(f, args, off) if f == "sin" || f == "cos" => match args.as_slice() {
                 [Ast::Ident(c, _)] if matches!(model.lookup(c), Some(Symbol::Coord(_))) => Ok(()),
                 _ => Err(self.err(base + off, format!("{f}() takes one coordinate, e.g. {f}(theta)"))),
             },
             Ast::Call(f, _, off) => Err(self.err(base + off, format!("unknown function '{f}' (expected sin or cos)"))),
+        }
+    }
+
+    /// A divisor: a product of non-zero numbers and (powers of) parameters declared positive, so
+    /// that nothing divides by zero and the equations stay polynomial in the reciprocals.
+    fn divisor(&self, model: &Model, b: &Ast, base: usize) -> Result<(), Error> {
+        match b {
+            Ast::Num(r) if !r.is_zero() => Ok(()),
+            Ast::Num(_) => Err(self.err(base, "division by zero")),
+            Ast::Ident(name, off) => match model.lookup(name) {
+                Some(Symbol::Param(i)) if model.params[i].positive => Ok(()),
+                Some(Symbol::Param(_)) => Err(self.err(
+                    base + off,
+                    format!("division by parameter '{name}': declare it `positive = true` (a divisor must not be zero)"),
+                )),
+                _ => Err(self.err(
+                    base + off,
+                    format!("division by '{name}': only numbers and parameters may divide"),
+                )),
+            },
+            Ast::Mul(x, y) => {
+                self.divisor(model, x, base)?;
+                self.divisor(model, y, base)
+            }
+            Ast::Pow(x, _) => self.divisor(model, x, base),
+            _ => Err(self.err(base, "division is only allowed by numbers and parameters (and their products and powers)")),
         }
     }
 

@@ -245,6 +245,7 @@ impl<'m> Ctx<'m> {
                     Var::Extra(i) => self.extra[i].clone(),
                     Var::SinP(i) => self.sin_p[i].clone(),
                     Var::CosP(i) => self.cos_p[i].clone(),
+                    Var::InvP(i) => Atom::num(1) / &self.params[i],
                 };
                 t *= x.pow(Atom::num(i64::from(e)));
             }
@@ -271,10 +272,18 @@ impl<'m> Ctx<'m> {
                 AtomView::Pow(pw) => {
                     let (base, exp) = pw.get_base_exp();
                     let e = number(exp)?;
-                    let (AtomView::Var(v), true) = (base, e.den == 1 && e.num > 0) else {
+                    let (AtomView::Var(v), true) = (base, e.den == 1 && e.num != 0) else {
                         return Err(Error::Derivation(format!("not a polynomial term: {t}")));
                     };
-                    mono.push((self.var(v.get_symbol())?, e.num as u32));
+                    let var = self.var(v.get_symbol())?;
+                    match (var, e.num > 0) {
+                        (_, true) => mono.push((var, e.num as u32)),
+                        // Negative powers only of parameters (the loader admits no other divisor).
+                        (Var::Param(i), false) => {
+                            mono.push((Var::InvP(i), e.num.unsigned_abs() as u32))
+                        }
+                        _ => return Err(Error::Derivation(format!("not a polynomial term: {t}"))),
+                    }
                 }
                 _ => return Err(Error::Derivation(format!("not a polynomial term: {t}"))),
             }

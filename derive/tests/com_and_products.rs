@@ -202,3 +202,52 @@ fn rotations_by_parameter_angles_cancel_where_the_geometry_says() {
     }
     eprintln!("rotations by parameter angles: worst relative difference {worst:.1e}");
 }
+
+#[test]
+fn division_by_a_parameter_is_the_reciprocal() {
+    // The rod's centre of mass at 1/kappa above the axle: with kappa = 1/l, the bundled rod.
+    let d = variant(|t| {
+        t.replace("transform = \"WCF * RotY(beta) * Trans(0, 0, l)\"", "transform = \"WCF * RotY(beta)\"")
+            .replace("inertia = [\"Il1\", \"Il2\", \"Il3\"]", "inertia = [\"Il1\", \"Il2\", \"Il3\"]\ncom = [\"0\", \"0\", \"2/(2*kappa)\"]")
+            .replace("[parameters]\n", "[parameters]\nkappa = { value = 3.0, doc = \"1 / rod offset [1/m]\", positive = true }\n")
+    });
+    let text = d.lagrange.canonical();
+    assert!(text.contains("(1/kappa)"), "{text}");
+    let b = derive(&common::load("wheel_frame")).unwrap();
+    let mut rng = StdRng::seed_from_u64(13);
+    let mut worst = 0.0f64;
+    for _ in 0..100 {
+        let mut base = b.model.default_values();
+        let l_at = b.model.params.iter().position(|p| p.name == "l").unwrap();
+        base[l_at] = rng.random_range(0.1..1.0);
+        let mut params = vec![1.0 / base[l_at]];
+        params.extend(&base);
+        let q: Vec<f64> = (0..6).map(|_| rng.random_range(-1.2..1.2)).collect();
+        let u: Vec<f64> = (0..6).map(|_| rng.random_range(-3.0..3.0)).collect();
+        let va = Values {
+            params: &params,
+            coords: &q,
+            rates: &u,
+            accels: &[],
+            inputs: &[0.3],
+            extras: &[],
+        };
+        let vb = Values {
+            params: &base,
+            ..va
+        };
+        for i in 0..4 {
+            for (x, y) in [
+                (&d.lagrange.coriolis[i], &b.lagrange.coriolis[i]),
+                (&d.lagrange.gravity[i], &b.lagrange.gravity[i]),
+                (&d.lagrange.mass[i][i], &b.lagrange.mass[i][i]),
+            ] {
+                let (a, c) = (x.eval(&va), y.eval(&vb));
+                let err = (a - c).abs() / (1.0 + c.abs());
+                worst = worst.max(err);
+                assert!(err < 1e-12, "{a} vs {c}");
+            }
+        }
+    }
+    eprintln!("division by a parameter: worst relative difference {worst:.1e}");
+}
