@@ -78,6 +78,7 @@ pub fn normal_forms(model: &Model, exprs: &[expr::Ast]) -> Result<Vec<Poly>, Err
 fn derive_on_worker(model: &Model) -> Result<Derivation, Error> {
     let ctx = symbolic::Ctx::new(model);
     check_rates(&ctx)?;
+    newton_euler::check_housing(&ctx)?;
     let l = lagrange::derive(&ctx)?;
     check_forces(model, &l)?;
     let ne = newton_euler::derive(&ctx, newton_euler::Variant::Gyrostat)?;

@@ -259,6 +259,8 @@ pub struct Spin {
     pub coord: usize,
     pub axis: usize,
     pub housing: Option<Vec<[Ast; 3]>>,
+    /// Where each written housing direction stands (checked against the derived ones).
+    pub housing_at: Vec<Position>,
 }
 
 /// A connection of `child` to `parent` (`None`: the ground) at the origin of frame `at`:
@@ -459,20 +461,31 @@ impl Model {
         out
     }
 
-    /// How many housing constraint moments a gyrostat body has: as written, or, derived, one per
-    /// direction its frame cannot turn about (3 minus the distinct coordinates its frame turns by).
+    /// How many housing constraint moments a gyrostat body has: as written, or as derived
+    /// ([`Model::derived_housing_count`]).
     pub fn housing_count(&self, b: &Body) -> usize {
         match &b.spin {
             None => 0,
             Some(Spin {
                 housing: Some(h), ..
             }) => h.len(),
-            Some(_) => {
-                let mut coords: Vec<usize> = self.rotations(b.frame).iter().map(|r| r.1).collect();
-                coords.sort_unstable();
-                coords.dedup();
-                3usize.saturating_sub(coords.len())
-            }
+            Some(_) => self.derived_housing_count(b),
+        }
+    }
+
+    /// The derived number of housing moments: one per direction the housing frame cannot turn
+    /// about (3 minus the distinct coordinates it turns by); a frame that turns every way
+    /// carries the rotor's axial moment, about the spin axis (one).
+    pub fn derived_housing_count(&self, b: &Body) -> usize {
+        if b.spin.is_none() {
+            return 0;
+        }
+        let mut coords: Vec<usize> = self.rotations(b.frame).iter().map(|r| r.1).collect();
+        coords.sort_unstable();
+        coords.dedup();
+        match 3usize.saturating_sub(coords.len()) {
+            0 => 1,
+            k => k,
         }
     }
 
@@ -999,10 +1012,17 @@ impl Loader<'_> {
                     .collect::<Result<_, _>>()?,
             ),
         };
+        let housing_at = sp
+            .housing
+            .iter()
+            .flatten()
+            .map(|v| self.position(v.span().start))
+            .collect();
         Ok(Spin {
             coord,
             axis,
             housing,
+            housing_at,
         })
     }
 

@@ -414,7 +414,7 @@ fn check_thesis_rows(
 fn housing_directions(ctx: &Ctx<'_>, b: usize, frame_rate: &Vec3) -> Result<Vec<Vec3>, Error> {
     let model = ctx.model;
     let body = &model.bodies[b];
-    let count = model.housing_count(body);
+    let count = model.derived_housing_count(body);
     let mut partials: Vec<Vec3> = Vec::new();
     for j in 0..model.n() {
         let p: Vec3 = std::array::from_fn(|i| ctx.d_rate(&frame_rate[i], j).expand());
@@ -435,6 +435,13 @@ fn housing_directions(ctx: &Ctx<'_>, b: usize, frame_rate: &Vec3) -> Result<Vec<
     };
     match (count, partials.as_slice()) {
         (0, _) => Ok(Vec::new()),
+        // The frame turns every way: the rotor's axial moment, about the spin axis.
+        (1, [_, _, _, ..]) => {
+            let axis = body.spin.as_ref().map_or(0, |s| s.axis);
+            Ok(vec![std::array::from_fn(|i| {
+                Atom::num(i64::from(i == axis))
+            })])
+        }
         (1, [p1, p2, ..]) => {
             let c = cross(p2, p1).map(|x| x.expand());
             let zero = c
@@ -464,4 +471,71 @@ fn housing_directions(ctx: &Ctx<'_>, b: usize, frame_rate: &Vec3) -> Result<Vec<
         }
         _ => Err(fail()),
     }
+}
+
+/// Written housing directions must be the derived ones (up to length and sign: the moments'
+/// magnitudes are unknowns), reported at the written direction.
+pub(crate) fn check_housing(ctx: &Ctx<'_>) -> Result<(), Error> {
+    let model = ctx.model;
+    let names = model.names();
+    let rates = crate::kinematics::derived_rates(ctx)?;
+    for (b, body) in model.bodies.iter().enumerate() {
+        let Some(spin) = &body.spin else { continue };
+        let Some(written) = &spin.housing else {
+            continue;
+        };
+        let derived = housing_directions(ctx, b, &rates[b].frame)?;
+        let at = |k: usize| spin.housing_at.get(k).copied();
+        let fail = |k: usize, msg: String| match at(k) {
+            Some(p) => Error::Model {
+                file: model.file.clone(),
+                line: p.line,
+                column: p.column,
+                message: msg,
+            },
+            None => Error::Mismatch(format!("{}: {msg}", model.file.display())),
+        };
+        let show = |v: &Vec3| -> Result<String, Error> {
+            let parts = v
+                .iter()
+                .map(|c| ctx.poly(c).map(|p| p.display(&names)))
+                .collect::<Result<Vec<_>, _>>()?;
+            Ok(format!("[{}]", parts.join(", ")))
+        };
+        let wanted = derived
+            .iter()
+            .map(show)
+            .collect::<Result<Vec<_>, _>>()?
+            .join(" and ");
+        if written.len() != derived.len() {
+            return Err(fail(
+                0,
+                format!(
+                    "body '{}': {} housing moment direction(s) written, but its frame blocks {} (derived: {wanted})",
+                    body.name,
+                    written.len(),
+                    derived.len()
+                ),
+            ));
+        }
+        for (k, (w, d)) in written.iter().zip(&derived).enumerate() {
+            let w = ctx.vec3(w)?;
+            let c = cross(&w, d);
+            let parallel = c
+                .iter()
+                .map(|x| ctx.poly(x).map(|p| p.is_zero()))
+                .collect::<Result<Vec<_>, _>>()?;
+            if parallel.contains(&false) {
+                return Err(fail(
+                    k,
+                    format!(
+                        "body '{}': housing moment direction {} is not along the derived one ({wanted})",
+                        body.name,
+                        show(&w)?
+                    ),
+                ));
+            }
+        }
+    }
+    Ok(())
 }

@@ -17,7 +17,12 @@ fn bundled_text(name: &str) -> String {
 
 /// wheel_frame.toml without anything the tool derives.
 fn minimal_wheel_frame() -> String {
-    let text = bundled_text("wheel_frame");
+    minimal("wheel_frame")
+}
+
+/// A bundled model file without anything the tool derives.
+fn minimal(name: &str) -> String {
+    let text = bundled_text(name);
     let mut out = String::new();
     let mut skipping = false;
     for line in text.lines() {
@@ -37,8 +42,10 @@ fn minimal_wheel_frame() -> String {
         if derived.iter().any(|k| line.starts_with(&format!("{k} = "))) {
             continue;
         }
-        if line.starts_with("spin = ") {
-            out.push_str("spin = { coordinate = \"psi\", axis = \"Y\" }\n");
+        if let Some(rest) = line.strip_prefix("spin = ") {
+            // Keep the rotor's coordinate and axis; drop the housing directions.
+            let cut = rest.find(", housing").unwrap_or(rest.len() - 2);
+            out.push_str(&format!("spin = {} }}\n", &rest[..cut]));
             continue;
         }
         out.push_str(line);
@@ -55,6 +62,43 @@ fn minimal_wheel_frame() -> String {
 
 fn parse(text: &str) -> Result<Model, Error> {
     Model::parse(Path::new("models/wheel_frame.toml"), text)
+}
+
+#[test]
+fn minimal_unicycle_gives_the_bundled_equations() {
+    // Two gyrostats: the wheel, whose non-spinning frame cannot turn about one direction, and
+    // the reaction disk, whose frame (the rod's) turns every way; both housings derived.
+    let text = minimal("unicycle");
+    let written: String = text
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .collect::<Vec<_>>()
+        .join("\n");
+    assert!(
+        !written.contains("housing") && !written.contains("angular_velocity"),
+        "{written}"
+    );
+    let m =
+        Model::parse(Path::new("models/unicycle.toml"), &text).unwrap_or_else(|e| panic!("{e}"));
+    let minimal = derive(&m).unwrap_or_else(|e| panic!("{e}"));
+    let bundled = derive(&common::load("unicycle")).unwrap();
+    assert_eq!(minimal.lagrange.canonical(), bundled.lagrange.canonical());
+    assert_eq!(
+        minimal.newton_euler.canonical(),
+        bundled.newton_euler.canonical()
+    );
+    assert_eq!(minimal.reactions, bundled.reactions);
+}
+
+#[test]
+fn a_wrong_housing_direction_is_rejected_where_it_is_written() {
+    let text = bundled_text("wheel_frame").replacen(
+        "housing = [[\"0\", \"cos(theta)\", \"-sin(theta)\"]]",
+        "housing = [[\"0\", \"sin(theta)\", \"cos(theta)\"]]",
+        1,
+    );
+    let e = error_at(&text, "housing = [[\"0\", \"sin(theta)\"");
+    assert!(e.contains("body 'wheel': housing moment direction [0, sin(theta), cos(theta)] is not along the derived one"), "{e}");
 }
 
 #[test]
