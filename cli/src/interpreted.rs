@@ -127,10 +127,19 @@ impl<const N: usize, const I: usize> Interpreted<N, I> {
         }
     }
 
-    fn run(&self, t: &Tape, a: &Args<'_>) -> Vec<f64> {
-        let mut out = vec![0.0; t.len()];
-        t.eval(a, &mut Vec::new(), &mut out);
-        out
+    /// Evaluates a tape; the buffers are per thread and reused, so an evaluation allocates
+    /// nothing once they have grown.
+    fn run<R>(&self, t: &Tape, a: &Args<'_>, f: impl FnOnce(&[f64]) -> R) -> R {
+        thread_local! {
+            static BUFFERS: std::cell::RefCell<(Vec<f64>, Vec<f64>)> = const { std::cell::RefCell::new((Vec::new(), Vec::new())) };
+        }
+        BUFFERS.with(|b| {
+            let (scratch, out) = &mut *b.borrow_mut();
+            out.clear();
+            out.resize(t.len(), 0.0);
+            t.eval(a, scratch, out);
+            f(out)
+        })
     }
 
     fn symmetric(&self, upper: &[f64]) -> [[f64; N]; N] {
@@ -236,26 +245,35 @@ impl<const N: usize, const I: usize> System<N, I> for Interpreted<N, I> {
         tau: &[f64; I],
     ) -> Result<[f64; N], DynError> {
         unicycle_dynamics::check_inputs(q, u, tau)?;
-        let out = self.run(&self.shared.fused, &self.args(q, u, tau, &[]));
         let nu = self.shared.upper.len();
-        let m = self.symmetric(&out[..nu]);
-        let rhs: [f64; N] = std::array::from_fn(|i| out[nu + i]);
+        let (m, rhs) = self.run(&self.shared.fused, &self.args(q, u, tau, &[]), |out| {
+            let rhs: [f64; N] = std::array::from_fn(|i| out[nu + i]);
+            (self.symmetric(&out[..nu]), rhs)
+        });
         solve(&m, &rhs)
     }
     fn mass_matrix(&self, q: &[f64; N]) -> [[f64; N]; N] {
-        self.symmetric(&self.run(&self.shared.mass, &self.args(q, &[], &[], &[])))
+        self.run(&self.shared.mass, &self.args(q, &[], &[], &[]), |v| {
+            self.symmetric(v)
+        })
     }
     fn energy(&self, q: &[f64; N], u: &[f64; N]) -> f64 {
-        self.run(&self.shared.energy, &self.args(q, u, &[], &[]))[0]
+        self.run(&self.shared.energy, &self.args(q, u, &[], &[]), |v| v[0])
     }
     fn contact_velocity(&self, q: &[f64; N], u: &[f64; N]) -> [f64; 2] {
-        let v = self.run(&self.shared.contact_rates, &self.args(q, u, &[], &[]));
-        [v[0], v[1]]
+        self.run(
+            &self.shared.contact_rates,
+            &self.args(q, u, &[], &[]),
+            |v| [v[0], v[1]],
+        )
     }
     fn contact_force(&self, q: &[f64; N], u: &[f64; N], a: &[f64; N]) -> Option<[f64; 3]> {
         let k = self.shared.contact?;
-        let r = self.run(&self.shared.reactions, &self.args(q, u, &[], a));
-        Some([r[k], r[k + 1], r[k + 2]])
+        Some(
+            self.run(&self.shared.reactions, &self.args(q, u, &[], a), |r| {
+                [r[k], r[k + 1], r[k + 2]]
+            }),
+        )
     }
     fn rhs_jacobian(
         &self,
@@ -263,15 +281,16 @@ impl<const N: usize, const I: usize> System<N, I> for Interpreted<N, I> {
         u: &[f64; N],
         tau: &[f64; I],
     ) -> ([[f64; N]; N], [[f64; N]; N], [[f64; I]; N]) {
-        let v = self.run(&self.shared.jac, &self.args(q, u, tau, &[]));
         let nn = N * N;
-        (
-            Self::grid::<N>(&v[..nn]),
-            Self::grid::<N>(&v[nn..2 * nn]),
-            Self::grid::<I>(&v[2 * nn..]),
-        )
+        self.run(&self.shared.jac, &self.args(q, u, tau, &[]), |v| {
+            (
+                Self::grid::<N>(&v[..nn]),
+                Self::grid::<N>(&v[nn..2 * nn]),
+                Self::grid::<I>(&v[2 * nn..]),
+            )
+        })
     }
     fn mass_matrix_derivative(&self, q: &[f64; N], a: &[f64; N]) -> [[f64; N]; N] {
-        Self::grid::<N>(&self.run(&self.shared.dm, &self.args(q, &[], &[], a)))
+        self.run(&self.shared.dm, &self.args(q, &[], &[], a), Self::grid::<N>)
     }
 }
