@@ -317,14 +317,17 @@ fn every_bundled_model_and_default_shapes_animate() {
     std::fs::create_dir_all(&plain_dir).unwrap();
     let plain_file = plain_dir.join("unicycle.toml");
     std::fs::write(&plain_file, plain).unwrap();
-    for (model, init) in [
-        ("wheel", "psi_dot=5"),
-        ("wheel_frame", "beta=0.1"),
-        ("unicycle", "theta=0.02"),
-        (plain_file.to_str().unwrap(), "theta=0.02"),
+    // The unicycle as in the README's LQR example (5° of tilt and rod offset, balanced).
+    let lqr = ["--init", "beta=0.0873", "--controller", "lqr", "--mu", "1"];
+    for (model, init, more) in [
+        ("wheel", "psi_dot=5", &[][..]),
+        ("wheel_frame", "beta=0.1", &[][..]),
+        ("unicycle", "theta=0.0873", &lqr[..]),
+        (plain_file.to_str().unwrap(), "theta=0.02", &[][..]),
     ] {
         let page = dir.join(format!("{}.html", model.replace('/', "_")));
-        let o = unicycle(&[
+        let csv = dir.join("run.csv");
+        let mut args = vec![
             "simulate",
             model,
             "--init",
@@ -332,12 +335,14 @@ fn every_bundled_model_and_default_shapes_animate() {
             "--t-end",
             "0.5",
             "--dt",
-            "0.01",
+            "0.005",
             "--out",
-            dir.join("run.csv").to_str().unwrap(),
+            csv.to_str().unwrap(),
             "--animate",
             page.to_str().unwrap(),
-        ]);
+        ];
+        args.extend(more);
+        let o = unicycle(&args);
         assert!(
             o.status.success(),
             "{model}: {}",
