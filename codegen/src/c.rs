@@ -237,15 +237,7 @@ impl Unit<'_> {
         let ty = self.ty();
         let lit = self.spelling_lit();
         let konst = |i: usize| format!("k[{i}]");
-        let none = |_: usize| String::new();
-        let sp = Spelling {
-            lit: &lit,
-            konst: &konst,
-            param: &none,
-            hoisted_inv: &none,
-            sin: "sin",
-            cos: "cos",
-        };
+        let sp = Spelling::body(&lit, &konst);
         let (sin, cos) = self.prec.trig();
         let assign = |t: &str, e: &str| format!("    const {ty} {t} = {e};");
         let element = |a: &str, i: usize| format!("{a}[{i}]");
@@ -318,15 +310,7 @@ impl Unit<'_> {
         }
         let dlit = |v: f64| Prec::Double.lit(v);
         let param = |i: usize| format!("params[{i}]");
-        let none = |_: usize| String::new();
-        let sp = Spelling {
-            lit: &dlit,
-            konst: &none,
-            param: &param,
-            hoisted_inv: &none,
-            sin: "sin",
-            cos: "cos",
-        };
+        let sp = Spelling::formulas(&dlit, &param);
         for (i, k) in plan.consts.polys.iter().enumerate() {
             let _ = writeln!(c, "    r.k[{i}] = ({ty})({});", text::param_poly(k, &sp));
         }
@@ -437,19 +421,11 @@ impl Unit<'_> {
             let _ = writeln!(c, "        const {ty} b{i} = {};", outs[nu + i]);
         }
         let lit = self.spelling_lit();
-        let none = |_: usize| String::new();
         let hoisted = |row: usize| {
             let j = plan.hoisted.iter().position(|&h| h == row).unwrap_or(0);
             format!("m->inv[{j}]")
         };
-        let sp = Spelling {
-            lit: &lit,
-            konst: &none,
-            param: &none,
-            hoisted_inv: &hoisted,
-            sin: "sin",
-            cos: "cos",
-        };
+        let sp = Spelling::solve(&lit, &hoisted);
         let one = self.prec.lit(1.0);
         let zero = self.prec.lit(0.0);
         for s in &plan.solve.steps {

@@ -139,15 +139,7 @@ impl Printer<'_> {
     fn constants(&self, f: &Function) -> String {
         let params = &self.plan.d.model.params;
         let param = |i: usize| format!("p.{}", params[i].name);
-        let none = |_: usize| String::new();
-        let sp = Spelling {
-            lit: &lit,
-            konst: &none,
-            param: &param,
-            hoisted_inv: &none,
-            sin: "sin",
-            cos: "cos",
-        };
+        let sp = Spelling::formulas(&lit, &param);
         let mut s = String::new();
         for &i in &f.consts {
             let _ = writeln!(
@@ -161,15 +153,7 @@ impl Printer<'_> {
 
     fn body(&self, f: &Function) -> (String, Vec<String>) {
         let konst = |i: usize| format!("k{i}");
-        let none = |_: usize| String::new();
-        let sp = Spelling {
-            lit: &lit,
-            konst: &konst,
-            param: &none,
-            hoisted_inv: &none,
-            sin: "sin",
-            cos: "cos",
-        };
+        let sp = Spelling::body(&lit, &konst);
         let assign = |t: &str, e: &str| format!("{t} = {e};");
         let element = |a: &str, i: usize| format!("{a}({})", i + 1);
         let st = text::Statements {
@@ -233,15 +217,7 @@ impl Printer<'_> {
         );
         let params = &plan.d.model.params;
         let param = |i: usize| format!("p.{}", params[i].name);
-        let none = |_: usize| String::new();
-        let psp = Spelling {
-            lit: &lit,
-            konst: &none,
-            param: &param,
-            hoisted_inv: &none,
-            sin: "sin",
-            cos: "cos",
-        };
+        let psp = Spelling::formulas(&lit, &param);
         for &row in &plan.hoisted {
             let _ = writeln!(
                 s,
@@ -259,14 +235,7 @@ impl Printer<'_> {
             let _ = writeln!(s, "b{i} = {};", outs[nu + i]);
         }
         let hoisted = |row: usize| format!("kinv{row}");
-        let sp = Spelling {
-            lit: &lit,
-            konst: &none,
-            param: &none,
-            hoisted_inv: &hoisted,
-            sin: "sin",
-            cos: "cos",
-        };
+        let sp = Spelling::solve(&lit, &hoisted);
         let npd = format!(
             "error('{name}:notPositiveDefinite', '{name}_forward_dynamics: the mass matrix is not positive definite');"
         );

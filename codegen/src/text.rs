@@ -22,6 +22,57 @@ pub struct Spelling<'a> {
     pub cos: &'a str,
 }
 
+fn unused(_: usize) -> String {
+    String::new()
+}
+
+impl<'a> Spelling<'a> {
+    /// For function bodies: literals and hoisted constants.
+    pub fn body(
+        lit: &'a dyn Fn(f64) -> String,
+        konst: &'a dyn Fn(usize) -> String,
+    ) -> Spelling<'a> {
+        Spelling {
+            lit,
+            konst,
+            param: &unused,
+            hoisted_inv: &unused,
+            sin: "sin",
+            cos: "cos",
+        }
+    }
+
+    /// For parameter formulas (the constants, the hoisted pivots).
+    pub fn formulas(
+        lit: &'a dyn Fn(f64) -> String,
+        param: &'a dyn Fn(usize) -> String,
+    ) -> Spelling<'a> {
+        Spelling {
+            lit,
+            konst: &unused,
+            param,
+            hoisted_inv: &unused,
+            sin: "sin",
+            cos: "cos",
+        }
+    }
+
+    /// For the LDLᵀ steps.
+    pub fn solve(
+        lit: &'a dyn Fn(f64) -> String,
+        hoisted_inv: &'a dyn Fn(usize) -> String,
+    ) -> Spelling<'a> {
+        Spelling {
+            lit,
+            konst: &unused,
+            param: &unused,
+            hoisted_inv,
+            sin: "sin",
+            cos: "cos",
+        }
+    }
+}
+
 /// The name of a node: a leaf's spelling, or `t<id>` for an operation.
 pub fn name(dag: &Dag, id: Id, sp: &Spelling<'_>) -> String {
     match dag.nodes[id] {
