@@ -39,7 +39,7 @@ enum Command {
         /// Directory for the equations documents `<model>.md` (LaTeX; docs/equations).
         #[arg(long, value_name = "DIR")]
         docs: Option<PathBuf>,
-        /// Also print the dynamics as code into DIR/<language>/: rust, c (double and f32),
+        /// Also print the dynamics as code into `DIR/<language>/`: rust, c (double and f32),
         /// matlab (MATLAB/Octave functions), comma separated.
         #[arg(long, value_name = "LANGS", value_delimiter = ',', requires = "out")]
         emit: Vec<String>,

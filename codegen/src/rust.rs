@@ -690,7 +690,7 @@ fn single_module(
     let nc = plan.contact.roots.len();
     quote! {
         /// The model in single precision (for FPUs without double precision): the same
-        /// functions as the f64 [`Model`](super::Model), with the parameter-only constants
+        /// functions as the f64 [`Model`], with the parameter-only constants
         /// computed in f64 at [`Model::new`] and rounded once.
         pub mod f32 {
             use super::{Params, DOF, INPUTS};

@@ -1334,7 +1334,7 @@ impl crate::Dynamics<DOF, INPUTS> for Model {
     }
 }
 /// The model in single precision (for FPUs without double precision): the same
-/// functions as the f64 [`Model`](super::Model), with the parameter-only constants
+/// functions as the f64 [`Model`], with the parameter-only constants
 /// computed in f64 at [`Model::new`] and rounded once.
 pub mod f32 {
     use super::{Params, DOF, INPUTS};
