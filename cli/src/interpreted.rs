@@ -13,6 +13,8 @@ use unicycle_sim::{Error, System};
 
 /// Everything that does not change with the parameters.
 struct Shared {
+    /// The model (for its square roots of parameter formulas).
+    model: unicycle_derive::Model,
     name: String,
     coords: Vec<String>,
     inputs: Vec<String>,
@@ -70,6 +72,7 @@ pub fn prepare(d: &Derivation) -> Result<Prepared, String> {
             .map(|(_, q)| q)
     });
     let shared = Arc::new(Shared {
+        model: model.clone(),
         name: model.name.clone(),
         coords: model.coords[..model.n()].to_vec(),
         inputs: model.inputs.clone(),
@@ -218,8 +221,14 @@ impl<const N: usize, const I: usize> System<N, I> for Interpreted<N, I> {
                 )));
             }
         }
+        let all = s.model.with_derived(values).ok_or_else(|| {
+            Error::Input(format!(
+                "{}: a square root's argument is not positive",
+                s.name
+            ))
+        })?;
         let v = Values {
-            params: values,
+            params: &all,
             coords: &[],
             rates: &[],
             accels: &[],

@@ -169,6 +169,16 @@ fn bad_models() -> Vec<(&'static str, Vec<u8>, &'static str)> {
             "shape length must depend on parameters only",
         ),
         (
+            "sqrt-of-coordinate",
+            replace("Trans(0, 0, l)", "Trans(0, 0, sqrt(theta))"),
+            "sqrt() takes one expression of parameters only",
+        ),
+        (
+            "sqrt-of-negative",
+            replace("Trans(0, 0, l)", "Trans(0, 0, sqrt(-l))"),
+            "sqrt() of a quantity that is not positive with the default parameter values",
+        ),
+        (
             "divide-by-coordinate",
             replace("Trans(0, 0, l)", "Trans(0, 0, l/theta)"),
             "division by 'theta': only numbers and parameters may divide",

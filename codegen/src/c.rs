@@ -186,6 +186,11 @@ impl Unit<'_> {
         let _ = writeln!(h, "#define {up}_ERR_NOT_POSITIVE_DEFINITE (-2)");
         let _ = writeln!(
             h,
+            "/* {p}_init: a square root of a parameter formula has a non-positive argument. */"
+        );
+        let _ = writeln!(h, "#define {up}_ERR_RADICAND (-3)");
+        let _ = writeln!(
+            h,
             "/* {p}_init returns {up}_ERR_PARAM - i for invalid parameter i ({p}_param_names(i)). */"
         );
         let _ = writeln!(h, "#define {up}_ERR_PARAM (-100)\n");
@@ -309,7 +314,30 @@ impl Unit<'_> {
             }
         }
         let dlit = |v: f64| Prec::Double.lit(v);
-        let param = |i: usize| format!("params[{i}]");
+        let np = model.params.len();
+        let param = |i: usize| {
+            if i < np {
+                format!("params[{i}]")
+            } else {
+                format!("root{}", i - np)
+            }
+        };
+        for (k, r) in model.derived.iter().enumerate() {
+            let e = unicycle_derive::expr::infix(
+                r,
+                &|n| {
+                    format!(
+                        "params[{}]",
+                        model.params.iter().position(|q| q.name == n).unwrap_or(0)
+                    )
+                },
+                &|f, a| format!("{f}({a})"),
+            );
+            let _ = writeln!(
+                c,
+                "    const double rad{k} = {e};\n    if (!(rad{k} > 0.0)) {{\n        return {up}_ERR_RADICAND;\n    }}\n    const double root{k} = sqrt(rad{k});"
+            );
+        }
         let sp = Spelling::formulas(&dlit, &param);
         for (i, k) in plan.consts.polys.iter().enumerate() {
             let _ = writeln!(c, "    r.k[{i}] = ({ty})({});", text::param_poly(k, &sp));

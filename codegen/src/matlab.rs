@@ -135,12 +135,35 @@ impl Printer<'_> {
         s
     }
 
+    /// The model's square roots of parameter formulas, `root<k>`.
+    fn roots(&self) -> String {
+        let model = &self.plan.d.model;
+        let mut s = String::new();
+        for (k, r) in model.derived.iter().enumerate() {
+            let e =
+                unicycle_derive::expr::infix(r, &|n| format!("p.{n}"), &|f, a| format!("{f}({a})"));
+            let _ = writeln!(s, "root{k} = sqrt({e});");
+        }
+        s
+    }
+
     /// The constants a function uses, computed from `p`.
     fn constants(&self, f: &Function) -> String {
         let params = &self.plan.d.model.params;
-        let param = |i: usize| format!("p.{}", params[i].name);
+        let np = params.len();
+        let param = |i: usize| {
+            if i < np {
+                format!("p.{}", params[i].name)
+            } else {
+                format!("root{}", i - np)
+            }
+        };
         let sp = Spelling::formulas(&lit, &param);
-        let mut s = String::new();
+        let mut s = if f.consts.is_empty() {
+            String::new()
+        } else {
+            self.roots()
+        };
         for &i in &f.consts {
             let _ = writeln!(
                 s,
@@ -216,8 +239,18 @@ impl Printer<'_> {
             "if ~all(isfinite([q(:); u(:); tau(:)]))\n  error('{name}:nonFinite', '{name}_forward_dynamics: q, u or tau is not finite');\nend"
         );
         let params = &plan.d.model.params;
-        let param = |i: usize| format!("p.{}", params[i].name);
+        let np = params.len();
+        let param = |i: usize| {
+            if i < np {
+                format!("p.{}", params[i].name)
+            } else {
+                format!("root{}", i - np)
+            }
+        };
         let psp = Spelling::formulas(&lit, &param);
+        if !plan.hoisted.is_empty() {
+            s.push_str(&self.roots());
+        }
         for &row in &plan.hoisted {
             let _ = writeln!(
                 s,

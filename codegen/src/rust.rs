@@ -425,6 +425,28 @@ pub fn module(plan: &Plan<'_>, source: &str, runtime: Option<&str>) -> Result<Mo
         })
         .collect();
 
+    // The model's square roots of parameter formulas, computed (and checked) before the
+    // constants that use them.
+    let roots: Vec<TokenStream> = model
+        .derived
+        .iter()
+        .enumerate()
+        .map(|(k, r)| {
+            let text = unicycle_derive::expr::infix(
+                r,
+                &|n| format!("p.{}", snake(n)),
+                &|f, a| format!("crate::trig::{f}({a})"),
+            );
+            let e: TokenStream = text.parse().map_err(|e| Error(format!("radicand {text}: {e}")))?;
+            let (rad, root) = (format_ident!("rad{}", k), format_ident!("root{}", k));
+            let name = unicycle_derive::model::root_name(r);
+            Ok(quote! {
+                let #rad = #e;
+                if !(#rad > 0.0 && #rad.is_finite()) { return Err(Error::InvalidParameter { name: #name, reason: "the square root's argument must be positive" }); }
+                let #root = crate::trig::sqrt(#rad);
+            })
+        })
+        .collect::<Result<_, Error>>()?;
     let f32_module = single_module(plan, &k_fields, &inv_fields, &solve);
     let dynamics_impl = dynamics_impl(plan)?;
     let tokens = quote! {
@@ -490,6 +512,7 @@ pub fn module(plan: &Plan<'_>, source: &str, runtime: Option<&str>) -> Result<Mo
             /// positive) and hoists the constants.
             pub fn new(p: Params) -> Result<Model, Error> {
                 #(#checks)*
+                #(#roots)*
                 let k = Constants { #( #k_fields: #k_values, )* #( #inv_fields: #inv_values, )* };
                 #( if !(k.#inv_fields > 0.0 && k.#inv_fields.is_finite()) { return Err(Error::NotPositiveDefinite); } )*
                 Ok(Model { p, k })
@@ -910,9 +933,14 @@ fn product_sum(p: &Poly, fields: &[proc_macro2::Ident]) -> TokenStream {
         }
         for &(v, e) in m {
             let factor = match v {
-                Var::Param(i) => {
+                Var::Param(i) if i < fields.len() => {
                     let f = &fields[i];
                     quote!(p.#f)
+                }
+                // A square root of a parameter formula (computed in `Model::new`).
+                Var::Param(i) => {
+                    let r = format_ident!("root{}", i - fields.len());
+                    quote!(#r)
                 }
                 // Constant angles: their sine and cosine once, in `Model::new`.
                 Var::SinP(i) => {

@@ -99,15 +99,17 @@ impl Tape {
     }
 }
 
-/// The hoisted parameter constants of a plan at these parameter values.
-pub fn constants(plan: &Plan<'_>, params: &[f64]) -> Vec<f64> {
+/// The hoisted parameter constants of a plan at these parameter values (`None` when a square
+/// root's argument is not positive).
+pub fn constants(plan: &Plan<'_>, params: &[f64]) -> Option<Vec<f64>> {
+    let all = plan.d.model.with_derived(params)?;
     let v = Values {
-        params,
+        params: &all,
         coords: &[],
         rates: &[],
         accels: &[],
         inputs: &[],
         extras: &[],
     };
-    plan.consts.polys.iter().map(|p| p.eval(&v)).collect()
+    Some(plan.consts.polys.iter().map(|p| p.eval(&v)).collect())
 }

@@ -233,6 +233,45 @@ impl Lexer {
     }
 }
 
+/// An expression as infix text, names spelled by `name` and calls by `call` (for printing a
+/// parameter formula in another language). Fully parenthesized, so that no language's
+/// precedence rules matter; `x^k` becomes a product.
+pub fn infix(
+    ast: &Ast,
+    name: &dyn Fn(&str) -> String,
+    call: &dyn Fn(&str, String) -> String,
+) -> String {
+    let r = |a: &Ast| infix(a, name, call);
+    match ast {
+        Ast::Num(q) => {
+            if q.den == 1 {
+                format!("{}.0", q.num)
+            } else {
+                format!("({}.0 / {}.0)", q.num, q.den)
+            }
+        }
+        Ast::Ident(n, _) => name(n),
+        Ast::Neg(a) => format!("(-{})", r(a)),
+        Ast::Add(a, b) => format!("({} + {})", r(a), r(b)),
+        Ast::Sub(a, b) => format!("({} - {})", r(a), r(b)),
+        Ast::Mul(a, b) => format!("({} * {})", r(a), r(b)),
+        Ast::Div(a, b) => format!("({} / {})", r(a), r(b)),
+        Ast::Pow(a, k) => {
+            let base = r(a);
+            let factors: Vec<String> = (0..(*k).max(1)).map(|_| base.clone()).collect();
+            if *k == 0 {
+                "1.0".into()
+            } else {
+                format!("({})", factors.join(" * "))
+            }
+        }
+        Ast::Call(f, args, _) => {
+            let inner: Vec<String> = args.iter().map(r).collect();
+            call(f, inner.join(", "))
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

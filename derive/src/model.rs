@@ -317,6 +317,10 @@ pub struct Model {
     /// The thesis' transformations of the Euler equations, one row per coordinate, if given.
     pub transformations: Option<Vec<Row>>,
     pub printed: Option<Printed>,
+    /// The radicands of the model's `sqrt(...)` calls (parameter-only), in order of first use:
+    /// each square root is a constant the derivation treats as its own parameter, numbered
+    /// after the declared ones.
+    pub derived: Vec<Ast>,
 }
 
 /// What a name in an expression refers to.
@@ -424,7 +428,12 @@ impl Model {
     /// The names used when printing results.
     pub fn names(&self) -> crate::ir::Names {
         crate::ir::Names {
-            params: self.params.iter().map(|p| p.name.clone()).collect(),
+            params: self
+                .params
+                .iter()
+                .map(|p| p.name.clone())
+                .chain(self.derived.iter().map(root_name))
+                .collect(),
             coords: self.coords.clone(),
             inputs: self.inputs.clone(),
             extras: self.moment_unknowns(),
@@ -487,6 +496,30 @@ impl Model {
             0 => 1,
             k => k,
         }
+    }
+
+    /// The index among the derived square roots of `sqrt(radicand)`.
+    pub fn derived_index(&self, radicand: &Ast) -> Option<usize> {
+        let key = canonical(radicand);
+        self.derived.iter().position(|r| canonical(r) == key)
+    }
+
+    /// The parameter values followed by the derived square roots (what the derivation's
+    /// polynomials are evaluated at); `None` if a radicand is not positive.
+    pub fn with_derived(&self, params: &[f64]) -> Option<Vec<f64>> {
+        let mut out = params.to_vec();
+        for r in &self.derived {
+            let at = crate::pose::At {
+                params,
+                coords: &[],
+            };
+            let v = crate::pose::eval(self, r, &at)?;
+            if !(v > 0.0 && v.is_finite()) {
+                return None;
+            }
+            out.push(v.sqrt());
+        }
+        Some(out)
     }
 
     /// The joint that carries body `b`.
@@ -628,6 +661,7 @@ impl Loader<'_> {
             joints: Vec::new(),
             transformations: None,
             printed: raw.printed,
+            derived: Vec::new(),
         };
         if !model
             .name
@@ -850,6 +884,7 @@ impl Loader<'_> {
         if let Some(t) = &raw.transformations {
             model.transformations = Some(self.transformations(&model, t)?);
         }
+        model.derived = square_roots(&model);
         Ok(model)
     }
 
@@ -1287,7 +1322,14 @@ impl Loader<'_> {
                 [Ast::Ident(c, _)] if matches!(model.lookup(c), Some(Symbol::Coord(_))) => Ok(()),
                 _ => Err(self.err(base + off, format!("{f}() takes one coordinate, e.g. {f}(theta)"))),
             },
-            Ast::Call(f, _, off) => Err(self.err(base + off, format!("unknown function '{f}' (expected sin or cos)"))),
+            Ast::Call(f, args, off) if f == "sqrt" => match args.as_slice() {
+                [a] if params_only(model, a) => match eval_constant(model, a) {
+                    Some(v) if v > 0.0 => Ok(()),
+                    _ => Err(self.err(base + off, "sqrt() of a quantity that is not positive with the default parameter values")),
+                },
+                _ => Err(self.err(base + off, "sqrt() takes one expression of parameters only (a constant length, say)")),
+            },
+            Ast::Call(f, _, off) => Err(self.err(base + off, format!("unknown function '{f}' (expected sin, cos or sqrt)"))),
         }
     }
 
@@ -1425,6 +1467,92 @@ fn shift_column(e: Error, by: isize) -> Error {
     }
 }
 
+/// An expression's text without source positions (to tell equal radicands apart from others).
+pub fn canonical(ast: &Ast) -> String {
+    expr::infix(ast, &|n| n.to_string(), &|f, a| format!("{f}({a})"))
+}
+
+/// How a square root of a parameter formula is named in outputs: `sqrt(l2)`, `sqrt(a + b)`.
+pub fn root_name(radicand: &Ast) -> String {
+    let c = canonical(radicand);
+    match c.strip_prefix('(').and_then(|s| s.strip_suffix(')')) {
+        Some(inner) => format!("sqrt({inner})"),
+        None => format!("sqrt({c})"),
+    }
+}
+
+/// Whether an expression names parameters (and numbers) only.
+fn params_only(model: &Model, ast: &Ast) -> bool {
+    match ast {
+        Ast::Num(_) => true,
+        Ast::Ident(n, _) => matches!(model.lookup(n), Some(Symbol::Param(_))),
+        Ast::Neg(a) | Ast::Pow(a, _) => params_only(model, a),
+        Ast::Add(a, b) | Ast::Sub(a, b) | Ast::Mul(a, b) | Ast::Div(a, b) => {
+            params_only(model, a) && params_only(model, b)
+        }
+        Ast::Call(f, args, _) => f == "sqrt" && args.iter().all(|a| params_only(model, a)),
+    }
+}
+
+/// The radicands of every `sqrt(...)` in the model's expressions, in order of first use.
+fn square_roots(model: &Model) -> Vec<Ast> {
+    fn walk(ast: &Ast, out: &mut Vec<Ast>) {
+        match ast {
+            Ast::Num(_) | Ast::Ident(..) => {}
+            Ast::Neg(a) | Ast::Pow(a, _) => walk(a, out),
+            Ast::Add(a, b) | Ast::Sub(a, b) | Ast::Mul(a, b) | Ast::Div(a, b) => {
+                walk(a, out);
+                walk(b, out);
+            }
+            Ast::Call(f, args, _) => {
+                for a in args {
+                    walk(a, out);
+                }
+                if f == "sqrt" {
+                    if let [a] = args.as_slice() {
+                        if !out.iter().any(|r| canonical(r) == canonical(a)) {
+                            out.push(a.clone());
+                        }
+                    }
+                }
+            }
+        }
+    }
+    let mut out = Vec::new();
+    let mut all: Vec<&Ast> = model.gravity.iter().collect();
+    all.extend(model.constraints.iter().map(|c| &c.rate));
+    for f in &model.frames {
+        for factor in &f.factors {
+            if let Factor::Trans(v) = factor {
+                all.extend(v.iter());
+            }
+        }
+    }
+    for b in &model.bodies {
+        all.push(&b.mass);
+        all.extend(b.inertia.iter());
+        all.extend(b.products.iter().flatten());
+        all.extend(b.com.iter().flatten());
+        all.extend(b.omega.iter().flat_map(|d| d.value.iter()));
+        all.extend(b.frame_omega.iter().flat_map(|d| d.value.iter()));
+        all.extend(b.torque.iter());
+        if let Some(s) = &b.spin {
+            all.extend(s.housing.iter().flatten().flatten());
+        }
+    }
+    all.extend(model.forces.iter().flat_map(|f| f.value.iter()));
+    for j in &model.joints {
+        all.extend(j.moments.iter().flatten());
+    }
+    for r in model.transformations.iter().flatten() {
+        all.extend(r.terms.iter().map(|t| &t.2));
+    }
+    for a in all {
+        walk(a, &mut out);
+    }
+    out
+}
+
 /// Evaluates a parameter-only expression at the default values.
 pub fn eval_constant(model: &Model, ast: &Ast) -> Option<f64> {
     Some(match ast {
@@ -1439,7 +1567,16 @@ pub fn eval_constant(model: &Model, ast: &Ast) -> Option<f64> {
         Ast::Mul(a, b) => eval_constant(model, a)? * eval_constant(model, b)?,
         Ast::Div(a, b) => eval_constant(model, a)? / eval_constant(model, b)?,
         Ast::Pow(a, e) => eval_constant(model, a)?.powi(*e as i32),
-        Ast::Call(..) => return None,
+        Ast::Call(f, args, _) => match (f.as_str(), args.as_slice()) {
+            ("sqrt", [a]) => {
+                let v = eval_constant(model, a)?;
+                if v < 0.0 {
+                    return None;
+                }
+                v.sqrt()
+            }
+            _ => return None,
+        },
     })
 }
 

@@ -78,6 +78,13 @@ pub fn eval(model: &Model, ast: &Ast, at: &At<'_>) -> Option<f64> {
         Ast::Call(f, args, _) => match (f.as_str(), args.as_slice()) {
             ("sin", [a]) => e(a)?.sin(),
             ("cos", [a]) => e(a)?.cos(),
+            ("sqrt", [a]) => {
+                let v = e(a)?;
+                if v < 0.0 {
+                    return None;
+                }
+                v.sqrt()
+            }
             _ => return None,
         },
     })

@@ -53,7 +53,9 @@ impl<'m> Ctx<'m> {
             vars.insert(s, v);
             s
         };
-        let params: Vec<Symbol> = (0..model.params.len())
+        let np = model.params.len();
+        // The declared parameters, then one constant per square root (numbered after them).
+        let mut params: Vec<Symbol> = (0..np)
             .map(|i| {
                 mk(
                     format!("unicycle::p_{}", model.params[i].name),
@@ -61,6 +63,9 @@ impl<'m> Ctx<'m> {
                 )
             })
             .collect();
+        for k in 0..model.derived.len() {
+            params.push(mk(format!("unicycle::root_{k}"), Var::Param(np + k)));
+        }
         let nc = model.coords.len();
         let c = &model.coords;
         let sin: Vec<Symbol> = (0..nc)
@@ -167,6 +172,17 @@ impl<'m> Ctx<'m> {
             Ast::Mul(a, b) => self.atom(a)? * self.atom(b)?,
             Ast::Div(a, b) => self.atom(a)? / self.atom(b)?,
             Ast::Pow(a, e) => self.atom(a)?.pow(Atom::num(*e as i64)),
+            Ast::Call(f, args, _) if f == "sqrt" => match args.as_slice() {
+                [a] => match self.model.derived_index(a) {
+                    Some(k) => self.params[self.model.params.len() + k].clone(),
+                    None => {
+                        return Err(Error::Derivation(format!(
+                            "sqrt of an unregistered expression in '{f}'"
+                        )))
+                    }
+                },
+                _ => return Err(Error::Derivation("sqrt takes one argument".into())),
+            },
             Ast::Call(f, args, _) => match (f.as_str(), args.as_slice()) {
                 (fname @ ("sin" | "cos"), [Ast::Ident(c, _)]) => match self.model.lookup(c) {
                     Some(Name::Coord(i)) if fname == "sin" => self.sin(i),

@@ -251,3 +251,57 @@ fn division_by_a_parameter_is_the_reciprocal() {
     }
     eprintln!("division by a parameter: worst relative difference {worst:.1e}");
 }
+
+#[test]
+fn a_square_root_of_parameters_is_a_constant_of_the_derivation() {
+    // The rod's centre at sqrt(l2) above the axle: with l2 = l^2, the bundled rod.
+    let d = variant(|t| {
+        t.replace("transform = \"WCF * RotY(beta) * Trans(0, 0, l)\"", "transform = \"WCF * RotY(beta) * Trans(0, 0, sqrt(l2))\"")
+            .replace("[parameters]\n", "[parameters]\nl2 = { value = 0.09, doc = \"square of the rod offset [m^2]\", positive = true }\n")
+    });
+    assert_eq!(d.model.derived.len(), 1);
+    let text = d.lagrange.canonical();
+    assert!(text.contains("sqrt(l2)"), "{text}");
+    let b = derive(&common::load("wheel_frame")).unwrap();
+    let mut rng = StdRng::seed_from_u64(17);
+    let mut worst = 0.0f64;
+    for _ in 0..100 {
+        let mut base = b.model.default_values();
+        let l_at = b.model.params.iter().position(|p| p.name == "l").unwrap();
+        base[l_at] = rng.random_range(0.1..1.0);
+        let mut given = vec![base[l_at] * base[l_at]];
+        given.extend(&base);
+        let params = d.model.with_derived(&given).unwrap();
+        let q: Vec<f64> = (0..6).map(|_| rng.random_range(-1.2..1.2)).collect();
+        let u: Vec<f64> = (0..6).map(|_| rng.random_range(-3.0..3.0)).collect();
+        let va = Values {
+            params: &params,
+            coords: &q,
+            rates: &u,
+            accels: &[],
+            inputs: &[0.3],
+            extras: &[],
+        };
+        let vb = Values {
+            params: &base,
+            ..va
+        };
+        for i in 0..4 {
+            for (x, y) in [
+                (&d.lagrange.coriolis[i], &b.lagrange.coriolis[i]),
+                (&d.lagrange.gravity[i], &b.lagrange.gravity[i]),
+                (&d.lagrange.mass[i][i], &b.lagrange.mass[i][i]),
+            ] {
+                let (a, c) = (x.eval(&va), y.eval(&vb));
+                let err = (a - c).abs() / (1.0 + c.abs());
+                worst = worst.max(err);
+                assert!(err < 1e-12, "{a} vs {c}");
+            }
+        }
+    }
+    eprintln!("square root of parameters: worst relative difference {worst:.1e}");
+    // A negative argument is refused when evaluating.
+    let mut bad = vec![-1.0];
+    bad.extend(b.model.default_values());
+    assert!(d.model.with_derived(&bad).is_none());
+}

@@ -12,6 +12,8 @@
 #define UNICYCLE_OK 0
 #define UNICYCLE_ERR_NON_FINITE (-1)
 #define UNICYCLE_ERR_NOT_POSITIVE_DEFINITE (-2)
+/* unicycle_init: a square root of a parameter formula has a non-positive argument. */
+#define UNICYCLE_ERR_RADICAND (-3)
 /* unicycle_init returns UNICYCLE_ERR_PARAM - i for invalid parameter i (unicycle_param_names(i)). */
 #define UNICYCLE_ERR_PARAM (-100)
 

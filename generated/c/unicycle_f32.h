@@ -12,6 +12,8 @@
 #define UNICYCLE_F32_OK 0
 #define UNICYCLE_F32_ERR_NON_FINITE (-1)
 #define UNICYCLE_F32_ERR_NOT_POSITIVE_DEFINITE (-2)
+/* unicycle_f32_init: a square root of a parameter formula has a non-positive argument. */
+#define UNICYCLE_F32_ERR_RADICAND (-3)
 /* unicycle_f32_init returns UNICYCLE_F32_ERR_PARAM - i for invalid parameter i (unicycle_f32_param_names(i)). */
 #define UNICYCLE_F32_ERR_PARAM (-100)
 

@@ -12,6 +12,8 @@
 #define WHEEL_OK 0
 #define WHEEL_ERR_NON_FINITE (-1)
 #define WHEEL_ERR_NOT_POSITIVE_DEFINITE (-2)
+/* wheel_init: a square root of a parameter formula has a non-positive argument. */
+#define WHEEL_ERR_RADICAND (-3)
 /* wheel_init returns WHEEL_ERR_PARAM - i for invalid parameter i (wheel_param_names(i)). */
 #define WHEEL_ERR_PARAM (-100)
 

@@ -12,6 +12,8 @@
 #define WHEEL_FRAME_F32_OK 0
 #define WHEEL_FRAME_F32_ERR_NON_FINITE (-1)
 #define WHEEL_FRAME_F32_ERR_NOT_POSITIVE_DEFINITE (-2)
+/* wheel_frame_f32_init: a square root of a parameter formula has a non-positive argument. */
+#define WHEEL_FRAME_F32_ERR_RADICAND (-3)
 /* wheel_frame_f32_init returns WHEEL_FRAME_F32_ERR_PARAM - i for invalid parameter i (wheel_frame_f32_param_names(i)). */
 #define WHEEL_FRAME_F32_ERR_PARAM (-100)
 

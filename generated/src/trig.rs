@@ -23,6 +23,33 @@ pub use self::kernels::{sin_cos, sin_cos2};
 pub use self::platform::{sin_cos, sin_cos2};
 pub use self::single::{sin_cos2_f32, sin_cos_f32};
 
+/// √x without `std` (for the square roots of parameter formulas, computed once in
+/// `Model::new`): Newton's iteration from an exponent-halving first guess, to the correctly
+/// rounded result or one ulp from it (tested against std). NaN for x < 0, x itself for 0,
+/// ∞ and NaN.
+pub fn sqrt(x: f64) -> f64 {
+    if x.is_nan() || x == 0.0 || x == f64::INFINITY {
+        return x;
+    }
+    if x < 0.0 {
+        return f64::NAN;
+    }
+    // Subnormals: scale into the normal range first.
+    let (x, scale) = if x < f64::MIN_POSITIVE {
+        (
+            x * f64::from_bits((1023 + 108) << 52),
+            f64::from_bits((1023 - 54) << 52),
+        )
+    } else {
+        (x, 1.0)
+    };
+    let mut y = f64::from_bits((x.to_bits() >> 1) + (1023u64 << 51));
+    for _ in 0..6 {
+        y = 0.5 * (y + x / y);
+    }
+    y * scale
+}
+
 /// Single precision, for the `f32` models: f32 arithmetic throughout (an FPU without double
 /// precision, such as a Cortex-M4F's, runs it natively). Cephes' minimax kernels on
 /// [−π/4, π/4] and a three-part Cody–Waite reduction by π/2 up to 8192; beyond that (rare for
@@ -89,6 +116,25 @@ mod single {
             + z * z
                 * ((2.443_315_711_809_948e-5 * z - 1.388_731_625_493_765e-3) * z
                     + 4.166_664_568_298_827e-2)
+    }
+
+    #[cfg(test)]
+    mod sqrt_tests {
+        #[test]
+        fn sqrt_is_within_an_ulp_of_std() {
+            let mut x = 1e-310f64;
+            while x < 1e300 {
+                let (a, b) = (super::super::sqrt(x), libm::sqrt(x));
+                assert!(
+                    (a - b).abs() <= b * f64::EPSILON,
+                    "sqrt({x:e}) = {a:e}, libm {b:e}"
+                );
+                x *= 1.37;
+            }
+            assert_eq!(super::super::sqrt(4.0), 2.0);
+            assert!(super::super::sqrt(-1.0).is_nan());
+            assert_eq!(super::super::sqrt(0.0), 0.0);
+        }
     }
 
     #[cfg(test)]
