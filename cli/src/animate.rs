@@ -33,11 +33,7 @@ pub fn page(model: &Model, params: &[f64], rows: &[(f64, Vec<f64>)]) -> Result<S
     let mut times = Vec::new();
     let mut poses: Vec<Vec<f64>> = Vec::new();
     let mut track = Vec::new();
-    let contact = model
-        .joints
-        .iter()
-        .find(|j| j.parent.is_none())
-        .map(|j| j.at);
+    let contact = model.ground_joint().map(|g| model.joints[g].at);
     let mut lo = [f64::INFINITY; 3];
     let mut hi = [f64::NEG_INFINITY; 3];
     let mut next = f64::NEG_INFINITY;

@@ -6,24 +6,15 @@
 use std::sync::Arc;
 
 use unicycle_codegen::plan;
-use unicycle_codegen::tape::{Args, Tape};
-use unicycle_derive::{Derivation, Poly, Values};
+use unicycle_codegen::tape::{self, Args, Tape};
+use unicycle_derive::{Derivation, Poly};
 use unicycle_dynamics::Error as DynError;
 use unicycle_sim::{Error, System};
 
 /// Everything that does not change with the parameters.
 struct Shared {
-    /// The model (for its square roots of parameter formulas).
+    /// The model: names, parameters (and their square roots), spins, tilt, ground joint.
     model: unicycle_derive::Model,
-    name: String,
-    coords: Vec<String>,
-    inputs: Vec<String>,
-    params: Vec<String>,
-    positive: Vec<bool>,
-    spins: Vec<usize>,
-    tilt: Option<usize>,
-    /// Index of the ground joint's first force among the reactions.
-    contact: Option<usize>,
     upper: Vec<(usize, usize)>,
     const_polys: Vec<Poly>,
     mass: Tape,
@@ -63,28 +54,8 @@ pub fn prepare(d: &Derivation) -> Result<Prepared, String> {
             p.contact.roots.len()
         ));
     }
-    let ground = model.joints.iter().position(|j| j.parent.is_none());
-    let tilt = ground.and_then(|g| {
-        model
-            .rotations(model.bodies[model.joints[g].child].frame)
-            .into_iter()
-            .find(|&(axis, q)| axis == 0 && q < model.n())
-            .map(|(_, q)| q)
-    });
     let shared = Arc::new(Shared {
         model: model.clone(),
-        name: model.name.clone(),
-        coords: model.coords[..model.n()].to_vec(),
-        inputs: model.inputs.clone(),
-        params: model.params.iter().map(|q| q.name.clone()).collect(),
-        positive: model.params.iter().map(|q| q.positive).collect(),
-        spins: model
-            .bodies
-            .iter()
-            .filter_map(|b| b.spin.as_ref().map(|s| s.coord))
-            .collect(),
-        tilt,
-        contact: ground.map(|g| 3 * g),
         upper: p.upper.clone(),
         const_polys: p.consts.polys.clone(),
         mass: Tape::new(&p.mass),
@@ -109,7 +80,7 @@ impl<const N: usize, const I: usize> Interpreted<N, I> {
         if (p.n, p.i) != (N, I) {
             return Err(Error::Input(format!(
                 "{}: {} coordinates and {} inputs, not {N} and {I}",
-                p.shared.name, p.n, p.i
+                p.shared.model.name, p.n, p.i
             )));
         }
         let base = Interpreted {
@@ -189,63 +160,62 @@ fn solve<const N: usize>(m: &[[f64; N]; N], b: &[f64; N]) -> Result<[f64; N], Dy
 
 impl<const N: usize, const I: usize> System<N, I> for Interpreted<N, I> {
     fn name(&self) -> &str {
-        &self.shared.name
+        &self.shared.model.name
     }
     fn coordinates(&self) -> [&str; N] {
-        std::array::from_fn(|i| self.shared.coords[i].as_str())
+        std::array::from_fn(|i| self.shared.model.coords[i].as_str())
     }
     fn inputs(&self) -> [&str; I] {
-        std::array::from_fn(|i| self.shared.inputs[i].as_str())
+        std::array::from_fn(|i| self.shared.model.inputs[i].as_str())
     }
     fn parameters(&self) -> Vec<&str> {
-        self.shared.params.iter().map(String::as_str).collect()
+        self.shared
+            .model
+            .params
+            .iter()
+            .map(|p| p.name.as_str())
+            .collect()
     }
     fn param_values(&self) -> Vec<f64> {
         self.values.clone()
     }
     fn with_params(&self, values: &[f64]) -> Result<Self, Error> {
         let s = &self.shared;
-        if values.len() != s.params.len() {
+        let m = &s.model;
+        if values.len() != m.params.len() {
             return Err(Error::Input(format!(
                 "{}: expected {} parameters",
-                s.name,
-                s.params.len()
+                m.name,
+                m.params.len()
             )));
         }
-        for ((name, v), positive) in s.params.iter().zip(values).zip(&s.positive) {
-            if !v.is_finite() || (*positive && *v <= 0.0) {
+        for (p, v) in m.params.iter().zip(values) {
+            if !v.is_finite() || (p.positive && *v <= 0.0) {
                 return Err(Error::Input(format!(
-                    "{}: parameter {name} = {v}: must be finite{}",
-                    s.name,
-                    if *positive { " and positive" } else { "" }
+                    "{}: parameter {} = {v}: must be finite{}",
+                    m.name,
+                    p.name,
+                    if p.positive { " and positive" } else { "" }
                 )));
             }
         }
-        let all = s.model.with_derived(values).ok_or_else(|| {
+        let consts = tape::constants(m, &s.const_polys, values).ok_or_else(|| {
             Error::Input(format!(
                 "{}: a square root's argument is not positive",
-                s.name
+                m.name
             ))
         })?;
-        let v = Values {
-            params: &all,
-            coords: &[],
-            rates: &[],
-            accels: &[],
-            inputs: &[],
-            extras: &[],
-        };
         Ok(Interpreted {
             shared: s.clone(),
             values: values.to_vec(),
-            consts: s.const_polys.iter().map(|p| p.eval(&v)).collect(),
+            consts,
         })
     }
     fn spin_coordinates(&self) -> Vec<usize> {
-        self.shared.spins.clone()
+        self.shared.model.spin_coordinates()
     }
     fn tilt(&self) -> Option<usize> {
-        self.shared.tilt
+        self.shared.model.tilt()
     }
     fn forward_dynamics(
         &self,
@@ -277,7 +247,8 @@ impl<const N: usize, const I: usize> System<N, I> for Interpreted<N, I> {
         )
     }
     fn contact_force(&self, q: &[f64; N], u: &[f64; N], a: &[f64; N]) -> Option<[f64; 3]> {
-        let k = self.shared.contact?;
+        // The ground joint's force: its three components among the reactions.
+        let k = 3 * self.shared.model.ground_joint()?;
         Some(
             self.run(&self.shared.reactions, &self.args(q, u, &[], a), |r| {
                 [r[k], r[k + 1], r[k + 2]]

@@ -4,6 +4,7 @@
 
 use std::fmt::Write as _;
 
+use crate::ldlt::Step;
 use crate::plan::{Function, Plan};
 use crate::text::{self, Spelling};
 use crate::Error;
@@ -457,11 +458,12 @@ impl Unit<'_> {
         let one = self.prec.lit(1.0);
         let zero = self.prec.lit(0.0);
         for s in &plan.solve.steps {
-            match text::step(s, &sp) {
-                Ok((t, e)) => {
-                    let _ = writeln!(c, "        const {ty} {t} = {e};");
+            match s {
+                Step::Let { name, base, minus } => {
+                    let e = text::let_rhs(base, minus, &sp);
+                    let _ = writeln!(c, "        const {ty} {name} = {e};");
                 }
-                Err((d, inv)) => {
+                Step::Pivot { d, inv } => {
                     let _ = writeln!(
                         c,
                         "        if (!({d} > {zero} && isfinite({d}))) {{\n            return {up}_ERR_NOT_POSITIVE_DEFINITE;\n        }}\n        const {ty} {inv} = {one} / {d};"

@@ -5,6 +5,7 @@
 
 use std::fmt::Write as _;
 
+use crate::ldlt::Step;
 use crate::plan::{Function, Plan};
 use crate::text::{self, Spelling};
 use crate::Error;
@@ -147,7 +148,8 @@ impl Printer<'_> {
         s
     }
 
-    /// The constants a function uses, computed from `p`.
+    /// The constants a function uses, computed from `p` (after the model's square roots, which
+    /// the caller writes once).
     fn constants(&self, f: &Function) -> String {
         let params = &self.plan.d.model.params;
         let np = params.len();
@@ -159,11 +161,7 @@ impl Printer<'_> {
             }
         };
         let sp = Spelling::formulas(&lit, &param);
-        let mut s = if f.consts.is_empty() {
-            String::new()
-        } else {
-            self.roots()
-        };
+        let mut s = String::new();
         for &i in &f.consts {
             let _ = writeln!(
                 s,
@@ -200,6 +198,9 @@ impl Printer<'_> {
     ) -> String {
         let n = self.plan.n;
         let mut s = self.header(out, func, args, doc);
+        if !f.consts.is_empty() {
+            s.push_str(&self.roots());
+        }
         let (stmts, outs) = self.body(f);
         s.push_str(&stmts);
         let value = match shape {
@@ -248,7 +249,8 @@ impl Printer<'_> {
             }
         };
         let psp = Spelling::formulas(&lit, &param);
-        if !plan.hoisted.is_empty() {
+        // The square roots once, for the hoisted pivots and the body's constants alike.
+        if !plan.hoisted.is_empty() || !plan.fused.consts.is_empty() {
             s.push_str(&self.roots());
         }
         for &row in &plan.hoisted {
@@ -273,11 +275,12 @@ impl Printer<'_> {
             "error('{name}:notPositiveDefinite', '{name}_forward_dynamics: the mass matrix is not positive definite');"
         );
         for st in &plan.solve.steps {
-            match text::step(st, &sp) {
-                Ok((t, e)) => {
-                    let _ = writeln!(s, "{t} = {e};");
+            match st {
+                Step::Let { name, base, minus } => {
+                    let e = text::let_rhs(base, minus, &sp);
+                    let _ = writeln!(s, "{name} = {e};");
                 }
-                Err((d, inv)) => {
+                Step::Pivot { d, inv } => {
                     let _ = writeln!(
                         s,
                         "if ~({d} > 0 && isfinite({d}))\n  {npd}\nend\n{inv} = 1 / {d};"

@@ -812,7 +812,6 @@ fn single_module(
 /// ground-contact body, where the contact force is among the reactions).
 fn dynamics_impl(plan: &Plan<'_>) -> Result<TokenStream, Error> {
     let model = &plan.d.model;
-    let n = plan.n;
     if plan.contact.roots.len() != 2 {
         return Err(Error(format!(
             "model '{}': the runtime trait needs two contact coordinates, found {}",
@@ -823,21 +822,10 @@ fn dynamics_impl(plan: &Plan<'_>) -> Result<TokenStream, Error> {
     let name = &model.name;
     let np = model.params.len();
     let defaults: Vec<TokenStream> = model.params.iter().map(|p| lit(p.value)).collect();
-    let spins: Vec<usize> = model
-        .bodies
-        .iter()
-        .filter_map(|b| b.spin.as_ref().map(|s| s.coord))
-        .collect();
-    let ground = model.joints.iter().position(|j| j.parent.is_none());
-    let tilt = ground
-        .and_then(|g| {
-            let body = model.joints[g].child;
-            model
-                .rotations(model.bodies[body].frame)
-                .into_iter()
-                .find(|&(axis, q)| axis == 0 && q < n)
-                .map(|(_, q)| q)
-        })
+    let spins = model.spin_coordinates();
+    let ground = model.ground_joint();
+    let tilt = model
+        .tilt()
         .map_or_else(|| quote!(None), |q| quote!(Some(#q)));
     let contact_force = match ground {
         Some(g) => {

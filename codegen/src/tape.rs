@@ -2,10 +2,11 @@
 //! CLI runs for a model file that is not compiled into the runtime. Same DAG, same hoisted
 //! constants, same operation counts as the generated code — interpreted instead of compiled.
 
-use unicycle_derive::ir::Values;
+use unicycle_derive::ir::{Poly, Values};
+use unicycle_derive::Model;
 
 use crate::dag::Node;
-use crate::plan::{Function, Plan};
+use crate::plan::Function;
 
 #[derive(Clone, Copy, Debug)]
 enum Instr {
@@ -99,10 +100,10 @@ impl Tape {
     }
 }
 
-/// The hoisted parameter constants of a plan at these parameter values (`None` when a square
-/// root's argument is not positive).
-pub fn constants(plan: &Plan<'_>, params: &[f64]) -> Option<Vec<f64>> {
-    let all = plan.d.model.with_derived(params)?;
+/// A plan's hoisted parameter constants (`plan.consts.polys`) at these parameter values of
+/// `model` (`None` when a square root's argument is not positive).
+pub fn constants(model: &Model, polys: &[Poly], params: &[f64]) -> Option<Vec<f64>> {
+    let all = model.with_derived(params)?;
     let v = Values {
         params: &all,
         coords: &[],
@@ -111,5 +112,5 @@ pub fn constants(plan: &Plan<'_>, params: &[f64]) -> Option<Vec<f64>> {
         inputs: &[],
         extras: &[],
     };
-    Some(plan.consts.polys.iter().map(|p| p.eval(&v)).collect())
+    Some(polys.iter().map(|p| p.eval(&v)).collect())
 }

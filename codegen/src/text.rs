@@ -4,7 +4,7 @@
 use unicycle_derive::ir::{Poly, Var};
 
 use crate::dag::{Dag, Id, Node};
-use crate::ldlt::{Base, Step};
+use crate::ldlt::Base;
 use crate::plan::Function;
 
 /// How a language spells the leaves.
@@ -135,24 +135,18 @@ pub fn param_poly(p: &Poly, sp: &Spelling<'_>) -> String {
     }
 }
 
-/// One LDLᵀ step: `Ok((target, expression))` for an assignment, `Err((d, inv))` for a pivot
-/// check followed by `inv = 1 / d`.
-pub fn step(s: &Step, sp: &Spelling<'_>) -> Result<(String, String), (String, String)> {
-    match s {
-        Step::Let { name, base, minus } => {
-            let mut e = match base {
-                Base::Var(v) => v.clone(),
-                Base::Zero => (sp.lit)(0.0),
-                Base::Product(a, b) => format!("{a} * {b}"),
-                Base::Hoisted(row) => (sp.hoisted_inv)(*row),
-            };
-            for (a, b) in minus {
-                e.push_str(&format!(" - {a} * {b}"));
-            }
-            Ok((name.clone(), e))
-        }
-        Step::Pivot { d, inv } => Err((d.clone(), inv.clone())),
+/// The right-hand side of an LDLᵀ [`Step::Let`]: `base − Σ a·b`.
+pub fn let_rhs(base: &Base, minus: &[(String, String)], sp: &Spelling<'_>) -> String {
+    let mut e = match base {
+        Base::Var(v) => v.clone(),
+        Base::Zero => (sp.lit)(0.0),
+        Base::Product(a, b) => format!("{a} * {b}"),
+        Base::Hoisted(row) => (sp.hoisted_inv)(*row),
+    };
+    for (a, b) in minus {
+        e.push_str(&format!(" - {a} * {b}"));
     }
+    e
 }
 
 /// How a language writes a function body's statements.

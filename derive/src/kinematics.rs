@@ -79,10 +79,8 @@ pub struct Rates {
 
 /// Each body's rates as the kinematics give them: the frame's `Rᵀ Ṙ`, and for a gyrostat the
 /// rotor's spin rate added about its axis.
-pub fn derived_rates(ctx: &Ctx<'_>) -> Result<Vec<Rates>, Error> {
-    let frames = frames(ctx)?;
-    Ok(ctx
-        .model
+pub fn derived_rates(ctx: &Ctx<'_>, frames: &[Mat4]) -> Vec<Rates> {
+    ctx.model
         .bodies
         .iter()
         .map(|b| {
@@ -93,13 +91,13 @@ pub fn derived_rates(ctx: &Ctx<'_>) -> Result<Vec<Rates>, Error> {
             }
             Rates { omega, frame }
         })
-        .collect())
+        .collect()
 }
 
 /// The rates the derivation uses: the model file's where it writes them (checked equal to the
 /// derived ones before any derivation, see `crate::derive`), else the derived ones.
-pub fn rates(ctx: &Ctx<'_>) -> Result<Vec<Rates>, Error> {
-    let derived = derived_rates(ctx)?;
+pub fn rates(ctx: &Ctx<'_>, frames: &[Mat4]) -> Result<Vec<Rates>, Error> {
+    let derived = derived_rates(ctx, frames);
     ctx.model
         .bodies
         .iter()

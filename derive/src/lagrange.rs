@@ -10,8 +10,8 @@ use symbolica::atom::{Atom, AtomCore};
 use crate::equations::{Equations, Method};
 use crate::error::Error;
 use crate::ir::Poly;
-use crate::kinematics::{dot, frames, rates};
-use crate::symbolic::Ctx;
+use crate::kinematics::{dot, frames, rates, Rates};
+use crate::symbolic::{Ctx, Mat4};
 
 /// What the Lagrangian derivation hands on besides the equations.
 pub struct Lagrangian {
@@ -42,14 +42,12 @@ pub fn contact(ctx: &Ctx<'_>) -> Result<Vec<(usize, Atom, Atom)>, Error> {
 }
 
 /// `T` and `V` of the model, with the contact speeds still free.
-pub fn energies(ctx: &Ctx<'_>) -> Result<(Atom, Atom), Error> {
+fn energies(ctx: &Ctx<'_>, frames: &[Mat4], rates: &[Rates]) -> Result<(Atom, Atom), Error> {
     let model = ctx.model;
-    let frames = frames(ctx)?;
     let gravity = ctx.vec3(&model.gravity)?;
-    let rates = rates(ctx)?;
     let mut t = Atom::num(0);
     let mut v = Atom::num(0);
-    for (b, r) in model.bodies.iter().zip(&rates) {
+    for (b, r) in model.bodies.iter().zip(rates) {
         let p = crate::kinematics::centre(ctx, &frames[b.frame], b)?;
         let vel = [ctx.dt(&p[0]), ctx.dt(&p[1]), ctx.dt(&p[2])];
         let mass = ctx.atom(&b.mass)?;
@@ -77,7 +75,9 @@ pub fn energies(ctx: &Ctx<'_>) -> Result<(Atom, Atom), Error> {
 pub fn derive(ctx: &Ctx<'_>) -> Result<Lagrangian, Error> {
     let model = ctx.model;
     let n = model.n();
-    let (t, v) = energies(ctx)?;
+    let frames = frames(ctx)?;
+    let rates = rates(ctx, &frames)?;
+    let (t, v) = energies(ctx, &frames, &rates)?;
     let rolling = contact(ctx)?;
 
     let e = |i: usize| -> Atom {
@@ -88,7 +88,7 @@ pub fn derive(ctx: &Ctx<'_>) -> Result<Lagrangian, Error> {
     // Σ τ·Ω: the applied torques' power, linear in the speeds; its coefficients are the
     // generalized forces (the model file's, where written, are checked against them).
     let mut power = Atom::num(0);
-    for (b, r) in model.bodies.iter().zip(rates(ctx)?) {
+    for (b, r) in model.bodies.iter().zip(&rates) {
         power += dot(&ctx.vec3(&b.torque)?, &r.omega);
     }
     let mut rows = Vec::with_capacity(n);

@@ -77,8 +77,10 @@ pub fn normal_forms(model: &Model, exprs: &[expr::Ast]) -> Result<Vec<Poly>, Err
 
 fn derive_on_worker(model: &Model) -> Result<Derivation, Error> {
     let ctx = symbolic::Ctx::new(model);
-    check_rates(&ctx)?;
-    newton_euler::check_housing(&ctx)?;
+    // The written rates and housing directions against the kinematics, before any derivation.
+    let derived = kinematics::derived_rates(&ctx, &kinematics::frames(&ctx)?);
+    check_rates(&ctx, &derived)?;
+    newton_euler::check_housing(&ctx, &derived)?;
     let l = lagrange::derive(&ctx)?;
     check_forces(model, &l)?;
     let ne = newton_euler::derive(&ctx, newton_euler::Variant::Gyrostat)?;
@@ -111,11 +113,10 @@ fn mismatch_at(model: &Model, at: Option<&model::Position>, message: String) -> 
 
 /// Where a body writes `angular_velocity` or `frame_angular_velocity`, every component must be
 /// the derived one: the frame's rate `Rᵀ Ṙ`, plus the rotor's spin about its axis.
-fn check_rates(ctx: &symbolic::Ctx<'_>) -> Result<(), Error> {
+fn check_rates(ctx: &symbolic::Ctx<'_>, derived: &[kinematics::Rates]) -> Result<(), Error> {
     let model = ctx.model;
     let names = model.names();
-    let derived = kinematics::derived_rates(ctx)?;
-    for (b, d) in model.bodies.iter().zip(&derived) {
+    for (b, d) in model.bodies.iter().zip(derived) {
         for (key, declared, want, how) in [
             (
                 "frame_angular_velocity",

@@ -522,6 +522,29 @@ impl Model {
         Some(out)
     }
 
+    /// The joint that connects a body to the ground (the rolling contact), if any.
+    pub fn ground_joint(&self) -> Option<usize> {
+        self.joints.iter().position(|j| j.parent.is_none())
+    }
+
+    /// The generalized coordinate that tilts the ground-contact body about its forward (X)
+    /// axis — the first `RotX` of its frame's chain — if there is one: at ±π/2 a wheel lies flat.
+    pub fn tilt(&self) -> Option<usize> {
+        let body = self.joints[self.ground_joint()?].child;
+        self.rotations(self.bodies[body].frame)
+            .into_iter()
+            .find(|&(axis, q)| axis == 0 && q < self.n())
+            .map(|(_, q)| q)
+    }
+
+    /// The coordinates that are rotor spins (of the gyrostat bodies), in body order.
+    pub fn spin_coordinates(&self) -> Vec<usize> {
+        self.bodies
+            .iter()
+            .filter_map(|b| b.spin.as_ref().map(|s| s.coord))
+            .collect()
+    }
+
     /// The joint that carries body `b`.
     pub fn inbound(&self, b: usize) -> Option<&Joint> {
         self.joints.iter().find(|j| j.child == b)

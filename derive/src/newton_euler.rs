@@ -22,7 +22,7 @@ use symbolica::atom::{Atom, AtomCore};
 use crate::equations::{Equations, Method};
 use crate::error::Error;
 use crate::ir::{Poly, Var};
-use crate::kinematics::{frames, origin};
+use crate::kinematics::{frames, origin, Rates};
 use crate::lagrange::contact;
 use crate::symbolic::{Ctx, Mat4, Vec3};
 
@@ -158,7 +158,7 @@ pub(crate) fn derive(ctx: &Ctx<'_>, variant: Variant) -> Result<NewtonEuler, Err
         joint_first.push(next);
         next += j.moments.len();
     }
-    let rates = crate::kinematics::rates(ctx)?;
+    let rates = crate::kinematics::rates(ctx, &tf)?;
     let mut housing_first = Vec::new();
     for b in &model.bodies {
         housing_first.push(next);
@@ -249,7 +249,7 @@ pub(crate) fn derive(ctx: &Ctx<'_>, variant: Variant) -> Result<NewtonEuler, Err
         }
     }
 
-    let found = partial_rates(ctx)?;
+    let found = partial_rates(ctx, &rates)?;
     if let Some(rows) = &model.transformations {
         check_thesis_rows(ctx, rows, &found)?;
     }
@@ -305,11 +305,13 @@ pub(crate) fn derive(ctx: &Ctx<'_>, variant: Variant) -> Result<NewtonEuler, Err
 /// The transformation rows from the partial angular velocities: in row `j`, the total Euler
 /// equation of body `b` about axis `k` has coefficient `∂ω_b,k/∂u_j` (ω the rate of the frame
 /// its components are taken in), and a rotor's own equation `∂(Ω_b − ω_b)_a/∂u_j`.
-pub(crate) fn partial_rates(ctx: &Ctx<'_>) -> Result<Vec<BTreeMap<EqKey, Poly>>, Error> {
+pub(crate) fn partial_rates(
+    ctx: &Ctx<'_>,
+    rates: &[Rates],
+) -> Result<Vec<BTreeMap<EqKey, Poly>>, Error> {
     let model = ctx.model;
     let file = model.file.display().to_string();
     let mut rows = vec![BTreeMap::new(); model.n()];
-    let rates = crate::kinematics::rates(ctx)?;
     for (b, body) in model.bodies.iter().enumerate() {
         let (big, frame) = (&rates[b].omega, &rates[b].frame);
         for axis in 0..3 {
@@ -475,10 +477,9 @@ fn housing_directions(ctx: &Ctx<'_>, b: usize, frame_rate: &Vec3) -> Result<Vec<
 
 /// Written housing directions must be the derived ones (up to length and sign: the moments'
 /// magnitudes are unknowns), reported at the written direction.
-pub(crate) fn check_housing(ctx: &Ctx<'_>) -> Result<(), Error> {
+pub(crate) fn check_housing(ctx: &Ctx<'_>, rates: &[Rates]) -> Result<(), Error> {
     let model = ctx.model;
     let names = model.names();
-    let rates = crate::kinematics::derived_rates(ctx)?;
     for (b, body) in model.bodies.iter().enumerate() {
         let Some(spin) = &body.spin else { continue };
         let Some(written) = &spin.housing else {

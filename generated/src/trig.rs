@@ -24,9 +24,9 @@ pub use self::platform::{sin_cos, sin_cos2};
 pub use self::single::{sin_cos2_f32, sin_cos_f32};
 
 /// √x without `std` (for the square roots of parameter formulas, computed once in
-/// `Model::new`): Newton's iteration from an exponent-halving first guess, to the correctly
-/// rounded result or one ulp from it (tested against std). NaN for x < 0, x itself for 0,
-/// ∞ and NaN.
+/// `Model::new`): Newton's iteration from an exponent-halving first guess; the test holds it
+/// within one machine epsilon (relative) of libm's over 1e-310..1e300. NaN for x < 0, x itself
+/// for 0, ∞ and NaN.
 pub fn sqrt(x: f64) -> f64 {
     if x.is_nan() || x == 0.0 || x == f64::INFINITY {
         return x;

@@ -105,8 +105,3 @@ impl<const N: usize, const I: usize, D: Dynamics<N, I>> System<N, I> for D {
         Dynamics::mass_matrix_derivative(self, q, a)
     }
 }
-
-/// Index of a name in a list, for the coordinates and reactions.
-pub fn index_of(names: &[&str], name: &str) -> Option<usize> {
-    names.iter().position(|n| *n == name)
-}
