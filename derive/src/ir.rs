@@ -305,6 +305,59 @@ impl Poly {
         Some(out)
     }
 
+    /// The constant polynomial `c`.
+    pub fn constant(c: Rational) -> Poly {
+        let mut p = Poly::zero();
+        if !c.is_zero() {
+            p.terms.insert(Vec::new(), c);
+        }
+        p
+    }
+
+    /// The polynomial `v`.
+    pub fn variable(v: Var) -> Poly {
+        let mut p = Poly::zero();
+        p.terms.insert(vec![(v, 1)], Rational::ONE);
+        p
+    }
+
+    /// `self + other` (None on coefficient overflow).
+    pub fn plus(&self, other: &Poly) -> Option<Poly> {
+        let mut out = self.clone();
+        for (m, c) in &other.terms {
+            out.add_term(m.clone(), *c)?;
+        }
+        Some(out)
+    }
+
+    /// `c · self`.
+    pub fn scaled(&self, c: Rational) -> Option<Poly> {
+        let mut out = Poly::zero();
+        for (m, k) in &self.terms {
+            out.add_term(m.clone(), k.checked_mul(c)?)?;
+        }
+        Some(out)
+    }
+
+    /// `self · other`, in normal form (None on coefficient overflow).
+    pub fn times(&self, other: &Poly) -> Option<Poly> {
+        let mut out = Poly::zero();
+        for (m1, c1) in &self.terms {
+            for (m2, c2) in &other.terms {
+                let mut m: Monomial = m1.clone();
+                for &(v, e) in m2 {
+                    match m.iter_mut().find(|(w, _)| *w == v) {
+                        Some(entry) => entry.1 += e,
+                        None => m.push((v, e)),
+                    }
+                }
+                m.sort();
+                out.add_reduced(m, c1.checked_mul(*c2)?)?;
+            }
+        }
+        Some(out)
+    }
+
     /// Evaluates in f64 (exact coefficients, float variables).
     pub fn eval(&self, v: &Values<'_>) -> f64 {
         self.terms

@@ -14,6 +14,8 @@ pub mod docs;
 pub mod equations;
 pub mod error;
 pub mod expr;
+pub mod graph;
+pub mod identity;
 pub mod ir;
 pub(crate) mod kinematics;
 pub(crate) mod lagrange;
@@ -22,6 +24,7 @@ pub mod model;
 pub mod newton_euler;
 pub mod output;
 pub mod pose;
+pub mod structured;
 pub(crate) mod symbolic;
 
 pub use equations::{Equations, Method};

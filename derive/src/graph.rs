@@ -1,0 +1,485 @@
+//! A hash-consed expression graph: the structured form of a derivation.
+//!
+//! Expanding every equation into sums of products of sines and cosines makes the cost grow
+//! exponentially with the depth of a chain (`cos(b1 + … + bk)` alone has `2^(k-1)` terms). Here
+//! an expression is a node whose children are shared: a frame's rotation is built once from its
+//! parent's, derivatives are taken node by node (memoized, so `d/dt` of a frame reuses `d/dt`
+//! of its parent), and equal subexpressions are one node. Nothing is expanded, and nothing here
+//! needs the CAS. Leaves are the [`Var`]s of the polynomial IR, so that a graph can be evaluated
+//! at the same points as a [`Poly`] and turned into code by the same printers.
+
+use std::collections::HashMap;
+
+use crate::error::Error;
+use crate::ir::{Poly, Rational, Var};
+
+/// Index of a node; children always have smaller ids than their parents.
+pub type Id = u32;
+
+/// A number, a variable, or an operation on earlier nodes.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Node {
+    Num(Rational),
+    Var(Var),
+    Add(Id, Id),
+    Mul(Id, Id),
+    Neg(Id),
+}
+
+/// What to differentiate by: one variable (a coordinate through its sin and cos), or time
+/// along the motion (`q̇ = u`, `u̇` = the accelerations).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum D {
+    Partial(Var),
+    Time,
+}
+
+/// The node arena. Building the same expression twice gives the same id.
+#[derive(Clone, Default)]
+pub struct Graph {
+    nodes: Vec<Node>,
+    index: HashMap<Node, Id>,
+    /// Whether a node depends on parameters (and numbers) only.
+    constant: Vec<bool>,
+    memo: HashMap<(D, Id), Id>,
+}
+
+impl std::fmt::Debug for Graph {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "Graph({} nodes)", self.nodes.len())
+    }
+}
+
+fn overflow() -> Error {
+    Error::Derivation("coefficient overflow in the expression graph".into())
+}
+
+impl Graph {
+    pub fn len(&self) -> usize {
+        self.nodes.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.nodes.is_empty()
+    }
+
+    pub fn node(&self, id: Id) -> Node {
+        self.nodes[id as usize]
+    }
+
+    /// Whether `id` holds parameters and numbers only (a constant of the generated code).
+    pub fn is_constant(&self, id: Id) -> bool {
+        self.constant[id as usize]
+    }
+
+    fn intern(&mut self, n: Node) -> Id {
+        if let Some(&id) = self.index.get(&n) {
+            return id;
+        }
+        let constant = match n {
+            Node::Num(_) => true,
+            Node::Var(v) => v.is_parameter(),
+            Node::Add(a, b) | Node::Mul(a, b) => self.is_constant(a) && self.is_constant(b),
+            Node::Neg(a) => self.is_constant(a),
+        };
+        let id = self.nodes.len() as Id;
+        self.nodes.push(n);
+        self.constant.push(constant);
+        self.index.insert(n, id);
+        id
+    }
+
+    pub fn num(&mut self, r: Rational) -> Id {
+        self.intern(Node::Num(r))
+    }
+
+    pub fn int(&mut self, n: i64) -> Id {
+        self.num(Rational::integer(n))
+    }
+
+    pub fn zero(&mut self) -> Id {
+        self.int(0)
+    }
+
+    pub fn one(&mut self) -> Id {
+        self.int(1)
+    }
+
+    pub fn var(&mut self, v: Var) -> Id {
+        self.intern(Node::Var(v))
+    }
+
+    fn as_num(&self, id: Id) -> Option<Rational> {
+        match self.node(id) {
+            Node::Num(r) => Some(r),
+            _ => None,
+        }
+    }
+
+    pub fn is_zero(&self, id: Id) -> bool {
+        self.as_num(id).is_some_and(Rational::is_zero)
+    }
+
+    pub fn add(&mut self, a: Id, b: Id) -> Id {
+        if self.is_zero(a) {
+            return b;
+        }
+        if self.is_zero(b) {
+            return a;
+        }
+        if let (Some(x), Some(y)) = (self.as_num(a), self.as_num(b)) {
+            if let Some(s) = x.checked_add(y) {
+                return self.num(s);
+            }
+        }
+        // x + (−x) = 0, and (−x) + (−y) = −(x + y), so that signs meet and cancel.
+        match (self.node(a), self.node(b)) {
+            (Node::Neg(x), _) if x == b => return self.zero(),
+            (_, Node::Neg(y)) if y == a => return self.zero(),
+            (Node::Neg(x), Node::Neg(y)) => {
+                let s = self.add(x, y);
+                return self.neg(s);
+            }
+            _ => {}
+        }
+        self.intern(Node::Add(a.min(b), a.max(b)))
+    }
+
+    pub fn sub(&mut self, a: Id, b: Id) -> Id {
+        let nb = self.neg(b);
+        self.add(a, nb)
+    }
+
+    pub fn neg(&mut self, a: Id) -> Id {
+        match self.node(a) {
+            Node::Num(r) => self.num(-r),
+            Node::Neg(x) => x,
+            _ => self.intern(Node::Neg(a)),
+        }
+    }
+
+    pub fn mul(&mut self, a: Id, b: Id) -> Id {
+        if self.is_zero(a) || self.is_zero(b) {
+            return self.zero();
+        }
+        match (self.as_num(a), self.as_num(b)) {
+            (Some(x), Some(y)) => {
+                if let Some(p) = x.checked_mul(y) {
+                    return self.num(p);
+                }
+            }
+            (Some(x), None) if x == Rational::ONE => return b,
+            (None, Some(y)) if y == Rational::ONE => return a,
+            (Some(x), None) if x == -Rational::ONE => return self.neg(b),
+            (None, Some(y)) if y == -Rational::ONE => return self.neg(a),
+            _ => {}
+        }
+        // Negations move outwards, where sums can cancel them.
+        if let Node::Neg(x) = self.node(a) {
+            let p = self.mul(x, b);
+            return self.neg(p);
+        }
+        if let Node::Neg(y) = self.node(b) {
+            let p = self.mul(a, y);
+            return self.neg(p);
+        }
+        self.intern(Node::Mul(a.min(b), a.max(b)))
+    }
+
+    /// `Σ a_i b_i`.
+    pub fn dot(&mut self, a: &[Id], b: &[Id]) -> Id {
+        let mut s = self.zero();
+        for (&x, &y) in a.iter().zip(b) {
+            let p = self.mul(x, y);
+            s = self.add(s, p);
+        }
+        s
+    }
+
+    pub fn sum(&mut self, terms: impl IntoIterator<Item = Id>) -> Id {
+        let mut s = self.zero();
+        for t in terms {
+            s = self.add(s, t);
+        }
+        s
+    }
+
+    /// The derivative of `root` (memoized across calls, so shared structure is differentiated
+    /// once). `d/dt` of an acceleration is an error: the equations are of second order.
+    pub fn derivative(&mut self, root: Id, d: D) -> Result<Id, Error> {
+        // Iterative post-order: chains are deep, recursion would overflow the stack.
+        let mut stack = vec![(root, false)];
+        while let Some((id, ready)) = stack.pop() {
+            if self.memo.contains_key(&(d, id)) {
+                continue;
+            }
+            let node = self.node(id);
+            if self.is_constant(id) && !matches!(d, D::Partial(v) if v.is_parameter()) {
+                let z = self.zero();
+                self.memo.insert((d, id), z);
+                continue;
+            }
+            let children: &[Id] = match &node {
+                Node::Add(a, b) | Node::Mul(a, b) => &[*a, *b],
+                Node::Neg(a) => std::slice::from_ref(a),
+                _ => &[],
+            };
+            if !ready && !children.is_empty() {
+                let pending: Vec<Id> = children
+                    .iter()
+                    .copied()
+                    .filter(|c| !self.memo.contains_key(&(d, *c)))
+                    .collect();
+                if !pending.is_empty() {
+                    stack.push((id, true));
+                    stack.extend(pending.into_iter().map(|c| (c, false)));
+                    continue;
+                }
+            }
+            let get = |g: &Graph, c: Id| g.memo[&(d, c)];
+            let out = match node {
+                Node::Num(_) => self.zero(),
+                Node::Var(v) => self.leaf_derivative(v, d)?,
+                Node::Add(a, b) => {
+                    let (da, db) = (get(self, a), get(self, b));
+                    self.add(da, db)
+                }
+                Node::Neg(a) => {
+                    let da = get(self, a);
+                    self.neg(da)
+                }
+                Node::Mul(a, b) => {
+                    let (da, db) = (get(self, a), get(self, b));
+                    let x = self.mul(da, b);
+                    let y = self.mul(a, db);
+                    self.add(x, y)
+                }
+            };
+            self.memo.insert((d, id), out);
+        }
+        Ok(self.memo[&(d, root)])
+    }
+
+    fn leaf_derivative(&mut self, v: Var, d: D) -> Result<Id, Error> {
+        Ok(match (d, v) {
+            (D::Partial(Var::Coord(i)), Var::Sin(j)) if i == j => self.var(Var::Cos(i)),
+            (D::Partial(Var::Coord(i)), Var::Cos(j)) if i == j => {
+                let s = self.var(Var::Sin(i));
+                self.neg(s)
+            }
+            (D::Partial(w), v) if w == v => self.one(),
+            (D::Partial(_), _) => self.zero(),
+            (D::Time, Var::Sin(i)) => {
+                let (c, u) = (self.var(Var::Cos(i)), self.var(Var::Rate(i)));
+                self.mul(c, u)
+            }
+            (D::Time, Var::Cos(i)) => {
+                let (s, u) = (self.var(Var::Sin(i)), self.var(Var::Rate(i)));
+                let p = self.mul(s, u);
+                self.neg(p)
+            }
+            (D::Time, Var::Coord(i)) => self.var(Var::Rate(i)),
+            (D::Time, Var::Rate(i)) => self.var(Var::Accel(i)),
+            (D::Time, Var::Accel(_)) => {
+                return Err(Error::Derivation(
+                    "d/dt of an acceleration: the equations must be of second order".into(),
+                ))
+            }
+            (D::Time, _) => self.zero(),
+        })
+    }
+
+    pub fn dt(&mut self, id: Id) -> Result<Id, Error> {
+        self.derivative(id, D::Time)
+    }
+
+    pub fn partial(&mut self, id: Id, v: Var) -> Result<Id, Error> {
+        self.derivative(id, D::Partial(v))
+    }
+
+    /// `root` with variables replaced by expressions (memoized within the call).
+    pub fn substitute(&mut self, roots: &[Id], map: &HashMap<Var, Id>) -> Vec<Id> {
+        let mut done: HashMap<Id, Id> = HashMap::new();
+        let mut out = Vec::with_capacity(roots.len());
+        for &root in roots {
+            let mut stack = vec![(root, false)];
+            while let Some((id, ready)) = stack.pop() {
+                if done.contains_key(&id) {
+                    continue;
+                }
+                let node = self.node(id);
+                if self.is_constant(id) {
+                    done.insert(id, id);
+                    continue;
+                }
+                let children: Vec<Id> = match node {
+                    Node::Add(a, b) | Node::Mul(a, b) => vec![a, b],
+                    Node::Neg(a) => vec![a],
+                    _ => vec![],
+                };
+                if !ready && children.iter().any(|c| !done.contains_key(c)) {
+                    stack.push((id, true));
+                    stack.extend(children.into_iter().map(|c| (c, false)));
+                    continue;
+                }
+                let r = match node {
+                    Node::Num(_) => id,
+                    Node::Var(v) => map.get(&v).copied().unwrap_or(id),
+                    Node::Add(a, b) => self.add(done[&a], done[&b]),
+                    Node::Mul(a, b) => self.mul(done[&a], done[&b]),
+                    Node::Neg(a) => self.neg(done[&a]),
+                };
+                done.insert(id, r);
+            }
+            out.push(done[&root]);
+        }
+        out
+    }
+
+    /// The nodes reachable from `roots`, children first.
+    pub fn reachable(&self, roots: &[Id]) -> Vec<Id> {
+        let mut seen = vec![false; self.nodes.len()];
+        let mut stack: Vec<Id> = roots.to_vec();
+        while let Some(id) = stack.pop() {
+            if std::mem::replace(&mut seen[id as usize], true) {
+                continue;
+            }
+            match self.node(id) {
+                Node::Add(a, b) | Node::Mul(a, b) => stack.extend([a, b]),
+                Node::Neg(a) => stack.push(a),
+                _ => {}
+            }
+        }
+        (0..self.nodes.len() as Id)
+            .filter(|&i| seen[i as usize])
+            .collect()
+    }
+
+    /// Evaluates `roots` in any arithmetic, with `leaf` giving each variable's value.
+    pub fn eval<T: Copy>(
+        &self,
+        roots: &[Id],
+        leaf: impl Fn(Var) -> T,
+        num: impl Fn(Rational) -> T,
+        ops: (fn(T, T) -> T, fn(T, T) -> T, fn(T) -> T),
+    ) -> Vec<T> {
+        let (add, mul, neg) = ops;
+        let live = self.reachable(roots);
+        let mut val: HashMap<Id, T> = HashMap::with_capacity(live.len());
+        for id in live {
+            let v = match self.node(id) {
+                Node::Num(r) => num(r),
+                Node::Var(x) => leaf(x),
+                Node::Add(a, b) => add(val[&a], val[&b]),
+                Node::Mul(a, b) => mul(val[&a], val[&b]),
+                Node::Neg(a) => neg(val[&a]),
+            };
+            val.insert(id, v);
+        }
+        roots.iter().map(|r| val[r]).collect()
+    }
+
+    /// Evaluates `roots` in floating point.
+    pub fn eval_f64(&self, roots: &[Id], leaf: impl Fn(Var) -> f64) -> Vec<f64> {
+        self.eval(
+            roots,
+            leaf,
+            Rational::to_f64,
+            (|a, b| a + b, |a, b| a * b, |a| -a),
+        )
+    }
+
+    /// A constant node as a polynomial in the parameters (for the generated code's hoisted
+    /// constants); `None` for a node that is not constant.
+    pub fn constant_poly(&self, id: Id) -> Result<Option<Poly>, Error> {
+        if !self.is_constant(id) {
+            return Ok(None);
+        }
+        let mut polys: HashMap<Id, Poly> = HashMap::new();
+        for n in self.reachable(&[id]) {
+            let p = match self.node(n) {
+                Node::Num(r) => Poly::constant(r),
+                Node::Var(v) => Poly::variable(v),
+                Node::Add(a, b) => polys[&a].plus(&polys[&b]).ok_or_else(overflow)?,
+                Node::Mul(a, b) => polys[&a].times(&polys[&b]).ok_or_else(overflow)?,
+                Node::Neg(a) => polys[&a].scaled(-Rational::ONE).ok_or_else(overflow)?,
+            };
+            polys.insert(n, p);
+        }
+        Ok(polys.remove(&id))
+    }
+
+    /// Builds a polynomial into the graph (each monomial as a product; sums in term order).
+    pub fn poly(&mut self, p: &Poly) -> Id {
+        let mut s = self.zero();
+        for (m, c) in &p.terms {
+            let mut t = self.num(*c);
+            for &(v, e) in m {
+                let x = self.var(v);
+                for _ in 0..e {
+                    t = self.mul(t, x);
+                }
+            }
+            s = self.add(s, t);
+        }
+        s
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn equal_expressions_share_a_node_and_cancel() {
+        let mut g = Graph::default();
+        let (s, c) = (g.var(Var::Sin(0)), g.var(Var::Cos(0)));
+        let a = g.mul(s, c);
+        let b = g.mul(c, s);
+        assert_eq!(a, b);
+        let z = g.sub(a, b);
+        assert!(g.is_zero(z));
+    }
+
+    #[test]
+    fn time_derivative_applies_the_chain_rule() {
+        let mut g = Graph::default();
+        let (s, c) = (g.var(Var::Sin(0)), g.var(Var::Cos(1)));
+        let f = g.mul(s, c);
+        let df = g.dt(f).unwrap();
+        let at = |v: Var| match v {
+            Var::Sin(0) => 0.3f64.sin(),
+            Var::Cos(0) => 0.3f64.cos(),
+            Var::Sin(1) => 0.7f64.sin(),
+            Var::Cos(1) => 0.7f64.cos(),
+            Var::Rate(0) => 2.0,
+            Var::Rate(1) => -1.5,
+            _ => 0.0,
+        };
+        let got = g.eval_f64(&[df], at)[0];
+        let want = 0.3f64.cos() * 2.0 * 0.7f64.cos() - 0.3f64.sin() * 0.7f64.sin() * -1.5;
+        assert!((got - want).abs() < 1e-15, "{got} vs {want}");
+        let acc = g.var(Var::Accel(0));
+        assert!(g.dt(acc).is_err());
+    }
+
+    #[test]
+    fn constants_become_parameter_polynomials() {
+        let mut g = Graph::default();
+        let (m, l) = (g.var(Var::Param(0)), g.var(Var::Param(1)));
+        let two = g.int(2);
+        let ml = g.mul(m, l);
+        let e = g.add(ml, two);
+        let e2 = g.mul(e, l);
+        let p = g.constant_poly(e2).unwrap().unwrap();
+        // (m l + 2) l = m l² + 2 l
+        assert_eq!(p.terms.len(), 2);
+        assert_eq!(
+            p.terms[&vec![(Var::Param(0), 1), (Var::Param(1), 2)]],
+            Rational::ONE
+        );
+        let s = g.var(Var::Sin(0));
+        let e3 = g.mul(e2, s);
+        assert!(g.constant_poly(e3).unwrap().is_none());
+    }
+}

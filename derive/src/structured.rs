@@ -1,0 +1,696 @@
+//! The structured derivation: both methods on an expression [`Graph`], nothing expanded, no
+//! CAS. Its cost grows polynomially with the number of bodies (the expanded form's grows
+//! exponentially with the depth of the chain), so it is the one for large models.
+//!
+//! - Kinematics are recursive: each frame's rotation, origin and angular velocity are built
+//!   from its parent's (`ω = R_Bᵀ ω_A + ω_B` for a product `A·B`), and velocities and
+//!   accelerations are time derivatives taken node by node, so a body reuses its parent's.
+//! - **Newton–Euler**, projected on the partial velocities (Kane's form of d'Alembert's
+//!   principle, the projection the thesis' transformations perform): per body the Newton
+//!   residual `m (a − g)` and the Euler residual `I α + Ω × I ω` (in the body's frame, `Ω`
+//!   the frame's rate), dotted with `∂v/∂u_j` and `∂ω/∂u_j`. The joint and contact forces do no
+//!   work along them and drop out; they are found afterwards from Newton's equation of each
+//!   joint's subtree.
+//! - **Lagrange**: `T` and `V` from the same kinematics, `d/dt ∂T/∂q̇ − ∂T/∂q + ∂V/∂q` for every
+//!   coordinate, the rolling constraints' multipliers eliminated (row `j` plus `∂ẋ_k/∂u_j`
+//!   times contact row `k`).
+//! - The two agree when every entry of `M`, `C`, `G`, `Q` agrees in the exact randomized
+//!   identity test of [`identity`](crate::identity).
+
+use std::collections::HashMap;
+
+use crate::error::Error;
+use crate::expr::Ast;
+use crate::graph::{Graph, Id};
+use crate::identity::{self, Agreement};
+use crate::ir::{Rational, Var};
+use crate::model::{Angle, Factor, Model, Symbol};
+
+/// Random points of the agreement test.
+pub const POINTS: usize = 2;
+
+/// `M u̇ + C + G = Q` as graph nodes (`mass[i][j]` is the coefficient of `u̇_j` in row `i`).
+#[derive(Clone, Debug)]
+pub struct Rows {
+    pub mass: Vec<Vec<Id>>,
+    pub coriolis: Vec<Id>,
+    pub gravity: Vec<Id>,
+    pub forces: Vec<Id>,
+}
+
+/// A model derived in structured form.
+#[derive(Clone, Debug)]
+pub struct Structured {
+    pub model: Model,
+    pub graph: Graph,
+    /// The equations the generated code is built from.
+    pub newton_euler: Rows,
+    pub lagrange: Rows,
+    /// `T + V`, contact speeds eliminated.
+    pub energy: Id,
+    /// `ẋ, ẏ` of the contact point.
+    pub contact_rates: Vec<Id>,
+    /// Per joint, the force on its child, components in the joint's frame, in q, u, u̇.
+    pub reactions: Vec<[Id; 3]>,
+    /// How Newton–Euler = Lagrange was decided.
+    pub agreement: Agreement,
+}
+
+type V3 = [Id; 3];
+type M3 = [[Id; 3]; 3];
+
+/// A frame: rotation from the ground, origin in ground axes, angular velocity in its own axes.
+#[derive(Clone, Copy)]
+struct Pose {
+    r: M3,
+    o: V3,
+    w: V3,
+}
+
+/// One body's kinematics, contact speeds eliminated.
+struct Kin {
+    mass: Id,
+    inertia: M3,
+    /// Centre of mass (ground axes), its velocity and acceleration.
+    p: V3,
+    v: V3,
+    a: V3,
+    /// Velocity with the contact speeds still free (for Lagrange's `T`).
+    v_free: V3,
+    /// Angular velocity of the body and of its frame, body axes.
+    omega: V3,
+    frame: V3,
+    torque: V3,
+    /// For a gyrostat: the spin coordinate and axis.
+    spin: Option<(usize, usize)>,
+}
+
+struct Builder<'m> {
+    model: &'m Model,
+    g: Graph,
+}
+
+impl Builder<'_> {
+    fn ast(&mut self, a: &Ast) -> Result<Id, Error> {
+        Ok(match a {
+            Ast::Num(r) => self.g.num(*r),
+            Ast::Ident(name, _) => {
+                let v = match self.model.lookup(name) {
+                    Some(Symbol::Param(i)) => Var::Param(i),
+                    Some(Symbol::Coord(i)) => Var::Coord(i),
+                    Some(Symbol::Rate(i)) => Var::Rate(i),
+                    Some(Symbol::Accel(i)) => Var::Accel(i),
+                    Some(Symbol::Input(i)) => Var::Input(i),
+                    None => return Err(Error::Derivation(format!("unknown symbol '{name}'"))),
+                };
+                self.g.var(v)
+            }
+            Ast::Neg(x) => {
+                let x = self.ast(x)?;
+                self.g.neg(x)
+            }
+            Ast::Add(x, y) => {
+                let (x, y) = (self.ast(x)?, self.ast(y)?);
+                self.g.add(x, y)
+            }
+            Ast::Sub(x, y) => {
+                let (x, y) = (self.ast(x)?, self.ast(y)?);
+                self.g.sub(x, y)
+            }
+            Ast::Mul(x, y) => {
+                let (x, y) = (self.ast(x)?, self.ast(y)?);
+                self.g.mul(x, y)
+            }
+            Ast::Div(x, y) => {
+                let x = self.ast(x)?;
+                let y = self.inverse(y)?;
+                self.g.mul(x, y)
+            }
+            Ast::Pow(x, e) => {
+                let x = self.ast(x)?;
+                let mut p = self.g.one();
+                for _ in 0..*e {
+                    p = self.g.mul(p, x);
+                }
+                p
+            }
+            Ast::Call(f, args, _) => match (f.as_str(), args.as_slice()) {
+                ("sqrt", [r]) => match self.model.derived_index(r) {
+                    Some(k) => self.g.var(Var::Param(self.model.params.len() + k)),
+                    None => {
+                        return Err(Error::Derivation(
+                            "sqrt of an unregistered expression".into(),
+                        ))
+                    }
+                },
+                (fname @ ("sin" | "cos"), [Ast::Ident(c, _)]) => match self.model.lookup(c) {
+                    Some(Symbol::Coord(i)) if fname == "sin" => self.g.var(Var::Sin(i)),
+                    Some(Symbol::Coord(i)) => self.g.var(Var::Cos(i)),
+                    _ => return Err(Error::Derivation(format!("{f}({c}): not a coordinate"))),
+                },
+                _ => return Err(Error::Derivation(format!("unexpected call '{f}'"))),
+            },
+        })
+    }
+
+    /// `1 / a` for a divisor (the loader admits numbers and powers of positive parameters).
+    fn inverse(&mut self, a: &Ast) -> Result<Id, Error> {
+        Ok(match a {
+            Ast::Num(r) => {
+                let inv = Rational::new(r.den as i128, r.num as i128)
+                    .ok_or_else(|| Error::Derivation("division by zero".into()))?;
+                self.g.num(inv)
+            }
+            Ast::Ident(name, _) => match self.model.lookup(name) {
+                Some(Symbol::Param(i)) => self.g.var(Var::InvP(i)),
+                _ => return Err(Error::Derivation(format!("division by '{name}'"))),
+            },
+            Ast::Neg(x) => {
+                let x = self.inverse(x)?;
+                self.g.neg(x)
+            }
+            Ast::Mul(x, y) => {
+                let (x, y) = (self.inverse(x)?, self.inverse(y)?);
+                self.g.mul(x, y)
+            }
+            Ast::Div(x, y) => {
+                let (x, y) = (self.inverse(x)?, self.ast(y)?);
+                self.g.mul(x, y)
+            }
+            Ast::Pow(x, e) => {
+                let x = self.inverse(x)?;
+                let mut p = self.g.one();
+                for _ in 0..*e {
+                    p = self.g.mul(p, x);
+                }
+                p
+            }
+            _ => return Err(Error::Derivation("unsupported divisor".into())),
+        })
+    }
+
+    fn vec3(&mut self, v: &[Ast; 3]) -> Result<V3, Error> {
+        Ok([self.ast(&v[0])?, self.ast(&v[1])?, self.ast(&v[2])?])
+    }
+
+    fn zeros(&mut self) -> V3 {
+        let z = self.g.zero();
+        [z; 3]
+    }
+
+    fn identity(&mut self) -> M3 {
+        let (z, o) = (self.g.zero(), self.g.one());
+        std::array::from_fn(|i| std::array::from_fn(|j| if i == j { o } else { z }))
+    }
+
+    fn mat_vec(&mut self, m: &M3, v: &V3) -> V3 {
+        std::array::from_fn(|i| self.g.dot(&m[i], v))
+    }
+
+    /// `mᵀ v`.
+    fn mat_t_vec(&mut self, m: &M3, v: &V3) -> V3 {
+        std::array::from_fn(|i| {
+            let col = [m[0][i], m[1][i], m[2][i]];
+            self.g.dot(&col, v)
+        })
+    }
+
+    fn mat_mul(&mut self, a: &M3, b: &M3) -> M3 {
+        std::array::from_fn(|i| {
+            std::array::from_fn(|j| {
+                let col = [b[0][j], b[1][j], b[2][j]];
+                self.g.dot(&a[i], &col)
+            })
+        })
+    }
+
+    fn add3(&mut self, a: &V3, b: &V3) -> V3 {
+        std::array::from_fn(|i| self.g.add(a[i], b[i]))
+    }
+
+    fn scale3(&mut self, k: Id, a: &V3) -> V3 {
+        std::array::from_fn(|i| self.g.mul(k, a[i]))
+    }
+
+    fn cross(&mut self, a: &V3, b: &V3) -> V3 {
+        std::array::from_fn(|i| {
+            let (j, k) = ((i + 1) % 3, (i + 2) % 3);
+            let x = self.g.mul(a[j], b[k]);
+            let y = self.g.mul(a[k], b[j]);
+            self.g.sub(x, y)
+        })
+    }
+
+    fn dt3(&mut self, a: &V3) -> Result<V3, Error> {
+        Ok([self.g.dt(a[0])?, self.g.dt(a[1])?, self.g.dt(a[2])?])
+    }
+
+    fn partial3(&mut self, a: &V3, v: Var) -> Result<V3, Error> {
+        Ok([
+            self.g.partial(a[0], v)?,
+            self.g.partial(a[1], v)?,
+            self.g.partial(a[2], v)?,
+        ])
+    }
+
+    fn subst3(&mut self, a: &V3, map: &HashMap<Var, Id>) -> V3 {
+        let r = self.g.substitute(a, map);
+        [r[0], r[1], r[2]]
+    }
+
+    /// `A·B` of two frames.
+    fn compose(&mut self, a: &Pose, b: &Pose) -> Pose {
+        let r = self.mat_mul(&a.r, &b.r);
+        let ro = self.mat_vec(&a.r, &b.o);
+        let o = self.add3(&a.o, &ro);
+        let wa = self.mat_t_vec(&b.r, &a.w);
+        let w = self.add3(&wa, &b.w);
+        Pose { r, o, w }
+    }
+
+    /// Each frame of the model, built from the frames it names.
+    fn frames(&mut self) -> Result<Vec<Pose>, Error> {
+        let mut out: Vec<Pose> = Vec::with_capacity(self.model.frames.len());
+        for frame in &self.model.frames {
+            let mut pose = Pose {
+                r: self.identity(),
+                o: self.zeros(),
+                w: self.zeros(),
+            };
+            for f in &frame.factors {
+                let factor = match f {
+                    Factor::Frame(i) => out[*i],
+                    Factor::Trans(v) => Pose {
+                        r: self.identity(),
+                        o: self.vec3(v)?,
+                        w: self.zeros(),
+                    },
+                    Factor::Rot(axis, angle) => {
+                        let (s, c, rate) = match *angle {
+                            Angle::Coord(q) => (Var::Sin(q), Var::Cos(q), Some(Var::Rate(q))),
+                            Angle::Param(p) => (Var::SinP(p), Var::CosP(p), None),
+                        };
+                        let (s, c) = (self.g.var(s), self.g.var(c));
+                        let mut r = self.identity();
+                        let (i, j) = match axis {
+                            0 => (1, 2),
+                            1 => (2, 0),
+                            _ => (0, 1),
+                        };
+                        let ns = self.g.neg(s);
+                        r[i][i] = c;
+                        r[j][j] = c;
+                        r[i][j] = ns;
+                        r[j][i] = s;
+                        let mut w = self.zeros();
+                        if let Some(u) = rate {
+                            w[*axis] = self.g.var(u);
+                        }
+                        Pose {
+                            r,
+                            o: self.zeros(),
+                            w,
+                        }
+                    }
+                };
+                pose = self.compose(&pose, &factor);
+            }
+            out.push(pose);
+        }
+        Ok(out)
+    }
+
+    fn inertia(&mut self, b: &crate::model::Body) -> Result<M3, Error> {
+        let d = self.vec3(&b.inertia)?;
+        let p = match &b.products {
+            Some(p) => self.vec3(p)?,
+            None => self.zeros(),
+        };
+        Ok([[d[0], p[0], p[1]], [p[0], d[1], p[2]], [p[1], p[2], d[2]]])
+    }
+
+    /// Contact speeds and accelerations in terms of the generalized ones.
+    fn contact(&mut self) -> Result<(HashMap<Var, Id>, Vec<(usize, Id)>), Error> {
+        let mut map = HashMap::new();
+        let mut rates = Vec::new();
+        for c in &self.model.constraints {
+            let r = self.ast(&c.rate)?;
+            let a = self.g.dt(r)?;
+            map.insert(Var::Rate(c.coord), r);
+            map.insert(Var::Accel(c.coord), a);
+            rates.push((c.coord, r));
+        }
+        Ok((map, rates))
+    }
+
+    fn kinematics(&mut self, frames: &[Pose], contact: &HashMap<Var, Id>) -> Result<Vec<Kin>, Error> {
+        let model = self.model;
+        let mut out = Vec::with_capacity(model.bodies.len());
+        for b in &model.bodies {
+            let pose = frames[b.frame];
+            let p = match &b.com {
+                None => pose.o,
+                Some(c) => {
+                    let c = self.vec3(c)?;
+                    let rc = self.mat_vec(&pose.r, &c);
+                    self.add3(&pose.o, &rc)
+                }
+            };
+            let v_free = self.dt3(&p)?;
+            let v = self.subst3(&v_free, contact);
+            let a = self.dt3(&v)?;
+            let a = self.subst3(&a, contact);
+            let mut omega = pose.w;
+            if let Some(s) = &b.spin {
+                let u = self.g.var(Var::Rate(s.coord));
+                omega[s.axis] = self.g.add(omega[s.axis], u);
+            }
+            let omega = self.subst3(&omega, contact);
+            let frame = self.subst3(&pose.w, contact);
+            out.push(Kin {
+                mass: self.ast(&b.mass)?,
+                inertia: self.inertia(b)?,
+                p,
+                v,
+                a,
+                v_free,
+                omega,
+                frame,
+                torque: self.vec3(&b.torque)?,
+                spin: b.spin.as_ref().map(|s| (s.coord, s.axis)),
+            });
+        }
+        Ok(out)
+    }
+
+    /// Newton–Euler projected on the partial velocities. A gyrostat's Euler equation (housing
+    /// and symmetric rotor together) is projected on its frame's partial angular velocities,
+    /// and the spin row adds the rotor's own axial equation `(I α)_axis`.
+    fn newton_euler(&mut self, kin: &[Kin], gravity: &V3) -> Result<Rows, Error> {
+        let n = self.model.n();
+        let zero_accel: HashMap<Var, Id> = {
+            let z = self.g.zero();
+            (0..self.model.coords.len()).map(|i| (Var::Accel(i), z)).collect()
+        };
+        let mut partial_v: Vec<Vec<V3>> = Vec::new();
+        let mut partial_w: Vec<Vec<V3>> = Vec::new();
+        let mut partial_f: Vec<Vec<V3>> = Vec::new();
+        let mut inertial: Vec<(V3, V3, V3)> = Vec::new();
+        for k in kin {
+            let pv: Vec<V3> = (0..n)
+                .map(|j| self.partial3(&k.v, Var::Rate(j)))
+                .collect::<Result<_, _>>()?;
+            let pw: Vec<V3> = (0..n)
+                .map(|j| self.partial3(&k.omega, Var::Rate(j)))
+                .collect::<Result<_, _>>()?;
+            let pf: Vec<V3> = (0..n)
+                .map(|j| self.partial3(&k.frame, Var::Rate(j)))
+                .collect::<Result<_, _>>()?;
+            partial_f.push(pf);
+            // The residuals with u̇ = 0: m a₀ and I α₀ + Ω × I ω.
+            let a0 = self.subst3(&k.a, &zero_accel);
+            let ma0 = self.scale3(k.mass, &a0);
+            let alpha = self.dt3(&k.omega)?;
+            let alpha0 = self.subst3(&alpha, &zero_accel);
+            let i_alpha = self.mat_vec(&k.inertia, &alpha0);
+            let i_omega = self.mat_vec(&k.inertia, &k.omega);
+            let gyro = self.cross(&k.frame, &i_omega);
+            let euler = self.add3(&i_alpha, &gyro);
+            partial_v.push(pv);
+            partial_w.push(pw);
+            inertial.push((ma0, euler, i_alpha));
+        }
+        let mut rows = Rows {
+            mass: vec![Vec::with_capacity(n); n],
+            coriolis: Vec::with_capacity(n),
+            gravity: Vec::with_capacity(n),
+            forces: Vec::with_capacity(n),
+        };
+        let mut mv: Vec<Vec<V3>> = Vec::new();
+        let mut iw: Vec<Vec<V3>> = Vec::new();
+        for (b, k) in kin.iter().enumerate() {
+            mv.push(
+                (0..n)
+                    .map(|j| self.scale3(k.mass, &partial_v[b][j]))
+                    .collect(),
+            );
+            iw.push(
+                (0..n)
+                    .map(|j| self.mat_vec(&k.inertia, &partial_w[b][j]))
+                    .collect(),
+            );
+        }
+        for i in 0..n {
+            for j in 0..n {
+                let mut s = self.g.zero();
+                for b in 0..kin.len() {
+                    let t = self.g.dot(&mv[b][i], &partial_v[b][j]);
+                    let r = self.g.dot(&partial_w[b][i], &iw[b][j]);
+                    s = self.g.add(s, t);
+                    s = self.g.add(s, r);
+                }
+                rows.mass[i].push(s);
+            }
+            let (mut c, mut gr, mut q) = (self.g.zero(), self.g.zero(), self.g.zero());
+            for (b, k) in kin.iter().enumerate() {
+                let t = self.g.dot(&partial_v[b][i], &inertial[b].0);
+                let r = self.g.dot(&partial_f[b][i], &inertial[b].1);
+                c = self.g.add(c, t);
+                c = self.g.add(c, r);
+                if let Some((coord, axis)) = k.spin {
+                    if coord == i {
+                        c = self.g.add(c, inertial[b].2[axis]);
+                    }
+                }
+                let mg = self.scale3(k.mass, gravity);
+                let w = self.g.dot(&partial_v[b][i], &mg);
+                gr = self.g.sub(gr, w);
+                let f = self.g.dot(&partial_w[b][i], &k.torque);
+                q = self.g.add(q, f);
+            }
+            rows.coriolis.push(c);
+            rows.gravity.push(gr);
+            rows.forces.push(q);
+        }
+        Ok(rows)
+    }
+
+    /// Lagrange's equations with the multipliers of the rolling constraints eliminated.
+    fn lagrange(
+        &mut self,
+        kin: &[Kin],
+        gravity: &V3,
+        contact: &HashMap<Var, Id>,
+        rates: &[(usize, Id)],
+    ) -> Result<(Rows, Id), Error> {
+        let model = self.model;
+        let n = model.n();
+        let half = self.g.num(Rational { num: 1, den: 2 });
+        let (mut t, mut v) = (self.g.zero(), self.g.zero());
+        for k in kin {
+            let vv = self.g.dot(&k.v_free, &k.v_free);
+            let trans = self.g.mul(k.mass, vv);
+            let iw = self.mat_vec(&k.inertia, &k.omega);
+            let rot = self.g.dot(&k.omega, &iw);
+            let e = self.g.add(trans, rot);
+            let e = self.g.mul(half, e);
+            t = self.g.add(t, e);
+            let gp = self.g.dot(gravity, &k.p);
+            let pe = self.g.mul(k.mass, gp);
+            v = self.g.sub(v, pe);
+        }
+        // E_i for every coordinate, contact ones included (their speeds still free).
+        let mut e_t = Vec::with_capacity(model.coords.len());
+        let mut e_v = Vec::with_capacity(model.coords.len());
+        for i in 0..model.coords.len() {
+            let p = self.g.partial(t, Var::Rate(i))?;
+            let dp = self.g.dt(p)?;
+            let dq = self.g.partial(t, Var::Coord(i))?;
+            e_t.push(self.g.sub(dp, dq));
+            e_v.push(self.g.partial(v, Var::Coord(i))?);
+        }
+        let zero_accel: HashMap<Var, Id> = {
+            let z = self.g.zero();
+            (0..model.coords.len()).map(|i| (Var::Accel(i), z)).collect()
+        };
+        let mut rows = Rows {
+            mass: Vec::with_capacity(n),
+            coriolis: Vec::with_capacity(n),
+            gravity: Vec::with_capacity(n),
+            forces: Vec::with_capacity(n),
+        };
+        let mut power = self.g.zero();
+        for k in kin {
+            let p = self.g.dot(&k.torque, &k.omega);
+            power = self.g.add(power, p);
+        }
+        for j in 0..n {
+            let (mut rt, mut rv) = (e_t[j], e_v[j]);
+            for &(k, rate) in rates {
+                let b = self.g.partial(rate, Var::Rate(j))?;
+                let x = self.g.mul(b, e_t[k]);
+                rt = self.g.add(rt, x);
+                let y = self.g.mul(b, e_v[k]);
+                rv = self.g.add(rv, y);
+            }
+            let rt = self.g.substitute(&[rt], contact)[0];
+            let m: Vec<Id> = (0..n)
+                .map(|i| self.g.partial(rt, Var::Accel(i)))
+                .collect::<Result<_, _>>()?;
+            rows.mass.push(m);
+            rows.coriolis.push(self.g.substitute(&[rt], &zero_accel)[0]);
+            rows.gravity.push(rv);
+            rows.forces.push(match &model.forces {
+                Some(f) => self.ast(&f.value[j])?,
+                None => self.g.partial(power, Var::Rate(j))?,
+            });
+        }
+        let tv = self.g.add(t, v);
+        let energy = self.g.substitute(&[tv], contact)[0];
+        Ok((rows, energy))
+    }
+
+    /// Per joint, Newton's equation of the subtree it carries: the force on the child.
+    fn reactions(&mut self, kin: &[Kin], frames: &[Pose], gravity: &V3) -> Vec<[Id; 3]> {
+        let model = self.model;
+        let mut out = Vec::with_capacity(model.joints.len());
+        for joint in &model.joints {
+            let mut inside = vec![false; model.bodies.len()];
+            inside[joint.child] = true;
+            // Joints list parents before children or not: repeat until nothing changes.
+            loop {
+                let mut changed = false;
+                for j in &model.joints {
+                    if let Some(p) = j.parent {
+                        if inside[p] && !inside[j.child] {
+                            inside[j.child] = true;
+                            changed = true;
+                        }
+                    }
+                }
+                if !changed {
+                    break;
+                }
+            }
+            let mut f = self.zeros();
+            for (_, k) in kin.iter().enumerate().filter(|(b, _)| inside[*b]) {
+                let ng = std::array::from_fn(|i| self.g.neg(gravity[i]));
+                let rel = self.add3(&k.a, &ng);
+                let mf = self.scale3(k.mass, &rel);
+                f = self.add3(&f, &mf);
+            }
+            let local = self.mat_t_vec(&frames[joint.at].r, &f);
+            out.push(local);
+        }
+        out
+    }
+}
+
+/// The label of one compared entry.
+fn entry(model: &Model, part: &str, i: usize, j: Option<usize>) -> String {
+    match j {
+        Some(j) => format!("{part}[{},{}]", model.coords[i], model.coords[j]),
+        None => format!("{part}[{}]", model.coords[i]),
+    }
+}
+
+/// Checks Newton–Euler against Lagrange entry by entry (upper triangle of `M`).
+pub fn agreement(model: &Model, graph: &Graph, ne: &Rows, l: &Rows) -> Result<Agreement, Error> {
+    let n = model.n();
+    let mut pairs = Vec::new();
+    for i in 0..n {
+        for j in i..n {
+            pairs.push((entry(model, "M", i, Some(j)), ne.mass[i][j], l.mass[i][j]));
+        }
+    }
+    for i in 0..n {
+        pairs.push((entry(model, "C", i, None), ne.coriolis[i], l.coriolis[i]));
+        pairs.push((entry(model, "G", i, None), ne.gravity[i], l.gravity[i]));
+        pairs.push((entry(model, "Q", i, None), ne.forces[i], l.forces[i]));
+    }
+    identity::agree(graph, &pairs, POINTS).map_err(|label| {
+        Error::Mismatch(format!(
+            "{}: Newton-Euler and Lagrange disagree: {label} differs (exact modular evaluation \
+             at a random point)",
+            model.file.display()
+        ))
+    })
+}
+
+/// Declared angular velocities must equal the derived ones (as in the expanded derivation).
+fn check_declared(model: &Model, b: &mut Builder<'_>, kin: &[Kin]) -> Result<(), Error> {
+    for (body, k) in model.bodies.iter().zip(kin) {
+        for (key, declared, want) in [
+            ("frame_angular_velocity", &body.frame_omega, k.frame),
+            ("angular_velocity", &body.omega, k.omega),
+        ] {
+            let Some(d) = declared else { continue };
+            let got = b.vec3(&d.value)?;
+            for axis in 0..3 {
+                let pair = [((), got[axis], want[axis])];
+                if identity::agree(&b.g, &pair, POINTS).is_err() {
+                    let message = format!(
+                        "body '{}': {key}[{axis}] does not match the kinematics",
+                        body.name
+                    );
+                    return Err(match d.at.get(axis) {
+                        Some(p) => Error::Model {
+                            file: model.file.clone(),
+                            line: p.line,
+                            column: p.column,
+                            message,
+                        },
+                        None => Error::Mismatch(message),
+                    });
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Derives a model in structured form, by both methods, and checks that they agree.
+pub fn derive(model: &Model) -> Result<Structured, Error> {
+    let mut b = Builder {
+        model,
+        g: Graph::default(),
+    };
+    let gravity = b.vec3(&model.gravity)?;
+    let frames = b.frames()?;
+    let (contact, rates) = b.contact()?;
+    let kin = b.kinematics(&frames, &contact)?;
+    check_declared(model, &mut b, &kin)?;
+    let ne = b.newton_euler(&kin, &gravity)?;
+    let (lagrange, energy) = b.lagrange(&kin, &gravity, &contact, &rates)?;
+    if let Some(f) = &model.forces {
+        for j in 0..model.n() {
+            if identity::agree(&b.g, &[((), lagrange.forces[j], ne.forces[j])], POINTS).is_err() {
+                let message = format!(
+                    "generalized force for '{}' does not match the applied torques' virtual power",
+                    model.coords[j]
+                );
+                return Err(match f.at.get(j) {
+                    Some(p) => Error::Model {
+                        file: model.file.clone(),
+                        line: p.line,
+                        column: p.column,
+                        message,
+                    },
+                    None => Error::Mismatch(message),
+                });
+            }
+        }
+    }
+    let reactions = b.reactions(&kin, &frames, &gravity);
+    let agreement = agreement(model, &b.g, &ne, &lagrange)?;
+    Ok(Structured {
+        model: model.clone(),
+        graph: b.g,
+        newton_euler: ne,
+        lagrange,
+        energy,
+        contact_rates: rates.into_iter().map(|(_, r)| r).collect(),
+        reactions,
+        agreement,
+    })
+}
