@@ -14,6 +14,7 @@ pub mod docs;
 pub mod equations;
 pub mod error;
 pub mod expr;
+pub mod family;
 pub mod graph;
 pub mod identity;
 pub mod ir;
