@@ -11,7 +11,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 use unicycle_codegen::Language;
-use unicycle_derive::{derive, output, Error, Model};
+use unicycle_derive::{derive_as, output, Derived, Error, Form, Model};
 
 #[derive(Parser)]
 #[command(
@@ -43,6 +43,22 @@ enum Command {
         /// matlab (MATLAB/Octave functions), comma separated.
         #[arg(long, value_name = "LANGS", value_delimiter = ',', requires = "out")]
         emit: Vec<String>,
+        /// The derivation: `expanded` (canonical polynomials, compared term by term) or
+        /// `structured` (shared subexpressions, compared by an exact randomized identity test);
+        /// default: the model file's `derivation`, else expanded up to 5 coordinates.
+        #[arg(long, value_enum)]
+        form: Option<FormArg>,
+    },
+    /// Write a model file of a family used for benchmarks: the thesis' rolling wheel with an
+    /// N-link planar chain (`--links 1` is the thesis' wheel with its rod).
+    #[command(after_help = "Example:\n  unicycle family --links 6 --out chain6.toml")]
+    Family {
+        /// Number of links (1 or more).
+        #[arg(long, value_name = "N")]
+        links: usize,
+        /// The model file to write.
+        #[arg(long, value_name = "FILE")]
+        out: PathBuf,
     },
     /// Simulate a model with the generated dynamics; write a CSV (and optionally an SVG plot).
     #[command(
@@ -94,7 +110,33 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             out,
             docs,
             emit,
-        } => Ok(derive_models(models, out, docs, &emit)?),
+            form,
+        } => Ok(derive_models(models, out, docs, &emit, form.map(FormArg::form))?),
+        Command::Family { links, out } => {
+            if links == 0 {
+                return Err("--links: a chain needs at least one link".into());
+            }
+            let text = unicycle_derive::family::wheel_chain(links);
+            output::write_atomic(&out, text.as_bytes())?;
+            eprintln!("wrote {}", out.display());
+            Ok(())
+        }
+    }
+}
+
+/// `--form`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum FormArg {
+    Expanded,
+    Structured,
+}
+
+impl FormArg {
+    fn form(self) -> Form {
+        match self {
+            FormArg::Expanded => Form::Expanded,
+            FormArg::Structured => Form::Structured,
+        }
     }
 }
 
@@ -114,6 +156,7 @@ fn derive_models(
     out: Option<PathBuf>,
     docs: Option<PathBuf>,
     emit: &[String],
+    form: Option<Form>,
 ) -> Result<(), Box<dyn std::error::Error>> {
     let langs = languages(emit)?;
     let models = if models.is_empty() {
@@ -123,16 +166,25 @@ fn derive_models(
     };
     // Derive everything first, so that a failing model leaves no output at all.
     let mut files = Vec::new();
+    let mut verdicts = Vec::new();
     for path in &models {
         let model = Model::load(path)?;
-        let d = derive(&model)?;
+        let d = derive_as(&model, form)?;
+        verdicts.push(format!("{}: {}", model.name, d.verdict()));
         if let Some(out) = &out {
-            for (slug, text) in unicycle_derive::outputs(&d) {
+            for (slug, text) in d.outputs() {
                 files.push((out.join(format!("{}.{slug}.txt", model.name)), text));
             }
         }
         if let Some(docs) = &docs {
-            let text = unicycle_derive::docs::document(&d);
+            let Derived::Expanded(d) = &d else {
+                return Err(Error::Derivation(format!(
+                    "{}: equations documents need the expanded form (--form expanded)",
+                    path.display()
+                ))
+                .into());
+            };
+            let text = unicycle_derive::docs::document(d);
             files.push((docs.join(format!("{}.md", model.name)), text));
         }
         if let (Some(out), false) = (&out, langs.is_empty()) {
@@ -154,6 +206,9 @@ fn derive_models(
     }
     for (path, text) in &files {
         output::write_atomic(path, text.as_bytes())?;
+    }
+    for v in &verdicts {
+        eprintln!("{v}");
     }
     for (path, _) in &files {
         eprintln!("wrote {}", path.display());

@@ -41,7 +41,7 @@ impl Prec {
 
 /// The files of a model: `(file name, contents)`.
 pub fn files(plan: &Plan<'_>, source: &str) -> Result<Vec<(String, String)>, Error> {
-    let name = &plan.d.model.name;
+    let name = &plan.model.name;
     if !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
         return Err(Error(format!("model name '{name}' is not a C identifier")));
     }
@@ -156,7 +156,7 @@ impl Unit<'_> {
 
     fn header(&self) -> String {
         let plan = self.plan;
-        let model = &plan.d.model;
+        let model = &plan.model;
         let (p, up, ty) = (self.prefix, &self.upper, self.ty());
         let mut h = String::new();
         let _ = writeln!(
@@ -284,7 +284,7 @@ impl Unit<'_> {
 
     fn source(&self) -> String {
         let plan = self.plan;
-        let model = &plan.d.model;
+        let model = &plan.model;
         let (p, up, ty) = (self.prefix, &self.upper, self.ty());
         let n = plan.n;
         let mut c = String::new();
@@ -347,7 +347,7 @@ impl Unit<'_> {
             let _ = writeln!(c, "    r.k[0] = 0;");
         }
         for (j, &row) in plan.hoisted.iter().enumerate() {
-            let d = text::param_poly(&plan.d.lagrange.mass[row][row], &sp);
+            let d = text::param_poly(&plan.pivots[row], &sp);
             let _ = writeln!(
                 c,
                 "    {{\n        const double d = {d};\n        if (!(d > 0.0 && isfinite(1.0 / d))) {{\n            return {up}_ERR_NOT_POSITIVE_DEFINITE;\n        }}\n        r.inv[{j}] = ({ty})(1.0 / d);\n    }}"

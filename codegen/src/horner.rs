@@ -18,14 +18,14 @@ pub struct Constants {
 
 /// A coefficient: a literal, or a hoisted constant with a sign.
 #[derive(Clone, Copy, Debug)]
-enum Coef {
+pub(crate) enum Coef {
     Lit(f64),
     Const(usize, bool),
 }
 
 impl Constants {
     /// Hoists `k` (parameters only); `k` and `-k` share one constant.
-    fn coef(&mut self, k: Poly) -> Coef {
+    pub(crate) fn coef(&mut self, k: Poly) -> Coef {
         if k.terms.len() == 1 {
             if let Some((m, c)) = k.terms.iter().next() {
                 if m.is_empty() {

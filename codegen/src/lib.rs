@@ -18,10 +18,10 @@ pub mod registry;
 mod rust;
 pub mod tape;
 mod text;
+mod from_graph;
 
 use std::fmt;
 
-use unicycle_derive::Derivation;
 
 pub use config::Config;
 pub use dag::Ops;
@@ -49,7 +49,7 @@ pub struct Module {
 }
 
 /// Generates the module for a derivation; `source` names the model file in the header.
-pub fn generate(d: &Derivation, source: &str) -> Result<Module, Error> {
+pub fn generate<'a>(d: impl Into<plan::Source<'a>>, source: &str) -> Result<Module, Error> {
     rust::module(&plan::plan(d)?, source, None)
 }
 
@@ -106,7 +106,11 @@ pub struct File {
 
 /// Prints a derivation in the given languages, all from one plan (same CSE, hoisting and
 /// operation counts).
-pub fn emit(d: &Derivation, source: &str, languages: &[Language]) -> Result<Vec<File>, Error> {
+pub fn emit<'a>(
+    d: impl Into<plan::Source<'a>>,
+    source: &str,
+    languages: &[Language],
+) -> Result<Vec<File>, Error> {
     let plan = plan::plan(d)?;
     let mut out = Vec::new();
     for &language in languages {

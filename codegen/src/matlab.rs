@@ -22,7 +22,7 @@ struct Printer<'a> {
 
 /// The files of a model: `(path relative to the matlab folder, contents)`.
 pub fn files(plan: &Plan<'_>, source: &str) -> Result<Vec<(String, String)>, Error> {
-    let name = &plan.d.model.name;
+    let name = &plan.model.name;
     if !name.starts_with(|c: char| c.is_ascii_alphabetic())
         || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
     {
@@ -36,7 +36,7 @@ pub fn files(plan: &Plan<'_>, source: &str) -> Result<Vec<(String, String)>, Err
     let mut add = |func: &str, code: String| {
         out.push((format!("{name}/{name}_{func}.m"), code));
     };
-    let inputs = plan.d.model.inputs.join("; ");
+    let inputs = plan.model.inputs.join("; ");
     add(
         "mass_matrix",
         pr.function(
@@ -117,7 +117,7 @@ enum Shape {
 
 impl Printer<'_> {
     fn header(&self, out: &str, func: &str, args: &str, doc: &str) -> String {
-        let (name, model) = (self.name, &self.plan.d.model);
+        let (name, model) = (self.name, &self.plan.model);
         let n = self.plan.n;
         let mut s = String::new();
         let _ = writeln!(s, "function {out} = {name}_{func}({args})");
@@ -138,7 +138,7 @@ impl Printer<'_> {
 
     /// The model's square roots of parameter formulas, `root<k>`.
     fn roots(&self) -> String {
-        let model = &self.plan.d.model;
+        let model = &self.plan.model;
         let mut s = String::new();
         for (k, r) in model.derived.iter().enumerate() {
             let e =
@@ -151,7 +151,7 @@ impl Printer<'_> {
     /// The constants a function uses, computed from `p` (after the model's square roots, which
     /// the caller writes once).
     fn constants(&self, f: &Function) -> String {
-        let params = &self.plan.d.model.params;
+        let params = &self.plan.model.params;
         let np = params.len();
         let param = |i: usize| {
             if i < np {
@@ -239,7 +239,7 @@ impl Printer<'_> {
             s,
             "if ~all(isfinite([q(:); u(:); tau(:)]))\n  error('{name}:nonFinite', '{name}_forward_dynamics: q, u or tau is not finite');\nend"
         );
-        let params = &plan.d.model.params;
+        let params = &plan.model.params;
         let np = params.len();
         let param = |i: usize| {
             if i < np {
@@ -257,7 +257,7 @@ impl Printer<'_> {
             let _ = writeln!(
                 s,
                 "kinv{row} = 1 / ({});",
-                text::param_poly(&plan.d.lagrange.mass[row][row], &psp)
+                text::param_poly(&plan.pivots[row], &psp)
             );
         }
         let (stmts, outs) = self.body(&plan.fused);
@@ -297,7 +297,7 @@ impl Printer<'_> {
     }
 
     fn default_params(&self) -> String {
-        let model = &self.plan.d.model;
+        let model = &self.plan.model;
         let mut s = String::new();
         let _ = writeln!(s, "function p = {}_default_params()", self.name);
         let _ = writeln!(
@@ -321,7 +321,7 @@ impl Printer<'_> {
 
     /// A script: one second of torque-free motion by `ode45`, the energy drift, a plot.
     fn example(&self) -> String {
-        let (name, model) = (self.name, &self.plan.d.model);
+        let (name, model) = (self.name, &self.plan.model);
         let (n, n_in) = (self.plan.n, self.plan.n_in);
         let c = &model.coords;
         let mut s = String::new();

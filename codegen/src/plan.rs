@@ -4,8 +4,10 @@
 
 use std::collections::BTreeSet;
 
+use unicycle_derive::graph::{Graph, Id as GraphId};
 use unicycle_derive::ir::{Poly, Var};
-use unicycle_derive::Derivation;
+use unicycle_derive::structured::Structured;
+use unicycle_derive::{Derivation, Derived, Model};
 
 use crate::dag::{Dag, Id, Node, Ops};
 use crate::horner::{build, Constants};
@@ -54,13 +56,26 @@ pub struct Function {
     pub consts: BTreeSet<usize>,
 }
 
+/// What a function is built from: expanded polynomials, or nodes of a structured graph.
+enum Exprs<'a> {
+    Polys(Vec<&'a Poly>),
+    Graph(&'a Graph, Vec<GraphId>),
+}
+
 impl Function {
     fn new(polys: &[&Poly], consts: &mut Constants, args: Args) -> Result<Function, Error> {
+        Function::build(Exprs::Polys(polys.to_vec()), consts, args)
+    }
+
+    fn build(exprs: Exprs<'_>, consts: &mut Constants, args: Args) -> Result<Function, Error> {
         let mut dag = Dag::default();
-        let mut roots: Vec<Option<Id>> = Vec::new();
-        for p in polys {
-            roots.push(build(&mut dag, consts, p)?);
-        }
+        let roots: Vec<Option<Id>> = match exprs {
+            Exprs::Polys(polys) => polys
+                .iter()
+                .map(|p| build(&mut dag, consts, p))
+                .collect::<Result<_, _>>()?,
+            Exprs::Graph(g, ids) => crate::from_graph::build(&mut dag, consts, g, &ids)?,
+        };
         let live: Vec<Id> = dag.reachable(&roots.iter().flatten().copied().collect::<Vec<_>>());
         let ops = Ops::of(&dag, &live);
         let mut f = Function {
@@ -101,9 +116,49 @@ impl Function {
     }
 }
 
+/// A derivation in either form.
+#[derive(Clone, Copy)]
+pub enum Source<'a> {
+    Expanded(&'a Derivation),
+    Structured(&'a Structured),
+}
+
+impl<'a> From<&'a Derivation> for Source<'a> {
+    fn from(d: &'a Derivation) -> Self {
+        Source::Expanded(d)
+    }
+}
+
+impl<'a> From<&'a Structured> for Source<'a> {
+    fn from(s: &'a Structured) -> Self {
+        Source::Structured(s)
+    }
+}
+
+impl<'a> From<&'a Derived> for Source<'a> {
+    fn from(d: &'a Derived) -> Self {
+        match d {
+            Derived::Expanded(d) => Source::Expanded(d),
+            Derived::Structured(s) => Source::Structured(s),
+        }
+    }
+}
+
+impl Source<'_> {
+    pub fn model(&self) -> &Model {
+        match self {
+            Source::Expanded(d) => &d.model,
+            Source::Structured(s) => &s.model,
+        }
+    }
+}
+
 /// Everything the printers need for one model.
 pub struct Plan<'a> {
-    pub d: &'a Derivation,
+    pub model: &'a Model,
+    /// The diagonal entries of M that are constants (parameters only), as polynomials (zero
+    /// where not constant): the hoisted pivots' values.
+    pub pivots: Vec<Poly>,
     pub n: usize,
     pub n_in: usize,
     /// Upper-triangle entries of M, in the order of `mass` outputs.
@@ -144,7 +199,14 @@ fn ovf() -> Error {
 }
 
 /// Plans a derivation's generated functions (the order fixes the constants' numbering).
-pub fn plan(d: &Derivation) -> Result<Plan<'_>, Error> {
+pub fn plan<'a>(d: impl Into<Source<'a>>) -> Result<Plan<'a>, Error> {
+    match d.into() {
+        Source::Expanded(d) => plan_expanded(d),
+        Source::Structured(s) => plan_structured(s),
+    }
+}
+
+fn plan_expanded(d: &Derivation) -> Result<Plan<'_>, Error> {
     let model = &d.model;
     let n = model.n();
     let n_in = model.inputs.len();
@@ -231,8 +293,115 @@ pub fn plan(d: &Derivation) -> Result<Plan<'_>, Error> {
         .collect();
     let hoisted = ldlt::hoistable(&pattern, &constant);
     let solve = ldlt::solve(&pattern, &hoisted);
+    let pivots = (0..n)
+        .map(|i| {
+            if constant[i] {
+                eq.mass[i][i].clone()
+            } else {
+                Poly::zero()
+            }
+        })
+        .collect();
     Ok(Plan {
-        d,
+        model,
+        pivots,
+        n,
+        n_in,
+        upper,
+        consts,
+        mass,
+        coriolis,
+        gravity,
+        forces,
+        fused,
+        energy,
+        contact,
+        jac,
+        dm,
+        reactions,
+        hoisted,
+        solve,
+        ops,
+    })
+}
+
+/// Plans a structured derivation: the same functions, built from Newton–Euler's graph
+/// (derivatives for the Jacobians taken on a copy of it).
+fn plan_structured(s: &Structured) -> Result<Plan<'_>, Error> {
+    let model = &s.model;
+    let n = model.n();
+    let n_in = model.inputs.len();
+    let mut g = s.graph.clone();
+    let eq = &s.newton_euler;
+    let der = |e: unicycle_derive::Error| Error(e.to_string());
+    let mut consts = Constants::default();
+    let mut ops = Vec::new();
+    let mut function =
+        |g: &Graph, ids: Vec<GraphId>, args: Args, name: &'static str, ops: &mut Vec<_>| {
+            let f = Function::build(Exprs::Graph(g, ids), &mut consts, args)?;
+            ops.push((name, f.ops));
+            Ok::<Function, Error>(f)
+        };
+
+    let upper: Vec<(usize, usize)> = (0..n).flat_map(|i| (i..n).map(move |j| (i, j))).collect();
+    let mass_ids: Vec<GraphId> = upper.iter().map(|&(i, j)| eq.mass[i][j]).collect();
+    let mass = function(&g, mass_ids.clone(), Q, "mass_matrix", &mut ops)?;
+    let coriolis = function(&g, eq.coriolis.clone(), QU, "coriolis", &mut ops)?;
+    let gravity = function(&g, eq.gravity.clone(), Q, "gravity", &mut ops)?;
+    let forces = function(&g, eq.forces.clone(), QT, "generalized_forces", &mut ops)?;
+    let rhs: Vec<GraphId> = (0..n)
+        .map(|i| {
+            let cg = g.add(eq.coriolis[i], eq.gravity[i]);
+            g.sub(eq.forces[i], cg)
+        })
+        .collect();
+    let mut fused_ids = mass_ids;
+    fused_ids.extend(&rhs);
+    let fused = function(&g, fused_ids, QUT, "mass_and_rhs", &mut ops)?;
+    let energy = function(&g, vec![s.energy], QU, "energy", &mut ops)?;
+    let contact = function(&g, s.contact_rates.clone(), QU, "contact_velocity", &mut ops)?;
+    let mut jac_ids = Vec::new();
+    for vars in [
+        (0..n).map(Var::Coord).collect::<Vec<_>>(),
+        (0..n).map(Var::Rate).collect(),
+        (0..n_in).map(Var::Input).collect(),
+    ] {
+        for &r in &rhs {
+            for &v in &vars {
+                jac_ids.push(g.partial(r, v).map_err(der)?);
+            }
+        }
+    }
+    let jac = function(&g, jac_ids, QUT, "rhs_jacobian", &mut ops)?;
+    let mut dm_ids = Vec::new();
+    for i in 0..n {
+        for k in 0..n {
+            let mut p = g.zero();
+            for j in 0..n {
+                let dm = g.partial(eq.mass[i][j], Var::Coord(k)).map_err(der)?;
+                let a = g.var(Var::Accel(j));
+                let t = g.mul(dm, a);
+                p = g.add(p, t);
+            }
+            dm_ids.push(p);
+        }
+    }
+    let dm = function(&g, dm_ids, QA, "mass_matrix_derivative", &mut ops)?;
+    let reaction_ids: Vec<GraphId> = s.reactions.iter().flatten().copied().collect();
+    let reactions = function(&g, reaction_ids, QUA, "reactions", &mut ops)?;
+
+    let pattern: Vec<Vec<bool>> = (0..n)
+        .map(|i| (0..n).map(|j| !g.is_zero(eq.mass[i][j])).collect())
+        .collect();
+    let constant: Vec<bool> = (0..n).map(|i| g.is_constant(eq.mass[i][i])).collect();
+    let pivots = (0..n)
+        .map(|i| Ok(g.constant_poly(eq.mass[i][i]).map_err(der)?.unwrap_or_default()))
+        .collect::<Result<_, Error>>()?;
+    let hoisted = ldlt::hoistable(&pattern, &constant);
+    let solve = ldlt::solve(&pattern, &hoisted);
+    Ok(Plan {
+        model,
+        pivots,
         n,
         n_in,
         upper,

@@ -253,8 +253,7 @@ fn snake(name: &str) -> String {
 /// `runtime`: the path of the runtime crate in the generated code (`None`: the module is
 /// compiled inside `unicycle-dynamics`, and refers to it as `crate`).
 pub fn module(plan: &Plan<'_>, source: &str, runtime: Option<&str>) -> Result<Module, Error> {
-    let d = plan.d;
-    let model = &d.model;
+    let model = plan.model;
     let (n, n_in) = (plan.n, plan.n_in);
     let consts = &plan.consts;
     let ops = &plan.ops;
@@ -417,10 +416,19 @@ pub fn module(plan: &Plan<'_>, source: &str, runtime: Option<&str>) -> Result<Mo
     let solve = solve_tokens(&plan.solve, n);
     let inv_fields: Vec<proc_macro2::Ident> =
         hoisted.iter().map(|i| format_ident!("inv{}", i)).collect();
+    // The doc comment sits on the first reciprocal (a doc before no field does not parse).
+    let inv_decl = match inv_fields.split_first() {
+        None => quote!(),
+        Some((first, rest)) => quote! {
+            /// Reciprocals of the constant pivots of M (hoisted out of `forward_dynamics`).
+            #first: f64,
+            #( #rest: f64, )*
+        },
+    };
     let inv_values: Vec<TokenStream> = hoisted
         .iter()
         .map(|&i| {
-            let d = product_sum(&d.lagrange.mass[i][i], &fields);
+            let d = product_sum(&plan.pivots[i], &fields);
             quote!(1.0 / (#d))
         })
         .collect();
@@ -496,8 +504,7 @@ pub fn module(plan: &Plan<'_>, source: &str, runtime: Option<&str>) -> Result<Mo
         #[derive(Clone, Copy, Debug, PartialEq)]
         struct Constants {
             #( #k_fields: f64, )*
-            /// Reciprocals of the constant pivots of M (hoisted out of `forward_dynamics`).
-            #( #inv_fields: f64, )*
+            #inv_decl
         }
 
         #[doc = #ops_doc]
@@ -811,7 +818,7 @@ fn single_module(
 /// code needs to know of it taken from the model file (spin coordinates, the tilt of the
 /// ground-contact body, where the contact force is among the reactions).
 fn dynamics_impl(plan: &Plan<'_>) -> Result<TokenStream, Error> {
-    let model = &plan.d.model;
+    let model = &plan.model;
     if plan.contact.roots.len() != 2 {
         return Err(Error(format!(
             "model '{}': the runtime trait needs two contact coordinates, found {}",

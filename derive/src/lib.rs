@@ -57,6 +57,75 @@ pub struct Derivation {
     pub contact_accels: Vec<Poly>,
 }
 
+/// A derivation in the form the model's size calls for.
+#[derive(Clone, Debug)]
+pub enum Derived {
+    /// Expanded canonical polynomials, compared term by term (the thesis' models).
+    Expanded(Derivation),
+    /// Expression graphs, compared by the exact randomized identity test (large models).
+    Structured(structured::Structured),
+}
+
+/// Which derivation to run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Form {
+    Expanded,
+    Structured,
+}
+
+/// Up to this many generalized coordinates the expanded form is the default: it is small
+/// there (the thesis' models, 5 at most, derive in well under a second) and gives the
+/// canonical text the snapshots and documents show; beyond, its cost grows about 7× per body.
+pub const EXPANDED_UP_TO: usize = 5;
+
+impl Form {
+    /// The model file's `derivation = "expanded" | "structured"`, else by size.
+    pub fn for_model(model: &Model) -> Form {
+        model.form.unwrap_or(if model.n() <= EXPANDED_UP_TO {
+            Form::Expanded
+        } else {
+            Form::Structured
+        })
+    }
+}
+
+impl Derived {
+    pub fn model(&self) -> &Model {
+        match self {
+            Derived::Expanded(d) => &d.model,
+            Derived::Structured(s) => &s.model,
+        }
+    }
+
+    /// How the two methods' agreement was decided, for people.
+    pub fn verdict(&self) -> String {
+        match self {
+            Derived::Expanded(_) => {
+                "Newton-Euler = Lagrange: exact symbolic difference zero, entry by entry".into()
+            }
+            Derived::Structured(s) => {
+                format!("Newton-Euler = Lagrange: {}", s.agreement.describe())
+            }
+        }
+    }
+
+    /// The text files of the derivation (see [`outputs`]).
+    pub fn outputs(&self) -> Vec<(&'static str, String)> {
+        match self {
+            Derived::Expanded(d) => outputs(d),
+            Derived::Structured(s) => structured::outputs(s),
+        }
+    }
+}
+
+/// Derives a model in the given form (`None`: [`Form::for_model`]).
+pub fn derive_as(model: &Model, form: Option<Form>) -> Result<Derived, Error> {
+    match form.unwrap_or_else(|| Form::for_model(model)) {
+        Form::Expanded => Ok(Derived::Expanded(derive(model)?)),
+        Form::Structured => Ok(Derived::Structured(structured::derive(model)?)),
+    }
+}
+
 /// Derives a model: Lagrange's equations, the energy and the contact rates, after checking
 /// the model's declared angular velocities and generalized forces against its kinematics.
 pub fn derive(model: &Model) -> Result<Derivation, Error> {

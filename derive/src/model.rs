@@ -32,6 +32,8 @@ struct RawModel {
     generalized_forces: Option<Spanned<indexmap::IndexMap<String, Spanned<String>>>>,
     transformations: Option<Spanned<indexmap::IndexMap<String, RawRow>>>,
     printed: Option<Printed>,
+    /// `"expanded"` or `"structured"`; default: by size (see `crate::Form::for_model`).
+    derivation: Option<Spanned<String>>,
 }
 
 #[derive(Deserialize)]
@@ -321,6 +323,8 @@ pub struct Model {
     /// each square root is a constant the derivation treats as its own parameter, numbered
     /// after the declared ones.
     pub derived: Vec<Ast>,
+    /// The derivation the file asks for (`derivation = "expanded" | "structured"`), if any.
+    pub form: Option<crate::Form>,
 }
 
 /// What a name in an expression refers to.
@@ -685,6 +689,19 @@ impl Loader<'_> {
             transformations: None,
             printed: raw.printed,
             derived: Vec::new(),
+            form: match &raw.derivation {
+                None => None,
+                Some(f) => Some(match f.get_ref().as_str() {
+                    "expanded" => crate::Form::Expanded,
+                    "structured" => crate::Form::Structured,
+                    other => {
+                        return Err(self.err(
+                            f.span().start,
+                            format!("derivation = \"{other}\": choose \"expanded\" or \"structured\""),
+                        ))
+                    }
+                }),
+            },
         };
         if !model
             .name

@@ -59,12 +59,15 @@ pub struct Structured {
 type V3 = [Id; 3];
 type M3 = [[Id; 3]; 3];
 
-/// A frame: rotation from the ground, origin in ground axes, angular velocity in its own axes.
+/// A frame: rotation from the ground, origin in ground axes; in its own axes its angular
+/// velocity and the velocity of its origin (contact speeds eliminated). For a factor of a
+/// product, the same relative to the frame before it.
 #[derive(Clone, Copy)]
 struct Pose {
     r: M3,
     o: V3,
     w: V3,
+    v: V3,
 }
 
 /// One body's kinematics, contact speeds eliminated.
@@ -77,6 +80,9 @@ struct Kin {
     a: V3,
     /// Velocity with the contact speeds still free (for Lagrange's `T`).
     v_free: V3,
+    /// Velocity and acceleration of the centre of mass, in the body's frame.
+    v_body: V3,
+    a_body: V3,
     /// Angular velocity of the body and of its frame, body axes.
     omega: V3,
     frame: V3,
@@ -258,33 +264,49 @@ impl Builder<'_> {
         [r[0], r[1], r[2]]
     }
 
-    /// `A·B` of two frames.
+    /// `A·B` of two frames: `ω = R_Bᵀ ω_A + ω_B`, `v = R_Bᵀ (v_A + ω_A × o_B) + v_B`: each
+    /// frame's rates from its parent's in a few operations.
     fn compose(&mut self, a: &Pose, b: &Pose) -> Pose {
         let r = self.mat_mul(&a.r, &b.r);
         let ro = self.mat_vec(&a.r, &b.o);
         let o = self.add3(&a.o, &ro);
         let wa = self.mat_t_vec(&b.r, &a.w);
         let w = self.add3(&wa, &b.w);
-        Pose { r, o, w }
+        let wo = self.cross(&a.w, &b.o);
+        let va = self.add3(&a.v, &wo);
+        let va = self.mat_t_vec(&b.r, &va);
+        let v = self.add3(&va, &b.v);
+        Pose { r, o, w, v }
     }
 
     /// Each frame of the model, built from the frames it names.
-    fn frames(&mut self) -> Result<Vec<Pose>, Error> {
+    fn frames(&mut self, contact: &HashMap<Var, Id>) -> Result<Vec<Pose>, Error> {
         let mut out: Vec<Pose> = Vec::with_capacity(self.model.frames.len());
         for frame in &self.model.frames {
             let mut pose = Pose {
                 r: self.identity(),
                 o: self.zeros(),
                 w: self.zeros(),
+                v: self.zeros(),
             };
-            for f in &frame.factors {
+            for (k, f) in frame.factors.iter().enumerate() {
                 let factor = match f {
+                    // A named frame first is that frame.
+                    Factor::Frame(i) if k == 0 => {
+                        pose = out[*i];
+                        continue;
+                    }
                     Factor::Frame(i) => out[*i],
-                    Factor::Trans(v) => Pose {
-                        r: self.identity(),
-                        o: self.vec3(v)?,
-                        w: self.zeros(),
-                    },
+                    Factor::Trans(t) => {
+                        let o = self.vec3(t)?;
+                        let rate = self.dt3(&o)?;
+                        Pose {
+                            r: self.identity(),
+                            o,
+                            w: self.zeros(),
+                            v: self.subst3(&rate, contact),
+                        }
+                    }
                     Factor::Rot(axis, angle) => {
                         let (s, c, rate) = match *angle {
                             Angle::Coord(q) => (Var::Sin(q), Var::Cos(q), Some(Var::Rate(q))),
@@ -304,12 +326,14 @@ impl Builder<'_> {
                         r[j][i] = s;
                         let mut w = self.zeros();
                         if let Some(u) = rate {
-                            w[*axis] = self.g.var(u);
+                            let u = self.g.var(u);
+                            w[*axis] = self.g.substitute(&[u], contact)[0];
                         }
                         Pose {
                             r,
                             o: self.zeros(),
                             w,
+                            v: self.zeros(),
                         }
                     }
                 };
@@ -367,7 +391,22 @@ impl Builder<'_> {
             }
             let omega = self.subst3(&omega, contact);
             let frame = self.subst3(&pose.w, contact);
+            // In the body's frame: v = v_o + ω_f × c, a = (d/dt of the components) + ω_f × v.
+            let v_body = match &b.com {
+                None => pose.v,
+                Some(c) => {
+                    let c = self.vec3(c)?;
+                    let wc = self.cross(&frame, &c);
+                    self.add3(&pose.v, &wc)
+                }
+            };
+            let dv = self.dt3(&v_body)?;
+            let dv = self.subst3(&dv, contact);
+            let wv = self.cross(&frame, &v_body);
+            let a_body = self.add3(&dv, &wv);
             out.push(Kin {
+                v_body,
+                a_body,
                 mass: self.ast(&b.mass)?,
                 inertia: self.inertia(b)?,
                 p,
@@ -398,7 +437,7 @@ impl Builder<'_> {
         let mut inertial: Vec<(V3, V3, V3)> = Vec::new();
         for k in kin {
             let pv: Vec<V3> = (0..n)
-                .map(|j| self.partial3(&k.v, Var::Rate(j)))
+                .map(|j| self.partial3(&k.v_body, Var::Rate(j)))
                 .collect::<Result<_, _>>()?;
             let pw: Vec<V3> = (0..n)
                 .map(|j| self.partial3(&k.omega, Var::Rate(j)))
@@ -408,7 +447,7 @@ impl Builder<'_> {
                 .collect::<Result<_, _>>()?;
             partial_f.push(pf);
             // The residuals with u̇ = 0: m a₀ and I α₀ + Ω × I ω.
-            let a0 = self.subst3(&k.a, &zero_accel);
+            let a0 = self.subst3(&k.a_body, &zero_accel);
             let ma0 = self.scale3(k.mass, &a0);
             let alpha = self.dt3(&k.omega)?;
             let alpha0 = self.subst3(&alpha, &zero_accel);
@@ -462,8 +501,10 @@ impl Builder<'_> {
                         c = self.g.add(c, inertial[b].2[axis]);
                     }
                 }
+                // Gravity in ground axes, where it has one component.
+                let pv = self.partial3(&k.v, Var::Rate(i))?;
                 let mg = self.scale3(k.mass, gravity);
-                let w = self.g.dot(&partial_v[b][i], &mg);
+                let w = self.g.dot(&pv, &mg);
                 gr = self.g.sub(gr, w);
                 let f = self.g.dot(&partial_w[b][i], &k.torque);
                 q = self.g.add(q, f);
@@ -656,8 +697,8 @@ pub fn derive(model: &Model) -> Result<Structured, Error> {
         g: Graph::default(),
     };
     let gravity = b.vec3(&model.gravity)?;
-    let frames = b.frames()?;
     let (contact, rates) = b.contact()?;
+    let frames = b.frames(&contact)?;
     let kin = b.kinematics(&frames, &contact)?;
     check_declared(model, &mut b, &kin)?;
     let ne = b.newton_euler(&kin, &gravity)?;
@@ -693,4 +734,118 @@ pub fn derive(model: &Model) -> Result<Structured, Error> {
         reactions,
         agreement,
     })
+}
+
+/// Renders graph nodes as a straight-line program: nodes used more than once become
+/// temporaries `t1, t2, …` (in dependency order), the rest is written inline.
+pub fn program(graph: &Graph, names: &crate::ir::Names, outputs: &[(String, Id)]) -> String {
+    use crate::graph::Node;
+    let roots: Vec<Id> = outputs.iter().map(|(_, id)| *id).collect();
+    let live = graph.reachable(&roots);
+    let mut uses: HashMap<Id, usize> = HashMap::new();
+    for &id in &live {
+        match graph.node(id) {
+            Node::Add(a, b) | Node::Mul(a, b) => {
+                *uses.entry(a).or_default() += 1;
+                *uses.entry(b).or_default() += 1;
+            }
+            Node::Neg(a) => *uses.entry(a).or_default() += 1,
+            _ => {}
+        }
+    }
+    let mut text: HashMap<Id, (String, u8)> = HashMap::new();
+    let mut out = String::new();
+    let mut temps = 0usize;
+    // Precedence: 0 sum, 1 product, 2 atom.
+    let wrap = |(s, p): &(String, u8), min: u8| {
+        if *p < min {
+            format!("({s})")
+        } else {
+            s.clone()
+        }
+    };
+    for &id in &live {
+        let e = match graph.node(id) {
+            Node::Num(r) if r.den == 1 && r.num >= 0 => (r.to_string(), 2),
+            Node::Num(r) => (r.to_string(), 1),
+            Node::Var(v) => (names.var(v), 2),
+            Node::Add(a, b) => match graph.node(b) {
+                Node::Neg(nb) if text.contains_key(&nb) && uses.get(&b) == Some(&1) => {
+                    (format!("{} - {}", text[&a].0, wrap(&text[&nb], 1)), 0)
+                }
+                _ => (format!("{} + {}", text[&a].0, text[&b].0), 0),
+            },
+            Node::Mul(a, b) => (format!("{}*{}", wrap(&text[&a], 1), wrap(&text[&b], 1)), 1),
+            Node::Neg(a) => (format!("-{}", wrap(&text[&a], 1)), 1),
+        };
+        let shared = uses.get(&id).copied().unwrap_or(0) > 1 && e.1 < 2;
+        if shared {
+            temps += 1;
+            out.push_str(&format!("t{temps} = {}\n", e.0));
+            text.insert(id, (format!("t{temps}"), 2));
+        } else {
+            text.insert(id, e);
+        }
+    }
+    for (name, id) in outputs {
+        out.push_str(&format!("{name} = {}\n", text[id].0));
+    }
+    out
+}
+
+/// The named entries of a set of rows, as [`program`] takes them.
+fn named_rows(model: &Model, rows: &Rows) -> Vec<(String, Id)> {
+    let n = model.n();
+    let mut out = Vec::new();
+    for i in 0..n {
+        for j in i..n {
+            out.push((entry(model, "M", i, Some(j)), rows.mass[i][j]));
+        }
+    }
+    for (part, list) in [
+        ("C", &rows.coriolis),
+        ("G", &rows.gravity),
+        ("Q", &rows.forces),
+    ] {
+        for (i, id) in list.iter().enumerate() {
+            out.push((entry(model, part, i, None), *id));
+        }
+    }
+    out
+}
+
+/// The text files of a structured derivation, as `crate::outputs` gives the expanded ones:
+/// each method's equations as a straight-line program, then the energy and contact rates
+/// (Lagrange) or the reaction forces (Newton–Euler).
+pub fn outputs(s: &Structured) -> Vec<(&'static str, String)> {
+    let model = &s.model;
+    let names = model.names();
+    let header = |method: &str| {
+        format!(
+            "# method: {method}, structured (shared subexpressions t1, t2, ...; not expanded)\n\
+             # Newton-Euler = Lagrange: {}\n",
+            s.agreement.describe()
+        )
+    };
+    let mut l = named_rows(model, &s.lagrange);
+    l.push(("T+V".into(), s.energy));
+    for (c, r) in model.constraints.iter().zip(&s.contact_rates) {
+        l.push((format!("{}_dot", model.coords[c.coord]), *r));
+    }
+    let mut ne = named_rows(model, &s.newton_euler);
+    for (j, f) in model.joints.iter().zip(&s.reactions) {
+        for (name, id) in j.forces.iter().zip(f) {
+            ne.push((name.clone(), *id));
+        }
+    }
+    vec![
+        (
+            "lagrange",
+            format!("{}{}", header("lagrange"), program(&s.graph, &names, &l)),
+        ),
+        (
+            "newton_euler",
+            format!("{}{}", header("newton_euler"), program(&s.graph, &names, &ne)),
+        ),
+    ]
 }

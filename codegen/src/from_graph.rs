@@ -1,0 +1,123 @@
+//! From a structured derivation's expression graph to the code DAG: the graph's shared nodes
+//! stay shared, its maximal parameter-only nodes become hoisted constants (computed once in
+//! `Model::new`), and negations are folded into subtractions where they meet a sum.
+
+use std::collections::HashMap;
+
+use unicycle_derive::graph::{self, Graph};
+use unicycle_derive::ir::Var;
+
+use crate::dag::{Dag, Id, Node, Signed};
+use crate::horner::{Coef, Constants};
+use crate::Error;
+
+/// Builds each root of `g` into `dag`; `None` for a root that is zero.
+pub fn build(
+    dag: &mut Dag,
+    consts: &mut Constants,
+    g: &Graph,
+    roots: &[graph::Id],
+) -> Result<Vec<Option<Id>>, Error> {
+    let mut done: HashMap<graph::Id, Signed> = HashMap::new();
+    for &root in roots {
+        // Iterative post-order; constants are leaves here.
+        let mut stack = vec![(root, false)];
+        while let Some((id, ready)) = stack.pop() {
+            if done.contains_key(&id) {
+                continue;
+            }
+            let node = g.node(id);
+            let children: Vec<graph::Id> = match node {
+                _ if g.is_constant(id) => vec![],
+                graph::Node::Add(a, b) | graph::Node::Mul(a, b) => vec![a, b],
+                graph::Node::Neg(a) => vec![a],
+                _ => vec![],
+            };
+            if !ready && children.iter().any(|c| !done.contains_key(c)) {
+                stack.push((id, true));
+                stack.extend(children.into_iter().map(|c| (c, false)));
+                continue;
+            }
+            let s = if g.is_constant(id) {
+                constant(dag, consts, g, id)?
+            } else {
+                match node {
+                    graph::Node::Var(v) => Signed {
+                        id: leaf(dag, v)?,
+                        neg: false,
+                    },
+                    graph::Node::Neg(a) => {
+                        let x = done[&a];
+                        Signed {
+                            id: x.id,
+                            neg: !x.neg,
+                        }
+                    }
+                    graph::Node::Add(a, b) => dag.add_signed(done[&a], done[&b]),
+                    graph::Node::Mul(a, b) => {
+                        let (x, y) = (done[&a], done[&b]);
+                        Signed {
+                            id: dag.mul(x.id, y.id),
+                            neg: x.neg != y.neg,
+                        }
+                    }
+                    graph::Node::Num(_) => unreachable!("numbers are constants"),
+                }
+            };
+            done.insert(id, s);
+        }
+    }
+    Ok(roots
+        .iter()
+        .map(|r| {
+            if g.is_zero(*r) {
+                None
+            } else {
+                Some(dag.resolve(done[r]))
+            }
+        })
+        .collect())
+}
+
+fn constant(
+    dag: &mut Dag,
+    consts: &mut Constants,
+    g: &Graph,
+    id: graph::Id,
+) -> Result<Signed, Error> {
+    let p = g
+        .constant_poly(id)
+        .map_err(|e| Error(e.to_string()))?
+        .unwrap_or_default();
+    if p.is_zero() {
+        return Ok(Signed {
+            id: dag.lit(0.0),
+            neg: false,
+        });
+    }
+    Ok(match consts.coef(p) {
+        Coef::Lit(v) if v < 0.0 => Signed {
+            id: dag.lit(-v),
+            neg: true,
+        },
+        Coef::Lit(v) => Signed {
+            id: dag.lit(v),
+            neg: false,
+        },
+        Coef::Const(i, neg) => Signed {
+            id: dag.intern(Node::Const(i)),
+            neg,
+        },
+    })
+}
+
+fn leaf(dag: &mut Dag, v: Var) -> Result<Id, Error> {
+    Ok(dag.intern(match v {
+        Var::Sin(i) => Node::Sin(i),
+        Var::Cos(i) => Node::Cos(i),
+        Var::Rate(i) => Node::Rate(i),
+        Var::Accel(i) => Node::Accel(i),
+        Var::Input(i) => Node::Input(i),
+        other => return Err(Error(format!("cannot generate code for variable {other:?}"))),
+    }))
+}
