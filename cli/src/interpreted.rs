@@ -7,7 +7,7 @@ use std::sync::Arc;
 
 use unicycle_codegen::plan;
 use unicycle_codegen::tape::{self, Args, Tape};
-use unicycle_derive::{Derivation, Poly};
+use unicycle_derive::{Derived, Poly};
 use unicycle_dynamics::Error as DynError;
 use unicycle_sim::{Error, System};
 
@@ -44,9 +44,9 @@ pub struct Prepared {
 }
 
 /// The tapes of a derivation.
-pub fn prepare(d: &Derivation) -> Result<Prepared, String> {
+pub fn prepare(d: &Derived) -> Result<Prepared, String> {
     let p = plan::plan(d).map_err(|e| e.to_string())?;
-    let model = &d.model;
+    let model = d.model();
     if p.contact.roots.len() != 2 {
         return Err(format!(
             "{}: the simulation needs two contact coordinates, found {}",

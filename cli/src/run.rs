@@ -455,7 +455,7 @@ fn model_file_to_derive(arg: &str) -> Result<Option<crate::interpreted::Prepared
         return Ok(None);
     }
     let model = unicycle_derive::Model::load(p).map_err(|e| Error::Input(e.to_string()))?;
-    let d = unicycle_derive::derive(&model).map_err(|e| Error::Input(e.to_string()))?;
+    let d = unicycle_derive::derive_as(&model, None).map_err(|e| Error::Input(e.to_string()))?;
     eprintln!(
         "{}: derived in-process (not compiled into the runtime): evaluated by interpreting the generated code's plan",
         p.display()

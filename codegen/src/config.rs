@@ -64,7 +64,7 @@ impl Config {
             })?),
         };
         let m = unicycle_derive::Model::load(path).map_err(|e| Error(e.to_string()))?;
-        let d = unicycle_derive::derive(&m).map_err(|e| Error(e.to_string()))?;
+        let d = unicycle_derive::derive_as(&m, None).map_err(|e| Error(e.to_string()))?;
         let source = path.display().to_string();
         let plan = plan::plan(&d)?;
         std::fs::create_dir_all(&out).map_err(|e| Error(format!("{}: {e}", out.display())))?;

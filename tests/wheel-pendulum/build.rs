@@ -2,8 +2,11 @@
 //! Symbolica runs here only; the crate itself depends on `unicycle-dynamics` alone.
 
 fn main() {
-    if let Err(e) = unicycle_codegen::Config::new().compile("models/wheel_pendulum.toml") {
-        println!("cargo:warning={e}");
-        std::process::exit(1);
+    // The pendulum is small (expanded form); the six-link chain is derived in structured form.
+    for model in ["models/wheel_pendulum.toml", "models/wheel_chain_6.toml"] {
+        if let Err(e) = unicycle_codegen::Config::new().compile(model) {
+            println!("cargo:warning={e}");
+            std::process::exit(1);
+        }
     }
 }

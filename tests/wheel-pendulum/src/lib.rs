@@ -8,3 +8,10 @@
 pub mod wheel_pendulum {
     include!(concat!(env!("OUT_DIR"), "/wheel_pendulum.rs"));
 }
+
+/// The scaling benchmark's wheel with a six-link planar chain (`unicycle family --links 6`):
+/// nine coordinates, derived in structured form.
+#[allow(clippy::all, unused_parens)]
+pub mod wheel_chain_6 {
+    include!(concat!(env!("OUT_DIR"), "/wheel_chain_6.rs"));
+}
