@@ -228,6 +228,11 @@ fn bad_models() -> Vec<(&'static str, Vec<u8>, &'static str)> {
             ),
             "shape axis 'V': expected X, Y or Z",
         ),
+        (
+            "derivation-form",
+            replace("chapter = 4\n", "chapter = 4\nderivation = \"fast\"\n"),
+            "derivation = \"fast\": choose \"expanded\" or \"structured\"",
+        ),
     ]
 }
 
@@ -623,7 +628,7 @@ fn linearize_prints_a_b_and_eigenvalues() {
 
 #[test]
 fn every_subcommand_help_shows_an_example() {
-    for sub in ["derive", "simulate", "linearize"] {
+    for sub in ["derive", "simulate", "linearize", "family"] {
         let o = unicycle(&[sub, "--help"]);
         let text = String::from_utf8_lossy(&o.stdout);
         assert!(o.status.success());
@@ -755,5 +760,52 @@ fn an_interpreted_model_file_moves_like_the_compiled_model() {
         .map(|(x, y)| (x - y).abs() / (1.0 + x.abs()))
         .fold(0.0, f64::max);
     assert!(worst < 1e-9, "compiled and interpreted differ by {worst:e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_large_model_is_derived_in_structured_form_and_says_how_it_was_checked() {
+    let dir = scratch("structured");
+    let file = dir.join("chain.toml");
+    let o = unicycle(&["family", "--links", "4", "--out", file.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = dir.join("out");
+    let o = unicycle(&[
+        "derive",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--emit",
+        "rust,c",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("wheel_chain_4: Newton-Euler = Lagrange: exact randomized identity test"),
+        "{err}"
+    );
+    assert!(err.contains("chance that unequal equations pass <= "), "{err}");
+    let ne = std::fs::read_to_string(out.join("wheel_chain_4.newton_euler.txt")).unwrap();
+    assert!(ne.starts_with("# method: newton_euler, structured"), "{ne}");
+    assert!(ne.contains("\nM[beta4,beta4] = ") && ne.contains("\nS4_Z = "), "{ne}");
+    assert!(out.join("rust/wheel_chain_4.rs").is_file());
+    assert!(out.join("c/wheel_chain_4.c").is_file());
+    // Forced: the same file in expanded form (small enough), and documents need that form.
+    let o = unicycle(&[
+        "derive",
+        file.to_str().unwrap(),
+        "--docs",
+        dir.join("docs").to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success());
+    assert!(
+        err.contains("equations documents need the expanded form (--form expanded)"),
+        "{err}"
+    );
+    assert!(!dir.join("docs").exists());
+    let o = unicycle(&["family", "--links", "0", "--out", file.to_str().unwrap()]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("at least one link"));
     let _ = std::fs::remove_dir_all(&dir);
 }
