@@ -136,9 +136,16 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--max-links", type=int, default=8)
     ap.add_argument("--no-sympy", action="store_true")
+    ap.add_argument("--reuse-sympy", action="store_true",
+                    help="take SymPy's times from the existing docs/scaling.csv")
     args = ap.parse_args()
     rows = []
     sympy_gave_up = False
+    previous = {}
+    if args.reuse_sympy:
+        with open(os.path.join(ROOT, "docs", "scaling.csv")) as f:
+            previous = {int(r["links"]): (float(r["sympy_s"]) if r["sympy_s"] else None)
+                        for r in csv.DictReader(f)}
     with tempfile.TemporaryDirectory() as tmp:
         for n in range(1, args.max_links + 1):
             model = os.path.join(tmp, f"wheel_chain_{n}.toml")
@@ -156,7 +163,9 @@ def main():
             ops, fused = op_counts(os.path.join(out, "rust", f"{name}.rs"))
             timing = c_timing(out, name, tmp)
             sym = None
-            if not args.no_sympy and not sympy_gave_up:
+            if args.reuse_sympy:
+                sym = previous.get(n)
+            elif not args.no_sympy and not sympy_gave_up:
                 sym = sympy_time(n)
                 sympy_gave_up = sym is None
             row = {
@@ -177,7 +186,7 @@ def main():
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         s = r["sympy_s"]
-        sym = f"{s:.1f} s" if s else ("> 600 s" if not args.no_sympy else "not run")
+        sym = f"{s:.1f} s" if s else ("not run" if args.no_sympy else "> 600 s")
         ratio = f"{s / r['derive_s']:.0f}×" if s else ""
         print(f"| {r['links']} | {r['dof']} | {r['form']} | {r['derive_s']:.3f} s | {r['emit_s']:.3f} s | {r['rss_mb']:.0f} MB | "
               f"{r['ops_mcgq']} | {r['ops_fused']} | {r['c_mcgq_ns']:.0f} ns | {r['c_forward_ns']:.0f} ns | {sym} | {ratio} |")
