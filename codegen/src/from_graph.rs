@@ -27,11 +27,10 @@ pub fn build(
                 continue;
             }
             let node = g.node(id);
-            let children: Vec<graph::Id> = match node {
-                _ if g.is_constant(id) => vec![],
-                graph::Node::Add(a, b) | graph::Node::Mul(a, b) => vec![a, b],
-                graph::Node::Neg(a) => vec![a],
-                _ => vec![],
+            let children: Vec<graph::Id> = if g.is_constant(id) {
+                vec![]
+            } else {
+                graph::children(node).collect()
             };
             if !ready && children.iter().any(|c| !done.contains_key(c)) {
                 stack.push((id, true));
@@ -60,6 +59,12 @@ pub fn build(
                             id: dag.mul(x.id, y.id),
                             neg: x.neg != y.neg,
                         }
+                    }
+                    graph::Node::Inv(_) | graph::Node::Sqrt(_) => {
+                        return Err(Error(
+                            "division or square root of a state expression: not generated yet"
+                                .into(),
+                        ))
                     }
                     graph::Node::Num(_) => unreachable!("numbers are constants"),
                 }

@@ -24,6 +24,51 @@ pub enum Node {
     Add(Id, Id),
     Mul(Id, Id),
     Neg(Id),
+    /// `1 / a` of a state expression (a contact point's normalization), never constant.
+    Inv(Id),
+    /// `√a` of a state expression, never constant.
+    Sqrt(Id),
+}
+
+/// The arithmetic a graph can be evaluated in (f64, dual numbers for exact derivatives).
+pub trait Arith: Copy {
+    fn from_rational(r: Rational) -> Self;
+    fn add(self, o: Self) -> Self;
+    fn mul(self, o: Self) -> Self;
+    fn neg(self) -> Self;
+    fn inv(self) -> Self;
+    fn sqrt(self) -> Self;
+}
+
+impl Arith for f64 {
+    fn from_rational(r: Rational) -> f64 {
+        r.to_f64()
+    }
+    fn add(self, o: f64) -> f64 {
+        self + o
+    }
+    fn mul(self, o: f64) -> f64 {
+        self * o
+    }
+    fn neg(self) -> f64 {
+        -self
+    }
+    fn inv(self) -> f64 {
+        1.0 / self
+    }
+    fn sqrt(self) -> f64 {
+        f64::sqrt(self)
+    }
+}
+
+/// The children of a node.
+pub fn children(n: Node) -> impl Iterator<Item = Id> {
+    let (a, b) = match n {
+        Node::Add(a, b) | Node::Mul(a, b) => (Some(a), Some(b)),
+        Node::Neg(a) | Node::Inv(a) | Node::Sqrt(a) => (Some(a), None),
+        Node::Num(_) | Node::Var(_) => (None, None),
+    };
+    a.into_iter().chain(b)
 }
 
 /// What to differentiate by: one variable (a coordinate through its sin and cos), or time
@@ -81,6 +126,7 @@ impl Graph {
             Node::Var(v) => v.is_parameter(),
             Node::Add(a, b) | Node::Mul(a, b) => self.is_constant(a) && self.is_constant(b),
             Node::Neg(a) => self.is_constant(a),
+            Node::Inv(_) | Node::Sqrt(_) => false,
         };
         let id = self.nodes.len() as Id;
         self.nodes.push(n);
@@ -186,6 +232,25 @@ impl Graph {
         self.intern(Node::Mul(a.min(b), a.max(b)))
     }
 
+    /// `1 / a`; an error for a zero number.
+    pub fn inv(&mut self, a: Id) -> Result<Id, Error> {
+        match self.node(a) {
+            Node::Num(r) => Rational::new(r.den as i128, r.num as i128)
+                .map(|x| self.num(x))
+                .ok_or_else(|| Error::Derivation("division by zero".into())),
+            Node::Inv(x) => Ok(x),
+            Node::Neg(x) => {
+                let i = self.inv(x)?;
+                Ok(self.neg(i))
+            }
+            _ => Ok(self.intern(Node::Inv(a))),
+        }
+    }
+
+    pub fn sqrt(&mut self, a: Id) -> Id {
+        self.intern(Node::Sqrt(a))
+    }
+
     /// `Σ a_i b_i`.
     pub fn dot(&mut self, a: &[Id], b: &[Id]) -> Id {
         let mut s = self.zero();
@@ -219,15 +284,8 @@ impl Graph {
                 self.memo.insert((d, id), z);
                 continue;
             }
-            let children: &[Id] = match &node {
-                Node::Add(a, b) | Node::Mul(a, b) => &[*a, *b],
-                Node::Neg(a) => std::slice::from_ref(a),
-                _ => &[],
-            };
-            if !ready && !children.is_empty() {
-                let pending: Vec<Id> = children
-                    .iter()
-                    .copied()
+            if !ready {
+                let pending: Vec<Id> = children(node)
                     .filter(|c| !self.memo.contains_key(&(d, *c)))
                     .collect();
                 if !pending.is_empty() {
@@ -253,6 +311,20 @@ impl Graph {
                     let x = self.mul(da, b);
                     let y = self.mul(a, db);
                     self.add(x, y)
+                }
+                // d(1/a) = −da / a², d√a = da / (2√a)
+                Node::Inv(a) => {
+                    let da = get(self, a);
+                    let sq = self.mul(id, id);
+                    let p = self.mul(da, sq);
+                    self.neg(p)
+                }
+                Node::Sqrt(a) => {
+                    let da = get(self, a);
+                    let i = self.inv(id)?;
+                    let half = self.num(Rational { num: 1, den: 2 });
+                    let p = self.mul(da, i);
+                    self.mul(half, p)
                 }
             };
             self.memo.insert((d, id), out);
@@ -312,14 +384,9 @@ impl Graph {
                     done.insert(id, id);
                     continue;
                 }
-                let children: Vec<Id> = match node {
-                    Node::Add(a, b) | Node::Mul(a, b) => vec![a, b],
-                    Node::Neg(a) => vec![a],
-                    _ => vec![],
-                };
-                if !ready && children.iter().any(|c| !done.contains_key(c)) {
+                if !ready && children(node).any(|c| !done.contains_key(&c)) {
                     stack.push((id, true));
-                    stack.extend(children.into_iter().map(|c| (c, false)));
+                    stack.extend(children(node).map(|c| (c, false)));
                     continue;
                 }
                 let r = match node {
@@ -328,6 +395,10 @@ impl Graph {
                     Node::Add(a, b) => self.add(done[&a], done[&b]),
                     Node::Mul(a, b) => self.mul(done[&a], done[&b]),
                     Node::Neg(a) => self.neg(done[&a]),
+                    // A substitution cannot make a state expression a zero number here
+                    // (only speeds and accelerations are substituted).
+                    Node::Inv(a) => self.inv(done[&a]).unwrap_or(id),
+                    Node::Sqrt(a) => self.sqrt(done[&a]),
                 };
                 done.insert(id, r);
             }
@@ -344,11 +415,7 @@ impl Graph {
             if std::mem::replace(&mut seen[id as usize], true) {
                 continue;
             }
-            match self.node(id) {
-                Node::Add(a, b) | Node::Mul(a, b) => stack.extend([a, b]),
-                Node::Neg(a) => stack.push(a),
-                _ => {}
-            }
+            stack.extend(children(self.node(id)));
         }
         (0..self.nodes.len() as Id)
             .filter(|&i| seen[i as usize])
@@ -356,23 +423,18 @@ impl Graph {
     }
 
     /// Evaluates `roots` in any arithmetic, with `leaf` giving each variable's value.
-    pub fn eval<T: Copy>(
-        &self,
-        roots: &[Id],
-        leaf: impl Fn(Var) -> T,
-        num: impl Fn(Rational) -> T,
-        ops: (fn(T, T) -> T, fn(T, T) -> T, fn(T) -> T),
-    ) -> Vec<T> {
-        let (add, mul, neg) = ops;
+    pub fn eval<T: Arith>(&self, roots: &[Id], leaf: impl Fn(Var) -> T) -> Vec<T> {
         let live = self.reachable(roots);
         let mut val: HashMap<Id, T> = HashMap::with_capacity(live.len());
         for id in live {
             let v = match self.node(id) {
-                Node::Num(r) => num(r),
+                Node::Num(r) => T::from_rational(r),
                 Node::Var(x) => leaf(x),
-                Node::Add(a, b) => add(val[&a], val[&b]),
-                Node::Mul(a, b) => mul(val[&a], val[&b]),
-                Node::Neg(a) => neg(val[&a]),
+                Node::Add(a, b) => val[&a].add(val[&b]),
+                Node::Mul(a, b) => val[&a].mul(val[&b]),
+                Node::Neg(a) => val[&a].neg(),
+                Node::Inv(a) => val[&a].inv(),
+                Node::Sqrt(a) => val[&a].sqrt(),
             };
             val.insert(id, v);
         }
@@ -381,12 +443,14 @@ impl Graph {
 
     /// Evaluates `roots` in floating point.
     pub fn eval_f64(&self, roots: &[Id], leaf: impl Fn(Var) -> f64) -> Vec<f64> {
-        self.eval(
-            roots,
-            leaf,
-            Rational::to_f64,
-            (|a, b| a + b, |a, b| a * b, |a| -a),
-        )
+        self.eval(roots, leaf)
+    }
+
+    /// Whether a division or square root of a state expression is reachable from `roots`.
+    pub fn is_rational_or_algebraic(&self, roots: &[Id]) -> bool {
+        self.reachable(roots)
+            .iter()
+            .any(|&id| matches!(self.node(id), Node::Inv(_) | Node::Sqrt(_)))
     }
 
     /// A constant node as a polynomial in the parameters (for the generated code's hoisted
@@ -403,6 +467,7 @@ impl Graph {
                 Node::Add(a, b) => polys[&a].plus(&polys[&b]).ok_or_else(overflow)?,
                 Node::Mul(a, b) => polys[&a].times(&polys[&b]).ok_or_else(overflow)?,
                 Node::Neg(a) => polys[&a].scaled(-Rational::ONE).ok_or_else(overflow)?,
+                Node::Inv(_) | Node::Sqrt(_) => return Ok(None),
             };
             polys.insert(n, p);
         }

@@ -171,6 +171,9 @@ fn evaluate(graph: &Graph, roots: &[Id], point: &mut Point) -> HashMap<Id, u64> 
             Node::Add(a, b) => add(val[&a], val[&b]),
             Node::Mul(a, b) => mul(val[&a], val[&b]),
             Node::Neg(a) => neg(val[&a]),
+            // `agree` refuses graphs with these (not polynomials); an inverse is still exact.
+            Node::Inv(a) => inv(val[&a]),
+            Node::Sqrt(_) => 0,
         };
         val.insert(id, v);
     }
@@ -237,6 +240,7 @@ fn degrees(graph: &Graph, roots: &[Id]) -> HashMap<Id, Degrees> {
             Node::Add(a, b) => merge(&deg[&a], &deg[&b], u64::max),
             Node::Mul(a, b) => merge(&deg[&a], &deg[&b], |x, y| x + y),
             Node::Neg(a) => deg[&a].clone(),
+            Node::Inv(_) | Node::Sqrt(_) => Vec::new(),
         };
         deg.insert(id, d);
     }
@@ -259,12 +263,19 @@ fn difference_degree(deg: &HashMap<Id, Degrees>, a: Id, b: Id) -> u64 {
 }
 
 /// Tests `a == b` for every pair at `points` random points; on a difference, the label of the
-/// first pair that differs.
+/// first pair that differs. Polynomials only: a pair that holds a division or square root of
+/// a state expression fails (its label is returned).
 pub fn agree<L: Clone>(
     graph: &Graph,
     pairs: &[(L, Id, Id)],
     points: usize,
 ) -> Result<Agreement, L> {
+    if let Some((label, _, _)) = pairs
+        .iter()
+        .find(|(_, a, b)| graph.is_rational_or_algebraic(&[*a, *b]))
+    {
+        return Err(label.clone());
+    }
     let roots: Vec<Id> = pairs.iter().flat_map(|(_, a, b)| [*a, *b]).collect();
     let mut rng = Rng::new();
     for _ in 0..points {

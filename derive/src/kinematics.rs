@@ -24,6 +24,10 @@ pub fn frames(ctx: &Ctx<'_>) -> Result<Vec<Mat4>, Error> {
                 }
                 Factor::Rot(axis, Angle::Coord(q)) => rotation(*axis, ctx.sin(*q), ctx.cos(*q)),
                 Factor::Rot(axis, Angle::Param(p)) => rotation(*axis, ctx.sin_p(*p), ctx.cos_p(*p)),
+                Factor::Rot(axis, Angle::Pi) => rotation(*axis, Atom::num(0), Atom::num(-1)),
+                Factor::Rot(axis, Angle::NegParam(p)) => {
+                    rotation(*axis, -ctx.sin_p(*p), ctx.cos_p(*p))
+                }
             };
             t = mat_mul(&t, &m);
         }

@@ -10,6 +10,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub(crate) mod cas;
+pub mod constrained;
 pub mod docs;
 pub mod equations;
 pub mod error;
@@ -149,6 +150,12 @@ pub fn normal_forms(model: &Model, exprs: &[expr::Ast]) -> Result<Vec<Poly>, Err
 }
 
 fn derive_on_worker(model: &Model) -> Result<Derivation, Error> {
+    if !model.wheels.is_empty() {
+        return Err(Error::Derivation(format!(
+            "{}: [[wheels]] (derived rolling contact) need the structured derivation",
+            model.file.display()
+        )));
+    }
     let ctx = symbolic::Ctx::new(model);
     // The written rates and housing directions against the kinematics, before any derivation.
     let derived = kinematics::derived_rates(&ctx, &kinematics::frames(&ctx)?);

@@ -29,6 +29,9 @@ struct RawModel {
     bodies: Vec<RawBody>,
     #[serde(default)]
     joints: Vec<RawJoint>,
+    /// Knife-edge wheels rolling on the ground (contact point and constraints derived).
+    #[serde(default)]
+    wheels: Vec<RawWheel>,
     generalized_forces: Option<Spanned<indexmap::IndexMap<String, Spanned<String>>>>,
     transformations: Option<Spanned<indexmap::IndexMap<String, RawRow>>>,
     printed: Option<Printed>,
@@ -51,6 +54,15 @@ struct RawJoint {
     moments: Vec<Spanned<Vec<Spanned<String>>>>,
     #[serde(default)]
     thesis: String,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawWheel {
+    body: Spanned<String>,
+    /// The axle: X, Y or Z of the body's frame.
+    axle: Spanned<String>,
+    radius: Spanned<String>,
 }
 
 #[derive(Deserialize)]
@@ -84,6 +96,13 @@ struct RawParam {
 struct RawCoordinates {
     generalized: Vec<Spanned<String>>,
     contact: Vec<Spanned<String>>,
+    /// Generalized coordinates fixed by the wheels' holonomic constraints (one per wheel whose
+    /// height is not identically zero), solved numerically.
+    #[serde(default)]
+    dependent: Vec<Spanned<String>>,
+    /// Generalized speeds fixed by the wheels' velocity constraints.
+    #[serde(default)]
+    dependent_speeds: Vec<Spanned<String>>,
 }
 
 #[derive(Deserialize)]
@@ -176,6 +195,10 @@ pub enum Factor {
 pub enum Angle {
     Coord(usize),
     Param(usize),
+    /// Minus a parameter (`RotY(-lambda)`): a constant angle the other way.
+    NegParam(usize),
+    /// A half turn, `RotX(pi)` (exact: sin 0, cos −1), to turn axes over (z down).
+    Pi,
 }
 
 #[derive(Clone, Debug)]
@@ -287,6 +310,15 @@ pub struct Row {
     pub terms: Vec<(usize, usize, Ast)>,
 }
 
+/// A knife-edge wheel rolling without slip on the ground plane `Z = 0`: the body (its frame's
+/// origin is the wheel's centre), the axle axis of the body's frame, the radius.
+#[derive(Clone, Debug)]
+pub struct Wheel {
+    pub body: usize,
+    pub axle: usize,
+    pub radius: Ast,
+}
+
 /// A rolling constraint `d(coordinate)/dt = rate`, for a contact coordinate.
 #[derive(Clone, Debug)]
 pub struct Constraint {
@@ -325,6 +357,11 @@ pub struct Model {
     pub derived: Vec<Ast>,
     /// The derivation the file asks for (`derivation = "expanded" | "structured"`), if any.
     pub form: Option<crate::Form>,
+    /// Rolling wheels whose contact the tool derives (holonomic and velocity constraints).
+    pub wheels: Vec<Wheel>,
+    /// Generalized coordinates and speeds the wheels' constraints make dependent.
+    pub dependent: Vec<usize>,
+    pub dependent_speeds: Vec<usize>,
 }
 
 /// What a name in an expression refers to.
@@ -467,7 +504,7 @@ impl Model {
             match f {
                 Factor::Frame(i) => out.extend(self.rotations(*i)),
                 Factor::Rot(axis, Angle::Coord(q)) => out.push((*axis, *q)),
-                Factor::Rot(_, Angle::Param(_)) => {}
+                Factor::Rot(_, Angle::Param(_) | Angle::NegParam(_) | Angle::Pi) => {}
                 Factor::Trans(_) => {}
             }
         }
@@ -689,6 +726,9 @@ impl Loader<'_> {
             transformations: None,
             printed: raw.printed,
             derived: Vec::new(),
+            wheels: Vec::new(),
+            dependent: Vec::new(),
+            dependent_speeds: Vec::new(),
             form: match &raw.derivation {
                 None => None,
                 Some(f) => Some(match f.get_ref().as_str() {
@@ -894,6 +934,7 @@ impl Loader<'_> {
             }
         }
         self.joints(&mut model, &raw.joints, &mut seen)?;
+        self.wheels(&mut model, &raw.wheels, &raw.coordinates)?;
 
         if let Some(gf_raw) = &raw.generalized_forces {
             let gf = gf_raw.get_ref();
@@ -947,6 +988,61 @@ impl Loader<'_> {
             .map(|s| self.position(s.span().start + 1))
             .collect();
         Ok(Declared { value, at })
+    }
+
+    /// `[[wheels]]` and the dependent coordinates and speeds their constraints fix.
+    fn wheels(
+        &self,
+        model: &mut Model,
+        wheels: &[RawWheel],
+        coordinates: &RawCoordinates,
+    ) -> Result<(), Error> {
+        for w in wheels {
+            let body = model
+                .bodies
+                .iter()
+                .position(|b| &b.name == w.body.get_ref())
+                .ok_or_else(|| {
+                    self.err(w.body.span().start, format!("unknown body '{}'", w.body.get_ref()))
+                })?;
+            let axle = self.axis(&w.axle, "axle")?;
+            let radius = self.scalar(model, &w.radius, false)?;
+            if !params_only(model, &radius) || eval_constant(model, &radius).is_none_or(|v| v <= 0.0) {
+                return Err(self.err(
+                    w.radius.span().start,
+                    "a wheel's radius must be a positive expression of parameters",
+                ));
+            }
+            model.wheels.push(Wheel { body, axle, radius });
+        }
+        let generalized = |s: &Spanned<String>| -> Result<usize, Error> {
+            match model.coords.iter().position(|c| c == s.get_ref()) {
+                Some(i) if i < model.n_generalized => Ok(i),
+                _ => Err(self.err(
+                    s.span().start,
+                    format!("'{}' is not a generalized coordinate", s.get_ref()),
+                )),
+            }
+        };
+        let dependent = coordinates
+            .dependent
+            .iter()
+            .map(generalized)
+            .collect::<Result<Vec<_>, _>>()?;
+        let speeds = coordinates
+            .dependent_speeds
+            .iter()
+            .map(generalized)
+            .collect::<Result<Vec<_>, _>>()?;
+        if model.wheels.is_empty() && !(dependent.is_empty() && speeds.is_empty()) {
+            return Err(self.err(
+                0,
+                "dependent coordinates or speeds need [[wheels]] whose constraints fix them",
+            ));
+        }
+        model.dependent = dependent;
+        model.dependent_speeds = speeds;
+        Ok(())
     }
 
     fn axis(&self, s: &Spanned<String>, what: &str) -> Result<usize, Error> {
@@ -1359,8 +1455,8 @@ impl Loader<'_> {
                 self.divisor(model, b, base)
             }
             Ast::Call(f, args, off) if f == "sin" || f == "cos" => match args.as_slice() {
-                [Ast::Ident(c, _)] if matches!(model.lookup(c), Some(Symbol::Coord(_))) => Ok(()),
-                _ => Err(self.err(base + off, format!("{f}() takes one coordinate, e.g. {f}(theta)"))),
+                [Ast::Ident(c, _)] if matches!(model.lookup(c), Some(Symbol::Coord(_) | Symbol::Param(_))) => Ok(()),
+                _ => Err(self.err(base + off, format!("{f}() takes one coordinate or parameter, e.g. {f}(theta)"))),
             },
             Ast::Call(f, args, off) if f == "sqrt" => match args.as_slice() {
                 [a] if params_only(model, a) => match eval_constant(model, a) {
@@ -1434,11 +1530,21 @@ impl Loader<'_> {
                     out.push(Factor::Trans([a.clone(), b.clone(), c.clone()]));
                     Ok(())
                 }
-                ("RotX" | "RotY" | "RotZ", [Ast::Ident(q, qoff)]) => {
-                    let angle = match model.lookup(q) {
-                        Some(Symbol::Coord(i)) => Angle::Coord(i),
-                        Some(Symbol::Param(i)) => Angle::Param(i),
-                        _ => return Err(self.err(base + qoff, format!("{f}() takes a coordinate or a parameter (a constant angle), found '{q}'"))),
+                ("RotX" | "RotY" | "RotZ", [arg @ (Ast::Ident(..) | Ast::Neg(_))]) => {
+                    let (q, qoff, negative) = match arg {
+                        Ast::Ident(q, qoff) => (q, *qoff, false),
+                        Ast::Neg(inner) => match inner.as_ref() {
+                            Ast::Ident(q, qoff) => (q, *qoff, true),
+                            _ => return Err(self.err(base + off, format!("{f}() takes a coordinate, a parameter or minus a parameter"))),
+                        },
+                        _ => unreachable!("matched above"),
+                    };
+                    let angle = match (model.lookup(q), negative) {
+                        (None, false) if q == "pi" => Angle::Pi,
+                        (Some(Symbol::Coord(i)), false) => Angle::Coord(i),
+                        (Some(Symbol::Param(i)), false) => Angle::Param(i),
+                        (Some(Symbol::Param(i)), true) => Angle::NegParam(i),
+                        _ => return Err(self.err(base + qoff, format!("{f}() takes a coordinate or a parameter (a constant angle, or minus one), found '{q}'"))),
                     };
                     let axis = match f.as_str() {
                         "RotX" => 0,
@@ -1530,7 +1636,9 @@ fn params_only(model: &Model, ast: &Ast) -> bool {
         Ast::Add(a, b) | Ast::Sub(a, b) | Ast::Mul(a, b) | Ast::Div(a, b) => {
             params_only(model, a) && params_only(model, b)
         }
-        Ast::Call(f, args, _) => f == "sqrt" && args.iter().all(|a| params_only(model, a)),
+        Ast::Call(f, args, _) => {
+            matches!(f.as_str(), "sqrt" | "sin" | "cos") && args.iter().all(|a| params_only(model, a))
+        }
     }
 }
 

@@ -112,6 +112,10 @@ pub fn frames(model: &Model, at: &At<'_>) -> Option<Vec<Pose>> {
                 Factor::Rot(axis, Angle::Param(p)) => {
                     Pose::rotation_about(*axis, *at.params.get(*p)?)
                 }
+                Factor::Rot(axis, Angle::Pi) => Pose::rotation_about(*axis, std::f64::consts::PI),
+                Factor::Rot(axis, Angle::NegParam(p)) => {
+                    Pose::rotation_about(*axis, -*at.params.get(*p)?)
+                }
             };
             t = t.then(&m);
         }

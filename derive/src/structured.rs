@@ -54,6 +54,23 @@ pub struct Structured {
     pub reactions: Vec<[Id; 3]>,
     /// How Newton–Euler = Lagrange was decided.
     pub agreement: Agreement,
+    /// Per `[[wheels]]` entry, its contact with the ground (derived).
+    pub contacts: Vec<Contact>,
+}
+
+/// A knife-edge wheel's contact with the ground plane. With `e` the axle (unit, ground axes)
+/// and `k` the vertical, the rim point lowest along `k` is `c + r (e_z e − k) / √(1 − e_z²)`
+/// (`c` the centre): it needs a square root once the wheel is leaned and steered.
+#[derive(Clone, Debug)]
+pub struct Contact {
+    /// The contact point's height, `c_z − r √(1 − e_z²)`: zero is a holonomic constraint
+    /// (identically zero for a wheel whose frame starts at its contact point).
+    pub height: Id,
+    /// Its rate along the motion (linear in the speeds).
+    pub height_rate: Id,
+    /// The horizontal velocity of the wheel's material point at the contact (no slip: zero),
+    /// linear in the speeds.
+    pub slip: [Id; 2],
 }
 
 type V3 = [Id; 3];
@@ -152,6 +169,8 @@ impl Builder<'_> {
                 (fname @ ("sin" | "cos"), [Ast::Ident(c, _)]) => match self.model.lookup(c) {
                     Some(Symbol::Coord(i)) if fname == "sin" => self.g.var(Var::Sin(i)),
                     Some(Symbol::Coord(i)) => self.g.var(Var::Cos(i)),
+                    Some(Symbol::Param(i)) if fname == "sin" => self.g.var(Var::SinP(i)),
+                    Some(Symbol::Param(i)) => self.g.var(Var::CosP(i)),
                     _ => return Err(Error::Derivation(format!("{f}({c}): not a coordinate"))),
                 },
                 _ => return Err(Error::Derivation(format!("unexpected call '{f}'"))),
@@ -309,10 +328,16 @@ impl Builder<'_> {
                     }
                     Factor::Rot(axis, angle) => {
                         let (s, c, rate) = match *angle {
-                            Angle::Coord(q) => (Var::Sin(q), Var::Cos(q), Some(Var::Rate(q))),
-                            Angle::Param(p) => (Var::SinP(p), Var::CosP(p), None),
+                            Angle::Coord(q) => {
+                                (self.g.var(Var::Sin(q)), self.g.var(Var::Cos(q)), Some(Var::Rate(q)))
+                            }
+                            Angle::Param(p) => (self.g.var(Var::SinP(p)), self.g.var(Var::CosP(p)), None),
+                            Angle::NegParam(p) => {
+                                let s = self.g.var(Var::SinP(p));
+                                (self.g.neg(s), self.g.var(Var::CosP(p)), None)
+                            }
+                            Angle::Pi => (self.g.zero(), self.g.int(-1), None),
                         };
-                        let (s, c) = (self.g.var(s), self.g.var(c));
                         let mut r = self.identity();
                         let (i, j) = match axis {
                             0 => (1, 2),
@@ -722,7 +747,14 @@ pub fn derive(model: &Model) -> Result<Structured, Error> {
             }
         }
     }
-    let reactions = b.reactions(&kin, &frames, &gravity);
+    // With a wheel's contact closing a loop, a joint's subtree also feels that contact's force:
+    // the tree's reactions would be wrong, so none are given.
+    let reactions = if model.wheels.is_empty() {
+        b.reactions(&kin, &frames, &gravity)
+    } else {
+        Vec::new()
+    };
+    let contacts = b.contacts(&kin, &frames, &contact)?;
     let agreement = agreement(model, &b.g, &ne, &lagrange)?;
     Ok(Structured {
         model: model.clone(),
@@ -733,7 +765,52 @@ pub fn derive(model: &Model) -> Result<Structured, Error> {
         contact_rates: rates.into_iter().map(|(_, r)| r).collect(),
         reactions,
         agreement,
+        contacts,
     })
+}
+
+impl Builder<'_> {
+    fn contacts(
+        &mut self,
+        kin: &[Kin],
+        frames: &[Pose],
+        contact: &HashMap<Var, Id>,
+    ) -> Result<Vec<Contact>, Error> {
+        let model = self.model;
+        let mut out = Vec::new();
+        for w in &model.wheels {
+            let body = &model.bodies[w.body];
+            let pose = frames[body.frame];
+            let k = &kin[w.body];
+            let r = self.ast(&w.radius)?;
+            let e: V3 = std::array::from_fn(|i| pose.r[i][w.axle]);
+            let ez2 = self.g.mul(e[2], e[2]);
+            let one = self.g.one();
+            let rad = self.g.sub(one, ez2);
+            let s = self.g.sqrt(rad);
+            let inv_s = self.g.inv(s)?;
+            // d = (e_z e − k) / s, the unit vector from the centre to the contact.
+            let mut d = self.scale3(e[2], &e);
+            d[2] = self.g.sub(d[2], one);
+            let d = self.scale3(inv_s, &d);
+            let rd = self.scale3(r, &d);
+            let rs = self.g.mul(r, s);
+            let height = self.g.sub(pose.o[2], rs);
+            let rate = self.g.dt(height)?;
+            let height_rate = self.g.substitute(&[rate], contact)[0];
+            // Material point: v_c + ω × (r d), the centre's velocity and ω in ground axes.
+            let vc = self.mat_vec(&pose.r, &pose.v);
+            let omega = self.mat_vec(&pose.r, &k.omega);
+            let w_rd = self.cross(&omega, &rd);
+            let slip = [self.g.add(vc[0], w_rd[0]), self.g.add(vc[1], w_rd[1])];
+            out.push(Contact {
+                height,
+                height_rate,
+                slip,
+            });
+        }
+        Ok(out)
+    }
 }
 
 /// Renders graph nodes as a straight-line program: nodes used more than once become
@@ -744,13 +821,8 @@ pub fn program(graph: &Graph, names: &crate::ir::Names, outputs: &[(String, Id)]
     let live = graph.reachable(&roots);
     let mut uses: HashMap<Id, usize> = HashMap::new();
     for &id in &live {
-        match graph.node(id) {
-            Node::Add(a, b) | Node::Mul(a, b) => {
-                *uses.entry(a).or_default() += 1;
-                *uses.entry(b).or_default() += 1;
-            }
-            Node::Neg(a) => *uses.entry(a).or_default() += 1,
-            _ => {}
+        for c in crate::graph::children(graph.node(id)) {
+            *uses.entry(c).or_default() += 1;
         }
     }
     let mut text: HashMap<Id, (String, u8)> = HashMap::new();
@@ -777,6 +849,8 @@ pub fn program(graph: &Graph, names: &crate::ir::Names, outputs: &[(String, Id)]
             },
             Node::Mul(a, b) => (format!("{}*{}", wrap(&text[&a], 1), wrap(&text[&b], 1)), 1),
             Node::Neg(a) => (format!("-{}", wrap(&text[&a], 1)), 1),
+            Node::Inv(a) => (format!("1/{}", wrap(&text[&a], 2)), 1),
+            Node::Sqrt(a) => (format!("sqrt({})", text[&a].0), 2),
         };
         let shared = uses.get(&id).copied().unwrap_or(0) > 1 && e.1 < 2;
         if shared {

@@ -187,6 +187,8 @@ impl<'m> Ctx<'m> {
                 (fname @ ("sin" | "cos"), [Ast::Ident(c, _)]) => match self.model.lookup(c) {
                     Some(Name::Coord(i)) if fname == "sin" => self.sin(i),
                     Some(Name::Coord(i)) => self.cos(i),
+                    Some(Name::Param(i)) if fname == "sin" => self.sin_p(i),
+                    Some(Name::Param(i)) => self.cos_p(i),
                     _ => return Err(Error::Derivation(format!("{f}({c}): not a coordinate"))),
                 },
                 _ => return Err(Error::Derivation(format!("unexpected call '{f}'"))),

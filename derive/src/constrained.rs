@@ -1,0 +1,468 @@
+//! Models with rolling wheels ([`Contact`](crate::structured::Contact)): holonomic constraints
+//! (a wheel touches the ground) make some coordinates dependent, velocity constraints (it rolls
+//! without slip) some speeds. Here they are solved numerically at a state, and the motion on
+//! the constraint manifold is linearized exactly: the structured derivation's graph is
+//! evaluated in dual numbers, so every derivative is exact to rounding (no finite
+//! differences), which is what reproducing published linearized matrices to 1e-12 needs.
+//!
+//! The equations: `M u̇ + C + G = Q + Aᵀ λ` (the model's rows, rear contact eliminated as
+//! usual), `A(q) u = 0` (each wheel's horizontal slip and its height's rate), `A u̇ + b = 0`;
+//! `h(q) = 0` fixes the dependent coordinates.
+
+use crate::error::Error;
+use crate::graph::{Arith, Graph, Id};
+use crate::ir::{Rational, Var};
+use crate::structured::Structured;
+
+/// Derivative directions a [`Dual`] carries (independent coordinates, speeds and inputs).
+pub const K: usize = 16;
+
+/// A dual number: a value and its derivatives along [`K`] directions.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Dual {
+    pub v: f64,
+    pub d: [f64; K],
+}
+
+impl Dual {
+    pub fn constant(v: f64) -> Dual {
+        Dual { v, d: [0.0; K] }
+    }
+
+    /// The variable number `k` at value `v`.
+    pub fn variable(v: f64, k: usize) -> Dual {
+        let mut d = [0.0; K];
+        d[k] = 1.0;
+        Dual { v, d }
+    }
+
+    fn map(self, f: f64, df: f64) -> Dual {
+        Dual {
+            v: f,
+            d: self.d.map(|x| df * x),
+        }
+    }
+
+    pub fn sin(self) -> Dual {
+        self.map(self.v.sin(), self.v.cos())
+    }
+
+    pub fn cos(self) -> Dual {
+        self.map(self.v.cos(), -self.v.sin())
+    }
+
+    fn sub(self, o: Dual) -> Dual {
+        self.add(o.neg())
+    }
+}
+
+impl Arith for Dual {
+    fn from_rational(r: Rational) -> Dual {
+        Dual::constant(r.to_f64())
+    }
+    fn add(self, o: Dual) -> Dual {
+        Dual {
+            v: self.v + o.v,
+            d: std::array::from_fn(|i| self.d[i] + o.d[i]),
+        }
+    }
+    fn mul(self, o: Dual) -> Dual {
+        Dual {
+            v: self.v * o.v,
+            d: std::array::from_fn(|i| self.d[i] * o.v + self.v * o.d[i]),
+        }
+    }
+    fn neg(self) -> Dual {
+        self.map(-self.v, -1.0)
+    }
+    fn inv(self) -> Dual {
+        self.map(1.0 / self.v, -1.0 / (self.v * self.v))
+    }
+    fn sqrt(self) -> Dual {
+        let r = self.v.sqrt();
+        self.map(r, 0.5 / r)
+    }
+}
+
+/// Solves `a x = b` by Gaussian elimination with partial pivoting (on the values); `None` if
+/// singular.
+fn solve(mut a: Vec<Vec<Dual>>, mut b: Vec<Dual>) -> Option<Vec<Dual>> {
+    let n = b.len();
+    for col in 0..n {
+        let p = (col..n).max_by(|&i, &j| a[i][col].v.abs().total_cmp(&a[j][col].v.abs()))?;
+        if a[p][col].v.abs() < 1e-300 {
+            return None;
+        }
+        a.swap(col, p);
+        b.swap(col, p);
+        let inv = a[col][col].inv();
+        for r in col + 1..n {
+            let f = a[r][col].mul(inv);
+            for c in col..n {
+                a[r][c] = a[r][c].sub(f.mul(a[col][c]));
+            }
+            b[r] = b[r].sub(f.mul(b[col]));
+        }
+    }
+    let mut x = vec![Dual::constant(0.0); n];
+    for r in (0..n).rev() {
+        let mut s = b[r];
+        for c in r + 1..n {
+            s = s.sub(a[r][c].mul(x[c]));
+        }
+        x[r] = s.mul(a[r][r].inv());
+    }
+    Some(x)
+}
+
+/// The graph nodes of a constrained model, ready to evaluate.
+pub struct Constrained<'s> {
+    pub s: &'s Structured,
+    graph: Graph,
+    /// Holonomic constraints `h(q) = 0` and `∂h/∂q_D`.
+    height: Vec<Id>,
+    height_jac: Vec<Vec<Id>>,
+    /// `A` (rows: constraints, columns: generalized speeds) and `b` of `A u̇ + b = 0`.
+    a: Vec<Vec<Id>>,
+    b: Vec<Id>,
+    mass: Vec<Vec<Id>>,
+    rhs: Vec<Id>,
+    /// Generalized coordinates and speeds that stay independent.
+    pub independent: Vec<usize>,
+    pub independent_speeds: Vec<usize>,
+}
+
+/// A state on the constraint manifold with exact derivatives along the chosen directions.
+pub struct Solved {
+    pub q: Vec<Dual>,
+    pub u: Vec<Dual>,
+    pub udot: Vec<Dual>,
+}
+
+impl<'s> Constrained<'s> {
+    pub fn new(s: &'s Structured) -> Result<Constrained<'s>, Error> {
+        let model = &s.model;
+        let n = model.n();
+        let mut g = s.graph.clone();
+        let rows: Vec<Id> = s
+            .contacts
+            .iter()
+            .flat_map(|c| [c.slip[0], c.slip[1], c.height_rate])
+            .collect();
+        if model.dependent.len() != s.contacts.len() || model.dependent_speeds.len() != rows.len()
+        {
+            return Err(Error::Derivation(format!(
+                "{}: {} wheel(s) give {} holonomic and {} velocity constraints: declare as many \
+                 `dependent` coordinates and `dependent_speeds` (found {} and {})",
+                model.file.display(),
+                s.contacts.len(),
+                s.contacts.len(),
+                rows.len(),
+                model.dependent.len(),
+                model.dependent_speeds.len()
+            )));
+        }
+        let der = |g: &mut Graph, id: Id, v: Var| g.partial(id, v);
+        let height: Vec<Id> = s.contacts.iter().map(|c| c.height).collect();
+        let mut height_jac = Vec::new();
+        for &h in &height {
+            height_jac.push(
+                model
+                    .dependent
+                    .iter()
+                    .map(|&q| der(&mut g, h, Var::Coord(q)))
+                    .collect::<Result<Vec<_>, _>>()?,
+            );
+        }
+        let zero = g.zero();
+        let no_accel: std::collections::HashMap<Var, Id> =
+            (0..model.coords.len()).map(|i| (Var::Accel(i), zero)).collect();
+        let mut a = Vec::new();
+        let mut b = Vec::new();
+        for &r in &rows {
+            a.push(
+                (0..n)
+                    .map(|j| der(&mut g, r, Var::Rate(j)))
+                    .collect::<Result<Vec<_>, _>>()?,
+            );
+            let dr = g.dt(r)?;
+            // Contact speeds and accelerations in terms of the generalized ones.
+            let mut map = no_accel.clone();
+            for (c, rate) in model.constraints.iter().zip(&s.contact_rates) {
+                map.insert(Var::Rate(c.coord), *rate);
+            }
+            let dr = g.substitute(&[dr], &map)[0];
+            b.push(dr);
+        }
+        let e = &s.newton_euler;
+        let rhs = (0..n)
+            .map(|i| {
+                let cg = g.add(e.coriolis[i], e.gravity[i]);
+                g.sub(e.forces[i], cg)
+            })
+            .collect();
+        let independent = (0..n).filter(|i| !model.dependent.contains(i)).collect();
+        let independent_speeds = (0..n)
+            .filter(|i| !model.dependent_speeds.contains(i))
+            .collect();
+        Ok(Constrained {
+            s,
+            graph: g,
+            height,
+            height_jac,
+            a,
+            b,
+            mass: e.mass.clone(),
+            rhs,
+            independent,
+            independent_speeds,
+        })
+    }
+
+    fn leaf<'a>(
+        &'a self,
+        params: &'a [f64],
+        q: &'a [Dual],
+        u: &'a [Dual],
+        tau: &'a [Dual],
+    ) -> impl Fn(Var) -> Dual + 'a {
+        move |v| match v {
+            Var::Param(i) => Dual::constant(params[i]),
+            Var::InvP(i) => Dual::constant(1.0 / params[i]),
+            Var::SinP(i) => Dual::constant(params[i].sin()),
+            Var::CosP(i) => Dual::constant(params[i].cos()),
+            Var::Sin(i) => q[i].sin(),
+            Var::Cos(i) => q[i].cos(),
+            Var::Coord(i) => q.get(i).copied().unwrap_or(Dual::constant(0.0)),
+            Var::Rate(i) => u.get(i).copied().unwrap_or(Dual::constant(0.0)),
+            Var::Input(i) => tau[i],
+            Var::Accel(_) | Var::Extra(_) => Dual::constant(0.0),
+        }
+    }
+
+    /// Completes a state: the dependent coordinates from `h(q) = 0` (Newton, from the values
+    /// given), the dependent speeds from `A u = 0`, and the accelerations. `q` holds every
+    /// coordinate (contact ones too, which nothing depends on but the positions), `u` the
+    /// generalized speeds (dependent ones are overwritten).
+    pub fn solve(
+        &self,
+        params: &[f64],
+        mut q: Vec<Dual>,
+        mut u: Vec<Dual>,
+        tau: &[Dual],
+    ) -> Result<Solved, Error> {
+        let model = &self.s.model;
+        let params = model
+            .with_derived(params)
+            .ok_or_else(|| Error::Derivation("a square root of a negative radicand".into()))?;
+        let dep = &model.dependent;
+        let singular = |what: &str| {
+            Error::Derivation(format!(
+                "{}: {what} is singular at this state",
+                model.file.display()
+            ))
+        };
+        for it in 0.. {
+            let (h, jac) = {
+                let leaf = self.leaf(&params, &q, &u, tau);
+                let h = self.graph.eval(&self.height, &leaf);
+                let jac: Vec<Vec<Dual>> = self
+                    .height_jac
+                    .iter()
+                    .map(|row| self.graph.eval(row, &leaf))
+                    .collect();
+                (h, jac)
+            };
+            let step = solve(jac, h.clone()).ok_or_else(|| singular("the holonomic Jacobian"))?;
+            for (k, &i) in dep.iter().enumerate() {
+                q[i] = q[i].sub(step[k]);
+            }
+            let small = h.iter().all(|x| x.v.abs() < 1e-14);
+            if small && it > 3 {
+                break;
+            }
+            if it > 60 {
+                return Err(Error::Derivation(format!(
+                    "{}: the holonomic constraints have no solution near this state",
+                    model.file.display()
+                )));
+            }
+        }
+        let n = model.n();
+        let zero = Dual::constant(0.0);
+        let a: Vec<Vec<Dual>> = {
+            let leaf = self.leaf(&params, &q, &u, tau);
+            self.a.iter().map(|row| self.graph.eval(row, &leaf)).collect()
+        };
+        // A_D u_D = −A_I u_I
+        let ds = &model.dependent_speeds;
+        let a_d: Vec<Vec<Dual>> = a
+            .iter()
+            .map(|row| ds.iter().map(|&j| row[j]).collect())
+            .collect();
+        let rhs: Vec<Dual> = a
+            .iter()
+            .map(|row| {
+                self.independent_speeds
+                    .iter()
+                    .fold(zero, |s, &j| s.sub(row[j].mul(u[j])))
+            })
+            .collect();
+        let u_d = solve(a_d, rhs).ok_or_else(|| singular("the velocity constraints' matrix"))?;
+        for (k, &j) in ds.iter().enumerate() {
+            u[j] = u_d[k];
+        }
+        // [M Aᵀ; A 0] [u̇; −λ] = [Q − C − G; −b]
+        let x = {
+        let leaf = self.leaf(&params, &q, &u, tau);
+        let m = self.mass.len();
+        let rows = self.a.len();
+        let mut big = vec![vec![zero; n + rows]; n + rows];
+        for i in 0..n {
+            let row = self.graph.eval(&self.mass[i], &leaf);
+            big[i][..n].copy_from_slice(&row);
+        }
+        for (r, row) in a.iter().enumerate() {
+            for j in 0..n {
+                big[n + r][j] = row[j];
+                big[j][n + r] = row[j];
+            }
+        }
+        let mut rhs = self.graph.eval(&self.rhs, &leaf);
+        rhs.extend(self.graph.eval(&self.b, &leaf).into_iter().map(|x| x.neg()));
+        debug_assert_eq!(m, n);
+        solve(big, rhs).ok_or_else(|| singular("the constrained mass matrix"))?
+        };
+        Ok(Solved {
+            q,
+            u,
+            udot: x[..n].to_vec(),
+        })
+    }
+
+    /// The reduced mass matrix `Bᵀ M B` at a solved state (values), `B` the map from the
+    /// independent speeds to all speeds.
+    pub fn reduced_mass(&self, params: &[f64], state: &Solved) -> Result<Vec<Vec<f64>>, Error> {
+        let model = &self.s.model;
+        let params = model
+            .with_derived(params)
+            .ok_or_else(|| Error::Derivation("a square root of a negative radicand".into()))?;
+        let n = model.n();
+        let values = |v: &[Dual]| v.iter().map(|x| Dual::constant(x.v)).collect::<Vec<_>>();
+        let (q, u) = (values(&state.q), values(&state.u));
+        let leaf = self.leaf(&params, &q, &u, &[]);
+        let a: Vec<Vec<Dual>> = self.a.iter().map(|row| self.graph.eval(row, &leaf)).collect();
+        let ds = &model.dependent_speeds;
+        let mut basis = Vec::new();
+        for &i in &self.independent_speeds {
+            let a_d: Vec<Vec<Dual>> = a
+                .iter()
+                .map(|row| ds.iter().map(|&j| row[j]).collect())
+                .collect();
+            let rhs: Vec<Dual> = a.iter().map(|row| row[i].neg()).collect();
+            let x = solve(a_d, rhs).ok_or_else(|| {
+                Error::Derivation("the velocity constraints' matrix is singular".into())
+            })?;
+            let mut col = vec![0.0; n];
+            col[i] = 1.0;
+            for (k, &j) in ds.iter().enumerate() {
+                col[j] = x[k].v;
+            }
+            basis.push(col);
+        }
+        let mass: Vec<Vec<f64>> = self
+            .mass
+            .iter()
+            .map(|row| self.graph.eval(row, &leaf).iter().map(|x| x.v).collect())
+            .collect();
+        Ok(basis
+            .iter()
+            .map(|bi| {
+                basis
+                    .iter()
+                    .map(|bj| {
+                        (0..n)
+                            .map(|r| (0..n).map(|c| bi[r] * mass[r][c] * bj[c]).sum::<f64>())
+                            .sum()
+                    })
+                    .collect()
+            })
+            .collect())
+    }
+}
+
+/// The linearized equations `M q̈ + v C1 q̇ + (g K0 + v² K2) q = f` of a bicycle-like model in
+/// the coordinates `coords` (lean and steer, say), about upright running at speeds set by
+/// `speed` (the independent speed that carries the forward speed `v = scale · speed`).
+#[derive(Clone, Debug)]
+pub struct Benchmark {
+    pub m: [[f64; 2]; 2],
+    pub c1: [[f64; 2]; 2],
+    pub k0: [[f64; 2]; 2],
+    pub k2: [[f64; 2]; 2],
+}
+
+impl Constrained<'_> {
+    /// `M`, `C1`, `K0`, `K2` in the two coordinates `coords` (with their speeds independent),
+    /// about the state where every coordinate is 0 but the dependent ones (solved) and the
+    /// speed `speed` is `v / scale` (`scale`: the rear wheel radius for `v = rR · θ̇R`);
+    /// `gravity` is the parameter index of `g`.
+    pub fn benchmark(
+        &self,
+        params: &[f64],
+        coords: [usize; 2],
+        speed: usize,
+        scale: f64,
+        gravity: usize,
+    ) -> Result<Benchmark, Error> {
+        let model = &self.s.model;
+        let nq = model.coords.len();
+        let n = model.n();
+        // Directions: the two coordinates (0, 1) and their speeds (2, 3).
+        let at = |v: f64, params: &[f64]| -> Result<(Solved, Vec<Vec<f64>>), Error> {
+            let mut q = vec![Dual::constant(0.0); nq];
+            q[coords[0]] = Dual::variable(0.0, 0);
+            q[coords[1]] = Dual::variable(0.0, 1);
+            let mut u = vec![Dual::constant(0.0); n];
+            u[coords[0]] = Dual::variable(0.0, 2);
+            u[coords[1]] = Dual::variable(0.0, 3);
+            u[speed] = Dual::constant(v / scale);
+            let tau = vec![Dual::constant(0.0); model.inputs.len()];
+            let s = self.solve(params, q, u, &tau)?;
+            let mr = self.reduced_mass(params, &s)?;
+            Ok((s, mr))
+        };
+        let pos = |i: usize| {
+            self.independent_speeds
+                .iter()
+                .position(|&j| j == coords[i])
+                .ok_or_else(|| Error::Derivation("benchmark coordinates must be independent".into()))
+        };
+        let (p0, p1) = (pos(0)?, pos(1)?);
+        // −M · ∂q̈/∂(q, q̇) = [K, C_total] (the bias vanishes at the equilibrium).
+        let forces = |s: &Solved, mr: &Vec<Vec<f64>>| -> ([[f64; 2]; 2], [[f64; 2]; 2]) {
+            let m2 = [[mr[p0][p0], mr[p0][p1]], [mr[p1][p0], mr[p1][p1]]];
+            let acc = [s.udot[coords[0]], s.udot[coords[1]]];
+            let mut k = [[0.0; 2]; 2];
+            let mut c = [[0.0; 2]; 2];
+            for i in 0..2 {
+                for j in 0..2 {
+                    k[i][j] = -(m2[i][0] * acc[0].d[j] + m2[i][1] * acc[1].d[j]);
+                    c[i][j] = -(m2[i][0] * acc[0].d[2 + j] + m2[i][1] * acc[1].d[2 + j]);
+                }
+            }
+            (k, c)
+        };
+        let g = params[gravity];
+        let (s0, mr0) = at(0.0, params)?;
+        let (k_static, _) = forces(&s0, &mr0);
+        let v = 1.0;
+        let (s1, mr1) = at(v, params)?;
+        let (k1, c1) = forces(&s1, &mr1);
+        let m = [[mr0[p0][p0], mr0[p0][p1]], [mr0[p1][p0], mr0[p1][p1]]];
+        let k0 = k_static.map(|r| r.map(|x| x / g));
+        let k2 = std::array::from_fn(|i| std::array::from_fn(|j| (k1[i][j] - k_static[i][j]) / (v * v)));
+        let c1 = c1.map(|r| r.map(|x| x / v));
+        Ok(Benchmark { m, c1, k0, k2 })
+    }
+}
