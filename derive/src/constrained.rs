@@ -402,10 +402,63 @@ pub struct Benchmark {
     pub k2: [[f64; 2]; 2],
 }
 
+/// The linearized equations `M q̈ + C q̇ + K q = f` in two coordinates at one speed.
+#[derive(Clone, Copy, Debug)]
+pub struct Linear2 {
+    pub m: [[f64; 2]; 2],
+    pub c: [[f64; 2]; 2],
+    pub k: [[f64; 2]; 2],
+}
+
 impl Constrained<'_> {
-    /// `M`, `C1`, `K0`, `K2` in the two coordinates `coords` (with their speeds independent),
-    /// about the state where every coordinate is 0 but the dependent ones (solved) and the
-    /// speed `speed` is `v / scale` (`scale`: the rear wheel radius for `v = rR · θ̇R`);
+    /// `M`, `C`, `K` in the two coordinates `coords` (their speeds independent) about the
+    /// state where every coordinate is 0 but the dependent ones (solved), and the independent
+    /// speed `speed` is `v / scale` (`scale`: the rear wheel radius for `v = rR · θ̇R`).
+    pub fn linear2(
+        &self,
+        params: &[f64],
+        coords: [usize; 2],
+        speed: usize,
+        scale: f64,
+        v: f64,
+    ) -> Result<Linear2, Error> {
+        let model = &self.s.model;
+        let nq = model.coords.len();
+        let n = model.n();
+        // Directions: the two coordinates (0, 1) and their speeds (2, 3).
+        let mut q = vec![Dual::constant(0.0); nq];
+        q[coords[0]] = Dual::variable(0.0, 0);
+        q[coords[1]] = Dual::variable(0.0, 1);
+        let mut u = vec![Dual::constant(0.0); n];
+        u[coords[0]] = Dual::variable(0.0, 2);
+        u[coords[1]] = Dual::variable(0.0, 3);
+        u[speed] = Dual::constant(v / scale);
+        let tau = vec![Dual::constant(0.0); model.inputs.len()];
+        let s = self.solve(params, q, u, &tau)?;
+        let mr = self.reduced_mass(params, &s)?;
+        let pos = |i: usize| {
+            self.independent_speeds
+                .iter()
+                .position(|&j| j == coords[i])
+                .ok_or_else(|| Error::Derivation("linearized coordinates must be independent".into()))
+        };
+        let (p0, p1) = (pos(0)?, pos(1)?);
+        // −M · ∂q̈/∂(q, q̇) = [K, C] (the bias vanishes at the equilibrium).
+        let m = [[mr[p0][p0], mr[p0][p1]], [mr[p1][p0], mr[p1][p1]]];
+        let acc = [s.udot[coords[0]], s.udot[coords[1]]];
+        let mut k = [[0.0; 2]; 2];
+        let mut c = [[0.0; 2]; 2];
+        for i in 0..2 {
+            for j in 0..2 {
+                k[i][j] = -(m[i][0] * acc[0].d[j] + m[i][1] * acc[1].d[j]);
+                c[i][j] = -(m[i][0] * acc[0].d[2 + j] + m[i][1] * acc[1].d[2 + j]);
+            }
+        }
+        Ok(Linear2 { m, c, k })
+    }
+
+    /// The benchmark form `M`, `C1`, `K0`, `K2` (Meijaard et al. 2007): `C = v C1`,
+    /// `K = g K0 + v² K2`, separated from the linearizations at `v = 0` and `v = 1`;
     /// `gravity` is the parameter index of `g`.
     pub fn benchmark(
         &self,
@@ -415,54 +468,14 @@ impl Constrained<'_> {
         scale: f64,
         gravity: usize,
     ) -> Result<Benchmark, Error> {
-        let model = &self.s.model;
-        let nq = model.coords.len();
-        let n = model.n();
-        // Directions: the two coordinates (0, 1) and their speeds (2, 3).
-        let at = |v: f64, params: &[f64]| -> Result<(Solved, Vec<Vec<f64>>), Error> {
-            let mut q = vec![Dual::constant(0.0); nq];
-            q[coords[0]] = Dual::variable(0.0, 0);
-            q[coords[1]] = Dual::variable(0.0, 1);
-            let mut u = vec![Dual::constant(0.0); n];
-            u[coords[0]] = Dual::variable(0.0, 2);
-            u[coords[1]] = Dual::variable(0.0, 3);
-            u[speed] = Dual::constant(v / scale);
-            let tau = vec![Dual::constant(0.0); model.inputs.len()];
-            let s = self.solve(params, q, u, &tau)?;
-            let mr = self.reduced_mass(params, &s)?;
-            Ok((s, mr))
-        };
-        let pos = |i: usize| {
-            self.independent_speeds
-                .iter()
-                .position(|&j| j == coords[i])
-                .ok_or_else(|| Error::Derivation("benchmark coordinates must be independent".into()))
-        };
-        let (p0, p1) = (pos(0)?, pos(1)?);
-        // −M · ∂q̈/∂(q, q̇) = [K, C_total] (the bias vanishes at the equilibrium).
-        let forces = |s: &Solved, mr: &Vec<Vec<f64>>| -> ([[f64; 2]; 2], [[f64; 2]; 2]) {
-            let m2 = [[mr[p0][p0], mr[p0][p1]], [mr[p1][p0], mr[p1][p1]]];
-            let acc = [s.udot[coords[0]], s.udot[coords[1]]];
-            let mut k = [[0.0; 2]; 2];
-            let mut c = [[0.0; 2]; 2];
-            for i in 0..2 {
-                for j in 0..2 {
-                    k[i][j] = -(m2[i][0] * acc[0].d[j] + m2[i][1] * acc[1].d[j]);
-                    c[i][j] = -(m2[i][0] * acc[0].d[2 + j] + m2[i][1] * acc[1].d[2 + j]);
-                }
-            }
-            (k, c)
-        };
         let g = params[gravity];
-        let (s0, mr0) = at(0.0, params)?;
-        let (k_static, _) = forces(&s0, &mr0);
-        let v = 1.0;
-        let (s1, mr1) = at(v, params)?;
-        let (k1, c1) = forces(&s1, &mr1);
-        let m = [[mr0[p0][p0], mr0[p0][p1]], [mr0[p1][p0], mr0[p1][p1]]];
-        let k0 = k_static.map(|r| r.map(|x| x / g));
-        let k2 = std::array::from_fn(|i| std::array::from_fn(|j| (k1[i][j] - k_static[i][j]) / (v * v)));
-        let c1 = c1.map(|r| r.map(|x| x / v));
-        Ok(Benchmark { m, c1, k0, k2 })
+        let still = self.linear2(params, coords, speed, scale, 0.0)?;
+        let one = self.linear2(params, coords, speed, scale, 1.0)?;
+        Ok(Benchmark {
+            m: still.m,
+            c1: one.c,
+            k0: still.k.map(|r| r.map(|x| x / g)),
+            k2: std::array::from_fn(|i| std::array::from_fn(|j| one.k[i][j] - still.k[i][j])),
+        })
     }
 }

@@ -50,3 +50,73 @@ fn the_published_linearized_matrices_are_reproduced() {
     }
     eprintln!("Whipple benchmark: worst absolute error {worst:.1e}");
 }
+
+/// The eigenvalues of the linearization at each speed (Table 2 of the paper), and the speeds
+/// where the weave becomes stable and the capsize unstable: the self-stable range.
+#[test]
+fn eigenvalues_and_the_self_stable_range_are_the_papers() {
+    use nalgebra::{Complex, Matrix2, Matrix4};
+    let m = model();
+    let s = structured::derive(&m).unwrap();
+    let c = Constrained::new(&s).unwrap();
+    let idx = |name: &str| m.coords.iter().position(|c| c == name).unwrap();
+    let params = m.default_values();
+    let r_r = params[m.params.iter().position(|q| q.name == "rR").unwrap()];
+    let eig = |v: f64| -> Vec<Complex<f64>> {
+        let l = c
+            .linear2(&params, [idx("lean"), idx("steer")], idx("rear_wheel"), r_r, v)
+            .unwrap();
+        let mm = Matrix2::new(l.m[0][0], l.m[0][1], l.m[1][0], l.m[1][1]);
+        let inv = mm.try_inverse().unwrap();
+        let k = -inv * Matrix2::new(l.k[0][0], l.k[0][1], l.k[1][0], l.k[1][1]);
+        let cc = -inv * Matrix2::new(l.c[0][0], l.c[0][1], l.c[1][0], l.c[1][1]);
+        #[rustfmt::skip]
+        let a = Matrix4::new(
+            0.0, 0.0, 1.0, 0.0,
+            0.0, 0.0, 0.0, 1.0,
+            k[(0, 0)], k[(0, 1)], cc[(0, 0)], cc[(0, 1)],
+            k[(1, 0)], k[(1, 1)], cc[(1, 0)], cc[(1, 1)],
+        );
+        let mut e: Vec<Complex<f64>> = a.complex_eigenvalues().iter().copied().collect();
+        e.sort_by(|x, y| x.re.total_cmp(&y.re).then(x.im.total_cmp(&y.im)));
+        e
+    };
+    let table: [(f64, [Complex<f64>; 4]); 4] = [
+        (0.0, [Complex::new(-5.53094371765393, 0.0), Complex::new(-3.13164324790656, 0.0),
+               Complex::new(3.13164324790656, 0.0), Complex::new(5.53094371765393, 0.0)]),
+        (4.0, [Complex::new(-12.15861426576447, 0.0), Complex::new(-1.42944427361326, 0.0),
+               Complex::new(0.41325331521125, -3.07910818603206), Complex::new(0.41325331521125, 3.07910818603206)]),
+        (5.0, [Complex::new(-14.07838969279822, 0.0), Complex::new(-0.77534188219585, -4.46486771378823),
+               Complex::new(-0.77534188219585, 4.46486771378823), Complex::new(-0.32286642900409, 0.0)]),
+        (10.0, [Complex::new(-24.62459635017404, 0.0), Complex::new(-3.72016840437287, -10.90681139476287),
+                Complex::new(-3.72016840437287, 10.90681139476287), Complex::new(0.16105338653172, 0.0)]),
+    ];
+    let mut worst = 0.0f64;
+    for (v, want) in table {
+        let got = eig(v);
+        for w in want {
+            let d = got.iter().map(|g| (g - w).norm()).fold(f64::INFINITY, f64::min);
+            worst = worst.max(d);
+            assert!(d < 1e-10, "v = {v}: no eigenvalue near {w} in {got:?}");
+        }
+    }
+    // Weave and capsize speeds: where the largest real part crosses zero.
+    let abscissa = |v: f64| eig(v).iter().map(|e| e.re).fold(f64::NEG_INFINITY, f64::max);
+    let crossing = |mut lo: f64, mut hi: f64| {
+        let up = abscissa(lo) > 0.0;
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if (abscissa(mid) > 0.0) == up {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        0.5 * (lo + hi)
+    };
+    let weave = crossing(4.0, 5.0);
+    let capsize = crossing(5.0, 7.0);
+    eprintln!("eigenvalues: worst distance to Table 2 {worst:.1e}; weave {weave:.14} m/s, capsize {capsize:.14} m/s");
+    assert!((weave - 4.29238253634111).abs() < 1e-9, "weave speed {weave}");
+    assert!((capsize - 6.02426201538837).abs() < 1e-9, "capsize speed {capsize}");
+}
