@@ -140,7 +140,13 @@ pub struct Solved {
 }
 
 impl<'s> Constrained<'s> {
+    /// The constrained model of Newton–Euler's equations (those the code is built from).
     pub fn new(s: &'s Structured) -> Result<Constrained<'s>, Error> {
+        Constrained::with_rows(s, &s.newton_euler)
+    }
+
+    /// The constrained model of either method's equations.
+    pub fn with_rows(s: &'s Structured, e: &crate::structured::Rows) -> Result<Constrained<'s>, Error> {
         let model = &s.model;
         let n = model.n();
         let mut g = s.graph.clone();
@@ -194,7 +200,6 @@ impl<'s> Constrained<'s> {
             let dr = g.substitute(&[dr], &map)[0];
             b.push(dr);
         }
-        let e = &s.newton_euler;
         let rhs = (0..n)
             .map(|i| {
                 let cg = g.add(e.coriolis[i], e.gravity[i]);
@@ -478,4 +483,88 @@ impl Constrained<'_> {
             k2: std::array::from_fn(|i| std::array::from_fn(|j| one.k[i][j] - still.k[i][j])),
         })
     }
+}
+
+/// How the two methods were compared on the constraint manifold: both methods' constrained
+/// accelerations at `states` random consistent states (dependent coordinates and speeds
+/// solved), worst relative difference `worst`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ManifoldCheck {
+    pub states: usize,
+    pub worst: f64,
+}
+
+impl ManifoldCheck {
+    pub fn describe(&self) -> String {
+        format!(
+            "constrained accelerations of both methods at {} random consistent states (dependent \
+             coordinates and speeds solved), worst relative difference {:.1e} (bound {:.0e}; the \
+             square root of the contact point has no exact normal form here)",
+            self.states, self.worst, MANIFOLD_BOUND
+        )
+    }
+}
+
+/// The relative bound the methods' constrained accelerations must meet.
+pub const MANIFOLD_BOUND: f64 = 1e-12;
+
+/// Newton–Euler against Lagrange with the wheels' constraints: their accelerations at
+/// `states` random consistent states (deterministic), relative to the largest; an error names
+/// the first state beyond [`MANIFOLD_BOUND`].
+pub fn check_methods(s: &Structured, states: usize) -> Result<ManifoldCheck, Error> {
+    let model = &s.model;
+    let ne = Constrained::new(s)?;
+    let la = Constrained::with_rows(s, &s.lagrange)?;
+    let n = model.n();
+    let params = model.default_values();
+    let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+    let mut uniform = |lo: f64, hi: f64| {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        lo + (hi - lo) * ((seed >> 11) as f64 / (1u64 << 53) as f64)
+    };
+    let mut worst = 0.0f64;
+    let mut done = 0;
+    let mut tries = 0;
+    while done < states {
+        tries += 1;
+        if tries > 20 * states {
+            return Err(Error::Derivation(format!(
+                "{}: too few consistent states found for the methods' check",
+                model.file.display()
+            )));
+        }
+        // Moderate angles (the wheels stay on the ground and upright enough), any speeds.
+        let q: Vec<Dual> = (0..model.coords.len())
+            .map(|_| Dual::constant(uniform(-0.5, 0.5)))
+            .collect();
+        let u: Vec<Dual> = (0..n).map(|_| Dual::constant(uniform(-3.0, 3.0))).collect();
+        let tau: Vec<Dual> = model.inputs.iter().map(|_| Dual::constant(uniform(-1.0, 1.0))).collect();
+        let (Ok(a), Ok(b)) = (
+            ne.solve(&params, q.clone(), u.clone(), &tau),
+            la.solve(&params, q, u, &tau),
+        ) else {
+            continue;
+        };
+        let scale = a.udot.iter().map(|x| x.v.abs()).fold(1.0, f64::max);
+        let diff = a
+            .udot
+            .iter()
+            .zip(&b.udot)
+            .map(|(x, y)| (x.v - y.v).abs())
+            .fold(0.0, f64::max)
+            / scale;
+        if !(diff <= MANIFOLD_BOUND) {
+            return Err(Error::Mismatch(format!(
+                "{}: Newton-Euler and Lagrange disagree on the constraint manifold: relative \
+                 difference {diff:.1e} of the accelerations at q = {:?}",
+                model.file.display(),
+                a.q.iter().map(|x| x.v).collect::<Vec<_>>()
+            )));
+        }
+        worst = worst.max(diff);
+        done += 1;
+    }
+    Ok(ManifoldCheck { states, worst })
 }

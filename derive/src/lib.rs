@@ -105,7 +105,11 @@ impl Derived {
                 "Newton-Euler = Lagrange: exact symbolic difference zero, entry by entry".into()
             }
             Derived::Structured(s) => {
-                format!("Newton-Euler = Lagrange: {}", s.agreement.describe())
+                let mut v = format!("Newton-Euler = Lagrange: {}", s.agreement.describe());
+                if let Some(m) = &s.manifold {
+                    v.push_str(&format!("; with the wheels' constraints: {}", m.describe()));
+                }
+                v
             }
         }
     }
@@ -123,7 +127,13 @@ impl Derived {
 pub fn derive_as(model: &Model, form: Option<Form>) -> Result<Derived, Error> {
     match form.unwrap_or_else(|| Form::for_model(model)) {
         Form::Expanded => Ok(Derived::Expanded(derive(model)?)),
-        Form::Structured => Ok(Derived::Structured(structured::derive(model)?)),
+        Form::Structured => {
+            let mut s = structured::derive(model)?;
+            if !model.wheels.is_empty() {
+                s.manifold = Some(constrained::check_methods(&s, 1000)?);
+            }
+            Ok(Derived::Structured(s))
+        }
     }
 }
 

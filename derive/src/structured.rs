@@ -56,6 +56,8 @@ pub struct Structured {
     pub agreement: Agreement,
     /// Per `[[wheels]]` entry, its contact with the ground (derived).
     pub contacts: Vec<Contact>,
+    /// With wheels: the methods compared with the constraints (set by `crate::derive_as`).
+    pub manifold: Option<crate::constrained::ManifoldCheck>,
 }
 
 /// A knife-edge wheel's contact with the ground plane. With `e` the axle (unit, ground axes)
@@ -766,6 +768,7 @@ pub fn derive(model: &Model) -> Result<Structured, Error> {
         reactions,
         agreement,
         contacts,
+        manifold: None,
     })
 }
 
@@ -897,8 +900,12 @@ pub fn outputs(s: &Structured) -> Vec<(&'static str, String)> {
     let header = |method: &str| {
         format!(
             "# method: {method}, structured (shared subexpressions t1, t2, ...; not expanded)\n\
-             # Newton-Euler = Lagrange: {}\n",
-            s.agreement.describe()
+             # Newton-Euler = Lagrange: {}\n{}",
+            s.agreement.describe(),
+            match &s.manifold {
+                Some(m) => format!("# with the wheels' constraints: {}\n", m.describe()),
+                None => String::new(),
+            }
         )
     };
     let mut l = named_rows(model, &s.lagrange);
