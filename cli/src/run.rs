@@ -197,6 +197,23 @@ fn state<const N: usize, const I: usize, S: System<N, I>>(
             )));
         }
     }
+    if sys.is_constrained() {
+        let residual = sys
+            .make_consistent(&mut x.q, &mut x.u)
+            .map_err(|e| Error::Input(format!("{flag}: no consistent state of {} near the one given: {e}", sys.name())))?;
+        eprintln!(
+            "{}: consistent state from the constraints (dependent coordinates and speeds solved; holonomic residual {}): {}",
+            sys.name(),
+            crate::report::sci(residual, 2),
+            coords
+                .iter()
+                .zip(&x.q)
+                .map(|(c, v)| format!("{c} = {v:.6}"))
+                .chain(coords.iter().zip(&x.u).map(|(c, v)| format!("{c}_dot = {v:.6}")))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
     Ok(x)
 }
 
@@ -308,8 +325,22 @@ fn simulate_model<const N: usize, const I: usize, S: System<N, I>>(
     }
     let summary = result?;
     let last_t = table.rows.last().map_or(0.0, |r| r[0]);
+    if sys.is_constrained() {
+        // The holonomic constraint along the integrated motion (the ODE keeps A u = 0, not h).
+        let mut drift = 0.0f64;
+        for row in &table.rows {
+            let q: [f64; N] = std::array::from_fn(|i| row[1 + i]);
+            drift = drift.max(sys.holonomic_residual(&q).map_err(|e| Error::Input(e.to_string()))?);
+        }
+        eprintln!("holonomic drift along the motion: max |h| = {} m", crate::report::sci(drift, 2));
+    }
+    let normal = if summary.min_normal.is_finite() {
+        format!("the smallest normal force was {:.4} N", summary.min_normal)
+    } else {
+        "no ground reaction is computed for this model".to_string()
+    };
     eprintln!(
-        "simulated {last_t} s of {}: {} samples, {} evaluations of the dynamics; the energy changed by at most {} J ({}); the smallest normal force was {:.4} N",
+        "simulated {last_t} s of {}: {} samples, {} evaluations of the dynamics; the energy changed by at most {} J ({}); {normal}",
         sys.name(),
         summary.samples,
         summary.evaluations,
@@ -319,7 +350,6 @@ fn simulate_model<const N: usize, const I: usize, S: System<N, I>>(
         } else {
             "the work of the torques and the integration error"
         },
-        summary.min_normal
     );
     Ok(())
 }
@@ -493,11 +523,19 @@ fn linearize_model<const N: usize, const I: usize, S: System<N, I>>(
         })?;
         tau[k] = v;
     }
-    let l = lin(&sys, &x.q, &x.u, &tau)?;
-    let ev = crate::report::sorted(eigenvalues(&l.a)?);
-    let states: Vec<String> = l.states.iter().map(|s| s.to_string()).collect();
-    let inputs: Vec<String> = l.inputs.iter().map(|s| s.to_string()).collect();
-    let (am, bm) = (|r, c| l.a[(r, c)], |r, c| l.b[(r, c)]);
+    let (states, inputs, a_m, b_m) = if sys.is_constrained() {
+        constrained_linearization(a, &sys, &x, &tau)?
+    } else {
+        let l = lin(&sys, &x.q, &x.u, &tau)?;
+        (
+            l.states.iter().map(|s| s.to_string()).collect(),
+            l.inputs.iter().map(|s| s.to_string()).collect(),
+            l.a,
+            l.b,
+        )
+    };
+    let ev = crate::report::sorted(eigenvalues(&a_m)?);
+    let (am, bm) = (|r, c| a_m[(r, c)], |r, c| b_m[(r, c)]);
     let s = match a.format {
         Format::Text => {
             crate::report::linearization_text(sys.name(), &states, &inputs, am, bm, &ev)
@@ -514,6 +552,29 @@ fn linearize_model<const N: usize, const I: usize, S: System<N, I>>(
         None => print!("{s}"),
     }
     Ok(())
+}
+
+/// A model with wheel constraints, linearized on the constraint manifold (independent
+/// coordinates and speeds) by the CAS-free structured derivation of its model file, exactly.
+fn constrained_linearization<const N: usize, const I: usize, S: System<N, I>>(
+    a: &LinearizeArgs,
+    sys: &S,
+    x: &State<N>,
+    tau: &[f64; I],
+) -> Result<(Vec<String>, Vec<String>, nalgebra::DMatrix<f64>, nalgebra::DMatrix<f64>), Error> {
+    let input = |e: unicycle_derive::Error| Error::Input(e.to_string());
+    let model = unicycle_derive::Model::load(&model_file(&a.model)).map_err(input)?;
+    let s = unicycle_derive::structured::derive(&model).map_err(input)?;
+    let c = unicycle_derive::constrained::Constrained::new(&s).map_err(input)?;
+    let mut q = x.q.to_vec();
+    q.extend(x.xy);
+    let l = c
+        .linearize(&sys.param_values(), &q, &x.u, tau)
+        .map_err(input)?;
+    let to = |m: &Vec<Vec<f64>>, cols: usize| {
+        nalgebra::DMatrix::from_fn(m.len(), cols, |r, k| m[r][k])
+    };
+    Ok((l.states.clone(), l.inputs.clone(), to(&l.a, l.states.len()), to(&l.b, l.inputs.len())))
 }
 
 pub fn linearize(a: &LinearizeArgs) -> Result<(), Error> {

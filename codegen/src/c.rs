@@ -41,6 +41,12 @@ impl Prec {
 
 /// The files of a model: `(file name, contents)`.
 pub fn files(plan: &Plan<'_>, source: &str) -> Result<Vec<(String, String)>, Error> {
+    if plan.constraints.is_some() {
+        return Err(Error(format!(
+            "model '{}' has wheel constraints (dependent speeds): C printing covers unconstrained models only; use Rust",
+            plan.model.name
+        )));
+    }
     let name = &plan.model.name;
     if !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
         return Err(Error(format!("model name '{name}' is not a C identifier")));

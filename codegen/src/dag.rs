@@ -22,6 +22,10 @@ pub enum Node {
     Sub(Id, Id),
     Mul(Id, Id),
     Neg(Id),
+    /// `1 / a` and `√a` of state expressions (a wheel's contact geometry): checked, so the
+    /// functions that hold them return `Result`.
+    Inv(Id),
+    Sqrt(Id),
 }
 
 #[derive(Default)]
@@ -97,7 +101,7 @@ impl Dag {
             seen[id] = true;
             match self.nodes[id] {
                 Node::Add(a, b) | Node::Sub(a, b) | Node::Mul(a, b) => stack.extend([a, b]),
-                Node::Neg(a) => stack.push(a),
+                Node::Neg(a) | Node::Inv(a) | Node::Sqrt(a) => stack.push(a),
                 _ => {}
             }
         }
@@ -113,11 +117,13 @@ pub struct Ops {
     pub negs: usize,
     /// sin_cos evaluations (each gives both sin and cos of one angle).
     pub trig: usize,
+    /// Divisions and square roots.
+    pub divs: usize,
 }
 
 impl Ops {
     pub fn total(&self) -> usize {
-        self.adds + self.muls + self.negs + self.trig
+        self.adds + self.muls + self.negs + self.trig + self.divs
     }
 
     pub fn of(dag: &Dag, nodes: &[Id]) -> Ops {
@@ -128,6 +134,7 @@ impl Ops {
                 Node::Add(..) | Node::Sub(..) => ops.adds += 1,
                 Node::Mul(..) => ops.muls += 1,
                 Node::Neg(_) => ops.negs += 1,
+                Node::Inv(_) | Node::Sqrt(_) => ops.divs += 1,
                 Node::Sin(i) | Node::Cos(i) => {
                     angles.insert(i);
                 }
@@ -149,6 +156,10 @@ impl std::fmt::Display for Ops {
             self.muls,
             self.negs,
             self.trig
-        )
+        )?;
+        if self.divs > 0 {
+            write!(f, ", {} divs/sqrts", self.divs)?;
+        }
+        Ok(())
     }
 }

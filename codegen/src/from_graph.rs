@@ -60,11 +60,20 @@ pub fn build(
                             neg: x.neg != y.neg,
                         }
                     }
-                    graph::Node::Inv(_) | graph::Node::Sqrt(_) => {
-                        return Err(Error(
-                            "division or square root of a state expression: not generated yet"
-                                .into(),
-                        ))
+                    // 1/(−x) = −(1/x); a square root takes the resolved sign.
+                    graph::Node::Inv(a) => {
+                        let x = done[&a];
+                        Signed {
+                            id: dag.intern(Node::Inv(x.id)),
+                            neg: x.neg,
+                        }
+                    }
+                    graph::Node::Sqrt(a) => {
+                        let x = dag.resolve(done[&a]);
+                        Signed {
+                            id: dag.intern(Node::Sqrt(x)),
+                            neg: false,
+                        }
                     }
                     graph::Node::Num(_) => unreachable!("numbers are constants"),
                 }

@@ -22,6 +22,12 @@ struct Printer<'a> {
 
 /// The files of a model: `(path relative to the matlab folder, contents)`.
 pub fn files(plan: &Plan<'_>, source: &str) -> Result<Vec<(String, String)>, Error> {
+    if plan.constraints.is_some() {
+        return Err(Error(format!(
+            "model '{}' has wheel constraints (dependent speeds): MATLAB/Octave printing covers unconstrained models only; use Rust",
+            plan.model.name
+        )));
+    }
     let name = &plan.model.name;
     if !name.starts_with(|c: char| c.is_ascii_alphabetic())
         || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')

@@ -6,6 +6,7 @@ use std::collections::BTreeSet;
 
 use unicycle_derive::graph::{Graph, Id as GraphId};
 use unicycle_derive::ir::{Poly, Var};
+use unicycle_derive::constrained::ConstraintRows;
 use unicycle_derive::structured::Structured;
 use unicycle_derive::{Derivation, Derived, Model};
 
@@ -181,6 +182,23 @@ pub struct Plan<'a> {
     pub hoisted: Vec<usize>,
     pub solve: Solve,
     pub ops: Vec<(&'static str, Ops)>,
+    /// A model with wheels: its constraint functions (forward dynamics solves with them).
+    pub constraints: Option<Constraints>,
+}
+
+/// The constraint functions of a model with wheels (see `unicycle_derive::constrained`).
+pub struct Constraints {
+    /// `h(q)`, one per dependent coordinate.
+    pub holonomic: Function,
+    /// `∂h/∂q_D`, row-major.
+    pub holonomic_jacobian: Function,
+    /// `A(q)`, row-major (rows: constraints, columns: generalized speeds).
+    pub matrix: Function,
+    /// `b(q, u)` of `A u̇ + b = 0`.
+    pub bias: Function,
+    pub rows: usize,
+    pub dependent: Vec<usize>,
+    pub dependent_speeds: Vec<usize>,
 }
 
 impl Plan<'_> {
@@ -322,6 +340,7 @@ fn plan_expanded(d: &Derivation) -> Result<Plan<'_>, Error> {
         hoisted,
         solve,
         ops,
+        constraints: None,
     })
 }
 
@@ -399,6 +418,54 @@ fn plan_structured(s: &Structured) -> Result<Plan<'_>, Error> {
         .collect::<Result<_, Error>>()?;
     let hoisted = ldlt::hoistable(&pattern, &constant);
     let solve = ldlt::solve(&pattern, &hoisted);
+    for (name, f) in [
+        ("mass_matrix", &mass),
+        ("mass_and_rhs", &fused),
+        ("energy", &energy),
+        ("rhs_jacobian", &jac),
+    ] {
+        if f.live.iter().any(|&id| matches!(f.dag.nodes[id], Node::Inv(_) | Node::Sqrt(_))) {
+            return Err(Error(format!(
+                "{name} holds a division or square root of the state: only the constraint \
+                 functions may"
+            )));
+        }
+    }
+    let constraints = if model.wheels.is_empty() {
+        None
+    } else {
+        let rows = ConstraintRows::new(s, &mut g).map_err(der)?;
+        let c = Constraints {
+            holonomic: Function::build(Exprs::Graph(&g, rows.height.clone()), &mut consts, Q)?,
+            holonomic_jacobian: Function::build(
+                Exprs::Graph(&g, rows.height_jac.iter().flatten().copied().collect()),
+                &mut consts,
+                Q,
+            )?,
+            matrix: Function::build(
+                Exprs::Graph(&g, rows.a.iter().flatten().copied().collect()),
+                &mut consts,
+                Q,
+            )?,
+            bias: Function::build(Exprs::Graph(&g, rows.b.clone()), &mut consts, QU)?,
+            rows: rows.a.len(),
+            dependent: model.dependent.clone(),
+            dependent_speeds: model.dependent_speeds.clone(),
+        };
+        if c.rows != c.dependent_speeds.len() || rows.height.len() != c.dependent.len() {
+            return Err(Error(format!(
+                "{} constraints for {} dependent speeds, {} heights for {} dependent coordinates",
+                c.rows,
+                c.dependent_speeds.len(),
+                rows.height.len(),
+                c.dependent.len()
+            )));
+        }
+        ops.push(("holonomic", c.holonomic.ops));
+        ops.push(("constraint_matrix", c.matrix.ops));
+        ops.push(("constraint_bias", c.bias.ops));
+        Some(c)
+    };
     Ok(Plan {
         model,
         pivots,
@@ -419,5 +486,6 @@ fn plan_structured(s: &Structured) -> Result<Plan<'_>, Error> {
         hoisted,
         solve,
         ops,
+        constraints,
     })
 }

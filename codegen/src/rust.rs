@@ -133,6 +133,9 @@ fn body(f: &Function, n: usize, n_in: usize, fl: Float) -> Body {
         stmts.extend(quote!(let #pu = *u;));
     }
     // An argument that these outputs happen not to use (e.g. τ in ∂r/∂q).
+    if f.roots.is_empty() {
+        stmts.extend(quote!(let _ = q;));
+    }
     if args.u && f.rates.is_empty() {
         stmts.extend(quote!(let _ = u;));
     }
@@ -167,6 +170,15 @@ fn body(f: &Function, n: usize, n_in: usize, fl: Float) -> Body {
             Node::Neg(a) => {
                 let a = tok(a);
                 quote!(-#a)
+            }
+            // Only in the constraint functions, which return Result.
+            Node::Inv(a) => {
+                let a = tok(a);
+                quote!(crate::constrained::inv(#a)?)
+            }
+            Node::Sqrt(a) => {
+                let a = tok(a);
+                quote!(crate::constrained::root(#a)?)
             }
             _ => continue,
         };
@@ -332,8 +344,13 @@ pub fn module(plan: &Plan<'_>, source: &str, runtime: Option<&str>) -> Result<Mo
         .joints
         .iter()
         .flat_map(|j| j.forces.iter().map(String::as_str))
+        .take(nr)
         .collect();
-    let reactions_doc = format!(
+    let reactions_doc = if plan.constraints.is_some() {
+        "Reaction forces: none (a wheel's contact closes a loop, so a joint's subtree \
+         also feels that contact's force)."
+            .to_string()
+    } else { format!(
         "Reaction forces from Newton's equations, in the order of [`REACTIONS`]: {}. \
          The rolling model holds while the normal force is positive and the contact force \
          stays inside the friction cone.",
@@ -349,7 +366,7 @@ pub fn module(plan: &Plan<'_>, source: &str, runtime: Option<&str>) -> Result<Mo
             ))
             .collect::<Vec<_>>()
             .join("; ")
-    );
+    ) };
     let k_fields: Vec<proc_macro2::Ident> = (0..consts.polys.len())
         .map(|i| format_ident!("k{}", i))
         .collect();
@@ -455,8 +472,34 @@ pub fn module(plan: &Plan<'_>, source: &str, runtime: Option<&str>) -> Result<Mo
             })
         })
         .collect::<Result<_, Error>>()?;
-    let f32_module = single_module(plan, &k_fields, &inv_fields, &solve);
+    // A constrained model has no single-precision twin yet (its solve is f64).
+    let f32_module = match plan.constraints {
+        None => single_module(plan, &k_fields, &inv_fields, &solve),
+        Some(_) => quote!(),
+    };
     let dynamics_impl = dynamics_impl(plan)?;
+    let (constraint_fns, solve, fd_doc) = match &plan.constraints {
+        None => (
+            quote!(),
+            solve,
+            quote! {
+                /// The accelerations `u_dot` from `M u_dot + C + G = Q`, by an unrolled LDLᵀ
+                /// solve that skips M's structural zeros. Errors on non-finite input or a mass
+                /// matrix that is not positive definite.
+            },
+        ),
+        Some(c) => {
+            let (fns, solve) = constraint_functions(c, n, n_in, fl);
+            let doc = quote! {
+                /// The accelerations `u_dot` from `M u_dot + C + G = Q + Aᵀ λ` with the wheels'
+                /// constraints `A u_dot + b = 0` (Cholesky of M and of `A M⁻¹ Aᵀ`). Errors on
+                /// non-finite input, a mass matrix that is not positive definite or a
+                /// degenerate contact geometry. `u` must satisfy `A u = 0`
+                /// (`unicycle_dynamics::constrained::consistent`).
+            };
+            (fns, solve, doc)
+        }
+    };
     let tokens = quote! {
         use crate::Error;
 
@@ -566,9 +609,9 @@ pub fn module(plan: &Plan<'_>, source: &str, runtime: Option<&str>) -> Result<Mo
                 (#x_m, [#(#x_r),*])
             }
 
-            /// The accelerations `u_dot` from `M u_dot + C + G = Q`, by an unrolled LDLᵀ
-            /// solve that skips M's structural zeros. Errors on non-finite input or a mass
-            /// matrix that is not positive definite.
+            #constraint_fns
+
+            #fd_doc
             #[inline]
             pub fn forward_dynamics(&self, q: &[f64; DOF], u: &[f64; DOF], tau: &[f64; INPUTS]) -> Result<[f64; DOF], Error> {
                 crate::check_inputs(q, u, tau)?;
@@ -835,16 +878,42 @@ fn dynamics_impl(plan: &Plan<'_>) -> Result<TokenStream, Error> {
         .tilt()
         .map_or_else(|| quote!(None), |q| quote!(Some(#q)));
     let contact_force = match ground {
-        Some(g) => {
+        // With wheels the tree's reactions are not given (the contact closes a loop).
+        Some(g) if plan.constraints.is_none() => {
             let (a, b, c) = (3 * g, 3 * g + 1, 3 * g + 2);
             quote! {
                 let r = Model::reactions(self, q, u, udot);
                 Some([r[#a], r[#b], r[#c]])
             }
         }
-        None => quote! {
+        _ => quote! {
             let _ = (q, u, udot);
             None
+        },
+    };
+    let constrained = match &plan.constraints {
+        None => quote!(),
+        Some(_) => quote! {
+            const DEPENDENT: &'static [usize] = &Model::DEPENDENT;
+            const DEPENDENT_SPEEDS: &'static [usize] = &Model::DEPENDENT_SPEEDS;
+            fn holonomic(&self, q: &[f64; DOF], out: &mut [f64]) -> Result<(), Error> {
+                for (o, v) in out.iter_mut().zip(Model::holonomic(self, q)?) {
+                    *o = v;
+                }
+                Ok(())
+            }
+            fn holonomic_jacobian(&self, q: &[f64; DOF], out: &mut [f64]) -> Result<(), Error> {
+                for (o, v) in out.iter_mut().zip(Model::holonomic_jacobian(self, q)?) {
+                    *o = v;
+                }
+                Ok(())
+            }
+            fn constraint_matrix(&self, q: &[f64; DOF], out: &mut [[f64; DOF]]) -> Result<(), Error> {
+                for (o, v) in out.iter_mut().zip(Model::constraint_matrix(self, q)?) {
+                    *o = v;
+                }
+                Ok(())
+            }
         },
     };
     let count = format!("expected {np} values");
@@ -903,6 +972,7 @@ fn dynamics_impl(plan: &Plan<'_>) -> Result<TokenStream, Error> {
             fn contact_force(&self, q: &[f64; DOF], u: &[f64; DOF], udot: &[f64; DOF]) -> Option<[f64; 3]> {
                 #contact_force
             }
+            #constrained
         }
     })
 }
@@ -967,4 +1037,69 @@ fn product_sum(p: &Poly, fields: &[proc_macro2::Ident]) -> TokenStream {
         });
     }
     out.unwrap_or_else(|| lit(0.0))
+}
+
+/// A constrained model's constraint functions and the forward dynamics' solve that uses them.
+fn constraint_functions(
+    c: &crate::plan::Constraints,
+    n: usize,
+    n_in: usize,
+    fl: Float,
+) -> (TokenStream, TokenStream) {
+    let (m, nh) = (c.rows, c.dependent.len());
+    let Body { stmts: h_stmts, outputs: h_out } = body(&c.holonomic, n, n_in, fl);
+    let Body { stmts: hj_stmts, outputs: hj_out } = body(&c.holonomic_jacobian, n, n_in, fl);
+    let Body { stmts: a_stmts, outputs: a_out } = body(&c.matrix, n, n_in, fl);
+    let Body { stmts: b_stmts, outputs: b_out } = body(&c.bias, n, n_in, fl);
+    let a_rows = (0..m).map(|i| {
+        let cs = &a_out[i * n..(i + 1) * n];
+        quote!([#(#cs),*])
+    });
+    let dep = &c.dependent;
+    let speeds = &c.dependent_speeds;
+    let fns = quote! {
+        /// Coordinates fixed by the wheels' holonomic constraints (solved numerically).
+        pub const DEPENDENT: [usize; #nh] = [#(#dep),*];
+        /// Speeds fixed by the wheels' velocity constraints.
+        pub const DEPENDENT_SPEEDS: [usize; #m] = [#(#speeds),*];
+
+        /// The wheels' heights `h(q)` at their contact points: zero on the constraint manifold.
+        #[inline]
+        pub fn holonomic(&self, q: &[f64; DOF]) -> Result<[f64; #nh], Error> {
+            #h_stmts
+            Ok([#(#h_out),*])
+        }
+
+        /// `∂h/∂q` over [`Model::DEPENDENT`], row-major.
+        #[inline]
+        pub fn holonomic_jacobian(&self, q: &[f64; DOF]) -> Result<[f64; #nh * #nh], Error> {
+            #hj_stmts
+            Ok([#(#hj_out),*])
+        }
+
+        /// `A(q)` of the velocity constraints `A u = 0`: per wheel the contact point's slip
+        /// along X and Y and its height's rate.
+        #[inline]
+        pub fn constraint_matrix(&self, q: &[f64; DOF]) -> Result<[[f64; DOF]; #m], Error> {
+            #a_stmts
+            Ok([#(#a_rows),*])
+        }
+
+        /// `b(q, u)` of the differentiated constraints `A u_dot + b = 0`.
+        #[inline]
+        pub fn constraint_bias(&self, q: &[f64; DOF], u: &[f64; DOF]) -> Result<[f64; #m], Error> {
+            #b_stmts
+            Ok([#(#b_out),*])
+        }
+    };
+    let solve = quote! {
+        let a = self.constraint_matrix(q)?;
+        let b = self.constraint_bias(q, u)?;
+        let mut rows = [[0.0; DOF]; crate::constrained::MAX];
+        let mut bias = [0.0; crate::constrained::MAX];
+        rows[..#m].copy_from_slice(&a);
+        bias[..#m].copy_from_slice(&b);
+        crate::constrained::solve(m, rhs, &rows, &bias, #m)
+    };
+    (fns, solve)
 }

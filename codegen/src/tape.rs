@@ -21,6 +21,8 @@ enum Instr {
     Sub(u32, u32),
     Mul(u32, u32),
     Neg(u32),
+    Inv(u32),
+    Sqrt(u32),
 }
 
 /// One function's instructions, each writing the next slot, and the slots of its outputs.
@@ -57,6 +59,8 @@ impl Tape {
                 Node::Sub(a, b) => Instr::Sub(s(a), s(b)),
                 Node::Mul(a, b) => Instr::Mul(s(a), s(b)),
                 Node::Neg(a) => Instr::Neg(s(a)),
+                Node::Inv(a) => Instr::Inv(s(a)),
+                Node::Sqrt(a) => Instr::Sqrt(s(a)),
             };
             slot[id] = code.len() as u32;
             code.push(ins);
@@ -91,6 +95,9 @@ impl Tape {
                 Instr::Sub(p, q) => v(p) - v(q),
                 Instr::Mul(p, q) => v(p) * v(q),
                 Instr::Neg(p) => -v(p),
+                // NaN where the compiled code returns Err (the interpreted path checks results).
+                Instr::Inv(p) => 1.0 / v(p),
+                Instr::Sqrt(p) => v(p).sqrt(),
             };
             scratch.push(x);
         }

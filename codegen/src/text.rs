@@ -95,6 +95,8 @@ pub fn rhs(dag: &Dag, id: Id, sp: &Spelling<'_>) -> Option<String> {
         Node::Sub(a, b) => format!("{} - {}", n(a), n(b)),
         Node::Mul(a, b) => format!("{} * {}", n(a), n(b)),
         Node::Neg(a) => format!("-{}", n(a)),
+        Node::Inv(a) => format!("1.0 / {}", n(a)),
+        Node::Sqrt(a) => format!("sqrt({})", n(a)),
         _ => return None,
     })
 }

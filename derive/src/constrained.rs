@@ -10,7 +10,7 @@
 //! `h(q) = 0` fixes the dependent coordinates.
 
 use crate::error::Error;
-use crate::graph::{Arith, Graph, Id};
+use crate::graph::{Arith, Graph, Id, Program};
 use crate::ir::{Rational, Var};
 use crate::structured::Structured;
 
@@ -51,9 +51,6 @@ impl Dual {
         self.map(self.v.cos(), -self.v.sin())
     }
 
-    fn sub(self, o: Dual) -> Dual {
-        self.add(o.neg())
-    }
 }
 
 impl Arith for Dual {
@@ -84,13 +81,55 @@ impl Arith for Dual {
     }
 }
 
+/// A number the constrained solver works in: f64 for values, [`Dual`] for exact derivatives.
+pub trait Scalar: Arith {
+    fn constant(v: f64) -> Self;
+    fn value(self) -> f64;
+    fn sin(self) -> Self;
+    fn cos(self) -> Self;
+    fn sub(self, o: Self) -> Self {
+        self.add(o.neg())
+    }
+}
+
+impl Scalar for f64 {
+    fn constant(v: f64) -> f64 {
+        v
+    }
+    fn value(self) -> f64 {
+        self
+    }
+    fn sin(self) -> f64 {
+        f64::sin(self)
+    }
+    fn cos(self) -> f64 {
+        f64::cos(self)
+    }
+}
+
+impl Scalar for Dual {
+    fn constant(v: f64) -> Dual {
+        Dual::constant(v)
+    }
+    fn value(self) -> f64 {
+        self.v
+    }
+    fn sin(self) -> Dual {
+        Dual::sin(self)
+    }
+    fn cos(self) -> Dual {
+        Dual::cos(self)
+    }
+}
+
 /// Solves `a x = b` by Gaussian elimination with partial pivoting (on the values); `None` if
 /// singular.
-fn solve(mut a: Vec<Vec<Dual>>, mut b: Vec<Dual>) -> Option<Vec<Dual>> {
+fn solve<T: Scalar>(mut a: Vec<Vec<T>>, mut b: Vec<T>) -> Option<Vec<T>> {
     let n = b.len();
     for col in 0..n {
-        let p = (col..n).max_by(|&i, &j| a[i][col].v.abs().total_cmp(&a[j][col].v.abs()))?;
-        if a[p][col].v.abs() < 1e-300 {
+        let p = (col..n)
+            .max_by(|&i, &j| a[i][col].value().abs().total_cmp(&a[j][col].value().abs()))?;
+        if a[p][col].value().abs() < 1e-300 {
             return None;
         }
         a.swap(col, p);
@@ -104,7 +143,7 @@ fn solve(mut a: Vec<Vec<Dual>>, mut b: Vec<Dual>) -> Option<Vec<Dual>> {
             b[r] = b[r].sub(f.mul(b[col]));
         }
     }
-    let mut x = vec![Dual::constant(0.0); n];
+    let mut x = vec![T::constant(0.0); n];
     for r in (0..n).rev() {
         let mut s = b[r];
         for c in r + 1..n {
@@ -115,28 +154,79 @@ fn solve(mut a: Vec<Vec<Dual>>, mut b: Vec<Dual>) -> Option<Vec<Dual>> {
     Some(x)
 }
 
+/// The constraint functions of a model with wheels, as graph nodes: the holonomic heights
+/// `h(q)` and `∂h/∂q_D`, `A(q)` of `A u = 0` (per wheel: slip x, slip y, height rate) and `b`
+/// of `A u̇ + b = 0`. Both the numeric solver here and the code generator use these.
+pub struct ConstraintRows {
+    pub height: Vec<Id>,
+    pub height_jac: Vec<Vec<Id>>,
+    pub a: Vec<Vec<Id>>,
+    pub b: Vec<Id>,
+}
+
+impl ConstraintRows {
+    /// Builds the rows into `g` (a copy of `s.graph`, which has room for derivatives).
+    pub fn new(s: &Structured, g: &mut Graph) -> Result<ConstraintRows, Error> {
+        let model = &s.model;
+        let n = model.n();
+        let height: Vec<Id> = s.contacts.iter().map(|c| c.height).collect();
+        let mut height_jac = Vec::new();
+        for &h in &height {
+            height_jac.push(
+                model
+                    .dependent
+                    .iter()
+                    .map(|&q| g.partial(h, Var::Coord(q)))
+                    .collect::<Result<Vec<_>, _>>()?,
+            );
+        }
+        let zero = g.zero();
+        // Contact speeds and accelerations in terms of the generalized ones, no u̇.
+        let mut map: std::collections::HashMap<Var, Id> =
+            (0..model.coords.len()).map(|i| (Var::Accel(i), zero)).collect();
+        for (c, rate) in model.constraints.iter().zip(&s.contact_rates) {
+            map.insert(Var::Rate(c.coord), *rate);
+        }
+        let mut a = Vec::new();
+        let mut b = Vec::new();
+        for r in s.contacts.iter().flat_map(|c| [c.slip[0], c.slip[1], c.height_rate]) {
+            a.push(
+                (0..n)
+                    .map(|j| g.partial(r, Var::Rate(j)))
+                    .collect::<Result<Vec<_>, _>>()?,
+            );
+            let dr = g.dt(r)?;
+            b.push(g.substitute(&[dr], &map)[0]);
+        }
+        Ok(ConstraintRows {
+            height,
+            height_jac,
+            a,
+            b,
+        })
+    }
+}
+
 /// The graph nodes of a constrained model, ready to evaluate.
 pub struct Constrained<'s> {
     pub s: &'s Structured,
-    graph: Graph,
-    /// Holonomic constraints `h(q) = 0` and `∂h/∂q_D`.
-    height: Vec<Id>,
-    height_jac: Vec<Vec<Id>>,
-    /// `A` (rows: constraints, columns: generalized speeds) and `b` of `A u̇ + b = 0`.
-    a: Vec<Vec<Id>>,
-    b: Vec<Id>,
-    mass: Vec<Vec<Id>>,
-    rhs: Vec<Id>,
+    /// `h(q)` then `∂h/∂q_D` (row-major).
+    geometry: Program,
+    /// `A` (rows: constraints, columns: generalized speeds), row-major.
+    matrix: Program,
+    /// `M` (row-major), `Q − C − G`, then `b` of `A u̇ + b = 0`.
+    dynamics: Program,
+    rows: usize,
     /// Generalized coordinates and speeds that stay independent.
     pub independent: Vec<usize>,
     pub independent_speeds: Vec<usize>,
 }
 
 /// A state on the constraint manifold with exact derivatives along the chosen directions.
-pub struct Solved {
-    pub q: Vec<Dual>,
-    pub u: Vec<Dual>,
-    pub udot: Vec<Dual>,
+pub struct Solved<T = Dual> {
+    pub q: Vec<T>,
+    pub u: Vec<T>,
+    pub udot: Vec<T>,
 }
 
 impl<'s> Constrained<'s> {
@@ -150,12 +240,8 @@ impl<'s> Constrained<'s> {
         let model = &s.model;
         let n = model.n();
         let mut g = s.graph.clone();
-        let rows: Vec<Id> = s
-            .contacts
-            .iter()
-            .flat_map(|c| [c.slip[0], c.slip[1], c.height_rate])
-            .collect();
-        if model.dependent.len() != s.contacts.len() || model.dependent_speeds.len() != rows.len()
+        let rows = 3 * s.contacts.len();
+        if model.dependent.len() != s.contacts.len() || model.dependent_speeds.len() != rows
         {
             return Err(Error::Derivation(format!(
                 "{}: {} wheel(s) give {} holonomic and {} velocity constraints: declare as many \
@@ -163,85 +249,57 @@ impl<'s> Constrained<'s> {
                 model.file.display(),
                 s.contacts.len(),
                 s.contacts.len(),
-                rows.len(),
+                rows,
                 model.dependent.len(),
                 model.dependent_speeds.len()
             )));
         }
-        let der = |g: &mut Graph, id: Id, v: Var| g.partial(id, v);
-        let height: Vec<Id> = s.contacts.iter().map(|c| c.height).collect();
-        let mut height_jac = Vec::new();
-        for &h in &height {
-            height_jac.push(
-                model
-                    .dependent
-                    .iter()
-                    .map(|&q| der(&mut g, h, Var::Coord(q)))
-                    .collect::<Result<Vec<_>, _>>()?,
-            );
-        }
-        let zero = g.zero();
-        let no_accel: std::collections::HashMap<Var, Id> =
-            (0..model.coords.len()).map(|i| (Var::Accel(i), zero)).collect();
-        let mut a = Vec::new();
-        let mut b = Vec::new();
-        for &r in &rows {
-            a.push(
-                (0..n)
-                    .map(|j| der(&mut g, r, Var::Rate(j)))
-                    .collect::<Result<Vec<_>, _>>()?,
-            );
-            let dr = g.dt(r)?;
-            // Contact speeds and accelerations in terms of the generalized ones.
-            let mut map = no_accel.clone();
-            for (c, rate) in model.constraints.iter().zip(&s.contact_rates) {
-                map.insert(Var::Rate(c.coord), *rate);
-            }
-            let dr = g.substitute(&[dr], &map)[0];
-            b.push(dr);
-        }
-        let rhs = (0..n)
+        let rows_of = ConstraintRows::new(s, &mut g)?;
+        let rhs: Vec<Id> = (0..n)
             .map(|i| {
                 let cg = g.add(e.coriolis[i], e.gravity[i]);
                 g.sub(e.forces[i], cg)
             })
             .collect();
+        let mut geometry = rows_of.height.clone();
+        geometry.extend(rows_of.height_jac.iter().flatten());
+        let matrix: Vec<Id> = rows_of.a.iter().flatten().copied().collect();
+        let mut dynamics: Vec<Id> = e.mass.iter().flatten().copied().collect();
+        dynamics.extend(&rhs);
+        dynamics.extend(&rows_of.b);
         let independent = (0..n).filter(|i| !model.dependent.contains(i)).collect();
         let independent_speeds = (0..n)
             .filter(|i| !model.dependent_speeds.contains(i))
             .collect();
         Ok(Constrained {
             s,
-            graph: g,
-            height,
-            height_jac,
-            a,
-            b,
-            mass: e.mass.clone(),
-            rhs,
+            geometry: g.program(&geometry),
+            matrix: g.program(&matrix),
+            dynamics: g.program(&dynamics),
+            rows: rows_of.a.len(),
             independent,
             independent_speeds,
         })
     }
 
-    fn leaf<'a>(
+    fn leaf<'a, T: Scalar>(
         &'a self,
         params: &'a [f64],
-        q: &'a [Dual],
-        u: &'a [Dual],
-        tau: &'a [Dual],
-    ) -> impl Fn(Var) -> Dual + 'a {
+        q: &'a [T],
+        u: &'a [T],
+        tau: &'a [T],
+    ) -> impl Fn(Var) -> T + 'a {
         move |v| match v {
-            Var::Param(i) => Dual::constant(params[i]),
-            Var::InvP(i) => Dual::constant(1.0 / params[i]),
-            Var::SinP(i) => Dual::constant(params[i].sin()),
-            Var::CosP(i) => Dual::constant(params[i].cos()),
+            Var::Param(i) => T::constant(params[i]),
+            Var::InvP(i) => T::constant(1.0 / params[i]),
+            Var::SinP(i) => T::constant(params[i].sin()),
+            Var::CosP(i) => T::constant(params[i].cos()),
             Var::Sin(i) => q[i].sin(),
             Var::Cos(i) => q[i].cos(),
-            Var::Coord(i) => q.get(i).copied().unwrap_or(Dual::constant(0.0)),
-            Var::Rate(i) => u.get(i).copied().unwrap_or(Dual::constant(0.0)),
+            Var::Coord(i) => q.get(i).copied().unwrap_or(T::constant(0.0)),
+            Var::Rate(i) => u.get(i).copied().unwrap_or(T::constant(0.0)),
             Var::Input(i) => tau[i],
-            Var::Accel(_) | Var::Extra(_) => Dual::constant(0.0),
+            Var::Accel(_) | Var::Extra(_) => T::constant(0.0),
         }
     }
 
@@ -249,13 +307,13 @@ impl<'s> Constrained<'s> {
     /// given), the dependent speeds from `A u = 0`, and the accelerations. `q` holds every
     /// coordinate (contact ones too, which nothing depends on but the positions), `u` the
     /// generalized speeds (dependent ones are overwritten).
-    pub fn solve(
+    pub fn solve<T: Scalar>(
         &self,
         params: &[f64],
-        mut q: Vec<Dual>,
-        mut u: Vec<Dual>,
-        tau: &[Dual],
-    ) -> Result<Solved, Error> {
+        mut q: Vec<T>,
+        mut u: Vec<T>,
+        tau: &[T],
+    ) -> Result<Solved<T>, Error> {
         let model = &self.s.model;
         let params = model
             .with_derived(params)
@@ -267,22 +325,22 @@ impl<'s> Constrained<'s> {
                 model.file.display()
             ))
         };
+        let nh = dep.len();
+        let mut scratch = Vec::new();
         for it in 0.. {
             let (h, jac) = {
                 let leaf = self.leaf(&params, &q, &u, tau);
-                let h = self.graph.eval(&self.height, &leaf);
-                let jac: Vec<Vec<Dual>> = self
-                    .height_jac
-                    .iter()
-                    .map(|row| self.graph.eval(row, &leaf))
+                let v = self.geometry.eval(&leaf, &mut scratch);
+                let jac: Vec<Vec<T>> = (0..nh)
+                    .map(|i| v[nh + i * nh..nh + (i + 1) * nh].to_vec())
                     .collect();
-                (h, jac)
+                (v[..nh].to_vec(), jac)
             };
             let step = solve(jac, h.clone()).ok_or_else(|| singular("the holonomic Jacobian"))?;
             for (k, &i) in dep.iter().enumerate() {
                 q[i] = q[i].sub(step[k]);
             }
-            let small = h.iter().all(|x| x.v.abs() < 1e-14);
+            let small = h.iter().all(|x| x.value().abs() < 1e-14);
             if small && it > 3 {
                 break;
             }
@@ -294,18 +352,19 @@ impl<'s> Constrained<'s> {
             }
         }
         let n = model.n();
-        let zero = Dual::constant(0.0);
-        let a: Vec<Vec<Dual>> = {
+        let zero = T::constant(0.0);
+        let a: Vec<Vec<T>> = {
             let leaf = self.leaf(&params, &q, &u, tau);
-            self.a.iter().map(|row| self.graph.eval(row, &leaf)).collect()
+            let v = self.matrix.eval(&leaf, &mut scratch);
+            v.chunks(n).map(|r| r.to_vec()).collect()
         };
         // A_D u_D = −A_I u_I
         let ds = &model.dependent_speeds;
-        let a_d: Vec<Vec<Dual>> = a
+        let a_d: Vec<Vec<T>> = a
             .iter()
             .map(|row| ds.iter().map(|&j| row[j]).collect())
             .collect();
-        let rhs: Vec<Dual> = a
+        let rhs: Vec<T> = a
             .iter()
             .map(|row| {
                 self.independent_speeds
@@ -320,12 +379,11 @@ impl<'s> Constrained<'s> {
         // [M Aᵀ; A 0] [u̇; −λ] = [Q − C − G; −b]
         let x = {
         let leaf = self.leaf(&params, &q, &u, tau);
-        let m = self.mass.len();
-        let rows = self.a.len();
+        let rows = self.rows;
+        let v = self.dynamics.eval(&leaf, &mut scratch);
         let mut big = vec![vec![zero; n + rows]; n + rows];
         for i in 0..n {
-            let row = self.graph.eval(&self.mass[i], &leaf);
-            big[i][..n].copy_from_slice(&row);
+            big[i][..n].copy_from_slice(&v[i * n..(i + 1) * n]);
         }
         for (r, row) in a.iter().enumerate() {
             for j in 0..n {
@@ -333,9 +391,8 @@ impl<'s> Constrained<'s> {
                 big[j][n + r] = row[j];
             }
         }
-        let mut rhs = self.graph.eval(&self.rhs, &leaf);
-        rhs.extend(self.graph.eval(&self.b, &leaf).into_iter().map(|x| x.neg()));
-        debug_assert_eq!(m, n);
+        let mut rhs = v[n * n..n * n + n].to_vec();
+        rhs.extend(v[n * n + n..].iter().map(|x| x.neg()));
         solve(big, rhs).ok_or_else(|| singular("the constrained mass matrix"))?
         };
         Ok(Solved {
@@ -347,38 +404,49 @@ impl<'s> Constrained<'s> {
 
     /// The reduced mass matrix `Bᵀ M B` at a solved state (values), `B` the map from the
     /// independent speeds to all speeds.
-    pub fn reduced_mass(&self, params: &[f64], state: &Solved) -> Result<Vec<Vec<f64>>, Error> {
+    pub fn reduced_mass<T: Scalar>(
+        &self,
+        params: &[f64],
+        state: &Solved<T>,
+    ) -> Result<Vec<Vec<f64>>, Error> {
         let model = &self.s.model;
         let params = model
             .with_derived(params)
             .ok_or_else(|| Error::Derivation("a square root of a negative radicand".into()))?;
         let n = model.n();
-        let values = |v: &[Dual]| v.iter().map(|x| Dual::constant(x.v)).collect::<Vec<_>>();
+        let values = |v: &[T]| v.iter().map(|x| x.value()).collect::<Vec<f64>>();
         let (q, u) = (values(&state.q), values(&state.u));
-        let leaf = self.leaf(&params, &q, &u, &[]);
-        let a: Vec<Vec<Dual>> = self.a.iter().map(|row| self.graph.eval(row, &leaf)).collect();
+        let leaf = self.leaf::<f64>(&params, &q, &u, &[]);
+        let mut scratch = Vec::new();
+        let a: Vec<Vec<f64>> = self
+            .matrix
+            .eval(&leaf, &mut scratch)
+            .chunks(n)
+            .map(|r| r.to_vec())
+            .collect();
         let ds = &model.dependent_speeds;
         let mut basis = Vec::new();
         for &i in &self.independent_speeds {
-            let a_d: Vec<Vec<Dual>> = a
+            let a_d: Vec<Vec<f64>> = a
                 .iter()
                 .map(|row| ds.iter().map(|&j| row[j]).collect())
                 .collect();
-            let rhs: Vec<Dual> = a.iter().map(|row| row[i].neg()).collect();
+            let rhs: Vec<f64> = a.iter().map(|row| -row[i]).collect();
             let x = solve(a_d, rhs).ok_or_else(|| {
                 Error::Derivation("the velocity constraints' matrix is singular".into())
             })?;
             let mut col = vec![0.0; n];
             col[i] = 1.0;
             for (k, &j) in ds.iter().enumerate() {
-                col[j] = x[k].v;
+                col[j] = x[k];
             }
             basis.push(col);
         }
-        let mass: Vec<Vec<f64>> = self
-            .mass
-            .iter()
-            .map(|row| self.graph.eval(row, &leaf).iter().map(|x| x.v).collect())
+        let tau = vec![0.0; model.inputs.len()];
+        let leaf = self.leaf::<f64>(&params, &q, &u, &tau);
+        let mass: Vec<Vec<f64>> = self.dynamics.eval(&leaf, &mut scratch)[..n * n]
+            .chunks(n)
+            .map(|r| r.to_vec())
             .collect();
         Ok(basis
             .iter()
@@ -536,23 +604,21 @@ pub fn check_methods(s: &Structured, states: usize) -> Result<ManifoldCheck, Err
             )));
         }
         // Moderate angles (the wheels stay on the ground and upright enough), any speeds.
-        let q: Vec<Dual> = (0..model.coords.len())
-            .map(|_| Dual::constant(uniform(-0.5, 0.5)))
-            .collect();
-        let u: Vec<Dual> = (0..n).map(|_| Dual::constant(uniform(-3.0, 3.0))).collect();
-        let tau: Vec<Dual> = model.inputs.iter().map(|_| Dual::constant(uniform(-1.0, 1.0))).collect();
+        let q: Vec<f64> = (0..model.coords.len()).map(|_| uniform(-0.5, 0.5)).collect();
+        let u: Vec<f64> = (0..n).map(|_| uniform(-3.0, 3.0)).collect();
+        let tau: Vec<f64> = model.inputs.iter().map(|_| uniform(-1.0, 1.0)).collect();
         let (Ok(a), Ok(b)) = (
             ne.solve(&params, q.clone(), u.clone(), &tau),
             la.solve(&params, q, u, &tau),
         ) else {
             continue;
         };
-        let scale = a.udot.iter().map(|x| x.v.abs()).fold(1.0, f64::max);
+        let scale = a.udot.iter().map(|x| x.abs()).fold(1.0, f64::max);
         let diff = a
             .udot
             .iter()
             .zip(&b.udot)
-            .map(|(x, y)| (x.v - y.v).abs())
+            .map(|(x, y)| (x - y).abs())
             .fold(0.0, f64::max)
             / scale;
         if !(diff <= MANIFOLD_BOUND) {
@@ -560,11 +626,81 @@ pub fn check_methods(s: &Structured, states: usize) -> Result<ManifoldCheck, Err
                 "{}: Newton-Euler and Lagrange disagree on the constraint manifold: relative \
                  difference {diff:.1e} of the accelerations at q = {:?}",
                 model.file.display(),
-                a.q.iter().map(|x| x.v).collect::<Vec<_>>()
+                a.q
             )));
         }
         worst = worst.max(diff);
         done += 1;
     }
     Ok(ManifoldCheck { states, worst })
+}
+
+/// A linearization on the constraint manifold: `ẋ = A x + B τ` in the independent
+/// coordinates and speeds.
+#[derive(Clone, Debug)]
+pub struct Linearization {
+    /// Independent coordinates, then their speeds (`<name>_dot`).
+    pub states: Vec<String>,
+    pub inputs: Vec<String>,
+    pub a: Vec<Vec<f64>>,
+    pub b: Vec<Vec<f64>>,
+    /// The completed operating point: every coordinate and generalized speed.
+    pub q: Vec<f64>,
+    pub u: Vec<f64>,
+}
+
+impl Constrained<'_> {
+    /// Linearizes about `q` (every coordinate; the dependent ones are solved from these
+    /// values), `u` (generalized speeds; the dependent ones are solved) and `tau`, exactly (dual
+    /// numbers along each independent coordinate, speed and input).
+    pub fn linearize(
+        &self,
+        params: &[f64],
+        q: &[f64],
+        u: &[f64],
+        tau: &[f64],
+    ) -> Result<Linearization, Error> {
+        let model = &self.s.model;
+        let (ci, si) = (&self.independent, &self.independent_speeds);
+        let ns = ci.len() + si.len();
+        if ns + tau.len() > K {
+            return Err(Error::Derivation(format!(
+                "{}: {} states and {} inputs: more than the {K} directions of the linearization",
+                model.file.display(),
+                ns,
+                tau.len()
+            )));
+        }
+        let mut qd: Vec<Dual> = q.iter().map(|&v| Dual::constant(v)).collect();
+        for (k, &i) in ci.iter().enumerate() {
+            qd[i] = Dual::variable(q[i], k);
+        }
+        let mut ud: Vec<Dual> = u.iter().map(|&v| Dual::constant(v)).collect();
+        for (k, &j) in si.iter().enumerate() {
+            ud[j] = Dual::variable(u[j], ci.len() + k);
+        }
+        let td: Vec<Dual> = tau
+            .iter()
+            .enumerate()
+            .map(|(k, &v)| Dual::variable(v, ns + k))
+            .collect();
+        let s = self.solve(params, qd, ud, &td)?;
+        let rows: Vec<Dual> = ci
+            .iter()
+            .map(|&i| s.u[i])
+            .chain(si.iter().map(|&j| s.udot[j]))
+            .collect();
+        Ok(Linearization {
+            states: ci
+                .iter()
+                .map(|&i| model.coords[i].clone())
+                .chain(si.iter().map(|&j| format!("{}_dot", model.coords[j])))
+                .collect(),
+            inputs: model.inputs.clone(),
+            a: rows.iter().map(|r| r.d[..ns].to_vec()).collect(),
+            b: rows.iter().map(|r| r.d[ns..ns + tau.len()].to_vec()).collect(),
+            q: s.q.iter().map(|x| x.v).collect(),
+            u: s.u.iter().map(|x| x.v).collect(),
+        })
+    }
 }

@@ -441,6 +441,30 @@ impl Graph {
         roots.iter().map(|r| val[r]).collect()
     }
 
+    /// The nodes reachable from `roots` as a compact program, for repeated evaluation.
+    pub fn program(&self, roots: &[Id]) -> Program {
+        let live = self.reachable(roots);
+        let mut slot: HashMap<Id, u32> = HashMap::with_capacity(live.len());
+        let mut code = Vec::with_capacity(live.len());
+        for (k, &id) in live.iter().enumerate() {
+            let s = |c: Id| slot[&c];
+            code.push(match self.node(id) {
+                Node::Num(r) => Node::Num(r),
+                Node::Var(v) => Node::Var(v),
+                Node::Add(a, b) => Node::Add(s(a), s(b)),
+                Node::Mul(a, b) => Node::Mul(s(a), s(b)),
+                Node::Neg(a) => Node::Neg(s(a)),
+                Node::Inv(a) => Node::Inv(s(a)),
+                Node::Sqrt(a) => Node::Sqrt(s(a)),
+            });
+            slot.insert(id, k as u32);
+        }
+        Program {
+            code,
+            roots: roots.iter().map(|r| slot[r]).collect(),
+        }
+    }
+
     /// Evaluates `roots` in floating point.
     pub fn eval_f64(&self, roots: &[Id], leaf: impl Fn(Var) -> f64) -> Vec<f64> {
         self.eval(roots, leaf)
@@ -546,5 +570,34 @@ mod tests {
         let s = g.var(Var::Sin(0));
         let e3 = g.mul(e2, s);
         assert!(g.constant_poly(e3).unwrap().is_none());
+    }
+}
+
+/// Graph nodes in evaluation order with children as positions in the program: evaluating it
+/// is one pass over a vector (what the constrained solver does thousands of times).
+#[derive(Clone, Debug)]
+pub struct Program {
+    code: Vec<Node>,
+    roots: Vec<Id>,
+}
+
+impl Program {
+    /// The roots' values; `scratch` is reused between calls.
+    pub fn eval<T: Arith>(&self, leaf: impl Fn(Var) -> T, scratch: &mut Vec<T>) -> Vec<T> {
+        scratch.clear();
+        for n in &self.code {
+            let v = |i: Id| scratch[i as usize];
+            let x = match *n {
+                Node::Num(r) => T::from_rational(r),
+                Node::Var(x) => leaf(x),
+                Node::Add(a, b) => v(a).add(v(b)),
+                Node::Mul(a, b) => v(a).mul(v(b)),
+                Node::Neg(a) => v(a).neg(),
+                Node::Inv(a) => v(a).inv(),
+                Node::Sqrt(a) => v(a).sqrt(),
+            };
+            scratch.push(x);
+        }
+        self.roots.iter().map(|&r| scratch[r as usize]).collect()
     }
 }

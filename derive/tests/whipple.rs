@@ -9,7 +9,7 @@ use unicycle_derive::constrained::Constrained;
 use unicycle_derive::{structured, Model};
 
 fn model() -> Model {
-    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/data/whipple.toml");
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../models/whipple.toml");
     Model::load(&path).unwrap_or_else(|e| panic!("{e}"))
 }
 

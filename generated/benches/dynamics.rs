@@ -100,3 +100,39 @@ bench_model!(
     [1.0, 0.5, -0.3, 0.2, 3.0],
     [0.1, 0.2]
 );
+
+/// The Whipple bicycle (constrained: the forward dynamics solve with the front wheel's
+/// constraints), at a consistent state rolling at 5 m/s, leaned and steered a little.
+mod whipple {
+    use super::bb;
+    use unicycle_dynamics::whipple::{Model, Params};
+
+    fn state() -> (Model, [f64; 6], [f64; 6]) {
+        let m = Model::new(Params::default()).unwrap();
+        let mut q = [0.0, 0.05, 0.0, 0.02, 0.0, 0.0];
+        let mut u = [0.0, 0.1, 0.0, 0.05, 5.0 / 0.3, 0.0];
+        unicycle_dynamics::constrained::consistent(&m, &mut q, &mut u).unwrap();
+        (m, q, u)
+    }
+
+    #[divan::bench]
+    fn forward_dynamics(b: divan::Bencher) {
+        let (m, q, u) = state();
+        b.bench(|| m.forward_dynamics(bb(&q), bb(&u), bb(&[0.1, 0.2])));
+    }
+
+    #[divan::bench]
+    fn m_c_g_q(b: divan::Bencher) {
+        let (m, q, u) = state();
+        b.bench(|| {
+            let q = bb(q);
+            let u = bb(u);
+            (
+                m.mass_matrix(&q),
+                m.coriolis(&q, &u),
+                m.gravity(&q),
+                m.generalized_forces(&q, bb(&[0.1, 0.2])),
+            )
+        });
+    }
+}

@@ -58,4 +58,25 @@ pub trait Dynamics<const N: usize, const I: usize>: Sized {
     /// The ground contact force (components in the contact joint's frame, e.g. `F_X, F_Y, N`:
     /// the last is the normal force), if the model has a joint to the ground.
     fn contact_force(&self, q: &[f64; N], u: &[f64; N], udot: &[f64; N]) -> Option<[f64; 3]>;
+
+    /// Coordinates fixed by holonomic constraints (a wheel touching the ground), solved
+    /// numerically ([`crate::constrained::consistent`]); empty for most models.
+    const DEPENDENT: &'static [usize] = &[];
+    /// Speeds fixed by the velocity constraints (`A(q) u = 0`).
+    const DEPENDENT_SPEEDS: &'static [usize] = &[];
+    /// The holonomic constraints `h(q)` (zero on the manifold), one per dependent coordinate.
+    fn holonomic(&self, q: &[f64; N], out: &mut [f64]) -> Result<(), Error> {
+        let _ = (q, out);
+        Ok(())
+    }
+    /// `∂h/∂q` over the dependent coordinates, row-major.
+    fn holonomic_jacobian(&self, q: &[f64; N], out: &mut [f64]) -> Result<(), Error> {
+        let _ = (q, out);
+        Ok(())
+    }
+    /// The rows of `A(q)` in `A u = 0`, one per dependent speed.
+    fn constraint_matrix(&self, q: &[f64; N], out: &mut [[f64; N]]) -> Result<(), Error> {
+        let _ = (q, out);
+        Ok(())
+    }
 }

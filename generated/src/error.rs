@@ -14,6 +14,9 @@ pub enum Error {
     NonFinite { what: &'static str, index: usize },
     /// The mass matrix is not (numerically) positive definite.
     NotPositiveDefinite,
+    /// The state is outside where the contact geometry or the constraints are defined (a
+    /// wheel lying flat, a vanishing denominator, a negative radicand), with what failed.
+    Degenerate { what: &'static str },
 }
 
 impl fmt::Display for Error {
@@ -22,6 +25,7 @@ impl fmt::Display for Error {
             Error::InvalidParameter { name, reason } => write!(f, "parameter {name}: {reason}"),
             Error::NonFinite { what, index } => write!(f, "{what}[{index}] is not finite"),
             Error::NotPositiveDefinite => f.write_str("mass matrix is not positive definite"),
+            Error::Degenerate { what } => write!(f, "degenerate state: {what}"),
         }
     }
 }

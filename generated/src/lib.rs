@@ -19,6 +19,7 @@
 #[cfg(feature = "std")]
 extern crate std;
 
+pub mod constrained;
 mod dynamics;
 mod error;
 #[cfg(feature = "nalgebra")]

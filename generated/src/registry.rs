@@ -19,8 +19,14 @@ pub mod unicycle {
     include!("unicycle.rs");
 }
 
+/// Whipple bicycle (Meijaard et al. 2007 benchmark) (`models/whipple.toml`): coordinates yaw, lean, pitch, steer, rear_wheel, front_wheel; inputs lean_torque, steer_torque.
+#[allow(clippy::all, unused_parens)]
+pub mod whipple {
+    include!("whipple.rs");
+}
+
 /// The models compiled into this crate, in the order of `models/` (by chapter).
-pub const MODELS: [&str; 3] = ["wheel", "wheel_frame", "unicycle"];
+pub const MODELS: [&str; 4] = ["wheel", "wheel_frame", "unicycle", "whipple"];
 
 /// `dispatch!(name, f(args...))` calls `f::<DOF, INPUTS, Model>(args...)` for the compiled
 /// model called `name`: `Some(result)`, or `None` when there is no such model. `f` is generic
@@ -32,6 +38,7 @@ macro_rules! dispatch {
             "wheel" => Some($f::<3, 1, $crate::wheel::Model>($($arg),*)),
             "wheel_frame" => Some($f::<4, 1, $crate::wheel_frame::Model>($($arg),*)),
             "unicycle" => Some($f::<5, 2, $crate::unicycle::Model>($($arg),*)),
+            "whipple" => Some($f::<6, 2, $crate::whipple::Model>($($arg),*)),
             _ => None,
         }
     };

@@ -7,7 +7,12 @@ pub enum Error {
     /// The dynamics refused the state (non-finite values, `M` not positive definite).
     Dynamics { t: f64, message: String },
     /// The wheel lies flat: `|θ| ≥ π/2`.
-    Fell { t: f64, theta: f64 },
+    Fell {
+        t: f64,
+        /// The tilt coordinate's name and value.
+        name: String,
+        theta: f64,
+    },
     /// The normal force is not positive: the wheel would leave the ground.
     LostContact { t: f64, normal: f64 },
     /// The contact force leaves the friction cone `|F_t| ≤ μ N`: the wheel would slip.
@@ -26,9 +31,9 @@ impl fmt::Display for Error {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             Error::Dynamics { t, message } => write!(f, "stopped at t = {t:.6} s: {message}"),
-            Error::Fell { t, theta } => write!(
+            Error::Fell { t, name, theta } => write!(
                 f,
-                "stopped at t = {t:.6} s: the wheel fell flat (theta = {:.3} rad, |theta| >= pi/2)",
+                "stopped at t = {t:.6} s: the wheel fell flat ({name} = {:.3} rad, |{name}| >= pi/2)",
                 theta
             ),
             Error::LostContact { t, normal } => write!(

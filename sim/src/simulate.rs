@@ -135,7 +135,11 @@ where
         }
         if let Some(i) = theta {
             if x.q[i].abs() >= std::f64::consts::FRAC_PI_2 {
-                return Err(Error::Fell { t, theta: x.q[i] });
+                return Err(Error::Fell {
+                    t,
+                    name: sys.coordinates()[i].to_string(),
+                    theta: x.q[i],
+                });
             }
         }
         // The torque and the contact force at the sample (outside the integrator's count).

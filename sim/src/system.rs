@@ -44,11 +44,50 @@ pub trait System<const N: usize, const I: usize>: Sized {
         tau: &[f64; I],
     ) -> ([[f64; N]; N], [[f64; N]; N], [[f64; I]; N]);
     fn mass_matrix_derivative(&self, q: &[f64; N], a: &[f64; N]) -> [[f64; N]; N];
+    /// Whether the model has wheel constraints (dependent coordinates and speeds).
+    fn is_constrained(&self) -> bool {
+        false
+    }
+    /// Completes a state on the constraint manifold (dependent coordinates and speeds);
+    /// returns the remaining holonomic residual.
+    fn make_consistent(
+        &self,
+        q: &mut [f64; N],
+        u: &mut [f64; N],
+    ) -> Result<f64, unicycle_dynamics::Error> {
+        let _ = (q, u);
+        Ok(0.0)
+    }
+    /// The largest holonomic residual `|h(q)|` (0 without constraints).
+    fn holonomic_residual(&self, q: &[f64; N]) -> Result<f64, unicycle_dynamics::Error> {
+        let _ = q;
+        Ok(0.0)
+    }
 }
 
 impl<const N: usize, const I: usize, D: Dynamics<N, I>> System<N, I> for D {
     fn name(&self) -> &str {
         D::NAME
+    }
+    fn is_constrained(&self) -> bool {
+        !D::DEPENDENT.is_empty() || !D::DEPENDENT_SPEEDS.is_empty()
+    }
+    fn make_consistent(
+        &self,
+        q: &mut [f64; N],
+        u: &mut [f64; N],
+    ) -> Result<f64, unicycle_dynamics::Error> {
+        if System::is_constrained(self) {
+            unicycle_dynamics::constrained::consistent(self, q, u)
+        } else {
+            Ok(0.0)
+        }
+    }
+    fn holonomic_residual(&self, q: &[f64; N]) -> Result<f64, unicycle_dynamics::Error> {
+        let mut h = [0.0; unicycle_dynamics::constrained::MAX];
+        let k = D::DEPENDENT.len().min(h.len());
+        self.holonomic(q, &mut h[..k])?;
+        Ok(h[..k].iter().fold(0.0, |a, v| a.max(v.abs())))
     }
     fn coordinates(&self) -> [&str; N] {
         D::COORDINATES

@@ -4,7 +4,7 @@ pub mod foreign;
 
 use std::path::PathBuf;
 
-use unicycle_derive::{derive, Derivation, Model};
+use unicycle_derive::{derive, derive_as, Derivation, Derived, Model};
 
 /// The workspace root.
 pub fn root() -> PathBuf {
@@ -16,4 +16,12 @@ pub fn derived(name: &str) -> Derivation {
     let path = root().join("models").join(format!("{name}.toml"));
     let model = Model::load(&path).unwrap_or_else(|e| panic!("{e}"));
     derive(&model).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// Loads and derives a bundled model in the form its size calls for (structured for the
+/// bicycle).
+pub fn derived_any(name: &str) -> Derived {
+    let path = root().join("models").join(format!("{name}.toml"));
+    let model = Model::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    derive_as(&model, None).unwrap_or_else(|e| panic!("{e}"))
 }

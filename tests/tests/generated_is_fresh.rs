@@ -3,15 +3,15 @@
 //! deterministic (rust-analyzer's "generated file is fresh" pattern).
 //! To update: `UNICYCLE_BLESS=1 cargo build -p unicycle-dynamics --features regenerate`.
 
-use unicycle_tests::{derived, root};
+use unicycle_tests::{derived_any, root};
 
 #[test]
 fn committed_code_is_fresh_and_deterministic() {
     for name in unicycle_dynamics::MODELS {
-        let d = derived(name);
+        let d = derived_any(name);
         let source = format!("models/{name}.toml");
         let a = unicycle_codegen::generate(&d, &source).unwrap();
-        let b = unicycle_codegen::generate(&derived(name), &source).unwrap();
+        let b = unicycle_codegen::generate(&derived_any(name), &source).unwrap();
         assert_eq!(a.code, b.code, "{name}: generation is not deterministic");
         let path = root().join("generated/src").join(&a.file_name);
         let committed = std::fs::read_to_string(&path).unwrap_or_default();
@@ -30,10 +30,17 @@ fn committed_code_is_fresh_and_deterministic() {
 fn committed_c_and_matlab_are_fresh_and_deterministic() {
     use unicycle_codegen::{emit, Language};
     for name in unicycle_dynamics::MODELS {
-        let d = derived(name);
+        let d = derived_any(name);
         let source = format!("models/{name}.toml");
+        if !d.model().wheels.is_empty() {
+            // Constrained models are printed in Rust only: nothing committed, a clear error.
+            assert!(!root().join(format!("generated/c/{name}.c")).exists());
+            let e = emit(&d, &source, &[Language::C]).err().unwrap();
+            assert!(e.to_string().contains("use Rust"), "{e}");
+            continue;
+        }
         let a = emit(&d, &source, &[Language::C, Language::Matlab]).unwrap();
-        let b = emit(&derived(name), &source, &[Language::C, Language::Matlab]).unwrap();
+        let b = emit(&derived_any(name), &source, &[Language::C, Language::Matlab]).unwrap();
         assert_eq!(a.len(), b.len());
         // Header, source and their f32 twins; nine MATLAB files.
         assert_eq!(a.iter().filter(|f| f.language == Language::C).count(), 4);
