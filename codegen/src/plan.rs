@@ -196,6 +196,9 @@ pub struct Constraints {
     pub matrix: Function,
     /// `b(q, u)` of `A u̇ + b = 0`.
     pub bias: Function,
+    /// M (upper triangle), `Q − C − G`, A (row-major) and b in one pass (the forward
+    /// dynamics' inputs, sharing subexpressions).
+    pub fused: Function,
     pub rows: usize,
     pub dependent: Vec<usize>,
     pub dependent_speeds: Vec<usize>,
@@ -448,6 +451,13 @@ fn plan_structured(s: &Structured) -> Result<Plan<'_>, Error> {
                 Q,
             )?,
             bias: Function::build(Exprs::Graph(&g, rows.b.clone()), &mut consts, QU)?,
+            fused: {
+                let mut all: Vec<GraphId> = upper.iter().map(|&(i, j)| eq.mass[i][j]).collect();
+                all.extend(&rhs);
+                all.extend(rows.a.iter().flatten());
+                all.extend(&rows.b);
+                Function::build(Exprs::Graph(&g, all), &mut consts, QUT)?
+            },
             rows: rows.a.len(),
             dependent: model.dependent.clone(),
             dependent_speeds: model.dependent_speeds.clone(),
@@ -464,6 +474,7 @@ fn plan_structured(s: &Structured) -> Result<Plan<'_>, Error> {
         ops.push(("holonomic", c.holonomic.ops));
         ops.push(("constraint_matrix", c.matrix.ops));
         ops.push(("constraint_bias", c.bias.ops));
+        ops.push(("constrained_terms", c.fused.ops));
         Some(c)
     };
     Ok(Plan {

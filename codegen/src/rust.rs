@@ -481,7 +481,10 @@ pub fn module(plan: &Plan<'_>, source: &str, runtime: Option<&str>) -> Result<Mo
     let (constraint_fns, solve, fd_doc) = match &plan.constraints {
         None => (
             quote!(),
-            solve,
+            quote! {
+                let (m, rhs) = self.mass_and_rhs(q, u, tau);
+                #solve
+            },
             quote! {
                 /// The accelerations `u_dot` from `M u_dot + C + G = Q`, by an unrolled LDLᵀ
                 /// solve that skips M's structural zeros. Errors on non-finite input or a mass
@@ -615,7 +618,6 @@ pub fn module(plan: &Plan<'_>, source: &str, runtime: Option<&str>) -> Result<Mo
             #[inline]
             pub fn forward_dynamics(&self, q: &[f64; DOF], u: &[f64; DOF], tau: &[f64; INPUTS]) -> Result<[f64; DOF], Error> {
                 crate::check_inputs(q, u, tau)?;
-                let (m, rhs) = self.mass_and_rhs(q, u, tau);
                 #solve
             }
 
@@ -1051,6 +1053,28 @@ fn constraint_functions(
     let Body { stmts: hj_stmts, outputs: hj_out } = body(&c.holonomic_jacobian, n, n_in, fl);
     let Body { stmts: a_stmts, outputs: a_out } = body(&c.matrix, n, n_in, fl);
     let Body { stmts: b_stmts, outputs: b_out } = body(&c.bias, n, n_in, fl);
+    let Body { stmts: x_stmts, outputs: x_out } = body(&c.fused, n, n_in, fl);
+    let nu = n * (n + 1) / 2;
+    let mut upper = Vec::new();
+    for i in 0..n {
+        for j in i..n {
+            upper.push((i, j));
+        }
+    }
+    let at = |i: usize, j: usize| {
+        let key = (i.min(j), i.max(j));
+        upper.iter().position(|&p| p == key).unwrap_or_default()
+    };
+    let x_m = (0..n).map(|i| {
+        let cols = (0..n).map(|j| x_out[at(i, j)].clone());
+        quote!([#(#cols),*])
+    });
+    let x_r = &x_out[nu..nu + n];
+    let x_a = (0..m).map(|i| {
+        let cs = &x_out[nu + n + i * n..nu + n + (i + 1) * n];
+        quote!([#(#cs),*])
+    });
+    let x_b = &x_out[nu + n + m * n..];
     let a_rows = (0..m).map(|i| {
         let cs = &a_out[i * n..(i + 1) * n];
         quote!([#(#cs),*])
@@ -1077,8 +1101,8 @@ fn constraint_functions(
             Ok([#(#hj_out),*])
         }
 
-        /// `A(q)` of the velocity constraints `A u = 0`: per wheel the contact point's slip
-        /// along X and Y and its height's rate.
+        /// `A(q)` of the velocity constraints `A u = 0`: per wheel the velocity of its material
+        /// contact point, components in the wheel's frame.
         #[inline]
         pub fn constraint_matrix(&self, q: &[f64; DOF]) -> Result<[[f64; DOF]; #m], Error> {
             #a_stmts
@@ -1091,10 +1115,17 @@ fn constraint_functions(
             #b_stmts
             Ok([#(#b_out),*])
         }
+
+        /// `M`, `Q − C − G`, `A` and `b` in one pass, sharing subexpressions.
+        #[inline]
+        #[allow(clippy::type_complexity)]
+        pub fn constrained_terms(&self, q: &[f64; DOF], u: &[f64; DOF], tau: &[f64; INPUTS]) -> Result<([[f64; DOF]; DOF], [f64; DOF], [[f64; DOF]; #m], [f64; #m]), Error> {
+            #x_stmts
+            Ok(([#(#x_m),*], [#(#x_r),*], [#(#x_a),*], [#(#x_b),*]))
+        }
     };
     let solve = quote! {
-        let a = self.constraint_matrix(q)?;
-        let b = self.constraint_bias(q, u)?;
+        let (m, rhs, a, b) = self.constrained_terms(q, u, tau)?;
         let mut rows = [[0.0; DOF]; crate::constrained::MAX];
         let mut bias = [0.0; crate::constrained::MAX];
         rows[..#m].copy_from_slice(&a);

@@ -6,7 +6,8 @@
 //! differences), which is what reproducing published linearized matrices to 1e-12 needs.
 //!
 //! The equations: `M u̇ + C + G = Q + Aᵀ λ` (the model's rows, rear contact eliminated as
-//! usual), `A(q) u = 0` (each wheel's horizontal slip and its height's rate), `A u̇ + b = 0`;
+//! usual), `A(q) u = 0` (each wheel's contact point at rest, components in the wheel's
+//! frame), `A u̇ + b = 0`;
 //! `h(q) = 0` fixes the dependent coordinates.
 
 use crate::error::Error;
@@ -155,7 +156,8 @@ fn solve<T: Scalar>(mut a: Vec<Vec<T>>, mut b: Vec<T>) -> Option<Vec<T>> {
 }
 
 /// The constraint functions of a model with wheels, as graph nodes: the holonomic heights
-/// `h(q)` and `∂h/∂q_D`, `A(q)` of `A u = 0` (per wheel: slip x, slip y, height rate) and `b`
+/// `h(q)` and `∂h/∂q_D`, `A(q)` of `A u = 0` (per wheel: its contact point's velocity in its
+/// frame) and `b`
 /// of `A u̇ + b = 0`. Both the numeric solver here and the code generator use these.
 pub struct ConstraintRows {
     pub height: Vec<Id>,
@@ -189,7 +191,7 @@ impl ConstraintRows {
         }
         let mut a = Vec::new();
         let mut b = Vec::new();
-        for r in s.contacts.iter().flat_map(|c| [c.slip[0], c.slip[1], c.height_rate]) {
+        for r in s.contacts.iter().flat_map(|c| c.velocity) {
             a.push(
                 (0..n)
                     .map(|j| g.partial(r, Var::Rate(j)))

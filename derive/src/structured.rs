@@ -70,9 +70,10 @@ pub struct Contact {
     pub height: Id,
     /// Its rate along the motion (linear in the speeds).
     pub height_rate: Id,
-    /// The horizontal velocity of the wheel's material point at the contact (no slip: zero),
-    /// linear in the speeds.
-    pub slip: [Id; 2],
+    /// The velocity of the wheel's material point at the contact, components in the wheel's
+    /// frame (rolling without slip: zero; its vertical part is the height's rate), linear in
+    /// the speeds.
+    pub velocity: [Id; 3],
 }
 
 type V3 = [Id; 3];
@@ -793,23 +794,25 @@ impl Builder<'_> {
             let s = self.g.sqrt(rad);
             let inv_s = self.g.inv(s)?;
             // d = (e_z e − k) / s, the unit vector from the centre to the contact.
-            let mut d = self.scale3(e[2], &e);
-            d[2] = self.g.sub(d[2], one);
-            let d = self.scale3(inv_s, &d);
-            let rd = self.scale3(r, &d);
             let rs = self.g.mul(r, s);
             let height = self.g.sub(pose.o[2], rs);
             let rate = self.g.dt(height)?;
             let height_rate = self.g.substitute(&[rate], contact)[0];
-            // Material point: v_c + ω × (r d), the centre's velocity and ω in ground axes.
-            let vc = self.mat_vec(&pose.r, &pose.v);
-            let omega = self.mat_vec(&pose.r, &k.omega);
-            let w_rd = self.cross(&omega, &rd);
-            let slip = [self.g.add(vc[0], w_rd[0]), self.g.add(vc[1], w_rd[1])];
+            // d = (e_z e − k) / s, the unit vector from the centre to the contact. The material
+            // point v_c + ω × (r d), in the wheel's own axes, where the centre's
+            // velocity and ω already are: d there is (e_z e − k_w) / s with e the axle and
+            // k_w = Rᵀ k the vertical (few operations, and cheap to differentiate).
+            let k_w: V3 = std::array::from_fn(|i| pose.r[2][i]);
+            let mut d_w: V3 = std::array::from_fn(|i| self.g.neg(k_w[i]));
+            d_w[w.axle] = self.g.add(d_w[w.axle], e[2]);
+            let rd_w = self.scale3(r, &d_w);
+            let rd_w = self.scale3(inv_s, &rd_w);
+            let w_rd = self.cross(&k.omega, &rd_w);
+            let velocity = self.add3(&pose.v, &w_rd);
             out.push(Contact {
                 height,
                 height_rate,
-                slip,
+                velocity,
             });
         }
         Ok(out)
