@@ -45,7 +45,7 @@ enum Command {
         emit: Vec<String>,
         /// The derivation: `expanded` (canonical polynomials, compared term by term) or
         /// `structured` (shared subexpressions, compared by an exact randomized identity test);
-        /// default: the model file's `derivation`, else expanded up to 5 coordinates.
+        /// default: the model file's `derivation`, else expanded up to 4 coordinates.
         #[arg(long, value_enum)]
         form: Option<FormArg>,
     },

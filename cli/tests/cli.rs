@@ -230,7 +230,7 @@ fn bad_models() -> Vec<(&'static str, Vec<u8>, &'static str)> {
         ),
         (
             "derivation-form",
-            replace("chapter = 4\n", "chapter = 4\nderivation = \"fast\"\n"),
+            replace("derivation = \"expanded\"", "derivation = \"fast\""),
             "derivation = \"fast\": choose \"expanded\" or \"structured\"",
         ),
     ]
@@ -807,5 +807,72 @@ fn a_large_model_is_derived_in_structured_form_and_says_how_it_was_checked() {
     let o = unicycle(&["family", "--links", "0", "--out", file.to_str().unwrap()]);
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("at least one link"));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn the_bicycle_linearizes_on_its_constraint_manifold_and_simulates_from_a_consistent_state() {
+    let dir = scratch("whipple");
+    let json = dir.join("lin.json");
+    // 5 m/s: rear_wheel_dot = v / rR.
+    let o = unicycle(&[
+        "linearize",
+        "whipple",
+        "--at",
+        "rear_wheel_dot=16.666666666666668",
+        "--format",
+        "json",
+        "--out",
+        json.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let states: Vec<&str> = v["state"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s.as_str().unwrap())
+        .collect();
+    assert!(states.contains(&"lean") && states.contains(&"steer_dot"), "{states:?}");
+    assert!(!states.contains(&"pitch") && !states.contains(&"yaw_dot"), "{states:?}");
+    assert_eq!(v["inputs"], serde_json::json!(["lean_torque", "steer_torque"]));
+    // Table 2 of Meijaard et al. (2007) at 5 m/s.
+    let ev: Vec<(f64, f64)> = v["eigenvalues"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| (p[0].as_f64().unwrap(), p[1].as_f64().unwrap()))
+        .collect();
+    for (re, im) in [
+        (-14.07838969279822, 0.0),
+        (-0.77534188219585, 4.46486771378823),
+        (-0.32286642900409, 0.0),
+    ] {
+        assert!(
+            ev.iter().any(|e| (e.0 - re).abs() < 1e-9 && (e.1 - im).abs() < 1e-9),
+            "{re} {im}i not in {ev:?}"
+        );
+    }
+    let csv = dir.join("run.csv");
+    let o = unicycle(&[
+        "simulate",
+        "whipple",
+        "--init",
+        "lean=0.05",
+        "--init",
+        "rear_wheel_dot=16.666666666666668",
+        "--t-end",
+        "1",
+        "--dt",
+        "0.001",
+        "--out",
+        csv.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("consistent state from the constraints"), "{err}");
+    assert!(err.contains("front_wheel_dot = 14.285714"), "{err}");
+    assert!(err.contains("holonomic drift along the motion"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }

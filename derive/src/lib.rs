@@ -75,9 +75,10 @@ pub enum Form {
 }
 
 /// Up to this many generalized coordinates the expanded form is the default: it is small
-/// there (the thesis' models, 5 at most, derive in well under a second) and gives the
-/// canonical text the snapshots and documents show; beyond, its cost grows about 7× per body.
-pub const EXPANDED_UP_TO: usize = 5;
+/// there and gives canonical text; beyond, its cost grows about 7× per body (the wheel with a
+/// two-link chain, 5 coordinates, already takes 0.6 s expanded, 0.01 s structured). The
+/// thesis' models ask for it in their files (`derivation = "expanded"`).
+pub const EXPANDED_UP_TO: usize = 4;
 
 impl Form {
     /// The model file's `derivation = "expanded" | "structured"`, else by size.
