@@ -4,41 +4,13 @@
 //! - torque-free energy conservation over 2 s of RK4 at dt = 0.25 ms (3.6e-9 measured; at
 //!   0.5 ms it is 5.6e-8, 15.5× more: RK4's h⁴, not the model).
 
+mod common;
+
+use common::{step, Rng};
 use unicycle_dynamics::Dynamics;
 use wheel_pendulum::wheel_chain_6::{Model, Params, DOF, INPUTS};
 
-struct Rng(u64);
-
-impl Rng {
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        let x = (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64;
-        lo + (hi - lo) * x
-    }
-}
-
 type State = [f64; DOF];
-
-fn step(m: &Model, q: &State, u: &State, h: f64) -> (State, State) {
-    let f = |q: &State, u: &State| m.forward_dynamics(q, u, &[0.0; INPUTS]).expect("regular");
-    let add = |a: &State, b: &State, s: f64| -> State { std::array::from_fn(|i| a[i] + s * b[i]) };
-    let (k1q, k1u) = (*u, f(q, u));
-    let (q2, u2) = (add(q, &k1q, h / 2.0), add(u, &k1u, h / 2.0));
-    let (k2q, k2u) = (u2, f(&q2, &u2));
-    let (q3, u3) = (add(q, &k2q, h / 2.0), add(u, &k2u, h / 2.0));
-    let (k3q, k3u) = (u3, f(&q3, &u3));
-    let (q4, u4) = (add(q, &k3q, h), add(u, &k3u, h));
-    let (k4q, k4u) = (u4, f(&q4, &u4));
-    let comb = |x: &State, a: &State, b: &State, c: &State, d: &State| -> State {
-        std::array::from_fn(|i| x[i] + h / 6.0 * (a[i] + 2.0 * b[i] + 2.0 * c[i] + d[i]))
-    };
-    (
-        comb(q, &k1q, &k2q, &k3q, &k4q),
-        comb(u, &k1u, &k2u, &k3u, &k4u),
-    )
-}
 
 #[test]
 fn energy_rate_is_the_power_of_the_torques() {

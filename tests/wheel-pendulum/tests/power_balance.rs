@@ -3,47 +3,11 @@
 //!   `dE/dt` by a central difference along the flow, at random states, torques and parameters;
 //! - torque-free energy conservation over 3 s of RK4 at dt = 1 ms (relative drift ≤ 1e-9).
 
+mod common;
+
+use common::{step, Rng};
 use unicycle_dynamics::Dynamics;
 use wheel_pendulum::wheel_pendulum::{Model, Params, DOF};
-
-/// A small deterministic generator (no dependencies): xorshift64*, uniform in [lo, hi).
-struct Rng(u64);
-
-impl Rng {
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        let x = (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64;
-        lo + (hi - lo) * x
-    }
-}
-
-fn step(m: &Model, q: &[f64; DOF], u: &[f64; DOF], h: f64) -> ([f64; DOF], [f64; DOF]) {
-    let f = |q: &[f64; DOF], u: &[f64; DOF]| m.forward_dynamics(q, u, &[0.0]).expect("regular");
-    let add = |a: &[f64; DOF], b: &[f64; DOF], s: f64| -> [f64; DOF] {
-        std::array::from_fn(|i| a[i] + s * b[i])
-    };
-    let (k1q, k1u) = (*u, f(q, u));
-    let (q2, u2) = (add(q, &k1q, h / 2.0), add(u, &k1u, h / 2.0));
-    let (k2q, k2u) = (u2, f(&q2, &u2));
-    let (q3, u3) = (add(q, &k2q, h / 2.0), add(u, &k2u, h / 2.0));
-    let (k3q, k3u) = (u3, f(&q3, &u3));
-    let (q4, u4) = (add(q, &k3q, h), add(u, &k3u, h));
-    let (k4q, k4u) = (u4, f(&q4, &u4));
-    let comb = |x: &[f64; DOF],
-                a: &[f64; DOF],
-                b: &[f64; DOF],
-                c: &[f64; DOF],
-                d: &[f64; DOF]|
-     -> [f64; DOF] {
-        std::array::from_fn(|i| x[i] + h / 6.0 * (a[i] + 2.0 * b[i] + 2.0 * c[i] + d[i]))
-    };
-    (
-        comb(q, &k1q, &k2q, &k3q, &k4q),
-        comb(u, &k1u, &k2u, &k3u, &k4u),
-    )
-}
 
 #[test]
 fn energy_rate_is_the_power_of_the_torque() {
