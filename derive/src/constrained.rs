@@ -182,23 +182,17 @@ impl ConstraintRows {
                     .collect::<Result<Vec<_>, _>>()?,
             );
         }
-        let zero = g.zero();
-        // Contact speeds and accelerations in terms of the generalized ones, no u̇.
-        let mut map: std::collections::HashMap<Var, Id> =
-            (0..model.coords.len()).map(|i| (Var::Accel(i), zero)).collect();
-        for (c, rate) in model.constraints.iter().zip(&s.contact_rates) {
-            map.insert(Var::Rate(c.coord), *rate);
-        }
         let mut a = Vec::new();
         let mut b = Vec::new();
-        for r in s.contacts.iter().flat_map(|c| c.velocity) {
-            a.push(
-                (0..n)
-                    .map(|j| g.partial(r, Var::Rate(j)))
-                    .collect::<Result<Vec<_>, _>>()?,
-            );
-            let dr = g.dt(r)?;
-            b.push(g.substitute(&[dr], &map)[0]);
+        for c in &s.contacts {
+            for k in 0..3 {
+                a.push(
+                    (0..n)
+                        .map(|j| g.partial(c.velocity[k], Var::Rate(j)))
+                        .collect::<Result<Vec<_>, _>>()?,
+                );
+                b.push(c.bias[k]);
+            }
         }
         Ok(ConstraintRows {
             height,

@@ -74,6 +74,8 @@ pub struct Contact {
     /// frame (rolling without slip: zero; its vertical part is the height's rate), linear in
     /// the speeds.
     pub velocity: [Id; 3],
+    /// `b` of `d/dt velocity = A u̇ + b` (the rate of those components with u̇ = 0).
+    pub bias: [Id; 3],
 }
 
 type V3 = [Id; 3];
@@ -88,6 +90,10 @@ struct Pose {
     o: V3,
     w: V3,
     v: V3,
+    /// Angular acceleration and the origin's acceleration (inertial, own axes); for a factor,
+    /// `al` is its relative angular acceleration and `a` the second derivative of its offset.
+    al: V3,
+    a: V3,
 }
 
 /// One body's kinematics, contact speeds eliminated.
@@ -103,6 +109,8 @@ struct Kin {
     /// Velocity and acceleration of the centre of mass, in the body's frame.
     v_body: V3,
     a_body: V3,
+    /// d/dt of the components of `omega`.
+    omega_rate: V3,
     /// Angular velocity of the body and of its frame, body axes.
     omega: V3,
     frame: V3,
@@ -288,6 +296,11 @@ impl Builder<'_> {
 
     /// `A·B` of two frames: `ω = R_Bᵀ ω_A + ω_B`, `v = R_Bᵀ (v_A + ω_A × o_B) + v_B`: each
     /// frame's rates from its parent's in a few operations.
+    ///
+    /// Accelerations the same way (the recursion of Newton–Euler algorithms):
+    /// `α = R_Bᵀ α_A + (R_Bᵀ ω_A) × ω_B + α_B` and
+    /// `a = R_Bᵀ (a_A + α_A × o_B + ω_A × (ω_A × o_B) + 2 ω_A × ȯ_B + ö_B)`. `b` is a primitive
+    /// factor: a translation (`R_B = I`) or a rotation (`o_B = 0`).
     fn compose(&mut self, a: &Pose, b: &Pose) -> Pose {
         let r = self.mat_mul(&a.r, &b.r);
         let ro = self.mat_vec(&a.r, &b.o);
@@ -296,9 +309,45 @@ impl Builder<'_> {
         let w = self.add3(&wa, &b.w);
         let wo = self.cross(&a.w, &b.o);
         let va = self.add3(&a.v, &wo);
-        let va = self.mat_t_vec(&b.r, &va);
-        let v = self.add3(&va, &b.v);
-        Pose { r, o, w, v }
+        let va = self.add3(&va, &b.v);
+        let v = self.mat_t_vec(&b.r, &va);
+        let ala = self.mat_t_vec(&b.r, &a.al);
+        let transport = self.cross(&wa, &b.w);
+        let al = self.add3(&ala, &transport);
+        let al = self.add3(&al, &b.al);
+        let alo = self.cross(&a.al, &b.o);
+        let wwo = self.cross(&a.w, &wo);
+        let wv = self.cross(&a.w, &b.v);
+        let two = self.g.int(2);
+        let cor = self.scale3(two, &wv);
+        let mut acc = self.add3(&a.a, &alo);
+        acc = self.add3(&acc, &wwo);
+        acc = self.add3(&acc, &cor);
+        acc = self.add3(&acc, &b.a);
+        let acc = self.mat_t_vec(&b.r, &acc);
+        Pose {
+            r,
+            o,
+            w,
+            v,
+            al,
+            a: acc,
+        }
+    }
+
+    /// A frame's factors with named frames after the first spelled out (so that every factor
+    /// `compose` meets is primitive).
+    fn primitive_factors(&self, factors: &[Factor], first: bool) -> Vec<(Factor, bool)> {
+        let mut out = Vec::new();
+        for (k, f) in factors.iter().enumerate() {
+            match f {
+                Factor::Frame(i) if !(first && k == 0) => {
+                    out.extend(self.primitive_factors(&self.model.frames[*i].factors, false))
+                }
+                other => out.push((other.clone(), first && k == 0)),
+            }
+        }
+        out
     }
 
     /// Each frame of the model, built from the frames it names.
@@ -310,23 +359,31 @@ impl Builder<'_> {
                 o: self.zeros(),
                 w: self.zeros(),
                 v: self.zeros(),
+                al: self.zeros(),
+                a: self.zeros(),
             };
-            for (k, f) in frame.factors.iter().enumerate() {
-                let factor = match f {
+            for (f, first) in self.primitive_factors(&frame.factors, true) {
+                let factor = match &f {
                     // A named frame first is that frame.
-                    Factor::Frame(i) if k == 0 => {
+                    Factor::Frame(i) if first => {
                         pose = out[*i];
                         continue;
                     }
-                    Factor::Frame(i) => out[*i],
+                    Factor::Frame(_) => {
+                        return Err(Error::Derivation("a named frame inside a product".into()))
+                    }
                     Factor::Trans(t) => {
                         let o = self.vec3(t)?;
                         let rate = self.dt3(&o)?;
+                        let rate = self.subst3(&rate, contact);
+                        let acc = self.dt3(&rate)?;
                         Pose {
                             r: self.identity(),
                             o,
                             w: self.zeros(),
-                            v: self.subst3(&rate, contact),
+                            v: rate,
+                            al: self.zeros(),
+                            a: self.subst3(&acc, contact),
                         }
                     }
                     Factor::Rot(axis, angle) => {
@@ -353,15 +410,20 @@ impl Builder<'_> {
                         r[i][j] = ns;
                         r[j][i] = s;
                         let mut w = self.zeros();
-                        if let Some(u) = rate {
-                            let u = self.g.var(u);
-                            w[*axis] = self.g.substitute(&[u], contact)[0];
+                        let mut al = self.zeros();
+                        if let Some(Var::Rate(q)) = rate {
+                            let (u, ud) = (self.g.var(Var::Rate(q)), self.g.var(Var::Accel(q)));
+                            let sub = self.g.substitute(&[u, ud], contact);
+                            w[*axis] = sub[0];
+                            al[*axis] = sub[1];
                         }
                         Pose {
                             r,
                             o: self.zeros(),
                             w,
                             v: self.zeros(),
+                            al,
+                            a: self.zeros(),
                         }
                     }
                 };
@@ -419,22 +481,32 @@ impl Builder<'_> {
             }
             let omega = self.subst3(&omega, contact);
             let frame = self.subst3(&pose.w, contact);
-            // In the body's frame: v = v_o + ω_f × c, a = (d/dt of the components) + ω_f × v.
-            let v_body = match &b.com {
-                None => pose.v,
+            // In the body's frame: v = v_o + ω × c, a = a_o + α × c + ω × (ω × c) (the frame's
+            // ω and α; the centre is fixed in the frame).
+            let (v_body, a_body) = match &b.com {
+                None => (pose.v, pose.a),
                 Some(c) => {
                     let c = self.vec3(c)?;
-                    let wc = self.cross(&frame, &c);
-                    self.add3(&pose.v, &wc)
+                    let wc = self.cross(&pose.w, &c);
+                    let v = self.add3(&pose.v, &wc);
+                    let alc = self.cross(&pose.al, &c);
+                    let wwc = self.cross(&pose.w, &wc);
+                    let a = self.add3(&pose.a, &alc);
+                    (v, self.add3(&a, &wwc))
                 }
             };
-            let dv = self.dt3(&v_body)?;
-            let dv = self.subst3(&dv, contact);
-            let wv = self.cross(&frame, &v_body);
-            let a_body = self.add3(&dv, &wv);
+            // d/dt of the body's ω components: the frame's α (the rate of its own ω
+            // components), plus the rotor's spin acceleration about its axis.
+            let mut omega_rate = pose.al;
+            if let Some(s) = &b.spin {
+                let ud = self.g.var(Var::Accel(s.coord));
+                omega_rate[s.axis] = self.g.add(omega_rate[s.axis], ud);
+            }
+            let omega_rate = self.subst3(&omega_rate, contact);
             out.push(Kin {
                 v_body,
                 a_body,
+                omega_rate,
                 mass: self.ast(&b.mass)?,
                 inertia: self.inertia(b)?,
                 p,
@@ -477,8 +549,7 @@ impl Builder<'_> {
             // The residuals with u̇ = 0: m a₀ and I α₀ + Ω × I ω.
             let a0 = self.subst3(&k.a_body, &zero_accel);
             let ma0 = self.scale3(k.mass, &a0);
-            let alpha = self.dt3(&k.omega)?;
-            let alpha0 = self.subst3(&alpha, &zero_accel);
+            let alpha0 = self.subst3(&k.omega_rate, &zero_accel);
             let i_alpha = self.mat_vec(&k.inertia, &alpha0);
             let i_omega = self.mat_vec(&k.inertia, &k.omega);
             let gyro = self.cross(&k.frame, &i_omega);
@@ -793,7 +864,6 @@ impl Builder<'_> {
             let rad = self.g.sub(one, ez2);
             let s = self.g.sqrt(rad);
             let inv_s = self.g.inv(s)?;
-            // d = (e_z e − k) / s, the unit vector from the centre to the contact.
             let rs = self.g.mul(r, s);
             let height = self.g.sub(pose.o[2], rs);
             let rate = self.g.dt(height)?;
@@ -809,10 +879,41 @@ impl Builder<'_> {
             let rd_w = self.scale3(inv_s, &rd_w);
             let w_rd = self.cross(&k.omega, &rd_w);
             let velocity = self.add3(&pose.v, &w_rd);
+            // b = d/dt of those components at u̇ = 0, by the same recursion instead of
+            // differentiating them: v̇_o = a_o − ω_f × v_o, k̇_w = −ω_f × k_w, so
+            // ė_z = k̇_w[axle], ṡ = −e_z ė_z / s, ḋ = (ė_z e − k̇_w)/s − d ṡ/s.
+            let zero = self.g.zero();
+            let no_accel: HashMap<Var, Id> =
+                (0..model.coords.len()).map(|i| (Var::Accel(i), zero)).collect();
+            let a_o = self.subst3(&pose.a, &no_accel);
+            let w_rate = self.subst3(&k.omega_rate, &no_accel);
+            let wv = self.cross(&pose.w, &pose.v);
+            let nwv = std::array::from_fn(|i| self.g.neg(wv[i]));
+            let vo_rate = self.add3(&a_o, &nwv);
+            let wk = self.cross(&pose.w, &k_w);
+            let k_rate: V3 = std::array::from_fn(|i| self.g.neg(wk[i]));
+            let ez_rate = k_rate[w.axle];
+            let ez_ezr = self.g.mul(e[2], ez_rate);
+            let p = self.g.mul(ez_ezr, inv_s);
+            let s_rate = self.g.neg(p);
+            let mut n_rate = k_rate.map(|x| self.g.neg(x));
+            n_rate[w.axle] = self.g.add(n_rate[w.axle], ez_rate);
+            let d_w_unit = self.scale3(inv_s, &d_w);
+            let t1 = self.scale3(inv_s, &n_rate);
+            let f = self.g.mul(s_rate, inv_s);
+            let t2 = self.scale3(f, &d_w_unit);
+            let nt2: V3 = std::array::from_fn(|i| self.g.neg(t2[i]));
+            let d_rate = self.add3(&t1, &nt2);
+            let rd_rate = self.scale3(r, &d_rate);
+            let b1 = self.cross(&w_rate, &rd_w);
+            let b2 = self.cross(&k.omega, &rd_rate);
+            let bias = self.add3(&vo_rate, &b1);
+            let bias = self.add3(&bias, &b2);
             out.push(Contact {
                 height,
                 height_rate,
                 velocity,
+                bias,
             });
         }
         Ok(out)
