@@ -495,7 +495,7 @@ pub fn module(plan: &Plan<'_>, source: &str, runtime: Option<&str>) -> Result<Mo
             let (fns, solve) = constraint_functions(c, n, n_in, fl);
             let doc = quote! {
                 /// The accelerations `u_dot` from `M u_dot + C + G = Q + Aᵀ λ` with the wheels'
-                /// constraints `A u_dot + b = 0` (Cholesky of M and of `A M⁻¹ Aᵀ`). Errors on
+                /// constraints `A u_dot + b = 0` (dependent speeds eliminated). Errors on
                 /// non-finite input, a mass matrix that is not positive definite or a
                 /// degenerate contact geometry. `u` must satisfy `A u = 0`
                 /// (`unicycle_dynamics::constrained::consistent`).
@@ -1130,7 +1130,7 @@ fn constraint_functions(
         let mut bias = [0.0; crate::constrained::MAX];
         rows[..#m].copy_from_slice(&a);
         bias[..#m].copy_from_slice(&b);
-        crate::constrained::solve(m, rhs, &rows, &bias, #m)
+        crate::constrained::solve(m, rhs, &rows, &bias, &Model::DEPENDENT_SPEEDS)
     };
     (fns, solve)
 }

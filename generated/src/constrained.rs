@@ -1,6 +1,6 @@
 //! Models whose wheels close kinematic loops (a bicycle's front wheel): the constraints
-//! `A(q) u = 0` (no slip, the wheel's height constant) stay as equations, and
-//! `M u̇ = r + Aᵀ λ`, `A u̇ + b = 0` are solved together. The generated `forward_dynamics` of
+//! `A(q) u = 0` (the wheel's contact point at rest) stay as equations, and
+//! `M u̇ = r + Aᵀ λ`, `A u̇ + b = 0` are solved together (the dependent speeds eliminated). The generated `forward_dynamics` of
 //! such a model calls [`solve`]; [`consistent`] completes a state (dependent coordinates by
 //! Newton on the holonomic constraints, dependent speeds from `A u = 0`). No allocation: the
 //! work arrays are fixed-size (up to [`MAX`] constraints).
@@ -76,42 +76,87 @@ fn cholesky_solve<const N: usize>(l: &[[f64; N]; N], k: usize, b: &mut [f64; N])
     }
 }
 
-/// `u̇` of `M u̇ = r + Aᵀ λ`, `A u̇ + b = 0` (first `m` rows of `a` and `b`): with `M = L Lᵀ`,
-/// `(A M⁻¹ Aᵀ) λ = −b − A M⁻¹ r`, then `u̇ = M⁻¹ (r + Aᵀ λ)`.
+/// `u̇` of `M u̇ = r + Aᵀ λ`, `A u̇ + b = 0` (the first `dep.len()` rows of `a` and `b`), by
+/// eliminating the dependent speeds `dep`: `u̇_D = B u̇_I + c` with `B = −A_D⁻¹ A_I`,
+/// `c = −A_D⁻¹ b`, then `(Bᵀ M B) u̇_I = Bᵀ (r − M c)` (the multipliers drop out), where
+/// `Bᵀ M B` includes the identity block of the independent speeds.
 pub fn solve<const N: usize>(
     mass: [[f64; N]; N],
     rhs: [f64; N],
     a: &[[f64; N]; MAX],
     b: &[f64; MAX],
-    m: usize,
+    dep: &[usize],
 ) -> Result<[f64; N], Error> {
-    let mut l = mass;
-    cholesky(&mut l, N)?;
-    let mut y = rhs;
-    cholesky_solve(&l, N, &mut y);
-    // X = M⁻¹ Aᵀ, column by column; S = A X.
-    let mut x = [[0.0; N]; MAX];
-    for k in 0..m {
-        x[k] = a[k];
-        cholesky_solve(&l, N, &mut x[k]);
+    let m = dep.len();
+    if m > MAX || m > N {
+        return Err(Error::Degenerate {
+            what: "more constraints than the runtime's fixed work arrays hold",
+        });
     }
-    let mut s = [[0.0; MAX]; MAX];
-    let mut lam = [0.0; MAX];
-    for i in 0..m {
-        for j in 0..m {
-            s[i][j] = (0..N).map(|c| a[i][c] * x[j][c]).sum();
+    let mut ind = [0usize; N];
+    let mut ni = 0;
+    for j in 0..N {
+        if !dep.contains(&j) {
+            ind[ni] = j;
+            ni += 1;
         }
-        lam[i] = -b[i] - (0..N).map(|c| a[i][c] * y[c]).sum::<f64>();
     }
-    cholesky(&mut s, m).map_err(|_| Error::Degenerate {
-        what: "the constraints are dependent (their matrix A M⁻¹ Aᵀ is singular)",
-    })?;
-    cholesky_solve(&s, m, &mut lam);
-    let mut out = y;
-    for k in 0..m {
-        for c in 0..N {
-            out[c] += x[k][c] * lam[k];
+    // A_D X = −[A_I | b]: the columns of B and c (column ni is c).
+    let mut ad = [[0.0; MAX]; MAX];
+    for r in 0..m {
+        for (k, &j) in dep.iter().enumerate() {
+            ad[r][k] = a[r][j];
         }
+    }
+    let mut bc = [[0.0; MAX]; N];
+    for col in 0..=ni {
+        let mut x = [0.0; MAX];
+        for r in 0..m {
+            x[r] = -(if col < ni { a[r][ind[col]] } else { b[r] });
+        }
+        let mut lu = ad;
+        lu_solve(&mut lu, &mut x, m)?;
+        bc[col] = x;
+    }
+    // Columns of the full basis: e_i on the independent speed, B[:, i] on the dependent ones.
+    let mut basis = [[0.0; N]; N];
+    for col in 0..ni {
+        basis[col][ind[col]] = 1.0;
+        for (k, &d) in dep.iter().enumerate() {
+            basis[col][d] = bc[col][k];
+        }
+    }
+    // r − M c (c lives on the dependent speeds).
+    let mut g = rhs;
+    for i in 0..N {
+        for (k, &d) in dep.iter().enumerate() {
+            g[i] -= mass[i][d] * bc[ni][k];
+        }
+    }
+    let mut mr = [[0.0; N]; N];
+    let mut rr = [0.0; N];
+    let mut mb = [[0.0; N]; N];
+    for j in 0..ni {
+        for i in 0..N {
+            mb[j][i] = (0..N).map(|c| mass[i][c] * basis[j][c]).sum();
+        }
+    }
+    for i in 0..ni {
+        for j in 0..=i {
+            let v: f64 = (0..N).map(|r| basis[i][r] * mb[j][r]).sum();
+            mr[i][j] = v;
+            mr[j][i] = v;
+        }
+        rr[i] = (0..N).map(|r| basis[i][r] * g[r]).sum();
+    }
+    cholesky(&mut mr, ni)?;
+    cholesky_solve(&mr, ni, &mut rr);
+    let mut out = [0.0; N];
+    for i in 0..ni {
+        out[ind[i]] = rr[i];
+    }
+    for (k, &d) in dep.iter().enumerate() {
+        out[d] = bc[ni][k] + (0..ni).map(|i| bc[i][k] * rr[i]).sum::<f64>();
     }
     if out.iter().all(|v| v.is_finite()) {
         Ok(out)

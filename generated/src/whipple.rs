@@ -4953,7 +4953,7 @@ impl Model {
         ))
     }
     /// The accelerations `u_dot` from `M u_dot + C + G = Q + Aᵀ λ` with the wheels'
-    /// constraints `A u_dot + b = 0` (Cholesky of M and of `A M⁻¹ Aᵀ`). Errors on
+    /// constraints `A u_dot + b = 0` (dependent speeds eliminated). Errors on
     /// non-finite input, a mass matrix that is not positive definite or a
     /// degenerate contact geometry. `u` must satisfy `A u = 0`
     /// (`unicycle_dynamics::constrained::consistent`).
@@ -4970,7 +4970,7 @@ impl Model {
         let mut bias = [0.0; crate::constrained::MAX];
         rows[..3usize].copy_from_slice(&a);
         bias[..3usize].copy_from_slice(&b);
-        crate::constrained::solve(m, rhs, &rows, &bias, 3usize)
+        crate::constrained::solve(m, rhs, &rows, &bias, &Model::DEPENDENT_SPEEDS)
     }
     /// Total energy `T + V`.
     #[inline]
