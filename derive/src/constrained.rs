@@ -223,6 +223,10 @@ pub struct Solved<T = Dual> {
     pub q: Vec<T>,
     pub u: Vec<T>,
     pub udot: Vec<T>,
+    /// The constraints' multipliers `λ` of `M u̇ = Q − C − G + Aᵀ λ`: with the rows the contact
+    /// point's velocity in the wheel's axes, the contact force on each wheel, components in
+    /// its frame (Newton–Euler's contact forces).
+    pub lambda: Vec<T>,
 }
 
 impl<'s> Constrained<'s> {
@@ -395,6 +399,7 @@ impl<'s> Constrained<'s> {
             q,
             u,
             udot: x[..n].to_vec(),
+            lambda: x[n..].iter().map(|v| v.neg()).collect(),
         })
     }
 

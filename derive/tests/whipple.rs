@@ -120,3 +120,25 @@ fn eigenvalues_and_the_self_stable_range_are_the_papers() {
     assert!((weave - 4.29238253634111).abs() < 1e-9, "weave speed {weave}");
     assert!((capsize - 6.02426201538837).abs() < 1e-9, "capsize speed {capsize}");
 }
+
+/// Newton–Euler's contact force at the front wheel, standing upright: statics gives the normal
+/// force `g Σ m x / w` (the moment of the weights about the rear contact), no friction force.
+#[test]
+fn the_front_contact_force_is_the_statics_of_the_weights() {
+    use unicycle_derive::constrained::Dual;
+    let m = model();
+    let s = structured::derive(&m).unwrap();
+    let c = Constrained::new(&s).unwrap();
+    let params = m.default_values();
+    let p = |name: &str| params[m.params.iter().position(|q| q.name == name).unwrap()];
+    let zero = |k: usize| vec![Dual::constant(0.0); k];
+    let state = c
+        .solve(&params, zero(m.coords.len()), zero(m.n()), &zero(m.inputs.len()))
+        .unwrap();
+    let lam: Vec<f64> = state.lambda.iter().map(|x| x.v).collect();
+    let statics = p("g") * (p("mB") * p("xB") + p("mH") * p("xH") + p("mF") * p("w")) / p("w");
+    eprintln!("front contact force at rest (wheel axes): {lam:?}; statics: normal {statics}");
+    // Upright and unsteered the wheel's axes are the ground's: x forward, y left, z up.
+    assert!(lam[0].abs() < 1e-9 && lam[1].abs() < 1e-9, "{lam:?}");
+    assert!((lam[2] - statics).abs() < 1e-9 * statics, "{} vs {statics}", lam[2]);
+}
