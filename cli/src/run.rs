@@ -554,6 +554,9 @@ fn linearize_model<const N: usize, const I: usize, S: System<N, I>>(
     Ok(())
 }
 
+/// State and input names, `A` and `B` of a linearization.
+type Linear = (Vec<String>, Vec<String>, nalgebra::DMatrix<f64>, nalgebra::DMatrix<f64>);
+
 /// A model with wheel constraints, linearized on the constraint manifold (independent
 /// coordinates and speeds) by the CAS-free structured derivation of its model file, exactly.
 fn constrained_linearization<const N: usize, const I: usize, S: System<N, I>>(
@@ -561,7 +564,7 @@ fn constrained_linearization<const N: usize, const I: usize, S: System<N, I>>(
     sys: &S,
     x: &State<N>,
     tau: &[f64; I],
-) -> Result<(Vec<String>, Vec<String>, nalgebra::DMatrix<f64>, nalgebra::DMatrix<f64>), Error> {
+) -> Result<Linear, Error> {
     let input = |e: unicycle_derive::Error| Error::Input(e.to_string());
     let model = unicycle_derive::Model::load(&model_file(&a.model)).map_err(input)?;
     let s = unicycle_derive::structured::derive(&model).map_err(input)?;

@@ -622,7 +622,7 @@ pub fn check_methods(s: &Structured, states: usize) -> Result<ManifoldCheck, Err
             .map(|(x, y)| (x - y).abs())
             .fold(0.0, f64::max)
             / scale;
-        if !(diff <= MANIFOLD_BOUND) {
+        if diff.is_nan() || diff > MANIFOLD_BOUND {
             return Err(Error::Mismatch(format!(
                 "{}: Newton-Euler and Lagrange disagree on the constraint manifold: relative \
                  difference {diff:.1e} of the accelerations at q = {:?}",

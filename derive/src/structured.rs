@@ -78,6 +78,9 @@ pub struct Contact {
     pub bias: [Id; 3],
 }
 
+/// Contact speeds and accelerations by variable, and each contact coordinate's rate.
+type ContactRates = (HashMap<Var, Id>, Vec<(usize, Id)>);
+
 type V3 = [Id; 3];
 type M3 = [[Id; 3]; 3];
 
@@ -444,7 +447,7 @@ impl Builder<'_> {
     }
 
     /// Contact speeds and accelerations in terms of the generalized ones.
-    fn contact(&mut self) -> Result<(HashMap<Var, Id>, Vec<(usize, Id)>), Error> {
+    fn contact(&mut self) -> Result<ContactRates, Error> {
         let mut map = HashMap::new();
         let mut rates = Vec::new();
         for c in &self.model.constraints {

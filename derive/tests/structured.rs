@@ -39,8 +39,8 @@ fn structured_equals_expanded_on_the_thesis_models() {
             pairs.push((format!("contact rate {k}"), s.contact_rates[k], want));
         }
         for (k, r) in expanded.reactions.iter().enumerate() {
-            for c in 0..3 {
-                let want = s.graph.poly(&r[c]);
+            for (c, rc) in r.iter().enumerate() {
+                let want = s.graph.poly(rc);
                 pairs.push((format!("reaction {k}.{c}"), s.reactions[k][c], want));
             }
         }

@@ -5,6 +5,9 @@
 //! Newton on the holonomic constraints, dependent speeds from `A u = 0`). No allocation: the
 //! work arrays are fixed-size (up to [`MAX`] constraints).
 
+// Matrix code indexes rows and columns together, as the formulas do.
+#![allow(clippy::needless_range_loop)]
+
 use crate::{Dynamics, Error};
 
 /// The most constraints a model may have here.
@@ -174,7 +177,7 @@ fn lu_solve(a: &mut [[f64; MAX]; MAX], b: &mut [f64; MAX], k: usize) -> Result<(
                 p = r;
             }
         }
-        if !(a[p][col].abs() > 1e-300) {
+        if a[p][col].is_nan() || a[p][col].abs() <= 1e-300 {
             return Err(Error::Degenerate {
                 what: "the constraints do not fix the dependent coordinates or speeds here",
             });
