@@ -1,6 +1,6 @@
 //! Rust code generation for the runtime crate `unicycle-dynamics`.
 //!
-//! A [`Derivation`] (backend-neutral polynomials) becomes one model module: `Params`, a `Model`
+//! A derivation ([`unicycle_derive::Derivation`]'s polynomials or [`unicycle_derive::structured::Structured`]'s graph) becomes one model module: `Params`, a `Model`
 //! whose `new` hoists every parameter-only coefficient, and flattened, allocation-free
 //! functions for `M`, `C`, `G`, `Q`, the energy and the contact velocity. Built with `quote`,
 //! checked by `syn`, formatted by `prettyplease`: the output is byte-identical on every run.

@@ -15,7 +15,7 @@
 //!   coordinate, the rolling constraints' multipliers eliminated (row `j` plus `∂ẋ_k/∂u_j`
 //!   times contact row `k`).
 //! - The two agree when every entry of `M`, `C`, `G`, `Q` agrees in the exact randomized
-//!   identity test of [`identity`](crate::identity).
+//!   identity test of [`crate::identity`].
 
 use std::collections::HashMap;
 
