@@ -111,7 +111,13 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             docs,
             emit,
             form,
-        } => Ok(derive_models(models, out, docs, &emit, form.map(FormArg::form))?),
+        } => Ok(derive_models(
+            models,
+            out,
+            docs,
+            &emit,
+            form.map(FormArg::form),
+        )?),
         Command::Family { links, out } => {
             if links == 0 {
                 return Err("--links: a chain needs at least one link".into());

@@ -198,9 +198,12 @@ fn state<const N: usize, const I: usize, S: System<N, I>>(
         }
     }
     if sys.is_constrained() {
-        let residual = sys
-            .make_consistent(&mut x.q, &mut x.u)
-            .map_err(|e| Error::Input(format!("{flag}: no consistent state of {} near the one given: {e}", sys.name())))?;
+        let residual = sys.make_consistent(&mut x.q, &mut x.u).map_err(|e| {
+            Error::Input(format!(
+                "{flag}: no consistent state of {} near the one given: {e}",
+                sys.name()
+            ))
+        })?;
         eprintln!(
             "{}: consistent state from the constraints (dependent coordinates and speeds solved; holonomic residual {}): {}",
             sys.name(),
@@ -330,9 +333,15 @@ fn simulate_model<const N: usize, const I: usize, S: System<N, I>>(
         let mut drift = 0.0f64;
         for row in &table.rows {
             let q: [f64; N] = std::array::from_fn(|i| row[1 + i]);
-            drift = drift.max(sys.holonomic_residual(&q).map_err(|e| Error::Input(e.to_string()))?);
+            drift = drift.max(
+                sys.holonomic_residual(&q)
+                    .map_err(|e| Error::Input(e.to_string()))?,
+            );
         }
-        eprintln!("holonomic drift along the motion: max |h| = {} m", crate::report::sci(drift, 2));
+        eprintln!(
+            "holonomic drift along the motion: max |h| = {} m",
+            crate::report::sci(drift, 2)
+        );
     }
     let normal = if summary.min_normal.is_finite() {
         format!("the smallest normal force was {:.4} N", summary.min_normal)
@@ -555,7 +564,12 @@ fn linearize_model<const N: usize, const I: usize, S: System<N, I>>(
 }
 
 /// State and input names, `A` and `B` of a linearization.
-type Linear = (Vec<String>, Vec<String>, nalgebra::DMatrix<f64>, nalgebra::DMatrix<f64>);
+type Linear = (
+    Vec<String>,
+    Vec<String>,
+    nalgebra::DMatrix<f64>,
+    nalgebra::DMatrix<f64>,
+);
 
 /// A model with wheel constraints, linearized on the constraint manifold (independent
 /// coordinates and speeds) by the CAS-free structured derivation of its model file, exactly.
@@ -574,10 +588,14 @@ fn constrained_linearization<const N: usize, const I: usize, S: System<N, I>>(
     let l = c
         .linearize(&sys.param_values(), &q, &x.u, tau)
         .map_err(input)?;
-    let to = |m: &Vec<Vec<f64>>, cols: usize| {
-        nalgebra::DMatrix::from_fn(m.len(), cols, |r, k| m[r][k])
-    };
-    Ok((l.states.clone(), l.inputs.clone(), to(&l.a, l.states.len()), to(&l.b, l.inputs.len())))
+    let to =
+        |m: &Vec<Vec<f64>>, cols: usize| nalgebra::DMatrix::from_fn(m.len(), cols, |r, k| m[r][k]);
+    Ok((
+        l.states.clone(),
+        l.inputs.clone(),
+        to(&l.a, l.states.len()),
+        to(&l.b, l.inputs.len()),
+    ))
 }
 
 pub fn linearize(a: &LinearizeArgs) -> Result<(), Error> {

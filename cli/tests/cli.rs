@@ -784,10 +784,16 @@ fn a_large_model_is_derived_in_structured_form_and_says_how_it_was_checked() {
         err.contains("wheel_chain_4: Newton-Euler = Lagrange: exact randomized identity test"),
         "{err}"
     );
-    assert!(err.contains("chance that unequal equations pass <= "), "{err}");
+    assert!(
+        err.contains("chance that unequal equations pass <= "),
+        "{err}"
+    );
     let ne = std::fs::read_to_string(out.join("wheel_chain_4.newton_euler.txt")).unwrap();
     assert!(ne.starts_with("# method: newton_euler, structured"), "{ne}");
-    assert!(ne.contains("\nM[beta4,beta4] = ") && ne.contains("\nS4_Z = "), "{ne}");
+    assert!(
+        ne.contains("\nM[beta4,beta4] = ") && ne.contains("\nS4_Z = "),
+        "{ne}"
+    );
     assert!(out.join("rust/wheel_chain_4.rs").is_file());
     assert!(out.join("c/wheel_chain_4.c").is_file());
     // Forced: the same file in expanded form (small enough), and documents need that form.
@@ -834,9 +840,18 @@ fn the_bicycle_linearizes_on_its_constraint_manifold_and_simulates_from_a_consis
         .iter()
         .map(|s| s.as_str().unwrap())
         .collect();
-    assert!(states.contains(&"lean") && states.contains(&"steer_dot"), "{states:?}");
-    assert!(!states.contains(&"pitch") && !states.contains(&"yaw_dot"), "{states:?}");
-    assert_eq!(v["inputs"], serde_json::json!(["lean_torque", "steer_torque"]));
+    assert!(
+        states.contains(&"lean") && states.contains(&"steer_dot"),
+        "{states:?}"
+    );
+    assert!(
+        !states.contains(&"pitch") && !states.contains(&"yaw_dot"),
+        "{states:?}"
+    );
+    assert_eq!(
+        v["inputs"],
+        serde_json::json!(["lean_torque", "steer_torque"])
+    );
     // Table 2 of Meijaard et al. (2007) at 5 m/s.
     let ev: Vec<(f64, f64)> = v["eigenvalues"]
         .as_array()
@@ -850,7 +865,8 @@ fn the_bicycle_linearizes_on_its_constraint_manifold_and_simulates_from_a_consis
         (-0.32286642900409, 0.0),
     ] {
         assert!(
-            ev.iter().any(|e| (e.0 - re).abs() < 1e-9 && (e.1 - im).abs() < 1e-9),
+            ev.iter()
+                .any(|e| (e.0 - re).abs() < 1e-9 && (e.1 - im).abs() < 1e-9),
             "{re} {im}i not in {ev:?}"
         );
     }
@@ -871,7 +887,10 @@ fn the_bicycle_linearizes_on_its_constraint_manifold_and_simulates_from_a_consis
     ]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{err}");
-    assert!(err.contains("consistent state from the constraints"), "{err}");
+    assert!(
+        err.contains("consistent state from the constraints"),
+        "{err}"
+    );
     assert!(err.contains("front_wheel_dot = 14.285714"), "{err}");
     assert!(err.contains("holonomic drift along the motion"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);

@@ -10,6 +10,7 @@
 mod c;
 mod config;
 pub mod dag;
+mod from_graph;
 pub mod horner;
 mod ldlt;
 mod matlab;
@@ -18,10 +19,8 @@ pub mod registry;
 mod rust;
 pub mod tape;
 mod text;
-mod from_graph;
 
 use std::fmt;
-
 
 pub use config::Config;
 pub use dag::Ops;
@@ -153,7 +152,11 @@ pub fn emit_bundled(
         on_model(&model.name, &plan.ops);
         // Constrained models (wheels) are printed in Rust only, so far.
         let langs: Vec<Language> = if plan.constraints.is_some() {
-            languages.iter().copied().filter(|l| *l == Language::Rust).collect()
+            languages
+                .iter()
+                .copied()
+                .filter(|l| *l == Language::Rust)
+                .collect()
         } else {
             languages.to_vec()
         };

@@ -4,9 +4,9 @@
 
 use std::collections::BTreeSet;
 
+use unicycle_derive::constrained::ConstraintRows;
 use unicycle_derive::graph::{Graph, Id as GraphId};
 use unicycle_derive::ir::{Poly, Var};
-use unicycle_derive::constrained::ConstraintRows;
 use unicycle_derive::structured::Structured;
 use unicycle_derive::{Derivation, Derived, Model};
 
@@ -381,7 +381,13 @@ fn plan_structured(s: &Structured) -> Result<Plan<'_>, Error> {
     fused_ids.extend(&rhs);
     let fused = function(&g, fused_ids, QUT, "mass_and_rhs", &mut ops)?;
     let energy = function(&g, vec![s.energy], QU, "energy", &mut ops)?;
-    let contact = function(&g, s.contact_rates.clone(), QU, "contact_velocity", &mut ops)?;
+    let contact = function(
+        &g,
+        s.contact_rates.clone(),
+        QU,
+        "contact_velocity",
+        &mut ops,
+    )?;
     let mut jac_ids = Vec::new();
     for vars in [
         (0..n).map(Var::Coord).collect::<Vec<_>>(),
@@ -417,7 +423,11 @@ fn plan_structured(s: &Structured) -> Result<Plan<'_>, Error> {
         .collect();
     let constant: Vec<bool> = (0..n).map(|i| g.is_constant(eq.mass[i][i])).collect();
     let pivots = (0..n)
-        .map(|i| Ok(g.constant_poly(eq.mass[i][i]).map_err(der)?.unwrap_or_default()))
+        .map(|i| {
+            Ok(g.constant_poly(eq.mass[i][i])
+                .map_err(der)?
+                .unwrap_or_default())
+        })
         .collect::<Result<_, Error>>()?;
     let hoisted = ldlt::hoistable(&pattern, &constant);
     let solve = ldlt::solve(&pattern, &hoisted);
@@ -427,7 +437,10 @@ fn plan_structured(s: &Structured) -> Result<Plan<'_>, Error> {
         ("energy", &energy),
         ("rhs_jacobian", &jac),
     ] {
-        if f.live.iter().any(|&id| matches!(f.dag.nodes[id], Node::Inv(_) | Node::Sqrt(_))) {
+        if f.live
+            .iter()
+            .any(|&id| matches!(f.dag.nodes[id], Node::Inv(_) | Node::Sqrt(_)))
+        {
             return Err(Error(format!(
                 "{name} holds a division or square root of the state: only the constraint \
                  functions may"

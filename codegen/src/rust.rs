@@ -350,23 +350,25 @@ pub fn module(plan: &Plan<'_>, source: &str, runtime: Option<&str>) -> Result<Mo
         "Reaction forces: none (a wheel's contact closes a loop, so a joint's subtree \
          also feels that contact's force)."
             .to_string()
-    } else { format!(
-        "Reaction forces from Newton's equations, in the order of [`REACTIONS`]: {}. \
+    } else {
+        format!(
+            "Reaction forces from Newton's equations, in the order of [`REACTIONS`]: {}. \
          The rolling model holds while the normal force is positive and the contact force \
          stays inside the friction cone.",
-        model
-            .joints
-            .iter()
-            .map(|j| format!(
-                "joint `{}` on body `{}` ({}), components in frame {}",
-                j.name,
-                model.bodies[j.child].name,
-                j.forces.join(", "),
-                model.frames[j.at].name
-            ))
-            .collect::<Vec<_>>()
-            .join("; ")
-    ) };
+            model
+                .joints
+                .iter()
+                .map(|j| format!(
+                    "joint `{}` on body `{}` ({}), components in frame {}",
+                    j.name,
+                    model.bodies[j.child].name,
+                    j.forces.join(", "),
+                    model.frames[j.at].name
+                ))
+                .collect::<Vec<_>>()
+                .join("; ")
+        )
+    };
     let k_fields: Vec<proc_macro2::Ident> = (0..consts.polys.len())
         .map(|i| format_ident!("k{}", i))
         .collect();
@@ -1049,11 +1051,26 @@ fn constraint_functions(
     fl: Float,
 ) -> (TokenStream, TokenStream) {
     let (m, nh) = (c.rows, c.dependent.len());
-    let Body { stmts: h_stmts, outputs: h_out } = body(&c.holonomic, n, n_in, fl);
-    let Body { stmts: hj_stmts, outputs: hj_out } = body(&c.holonomic_jacobian, n, n_in, fl);
-    let Body { stmts: a_stmts, outputs: a_out } = body(&c.matrix, n, n_in, fl);
-    let Body { stmts: b_stmts, outputs: b_out } = body(&c.bias, n, n_in, fl);
-    let Body { stmts: x_stmts, outputs: x_out } = body(&c.fused, n, n_in, fl);
+    let Body {
+        stmts: h_stmts,
+        outputs: h_out,
+    } = body(&c.holonomic, n, n_in, fl);
+    let Body {
+        stmts: hj_stmts,
+        outputs: hj_out,
+    } = body(&c.holonomic_jacobian, n, n_in, fl);
+    let Body {
+        stmts: a_stmts,
+        outputs: a_out,
+    } = body(&c.matrix, n, n_in, fl);
+    let Body {
+        stmts: b_stmts,
+        outputs: b_out,
+    } = body(&c.bias, n, n_in, fl);
+    let Body {
+        stmts: x_stmts,
+        outputs: x_out,
+    } = body(&c.fused, n, n_in, fl);
     let nu = n * (n + 1) / 2;
     let mut upper = Vec::new();
     for i in 0..n {

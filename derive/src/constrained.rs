@@ -51,7 +51,6 @@ impl Dual {
     pub fn cos(self) -> Dual {
         self.map(self.v.cos(), -self.v.sin())
     }
-
 }
 
 impl Arith for Dual {
@@ -236,13 +235,15 @@ impl<'s> Constrained<'s> {
     }
 
     /// The constrained model of either method's equations.
-    pub fn with_rows(s: &'s Structured, e: &crate::structured::Rows) -> Result<Constrained<'s>, Error> {
+    pub fn with_rows(
+        s: &'s Structured,
+        e: &crate::structured::Rows,
+    ) -> Result<Constrained<'s>, Error> {
         let model = &s.model;
         let n = model.n();
         let mut g = s.graph.clone();
         let rows = 3 * s.contacts.len();
-        if model.dependent.len() != s.contacts.len() || model.dependent_speeds.len() != rows
-        {
+        if model.dependent.len() != s.contacts.len() || model.dependent_speeds.len() != rows {
             return Err(Error::Derivation(format!(
                 "{}: {} wheel(s) give {} holonomic and {} velocity constraints: declare as many \
                  `dependent` coordinates and `dependent_speeds` (found {} and {})",
@@ -378,22 +379,22 @@ impl<'s> Constrained<'s> {
         }
         // [M Aᵀ; A 0] [u̇; −λ] = [Q − C − G; −b]
         let x = {
-        let leaf = self.leaf(&params, &q, &u, tau);
-        let rows = self.rows;
-        let v = self.dynamics.eval(&leaf, &mut scratch);
-        let mut big = vec![vec![zero; n + rows]; n + rows];
-        for i in 0..n {
-            big[i][..n].copy_from_slice(&v[i * n..(i + 1) * n]);
-        }
-        for (r, row) in a.iter().enumerate() {
-            for j in 0..n {
-                big[n + r][j] = row[j];
-                big[j][n + r] = row[j];
+            let leaf = self.leaf(&params, &q, &u, tau);
+            let rows = self.rows;
+            let v = self.dynamics.eval(&leaf, &mut scratch);
+            let mut big = vec![vec![zero; n + rows]; n + rows];
+            for i in 0..n {
+                big[i][..n].copy_from_slice(&v[i * n..(i + 1) * n]);
             }
-        }
-        let mut rhs = v[n * n..n * n + n].to_vec();
-        rhs.extend(v[n * n + n..].iter().map(|x| x.neg()));
-        solve(big, rhs).ok_or_else(|| singular("the constrained mass matrix"))?
+            for (r, row) in a.iter().enumerate() {
+                for j in 0..n {
+                    big[n + r][j] = row[j];
+                    big[j][n + r] = row[j];
+                }
+            }
+            let mut rhs = v[n * n..n * n + n].to_vec();
+            rhs.extend(v[n * n + n..].iter().map(|x| x.neg()));
+            solve(big, rhs).ok_or_else(|| singular("the constrained mass matrix"))?
         };
         Ok(Solved {
             q,
@@ -514,7 +515,9 @@ impl Constrained<'_> {
             self.independent_speeds
                 .iter()
                 .position(|&j| j == coords[i])
-                .ok_or_else(|| Error::Derivation("linearized coordinates must be independent".into()))
+                .ok_or_else(|| {
+                    Error::Derivation("linearized coordinates must be independent".into())
+                })
         };
         let (p0, p1) = (pos(0)?, pos(1)?);
         // −M · ∂q̈/∂(q, q̇) = [K, C] (the bias vanishes at the equilibrium).
@@ -605,7 +608,9 @@ pub fn check_methods(s: &Structured, states: usize) -> Result<ManifoldCheck, Err
             )));
         }
         // Moderate angles (the wheels stay on the ground and upright enough), any speeds.
-        let q: Vec<f64> = (0..model.coords.len()).map(|_| uniform(-0.5, 0.5)).collect();
+        let q: Vec<f64> = (0..model.coords.len())
+            .map(|_| uniform(-0.5, 0.5))
+            .collect();
         let u: Vec<f64> = (0..n).map(|_| uniform(-3.0, 3.0)).collect();
         let tau: Vec<f64> = model.inputs.iter().map(|_| uniform(-1.0, 1.0)).collect();
         let (Ok(a), Ok(b)) = (
@@ -699,7 +704,10 @@ impl Constrained<'_> {
                 .collect(),
             inputs: model.inputs.clone(),
             a: rows.iter().map(|r| r.d[..ns].to_vec()).collect(),
-            b: rows.iter().map(|r| r.d[ns..ns + tau.len()].to_vec()).collect(),
+            b: rows
+                .iter()
+                .map(|r| r.d[ns..ns + tau.len()].to_vec())
+                .collect(),
             q: s.q.iter().map(|x| x.v).collect(),
             u: s.u.iter().map(|x| x.v).collect(),
         })

@@ -737,7 +737,9 @@ impl Loader<'_> {
                     other => {
                         return Err(self.err(
                             f.span().start,
-                            format!("derivation = \"{other}\": choose \"expanded\" or \"structured\""),
+                            format!(
+                                "derivation = \"{other}\": choose \"expanded\" or \"structured\""
+                            ),
                         ))
                     }
                 }),
@@ -1003,11 +1005,16 @@ impl Loader<'_> {
                 .iter()
                 .position(|b| &b.name == w.body.get_ref())
                 .ok_or_else(|| {
-                    self.err(w.body.span().start, format!("unknown body '{}'", w.body.get_ref()))
+                    self.err(
+                        w.body.span().start,
+                        format!("unknown body '{}'", w.body.get_ref()),
+                    )
                 })?;
             let axle = self.axis(&w.axle, "axle")?;
             let radius = self.scalar(model, &w.radius, false)?;
-            if !params_only(model, &radius) || eval_constant(model, &radius).is_none_or(|v| v <= 0.0) {
+            if !params_only(model, &radius)
+                || eval_constant(model, &radius).is_none_or(|v| v <= 0.0)
+            {
                 return Err(self.err(
                     w.radius.span().start,
                     "a wheel's radius must be a positive expression of parameters",
@@ -1637,7 +1644,8 @@ fn params_only(model: &Model, ast: &Ast) -> bool {
             params_only(model, a) && params_only(model, b)
         }
         Ast::Call(f, args, _) => {
-            matches!(f.as_str(), "sqrt" | "sin" | "cos") && args.iter().all(|a| params_only(model, a))
+            matches!(f.as_str(), "sqrt" | "sin" | "cos")
+                && args.iter().all(|a| params_only(model, a))
         }
     }
 }

@@ -391,10 +391,14 @@ impl Builder<'_> {
                     }
                     Factor::Rot(axis, angle) => {
                         let (s, c, rate) = match *angle {
-                            Angle::Coord(q) => {
-                                (self.g.var(Var::Sin(q)), self.g.var(Var::Cos(q)), Some(Var::Rate(q)))
+                            Angle::Coord(q) => (
+                                self.g.var(Var::Sin(q)),
+                                self.g.var(Var::Cos(q)),
+                                Some(Var::Rate(q)),
+                            ),
+                            Angle::Param(p) => {
+                                (self.g.var(Var::SinP(p)), self.g.var(Var::CosP(p)), None)
                             }
-                            Angle::Param(p) => (self.g.var(Var::SinP(p)), self.g.var(Var::CosP(p)), None),
                             Angle::NegParam(p) => {
                                 let s = self.g.var(Var::SinP(p));
                                 (self.g.neg(s), self.g.var(Var::CosP(p)), None)
@@ -460,7 +464,11 @@ impl Builder<'_> {
         Ok((map, rates))
     }
 
-    fn kinematics(&mut self, frames: &[Pose], contact: &HashMap<Var, Id>) -> Result<Vec<Kin>, Error> {
+    fn kinematics(
+        &mut self,
+        frames: &[Pose],
+        contact: &HashMap<Var, Id>,
+    ) -> Result<Vec<Kin>, Error> {
         let model = self.model;
         let mut out = Vec::with_capacity(model.bodies.len());
         for b in &model.bodies {
@@ -532,7 +540,9 @@ impl Builder<'_> {
         let n = self.model.n();
         let zero_accel: HashMap<Var, Id> = {
             let z = self.g.zero();
-            (0..self.model.coords.len()).map(|i| (Var::Accel(i), z)).collect()
+            (0..self.model.coords.len())
+                .map(|i| (Var::Accel(i), z))
+                .collect()
         };
         let mut partial_v: Vec<Vec<V3>> = Vec::new();
         let mut partial_w: Vec<Vec<V3>> = Vec::new();
@@ -654,7 +664,9 @@ impl Builder<'_> {
         }
         let zero_accel: HashMap<Var, Id> = {
             let z = self.g.zero();
-            (0..model.coords.len()).map(|i| (Var::Accel(i), z)).collect()
+            (0..model.coords.len())
+                .map(|i| (Var::Accel(i), z))
+                .collect()
         };
         let mut rows = Rows {
             mass: Vec::with_capacity(n),
@@ -886,8 +898,9 @@ impl Builder<'_> {
             // differentiating them: v̇_o = a_o − ω_f × v_o, k̇_w = −ω_f × k_w, so
             // ė_z = k̇_w[axle], ṡ = −e_z ė_z / s, ḋ = (ė_z e − k̇_w)/s − d ṡ/s.
             let zero = self.g.zero();
-            let no_accel: HashMap<Var, Id> =
-                (0..model.coords.len()).map(|i| (Var::Accel(i), zero)).collect();
+            let no_accel: HashMap<Var, Id> = (0..model.coords.len())
+                .map(|i| (Var::Accel(i), zero))
+                .collect();
             let a_o = self.subst3(&pose.a, &no_accel);
             let w_rate = self.subst3(&k.omega_rate, &no_accel);
             let wv = self.cross(&pose.w, &pose.v);
@@ -1033,7 +1046,11 @@ pub fn outputs(s: &Structured) -> Vec<(&'static str, String)> {
         ),
         (
             "newton_euler",
-            format!("{}{}", header("newton_euler"), program(&s.graph, &names, &ne)),
+            format!(
+                "{}{}",
+                header("newton_euler"),
+                program(&s.graph, &names, &ne)
+            ),
         ),
     ]
 }

@@ -24,7 +24,11 @@ fn run(v: f64, t_end: f64) -> (Vec<(f64, f64)>, f64, f64) {
     let h0 = sys.make_consistent(&mut x0.q, &mut x0.u).unwrap();
     assert!(h0 < 1e-14, "{h0}");
     // Rolling straight: the front wheel turns at v / rF, the yaw rate is zero.
-    assert!((x0.u[at("front_wheel")] - v / 0.35).abs() < 1e-12, "{:?}", x0.u);
+    assert!(
+        (x0.u[at("front_wheel")] - v / 0.35).abs() < 1e-12,
+        "{:?}",
+        x0.u
+    );
     let e0 = sys.energy(&x0.q, &x0.u);
     let mut lean = Vec::new();
     let mut drift = 0.0f64;

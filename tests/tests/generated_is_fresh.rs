@@ -40,7 +40,12 @@ fn committed_c_and_matlab_are_fresh_and_deterministic() {
             continue;
         }
         let a = emit(&d, &source, &[Language::C, Language::Matlab]).unwrap();
-        let b = emit(&derived_any(name), &source, &[Language::C, Language::Matlab]).unwrap();
+        let b = emit(
+            &derived_any(name),
+            &source,
+            &[Language::C, Language::Matlab],
+        )
+        .unwrap();
         assert_eq!(a.len(), b.len());
         // Header, source and their f32 twins; nine MATLAB files.
         assert_eq!(a.iter().filter(|f| f.language == Language::C).count(), 4);
