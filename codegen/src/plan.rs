@@ -199,9 +199,6 @@ pub struct Constraints {
     /// M (upper triangle), `Q − C − G`, A (row-major) and b in one pass (the forward
     /// dynamics' inputs, sharing subexpressions).
     pub fused: Function,
-    pub rows: usize,
-    pub dependent: Vec<usize>,
-    pub dependent_speeds: Vec<usize>,
 }
 
 impl Plan<'_> {
@@ -471,19 +468,7 @@ fn plan_structured(s: &Structured) -> Result<Plan<'_>, Error> {
                 all.extend(&rows.b);
                 Function::build(Exprs::Graph(&g, all), &mut consts, QUT)?
             },
-            rows: rows.a.len(),
-            dependent: model.dependent.clone(),
-            dependent_speeds: model.dependent_speeds.clone(),
         };
-        if c.rows != c.dependent_speeds.len() || rows.height.len() != c.dependent.len() {
-            return Err(Error(format!(
-                "{} constraints for {} dependent speeds, {} heights for {} dependent coordinates",
-                c.rows,
-                c.dependent_speeds.len(),
-                rows.height.len(),
-                c.dependent.len()
-            )));
-        }
         ops.push(("holonomic", c.holonomic.ops));
         ops.push(("constraint_matrix", c.matrix.ops));
         ops.push(("constraint_bias", c.bias.ops));

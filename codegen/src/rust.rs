@@ -494,7 +494,7 @@ pub fn module(plan: &Plan<'_>, source: &str, runtime: Option<&str>) -> Result<Mo
             },
         ),
         Some(c) => {
-            let (fns, solve) = constraint_functions(c, n, n_in, fl);
+            let (fns, solve) = constraint_functions(plan, c, fl);
             let doc = quote! {
                 /// The accelerations `u_dot` from `M u_dot + C + G = Q + Aᵀ λ` with the wheels'
                 /// constraints `A u_dot + b = 0` (dependent speeds eliminated). Errors on
@@ -1045,12 +1045,13 @@ fn product_sum(p: &Poly, fields: &[proc_macro2::Ident]) -> TokenStream {
 
 /// A constrained model's constraint functions and the forward dynamics' solve that uses them.
 fn constraint_functions(
+    plan: &Plan<'_>,
     c: &crate::plan::Constraints,
-    n: usize,
-    n_in: usize,
     fl: Float,
 ) -> (TokenStream, TokenStream) {
-    let (m, nh) = (c.rows, c.dependent.len());
+    let (model, n, n_in) = (plan.model, plan.n, plan.n_in);
+    // One holonomic and three velocity constraints per wheel (checked by the loader).
+    let (m, nh) = (model.dependent_speeds.len(), model.dependent.len());
     let Body {
         stmts: h_stmts,
         outputs: h_out,
@@ -1071,21 +1072,8 @@ fn constraint_functions(
         stmts: x_stmts,
         outputs: x_out,
     } = body(&c.fused, n, n_in, fl);
-    let nu = n * (n + 1) / 2;
-    let mut upper = Vec::new();
-    for i in 0..n {
-        for j in i..n {
-            upper.push((i, j));
-        }
-    }
-    let at = |i: usize, j: usize| {
-        let key = (i.min(j), i.max(j));
-        upper.iter().position(|&p| p == key).unwrap_or_default()
-    };
-    let x_m = (0..n).map(|i| {
-        let cols = (0..n).map(|j| x_out[at(i, j)].clone());
-        quote!([#(#cols),*])
-    });
+    let nu = plan.upper.len();
+    let x_m = symmetric(plan, &x_out[..nu]);
     let x_r = &x_out[nu..nu + n];
     let x_a = (0..m).map(|i| {
         let cs = &x_out[nu + n + i * n..nu + n + (i + 1) * n];
@@ -1096,8 +1084,8 @@ fn constraint_functions(
         let cs = &a_out[i * n..(i + 1) * n];
         quote!([#(#cs),*])
     });
-    let dep = &c.dependent;
-    let speeds = &c.dependent_speeds;
+    let dep = &model.dependent;
+    let speeds = &model.dependent_speeds;
     let fns = quote! {
         /// Coordinates fixed by the wheels' holonomic constraints (solved numerically).
         pub const DEPENDENT: [usize; #nh] = [#(#dep),*];
@@ -1138,7 +1126,7 @@ fn constraint_functions(
         #[allow(clippy::type_complexity)]
         pub fn constrained_terms(&self, q: &[f64; DOF], u: &[f64; DOF], tau: &[f64; INPUTS]) -> Result<([[f64; DOF]; DOF], [f64; DOF], [[f64; DOF]; #m], [f64; #m]), Error> {
             #x_stmts
-            Ok(([#(#x_m),*], [#(#x_r),*], [#(#x_a),*], [#(#x_b),*]))
+            Ok((#x_m, [#(#x_r),*], [#(#x_a),*], [#(#x_b),*]))
         }
     };
     let solve = quote! {

@@ -156,8 +156,8 @@ fn solve<T: Scalar>(mut a: Vec<Vec<T>>, mut b: Vec<T>) -> Option<Vec<T>> {
 
 /// The constraint functions of a model with wheels, as graph nodes: the holonomic heights
 /// `h(q)` and `∂h/∂q_D`, `A(q)` of `A u = 0` (per wheel: its contact point's velocity in its
-/// frame) and `b`
-/// of `A u̇ + b = 0`. Both the numeric solver here and the code generator use these.
+/// frame) and `b` of `A u̇ + b = 0`. Both the numeric solver here and the code generator use
+/// these; the loader has checked that they match the dependent coordinates and speeds.
 pub struct ConstraintRows {
     pub height: Vec<Id>,
     pub height_jac: Vec<Vec<Id>>,
@@ -242,19 +242,6 @@ impl<'s> Constrained<'s> {
         let model = &s.model;
         let n = model.n();
         let mut g = s.graph.clone();
-        let rows = 3 * s.contacts.len();
-        if model.dependent.len() != s.contacts.len() || model.dependent_speeds.len() != rows {
-            return Err(Error::Derivation(format!(
-                "{}: {} wheel(s) give {} holonomic and {} velocity constraints: declare as many \
-                 `dependent` coordinates and `dependent_speeds` (found {} and {})",
-                model.file.display(),
-                s.contacts.len(),
-                s.contacts.len(),
-                rows,
-                model.dependent.len(),
-                model.dependent_speeds.len()
-            )));
-        }
         let rows_of = ConstraintRows::new(s, &mut g)?;
         let rhs: Vec<Id> = (0..n)
             .map(|i| {
@@ -406,18 +393,17 @@ impl<'s> Constrained<'s> {
 
     /// The reduced mass matrix `Bᵀ M B` at a solved state (values), `B` the map from the
     /// independent speeds to all speeds.
-    pub fn reduced_mass<T: Scalar>(
+    pub fn reduced_mass(
         &self,
         params: &[f64],
-        state: &Solved<T>,
+        q: &[f64],
+        u: &[f64],
     ) -> Result<Vec<Vec<f64>>, Error> {
         let model = &self.s.model;
         let params = model
             .with_derived(params)
             .ok_or_else(|| Error::Derivation("a square root of a negative radicand".into()))?;
         let n = model.n();
-        let values = |v: &[T]| v.iter().map(|x| x.value()).collect::<Vec<f64>>();
-        let (q, u) = (values(&state.q), values(&state.u));
         let leaf = self.leaf::<f64>(&params, &q, &u, &[]);
         let mut scratch = Vec::new();
         let a: Vec<Vec<f64>> = self
@@ -498,37 +484,36 @@ impl Constrained<'_> {
         v: f64,
     ) -> Result<Linear2, Error> {
         let model = &self.s.model;
-        let nq = model.coords.len();
-        let n = model.n();
-        // Directions: the two coordinates (0, 1) and their speeds (2, 3).
-        let mut q = vec![Dual::constant(0.0); nq];
-        q[coords[0]] = Dual::variable(0.0, 0);
-        q[coords[1]] = Dual::variable(0.0, 1);
-        let mut u = vec![Dual::constant(0.0); n];
-        u[coords[0]] = Dual::variable(0.0, 2);
-        u[coords[1]] = Dual::variable(0.0, 3);
-        u[speed] = Dual::constant(v / scale);
-        let tau = vec![Dual::constant(0.0); model.inputs.len()];
-        let s = self.solve(params, q, u, &tau)?;
-        let mr = self.reduced_mass(params, &s)?;
-        let pos = |i: usize| {
-            self.independent_speeds
-                .iter()
+        let mut u = vec![0.0; model.n()];
+        u[speed] = v / scale;
+        let tau = vec![0.0; model.inputs.len()];
+        let l = self.linearize(params, &vec![0.0; model.coords.len()], &u, &tau)?;
+        let (ci, si) = (&self.independent, &self.independent_speeds);
+        let not_independent =
+            || Error::Derivation("linearized coordinates must be independent".into());
+        let qpos = |i: usize| {
+            ci.iter()
                 .position(|&j| j == coords[i])
-                .ok_or_else(|| {
-                    Error::Derivation("linearized coordinates must be independent".into())
-                })
+                .ok_or_else(not_independent)
         };
-        let (p0, p1) = (pos(0)?, pos(1)?);
-        // −M · ∂q̈/∂(q, q̇) = [K, C] (the bias vanishes at the equilibrium).
+        let upos = |i: usize| {
+            si.iter()
+                .position(|&j| j == coords[i])
+                .ok_or_else(not_independent)
+        };
+        let (q0, q1, p0, p1) = (qpos(0)?, qpos(1)?, upos(0)?, upos(1)?);
+        let mr = self.reduced_mass(params, &l.q, &l.u)?;
+        // −M · ∂q̈/∂(q, q̇) = [K, C] (the bias vanishes at the equilibrium); the rows of q̈
+        // follow the coordinates' rows in the state.
         let m = [[mr[p0][p0], mr[p0][p1]], [mr[p1][p0], mr[p1][p1]]];
-        let acc = [s.udot[coords[0]], s.udot[coords[1]]];
+        let acc = [&l.a[ci.len() + p0], &l.a[ci.len() + p1]];
+        let (cq, cu) = ([q0, q1], [ci.len() + p0, ci.len() + p1]);
         let mut k = [[0.0; 2]; 2];
         let mut c = [[0.0; 2]; 2];
         for i in 0..2 {
             for j in 0..2 {
-                k[i][j] = -(m[i][0] * acc[0].d[j] + m[i][1] * acc[1].d[j]);
-                c[i][j] = -(m[i][0] * acc[0].d[2 + j] + m[i][1] * acc[1].d[2 + j]);
+                k[i][j] = -(m[i][0] * acc[0][cq[j]] + m[i][1] * acc[1][cq[j]]);
+                c[i][j] = -(m[i][0] * acc[0][cu[j]] + m[i][1] * acc[1][cu[j]]);
             }
         }
         Ok(Linear2 { m, c, k })

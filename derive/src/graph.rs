@@ -422,23 +422,10 @@ impl Graph {
             .collect()
     }
 
-    /// Evaluates `roots` in any arithmetic, with `leaf` giving each variable's value.
-    pub fn eval<T: Arith>(&self, roots: &[Id], leaf: impl Fn(Var) -> T) -> Vec<T> {
-        let live = self.reachable(roots);
-        let mut val: HashMap<Id, T> = HashMap::with_capacity(live.len());
-        for id in live {
-            let v = match self.node(id) {
-                Node::Num(r) => T::from_rational(r),
-                Node::Var(x) => leaf(x),
-                Node::Add(a, b) => val[&a].add(val[&b]),
-                Node::Mul(a, b) => val[&a].mul(val[&b]),
-                Node::Neg(a) => val[&a].neg(),
-                Node::Inv(a) => val[&a].inv(),
-                Node::Sqrt(a) => val[&a].sqrt(),
-            };
-            val.insert(id, v);
-        }
-        roots.iter().map(|r| val[r]).collect()
+    /// Evaluates `roots` in any arithmetic, with `leaf` giving each variable's value (once;
+    /// [`Graph::program`] for repeated evaluation).
+    pub fn eval<T: Arith>(&self, roots: &[Id], leaf: impl FnMut(Var) -> T) -> Vec<T> {
+        self.program(roots).eval(leaf, &mut Vec::new())
     }
 
     /// The nodes reachable from `roots` as a compact program, for repeated evaluation.
@@ -583,7 +570,7 @@ pub struct Program {
 
 impl Program {
     /// The roots' values; `scratch` is reused between calls.
-    pub fn eval<T: Arith>(&self, leaf: impl Fn(Var) -> T, scratch: &mut Vec<T>) -> Vec<T> {
+    pub fn eval<T: Arith>(&self, mut leaf: impl FnMut(Var) -> T, scratch: &mut Vec<T>) -> Vec<T> {
         scratch.clear();
         for n in &self.code {
             let v = |i: Id| scratch[i as usize];

@@ -12,7 +12,7 @@
 
 use std::collections::HashMap;
 
-use crate::graph::{Graph, Id, Node};
+use crate::graph::{Arith, Graph, Id, Node};
 use crate::ir::{Rational, Var};
 
 /// The prime modulus, `2^61 − 1`.
@@ -161,23 +161,30 @@ impl Agreement {
     }
 }
 
-/// Evaluates every node of `graph` reachable from `roots` modulo [`P`] at a point.
-fn evaluate(graph: &Graph, roots: &[Id], point: &mut Point) -> HashMap<Id, u64> {
-    let mut val: HashMap<Id, u64> = HashMap::new();
-    for id in graph.reachable(roots) {
-        let v = match graph.node(id) {
-            Node::Num(r) => rational(r),
-            Node::Var(x) => point.value(x),
-            Node::Add(a, b) => add(val[&a], val[&b]),
-            Node::Mul(a, b) => mul(val[&a], val[&b]),
-            Node::Neg(a) => neg(val[&a]),
-            // `agree` refuses graphs with these (not polynomials); an inverse is still exact.
-            Node::Inv(a) => inv(val[&a]),
-            Node::Sqrt(_) => 0,
-        };
-        val.insert(id, v);
+/// A residue modulo [`P`], the arithmetic the graph is evaluated in here.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Residue(u64);
+
+impl Arith for Residue {
+    fn from_rational(r: Rational) -> Residue {
+        Residue(rational(r))
     }
-    val
+    fn add(self, o: Residue) -> Residue {
+        Residue(add(self.0, o.0))
+    }
+    fn mul(self, o: Residue) -> Residue {
+        Residue(mul(self.0, o.0))
+    }
+    fn neg(self) -> Residue {
+        Residue(neg(self.0))
+    }
+    fn inv(self) -> Residue {
+        Residue(inv(self.0))
+    }
+    /// Never met: [`agree`] refuses graphs with square roots (not polynomials).
+    fn sqrt(self) -> Residue {
+        Residue(0)
+    }
 }
 
 /// A degree variable: an angle (its sin and cos together), or one other variable (a
@@ -277,15 +284,18 @@ pub fn agree<L: Clone>(
         return Err(label.clone());
     }
     let roots: Vec<Id> = pairs.iter().flat_map(|(_, a, b)| [*a, *b]).collect();
+    let program = graph.program(&roots);
+    let mut scratch = Vec::new();
     let mut rng = Rng::new();
     for _ in 0..points {
         let mut point = Point {
             values: HashMap::new(),
             rng: Rng(rng.next()),
         };
-        let val = evaluate(graph, &roots, &mut point);
-        if let Some((label, _, _)) = pairs.iter().find(|(_, a, b)| val[a] != val[b]) {
-            return Err(label.clone());
+        let val = program.eval(|v| Residue(point.value(v)), &mut scratch);
+        // The roots come in pairs (a, b), in the order of `pairs`.
+        if let Some(k) = (0..pairs.len()).find(|&k| val[2 * k] != val[2 * k + 1]) {
+            return Err(pairs[k].0.clone());
         }
     }
     let deg = degrees(graph, &roots);

@@ -1041,10 +1041,29 @@ impl Loader<'_> {
             .iter()
             .map(generalized)
             .collect::<Result<Vec<_>, _>>()?;
-        if model.wheels.is_empty() && !(dependent.is_empty() && speeds.is_empty()) {
+        // Each wheel: one holonomic constraint (its height), three velocity constraints (its
+        // contact point at rest).
+        let at = |list: &[Spanned<String>]| list.first().map_or(0, |s| s.span().start);
+        if dependent.len() != model.wheels.len() {
             return Err(self.err(
-                0,
-                "dependent coordinates or speeds need [[wheels]] whose constraints fix them",
+                at(&coordinates.dependent),
+                format!(
+                    "{} wheel(s) fix {} coordinate(s): `dependent` lists {}",
+                    model.wheels.len(),
+                    model.wheels.len(),
+                    dependent.len()
+                ),
+            ));
+        }
+        if speeds.len() != 3 * model.wheels.len() {
+            return Err(self.err(
+                at(&coordinates.dependent_speeds),
+                format!(
+                    "{} wheel(s) fix {} speed(s): `dependent_speeds` lists {}",
+                    model.wheels.len(),
+                    3 * model.wheels.len(),
+                    speeds.len()
+                ),
             ));
         }
         model.dependent = dependent;

@@ -2,9 +2,10 @@
 //! CAS. Its cost grows polynomially with the number of bodies (the expanded form's grows
 //! exponentially with the depth of the chain), so it is the one for large models.
 //!
-//! - Kinematics are recursive: each frame's rotation, origin and angular velocity are built
-//!   from its parent's (`ω = R_Bᵀ ω_A + ω_B` for a product `A·B`), and velocities and
-//!   accelerations are time derivatives taken node by node, so a body reuses its parent's.
+//! - Kinematics are recursive: each frame's rotation, origin, angular velocity and
+//!   acceleration and its origin's velocity and acceleration are built from its parent's
+//!   (`ω = R_Bᵀ ω_A + ω_B` for a product `A·B`, and the like), so a body reuses its parent's;
+//!   partial velocities are derivatives taken node by node (memoized).
 //! - **Newton–Euler**, projected on the partial velocities (Kane's form of d'Alembert's
 //!   principle, the projection the thesis' transformations perform): per body the Newton
 //!   residual `m (a − g)` and the Euler residual `I α + Ω × I ω` (in the body's frame, `Ω`
@@ -68,8 +69,6 @@ pub struct Contact {
     /// The contact point's height, `c_z − r √(1 − e_z²)`: zero is a holonomic constraint
     /// (identically zero for a wheel whose frame starts at its contact point).
     pub height: Id,
-    /// Its rate along the motion (linear in the speeds).
-    pub height_rate: Id,
     /// The velocity of the wheel's material point at the contact, components in the wheel's
     /// frame (rolling without slip: zero; its vertical part is the height's rate), linear in
     /// the speeds.
@@ -230,6 +229,14 @@ impl Builder<'_> {
 
     fn vec3(&mut self, v: &[Ast; 3]) -> Result<V3, Error> {
         Ok([self.ast(&v[0])?, self.ast(&v[1])?, self.ast(&v[2])?])
+    }
+
+    /// Every acceleration set to zero (the bias parts of accelerations).
+    fn no_accel(&mut self) -> HashMap<Var, Id> {
+        let z = self.g.zero();
+        (0..self.model.coords.len())
+            .map(|i| (Var::Accel(i), z))
+            .collect()
     }
 
     fn zeros(&mut self) -> V3 {
@@ -481,10 +488,9 @@ impl Builder<'_> {
                     self.add3(&pose.o, &rc)
                 }
             };
+            // Ground axes: gravity's partials simplify best from d/dt of the position.
             let v_free = self.dt3(&p)?;
             let v = self.subst3(&v_free, contact);
-            let a = self.dt3(&v)?;
-            let a = self.subst3(&a, contact);
             let mut omega = pose.w;
             if let Some(s) = &b.spin {
                 let u = self.g.var(Var::Rate(s.coord));
@@ -514,6 +520,8 @@ impl Builder<'_> {
                 omega_rate[s.axis] = self.g.add(omega_rate[s.axis], ud);
             }
             let omega_rate = self.subst3(&omega_rate, contact);
+            // The centre's acceleration in ground axes (for the reactions).
+            let a = self.mat_vec(&pose.r, &a_body);
             out.push(Kin {
                 v_body,
                 a_body,
@@ -538,12 +546,7 @@ impl Builder<'_> {
     /// and the spin row adds the rotor's own axial equation `(I α)_axis`.
     fn newton_euler(&mut self, kin: &[Kin], gravity: &V3) -> Result<Rows, Error> {
         let n = self.model.n();
-        let zero_accel: HashMap<Var, Id> = {
-            let z = self.g.zero();
-            (0..self.model.coords.len())
-                .map(|i| (Var::Accel(i), z))
-                .collect()
-        };
+        let zero_accel = self.no_accel();
         let mut partial_v: Vec<Vec<V3>> = Vec::new();
         let mut partial_w: Vec<Vec<V3>> = Vec::new();
         let mut partial_f: Vec<Vec<V3>> = Vec::new();
@@ -592,7 +595,13 @@ impl Builder<'_> {
             );
         }
         for i in 0..n {
+            // Symmetric: the lower triangle repeats the upper.
             for j in 0..n {
+                if j < i {
+                    let m = rows.mass[j][i];
+                    rows.mass[i].push(m);
+                    continue;
+                }
                 let mut s = self.g.zero();
                 for b in 0..kin.len() {
                     let t = self.g.dot(&mv[b][i], &partial_v[b][j]);
@@ -662,12 +671,7 @@ impl Builder<'_> {
             e_t.push(self.g.sub(dp, dq));
             e_v.push(self.g.partial(v, Var::Coord(i))?);
         }
-        let zero_accel: HashMap<Var, Id> = {
-            let z = self.g.zero();
-            (0..model.coords.len())
-                .map(|i| (Var::Accel(i), z))
-                .collect()
-        };
+        let zero_accel = self.no_accel();
         let mut rows = Rows {
             mass: Vec::with_capacity(n),
             coriolis: Vec::with_capacity(n),
@@ -843,7 +847,7 @@ pub fn derive(model: &Model) -> Result<Structured, Error> {
     } else {
         Vec::new()
     };
-    let contacts = b.contacts(&kin, &frames, &contact)?;
+    let contacts = b.contacts(&kin, &frames)?;
     let agreement = agreement(model, &b.g, &ne, &lagrange)?;
     Ok(Structured {
         model: model.clone(),
@@ -860,12 +864,8 @@ pub fn derive(model: &Model) -> Result<Structured, Error> {
 }
 
 impl Builder<'_> {
-    fn contacts(
-        &mut self,
-        kin: &[Kin],
-        frames: &[Pose],
-        contact: &HashMap<Var, Id>,
-    ) -> Result<Vec<Contact>, Error> {
+    /// Each `[[wheels]]` entry's contact: height, velocity of the material point, its bias.
+    fn contacts(&mut self, kin: &[Kin], frames: &[Pose]) -> Result<Vec<Contact>, Error> {
         let model = self.model;
         let mut out = Vec::new();
         for w in &model.wheels {
@@ -881,8 +881,6 @@ impl Builder<'_> {
             let inv_s = self.g.inv(s)?;
             let rs = self.g.mul(r, s);
             let height = self.g.sub(pose.o[2], rs);
-            let rate = self.g.dt(height)?;
-            let height_rate = self.g.substitute(&[rate], contact)[0];
             // d = (e_z e − k) / s, the unit vector from the centre to the contact. The material
             // point v_c + ω × (r d), in the wheel's own axes, where the centre's
             // velocity and ω already are: d there is (e_z e − k_w) / s with e the axle and
@@ -897,10 +895,7 @@ impl Builder<'_> {
             // b = d/dt of those components at u̇ = 0, by the same recursion instead of
             // differentiating them: v̇_o = a_o − ω_f × v_o, k̇_w = −ω_f × k_w, so
             // ė_z = k̇_w[axle], ṡ = −e_z ė_z / s, ḋ = (ė_z e − k̇_w)/s − d ṡ/s.
-            let zero = self.g.zero();
-            let no_accel: HashMap<Var, Id> = (0..model.coords.len())
-                .map(|i| (Var::Accel(i), zero))
-                .collect();
+            let no_accel = self.no_accel();
             let a_o = self.subst3(&pose.a, &no_accel);
             let w_rate = self.subst3(&k.omega_rate, &no_accel);
             let wv = self.cross(&pose.w, &pose.v);
@@ -927,7 +922,6 @@ impl Builder<'_> {
             let bias = self.add3(&bias, &b2);
             out.push(Contact {
                 height,
-                height_rate,
                 velocity,
                 bias,
             });

@@ -215,3 +215,27 @@ fn the_front_contact_force_is_the_statics_of_the_weights() {
         lam[2]
     );
 }
+
+/// Each wheel fixes one coordinate and three speeds; a file that declares otherwise is told
+/// where.
+#[test]
+fn dependent_coordinates_and_speeds_must_match_the_wheels() {
+    let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../models/whipple.toml");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let bad = text.replace(
+        "dependent_speeds = [\"yaw\", \"pitch\", \"front_wheel\"]",
+        "dependent_speeds = [\"yaw\", \"pitch\"]",
+    );
+    assert_ne!(bad, text);
+    let e = Model::parse(&path, &bad).unwrap_err().to_string();
+    let line = bad
+        .lines()
+        .position(|l| l.starts_with("dependent_speeds"))
+        .unwrap()
+        + 1;
+    assert!(e.contains(&format!("whipple.toml:{line}:")), "{e}");
+    assert!(
+        e.contains("1 wheel(s) fix 3 speed(s): `dependent_speeds` lists 2"),
+        "{e}"
+    );
+}
