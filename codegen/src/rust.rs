@@ -64,6 +64,9 @@ fn leaf_tokens(n: &Node, fl: Float) -> Option<TokenStream> {
     })
 }
 
+/// Functions with more temporaries than this declare them in one pattern (see [`body`]).
+const FLAT_SCOPE_ABOVE: usize = 256;
+
 /// A function's `let`s and one expression per output (zero outputs as literals).
 struct Body {
     stmts: TokenStream,
@@ -153,6 +156,32 @@ fn body(f: &Function, n: usize, n_in: usize, fl: Float) -> Body {
         let pt = pattern("tau", &f.inputs, n_in);
         stmts.extend(quote!(let #pt = *tau;));
     }
+    // Each `let` opens a debug-info scope nested in the one before, and LLVM walks that nest
+    // recursively: a few thousand `let`s overflow its stack when a user's crate builds this
+    // code with debug info (cargo's default dev profile). Long functions therefore declare
+    // their temporaries in one pattern and assign each once: the same machine code optimized
+    // (compared), one flat scope in the debugger.
+    let temps: Vec<Id> = f
+        .live
+        .iter()
+        .copied()
+        .filter(|&id| {
+            matches!(
+                dag.nodes[id],
+                Node::Add(..)
+                    | Node::Sub(..)
+                    | Node::Mul(..)
+                    | Node::Neg(_)
+                    | Node::Inv(_)
+                    | Node::Sqrt(_)
+            )
+        })
+        .collect();
+    let flat = temps.len() > FLAT_SCOPE_ABOVE;
+    if flat {
+        let names = temps.iter().map(|&id| format_ident!("t{}", id));
+        stmts.extend(quote!(let (#(#names),*);));
+    }
     for &id in &f.live {
         let rhs = match dag.nodes[id] {
             Node::Add(a, b) => {
@@ -183,7 +212,11 @@ fn body(f: &Function, n: usize, n_in: usize, fl: Float) -> Body {
             _ => continue,
         };
         let t = format_ident!("t{}", id);
-        stmts.extend(quote!(let #t = #rhs;));
+        if flat {
+            stmts.extend(quote!(#t = #rhs;));
+        } else {
+            stmts.extend(quote!(let #t = #rhs;));
+        }
     }
     let outputs = f
         .roots

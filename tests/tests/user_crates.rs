@@ -1,0 +1,219 @@
+//! Users' crates outside this workspace, as the README tells users to write them, built from a
+//! fresh lock file (no `Cargo.lock` of ours, so cargo resolves every dependency anew, as it
+//! does for a user) in cargo's default dev profile (with debug info), and run:
+//!
+//! - `my-robot`: `unicycle_codegen::Config` in its `build.rs` generates its own copy of the
+//!   unicycle model (Symbolica runs in that build script only); `main` prints
+//!   `forward_dynamics` at given states;
+//! - `my-app`: depends on `unicycle-dynamics` alone (no CAS in its dependency tree) and prints
+//!   the bundled unicycle's and bicycle's accelerations.
+//!
+//! Their output must equal this workspace's generated code bit for bit (the same code compiled
+//! twice; Rust does not contract or reorder floating point). The two share one target folder
+//! under this workspace's `target/`, so a second run rebuilds nothing.
+//!
+//! The fresh resolution needs the crates.io index (network), as a user's first build does.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use rand::{Rng, SeedableRng};
+use unicycle_dynamics::{constrained, unicycle, whipple, Dynamics};
+use unicycle_tests::root;
+
+/// Random states of the unicycle: `(q, u, tau)`.
+fn unicycle_states() -> Vec<([f64; 5], [f64; 5], [f64; 2])> {
+    let mut rng = rand::rngs::StdRng::seed_from_u64(24);
+    (0..20)
+        .map(|_| {
+            let mut q: [f64; 5] = std::array::from_fn(|_| rng.random_range(-3.0..3.0));
+            q[1] = rng.random_range(-0.8..0.8);
+            let u = std::array::from_fn(|_| rng.random_range(-2.0..2.0));
+            let tau = std::array::from_fn(|_| rng.random_range(-1.0..1.0));
+            (q, u, tau)
+        })
+        .collect()
+}
+
+/// What both crates' `main` print for the unicycle, one line per state, computed here.
+fn unicycle_lines(m: &unicycle::Model) -> Vec<String> {
+    unicycle_states()
+        .iter()
+        .map(|(q, u, tau)| format!("{:?}", m.forward_dynamics(q, u, tau).unwrap()))
+        .collect()
+}
+
+/// `const STATES: [([f64; 5], [f64; 5], [f64; 2]); N]` as Rust source (Debug of f64 round-trips).
+fn states_source() -> String {
+    let s = unicycle_states();
+    let items: Vec<String> = s
+        .iter()
+        .map(|(q, u, t)| format!("    ({q:?}, {u:?}, {t:?}),"))
+        .collect();
+    format!(
+        "const STATES: [([f64; 5], [f64; 5], [f64; 2]); {}] = [\n{}\n];\n",
+        s.len(),
+        items.join("\n")
+    )
+}
+
+/// The bicycle at 5 m/s, leaning and steering a little, completed to a consistent state.
+fn bicycle_line() -> String {
+    let m = whipple::Model::new(whipple::Params::default()).unwrap();
+    let mut q = [0.1, 0.05, 0.0, 0.1, 0.3, 0.2];
+    let mut u = [0.0, 0.1, 0.0, -0.2, 16.6667, 0.0];
+    constrained::consistent(&m, &mut q, &mut u).unwrap();
+    let a = <whipple::Model as Dynamics<6, 2>>::forward_dynamics(&m, &q, &u, &[0.0, 0.0]).unwrap();
+    format!("{a:?}")
+}
+
+const BICYCLE_MAIN: &str = r#"
+    let b = unicycle_dynamics::whipple::Model::new(Default::default()).unwrap();
+    let mut q = [0.1, 0.05, 0.0, 0.1, 0.3, 0.2];
+    let mut u = [0.0, 0.1, 0.0, -0.2, 16.6667, 0.0];
+    unicycle_dynamics::constrained::consistent(&b, &mut q, &mut u).unwrap();
+    let a = <unicycle_dynamics::whipple::Model as Dynamics<6, 2>>::forward_dynamics(&b, &q, &u, &[0.0, 0.0]).unwrap();
+    println!("{a:?}");
+"#;
+
+fn manifest(name: &str, build_dep: bool) -> String {
+    let r = root().canonicalize().unwrap();
+    let path = |p: &str| format!("{:?}", r.join(p).display().to_string());
+    let mut s = format!(
+        "[package]\nname = \"{name}\"\nversion = \"0.1.0\"\nedition = \"2021\"\npublish = false\n\n\
+         [dependencies]\nunicycle-dynamics = {{ path = {} }}\n",
+        path("generated")
+    );
+    if build_dep {
+        s += &format!(
+            "\n[build-dependencies]\nunicycle-codegen = {{ path = {} }}\n",
+            path("codegen")
+        );
+    }
+    // Its own workspace: not part of whatever folder holds it.
+    s + "\n[workspace]\n"
+}
+
+fn write(path: &Path, text: &str) {
+    std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+    std::fs::write(path, text).unwrap();
+}
+
+/// `cargo generate-lockfile`, then `cargo run`: the program's stdout lines.
+fn build_and_run(dir: &Path, target: &Path) -> (Vec<String>, String) {
+    let cargo = |args: &[&str]| {
+        let o = Command::new(env!("CARGO"))
+            .args(args)
+            .current_dir(dir)
+            .env("CARGO_TARGET_DIR", target)
+            .env_remove("RUSTFLAGS")
+            .env_remove("CARGO_ENCODED_RUSTFLAGS")
+            .output()
+            .expect("cargo runs");
+        assert!(
+            o.status.success(),
+            "cargo {} in {} failed:\n{}",
+            args.join(" "),
+            dir.display(),
+            String::from_utf8_lossy(&o.stderr)
+        );
+        o
+    };
+    assert!(!dir.join("Cargo.lock").exists());
+    cargo(&["generate-lockfile", "--quiet"]);
+    let lock = std::fs::read_to_string(dir.join("Cargo.lock")).unwrap();
+    let out = cargo(&["run", "--quiet"]);
+    let lines = String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(str::to_string)
+        .collect();
+    (lines, lock)
+}
+
+/// The version cargo locked for `name`, if the lock file has it.
+fn locked_version(lock: &str, name: &str) -> Option<String> {
+    let key = format!("name = \"{name}\"\nversion = \"");
+    let at = lock.find(&key)? + key.len();
+    Some(lock[at..].split('"').next()?.to_string())
+}
+
+fn target_dir() -> PathBuf {
+    root().join("target/user-crates")
+}
+
+#[test]
+fn config_user_crate_builds_from_a_fresh_lock_file_and_matches() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("my-robot");
+    write(&dir.join("Cargo.toml"), &manifest("my-robot", true));
+    // The README's build.rs, with the user's copy of a model file.
+    std::fs::create_dir_all(dir.join("models")).unwrap();
+    std::fs::copy(
+        root().join("models/unicycle.toml"),
+        dir.join("models/unicycle.toml"),
+    )
+    .unwrap();
+    write(
+        &dir.join("build.rs"),
+        "fn main() {\n    if let Err(e) = unicycle_codegen::Config::new().compile(\"models/unicycle.toml\") {\n        \
+         println!(\"cargo:warning={e}\");\n        std::process::exit(1);\n    }\n}\n",
+    );
+    write(
+        &dir.join("src/main.rs"),
+        &format!(
+            "#[allow(clippy::all, unused_parens)]\npub mod unicycle {{\n    \
+             include!(concat!(env!(\"OUT_DIR\"), \"/unicycle.rs\"));\n}}\n\n{}\n\
+             fn main() {{\n    let m = unicycle::Model::new(unicycle::Params::default()).unwrap();\n    \
+             for (q, u, tau) in &STATES {{\n        println!(\"{{:?}}\", m.forward_dynamics(q, u, tau).unwrap());\n    }}\n}}\n",
+            states_source()
+        ),
+    );
+    let (lines, lock) = build_and_run(&dir, &target_dir());
+    for (name, want) in [
+        ("symbolica", "3.0.0"),
+        ("numerica", "3.0.0"),
+        ("graphica", "3.0.0"),
+    ] {
+        assert_eq!(
+            locked_version(&lock, name).as_deref(),
+            Some(want),
+            "fresh resolution of {name}"
+        );
+    }
+    let m = unicycle::Model::new(unicycle::Params::default()).unwrap();
+    let want = unicycle_lines(&m);
+    assert_eq!(lines.len(), want.len(), "output: {lines:?}");
+    for (i, (got, want)) in lines.iter().zip(&want).enumerate() {
+        assert_eq!(
+            got, want,
+            "state {i}: the user's generated unicycle differs"
+        );
+    }
+}
+
+#[test]
+fn runtime_only_user_crate_builds_without_the_cas_and_matches() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("my-app");
+    write(&dir.join("Cargo.toml"), &manifest("my-app", false));
+    write(
+        &dir.join("src/main.rs"),
+        &format!(
+            "use unicycle_dynamics::Dynamics;\n\n{}\nfn main() {{\n    \
+             let m = unicycle_dynamics::unicycle::Model::new(Default::default()).unwrap();\n    \
+             for (q, u, tau) in &STATES {{\n        println!(\"{{:?}}\", m.forward_dynamics(q, u, tau).unwrap());\n    }}\n{BICYCLE_MAIN}}}\n",
+            states_source()
+        ),
+    );
+    let (lines, lock) = build_and_run(&dir, &target_dir());
+    assert_eq!(
+        locked_version(&lock, "symbolica"),
+        None,
+        "the runtime pulled in the CAS"
+    );
+    let m = unicycle::Model::new(unicycle::Params::default()).unwrap();
+    let mut want = unicycle_lines(&m);
+    want.push(bicycle_line());
+    assert_eq!(lines, want);
+}
