@@ -74,6 +74,18 @@ pub fn prepare(d: &Derived) -> Result<Prepared, String> {
     })
 }
 
+impl Prepared {
+    /// Whether the model has wheel constraints (dependent coordinates or speeds).
+    pub fn is_constrained(&self) -> bool {
+        let m = &self.shared.model;
+        !m.dependent.is_empty() || !m.dependent_speeds.is_empty()
+    }
+
+    pub fn name(&self) -> &str {
+        &self.shared.model.name
+    }
+}
+
 impl<const N: usize, const I: usize> Interpreted<N, I> {
     /// The model at its default parameters (`N`, `I` must be the prepared sizes).
     pub fn new(p: &Prepared) -> Result<Interpreted<N, I>, Error> {
@@ -210,6 +222,12 @@ impl<const N: usize, const I: usize> System<N, I> for Interpreted<N, I> {
             values: values.to_vec(),
             consts,
         })
+    }
+    /// A constrained model linearizes on its manifold (from its model file); its tapes hold
+    /// no constraint functions, so it does not simulate here.
+    fn is_constrained(&self) -> bool {
+        let m = &self.shared.model;
+        !m.dependent.is_empty() || !m.dependent_speeds.is_empty()
     }
     fn spin_coordinates(&self) -> Vec<usize> {
         self.shared.model.spin_coordinates()

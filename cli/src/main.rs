@@ -5,6 +5,7 @@ mod animate;
 mod interpreted;
 mod report;
 mod run;
+mod sweep;
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -70,6 +71,12 @@ enum Command {
         after_help = "Example:\n  unicycle linearize wheel --at psi_dot=10 --set Iw3=0.045 [--format json]"
     )]
     Linearize(run::LinearizeArgs),
+    /// Linearize at evenly spaced values of one quantity (a speed, a coordinate, a parameter):
+    /// eigenvalues, stability boundaries (bisection to 1e-12) and stable intervals.
+    #[command(
+        after_help = "Examples:\n  unicycle sweep whipple --vary rear_wheel_dot=0:33.3333 --steps 101 --plot out/whipple_sweep.svg\n  unicycle sweep wheel --vary psi_dot=0:20 --steps 41 --format json --out out/wheel_sweep.json"
+    )]
+    Sweep(sweep::SweepArgs),
 }
 
 fn main() -> ExitCode {
@@ -105,6 +112,7 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
     match cli.command {
         Command::Simulate(a) => Ok(run::simulate(&a)?),
         Command::Linearize(a) => Ok(run::linearize(&a)?),
+        Command::Sweep(a) => Ok(sweep::run(&a)?),
         Command::Derive {
             models,
             out,

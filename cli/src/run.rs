@@ -11,7 +11,7 @@ use unicycle_sim::output::{plot, Table};
 use unicycle_sim::{Controller, Error, Method, Options, State, System, ZeroTorque};
 
 /// Writes a whole file or nothing (see `unicycle_derive::output::write_atomic`).
-fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
+pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
     use unicycle_derive::error::Error as DeriveError;
     unicycle_derive::output::write_atomic(path, bytes).map_err(|e| Error::Io {
         path: path.display().to_string(),
@@ -104,7 +104,7 @@ pub enum Format {
 }
 
 /// The compiled model a name or a model file path refers to.
-fn model_name(arg: &str) -> Result<&'static str, Error> {
+pub(crate) fn model_name(arg: &str) -> Result<&'static str, Error> {
     let stem = Path::new(arg)
         .file_stem()
         .and_then(|s| s.to_str())
@@ -115,14 +115,14 @@ fn model_name(arg: &str) -> Result<&'static str, Error> {
         .ok_or_else(|| unknown(arg))
 }
 
-fn unknown(arg: &str) -> Error {
+pub(crate) fn unknown(arg: &str) -> Error {
     Error::Input(format!(
         "unknown model '{arg}': the runtime has {} compiled in (a new model file must be generated into unicycle-dynamics first)",
         unicycle_dynamics::MODELS.join(", ")
     ))
 }
 
-fn pair<'a>(arg: &'a str, flag: &str) -> Result<(&'a str, f64), Error> {
+pub(crate) fn pair<'a>(arg: &'a str, flag: &str) -> Result<(&'a str, f64), Error> {
     let (name, value) = arg
         .split_once('=')
         .ok_or_else(|| Error::Input(format!("{flag} {arg}: expected NAME=VALUE")))?;
@@ -147,7 +147,7 @@ fn params<const N: usize, const I: usize, S: System<N, I>>(
 }
 
 /// The parameter values (in the model's order) after `--set`.
-fn param_values<const N: usize, const I: usize, S: System<N, I>>(
+pub(crate) fn param_values<const N: usize, const I: usize, S: System<N, I>>(
     base: &S,
     set: &[String],
 ) -> Result<Vec<f64>, Error> {
@@ -167,7 +167,40 @@ fn param_values<const N: usize, const I: usize, S: System<N, I>>(
     Ok(values)
 }
 
+/// The state `--init`/`--at` name, completed on the constraint manifold (and said so) for a
+/// constrained model.
 fn state<const N: usize, const I: usize, S: System<N, I>>(
+    sys: &S,
+    init: &[String],
+    flag: &str,
+) -> Result<State<N>, Error> {
+    let mut x = point(sys, init, flag)?;
+    let coords = sys.coordinates();
+    if sys.is_constrained() {
+        let residual = sys.make_consistent(&mut x.q, &mut x.u).map_err(|e| {
+            Error::Input(format!(
+                "{flag}: no consistent state of {} near the one given: {e}",
+                sys.name()
+            ))
+        })?;
+        eprintln!(
+            "{}: consistent state from the constraints (dependent coordinates and speeds solved; holonomic residual {}): {}",
+            sys.name(),
+            crate::report::sci(residual, 2),
+            coords
+                .iter()
+                .zip(&x.q)
+                .map(|(c, v)| format!("{c} = {v:.6}"))
+                .chain(coords.iter().zip(&x.u).map(|(c, v)| format!("{c}_dot = {v:.6}")))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+    }
+    Ok(x)
+}
+
+/// The coordinates and speeds named by `--init`/`--at` (the rest zero), as given.
+pub(crate) fn point<const N: usize, const I: usize, S: System<N, I>>(
     sys: &S,
     init: &[String],
     flag: &str,
@@ -196,26 +229,6 @@ fn state<const N: usize, const I: usize, S: System<N, I>>(
                 coords.join(", ")
             )));
         }
-    }
-    if sys.is_constrained() {
-        let residual = sys.make_consistent(&mut x.q, &mut x.u).map_err(|e| {
-            Error::Input(format!(
-                "{flag}: no consistent state of {} near the one given: {e}",
-                sys.name()
-            ))
-        })?;
-        eprintln!(
-            "{}: consistent state from the constraints (dependent coordinates and speeds solved; holonomic residual {}): {}",
-            sys.name(),
-            crate::report::sci(residual, 2),
-            coords
-                .iter()
-                .zip(&x.q)
-                .map(|(c, v)| format!("{c} = {v:.6}"))
-                .chain(coords.iter().zip(&x.u).map(|(c, v)| format!("{c}_dot = {v:.6}")))
-                .collect::<Vec<_>>()
-                .join(", ")
-        );
     }
     Ok(x)
 }
@@ -364,7 +377,7 @@ fn simulate_model<const N: usize, const I: usize, S: System<N, I>>(
 }
 
 /// The model file of a model argument: the path itself, or `models/<name>.toml`.
-fn model_file(arg: &str) -> PathBuf {
+pub(crate) fn model_file(arg: &str) -> PathBuf {
     let p = Path::new(arg);
     if p.extension().is_some_and(|e| e == "toml") && p.is_file() {
         return p.to_path_buf();
@@ -409,7 +422,7 @@ fn animation<const N: usize, const I: usize, S: System<N, I>>(
 }
 
 /// A compiled model with its default parameters.
-fn compiled<const N: usize, const I: usize, D: Dynamics<N, I>>() -> Result<D, Error> {
+pub(crate) fn compiled<const N: usize, const I: usize, D: Dynamics<N, I>>() -> Result<D, Error> {
     D::from_params(D::DEFAULTS).map_err(|e| Error::Input(format!("{}: {e}", D::NAME)))
 }
 
@@ -477,9 +490,13 @@ macro_rules! by_size {
     };
 }
 
+pub(crate) use by_size;
+
 /// A model argument that is a model file, not the bundled file of a compiled model: it is
 /// derived in-process (both methods and their check) and interpreted.
-fn model_file_to_derive(arg: &str) -> Result<Option<crate::interpreted::Prepared>, Error> {
+pub(crate) fn model_file_to_derive(
+    arg: &str,
+) -> Result<Option<crate::interpreted::Prepared>, Error> {
     let p = Path::new(arg);
     if !(p.extension().is_some_and(|e| e == "toml") && p.is_file()) {
         return Ok(None);
@@ -506,6 +523,14 @@ fn model_file_to_derive(arg: &str) -> Result<Option<crate::interpreted::Prepared
 
 pub fn simulate(a: &SimulateArgs) -> Result<(), Error> {
     if let Some(p) = model_file_to_derive(&a.model)? {
+        if p.is_constrained() {
+            // Refused rather than integrated without its constraints (which would be wrong).
+            return Err(Error::Input(format!(
+                "{}: '{}' has wheel constraints; simulating a constrained model file that is not compiled into the runtime is not supported yet: generate its code with unicycle_codegen::Config (or into unicycle-dynamics) and simulate that (linearize and sweep do take the file)",
+                a.model,
+                p.name()
+            )));
+        }
         return by_size!(&p, simulate_model(a));
     }
     let name = model_name(&a.model)?;
@@ -564,7 +589,7 @@ fn linearize_model<const N: usize, const I: usize, S: System<N, I>>(
 }
 
 /// State and input names, `A` and `B` of a linearization.
-type Linear = (
+pub(crate) type Linear = (
     Vec<String>,
     Vec<String>,
     nalgebra::DMatrix<f64>,
@@ -579,15 +604,33 @@ fn constrained_linearization<const N: usize, const I: usize, S: System<N, I>>(
     x: &State<N>,
     tau: &[f64; I],
 ) -> Result<Linear, Error> {
+    let s = manifold_model(&a.model)?;
+    let c = unicycle_derive::constrained::Constrained::new(&s)
+        .map_err(|e| Error::Input(e.to_string()))?;
+    manifold_linearization(&c, &sys.param_values(), x, tau)
+}
+
+/// The structured derivation (no CAS) of a constrained model's file, to linearize on its
+/// constraint manifold.
+pub(crate) fn manifold_model(arg: &str) -> Result<unicycle_derive::structured::Structured, Error> {
     let input = |e: unicycle_derive::Error| Error::Input(e.to_string());
-    let model = unicycle_derive::Model::load(&model_file(&a.model)).map_err(input)?;
-    let s = unicycle_derive::structured::derive(&model).map_err(input)?;
-    let c = unicycle_derive::constrained::Constrained::new(&s).map_err(input)?;
+    let model = unicycle_derive::Model::load(&model_file(arg)).map_err(input)?;
+    unicycle_derive::structured::derive(&model).map_err(input)
+}
+
+/// `A` and `B` on the constraint manifold at `x` (its dependent coordinates and speeds are
+/// solved from the others), exactly (dual numbers).
+pub(crate) fn manifold_linearization<const N: usize, const I: usize>(
+    c: &unicycle_derive::constrained::Constrained<'_>,
+    params: &[f64],
+    x: &State<N>,
+    tau: &[f64; I],
+) -> Result<Linear, Error> {
     let mut q = x.q.to_vec();
     q.extend(x.xy);
     let l = c
-        .linearize(&sys.param_values(), &q, &x.u, tau)
-        .map_err(input)?;
+        .linearize(params, &q, &x.u, tau)
+        .map_err(|e| Error::Input(e.to_string()))?;
     let to =
         |m: &Vec<Vec<f64>>, cols: usize| nalgebra::DMatrix::from_fn(m.len(), cols, |r, k| m[r][k]);
     Ok((

@@ -895,3 +895,75 @@ fn the_bicycle_linearizes_on_its_constraint_manifold_and_simulates_from_a_consis
     assert!(err.contains("holonomic drift along the motion"), "{err}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A copy of the bicycle's model file (not compiled in) linearizes on its constraint manifold
+/// exactly as the compiled bicycle does (it used to print the unconstrained eigenvalues,
+/// +1.95 and +0.61 ± 0.41i at 5 m/s, without a warning); simulating it is refused clearly
+/// (it used to panic), since the interpreted path has no constraint functions yet.
+#[test]
+fn copied_bicycle_file_linearizes_like_the_compiled_one() {
+    let dir = scratch("bicycle-copy");
+    let file = dir.join("my_bicycle.toml");
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../models/whipple.toml"
+    ))
+    .unwrap();
+    std::fs::write(
+        &file,
+        text.replace("name = \"whipple\"", "name = \"my_bicycle\""),
+    )
+    .unwrap();
+    let eig = |model: &str, out: &Path| -> Vec<(f64, f64)> {
+        let o = unicycle(&[
+            "linearize",
+            model,
+            "--at",
+            "rear_wheel_dot=16.6667",
+            "--format",
+            "json",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out).unwrap()).unwrap();
+        v["eigenvalues"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| (p[0].as_f64().unwrap(), p[1].as_f64().unwrap()))
+            .collect()
+    };
+    let compiled = eig("whipple", &dir.join("a.json"));
+    let copied = eig(file.to_str().unwrap(), &dir.join("b.json"));
+    assert_eq!(compiled.len(), copied.len());
+    for (a, b) in compiled.iter().zip(&copied) {
+        assert!(
+            (a.0 - b.0).abs() < 1e-12 && (a.1 - b.1).abs() < 1e-12,
+            "{a:?} vs {b:?}"
+        );
+    }
+    // Stable at 5 m/s: the weave pair is -0.78 ± 4.46i.
+    assert!(copied.iter().all(|(re, _)| *re < 1e-9), "{copied:?}");
+    assert!(copied
+        .iter()
+        .any(|(re, im)| (re + 0.775).abs() < 0.01 && (im.abs() - 4.46).abs() < 0.01));
+    let o = unicycle(&[
+        "simulate",
+        file.to_str().unwrap(),
+        "--t-end",
+        "0.1",
+        "--dt",
+        "0.01",
+        "--out",
+        dir.join("s.csv").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains("has wheel constraints") && !e.contains("panicked"),
+        "{e}"
+    );
+    assert!(!dir.join("s.csv").exists());
+}

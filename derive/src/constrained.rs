@@ -404,7 +404,7 @@ impl<'s> Constrained<'s> {
             .with_derived(params)
             .ok_or_else(|| Error::Derivation("a square root of a negative radicand".into()))?;
         let n = model.n();
-        let leaf = self.leaf::<f64>(&params, &q, &u, &[]);
+        let leaf = self.leaf::<f64>(&params, q, u, &[]);
         let mut scratch = Vec::new();
         let a: Vec<Vec<f64>> = self
             .matrix
@@ -431,7 +431,7 @@ impl<'s> Constrained<'s> {
             basis.push(col);
         }
         let tau = vec![0.0; model.inputs.len()];
-        let leaf = self.leaf::<f64>(&params, &q, &u, &tau);
+        let leaf = self.leaf::<f64>(&params, q, u, &tau);
         let mass: Vec<Vec<f64>> = self.dynamics.eval(&leaf, &mut scratch)[..n * n]
             .chunks(n)
             .map(|r| r.to_vec())

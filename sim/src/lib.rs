@@ -16,6 +16,7 @@ pub mod linearize;
 pub mod lqr;
 pub mod output;
 pub mod simulate;
+pub mod sweep;
 pub mod system;
 
 pub use error::Error;

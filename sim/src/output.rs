@@ -125,3 +125,155 @@ pub fn plot(table: &Table, angles: &[&str], title: &str) -> Result<String, Error
     }
     Ok(svg)
 }
+
+/// The eigenvalues of a [`Sweep`](crate::sweep::Sweep) against the varied value, in the form
+/// of Meijaard et al.'s Fig. 3: real parts solid, imaginary parts (positive ones) dashed, the
+/// zero line, stable ranges shaded, each crossing marked and labelled; structural zeros are
+/// one line at zero, named once in the legend.
+pub fn sweep_plot(s: &crate::sweep::Sweep, title: &str) -> Result<String, Error> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (900, 560)).into_drawing_area();
+        let e = |e: &dyn std::fmt::Display| Error::Input(format!("plot: {e}"));
+        root.fill(&WHITE).map_err(|x| e(&x))?;
+        let (x0, x1) = match (s.values.first(), s.values.last()) {
+            (Some(a), Some(b)) if a != b => (a.min(*b), a.max(*b)),
+            (Some(a), _) => (a - 1.0, a + 1.0),
+            _ => (0.0, 1.0),
+        };
+        let (mut lo, mut hi) = (0.0f64, 0.0f64);
+        for ev in &s.eigenvalues {
+            for (re, im) in ev {
+                lo = lo.min(*re).min(-im.abs());
+                hi = hi.max(*re).max(im.abs());
+            }
+        }
+        // Keep the interesting band readable: fast modes beyond 4x the median magnitude leave
+        // the plot.
+        let mut mags: Vec<f64> = s
+            .eigenvalues
+            .iter()
+            .flatten()
+            .map(|(r, i)| r.abs().max(i.abs()))
+            .filter(|m| *m > 0.0)
+            .collect();
+        mags.sort_by(f64::total_cmp);
+        if let Some(med) = mags.get(mags.len() / 2) {
+            let cap = (4.0 * med).max(1.0);
+            lo = lo.max(-cap);
+            hi = hi.min(cap);
+        }
+        if hi - lo < 1e-9 {
+            lo -= 1.0;
+            hi += 1.0;
+        }
+        let pad = 0.05 * (hi - lo);
+        let (lo, hi) = (lo - pad, hi + pad);
+        let mut chart = ChartBuilder::on(&root)
+            .caption(
+                format!("{title}: eigenvalues against {}", s.vary),
+                ("sans-serif", 20),
+            )
+            .margin(15)
+            .x_label_area_size(40)
+            .y_label_area_size(60)
+            .build_cartesian_2d(x0..x1, lo..hi)
+            .map_err(|x| e(&x))?;
+        chart
+            .configure_mesh()
+            .x_desc(s.vary.as_str())
+            .y_desc("eigenvalue [1/s]: Re solid, Im dashed")
+            .draw()
+            .map_err(|x| e(&x))?;
+        let shade = RGBColor(200, 235, 200).mix(0.6);
+        for (k, (a, b)) in s.stable.iter().enumerate() {
+            let r = chart
+                .draw_series(std::iter::once(Rectangle::new(
+                    [(*a, lo), (*b, hi)],
+                    shade.filled(),
+                )))
+                .map_err(|x| e(&x))?;
+            if k == 0 {
+                r.label("stable").legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 5), (x + 20, y + 5)], shade.filled())
+                });
+            }
+        }
+        let zero_label = if s.structural.is_empty() {
+            "zero".to_string()
+        } else {
+            format!("zero (structural: {})", s.structural.join(", "))
+        };
+        chart
+            .draw_series(LineSeries::new(
+                [(x0, 0.0), (x1, 0.0)],
+                BLACK.stroke_width(1),
+            ))
+            .map_err(|x| e(&x))?
+            .label(zero_label)
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], BLACK));
+        let branches = s.eigenvalues.first().map_or(0, Vec::len);
+        // A branch's pieces inside the plotted band (fast modes leave it rather than being
+        // drawn flat along its edge).
+        let runs = |k: usize, f: &dyn Fn((f64, f64)) -> f64| -> Vec<Vec<(f64, f64)>> {
+            let mut out: Vec<Vec<(f64, f64)>> = vec![Vec::new()];
+            for (v, ev) in s.values.iter().zip(&s.eigenvalues) {
+                match ev.get(k).map(|x| f(*x)) {
+                    Some(y) if (lo..=hi).contains(&y) => out.last_mut().unwrap().push((*v, y)),
+                    _ => out.push(Vec::new()),
+                }
+            }
+            out.retain(|r| r.len() > 1);
+            out
+        };
+        for k in 0..branches {
+            let color = Palette99::pick(k).to_rgba();
+            for run in runs(k, &|x| x.0) {
+                chart
+                    .draw_series(LineSeries::new(run, color.stroke_width(2)))
+                    .map_err(|x| e(&x))?;
+            }
+            // Imaginary parts: one dashed line per conjugate pair (the positive member).
+            for run in runs(k, &|x| x.1) {
+                if run.iter().any(|(_, y)| *y > 0.0) && run.iter().all(|(_, y)| *y >= 0.0) {
+                    chart
+                        .draw_series(DashedLineSeries::new(run, 6, 4, color.stroke_width(1)))
+                        .map_err(|x| e(&x))?;
+                }
+            }
+        }
+        for c in &s.crossings {
+            chart
+                .draw_series(DashedLineSeries::new(
+                    [(c.value, lo), (c.value, hi)],
+                    3,
+                    3,
+                    BLACK.mix(0.6).stroke_width(1),
+                ))
+                .map_err(|x| e(&x))?;
+            chart
+                .draw_series(std::iter::once(Circle::new(
+                    (c.value, 0.0),
+                    4,
+                    BLACK.filled(),
+                )))
+                .map_err(|x| e(&x))?;
+            chart
+                .draw_series(std::iter::once(Text::new(
+                    format!("{} {:.6}", c.kind.name(), c.value),
+                    (c.value, hi - 0.04 * (hi - lo)),
+                    ("sans-serif", 14),
+                )))
+                .map_err(|x| e(&x))?;
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .draw()
+            .map_err(|x| e(&x))?;
+        root.present().map_err(|x| e(&x))?;
+    }
+    Ok(svg)
+}
