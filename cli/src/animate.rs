@@ -4,6 +4,7 @@
 //! three.js inlined (vendored under `cli/vendor/three`, see its README) — no CDN, no server.
 
 use serde_json::{json, Value};
+use unicycle_derive::escape;
 use unicycle_derive::pose::{self, At, Solid};
 use unicycle_derive::Model;
 
@@ -81,7 +82,10 @@ pub fn page(model: &Model, params: &[f64], rows: &[(f64, Vec<f64>)]) -> Result<S
             "divisions": (grid_size * 4.0) as u32,
         },
     });
-    let title = html_escape(&format!("{} — {}", model.title, model.name));
+    let title = escape::html(&format!("{} — {}", model.title, model.name));
+    // The data is JSON in a non-executing element, read by JSON.parse: the model file's text
+    // can never become script (`<` and `>` are escaped, so no `</script>` appears).
+    let data = escape::json_in_html(&data.to_string());
     Ok(format!(
         "<!doctype html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>{title}</title>\n\
 <style>\nhtml, body {{ margin: 0; height: 100%; overflow: hidden; font: 14px system-ui, sans-serif; }}\n\
@@ -91,18 +95,12 @@ pub fn page(model: &Model, params: &[f64], rows: &[(f64, Vec<f64>)]) -> Result<S
 <div id=\"title\">{title}</div>\n<div id=\"ui\">\n<button id=\"play\" type=\"button\">Pause</button>\n\
 <label>speed <select id=\"speed\"><option>0.25</option><option>0.5</option><option selected>1</option><option>2</option><option>4</option></select></label>\n\
 <input id=\"slider\" type=\"range\" min=\"0\" max=\"1\" step=\"any\" value=\"0\" aria-label=\"time\">\n<span id=\"time\">t = 0.00 s</span>\n</div>\n\
-<script>\n{THREE}\n</script>\n<script>\nconst DATA = {data};\n</script>\n<script>\n{PLAYER}\n</script>\n</body>\n</html>\n"
+<script>\n{THREE}\n</script>\n<script type=\"application/json\" id=\"data\">{data}</script>\n<script>\nconst DATA = JSON.parse(document.getElementById('data').textContent);\n</script>\n<script>\n{PLAYER}\n</script>\n</body>\n</html>\n"
     ))
 }
 
 fn round(v: f64) -> f64 {
     (v * 1e6).round() / 1e6
-}
-
-fn html_escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
 }
 
 /// The largest half-size of a solid.

@@ -54,7 +54,7 @@ enum Command {
     /// N-link planar chain (`--links 1` is the thesis' wheel with its rod).
     #[command(after_help = "Example:\n  unicycle family --links 6 --out chain6.toml")]
     Family {
-        /// Number of links (1 or more).
+        /// Number of links (1 to 37).
         #[arg(long, value_name = "N")]
         links: usize,
         /// The model file to write.
@@ -84,7 +84,11 @@ fn main() -> ExitCode {
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e}");
+            // Messages quote the model file; its control characters must not act.
+            eprintln!(
+                "error: {}",
+                unicycle_derive::escape::terminal(&e.to_string())
+            );
             ExitCode::FAILURE
         }
     }
@@ -127,8 +131,14 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             form.map(FormArg::form),
         )?),
         Command::Family { links, out } => {
-            if links == 0 {
-                return Err("--links: a chain needs at least one link".into());
+            // The wheel adds three coordinates to the chain's.
+            let most = unicycle_derive::model::MAX_COORDINATES - 3;
+            if links == 0 || links > most {
+                return Err(format!(
+                    "--links {links}: a chain has from 1 to {most} links (the model file limit of {} coordinates)",
+                    unicycle_derive::model::MAX_COORDINATES
+                )
+                .into());
             }
             let text = unicycle_derive::family::wheel_chain(links);
             output::write_atomic(&out, text.as_bytes())?;
@@ -210,6 +220,10 @@ fn derive_models(
             }
         }
     }
+    // Two models of the same name, or an output over a model file, would clobber silently.
+    let outputs: Vec<&Path> = files.iter().map(|(p, _)| p.as_path()).collect();
+    let inputs: Vec<&Path> = models.iter().map(PathBuf::as_path).collect();
+    output::distinct_outputs(&outputs, &inputs)?;
     for dir in out.iter().chain(&docs) {
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     }

@@ -103,15 +103,14 @@ pub enum Format {
     Json,
 }
 
-/// The compiled model a name or a model file path refers to.
+/// The compiled model a name, or a model file with a compiled model's exact text, refers to.
 pub(crate) fn model_name(arg: &str) -> Result<&'static str, Error> {
-    let stem = Path::new(arg)
-        .file_stem()
-        .and_then(|s| s.to_str())
-        .unwrap_or(arg);
+    if is_path(arg) {
+        return compiled_from(&model_text(Path::new(arg))?).ok_or_else(|| unknown(arg));
+    }
     unicycle_dynamics::MODELS
         .into_iter()
-        .find(|m| *m == stem)
+        .find(|m| *m == arg)
         .ok_or_else(|| unknown(arg))
 }
 
@@ -248,10 +247,31 @@ impl<const N: usize, const I: usize> Controller<N, I> for Ctrl<N, I> {
     }
 }
 
+/// `Err` when two outputs of a run, or an output and the model file, are one file.
+pub(crate) fn distinct(outputs: &[Option<&Path>], model: &str) -> Result<(), Error> {
+    let outs: Vec<&Path> = outputs.iter().flatten().copied().collect();
+    let file = model_file(model);
+    unicycle_derive::output::distinct_outputs(&outs, &[file.as_path()]).map_err(|e| match e {
+        unicycle_derive::Error::Io { path, message } => Error::Io {
+            path: path.display().to_string(),
+            message,
+        },
+        other => Error::Input(other.to_string()),
+    })
+}
+
 fn simulate_model<const N: usize, const I: usize, S: System<N, I>>(
     a: &SimulateArgs,
     base: S,
 ) -> Result<(), Error> {
+    distinct(
+        &[
+            Some(a.out.as_path()),
+            a.plot.as_deref(),
+            a.animate.as_deref(),
+        ],
+        &a.model,
+    )?;
     let sys: S = params(&base, &a.set)?;
     let x0 = state(&sys, &a.init, "--init")?;
     let coords = sys.coordinates();
@@ -299,25 +319,58 @@ fn simulate_model<const N: usize, const I: usize, S: System<N, I>>(
         .header
         .extend(coords.iter().map(|c| format!("{c}_dot")));
     table.header.push("energy".into());
+    if let Some(dir) = a.out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| Error::Io {
+            path: dir.display().to_string(),
+            message: e.to_string(),
+        })?;
+    }
+    // Every sample streams to the CSV; memory holds only a decimated copy for the plot and the
+    // animation (at most KEPT rows), so it stays flat however long the run.
+    let io = |e: unicycle_derive::Error| Error::Io {
+        path: a.out.display().to_string(),
+        message: e.to_string(),
+    };
+    let mut csv = unicycle_derive::output::Streamed::create(&a.out).map_err(io)?;
+    csv.write_all(format!("{}\n", table.header.join(",")).as_bytes())
+        .map_err(io)?;
+    let mut kept = Decimated::default();
+    let mut written = 0usize;
+    let mut drift = 0.0f64;
+    let constrained = sys.is_constrained();
+    let mut line = String::new();
     let result = unicycle_sim::simulate(&sys, &mut ctrl, x0, &opts, |s| {
-        let mut row = vec![s.t];
+        let mut row = Vec::with_capacity(2 * N + 4);
+        row.push(s.t);
         row.extend(s.state.q);
         row.extend(s.state.xy);
         row.extend(s.state.u);
         row.push(s.energy);
-        table.rows.push(row);
+        line.clear();
+        for (k, v) in row.iter().enumerate() {
+            if k > 0 {
+                line.push(',');
+            }
+            line.push_str(&v.to_string());
+        }
+        line.push('\n');
+        csv.write_all(line.as_bytes()).map_err(io)?;
+        written += 1;
+        if constrained {
+            // The holonomic constraint along the motion (the ODE keeps A u = 0, not h).
+            drift = drift.max(
+                sys.holonomic_residual(&s.state.q)
+                    .map_err(|e| Error::Input(e.to_string()))?,
+            );
+        }
+        kept.push(row);
         Ok(())
     });
     // The samples up to a stop are written too: they show how the motion got there.
-    if !table.rows.is_empty() {
-        if let Some(dir) = a.out.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir).map_err(|e| Error::Io {
-                path: dir.display().to_string(),
-                message: e.to_string(),
-            })?;
-        }
-        write_atomic(&a.out, &table.csv()?)?;
-        eprintln!("wrote {} ({} samples)", a.out.display(), table.rows.len());
+    table.rows = kept.into_rows();
+    if written > 0 {
+        csv.commit().map_err(io)?;
+        eprintln!("wrote {} ({written} samples)", a.out.display());
         if let Some(p) = &a.plot {
             let angles: Vec<&str> = if a.plot_angles.is_empty() {
                 let spins = sys.spin_coordinates();
@@ -341,16 +394,7 @@ fn simulate_model<const N: usize, const I: usize, S: System<N, I>>(
     }
     let summary = result?;
     let last_t = table.rows.last().map_or(0.0, |r| r[0]);
-    if sys.is_constrained() {
-        // The holonomic constraint along the integrated motion (the ODE keeps A u = 0, not h).
-        let mut drift = 0.0f64;
-        for row in &table.rows {
-            let q: [f64; N] = std::array::from_fn(|i| row[1 + i]);
-            drift = drift.max(
-                sys.holonomic_residual(&q)
-                    .map_err(|e| Error::Input(e.to_string()))?,
-            );
-        }
+    if constrained {
         eprintln!(
             "holonomic drift along the motion: max |h| = {} m",
             crate::report::sci(drift, 2)
@@ -374,6 +418,48 @@ fn simulate_model<const N: usize, const I: usize, S: System<N, I>>(
         },
     );
     Ok(())
+}
+
+/// Samples kept for the plot and the animation: every `stride`-th one, the stride doubling
+/// whenever [`Decimated::KEPT`] are held, and always the last.
+#[derive(Default)]
+struct Decimated {
+    rows: Vec<Vec<f64>>,
+    stride: usize,
+    seen: usize,
+    last: Option<Vec<f64>>,
+}
+
+impl Decimated {
+    const KEPT: usize = 20_000;
+
+    fn push(&mut self, row: Vec<f64>) {
+        let stride = self.stride.max(1);
+        if self.seen.is_multiple_of(stride) {
+            if self.rows.len() == Self::KEPT {
+                let mut k = 0;
+                self.rows.retain(|_| {
+                    k += 1;
+                    k % 2 == 1
+                });
+                self.stride = 2 * stride;
+            }
+            if self.seen.is_multiple_of(self.stride.max(1)) {
+                self.rows.push(row);
+                self.last = None;
+            } else {
+                self.last = Some(row);
+            }
+        } else {
+            self.last = Some(row);
+        }
+        self.seen += 1;
+    }
+
+    fn into_rows(mut self) -> Vec<Vec<f64>> {
+        self.rows.extend(self.last);
+        self.rows
+    }
 }
 
 /// The model file of a model argument: the path itself, or `models/<name>.toml`.
@@ -492,28 +578,53 @@ macro_rules! by_size {
 
 pub(crate) use by_size;
 
-/// A model argument that is a model file, not the bundled file of a compiled model: it is
-/// derived in-process (both methods and their check) and interpreted.
+/// Whether a model argument names a file (a path, or `*.toml`) rather than a compiled model.
+pub(crate) fn is_path(arg: &str) -> bool {
+    arg.contains(['/', '\\'])
+        || arg.ends_with(".toml")
+        || (!unicycle_dynamics::MODELS.contains(&arg) && Path::new(arg).is_file())
+}
+
+/// The compiled model generated from exactly this model file text, if any.
+fn compiled_from(text: &str) -> Option<&'static str> {
+    let h = unicycle_codegen::registry::sha256_hex(text);
+    unicycle_dynamics::MODELS
+        .into_iter()
+        .zip(unicycle_dynamics::SOURCE_SHA256)
+        .find(|(_, s)| *s == h)
+        .map(|(m, _)| m)
+}
+
+/// A model file's text; a path that is not a readable regular file is an error (the model
+/// that runs is always the one named).
+fn model_text(p: &Path) -> Result<String, Error> {
+    let bad = |m: String| Error::Input(format!("{}: {m}", p.display()));
+    let meta = std::fs::metadata(p).map_err(|e| bad(format!("no such model file ({e})")))?;
+    if !meta.is_file() {
+        return Err(bad("not a regular file".into()));
+    }
+    unicycle_derive::Model::load(p)
+        .map(|m| m.source)
+        .map_err(|e| Error::Input(e.to_string()))
+}
+
+/// A model argument that is a model file whose text is not that of a compiled model: it is
+/// derived in-process (both methods and their check) and interpreted. A file with exactly the
+/// text a compiled model was generated from runs that model (`Ok(None)`), wherever it lies.
 pub(crate) fn model_file_to_derive(
     arg: &str,
 ) -> Result<Option<crate::interpreted::Prepared>, Error> {
-    let p = Path::new(arg);
-    if !(p.extension().is_some_and(|e| e == "toml") && p.is_file()) {
+    if !is_path(arg) {
         return Ok(None);
     }
-    let stem = p.file_stem().and_then(|s| s.to_str()).unwrap_or_default();
-    let bundled = crate::models_dir().join(format!("{stem}.toml"));
-    let same = |a: &Path, b: &Path| match (a.canonicalize(), b.canonicalize()) {
-        (Ok(x), Ok(y)) => x == y,
-        _ => false,
-    };
-    if unicycle_dynamics::MODELS.contains(&stem) && same(p, &bundled) {
+    let p = Path::new(arg);
+    if compiled_from(&model_text(p)?).is_some() {
         return Ok(None);
     }
     let model = unicycle_derive::Model::load(p).map_err(|e| Error::Input(e.to_string()))?;
     let d = unicycle_derive::derive_as(&model, None).map_err(|e| Error::Input(e.to_string()))?;
     eprintln!(
-        "{}: derived in-process (not compiled into the runtime): evaluated by interpreting the generated code's plan",
+        "{}: derived in-process (its text is not that of a model compiled into the runtime): evaluated by interpreting the generated code's plan",
         p.display()
     );
     crate::interpreted::prepare(&d)
@@ -542,6 +653,7 @@ fn linearize_model<const N: usize, const I: usize, S: System<N, I>>(
     a: &LinearizeArgs,
     base: S,
 ) -> Result<(), Error> {
+    distinct(&[a.out.as_deref()], &a.model)?;
     let sys: S = params(&base, &a.set)?;
     let x = state(&sys, &a.at, "--at")?;
     let input_names = sys.inputs();
@@ -614,7 +726,15 @@ fn constrained_linearization<const N: usize, const I: usize, S: System<N, I>>(
 /// constraint manifold.
 pub(crate) fn manifold_model(arg: &str) -> Result<unicycle_derive::structured::Structured, Error> {
     let input = |e: unicycle_derive::Error| Error::Input(e.to_string());
-    let model = unicycle_derive::Model::load(&model_file(arg)).map_err(input)?;
+    let file = model_file(arg);
+    let model = unicycle_derive::Model::load(&file).map_err(input)?;
+    // A compiled model by name: its file must be the one it was generated from.
+    if !is_path(arg) && compiled_from(&model.source) != Some(arg) {
+        return Err(Error::Input(format!(
+            "{}: differs from the model file the compiled '{arg}' was generated from; name the file to derive it in-process",
+            file.display()
+        )));
+    }
     unicycle_derive::structured::derive(&model).map_err(input)
 }
 

@@ -123,6 +123,7 @@ fn sweep_model<const N: usize, const I: usize, S: System<N, I>>(
             a.steps
         )));
     }
+    crate::run::distinct(&[a.out.as_deref(), a.plot.as_deref()], &a.model)?;
     let (name, from, to) = range(&a.vary)?;
     let params = param_values(&base, &a.set)?;
     let sys = base.with_params(&params)?;

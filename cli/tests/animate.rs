@@ -91,10 +91,11 @@ fn browse(browser: &str, page: &Path, t: f64, png: Option<&Path>, dir: &Path) ->
     )
 }
 
-/// The page's DATA object.
+/// The page's DATA object (JSON in a non-executing `<script type="application/json">`).
 fn data(html: &str) -> serde_json::Value {
-    let start = html.find("const DATA = ").expect("DATA in page") + "const DATA = ".len();
-    let end = start + html[start..].find(";\n</script>").expect("end of DATA");
+    let open = r#"<script type="application/json" id="data">"#;
+    let start = html.find(open).expect("DATA in page") + open.len();
+    let end = start + html[start..].find("</script>").expect("end of DATA");
     serde_json::from_str(&html[start..end]).expect("DATA is JSON")
 }
 

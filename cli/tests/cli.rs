@@ -724,10 +724,14 @@ fn a_model_file_that_is_not_compiled_in_simulates_and_linearizes() {
 
 #[test]
 fn an_interpreted_model_file_moves_like_the_compiled_model() {
-    // The bundled unicycle, copied elsewhere: the CLI derives and interprets it.
+    // The bundled unicycle, copied elsewhere with a comment added (another text, the same
+    // machine): the CLI derives and interprets it. An exact copy runs the compiled model.
     let dir = scratch("same");
     let copy = dir.join("unicycle.toml");
-    std::fs::copy(common::model_path("unicycle"), &copy).unwrap();
+    let text = std::fs::read_to_string(common::model_path("unicycle")).unwrap();
+    std::fs::write(&copy, format!("# my copy\n{text}")).unwrap();
+    let exact = dir.join("exact.toml");
+    std::fs::write(&exact, &text).unwrap();
     let run = |model: &str, out: &Path| {
         let o = unicycle(&[
             "simulate",
@@ -751,6 +755,7 @@ fn an_interpreted_model_file_moves_like_the_compiled_model() {
     let (a, b) = (dir.join("compiled.csv"), dir.join("interpreted.csv"));
     assert!(!run("unicycle", &a).contains("derived in-process"));
     assert!(run(copy.to_str().unwrap(), &b).contains("derived in-process"));
+    assert!(!run(exact.to_str().unwrap(), &dir.join("exact.csv")).contains("derived in-process"));
     let ((_, ra), (_, rb)) = (csv_rows(&a), csv_rows(&b));
     assert_eq!(ra.len(), rb.len());
     let worst = ra
@@ -812,7 +817,7 @@ fn a_large_model_is_derived_in_structured_form_and_says_how_it_was_checked() {
     assert!(!dir.join("docs").exists());
     let o = unicycle(&["family", "--links", "0", "--out", file.to_str().unwrap()]);
     assert!(!o.status.success());
-    assert!(String::from_utf8_lossy(&o.stderr).contains("at least one link"));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("from 1 to 37 links"));
     let _ = std::fs::remove_dir_all(&dir);
 }
 

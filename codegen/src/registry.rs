@@ -6,7 +6,16 @@
 
 use std::fmt::Write as _;
 
-use unicycle_derive::Model;
+use unicycle_derive::{escape, Model};
+
+/// The SHA-256 of a model file's text, in lower-case hex.
+pub fn sha256_hex(text: &str) -> String {
+    use sha2::Digest as _;
+    sha2::Sha256::digest(text.as_bytes())
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
 
 /// The registry source for these models (in this order).
 pub fn source(models: &[&Model]) -> String {
@@ -18,9 +27,9 @@ pub fn source(models: &[&Model]) -> String {
         let n = m.n();
         let _ = writeln!(
             s,
-            "/// {} (`{}`): coordinates {}; inputs {}.\n#[allow(clippy::all, unused_parens)]\npub mod {} {{\n    include!(\"{}.rs\");\n}}\n",
-            m.title,
-            m.file.file_name().map_or_else(String::new, |f| format!("models/{}", f.to_string_lossy())),
+            "/// {} ({}): coordinates {}; inputs {}.\n#[allow(clippy::all, unused_parens)]\npub mod {} {{\n    include!(\"{}.rs\");\n}}\n",
+            escape::rust_doc(&m.title),
+            m.file.file_name().map_or_else(String::new, |f| escape::rust_doc(&format!("models/{}", f.to_string_lossy()))),
             m.coords[..n].join(", "),
             m.inputs.join(", "),
             m.name,
@@ -28,6 +37,18 @@ pub fn source(models: &[&Model]) -> String {
         );
     }
     let names: Vec<String> = models.iter().map(|m| format!("{:?}", m.name)).collect();
+    let hashes: Vec<String> = models
+        .iter()
+        .map(|m| format!("{:?}", sha256_hex(&m.source)))
+        .collect();
+    let _ = writeln!(
+        s,
+        "/// SHA-256 of the model file each compiled model was generated from (in the order of\n\
+         /// [`MODELS`]): a tool handed a model file runs the compiled model only for that very text.\n\
+         pub const SOURCE_SHA256: [&str; {}] = [{}];\n",
+        models.len(),
+        hashes.join(", ")
+    );
     let _ = writeln!(
         s,
         "/// The models compiled into this crate, in the order of `models/` (by chapter).\npub const MODELS: [&str; {}] = [{}];\n",

@@ -2,8 +2,8 @@
 //!
 //! Unlicensed Symbolica allows one thread per user and aborts the process when a second one
 //! touches it. So every CAS job runs on a fresh worker thread, while this process holds a
-//! mutex (other threads of this process queue) and an advisory lock on a file in the temp dir
-//! (other processes queue, and say so on stderr). The thread ends before the locks are released,
+//! mutex (other threads of this process queue) and an advisory lock on a per-user file
+//! ([`lock_path`]; other processes of the user queue, and say so on stderr). The thread ends before the locks are released,
 //! which releases Symbolica's allowance. Jobs return plain data: no Symbolica value leaves the
 //! worker.
 
@@ -15,21 +15,76 @@ use crate::error::Error;
 
 static IN_PROCESS: Mutex<()> = Mutex::new(());
 
-/// The lock file shared by every process of this user on the machine.
+/// The lock file shared by every process of this user on the machine: `UNICYCLE_CAS_LOCK`,
+/// else in the user's runtime folder (`XDG_RUNTIME_DIR`), else in the temp folder with the
+/// user id in its name. Symbolica's restriction is per user, and so is the queue: another
+/// user's lock never blocks this one.
 pub fn lock_path() -> PathBuf {
-    std::env::var_os("UNICYCLE_CAS_LOCK")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| std::env::temp_dir().join("unicycle-symbolica.lock"))
+    if let Some(p) = std::env::var_os("UNICYCLE_CAS_LOCK") {
+        return PathBuf::from(p);
+    }
+    if let Some(d) = std::env::var_os("XDG_RUNTIME_DIR").map(PathBuf::from) {
+        if d.is_absolute() && d.is_dir() {
+            return d.join("unicycle-symbolica.lock");
+        }
+    }
+    std::env::temp_dir().join(format!("unicycle-symbolica-{}.lock", user_id()))
 }
 
-fn lock_file() -> Result<File, Error> {
-    let path = lock_path();
-    let file = OpenOptions::new()
+/// This process's user: its uid on Unix (the owner of `/proc/self`, or of a file it creates),
+/// else the login name.
+fn user_id() -> String {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt as _;
+        if let Ok(m) = std::fs::metadata("/proc/self") {
+            return m.uid().to_string();
+        }
+    }
+    std::env::var("USER")
+        .or_else(|_| std::env::var("USERNAME"))
+        .unwrap_or_else(|_| "user".into())
+        .chars()
+        .filter(|c| c.is_ascii_alphanumeric() || *c == '_' || *c == '-')
+        .collect()
+}
+
+/// Whether a lock file opened at a shared path belongs to another user (who could hold it
+/// forever): then this user's own folder is used instead.
+fn foreign(file: &File) -> bool {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt as _;
+        if let (Ok(f), Ok(me)) = (file.metadata(), std::fs::metadata("/proc/self")) {
+            return f.uid() != me.uid();
+        }
+    }
+    let _ = file;
+    false
+}
+
+fn open(path: &std::path::Path) -> Result<File, Error> {
+    OpenOptions::new()
         .create(true)
         .truncate(false)
         .write(true)
-        .open(&path)
-        .map_err(|e| Error::io(&path, e))?;
+        .open(path)
+        .map_err(|e| Error::io(path, e))
+}
+
+fn lock_file() -> Result<File, Error> {
+    let mut path = lock_path();
+    let mut file = open(&path);
+    if file.as_ref().map_or(true, foreign) && std::env::var_os("UNICYCLE_CAS_LOCK").is_none() {
+        // Someone else's file (or one this user cannot open) at the shared path.
+        if let Some(home) = std::env::var_os("HOME").map(PathBuf::from) {
+            let dir = home.join(".cache");
+            let _ = std::fs::create_dir_all(&dir);
+            path = dir.join("unicycle-symbolica.lock");
+            file = open(&path);
+        }
+    }
+    let file = file?;
     match file.try_lock() {
         Ok(()) => Ok(file),
         Err(TryLockError::WouldBlock) => {

@@ -44,7 +44,22 @@ enum Tok {
 struct Lexer {
     toks: Vec<(Tok, usize)>,
     pos: usize,
+    /// Nesting of `expr` calls (parentheses, calls, unary signs, operators).
+    depth: usize,
 }
+
+/// Limits far above any real model (the bicycle's longest expression nests 6 deep): a file
+/// from someone else cannot overflow the stack, in the parser or in the walks after it, nor
+/// ask for billions of terms.
+pub const MAX_DEPTH: usize = 200;
+/// Terms (operands of `+ - * /`) in one expression.
+pub const MAX_TERMS: usize = 1000;
+/// The total degree of one expression (`(a + b)^64^64` would expand to billions of terms).
+pub const MAX_DEGREE: u64 = 128;
+/// The largest exponent of `x^k` (exact integers; larger ones are refused, never truncated).
+pub const MAX_EXPONENT: u32 = 64;
+/// The length of one expression's text.
+pub const MAX_LEN: usize = 20_000;
 
 fn lex(src: &str) -> Result<Vec<(Tok, usize)>, ParseError> {
     let bytes = src.as_bytes();
@@ -83,10 +98,37 @@ fn lex(src: &str) -> Result<Vec<(Tok, usize)>, ParseError> {
 
 /// Parses one expression; the whole text must be consumed.
 pub fn parse(src: &str) -> Result<Ast, ParseError> {
+    if src.len() > MAX_LEN {
+        return Err(ParseError {
+            offset: 0,
+            message: format!(
+                "expression of {} characters: longer than the limit of {MAX_LEN}",
+                src.len()
+            ),
+        });
+    }
     let mut lx = Lexer {
         toks: lex(src)?,
         pos: 0,
+        depth: 0,
     };
+    let terms = lx
+        .toks
+        .iter()
+        .filter(|(t, _)| matches!(t, Tok::Op('+' | '-' | '*' | '/' | ',')))
+        .count();
+    if terms >= MAX_TERMS {
+        let at = lx
+            .toks
+            .iter()
+            .filter(|(t, _)| matches!(t, Tok::Op('+' | '-' | '*' | '/' | ',')))
+            .nth(MAX_TERMS - 1)
+            .map_or(0, |(_, o)| *o);
+        return Err(ParseError {
+            offset: at,
+            message: format!("more than {MAX_TERMS} terms in one expression (the limit)"),
+        });
+    }
     if matches!(lx.peek().0, Tok::End) {
         return Err(ParseError {
             offset: 0,
@@ -94,6 +136,15 @@ pub fn parse(src: &str) -> Result<Ast, ParseError> {
         });
     }
     let e = lx.expr(0)?;
+    let d = degree(&e);
+    if d > MAX_DEGREE {
+        return Err(ParseError {
+            offset: 0,
+            message: format!(
+                "expression of degree {d}: above the limit of {MAX_DEGREE} (powers multiply)"
+            ),
+        });
+    }
     match lx.peek() {
         (Tok::End, _) => Ok(e),
         (Tok::Op(')'), off) => Err(ParseError {
@@ -104,6 +155,20 @@ pub fn parse(src: &str) -> Result<Ast, ParseError> {
             offset: off,
             message: format!("unexpected {}", describe(&t)),
         }),
+    }
+}
+
+/// A bound on the total degree of `a` in its names (calls count as one name of the degree of
+/// their arguments), saturating.
+fn degree(a: &Ast) -> u64 {
+    match a {
+        Ast::Num(_) => 0,
+        Ast::Ident(..) => 1,
+        Ast::Neg(x) => degree(x),
+        Ast::Add(x, y) | Ast::Sub(x, y) => degree(x).max(degree(y)),
+        Ast::Mul(x, y) | Ast::Div(x, y) => degree(x).saturating_add(degree(y)),
+        Ast::Pow(x, k) => degree(x).saturating_mul(u64::from(*k)),
+        Ast::Call(_, args, _) => args.iter().map(degree).max().unwrap_or(0).max(1),
     }
 }
 
@@ -129,6 +194,21 @@ impl Lexer {
     }
 
     fn expr(&mut self, min_bp: u8) -> Result<Ast, ParseError> {
+        self.depth += 1;
+        if self.depth > MAX_DEPTH {
+            return Err(ParseError {
+                offset: self.peek().1,
+                message: format!(
+                    "expression nests deeper than {MAX_DEPTH} levels (parentheses, calls, signs)"
+                ),
+            });
+        }
+        let e = self.expr_inner(min_bp);
+        self.depth -= 1;
+        e
+    }
+
+    fn expr_inner(&mut self, min_bp: u8) -> Result<Ast, ParseError> {
         let mut lhs = self.prefix()?;
         loop {
             let (op, bp) = match self.peek().0 {
@@ -158,10 +238,13 @@ impl Lexer {
 
     fn exponent(&mut self, caret: usize) -> Result<u32, ParseError> {
         match self.next() {
-            (Tok::Num(n), off) => n.parse::<u32>().map_err(|_| ParseError {
-                offset: off,
-                message: format!("exponent '{n}' must be a small non-negative integer"),
-            }),
+            (Tok::Num(n), off) => match n.parse::<u32>() {
+                Ok(k) if k <= MAX_EXPONENT => Ok(k),
+                _ => Err(ParseError {
+                    offset: off,
+                    message: format!("exponent '{n}' must be an integer from 0 to {MAX_EXPONENT}"),
+                }),
+            },
             (t, off) => Err(ParseError {
                 offset: if matches!(t, Tok::End) { caret } else { off },
                 message: format!(
@@ -275,6 +358,43 @@ pub fn infix(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn bombs_are_refused_with_their_limit() {
+        for n in [1_000, 10_000, 100_000] {
+            let deep = format!("{}x{}", "(".repeat(n), ")".repeat(n));
+            assert!(parse(&deep).is_err());
+            let sins = format!("{}x{}", "sin(".repeat(n), ")".repeat(n));
+            assert!(parse(&sins).is_err());
+        }
+        let deep = format!("{}x{}", "(".repeat(1_000), ")".repeat(1_000));
+        assert!(parse(&deep).unwrap_err().message.contains("nests deeper"));
+        let sins = format!("{}x{}", "sin(".repeat(1_000), ")".repeat(1_000));
+        assert!(parse(&sins).unwrap_err().message.contains("nests deeper"));
+        assert!(parse(&"(".repeat(30_000))
+            .unwrap_err()
+            .message
+            .contains("longer than"));
+        let minus = format!("{}x", "-".repeat(100_000));
+        assert!(parse(&minus).is_err());
+        let sum = vec!["a"; 100_000].join("+");
+        assert!(parse(&sum).is_err());
+        let sum = vec!["a"; 5_000].join("+");
+        assert!(parse(&sum).unwrap_err().message.contains("terms"));
+        assert!(parse("m1^4294967295")
+            .unwrap_err()
+            .message
+            .contains("from 0 to 64"));
+        assert!(parse("R^4294967296")
+            .unwrap_err()
+            .message
+            .contains("from 0 to 64"));
+        assert!(parse("a1^100000").is_err());
+        assert!(parse("(a+b)^64^64").unwrap_err().message.contains("degree"));
+        // Real expressions stay far inside.
+        assert!(parse("R*cos(phi)*psi_dot + (a1^2 + b)^3 - sqrt(l2)/m").is_ok());
+        assert!(parse(&vec!["a"; 500].join("+")).is_ok());
+    }
 
     #[test]
     fn precedence_and_calls() {

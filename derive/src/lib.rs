@@ -14,6 +14,7 @@ pub mod constrained;
 pub mod docs;
 pub mod equations;
 pub mod error;
+pub mod escape;
 pub mod expr;
 pub mod family;
 pub mod graph;
@@ -141,8 +142,20 @@ pub fn derive_as(model: &Model, form: Option<Form>) -> Result<Derived, Error> {
 /// Derives a model: Lagrange's equations, the energy and the contact rates, after checking
 /// the model's declared angular velocities and generalized forces against its kinematics.
 pub fn derive(model: &Model) -> Result<Derivation, Error> {
+    // The expanded form grows exponentially with a chain's length (about 7.5x per body).
+    if model.n() > MAX_EXPANDED {
+        return Err(Error::Derivation(format!(
+            "{}: {} coordinates: the expanded derivation stops at {MAX_EXPANDED} (its terms grow exponentially); use derivation = \"structured\" (--form structured)",
+            model.file.display(),
+            model.n()
+        )));
+    }
     cas::run(|| derive_on_worker(model))?
 }
+
+/// The most generalized coordinates the expanded form derives (the six-link chain's nine take
+/// seconds).
+pub const MAX_EXPANDED: usize = 12;
 
 /// Newton–Euler alone, in either variant (the thesis as printed, for the errata).
 pub fn newton_euler(

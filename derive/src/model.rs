@@ -331,6 +331,8 @@ pub struct Constraint {
 #[derive(Clone, Debug)]
 pub struct Model {
     pub file: PathBuf,
+    /// The model file's text (what it was loaded from, to tell one file from another).
+    pub source: String,
     pub name: String,
     pub title: String,
     pub chapter: Option<u32>,
@@ -378,7 +380,23 @@ pub enum Symbol {
 impl Model {
     /// Reads and validates a model file.
     pub fn load(path: &Path) -> Result<Model, Error> {
-        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+        // Read at most one byte past the limit: a huge (or endless: a FIFO, /dev/zero) file
+        // is refused without being read whole.
+        use std::io::Read as _;
+        let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+        let mut bytes = Vec::new();
+        file.take(MAX_FILE_BYTES + 1)
+            .read_to_end(&mut bytes)
+            .map_err(|e| Error::io(path, e))?;
+        if bytes.len() as u64 > MAX_FILE_BYTES {
+            return Err(Error::Io {
+                path: path.to_path_buf(),
+                message: format!(
+                    "larger than the limit for a model file ({} MiB)",
+                    MAX_FILE_BYTES >> 20
+                ),
+            });
+        }
         let text = match String::from_utf8(bytes) {
             Ok(t) => t,
             Err(e) => {
@@ -604,7 +622,120 @@ struct Loader<'a> {
     accels_ok: bool,
 }
 
+/// The most generalized coordinates and bodies of a model (a 32-link chain on a wheel has 35
+/// and 33).
+pub const MAX_COORDINATES: usize = 40;
+pub const MAX_BODIES: usize = 64;
+
+/// The largest model file read (the bicycle's is 9 KB; a 32-link chain's 20 KB).
+pub const MAX_FILE_BYTES: u64 = 4 << 20;
+
 const KEYWORDS: [&str; 6] = ["sin", "cos", "Trans", "RotX", "RotY", "RotZ"];
+
+/// Names become identifiers in Rust (module, fields), C (prefixes) and MATLAB/Octave (struct
+/// fields, function names): the target in which `name` is a keyword, if any.
+fn reserved_in(name: &str) -> Option<&'static str> {
+    const RUST: &[&str] = &[
+        "as", "async", "await", "break", "const", "continue", "crate", "dyn", "else", "enum",
+        "extern", "false", "fn", "for", "gen", "if", "impl", "in", "let", "loop", "match", "mod",
+        "move", "mut", "pub", "ref", "return", "self", "Self", "static", "struct", "super",
+        "trait", "true", "type", "unsafe", "use", "where", "while", "abstract", "become", "box",
+        "do", "final", "macro", "override", "priv", "try", "typeof", "unsized", "virtual", "yield",
+        "union",
+    ];
+    const C: &[&str] = &[
+        "auto",
+        "break",
+        "case",
+        "char",
+        "const",
+        "continue",
+        "default",
+        "do",
+        "double",
+        "else",
+        "enum",
+        "extern",
+        "float",
+        "for",
+        "goto",
+        "if",
+        "inline",
+        "int",
+        "long",
+        "register",
+        "restrict",
+        "return",
+        "short",
+        "signed",
+        "sizeof",
+        "static",
+        "struct",
+        "switch",
+        "typedef",
+        "union",
+        "unsigned",
+        "void",
+        "volatile",
+        "while",
+        "bool",
+        "true",
+        "false",
+        "alignas",
+        "alignof",
+        "nullptr",
+        "static_assert",
+        "thread_local",
+        "typeof",
+    ];
+    const MATLAB: &[&str] = &[
+        "break",
+        "case",
+        "catch",
+        "classdef",
+        "continue",
+        "else",
+        "elseif",
+        "end",
+        "for",
+        "function",
+        "global",
+        "if",
+        "otherwise",
+        "parfor",
+        "persistent",
+        "return",
+        "spmd",
+        "switch",
+        "try",
+        "while",
+        "do",
+        "until",
+        "unwind_protect",
+        "unwind_protect_cleanup",
+        "end_try_catch",
+        "end_unwind_protect",
+        "endfor",
+        "endfunction",
+        "endif",
+        "endparfor",
+        "endswitch",
+        "endwhile",
+        "endclassdef",
+        "endenumeration",
+        "endevents",
+        "endmethods",
+        "endproperties",
+        "enumeration",
+        "events",
+        "methods",
+        "properties",
+    ];
+    [("Rust", RUST), ("C", C), ("MATLAB/Octave", MATLAB)]
+        .into_iter()
+        .find(|(_, list)| list.contains(&name))
+        .map(|(lang, _)| lang)
+}
 
 impl Loader<'_> {
     fn err(&self, at: usize, msg: impl Into<String>) -> Error {
@@ -639,6 +770,14 @@ impl Loader<'_> {
         }
         if KEYWORDS.contains(&n.as_str()) || n.ends_with("_dot") || n.ends_with("_ddot") {
             return Err(self.err(s.span().start, format!("{what} name '{n}' is reserved")));
+        }
+        if let Some(lang) = reserved_in(n) {
+            return Err(self.err(
+                s.span().start,
+                format!(
+                    "{what} name '{n}' is a keyword of {lang}, a language the code is printed in"
+                ),
+            ));
         }
         if !seen.insert(n.clone()) {
             return Err(self.err(s.span().start, format!("duplicate name '{n}' ({what})")));
@@ -700,12 +839,30 @@ impl Loader<'_> {
         if n_generalized == 0 {
             return Err(self.err(0, "no generalized coordinates"));
         }
+        if n_generalized > MAX_COORDINATES {
+            return Err(self.err(
+                raw.coordinates.generalized[MAX_COORDINATES].span().start,
+                format!(
+                    "{n_generalized} generalized coordinates: more than the limit of {MAX_COORDINATES} (the derivation's time and memory grow steeply with them: a 32-link chain takes seconds and 2 GB)"
+                ),
+            ));
+        }
+        if raw.bodies.len() > MAX_BODIES {
+            return Err(self.err(
+                0,
+                format!(
+                    "{} bodies: more than the limit of {MAX_BODIES}",
+                    raw.bodies.len()
+                ),
+            ));
+        }
         let mut inputs = Vec::new();
         for i in &raw.inputs {
             inputs.push(self.name(i, "input", &mut seen)?);
         }
         let mut model = Model {
             file: self.path.to_path_buf(),
+            source: self.text.to_string(),
             name: raw.name.get_ref().clone(),
             title: raw.title,
             chapter: raw.chapter,
@@ -749,11 +906,30 @@ impl Loader<'_> {
             .name
             .chars()
             .all(|c| c.is_ascii_lowercase() || c == '_' || c.is_ascii_digit())
-            || model.name.is_empty()
+            || !model.name.starts_with(|c: char| c.is_ascii_lowercase())
         {
             return Err(self.err(
                 raw.name.span().start,
-                "model name must be a snake_case identifier",
+                format!(
+                    "model name '{}' must be a snake_case identifier starting with a letter",
+                    model.name
+                ),
+            ));
+        }
+        if let Some(lang) = reserved_in(&model.name) {
+            return Err(self.err(
+                raw.name.span().start,
+                format!("model name '{}' is a keyword of {lang}", model.name),
+            ));
+        }
+        if model.name.ends_with("_f32") {
+            return Err(self.err(
+                raw.name.span().start,
+                format!(
+                    "model name '{}' ends in _f32, which names the single-precision twin of model '{}'",
+                    model.name,
+                    model.name.trim_end_matches("_f32")
+                ),
             ));
         }
 
