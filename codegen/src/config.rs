@@ -56,7 +56,16 @@ impl Config {
     /// column for bad input; nothing is left half written.
     pub fn compile(&self, model: impl AsRef<Path>) -> Result<PathBuf, Error> {
         let path = model.as_ref();
-        println!("cargo:rerun-if-changed={}", path.display());
+        let shown = path.display().to_string();
+        // Cargo reads the build script's stdout line by line: a line break in the path would
+        // start a directive of its own.
+        if shown.contains(['\n', '\r']) {
+            return Err(Error(format!(
+                "{}: the model path contains a line break, which cargo's build-script directives cannot name",
+                unicycle_derive::escape::line(&shown)
+            )));
+        }
+        println!("cargo:rerun-if-changed={shown}");
         let out = match &self.out_dir {
             Some(d) => d.clone(),
             None => PathBuf::from(std::env::var_os("OUT_DIR").ok_or_else(|| {

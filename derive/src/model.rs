@@ -622,6 +622,15 @@ struct Loader<'a> {
     accels_ok: bool,
 }
 
+/// An expression as quoted in an error: at most 60 characters (the column points at the place).
+fn shorten(e: &str) -> String {
+    if e.chars().count() <= 60 {
+        e.to_string()
+    } else {
+        format!("{}...", e.chars().take(57).collect::<String>())
+    }
+}
+
 /// The most generalized coordinates and bodies of a model (a 32-link chain on a wheel has 35
 /// and 33).
 pub const MAX_COORDINATES: usize = 40;
@@ -748,7 +757,7 @@ impl Loader<'_> {
         expr::parse(s.get_ref()).map(|a| (a, base)).map_err(|e| {
             self.err(
                 base + e.offset,
-                format!("in expression \"{}\": {}", s.get_ref(), e.message),
+                format!("in expression \"{}\": {}", shorten(s.get_ref()), e.message),
             )
         })
     }
