@@ -87,7 +87,14 @@ pub struct Graph {
     /// Whether a node depends on parameters (and numbers) only.
     constant: Vec<bool>,
     memo: HashMap<(D, Id), Id>,
+    /// Set when a node past [`MAX_NODES`] was asked for: the graph is then unusable, and
+    /// [`Graph::check_size`] says so.
+    full: bool,
 }
+
+/// The most nodes one derivation's graph holds (some 7 GB; a 32-link chain needs a fraction):
+/// beyond, the derivation stops with this limit named instead of exhausting memory.
+pub const MAX_NODES: usize = 100_000_000;
 
 impl std::fmt::Debug for Graph {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
@@ -106,6 +113,16 @@ impl Graph {
 
     pub fn is_empty(&self) -> bool {
         self.nodes.is_empty()
+    }
+
+    /// `Err` naming the limit once the graph has outgrown [`MAX_NODES`].
+    pub fn check_size(&self, stage: &str) -> Result<(), Error> {
+        if self.full {
+            return Err(Error::Derivation(format!(
+                "{stage}: the expression graph outgrew its limit of {MAX_NODES} nodes (the model is too large to derive here)"
+            )));
+        }
+        Ok(())
     }
 
     pub fn node(&self, id: Id) -> Node {
@@ -128,6 +145,10 @@ impl Graph {
             Node::Neg(a) => self.is_constant(a),
             Node::Inv(_) | Node::Sqrt(_) => false,
         };
+        if self.nodes.len() >= MAX_NODES {
+            self.full = true;
+            return 0;
+        }
         let id = self.nodes.len() as Id;
         self.nodes.push(n);
         self.constant.push(constant);

@@ -818,9 +818,12 @@ pub fn derive(model: &Model) -> Result<Structured, Error> {
     let (contact, rates) = b.contact()?;
     let frames = b.frames(&contact)?;
     let kin = b.kinematics(&frames, &contact)?;
+    b.g.check_size("kinematics")?;
     check_declared(model, &mut b, &kin)?;
     let ne = b.newton_euler(&kin, &gravity)?;
+    b.g.check_size("Newton-Euler")?;
     let (lagrange, energy) = b.lagrange(&kin, &gravity, &contact, &rates)?;
+    b.g.check_size("Lagrange")?;
     if let Some(f) = &model.forces {
         for j in 0..model.n() {
             if identity::agree(&b.g, &[((), lagrange.forces[j], ne.forces[j])], POINTS).is_err() {
@@ -848,6 +851,7 @@ pub fn derive(model: &Model) -> Result<Structured, Error> {
         Vec::new()
     };
     let contacts = b.contacts(&kin, &frames)?;
+    b.g.check_size("reactions and contacts")?;
     let agreement = agreement(model, &b.g, &ne, &lagrange)?;
     Ok(Structured {
         model: model.clone(),
