@@ -647,3 +647,107 @@ fn a_long_simulation_streams_in_flat_memory() {
     assert!(b < a + 8 * 1024, "{a} KiB vs {b} KiB");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn the_model_that_runs_is_the_one_named() {
+    let dir = scratch("named");
+    // A missing path is an error, not the bundled model of that name.
+    let o = unicycle(&[
+        "simulate",
+        "/nonexistent/dir/wheel.toml",
+        "--t-end",
+        "0.01",
+        "--dt",
+        "0.01",
+        "--out",
+        dir.join("a.csv").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("no such model file"));
+    // In a folder whose models/wheel.toml was edited, `models/wheel.toml` is that file.
+    std::fs::create_dir_all(dir.join("models")).unwrap();
+    let text = std::fs::read_to_string(root().join("models/wheel.toml")).unwrap();
+    std::fs::write(
+        dir.join("models/wheel.toml"),
+        text.replace("m = { value = 2.0,", "m = { value = 3.0,"),
+    )
+    .unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_unicycle"))
+        .args([
+            "simulate",
+            "models/wheel.toml",
+            "--init",
+            "psi_dot=5",
+            "--t-end",
+            "0.01",
+            "--dt",
+            "0.01",
+            "--out",
+            "b.csv",
+        ])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    let e = ok(&o);
+    assert!(e.contains("derived in-process"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Another user's lock file at the shared place, held: the derivation neither blocks on it nor
+/// uses it (it takes one of its own user's). Needs root to give the file to another user.
+#[test]
+fn another_users_lock_never_blocks() {
+    use std::os::unix::fs::MetadataExt as _;
+    if std::fs::metadata("/proc/self")
+        .map(|m| m.uid())
+        .unwrap_or(1)
+        != 0
+    {
+        eprintln!("not root: cannot create another user's lock file; skipped");
+        return;
+    }
+    let dir = scratch("lock");
+    let (run, home) = (dir.join("run"), dir.join("home"));
+    std::fs::create_dir_all(&run).unwrap();
+    std::fs::create_dir_all(&home).unwrap();
+    let theirs = run.join("unicycle-symbolica.lock");
+    std::fs::write(&theirs, "").unwrap();
+    std::os::unix::fs::chown(&theirs, Some(65534), Some(65534)).unwrap();
+    let held = std::fs::File::open(&theirs).unwrap();
+    held.lock().unwrap();
+    // The child queues elsewhere: hold this user's usual lock meanwhile, so that no other
+    // test's Symbolica runs at the same time (unlicensed Symbolica allows one per user).
+    let usual = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(unicycle_derive::lock_path())
+        .unwrap();
+    usual.lock().unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_unicycle"))
+        .args(["derive", "models/wheel.toml", "--out"])
+        .arg(dir.join("out"))
+        .current_dir(root())
+        .env("XDG_RUNTIME_DIR", &run)
+        .env("HOME", &home)
+        .env_remove("UNICYCLE_CAS_LOCK")
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let start = std::time::Instant::now();
+    let status = loop {
+        if let Some(s) = child.try_wait().unwrap() {
+            break s;
+        }
+        if start.elapsed() > std::time::Duration::from_secs(300) {
+            let _ = child.kill();
+            panic!("the derivation waited on another user's lock");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    };
+    assert!(status.success());
+    assert!(home.join(".cache/unicycle-symbolica.lock").is_file());
+    drop((held, usual));
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -13,16 +13,15 @@ pub fn document(d: &Derivation) -> String {
     let eq = &d.lagrange;
     let n = m.n();
     let q: Vec<String> = m.coords[..n].iter().map(|c| latex::symbol(c)).collect();
-    let file = m
-        .file
-        .file_name()
-        .map_or_else(String::new, |f| f.to_string_lossy().into_owned());
+    let file = m.file.file_name().map_or_else(String::new, |f| {
+        crate::escape::markdown(&f.to_string_lossy())
+    });
     let printed = m.printed.clone().unwrap_or_default();
     let num = |s: &str| {
         if s.is_empty() {
             String::new()
         } else {
-            format!(", thesis ({s})")
+            format!(", thesis ({})", crate::escape::markdown(s))
         }
     };
     let mut s = String::new();
@@ -42,7 +41,7 @@ pub fn document(d: &Derivation) -> String {
             "$$\\dot {} = {} \\qquad ({})$$\n",
             latex::symbol(&m.coords[c.coord]),
             latex::poly(r, &names),
-            c.thesis
+            crate::escape::markdown(&c.thesis)
         );
     }
 
@@ -53,10 +52,9 @@ pub fn document(d: &Derivation) -> String {
     );
     let _ = writeln!(s, "| row | Newton–Euler transformation |\n|---|---|");
     for (j, row) in d.transformations.iter().enumerate() {
-        let thesis = m
-            .transformations
-            .as_ref()
-            .map_or(String::new(), |t| format!(" — thesis ({})", t[j].thesis));
+        let thesis = m.transformations.as_ref().map_or(String::new(), |t| {
+            format!(" — thesis ({})", crate::escape::markdown(&t[j].thesis))
+        });
         let mut terms = String::new();
         for (i, (k, c)) in row.iter().enumerate() {
             let label = format!(
@@ -127,7 +125,7 @@ pub fn document(d: &Derivation) -> String {
             j.parent.map_or("ground", |p| m.bodies[p].name.as_str()),
             m.bodies[j.child].name,
             m.frames[j.at].name,
-            j.thesis
+            crate::escape::markdown(&j.thesis)
         );
         for (name, p) in j.forces.iter().zip(f) {
             let _ = writeln!(

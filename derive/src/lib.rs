@@ -10,6 +10,8 @@
 #![allow(clippy::needless_range_loop)]
 
 pub(crate) mod cas;
+/// Where this user's processes queue for Symbolica (see the README's licence section).
+pub use cas::lock_path;
 pub mod constrained;
 pub mod docs;
 pub mod equations;
