@@ -112,6 +112,31 @@ fn bundled() -> Result<Vec<PathBuf>, Error> {
         .collect())
 }
 
+/// A model argument: a path as given, or a bundled model's name (`whipple`) as its file, as
+/// the other subcommands take it.
+fn bundled_by_name(arg: &Path) -> Result<PathBuf, Error> {
+    let s = arg.to_string_lossy();
+    let bare = !s.contains(['/', '\\']) && arg.extension().is_none();
+    if bare && !arg.exists() {
+        let file = models_dir().join(format!("{s}.toml"));
+        if file.is_file() {
+            return Ok(file);
+        }
+        let names: Vec<String> = bundled()?
+            .iter()
+            .filter_map(|f| f.file_stem().map(|n| n.to_string_lossy().into_owned()))
+            .collect();
+        return Err(Error::Io {
+            path: arg.to_path_buf(),
+            message: format!(
+                "neither a model file nor a bundled model (bundled: {})",
+                names.join(", ")
+            ),
+        });
+    }
+    Ok(arg.to_path_buf())
+}
+
 fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
     match cli.command {
         Command::Simulate(a) => Ok(run::simulate(&a)?),
@@ -187,6 +212,9 @@ fn derive_models(
         bundled()?
     } else {
         models
+            .into_iter()
+            .map(|m| bundled_by_name(&m))
+            .collect::<Result<Vec<_>, _>>()?
     };
     // Derive everything first, so that a failing model leaves no output at all.
     let mut files = Vec::new();

@@ -972,3 +972,46 @@ fn copied_bicycle_file_linearizes_like_the_compiled_one() {
     );
     assert!(!dir.join("s.csv").exists());
 }
+
+/// `unicycle derive NAME` takes a bundled model's name, as `simulate` and `linearize` do; an
+/// unknown name lists the bundled ones.
+#[test]
+fn derive_takes_a_bundled_name() {
+    let dir = scratch("by-name");
+    let o = unicycle(&["derive", "wheel", "--out", dir.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(dir.join("wheel.lagrange.txt").is_file());
+    let o = unicycle(&["derive", "nosuch", "--out", dir.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("bundled: wheel, wheel_frame"));
+}
+
+/// A bicycle whose front wheel cannot reach the ground: the error names the wheel where it is
+/// written, what the last attempt said and what to check (it used to say only "too few
+/// consistent states found").
+#[test]
+fn a_wheel_that_cannot_touch_the_ground_is_named() {
+    let dir = scratch("mutated-bicycle");
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../models/whipple.toml"
+    ))
+    .unwrap()
+    .replace("radius = \"rF\"\n", "radius = \"rF + 3\"\n");
+    let file = dir.join("bike.toml");
+    std::fs::write(&file, text).unwrap();
+    let o = unicycle(&[
+        "derive",
+        file.to_str().unwrap(),
+        "--out",
+        dir.join("o").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains("bike.toml:") && e.contains("wheel(s) 'front_wheel'"),
+        "{e}"
+    );
+    assert!(e.contains("check the wheels' radius"), "{e}");
+    assert!(!dir.join("o").exists());
+}

@@ -562,6 +562,49 @@ impl ManifoldCheck {
     }
 }
 
+/// Why no consistent states were found: the wheels, where the first is written, what the
+/// last attempt said, and what to check.
+fn no_contact(model: &crate::Model, found: usize, last: Option<Error>) -> Error {
+    let wheels: Vec<String> = model
+        .wheels
+        .iter()
+        .map(|w| format!("'{}'", model.bodies[w.body].name))
+        .collect();
+    let dependent: Vec<&str> = model
+        .dependent
+        .iter()
+        .map(|&i| model.coords[i].as_str())
+        .collect();
+    let message = format!(
+        "wheel(s) {}: no state with them on the ground was found near moderate angles (|q| <= 0.5 rad, {found} of the methods' check states found; last attempt: {}) - check the wheels' radius and the frames above them, and that the dependent coordinates [{}] can bring each wheel to the ground",
+        wheels.join(", "),
+        last.map_or_else(|| "none".to_string(), |e| e.to_string()),
+        dependent.join(", ")
+    );
+    // Point at the first wheel's entry in the file.
+    let first = model
+        .wheels
+        .first()
+        .map(|w| model.bodies[w.body].name.as_str());
+    let at = first.and_then(|name| {
+        let start = model.source.find("[[wheels]]")?;
+        let rel = model.source[start..].find(&format!("\"{name}\""))?;
+        Some(start + rel)
+    });
+    match at {
+        Some(offset) => {
+            let (line, column) = crate::error::line_col(&model.source, offset);
+            Error::Model {
+                file: model.file.clone(),
+                line,
+                column,
+                message,
+            }
+        }
+        None => Error::Derivation(format!("{}: {message}", model.file.display())),
+    }
+}
+
 /// The relative bound the methods' constrained accelerations must meet.
 pub const MANIFOLD_BOUND: f64 = 1e-12;
 
@@ -584,13 +627,11 @@ pub fn check_methods(s: &Structured, states: usize) -> Result<ManifoldCheck, Err
     let mut worst = 0.0f64;
     let mut done = 0;
     let mut tries = 0;
+    let mut last: Option<Error> = None;
     while done < states {
         tries += 1;
         if tries > 20 * states {
-            return Err(Error::Derivation(format!(
-                "{}: too few consistent states found for the methods' check",
-                model.file.display()
-            )));
+            return Err(no_contact(model, done, last));
         }
         // Moderate angles (the wheels stay on the ground and upright enough), any speeds.
         let q: Vec<f64> = (0..model.coords.len())
@@ -598,11 +639,15 @@ pub fn check_methods(s: &Structured, states: usize) -> Result<ManifoldCheck, Err
             .collect();
         let u: Vec<f64> = (0..n).map(|_| uniform(-3.0, 3.0)).collect();
         let tau: Vec<f64> = model.inputs.iter().map(|_| uniform(-1.0, 1.0)).collect();
-        let (Ok(a), Ok(b)) = (
+        let (a, b) = match (
             ne.solve(&params, q.clone(), u.clone(), &tau),
             la.solve(&params, q, u, &tau),
-        ) else {
-            continue;
+        ) {
+            (Ok(a), Ok(b)) => (a, b),
+            (Err(e), _) | (_, Err(e)) => {
+                last = Some(e);
+                continue;
+            }
         };
         let scale = a.udot.iter().map(|x| x.abs()).fold(1.0, f64::max);
         let diff = a

@@ -21,9 +21,12 @@ struct RawModel {
     title: String,
     chapter: Option<u32>,
     inputs: Vec<Spanned<String>>,
-    parameters: Spanned<indexmap::IndexMap<String, Spanned<RawParam>>>,
+    // Maps of tables are not `Spanned`: a standard TOML writer leaves their parent table
+    // implicit (`[parameters.g]` without `[parameters]`), which has no span.
+    parameters: indexmap::IndexMap<String, Spanned<RawParam>>,
     coordinates: RawCoordinates,
     gravity: Spanned<Vec<Spanned<String>>>,
+    #[serde(default)]
     constraints: Vec<RawConstraint>,
     frames: Vec<RawFrame>,
     bodies: Vec<RawBody>,
@@ -32,8 +35,8 @@ struct RawModel {
     /// Knife-edge wheels rolling on the ground (contact point and constraints derived).
     #[serde(default)]
     wheels: Vec<RawWheel>,
-    generalized_forces: Option<Spanned<indexmap::IndexMap<String, Spanned<String>>>>,
-    transformations: Option<Spanned<indexmap::IndexMap<String, RawRow>>>,
+    generalized_forces: Option<indexmap::IndexMap<String, Spanned<String>>>,
+    transformations: Option<indexmap::IndexMap<String, RawRow>>,
     printed: Option<Printed>,
     /// `"expanded"` or `"structured"`; default: by size (see `crate::Form::for_model`).
     derivation: Option<Spanned<String>>,
@@ -95,6 +98,7 @@ struct RawParam {
 #[serde(deny_unknown_fields)]
 struct RawCoordinates {
     generalized: Vec<Spanned<String>>,
+    #[serde(default)]
     contact: Vec<Spanned<String>>,
     /// Generalized coordinates fixed by the wheels' holonomic constraints (one per wheel whose
     /// height is not identically zero), solved numerically.
@@ -797,7 +801,7 @@ impl Loader<'_> {
     fn build(&self, raw: RawModel) -> Result<Model, Error> {
         let mut seen = HashSet::new();
         let mut params = Vec::new();
-        for (name, p) in raw.parameters.get_ref() {
+        for (name, p) in &raw.parameters {
             let at = p.span().start;
             let named = Spanned::new(at..at, name.clone());
             let name = self.name(&named, "parameter", &mut seen)?;
@@ -1123,14 +1127,14 @@ impl Loader<'_> {
         self.joints(&mut model, &raw.joints, &mut seen)?;
         self.wheels(&mut model, &raw.wheels, &raw.coordinates)?;
 
-        if let Some(gf_raw) = &raw.generalized_forces {
-            let gf = gf_raw.get_ref();
+        if let Some(gf) = &raw.generalized_forces {
+            let section = self.section("generalized_forces");
             let mut forces = Vec::new();
             let mut at = Vec::new();
             for (key, _) in gf {
                 if !model.coords[..n_generalized].contains(key) {
                     return Err(self.err(
-                        gf_raw.span().start,
+                        section,
                         format!(
                             "generalized force for '{key}', which is not a generalized coordinate"
                         ),
@@ -1139,10 +1143,7 @@ impl Loader<'_> {
             }
             for q in &model.coords[..n_generalized] {
                 let s = gf.get(q).ok_or_else(|| {
-                    self.err(
-                        gf_raw.span().start,
-                        format!("missing generalized force for '{q}'"),
-                    )
+                    self.err(section, format!("missing generalized force for '{q}'"))
                 })?;
                 forces.push(self.scalar(&model, s, true)?);
                 at.push(self.position(s.span().start + 1));
@@ -1154,6 +1155,24 @@ impl Loader<'_> {
         }
         model.derived = square_roots(&model);
         Ok(model)
+    }
+
+    /// Where a top-level section is written (the line of its header or key), for errors
+    /// about the section as a whole.
+    fn section(&self, name: &str) -> usize {
+        let mut at = 0;
+        for line in self.text.split_inclusive('\n') {
+            let l = line.trim_start();
+            if l.strip_prefix('[')
+                .unwrap_or(l)
+                .trim_start()
+                .starts_with(name)
+            {
+                return at + (line.len() - l.len());
+            }
+            at += line.len();
+        }
+        0
     }
 
     fn position(&self, offset: usize) -> Position {
@@ -1561,24 +1580,22 @@ impl Loader<'_> {
     fn transformations(
         &self,
         model: &Model,
-        t: &Spanned<indexmap::IndexMap<String, RawRow>>,
+        t: &indexmap::IndexMap<String, RawRow>,
     ) -> Result<Vec<Row>, Error> {
         let n = model.n_generalized;
-        for key in t.get_ref().keys() {
+        let section = self.section("transformations");
+        for key in t.keys() {
             if !model.coords[..n].contains(key) {
                 return Err(self.err(
-                    t.span().start,
+                    section,
                     format!("transformation row '{key}' is not a generalized coordinate"),
                 ));
             }
         }
         let mut rows = Vec::new();
         for q in &model.coords[..n] {
-            let raw = t.get_ref().get(q).ok_or_else(|| {
-                self.err(
-                    t.span().start,
-                    format!("missing transformation row for '{q}'"),
-                )
+            let raw = t.get(q).ok_or_else(|| {
+                self.err(section, format!("missing transformation row for '{q}'"))
             })?;
             let mut terms = Vec::new();
             for term in &raw.terms {

@@ -79,6 +79,54 @@ fn cholesky_solve<const N: usize>(l: &[[f64; N]; N], k: usize, b: &mut [f64; N])
     }
 }
 
+/// The largest `|h(q)|` a constrained model's `forward_dynamics` accepts (in the model's
+/// length unit): a wheel that far above (or into) the ground is off the model.
+pub const HOLONOMIC_TOLERANCE: f64 = 1e-3;
+/// `A(q) u` a constrained model's `forward_dynamics` accepts: per row at most
+/// `VELOCITY_TOLERANCE_ABS + VELOCITY_TOLERANCE · Σ_j |A_rj u_j|` (a contact point sliding
+/// that fast is off the rolling model). Loose enough for the stages of RK4 at ordinary steps,
+/// tight enough to catch dependent speeds left unsolved.
+pub const VELOCITY_TOLERANCE: f64 = 1e-2;
+pub const VELOCITY_TOLERANCE_ABS: f64 = 1e-3;
+
+/// `max |h|` and `max_r |Σ_j A_rj u_j|` of a state, and whether the velocity rows are within
+/// their tolerance.
+fn residuals<const N: usize>(h: &[f64], a: &[[f64; N]], u: &[f64; N]) -> (f64, f64, bool) {
+    let hmax = h.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let mut vmax = 0.0f64;
+    let mut within = true;
+    for row in a {
+        let (mut s, mut scale) = (0.0, 0.0);
+        for (x, v) in row.iter().zip(u) {
+            s += x * v;
+            scale += (x * v).abs();
+        }
+        vmax = vmax.max(s.abs());
+        if !(s.abs() <= VELOCITY_TOLERANCE_ABS + VELOCITY_TOLERANCE * scale) {
+            within = false;
+        }
+    }
+    (hmax, vmax, within)
+}
+
+/// `Err(OffConstraints)` unless `h(q)` and `A(q) u` are within the tolerances: the check of
+/// every constrained `forward_dynamics`, whose result means nothing off the constraints.
+pub fn on_constraints<const N: usize>(
+    h: &[f64],
+    a: &[[f64; N]],
+    u: &[f64; N],
+) -> Result<(), Error> {
+    let (holonomic, velocity, within) = residuals(h, a, u);
+    if holonomic <= HOLONOMIC_TOLERANCE && within {
+        Ok(())
+    } else {
+        Err(Error::OffConstraints {
+            holonomic,
+            velocity,
+        })
+    }
+}
+
 /// `u̇` of `M u̇ = r + Aᵀ λ`, `A u̇ + b = 0` (the first `dep.len()` rows of `a` and `b`), by
 /// eliminating the dependent speeds `dep`: `u̇_D = B u̇_I + c` with `B = −A_D⁻¹ A_I`,
 /// `c = −A_D⁻¹ b`, then `(Bᵀ M B) u̇_I = Bᵀ (r − M c)` (the multipliers drop out), where
@@ -204,7 +252,9 @@ fn lu_solve(a: &mut [[f64; MAX]; MAX], b: &mut [f64; MAX], k: usize) -> Result<(
 
 /// Completes a state on the constraint manifold: the dependent coordinates (starting from the
 /// values in `q`) by Newton on `h(q) = 0`, then the dependent speeds from `A(q) u = 0` (the
-/// other speeds as given). Returns the remaining `max |h|`.
+/// other speeds as given). Returns the remaining `max |h|` (below 1e-12 of the model's
+/// lengths); `Err(NotConverged)` with both residuals when Newton does not get there in 50
+/// iterations (no contact near the coordinates given).
 pub fn consistent<D: Dynamics<N, I>, const N: usize, const I: usize>(
     model: &D,
     q: &mut [f64; N],
@@ -257,5 +307,15 @@ pub fn consistent<D: Dynamics<N, I>, const N: usize, const I: usize>(
     for (k, &j) in speeds.iter().enumerate() {
         u[j] = rhs[k];
     }
+    let (_, velocity, _) = residuals(&h[..nh], &rows[..m], u);
+    if !(residual <= CONVERGED) || !velocity.is_finite() {
+        return Err(Error::NotConverged {
+            holonomic: residual,
+            velocity,
+        });
+    }
     Ok(residual)
 }
+
+/// The holonomic residual `consistent` must reach.
+const CONVERGED: f64 = 1e-10;

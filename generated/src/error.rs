@@ -3,7 +3,7 @@
 use core::fmt;
 
 /// Why a model could not be built or an evaluation could not be done.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Error {
     /// A parameter of `Params` is invalid (thesis symbol, and why).
     InvalidParameter {
@@ -17,6 +17,14 @@ pub enum Error {
     /// The state is outside where the contact geometry or the constraints are defined (a
     /// wheel lying flat, a vanishing denominator, a negative radicand), with what failed.
     Degenerate { what: &'static str },
+    /// A constrained model's state is off its constraints beyond the documented tolerances
+    /// ([`crate::constrained::HOLONOMIC_TOLERANCE`], [`crate::constrained::VELOCITY_TOLERANCE`]):
+    /// `holonomic` is `max |h(q)|`, `velocity` is `max |A(q) u|` (a wheel's contact point
+    /// sliding). Complete the state with [`crate::constrained::consistent`].
+    OffConstraints { holonomic: f64, velocity: f64 },
+    /// [`crate::constrained::consistent`] found no state on the constraints near the one
+    /// given (Newton did not converge): the residuals it reached.
+    NotConverged { holonomic: f64, velocity: f64 },
 }
 
 impl fmt::Display for Error {
@@ -26,6 +34,14 @@ impl fmt::Display for Error {
             Error::NonFinite { what, index } => write!(f, "{what}[{index}] is not finite"),
             Error::NotPositiveDefinite => f.write_str("mass matrix is not positive definite"),
             Error::Degenerate { what } => write!(f, "degenerate state: {what}"),
+            Error::OffConstraints { holonomic, velocity } => write!(
+                f,
+                "the state is off the constraints: max |h(q)| = {holonomic:e}, max |A(q) u| = {velocity:e} (complete it with constrained::consistent)"
+            ),
+            Error::NotConverged { holonomic, velocity } => write!(
+                f,
+                "no consistent state found near the one given: max |h(q)| = {holonomic:e}, max |A(q) u| = {velocity:e} after Newton's iterations"
+            ),
         }
     }
 }

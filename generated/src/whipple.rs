@@ -8689,8 +8689,9 @@ impl Model {
     /// The accelerations `u_dot` from `M u_dot + C + G = Q + Aᵀ λ` with the wheels'
     /// constraints `A u_dot + b = 0` (dependent speeds eliminated). Errors on
     /// non-finite input, a mass matrix that is not positive definite or a
-    /// degenerate contact geometry. `u` must satisfy `A u = 0`
-    /// (`unicycle_dynamics::constrained::consistent`).
+    /// degenerate contact geometry, and `Err(OffConstraints)` when `q` and `u` are
+    /// off the constraints `h(q) = 0`, `A(q) u = 0` beyond the tolerances of
+    /// `unicycle_dynamics::constrained` (complete a state with `consistent`).
     #[inline]
     pub fn forward_dynamics(
         &self,
@@ -8700,6 +8701,7 @@ impl Model {
     ) -> Result<[f64; DOF], Error> {
         crate::check_inputs(q, u, tau)?;
         let (m, rhs, a, b) = self.constrained_terms(q, u, tau)?;
+        crate::constrained::on_constraints(&self.holonomic(q)?, &a, u)?;
         let mut rows = [[0.0; DOF]; crate::constrained::MAX];
         let mut bias = [0.0; crate::constrained::MAX];
         rows[..3usize].copy_from_slice(&a);
