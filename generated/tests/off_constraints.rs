@@ -72,3 +72,18 @@ fn no_contact_near_is_an_error_not_a_state() {
         other => panic!("a state off the ground was accepted: {other:?}"),
     }
 }
+
+/// The README's conventions: upright and unsteered, the bicycle is on the ground at pitch 0;
+/// rolling forward is positive rear_wheel_dot, v = rR · rear_wheel_dot, with the front wheel
+/// turning the same way at rR / rF of the rate.
+#[test]
+fn upright_pitch_is_zero_and_forward_is_positive() {
+    let p = Params::default();
+    let m = Model::new(p).unwrap();
+    let mut q = [0.0, 0.0, 0.2, 0.0, 0.0, 0.0];
+    let mut u = [0.0, 0.0, 0.0, 0.0, 10.0, 0.0];
+    consistent(&m, &mut q, &mut u).unwrap();
+    assert!(q[PITCH].abs() < 1e-12, "pitch {}", q[PITCH]);
+    assert!((u[5] - 10.0 * p.rr / p.rf).abs() < 1e-12, "front wheel rate {}", u[5]);
+    assert!(u[0].abs() < 1e-12 && u[PITCH].abs() < 1e-12);
+}
