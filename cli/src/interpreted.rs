@@ -265,8 +265,9 @@ impl<const N: usize, const I: usize> System<N, I> for Interpreted<N, I> {
         )
     }
     fn contact_force(&self, q: &[f64; N], u: &[f64; N], a: &[f64; N]) -> Option<[f64; 3]> {
-        // The ground joint's force: its three components among the reactions.
-        let k = 3 * self.shared.model.ground_joint()?;
+        // The rolling contact's force: its three components among the reactions (a rail or
+        // pin to the ground has none: lift-off and slipping do not apply to it).
+        let k = 3 * self.shared.model.rolling_ground_joint()?;
         Some(
             self.run(&self.shared.reactions, &self.args(q, u, &[], a), |r| {
                 [r[k], r[k + 1], r[k + 2]]

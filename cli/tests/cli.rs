@@ -1015,3 +1015,43 @@ fn a_wheel_that_cannot_touch_the_ground_is_named() {
     assert!(e.contains("check the wheels' radius"), "{e}");
     assert!(!dir.join("o").exists());
 }
+
+/// A cart on a rail whose vertical reaction changes sign (the pendulum whirls over it): the
+/// lift-off rule is for rolling contacts, so it simulates (it used to stop at t = 0 with "the
+/// wheel leaves the ground"). Checked against physics: the horizontal momentum
+/// `(mc + mp) s' + mp l cos(th) th'` and the energy are conserved.
+#[test]
+fn a_rail_is_not_a_rolling_contact() {
+    let dir = scratch("rail");
+    let out = dir.join("c.csv");
+    let o = unicycle(&[
+        "simulate",
+        "cli/tests/data/cart_pendulum.toml",
+        "--init",
+        "th=0.1",
+        "--init",
+        "th_dot=12",
+        "--init",
+        "s_dot=0.3",
+        "--t-end",
+        "2",
+        "--dt",
+        "0.001",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (header, rows) = csv_rows(&out);
+    let col = |n: &str| header.iter().position(|h| h == n).unwrap();
+    let (s_dot, th, th_dot, e) = (col("s_dot"), col("th"), col("th_dot"), col("energy"));
+    let (mc, mp, l) = (0.2, 1.0, 0.5);
+    let p = |r: &Vec<f64>| (mc + mp) * r[s_dot] + mp * l * r[th].cos() * r[th_dot];
+    let (p0, e0) = (p(&rows[0]), rows[0][e]);
+    let dp = rows.iter().map(|r| (p(r) - p0).abs()).fold(0.0, f64::max);
+    let de = rows.iter().map(|r| (r[e] - e0).abs()).fold(0.0, f64::max);
+    eprintln!("rail: momentum drift {dp:.1e} kg m/s (p0 = {p0:.4}), energy drift {de:.1e} J (E0 = {e0:.3})");
+    assert!(rows.len() == 2001, "{}", rows.len());
+    // RK4 at 1 ms: integration error only (wrong dynamics would break these at O(1)).
+    assert!(dp < 1e-6 * (1.0 + p0.abs()), "{dp}");
+    assert!(de < 1e-6 * e0.abs(), "{de}");
+}

@@ -911,7 +911,8 @@ fn dynamics_impl(plan: &Plan<'_>) -> Result<TokenStream, Error> {
     let np = model.params.len();
     let defaults: Vec<TokenStream> = model.params.iter().map(|p| lit(p.value)).collect();
     let spins = model.spin_coordinates();
-    let ground = model.ground_joint();
+    // Only a rolling contact has a contact force that can lift off or slip.
+    let ground = model.rolling_ground_joint();
     let tilt = model
         .tilt()
         .map_or_else(|| quote!(None), |q| quote!(Some(#q)));

@@ -590,6 +590,22 @@ impl Model {
         self.joints.iter().position(|j| j.parent.is_none())
     }
 
+    /// The ground joint when it is a rolling contact (a contact coordinate moves at a rate that
+    /// is not identically zero): where lift-off (`N <= 0`) and slipping (the friction cone) end
+    /// the rolling model. A joint to the ground that is a rail or a pin (contact rates "0") is
+    /// not one: its reaction may take either sign.
+    pub fn rolling_ground_joint(&self) -> Option<usize> {
+        let rolls = self
+            .constraints
+            .iter()
+            .any(|c| !matches!(c.rate, Ast::Num(r) if r.is_zero()));
+        if rolls {
+            self.ground_joint()
+        } else {
+            None
+        }
+    }
+
     /// The generalized coordinate that tilts the ground-contact body about its forward (X)
     /// axis — the first `RotX` of its frame's chain — if there is one: at ±π/2 a wheel lies flat.
     pub fn tilt(&self) -> Option<usize> {

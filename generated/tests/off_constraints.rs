@@ -84,6 +84,10 @@ fn upright_pitch_is_zero_and_forward_is_positive() {
     let mut u = [0.0, 0.0, 0.0, 0.0, 10.0, 0.0];
     consistent(&m, &mut q, &mut u).unwrap();
     assert!(q[PITCH].abs() < 1e-12, "pitch {}", q[PITCH]);
-    assert!((u[5] - 10.0 * p.rr / p.rf).abs() < 1e-12, "front wheel rate {}", u[5]);
+    assert!(
+        (u[5] - 10.0 * p.rr / p.rf).abs() < 1e-12,
+        "front wheel rate {}",
+        u[5]
+    );
     assert!(u[0].abs() < 1e-12 && u[PITCH].abs() < 1e-12);
 }
