@@ -1055,3 +1055,59 @@ fn a_rail_is_not_a_rolling_contact() {
     assert!(dp < 1e-6 * (1.0 + p0.abs()), "{dp}");
     assert!(de < 1e-6 * e0.abs(), "{de}");
 }
+
+/// `RotX(-theta)` of a coordinate (it was refused): the wheel tilted the other way, started at
+/// `theta = -0.1`, moves exactly as the bundled wheel started at `+0.1`, with `theta` mirrored.
+#[test]
+fn a_rotation_by_minus_a_coordinate_is_the_mirror_image() {
+    let dir = scratch("minus-coordinate");
+    let text = std::fs::read_to_string(common::model_path("wheel")).unwrap();
+    let mut t = text
+        .replacen("name = \"wheel\"", "name = \"wheel_neg\"", 1)
+        .replace("RotX(theta)", "RotX(-theta)")
+        .replace(", housing = [[\"0\", \"cos(theta)\", \"-sin(theta)\"]]", "");
+    // The thesis' declared rates and forces are written for +theta: leave them to be derived.
+    t = t
+        .lines()
+        .filter(|l| !l.starts_with("angular_velocity") && !l.starts_with("frame_angular_velocity"))
+        .collect::<Vec<_>>()
+        .join("\n");
+    t.truncate(t.find("[generalized_forces]").unwrap());
+    let file = dir.join("wheel_neg.toml");
+    std::fs::write(&file, t).unwrap();
+    let run = |model: &str, theta: &str, out: &Path| {
+        let o = unicycle(&[
+            "simulate",
+            model,
+            "--init",
+            theta,
+            "--init",
+            "psi_dot=8",
+            "--init",
+            "phi_dot=0.3",
+            "--t-end",
+            "2",
+            "--dt",
+            "0.001",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        csv_rows(out)
+    };
+    let (h, neg) = run(file.to_str().unwrap(), "theta=-0.1", &dir.join("neg.csv"));
+    let (_, pos) = run("wheel", "theta=0.1", &dir.join("pos.csv"));
+    let mirrored: Vec<usize> = ["theta", "theta_dot"]
+        .iter()
+        .map(|n| h.iter().position(|c| c == n).unwrap())
+        .collect();
+    let mut worst = 0.0f64;
+    for (a, b) in neg.iter().zip(&pos) {
+        for (k, (x, y)) in a.iter().zip(b).enumerate() {
+            let x = if mirrored.contains(&k) { -x } else { *x };
+            worst = worst.max((x - y).abs());
+        }
+    }
+    assert_eq!(neg.len(), pos.len());
+    assert!(worst < 1e-12, "{worst}");
+}

@@ -1783,17 +1783,30 @@ impl Loader<'_> {
                         },
                         _ => unreachable!("matched above"),
                     };
-                    let angle = match (model.lookup(q), negative) {
-                        (None, false) if q == "pi" => Angle::Pi,
-                        (Some(Symbol::Coord(i)), false) => Angle::Coord(i),
-                        (Some(Symbol::Param(i)), false) => Angle::Param(i),
-                        (Some(Symbol::Param(i)), true) => Angle::NegParam(i),
-                        _ => return Err(self.err(base + qoff, format!("{f}() takes a coordinate or a parameter (a constant angle, or minus one), found '{q}'"))),
-                    };
                     let axis = match f.as_str() {
                         "RotX" => 0,
                         "RotY" => 1,
                         _ => 2,
+                    };
+                    let angle = match (model.lookup(q), negative) {
+                        (None, false) if q == "pi" => Angle::Pi,
+                        (Some(Symbol::Coord(i)), false) => Angle::Coord(i),
+                        (Some(Symbol::Coord(i)), true) => {
+                            // Minus a coordinate: the rotation conjugated by a half turn about
+                            // the next axis, which reverses this one (exact, and nothing
+                            // downstream needs to know).
+                            let other = (axis + 1) % 3;
+                            out.push(Factor::Rot(other, Angle::Pi));
+                            out.push(Factor::Rot(axis, Angle::Coord(i)));
+                            out.push(Factor::Rot(other, Angle::Pi));
+                            return Ok(());
+                        }
+                        (Some(Symbol::Param(i)), false) => Angle::Param(i),
+                        (Some(Symbol::Param(i)), true) => Angle::NegParam(i),
+                        (Some(_), _) => {
+                            return Err(self.err(base + qoff, format!("{f}({}{q}): '{q}' is neither a coordinate nor a parameter (a rotation turns by a coordinate, a constant angle, or minus either)", if negative { "-" } else { "" })))
+                        }
+                        _ => return Err(self.err(base + qoff, format!("{f}({}{q}): '{q}' is not declared (a rotation turns by a coordinate, a parameter, minus either, or pi)", if negative { "-" } else { "" }))),
                     };
                     out.push(Factor::Rot(axis, angle));
                     Ok(())
