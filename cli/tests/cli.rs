@@ -1111,3 +1111,92 @@ fn a_rotation_by_minus_a_coordinate_is_the_mirror_image() {
     assert_eq!(neg.len(), pos.len());
     assert!(worst < 1e-12, "{worst}");
 }
+
+/// A coordinate outside sin and cos (a bead sliding on a swinging rod: `r` enters M as
+/// `m r² + I`) derives, prints in every language and linearizes (code generation used to fail
+/// with "cannot generate code for variable Coord(..)"). `A` and `B` against the closed form
+/// `r'' = r th'² + g cos th`, `th'' = (tau − 2 m r r' th' − m g r sin th) / (m r² + I)`,
+/// differentiated by central differences here.
+#[test]
+fn a_coordinate_outside_sin_and_cos_is_code() {
+    let dir = scratch("slider");
+    let file = "cli/tests/data/slider_pendulum.toml";
+    let o = unicycle(&[
+        "derive",
+        file,
+        "--emit",
+        "rust,c,matlab",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rs = std::fs::read_to_string(dir.join("rust/slider_pendulum.rs")).unwrap();
+    assert!(rs.contains("let [q0, q1] = *q;"), "r is read as a value");
+    let c = dir.join("c/slider_pendulum.c");
+    if let Ok(g) = Command::new("gcc")
+        .args([
+            "-std=c99",
+            "-O2",
+            "-Wall",
+            "-Wextra",
+            "-Werror",
+            "-pedantic",
+            "-c",
+            "-o",
+        ])
+        .arg(dir.join("s.o"))
+        .arg(&c)
+        .output()
+    {
+        assert!(g.status.success(), "{}", String::from_utf8_lossy(&g.stderr));
+    }
+    let (g, m, i) = (9.81, 0.5, 0.01);
+    let f = |x: [f64; 4], tau: f64| {
+        let [r, th, rd, thd] = x;
+        [
+            rd,
+            thd,
+            r * thd * thd + g * th.cos(),
+            (tau - 2.0 * m * r * rd * thd - m * g * r * th.sin()) / (m * r * r + i),
+        ]
+    };
+    let x0 = [0.8, 0.3, 0.2, 1.1];
+    let out = dir.join("lin.json");
+    let o = unicycle(&[
+        "linearize",
+        file,
+        "--at",
+        "r=0.8",
+        "--at",
+        "th=0.3",
+        "--at",
+        "r_dot=0.2",
+        "--at",
+        "th_dot=1.1",
+        "--format",
+        "json",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let h = 1e-6;
+    let mut worst = 0.0f64;
+    for col in 0..4 {
+        let (mut xp, mut xm) = (x0, x0);
+        xp[col] += h;
+        xm[col] -= h;
+        let (fp, fm) = (f(xp, 0.0), f(xm, 0.0));
+        for row in 0..4 {
+            let want = (fp[row] - fm[row]) / (2.0 * h);
+            let got = v["A"][row][col].as_f64().unwrap();
+            worst = worst.max((got - want).abs() / (1.0 + want.abs()));
+        }
+    }
+    let b = (f(x0, h)[3] - f(x0, -h)[3]) / (2.0 * h);
+    let got_b = v["B"][3][0].as_f64().unwrap();
+    eprintln!("slider: A worst {worst:.1e}, B {got_b} vs {b}");
+    assert!(worst < 1e-7, "{worst}");
+    assert!((got_b - b).abs() < 1e-7 * b.abs());
+}

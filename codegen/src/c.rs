@@ -273,7 +273,7 @@ impl Unit<'_> {
     fn unused(&self, f: &Function, uses_m: bool, sig: &Sig) -> String {
         let mut s = String::new();
         let used = |a: &str| match a {
-            "q" => !f.angles.is_empty(),
+            "q" => !f.angles.is_empty() || !f.coords.is_empty(),
             "u" => !f.rates.is_empty(),
             "tau" => !f.inputs.is_empty(),
             _ => true,

@@ -60,7 +60,12 @@ pub fn build(dag: &mut Dag, consts: &mut Constants, p: &Poly) -> Result<Option<I
         if let Some((v, _)) = state.iter().find(|(v, _)| {
             !matches!(
                 v,
-                Var::Sin(_) | Var::Cos(_) | Var::Rate(_) | Var::Accel(_) | Var::Input(_)
+                Var::Sin(_)
+                    | Var::Cos(_)
+                    | Var::Coord(_)
+                    | Var::Rate(_)
+                    | Var::Accel(_)
+                    | Var::Input(_)
             )
         }) {
             return Err(Error(format!("cannot generate code for variable {v:?}")));
@@ -88,6 +93,7 @@ fn leaf(dag: &mut Dag, v: Var) -> Id {
         Var::Rate(i) => Node::Rate(i),
         Var::Accel(i) => Node::Accel(i),
         Var::Input(i) => Node::Input(i),
+        Var::Coord(i) => Node::Coord(i),
         _ => unreachable!("state variables only"),
     })
 }

@@ -50,6 +50,8 @@ pub struct Function {
     /// Coordinates whose sin or cos is used, and which of the two.
     pub angles: BTreeSet<usize>,
     pub used_trig: BTreeSet<Node>,
+    /// Coordinates whose value itself is used (polynomially: a slider, a free height).
+    pub coords: BTreeSet<usize>,
     pub rates: BTreeSet<usize>,
     pub inputs: BTreeSet<usize>,
     pub accels: BTreeSet<usize>,
@@ -87,6 +89,7 @@ impl Function {
             ops,
             angles: BTreeSet::new(),
             used_trig: BTreeSet::new(),
+            coords: BTreeSet::new(),
             rates: BTreeSet::new(),
             inputs: BTreeSet::new(),
             accels: BTreeSet::new(),
@@ -103,6 +106,9 @@ impl Function {
                 }
                 Node::Input(i) => {
                     f.inputs.insert(i);
+                }
+                Node::Coord(i) => {
+                    f.coords.insert(i);
                 }
                 Node::Accel(i) => {
                     f.accels.insert(i);

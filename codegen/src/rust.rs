@@ -61,6 +61,7 @@ fn leaf_tokens(n: &Node, fl: Float) -> Option<TokenStream> {
         Node::Rate(i) => ident("u", i),
         Node::Accel(i) => ident("a", i),
         Node::Input(i) => ident("tau", i),
+        Node::Coord(i) => ident("q", i),
         _ => return None,
     })
 }
@@ -98,9 +99,13 @@ fn body(f: &Function, n: usize, n_in: usize, fl: Float) -> Body {
         Float::F64 => (quote!(sin_cos), quote!(sin_cos2)),
         Float::F32 => (quote!(sin_cos_f32), quote!(sin_cos2_f32)),
     };
-    if !f.angles.is_empty() {
-        let pq = pattern("q", &f.angles, n);
+    // Coordinates read: those under sin/cos and those used as values.
+    let read: BTreeSet<usize> = f.angles.union(&f.coords).copied().collect();
+    if !read.is_empty() {
+        let pq = pattern("q", &read, n);
         stmts.extend(quote!(let #pq = *q;));
+    }
+    if !f.angles.is_empty() {
         let pair = |i: usize| {
             let s = if f.used_trig.contains(&Node::Sin(i)) {
                 ident("s", i)

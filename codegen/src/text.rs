@@ -83,6 +83,7 @@ pub fn name(dag: &Dag, id: Id, sp: &Spelling<'_>) -> String {
         Node::Rate(i) => format!("u{i}"),
         Node::Accel(i) => format!("a{i}"),
         Node::Input(i) => format!("tau{i}"),
+        Node::Coord(i) => format!("q{i}"),
         _ => format!("t{id}"),
     }
 }
@@ -170,6 +171,9 @@ pub fn body(f: &Function, sp: &Spelling<'_>, st: &Statements<'_>) -> (String, Ve
         s.push_str(&(st.assign)(target, e));
         s.push('\n');
     };
+    for &i in f.coords.difference(&f.angles) {
+        line(&format!("q{i}"), &(st.element)("q", i));
+    }
     for &i in &f.angles {
         line(&format!("q{i}"), &(st.element)("q", i));
         if f.used_trig.contains(&Node::Sin(i)) {
