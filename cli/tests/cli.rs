@@ -1200,3 +1200,135 @@ fn a_coordinate_outside_sin_and_cos_is_code() {
     assert!(worst < 1e-7, "{worst}");
     assert!((got_b - b).abs() < 1e-7 * b.abs());
 }
+
+/// An applied force (`force = ["F", "0", "0"]` on the cart of `cart_pendulum.toml`): its
+/// generalized force by virtual power. `A` and `B` against the closed form of the cart-pole,
+/// `[[mc + mp, mp l cos th], [mp l cos th, mp l² + Ip]] (s'', th'') =
+/// (F + mp l sin th th'², tau + mp g l sin th)`, differentiated by central differences.
+#[test]
+fn a_pushed_cart_moves_by_the_closed_form() {
+    let dir = scratch("pushed-cart");
+    let (g, mc, mp, ip, l) = (9.81, 0.2, 1.0, 0.002, 0.5);
+    let f = |x: [f64; 4], u: [f64; 2]| {
+        let [_, th, _, thd] = x;
+        let (a, b, d) = (mc + mp, mp * l * th.cos(), mp * l * l + ip);
+        let (r1, r2) = (
+            u[0] + mp * l * th.sin() * thd * thd,
+            u[1] + mp * g * l * th.sin(),
+        );
+        let det = a * d - b * b;
+        [x[2], x[3], (d * r1 - b * r2) / det, (a * r2 - b * r1) / det]
+    };
+    let x0 = [0.1, 0.4, 0.2, 1.3];
+    let out = dir.join("lin.json");
+    let o = unicycle(&[
+        "linearize",
+        "cli/tests/data/cart_pendulum.toml",
+        "--at",
+        "s=0.1",
+        "--at",
+        "th=0.4",
+        "--at",
+        "s_dot=0.2",
+        "--at",
+        "th_dot=1.3",
+        "--format",
+        "json",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    assert_eq!(v["inputs"][0], "F");
+    let h = 1e-6;
+    let mut worst = 0.0f64;
+    for col in 0..6 {
+        let (mut xp, mut xm, mut up, mut um) = (x0, x0, [0.0; 2], [0.0; 2]);
+        if col < 4 {
+            xp[col] += h;
+            xm[col] -= h;
+        } else {
+            up[col - 4] += h;
+            um[col - 4] -= h;
+        }
+        let (fp, fm) = (f(xp, up), f(xm, um));
+        for row in 0..4 {
+            let want = (fp[row] - fm[row]) / (2.0 * h);
+            let got = if col < 4 {
+                &v["A"][row][col]
+            } else {
+                &v["B"][row][col - 4]
+            };
+            worst = worst.max((got.as_f64().unwrap() - want).abs() / (1.0 + want.abs()));
+        }
+    }
+    eprintln!("pushed cart: A, B worst {worst:.1e} against the closed form");
+    assert!(worst < 1e-7, "{worst}");
+}
+
+/// A force on the thesis wheel (a push `Fx` along its forward axis at the hub and a lateral
+/// damping force `-c theta_dot`), in the expanded form: Newton–Euler (the force in Newton's
+/// equation, its moment through the contact) and Lagrange (its virtual power along partial
+/// velocities) agree exactly, and the push gives `Q[psi] = R Fx`, as a push at the hub of a
+/// rolling wheel must; the damping, depending on the speed, lands in C; the structured form
+/// agrees by the identity test.
+#[test]
+fn forces_on_the_thesis_wheel_agree_by_both_methods() {
+    let dir = scratch("wheel-force");
+    let text = std::fs::read_to_string(common::model_path("wheel")).unwrap();
+    let mut t = text
+        .replacen("name = \"wheel\"", "name = \"wheel_pushed\"", 1)
+        .replace("inputs = [\"tau2\"]", "inputs = [\"tau2\", \"Fx\"]")
+        .replace(
+            "Iw3 = { value = 0.03,",
+            "c = { value = 0.3, doc = \"damping [N s]\" }\nIw3 = { value = 0.03,",
+        )
+        .replace(
+            "torque = [\"0\", \"tau2\", \"0\"]",
+            "torque = [\"0\", \"tau2\", \"0\"]\nforce = [\"Fx\", \"-c*theta_dot\", \"0\"]",
+        );
+    // The thesis' written generalized forces do not know the push: let them be derived.
+    let (i, j) = (
+        t.find("[generalized_forces]").unwrap(),
+        t.find("[transformations]").unwrap(),
+    );
+    t.replace_range(i..j, "");
+    let file = dir.join("wheel_pushed.toml");
+    std::fs::write(&file, &t).unwrap();
+    for form in ["expanded", "structured"] {
+        let out = dir.join(form);
+        let o = unicycle(&[
+            "derive",
+            file.to_str().unwrap(),
+            "--form",
+            form,
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(
+            o.status.success(),
+            "{form}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        if form == "expanded" {
+            let eq = std::fs::read_to_string(out.join("wheel_pushed.lagrange.txt")).unwrap();
+            assert!(eq.contains("Q[psi] = R*Fx + tau2\n"), "{eq}");
+            assert!(eq.contains("R*c*theta_dot"), "damping in C: {eq}");
+        }
+    }
+    // Written generalized forces that forget the push are caught where they are written.
+    let bad = t.replace("[transformations]", "[generalized_forces]\npsi = \"tau2\"\ntheta = \"0\"\nphi = \"tau2*sin(theta)\"\n\n[transformations]");
+    std::fs::write(&file, bad).unwrap();
+    let o = unicycle(&[
+        "derive",
+        file.to_str().unwrap(),
+        "--out",
+        dir.join("bad").to_str().unwrap(),
+    ]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && e.contains("applied torques and forces give"),
+        "{e}"
+    );
+}

@@ -14,7 +14,7 @@ pub fn document(d: &Derivation) -> String {
     let n = m.n();
     let q: Vec<String> = m.coords[..n].iter().map(|c| latex::symbol(c)).collect();
     let file = m.file.file_name().map_or_else(String::new, |f| {
-        crate::escape::markdown(&f.to_string_lossy())
+        crate::escape::markdown_code(&f.to_string_lossy())
     });
     let printed = m.printed.clone().unwrap_or_default();
     let num = |s: &str| {

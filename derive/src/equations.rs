@@ -65,9 +65,13 @@ impl Equations {
                     .iter()
                     .filter_map(|&(v, _)| if let Var::Accel(k) = v { Some(k) } else { None })
                     .collect();
-                let bad = m
-                    .iter()
-                    .find(|(v, _)| matches!(v, Var::Coord(_) | Var::Extra(_)));
+                // Generalized coordinates may stay (a slider enters polynomially); the contact
+                // coordinates must have been eliminated.
+                let bad = m.iter().find(|(v, _)| match v {
+                    Var::Coord(k) => *k >= n,
+                    Var::Extra(_) => true,
+                    _ => false,
+                });
                 if let Some(&(v, _)) = bad {
                     return Err(Error::Derivation(format!(
                         "row {} still holds {} after elimination",

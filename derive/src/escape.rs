@@ -132,6 +132,17 @@ pub fn markdown(s: &str) -> String {
     out
 }
 
+/// Text inside a Markdown code span (`` `...` ``) or an HTML comment of a document: one line,
+/// no backtick (it would end the span) and no `--` (it would end the comment); the rest stays
+/// literal there.
+pub fn markdown_code(s: &str) -> String {
+    let mut t = line(s).replace('`', "'");
+    while t.contains("--") {
+        t = t.replace("--", "-_-");
+    }
+    t
+}
+
 /// Text for a terminal: control characters (escape sequences among them) shown as `\u{..}`
 /// instead of acting; line breaks and tabs kept.
 pub fn terminal(s: &str) -> String {
@@ -193,6 +204,13 @@ mod tests {
             markdown("<b>x</b> [l](u)"),
             "&lt;b&gt;x&lt;/b&gt; \\[l\\](u)"
         );
+    }
+
+    #[test]
+    fn code_spans_and_comments_stay_closed() {
+        assert_eq!(markdown_code("wheel_frame.toml"), "wheel_frame.toml");
+        let t = markdown_code("a`b--><script>---x");
+        assert!(!t.contains('`') && !t.contains("--"), "{t}");
     }
 
     #[test]

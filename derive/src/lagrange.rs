@@ -24,8 +24,8 @@ pub struct Lagrangian {
     pub contact_rates: Vec<Poly>,
     /// `ẍ, ÿ`: the time derivatives of the constraints, which, (A-26) print.
     pub contact_accels: Vec<Poly>,
-    /// `Σ τ·Ω` over the bodies: the power of the applied torques.
-    pub torque_power: Poly,
+    /// The applied torques' and forces' generalized forces (their virtual power), per row.
+    pub applied: Vec<Poly>,
 }
 
 /// The constraint data: for each contact coordinate `k`, its rate and acceleration.
@@ -85,12 +85,41 @@ pub fn derive(ctx: &Ctx<'_>) -> Result<Lagrangian, Error> {
         (ctx.dt(&p) - ctx.d_coord(&t, i) + ctx.d_coord(&v, i)).expand()
     };
     let e_contact: Vec<Atom> = rolling.iter().map(|(k, _, _)| e(*k)).collect();
-    // Σ τ·Ω: the applied torques' power, linear in the speeds; its coefficients are the
-    // generalized forces (the model file's, where written, are checked against them).
-    let mut power = Atom::num(0);
-    for (b, r) in model.bodies.iter().zip(&rates) {
-        power += dot(&ctx.vec3(&b.torque)?, &r.omega);
+    // The applied torques' and forces' generalized forces, Σ τ·∂Ω/∂u_j + F·∂v/∂u_j (their
+    // virtual power; exact also when they depend on the speeds). The model file's, where
+    // written, are checked against them.
+    let mut centres_v: Vec<Option<([Atom; 3], [Atom; 3])>> = Vec::new();
+    for b in &model.bodies {
+        if b.force
+            .iter()
+            .all(|c| matches!(c, crate::expr::Ast::Num(r) if r.is_zero()))
+        {
+            centres_v.push(None);
+            continue;
+        }
+        let tf = &frames[b.frame];
+        let f = ctx.vec3(&b.force)?;
+        let f_ground: [Atom; 3] = std::array::from_fn(|i| {
+            (&tf[i][0] * &f[0] + &tf[i][1] * &f[1] + &tf[i][2] * &f[2]).expand()
+        });
+        let c = crate::kinematics::centre(ctx, tf, b)?;
+        let v: [Atom; 3] = std::array::from_fn(|i| ctx.eliminate_contact(&ctx.dt(&c[i]), &rolling));
+        centres_v.push(Some((f_ground, v)));
     }
+    let applied: Vec<Atom> = (0..n)
+        .map(|j| -> Result<Atom, Error> {
+            let mut q = Atom::num(0);
+            for ((b, r), fv) in model.bodies.iter().zip(&rates).zip(&centres_v) {
+                let dw: [Atom; 3] = std::array::from_fn(|k| ctx.d_rate(&r.omega[k], j));
+                q += dot(&ctx.vec3(&b.torque)?, &dw);
+                if let Some((f, v)) = fv {
+                    let dv: [Atom; 3] = std::array::from_fn(|k| ctx.d_rate(&v[k], j));
+                    q += dot(f, &dv);
+                }
+            }
+            Ok(q.expand())
+        })
+        .collect::<Result<_, _>>()?;
     let mut rows = Vec::with_capacity(n);
     for j in 0..n {
         let mut row = e(j);
@@ -99,7 +128,7 @@ pub fn derive(ctx: &Ctx<'_>) -> Result<Lagrangian, Error> {
         }
         let forces = match &model.forces {
             Some(f) => ctx.atom(&f.value[j])?,
-            None => ctx.d_rate(&power, j),
+            None => applied[j].clone(),
         };
         let row = ctx.eliminate_contact(&(row - forces), &rolling);
         rows.push(ctx.poly(&row)?);
@@ -123,6 +152,9 @@ pub fn derive(ctx: &Ctx<'_>) -> Result<Lagrangian, Error> {
         energy_rate,
         contact_rates,
         contact_accels,
-        torque_power: ctx.poly(&power)?,
+        applied: applied
+            .iter()
+            .map(|a| ctx.poly(a))
+            .collect::<Result<_, _>>()?,
     })
 }

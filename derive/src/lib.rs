@@ -188,7 +188,7 @@ fn derive_on_worker(model: &Model) -> Result<Derivation, Error> {
     check_rates(&ctx, &derived)?;
     newton_euler::check_housing(&ctx, &derived)?;
     let l = lagrange::derive(&ctx)?;
-    check_forces(model, &l)?;
+    check_forces(&ctx, &l)?;
     let ne = newton_euler::derive(&ctx, newton_euler::Variant::Gyrostat)?;
     check_methods(model, &l.equations, &ne.equations)?;
     Ok(Derivation {
@@ -272,20 +272,25 @@ fn check_rates(ctx: &symbolic::Ctx<'_>, derived: &[kinematics::Rates]) -> Result
     Ok(())
 }
 
-/// Written generalized forces must equal ∂(Σ τ·Ω)/∂u_j, the torques' virtual power.
-fn check_forces(model: &Model, l: &lagrange::Lagrangian) -> Result<(), Error> {
+/// Written generalized forces must equal the applied torques' and forces' virtual power.
+fn check_forces(ctx: &symbolic::Ctx<'_>, l: &lagrange::Lagrangian) -> Result<(), Error> {
+    let model = ctx.model;
+    let Some(declared) = &model.forces else {
+        // Not written: they are the virtual power itself.
+        return Ok(());
+    };
     let names = model.names();
     for j in 0..model.n() {
-        let from_power = l.torque_power.coefficient_of_linear(Var::Rate(j));
-        if from_power != l.equations.forces[j] {
+        let written = ctx.poly(&ctx.atom(&declared.value[j])?)?;
+        if written != l.applied[j] {
             return Err(mismatch_at(
                 model,
-                model.forces.as_ref().and_then(|f| f.at.get(j)),
+                declared.at.get(j),
                 format!(
-                    "generalized force for '{}' is declared as {}, but the applied torques give {}",
+                    "generalized force for '{}' is declared as {}, but the applied torques and forces give {}",
                     model.coords[j],
-                    l.equations.forces[j].display(&names),
-                    from_power.display(&names)
+                    written.display(&names),
+                    l.applied[j].display(&names)
                 ),
             ));
         }

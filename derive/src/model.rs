@@ -142,6 +142,8 @@ struct RawBody {
     angular_velocity: Option<Spanned<Vec<Spanned<String>>>>,
     frame_angular_velocity: Option<Spanned<Vec<Spanned<String>>>>,
     torque: Option<Spanned<Vec<Spanned<String>>>>,
+    /// An applied force through the centre of mass, components in the body's frame.
+    force: Option<Spanned<Vec<Spanned<String>>>>,
     euler: Option<Spanned<Vec<Spanned<String>>>>,
     spin: Option<RawSpin>,
     shape: Option<Spanned<RawShape>>,
@@ -233,6 +235,9 @@ pub struct Body {
     pub frame_omega: Option<Declared<[Ast; 3]>>,
     /// Applied torque on the body, components in its frame.
     pub torque: [Ast; 3],
+    /// Applied force through the centre of mass, components in the body's frame (a push, a
+    /// thruster); its generalized forces are its virtual power, as for torques.
+    pub force: [Ast; 3],
     /// Thesis labels of the body's Euler equations about its X, Y, Z axes.
     pub euler: [String; 3],
     /// Set when the inertia is written in a frame that does not spin with the body.
@@ -1091,6 +1096,10 @@ impl Loader<'_> {
                 Some(t) => self.vector(&model, t, "torque", true)?,
                 None => std::array::from_fn(|_| Ast::Num(crate::ir::Rational::ZERO)),
             };
+            let force = match &b.force {
+                Some(t) => self.vector(&model, t, "force", true)?,
+                None => std::array::from_fn(|_| Ast::Num(crate::ir::Rational::ZERO)),
+            };
             let euler = match &b.euler {
                 None => ["X", "Y", "Z"].map(|a| format!("{name}.{a}")),
                 Some(v) if v.get_ref().len() == 3 => {
@@ -1122,6 +1131,7 @@ impl Loader<'_> {
                 omega,
                 frame_omega,
                 torque,
+                force,
                 euler,
                 spin,
                 shape,
@@ -1942,6 +1952,7 @@ fn square_roots(model: &Model) -> Vec<Ast> {
         all.extend(b.omega.iter().flat_map(|d| d.value.iter()));
         all.extend(b.frame_omega.iter().flat_map(|d| d.value.iter()));
         all.extend(b.torque.iter());
+        all.extend(b.force.iter());
         if let Some(s) = &b.spin {
             all.extend(s.housing.iter().flatten().flatten());
         }

@@ -144,7 +144,9 @@ pub(crate) fn derive(ctx: &Ctx<'_>, variant: Variant) -> Result<NewtonEuler, Err
     for &b in &order {
         let body = &model.bodies[b];
         let m = ctx.atom(&body.mass)?;
-        let mut f: Vec3 = std::array::from_fn(|i| &m * (&accel[b][i] - &gravity[i]));
+        // The joint carries m (a − g) less the applied force (ground axes).
+        let applied = to_ground(&rot[b], &ctx.vec3(&body.force)?);
+        let mut f: Vec3 = std::array::from_fn(|i| &m * (&accel[b][i] - &gravity[i]) - &applied[i]);
         for j in model.joints.iter().filter(|j| j.parent == Some(b)) {
             f = std::array::from_fn(|i| &f[i] + &f_in[j.child][i]);
         }

@@ -117,6 +117,9 @@ struct Kin {
     omega: V3,
     frame: V3,
     torque: V3,
+    /// The applied force, body axes and ground axes.
+    force: V3,
+    force_ground: V3,
     /// For a gyrostat: the spin coordinate and axis.
     spin: Option<(usize, usize)>,
 }
@@ -522,6 +525,8 @@ impl Builder<'_> {
             let omega_rate = self.subst3(&omega_rate, contact);
             // The centre's acceleration in ground axes (for the reactions).
             let a = self.mat_vec(&pose.r, &a_body);
+            let force = self.vec3(&b.force)?;
+            let force_ground = self.mat_vec(&pose.r, &force);
             out.push(Kin {
                 v_body,
                 a_body,
@@ -535,6 +540,8 @@ impl Builder<'_> {
                 omega,
                 frame,
                 torque: self.vec3(&b.torque)?,
+                force,
+                force_ground,
                 spin: b.spin.as_ref().map(|s| (s.coord, s.axis)),
             });
         }
@@ -629,6 +636,10 @@ impl Builder<'_> {
                 gr = self.g.sub(gr, w);
                 let f = self.g.dot(&partial_w[b][i], &k.torque);
                 q = self.g.add(q, f);
+                // The applied force on the centre: its virtual power along this speed.
+                let pvb = self.partial3(&k.v_body, Var::Rate(i))?;
+                let f = self.g.dot(&pvb, &k.force);
+                q = self.g.add(q, f);
             }
             rows.coriolis.push(c);
             rows.gravity.push(gr);
@@ -678,10 +689,20 @@ impl Builder<'_> {
             gravity: Vec::with_capacity(n),
             forces: Vec::with_capacity(n),
         };
-        let mut power = self.g.zero();
-        for k in kin {
-            let p = self.g.dot(&k.torque, &k.omega);
-            power = self.g.add(power, p);
+        // The applied torques' and forces' virtual power along each speed, τ·∂ω/∂u_j +
+        // F·∂v/∂u_j (exact also for loads that depend on the speeds).
+        let mut applied = Vec::with_capacity(n);
+        for j in 0..n {
+            let mut q = self.g.zero();
+            for k in kin {
+                let dw = self.partial3(&k.omega, Var::Rate(j))?;
+                let p = self.g.dot(&k.torque, &dw);
+                q = self.g.add(q, p);
+                let dv = self.partial3(&k.v_body, Var::Rate(j))?;
+                let p = self.g.dot(&k.force, &dv);
+                q = self.g.add(q, p);
+            }
+            applied.push(q);
         }
         for j in 0..n {
             let (mut rt, mut rv) = (e_t[j], e_v[j]);
@@ -701,7 +722,7 @@ impl Builder<'_> {
             rows.gravity.push(rv);
             rows.forces.push(match &model.forces {
                 Some(f) => self.ast(&f.value[j])?,
-                None => self.g.partial(power, Var::Rate(j))?,
+                None => applied[j],
             });
         }
         let tv = self.g.add(t, v);
@@ -737,6 +758,9 @@ impl Builder<'_> {
                 let rel = self.add3(&k.a, &ng);
                 let mf = self.scale3(k.mass, &rel);
                 f = self.add3(&f, &mf);
+                // The joint carries what the applied forces do not.
+                let nf = std::array::from_fn(|i| self.g.neg(k.force_ground[i]));
+                f = self.add3(&f, &nf);
             }
             let local = self.mat_t_vec(&frames[joint.at].r, &f);
             out.push(local);
@@ -828,7 +852,7 @@ pub fn derive(model: &Model) -> Result<Structured, Error> {
         for j in 0..model.n() {
             if identity::agree(&b.g, &[((), lagrange.forces[j], ne.forces[j])], POINTS).is_err() {
                 let message = format!(
-                    "generalized force for '{}' does not match the applied torques' virtual power",
+                    "generalized force for '{}' does not match the applied torques' and forces' virtual power",
                     model.coords[j]
                 );
                 return Err(match f.at.get(j) {

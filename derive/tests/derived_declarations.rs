@@ -194,7 +194,7 @@ fn a_wrong_generalized_force_is_rejected_where_it_is_written() {
     let e = error_at(&text, "beta = \"tau2\"");
     assert!(
         e.contains(
-            "generalized force for 'beta' is declared as tau2, but the applied torques give -tau2"
+            "generalized force for 'beta' is declared as tau2, but the applied torques and forces give -tau2"
         ),
         "{e}"
     );
