@@ -194,7 +194,7 @@ fn bad_models() -> Vec<(&'static str, Vec<u8>, &'static str)> {
                 "WCF * RotY(beta) * Trans(0, 0, l)",
                 "WCF * RotY(tau2) * Trans(0, 0, l)",
             ),
-            "RotY() takes a coordinate or a parameter (a constant angle, or minus one), found 'tau2'",
+            "RotY(tau2): 'tau2' is neither a coordinate nor a parameter",
         ),
         (
             "com-coordinate",
