@@ -47,9 +47,9 @@ pub struct Prepared {
 pub fn prepare(d: &Derived) -> Result<Prepared, String> {
     let p = plan::plan(d).map_err(|e| e.to_string())?;
     let model = d.model();
-    if p.contact.roots.len() != 2 {
+    if !matches!(p.contact.roots.len(), 0 | 2) {
         return Err(format!(
-            "{}: the simulation needs two contact coordinates, found {}",
+            "{}: {} contact coordinates: the simulation takes two (a point rolling on the ground) or none (a fixed base)",
             model.file.display(),
             p.contact.roots.len()
         ));
@@ -229,6 +229,10 @@ impl<const N: usize, const I: usize> System<N, I> for Interpreted<N, I> {
         let m = &self.shared.model;
         !m.dependent.is_empty() || !m.dependent_speeds.is_empty()
     }
+    fn contact_coordinates(&self) -> Vec<&str> {
+        let m = &self.shared.model;
+        m.coords[m.n()..].iter().map(String::as_str).collect()
+    }
     fn spin_coordinates(&self) -> Vec<usize> {
         self.shared.model.spin_coordinates()
     }
@@ -261,7 +265,13 @@ impl<const N: usize, const I: usize> System<N, I> for Interpreted<N, I> {
         self.run(
             &self.shared.contact_rates,
             &self.args(q, u, &[], &[]),
-            |v| [v[0], v[1]],
+            // A fixed base has no contact point: it stays where it is.
+            |v| {
+                [
+                    v.first().copied().unwrap_or(0.0),
+                    v.get(1).copied().unwrap_or(0.0),
+                ]
+            },
         )
     }
     fn contact_force(&self, q: &[f64; N], u: &[f64; N], a: &[f64; N]) -> Option<[f64; 3]> {

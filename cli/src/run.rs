@@ -219,13 +219,18 @@ pub(crate) fn point<const N: usize, const I: usize, S: System<N, I>>(
             .and_then(|b| coords.iter().position(|c| *c == b))
         {
             x.u[k] = v;
-        } else if name == "x" || name == "y" {
-            x.xy[usize::from(name == "y")] = v;
+        } else if let Some(k) = sys.contact_coordinates().iter().position(|c| *c == name) {
+            x.xy[k] = v;
         } else {
+            let all: Vec<&str> = coords
+                .iter()
+                .copied()
+                .chain(sys.contact_coordinates())
+                .collect();
             return Err(Error::Input(format!(
-                "{flag} {a}: '{name}' is not a coordinate of {} (coordinates: {}, x, y, and <coordinate>_dot)",
+                "{flag} {a}: '{name}' is not a coordinate of {} (coordinates: {}, and <coordinate>_dot)",
                 sys.name(),
-                coords.join(", ")
+                all.join(", ")
             )));
         }
     }
@@ -314,7 +319,10 @@ fn simulate_model<const N: usize, const I: usize, S: System<N, I>>(
     let mut table = Table::default();
     table.header.push("t".into());
     table.header.extend(coords.iter().map(|c| c.to_string()));
-    table.header.extend(["x".to_string(), "y".to_string()]);
+    // The contact point's coordinates, by the model's own names (none for a fixed base).
+    let contact = sys.contact_coordinates();
+    let nc = contact.len();
+    table.header.extend(contact.iter().map(|c| c.to_string()));
     table
         .header
         .extend(coords.iter().map(|c| format!("{c}_dot")));
@@ -343,7 +351,7 @@ fn simulate_model<const N: usize, const I: usize, S: System<N, I>>(
         let mut row = Vec::with_capacity(2 * N + 4);
         row.push(s.t);
         row.extend(s.state.q);
-        row.extend(s.state.xy);
+        row.extend(&s.state.xy[..nc]);
         row.extend(s.state.u);
         row.push(s.energy);
         line.clear();
@@ -502,7 +510,14 @@ fn animation<const N: usize, const I: usize, S: System<N, I>>(
     let rows: Vec<(f64, Vec<f64>)> = table
         .rows
         .iter()
-        .map(|r| (r[0], r[1..N + 3].to_vec()))
+        .map(|r| {
+            // q, then the contact point (the origin for a fixed base).
+            let mut v = r[1..N + 1].to_vec();
+            let nc = sys.contact_coordinates().len();
+            v.extend(&r[N + 1..N + 1 + nc]);
+            v.resize(N + 2, 0.0);
+            (r[0], v)
+        })
         .collect();
     crate::animate::page(&model, &values, &rows).map_err(Error::Input)
 }

@@ -1332,3 +1332,114 @@ fn forces_on_the_thesis_wheel_agree_by_both_methods() {
         "{e}"
     );
 }
+
+/// A fixed-base robot is a first-class model (no contact coordinates, no dummies): the double
+/// pendulum derives exactly by both methods, prints C that compiles under the strict flags
+/// (no zero-size array) in double and float, simulates with CSV columns of its own
+/// coordinates only, conserving energy, and linearizes to the closed form of its small
+/// oscillations, `det(K − ω² M0) = 0` with `M0 = [[I1 + m1 a1² + m2 l1², m2 l1 a2],
+/// [m2 l1 a2, I2 + m2 a2²]]`, `K = g diag(m1 a1 + m2 l1, m2 a2)`.
+#[test]
+fn a_fixed_base_pendulum_is_a_model_of_its_own() {
+    let dir = scratch("fixed-base");
+    let file = "cli/tests/data/double_pendulum.toml";
+    let o = unicycle(&[
+        "derive",
+        file,
+        "--emit",
+        "rust,c,matlab",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        o.status.success() && e.contains("exact symbolic difference zero"),
+        "{e}"
+    );
+    for c in ["double_pendulum.c", "double_pendulum_f32.c"] {
+        if let Ok(g) = Command::new("gcc")
+            .args([
+                "-std=c99",
+                "-O2",
+                "-Wall",
+                "-Wextra",
+                "-Werror",
+                "-pedantic",
+                "-c",
+                "-o",
+            ])
+            .arg(dir.join("x.o"))
+            .arg(dir.join("c").join(c))
+            .output()
+        {
+            assert!(
+                g.status.success(),
+                "{c}: {}",
+                String::from_utf8_lossy(&g.stderr)
+            );
+        }
+    }
+    let h = std::fs::read_to_string(dir.join("c/double_pendulum.h")).unwrap();
+    assert!(h.contains("DOUBLE_PENDULUM_NCONTACT 0") && !h.contains("contact_velocity"));
+    let csv = dir.join("s.csv");
+    let o = unicycle(&[
+        "simulate",
+        file,
+        "--init",
+        "b1=1.0",
+        "--init",
+        "b2=-0.5",
+        "--t-end",
+        "3",
+        "--dt",
+        "0.001",
+        "--out",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (header, rows) = csv_rows(&csv);
+    assert_eq!(header, ["t", "b1", "b2", "b1_dot", "b2_dot", "energy"]);
+    let e0 = rows[0][5];
+    let drift = rows.iter().map(|r| (r[5] - e0).abs()).fold(0.0, f64::max);
+    assert!(drift < 1e-8 * e0.abs(), "{drift}");
+    let out = dir.join("lin.json");
+    let o = unicycle(&[
+        "linearize",
+        file,
+        "--format",
+        "json",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let mut w: Vec<f64> = v["eigenvalues"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p[1].as_f64().unwrap())
+        .filter(|im| *im > 0.0)
+        .collect();
+    w.sort_by(f64::total_cmp);
+    let (g, m1, m2, l1, a1, a2, i1, i2): (f64, f64, f64, f64, f64, f64, f64, f64) =
+        (9.81, 1.0, 0.7, 0.6, 0.3, 0.25, 0.03, 0.02);
+    let (m11, m12, m22) = (
+        i1 + m1 * a1 * a1 + m2 * l1 * l1,
+        m2 * l1 * a2,
+        i2 + m2 * a2 * a2,
+    );
+    let (k1, k2) = (g * (m1 * a1 + m2 * l1), g * m2 * a2);
+    // det(K − λ M0) = 0 for λ = ω²: (m11 m22 − m12²) λ² − (k1 m22 + k2 m11) λ + k1 k2 = 0.
+    let (qa, qb, qc) = (m11 * m22 - m12 * m12, -(k1 * m22 + k2 * m11), k1 * k2);
+    let d = (qb * qb - 4.0 * qa * qc).sqrt();
+    let want = [
+        ((-qb - d) / (2.0 * qa)).sqrt(),
+        ((-qb + d) / (2.0 * qa)).sqrt(),
+    ];
+    eprintln!("fixed base: frequencies {w:?} rad/s, closed form {want:?}");
+    assert_eq!(w.len(), 2);
+    for (a, b) in w.iter().zip(want) {
+        assert!((a - b).abs() < 1e-9 * b, "{a} vs {b}");
+    }
+}

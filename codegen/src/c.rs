@@ -230,7 +230,9 @@ impl Unit<'_> {
         let _ = writeln!(h, "const char *{p}_param_names(int i);");
         let _ = writeln!(h, "/* The model file's default parameters. */");
         let _ = writeln!(h, "void {p}_default_params(double params[{up}_NPARAMS]);");
-        for s in &SIGS {
+        // A fixed base has no contact point: no contact function (and no zero-size array).
+        let has = |s: &Sig| s.name != "contact_velocity" || !plan.contact.roots.is_empty();
+        for s in SIGS.iter().filter(|s| has(s)) {
             let doc = s
                 .doc
                 .replace("ERR_", &format!("{up}_ERR_"))
@@ -392,6 +394,9 @@ impl Unit<'_> {
         ];
         for (f, si) in simple {
             let sig = &SIGS[si];
+            if sig.name == "contact_velocity" && plan.contact.roots.is_empty() {
+                continue;
+            }
             let (stmts, outs) = self.body(f);
             let _ = writeln!(c, "{}\n{{", self.signature(sig));
             c.push_str(&self.unused(f, false, sig));

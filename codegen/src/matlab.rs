@@ -101,17 +101,20 @@ pub fn files(plan: &Plan<'_>, source: &str) -> Result<Vec<(String, String)>, Err
             Shape::Column,
         ),
     );
-    add(
-        "contact_velocity",
-        pr.function(
-            "v",
+    // A fixed base has no contact point, and no contact function.
+    if !plan.contact.roots.is_empty() {
+        add(
             "contact_velocity",
-            "p, q, u",
-            "Velocity of the ground contact point, a column.",
-            &plan.contact,
-            Shape::Column,
-        ),
-    );
+            pr.function(
+                "v",
+                "contact_velocity",
+                "p, q, u",
+                "Velocity of the ground contact point, a column.",
+                &plan.contact,
+                Shape::Column,
+            ),
+        );
+    }
     add("forward_dynamics", pr.forward_dynamics());
     add("default_params", pr.default_params());
     add("example", pr.example());

@@ -905,13 +905,25 @@ fn single_module(
 /// ground-contact body, where the contact force is among the reactions).
 fn dynamics_impl(plan: &Plan<'_>) -> Result<TokenStream, Error> {
     let model = &plan.model;
-    if plan.contact.roots.len() != 2 {
-        return Err(Error(format!(
-            "model '{}': the runtime trait needs two contact coordinates, found {}",
-            model.name,
-            plan.contact.roots.len()
-        )));
-    }
+    // A rolling model's contact point moves in the ground plane (two contact coordinates); a
+    // fixed-base one has none, and its contact velocity is zero.
+    let contact_names: Vec<&str> = model.coords[model.n()..]
+        .iter()
+        .map(String::as_str)
+        .collect();
+    let contact_velocity = match plan.contact.roots.len() {
+        2 => quote!(Model::contact_velocity(self, q, u)),
+        0 => quote! {
+            let _ = (q, u);
+            [0.0, 0.0]
+        },
+        k => {
+            return Err(Error(format!(
+                "model '{}': {k} contact coordinates; the runtime has two (a point rolling on the ground) or none (a fixed base)",
+                model.name
+            )))
+        }
+    };
     let name = &model.name;
     let np = model.params.len();
     let defaults: Vec<TokenStream> = model.params.iter().map(|p| lit(p.value)).collect();
@@ -971,6 +983,7 @@ fn dynamics_impl(plan: &Plan<'_>) -> Result<TokenStream, Error> {
             const REACTIONS: &'static [&'static str] = &REACTIONS;
             const SPIN_COORDINATES: &'static [usize] = &[#(#spins),*];
             const TILT: Option<usize> = #tilt;
+            const CONTACT_COORDINATES: &'static [&'static str] = &[#(#contact_names),*];
 
             fn from_params(values: &[f64]) -> Result<Model, Error> {
                 let v: [f64; #np] = values.try_into().map_err(|_| Error::InvalidParameter { name: "parameters", reason: #count })?;
@@ -1000,7 +1013,7 @@ fn dynamics_impl(plan: &Plan<'_>) -> Result<TokenStream, Error> {
                 Model::energy(self, q, u)
             }
             fn contact_velocity(&self, q: &[f64; DOF], u: &[f64; DOF]) -> [f64; 2] {
-                Model::contact_velocity(self, q, u)
+                #contact_velocity
             }
             fn rhs_jacobian(&self, q: &[f64; DOF], u: &[f64; DOF], tau: &[f64; INPUTS]) -> ([[f64; DOF]; DOF], [[f64; DOF]; DOF], [[f64; INPUTS]; DOF]) {
                 Model::rhs_jacobian(self, q, u, tau)

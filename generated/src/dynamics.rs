@@ -24,6 +24,9 @@ pub trait Dynamics<const N: usize, const I: usize>: Sized {
     /// The coordinate that tilts the ground-contact body about its forward (X) axis, if its
     /// frame has one: at ±π/2 a wheel lies flat.
     const TILT: Option<usize>;
+    /// The contact coordinates (the ground contact point's position, e.g. `x, y`), integrated
+    /// from [`Dynamics::contact_velocity`]; empty for a fixed-base model.
+    const CONTACT_COORDINATES: &'static [&'static str];
 
     /// The model with parameters in the order of [`Dynamics::PARAMETERS`] (validated).
     fn from_params(values: &[f64]) -> Result<Self, Error>;
@@ -41,7 +44,8 @@ pub trait Dynamics<const N: usize, const I: usize>: Sized {
         tau: &[f64; I],
     ) -> Result<[f64; N], Error>;
     fn energy(&self, q: &[f64; N], u: &[f64; N]) -> f64;
-    /// Velocity of the ground contact point (its two coordinates' rates).
+    /// Velocity of the ground contact point (its two coordinates' rates; zero for a fixed
+    /// base).
     fn contact_velocity(&self, q: &[f64; N], u: &[f64; N]) -> [f64; 2];
     /// `(∂r/∂q, ∂r/∂u, ∂r/∂τ)` of `r = Q − C − G`.
     #[allow(clippy::type_complexity)]

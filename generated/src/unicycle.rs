@@ -1916,6 +1916,7 @@ impl crate::Dynamics<DOF, INPUTS> for Model {
     const REACTIONS: &'static [&'static str] = &REACTIONS;
     const SPIN_COORDINATES: &'static [usize] = &[0usize, 4usize];
     const TILT: Option<usize> = Some(1usize);
+    const CONTACT_COORDINATES: &'static [&'static str] = &["x", "y"];
     fn from_params(values: &[f64]) -> Result<Model, Error> {
         let v: [f64; 16usize] = values
             .try_into()

@@ -23,6 +23,9 @@ pub trait System<const N: usize, const I: usize>: Sized {
     fn with_params(&self, values: &[f64]) -> Result<Self, Error>;
     /// Coordinates that are rotor spin angles.
     fn spin_coordinates(&self) -> Vec<usize>;
+    /// The contact coordinates (the ground contact point, e.g. `x, y`); empty for a fixed
+    /// base, whose contact velocity is zero.
+    fn contact_coordinates(&self) -> Vec<&str>;
     /// The coordinate that tilts the ground-contact body about its forward axis, if any.
     fn tilt(&self) -> Option<usize>;
     fn forward_dynamics(
@@ -108,6 +111,9 @@ impl<const N: usize, const I: usize, D: Dynamics<N, I>> System<N, I> for D {
     }
     fn spin_coordinates(&self) -> Vec<usize> {
         D::SPIN_COORDINATES.to_vec()
+    }
+    fn contact_coordinates(&self) -> Vec<&str> {
+        D::CONTACT_COORDINATES.to_vec()
     }
     fn tilt(&self) -> Option<usize> {
         D::TILT

@@ -2,8 +2,13 @@
 //! Symbolica runs here only; the crate itself depends on `unicycle-dynamics` alone.
 
 fn main() {
-    // The pendulum is small (expanded form); the six-link chain is derived in structured form.
-    for model in ["models/wheel_pendulum.toml", "models/wheel_chain_6.toml"] {
+    // The pendulum is small (expanded form); the six-link chain is derived in structured form;
+    // the double pendulum stands on a fixed base (no contact coordinates).
+    for model in [
+        "models/wheel_pendulum.toml",
+        "models/wheel_chain_6.toml",
+        "models/double_pendulum.toml",
+    ] {
         if let Err(e) = unicycle_codegen::Config::new().compile(model) {
             println!("cargo:warning={e}");
             std::process::exit(1);

@@ -15,3 +15,9 @@ pub mod wheel_pendulum {
 pub mod wheel_chain_6 {
     include!(concat!(env!("OUT_DIR"), "/wheel_chain_6.rs"));
 }
+
+/// A double pendulum on a fixed pivot: no contact coordinates at all.
+#[allow(clippy::all, unused_parens)]
+pub mod double_pendulum {
+    include!(concat!(env!("OUT_DIR"), "/double_pendulum.rs"));
+}
