@@ -1443,3 +1443,95 @@ fn a_fixed_base_pendulum_is_a_model_of_its_own() {
         assert!((a - b).abs() < 1e-9 * b, "{a} vs {b}");
     }
 }
+
+/// Springs and dampers are expressions of the state in torques (or forces): a torsional
+/// spring-damper at the elbow, `-k b2 - c b2_dot` on link 2 and its reaction on link 1. The
+/// spring lands in G, the damper in C, both methods agree exactly; undamped, the frequencies
+/// are the closed form's with the spring `k [[1, -1], [-1, 1]]` added to K (absolute angles);
+/// damped, every mode decays.
+#[test]
+fn a_spring_damper_is_an_expression() {
+    let dir = scratch("spring");
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/double_pendulum.toml"
+    ))
+    .unwrap();
+    let sprung = |c: f64| {
+        text.replacen("name = \"double_pendulum\"", "name = \"sprung\"", 1)
+            .replace(
+                "I2 = { value = 0.02,",
+                &format!("k = {{ value = 3.0, doc = \"elbow spring\" }}\nc = {{ value = {c:?}, doc = \"elbow damper\" }}\nI2 = {{ value = 0.02,"),
+            )
+            .replace("torque = [\"0\", \"tau1 - tau2\", \"0\"]", "torque = [\"0\", \"tau1 - tau2 + k*b2 + c*b2_dot\", \"0\"]")
+            .replace("torque = [\"0\", \"tau2\", \"0\"]", "torque = [\"0\", \"tau2 - k*b2 - c*b2_dot\", \"0\"]")
+    };
+    let eig = |c: f64| -> Vec<(f64, f64)> {
+        let file = dir.join(format!("sprung_{c}.toml"));
+        std::fs::write(&file, sprung(c)).unwrap();
+        let out = dir.join(format!("lin_{c}.json"));
+        let o = unicycle(&[
+            "linearize",
+            file.to_str().unwrap(),
+            "--format",
+            "json",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+        v["eigenvalues"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| (p[0].as_f64().unwrap(), p[1].as_f64().unwrap()))
+            .collect()
+    };
+    let (g, m1, m2, l1, a1, a2, i1, i2, k): (f64, f64, f64, f64, f64, f64, f64, f64, f64) =
+        (9.81, 1.0, 0.7, 0.6, 0.3, 0.25, 0.03, 0.02, 3.0);
+    let (m11, m12, m22) = (
+        i1 + m1 * a1 * a1 + m2 * l1 * l1,
+        m2 * l1 * a2,
+        i2 + m2 * a2 * a2,
+    );
+    let (k11, k12, k22) = (g * (m1 * a1 + m2 * l1) + k, -k, g * m2 * a2 + k);
+    let (qa, qb, qc) = (
+        m11 * m22 - m12 * m12,
+        -(k11 * m22 + k22 * m11 - 2.0 * k12 * m12),
+        k11 * k22 - k12 * k12,
+    );
+    let d = (qb * qb - 4.0 * qa * qc).sqrt();
+    let want = [
+        ((-qb - d) / (2.0 * qa)).sqrt(),
+        ((-qb + d) / (2.0 * qa)).sqrt(),
+    ];
+    let mut w: Vec<f64> = eig(0.0)
+        .iter()
+        .map(|p| p.1)
+        .filter(|im| *im > 0.0)
+        .collect();
+    w.sort_by(f64::total_cmp);
+    eprintln!("spring: frequencies {w:?}, closed form {want:?}");
+    assert_eq!(w.len(), 2);
+    for (a, b) in w.iter().zip(want) {
+        assert!((a - b).abs() < 1e-9 * b, "{a} vs {b}");
+    }
+    let damped = eig(0.05);
+    assert!(damped.iter().all(|(re, _)| *re < -1e-6), "{damped:?}");
+    // The derivation states the spring in G and the damper in C.
+    let out = dir.join("eq");
+    let file = dir.join("sprung_0.05.toml");
+    let o = unicycle(&[
+        "derive",
+        file.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success());
+    let eq = std::fs::read_to_string(out.join("sprung.lagrange.txt")).unwrap();
+    assert!(
+        eq.contains("+ k*b2\n") && eq.contains("+ c*b2_dot\n"),
+        "{eq}"
+    );
+}
