@@ -1535,3 +1535,30 @@ fn a_spring_damper_is_an_expression() {
         "{eq}"
     );
 }
+
+/// A joint whose point is not on the hinge (the rod's hinge placed at the rod's centre of
+/// mass instead of the axle) is refused where it is written, naming the joint and the body it
+/// moves against (it used to surface as the methods disagreeing about some M entry).
+#[test]
+fn a_joint_off_its_hinge_is_named() {
+    let dir = scratch("joint-off-hinge");
+    let text = std::fs::read_to_string(common::model_path("wheel_frame"))
+        .unwrap()
+        .replace("at = \"WCF\"\n", "at = \"LCF\"\n");
+    let file = dir.join("wf.toml");
+    std::fs::write(&file, text).unwrap();
+    let o = unicycle(&[
+        "derive",
+        file.to_str().unwrap(),
+        "--out",
+        dir.join("o").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        e.contains("wf.toml:")
+            && e.contains("joint 'axle'")
+            && e.contains("moves relative to its parent 'wheel'"),
+        "{e}"
+    );
+}

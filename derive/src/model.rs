@@ -1180,7 +1180,70 @@ impl Loader<'_> {
             model.transformations = Some(self.transformations(&model, t)?);
         }
         model.derived = square_roots(&model);
+        self.check_joint_points(&model, &raw.joints)?;
         Ok(model)
+    }
+
+    /// A joint between two bodies acts at a point fixed in both (a hinge's point on its
+    /// axis): its `at` frame's origin must keep its place in the parent's and in the child's
+    /// frame as the coordinates move (checked numerically at a few random configurations and
+    /// the default parameters). Otherwise the Newton–Euler bookkeeping is wrong and the methods
+    /// would disagree far from the cause; the error names the joint where it is written.
+    fn check_joint_points(&self, model: &Model, raw: &[RawJoint]) -> Result<(), Error> {
+        let Some(params) = model.with_derived(&model.default_values()) else {
+            return Ok(());
+        };
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut samples = Vec::new();
+        for _ in 0..3 {
+            let coords: Vec<f64> = (0..model.coords.len())
+                .map(|_| {
+                    seed ^= seed << 13;
+                    seed ^= seed >> 7;
+                    seed ^= seed << 17;
+                    (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+                })
+                .collect();
+            let at = crate::pose::At {
+                params: &params,
+                coords: &coords,
+            };
+            match crate::pose::frames(model, &at) {
+                Some(f) => samples.push(f),
+                None => return Ok(()),
+            }
+        }
+        // The origin of frame `p` in the axes of frame `b`: Rᵀ (o_p − o_b).
+        let local = |f: &[crate::pose::Pose], p: usize, b: usize| -> [f64; 3] {
+            let d: [f64; 3] = std::array::from_fn(|i| f[p].origin[i] - f[b].origin[i]);
+            std::array::from_fn(|j| (0..3).map(|i| f[b].rotation[i][j] * d[i]).sum())
+        };
+        for (joint, rj) in model.joints.iter().zip(raw) {
+            let Some(parent) = joint.parent else { continue };
+            for (who, body) in [("parent", parent), ("child", joint.child)] {
+                let frame = model.bodies[body].frame;
+                let first = local(&samples[0], joint.at, frame);
+                for s in &samples[1..] {
+                    let other = local(s, joint.at, frame);
+                    let moved = (0..3)
+                        .map(|i| (other[i] - first[i]).abs())
+                        .fold(0.0, f64::max);
+                    let scale = 1.0 + first.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                    if moved > 1e-9 * scale {
+                        return Err(self.err(
+                            rj.at.span().start,
+                            format!(
+                                "joint '{}': its point (the origin of frame '{}') moves relative to its {who} '{}' (by {moved:.3} at random configurations): a joint acts at a point fixed in both bodies, e.g. on a hinge's axis",
+                                joint.name,
+                                model.frames[joint.at].name,
+                                model.bodies[body].name,
+                            ),
+                        ));
+                    }
+                }
+            }
+        }
+        Ok(())
     }
 
     /// Where a top-level section is written (the line of its header or key), for errors
