@@ -3,7 +3,7 @@
 //! text there. A model file may come from anyone; its names are validated identifiers, but its
 //! prose is arbitrary.
 //!
-//! Every function first reduces the text to one line ([`line`]): line breaks, other control
+//! Every function first reduces the text to one line ([`line()`]): line breaks, other control
 //! characters and the invisible bidirectional-override and zero-width characters (which can
 //! make code read differently from what compiles) become single spaces. Then each target's
 //! own comment or markup syntax is neutralised.

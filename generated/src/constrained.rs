@@ -102,7 +102,9 @@ fn residuals<const N: usize>(h: &[f64], a: &[[f64; N]], u: &[f64; N]) -> (f64, f
             scale += (x * v).abs();
         }
         vmax = vmax.max(s.abs());
-        if !(s.abs() <= VELOCITY_TOLERANCE_ABS + VELOCITY_TOLERANCE * scale) {
+        // NaN is outside too.
+        let inside = s.abs() <= VELOCITY_TOLERANCE_ABS + VELOCITY_TOLERANCE * scale;
+        if !inside {
             within = false;
         }
     }
@@ -308,7 +310,8 @@ pub fn consistent<D: Dynamics<N, I>, const N: usize, const I: usize>(
         u[j] = rhs[k];
     }
     let (_, velocity, _) = residuals(&h[..nh], &rows[..m], u);
-    if !(residual <= CONVERGED) || !velocity.is_finite() {
+    let converged = residual.is_finite() && residual <= CONVERGED;
+    if !converged || !velocity.is_finite() {
         return Err(Error::NotConverged {
             holonomic: residual,
             velocity,
