@@ -751,3 +751,65 @@ fn another_users_lock_never_blocks() {
     drop((held, usual));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Names become identifiers in every target: keywords (also in the lower case of a Rust
+/// field), a leading digit or underscore, a model name that would be another's f32 twin, are
+/// refused where they are written.
+#[test]
+fn names_that_would_break_a_target_are_refused() {
+    let dir = scratch("names");
+    let base = std::fs::read_to_string(root().join("models/wheel.toml")).unwrap();
+    for (k, (from, to, says)) in [
+        (
+            "m = { value = 2.0,",
+            "Type = { value = 2.0,",
+            "keyword of Rust",
+        ),
+        (
+            "m = { value = 2.0,",
+            "end = { value = 2.0,",
+            "keyword of MATLAB",
+        ),
+        (
+            "m = { value = 2.0,",
+            "double = { value = 2.0,",
+            "keyword of C",
+        ),
+        (
+            "m = { value = 2.0,",
+            "_m = { value = 2.0,",
+            "must be an identifier",
+        ),
+        (
+            "name = \"wheel\"",
+            "name = \"2wheel\"",
+            "starting with a letter",
+        ),
+        (
+            "name = \"wheel\"",
+            "name = \"wheel_f32\"",
+            "single-precision twin",
+        ),
+        ("name = \"wheel\"", "name = \"loop\"", "keyword of Rust"),
+    ]
+    .iter()
+    .enumerate()
+    {
+        let f = dir.join(format!("n{k}.toml"));
+        std::fs::write(&f, base.replacen(from, to, 1)).unwrap();
+        let o = unicycle(&[
+            "derive",
+            f.to_str().unwrap(),
+            "--out",
+            dir.join("o").to_str().unwrap(),
+        ]);
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{k}: {e}");
+        assert!(
+            e.contains(says) && e.contains(&format!("n{k}.toml:")),
+            "{k}: {e}"
+        );
+    }
+    assert!(!dir.join("o").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -805,11 +805,12 @@ impl Loader<'_> {
         if KEYWORDS.contains(&n.as_str()) || n.ends_with("_dot") || n.ends_with("_ddot") {
             return Err(self.err(s.span().start, format!("{what} name '{n}' is reserved")));
         }
-        if let Some(lang) = reserved_in(n) {
+        // Also in lower case: parameters become snake-case fields (`Type` would be `type`).
+        if let Some(lang) = reserved_in(n).or_else(|| reserved_in(&n.to_lowercase())) {
             return Err(self.err(
                 s.span().start,
                 format!(
-                    "{what} name '{n}' is a keyword of {lang}, a language the code is printed in"
+                    "{what} name '{n}' is a keyword of {lang} (in lower case, as a field), a language the code is printed in"
                 ),
             ));
         }
