@@ -1562,3 +1562,38 @@ fn a_joint_off_its_hinge_is_named() {
         "{e}"
     );
 }
+
+/// A lone rolling disc by `[[wheels]]` needs no invented joint (it used to be refused: "hangs
+/// from no [[joints]] entry"). Its upright rolling loses stability below Routh's critical
+/// spin `Ω_c² = m g r A / (C (m r² + C))` (A about a diameter, C about the axle), found by
+/// `sweep` on the constraint manifold. (This crossing is a pair meeting at zero, located by
+/// the unstable count to about the square of the roundoff band: 1e-8 here.)
+#[test]
+fn a_lone_rolling_disc_needs_no_joint() {
+    let dir = scratch("disc");
+    let out = dir.join("sweep.json");
+    let o = unicycle(&[
+        "sweep",
+        "cli/tests/data/rolling_disc.toml",
+        "--vary",
+        "spin_dot=0.5:10",
+        "--steps",
+        "20",
+        "--format",
+        "json",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let c = v["crossings"].as_array().unwrap();
+    assert_eq!(c.len(), 1, "{c:?}");
+    let (m, g, r, a, cc): (f64, f64, f64, f64, f64) = (2.0, 9.81, 0.3, 0.045, 0.09);
+    let want = (m * g * r * a / (cc * (m * r * r + cc))).sqrt();
+    let got = c[0]["value"].as_f64().unwrap();
+    eprintln!("rolling disc: critical spin {got} rad/s, Routh {want}");
+    assert!((got - want).abs() < 1e-8 * want, "{got} vs {want}");
+    assert_eq!(c[0]["unstable_below"], 1);
+    assert_eq!(c[0]["unstable_above"], 0);
+}

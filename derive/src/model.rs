@@ -1151,7 +1151,12 @@ impl Loader<'_> {
                 }
             }
         }
-        self.joints(&mut model, &raw.joints, &mut seen)?;
+        let wheel_bodies: Vec<String> = raw
+            .wheels
+            .iter()
+            .map(|w| w.body.get_ref().clone())
+            .collect();
+        self.joints(&mut model, &raw.joints, &wheel_bodies, &mut seen)?;
         self.wheels(&mut model, &raw.wheels, &raw.coordinates)?;
 
         if let Some(gf) = &raw.generalized_forces {
@@ -1523,6 +1528,7 @@ impl Loader<'_> {
         &self,
         model: &mut Model,
         raw: &[RawJoint],
+        wheel_bodies: &[String],
         seen: &mut HashSet<String>,
     ) -> Result<(), Error> {
         let body = |s: &Spanned<String>| model.bodies.iter().position(|b| &b.name == s.get_ref());
@@ -1635,7 +1641,9 @@ impl Loader<'_> {
             });
         }
         for (b, body) in model.bodies.iter().enumerate() {
-            if !joints.iter().any(|j| j.child == b) {
+            // A rolling wheel's connection to the ground is its derived contact.
+            let rolls = wheel_bodies.iter().any(|w| w == &body.name);
+            if !rolls && !joints.iter().any(|j| j.child == b) {
                 return Err(self.err(
                     0,
                     format!(

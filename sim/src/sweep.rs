@@ -299,7 +299,10 @@ fn locate(
     }
     let ev = eval(value)?;
     let (_, im) = nearest_axis(&ev).unwrap_or((0.0, 0.0));
-    let oscillatory = im.abs() > 1e-6 * ev.iter().map(|(r, i)| r.hypot(*i)).fold(1.0, f64::max);
+    // A pair meeting at zero and leaving along the imaginary axis is found where its
+    // frequency is still of the order of the roundoff band (it grows like a square root
+    // from the crossing): a Hopf pair crosses at a frequency far above that band.
+    let oscillatory = im.abs() > 100.0 * tolerance(&ev);
     let ascending = hi0 > lo0;
     let (below, above) = if ascending {
         (c_lo, c_hi)
