@@ -24,6 +24,10 @@ struct Shared {
     jac: Tape,
     dm: Tape,
     reactions: Tape,
+    /// A model with wheels: its constraint functions and the constrained solve (dependent
+    /// coordinates by Newton, dependent speeds from `A u = 0`, then `M u̇ = r + Aᵀ λ`,
+    /// `A u̇ + b = 0`), evaluated on the derivation's graph.
+    manifold: Option<unicycle_derive::constrained::Constrained>,
 }
 
 /// A derived model evaluated by tapes, with `N` coordinates and `I` inputs.
@@ -54,6 +58,12 @@ pub fn prepare(d: &Derived) -> Result<Prepared, String> {
             p.contact.roots.len()
         ));
     }
+    let manifold = match d {
+        Derived::Structured(s) if !model.wheels.is_empty() => {
+            Some(unicycle_derive::constrained::Constrained::new(s).map_err(|e| e.to_string())?)
+        }
+        _ => None,
+    };
     let shared = Arc::new(Shared {
         model: model.clone(),
         upper: p.upper.clone(),
@@ -65,6 +75,7 @@ pub fn prepare(d: &Derived) -> Result<Prepared, String> {
         jac: Tape::new(&p.jac),
         dm: Tape::new(&p.dm),
         reactions: Tape::new(&p.reactions),
+        manifold,
     });
     Ok(Prepared {
         n: p.n,
@@ -72,18 +83,6 @@ pub fn prepare(d: &Derived) -> Result<Prepared, String> {
         shared,
         defaults: model.default_values(),
     })
-}
-
-impl Prepared {
-    /// Whether the model has wheel constraints (dependent coordinates or speeds).
-    pub fn is_constrained(&self) -> bool {
-        let m = &self.shared.model;
-        !m.dependent.is_empty() || !m.dependent_speeds.is_empty()
-    }
-
-    pub fn name(&self) -> &str {
-        &self.shared.model.name
-    }
 }
 
 impl<const N: usize, const I: usize> Interpreted<N, I> {
@@ -223,11 +222,35 @@ impl<const N: usize, const I: usize> System<N, I> for Interpreted<N, I> {
             consts,
         })
     }
-    /// A constrained model linearizes on its manifold (from its model file); its tapes hold
-    /// no constraint functions, so it does not simulate here.
+    /// A constrained model linearizes on its manifold (from its model file) and simulates
+    /// through the constrained solve on its graph.
     fn is_constrained(&self) -> bool {
         let m = &self.shared.model;
         !m.dependent.is_empty() || !m.dependent_speeds.is_empty()
+    }
+    fn make_consistent(&self, q: &mut [f64; N], u: &mut [f64; N]) -> Result<f64, DynError> {
+        let Some(c) = &self.shared.manifold else {
+            return Ok(0.0);
+        };
+        let s = c
+            .solve::<f64>(&self.values, q.to_vec(), u.to_vec(), &[0.0; I])
+            .map_err(|_| DynError::Degenerate {
+                what: "no state on the constraints near the one given",
+            })?;
+        q.copy_from_slice(&s.q[..N]);
+        u.copy_from_slice(&s.u[..N]);
+        self.holonomic_residual(q)
+    }
+    fn holonomic_residual(&self, q: &[f64; N]) -> Result<f64, DynError> {
+        let Some(c) = &self.shared.manifold else {
+            return Ok(0.0);
+        };
+        let h = c
+            .holonomic(&self.values, q)
+            .map_err(|_| DynError::Degenerate {
+                what: "the holonomic constraints are not defined here",
+            })?;
+        Ok(h.iter().fold(0.0, |m, v| m.max(v.abs())))
     }
     fn contact_coordinates(&self) -> Vec<&str> {
         let m = &self.shared.model;
@@ -246,6 +269,18 @@ impl<const N: usize, const I: usize> System<N, I> for Interpreted<N, I> {
         tau: &[f64; I],
     ) -> Result<[f64; N], DynError> {
         unicycle_dynamics::check_inputs(q, u, tau)?;
+        if let Some(c) = &self.shared.manifold {
+            // On the constraints: the dependent coordinates and speeds from the others (a
+            // projection of whatever drift the integration made), then the accelerations.
+            let s = c
+                .solve::<f64>(&self.values, q.to_vec(), u.to_vec(), tau)
+                .map_err(|_| DynError::Degenerate {
+                    what: "the constrained solve failed (no contact near this state)",
+                })?;
+            let mut a = [0.0; N];
+            a.copy_from_slice(&s.udot[..N]);
+            return Ok(a);
+        }
         let nu = self.shared.upper.len();
         let (m, rhs) = self.run(&self.shared.fused, &self.args(q, u, tau, &[]), |out| {
             let rhs: [f64; N] = std::array::from_fn(|i| out[nu + i]);
@@ -277,12 +312,15 @@ impl<const N: usize, const I: usize> System<N, I> for Interpreted<N, I> {
     fn contact_force(&self, q: &[f64; N], u: &[f64; N], a: &[f64; N]) -> Option<[f64; 3]> {
         // The rolling contact's force: its three components among the reactions (a rail or
         // pin to the ground has none: lift-off and slipping do not apply to it).
+        // With wheels the tree's reactions are not given (the contact closes a loop), as in
+        // the generated code.
+        if self.shared.manifold.is_some() {
+            return None;
+        }
         let k = 3 * self.shared.model.rolling_ground_joint()?;
-        Some(
-            self.run(&self.shared.reactions, &self.args(q, u, &[], a), |r| {
-                [r[k], r[k + 1], r[k + 2]]
-            }),
-        )
+        self.run(&self.shared.reactions, &self.args(q, u, &[], a), |r| {
+            r.get(k..k + 3).map(|f| [f[0], f[1], f[2]])
+        })
     }
     fn rhs_jacobian(
         &self,

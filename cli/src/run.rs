@@ -649,14 +649,6 @@ pub(crate) fn model_file_to_derive(
 
 pub fn simulate(a: &SimulateArgs) -> Result<(), Error> {
     if let Some(p) = model_file_to_derive(&a.model)? {
-        if p.is_constrained() {
-            // Refused rather than integrated without its constraints (which would be wrong).
-            return Err(Error::Input(format!(
-                "{}: '{}' has wheel constraints; simulating a constrained model file that is not compiled into the runtime is not supported yet: generate its code with unicycle_codegen::Config (or into unicycle-dynamics) and simulate that (linearize and sweep do take the file)",
-                a.model,
-                p.name()
-            )));
-        }
         return by_size!(&p, simulate_model(a));
     }
     let name = model_name(&a.model)?;
@@ -756,7 +748,7 @@ pub(crate) fn manifold_model(arg: &str) -> Result<unicycle_derive::structured::S
 /// `A` and `B` on the constraint manifold at `x` (its dependent coordinates and speeds are
 /// solved from the others), exactly (dual numbers).
 pub(crate) fn manifold_linearization<const N: usize, const I: usize>(
-    c: &unicycle_derive::constrained::Constrained<'_>,
+    c: &unicycle_derive::constrained::Constrained,
     params: &[f64],
     x: &State<N>,
     tau: &[f64; I],

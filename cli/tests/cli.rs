@@ -903,8 +903,8 @@ fn the_bicycle_linearizes_on_its_constraint_manifold_and_simulates_from_a_consis
 
 /// A copy of the bicycle's model file (not compiled in) linearizes on its constraint manifold
 /// exactly as the compiled bicycle does (it used to print the unconstrained eigenvalues,
-/// +1.95 and +0.61 ± 0.41i at 5 m/s, without a warning); simulating it is refused clearly
-/// (it used to panic), since the interpreted path has no constraint functions yet.
+/// +1.95 and +0.61 ± 0.41i at 5 m/s, without a warning), and simulates along the same
+/// trajectory (it used to panic).
 #[test]
 fn copied_bicycle_file_linearizes_like_the_compiled_one() {
     let dir = scratch("bicycle-copy");
@@ -954,23 +954,38 @@ fn copied_bicycle_file_linearizes_like_the_compiled_one() {
     assert!(copied
         .iter()
         .any(|(re, im)| (re + 0.775).abs() < 0.01 && (im.abs() - 4.46).abs() < 0.01));
-    let o = unicycle(&[
-        "simulate",
-        file.to_str().unwrap(),
-        "--t-end",
-        "0.1",
-        "--dt",
-        "0.01",
-        "--out",
-        dir.join("s.csv").to_str().unwrap(),
-    ]);
-    assert_eq!(o.status.code(), Some(1));
-    let e = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        e.contains("has wheel constraints") && !e.contains("panicked"),
-        "{e}"
-    );
-    assert!(!dir.join("s.csv").exists());
+    // And it simulates as the compiled bicycle does (it used to panic, then was refused):
+    // the interpreted path solves the constraints on the derivation's graph.
+    let sim = |model: &str, out: &Path| {
+        let o = unicycle(&[
+            "simulate",
+            model,
+            "--init",
+            "lean=0.05",
+            "--init",
+            "rear_wheel_dot=16.6667",
+            "--t-end",
+            "1",
+            "--dt",
+            "0.001",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        csv_rows(out)
+    };
+    let (ha, ra) = sim("whipple", &dir.join("a.csv"));
+    let (hb, rb) = sim(file.to_str().unwrap(), &dir.join("b.csv"));
+    assert_eq!(ha, hb);
+    assert_eq!(ra.len(), rb.len());
+    let worst = ra
+        .iter()
+        .flatten()
+        .zip(rb.iter().flatten())
+        .map(|(x, y)| (x - y).abs() / (1.0 + x.abs()))
+        .fold(0.0, f64::max);
+    eprintln!("copied bicycle: trajectory differs from the compiled one by {worst:.1e}");
+    assert!(worst < 1e-11, "{worst}");
 }
 
 /// `unicycle derive NAME` takes a bundled model's name, as `simulate` and `linearize` do; an

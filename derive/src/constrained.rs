@@ -203,8 +203,9 @@ impl ConstraintRows {
 }
 
 /// The graph nodes of a constrained model, ready to evaluate.
-pub struct Constrained<'s> {
-    pub s: &'s Structured,
+pub struct Constrained {
+    /// The model (its dependent coordinates and speeds, its file for messages).
+    pub model: crate::Model,
     /// `h(q)` then `∂h/∂q_D` (row-major).
     geometry: Program,
     /// `A` (rows: constraints, columns: generalized speeds), row-major.
@@ -228,17 +229,14 @@ pub struct Solved<T = Dual> {
     pub lambda: Vec<T>,
 }
 
-impl<'s> Constrained<'s> {
+impl Constrained {
     /// The constrained model of Newton–Euler's equations (those the code is built from).
-    pub fn new(s: &'s Structured) -> Result<Constrained<'s>, Error> {
+    pub fn new(s: &Structured) -> Result<Constrained, Error> {
         Constrained::with_rows(s, &s.newton_euler)
     }
 
     /// The constrained model of either method's equations.
-    pub fn with_rows(
-        s: &'s Structured,
-        e: &crate::structured::Rows,
-    ) -> Result<Constrained<'s>, Error> {
+    pub fn with_rows(s: &Structured, e: &crate::structured::Rows) -> Result<Constrained, Error> {
         let model = &s.model;
         let n = model.n();
         let mut g = s.graph.clone();
@@ -260,7 +258,7 @@ impl<'s> Constrained<'s> {
             .filter(|i| !model.dependent_speeds.contains(i))
             .collect();
         Ok(Constrained {
-            s,
+            model: model.clone(),
             geometry: g.program(&geometry),
             matrix: g.program(&matrix),
             dynamics: g.program(&dynamics),
@@ -302,7 +300,7 @@ impl<'s> Constrained<'s> {
         mut u: Vec<T>,
         tau: &[T],
     ) -> Result<Solved<T>, Error> {
-        let model = &self.s.model;
+        let model = &self.model;
         let params = model
             .with_derived(params)
             .ok_or_else(|| Error::Derivation("a square root of a negative radicand".into()))?;
@@ -391,6 +389,18 @@ impl<'s> Constrained<'s> {
         })
     }
 
+    /// The holonomic constraints `h(q)` (zero on the manifold) at `q` (every coordinate).
+    pub fn holonomic(&self, params: &[f64], q: &[f64]) -> Result<Vec<f64>, Error> {
+        let params = self
+            .model
+            .with_derived(params)
+            .ok_or_else(|| Error::Derivation("a square root of a negative radicand".into()))?;
+        let nh = self.model.dependent.len();
+        let leaf = self.leaf::<f64>(&params, q, &[], &[]);
+        let v = self.geometry.eval(&leaf, &mut Vec::new());
+        Ok(v[..nh].to_vec())
+    }
+
     /// The reduced mass matrix `Bᵀ M B` at a solved state (values), `B` the map from the
     /// independent speeds to all speeds.
     pub fn reduced_mass(
@@ -399,7 +409,7 @@ impl<'s> Constrained<'s> {
         q: &[f64],
         u: &[f64],
     ) -> Result<Vec<Vec<f64>>, Error> {
-        let model = &self.s.model;
+        let model = &self.model;
         let params = model
             .with_derived(params)
             .ok_or_else(|| Error::Derivation("a square root of a negative radicand".into()))?;
@@ -471,7 +481,7 @@ pub struct Linear2 {
     pub k: [[f64; 2]; 2],
 }
 
-impl Constrained<'_> {
+impl Constrained {
     /// `M`, `C`, `K` in the two coordinates `coords` (their speeds independent) about the
     /// state where every coordinate is 0 but the dependent ones (solved), and the independent
     /// speed `speed` is `v / scale` (`scale`: the rear wheel radius for `v = rR · θ̇R`).
@@ -483,7 +493,7 @@ impl Constrained<'_> {
         scale: f64,
         v: f64,
     ) -> Result<Linear2, Error> {
-        let model = &self.s.model;
+        let model = &self.model;
         let mut u = vec![0.0; model.n()];
         u[speed] = v / scale;
         let tau = vec![0.0; model.inputs.len()];
@@ -685,7 +695,7 @@ pub struct Linearization {
     pub u: Vec<f64>,
 }
 
-impl Constrained<'_> {
+impl Constrained {
     /// Linearizes about `q` (every coordinate; the dependent ones are solved from these
     /// values), `u` (generalized speeds; the dependent ones are solved) and `tau`, exactly (dual
     /// numbers along each independent coordinate, speed and input).
@@ -696,7 +706,7 @@ impl Constrained<'_> {
         u: &[f64],
         tau: &[f64],
     ) -> Result<Linearization, Error> {
-        let model = &self.s.model;
+        let model = &self.model;
         let (ci, si) = (&self.independent, &self.independent_speeds);
         let ns = ci.len() + si.len();
         if ns + tau.len() > K {
