@@ -1612,3 +1612,68 @@ fn a_lone_rolling_disc_needs_no_joint() {
     assert_eq!(c[0]["unstable_below"], 1);
     assert_eq!(c[0]["unstable_above"], 0);
 }
+
+/// Sliders in the expanded form (the default for small models): a coordinate that turns no
+/// body gets Newton's equation projected on what it moves, so both methods agree exactly (the
+/// expanded Newton–Euler used to take a rail's three force components as reactions and fail
+/// with "disagree: row s"); the linearization equals the structured form's.
+#[test]
+fn sliders_agree_in_the_expanded_form() {
+    let dir = scratch("sliders-expanded");
+    for (name, at) in [
+        (
+            "cart_pendulum",
+            ["s=0.1", "th=0.4", "s_dot=0.2", "th_dot=1.3"],
+        ),
+        (
+            "slider_pendulum",
+            ["r=0.8", "th=0.3", "r_dot=0.2", "th_dot=1.1"],
+        ),
+    ] {
+        let text = std::fs::read_to_string(format!(
+            "{}/tests/data/{name}.toml",
+            env!("CARGO_MANIFEST_DIR")
+        ))
+        .unwrap();
+        let expanded = dir.join(format!("{name}.toml"));
+        std::fs::write(
+            &expanded,
+            text.replace("derivation = \"structured\"", "derivation = \"expanded\""),
+        )
+        .unwrap();
+        let lin = |file: &str, out: &Path| -> serde_json::Value {
+            let mut args = vec!["linearize", file];
+            for a in &at {
+                args.extend(["--at", a]);
+            }
+            args.extend(["--format", "json", "--out", out.to_str().unwrap()]);
+            let o = unicycle(&args);
+            assert!(
+                o.status.success(),
+                "{file}: {}",
+                String::from_utf8_lossy(&o.stderr)
+            );
+            serde_json::from_str(&std::fs::read_to_string(out).unwrap()).unwrap()
+        };
+        let a = lin(
+            expanded.to_str().unwrap(),
+            &dir.join(format!("{name}-x.json")),
+        );
+        let b = lin(
+            &format!("cli/tests/data/{name}.toml"),
+            &dir.join(format!("{name}-s.json")),
+        );
+        for key in ["A", "B"] {
+            let (x, y) = (a[key].as_array().unwrap(), b[key].as_array().unwrap());
+            for (rx, ry) in x.iter().zip(y) {
+                for (p, q) in rx.as_array().unwrap().iter().zip(ry.as_array().unwrap()) {
+                    let (p, q) = (p.as_f64().unwrap(), q.as_f64().unwrap());
+                    assert!(
+                        (p - q).abs() <= 1e-12 * (1.0 + q.abs()),
+                        "{name} {key}: {p} vs {q}"
+                    );
+                }
+            }
+        }
+    }
+}

@@ -256,12 +256,26 @@ pub(crate) fn derive(ctx: &Ctx<'_>, variant: Variant) -> Result<NewtonEuler, Err
         check_thesis_rows(ctx, rows, &found)?;
     }
 
-    // The transformed rows: Σ coefficient · Euler equation.
+    // The transformed rows: Σ coefficient · Euler equation. A coordinate that turns no body
+    // (a slider: no partial angular velocity) has no Euler row; its equation is Newton's,
+    // projected on what it moves: Σ_b ∂v_b/∂u_j · (m_b (a_b − g) − F_b), the joint forces along
+    // the slide being zero (frictionless) and the rest perpendicular to it.
     let mut rows = Vec::with_capacity(n);
     for (j, row) in found.iter().enumerate() {
         let mut sum = Atom::num(0);
         for (key, c) in row {
             sum += ctx.poly_atom(c) * &euler[key];
+        }
+        if row.is_empty() {
+            for (b, body) in model.bodies.iter().enumerate() {
+                let m = ctx.atom(&body.mass)?;
+                let applied = to_ground(&rot[b], &ctx.vec3(&body.force)?);
+                for i in 0..3 {
+                    let v = ctx.eliminate_contact(&ctx.dt(&centre[b][i]), &rolling);
+                    let dv = ctx.d_rate(&v, j);
+                    sum += dv * (&m * (&accel[b][i] - &gravity[i]) - &applied[i]);
+                }
+            }
         }
         let p = ctx.poly(&ctx.eliminate_contact(&sum, &rolling))?;
         if let Some((m, _)) = p
