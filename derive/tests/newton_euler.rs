@@ -183,11 +183,26 @@ fn reaction_moments_must_drop_out() {
 #[test]
 fn a_disagreement_names_row_and_term() {
     // The rod hinged at its own centre instead of the wheel centre: Newton–Euler then describes
-    // another machine than the frames do.
-    fails_with(
-        "wheel_frame",
+    // another machine than the frames do. The loader refuses such a joint where it is written;
+    // the model is changed after loading here, to see the methods' check name row and term.
+    let mut model = common::load("wheel_frame");
+    let lcf = model.frames.iter().position(|f| f.name == "LCF").unwrap();
+    let axle = model.joints.iter().position(|j| j.name == "axle").unwrap();
+    model.joints[axle].at = lcf;
+    let err = derive(&model)
+        .expect_err("the methods disagree")
+        .to_string();
+    assert!(
+        err.contains("Newton-Euler and Lagrange disagree: row beta, M[beta,psi]"),
+        "{err}"
+    );
+    // And the loader's own message for it.
+    let path = common::model_path("wheel_frame");
+    let text = std::fs::read_to_string(&path).unwrap().replacen(
         "child = \"rod\"\nat = \"WCF\"",
         "child = \"rod\"\nat = \"LCF\"",
-        "Newton-Euler and Lagrange disagree: row beta, M[beta,psi]",
+        1,
     );
+    let e = Model::parse(&path, &text).unwrap_err().to_string();
+    assert!(e.contains("joint 'axle': its point"), "{e}");
 }
