@@ -440,8 +440,10 @@ fn emit_prints_a_new_model_in_c_and_matlab() {
 
 #[test]
 fn methods_that_disagree_fail_the_run() {
-    // The rod's joint placed at its own centre: Newton–Euler no longer describes the machine
-    // of the frames, and the run must say where the methods part.
+    // The rod's joint placed at its own centre: Newton–Euler would no longer describe the
+    // machine of the frames. The loader now refuses the joint where it is written, before the
+    // methods part (derive/tests/newton_euler.rs still sees their disagreement named); the
+    // run fails and writes nothing.
     let good = std::fs::read_to_string(common::model_path("wheel_frame")).unwrap();
     let bad = good.replacen(
         "child = \"rod\"\nat = \"WCF\"",
@@ -456,7 +458,10 @@ fn methods_that_disagree_fail_the_run() {
     let o = derive_to(&file, &out);
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{err}");
-    assert!(err.contains("Newton-Euler and Lagrange disagree: row beta, M[beta,psi]: the coefficient of R*m2*l*cos(beta) is 1 by lagrange but 0 by newton_euler"), "{err}");
+    assert!(
+        err.contains("wheel_frame.toml:109:6: joint 'axle': its point (the origin of frame 'LCF') moves relative to its parent 'wheel'"),
+        "{err}"
+    );
     assert!(files_in(&out).is_empty());
     let _ = std::fs::remove_dir_all(&dir);
 }
