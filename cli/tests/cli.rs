@@ -1682,3 +1682,38 @@ fn sliders_agree_in_the_expanded_form() {
         }
     }
 }
+
+/// `force_at`: a force at a point of the body (here at link 1's tip, a distance l1 below the
+/// pivot, pointing along the link's X): the same force at the centre plus the couple r × F,
+/// so the generalized force on the pivot angle is the moment about the pivot, `-l1 F`; both
+/// methods agree exactly.
+#[test]
+fn a_force_at_a_point_has_its_moment() {
+    let dir = scratch("force-at");
+    let text = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/double_pendulum.toml"))
+        .unwrap()
+        .replacen("name = \"double_pendulum\"", "name = \"pushed_pendulum\"", 1)
+        .replace("inputs = [\"tau1\", \"tau2\"]", "inputs = [\"tau1\", \"tau2\", \"F\"]")
+        .replace(
+            "torque = [\"0\", \"tau1 - tau2\", \"0\"]",
+            "torque = [\"0\", \"tau1 - tau2\", \"0\"]\nforce = [\"F\", \"0\", \"0\"]\nforce_at = [\"0\", \"0\", \"a1 - l1\"]",
+        );
+    let file = dir.join("pushed.toml");
+    std::fs::write(&file, text).unwrap();
+    let o = unicycle(&[
+        "derive",
+        file.to_str().unwrap(),
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        o.status.success() && e.contains("exact symbolic difference zero"),
+        "{e}"
+    );
+    let eq = std::fs::read_to_string(dir.join("pushed_pendulum.lagrange.txt")).unwrap();
+    assert!(
+        eq.contains("Q[b1] = -l1*F + tau1\n") && eq.contains("Q[b2] = tau2\n"),
+        "{eq}"
+    );
+}

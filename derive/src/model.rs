@@ -144,6 +144,8 @@ struct RawBody {
     torque: Option<Spanned<Vec<Spanned<String>>>>,
     /// An applied force through the centre of mass, components in the body's frame.
     force: Option<Spanned<Vec<Spanned<String>>>>,
+    /// Where the force acts, in the body's frame (default: the centre of mass).
+    force_at: Option<Spanned<Vec<Spanned<String>>>>,
     euler: Option<Spanned<Vec<Spanned<String>>>>,
     spin: Option<RawSpin>,
     shape: Option<Spanned<RawShape>>,
@@ -1100,6 +1102,33 @@ impl Loader<'_> {
             let force = match &b.force {
                 Some(t) => self.vector(&model, t, "force", true)?,
                 None => std::array::from_fn(|_| Ast::Num(crate::ir::Rational::ZERO)),
+            };
+            // A force at a point is the same force at the centre plus the couple r × F
+            // (r from the centre to the point, body axes): both methods then take it as such.
+            let torque = match &b.force_at {
+                None => torque,
+                Some(p) => {
+                    if b.force.is_none() {
+                        return Err(self.err(p.span().start, "force_at without a force"));
+                    }
+                    let at = constant("force_at", p)?;
+                    let zero = || Ast::Num(crate::ir::Rational::ZERO);
+                    let r: [Ast; 3] = std::array::from_fn(|i| {
+                        let c = com.as_ref().map_or_else(zero, |c| c[i].clone());
+                        Ast::Sub(Box::new(at[i].clone()), Box::new(c))
+                    });
+                    let mul = |a: &Ast, b: &Ast| Ast::Mul(Box::new(a.clone()), Box::new(b.clone()));
+                    let cross = |i: usize, j: usize| {
+                        Ast::Sub(
+                            Box::new(mul(&r[i], &force[j])),
+                            Box::new(mul(&r[j], &force[i])),
+                        )
+                    };
+                    let couple = [cross(1, 2), cross(2, 0), cross(0, 1)];
+                    std::array::from_fn(|i| {
+                        Ast::Add(Box::new(torque[i].clone()), Box::new(couple[i].clone()))
+                    })
+                }
             };
             let euler = match &b.euler {
                 None => ["X", "Y", "Z"].map(|a| format!("{name}.{a}")),
