@@ -30,6 +30,45 @@ fn scratch(name: &str) -> PathBuf {
     d
 }
 
+/// `unicycle ARGS --format json --out OUT`, which must succeed: the JSON it wrote.
+fn json_of(args: &[&str], out: &Path) -> serde_json::Value {
+    let mut all = args.to_vec();
+    all.extend(["--format", "json", "--out", out.to_str().unwrap()]);
+    let o = unicycle(&all);
+    assert!(
+        o.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    serde_json::from_str(&std::fs::read_to_string(out).unwrap()).unwrap()
+}
+
+/// A C file compiles under the README's strict flags (when gcc is there).
+fn gcc_strict(c: &Path, object: &Path) {
+    if let Ok(g) = Command::new("gcc")
+        .args([
+            "-std=c99",
+            "-O2",
+            "-Wall",
+            "-Wextra",
+            "-Werror",
+            "-pedantic",
+            "-c",
+            "-o",
+        ])
+        .arg(object)
+        .arg(c)
+        .output()
+    {
+        assert!(
+            g.status.success(),
+            "{}: {}",
+            c.display(),
+            String::from_utf8_lossy(&g.stderr)
+        );
+    }
+}
+
 fn files_in(dir: &Path) -> Vec<String> {
     match std::fs::read_dir(dir) {
         Ok(rd) => rd
@@ -1152,24 +1191,7 @@ fn a_coordinate_outside_sin_and_cos_is_code() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let rs = std::fs::read_to_string(dir.join("rust/slider_pendulum.rs")).unwrap();
     assert!(rs.contains("let [q0, q1] = *q;"), "r is read as a value");
-    let c = dir.join("c/slider_pendulum.c");
-    if let Ok(g) = Command::new("gcc")
-        .args([
-            "-std=c99",
-            "-O2",
-            "-Wall",
-            "-Wextra",
-            "-Werror",
-            "-pedantic",
-            "-c",
-            "-o",
-        ])
-        .arg(dir.join("s.o"))
-        .arg(&c)
-        .output()
-    {
-        assert!(g.status.success(), "{}", String::from_utf8_lossy(&g.stderr));
-    }
+    gcc_strict(&dir.join("c/slider_pendulum.c"), &dir.join("s.o"));
     let (g, m, i) = (9.81, 0.5, 0.01);
     let f = |x: [f64; 4], tau: f64| {
         let [r, th, rd, thd] = x;
@@ -1182,25 +1204,21 @@ fn a_coordinate_outside_sin_and_cos_is_code() {
     };
     let x0 = [0.8, 0.3, 0.2, 1.1];
     let out = dir.join("lin.json");
-    let o = unicycle(&[
-        "linearize",
-        file,
-        "--at",
-        "r=0.8",
-        "--at",
-        "th=0.3",
-        "--at",
-        "r_dot=0.2",
-        "--at",
-        "th_dot=1.1",
-        "--format",
-        "json",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let v = json_of(
+        &[
+            "linearize",
+            file,
+            "--at",
+            "r=0.8",
+            "--at",
+            "th=0.3",
+            "--at",
+            "r_dot=0.2",
+            "--at",
+            "th_dot=1.1",
+        ],
+        &out,
+    );
     let h = 1e-6;
     let mut worst = 0.0f64;
     for col in 0..4 {
@@ -1241,25 +1259,21 @@ fn a_pushed_cart_moves_by_the_closed_form() {
     };
     let x0 = [0.1, 0.4, 0.2, 1.3];
     let out = dir.join("lin.json");
-    let o = unicycle(&[
-        "linearize",
-        "cli/tests/data/cart_pendulum.toml",
-        "--at",
-        "s=0.1",
-        "--at",
-        "th=0.4",
-        "--at",
-        "s_dot=0.2",
-        "--at",
-        "th_dot=1.3",
-        "--format",
-        "json",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let v = json_of(
+        &[
+            "linearize",
+            "cli/tests/data/cart_pendulum.toml",
+            "--at",
+            "s=0.1",
+            "--at",
+            "th=0.4",
+            "--at",
+            "s_dot=0.2",
+            "--at",
+            "th_dot=1.3",
+        ],
+        &out,
+    );
     assert_eq!(v["inputs"][0], "F");
     let h = 1e-6;
     let mut worst = 0.0f64;
@@ -1377,27 +1391,7 @@ fn a_fixed_base_pendulum_is_a_model_of_its_own() {
         "{e}"
     );
     for c in ["double_pendulum.c", "double_pendulum_f32.c"] {
-        if let Ok(g) = Command::new("gcc")
-            .args([
-                "-std=c99",
-                "-O2",
-                "-Wall",
-                "-Wextra",
-                "-Werror",
-                "-pedantic",
-                "-c",
-                "-o",
-            ])
-            .arg(dir.join("x.o"))
-            .arg(dir.join("c").join(c))
-            .output()
-        {
-            assert!(
-                g.status.success(),
-                "{c}: {}",
-                String::from_utf8_lossy(&g.stderr)
-            );
-        }
+        gcc_strict(&dir.join("c").join(c), &dir.join("x.o"));
     }
     let h = std::fs::read_to_string(dir.join("c/double_pendulum.h")).unwrap();
     assert!(h.contains("DOUBLE_PENDULUM_NCONTACT 0") && !h.contains("contact_velocity"));
@@ -1423,17 +1417,7 @@ fn a_fixed_base_pendulum_is_a_model_of_its_own() {
     let drift = rows.iter().map(|r| (r[5] - e0).abs()).fold(0.0, f64::max);
     assert!(drift < 1e-8 * e0.abs(), "{drift}");
     let out = dir.join("lin.json");
-    let o = unicycle(&[
-        "linearize",
-        file,
-        "--format",
-        "json",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let v = json_of(&["linearize", file], &out);
     let mut w: Vec<f64> = v["eigenvalues"]
         .as_array()
         .unwrap()
@@ -1592,21 +1576,17 @@ fn a_joint_off_its_hinge_is_named() {
 fn a_lone_rolling_disc_needs_no_joint() {
     let dir = scratch("disc");
     let out = dir.join("sweep.json");
-    let o = unicycle(&[
-        "sweep",
-        "cli/tests/data/rolling_disc.toml",
-        "--vary",
-        "spin_dot=0.5:10",
-        "--steps",
-        "20",
-        "--format",
-        "json",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let v = json_of(
+        &[
+            "sweep",
+            "cli/tests/data/rolling_disc.toml",
+            "--vary",
+            "spin_dot=0.5:10",
+            "--steps",
+            "20",
+        ],
+        &out,
+    );
     let c = v["crossings"].as_array().unwrap();
     assert_eq!(c.len(), 1, "{c:?}");
     let (m, g, r, a, cc): (f64, f64, f64, f64, f64) = (2.0, 9.81, 0.3, 0.045, 0.09);
