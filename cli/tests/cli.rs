@@ -1697,3 +1697,54 @@ fn a_force_at_a_point_has_its_moment() {
         "{eq}"
     );
 }
+
+/// A `[[wheels]]` disc whose frames keep it on the ground (its frame starts at the contact
+/// point: the height is identically zero) needs no dependent coordinate (it used to be "1
+/// wheel(s) fix 1 coordinate(s): `dependent` lists 0"): the tool sees it, takes two rows of
+/// the contact velocity in ground axes, and the disc's critical spin is Routh's.
+#[test]
+fn a_grounded_disc_needs_no_dependent_coordinate() {
+    let dir = scratch("grounded-disc");
+    let v = json_of(
+        &[
+            "sweep",
+            "cli/tests/data/grounded_disc.toml",
+            "--vary",
+            "spin_dot=0.5:10",
+            "--steps",
+            "20",
+        ],
+        &dir.join("sweep.json"),
+    );
+    let c = v["crossings"].as_array().unwrap();
+    assert_eq!(c.len(), 1, "{c:?}");
+    let (m, g, r, a, cc): (f64, f64, f64, f64, f64) = (2.0, 9.81, 0.3, 0.045, 0.09);
+    let want = (m * g * r * a / (cc * (m * r * r + cc))).sqrt();
+    let got = c[0]["value"].as_f64().unwrap();
+    eprintln!("grounded disc: critical spin {got}, Routh {want}");
+    assert!((got - want).abs() < 1e-7 * want, "{got} vs {want}");
+    assert_eq!(c[0]["kind"], "real");
+    // Written with a dependent coordinate it does not have, it is refused naming the wheel.
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/grounded_disc.toml"
+    ))
+    .unwrap()
+    .replace(
+        "dependent_speeds = [\"x\", \"y\"]",
+        "dependent = [\"lean\"]\ndependent_speeds = [\"x\", \"y\", \"yaw\"]",
+    );
+    let file = dir.join("bad.toml");
+    std::fs::write(&file, text).unwrap();
+    let o = unicycle(&[
+        "derive",
+        file.to_str().unwrap(),
+        "--out",
+        dir.join("o").to_str().unwrap(),
+    ]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && e.contains("kept on the ground by its frames"),
+        "{e}"
+    );
+}

@@ -170,7 +170,48 @@ impl ConstraintRows {
     pub fn new(s: &Structured, g: &mut Graph) -> Result<ConstraintRows, Error> {
         let model = &s.model;
         let n = model.n();
-        let height: Vec<Id> = s.contacts.iter().map(|c| c.height).collect();
+        // A wheel whose frames already keep it on the ground (its height is identically zero,
+        // e.g. a disc whose frame starts at its contact point) fixes no coordinate, and its
+        // contact velocity has no vertical part: two rows, in ground axes, instead of three.
+        let grounded: Vec<bool> = s
+            .contacts
+            .iter()
+            .map(|c| identically_zero(g, model, c.height))
+            .collect();
+        let height: Vec<Id> = s
+            .contacts
+            .iter()
+            .zip(&grounded)
+            .filter(|(_, &z)| !z)
+            .map(|(c, _)| c.height)
+            .collect();
+        let rows: usize = grounded.iter().map(|&z| if z { 2 } else { 3 }).sum();
+        if height.len() != model.dependent.len() || rows != model.dependent_speeds.len() {
+            let names: Vec<String> = model
+                .wheels
+                .iter()
+                .zip(&grounded)
+                .map(|(w, &z)| {
+                    format!(
+                        "'{}' ({})",
+                        model.bodies[w.body].name,
+                        if z {
+                            "kept on the ground by its frames: fixes no coordinate and 2 speeds"
+                        } else {
+                            "fixes 1 coordinate and 3 speeds"
+                        }
+                    )
+                })
+                .collect();
+            return Err(Error::Derivation(format!(
+                "{}: the wheels {} fix {} coordinate(s) and {rows} speed(s), but `dependent` lists {} and `dependent_speeds` {}",
+                model.file.display(),
+                names.join(", "),
+                height.len(),
+                model.dependent.len(),
+                model.dependent_speeds.len()
+            )));
+        }
         let mut height_jac = Vec::new();
         for &h in &height {
             height_jac.push(
@@ -183,14 +224,38 @@ impl ConstraintRows {
         }
         let mut a = Vec::new();
         let mut b = Vec::new();
-        for c in &s.contacts {
-            for k in 0..3 {
+        for (c, &z) in s.contacts.iter().zip(&grounded) {
+            let (velocity, bias): (Vec<Id>, Vec<Id>) = if z {
+                // Ground axes: v_g = R v, and d/dt v_g = R (v̇ + ω × v); X and Y only.
+                let wv = [
+                    cross_component(g, &c.frame_rate, &c.velocity, 0),
+                    cross_component(g, &c.frame_rate, &c.velocity, 1),
+                    cross_component(g, &c.frame_rate, &c.velocity, 2),
+                ];
+                let rate: [Id; 3] = std::array::from_fn(|k| g.add(c.bias[k], wv[k]));
+                (0..2)
+                    .map(|i| {
+                        let mut v = g.zero();
+                        let mut b = g.zero();
+                        for k in 0..3 {
+                            let t = g.mul(c.rotation[i][k], c.velocity[k]);
+                            v = g.add(v, t);
+                            let t = g.mul(c.rotation[i][k], rate[k]);
+                            b = g.add(b, t);
+                        }
+                        (v, b)
+                    })
+                    .unzip()
+            } else {
+                (c.velocity.to_vec(), c.bias.to_vec())
+            };
+            for (v, bb) in velocity.into_iter().zip(bias) {
                 a.push(
                     (0..n)
-                        .map(|j| g.partial(c.velocity[k], Var::Rate(j)))
+                        .map(|j| g.partial(v, Var::Rate(j)))
                         .collect::<Result<Vec<_>, _>>()?,
                 );
-                b.push(c.bias[k]);
+                b.push(bb);
             }
         }
         Ok(ConstraintRows {
@@ -200,6 +265,47 @@ impl ConstraintRows {
             b,
         })
     }
+}
+
+/// Whether `h` vanishes at every state: evaluated at eight random configurations (angles in
+/// ±1 rad, where a wheel stands) at the default parameters. Its square root has no exact
+/// normal form (`√(cos² θ)` is `cos θ` only where that is positive), so the test is numeric: a
+/// height that is not identically zero is far from 1e-12 at random points.
+fn identically_zero(g: &Graph, model: &crate::Model, h: Id) -> bool {
+    let Some(params) = model.with_derived(&model.default_values()) else {
+        return false;
+    };
+    let scale = 1.0 + params.iter().fold(0.0f64, |m, p| m.max(p.abs()));
+    let mut seed = 0x5851_f42d_4c95_7f2du64;
+    (0..8).all(|_| {
+        let q: Vec<f64> = (0..model.coords.len())
+            .map(|_| {
+                seed ^= seed << 13;
+                seed ^= seed >> 7;
+                seed ^= seed << 17;
+                2.0 * ((seed >> 11) as f64 / (1u64 << 53) as f64) - 1.0
+            })
+            .collect();
+        let v = g.eval_f64(&[h], |var| match var {
+            Var::Param(i) => params[i],
+            Var::InvP(i) => 1.0 / params[i],
+            Var::SinP(i) => params[i].sin(),
+            Var::CosP(i) => params[i].cos(),
+            Var::Sin(i) => q[i].sin(),
+            Var::Cos(i) => q[i].cos(),
+            Var::Coord(i) => q[i],
+            _ => 0.0,
+        });
+        v[0].abs() <= 1e-12 * scale
+    })
+}
+
+/// Component `i` of `a × b`.
+fn cross_component(g: &mut Graph, a: &[Id; 3], b: &[Id; 3], i: usize) -> Id {
+    let (j, k) = ((i + 1) % 3, (i + 2) % 3);
+    let p = g.mul(a[j], b[k]);
+    let q = g.mul(a[k], b[j]);
+    g.sub(p, q)
 }
 
 /// The graph nodes of a constrained model, ready to evaluate.

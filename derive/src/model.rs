@@ -1372,7 +1372,9 @@ impl Loader<'_> {
         // Each wheel: one holonomic constraint (its height), three velocity constraints (its
         // contact point at rest).
         let at = |list: &[Spanned<String>]| list.first().map_or(0, |s| s.span().start);
-        if dependent.len() != model.wheels.len() {
+        // A wheel kept on the ground by its frames fixes no coordinate and two speeds: the
+        // exact counts are checked where the contact is derived (constrained::ConstraintRows).
+        if dependent.len() > model.wheels.len() {
             return Err(self.err(
                 at(&coordinates.dependent),
                 format!(
@@ -1383,13 +1385,15 @@ impl Loader<'_> {
                 ),
             ));
         }
-        if speeds.len() != 3 * model.wheels.len() {
+        // Each wheel fixes three speeds with its coordinate, or two without (kept on the ground
+        // by its frames): 2 per wheel plus one per dependent coordinate.
+        let want = 2 * model.wheels.len() + dependent.len();
+        if speeds.len() != want {
             return Err(self.err(
                 at(&coordinates.dependent_speeds),
                 format!(
-                    "{} wheel(s) fix {} speed(s): `dependent_speeds` lists {}",
+                    "{} wheel(s) fix {want} speed(s): `dependent_speeds` lists {}",
                     model.wheels.len(),
-                    3 * model.wheels.len(),
                     speeds.len()
                 ),
             ));

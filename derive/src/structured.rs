@@ -75,6 +75,10 @@ pub struct Contact {
     pub velocity: [Id; 3],
     /// `b` of `d/dt velocity = A u̇ + b` (the rate of those components with u̇ = 0).
     pub bias: [Id; 3],
+    /// The wheel frame's rotation from the ground and its angular velocity (own axes): to
+    /// take the contact velocity in ground axes where the height holds identically.
+    pub rotation: [[Id; 3]; 3],
+    pub frame_rate: [Id; 3],
 }
 
 /// Contact speeds and accelerations by variable, and each contact coordinate's rate.
@@ -952,6 +956,8 @@ impl Builder<'_> {
                 height,
                 velocity,
                 bias,
+                rotation: pose.r,
+                frame_rate: pose.w,
             });
         }
         Ok(out)
