@@ -1748,3 +1748,66 @@ fn a_grounded_disc_needs_no_dependent_coordinate() {
         "{e}"
     );
 }
+
+/// Joints by what they let move: `kind = "prismatic"` between two bodies (a bead on a swinging
+/// arm; its point is fixed in the bead and slides along the arm) and `kind = "revolute"` are
+/// checked against the frames; the equations are the closed form
+/// `M = diag(ma la² + Ia + m r² + I, m)`, `Q = (tau, F)`, by both methods exactly; a kind the
+/// frames contradict is refused where it is written.
+#[test]
+fn joint_kinds_are_what_the_frames_let_move() {
+    let dir = scratch("kinds");
+    let file = "cli/tests/data/arm_bead.toml";
+    let o = unicycle(&["derive", file, "--out", dir.to_str().unwrap()]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        o.status.success() && e.contains("exact symbolic difference zero"),
+        "{e}"
+    );
+    let eq = std::fs::read_to_string(dir.join("arm_bead.lagrange.txt")).unwrap();
+    for line in [
+        "M[th,th] = ma*la^2 + Ia + m*r^2 + I\n",
+        "M[th,r] = 0\n",
+        "M[r,r] = m\n",
+        "Q[th] = tau\n",
+        "Q[r] = F\n",
+    ] {
+        assert!(eq.contains(line), "{line}: {eq}");
+    }
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/arm_bead.toml"
+    ))
+    .unwrap();
+    for (from, to, says) in [
+        (
+            "kind = \"prismatic\"",
+            "kind = \"revolute\"",
+            "but its frames let 'bead' slide without turning (prismatic)",
+        ),
+        (
+            "kind = \"revolute\"",
+            "kind = \"fixed\"",
+            "but its frames let 'arm' turn (revolute)",
+        ),
+        (
+            "kind = \"prismatic\"",
+            "kind = \"spherical\"",
+            "kind 'spherical' (revolute, prismatic or fixed)",
+        ),
+    ] {
+        let bad = dir.join("bad.toml");
+        std::fs::write(&bad, text.replacen(from, to, 1)).unwrap();
+        let o = unicycle(&[
+            "derive",
+            bad.to_str().unwrap(),
+            "--out",
+            dir.join("o").to_str().unwrap(),
+        ]);
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            !o.status.success() && e.contains("bad.toml:") && e.contains(says),
+            "{e}"
+        );
+    }
+}

@@ -53,6 +53,9 @@ struct RawJoint {
     /// A revolute joint's axis in the child's frame (X, Y or Z): the reaction moments are
     /// then derived (the other two axes).
     axis: Option<Spanned<String>>,
+    /// What the joint lets move, if written: "revolute", "prismatic" or "fixed" (checked
+    /// against what its frames let move).
+    kind: Option<Spanned<String>>,
     #[serde(default)]
     moments: Vec<Spanned<Vec<Spanned<String>>>>,
     #[serde(default)]
@@ -1253,9 +1256,78 @@ impl Loader<'_> {
             let d: [f64; 3] = std::array::from_fn(|i| f[p].origin[i] - f[b].origin[i]);
             std::array::from_fn(|j| (0..3).map(|i| f[b].rotation[i][j] * d[i]).sum())
         };
-        for (joint, rj) in model.joints.iter().zip(raw) {
+        // The child's frame seen from the parent's (or the ground's): rotation and origin.
+        let relative = |f: &[crate::pose::Pose], parent: Option<usize>, child: usize| {
+            let c = f[model.bodies[child].frame];
+            let Some(p) = parent.map(|p| f[model.bodies[p].frame]) else {
+                return (c.rotation, c.origin);
+            };
+            let d: [f64; 3] = std::array::from_fn(|i| c.origin[i] - p.origin[i]);
+            let o: [f64; 3] =
+                std::array::from_fn(|j| (0..3).map(|i| p.rotation[i][j] * d[i]).sum());
+            let r: [[f64; 3]; 3] = std::array::from_fn(|i| {
+                std::array::from_fn(|j| (0..3).map(|k| p.rotation[k][i] * c.rotation[k][j]).sum())
+            });
+            (r, o)
+        };
+        let rolling = model.rolling_ground_joint();
+        for (ji, (joint, rj)) in model.joints.iter().zip(raw).enumerate() {
+            // What the frames let the child do relative to the parent.
+            let (r0, o0) = relative(&samples[0], joint.parent, joint.child);
+            let (mut turns, mut slides) = (false, false);
+            for s in &samples[1..] {
+                let (r, o) = relative(s, joint.parent, joint.child);
+                let dr = (0..9)
+                    .map(|k| (r[k / 3][k % 3] - r0[k / 3][k % 3]).abs())
+                    .fold(0.0, f64::max);
+                let scale = 1.0 + o0.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                let dox = (0..3).map(|i| (o[i] - o0[i]).abs()).fold(0.0, f64::max);
+                turns |= dr > 1e-9;
+                slides |= dox > 1e-9 * scale;
+            }
+            let derived = if turns {
+                "revolute"
+            } else if slides {
+                "prismatic"
+            } else {
+                "fixed"
+            };
+            if let Some(k) = &rj.kind {
+                let written = k.get_ref().as_str();
+                if !["revolute", "prismatic", "fixed"].contains(&written) {
+                    return Err(self.err(
+                        k.span().start,
+                        format!(
+                            "joint '{}': kind '{written}' (revolute, prismatic or fixed)",
+                            joint.name
+                        ),
+                    ));
+                }
+                // A rolling contact (to the ground) turns and moves: not one of the three.
+                if written != derived && rolling != Some(ji) {
+                    return Err(self.err(
+                        k.span().start,
+                        format!(
+                            "joint '{}' is written kind = \"{written}\", but its frames let '{}' {} relative to its parent",
+                            joint.name,
+                            model.bodies[joint.child].name,
+                            match derived {
+                                "revolute" => "turn (revolute)",
+                                "prismatic" => "slide without turning (prismatic)",
+                                _ => "neither turn nor slide (fixed)",
+                            }
+                        ),
+                    ));
+                }
+            }
             let Some(parent) = joint.parent else { continue };
-            for (who, body) in [("parent", parent), ("child", joint.child)] {
+            // A slider's point is fixed in the child and moves along the parent.
+            let bodies: &[(&str, usize)] = if derived == "prismatic" {
+                &[("child", joint.child)]
+            } else {
+                &[("parent", parent), ("child", joint.child)]
+            };
+            for &(who, body) in bodies {
                 let frame = model.bodies[body].frame;
                 let first = local(&samples[0], joint.at, frame);
                 for s in &samples[1..] {
