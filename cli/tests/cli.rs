@@ -1413,6 +1413,28 @@ fn a_fixed_base_pendulum_is_a_model_of_its_own() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let (header, rows) = csv_rows(&csv);
     assert_eq!(header, ["t", "b1", "b2", "b1_dot", "b2_dot", "energy"]);
+    // The animation and plot of a fixed base (the contact point stays at the origin).
+    let page = dir.join("a.html");
+    let o = unicycle(&[
+        "simulate",
+        file,
+        "--init",
+        "b1=1.0",
+        "--t-end",
+        "0.2",
+        "--dt",
+        "0.01",
+        "--out",
+        dir.join("a.csv").to_str().unwrap(),
+        "--plot",
+        dir.join("a.svg").to_str().unwrap(),
+        "--animate",
+        page.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(std::fs::read_to_string(&page)
+        .unwrap()
+        .contains("\"model\":\"double_pendulum\""));
     let e0 = rows[0][5];
     let drift = rows.iter().map(|r| (r[5] - e0).abs()).fold(0.0, f64::max);
     assert!(drift < 1e-8 * e0.abs(), "{drift}");
