@@ -1833,3 +1833,35 @@ fn joint_kinds_are_what_the_frames_let_move() {
         );
     }
 }
+
+/// A model without inputs (a free double pendulum): its C takes `tau` as a pointer, since ISO
+/// C has no zero-size arrays, and compiles under the strict flags in double and float.
+#[test]
+fn a_model_without_inputs_prints_strict_c() {
+    let dir = scratch("no-inputs");
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/double_pendulum.toml"
+    ))
+    .unwrap()
+    .replacen("name = \"double_pendulum\"", "name = \"free_pendulum\"", 1)
+    .replace("inputs = [\"tau1\", \"tau2\"]", "inputs = []")
+    .replace("torque = [\"0\", \"tau1 - tau2\", \"0\"]", "")
+    .replace("torque = [\"0\", \"tau2\", \"0\"]", "");
+    let file = dir.join("free.toml");
+    std::fs::write(&file, text).unwrap();
+    let o = unicycle(&[
+        "derive",
+        file.to_str().unwrap(),
+        "--emit",
+        "c,matlab",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for c in ["free_pendulum.c", "free_pendulum_f32.c"] {
+        gcc_strict(&dir.join("c").join(c), &dir.join("x.o"));
+    }
+    let h = std::fs::read_to_string(dir.join("c/free_pendulum.h")).unwrap();
+    assert!(h.contains("const double *tau"), "{h}");
+}

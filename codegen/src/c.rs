@@ -147,6 +147,8 @@ impl Unit<'_> {
             .map(|a| match *a {
                 "q" => format!("const {ty} q[{up}_DOF]"),
                 "u" => format!("const {ty} u[{up}_DOF]"),
+                // A model without inputs takes a pointer (ISO C has no zero-size arrays).
+                "tau" if self.plan.n_in == 0 => format!("const {ty} *tau"),
                 "tau" => format!("const {ty} tau[{up}_INPUTS]"),
                 "out_m" => format!("{ty} out[{up}_DOF * {up}_DOF]"),
                 "out_c" => format!("{ty} out[{up}_NCONTACT]"),
