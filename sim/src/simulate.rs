@@ -88,7 +88,7 @@ where
     let steps = (t_end / dt).round();
     if steps > 1e9 {
         return Err(Error::Input(format!(
-            "t_end / dt = {steps} steps is too many"
+            "t_end / dt = {steps} steps is too many (the limit is 1e9 output steps)"
         )));
     }
     let steps = steps.max(1.0) as usize;
