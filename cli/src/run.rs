@@ -10,16 +10,20 @@ use unicycle_sim::lqr::Lqr;
 use unicycle_sim::output::{plot, Table};
 use unicycle_sim::{Controller, Error, Method, Options, State, System, ZeroTorque};
 
+/// An output error of the derive crate's writers as the simulation's error type.
+fn output_error(e: unicycle_derive::Error) -> Error {
+    match e {
+        unicycle_derive::Error::Io { path, message } => Error::Io {
+            path: path.display().to_string(),
+            message,
+        },
+        other => Error::Input(other.to_string()),
+    }
+}
+
 /// Writes a whole file or nothing (see `unicycle_derive::output::write_atomic`).
 pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
-    use unicycle_derive::error::Error as DeriveError;
-    unicycle_derive::output::write_atomic(path, bytes).map_err(|e| Error::Io {
-        path: path.display().to_string(),
-        message: match e {
-            DeriveError::Io { message, .. } => message,
-            other => other.to_string(),
-        },
-    })
+    unicycle_derive::output::write_atomic(path, bytes).map_err(output_error)
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -106,7 +110,7 @@ pub enum Format {
 /// The compiled model a name, or a model file with a compiled model's exact text, refers to.
 pub(crate) fn model_name(arg: &str) -> Result<&'static str, Error> {
     if is_path(arg) {
-        return compiled_from(&model_text(Path::new(arg))?).ok_or_else(|| unknown(arg));
+        return compiled_from(&model_at(Path::new(arg))?.source).ok_or_else(|| unknown(arg));
     }
     unicycle_dynamics::MODELS
         .into_iter()
@@ -256,13 +260,7 @@ impl<const N: usize, const I: usize> Controller<N, I> for Ctrl<N, I> {
 pub(crate) fn distinct(outputs: &[Option<&Path>], model: &str) -> Result<(), Error> {
     let outs: Vec<&Path> = outputs.iter().flatten().copied().collect();
     let file = model_file(model);
-    unicycle_derive::output::distinct_outputs(&outs, &[file.as_path()]).map_err(|e| match e {
-        unicycle_derive::Error::Io { path, message } => Error::Io {
-            path: path.display().to_string(),
-            message,
-        },
-        other => Error::Input(other.to_string()),
-    })
+    unicycle_derive::output::distinct_outputs(&outs, &[file.as_path()]).map_err(output_error)
 }
 
 fn simulate_model<const N: usize, const I: usize, S: System<N, I>>(
@@ -335,14 +333,11 @@ fn simulate_model<const N: usize, const I: usize, S: System<N, I>>(
     }
     // Every sample streams to the CSV; memory holds only a decimated copy for the plot and the
     // animation (at most KEPT rows), so it stays flat however long the run.
-    let io = |e: unicycle_derive::Error| Error::Io {
-        path: a.out.display().to_string(),
-        message: e.to_string(),
-    };
+    let io = output_error;
     let mut csv = unicycle_derive::output::Streamed::create(&a.out).map_err(io)?;
     csv.write_all(format!("{}\n", table.header.join(",")).as_bytes())
         .map_err(io)?;
-    let mut kept = Decimated::default();
+    let mut kept = Decimated::new();
     let mut written = 0usize;
     let mut drift = 0.0f64;
     let constrained = sys.is_constrained();
@@ -429,8 +424,7 @@ fn simulate_model<const N: usize, const I: usize, S: System<N, I>>(
 }
 
 /// Samples kept for the plot and the animation: every `stride`-th one, the stride doubling
-/// whenever [`Decimated::KEPT`] are held, and always the last.
-#[derive(Default)]
+/// (every other kept row dropped) whenever [`Decimated::KEPT`] are held, and always the last.
 struct Decimated {
     rows: Vec<Vec<f64>>,
     stride: usize,
@@ -441,23 +435,28 @@ struct Decimated {
 impl Decimated {
     const KEPT: usize = 20_000;
 
+    fn new() -> Decimated {
+        Decimated {
+            rows: Vec::new(),
+            stride: 1,
+            seen: 0,
+            last: None,
+        }
+    }
+
     fn push(&mut self, row: Vec<f64>) {
-        let stride = self.stride.max(1);
-        if self.seen.is_multiple_of(stride) {
-            if self.rows.len() == Self::KEPT {
-                let mut k = 0;
-                self.rows.retain(|_| {
-                    k += 1;
-                    k % 2 == 1
-                });
-                self.stride = 2 * stride;
-            }
-            if self.seen.is_multiple_of(self.stride.max(1)) {
-                self.rows.push(row);
-                self.last = None;
-            } else {
-                self.last = Some(row);
-            }
+        if self.rows.len() == Self::KEPT {
+            // The kept rows are samples 0, s, 2s, ...: keeping every other one leaves 0, 2s, ...
+            let mut k = 0;
+            self.rows.retain(|_| {
+                k += 1;
+                k % 2 == 1
+            });
+            self.stride *= 2;
+        }
+        if self.seen.is_multiple_of(self.stride) {
+            self.rows.push(row);
+            self.last = None;
         } else {
             self.last = Some(row);
         }
@@ -507,13 +506,13 @@ fn animation<const N: usize, const I: usize, S: System<N, I>>(
                 })
         })
         .collect::<Result<_, _>>()?;
+    let nc = sys.contact_coordinates().len();
     let rows: Vec<(f64, Vec<f64>)> = table
         .rows
         .iter()
         .map(|r| {
             // q, then the contact point (the origin for a fixed base).
             let mut v = r[1..N + 1].to_vec();
-            let nc = sys.contact_coordinates().len();
             v.extend(&r[N + 1..N + 1 + nc]);
             v.resize(N + 2, 0.0);
             (r[0], v)
@@ -610,17 +609,15 @@ fn compiled_from(text: &str) -> Option<&'static str> {
         .map(|(m, _)| m)
 }
 
-/// A model file's text; a path that is not a readable regular file is an error (the model
+/// A model file, loaded; a path that is not a readable regular file is an error (the model
 /// that runs is always the one named).
-fn model_text(p: &Path) -> Result<String, Error> {
+fn model_at(p: &Path) -> Result<unicycle_derive::Model, Error> {
     let bad = |m: String| Error::Input(format!("{}: {m}", p.display()));
     let meta = std::fs::metadata(p).map_err(|e| bad(format!("no such model file ({e})")))?;
     if !meta.is_file() {
         return Err(bad("not a regular file".into()));
     }
-    unicycle_derive::Model::load(p)
-        .map(|m| m.source)
-        .map_err(|e| Error::Input(e.to_string()))
+    unicycle_derive::Model::load(p).map_err(|e| Error::Input(e.to_string()))
 }
 
 /// A model argument that is a model file whose text is not that of a compiled model: it is
@@ -633,10 +630,10 @@ pub(crate) fn model_file_to_derive(
         return Ok(None);
     }
     let p = Path::new(arg);
-    if compiled_from(&model_text(p)?).is_some() {
+    let model = model_at(p)?;
+    if compiled_from(&model.source).is_some() {
         return Ok(None);
     }
-    let model = unicycle_derive::Model::load(p).map_err(|e| Error::Input(e.to_string()))?;
     let d = unicycle_derive::derive_as(&model, None).map_err(|e| Error::Input(e.to_string()))?;
     eprintln!(
         "{}: derived in-process (its text is not that of a model compiled into the runtime): evaluated by interpreting the generated code's plan",

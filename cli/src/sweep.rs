@@ -163,18 +163,19 @@ fn sweep_model<const N: usize, const I: usize, S: System<N, I>>(
         }
         let (st, am) = match &manifold {
             Some(c) => {
-                // Validates the parameters as the model does (positivity, square roots).
-                sys.with_params(&p)?;
+                // A varied parameter is validated as the model does (positivity, roots).
+                if matches!(what, Varied::Parameter(_)) {
+                    sys.with_params(&p)?;
+                }
                 let (st, _, am, _) = manifold_linearization(c, &p, &x, &tau)?;
                 (st, am)
             }
             None => {
-                let s = if matches!(what, Varied::Parameter(_)) {
-                    sys.with_params(&p)?
-                } else {
-                    sys.with_params(&params)?
+                // Only a varied parameter needs the model rebuilt.
+                let l = match what {
+                    Varied::Parameter(_) => lin(&sys.with_params(&p)?, &x.q, &x.u, &tau)?,
+                    _ => lin(&sys, &x.q, &x.u, &tau)?,
                 };
-                let l = lin(&s, &x.q, &x.u, &tau)?;
                 (l.states, l.a)
             }
         };

@@ -3,9 +3,9 @@
 //! Unlicensed Symbolica allows one thread per user and aborts the process when a second one
 //! touches it. So every CAS job runs on a fresh worker thread, while this process holds a
 //! mutex (other threads of this process queue) and an advisory lock on a per-user file
-//! ([`lock_path`]; other processes of the user queue, and say so on stderr). The thread ends before the locks are released,
-//! which releases Symbolica's allowance. Jobs return plain data: no Symbolica value leaves the
-//! worker.
+//! ([`lock_path`]; other processes of the user queue, and say so on stderr). The thread ends
+//! before the locks are released, which releases Symbolica's allowance. Jobs return plain
+//! data: no Symbolica value leaves the worker.
 
 use std::fs::{File, OpenOptions, TryLockError};
 use std::path::PathBuf;
@@ -31,15 +31,21 @@ pub fn lock_path() -> PathBuf {
     std::env::temp_dir().join(format!("unicycle-symbolica-{}.lock", user_id()))
 }
 
-/// This process's user: its uid on Unix (the owner of `/proc/self`, or of a file it creates),
-/// else the login name.
-fn user_id() -> String {
+/// This process's uid (the owner of `/proc/self`), where the system says.
+fn my_uid() -> Option<u32> {
     #[cfg(unix)]
     {
         use std::os::unix::fs::MetadataExt as _;
-        if let Ok(m) = std::fs::metadata("/proc/self") {
-            return m.uid().to_string();
-        }
+        std::fs::metadata("/proc/self").ok().map(|m| m.uid())
+    }
+    #[cfg(not(unix))]
+    None
+}
+
+/// This process's user: its uid, else the login name.
+fn user_id() -> String {
+    if let Some(uid) = my_uid() {
+        return uid.to_string();
     }
     std::env::var("USER")
         .or_else(|_| std::env::var("USERNAME"))
@@ -55,8 +61,8 @@ fn foreign(file: &File) -> bool {
     #[cfg(unix)]
     {
         use std::os::unix::fs::MetadataExt as _;
-        if let (Ok(f), Ok(me)) = (file.metadata(), std::fs::metadata("/proc/self")) {
-            return f.uid() != me.uid();
+        if let (Ok(f), Some(me)) = (file.metadata(), my_uid()) {
+            return f.uid() != me;
         }
     }
     let _ = file;

@@ -276,15 +276,10 @@ fn identically_zero(g: &Graph, model: &crate::Model, h: Id) -> bool {
         return false;
     };
     let scale = 1.0 + params.iter().fold(0.0f64, |m, p| m.max(p.abs()));
-    let mut seed = 0x5851_f42d_4c95_7f2du64;
+    let mut sampler = crate::sample::Sampler::new(0x5851_f42d_4c95_7f2d);
     (0..8).all(|_| {
         let q: Vec<f64> = (0..model.coords.len())
-            .map(|_| {
-                seed ^= seed << 13;
-                seed ^= seed >> 7;
-                seed ^= seed << 17;
-                2.0 * ((seed >> 11) as f64 / (1u64 << 53) as f64) - 1.0
-            })
+            .map(|_| sampler.uniform(-1.0, 1.0))
             .collect();
         let v = g.eval_f64(&[h], |var| match var {
             Var::Param(i) => params[i],
@@ -733,13 +728,8 @@ pub fn check_methods(s: &Structured, states: usize) -> Result<ManifoldCheck, Err
     let la = Constrained::with_rows(s, &s.lagrange)?;
     let n = model.n();
     let params = model.default_values();
-    let mut seed = 0x9e37_79b9_7f4a_7c15u64;
-    let mut uniform = |lo: f64, hi: f64| {
-        seed ^= seed << 13;
-        seed ^= seed >> 7;
-        seed ^= seed << 17;
-        lo + (hi - lo) * ((seed >> 11) as f64 / (1u64 << 53) as f64)
-    };
+    let mut sampler = crate::sample::Sampler::new(0x9e37_79b9_7f4a_7c15);
+    let mut uniform = |lo: f64, hi: f64| sampler.uniform(lo, hi);
     let mut worst = 0.0f64;
     let mut done = 0;
     let mut tries = 0;

@@ -20,6 +20,13 @@ pub enum Ast {
     Call(String, Vec<Ast>, usize),
 }
 
+impl Ast {
+    /// Whether this is the literal zero (an absent torque, force or rate).
+    pub fn is_zero(&self) -> bool {
+        matches!(self, Ast::Num(r) if r.is_zero())
+    }
+}
+
 /// A parse error at a byte offset inside the expression text.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct ParseError {

@@ -90,18 +90,15 @@ pub fn derive(ctx: &Ctx<'_>) -> Result<Lagrangian, Error> {
     // written, are checked against them.
     let mut centres_v: Vec<Option<([Atom; 3], [Atom; 3])>> = Vec::new();
     for b in &model.bodies {
-        if b.force
-            .iter()
-            .all(|c| matches!(c, crate::expr::Ast::Num(r) if r.is_zero()))
-        {
+        if b.force.iter().all(crate::expr::Ast::is_zero) {
             centres_v.push(None);
             continue;
         }
         let tf = &frames[b.frame];
-        let f = ctx.vec3(&b.force)?;
-        let f_ground: [Atom; 3] = std::array::from_fn(|i| {
-            (&tf[i][0] * &f[0] + &tf[i][1] * &f[1] + &tf[i][2] * &f[2]).expand()
-        });
+        let f_ground = crate::newton_euler::to_ground(
+            &crate::newton_euler::rotation(tf),
+            &ctx.vec3(&b.force)?,
+        );
         let c = crate::kinematics::centre(ctx, tf, b)?;
         let v: [Atom; 3] = std::array::from_fn(|i| ctx.eliminate_contact(&ctx.dt(&c[i]), &rolling));
         centres_v.push(Some((f_ground, v)));

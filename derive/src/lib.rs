@@ -29,6 +29,7 @@ pub mod model;
 pub mod newton_euler;
 pub mod output;
 pub mod pose;
+mod sample;
 pub mod structured;
 pub(crate) mod symbolic;
 

@@ -605,10 +605,7 @@ impl Model {
     /// the rolling model. A joint to the ground that is a rail or a pin (contact rates "0") is
     /// not one: its reaction may take either sign.
     pub fn rolling_ground_joint(&self) -> Option<usize> {
-        let rolls = self
-            .constraints
-            .iter()
-            .any(|c| !matches!(c.rate, Ast::Num(r) if r.is_zero()));
+        let rolls = self.constraints.iter().any(|c| !c.rate.is_zero());
         if rolls {
             self.ground_joint()
         } else {
@@ -1231,16 +1228,11 @@ impl Loader<'_> {
         let Some(params) = model.with_derived(&model.default_values()) else {
             return Ok(());
         };
-        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut sampler = crate::sample::Sampler::new(0x2545_f491_4f6c_dd1d);
         let mut samples = Vec::new();
         for _ in 0..3 {
             let coords: Vec<f64> = (0..model.coords.len())
-                .map(|_| {
-                    seed ^= seed << 13;
-                    seed ^= seed >> 7;
-                    seed ^= seed << 17;
-                    (seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-                })
+                .map(|_| sampler.uniform(-0.5, 0.5))
                 .collect();
             let at = crate::pose::At {
                 params: &params,

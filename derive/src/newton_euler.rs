@@ -57,7 +57,7 @@ pub struct NewtonEuler {
 }
 
 /// The rotation part of a homogeneous transform: columns are the frame's axes in ground.
-fn rotation(m: &Mat4) -> [[Atom; 3]; 3] {
+pub(crate) fn rotation(m: &Mat4) -> [[Atom; 3]; 3] {
     std::array::from_fn(|i| std::array::from_fn(|j| m[i][j].clone()))
 }
 
@@ -67,7 +67,7 @@ fn to_frame(r: &[[Atom; 3]; 3], v: &Vec3) -> Vec3 {
 }
 
 /// `R v`: frame components to ground components.
-fn to_ground(r: &[[Atom; 3]; 3], v: &Vec3) -> Vec3 {
+pub(crate) fn to_ground(r: &[[Atom; 3]; 3], v: &Vec3) -> Vec3 {
     std::array::from_fn(|i| (&r[i][0] * &v[0] + &r[i][1] * &v[1] + &r[i][2] * &v[2]).expand())
 }
 
