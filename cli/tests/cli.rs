@@ -1865,3 +1865,171 @@ fn a_model_without_inputs_prints_strict_c() {
     let h = std::fs::read_to_string(dir.join("c/free_pendulum.h")).unwrap();
     assert!(h.contains("const double *tau"), "{h}");
 }
+
+/// A user's model with rolling `[[wheels]]` prints C (double and float) that compiles under the
+/// strict flags and whose `consistent` and forward dynamics are the physics, checked in closed
+/// form: the disc with a height coordinate gets `z = r cos(lean)` and the centre velocity
+/// `ω × ρ` (ρ from the contact to the centre); the grounded disc's contact moves at `r·spin_dot`
+/// along its heading; released at rest, either falls with `(A + m r²) lean_ddot = m g r sin(lean)`
+/// and no other acceleration.
+#[test]
+fn a_users_wheeled_model_prints_c_that_rolls() {
+    let dir = scratch("wheeled-c");
+    let (g, r, m, a) = (9.81f64, 0.3f64, 2.0f64, 0.045f64);
+    let (yaw, lean, yaw_dot, lean_dot, spin_dot) = (0.3f64, 0.4f64, 0.7f64, 0.2f64, 3.0f64);
+    for (name, q, u) in [
+        (
+            "rolling_disc",
+            vec![0.1, 0.2, 0.0, yaw, lean, 0.5],
+            vec![0.0, 0.0, 0.0, yaw_dot, lean_dot, spin_dot],
+        ),
+        (
+            "grounded_disc",
+            vec![0.1, 0.2, yaw, lean, 0.5],
+            vec![0.0, 0.0, 0.0, 0.0, spin_dot],
+        ),
+    ] {
+        let o = unicycle(&[
+            "derive",
+            &format!("cli/tests/data/{name}.toml"),
+            "--emit",
+            "c,matlab",
+            "--out",
+            dir.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        for c in [format!("{name}.c"), format!("{name}_f32.c")] {
+            gcc_strict(&dir.join("c").join(c), &dir.join("x.o"));
+        }
+        for f in [
+            "consistent",
+            "holonomic",
+            "constraint_matrix",
+            "forward_dynamics",
+        ] {
+            assert!(
+                dir.join(format!("matlab/{name}/{name}_{f}.m")).exists(),
+                "{name}_{f}.m"
+            );
+        }
+        if Command::new("gcc").arg("--version").output().is_err() {
+            continue;
+        }
+        let up = name.to_uppercase();
+        let list = |v: &[f64]| {
+            v.iter()
+                .map(|x| format!("{x:?}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let n = q.len();
+        let mut rest = q.clone();
+        rest[n - 2] = lean;
+        let driver = format!(
+            r#"#include <stdio.h>
+#include "{name}.h"
+static void pr(const double *x, int n) {{ int i; for (i = 0; i < n; ++i) printf(" %.17g", x[i]); printf("\n"); }}
+int main(void) {{
+    double params[{up}_NPARAMS], q[{up}_DOF] = {{{q}}}, u[{up}_DOF] = {{{u}}}, tau[1] = {{0}}, out[{up}_DOF];
+    double q0[{up}_DOF] = {{{rest}}}, u0[{up}_DOF] = {{0}};
+    {name}_model m;
+    {name}_default_params(params);
+    if ({name}_init(&m, params)) return 1;
+    printf("%d\n", {name}_consistent(&m, q, u));
+    pr(q, {up}_DOF); pr(u, {up}_DOF);
+    printf("%d\n", {name}_consistent(&m, q0, u0));
+    printf("%d\n", {name}_forward_dynamics(&m, q0, u0, tau, out));
+    pr(out, {up}_DOF);
+    q[{n1}] += 0.2;
+    printf("%d\n", {name}_forward_dynamics(&m, q, u, tau, out));
+    return 0;
+}}
+"#,
+            q = list(&q),
+            u = list(&u),
+            rest = list(&rest),
+            n1 = n - 2,
+        );
+        let src = dir.join(format!("{name}_driver.c"));
+        std::fs::write(&src, driver).unwrap();
+        let exe = dir.join(format!("{name}_driver"));
+        let b = Command::new("gcc")
+            .args(["-std=c99", "-O2", "-I"])
+            .arg(dir.join("c"))
+            .arg(&src)
+            .arg(dir.join(format!("c/{name}.c")))
+            .args(["-lm", "-o"])
+            .arg(&exe)
+            .output()
+            .unwrap();
+        assert!(b.status.success(), "{}", String::from_utf8_lossy(&b.stderr));
+        let run = Command::new(&exe).output().unwrap();
+        let text = String::from_utf8_lossy(&run.stdout).into_owned();
+        let lines: Vec<Vec<f64>> = text
+            .lines()
+            .map(|l| l.split_whitespace().map(|t| t.parse().unwrap()).collect())
+            .collect();
+        assert_eq!(lines[0], [0.0], "{name}: consistent: {text}");
+        let (qc, uc) = (&lines[1], &lines[2]);
+        let close = |x: f64, y: f64, what: &str| {
+            assert!((x - y).abs() < 1e-12, "{name}: {what} = {x}, want {y}");
+        };
+        // The disc's axle and the angular velocity in ground axes.
+        let (sy, cy, sl, cl) = (yaw.sin(), yaw.cos(), lean.sin(), lean.cos());
+        let axle = [-sy * cl, cy * cl, sl];
+        // ρ: from the contact up to the centre, in the disc's plane, perpendicular to the axle.
+        let up_perp = [
+            -axle[2] * axle[0],
+            -axle[2] * axle[1],
+            1.0 - axle[2] * axle[2],
+        ];
+        let norm = (up_perp.iter().map(|v| v * v).sum::<f64>()).sqrt();
+        let rho = up_perp.map(|v| r * v / norm);
+        let cross = |w: [f64; 3], p: [f64; 3]| {
+            [
+                w[1] * p[2] - w[2] * p[1],
+                w[2] * p[0] - w[0] * p[2],
+                w[0] * p[1] - w[1] * p[0],
+            ]
+        };
+        let fall = m * g * r * lean.sin() / (a + m * r * r);
+        // Released at rest: only the lean accelerates (about the contact line), and the centre
+        // with it (α × ρ); the contact point does not.
+        let mut want = vec![0.0; n];
+        want[n - 2] = fall;
+        if name == "rolling_disc" {
+            close(qc[2], r * cl, "z");
+            let alpha = cross([fall * cy, fall * sy, 0.0], rho);
+            want[..3].copy_from_slice(&alpha);
+            let w = [
+                lean_dot * cy + spin_dot * axle[0],
+                lean_dot * sy + spin_dot * axle[1],
+                yaw_dot + spin_dot * axle[2],
+            ];
+            let v = cross(w, rho);
+            for i in 0..3 {
+                close(uc[i], v[i], &format!("centre velocity {i}"));
+            }
+        } else {
+            close(uc[0].hypot(uc[1]), r * spin_dot.abs(), "contact speed");
+            close(
+                uc[0] * sy - uc[1] * cy,
+                0.0,
+                "contact velocity across the heading",
+            );
+        }
+        assert_eq!(lines[3], [0.0], "{name}: consistent at rest");
+        assert_eq!(lines[4], [0.0], "{name}: forward dynamics at rest");
+        for (i, (x, y)) in lines[5].iter().zip(&want).enumerate() {
+            close(*x, *y, &format!("udot[{i}] released at rest"));
+        }
+        // Tilted 0.2 rad off the state `consistent` made: off the constraints (height) or not
+        // (the grounded disc has none to be off).
+        let code = if name == "rolling_disc" { -5.0 } else { 0.0 };
+        assert_eq!(
+            lines[6],
+            [code],
+            "{name}: forward dynamics off the constraints: {text}"
+        );
+    }
+}

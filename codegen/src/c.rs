@@ -10,6 +10,8 @@ use crate::plan::{Function, Plan};
 use crate::text::{self, Spelling};
 use crate::Error;
 
+mod constraints;
+
 /// The precision of one C translation unit.
 #[derive(Clone, Copy, PartialEq, Eq)]
 enum Prec {
@@ -32,6 +34,13 @@ impl Prec {
         }
     }
 
+    fn fabs(self) -> &'static str {
+        match self {
+            Prec::Double => "fabs",
+            Prec::Float => "fabsf",
+        }
+    }
+
     fn trig(self) -> (&'static str, &'static str) {
         match self {
             Prec::Double => ("sin", "cos"),
@@ -42,12 +51,6 @@ impl Prec {
 
 /// The files of a model: `(file name, contents)`.
 pub fn files(plan: &Plan<'_>, source: &str) -> Result<Vec<(String, String)>, Error> {
-    if plan.constraints.is_some() {
-        return Err(Error(format!(
-            "model '{}' has wheel constraints (dependent speeds): C printing covers unconstrained models only; use Rust",
-            plan.model.name
-        )));
-    }
     let name = &plan.model.name;
     if !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
         return Err(Error(format!("model name '{name}' is not a C identifier")));
@@ -91,7 +94,7 @@ const SIGS: [Sig; 7] = [
         ret: "void",
         name: "mass_matrix",
         args: &["q", "out_m"],
-        doc: "The mass matrix M(q), row-major DOF x DOF.",
+        doc: "The mass matrix M(q), row-major @DOF x @DOF.",
     },
     Sig {
         ret: "void",
@@ -128,7 +131,7 @@ const SIGS: [Sig; 7] = [
         name: "forward_dynamics",
         args: &["q", "u", "tau", "out"],
         doc: "The accelerations u_dot from M u_dot + C + G = Q (unrolled LDL^T). Returns 0, \
-              ERR_NON_FINITE for a NaN or infinite input, ERR_NOT_POSITIVE_DEFINITE when M is \
+              @ERR_NON_FINITE for a NaN or infinite input, @ERR_NOT_POSITIVE_DEFINITE when M is \
               not positive definite; out is written only on success.",
     },
 ];
@@ -152,6 +155,14 @@ impl Unit<'_> {
                 "tau" => format!("const {ty} tau[{up}_INPUTS]"),
                 "out_m" => format!("{ty} out[{up}_DOF * {up}_DOF]"),
                 "out_c" => format!("{ty} out[{up}_NCONTACT]"),
+                // A grounded wheel fixes no coordinate: a pointer, as for tau.
+                "out_h" | "out_hj" if self.plan.model.dependent.is_empty() => format!("{ty} *out"),
+                "out_h" => format!("{ty} out[{up}_NHOLONOMIC]"),
+                "out_hj" => format!("{ty} out[{up}_NHOLONOMIC * {up}_NHOLONOMIC]"),
+                "out_a" => format!("{ty} out[{up}_NCONSTRAINTS * {up}_DOF]"),
+                "out_b" => format!("{ty} out[{up}_NCONSTRAINTS]"),
+                "q_mut" => format!("{ty} q[{up}_DOF]"),
+                "u_mut" => format!("{ty} u[{up}_DOF]"),
                 _ => format!("{ty} out[{up}_DOF]"),
             })
             .collect();
@@ -190,6 +201,9 @@ impl Unit<'_> {
         let _ = writeln!(h, "#define {up}_INPUTS {}", plan.n_in);
         let _ = writeln!(h, "#define {up}_NPARAMS {}", model.params.len());
         let _ = writeln!(h, "#define {up}_NCONTACT {}", plan.contact.roots.len());
+        if plan.constraints.is_some() {
+            h.push_str(&self.constrained_macros());
+        }
         let _ = writeln!(h, "\n/* Return codes. */");
         let _ = writeln!(h, "#define {up}_OK 0");
         let _ = writeln!(h, "#define {up}_ERR_NON_FINITE (-1)");
@@ -235,11 +249,14 @@ impl Unit<'_> {
         // A fixed base has no contact point: no contact function (and no zero-size array).
         let has = |s: &Sig| s.name != "contact_velocity" || !plan.contact.roots.is_empty();
         for s in SIGS.iter().filter(|s| has(s)) {
-            let doc = s
-                .doc
-                .replace("ERR_", &format!("{up}_ERR_"))
-                .replace("DOF", &format!("{up}_DOF"));
+            if s.name == "forward_dynamics" && plan.constraints.is_some() {
+                continue;
+            }
+            let doc = s.doc.replace('@', &format!("{up}_"));
             let _ = writeln!(h, "/* {doc} */\n{};", self.signature(s));
+        }
+        if plan.constraints.is_some() {
+            h.push_str(&self.constrained_declarations());
         }
         let _ = writeln!(h, "\n#endif");
         h
@@ -251,6 +268,15 @@ impl Unit<'_> {
 
     /// Statements and outputs of a planned function.
     fn body(&self, f: &Function) -> (String, Vec<String>) {
+        self.body_with(f, None)
+    }
+
+    /// The same with a guard on each division and square root (the constraint functions').
+    fn body_with(
+        &self,
+        f: &Function,
+        guard: Option<&text::Guard>,
+    ) -> (String, Vec<String>) {
         let ty = self.ty();
         let lit = self.spelling_lit();
         let konst = |i: usize| format!("k[{i}]");
@@ -263,6 +289,7 @@ impl Unit<'_> {
             element: &element,
             sin,
             cos,
+            guard,
         };
         let (body, outs) = text::body(f, &sp, &st);
         let mut s = String::new();
@@ -423,7 +450,11 @@ impl Unit<'_> {
             }
             let _ = writeln!(c, "}}\n");
         }
-        c.push_str(&self.forward_dynamics());
+        if plan.constraints.is_some() {
+            c.push_str(&self.constrained_functions());
+        } else {
+            c.push_str(&self.forward_dynamics());
+        }
         c
     }
 

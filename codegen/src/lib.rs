@@ -150,17 +150,7 @@ pub fn emit_bundled(
         let d = unicycle_derive::derive_as(model, None).map_err(|e| e.to_string())?;
         let plan = plan::plan(&d).map_err(|e| e.to_string())?;
         on_model(&model.name, &plan.ops);
-        // Constrained models (wheels) are printed in Rust only, so far.
-        let langs: Vec<Language> = if plan.constraints.is_some() {
-            languages
-                .iter()
-                .copied()
-                .filter(|l| *l == Language::Rust)
-                .collect()
-        } else {
-            languages.to_vec()
-        };
-        out.extend(emit(&d, &source, &langs).map_err(|e| e.to_string())?);
+        out.extend(emit(&d, &source, languages).map_err(|e| e.to_string())?);
     }
     if languages.contains(&Language::Rust) {
         out.push(File {

@@ -15,6 +15,20 @@ use crate::horner::{build, Constants};
 use crate::ldlt::{self, Solve};
 use crate::Error;
 
+/// The tolerances of a constrained model's runtime, printed into its C and MATLAB (the Rust
+/// runtime's `unicycle_dynamics::constrained` holds the same values; a test compares them).
+pub mod tolerance {
+    /// The largest `|h(q)|` forward dynamics accepts (the model's length unit).
+    pub const HOLONOMIC: f64 = 1e-3;
+    /// Per velocity-constraint row at most `VELOCITY_ABS + VELOCITY · Σ_j |A_rj u_j|`.
+    pub const VELOCITY: f64 = 1e-2;
+    pub const VELOCITY_ABS: f64 = 1e-3;
+    /// The holonomic residual that completing a state must reach, in double precision.
+    pub const CONVERGED: f64 = 1e-10;
+    /// The same in single precision (about a hundred ulps of a unit length).
+    pub const CONVERGED_F32: f64 = 1e-5;
+}
+
 /// Which arguments a generated function takes.
 #[derive(Clone, Copy, Debug)]
 pub struct Args {

@@ -96,7 +96,7 @@ pub fn rhs(dag: &Dag, id: Id, sp: &Spelling<'_>) -> Option<String> {
         Node::Sub(a, b) => format!("{} - {}", n(a), n(b)),
         Node::Mul(a, b) => format!("{} * {}", n(a), n(b)),
         Node::Neg(a) => format!("-{}", n(a)),
-        Node::Inv(a) => format!("1.0 / {}", n(a)),
+        Node::Inv(a) => format!("{} / {}", (sp.lit)(1.0), n(a)),
         Node::Sqrt(a) => format!("sqrt({})", n(a)),
         _ => return None,
     })
@@ -152,6 +152,10 @@ pub fn let_rhs(base: &Base, minus: &[(String, String)], sp: &Spelling<'_>) -> St
     e
 }
 
+/// The check of a division or square root: given the node, its target and its argument, the
+/// lines before and after its statement.
+pub type Guard = dyn Fn(&Node, &str, &str) -> (String, String);
+
 /// How a language writes a function body's statements.
 pub struct Statements<'a> {
     /// `target = expression` as one statement line.
@@ -161,37 +165,56 @@ pub struct Statements<'a> {
     /// The sine and cosine functions.
     pub sin: &'a str,
     pub cos: &'a str,
+    /// The check of a constraint function's division or square root (which may fail at a
+    /// degenerate contact geometry): given the node, its target and its argument, the lines to
+    /// put before and after its statement. `None` where the function has neither.
+    pub guard: Option<&'a Guard>,
 }
 
 /// A planned function's body: the loads of the angles (with their sin and cos), speeds and
 /// inputs it uses, one statement per operation; and one expression per output.
 pub fn body(f: &Function, sp: &Spelling<'_>, st: &Statements<'_>) -> (String, Vec<String>) {
     let mut s = String::new();
-    let mut line = |target: &str, e: &str| {
+    let line = |s: &mut String, target: &str, e: &str| {
         s.push_str(&(st.assign)(target, e));
         s.push('\n');
     };
     for &i in f.coords.difference(&f.angles) {
-        line(&format!("q{i}"), &(st.element)("q", i));
+        line(&mut s, &format!("q{i}"), &(st.element)("q", i));
     }
     for &i in &f.angles {
-        line(&format!("q{i}"), &(st.element)("q", i));
+        line(&mut s, &format!("q{i}"), &(st.element)("q", i));
         if f.used_trig.contains(&Node::Sin(i)) {
-            line(&format!("s{i}"), &format!("{}(q{i})", st.sin));
+            line(&mut s, &format!("s{i}"), &format!("{}(q{i})", st.sin));
         }
         if f.used_trig.contains(&Node::Cos(i)) {
-            line(&format!("c{i}"), &format!("{}(q{i})", st.cos));
+            line(&mut s, &format!("c{i}"), &format!("{}(q{i})", st.cos));
         }
     }
     for &i in &f.rates {
-        line(&format!("u{i}"), &(st.element)("u", i));
+        line(&mut s, &format!("u{i}"), &(st.element)("u", i));
     }
     for &i in &f.inputs {
-        line(&format!("tau{i}"), &(st.element)("tau", i));
+        line(&mut s, &format!("tau{i}"), &(st.element)("tau", i));
     }
     for &id in &f.live {
         if let Some(r) = rhs(&f.dag, id, sp) {
-            line(&format!("t{id}"), &r);
+            let target = format!("t{id}");
+            let node = &f.dag.nodes[id];
+            let checked = match (node, st.guard) {
+                (Node::Inv(a) | Node::Sqrt(a), Some(g)) => {
+                    Some(g(node, &target, &name(&f.dag, *a, sp)))
+                }
+                _ => None,
+            };
+            match checked {
+                Some((before, after)) => {
+                    s.push_str(&before);
+                    line(&mut s, &target, &r);
+                    s.push_str(&after);
+                }
+                None => line(&mut s, &target, &r),
+            }
         }
     }
     let outs = f

@@ -255,8 +255,9 @@ fn lu_solve(a: &mut [[f64; MAX]; MAX], b: &mut [f64; MAX], k: usize) -> Result<(
 /// Completes a state on the constraint manifold: the dependent coordinates (starting from the
 /// values in `q`) by Newton on `h(q) = 0`, then the dependent speeds from `A(q) u = 0` (the
 /// other speeds as given). Returns the remaining `max |h|` (below 1e-12 of the model's
-/// lengths); `Err(NotConverged)` with both residuals when Newton does not get there in 50
-/// iterations (no contact near the coordinates given).
+/// lengths); `Err(NonFinite)` for a NaN or infinite entry; `Err(NotConverged)` with both
+/// residuals when Newton does not get there in 50 iterations (no contact near the
+/// coordinates given).
 pub fn consistent<D: Dynamics<N, I>, const N: usize, const I: usize>(
     model: &D,
     q: &mut [f64; N],
@@ -269,6 +270,11 @@ pub fn consistent<D: Dynamics<N, I>, const N: usize, const I: usize>(
         return Err(Error::Degenerate {
             what: "more constraints than the runtime's fixed work arrays hold",
         });
+    }
+    for (what, v) in [("q", &*q), ("u", &*u)] {
+        if let Some(index) = v.iter().position(|x| !x.is_finite()) {
+            return Err(Error::NonFinite { what, index });
+        }
     }
     let mut h = [0.0; MAX];
     let mut residual = 0.0;
@@ -321,4 +327,4 @@ pub fn consistent<D: Dynamics<N, I>, const N: usize, const I: usize>(
 }
 
 /// The holonomic residual `consistent` must reach.
-const CONVERGED: f64 = 1e-10;
+pub const CONVERGED: f64 = 1e-10;

@@ -142,6 +142,38 @@ pub fn compare(
         "forward_dynamics code",
         "forward_dynamics",
     ];
+    let named: Vec<Segment> = NAMES
+        .iter()
+        .zip(segs)
+        .map(|(&name, &len)| Segment {
+            name,
+            len,
+            code: name.ends_with(" code"),
+            floor: 0.0,
+        })
+        .collect();
+    compare_segments(what, reference, output, &named, tol)
+}
+
+/// One segment of an output line after its leading code: a function's outputs, or a return
+/// code that must match exactly (and ends the line when it is not 0).
+pub struct Segment {
+    pub name: &'static str,
+    pub len: usize,
+    pub code: bool,
+    /// The least scale of the relative error: for outputs that vanish at the samples (the
+    /// holonomic residual on the constraint manifold), their natural unit.
+    pub floor: f64,
+}
+
+/// [`compare`] over named segments.
+pub fn compare_segments(
+    what: &str,
+    reference: &[Vec<f64>],
+    output: &str,
+    segs: &[Segment],
+    tol: f64,
+) -> Result<f64, String> {
     let lines: Vec<&str> = output.lines().filter(|l| !l.trim().is_empty()).collect();
     if lines.len() != reference.len() {
         return Err(format!(
@@ -169,16 +201,17 @@ pub fn compare(
             ));
         }
         let mut at = 1;
-        for (si, &len) in segs.iter().enumerate() {
+        for seg in segs {
             if at >= want.len() {
                 break;
             }
-            let (g, w) = (&got[at..at + len], &want[at..at + len]);
-            at += len;
-            if si == 6 {
+            let (g, w) = (&got[at..at + seg.len], &want[at..at + seg.len]);
+            at += seg.len;
+            if seg.code {
                 if g != w {
                     return Err(format!(
-                        "{what}: sample {k}: forward_dynamics code {g:?}, want {w:?}"
+                        "{what}: sample {k}: {} {g:?}, want {w:?}",
+                        seg.name
                     ));
                 }
                 continue;
@@ -186,7 +219,7 @@ pub fn compare(
             let scale = w
                 .iter()
                 .filter(|v| !v.is_nan())
-                .fold(0.0f64, |m, v| m.max(v.abs()));
+                .fold(seg.floor, |m, v| m.max(v.abs()));
             for (i, (a, b)) in g.iter().zip(w).enumerate() {
                 if a.is_nan() && b.is_nan() {
                     continue;
@@ -196,7 +229,7 @@ pub fn compare(
                 if rel.is_nan() || rel > tol {
                     return Err(format!(
                         "{what}: sample {k}: {}[{i}] = {a:e}, want {b:e} (relative {rel:e} > {tol:e})",
-                        NAMES[si]
+                        seg.name
                     ));
                 }
                 worst = worst.max(rel);

@@ -32,13 +32,6 @@ fn committed_c_and_matlab_are_fresh_and_deterministic() {
     for name in unicycle_dynamics::MODELS {
         let d = derived_any(name);
         let source = format!("models/{name}.toml");
-        if !d.model().wheels.is_empty() {
-            // Constrained models are printed in Rust only: nothing committed, a clear error.
-            assert!(!root().join(format!("generated/c/{name}.c")).exists());
-            let e = emit(&d, &source, &[Language::C]).err().unwrap();
-            assert!(e.to_string().contains("use Rust"), "{e}");
-            continue;
-        }
         let a = emit(&d, &source, &[Language::C, Language::Matlab]).unwrap();
         let b = emit(
             &derived_any(name),
@@ -47,11 +40,14 @@ fn committed_c_and_matlab_are_fresh_and_deterministic() {
         )
         .unwrap();
         assert_eq!(a.len(), b.len());
-        // Header, source and their f32 twins; nine MATLAB files.
+        // Header, source and their f32 twins; nine MATLAB files, fourteen with constraints
+        // (holonomic, its Jacobian, A, b, consistent).
         assert_eq!(a.iter().filter(|f| f.language == Language::C).count(), 4);
+        let matlab = if d.model().wheels.is_empty() { 9 } else { 14 };
         assert_eq!(
             a.iter().filter(|f| f.language == Language::Matlab).count(),
-            9
+            matlab,
+            "{name}"
         );
         for (f, g) in a.iter().zip(&b) {
             assert!(f.code == g.code, "{name}: {} is not deterministic", f.path);
@@ -67,14 +63,17 @@ fn committed_c_and_matlab_are_fresh_and_deterministic() {
             );
             if f.language == Language::C {
                 // No heap, no mutable globals, nothing but <math.h>.
-                for banned in [
-                    "malloc",
-                    "free(",
-                    "static ",
-                    "#include <stdio",
-                    "#include <stdlib",
-                ] {
+                for banned in ["malloc", "free(", "#include <stdio", "#include <stdlib"] {
                     assert!(!f.code.contains(banned), "{}: contains {banned}", f.path);
+                }
+                // `static` only for internal functions and read-only index tables.
+                for line in f.code.lines().filter(|l| l.contains("static ")) {
+                    assert!(
+                        line.starts_with("static const int ")
+                            || (line.starts_with("static int ") && line.ends_with(')')),
+                        "{}: a static that is not a function or a constant table: {line}",
+                        f.path
+                    );
                 }
             }
         }

@@ -1,0 +1,355 @@
+//! The C of a model whose wheels close kinematic loops (the bicycle's front wheel): the
+//! constraint functions `h(q)`, `∂h/∂q_D`, `A(q)`, `b(q, u)`, `consistent` and the forward
+//! dynamics that solves `M u̇ = r + Aᵀ λ`, `A u̇ + b = 0` by eliminating the dependent speeds.
+//! The same algorithm as the Rust runtime's `unicycle_dynamics::constrained`, printed with the
+//! model's sizes: fixed arrays, no heap.
+
+use std::fmt::Write as _;
+
+use super::{Prec, Sig, Unit};
+use crate::dag::Node;
+use crate::plan::{tolerance, Function};
+
+/// The functions only a constrained model has (its forward dynamics replaces the LDLᵀ one).
+const SIGS: [Sig; 6] = [
+    Sig {
+        ret: "int",
+        name: "holonomic",
+        args: &["q", "out_h"],
+        doc: "The wheels' heights h(q) at their contact points: zero on the constraint \
+              manifold. Returns 0, or @ERR_DEGENERATE at a degenerate contact geometry (a \
+              wheel lying flat); out is written only on success.",
+    },
+    Sig {
+        ret: "int",
+        name: "holonomic_jacobian",
+        args: &["q", "out_hj"],
+        doc: "dh/dq over the dependent coordinates, row-major @NHOLONOMIC x @NHOLONOMIC. \
+              Returns as @holonomic.",
+    },
+    Sig {
+        ret: "int",
+        name: "constraint_matrix",
+        args: &["q", "out_a"],
+        doc: "A(q) of the velocity constraints A u = 0 (per wheel the velocity of its \
+              material contact point, in the wheel's frame), row-major @NCONSTRAINTS x @DOF. \
+              Returns as @holonomic.",
+    },
+    Sig {
+        ret: "int",
+        name: "constraint_bias",
+        args: &["q", "u", "out_b"],
+        doc: "b(q, u) of the differentiated constraints A u_dot + b = 0. Returns as \
+              @holonomic.",
+    },
+    Sig {
+        ret: "int",
+        name: "consistent",
+        args: &["q_mut", "u_mut"],
+        doc: "Completes a state on the constraint manifold, in place: the dependent \
+              coordinates by Newton on h(q) = 0 from the values in q, then the dependent \
+              speeds from A(q) u = 0 (the other entries as given). Returns 0, \
+              @ERR_NON_FINITE, @ERR_DEGENERATE, or @ERR_NOT_CONVERGED when Newton does not \
+              reach max |h| <= @CONVERGED in 50 iterations (no contact near the coordinates \
+              given); q and u are written only on success.",
+    },
+    Sig {
+        ret: "int",
+        name: "forward_dynamics",
+        args: &["q", "u", "tau", "out"],
+        doc: "The accelerations u_dot from M u_dot + C + G = Q + A^T lambda with the wheels' \
+              constraints A u_dot + b = 0 (dependent speeds eliminated). Returns 0, \
+              @ERR_NON_FINITE for a NaN or infinite input, @ERR_DEGENERATE at a degenerate \
+              contact geometry, @ERR_OFF_CONSTRAINTS when q and u are off h(q) = 0, A(q) u = 0 \
+              beyond the tolerances above (complete a state with @consistent), \
+              @ERR_NOT_POSITIVE_DEFINITE when the reduced mass matrix is not positive \
+              definite; out is written only on success.",
+    },
+];
+
+impl Unit<'_> {
+    /// The constraint sizes, tolerances and error codes of the header.
+    pub(super) fn constrained_macros(&self) -> String {
+        let (plan, up) = (self.plan, &self.upper);
+        let model = plan.model;
+        let names = |idx: &[usize], v: &str| {
+            idx.iter()
+                .map(|&i| format!("{} ({v}[{i}])", model.coords[i]))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let mut h = String::new();
+        let _ = writeln!(h, "#define {up}_NHOLONOMIC {}", model.dependent.len());
+        let _ = writeln!(
+            h,
+            "#define {up}_NCONSTRAINTS {}",
+            model.dependent_speeds.len()
+        );
+        let _ = writeln!(
+            h,
+            "/* Dependent coordinates (fixed by h(q) = 0): {}.\n   Dependent speeds (fixed by A(q) u = 0): {}. */",
+            names(&model.dependent, "q"),
+            names(&model.dependent_speeds, "u")
+        );
+        let dlit = |v: f64| Prec::Double.lit(v);
+        let converged = match self.prec {
+            Prec::Double => tolerance::CONVERGED,
+            Prec::Float => tolerance::CONVERGED_F32,
+        };
+        let _ = writeln!(
+            h,
+            "/* forward_dynamics accepts max |h(q)| <= HOLONOMIC_TOLERANCE (the model's length unit) and,\n   per velocity constraint, |(A u)_r| <= VELOCITY_TOLERANCE_ABS + VELOCITY_TOLERANCE * sum_j |A_rj u_j|;\n   consistent reaches max |h| <= CONVERGED. */"
+        );
+        let _ = writeln!(
+            h,
+            "#define {up}_HOLONOMIC_TOLERANCE {}",
+            dlit(tolerance::HOLONOMIC)
+        );
+        let _ = writeln!(
+            h,
+            "#define {up}_VELOCITY_TOLERANCE {}",
+            dlit(tolerance::VELOCITY)
+        );
+        let _ = writeln!(
+            h,
+            "#define {up}_VELOCITY_TOLERANCE_ABS {}",
+            dlit(tolerance::VELOCITY_ABS)
+        );
+        let _ = writeln!(h, "#define {up}_CONVERGED {}", dlit(converged));
+        h
+    }
+
+    /// The error codes and prototypes of the constraint functions.
+    pub(super) fn constrained_declarations(&self) -> String {
+        let up = &self.upper;
+        let mut h = String::new();
+        let _ = writeln!(
+            h,
+            "/* Constrained models: a denominator of the contact geometry vanishes or a radicand is negative. */\n#define {up}_ERR_DEGENERATE (-4)"
+        );
+        let _ = writeln!(
+            h,
+            "/* forward_dynamics: q and u are off the constraints beyond the tolerances. */\n#define {up}_ERR_OFF_CONSTRAINTS (-5)"
+        );
+        let _ = writeln!(
+            h,
+            "/* consistent: Newton on h(q) = 0 did not converge. */\n#define {up}_ERR_NOT_CONVERGED (-6)"
+        );
+        for s in &SIGS {
+            let doc = s
+                .doc
+                .replace("@holonomic", &format!("{}_holonomic", self.prefix))
+                .replace("@consistent", &format!("{}_consistent", self.prefix))
+                .replace('@', &format!("{up}_"));
+            let _ = writeln!(h, "/* {doc} */\n{};", self.signature(s));
+        }
+        h
+    }
+
+    /// A fallible function's body: each division and square root checked, `ERR_DEGENERATE`
+    /// returned before anything is written.
+    fn guarded(&self, f: &Function) -> (String, Vec<String>) {
+        let up = self.upper.clone();
+        let zero = self.prec.lit(0.0);
+        let guard = move |node: &Node, target: &str, arg: &str| {
+            match node {
+            Node::Sqrt(_) => (
+                format!("    if (!({arg} >= {zero})) {{\n        return {up}_ERR_DEGENERATE;\n    }}\n"),
+                String::new(),
+            ),
+            _ => (
+                String::new(),
+                format!("    if (!isfinite({target})) {{\n        return {up}_ERR_DEGENERATE;\n    }}\n"),
+            ),
+        }
+        };
+        self.body_with(f, Some(&guard))
+    }
+
+    /// One fallible function: guarded body, outputs, `return OK`.
+    fn fallible(&self, sig: &Sig, f: &Function, outs_to: &str) -> String {
+        let up = &self.upper;
+        let mut c = String::new();
+        let _ = writeln!(c, "{}\n{{", self.signature(sig));
+        c.push_str(&self.unused(f, false, sig));
+        let (stmts, outs) = self.guarded(f);
+        c.push_str(&stmts);
+        if outs.is_empty() {
+            let _ = writeln!(c, "    (void){outs_to};");
+        }
+        for (i, o) in outs.iter().enumerate() {
+            let _ = writeln!(c, "    {outs_to}[{i}] = {o};");
+        }
+        let _ = writeln!(c, "    return {up}_OK;\n}}\n");
+        c
+    }
+
+    /// The constraint functions, the solver helpers and the constrained forward dynamics.
+    pub(super) fn constrained_functions(&self) -> String {
+        let plan = self.plan;
+        let Some(k) = &plan.constraints else {
+            return String::new();
+        };
+        let model = plan.model;
+        let (p, up, ty) = (self.prefix, &self.upper, self.ty());
+        let (n, nh, m) = (plan.n, model.dependent.len(), model.dependent_speeds.len());
+        let ind: Vec<usize> = (0..n)
+            .filter(|j| !model.dependent_speeds.contains(j))
+            .collect();
+        let ni = ind.len();
+        let lu = nh.max(m).max(1);
+        let fabs = self.prec.fabs();
+        let lit = |v: f64| self.prec.lit(v);
+        let (zero, one) = (lit(0.0), lit(1.0));
+        let list = |v: &[usize]| {
+            v.iter()
+                .map(|i| i.to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let mut c = String::new();
+        for (sig, f) in [
+            (&SIGS[0], &k.holonomic),
+            (&SIGS[1], &k.holonomic_jacobian),
+            (&SIGS[2], &k.matrix),
+            (&SIGS[3], &k.bias),
+        ] {
+            c.push_str(&self.fallible(sig, f, "out"));
+        }
+        // M (row-major), Q − C − G, A and b in one pass: the forward dynamics' inputs.
+        let _ = writeln!(
+            c,
+            "/* M (row-major), Q - C - G, A and b in one pass, sharing subexpressions. */\nstatic int {p}_terms(const {p}_model *m, const {ty} q[{up}_DOF], const {ty} u[{up}_DOF], const {ty} *tau, {ty} mass[{up}_DOF * {up}_DOF], {ty} rhs[{up}_DOF], {ty} a[{up}_NCONSTRAINTS * {up}_DOF], {ty} b[{up}_NCONSTRAINTS])\n{{"
+        );
+        let f = &k.fused;
+        if f.consts.is_empty() {
+            c.push_str("    (void)m;\n");
+        }
+        if f.inputs.is_empty() {
+            c.push_str("    (void)tau;\n");
+        }
+        if f.rates.is_empty() {
+            c.push_str("    (void)u;\n");
+        }
+        let (stmts, outs) = self.guarded(f);
+        c.push_str(&stmts);
+        let nu = plan.upper.len();
+        for i in 0..n {
+            for j in 0..n {
+                let _ = writeln!(
+                    c,
+                    "    mass[{}] = {};",
+                    i * n + j,
+                    outs[plan.upper_index(i, j)]
+                );
+            }
+        }
+        for i in 0..n {
+            let _ = writeln!(c, "    rhs[{i}] = {};", outs[nu + i]);
+        }
+        for i in 0..m * n {
+            let _ = writeln!(c, "    a[{i}] = {};", outs[nu + n + i]);
+        }
+        for i in 0..m {
+            let _ = writeln!(c, "    b[{i}] = {};", outs[nu + n + m * n + i]);
+        }
+        let _ = writeln!(c, "    return {up}_OK;\n}}\n");
+
+        if nh > 0 {
+            let _ = writeln!(
+                c,
+                "static const int {p}_dependent[{nh}] = {{{}}};",
+                list(&model.dependent)
+            );
+        }
+        let _ = writeln!(
+            c,
+            "static const int {p}_dependent_speeds[{m}] = {{{}}};",
+            list(&model.dependent_speeds)
+        );
+        let _ = writeln!(
+            c,
+            "static const int {p}_independent_speeds[{}] = {{{}}};\n",
+            ni.max(1),
+            if ni == 0 { "0".into() } else { list(&ind) }
+        );
+        // Gaussian elimination with partial pivoting, k × k in a {lu} × {lu} array.
+        let tiny = match self.prec {
+            Prec::Double => "1e-300",
+            Prec::Float => "1e-30f",
+        };
+        let _ = writeln!(
+            c,
+            "/* Solves the leading k x k block of a (row stride {lu}) against b in place, by Gaussian\n   elimination with partial pivoting; ERR_DEGENERATE on a vanishing pivot. */\nstatic int {p}_lu_solve({ty} a[{lu} * {lu}], {ty} b[{lu}], int k)\n{{\n    int col, r, c, piv;\n    for (col = 0; col < k; ++col) {{\n        piv = col;\n        for (r = col + 1; r < k; ++r) {{\n            if ({fabs}(a[r * {lu} + col]) > {fabs}(a[piv * {lu} + col])) {{\n                piv = r;\n            }}\n        }}\n        if (isnan(a[piv * {lu} + col]) || {fabs}(a[piv * {lu} + col]) <= {tiny}) {{\n            return {up}_ERR_DEGENERATE;\n        }}\n        if (piv != col) {{\n            {ty} t;\n            for (c = 0; c < k; ++c) {{\n                t = a[col * {lu} + c];\n                a[col * {lu} + c] = a[piv * {lu} + c];\n                a[piv * {lu} + c] = t;\n            }}\n            t = b[col];\n            b[col] = b[piv];\n            b[piv] = t;\n        }}\n        for (r = col + 1; r < k; ++r) {{\n            const {ty} f = a[r * {lu} + col] / a[col * {lu} + col];\n            for (c = col; c < k; ++c) {{\n                a[r * {lu} + c] -= f * a[col * {lu} + c];\n            }}\n            b[r] -= f * b[col];\n        }}\n    }}\n    for (r = k - 1; r >= 0; --r) {{\n        {ty} s = b[r];\n        for (c = r + 1; c < k; ++c) {{\n            s -= a[r * {lu} + c] * b[c];\n        }}\n        b[r] = s / a[r * {lu} + r];\n    }}\n    return {up}_OK;\n}}\n"
+        );
+        // The elimination of the dependent speeds (see unicycle_dynamics::constrained::solve).
+        let nib = ni.max(1);
+        let _ = writeln!(
+            c,
+            "/* u_dot of M u_dot = r + A^T lambda, A u_dot + b = 0: u_dot_D = B u_dot_I + c with\n   B = -A_D^-1 A_I, c = -A_D^-1 b, then (T^T M T) u_dot_I = T^T (r - M c) by Cholesky, where the\n   columns of T are e_i on the independent speed i and B on the dependent ones. */\nstatic int {p}_solve(const {ty} mass[{up}_DOF * {up}_DOF], const {ty} rhs[{up}_DOF], const {ty} a[{up}_NCONSTRAINTS * {up}_DOF], const {ty} b[{up}_NCONSTRAINTS], {ty} out[{up}_DOF])\n{{\n    {ty} bc[{cols} * {lu}], basis[{nib} * {up}_DOF], g[{up}_DOF], mb[{nib} * {up}_DOF], mr[{nib} * {nib}], rr[{nib}], res[{up}_DOF];\n    int col, r, i, j, kk, rc;",
+            cols = ni + 1
+        );
+        let _ = writeln!(
+            c,
+            "    for (col = 0; col <= {ni}; ++col) {{\n        {ty} lu[{lu} * {lu}], x[{lu}];\n        for (r = 0; r < {m}; ++r) {{\n            for (kk = 0; kk < {m}; ++kk) {{\n                lu[r * {lu} + kk] = a[r * {up}_DOF + {p}_dependent_speeds[kk]];\n            }}\n            x[r] = -(col < {ni} ? a[r * {up}_DOF + {p}_independent_speeds[col < {ni} ? col : 0]] : b[r]);\n        }}\n        rc = {p}_lu_solve(lu, x, {m});\n        if (rc != {up}_OK) {{\n            return rc;\n        }}\n        for (kk = 0; kk < {m}; ++kk) {{\n            bc[col * {lu} + kk] = x[kk];\n        }}\n    }}"
+        );
+        let _ = writeln!(
+            c,
+            "    for (col = 0; col < {ni}; ++col) {{\n        for (i = 0; i < {up}_DOF; ++i) {{\n            basis[col * {up}_DOF + i] = {zero};\n        }}\n        basis[col * {up}_DOF + {p}_independent_speeds[col]] = {one};\n        for (kk = 0; kk < {m}; ++kk) {{\n            basis[col * {up}_DOF + {p}_dependent_speeds[kk]] = bc[col * {lu} + kk];\n        }}\n    }}\n    for (i = 0; i < {up}_DOF; ++i) {{\n        g[i] = rhs[i];\n        for (kk = 0; kk < {m}; ++kk) {{\n            g[i] -= mass[i * {up}_DOF + {p}_dependent_speeds[kk]] * bc[{ni} * {lu} + kk];\n        }}\n    }}\n    for (j = 0; j < {ni}; ++j) {{\n        for (i = 0; i < {up}_DOF; ++i) {{\n            {ty} s = {zero};\n            for (col = 0; col < {up}_DOF; ++col) {{\n                s += mass[i * {up}_DOF + col] * basis[j * {up}_DOF + col];\n            }}\n            mb[j * {up}_DOF + i] = s;\n        }}\n    }}\n    for (i = 0; i < {ni}; ++i) {{\n        {ty} s = {zero};\n        for (j = 0; j <= i; ++j) {{\n            {ty} v = {zero};\n            for (r = 0; r < {up}_DOF; ++r) {{\n                v += basis[i * {up}_DOF + r] * mb[j * {up}_DOF + r];\n            }}\n            mr[i * {nib} + j] = v;\n            mr[j * {nib} + i] = v;\n        }}\n        for (r = 0; r < {up}_DOF; ++r) {{\n            s += basis[i * {up}_DOF + r] * g[r];\n        }}\n        rr[i] = s;\n    }}"
+        );
+        // Cholesky of the reduced mass matrix, then the two triangular solves.
+        let sqrt = match self.prec {
+            Prec::Double => "sqrt",
+            Prec::Float => "sqrtf",
+        };
+        let _ = writeln!(
+            c,
+            "    for (j = 0; j < {ni}; ++j) {{\n        {ty} d = mr[j * {nib} + j];\n        for (kk = 0; kk < j; ++kk) {{\n            d -= mr[j * {nib} + kk] * mr[j * {nib} + kk];\n        }}\n        if (!(d > {zero} && isfinite(d))) {{\n            return {up}_ERR_NOT_POSITIVE_DEFINITE;\n        }}\n        d = {sqrt}(d);\n        mr[j * {nib} + j] = d;\n        for (i = j + 1; i < {ni}; ++i) {{\n            {ty} s = mr[i * {nib} + j];\n            for (kk = 0; kk < j; ++kk) {{\n                s -= mr[i * {nib} + kk] * mr[j * {nib} + kk];\n            }}\n            mr[i * {nib} + j] = s / d;\n        }}\n    }}\n    for (i = 0; i < {ni}; ++i) {{\n        {ty} s = rr[i];\n        for (kk = 0; kk < i; ++kk) {{\n            s -= mr[i * {nib} + kk] * rr[kk];\n        }}\n        rr[i] = s / mr[i * {nib} + i];\n    }}\n    for (i = {ni} - 1; i >= 0; --i) {{\n        {ty} s = rr[i];\n        for (kk = i + 1; kk < {ni}; ++kk) {{\n            s -= mr[kk * {nib} + i] * rr[kk];\n        }}\n        rr[i] = s / mr[i * {nib} + i];\n    }}"
+        );
+        let _ = writeln!(
+            c,
+            "    for (i = 0; i < {ni}; ++i) {{\n        res[{p}_independent_speeds[i]] = rr[i];\n    }}\n    for (kk = 0; kk < {m}; ++kk) {{\n        {ty} s = bc[{ni} * {lu} + kk];\n        for (i = 0; i < {ni}; ++i) {{\n            s += bc[i * {lu} + kk] * rr[i];\n        }}\n        res[{p}_dependent_speeds[kk]] = s;\n    }}\n    for (i = 0; i < {up}_DOF; ++i) {{\n        if (!isfinite(res[i])) {{\n            return {up}_ERR_NOT_POSITIVE_DEFINITE;\n        }}\n    }}\n    for (i = 0; i < {up}_DOF; ++i) {{\n        out[i] = res[i];\n    }}\n    return {up}_OK;\n}}\n"
+        );
+        // Whether |h| and A u are within the tolerances; the largest |A u| row in *velocity.
+        let _ = writeln!(
+            c,
+            "/* {up}_OK when max |h| and every row of A u are within the tolerances (NaN is outside). */\nstatic int {p}_on_constraints(const {ty} *h, const {ty} a[{up}_NCONSTRAINTS * {up}_DOF], const {ty} u[{up}_DOF])\n{{\n    int i, j;\n    for (i = 0; i < {up}_NHOLONOMIC; ++i) {{\n        if (!({fabs}(h[i]) <= ({ty}){up}_HOLONOMIC_TOLERANCE)) {{\n            return {up}_ERR_OFF_CONSTRAINTS;\n        }}\n    }}\n    for (i = 0; i < {up}_NCONSTRAINTS; ++i) {{\n        {ty} s = {zero}, scale = {zero};\n        for (j = 0; j < {up}_DOF; ++j) {{\n            s += a[i * {up}_DOF + j] * u[j];\n            scale += {fabs}(a[i * {up}_DOF + j] * u[j]);\n        }}\n        if (!({fabs}(s) <= ({ty}){up}_VELOCITY_TOLERANCE_ABS + ({ty}){up}_VELOCITY_TOLERANCE * scale)) {{\n            return {up}_ERR_OFF_CONSTRAINTS;\n        }}\n    }}\n    return {up}_OK;\n}}\n"
+        );
+        // consistent: Newton on h(q) = 0 over the dependent coordinates, then A u = 0.
+        let (tight, loose) = match self.prec {
+            Prec::Double => ("1e-14", "1e-12"),
+            Prec::Float => ("1e-7f", "1e-6f"),
+        };
+        let nhb = (nh * nh).max(1);
+        let _ = writeln!(
+            c,
+            "{}\n{{\n    {ty} qq[{up}_DOF], uu[{up}_DOF], lu[{lu} * {lu}], a[{up}_NCONSTRAINTS * {up}_DOF], x[{lu}];\n    {ty} residual = {zero};\n    int i, j, kk, rc;\n    for (i = 0; i < {up}_DOF; ++i) {{\n        if (!isfinite(q[i]) || !isfinite(u[i])) {{\n            return {up}_ERR_NON_FINITE;\n        }}\n        qq[i] = q[i];\n        uu[i] = u[i];\n    }}",
+            self.signature(&SIGS[4])
+        );
+        if nh > 0 {
+            // In a block of its own: a model without dependent coordinates has no such locals.
+            let mut newton = String::new();
+            let _ = writeln!(
+                newton,
+                "    {ty} h[{lu}], jac[{nhb}];\n    int it;\n    for (it = 0; it < 50; ++it) {{\n        rc = {p}_holonomic(m, qq, h);\n        if (rc != {up}_OK) {{\n            return rc;\n        }}\n        residual = {zero};\n        for (i = 0; i < {up}_NHOLONOMIC; ++i) {{\n            if (!({fabs}(h[i]) <= residual)) {{\n                residual = {fabs}(h[i]);\n            }}\n        }}\n        if (residual < {tight} || (it > 30 && residual < {loose})) {{\n            break;\n        }}\n        rc = {p}_holonomic_jacobian(m, qq, jac);\n        if (rc != {up}_OK) {{\n            return rc;\n        }}\n        for (i = 0; i < {up}_NHOLONOMIC; ++i) {{\n            for (j = 0; j < {up}_NHOLONOMIC; ++j) {{\n                lu[i * {lu} + j] = jac[i * {up}_NHOLONOMIC + j];\n            }}\n        }}\n        rc = {p}_lu_solve(lu, h, {up}_NHOLONOMIC);\n        if (rc != {up}_OK) {{\n            return rc;\n        }}\n        for (kk = 0; kk < {up}_NHOLONOMIC; ++kk) {{\n            qq[{p}_dependent[kk]] -= h[kk];\n        }}\n    }}"
+            );
+            c.push_str("    {\n");
+            for line in newton.lines() {
+                let _ = writeln!(c, "    {line}");
+            }
+            c.push_str("    }\n");
+        }
+        let _ = writeln!(
+            c,
+            "    rc = {p}_constraint_matrix(m, qq, a);\n    if (rc != {up}_OK) {{\n        return rc;\n    }}\n    for (i = 0; i < {up}_NCONSTRAINTS; ++i) {{\n        {ty} s = {zero};\n        for (kk = 0; kk < {up}_NCONSTRAINTS; ++kk) {{\n            lu[i * {lu} + kk] = a[i * {up}_DOF + {p}_dependent_speeds[kk]];\n        }}\n        for (j = 0; j < {ni}; ++j) {{\n            s += a[i * {up}_DOF + {p}_independent_speeds[j]] * uu[{p}_independent_speeds[j]];\n        }}\n        x[i] = -s;\n    }}\n    rc = {p}_lu_solve(lu, x, {up}_NCONSTRAINTS);\n    if (rc != {up}_OK) {{\n        return rc;\n    }}\n    for (kk = 0; kk < {up}_NCONSTRAINTS; ++kk) {{\n        uu[{p}_dependent_speeds[kk]] = x[kk];\n    }}\n    if (!(residual <= ({ty}){up}_CONVERGED)) {{\n        return {up}_ERR_NOT_CONVERGED;\n    }}\n    for (i = 0; i < {up}_DOF; ++i) {{\n        if (!isfinite(uu[i])) {{\n            return {up}_ERR_NOT_CONVERGED;\n        }}\n        q[i] = qq[i];\n        u[i] = uu[i];\n    }}\n    return {up}_OK;\n}}\n"
+        );
+        // The forward dynamics.
+        let _ = writeln!(
+            c,
+            "{}\n{{\n    {ty} mass[{up}_DOF * {up}_DOF], rhs[{up}_DOF], a[{up}_NCONSTRAINTS * {up}_DOF], b[{up}_NCONSTRAINTS], h[{nh1}];\n    int i, rc;\n    for (i = 0; i < {up}_DOF; ++i) {{\n        if (!isfinite(q[i]) || !isfinite(u[i])) {{\n            return {up}_ERR_NON_FINITE;\n        }}\n    }}\n    for (i = 0; i < {up}_INPUTS; ++i) {{\n        if (!isfinite(tau[i])) {{\n            return {up}_ERR_NON_FINITE;\n        }}\n    }}\n    rc = {p}_terms(m, q, u, tau, mass, rhs, a, b);\n    if (rc != {up}_OK) {{\n        return rc;\n    }}\n    /* Off the constraints the accelerations mean nothing: refuse. */\n    rc = {p}_holonomic(m, q, h);\n    if (rc != {up}_OK) {{\n        return rc;\n    }}\n    rc = {p}_on_constraints(h, a, u);\n    if (rc != {up}_OK) {{\n        return rc;\n    }}\n    return {p}_solve(mass, rhs, a, b, out);\n}}",
+            self.signature(&SIGS[5]),
+            nh1 = nh.max(1)
+        );
+        c
+    }
+}
