@@ -58,12 +58,7 @@ pub fn prepare(d: &Derived) -> Result<Prepared, String> {
             p.contact.roots.len()
         ));
     }
-    let manifold = match d {
-        Derived::Structured(s) if !model.wheels.is_empty() => {
-            Some(unicycle_derive::constrained::Constrained::new(s).map_err(|e| e.to_string())?)
-        }
-        _ => None,
-    };
+    let manifold = d.constrained().map_err(|e| e.to_string())?;
     let shared = Arc::new(Shared {
         model: model.clone(),
         upper: p.upper.clone(),

@@ -12,7 +12,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 use unicycle_codegen::Language;
-use unicycle_derive::{derive_as, output, Derived, Error, Form, Model};
+use unicycle_derive::{derive_as, output, Error, Form, Model};
 
 #[derive(Parser)]
 #[command(
@@ -229,14 +229,7 @@ fn derive_models(
             }
         }
         if let Some(docs) = &docs {
-            let Derived::Expanded(d) = &d else {
-                return Err(Error::Derivation(format!(
-                    "{}: equations documents need the expanded form (--form expanded)",
-                    path.display()
-                ))
-                .into());
-            };
-            let text = unicycle_derive::docs::document(d);
+            let text = d.document()?;
             files.push((docs.join(format!("{}.md", model.name)), text));
         }
         if let (Some(out), false) = (&out, langs.is_empty()) {

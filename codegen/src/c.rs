@@ -272,11 +272,7 @@ impl Unit<'_> {
     }
 
     /// The same with a guard on each division and square root (the constraint functions').
-    fn body_with(
-        &self,
-        f: &Function,
-        guard: Option<&text::Guard>,
-    ) -> (String, Vec<String>) {
+    fn body_with(&self, f: &Function, guard: Option<&text::Guard>) -> (String, Vec<String>) {
         let ty = self.ty();
         let lit = self.spelling_lit();
         let konst = |i: usize| format!("k[{i}]");

@@ -88,7 +88,7 @@ impl Config {
             .filter(|l| *l != Language::Rust)
             .collect();
         if !others.is_empty() {
-            let files = crate::emit(&d, &source, &others)?;
+            let files = crate::print(&plan, &source, &others)?;
             crate::write_all(&out, &files).map_err(|e| Error(e.to_string()))?;
         }
         Ok(rs)

@@ -7,8 +7,8 @@ use std::collections::HashMap;
 use unicycle_derive::graph::{self, Graph};
 use unicycle_derive::ir::Var;
 
+use crate::constants::{Coef, Constants};
 use crate::dag::{Dag, Id, Node, Signed};
-use crate::horner::{Coef, Constants};
 use crate::Error;
 
 /// Builds each root of `g` into `dag`; `None` for a root that is zero.

@@ -1,6 +1,7 @@
 //! Rust code generation for the runtime crate `unicycle-dynamics`.
 //!
-//! A derivation ([`unicycle_derive::Derivation`]'s polynomials or [`unicycle_derive::structured::Structured`]'s graph) becomes one model module: `Params`, a `Model`
+//! A derivation of either form, lowered to one IR ([`unicycle_derive::Lowered`]: an expression
+//! graph with named roots), becomes one model module: `Params`, a `Model`
 //! whose `new` hoists every parameter-only coefficient, and flattened, allocation-free
 //! functions for `M`, `C`, `G`, `Q`, the energy and the contact velocity. Built with `quote`,
 //! checked by `syn`, formatted by `prettyplease`: the output is byte-identical on every run.
@@ -9,9 +10,9 @@
 
 mod c;
 mod config;
+pub mod constants;
 pub mod dag;
 mod from_graph;
-pub mod horner;
 mod ldlt;
 mod matlab;
 pub mod plan;
@@ -48,7 +49,7 @@ pub struct Module {
 }
 
 /// Generates the module for a derivation; `source` names the model file in the header.
-pub fn generate<'a>(d: impl Into<plan::Source<'a>>, source: &str) -> Result<Module, Error> {
+pub fn generate<D: unicycle_derive::Lower + ?Sized>(d: &D, source: &str) -> Result<Module, Error> {
     rust::module(&plan::plan(d)?, source, None)
 }
 
@@ -105,21 +106,29 @@ pub struct File {
 
 /// Prints a derivation in the given languages, all from one plan (same CSE, hoisting and
 /// operation counts).
-pub fn emit<'a>(
-    d: impl Into<plan::Source<'a>>,
+pub fn emit<D: unicycle_derive::Lower + ?Sized>(
+    d: &D,
     source: &str,
     languages: &[Language],
 ) -> Result<Vec<File>, Error> {
-    let plan = plan::plan(d)?;
+    print(&plan::plan(d)?, source, languages)
+}
+
+/// Prints a plan in the given languages.
+pub fn print(
+    plan: &plan::Plan<'_>,
+    source: &str,
+    languages: &[Language],
+) -> Result<Vec<File>, Error> {
     let mut out = Vec::new();
     for &language in languages {
         let files = match language {
             Language::Rust => {
-                let m = rust::module(&plan, source, None)?;
+                let m = rust::module(plan, source, None)?;
                 vec![(m.file_name, m.code)]
             }
-            Language::C => c::files(&plan, source)?,
-            Language::Matlab => matlab::files(&plan, source)?,
+            Language::C => c::files(plan, source)?,
+            Language::Matlab => matlab::files(plan, source)?,
         };
         out.extend(files.into_iter().map(|(path, code)| File {
             language,
@@ -150,7 +159,7 @@ pub fn emit_bundled(
         let d = unicycle_derive::derive_as(model, None).map_err(|e| e.to_string())?;
         let plan = plan::plan(&d).map_err(|e| e.to_string())?;
         on_model(&model.name, &plan.ops);
-        out.extend(emit(&d, &source, languages).map_err(|e| e.to_string())?);
+        out.extend(print(&plan, &source, languages).map_err(|e| e.to_string())?);
     }
     if languages.contains(&Language::Rust) {
         out.push(File {

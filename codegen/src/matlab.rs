@@ -194,11 +194,7 @@ impl Printer<'_> {
     }
 
     /// The same with a guard on each division and square root (the constraint functions').
-    fn body_with(
-        &self,
-        f: &Function,
-        guard: Option<&text::Guard>,
-    ) -> (String, Vec<String>) {
+    fn body_with(&self, f: &Function, guard: Option<&text::Guard>) -> (String, Vec<String>) {
         let konst = |i: usize| format!("k{i}");
         let sp = Spelling::body(&lit, &konst);
         let assign = |t: &str, e: &str| format!("{t} = {e};");

@@ -4,14 +4,12 @@
 
 use std::collections::BTreeSet;
 
-use unicycle_derive::constrained::ConstraintRows;
 use unicycle_derive::graph::{Graph, Id as GraphId};
 use unicycle_derive::ir::{Poly, Var};
-use unicycle_derive::structured::Structured;
-use unicycle_derive::{Derivation, Derived, Model};
+use unicycle_derive::{Lower, Model};
 
+use crate::constants::Constants;
 use crate::dag::{Dag, Id, Node, Ops};
-use crate::horner::{build, Constants};
 use crate::ldlt::{self, Solve};
 use crate::Error;
 
@@ -73,26 +71,16 @@ pub struct Function {
     pub consts: BTreeSet<usize>,
 }
 
-/// What a function is built from: expanded polynomials, or nodes of a structured graph.
-enum Exprs<'a> {
-    Polys(Vec<&'a Poly>),
-    Graph(&'a Graph, Vec<GraphId>),
-}
-
 impl Function {
-    fn new(polys: &[&Poly], consts: &mut Constants, args: Args) -> Result<Function, Error> {
-        Function::build(Exprs::Polys(polys.to_vec()), consts, args)
-    }
-
-    fn build(exprs: Exprs<'_>, consts: &mut Constants, args: Args) -> Result<Function, Error> {
+    /// The function of some roots of `g`, its parameter-only subgraphs hoisted into `consts`.
+    fn build(
+        g: &Graph,
+        ids: &[GraphId],
+        consts: &mut Constants,
+        args: Args,
+    ) -> Result<Function, Error> {
         let mut dag = Dag::default();
-        let roots: Vec<Option<Id>> = match exprs {
-            Exprs::Polys(polys) => polys
-                .iter()
-                .map(|p| build(&mut dag, consts, p))
-                .collect::<Result<_, _>>()?,
-            Exprs::Graph(g, ids) => crate::from_graph::build(&mut dag, consts, g, &ids)?,
-        };
+        let roots = crate::from_graph::build(&mut dag, consts, g, ids)?;
         let live: Vec<Id> = dag.reachable(&roots.iter().flatten().copied().collect::<Vec<_>>());
         let ops = Ops::of(&dag, &live);
         let mut f = Function {
@@ -134,43 +122,6 @@ impl Function {
             }
         }
         Ok(f)
-    }
-}
-
-/// A derivation in either form.
-#[derive(Clone, Copy)]
-pub enum Source<'a> {
-    Expanded(&'a Derivation),
-    Structured(&'a Structured),
-}
-
-impl<'a> From<&'a Derivation> for Source<'a> {
-    fn from(d: &'a Derivation) -> Self {
-        Source::Expanded(d)
-    }
-}
-
-impl<'a> From<&'a Structured> for Source<'a> {
-    fn from(s: &'a Structured) -> Self {
-        Source::Structured(s)
-    }
-}
-
-impl<'a> From<&'a Derived> for Source<'a> {
-    fn from(d: &'a Derived) -> Self {
-        match d {
-            Derived::Expanded(d) => Source::Expanded(d),
-            Derived::Structured(s) => Source::Structured(s),
-        }
-    }
-}
-
-impl Source<'_> {
-    pub fn model(&self) -> &Model {
-        match self {
-            Source::Expanded(d) => &d.model,
-            Source::Structured(s) => &s.model,
-        }
     }
 }
 
@@ -232,179 +183,48 @@ impl Plan<'_> {
     }
 }
 
-fn ovf() -> Error {
-    Error("coefficient overflow".into())
-}
-
-/// Plans a derivation's generated functions (the order fixes the constants' numbering).
-pub fn plan<'a>(d: impl Into<Source<'a>>) -> Result<Plan<'a>, Error> {
-    match d.into() {
-        Source::Expanded(d) => plan_expanded(d),
-        Source::Structured(s) => plan_structured(s),
-    }
-}
-
-fn plan_expanded(d: &Derivation) -> Result<Plan<'_>, Error> {
-    let model = &d.model;
-    let n = model.n();
-    let n_in = model.inputs.len();
-    let eq = &d.lagrange;
-    let mut consts = Constants::default();
-    let mut ops = Vec::new();
-
-    let upper: Vec<(usize, usize)> = (0..n).flat_map(|i| (i..n).map(move |j| (i, j))).collect();
-    let mass_polys: Vec<&Poly> = upper.iter().map(|&(i, j)| &eq.mass[i][j]).collect();
-    let mass = Function::new(&mass_polys, &mut consts, Q)?;
-    ops.push(("mass_matrix", mass.ops));
-    let coriolis = Function::new(&eq.coriolis.iter().collect::<Vec<_>>(), &mut consts, QU)?;
-    ops.push(("coriolis", coriolis.ops));
-    let gravity = Function::new(&eq.gravity.iter().collect::<Vec<_>>(), &mut consts, Q)?;
-    ops.push(("gravity", gravity.ops));
-    let forces = Function::new(&eq.forces.iter().collect::<Vec<_>>(), &mut consts, QT)?;
-    ops.push(("generalized_forces", forces.ops));
-    let rhs: Vec<Poly> = (0..n)
-        .map(|i| {
-            let mut r = eq.forces[i].clone();
-            for p in [&eq.coriolis[i], &eq.gravity[i]] {
-                for (m, c) in &p.terms {
-                    r.add_term(m.clone(), -*c).ok_or_else(ovf)?;
-                }
-            }
-            Ok(r)
-        })
-        .collect::<Result<_, Error>>()?;
-    let mut fused_polys = mass_polys.clone();
-    fused_polys.extend(rhs.iter());
-    let fused = Function::new(&fused_polys, &mut consts, QUT)?;
-    ops.push(("mass_and_rhs", fused.ops));
-    let energy = Function::new(&[&d.energy], &mut consts, QU)?;
-    ops.push(("energy", energy.ops));
-    let contact = Function::new(&d.contact_rates.iter().collect::<Vec<_>>(), &mut consts, QU)?;
-    ops.push(("contact_velocity", contact.ops));
-    let mut jac_polys: Vec<Poly> = Vec::new();
-    for vars in [
-        (0..n).map(Var::Coord).collect::<Vec<_>>(),
-        (0..n).map(Var::Rate).collect(),
-        (0..n_in).map(Var::Input).collect(),
-    ] {
-        for r in &rhs {
-            for &v in &vars {
-                jac_polys.push(r.derivative(v).ok_or_else(ovf)?);
-            }
-        }
-    }
-    let jac = Function::new(&jac_polys.iter().collect::<Vec<_>>(), &mut consts, QUT)?;
-    ops.push(("rhs_jacobian", jac.ops));
-    let mut dm_polys: Vec<Poly> = Vec::new();
-    for i in 0..n {
-        for k in 0..n {
-            let mut p = Poly::zero();
-            for j in 0..n {
-                let dm = eq.mass[i][j].derivative(Var::Coord(k)).ok_or_else(ovf)?;
-                for (m, c) in &dm.terms {
-                    let mut t = m.clone();
-                    t.push((Var::Accel(j), 1));
-                    t.sort();
-                    p.add_term(t, *c).ok_or_else(ovf)?;
-                }
-            }
-            dm_polys.push(p);
-        }
-    }
-    let dm = Function::new(&dm_polys.iter().collect::<Vec<_>>(), &mut consts, QA)?;
-    ops.push(("mass_matrix_derivative", dm.ops));
-    let reaction_polys: Vec<&Poly> = d.reactions.iter().flatten().collect();
-    let reactions = Function::new(&reaction_polys, &mut consts, QUA)?;
-    ops.push(("reactions", reactions.ops));
-
-    let pattern: Vec<Vec<bool>> = (0..n)
-        .map(|i| (0..n).map(|j| !eq.mass[i][j].is_zero()).collect())
-        .collect();
-    let constant: Vec<bool> = (0..n)
-        .map(|i| {
-            eq.mass[i][i]
-                .terms
-                .keys()
-                .flatten()
-                .all(|(v, _)| v.is_parameter())
-        })
-        .collect();
-    let hoisted = ldlt::hoistable(&pattern, &constant);
-    let solve = ldlt::solve(&pattern, &hoisted);
-    let pivots = (0..n)
-        .map(|i| {
-            if constant[i] {
-                eq.mass[i][i].clone()
-            } else {
-                Poly::zero()
-            }
-        })
-        .collect();
-    Ok(Plan {
-        model,
-        pivots,
-        n,
-        n_in,
-        upper,
-        consts,
-        mass,
-        coriolis,
-        gravity,
-        forces,
-        fused,
-        energy,
-        contact,
-        jac,
-        dm,
-        reactions,
-        hoisted,
-        solve,
-        ops,
-        constraints: None,
-    })
-}
-
-/// Plans a structured derivation: the same functions, built from Newton–Euler's graph
-/// (derivatives for the Jacobians taken on a copy of it).
-fn plan_structured(s: &Structured) -> Result<Plan<'_>, Error> {
-    let model = &s.model;
-    let n = model.n();
-    let n_in = model.inputs.len();
-    let mut g = s.graph.clone();
-    let eq = &s.newton_euler;
+/// Plans a derivation's generated functions from its [`unicycle_derive::Lowered`] IR, either
+/// form alike (the order fixes the constants' numbering).
+pub fn plan<D: Lower + ?Sized>(d: &D) -> Result<Plan<'_>, Error> {
+    let model = d.model();
     let der = |e: unicycle_derive::Error| Error(e.to_string());
+    let mut ir = d.lower().map_err(der)?;
+    let n = model.n();
+    let n_in = model.inputs.len();
     let mut consts = Constants::default();
     let mut ops = Vec::new();
-    let mut function =
-        |g: &Graph, ids: Vec<GraphId>, args: Args, name: &'static str, ops: &mut Vec<_>| {
-            let f = Function::build(Exprs::Graph(g, ids), &mut consts, args)?;
+    // A function, its operation count listed under its name (none: not listed).
+    let mut function = |g: &Graph, ids: &[GraphId], args: Args, name: Option<&'static str>| {
+        let f = Function::build(g, ids, &mut consts, args)?;
+        if let Some(name) = name {
             ops.push((name, f.ops));
-            Ok::<Function, Error>(f)
-        };
+        }
+        Ok::<Function, Error>(f)
+    };
+    let rows = ir.rows.clone();
 
     let upper: Vec<(usize, usize)> = (0..n).flat_map(|i| (i..n).map(move |j| (i, j))).collect();
-    let mass_ids: Vec<GraphId> = upper.iter().map(|&(i, j)| eq.mass[i][j]).collect();
-    let mass = function(&g, mass_ids.clone(), Q, "mass_matrix", &mut ops)?;
-    let coriolis = function(&g, eq.coriolis.clone(), QU, "coriolis", &mut ops)?;
-    let gravity = function(&g, eq.gravity.clone(), Q, "gravity", &mut ops)?;
-    let forces = function(&g, eq.forces.clone(), QT, "generalized_forces", &mut ops)?;
+    let mass_ids: Vec<GraphId> = upper.iter().map(|&(i, j)| rows.mass[i][j]).collect();
+    let mass = function(&ir.graph, &mass_ids, Q, Some("mass_matrix"))?;
+    let coriolis = function(&ir.graph, &rows.coriolis, QU, Some("coriolis"))?;
+    let gravity = function(&ir.graph, &rows.gravity, Q, Some("gravity"))?;
+    let forces = function(&ir.graph, &rows.forces, QT, Some("generalized_forces"))?;
+    // r = Q − C − G.
     let rhs: Vec<GraphId> = (0..n)
         .map(|i| {
-            let cg = g.add(eq.coriolis[i], eq.gravity[i]);
-            g.sub(eq.forces[i], cg)
+            ir.combine(&[
+                (1, rows.forces[i], None),
+                (-1, rows.coriolis[i], None),
+                (-1, rows.gravity[i], None),
+            ])
         })
-        .collect();
-    let mut fused_ids = mass_ids;
+        .collect::<Result<_, _>>()
+        .map_err(der)?;
+    let mut fused_ids = mass_ids.clone();
     fused_ids.extend(&rhs);
-    let fused = function(&g, fused_ids, QUT, "mass_and_rhs", &mut ops)?;
-    let energy = function(&g, vec![s.energy], QU, "energy", &mut ops)?;
-    let contact = function(
-        &g,
-        s.contact_rates.clone(),
-        QU,
-        "contact_velocity",
-        &mut ops,
-    )?;
+    let fused = function(&ir.graph, &fused_ids, QUT, Some("mass_and_rhs"))?;
+    let energy = function(&ir.graph, &[ir.energy], QU, Some("energy"))?;
+    let contact = function(&ir.graph, &ir.contact_rates, QU, Some("contact_velocity"))?;
     let mut jac_ids = Vec::new();
     for vars in [
         (0..n).map(Var::Coord).collect::<Vec<_>>(),
@@ -413,35 +233,35 @@ fn plan_structured(s: &Structured) -> Result<Plan<'_>, Error> {
     ] {
         for &r in &rhs {
             for &v in &vars {
-                jac_ids.push(g.partial(r, v).map_err(der)?);
+                jac_ids.push(ir.partial(r, v).map_err(der)?);
             }
         }
     }
-    let jac = function(&g, jac_ids, QUT, "rhs_jacobian", &mut ops)?;
+    let jac = function(&ir.graph, &jac_ids, QUT, Some("rhs_jacobian"))?;
+    // (∂M/∂q_k u̇)_i = Σ_j ∂M_ij/∂q_k u̇_j.
     let mut dm_ids = Vec::new();
     for i in 0..n {
         for k in 0..n {
-            let mut p = g.zero();
+            let mut terms = Vec::new();
             for j in 0..n {
-                let dm = g.partial(eq.mass[i][j], Var::Coord(k)).map_err(der)?;
-                let a = g.var(Var::Accel(j));
-                let t = g.mul(dm, a);
-                p = g.add(p, t);
+                let d = ir.partial(rows.mass[i][j], Var::Coord(k)).map_err(der)?;
+                terms.push((1, d, Some(Var::Accel(j))));
             }
-            dm_ids.push(p);
+            dm_ids.push(ir.combine(&terms).map_err(der)?);
         }
     }
-    let dm = function(&g, dm_ids, QA, "mass_matrix_derivative", &mut ops)?;
-    let reaction_ids: Vec<GraphId> = s.reactions.iter().flatten().copied().collect();
-    let reactions = function(&g, reaction_ids, QUA, "reactions", &mut ops)?;
+    let dm = function(&ir.graph, &dm_ids, QA, Some("mass_matrix_derivative"))?;
+    let reaction_ids: Vec<GraphId> = ir.reactions.iter().flatten().copied().collect();
+    let reactions = function(&ir.graph, &reaction_ids, QUA, Some("reactions"))?;
 
+    let g = &ir.graph;
     let pattern: Vec<Vec<bool>> = (0..n)
-        .map(|i| (0..n).map(|j| !g.is_zero(eq.mass[i][j])).collect())
+        .map(|i| (0..n).map(|j| !g.is_zero(rows.mass[i][j])).collect())
         .collect();
-    let constant: Vec<bool> = (0..n).map(|i| g.is_constant(eq.mass[i][i])).collect();
+    let constant: Vec<bool> = (0..n).map(|i| g.is_constant(rows.mass[i][i])).collect();
     let pivots = (0..n)
         .map(|i| {
-            Ok(g.constant_poly(eq.mass[i][i])
+            Ok(g.constant_poly(rows.mass[i][i])
                 .map_err(der)?
                 .unwrap_or_default())
         })
@@ -464,36 +284,22 @@ fn plan_structured(s: &Structured) -> Result<Plan<'_>, Error> {
             )));
         }
     }
-    let constraints = if model.wheels.is_empty() {
-        None
-    } else {
-        let rows = ConstraintRows::new(s, &mut g).map_err(der)?;
-        let c = Constraints {
-            holonomic: Function::build(Exprs::Graph(&g, rows.height.clone()), &mut consts, Q)?,
-            holonomic_jacobian: Function::build(
-                Exprs::Graph(&g, rows.height_jac.iter().flatten().copied().collect()),
-                &mut consts,
-                Q,
-            )?,
-            matrix: Function::build(
-                Exprs::Graph(&g, rows.a.iter().flatten().copied().collect()),
-                &mut consts,
-                Q,
-            )?,
-            bias: Function::build(Exprs::Graph(&g, rows.b.clone()), &mut consts, QU)?,
-            fused: {
-                let mut all: Vec<GraphId> = upper.iter().map(|&(i, j)| eq.mass[i][j]).collect();
-                all.extend(&rhs);
-                all.extend(rows.a.iter().flatten());
-                all.extend(&rows.b);
-                Function::build(Exprs::Graph(&g, all), &mut consts, QUT)?
-            },
-        };
-        ops.push(("holonomic", c.holonomic.ops));
-        ops.push(("constraint_matrix", c.matrix.ops));
-        ops.push(("constraint_bias", c.bias.ops));
-        ops.push(("constrained_terms", c.fused.ops));
-        Some(c)
+    let constraints = match &ir.constraints {
+        None => None,
+        Some(k) => {
+            let mut all = fused_ids.clone();
+            all.extend(k.a.iter().flatten());
+            all.extend(&k.b);
+            let hj: Vec<GraphId> = k.height_jac.iter().flatten().copied().collect();
+            let a: Vec<GraphId> = k.a.iter().flatten().copied().collect();
+            Some(Constraints {
+                holonomic: function(g, &k.height, Q, Some("holonomic"))?,
+                holonomic_jacobian: function(g, &hj, Q, None)?,
+                matrix: function(g, &a, Q, Some("constraint_matrix"))?,
+                bias: function(g, &k.b, QU, Some("constraint_bias"))?,
+                fused: function(g, &all, QUT, Some("constrained_terms"))?,
+            })
+        }
     };
     Ok(Plan {
         model,

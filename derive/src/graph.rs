@@ -8,10 +8,10 @@
 //! needs the CAS. Leaves are the [`Var`]s of the polynomial IR, so that a graph can be evaluated
 //! at the same points as a [`Poly`] and turned into code by the same printers.
 
-use std::collections::HashMap;
+use std::collections::{BTreeMap, HashMap};
 
 use crate::error::Error;
-use crate::ir::{Poly, Rational, Var};
+use crate::ir::{Monomial, Poly, Rational, Var};
 
 /// Index of a node; children always have smaller ids than their parents.
 pub type Id = u32;
@@ -504,6 +504,94 @@ impl Graph {
             polys.insert(n, p);
         }
         Ok(polys.remove(&id))
+    }
+
+    /// Builds a polynomial into the graph as generated code evaluates it: the parameter-only
+    /// coefficient of each state monomial as one constant subgraph (hoisted by the code
+    /// generator), the state part factored greedily (multivariate Horner, the variable in most
+    /// terms first; ties: the first in variable order).
+    pub fn horner(&mut self, p: &Poly) -> Result<Id, Error> {
+        let mut groups: BTreeMap<Monomial, Poly> = BTreeMap::new();
+        for (m, c) in &p.terms {
+            let (params, state): (Monomial, Monomial) =
+                m.iter().partition(|(v, _)| v.is_parameter());
+            groups
+                .entry(state)
+                .or_default()
+                .add_term(params, *c)
+                .ok_or_else(overflow)?;
+        }
+        let terms: Vec<(Monomial, Id)> = groups
+            .into_iter()
+            .filter(|(_, k)| !k.is_zero())
+            .map(|(m, k)| (m, self.poly(&k)))
+            .collect();
+        Ok(if terms.is_empty() {
+            self.zero()
+        } else {
+            self.horner_terms(terms)
+        })
+    }
+
+    fn horner_terms(&mut self, terms: Vec<(Monomial, Id)>) -> Id {
+        let mut counts: BTreeMap<Var, usize> = BTreeMap::new();
+        for (m, _) in &terms {
+            for &(v, _) in m {
+                *counts.entry(v).or_default() += 1;
+            }
+        }
+        let best = counts.iter().max_by(|a, b| a.1.cmp(b.1).then(b.0.cmp(a.0)));
+        match best {
+            Some((&v, &n)) if n >= 2 => {
+                let (with, without): (Vec<_>, Vec<_>) = terms
+                    .into_iter()
+                    .partition(|(m, _)| m.iter().any(|&(w, _)| w == v));
+                let divided = with
+                    .into_iter()
+                    .map(|(m, k)| {
+                        let m = m
+                            .into_iter()
+                            .filter_map(|(w, e)| match (w == v, e) {
+                                (true, 1) => None,
+                                (true, e) => Some((w, e - 1)),
+                                _ => Some((w, e)),
+                            })
+                            .collect();
+                        (m, k)
+                    })
+                    .collect();
+                let inner = self.horner_terms(divided);
+                let x = self.var(v);
+                let prod = self.mul(inner, x);
+                if without.is_empty() {
+                    prod
+                } else {
+                    let rest = self.horner_terms(without);
+                    self.add(prod, rest)
+                }
+            }
+            _ => {
+                let mut acc = self.zero();
+                for (m, k) in terms {
+                    let mut t = k;
+                    let mut mono: Option<Id> = None;
+                    for &(v, e) in &m {
+                        let x = self.var(v);
+                        for _ in 0..e {
+                            mono = Some(match mono {
+                                None => x,
+                                Some(a) => self.mul(a, x),
+                            });
+                        }
+                    }
+                    if let Some(mono) = mono {
+                        t = self.mul(t, mono);
+                    }
+                    acc = self.add(acc, t);
+                }
+                acc
+            }
+        }
     }
 
     /// Builds a polynomial into the graph (each monomial as a product; sums in term order).

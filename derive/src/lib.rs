@@ -25,6 +25,7 @@ pub mod ir;
 pub(crate) mod kinematics;
 pub(crate) mod lagrange;
 pub mod latex;
+pub mod lowered;
 pub mod model;
 pub mod newton_euler;
 pub mod output;
@@ -36,6 +37,7 @@ pub(crate) mod symbolic;
 pub use equations::{Equations, Method};
 pub use error::Error;
 pub use ir::{Names, Poly, Rational, Values, Var};
+pub use lowered::{Lower, Lowered};
 pub use model::Model;
 
 use symbolica::atom::AtomCore;
@@ -116,6 +118,29 @@ impl Derived {
                 }
                 v
             }
+        }
+    }
+
+    /// With rolling wheels, the numeric solver on the constraint manifold (`None` without);
+    /// wheels are derived in the structured form only.
+    pub fn constrained(&self) -> Result<Option<constrained::Constrained>, Error> {
+        match self {
+            Derived::Structured(s) if !s.model.wheels.is_empty() => {
+                constrained::Constrained::new(s).map(Some)
+            }
+            _ => Ok(None),
+        }
+    }
+
+    /// The equations document (Markdown with LaTeX, [`docs`]); the expanded form's canonical
+    /// polynomials only.
+    pub fn document(&self) -> Result<String, Error> {
+        match self {
+            Derived::Expanded(d) => Ok(docs::document(d)),
+            Derived::Structured(s) => Err(Error::Derivation(format!(
+                "{}: equations documents need the expanded form (--form expanded)",
+                s.model.file.display()
+            ))),
         }
     }
 

@@ -381,10 +381,10 @@ impl Model {
         let k = Constants {
             k0: p.r * p.r * p.m + p.r * p.r * p.m2 + p.r * p.r * p.md + p.iw2,
             k1: p.r * p.m2 * p.l + p.r * p.md * p.ld,
-            k2: p.r * p.r * p.m + p.r * p.r * p.m2 + p.r * p.r * p.md + p.iw1 + p.il3
-                + p.id3,
+            k2: p.m2 * p.l * p.l + p.il1 - p.il3 + p.md * p.ld * p.ld + p.id1 - p.id3,
             k3: 2f64 * p.r * p.m2 * p.l + 2f64 * p.r * p.md * p.ld,
-            k4: p.m2 * p.l * p.l + p.il1 - p.il3 + p.md * p.ld * p.ld + p.id1 - p.id3,
+            k4: p.r * p.r * p.m + p.r * p.r * p.m2 + p.r * p.r * p.md + p.iw1 + p.il3
+                + p.id3,
             k5: p.id1,
             k6: p.r * p.r * p.m + p.r * p.r * p.m2 + p.r * p.r * p.md + p.m2 * p.l * p.l
                 + p.iw2 + p.il2 + p.md * p.ld * p.ld + p.id2,
@@ -396,31 +396,31 @@ impl Model {
             k10: 2f64 * p.m2 * p.l * p.l + 2f64 * p.il1 - 2f64 * p.il3
                 + 2f64 * p.md * p.ld * p.ld + 2f64 * p.id1 - 2f64 * p.id3,
             k11: p.il1 - p.il2 - p.il3 + p.id1 - p.id2 - p.id3,
-            k12: 4f64 * p.r * p.m2 * p.l + 4f64 * p.r * p.md * p.ld,
-            k13: 2f64 * p.r * p.r * p.m + 2f64 * p.r * p.r * p.m2
+            k12: p.iw2,
+            k13: 2f64 * p.m2 * p.l * p.l + p.il1 + p.il2 - p.il3
+                + 2f64 * p.md * p.ld * p.ld + p.id1 + p.id2 - p.id3,
+            k14: 4f64 * p.r * p.m2 * p.l + 4f64 * p.r * p.md * p.ld,
+            k15: 2f64 * p.r * p.r * p.m + 2f64 * p.r * p.r * p.m2
                 + 2f64 * p.r * p.r * p.md + 2f64 * p.iw2 - 2f64 * p.iw3 - 2f64 * p.il1
                 + 2f64 * p.il2 - 2f64 * p.id1 + 2f64 * p.id2,
-            k14: p.iw2,
-            k15: 2f64 * p.m2 * p.l * p.l + p.il1 + p.il2 - p.il3
-                + 2f64 * p.md * p.ld * p.ld + p.id1 + p.id2 - p.id3,
-            k16: p.g * p.r * p.m + p.g * p.r * p.m2 + p.g * p.r * p.md,
-            k17: p.g * p.m2 * p.l + p.g * p.md * p.ld,
-            k18: 0.5f64 * p.m2 * p.l * p.l + 0.5f64 * p.il1 - 0.5f64 * p.il3
-                + 0.5f64 * p.md * p.ld * p.ld + 0.5f64 * p.id1 - 0.5f64 * p.id3,
-            k19: 0.5f64 * p.r * p.r * p.m + 0.5f64 * p.r * p.r * p.m2
-                + 0.5f64 * p.r * p.r * p.md + 0.5f64 * p.iw2 - 0.5f64 * p.iw3
-                - 0.5f64 * p.il1 + 0.5f64 * p.il2 - 0.5f64 * p.id1 + 0.5f64 * p.id2,
+            k16: p.g * p.m2 * p.l + p.g * p.md * p.ld,
+            k17: p.g * p.r * p.m + p.g * p.r * p.m2 + p.g * p.r * p.md,
+            k18: 0.5f64 * p.id1,
+            k19: 0.5f64 * p.m2 * p.l * p.l + 0.5f64 * p.il2 + 0.5f64 * p.md * p.ld * p.ld
+                + 0.5f64 * p.id2,
             k20: 0.5f64 * p.r * p.r * p.m + 0.5f64 * p.r * p.r * p.m2
-                + 0.5f64 * p.r * p.r * p.md + 0.5f64 * p.iw2,
-            k21: 0.5f64 * p.r * p.r * p.m + 0.5f64 * p.r * p.r * p.m2
                 + 0.5f64 * p.r * p.r * p.md + 0.5f64 * p.iw1 + 0.5f64 * p.il3
                 + 0.5f64 * p.id3,
-            k22: 0.5f64 * p.r * p.r * p.m + 0.5f64 * p.r * p.r * p.m2
+            k21: 0.5f64 * p.r * p.r * p.m + 0.5f64 * p.r * p.r * p.m2
+                + 0.5f64 * p.r * p.r * p.md + 0.5f64 * p.iw2,
+            k22: 0.5f64 * p.m2 * p.l * p.l + 0.5f64 * p.il1 - 0.5f64 * p.il3
+                + 0.5f64 * p.md * p.ld * p.ld + 0.5f64 * p.id1 - 0.5f64 * p.id3,
+            k23: 0.5f64 * p.r * p.r * p.m + 0.5f64 * p.r * p.r * p.m2
                 + 0.5f64 * p.r * p.r * p.md + 0.5f64 * p.m2 * p.l * p.l + 0.5f64 * p.iw2
                 + 0.5f64 * p.il2 + 0.5f64 * p.md * p.ld * p.ld + 0.5f64 * p.id2,
-            k23: 0.5f64 * p.m2 * p.l * p.l + 0.5f64 * p.il2 + 0.5f64 * p.md * p.ld * p.ld
-                + 0.5f64 * p.id2,
-            k24: 0.5f64 * p.id1,
+            k24: 0.5f64 * p.r * p.r * p.m + 0.5f64 * p.r * p.r * p.m2
+                + 0.5f64 * p.r * p.r * p.md + 0.5f64 * p.iw2 - 0.5f64 * p.iw3
+                - 0.5f64 * p.il1 + 0.5f64 * p.il2 - 0.5f64 * p.id1 + 0.5f64 * p.id2,
             k25: p.r,
             k26: 4f64 * p.m2 * p.l * p.l + 4f64 * p.il1 - 4f64 * p.il3
                 + 4f64 * p.md * p.ld * p.ld + 4f64 * p.id1 - 4f64 * p.id3,
@@ -428,19 +428,19 @@ impl Model {
             k28: 4f64 * p.r * p.r * p.m + 4f64 * p.r * p.r * p.m2
                 + 4f64 * p.r * p.r * p.md + 4f64 * p.iw2 - 4f64 * p.iw3 - 4f64 * p.il1
                 + 4f64 * p.il2 - 4f64 * p.id1 + 4f64 * p.id2,
-            k29: p.m2 * p.l + p.md * p.ld,
-            k30: p.r * p.m + p.r * p.m2 + p.r * p.md,
+            k29: p.r * p.m + p.r * p.m2 + p.r * p.md,
+            k30: p.m2 * p.l + p.md * p.ld,
             k31: 2f64 * p.m2 * p.l + 2f64 * p.md * p.ld,
             k32: 2f64 * p.r * p.m + 2f64 * p.r * p.m2 + 2f64 * p.r * p.md,
             k33: p.g * p.m + p.g * p.m2 + p.g * p.md,
             k34: p.r * p.m2 + p.r * p.md,
             k35: 2f64 * p.r * p.m2 + 2f64 * p.r * p.md,
             k36: p.g * p.m2 + p.g * p.md,
-            k37: p.r * p.md,
-            k38: p.md * p.ld,
-            k39: p.g * p.md,
+            k37: p.md * p.ld,
+            k38: p.r * p.md,
+            k39: 2f64 * p.md * p.ld,
             k40: 2f64 * p.r * p.md,
-            k41: 2f64 * p.md * p.ld,
+            k41: p.g * p.md,
             inv0: 1.0 / (p.r * p.r * p.m + p.r * p.r * p.m2 + p.r * p.r * p.md + p.iw2),
             inv4: 1.0 / (p.id1),
         };
@@ -462,35 +462,35 @@ impl Model {
         let k = &self.k;
         let [_, q1, _, q3, _] = *q;
         let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
-        let t3 = c3 * k.k1;
-        let t4 = k.k0 + t3;
-        let t6 = t4 * s1;
-        let t9 = c3 * k.k4;
-        let t10 = k.k3 + t9;
-        let t11 = c3 * t10;
-        let t13 = t11 + k.k2;
-        let t14 = k.k1 + t9;
-        let t16 = t14 * c1;
-        let t18 = t16 * s3;
-        let t19 = -t18;
+        let t5 = c3 * k.k1;
+        let t6 = k.k0 + t5;
+        let t7 = s1 * t6;
+        let t9 = c3 * k.k2;
+        let t11 = t9 + k.k3;
+        let t12 = c3 * t11;
+        let t14 = t12 + k.k4;
+        let t17 = k.k1 + t9;
+        let t18 = c1 * t17;
+        let t19 = s3 * t18;
         let t21 = c3 * k.k5;
-        let t23 = t11 + k.k7;
-        let t24 = c1 * t23;
-        let t25 = c1 * t24;
-        let t27 = c3 * k.k3;
-        let t28 = k.k6 + t27;
-        let t29 = t28 - t25;
-        let t31 = t3 + k.k8;
+        let t22 = c3 * k.k3;
+        let t24 = t22 + k.k6;
+        let t26 = t12 + k.k7;
+        let t27 = c1 * t26;
+        let t28 = c1 * t27;
+        let t29 = t24 - t28;
+        let t31 = t5 + k.k8;
         let t32 = s1 * t31;
-        let t33 = c1 * s3;
+        let t33 = s3 * c1;
         let t34 = k.k5 * t33;
-        let t35 = -t34;
+        let t35 = -t19;
+        let t36 = -t34;
         [
-            [k.k0, 0f64, t6, t3, 0f64],
-            [0f64, t13, t19, 0f64, t21],
-            [t6, t19, t29, t32, t35],
-            [t3, 0f64, t32, k.k8, 0f64],
-            [0f64, t21, t35, 0f64, k.k5],
+            [k.k0, 0f64, t7, t5, 0f64],
+            [0f64, t14, t35, 0f64, t21],
+            [t7, t35, t29, t32, t36],
+            [t5, 0f64, t32, k.k8, 0f64],
+            [0f64, t21, t36, 0f64, k.k5],
         ]
     }
     /// Coriolis, centrifugal and gyroscopic terms `C(q, u)`.
@@ -500,116 +500,116 @@ impl Model {
         let [_, q1, _, q3, _] = *q;
         let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
         let [u0, u1, u2, u3, u4] = *u;
-        let t2 = s1 * u3;
-        let t4 = t2 * k.k3;
-        let t7 = u2 * k.k1;
-        let t8 = t4 + t7;
-        let t10 = t8 * s3;
-        let t12 = k.k3 * c3;
-        let t14 = t12 + k.k9;
-        let t16 = t14 * u1;
-        let t18 = t16 * c1;
-        let t19 = t18 - t10;
-        let t20 = u2 * t19;
-        let t21 = u3 * s3;
-        let t22 = u3 * t21;
-        let t23 = k.k1 * t22;
-        let t24 = t20 - t23;
-        let t26 = c3 * k.k4;
-        let t27 = k.k3 + t26;
-        let t28 = u2 * t27;
-        let t29 = s1 * t28;
-        let t31 = c3 * k.k10;
-        let t32 = k.k3 + t31;
+        let t2 = u3 * s3;
+        let t3 = u3 * t2;
+        let t5 = t3 * k.k1;
+        let t10 = k.k3 * c3;
+        let t11 = k.k9 + t10;
+        let t12 = u1 * t11;
+        let t14 = t12 * c1;
+        let t16 = k.k1 * u2;
+        let t18 = u3 * s1;
+        let t19 = k.k3 * t18;
+        let t20 = t16 + t19;
+        let t21 = s3 * t20;
+        let t22 = t14 - t21;
+        let t23 = u2 * t22;
+        let t24 = t23 - t5;
+        let t27 = u4 * k.k5;
+        let t29 = c3 * k.k10;
+        let t30 = k.k3 + t29;
+        let t31 = u1 * t30;
+        let t32 = t27 + t31;
         let t33 = u3 * t32;
-        let t35 = k.k1 * u0;
-        let t36 = t33 + t35;
-        let t37 = t29 + t36;
-        let t38 = c3 * t37;
-        let t39 = s1 * u2;
-        let t41 = t39 * k.k7;
-        let t43 = u0 * k.k0;
-        let t44 = t41 + t43;
-        let t46 = u3 * k.k11;
-        let t47 = t46 - t44;
-        let t48 = t47 - t38;
-        let t49 = c1 * t48;
-        let t50 = s1 * s3;
-        let t52 = t50 * u4;
-        let t54 = t52 * k.k5;
-        let t55 = t49 - t54;
-        let t56 = u2 * t55;
-        let t57 = u1 * t32;
-        let t58 = u4 * k.k5;
-        let t59 = t57 + t58;
-        let t60 = u3 * t59;
-        let t61 = s3 * t60;
-        let t62 = t56 - t61;
-        let t64 = t31 + k.k12;
-        let t65 = c3 * t64;
-        let t67 = t65 + k.k13;
-        let t68 = u2 * t67;
-        let t69 = s1 * t68;
-        let t70 = c3 * c3;
-        let t71 = k.k10 * t70;
-        let t73 = k.k15 - t71;
-        let t74 = u3 * t73;
-        let t76 = u0 * k.k14;
-        let t77 = t74 + t76;
-        let t78 = t69 + t77;
-        let t79 = u1 * t78;
-        let t80 = u2 * t32;
-        let t81 = c1 * t80;
-        let t82 = s3 * t81;
-        let t83 = c3 * u4;
-        let t84 = k.k5 * t83;
-        let t85 = t82 - t84;
-        let t86 = u3 * t85;
-        let t87 = t79 + t86;
-        let t88 = c1 * t87;
-        let t89 = k.k1 + t26;
-        let t90 = u1 * t89;
-        let t91 = t58 + t90;
-        let t92 = u1 * t91;
-        let t93 = u3 * u3;
-        let t94 = k.k1 * t93;
-        let t95 = t92 - t94;
-        let t96 = s1 * t95;
-        let t97 = u3 * k.k3;
-        let t98 = t35 - t97;
-        let t99 = u2 * t98;
-        let t100 = t96 + t99;
-        let t101 = s3 * t100;
-        let t102 = t88 + t101;
-        let t103 = s3 * c1;
-        let t104 = u2 * t103;
-        let t105 = k.k4 * t104;
-        let t106 = t58 - t105;
-        let t107 = t57 + t106;
-        let t108 = c3 * t107;
-        let t109 = k.k1 * t104;
-        let t110 = u1 * k.k11;
-        let t111 = t109 + t110;
-        let t112 = t108 - t111;
-        let t113 = c1 * t112;
-        let t114 = s1 * u0;
-        let t115 = k.k1 * t114;
-        let t116 = t7 + t115;
-        let t117 = s3 * t116;
-        let t118 = t113 + t117;
-        let t119 = u2 * t118;
-        let t120 = s3 * t92;
-        let t121 = t119 + t120;
-        let t122 = t39 * k.k5;
-        let t123 = u3 * k.k5;
-        let t124 = t122 - t123;
-        let t125 = u1 * t124;
-        let t126 = s3 * t125;
-        let t127 = c3 * c1;
-        let t128 = u2 * t127;
-        let t129 = u3 * t128;
-        let t130 = k.k5 * t129;
-        let t131 = t126 - t130;
+        let t34 = s3 * t33;
+        let t35 = s3 * s1;
+        let t36 = u4 * t35;
+        let t37 = k.k5 * t36;
+        let t39 = u3 * k.k11;
+        let t42 = u0 * k.k0;
+        let t43 = u2 * s1;
+        let t45 = t43 * k.k7;
+        let t46 = t42 + t45;
+        let t47 = t39 - t46;
+        let t48 = k.k1 * u0;
+        let t49 = u3 * t30;
+        let t50 = t48 + t49;
+        let t52 = c3 * k.k2;
+        let t53 = k.k3 + t52;
+        let t54 = u2 * t53;
+        let t55 = s1 * t54;
+        let t56 = t50 + t55;
+        let t57 = c3 * t56;
+        let t58 = t47 - t57;
+        let t59 = c1 * t58;
+        let t60 = t59 - t37;
+        let t61 = u2 * t60;
+        let t62 = t61 - t34;
+        let t63 = u3 * k.k3;
+        let t64 = t48 - t63;
+        let t65 = u2 * t64;
+        let t66 = u3 * u3;
+        let t67 = k.k1 * t66;
+        let t68 = k.k1 + t52;
+        let t69 = u1 * t68;
+        let t70 = t27 + t69;
+        let t71 = u1 * t70;
+        let t72 = t71 - t67;
+        let t73 = s1 * t72;
+        let t74 = t65 + t73;
+        let t75 = s3 * t74;
+        let t76 = c3 * u4;
+        let t77 = k.k5 * t76;
+        let t78 = u2 * t30;
+        let t79 = c1 * t78;
+        let t80 = s3 * t79;
+        let t81 = t80 - t77;
+        let t82 = u3 * t81;
+        let t84 = u0 * k.k12;
+        let t85 = c3 * c3;
+        let t86 = k.k10 * t85;
+        let t88 = k.k13 - t86;
+        let t89 = u3 * t88;
+        let t90 = t84 + t89;
+        let t92 = t29 + k.k14;
+        let t93 = c3 * t92;
+        let t95 = t93 + k.k15;
+        let t96 = u2 * t95;
+        let t97 = s1 * t96;
+        let t98 = t90 + t97;
+        let t99 = u1 * t98;
+        let t100 = t82 + t99;
+        let t101 = c1 * t100;
+        let t102 = t75 + t101;
+        let t103 = s3 * t71;
+        let t104 = s1 * u0;
+        let t105 = k.k1 * t104;
+        let t106 = t16 + t105;
+        let t107 = s3 * t106;
+        let t108 = u1 * k.k11;
+        let t109 = s3 * c1;
+        let t110 = u2 * t109;
+        let t111 = k.k1 * t110;
+        let t112 = t108 + t111;
+        let t113 = k.k2 * t110;
+        let t114 = t27 - t113;
+        let t115 = t31 + t114;
+        let t116 = c3 * t115;
+        let t117 = t116 - t112;
+        let t118 = c1 * t117;
+        let t119 = t107 + t118;
+        let t120 = u2 * t119;
+        let t121 = t103 + t120;
+        let t122 = c3 * c1;
+        let t123 = u2 * t122;
+        let t124 = u3 * t123;
+        let t125 = k.k5 * t124;
+        let t126 = u3 * k.k5;
+        let t127 = k.k5 * t43;
+        let t128 = t127 - t126;
+        let t129 = u1 * t128;
+        let t130 = s3 * t129;
+        let t131 = t130 - t125;
         [t24, t62, t102, t121, t131]
     }
     /// Gravity terms `G(q)`.
@@ -618,22 +618,22 @@ impl Model {
         let k = &self.k;
         let [_, q1, _, q3, _] = *q;
         let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
-        let t3 = c3 * k.k17;
-        let t4 = k.k16 + t3;
-        let t6 = t4 * s1;
-        let t7 = -t6;
+        let t3 = k.k16 * c3;
+        let t5 = t3 + k.k17;
+        let t7 = t5 * s1;
         let t10 = s3 * c1;
-        let t11 = k.k17 * t10;
-        let t12 = -t11;
-        [0f64, t7, 0f64, t12, 0f64]
+        let t11 = k.k16 * t10;
+        let t12 = -t7;
+        let t13 = -t11;
+        [0f64, t12, 0f64, t13, 0f64]
     }
     /// Generalized forces `Q(q, tau)` of the inputs.
     #[inline(always)]
     pub fn generalized_forces(&self, q: &[f64; DOF], tau: &[f64; INPUTS]) -> [f64; DOF] {
         let _ = q;
         let [tau0, tau1] = *tau;
-        let t1 = -tau1;
-        [tau1, 0f64, 0f64, t1, tau0]
+        let t3 = -tau1;
+        [tau1, 0f64, 0f64, t3, tau0]
     }
     /// `M` and `Q - C - G` in one pass, sharing subexpressions.
     #[inline]
@@ -648,149 +648,149 @@ impl Model {
         let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
         let [u0, u1, u2, u3, u4] = *u;
         let [tau0, tau1] = *tau;
-        let t3 = c3 * k.k1;
-        let t4 = k.k0 + t3;
-        let t6 = t4 * s1;
-        let t9 = c3 * k.k4;
-        let t10 = k.k3 + t9;
-        let t11 = c3 * t10;
-        let t13 = t11 + k.k2;
-        let t14 = k.k1 + t9;
-        let t16 = t14 * c1;
-        let t18 = t16 * s3;
-        let t19 = -t18;
+        let t5 = c3 * k.k1;
+        let t6 = k.k0 + t5;
+        let t7 = s1 * t6;
+        let t9 = c3 * k.k2;
+        let t11 = t9 + k.k3;
+        let t12 = c3 * t11;
+        let t14 = t12 + k.k4;
+        let t17 = k.k1 + t9;
+        let t18 = c1 * t17;
+        let t19 = s3 * t18;
         let t21 = c3 * k.k5;
-        let t23 = t11 + k.k7;
-        let t24 = c1 * t23;
-        let t25 = c1 * t24;
-        let t27 = c3 * k.k3;
-        let t28 = k.k6 + t27;
-        let t29 = t28 - t25;
-        let t31 = t3 + k.k8;
+        let t22 = c3 * k.k3;
+        let t24 = t22 + k.k6;
+        let t26 = t12 + k.k7;
+        let t27 = c1 * t26;
+        let t28 = c1 * t27;
+        let t29 = t24 - t28;
+        let t31 = t5 + k.k8;
         let t32 = s1 * t31;
-        let t33 = c1 * s3;
+        let t33 = s3 * c1;
         let t34 = k.k5 * t33;
-        let t35 = -t34;
-        let t37 = s1 * u3;
-        let t38 = k.k3 * t37;
-        let t40 = k.k1 * u2;
-        let t41 = t38 + t40;
-        let t42 = s3 * t41;
-        let t44 = t27 + k.k9;
-        let t46 = t44 * u1;
-        let t47 = c1 * t46;
-        let t48 = t42 - t47;
-        let t49 = u2 * t48;
-        let t50 = s3 * u3;
-        let t51 = u3 * t50;
-        let t52 = k.k1 * t51;
-        let t54 = t52 + tau1;
-        let t55 = t49 + t54;
-        let t56 = t10 * u2;
-        let t57 = s1 * t56;
-        let t59 = c3 * k.k10;
-        let t60 = k.k3 + t59;
-        let t61 = u3 * t60;
-        let t63 = k.k1 * u0;
-        let t64 = t61 + t63;
-        let t65 = t57 + t64;
-        let t66 = c3 * t65;
-        let t67 = s1 * u2;
-        let t68 = k.k7 * t67;
-        let t69 = k.k0 * u0;
-        let t70 = t68 + t69;
-        let t72 = u3 * k.k11;
-        let t73 = t70 - t72;
-        let t74 = t66 + t73;
-        let t75 = c1 * t74;
-        let t76 = s1 * s3;
-        let t78 = t76 * u4;
-        let t79 = k.k5 * t78;
-        let t80 = t75 + t79;
-        let t81 = u2 * t80;
-        let t82 = u1 * t60;
-        let t83 = k.k5 * u4;
-        let t84 = t82 + t83;
-        let t85 = u3 * t84;
-        let t86 = s3 * t85;
-        let t89 = c3 * k.k17;
-        let t90 = k.k16 + t89;
-        let t91 = s1 * t90;
-        let t92 = t86 + t91;
-        let t93 = t81 + t92;
-        let t95 = t59 + k.k12;
-        let t96 = c3 * t95;
-        let t98 = t96 + k.k13;
-        let t99 = u2 * t98;
-        let t100 = s1 * t99;
-        let t101 = c3 * c3;
-        let t102 = k.k10 * t101;
-        let t104 = t102 - k.k15;
-        let t105 = u3 * t104;
-        let t107 = u0 * k.k14;
-        let t108 = t105 - t107;
-        let t109 = t108 - t100;
-        let t110 = u1 * t109;
-        let t111 = u2 * t60;
-        let t112 = c1 * t111;
-        let t113 = s3 * t112;
-        let t114 = c3 * u4;
-        let t115 = k.k5 * t114;
-        let t116 = t115 - t113;
-        let t117 = u3 * t116;
-        let t118 = t110 + t117;
-        let t119 = c1 * t118;
-        let t120 = t14 * u1;
-        let t121 = t83 + t120;
-        let t122 = u1 * t121;
-        let t123 = u3 * u3;
-        let t124 = k.k1 * t123;
-        let t125 = t124 - t122;
+        let t37 = s3 * u3;
+        let t38 = u3 * t37;
+        let t39 = k.k1 * t38;
+        let t40 = tau1 + t39;
+        let t42 = t22 + k.k9;
+        let t44 = t42 * u1;
+        let t45 = c1 * t44;
+        let t46 = s1 * u3;
+        let t47 = k.k3 * t46;
+        let t49 = k.k1 * u2;
+        let t50 = t47 + t49;
+        let t51 = s3 * t50;
+        let t52 = t51 - t45;
+        let t53 = u2 * t52;
+        let t54 = t40 + t53;
+        let t56 = c3 * k.k10;
+        let t57 = k.k3 + t56;
+        let t58 = u1 * t57;
+        let t60 = k.k5 * u4;
+        let t61 = t58 + t60;
+        let t62 = u3 * t61;
+        let t63 = s3 * t62;
+        let t65 = c3 * k.k16;
+        let t67 = t65 + k.k17;
+        let t68 = s1 * t67;
+        let t69 = t63 + t68;
+        let t71 = u3 * k.k11;
+        let t72 = s1 * u2;
+        let t73 = k.k7 * t72;
+        let t75 = k.k0 * u0;
+        let t76 = t73 + t75;
+        let t77 = t76 - t71;
+        let t78 = u3 * t57;
+        let t79 = k.k1 * u0;
+        let t80 = t78 + t79;
+        let t81 = t11 * u2;
+        let t82 = s1 * t81;
+        let t83 = t80 + t82;
+        let t84 = c3 * t83;
+        let t85 = t77 + t84;
+        let t86 = c1 * t85;
+        let t87 = s1 * s3;
+        let t88 = u4 * t87;
+        let t89 = k.k5 * t88;
+        let t90 = t86 + t89;
+        let t91 = u2 * t90;
+        let t92 = t69 + t91;
+        let t93 = k.k3 * u3;
+        let t94 = t93 - t79;
+        let t95 = u2 * t94;
+        let t96 = t17 * u1;
+        let t97 = t60 + t96;
+        let t98 = u1 * t97;
+        let t99 = u3 * u3;
+        let t100 = k.k1 * t99;
+        let t101 = t100 - t98;
+        let t102 = s1 * t101;
+        let t103 = t95 + t102;
+        let t104 = s3 * t103;
+        let t105 = u2 * t57;
+        let t106 = c1 * t105;
+        let t107 = s3 * t106;
+        let t108 = c3 * u4;
+        let t109 = k.k5 * t108;
+        let t110 = t109 - t107;
+        let t111 = u3 * t110;
+        let t113 = u0 * k.k12;
+        let t114 = c3 * c3;
+        let t115 = k.k10 * t114;
+        let t117 = t115 - k.k13;
+        let t118 = u3 * t117;
+        let t119 = t118 - t113;
+        let t121 = t56 + k.k14;
+        let t122 = c3 * t121;
+        let t124 = t122 + k.k15;
+        let t125 = u2 * t124;
         let t126 = s1 * t125;
-        let t127 = k.k3 * u3;
-        let t128 = t127 - t63;
-        let t129 = u2 * t128;
-        let t130 = t126 + t129;
-        let t131 = s3 * t130;
-        let t132 = t119 + t131;
-        let t133 = c1 * t16;
-        let t134 = t133 - k.k1;
+        let t127 = t119 - t126;
+        let t128 = u1 * t127;
+        let t129 = t111 + t128;
+        let t130 = c1 * t129;
+        let t131 = t104 + t130;
+        let t132 = u1 * k.k11;
+        let t133 = c3 * t61;
+        let t134 = t132 - t133;
         let t135 = u2 * t134;
-        let t136 = s1 * u0;
-        let t137 = k.k1 * t136;
-        let t138 = t135 - t137;
-        let t139 = u2 * t138;
-        let t140 = c1 * k.k17;
-        let t141 = t140 - t122;
-        let t142 = t139 + t141;
-        let t143 = s3 * t142;
-        let t144 = c3 * t84;
-        let t145 = u1 * k.k11;
-        let t146 = t145 - t144;
-        let t147 = u2 * t146;
-        let t148 = c1 * t147;
-        let t149 = t148 - tau1;
-        let t150 = t143 + t149;
-        let t151 = k.k5 * t67;
-        let t152 = k.k5 * u3;
-        let t153 = t152 - t151;
-        let t154 = u1 * t153;
-        let t155 = s3 * t154;
-        let t156 = c3 * c1;
-        let t157 = u2 * t156;
-        let t158 = u3 * t157;
-        let t159 = k.k5 * t158;
-        let t161 = t159 + tau0;
-        let t162 = t155 + t161;
+        let t136 = c1 * t135;
+        let t137 = t136 - tau1;
+        let t138 = c1 * k.k16;
+        let t139 = t138 - t98;
+        let t140 = s1 * u0;
+        let t141 = k.k1 * t140;
+        let t142 = c1 * t18;
+        let t143 = t142 - k.k1;
+        let t144 = u2 * t143;
+        let t145 = t144 - t141;
+        let t146 = u2 * t145;
+        let t147 = t139 + t146;
+        let t148 = s3 * t147;
+        let t149 = t137 + t148;
+        let t151 = c3 * c1;
+        let t152 = u2 * t151;
+        let t153 = u3 * t152;
+        let t154 = k.k5 * t153;
+        let t155 = tau0 + t154;
+        let t156 = k.k5 * t72;
+        let t157 = k.k5 * u3;
+        let t158 = t157 - t156;
+        let t159 = u1 * t158;
+        let t160 = s3 * t159;
+        let t161 = t155 + t160;
+        let t162 = -t19;
+        let t163 = -t34;
         (
             [
-                [k.k0, 0f64, t6, t3, 0f64],
-                [0f64, t13, t19, 0f64, t21],
-                [t6, t19, t29, t32, t35],
-                [t3, 0f64, t32, k.k8, 0f64],
-                [0f64, t21, t35, 0f64, k.k5],
+                [k.k0, 0f64, t7, t5, 0f64],
+                [0f64, t14, t162, 0f64, t21],
+                [t7, t162, t29, t32, t163],
+                [t5, 0f64, t32, k.k8, 0f64],
+                [0f64, t21, t163, 0f64, k.k5],
             ],
-            [t55, t93, t132, t150, t162],
+            [t54, t92, t131, t149, t161],
         )
     }
     /// The accelerations `u_dot` from `M u_dot + C + G = Q`, by an unrolled LDLᵀ
@@ -861,59 +861,59 @@ impl Model {
         let [_, q1, _, q3, _] = *q;
         let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
         let [u0, u1, u2, u3, u4] = *u;
-        let t2 = c3 * k.k4;
-        let t4 = t2 + k.k1;
-        let t6 = t4 * u1;
-        let t9 = u4 * k.k5;
-        let t10 = t6 + t9;
-        let t12 = t10 * s3;
-        let t14 = c3 * k.k18;
-        let t15 = k.k1 + t14;
-        let t16 = c3 * t15;
-        let t18 = t16 + k.k19;
-        let t20 = t18 * u2;
-        let t22 = t20 * c1;
-        let t23 = t12 + t22;
-        let t24 = c1 * t23;
-        let t26 = k.k1 * u0;
-        let t28 = k.k1 * u3;
-        let t29 = t26 + t28;
-        let t30 = c3 * t29;
-        let t32 = u0 * k.k0;
-        let t34 = u3 * k.k8;
-        let t35 = t32 + t34;
-        let t36 = t30 + t35;
-        let t38 = t36 * s1;
-        let t39 = c3 * k.k1;
-        let t41 = t39 + k.k22;
-        let t42 = u2 * t41;
-        let t43 = t38 + t42;
-        let t44 = t43 - t24;
-        let t45 = u2 * t44;
-        let t46 = u1 * t15;
-        let t47 = t9 + t46;
-        let t48 = u1 * t47;
-        let t50 = c1 * k.k17;
-        let t51 = u0 * u3;
-        let t52 = k.k1 * t51;
-        let t53 = t50 + t52;
-        let t54 = t48 + t53;
-        let t55 = c3 * t54;
-        let t57 = c1 * k.k16;
-        let t58 = u0 * u0;
-        let t60 = t58 * k.k20;
-        let t61 = t57 + t60;
-        let t62 = u1 * u1;
-        let t64 = t62 * k.k21;
-        let t65 = t61 + t64;
-        let t66 = u3 * u3;
-        let t68 = t66 * k.k23;
-        let t69 = t65 + t68;
-        let t70 = u4 * u4;
-        let t72 = t70 * k.k24;
-        let t73 = t69 + t72;
-        let t74 = t55 + t73;
-        let t75 = t45 + t74;
+        let t1 = u4 * u4;
+        let t3 = t1 * k.k18;
+        let t6 = u3 * u3;
+        let t7 = k.k19 * t6;
+        let t9 = u1 * u1;
+        let t11 = t9 * k.k20;
+        let t13 = u0 * u0;
+        let t15 = t13 * k.k21;
+        let t18 = k.k17 * c1;
+        let t19 = t15 + t18;
+        let t20 = t11 + t19;
+        let t21 = t7 + t20;
+        let t22 = t3 + t21;
+        let t23 = u3 * u0;
+        let t25 = t23 * k.k1;
+        let t27 = c1 * k.k16;
+        let t28 = t25 + t27;
+        let t31 = k.k22 * c3;
+        let t32 = k.k1 + t31;
+        let t33 = u1 * t32;
+        let t35 = u4 * k.k5;
+        let t36 = t33 + t35;
+        let t37 = u1 * t36;
+        let t38 = t28 + t37;
+        let t39 = c3 * t38;
+        let t40 = t22 + t39;
+        let t42 = k.k1 * c3;
+        let t43 = k.k23 + t42;
+        let t45 = t43 * u2;
+        let t47 = u3 * k.k8;
+        let t49 = u0 * k.k0;
+        let t50 = t47 + t49;
+        let t51 = u3 * k.k1;
+        let t52 = u0 * k.k1;
+        let t53 = t51 + t52;
+        let t54 = c3 * t53;
+        let t55 = t50 + t54;
+        let t57 = t55 * s1;
+        let t58 = t45 + t57;
+        let t59 = c3 * t32;
+        let t61 = t59 + k.k24;
+        let t62 = u2 * t61;
+        let t63 = c1 * t62;
+        let t65 = c3 * k.k2;
+        let t66 = k.k1 + t65;
+        let t67 = u1 * t66;
+        let t68 = t35 + t67;
+        let t70 = t68 * s3;
+        let t71 = t63 + t70;
+        let t72 = c1 * t71;
+        let t73 = t58 - t72;
+        let t74 = u2 * t73;
+        let t75 = t40 + t74;
         t75
     }
     ///Velocity of the ground contact point (x_dot, y_dot), from the rolling constraints.
@@ -943,21 +943,20 @@ impl Model {
         let [u0, u1, u2, u3, u4] = *u;
         let _ = tau;
         let (
-            t2,
             t4,
-            t6,
-            t8,
+            t5,
+            t7,
             t11,
+            t12,
             t13,
-            t14,
             t15,
-            t17,
+            t16,
             t18,
             t19,
+            t20,
             t21,
             t22,
             t23,
-            t24,
             t25,
             t26,
             t27,
@@ -965,46 +964,46 @@ impl Model {
             t29,
             t30,
             t31,
+            t32,
             t34,
-            t35,
             t36,
             t37,
             t39,
             t40,
-            t41,
             t42,
-            t43,
             t44,
             t46,
             t47,
             t48,
             t49,
-            t50,
-            t52,
+            t51,
             t54,
             t55,
             t56,
+            t57,
             t58,
             t60,
             t61,
+            t62,
             t63,
             t64,
-            t65,
+            t66,
             t67,
             t68,
-            t69,
             t70,
             t71,
+            t72,
+            t73,
             t74,
             t75,
             t76,
             t77,
             t78,
             t79,
+            t80,
             t81,
             t82,
             t83,
-            t84,
             t85,
             t86,
             t87,
@@ -1028,27 +1027,27 @@ impl Model {
             t105,
             t106,
             t107,
+            t108,
             t109,
             t110,
+            t111,
             t112,
             t113,
             t114,
             t115,
-            t116,
             t117,
             t118,
-            t120,
+            t119,
             t121,
+            t122,
             t123,
             t124,
             t125,
             t126,
             t127,
             t128,
-            t129,
             t130,
             t131,
-            t132,
             t133,
             t134,
             t135,
@@ -1249,339 +1248,340 @@ impl Model {
             t330,
             t331,
             t332,
-            t333,
             t334,
             t335,
             t336,
+            t337,
             t338,
+            t339,
         );
-        t2 = c3 * k.k3;
-        t4 = t2 + k.k9;
-        t6 = t4 * u1;
-        t8 = t6 * s1;
-        t11 = s3 * c1;
-        t13 = t11 * u3;
-        t14 = k.k3 * t13;
-        t15 = t8 + t14;
-        t17 = t15 * u2;
-        t18 = s1 * u3;
-        t19 = k.k3 * t18;
-        t21 = u2 * k.k1;
-        t22 = t19 + t21;
-        t23 = u2 * t22;
-        t24 = u3 * u3;
-        t25 = k.k1 * t24;
+        t4 = s3 * c1;
+        t5 = u3 * t4;
+        t7 = t5 * k.k3;
+        t11 = k.k3 * c3;
+        t12 = k.k9 + t11;
+        t13 = u1 * t12;
+        t15 = t13 * s1;
+        t16 = t7 + t15;
+        t18 = t16 * u2;
+        t19 = t4 * u1;
+        t20 = u2 * t19;
+        t21 = k.k3 * t20;
+        t22 = u3 * s1;
+        t23 = k.k3 * t22;
+        t25 = u2 * k.k1;
         t26 = t23 + t25;
-        t27 = c3 * t26;
-        t28 = u1 * t11;
-        t29 = u2 * t28;
-        t30 = k.k3 * t29;
-        t31 = t27 + t30;
-        t34 = c3 * k.k10;
-        t35 = k.k12 + t34;
-        t36 = c1 * t35;
+        t27 = u2 * t26;
+        t28 = u3 * u3;
+        t29 = k.k1 * t28;
+        t30 = t27 + t29;
+        t31 = c3 * t30;
+        t32 = t21 + t31;
+        t34 = c3 * k.k16;
+        t36 = t34 + k.k17;
         t37 = c1 * t36;
-        t39 = c3 * k.k4;
-        t40 = k.k3 + t39;
-        t41 = t37 - t40;
-        t42 = u2 * t41;
-        t43 = k.k3 + t34;
-        t44 = u3 * t43;
-        t46 = k.k1 * u0;
-        t47 = t44 + t46;
-        t48 = s1 * t47;
-        t49 = t42 - t48;
-        t50 = c3 * t49;
-        t52 = u0 * k.k0;
-        t54 = u3 * k.k11;
-        t55 = t54 - t52;
+        t39 = u2 * k.k7;
+        t40 = c1 * u2;
+        t42 = t40 * k.k15;
+        t44 = s3 * u4;
+        t46 = t44 * k.k5;
+        t47 = t42 + t46;
+        t48 = c1 * t47;
+        t49 = t48 - t39;
+        t51 = u3 * k.k11;
+        t54 = u0 * k.k0;
+        t55 = t51 - t54;
         t56 = s1 * t55;
-        t58 = s3 * u4;
-        t60 = t58 * k.k5;
-        t61 = c1 * u2;
-        t63 = t61 * k.k13;
-        t64 = t60 + t63;
-        t65 = c1 * t64;
-        t67 = u2 * k.k7;
-        t68 = t65 - t67;
-        t69 = t56 + t68;
-        t70 = t50 + t69;
-        t71 = u2 * t70;
-        t74 = c3 * k.k17;
-        t75 = k.k16 + t74;
-        t76 = c1 * t75;
-        t77 = t71 + t76;
-        t78 = u2 * t43;
-        t79 = s1 * t78;
-        t81 = c3 * k.k26;
-        t82 = k.k3 + t81;
-        t83 = u3 * t82;
-        t84 = t46 + t83;
-        t85 = t79 + t84;
-        t86 = u2 * t85;
-        t87 = c1 * t86;
-        t88 = s1 * k.k17;
+        t57 = t49 + t56;
+        t58 = k.k1 * u0;
+        t60 = c3 * k.k10;
+        t61 = k.k3 + t60;
+        t62 = u3 * t61;
+        t63 = t58 + t62;
+        t64 = s1 * t63;
+        t66 = t60 + k.k14;
+        t67 = c1 * t66;
+        t68 = c1 * t67;
+        t70 = c3 * k.k2;
+        t71 = k.k3 + t70;
+        t72 = t68 - t71;
+        t73 = u2 * t72;
+        t74 = t73 - t64;
+        t75 = c3 * t74;
+        t76 = t57 + t75;
+        t77 = u2 * t76;
+        t78 = t37 + t77;
+        t79 = u3 * u1;
+        t80 = k.k10 * t79;
+        t81 = s1 * u2;
+        t82 = u4 * t81;
+        t83 = k.k5 * t82;
+        t85 = c3 * k.k26;
+        t86 = k.k3 + t85;
+        t87 = u1 * t86;
+        t88 = u4 * k.k5;
         t89 = t87 + t88;
-        t90 = s3 * t89;
-        t91 = u1 * t82;
-        t92 = u4 * k.k5;
-        t93 = t91 + t92;
-        t94 = u3 * t93;
-        t95 = s1 * u2;
-        t96 = u4 * t95;
-        t97 = k.k5 * t96;
-        t98 = t94 + t97;
-        t99 = c3 * t98;
-        t100 = u1 * u3;
-        t101 = k.k10 * t100;
-        t102 = t99 - t101;
-        t103 = t102 - t90;
-        t104 = k.k1 + t39;
-        t105 = u1 * t104;
-        t106 = t92 + t105;
-        t107 = s3 * t106;
-        t109 = t81 + k.k27;
-        t110 = c3 * t109;
-        t112 = t110 + k.k28;
-        t113 = u2 * t112;
-        t114 = c1 * t113;
-        t115 = t107 + t114;
-        t116 = c1 * t115;
-        t117 = c3 * c3;
-        t118 = k.k10 * t117;
-        t120 = k.k15 - t118;
-        t121 = u3 * t120;
-        t123 = u0 * k.k14;
-        t124 = t121 + t123;
-        t125 = s1 * t124;
-        t126 = c3 * t35;
-        t127 = k.k13 + t126;
-        t128 = u2 * t127;
-        t129 = t125 + t128;
-        t130 = t129 - t116;
-        t131 = u1 * t130;
-        t132 = k.k12 + t81;
-        t133 = u2 * t132;
-        t134 = c1 * t133;
-        t135 = s3 * t134;
-        t136 = c3 * u4;
-        t137 = k.k5 * t136;
-        t138 = t135 - t137;
-        t139 = s1 * t138;
-        t140 = t13 * k.k1;
-        t141 = t139 + t140;
-        t142 = u3 * t141;
-        t143 = t131 + t142;
-        t144 = k.k1 + t34;
-        t145 = u1 * t144;
-        t146 = t11 * u2;
-        t147 = k.k26 * t146;
-        t148 = t147 - t92;
-        t149 = t148 - t145;
-        t150 = u1 * t149;
-        t151 = t25 + t150;
-        t152 = s1 * t151;
-        t153 = c1 * t82;
-        t154 = c1 * t153;
-        t155 = k.k3 - t154;
-        t156 = u3 * t155;
-        t157 = t156 - t46;
-        t158 = u2 * t157;
-        t159 = u3 * t28;
+        t90 = u3 * t89;
+        t91 = t83 + t90;
+        t92 = c3 * t91;
+        t93 = t92 - t80;
+        t94 = s1 * k.k16;
+        t95 = u3 * t86;
+        t96 = t58 + t95;
+        t97 = u2 * t61;
+        t98 = s1 * t97;
+        t99 = t96 + t98;
+        t100 = u2 * t99;
+        t101 = c1 * t100;
+        t102 = t94 + t101;
+        t103 = s3 * t102;
+        t104 = t93 - t103;
+        t105 = t5 * k.k1;
+        t106 = k.k14 + t85;
+        t107 = u2 * t106;
+        t108 = c1 * t107;
+        t109 = s3 * t108;
+        t110 = c3 * u4;
+        t111 = k.k5 * t110;
+        t112 = t109 - t111;
+        t113 = s1 * t112;
+        t114 = t105 + t113;
+        t115 = u3 * t114;
+        t117 = u0 * k.k12;
+        t118 = c3 * c3;
+        t119 = k.k10 * t118;
+        t121 = k.k13 - t119;
+        t122 = u3 * t121;
+        t123 = t117 + t122;
+        t124 = s1 * t123;
+        t125 = c3 * t66;
+        t126 = k.k15 + t125;
+        t127 = u2 * t126;
+        t128 = t124 + t127;
+        t130 = t85 + k.k27;
+        t131 = c3 * t130;
+        t133 = t131 + k.k28;
+        t134 = u2 * t133;
+        t135 = c1 * t134;
+        t136 = k.k1 + t70;
+        t137 = u1 * t136;
+        t138 = t88 + t137;
+        t139 = s3 * t138;
+        t140 = t135 + t139;
+        t141 = c1 * t140;
+        t142 = t128 - t141;
+        t143 = u1 * t142;
+        t144 = t115 + t143;
+        t145 = u1 * s1;
+        t146 = u1 * t145;
+        t147 = k.k2 * t146;
+        t148 = u3 * t40;
+        t149 = k.k10 * t148;
+        t150 = u3 * u4;
+        t151 = k.k5 * t150;
+        t152 = u2 * t145;
+        t153 = k.k14 * t152;
+        t154 = t153 - t151;
+        t155 = s3 * t154;
+        t156 = t149 + t155;
+        t157 = c1 * t156;
+        t158 = t147 + t157;
+        t159 = u3 * t19;
         t160 = k.k26 * t159;
-        t161 = t158 - t160;
-        t162 = t152 + t161;
-        t163 = c3 * t162;
-        t164 = u1 * s1;
-        t165 = u2 * t164;
-        t166 = k.k12 * t165;
-        t167 = u3 * u4;
-        t168 = k.k5 * t167;
-        t169 = t166 - t168;
-        t170 = s3 * t169;
-        t171 = u3 * t61;
-        t172 = k.k10 * t171;
-        t173 = t170 + t172;
-        t174 = c1 * t173;
-        t175 = u1 * t164;
-        t176 = k.k4 * t175;
-        t177 = t174 + t176;
-        t178 = t163 + t177;
-        t179 = u1 * t43;
-        t180 = k.k10 * t146;
-        t181 = t92 - t180;
-        t182 = t179 + t181;
-        t183 = c3 * t182;
-        t184 = k.k3 * t146;
+        t161 = c1 * t86;
+        t162 = c1 * t161;
+        t163 = k.k3 - t162;
+        t164 = u3 * t163;
+        t165 = t164 - t58;
+        t166 = u2 * t165;
+        t167 = t166 - t160;
+        t168 = t4 * u2;
+        t169 = k.k26 * t168;
+        t170 = t169 - t88;
+        t171 = k.k1 + t60;
+        t172 = u1 * t171;
+        t173 = t170 - t172;
+        t174 = u1 * t173;
+        t175 = t29 + t174;
+        t176 = s1 * t175;
+        t177 = t167 + t176;
+        t178 = c3 * t177;
+        t179 = t158 + t178;
+        t180 = t4 * u0;
+        t181 = u2 * t180;
+        t182 = k.k1 * t181;
+        t183 = s3 * k.k16;
+        t184 = k.k3 * t168;
         t185 = u1 * k.k11;
         t186 = t184 + t185;
-        t187 = t183 - t186;
-        t188 = u2 * t187;
-        t189 = s3 * k.k17;
-        t190 = t188 - t189;
-        t191 = s1 * t190;
-        t192 = t11 * u0;
+        t187 = k.k10 * t168;
+        t188 = t88 - t187;
+        t189 = u1 * t61;
+        t190 = t188 + t189;
+        t191 = c3 * t190;
+        t192 = t191 - t186;
         t193 = u2 * t192;
-        t194 = k.k1 * t193;
-        t195 = t191 - t194;
-        t196 = u2 * t144;
-        t197 = c1 * t196;
-        t198 = u1 * s3;
-        t199 = k.k26 * t198;
-        t200 = t197 + t199;
-        t201 = c1 * t200;
-        t202 = s1 * u0;
-        t203 = k.k1 * t202;
-        t204 = t21 + t203;
-        t205 = t201 - t204;
-        t206 = u2 * t205;
-        t207 = t92 + t145;
+        t194 = t193 - t183;
+        t195 = s1 * t194;
+        t196 = t195 - t182;
+        t197 = u1 * u1;
+        t198 = k.k2 * t197;
+        t199 = t40 * k.k2;
+        t200 = k.k3 * u1;
+        t201 = t88 + t200;
+        t202 = s3 * t201;
+        t203 = t202 - t199;
+        t204 = u2 * t203;
+        t205 = c1 * t204;
+        t206 = t198 + t205;
+        t207 = t88 + t172;
         t208 = u1 * t207;
-        t209 = c1 * k.k17;
+        t209 = c1 * k.k16;
         t210 = t209 - t208;
-        t211 = t206 + t210;
-        t212 = c3 * t211;
-        t213 = k.k3 * u1;
-        t214 = t92 + t213;
-        t215 = s3 * t214;
-        t216 = k.k4 * t61;
-        t217 = t215 - t216;
-        t218 = u2 * t217;
+        t211 = s1 * u0;
+        t212 = k.k1 * t211;
+        t213 = t25 + t212;
+        t214 = s3 * u1;
+        t215 = k.k26 * t214;
+        t216 = u2 * t171;
+        t217 = c1 * t216;
+        t218 = t215 + t217;
         t219 = c1 * t218;
-        t220 = u1 * u1;
-        t221 = k.k4 * t220;
-        t222 = t219 + t221;
-        t223 = t212 + t222;
-        t224 = c3 * s1;
-        t225 = u3 * t224;
-        t226 = k.k5 * t225;
-        t227 = t28 * k.k5;
-        t228 = t226 + t227;
-        t229 = u2 * t228;
-        t230 = -t229;
-        t231 = k.k5 * t95;
-        t232 = u3 * k.k5;
-        t233 = t232 - t231;
-        t234 = u1 * t233;
-        t235 = c3 * t234;
-        t236 = u3 * t146;
-        t237 = k.k5 * t236;
-        t238 = t235 - t237;
-        t239 = t4 * u2;
+        t220 = t219 - t213;
+        t221 = u2 * t220;
+        t222 = t210 + t221;
+        t223 = c3 * t222;
+        t224 = t206 + t223;
+        t225 = t19 * k.k5;
+        t226 = c3 * s1;
+        t227 = u3 * t226;
+        t228 = k.k5 * t227;
+        t229 = t225 + t228;
+        t230 = u2 * t229;
+        t231 = u3 * t168;
+        t232 = k.k5 * t231;
+        t233 = k.k5 * t81;
+        t234 = u3 * k.k5;
+        t235 = t234 - t233;
+        t236 = u1 * t235;
+        t237 = c3 * t236;
+        t238 = t237 - t232;
+        t239 = t12 * u2;
         t240 = c1 * t239;
-        t241 = -t240;
-        t242 = k.k3 * u2;
-        t243 = t19 + t242;
-        t244 = s3 * t243;
-        t245 = t6 * c1;
-        t246 = t244 - t245;
-        t247 = k.k3 * t95;
-        t248 = k.k3 * u3;
-        t249 = t247 + t248;
-        t250 = s3 * t249;
-        t251 = c3 * k.k1;
-        t252 = k.k0 + t251;
-        t253 = u2 * t252;
-        t254 = c1 * t253;
-        t255 = s3 * t44;
-        t256 = u2 * t35;
-        t257 = s1 * t256;
-        t258 = t47 + t257;
-        t259 = c3 * t258;
-        t260 = k.k13 * t95;
-        t261 = t52 + t260;
-        t262 = t261 - t54;
-        t263 = t259 + t262;
-        t264 = c1 * t263;
-        t265 = s1 * s3;
-        t266 = u4 * t265;
-        t267 = k.k5 * t266;
-        t268 = t264 + t267;
-        t269 = t92 + t179;
-        t270 = s3 * t269;
-        t271 = c3 * t43;
-        t272 = t271 - k.k11;
-        t273 = u2 * t272;
-        t274 = c1 * t273;
-        t275 = t270 + t274;
-        t276 = t231 + t232;
-        t277 = s3 * t276;
-        t278 = s3 * u2;
-        t279 = k.k1 * t278;
-        t280 = u1 * c1;
-        t281 = k.k14 * t280;
-        t282 = t279 + t281;
-        t283 = -t282;
-        t284 = c1 * t128;
-        t285 = t270 + t284;
-        t286 = s1 * t285;
-        t287 = t118 - k.k15;
-        t288 = u3 * t287;
-        t289 = t288 - t123;
-        t290 = c1 * t289;
-        t291 = t290 - t286;
-        t292 = u1 * t127;
-        t293 = s1 * t292;
-        t294 = c1 * t44;
-        t295 = s3 * t294;
+        t241 = k.k3 * u2;
+        t242 = t23 + t241;
+        t243 = s3 * t242;
+        t244 = c1 * t13;
+        t245 = t243 - t244;
+        t246 = k.k3 * t81;
+        t247 = u3 * k.k3;
+        t248 = t246 + t247;
+        t249 = s3 * t248;
+        t250 = c3 * k.k1;
+        t251 = k.k0 + t250;
+        t252 = u2 * t251;
+        t253 = c1 * t252;
+        t254 = s3 * t62;
+        t255 = k.k15 * t81;
+        t256 = t54 + t255;
+        t257 = t256 - t51;
+        t258 = u2 * t66;
+        t259 = s1 * t258;
+        t260 = t63 + t259;
+        t261 = c3 * t260;
+        t262 = t257 + t261;
+        t263 = c1 * t262;
+        t264 = s3 * s1;
+        t265 = u4 * t264;
+        t266 = k.k5 * t265;
+        t267 = t263 + t266;
+        t268 = c3 * t61;
+        t269 = t268 - k.k11;
+        t270 = u2 * t269;
+        t271 = c1 * t270;
+        t272 = t88 + t189;
+        t273 = s3 * t272;
+        t274 = t271 + t273;
+        t275 = t233 + t234;
+        t276 = s3 * t275;
+        t277 = c1 * u1;
+        t278 = k.k12 * t277;
+        t279 = s3 * u2;
+        t280 = k.k1 * t279;
+        t281 = t278 + t280;
+        t282 = t119 - k.k13;
+        t283 = u3 * t282;
+        t284 = t283 - t117;
+        t285 = c1 * t284;
+        t286 = c1 * t127;
+        t287 = t273 + t286;
+        t288 = s1 * t287;
+        t289 = t285 - t288;
+        t290 = t247 - t58;
+        t291 = s3 * t290;
+        t292 = c1 * t62;
+        t293 = s3 * t292;
+        t294 = u1 * t126;
+        t295 = s1 * t294;
         t296 = t293 + t295;
         t297 = c1 * t296;
-        t298 = t248 - t46;
-        t299 = s3 * t298;
-        t300 = t299 - t297;
-        t301 = c3 * u1;
+        t298 = t291 - t297;
+        t299 = u1 * k.k13;
+        t300 = t184 + t299;
+        t301 = u1 * c3;
         t302 = k.k10 * t301;
-        t303 = t181 + t302;
+        t303 = t188 + t302;
         t304 = c3 * t303;
-        t305 = u1 * k.k15;
-        t306 = t184 + t305;
-        t307 = t304 - t306;
-        t308 = c1 * t307;
-        t309 = t244 + t308;
-        t310 = u1 * t265;
-        t311 = k.k5 * t310;
-        t312 = c3 * c1;
-        t313 = u3 * t312;
-        t314 = k.k5 * t313;
-        t315 = t314 - t311;
-        t316 = u2 * t265;
-        t317 = k.k1 * t316;
-        t318 = -t317;
-        t319 = k.k11 - t271;
-        t320 = u2 * t319;
-        t321 = c1 * t320;
-        t322 = t321 - t270;
-        t323 = t180 - t92;
-        t324 = t323 - t179;
-        t325 = c3 * t324;
-        t326 = t186 + t325;
-        t327 = c1 * t326;
-        t328 = t203 + t242;
-        t329 = s3 * t328;
-        t330 = t327 - t329;
-        t331 = k.k5 * t198;
-        t332 = u2 * t312;
-        t333 = k.k5 * t332;
-        t334 = t331 + t333;
-        t335 = -t334;
-        t336 = s3 * t233;
-        t338 = -1f64;
+        t305 = t304 - t300;
+        t306 = c1 * t305;
+        t307 = t243 + t306;
+        t308 = c1 * c3;
+        t309 = u3 * t308;
+        t310 = k.k5 * t309;
+        t311 = u1 * t264;
+        t312 = k.k5 * t311;
+        t313 = t310 - t312;
+        t314 = u2 * t264;
+        t315 = k.k1 * t314;
+        t316 = k.k11 - t268;
+        t317 = u2 * t316;
+        t318 = c1 * t317;
+        t319 = t318 - t273;
+        t320 = t212 + t241;
+        t321 = s3 * t320;
+        t322 = t187 - t88;
+        t323 = t322 - t189;
+        t324 = c3 * t323;
+        t325 = t186 + t324;
+        t326 = c1 * t325;
+        t327 = t326 - t321;
+        t328 = u2 * t308;
+        t329 = k.k5 * t328;
+        t330 = k.k5 * t214;
+        t331 = t329 + t330;
+        t332 = s3 * t235;
+        t334 = -t230;
+        t335 = -t240;
+        t336 = -t281;
+        t337 = -t315;
+        t338 = -t331;
+        t339 = -1f64;
         (
             [
-                [0f64, t17, 0f64, t31, 0f64],
-                [0f64, t77, 0f64, t103, 0f64],
-                [0f64, t143, 0f64, t178, 0f64],
-                [0f64, t195, 0f64, t223, 0f64],
-                [0f64, t230, 0f64, t238, 0f64],
+                [0f64, t18, 0f64, t32, 0f64],
+                [0f64, t78, 0f64, t104, 0f64],
+                [0f64, t144, 0f64, t179, 0f64],
+                [0f64, t196, 0f64, t224, 0f64],
+                [0f64, t334, 0f64, t238, 0f64],
             ],
             [
-                [0f64, t241, t246, t250, 0f64],
-                [t254, t255, t268, t275, t277],
-                [t283, t291, t300, t309, t315],
-                [t318, t322, t330, 0f64, t335],
-                [0f64, t336, t315, t334, 0f64],
+                [0f64, t335, t245, t249, 0f64],
+                [t253, t254, t267, t274, t276],
+                [t336, t289, t298, t307, t313],
+                [t337, t319, t327, 0f64, t338],
+                [0f64, t332, t313, t331, 0f64],
             ],
-            [[0f64, 1f64], [0f64, 0f64], [0f64, 0f64], [0f64, t338], [1f64, 0f64]],
+            [[0f64, 1f64], [0f64, 0f64], [0f64, 0f64], [0f64, t339], [1f64, 0f64]],
         )
     }
     /// `D_ik = Σ_j ∂M_ij/∂q_k · u̇_j`: with [`Model::rhs_jacobian`], the linearization
@@ -1596,91 +1596,91 @@ impl Model {
         let [_, q1, _, q3, _] = *q;
         let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
         let [a0, a1, a2, a3, a4] = *udot;
-        let t2 = c3 * k.k1;
-        let t4 = t2 + k.k0;
-        let t6 = t4 * a2;
-        let t8 = t6 * c1;
-        let t10 = a2 * s1;
-        let t11 = k.k1 * t10;
-        let t13 = k.k1 * a3;
-        let t14 = t11 + t13;
-        let t16 = t14 * s3;
-        let t17 = -t16;
-        let t19 = c3 * k.k4;
+        let t4 = c3 * k.k1;
+        let t6 = t4 + k.k0;
+        let t7 = a2 * t6;
+        let t9 = t7 * c1;
+        let t11 = k.k1 * a3;
+        let t13 = a2 * s1;
+        let t14 = k.k1 * t13;
+        let t15 = t11 + t14;
+        let t17 = t15 * s3;
+        let t19 = c3 * k.k2;
         let t20 = k.k1 + t19;
         let t21 = a2 * t20;
         let t22 = s3 * t21;
         let t23 = s1 * t22;
         let t25 = c3 * k.k10;
-        let t27 = t25 + k.k3;
-        let t29 = t27 * a1;
-        let t32 = a4 * k.k5;
-        let t33 = t29 + t32;
-        let t34 = s3 * t33;
-        let t35 = k.k1 + t25;
-        let t36 = c3 * t35;
-        let t37 = k.k4 - t36;
-        let t38 = a2 * t37;
-        let t39 = c1 * t38;
-        let t40 = t39 - t34;
-        let t42 = t25 + k.k12;
-        let t43 = a2 * t42;
+        let t26 = k.k1 + t25;
+        let t27 = c3 * t26;
+        let t28 = k.k2 - t27;
+        let t29 = a2 * t28;
+        let t30 = c1 * t29;
+        let t33 = a4 * k.k5;
+        let t36 = t25 + k.k3;
+        let t37 = a1 * t36;
+        let t38 = t33 + t37;
+        let t39 = s3 * t38;
+        let t40 = t30 - t39;
+        let t41 = t20 * a1;
+        let t42 = t33 + t41;
+        let t43 = s3 * t42;
         let t44 = s1 * t43;
-        let t46 = k.k1 * a0;
-        let t47 = t13 + t46;
-        let t48 = t44 + t47;
-        let t49 = c3 * t48;
-        let t51 = t10 * k.k13;
-        let t52 = k.k0 * a0;
-        let t53 = t51 + t52;
-        let t55 = a3 * k.k8;
-        let t56 = t53 + t55;
-        let t57 = t49 + t56;
-        let t58 = c1 * t57;
-        let t59 = t20 * a1;
-        let t60 = t32 + t59;
-        let t61 = s3 * t60;
-        let t62 = s1 * t61;
-        let t63 = t58 + t62;
-        let t64 = a1 * t35;
-        let t65 = c1 * s3;
-        let t66 = a2 * t65;
-        let t67 = k.k10 * t66;
-        let t68 = t67 - t32;
-        let t69 = t68 - t64;
-        let t70 = c3 * t69;
-        let t71 = k.k3 * t66;
-        let t72 = k.k4 * a1;
-        let t73 = t71 + t72;
-        let t74 = t70 + t73;
-        let t75 = c1 * t74;
-        let t76 = s1 * t47;
-        let t77 = a2 * k.k3;
-        let t78 = t76 + t77;
-        let t79 = s3 * t78;
-        let t80 = t75 - t79;
-        let t81 = t2 + k.k8;
+        let t46 = a3 * k.k8;
+        let t48 = k.k0 * a0;
+        let t50 = t13 * k.k15;
+        let t51 = t48 + t50;
+        let t52 = t46 + t51;
+        let t53 = k.k1 * a0;
+        let t54 = t11 + t53;
+        let t56 = t25 + k.k14;
+        let t57 = a2 * t56;
+        let t58 = s1 * t57;
+        let t59 = t54 + t58;
+        let t60 = c3 * t59;
+        let t61 = t52 + t60;
+        let t62 = c1 * t61;
+        let t63 = t44 + t62;
+        let t64 = a2 * k.k3;
+        let t65 = s1 * t54;
+        let t66 = t64 + t65;
+        let t67 = s3 * t66;
+        let t68 = k.k2 * a1;
+        let t69 = c1 * s3;
+        let t70 = a2 * t69;
+        let t71 = k.k3 * t70;
+        let t72 = t68 + t71;
+        let t73 = k.k10 * t70;
+        let t74 = t73 - t33;
+        let t75 = t26 * a1;
+        let t76 = t74 - t75;
+        let t77 = c3 * t76;
+        let t78 = t72 + t77;
+        let t79 = c1 * t78;
+        let t80 = t79 - t67;
+        let t81 = t4 + k.k8;
         let t82 = a2 * t81;
         let t83 = c1 * t82;
-        let t84 = t11 + t46;
+        let t84 = t14 + t53;
         let t85 = s3 * t84;
-        let t86 = -t85;
-        let t87 = s1 * s3;
-        let t88 = a2 * t87;
-        let t89 = k.k5 * t88;
-        let t90 = s3 * a1;
+        let t86 = s1 * s3;
+        let t87 = a2 * t86;
+        let t88 = k.k5 * t87;
+        let t89 = c3 * c1;
+        let t90 = a2 * t89;
         let t91 = k.k5 * t90;
-        let t92 = c3 * c1;
-        let t93 = a2 * t92;
-        let t94 = k.k5 * t93;
-        let t95 = t91 + t94;
-        let t96 = -t95;
+        let t92 = s3 * a1;
+        let t93 = k.k5 * t92;
+        let t94 = t91 + t93;
+        let t95 = -t17;
+        let t96 = -t85;
+        let t97 = -t94;
         [
-            [0f64, t8, 0f64, t17, 0f64],
+            [0f64, t9, 0f64, t95, 0f64],
             [0f64, t23, 0f64, t40, 0f64],
             [0f64, t63, 0f64, t80, 0f64],
-            [0f64, t83, 0f64, t86, 0f64],
-            [0f64, t89, 0f64, t96, 0f64],
+            [0f64, t83, 0f64, t96, 0f64],
+            [0f64, t88, 0f64, t97, 0f64],
         ]
     }
     ///Reaction forces from Newton's equations, in the order of [`REACTIONS`]: joint `contact` on body `wheel` (F_X, F_Y, N), components in frame PoC; joint `axle` on body `rod` (S_X, S_Y, S_Z), components in frame WCF; joint `disk_axle` on body `disk` (Sd_X, Sd_Y, Sd_Z), components in frame DCF. The rolling model holds while the normal force is positive and the contact force stays inside the friction cone.
@@ -1697,196 +1697,196 @@ impl Model {
         let (s3, c3) = crate::trig::sin_cos(q3);
         let [u0, u1, u2, u3, _] = *u;
         let [a0, a1, a2, a3, _] = *udot;
-        let t1 = u1 * u1;
-        let t3 = t1 * k.k29;
-        let t5 = u2 * u2;
-        let t6 = k.k29 * t5;
-        let t7 = t3 + t6;
-        let t9 = u3 * u3;
-        let t10 = k.k29 * t9;
-        let t11 = t7 + t10;
-        let t13 = t11 * c3;
-        let t16 = s3 * a3;
-        let t17 = k.k29 * t16;
-        let t19 = t1 * k.k30;
-        let t20 = t17 + t19;
-        let t21 = t5 * k.k30;
-        let t22 = t20 + t21;
-        let t23 = t13 + t22;
-        let t25 = t23 * s1;
-        let t26 = k.k29 * c3;
-        let t27 = k.k30 + t26;
-        let t29 = t27 * a1;
-        let t30 = u1 * s3;
-        let t31 = u3 * t30;
-        let t33 = t31 * k.k31;
-        let t34 = t29 - t33;
-        let t36 = t34 * c1;
-        let t37 = u3 * c3;
-        let t38 = k.k31 * t37;
-        let t40 = k.k30 * u0;
-        let t41 = t38 + t40;
-        let t42 = u2 * t41;
-        let t44 = s3 * a2;
-        let t45 = k.k29 * t44;
-        let t46 = t42 + t45;
-        let t47 = t36 - t46;
-        let t48 = t47 - t25;
-        let t50 = t48 * s2;
-        let t51 = u3 * s1;
+        let t2 = a0 * k.k29;
+        let t5 = a3 * c3;
+        let t7 = t5 * k.k30;
+        let t10 = u3 * s3;
+        let t11 = u3 * t10;
+        let t12 = k.k30 * t11;
+        let t13 = t7 - t12;
+        let t14 = t2 + t13;
+        let t16 = c3 * k.k30;
+        let t17 = k.k29 + t16;
+        let t18 = a2 * t17;
+        let t20 = t18 * s1;
+        let t21 = t14 + t20;
+        let t23 = c3 * k.k31;
+        let t25 = t23 + k.k32;
+        let t27 = t25 * u1;
+        let t29 = t27 * c1;
+        let t31 = k.k30 * u2;
+        let t32 = u3 * s1;
+        let t33 = k.k31 * t32;
+        let t34 = t31 + t33;
+        let t35 = s3 * t34;
+        let t36 = t29 - t35;
+        let t37 = u2 * t36;
+        let t38 = t21 + t37;
+        let t40 = t38 * c2;
+        let t41 = s3 * a2;
+        let t42 = k.k30 * t41;
+        let t44 = k.k29 * u0;
+        let t45 = c3 * u3;
+        let t46 = k.k31 * t45;
+        let t47 = t44 + t46;
+        let t48 = u2 * t47;
+        let t49 = t42 + t48;
+        let t50 = s3 * u1;
+        let t51 = u3 * t50;
         let t52 = k.k31 * t51;
-        let t53 = k.k29 * u2;
-        let t54 = t52 + t53;
-        let t55 = s3 * t54;
-        let t56 = c3 * k.k31;
-        let t58 = t56 + k.k32;
-        let t59 = u1 * t58;
-        let t60 = c1 * t59;
-        let t61 = t60 - t55;
-        let t62 = u2 * t61;
-        let t63 = t27 * a2;
-        let t64 = s1 * t63;
-        let t65 = u3 * s3;
-        let t66 = u3 * t65;
-        let t67 = k.k29 * t66;
-        let t68 = c3 * a3;
-        let t69 = k.k29 * t68;
-        let t70 = t69 - t67;
-        let t72 = k.k30 * a0;
-        let t73 = t70 + t72;
-        let t74 = t64 + t73;
-        let t75 = t62 + t74;
-        let t77 = t75 * c2;
-        let t78 = t50 + t77;
-        let t79 = t33 - t29;
-        let t80 = c1 * t79;
-        let t81 = t46 + t80;
-        let t82 = t25 + t81;
-        let t83 = c2 * t82;
-        let t84 = s2 * t75;
-        let t85 = t83 + t84;
-        let t86 = t3 + t10;
-        let t87 = c3 * t86;
-        let t88 = t20 + t87;
-        let t89 = c1 * t88;
-        let t90 = s1 * t79;
-        let t92 = t90 + k.k33;
-        let t93 = t92 - t89;
-        let t95 = t56 + k.k35;
-        let t96 = u1 * t95;
-        let t97 = c1 * t96;
-        let t98 = t97 - t55;
-        let t99 = u2 * t98;
-        let t101 = t26 + k.k34;
-        let t102 = a2 * t101;
-        let t103 = s1 * t102;
-        let t104 = a0 * k.k34;
-        let t105 = t70 + t104;
-        let t106 = t103 + t105;
-        let t107 = t99 + t106;
-        let t108 = u2 * t101;
-        let t109 = s1 * t108;
-        let t110 = u0 * k.k34;
-        let t111 = t38 + t110;
-        let t112 = t109 + t111;
-        let t113 = u2 * t112;
-        let t114 = t45 + t113;
-        let t115 = c1 * t114;
-        let t116 = a1 * t101;
-        let t118 = s1 * k.k36;
-        let t119 = t33 + t118;
-        let t120 = t119 - t116;
-        let t121 = t115 + t120;
-        let t122 = c1 * t101;
-        let t123 = c1 * t122;
-        let t124 = t123 - t101;
-        let t125 = u2 * t124;
-        let t126 = s1 * t111;
-        let t127 = t125 - t126;
-        let t128 = u2 * t127;
-        let t129 = s1 * a2;
-        let t130 = k.k29 * t129;
-        let t131 = k.k29 * a3;
-        let t132 = t130 + t131;
-        let t133 = s3 * t132;
-        let t134 = c1 * k.k36;
-        let t135 = t1 * k.k34;
-        let t136 = t134 - t135;
-        let t137 = t136 - t87;
-        let t138 = t137 - t133;
-        let t139 = t128 + t138;
-        let t141 = c3 * k.k38;
-        let t143 = t141 + k.k37;
-        let t144 = c1 * t143;
-        let t145 = c1 * t144;
-        let t146 = k.k37 - t145;
-        let t147 = u2 * t146;
-        let t148 = s1 * u0;
-        let t149 = k.k37 * t148;
-        let t150 = t147 + t149;
-        let t151 = u2 * t150;
-        let t152 = u1 * t143;
+        let t54 = t17 * a1;
+        let t55 = t54 - t52;
+        let t56 = c1 * t55;
+        let t57 = t56 - t49;
+        let t58 = u2 * u2;
+        let t59 = k.k29 * t58;
+        let t60 = u1 * u1;
+        let t61 = k.k29 * t60;
+        let t62 = a3 * s3;
+        let t63 = k.k30 * t62;
+        let t64 = t61 + t63;
+        let t65 = t59 + t64;
+        let t66 = u3 * u3;
+        let t67 = k.k30 * t66;
+        let t68 = k.k30 * t58;
+        let t69 = k.k30 * t60;
+        let t70 = t68 + t69;
+        let t71 = t67 + t70;
+        let t72 = c3 * t71;
+        let t73 = t65 + t72;
+        let t74 = s1 * t73;
+        let t75 = t57 - t74;
+        let t77 = t75 * s2;
+        let t78 = t40 + t77;
+        let t79 = t38 * s2;
+        let t80 = t52 - t54;
+        let t81 = c1 * t80;
+        let t82 = t49 + t81;
+        let t83 = t74 + t82;
+        let t84 = c2 * t83;
+        let t85 = t79 + t84;
+        let t86 = s1 * t80;
+        let t88 = t86 + k.k33;
+        let t89 = t67 + t69;
+        let t90 = c3 * t89;
+        let t91 = t64 + t90;
+        let t92 = c1 * t91;
+        let t93 = t88 - t92;
+        let t95 = a0 * k.k34;
+        let t96 = t13 + t95;
+        let t97 = t16 + k.k34;
+        let t98 = a2 * t97;
+        let t99 = s1 * t98;
+        let t100 = t96 + t99;
+        let t102 = t23 + k.k35;
+        let t103 = u1 * t102;
+        let t104 = c1 * t103;
+        let t105 = t104 - t35;
+        let t106 = u2 * t105;
+        let t107 = t100 + t106;
+        let t109 = s1 * k.k36;
+        let t110 = t52 + t109;
+        let t111 = a1 * t97;
+        let t112 = t110 - t111;
+        let t113 = u0 * k.k34;
+        let t114 = t46 + t113;
+        let t115 = u2 * t97;
+        let t116 = s1 * t115;
+        let t117 = t114 + t116;
+        let t118 = u2 * t117;
+        let t119 = t42 + t118;
+        let t120 = c1 * t119;
+        let t121 = t112 + t120;
+        let t122 = t60 * k.k34;
+        let t123 = c1 * k.k36;
+        let t124 = t123 - t122;
+        let t125 = t124 - t90;
+        let t126 = a3 * k.k30;
+        let t127 = a2 * s1;
+        let t128 = k.k30 * t127;
+        let t129 = t126 + t128;
+        let t130 = s3 * t129;
+        let t131 = t125 - t130;
+        let t132 = s1 * t114;
+        let t133 = c1 * t97;
+        let t134 = c1 * t133;
+        let t135 = t134 - t97;
+        let t136 = u2 * t135;
+        let t137 = t136 - t132;
+        let t138 = u2 * t137;
+        let t139 = t131 + t138;
+        let t141 = a3 * k.k37;
+        let t142 = t127 * k.k37;
+        let t143 = t141 + t142;
+        let t145 = a0 * k.k38;
+        let t146 = t127 * k.k38;
+        let t147 = t145 + t146;
+        let t149 = c3 * k.k39;
+        let t151 = t149 + k.k40;
+        let t152 = u2 * t151;
         let t153 = u1 * t152;
-        let t155 = c1 * k.k39;
-        let t156 = t153 - t155;
-        let t157 = t151 + t156;
-        let t158 = s3 * t157;
-        let t161 = c3 * k.k41;
-        let t162 = k.k40 + t161;
-        let t163 = u2 * t162;
-        let t164 = u1 * t163;
-        let t165 = c1 * t164;
-        let t166 = t129 * k.k37;
-        let t167 = a0 * k.k37;
-        let t168 = t166 + t167;
-        let t169 = t165 + t168;
-        let t170 = c3 * t169;
-        let t171 = t129 * k.k38;
-        let t172 = a3 * k.k38;
-        let t173 = t171 + t172;
-        let t174 = t170 + t173;
-        let t175 = t158 + t174;
-        let t176 = u2 * t143;
-        let t177 = s1 * t176;
-        let t178 = t37 * k.k41;
-        let t179 = u0 * k.k37;
-        let t180 = t178 + t179;
-        let t181 = t177 + t180;
-        let t182 = u2 * t181;
-        let t183 = t44 * k.k38;
+        let t154 = c1 * t153;
+        let t155 = t147 + t154;
+        let t156 = c3 * t155;
+        let t157 = t143 + t156;
+        let t159 = c1 * k.k41;
+        let t160 = c3 * k.k37;
+        let t161 = k.k38 + t160;
+        let t162 = u1 * t161;
+        let t163 = u1 * t162;
+        let t164 = t163 - t159;
+        let t165 = s1 * u0;
+        let t166 = k.k38 * t165;
+        let t167 = c1 * t161;
+        let t168 = c1 * t167;
+        let t169 = k.k38 - t168;
+        let t170 = u2 * t169;
+        let t171 = t166 + t170;
+        let t172 = u2 * t171;
+        let t173 = t164 + t172;
+        let t174 = s3 * t173;
+        let t175 = t157 + t174;
+        let t176 = t51 * k.k39;
+        let t177 = s1 * k.k41;
+        let t178 = t176 + t177;
+        let t179 = a1 * t161;
+        let t180 = t178 - t179;
+        let t181 = t41 * k.k37;
+        let t182 = u0 * k.k38;
+        let t183 = t45 * k.k39;
         let t184 = t182 + t183;
-        let t185 = c1 * t184;
-        let t186 = a1 * t143;
-        let t187 = s1 * k.k39;
-        let t188 = t31 * k.k41;
-        let t189 = t187 + t188;
-        let t190 = t189 - t186;
-        let t191 = t185 + t190;
-        let t192 = c1 * t176;
-        let t193 = t30 * k.k41;
-        let t194 = t192 + t193;
-        let t195 = c1 * t194;
-        let t196 = u2 * k.k37;
-        let t197 = t149 + t196;
-        let t198 = t195 - t197;
+        let t185 = u2 * t161;
+        let t186 = s1 * t185;
+        let t187 = t184 + t186;
+        let t188 = u2 * t187;
+        let t189 = t181 + t188;
+        let t190 = c1 * t189;
+        let t191 = t180 + t190;
+        let t192 = t66 * k.k37;
+        let t193 = u2 * k.k37;
+        let t194 = t32 * k.k39;
+        let t195 = t193 + t194;
+        let t196 = u2 * t195;
+        let t197 = t192 + t196;
+        let t198 = u1 * c1;
         let t199 = u2 * t198;
-        let t200 = t155 - t153;
-        let t201 = t199 + t200;
-        let t202 = c3 * t201;
-        let t203 = u1 * c1;
-        let t204 = u2 * t203;
-        let t205 = k.k40 * t204;
-        let t206 = t166 + t205;
-        let t207 = t167 + t206;
-        let t208 = s3 * t207;
-        let t209 = t51 * k.k41;
-        let t210 = u2 * k.k38;
-        let t211 = t209 + t210;
-        let t212 = u2 * t211;
-        let t213 = t9 * k.k38;
-        let t214 = t212 + t213;
-        let t215 = t208 - t214;
-        let t216 = t202 + t215;
+        let t200 = k.k40 * t199;
+        let t201 = t146 + t200;
+        let t202 = t145 + t201;
+        let t203 = s3 * t202;
+        let t204 = t203 - t197;
+        let t205 = t159 - t163;
+        let t206 = u2 * k.k38;
+        let t207 = t166 + t206;
+        let t208 = t50 * k.k39;
+        let t209 = c1 * t185;
+        let t210 = t208 + t209;
+        let t211 = c1 * t210;
+        let t212 = t211 - t207;
+        let t213 = u2 * t212;
+        let t214 = t205 + t213;
+        let t215 = c3 * t214;
+        let t216 = t204 + t215;
         [t78, t85, t93, t107, t121, t139, t175, t191, t216]
     }
 }
@@ -2114,35 +2114,35 @@ pub mod f32 {
             let k = &self.k;
             let [_, q1, _, q3, _] = *q;
             let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2_f32(q1, q3);
-            let t3 = c3 * k.k1;
-            let t4 = k.k0 + t3;
-            let t6 = t4 * s1;
-            let t9 = c3 * k.k4;
-            let t10 = k.k3 + t9;
-            let t11 = c3 * t10;
-            let t13 = t11 + k.k2;
-            let t14 = k.k1 + t9;
-            let t16 = t14 * c1;
-            let t18 = t16 * s3;
-            let t19 = -t18;
+            let t5 = c3 * k.k1;
+            let t6 = k.k0 + t5;
+            let t7 = s1 * t6;
+            let t9 = c3 * k.k2;
+            let t11 = t9 + k.k3;
+            let t12 = c3 * t11;
+            let t14 = t12 + k.k4;
+            let t17 = k.k1 + t9;
+            let t18 = c1 * t17;
+            let t19 = s3 * t18;
             let t21 = c3 * k.k5;
-            let t23 = t11 + k.k7;
-            let t24 = c1 * t23;
-            let t25 = c1 * t24;
-            let t27 = c3 * k.k3;
-            let t28 = k.k6 + t27;
-            let t29 = t28 - t25;
-            let t31 = t3 + k.k8;
+            let t22 = c3 * k.k3;
+            let t24 = t22 + k.k6;
+            let t26 = t12 + k.k7;
+            let t27 = c1 * t26;
+            let t28 = c1 * t27;
+            let t29 = t24 - t28;
+            let t31 = t5 + k.k8;
             let t32 = s1 * t31;
-            let t33 = c1 * s3;
+            let t33 = s3 * c1;
             let t34 = k.k5 * t33;
-            let t35 = -t34;
+            let t35 = -t19;
+            let t36 = -t34;
             [
-                [k.k0, 0f32, t6, t3, 0f32],
-                [0f32, t13, t19, 0f32, t21],
-                [t6, t19, t29, t32, t35],
-                [t3, 0f32, t32, k.k8, 0f32],
-                [0f32, t21, t35, 0f32, k.k5],
+                [k.k0, 0f32, t7, t5, 0f32],
+                [0f32, t14, t35, 0f32, t21],
+                [t7, t35, t29, t32, t36],
+                [t5, 0f32, t32, k.k8, 0f32],
+                [0f32, t21, t36, 0f32, k.k5],
             ]
         }
         /// `C(q, u)`.
@@ -2152,116 +2152,116 @@ pub mod f32 {
             let [_, q1, _, q3, _] = *q;
             let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2_f32(q1, q3);
             let [u0, u1, u2, u3, u4] = *u;
-            let t2 = s1 * u3;
-            let t4 = t2 * k.k3;
-            let t7 = u2 * k.k1;
-            let t8 = t4 + t7;
-            let t10 = t8 * s3;
-            let t12 = k.k3 * c3;
-            let t14 = t12 + k.k9;
-            let t16 = t14 * u1;
-            let t18 = t16 * c1;
-            let t19 = t18 - t10;
-            let t20 = u2 * t19;
-            let t21 = u3 * s3;
-            let t22 = u3 * t21;
-            let t23 = k.k1 * t22;
-            let t24 = t20 - t23;
-            let t26 = c3 * k.k4;
-            let t27 = k.k3 + t26;
-            let t28 = u2 * t27;
-            let t29 = s1 * t28;
-            let t31 = c3 * k.k10;
-            let t32 = k.k3 + t31;
+            let t2 = u3 * s3;
+            let t3 = u3 * t2;
+            let t5 = t3 * k.k1;
+            let t10 = k.k3 * c3;
+            let t11 = k.k9 + t10;
+            let t12 = u1 * t11;
+            let t14 = t12 * c1;
+            let t16 = k.k1 * u2;
+            let t18 = u3 * s1;
+            let t19 = k.k3 * t18;
+            let t20 = t16 + t19;
+            let t21 = s3 * t20;
+            let t22 = t14 - t21;
+            let t23 = u2 * t22;
+            let t24 = t23 - t5;
+            let t27 = u4 * k.k5;
+            let t29 = c3 * k.k10;
+            let t30 = k.k3 + t29;
+            let t31 = u1 * t30;
+            let t32 = t27 + t31;
             let t33 = u3 * t32;
-            let t35 = k.k1 * u0;
-            let t36 = t33 + t35;
-            let t37 = t29 + t36;
-            let t38 = c3 * t37;
-            let t39 = s1 * u2;
-            let t41 = t39 * k.k7;
-            let t43 = u0 * k.k0;
-            let t44 = t41 + t43;
-            let t46 = u3 * k.k11;
-            let t47 = t46 - t44;
-            let t48 = t47 - t38;
-            let t49 = c1 * t48;
-            let t50 = s1 * s3;
-            let t52 = t50 * u4;
-            let t54 = t52 * k.k5;
-            let t55 = t49 - t54;
-            let t56 = u2 * t55;
-            let t57 = u1 * t32;
-            let t58 = u4 * k.k5;
-            let t59 = t57 + t58;
-            let t60 = u3 * t59;
-            let t61 = s3 * t60;
-            let t62 = t56 - t61;
-            let t64 = t31 + k.k12;
-            let t65 = c3 * t64;
-            let t67 = t65 + k.k13;
-            let t68 = u2 * t67;
-            let t69 = s1 * t68;
-            let t70 = c3 * c3;
-            let t71 = k.k10 * t70;
-            let t73 = k.k15 - t71;
-            let t74 = u3 * t73;
-            let t76 = u0 * k.k14;
-            let t77 = t74 + t76;
-            let t78 = t69 + t77;
-            let t79 = u1 * t78;
-            let t80 = u2 * t32;
-            let t81 = c1 * t80;
-            let t82 = s3 * t81;
-            let t83 = c3 * u4;
-            let t84 = k.k5 * t83;
-            let t85 = t82 - t84;
-            let t86 = u3 * t85;
-            let t87 = t79 + t86;
-            let t88 = c1 * t87;
-            let t89 = k.k1 + t26;
-            let t90 = u1 * t89;
-            let t91 = t58 + t90;
-            let t92 = u1 * t91;
-            let t93 = u3 * u3;
-            let t94 = k.k1 * t93;
-            let t95 = t92 - t94;
-            let t96 = s1 * t95;
-            let t97 = u3 * k.k3;
-            let t98 = t35 - t97;
-            let t99 = u2 * t98;
-            let t100 = t96 + t99;
-            let t101 = s3 * t100;
-            let t102 = t88 + t101;
-            let t103 = s3 * c1;
-            let t104 = u2 * t103;
-            let t105 = k.k4 * t104;
-            let t106 = t58 - t105;
-            let t107 = t57 + t106;
-            let t108 = c3 * t107;
-            let t109 = k.k1 * t104;
-            let t110 = u1 * k.k11;
-            let t111 = t109 + t110;
-            let t112 = t108 - t111;
-            let t113 = c1 * t112;
-            let t114 = s1 * u0;
-            let t115 = k.k1 * t114;
-            let t116 = t7 + t115;
-            let t117 = s3 * t116;
-            let t118 = t113 + t117;
-            let t119 = u2 * t118;
-            let t120 = s3 * t92;
-            let t121 = t119 + t120;
-            let t122 = t39 * k.k5;
-            let t123 = u3 * k.k5;
-            let t124 = t122 - t123;
-            let t125 = u1 * t124;
-            let t126 = s3 * t125;
-            let t127 = c3 * c1;
-            let t128 = u2 * t127;
-            let t129 = u3 * t128;
-            let t130 = k.k5 * t129;
-            let t131 = t126 - t130;
+            let t34 = s3 * t33;
+            let t35 = s3 * s1;
+            let t36 = u4 * t35;
+            let t37 = k.k5 * t36;
+            let t39 = u3 * k.k11;
+            let t42 = u0 * k.k0;
+            let t43 = u2 * s1;
+            let t45 = t43 * k.k7;
+            let t46 = t42 + t45;
+            let t47 = t39 - t46;
+            let t48 = k.k1 * u0;
+            let t49 = u3 * t30;
+            let t50 = t48 + t49;
+            let t52 = c3 * k.k2;
+            let t53 = k.k3 + t52;
+            let t54 = u2 * t53;
+            let t55 = s1 * t54;
+            let t56 = t50 + t55;
+            let t57 = c3 * t56;
+            let t58 = t47 - t57;
+            let t59 = c1 * t58;
+            let t60 = t59 - t37;
+            let t61 = u2 * t60;
+            let t62 = t61 - t34;
+            let t63 = u3 * k.k3;
+            let t64 = t48 - t63;
+            let t65 = u2 * t64;
+            let t66 = u3 * u3;
+            let t67 = k.k1 * t66;
+            let t68 = k.k1 + t52;
+            let t69 = u1 * t68;
+            let t70 = t27 + t69;
+            let t71 = u1 * t70;
+            let t72 = t71 - t67;
+            let t73 = s1 * t72;
+            let t74 = t65 + t73;
+            let t75 = s3 * t74;
+            let t76 = c3 * u4;
+            let t77 = k.k5 * t76;
+            let t78 = u2 * t30;
+            let t79 = c1 * t78;
+            let t80 = s3 * t79;
+            let t81 = t80 - t77;
+            let t82 = u3 * t81;
+            let t84 = u0 * k.k12;
+            let t85 = c3 * c3;
+            let t86 = k.k10 * t85;
+            let t88 = k.k13 - t86;
+            let t89 = u3 * t88;
+            let t90 = t84 + t89;
+            let t92 = t29 + k.k14;
+            let t93 = c3 * t92;
+            let t95 = t93 + k.k15;
+            let t96 = u2 * t95;
+            let t97 = s1 * t96;
+            let t98 = t90 + t97;
+            let t99 = u1 * t98;
+            let t100 = t82 + t99;
+            let t101 = c1 * t100;
+            let t102 = t75 + t101;
+            let t103 = s3 * t71;
+            let t104 = s1 * u0;
+            let t105 = k.k1 * t104;
+            let t106 = t16 + t105;
+            let t107 = s3 * t106;
+            let t108 = u1 * k.k11;
+            let t109 = s3 * c1;
+            let t110 = u2 * t109;
+            let t111 = k.k1 * t110;
+            let t112 = t108 + t111;
+            let t113 = k.k2 * t110;
+            let t114 = t27 - t113;
+            let t115 = t31 + t114;
+            let t116 = c3 * t115;
+            let t117 = t116 - t112;
+            let t118 = c1 * t117;
+            let t119 = t107 + t118;
+            let t120 = u2 * t119;
+            let t121 = t103 + t120;
+            let t122 = c3 * c1;
+            let t123 = u2 * t122;
+            let t124 = u3 * t123;
+            let t125 = k.k5 * t124;
+            let t126 = u3 * k.k5;
+            let t127 = k.k5 * t43;
+            let t128 = t127 - t126;
+            let t129 = u1 * t128;
+            let t130 = s3 * t129;
+            let t131 = t130 - t125;
             [t24, t62, t102, t121, t131]
         }
         /// `G(q)`.
@@ -2270,14 +2270,14 @@ pub mod f32 {
             let k = &self.k;
             let [_, q1, _, q3, _] = *q;
             let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2_f32(q1, q3);
-            let t3 = c3 * k.k17;
-            let t4 = k.k16 + t3;
-            let t6 = t4 * s1;
-            let t7 = -t6;
+            let t3 = k.k16 * c3;
+            let t5 = t3 + k.k17;
+            let t7 = t5 * s1;
             let t10 = s3 * c1;
-            let t11 = k.k17 * t10;
-            let t12 = -t11;
-            [0f32, t7, 0f32, t12, 0f32]
+            let t11 = k.k16 * t10;
+            let t12 = -t7;
+            let t13 = -t11;
+            [0f32, t12, 0f32, t13, 0f32]
         }
         /// `Q(q, tau)`.
         #[inline(always)]
@@ -2288,8 +2288,8 @@ pub mod f32 {
         ) -> [f32; DOF] {
             let _ = q;
             let [tau0, tau1] = *tau;
-            let t1 = -tau1;
-            [tau1, 0f32, 0f32, t1, tau0]
+            let t3 = -tau1;
+            [tau1, 0f32, 0f32, t3, tau0]
         }
         /// `M` and `Q - C - G` in one pass.
         #[inline]
@@ -2304,149 +2304,149 @@ pub mod f32 {
             let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2_f32(q1, q3);
             let [u0, u1, u2, u3, u4] = *u;
             let [tau0, tau1] = *tau;
-            let t3 = c3 * k.k1;
-            let t4 = k.k0 + t3;
-            let t6 = t4 * s1;
-            let t9 = c3 * k.k4;
-            let t10 = k.k3 + t9;
-            let t11 = c3 * t10;
-            let t13 = t11 + k.k2;
-            let t14 = k.k1 + t9;
-            let t16 = t14 * c1;
-            let t18 = t16 * s3;
-            let t19 = -t18;
+            let t5 = c3 * k.k1;
+            let t6 = k.k0 + t5;
+            let t7 = s1 * t6;
+            let t9 = c3 * k.k2;
+            let t11 = t9 + k.k3;
+            let t12 = c3 * t11;
+            let t14 = t12 + k.k4;
+            let t17 = k.k1 + t9;
+            let t18 = c1 * t17;
+            let t19 = s3 * t18;
             let t21 = c3 * k.k5;
-            let t23 = t11 + k.k7;
-            let t24 = c1 * t23;
-            let t25 = c1 * t24;
-            let t27 = c3 * k.k3;
-            let t28 = k.k6 + t27;
-            let t29 = t28 - t25;
-            let t31 = t3 + k.k8;
+            let t22 = c3 * k.k3;
+            let t24 = t22 + k.k6;
+            let t26 = t12 + k.k7;
+            let t27 = c1 * t26;
+            let t28 = c1 * t27;
+            let t29 = t24 - t28;
+            let t31 = t5 + k.k8;
             let t32 = s1 * t31;
-            let t33 = c1 * s3;
+            let t33 = s3 * c1;
             let t34 = k.k5 * t33;
-            let t35 = -t34;
-            let t37 = s1 * u3;
-            let t38 = k.k3 * t37;
-            let t40 = k.k1 * u2;
-            let t41 = t38 + t40;
-            let t42 = s3 * t41;
-            let t44 = t27 + k.k9;
-            let t46 = t44 * u1;
-            let t47 = c1 * t46;
-            let t48 = t42 - t47;
-            let t49 = u2 * t48;
-            let t50 = s3 * u3;
-            let t51 = u3 * t50;
-            let t52 = k.k1 * t51;
-            let t54 = t52 + tau1;
-            let t55 = t49 + t54;
-            let t56 = t10 * u2;
-            let t57 = s1 * t56;
-            let t59 = c3 * k.k10;
-            let t60 = k.k3 + t59;
-            let t61 = u3 * t60;
-            let t63 = k.k1 * u0;
-            let t64 = t61 + t63;
-            let t65 = t57 + t64;
-            let t66 = c3 * t65;
-            let t67 = s1 * u2;
-            let t68 = k.k7 * t67;
-            let t69 = k.k0 * u0;
-            let t70 = t68 + t69;
-            let t72 = u3 * k.k11;
-            let t73 = t70 - t72;
-            let t74 = t66 + t73;
-            let t75 = c1 * t74;
-            let t76 = s1 * s3;
-            let t78 = t76 * u4;
-            let t79 = k.k5 * t78;
-            let t80 = t75 + t79;
-            let t81 = u2 * t80;
-            let t82 = u1 * t60;
-            let t83 = k.k5 * u4;
-            let t84 = t82 + t83;
-            let t85 = u3 * t84;
-            let t86 = s3 * t85;
-            let t89 = c3 * k.k17;
-            let t90 = k.k16 + t89;
-            let t91 = s1 * t90;
-            let t92 = t86 + t91;
-            let t93 = t81 + t92;
-            let t95 = t59 + k.k12;
-            let t96 = c3 * t95;
-            let t98 = t96 + k.k13;
-            let t99 = u2 * t98;
-            let t100 = s1 * t99;
-            let t101 = c3 * c3;
-            let t102 = k.k10 * t101;
-            let t104 = t102 - k.k15;
-            let t105 = u3 * t104;
-            let t107 = u0 * k.k14;
-            let t108 = t105 - t107;
-            let t109 = t108 - t100;
-            let t110 = u1 * t109;
-            let t111 = u2 * t60;
-            let t112 = c1 * t111;
-            let t113 = s3 * t112;
-            let t114 = c3 * u4;
-            let t115 = k.k5 * t114;
-            let t116 = t115 - t113;
-            let t117 = u3 * t116;
-            let t118 = t110 + t117;
-            let t119 = c1 * t118;
-            let t120 = t14 * u1;
-            let t121 = t83 + t120;
-            let t122 = u1 * t121;
-            let t123 = u3 * u3;
-            let t124 = k.k1 * t123;
-            let t125 = t124 - t122;
+            let t37 = s3 * u3;
+            let t38 = u3 * t37;
+            let t39 = k.k1 * t38;
+            let t40 = tau1 + t39;
+            let t42 = t22 + k.k9;
+            let t44 = t42 * u1;
+            let t45 = c1 * t44;
+            let t46 = s1 * u3;
+            let t47 = k.k3 * t46;
+            let t49 = k.k1 * u2;
+            let t50 = t47 + t49;
+            let t51 = s3 * t50;
+            let t52 = t51 - t45;
+            let t53 = u2 * t52;
+            let t54 = t40 + t53;
+            let t56 = c3 * k.k10;
+            let t57 = k.k3 + t56;
+            let t58 = u1 * t57;
+            let t60 = k.k5 * u4;
+            let t61 = t58 + t60;
+            let t62 = u3 * t61;
+            let t63 = s3 * t62;
+            let t65 = c3 * k.k16;
+            let t67 = t65 + k.k17;
+            let t68 = s1 * t67;
+            let t69 = t63 + t68;
+            let t71 = u3 * k.k11;
+            let t72 = s1 * u2;
+            let t73 = k.k7 * t72;
+            let t75 = k.k0 * u0;
+            let t76 = t73 + t75;
+            let t77 = t76 - t71;
+            let t78 = u3 * t57;
+            let t79 = k.k1 * u0;
+            let t80 = t78 + t79;
+            let t81 = t11 * u2;
+            let t82 = s1 * t81;
+            let t83 = t80 + t82;
+            let t84 = c3 * t83;
+            let t85 = t77 + t84;
+            let t86 = c1 * t85;
+            let t87 = s1 * s3;
+            let t88 = u4 * t87;
+            let t89 = k.k5 * t88;
+            let t90 = t86 + t89;
+            let t91 = u2 * t90;
+            let t92 = t69 + t91;
+            let t93 = k.k3 * u3;
+            let t94 = t93 - t79;
+            let t95 = u2 * t94;
+            let t96 = t17 * u1;
+            let t97 = t60 + t96;
+            let t98 = u1 * t97;
+            let t99 = u3 * u3;
+            let t100 = k.k1 * t99;
+            let t101 = t100 - t98;
+            let t102 = s1 * t101;
+            let t103 = t95 + t102;
+            let t104 = s3 * t103;
+            let t105 = u2 * t57;
+            let t106 = c1 * t105;
+            let t107 = s3 * t106;
+            let t108 = c3 * u4;
+            let t109 = k.k5 * t108;
+            let t110 = t109 - t107;
+            let t111 = u3 * t110;
+            let t113 = u0 * k.k12;
+            let t114 = c3 * c3;
+            let t115 = k.k10 * t114;
+            let t117 = t115 - k.k13;
+            let t118 = u3 * t117;
+            let t119 = t118 - t113;
+            let t121 = t56 + k.k14;
+            let t122 = c3 * t121;
+            let t124 = t122 + k.k15;
+            let t125 = u2 * t124;
             let t126 = s1 * t125;
-            let t127 = k.k3 * u3;
-            let t128 = t127 - t63;
-            let t129 = u2 * t128;
-            let t130 = t126 + t129;
-            let t131 = s3 * t130;
-            let t132 = t119 + t131;
-            let t133 = c1 * t16;
-            let t134 = t133 - k.k1;
+            let t127 = t119 - t126;
+            let t128 = u1 * t127;
+            let t129 = t111 + t128;
+            let t130 = c1 * t129;
+            let t131 = t104 + t130;
+            let t132 = u1 * k.k11;
+            let t133 = c3 * t61;
+            let t134 = t132 - t133;
             let t135 = u2 * t134;
-            let t136 = s1 * u0;
-            let t137 = k.k1 * t136;
-            let t138 = t135 - t137;
-            let t139 = u2 * t138;
-            let t140 = c1 * k.k17;
-            let t141 = t140 - t122;
-            let t142 = t139 + t141;
-            let t143 = s3 * t142;
-            let t144 = c3 * t84;
-            let t145 = u1 * k.k11;
-            let t146 = t145 - t144;
-            let t147 = u2 * t146;
-            let t148 = c1 * t147;
-            let t149 = t148 - tau1;
-            let t150 = t143 + t149;
-            let t151 = k.k5 * t67;
-            let t152 = k.k5 * u3;
-            let t153 = t152 - t151;
-            let t154 = u1 * t153;
-            let t155 = s3 * t154;
-            let t156 = c3 * c1;
-            let t157 = u2 * t156;
-            let t158 = u3 * t157;
-            let t159 = k.k5 * t158;
-            let t161 = t159 + tau0;
-            let t162 = t155 + t161;
+            let t136 = c1 * t135;
+            let t137 = t136 - tau1;
+            let t138 = c1 * k.k16;
+            let t139 = t138 - t98;
+            let t140 = s1 * u0;
+            let t141 = k.k1 * t140;
+            let t142 = c1 * t18;
+            let t143 = t142 - k.k1;
+            let t144 = u2 * t143;
+            let t145 = t144 - t141;
+            let t146 = u2 * t145;
+            let t147 = t139 + t146;
+            let t148 = s3 * t147;
+            let t149 = t137 + t148;
+            let t151 = c3 * c1;
+            let t152 = u2 * t151;
+            let t153 = u3 * t152;
+            let t154 = k.k5 * t153;
+            let t155 = tau0 + t154;
+            let t156 = k.k5 * t72;
+            let t157 = k.k5 * u3;
+            let t158 = t157 - t156;
+            let t159 = u1 * t158;
+            let t160 = s3 * t159;
+            let t161 = t155 + t160;
+            let t162 = -t19;
+            let t163 = -t34;
             (
                 [
-                    [k.k0, 0f32, t6, t3, 0f32],
-                    [0f32, t13, t19, 0f32, t21],
-                    [t6, t19, t29, t32, t35],
-                    [t3, 0f32, t32, k.k8, 0f32],
-                    [0f32, t21, t35, 0f32, k.k5],
+                    [k.k0, 0f32, t7, t5, 0f32],
+                    [0f32, t14, t162, 0f32, t21],
+                    [t7, t162, t29, t32, t163],
+                    [t5, 0f32, t32, k.k8, 0f32],
+                    [0f32, t21, t163, 0f32, k.k5],
                 ],
-                [t55, t93, t132, t150, t162],
+                [t54, t92, t131, t149, t161],
             )
         }
         /// The accelerations, by the same unrolled LDLᵀ as the f64 model.
@@ -2515,59 +2515,59 @@ pub mod f32 {
             let [_, q1, _, q3, _] = *q;
             let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2_f32(q1, q3);
             let [u0, u1, u2, u3, u4] = *u;
-            let t2 = c3 * k.k4;
-            let t4 = t2 + k.k1;
-            let t6 = t4 * u1;
-            let t9 = u4 * k.k5;
-            let t10 = t6 + t9;
-            let t12 = t10 * s3;
-            let t14 = c3 * k.k18;
-            let t15 = k.k1 + t14;
-            let t16 = c3 * t15;
-            let t18 = t16 + k.k19;
-            let t20 = t18 * u2;
-            let t22 = t20 * c1;
-            let t23 = t12 + t22;
-            let t24 = c1 * t23;
-            let t26 = k.k1 * u0;
-            let t28 = k.k1 * u3;
-            let t29 = t26 + t28;
-            let t30 = c3 * t29;
-            let t32 = u0 * k.k0;
-            let t34 = u3 * k.k8;
-            let t35 = t32 + t34;
-            let t36 = t30 + t35;
-            let t38 = t36 * s1;
-            let t39 = c3 * k.k1;
-            let t41 = t39 + k.k22;
-            let t42 = u2 * t41;
-            let t43 = t38 + t42;
-            let t44 = t43 - t24;
-            let t45 = u2 * t44;
-            let t46 = u1 * t15;
-            let t47 = t9 + t46;
-            let t48 = u1 * t47;
-            let t50 = c1 * k.k17;
-            let t51 = u0 * u3;
-            let t52 = k.k1 * t51;
-            let t53 = t50 + t52;
-            let t54 = t48 + t53;
-            let t55 = c3 * t54;
-            let t57 = c1 * k.k16;
-            let t58 = u0 * u0;
-            let t60 = t58 * k.k20;
-            let t61 = t57 + t60;
-            let t62 = u1 * u1;
-            let t64 = t62 * k.k21;
-            let t65 = t61 + t64;
-            let t66 = u3 * u3;
-            let t68 = t66 * k.k23;
-            let t69 = t65 + t68;
-            let t70 = u4 * u4;
-            let t72 = t70 * k.k24;
-            let t73 = t69 + t72;
-            let t74 = t55 + t73;
-            let t75 = t45 + t74;
+            let t1 = u4 * u4;
+            let t3 = t1 * k.k18;
+            let t6 = u3 * u3;
+            let t7 = k.k19 * t6;
+            let t9 = u1 * u1;
+            let t11 = t9 * k.k20;
+            let t13 = u0 * u0;
+            let t15 = t13 * k.k21;
+            let t18 = k.k17 * c1;
+            let t19 = t15 + t18;
+            let t20 = t11 + t19;
+            let t21 = t7 + t20;
+            let t22 = t3 + t21;
+            let t23 = u3 * u0;
+            let t25 = t23 * k.k1;
+            let t27 = c1 * k.k16;
+            let t28 = t25 + t27;
+            let t31 = k.k22 * c3;
+            let t32 = k.k1 + t31;
+            let t33 = u1 * t32;
+            let t35 = u4 * k.k5;
+            let t36 = t33 + t35;
+            let t37 = u1 * t36;
+            let t38 = t28 + t37;
+            let t39 = c3 * t38;
+            let t40 = t22 + t39;
+            let t42 = k.k1 * c3;
+            let t43 = k.k23 + t42;
+            let t45 = t43 * u2;
+            let t47 = u3 * k.k8;
+            let t49 = u0 * k.k0;
+            let t50 = t47 + t49;
+            let t51 = u3 * k.k1;
+            let t52 = u0 * k.k1;
+            let t53 = t51 + t52;
+            let t54 = c3 * t53;
+            let t55 = t50 + t54;
+            let t57 = t55 * s1;
+            let t58 = t45 + t57;
+            let t59 = c3 * t32;
+            let t61 = t59 + k.k24;
+            let t62 = u2 * t61;
+            let t63 = c1 * t62;
+            let t65 = c3 * k.k2;
+            let t66 = k.k1 + t65;
+            let t67 = u1 * t66;
+            let t68 = t35 + t67;
+            let t70 = t68 * s3;
+            let t71 = t63 + t70;
+            let t72 = c1 * t71;
+            let t73 = t58 - t72;
+            let t74 = u2 * t73;
+            let t75 = t40 + t74;
             t75
         }
         /// Velocity of the ground contact point.

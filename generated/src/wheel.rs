@@ -157,12 +157,12 @@ impl Model {
             k1: p.r * p.r * p.m + p.iw1,
             k2: p.r * p.r * p.m + p.iw2 - p.iw3,
             k3: 2f64 * p.r * p.r * p.m + p.iw2,
-            k4: 2f64 * p.r * p.r * p.m + 2f64 * p.iw2 - 2f64 * p.iw3,
-            k5: p.iw2,
+            k4: p.iw2,
+            k5: 2f64 * p.r * p.r * p.m + 2f64 * p.iw2 - 2f64 * p.iw3,
             k6: p.g * p.r * p.m,
-            k7: 0.5f64 * p.r * p.r * p.m + 0.5f64 * p.iw2 - 0.5f64 * p.iw3,
+            k7: 0.5f64 * p.r * p.r * p.m + 0.5f64 * p.iw1,
             k8: 0.5f64 * p.r * p.r * p.m + 0.5f64 * p.iw2,
-            k9: 0.5f64 * p.r * p.r * p.m + 0.5f64 * p.iw1,
+            k9: 0.5f64 * p.r * p.r * p.m + 0.5f64 * p.iw2 - 0.5f64 * p.iw3,
             k10: p.r,
             k11: 4f64 * p.r * p.r * p.m + 4f64 * p.iw2 - 4f64 * p.iw3,
             k12: p.r * p.m,
@@ -189,11 +189,11 @@ impl Model {
         let k = &self.k;
         let [_, q1, _] = *q;
         let (s1, c1) = crate::trig::sin_cos(q1);
-        let t2 = k.k0 * s1;
-        let t5 = c1 * c1;
-        let t7 = t5 * k.k2;
-        let t8 = k.k0 - t7;
-        [[k.k0, 0f64, t2], [0f64, k.k1, 0f64], [t2, 0f64, t8]]
+        let t3 = k.k0 * s1;
+        let t6 = c1 * c1;
+        let t8 = t6 * k.k2;
+        let t9 = k.k0 - t8;
+        [[k.k0, 0f64, t3], [0f64, k.k1, 0f64], [t3, 0f64, t9]]
     }
     /// Coriolis, centrifugal and gyroscopic terms `C(q, u)`.
     #[inline(always)]
@@ -202,22 +202,22 @@ impl Model {
         let [_, q1, _] = *q;
         let (s1, c1) = crate::trig::sin_cos(q1);
         let [u0, u1, u2] = *u;
-        let t2 = c1 * u1;
-        let t4 = t2 * u2;
+        let t3 = u1 * c1;
+        let t4 = u2 * t3;
         let t6 = t4 * k.k3;
-        let t8 = u2 * s1;
-        let t10 = t8 * k.k2;
-        let t13 = u0 * k.k0;
-        let t14 = t10 + t13;
+        let t9 = u0 * k.k0;
+        let t11 = u2 * s1;
+        let t13 = t11 * k.k2;
+        let t14 = t9 + t13;
         let t15 = u2 * t14;
         let t16 = c1 * t15;
-        let t17 = -t16;
-        let t19 = t8 * k.k4;
-        let t21 = u0 * k.k5;
-        let t22 = t19 + t21;
-        let t23 = u1 * t22;
-        let t24 = c1 * t23;
-        [t6, t17, t24]
+        let t18 = u0 * k.k4;
+        let t20 = t11 * k.k5;
+        let t21 = t18 + t20;
+        let t22 = u1 * t21;
+        let t23 = c1 * t22;
+        let t24 = -t16;
+        [t6, t24, t23]
     }
     /// Gravity terms `G(q)`.
     #[inline(always)]
@@ -225,9 +225,9 @@ impl Model {
         let k = &self.k;
         let [_, q1, _] = *q;
         let (s1, _) = crate::trig::sin_cos(q1);
-        let t2 = s1 * k.k6;
-        let t3 = -t2;
-        [0f64, t3, 0f64]
+        let t3 = k.k6 * s1;
+        let t4 = -t3;
+        [0f64, t4, 0f64]
     }
     /// Generalized forces `Q(q, tau)` of the inputs.
     #[inline(always)]
@@ -236,8 +236,8 @@ impl Model {
         let [_, q1, _] = *q;
         let (s1, _) = crate::trig::sin_cos(q1);
         let [tau0] = *tau;
-        let t2 = tau0 * s1;
-        [tau0, 0f64, t2]
+        let t3 = tau0 * s1;
+        [tau0, 0f64, t3]
     }
     /// `M` and `Q - C - G` in one pass, sharing subexpressions.
     #[inline]
@@ -252,30 +252,30 @@ impl Model {
         let (s1, c1) = crate::trig::sin_cos(q1);
         let [u0, u1, u2] = *u;
         let [tau0] = *tau;
-        let t2 = k.k0 * s1;
-        let t5 = c1 * c1;
-        let t7 = t5 * k.k2;
-        let t8 = k.k0 - t7;
-        let t10 = c1 * u1;
-        let t12 = t10 * u2;
-        let t14 = t12 * k.k3;
-        let t16 = tau0 - t14;
-        let t18 = c1 * u2;
-        let t19 = u2 * t18;
-        let t20 = k.k2 * t19;
-        let t21 = k.k6 + t20;
-        let t22 = s1 * t21;
-        let t24 = c1 * u0;
-        let t25 = u2 * t24;
-        let t26 = k.k0 * t25;
-        let t27 = t22 + t26;
-        let t29 = t12 * k.k4;
-        let t30 = tau0 - t29;
-        let t31 = s1 * t30;
-        let t32 = u1 * t24;
-        let t34 = t32 * k.k5;
-        let t35 = t31 - t34;
-        ([[k.k0, 0f64, t2], [0f64, k.k1, 0f64], [t2, 0f64, t8]], [t16, t27, t35])
+        let t3 = k.k0 * s1;
+        let t6 = c1 * c1;
+        let t8 = t6 * k.k2;
+        let t9 = k.k0 - t8;
+        let t13 = c1 * u1;
+        let t14 = u2 * t13;
+        let t15 = k.k3 * t14;
+        let t17 = tau0 - t15;
+        let t19 = c1 * u0;
+        let t20 = u2 * t19;
+        let t21 = k.k0 * t20;
+        let t22 = c1 * u2;
+        let t23 = u2 * t22;
+        let t24 = k.k2 * t23;
+        let t26 = t24 + k.k6;
+        let t27 = s1 * t26;
+        let t28 = t21 + t27;
+        let t29 = u1 * t19;
+        let t31 = t29 * k.k4;
+        let t33 = t14 * k.k5;
+        let t34 = tau0 - t33;
+        let t35 = s1 * t34;
+        let t36 = t35 - t31;
+        ([[k.k0, 0f64, t3], [0f64, k.k1, 0f64], [t3, 0f64, t9]], [t17, t28, t36])
     }
     /// The accelerations `u_dot` from `M u_dot + C + G = Q`, by an unrolled LDLᵀ
     /// solve that skips M's structural zeros. Errors on non-finite input or a mass
@@ -320,22 +320,22 @@ impl Model {
         let [_, q1, _] = *q;
         let (s1, c1) = crate::trig::sin_cos(q1);
         let [u0, u1, u2] = *u;
-        let t1 = c1 * c1;
+        let t1 = u1 * u1;
         let t3 = t1 * k.k7;
-        let t5 = k.k8 - t3;
-        let t7 = t5 * u2;
-        let t10 = s1 * u0;
-        let t12 = t10 * k.k0;
-        let t13 = t7 + t12;
-        let t14 = u2 * t13;
-        let t16 = c1 * k.k6;
-        let t17 = u0 * u0;
-        let t18 = k.k8 * t17;
-        let t19 = t16 + t18;
-        let t21 = u1 * u1;
-        let t23 = t21 * k.k9;
-        let t24 = t19 + t23;
-        let t25 = t14 + t24;
+        let t5 = u0 * u0;
+        let t7 = t5 * k.k8;
+        let t10 = k.k6 * c1;
+        let t11 = t7 + t10;
+        let t12 = t3 + t11;
+        let t14 = u0 * s1;
+        let t16 = t14 * k.k0;
+        let t18 = c1 * c1;
+        let t19 = k.k9 * t18;
+        let t20 = k.k8 - t19;
+        let t22 = t20 * u2;
+        let t23 = t16 + t22;
+        let t24 = u2 * t23;
+        let t25 = t12 + t24;
         t25
     }
     ///Velocity of the ground contact point (x_dot, y_dot), from the rolling constraints.
@@ -364,52 +364,52 @@ impl Model {
         let (s1, c1) = crate::trig::sin_cos(q1);
         let [u0, u1, u2] = *u;
         let [tau0] = *tau;
-        let t2 = s1 * u1;
-        let t4 = t2 * u2;
-        let t6 = t4 * k.k3;
-        let t8 = c1 * c1;
-        let t10 = t8 * k.k4;
-        let t12 = t10 - k.k2;
-        let t13 = u2 * t12;
-        let t15 = s1 * u0;
-        let t17 = t15 * k.k0;
-        let t18 = t13 - t17;
-        let t19 = u2 * t18;
-        let t21 = c1 * k.k6;
-        let t22 = t19 + t21;
-        let t24 = t8 * k.k11;
-        let t25 = k.k4 - t24;
-        let t26 = u2 * t25;
-        let t28 = t15 * k.k5;
-        let t29 = t26 + t28;
-        let t30 = u1 * t29;
-        let t32 = c1 * tau0;
-        let t33 = t30 + t32;
-        let t34 = u2 * c1;
-        let t35 = k.k3 * t34;
-        let t36 = -t35;
+        let t3 = u1 * s1;
+        let t5 = t3 * u2;
+        let t7 = t5 * k.k3;
+        let t9 = s1 * u0;
+        let t11 = t9 * k.k0;
+        let t14 = c1 * c1;
+        let t15 = k.k5 * t14;
+        let t17 = t15 - k.k2;
+        let t18 = u2 * t17;
+        let t19 = t18 - t11;
+        let t20 = u2 * t19;
+        let t22 = c1 * k.k6;
+        let t23 = t20 + t22;
+        let t25 = c1 * tau0;
+        let t27 = t9 * k.k4;
+        let t29 = t14 * k.k11;
+        let t30 = k.k5 - t29;
+        let t31 = u2 * t30;
+        let t32 = t27 + t31;
+        let t33 = u1 * t32;
+        let t34 = t25 + t33;
+        let t35 = u2 * c1;
+        let t36 = k.k3 * t35;
         let t37 = u1 * c1;
         let t38 = k.k3 * t37;
-        let t39 = -t38;
-        let t40 = k.k0 * t34;
-        let t41 = s1 * u2;
-        let t42 = k.k4 * t41;
-        let t43 = u0 * k.k0;
-        let t44 = t42 + t43;
-        let t45 = c1 * t44;
-        let t46 = k.k5 * t37;
-        let t47 = -t46;
-        let t48 = u0 * k.k5;
-        let t49 = t42 + t48;
-        let t50 = c1 * t49;
-        let t51 = -t50;
-        let t52 = s1 * c1;
-        let t53 = u1 * t52;
-        let t54 = k.k4 * t53;
-        let t55 = -t54;
+        let t39 = k.k0 * t35;
+        let t40 = s1 * u2;
+        let t41 = k.k5 * t40;
+        let t42 = u0 * k.k0;
+        let t43 = t41 + t42;
+        let t44 = c1 * t43;
+        let t45 = k.k4 * t37;
+        let t46 = u0 * k.k4;
+        let t47 = t41 + t46;
+        let t48 = c1 * t47;
+        let t49 = s1 * c1;
+        let t50 = u1 * t49;
+        let t51 = k.k5 * t50;
+        let t53 = -t36;
+        let t54 = -t38;
+        let t55 = -t45;
+        let t56 = -t48;
+        let t57 = -t51;
         (
-            [[0f64, t6, 0f64], [0f64, t22, 0f64], [0f64, t33, 0f64]],
-            [[0f64, t36, t39], [t40, 0f64, t45], [t47, t51, t55]],
+            [[0f64, t7, 0f64], [0f64, t23, 0f64], [0f64, t34, 0f64]],
+            [[0f64, t53, t54], [t39, 0f64, t44], [t55, t56, t57]],
             [[1f64], [0f64], [s1]],
         )
     }
@@ -425,14 +425,14 @@ impl Model {
         let [_, q1, _] = *q;
         let (s1, c1) = crate::trig::sin_cos(q1);
         let [a0, _, a2] = *udot;
-        let t2 = c1 * a2;
-        let t4 = t2 * k.k0;
-        let t6 = a2 * s1;
-        let t8 = t6 * k.k4;
-        let t10 = k.k0 * a0;
-        let t11 = t8 + t10;
-        let t12 = c1 * t11;
-        [[0f64, t4, 0f64], [0f64, 0f64, 0f64], [0f64, t12, 0f64]]
+        let t3 = a2 * c1;
+        let t5 = t3 * k.k0;
+        let t7 = k.k0 * a0;
+        let t9 = a2 * s1;
+        let t11 = t9 * k.k5;
+        let t12 = t7 + t11;
+        let t13 = c1 * t12;
+        [[0f64, t5, 0f64], [0f64, 0f64, 0f64], [0f64, t13, 0f64]]
     }
     ///Reaction forces from Newton's equations, in the order of [`REACTIONS`]: joint `contact` on body `wheel` (F_X, F_Y, N), components in frame PoC. The rolling model holds while the normal force is positive and the contact force stays inside the friction cone.
     #[inline]
@@ -447,40 +447,40 @@ impl Model {
         let ((s1, c1), (s2, c2)) = crate::trig::sin_cos2(q1, q2);
         let [u0, u1, u2] = *u;
         let [a0, a1, a2] = *udot;
-        let t1 = u1 * u1;
-        let t3 = t1 * k.k12;
-        let t5 = u2 * u2;
-        let t6 = k.k12 * t5;
-        let t7 = t3 + t6;
-        let t9 = t7 * s1;
-        let t12 = c1 * a1;
+        let t2 = a0 * k.k12;
+        let t7 = u1 * c1;
+        let t8 = u2 * t7;
+        let t9 = k.k13 * t8;
+        let t12 = a2 * s1;
         let t13 = k.k12 * t12;
-        let t15 = u2 * u0;
-        let t16 = k.k12 * t15;
-        let t17 = t13 - t16;
-        let t18 = t17 - t9;
-        let t20 = t18 * s2;
-        let t22 = s1 * a2;
+        let t14 = t9 + t13;
+        let t15 = t2 + t14;
+        let t17 = t15 * c2;
+        let t19 = u2 * u0;
+        let t20 = k.k12 * t19;
+        let t22 = c1 * a1;
         let t23 = k.k12 * t22;
-        let t24 = u1 * c1;
-        let t25 = u2 * t24;
-        let t27 = t25 * k.k13;
-        let t28 = t23 + t27;
-        let t30 = k.k12 * a0;
-        let t31 = t28 + t30;
-        let t33 = t31 * c2;
-        let t34 = t20 + t33;
-        let t35 = t16 - t13;
-        let t36 = t9 + t35;
-        let t37 = c2 * t36;
-        let t38 = s2 * t31;
-        let t39 = t37 + t38;
-        let t41 = s1 * a1;
-        let t42 = k.k12 * t41;
-        let t43 = k.k14 - t42;
-        let t44 = u1 * t24;
-        let t45 = k.k12 * t44;
-        let t46 = t43 - t45;
+        let t24 = t23 - t20;
+        let t25 = u2 * u2;
+        let t26 = k.k12 * t25;
+        let t27 = u1 * u1;
+        let t28 = k.k12 * t27;
+        let t29 = t26 + t28;
+        let t30 = s1 * t29;
+        let t31 = t24 - t30;
+        let t33 = t31 * s2;
+        let t34 = t17 + t33;
+        let t35 = t15 * s2;
+        let t36 = t20 - t23;
+        let t37 = t30 + t36;
+        let t38 = c2 * t37;
+        let t39 = t35 + t38;
+        let t40 = u1 * t7;
+        let t41 = k.k12 * t40;
+        let t42 = s1 * a1;
+        let t43 = k.k12 * t42;
+        let t45 = k.k14 - t43;
+        let t46 = t45 - t41;
         [t34, t39, t46]
     }
 }
@@ -644,11 +644,11 @@ pub mod f32 {
             let k = &self.k;
             let [_, q1, _] = *q;
             let (s1, c1) = crate::trig::sin_cos_f32(q1);
-            let t2 = k.k0 * s1;
-            let t5 = c1 * c1;
-            let t7 = t5 * k.k2;
-            let t8 = k.k0 - t7;
-            [[k.k0, 0f32, t2], [0f32, k.k1, 0f32], [t2, 0f32, t8]]
+            let t3 = k.k0 * s1;
+            let t6 = c1 * c1;
+            let t8 = t6 * k.k2;
+            let t9 = k.k0 - t8;
+            [[k.k0, 0f32, t3], [0f32, k.k1, 0f32], [t3, 0f32, t9]]
         }
         /// `C(q, u)`.
         #[inline(always)]
@@ -657,22 +657,22 @@ pub mod f32 {
             let [_, q1, _] = *q;
             let (s1, c1) = crate::trig::sin_cos_f32(q1);
             let [u0, u1, u2] = *u;
-            let t2 = c1 * u1;
-            let t4 = t2 * u2;
+            let t3 = u1 * c1;
+            let t4 = u2 * t3;
             let t6 = t4 * k.k3;
-            let t8 = u2 * s1;
-            let t10 = t8 * k.k2;
-            let t13 = u0 * k.k0;
-            let t14 = t10 + t13;
+            let t9 = u0 * k.k0;
+            let t11 = u2 * s1;
+            let t13 = t11 * k.k2;
+            let t14 = t9 + t13;
             let t15 = u2 * t14;
             let t16 = c1 * t15;
-            let t17 = -t16;
-            let t19 = t8 * k.k4;
-            let t21 = u0 * k.k5;
-            let t22 = t19 + t21;
-            let t23 = u1 * t22;
-            let t24 = c1 * t23;
-            [t6, t17, t24]
+            let t18 = u0 * k.k4;
+            let t20 = t11 * k.k5;
+            let t21 = t18 + t20;
+            let t22 = u1 * t21;
+            let t23 = c1 * t22;
+            let t24 = -t16;
+            [t6, t24, t23]
         }
         /// `G(q)`.
         #[inline(always)]
@@ -680,9 +680,9 @@ pub mod f32 {
             let k = &self.k;
             let [_, q1, _] = *q;
             let (s1, _) = crate::trig::sin_cos_f32(q1);
-            let t2 = s1 * k.k6;
-            let t3 = -t2;
-            [0f32, t3, 0f32]
+            let t3 = k.k6 * s1;
+            let t4 = -t3;
+            [0f32, t4, 0f32]
         }
         /// `Q(q, tau)`.
         #[inline(always)]
@@ -695,8 +695,8 @@ pub mod f32 {
             let [_, q1, _] = *q;
             let (s1, _) = crate::trig::sin_cos_f32(q1);
             let [tau0] = *tau;
-            let t2 = tau0 * s1;
-            [tau0, 0f32, t2]
+            let t3 = tau0 * s1;
+            [tau0, 0f32, t3]
         }
         /// `M` and `Q - C - G` in one pass.
         #[inline]
@@ -711,30 +711,30 @@ pub mod f32 {
             let (s1, c1) = crate::trig::sin_cos_f32(q1);
             let [u0, u1, u2] = *u;
             let [tau0] = *tau;
-            let t2 = k.k0 * s1;
-            let t5 = c1 * c1;
-            let t7 = t5 * k.k2;
-            let t8 = k.k0 - t7;
-            let t10 = c1 * u1;
-            let t12 = t10 * u2;
-            let t14 = t12 * k.k3;
-            let t16 = tau0 - t14;
-            let t18 = c1 * u2;
-            let t19 = u2 * t18;
-            let t20 = k.k2 * t19;
-            let t21 = k.k6 + t20;
-            let t22 = s1 * t21;
-            let t24 = c1 * u0;
-            let t25 = u2 * t24;
-            let t26 = k.k0 * t25;
-            let t27 = t22 + t26;
-            let t29 = t12 * k.k4;
-            let t30 = tau0 - t29;
-            let t31 = s1 * t30;
-            let t32 = u1 * t24;
-            let t34 = t32 * k.k5;
-            let t35 = t31 - t34;
-            ([[k.k0, 0f32, t2], [0f32, k.k1, 0f32], [t2, 0f32, t8]], [t16, t27, t35])
+            let t3 = k.k0 * s1;
+            let t6 = c1 * c1;
+            let t8 = t6 * k.k2;
+            let t9 = k.k0 - t8;
+            let t13 = c1 * u1;
+            let t14 = u2 * t13;
+            let t15 = k.k3 * t14;
+            let t17 = tau0 - t15;
+            let t19 = c1 * u0;
+            let t20 = u2 * t19;
+            let t21 = k.k0 * t20;
+            let t22 = c1 * u2;
+            let t23 = u2 * t22;
+            let t24 = k.k2 * t23;
+            let t26 = t24 + k.k6;
+            let t27 = s1 * t26;
+            let t28 = t21 + t27;
+            let t29 = u1 * t19;
+            let t31 = t29 * k.k4;
+            let t33 = t14 * k.k5;
+            let t34 = tau0 - t33;
+            let t35 = s1 * t34;
+            let t36 = t35 - t31;
+            ([[k.k0, 0f32, t3], [0f32, k.k1, 0f32], [t3, 0f32, t9]], [t17, t28, t36])
         }
         /// The accelerations, by the same unrolled LDLᵀ as the f64 model.
         #[inline]
@@ -777,22 +777,22 @@ pub mod f32 {
             let [_, q1, _] = *q;
             let (s1, c1) = crate::trig::sin_cos_f32(q1);
             let [u0, u1, u2] = *u;
-            let t1 = c1 * c1;
+            let t1 = u1 * u1;
             let t3 = t1 * k.k7;
-            let t5 = k.k8 - t3;
-            let t7 = t5 * u2;
-            let t10 = s1 * u0;
-            let t12 = t10 * k.k0;
-            let t13 = t7 + t12;
-            let t14 = u2 * t13;
-            let t16 = c1 * k.k6;
-            let t17 = u0 * u0;
-            let t18 = k.k8 * t17;
-            let t19 = t16 + t18;
-            let t21 = u1 * u1;
-            let t23 = t21 * k.k9;
-            let t24 = t19 + t23;
-            let t25 = t14 + t24;
+            let t5 = u0 * u0;
+            let t7 = t5 * k.k8;
+            let t10 = k.k6 * c1;
+            let t11 = t7 + t10;
+            let t12 = t3 + t11;
+            let t14 = u0 * s1;
+            let t16 = t14 * k.k0;
+            let t18 = c1 * c1;
+            let t19 = k.k9 * t18;
+            let t20 = k.k8 - t19;
+            let t22 = t20 * u2;
+            let t23 = t16 + t22;
+            let t24 = u2 * t23;
+            let t25 = t12 + t24;
             t25
         }
         /// Velocity of the ground contact point.

@@ -279,38 +279,38 @@ impl Model {
         let k = Constants {
             k0: p.r * p.r * p.m + p.r * p.r * p.m2 + p.iw2,
             k1: p.r * p.m2 * p.l,
-            k2: p.r * p.r * p.m + p.r * p.r * p.m2 + p.iw1 + p.il3,
+            k2: p.m2 * p.l * p.l + p.il1 - p.il3,
             k3: 2f64 * p.r * p.m2 * p.l,
-            k4: p.m2 * p.l * p.l + p.il1 - p.il3,
+            k4: p.r * p.r * p.m + p.r * p.r * p.m2 + p.iw1 + p.il3,
             k5: p.r * p.r * p.m + p.r * p.r * p.m2 + p.m2 * p.l * p.l + p.iw2 + p.il2,
             k6: p.r * p.r * p.m + p.r * p.r * p.m2 + p.iw2 - p.iw3 - p.il1 + p.il2,
             k7: p.m2 * p.l * p.l + p.il2,
             k8: 2f64 * p.r * p.r * p.m + 2f64 * p.r * p.r * p.m2 + p.iw2,
             k9: 2f64 * p.m2 * p.l * p.l + 2f64 * p.il1 - 2f64 * p.il3,
             k10: p.il1 - p.il2 - p.il3,
-            k11: 4f64 * p.r * p.m2 * p.l,
-            k12: 2f64 * p.r * p.r * p.m + 2f64 * p.r * p.r * p.m2 + 2f64 * p.iw2
+            k11: p.iw2,
+            k12: 2f64 * p.m2 * p.l * p.l + p.il1 + p.il2 - p.il3,
+            k13: 4f64 * p.r * p.m2 * p.l,
+            k14: 2f64 * p.r * p.r * p.m + 2f64 * p.r * p.r * p.m2 + 2f64 * p.iw2
                 - 2f64 * p.iw3 - 2f64 * p.il1 + 2f64 * p.il2,
-            k13: p.iw2,
-            k14: 2f64 * p.m2 * p.l * p.l + p.il1 + p.il2 - p.il3,
-            k15: p.g * p.r * p.m + p.g * p.r * p.m2,
-            k16: p.g * p.m2 * p.l,
-            k17: 0.5f64 * p.m2 * p.l * p.l + 0.5f64 * p.il1 - 0.5f64 * p.il3,
-            k18: 0.5f64 * p.r * p.r * p.m + 0.5f64 * p.r * p.r * p.m2 + 0.5f64 * p.iw2
-                - 0.5f64 * p.iw3 - 0.5f64 * p.il1 + 0.5f64 * p.il2,
-            k19: 0.5f64 * p.r * p.r * p.m + 0.5f64 * p.r * p.r * p.m2 + 0.5f64 * p.iw2,
-            k20: 0.5f64 * p.r * p.r * p.m + 0.5f64 * p.r * p.r * p.m2 + 0.5f64 * p.iw1
+            k15: p.g * p.m2 * p.l,
+            k16: p.g * p.r * p.m + p.g * p.r * p.m2,
+            k17: 0.5f64 * p.m2 * p.l * p.l + 0.5f64 * p.il2,
+            k18: 0.5f64 * p.r * p.r * p.m + 0.5f64 * p.r * p.r * p.m2 + 0.5f64 * p.iw1
                 + 0.5f64 * p.il3,
+            k19: 0.5f64 * p.r * p.r * p.m + 0.5f64 * p.r * p.r * p.m2 + 0.5f64 * p.iw2,
+            k20: 0.5f64 * p.m2 * p.l * p.l + 0.5f64 * p.il1 - 0.5f64 * p.il3,
             k21: 0.5f64 * p.r * p.r * p.m + 0.5f64 * p.r * p.r * p.m2
                 + 0.5f64 * p.m2 * p.l * p.l + 0.5f64 * p.iw2 + 0.5f64 * p.il2,
-            k22: 0.5f64 * p.m2 * p.l * p.l + 0.5f64 * p.il2,
+            k22: 0.5f64 * p.r * p.r * p.m + 0.5f64 * p.r * p.r * p.m2 + 0.5f64 * p.iw2
+                - 0.5f64 * p.iw3 - 0.5f64 * p.il1 + 0.5f64 * p.il2,
             k23: p.r,
             k24: 4f64 * p.m2 * p.l * p.l + 4f64 * p.il1 - 4f64 * p.il3,
-            k25: 8f64 * p.r * p.m2 * p.l,
-            k26: 4f64 * p.r * p.r * p.m + 4f64 * p.r * p.r * p.m2 + 4f64 * p.iw2
+            k25: 4f64 * p.r * p.r * p.m + 4f64 * p.r * p.r * p.m2 + 4f64 * p.iw2
                 - 4f64 * p.iw3 - 4f64 * p.il1 + 4f64 * p.il2,
-            k27: p.m2 * p.l,
-            k28: p.r * p.m + p.r * p.m2,
+            k26: 8f64 * p.r * p.m2 * p.l,
+            k27: p.r * p.m + p.r * p.m2,
+            k28: p.m2 * p.l,
             k29: 2f64 * p.m2 * p.l,
             k30: 2f64 * p.r * p.m + 2f64 * p.r * p.m2,
             k31: p.g * p.m + p.g * p.m2,
@@ -334,30 +334,30 @@ impl Model {
         let k = &self.k;
         let [_, q1, _, q3] = *q;
         let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
-        let t3 = c3 * k.k1;
-        let t4 = k.k0 + t3;
-        let t6 = t4 * s1;
-        let t9 = c3 * k.k4;
-        let t10 = k.k3 + t9;
-        let t11 = c3 * t10;
-        let t13 = t11 + k.k2;
-        let t14 = k.k1 + t9;
-        let t16 = t14 * c1;
-        let t18 = t16 * s3;
-        let t19 = -t18;
-        let t21 = t11 + k.k6;
-        let t22 = c1 * t21;
-        let t23 = c1 * t22;
-        let t25 = c3 * k.k3;
-        let t26 = k.k5 + t25;
-        let t27 = t26 - t23;
-        let t29 = t3 + k.k7;
+        let t5 = c3 * k.k1;
+        let t6 = k.k0 + t5;
+        let t7 = s1 * t6;
+        let t9 = c3 * k.k2;
+        let t11 = t9 + k.k3;
+        let t12 = c3 * t11;
+        let t14 = t12 + k.k4;
+        let t17 = k.k1 + t9;
+        let t18 = c1 * t17;
+        let t19 = s3 * t18;
+        let t20 = c3 * k.k3;
+        let t22 = t20 + k.k5;
+        let t24 = t12 + k.k6;
+        let t25 = c1 * t24;
+        let t26 = c1 * t25;
+        let t27 = t22 - t26;
+        let t29 = t5 + k.k7;
         let t30 = s1 * t29;
+        let t31 = -t19;
         [
-            [k.k0, 0f64, t6, t3],
-            [0f64, t13, t19, 0f64],
-            [t6, t19, t27, t30],
-            [t3, 0f64, t30, k.k7],
+            [k.k0, 0f64, t7, t5],
+            [0f64, t14, t31, 0f64],
+            [t7, t31, t27, t30],
+            [t5, 0f64, t30, k.k7],
         ]
     }
     /// Coriolis, centrifugal and gyroscopic terms `C(q, u)`.
@@ -367,94 +367,94 @@ impl Model {
         let [_, q1, _, q3] = *q;
         let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
         let [u0, u1, u2, u3] = *u;
-        let t2 = s1 * u3;
-        let t4 = t2 * k.k3;
-        let t7 = u2 * k.k1;
-        let t8 = t4 + t7;
-        let t10 = t8 * s3;
-        let t12 = k.k3 * c3;
-        let t14 = t12 + k.k8;
-        let t16 = t14 * u1;
-        let t18 = t16 * c1;
-        let t19 = t18 - t10;
-        let t20 = u2 * t19;
-        let t21 = u3 * s3;
-        let t22 = u3 * t21;
-        let t23 = k.k1 * t22;
-        let t24 = t20 - t23;
-        let t26 = c3 * k.k4;
+        let t2 = u3 * s3;
+        let t3 = u3 * t2;
+        let t5 = t3 * k.k1;
+        let t10 = k.k3 * c3;
+        let t11 = k.k8 + t10;
+        let t12 = u1 * t11;
+        let t14 = t12 * c1;
+        let t16 = k.k1 * u2;
+        let t18 = u3 * s1;
+        let t19 = k.k3 * t18;
+        let t20 = t16 + t19;
+        let t21 = s3 * t20;
+        let t22 = t14 - t21;
+        let t23 = u2 * t22;
+        let t24 = t23 - t5;
+        let t26 = c3 * k.k9;
         let t27 = k.k3 + t26;
-        let t28 = u2 * t27;
-        let t29 = s1 * t28;
-        let t31 = c3 * k.k9;
-        let t32 = k.k3 + t31;
-        let t33 = u3 * t32;
-        let t35 = k.k1 * u0;
-        let t36 = t33 + t35;
-        let t37 = t29 + t36;
-        let t38 = c3 * t37;
-        let t39 = s1 * u2;
-        let t41 = t39 * k.k6;
-        let t43 = u0 * k.k0;
-        let t44 = t41 + t43;
-        let t46 = u3 * k.k10;
-        let t47 = t46 - t44;
-        let t48 = t47 - t38;
-        let t49 = u2 * t48;
-        let t50 = c1 * t49;
-        let t51 = u1 * t33;
-        let t52 = s3 * t51;
-        let t53 = t50 - t52;
-        let t55 = t31 + k.k11;
-        let t56 = c3 * t55;
-        let t58 = t56 + k.k12;
-        let t59 = u2 * t58;
-        let t60 = s1 * t59;
-        let t61 = c3 * c3;
-        let t62 = k.k9 * t61;
-        let t64 = k.k14 - t62;
-        let t65 = u3 * t64;
-        let t67 = u0 * k.k13;
-        let t68 = t65 + t67;
-        let t69 = t60 + t68;
-        let t70 = u1 * t69;
-        let t71 = u2 * t33;
-        let t72 = c1 * t71;
-        let t73 = s3 * t72;
-        let t74 = t70 + t73;
-        let t75 = c1 * t74;
-        let t76 = k.k1 + t26;
-        let t77 = u1 * t76;
-        let t78 = u1 * t77;
-        let t79 = u3 * u3;
-        let t80 = k.k1 * t79;
-        let t81 = t78 - t80;
-        let t82 = s1 * t81;
-        let t83 = u3 * k.k3;
-        let t84 = t35 - t83;
-        let t85 = u2 * t84;
-        let t86 = t82 + t85;
-        let t87 = s3 * t86;
-        let t88 = t75 + t87;
-        let t89 = u1 * t32;
-        let t90 = s3 * c1;
-        let t91 = u2 * t90;
-        let t92 = k.k4 * t91;
-        let t93 = t89 - t92;
-        let t94 = c3 * t93;
-        let t95 = k.k1 * t91;
-        let t96 = u1 * k.k10;
-        let t97 = t95 + t96;
-        let t98 = t94 - t97;
-        let t99 = c1 * t98;
-        let t100 = s1 * u0;
-        let t101 = k.k1 * t100;
-        let t102 = t7 + t101;
-        let t103 = s3 * t102;
-        let t104 = t99 + t103;
-        let t105 = u2 * t104;
-        let t106 = s3 * t78;
-        let t107 = t105 + t106;
+        let t28 = u3 * t27;
+        let t29 = u1 * t28;
+        let t30 = s3 * t29;
+        let t32 = u3 * k.k10;
+        let t35 = u0 * k.k0;
+        let t36 = u2 * s1;
+        let t38 = t36 * k.k6;
+        let t39 = t35 + t38;
+        let t40 = t32 - t39;
+        let t41 = k.k1 * u0;
+        let t42 = t28 + t41;
+        let t44 = c3 * k.k2;
+        let t45 = k.k3 + t44;
+        let t46 = u2 * t45;
+        let t47 = s1 * t46;
+        let t48 = t42 + t47;
+        let t49 = c3 * t48;
+        let t50 = t40 - t49;
+        let t51 = u2 * t50;
+        let t52 = c1 * t51;
+        let t53 = t52 - t30;
+        let t54 = u3 * k.k3;
+        let t55 = t41 - t54;
+        let t56 = u2 * t55;
+        let t57 = u3 * u3;
+        let t58 = k.k1 * t57;
+        let t59 = k.k1 + t44;
+        let t60 = u1 * t59;
+        let t61 = u1 * t60;
+        let t62 = t61 - t58;
+        let t63 = s1 * t62;
+        let t64 = t56 + t63;
+        let t65 = s3 * t64;
+        let t66 = u2 * t28;
+        let t67 = c1 * t66;
+        let t68 = s3 * t67;
+        let t70 = u0 * k.k11;
+        let t71 = c3 * c3;
+        let t72 = k.k9 * t71;
+        let t74 = k.k12 - t72;
+        let t75 = u3 * t74;
+        let t76 = t70 + t75;
+        let t78 = t26 + k.k13;
+        let t79 = c3 * t78;
+        let t81 = t79 + k.k14;
+        let t82 = u2 * t81;
+        let t83 = s1 * t82;
+        let t84 = t76 + t83;
+        let t85 = u1 * t84;
+        let t86 = t68 + t85;
+        let t87 = c1 * t86;
+        let t88 = t65 + t87;
+        let t89 = s3 * t61;
+        let t90 = s1 * u0;
+        let t91 = k.k1 * t90;
+        let t92 = t16 + t91;
+        let t93 = s3 * t92;
+        let t94 = u1 * k.k10;
+        let t95 = s3 * c1;
+        let t96 = u2 * t95;
+        let t97 = k.k1 * t96;
+        let t98 = t94 + t97;
+        let t99 = k.k2 * t96;
+        let t100 = u1 * t27;
+        let t101 = t100 - t99;
+        let t102 = c3 * t101;
+        let t103 = t102 - t98;
+        let t104 = c1 * t103;
+        let t105 = t93 + t104;
+        let t106 = u2 * t105;
+        let t107 = t89 + t106;
         [t24, t53, t88, t107]
     }
     /// Gravity terms `G(q)`.
@@ -463,22 +463,22 @@ impl Model {
         let k = &self.k;
         let [_, q1, _, q3] = *q;
         let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
-        let t3 = c3 * k.k16;
-        let t4 = k.k15 + t3;
-        let t6 = t4 * s1;
-        let t7 = -t6;
+        let t3 = k.k15 * c3;
+        let t5 = t3 + k.k16;
+        let t7 = t5 * s1;
         let t10 = s3 * c1;
-        let t11 = k.k16 * t10;
-        let t12 = -t11;
-        [0f64, t7, 0f64, t12]
+        let t11 = k.k15 * t10;
+        let t12 = -t7;
+        let t13 = -t11;
+        [0f64, t12, 0f64, t13]
     }
     /// Generalized forces `Q(q, tau)` of the inputs.
     #[inline(always)]
     pub fn generalized_forces(&self, q: &[f64; DOF], tau: &[f64; INPUTS]) -> [f64; DOF] {
         let _ = q;
         let [tau0] = *tau;
-        let t1 = -tau0;
-        [tau0, 0f64, 0f64, t1]
+        let t2 = -tau0;
+        [tau0, 0f64, 0f64, t2]
     }
     /// `M` and `Q - C - G` in one pass, sharing subexpressions.
     #[inline]
@@ -493,119 +493,119 @@ impl Model {
         let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
         let [u0, u1, u2, u3] = *u;
         let [tau0] = *tau;
-        let t3 = c3 * k.k1;
-        let t4 = k.k0 + t3;
-        let t6 = t4 * s1;
-        let t9 = c3 * k.k4;
-        let t10 = k.k3 + t9;
-        let t11 = c3 * t10;
-        let t13 = t11 + k.k2;
-        let t14 = k.k1 + t9;
-        let t16 = t14 * c1;
-        let t18 = t16 * s3;
-        let t19 = -t18;
-        let t21 = t11 + k.k6;
-        let t22 = c1 * t21;
-        let t23 = c1 * t22;
-        let t25 = c3 * k.k3;
-        let t26 = k.k5 + t25;
-        let t27 = t26 - t23;
-        let t29 = t3 + k.k7;
+        let t5 = c3 * k.k1;
+        let t6 = k.k0 + t5;
+        let t7 = s1 * t6;
+        let t9 = c3 * k.k2;
+        let t11 = t9 + k.k3;
+        let t12 = c3 * t11;
+        let t14 = t12 + k.k4;
+        let t17 = k.k1 + t9;
+        let t18 = c1 * t17;
+        let t19 = s3 * t18;
+        let t20 = c3 * k.k3;
+        let t22 = t20 + k.k5;
+        let t24 = t12 + k.k6;
+        let t25 = c1 * t24;
+        let t26 = c1 * t25;
+        let t27 = t22 - t26;
+        let t29 = t5 + k.k7;
         let t30 = s1 * t29;
-        let t32 = s1 * u3;
-        let t33 = k.k3 * t32;
-        let t35 = k.k1 * u2;
-        let t36 = t33 + t35;
-        let t37 = s3 * t36;
-        let t39 = t25 + k.k8;
-        let t41 = t39 * u1;
-        let t42 = c1 * t41;
-        let t43 = t37 - t42;
-        let t44 = u2 * t43;
-        let t45 = s3 * u3;
-        let t46 = u3 * t45;
-        let t47 = k.k1 * t46;
-        let t49 = t47 + tau0;
-        let t50 = t44 + t49;
-        let t51 = t10 * u2;
-        let t52 = s1 * t51;
-        let t54 = c3 * k.k9;
-        let t55 = k.k3 + t54;
-        let t56 = u3 * t55;
-        let t58 = k.k1 * u0;
-        let t59 = t56 + t58;
-        let t60 = t52 + t59;
-        let t61 = c3 * t60;
-        let t62 = s1 * u2;
-        let t63 = k.k6 * t62;
-        let t64 = k.k0 * u0;
-        let t65 = t63 + t64;
-        let t67 = u3 * k.k10;
-        let t68 = t65 - t67;
-        let t69 = t61 + t68;
-        let t70 = u2 * t69;
-        let t71 = c1 * t70;
-        let t74 = c3 * k.k16;
-        let t75 = k.k15 + t74;
-        let t76 = s1 * t75;
-        let t77 = u1 * t56;
-        let t78 = s3 * t77;
-        let t79 = t76 + t78;
-        let t80 = t71 + t79;
-        let t82 = t54 + k.k11;
-        let t83 = c3 * t82;
-        let t85 = t83 + k.k12;
-        let t86 = u2 * t85;
-        let t87 = s1 * t86;
-        let t88 = c3 * c3;
-        let t89 = k.k9 * t88;
-        let t91 = t89 - k.k14;
-        let t92 = u3 * t91;
-        let t94 = u0 * k.k13;
-        let t95 = t92 - t94;
-        let t96 = t95 - t87;
-        let t97 = u1 * t96;
-        let t98 = u2 * t56;
-        let t99 = c1 * t98;
-        let t100 = s3 * t99;
-        let t101 = t97 - t100;
-        let t102 = c1 * t101;
-        let t103 = t14 * u1;
-        let t104 = u1 * t103;
-        let t105 = u3 * u3;
-        let t106 = k.k1 * t105;
-        let t107 = t106 - t104;
-        let t108 = s1 * t107;
-        let t109 = k.k3 * u3;
-        let t110 = t109 - t58;
-        let t111 = u2 * t110;
-        let t112 = t108 + t111;
-        let t113 = s3 * t112;
-        let t114 = t102 + t113;
-        let t115 = c1 * t16;
-        let t116 = t115 - k.k1;
+        let t33 = s3 * u3;
+        let t34 = u3 * t33;
+        let t35 = k.k1 * t34;
+        let t36 = tau0 + t35;
+        let t38 = t20 + k.k8;
+        let t40 = t38 * u1;
+        let t41 = c1 * t40;
+        let t42 = s1 * u3;
+        let t43 = k.k3 * t42;
+        let t45 = k.k1 * u2;
+        let t46 = t43 + t45;
+        let t47 = s3 * t46;
+        let t48 = t47 - t41;
+        let t49 = u2 * t48;
+        let t50 = t36 + t49;
+        let t52 = c3 * k.k9;
+        let t53 = k.k3 + t52;
+        let t54 = u3 * t53;
+        let t55 = u1 * t54;
+        let t56 = s3 * t55;
+        let t58 = c3 * k.k15;
+        let t60 = t58 + k.k16;
+        let t61 = s1 * t60;
+        let t62 = t56 + t61;
+        let t64 = u3 * k.k10;
+        let t65 = s1 * u2;
+        let t66 = k.k6 * t65;
+        let t68 = k.k0 * u0;
+        let t69 = t66 + t68;
+        let t70 = t69 - t64;
+        let t71 = k.k1 * u0;
+        let t72 = t54 + t71;
+        let t73 = t11 * u2;
+        let t74 = s1 * t73;
+        let t75 = t72 + t74;
+        let t76 = c3 * t75;
+        let t77 = t70 + t76;
+        let t78 = u2 * t77;
+        let t79 = c1 * t78;
+        let t80 = t62 + t79;
+        let t81 = k.k3 * u3;
+        let t82 = t81 - t71;
+        let t83 = u2 * t82;
+        let t84 = t17 * u1;
+        let t85 = u1 * t84;
+        let t86 = u3 * u3;
+        let t87 = k.k1 * t86;
+        let t88 = t87 - t85;
+        let t89 = s1 * t88;
+        let t90 = t83 + t89;
+        let t91 = s3 * t90;
+        let t92 = u2 * t54;
+        let t93 = c1 * t92;
+        let t94 = s3 * t93;
+        let t96 = u0 * k.k11;
+        let t97 = c3 * c3;
+        let t98 = k.k9 * t97;
+        let t100 = t98 - k.k12;
+        let t101 = u3 * t100;
+        let t102 = t101 - t96;
+        let t104 = t52 + k.k13;
+        let t105 = c3 * t104;
+        let t107 = t105 + k.k14;
+        let t108 = u2 * t107;
+        let t109 = s1 * t108;
+        let t110 = t102 - t109;
+        let t111 = u1 * t110;
+        let t112 = t111 - t94;
+        let t113 = c1 * t112;
+        let t114 = t91 + t113;
+        let t115 = c3 * t53;
+        let t116 = k.k10 - t115;
         let t117 = u2 * t116;
-        let t118 = s1 * u0;
-        let t119 = k.k1 * t118;
-        let t120 = t117 - t119;
-        let t121 = u2 * t120;
-        let t122 = c1 * k.k16;
-        let t123 = t122 - t104;
-        let t124 = t121 + t123;
-        let t125 = s3 * t124;
-        let t126 = c3 * t55;
-        let t127 = k.k10 - t126;
-        let t128 = u2 * t127;
-        let t129 = u1 * t128;
-        let t130 = c1 * t129;
-        let t131 = t130 - tau0;
-        let t132 = t125 + t131;
+        let t118 = u1 * t117;
+        let t119 = c1 * t118;
+        let t120 = t119 - tau0;
+        let t121 = c1 * k.k15;
+        let t122 = t121 - t85;
+        let t123 = s1 * u0;
+        let t124 = k.k1 * t123;
+        let t125 = c1 * t18;
+        let t126 = t125 - k.k1;
+        let t127 = u2 * t126;
+        let t128 = t127 - t124;
+        let t129 = u2 * t128;
+        let t130 = t122 + t129;
+        let t131 = s3 * t130;
+        let t132 = t120 + t131;
+        let t133 = -t19;
         (
             [
-                [k.k0, 0f64, t6, t3],
-                [0f64, t13, t19, 0f64],
-                [t6, t19, t27, t30],
-                [t3, 0f64, t30, k.k7],
+                [k.k0, 0f64, t7, t5],
+                [0f64, t14, t133, 0f64],
+                [t7, t133, t27, t30],
+                [t5, 0f64, t30, k.k7],
             ],
             [t50, t80, t114, t132],
         )
@@ -671,56 +671,56 @@ impl Model {
         let [_, q1, _, q3] = *q;
         let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
         let [u0, u1, u2, u3] = *u;
-        let t3 = c3 * k.k17;
-        let t4 = k.k1 + t3;
-        let t6 = t4 * u2;
-        let t8 = t6 * c1;
-        let t11 = s3 * u1;
-        let t13 = t11 * k.k4;
-        let t14 = t8 + t13;
-        let t15 = c1 * t14;
-        let t17 = k.k1 * u0;
-        let t19 = k.k1 * u3;
-        let t20 = t17 + t19;
-        let t22 = t20 * s1;
-        let t23 = k.k1 * u2;
-        let t24 = t22 + t23;
-        let t25 = t24 - t15;
-        let t26 = c3 * t25;
-        let t28 = u0 * k.k0;
-        let t30 = u3 * k.k7;
-        let t31 = t28 + t30;
-        let t32 = s1 * t31;
-        let t33 = k.k1 * t11;
-        let t34 = u2 * c1;
-        let t36 = t34 * k.k18;
-        let t37 = t33 + t36;
-        let t38 = c1 * t37;
-        let t40 = u2 * k.k21;
-        let t41 = t40 - t38;
-        let t42 = t32 + t41;
-        let t43 = t26 + t42;
-        let t44 = u2 * t43;
-        let t45 = t4 * u1;
-        let t46 = u1 * t45;
-        let t48 = c1 * k.k16;
-        let t49 = u0 * u3;
-        let t50 = k.k1 * t49;
-        let t51 = t48 + t50;
-        let t52 = t46 + t51;
-        let t53 = c3 * t52;
-        let t55 = c1 * k.k15;
-        let t56 = u0 * u0;
-        let t58 = t56 * k.k19;
-        let t59 = t55 + t58;
-        let t60 = u1 * u1;
-        let t62 = t60 * k.k20;
-        let t63 = t59 + t62;
-        let t64 = u3 * u3;
-        let t66 = t64 * k.k22;
-        let t67 = t63 + t66;
-        let t68 = t53 + t67;
-        let t69 = t44 + t68;
+        let t2 = u3 * u3;
+        let t3 = k.k17 * t2;
+        let t5 = u1 * u1;
+        let t7 = t5 * k.k18;
+        let t9 = u0 * u0;
+        let t11 = t9 * k.k19;
+        let t14 = k.k16 * c1;
+        let t15 = t11 + t14;
+        let t16 = t7 + t15;
+        let t17 = t3 + t16;
+        let t18 = u3 * u0;
+        let t20 = t18 * k.k1;
+        let t22 = c1 * k.k15;
+        let t23 = t20 + t22;
+        let t26 = k.k20 * c3;
+        let t27 = k.k1 + t26;
+        let t28 = u1 * t27;
+        let t29 = u1 * t28;
+        let t30 = t23 + t29;
+        let t31 = c3 * t30;
+        let t32 = t17 + t31;
+        let t35 = k.k21 * u2;
+        let t36 = c1 * u2;
+        let t38 = t36 * k.k22;
+        let t40 = u1 * s3;
+        let t41 = k.k1 * t40;
+        let t42 = t38 + t41;
+        let t43 = c1 * t42;
+        let t44 = t35 - t43;
+        let t46 = u3 * k.k7;
+        let t48 = u0 * k.k0;
+        let t49 = t46 + t48;
+        let t51 = t49 * s1;
+        let t52 = t44 + t51;
+        let t53 = u3 * k.k1;
+        let t54 = u0 * k.k1;
+        let t55 = t53 + t54;
+        let t56 = s1 * t55;
+        let t57 = k.k1 * u2;
+        let t58 = t56 + t57;
+        let t60 = t40 * k.k2;
+        let t61 = t27 * u2;
+        let t62 = c1 * t61;
+        let t63 = t60 + t62;
+        let t64 = c1 * t63;
+        let t65 = t58 - t64;
+        let t66 = c3 * t65;
+        let t67 = t52 + t66;
+        let t68 = u2 * t67;
+        let t69 = t32 + t68;
         t69
     }
     ///Velocity of the ground contact point (x_dot, y_dot), from the rolling constraints.
@@ -750,21 +750,20 @@ impl Model {
         let [u0, u1, u2, u3] = *u;
         let _ = tau;
         let (
-            t2,
-            t4,
-            t6,
-            t8,
+            t3,
+            t5,
+            t7,
             t11,
+            t12,
             t13,
-            t14,
             t15,
-            t17,
+            t16,
             t18,
             t19,
+            t20,
             t21,
             t22,
             t23,
-            t24,
             t25,
             t26,
             t27,
@@ -772,38 +771,38 @@ impl Model {
             t29,
             t30,
             t31,
+            t32,
             t34,
-            t35,
             t36,
             t37,
-            t39,
+            t38,
             t40,
-            t41,
             t42,
             t43,
-            t44,
-            t46,
-            t47,
+            t45,
             t48,
             t49,
             t50,
+            t51,
             t52,
             t54,
             t55,
             t56,
             t57,
-            t59,
+            t58,
+            t60,
             t61,
             t62,
-            t63,
             t64,
             t65,
+            t66,
+            t67,
             t68,
             t69,
             t70,
             t71,
             t72,
-            t73,
+            t74,
             t75,
             t76,
             t77,
@@ -819,6 +818,7 @@ impl Model {
             t87,
             t88,
             t89,
+            t90,
             t91,
             t92,
             t93,
@@ -828,16 +828,16 @@ impl Model {
             t97,
             t98,
             t99,
-            t100,
             t101,
             t102,
+            t103,
             t104,
+            t105,
             t106,
             t107,
-            t108,
             t109,
-            t110,
             t111,
+            t112,
             t113,
             t114,
             t115,
@@ -845,7 +845,6 @@ impl Model {
             t117,
             t118,
             t119,
-            t120,
             t121,
             t122,
             t123,
@@ -1005,282 +1004,283 @@ impl Model {
             t277,
             t278,
             t279,
-            t280,
             t281,
+            t282,
             t283,
+            t284,
         );
-        t2 = c3 * k.k3;
-        t4 = t2 + k.k8;
-        t6 = t4 * u1;
-        t8 = t6 * s1;
-        t11 = s3 * c1;
-        t13 = t11 * u3;
-        t14 = k.k3 * t13;
-        t15 = t8 + t14;
-        t17 = t15 * u2;
-        t18 = s1 * u3;
-        t19 = k.k3 * t18;
-        t21 = u2 * k.k1;
-        t22 = t19 + t21;
-        t23 = u2 * t22;
-        t24 = u3 * u3;
-        t25 = k.k1 * t24;
+        t3 = s3 * c1;
+        t5 = t3 * u3;
+        t7 = t5 * k.k3;
+        t11 = k.k3 * c3;
+        t12 = k.k8 + t11;
+        t13 = u1 * t12;
+        t15 = t13 * s1;
+        t16 = t7 + t15;
+        t18 = t16 * u2;
+        t19 = t3 * u1;
+        t20 = u2 * t19;
+        t21 = k.k3 * t20;
+        t22 = u3 * s1;
+        t23 = k.k3 * t22;
+        t25 = u2 * k.k1;
         t26 = t23 + t25;
-        t27 = c3 * t26;
-        t28 = u1 * t11;
-        t29 = u2 * t28;
-        t30 = k.k3 * t29;
-        t31 = t27 + t30;
-        t34 = c3 * k.k9;
-        t35 = k.k11 + t34;
-        t36 = c1 * t35;
+        t27 = u2 * t26;
+        t28 = u3 * u3;
+        t29 = k.k1 * t28;
+        t30 = t27 + t29;
+        t31 = c3 * t30;
+        t32 = t21 + t31;
+        t34 = c3 * k.k15;
+        t36 = t34 + k.k16;
         t37 = c1 * t36;
-        t39 = c3 * k.k4;
-        t40 = k.k3 + t39;
-        t41 = t37 - t40;
-        t42 = u2 * t41;
-        t43 = k.k3 + t34;
-        t44 = u3 * t43;
-        t46 = k.k1 * u0;
-        t47 = t44 + t46;
-        t48 = s1 * t47;
-        t49 = t42 - t48;
-        t50 = c3 * t49;
-        t52 = u0 * k.k0;
-        t54 = u3 * k.k10;
-        t55 = t54 - t52;
-        t56 = s1 * t55;
-        t57 = c1 * c1;
-        t59 = t57 * k.k12;
-        t61 = t59 - k.k6;
-        t62 = u2 * t61;
-        t63 = t56 + t62;
-        t64 = t50 + t63;
-        t65 = u2 * t64;
-        t68 = c3 * k.k16;
-        t69 = k.k15 + t68;
-        t70 = c1 * t69;
-        t71 = t65 + t70;
-        t72 = u2 * t43;
-        t73 = s1 * t72;
-        t75 = c3 * k.k24;
-        t76 = k.k3 + t75;
-        t77 = u3 * t76;
-        t78 = t46 + t77;
-        t79 = t73 + t78;
-        t80 = u2 * t79;
-        t81 = c1 * t80;
-        t82 = s1 * k.k16;
-        t83 = t81 + t82;
-        t84 = s3 * t83;
-        t85 = c3 * t76;
-        t86 = t85 - k.k9;
-        t87 = u3 * t86;
-        t88 = u1 * t87;
-        t89 = t88 - t84;
-        t91 = t75 + k.k25;
-        t92 = c1 * t91;
-        t93 = c1 * t92;
-        t94 = t35 - t93;
-        t95 = u2 * t94;
-        t96 = c3 * s1;
-        t97 = u3 * t96;
-        t98 = k.k9 * t97;
-        t99 = t28 * k.k4;
-        t100 = t98 + t99;
-        t101 = t95 - t100;
-        t102 = c3 * t101;
-        t104 = u0 * k.k13;
-        t106 = u3 * k.k14;
-        t107 = t104 + t106;
-        t108 = s1 * t107;
-        t109 = u1 * s3;
-        t110 = k.k1 * t109;
-        t111 = c1 * u2;
-        t113 = t111 * k.k26;
-        t114 = t110 + t113;
-        t115 = c1 * t114;
-        t116 = u2 * k.k12;
-        t117 = t116 - t115;
-        t118 = t108 + t117;
-        t119 = t102 + t118;
-        t120 = u1 * t119;
-        t121 = k.k11 + t75;
-        t122 = u2 * t121;
-        t123 = s1 * t122;
-        t124 = u3 * k.k1;
-        t125 = t123 + t124;
-        t126 = u3 * t125;
-        t127 = c1 * t126;
-        t128 = s3 * t127;
-        t129 = t120 + t128;
-        t130 = c1 * t77;
-        t131 = s1 * s3;
-        t132 = u1 * t131;
-        t133 = k.k24 * t132;
-        t134 = t133 - t130;
-        t135 = c1 * t134;
-        t136 = k.k3 * u3;
-        t137 = t136 - t46;
-        t138 = t135 + t137;
-        t139 = u2 * t138;
-        t140 = k.k1 + t34;
-        t141 = u1 * t140;
-        t142 = u1 * t141;
-        t143 = t25 - t142;
-        t144 = s1 * t143;
-        t145 = u3 * t28;
-        t146 = k.k24 * t145;
-        t147 = t144 - t146;
-        t148 = t139 + t147;
-        t149 = c3 * t148;
-        t150 = t11 * u2;
-        t151 = k.k11 * t150;
-        t152 = u1 * k.k4;
-        t153 = t151 + t152;
-        t154 = u1 * t153;
-        t155 = s1 * t154;
-        t156 = u2 * t57;
-        t157 = u3 * t156;
-        t158 = k.k9 * t157;
-        t159 = t155 + t158;
-        t160 = t149 + t159;
-        t161 = u1 * t43;
-        t162 = k.k9 * t150;
-        t163 = t161 - t162;
-        t164 = c3 * t163;
-        t165 = k.k3 * t150;
-        t166 = u1 * k.k10;
-        t167 = t165 + t166;
-        t168 = t164 - t167;
-        t169 = u2 * t168;
-        t170 = s3 * k.k16;
-        t171 = t169 - t170;
-        t172 = s1 * t171;
-        t173 = t11 * u0;
+        t38 = c1 * c1;
+        t40 = t38 * k.k14;
+        t42 = t40 - k.k6;
+        t43 = u2 * t42;
+        t45 = u3 * k.k10;
+        t48 = u0 * k.k0;
+        t49 = t45 - t48;
+        t50 = s1 * t49;
+        t51 = t43 + t50;
+        t52 = k.k1 * u0;
+        t54 = c3 * k.k9;
+        t55 = k.k3 + t54;
+        t56 = u3 * t55;
+        t57 = t52 + t56;
+        t58 = s1 * t57;
+        t60 = t54 + k.k13;
+        t61 = c1 * t60;
+        t62 = c1 * t61;
+        t64 = c3 * k.k2;
+        t65 = k.k3 + t64;
+        t66 = t62 - t65;
+        t67 = u2 * t66;
+        t68 = t67 - t58;
+        t69 = c3 * t68;
+        t70 = t51 + t69;
+        t71 = u2 * t70;
+        t72 = t37 + t71;
+        t74 = c3 * k.k24;
+        t75 = k.k3 + t74;
+        t76 = c3 * t75;
+        t77 = t76 - k.k9;
+        t78 = u3 * t77;
+        t79 = u1 * t78;
+        t80 = s1 * k.k15;
+        t81 = u3 * t75;
+        t82 = t52 + t81;
+        t83 = u2 * t55;
+        t84 = s1 * t83;
+        t85 = t82 + t84;
+        t86 = u2 * t85;
+        t87 = c1 * t86;
+        t88 = t80 + t87;
+        t89 = s3 * t88;
+        t90 = t79 - t89;
+        t91 = k.k13 + t74;
+        t92 = u2 * t91;
+        t93 = s1 * t92;
+        t94 = u3 * k.k1;
+        t95 = t93 + t94;
+        t96 = u3 * t95;
+        t97 = c1 * t96;
+        t98 = s3 * t97;
+        t99 = u2 * k.k14;
+        t101 = c1 * u2;
+        t102 = k.k25 * t101;
+        t103 = s3 * u1;
+        t104 = k.k1 * t103;
+        t105 = t102 + t104;
+        t106 = c1 * t105;
+        t107 = t99 - t106;
+        t109 = u3 * k.k12;
+        t111 = u0 * k.k11;
+        t112 = t109 + t111;
+        t113 = s1 * t112;
+        t114 = t107 + t113;
+        t115 = t19 * k.k2;
+        t116 = c3 * s1;
+        t117 = u3 * t116;
+        t118 = k.k9 * t117;
+        t119 = t115 + t118;
+        t121 = t74 + k.k26;
+        t122 = c1 * t121;
+        t123 = c1 * t122;
+        t124 = t60 - t123;
+        t125 = u2 * t124;
+        t126 = t125 - t119;
+        t127 = c3 * t126;
+        t128 = t114 + t127;
+        t129 = u1 * t128;
+        t130 = t98 + t129;
+        t131 = u2 * t38;
+        t132 = u3 * t131;
+        t133 = k.k9 * t132;
+        t134 = u1 * k.k2;
+        t135 = t3 * u2;
+        t136 = k.k13 * t135;
+        t137 = t134 + t136;
+        t138 = u1 * t137;
+        t139 = s1 * t138;
+        t140 = t133 + t139;
+        t141 = u3 * t19;
+        t142 = k.k24 * t141;
+        t143 = k.k1 + t54;
+        t144 = u1 * t143;
+        t145 = u1 * t144;
+        t146 = t29 - t145;
+        t147 = s1 * t146;
+        t148 = t147 - t142;
+        t149 = s3 * s1;
+        t150 = u1 * t149;
+        t151 = k.k24 * t150;
+        t152 = c1 * t81;
+        t153 = t151 - t152;
+        t154 = c1 * t153;
+        t155 = u3 * k.k3;
+        t156 = t155 - t52;
+        t157 = t154 + t156;
+        t158 = u2 * t157;
+        t159 = t148 + t158;
+        t160 = c3 * t159;
+        t161 = t140 + t160;
+        t162 = t3 * u0;
+        t163 = u2 * t162;
+        t164 = k.k1 * t163;
+        t165 = s3 * k.k15;
+        t166 = k.k3 * t135;
+        t167 = u1 * k.k10;
+        t168 = t166 + t167;
+        t169 = k.k9 * t135;
+        t170 = u1 * t55;
+        t171 = t170 - t169;
+        t172 = c3 * t171;
+        t173 = t172 - t168;
         t174 = u2 * t173;
-        t175 = k.k1 * t174;
-        t176 = t172 - t175;
-        t177 = u2 * t140;
-        t178 = c1 * t177;
-        t179 = k.k24 * t109;
-        t180 = t178 + t179;
-        t181 = c1 * t180;
-        t182 = s1 * u0;
-        t183 = k.k1 * t182;
-        t184 = t21 + t183;
-        t185 = t181 - t184;
-        t186 = u2 * t185;
-        t187 = c1 * k.k16;
-        t188 = t187 - t142;
-        t189 = t186 + t188;
-        t190 = c3 * t189;
-        t191 = k.k3 * t109;
-        t192 = k.k4 * t111;
-        t193 = t191 - t192;
-        t194 = u2 * t193;
+        t175 = t174 - t165;
+        t176 = s1 * t175;
+        t177 = t176 - t164;
+        t178 = u1 * u1;
+        t179 = k.k2 * t178;
+        t180 = k.k2 * t101;
+        t181 = k.k3 * t103;
+        t182 = t181 - t180;
+        t183 = u2 * t182;
+        t184 = c1 * t183;
+        t185 = t179 + t184;
+        t186 = c1 * k.k15;
+        t187 = t186 - t145;
+        t188 = s1 * u0;
+        t189 = k.k1 * t188;
+        t190 = t25 + t189;
+        t191 = k.k24 * t103;
+        t192 = u2 * t143;
+        t193 = c1 * t192;
+        t194 = t191 + t193;
         t195 = c1 * t194;
-        t196 = u1 * u1;
-        t197 = k.k4 * t196;
-        t198 = t195 + t197;
-        t199 = t190 + t198;
-        t200 = t4 * u2;
-        t201 = c1 * t200;
-        t202 = -t201;
+        t196 = t195 - t190;
+        t197 = u2 * t196;
+        t198 = t187 + t197;
+        t199 = c3 * t198;
+        t200 = t185 + t199;
+        t201 = t12 * u2;
+        t202 = c1 * t201;
         t203 = k.k3 * u2;
-        t204 = t19 + t203;
+        t204 = t23 + t203;
         t205 = s3 * t204;
-        t206 = t6 * c1;
+        t206 = c1 * t13;
         t207 = t205 - t206;
         t208 = s1 * u2;
         t209 = k.k3 * t208;
-        t210 = t136 + t209;
+        t210 = t155 + t209;
         t211 = s3 * t210;
         t212 = c3 * k.k1;
         t213 = k.k0 + t212;
         t214 = u2 * t213;
         t215 = c1 * t214;
-        t216 = s3 * t44;
-        t217 = u2 * t35;
-        t218 = s1 * t217;
-        t219 = t47 + t218;
-        t220 = c3 * t219;
-        t221 = k.k12 * t208;
-        t222 = t52 + t221;
-        t223 = t222 - t54;
-        t224 = t220 + t223;
+        t216 = s3 * t56;
+        t217 = k.k14 * t208;
+        t218 = t48 + t217;
+        t219 = t218 - t45;
+        t220 = u2 * t60;
+        t221 = s1 * t220;
+        t222 = t57 + t221;
+        t223 = c3 * t222;
+        t224 = t219 + t223;
         t225 = c1 * t224;
-        t226 = c3 * t43;
-        t227 = t226 - k.k10;
-        t228 = u2 * t227;
-        t229 = c1 * t228;
-        t230 = s3 * t161;
-        t231 = t229 + t230;
-        t232 = s3 * u2;
-        t233 = k.k1 * t232;
-        t234 = u1 * c1;
-        t235 = k.k13 * t234;
+        t226 = s3 * t170;
+        t227 = c3 * t55;
+        t228 = t227 - k.k10;
+        t229 = u2 * t228;
+        t230 = c1 * t229;
+        t231 = t226 + t230;
+        t232 = c1 * u1;
+        t233 = k.k11 * t232;
+        t234 = s3 * u2;
+        t235 = k.k1 * t234;
         t236 = t233 + t235;
-        t237 = -t236;
-        t238 = c3 * t35;
-        t239 = k.k12 + t238;
-        t240 = u2 * t239;
-        t241 = s1 * t240;
-        t242 = c3 * c3;
-        t243 = k.k9 * t242;
-        t244 = t243 - k.k14;
-        t245 = u3 * t244;
-        t246 = t245 - t104;
-        t247 = t246 - t241;
+        t237 = s1 * t226;
+        t238 = c3 * c3;
+        t239 = k.k9 * t238;
+        t240 = t239 - k.k12;
+        t241 = u3 * t240;
+        t242 = t241 - t111;
+        t243 = c3 * t60;
+        t244 = k.k14 + t243;
+        t245 = u2 * t244;
+        t246 = s1 * t245;
+        t247 = t242 - t246;
         t248 = c1 * t247;
-        t249 = s1 * t230;
-        t250 = t248 - t249;
-        t251 = u1 * t239;
-        t252 = s1 * t251;
-        t253 = c1 * t44;
-        t254 = s3 * t253;
+        t249 = t248 - t237;
+        t250 = s3 * t156;
+        t251 = c1 * t56;
+        t252 = s3 * t251;
+        t253 = u1 * t244;
+        t254 = s1 * t253;
         t255 = t252 + t254;
         t256 = c1 * t255;
-        t257 = s3 * t137;
-        t258 = t257 - t256;
-        t259 = c1 * t43;
-        t260 = c1 * t259;
-        t261 = k.k3 - t260;
-        t262 = u2 * t261;
-        t263 = t19 + t262;
-        t264 = s3 * t263;
-        t265 = u1 * t244;
-        t266 = c1 * t265;
-        t267 = t264 + t266;
-        t268 = u2 * t131;
-        t269 = k.k1 * t268;
-        t270 = -t269;
-        t271 = k.k10 - t226;
-        t272 = u2 * t271;
-        t273 = c1 * t272;
-        t274 = t273 - t230;
-        t275 = t162 - t161;
+        t257 = t250 - t256;
+        t258 = u1 * t240;
+        t259 = c1 * t258;
+        t260 = c1 * t55;
+        t261 = c1 * t260;
+        t262 = k.k3 - t261;
+        t263 = u2 * t262;
+        t264 = t23 + t263;
+        t265 = s3 * t264;
+        t266 = t259 + t265;
+        t267 = u2 * t149;
+        t268 = k.k1 * t267;
+        t269 = k.k10 - t227;
+        t270 = u2 * t269;
+        t271 = c1 * t270;
+        t272 = t271 - t226;
+        t273 = t189 + t203;
+        t274 = s3 * t273;
+        t275 = t169 - t170;
         t276 = c3 * t275;
-        t277 = t167 + t276;
+        t277 = t168 + t276;
         t278 = c1 * t277;
-        t279 = t183 + t203;
-        t280 = s3 * t279;
-        t281 = t278 - t280;
-        t283 = -1f64;
+        t279 = t278 - t274;
+        t281 = -t202;
+        t282 = -t236;
+        t283 = -t268;
+        t284 = -1f64;
         (
             [
-                [0f64, t17, 0f64, t31],
-                [0f64, t71, 0f64, t89],
-                [0f64, t129, 0f64, t160],
-                [0f64, t176, 0f64, t199],
+                [0f64, t18, 0f64, t32],
+                [0f64, t72, 0f64, t90],
+                [0f64, t130, 0f64, t161],
+                [0f64, t177, 0f64, t200],
             ],
             [
-                [0f64, t202, t207, t211],
+                [0f64, t281, t207, t211],
                 [t215, t216, t225, t231],
-                [t237, t250, t258, t267],
-                [t270, t274, t281, 0f64],
+                [t282, t249, t257, t266],
+                [t283, t272, t279, 0f64],
             ],
-            [[1f64], [0f64], [0f64], [t283]],
+            [[1f64], [0f64], [0f64], [t284]],
         )
     }
     /// `D_ik = Σ_j ∂M_ij/∂q_k · u̇_j`: with [`Model::rhs_jacobian`], the linearization
@@ -1295,70 +1295,70 @@ impl Model {
         let [_, q1, _, q3] = *q;
         let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
         let [a0, a1, a2, a3] = *udot;
-        let t2 = c3 * k.k1;
-        let t4 = t2 + k.k0;
-        let t6 = t4 * a2;
-        let t8 = t6 * c1;
-        let t10 = a2 * s1;
-        let t11 = k.k1 * t10;
-        let t13 = k.k1 * a3;
-        let t14 = t11 + t13;
-        let t16 = t14 * s3;
-        let t17 = -t16;
-        let t19 = c3 * k.k4;
+        let t4 = c3 * k.k1;
+        let t6 = t4 + k.k0;
+        let t7 = a2 * t6;
+        let t9 = t7 * c1;
+        let t11 = k.k1 * a3;
+        let t13 = a2 * s1;
+        let t14 = k.k1 * t13;
+        let t15 = t11 + t14;
+        let t17 = t15 * s3;
+        let t19 = c3 * k.k2;
         let t20 = k.k1 + t19;
         let t21 = a2 * t20;
         let t22 = s3 * t21;
         let t23 = s1 * t22;
-        let t25 = c3 * k.k9;
-        let t26 = k.k1 + t25;
-        let t27 = c3 * t26;
-        let t28 = k.k4 - t27;
-        let t29 = a2 * t28;
-        let t30 = c1 * t29;
-        let t32 = t25 + k.k3;
-        let t34 = t32 * a1;
-        let t35 = s3 * t34;
-        let t36 = t30 - t35;
-        let t38 = t25 + k.k11;
-        let t39 = a2 * t38;
-        let t40 = s1 * t39;
-        let t42 = k.k1 * a0;
-        let t43 = t13 + t42;
-        let t44 = t40 + t43;
-        let t45 = c3 * t44;
-        let t47 = t10 * k.k12;
-        let t48 = k.k0 * a0;
-        let t49 = t47 + t48;
-        let t51 = a3 * k.k7;
-        let t52 = t49 + t51;
-        let t53 = t45 + t52;
-        let t54 = c1 * t53;
-        let t55 = t20 * a1;
-        let t56 = s3 * t55;
-        let t57 = s1 * t56;
-        let t58 = t54 + t57;
-        let t59 = c1 * t32;
+        let t26 = c3 * k.k9;
+        let t28 = t26 + k.k3;
+        let t29 = a1 * t28;
+        let t30 = s3 * t29;
+        let t31 = k.k1 + t26;
+        let t32 = c3 * t31;
+        let t33 = k.k2 - t32;
+        let t34 = a2 * t33;
+        let t35 = c1 * t34;
+        let t36 = t35 - t30;
+        let t37 = t20 * a1;
+        let t38 = s3 * t37;
+        let t39 = s1 * t38;
+        let t41 = a3 * k.k7;
+        let t43 = k.k0 * a0;
+        let t45 = t13 * k.k14;
+        let t46 = t43 + t45;
+        let t47 = t41 + t46;
+        let t48 = k.k1 * a0;
+        let t49 = t11 + t48;
+        let t51 = t26 + k.k13;
+        let t52 = a2 * t51;
+        let t53 = s1 * t52;
+        let t54 = t49 + t53;
+        let t55 = c3 * t54;
+        let t56 = t47 + t55;
+        let t57 = c1 * t56;
+        let t58 = t39 + t57;
+        let t59 = a1 * t33;
         let t60 = c1 * t59;
-        let t61 = t60 - k.k3;
-        let t62 = a2 * t61;
-        let t63 = s1 * t43;
-        let t64 = t62 - t63;
-        let t65 = s3 * t64;
-        let t66 = t28 * a1;
-        let t67 = c1 * t66;
-        let t68 = t65 + t67;
-        let t69 = t2 + k.k7;
+        let t61 = s1 * t49;
+        let t62 = c1 * t28;
+        let t63 = c1 * t62;
+        let t64 = t63 - k.k3;
+        let t65 = a2 * t64;
+        let t66 = t65 - t61;
+        let t67 = s3 * t66;
+        let t68 = t60 + t67;
+        let t69 = t4 + k.k7;
         let t70 = a2 * t69;
         let t71 = c1 * t70;
-        let t72 = t11 + t42;
+        let t72 = t14 + t48;
         let t73 = s3 * t72;
-        let t74 = -t73;
+        let t74 = -t17;
+        let t75 = -t73;
         [
-            [0f64, t8, 0f64, t17],
+            [0f64, t9, 0f64, t74],
             [0f64, t23, 0f64, t36],
             [0f64, t58, 0f64, t68],
-            [0f64, t71, 0f64, t74],
+            [0f64, t71, 0f64, t75],
         ]
     }
     ///Reaction forces from Newton's equations, in the order of [`REACTIONS`]: joint `contact` on body `wheel` (F_X, F_Y, N), components in frame PoC; joint `axle` on body `rod` (S_X, S_Y, S_Z), components in frame WCF. The rolling model holds while the normal force is positive and the contact force stays inside the friction cone.
@@ -1375,124 +1375,124 @@ impl Model {
         let (s3, c3) = crate::trig::sin_cos(q3);
         let [u0, u1, u2, u3] = *u;
         let [a0, a1, a2, a3] = *udot;
-        let t1 = u1 * u1;
-        let t3 = t1 * k.k27;
-        let t5 = u2 * u2;
-        let t6 = k.k27 * t5;
-        let t7 = t3 + t6;
-        let t9 = u3 * u3;
-        let t10 = k.k27 * t9;
-        let t11 = t7 + t10;
-        let t13 = t11 * c3;
-        let t16 = s3 * a3;
-        let t17 = k.k27 * t16;
-        let t19 = t1 * k.k28;
-        let t20 = t17 + t19;
-        let t21 = t5 * k.k28;
-        let t22 = t20 + t21;
-        let t23 = t13 + t22;
-        let t25 = t23 * s1;
-        let t26 = k.k27 * c3;
-        let t27 = k.k28 + t26;
-        let t29 = t27 * a1;
-        let t30 = u1 * s3;
-        let t31 = u3 * t30;
-        let t33 = t31 * k.k29;
-        let t34 = t29 - t33;
-        let t36 = t34 * c1;
-        let t37 = u3 * c3;
-        let t38 = k.k29 * t37;
-        let t40 = k.k28 * u0;
-        let t41 = t38 + t40;
-        let t42 = u2 * t41;
-        let t44 = s3 * a2;
-        let t45 = k.k27 * t44;
-        let t46 = t42 + t45;
-        let t47 = t36 - t46;
-        let t48 = t47 - t25;
-        let t50 = t48 * s2;
-        let t51 = u3 * s1;
+        let t2 = a0 * k.k27;
+        let t5 = a3 * c3;
+        let t7 = t5 * k.k28;
+        let t10 = u3 * s3;
+        let t11 = u3 * t10;
+        let t12 = k.k28 * t11;
+        let t13 = t7 - t12;
+        let t14 = t2 + t13;
+        let t16 = c3 * k.k28;
+        let t17 = k.k27 + t16;
+        let t18 = a2 * t17;
+        let t20 = t18 * s1;
+        let t21 = t14 + t20;
+        let t23 = c3 * k.k29;
+        let t25 = t23 + k.k30;
+        let t27 = t25 * u1;
+        let t29 = t27 * c1;
+        let t31 = k.k28 * u2;
+        let t32 = u3 * s1;
+        let t33 = k.k29 * t32;
+        let t34 = t31 + t33;
+        let t35 = s3 * t34;
+        let t36 = t29 - t35;
+        let t37 = u2 * t36;
+        let t38 = t21 + t37;
+        let t40 = t38 * c2;
+        let t41 = s3 * a2;
+        let t42 = k.k28 * t41;
+        let t44 = k.k27 * u0;
+        let t45 = c3 * u3;
+        let t46 = k.k29 * t45;
+        let t47 = t44 + t46;
+        let t48 = u2 * t47;
+        let t49 = t42 + t48;
+        let t50 = s3 * u1;
+        let t51 = u3 * t50;
         let t52 = k.k29 * t51;
-        let t53 = k.k27 * u2;
-        let t54 = t52 + t53;
-        let t55 = s3 * t54;
-        let t56 = c3 * k.k29;
-        let t58 = t56 + k.k30;
-        let t59 = u1 * t58;
-        let t60 = c1 * t59;
-        let t61 = t60 - t55;
-        let t62 = u2 * t61;
-        let t63 = t27 * a2;
-        let t64 = s1 * t63;
-        let t65 = u3 * s3;
-        let t66 = u3 * t65;
-        let t67 = k.k27 * t66;
-        let t68 = c3 * a3;
-        let t69 = k.k27 * t68;
-        let t70 = t69 - t67;
-        let t72 = k.k28 * a0;
-        let t73 = t70 + t72;
-        let t74 = t64 + t73;
-        let t75 = t62 + t74;
-        let t77 = t75 * c2;
-        let t78 = t50 + t77;
-        let t79 = t33 - t29;
-        let t80 = c1 * t79;
-        let t81 = t46 + t80;
-        let t82 = t25 + t81;
-        let t83 = c2 * t82;
-        let t84 = s2 * t75;
-        let t85 = t83 + t84;
-        let t86 = t3 + t10;
-        let t87 = c3 * t86;
-        let t88 = t20 + t87;
-        let t89 = c1 * t88;
-        let t90 = s1 * t79;
-        let t92 = t90 + k.k31;
-        let t93 = t92 - t89;
-        let t95 = t56 + k.k33;
-        let t96 = u1 * t95;
-        let t97 = c1 * t96;
-        let t98 = t97 - t55;
-        let t99 = u2 * t98;
-        let t101 = t26 + k.k32;
-        let t102 = a2 * t101;
-        let t103 = s1 * t102;
-        let t104 = a0 * k.k32;
-        let t105 = t70 + t104;
-        let t106 = t103 + t105;
-        let t107 = t99 + t106;
-        let t108 = u2 * t101;
-        let t109 = s1 * t108;
-        let t110 = u0 * k.k32;
-        let t111 = t38 + t110;
-        let t112 = t109 + t111;
-        let t113 = u2 * t112;
-        let t114 = t45 + t113;
-        let t115 = c1 * t114;
-        let t116 = a1 * t101;
-        let t118 = s1 * k.k34;
-        let t119 = t33 + t118;
-        let t120 = t119 - t116;
-        let t121 = t115 + t120;
-        let t122 = c1 * t101;
-        let t123 = c1 * t122;
-        let t124 = t123 - t101;
-        let t125 = u2 * t124;
-        let t126 = s1 * t111;
-        let t127 = t125 - t126;
-        let t128 = u2 * t127;
-        let t129 = s1 * a2;
-        let t130 = k.k27 * t129;
-        let t131 = k.k27 * a3;
-        let t132 = t130 + t131;
-        let t133 = s3 * t132;
-        let t134 = c1 * k.k34;
-        let t135 = t1 * k.k32;
-        let t136 = t134 - t135;
-        let t137 = t136 - t87;
-        let t138 = t137 - t133;
-        let t139 = t128 + t138;
+        let t54 = t17 * a1;
+        let t55 = t54 - t52;
+        let t56 = c1 * t55;
+        let t57 = t56 - t49;
+        let t58 = u2 * u2;
+        let t59 = k.k27 * t58;
+        let t60 = u1 * u1;
+        let t61 = k.k27 * t60;
+        let t62 = a3 * s3;
+        let t63 = k.k28 * t62;
+        let t64 = t61 + t63;
+        let t65 = t59 + t64;
+        let t66 = u3 * u3;
+        let t67 = k.k28 * t66;
+        let t68 = k.k28 * t58;
+        let t69 = k.k28 * t60;
+        let t70 = t68 + t69;
+        let t71 = t67 + t70;
+        let t72 = c3 * t71;
+        let t73 = t65 + t72;
+        let t74 = s1 * t73;
+        let t75 = t57 - t74;
+        let t77 = t75 * s2;
+        let t78 = t40 + t77;
+        let t79 = t38 * s2;
+        let t80 = t52 - t54;
+        let t81 = c1 * t80;
+        let t82 = t49 + t81;
+        let t83 = t74 + t82;
+        let t84 = c2 * t83;
+        let t85 = t79 + t84;
+        let t86 = s1 * t80;
+        let t88 = t86 + k.k31;
+        let t89 = t67 + t69;
+        let t90 = c3 * t89;
+        let t91 = t64 + t90;
+        let t92 = c1 * t91;
+        let t93 = t88 - t92;
+        let t95 = a0 * k.k32;
+        let t96 = t13 + t95;
+        let t97 = t16 + k.k32;
+        let t98 = a2 * t97;
+        let t99 = s1 * t98;
+        let t100 = t96 + t99;
+        let t102 = t23 + k.k33;
+        let t103 = u1 * t102;
+        let t104 = c1 * t103;
+        let t105 = t104 - t35;
+        let t106 = u2 * t105;
+        let t107 = t100 + t106;
+        let t109 = s1 * k.k34;
+        let t110 = t52 + t109;
+        let t111 = a1 * t97;
+        let t112 = t110 - t111;
+        let t113 = u0 * k.k32;
+        let t114 = t46 + t113;
+        let t115 = u2 * t97;
+        let t116 = s1 * t115;
+        let t117 = t114 + t116;
+        let t118 = u2 * t117;
+        let t119 = t42 + t118;
+        let t120 = c1 * t119;
+        let t121 = t112 + t120;
+        let t122 = t60 * k.k32;
+        let t123 = c1 * k.k34;
+        let t124 = t123 - t122;
+        let t125 = t124 - t90;
+        let t126 = a3 * k.k28;
+        let t127 = a2 * s1;
+        let t128 = k.k28 * t127;
+        let t129 = t126 + t128;
+        let t130 = s3 * t129;
+        let t131 = t125 - t130;
+        let t132 = s1 * t114;
+        let t133 = c1 * t97;
+        let t134 = c1 * t133;
+        let t135 = t134 - t97;
+        let t136 = u2 * t135;
+        let t137 = t136 - t132;
+        let t138 = u2 * t137;
+        let t139 = t131 + t138;
         [t78, t85, t93, t107, t121, t139]
     }
 }
@@ -1699,30 +1699,30 @@ pub mod f32 {
             let k = &self.k;
             let [_, q1, _, q3] = *q;
             let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2_f32(q1, q3);
-            let t3 = c3 * k.k1;
-            let t4 = k.k0 + t3;
-            let t6 = t4 * s1;
-            let t9 = c3 * k.k4;
-            let t10 = k.k3 + t9;
-            let t11 = c3 * t10;
-            let t13 = t11 + k.k2;
-            let t14 = k.k1 + t9;
-            let t16 = t14 * c1;
-            let t18 = t16 * s3;
-            let t19 = -t18;
-            let t21 = t11 + k.k6;
-            let t22 = c1 * t21;
-            let t23 = c1 * t22;
-            let t25 = c3 * k.k3;
-            let t26 = k.k5 + t25;
-            let t27 = t26 - t23;
-            let t29 = t3 + k.k7;
+            let t5 = c3 * k.k1;
+            let t6 = k.k0 + t5;
+            let t7 = s1 * t6;
+            let t9 = c3 * k.k2;
+            let t11 = t9 + k.k3;
+            let t12 = c3 * t11;
+            let t14 = t12 + k.k4;
+            let t17 = k.k1 + t9;
+            let t18 = c1 * t17;
+            let t19 = s3 * t18;
+            let t20 = c3 * k.k3;
+            let t22 = t20 + k.k5;
+            let t24 = t12 + k.k6;
+            let t25 = c1 * t24;
+            let t26 = c1 * t25;
+            let t27 = t22 - t26;
+            let t29 = t5 + k.k7;
             let t30 = s1 * t29;
+            let t31 = -t19;
             [
-                [k.k0, 0f32, t6, t3],
-                [0f32, t13, t19, 0f32],
-                [t6, t19, t27, t30],
-                [t3, 0f32, t30, k.k7],
+                [k.k0, 0f32, t7, t5],
+                [0f32, t14, t31, 0f32],
+                [t7, t31, t27, t30],
+                [t5, 0f32, t30, k.k7],
             ]
         }
         /// `C(q, u)`.
@@ -1732,94 +1732,94 @@ pub mod f32 {
             let [_, q1, _, q3] = *q;
             let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2_f32(q1, q3);
             let [u0, u1, u2, u3] = *u;
-            let t2 = s1 * u3;
-            let t4 = t2 * k.k3;
-            let t7 = u2 * k.k1;
-            let t8 = t4 + t7;
-            let t10 = t8 * s3;
-            let t12 = k.k3 * c3;
-            let t14 = t12 + k.k8;
-            let t16 = t14 * u1;
-            let t18 = t16 * c1;
-            let t19 = t18 - t10;
-            let t20 = u2 * t19;
-            let t21 = u3 * s3;
-            let t22 = u3 * t21;
-            let t23 = k.k1 * t22;
-            let t24 = t20 - t23;
-            let t26 = c3 * k.k4;
+            let t2 = u3 * s3;
+            let t3 = u3 * t2;
+            let t5 = t3 * k.k1;
+            let t10 = k.k3 * c3;
+            let t11 = k.k8 + t10;
+            let t12 = u1 * t11;
+            let t14 = t12 * c1;
+            let t16 = k.k1 * u2;
+            let t18 = u3 * s1;
+            let t19 = k.k3 * t18;
+            let t20 = t16 + t19;
+            let t21 = s3 * t20;
+            let t22 = t14 - t21;
+            let t23 = u2 * t22;
+            let t24 = t23 - t5;
+            let t26 = c3 * k.k9;
             let t27 = k.k3 + t26;
-            let t28 = u2 * t27;
-            let t29 = s1 * t28;
-            let t31 = c3 * k.k9;
-            let t32 = k.k3 + t31;
-            let t33 = u3 * t32;
-            let t35 = k.k1 * u0;
-            let t36 = t33 + t35;
-            let t37 = t29 + t36;
-            let t38 = c3 * t37;
-            let t39 = s1 * u2;
-            let t41 = t39 * k.k6;
-            let t43 = u0 * k.k0;
-            let t44 = t41 + t43;
-            let t46 = u3 * k.k10;
-            let t47 = t46 - t44;
-            let t48 = t47 - t38;
-            let t49 = u2 * t48;
-            let t50 = c1 * t49;
-            let t51 = u1 * t33;
-            let t52 = s3 * t51;
-            let t53 = t50 - t52;
-            let t55 = t31 + k.k11;
-            let t56 = c3 * t55;
-            let t58 = t56 + k.k12;
-            let t59 = u2 * t58;
-            let t60 = s1 * t59;
-            let t61 = c3 * c3;
-            let t62 = k.k9 * t61;
-            let t64 = k.k14 - t62;
-            let t65 = u3 * t64;
-            let t67 = u0 * k.k13;
-            let t68 = t65 + t67;
-            let t69 = t60 + t68;
-            let t70 = u1 * t69;
-            let t71 = u2 * t33;
-            let t72 = c1 * t71;
-            let t73 = s3 * t72;
-            let t74 = t70 + t73;
-            let t75 = c1 * t74;
-            let t76 = k.k1 + t26;
-            let t77 = u1 * t76;
-            let t78 = u1 * t77;
-            let t79 = u3 * u3;
-            let t80 = k.k1 * t79;
-            let t81 = t78 - t80;
-            let t82 = s1 * t81;
-            let t83 = u3 * k.k3;
-            let t84 = t35 - t83;
-            let t85 = u2 * t84;
-            let t86 = t82 + t85;
-            let t87 = s3 * t86;
-            let t88 = t75 + t87;
-            let t89 = u1 * t32;
-            let t90 = s3 * c1;
-            let t91 = u2 * t90;
-            let t92 = k.k4 * t91;
-            let t93 = t89 - t92;
-            let t94 = c3 * t93;
-            let t95 = k.k1 * t91;
-            let t96 = u1 * k.k10;
-            let t97 = t95 + t96;
-            let t98 = t94 - t97;
-            let t99 = c1 * t98;
-            let t100 = s1 * u0;
-            let t101 = k.k1 * t100;
-            let t102 = t7 + t101;
-            let t103 = s3 * t102;
-            let t104 = t99 + t103;
-            let t105 = u2 * t104;
-            let t106 = s3 * t78;
-            let t107 = t105 + t106;
+            let t28 = u3 * t27;
+            let t29 = u1 * t28;
+            let t30 = s3 * t29;
+            let t32 = u3 * k.k10;
+            let t35 = u0 * k.k0;
+            let t36 = u2 * s1;
+            let t38 = t36 * k.k6;
+            let t39 = t35 + t38;
+            let t40 = t32 - t39;
+            let t41 = k.k1 * u0;
+            let t42 = t28 + t41;
+            let t44 = c3 * k.k2;
+            let t45 = k.k3 + t44;
+            let t46 = u2 * t45;
+            let t47 = s1 * t46;
+            let t48 = t42 + t47;
+            let t49 = c3 * t48;
+            let t50 = t40 - t49;
+            let t51 = u2 * t50;
+            let t52 = c1 * t51;
+            let t53 = t52 - t30;
+            let t54 = u3 * k.k3;
+            let t55 = t41 - t54;
+            let t56 = u2 * t55;
+            let t57 = u3 * u3;
+            let t58 = k.k1 * t57;
+            let t59 = k.k1 + t44;
+            let t60 = u1 * t59;
+            let t61 = u1 * t60;
+            let t62 = t61 - t58;
+            let t63 = s1 * t62;
+            let t64 = t56 + t63;
+            let t65 = s3 * t64;
+            let t66 = u2 * t28;
+            let t67 = c1 * t66;
+            let t68 = s3 * t67;
+            let t70 = u0 * k.k11;
+            let t71 = c3 * c3;
+            let t72 = k.k9 * t71;
+            let t74 = k.k12 - t72;
+            let t75 = u3 * t74;
+            let t76 = t70 + t75;
+            let t78 = t26 + k.k13;
+            let t79 = c3 * t78;
+            let t81 = t79 + k.k14;
+            let t82 = u2 * t81;
+            let t83 = s1 * t82;
+            let t84 = t76 + t83;
+            let t85 = u1 * t84;
+            let t86 = t68 + t85;
+            let t87 = c1 * t86;
+            let t88 = t65 + t87;
+            let t89 = s3 * t61;
+            let t90 = s1 * u0;
+            let t91 = k.k1 * t90;
+            let t92 = t16 + t91;
+            let t93 = s3 * t92;
+            let t94 = u1 * k.k10;
+            let t95 = s3 * c1;
+            let t96 = u2 * t95;
+            let t97 = k.k1 * t96;
+            let t98 = t94 + t97;
+            let t99 = k.k2 * t96;
+            let t100 = u1 * t27;
+            let t101 = t100 - t99;
+            let t102 = c3 * t101;
+            let t103 = t102 - t98;
+            let t104 = c1 * t103;
+            let t105 = t93 + t104;
+            let t106 = u2 * t105;
+            let t107 = t89 + t106;
             [t24, t53, t88, t107]
         }
         /// `G(q)`.
@@ -1828,14 +1828,14 @@ pub mod f32 {
             let k = &self.k;
             let [_, q1, _, q3] = *q;
             let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2_f32(q1, q3);
-            let t3 = c3 * k.k16;
-            let t4 = k.k15 + t3;
-            let t6 = t4 * s1;
-            let t7 = -t6;
+            let t3 = k.k15 * c3;
+            let t5 = t3 + k.k16;
+            let t7 = t5 * s1;
             let t10 = s3 * c1;
-            let t11 = k.k16 * t10;
-            let t12 = -t11;
-            [0f32, t7, 0f32, t12]
+            let t11 = k.k15 * t10;
+            let t12 = -t7;
+            let t13 = -t11;
+            [0f32, t12, 0f32, t13]
         }
         /// `Q(q, tau)`.
         #[inline(always)]
@@ -1846,8 +1846,8 @@ pub mod f32 {
         ) -> [f32; DOF] {
             let _ = q;
             let [tau0] = *tau;
-            let t1 = -tau0;
-            [tau0, 0f32, 0f32, t1]
+            let t2 = -tau0;
+            [tau0, 0f32, 0f32, t2]
         }
         /// `M` and `Q - C - G` in one pass.
         #[inline]
@@ -1862,119 +1862,119 @@ pub mod f32 {
             let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2_f32(q1, q3);
             let [u0, u1, u2, u3] = *u;
             let [tau0] = *tau;
-            let t3 = c3 * k.k1;
-            let t4 = k.k0 + t3;
-            let t6 = t4 * s1;
-            let t9 = c3 * k.k4;
-            let t10 = k.k3 + t9;
-            let t11 = c3 * t10;
-            let t13 = t11 + k.k2;
-            let t14 = k.k1 + t9;
-            let t16 = t14 * c1;
-            let t18 = t16 * s3;
-            let t19 = -t18;
-            let t21 = t11 + k.k6;
-            let t22 = c1 * t21;
-            let t23 = c1 * t22;
-            let t25 = c3 * k.k3;
-            let t26 = k.k5 + t25;
-            let t27 = t26 - t23;
-            let t29 = t3 + k.k7;
+            let t5 = c3 * k.k1;
+            let t6 = k.k0 + t5;
+            let t7 = s1 * t6;
+            let t9 = c3 * k.k2;
+            let t11 = t9 + k.k3;
+            let t12 = c3 * t11;
+            let t14 = t12 + k.k4;
+            let t17 = k.k1 + t9;
+            let t18 = c1 * t17;
+            let t19 = s3 * t18;
+            let t20 = c3 * k.k3;
+            let t22 = t20 + k.k5;
+            let t24 = t12 + k.k6;
+            let t25 = c1 * t24;
+            let t26 = c1 * t25;
+            let t27 = t22 - t26;
+            let t29 = t5 + k.k7;
             let t30 = s1 * t29;
-            let t32 = s1 * u3;
-            let t33 = k.k3 * t32;
-            let t35 = k.k1 * u2;
-            let t36 = t33 + t35;
-            let t37 = s3 * t36;
-            let t39 = t25 + k.k8;
-            let t41 = t39 * u1;
-            let t42 = c1 * t41;
-            let t43 = t37 - t42;
-            let t44 = u2 * t43;
-            let t45 = s3 * u3;
-            let t46 = u3 * t45;
-            let t47 = k.k1 * t46;
-            let t49 = t47 + tau0;
-            let t50 = t44 + t49;
-            let t51 = t10 * u2;
-            let t52 = s1 * t51;
-            let t54 = c3 * k.k9;
-            let t55 = k.k3 + t54;
-            let t56 = u3 * t55;
-            let t58 = k.k1 * u0;
-            let t59 = t56 + t58;
-            let t60 = t52 + t59;
-            let t61 = c3 * t60;
-            let t62 = s1 * u2;
-            let t63 = k.k6 * t62;
-            let t64 = k.k0 * u0;
-            let t65 = t63 + t64;
-            let t67 = u3 * k.k10;
-            let t68 = t65 - t67;
-            let t69 = t61 + t68;
-            let t70 = u2 * t69;
-            let t71 = c1 * t70;
-            let t74 = c3 * k.k16;
-            let t75 = k.k15 + t74;
-            let t76 = s1 * t75;
-            let t77 = u1 * t56;
-            let t78 = s3 * t77;
-            let t79 = t76 + t78;
-            let t80 = t71 + t79;
-            let t82 = t54 + k.k11;
-            let t83 = c3 * t82;
-            let t85 = t83 + k.k12;
-            let t86 = u2 * t85;
-            let t87 = s1 * t86;
-            let t88 = c3 * c3;
-            let t89 = k.k9 * t88;
-            let t91 = t89 - k.k14;
-            let t92 = u3 * t91;
-            let t94 = u0 * k.k13;
-            let t95 = t92 - t94;
-            let t96 = t95 - t87;
-            let t97 = u1 * t96;
-            let t98 = u2 * t56;
-            let t99 = c1 * t98;
-            let t100 = s3 * t99;
-            let t101 = t97 - t100;
-            let t102 = c1 * t101;
-            let t103 = t14 * u1;
-            let t104 = u1 * t103;
-            let t105 = u3 * u3;
-            let t106 = k.k1 * t105;
-            let t107 = t106 - t104;
-            let t108 = s1 * t107;
-            let t109 = k.k3 * u3;
-            let t110 = t109 - t58;
-            let t111 = u2 * t110;
-            let t112 = t108 + t111;
-            let t113 = s3 * t112;
-            let t114 = t102 + t113;
-            let t115 = c1 * t16;
-            let t116 = t115 - k.k1;
+            let t33 = s3 * u3;
+            let t34 = u3 * t33;
+            let t35 = k.k1 * t34;
+            let t36 = tau0 + t35;
+            let t38 = t20 + k.k8;
+            let t40 = t38 * u1;
+            let t41 = c1 * t40;
+            let t42 = s1 * u3;
+            let t43 = k.k3 * t42;
+            let t45 = k.k1 * u2;
+            let t46 = t43 + t45;
+            let t47 = s3 * t46;
+            let t48 = t47 - t41;
+            let t49 = u2 * t48;
+            let t50 = t36 + t49;
+            let t52 = c3 * k.k9;
+            let t53 = k.k3 + t52;
+            let t54 = u3 * t53;
+            let t55 = u1 * t54;
+            let t56 = s3 * t55;
+            let t58 = c3 * k.k15;
+            let t60 = t58 + k.k16;
+            let t61 = s1 * t60;
+            let t62 = t56 + t61;
+            let t64 = u3 * k.k10;
+            let t65 = s1 * u2;
+            let t66 = k.k6 * t65;
+            let t68 = k.k0 * u0;
+            let t69 = t66 + t68;
+            let t70 = t69 - t64;
+            let t71 = k.k1 * u0;
+            let t72 = t54 + t71;
+            let t73 = t11 * u2;
+            let t74 = s1 * t73;
+            let t75 = t72 + t74;
+            let t76 = c3 * t75;
+            let t77 = t70 + t76;
+            let t78 = u2 * t77;
+            let t79 = c1 * t78;
+            let t80 = t62 + t79;
+            let t81 = k.k3 * u3;
+            let t82 = t81 - t71;
+            let t83 = u2 * t82;
+            let t84 = t17 * u1;
+            let t85 = u1 * t84;
+            let t86 = u3 * u3;
+            let t87 = k.k1 * t86;
+            let t88 = t87 - t85;
+            let t89 = s1 * t88;
+            let t90 = t83 + t89;
+            let t91 = s3 * t90;
+            let t92 = u2 * t54;
+            let t93 = c1 * t92;
+            let t94 = s3 * t93;
+            let t96 = u0 * k.k11;
+            let t97 = c3 * c3;
+            let t98 = k.k9 * t97;
+            let t100 = t98 - k.k12;
+            let t101 = u3 * t100;
+            let t102 = t101 - t96;
+            let t104 = t52 + k.k13;
+            let t105 = c3 * t104;
+            let t107 = t105 + k.k14;
+            let t108 = u2 * t107;
+            let t109 = s1 * t108;
+            let t110 = t102 - t109;
+            let t111 = u1 * t110;
+            let t112 = t111 - t94;
+            let t113 = c1 * t112;
+            let t114 = t91 + t113;
+            let t115 = c3 * t53;
+            let t116 = k.k10 - t115;
             let t117 = u2 * t116;
-            let t118 = s1 * u0;
-            let t119 = k.k1 * t118;
-            let t120 = t117 - t119;
-            let t121 = u2 * t120;
-            let t122 = c1 * k.k16;
-            let t123 = t122 - t104;
-            let t124 = t121 + t123;
-            let t125 = s3 * t124;
-            let t126 = c3 * t55;
-            let t127 = k.k10 - t126;
-            let t128 = u2 * t127;
-            let t129 = u1 * t128;
-            let t130 = c1 * t129;
-            let t131 = t130 - tau0;
-            let t132 = t125 + t131;
+            let t118 = u1 * t117;
+            let t119 = c1 * t118;
+            let t120 = t119 - tau0;
+            let t121 = c1 * k.k15;
+            let t122 = t121 - t85;
+            let t123 = s1 * u0;
+            let t124 = k.k1 * t123;
+            let t125 = c1 * t18;
+            let t126 = t125 - k.k1;
+            let t127 = u2 * t126;
+            let t128 = t127 - t124;
+            let t129 = u2 * t128;
+            let t130 = t122 + t129;
+            let t131 = s3 * t130;
+            let t132 = t120 + t131;
+            let t133 = -t19;
             (
                 [
-                    [k.k0, 0f32, t6, t3],
-                    [0f32, t13, t19, 0f32],
-                    [t6, t19, t27, t30],
-                    [t3, 0f32, t30, k.k7],
+                    [k.k0, 0f32, t7, t5],
+                    [0f32, t14, t133, 0f32],
+                    [t7, t133, t27, t30],
+                    [t5, 0f32, t30, k.k7],
                 ],
                 [t50, t80, t114, t132],
             )
@@ -2038,56 +2038,56 @@ pub mod f32 {
             let [_, q1, _, q3] = *q;
             let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2_f32(q1, q3);
             let [u0, u1, u2, u3] = *u;
-            let t3 = c3 * k.k17;
-            let t4 = k.k1 + t3;
-            let t6 = t4 * u2;
-            let t8 = t6 * c1;
-            let t11 = s3 * u1;
-            let t13 = t11 * k.k4;
-            let t14 = t8 + t13;
-            let t15 = c1 * t14;
-            let t17 = k.k1 * u0;
-            let t19 = k.k1 * u3;
-            let t20 = t17 + t19;
-            let t22 = t20 * s1;
-            let t23 = k.k1 * u2;
-            let t24 = t22 + t23;
-            let t25 = t24 - t15;
-            let t26 = c3 * t25;
-            let t28 = u0 * k.k0;
-            let t30 = u3 * k.k7;
-            let t31 = t28 + t30;
-            let t32 = s1 * t31;
-            let t33 = k.k1 * t11;
-            let t34 = u2 * c1;
-            let t36 = t34 * k.k18;
-            let t37 = t33 + t36;
-            let t38 = c1 * t37;
-            let t40 = u2 * k.k21;
-            let t41 = t40 - t38;
-            let t42 = t32 + t41;
-            let t43 = t26 + t42;
-            let t44 = u2 * t43;
-            let t45 = t4 * u1;
-            let t46 = u1 * t45;
-            let t48 = c1 * k.k16;
-            let t49 = u0 * u3;
-            let t50 = k.k1 * t49;
-            let t51 = t48 + t50;
-            let t52 = t46 + t51;
-            let t53 = c3 * t52;
-            let t55 = c1 * k.k15;
-            let t56 = u0 * u0;
-            let t58 = t56 * k.k19;
-            let t59 = t55 + t58;
-            let t60 = u1 * u1;
-            let t62 = t60 * k.k20;
-            let t63 = t59 + t62;
-            let t64 = u3 * u3;
-            let t66 = t64 * k.k22;
-            let t67 = t63 + t66;
-            let t68 = t53 + t67;
-            let t69 = t44 + t68;
+            let t2 = u3 * u3;
+            let t3 = k.k17 * t2;
+            let t5 = u1 * u1;
+            let t7 = t5 * k.k18;
+            let t9 = u0 * u0;
+            let t11 = t9 * k.k19;
+            let t14 = k.k16 * c1;
+            let t15 = t11 + t14;
+            let t16 = t7 + t15;
+            let t17 = t3 + t16;
+            let t18 = u3 * u0;
+            let t20 = t18 * k.k1;
+            let t22 = c1 * k.k15;
+            let t23 = t20 + t22;
+            let t26 = k.k20 * c3;
+            let t27 = k.k1 + t26;
+            let t28 = u1 * t27;
+            let t29 = u1 * t28;
+            let t30 = t23 + t29;
+            let t31 = c3 * t30;
+            let t32 = t17 + t31;
+            let t35 = k.k21 * u2;
+            let t36 = c1 * u2;
+            let t38 = t36 * k.k22;
+            let t40 = u1 * s3;
+            let t41 = k.k1 * t40;
+            let t42 = t38 + t41;
+            let t43 = c1 * t42;
+            let t44 = t35 - t43;
+            let t46 = u3 * k.k7;
+            let t48 = u0 * k.k0;
+            let t49 = t46 + t48;
+            let t51 = t49 * s1;
+            let t52 = t44 + t51;
+            let t53 = u3 * k.k1;
+            let t54 = u0 * k.k1;
+            let t55 = t53 + t54;
+            let t56 = s1 * t55;
+            let t57 = k.k1 * u2;
+            let t58 = t56 + t57;
+            let t60 = t40 * k.k2;
+            let t61 = t27 * u2;
+            let t62 = c1 * t61;
+            let t63 = t60 + t62;
+            let t64 = c1 * t63;
+            let t65 = t58 - t64;
+            let t66 = c3 * t65;
+            let t67 = t52 + t66;
+            let t68 = u2 * t67;
+            let t69 = t32 + t68;
             t69
         }
         /// Velocity of the ground contact point.

@@ -6,6 +6,6 @@ function Q = wheel_generalized_forces(p, q, tau)
 q1 = q(2);
 s1 = sin(q1);
 tau0 = tau(1);
-t2 = tau0 * s1;
-Q = [tau0; 0.0; t2];
+t3 = tau0 * s1;
+Q = [tau0; 0.0; t3];
 end

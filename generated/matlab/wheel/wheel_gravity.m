@@ -6,7 +6,7 @@ function G = wheel_gravity(p, q)
 k6 = p.g * p.R * p.m;
 q1 = q(2);
 s1 = sin(q1);
-t2 = s1 * k6;
-t3 = -t2;
-G = [0.0; t3; 0.0];
+t3 = k6 * s1;
+t4 = -t3;
+G = [0.0; t4; 0.0];
 end

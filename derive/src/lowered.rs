@@ -1,0 +1,206 @@
+//! One IR for code generation, whichever form derived the model: an expression graph with
+//! named roots — `M`, `C`, `G`, `Q`, the energy, the contact rates, the joint reactions and,
+//! with rolling wheels, `h`, `∂h/∂q_D`, `A` and `b`. The structured form's graph is taken as
+//! it is; the expanded form's polynomials are built into a graph in Horner form (what the
+//! generated code evaluates) and kept beside their nodes, so that rows derived from them
+//! (`Q − C − G`, Jacobians, `∂M/∂q u̇`) are formed on the canonical polynomials, exactly as
+//! compact as before. Code generation reads only this: it never asks which form it was.
+
+use std::collections::HashMap;
+
+use crate::constrained::ConstraintRows;
+use crate::error::Error;
+use crate::graph::{Graph, Id};
+use crate::ir::{Poly, Rational, Var};
+use crate::structured::{Rows, Structured};
+use crate::{Derivation, Derived, Model};
+
+/// A derivation as code generation reads it (see the module doc).
+pub struct Lowered {
+    pub graph: Graph,
+    /// `M u̇ + C + G = Q`, the form the generated code is built from.
+    pub rows: Rows,
+    /// `T + V`.
+    pub energy: Id,
+    /// `ẋ, ẏ` of the contact point (none for a fixed base).
+    pub contact_rates: Vec<Id>,
+    /// Per joint, the force on its child, components in the joint's frame, in q, u, u̇.
+    pub reactions: Vec<[Id; 3]>,
+    /// With rolling wheels: the constraint functions.
+    pub constraints: Option<ConstraintRows>,
+    /// The canonical polynomial of each node built from the expanded form.
+    polys: HashMap<Id, Poly>,
+}
+
+/// A derivation that can be lowered: either form, or [`Derived`] holding one.
+pub trait Lower {
+    fn model(&self) -> &Model;
+    fn lower(&self) -> Result<Lowered, Error>;
+}
+
+impl Lower for Derivation {
+    fn model(&self) -> &Model {
+        &self.model
+    }
+
+    fn lower(&self) -> Result<Lowered, Error> {
+        Lowered::from_expanded(self)
+    }
+}
+
+impl Lower for Structured {
+    fn model(&self) -> &Model {
+        &self.model
+    }
+
+    fn lower(&self) -> Result<Lowered, Error> {
+        Lowered::from_structured(self)
+    }
+}
+
+impl Lower for Derived {
+    fn model(&self) -> &Model {
+        Derived::model(self)
+    }
+
+    fn lower(&self) -> Result<Lowered, Error> {
+        match self {
+            Derived::Expanded(d) => d.lower(),
+            Derived::Structured(s) => s.lower(),
+        }
+    }
+}
+
+fn overflow() -> Error {
+    Error::Derivation("coefficient overflow".into())
+}
+
+impl Lowered {
+    fn from_structured(s: &Structured) -> Result<Lowered, Error> {
+        let mut graph = s.graph.clone();
+        let constraints = if s.model.wheels.is_empty() {
+            None
+        } else {
+            Some(ConstraintRows::new(s, &mut graph)?)
+        };
+        Ok(Lowered {
+            graph,
+            rows: s.newton_euler.clone(),
+            energy: s.energy,
+            contact_rates: s.contact_rates.clone(),
+            reactions: s.reactions.clone(),
+            constraints,
+            polys: HashMap::new(),
+        })
+    }
+
+    fn from_expanded(d: &Derivation) -> Result<Lowered, Error> {
+        let mut l = Lowered {
+            graph: Graph::default(),
+            rows: Rows {
+                mass: Vec::new(),
+                coriolis: Vec::new(),
+                gravity: Vec::new(),
+                forces: Vec::new(),
+            },
+            energy: 0,
+            contact_rates: Vec::new(),
+            reactions: Vec::new(),
+            constraints: None,
+            polys: HashMap::new(),
+        };
+        let eq = &d.lagrange;
+        l.rows.mass = eq
+            .mass
+            .iter()
+            .map(|row| row.iter().map(|p| l.node(p)).collect())
+            .collect::<Result<_, _>>()?;
+        l.rows.coriolis = eq
+            .coriolis
+            .iter()
+            .map(|p| l.node(p))
+            .collect::<Result<_, _>>()?;
+        l.rows.gravity = eq
+            .gravity
+            .iter()
+            .map(|p| l.node(p))
+            .collect::<Result<_, _>>()?;
+        l.rows.forces = eq
+            .forces
+            .iter()
+            .map(|p| l.node(p))
+            .collect::<Result<_, _>>()?;
+        l.energy = l.node(&d.energy)?;
+        l.contact_rates = d
+            .contact_rates
+            .iter()
+            .map(|p| l.node(p))
+            .collect::<Result<_, _>>()?;
+        l.reactions = d
+            .reactions
+            .iter()
+            .map(|r| Ok([l.node(&r[0])?, l.node(&r[1])?, l.node(&r[2])?]))
+            .collect::<Result<_, Error>>()?;
+        Ok(l)
+    }
+
+    /// A polynomial's node (Horner form), the polynomial kept.
+    fn node(&mut self, p: &Poly) -> Result<Id, Error> {
+        let id = self.graph.horner(p)?;
+        self.polys.entry(id).or_insert_with(|| p.clone());
+        Ok(id)
+    }
+
+    /// `Σ sign · node · var` (a missing var is 1): on the polynomials where every node has
+    /// one, else on the graph.
+    pub fn combine(&mut self, terms: &[(i64, Id, Option<Var>)]) -> Result<Id, Error> {
+        if terms.iter().all(|(_, id, _)| self.polys.contains_key(id)) && !self.polys.is_empty() {
+            let mut sum = Poly::zero();
+            for &(sign, id, var) in terms {
+                let mut p = self.polys[&id]
+                    .scaled(Rational::integer(sign))
+                    .ok_or_else(overflow)?;
+                if let Some(v) = var {
+                    p = p.times(&Poly::variable(v)).ok_or_else(overflow)?;
+                }
+                sum = sum.plus(&p).ok_or_else(overflow)?;
+            }
+            return self.node(&sum);
+        }
+        // On the graph: (Σ positive terms) − (Σ negative terms), so that a sign meets a sum.
+        let g = &mut self.graph;
+        let (mut plus, mut minus) = (g.zero(), g.zero());
+        for &(sign, id, var) in terms {
+            let mut t = id;
+            if let Some(v) = var {
+                let x = g.var(v);
+                t = g.mul(t, x);
+            }
+            if sign.abs() != 1 {
+                let k = g.int(sign.abs());
+                t = g.mul(k, t);
+            }
+            if sign < 0 {
+                minus = g.add(minus, t);
+            } else {
+                plus = g.add(plus, t);
+            }
+        }
+        Ok(if g.is_zero(minus) {
+            plus
+        } else {
+            g.sub(plus, minus)
+        })
+    }
+
+    /// `∂node/∂v`: on the node's polynomial where it has one, else on the graph.
+    pub fn partial(&mut self, id: Id, v: Var) -> Result<Id, Error> {
+        match self.polys.get(&id) {
+            Some(p) => {
+                let d = p.derivative(v).ok_or_else(overflow)?;
+                self.node(&d)
+            }
+            None => self.graph.partial(id, v),
+        }
+    }
+}
