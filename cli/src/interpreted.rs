@@ -17,13 +17,8 @@ struct Shared {
     model: unicycle_derive::Model,
     upper: Vec<(usize, usize)>,
     const_polys: Vec<Poly>,
-    mass: Tape,
-    fused: Tape,
-    energy: Tape,
-    contact_rates: Tape,
-    jac: Tape,
-    dm: Tape,
-    reactions: Tape,
+    /// One tape per planned function of the generator's table, by its name.
+    tapes: Vec<(&'static str, Tape)>,
     /// A model with wheels: its constraint functions and the constrained solve (dependent
     /// coordinates by Newton, dependent speeds from `A u = 0`, then `M u̇ = r + Aᵀ λ`,
     /// `A u̇ + b = 0`), evaluated on the derivation's graph.
@@ -51,25 +46,29 @@ pub struct Prepared {
 pub fn prepare(d: &Derived) -> Result<Prepared, String> {
     let p = plan::plan(d).map_err(|e| e.to_string())?;
     let model = d.model();
-    if !matches!(p.contact.roots.len(), 0 | 2) {
+    let contact = p.len(unicycle_codegen::table::Len::Contact);
+    if !matches!(contact, 0 | 2) {
         return Err(format!(
             "{}: {} contact coordinates: the simulation takes two (a point rolling on the ground) or none (a fixed base)",
             model.file.display(),
-            p.contact.roots.len()
+            contact
         ));
     }
     let manifold = d.constrained().map_err(|e| e.to_string())?;
+    // The functions the simulation evaluates (every model has them: checked here once, so
+    // that looking one up later cannot miss).
+    for name in TAPES {
+        p.function(name).map_err(|e| e.to_string())?;
+    }
     let shared = Arc::new(Shared {
         model: model.clone(),
         upper: p.upper.clone(),
         const_polys: p.consts.polys.clone(),
-        mass: Tape::new(&p.mass),
-        fused: Tape::new(&p.fused),
-        energy: Tape::new(&p.energy),
-        contact_rates: Tape::new(&p.contact),
-        jac: Tape::new(&p.jac),
-        dm: Tape::new(&p.dm),
-        reactions: Tape::new(&p.reactions),
+        tapes: p
+            .functions
+            .iter()
+            .map(|f| (f.row.name, Tape::new(&f.f)))
+            .collect(),
         manifold,
     });
     Ok(Prepared {
@@ -78,6 +77,28 @@ pub fn prepare(d: &Derived) -> Result<Prepared, String> {
         shared,
         defaults: model.default_values(),
     })
+}
+
+/// The generated functions the interpreted model evaluates.
+const TAPES: [&str; 7] = [
+    "mass_matrix",
+    "mass_and_rhs",
+    "energy",
+    "contact_velocity",
+    "rhs_jacobian",
+    "mass_matrix_derivative",
+    "reactions",
+];
+
+impl Shared {
+    /// The tape of one of [`TAPES`] (present: `prepare` checked).
+    fn tape(&self, name: &str) -> &Tape {
+        self.tapes
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, t)| t)
+            .unwrap_or(&self.tapes[0].1)
+    }
 }
 
 impl<const N: usize, const I: usize> Interpreted<N, I> {
@@ -277,23 +298,33 @@ impl<const N: usize, const I: usize> System<N, I> for Interpreted<N, I> {
             return Ok(a);
         }
         let nu = self.shared.upper.len();
-        let (m, rhs) = self.run(&self.shared.fused, &self.args(q, u, tau, &[]), |out| {
-            let rhs: [f64; N] = std::array::from_fn(|i| out[nu + i]);
-            (self.symmetric(&out[..nu]), rhs)
-        });
+        let (m, rhs) = self.run(
+            self.shared.tape("mass_and_rhs"),
+            &self.args(q, u, tau, &[]),
+            |out| {
+                let rhs: [f64; N] = std::array::from_fn(|i| out[nu + i]);
+                (self.symmetric(&out[..nu]), rhs)
+            },
+        );
         solve(&m, &rhs)
     }
     fn mass_matrix(&self, q: &[f64; N]) -> [[f64; N]; N] {
-        self.run(&self.shared.mass, &self.args(q, &[], &[], &[]), |v| {
-            self.symmetric(v)
-        })
+        self.run(
+            self.shared.tape("mass_matrix"),
+            &self.args(q, &[], &[], &[]),
+            |v| self.symmetric(v),
+        )
     }
     fn energy(&self, q: &[f64; N], u: &[f64; N]) -> f64 {
-        self.run(&self.shared.energy, &self.args(q, u, &[], &[]), |v| v[0])
+        self.run(
+            self.shared.tape("energy"),
+            &self.args(q, u, &[], &[]),
+            |v| v[0],
+        )
     }
     fn contact_velocity(&self, q: &[f64; N], u: &[f64; N]) -> [f64; 2] {
         self.run(
-            &self.shared.contact_rates,
+            self.shared.tape("contact_velocity"),
             &self.args(q, u, &[], &[]),
             // A fixed base has no contact point: it stays where it is.
             |v| {
@@ -313,9 +344,11 @@ impl<const N: usize, const I: usize> System<N, I> for Interpreted<N, I> {
             return None;
         }
         let k = 3 * self.shared.model.rolling_ground_joint()?;
-        self.run(&self.shared.reactions, &self.args(q, u, &[], a), |r| {
-            r.get(k..k + 3).map(|f| [f[0], f[1], f[2]])
-        })
+        self.run(
+            self.shared.tape("reactions"),
+            &self.args(q, u, &[], a),
+            |r| r.get(k..k + 3).map(|f| [f[0], f[1], f[2]]),
+        )
     }
     fn rhs_jacobian(
         &self,
@@ -324,15 +357,23 @@ impl<const N: usize, const I: usize> System<N, I> for Interpreted<N, I> {
         tau: &[f64; I],
     ) -> ([[f64; N]; N], [[f64; N]; N], [[f64; I]; N]) {
         let nn = N * N;
-        self.run(&self.shared.jac, &self.args(q, u, tau, &[]), |v| {
-            (
-                Self::grid::<N>(&v[..nn]),
-                Self::grid::<N>(&v[nn..2 * nn]),
-                Self::grid::<I>(&v[2 * nn..]),
-            )
-        })
+        self.run(
+            self.shared.tape("rhs_jacobian"),
+            &self.args(q, u, tau, &[]),
+            |v| {
+                (
+                    Self::grid::<N>(&v[..nn]),
+                    Self::grid::<N>(&v[nn..2 * nn]),
+                    Self::grid::<I>(&v[2 * nn..]),
+                )
+            },
+        )
     }
     fn mass_matrix_derivative(&self, q: &[f64; N], a: &[f64; N]) -> [[f64; N]; N] {
-        self.run(&self.shared.dm, &self.args(q, &[], &[], a), Self::grid::<N>)
+        self.run(
+            self.shared.tape("mass_matrix_derivative"),
+            &self.args(q, &[], &[], a),
+            Self::grid::<N>,
+        )
     }
 }

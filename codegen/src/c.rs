@@ -7,6 +7,7 @@ use unicycle_derive::escape;
 
 use crate::ldlt::Step;
 use crate::plan::{Function, Plan};
+use crate::table::{Arg, Kind, Len, Out, Row};
 use crate::text::{self, Spelling};
 use crate::Error;
 
@@ -81,97 +82,133 @@ struct Unit<'a> {
     source: &'a str,
 }
 
-/// One function's signature, for the header and the definition.
-struct Sig {
-    ret: &'static str,
-    name: &'static str,
-    args: &'static [&'static str],
-    doc: &'static str,
-}
-
-const SIGS: [Sig; 7] = [
-    Sig {
-        ret: "void",
-        name: "mass_matrix",
-        args: &["q", "out_m"],
-        doc: "The mass matrix M(q), row-major @DOF x @DOF.",
-    },
-    Sig {
-        ret: "void",
-        name: "coriolis",
-        args: &["q", "u", "out"],
-        doc: "Coriolis, centrifugal and gyroscopic terms C(q, u).",
-    },
-    Sig {
-        ret: "void",
-        name: "gravity",
-        args: &["q", "out"],
-        doc: "Gravity terms G(q).",
-    },
-    Sig {
-        ret: "void",
-        name: "generalized_forces",
-        args: &["q", "tau", "out"],
-        doc: "Generalized forces Q(q, tau) of the inputs.",
-    },
-    Sig {
-        ret: "T",
-        name: "energy",
-        args: &["q", "u"],
-        doc: "Total energy T + V.",
-    },
-    Sig {
-        ret: "void",
-        name: "contact_velocity",
-        args: &["q", "u", "out_c"],
-        doc: "Velocity of the ground contact point (from the rolling constraints).",
-    },
-    Sig {
-        ret: "int",
-        name: "forward_dynamics",
-        args: &["q", "u", "tau", "out"],
-        doc: "The accelerations u_dot from M u_dot + C + G = Q (unrolled LDL^T). Returns 0, \
-              @ERR_NON_FINITE for a NaN or infinite input, @ERR_NOT_POSITIVE_DEFINITE when M is \
-              not positive definite; out is written only on success.",
-    },
-];
-
 impl Unit<'_> {
     fn ty(&self) -> &'static str {
         self.prec.ty()
     }
 
-    fn signature(&self, s: &Sig) -> String {
+    /// An array length's macro (`<M>_DOF`, ...).
+    fn len_macro(&self, l: Len) -> String {
+        let up = &self.upper;
+        match l {
+            Len::Dof => format!("{up}_DOF"),
+            Len::Inputs => format!("{up}_INPUTS"),
+            Len::Contact => format!("{up}_NCONTACT"),
+            Len::Holonomic => format!("{up}_NHOLONOMIC"),
+            Len::Constraints => format!("{up}_NCONSTRAINTS"),
+            Len::Reactions => format!("{up}_NREACTIONS"),
+        }
+    }
+
+    /// A row's C signature: `void`/`int` with an `out` array, or the value for a scalar.
+    fn signature(&self, row: &Row) -> String {
         let ty = self.ty();
         let (p, up) = (self.prefix, &self.upper);
-        let args: Vec<String> = s
+        let plan = self.plan;
+        let mut args: Vec<String> = row
             .args
             .iter()
-            .map(|a| match *a {
-                "q" => format!("const {ty} q[{up}_DOF]"),
-                "u" => format!("const {ty} u[{up}_DOF]"),
+            .map(|a| match a {
+                Arg::Q => format!("const {ty} q[{up}_DOF]"),
+                Arg::U => format!("const {ty} u[{up}_DOF]"),
                 // A model without inputs takes a pointer (ISO C has no zero-size arrays).
-                "tau" if self.plan.n_in == 0 => format!("const {ty} *tau"),
-                "tau" => format!("const {ty} tau[{up}_INPUTS]"),
-                "out_m" => format!("{ty} out[{up}_DOF * {up}_DOF]"),
-                "out_c" => format!("{ty} out[{up}_NCONTACT]"),
-                // A grounded wheel fixes no coordinate: a pointer, as for tau.
-                "out_h" | "out_hj" if self.plan.model.dependent.is_empty() => format!("{ty} *out"),
-                "out_h" => format!("{ty} out[{up}_NHOLONOMIC]"),
-                "out_hj" => format!("{ty} out[{up}_NHOLONOMIC * {up}_NHOLONOMIC]"),
-                "out_a" => format!("{ty} out[{up}_NCONSTRAINTS * {up}_DOF]"),
-                "out_b" => format!("{ty} out[{up}_NCONSTRAINTS]"),
-                "q_mut" => format!("{ty} q[{up}_DOF]"),
-                "u_mut" => format!("{ty} u[{up}_DOF]"),
-                _ => format!("{ty} out[{up}_DOF]"),
+                Arg::Tau if plan.n_in == 0 => format!("const {ty} *tau"),
+                Arg::Tau => format!("const {ty} tau[{up}_INPUTS]"),
+                Arg::Udot => format!("const {ty} udot[{up}_DOF]"),
             })
             .collect();
-        let ret = if s.ret == "T" { ty } else { s.ret };
+        if row.kind == Kind::Consistent {
+            args = vec![format!("{ty} q[{up}_DOF]"), format!("{ty} u[{up}_DOF]")];
+        }
+        let mut ret = if row.fallible { "int" } else { "void" };
+        match row.outs {
+            [Out::Scalar] if !row.fallible => ret = ty,
+            [o] => {
+                let size = match *o {
+                    Out::Scalar => "1".to_string(),
+                    Out::Symmetric => format!("{up}_DOF * {up}_DOF"),
+                    Out::Vector(l) => self.len_macro(l),
+                    Out::Grid(r, c) | Out::Flat(r, c) => {
+                        format!("{} * {}", self.len_macro(r), self.len_macro(c))
+                    }
+                };
+                if plan.size(*o) == 0 {
+                    // A grounded wheel fixes no coordinate: a pointer, as for tau.
+                    args.push(format!("{ty} *out"));
+                } else {
+                    args.push(format!("{ty} out[{size}]"));
+                }
+            }
+            _ => {}
+        }
         format!(
             "{ret} {p}_{}(const {p}_model *m, {})",
-            s.name,
+            row.name,
             args.join(", ")
         )
+    }
+
+    /// A row's comment in the header.
+    fn doc(&self, row: &Row) -> String {
+        let up = &self.upper;
+        let constrained = self.plan.constrained;
+        let mut d = match (row.kind, constrained) {
+            (Kind::ForwardDynamics, false) => format!(
+                "The accelerations u_dot from M u_dot + C + G = Q (unrolled LDL^T). Returns 0, \
+                 {up}_ERR_NON_FINITE for a NaN or infinite input, {up}_ERR_NOT_POSITIVE_DEFINITE \
+                 when M is not positive definite; out is written only on success."
+            ),
+            (Kind::ForwardDynamics, true) => format!(
+                "The accelerations u_dot from M u_dot + C + G = Q + A^T lambda with the wheels' \
+                 constraints A u_dot + b = 0 (dependent speeds eliminated). Returns 0, \
+                 {up}_ERR_NON_FINITE for a NaN or infinite input, {up}_ERR_DEGENERATE at a \
+                 degenerate contact geometry, {up}_ERR_OFF_CONSTRAINTS when q and u are off \
+                 h(q) = 0, A(q) u = 0 beyond the tolerances above (complete a state with \
+                 {p}_consistent), {up}_ERR_NOT_POSITIVE_DEFINITE when the reduced mass matrix \
+                 is not positive definite; out is written only on success.",
+                p = self.prefix
+            ),
+            (Kind::Consistent, _) => format!(
+                "{} Returns 0, {up}_ERR_NON_FINITE, {up}_ERR_DEGENERATE, or \
+                 {up}_ERR_NOT_CONVERGED when Newton does not reach max |h| <= {up}_CONVERGED \
+                 in 50 iterations (no contact near the coordinates given); q and u are written \
+                 only on success.",
+                row.plain_doc()
+            ),
+            (Kind::Straight, _) => row.plain_doc(),
+        };
+        if row.kind == Kind::Straight {
+            if let [Out::Symmetric | Out::Grid(..) | Out::Flat(..)] = row.outs {
+                let (r, c) = match row.outs[0] {
+                    Out::Grid(r, c) | Out::Flat(r, c) => (r, c),
+                    _ => (Len::Dof, Len::Dof),
+                };
+                let _ = write!(
+                    d,
+                    " Row-major {} x {}.",
+                    self.len_macro(r),
+                    self.len_macro(c)
+                );
+            }
+            if row.fallible {
+                let _ = write!(
+                    d,
+                    " Returns 0, or {up}_ERR_DEGENERATE at a degenerate contact geometry (a wheel \
+                     lying flat); out is written only on success."
+                );
+            }
+        }
+        d
+    }
+
+    /// The rows printed in C: the foreign API this model has (no contact velocity for a fixed
+    /// base).
+    fn rows(&self) -> Vec<&'static Row> {
+        let plan = self.plan;
+        plan.rows()
+            .filter(|r| r.foreign)
+            .filter(|r| r.name != "contact_velocity" || plan.len(Len::Contact) > 0)
+            .collect()
     }
 
     fn header(&self) -> String {
@@ -200,8 +237,8 @@ impl Unit<'_> {
         let _ = writeln!(h, "#define {up}_DOF {}", plan.n);
         let _ = writeln!(h, "#define {up}_INPUTS {}", plan.n_in);
         let _ = writeln!(h, "#define {up}_NPARAMS {}", model.params.len());
-        let _ = writeln!(h, "#define {up}_NCONTACT {}", plan.contact.roots.len());
-        if plan.constraints.is_some() {
+        let _ = writeln!(h, "#define {up}_NCONTACT {}", plan.len(Len::Contact));
+        if plan.constrained {
             h.push_str(&self.constrained_macros());
         }
         let _ = writeln!(h, "\n/* Return codes. */");
@@ -246,17 +283,11 @@ impl Unit<'_> {
         let _ = writeln!(h, "const char *{p}_param_names(int i);");
         let _ = writeln!(h, "/* The model file's default parameters. */");
         let _ = writeln!(h, "void {p}_default_params(double params[{up}_NPARAMS]);");
-        // A fixed base has no contact point: no contact function (and no zero-size array).
-        let has = |s: &Sig| s.name != "contact_velocity" || !plan.contact.roots.is_empty();
-        for s in SIGS.iter().filter(|s| has(s)) {
-            if s.name == "forward_dynamics" && plan.constraints.is_some() {
-                continue;
-            }
-            let doc = s.doc.replace('@', &format!("{up}_"));
-            let _ = writeln!(h, "/* {doc} */\n{};", self.signature(s));
+        if plan.constrained {
+            h.push_str(&self.constrained_codes());
         }
-        if plan.constraints.is_some() {
-            h.push_str(&self.constrained_declarations());
+        for row in self.rows() {
+            let _ = writeln!(h, "/* {} */\n{};", self.doc(row), self.signature(row));
         }
         let _ = writeln!(h, "\n#endif");
         h
@@ -297,30 +328,75 @@ impl Unit<'_> {
     }
 
     /// `(void)x;` for the arguments a body does not read.
-    fn unused(&self, f: &Function, uses_m: bool, sig: &Sig) -> String {
+    fn unused(&self, f: &Function, uses_m: bool, row: &Row) -> String {
         let mut s = String::new();
-        let used = |a: &str| match a {
-            "q" => !f.angles.is_empty() || !f.coords.is_empty(),
-            "u" => !f.rates.is_empty(),
-            "tau" => !f.inputs.is_empty(),
-            _ => true,
-        };
         if !uses_m && f.consts.is_empty() {
             s.push_str("    (void)m;\n");
         }
-        for a in sig.args {
-            if !used(a) {
-                let _ = writeln!(s, "    (void){a};");
+        for a in row.args {
+            let (name, used) = match a {
+                Arg::Q => ("q", !f.angles.is_empty() || !f.coords.is_empty()),
+                Arg::U => ("u", !f.rates.is_empty()),
+                Arg::Tau => ("tau", !f.inputs.is_empty()),
+                Arg::Udot => ("udot", !f.accels.is_empty()),
+            };
+            if !used {
+                let _ = writeln!(s, "    (void){name};");
             }
         }
         s
+    }
+
+    /// A straight-line row: its body (each division and square root checked in a fallible
+    /// one), then its outputs.
+    fn straight(&self, row: &Row, f: &Function) -> String {
+        let plan = self.plan;
+        let (up, n) = (&self.upper, plan.n);
+        let mut c = String::new();
+        let _ = writeln!(c, "{}\n{{", self.signature(row));
+        c.push_str(&self.unused(f, false, row));
+        let (stmts, outs) = if row.fallible {
+            self.guarded(f)
+        } else {
+            self.body(f)
+        };
+        c.push_str(&stmts);
+        match row.outs {
+            [Out::Scalar] if !row.fallible => {
+                let _ = writeln!(c, "    return {};", outs[0]);
+            }
+            [Out::Symmetric] => {
+                for i in 0..n {
+                    for j in 0..n {
+                        let _ = writeln!(
+                            c,
+                            "    out[{}] = {};",
+                            i * n + j,
+                            outs[plan.upper_index(i, j)]
+                        );
+                    }
+                }
+            }
+            _ => {
+                if outs.is_empty() {
+                    c.push_str("    (void)out;\n");
+                }
+                for (i, o) in outs.iter().enumerate() {
+                    let _ = writeln!(c, "    out[{i}] = {o};");
+                }
+            }
+        }
+        if row.fallible {
+            let _ = writeln!(c, "    return {up}_OK;");
+        }
+        let _ = writeln!(c, "}}\n");
+        c
     }
 
     fn source(&self) -> String {
         let plan = self.plan;
         let model = &plan.model;
         let (p, up, ty) = (self.prefix, &self.upper, self.ty());
-        let n = plan.n;
         let mut c = String::new();
         let _ = writeln!(
             c,
@@ -409,59 +485,43 @@ impl Unit<'_> {
         }
         let _ = writeln!(c, "}}\n");
 
-        let simple: [(&Function, usize); 6] = [
-            (&plan.mass, 0),
-            (&plan.coriolis, 1),
-            (&plan.gravity, 2),
-            (&plan.forces, 3),
-            (&plan.energy, 4),
-            (&plan.contact, 5),
-        ];
-        for (f, si) in simple {
-            let sig = &SIGS[si];
-            if sig.name == "contact_velocity" && plan.contact.roots.is_empty() {
-                continue;
-            }
-            let (stmts, outs) = self.body(f);
-            let _ = writeln!(c, "{}\n{{", self.signature(sig));
-            c.push_str(&self.unused(f, false, sig));
-            c.push_str(&stmts);
-            if sig.name == "energy" {
-                let _ = writeln!(c, "    return {};", outs[0]);
-            } else if sig.name == "mass_matrix" {
-                for i in 0..n {
-                    for j in 0..n {
-                        let _ = writeln!(
-                            c,
-                            "    out[{}] = {};",
-                            i * n + j,
-                            outs[plan.upper_index(i, j)]
-                        );
+        let mut helpers = plan.constrained;
+        for row in self.rows() {
+            match row.kind {
+                Kind::Straight => {
+                    if let Some(f) = plan.get(row.name) {
+                        c.push_str(&self.straight(row, f));
                     }
                 }
-            } else {
-                for (i, o) in outs.iter().enumerate() {
-                    let _ = writeln!(c, "    out[{i}] = {o};");
+                // The solver's static helpers go before their first user.
+                Kind::Consistent | Kind::ForwardDynamics if std::mem::take(&mut helpers) => {
+                    c.push_str(&self.constrained_helpers());
+                    c.push_str(&self.special(row));
                 }
+                _ => c.push_str(&self.special(row)),
             }
-            let _ = writeln!(c, "}}\n");
-        }
-        if plan.constraints.is_some() {
-            c.push_str(&self.constrained_functions());
-        } else {
-            c.push_str(&self.forward_dynamics());
         }
         c
     }
 
-    fn forward_dynamics(&self) -> String {
+    /// Forward dynamics or `consistent`.
+    fn special(&self, row: &Row) -> String {
+        match (row.kind, self.plan.constrained) {
+            (Kind::Consistent, _) => self.consistent(row),
+            (_, true) => self.constrained_forward_dynamics(row),
+            _ => self.forward_dynamics(row),
+        }
+    }
+
+    fn forward_dynamics(&self, row: &Row) -> String {
         let plan = self.plan;
         let (up, ty) = (&self.upper, self.ty());
         let n = plan.n;
-        let sig = &SIGS[6];
-        let f = &plan.fused;
+        let Some(f) = plan.get("mass_and_rhs") else {
+            return String::new();
+        };
         let mut c = String::new();
-        let _ = writeln!(c, "{}\n{{", self.signature(sig));
+        let _ = writeln!(c, "{}\n{{", self.signature(row));
         if plan.hoisted.is_empty() && f.consts.is_empty() {
             c.push_str("    (void)m;\n");
         }

@@ -18,6 +18,7 @@ mod matlab;
 pub mod plan;
 pub mod registry;
 mod rust;
+pub mod table;
 pub mod tape;
 mod text;
 

@@ -8,6 +8,7 @@ use unicycle_derive::escape;
 
 use crate::ldlt::Step;
 use crate::plan::{Function, Plan};
+use crate::table::{Arg, Kind, Len, Out, Row};
 use crate::text::{self, Spelling};
 use crate::Error;
 
@@ -36,90 +37,29 @@ pub fn files(plan: &Plan<'_>, source: &str) -> Result<Vec<(String, String)>, Err
     // The path and the model file's prose only ever appear in `%` comments, one line each.
     let source = &escape::matlab_comment(source);
     let pr = Printer { plan, name, source };
-    let n = plan.n;
     let mut out = Vec::new();
-    let mut add = |func: &str, code: String| {
-        out.push((format!("{name}/{name}_{func}.m"), code));
-    };
-    let inputs = plan.model.inputs.join("; ");
-    add(
-        "mass_matrix",
-        pr.function(
-            "M",
-            "mass_matrix",
-            "p, q",
-            &format!("The mass matrix M(q), {n}x{n}, symmetric positive definite."),
-            &plan.mass,
-            Shape::Matrix,
-        ),
-    );
-    add(
-        "coriolis",
-        pr.function(
-            "C",
-            "coriolis",
-            "p, q, u",
-            "Coriolis, centrifugal and gyroscopic terms C(q, u), a column.",
-            &plan.coriolis,
-            Shape::Column,
-        ),
-    );
-    add(
-        "gravity",
-        pr.function(
-            "G",
-            "gravity",
-            "p, q",
-            "Gravity terms G(q), a column.",
-            &plan.gravity,
-            Shape::Column,
-        ),
-    );
-    add(
-        "generalized_forces",
-        pr.function(
-            "Q",
-            "generalized_forces",
-            "p, q, tau",
-            &format!("Generalized forces Q(q, tau) of the inputs tau = [{inputs}]."),
-            &plan.forces,
-            Shape::Column,
-        ),
-    );
-    add(
-        "energy",
-        pr.function(
-            "E",
-            "energy",
-            "p, q, u",
-            "Total energy T + V.",
-            &plan.energy,
-            Shape::Column,
-        ),
-    );
-    // A fixed base has no contact point, and no contact function.
-    if !plan.contact.roots.is_empty() {
-        add(
-            "contact_velocity",
-            pr.function(
-                "v",
-                "contact_velocity",
-                "p, q, u",
-                "Velocity of the ground contact point, a column.",
-                &plan.contact,
-                Shape::Column,
-            ),
-        );
+    // The foreign API this model has (no contact velocity for a fixed base).
+    for row in plan
+        .rows()
+        .filter(|r| r.foreign)
+        .filter(|r| r.name != "contact_velocity" || plan.len(Len::Contact) > 0)
+    {
+        let code = match row.kind {
+            Kind::Straight => match plan.get(row.name) {
+                Some(f) => pr.straight(row, f),
+                None => continue,
+            },
+            Kind::Consistent => pr.consistent(),
+            Kind::ForwardDynamics if plan.constrained => pr.constrained_forward_dynamics(),
+            Kind::ForwardDynamics => pr.forward_dynamics(),
+        };
+        out.push((format!("{name}/{name}_{}.m", row.name), code));
     }
-    if plan.constraints.is_some() {
-        for (func, code) in pr.constrained_functions() {
-            add(func, code);
-        }
-    } else {
-        add("forward_dynamics", pr.forward_dynamics());
-    }
-    add("default_params", pr.default_params());
-    add("example", pr.example());
+    out.push((
+        format!("{name}/{name}_default_params.m"),
+        pr.default_params(),
+    ));
+    out.push((format!("{name}/{name}_example.m"), pr.example()));
     Ok(out)
 }
 
@@ -210,18 +150,6 @@ impl Printer<'_> {
         (self.constants(f) + body.as_str(), outs)
     }
 
-    fn function(
-        &self,
-        out: &str,
-        func: &str,
-        args: &str,
-        doc: &str,
-        f: &Function,
-        shape: Shape,
-    ) -> String {
-        self.function_with(out, func, args, doc, f, shape, None)
-    }
-
     #[allow(clippy::too_many_arguments)]
     fn function_with(
         &self,
@@ -264,6 +192,46 @@ impl Printer<'_> {
         s
     }
 
+    /// A straight-line row as a function file.
+    fn straight(&self, row: &Row, f: &Function) -> String {
+        let plan = self.plan;
+        let args: Vec<&str> = std::iter::once("p")
+            .chain(row.args.iter().map(|a| match a {
+                Arg::Q => "q",
+                Arg::U => "u",
+                Arg::Tau => "tau",
+                Arg::Udot => "udot",
+            }))
+            .collect();
+        let (shape, size) = match row.outs {
+            [Out::Symmetric] => (Shape::Matrix, format!(" {0}x{0}.", plan.n)),
+            [Out::Grid(r, c) | Out::Flat(r, c)] => (
+                Shape::Rows(plan.len(*r)),
+                format!(" {}x{}.", plan.len(*r), plan.len(*c)),
+            ),
+            [Out::Vector(_)] => (Shape::Column, " A column.".to_string()),
+            _ => (Shape::Column, String::new()),
+        };
+        let mut doc = row.plain_doc() + size.as_str();
+        let guard = row.fallible.then(|| self.degenerate(row.name));
+        if row.fallible {
+            let _ = write!(
+                doc,
+                "\n%   Errors ({}:degenerate) at a degenerate contact geometry.",
+                self.name
+            );
+        }
+        self.function_with(
+            row.matlab_out,
+            row.name,
+            &args.join(", "),
+            &doc,
+            f,
+            shape,
+            guard.as_ref().map(|g| g as &text::Guard),
+        )
+    }
+
     fn forward_dynamics(&self) -> String {
         let plan = self.plan;
         let name = self.name;
@@ -292,7 +260,11 @@ impl Printer<'_> {
         };
         let psp = Spelling::formulas(&lit, &param);
         // The square roots once, for the hoisted pivots and the body's constants alike.
-        if !plan.hoisted.is_empty() || !plan.fused.consts.is_empty() {
+        if !plan.hoisted.is_empty()
+            || plan
+                .get("mass_and_rhs")
+                .is_some_and(|f| !f.consts.is_empty())
+        {
             s.push_str(&self.roots());
         }
         for &row in &plan.hoisted {
@@ -302,7 +274,10 @@ impl Printer<'_> {
                 text::param_poly(&plan.pivots[row], &psp)
             );
         }
-        let (stmts, outs) = self.body(&plan.fused);
+        let Some(fused) = plan.get("mass_and_rhs") else {
+            return String::new();
+        };
+        let (stmts, outs) = self.body(fused);
         s.push_str(&stmts);
         for &(r, c) in &plan.solve.reads {
             let _ = writeln!(s, "m{r}_{c} = {};", outs[plan.upper_index(r, c)]);
@@ -377,7 +352,7 @@ impl Printer<'_> {
         let free: Vec<usize> = (0..n)
             .filter(|j| !model.dependent_speeds.contains(j))
             .collect();
-        let (spin, tilt) = match (self.plan.constraints.is_some(), free.first(), free.last()) {
+        let (spin, tilt) = match (self.plan.constrained, free.first(), free.last()) {
             (true, Some(&first), Some(&last)) => (last, first),
             _ => (0, 1.min(n - 1)),
         };
@@ -393,7 +368,7 @@ impl Printer<'_> {
         let _ = writeln!(s, "p = {name}_default_params();");
         let _ = writeln!(s, "q0 = zeros({n}, 1); q0({}) = 0.05;", tilt + 1);
         let _ = writeln!(s, "u0 = zeros({n}, 1); u0({}) = 5;", spin + 1);
-        if self.plan.constraints.is_some() {
+        if self.plan.constrained {
             let _ = writeln!(s, "[q0, u0] = {name}_consistent(p, q0, u0);");
         }
         let _ = writeln!(s, "tau = zeros({n_in}, 1);");

@@ -5,12 +5,13 @@
 use std::collections::BTreeSet;
 
 use unicycle_derive::graph::{Graph, Id as GraphId};
-use unicycle_derive::ir::{Poly, Var};
+use unicycle_derive::ir::Poly;
 use unicycle_derive::{Lower, Model};
 
 use crate::constants::Constants;
 use crate::dag::{Dag, Id, Node, Ops};
 use crate::ldlt::{self, Solve};
+use crate::table::{Arg, Ctx, Len, Out, Row, ROWS};
 use crate::Error;
 
 /// The tolerances of a constrained model's runtime, printed into its C and MATLAB (the Rust
@@ -27,7 +28,7 @@ pub mod tolerance {
     pub const CONVERGED_F32: f64 = 1e-5;
 }
 
-/// Which arguments a generated function takes.
+/// Which arguments a generated function takes (besides `q`).
 #[derive(Clone, Copy, Debug)]
 pub struct Args {
     pub u: bool,
@@ -35,20 +36,15 @@ pub struct Args {
     pub a: bool,
 }
 
-const Q: Args = Args {
-    u: false,
-    tau: false,
-    a: false,
-};
-const QU: Args = Args { u: true, ..Q };
-const QT: Args = Args { tau: true, ..Q };
-const QUT: Args = Args {
-    u: true,
-    tau: true,
-    a: false,
-};
-const QA: Args = Args { a: true, ..Q };
-const QUA: Args = Args { a: true, ..QU };
+impl Args {
+    fn of(row: &Row) -> Args {
+        Args {
+            u: row.has(Arg::U),
+            tau: row.has(Arg::Tau),
+            a: row.has(Arg::Udot),
+        }
+    }
+}
 
 /// One generated function: straight-line code over its DAG.
 pub struct Function {
@@ -133,46 +129,73 @@ pub struct Plan<'a> {
     pub pivots: Vec<Poly>,
     pub n: usize,
     pub n_in: usize,
-    /// Upper-triangle entries of M, in the order of `mass` outputs.
+    /// Upper-triangle entries of M, in the order of a symmetric output.
     pub upper: Vec<(usize, usize)>,
     pub consts: Constants,
-    pub mass: Function,
-    pub coriolis: Function,
-    pub gravity: Function,
-    pub forces: Function,
-    /// M (upper triangle) then `Q − C − G`, sharing subexpressions.
-    pub fused: Function,
-    pub energy: Function,
-    pub contact: Function,
-    /// `∂r/∂q`, `∂r/∂u`, `∂r/∂τ` of `r = Q − C − G`, row-major blocks.
-    pub jac: Function,
-    /// `(∂M/∂q_k u̇)_i`, row-major.
-    pub dm: Function,
-    pub reactions: Function,
+    /// Every straight-line function of the [`table`](crate::table) this model has, in table
+    /// order.
+    pub functions: Vec<Planned>,
     /// The mass matrix's constant, uncoupled pivot rows (reciprocals hoisted).
     pub hoisted: Vec<usize>,
     pub solve: Solve,
     pub ops: Vec<(&'static str, Ops)>,
-    /// A model with wheels: its constraint functions (forward dynamics solves with them).
-    pub constraints: Option<Constraints>,
+    /// A model with rolling wheels: its forward dynamics solves with the constraints.
+    pub constrained: bool,
 }
 
-/// The constraint functions of a model with wheels (see `unicycle_derive::constrained`).
-pub struct Constraints {
-    /// `h(q)`, one per dependent coordinate.
-    pub holonomic: Function,
-    /// `∂h/∂q_D`, row-major.
-    pub holonomic_jacobian: Function,
-    /// `A(q)`, row-major (rows: constraints, columns: generalized speeds).
-    pub matrix: Function,
-    /// `b(q, u)` of `A u̇ + b = 0`.
-    pub bias: Function,
-    /// M (upper triangle), `Q − C − G`, A (row-major) and b in one pass (the forward
-    /// dynamics' inputs, sharing subexpressions).
-    pub fused: Function,
+/// A table row's function, planned.
+pub struct Planned {
+    pub row: &'static Row,
+    pub f: Function,
 }
 
 impl Plan<'_> {
+    /// The planned function of a row, by name.
+    pub fn get(&self, name: &str) -> Option<&Function> {
+        self.functions
+            .iter()
+            .find(|p| p.row.name == name)
+            .map(|p| &p.f)
+    }
+
+    /// [`Plan::get`], an error when the model has no such function.
+    pub fn function(&self, name: &str) -> Result<&Function, Error> {
+        self.get(name).ok_or_else(|| {
+            Error(format!(
+                "model '{}' has no generated function '{name}'",
+                self.model.name
+            ))
+        })
+    }
+
+    /// The rows this model has (straight-line and special), in table order.
+    pub fn rows(&self) -> impl Iterator<Item = &'static Row> + '_ {
+        let constrained = self.constrained;
+        ROWS.iter().filter(move |r| r.applies(constrained))
+    }
+
+    /// The length of a shape's dimension for this model.
+    pub fn len(&self, l: Len) -> usize {
+        match l {
+            Len::Dof => self.n,
+            Len::Inputs => self.n_in,
+            Len::Contact => self.model.coords.len() - self.n,
+            Len::Holonomic => self.model.dependent.len(),
+            Len::Constraints => self.model.dependent_speeds.len(),
+            Len::Reactions => self.get("reactions").map_or(0, |f| f.roots.len()),
+        }
+    }
+
+    /// How many outputs an output shape has.
+    pub fn size(&self, o: Out) -> usize {
+        match o {
+            Out::Scalar => 1,
+            Out::Symmetric => self.upper.len(),
+            Out::Vector(l) => self.len(l),
+            Out::Grid(r, c) | Out::Flat(r, c) => self.len(r) * self.len(c),
+        }
+    }
+
     /// Index into `upper` (and the mass outputs) of entry `(i, j)` of the symmetric M.
     pub fn upper_index(&self, i: usize, j: usize) -> usize {
         let key = (i.min(j), i.max(j));
@@ -184,35 +207,28 @@ impl Plan<'_> {
 }
 
 /// Plans a derivation's generated functions from its [`unicycle_derive::Lowered`] IR, either
-/// form alike (the order fixes the constants' numbering).
+/// form alike: one function per row of the table that the model has, in table order (which
+/// numbers the hoisted constants).
 pub fn plan<D: Lower + ?Sized>(d: &D) -> Result<Plan<'_>, Error> {
     let model = d.model();
     let der = |e: unicycle_derive::Error| Error(e.to_string());
-    let mut ir = d.lower().map_err(der)?;
+    let ir = d.lower().map_err(der)?;
     let n = model.n();
     let n_in = model.inputs.len();
-    let mut consts = Constants::default();
-    let mut ops = Vec::new();
-    // A function, its operation count listed under its name (none: not listed).
-    let mut function = |g: &Graph, ids: &[GraphId], args: Args, name: Option<&'static str>| {
-        let f = Function::build(g, ids, &mut consts, args)?;
-        if let Some(name) = name {
-            ops.push((name, f.ops));
-        }
-        Ok::<Function, Error>(f)
-    };
-    let rows = ir.rows.clone();
-
+    let constrained = ir.constraints.is_some();
     let upper: Vec<(usize, usize)> = (0..n).flat_map(|i| (i..n).map(move |j| (i, j))).collect();
-    let mass_ids: Vec<GraphId> = upper.iter().map(|&(i, j)| rows.mass[i][j]).collect();
-    let mass = function(&ir.graph, &mass_ids, Q, Some("mass_matrix"))?;
-    let coriolis = function(&ir.graph, &rows.coriolis, QU, Some("coriolis"))?;
-    let gravity = function(&ir.graph, &rows.gravity, Q, Some("gravity"))?;
-    let forces = function(&ir.graph, &rows.forces, QT, Some("generalized_forces"))?;
+    let mut ctx = Ctx {
+        ir,
+        n,
+        n_in,
+        upper: upper.clone(),
+        rhs: Vec::new(),
+    };
     // r = Q − C − G.
-    let rhs: Vec<GraphId> = (0..n)
+    let rows = ctx.ir.rows.clone();
+    ctx.rhs = (0..n)
         .map(|i| {
-            ir.combine(&[
+            ctx.ir.combine(&[
                 (1, rows.forces[i], None),
                 (-1, rows.coriolis[i], None),
                 (-1, rows.gravity[i], None),
@@ -220,41 +236,30 @@ pub fn plan<D: Lower + ?Sized>(d: &D) -> Result<Plan<'_>, Error> {
         })
         .collect::<Result<_, _>>()
         .map_err(der)?;
-    let mut fused_ids = mass_ids.clone();
-    fused_ids.extend(&rhs);
-    let fused = function(&ir.graph, &fused_ids, QUT, Some("mass_and_rhs"))?;
-    let energy = function(&ir.graph, &[ir.energy], QU, Some("energy"))?;
-    let contact = function(&ir.graph, &ir.contact_rates, QU, Some("contact_velocity"))?;
-    let mut jac_ids = Vec::new();
-    for vars in [
-        (0..n).map(Var::Coord).collect::<Vec<_>>(),
-        (0..n).map(Var::Rate).collect(),
-        (0..n_in).map(Var::Input).collect(),
-    ] {
-        for &r in &rhs {
-            for &v in &vars {
-                jac_ids.push(ir.partial(r, v).map_err(der)?);
-            }
+    let mut consts = Constants::default();
+    let mut ops = Vec::new();
+    let mut functions = Vec::new();
+    for row in ROWS.iter().filter(|r| r.applies(constrained)) {
+        let Some(roots) = row.roots else { continue };
+        let ids = roots(&mut ctx).map_err(der)?;
+        let f = Function::build(&ctx.ir.graph, &ids, &mut consts, Args::of(row))?;
+        // Only the constraint functions may divide or take roots (of the contact geometry).
+        if !row.fallible
+            && f.live
+                .iter()
+                .any(|&id| matches!(f.dag.nodes[id], Node::Inv(_) | Node::Sqrt(_)))
+        {
+            return Err(Error(format!(
+                "{} holds a division or square root of the state: only the constraint \
+                 functions may",
+                row.name
+            )));
         }
+        ops.push((row.name, f.ops));
+        functions.push(Planned { row, f });
     }
-    let jac = function(&ir.graph, &jac_ids, QUT, Some("rhs_jacobian"))?;
-    // (∂M/∂q_k u̇)_i = Σ_j ∂M_ij/∂q_k u̇_j.
-    let mut dm_ids = Vec::new();
-    for i in 0..n {
-        for k in 0..n {
-            let mut terms = Vec::new();
-            for j in 0..n {
-                let d = ir.partial(rows.mass[i][j], Var::Coord(k)).map_err(der)?;
-                terms.push((1, d, Some(Var::Accel(j))));
-            }
-            dm_ids.push(ir.combine(&terms).map_err(der)?);
-        }
-    }
-    let dm = function(&ir.graph, &dm_ids, QA, Some("mass_matrix_derivative"))?;
-    let reaction_ids: Vec<GraphId> = ir.reactions.iter().flatten().copied().collect();
-    let reactions = function(&ir.graph, &reaction_ids, QUA, Some("reactions"))?;
 
-    let g = &ir.graph;
+    let g = &ctx.ir.graph;
     let pattern: Vec<Vec<bool>> = (0..n)
         .map(|i| (0..n).map(|j| !g.is_zero(rows.mass[i][j])).collect())
         .collect();
@@ -268,39 +273,6 @@ pub fn plan<D: Lower + ?Sized>(d: &D) -> Result<Plan<'_>, Error> {
         .collect::<Result<_, Error>>()?;
     let hoisted = ldlt::hoistable(&pattern, &constant);
     let solve = ldlt::solve(&pattern, &hoisted);
-    for (name, f) in [
-        ("mass_matrix", &mass),
-        ("mass_and_rhs", &fused),
-        ("energy", &energy),
-        ("rhs_jacobian", &jac),
-    ] {
-        if f.live
-            .iter()
-            .any(|&id| matches!(f.dag.nodes[id], Node::Inv(_) | Node::Sqrt(_)))
-        {
-            return Err(Error(format!(
-                "{name} holds a division or square root of the state: only the constraint \
-                 functions may"
-            )));
-        }
-    }
-    let constraints = match &ir.constraints {
-        None => None,
-        Some(k) => {
-            let mut all = fused_ids.clone();
-            all.extend(k.a.iter().flatten());
-            all.extend(&k.b);
-            let hj: Vec<GraphId> = k.height_jac.iter().flatten().copied().collect();
-            let a: Vec<GraphId> = k.a.iter().flatten().copied().collect();
-            Some(Constraints {
-                holonomic: function(g, &k.height, Q, Some("holonomic"))?,
-                holonomic_jacobian: function(g, &hj, Q, None)?,
-                matrix: function(g, &a, Q, Some("constraint_matrix"))?,
-                bias: function(g, &k.b, QU, Some("constraint_bias"))?,
-                fused: function(g, &all, QUT, Some("constrained_terms"))?,
-            })
-        }
-    };
     Ok(Plan {
         model,
         pivots,
@@ -308,19 +280,10 @@ pub fn plan<D: Lower + ?Sized>(d: &D) -> Result<Plan<'_>, Error> {
         n_in,
         upper,
         consts,
-        mass,
-        coriolis,
-        gravity,
-        forces,
-        fused,
-        energy,
-        contact,
-        jac,
-        dm,
-        reactions,
+        functions,
         hoisted,
         solve,
         ops,
-        constraints,
+        constrained,
     })
 }

@@ -11,6 +11,7 @@ use unicycle_derive::ir::{Poly, Var};
 use crate::dag::{Id, Node};
 use crate::ldlt::{Base, Solve, Step};
 use crate::plan::{Function, Plan};
+use crate::table::{Arg, Kind, Len, Out};
 use crate::{Error, Module};
 
 /// The float type printed: the f64 model, or its single-precision twin.
@@ -142,7 +143,7 @@ fn body(f: &Function, n: usize, n_in: usize, fl: Float) -> Body {
         stmts.extend(quote!(let #pu = *u;));
     }
     // An argument that these outputs happen not to use (e.g. τ in ∂r/∂q).
-    if f.roots.is_empty() {
+    if read.is_empty() {
         stmts.extend(quote!(let _ = q;));
     }
     if args.u && f.rates.is_empty() {
@@ -318,74 +319,16 @@ pub fn module(plan: &Plan<'_>, source: &str, runtime: Option<&str>) -> Result<Mo
     let fields: Vec<proc_macro2::Ident> =
         field_names.iter().map(|f| format_ident!("{}", f)).collect();
 
-    let matrix = |outs: &[TokenStream]| symmetric(plan, outs);
-    let fl = Float::F64;
-    let Body {
-        stmts: m_stmts,
-        outputs: m_out,
-    } = body(&plan.mass, n, n_in, fl);
-    let m_value = matrix(&m_out);
-    let Body {
-        stmts: c_stmts,
-        outputs: c_out,
-    } = body(&plan.coriolis, n, n_in, fl);
-    let Body {
-        stmts: g_stmts,
-        outputs: g_out,
-    } = body(&plan.gravity, n, n_in, fl);
-    let Body {
-        stmts: f_stmts,
-        outputs: f_out,
-    } = body(&plan.forces, n, n_in, fl);
-    let Body {
-        stmts: x_stmts,
-        outputs: x_out,
-    } = body(&plan.fused, n, n_in, fl);
-    let nu = plan.upper.len();
-    let x_m = matrix(&x_out[..nu]);
-    let x_r = &x_out[nu..];
-    let Body {
-        stmts: e_stmts,
-        outputs: e_out,
-    } = body(&plan.energy, n, n_in, fl);
-    let e_value = &e_out[0];
-    let Body {
-        stmts: v_stmts,
-        outputs: v_out,
-    } = body(&plan.contact, n, n_in, fl);
-    let Body {
-        stmts: r_stmts,
-        outputs: r_out,
-    } = body(&plan.reactions, n, n_in, fl);
-    let grid = |outs: &[TokenStream], rows: usize, cols: usize| {
-        let rs = (0..rows).map(|i| {
-            let cs = &outs[i * cols..(i + 1) * cols];
-            quote!([#(#cs),*])
-        });
-        quote!([#(#rs),*])
-    };
-    let Body {
-        stmts: j_stmts,
-        outputs: j_out,
-    } = body(&plan.jac, n, n_in, fl);
-    let j_q = grid(&j_out[..n * n], n, n);
-    let j_u = grid(&j_out[n * n..2 * n * n], n, n);
-    let j_t = grid(&j_out[2 * n * n..], n, n_in);
-    let Body {
-        stmts: dm_stmts,
-        outputs: dm_out,
-    } = body(&plan.dm, n, n_in, fl);
-    let dm_value = grid(&dm_out, n, n);
     let coord_names: Vec<&str> = model.coords[..n].iter().map(String::as_str).collect();
     let input_names: Vec<&str> = model.inputs.iter().map(String::as_str).collect();
-    let nr = plan.reactions.roots.len();
+    let nr = plan.len(Len::Reactions);
     let reaction_names: Vec<&str> = model
         .joints
         .iter()
         .flat_map(|j| j.forces.iter().map(String::as_str))
         .take(nr)
         .collect();
-    let reactions_doc = if plan.constraints.is_some() {
+    let reactions_doc = if plan.constrained {
         "Reaction forces: none (a wheel's contact closes a loop, so a joint's subtree \
          also feels that contact's force)."
             .to_string()
@@ -461,10 +404,9 @@ pub fn module(plan: &Plan<'_>, source: &str, runtime: Option<&str>) -> Result<Mo
             .collect::<Vec<_>>()
             .join(", ")
     );
-    let nc = plan.contact.roots.len();
     let ops_doc: Vec<String> = ops.iter().map(|(f, o)| format!("`{f}`: {o}")).collect();
     let ops_doc = format!(
-        "Operation counts of the generated functions: {}.",
+        " Operation counts of the generated functions: {}.",
         ops_doc.join("; ")
     );
 
@@ -512,36 +454,28 @@ pub fn module(plan: &Plan<'_>, source: &str, runtime: Option<&str>) -> Result<Mo
         })
         .collect::<Result<_, Error>>()?;
     // A constrained model has no single-precision twin yet (its solve is f64).
-    let f32_module = match plan.constraints {
-        None => single_module(plan, &k_fields, &inv_fields, &solve),
-        Some(_) => quote!(),
+    let f32_module = if plan.constrained {
+        quote!()
+    } else {
+        single_module(plan, &k_fields, &inv_fields, &solve)?
     };
     let dynamics_impl = dynamics_impl(plan)?;
-    let (constraint_fns, solve, fd_doc) = match &plan.constraints {
-        None => (
-            quote!(),
-            quote! {
-                let (m, rhs) = self.mass_and_rhs(q, u, tau);
-                #solve
-            },
-            quote! {
-                /// The accelerations `u_dot` from `M u_dot + C + G = Q`, by an unrolled LDLᵀ
-                /// solve that skips M's structural zeros. Errors on non-finite input or a mass
-                /// matrix that is not positive definite.
-            },
-        ),
-        Some(c) => {
-            let (fns, solve) = constraint_functions(plan, c, fl);
-            let doc = quote! {
-                /// The accelerations `u_dot` from `M u_dot + C + G = Q + Aᵀ λ` with the wheels'
-                /// constraints `A u_dot + b = 0` (dependent speeds eliminated). Errors on
-                /// non-finite input, a mass matrix that is not positive definite or a
-                /// degenerate contact geometry, and `Err(OffConstraints)` when `q` and `u` are
-                /// off the constraints `h(q) = 0`, `A(q) u = 0` beyond the tolerances of
-                /// `unicycle_dynamics::constrained` (complete a state with `consistent`).
-            };
-            (fns, solve, doc)
+    let docs = Docs {
+        contact: contact_doc,
+        reactions: reactions_doc,
+    };
+    let methods = methods(plan, Float::F64, &solve, &docs)?;
+    let dependent = if plan.constrained {
+        let (dep, speeds) = (&model.dependent, &model.dependent_speeds);
+        let (nh, m) = (dep.len(), speeds.len());
+        quote! {
+            /// Coordinates fixed by the wheels' holonomic constraints (solved numerically).
+            pub const DEPENDENT: [usize; #nh] = [#(#dep),*];
+            /// Speeds fixed by the wheels' velocity constraints.
+            pub const DEPENDENT_SPEEDS: [usize; #m] = [#(#speeds),*];
         }
+    } else {
+        quote!()
     };
     let tokens = quote! {
         use crate::Error;
@@ -616,86 +550,9 @@ pub fn module(plan: &Plan<'_>, source: &str, runtime: Option<&str>) -> Result<Mo
                 &self.p
             }
 
-            /// The mass matrix `M(q)`, symmetric positive definite.
-            #[inline(always)]
-            pub fn mass_matrix(&self, q: &[f64; DOF]) -> [[f64; DOF]; DOF] {
-                #m_stmts
-                #m_value
-            }
+            #dependent
 
-            /// Coriolis, centrifugal and gyroscopic terms `C(q, u)`.
-            #[inline(always)]
-            pub fn coriolis(&self, q: &[f64; DOF], u: &[f64; DOF]) -> [f64; DOF] {
-                #c_stmts
-                [#(#c_out),*]
-            }
-
-            /// Gravity terms `G(q)`.
-            #[inline(always)]
-            pub fn gravity(&self, q: &[f64; DOF]) -> [f64; DOF] {
-                #g_stmts
-                [#(#g_out),*]
-            }
-
-            /// Generalized forces `Q(q, tau)` of the inputs.
-            #[inline(always)]
-            pub fn generalized_forces(&self, q: &[f64; DOF], tau: &[f64; INPUTS]) -> [f64; DOF] {
-                let _ = q;
-                #f_stmts
-                [#(#f_out),*]
-            }
-
-            /// `M` and `Q - C - G` in one pass, sharing subexpressions.
-            #[inline]
-            pub fn mass_and_rhs(&self, q: &[f64; DOF], u: &[f64; DOF], tau: &[f64; INPUTS]) -> ([[f64; DOF]; DOF], [f64; DOF]) {
-                #x_stmts
-                (#x_m, [#(#x_r),*])
-            }
-
-            #constraint_fns
-
-            #fd_doc
-            #[inline]
-            pub fn forward_dynamics(&self, q: &[f64; DOF], u: &[f64; DOF], tau: &[f64; INPUTS]) -> Result<[f64; DOF], Error> {
-                crate::check_inputs(q, u, tau)?;
-                #solve
-            }
-
-            /// Total energy `T + V`.
-            #[inline]
-            pub fn energy(&self, q: &[f64; DOF], u: &[f64; DOF]) -> f64 {
-                #e_stmts
-                #e_value
-            }
-
-            #[doc = #contact_doc]
-            #[inline]
-            pub fn contact_velocity(&self, q: &[f64; DOF], u: &[f64; DOF]) -> [f64; #nc] {
-                #v_stmts
-                [#(#v_out),*]
-            }
-
-            /// Exact Jacobians of `r = Q − C − G`: `(∂r_i/∂q_k, ∂r_i/∂u_k, ∂r_i/∂τ_k)`.
-            #[inline]
-            pub fn rhs_jacobian(&self, q: &[f64; DOF], u: &[f64; DOF], tau: &[f64; INPUTS]) -> ([[f64; DOF]; DOF], [[f64; DOF]; DOF], [[f64; INPUTS]; DOF]) {
-                #j_stmts
-                (#j_q, #j_u, #j_t)
-            }
-
-            /// `D_ik = Σ_j ∂M_ij/∂q_k · u̇_j`: with [`Model::rhs_jacobian`], the linearization
-            /// `∂u̇/∂q = M⁻¹ (∂r/∂q − D)`.
-            #[inline]
-            pub fn mass_matrix_derivative(&self, q: &[f64; DOF], udot: &[f64; DOF]) -> [[f64; DOF]; DOF] {
-                #dm_stmts
-                #dm_value
-            }
-
-            #[doc = #reactions_doc]
-            #[inline]
-            pub fn reactions(&self, q: &[f64; DOF], u: &[f64; DOF], udot: &[f64; DOF]) -> [f64; REACTIONS.len()] {
-                #r_stmts
-                [#(#r_out),*]
-            }
+            #(#methods)*
         }
 
         #dynamics_impl
@@ -737,6 +594,175 @@ pub fn module(plan: &Plan<'_>, source: &str, runtime: Option<&str>) -> Result<Mo
     })
 }
 
+/// Docs that depend on the model.
+struct Docs {
+    contact: String,
+    reactions: String,
+}
+
+/// An output shape's Rust type.
+fn out_type(plan: &Plan<'_>, o: Out, ty: &TokenStream) -> TokenStream {
+    let len = |l: Len| match l {
+        Len::Dof => quote!(DOF),
+        Len::Inputs => quote!(INPUTS),
+        Len::Reactions => quote!(REACTIONS.len()),
+        other => {
+            let k = plan.len(other);
+            quote!(#k)
+        }
+    };
+    match o {
+        Out::Scalar => quote!(#ty),
+        Out::Symmetric => quote!([[#ty; DOF]; DOF]),
+        Out::Vector(l) => {
+            let l = len(l);
+            quote!([#ty; #l])
+        }
+        Out::Grid(r, c) => {
+            let (r, c) = (len(r), len(c));
+            quote!([[#ty; #c]; #r])
+        }
+        Out::Flat(r, c) => {
+            let (r, c) = (len(r), len(c));
+            quote!([#ty; #r * #c])
+        }
+    }
+}
+
+/// An output's value from its outputs' expressions.
+fn out_value(plan: &Plan<'_>, o: Out, outs: &[TokenStream]) -> TokenStream {
+    match o {
+        Out::Scalar => outs[0].clone(),
+        Out::Symmetric => symmetric(plan, outs),
+        Out::Vector(_) | Out::Flat(..) => quote!([#(#outs),*]),
+        Out::Grid(_, c) => {
+            let cols = plan.len(c).max(1);
+            let rows = outs.chunks(cols).map(|r| quote!([#(#r),*]));
+            quote!([#(#rows),*])
+        }
+    }
+}
+
+/// The methods of `Model` (or `f32::Model`), one per table row the model has, in table order.
+fn methods(
+    plan: &Plan<'_>,
+    fl: Float,
+    solve: &TokenStream,
+    docs: &Docs,
+) -> Result<Vec<TokenStream>, Error> {
+    let ty = fl.ty();
+    let mut out = Vec::new();
+    for row in plan.rows() {
+        if fl == Float::F32 && !row.f32 {
+            continue;
+        }
+        let name = format_ident!("{}", row.name);
+        let args = row.args.iter().map(|a| match a {
+            Arg::Q => quote!(q: &[#ty; DOF]),
+            Arg::U => quote!(u: &[#ty; DOF]),
+            Arg::Tau => quote!(tau: &[#ty; INPUTS]),
+            Arg::Udot => quote!(udot: &[#ty; DOF]),
+        });
+        // `#[doc]` as `///` writes: one space after the slashes.
+        let doc = match row.name {
+            "contact_velocity" => format!(" {}", docs.contact),
+            "reactions" => format!(" {}", docs.reactions),
+            _ => format!(" {}", row.doc),
+        };
+        let tokens = match row.kind {
+            Kind::Straight => {
+                let f = plan.function(row.name)?;
+                let Body { stmts, outputs } = body(f, plan.n, plan.n_in, fl);
+                let (mut rets, mut vals) = (Vec::new(), Vec::new());
+                let mut at = 0;
+                for &o in row.outs {
+                    let k = plan.size(o);
+                    rets.push(out_type(plan, o, &ty));
+                    vals.push(out_value(plan, o, &outputs[at..at + k]));
+                    at += k;
+                }
+                let (mut ret, mut val) = match (rets.as_slice(), vals.as_slice()) {
+                    ([r], [v]) => (r.clone(), v.clone()),
+                    _ => (quote!((#(#rets),*)), quote!((#(#vals),*))),
+                };
+                if row.fallible {
+                    ret = quote!(Result<#ret, Error>);
+                    val = quote!(Ok(#val));
+                }
+                let inline = if row.always_inline {
+                    quote!(#[inline(always)])
+                } else {
+                    quote!(#[inline])
+                };
+                let allow = if rets.len() > 2 {
+                    quote!(#[allow(clippy::type_complexity)])
+                } else {
+                    quote!()
+                };
+                quote! {
+                    #[doc = #doc]
+                    #inline
+                    #allow
+                    pub fn #name(&self, #(#args),*) -> #ret {
+                        #stmts
+                        #val
+                    }
+                }
+            }
+            Kind::ForwardDynamics => forward_dynamics(plan, fl, solve),
+            Kind::Consistent => quote! {
+                #[doc = #doc]
+                /// Returns the remaining `max |h|`; errors as
+                /// `unicycle_dynamics::constrained::consistent`, which it calls.
+                pub fn consistent(&self, q: &mut [f64; DOF], u: &mut [f64; DOF]) -> Result<f64, Error> {
+                    crate::constrained::consistent(self, q, u)
+                }
+            },
+        };
+        out.push(tokens);
+    }
+    Ok(out)
+}
+
+/// `forward_dynamics`: the unrolled LDLᵀ, or with constraints the runtime's reduced solve.
+fn forward_dynamics(plan: &Plan<'_>, fl: Float, solve: &TokenStream) -> TokenStream {
+    let ty = fl.ty();
+    if plan.constrained {
+        let m = plan.len(Len::Constraints);
+        return quote! {
+            /// The accelerations `u_dot` from `M u_dot + C + G = Q + Aᵀ λ` with the wheels'
+            /// constraints `A u_dot + b = 0` (dependent speeds eliminated). Errors on
+            /// non-finite input, a mass matrix that is not positive definite or a
+            /// degenerate contact geometry, and `Err(OffConstraints)` when `q` and `u` are
+            /// off the constraints `h(q) = 0`, `A(q) u = 0` beyond the tolerances of
+            /// `unicycle_dynamics::constrained` (complete a state with `consistent`).
+            #[inline]
+            pub fn forward_dynamics(&self, q: &[f64; DOF], u: &[f64; DOF], tau: &[f64; INPUTS]) -> Result<[f64; DOF], Error> {
+                crate::check_inputs(q, u, tau)?;
+                let (m, rhs, a, b) = self.constrained_terms(q, u, tau)?;
+                // Off the constraints the accelerations mean nothing: refuse (documented tolerances).
+                crate::constrained::on_constraints(&self.holonomic(q)?, &a, u)?;
+                let mut rows = [[0.0; DOF]; crate::constrained::MAX];
+                let mut bias = [0.0; crate::constrained::MAX];
+                rows[..#m].copy_from_slice(&a);
+                bias[..#m].copy_from_slice(&b);
+                crate::constrained::solve(m, rhs, &rows, &bias, &Model::DEPENDENT_SPEEDS)
+            }
+        };
+    }
+    quote! {
+        /// The accelerations `u_dot` from `M u_dot + C + G = Q`, by an unrolled LDLᵀ
+        /// solve that skips M's structural zeros. Errors on non-finite input or a mass
+        /// matrix that is not positive definite.
+        #[inline]
+        pub fn forward_dynamics(&self, q: &[#ty; DOF], u: &[#ty; DOF], tau: &[#ty; INPUTS]) -> Result<[#ty; DOF], Error> {
+            crate::check_inputs(q, u, tau)?;
+            let (m, rhs) = self.mass_and_rhs(q, u, tau);
+            #solve
+        }
+    }
+}
+
 /// The tokens with every `crate` (the runtime crate, as the bundled models see it) replaced by
 /// `rt`, so that the module compiles in a user's crate against `unicycle-dynamics`.
 fn retarget(tokens: TokenStream, rt: &TokenStream) -> TokenStream {
@@ -764,47 +790,14 @@ fn single_module(
     k_fields: &[proc_macro2::Ident],
     inv_fields: &[proc_macro2::Ident],
     solve: &TokenStream,
-) -> TokenStream {
-    let (n, n_in) = (plan.n, plan.n_in);
-    let fl = Float::F32;
-    let ty = fl.ty();
-    let b = |f: &Function| body(f, n, n_in, fl);
-    let matrix = |outs: &[TokenStream]| symmetric(plan, outs);
-    let Body {
-        stmts: m_stmts,
-        outputs: m_out,
-    } = b(&plan.mass);
-    let m_value = matrix(&m_out);
-    let Body {
-        stmts: c_stmts,
-        outputs: c_out,
-    } = b(&plan.coriolis);
-    let Body {
-        stmts: g_stmts,
-        outputs: g_out,
-    } = b(&plan.gravity);
-    let Body {
-        stmts: f_stmts,
-        outputs: f_out,
-    } = b(&plan.forces);
-    let Body {
-        stmts: x_stmts,
-        outputs: x_out,
-    } = b(&plan.fused);
-    let nu = plan.upper.len();
-    let x_m = matrix(&x_out[..nu]);
-    let x_r = &x_out[nu..];
-    let Body {
-        stmts: e_stmts,
-        outputs: e_out,
-    } = b(&plan.energy);
-    let e_value = &e_out[0];
-    let Body {
-        stmts: v_stmts,
-        outputs: v_out,
-    } = b(&plan.contact);
-    let nc = plan.contact.roots.len();
-    quote! {
+) -> Result<TokenStream, Error> {
+    let ty = Float::F32.ty();
+    let docs = Docs {
+        contact: "Velocity of the ground contact point.".into(),
+        reactions: String::new(),
+    };
+    let methods = methods(plan, Float::F32, solve, &docs)?;
+    Ok(quote! {
         /// The model in single precision (for FPUs without double precision): the same
         /// functions as the f64 [`Model`], with the parameter-only constants
         /// computed in f64 at [`Model::new`] and rounded once.
@@ -838,66 +831,10 @@ fn single_module(
                     &self.p
                 }
 
-                /// The mass matrix `M(q)`.
-                #[inline(always)]
-                pub fn mass_matrix(&self, q: &[#ty; DOF]) -> [[#ty; DOF]; DOF] {
-                    #m_stmts
-                    #m_value
-                }
-
-                /// `C(q, u)`.
-                #[inline(always)]
-                pub fn coriolis(&self, q: &[#ty; DOF], u: &[#ty; DOF]) -> [#ty; DOF] {
-                    #c_stmts
-                    [#(#c_out),*]
-                }
-
-                /// `G(q)`.
-                #[inline(always)]
-                pub fn gravity(&self, q: &[#ty; DOF]) -> [#ty; DOF] {
-                    #g_stmts
-                    [#(#g_out),*]
-                }
-
-                /// `Q(q, tau)`.
-                #[inline(always)]
-                pub fn generalized_forces(&self, q: &[#ty; DOF], tau: &[#ty; INPUTS]) -> [#ty; DOF] {
-                    let _ = q;
-                    #f_stmts
-                    [#(#f_out),*]
-                }
-
-                /// `M` and `Q - C - G` in one pass.
-                #[inline]
-                pub fn mass_and_rhs(&self, q: &[#ty; DOF], u: &[#ty; DOF], tau: &[#ty; INPUTS]) -> ([[#ty; DOF]; DOF], [#ty; DOF]) {
-                    #x_stmts
-                    (#x_m, [#(#x_r),*])
-                }
-
-                /// The accelerations, by the same unrolled LDLᵀ as the f64 model.
-                #[inline]
-                pub fn forward_dynamics(&self, q: &[#ty; DOF], u: &[#ty; DOF], tau: &[#ty; INPUTS]) -> Result<[#ty; DOF], Error> {
-                    crate::check_inputs(q, u, tau)?;
-                    let (m, rhs) = self.mass_and_rhs(q, u, tau);
-                    #solve
-                }
-
-                /// Total energy `T + V`.
-                #[inline]
-                pub fn energy(&self, q: &[#ty; DOF], u: &[#ty; DOF]) -> #ty {
-                    #e_stmts
-                    #e_value
-                }
-
-                /// Velocity of the ground contact point.
-                #[inline]
-                pub fn contact_velocity(&self, q: &[#ty; DOF], u: &[#ty; DOF]) -> [#ty; #nc] {
-                    #v_stmts
-                    [#(#v_out),*]
-                }
+                #(#methods)*
             }
         }
-    }
+    })
 }
 
 /// `impl crate::Dynamics for Model`: the model behind the one runtime trait, with what generic
@@ -911,7 +848,7 @@ fn dynamics_impl(plan: &Plan<'_>) -> Result<TokenStream, Error> {
         .iter()
         .map(String::as_str)
         .collect();
-    let contact_velocity = match plan.contact.roots.len() {
+    let contact_velocity = match plan.len(Len::Contact) {
         2 => quote!(Model::contact_velocity(self, q, u)),
         0 => quote! {
             let _ = (q, u);
@@ -935,7 +872,7 @@ fn dynamics_impl(plan: &Plan<'_>) -> Result<TokenStream, Error> {
         .map_or_else(|| quote!(None), |q| quote!(Some(#q)));
     let contact_force = match ground {
         // With wheels the tree's reactions are not given (the contact closes a loop).
-        Some(g) if plan.constraints.is_none() => {
+        Some(g) if !plan.constrained => {
             let (a, b, c) = (3 * g, 3 * g + 1, 3 * g + 2);
             quote! {
                 let r = Model::reactions(self, q, u, udot);
@@ -947,9 +884,9 @@ fn dynamics_impl(plan: &Plan<'_>) -> Result<TokenStream, Error> {
             None
         },
     };
-    let constrained = match &plan.constraints {
-        None => quote!(),
-        Some(_) => quote! {
+    let constrained = match plan.constrained {
+        false => quote!(),
+        true => quote! {
             const DEPENDENT: &'static [usize] = &Model::DEPENDENT;
             const DEPENDENT_SPEEDS: &'static [usize] = &Model::DEPENDENT_SPEEDS;
             fn holonomic(&self, q: &[f64; DOF], out: &mut [f64]) -> Result<(), Error> {
@@ -1094,103 +1031,4 @@ fn product_sum(p: &Poly, fields: &[proc_macro2::Ident]) -> TokenStream {
         });
     }
     out.unwrap_or_else(|| lit(0.0))
-}
-
-/// A constrained model's constraint functions and the forward dynamics' solve that uses them.
-fn constraint_functions(
-    plan: &Plan<'_>,
-    c: &crate::plan::Constraints,
-    fl: Float,
-) -> (TokenStream, TokenStream) {
-    let (model, n, n_in) = (plan.model, plan.n, plan.n_in);
-    // One holonomic and three velocity constraints per wheel (checked by the loader).
-    let (m, nh) = (model.dependent_speeds.len(), model.dependent.len());
-    let Body {
-        stmts: h_stmts,
-        outputs: h_out,
-    } = body(&c.holonomic, n, n_in, fl);
-    let Body {
-        stmts: hj_stmts,
-        outputs: hj_out,
-    } = body(&c.holonomic_jacobian, n, n_in, fl);
-    let Body {
-        stmts: a_stmts,
-        outputs: a_out,
-    } = body(&c.matrix, n, n_in, fl);
-    let Body {
-        stmts: b_stmts,
-        outputs: b_out,
-    } = body(&c.bias, n, n_in, fl);
-    let Body {
-        stmts: x_stmts,
-        outputs: x_out,
-    } = body(&c.fused, n, n_in, fl);
-    let nu = plan.upper.len();
-    let x_m = symmetric(plan, &x_out[..nu]);
-    let x_r = &x_out[nu..nu + n];
-    let x_a = (0..m).map(|i| {
-        let cs = &x_out[nu + n + i * n..nu + n + (i + 1) * n];
-        quote!([#(#cs),*])
-    });
-    let x_b = &x_out[nu + n + m * n..];
-    let a_rows = (0..m).map(|i| {
-        let cs = &a_out[i * n..(i + 1) * n];
-        quote!([#(#cs),*])
-    });
-    let dep = &model.dependent;
-    let speeds = &model.dependent_speeds;
-    let fns = quote! {
-        /// Coordinates fixed by the wheels' holonomic constraints (solved numerically).
-        pub const DEPENDENT: [usize; #nh] = [#(#dep),*];
-        /// Speeds fixed by the wheels' velocity constraints.
-        pub const DEPENDENT_SPEEDS: [usize; #m] = [#(#speeds),*];
-
-        /// The wheels' heights `h(q)` at their contact points: zero on the constraint manifold.
-        #[inline]
-        pub fn holonomic(&self, q: &[f64; DOF]) -> Result<[f64; #nh], Error> {
-            #h_stmts
-            Ok([#(#h_out),*])
-        }
-
-        /// `∂h/∂q` over [`Model::DEPENDENT`], row-major.
-        #[inline]
-        pub fn holonomic_jacobian(&self, q: &[f64; DOF]) -> Result<[f64; #nh * #nh], Error> {
-            #hj_stmts
-            Ok([#(#hj_out),*])
-        }
-
-        /// `A(q)` of the velocity constraints `A u = 0`: per wheel the velocity of its material
-        /// contact point, components in the wheel's frame.
-        #[inline]
-        pub fn constraint_matrix(&self, q: &[f64; DOF]) -> Result<[[f64; DOF]; #m], Error> {
-            #a_stmts
-            Ok([#(#a_rows),*])
-        }
-
-        /// `b(q, u)` of the differentiated constraints `A u_dot + b = 0`.
-        #[inline]
-        pub fn constraint_bias(&self, q: &[f64; DOF], u: &[f64; DOF]) -> Result<[f64; #m], Error> {
-            #b_stmts
-            Ok([#(#b_out),*])
-        }
-
-        /// `M`, `Q − C − G`, `A` and `b` in one pass, sharing subexpressions.
-        #[inline]
-        #[allow(clippy::type_complexity)]
-        pub fn constrained_terms(&self, q: &[f64; DOF], u: &[f64; DOF], tau: &[f64; INPUTS]) -> Result<([[f64; DOF]; DOF], [f64; DOF], [[f64; DOF]; #m], [f64; #m]), Error> {
-            #x_stmts
-            Ok((#x_m, [#(#x_r),*], [#(#x_a),*], [#(#x_b),*]))
-        }
-    };
-    let solve = quote! {
-        let (m, rhs, a, b) = self.constrained_terms(q, u, tau)?;
-        // Off the constraints the accelerations mean nothing: refuse (documented tolerances).
-        crate::constrained::on_constraints(&self.holonomic(q)?, &a, u)?;
-        let mut rows = [[0.0; DOF]; crate::constrained::MAX];
-        let mut bias = [0.0; crate::constrained::MAX];
-        rows[..#m].copy_from_slice(&a);
-        bias[..#m].copy_from_slice(&b);
-        crate::constrained::solve(m, rhs, &rows, &bias, &Model::DEPENDENT_SPEEDS)
-    };
-    (fns, solve)
 }

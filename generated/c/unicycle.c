@@ -382,91 +382,6 @@ void unicycle_generalized_forces(const unicycle_model *m, const double q[UNICYCL
     out[4] = tau0;
 }
 
-double unicycle_energy(const unicycle_model *m, const double q[UNICYCLE_DOF], const double u[UNICYCLE_DOF])
-{
-    const double *k = m->k;
-    const double q1 = q[1];
-    const double s1 = sin(q1);
-    const double c1 = cos(q1);
-    const double q3 = q[3];
-    const double s3 = sin(q3);
-    const double c3 = cos(q3);
-    const double u0 = u[0];
-    const double u1 = u[1];
-    const double u2 = u[2];
-    const double u3 = u[3];
-    const double u4 = u[4];
-    const double t1 = u4 * u4;
-    const double t3 = t1 * k[18];
-    const double t6 = u3 * u3;
-    const double t7 = k[19] * t6;
-    const double t9 = u1 * u1;
-    const double t11 = t9 * k[20];
-    const double t13 = u0 * u0;
-    const double t15 = t13 * k[21];
-    const double t18 = k[17] * c1;
-    const double t19 = t15 + t18;
-    const double t20 = t11 + t19;
-    const double t21 = t7 + t20;
-    const double t22 = t3 + t21;
-    const double t23 = u3 * u0;
-    const double t25 = t23 * k[1];
-    const double t27 = c1 * k[16];
-    const double t28 = t25 + t27;
-    const double t31 = k[22] * c3;
-    const double t32 = k[1] + t31;
-    const double t33 = u1 * t32;
-    const double t35 = u4 * k[5];
-    const double t36 = t33 + t35;
-    const double t37 = u1 * t36;
-    const double t38 = t28 + t37;
-    const double t39 = c3 * t38;
-    const double t40 = t22 + t39;
-    const double t42 = k[1] * c3;
-    const double t43 = k[23] + t42;
-    const double t45 = t43 * u2;
-    const double t47 = u3 * k[8];
-    const double t49 = u0 * k[0];
-    const double t50 = t47 + t49;
-    const double t51 = u3 * k[1];
-    const double t52 = u0 * k[1];
-    const double t53 = t51 + t52;
-    const double t54 = c3 * t53;
-    const double t55 = t50 + t54;
-    const double t57 = t55 * s1;
-    const double t58 = t45 + t57;
-    const double t59 = c3 * t32;
-    const double t61 = t59 + k[24];
-    const double t62 = u2 * t61;
-    const double t63 = c1 * t62;
-    const double t65 = c3 * k[2];
-    const double t66 = k[1] + t65;
-    const double t67 = u1 * t66;
-    const double t68 = t35 + t67;
-    const double t70 = t68 * s3;
-    const double t71 = t63 + t70;
-    const double t72 = c1 * t71;
-    const double t73 = t58 - t72;
-    const double t74 = u2 * t73;
-    const double t75 = t40 + t74;
-    return t75;
-}
-
-void unicycle_contact_velocity(const unicycle_model *m, const double q[UNICYCLE_DOF], const double u[UNICYCLE_DOF], double out[UNICYCLE_NCONTACT])
-{
-    const double *k = m->k;
-    const double q2 = q[2];
-    const double s2 = sin(q2);
-    const double c2 = cos(q2);
-    const double u0 = u[0];
-    const double t2 = c2 * u0;
-    const double t4 = t2 * k[25];
-    const double t6 = u0 * s2;
-    const double t7 = k[25] * t6;
-    out[0] = t4;
-    out[1] = t7;
-}
-
 int unicycle_forward_dynamics(const unicycle_model *m, const double q[UNICYCLE_DOF], const double u[UNICYCLE_DOF], const double tau[UNICYCLE_INPUTS], double out[UNICYCLE_DOF])
 {
     int i;
@@ -693,3 +608,88 @@ int unicycle_forward_dynamics(const unicycle_model *m, const double q[UNICYCLE_D
     }
     return UNICYCLE_OK;
 }
+double unicycle_energy(const unicycle_model *m, const double q[UNICYCLE_DOF], const double u[UNICYCLE_DOF])
+{
+    const double *k = m->k;
+    const double q1 = q[1];
+    const double s1 = sin(q1);
+    const double c1 = cos(q1);
+    const double q3 = q[3];
+    const double s3 = sin(q3);
+    const double c3 = cos(q3);
+    const double u0 = u[0];
+    const double u1 = u[1];
+    const double u2 = u[2];
+    const double u3 = u[3];
+    const double u4 = u[4];
+    const double t1 = u4 * u4;
+    const double t3 = t1 * k[18];
+    const double t6 = u3 * u3;
+    const double t7 = k[19] * t6;
+    const double t9 = u1 * u1;
+    const double t11 = t9 * k[20];
+    const double t13 = u0 * u0;
+    const double t15 = t13 * k[21];
+    const double t18 = k[17] * c1;
+    const double t19 = t15 + t18;
+    const double t20 = t11 + t19;
+    const double t21 = t7 + t20;
+    const double t22 = t3 + t21;
+    const double t23 = u3 * u0;
+    const double t25 = t23 * k[1];
+    const double t27 = c1 * k[16];
+    const double t28 = t25 + t27;
+    const double t31 = k[22] * c3;
+    const double t32 = k[1] + t31;
+    const double t33 = u1 * t32;
+    const double t35 = u4 * k[5];
+    const double t36 = t33 + t35;
+    const double t37 = u1 * t36;
+    const double t38 = t28 + t37;
+    const double t39 = c3 * t38;
+    const double t40 = t22 + t39;
+    const double t42 = k[1] * c3;
+    const double t43 = k[23] + t42;
+    const double t45 = t43 * u2;
+    const double t47 = u3 * k[8];
+    const double t49 = u0 * k[0];
+    const double t50 = t47 + t49;
+    const double t51 = u3 * k[1];
+    const double t52 = u0 * k[1];
+    const double t53 = t51 + t52;
+    const double t54 = c3 * t53;
+    const double t55 = t50 + t54;
+    const double t57 = t55 * s1;
+    const double t58 = t45 + t57;
+    const double t59 = c3 * t32;
+    const double t61 = t59 + k[24];
+    const double t62 = u2 * t61;
+    const double t63 = c1 * t62;
+    const double t65 = c3 * k[2];
+    const double t66 = k[1] + t65;
+    const double t67 = u1 * t66;
+    const double t68 = t35 + t67;
+    const double t70 = t68 * s3;
+    const double t71 = t63 + t70;
+    const double t72 = c1 * t71;
+    const double t73 = t58 - t72;
+    const double t74 = u2 * t73;
+    const double t75 = t40 + t74;
+    return t75;
+}
+
+void unicycle_contact_velocity(const unicycle_model *m, const double q[UNICYCLE_DOF], const double u[UNICYCLE_DOF], double out[UNICYCLE_NCONTACT])
+{
+    const double *k = m->k;
+    const double q2 = q[2];
+    const double s2 = sin(q2);
+    const double c2 = cos(q2);
+    const double u0 = u[0];
+    const double t2 = c2 * u0;
+    const double t4 = t2 * k[25];
+    const double t6 = u0 * s2;
+    const double t7 = k[25] * t6;
+    out[0] = t4;
+    out[1] = t7;
+}
+

@@ -48,7 +48,7 @@ int unicycle_init(unicycle_model *m, const double params[UNICYCLE_NPARAMS]);
 const char *unicycle_param_names(int i);
 /* The model file's default parameters. */
 void unicycle_default_params(double params[UNICYCLE_NPARAMS]);
-/* The mass matrix M(q), row-major UNICYCLE_DOF x UNICYCLE_DOF. */
+/* The mass matrix M(q), symmetric positive definite. Row-major UNICYCLE_DOF x UNICYCLE_DOF. */
 void unicycle_mass_matrix(const unicycle_model *m, const double q[UNICYCLE_DOF], double out[UNICYCLE_DOF * UNICYCLE_DOF]);
 /* Coriolis, centrifugal and gyroscopic terms C(q, u). */
 void unicycle_coriolis(const unicycle_model *m, const double q[UNICYCLE_DOF], const double u[UNICYCLE_DOF], double out[UNICYCLE_DOF]);
@@ -56,11 +56,11 @@ void unicycle_coriolis(const unicycle_model *m, const double q[UNICYCLE_DOF], co
 void unicycle_gravity(const unicycle_model *m, const double q[UNICYCLE_DOF], double out[UNICYCLE_DOF]);
 /* Generalized forces Q(q, tau) of the inputs. */
 void unicycle_generalized_forces(const unicycle_model *m, const double q[UNICYCLE_DOF], const double tau[UNICYCLE_INPUTS], double out[UNICYCLE_DOF]);
-/* Total energy T + V. */
-double unicycle_energy(const unicycle_model *m, const double q[UNICYCLE_DOF], const double u[UNICYCLE_DOF]);
-/* Velocity of the ground contact point (from the rolling constraints). */
-void unicycle_contact_velocity(const unicycle_model *m, const double q[UNICYCLE_DOF], const double u[UNICYCLE_DOF], double out[UNICYCLE_NCONTACT]);
 /* The accelerations u_dot from M u_dot + C + G = Q (unrolled LDL^T). Returns 0, UNICYCLE_ERR_NON_FINITE for a NaN or infinite input, UNICYCLE_ERR_NOT_POSITIVE_DEFINITE when M is not positive definite; out is written only on success. */
 int unicycle_forward_dynamics(const unicycle_model *m, const double q[UNICYCLE_DOF], const double u[UNICYCLE_DOF], const double tau[UNICYCLE_INPUTS], double out[UNICYCLE_DOF]);
+/* Total energy T + V. */
+double unicycle_energy(const unicycle_model *m, const double q[UNICYCLE_DOF], const double u[UNICYCLE_DOF]);
+/* Velocity of the ground contact point, from the rolling constraints. */
+void unicycle_contact_velocity(const unicycle_model *m, const double q[UNICYCLE_DOF], const double u[UNICYCLE_DOF], double out[UNICYCLE_NCONTACT]);
 
 #endif

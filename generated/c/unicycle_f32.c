@@ -382,91 +382,6 @@ void unicycle_f32_generalized_forces(const unicycle_f32_model *m, const float q[
     out[4] = tau0;
 }
 
-float unicycle_f32_energy(const unicycle_f32_model *m, const float q[UNICYCLE_F32_DOF], const float u[UNICYCLE_F32_DOF])
-{
-    const float *k = m->k;
-    const float q1 = q[1];
-    const float s1 = sinf(q1);
-    const float c1 = cosf(q1);
-    const float q3 = q[3];
-    const float s3 = sinf(q3);
-    const float c3 = cosf(q3);
-    const float u0 = u[0];
-    const float u1 = u[1];
-    const float u2 = u[2];
-    const float u3 = u[3];
-    const float u4 = u[4];
-    const float t1 = u4 * u4;
-    const float t3 = t1 * k[18];
-    const float t6 = u3 * u3;
-    const float t7 = k[19] * t6;
-    const float t9 = u1 * u1;
-    const float t11 = t9 * k[20];
-    const float t13 = u0 * u0;
-    const float t15 = t13 * k[21];
-    const float t18 = k[17] * c1;
-    const float t19 = t15 + t18;
-    const float t20 = t11 + t19;
-    const float t21 = t7 + t20;
-    const float t22 = t3 + t21;
-    const float t23 = u3 * u0;
-    const float t25 = t23 * k[1];
-    const float t27 = c1 * k[16];
-    const float t28 = t25 + t27;
-    const float t31 = k[22] * c3;
-    const float t32 = k[1] + t31;
-    const float t33 = u1 * t32;
-    const float t35 = u4 * k[5];
-    const float t36 = t33 + t35;
-    const float t37 = u1 * t36;
-    const float t38 = t28 + t37;
-    const float t39 = c3 * t38;
-    const float t40 = t22 + t39;
-    const float t42 = k[1] * c3;
-    const float t43 = k[23] + t42;
-    const float t45 = t43 * u2;
-    const float t47 = u3 * k[8];
-    const float t49 = u0 * k[0];
-    const float t50 = t47 + t49;
-    const float t51 = u3 * k[1];
-    const float t52 = u0 * k[1];
-    const float t53 = t51 + t52;
-    const float t54 = c3 * t53;
-    const float t55 = t50 + t54;
-    const float t57 = t55 * s1;
-    const float t58 = t45 + t57;
-    const float t59 = c3 * t32;
-    const float t61 = t59 + k[24];
-    const float t62 = u2 * t61;
-    const float t63 = c1 * t62;
-    const float t65 = c3 * k[2];
-    const float t66 = k[1] + t65;
-    const float t67 = u1 * t66;
-    const float t68 = t35 + t67;
-    const float t70 = t68 * s3;
-    const float t71 = t63 + t70;
-    const float t72 = c1 * t71;
-    const float t73 = t58 - t72;
-    const float t74 = u2 * t73;
-    const float t75 = t40 + t74;
-    return t75;
-}
-
-void unicycle_f32_contact_velocity(const unicycle_f32_model *m, const float q[UNICYCLE_F32_DOF], const float u[UNICYCLE_F32_DOF], float out[UNICYCLE_F32_NCONTACT])
-{
-    const float *k = m->k;
-    const float q2 = q[2];
-    const float s2 = sinf(q2);
-    const float c2 = cosf(q2);
-    const float u0 = u[0];
-    const float t2 = c2 * u0;
-    const float t4 = t2 * k[25];
-    const float t6 = u0 * s2;
-    const float t7 = k[25] * t6;
-    out[0] = t4;
-    out[1] = t7;
-}
-
 int unicycle_f32_forward_dynamics(const unicycle_f32_model *m, const float q[UNICYCLE_F32_DOF], const float u[UNICYCLE_F32_DOF], const float tau[UNICYCLE_F32_INPUTS], float out[UNICYCLE_F32_DOF])
 {
     int i;
@@ -693,3 +608,88 @@ int unicycle_f32_forward_dynamics(const unicycle_f32_model *m, const float q[UNI
     }
     return UNICYCLE_F32_OK;
 }
+float unicycle_f32_energy(const unicycle_f32_model *m, const float q[UNICYCLE_F32_DOF], const float u[UNICYCLE_F32_DOF])
+{
+    const float *k = m->k;
+    const float q1 = q[1];
+    const float s1 = sinf(q1);
+    const float c1 = cosf(q1);
+    const float q3 = q[3];
+    const float s3 = sinf(q3);
+    const float c3 = cosf(q3);
+    const float u0 = u[0];
+    const float u1 = u[1];
+    const float u2 = u[2];
+    const float u3 = u[3];
+    const float u4 = u[4];
+    const float t1 = u4 * u4;
+    const float t3 = t1 * k[18];
+    const float t6 = u3 * u3;
+    const float t7 = k[19] * t6;
+    const float t9 = u1 * u1;
+    const float t11 = t9 * k[20];
+    const float t13 = u0 * u0;
+    const float t15 = t13 * k[21];
+    const float t18 = k[17] * c1;
+    const float t19 = t15 + t18;
+    const float t20 = t11 + t19;
+    const float t21 = t7 + t20;
+    const float t22 = t3 + t21;
+    const float t23 = u3 * u0;
+    const float t25 = t23 * k[1];
+    const float t27 = c1 * k[16];
+    const float t28 = t25 + t27;
+    const float t31 = k[22] * c3;
+    const float t32 = k[1] + t31;
+    const float t33 = u1 * t32;
+    const float t35 = u4 * k[5];
+    const float t36 = t33 + t35;
+    const float t37 = u1 * t36;
+    const float t38 = t28 + t37;
+    const float t39 = c3 * t38;
+    const float t40 = t22 + t39;
+    const float t42 = k[1] * c3;
+    const float t43 = k[23] + t42;
+    const float t45 = t43 * u2;
+    const float t47 = u3 * k[8];
+    const float t49 = u0 * k[0];
+    const float t50 = t47 + t49;
+    const float t51 = u3 * k[1];
+    const float t52 = u0 * k[1];
+    const float t53 = t51 + t52;
+    const float t54 = c3 * t53;
+    const float t55 = t50 + t54;
+    const float t57 = t55 * s1;
+    const float t58 = t45 + t57;
+    const float t59 = c3 * t32;
+    const float t61 = t59 + k[24];
+    const float t62 = u2 * t61;
+    const float t63 = c1 * t62;
+    const float t65 = c3 * k[2];
+    const float t66 = k[1] + t65;
+    const float t67 = u1 * t66;
+    const float t68 = t35 + t67;
+    const float t70 = t68 * s3;
+    const float t71 = t63 + t70;
+    const float t72 = c1 * t71;
+    const float t73 = t58 - t72;
+    const float t74 = u2 * t73;
+    const float t75 = t40 + t74;
+    return t75;
+}
+
+void unicycle_f32_contact_velocity(const unicycle_f32_model *m, const float q[UNICYCLE_F32_DOF], const float u[UNICYCLE_F32_DOF], float out[UNICYCLE_F32_NCONTACT])
+{
+    const float *k = m->k;
+    const float q2 = q[2];
+    const float s2 = sinf(q2);
+    const float c2 = cosf(q2);
+    const float u0 = u[0];
+    const float t2 = c2 * u0;
+    const float t4 = t2 * k[25];
+    const float t6 = u0 * s2;
+    const float t7 = k[25] * t6;
+    out[0] = t4;
+    out[1] = t7;
+}
+

@@ -48,7 +48,7 @@ int unicycle_f32_init(unicycle_f32_model *m, const double params[UNICYCLE_F32_NP
 const char *unicycle_f32_param_names(int i);
 /* The model file's default parameters. */
 void unicycle_f32_default_params(double params[UNICYCLE_F32_NPARAMS]);
-/* The mass matrix M(q), row-major UNICYCLE_F32_DOF x UNICYCLE_F32_DOF. */
+/* The mass matrix M(q), symmetric positive definite. Row-major UNICYCLE_F32_DOF x UNICYCLE_F32_DOF. */
 void unicycle_f32_mass_matrix(const unicycle_f32_model *m, const float q[UNICYCLE_F32_DOF], float out[UNICYCLE_F32_DOF * UNICYCLE_F32_DOF]);
 /* Coriolis, centrifugal and gyroscopic terms C(q, u). */
 void unicycle_f32_coriolis(const unicycle_f32_model *m, const float q[UNICYCLE_F32_DOF], const float u[UNICYCLE_F32_DOF], float out[UNICYCLE_F32_DOF]);
@@ -56,11 +56,11 @@ void unicycle_f32_coriolis(const unicycle_f32_model *m, const float q[UNICYCLE_F
 void unicycle_f32_gravity(const unicycle_f32_model *m, const float q[UNICYCLE_F32_DOF], float out[UNICYCLE_F32_DOF]);
 /* Generalized forces Q(q, tau) of the inputs. */
 void unicycle_f32_generalized_forces(const unicycle_f32_model *m, const float q[UNICYCLE_F32_DOF], const float tau[UNICYCLE_F32_INPUTS], float out[UNICYCLE_F32_DOF]);
-/* Total energy T + V. */
-float unicycle_f32_energy(const unicycle_f32_model *m, const float q[UNICYCLE_F32_DOF], const float u[UNICYCLE_F32_DOF]);
-/* Velocity of the ground contact point (from the rolling constraints). */
-void unicycle_f32_contact_velocity(const unicycle_f32_model *m, const float q[UNICYCLE_F32_DOF], const float u[UNICYCLE_F32_DOF], float out[UNICYCLE_F32_NCONTACT]);
 /* The accelerations u_dot from M u_dot + C + G = Q (unrolled LDL^T). Returns 0, UNICYCLE_F32_ERR_NON_FINITE for a NaN or infinite input, UNICYCLE_F32_ERR_NOT_POSITIVE_DEFINITE when M is not positive definite; out is written only on success. */
 int unicycle_f32_forward_dynamics(const unicycle_f32_model *m, const float q[UNICYCLE_F32_DOF], const float u[UNICYCLE_F32_DOF], const float tau[UNICYCLE_F32_INPUTS], float out[UNICYCLE_F32_DOF]);
+/* Total energy T + V. */
+float unicycle_f32_energy(const unicycle_f32_model *m, const float q[UNICYCLE_F32_DOF], const float u[UNICYCLE_F32_DOF]);
+/* Velocity of the ground contact point, from the rolling constraints. */
+void unicycle_f32_contact_velocity(const unicycle_f32_model *m, const float q[UNICYCLE_F32_DOF], const float u[UNICYCLE_F32_DOF], float out[UNICYCLE_F32_NCONTACT]);
 
 #endif

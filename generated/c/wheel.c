@@ -158,49 +158,6 @@ void wheel_generalized_forces(const wheel_model *m, const double q[WHEEL_DOF], c
     out[2] = t3;
 }
 
-double wheel_energy(const wheel_model *m, const double q[WHEEL_DOF], const double u[WHEEL_DOF])
-{
-    const double *k = m->k;
-    const double q1 = q[1];
-    const double s1 = sin(q1);
-    const double c1 = cos(q1);
-    const double u0 = u[0];
-    const double u1 = u[1];
-    const double u2 = u[2];
-    const double t1 = u1 * u1;
-    const double t3 = t1 * k[7];
-    const double t5 = u0 * u0;
-    const double t7 = t5 * k[8];
-    const double t10 = k[6] * c1;
-    const double t11 = t7 + t10;
-    const double t12 = t3 + t11;
-    const double t14 = u0 * s1;
-    const double t16 = t14 * k[0];
-    const double t18 = c1 * c1;
-    const double t19 = k[9] * t18;
-    const double t20 = k[8] - t19;
-    const double t22 = t20 * u2;
-    const double t23 = t16 + t22;
-    const double t24 = u2 * t23;
-    const double t25 = t12 + t24;
-    return t25;
-}
-
-void wheel_contact_velocity(const wheel_model *m, const double q[WHEEL_DOF], const double u[WHEEL_DOF], double out[WHEEL_NCONTACT])
-{
-    const double *k = m->k;
-    const double q2 = q[2];
-    const double s2 = sin(q2);
-    const double c2 = cos(q2);
-    const double u0 = u[0];
-    const double t2 = c2 * u0;
-    const double t4 = t2 * k[10];
-    const double t6 = u0 * s2;
-    const double t7 = k[10] * t6;
-    out[0] = t4;
-    out[1] = t7;
-}
-
 int wheel_forward_dynamics(const wheel_model *m, const double q[WHEEL_DOF], const double u[WHEEL_DOF], const double tau[WHEEL_INPUTS], double out[WHEEL_DOF])
 {
     int i;
@@ -275,3 +232,46 @@ int wheel_forward_dynamics(const wheel_model *m, const double q[WHEEL_DOF], cons
     }
     return WHEEL_OK;
 }
+double wheel_energy(const wheel_model *m, const double q[WHEEL_DOF], const double u[WHEEL_DOF])
+{
+    const double *k = m->k;
+    const double q1 = q[1];
+    const double s1 = sin(q1);
+    const double c1 = cos(q1);
+    const double u0 = u[0];
+    const double u1 = u[1];
+    const double u2 = u[2];
+    const double t1 = u1 * u1;
+    const double t3 = t1 * k[7];
+    const double t5 = u0 * u0;
+    const double t7 = t5 * k[8];
+    const double t10 = k[6] * c1;
+    const double t11 = t7 + t10;
+    const double t12 = t3 + t11;
+    const double t14 = u0 * s1;
+    const double t16 = t14 * k[0];
+    const double t18 = c1 * c1;
+    const double t19 = k[9] * t18;
+    const double t20 = k[8] - t19;
+    const double t22 = t20 * u2;
+    const double t23 = t16 + t22;
+    const double t24 = u2 * t23;
+    const double t25 = t12 + t24;
+    return t25;
+}
+
+void wheel_contact_velocity(const wheel_model *m, const double q[WHEEL_DOF], const double u[WHEEL_DOF], double out[WHEEL_NCONTACT])
+{
+    const double *k = m->k;
+    const double q2 = q[2];
+    const double s2 = sin(q2);
+    const double c2 = cos(q2);
+    const double u0 = u[0];
+    const double t2 = c2 * u0;
+    const double t4 = t2 * k[10];
+    const double t6 = u0 * s2;
+    const double t7 = k[10] * t6;
+    out[0] = t4;
+    out[1] = t7;
+}
+

@@ -38,7 +38,7 @@ int wheel_init(wheel_model *m, const double params[WHEEL_NPARAMS]);
 const char *wheel_param_names(int i);
 /* The model file's default parameters. */
 void wheel_default_params(double params[WHEEL_NPARAMS]);
-/* The mass matrix M(q), row-major WHEEL_DOF x WHEEL_DOF. */
+/* The mass matrix M(q), symmetric positive definite. Row-major WHEEL_DOF x WHEEL_DOF. */
 void wheel_mass_matrix(const wheel_model *m, const double q[WHEEL_DOF], double out[WHEEL_DOF * WHEEL_DOF]);
 /* Coriolis, centrifugal and gyroscopic terms C(q, u). */
 void wheel_coriolis(const wheel_model *m, const double q[WHEEL_DOF], const double u[WHEEL_DOF], double out[WHEEL_DOF]);
@@ -46,11 +46,11 @@ void wheel_coriolis(const wheel_model *m, const double q[WHEEL_DOF], const doubl
 void wheel_gravity(const wheel_model *m, const double q[WHEEL_DOF], double out[WHEEL_DOF]);
 /* Generalized forces Q(q, tau) of the inputs. */
 void wheel_generalized_forces(const wheel_model *m, const double q[WHEEL_DOF], const double tau[WHEEL_INPUTS], double out[WHEEL_DOF]);
-/* Total energy T + V. */
-double wheel_energy(const wheel_model *m, const double q[WHEEL_DOF], const double u[WHEEL_DOF]);
-/* Velocity of the ground contact point (from the rolling constraints). */
-void wheel_contact_velocity(const wheel_model *m, const double q[WHEEL_DOF], const double u[WHEEL_DOF], double out[WHEEL_NCONTACT]);
 /* The accelerations u_dot from M u_dot + C + G = Q (unrolled LDL^T). Returns 0, WHEEL_ERR_NON_FINITE for a NaN or infinite input, WHEEL_ERR_NOT_POSITIVE_DEFINITE when M is not positive definite; out is written only on success. */
 int wheel_forward_dynamics(const wheel_model *m, const double q[WHEEL_DOF], const double u[WHEEL_DOF], const double tau[WHEEL_INPUTS], double out[WHEEL_DOF]);
+/* Total energy T + V. */
+double wheel_energy(const wheel_model *m, const double q[WHEEL_DOF], const double u[WHEEL_DOF]);
+/* Velocity of the ground contact point, from the rolling constraints. */
+void wheel_contact_velocity(const wheel_model *m, const double q[WHEEL_DOF], const double u[WHEEL_DOF], double out[WHEEL_NCONTACT]);
 
 #endif

@@ -158,49 +158,6 @@ void wheel_f32_generalized_forces(const wheel_f32_model *m, const float q[WHEEL_
     out[2] = t3;
 }
 
-float wheel_f32_energy(const wheel_f32_model *m, const float q[WHEEL_F32_DOF], const float u[WHEEL_F32_DOF])
-{
-    const float *k = m->k;
-    const float q1 = q[1];
-    const float s1 = sinf(q1);
-    const float c1 = cosf(q1);
-    const float u0 = u[0];
-    const float u1 = u[1];
-    const float u2 = u[2];
-    const float t1 = u1 * u1;
-    const float t3 = t1 * k[7];
-    const float t5 = u0 * u0;
-    const float t7 = t5 * k[8];
-    const float t10 = k[6] * c1;
-    const float t11 = t7 + t10;
-    const float t12 = t3 + t11;
-    const float t14 = u0 * s1;
-    const float t16 = t14 * k[0];
-    const float t18 = c1 * c1;
-    const float t19 = k[9] * t18;
-    const float t20 = k[8] - t19;
-    const float t22 = t20 * u2;
-    const float t23 = t16 + t22;
-    const float t24 = u2 * t23;
-    const float t25 = t12 + t24;
-    return t25;
-}
-
-void wheel_f32_contact_velocity(const wheel_f32_model *m, const float q[WHEEL_F32_DOF], const float u[WHEEL_F32_DOF], float out[WHEEL_F32_NCONTACT])
-{
-    const float *k = m->k;
-    const float q2 = q[2];
-    const float s2 = sinf(q2);
-    const float c2 = cosf(q2);
-    const float u0 = u[0];
-    const float t2 = c2 * u0;
-    const float t4 = t2 * k[10];
-    const float t6 = u0 * s2;
-    const float t7 = k[10] * t6;
-    out[0] = t4;
-    out[1] = t7;
-}
-
 int wheel_f32_forward_dynamics(const wheel_f32_model *m, const float q[WHEEL_F32_DOF], const float u[WHEEL_F32_DOF], const float tau[WHEEL_F32_INPUTS], float out[WHEEL_F32_DOF])
 {
     int i;
@@ -275,3 +232,46 @@ int wheel_f32_forward_dynamics(const wheel_f32_model *m, const float q[WHEEL_F32
     }
     return WHEEL_F32_OK;
 }
+float wheel_f32_energy(const wheel_f32_model *m, const float q[WHEEL_F32_DOF], const float u[WHEEL_F32_DOF])
+{
+    const float *k = m->k;
+    const float q1 = q[1];
+    const float s1 = sinf(q1);
+    const float c1 = cosf(q1);
+    const float u0 = u[0];
+    const float u1 = u[1];
+    const float u2 = u[2];
+    const float t1 = u1 * u1;
+    const float t3 = t1 * k[7];
+    const float t5 = u0 * u0;
+    const float t7 = t5 * k[8];
+    const float t10 = k[6] * c1;
+    const float t11 = t7 + t10;
+    const float t12 = t3 + t11;
+    const float t14 = u0 * s1;
+    const float t16 = t14 * k[0];
+    const float t18 = c1 * c1;
+    const float t19 = k[9] * t18;
+    const float t20 = k[8] - t19;
+    const float t22 = t20 * u2;
+    const float t23 = t16 + t22;
+    const float t24 = u2 * t23;
+    const float t25 = t12 + t24;
+    return t25;
+}
+
+void wheel_f32_contact_velocity(const wheel_f32_model *m, const float q[WHEEL_F32_DOF], const float u[WHEEL_F32_DOF], float out[WHEEL_F32_NCONTACT])
+{
+    const float *k = m->k;
+    const float q2 = q[2];
+    const float s2 = sinf(q2);
+    const float c2 = cosf(q2);
+    const float u0 = u[0];
+    const float t2 = c2 * u0;
+    const float t4 = t2 * k[10];
+    const float t6 = u0 * s2;
+    const float t7 = k[10] * t6;
+    out[0] = t4;
+    out[1] = t7;
+}
+

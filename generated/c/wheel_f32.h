@@ -38,7 +38,7 @@ int wheel_f32_init(wheel_f32_model *m, const double params[WHEEL_F32_NPARAMS]);
 const char *wheel_f32_param_names(int i);
 /* The model file's default parameters. */
 void wheel_f32_default_params(double params[WHEEL_F32_NPARAMS]);
-/* The mass matrix M(q), row-major WHEEL_F32_DOF x WHEEL_F32_DOF. */
+/* The mass matrix M(q), symmetric positive definite. Row-major WHEEL_F32_DOF x WHEEL_F32_DOF. */
 void wheel_f32_mass_matrix(const wheel_f32_model *m, const float q[WHEEL_F32_DOF], float out[WHEEL_F32_DOF * WHEEL_F32_DOF]);
 /* Coriolis, centrifugal and gyroscopic terms C(q, u). */
 void wheel_f32_coriolis(const wheel_f32_model *m, const float q[WHEEL_F32_DOF], const float u[WHEEL_F32_DOF], float out[WHEEL_F32_DOF]);
@@ -46,11 +46,11 @@ void wheel_f32_coriolis(const wheel_f32_model *m, const float q[WHEEL_F32_DOF], 
 void wheel_f32_gravity(const wheel_f32_model *m, const float q[WHEEL_F32_DOF], float out[WHEEL_F32_DOF]);
 /* Generalized forces Q(q, tau) of the inputs. */
 void wheel_f32_generalized_forces(const wheel_f32_model *m, const float q[WHEEL_F32_DOF], const float tau[WHEEL_F32_INPUTS], float out[WHEEL_F32_DOF]);
-/* Total energy T + V. */
-float wheel_f32_energy(const wheel_f32_model *m, const float q[WHEEL_F32_DOF], const float u[WHEEL_F32_DOF]);
-/* Velocity of the ground contact point (from the rolling constraints). */
-void wheel_f32_contact_velocity(const wheel_f32_model *m, const float q[WHEEL_F32_DOF], const float u[WHEEL_F32_DOF], float out[WHEEL_F32_NCONTACT]);
 /* The accelerations u_dot from M u_dot + C + G = Q (unrolled LDL^T). Returns 0, WHEEL_F32_ERR_NON_FINITE for a NaN or infinite input, WHEEL_F32_ERR_NOT_POSITIVE_DEFINITE when M is not positive definite; out is written only on success. */
 int wheel_f32_forward_dynamics(const wheel_f32_model *m, const float q[WHEEL_F32_DOF], const float u[WHEEL_F32_DOF], const float tau[WHEEL_F32_INPUTS], float out[WHEEL_F32_DOF]);
+/* Total energy T + V. */
+float wheel_f32_energy(const wheel_f32_model *m, const float q[WHEEL_F32_DOF], const float u[WHEEL_F32_DOF]);
+/* Velocity of the ground contact point, from the rolling constraints. */
+void wheel_f32_contact_velocity(const wheel_f32_model *m, const float q[WHEEL_F32_DOF], const float u[WHEEL_F32_DOF], float out[WHEEL_F32_NCONTACT]);
 
 #endif

@@ -306,87 +306,6 @@ void wheel_frame_generalized_forces(const wheel_frame_model *m, const double q[W
     out[3] = t2;
 }
 
-double wheel_frame_energy(const wheel_frame_model *m, const double q[WHEEL_FRAME_DOF], const double u[WHEEL_FRAME_DOF])
-{
-    const double *k = m->k;
-    const double q1 = q[1];
-    const double s1 = sin(q1);
-    const double c1 = cos(q1);
-    const double q3 = q[3];
-    const double s3 = sin(q3);
-    const double c3 = cos(q3);
-    const double u0 = u[0];
-    const double u1 = u[1];
-    const double u2 = u[2];
-    const double u3 = u[3];
-    const double t2 = u3 * u3;
-    const double t3 = k[17] * t2;
-    const double t5 = u1 * u1;
-    const double t7 = t5 * k[18];
-    const double t9 = u0 * u0;
-    const double t11 = t9 * k[19];
-    const double t14 = k[16] * c1;
-    const double t15 = t11 + t14;
-    const double t16 = t7 + t15;
-    const double t17 = t3 + t16;
-    const double t18 = u3 * u0;
-    const double t20 = t18 * k[1];
-    const double t22 = c1 * k[15];
-    const double t23 = t20 + t22;
-    const double t26 = k[20] * c3;
-    const double t27 = k[1] + t26;
-    const double t28 = u1 * t27;
-    const double t29 = u1 * t28;
-    const double t30 = t23 + t29;
-    const double t31 = c3 * t30;
-    const double t32 = t17 + t31;
-    const double t35 = k[21] * u2;
-    const double t36 = c1 * u2;
-    const double t38 = t36 * k[22];
-    const double t40 = u1 * s3;
-    const double t41 = k[1] * t40;
-    const double t42 = t38 + t41;
-    const double t43 = c1 * t42;
-    const double t44 = t35 - t43;
-    const double t46 = u3 * k[7];
-    const double t48 = u0 * k[0];
-    const double t49 = t46 + t48;
-    const double t51 = t49 * s1;
-    const double t52 = t44 + t51;
-    const double t53 = u3 * k[1];
-    const double t54 = u0 * k[1];
-    const double t55 = t53 + t54;
-    const double t56 = s1 * t55;
-    const double t57 = k[1] * u2;
-    const double t58 = t56 + t57;
-    const double t60 = t40 * k[2];
-    const double t61 = t27 * u2;
-    const double t62 = c1 * t61;
-    const double t63 = t60 + t62;
-    const double t64 = c1 * t63;
-    const double t65 = t58 - t64;
-    const double t66 = c3 * t65;
-    const double t67 = t52 + t66;
-    const double t68 = u2 * t67;
-    const double t69 = t32 + t68;
-    return t69;
-}
-
-void wheel_frame_contact_velocity(const wheel_frame_model *m, const double q[WHEEL_FRAME_DOF], const double u[WHEEL_FRAME_DOF], double out[WHEEL_FRAME_NCONTACT])
-{
-    const double *k = m->k;
-    const double q2 = q[2];
-    const double s2 = sin(q2);
-    const double c2 = cos(q2);
-    const double u0 = u[0];
-    const double t2 = c2 * u0;
-    const double t4 = t2 * k[23];
-    const double t6 = u0 * s2;
-    const double t7 = k[23] * t6;
-    out[0] = t4;
-    out[1] = t7;
-}
-
 int wheel_frame_forward_dynamics(const wheel_frame_model *m, const double q[WHEEL_FRAME_DOF], const double u[WHEEL_FRAME_DOF], const double tau[WHEEL_FRAME_INPUTS], double out[WHEEL_FRAME_DOF])
 {
     int i;
@@ -573,3 +492,84 @@ int wheel_frame_forward_dynamics(const wheel_frame_model *m, const double q[WHEE
     }
     return WHEEL_FRAME_OK;
 }
+double wheel_frame_energy(const wheel_frame_model *m, const double q[WHEEL_FRAME_DOF], const double u[WHEEL_FRAME_DOF])
+{
+    const double *k = m->k;
+    const double q1 = q[1];
+    const double s1 = sin(q1);
+    const double c1 = cos(q1);
+    const double q3 = q[3];
+    const double s3 = sin(q3);
+    const double c3 = cos(q3);
+    const double u0 = u[0];
+    const double u1 = u[1];
+    const double u2 = u[2];
+    const double u3 = u[3];
+    const double t2 = u3 * u3;
+    const double t3 = k[17] * t2;
+    const double t5 = u1 * u1;
+    const double t7 = t5 * k[18];
+    const double t9 = u0 * u0;
+    const double t11 = t9 * k[19];
+    const double t14 = k[16] * c1;
+    const double t15 = t11 + t14;
+    const double t16 = t7 + t15;
+    const double t17 = t3 + t16;
+    const double t18 = u3 * u0;
+    const double t20 = t18 * k[1];
+    const double t22 = c1 * k[15];
+    const double t23 = t20 + t22;
+    const double t26 = k[20] * c3;
+    const double t27 = k[1] + t26;
+    const double t28 = u1 * t27;
+    const double t29 = u1 * t28;
+    const double t30 = t23 + t29;
+    const double t31 = c3 * t30;
+    const double t32 = t17 + t31;
+    const double t35 = k[21] * u2;
+    const double t36 = c1 * u2;
+    const double t38 = t36 * k[22];
+    const double t40 = u1 * s3;
+    const double t41 = k[1] * t40;
+    const double t42 = t38 + t41;
+    const double t43 = c1 * t42;
+    const double t44 = t35 - t43;
+    const double t46 = u3 * k[7];
+    const double t48 = u0 * k[0];
+    const double t49 = t46 + t48;
+    const double t51 = t49 * s1;
+    const double t52 = t44 + t51;
+    const double t53 = u3 * k[1];
+    const double t54 = u0 * k[1];
+    const double t55 = t53 + t54;
+    const double t56 = s1 * t55;
+    const double t57 = k[1] * u2;
+    const double t58 = t56 + t57;
+    const double t60 = t40 * k[2];
+    const double t61 = t27 * u2;
+    const double t62 = c1 * t61;
+    const double t63 = t60 + t62;
+    const double t64 = c1 * t63;
+    const double t65 = t58 - t64;
+    const double t66 = c3 * t65;
+    const double t67 = t52 + t66;
+    const double t68 = u2 * t67;
+    const double t69 = t32 + t68;
+    return t69;
+}
+
+void wheel_frame_contact_velocity(const wheel_frame_model *m, const double q[WHEEL_FRAME_DOF], const double u[WHEEL_FRAME_DOF], double out[WHEEL_FRAME_NCONTACT])
+{
+    const double *k = m->k;
+    const double q2 = q[2];
+    const double s2 = sin(q2);
+    const double c2 = cos(q2);
+    const double u0 = u[0];
+    const double t2 = c2 * u0;
+    const double t4 = t2 * k[23];
+    const double t6 = u0 * s2;
+    const double t7 = k[23] * t6;
+    out[0] = t4;
+    out[1] = t7;
+}
+

@@ -43,7 +43,7 @@ int wheel_frame_init(wheel_frame_model *m, const double params[WHEEL_FRAME_NPARA
 const char *wheel_frame_param_names(int i);
 /* The model file's default parameters. */
 void wheel_frame_default_params(double params[WHEEL_FRAME_NPARAMS]);
-/* The mass matrix M(q), row-major WHEEL_FRAME_DOF x WHEEL_FRAME_DOF. */
+/* The mass matrix M(q), symmetric positive definite. Row-major WHEEL_FRAME_DOF x WHEEL_FRAME_DOF. */
 void wheel_frame_mass_matrix(const wheel_frame_model *m, const double q[WHEEL_FRAME_DOF], double out[WHEEL_FRAME_DOF * WHEEL_FRAME_DOF]);
 /* Coriolis, centrifugal and gyroscopic terms C(q, u). */
 void wheel_frame_coriolis(const wheel_frame_model *m, const double q[WHEEL_FRAME_DOF], const double u[WHEEL_FRAME_DOF], double out[WHEEL_FRAME_DOF]);
@@ -51,11 +51,11 @@ void wheel_frame_coriolis(const wheel_frame_model *m, const double q[WHEEL_FRAME
 void wheel_frame_gravity(const wheel_frame_model *m, const double q[WHEEL_FRAME_DOF], double out[WHEEL_FRAME_DOF]);
 /* Generalized forces Q(q, tau) of the inputs. */
 void wheel_frame_generalized_forces(const wheel_frame_model *m, const double q[WHEEL_FRAME_DOF], const double tau[WHEEL_FRAME_INPUTS], double out[WHEEL_FRAME_DOF]);
-/* Total energy T + V. */
-double wheel_frame_energy(const wheel_frame_model *m, const double q[WHEEL_FRAME_DOF], const double u[WHEEL_FRAME_DOF]);
-/* Velocity of the ground contact point (from the rolling constraints). */
-void wheel_frame_contact_velocity(const wheel_frame_model *m, const double q[WHEEL_FRAME_DOF], const double u[WHEEL_FRAME_DOF], double out[WHEEL_FRAME_NCONTACT]);
 /* The accelerations u_dot from M u_dot + C + G = Q (unrolled LDL^T). Returns 0, WHEEL_FRAME_ERR_NON_FINITE for a NaN or infinite input, WHEEL_FRAME_ERR_NOT_POSITIVE_DEFINITE when M is not positive definite; out is written only on success. */
 int wheel_frame_forward_dynamics(const wheel_frame_model *m, const double q[WHEEL_FRAME_DOF], const double u[WHEEL_FRAME_DOF], const double tau[WHEEL_FRAME_INPUTS], double out[WHEEL_FRAME_DOF]);
+/* Total energy T + V. */
+double wheel_frame_energy(const wheel_frame_model *m, const double q[WHEEL_FRAME_DOF], const double u[WHEEL_FRAME_DOF]);
+/* Velocity of the ground contact point, from the rolling constraints. */
+void wheel_frame_contact_velocity(const wheel_frame_model *m, const double q[WHEEL_FRAME_DOF], const double u[WHEEL_FRAME_DOF], double out[WHEEL_FRAME_NCONTACT]);
 
 #endif

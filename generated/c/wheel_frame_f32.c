@@ -306,87 +306,6 @@ void wheel_frame_f32_generalized_forces(const wheel_frame_f32_model *m, const fl
     out[3] = t2;
 }
 
-float wheel_frame_f32_energy(const wheel_frame_f32_model *m, const float q[WHEEL_FRAME_F32_DOF], const float u[WHEEL_FRAME_F32_DOF])
-{
-    const float *k = m->k;
-    const float q1 = q[1];
-    const float s1 = sinf(q1);
-    const float c1 = cosf(q1);
-    const float q3 = q[3];
-    const float s3 = sinf(q3);
-    const float c3 = cosf(q3);
-    const float u0 = u[0];
-    const float u1 = u[1];
-    const float u2 = u[2];
-    const float u3 = u[3];
-    const float t2 = u3 * u3;
-    const float t3 = k[17] * t2;
-    const float t5 = u1 * u1;
-    const float t7 = t5 * k[18];
-    const float t9 = u0 * u0;
-    const float t11 = t9 * k[19];
-    const float t14 = k[16] * c1;
-    const float t15 = t11 + t14;
-    const float t16 = t7 + t15;
-    const float t17 = t3 + t16;
-    const float t18 = u3 * u0;
-    const float t20 = t18 * k[1];
-    const float t22 = c1 * k[15];
-    const float t23 = t20 + t22;
-    const float t26 = k[20] * c3;
-    const float t27 = k[1] + t26;
-    const float t28 = u1 * t27;
-    const float t29 = u1 * t28;
-    const float t30 = t23 + t29;
-    const float t31 = c3 * t30;
-    const float t32 = t17 + t31;
-    const float t35 = k[21] * u2;
-    const float t36 = c1 * u2;
-    const float t38 = t36 * k[22];
-    const float t40 = u1 * s3;
-    const float t41 = k[1] * t40;
-    const float t42 = t38 + t41;
-    const float t43 = c1 * t42;
-    const float t44 = t35 - t43;
-    const float t46 = u3 * k[7];
-    const float t48 = u0 * k[0];
-    const float t49 = t46 + t48;
-    const float t51 = t49 * s1;
-    const float t52 = t44 + t51;
-    const float t53 = u3 * k[1];
-    const float t54 = u0 * k[1];
-    const float t55 = t53 + t54;
-    const float t56 = s1 * t55;
-    const float t57 = k[1] * u2;
-    const float t58 = t56 + t57;
-    const float t60 = t40 * k[2];
-    const float t61 = t27 * u2;
-    const float t62 = c1 * t61;
-    const float t63 = t60 + t62;
-    const float t64 = c1 * t63;
-    const float t65 = t58 - t64;
-    const float t66 = c3 * t65;
-    const float t67 = t52 + t66;
-    const float t68 = u2 * t67;
-    const float t69 = t32 + t68;
-    return t69;
-}
-
-void wheel_frame_f32_contact_velocity(const wheel_frame_f32_model *m, const float q[WHEEL_FRAME_F32_DOF], const float u[WHEEL_FRAME_F32_DOF], float out[WHEEL_FRAME_F32_NCONTACT])
-{
-    const float *k = m->k;
-    const float q2 = q[2];
-    const float s2 = sinf(q2);
-    const float c2 = cosf(q2);
-    const float u0 = u[0];
-    const float t2 = c2 * u0;
-    const float t4 = t2 * k[23];
-    const float t6 = u0 * s2;
-    const float t7 = k[23] * t6;
-    out[0] = t4;
-    out[1] = t7;
-}
-
 int wheel_frame_f32_forward_dynamics(const wheel_frame_f32_model *m, const float q[WHEEL_FRAME_F32_DOF], const float u[WHEEL_FRAME_F32_DOF], const float tau[WHEEL_FRAME_F32_INPUTS], float out[WHEEL_FRAME_F32_DOF])
 {
     int i;
@@ -573,3 +492,84 @@ int wheel_frame_f32_forward_dynamics(const wheel_frame_f32_model *m, const float
     }
     return WHEEL_FRAME_F32_OK;
 }
+float wheel_frame_f32_energy(const wheel_frame_f32_model *m, const float q[WHEEL_FRAME_F32_DOF], const float u[WHEEL_FRAME_F32_DOF])
+{
+    const float *k = m->k;
+    const float q1 = q[1];
+    const float s1 = sinf(q1);
+    const float c1 = cosf(q1);
+    const float q3 = q[3];
+    const float s3 = sinf(q3);
+    const float c3 = cosf(q3);
+    const float u0 = u[0];
+    const float u1 = u[1];
+    const float u2 = u[2];
+    const float u3 = u[3];
+    const float t2 = u3 * u3;
+    const float t3 = k[17] * t2;
+    const float t5 = u1 * u1;
+    const float t7 = t5 * k[18];
+    const float t9 = u0 * u0;
+    const float t11 = t9 * k[19];
+    const float t14 = k[16] * c1;
+    const float t15 = t11 + t14;
+    const float t16 = t7 + t15;
+    const float t17 = t3 + t16;
+    const float t18 = u3 * u0;
+    const float t20 = t18 * k[1];
+    const float t22 = c1 * k[15];
+    const float t23 = t20 + t22;
+    const float t26 = k[20] * c3;
+    const float t27 = k[1] + t26;
+    const float t28 = u1 * t27;
+    const float t29 = u1 * t28;
+    const float t30 = t23 + t29;
+    const float t31 = c3 * t30;
+    const float t32 = t17 + t31;
+    const float t35 = k[21] * u2;
+    const float t36 = c1 * u2;
+    const float t38 = t36 * k[22];
+    const float t40 = u1 * s3;
+    const float t41 = k[1] * t40;
+    const float t42 = t38 + t41;
+    const float t43 = c1 * t42;
+    const float t44 = t35 - t43;
+    const float t46 = u3 * k[7];
+    const float t48 = u0 * k[0];
+    const float t49 = t46 + t48;
+    const float t51 = t49 * s1;
+    const float t52 = t44 + t51;
+    const float t53 = u3 * k[1];
+    const float t54 = u0 * k[1];
+    const float t55 = t53 + t54;
+    const float t56 = s1 * t55;
+    const float t57 = k[1] * u2;
+    const float t58 = t56 + t57;
+    const float t60 = t40 * k[2];
+    const float t61 = t27 * u2;
+    const float t62 = c1 * t61;
+    const float t63 = t60 + t62;
+    const float t64 = c1 * t63;
+    const float t65 = t58 - t64;
+    const float t66 = c3 * t65;
+    const float t67 = t52 + t66;
+    const float t68 = u2 * t67;
+    const float t69 = t32 + t68;
+    return t69;
+}
+
+void wheel_frame_f32_contact_velocity(const wheel_frame_f32_model *m, const float q[WHEEL_FRAME_F32_DOF], const float u[WHEEL_FRAME_F32_DOF], float out[WHEEL_FRAME_F32_NCONTACT])
+{
+    const float *k = m->k;
+    const float q2 = q[2];
+    const float s2 = sinf(q2);
+    const float c2 = cosf(q2);
+    const float u0 = u[0];
+    const float t2 = c2 * u0;
+    const float t4 = t2 * k[23];
+    const float t6 = u0 * s2;
+    const float t7 = k[23] * t6;
+    out[0] = t4;
+    out[1] = t7;
+}
+

@@ -69,7 +69,13 @@ int whipple_f32_init(whipple_f32_model *m, const double params[WHIPPLE_F32_NPARA
 const char *whipple_f32_param_names(int i);
 /* The model file's default parameters. */
 void whipple_f32_default_params(double params[WHIPPLE_F32_NPARAMS]);
-/* The mass matrix M(q), row-major WHIPPLE_F32_DOF x WHIPPLE_F32_DOF. */
+/* Constrained models: a denominator of the contact geometry vanishes or a radicand is negative. */
+#define WHIPPLE_F32_ERR_DEGENERATE (-4)
+/* forward_dynamics: q and u are off the constraints beyond the tolerances. */
+#define WHIPPLE_F32_ERR_OFF_CONSTRAINTS (-5)
+/* consistent: Newton on h(q) = 0 did not converge. */
+#define WHIPPLE_F32_ERR_NOT_CONVERGED (-6)
+/* The mass matrix M(q), symmetric positive definite. Row-major WHIPPLE_F32_DOF x WHIPPLE_F32_DOF. */
 void whipple_f32_mass_matrix(const whipple_f32_model *m, const float q[WHIPPLE_F32_DOF], float out[WHIPPLE_F32_DOF * WHIPPLE_F32_DOF]);
 /* Coriolis, centrifugal and gyroscopic terms C(q, u). */
 void whipple_f32_coriolis(const whipple_f32_model *m, const float q[WHIPPLE_F32_DOF], const float u[WHIPPLE_F32_DOF], float out[WHIPPLE_F32_DOF]);
@@ -77,27 +83,21 @@ void whipple_f32_coriolis(const whipple_f32_model *m, const float q[WHIPPLE_F32_
 void whipple_f32_gravity(const whipple_f32_model *m, const float q[WHIPPLE_F32_DOF], float out[WHIPPLE_F32_DOF]);
 /* Generalized forces Q(q, tau) of the inputs. */
 void whipple_f32_generalized_forces(const whipple_f32_model *m, const float q[WHIPPLE_F32_DOF], const float tau[WHIPPLE_F32_INPUTS], float out[WHIPPLE_F32_DOF]);
-/* Total energy T + V. */
-float whipple_f32_energy(const whipple_f32_model *m, const float q[WHIPPLE_F32_DOF], const float u[WHIPPLE_F32_DOF]);
-/* Velocity of the ground contact point (from the rolling constraints). */
-void whipple_f32_contact_velocity(const whipple_f32_model *m, const float q[WHIPPLE_F32_DOF], const float u[WHIPPLE_F32_DOF], float out[WHIPPLE_F32_NCONTACT]);
-/* Constrained models: a denominator of the contact geometry vanishes or a radicand is negative. */
-#define WHIPPLE_F32_ERR_DEGENERATE (-4)
-/* forward_dynamics: q and u are off the constraints beyond the tolerances. */
-#define WHIPPLE_F32_ERR_OFF_CONSTRAINTS (-5)
-/* consistent: Newton on h(q) = 0 did not converge. */
-#define WHIPPLE_F32_ERR_NOT_CONVERGED (-6)
 /* The wheels' heights h(q) at their contact points: zero on the constraint manifold. Returns 0, or WHIPPLE_F32_ERR_DEGENERATE at a degenerate contact geometry (a wheel lying flat); out is written only on success. */
 int whipple_f32_holonomic(const whipple_f32_model *m, const float q[WHIPPLE_F32_DOF], float out[WHIPPLE_F32_NHOLONOMIC]);
-/* dh/dq over the dependent coordinates, row-major WHIPPLE_F32_NHOLONOMIC x WHIPPLE_F32_NHOLONOMIC. Returns as whipple_f32_holonomic. */
+/* ∂h/∂q over the dependent coordinates, row-major. Row-major WHIPPLE_F32_NHOLONOMIC x WHIPPLE_F32_NHOLONOMIC. Returns 0, or WHIPPLE_F32_ERR_DEGENERATE at a degenerate contact geometry (a wheel lying flat); out is written only on success. */
 int whipple_f32_holonomic_jacobian(const whipple_f32_model *m, const float q[WHIPPLE_F32_DOF], float out[WHIPPLE_F32_NHOLONOMIC * WHIPPLE_F32_NHOLONOMIC]);
-/* A(q) of the velocity constraints A u = 0 (per wheel the velocity of its material contact point, in the wheel's frame), row-major WHIPPLE_F32_NCONSTRAINTS x WHIPPLE_F32_DOF. Returns as whipple_f32_holonomic. */
+/* A(q) of the velocity constraints A u = 0: per wheel the velocity of its material contact point, components in the wheel's frame. Row-major WHIPPLE_F32_NCONSTRAINTS x WHIPPLE_F32_DOF. Returns 0, or WHIPPLE_F32_ERR_DEGENERATE at a degenerate contact geometry (a wheel lying flat); out is written only on success. */
 int whipple_f32_constraint_matrix(const whipple_f32_model *m, const float q[WHIPPLE_F32_DOF], float out[WHIPPLE_F32_NCONSTRAINTS * WHIPPLE_F32_DOF]);
-/* b(q, u) of the differentiated constraints A u_dot + b = 0. Returns as whipple_f32_holonomic. */
+/* b(q, u) of the differentiated constraints A u_dot + b = 0. Returns 0, or WHIPPLE_F32_ERR_DEGENERATE at a degenerate contact geometry (a wheel lying flat); out is written only on success. */
 int whipple_f32_constraint_bias(const whipple_f32_model *m, const float q[WHIPPLE_F32_DOF], const float u[WHIPPLE_F32_DOF], float out[WHIPPLE_F32_NCONSTRAINTS]);
-/* Completes a state on the constraint manifold, in place: the dependent coordinates by Newton on h(q) = 0 from the values in q, then the dependent speeds from A(q) u = 0 (the other entries as given). Returns 0, WHIPPLE_F32_ERR_NON_FINITE, WHIPPLE_F32_ERR_DEGENERATE, or WHIPPLE_F32_ERR_NOT_CONVERGED when Newton does not reach max |h| <= WHIPPLE_F32_CONVERGED in 50 iterations (no contact near the coordinates given); q and u are written only on success. */
+/* Completes a state on the constraint manifold: the dependent coordinates by Newton on h(q) = 0 from the values in q, then the dependent speeds from A(q) u = 0 (the other entries as given). Returns 0, WHIPPLE_F32_ERR_NON_FINITE, WHIPPLE_F32_ERR_DEGENERATE, or WHIPPLE_F32_ERR_NOT_CONVERGED when Newton does not reach max |h| <= WHIPPLE_F32_CONVERGED in 50 iterations (no contact near the coordinates given); q and u are written only on success. */
 int whipple_f32_consistent(const whipple_f32_model *m, float q[WHIPPLE_F32_DOF], float u[WHIPPLE_F32_DOF]);
 /* The accelerations u_dot from M u_dot + C + G = Q + A^T lambda with the wheels' constraints A u_dot + b = 0 (dependent speeds eliminated). Returns 0, WHIPPLE_F32_ERR_NON_FINITE for a NaN or infinite input, WHIPPLE_F32_ERR_DEGENERATE at a degenerate contact geometry, WHIPPLE_F32_ERR_OFF_CONSTRAINTS when q and u are off h(q) = 0, A(q) u = 0 beyond the tolerances above (complete a state with whipple_f32_consistent), WHIPPLE_F32_ERR_NOT_POSITIVE_DEFINITE when the reduced mass matrix is not positive definite; out is written only on success. */
 int whipple_f32_forward_dynamics(const whipple_f32_model *m, const float q[WHIPPLE_F32_DOF], const float u[WHIPPLE_F32_DOF], const float tau[WHIPPLE_F32_INPUTS], float out[WHIPPLE_F32_DOF]);
+/* Total energy T + V. */
+float whipple_f32_energy(const whipple_f32_model *m, const float q[WHIPPLE_F32_DOF], const float u[WHIPPLE_F32_DOF]);
+/* Velocity of the ground contact point, from the rolling constraints. */
+void whipple_f32_contact_velocity(const whipple_f32_model *m, const float q[WHIPPLE_F32_DOF], const float u[WHIPPLE_F32_DOF], float out[WHIPPLE_F32_NCONTACT]);
 
 #endif

@@ -194,7 +194,7 @@ struct Constants {
     inv0: f64,
     inv4: f64,
 }
-///Operation counts of the generated functions: `mass_matrix`: 25 operations: 8 adds/subs, 13 muls, 2 negs, 2 sin_cos; `coriolis`: 112 operations: 36 adds/subs, 74 muls, 0 negs, 2 sin_cos; `gravity`: 9 operations: 1 adds/subs, 4 muls, 2 negs, 2 sin_cos; `generalized_forces`: 1 operations: 0 adds/subs, 0 muls, 1 negs, 0 sin_cos; `mass_and_rhs`: 136 operations: 46 adds/subs, 86 muls, 2 negs, 2 sin_cos; `energy`: 55 operations: 20 adds/subs, 33 muls, 0 negs, 2 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `rhs_jacobian`: 313 operations: 105 adds/subs, 200 muls, 6 negs, 2 sin_cos; `mass_matrix_derivative`: 81 operations: 25 adds/subs, 51 muls, 3 negs, 2 sin_cos; `reactions`: 193 operations: 74 adds/subs, 116 muls, 0 negs, 3 sin_cos.
+/// Operation counts of the generated functions: `mass_matrix`: 25 operations: 8 adds/subs, 13 muls, 2 negs, 2 sin_cos; `coriolis`: 112 operations: 36 adds/subs, 74 muls, 0 negs, 2 sin_cos; `gravity`: 9 operations: 1 adds/subs, 4 muls, 2 negs, 2 sin_cos; `generalized_forces`: 1 operations: 0 adds/subs, 0 muls, 1 negs, 0 sin_cos; `mass_and_rhs`: 136 operations: 46 adds/subs, 86 muls, 2 negs, 2 sin_cos; `energy`: 55 operations: 20 adds/subs, 33 muls, 0 negs, 2 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `rhs_jacobian`: 313 operations: 105 adds/subs, 200 muls, 6 negs, 2 sin_cos; `mass_matrix_derivative`: 81 operations: 25 adds/subs, 51 muls, 3 negs, 2 sin_cos; `reactions`: 193 operations: 74 adds/subs, 116 muls, 0 negs, 3 sin_cos.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Model {
     p: Params,
@@ -916,7 +916,7 @@ impl Model {
         let t75 = t40 + t74;
         t75
     }
-    ///Velocity of the ground contact point (x_dot, y_dot), from the rolling constraints.
+    /// Velocity of the ground contact point (x_dot, y_dot), from the rolling constraints.
     #[inline]
     pub fn contact_velocity(&self, q: &[f64; DOF], u: &[f64; DOF]) -> [f64; 2usize] {
         let k = &self.k;
@@ -931,6 +931,7 @@ impl Model {
     }
     /// Exact Jacobians of `r = Q − C − G`: `(∂r_i/∂q_k, ∂r_i/∂u_k, ∂r_i/∂τ_k)`.
     #[inline]
+    #[allow(clippy::type_complexity)]
     pub fn rhs_jacobian(
         &self,
         q: &[f64; DOF],
@@ -1584,8 +1585,7 @@ impl Model {
             [[0f64, 1f64], [0f64, 0f64], [0f64, 0f64], [0f64, t339], [1f64, 0f64]],
         )
     }
-    /// `D_ik = Σ_j ∂M_ij/∂q_k · u̇_j`: with [`Model::rhs_jacobian`], the linearization
-    /// `∂u̇/∂q = M⁻¹ (∂r/∂q − D)`.
+    /// `D_ik = Σ_j ∂M_ij/∂q_k · u̇_j`: with `rhs_jacobian`, the linearization `∂u̇/∂q = M⁻¹ (∂r/∂q − D)`.
     #[inline]
     pub fn mass_matrix_derivative(
         &self,
@@ -1683,7 +1683,7 @@ impl Model {
             [0f64, t88, 0f64, t97, 0f64],
         ]
     }
-    ///Reaction forces from Newton's equations, in the order of [`REACTIONS`]: joint `contact` on body `wheel` (F_X, F_Y, N), components in frame PoC; joint `axle` on body `rod` (S_X, S_Y, S_Z), components in frame WCF; joint `disk_axle` on body `disk` (Sd_X, Sd_Y, Sd_Z), components in frame DCF. The rolling model holds while the normal force is positive and the contact force stays inside the friction cone.
+    /// Reaction forces from Newton's equations, in the order of [`REACTIONS`]: joint `contact` on body `wheel` (F_X, F_Y, N), components in frame PoC; joint `axle` on body `rod` (S_X, S_Y, S_Z), components in frame WCF; joint `disk_axle` on body `disk` (Sd_X, Sd_Y, Sd_Z), components in frame DCF. The rolling model holds while the normal force is positive and the contact force stays inside the friction cone.
     #[inline]
     pub fn reactions(
         &self,
@@ -2108,7 +2108,7 @@ pub mod f32 {
         pub fn params(&self) -> &Params {
             &self.p
         }
-        /// The mass matrix `M(q)`.
+        /// The mass matrix `M(q)`, symmetric positive definite.
         #[inline(always)]
         pub fn mass_matrix(&self, q: &[f32; DOF]) -> [[f32; DOF]; DOF] {
             let k = &self.k;
@@ -2145,7 +2145,7 @@ pub mod f32 {
                 [0f32, t21, t36, 0f32, k.k5],
             ]
         }
-        /// `C(q, u)`.
+        /// Coriolis, centrifugal and gyroscopic terms `C(q, u)`.
         #[inline(always)]
         pub fn coriolis(&self, q: &[f32; DOF], u: &[f32; DOF]) -> [f32; DOF] {
             let k = &self.k;
@@ -2264,7 +2264,7 @@ pub mod f32 {
             let t131 = t130 - t125;
             [t24, t62, t102, t121, t131]
         }
-        /// `G(q)`.
+        /// Gravity terms `G(q)`.
         #[inline(always)]
         pub fn gravity(&self, q: &[f32; DOF]) -> [f32; DOF] {
             let k = &self.k;
@@ -2279,7 +2279,7 @@ pub mod f32 {
             let t13 = -t11;
             [0f32, t12, 0f32, t13, 0f32]
         }
-        /// `Q(q, tau)`.
+        /// Generalized forces `Q(q, tau)` of the inputs.
         #[inline(always)]
         pub fn generalized_forces(
             &self,
@@ -2291,7 +2291,7 @@ pub mod f32 {
             let t3 = -tau1;
             [tau1, 0f32, 0f32, t3, tau0]
         }
-        /// `M` and `Q - C - G` in one pass.
+        /// `M` and `Q - C - G` in one pass, sharing subexpressions.
         #[inline]
         pub fn mass_and_rhs(
             &self,
@@ -2449,7 +2449,9 @@ pub mod f32 {
                 [t54, t92, t131, t149, t161],
             )
         }
-        /// The accelerations, by the same unrolled LDLᵀ as the f64 model.
+        /// The accelerations `u_dot` from `M u_dot + C + G = Q`, by an unrolled LDLᵀ
+        /// solve that skips M's structural zeros. Errors on non-finite input or a mass
+        /// matrix that is not positive definite.
         #[inline]
         pub fn forward_dynamics(
             &self,

@@ -76,7 +76,7 @@ struct Constants {
     inv0: f64,
     inv1: f64,
 }
-///Operation counts of the generated functions: `mass_matrix`: 5 operations: 1 adds/subs, 3 muls, 0 negs, 1 sin_cos; `coriolis`: 16 operations: 2 adds/subs, 12 muls, 1 negs, 1 sin_cos; `gravity`: 3 operations: 0 adds/subs, 1 muls, 1 negs, 1 sin_cos; `generalized_forces`: 2 operations: 0 adds/subs, 1 muls, 0 negs, 1 sin_cos; `mass_and_rhs`: 24 operations: 6 adds/subs, 17 muls, 0 negs, 1 sin_cos; `energy`: 17 operations: 5 adds/subs, 11 muls, 0 negs, 1 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `rhs_jacobian`: 44 operations: 8 adds/subs, 30 muls, 5 negs, 1 sin_cos; `mass_matrix_derivative`: 8 operations: 1 adds/subs, 6 muls, 0 negs, 1 sin_cos; `reactions`: 36 operations: 11 adds/subs, 23 muls, 0 negs, 2 sin_cos.
+/// Operation counts of the generated functions: `mass_matrix`: 5 operations: 1 adds/subs, 3 muls, 0 negs, 1 sin_cos; `coriolis`: 16 operations: 2 adds/subs, 12 muls, 1 negs, 1 sin_cos; `gravity`: 3 operations: 0 adds/subs, 1 muls, 1 negs, 1 sin_cos; `generalized_forces`: 2 operations: 0 adds/subs, 1 muls, 0 negs, 1 sin_cos; `mass_and_rhs`: 24 operations: 6 adds/subs, 17 muls, 0 negs, 1 sin_cos; `energy`: 17 operations: 5 adds/subs, 11 muls, 0 negs, 1 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `rhs_jacobian`: 44 operations: 8 adds/subs, 30 muls, 5 negs, 1 sin_cos; `mass_matrix_derivative`: 8 operations: 1 adds/subs, 6 muls, 0 negs, 1 sin_cos; `reactions`: 36 operations: 11 adds/subs, 23 muls, 0 negs, 2 sin_cos.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Model {
     p: Params,
@@ -232,7 +232,6 @@ impl Model {
     /// Generalized forces `Q(q, tau)` of the inputs.
     #[inline(always)]
     pub fn generalized_forces(&self, q: &[f64; DOF], tau: &[f64; INPUTS]) -> [f64; DOF] {
-        let _ = q;
         let [_, q1, _] = *q;
         let (s1, _) = crate::trig::sin_cos(q1);
         let [tau0] = *tau;
@@ -338,7 +337,7 @@ impl Model {
         let t25 = t12 + t24;
         t25
     }
-    ///Velocity of the ground contact point (x_dot, y_dot), from the rolling constraints.
+    /// Velocity of the ground contact point (x_dot, y_dot), from the rolling constraints.
     #[inline]
     pub fn contact_velocity(&self, q: &[f64; DOF], u: &[f64; DOF]) -> [f64; 2usize] {
         let k = &self.k;
@@ -353,6 +352,7 @@ impl Model {
     }
     /// Exact Jacobians of `r = Q − C − G`: `(∂r_i/∂q_k, ∂r_i/∂u_k, ∂r_i/∂τ_k)`.
     #[inline]
+    #[allow(clippy::type_complexity)]
     pub fn rhs_jacobian(
         &self,
         q: &[f64; DOF],
@@ -413,8 +413,7 @@ impl Model {
             [[1f64], [0f64], [s1]],
         )
     }
-    /// `D_ik = Σ_j ∂M_ij/∂q_k · u̇_j`: with [`Model::rhs_jacobian`], the linearization
-    /// `∂u̇/∂q = M⁻¹ (∂r/∂q − D)`.
+    /// `D_ik = Σ_j ∂M_ij/∂q_k · u̇_j`: with `rhs_jacobian`, the linearization `∂u̇/∂q = M⁻¹ (∂r/∂q − D)`.
     #[inline]
     pub fn mass_matrix_derivative(
         &self,
@@ -434,7 +433,7 @@ impl Model {
         let t13 = c1 * t12;
         [[0f64, t5, 0f64], [0f64, 0f64, 0f64], [0f64, t13, 0f64]]
     }
-    ///Reaction forces from Newton's equations, in the order of [`REACTIONS`]: joint `contact` on body `wheel` (F_X, F_Y, N), components in frame PoC. The rolling model holds while the normal force is positive and the contact force stays inside the friction cone.
+    /// Reaction forces from Newton's equations, in the order of [`REACTIONS`]: joint `contact` on body `wheel` (F_X, F_Y, N), components in frame PoC. The rolling model holds while the normal force is positive and the contact force stays inside the friction cone.
     #[inline]
     pub fn reactions(
         &self,
@@ -638,7 +637,7 @@ pub mod f32 {
         pub fn params(&self) -> &Params {
             &self.p
         }
-        /// The mass matrix `M(q)`.
+        /// The mass matrix `M(q)`, symmetric positive definite.
         #[inline(always)]
         pub fn mass_matrix(&self, q: &[f32; DOF]) -> [[f32; DOF]; DOF] {
             let k = &self.k;
@@ -650,7 +649,7 @@ pub mod f32 {
             let t9 = k.k0 - t8;
             [[k.k0, 0f32, t3], [0f32, k.k1, 0f32], [t3, 0f32, t9]]
         }
-        /// `C(q, u)`.
+        /// Coriolis, centrifugal and gyroscopic terms `C(q, u)`.
         #[inline(always)]
         pub fn coriolis(&self, q: &[f32; DOF], u: &[f32; DOF]) -> [f32; DOF] {
             let k = &self.k;
@@ -674,7 +673,7 @@ pub mod f32 {
             let t24 = -t16;
             [t6, t24, t23]
         }
-        /// `G(q)`.
+        /// Gravity terms `G(q)`.
         #[inline(always)]
         pub fn gravity(&self, q: &[f32; DOF]) -> [f32; DOF] {
             let k = &self.k;
@@ -684,21 +683,20 @@ pub mod f32 {
             let t4 = -t3;
             [0f32, t4, 0f32]
         }
-        /// `Q(q, tau)`.
+        /// Generalized forces `Q(q, tau)` of the inputs.
         #[inline(always)]
         pub fn generalized_forces(
             &self,
             q: &[f32; DOF],
             tau: &[f32; INPUTS],
         ) -> [f32; DOF] {
-            let _ = q;
             let [_, q1, _] = *q;
             let (s1, _) = crate::trig::sin_cos_f32(q1);
             let [tau0] = *tau;
             let t3 = tau0 * s1;
             [tau0, 0f32, t3]
         }
-        /// `M` and `Q - C - G` in one pass.
+        /// `M` and `Q - C - G` in one pass, sharing subexpressions.
         #[inline]
         pub fn mass_and_rhs(
             &self,
@@ -736,7 +734,9 @@ pub mod f32 {
             let t36 = t35 - t31;
             ([[k.k0, 0f32, t3], [0f32, k.k1, 0f32], [t3, 0f32, t9]], [t17, t28, t36])
         }
-        /// The accelerations, by the same unrolled LDLᵀ as the f64 model.
+        /// The accelerations `u_dot` from `M u_dot + C + G = Q`, by an unrolled LDLᵀ
+        /// solve that skips M's structural zeros. Errors on non-finite input or a mass
+        /// matrix that is not positive definite.
         #[inline]
         pub fn forward_dynamics(
             &self,

@@ -146,7 +146,7 @@ struct Constants {
     /// Reciprocals of the constant pivots of M (hoisted out of `forward_dynamics`).
     inv0: f64,
 }
-///Operation counts of the generated functions: `mass_matrix`: 21 operations: 8 adds/subs, 10 muls, 1 negs, 2 sin_cos; `coriolis`: 90 operations: 29 adds/subs, 59 muls, 0 negs, 2 sin_cos; `gravity`: 9 operations: 1 adds/subs, 4 muls, 2 negs, 2 sin_cos; `generalized_forces`: 1 operations: 0 adds/subs, 0 muls, 1 negs, 0 sin_cos; `mass_and_rhs`: 109 operations: 39 adds/subs, 67 muls, 1 negs, 2 sin_cos; `energy`: 52 operations: 17 adds/subs, 33 muls, 0 negs, 2 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `rhs_jacobian`: 260 operations: 85 adds/subs, 169 muls, 4 negs, 2 sin_cos; `mass_matrix_derivative`: 61 operations: 19 adds/subs, 38 muls, 2 negs, 2 sin_cos; `reactions`: 121 operations: 46 adds/subs, 72 muls, 0 negs, 3 sin_cos.
+/// Operation counts of the generated functions: `mass_matrix`: 21 operations: 8 adds/subs, 10 muls, 1 negs, 2 sin_cos; `coriolis`: 90 operations: 29 adds/subs, 59 muls, 0 negs, 2 sin_cos; `gravity`: 9 operations: 1 adds/subs, 4 muls, 2 negs, 2 sin_cos; `generalized_forces`: 1 operations: 0 adds/subs, 0 muls, 1 negs, 0 sin_cos; `mass_and_rhs`: 109 operations: 39 adds/subs, 67 muls, 1 negs, 2 sin_cos; `energy`: 52 operations: 17 adds/subs, 33 muls, 0 negs, 2 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `rhs_jacobian`: 260 operations: 85 adds/subs, 169 muls, 4 negs, 2 sin_cos; `mass_matrix_derivative`: 61 operations: 19 adds/subs, 38 muls, 2 negs, 2 sin_cos; `reactions`: 121 operations: 46 adds/subs, 72 muls, 0 negs, 3 sin_cos.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Model {
     p: Params,
@@ -723,7 +723,7 @@ impl Model {
         let t69 = t32 + t68;
         t69
     }
-    ///Velocity of the ground contact point (x_dot, y_dot), from the rolling constraints.
+    /// Velocity of the ground contact point (x_dot, y_dot), from the rolling constraints.
     #[inline]
     pub fn contact_velocity(&self, q: &[f64; DOF], u: &[f64; DOF]) -> [f64; 2usize] {
         let k = &self.k;
@@ -738,6 +738,7 @@ impl Model {
     }
     /// Exact Jacobians of `r = Q − C − G`: `(∂r_i/∂q_k, ∂r_i/∂u_k, ∂r_i/∂τ_k)`.
     #[inline]
+    #[allow(clippy::type_complexity)]
     pub fn rhs_jacobian(
         &self,
         q: &[f64; DOF],
@@ -1283,8 +1284,7 @@ impl Model {
             [[1f64], [0f64], [0f64], [t284]],
         )
     }
-    /// `D_ik = Σ_j ∂M_ij/∂q_k · u̇_j`: with [`Model::rhs_jacobian`], the linearization
-    /// `∂u̇/∂q = M⁻¹ (∂r/∂q − D)`.
+    /// `D_ik = Σ_j ∂M_ij/∂q_k · u̇_j`: with `rhs_jacobian`, the linearization `∂u̇/∂q = M⁻¹ (∂r/∂q − D)`.
     #[inline]
     pub fn mass_matrix_derivative(
         &self,
@@ -1361,7 +1361,7 @@ impl Model {
             [0f64, t71, 0f64, t75],
         ]
     }
-    ///Reaction forces from Newton's equations, in the order of [`REACTIONS`]: joint `contact` on body `wheel` (F_X, F_Y, N), components in frame PoC; joint `axle` on body `rod` (S_X, S_Y, S_Z), components in frame WCF. The rolling model holds while the normal force is positive and the contact force stays inside the friction cone.
+    /// Reaction forces from Newton's equations, in the order of [`REACTIONS`]: joint `contact` on body `wheel` (F_X, F_Y, N), components in frame PoC; joint `axle` on body `rod` (S_X, S_Y, S_Z), components in frame WCF. The rolling model holds while the normal force is positive and the contact force stays inside the friction cone.
     #[inline]
     pub fn reactions(
         &self,
@@ -1693,7 +1693,7 @@ pub mod f32 {
         pub fn params(&self) -> &Params {
             &self.p
         }
-        /// The mass matrix `M(q)`.
+        /// The mass matrix `M(q)`, symmetric positive definite.
         #[inline(always)]
         pub fn mass_matrix(&self, q: &[f32; DOF]) -> [[f32; DOF]; DOF] {
             let k = &self.k;
@@ -1725,7 +1725,7 @@ pub mod f32 {
                 [t5, 0f32, t30, k.k7],
             ]
         }
-        /// `C(q, u)`.
+        /// Coriolis, centrifugal and gyroscopic terms `C(q, u)`.
         #[inline(always)]
         pub fn coriolis(&self, q: &[f32; DOF], u: &[f32; DOF]) -> [f32; DOF] {
             let k = &self.k;
@@ -1822,7 +1822,7 @@ pub mod f32 {
             let t107 = t89 + t106;
             [t24, t53, t88, t107]
         }
-        /// `G(q)`.
+        /// Gravity terms `G(q)`.
         #[inline(always)]
         pub fn gravity(&self, q: &[f32; DOF]) -> [f32; DOF] {
             let k = &self.k;
@@ -1837,7 +1837,7 @@ pub mod f32 {
             let t13 = -t11;
             [0f32, t12, 0f32, t13]
         }
-        /// `Q(q, tau)`.
+        /// Generalized forces `Q(q, tau)` of the inputs.
         #[inline(always)]
         pub fn generalized_forces(
             &self,
@@ -1849,7 +1849,7 @@ pub mod f32 {
             let t2 = -tau0;
             [tau0, 0f32, 0f32, t2]
         }
-        /// `M` and `Q - C - G` in one pass.
+        /// `M` and `Q - C - G` in one pass, sharing subexpressions.
         #[inline]
         pub fn mass_and_rhs(
             &self,
@@ -1979,7 +1979,9 @@ pub mod f32 {
                 [t50, t80, t114, t132],
             )
         }
-        /// The accelerations, by the same unrolled LDLᵀ as the f64 model.
+        /// The accelerations `u_dot` from `M u_dot + C + G = Q`, by an unrolled LDLᵀ
+        /// solve that skips M's structural zeros. Errors on non-finite input or a mass
+        /// matrix that is not positive definite.
         #[inline]
         pub fn forward_dynamics(
             &self,

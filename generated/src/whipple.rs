@@ -258,7 +258,7 @@ struct Constants {
     inv3: f64,
     inv5: f64,
 }
-///Operation counts of the generated functions: `mass_matrix`: 539 operations: 210 adds/subs, 325 muls, 0 negs, 4 sin_cos; `coriolis`: 617 operations: 241 adds/subs, 372 muls, 0 negs, 4 sin_cos; `gravity`: 92 operations: 32 adds/subs, 57 muls, 0 negs, 3 sin_cos; `generalized_forces`: 61 operations: 19 adds/subs, 39 muls, 0 negs, 3 sin_cos; `mass_and_rhs`: 1088 operations: 433 adds/subs, 649 muls, 2 negs, 4 sin_cos; `energy`: 345 operations: 127 adds/subs, 214 muls, 0 negs, 4 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `rhs_jacobian`: 3756 operations: 1594 adds/subs, 2114 muls, 44 negs, 4 sin_cos; `mass_matrix_derivative`: 1801 operations: 736 adds/subs, 1061 muls, 0 negs, 4 sin_cos; `reactions`: 0 operations: 0 adds/subs, 0 muls, 0 negs, 0 sin_cos; `holonomic`: 37 operations: 12 adds/subs, 21 muls, 0 negs, 3 sin_cos, 1 divs/sqrts; `constraint_matrix`: 175 operations: 60 adds/subs, 108 muls, 1 negs, 4 sin_cos, 2 divs/sqrts; `constraint_bias`: 284 operations: 102 adds/subs, 176 muls, 0 negs, 4 sin_cos, 2 divs/sqrts; `constrained_terms`: 1216 operations: 485 adds/subs, 722 muls, 3 negs, 4 sin_cos, 2 divs/sqrts.
+/// Operation counts of the generated functions: `mass_matrix`: 539 operations: 210 adds/subs, 325 muls, 0 negs, 4 sin_cos; `coriolis`: 617 operations: 241 adds/subs, 372 muls, 0 negs, 4 sin_cos; `gravity`: 92 operations: 32 adds/subs, 57 muls, 0 negs, 3 sin_cos; `generalized_forces`: 61 operations: 19 adds/subs, 39 muls, 0 negs, 3 sin_cos; `mass_and_rhs`: 1088 operations: 433 adds/subs, 649 muls, 2 negs, 4 sin_cos; `holonomic`: 37 operations: 12 adds/subs, 21 muls, 0 negs, 3 sin_cos, 1 divs/sqrts; `holonomic_jacobian`: 39 operations: 11 adds/subs, 23 muls, 0 negs, 3 sin_cos, 2 divs/sqrts; `constraint_matrix`: 175 operations: 60 adds/subs, 108 muls, 1 negs, 4 sin_cos, 2 divs/sqrts; `constraint_bias`: 284 operations: 102 adds/subs, 176 muls, 0 negs, 4 sin_cos, 2 divs/sqrts; `constrained_terms`: 1216 operations: 485 adds/subs, 722 muls, 3 negs, 4 sin_cos, 2 divs/sqrts; `energy`: 345 operations: 127 adds/subs, 214 muls, 0 negs, 4 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `rhs_jacobian`: 3756 operations: 1594 adds/subs, 2114 muls, 44 negs, 4 sin_cos; `mass_matrix_derivative`: 1801 operations: 736 adds/subs, 1061 muls, 0 negs, 4 sin_cos; `reactions`: 0 operations: 0 adds/subs, 0 muls, 0 negs, 0 sin_cos.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Model {
     p: Params,
@@ -676,6 +676,10 @@ impl Model {
     pub fn params(&self) -> &Params {
         &self.p
     }
+    /// Coordinates fixed by the wheels' holonomic constraints (solved numerically).
+    pub const DEPENDENT: [usize; 1usize] = [2usize];
+    /// Speeds fixed by the wheels' velocity constraints.
+    pub const DEPENDENT_SPEEDS: [usize; 3usize] = [0usize, 2usize, 5usize];
     /// The mass matrix `M(q)`, symmetric positive definite.
     #[inline(always)]
     pub fn mass_matrix(&self, q: &[f64; DOF]) -> [[f64; DOF]; DOF] {
@@ -3103,7 +3107,6 @@ impl Model {
     /// Generalized forces `Q(q, tau)` of the inputs.
     #[inline(always)]
     pub fn generalized_forces(&self, q: &[f64; DOF], tau: &[f64; INPUTS]) -> [f64; DOF] {
-        let _ = q;
         let k = &self.k;
         let [_, q1, q2, q3, _, _] = *q;
         let ((s1, c1), (s2, c2)) = crate::trig::sin_cos2(q1, q2);
@@ -5365,10 +5368,6 @@ impl Model {
             [t951, t1040, t1093, t1120, t1146, t1147],
         )
     }
-    /// Coordinates fixed by the wheels' holonomic constraints (solved numerically).
-    pub const DEPENDENT: [usize; 1usize] = [2usize];
-    /// Speeds fixed by the wheels' velocity constraints.
-    pub const DEPENDENT_SPEEDS: [usize; 3usize] = [0usize, 2usize, 5usize];
     /// The wheels' heights `h(q)` at their contact points: zero on the constraint manifold.
     #[inline]
     pub fn holonomic(&self, q: &[f64; DOF]) -> Result<[f64; 1usize], Error> {
@@ -5412,7 +5411,7 @@ impl Model {
         let t46 = t45 - t21;
         Ok([t46])
     }
-    /// `∂h/∂q` over [`Model::DEPENDENT`], row-major.
+    /// `∂h/∂q` over the dependent coordinates, row-major.
     #[inline]
     pub fn holonomic_jacobian(
         &self,
@@ -5460,8 +5459,7 @@ impl Model {
         let t49 = t48 - t31;
         Ok([t49])
     }
-    /// `A(q)` of the velocity constraints `A u = 0`: per wheel the velocity of its material
-    /// contact point, components in the wheel's frame.
+    /// `A(q)` of the velocity constraints `A u = 0`: per wheel the velocity of its material contact point, components in the wheel's frame.
     #[inline]
     pub fn constraint_matrix(
         &self,
@@ -8686,6 +8684,16 @@ impl Model {
             [t1241, t1265, t1273],
         ))
     }
+    /// Completes a state on the constraint manifold: the dependent coordinates by Newton on `h(q) = 0` from the values in `q`, then the dependent speeds from `A(q) u = 0` (the other entries as given).
+    /// Returns the remaining `max |h|`; errors as
+    /// `unicycle_dynamics::constrained::consistent`, which it calls.
+    pub fn consistent(
+        &self,
+        q: &mut [f64; DOF],
+        u: &mut [f64; DOF],
+    ) -> Result<f64, Error> {
+        crate::constrained::consistent(self, q, u)
+    }
     /// The accelerations `u_dot` from `M u_dot + C + G = Q + Aᵀ λ` with the wheels'
     /// constraints `A u_dot + b = 0` (dependent speeds eliminated). Errors on
     /// non-finite input, a mass matrix that is not positive definite or a
@@ -9402,7 +9410,7 @@ impl Model {
         t382 = t340 + t381;
         t382
     }
-    ///Velocity of the ground contact point (x_dot, y_dot), from the rolling constraints.
+    /// Velocity of the ground contact point (x_dot, y_dot), from the rolling constraints.
     #[inline]
     pub fn contact_velocity(&self, q: &[f64; DOF], u: &[f64; DOF]) -> [f64; 2usize] {
         let k = &self.k;
@@ -9417,6 +9425,7 @@ impl Model {
     }
     /// Exact Jacobians of `r = Q − C − G`: `(∂r_i/∂q_k, ∂r_i/∂u_k, ∂r_i/∂τ_k)`.
     #[inline]
+    #[allow(clippy::type_complexity)]
     pub fn rhs_jacobian(
         &self,
         q: &[f64; DOF],
@@ -16962,8 +16971,7 @@ impl Model {
             ],
         )
     }
-    /// `D_ik = Σ_j ∂M_ij/∂q_k · u̇_j`: with [`Model::rhs_jacobian`], the linearization
-    /// `∂u̇/∂q = M⁻¹ (∂r/∂q − D)`.
+    /// `D_ik = Σ_j ∂M_ij/∂q_k · u̇_j`: with `rhs_jacobian`, the linearization `∂u̇/∂q = M⁻¹ (∂r/∂q − D)`.
     #[inline]
     pub fn mass_matrix_derivative(
         &self,
@@ -20580,7 +20588,7 @@ impl Model {
             [0f64, t1843, t1846, t1851, 0f64, 0f64],
         ]
     }
-    ///Reaction forces: none (a wheel's contact closes a loop, so a joint's subtree also feels that contact's force).
+    /// Reaction forces: none (a wheel's contact closes a loop, so a joint's subtree also feels that contact's force).
     #[inline]
     pub fn reactions(
         &self,

@@ -6,66 +6,10 @@
 
 use std::fmt::Write as _;
 
-use super::{Prec, Sig, Unit};
+use super::{Prec, Unit};
 use crate::dag::Node;
 use crate::plan::{tolerance, Function};
-
-/// The functions only a constrained model has (its forward dynamics replaces the LDLᵀ one).
-const SIGS: [Sig; 6] = [
-    Sig {
-        ret: "int",
-        name: "holonomic",
-        args: &["q", "out_h"],
-        doc: "The wheels' heights h(q) at their contact points: zero on the constraint \
-              manifold. Returns 0, or @ERR_DEGENERATE at a degenerate contact geometry (a \
-              wheel lying flat); out is written only on success.",
-    },
-    Sig {
-        ret: "int",
-        name: "holonomic_jacobian",
-        args: &["q", "out_hj"],
-        doc: "dh/dq over the dependent coordinates, row-major @NHOLONOMIC x @NHOLONOMIC. \
-              Returns as @holonomic.",
-    },
-    Sig {
-        ret: "int",
-        name: "constraint_matrix",
-        args: &["q", "out_a"],
-        doc: "A(q) of the velocity constraints A u = 0 (per wheel the velocity of its \
-              material contact point, in the wheel's frame), row-major @NCONSTRAINTS x @DOF. \
-              Returns as @holonomic.",
-    },
-    Sig {
-        ret: "int",
-        name: "constraint_bias",
-        args: &["q", "u", "out_b"],
-        doc: "b(q, u) of the differentiated constraints A u_dot + b = 0. Returns as \
-              @holonomic.",
-    },
-    Sig {
-        ret: "int",
-        name: "consistent",
-        args: &["q_mut", "u_mut"],
-        doc: "Completes a state on the constraint manifold, in place: the dependent \
-              coordinates by Newton on h(q) = 0 from the values in q, then the dependent \
-              speeds from A(q) u = 0 (the other entries as given). Returns 0, \
-              @ERR_NON_FINITE, @ERR_DEGENERATE, or @ERR_NOT_CONVERGED when Newton does not \
-              reach max |h| <= @CONVERGED in 50 iterations (no contact near the coordinates \
-              given); q and u are written only on success.",
-    },
-    Sig {
-        ret: "int",
-        name: "forward_dynamics",
-        args: &["q", "u", "tau", "out"],
-        doc: "The accelerations u_dot from M u_dot + C + G = Q + A^T lambda with the wheels' \
-              constraints A u_dot + b = 0 (dependent speeds eliminated). Returns 0, \
-              @ERR_NON_FINITE for a NaN or infinite input, @ERR_DEGENERATE at a degenerate \
-              contact geometry, @ERR_OFF_CONSTRAINTS when q and u are off h(q) = 0, A(q) u = 0 \
-              beyond the tolerances above (complete a state with @consistent), \
-              @ERR_NOT_POSITIVE_DEFINITE when the reduced mass matrix is not positive \
-              definite; out is written only on success.",
-    },
-];
+use crate::table::Row;
 
 impl Unit<'_> {
     /// The constraint sizes, tolerances and error codes of the header.
@@ -119,8 +63,8 @@ impl Unit<'_> {
         h
     }
 
-    /// The error codes and prototypes of the constraint functions.
-    pub(super) fn constrained_declarations(&self) -> String {
+    /// The error codes of the constraint functions.
+    pub(super) fn constrained_codes(&self) -> String {
         let up = &self.upper;
         let mut h = String::new();
         let _ = writeln!(
@@ -135,20 +79,12 @@ impl Unit<'_> {
             h,
             "/* consistent: Newton on h(q) = 0 did not converge. */\n#define {up}_ERR_NOT_CONVERGED (-6)"
         );
-        for s in &SIGS {
-            let doc = s
-                .doc
-                .replace("@holonomic", &format!("{}_holonomic", self.prefix))
-                .replace("@consistent", &format!("{}_consistent", self.prefix))
-                .replace('@', &format!("{up}_"));
-            let _ = writeln!(h, "/* {doc} */\n{};", self.signature(s));
-        }
         h
     }
 
     /// A fallible function's body: each division and square root checked, `ERR_DEGENERATE`
     /// returned before anything is written.
-    fn guarded(&self, f: &Function) -> (String, Vec<String>) {
+    pub(super) fn guarded(&self, f: &Function) -> (String, Vec<String>) {
         let up = self.upper.clone();
         let zero = self.prec.lit(0.0);
         let guard = move |node: &Node, target: &str, arg: &str| {
@@ -166,28 +102,11 @@ impl Unit<'_> {
         self.body_with(f, Some(&guard))
     }
 
-    /// One fallible function: guarded body, outputs, `return OK`.
-    fn fallible(&self, sig: &Sig, f: &Function, outs_to: &str) -> String {
-        let up = &self.upper;
-        let mut c = String::new();
-        let _ = writeln!(c, "{}\n{{", self.signature(sig));
-        c.push_str(&self.unused(f, false, sig));
-        let (stmts, outs) = self.guarded(f);
-        c.push_str(&stmts);
-        if outs.is_empty() {
-            let _ = writeln!(c, "    (void){outs_to};");
-        }
-        for (i, o) in outs.iter().enumerate() {
-            let _ = writeln!(c, "    {outs_to}[{i}] = {o};");
-        }
-        let _ = writeln!(c, "    return {up}_OK;\n}}\n");
-        c
-    }
-
-    /// The constraint functions, the solver helpers and the constrained forward dynamics.
-    pub(super) fn constrained_functions(&self) -> String {
+    /// The solver's static helpers: the fused terms, the index tables, Gaussian elimination,
+    /// the reduced solve, the constraint check.
+    pub(super) fn constrained_helpers(&self) -> String {
         let plan = self.plan;
-        let Some(k) = &plan.constraints else {
+        let Some(f) = plan.get("constrained_terms") else {
             return String::new();
         };
         let model = plan.model;
@@ -208,20 +127,11 @@ impl Unit<'_> {
                 .join(", ")
         };
         let mut c = String::new();
-        for (sig, f) in [
-            (&SIGS[0], &k.holonomic),
-            (&SIGS[1], &k.holonomic_jacobian),
-            (&SIGS[2], &k.matrix),
-            (&SIGS[3], &k.bias),
-        ] {
-            c.push_str(&self.fallible(sig, f, "out"));
-        }
         // M (row-major), Q − C − G, A and b in one pass: the forward dynamics' inputs.
         let _ = writeln!(
             c,
             "/* M (row-major), Q - C - G, A and b in one pass, sharing subexpressions. */\nstatic int {p}_terms(const {p}_model *m, const {ty} q[{up}_DOF], const {ty} u[{up}_DOF], const {ty} *tau, {ty} mass[{up}_DOF * {up}_DOF], {ty} rhs[{up}_DOF], {ty} a[{up}_NCONSTRAINTS * {up}_DOF], {ty} b[{up}_NCONSTRAINTS])\n{{"
         );
-        let f = &k.fused;
         if f.consts.is_empty() {
             c.push_str("    (void)m;\n");
         }
@@ -315,7 +225,20 @@ impl Unit<'_> {
             c,
             "/* {up}_OK when max |h| and every row of A u are within the tolerances (NaN is outside). */\nstatic int {p}_on_constraints(const {ty} *h, const {ty} a[{up}_NCONSTRAINTS * {up}_DOF], const {ty} u[{up}_DOF])\n{{\n    int i, j;\n    for (i = 0; i < {up}_NHOLONOMIC; ++i) {{\n        if (!({fabs}(h[i]) <= ({ty}){up}_HOLONOMIC_TOLERANCE)) {{\n            return {up}_ERR_OFF_CONSTRAINTS;\n        }}\n    }}\n    for (i = 0; i < {up}_NCONSTRAINTS; ++i) {{\n        {ty} s = {zero}, scale = {zero};\n        for (j = 0; j < {up}_DOF; ++j) {{\n            s += a[i * {up}_DOF + j] * u[j];\n            scale += {fabs}(a[i * {up}_DOF + j] * u[j]);\n        }}\n        if (!({fabs}(s) <= ({ty}){up}_VELOCITY_TOLERANCE_ABS + ({ty}){up}_VELOCITY_TOLERANCE * scale)) {{\n            return {up}_ERR_OFF_CONSTRAINTS;\n        }}\n    }}\n    return {up}_OK;\n}}\n"
         );
-        // consistent: Newton on h(q) = 0 over the dependent coordinates, then A u = 0.
+        c
+    }
+
+    /// `consistent`: Newton on `h(q) = 0` over the dependent coordinates, then `A u = 0`.
+    pub(super) fn consistent(&self, row: &Row) -> String {
+        let plan = self.plan;
+        let model = plan.model;
+        let (p, up, ty) = (self.prefix, &self.upper, self.ty());
+        let (n, nh, m) = (plan.n, model.dependent.len(), model.dependent_speeds.len());
+        let ni = n - m.min(n);
+        let lu = nh.max(m).max(1);
+        let fabs = self.prec.fabs();
+        let zero = self.prec.lit(0.0);
+        let mut c = String::new();
         let (tight, loose) = match self.prec {
             Prec::Double => ("1e-14", "1e-12"),
             Prec::Float => ("1e-7f", "1e-6f"),
@@ -324,7 +247,7 @@ impl Unit<'_> {
         let _ = writeln!(
             c,
             "{}\n{{\n    {ty} qq[{up}_DOF], uu[{up}_DOF], lu[{lu} * {lu}], a[{up}_NCONSTRAINTS * {up}_DOF], x[{lu}];\n    {ty} residual = {zero};\n    int i, j, kk, rc;\n    for (i = 0; i < {up}_DOF; ++i) {{\n        if (!isfinite(q[i]) || !isfinite(u[i])) {{\n            return {up}_ERR_NON_FINITE;\n        }}\n        qq[i] = q[i];\n        uu[i] = u[i];\n    }}",
-            self.signature(&SIGS[4])
+            self.signature(row)
         );
         if nh > 0 {
             // In a block of its own: a model without dependent coordinates has no such locals.
@@ -343,11 +266,20 @@ impl Unit<'_> {
             c,
             "    rc = {p}_constraint_matrix(m, qq, a);\n    if (rc != {up}_OK) {{\n        return rc;\n    }}\n    for (i = 0; i < {up}_NCONSTRAINTS; ++i) {{\n        {ty} s = {zero};\n        for (kk = 0; kk < {up}_NCONSTRAINTS; ++kk) {{\n            lu[i * {lu} + kk] = a[i * {up}_DOF + {p}_dependent_speeds[kk]];\n        }}\n        for (j = 0; j < {ni}; ++j) {{\n            s += a[i * {up}_DOF + {p}_independent_speeds[j]] * uu[{p}_independent_speeds[j]];\n        }}\n        x[i] = -s;\n    }}\n    rc = {p}_lu_solve(lu, x, {up}_NCONSTRAINTS);\n    if (rc != {up}_OK) {{\n        return rc;\n    }}\n    for (kk = 0; kk < {up}_NCONSTRAINTS; ++kk) {{\n        uu[{p}_dependent_speeds[kk]] = x[kk];\n    }}\n    if (!(residual <= ({ty}){up}_CONVERGED)) {{\n        return {up}_ERR_NOT_CONVERGED;\n    }}\n    for (i = 0; i < {up}_DOF; ++i) {{\n        if (!isfinite(uu[i])) {{\n            return {up}_ERR_NOT_CONVERGED;\n        }}\n        q[i] = qq[i];\n        u[i] = uu[i];\n    }}\n    return {up}_OK;\n}}\n"
         );
-        // The forward dynamics.
+        c
+    }
+
+    /// The forward dynamics with the constraints: the fused terms, the check that the state is
+    /// on the constraints, the reduced solve.
+    pub(super) fn constrained_forward_dynamics(&self, row: &Row) -> String {
+        let plan = self.plan;
+        let (p, up, ty) = (self.prefix, &self.upper, self.ty());
+        let nh = plan.model.dependent.len();
+        let mut c = String::new();
         let _ = writeln!(
             c,
             "{}\n{{\n    {ty} mass[{up}_DOF * {up}_DOF], rhs[{up}_DOF], a[{up}_NCONSTRAINTS * {up}_DOF], b[{up}_NCONSTRAINTS], h[{nh1}];\n    int i, rc;\n    for (i = 0; i < {up}_DOF; ++i) {{\n        if (!isfinite(q[i]) || !isfinite(u[i])) {{\n            return {up}_ERR_NON_FINITE;\n        }}\n    }}\n    for (i = 0; i < {up}_INPUTS; ++i) {{\n        if (!isfinite(tau[i])) {{\n            return {up}_ERR_NON_FINITE;\n        }}\n    }}\n    rc = {p}_terms(m, q, u, tau, mass, rhs, a, b);\n    if (rc != {up}_OK) {{\n        return rc;\n    }}\n    /* Off the constraints the accelerations mean nothing: refuse. */\n    rc = {p}_holonomic(m, q, h);\n    if (rc != {up}_OK) {{\n        return rc;\n    }}\n    rc = {p}_on_constraints(h, a, u);\n    if (rc != {up}_OK) {{\n        return rc;\n    }}\n    return {p}_solve(mass, rhs, a, b, out);\n}}",
-            self.signature(&SIGS[5]),
+            self.signature(row),
             nh1 = nh.max(1)
         );
         c

@@ -5,7 +5,7 @@
 
 use std::fmt::Write as _;
 
-use super::{lit, Printer, Shape};
+use super::{lit, Printer};
 use crate::dag::Node;
 use crate::plan::tolerance;
 
@@ -17,7 +17,7 @@ fn indices(v: &[usize]) -> String {
 
 impl Printer<'_> {
     /// The guard of a constraint function's divisions and square roots.
-    fn degenerate(&self, func: &str) -> impl Fn(&Node, &str, &str) -> (String, String) {
+    pub(super) fn degenerate(&self, func: &str) -> impl Fn(&Node, &str, &str) -> (String, String) {
         let id = format!("{}:degenerate", self.name);
         let func = format!("{}_{func}", self.name);
         move |node: &Node, target: &str, arg: &str| {
@@ -34,63 +34,7 @@ impl Printer<'_> {
         }
     }
 
-    /// The constraint functions' files and the constrained forward dynamics, `(function, code)`.
-    pub(super) fn constrained_functions(&self) -> Vec<(&'static str, String)> {
-        let plan = self.plan;
-        let Some(k) = &plan.constraints else {
-            return Vec::new();
-        };
-        let model = plan.model;
-        let (n, nh, m) = (plan.n, model.dependent.len(), model.dependent_speeds.len());
-        let name = self.name;
-        let mut out = Vec::new();
-        let degenerate = format!("Errors ({name}:degenerate) at a degenerate contact geometry.");
-        for (func, ret, args, doc, f, shape) in [
-            (
-                "holonomic",
-                "h",
-                "p, q",
-                format!("The wheels' heights h(q) at their contact points, a column: zero on the\n%   constraint manifold. {degenerate}"),
-                &k.holonomic,
-                Shape::Column,
-            ),
-            (
-                "holonomic_jacobian",
-                "J",
-                "p, q",
-                format!("dh/dq over the dependent coordinates, {nh}x{nh}. {degenerate}"),
-                &k.holonomic_jacobian,
-                Shape::Rows(nh),
-            ),
-            (
-                "constraint_matrix",
-                "A",
-                "p, q",
-                format!("A(q) of the velocity constraints A u = 0, {m}x{n} (per wheel the velocity\n%   of its material contact point, in the wheel's frame). {degenerate}"),
-                &k.matrix,
-                Shape::Rows(m),
-            ),
-            (
-                "constraint_bias",
-                "b",
-                "p, q, u",
-                format!("b(q, u) of the differentiated constraints A udot + b = 0, a column.\n%   {degenerate}"),
-                &k.bias,
-                Shape::Column,
-            ),
-        ] {
-            let guard = self.degenerate(func);
-            out.push((
-                func,
-                self.function_with(ret, func, args, &doc, f, shape, Some(&guard)),
-            ));
-        }
-        out.push(("consistent", self.consistent()));
-        out.push(("forward_dynamics", self.constrained_forward_dynamics()));
-        out
-    }
-
-    fn consistent(&self) -> String {
+    pub(super) fn consistent(&self) -> String {
         let model = self.plan.model;
         let name = self.name;
         let free: Vec<usize> = (0..self.plan.n)
@@ -134,9 +78,9 @@ impl Printer<'_> {
         s
     }
 
-    fn constrained_forward_dynamics(&self) -> String {
+    pub(super) fn constrained_forward_dynamics(&self) -> String {
         let plan = self.plan;
-        let Some(k) = &plan.constraints else {
+        let Some(f) = plan.get("constrained_terms") else {
             return String::new();
         };
         let model = plan.model;
@@ -162,7 +106,6 @@ impl Printer<'_> {
             s,
             "if ~all(isfinite([q(:); u(:); tau(:)]))\n  error('{name}:nonFinite', '{name}_forward_dynamics: q, u or tau is not finite');\nend"
         );
-        let f = &k.fused;
         if !f.consts.is_empty() {
             s.push_str(&self.roots());
         }

@@ -1,5 +1,5 @@
 function b = whipple_constraint_bias(p, q, u)
-%WHIPPLE_CONSTRAINT_BIAS b(q, u) of the differentiated constraints A udot + b = 0, a column.
+%WHIPPLE_CONSTRAINT_BIAS b(q, u) of the differentiated constraints A u_dot + b = 0. A column.
 %   Errors (whipple:degenerate) at a degenerate contact geometry.
 %   p: parameters (whipple_default_params); q = [yaw; lean; pitch; steer; rear_wheel; front_wheel] and u = d/dt q
 %   are columns; tau = [lean_torque; steer_torque].

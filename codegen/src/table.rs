@@ -1,0 +1,447 @@
+//! The generated functions, one row each: its name, arguments, outputs, whether it can fail,
+//! which models have it, its documentation and how its outputs are built from the IR. The
+//! plan builds every row's function; the Rust (f64 and f32), C and MATLAB printers and the
+//! CLI's interpreted tapes read the rows. A new generated function is one row here.
+
+use unicycle_derive::graph::Id;
+use unicycle_derive::ir::Var;
+use unicycle_derive::{Error, Lowered};
+
+/// An argument of a generated function (besides the model).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Arg {
+    Q,
+    U,
+    Tau,
+    Udot,
+}
+
+/// A length in an output's shape.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Len {
+    Dof,
+    Inputs,
+    /// The contact coordinates' rates (two, or none for a fixed base).
+    Contact,
+    /// The holonomic constraints (dependent coordinates).
+    Holonomic,
+    /// The velocity constraints (dependent speeds).
+    Constraints,
+    /// The joints' reaction force components.
+    Reactions,
+}
+
+/// One output of a generated function.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Out {
+    Scalar,
+    /// The symmetric mass matrix, from its upper triangle.
+    Symmetric,
+    Vector(Len),
+    /// Rows × columns (Rust: an array of rows; C: row-major; MATLAB: a matrix).
+    Grid(Len, Len),
+    /// Rows × columns flattened row-major (Rust: one array; C: row-major; MATLAB: a matrix).
+    Flat(Len, Len),
+}
+
+/// Which models have a function.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum When {
+    Always,
+    /// Models with rolling `[[wheels]]` (constraint functions).
+    Constrained,
+}
+
+/// How a function's body is made.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    /// Straight-line code over the outputs' roots.
+    Straight,
+    /// The accelerations: the LDLᵀ solve, or with constraints the elimination of the
+    /// dependent speeds (per language).
+    ForwardDynamics,
+    /// Completing a state on the constraint manifold (per language).
+    Consistent,
+}
+
+/// What a row's roots are built from: the IR and the rows of `r = Q − C − G`.
+pub struct Ctx {
+    pub ir: Lowered,
+    pub n: usize,
+    pub n_in: usize,
+    /// Upper-triangle entries of M, in the order of a [`Out::Symmetric`] output.
+    pub upper: Vec<(usize, usize)>,
+    /// `r = Q − C − G`.
+    pub rhs: Vec<Id>,
+}
+
+type Roots = fn(&mut Ctx) -> Result<Vec<Id>, Error>;
+
+/// One generated function.
+pub struct Row {
+    pub name: &'static str,
+    pub args: &'static [Arg],
+    pub outs: &'static [Out],
+    /// Returns an error (Rust `Result`, C `int`, MATLAB `error`) rather than a value only.
+    pub fallible: bool,
+    pub when: When,
+    /// Part of the C and MATLAB API (else Rust only: building blocks and analysis).
+    pub foreign: bool,
+    /// In the Rust f32 twin too.
+    pub f32: bool,
+    /// Small and called in inner loops: Rust `#[inline(always)]`.
+    pub always_inline: bool,
+    /// MATLAB: the output variable's name.
+    pub matlab_out: &'static str,
+    /// What it computes, in a sentence or two (Markdown code in backticks, stripped for C and
+    /// MATLAB).
+    pub doc: &'static str,
+    pub kind: Kind,
+    /// The outputs' roots, in order ([`Kind::Straight`] only).
+    pub roots: Option<Roots>,
+}
+
+impl Row {
+    pub fn has(&self, a: Arg) -> bool {
+        self.args.contains(&a)
+    }
+
+    /// Whether a model with or without constraints has this function.
+    pub fn applies(&self, constrained: bool) -> bool {
+        match self.when {
+            When::Always => true,
+            When::Constrained => constrained,
+        }
+    }
+
+    /// The doc without Markdown code marks (for C and MATLAB comments).
+    pub fn plain_doc(&self) -> String {
+        self.doc.replace('`', "")
+    }
+}
+
+fn mass(c: &mut Ctx) -> Result<Vec<Id>, Error> {
+    Ok(c.upper.iter().map(|&(i, j)| c.ir.rows.mass[i][j]).collect())
+}
+
+fn constraints(c: &Ctx) -> Result<&unicycle_derive::constrained::ConstraintRows, Error> {
+    c.ir.constraints
+        .as_ref()
+        .ok_or_else(|| Error::Derivation("a constraint function of a model without wheels".into()))
+}
+
+const Q: &[Arg] = &[Arg::Q];
+const QU: &[Arg] = &[Arg::Q, Arg::U];
+const QT: &[Arg] = &[Arg::Q, Arg::Tau];
+const QUT: &[Arg] = &[Arg::Q, Arg::U, Arg::Tau];
+const QA: &[Arg] = &[Arg::Q, Arg::Udot];
+const QUA: &[Arg] = &[Arg::Q, Arg::U, Arg::Udot];
+
+/// Every generated function, in the order the plan builds them (which numbers the hoisted
+/// constants) and the printers print them.
+pub const ROWS: &[Row] = &[
+    Row {
+        name: "mass_matrix",
+        args: Q,
+        outs: &[Out::Symmetric],
+        fallible: false,
+        when: When::Always,
+        foreign: true,
+        f32: true,
+        always_inline: true,
+        matlab_out: "M",
+        doc: "The mass matrix `M(q)`, symmetric positive definite.",
+        kind: Kind::Straight,
+        roots: Some(mass),
+    },
+    Row {
+        name: "coriolis",
+        args: QU,
+        outs: &[Out::Vector(Len::Dof)],
+        fallible: false,
+        when: When::Always,
+        foreign: true,
+        f32: true,
+        always_inline: true,
+        matlab_out: "C",
+        doc: "Coriolis, centrifugal and gyroscopic terms `C(q, u)`.",
+        kind: Kind::Straight,
+        roots: Some(|c| Ok(c.ir.rows.coriolis.clone())),
+    },
+    Row {
+        name: "gravity",
+        args: Q,
+        outs: &[Out::Vector(Len::Dof)],
+        fallible: false,
+        when: When::Always,
+        foreign: true,
+        f32: true,
+        always_inline: true,
+        matlab_out: "G",
+        doc: "Gravity terms `G(q)`.",
+        kind: Kind::Straight,
+        roots: Some(|c| Ok(c.ir.rows.gravity.clone())),
+    },
+    Row {
+        name: "generalized_forces",
+        args: QT,
+        outs: &[Out::Vector(Len::Dof)],
+        fallible: false,
+        when: When::Always,
+        foreign: true,
+        f32: true,
+        always_inline: true,
+        matlab_out: "Q",
+        doc: "Generalized forces `Q(q, tau)` of the inputs.",
+        kind: Kind::Straight,
+        roots: Some(|c| Ok(c.ir.rows.forces.clone())),
+    },
+    Row {
+        name: "mass_and_rhs",
+        args: QUT,
+        outs: &[Out::Symmetric, Out::Vector(Len::Dof)],
+        fallible: false,
+        when: When::Always,
+        foreign: false,
+        f32: true,
+        always_inline: false,
+        matlab_out: "",
+        doc: "`M` and `Q - C - G` in one pass, sharing subexpressions.",
+        kind: Kind::Straight,
+        roots: Some(|c| {
+            let mut r = mass(c)?;
+            r.extend(&c.rhs);
+            Ok(r)
+        }),
+    },
+    Row {
+        name: "holonomic",
+        args: Q,
+        outs: &[Out::Vector(Len::Holonomic)],
+        fallible: true,
+        when: When::Constrained,
+        foreign: true,
+        f32: false,
+        always_inline: false,
+        matlab_out: "h",
+        doc: "The wheels' heights `h(q)` at their contact points: zero on the constraint \
+              manifold.",
+        kind: Kind::Straight,
+        roots: Some(|c| Ok(constraints(c)?.height.clone())),
+    },
+    Row {
+        name: "holonomic_jacobian",
+        args: Q,
+        outs: &[Out::Flat(Len::Holonomic, Len::Holonomic)],
+        fallible: true,
+        when: When::Constrained,
+        foreign: true,
+        f32: false,
+        always_inline: false,
+        matlab_out: "J",
+        doc: "`∂h/∂q` over the dependent coordinates, row-major.",
+        kind: Kind::Straight,
+        roots: Some(|c| {
+            Ok(constraints(c)?
+                .height_jac
+                .iter()
+                .flatten()
+                .copied()
+                .collect())
+        }),
+    },
+    Row {
+        name: "constraint_matrix",
+        args: Q,
+        outs: &[Out::Grid(Len::Constraints, Len::Dof)],
+        fallible: true,
+        when: When::Constrained,
+        foreign: true,
+        f32: false,
+        always_inline: false,
+        matlab_out: "A",
+        doc: "`A(q)` of the velocity constraints `A u = 0`: per wheel the velocity of its \
+              material contact point, components in the wheel's frame.",
+        kind: Kind::Straight,
+        roots: Some(|c| Ok(constraints(c)?.a.iter().flatten().copied().collect())),
+    },
+    Row {
+        name: "constraint_bias",
+        args: QU,
+        outs: &[Out::Vector(Len::Constraints)],
+        fallible: true,
+        when: When::Constrained,
+        foreign: true,
+        f32: false,
+        always_inline: false,
+        matlab_out: "b",
+        doc: "`b(q, u)` of the differentiated constraints `A u_dot + b = 0`.",
+        kind: Kind::Straight,
+        roots: Some(|c| Ok(constraints(c)?.b.clone())),
+    },
+    Row {
+        name: "constrained_terms",
+        args: QUT,
+        outs: &[
+            Out::Symmetric,
+            Out::Vector(Len::Dof),
+            Out::Grid(Len::Constraints, Len::Dof),
+            Out::Vector(Len::Constraints),
+        ],
+        fallible: true,
+        when: When::Constrained,
+        foreign: false,
+        f32: false,
+        always_inline: false,
+        matlab_out: "",
+        doc: "`M`, `Q − C − G`, `A` and `b` in one pass, sharing subexpressions.",
+        kind: Kind::Straight,
+        roots: Some(|c| {
+            let mut r = mass(c)?;
+            r.extend(&c.rhs);
+            let k = constraints(c)?;
+            r.extend(k.a.iter().flatten());
+            r.extend(&k.b);
+            Ok(r)
+        }),
+    },
+    Row {
+        name: "consistent",
+        args: &[],
+        outs: &[],
+        fallible: true,
+        when: When::Constrained,
+        foreign: true,
+        f32: false,
+        always_inline: false,
+        matlab_out: "[q, u]",
+        doc: "Completes a state on the constraint manifold: the dependent coordinates by \
+              Newton on `h(q) = 0` from the values in `q`, then the dependent speeds from \
+              `A(q) u = 0` (the other entries as given).",
+        kind: Kind::Consistent,
+        roots: None,
+    },
+    Row {
+        name: "forward_dynamics",
+        args: QUT,
+        outs: &[Out::Vector(Len::Dof)],
+        fallible: true,
+        when: When::Always,
+        foreign: true,
+        f32: true,
+        always_inline: false,
+        matlab_out: "udot",
+        doc: "The accelerations `u_dot`.",
+        kind: Kind::ForwardDynamics,
+        roots: None,
+    },
+    Row {
+        name: "energy",
+        args: QU,
+        outs: &[Out::Scalar],
+        fallible: false,
+        when: When::Always,
+        foreign: true,
+        f32: true,
+        always_inline: false,
+        matlab_out: "E",
+        doc: "Total energy `T + V`.",
+        kind: Kind::Straight,
+        roots: Some(|c| Ok(vec![c.ir.energy])),
+    },
+    Row {
+        name: "contact_velocity",
+        args: QU,
+        outs: &[Out::Vector(Len::Contact)],
+        fallible: false,
+        when: When::Always,
+        foreign: true,
+        f32: true,
+        always_inline: false,
+        matlab_out: "v",
+        doc: "Velocity of the ground contact point, from the rolling constraints.",
+        kind: Kind::Straight,
+        roots: Some(|c| Ok(c.ir.contact_rates.clone())),
+    },
+    Row {
+        name: "rhs_jacobian",
+        args: QUT,
+        outs: &[
+            Out::Grid(Len::Dof, Len::Dof),
+            Out::Grid(Len::Dof, Len::Dof),
+            Out::Grid(Len::Dof, Len::Inputs),
+        ],
+        fallible: false,
+        when: When::Always,
+        foreign: false,
+        f32: false,
+        always_inline: false,
+        matlab_out: "",
+        doc: "Exact Jacobians of `r = Q − C − G`: `(∂r_i/∂q_k, ∂r_i/∂u_k, ∂r_i/∂τ_k)`.",
+        kind: Kind::Straight,
+        roots: Some(|c| {
+            let (n, n_in) = (c.n, c.n_in);
+            let mut out = Vec::new();
+            for vars in [
+                (0..n).map(Var::Coord).collect::<Vec<_>>(),
+                (0..n).map(Var::Rate).collect(),
+                (0..n_in).map(Var::Input).collect(),
+            ] {
+                for i in 0..n {
+                    for &v in &vars {
+                        out.push(c.ir.partial(c.rhs[i], v)?);
+                    }
+                }
+            }
+            Ok(out)
+        }),
+    },
+    Row {
+        name: "mass_matrix_derivative",
+        args: QA,
+        outs: &[Out::Grid(Len::Dof, Len::Dof)],
+        fallible: false,
+        when: When::Always,
+        foreign: false,
+        f32: false,
+        always_inline: false,
+        matlab_out: "",
+        doc: "`D_ik = Σ_j ∂M_ij/∂q_k · u̇_j`: with `rhs_jacobian`, the linearization \
+              `∂u̇/∂q = M⁻¹ (∂r/∂q − D)`.",
+        kind: Kind::Straight,
+        roots: Some(|c| {
+            let n = c.n;
+            let mut out = Vec::new();
+            for i in 0..n {
+                for k in 0..n {
+                    let mut terms = Vec::new();
+                    for j in 0..n {
+                        let d = c.ir.partial(c.ir.rows.mass[i][j], Var::Coord(k))?;
+                        terms.push((1, d, Some(Var::Accel(j))));
+                    }
+                    out.push(c.ir.combine(&terms)?);
+                }
+            }
+            Ok(out)
+        }),
+    },
+    Row {
+        name: "reactions",
+        args: QUA,
+        outs: &[Out::Vector(Len::Reactions)],
+        fallible: false,
+        when: When::Always,
+        foreign: false,
+        f32: false,
+        always_inline: false,
+        matlab_out: "",
+        doc: "Reaction forces from Newton's equations.",
+        kind: Kind::Straight,
+        roots: Some(|c| Ok(c.ir.reactions.iter().flatten().copied().collect())),
+    },
+];
+
+/// The row of a function by name.
+pub fn row(name: &str) -> Option<&'static Row> {
+    ROWS.iter().find(|r| r.name == name)
+}
