@@ -48,6 +48,8 @@ pub enum Out {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum When {
     Always,
+    /// Models without rolling `[[wheels]]` (a tree: no constraint forces).
+    Unconstrained,
     /// Models with rolling `[[wheels]]` (constraint functions).
     Constrained,
 }
@@ -110,6 +112,7 @@ impl Row {
     pub fn applies(&self, constrained: bool) -> bool {
         match self.when {
             When::Always => true,
+            When::Unconstrained => !constrained,
             When::Constrained => constrained,
         }
     }
@@ -334,6 +337,35 @@ pub const ROWS: &[Row] = &[
         doc: "The accelerations `u_dot`.",
         kind: Kind::ForwardDynamics,
         roots: None,
+    },
+    Row {
+        name: "inverse_dynamics",
+        args: QUA,
+        outs: &[Out::Vector(Len::Dof)],
+        fallible: false,
+        when: When::Unconstrained,
+        foreign: true,
+        f32: true,
+        always_inline: false,
+        matlab_out: "f",
+        doc: "Inverse dynamics: the generalized forces `M(q) u_dot + C(q, u) + G(q)` that \
+              produce the accelerations `u_dot` (equal to `generalized_forces` of the inputs \
+              that `forward_dynamics` turns into them).",
+        kind: Kind::Straight,
+        roots: Some(|c| {
+            let n = c.n;
+            let rows = c.ir.rows.clone();
+            (0..n)
+                .map(|i| {
+                    let mut terms: Vec<_> = (0..n)
+                        .map(|j| (1, rows.mass[i][j], Some(Var::Accel(j))))
+                        .collect();
+                    terms.push((1, rows.coriolis[i], None));
+                    terms.push((1, rows.gravity[i], None));
+                    c.ir.combine(&terms)
+                })
+                .collect()
+        }),
     },
     Row {
         name: "energy",

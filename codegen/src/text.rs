@@ -171,8 +171,8 @@ pub struct Statements<'a> {
     pub guard: Option<&'a Guard>,
 }
 
-/// A planned function's body: the loads of the angles (with their sin and cos), speeds and
-/// inputs it uses, one statement per operation; and one expression per output.
+/// A planned function's body: the loads of the angles (with their sin and cos), speeds,
+/// inputs and accelerations it uses, one statement per operation; and one expression per output.
 pub fn body(f: &Function, sp: &Spelling<'_>, st: &Statements<'_>) -> (String, Vec<String>) {
     let mut s = String::new();
     let line = |s: &mut String, target: &str, e: &str| {
@@ -196,6 +196,9 @@ pub fn body(f: &Function, sp: &Spelling<'_>, st: &Statements<'_>) -> (String, Ve
     }
     for &i in &f.inputs {
         line(&mut s, &format!("tau{i}"), &(st.element)("tau", i));
+    }
+    for &i in &f.accels {
+        line(&mut s, &format!("a{i}"), &(st.element)("udot", i));
     }
     for &id in &f.live {
         if let Some(r) = rhs(&f.dag, id, sp) {

@@ -58,6 +58,8 @@ void unicycle_gravity(const unicycle_model *m, const double q[UNICYCLE_DOF], dou
 void unicycle_generalized_forces(const unicycle_model *m, const double q[UNICYCLE_DOF], const double tau[UNICYCLE_INPUTS], double out[UNICYCLE_DOF]);
 /* The accelerations u_dot from M u_dot + C + G = Q (unrolled LDL^T). Returns 0, UNICYCLE_ERR_NON_FINITE for a NaN or infinite input, UNICYCLE_ERR_NOT_POSITIVE_DEFINITE when M is not positive definite; out is written only on success. */
 int unicycle_forward_dynamics(const unicycle_model *m, const double q[UNICYCLE_DOF], const double u[UNICYCLE_DOF], const double tau[UNICYCLE_INPUTS], double out[UNICYCLE_DOF]);
+/* Inverse dynamics: the generalized forces M(q) u_dot + C(q, u) + G(q) that produce the accelerations u_dot (equal to generalized_forces of the inputs that forward_dynamics turns into them). */
+void unicycle_inverse_dynamics(const unicycle_model *m, const double q[UNICYCLE_DOF], const double u[UNICYCLE_DOF], const double udot[UNICYCLE_DOF], double out[UNICYCLE_DOF]);
 /* Total energy T + V. */
 double unicycle_energy(const unicycle_model *m, const double q[UNICYCLE_DOF], const double u[UNICYCLE_DOF]);
 /* Velocity of the ground contact point, from the rolling constraints. */

@@ -58,6 +58,8 @@ void unicycle_f32_gravity(const unicycle_f32_model *m, const float q[UNICYCLE_F3
 void unicycle_f32_generalized_forces(const unicycle_f32_model *m, const float q[UNICYCLE_F32_DOF], const float tau[UNICYCLE_F32_INPUTS], float out[UNICYCLE_F32_DOF]);
 /* The accelerations u_dot from M u_dot + C + G = Q (unrolled LDL^T). Returns 0, UNICYCLE_F32_ERR_NON_FINITE for a NaN or infinite input, UNICYCLE_F32_ERR_NOT_POSITIVE_DEFINITE when M is not positive definite; out is written only on success. */
 int unicycle_f32_forward_dynamics(const unicycle_f32_model *m, const float q[UNICYCLE_F32_DOF], const float u[UNICYCLE_F32_DOF], const float tau[UNICYCLE_F32_INPUTS], float out[UNICYCLE_F32_DOF]);
+/* Inverse dynamics: the generalized forces M(q) u_dot + C(q, u) + G(q) that produce the accelerations u_dot (equal to generalized_forces of the inputs that forward_dynamics turns into them). */
+void unicycle_f32_inverse_dynamics(const unicycle_f32_model *m, const float q[UNICYCLE_F32_DOF], const float u[UNICYCLE_F32_DOF], const float udot[UNICYCLE_F32_DOF], float out[UNICYCLE_F32_DOF]);
 /* Total energy T + V. */
 float unicycle_f32_energy(const unicycle_f32_model *m, const float q[UNICYCLE_F32_DOF], const float u[UNICYCLE_F32_DOF]);
 /* Velocity of the ground contact point, from the rolling constraints. */

@@ -232,6 +232,56 @@ int wheel_forward_dynamics(const wheel_model *m, const double q[WHEEL_DOF], cons
     }
     return WHEEL_OK;
 }
+void wheel_inverse_dynamics(const wheel_model *m, const double q[WHEEL_DOF], const double u[WHEEL_DOF], const double udot[WHEEL_DOF], double out[WHEEL_DOF])
+{
+    const double *k = m->k;
+    const double q1 = q[1];
+    const double s1 = sin(q1);
+    const double c1 = cos(q1);
+    const double u0 = u[0];
+    const double u1 = u[1];
+    const double u2 = u[2];
+    const double a0 = udot[0];
+    const double a1 = udot[1];
+    const double a2 = udot[2];
+    const double t2 = a0 * k[0];
+    const double t5 = a2 * s1;
+    const double t6 = k[0] * t5;
+    const double t10 = u1 * c1;
+    const double t11 = u2 * t10;
+    const double t13 = t11 * k[3];
+    const double t14 = t6 + t13;
+    const double t15 = t2 + t14;
+    const double t18 = a1 * k[1];
+    const double t20 = c1 * u0;
+    const double t21 = u2 * t20;
+    const double t22 = k[0] * t21;
+    const double t23 = t18 - t22;
+    const double t24 = u2 * c1;
+    const double t25 = u2 * t24;
+    const double t27 = t25 * k[2];
+    const double t29 = t27 + k[6];
+    const double t30 = s1 * t29;
+    const double t31 = t23 - t30;
+    const double t32 = k[0] * a2;
+    const double t33 = a0 * s1;
+    const double t34 = k[0] * t33;
+    const double t35 = t32 + t34;
+    const double t36 = a2 * c1;
+    const double t37 = k[2] * t36;
+    const double t39 = u0 * k[4];
+    const double t41 = s1 * u2;
+    const double t42 = k[5] * t41;
+    const double t43 = t39 + t42;
+    const double t44 = u1 * t43;
+    const double t45 = t44 - t37;
+    const double t46 = c1 * t45;
+    const double t47 = t35 + t46;
+    out[0] = t15;
+    out[1] = t31;
+    out[2] = t47;
+}
+
 double wheel_energy(const wheel_model *m, const double q[WHEEL_DOF], const double u[WHEEL_DOF])
 {
     const double *k = m->k;

@@ -48,6 +48,8 @@ void wheel_gravity(const wheel_model *m, const double q[WHEEL_DOF], double out[W
 void wheel_generalized_forces(const wheel_model *m, const double q[WHEEL_DOF], const double tau[WHEEL_INPUTS], double out[WHEEL_DOF]);
 /* The accelerations u_dot from M u_dot + C + G = Q (unrolled LDL^T). Returns 0, WHEEL_ERR_NON_FINITE for a NaN or infinite input, WHEEL_ERR_NOT_POSITIVE_DEFINITE when M is not positive definite; out is written only on success. */
 int wheel_forward_dynamics(const wheel_model *m, const double q[WHEEL_DOF], const double u[WHEEL_DOF], const double tau[WHEEL_INPUTS], double out[WHEEL_DOF]);
+/* Inverse dynamics: the generalized forces M(q) u_dot + C(q, u) + G(q) that produce the accelerations u_dot (equal to generalized_forces of the inputs that forward_dynamics turns into them). */
+void wheel_inverse_dynamics(const wheel_model *m, const double q[WHEEL_DOF], const double u[WHEEL_DOF], const double udot[WHEEL_DOF], double out[WHEEL_DOF]);
 /* Total energy T + V. */
 double wheel_energy(const wheel_model *m, const double q[WHEEL_DOF], const double u[WHEEL_DOF]);
 /* Velocity of the ground contact point, from the rolling constraints. */

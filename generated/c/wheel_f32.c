@@ -232,6 +232,56 @@ int wheel_f32_forward_dynamics(const wheel_f32_model *m, const float q[WHEEL_F32
     }
     return WHEEL_F32_OK;
 }
+void wheel_f32_inverse_dynamics(const wheel_f32_model *m, const float q[WHEEL_F32_DOF], const float u[WHEEL_F32_DOF], const float udot[WHEEL_F32_DOF], float out[WHEEL_F32_DOF])
+{
+    const float *k = m->k;
+    const float q1 = q[1];
+    const float s1 = sinf(q1);
+    const float c1 = cosf(q1);
+    const float u0 = u[0];
+    const float u1 = u[1];
+    const float u2 = u[2];
+    const float a0 = udot[0];
+    const float a1 = udot[1];
+    const float a2 = udot[2];
+    const float t2 = a0 * k[0];
+    const float t5 = a2 * s1;
+    const float t6 = k[0] * t5;
+    const float t10 = u1 * c1;
+    const float t11 = u2 * t10;
+    const float t13 = t11 * k[3];
+    const float t14 = t6 + t13;
+    const float t15 = t2 + t14;
+    const float t18 = a1 * k[1];
+    const float t20 = c1 * u0;
+    const float t21 = u2 * t20;
+    const float t22 = k[0] * t21;
+    const float t23 = t18 - t22;
+    const float t24 = u2 * c1;
+    const float t25 = u2 * t24;
+    const float t27 = t25 * k[2];
+    const float t29 = t27 + k[6];
+    const float t30 = s1 * t29;
+    const float t31 = t23 - t30;
+    const float t32 = k[0] * a2;
+    const float t33 = a0 * s1;
+    const float t34 = k[0] * t33;
+    const float t35 = t32 + t34;
+    const float t36 = a2 * c1;
+    const float t37 = k[2] * t36;
+    const float t39 = u0 * k[4];
+    const float t41 = s1 * u2;
+    const float t42 = k[5] * t41;
+    const float t43 = t39 + t42;
+    const float t44 = u1 * t43;
+    const float t45 = t44 - t37;
+    const float t46 = c1 * t45;
+    const float t47 = t35 + t46;
+    out[0] = t15;
+    out[1] = t31;
+    out[2] = t47;
+}
+
 float wheel_f32_energy(const wheel_f32_model *m, const float q[WHEEL_F32_DOF], const float u[WHEEL_F32_DOF])
 {
     const float *k = m->k;

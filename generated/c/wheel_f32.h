@@ -48,6 +48,8 @@ void wheel_f32_gravity(const wheel_f32_model *m, const float q[WHEEL_F32_DOF], f
 void wheel_f32_generalized_forces(const wheel_f32_model *m, const float q[WHEEL_F32_DOF], const float tau[WHEEL_F32_INPUTS], float out[WHEEL_F32_DOF]);
 /* The accelerations u_dot from M u_dot + C + G = Q (unrolled LDL^T). Returns 0, WHEEL_F32_ERR_NON_FINITE for a NaN or infinite input, WHEEL_F32_ERR_NOT_POSITIVE_DEFINITE when M is not positive definite; out is written only on success. */
 int wheel_f32_forward_dynamics(const wheel_f32_model *m, const float q[WHEEL_F32_DOF], const float u[WHEEL_F32_DOF], const float tau[WHEEL_F32_INPUTS], float out[WHEEL_F32_DOF]);
+/* Inverse dynamics: the generalized forces M(q) u_dot + C(q, u) + G(q) that produce the accelerations u_dot (equal to generalized_forces of the inputs that forward_dynamics turns into them). */
+void wheel_f32_inverse_dynamics(const wheel_f32_model *m, const float q[WHEEL_F32_DOF], const float u[WHEEL_F32_DOF], const float udot[WHEEL_F32_DOF], float out[WHEEL_F32_DOF]);
 /* Total energy T + V. */
 float wheel_f32_energy(const wheel_f32_model *m, const float q[WHEEL_F32_DOF], const float u[WHEEL_F32_DOF]);
 /* Velocity of the ground contact point, from the rolling constraints. */

@@ -53,6 +53,8 @@ void wheel_frame_gravity(const wheel_frame_model *m, const double q[WHEEL_FRAME_
 void wheel_frame_generalized_forces(const wheel_frame_model *m, const double q[WHEEL_FRAME_DOF], const double tau[WHEEL_FRAME_INPUTS], double out[WHEEL_FRAME_DOF]);
 /* The accelerations u_dot from M u_dot + C + G = Q (unrolled LDL^T). Returns 0, WHEEL_FRAME_ERR_NON_FINITE for a NaN or infinite input, WHEEL_FRAME_ERR_NOT_POSITIVE_DEFINITE when M is not positive definite; out is written only on success. */
 int wheel_frame_forward_dynamics(const wheel_frame_model *m, const double q[WHEEL_FRAME_DOF], const double u[WHEEL_FRAME_DOF], const double tau[WHEEL_FRAME_INPUTS], double out[WHEEL_FRAME_DOF]);
+/* Inverse dynamics: the generalized forces M(q) u_dot + C(q, u) + G(q) that produce the accelerations u_dot (equal to generalized_forces of the inputs that forward_dynamics turns into them). */
+void wheel_frame_inverse_dynamics(const wheel_frame_model *m, const double q[WHEEL_FRAME_DOF], const double u[WHEEL_FRAME_DOF], const double udot[WHEEL_FRAME_DOF], double out[WHEEL_FRAME_DOF]);
 /* Total energy T + V. */
 double wheel_frame_energy(const wheel_frame_model *m, const double q[WHEEL_FRAME_DOF], const double u[WHEEL_FRAME_DOF]);
 /* Velocity of the ground contact point, from the rolling constraints. */

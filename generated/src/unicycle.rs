@@ -194,7 +194,7 @@ struct Constants {
     inv0: f64,
     inv4: f64,
 }
-/// Operation counts of the generated functions: `mass_matrix`: 25 operations: 8 adds/subs, 13 muls, 2 negs, 2 sin_cos; `coriolis`: 112 operations: 36 adds/subs, 74 muls, 0 negs, 2 sin_cos; `gravity`: 9 operations: 1 adds/subs, 4 muls, 2 negs, 2 sin_cos; `generalized_forces`: 1 operations: 0 adds/subs, 0 muls, 1 negs, 0 sin_cos; `mass_and_rhs`: 136 operations: 46 adds/subs, 86 muls, 2 negs, 2 sin_cos; `energy`: 55 operations: 20 adds/subs, 33 muls, 0 negs, 2 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `rhs_jacobian`: 313 operations: 105 adds/subs, 200 muls, 6 negs, 2 sin_cos; `mass_matrix_derivative`: 81 operations: 25 adds/subs, 51 muls, 3 negs, 2 sin_cos; `reactions`: 193 operations: 74 adds/subs, 116 muls, 0 negs, 3 sin_cos.
+/// Operation counts of the generated functions: `mass_matrix`: 25 operations: 8 adds/subs, 13 muls, 2 negs, 2 sin_cos; `coriolis`: 112 operations: 36 adds/subs, 74 muls, 0 negs, 2 sin_cos; `gravity`: 9 operations: 1 adds/subs, 4 muls, 2 negs, 2 sin_cos; `generalized_forces`: 1 operations: 0 adds/subs, 0 muls, 1 negs, 0 sin_cos; `mass_and_rhs`: 136 operations: 46 adds/subs, 86 muls, 2 negs, 2 sin_cos; `inverse_dynamics`: 185 operations: 67 adds/subs, 116 muls, 0 negs, 2 sin_cos; `energy`: 55 operations: 20 adds/subs, 33 muls, 0 negs, 2 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `rhs_jacobian`: 313 operations: 105 adds/subs, 200 muls, 6 negs, 2 sin_cos; `mass_matrix_derivative`: 81 operations: 25 adds/subs, 51 muls, 3 negs, 2 sin_cos; `reactions`: 193 operations: 74 adds/subs, 116 muls, 0 negs, 3 sin_cos.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Model {
     p: Params,
@@ -854,6 +854,204 @@ impl Model {
             Err(Error::NotPositiveDefinite)
         }
     }
+    /// Inverse dynamics: the generalized forces `M(q) u_dot + C(q, u) + G(q)` that produce the accelerations `u_dot` (equal to `generalized_forces` of the inputs that `forward_dynamics` turns into them).
+    #[inline]
+    pub fn inverse_dynamics(
+        &self,
+        q: &[f64; DOF],
+        u: &[f64; DOF],
+        udot: &[f64; DOF],
+    ) -> [f64; DOF] {
+        let k = &self.k;
+        let [_, q1, _, q3, _] = *q;
+        let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
+        let [u0, u1, u2, u3, u4] = *u;
+        let [a0, a1, a2, a3, a4] = *udot;
+        let t2 = a0 * k.k0;
+        let t5 = a3 * c3;
+        let t7 = t5 * k.k1;
+        let t10 = u3 * s3;
+        let t11 = u3 * t10;
+        let t12 = k.k1 * t11;
+        let t13 = t7 - t12;
+        let t14 = t2 + t13;
+        let t16 = c3 * k.k1;
+        let t17 = k.k0 + t16;
+        let t18 = a2 * t17;
+        let t20 = t18 * s1;
+        let t21 = t14 + t20;
+        let t25 = c3 * k.k3;
+        let t26 = k.k9 + t25;
+        let t27 = u1 * t26;
+        let t29 = t27 * c1;
+        let t31 = k.k1 * u2;
+        let t32 = u3 * s1;
+        let t33 = k.k3 * t32;
+        let t34 = t31 + t33;
+        let t35 = s3 * t34;
+        let t36 = t29 - t35;
+        let t37 = u2 * t36;
+        let t38 = t21 + t37;
+        let t41 = a1 * k.k4;
+        let t43 = s1 * k.k17;
+        let t44 = t41 - t43;
+        let t46 = u3 * k.k11;
+        let t48 = k.k0 * u0;
+        let t49 = s1 * u2;
+        let t51 = t49 * k.k7;
+        let t52 = t48 + t51;
+        let t53 = t46 - t52;
+        let t54 = u2 * t53;
+        let t55 = c1 * t54;
+        let t56 = t44 + t55;
+        let t57 = a2 * c1;
+        let t58 = k.k1 * t57;
+        let t60 = t49 * u4;
+        let t62 = t60 * k.k5;
+        let t63 = t58 + t62;
+        let t64 = u1 * k.k3;
+        let t65 = u4 * k.k5;
+        let t66 = t64 + t65;
+        let t67 = u3 * t66;
+        let t68 = t63 + t67;
+        let t69 = s3 * t68;
+        let t70 = t56 - t69;
+        let t72 = k.k5 * a4;
+        let t73 = s3 * u1;
+        let t74 = u3 * t73;
+        let t76 = t74 * k.k10;
+        let t78 = s1 * k.k16;
+        let t79 = t76 + t78;
+        let t80 = t72 - t79;
+        let t82 = c3 * k.k2;
+        let t83 = k.k3 + t82;
+        let t84 = a1 * t83;
+        let t85 = t80 + t84;
+        let t86 = s3 * a2;
+        let t87 = k.k2 * t86;
+        let t88 = k.k1 * u0;
+        let t89 = c3 * k.k10;
+        let t90 = k.k3 + t89;
+        let t91 = u3 * t90;
+        let t92 = t88 + t91;
+        let t93 = u2 * t83;
+        let t94 = s1 * t93;
+        let t95 = t92 + t94;
+        let t96 = u2 * t95;
+        let t97 = t87 + t96;
+        let t98 = c1 * t97;
+        let t99 = t85 - t98;
+        let t100 = c3 * t99;
+        let t101 = t70 + t100;
+        let t103 = t25 + k.k6;
+        let t104 = a2 * t103;
+        let t105 = u3 * k.k3;
+        let t106 = t88 - t105;
+        let t107 = u2 * t106;
+        let t108 = s3 * t107;
+        let t109 = t104 + t108;
+        let t111 = a3 * k.k8;
+        let t112 = t2 + t111;
+        let t113 = a3 * k.k1;
+        let t114 = a0 * k.k1;
+        let t115 = t113 + t114;
+        let t116 = c3 * t115;
+        let t117 = t112 + t116;
+        let t118 = u3 * u3;
+        let t119 = k.k1 * t118;
+        let t120 = k.k1 + t82;
+        let t121 = u1 * t120;
+        let t122 = t65 + t121;
+        let t123 = u1 * t122;
+        let t124 = t123 - t119;
+        let t125 = s3 * t124;
+        let t126 = t117 + t125;
+        let t127 = s1 * t126;
+        let t128 = t109 + t127;
+        let t129 = k.k7 * t57;
+        let t131 = u3 * k.k13;
+        let t133 = t49 * k.k15;
+        let t135 = u0 * k.k12;
+        let t136 = t133 + t135;
+        let t137 = t131 + t136;
+        let t138 = u1 * t137;
+        let t139 = t138 - t129;
+        let t140 = c1 * u2;
+        let t141 = u3 * t140;
+        let t142 = k.k3 * t141;
+        let t143 = k.k1 * a1;
+        let t144 = t72 + t143;
+        let t145 = t142 - t144;
+        let t146 = s3 * t145;
+        let t147 = t139 + t146;
+        let t148 = u3 * u4;
+        let t149 = k.k5 * t148;
+        let t150 = s3 * a1;
+        let t151 = k.k2 * t150;
+        let t152 = t149 + t151;
+        let t153 = c3 * u3;
+        let t154 = k.k10 * t153;
+        let t156 = t89 + k.k14;
+        let t157 = u2 * t156;
+        let t158 = s1 * t157;
+        let t159 = t158 - t154;
+        let t160 = u1 * t159;
+        let t161 = t160 - t152;
+        let t162 = s3 * u2;
+        let t163 = u3 * t162;
+        let t164 = k.k10 * t163;
+        let t165 = a2 * t83;
+        let t166 = t164 - t165;
+        let t167 = c1 * t166;
+        let t168 = t161 + t167;
+        let t169 = c3 * t168;
+        let t170 = t147 + t169;
+        let t171 = c1 * t170;
+        let t172 = t128 + t171;
+        let t173 = u1 * c1;
+        let t174 = u2 * t173;
+        let t175 = k.k11 * t174;
+        let t176 = a2 * s1;
+        let t177 = k.k8 * t176;
+        let t178 = t177 - t175;
+        let t179 = t111 + t178;
+        let t180 = k.k1 * t176;
+        let t181 = t114 + t180;
+        let t182 = u1 * t90;
+        let t183 = t65 + t182;
+        let t184 = u2 * t183;
+        let t185 = c1 * t184;
+        let t186 = t181 + t185;
+        let t187 = c3 * t186;
+        let t188 = t179 + t187;
+        let t189 = c1 * k.k16;
+        let t190 = t123 - t189;
+        let t191 = c1 * t120;
+        let t192 = c1 * t191;
+        let t193 = k.k1 - t192;
+        let t194 = u2 * t193;
+        let t195 = s1 * u0;
+        let t196 = k.k1 * t195;
+        let t197 = t194 + t196;
+        let t198 = u2 * t197;
+        let t199 = t190 + t198;
+        let t200 = s3 * t199;
+        let t201 = t188 + t200;
+        let t202 = a1 * k.k5;
+        let t203 = k.k5 * t141;
+        let t204 = t202 - t203;
+        let t205 = c3 * t204;
+        let t206 = t72 + t205;
+        let t207 = t57 * k.k5;
+        let t208 = u3 * k.k5;
+        let t209 = t49 * k.k5;
+        let t210 = t209 - t208;
+        let t211 = u1 * t210;
+        let t212 = t211 - t207;
+        let t213 = s3 * t212;
+        let t214 = t206 + t213;
+        [t38, t101, t172, t201, t214]
+    }
     /// Total energy `T + V`.
     #[inline]
     pub fn energy(&self, q: &[f64; DOF], u: &[f64; DOF]) -> f64 {
@@ -1002,9 +1200,9 @@ impl Model {
             t78,
             t79,
             t80,
-            t81,
             t82,
             t83,
+            t84,
             t85,
             t86,
             t87,
@@ -1314,31 +1512,31 @@ impl Model {
         t78 = t37 + t77;
         t79 = u3 * u1;
         t80 = k.k10 * t79;
-        t81 = s1 * u2;
-        t82 = u4 * t81;
-        t83 = k.k5 * t82;
-        t85 = c3 * k.k26;
-        t86 = k.k3 + t85;
-        t87 = u1 * t86;
-        t88 = u4 * k.k5;
-        t89 = t87 + t88;
-        t90 = u3 * t89;
-        t91 = t83 + t90;
+        t82 = c3 * k.k26;
+        t83 = k.k3 + t82;
+        t84 = u1 * t83;
+        t85 = u4 * k.k5;
+        t86 = t84 + t85;
+        t87 = u3 * t86;
+        t88 = s1 * u2;
+        t89 = u4 * t88;
+        t90 = k.k5 * t89;
+        t91 = t87 + t90;
         t92 = c3 * t91;
         t93 = t92 - t80;
-        t94 = s1 * k.k16;
-        t95 = u3 * t86;
-        t96 = t58 + t95;
-        t97 = u2 * t61;
-        t98 = s1 * t97;
-        t99 = t96 + t98;
-        t100 = u2 * t99;
-        t101 = c1 * t100;
-        t102 = t94 + t101;
+        t94 = u3 * t83;
+        t95 = t58 + t94;
+        t96 = u2 * t61;
+        t97 = s1 * t96;
+        t98 = t95 + t97;
+        t99 = u2 * t98;
+        t100 = c1 * t99;
+        t101 = s1 * k.k16;
+        t102 = t100 + t101;
         t103 = s3 * t102;
         t104 = t93 - t103;
         t105 = t5 * k.k1;
-        t106 = k.k14 + t85;
+        t106 = k.k14 + t82;
         t107 = u2 * t106;
         t108 = c1 * t107;
         t109 = s3 * t108;
@@ -1359,14 +1557,14 @@ impl Model {
         t126 = k.k15 + t125;
         t127 = u2 * t126;
         t128 = t124 + t127;
-        t130 = t85 + k.k27;
+        t130 = t82 + k.k27;
         t131 = c3 * t130;
         t133 = t131 + k.k28;
         t134 = u2 * t133;
         t135 = c1 * t134;
         t136 = k.k1 + t70;
         t137 = u1 * t136;
-        t138 = t88 + t137;
+        t138 = t85 + t137;
         t139 = s3 * t138;
         t140 = t135 + t139;
         t141 = c1 * t140;
@@ -1378,18 +1576,18 @@ impl Model {
         t147 = k.k2 * t146;
         t148 = u3 * t40;
         t149 = k.k10 * t148;
-        t150 = u3 * u4;
-        t151 = k.k5 * t150;
-        t152 = u2 * t145;
-        t153 = k.k14 * t152;
-        t154 = t153 - t151;
+        t150 = u2 * t145;
+        t151 = k.k14 * t150;
+        t152 = u3 * u4;
+        t153 = k.k5 * t152;
+        t154 = t151 - t153;
         t155 = s3 * t154;
         t156 = t149 + t155;
         t157 = c1 * t156;
         t158 = t147 + t157;
         t159 = u3 * t19;
         t160 = k.k26 * t159;
-        t161 = c1 * t86;
+        t161 = c1 * t83;
         t162 = c1 * t161;
         t163 = k.k3 - t162;
         t164 = u3 * t163;
@@ -1398,7 +1596,7 @@ impl Model {
         t167 = t166 - t160;
         t168 = t4 * u2;
         t169 = k.k26 * t168;
-        t170 = t169 - t88;
+        t170 = t169 - t85;
         t171 = k.k1 + t60;
         t172 = u1 * t171;
         t173 = t170 - t172;
@@ -1416,7 +1614,7 @@ impl Model {
         t185 = u1 * k.k11;
         t186 = t184 + t185;
         t187 = k.k10 * t168;
-        t188 = t88 - t187;
+        t188 = t85 - t187;
         t189 = u1 * t61;
         t190 = t188 + t189;
         t191 = c3 * t190;
@@ -1429,13 +1627,13 @@ impl Model {
         t198 = k.k2 * t197;
         t199 = t40 * k.k2;
         t200 = k.k3 * u1;
-        t201 = t88 + t200;
+        t201 = t85 + t200;
         t202 = s3 * t201;
         t203 = t202 - t199;
         t204 = u2 * t203;
         t205 = c1 * t204;
         t206 = t198 + t205;
-        t207 = t88 + t172;
+        t207 = t85 + t172;
         t208 = u1 * t207;
         t209 = c1 * k.k16;
         t210 = t209 - t208;
@@ -1461,7 +1659,7 @@ impl Model {
         t230 = u2 * t229;
         t231 = u3 * t168;
         t232 = k.k5 * t231;
-        t233 = k.k5 * t81;
+        t233 = k.k5 * t88;
         t234 = u3 * k.k5;
         t235 = t234 - t233;
         t236 = u1 * t235;
@@ -1474,7 +1672,7 @@ impl Model {
         t243 = s3 * t242;
         t244 = c1 * t13;
         t245 = t243 - t244;
-        t246 = k.k3 * t81;
+        t246 = k.k3 * t88;
         t247 = u3 * k.k3;
         t248 = t246 + t247;
         t249 = s3 * t248;
@@ -1483,7 +1681,7 @@ impl Model {
         t252 = u2 * t251;
         t253 = c1 * t252;
         t254 = s3 * t62;
-        t255 = k.k15 * t81;
+        t255 = k.k15 * t88;
         t256 = t54 + t255;
         t257 = t256 - t51;
         t258 = u2 * t66;
@@ -1500,7 +1698,7 @@ impl Model {
         t269 = t268 - k.k11;
         t270 = u2 * t269;
         t271 = c1 * t270;
-        t272 = t88 + t189;
+        t272 = t85 + t189;
         t273 = s3 * t272;
         t274 = t271 + t273;
         t275 = t233 + t234;
@@ -1550,7 +1748,7 @@ impl Model {
         t319 = t318 - t273;
         t320 = t212 + t241;
         t321 = s3 * t320;
-        t322 = t187 - t88;
+        t322 = t187 - t85;
         t323 = t322 - t189;
         t324 = c3 * t323;
         t325 = t186 + t324;
@@ -1600,10 +1798,10 @@ impl Model {
         let t6 = t4 + k.k0;
         let t7 = a2 * t6;
         let t9 = t7 * c1;
-        let t11 = k.k1 * a3;
-        let t13 = a2 * s1;
-        let t14 = k.k1 * t13;
-        let t15 = t11 + t14;
+        let t11 = a2 * s1;
+        let t12 = k.k1 * t11;
+        let t14 = k.k1 * a3;
+        let t15 = t12 + t14;
         let t17 = t15 * s3;
         let t19 = c3 * k.k2;
         let t20 = k.k1 + t19;
@@ -1616,33 +1814,33 @@ impl Model {
         let t28 = k.k2 - t27;
         let t29 = a2 * t28;
         let t30 = c1 * t29;
-        let t33 = a4 * k.k5;
-        let t36 = t25 + k.k3;
-        let t37 = a1 * t36;
-        let t38 = t33 + t37;
+        let t33 = t25 + k.k3;
+        let t34 = a1 * t33;
+        let t37 = a4 * k.k5;
+        let t38 = t34 + t37;
         let t39 = s3 * t38;
         let t40 = t30 - t39;
         let t41 = t20 * a1;
-        let t42 = t33 + t41;
+        let t42 = t37 + t41;
         let t43 = s3 * t42;
         let t44 = s1 * t43;
-        let t46 = a3 * k.k8;
+        let t46 = t11 * k.k15;
         let t48 = k.k0 * a0;
-        let t50 = t13 * k.k15;
-        let t51 = t48 + t50;
-        let t52 = t46 + t51;
-        let t53 = k.k1 * a0;
-        let t54 = t11 + t53;
-        let t56 = t25 + k.k14;
-        let t57 = a2 * t56;
-        let t58 = s1 * t57;
-        let t59 = t54 + t58;
+        let t49 = t46 + t48;
+        let t51 = a3 * k.k8;
+        let t52 = t49 + t51;
+        let t54 = t25 + k.k14;
+        let t55 = a2 * t54;
+        let t56 = s1 * t55;
+        let t57 = k.k1 * a0;
+        let t58 = t14 + t57;
+        let t59 = t56 + t58;
         let t60 = c3 * t59;
         let t61 = t52 + t60;
         let t62 = c1 * t61;
         let t63 = t44 + t62;
         let t64 = a2 * k.k3;
-        let t65 = s1 * t54;
+        let t65 = s1 * t58;
         let t66 = t64 + t65;
         let t67 = s3 * t66;
         let t68 = k.k2 * a1;
@@ -1651,7 +1849,7 @@ impl Model {
         let t71 = k.k3 * t70;
         let t72 = t68 + t71;
         let t73 = k.k10 * t70;
-        let t74 = t73 - t33;
+        let t74 = t73 - t37;
         let t75 = t26 * a1;
         let t76 = t74 - t75;
         let t77 = c3 * t76;
@@ -1661,7 +1859,7 @@ impl Model {
         let t81 = t4 + k.k8;
         let t82 = a2 * t81;
         let t83 = c1 * t82;
-        let t84 = t14 + t53;
+        let t84 = t12 + t57;
         let t85 = s3 * t84;
         let t86 = s1 * s3;
         let t87 = a2 * t86;
@@ -2509,6 +2707,204 @@ pub mod f32 {
             } else {
                 Err(Error::NotPositiveDefinite)
             }
+        }
+        /// Inverse dynamics: the generalized forces `M(q) u_dot + C(q, u) + G(q)` that produce the accelerations `u_dot` (equal to `generalized_forces` of the inputs that `forward_dynamics` turns into them).
+        #[inline]
+        pub fn inverse_dynamics(
+            &self,
+            q: &[f32; DOF],
+            u: &[f32; DOF],
+            udot: &[f32; DOF],
+        ) -> [f32; DOF] {
+            let k = &self.k;
+            let [_, q1, _, q3, _] = *q;
+            let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2_f32(q1, q3);
+            let [u0, u1, u2, u3, u4] = *u;
+            let [a0, a1, a2, a3, a4] = *udot;
+            let t2 = a0 * k.k0;
+            let t5 = a3 * c3;
+            let t7 = t5 * k.k1;
+            let t10 = u3 * s3;
+            let t11 = u3 * t10;
+            let t12 = k.k1 * t11;
+            let t13 = t7 - t12;
+            let t14 = t2 + t13;
+            let t16 = c3 * k.k1;
+            let t17 = k.k0 + t16;
+            let t18 = a2 * t17;
+            let t20 = t18 * s1;
+            let t21 = t14 + t20;
+            let t25 = c3 * k.k3;
+            let t26 = k.k9 + t25;
+            let t27 = u1 * t26;
+            let t29 = t27 * c1;
+            let t31 = k.k1 * u2;
+            let t32 = u3 * s1;
+            let t33 = k.k3 * t32;
+            let t34 = t31 + t33;
+            let t35 = s3 * t34;
+            let t36 = t29 - t35;
+            let t37 = u2 * t36;
+            let t38 = t21 + t37;
+            let t41 = a1 * k.k4;
+            let t43 = s1 * k.k17;
+            let t44 = t41 - t43;
+            let t46 = u3 * k.k11;
+            let t48 = k.k0 * u0;
+            let t49 = s1 * u2;
+            let t51 = t49 * k.k7;
+            let t52 = t48 + t51;
+            let t53 = t46 - t52;
+            let t54 = u2 * t53;
+            let t55 = c1 * t54;
+            let t56 = t44 + t55;
+            let t57 = a2 * c1;
+            let t58 = k.k1 * t57;
+            let t60 = t49 * u4;
+            let t62 = t60 * k.k5;
+            let t63 = t58 + t62;
+            let t64 = u1 * k.k3;
+            let t65 = u4 * k.k5;
+            let t66 = t64 + t65;
+            let t67 = u3 * t66;
+            let t68 = t63 + t67;
+            let t69 = s3 * t68;
+            let t70 = t56 - t69;
+            let t72 = k.k5 * a4;
+            let t73 = s3 * u1;
+            let t74 = u3 * t73;
+            let t76 = t74 * k.k10;
+            let t78 = s1 * k.k16;
+            let t79 = t76 + t78;
+            let t80 = t72 - t79;
+            let t82 = c3 * k.k2;
+            let t83 = k.k3 + t82;
+            let t84 = a1 * t83;
+            let t85 = t80 + t84;
+            let t86 = s3 * a2;
+            let t87 = k.k2 * t86;
+            let t88 = k.k1 * u0;
+            let t89 = c3 * k.k10;
+            let t90 = k.k3 + t89;
+            let t91 = u3 * t90;
+            let t92 = t88 + t91;
+            let t93 = u2 * t83;
+            let t94 = s1 * t93;
+            let t95 = t92 + t94;
+            let t96 = u2 * t95;
+            let t97 = t87 + t96;
+            let t98 = c1 * t97;
+            let t99 = t85 - t98;
+            let t100 = c3 * t99;
+            let t101 = t70 + t100;
+            let t103 = t25 + k.k6;
+            let t104 = a2 * t103;
+            let t105 = u3 * k.k3;
+            let t106 = t88 - t105;
+            let t107 = u2 * t106;
+            let t108 = s3 * t107;
+            let t109 = t104 + t108;
+            let t111 = a3 * k.k8;
+            let t112 = t2 + t111;
+            let t113 = a3 * k.k1;
+            let t114 = a0 * k.k1;
+            let t115 = t113 + t114;
+            let t116 = c3 * t115;
+            let t117 = t112 + t116;
+            let t118 = u3 * u3;
+            let t119 = k.k1 * t118;
+            let t120 = k.k1 + t82;
+            let t121 = u1 * t120;
+            let t122 = t65 + t121;
+            let t123 = u1 * t122;
+            let t124 = t123 - t119;
+            let t125 = s3 * t124;
+            let t126 = t117 + t125;
+            let t127 = s1 * t126;
+            let t128 = t109 + t127;
+            let t129 = k.k7 * t57;
+            let t131 = u3 * k.k13;
+            let t133 = t49 * k.k15;
+            let t135 = u0 * k.k12;
+            let t136 = t133 + t135;
+            let t137 = t131 + t136;
+            let t138 = u1 * t137;
+            let t139 = t138 - t129;
+            let t140 = c1 * u2;
+            let t141 = u3 * t140;
+            let t142 = k.k3 * t141;
+            let t143 = k.k1 * a1;
+            let t144 = t72 + t143;
+            let t145 = t142 - t144;
+            let t146 = s3 * t145;
+            let t147 = t139 + t146;
+            let t148 = u3 * u4;
+            let t149 = k.k5 * t148;
+            let t150 = s3 * a1;
+            let t151 = k.k2 * t150;
+            let t152 = t149 + t151;
+            let t153 = c3 * u3;
+            let t154 = k.k10 * t153;
+            let t156 = t89 + k.k14;
+            let t157 = u2 * t156;
+            let t158 = s1 * t157;
+            let t159 = t158 - t154;
+            let t160 = u1 * t159;
+            let t161 = t160 - t152;
+            let t162 = s3 * u2;
+            let t163 = u3 * t162;
+            let t164 = k.k10 * t163;
+            let t165 = a2 * t83;
+            let t166 = t164 - t165;
+            let t167 = c1 * t166;
+            let t168 = t161 + t167;
+            let t169 = c3 * t168;
+            let t170 = t147 + t169;
+            let t171 = c1 * t170;
+            let t172 = t128 + t171;
+            let t173 = u1 * c1;
+            let t174 = u2 * t173;
+            let t175 = k.k11 * t174;
+            let t176 = a2 * s1;
+            let t177 = k.k8 * t176;
+            let t178 = t177 - t175;
+            let t179 = t111 + t178;
+            let t180 = k.k1 * t176;
+            let t181 = t114 + t180;
+            let t182 = u1 * t90;
+            let t183 = t65 + t182;
+            let t184 = u2 * t183;
+            let t185 = c1 * t184;
+            let t186 = t181 + t185;
+            let t187 = c3 * t186;
+            let t188 = t179 + t187;
+            let t189 = c1 * k.k16;
+            let t190 = t123 - t189;
+            let t191 = c1 * t120;
+            let t192 = c1 * t191;
+            let t193 = k.k1 - t192;
+            let t194 = u2 * t193;
+            let t195 = s1 * u0;
+            let t196 = k.k1 * t195;
+            let t197 = t194 + t196;
+            let t198 = u2 * t197;
+            let t199 = t190 + t198;
+            let t200 = s3 * t199;
+            let t201 = t188 + t200;
+            let t202 = a1 * k.k5;
+            let t203 = k.k5 * t141;
+            let t204 = t202 - t203;
+            let t205 = c3 * t204;
+            let t206 = t72 + t205;
+            let t207 = t57 * k.k5;
+            let t208 = u3 * k.k5;
+            let t209 = t49 * k.k5;
+            let t210 = t209 - t208;
+            let t211 = u1 * t210;
+            let t212 = t211 - t207;
+            let t213 = s3 * t212;
+            let t214 = t206 + t213;
+            [t38, t101, t172, t201, t214]
         }
         /// Total energy `T + V`.
         #[inline]

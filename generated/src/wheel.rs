@@ -76,7 +76,7 @@ struct Constants {
     inv0: f64,
     inv1: f64,
 }
-/// Operation counts of the generated functions: `mass_matrix`: 5 operations: 1 adds/subs, 3 muls, 0 negs, 1 sin_cos; `coriolis`: 16 operations: 2 adds/subs, 12 muls, 1 negs, 1 sin_cos; `gravity`: 3 operations: 0 adds/subs, 1 muls, 1 negs, 1 sin_cos; `generalized_forces`: 2 operations: 0 adds/subs, 1 muls, 0 negs, 1 sin_cos; `mass_and_rhs`: 24 operations: 6 adds/subs, 17 muls, 0 negs, 1 sin_cos; `energy`: 17 operations: 5 adds/subs, 11 muls, 0 negs, 1 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `rhs_jacobian`: 44 operations: 8 adds/subs, 30 muls, 5 negs, 1 sin_cos; `mass_matrix_derivative`: 8 operations: 1 adds/subs, 6 muls, 0 negs, 1 sin_cos; `reactions`: 36 operations: 11 adds/subs, 23 muls, 0 negs, 2 sin_cos.
+/// Operation counts of the generated functions: `mass_matrix`: 5 operations: 1 adds/subs, 3 muls, 0 negs, 1 sin_cos; `coriolis`: 16 operations: 2 adds/subs, 12 muls, 1 negs, 1 sin_cos; `gravity`: 3 operations: 0 adds/subs, 1 muls, 1 negs, 1 sin_cos; `generalized_forces`: 2 operations: 0 adds/subs, 1 muls, 0 negs, 1 sin_cos; `mass_and_rhs`: 24 operations: 6 adds/subs, 17 muls, 0 negs, 1 sin_cos; `inverse_dynamics`: 34 operations: 9 adds/subs, 24 muls, 0 negs, 1 sin_cos; `energy`: 17 operations: 5 adds/subs, 11 muls, 0 negs, 1 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `rhs_jacobian`: 44 operations: 8 adds/subs, 30 muls, 5 negs, 1 sin_cos; `mass_matrix_derivative`: 8 operations: 1 adds/subs, 6 muls, 0 negs, 1 sin_cos; `reactions`: 36 operations: 11 adds/subs, 23 muls, 0 negs, 2 sin_cos.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Model {
     p: Params,
@@ -312,6 +312,54 @@ impl Model {
             Err(Error::NotPositiveDefinite)
         }
     }
+    /// Inverse dynamics: the generalized forces `M(q) u_dot + C(q, u) + G(q)` that produce the accelerations `u_dot` (equal to `generalized_forces` of the inputs that `forward_dynamics` turns into them).
+    #[inline]
+    pub fn inverse_dynamics(
+        &self,
+        q: &[f64; DOF],
+        u: &[f64; DOF],
+        udot: &[f64; DOF],
+    ) -> [f64; DOF] {
+        let k = &self.k;
+        let [_, q1, _] = *q;
+        let (s1, c1) = crate::trig::sin_cos(q1);
+        let [u0, u1, u2] = *u;
+        let [a0, a1, a2] = *udot;
+        let t2 = a0 * k.k0;
+        let t5 = a2 * s1;
+        let t6 = k.k0 * t5;
+        let t10 = u1 * c1;
+        let t11 = u2 * t10;
+        let t13 = t11 * k.k3;
+        let t14 = t6 + t13;
+        let t15 = t2 + t14;
+        let t18 = a1 * k.k1;
+        let t20 = c1 * u0;
+        let t21 = u2 * t20;
+        let t22 = k.k0 * t21;
+        let t23 = t18 - t22;
+        let t24 = u2 * c1;
+        let t25 = u2 * t24;
+        let t27 = t25 * k.k2;
+        let t29 = t27 + k.k6;
+        let t30 = s1 * t29;
+        let t31 = t23 - t30;
+        let t32 = k.k0 * a2;
+        let t33 = a0 * s1;
+        let t34 = k.k0 * t33;
+        let t35 = t32 + t34;
+        let t36 = a2 * c1;
+        let t37 = k.k2 * t36;
+        let t39 = u0 * k.k4;
+        let t41 = s1 * u2;
+        let t42 = k.k5 * t41;
+        let t43 = t39 + t42;
+        let t44 = u1 * t43;
+        let t45 = t44 - t37;
+        let t46 = c1 * t45;
+        let t47 = t35 + t46;
+        [t15, t31, t47]
+    }
     /// Total energy `T + V`.
     #[inline]
     pub fn energy(&self, q: &[f64; DOF], u: &[f64; DOF]) -> f64 {
@@ -426,10 +474,10 @@ impl Model {
         let [a0, _, a2] = *udot;
         let t3 = a2 * c1;
         let t5 = t3 * k.k0;
-        let t7 = k.k0 * a0;
-        let t9 = a2 * s1;
-        let t11 = t9 * k.k5;
-        let t12 = t7 + t11;
+        let t7 = a2 * s1;
+        let t9 = t7 * k.k5;
+        let t11 = k.k0 * a0;
+        let t12 = t9 + t11;
         let t13 = c1 * t12;
         [[0f64, t5, 0f64], [0f64, 0f64, 0f64], [0f64, t13, 0f64]]
     }
@@ -769,6 +817,54 @@ pub mod f32 {
             } else {
                 Err(Error::NotPositiveDefinite)
             }
+        }
+        /// Inverse dynamics: the generalized forces `M(q) u_dot + C(q, u) + G(q)` that produce the accelerations `u_dot` (equal to `generalized_forces` of the inputs that `forward_dynamics` turns into them).
+        #[inline]
+        pub fn inverse_dynamics(
+            &self,
+            q: &[f32; DOF],
+            u: &[f32; DOF],
+            udot: &[f32; DOF],
+        ) -> [f32; DOF] {
+            let k = &self.k;
+            let [_, q1, _] = *q;
+            let (s1, c1) = crate::trig::sin_cos_f32(q1);
+            let [u0, u1, u2] = *u;
+            let [a0, a1, a2] = *udot;
+            let t2 = a0 * k.k0;
+            let t5 = a2 * s1;
+            let t6 = k.k0 * t5;
+            let t10 = u1 * c1;
+            let t11 = u2 * t10;
+            let t13 = t11 * k.k3;
+            let t14 = t6 + t13;
+            let t15 = t2 + t14;
+            let t18 = a1 * k.k1;
+            let t20 = c1 * u0;
+            let t21 = u2 * t20;
+            let t22 = k.k0 * t21;
+            let t23 = t18 - t22;
+            let t24 = u2 * c1;
+            let t25 = u2 * t24;
+            let t27 = t25 * k.k2;
+            let t29 = t27 + k.k6;
+            let t30 = s1 * t29;
+            let t31 = t23 - t30;
+            let t32 = k.k0 * a2;
+            let t33 = a0 * s1;
+            let t34 = k.k0 * t33;
+            let t35 = t32 + t34;
+            let t36 = a2 * c1;
+            let t37 = k.k2 * t36;
+            let t39 = u0 * k.k4;
+            let t41 = s1 * u2;
+            let t42 = k.k5 * t41;
+            let t43 = t39 + t42;
+            let t44 = u1 * t43;
+            let t45 = t44 - t37;
+            let t46 = c1 * t45;
+            let t47 = t35 + t46;
+            [t15, t31, t47]
         }
         /// Total energy `T + V`.
         #[inline]

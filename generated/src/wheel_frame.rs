@@ -146,7 +146,7 @@ struct Constants {
     /// Reciprocals of the constant pivots of M (hoisted out of `forward_dynamics`).
     inv0: f64,
 }
-/// Operation counts of the generated functions: `mass_matrix`: 21 operations: 8 adds/subs, 10 muls, 1 negs, 2 sin_cos; `coriolis`: 90 operations: 29 adds/subs, 59 muls, 0 negs, 2 sin_cos; `gravity`: 9 operations: 1 adds/subs, 4 muls, 2 negs, 2 sin_cos; `generalized_forces`: 1 operations: 0 adds/subs, 0 muls, 1 negs, 0 sin_cos; `mass_and_rhs`: 109 operations: 39 adds/subs, 67 muls, 1 negs, 2 sin_cos; `energy`: 52 operations: 17 adds/subs, 33 muls, 0 negs, 2 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `rhs_jacobian`: 260 operations: 85 adds/subs, 169 muls, 4 negs, 2 sin_cos; `mass_matrix_derivative`: 61 operations: 19 adds/subs, 38 muls, 2 negs, 2 sin_cos; `reactions`: 121 operations: 46 adds/subs, 72 muls, 0 negs, 3 sin_cos.
+/// Operation counts of the generated functions: `mass_matrix`: 21 operations: 8 adds/subs, 10 muls, 1 negs, 2 sin_cos; `coriolis`: 90 operations: 29 adds/subs, 59 muls, 0 negs, 2 sin_cos; `gravity`: 9 operations: 1 adds/subs, 4 muls, 2 negs, 2 sin_cos; `generalized_forces`: 1 operations: 0 adds/subs, 0 muls, 1 negs, 0 sin_cos; `mass_and_rhs`: 109 operations: 39 adds/subs, 67 muls, 1 negs, 2 sin_cos; `inverse_dynamics`: 154 operations: 54 adds/subs, 98 muls, 0 negs, 2 sin_cos; `energy`: 52 operations: 17 adds/subs, 33 muls, 0 negs, 2 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `rhs_jacobian`: 260 operations: 85 adds/subs, 169 muls, 4 negs, 2 sin_cos; `mass_matrix_derivative`: 61 operations: 19 adds/subs, 38 muls, 2 negs, 2 sin_cos; `reactions`: 121 operations: 46 adds/subs, 72 muls, 0 negs, 3 sin_cos.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Model {
     p: Params,
@@ -664,6 +664,173 @@ impl Model {
             Err(Error::NotPositiveDefinite)
         }
     }
+    /// Inverse dynamics: the generalized forces `M(q) u_dot + C(q, u) + G(q)` that produce the accelerations `u_dot` (equal to `generalized_forces` of the inputs that `forward_dynamics` turns into them).
+    #[inline]
+    pub fn inverse_dynamics(
+        &self,
+        q: &[f64; DOF],
+        u: &[f64; DOF],
+        udot: &[f64; DOF],
+    ) -> [f64; DOF] {
+        let k = &self.k;
+        let [_, q1, _, q3] = *q;
+        let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
+        let [u0, u1, u2, u3] = *u;
+        let [a0, a1, a2, a3] = *udot;
+        let t2 = a0 * k.k0;
+        let t5 = a3 * c3;
+        let t7 = t5 * k.k1;
+        let t10 = u3 * s3;
+        let t11 = u3 * t10;
+        let t12 = k.k1 * t11;
+        let t13 = t7 - t12;
+        let t14 = t2 + t13;
+        let t16 = c3 * k.k1;
+        let t17 = k.k0 + t16;
+        let t18 = a2 * t17;
+        let t20 = t18 * s1;
+        let t21 = t14 + t20;
+        let t25 = c3 * k.k3;
+        let t26 = k.k8 + t25;
+        let t27 = u1 * t26;
+        let t29 = t27 * c1;
+        let t31 = k.k1 * u2;
+        let t32 = u3 * s1;
+        let t33 = k.k3 * t32;
+        let t34 = t31 + t33;
+        let t35 = s3 * t34;
+        let t36 = t29 - t35;
+        let t37 = u2 * t36;
+        let t38 = t21 + t37;
+        let t41 = a1 * k.k4;
+        let t42 = s3 * u1;
+        let t43 = u3 * t42;
+        let t44 = k.k3 * t43;
+        let t46 = s1 * k.k16;
+        let t47 = t44 + t46;
+        let t48 = t41 - t47;
+        let t50 = t43 * k.k9;
+        let t52 = s1 * k.k15;
+        let t53 = t50 + t52;
+        let t55 = c3 * k.k2;
+        let t56 = k.k3 + t55;
+        let t57 = a1 * t56;
+        let t58 = t57 - t53;
+        let t59 = c3 * t58;
+        let t60 = t48 + t59;
+        let t61 = k.k1 + t55;
+        let t62 = a2 * t61;
+        let t63 = s3 * t62;
+        let t65 = u3 * k.k10;
+        let t67 = k.k0 * u0;
+        let t68 = s1 * u2;
+        let t70 = t68 * k.k6;
+        let t71 = t67 + t70;
+        let t72 = t65 - t71;
+        let t73 = k.k1 * u0;
+        let t74 = c3 * k.k9;
+        let t75 = k.k3 + t74;
+        let t76 = u3 * t75;
+        let t77 = t73 + t76;
+        let t78 = u2 * t56;
+        let t79 = s1 * t78;
+        let t80 = t77 + t79;
+        let t81 = c3 * t80;
+        let t82 = t72 - t81;
+        let t83 = u2 * t82;
+        let t84 = t83 - t63;
+        let t85 = c1 * t84;
+        let t86 = t60 + t85;
+        let t88 = t25 + k.k5;
+        let t89 = a2 * t88;
+        let t90 = u3 * k.k3;
+        let t91 = t73 - t90;
+        let t92 = u2 * t91;
+        let t93 = s3 * t92;
+        let t94 = t89 + t93;
+        let t96 = a3 * k.k7;
+        let t97 = t2 + t96;
+        let t98 = a3 * k.k1;
+        let t99 = a0 * k.k1;
+        let t100 = t98 + t99;
+        let t101 = c3 * t100;
+        let t102 = t97 + t101;
+        let t103 = u3 * u3;
+        let t104 = k.k1 * t103;
+        let t105 = u1 * t61;
+        let t106 = u1 * t105;
+        let t107 = t106 - t104;
+        let t108 = s3 * t107;
+        let t109 = t102 + t108;
+        let t110 = s1 * t109;
+        let t111 = t94 + t110;
+        let t112 = a2 * c1;
+        let t113 = k.k6 * t112;
+        let t114 = c1 * u2;
+        let t115 = u3 * t114;
+        let t116 = k.k3 * t115;
+        let t117 = k.k1 * a1;
+        let t118 = t116 - t117;
+        let t119 = s3 * t118;
+        let t120 = t119 - t113;
+        let t122 = u3 * k.k12;
+        let t124 = t68 * k.k14;
+        let t126 = u0 * k.k11;
+        let t127 = t124 + t126;
+        let t128 = t122 + t127;
+        let t129 = u1 * t128;
+        let t130 = t120 + t129;
+        let t131 = s3 * a1;
+        let t132 = k.k2 * t131;
+        let t133 = c3 * u3;
+        let t134 = k.k9 * t133;
+        let t136 = t74 + k.k13;
+        let t137 = u2 * t136;
+        let t138 = s1 * t137;
+        let t139 = t138 - t134;
+        let t140 = u1 * t139;
+        let t141 = t140 - t132;
+        let t142 = s3 * u2;
+        let t143 = u3 * t142;
+        let t144 = k.k9 * t143;
+        let t145 = a2 * t56;
+        let t146 = t144 - t145;
+        let t147 = c1 * t146;
+        let t148 = t141 + t147;
+        let t149 = c3 * t148;
+        let t150 = t130 + t149;
+        let t151 = c1 * t150;
+        let t152 = t111 + t151;
+        let t153 = u1 * c1;
+        let t154 = u2 * t153;
+        let t155 = k.k10 * t154;
+        let t156 = a2 * s1;
+        let t157 = k.k7 * t156;
+        let t158 = t157 - t155;
+        let t159 = t96 + t158;
+        let t160 = k.k1 * t156;
+        let t161 = t99 + t160;
+        let t162 = u2 * t75;
+        let t163 = u1 * t162;
+        let t164 = c1 * t163;
+        let t165 = t161 + t164;
+        let t166 = c3 * t165;
+        let t167 = t159 + t166;
+        let t168 = c1 * k.k15;
+        let t169 = t106 - t168;
+        let t170 = c1 * t61;
+        let t171 = c1 * t170;
+        let t172 = k.k1 - t171;
+        let t173 = u2 * t172;
+        let t174 = s1 * u0;
+        let t175 = k.k1 * t174;
+        let t176 = t173 + t175;
+        let t177 = u2 * t176;
+        let t178 = t169 + t177;
+        let t179 = s3 * t178;
+        let t180 = t167 + t179;
+        [t38, t86, t152, t180]
+    }
     /// Total energy `T + V`.
     #[inline]
     pub fn energy(&self, q: &[f64; DOF], u: &[f64; DOF]) -> f64 {
@@ -1068,15 +1235,15 @@ impl Model {
         t77 = t76 - k.k9;
         t78 = u3 * t77;
         t79 = u1 * t78;
-        t80 = s1 * k.k15;
-        t81 = u3 * t75;
-        t82 = t52 + t81;
-        t83 = u2 * t55;
-        t84 = s1 * t83;
-        t85 = t82 + t84;
-        t86 = u2 * t85;
-        t87 = c1 * t86;
-        t88 = t80 + t87;
+        t80 = u3 * t75;
+        t81 = t52 + t80;
+        t82 = u2 * t55;
+        t83 = s1 * t82;
+        t84 = t81 + t83;
+        t85 = u2 * t84;
+        t86 = c1 * t85;
+        t87 = s1 * k.k15;
+        t88 = t86 + t87;
         t89 = s3 * t88;
         t90 = t79 - t89;
         t91 = k.k13 + t74;
@@ -1136,7 +1303,7 @@ impl Model {
         t149 = s3 * s1;
         t150 = u1 * t149;
         t151 = k.k24 * t150;
-        t152 = c1 * t81;
+        t152 = c1 * t80;
         t153 = t151 - t152;
         t154 = c1 * t153;
         t155 = u3 * k.k3;
@@ -1299,10 +1466,10 @@ impl Model {
         let t6 = t4 + k.k0;
         let t7 = a2 * t6;
         let t9 = t7 * c1;
-        let t11 = k.k1 * a3;
-        let t13 = a2 * s1;
-        let t14 = k.k1 * t13;
-        let t15 = t11 + t14;
+        let t11 = a2 * s1;
+        let t12 = k.k1 * t11;
+        let t14 = k.k1 * a3;
+        let t15 = t12 + t14;
         let t17 = t15 * s3;
         let t19 = c3 * k.k2;
         let t20 = k.k1 + t19;
@@ -1322,24 +1489,24 @@ impl Model {
         let t37 = t20 * a1;
         let t38 = s3 * t37;
         let t39 = s1 * t38;
-        let t41 = a3 * k.k7;
+        let t41 = t11 * k.k14;
         let t43 = k.k0 * a0;
-        let t45 = t13 * k.k14;
-        let t46 = t43 + t45;
-        let t47 = t41 + t46;
-        let t48 = k.k1 * a0;
-        let t49 = t11 + t48;
-        let t51 = t26 + k.k13;
-        let t52 = a2 * t51;
-        let t53 = s1 * t52;
-        let t54 = t49 + t53;
+        let t44 = t41 + t43;
+        let t46 = a3 * k.k7;
+        let t47 = t44 + t46;
+        let t49 = t26 + k.k13;
+        let t50 = a2 * t49;
+        let t51 = s1 * t50;
+        let t52 = k.k1 * a0;
+        let t53 = t14 + t52;
+        let t54 = t51 + t53;
         let t55 = c3 * t54;
         let t56 = t47 + t55;
         let t57 = c1 * t56;
         let t58 = t39 + t57;
         let t59 = a1 * t33;
         let t60 = c1 * t59;
-        let t61 = s1 * t49;
+        let t61 = s1 * t53;
         let t62 = c1 * t28;
         let t63 = c1 * t62;
         let t64 = t63 - k.k3;
@@ -1350,7 +1517,7 @@ impl Model {
         let t69 = t4 + k.k7;
         let t70 = a2 * t69;
         let t71 = c1 * t70;
-        let t72 = t14 + t48;
+        let t72 = t12 + t52;
         let t73 = s3 * t72;
         let t74 = -t17;
         let t75 = -t73;
@@ -2032,6 +2199,173 @@ pub mod f32 {
             } else {
                 Err(Error::NotPositiveDefinite)
             }
+        }
+        /// Inverse dynamics: the generalized forces `M(q) u_dot + C(q, u) + G(q)` that produce the accelerations `u_dot` (equal to `generalized_forces` of the inputs that `forward_dynamics` turns into them).
+        #[inline]
+        pub fn inverse_dynamics(
+            &self,
+            q: &[f32; DOF],
+            u: &[f32; DOF],
+            udot: &[f32; DOF],
+        ) -> [f32; DOF] {
+            let k = &self.k;
+            let [_, q1, _, q3] = *q;
+            let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2_f32(q1, q3);
+            let [u0, u1, u2, u3] = *u;
+            let [a0, a1, a2, a3] = *udot;
+            let t2 = a0 * k.k0;
+            let t5 = a3 * c3;
+            let t7 = t5 * k.k1;
+            let t10 = u3 * s3;
+            let t11 = u3 * t10;
+            let t12 = k.k1 * t11;
+            let t13 = t7 - t12;
+            let t14 = t2 + t13;
+            let t16 = c3 * k.k1;
+            let t17 = k.k0 + t16;
+            let t18 = a2 * t17;
+            let t20 = t18 * s1;
+            let t21 = t14 + t20;
+            let t25 = c3 * k.k3;
+            let t26 = k.k8 + t25;
+            let t27 = u1 * t26;
+            let t29 = t27 * c1;
+            let t31 = k.k1 * u2;
+            let t32 = u3 * s1;
+            let t33 = k.k3 * t32;
+            let t34 = t31 + t33;
+            let t35 = s3 * t34;
+            let t36 = t29 - t35;
+            let t37 = u2 * t36;
+            let t38 = t21 + t37;
+            let t41 = a1 * k.k4;
+            let t42 = s3 * u1;
+            let t43 = u3 * t42;
+            let t44 = k.k3 * t43;
+            let t46 = s1 * k.k16;
+            let t47 = t44 + t46;
+            let t48 = t41 - t47;
+            let t50 = t43 * k.k9;
+            let t52 = s1 * k.k15;
+            let t53 = t50 + t52;
+            let t55 = c3 * k.k2;
+            let t56 = k.k3 + t55;
+            let t57 = a1 * t56;
+            let t58 = t57 - t53;
+            let t59 = c3 * t58;
+            let t60 = t48 + t59;
+            let t61 = k.k1 + t55;
+            let t62 = a2 * t61;
+            let t63 = s3 * t62;
+            let t65 = u3 * k.k10;
+            let t67 = k.k0 * u0;
+            let t68 = s1 * u2;
+            let t70 = t68 * k.k6;
+            let t71 = t67 + t70;
+            let t72 = t65 - t71;
+            let t73 = k.k1 * u0;
+            let t74 = c3 * k.k9;
+            let t75 = k.k3 + t74;
+            let t76 = u3 * t75;
+            let t77 = t73 + t76;
+            let t78 = u2 * t56;
+            let t79 = s1 * t78;
+            let t80 = t77 + t79;
+            let t81 = c3 * t80;
+            let t82 = t72 - t81;
+            let t83 = u2 * t82;
+            let t84 = t83 - t63;
+            let t85 = c1 * t84;
+            let t86 = t60 + t85;
+            let t88 = t25 + k.k5;
+            let t89 = a2 * t88;
+            let t90 = u3 * k.k3;
+            let t91 = t73 - t90;
+            let t92 = u2 * t91;
+            let t93 = s3 * t92;
+            let t94 = t89 + t93;
+            let t96 = a3 * k.k7;
+            let t97 = t2 + t96;
+            let t98 = a3 * k.k1;
+            let t99 = a0 * k.k1;
+            let t100 = t98 + t99;
+            let t101 = c3 * t100;
+            let t102 = t97 + t101;
+            let t103 = u3 * u3;
+            let t104 = k.k1 * t103;
+            let t105 = u1 * t61;
+            let t106 = u1 * t105;
+            let t107 = t106 - t104;
+            let t108 = s3 * t107;
+            let t109 = t102 + t108;
+            let t110 = s1 * t109;
+            let t111 = t94 + t110;
+            let t112 = a2 * c1;
+            let t113 = k.k6 * t112;
+            let t114 = c1 * u2;
+            let t115 = u3 * t114;
+            let t116 = k.k3 * t115;
+            let t117 = k.k1 * a1;
+            let t118 = t116 - t117;
+            let t119 = s3 * t118;
+            let t120 = t119 - t113;
+            let t122 = u3 * k.k12;
+            let t124 = t68 * k.k14;
+            let t126 = u0 * k.k11;
+            let t127 = t124 + t126;
+            let t128 = t122 + t127;
+            let t129 = u1 * t128;
+            let t130 = t120 + t129;
+            let t131 = s3 * a1;
+            let t132 = k.k2 * t131;
+            let t133 = c3 * u3;
+            let t134 = k.k9 * t133;
+            let t136 = t74 + k.k13;
+            let t137 = u2 * t136;
+            let t138 = s1 * t137;
+            let t139 = t138 - t134;
+            let t140 = u1 * t139;
+            let t141 = t140 - t132;
+            let t142 = s3 * u2;
+            let t143 = u3 * t142;
+            let t144 = k.k9 * t143;
+            let t145 = a2 * t56;
+            let t146 = t144 - t145;
+            let t147 = c1 * t146;
+            let t148 = t141 + t147;
+            let t149 = c3 * t148;
+            let t150 = t130 + t149;
+            let t151 = c1 * t150;
+            let t152 = t111 + t151;
+            let t153 = u1 * c1;
+            let t154 = u2 * t153;
+            let t155 = k.k10 * t154;
+            let t156 = a2 * s1;
+            let t157 = k.k7 * t156;
+            let t158 = t157 - t155;
+            let t159 = t96 + t158;
+            let t160 = k.k1 * t156;
+            let t161 = t99 + t160;
+            let t162 = u2 * t75;
+            let t163 = u1 * t162;
+            let t164 = c1 * t163;
+            let t165 = t161 + t164;
+            let t166 = c3 * t165;
+            let t167 = t159 + t166;
+            let t168 = c1 * k.k15;
+            let t169 = t106 - t168;
+            let t170 = c1 * t61;
+            let t171 = c1 * t170;
+            let t172 = k.k1 - t171;
+            let t173 = u2 * t172;
+            let t174 = s1 * u0;
+            let t175 = k.k1 * t174;
+            let t176 = t173 + t175;
+            let t177 = u2 * t176;
+            let t178 = t169 + t177;
+            let t179 = s3 * t178;
+            let t180 = t167 + t179;
+            [t38, t86, t152, t180]
         }
         /// Total energy `T + V`.
         #[inline]
