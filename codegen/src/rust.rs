@@ -453,12 +453,7 @@ pub fn module(plan: &Plan<'_>, source: &str, runtime: Option<&str>) -> Result<Mo
             })
         })
         .collect::<Result<_, Error>>()?;
-    // A constrained model has no single-precision twin yet (its solve is f64).
-    let f32_module = if plan.constrained {
-        quote!()
-    } else {
-        single_module(plan, &k_fields, &inv_fields, &solve)?
-    };
+    let f32_module = single_module(plan, &k_fields, &inv_fields, &solve)?;
     let dynamics_impl = dynamics_impl(plan)?;
     let docs = Docs {
         contact: contact_doc,
@@ -710,12 +705,43 @@ fn methods(
                 }
             }
             Kind::ForwardDynamics => forward_dynamics(plan, fl, solve),
-            Kind::Consistent => quote! {
+            Kind::Consistent if fl == Float::F64 => quote! {
                 #[doc = #doc]
                 /// Returns the remaining `max |h|`; errors as
                 /// `unicycle_dynamics::constrained::consistent`, which it calls.
                 pub fn consistent(&self, q: &mut [f64; DOF], u: &mut [f64; DOF]) -> Result<f64, Error> {
                     crate::constrained::consistent(self, q, u)
+                }
+            },
+            Kind::Consistent => quote! {
+                #[doc = #doc]
+                /// Returns the remaining `max |h|`; errors as
+                /// `unicycle_dynamics::constrained::complete`, which it calls.
+                pub fn consistent(&self, q: &mut [#ty; DOF], u: &mut [#ty; DOF]) -> Result<f64, Error> {
+                    crate::constrained::complete(
+                        &super::Model::DEPENDENT,
+                        &super::Model::DEPENDENT_SPEEDS,
+                        |q, out| {
+                            for (o, v) in out.iter_mut().zip(self.holonomic(q)?) {
+                                *o = v;
+                            }
+                            Ok(())
+                        },
+                        |q, out| {
+                            for (o, v) in out.iter_mut().zip(self.holonomic_jacobian(q)?) {
+                                *o = v;
+                            }
+                            Ok(())
+                        },
+                        |q, out| {
+                            for (o, v) in out.iter_mut().zip(self.constraint_matrix(q)?) {
+                                *o = v;
+                            }
+                            Ok(())
+                        },
+                        q,
+                        u,
+                    )
                 }
             },
         };
@@ -729,6 +755,10 @@ fn forward_dynamics(plan: &Plan<'_>, fl: Float, solve: &TokenStream) -> TokenStr
     let ty = fl.ty();
     if plan.constrained {
         let m = plan.len(Len::Constraints);
+        let model = match fl {
+            Float::F64 => quote!(Model),
+            Float::F32 => quote!(super::Model),
+        };
         return quote! {
             /// The accelerations `u_dot` from `M u_dot + C + G = Q + Aᵀ λ` with the wheels'
             /// constraints `A u_dot + b = 0` (dependent speeds eliminated). Errors on
@@ -737,7 +767,7 @@ fn forward_dynamics(plan: &Plan<'_>, fl: Float, solve: &TokenStream) -> TokenStr
             /// off the constraints `h(q) = 0`, `A(q) u = 0` beyond the tolerances of
             /// `unicycle_dynamics::constrained` (complete a state with `consistent`).
             #[inline]
-            pub fn forward_dynamics(&self, q: &[f64; DOF], u: &[f64; DOF], tau: &[f64; INPUTS]) -> Result<[f64; DOF], Error> {
+            pub fn forward_dynamics(&self, q: &[#ty; DOF], u: &[#ty; DOF], tau: &[#ty; INPUTS]) -> Result<[#ty; DOF], Error> {
                 crate::check_inputs(q, u, tau)?;
                 let (m, rhs, a, b) = self.constrained_terms(q, u, tau)?;
                 // Off the constraints the accelerations mean nothing: refuse (documented tolerances).
@@ -746,7 +776,7 @@ fn forward_dynamics(plan: &Plan<'_>, fl: Float, solve: &TokenStream) -> TokenStr
                 let mut bias = [0.0; crate::constrained::MAX];
                 rows[..#m].copy_from_slice(&a);
                 bias[..#m].copy_from_slice(&b);
-                crate::constrained::solve(m, rhs, &rows, &bias, &Model::DEPENDENT_SPEEDS)
+                crate::constrained::solve(m, rhs, &rows, &bias, &#model::DEPENDENT_SPEEDS)
             }
         };
     }

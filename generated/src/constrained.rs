@@ -8,16 +8,16 @@
 // Matrix code indexes rows and columns together, as the formulas do.
 #![allow(clippy::needless_range_loop)]
 
-use crate::{Dynamics, Error};
+use crate::{Dynamics, Error, Real};
 
 /// The most constraints a model may have here.
 pub const MAX: usize = 8;
 
 /// `1 / x` where `x` is a state expression of the contact geometry: `Err` when it vanishes.
 #[inline(always)]
-pub fn inv(x: f64) -> Result<f64, Error> {
-    let r = 1.0 / x;
-    if r.is_finite() {
+pub fn inv<T: Real>(x: T) -> Result<T, Error> {
+    let r = T::ONE / x;
+    if r.finite() {
         Ok(r)
     } else {
         Err(Error::Degenerate {
@@ -28,9 +28,9 @@ pub fn inv(x: f64) -> Result<f64, Error> {
 
 /// `√x` of a state expression of the contact geometry: `Err` when `x < 0`.
 #[inline(always)]
-pub fn root(x: f64) -> Result<f64, Error> {
-    if x >= 0.0 {
-        Ok(crate::trig::sqrt(x))
+pub fn root<T: Real>(x: T) -> Result<T, Error> {
+    if x >= T::ZERO {
+        Ok(x.sqrt())
     } else {
         Err(Error::Degenerate {
             what: "a radicand of the contact geometry is negative",
@@ -39,16 +39,16 @@ pub fn root(x: f64) -> Result<f64, Error> {
 }
 
 /// Cholesky factor of a symmetric positive definite `k × k` block of `a` (in place, lower).
-fn cholesky<const N: usize>(a: &mut [[f64; N]; N], k: usize) -> Result<(), Error> {
+fn cholesky<T: Real, const N: usize>(a: &mut [[T; N]; N], k: usize) -> Result<(), Error> {
     for j in 0..k {
         let mut d = a[j][j];
         for p in 0..j {
             d -= a[j][p] * a[j][p];
         }
-        if !(d > 0.0 && d.is_finite()) {
+        if !(d > T::ZERO && d.finite()) {
             return Err(Error::NotPositiveDefinite);
         }
-        let d = crate::trig::sqrt(d);
+        let d = d.sqrt();
         a[j][j] = d;
         for i in j + 1..k {
             let mut s = a[i][j];
@@ -62,7 +62,7 @@ fn cholesky<const N: usize>(a: &mut [[f64; N]; N], k: usize) -> Result<(), Error
 }
 
 /// Solves `L Lᵀ x = b` with the factor of [`cholesky`].
-fn cholesky_solve<const N: usize>(l: &[[f64; N]; N], k: usize, b: &mut [f64; N]) {
+fn cholesky_solve<T: Real, const N: usize>(l: &[[T; N]; N], k: usize, b: &mut [T; N]) {
     for i in 0..k {
         let mut s = b[i];
         for p in 0..i {
@@ -88,18 +88,22 @@ pub const HOLONOMIC_TOLERANCE: f64 = 1e-3;
 /// tight enough to catch dependent speeds left unsolved.
 pub const VELOCITY_TOLERANCE: f64 = 1e-2;
 pub const VELOCITY_TOLERANCE_ABS: f64 = 1e-3;
+/// The holonomic residual `consistent` must reach in single precision (about a hundred ulps
+/// of a unit length).
+pub const CONVERGED_F32: f64 = 1e-5;
 
 /// `max |h|` and `max_r |Σ_j A_rj u_j|` of a state, and whether the velocity rows are within
 /// their tolerance.
-fn residuals<const N: usize>(h: &[f64], a: &[[f64; N]], u: &[f64; N]) -> (f64, f64, bool) {
-    let hmax = h.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+fn residuals<T: Real, const N: usize>(h: &[T], a: &[[T; N]], u: &[T; N]) -> (f64, f64, bool) {
+    let hmax = h.iter().fold(0.0f64, |m, v| m.max(v.to_f64().abs()));
     let mut vmax = 0.0f64;
     let mut within = true;
     for row in a {
-        let (mut s, mut scale) = (0.0, 0.0);
+        let (mut s, mut scale) = (0.0f64, 0.0f64);
         for (x, v) in row.iter().zip(u) {
-            s += x * v;
-            scale += (x * v).abs();
+            let p = (*x * *v).to_f64();
+            s += p;
+            scale += p.abs();
         }
         vmax = vmax.max(s.abs());
         // NaN is outside too.
@@ -113,10 +117,10 @@ fn residuals<const N: usize>(h: &[f64], a: &[[f64; N]], u: &[f64; N]) -> (f64, f
 
 /// `Err(OffConstraints)` unless `h(q)` and `A(q) u` are within the tolerances: the check of
 /// every constrained `forward_dynamics`, whose result means nothing off the constraints.
-pub fn on_constraints<const N: usize>(
-    h: &[f64],
-    a: &[[f64; N]],
-    u: &[f64; N],
+pub fn on_constraints<T: Real, const N: usize>(
+    h: &[T],
+    a: &[[T; N]],
+    u: &[T; N],
 ) -> Result<(), Error> {
     let (holonomic, velocity, within) = residuals(h, a, u);
     if holonomic <= HOLONOMIC_TOLERANCE && within {
@@ -133,13 +137,13 @@ pub fn on_constraints<const N: usize>(
 /// eliminating the dependent speeds `dep`: `u̇_D = B u̇_I + c` with `B = −A_D⁻¹ A_I`,
 /// `c = −A_D⁻¹ b`, then `(Bᵀ M B) u̇_I = Bᵀ (r − M c)` (the multipliers drop out), where
 /// `Bᵀ M B` includes the identity block of the independent speeds.
-pub fn solve<const N: usize>(
-    mass: [[f64; N]; N],
-    rhs: [f64; N],
-    a: &[[f64; N]; MAX],
-    b: &[f64; MAX],
+pub fn solve<T: Real, const N: usize>(
+    mass: [[T; N]; N],
+    rhs: [T; N],
+    a: &[[T; N]; MAX],
+    b: &[T; MAX],
     dep: &[usize],
-) -> Result<[f64; N], Error> {
+) -> Result<[T; N], Error> {
     let m = dep.len();
     if m > MAX || m > N {
         return Err(Error::Degenerate {
@@ -155,15 +159,15 @@ pub fn solve<const N: usize>(
         }
     }
     // A_D X = −[A_I | b]: the columns of B and c (column ni is c).
-    let mut ad = [[0.0; MAX]; MAX];
+    let mut ad = [[T::ZERO; MAX]; MAX];
     for r in 0..m {
         for (k, &j) in dep.iter().enumerate() {
             ad[r][k] = a[r][j];
         }
     }
-    let mut bc = [[0.0; MAX]; N];
+    let mut bc = [[T::ZERO; MAX]; N];
     for col in 0..=ni {
-        let mut x = [0.0; MAX];
+        let mut x = [T::ZERO; MAX];
         for r in 0..m {
             x[r] = -(if col < ni { a[r][ind[col]] } else { b[r] });
         }
@@ -172,9 +176,9 @@ pub fn solve<const N: usize>(
         bc[col] = x;
     }
     // Columns of the full basis: e_i on the independent speed, B[:, i] on the dependent ones.
-    let mut basis = [[0.0; N]; N];
+    let mut basis = [[T::ZERO; N]; N];
     for col in 0..ni {
-        basis[col][ind[col]] = 1.0;
+        basis[col][ind[col]] = T::ONE;
         for (k, &d) in dep.iter().enumerate() {
             basis[col][d] = bc[col][k];
         }
@@ -186,32 +190,32 @@ pub fn solve<const N: usize>(
             g[i] -= mass[i][d] * bc[ni][k];
         }
     }
-    let mut mr = [[0.0; N]; N];
-    let mut rr = [0.0; N];
-    let mut mb = [[0.0; N]; N];
+    let mut mr = [[T::ZERO; N]; N];
+    let mut rr = [T::ZERO; N];
+    let mut mb = [[T::ZERO; N]; N];
     for j in 0..ni {
         for i in 0..N {
-            mb[j][i] = (0..N).map(|c| mass[i][c] * basis[j][c]).sum();
+            mb[j][i] = (0..N).fold(T::ZERO, |s, c| s + mass[i][c] * basis[j][c]);
         }
     }
     for i in 0..ni {
         for j in 0..=i {
-            let v: f64 = (0..N).map(|r| basis[i][r] * mb[j][r]).sum();
+            let v = (0..N).fold(T::ZERO, |s, r| s + basis[i][r] * mb[j][r]);
             mr[i][j] = v;
             mr[j][i] = v;
         }
-        rr[i] = (0..N).map(|r| basis[i][r] * g[r]).sum();
+        rr[i] = (0..N).fold(T::ZERO, |s, r| s + basis[i][r] * g[r]);
     }
     cholesky(&mut mr, ni)?;
     cholesky_solve(&mr, ni, &mut rr);
-    let mut out = [0.0; N];
+    let mut out = [T::ZERO; N];
     for i in 0..ni {
         out[ind[i]] = rr[i];
     }
     for (k, &d) in dep.iter().enumerate() {
-        out[d] = bc[ni][k] + (0..ni).map(|i| bc[i][k] * rr[i]).sum::<f64>();
+        out[d] = (0..ni).fold(bc[ni][k], |s, i| s + bc[i][k] * rr[i]);
     }
-    if out.iter().all(|v| v.is_finite()) {
+    if out.iter().all(|v| v.finite()) {
         Ok(out)
     } else {
         Err(Error::NotPositiveDefinite)
@@ -219,7 +223,7 @@ pub fn solve<const N: usize>(
 }
 
 /// Gaussian elimination with partial pivoting on the leading `k × k` block.
-fn lu_solve(a: &mut [[f64; MAX]; MAX], b: &mut [f64; MAX], k: usize) -> Result<(), Error> {
+fn lu_solve<T: Real>(a: &mut [[T; MAX]; MAX], b: &mut [T; MAX], k: usize) -> Result<(), Error> {
     for col in 0..k {
         let mut p = col;
         for r in col + 1..k {
@@ -227,7 +231,9 @@ fn lu_solve(a: &mut [[f64; MAX]; MAX], b: &mut [f64; MAX], k: usize) -> Result<(
                 p = r;
             }
         }
-        if a[p][col].is_nan() || a[p][col].abs() <= 1e-300 {
+        // NaN is degenerate too.
+        let pivot = a[p][col].abs();
+        if pivot.partial_cmp(&T::TINY) != Some(core::cmp::Ordering::Greater) {
             return Err(Error::Degenerate {
                 what: "the constraints do not fix the dependent coordinates or speeds here",
             });
@@ -263,8 +269,29 @@ pub fn consistent<D: Dynamics<N, I>, const N: usize, const I: usize>(
     q: &mut [f64; N],
     u: &mut [f64; N],
 ) -> Result<f64, Error> {
-    let dep = D::DEPENDENT;
-    let speeds = D::DEPENDENT_SPEEDS;
+    complete(
+        D::DEPENDENT,
+        D::DEPENDENT_SPEEDS,
+        |q, out| model.holonomic(q, out),
+        |q, out| model.holonomic_jacobian(q, out),
+        |q, out| model.constraint_matrix(q, out),
+        q,
+        u,
+    )
+}
+
+/// [`consistent`] in either precision, from a model's constraint functions (`dep`, `speeds`:
+/// its dependent coordinates and speeds; the functions write `h`, `∂h/∂q_D` row-major and
+/// the rows of `A`). The f32 models' `consistent` calls it.
+pub fn complete<T: Real, const N: usize>(
+    dep: &[usize],
+    speeds: &[usize],
+    holonomic: impl Fn(&[T; N], &mut [T]) -> Result<(), Error>,
+    holonomic_jacobian: impl Fn(&[T; N], &mut [T]) -> Result<(), Error>,
+    constraint_matrix: impl Fn(&[T; N], &mut [[T; N]]) -> Result<(), Error>,
+    q: &mut [T; N],
+    u: &mut [T; N],
+) -> Result<f64, Error> {
     let (nh, m) = (dep.len(), speeds.len());
     if nh > MAX || m > MAX {
         return Err(Error::Degenerate {
@@ -272,21 +299,23 @@ pub fn consistent<D: Dynamics<N, I>, const N: usize, const I: usize>(
         });
     }
     for (what, v) in [("q", &*q), ("u", &*u)] {
-        if let Some(index) = v.iter().position(|x| !x.is_finite()) {
+        if let Some(index) = v.iter().position(|x| !x.finite()) {
             return Err(Error::NonFinite { what, index });
         }
     }
-    let mut h = [0.0; MAX];
-    let mut residual = 0.0;
+    let mut h = [T::ZERO; MAX];
+    let mut residual = T::ZERO;
     for it in 0..50 {
-        model.holonomic(q, &mut h[..nh])?;
-        residual = h[..nh].iter().fold(0.0f64, |a, v| a.max(v.abs()));
-        if residual < 1e-14 || (it > 0 && residual < 1e-12 && it > 30) {
+        holonomic(q, &mut h[..nh])?;
+        residual = h[..nh]
+            .iter()
+            .fold(T::ZERO, |a, v| if v.abs() > a { v.abs() } else { a });
+        if residual < T::NEWTON_STOP || (it > 30 && residual < T::NEWTON_LATE) {
             break;
         }
-        let mut jac = [0.0; MAX * MAX];
-        model.holonomic_jacobian(q, &mut jac[..nh * nh])?;
-        let mut a = [[0.0; MAX]; MAX];
+        let mut jac = [T::ZERO; MAX * MAX];
+        holonomic_jacobian(q, &mut jac[..nh * nh])?;
+        let mut a = [[T::ZERO; MAX]; MAX];
         for i in 0..nh {
             for j in 0..nh {
                 a[i][j] = jac[i * nh + j];
@@ -298,25 +327,25 @@ pub fn consistent<D: Dynamics<N, I>, const N: usize, const I: usize>(
             q[i] -= step[k];
         }
     }
-    let mut rows = [[0.0; N]; MAX];
-    model.constraint_matrix(q, &mut rows[..m])?;
-    let mut a = [[0.0; MAX]; MAX];
-    let mut rhs = [0.0; MAX];
+    let mut rows = [[T::ZERO; N]; MAX];
+    constraint_matrix(q, &mut rows[..m])?;
+    let mut a = [[T::ZERO; MAX]; MAX];
+    let mut rhs = [T::ZERO; MAX];
     for i in 0..m {
         for (k, &j) in speeds.iter().enumerate() {
             a[i][k] = rows[i][j];
         }
         rhs[i] = -(0..N)
             .filter(|j| !speeds.contains(j))
-            .map(|j| rows[i][j] * u[j])
-            .sum::<f64>();
+            .fold(T::ZERO, |s, j| s + rows[i][j] * u[j]);
     }
     lu_solve(&mut a, &mut rhs, m)?;
     for (k, &j) in speeds.iter().enumerate() {
         u[j] = rhs[k];
     }
     let (_, velocity, _) = residuals(&h[..nh], &rows[..m], u);
-    let converged = residual.is_finite() && residual <= CONVERGED;
+    let residual = residual.to_f64();
+    let converged = residual.is_finite() && residual <= T::CONVERGED.to_f64();
     if !converged || !velocity.is_finite() {
         return Err(Error::NotConverged {
             holonomic: residual,

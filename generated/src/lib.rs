@@ -35,27 +35,93 @@ include!("registry.rs");
 #[cfg(feature = "regenerate")]
 include!(concat!(env!("OUT_DIR"), "/src/registry.rs"));
 
-/// The float types the generated models come in (f64, f32).
+/// The float types the generated models come in (f64, f32): what their input checks and the
+/// constrained solver ([`constrained`]) need of them.
 pub trait Real:
-    Copy + PartialEq + core::ops::Add<Output = Self> + core::ops::Mul<Output = Self>
+    Copy
+    + PartialEq
+    + PartialOrd
+    + core::ops::Add<Output = Self>
+    + core::ops::Sub<Output = Self>
+    + core::ops::Mul<Output = Self>
+    + core::ops::Div<Output = Self>
+    + core::ops::Neg<Output = Self>
+    + core::ops::SubAssign
+    + core::ops::AddAssign
 {
     const ZERO: Self;
+    const ONE: Self;
+    /// Below this a pivot of the constraint solves counts as zero.
+    const TINY: Self;
+    /// Newton on the holonomic constraints stops below `NEWTON_STOP` (or `NEWTON_LATE` after
+    /// 30 iterations) and must reach `CONVERGED` ([`constrained::CONVERGED`] in f64,
+    /// [`constrained::CONVERGED_F32`] in f32).
+    const NEWTON_STOP: Self;
+    const NEWTON_LATE: Self;
+    const CONVERGED: Self;
     fn finite(self) -> bool;
+    fn abs(self) -> Self;
+    fn sqrt(self) -> Self;
+    fn from_f64(v: f64) -> Self;
+    fn to_f64(self) -> f64;
 }
 
 impl Real for f64 {
     const ZERO: f64 = 0.0;
+    const ONE: f64 = 1.0;
+    const TINY: f64 = 1e-300;
+    const NEWTON_STOP: f64 = 1e-14;
+    const NEWTON_LATE: f64 = 1e-12;
+    const CONVERGED: f64 = constrained::CONVERGED;
     #[inline(always)]
     fn finite(self) -> bool {
         self.is_finite()
+    }
+    #[inline(always)]
+    fn abs(self) -> f64 {
+        f64::abs(self)
+    }
+    #[inline(always)]
+    fn sqrt(self) -> f64 {
+        trig::sqrt(self)
+    }
+    #[inline(always)]
+    fn from_f64(v: f64) -> f64 {
+        v
+    }
+    #[inline(always)]
+    fn to_f64(self) -> f64 {
+        self
     }
 }
 
 impl Real for f32 {
     const ZERO: f32 = 0.0;
+    const ONE: f32 = 1.0;
+    const TINY: f32 = 1e-30;
+    const NEWTON_STOP: f32 = 1e-7;
+    const NEWTON_LATE: f32 = 1e-6;
+    const CONVERGED: f32 = constrained::CONVERGED_F32 as f32;
     #[inline(always)]
     fn finite(self) -> bool {
         self.is_finite()
+    }
+    #[inline(always)]
+    fn abs(self) -> f32 {
+        f32::abs(self)
+    }
+    /// In f64 and rounded (correctly rounded: f64 has more than twice f32's bits).
+    #[inline(always)]
+    fn sqrt(self) -> f32 {
+        trig::sqrt(self as f64) as f32
+    }
+    #[inline(always)]
+    fn from_f64(v: f64) -> f32 {
+        v as f32
+    }
+    #[inline(always)]
+    fn to_f64(self) -> f64 {
+        self as f64
     }
 }
 

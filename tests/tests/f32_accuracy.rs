@@ -75,3 +75,64 @@ fn f32_model_rejects_what_the_f64_model_rejects() {
         })
     );
 }
+
+/// The bicycle's f32 twin (a model with a rolling front wheel): at 1000 random states made
+/// consistent in f64, then rounded to f32, the f32 forward dynamics is within 1e-4 of the f64
+/// one; the f32 `consistent` completes a perturbed state to the f64 one within 1e-5 (its
+/// convergence bound, `constrained::CONVERGED_F32`).
+#[test]
+fn f32_bicycle_within_1e_4_of_f64() {
+    use unicycle_dynamics::whipple::{f32, Model, Params, DOF, INPUTS};
+    let (m64, m32) = (
+        Model::new(Params::default()).unwrap(),
+        f32::Model::new(Params::default()).unwrap(),
+    );
+    let mut rng = StdRng::seed_from_u64(33);
+    let (mut worst, mut worst_q) = (0.0f64, 0.0f64);
+    let mut n = 0;
+    while n < 1000 {
+        let mut q: [f64; DOF] = core::array::from_fn(|_| rng.random_range(-3.0..3.0));
+        q[1] = rng.random_range(-0.5..0.5);
+        q[2] = 0.0;
+        q[3] = rng.random_range(-0.8..0.8);
+        let mut u: [f64; DOF] = core::array::from_fn(|_| rng.random_range(-5.0..5.0));
+        let tau: [f64; INPUTS] = core::array::from_fn(|_| rng.random_range(-2.0..2.0));
+        let (q0, u0) = (q, u);
+        if m64.consistent(&mut q, &mut u).is_err() {
+            continue;
+        }
+        n += 1;
+        let (q32, u32, t32) = (
+            q.map(|v| v as f32),
+            u.map(|v| v as f32),
+            tau.map(|v| v as f32),
+        );
+        let a64 = m64
+            .forward_dynamics(
+                &q32.map(f64::from),
+                &u32.map(f64::from),
+                &t32.map(f64::from),
+            )
+            .unwrap();
+        let a32 = m32.forward_dynamics(&q32, &u32, &t32).unwrap();
+        let norm = a64.iter().fold(0.0f64, |m, a| m.max(a.abs()));
+        let err = a64
+            .iter()
+            .zip(&a32)
+            .fold(0.0f64, |m, (a, b)| m.max((a - f64::from(*b)).abs()));
+        worst = worst.max(err / norm);
+        let (mut qc, mut uc) = (q0.map(|v| v as f32), u0.map(|v| v as f32));
+        m32.consistent(&mut qc, &mut uc).unwrap();
+        let dq = q
+            .iter()
+            .zip(&qc)
+            .fold(0.0f64, |m, (a, b)| m.max((a - f64::from(*b)).abs()));
+        worst_q = worst_q.max(dq);
+    }
+    eprintln!(
+        "whipple f32: forward dynamics within {worst:.2e}, consistent q within {worst_q:.2e}"
+    );
+    assert!(worst <= BOUND, "{worst:e} > {BOUND:e}");
+    assert!(worst > 1e-9, "f32 error {worst:e} looks like f64");
+    assert!(worst_q <= 1e-5, "consistent: {worst_q:e}");
+}
