@@ -1,5 +1,5 @@
 //! With feature `regenerate`: derive every model file of `../models` and print it into
-//! `OUT_DIR` — Rust in `OUT_DIR/src` (the models and `registry.rs`, which the crate then
+//! `OUT_DIR` — Rust in `OUT_DIR/src/models` (the models and `registry.rs`, which the crate then
 //! compiles), C in `OUT_DIR/c`, MATLAB/Octave in `OUT_DIR/matlab` (which `tests/fresh.rs`
 //! compares with the committed copies). With `UNICYCLE_BLESS=1` the committed copies under
 //! `generated/` are updated too. Without the feature nothing happens and no CAS is compiled.

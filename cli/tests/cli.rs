@@ -703,7 +703,7 @@ fn a_model_file_that_is_not_compiled_in_simulates_and_linearizes() {
     // The example crate's model: a wheel with a two-link pendulum, not in the runtime.
     let file = concat!(
         env!("CARGO_MANIFEST_DIR"),
-        "/../tests/wheel-pendulum/models/wheel_pendulum.toml"
+        "/../examples/wheel-pendulum/models/wheel_pendulum.toml"
     );
     let dir = scratch("interpreted");
     let csv = dir.join("run.csv");

@@ -91,7 +91,7 @@ impl Language {
     /// The folder under `generated/` this language's files go to.
     pub fn dir(self) -> &'static str {
         match self {
-            Language::Rust => "src",
+            Language::Rust => "src/models",
             Language::C => "c",
             Language::Matlab => "matlab",
         }

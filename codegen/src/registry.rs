@@ -1,4 +1,4 @@
-//! `generated/src/registry.rs`: the runtime's list of its models, made from the model files
+//! `generated/src/models/registry.rs`: the runtime's list of its models, made from the model files
 //! found in `models/` (nothing lists them by hand): one module per model, `MODELS`, and the
 //! `dispatch!` macro that picks a model by name for code generic over [`Dynamics`].
 //!

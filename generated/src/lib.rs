@@ -31,9 +31,9 @@ pub use error::Error;
 
 // The models, one module each, `MODELS` and `dispatch!`: generated from the files in models/.
 #[cfg(not(feature = "regenerate"))]
-include!("registry.rs");
+include!("models/registry.rs");
 #[cfg(feature = "regenerate")]
-include!(concat!(env!("OUT_DIR"), "/src/registry.rs"));
+include!(concat!(env!("OUT_DIR"), "/src/models/registry.rs"));
 
 /// The float types the generated models come in (f64, f32): what their input checks and the
 /// constrained solver ([`constrained`]) need of them.

@@ -1,4 +1,4 @@
-//! With feature `regenerate`: the committed generated code — `src/<model>.rs`, `c/`, `matlab/`
+//! With feature `regenerate`: the committed generated code — `src/models/<model>.rs`, `c/`, `matlab/`
 //! — equals what build.rs just generated from `../models` (rust-analyzer's "generated file is
 //! fresh" pattern), file for file, with no file missing or left over. On failure, update them
 //! with `UNICYCLE_BLESS=1 cargo build -p unicycle-dynamics --features regenerate`.
@@ -48,12 +48,15 @@ fn committed_sources_equal_regenerated() {
         }
     }
     // The Rust modules: the committed ones that the crate compiles without the feature.
-    let (b, c) = (tree(&built.join("src")), tree(&committed.join("src")));
+    let (b, c) = (
+        tree(&built.join("src/models")),
+        tree(&committed.join("src/models")),
+    );
     assert!(!b.is_empty());
     for (path, bytes) in &b {
         assert!(
             Some(bytes) == c.get(path),
-            "generated/src/{path} is stale: run `UNICYCLE_BLESS=1 cargo build -p unicycle-dynamics --features regenerate`"
+            "generated/src/models/{path} is stale: run `UNICYCLE_BLESS=1 cargo build -p unicycle-dynamics --features regenerate`"
         );
     }
 }

@@ -1,4 +1,4 @@
-//! The committed generated code — `generated/src/<model>.rs`, `generated/c/`,
+//! The committed generated code — `generated/src/models/<model>.rs`, `generated/c/`,
 //! `generated/matlab/` — is exactly what the models produce now, and generation is
 //! deterministic (rust-analyzer's "generated file is fresh" pattern).
 //! To update: `UNICYCLE_BLESS=1 cargo build -p unicycle-dynamics --features regenerate`.
@@ -13,7 +13,7 @@ fn committed_code_is_fresh_and_deterministic() {
         let a = unicycle_codegen::generate(&d, &source).unwrap();
         let b = unicycle_codegen::generate(&derived_any(name), &source).unwrap();
         assert_eq!(a.code, b.code, "{name}: generation is not deterministic");
-        let path = root().join("generated/src").join(&a.file_name);
+        let path = root().join("generated/src/models").join(&a.file_name);
         let committed = std::fs::read_to_string(&path).unwrap_or_default();
         assert!(
             committed == a.code,
@@ -84,8 +84,8 @@ fn committed_c_and_matlab_are_fresh_and_deterministic() {
 #[test]
 fn generated_code_has_no_heap_panics_or_unsafe() {
     for name in unicycle_dynamics::MODELS {
-        let code =
-            std::fs::read_to_string(root().join(format!("generated/src/{name}.rs"))).unwrap();
+        let code = std::fs::read_to_string(root().join(format!("generated/src/models/{name}.rs")))
+            .unwrap();
         for banned in [
             "unsafe", "unwrap", "expect(", "panic!", "Vec", "Box", "alloc", "[",
         ] {
@@ -112,6 +112,7 @@ fn the_registry_lists_the_model_files_of_models() {
         "models/ and the compiled registry differ"
     );
     let want = unicycle_codegen::registry::source(&models.iter().collect::<Vec<_>>());
-    let committed = std::fs::read_to_string(root().join("generated/src/registry.rs")).unwrap();
-    assert!(committed == want, "generated/src/registry.rs is stale: regenerate with `UNICYCLE_BLESS=1 cargo build -p unicycle-dynamics --features regenerate`");
+    let committed =
+        std::fs::read_to_string(root().join("generated/src/models/registry.rs")).unwrap();
+    assert!(committed == want, "generated/src/models/registry.rs is stale: regenerate with `UNICYCLE_BLESS=1 cargo build -p unicycle-dynamics --features regenerate`");
 }

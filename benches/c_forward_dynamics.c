@@ -1,5 +1,5 @@
 /* Time per call of the generated C forward dynamics, double against float (the unicycle).
-   Run: tests/bench/c_speed.sh (from the project root). */
+   Run: benches/c_speed.sh (from the project root). */
 #define _POSIX_C_SOURCE 199309L
 #include <stdio.h>
 #include <time.h>

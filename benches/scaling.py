@@ -11,7 +11,7 @@ M + C + G + Q against its forward dynamics, and SymPy's derivation of the same m
 Writes docs/scaling.csv and docs/scaling.svg and prints a Markdown table. Run from the
 project root after `cargo build --release -p unicycle`:
 
-    python3 tests/bench/scaling.py [--max-links 8] [--no-sympy]
+    python3 benches/scaling.py [--max-links 8] [--no-sympy]
 """
 import argparse
 import csv
@@ -25,7 +25,7 @@ import sys
 import tempfile
 import time
 
-ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), ".."))
 CLI = os.path.join(ROOT, "target", "release", "unicycle")
 HERE = os.path.dirname(os.path.abspath(__file__))
 
