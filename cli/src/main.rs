@@ -106,7 +106,7 @@ fn models_dir() -> PathBuf {
 
 /// The bundled model files: every model file in the models folder, in chapter order.
 fn bundled() -> Result<Vec<PathBuf>, Error> {
-    Ok(unicycle_derive::model::bundled(&models_dir())?
+    Ok(unicycle_derive::loader::bundled(&models_dir())?
         .into_iter()
         .map(|m| m.file)
         .collect())
@@ -157,11 +157,11 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
         )?),
         Command::Family { links, out } => {
             // The wheel adds three coordinates to the chain's.
-            let most = unicycle_derive::model::MAX_COORDINATES - 3;
+            let most = unicycle_derive::loader::MAX_COORDINATES - 3;
             if links == 0 || links > most {
                 return Err(format!(
                     "--links {links}: a chain has from 1 to {most} links (the model file limit of {} coordinates)",
-                    unicycle_derive::model::MAX_COORDINATES
+                    unicycle_derive::loader::MAX_COORDINATES
                 )
                 .into());
             }

@@ -149,7 +149,7 @@ pub fn emit_bundled(
     languages: &[Language],
     mut on_model: impl FnMut(&str, &[(&'static str, Ops)]),
 ) -> Result<Vec<File>, String> {
-    let found = unicycle_derive::model::bundled(models).map_err(|e| e.to_string())?;
+    let found = unicycle_derive::loader::bundled(models).map_err(|e| e.to_string())?;
     let mut out = Vec::new();
     for model in &found {
         let file = model

@@ -12,6 +12,7 @@
 
 use crate::error::Error;
 use crate::graph::{Arith, Graph, Id, Program};
+pub use crate::identity::{ManifoldCheck, MANIFOLD_BOUND};
 use crate::ir::{Rational, Var};
 use crate::structured::Structured;
 
@@ -653,26 +654,6 @@ impl Constrained {
     }
 }
 
-/// How the two methods were compared on the constraint manifold: both methods' constrained
-/// accelerations at `states` random consistent states (dependent coordinates and speeds
-/// solved), worst relative difference `worst`.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct ManifoldCheck {
-    pub states: usize,
-    pub worst: f64,
-}
-
-impl ManifoldCheck {
-    pub fn describe(&self) -> String {
-        format!(
-            "constrained accelerations of both methods at {} random consistent states (dependent \
-             coordinates and speeds solved), worst relative difference {:.1e} (bound {:.0e}; the \
-             square root of the contact point has no exact normal form here)",
-            self.states, self.worst, MANIFOLD_BOUND
-        )
-    }
-}
-
 /// Why no consistent states were found: the wheels, where the first is written, what the
 /// last attempt said, and what to check.
 fn no_contact(model: &crate::Model, found: usize, last: Option<Error>) -> Error {
@@ -715,9 +696,6 @@ fn no_contact(model: &crate::Model, found: usize, last: Option<Error>) -> Error 
         None => Error::Derivation(format!("{}: {message}", model.file.display())),
     }
 }
-
-/// The relative bound the methods' constrained accelerations must meet.
-pub const MANIFOLD_BOUND: f64 = 1e-12;
 
 /// Newton–Euler against Lagrange with the wheels' constraints: their accelerations at
 /// `states` random consistent states (deterministic), relative to the largest; an error names

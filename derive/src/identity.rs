@@ -345,3 +345,26 @@ mod tests {
         assert_eq!(add(rational(Rational::new(-1, 3).unwrap()), inv(3)), 0);
     }
 }
+
+/// The relative bound the methods' constrained accelerations must meet.
+pub const MANIFOLD_BOUND: f64 = 1e-12;
+
+/// How the two methods were compared on the constraint manifold: both methods' constrained
+/// accelerations at `states` random consistent states (dependent coordinates and speeds
+/// solved), worst relative difference `worst`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ManifoldCheck {
+    pub states: usize,
+    pub worst: f64,
+}
+
+impl ManifoldCheck {
+    pub fn describe(&self) -> String {
+        format!(
+            "constrained accelerations of both methods at {} random consistent states (dependent \
+             coordinates and speeds solved), worst relative difference {:.1e} (bound {:.0e}; the \
+             square root of the contact point has no exact normal form here)",
+            self.states, self.worst, MANIFOLD_BOUND
+        )
+    }
+}

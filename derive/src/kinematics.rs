@@ -154,3 +154,13 @@ pub fn inertia(ctx: &Ctx<'_>, body: &crate::model::Body) -> Result<[[Atom; 3]; 3
 pub fn apply(i: &[[Atom; 3]; 3], v: &Vec3) -> Vec3 {
     std::array::from_fn(|r| (&i[r][0] * &v[0] + &i[r][1] * &v[1] + &i[r][2] * &v[2]).expand())
 }
+
+/// The rotation part of a homogeneous transform: columns are the frame's axes in ground.
+pub(crate) fn rotation_of(m: &Mat4) -> [[Atom; 3]; 3] {
+    std::array::from_fn(|i| std::array::from_fn(|j| m[i][j].clone()))
+}
+
+/// `R v`: frame components to ground components.
+pub(crate) fn to_ground(r: &[[Atom; 3]; 3], v: &Vec3) -> Vec3 {
+    std::array::from_fn(|i| (&r[i][0] * &v[0] + &r[i][1] * &v[1] + &r[i][2] * &v[2]).expand())
+}

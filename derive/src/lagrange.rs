@@ -95,10 +95,8 @@ pub fn derive(ctx: &Ctx<'_>) -> Result<Lagrangian, Error> {
             continue;
         }
         let tf = &frames[b.frame];
-        let f_ground = crate::newton_euler::to_ground(
-            &crate::newton_euler::rotation(tf),
-            &ctx.vec3(&b.force)?,
-        );
+        let f_ground =
+            crate::kinematics::to_ground(&crate::kinematics::rotation_of(tf), &ctx.vec3(&b.force)?);
         let c = crate::kinematics::centre(ctx, tf, b)?;
         let v: [Atom; 3] = std::array::from_fn(|i| ctx.eliminate_contact(&ctx.dt(&c[i]), &rolling));
         centres_v.push(Some((f_ground, v)));

@@ -25,6 +25,7 @@ pub mod ir;
 pub(crate) mod kinematics;
 pub(crate) mod lagrange;
 pub mod latex;
+pub mod loader;
 pub mod lowered;
 pub mod model;
 pub mod newton_euler;

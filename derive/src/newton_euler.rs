@@ -22,9 +22,9 @@ use symbolica::atom::{Atom, AtomCore};
 use crate::equations::{Equations, Method};
 use crate::error::Error;
 use crate::ir::{Poly, Var};
-use crate::kinematics::{frames, origin, Rates};
+use crate::kinematics::{frames, origin, rotation_of, to_ground, Rates};
 use crate::lagrange::contact;
-use crate::symbolic::{Ctx, Mat4, Vec3};
+use crate::symbolic::{Ctx, Vec3};
 
 /// One Euler equation: body, axis (0..3 = X, Y, Z), and whether it is the rotor's own.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
@@ -56,19 +56,9 @@ pub struct NewtonEuler {
     pub euler: BTreeMap<EqKey, Poly>,
 }
 
-/// The rotation part of a homogeneous transform: columns are the frame's axes in ground.
-pub(crate) fn rotation(m: &Mat4) -> [[Atom; 3]; 3] {
-    std::array::from_fn(|i| std::array::from_fn(|j| m[i][j].clone()))
-}
-
 /// `Rᵀ v`: ground components to frame components.
 fn to_frame(r: &[[Atom; 3]; 3], v: &Vec3) -> Vec3 {
     std::array::from_fn(|i| (&r[0][i] * &v[0] + &r[1][i] * &v[1] + &r[2][i] * &v[2]).expand())
-}
-
-/// `R v`: frame components to ground components.
-pub(crate) fn to_ground(r: &[[Atom; 3]; 3], v: &Vec3) -> Vec3 {
-    std::array::from_fn(|i| (&r[i][0] * &v[0] + &r[i][1] * &v[1] + &r[i][2] * &v[2]).expand())
 }
 
 fn cross(a: &Vec3, b: &Vec3) -> Vec3 {
@@ -112,7 +102,7 @@ pub(crate) fn derive(ctx: &Ctx<'_>, variant: Variant) -> Result<NewtonEuler, Err
     let rot: Vec<_> = model
         .bodies
         .iter()
-        .map(|b| rotation(&tf[b.frame]))
+        .map(|b| rotation_of(&tf[b.frame]))
         .collect();
     let centre: Vec<Vec3> = model
         .bodies
@@ -299,7 +289,7 @@ pub(crate) fn derive(ctx: &Ctx<'_>, variant: Variant) -> Result<NewtonEuler, Err
 
     let mut reactions = Vec::new();
     for j in &model.joints {
-        let f = to_frame(&rotation(&tf[j.at]), &f_in[j.child]);
+        let f = to_frame(&rotation_of(&tf[j.at]), &f_in[j.child]);
         let mut out = [Poly::zero(), Poly::zero(), Poly::zero()];
         for (o, x) in out.iter_mut().zip(&f) {
             *o = ctx.poly(&ctx.eliminate_contact(x, &rolling))?;

@@ -217,6 +217,26 @@ pub fn solids(model: &Model, params: &[f64]) -> Option<Vec<Solid>> {
         .collect()
 }
 
+impl Model {
+    /// The parameter values followed by the derived square roots (what the derivation's
+    /// polynomials are evaluated at); `None` if a radicand is not positive.
+    pub fn with_derived(&self, params: &[f64]) -> Option<Vec<f64>> {
+        let mut out = params.to_vec();
+        for r in &self.derived {
+            let at = crate::pose::At {
+                params,
+                coords: &[],
+            };
+            let v = crate::pose::eval(self, r, &at)?;
+            if !(v > 0.0 && v.is_finite()) {
+                return None;
+            }
+            out.push(v.sqrt());
+        }
+        Some(out)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

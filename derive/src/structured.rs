@@ -58,7 +58,7 @@ pub struct Structured {
     /// Per `[[wheels]]` entry, its contact with the ground (derived).
     pub contacts: Vec<Contact>,
     /// With wheels: the methods compared with the constraints (set by `crate::derive_as`).
-    pub manifold: Option<crate::constrained::ManifoldCheck>,
+    pub manifold: Option<crate::identity::ManifoldCheck>,
 }
 
 /// A knife-edge wheel's contact with the ground plane. With `e` the axle (unit, ground axes)

@@ -104,7 +104,7 @@ fn generated_code_has_no_heap_panics_or_unsafe() {
 
 #[test]
 fn the_registry_lists_the_model_files_of_models() {
-    let models = unicycle_derive::model::bundled(&root().join("models")).unwrap();
+    let models = unicycle_derive::loader::bundled(&root().join("models")).unwrap();
     let names: Vec<&str> = models.iter().map(|m| m.name.as_str()).collect();
     assert_eq!(
         names,

@@ -1,0 +1,1767 @@
+//! Loading a model file: the TOML schema of `models/*.toml` and its validation. Every
+//! expression is checked against the declared symbols, so that the derivation that follows
+//! cannot meet an unknown name; each error names `file:line:column`. The semantic checks that
+//! evaluate the frames (joint points, wheels touching the ground) use [`crate::pose`].
+
+use std::collections::HashSet;
+use std::path::{Path, PathBuf};
+
+use serde::Deserialize;
+use toml::Spanned;
+
+use crate::error::Error;
+use crate::expr::{self, Ast};
+use crate::model::*;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawModel {
+    name: Spanned<String>,
+    title: String,
+    chapter: Option<u32>,
+    inputs: Vec<Spanned<String>>,
+    // Maps of tables are not `Spanned`: a standard TOML writer leaves their parent table
+    // implicit (`[parameters.g]` without `[parameters]`), which has no span.
+    parameters: indexmap::IndexMap<String, Spanned<RawParam>>,
+    coordinates: RawCoordinates,
+    gravity: Spanned<Vec<Spanned<String>>>,
+    #[serde(default)]
+    constraints: Vec<RawConstraint>,
+    frames: Vec<RawFrame>,
+    bodies: Vec<RawBody>,
+    #[serde(default)]
+    joints: Vec<RawJoint>,
+    /// Knife-edge wheels rolling on the ground (contact point and constraints derived).
+    #[serde(default)]
+    wheels: Vec<RawWheel>,
+    generalized_forces: Option<indexmap::IndexMap<String, Spanned<String>>>,
+    transformations: Option<indexmap::IndexMap<String, RawRow>>,
+    printed: Option<Printed>,
+    /// `"expanded"` or `"structured"`; default: by size (see `crate::Form::for_model`).
+    derivation: Option<Spanned<String>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawJoint {
+    name: Spanned<String>,
+    parent: Spanned<String>,
+    child: Spanned<String>,
+    at: Spanned<String>,
+    forces: Spanned<Vec<Spanned<String>>>,
+    /// A revolute joint's axis in the child's frame (X, Y or Z): the reaction moments are
+    /// then derived (the other two axes).
+    axis: Option<Spanned<String>>,
+    /// What the joint lets move, if written: "revolute", "prismatic" or "fixed" (checked
+    /// against what its frames let move).
+    kind: Option<Spanned<String>>,
+    #[serde(default)]
+    moments: Vec<Spanned<Vec<Spanned<String>>>>,
+    #[serde(default)]
+    thesis: String,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawWheel {
+    body: Spanned<String>,
+    /// The axle: X, Y or Z of the body's frame.
+    axle: Spanned<String>,
+    radius: Spanned<String>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawSpin {
+    coordinate: Spanned<String>,
+    axis: Spanned<String>,
+    /// Omitted: derived (the directions the frame cannot turn about).
+    housing: Option<Vec<Spanned<Vec<Spanned<String>>>>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawRow {
+    thesis: String,
+    terms: Vec<Spanned<Vec<Spanned<String>>>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawParam {
+    value: Spanned<f64>,
+    #[serde(default)]
+    doc: String,
+    #[serde(default)]
+    positive: bool,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawCoordinates {
+    generalized: Vec<Spanned<String>>,
+    #[serde(default)]
+    contact: Vec<Spanned<String>>,
+    /// Generalized coordinates fixed by the wheels' holonomic constraints (one per wheel whose
+    /// height is not identically zero), solved numerically.
+    #[serde(default)]
+    dependent: Vec<Spanned<String>>,
+    /// Generalized speeds fixed by the wheels' velocity constraints.
+    #[serde(default)]
+    dependent_speeds: Vec<Spanned<String>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawConstraint {
+    coordinate: Spanned<String>,
+    rate: Spanned<String>,
+    #[serde(default)]
+    thesis: String,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawFrame {
+    name: Spanned<String>,
+    transform: Spanned<String>,
+    #[serde(default)]
+    thesis: String,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawBody {
+    name: Spanned<String>,
+    frame: Spanned<String>,
+    mass: Spanned<String>,
+    inertia: Spanned<Vec<Spanned<String>>>,
+    /// Products of inertia `[Ixy, Ixz, Iyz]`: the off-diagonal entries of the inertia matrix
+    /// about the centre of mass, in the body's frame.
+    products: Option<Spanned<Vec<Spanned<String>>>>,
+    /// The centre of mass in the body's frame (default: its origin).
+    com: Option<Spanned<Vec<Spanned<String>>>>,
+    angular_velocity: Option<Spanned<Vec<Spanned<String>>>>,
+    frame_angular_velocity: Option<Spanned<Vec<Spanned<String>>>>,
+    torque: Option<Spanned<Vec<Spanned<String>>>>,
+    /// An applied force through the centre of mass, components in the body's frame.
+    force: Option<Spanned<Vec<Spanned<String>>>>,
+    /// Where the force acts, in the body's frame (default: the centre of mass).
+    force_at: Option<Spanned<Vec<Spanned<String>>>>,
+    euler: Option<Spanned<Vec<Spanned<String>>>>,
+    spin: Option<RawSpin>,
+    shape: Option<Spanned<RawShape>>,
+    #[serde(default)]
+    thesis: String,
+}
+
+/// How a body is drawn: `{ kind = "disk", radius = "R", axis = "Y" }` (optional
+/// `thickness`), `{ kind = "cylinder", radius = "r", length = "2*l", axis = "Z" }` or
+/// `{ kind = "box", size = ["a", "b", "c"] }`; dimensions are parameter expressions.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawShape {
+    kind: Spanned<String>,
+    radius: Option<Spanned<String>>,
+    thickness: Option<Spanned<String>>,
+    length: Option<Spanned<String>>,
+    axis: Option<Spanned<String>>,
+    size: Option<Spanned<Vec<Spanned<String>>>>,
+}
+
+impl Model {
+    /// Reads and validates a model file.
+    pub fn load(path: &Path) -> Result<Model, Error> {
+        // Read at most one byte past the limit: a huge (or endless: a FIFO, /dev/zero) file
+        // is refused without being read whole.
+        use std::io::Read as _;
+        let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+        let mut bytes = Vec::new();
+        file.take(MAX_FILE_BYTES + 1)
+            .read_to_end(&mut bytes)
+            .map_err(|e| Error::io(path, e))?;
+        if bytes.len() as u64 > MAX_FILE_BYTES {
+            return Err(Error::Io {
+                path: path.to_path_buf(),
+                message: format!(
+                    "larger than the limit for a model file ({} MiB)",
+                    MAX_FILE_BYTES >> 20
+                ),
+            });
+        }
+        let text = match String::from_utf8(bytes) {
+            Ok(t) => t,
+            Err(e) => {
+                let valid = e.utf8_error().valid_up_to();
+                let prefix = String::from_utf8_lossy(&e.as_bytes()[..valid]).into_owned();
+                return Err(Error::at(
+                    path,
+                    &prefix,
+                    valid,
+                    "not a text file: invalid UTF-8 (expected a TOML model)",
+                ));
+            }
+        };
+        Model::parse(path, &text)
+    }
+
+    /// Validates model text; `path` is only used in error messages.
+    pub fn parse(path: &Path, text: &str) -> Result<Model, Error> {
+        if text.contains('\0') {
+            let at = text.find('\0').unwrap_or(0);
+            return Err(Error::at(
+                path,
+                text,
+                at,
+                "not a text file: NUL byte (expected a TOML model)",
+            ));
+        }
+        if text.trim().is_empty() {
+            return Err(Error::at(path, text, 0, "empty model file"));
+        }
+        let raw: RawModel = toml::from_str(text).map_err(|e| {
+            let at = e.span().map_or(0, |s| s.start);
+            let msg = e.message().trim().replace('\n', " ");
+            Error::at(path, text, at, format!("invalid model: {msg}"))
+        })?;
+        Loader {
+            path,
+            text,
+            accels_ok: false,
+        }
+        .build(raw)
+    }
+
+    /// Parses and checks an expression over this model's symbols (for tests and tools).
+    pub fn expression(&self, text: &str) -> Result<Ast, Error> {
+        let loader = Loader {
+            path: &self.file,
+            text,
+            accels_ok: true,
+        };
+        let spanned = Spanned::new(0..text.len(), text.to_string());
+        // The span of a TOML string includes its opening quote; this text has none.
+        let (ast, _) = loader
+            .parse_expr(&spanned)
+            .map_err(|e| shift_column(e, -1))?;
+        loader.check(self, &ast, 0, true)?;
+        Ok(ast)
+    }
+}
+
+struct Loader<'a> {
+    path: &'a Path,
+    text: &'a str,
+    /// Accelerations are for checking printed equations, not for model files.
+    accels_ok: bool,
+}
+
+/// An expression as quoted in an error: at most 60 characters (the column points at the place).
+fn shorten(e: &str) -> String {
+    if e.chars().count() <= 60 {
+        e.to_string()
+    } else {
+        format!("{}...", e.chars().take(57).collect::<String>())
+    }
+}
+
+/// The most generalized coordinates and bodies of a model (a 32-link chain on a wheel has 35
+/// and 33).
+pub const MAX_COORDINATES: usize = 40;
+pub const MAX_BODIES: usize = 64;
+
+/// The largest model file read (the bicycle's is 9 KB; a 32-link chain's 20 KB).
+pub const MAX_FILE_BYTES: u64 = 4 << 20;
+
+const KEYWORDS: [&str; 6] = ["sin", "cos", "Trans", "RotX", "RotY", "RotZ"];
+
+/// Names become identifiers in Rust (module, fields), C (prefixes) and MATLAB/Octave (struct
+/// fields, function names): the target in which `name` is a keyword, if any.
+fn reserved_in(name: &str) -> Option<&'static str> {
+    const RUST: &[&str] = &[
+        "as", "async", "await", "break", "const", "continue", "crate", "dyn", "else", "enum",
+        "extern", "false", "fn", "for", "gen", "if", "impl", "in", "let", "loop", "match", "mod",
+        "move", "mut", "pub", "ref", "return", "self", "Self", "static", "struct", "super",
+        "trait", "true", "type", "unsafe", "use", "where", "while", "abstract", "become", "box",
+        "do", "final", "macro", "override", "priv", "try", "typeof", "unsized", "virtual", "yield",
+        "union",
+    ];
+    const C: &[&str] = &[
+        "auto",
+        "break",
+        "case",
+        "char",
+        "const",
+        "continue",
+        "default",
+        "do",
+        "double",
+        "else",
+        "enum",
+        "extern",
+        "float",
+        "for",
+        "goto",
+        "if",
+        "inline",
+        "int",
+        "long",
+        "register",
+        "restrict",
+        "return",
+        "short",
+        "signed",
+        "sizeof",
+        "static",
+        "struct",
+        "switch",
+        "typedef",
+        "union",
+        "unsigned",
+        "void",
+        "volatile",
+        "while",
+        "bool",
+        "true",
+        "false",
+        "alignas",
+        "alignof",
+        "nullptr",
+        "static_assert",
+        "thread_local",
+        "typeof",
+    ];
+    const MATLAB: &[&str] = &[
+        "break",
+        "case",
+        "catch",
+        "classdef",
+        "continue",
+        "else",
+        "elseif",
+        "end",
+        "for",
+        "function",
+        "global",
+        "if",
+        "otherwise",
+        "parfor",
+        "persistent",
+        "return",
+        "spmd",
+        "switch",
+        "try",
+        "while",
+        "do",
+        "until",
+        "unwind_protect",
+        "unwind_protect_cleanup",
+        "end_try_catch",
+        "end_unwind_protect",
+        "endfor",
+        "endfunction",
+        "endif",
+        "endparfor",
+        "endswitch",
+        "endwhile",
+        "endclassdef",
+        "endenumeration",
+        "endevents",
+        "endmethods",
+        "endproperties",
+        "enumeration",
+        "events",
+        "methods",
+        "properties",
+    ];
+    [("Rust", RUST), ("C", C), ("MATLAB/Octave", MATLAB)]
+        .into_iter()
+        .find(|(_, list)| list.contains(&name))
+        .map(|(lang, _)| lang)
+}
+
+impl Loader<'_> {
+    fn err(&self, at: usize, msg: impl Into<String>) -> Error {
+        Error::at(self.path, self.text, at, msg)
+    }
+
+    /// Parses the expression in a TOML string whose value spans `span` (quotes included).
+    fn parse_expr(&self, s: &Spanned<String>) -> Result<(Ast, usize), Error> {
+        let base = s.span().start + 1;
+        expr::parse(s.get_ref()).map(|a| (a, base)).map_err(|e| {
+            self.err(
+                base + e.offset,
+                format!("in expression \"{}\": {}", shorten(s.get_ref()), e.message),
+            )
+        })
+    }
+
+    fn name(
+        &self,
+        s: &Spanned<String>,
+        what: &str,
+        seen: &mut HashSet<String>,
+    ) -> Result<String, Error> {
+        let n = s.get_ref();
+        let ok = n.chars().next().is_some_and(|c| c.is_ascii_alphabetic())
+            && n.chars().all(|c| c.is_ascii_alphanumeric() || c == '_');
+        if !ok {
+            return Err(self.err(
+                s.span().start,
+                format!("{what} name '{n}' must be an identifier (letters, digits, _)"),
+            ));
+        }
+        if KEYWORDS.contains(&n.as_str()) || n.ends_with("_dot") || n.ends_with("_ddot") {
+            return Err(self.err(s.span().start, format!("{what} name '{n}' is reserved")));
+        }
+        // Also in lower case: parameters become snake-case fields (`Type` would be `type`).
+        if let Some(lang) = reserved_in(n).or_else(|| reserved_in(&n.to_lowercase())) {
+            return Err(self.err(
+                s.span().start,
+                format!(
+                    "{what} name '{n}' is a keyword of {lang} (in lower case, as a field), a language the code is printed in"
+                ),
+            ));
+        }
+        if !seen.insert(n.clone()) {
+            return Err(self.err(s.span().start, format!("duplicate name '{n}' ({what})")));
+        }
+        Ok(n.clone())
+    }
+
+    fn build(&self, raw: RawModel) -> Result<Model, Error> {
+        let mut seen = HashSet::new();
+        let mut params = Vec::new();
+        for (name, p) in &raw.parameters {
+            let at = p.span().start;
+            let named = Spanned::new(at..at, name.clone());
+            let name = self.name(&named, "parameter", &mut seen)?;
+            let v = *p.get_ref().value.get_ref();
+            if !v.is_finite() {
+                return Err(self.err(
+                    p.get_ref().value.span().start,
+                    format!("parameter '{name}' must be finite"),
+                ));
+            }
+            let positive = p.get_ref().positive;
+            if positive && v <= 0.0 {
+                return Err(self.err(
+                    p.get_ref().value.span().start,
+                    format!("parameter '{name}' must be positive, is {v}"),
+                ));
+            }
+            params.push(Param {
+                name,
+                value: v,
+                doc: p.get_ref().doc.clone(),
+                positive,
+            });
+        }
+        let mut coords = Vec::new();
+        for c in raw
+            .coordinates
+            .generalized
+            .iter()
+            .chain(&raw.coordinates.contact)
+        {
+            coords.push(self.name(c, "coordinate", &mut seen).map_err(|e| match e {
+                Error::Model {
+                    file,
+                    line,
+                    column,
+                    message,
+                } if message.starts_with("duplicate") => Error::Model {
+                    file,
+                    line,
+                    column,
+                    message: format!("duplicate coordinate '{}'", c.get_ref()),
+                },
+                e => e,
+            })?);
+        }
+        let n_generalized = raw.coordinates.generalized.len();
+        if n_generalized == 0 {
+            return Err(self.err(0, "no generalized coordinates"));
+        }
+        if n_generalized > MAX_COORDINATES {
+            return Err(self.err(
+                raw.coordinates.generalized[MAX_COORDINATES].span().start,
+                format!(
+                    "{n_generalized} generalized coordinates: more than the limit of {MAX_COORDINATES} (the derivation's time and memory grow steeply with them: a 32-link chain takes seconds and 2 GB)"
+                ),
+            ));
+        }
+        if raw.bodies.len() > MAX_BODIES {
+            return Err(self.err(
+                0,
+                format!(
+                    "{} bodies: more than the limit of {MAX_BODIES}",
+                    raw.bodies.len()
+                ),
+            ));
+        }
+        let mut inputs = Vec::new();
+        for i in &raw.inputs {
+            inputs.push(self.name(i, "input", &mut seen)?);
+        }
+        let mut model = Model {
+            file: self.path.to_path_buf(),
+            source: self.text.to_string(),
+            name: raw.name.get_ref().clone(),
+            title: raw.title,
+            chapter: raw.chapter,
+            params,
+            coords,
+            n_generalized,
+            inputs,
+            gravity: [
+                Ast::Num(crate::ir::Rational::ZERO),
+                Ast::Num(crate::ir::Rational::ZERO),
+                Ast::Num(crate::ir::Rational::ZERO),
+            ],
+            constraints: Vec::new(),
+            frames: Vec::new(),
+            bodies: Vec::new(),
+            forces: None,
+            joints: Vec::new(),
+            transformations: None,
+            printed: raw.printed,
+            derived: Vec::new(),
+            wheels: Vec::new(),
+            dependent: Vec::new(),
+            dependent_speeds: Vec::new(),
+            form: match &raw.derivation {
+                None => None,
+                Some(f) => Some(match f.get_ref().as_str() {
+                    "expanded" => crate::Form::Expanded,
+                    "structured" => crate::Form::Structured,
+                    other => {
+                        return Err(self.err(
+                            f.span().start,
+                            format!(
+                                "derivation = \"{other}\": choose \"expanded\" or \"structured\""
+                            ),
+                        ))
+                    }
+                }),
+            },
+        };
+        if !model
+            .name
+            .chars()
+            .all(|c| c.is_ascii_lowercase() || c == '_' || c.is_ascii_digit())
+            || !model.name.starts_with(|c: char| c.is_ascii_lowercase())
+        {
+            return Err(self.err(
+                raw.name.span().start,
+                format!(
+                    "model name '{}' must be a snake_case identifier starting with a letter",
+                    model.name
+                ),
+            ));
+        }
+        if let Some(lang) = reserved_in(&model.name) {
+            return Err(self.err(
+                raw.name.span().start,
+                format!("model name '{}' is a keyword of {lang}", model.name),
+            ));
+        }
+        if model.name.ends_with("_f32") {
+            return Err(self.err(
+                raw.name.span().start,
+                format!(
+                    "model name '{}' ends in _f32, which names the single-precision twin of model '{}'",
+                    model.name,
+                    model.name.trim_end_matches("_f32")
+                ),
+            ));
+        }
+
+        model.gravity = self.vector(&model, &raw.gravity, "gravity", false)?;
+
+        // Rolling constraints: exactly one per contact coordinate.
+        for c in &raw.constraints {
+            let idx = model
+                .coords
+                .iter()
+                .position(|x| x == c.coordinate.get_ref());
+            let idx = match idx {
+                Some(i) if i >= n_generalized => i,
+                _ => {
+                    return Err(self.err(
+                        c.coordinate.span().start,
+                        format!(
+                            "constraint coordinate '{}' is not a contact coordinate",
+                            c.coordinate.get_ref()
+                        ),
+                    ))
+                }
+            };
+            if model
+                .constraints
+                .iter()
+                .any(|k: &Constraint| k.coord == idx)
+            {
+                return Err(self.err(
+                    c.coordinate.span().start,
+                    "second constraint for the same coordinate",
+                ));
+            }
+            let rate = self.scalar(&model, &c.rate, true)?;
+            model.constraints.push(Constraint {
+                coord: idx,
+                rate,
+                thesis: c.thesis.clone(),
+            });
+        }
+        if model.constraints.len() != model.coords.len() - n_generalized {
+            return Err(self.err(
+                0,
+                "every contact coordinate needs one [[constraints]] entry",
+            ));
+        }
+
+        let mut frame_names = HashSet::new();
+        for f in &raw.frames {
+            let name = self.name(&f.name, "frame", &mut frame_names)?;
+            let factors = self.transform(&model, &f.transform)?;
+            model.frames.push(Frame {
+                name,
+                factors,
+                thesis: f.thesis.clone(),
+            });
+        }
+
+        let mut body_names = HashSet::new();
+        for b in &raw.bodies {
+            let name = self.name(&b.name, "body", &mut body_names)?;
+            let frame = model
+                .frames
+                .iter()
+                .position(|f| &f.name == b.frame.get_ref())
+                .ok_or_else(|| {
+                    self.err(
+                        b.frame.span().start,
+                        format!("unknown frame '{}'", b.frame.get_ref()),
+                    )
+                })?;
+            let mass = self.scalar(&model, &b.mass, false)?;
+            self.positive(&mut model, &mass, &b.mass, "mass")?;
+            let inertia = self.vector(&model, &b.inertia, "inertia", false)?;
+            for (a, s) in inertia.iter().zip(b.inertia.get_ref()) {
+                self.positive(&mut model, a, s, "inertia")?;
+            }
+            let constant =
+                |what: &str, v: &Spanned<Vec<Spanned<String>>>| -> Result<[Ast; 3], Error> {
+                    let a = self.vector(&model, v, what, false)?;
+                    for (c, s) in a.iter().zip(v.get_ref()) {
+                        if eval_constant(&model, c).is_none() {
+                            return Err(self.err(
+                                s.span().start + 1,
+                                format!("{what} must depend on parameters only"),
+                            ));
+                        }
+                    }
+                    Ok(a)
+                };
+            let com = match &b.com {
+                Some(v) => Some(constant("com (centre of mass)", v)?),
+                None => None,
+            };
+            let products = match &b.products {
+                Some(v) => {
+                    if b.spin.is_some() {
+                        return Err(self.err(
+                            v.span().start,
+                            "a rotor (`spin`) must be symmetric about its axis: no products of inertia",
+                        ));
+                    }
+                    let p = constant("products of inertia", v)?;
+                    // Positive definite at the defaults (Sylvester's criterion).
+                    let val = |a: &Ast| eval_constant(&model, a).unwrap_or(f64::NAN);
+                    let (xx, yy, zz) = (val(&inertia[0]), val(&inertia[1]), val(&inertia[2]));
+                    let (xy, xz, yz) = (val(&p[0]), val(&p[1]), val(&p[2]));
+                    let minor2 = xx * yy - xy * xy;
+                    let det = xx * (yy * zz - yz * yz) - xy * (xy * zz - yz * xz)
+                        + xz * (xy * yz - yy * xz);
+                    if !(minor2 > 0.0 && det > 0.0) {
+                        return Err(self.err(
+                            v.span().start,
+                            format!("the inertia matrix of body '{name}' is not positive definite with the default parameter values"),
+                        ));
+                    }
+                    Some(p)
+                }
+                None => None,
+            };
+            let omega = match &b.angular_velocity {
+                Some(v) => Some(self.declared(&model, v, "angular_velocity")?),
+                None => None,
+            };
+            let frame_omega = match &b.frame_angular_velocity {
+                Some(v) => Some(self.declared(&model, v, "frame_angular_velocity")?),
+                None => None,
+            };
+            let torque = match &b.torque {
+                Some(t) => self.vector(&model, t, "torque", true)?,
+                None => std::array::from_fn(|_| Ast::Num(crate::ir::Rational::ZERO)),
+            };
+            let force = match &b.force {
+                Some(t) => self.vector(&model, t, "force", true)?,
+                None => std::array::from_fn(|_| Ast::Num(crate::ir::Rational::ZERO)),
+            };
+            // A force at a point is the same force at the centre plus the couple r × F
+            // (r from the centre to the point, body axes): both methods then take it as such.
+            let torque = match &b.force_at {
+                None => torque,
+                Some(p) => {
+                    if b.force.is_none() {
+                        return Err(self.err(p.span().start, "force_at without a force"));
+                    }
+                    let at = constant("force_at", p)?;
+                    let zero = || Ast::Num(crate::ir::Rational::ZERO);
+                    let r: [Ast; 3] = std::array::from_fn(|i| {
+                        let c = com.as_ref().map_or_else(zero, |c| c[i].clone());
+                        Ast::Sub(Box::new(at[i].clone()), Box::new(c))
+                    });
+                    let mul = |a: &Ast, b: &Ast| Ast::Mul(Box::new(a.clone()), Box::new(b.clone()));
+                    let cross = |i: usize, j: usize| {
+                        Ast::Sub(
+                            Box::new(mul(&r[i], &force[j])),
+                            Box::new(mul(&r[j], &force[i])),
+                        )
+                    };
+                    let couple = [cross(1, 2), cross(2, 0), cross(0, 1)];
+                    std::array::from_fn(|i| {
+                        Ast::Add(Box::new(torque[i].clone()), Box::new(couple[i].clone()))
+                    })
+                }
+            };
+            let euler = match &b.euler {
+                None => ["X", "Y", "Z"].map(|a| format!("{name}.{a}")),
+                Some(v) if v.get_ref().len() == 3 => {
+                    let l = v.get_ref();
+                    [0, 1, 2].map(|i| l[i].get_ref().clone())
+                }
+                Some(v) => {
+                    return Err(self.err(
+                        v.span().start,
+                        "euler needs 3 labels (the equations about X, Y, Z)",
+                    ))
+                }
+            };
+            let spin = match &b.spin {
+                None => None,
+                Some(sp) => Some(self.spin(&model, sp)?),
+            };
+            let shape = match &b.shape {
+                None => None,
+                Some(s) => Some(self.shape(&model, s)?),
+            };
+            model.bodies.push(Body {
+                name,
+                frame,
+                mass,
+                inertia,
+                products,
+                com,
+                omega,
+                frame_omega,
+                torque,
+                force,
+                euler,
+                spin,
+                shape,
+                thesis: b.thesis.clone(),
+            });
+        }
+        if model.bodies.is_empty() {
+            return Err(self.err(0, "a model needs at least one [[bodies]] entry"));
+        }
+        let mut labels = HashSet::new();
+        for (b, raw_b) in model.bodies.iter().zip(&raw.bodies) {
+            for l in &b.euler {
+                if !labels.insert(l.clone()) {
+                    let at = raw_b.euler.as_ref().map_or(0, |e| e.span().start);
+                    return Err(self.err(at, format!("Euler equation label '{l}' is used twice")));
+                }
+            }
+        }
+        let wheel_bodies: Vec<String> = raw
+            .wheels
+            .iter()
+            .map(|w| w.body.get_ref().clone())
+            .collect();
+        self.joints(&mut model, &raw.joints, &wheel_bodies, &mut seen)?;
+        self.wheels(&mut model, &raw.wheels, &raw.coordinates)?;
+
+        if let Some(gf) = &raw.generalized_forces {
+            let section = self.section("generalized_forces");
+            let mut forces = Vec::new();
+            let mut at = Vec::new();
+            for (key, _) in gf {
+                if !model.coords[..n_generalized].contains(key) {
+                    return Err(self.err(
+                        section,
+                        format!(
+                            "generalized force for '{key}', which is not a generalized coordinate"
+                        ),
+                    ));
+                }
+            }
+            for q in &model.coords[..n_generalized] {
+                let s = gf.get(q).ok_or_else(|| {
+                    self.err(section, format!("missing generalized force for '{q}'"))
+                })?;
+                forces.push(self.scalar(&model, s, true)?);
+                at.push(self.position(s.span().start + 1));
+            }
+            model.forces = Some(Declared { value: forces, at });
+        }
+        if let Some(t) = &raw.transformations {
+            model.transformations = Some(self.transformations(&model, t)?);
+        }
+        model.derived = square_roots(&model);
+        self.check_joint_points(&model, &raw.joints)?;
+        Ok(model)
+    }
+
+    /// A joint between two bodies acts at a point fixed in both (a hinge's point on its
+    /// axis): its `at` frame's origin must keep its place in the parent's and in the child's
+    /// frame as the coordinates move (checked numerically at a few random configurations and
+    /// the default parameters). Otherwise the Newton–Euler bookkeeping is wrong and the methods
+    /// would disagree far from the cause; the error names the joint where it is written.
+    fn check_joint_points(&self, model: &Model, raw: &[RawJoint]) -> Result<(), Error> {
+        let Some(params) = model.with_derived(&model.default_values()) else {
+            return Ok(());
+        };
+        let mut sampler = crate::sample::Sampler::new(0x2545_f491_4f6c_dd1d);
+        let mut samples = Vec::new();
+        for _ in 0..3 {
+            let coords: Vec<f64> = (0..model.coords.len())
+                .map(|_| sampler.uniform(-0.5, 0.5))
+                .collect();
+            let at = crate::pose::At {
+                params: &params,
+                coords: &coords,
+            };
+            match crate::pose::frames(model, &at) {
+                Some(f) => samples.push(f),
+                None => return Ok(()),
+            }
+        }
+        // The origin of frame `p` in the axes of frame `b`: Rᵀ (o_p − o_b).
+        let local = |f: &[crate::pose::Pose], p: usize, b: usize| -> [f64; 3] {
+            let d: [f64; 3] = std::array::from_fn(|i| f[p].origin[i] - f[b].origin[i]);
+            std::array::from_fn(|j| (0..3).map(|i| f[b].rotation[i][j] * d[i]).sum())
+        };
+        // The child's frame seen from the parent's (or the ground's): rotation and origin.
+        let relative = |f: &[crate::pose::Pose], parent: Option<usize>, child: usize| {
+            let c = f[model.bodies[child].frame];
+            let Some(p) = parent.map(|p| f[model.bodies[p].frame]) else {
+                return (c.rotation, c.origin);
+            };
+            let d: [f64; 3] = std::array::from_fn(|i| c.origin[i] - p.origin[i]);
+            let o: [f64; 3] =
+                std::array::from_fn(|j| (0..3).map(|i| p.rotation[i][j] * d[i]).sum());
+            let r: [[f64; 3]; 3] = std::array::from_fn(|i| {
+                std::array::from_fn(|j| (0..3).map(|k| p.rotation[k][i] * c.rotation[k][j]).sum())
+            });
+            (r, o)
+        };
+        let rolling = model.rolling_ground_joint();
+        for (ji, (joint, rj)) in model.joints.iter().zip(raw).enumerate() {
+            // What the frames let the child do relative to the parent.
+            let (r0, o0) = relative(&samples[0], joint.parent, joint.child);
+            let (mut turns, mut slides) = (false, false);
+            for s in &samples[1..] {
+                let (r, o) = relative(s, joint.parent, joint.child);
+                let dr = (0..9)
+                    .map(|k| (r[k / 3][k % 3] - r0[k / 3][k % 3]).abs())
+                    .fold(0.0, f64::max);
+                let scale = 1.0 + o0.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                let dox = (0..3).map(|i| (o[i] - o0[i]).abs()).fold(0.0, f64::max);
+                turns |= dr > 1e-9;
+                slides |= dox > 1e-9 * scale;
+            }
+            let derived = if turns {
+                "revolute"
+            } else if slides {
+                "prismatic"
+            } else {
+                "fixed"
+            };
+            if let Some(k) = &rj.kind {
+                let written = k.get_ref().as_str();
+                if !["revolute", "prismatic", "fixed"].contains(&written) {
+                    return Err(self.err(
+                        k.span().start,
+                        format!(
+                            "joint '{}': kind '{written}' (revolute, prismatic or fixed)",
+                            joint.name
+                        ),
+                    ));
+                }
+                // A rolling contact (to the ground) turns and moves: not one of the three.
+                if written != derived && rolling != Some(ji) {
+                    return Err(self.err(
+                        k.span().start,
+                        format!(
+                            "joint '{}' is written kind = \"{written}\", but its frames let '{}' {} relative to its parent",
+                            joint.name,
+                            model.bodies[joint.child].name,
+                            match derived {
+                                "revolute" => "turn (revolute)",
+                                "prismatic" => "slide without turning (prismatic)",
+                                _ => "neither turn nor slide (fixed)",
+                            }
+                        ),
+                    ));
+                }
+            }
+            let Some(parent) = joint.parent else { continue };
+            // A slider's point is fixed in the child and moves along the parent.
+            let bodies: &[(&str, usize)] = if derived == "prismatic" {
+                &[("child", joint.child)]
+            } else {
+                &[("parent", parent), ("child", joint.child)]
+            };
+            for &(who, body) in bodies {
+                let frame = model.bodies[body].frame;
+                let first = local(&samples[0], joint.at, frame);
+                for s in &samples[1..] {
+                    let other = local(s, joint.at, frame);
+                    let moved = (0..3)
+                        .map(|i| (other[i] - first[i]).abs())
+                        .fold(0.0, f64::max);
+                    let scale = 1.0 + first.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                    if moved > 1e-9 * scale {
+                        return Err(self.err(
+                            rj.at.span().start,
+                            format!(
+                                "joint '{}': its point (the origin of frame '{}') moves relative to its {who} '{}' (by {moved:.3} at random configurations): a joint acts at a point fixed in both bodies, e.g. on a hinge's axis",
+                                joint.name,
+                                model.frames[joint.at].name,
+                                model.bodies[body].name,
+                            ),
+                        ));
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Where a top-level section is written (the line of its header or key), for errors
+    /// about the section as a whole.
+    fn section(&self, name: &str) -> usize {
+        let mut at = 0;
+        for line in self.text.split_inclusive('\n') {
+            let l = line.trim_start();
+            if l.strip_prefix('[')
+                .unwrap_or(l)
+                .trim_start()
+                .starts_with(name)
+            {
+                return at + (line.len() - l.len());
+            }
+            at += line.len();
+        }
+        0
+    }
+
+    fn position(&self, offset: usize) -> Position {
+        let (line, column) = crate::error::line_col(self.text, offset);
+        Position { line, column }
+    }
+
+    /// A written 3-vector that is also derived: the value and where each component stands.
+    fn declared(
+        &self,
+        model: &Model,
+        v: &Spanned<Vec<Spanned<String>>>,
+        what: &str,
+    ) -> Result<Declared<[Ast; 3]>, Error> {
+        let value = self.vector(model, v, what, true)?;
+        let at = v
+            .get_ref()
+            .iter()
+            .map(|s| self.position(s.span().start + 1))
+            .collect();
+        Ok(Declared { value, at })
+    }
+
+    /// `[[wheels]]` and the dependent coordinates and speeds their constraints fix.
+    fn wheels(
+        &self,
+        model: &mut Model,
+        wheels: &[RawWheel],
+        coordinates: &RawCoordinates,
+    ) -> Result<(), Error> {
+        for w in wheels {
+            let body = model
+                .bodies
+                .iter()
+                .position(|b| &b.name == w.body.get_ref())
+                .ok_or_else(|| {
+                    self.err(
+                        w.body.span().start,
+                        format!("unknown body '{}'", w.body.get_ref()),
+                    )
+                })?;
+            let axle = self.axis(&w.axle, "axle")?;
+            let radius = self.scalar(model, &w.radius, false)?;
+            if !params_only(model, &radius)
+                || eval_constant(model, &radius).is_none_or(|v| v <= 0.0)
+            {
+                return Err(self.err(
+                    w.radius.span().start,
+                    "a wheel's radius must be a positive expression of parameters",
+                ));
+            }
+            model.wheels.push(Wheel { body, axle, radius });
+        }
+        let generalized = |s: &Spanned<String>| -> Result<usize, Error> {
+            match model.coords.iter().position(|c| c == s.get_ref()) {
+                Some(i) if i < model.n_generalized => Ok(i),
+                _ => Err(self.err(
+                    s.span().start,
+                    format!("'{}' is not a generalized coordinate", s.get_ref()),
+                )),
+            }
+        };
+        let dependent = coordinates
+            .dependent
+            .iter()
+            .map(generalized)
+            .collect::<Result<Vec<_>, _>>()?;
+        let speeds = coordinates
+            .dependent_speeds
+            .iter()
+            .map(generalized)
+            .collect::<Result<Vec<_>, _>>()?;
+        // Each wheel: one holonomic constraint (its height), three velocity constraints (its
+        // contact point at rest).
+        let at = |list: &[Spanned<String>]| list.first().map_or(0, |s| s.span().start);
+        // A wheel kept on the ground by its frames fixes no coordinate and two speeds: the
+        // exact counts are checked where the contact is derived (constrained::ConstraintRows).
+        if dependent.len() > model.wheels.len() {
+            return Err(self.err(
+                at(&coordinates.dependent),
+                format!(
+                    "{} wheel(s) fix {} coordinate(s): `dependent` lists {}",
+                    model.wheels.len(),
+                    model.wheels.len(),
+                    dependent.len()
+                ),
+            ));
+        }
+        // Each wheel fixes three speeds with its coordinate, or two without (kept on the ground
+        // by its frames): 2 per wheel plus one per dependent coordinate.
+        let want = 2 * model.wheels.len() + dependent.len();
+        if speeds.len() != want {
+            return Err(self.err(
+                at(&coordinates.dependent_speeds),
+                format!(
+                    "{} wheel(s) fix {want} speed(s): `dependent_speeds` lists {}",
+                    model.wheels.len(),
+                    speeds.len()
+                ),
+            ));
+        }
+        model.dependent = dependent;
+        model.dependent_speeds = speeds;
+        Ok(())
+    }
+
+    fn axis(&self, s: &Spanned<String>, what: &str) -> Result<usize, Error> {
+        match s.get_ref().as_str() {
+            "X" => Ok(0),
+            "Y" => Ok(1),
+            "Z" => Ok(2),
+            a => Err(self.err(s.span().start, format!("{what} '{a}': expected X, Y or Z"))),
+        }
+    }
+
+    /// A shape dimension: a parameter expression, positive at the defaults.
+    fn dimension(&self, model: &Model, s: &Spanned<String>, what: &str) -> Result<Ast, Error> {
+        let ast = self.scalar(model, s, false)?;
+        match eval_constant(model, &ast) {
+            Some(v) if v > 0.0 && v.is_finite() => Ok(ast),
+            Some(v) => Err(self.err(
+                s.span().start + 1,
+                format!("shape {what} \"{}\" must be positive, is {v} with the default parameter values", s.get_ref()),
+            )),
+            None => Err(self.err(
+                s.span().start + 1,
+                format!("shape {what} must depend on parameters only"),
+            )),
+        }
+    }
+
+    fn shape(&self, model: &Model, s: &Spanned<RawShape>) -> Result<Shape, Error> {
+        let r = s.get_ref();
+        let at = s.span().start;
+        fn need_of<'a>(
+            this: &Loader<'_>,
+            at: usize,
+            kind: &str,
+            f: &'a Option<Spanned<String>>,
+            what: &str,
+        ) -> Result<&'a Spanned<String>, Error> {
+            f.as_ref()
+                .ok_or_else(|| this.err(at, format!("a {kind} shape needs '{what}'")))
+        }
+        let need = |f, what| need_of(self, at, r.kind.get_ref(), f, what);
+        let no = |present: bool, what: &str| {
+            if present {
+                Err(self.err(
+                    at,
+                    format!("a {} shape takes no '{what}'", r.kind.get_ref()),
+                ))
+            } else {
+                Ok(())
+            }
+        };
+        match r.kind.get_ref().as_str() {
+            "disk" => {
+                no(r.length.is_some(), "length")?;
+                no(r.size.is_some(), "size")?;
+                Ok(Shape::Disk {
+                    radius: self.dimension(model, need(&r.radius, "radius")?, "radius")?,
+                    thickness: match &r.thickness {
+                        Some(t) => Some(self.dimension(model, t, "thickness")?),
+                        None => None,
+                    },
+                    axis: self.axis(need(&r.axis, "axis")?, "shape axis")?,
+                })
+            }
+            "cylinder" => {
+                no(r.thickness.is_some(), "thickness")?;
+                no(r.size.is_some(), "size")?;
+                Ok(Shape::Cylinder {
+                    radius: self.dimension(model, need(&r.radius, "radius")?, "radius")?,
+                    length: self.dimension(model, need(&r.length, "length")?, "length")?,
+                    axis: self.axis(need(&r.axis, "axis")?, "shape axis")?,
+                })
+            }
+            "box" => {
+                for (p, w) in [
+                    (r.radius.is_some(), "radius"),
+                    (r.thickness.is_some(), "thickness"),
+                    (r.length.is_some(), "length"),
+                    (r.axis.is_some(), "axis"),
+                ] {
+                    no(p, w)?;
+                }
+                let size = r
+                    .size
+                    .as_ref()
+                    .ok_or_else(|| self.err(at, "a box shape needs 'size'"))?;
+                let items = size.get_ref();
+                if items.len() != 3 {
+                    return Err(self.err(
+                        size.span().start,
+                        format!("size needs 3 edges (X, Y, Z), found {}", items.len()),
+                    ));
+                }
+                Ok(Shape::Box {
+                    size: [
+                        self.dimension(model, &items[0], "size")?,
+                        self.dimension(model, &items[1], "size")?,
+                        self.dimension(model, &items[2], "size")?,
+                    ],
+                })
+            }
+            k => Err(self.err(
+                r.kind.span().start,
+                format!("unknown shape kind '{k}' (expected disk, cylinder or box)"),
+            )),
+        }
+    }
+
+    fn spin(&self, model: &Model, sp: &RawSpin) -> Result<Spin, Error> {
+        let coord = match model.lookup(sp.coordinate.get_ref()) {
+            Some(Symbol::Coord(i)) if i < model.n_generalized => i,
+            _ => {
+                return Err(self.err(
+                    sp.coordinate.span().start,
+                    format!(
+                        "spin coordinate '{}' is not a generalized coordinate",
+                        sp.coordinate.get_ref()
+                    ),
+                ))
+            }
+        };
+        let axis = match sp.axis.get_ref().as_str() {
+            "X" => 0,
+            "Y" => 1,
+            "Z" => 2,
+            a => {
+                return Err(self.err(
+                    sp.axis.span().start,
+                    format!("spin axis '{a}': expected X, Y or Z"),
+                ))
+            }
+        };
+        let housing = match &sp.housing {
+            None => None,
+            Some(h) => Some(
+                h.iter()
+                    .map(|v| self.vector(model, v, "housing moment direction", false))
+                    .collect::<Result<_, _>>()?,
+            ),
+        };
+        let housing_at = sp
+            .housing
+            .iter()
+            .flatten()
+            .map(|v| self.position(v.span().start))
+            .collect();
+        Ok(Spin {
+            coord,
+            axis,
+            housing,
+            housing_at,
+        })
+    }
+
+    /// Joints: every body hangs from exactly one joint, and following parents reaches the
+    /// ground (the bodies form a tree, which makes Newton's equations triangular).
+    fn joints(
+        &self,
+        model: &mut Model,
+        raw: &[RawJoint],
+        wheel_bodies: &[String],
+        seen: &mut HashSet<String>,
+    ) -> Result<(), Error> {
+        let body = |s: &Spanned<String>| model.bodies.iter().position(|b| &b.name == s.get_ref());
+        let mut joint_names = HashSet::new();
+        let mut joints = Vec::new();
+        for j in raw {
+            let name = self.name(&j.name, "joint", &mut joint_names)?;
+            let parent = match j.parent.get_ref().as_str() {
+                "ground" => None,
+                _ => Some(body(&j.parent).ok_or_else(|| {
+                    self.err(
+                        j.parent.span().start,
+                        format!("unknown body '{}' (or \"ground\")", j.parent.get_ref()),
+                    )
+                })?),
+            };
+            let child = body(&j.child).ok_or_else(|| {
+                self.err(
+                    j.child.span().start,
+                    format!("unknown body '{}'", j.child.get_ref()),
+                )
+            })?;
+            if joints.iter().any(|k: &Joint| k.child == child) {
+                return Err(self.err(
+                    j.child.span().start,
+                    format!(
+                        "body '{}' hangs from two joints (the bodies must form a tree)",
+                        j.child.get_ref()
+                    ),
+                ));
+            }
+            let at = model
+                .frames
+                .iter()
+                .position(|f| &f.name == j.at.get_ref())
+                .ok_or_else(|| {
+                    self.err(
+                        j.at.span().start,
+                        format!("unknown frame '{}'", j.at.get_ref()),
+                    )
+                })?;
+            let f = j.forces.get_ref();
+            if f.len() != 3 {
+                return Err(self.err(
+                    j.forces.span().start,
+                    "forces needs 3 names (the reaction force's components in frame 'at')",
+                ));
+            }
+            let forces = [
+                self.name(&f[0], "reaction force", seen)?,
+                self.name(&f[1], "reaction force", seen)?,
+                self.name(&f[2], "reaction force", seen)?,
+            ];
+            let declared: Vec<[Ast; 3]> = j
+                .moments
+                .iter()
+                .map(|v| self.vector(model, v, "reaction moment direction", false))
+                .collect::<Result<_, _>>()?;
+            let moments = match &j.axis {
+                None => declared,
+                Some(a) => {
+                    // A revolute joint turns freely about its axis: the reaction moments are
+                    // along the other two axes of the child's frame.
+                    let axis = self.axis(a, "joint axis")?;
+                    let unit = |k: usize| {
+                        std::array::from_fn(|i| {
+                            Ast::Num(crate::ir::Rational::integer(i64::from(i == k)))
+                        })
+                    };
+                    let derived: Vec<[Ast; 3]> = (0..3).filter(|&k| k != axis).map(unit).collect();
+                    if !j.moments.is_empty() {
+                        let value = |d: &[Ast; 3]| d.each_ref().map(|c| eval_constant(model, c));
+                        let same = declared.len() == derived.len()
+                            && declared
+                                .iter()
+                                .zip(&derived)
+                                .all(|(d, e)| value(d) == value(e));
+                        if !same {
+                            let names = ["X", "Y", "Z"];
+                            let want: Vec<String> = (0..3)
+                                .filter(|&k| k != axis)
+                                .map(|k| {
+                                    let v: Vec<&str> = (0..3)
+                                        .map(|i| if i == k { "\"1\"" } else { "\"0\"" })
+                                        .collect();
+                                    format!("[{}] ({})", v.join(", "), names[k])
+                                })
+                                .collect();
+                            return Err(self.err(
+                                j.moments[0].span().start,
+                                format!(
+                                    "joint '{name}': the reaction moments of a joint turning about {} are along {} (in that order)",
+                                    names[axis],
+                                    want.join(" and ")
+                                ),
+                            ));
+                        }
+                    }
+                    derived
+                }
+            };
+            joints.push(Joint {
+                name,
+                parent,
+                child,
+                at,
+                forces,
+                moments,
+                thesis: j.thesis.clone(),
+            });
+        }
+        for (b, body) in model.bodies.iter().enumerate() {
+            // A rolling wheel's connection to the ground is its derived contact.
+            let rolls = wheel_bodies.iter().any(|w| w == &body.name);
+            if !rolls && !joints.iter().any(|j| j.child == b) {
+                return Err(self.err(
+                    0,
+                    format!(
+                        "body '{}' hangs from no [[joints]] entry (parent body or \"ground\")",
+                        body.name
+                    ),
+                ));
+            }
+        }
+        for (i, j) in joints.iter().enumerate() {
+            let mut at = j.parent;
+            for _ in 0..=joints.len() {
+                match at {
+                    None => break,
+                    Some(p) => at = joints.iter().find(|k| k.child == p).and_then(|k| k.parent),
+                }
+            }
+            if at.is_some() {
+                return Err(self.err(
+                    raw[i].parent.span().start,
+                    format!(
+                        "joint '{}' is part of a loop (the bodies must form a tree)",
+                        j.name
+                    ),
+                ));
+            }
+        }
+        model.joints = joints;
+        Ok(())
+    }
+
+    fn transformations(
+        &self,
+        model: &Model,
+        t: &indexmap::IndexMap<String, RawRow>,
+    ) -> Result<Vec<Row>, Error> {
+        let n = model.n_generalized;
+        let section = self.section("transformations");
+        for key in t.keys() {
+            if !model.coords[..n].contains(key) {
+                return Err(self.err(
+                    section,
+                    format!("transformation row '{key}' is not a generalized coordinate"),
+                ));
+            }
+        }
+        let mut rows = Vec::new();
+        for q in &model.coords[..n] {
+            let raw = t.get(q).ok_or_else(|| {
+                self.err(section, format!("missing transformation row for '{q}'"))
+            })?;
+            let mut terms = Vec::new();
+            for term in &raw.terms {
+                let [label, coefficient] = term.get_ref().as_slice() else {
+                    return Err(self.err(
+                        term.span().start,
+                        "a term is [\"equation label\", \"coefficient\"]",
+                    ));
+                };
+                let found = model.bodies.iter().enumerate().find_map(|(b, body)| {
+                    body.euler
+                        .iter()
+                        .position(|l| l == label.get_ref())
+                        .map(|axis| (b, axis))
+                });
+                let (b, axis) = found.ok_or_else(|| {
+                    self.err(
+                        label.span().start,
+                        format!(
+                            "unknown Euler equation '{}' (labels are set by each body's euler)",
+                            label.get_ref()
+                        ),
+                    )
+                })?;
+                terms.push((b, axis, self.scalar(model, coefficient, false)?));
+            }
+            rows.push(Row {
+                thesis: raw.thesis.clone(),
+                terms,
+            });
+        }
+        Ok(rows)
+    }
+
+    /// Parses a scalar expression and checks its names; `rates_ok` allows speeds and inputs.
+    fn scalar(&self, model: &Model, s: &Spanned<String>, rates_ok: bool) -> Result<Ast, Error> {
+        let (ast, base) = self.parse_expr(s)?;
+        self.check(model, &ast, base, rates_ok)?;
+        Ok(ast)
+    }
+
+    fn vector(
+        &self,
+        model: &Model,
+        v: &Spanned<Vec<Spanned<String>>>,
+        what: &str,
+        rates_ok: bool,
+    ) -> Result<[Ast; 3], Error> {
+        let items = v.get_ref();
+        if items.len() != 3 {
+            return Err(self.err(
+                v.span().start,
+                format!("{what} needs 3 components (X, Y, Z), found {}", items.len()),
+            ));
+        }
+        Ok([
+            self.scalar(model, &items[0], rates_ok)?,
+            self.scalar(model, &items[1], rates_ok)?,
+            self.scalar(model, &items[2], rates_ok)?,
+        ])
+    }
+
+    fn check(&self, model: &Model, ast: &Ast, base: usize, rates_ok: bool) -> Result<(), Error> {
+        match ast {
+            Ast::Num(_) => Ok(()),
+            Ast::Ident(name, off) => match model.lookup(name) {
+                Some(Symbol::Accel(_)) if !self.accels_ok => Err(self.err(
+                    base + off,
+                    format!("'{name}': accelerations are not allowed in a model file"),
+                )),
+                Some(Symbol::Rate(_) | Symbol::Input(_) | Symbol::Accel(_)) if !rates_ok => Err(self.err(
+                    base + off,
+                    format!("'{name}' is not allowed here: this expression may use parameters and coordinates only"),
+                )),
+                Some(_) => Ok(()),
+                None => Err(self.err(base + off, format!("unknown symbol '{name}'"))),
+            },
+            Ast::Neg(a) | Ast::Pow(a, _) => self.check(model, a, base, rates_ok),
+            Ast::Add(a, b) | Ast::Sub(a, b) | Ast::Mul(a, b) => {
+                self.check(model, a, base, rates_ok)?;
+                self.check(model, b, base, rates_ok)
+            }
+            Ast::Div(a, b) => {
+                self.check(model, a, base, rates_ok)?;
+                self.divisor(model, b, base)
+            }
+            Ast::Call(f, args, off) if f == "sin" || f == "cos" => match args.as_slice() {
+                [Ast::Ident(c, _)] if matches!(model.lookup(c), Some(Symbol::Coord(_) | Symbol::Param(_))) => Ok(()),
+                _ => Err(self.err(base + off, format!("{f}() takes one coordinate or parameter, e.g. {f}(theta)"))),
+            },
+            Ast::Call(f, args, off) if f == "sqrt" => match args.as_slice() {
+                [a] if params_only(model, a) => match eval_constant(model, a) {
+                    Some(v) if v > 0.0 => Ok(()),
+                    _ => Err(self.err(base + off, "sqrt() of a quantity that is not positive with the default parameter values")),
+                },
+                _ => Err(self.err(base + off, "sqrt() takes one expression of parameters only (a constant length, say)")),
+            },
+            Ast::Call(f, _, off) => Err(self.err(base + off, format!("unknown function '{f}' (expected sin, cos or sqrt)"))),
+        }
+    }
+
+    /// A divisor: a product of non-zero numbers and (powers of) parameters declared positive, so
+    /// that nothing divides by zero and the equations stay polynomial in the reciprocals.
+    fn divisor(&self, model: &Model, b: &Ast, base: usize) -> Result<(), Error> {
+        match b {
+            Ast::Num(r) if !r.is_zero() => Ok(()),
+            Ast::Num(_) => Err(self.err(base, "division by zero")),
+            Ast::Ident(name, off) => match model.lookup(name) {
+                Some(Symbol::Param(i)) if model.params[i].positive => Ok(()),
+                Some(Symbol::Param(_)) => Err(self.err(
+                    base + off,
+                    format!("division by parameter '{name}': declare it `positive = true` (a divisor must not be zero)"),
+                )),
+                _ => Err(self.err(
+                    base + off,
+                    format!("division by '{name}': only numbers and parameters may divide"),
+                )),
+            },
+            Ast::Mul(x, y) => {
+                self.divisor(model, x, base)?;
+                self.divisor(model, y, base)
+            }
+            Ast::Pow(x, _) => self.divisor(model, x, base),
+            _ => Err(self.err(base, "division is only allowed by numbers and parameters (and their products and powers)")),
+        }
+    }
+
+    /// A frame transform: a product of earlier frames, `Trans(a, b, c)` and `RotX/RotY/RotZ(q)`.
+    fn transform(&self, model: &Model, s: &Spanned<String>) -> Result<Vec<Factor>, Error> {
+        let (ast, base) = self.parse_expr(s)?;
+        let mut factors = Vec::new();
+        self.factors(model, &ast, base, &mut factors)?;
+        Ok(factors)
+    }
+
+    fn factors(
+        &self,
+        model: &Model,
+        ast: &Ast,
+        base: usize,
+        out: &mut Vec<Factor>,
+    ) -> Result<(), Error> {
+        match ast {
+            Ast::Mul(a, b) => {
+                self.factors(model, a, base, out)?;
+                self.factors(model, b, base, out)
+            }
+            Ast::Ident(name, off) => match model.frames.iter().position(|f| &f.name == name) {
+                Some(i) => {
+                    out.push(Factor::Frame(i));
+                    Ok(())
+                }
+                None => Err(self.err(base + off, format!("unknown frame '{name}' (frames may only use frames defined above them)"))),
+            },
+            Ast::Call(f, args, off) => match (f.as_str(), args.as_slice()) {
+                ("Trans", [a, b, c]) => {
+                    for x in [a, b, c] {
+                        self.check(model, x, base, false)?;
+                    }
+                    out.push(Factor::Trans([a.clone(), b.clone(), c.clone()]));
+                    Ok(())
+                }
+                ("RotX" | "RotY" | "RotZ", [arg @ (Ast::Ident(..) | Ast::Neg(_))]) => {
+                    let (q, qoff, negative) = match arg {
+                        Ast::Ident(q, qoff) => (q, *qoff, false),
+                        Ast::Neg(inner) => match inner.as_ref() {
+                            Ast::Ident(q, qoff) => (q, *qoff, true),
+                            _ => return Err(self.err(base + off, format!("{f}() takes a coordinate, a parameter or minus a parameter"))),
+                        },
+                        _ => unreachable!("matched above"),
+                    };
+                    let axis = match f.as_str() {
+                        "RotX" => 0,
+                        "RotY" => 1,
+                        _ => 2,
+                    };
+                    let angle = match (model.lookup(q), negative) {
+                        (None, false) if q == "pi" => Angle::Pi,
+                        (Some(Symbol::Coord(i)), false) => Angle::Coord(i),
+                        (Some(Symbol::Coord(i)), true) => {
+                            // Minus a coordinate: the rotation conjugated by a half turn about
+                            // the next axis, which reverses this one (exact, and nothing
+                            // downstream needs to know).
+                            let other = (axis + 1) % 3;
+                            out.push(Factor::Rot(other, Angle::Pi));
+                            out.push(Factor::Rot(axis, Angle::Coord(i)));
+                            out.push(Factor::Rot(other, Angle::Pi));
+                            return Ok(());
+                        }
+                        (Some(Symbol::Param(i)), false) => Angle::Param(i),
+                        (Some(Symbol::Param(i)), true) => Angle::NegParam(i),
+                        (Some(_), _) => {
+                            return Err(self.err(base + qoff, format!("{f}({}{q}): '{q}' is neither a coordinate nor a parameter (a rotation turns by a coordinate, a constant angle, or minus either)", if negative { "-" } else { "" })))
+                        }
+                        _ => return Err(self.err(base + qoff, format!("{f}({}{q}): '{q}' is not declared (a rotation turns by a coordinate, a parameter, minus either, or pi)", if negative { "-" } else { "" }))),
+                    };
+                    out.push(Factor::Rot(axis, angle));
+                    Ok(())
+                }
+                ("Trans", _) => Err(self.err(base + off, "Trans() takes 3 arguments")),
+                ("RotX" | "RotY" | "RotZ", _) => Err(self.err(base + off, format!("{f}() takes one coordinate"))),
+                _ => Err(self.err(
+                    base + off,
+                    format!("unknown transform '{f}' (expected Trans, RotX, RotY, RotZ or a frame name)"),
+                )),
+            },
+            _ => Err(self.err(base, "a transform must be a product of Trans(..), RotX/RotY/RotZ(..) and frame names")),
+        }
+    }
+
+    /// Checks that a mass or inertia is positive at the default parameter values.
+    fn positive(
+        &self,
+        model: &mut Model,
+        ast: &Ast,
+        s: &Spanned<String>,
+        what: &str,
+    ) -> Result<(), Error> {
+        if let Ast::Ident(name, _) = ast {
+            if let Some(Symbol::Param(i)) = model.lookup(name) {
+                model.params[i].positive = true;
+            }
+        }
+        let v = eval_constant(model, ast);
+        match v {
+            Some(v) if v > 0.0 && v.is_finite() => Ok(()),
+            Some(v) => Err(self.err(
+                s.span().start + 1,
+                format!(
+                    "{what} \"{}\" must be positive, is {v} with the default parameter values",
+                    s.get_ref()
+                ),
+            )),
+            None => Err(self.err(
+                s.span().start + 1,
+                format!("{what} must depend on parameters only"),
+            )),
+        }
+    }
+}
+
+fn shift_column(e: Error, by: isize) -> Error {
+    match e {
+        Error::Model {
+            file,
+            line,
+            column,
+            message,
+        } => Error::Model {
+            file,
+            line,
+            column: column.saturating_add_signed(by).max(1),
+            message,
+        },
+        e => e,
+    }
+}
+
+/// Whether an expression names parameters (and numbers) only.
+fn params_only(model: &Model, ast: &Ast) -> bool {
+    match ast {
+        Ast::Num(_) => true,
+        Ast::Ident(n, _) => matches!(model.lookup(n), Some(Symbol::Param(_))),
+        Ast::Neg(a) | Ast::Pow(a, _) => params_only(model, a),
+        Ast::Add(a, b) | Ast::Sub(a, b) | Ast::Mul(a, b) | Ast::Div(a, b) => {
+            params_only(model, a) && params_only(model, b)
+        }
+        Ast::Call(f, args, _) => {
+            matches!(f.as_str(), "sqrt" | "sin" | "cos")
+                && args.iter().all(|a| params_only(model, a))
+        }
+    }
+}
+
+/// The radicands of every `sqrt(...)` in the model's expressions, in order of first use.
+fn square_roots(model: &Model) -> Vec<Ast> {
+    fn walk(ast: &Ast, out: &mut Vec<Ast>) {
+        match ast {
+            Ast::Num(_) | Ast::Ident(..) => {}
+            Ast::Neg(a) | Ast::Pow(a, _) => walk(a, out),
+            Ast::Add(a, b) | Ast::Sub(a, b) | Ast::Mul(a, b) | Ast::Div(a, b) => {
+                walk(a, out);
+                walk(b, out);
+            }
+            Ast::Call(f, args, _) => {
+                for a in args {
+                    walk(a, out);
+                }
+                if f == "sqrt" {
+                    if let [a] = args.as_slice() {
+                        if !out.iter().any(|r| canonical(r) == canonical(a)) {
+                            out.push(a.clone());
+                        }
+                    }
+                }
+            }
+        }
+    }
+    let mut out = Vec::new();
+    let mut all: Vec<&Ast> = model.gravity.iter().collect();
+    all.extend(model.constraints.iter().map(|c| &c.rate));
+    for f in &model.frames {
+        for factor in &f.factors {
+            if let Factor::Trans(v) = factor {
+                all.extend(v.iter());
+            }
+        }
+    }
+    for b in &model.bodies {
+        all.push(&b.mass);
+        all.extend(b.inertia.iter());
+        all.extend(b.products.iter().flatten());
+        all.extend(b.com.iter().flatten());
+        all.extend(b.omega.iter().flat_map(|d| d.value.iter()));
+        all.extend(b.frame_omega.iter().flat_map(|d| d.value.iter()));
+        all.extend(b.torque.iter());
+        all.extend(b.force.iter());
+        if let Some(s) = &b.spin {
+            all.extend(s.housing.iter().flatten().flatten());
+        }
+    }
+    all.extend(model.forces.iter().flat_map(|f| f.value.iter()));
+    for j in &model.joints {
+        all.extend(j.moments.iter().flatten());
+    }
+    for r in model.transformations.iter().flatten() {
+        all.extend(r.terms.iter().map(|t| &t.2));
+    }
+    for a in all {
+        walk(a, &mut out);
+    }
+    out
+}
+
+/// The model files of a folder (`models/`): every `*.toml` in it, in chapter order (models
+/// without a chapter last), then by name. This is the one list of bundled models: the code
+/// generator, the runtime's registry and the CLI all take it from here.
+pub fn bundled(dir: &Path) -> Result<Vec<Model>, Error> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(|e| Error::io(dir, e))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "toml"))
+        .collect();
+    files.sort();
+    let mut models = files
+        .iter()
+        .map(|f| Model::load(f))
+        .collect::<Result<Vec<_>, _>>()?;
+    models.sort_by(|a, b| {
+        (a.chapter.unwrap_or(u32::MAX), &a.name).cmp(&(b.chapter.unwrap_or(u32::MAX), &b.name))
+    });
+    for w in models.windows(2) {
+        if w[0].name == w[1].name {
+            return Err(Error::Model {
+                file: w[1].file.clone(),
+                line: 1,
+                column: 1,
+                message: format!(
+                    "model name '{}' is also used by {}",
+                    w[1].name,
+                    w[0].file.display()
+                ),
+            });
+        }
+    }
+    Ok(models)
+}
