@@ -1,7 +1,9 @@
 //! A model file that is not compiled into the runtime, run anyway: derived in-process (both
 //! methods and their check, as `unicycle derive` does), then evaluated through the code
 //! generator's tapes (`unicycle_codegen::tape`) — the same plan the generated code is printed
-//! from, interpreted instead of compiled. Generated code stays the fast path.
+//! from, interpreted instead of compiled; a model with rolling wheels runs the compiled
+//! runtime's constrained solve (`unicycle_dynamics::constrained`) over those tapes. Generated
+//! code stays the fast path.
 
 use std::sync::Arc;
 
@@ -19,10 +21,6 @@ struct Shared {
     const_polys: Vec<Poly>,
     /// One tape per planned function of the generator's table, by its name.
     tapes: Vec<(&'static str, Tape)>,
-    /// A model with wheels: its constraint functions and the constrained solve (dependent
-    /// coordinates by Newton, dependent speeds from `A u = 0`, then `M u̇ = r + Aᵀ λ`,
-    /// `A u̇ + b = 0`), evaluated on the derivation's graph.
-    manifold: Option<unicycle_derive::constrained::Constrained>,
 }
 
 /// A derived model evaluated by tapes, with `N` coordinates and `I` inputs.
@@ -54,10 +52,15 @@ pub fn prepare(d: &Derived) -> Result<Prepared, String> {
             contact
         ));
     }
-    let manifold = d.constrained().map_err(|e| e.to_string())?;
     // The functions the simulation evaluates (every model has them: checked here once, so
     // that looking one up later cannot miss).
-    for name in TAPES {
+    let constrained = !model.wheels.is_empty();
+    for name in TAPES.iter().chain(
+        constrained
+            .then_some(&CONSTRAINED_TAPES)
+            .into_iter()
+            .flatten(),
+    ) {
         p.function(name).map_err(|e| e.to_string())?;
     }
     let shared = Arc::new(Shared {
@@ -69,7 +72,6 @@ pub fn prepare(d: &Derived) -> Result<Prepared, String> {
             .iter()
             .map(|f| (f.row.name, Tape::new(&f.f)))
             .collect(),
-        manifold,
     });
     Ok(Prepared {
         n: p.n,
@@ -79,7 +81,8 @@ pub fn prepare(d: &Derived) -> Result<Prepared, String> {
     })
 }
 
-/// The generated functions the interpreted model evaluates.
+/// The generated functions the interpreted model evaluates (with wheels also those of
+/// [`CONSTRAINED_TAPES`]).
 const TAPES: [&str; 7] = [
     "mass_matrix",
     "mass_and_rhs",
@@ -90,8 +93,17 @@ const TAPES: [&str; 7] = [
     "reactions",
 ];
 
+/// The constraint functions a model with wheels evaluates: the compiled runtime's algorithm
+/// (`unicycle_dynamics::constrained`) over these tapes.
+const CONSTRAINED_TAPES: [&str; 4] = [
+    "holonomic",
+    "holonomic_jacobian",
+    "constraint_matrix",
+    "constrained_terms",
+];
+
 impl Shared {
-    /// The tape of one of [`TAPES`] (present: `prepare` checked).
+    /// The tape of one of [`TAPES`] or [`CONSTRAINED_TAPES`] (present: `prepare` checked).
     fn tape(&self, name: &str) -> &Tape {
         self.tapes
             .iter()
@@ -141,6 +153,73 @@ impl<const N: usize, const I: usize> Interpreted<N, I> {
             t.eval(a, scratch, out);
             f(out)
         })
+    }
+
+    /// The outputs of a constraint function's tape; a non-finite one is the degenerate
+    /// contact geometry the generated code reports (a vanishing denominator, a negative
+    /// radicand).
+    fn constraint_outputs(
+        &self,
+        name: &str,
+        q: &[f64],
+        u: &[f64],
+        tau: &[f64],
+    ) -> Result<Vec<f64>, DynError> {
+        let out = self.run(self.shared.tape(name), &self.args(q, u, tau, &[]), |v| {
+            v.to_vec()
+        });
+        if out.iter().all(|v| v.is_finite()) {
+            Ok(out)
+        } else {
+            Err(DynError::Degenerate {
+                what: "a denominator of the contact geometry vanishes or a radicand is negative",
+            })
+        }
+    }
+
+    /// The generated `forward_dynamics` of a model with wheels, over the tapes: the fused
+    /// terms, the check that the state is on the constraints, the runtime's reduced solve.
+    fn constrained_forward_dynamics(
+        &self,
+        q: &[f64; N],
+        u: &[f64; N],
+        tau: &[f64; I],
+    ) -> Result<[f64; N], DynError> {
+        use unicycle_dynamics::constrained::{on_constraints, solve, MAX};
+        let model = &self.shared.model;
+        let m = model.dependent_speeds.len();
+        if m > MAX || model.dependent.len() > MAX {
+            return Err(DynError::Degenerate {
+                what: "more constraints than the runtime's fixed work arrays hold",
+            });
+        }
+        let nu = self.shared.upper.len();
+        let out = self.constraint_outputs("constrained_terms", q, u, tau)?;
+        let mass = self.symmetric(&out[..nu]);
+        let rhs: [f64; N] = std::array::from_fn(|i| out[nu + i]);
+        let mut rows = [[0.0; N]; MAX];
+        let mut bias = [0.0; MAX];
+        for r in 0..m {
+            for j in 0..N {
+                rows[r][j] = out[nu + N + r * N + j];
+            }
+            bias[r] = out[nu + N + m * N + r];
+        }
+        // Off the constraints the accelerations mean nothing: refuse (as compiled).
+        let h = self.constraint_outputs("holonomic", q, &[], &[])?;
+        on_constraints(&h, &rows[..m], u)?;
+        solve(mass, rhs, &rows, &bias, &model.dependent_speeds)
+    }
+
+    /// `A(q)` into the first rows of `rows`.
+    fn constraint_rows(&self, q: &[f64], rows: &mut [[f64; N]]) -> Result<(), DynError> {
+        let a = self.constraint_outputs("constraint_matrix", q, &[], &[])?;
+        for (r, row) in rows.iter_mut().enumerate() {
+            for (j, x) in row.iter_mut().enumerate() {
+                *x = a.get(r * N + j).copied().unwrap_or(f64::NAN);
+            }
+        }
+        Ok(())
     }
 
     fn symmetric(&self, upper: &[f64]) -> [[f64; N]; N] {
@@ -239,33 +318,45 @@ impl<const N: usize, const I: usize> System<N, I> for Interpreted<N, I> {
         })
     }
     /// A constrained model linearizes on its manifold (from its model file) and simulates
-    /// through the constrained solve on its graph.
+    /// by the compiled runtime's constrained solve, over the plan's tapes.
     fn is_constrained(&self) -> bool {
         let m = &self.shared.model;
         !m.dependent.is_empty() || !m.dependent_speeds.is_empty()
     }
     fn make_consistent(&self, q: &mut [f64; N], u: &mut [f64; N]) -> Result<f64, DynError> {
-        let Some(c) = &self.shared.manifold else {
+        if !self.is_constrained() {
             return Ok(0.0);
+        }
+        let m = &self.shared.model;
+        let copy = |out: &mut [f64], v: Vec<f64>| {
+            for (o, x) in out.iter_mut().zip(v) {
+                *o = x;
+            }
         };
-        let s = c
-            .solve::<f64>(&self.values, q.to_vec(), u.to_vec(), &[0.0; I])
-            .map_err(|_| DynError::Degenerate {
-                what: "no state on the constraints near the one given",
-            })?;
-        q.copy_from_slice(&s.q[..N]);
-        u.copy_from_slice(&s.u[..N]);
-        self.holonomic_residual(q)
+        unicycle_dynamics::constrained::complete(
+            &m.dependent,
+            &m.dependent_speeds,
+            |q, out| {
+                copy(out, self.constraint_outputs("holonomic", q, &[], &[])?);
+                Ok(())
+            },
+            |q, out| {
+                copy(
+                    out,
+                    self.constraint_outputs("holonomic_jacobian", q, &[], &[])?,
+                );
+                Ok(())
+            },
+            |q, rows| self.constraint_rows(q, rows),
+            q,
+            u,
+        )
     }
     fn holonomic_residual(&self, q: &[f64; N]) -> Result<f64, DynError> {
-        let Some(c) = &self.shared.manifold else {
+        if self.shared.model.dependent.is_empty() {
             return Ok(0.0);
-        };
-        let h = c
-            .holonomic(&self.values, q)
-            .map_err(|_| DynError::Degenerate {
-                what: "the holonomic constraints are not defined here",
-            })?;
+        }
+        let h = self.constraint_outputs("holonomic", q, &[], &[])?;
         Ok(h.iter().fold(0.0, |m, v| m.max(v.abs())))
     }
     fn contact_coordinates(&self) -> Vec<&str> {
@@ -285,17 +376,8 @@ impl<const N: usize, const I: usize> System<N, I> for Interpreted<N, I> {
         tau: &[f64; I],
     ) -> Result<[f64; N], DynError> {
         unicycle_dynamics::check_inputs(q, u, tau)?;
-        if let Some(c) = &self.shared.manifold {
-            // On the constraints: the dependent coordinates and speeds from the others (a
-            // projection of whatever drift the integration made), then the accelerations.
-            let s = c
-                .solve::<f64>(&self.values, q.to_vec(), u.to_vec(), tau)
-                .map_err(|_| DynError::Degenerate {
-                    what: "the constrained solve failed (no contact near this state)",
-                })?;
-            let mut a = [0.0; N];
-            a.copy_from_slice(&s.udot[..N]);
-            return Ok(a);
+        if self.is_constrained() {
+            return self.constrained_forward_dynamics(q, u, tau);
         }
         let nu = self.shared.upper.len();
         let (m, rhs) = self.run(
@@ -340,7 +422,7 @@ impl<const N: usize, const I: usize> System<N, I> for Interpreted<N, I> {
         // pin to the ground has none: lift-off and slipping do not apply to it).
         // With wheels the tree's reactions are not given (the contact closes a loop), as in
         // the generated code.
-        if self.shared.manifold.is_some() {
+        if self.is_constrained() {
             return None;
         }
         let k = 3 * self.shared.model.rolling_ground_joint()?;

@@ -998,8 +998,9 @@ fn copied_bicycle_file_linearizes_like_the_compiled_one() {
     assert!(copied
         .iter()
         .any(|(re, im)| (re + 0.775).abs() < 0.01 && (im.abs() - 4.46).abs() < 0.01));
-    // And it simulates as the compiled bicycle does (it used to panic, then was refused):
-    // the interpreted path solves the constraints on the derivation's graph.
+    // And it simulates as the compiled bicycle does (it used to panic, then was refused): the
+    // interpreted path runs the compiled runtime's constrained solve over the plan's tapes, so
+    // the trajectories agree to roundoff.
     let sim = |model: &str, out: &Path| {
         let o = unicycle(&[
             "simulate",
@@ -1029,7 +1030,7 @@ fn copied_bicycle_file_linearizes_like_the_compiled_one() {
         .map(|(x, y)| (x - y).abs() / (1.0 + x.abs()))
         .fold(0.0, f64::max);
     eprintln!("copied bicycle: trajectory differs from the compiled one by {worst:.1e}");
-    assert!(worst < 1e-11, "{worst}");
+    assert!(worst < 1e-13, "{worst}");
 }
 
 /// `unicycle derive NAME` takes a bundled model's name, as `simulate` and `linearize` do; an

@@ -122,17 +122,6 @@ impl Derived {
         }
     }
 
-    /// With rolling wheels, the numeric solver on the constraint manifold (`None` without);
-    /// wheels are derived in the structured form only.
-    pub fn constrained(&self) -> Result<Option<constrained::Constrained>, Error> {
-        match self {
-            Derived::Structured(s) if !s.model.wheels.is_empty() => {
-                constrained::Constrained::new(s).map(Some)
-            }
-            _ => Ok(None),
-        }
-    }
-
     /// The equations document (Markdown with LaTeX, [`docs`]); the expanded form's canonical
     /// polynomials only.
     pub fn document(&self) -> Result<String, Error> {
