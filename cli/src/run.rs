@@ -727,18 +727,21 @@ fn constrained_linearization<const N: usize, const I: usize, S: System<N, I>>(
 }
 
 /// The structured derivation (no CAS) of a constrained model's file, to linearize on its
-/// constraint manifold.
+/// constraint manifold. A compiled model's is derived from the text it was generated from,
+/// which the runtime carries (`unicycle_dynamics::SOURCES`): no model file is needed.
 pub(crate) fn manifold_model(arg: &str) -> Result<unicycle_derive::structured::Structured, Error> {
     let input = |e: unicycle_derive::Error| Error::Input(e.to_string());
-    let file = model_file(arg);
-    let model = unicycle_derive::Model::load(&file).map_err(input)?;
-    // A compiled model by name: its file must be the one it was generated from.
-    if !is_path(arg) && compiled_from(&model.source) != Some(arg) {
-        return Err(Error::Input(format!(
-            "{}: differs from the model file the compiled '{arg}' was generated from; name the file to derive it in-process",
-            file.display()
-        )));
-    }
+    let model = if is_path(arg) {
+        unicycle_derive::Model::load(&model_file(arg)).map_err(input)?
+    } else {
+        let (_, text) = unicycle_dynamics::MODELS
+            .into_iter()
+            .zip(unicycle_dynamics::SOURCES)
+            .find(|(m, _)| *m == arg)
+            .ok_or_else(|| unknown(arg))?;
+        let shown = PathBuf::from(format!("models/{arg}.toml"));
+        unicycle_derive::Model::parse(&shown, text).map_err(input)?
+    };
     unicycle_derive::structured::derive(&model).map_err(input)
 }
 

@@ -49,6 +49,17 @@ pub fn source(models: &[&Model]) -> String {
         models.len(),
         hashes.join(", ")
     );
+    // The texts themselves: a tool that needs a compiled model's derivation (the bicycle's
+    // linearization on its constraint manifold) has it without the model file at hand.
+    let texts: Vec<String> = models.iter().map(|m| format!("{:?}", m.source)).collect();
+    let _ = writeln!(
+        s,
+        "/// The model file each compiled model was generated from, verbatim (in the order of\n\
+         /// [`MODELS`]; its SHA-256 is [`SOURCE_SHA256`]).\n\
+         pub const SOURCES: [&str; {}] = [{}];\n",
+        models.len(),
+        texts.join(", ")
+    );
     let _ = writeln!(
         s,
         "/// The models compiled into this crate, in the order of `models/` (by chapter).\npub const MODELS: [&str; {}] = [{}];\n",

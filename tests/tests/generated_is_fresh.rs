@@ -116,3 +116,22 @@ fn the_registry_lists_the_model_files_of_models() {
         std::fs::read_to_string(root().join("generated/src/models/registry.rs")).unwrap();
     assert!(committed == want, "generated/src/models/registry.rs is stale: regenerate with `UNICYCLE_BLESS=1 cargo build -p unicycle-dynamics --features regenerate`");
 }
+
+/// The runtime carries each compiled model's file verbatim (`SOURCES`, what the CLI derives a
+/// compiled bicycle's constraint manifold from without the file at hand), hashing to
+/// `SOURCE_SHA256`.
+#[test]
+fn compiled_models_carry_their_model_files() {
+    for ((name, text), hash) in unicycle_dynamics::MODELS
+        .into_iter()
+        .zip(unicycle_dynamics::SOURCES)
+        .zip(unicycle_dynamics::SOURCE_SHA256)
+    {
+        let file = std::fs::read_to_string(root().join(format!("models/{name}.toml"))).unwrap();
+        assert!(
+            file == text,
+            "{name}: SOURCES differs from models/{name}.toml"
+        );
+        assert_eq!(unicycle_codegen::registry::sha256_hex(text), hash, "{name}");
+    }
+}
