@@ -229,7 +229,7 @@ fn derive_models(
             }
         }
         if let Some(docs) = &docs {
-            let text = d.document()?;
+            let text = d.document();
             files.push((docs.join(format!("{}.md", model.name)), text));
         }
         if let (Some(out), false) = (&out, langs.is_empty()) {

@@ -845,20 +845,22 @@ fn a_large_model_is_derived_in_structured_form_and_says_how_it_was_checked() {
     );
     assert!(out.join("rust/wheel_chain_4.rs").is_file());
     assert!(out.join("c/wheel_chain_4.c").is_file());
-    // Forced: the same file in expanded form (small enough), and documents need that form.
+    // The equations document of a structured model: every entry of M (upper triangle), C,
+    // G, Q and the reactions over shared subexpressions, with the identity test's verdict.
     let o = unicycle(&[
         "derive",
         file.to_str().unwrap(),
         "--docs",
         dir.join("docs").to_str().unwrap(),
     ]);
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert!(!o.status.success());
-    assert!(
-        err.contains("equations documents need the expanded form (--form expanded)"),
-        "{err}"
-    );
-    assert!(!dir.join("docs").exists());
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let doc = std::fs::read_to_string(dir.join("docs/wheel_chain_4.md")).unwrap();
+    let n = 7; // psi, theta, phi and four links
+    assert_eq!(doc.matches("$$M_{").count(), n * (n + 1) / 2, "{doc}");
+    for part in ["$$C_{", "$$G_{", "$$Q_{"] {
+        assert_eq!(doc.matches(part).count(), n, "{part}");
+    }
+    assert!(doc.contains("$$t_{1} = ") && doc.contains("chance that unequal equations pass"));
     let o = unicycle(&["family", "--links", "0", "--out", file.to_str().unwrap()]);
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("from 1 to 37 links"));

@@ -122,15 +122,12 @@ impl Derived {
         }
     }
 
-    /// The equations document (Markdown with LaTeX, [`docs`]); the expanded form's canonical
-    /// polynomials only.
-    pub fn document(&self) -> Result<String, Error> {
+    /// The equations document (Markdown with LaTeX, [`docs`]): the expanded form's canonical
+    /// polynomials, or the structured form's entries over shared subexpressions.
+    pub fn document(&self) -> String {
         match self {
-            Derived::Expanded(d) => Ok(docs::document(d)),
-            Derived::Structured(s) => Err(Error::Derivation(format!(
-                "{}: equations documents need the expanded form (--form expanded)",
-                s.model.file.display()
-            ))),
+            Derived::Expanded(d) => docs::document(d),
+            Derived::Structured(s) => docs::structured_document(s),
         }
     }
 

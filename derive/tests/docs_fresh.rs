@@ -9,9 +9,10 @@ use std::path::PathBuf;
 fn equations_documents_are_fresh() {
     let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..");
     let mut stale = Vec::new();
-    for name in common::MODELS {
-        let d = unicycle_derive::derive(&common::load(name)).unwrap();
-        let want = unicycle_derive::docs::document(&d);
+    // The thesis' models (expanded) and the bicycle (structured, over shared subexpressions).
+    for name in common::MODELS.into_iter().chain(["whipple"]) {
+        let d = unicycle_derive::derive_as(&common::load(name), None).unwrap();
+        let want = d.document();
         let path = root.join(format!("docs/equations/{name}.md"));
         let have = std::fs::read_to_string(&path).unwrap_or_default();
         if have != want {
