@@ -538,53 +538,18 @@ fn linearize_compiled<const N: usize, const I: usize, D: Dynamics<N, I>>(
     linearize_model::<N, I, D>(a, compiled()?)
 }
 
-/// Calls `f(a, model)` with the interpreted model at its sizes as type parameters (up to 10
-/// coordinates and 3 inputs: each size is compiled into the CLI once).
+/// Calls `f(a, model)` with the interpreted model at its sizes as type parameters: up to 12
+/// coordinates and as many inputs as coordinates (each size is compiled into the CLI once;
+/// beyond, a model goes into a crate through `unicycle_codegen::Config`).
 macro_rules! by_size {
     ($p:expr, $f:ident($a:expr)) => {
+        by_size!(@sizes $p, $f, $a, [1: 0 1] [2: 0 1 2] [3: 0 1 2 3] [4: 0 1 2 3 4] [5: 0 1 2 3 4 5] [6: 0 1 2 3 4 5 6] [7: 0 1 2 3 4 5 6 7] [8: 0 1 2 3 4 5 6 7 8] [9: 0 1 2 3 4 5 6 7 8 9] [10: 0 1 2 3 4 5 6 7 8 9 10] [11: 0 1 2 3 4 5 6 7 8 9 10 11] [12: 0 1 2 3 4 5 6 7 8 9 10 11 12])
+    };
+    (@sizes $p:expr, $f:ident, $a:expr, $([$n:literal : $($i:literal)*])*) => {
         match ($p.n, $p.i) {
-            (1, 0) => $f($a, crate::interpreted::Interpreted::<1, 0>::new($p)?),
-            (1, 1) => $f($a, crate::interpreted::Interpreted::<1, 1>::new($p)?),
-            (1, 2) => $f($a, crate::interpreted::Interpreted::<1, 2>::new($p)?),
-            (1, 3) => $f($a, crate::interpreted::Interpreted::<1, 3>::new($p)?),
-            (2, 0) => $f($a, crate::interpreted::Interpreted::<2, 0>::new($p)?),
-            (2, 1) => $f($a, crate::interpreted::Interpreted::<2, 1>::new($p)?),
-            (2, 2) => $f($a, crate::interpreted::Interpreted::<2, 2>::new($p)?),
-            (2, 3) => $f($a, crate::interpreted::Interpreted::<2, 3>::new($p)?),
-            (3, 0) => $f($a, crate::interpreted::Interpreted::<3, 0>::new($p)?),
-            (3, 1) => $f($a, crate::interpreted::Interpreted::<3, 1>::new($p)?),
-            (3, 2) => $f($a, crate::interpreted::Interpreted::<3, 2>::new($p)?),
-            (3, 3) => $f($a, crate::interpreted::Interpreted::<3, 3>::new($p)?),
-            (4, 0) => $f($a, crate::interpreted::Interpreted::<4, 0>::new($p)?),
-            (4, 1) => $f($a, crate::interpreted::Interpreted::<4, 1>::new($p)?),
-            (4, 2) => $f($a, crate::interpreted::Interpreted::<4, 2>::new($p)?),
-            (4, 3) => $f($a, crate::interpreted::Interpreted::<4, 3>::new($p)?),
-            (5, 0) => $f($a, crate::interpreted::Interpreted::<5, 0>::new($p)?),
-            (5, 1) => $f($a, crate::interpreted::Interpreted::<5, 1>::new($p)?),
-            (5, 2) => $f($a, crate::interpreted::Interpreted::<5, 2>::new($p)?),
-            (5, 3) => $f($a, crate::interpreted::Interpreted::<5, 3>::new($p)?),
-            (6, 0) => $f($a, crate::interpreted::Interpreted::<6, 0>::new($p)?),
-            (6, 1) => $f($a, crate::interpreted::Interpreted::<6, 1>::new($p)?),
-            (6, 2) => $f($a, crate::interpreted::Interpreted::<6, 2>::new($p)?),
-            (6, 3) => $f($a, crate::interpreted::Interpreted::<6, 3>::new($p)?),
-            (7, 0) => $f($a, crate::interpreted::Interpreted::<7, 0>::new($p)?),
-            (7, 1) => $f($a, crate::interpreted::Interpreted::<7, 1>::new($p)?),
-            (7, 2) => $f($a, crate::interpreted::Interpreted::<7, 2>::new($p)?),
-            (7, 3) => $f($a, crate::interpreted::Interpreted::<7, 3>::new($p)?),
-            (8, 0) => $f($a, crate::interpreted::Interpreted::<8, 0>::new($p)?),
-            (8, 1) => $f($a, crate::interpreted::Interpreted::<8, 1>::new($p)?),
-            (8, 2) => $f($a, crate::interpreted::Interpreted::<8, 2>::new($p)?),
-            (8, 3) => $f($a, crate::interpreted::Interpreted::<8, 3>::new($p)?),
-            (9, 0) => $f($a, crate::interpreted::Interpreted::<9, 0>::new($p)?),
-            (9, 1) => $f($a, crate::interpreted::Interpreted::<9, 1>::new($p)?),
-            (9, 2) => $f($a, crate::interpreted::Interpreted::<9, 2>::new($p)?),
-            (9, 3) => $f($a, crate::interpreted::Interpreted::<9, 3>::new($p)?),
-            (10, 0) => $f($a, crate::interpreted::Interpreted::<10, 0>::new($p)?),
-            (10, 1) => $f($a, crate::interpreted::Interpreted::<10, 1>::new($p)?),
-            (10, 2) => $f($a, crate::interpreted::Interpreted::<10, 2>::new($p)?),
-            (10, 3) => $f($a, crate::interpreted::Interpreted::<10, 3>::new($p)?),
+            $($( ($n, $i) => $f($a, crate::interpreted::Interpreted::<$n, $i>::new($p)?), )*)*
             (n, i) => Err(Error::Input(format!(
-                "a model file with {n} coordinates and {i} inputs is beyond what the CLI interprets (10 and 3): generate its code into a crate with unicycle_codegen::Config"
+                "a model file with {n} coordinates and {i} inputs is beyond what the CLI interprets (12 coordinates, and no more inputs than coordinates): generate its code into a crate with unicycle_codegen::Config"
             ))),
         }
     };

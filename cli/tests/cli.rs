@@ -2036,3 +2036,94 @@ int main(void) {{
         );
     }
 }
+
+/// A model file with more inputs than the CLI used to interpret (it stopped at 3): five
+/// independent pendulums, each with its own torque (5 coordinates, 5 inputs), linearizes to
+/// the closed form — eigenvalues `±i ω_k`, `ω_k² = m_k g a_k / (I_k + m_k a_k²)`, and `B` with
+/// `1 / (I_k + m_k a_k²)` where torque k drives pendulum k — and simulates.
+#[test]
+fn a_model_with_many_inputs_is_interpreted() {
+    let dir = scratch("many-inputs");
+    let k = 5;
+    let (g, m, a, inertia) = (
+        9.81,
+        |i: usize| 1.0 + 0.3 * i as f64,
+        |i: usize| 0.2 + 0.05 * i as f64,
+        |i: usize| 0.01 + 0.004 * i as f64,
+    );
+    let mut t = String::from(
+        "name = \"pendulums\"\ntitle = \"Independent pendulums\"\ngravity = [\"0\", \"0\", \"-g\"]\n",
+    );
+    let inputs: Vec<String> = (0..k).map(|i| format!("\"tau{i}\"")).collect();
+    t.push_str(&format!(
+        "inputs = [{}]\n\n[parameters]\ng = {{ value = {g:?} }}\n",
+        inputs.join(", ")
+    ));
+    for i in 0..k {
+        t.push_str(&format!(
+            "m{i} = {{ value = {:?} }}\na{i} = {{ value = {:?} }}\nI{i} = {{ value = {:?} }}\n",
+            m(i),
+            a(i),
+            inertia(i)
+        ));
+    }
+    let coords: Vec<String> = (0..k).map(|i| format!("\"b{i}\"")).collect();
+    t.push_str(&format!(
+        "\n[coordinates]\ngeneralized = [{}]\n",
+        coords.join(", ")
+    ));
+    for i in 0..k {
+        t.push_str(&format!(
+            "\n[[frames]]\nname = \"H{i}\"\ntransform = \"Trans({i}, 0, 0) * RotY(b{i})\"\n\n[[frames]]\nname = \"L{i}\"\ntransform = \"H{i} * Trans(0, 0, -a{i})\"\n\n[[bodies]]\nname = \"p{i}\"\nframe = \"L{i}\"\nmass = \"m{i}\"\ninertia = [\"I{i}\", \"I{i}\", \"I{i}\"]\ntorque = [\"0\", \"tau{i}\", \"0\"]\n\n[[joints]]\nname = \"pivot{i}\"\nparent = \"ground\"\nchild = \"p{i}\"\nat = \"H{i}\"\nforces = [\"P{i}_X\", \"P{i}_Y\", \"P{i}_Z\"]\naxis = \"Y\"\n"
+        ));
+    }
+    let file = dir.join("pendulums.toml");
+    std::fs::write(&file, t).unwrap();
+    let v = json_of(
+        &["linearize", file.to_str().unwrap()],
+        &dir.join("lin.json"),
+    );
+    let mut want: Vec<f64> = (0..k)
+        .map(|i| (m(i) * g * a(i) / (inertia(i) + m(i) * a(i) * a(i))).sqrt())
+        .collect();
+    want.sort_by(f64::total_cmp);
+    let mut got: Vec<f64> = v["eigenvalues"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|e| e[1].as_f64().unwrap())
+        .filter(|w| *w > 0.0)
+        .collect();
+    got.sort_by(f64::total_cmp);
+    eprintln!("pendulums: frequencies {got:?}, closed form {want:?}");
+    assert_eq!(got.len(), k, "{v}");
+    for (x, y) in got.iter().zip(&want) {
+        assert!((x - y).abs() < 1e-9 * y, "{x} vs {y}");
+    }
+    for i in 0..k {
+        for j in 0..k {
+            let b = v["B"][k + i][j].as_f64().unwrap();
+            let want = if i == j {
+                1.0 / (inertia(i) + m(i) * a(i) * a(i))
+            } else {
+                0.0
+            };
+            assert!((b - want).abs() < 1e-12 * (1.0 + want), "B[{i}][{j}] = {b}");
+        }
+    }
+    let o = unicycle(&[
+        "simulate",
+        file.to_str().unwrap(),
+        "--init",
+        "b0=0.3",
+        "--init",
+        "b4=-0.2",
+        "--t-end",
+        "1",
+        "--dt",
+        "0.001",
+        "--out",
+        dir.join("s.csv").to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
