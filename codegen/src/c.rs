@@ -175,6 +175,11 @@ impl Unit<'_> {
                  only on success.",
                 row.plain_doc()
             ),
+            (Kind::ConstraintForces, _) => format!(
+                "{} Returns as {}_forward_dynamics; out is written only on success.",
+                row.plain_doc(),
+                self.prefix
+            ),
             (Kind::Straight, _) => row.plain_doc(),
         };
         if row.kind == Kind::Straight {
@@ -508,6 +513,7 @@ impl Unit<'_> {
     fn special(&self, row: &Row) -> String {
         match (row.kind, self.plan.constrained) {
             (Kind::Consistent, _) => self.consistent(row),
+            (Kind::ConstraintForces, _) => self.constraint_forces(row),
             (_, true) => self.constrained_forward_dynamics(row),
             _ => self.forward_dynamics(row),
         }

@@ -705,6 +705,24 @@ fn methods(
                 }
             }
             Kind::ForwardDynamics => forward_dynamics(plan, fl, solve),
+            Kind::ConstraintForces => {
+                let m = plan.len(Len::Constraints);
+                quote! {
+                    #[doc = #doc]
+                    /// Errors as `forward_dynamics`.
+                    #[inline]
+                    pub fn constraint_forces(&self, q: &[#ty; DOF], u: &[#ty; DOF], tau: &[#ty; INPUTS]) -> Result<[#ty; #m], Error> {
+                        let udot = self.forward_dynamics(q, u, tau)?;
+                        let (m, rhs, a, _) = self.constrained_terms(q, u, tau)?;
+                        let mut rows = [[0.0; DOF]; crate::constrained::MAX];
+                        rows[..#m].copy_from_slice(&a);
+                        let l = crate::constrained::multipliers(&m, &rhs, &rows, #m, &udot)?;
+                        let mut out = [0.0; #m];
+                        out.copy_from_slice(&l[..#m]);
+                        Ok(out)
+                    }
+                }
+            }
             Kind::Consistent if fl == Float::F64 => quote! {
                 #[doc = #doc]
                 /// Returns the remaining `max |h|`; errors as

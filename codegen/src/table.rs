@@ -64,6 +64,8 @@ pub enum Kind {
     ForwardDynamics,
     /// Completing a state on the constraint manifold (per language).
     Consistent,
+    /// The constraint forces at the accelerations of the forward dynamics (per language).
+    ConstraintForces,
 }
 
 /// What a row's roots are built from: the IR and the rows of `r = Q − C − G`.
@@ -117,9 +119,23 @@ impl Row {
         }
     }
 
-    /// The doc without Markdown code marks (for C and MATLAB comments).
+    /// The doc in plain ASCII, without Markdown code marks (for C and MATLAB comments).
     pub fn plain_doc(&self) -> String {
-        self.doc.replace('`', "")
+        let mut s = self.doc.replace('`', "");
+        for (from, to) in [
+            ("λ", "lambda"),
+            ("−", "-"),
+            ("ᵀ", "^T"),
+            ("∂", "d"),
+            ("·", "*"),
+            ("Σ", "sum "),
+            ("τ", "tau"),
+            ("u̇", "u_dot"),
+            ("⁻¹", "^-1"),
+        ] {
+            s = s.replace(from, to);
+        }
+        s
     }
 }
 
@@ -366,6 +382,23 @@ pub const ROWS: &[Row] = &[
                 })
                 .collect()
         }),
+    },
+    Row {
+        name: "constraint_forces",
+        args: QUT,
+        outs: &[Out::Vector(Len::Constraints)],
+        fallible: true,
+        when: When::Constrained,
+        foreign: true,
+        f32: true,
+        always_inline: false,
+        matlab_out: "lambda",
+        doc: "The constraint forces `λ` of `M u_dot = Q − C − G + Aᵀ λ` at the accelerations \
+              of `forward_dynamics`: per wheel the ground's force on it at the contact point, \
+              components as the rows of `A` are (the wheel's frame; ground axes for a wheel kept \
+              on the ground by its frames, whose normal force is no constraint force here).",
+        kind: Kind::ConstraintForces,
+        roots: None,
     },
     Row {
         name: "energy",

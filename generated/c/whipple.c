@@ -3852,6 +3852,46 @@ int whipple_forward_dynamics(const whipple_model *m, const double q[WHIPPLE_DOF]
     }
     return whipple_solve(mass, rhs, a, b, out);
 }
+int whipple_constraint_forces(const whipple_model *m, const double q[WHIPPLE_DOF], const double u[WHIPPLE_DOF], const double tau[WHIPPLE_INPUTS], double out[WHIPPLE_NCONSTRAINTS])
+{
+    double udot[WHIPPLE_DOF], mass[WHIPPLE_DOF * WHIPPLE_DOF], rhs[WHIPPLE_DOF], a[WHIPPLE_NCONSTRAINTS * WHIPPLE_DOF], b[WHIPPLE_NCONSTRAINTS], g[WHIPPLE_DOF], aat[3 * 3], ag[3];
+    int i, j, r, s, rc;
+    rc = whipple_forward_dynamics(m, q, u, tau, udot);
+    if (rc != WHIPPLE_OK) {
+        return rc;
+    }
+    rc = whipple_terms(m, q, u, tau, mass, rhs, a, b);
+    if (rc != WHIPPLE_OK) {
+        return rc;
+    }
+    for (i = 0; i < WHIPPLE_DOF; ++i) {
+        g[i] = -rhs[i];
+        for (j = 0; j < WHIPPLE_DOF; ++j) {
+            g[i] += mass[i * WHIPPLE_DOF + j] * udot[j];
+        }
+    }
+    for (r = 0; r < 3; ++r) {
+        ag[r] = 0.0;
+        for (j = 0; j < WHIPPLE_DOF; ++j) {
+            ag[r] += a[r * WHIPPLE_DOF + j] * g[j];
+        }
+        for (s = 0; s < 3; ++s) {
+            aat[r * 3 + s] = 0.0;
+            for (j = 0; j < WHIPPLE_DOF; ++j) {
+                aat[r * 3 + s] += a[r * WHIPPLE_DOF + j] * a[s * WHIPPLE_DOF + j];
+            }
+        }
+    }
+    rc = whipple_lu_solve(aat, ag, 3);
+    if (rc != WHIPPLE_OK) {
+        return rc;
+    }
+    for (r = 0; r < 3; ++r) {
+        out[r] = ag[r];
+    }
+    return WHIPPLE_OK;
+}
+
 double whipple_energy(const whipple_model *m, const double q[WHIPPLE_DOF], const double u[WHIPPLE_DOF])
 {
     const double *k = m->k;

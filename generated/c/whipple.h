@@ -85,7 +85,7 @@ void whipple_gravity(const whipple_model *m, const double q[WHIPPLE_DOF], double
 void whipple_generalized_forces(const whipple_model *m, const double q[WHIPPLE_DOF], const double tau[WHIPPLE_INPUTS], double out[WHIPPLE_DOF]);
 /* The wheels' heights h(q) at their contact points: zero on the constraint manifold. Returns 0, or WHIPPLE_ERR_DEGENERATE at a degenerate contact geometry (a wheel lying flat); out is written only on success. */
 int whipple_holonomic(const whipple_model *m, const double q[WHIPPLE_DOF], double out[WHIPPLE_NHOLONOMIC]);
-/* ∂h/∂q over the dependent coordinates, row-major. Row-major WHIPPLE_NHOLONOMIC x WHIPPLE_NHOLONOMIC. Returns 0, or WHIPPLE_ERR_DEGENERATE at a degenerate contact geometry (a wheel lying flat); out is written only on success. */
+/* dh/dq over the dependent coordinates, row-major. Row-major WHIPPLE_NHOLONOMIC x WHIPPLE_NHOLONOMIC. Returns 0, or WHIPPLE_ERR_DEGENERATE at a degenerate contact geometry (a wheel lying flat); out is written only on success. */
 int whipple_holonomic_jacobian(const whipple_model *m, const double q[WHIPPLE_DOF], double out[WHIPPLE_NHOLONOMIC * WHIPPLE_NHOLONOMIC]);
 /* A(q) of the velocity constraints A u = 0: per wheel the velocity of its material contact point, components in the wheel's frame. Row-major WHIPPLE_NCONSTRAINTS x WHIPPLE_DOF. Returns 0, or WHIPPLE_ERR_DEGENERATE at a degenerate contact geometry (a wheel lying flat); out is written only on success. */
 int whipple_constraint_matrix(const whipple_model *m, const double q[WHIPPLE_DOF], double out[WHIPPLE_NCONSTRAINTS * WHIPPLE_DOF]);
@@ -95,6 +95,8 @@ int whipple_constraint_bias(const whipple_model *m, const double q[WHIPPLE_DOF],
 int whipple_consistent(const whipple_model *m, double q[WHIPPLE_DOF], double u[WHIPPLE_DOF]);
 /* The accelerations u_dot from M u_dot + C + G = Q + A^T lambda with the wheels' constraints A u_dot + b = 0 (dependent speeds eliminated). Returns 0, WHIPPLE_ERR_NON_FINITE for a NaN or infinite input, WHIPPLE_ERR_DEGENERATE at a degenerate contact geometry, WHIPPLE_ERR_OFF_CONSTRAINTS when q and u are off h(q) = 0, A(q) u = 0 beyond the tolerances above (complete a state with whipple_consistent), WHIPPLE_ERR_NOT_POSITIVE_DEFINITE when the reduced mass matrix is not positive definite; out is written only on success. */
 int whipple_forward_dynamics(const whipple_model *m, const double q[WHIPPLE_DOF], const double u[WHIPPLE_DOF], const double tau[WHIPPLE_INPUTS], double out[WHIPPLE_DOF]);
+/* The constraint forces lambda of M u_dot = Q - C - G + A^T lambda at the accelerations of forward_dynamics: per wheel the ground's force on it at the contact point, components as the rows of A are (the wheel's frame; ground axes for a wheel kept on the ground by its frames, whose normal force is no constraint force here). Returns as whipple_forward_dynamics; out is written only on success. */
+int whipple_constraint_forces(const whipple_model *m, const double q[WHIPPLE_DOF], const double u[WHIPPLE_DOF], const double tau[WHIPPLE_INPUTS], double out[WHIPPLE_NCONSTRAINTS]);
 /* Total energy T + V. */
 double whipple_energy(const whipple_model *m, const double q[WHIPPLE_DOF], const double u[WHIPPLE_DOF]);
 /* Velocity of the ground contact point, from the rolling constraints. */

@@ -3852,6 +3852,46 @@ int whipple_f32_forward_dynamics(const whipple_f32_model *m, const float q[WHIPP
     }
     return whipple_f32_solve(mass, rhs, a, b, out);
 }
+int whipple_f32_constraint_forces(const whipple_f32_model *m, const float q[WHIPPLE_F32_DOF], const float u[WHIPPLE_F32_DOF], const float tau[WHIPPLE_F32_INPUTS], float out[WHIPPLE_F32_NCONSTRAINTS])
+{
+    float udot[WHIPPLE_F32_DOF], mass[WHIPPLE_F32_DOF * WHIPPLE_F32_DOF], rhs[WHIPPLE_F32_DOF], a[WHIPPLE_F32_NCONSTRAINTS * WHIPPLE_F32_DOF], b[WHIPPLE_F32_NCONSTRAINTS], g[WHIPPLE_F32_DOF], aat[3 * 3], ag[3];
+    int i, j, r, s, rc;
+    rc = whipple_f32_forward_dynamics(m, q, u, tau, udot);
+    if (rc != WHIPPLE_F32_OK) {
+        return rc;
+    }
+    rc = whipple_f32_terms(m, q, u, tau, mass, rhs, a, b);
+    if (rc != WHIPPLE_F32_OK) {
+        return rc;
+    }
+    for (i = 0; i < WHIPPLE_F32_DOF; ++i) {
+        g[i] = -rhs[i];
+        for (j = 0; j < WHIPPLE_F32_DOF; ++j) {
+            g[i] += mass[i * WHIPPLE_F32_DOF + j] * udot[j];
+        }
+    }
+    for (r = 0; r < 3; ++r) {
+        ag[r] = 0.0f;
+        for (j = 0; j < WHIPPLE_F32_DOF; ++j) {
+            ag[r] += a[r * WHIPPLE_F32_DOF + j] * g[j];
+        }
+        for (s = 0; s < 3; ++s) {
+            aat[r * 3 + s] = 0.0f;
+            for (j = 0; j < WHIPPLE_F32_DOF; ++j) {
+                aat[r * 3 + s] += a[r * WHIPPLE_F32_DOF + j] * a[s * WHIPPLE_F32_DOF + j];
+            }
+        }
+    }
+    rc = whipple_f32_lu_solve(aat, ag, 3);
+    if (rc != WHIPPLE_F32_OK) {
+        return rc;
+    }
+    for (r = 0; r < 3; ++r) {
+        out[r] = ag[r];
+    }
+    return WHIPPLE_F32_OK;
+}
+
 float whipple_f32_energy(const whipple_f32_model *m, const float q[WHIPPLE_F32_DOF], const float u[WHIPPLE_F32_DOF])
 {
     const float *k = m->k;

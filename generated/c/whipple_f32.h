@@ -85,7 +85,7 @@ void whipple_f32_gravity(const whipple_f32_model *m, const float q[WHIPPLE_F32_D
 void whipple_f32_generalized_forces(const whipple_f32_model *m, const float q[WHIPPLE_F32_DOF], const float tau[WHIPPLE_F32_INPUTS], float out[WHIPPLE_F32_DOF]);
 /* The wheels' heights h(q) at their contact points: zero on the constraint manifold. Returns 0, or WHIPPLE_F32_ERR_DEGENERATE at a degenerate contact geometry (a wheel lying flat); out is written only on success. */
 int whipple_f32_holonomic(const whipple_f32_model *m, const float q[WHIPPLE_F32_DOF], float out[WHIPPLE_F32_NHOLONOMIC]);
-/* ∂h/∂q over the dependent coordinates, row-major. Row-major WHIPPLE_F32_NHOLONOMIC x WHIPPLE_F32_NHOLONOMIC. Returns 0, or WHIPPLE_F32_ERR_DEGENERATE at a degenerate contact geometry (a wheel lying flat); out is written only on success. */
+/* dh/dq over the dependent coordinates, row-major. Row-major WHIPPLE_F32_NHOLONOMIC x WHIPPLE_F32_NHOLONOMIC. Returns 0, or WHIPPLE_F32_ERR_DEGENERATE at a degenerate contact geometry (a wheel lying flat); out is written only on success. */
 int whipple_f32_holonomic_jacobian(const whipple_f32_model *m, const float q[WHIPPLE_F32_DOF], float out[WHIPPLE_F32_NHOLONOMIC * WHIPPLE_F32_NHOLONOMIC]);
 /* A(q) of the velocity constraints A u = 0: per wheel the velocity of its material contact point, components in the wheel's frame. Row-major WHIPPLE_F32_NCONSTRAINTS x WHIPPLE_F32_DOF. Returns 0, or WHIPPLE_F32_ERR_DEGENERATE at a degenerate contact geometry (a wheel lying flat); out is written only on success. */
 int whipple_f32_constraint_matrix(const whipple_f32_model *m, const float q[WHIPPLE_F32_DOF], float out[WHIPPLE_F32_NCONSTRAINTS * WHIPPLE_F32_DOF]);
@@ -95,6 +95,8 @@ int whipple_f32_constraint_bias(const whipple_f32_model *m, const float q[WHIPPL
 int whipple_f32_consistent(const whipple_f32_model *m, float q[WHIPPLE_F32_DOF], float u[WHIPPLE_F32_DOF]);
 /* The accelerations u_dot from M u_dot + C + G = Q + A^T lambda with the wheels' constraints A u_dot + b = 0 (dependent speeds eliminated). Returns 0, WHIPPLE_F32_ERR_NON_FINITE for a NaN or infinite input, WHIPPLE_F32_ERR_DEGENERATE at a degenerate contact geometry, WHIPPLE_F32_ERR_OFF_CONSTRAINTS when q and u are off h(q) = 0, A(q) u = 0 beyond the tolerances above (complete a state with whipple_f32_consistent), WHIPPLE_F32_ERR_NOT_POSITIVE_DEFINITE when the reduced mass matrix is not positive definite; out is written only on success. */
 int whipple_f32_forward_dynamics(const whipple_f32_model *m, const float q[WHIPPLE_F32_DOF], const float u[WHIPPLE_F32_DOF], const float tau[WHIPPLE_F32_INPUTS], float out[WHIPPLE_F32_DOF]);
+/* The constraint forces lambda of M u_dot = Q - C - G + A^T lambda at the accelerations of forward_dynamics: per wheel the ground's force on it at the contact point, components as the rows of A are (the wheel's frame; ground axes for a wheel kept on the ground by its frames, whose normal force is no constraint force here). Returns as whipple_f32_forward_dynamics; out is written only on success. */
+int whipple_f32_constraint_forces(const whipple_f32_model *m, const float q[WHIPPLE_F32_DOF], const float u[WHIPPLE_F32_DOF], const float tau[WHIPPLE_F32_INPUTS], float out[WHIPPLE_F32_NCONSTRAINTS]);
 /* Total energy T + V. */
 float whipple_f32_energy(const whipple_f32_model *m, const float q[WHIPPLE_F32_DOF], const float u[WHIPPLE_F32_DOF]);
 /* Velocity of the ground contact point, from the rolling constraints. */

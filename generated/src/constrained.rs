@@ -222,6 +222,34 @@ pub fn solve<T: Real, const N: usize>(
     }
 }
 
+/// The constraint forces `λ` of `M u̇ = r + Aᵀ λ` at accelerations `u̇` that satisfy it (from
+/// [`solve`]): `(A Aᵀ) λ = A (M u̇ − r)` over the first `m` rows of `a` — per wheel the
+/// ground's force on it at the contact, components as `A`'s rows are.
+pub fn multipliers<T: Real, const N: usize>(
+    mass: &[[T; N]; N],
+    rhs: &[T; N],
+    a: &[[T; N]; MAX],
+    m: usize,
+    udot: &[T; N],
+) -> Result<[T; MAX], Error> {
+    if m > MAX {
+        return Err(Error::Degenerate {
+            what: "more constraints than the runtime's fixed work arrays hold",
+        });
+    }
+    let g: [T; N] = core::array::from_fn(|i| (0..N).fold(-rhs[i], |s, j| s + mass[i][j] * udot[j]));
+    let mut aat = [[T::ZERO; MAX]; MAX];
+    let mut ag = [T::ZERO; MAX];
+    for r in 0..m {
+        for c in 0..m {
+            aat[r][c] = (0..N).fold(T::ZERO, |s, j| s + a[r][j] * a[c][j]);
+        }
+        ag[r] = (0..N).fold(T::ZERO, |s, j| s + a[r][j] * g[j]);
+    }
+    lu_solve(&mut aat, &mut ag, m)?;
+    Ok(ag)
+}
+
 /// Gaussian elimination with partial pivoting on the leading `k × k` block.
 fn lu_solve<T: Real>(a: &mut [[T; MAX]; MAX], b: &mut [T; MAX], k: usize) -> Result<(), Error> {
     for col in 0..k {

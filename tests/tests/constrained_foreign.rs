@@ -1,8 +1,8 @@
 //! The bicycle (a model whose front wheel closes a kinematic loop) in C and MATLAB/Octave
 //! equals the Rust runtime: at 300 random states and parameter sets, `consistent` completes
 //! the same state from the same start, and at that consistent state every function — M, C, G,
-//! Q, the energy, the contact velocity, `h`, `∂h/∂q_D`, `A`, `b` and the constrained forward
-//! dynamics — agrees (double and Octave: relative error ≤ 1e-12 of each function's output;
+//! Q, the energy, the contact velocity, `h`, `∂h/∂q_D`, `A`, `b`, the constrained forward
+//! dynamics and the constraint forces — agrees (double and Octave: relative error ≤ 1e-12 of each function's output;
 //! float: ≤ 1e-4). A NaN coordinate and a state off the constraints return the documented
 //! codes (errors in Octave); the tolerances printed into C equal the Rust runtime's.
 
@@ -143,6 +143,7 @@ fn reference(c: &Case, round: fn(f64) -> f64) -> Vec<f64> {
         Ok(a) => {
             line.push(0.0);
             line.extend(a);
+            line.extend(m.constraint_forces(&q, &u, &tau).unwrap());
         }
         Err(e) => line.push(code(&e)),
     }
@@ -176,6 +177,7 @@ fn segments() -> Vec<Segment> {
         s("constraint_bias", NC, false),
         s("forward_dynamics code", 1, true),
         s("forward_dynamics", DOF, false),
+        s("constraint_forces", NC, false),
     ]
 }
 
@@ -235,7 +237,11 @@ int main(int argc, char **argv) {{
         if ({prefix}_constraint_bias(&m, q, u, out)) return 4; pr(out, {up}_NCONSTRAINTS);
         rc = {prefix}_forward_dynamics(&m, q, u, tau, out);
         printf(" %d", rc);
-        if (rc == 0) pr(out, {up}_DOF);
+        if (rc == 0) {{
+            pr(out, {up}_DOF);
+            if ({prefix}_constraint_forces(&m, q, u, tau, out)) return 5;
+            pr(out, {up}_NCONSTRAINTS);
+        }}
         printf("\n");
     }}
     fclose(f);
@@ -405,7 +411,7 @@ for r = 1:size(X, 1)
        reshape(whipple_constraint_matrix(p, q)', 1, []), whipple_constraint_bias(p, q, u)'];
   try
     a = whipple_forward_dynamics(p, q, u, tau);
-    v = [v, 0, a'];
+    v = [v, 0, a', whipple_constraint_forces(p, q, u, tau)'];
   catch err
     if strcmp(err.identifier, 'whipple:offConstraints')
       v = [v, -5];
@@ -446,4 +452,29 @@ end
         off.trim_end().ends_with(" -5"),
         "off the constraints: {off}"
     );
+}
+
+/// The constraint forces are the front wheel's contact force: at rest upright, and rolling
+/// straight upright at constant speed, its magnitude is the static load of the front contact,
+/// `N_F = g (m_B x_B + m_H x_H + m_F w) / w` (moments about the rear contact; the benchmark's
+/// masses and centre positions), independent of speed.
+#[test]
+fn bicycle_constraint_forces_are_the_front_contact_load() {
+    let p = Params::default();
+    let m = Model::new(p).unwrap();
+    let load = p.g * (p.mb * p.xb + p.mh * p.xh + p.mf * p.w) / p.w;
+    let names = unicycle_dynamics::whipple::COORDINATES;
+    let at = |n: &str| names.iter().position(|c| *c == n).unwrap();
+    for speed in [0.0, 3.0, 6.0] {
+        let mut q = [0.0; DOF];
+        let mut u = [0.0; DOF];
+        u[at("rear_wheel")] = -speed / p.rr;
+        constrained::consistent(&m, &mut q, &mut u).unwrap();
+        let l = m.constraint_forces(&q, &u, &[0.0; INPUTS]).unwrap();
+        let norm = l.iter().map(|x| x * x).sum::<f64>().sqrt();
+        eprintln!(
+            "whipple at {speed} m/s: |front contact force| {norm:.12} N, static load {load:.12} N"
+        );
+        assert!((norm - load).abs() < 1e-9 * load, "{norm} vs {load}");
+    }
 }

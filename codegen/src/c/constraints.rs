@@ -284,4 +284,21 @@ impl Unit<'_> {
         );
         c
     }
+
+    /// `constraint_forces`: the forward dynamics, the fused terms, then
+    /// `(A Aᵀ) λ = A (M u_dot − r)`.
+    pub(super) fn constraint_forces(&self, row: &Row) -> String {
+        let plan = self.plan;
+        let (p, up, ty) = (self.prefix, &self.upper, self.ty());
+        let m = plan.model.dependent_speeds.len();
+        let lu = plan.model.dependent.len().max(m).max(1);
+        let zero = self.prec.lit(0.0);
+        let mut c = String::new();
+        let _ = writeln!(
+            c,
+            "{}\n{{\n    {ty} udot[{up}_DOF], mass[{up}_DOF * {up}_DOF], rhs[{up}_DOF], a[{up}_NCONSTRAINTS * {up}_DOF], b[{up}_NCONSTRAINTS], g[{up}_DOF], aat[{lu} * {lu}], ag[{lu}];\n    int i, j, r, s, rc;\n    rc = {p}_forward_dynamics(m, q, u, tau, udot);\n    if (rc != {up}_OK) {{\n        return rc;\n    }}\n    rc = {p}_terms(m, q, u, tau, mass, rhs, a, b);\n    if (rc != {up}_OK) {{\n        return rc;\n    }}\n    for (i = 0; i < {up}_DOF; ++i) {{\n        g[i] = -rhs[i];\n        for (j = 0; j < {up}_DOF; ++j) {{\n            g[i] += mass[i * {up}_DOF + j] * udot[j];\n        }}\n    }}\n    for (r = 0; r < {m}; ++r) {{\n        ag[r] = {zero};\n        for (j = 0; j < {up}_DOF; ++j) {{\n            ag[r] += a[r * {up}_DOF + j] * g[j];\n        }}\n        for (s = 0; s < {m}; ++s) {{\n            aat[r * {lu} + s] = {zero};\n            for (j = 0; j < {up}_DOF; ++j) {{\n                aat[r * {lu} + s] += a[r * {up}_DOF + j] * a[s * {up}_DOF + j];\n            }}\n        }}\n    }}\n    rc = {p}_lu_solve(aat, ag, {m});\n    if (rc != {up}_OK) {{\n        return rc;\n    }}\n    for (r = 0; r < {m}; ++r) {{\n        out[r] = ag[r];\n    }}\n    return {up}_OK;\n}}\n",
+            self.signature(row)
+        );
+        c
+    }
 }

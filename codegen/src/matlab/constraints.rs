@@ -152,4 +152,23 @@ impl Printer<'_> {
         );
         s
     }
+
+    /// `constraint_forces`: `(A A') \ (A (M udot - r))` at the forward dynamics' accelerations.
+    pub(super) fn constraint_forces(&self) -> String {
+        let name = self.name;
+        let Some(row) = crate::table::row("constraint_forces") else {
+            return String::new();
+        };
+        let mut s = self.header(
+            "lambda",
+            "constraint_forces",
+            "p, q, u, tau",
+            &format!("{} A column.", row.plain_doc()),
+        );
+        let _ = writeln!(
+            s,
+            "%   Errors as {name}_forward_dynamics.\nudot = {name}_forward_dynamics(p, q, u, tau);\nr = {name}_generalized_forces(p, q, tau) - {name}_coriolis(p, q, u) - {name}_gravity(p, q);\nA = {name}_constraint_matrix(p, q);\nlambda = (A * A') \\ (A * ({name}_mass_matrix(p, q) * udot - r));\nend"
+        );
+        s
+    }
 }

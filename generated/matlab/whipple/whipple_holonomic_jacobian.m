@@ -1,5 +1,5 @@
 function J = whipple_holonomic_jacobian(p, q)
-%WHIPPLE_HOLONOMIC_JACOBIAN ∂h/∂q over the dependent coordinates, row-major. 1x1.
+%WHIPPLE_HOLONOMIC_JACOBIAN dh/dq over the dependent coordinates, row-major. 1x1.
 %   Errors (whipple:degenerate) at a degenerate contact geometry.
 %   p: parameters (whipple_default_params); q = [yaw; lean; pitch; steer; rear_wheel; front_wheel] and u = d/dt q
 %   are columns; tau = [lean_torque; steer_torque].

@@ -8716,6 +8716,24 @@ impl Model {
         bias[..3usize].copy_from_slice(&b);
         crate::constrained::solve(m, rhs, &rows, &bias, &Model::DEPENDENT_SPEEDS)
     }
+    /// The constraint forces `λ` of `M u_dot = Q − C − G + Aᵀ λ` at the accelerations of `forward_dynamics`: per wheel the ground's force on it at the contact point, components as the rows of `A` are (the wheel's frame; ground axes for a wheel kept on the ground by its frames, whose normal force is no constraint force here).
+    /// Errors as `forward_dynamics`.
+    #[inline]
+    pub fn constraint_forces(
+        &self,
+        q: &[f64; DOF],
+        u: &[f64; DOF],
+        tau: &[f64; INPUTS],
+    ) -> Result<[f64; 3usize], Error> {
+        let udot = self.forward_dynamics(q, u, tau)?;
+        let (m, rhs, a, _) = self.constrained_terms(q, u, tau)?;
+        let mut rows = [[0.0; DOF]; crate::constrained::MAX];
+        rows[..3usize].copy_from_slice(&a);
+        let l = crate::constrained::multipliers(&m, &rhs, &rows, 3usize, &udot)?;
+        let mut out = [0.0; 3usize];
+        out.copy_from_slice(&l[..3usize]);
+        Ok(out)
+    }
     /// Total energy `T + V`.
     #[inline]
     pub fn energy(&self, q: &[f64; DOF], u: &[f64; DOF]) -> f64 {
@@ -28934,6 +28952,24 @@ pub mod f32 {
                 &bias,
                 &super::Model::DEPENDENT_SPEEDS,
             )
+        }
+        /// The constraint forces `λ` of `M u_dot = Q − C − G + Aᵀ λ` at the accelerations of `forward_dynamics`: per wheel the ground's force on it at the contact point, components as the rows of `A` are (the wheel's frame; ground axes for a wheel kept on the ground by its frames, whose normal force is no constraint force here).
+        /// Errors as `forward_dynamics`.
+        #[inline]
+        pub fn constraint_forces(
+            &self,
+            q: &[f32; DOF],
+            u: &[f32; DOF],
+            tau: &[f32; INPUTS],
+        ) -> Result<[f32; 3usize], Error> {
+            let udot = self.forward_dynamics(q, u, tau)?;
+            let (m, rhs, a, _) = self.constrained_terms(q, u, tau)?;
+            let mut rows = [[0.0; DOF]; crate::constrained::MAX];
+            rows[..3usize].copy_from_slice(&a);
+            let l = crate::constrained::multipliers(&m, &rhs, &rows, 3usize, &udot)?;
+            let mut out = [0.0; 3usize];
+            out.copy_from_slice(&l[..3usize]);
+            Ok(out)
         }
         /// Total energy `T + V`.
         #[inline]
