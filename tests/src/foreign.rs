@@ -238,3 +238,82 @@ pub fn compare_segments(
     }
     Ok(worst)
 }
+
+/// The README's strict gcc flags for a generated C file (compile only).
+pub const STRICT: [&str; 7] = [
+    "-std=c99",
+    "-O2",
+    "-Wall",
+    "-Wextra",
+    "-Werror",
+    "-pedantic",
+    "-c",
+];
+
+/// Runs a command; panics (a test helper) with its output when it fails. Returns stdout.
+pub fn run(cmd: &mut std::process::Command, what: &str) -> String {
+    let out = cmd
+        .output()
+        .unwrap_or_else(|e| panic!("{what}: cannot run ({e}); is it installed?"));
+    assert!(
+        out.status.success(),
+        "{what} failed ({}):\n{}{}",
+        out.status,
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).into_owned()
+}
+
+/// Compiles the committed `generated/c/<prefix>.c` under [`STRICT`], links `driver` (C source)
+/// against it and runs it with `args`: its stdout.
+pub fn c_driver_output(
+    dir: &std::path::Path,
+    prefix: &str,
+    driver: &str,
+    args: &[&std::path::Path],
+) -> String {
+    use std::process::Command;
+    let c_dir = crate::root().join("generated/c");
+    let obj = dir.join(format!("{prefix}.o"));
+    run(
+        Command::new("gcc")
+            .args(STRICT)
+            .arg(c_dir.join(format!("{prefix}.c")))
+            .arg("-o")
+            .arg(&obj),
+        &format!("gcc (strict) {prefix}.c"),
+    );
+    let drv = dir.join(format!("{prefix}_driver.c"));
+    std::fs::write(&drv, driver).unwrap();
+    let exe = dir.join(format!("{prefix}_driver"));
+    run(
+        Command::new("gcc")
+            .args(["-std=c99", "-O2", "-Wall", "-I"])
+            .arg(&c_dir)
+            .arg(&drv)
+            .arg(&obj)
+            .arg("-lm")
+            .arg("-o")
+            .arg(&exe),
+        &format!("gcc driver {prefix}"),
+    );
+    run(Command::new(&exe).args(args), &format!("{prefix}_driver"))
+}
+
+/// Whether GNU Octave runs here; without it a test says so and passes, unless
+/// `UNICYCLE_REQUIRE_OCTAVE=1` (set by `.ci/run`, which installs Octave) makes it fail.
+pub fn octave_available() -> bool {
+    let found = std::process::Command::new("octave")
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !found {
+        assert!(
+            std::env::var_os("UNICYCLE_REQUIRE_OCTAVE").is_none_or(|v| v != "1"),
+            "octave is required (UNICYCLE_REQUIRE_OCTAVE=1) but not found"
+        );
+        eprintln!("octave not found: MATLAB/Octave comparison skipped (apt-get install octave)");
+    }
+    found
+}

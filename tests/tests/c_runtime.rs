@@ -5,20 +5,9 @@
 //! return the codes the header documents.
 
 use std::path::Path;
-use std::process::Command;
 
-use unicycle_tests::foreign::{compare, samples, segments, Sample};
-use unicycle_tests::{reference_line, root};
-
-const STRICT: [&str; 7] = [
-    "-std=c99",
-    "-O2",
-    "-Wall",
-    "-Wextra",
-    "-Werror",
-    "-pedantic",
-    "-c",
-];
+use unicycle_tests::foreign::{c_driver_output, compare, samples, segments, Sample};
+use unicycle_tests::reference_line;
 
 /// A driver that reads samples from argv[1] and prints one line per sample
 /// (see `unicycle_tests::foreign`).
@@ -67,50 +56,12 @@ int main(int argc, char **argv) {{
     )
 }
 
-fn run(cmd: &mut Command, what: &str) -> String {
-    let out = cmd
-        .output()
-        .unwrap_or_else(|e| panic!("{what}: cannot run ({e}); is gcc installed?"));
-    assert!(
-        out.status.success(),
-        "{what} failed ({}):\n{}{}",
-        out.status,
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).into_owned()
-}
-
 /// Compiles `<prefix>.c` strictly, links the driver, runs it on the samples.
 fn c_output(dir: &Path, prefix: &str, ty: &str, samples: &[Sample]) -> String {
-    let c_dir = root().join("generated/c");
-    let obj = dir.join(format!("{prefix}.o"));
-    run(
-        Command::new("gcc")
-            .args(STRICT)
-            .arg(c_dir.join(format!("{prefix}.c")))
-            .arg("-o")
-            .arg(&obj),
-        &format!("gcc (strict) {prefix}.c"),
-    );
-    let drv = dir.join(format!("{prefix}_driver.c"));
-    std::fs::write(&drv, driver(prefix, ty)).unwrap();
-    let exe = dir.join(format!("{prefix}_driver"));
-    run(
-        Command::new("gcc")
-            .args(["-std=c99", "-O2", "-Wall", "-I"])
-            .arg(&c_dir)
-            .arg(&drv)
-            .arg(&obj)
-            .arg("-lm")
-            .arg("-o")
-            .arg(&exe),
-        &format!("gcc driver {prefix}"),
-    );
     let input = dir.join(format!("{prefix}.in"));
     let text: Vec<String> = samples.iter().map(Sample::line).collect();
     std::fs::write(&input, text.join("\n") + "\n").unwrap();
-    run(Command::new(&exe).arg(&input), &format!("{prefix}_driver"))
+    c_driver_output(dir, prefix, &driver(prefix, ty), &[&input])
 }
 
 macro_rules! check {

@@ -12,7 +12,7 @@ use std::process::Command;
 use rand::{rngs::StdRng, Rng, SeedableRng};
 use unicycle_dynamics::whipple::{Model, Params, DOF, INPUTS};
 use unicycle_dynamics::{constrained, Error};
-use unicycle_tests::foreign::{compare_segments, Segment};
+use unicycle_tests::foreign::{c_driver_output, compare_segments, octave_available, run, Segment};
 use unicycle_tests::root;
 
 const NH: usize = Model::DEPENDENT.len();
@@ -181,20 +181,6 @@ fn segments() -> Vec<Segment> {
     ]
 }
 
-fn run(cmd: &mut Command, what: &str) -> String {
-    let out = cmd
-        .output()
-        .unwrap_or_else(|e| panic!("{what}: cannot run ({e})"));
-    assert!(
-        out.status.success(),
-        "{what} failed ({}):\n{}{}",
-        out.status,
-        String::from_utf8_lossy(&out.stdout),
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).into_owned()
-}
-
 fn driver(prefix: &str, ty: &str) -> String {
     let up = prefix.to_uppercase();
     format!(
@@ -252,39 +238,7 @@ int main(int argc, char **argv) {{
 }
 
 fn c_output(dir: &Path, prefix: &str, ty: &str, input: &Path) -> String {
-    let c_dir = root().join("generated/c");
-    let obj = dir.join(format!("{prefix}.o"));
-    run(
-        Command::new("gcc")
-            .args([
-                "-std=c99",
-                "-O2",
-                "-Wall",
-                "-Wextra",
-                "-Werror",
-                "-pedantic",
-                "-c",
-            ])
-            .arg(c_dir.join(format!("{prefix}.c")))
-            .arg("-o")
-            .arg(&obj),
-        &format!("gcc (strict) {prefix}.c"),
-    );
-    let drv = dir.join(format!("{prefix}_driver.c"));
-    std::fs::write(&drv, driver(prefix, ty)).unwrap();
-    let exe = dir.join(format!("{prefix}_driver"));
-    run(
-        Command::new("gcc")
-            .args(["-std=c99", "-O2", "-Wall", "-I"])
-            .arg(&c_dir)
-            .arg(&drv)
-            .arg(&obj)
-            .arg("-lm")
-            .arg("-o")
-            .arg(&exe),
-        &format!("gcc driver {prefix}"),
-    );
-    run(Command::new(&exe).arg(input), &format!("{prefix}_driver"))
+    c_driver_output(dir, prefix, &driver(prefix, ty), &[input])
 }
 
 fn write_cases(dir: &Path, cases: &[Case]) -> std::path::PathBuf {
@@ -360,16 +314,7 @@ fn c_tolerances_are_the_runtimes() {
 
 #[test]
 fn bicycle_octave_equals_rust_runtime() {
-    let found = Command::new("octave")
-        .arg("--version")
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if !found {
-        assert!(
-            std::env::var_os("UNICYCLE_REQUIRE_OCTAVE").is_none_or(|v| v != "1"),
-            "octave is required (UNICYCLE_REQUIRE_OCTAVE=1) but not found"
-        );
-        eprintln!("octave not found: MATLAB/Octave comparison skipped");
+    if !octave_available() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();

@@ -8,23 +8,8 @@
 
 use std::process::Command;
 
-use unicycle_tests::foreign::{compare, samples, segments, Sample};
+use unicycle_tests::foreign::{compare, octave_available, samples, segments, Sample};
 use unicycle_tests::{reference_line, root};
-
-fn octave_available() -> bool {
-    let found = Command::new("octave")
-        .arg("--version")
-        .output()
-        .is_ok_and(|o| o.status.success());
-    if !found {
-        assert!(
-            std::env::var_os("UNICYCLE_REQUIRE_OCTAVE").is_none_or(|v| v != "1"),
-            "octave is required (UNICYCLE_REQUIRE_OCTAVE=1) but not found"
-        );
-        eprintln!("octave not found: MATLAB/Octave comparison skipped (apt-get install octave)");
-    }
-    found
-}
 
 /// An Octave script: reads the samples, prints one line per sample, then runs the example.
 fn script(name: &str, params: &[&str], dof: usize, inputs: usize, input: &str) -> String {
