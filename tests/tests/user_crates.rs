@@ -2,9 +2,10 @@
 //! fresh lock file (no `Cargo.lock` of ours, so cargo resolves every dependency anew, as it
 //! does for a user) in cargo's default dev profile (with debug info), and run:
 //!
-//! - `my-robot`: `unicycle_codegen::Config` in its `build.rs` generates its own copy of the
-//!   unicycle model (Symbolica runs in that build script only); `main` prints
-//!   `forward_dynamics` at given states;
+//! - `my-robot`: `unicycle_codegen::Config` in its `build.rs` generates its own copies of the
+//!   unicycle and of the bicycle (a rolling front wheel: the constrained runtime) (Symbolica
+//!   runs in that build script only); `main` prints `forward_dynamics` at given states, and the
+//!   bicycle's `consistent` state, accelerations and constraint forces;
 //! - `my-app`: depends on `unicycle-dynamics` alone (no CAS in its dependency tree) and prints
 //!   the bundled unicycle's and bicycle's accelerations.
 //!
@@ -138,6 +139,10 @@ fn locked_version(lock: &str, name: &str) -> Option<String> {
     Some(lock[at..].split('"').next()?.to_string())
 }
 
+/// A bicycle state the user's crate completes and evaluates (lean, steer, rolling).
+const BIKE_Q: [f64; 6] = [0.0, 0.1, 0.0, 0.2, 0.0, 0.0];
+const BIKE_U: [f64; 6] = [0.0, 0.3, 0.0, 0.1, -10.0, 0.0];
+
 fn target_dir() -> PathBuf {
     root().join("target/user-crates")
 }
@@ -149,23 +154,35 @@ fn config_user_crate_builds_from_a_fresh_lock_file_and_matches() {
     write(&dir.join("Cargo.toml"), &manifest("my-robot", true));
     // The README's build.rs, with the user's copy of a model file.
     std::fs::create_dir_all(dir.join("models")).unwrap();
-    std::fs::copy(
-        root().join("models/unicycle.toml"),
-        dir.join("models/unicycle.toml"),
-    )
-    .unwrap();
+    // And the bicycle: a model with a rolling front wheel (the constrained runtime, its f32
+    // twin), compiled in the user's dev profile with full debug information.
+    for model in ["unicycle", "whipple"] {
+        std::fs::copy(
+            root().join(format!("models/{model}.toml")),
+            dir.join(format!("models/{model}.toml")),
+        )
+        .unwrap();
+    }
     write(
         &dir.join("build.rs"),
-        "fn main() {\n    if let Err(e) = unicycle_codegen::Config::new().compile(\"models/unicycle.toml\") {\n        \
-         println!(\"cargo:warning={e}\");\n        std::process::exit(1);\n    }\n}\n",
+        "fn main() {\n    for f in [\"models/unicycle.toml\", \"models/whipple.toml\"] {\n        \
+         if let Err(e) = unicycle_codegen::Config::new().compile(f) {\n            \
+         println!(\"cargo:warning={e}\");\n            std::process::exit(1);\n        }\n    }\n}\n",
     );
     write(
         &dir.join("src/main.rs"),
         &format!(
             "#[allow(clippy::all, unused_parens)]\npub mod unicycle {{\n    \
-             include!(concat!(env!(\"OUT_DIR\"), \"/unicycle.rs\"));\n}}\n\n{}\n\
+             include!(concat!(env!(\"OUT_DIR\"), \"/unicycle.rs\"));\n}}\n\n\
+             #[allow(clippy::all, unused_parens)]\npub mod whipple {{\n    \
+             include!(concat!(env!(\"OUT_DIR\"), \"/whipple.rs\"));\n}}\n\n{}\n\
              fn main() {{\n    let m = unicycle::Model::new(unicycle::Params::default()).unwrap();\n    \
-             for (q, u, tau) in &STATES {{\n        println!(\"{{:?}}\", m.forward_dynamics(q, u, tau).unwrap());\n    }}\n}}\n",
+             for (q, u, tau) in &STATES {{\n        println!(\"{{:?}}\", m.forward_dynamics(q, u, tau).unwrap());\n    }}\n    \
+             let b = whipple::Model::new(whipple::Params::default()).unwrap();\n    \
+             let (mut q, mut u) = ({BIKE_Q:?}, {BIKE_U:?});\n    \
+             b.consistent(&mut q, &mut u).unwrap();\n    \
+             println!(\"{{:?}}\", b.forward_dynamics(&q, &u, &[0.1, -0.2]).unwrap());\n    \
+             println!(\"{{:?}}\", b.constraint_forces(&q, &u, &[0.1, -0.2]).unwrap());\n}}\n",
             states_source()
         ),
     );
@@ -182,12 +199,23 @@ fn config_user_crate_builds_from_a_fresh_lock_file_and_matches() {
         );
     }
     let m = unicycle::Model::new(unicycle::Params::default()).unwrap();
-    let want = unicycle_lines(&m);
+    let mut want = unicycle_lines(&m);
+    let b = unicycle_dynamics::whipple::Model::new(Default::default()).unwrap();
+    let (mut q, mut u) = (BIKE_Q, BIKE_U);
+    b.consistent(&mut q, &mut u).unwrap();
+    want.push(format!(
+        "{:?}",
+        b.forward_dynamics(&q, &u, &[0.1, -0.2]).unwrap()
+    ));
+    want.push(format!(
+        "{:?}",
+        b.constraint_forces(&q, &u, &[0.1, -0.2]).unwrap()
+    ));
     assert_eq!(lines.len(), want.len(), "output: {lines:?}");
     for (i, (got, want)) in lines.iter().zip(&want).enumerate() {
         assert_eq!(
             got, want,
-            "state {i}: the user's generated unicycle differs"
+            "line {i}: the user's generated unicycle or bicycle differs"
         );
     }
 }
