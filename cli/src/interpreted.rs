@@ -194,20 +194,45 @@ impl<const N: usize, const I: usize> Interpreted<N, I> {
             });
         }
         let nu = self.shared.upper.len();
-        let out = self.constraint_outputs("constrained_terms", q, u, tau)?;
-        let mass = self.symmetric(&out[..nu]);
-        let rhs: [f64; N] = std::array::from_fn(|i| out[nu + i]);
+        let degenerate = DynError::Degenerate {
+            what: "a denominator of the contact geometry vanishes or a radicand is negative",
+        };
+        // Read straight out of the tapes' buffers: nothing is allocated per evaluation.
+        let mut mass = [[0.0; N]; N];
+        let mut rhs = [0.0; N];
         let mut rows = [[0.0; N]; MAX];
         let mut bias = [0.0; MAX];
-        for r in 0..m {
-            for j in 0..N {
-                rows[r][j] = out[nu + N + r * N + j];
-            }
-            bias[r] = out[nu + N + m * N + r];
+        let finite = self.run(
+            self.shared.tape("constrained_terms"),
+            &self.args(q, u, tau, &[]),
+            |out| {
+                mass = self.symmetric(&out[..nu]);
+                rhs = std::array::from_fn(|i| out[nu + i]);
+                for r in 0..m {
+                    for j in 0..N {
+                        rows[r][j] = out[nu + N + r * N + j];
+                    }
+                    bias[r] = out[nu + N + m * N + r];
+                }
+                out.iter().all(|v| v.is_finite())
+            },
+        );
+        let mut h = [0.0; MAX];
+        let nh = model.dependent.len();
+        let finite = finite
+            && self.run(
+                self.shared.tape("holonomic"),
+                &self.args(q, &[], &[], &[]),
+                |out| {
+                    h[..nh].copy_from_slice(&out[..nh]);
+                    out.iter().all(|v| v.is_finite())
+                },
+            );
+        if !finite {
+            return Err(degenerate);
         }
         // Off the constraints the accelerations mean nothing: refuse (as compiled).
-        let h = self.constraint_outputs("holonomic", q, &[], &[])?;
-        on_constraints(&h, &rows[..m], u)?;
+        on_constraints(&h[..nh], &rows[..m], u)?;
         solve(mass, rhs, &rows, &bias, &model.dependent_speeds)
     }
 

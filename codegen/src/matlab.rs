@@ -50,7 +50,7 @@ pub fn files(plan: &Plan<'_>, source: &str) -> Result<Vec<(String, String)>, Err
                 None => continue,
             },
             Kind::Consistent => pr.consistent(),
-            Kind::ConstraintForces => pr.constraint_forces(),
+            Kind::ConstraintForces => pr.constraint_forces(row),
             Kind::ForwardDynamics if plan.constrained => pr.constrained_forward_dynamics(),
             Kind::ForwardDynamics => pr.forward_dynamics(),
         };

@@ -26,6 +26,13 @@ pub mod tolerance {
     pub const CONVERGED: f64 = 1e-10;
     /// The same in single precision (about a hundred ulps of a unit length).
     pub const CONVERGED_F32: f64 = 1e-5;
+    /// Newton on `h(q) = 0` stops below `NEWTON_STOP`, or below `NEWTON_LATE` after 30
+    /// iterations (the runtime's `Real::NEWTON_STOP`, `Real::NEWTON_LATE`), in double and in
+    /// single precision.
+    pub const NEWTON_STOP: f64 = 1e-14;
+    pub const NEWTON_LATE: f64 = 1e-12;
+    pub const NEWTON_STOP_F32: f64 = 1e-7;
+    pub const NEWTON_LATE_F32: f64 = 1e-6;
 }
 
 /// Which arguments a generated function takes (besides `q`).

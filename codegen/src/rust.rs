@@ -712,10 +712,7 @@ fn methods(
                     /// Errors as `forward_dynamics`.
                     #[inline]
                     pub fn constraint_forces(&self, q: &[#ty; DOF], u: &[#ty; DOF], tau: &[#ty; INPUTS]) -> Result<[#ty; #m], Error> {
-                        let udot = self.forward_dynamics(q, u, tau)?;
-                        let (m, rhs, a, _) = self.constrained_terms(q, u, tau)?;
-                        let mut rows = [[0.0; DOF]; crate::constrained::MAX];
-                        rows[..#m].copy_from_slice(&a);
+                        let (m, rhs, rows, udot) = self.constrained_solve(q, u, tau)?;
                         let l = crate::constrained::multipliers(&m, &rhs, &rows, #m, &udot)?;
                         let mut out = [0.0; #m];
                         out.copy_from_slice(&l[..#m]);
@@ -786,6 +783,14 @@ fn forward_dynamics(plan: &Plan<'_>, fl: Float, solve: &TokenStream) -> TokenStr
             /// `unicycle_dynamics::constrained` (complete a state with `consistent`).
             #[inline]
             pub fn forward_dynamics(&self, q: &[#ty; DOF], u: &[#ty; DOF], tau: &[#ty; INPUTS]) -> Result<[#ty; DOF], Error> {
+                self.constrained_solve(q, u, tau).map(|(_, _, _, udot)| udot)
+            }
+
+            /// The constrained forward dynamics, keeping `M`, `Q − C − G` and `A` (which
+            /// `constraint_forces` needs at the same state).
+            #[inline(always)]
+            #[allow(clippy::type_complexity)]
+            fn constrained_solve(&self, q: &[#ty; DOF], u: &[#ty; DOF], tau: &[#ty; INPUTS]) -> Result<([[#ty; DOF]; DOF], [#ty; DOF], [[#ty; DOF]; crate::constrained::MAX], [#ty; DOF]), Error> {
                 crate::check_inputs(q, u, tau)?;
                 let (m, rhs, a, b) = self.constrained_terms(q, u, tau)?;
                 // Off the constraints the accelerations mean nothing: refuse (documented tolerances).
@@ -794,7 +799,8 @@ fn forward_dynamics(plan: &Plan<'_>, fl: Float, solve: &TokenStream) -> TokenStr
                 let mut bias = [0.0; crate::constrained::MAX];
                 rows[..#m].copy_from_slice(&a);
                 bias[..#m].copy_from_slice(&b);
-                crate::constrained::solve(m, rhs, &rows, &bias, &#model::DEPENDENT_SPEEDS)
+                let udot = crate::constrained::solve(m, rhs, &rows, &bias, &#model::DEPENDENT_SPEEDS)?;
+                Ok((m, rhs, rows, udot))
             }
         };
     }

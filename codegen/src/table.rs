@@ -505,8 +505,3 @@ pub const ROWS: &[Row] = &[
         roots: Some(|c| Ok(c.ir.reactions.iter().flatten().copied().collect())),
     },
 ];
-
-/// The row of a function by name.
-pub fn row(name: &str) -> Option<&'static Row> {
-    ROWS.iter().find(|r| r.name == name)
-}

@@ -669,6 +669,83 @@ mod tests {
     }
 }
 
+/// An expression of a listing and its precedence (0 sum, 1 product, 2 atom).
+pub type Spelled = (String, u8);
+
+/// How a straight-line listing of graph nodes ([`Graph::listing`]) is spelled: plain text
+/// for the derivation's text outputs, LaTeX for the equations documents. An expression comes
+/// with its precedence: 0 sum, 1 product, 2 atom.
+pub struct Spelling<'a> {
+    pub num: &'a dyn Fn(Rational) -> Spelled,
+    pub var: &'a dyn Fn(Var) -> String,
+    /// Between the factors of a product.
+    pub times: &'a str,
+    /// Parentheses around a lower-precedence operand.
+    pub group: &'a dyn Fn(&str) -> String,
+    pub inv: &'a dyn Fn(&Spelled) -> Spelled,
+    pub sqrt: &'a dyn Fn(&str) -> String,
+    /// The name of temporary `k` (from 1).
+    pub temp: &'a dyn Fn(usize) -> String,
+    /// One line of the listing: `lhs = rhs`.
+    pub line: &'a dyn Fn(&str, &str) -> String,
+}
+
+impl Graph {
+    /// The outputs as a straight-line listing: nodes used more than once become temporaries
+    /// (in dependency order), the rest is written inline; then one line per output.
+    pub fn listing(&self, outputs: &[(String, Id)], sp: &Spelling<'_>) -> String {
+        let roots: Vec<Id> = outputs.iter().map(|(_, id)| *id).collect();
+        let live = self.reachable(&roots);
+        let mut uses: HashMap<Id, usize> = HashMap::new();
+        for &id in &live {
+            for c in children(self.node(id)) {
+                *uses.entry(c).or_default() += 1;
+            }
+        }
+        let wrap = |(s, p): &(String, u8), min: u8| {
+            if *p < min {
+                (sp.group)(s)
+            } else {
+                s.clone()
+            }
+        };
+        let mut text: HashMap<Id, (String, u8)> = HashMap::new();
+        let mut out = String::new();
+        let mut temps = 0usize;
+        for &id in &live {
+            let e = match self.node(id) {
+                Node::Num(r) => (sp.num)(r),
+                Node::Var(v) => ((sp.var)(v), 2),
+                Node::Add(a, b) => match self.node(b) {
+                    Node::Neg(nb) if text.contains_key(&nb) && uses.get(&b) == Some(&1) => {
+                        (format!("{} - {}", text[&a].0, wrap(&text[&nb], 1)), 0)
+                    }
+                    _ => (format!("{} + {}", text[&a].0, text[&b].0), 0),
+                },
+                Node::Mul(a, b) => (
+                    format!("{}{}{}", wrap(&text[&a], 1), sp.times, wrap(&text[&b], 1)),
+                    1,
+                ),
+                Node::Neg(a) => (format!("-{}", wrap(&text[&a], 1)), 1),
+                Node::Inv(a) => (sp.inv)(&text[&a]),
+                Node::Sqrt(a) => ((sp.sqrt)(&text[&a].0), 2),
+            };
+            if uses.get(&id).copied().unwrap_or(0) > 1 && e.1 < 2 {
+                temps += 1;
+                let t = (sp.temp)(temps);
+                out.push_str(&(sp.line)(&t, &e.0));
+                text.insert(id, (t, 2));
+            } else {
+                text.insert(id, e);
+            }
+        }
+        for (lhs, id) in outputs {
+            out.push_str(&(sp.line)(lhs, &text[id].0));
+        }
+        out
+    }
+}
+
 /// Graph nodes in evaluation order with children as positions in the program: evaluating it
 /// is one pass over a vector (what the constrained solver does thousands of times).
 #[derive(Clone, Debug)]

@@ -171,66 +171,30 @@ pub fn poly(p: &Poly, names: &Names) -> String {
 }
 
 /// Graph nodes as a LaTeX program, as [`crate::structured::program`] writes them as text:
-/// nodes used more than once become `t_{1}, t_{2}, …` (in dependency order), the rest is
-/// written inline; then one `lhs = …` per output (`lhs` already LaTeX). One display equation
-/// per line.
+/// temporaries `t_{1}, t_{2}, …`, then one `lhs = …` per output (`lhs` already LaTeX), one
+/// display equation per line.
 pub fn program(
     graph: &crate::graph::Graph,
     names: &Names,
     outputs: &[(String, crate::graph::Id)],
 ) -> String {
-    use crate::graph::{children, Id, Node};
-    use std::collections::HashMap;
-    let roots: Vec<Id> = outputs.iter().map(|(_, id)| *id).collect();
-    let live = graph.reachable(&roots);
-    let mut uses: HashMap<Id, usize> = HashMap::new();
-    for &id in &live {
-        for c in children(graph.node(id)) {
-            *uses.entry(c).or_default() += 1;
-        }
-    }
-    // Precedence: 0 sum, 1 product, 2 atom.
-    let wrap = |(s, p): &(String, u8), min: u8| {
-        if *p < min {
-            format!("\\left({s}\\right)")
-        } else {
-            s.clone()
-        }
+    let sp = crate::graph::Spelling {
+        num: &|r| {
+            if r.num >= 0 {
+                (rational(r), 2)
+            } else {
+                (format!("-{}", rational(r)), 1)
+            }
+        },
+        var: &|v| var(names, v),
+        times: "\\,",
+        group: &|s| format!("\\left({s}\\right)"),
+        inv: &|(s, _)| (format!("\\frac{{1}}{{{s}}}"), 2),
+        sqrt: &|s| format!("\\sqrt{{{s}}}"),
+        temp: &|k| format!("t_{{{k}}}"),
+        line: &|lhs, rhs| format!("$${lhs} = {rhs}$$\n\n"),
     };
-    let mut text: HashMap<Id, (String, u8)> = HashMap::new();
-    let mut out = String::new();
-    let mut temps = 0usize;
-    for &id in &live {
-        let e = match graph.node(id) {
-            Node::Num(r) if r.num >= 0 => (rational(r), 2),
-            Node::Num(r) => (format!("-{}", rational(r)), 1),
-            Node::Var(v) => (var(names, v), 2),
-            Node::Add(a, b) => match graph.node(b) {
-                Node::Neg(nb) if text.contains_key(&nb) && uses.get(&b) == Some(&1) => {
-                    (format!("{} - {}", text[&a].0, wrap(&text[&nb], 1)), 0)
-                }
-                _ => (format!("{} + {}", text[&a].0, text[&b].0), 0),
-            },
-            Node::Mul(a, b) => (
-                format!("{}\\,{}", wrap(&text[&a], 1), wrap(&text[&b], 1)),
-                1,
-            ),
-            Node::Neg(a) => (format!("-{}", wrap(&text[&a], 1)), 1),
-            Node::Inv(a) => (format!("\\frac{{1}}{{{}}}", text[&a].0), 2),
-            Node::Sqrt(a) => (format!("\\sqrt{{{}}}", text[&a].0), 2),
-        };
-        if uses.get(&id).copied().unwrap_or(0) > 1 && e.1 < 2 {
-            temps += 1;
-            let _ = writeln!(out, "$$t_{{{temps}}} = {}$$\n", e.0);
-            text.insert(id, (format!("t_{{{temps}}}"), 2));
-        } else {
-            text.insert(id, e);
-        }
-    }
-    for (lhs, id) in outputs {
-        let _ = writeln!(out, "$${lhs} = {}$$\n", text[id].0);
-    }
-    out
+    graph.listing(outputs, &sp)
 }
 
 #[cfg(test)]

@@ -154,7 +154,7 @@ impl Lowered {
     /// `Σ sign · node · var` (a missing var is 1): on the polynomials where every node has
     /// one, else on the graph.
     pub fn combine(&mut self, terms: &[(i64, Id, Option<Var>)]) -> Result<Id, Error> {
-        if terms.iter().all(|(_, id, _)| self.polys.contains_key(id)) && !self.polys.is_empty() {
+        if !terms.is_empty() && terms.iter().all(|(_, id, _)| self.polys.contains_key(id)) {
             let mut sum = Poly::zero();
             for &(sign, id, var) in terms {
                 let mut p = self.polys[&id]

@@ -967,55 +967,22 @@ impl Builder<'_> {
 /// Renders graph nodes as a straight-line program: nodes used more than once become
 /// temporaries `t1, t2, …` (in dependency order), the rest is written inline.
 pub fn program(graph: &Graph, names: &crate::ir::Names, outputs: &[(String, Id)]) -> String {
-    use crate::graph::Node;
-    let roots: Vec<Id> = outputs.iter().map(|(_, id)| *id).collect();
-    let live = graph.reachable(&roots);
-    let mut uses: HashMap<Id, usize> = HashMap::new();
-    for &id in &live {
-        for c in crate::graph::children(graph.node(id)) {
-            *uses.entry(c).or_default() += 1;
-        }
-    }
-    let mut text: HashMap<Id, (String, u8)> = HashMap::new();
-    let mut out = String::new();
-    let mut temps = 0usize;
-    // Precedence: 0 sum, 1 product, 2 atom.
-    let wrap = |(s, p): &(String, u8), min: u8| {
-        if *p < min {
-            format!("({s})")
-        } else {
-            s.clone()
-        }
+    let sp = crate::graph::Spelling {
+        num: &|r| (r.to_string(), if r.den == 1 && r.num >= 0 { 2 } else { 1 }),
+        var: &|v| names.var(v),
+        times: "*",
+        group: &|s| format!("({s})"),
+        inv: &|(s, p)| {
+            (
+                format!("1/{}", if *p < 2 { format!("({s})") } else { s.clone() }),
+                1,
+            )
+        },
+        sqrt: &|s| format!("sqrt({s})"),
+        temp: &|k| format!("t{k}"),
+        line: &|lhs, rhs| format!("{lhs} = {rhs}\n"),
     };
-    for &id in &live {
-        let e = match graph.node(id) {
-            Node::Num(r) if r.den == 1 && r.num >= 0 => (r.to_string(), 2),
-            Node::Num(r) => (r.to_string(), 1),
-            Node::Var(v) => (names.var(v), 2),
-            Node::Add(a, b) => match graph.node(b) {
-                Node::Neg(nb) if text.contains_key(&nb) && uses.get(&b) == Some(&1) => {
-                    (format!("{} - {}", text[&a].0, wrap(&text[&nb], 1)), 0)
-                }
-                _ => (format!("{} + {}", text[&a].0, text[&b].0), 0),
-            },
-            Node::Mul(a, b) => (format!("{}*{}", wrap(&text[&a], 1), wrap(&text[&b], 1)), 1),
-            Node::Neg(a) => (format!("-{}", wrap(&text[&a], 1)), 1),
-            Node::Inv(a) => (format!("1/{}", wrap(&text[&a], 2)), 1),
-            Node::Sqrt(a) => (format!("sqrt({})", text[&a].0), 2),
-        };
-        let shared = uses.get(&id).copied().unwrap_or(0) > 1 && e.1 < 2;
-        if shared {
-            temps += 1;
-            out.push_str(&format!("t{temps} = {}\n", e.0));
-            text.insert(id, (format!("t{temps}"), 2));
-        } else {
-            text.insert(id, e);
-        }
-    }
-    for (name, id) in outputs {
-        out.push_str(&format!("{name} = {}\n", text[id].0));
-    }
-    out
+    graph.listing(outputs, &sp)
 }
 
 /// The named entries of a set of rows, as [`program`] takes them.

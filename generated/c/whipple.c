@@ -3742,6 +3742,37 @@ static int whipple_on_constraints(const double *h, const double a[WHIPPLE_NCONST
     return WHIPPLE_OK;
 }
 
+/* The constrained forward dynamics, keeping M, Q - C - G and A; udot written only on success. */
+static int whipple_constrained_solve(const whipple_model *m, const double q[WHIPPLE_DOF], const double u[WHIPPLE_DOF], const double *tau, double mass[WHIPPLE_DOF * WHIPPLE_DOF], double rhs[WHIPPLE_DOF], double a[WHIPPLE_NCONSTRAINTS * WHIPPLE_DOF], double udot[WHIPPLE_DOF])
+{
+    double b[WHIPPLE_NCONSTRAINTS], h[1];
+    int i, rc;
+    for (i = 0; i < WHIPPLE_DOF; ++i) {
+        if (!isfinite(q[i]) || !isfinite(u[i])) {
+            return WHIPPLE_ERR_NON_FINITE;
+        }
+    }
+    for (i = 0; i < WHIPPLE_INPUTS; ++i) {
+        if (!isfinite(tau[i])) {
+            return WHIPPLE_ERR_NON_FINITE;
+        }
+    }
+    rc = whipple_terms(m, q, u, tau, mass, rhs, a, b);
+    if (rc != WHIPPLE_OK) {
+        return rc;
+    }
+    /* Off the constraints the accelerations mean nothing: refuse. */
+    rc = whipple_holonomic(m, q, h);
+    if (rc != WHIPPLE_OK) {
+        return rc;
+    }
+    rc = whipple_on_constraints(h, a, u);
+    if (rc != WHIPPLE_OK) {
+        return rc;
+    }
+    return whipple_solve(mass, rhs, a, b, udot);
+}
+
 int whipple_consistent(const whipple_model *m, double q[WHIPPLE_DOF], double u[WHIPPLE_DOF])
 {
     double qq[WHIPPLE_DOF], uu[WHIPPLE_DOF], lu[3 * 3], a[WHIPPLE_NCONSTRAINTS * WHIPPLE_DOF], x[3];
@@ -3825,42 +3856,14 @@ int whipple_consistent(const whipple_model *m, double q[WHIPPLE_DOF], double u[W
 
 int whipple_forward_dynamics(const whipple_model *m, const double q[WHIPPLE_DOF], const double u[WHIPPLE_DOF], const double tau[WHIPPLE_INPUTS], double out[WHIPPLE_DOF])
 {
-    double mass[WHIPPLE_DOF * WHIPPLE_DOF], rhs[WHIPPLE_DOF], a[WHIPPLE_NCONSTRAINTS * WHIPPLE_DOF], b[WHIPPLE_NCONSTRAINTS], h[1];
-    int i, rc;
-    for (i = 0; i < WHIPPLE_DOF; ++i) {
-        if (!isfinite(q[i]) || !isfinite(u[i])) {
-            return WHIPPLE_ERR_NON_FINITE;
-        }
-    }
-    for (i = 0; i < WHIPPLE_INPUTS; ++i) {
-        if (!isfinite(tau[i])) {
-            return WHIPPLE_ERR_NON_FINITE;
-        }
-    }
-    rc = whipple_terms(m, q, u, tau, mass, rhs, a, b);
-    if (rc != WHIPPLE_OK) {
-        return rc;
-    }
-    /* Off the constraints the accelerations mean nothing: refuse. */
-    rc = whipple_holonomic(m, q, h);
-    if (rc != WHIPPLE_OK) {
-        return rc;
-    }
-    rc = whipple_on_constraints(h, a, u);
-    if (rc != WHIPPLE_OK) {
-        return rc;
-    }
-    return whipple_solve(mass, rhs, a, b, out);
+    double mass[WHIPPLE_DOF * WHIPPLE_DOF], rhs[WHIPPLE_DOF], a[WHIPPLE_NCONSTRAINTS * WHIPPLE_DOF];
+    return whipple_constrained_solve(m, q, u, tau, mass, rhs, a, out);
 }
 int whipple_constraint_forces(const whipple_model *m, const double q[WHIPPLE_DOF], const double u[WHIPPLE_DOF], const double tau[WHIPPLE_INPUTS], double out[WHIPPLE_NCONSTRAINTS])
 {
-    double udot[WHIPPLE_DOF], mass[WHIPPLE_DOF * WHIPPLE_DOF], rhs[WHIPPLE_DOF], a[WHIPPLE_NCONSTRAINTS * WHIPPLE_DOF], b[WHIPPLE_NCONSTRAINTS], g[WHIPPLE_DOF], aat[3 * 3], ag[3];
+    double udot[WHIPPLE_DOF], mass[WHIPPLE_DOF * WHIPPLE_DOF], rhs[WHIPPLE_DOF], a[WHIPPLE_NCONSTRAINTS * WHIPPLE_DOF], g[WHIPPLE_DOF], aat[3 * 3], ag[3];
     int i, j, r, s, rc;
-    rc = whipple_forward_dynamics(m, q, u, tau, udot);
-    if (rc != WHIPPLE_OK) {
-        return rc;
-    }
-    rc = whipple_terms(m, q, u, tau, mass, rhs, a, b);
+    rc = whipple_constrained_solve(m, q, u, tau, mass, rhs, a, udot);
     if (rc != WHIPPLE_OK) {
         return rc;
     }

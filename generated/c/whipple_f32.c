@@ -3742,6 +3742,37 @@ static int whipple_f32_on_constraints(const float *h, const float a[WHIPPLE_F32_
     return WHIPPLE_F32_OK;
 }
 
+/* The constrained forward dynamics, keeping M, Q - C - G and A; udot written only on success. */
+static int whipple_f32_constrained_solve(const whipple_f32_model *m, const float q[WHIPPLE_F32_DOF], const float u[WHIPPLE_F32_DOF], const float *tau, float mass[WHIPPLE_F32_DOF * WHIPPLE_F32_DOF], float rhs[WHIPPLE_F32_DOF], float a[WHIPPLE_F32_NCONSTRAINTS * WHIPPLE_F32_DOF], float udot[WHIPPLE_F32_DOF])
+{
+    float b[WHIPPLE_F32_NCONSTRAINTS], h[1];
+    int i, rc;
+    for (i = 0; i < WHIPPLE_F32_DOF; ++i) {
+        if (!isfinite(q[i]) || !isfinite(u[i])) {
+            return WHIPPLE_F32_ERR_NON_FINITE;
+        }
+    }
+    for (i = 0; i < WHIPPLE_F32_INPUTS; ++i) {
+        if (!isfinite(tau[i])) {
+            return WHIPPLE_F32_ERR_NON_FINITE;
+        }
+    }
+    rc = whipple_f32_terms(m, q, u, tau, mass, rhs, a, b);
+    if (rc != WHIPPLE_F32_OK) {
+        return rc;
+    }
+    /* Off the constraints the accelerations mean nothing: refuse. */
+    rc = whipple_f32_holonomic(m, q, h);
+    if (rc != WHIPPLE_F32_OK) {
+        return rc;
+    }
+    rc = whipple_f32_on_constraints(h, a, u);
+    if (rc != WHIPPLE_F32_OK) {
+        return rc;
+    }
+    return whipple_f32_solve(mass, rhs, a, b, udot);
+}
+
 int whipple_f32_consistent(const whipple_f32_model *m, float q[WHIPPLE_F32_DOF], float u[WHIPPLE_F32_DOF])
 {
     float qq[WHIPPLE_F32_DOF], uu[WHIPPLE_F32_DOF], lu[3 * 3], a[WHIPPLE_F32_NCONSTRAINTS * WHIPPLE_F32_DOF], x[3];
@@ -3825,42 +3856,14 @@ int whipple_f32_consistent(const whipple_f32_model *m, float q[WHIPPLE_F32_DOF],
 
 int whipple_f32_forward_dynamics(const whipple_f32_model *m, const float q[WHIPPLE_F32_DOF], const float u[WHIPPLE_F32_DOF], const float tau[WHIPPLE_F32_INPUTS], float out[WHIPPLE_F32_DOF])
 {
-    float mass[WHIPPLE_F32_DOF * WHIPPLE_F32_DOF], rhs[WHIPPLE_F32_DOF], a[WHIPPLE_F32_NCONSTRAINTS * WHIPPLE_F32_DOF], b[WHIPPLE_F32_NCONSTRAINTS], h[1];
-    int i, rc;
-    for (i = 0; i < WHIPPLE_F32_DOF; ++i) {
-        if (!isfinite(q[i]) || !isfinite(u[i])) {
-            return WHIPPLE_F32_ERR_NON_FINITE;
-        }
-    }
-    for (i = 0; i < WHIPPLE_F32_INPUTS; ++i) {
-        if (!isfinite(tau[i])) {
-            return WHIPPLE_F32_ERR_NON_FINITE;
-        }
-    }
-    rc = whipple_f32_terms(m, q, u, tau, mass, rhs, a, b);
-    if (rc != WHIPPLE_F32_OK) {
-        return rc;
-    }
-    /* Off the constraints the accelerations mean nothing: refuse. */
-    rc = whipple_f32_holonomic(m, q, h);
-    if (rc != WHIPPLE_F32_OK) {
-        return rc;
-    }
-    rc = whipple_f32_on_constraints(h, a, u);
-    if (rc != WHIPPLE_F32_OK) {
-        return rc;
-    }
-    return whipple_f32_solve(mass, rhs, a, b, out);
+    float mass[WHIPPLE_F32_DOF * WHIPPLE_F32_DOF], rhs[WHIPPLE_F32_DOF], a[WHIPPLE_F32_NCONSTRAINTS * WHIPPLE_F32_DOF];
+    return whipple_f32_constrained_solve(m, q, u, tau, mass, rhs, a, out);
 }
 int whipple_f32_constraint_forces(const whipple_f32_model *m, const float q[WHIPPLE_F32_DOF], const float u[WHIPPLE_F32_DOF], const float tau[WHIPPLE_F32_INPUTS], float out[WHIPPLE_F32_NCONSTRAINTS])
 {
-    float udot[WHIPPLE_F32_DOF], mass[WHIPPLE_F32_DOF * WHIPPLE_F32_DOF], rhs[WHIPPLE_F32_DOF], a[WHIPPLE_F32_NCONSTRAINTS * WHIPPLE_F32_DOF], b[WHIPPLE_F32_NCONSTRAINTS], g[WHIPPLE_F32_DOF], aat[3 * 3], ag[3];
+    float udot[WHIPPLE_F32_DOF], mass[WHIPPLE_F32_DOF * WHIPPLE_F32_DOF], rhs[WHIPPLE_F32_DOF], a[WHIPPLE_F32_NCONSTRAINTS * WHIPPLE_F32_DOF], g[WHIPPLE_F32_DOF], aat[3 * 3], ag[3];
     int i, j, r, s, rc;
-    rc = whipple_f32_forward_dynamics(m, q, u, tau, udot);
-    if (rc != WHIPPLE_F32_OK) {
-        return rc;
-    }
-    rc = whipple_f32_terms(m, q, u, tau, mass, rhs, a, b);
+    rc = whipple_f32_constrained_solve(m, q, u, tau, mass, rhs, a, udot);
     if (rc != WHIPPLE_F32_OK) {
         return rc;
     }

@@ -62,7 +62,6 @@ pub trait Real:
     fn finite(self) -> bool;
     fn abs(self) -> Self;
     fn sqrt(self) -> Self;
-    fn from_f64(v: f64) -> Self;
     fn to_f64(self) -> f64;
 }
 
@@ -84,10 +83,6 @@ impl Real for f64 {
     #[inline(always)]
     fn sqrt(self) -> f64 {
         trig::sqrt(self)
-    }
-    #[inline(always)]
-    fn from_f64(v: f64) -> f64 {
-        v
     }
     #[inline(always)]
     fn to_f64(self) -> f64 {
@@ -114,10 +109,6 @@ impl Real for f32 {
     #[inline(always)]
     fn sqrt(self) -> f32 {
         trig::sqrt(self as f64) as f32
-    }
-    #[inline(always)]
-    fn from_f64(v: f64) -> f32 {
-        v as f32
     }
     #[inline(always)]
     fn to_f64(self) -> f64 {

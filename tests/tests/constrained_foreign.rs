@@ -19,6 +19,7 @@ const NH: usize = Model::DEPENDENT.len();
 const NC: usize = Model::DEPENDENT_SPEEDS.len();
 
 /// A start state, its inputs, and the Rust runtime's consistent completion of it.
+#[derive(Clone)]
 struct Case {
     params: Vec<f64>,
     q0: [f64; DOF],
@@ -92,20 +93,13 @@ fn cases(count: usize, seed: u64) -> Vec<Case> {
             u,
         });
     }
-    let mut nan = clone(&out[0]);
+    let mut nan = out[0].clone();
     nan.q0[1] = f64::NAN;
     nan.q[1] = f64::NAN;
-    let mut off = clone(&out[1]);
+    let mut off = out[1].clone();
     off.q[Model::DEPENDENT[0]] += 0.1;
     out.extend([nan, off]);
     out
-}
-
-fn clone(c: &Case) -> Case {
-    Case {
-        params: c.params.clone(),
-        ..*c
-    }
 }
 
 /// The reference line: `0`, consistent's code then q and u, the functions at the case's

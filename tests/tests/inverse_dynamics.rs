@@ -8,7 +8,7 @@
 use std::process::Command;
 
 use rand::{rngs::StdRng, Rng, SeedableRng};
-use unicycle_tests::root;
+use unicycle_tests::foreign::c_driver_output;
 
 /// The largest difference relative to the largest term of the balance `M u̇ + C + G = Q`
 /// (`Q` alone can be small where the others cancel).
@@ -77,7 +77,6 @@ fn inverse_dynamics_inverts_forward_dynamics_in_c() {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
-    let c_dir = root().join("generated/c");
     for name in ["wheel", "wheel_frame", "unicycle"] {
         let up = name.to_uppercase();
         let driver = format!(
@@ -117,34 +116,8 @@ int main(void) {{
 }}
 "#
         );
-        let src = dir.path().join(format!("{name}_id.c"));
-        std::fs::write(&src, driver).unwrap();
-        let exe = dir.path().join(format!("{name}_id"));
-        let out = Command::new("gcc")
-            .args([
-                "-std=c99",
-                "-O2",
-                "-Wall",
-                "-Wextra",
-                "-Werror",
-                "-pedantic",
-                "-I",
-            ])
-            .arg(&c_dir)
-            .arg(&src)
-            .arg(c_dir.join(format!("{name}.c")))
-            .args(["-lm", "-o"])
-            .arg(&exe)
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{name}: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        let run = Command::new(&exe).output().unwrap();
-        assert!(run.status.success(), "{name}: driver failed");
-        let worst: f64 = String::from_utf8_lossy(&run.stdout).trim().parse().unwrap();
+        let out = c_driver_output(dir.path(), name, &driver, &[]);
+        let worst: f64 = out.trim().parse().unwrap();
         eprintln!("{name}.c: inverse_dynamics ∘ forward_dynamics = Q to {worst:.1e}");
         assert!(worst < 1e-12, "{name}.c: {worst:e}");
     }

@@ -225,6 +225,14 @@ impl Unit<'_> {
             c,
             "/* {up}_OK when max |h| and every row of A u are within the tolerances (NaN is outside). */\nstatic int {p}_on_constraints(const {ty} *h, const {ty} a[{up}_NCONSTRAINTS * {up}_DOF], const {ty} u[{up}_DOF])\n{{\n    int i, j;\n    for (i = 0; i < {up}_NHOLONOMIC; ++i) {{\n        if (!({fabs}(h[i]) <= ({ty}){up}_HOLONOMIC_TOLERANCE)) {{\n            return {up}_ERR_OFF_CONSTRAINTS;\n        }}\n    }}\n    for (i = 0; i < {up}_NCONSTRAINTS; ++i) {{\n        {ty} s = {zero}, scale = {zero};\n        for (j = 0; j < {up}_DOF; ++j) {{\n            s += a[i * {up}_DOF + j] * u[j];\n            scale += {fabs}(a[i * {up}_DOF + j] * u[j]);\n        }}\n        if (!({fabs}(s) <= ({ty}){up}_VELOCITY_TOLERANCE_ABS + ({ty}){up}_VELOCITY_TOLERANCE * scale)) {{\n            return {up}_ERR_OFF_CONSTRAINTS;\n        }}\n    }}\n    return {up}_OK;\n}}\n"
         );
+        // The forward dynamics' steps, shared with the constraint forces (which need M, the
+        // right-hand side and A at the same state): the fused terms, the check that the state
+        // is on the constraints, the reduced solve.
+        let nh1 = model.dependent.len().max(1);
+        let _ = writeln!(
+            c,
+            "/* The constrained forward dynamics, keeping M, Q - C - G and A; udot written only on success. */\nstatic int {p}_constrained_solve(const {p}_model *m, const {ty} q[{up}_DOF], const {ty} u[{up}_DOF], const {ty} *tau, {ty} mass[{up}_DOF * {up}_DOF], {ty} rhs[{up}_DOF], {ty} a[{up}_NCONSTRAINTS * {up}_DOF], {ty} udot[{up}_DOF])\n{{\n    {ty} b[{up}_NCONSTRAINTS], h[{nh1}];\n    int i, rc;\n    for (i = 0; i < {up}_DOF; ++i) {{\n        if (!isfinite(q[i]) || !isfinite(u[i])) {{\n            return {up}_ERR_NON_FINITE;\n        }}\n    }}\n    for (i = 0; i < {up}_INPUTS; ++i) {{\n        if (!isfinite(tau[i])) {{\n            return {up}_ERR_NON_FINITE;\n        }}\n    }}\n    rc = {p}_terms(m, q, u, tau, mass, rhs, a, b);\n    if (rc != {up}_OK) {{\n        return rc;\n    }}\n    /* Off the constraints the accelerations mean nothing: refuse. */\n    rc = {p}_holonomic(m, q, h);\n    if (rc != {up}_OK) {{\n        return rc;\n    }}\n    rc = {p}_on_constraints(h, a, u);\n    if (rc != {up}_OK) {{\n        return rc;\n    }}\n    return {p}_solve(mass, rhs, a, b, udot);\n}}\n"
+        );
         c
     }
 
@@ -240,9 +248,10 @@ impl Unit<'_> {
         let zero = self.prec.lit(0.0);
         let mut c = String::new();
         let (tight, loose) = match self.prec {
-            Prec::Double => ("1e-14", "1e-12"),
-            Prec::Float => ("1e-7f", "1e-6f"),
+            Prec::Double => (tolerance::NEWTON_STOP, tolerance::NEWTON_LATE),
+            Prec::Float => (tolerance::NEWTON_STOP_F32, tolerance::NEWTON_LATE_F32),
         };
+        let (tight, loose) = (self.prec.lit(tight), self.prec.lit(loose));
         let nhb = (nh * nh).max(1);
         let _ = writeln!(
             c,
@@ -269,23 +278,17 @@ impl Unit<'_> {
         c
     }
 
-    /// The forward dynamics with the constraints: the fused terms, the check that the state is
-    /// on the constraints, the reduced solve.
+    /// The forward dynamics with the constraints: the shared solve, `out` written only on
+    /// success.
     pub(super) fn constrained_forward_dynamics(&self, row: &Row) -> String {
-        let plan = self.plan;
         let (p, up, ty) = (self.prefix, &self.upper, self.ty());
-        let nh = plan.model.dependent.len();
-        let mut c = String::new();
-        let _ = writeln!(
-            c,
-            "{}\n{{\n    {ty} mass[{up}_DOF * {up}_DOF], rhs[{up}_DOF], a[{up}_NCONSTRAINTS * {up}_DOF], b[{up}_NCONSTRAINTS], h[{nh1}];\n    int i, rc;\n    for (i = 0; i < {up}_DOF; ++i) {{\n        if (!isfinite(q[i]) || !isfinite(u[i])) {{\n            return {up}_ERR_NON_FINITE;\n        }}\n    }}\n    for (i = 0; i < {up}_INPUTS; ++i) {{\n        if (!isfinite(tau[i])) {{\n            return {up}_ERR_NON_FINITE;\n        }}\n    }}\n    rc = {p}_terms(m, q, u, tau, mass, rhs, a, b);\n    if (rc != {up}_OK) {{\n        return rc;\n    }}\n    /* Off the constraints the accelerations mean nothing: refuse. */\n    rc = {p}_holonomic(m, q, h);\n    if (rc != {up}_OK) {{\n        return rc;\n    }}\n    rc = {p}_on_constraints(h, a, u);\n    if (rc != {up}_OK) {{\n        return rc;\n    }}\n    return {p}_solve(mass, rhs, a, b, out);\n}}",
-            self.signature(row),
-            nh1 = nh.max(1)
-        );
-        c
+        format!(
+            "{}\n{{\n    {ty} mass[{up}_DOF * {up}_DOF], rhs[{up}_DOF], a[{up}_NCONSTRAINTS * {up}_DOF];\n    return {p}_constrained_solve(m, q, u, tau, mass, rhs, a, out);\n}}\n",
+            self.signature(row)
+        )
     }
 
-    /// `constraint_forces`: the forward dynamics, the fused terms, then
+    /// `constraint_forces`: the forward dynamics' solve (keeping M, r, A), then
     /// `(A Aᵀ) λ = A (M u_dot − r)`.
     pub(super) fn constraint_forces(&self, row: &Row) -> String {
         let plan = self.plan;
@@ -296,7 +299,7 @@ impl Unit<'_> {
         let mut c = String::new();
         let _ = writeln!(
             c,
-            "{}\n{{\n    {ty} udot[{up}_DOF], mass[{up}_DOF * {up}_DOF], rhs[{up}_DOF], a[{up}_NCONSTRAINTS * {up}_DOF], b[{up}_NCONSTRAINTS], g[{up}_DOF], aat[{lu} * {lu}], ag[{lu}];\n    int i, j, r, s, rc;\n    rc = {p}_forward_dynamics(m, q, u, tau, udot);\n    if (rc != {up}_OK) {{\n        return rc;\n    }}\n    rc = {p}_terms(m, q, u, tau, mass, rhs, a, b);\n    if (rc != {up}_OK) {{\n        return rc;\n    }}\n    for (i = 0; i < {up}_DOF; ++i) {{\n        g[i] = -rhs[i];\n        for (j = 0; j < {up}_DOF; ++j) {{\n            g[i] += mass[i * {up}_DOF + j] * udot[j];\n        }}\n    }}\n    for (r = 0; r < {m}; ++r) {{\n        ag[r] = {zero};\n        for (j = 0; j < {up}_DOF; ++j) {{\n            ag[r] += a[r * {up}_DOF + j] * g[j];\n        }}\n        for (s = 0; s < {m}; ++s) {{\n            aat[r * {lu} + s] = {zero};\n            for (j = 0; j < {up}_DOF; ++j) {{\n                aat[r * {lu} + s] += a[r * {up}_DOF + j] * a[s * {up}_DOF + j];\n            }}\n        }}\n    }}\n    rc = {p}_lu_solve(aat, ag, {m});\n    if (rc != {up}_OK) {{\n        return rc;\n    }}\n    for (r = 0; r < {m}; ++r) {{\n        out[r] = ag[r];\n    }}\n    return {up}_OK;\n}}\n",
+            "{}\n{{\n    {ty} udot[{up}_DOF], mass[{up}_DOF * {up}_DOF], rhs[{up}_DOF], a[{up}_NCONSTRAINTS * {up}_DOF], g[{up}_DOF], aat[{lu} * {lu}], ag[{lu}];\n    int i, j, r, s, rc;\n    rc = {p}_constrained_solve(m, q, u, tau, mass, rhs, a, udot);\n    if (rc != {up}_OK) {{\n        return rc;\n    }}\n    for (i = 0; i < {up}_DOF; ++i) {{\n        g[i] = -rhs[i];\n        for (j = 0; j < {up}_DOF; ++j) {{\n            g[i] += mass[i * {up}_DOF + j] * udot[j];\n        }}\n    }}\n    for (r = 0; r < {m}; ++r) {{\n        ag[r] = {zero};\n        for (j = 0; j < {up}_DOF; ++j) {{\n            ag[r] += a[r * {up}_DOF + j] * g[j];\n        }}\n        for (s = 0; s < {m}; ++s) {{\n            aat[r * {lu} + s] = {zero};\n            for (j = 0; j < {up}_DOF; ++j) {{\n                aat[r * {lu} + s] += a[r * {up}_DOF + j] * a[s * {up}_DOF + j];\n            }}\n        }}\n    }}\n    rc = {p}_lu_solve(aat, ag, {m});\n    if (rc != {up}_OK) {{\n        return rc;\n    }}\n    for (r = 0; r < {m}; ++r) {{\n        out[r] = ag[r];\n    }}\n    return {up}_OK;\n}}\n",
             self.signature(row)
         );
         c

@@ -8,6 +8,7 @@ use std::fmt::Write as _;
 use super::{lit, Printer};
 use crate::dag::Node;
 use crate::plan::tolerance;
+use crate::table::Row;
 
 /// `[a, b, c]` of 1-based indices.
 fn indices(v: &[usize]) -> String {
@@ -64,7 +65,9 @@ impl Printer<'_> {
         );
         let _ = writeln!(
             s,
-            "residual = Inf;\nfor it = 0:49\n  h = {name}_holonomic(p, q);\n  residual = max(abs(h));\n  if residual < 1e-14 || (it > 30 && residual < 1e-12)\n    break;\n  end\n  q(dep) = q(dep) - {name}_holonomic_jacobian(p, q) \\ h;\nend"
+            "residual = Inf;\nfor it = 0:49\n  h = {name}_holonomic(p, q);\n  residual = max(abs(h));\n  if residual < {} || (it > 30 && residual < {})\n    break;\n  end\n  q(dep) = q(dep) - {name}_holonomic_jacobian(p, q) \\ h;\nend",
+            lit(tolerance::NEWTON_STOP),
+            lit(tolerance::NEWTON_LATE)
         );
         let _ = writeln!(
             s,
@@ -154,11 +157,8 @@ impl Printer<'_> {
     }
 
     /// `constraint_forces`: `(A A') \ (A (M udot - r))` at the forward dynamics' accelerations.
-    pub(super) fn constraint_forces(&self) -> String {
+    pub(super) fn constraint_forces(&self, row: &Row) -> String {
         let name = self.name;
-        let Some(row) = crate::table::row("constraint_forces") else {
-            return String::new();
-        };
         let mut s = self.header(
             "lambda",
             "constraint_forces",

@@ -8707,6 +8707,26 @@ impl Model {
         u: &[f64; DOF],
         tau: &[f64; INPUTS],
     ) -> Result<[f64; DOF], Error> {
+        self.constrained_solve(q, u, tau).map(|(_, _, _, udot)| udot)
+    }
+    /// The constrained forward dynamics, keeping `M`, `Q − C − G` and `A` (which
+    /// `constraint_forces` needs at the same state).
+    #[inline(always)]
+    #[allow(clippy::type_complexity)]
+    fn constrained_solve(
+        &self,
+        q: &[f64; DOF],
+        u: &[f64; DOF],
+        tau: &[f64; INPUTS],
+    ) -> Result<
+        (
+            [[f64; DOF]; DOF],
+            [f64; DOF],
+            [[f64; DOF]; crate::constrained::MAX],
+            [f64; DOF],
+        ),
+        Error,
+    > {
         crate::check_inputs(q, u, tau)?;
         let (m, rhs, a, b) = self.constrained_terms(q, u, tau)?;
         crate::constrained::on_constraints(&self.holonomic(q)?, &a, u)?;
@@ -8714,7 +8734,14 @@ impl Model {
         let mut bias = [0.0; crate::constrained::MAX];
         rows[..3usize].copy_from_slice(&a);
         bias[..3usize].copy_from_slice(&b);
-        crate::constrained::solve(m, rhs, &rows, &bias, &Model::DEPENDENT_SPEEDS)
+        let udot = crate::constrained::solve(
+            m,
+            rhs,
+            &rows,
+            &bias,
+            &Model::DEPENDENT_SPEEDS,
+        )?;
+        Ok((m, rhs, rows, udot))
     }
     /// The constraint forces `λ` of `M u_dot = Q − C − G + Aᵀ λ` at the accelerations of `forward_dynamics`: per wheel the ground's force on it at the contact point, components as the rows of `A` are (the wheel's frame; ground axes for a wheel kept on the ground by its frames, whose normal force is no constraint force here).
     /// Errors as `forward_dynamics`.
@@ -8725,10 +8752,7 @@ impl Model {
         u: &[f64; DOF],
         tau: &[f64; INPUTS],
     ) -> Result<[f64; 3usize], Error> {
-        let udot = self.forward_dynamics(q, u, tau)?;
-        let (m, rhs, a, _) = self.constrained_terms(q, u, tau)?;
-        let mut rows = [[0.0; DOF]; crate::constrained::MAX];
-        rows[..3usize].copy_from_slice(&a);
+        let (m, rhs, rows, udot) = self.constrained_solve(q, u, tau)?;
         let l = crate::constrained::multipliers(&m, &rhs, &rows, 3usize, &udot)?;
         let mut out = [0.0; 3usize];
         out.copy_from_slice(&l[..3usize]);
@@ -28938,6 +28962,26 @@ pub mod f32 {
             u: &[f32; DOF],
             tau: &[f32; INPUTS],
         ) -> Result<[f32; DOF], Error> {
+            self.constrained_solve(q, u, tau).map(|(_, _, _, udot)| udot)
+        }
+        /// The constrained forward dynamics, keeping `M`, `Q − C − G` and `A` (which
+        /// `constraint_forces` needs at the same state).
+        #[inline(always)]
+        #[allow(clippy::type_complexity)]
+        fn constrained_solve(
+            &self,
+            q: &[f32; DOF],
+            u: &[f32; DOF],
+            tau: &[f32; INPUTS],
+        ) -> Result<
+            (
+                [[f32; DOF]; DOF],
+                [f32; DOF],
+                [[f32; DOF]; crate::constrained::MAX],
+                [f32; DOF],
+            ),
+            Error,
+        > {
             crate::check_inputs(q, u, tau)?;
             let (m, rhs, a, b) = self.constrained_terms(q, u, tau)?;
             crate::constrained::on_constraints(&self.holonomic(q)?, &a, u)?;
@@ -28945,13 +28989,14 @@ pub mod f32 {
             let mut bias = [0.0; crate::constrained::MAX];
             rows[..3usize].copy_from_slice(&a);
             bias[..3usize].copy_from_slice(&b);
-            crate::constrained::solve(
+            let udot = crate::constrained::solve(
                 m,
                 rhs,
                 &rows,
                 &bias,
                 &super::Model::DEPENDENT_SPEEDS,
-            )
+            )?;
+            Ok((m, rhs, rows, udot))
         }
         /// The constraint forces `λ` of `M u_dot = Q − C − G + Aᵀ λ` at the accelerations of `forward_dynamics`: per wheel the ground's force on it at the contact point, components as the rows of `A` are (the wheel's frame; ground axes for a wheel kept on the ground by its frames, whose normal force is no constraint force here).
         /// Errors as `forward_dynamics`.
@@ -28962,10 +29007,7 @@ pub mod f32 {
             u: &[f32; DOF],
             tau: &[f32; INPUTS],
         ) -> Result<[f32; 3usize], Error> {
-            let udot = self.forward_dynamics(q, u, tau)?;
-            let (m, rhs, a, _) = self.constrained_terms(q, u, tau)?;
-            let mut rows = [[0.0; DOF]; crate::constrained::MAX];
-            rows[..3usize].copy_from_slice(&a);
+            let (m, rhs, rows, udot) = self.constrained_solve(q, u, tau)?;
             let l = crate::constrained::multipliers(&m, &rhs, &rows, 3usize, &udot)?;
             let mut out = [0.0; 3usize];
             out.copy_from_slice(&l[..3usize]);
