@@ -55,12 +55,11 @@ pub fn prepare(d: &Derived) -> Result<Prepared, String> {
     // The functions the simulation evaluates (every model has them: checked here once, so
     // that looking one up later cannot miss).
     let constrained = !model.wheels.is_empty();
-    for name in TAPES.iter().chain(
-        constrained
-            .then_some(&CONSTRAINED_TAPES)
-            .into_iter()
-            .flatten(),
-    ) {
+    let extra: &[&str] = match constrained {
+        true => &CONSTRAINED_TAPES,
+        false => &TREE_TAPES,
+    };
+    for name in TAPES.iter().chain(extra) {
         p.function(name).map_err(|e| e.to_string())?;
     }
     let shared = Arc::new(Shared {
@@ -82,16 +81,18 @@ pub fn prepare(d: &Derived) -> Result<Prepared, String> {
 }
 
 /// The generated functions the interpreted model evaluates (with wheels also those of
-/// [`CONSTRAINED_TAPES`]).
-const TAPES: [&str; 7] = [
+/// [`CONSTRAINED_TAPES`], without them those of [`TREE_TAPES`]).
+const TAPES: [&str; 6] = [
     "mass_matrix",
     "mass_and_rhs",
     "energy",
     "contact_velocity",
     "rhs_jacobian",
     "mass_matrix_derivative",
-    "reactions",
 ];
+
+/// A tree's joint reactions (with wheels a subtree also feels the contacts: none).
+const TREE_TAPES: [&str; 1] = ["reactions"];
 
 /// The constraint functions a model with wheels evaluates: the compiled runtime's algorithm
 /// (`unicycle_dynamics::constrained`) over these tapes.
@@ -103,7 +104,8 @@ const CONSTRAINED_TAPES: [&str; 4] = [
 ];
 
 impl Shared {
-    /// The tape of one of [`TAPES`] or [`CONSTRAINED_TAPES`] (present: `prepare` checked).
+    /// The tape of one of [`TAPES`], [`TREE_TAPES`] or [`CONSTRAINED_TAPES`] (present:
+    /// `prepare` checked).
     fn tape(&self, name: &str) -> &Tape {
         self.tapes
             .iter()
@@ -442,7 +444,13 @@ impl<const N: usize, const I: usize> System<N, I> for Interpreted<N, I> {
             },
         )
     }
-    fn contact_force(&self, q: &[f64; N], u: &[f64; N], a: &[f64; N]) -> Option<[f64; 3]> {
+    fn contact_force(
+        &self,
+        q: &[f64; N],
+        u: &[f64; N],
+        a: &[f64; N],
+        tau: &[f64; I],
+    ) -> Option<[f64; 3]> {
         // The rolling contact's force: its three components among the reactions (a rail or
         // pin to the ground has none: lift-off and slipping do not apply to it).
         // With wheels the tree's reactions are not given (the contact closes a loop), as in
@@ -453,7 +461,7 @@ impl<const N: usize, const I: usize> System<N, I> for Interpreted<N, I> {
         let k = 3 * self.shared.model.rolling_ground_joint()?;
         self.run(
             self.shared.tape("reactions"),
-            &self.args(q, u, &[], a),
+            &self.args(q, u, tau, a),
             |r| r.get(k..k + 3).map(|f| [f[0], f[1], f[2]]),
         )
     }

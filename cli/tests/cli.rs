@@ -2127,3 +2127,248 @@ fn a_model_with_many_inputs_is_interpreted() {
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
+
+/// `stiffness`, `damping` and `rest` on a joint: a spring-damper on the coordinate that turns
+/// (or slides) it. At the double pendulum's elbow the frequencies are the closed form's with
+/// the spring, as for the same spring written as torques; undamped with a rest angle the
+/// energy (with the spring's potential) is conserved; damped it falls at the rate `c b2_dot²`;
+/// on the cart's rail (a slider) the frequencies are the closed form's too.
+#[test]
+fn joint_springs_and_dampers() {
+    let dir = scratch("joint-springs");
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/double_pendulum.toml"
+    ))
+    .unwrap();
+    let sprung = |c: f64, rest: f64| {
+        text.replacen("name = \"double_pendulum\"", "name = \"sprung\"", 1)
+            .replace(
+                "I2 = { value = 0.02,",
+                &format!("k = {{ value = 3.0, doc = \"elbow spring\" }}\nc = {{ value = {c:?}, doc = \"elbow damper\" }}\nr0 = {{ value = {rest:?}, doc = \"rest angle\" }}\nI2 = {{ value = 0.02,"),
+            )
+            .replace(
+                "forces = [\"E_X\", \"E_Y\", \"E_Z\"]",
+                "forces = [\"E_X\", \"E_Y\", \"E_Z\"]\nstiffness = \"k\"\ndamping = \"c\"\nrest = \"r0\"",
+            )
+    };
+    let write = |name: &str, body: String| {
+        let f = dir.join(name);
+        std::fs::write(&f, body).unwrap();
+        f
+    };
+    // Frequencies against the closed form (absolute-angle-free coordinates: the spring adds k
+    // to K22 only).
+    let f = write("sprung.toml", sprung(0.0, 0.0));
+    let v = json_of(&["linearize", f.to_str().unwrap()], &dir.join("lin.json"));
+    let mut w: Vec<f64> = v["eigenvalues"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p[1].as_f64().unwrap())
+        .filter(|im| *im > 0.0)
+        .collect();
+    w.sort_by(f64::total_cmp);
+    let (g, m1, m2, l1, a1, a2, i1, i2, k): (f64, f64, f64, f64, f64, f64, f64, f64, f64) =
+        (9.81, 1.0, 0.7, 0.6, 0.3, 0.25, 0.03, 0.02, 3.0);
+    let m22 = i2 + m2 * a2 * a2;
+    let m12 = m22 + m2 * l1 * a2;
+    let m11 = i1 + m1 * a1 * a1 + m2 * l1 * l1 + m22 + 2.0 * m2 * l1 * a2;
+    let (k11, k12, k22) = (
+        g * (m1 * a1 + m2 * l1 + m2 * a2),
+        g * m2 * a2,
+        g * m2 * a2 + k,
+    );
+    let (qa, qb, qc) = (
+        m11 * m22 - m12 * m12,
+        -(k11 * m22 + k22 * m11 - 2.0 * k12 * m12),
+        k11 * k22 - k12 * k12,
+    );
+    let d = (qb * qb - 4.0 * qa * qc).sqrt();
+    let want = [
+        ((-qb - d) / (2.0 * qa)).sqrt(),
+        ((-qb + d) / (2.0 * qa)).sqrt(),
+    ];
+    eprintln!("elbow spring: frequencies {w:?}, closed form {want:?}");
+    assert_eq!(w.len(), 2);
+    for (a, b) in w.iter().zip(want) {
+        assert!((a - b).abs() < 1e-9 * b, "{a} vs {b}");
+    }
+    // The structured form's rows and energy take the spring the same way.
+    let f = write(
+        "structured.toml",
+        sprung(0.0, 0.0).replacen("gravity =", "derivation = \"structured\"\ngravity =", 1),
+    );
+    let vs = json_of(&["linearize", f.to_str().unwrap()], &dir.join("lin_s.json"));
+    assert_eq!(vs["eigenvalues"].as_array().unwrap().len(), 4);
+    for (a, b) in vs["eigenvalues"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .zip(v["eigenvalues"].as_array().unwrap())
+    {
+        for k in 0..2 {
+            let (x, y) = (a[k].as_f64().unwrap(), b[k].as_f64().unwrap());
+            assert!(
+                (x - y).abs() < 1e-9 * (1.0 + y.abs()),
+                "structured {x} vs expanded {y}"
+            );
+        }
+    }
+    // The derivation states the spring in G and the damper in C.
+    let eq = dir.join("eq");
+    let f = write("damped.toml", sprung(0.05, 0.4));
+    let o = derive_to(&f, &eq);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text_eq = std::fs::read_to_string(eq.join("sprung.lagrange.txt")).unwrap();
+    assert!(
+        text_eq.contains("k*b2") && text_eq.contains("c*b2_dot"),
+        "{text_eq}"
+    );
+    // Energy: conserved undamped (a rest angle off zero), falling at c b2_dot² damped.
+    let run = |file: &Path, csv: &Path| {
+        let o = unicycle(&[
+            "simulate",
+            file.to_str().unwrap(),
+            "--init",
+            "b1=0.8",
+            "--init",
+            "b2=-0.6",
+            "--t-end",
+            "2",
+            "--dt",
+            "0.0005",
+            "--out",
+            csv.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        csv_rows(csv).1
+    };
+    let f = write("rest.toml", sprung(0.0, 0.4));
+    let rows = run(&f, &dir.join("rest.csv"));
+    let e0 = rows[0][5];
+    let drift = rows.iter().map(|r| (r[5] - e0).abs()).fold(0.0, f64::max);
+    eprintln!("elbow spring with a rest angle: energy drift {drift:e} of {e0}");
+    assert!(drift < 1e-8 * e0.abs(), "{drift}");
+    let rows = run(
+        &write("damped.toml", sprung(0.05, 0.4)),
+        &dir.join("damped.csv"),
+    );
+    let mut dissipated = 0.0;
+    for p in rows.windows(2) {
+        let (a, b) = (&p[0], &p[1]);
+        dissipated += 0.05 * (a[4] * a[4] + b[4] * b[4]) / 2.0 * (b[0] - a[0]);
+    }
+    let lost = rows[0][5] - rows[rows.len() - 1][5];
+    eprintln!("elbow damper: energy lost {lost}, dissipated c b2_dot² {dissipated}");
+    assert!(
+        lost > 0.0 && (lost - dissipated).abs() < 1e-5 * lost,
+        "{lost} vs {dissipated}"
+    );
+    // A slider's spring: the cart on its rail tied to the ground, the pendulum upright
+    // (unstable): det(M λ² + K) = 0 with K = diag(k, −mp g l).
+    let cart = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/cart_pendulum.toml"
+    ))
+    .unwrap()
+    .replace(
+        "l = { value = 0.5,",
+        "k = { value = 40.0, doc = \"rail spring [N/m]\" }\nl = { value = 0.5,",
+    )
+    .replace(
+        "forces = [\"F_X\", \"F_Y\", \"N\"]",
+        "forces = [\"F_X\", \"F_Y\", \"N\"]\nstiffness = \"k\"",
+    );
+    let f = write("cart.toml", cart);
+    let v = json_of(&["linearize", f.to_str().unwrap()], &dir.join("cart.json"));
+    let (mc, mp, ip, l, kc): (f64, f64, f64, f64, f64) = (0.2, 1.0, 0.002, 0.5, 40.0);
+    let (m11, m12, m22) = (mc + mp, mp * l, ip + mp * l * l);
+    let (k11, k22) = (kc, -mp * g * l);
+    let (qa, qb, qc) = (m11 * m22 - m12 * m12, m11 * k22 + m22 * k11, k11 * k22);
+    let d = (qb * qb - 4.0 * qa * qc).sqrt();
+    // λ² = (−qb ± d) / (2 qa): one negative (an oscillation), one positive (the fall).
+    let (osc, fall) = ((-qb - d) / (2.0 * qa), (-qb + d) / (2.0 * qa));
+    assert!(osc < 0.0 && fall > 0.0);
+    let eig: Vec<(f64, f64)> = v["eigenvalues"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| (p[0].as_f64().unwrap(), p[1].as_f64().unwrap()))
+        .collect();
+    let has = |re: f64, im: f64| {
+        eig.iter().any(|(a, b)| {
+            (a - re).abs() < 1e-9 * (1.0 + re.abs()) && (b - im).abs() < 1e-9 * (1.0 + im.abs())
+        })
+    };
+    eprintln!(
+        "rail spring: eigenvalues {eig:?}, closed form ±{} i, ±{}",
+        (-osc).sqrt(),
+        fall.sqrt()
+    );
+    assert!(
+        has(0.0, (-osc).sqrt()) && has(fall.sqrt(), 0.0) && has(-fall.sqrt(), 0.0),
+        "{eig:?}"
+    );
+}
+
+/// A spring needs the joint's own angle or travel as a coordinate, and constants.
+#[test]
+fn joint_springs_are_refused_where_they_cannot_be() {
+    let dir = scratch("joint-springs-bad");
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/double_pendulum.toml"
+    ))
+    .unwrap();
+    for (what, from, to, message) in [
+        (
+            "state",
+            "forces = [\"E_X\", \"E_Y\", \"E_Z\"]",
+            "forces = [\"E_X\", \"E_Y\", \"E_Z\"]\nstiffness = \"l1*b1\"",
+            "joint 'elbow': stiffness must depend on parameters only",
+        ),
+        (
+            "twice the angle",
+            "transform = \"H1 * Trans(0, 0, -l1) * RotY(b2)\"",
+            "transform = \"H1 * Trans(0, 0, -l1) * RotY(b2) * RotY(b2)\"",
+            "coordinate 'b2' turns the joint by 2.000000 per unit",
+        ),
+        (
+            "rest alone",
+            "forces = [\"P_X\", \"P_Y\", \"P_Z\"]",
+            "forces = [\"P_X\", \"P_Y\", \"P_Z\"]\nrest = \"0.1\"",
+            "joint 'pivot': rest without stiffness",
+        ),
+    ] {
+        let mut body = text.replace(from, to);
+        if what == "twice the angle" {
+            body = body.replace(
+                "forces = [\"E_X\", \"E_Y\", \"E_Z\"]",
+                "forces = [\"E_X\", \"E_Y\", \"E_Z\"]\nstiffness = \"1\"",
+            );
+        }
+        assert_ne!(body, text, "{what}");
+        let f = dir.join(format!("{}.toml", what.replace(' ', "_")));
+        std::fs::write(&f, body).unwrap();
+        let o = derive_to(&f, &dir.join("out"));
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && e.contains(message), "{what}: {e}");
+        assert!(
+            e.contains(&format!("{}:", f.display())),
+            "{what}: names the file: {e}"
+        );
+    }
+    // A joint that several coordinates move (the wheel's rolling contact).
+    let wheel = std::fs::read_to_string(common::model_path("wheel"))
+        .unwrap()
+        .replace(
+            "forces = [\"F_X\", \"F_Y\", \"N\"]",
+            "forces = [\"F_X\", \"F_Y\", \"N\"]\ndamping = \"1\"",
+        );
+    let f = dir.join("wheel.toml");
+    std::fs::write(&f, wheel).unwrap();
+    let o = derive_to(&f, &dir.join("out"));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && e.contains("joint 'contact': a spring or damper acts on the one coordinate that moves the joint, but"), "{e}");
+}

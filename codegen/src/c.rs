@@ -195,6 +195,14 @@ impl Unit<'_> {
                     self.len_macro(c)
                 );
             }
+            if row.outs == [Out::Vector(Len::Reactions)] {
+                let _ = write!(
+                    d,
+                    " Components, in order: {} ({}_reaction_names).",
+                    self.plan.reaction_names.join(", "),
+                    self.prefix
+                );
+            }
             if row.fallible {
                 let _ = write!(
                     d,
@@ -243,6 +251,9 @@ impl Unit<'_> {
         let _ = writeln!(h, "#define {up}_INPUTS {}", plan.n_in);
         let _ = writeln!(h, "#define {up}_NPARAMS {}", model.params.len());
         let _ = writeln!(h, "#define {up}_NCONTACT {}", plan.len(Len::Contact));
+        if !plan.constrained {
+            let _ = writeln!(h, "#define {up}_NREACTIONS {}", plan.len(Len::Reactions));
+        }
         if plan.constrained {
             h.push_str(&self.constrained_macros());
         }
@@ -286,6 +297,13 @@ impl Unit<'_> {
             "/* The model file's name of parameter i, or 0 when i is out of range. */"
         );
         let _ = writeln!(h, "const char *{p}_param_names(int i);");
+        if !plan.constrained {
+            let _ = writeln!(
+                h,
+                "/* The name of reaction component i ({p}_reactions), or 0 when i is out of range. */"
+            );
+            let _ = writeln!(h, "const char *{p}_reaction_names(int i);");
+        }
         let _ = writeln!(h, "/* The model file's default parameters. */");
         let _ = writeln!(h, "void {p}_default_params(double params[{up}_NPARAMS]);");
         if plan.constrained {
@@ -481,6 +499,17 @@ impl Unit<'_> {
             let _ = writeln!(c, "    case {i}: return \"{}\";", q.name);
         }
         let _ = writeln!(c, "    default: return 0;\n    }}\n}}\n");
+        if !plan.constrained {
+            // Identifiers only (the loader's names and `<joint>_M<axis>`).
+            let _ = writeln!(
+                c,
+                "const char *{p}_reaction_names(int i)\n{{\n    switch (i) {{"
+            );
+            for (i, r) in plan.reaction_names.iter().enumerate() {
+                let _ = writeln!(c, "    case {i}: return \"{r}\";");
+            }
+            let _ = writeln!(c, "    default: return 0;\n    }}\n}}\n");
+        }
         let _ = writeln!(
             c,
             "void {p}_default_params(double params[{up}_NPARAMS])\n{{"

@@ -214,6 +214,13 @@ impl Printer<'_> {
             _ => (Shape::Column, String::new()),
         };
         let mut doc = row.plain_doc() + size.as_str();
+        if row.outs == [Out::Vector(Len::Reactions)] {
+            let _ = write!(
+                doc,
+                "\n%   Components, in order: {}.",
+                plan.reaction_names.join(", ")
+            );
+        }
         let guard = row.fallible.then(|| self.degenerate(row.name));
         if row.fallible {
             let _ = write!(

@@ -80,8 +80,10 @@ impl Function {
         g: &Graph,
         ids: &[GraphId],
         consts: &mut Constants,
-        args: Args,
+        row: &Row,
+        model: &Model,
     ) -> Result<Function, Error> {
+        let args = Args::of(row);
         let mut dag = Dag::default();
         let roots = crate::from_graph::build(&mut dag, consts, g, ids)?;
         let live: Vec<Id> = dag.reachable(&roots.iter().flatten().copied().collect::<Vec<_>>());
@@ -124,6 +126,27 @@ impl Function {
                 _ => {}
             }
         }
+        // Every variable must be an argument: a quantity the state does not hold (a contact
+        // coordinate, an input of a function without `tau`) would print as an unknown name.
+        let bad = |what: &str| {
+            Err(Error(format!(
+                "model '{}': {} depends on {what}, which is not one of its arguments",
+                model.name, row.name
+            )))
+        };
+        let n = model.n();
+        if let Some(&i) = f.coords.iter().chain(&f.angles).find(|&&i| i >= n) {
+            return bad(&format!("the contact coordinate '{}'", model.coords[i]));
+        }
+        if !f.args.tau && !f.inputs.is_empty() {
+            return bad("the inputs");
+        }
+        if !f.args.u && !f.rates.is_empty() {
+            return bad("the speeds");
+        }
+        if !f.args.a && !f.accels.is_empty() {
+            return bad("the accelerations");
+        }
         Ok(f)
     }
 }
@@ -148,6 +171,9 @@ pub struct Plan<'a> {
     pub ops: Vec<(&'static str, Ops)>,
     /// A model with rolling wheels: its forward dynamics solves with the constraints.
     pub constrained: bool,
+    /// The names of the `reactions` outputs: the joints' force components as written, then
+    /// the derived reaction moments `<joint>_M<axis>` (none with rolling wheels).
+    pub reaction_names: Vec<String>,
 }
 
 /// A table row's function, planned.
@@ -249,7 +275,7 @@ pub fn plan<D: Lower + ?Sized>(d: &D) -> Result<Plan<'_>, Error> {
     for row in ROWS.iter().filter(|r| r.applies(constrained)) {
         let Some(roots) = row.roots else { continue };
         let ids = roots(&mut ctx).map_err(der)?;
-        let f = Function::build(&ctx.ir.graph, &ids, &mut consts, Args::of(row))?;
+        let f = Function::build(&ctx.ir.graph, &ids, &mut consts, row, model)?;
         // Only the constraint functions may divide or take roots (of the contact geometry).
         if !row.fallible
             && f.live
@@ -266,6 +292,15 @@ pub fn plan<D: Lower + ?Sized>(d: &D) -> Result<Plan<'_>, Error> {
         functions.push(Planned { row, f });
     }
 
+    let reaction_names = match constrained {
+        true => Vec::new(),
+        false => model
+            .joints
+            .iter()
+            .flat_map(|j| j.forces.iter().cloned())
+            .chain(ctx.ir.moments.iter().map(|(name, _)| name.clone()))
+            .collect(),
+    };
     let g = &ctx.ir.graph;
     let pattern: Vec<Vec<bool>> = (0..n)
         .map(|i| (0..n).map(|j| !g.is_zero(rows.mass[i][j])).collect())
@@ -292,5 +327,6 @@ pub fn plan<D: Lower + ?Sized>(d: &D) -> Result<Plan<'_>, Error> {
         solve,
         ops,
         constrained,
+        reaction_names,
     })
 }

@@ -322,31 +322,47 @@ pub fn module(plan: &Plan<'_>, source: &str, runtime: Option<&str>) -> Result<Mo
     let coord_names: Vec<&str> = model.coords[..n].iter().map(String::as_str).collect();
     let input_names: Vec<&str> = model.inputs.iter().map(String::as_str).collect();
     let nr = plan.len(Len::Reactions);
-    let reaction_names: Vec<&str> = model
-        .joints
-        .iter()
-        .flat_map(|j| j.forces.iter().map(String::as_str))
-        .take(nr)
-        .collect();
+    let reaction_names: Vec<&str> = plan.reaction_names.iter().map(String::as_str).collect();
+    let reactions_names_doc = match plan.constrained {
+        false => " Names of the reaction force and moment components that [`Model::reactions`] \
+                   returns."
+            .to_string(),
+        true => " None: a wheel's contact closes a loop, so a joint's subtree also feels the \
+                  contact forces (see [`Model::constraint_forces`])."
+            .to_string(),
+    };
     let reactions_doc = if plan.constrained {
         "Reaction forces: none (a wheel's contact closes a loop, so a joint's subtree \
          also feels that contact's force)."
             .to_string()
     } else {
         format!(
-            "Reaction forces from Newton's equations, in the order of [`REACTIONS`]: {}. \
-         The rolling model holds while the normal force is positive and the contact force \
-         stays inside the friction cone.",
+            "Reaction forces and moments on each joint's child from Newton's and Euler's \
+         equations of the subtree it carries, in the order of [`REACTIONS`]: {}. A moment \
+         is about the joint's point, along an axis of its frame about which the child cannot \
+         turn. The rolling model holds while the normal force is positive and the contact \
+         force stays inside the friction cone.",
             model
                 .joints
                 .iter()
-                .map(|j| format!(
-                    "joint `{}` on body `{}` ({}), components in frame {}",
-                    j.name,
-                    model.bodies[j.child].name,
-                    j.forces.join(", "),
-                    model.frames[j.at].name
-                ))
+                .map(|j| {
+                    let moments: Vec<String> = ["X", "Y", "Z"]
+                        .iter()
+                        .map(|a| format!("{}_M{a}", j.name))
+                        .filter(|m| plan.reaction_names.contains(m))
+                        .collect();
+                    format!(
+                        "joint `{}` on body `{}` ({}{}), components in frame {}",
+                        j.name,
+                        model.bodies[j.child].name,
+                        j.forces.join(", "),
+                        match moments.is_empty() {
+                            true => String::new(),
+                            false => format!("; moments {}", moments.join(", ")),
+                        },
+                        model.frames[j.at].name
+                    )
+                })
                 .collect::<Vec<_>>()
                 .join("; ")
         )
@@ -483,7 +499,7 @@ pub fn module(plan: &Plan<'_>, source: &str, runtime: Option<&str>) -> Result<Mo
         pub const COORDINATES: [&str; DOF] = [#(#coord_names),*];
         /// The inputs' names, in order.
         pub const INPUT_NAMES: [&str; INPUTS] = [#(#input_names),*];
-        /// Names of the reaction force components that [`Model::reactions`] returns.
+        #[doc = #reactions_names_doc]
         pub const REACTIONS: [&str; #nr] = [#(#reaction_names),*];
 
         /// Model parameters: the thesis' symbols in snake case.
@@ -848,15 +864,19 @@ fn single_module(
     let ty = Float::F32.ty();
     let docs = Docs {
         contact: "Velocity of the ground contact point.".into(),
-        reactions: String::new(),
+        reactions: "The reaction forces and moments of [`super::Model::reactions`].".into(),
     };
     let methods = methods(plan, Float::F32, solve, &docs)?;
+    let reactions = match plan.get("reactions") {
+        Some(_) => quote!(, REACTIONS),
+        None => quote!(),
+    };
     Ok(quote! {
         /// The model in single precision (for FPUs without double precision): the same
         /// functions as the f64 [`Model`], with the parameter-only constants
         /// computed in f64 at [`Model::new`] and rounded once.
         pub mod f32 {
-            use super::{Params, DOF, INPUTS};
+            use super::{Params, DOF, INPUTS #reactions};
             use crate::Error;
 
             #[derive(Clone, Copy, Debug, PartialEq)]
@@ -929,14 +949,23 @@ fn dynamics_impl(plan: &Plan<'_>) -> Result<TokenStream, Error> {
         Some(g) if !plan.constrained => {
             let (a, b, c) = (3 * g, 3 * g + 1, 3 * g + 2);
             quote! {
-                let r = Model::reactions(self, q, u, udot);
+                let r = Model::reactions(self, q, u, udot, tau);
                 Some([r[#a], r[#b], r[#c]])
             }
         }
         _ => quote! {
-            let _ = (q, u, udot);
+            let _ = (q, u, udot, tau);
             None
         },
+    };
+    // With wheels the tree's reactions are not given (see `constraint_forces`).
+    let reactions = match plan.constrained {
+        false => quote! {
+            for (o, v) in out.iter_mut().zip(Model::reactions(self, q, u, udot, tau)) {
+                *o = v;
+            }
+        },
+        true => quote!(let _ = (q, u, udot, tau, out);),
     };
     let constrained = match plan.constrained {
         false => quote!(),
@@ -1012,12 +1041,10 @@ fn dynamics_impl(plan: &Plan<'_>) -> Result<TokenStream, Error> {
             fn mass_matrix_derivative(&self, q: &[f64; DOF], udot: &[f64; DOF]) -> [[f64; DOF]; DOF] {
                 Model::mass_matrix_derivative(self, q, udot)
             }
-            fn reactions(&self, q: &[f64; DOF], u: &[f64; DOF], udot: &[f64; DOF], out: &mut [f64]) {
-                for (o, v) in out.iter_mut().zip(Model::reactions(self, q, u, udot)) {
-                    *o = v;
-                }
+            fn reactions(&self, q: &[f64; DOF], u: &[f64; DOF], udot: &[f64; DOF], tau: &[f64; INPUTS], out: &mut [f64]) {
+                #reactions
             }
-            fn contact_force(&self, q: &[f64; DOF], u: &[f64; DOF], udot: &[f64; DOF]) -> Option<[f64; 3]> {
+            fn contact_force(&self, q: &[f64; DOF], u: &[f64; DOF], udot: &[f64; DOF], tau: &[f64; INPUTS]) -> Option<[f64; 3]> {
                 #contact_force
             }
             #constrained

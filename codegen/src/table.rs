@@ -27,7 +27,7 @@ pub enum Len {
     Holonomic,
     /// The velocity constraints (dependent speeds).
     Constraints,
-    /// The joints' reaction force components.
+    /// The joints' reaction force components, then their reaction moments.
     Reactions,
 }
 
@@ -155,6 +155,7 @@ const QT: &[Arg] = &[Arg::Q, Arg::Tau];
 const QUT: &[Arg] = &[Arg::Q, Arg::U, Arg::Tau];
 const QA: &[Arg] = &[Arg::Q, Arg::Udot];
 const QUA: &[Arg] = &[Arg::Q, Arg::U, Arg::Udot];
+const QUAT: &[Arg] = &[Arg::Q, Arg::U, Arg::Udot, Arg::Tau];
 
 /// Every generated function, in the order the plan builds them (which numbers the hoisted
 /// constants) and the printers print them.
@@ -492,16 +493,23 @@ pub const ROWS: &[Row] = &[
     },
     Row {
         name: "reactions",
-        args: QUA,
+        args: QUAT,
         outs: &[Out::Vector(Len::Reactions)],
         fallible: false,
-        when: When::Always,
-        foreign: false,
-        f32: false,
+        // With wheels a joint's subtree also feels the contacts' forces: see
+        // `constraint_forces`.
+        when: When::Unconstrained,
+        foreign: true,
+        f32: true,
         always_inline: false,
-        matlab_out: "",
-        doc: "Reaction forces from Newton's equations.",
+        matlab_out: "r",
+        doc: "Reaction forces and moments from Newton's and Euler's equations of the joints' \
+              subtrees.",
         kind: Kind::Straight,
-        roots: Some(|c| Ok(c.ir.reactions.iter().flatten().copied().collect())),
+        roots: Some(|c| {
+            let mut r: Vec<Id> = c.ir.reactions.iter().flatten().copied().collect();
+            r.extend(c.ir.moments.iter().map(|(_, id)| *id));
+            Ok(r)
+        }),
     },
 ];

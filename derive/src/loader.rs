@@ -57,6 +57,11 @@ struct RawJoint {
     kind: Option<Spanned<String>>,
     #[serde(default)]
     moments: Vec<Spanned<Vec<Spanned<String>>>>,
+    /// A spring about the joint's axis (revolute) or along it (prismatic), on the coordinate
+    /// that moves the joint: `−stiffness (q − rest) − damping q̇` (parameter expressions).
+    stiffness: Option<Spanned<String>>,
+    damping: Option<Spanned<String>>,
+    rest: Option<Spanned<String>>,
     #[serde(default)]
     thesis: String,
 }
@@ -530,6 +535,7 @@ impl Loader<'_> {
             wheels: Vec::new(),
             dependent: Vec::new(),
             dependent_speeds: Vec::new(),
+            springs: Vec::new(),
             form: match &raw.derivation {
                 None => None,
                 Some(f) => Some(match f.get_ref().as_str() {
@@ -823,7 +829,128 @@ impl Loader<'_> {
         }
         model.derived = square_roots(&model);
         self.check_joint_points(&model, &raw.joints)?;
+        model.springs = self.springs(&model, &raw.joints)?;
+        model.derived = square_roots(&model);
         Ok(model)
+    }
+
+    /// The joints' springs and dampers: each acts on the one generalized coordinate whose
+    /// change turns (or slides) the joint, and that coordinate must be the joint's angle (or
+    /// travel) itself — turning it by δ turns the child by δ relative to the parent — so that
+    /// `−k (q − rest) − c q̇` is the torque (force) pair's virtual power. Checked at a random
+    /// configuration with the default parameters.
+    fn springs(&self, model: &Model, raw: &[RawJoint]) -> Result<Vec<Spring>, Error> {
+        let mut out = Vec::new();
+        for (ji, (joint, rj)) in model.joints.iter().zip(raw).enumerate() {
+            let Some(key) = rj.stiffness.as_ref().or(rj.damping.as_ref()) else {
+                if let Some(r) = &rj.rest {
+                    return Err(self.err(
+                        r.span().start,
+                        format!("joint '{}': rest without stiffness", joint.name),
+                    ));
+                }
+                continue;
+            };
+            let value = |s: &Option<Spanned<String>>, what: &str| -> Result<Ast, Error> {
+                let Some(s) = s else {
+                    return Ok(Ast::Num(crate::ir::Rational::integer(0)));
+                };
+                let a = self.scalar(model, s, false)?;
+                if !params_only(model, &a) {
+                    return Err(self.err(
+                        s.span().start + 1,
+                        format!(
+                            "joint '{}': {what} must depend on parameters only",
+                            joint.name
+                        ),
+                    ));
+                }
+                Ok(a)
+            };
+            let stiffness = value(&rj.stiffness, "stiffness")?;
+            let damping = value(&rj.damping, "damping")?;
+            let rest = value(&rj.rest, "rest")?;
+            let at = key.span().start;
+            let Some(params) = model.with_derived(&model.default_values()) else {
+                return Err(self.err(at, "a square root of the default parameters is not real"));
+            };
+            let pose = |coords: &[f64]| {
+                let at = crate::pose::At {
+                    params: &params,
+                    coords,
+                };
+                crate::pose::frames(model, &at)
+                    .map(|f| relative_pose(model, &f, joint.parent, joint.child))
+            };
+            let mut sampler = crate::sample::Sampler::new(0x9e37_79b9_7f4a_7c15);
+            let c0: Vec<f64> = (0..model.coords.len())
+                .map(|_| sampler.uniform(-0.5, 0.5))
+                .collect();
+            let undefined = || {
+                self.err(
+                    at,
+                    format!(
+                        "joint '{}': its frames cannot be evaluated at a random configuration",
+                        joint.name
+                    ),
+                )
+            };
+            let (r0, o0) = pose(&c0).ok_or_else(undefined)?;
+            let step = 0.3;
+            let mut movers = Vec::new();
+            for i in 0..model.n() {
+                let mut c = c0.clone();
+                c[i] += step;
+                let (r, o) = pose(&c).ok_or_else(undefined)?;
+                let (turn, slide) = change(&r0, &o0, &r, &o);
+                if turn > 1e-9 || slide > 1e-9 {
+                    movers.push((i, turn, slide));
+                }
+            }
+            let name = &joint.name;
+            let (coord, turn, slide) = match movers.as_slice() {
+                [one] => *one,
+                [] => {
+                    return Err(self.err(
+                        at,
+                        format!("joint '{name}': a spring or damper needs a joint that a coordinate turns or slides; its frames let no coordinate move it"),
+                    ))
+                }
+                many => {
+                    let names: Vec<&str> =
+                        many.iter().map(|m| model.coords[m.0].as_str()).collect();
+                    return Err(self.err(
+                        at,
+                        format!(
+                            "joint '{name}': a spring or damper acts on the one coordinate that moves the joint, but {} move it (write the torques instead)",
+                            names.join(", ")
+                        ),
+                    ));
+                }
+            };
+            // Revolute: the child turns by the coordinate's change; prismatic: it slides by it
+            // without turning.
+            let moved = if turn > 1e-9 { turn } else { slide };
+            if (moved - step).abs() > 1e-9 {
+                return Err(self.err(
+                    at,
+                    format!(
+                        "joint '{name}': coordinate '{}' {} the joint by {:.6} per unit; a spring or damper needs the joint's angle or travel itself as the coordinate (write the torques instead)",
+                        model.coords[coord],
+                        if turn > 1e-9 { "turns" } else { "slides" },
+                        moved / step
+                    ),
+                ));
+            }
+            out.push(Spring {
+                joint: ji,
+                coord,
+                stiffness,
+                rest,
+                damping,
+            });
+        }
+        Ok(out)
     }
 
     /// A joint between two bodies acts at a point fixed in both (a hinge's point on its
@@ -855,19 +982,8 @@ impl Loader<'_> {
             let d: [f64; 3] = std::array::from_fn(|i| f[p].origin[i] - f[b].origin[i]);
             std::array::from_fn(|j| (0..3).map(|i| f[b].rotation[i][j] * d[i]).sum())
         };
-        // The child's frame seen from the parent's (or the ground's): rotation and origin.
         let relative = |f: &[crate::pose::Pose], parent: Option<usize>, child: usize| {
-            let c = f[model.bodies[child].frame];
-            let Some(p) = parent.map(|p| f[model.bodies[p].frame]) else {
-                return (c.rotation, c.origin);
-            };
-            let d: [f64; 3] = std::array::from_fn(|i| c.origin[i] - p.origin[i]);
-            let o: [f64; 3] =
-                std::array::from_fn(|j| (0..3).map(|i| p.rotation[i][j] * d[i]).sum());
-            let r: [[f64; 3]; 3] = std::array::from_fn(|i| {
-                std::array::from_fn(|j| (0..3).map(|k| p.rotation[k][i] * c.rotation[k][j]).sum())
-            });
-            (r, o)
+            relative_pose(model, f, parent, child)
         };
         let rolling = model.rolling_ground_joint();
         for (ji, (joint, rj)) in model.joints.iter().zip(raw).enumerate() {
@@ -884,6 +1000,8 @@ impl Loader<'_> {
                 turns |= dr > 1e-9;
                 slides |= dox > 1e-9 * scale;
             }
+            // A rotor (`spin`) turns in its frame.
+            turns |= model.bodies[joint.child].spin.is_some();
             let derived = if turns {
                 "revolute"
             } else if slides {
@@ -1656,6 +1774,44 @@ fn shift_column(e: Error, by: isize) -> Error {
     }
 }
 
+/// The child's frame seen from the parent's (or the ground's): rotation and origin.
+fn relative_pose(
+    model: &Model,
+    f: &[crate::pose::Pose],
+    parent: Option<usize>,
+    child: usize,
+) -> ([[f64; 3]; 3], [f64; 3]) {
+    let c = f[model.bodies[child].frame];
+    let Some(p) = parent.map(|p| f[model.bodies[p].frame]) else {
+        return (c.rotation, c.origin);
+    };
+    let d: [f64; 3] = std::array::from_fn(|i| c.origin[i] - p.origin[i]);
+    let o: [f64; 3] = std::array::from_fn(|j| (0..3).map(|i| p.rotation[i][j] * d[i]).sum());
+    let r: [[f64; 3]; 3] = std::array::from_fn(|i| {
+        std::array::from_fn(|j| (0..3).map(|k| p.rotation[k][i] * c.rotation[k][j]).sum())
+    });
+    (r, o)
+}
+
+/// How far a relative pose moved: the angle of the rotation between the two (rad) and the
+/// distance between the origins.
+fn change(r0: &[[f64; 3]; 3], o0: &[f64; 3], r: &[[f64; 3]; 3], o: &[f64; 3]) -> (f64, f64) {
+    // D = R0ᵀ R: trace 1 + 2 cos(angle), its skew part sin(angle) times the axis (atan2 is
+    // accurate near zero, where acos of the trace alone is not).
+    let d: [[f64; 3]; 3] =
+        std::array::from_fn(|i| std::array::from_fn(|j| (0..3).map(|k| r0[k][i] * r[k][j]).sum()));
+    let cos = (d[0][0] + d[1][1] + d[2][2] - 1.0) / 2.0;
+    let sin = [d[2][1] - d[1][2], d[0][2] - d[2][0], d[1][0] - d[0][1]]
+        .iter()
+        .map(|v| v * v)
+        .sum::<f64>()
+        .sqrt()
+        / 2.0;
+    let angle = sin.atan2(cos);
+    let distance = (0..3).map(|i| (o[i] - o0[i]).powi(2)).sum::<f64>().sqrt();
+    (angle, distance)
+}
+
 /// Whether an expression names parameters (and numbers) only.
 fn params_only(model: &Model, ast: &Ast) -> bool {
     match ast {
@@ -1720,6 +1876,9 @@ fn square_roots(model: &Model) -> Vec<Ast> {
         }
     }
     all.extend(model.forces.iter().flat_map(|f| f.value.iter()));
+    for s in &model.springs {
+        all.extend([&s.stiffness, &s.damping, &s.rest]);
+    }
     for j in &model.joints {
         all.extend(j.moments.iter().flatten());
     }

@@ -26,6 +26,9 @@ pub struct Lowered {
     pub contact_rates: Vec<Id>,
     /// Per joint, the force on its child, components in the joint's frame, in q, u, u̇.
     pub reactions: Vec<[Id; 3]>,
+    /// The joints' reaction moments about the blocked axes of their frames, named
+    /// `<joint>_M<axis>`, in q, u, u̇, τ (none with rolling wheels).
+    pub moments: Vec<(String, Id)>,
     /// With rolling wheels: the constraint functions.
     pub constraints: Option<ConstraintRows>,
     /// The canonical polynomial of each node built from the expanded form.
@@ -71,6 +74,46 @@ impl Lower for Derived {
     }
 }
 
+/// The structured rows keep every applied load in `Q`; code generation wants `Q(q, τ)` of the
+/// inputs only, as the expanded form splits it: the part of `Q` without inputs moves to `C`
+/// (what depends on the speeds, a damper) and `G` (the rest, a spring), and `Q` becomes
+/// `Σ_k τ_k ∂Q/∂τ_k` (loads are linear in the inputs; checked exactly, else `Q` is left
+/// whole). `Q − C − G` is unchanged.
+fn split_state_forces(graph: &mut Graph, rows: &Rows, model: &Model) -> Result<Rows, Error> {
+    let mut out = rows.clone();
+    let zero = graph.zero();
+    let no_inputs: HashMap<Var, Id> = (0..model.inputs.len())
+        .map(|i| (Var::Input(i), zero))
+        .collect();
+    let at_rest: HashMap<Var, Id> = (0..model.coords.len())
+        .map(|i| (Var::Rate(i), zero))
+        .collect();
+    for i in 0..rows.forces.len() {
+        let state = graph.substitute(&[rows.forces[i]], &no_inputs)[0];
+        if graph.is_zero(state) {
+            continue;
+        }
+        let mut inputs = zero;
+        for k in 0..model.inputs.len() {
+            let d = graph.partial(rows.forces[i], Var::Input(k))?;
+            let tau = graph.var(Var::Input(k));
+            let term = graph.mul(tau, d);
+            inputs = graph.add(inputs, term);
+        }
+        let whole = graph.add(state, inputs);
+        let pair = [((), whole, rows.forces[i])];
+        if crate::identity::agree(graph, &pair, crate::structured::POINTS).is_err() {
+            continue;
+        }
+        let position = graph.substitute(&[state], &at_rest)[0];
+        let speed = graph.sub(state, position);
+        out.forces[i] = inputs;
+        out.coriolis[i] = graph.sub(rows.coriolis[i], speed);
+        out.gravity[i] = graph.sub(rows.gravity[i], position);
+    }
+    Ok(out)
+}
+
 fn overflow() -> Error {
     Error::Derivation("coefficient overflow".into())
 }
@@ -83,12 +126,14 @@ impl Lowered {
         } else {
             Some(ConstraintRows::new(s, &mut graph)?)
         };
+        let rows = split_state_forces(&mut graph, &s.newton_euler, &s.model)?;
         Ok(Lowered {
             graph,
-            rows: s.newton_euler.clone(),
+            rows,
             energy: s.energy,
             contact_rates: s.contact_rates.clone(),
             reactions: s.reactions.clone(),
+            moments: s.moments.clone(),
             constraints,
             polys: HashMap::new(),
         })
@@ -106,6 +151,7 @@ impl Lowered {
             energy: 0,
             contact_rates: Vec::new(),
             reactions: Vec::new(),
+            moments: Vec::new(),
             constraints: None,
             polys: HashMap::new(),
         };
@@ -141,6 +187,9 @@ impl Lowered {
             .iter()
             .map(|r| Ok([l.node(&r[0])?, l.node(&r[1])?, l.node(&r[2])?]))
             .collect::<Result<_, Error>>()?;
+        // Both forms' moments from the one kinematics (the expanded form has no moments of
+        // its own: its Newton–Euler eliminates them).
+        l.moments = crate::structured::reaction_moments(&d.model, &mut l.graph)?;
         Ok(l)
     }
 

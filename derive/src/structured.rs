@@ -53,6 +53,8 @@ pub struct Structured {
     pub contact_rates: Vec<Id>,
     /// Per joint, the force on its child, components in the joint's frame, in q, u, u̇.
     pub reactions: Vec<[Id; 3]>,
+    /// The joints' reaction moments, named (see `Builder::reaction_moments`), in q, u, u̇, τ.
+    pub moments: Vec<(String, Id)>,
     /// How Newton–Euler = Lagrange was decided.
     pub agreement: Agreement,
     /// Per `[[wheels]]` entry, its contact with the ground (derived).
@@ -647,7 +649,9 @@ impl Builder<'_> {
             }
             rows.coriolis.push(c);
             rows.gravity.push(gr);
-            rows.forces.push(q);
+            // A joint's spring and damper: its torque (force) pair's virtual power.
+            let spring = self.ast(&self.model.spring_force(i))?;
+            rows.forces.push(self.g.add(q, spring));
         }
         Ok(rows)
     }
@@ -724,12 +728,17 @@ impl Builder<'_> {
             rows.mass.push(m);
             rows.coriolis.push(self.g.substitute(&[rt], &zero_accel)[0]);
             rows.gravity.push(rv);
-            rows.forces.push(match &model.forces {
+            let q = match &model.forces {
                 Some(f) => self.ast(&f.value[j])?,
                 None => applied[j],
-            });
+            };
+            let spring = self.ast(&model.spring_force(j))?;
+            rows.forces.push(self.g.add(q, spring));
         }
+        // The springs' potential is in the energy (their forces are in the rows).
         let tv = self.g.add(t, v);
+        let springs = self.ast(&model.spring_energy())?;
+        let tv = self.g.add(tv, springs);
         let energy = self.g.substitute(&[tv], contact)[0];
         Ok((rows, energy))
     }
@@ -739,23 +748,7 @@ impl Builder<'_> {
         let model = self.model;
         let mut out = Vec::with_capacity(model.joints.len());
         for joint in &model.joints {
-            let mut inside = vec![false; model.bodies.len()];
-            inside[joint.child] = true;
-            // Joints list parents before children or not: repeat until nothing changes.
-            loop {
-                let mut changed = false;
-                for j in &model.joints {
-                    if let Some(p) = j.parent {
-                        if inside[p] && !inside[j.child] {
-                            inside[j.child] = true;
-                            changed = true;
-                        }
-                    }
-                }
-                if !changed {
-                    break;
-                }
-            }
+            let inside = subtree(model, joint.child);
             let mut f = self.zeros();
             for (_, k) in kin.iter().enumerate().filter(|(b, _)| inside[*b]) {
                 let ng = std::array::from_fn(|i| self.g.neg(gravity[i]));
@@ -770,6 +763,119 @@ impl Builder<'_> {
             out.push(local);
         }
         out
+    }
+
+    /// Per joint, the moment its parent exerts on the subtree it carries, about the joint's
+    /// point, along each axis of its frame `at` about which the child cannot turn relative to
+    /// the parent (the relative angular velocity's component is identically zero): Euler's
+    /// equation of the subtree, `Σ [R (I ω̇ + ω × I ω) + (p − o) × m (a − g) − R τ − (p − o) × F]`.
+    /// Named `<joint>_MX`, `_MY`, `_MZ`; a free axis has no reaction moment (its component is
+    /// zero by the equations of motion, not identically).
+    fn reaction_moments(
+        &mut self,
+        kin: &[Kin],
+        frames: &[Pose],
+        gravity: &V3,
+    ) -> Result<Vec<(String, Id)>, Error> {
+        let model = self.model;
+        let mut out = Vec::new();
+        // The contact coordinates place the whole mechanism on the ground: the arms from a
+        // joint's point to the centres do not depend on them (checked), the generated
+        // functions do not take them.
+        let zero = self.g.zero();
+        let placed: HashMap<Var, Id> = (model.n()..model.coords.len())
+            .map(|i| (Var::Coord(i), zero))
+            .collect();
+        for joint in &model.joints {
+            let at = frames[joint.at];
+            // The child's angular velocity relative to the parent, in the axes of `at`: the
+            // child's own (a rotor's spin included), the parent's frame's (a child hangs from
+            // the frames, not from a spinning rotor).
+            let child = &model.bodies[joint.child];
+            let wc = self.mat_vec(&frames[child.frame].r, &kin[joint.child].omega);
+            let rel = match joint.parent {
+                None => wc,
+                Some(p) => {
+                    let wp = self.mat_vec(&frames[model.bodies[p].frame].r, &kin[p].frame);
+                    std::array::from_fn(|i| self.g.sub(wc[i], wp[i]))
+                }
+            };
+            let rel = self.mat_t_vec(&at.r, &rel);
+            let zero = self.g.zero();
+            let blocked: Vec<usize> = (0..3)
+                .filter(|&k| {
+                    self.g.is_zero(rel[k])
+                        || identity::agree(&self.g, &[((), rel[k], zero)], POINTS).is_ok()
+                })
+                .collect();
+            if blocked.is_empty() {
+                continue;
+            }
+            let inside = subtree(model, joint.child);
+            let mut m = self.zeros();
+            for (b, k) in kin.iter().enumerate().filter(|(b, _)| inside[*b]) {
+                let r = frames[model.bodies[b].frame].r;
+                // The rate of angular momentum about the centre, less the applied torque.
+                let i_rate = self.mat_vec(&k.inertia, &k.omega_rate);
+                let i_omega = self.mat_vec(&k.inertia, &k.omega);
+                let gyro = self.cross(&k.frame, &i_omega);
+                let euler = self.add3(&i_rate, &gyro);
+                let nt = std::array::from_fn(|i| self.g.neg(k.torque[i]));
+                let net = self.add3(&euler, &nt);
+                let net = self.mat_vec(&r, &net);
+                m = self.add3(&m, &net);
+                // The moment about the joint's point of what Newton's equation leaves.
+                let ng = std::array::from_fn(|i| self.g.neg(gravity[i]));
+                let acc = self.add3(&k.a, &ng);
+                let mf = self.scale3(k.mass, &acc);
+                let nf = std::array::from_fn(|i| self.g.neg(k.force_ground[i]));
+                let f = self.add3(&mf, &nf);
+                let no = std::array::from_fn(|i| self.g.neg(at.o[i]));
+                let arm = self.add3(&k.p, &no);
+                let local_arm = self.subst3(&arm, &placed);
+                if !placed.is_empty() {
+                    let pairs: Vec<_> = (0..3).map(|i| ((), arm[i], local_arm[i])).collect();
+                    if identity::agree(&self.g, &pairs, POINTS).is_err() {
+                        return Err(Error::Derivation(format!(
+                            "{}: joint '{}': the arm from its point to body '{}' depends on \
+                             the contact coordinates, which should only place the mechanism on \
+                             the ground",
+                            model.file.display(),
+                            joint.name,
+                            model.bodies[b].name
+                        )));
+                    }
+                }
+                let mo = self.cross(&local_arm, &f);
+                m = self.add3(&m, &mo);
+            }
+            let local = self.mat_t_vec(&at.r, &m);
+            for k in blocked {
+                out.push((format!("{}_M{}", joint.name, ["X", "Y", "Z"][k]), local[k]));
+            }
+        }
+        Ok(out)
+    }
+}
+
+/// The bodies a joint's child carries (itself included), through the joints below it.
+fn subtree(model: &Model, child: usize) -> Vec<bool> {
+    let mut inside = vec![false; model.bodies.len()];
+    inside[child] = true;
+    // Joints list parents before children or not: repeat until nothing changes.
+    loop {
+        let mut changed = false;
+        for j in &model.joints {
+            if let Some(p) = j.parent {
+                if inside[p] && !inside[j.child] {
+                    inside[j.child] = true;
+                    changed = true;
+                }
+            }
+        }
+        if !changed {
+            return inside;
+        }
     }
 }
 
@@ -873,10 +979,11 @@ pub fn derive(model: &Model) -> Result<Structured, Error> {
     }
     // With a wheel's contact closing a loop, a joint's subtree also feels that contact's force:
     // the tree's reactions would be wrong, so none are given.
-    let reactions = if model.wheels.is_empty() {
-        b.reactions(&kin, &frames, &gravity)
+    let (reactions, moments) = if model.wheels.is_empty() {
+        let f = b.reactions(&kin, &frames, &gravity);
+        (f, b.reaction_moments(&kin, &frames, &gravity)?)
     } else {
-        Vec::new()
+        (Vec::new(), Vec::new())
     };
     let contacts = b.contacts(&kin, &frames)?;
     b.g.check_size("reactions and contacts")?;
@@ -889,6 +996,7 @@ pub fn derive(model: &Model) -> Result<Structured, Error> {
         energy,
         contact_rates: rates.into_iter().map(|(_, r)| r).collect(),
         reactions,
+        moments,
         agreement,
         contacts,
         manifold: None,
@@ -1048,4 +1156,26 @@ pub fn outputs(s: &Structured) -> Vec<(&'static str, String)> {
             ),
         ),
     ]
+}
+
+/// The joints' reaction moments of a model (see `Builder::reaction_moments`), built into
+/// `graph`: how the expanded form's IR gets them from the same kinematics. None with rolling
+/// wheels (their contacts close loops).
+pub fn reaction_moments(model: &Model, graph: &mut Graph) -> Result<Vec<(String, Id)>, Error> {
+    if !model.wheels.is_empty() {
+        return Ok(Vec::new());
+    }
+    let mut b = Builder {
+        model,
+        g: std::mem::take(graph),
+    };
+    let result = (|| {
+        let gravity = b.vec3(&model.gravity)?;
+        let (contact, _) = b.contact()?;
+        let frames = b.frames(&contact)?;
+        let kin = b.kinematics(&frames, &contact)?;
+        b.reaction_moments(&kin, &frames, &gravity)
+    })();
+    *graph = b.g;
+    result
 }

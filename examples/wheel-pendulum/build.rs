@@ -8,6 +8,8 @@ fn main() {
         "models/wheel_pendulum.toml",
         "models/wheel_chain_6.toml",
         "models/double_pendulum.toml",
+        "models/gyro_arm.toml",
+        "models/gyro_arm_rotor.toml",
     ] {
         if let Err(e) = unicycle_codegen::Config::new().compile(model) {
             println!("cargo:warning={e}");

@@ -7,6 +7,7 @@
 #define UNICYCLE_INPUTS 2
 #define UNICYCLE_NPARAMS 16
 #define UNICYCLE_NCONTACT 2
+#define UNICYCLE_NREACTIONS 13
 
 /* Return codes. */
 #define UNICYCLE_OK 0
@@ -20,7 +21,7 @@
 /* The model: parameters and their hoisted constants (filled by unicycle_init). */
 typedef struct {
     double p[UNICYCLE_NPARAMS];
-    double k[42];
+    double k[52];
     double inv[2];
 } unicycle_model;
 
@@ -46,6 +47,8 @@ typedef struct {
 int unicycle_init(unicycle_model *m, const double params[UNICYCLE_NPARAMS]);
 /* The model file's name of parameter i, or 0 when i is out of range. */
 const char *unicycle_param_names(int i);
+/* The name of reaction component i (unicycle_reactions), or 0 when i is out of range. */
+const char *unicycle_reaction_names(int i);
 /* The model file's default parameters. */
 void unicycle_default_params(double params[UNICYCLE_NPARAMS]);
 /* The mass matrix M(q), symmetric positive definite. Row-major UNICYCLE_DOF x UNICYCLE_DOF. */
@@ -64,5 +67,7 @@ void unicycle_inverse_dynamics(const unicycle_model *m, const double q[UNICYCLE_
 double unicycle_energy(const unicycle_model *m, const double q[UNICYCLE_DOF], const double u[UNICYCLE_DOF]);
 /* Velocity of the ground contact point, from the rolling constraints. */
 void unicycle_contact_velocity(const unicycle_model *m, const double q[UNICYCLE_DOF], const double u[UNICYCLE_DOF], double out[UNICYCLE_NCONTACT]);
+/* Reaction forces and moments from Newton's and Euler's equations of the joints' subtrees. Components, in order: F_X, F_Y, N, S_X, S_Y, S_Z, Sd_X, Sd_Y, Sd_Z, axle_MX, axle_MZ, disk_axle_MY, disk_axle_MZ (unicycle_reaction_names). */
+void unicycle_reactions(const unicycle_model *m, const double q[UNICYCLE_DOF], const double u[UNICYCLE_DOF], const double udot[UNICYCLE_DOF], const double tau[UNICYCLE_INPUTS], double out[UNICYCLE_NREACTIONS]);
 
 #endif

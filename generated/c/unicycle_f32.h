@@ -7,6 +7,7 @@
 #define UNICYCLE_F32_INPUTS 2
 #define UNICYCLE_F32_NPARAMS 16
 #define UNICYCLE_F32_NCONTACT 2
+#define UNICYCLE_F32_NREACTIONS 13
 
 /* Return codes. */
 #define UNICYCLE_F32_OK 0
@@ -20,7 +21,7 @@
 /* The model: parameters and their hoisted constants (filled by unicycle_f32_init). */
 typedef struct {
     double p[UNICYCLE_F32_NPARAMS];
-    float k[42];
+    float k[52];
     float inv[2];
 } unicycle_f32_model;
 
@@ -46,6 +47,8 @@ typedef struct {
 int unicycle_f32_init(unicycle_f32_model *m, const double params[UNICYCLE_F32_NPARAMS]);
 /* The model file's name of parameter i, or 0 when i is out of range. */
 const char *unicycle_f32_param_names(int i);
+/* The name of reaction component i (unicycle_f32_reactions), or 0 when i is out of range. */
+const char *unicycle_f32_reaction_names(int i);
 /* The model file's default parameters. */
 void unicycle_f32_default_params(double params[UNICYCLE_F32_NPARAMS]);
 /* The mass matrix M(q), symmetric positive definite. Row-major UNICYCLE_F32_DOF x UNICYCLE_F32_DOF. */
@@ -64,5 +67,7 @@ void unicycle_f32_inverse_dynamics(const unicycle_f32_model *m, const float q[UN
 float unicycle_f32_energy(const unicycle_f32_model *m, const float q[UNICYCLE_F32_DOF], const float u[UNICYCLE_F32_DOF]);
 /* Velocity of the ground contact point, from the rolling constraints. */
 void unicycle_f32_contact_velocity(const unicycle_f32_model *m, const float q[UNICYCLE_F32_DOF], const float u[UNICYCLE_F32_DOF], float out[UNICYCLE_F32_NCONTACT]);
+/* Reaction forces and moments from Newton's and Euler's equations of the joints' subtrees. Components, in order: F_X, F_Y, N, S_X, S_Y, S_Z, Sd_X, Sd_Y, Sd_Z, axle_MX, axle_MZ, disk_axle_MY, disk_axle_MZ (unicycle_f32_reaction_names). */
+void unicycle_f32_reactions(const unicycle_f32_model *m, const float q[UNICYCLE_F32_DOF], const float u[UNICYCLE_F32_DOF], const float udot[UNICYCLE_F32_DOF], const float tau[UNICYCLE_F32_INPUTS], float out[UNICYCLE_F32_NREACTIONS]);
 
 #endif

@@ -74,6 +74,16 @@ const char *wheel_param_names(int i)
     }
 }
 
+const char *wheel_reaction_names(int i)
+{
+    switch (i) {
+    case 0: return "F_X";
+    case 1: return "F_Y";
+    case 2: return "N";
+    default: return 0;
+    }
+}
+
 void wheel_default_params(double params[WHEEL_NPARAMS])
 {
     params[0] = 9.81; /* g */
@@ -323,5 +333,60 @@ void wheel_contact_velocity(const wheel_model *m, const double q[WHEEL_DOF], con
     const double t7 = k[10] * t6;
     out[0] = t4;
     out[1] = t7;
+}
+
+void wheel_reactions(const wheel_model *m, const double q[WHEEL_DOF], const double u[WHEEL_DOF], const double udot[WHEEL_DOF], const double tau[WHEEL_INPUTS], double out[WHEEL_NREACTIONS])
+{
+    (void)tau;
+    const double *k = m->k;
+    const double q1 = q[1];
+    const double s1 = sin(q1);
+    const double c1 = cos(q1);
+    const double q2 = q[2];
+    const double s2 = sin(q2);
+    const double c2 = cos(q2);
+    const double u0 = u[0];
+    const double u1 = u[1];
+    const double u2 = u[2];
+    const double a0 = udot[0];
+    const double a1 = udot[1];
+    const double a2 = udot[2];
+    const double t2 = a0 * k[12];
+    const double t7 = u1 * c1;
+    const double t8 = u2 * t7;
+    const double t9 = k[13] * t8;
+    const double t12 = a2 * s1;
+    const double t13 = k[12] * t12;
+    const double t14 = t9 + t13;
+    const double t15 = t2 + t14;
+    const double t17 = t15 * c2;
+    const double t19 = u2 * u0;
+    const double t20 = k[12] * t19;
+    const double t22 = c1 * a1;
+    const double t23 = k[12] * t22;
+    const double t24 = t23 - t20;
+    const double t25 = u2 * u2;
+    const double t26 = k[12] * t25;
+    const double t27 = u1 * u1;
+    const double t28 = k[12] * t27;
+    const double t29 = t26 + t28;
+    const double t30 = s1 * t29;
+    const double t31 = t24 - t30;
+    const double t33 = t31 * s2;
+    const double t34 = t17 + t33;
+    const double t35 = t15 * s2;
+    const double t36 = t20 - t23;
+    const double t37 = t30 + t36;
+    const double t38 = c2 * t37;
+    const double t39 = t35 + t38;
+    const double t40 = u1 * t7;
+    const double t41 = k[12] * t40;
+    const double t42 = s1 * a1;
+    const double t43 = k[12] * t42;
+    const double t45 = k[14] - t43;
+    const double t46 = t45 - t41;
+    out[0] = t34;
+    out[1] = t39;
+    out[2] = t46;
 }
 

@@ -7,6 +7,7 @@
 #define WHEEL_INPUTS 1
 #define WHEEL_NPARAMS 6
 #define WHEEL_NCONTACT 2
+#define WHEEL_NREACTIONS 3
 
 /* Return codes. */
 #define WHEEL_OK 0
@@ -36,6 +37,8 @@ typedef struct {
 int wheel_init(wheel_model *m, const double params[WHEEL_NPARAMS]);
 /* The model file's name of parameter i, or 0 when i is out of range. */
 const char *wheel_param_names(int i);
+/* The name of reaction component i (wheel_reactions), or 0 when i is out of range. */
+const char *wheel_reaction_names(int i);
 /* The model file's default parameters. */
 void wheel_default_params(double params[WHEEL_NPARAMS]);
 /* The mass matrix M(q), symmetric positive definite. Row-major WHEEL_DOF x WHEEL_DOF. */
@@ -54,5 +57,7 @@ void wheel_inverse_dynamics(const wheel_model *m, const double q[WHEEL_DOF], con
 double wheel_energy(const wheel_model *m, const double q[WHEEL_DOF], const double u[WHEEL_DOF]);
 /* Velocity of the ground contact point, from the rolling constraints. */
 void wheel_contact_velocity(const wheel_model *m, const double q[WHEEL_DOF], const double u[WHEEL_DOF], double out[WHEEL_NCONTACT]);
+/* Reaction forces and moments from Newton's and Euler's equations of the joints' subtrees. Components, in order: F_X, F_Y, N (wheel_reaction_names). */
+void wheel_reactions(const wheel_model *m, const double q[WHEEL_DOF], const double u[WHEEL_DOF], const double udot[WHEEL_DOF], const double tau[WHEEL_INPUTS], double out[WHEEL_NREACTIONS]);
 
 #endif

@@ -74,6 +74,16 @@ const char *wheel_f32_param_names(int i)
     }
 }
 
+const char *wheel_f32_reaction_names(int i)
+{
+    switch (i) {
+    case 0: return "F_X";
+    case 1: return "F_Y";
+    case 2: return "N";
+    default: return 0;
+    }
+}
+
 void wheel_f32_default_params(double params[WHEEL_F32_NPARAMS])
 {
     params[0] = 9.81; /* g */
@@ -323,5 +333,60 @@ void wheel_f32_contact_velocity(const wheel_f32_model *m, const float q[WHEEL_F3
     const float t7 = k[10] * t6;
     out[0] = t4;
     out[1] = t7;
+}
+
+void wheel_f32_reactions(const wheel_f32_model *m, const float q[WHEEL_F32_DOF], const float u[WHEEL_F32_DOF], const float udot[WHEEL_F32_DOF], const float tau[WHEEL_F32_INPUTS], float out[WHEEL_F32_NREACTIONS])
+{
+    (void)tau;
+    const float *k = m->k;
+    const float q1 = q[1];
+    const float s1 = sinf(q1);
+    const float c1 = cosf(q1);
+    const float q2 = q[2];
+    const float s2 = sinf(q2);
+    const float c2 = cosf(q2);
+    const float u0 = u[0];
+    const float u1 = u[1];
+    const float u2 = u[2];
+    const float a0 = udot[0];
+    const float a1 = udot[1];
+    const float a2 = udot[2];
+    const float t2 = a0 * k[12];
+    const float t7 = u1 * c1;
+    const float t8 = u2 * t7;
+    const float t9 = k[13] * t8;
+    const float t12 = a2 * s1;
+    const float t13 = k[12] * t12;
+    const float t14 = t9 + t13;
+    const float t15 = t2 + t14;
+    const float t17 = t15 * c2;
+    const float t19 = u2 * u0;
+    const float t20 = k[12] * t19;
+    const float t22 = c1 * a1;
+    const float t23 = k[12] * t22;
+    const float t24 = t23 - t20;
+    const float t25 = u2 * u2;
+    const float t26 = k[12] * t25;
+    const float t27 = u1 * u1;
+    const float t28 = k[12] * t27;
+    const float t29 = t26 + t28;
+    const float t30 = s1 * t29;
+    const float t31 = t24 - t30;
+    const float t33 = t31 * s2;
+    const float t34 = t17 + t33;
+    const float t35 = t15 * s2;
+    const float t36 = t20 - t23;
+    const float t37 = t30 + t36;
+    const float t38 = c2 * t37;
+    const float t39 = t35 + t38;
+    const float t40 = u1 * t7;
+    const float t41 = k[12] * t40;
+    const float t42 = s1 * a1;
+    const float t43 = k[12] * t42;
+    const float t45 = k[14] - t43;
+    const float t46 = t45 - t41;
+    out[0] = t34;
+    out[1] = t39;
+    out[2] = t46;
 }
 

@@ -7,6 +7,7 @@
 #define WHEEL_F32_INPUTS 1
 #define WHEEL_F32_NPARAMS 6
 #define WHEEL_F32_NCONTACT 2
+#define WHEEL_F32_NREACTIONS 3
 
 /* Return codes. */
 #define WHEEL_F32_OK 0
@@ -36,6 +37,8 @@ typedef struct {
 int wheel_f32_init(wheel_f32_model *m, const double params[WHEEL_F32_NPARAMS]);
 /* The model file's name of parameter i, or 0 when i is out of range. */
 const char *wheel_f32_param_names(int i);
+/* The name of reaction component i (wheel_f32_reactions), or 0 when i is out of range. */
+const char *wheel_f32_reaction_names(int i);
 /* The model file's default parameters. */
 void wheel_f32_default_params(double params[WHEEL_F32_NPARAMS]);
 /* The mass matrix M(q), symmetric positive definite. Row-major WHEEL_F32_DOF x WHEEL_F32_DOF. */
@@ -54,5 +57,7 @@ void wheel_f32_inverse_dynamics(const wheel_f32_model *m, const float q[WHEEL_F3
 float wheel_f32_energy(const wheel_f32_model *m, const float q[WHEEL_F32_DOF], const float u[WHEEL_F32_DOF]);
 /* Velocity of the ground contact point, from the rolling constraints. */
 void wheel_f32_contact_velocity(const wheel_f32_model *m, const float q[WHEEL_F32_DOF], const float u[WHEEL_F32_DOF], float out[WHEEL_F32_NCONTACT]);
+/* Reaction forces and moments from Newton's and Euler's equations of the joints' subtrees. Components, in order: F_X, F_Y, N (wheel_f32_reaction_names). */
+void wheel_f32_reactions(const wheel_f32_model *m, const float q[WHEEL_F32_DOF], const float u[WHEEL_F32_DOF], const float udot[WHEEL_F32_DOF], const float tau[WHEEL_F32_INPUTS], float out[WHEEL_F32_NREACTIONS]);
 
 #endif

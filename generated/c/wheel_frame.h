@@ -7,6 +7,7 @@
 #define WHEEL_FRAME_INPUTS 1
 #define WHEEL_FRAME_NPARAMS 11
 #define WHEEL_FRAME_NCONTACT 2
+#define WHEEL_FRAME_NREACTIONS 8
 
 /* Return codes. */
 #define WHEEL_FRAME_OK 0
@@ -20,7 +21,7 @@
 /* The model: parameters and their hoisted constants (filled by wheel_frame_init). */
 typedef struct {
     double p[WHEEL_FRAME_NPARAMS];
-    double k[35];
+    double k[41];
     double inv[1];
 } wheel_frame_model;
 
@@ -41,6 +42,8 @@ typedef struct {
 int wheel_frame_init(wheel_frame_model *m, const double params[WHEEL_FRAME_NPARAMS]);
 /* The model file's name of parameter i, or 0 when i is out of range. */
 const char *wheel_frame_param_names(int i);
+/* The name of reaction component i (wheel_frame_reactions), or 0 when i is out of range. */
+const char *wheel_frame_reaction_names(int i);
 /* The model file's default parameters. */
 void wheel_frame_default_params(double params[WHEEL_FRAME_NPARAMS]);
 /* The mass matrix M(q), symmetric positive definite. Row-major WHEEL_FRAME_DOF x WHEEL_FRAME_DOF. */
@@ -59,5 +62,7 @@ void wheel_frame_inverse_dynamics(const wheel_frame_model *m, const double q[WHE
 double wheel_frame_energy(const wheel_frame_model *m, const double q[WHEEL_FRAME_DOF], const double u[WHEEL_FRAME_DOF]);
 /* Velocity of the ground contact point, from the rolling constraints. */
 void wheel_frame_contact_velocity(const wheel_frame_model *m, const double q[WHEEL_FRAME_DOF], const double u[WHEEL_FRAME_DOF], double out[WHEEL_FRAME_NCONTACT]);
+/* Reaction forces and moments from Newton's and Euler's equations of the joints' subtrees. Components, in order: F_X, F_Y, N, S_X, S_Y, S_Z, axle_MX, axle_MZ (wheel_frame_reaction_names). */
+void wheel_frame_reactions(const wheel_frame_model *m, const double q[WHEEL_FRAME_DOF], const double u[WHEEL_FRAME_DOF], const double udot[WHEEL_FRAME_DOF], const double tau[WHEEL_FRAME_INPUTS], double out[WHEEL_FRAME_NREACTIONS]);
 
 #endif

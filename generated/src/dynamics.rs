@@ -57,11 +57,25 @@ pub trait Dynamics<const N: usize, const I: usize>: Sized {
     ) -> ([[f64; N]; N], [[f64; N]; N], [[f64; I]; N]);
     /// `Σ_j ∂M_ij/∂q_k · u̇_j`.
     fn mass_matrix_derivative(&self, q: &[f64; N], udot: &[f64; N]) -> [[f64; N]; N];
-    /// The reaction forces named by [`Dynamics::REACTIONS`], written to the front of `out`.
-    fn reactions(&self, q: &[f64; N], u: &[f64; N], udot: &[f64; N], out: &mut [f64]);
+    /// The reaction forces and moments named by [`Dynamics::REACTIONS`], written to the front
+    /// of `out` (applied forces may depend on the inputs `tau`).
+    fn reactions(
+        &self,
+        q: &[f64; N],
+        u: &[f64; N],
+        udot: &[f64; N],
+        tau: &[f64; I],
+        out: &mut [f64],
+    );
     /// The ground contact force (components in the contact joint's frame, e.g. `F_X, F_Y, N`:
     /// the last is the normal force), if the model has a joint to the ground.
-    fn contact_force(&self, q: &[f64; N], u: &[f64; N], udot: &[f64; N]) -> Option<[f64; 3]>;
+    fn contact_force(
+        &self,
+        q: &[f64; N],
+        u: &[f64; N],
+        udot: &[f64; N],
+        tau: &[f64; I],
+    ) -> Option<[f64; 3]>;
 
     /// Coordinates fixed by holonomic constraints (a wheel touching the ground), solved
     /// numerically ([`crate::constrained::consistent`]); empty for most models.

@@ -148,7 +148,7 @@ where
             .forward_dynamics(&x.q, &x.u, &tau)
             .map_err(|e| dyn_err(t, e))?;
         // A model without a joint to the ground has no contact force to check.
-        let contact = sys.contact_force(&x.q, &x.u, &a);
+        let contact = sys.contact_force(&x.q, &x.u, &a, &tau);
         let normal = contact.map_or(f64::INFINITY, |c| c[2]);
         if let Some(c) = contact {
             if normal <= 0.0 {

@@ -38,7 +38,13 @@ pub trait System<const N: usize, const I: usize>: Sized {
     fn energy(&self, q: &[f64; N], u: &[f64; N]) -> f64;
     fn contact_velocity(&self, q: &[f64; N], u: &[f64; N]) -> [f64; 2];
     /// The ground contact force (normal last), if the model has a joint to the ground.
-    fn contact_force(&self, q: &[f64; N], u: &[f64; N], a: &[f64; N]) -> Option<[f64; 3]>;
+    fn contact_force(
+        &self,
+        q: &[f64; N],
+        u: &[f64; N],
+        a: &[f64; N],
+        tau: &[f64; I],
+    ) -> Option<[f64; 3]>;
     #[allow(clippy::type_complexity)]
     fn rhs_jacobian(
         &self,
@@ -135,8 +141,14 @@ impl<const N: usize, const I: usize, D: Dynamics<N, I>> System<N, I> for D {
     fn contact_velocity(&self, q: &[f64; N], u: &[f64; N]) -> [f64; 2] {
         Dynamics::contact_velocity(self, q, u)
     }
-    fn contact_force(&self, q: &[f64; N], u: &[f64; N], a: &[f64; N]) -> Option<[f64; 3]> {
-        Dynamics::contact_force(self, q, u, a)
+    fn contact_force(
+        &self,
+        q: &[f64; N],
+        u: &[f64; N],
+        a: &[f64; N],
+        tau: &[f64; I],
+    ) -> Option<[f64; 3]> {
+        Dynamics::contact_force(self, q, u, a, tau)
     }
     fn rhs_jacobian(
         &self,

@@ -72,9 +72,9 @@ pub fn samples(
 }
 
 /// Sizes of a line's segments after the init code: M, C, G, Q, energy, contact velocity,
-/// forward-dynamics code, accelerations.
-pub fn segments(dof: usize, contact: usize) -> [usize; 8] {
-    [dof * dof, dof, dof, dof, 1, contact, 1, dof]
+/// forward-dynamics code, accelerations, the reactions at those accelerations.
+pub fn segments(dof: usize, contact: usize, reactions: usize) -> [usize; 9] {
+    [dof * dof, dof, dof, dof, 1, contact, 1, dof, reactions]
 }
 
 /// The Rust reference line of a sample, for a generated model module (`$m`) or its `f32`
@@ -111,6 +111,7 @@ macro_rules! reference_line {
                     Ok(a) => {
                         line.push(0.0);
                         line.extend(a.iter().map(|v| *v as f64));
+                        line.extend(m.reactions(&q, &u, &a, &tau).iter().map(|v| *v as f64));
                     }
                     Err(unicycle_dynamics::Error::NonFinite { .. }) => line.push(-1.0),
                     Err(_) => line.push(-2.0),
@@ -129,10 +130,10 @@ pub fn compare(
     what: &str,
     reference: &[Vec<f64>],
     output: &str,
-    segs: &[usize; 8],
+    segs: &[usize; 9],
     tol: f64,
 ) -> Result<f64, String> {
-    const NAMES: [&str; 8] = [
+    const NAMES: [&str; 9] = [
         "mass_matrix",
         "coriolis",
         "gravity",
@@ -141,6 +142,7 @@ pub fn compare(
         "contact_velocity",
         "forward_dynamics code",
         "forward_dynamics",
+        "reactions",
     ];
     let named: Vec<Segment> = NAMES
         .iter()

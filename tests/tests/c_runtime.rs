@@ -20,7 +20,7 @@ static int rd(FILE *f, double *v) {{ return fscanf(f, "%lf", v) == 1; }}
 int main(int argc, char **argv) {{
     FILE *f = fopen(argv[argc - 1], "r");
     double params[{up}_NPARAMS], v;
-    {ty} q[{up}_DOF], u[{up}_DOF], tau[{up}_INPUTS], out[{up}_DOF * {up}_DOF];
+    {ty} q[{up}_DOF], u[{up}_DOF], tau[{up}_INPUTS], out[{up}_DOF * {up}_DOF], r[{up}_NREACTIONS];
     {prefix}_model m;
     int i, rc;
     if (!f) return 2;
@@ -45,7 +45,11 @@ int main(int argc, char **argv) {{
             for (i = 0; i < {up}_NCONTACT; ++i) printf(" %.17g", (double)out[i]);
             rc = {prefix}_forward_dynamics(&m, q, u, tau, out);
             printf(" %d", rc);
-            if (rc == 0) for (i = 0; i < {up}_DOF; ++i) printf(" %.17g", (double)out[i]);
+            if (rc == 0) {{
+                for (i = 0; i < {up}_DOF; ++i) printf(" %.17g", (double)out[i]);
+                {prefix}_reactions(&m, q, u, out, tau, r);
+                for (i = 0; i < {up}_NREACTIONS; ++i) printf(" %.17g", (double)r[i]);
+            }}
         }}
         printf("\n");
     }}
@@ -68,7 +72,7 @@ macro_rules! check {
     ($name:literal, $m:ident) => {{
         use unicycle_dynamics::$m::{Params, DOF, INPUTS};
         let dir = tempfile::tempdir().unwrap();
-        let segs = segments(DOF, 2);
+        let segs = segments(DOF, 2, unicycle_dynamics::$m::REACTIONS.len());
         let defaults = Params::default().to_array();
         // f64: broad states (tilt up to 1.5 rad), all functions, 1e-12.
         let s = samples(&defaults, DOF, INPUTS, 300, 1.5, 12);

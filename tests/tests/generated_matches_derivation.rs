@@ -54,9 +54,11 @@ macro_rules! check_model {
             // Reaction forces at the accelerations of the motion.
             let udot = model.forward_dynamics(&q, &u, &tau).expect("M positive definite");
             let va = Values { accels: &udot, ..v };
-            let react = model.reactions(&q, &u, &udot);
+            let react = model.reactions(&q, &u, &udot, &tau);
             let want: Vec<f64> = d.reactions.iter().flatten().map(|p| p.eval(&va)).collect();
-            assert_eq!(react.len(), want.len());
+            // The forces first; the moments after them are checked against physics in
+            // examples/wheel-pendulum/tests/reaction_moments.rs.
+            assert!(react.len() >= want.len());
             // Both sides evaluate the same polynomials in the same u̇: rounding grows with u̇.
             let scale: f64 = 1.0 + udot.iter().map(|a| a.abs()).sum::<f64>();
             for (k, (r, w)) in react.iter().zip(&want).enumerate() {

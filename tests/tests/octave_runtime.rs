@@ -33,7 +33,7 @@ for r = 1:size(X, 1)
        {name}_generalized_forces(p, q, tau)', {name}_energy(p, q, u), {name}_contact_velocity(p, q, u)'];
   try
     a = {name}_forward_dynamics(p, q, u, tau);
-    v = [v, 0, a'];
+    v = [v, 0, a', {name}_reactions(p, q, u, a, tau)'];
   catch err
     if strcmp(err.identifier, '{name}:nonFinite')
       v = [v, -1];
@@ -102,7 +102,7 @@ macro_rules! check {
             concat!($name, " (Octave)"),
             &want,
             data,
-            &segments(DOF, 2),
+            &segments(DOF, 2, unicycle_dynamics::$m::REACTIONS.len()),
             1e-12,
         )
         .unwrap_or_else(|e| panic!("{e}"));

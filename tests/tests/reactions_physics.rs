@@ -13,7 +13,7 @@ fn at_rest_each_joint_carries_the_weight_above_it() {
     let p = Params::default();
     let model = Model::new(p).unwrap();
     let z = [0.0; DOF];
-    let r = model.reactions(&z, &z, &z);
+    let r = model.reactions(&z, &z, &z, &[0.0; 2]);
     let total = (p.m + p.m2 + p.md) * p.g;
     assert!((r[index("N")] - total).abs() < 1e-12, "{r:?}");
     assert!((r[index("S_Z")] - (p.m2 + p.md) * p.g).abs() < 1e-12);
@@ -64,7 +64,7 @@ fn normal_force_is_the_rate_of_vertical_momentum() {
         let q: [f64; DOF] = core::array::from_fn(|i| now[i]);
         let u: [f64; DOF] = core::array::from_fn(|i| now[DOF + i]);
         let a = model.forward_dynamics(&q, &u, &[0.0, 0.0]).unwrap();
-        let n = model.reactions(&q, &u, &a)[index("N")];
+        let n = model.reactions(&q, &u, &a, &[0.0, 0.0])[index("N")];
         let expect = (p.m + p.m2 + p.md) * p.g + zdd;
         worst = worst.max((n - expect).abs() / expect.abs());
         x = now;

@@ -16,6 +16,18 @@ pub mod wheel_chain_6 {
     include!(concat!(env!("OUT_DIR"), "/wheel_chain_6.rs"));
 }
 
+/// A swinging arm with a spinning disk on a fixed base: reaction moments at both joints.
+#[allow(clippy::all, unused_parens)]
+pub mod gyro_arm {
+    include!(concat!(env!("OUT_DIR"), "/gyro_arm.rs"));
+}
+
+/// The same arm without the push, its disk written as a rotor (`spin`).
+#[allow(clippy::all, unused_parens)]
+pub mod gyro_arm_rotor {
+    include!(concat!(env!("OUT_DIR"), "/gyro_arm_rotor.rs"));
+}
+
 /// A double pendulum on a fixed pivot: no contact coordinates at all.
 #[allow(clippy::all, unused_parens)]
 pub mod double_pendulum {

@@ -10,8 +10,8 @@ pub const INPUTS: usize = 2usize;
 pub const COORDINATES: [&str; DOF] = ["psi", "theta", "phi", "beta", "eta"];
 /// The inputs' names, in order.
 pub const INPUT_NAMES: [&str; INPUTS] = ["tau1", "tau2"];
-/// Names of the reaction force components that [`Model::reactions`] returns.
-pub const REACTIONS: [&str; 9usize] = [
+/// Names of the reaction force and moment components that [`Model::reactions`] returns.
+pub const REACTIONS: [&str; 13usize] = [
     "F_X",
     "F_Y",
     "N",
@@ -21,6 +21,10 @@ pub const REACTIONS: [&str; 9usize] = [
     "Sd_X",
     "Sd_Y",
     "Sd_Z",
+    "axle_MX",
+    "axle_MZ",
+    "disk_axle_MY",
+    "disk_axle_MZ",
 ];
 /// Model parameters: the thesis' symbols in snake case.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -190,11 +194,21 @@ struct Constants {
     k39: f64,
     k40: f64,
     k41: f64,
+    k42: f64,
+    k43: f64,
+    k44: f64,
+    k45: f64,
+    k46: f64,
+    k47: f64,
+    k48: f64,
+    k49: f64,
+    k50: f64,
+    k51: f64,
     /// Reciprocals of the constant pivots of M (hoisted out of `forward_dynamics`).
     inv0: f64,
     inv4: f64,
 }
-/// Operation counts of the generated functions: `mass_matrix`: 25 operations: 8 adds/subs, 13 muls, 2 negs, 2 sin_cos; `coriolis`: 112 operations: 36 adds/subs, 74 muls, 0 negs, 2 sin_cos; `gravity`: 9 operations: 1 adds/subs, 4 muls, 2 negs, 2 sin_cos; `generalized_forces`: 1 operations: 0 adds/subs, 0 muls, 1 negs, 0 sin_cos; `mass_and_rhs`: 136 operations: 46 adds/subs, 86 muls, 2 negs, 2 sin_cos; `inverse_dynamics`: 185 operations: 67 adds/subs, 116 muls, 0 negs, 2 sin_cos; `energy`: 55 operations: 20 adds/subs, 33 muls, 0 negs, 2 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `rhs_jacobian`: 313 operations: 105 adds/subs, 200 muls, 6 negs, 2 sin_cos; `mass_matrix_derivative`: 81 operations: 25 adds/subs, 51 muls, 3 negs, 2 sin_cos; `reactions`: 193 operations: 74 adds/subs, 116 muls, 0 negs, 3 sin_cos.
+/// Operation counts of the generated functions: `mass_matrix`: 25 operations: 8 adds/subs, 13 muls, 2 negs, 2 sin_cos; `coriolis`: 112 operations: 36 adds/subs, 74 muls, 0 negs, 2 sin_cos; `gravity`: 9 operations: 1 adds/subs, 4 muls, 2 negs, 2 sin_cos; `generalized_forces`: 1 operations: 0 adds/subs, 0 muls, 1 negs, 0 sin_cos; `mass_and_rhs`: 136 operations: 46 adds/subs, 86 muls, 2 negs, 2 sin_cos; `inverse_dynamics`: 185 operations: 67 adds/subs, 116 muls, 0 negs, 2 sin_cos; `energy`: 55 operations: 20 adds/subs, 33 muls, 0 negs, 2 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `rhs_jacobian`: 313 operations: 105 adds/subs, 200 muls, 6 negs, 2 sin_cos; `mass_matrix_derivative`: 81 operations: 25 adds/subs, 51 muls, 3 negs, 2 sin_cos; `reactions`: 478 operations: 189 adds/subs, 286 muls, 0 negs, 3 sin_cos.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Model {
     p: Params,
@@ -441,6 +455,16 @@ impl Model {
             k39: 2f64 * p.md * p.ld,
             k40: 2f64 * p.r * p.md,
             k41: p.g * p.md,
+            k42: p.ld,
+            k43: p.g,
+            k44: p.md,
+            k45: p.id2,
+            k46: p.id3,
+            k47: p.l,
+            k48: p.m2,
+            k49: p.il1,
+            k50: p.il2,
+            k51: p.il3,
             inv0: 1.0 / (p.r * p.r * p.m + p.r * p.r * p.m2 + p.r * p.r * p.md + p.iw2),
             inv4: 1.0 / (p.id1),
         };
@@ -1881,211 +1905,975 @@ impl Model {
             [0f64, t88, 0f64, t97, 0f64],
         ]
     }
-    /// Reaction forces from Newton's equations, in the order of [`REACTIONS`]: joint `contact` on body `wheel` (F_X, F_Y, N), components in frame PoC; joint `axle` on body `rod` (S_X, S_Y, S_Z), components in frame WCF; joint `disk_axle` on body `disk` (Sd_X, Sd_Y, Sd_Z), components in frame DCF. The rolling model holds while the normal force is positive and the contact force stays inside the friction cone.
+    /// Reaction forces and moments on each joint's child from Newton's and Euler's equations of the subtree it carries, in the order of [`REACTIONS`]: joint `contact` on body `wheel` (F_X, F_Y, N), components in frame PoC; joint `axle` on body `rod` (S_X, S_Y, S_Z; moments axle_MX, axle_MZ), components in frame WCF; joint `disk_axle` on body `disk` (Sd_X, Sd_Y, Sd_Z; moments disk_axle_MY, disk_axle_MZ), components in frame DCF. A moment is about the joint's point, along an axis of its frame about which the child cannot turn. The rolling model holds while the normal force is positive and the contact force stays inside the friction cone.
     #[inline]
     pub fn reactions(
         &self,
         q: &[f64; DOF],
         u: &[f64; DOF],
         udot: &[f64; DOF],
+        tau: &[f64; INPUTS],
     ) -> [f64; REACTIONS.len()] {
         let k = &self.k;
         let [_, q1, q2, q3, _] = *q;
         let ((s1, c1), (s2, c2)) = crate::trig::sin_cos2(q1, q2);
         let (s3, c3) = crate::trig::sin_cos(q3);
-        let [u0, u1, u2, u3, _] = *u;
-        let [a0, a1, a2, a3, _] = *udot;
-        let t2 = a0 * k.k29;
-        let t5 = a3 * c3;
-        let t7 = t5 * k.k30;
-        let t10 = u3 * s3;
-        let t11 = u3 * t10;
-        let t12 = k.k30 * t11;
-        let t13 = t7 - t12;
-        let t14 = t2 + t13;
-        let t16 = c3 * k.k30;
-        let t17 = k.k29 + t16;
-        let t18 = a2 * t17;
-        let t20 = t18 * s1;
-        let t21 = t14 + t20;
-        let t23 = c3 * k.k31;
-        let t25 = t23 + k.k32;
-        let t27 = t25 * u1;
-        let t29 = t27 * c1;
-        let t31 = k.k30 * u2;
-        let t32 = u3 * s1;
-        let t33 = k.k31 * t32;
-        let t34 = t31 + t33;
-        let t35 = s3 * t34;
-        let t36 = t29 - t35;
-        let t37 = u2 * t36;
-        let t38 = t21 + t37;
-        let t40 = t38 * c2;
-        let t41 = s3 * a2;
-        let t42 = k.k30 * t41;
-        let t44 = k.k29 * u0;
-        let t45 = c3 * u3;
-        let t46 = k.k31 * t45;
-        let t47 = t44 + t46;
-        let t48 = u2 * t47;
-        let t49 = t42 + t48;
-        let t50 = s3 * u1;
-        let t51 = u3 * t50;
-        let t52 = k.k31 * t51;
-        let t54 = t17 * a1;
-        let t55 = t54 - t52;
-        let t56 = c1 * t55;
-        let t57 = t56 - t49;
-        let t58 = u2 * u2;
-        let t59 = k.k29 * t58;
-        let t60 = u1 * u1;
-        let t61 = k.k29 * t60;
-        let t62 = a3 * s3;
-        let t63 = k.k30 * t62;
-        let t64 = t61 + t63;
-        let t65 = t59 + t64;
-        let t66 = u3 * u3;
-        let t67 = k.k30 * t66;
-        let t68 = k.k30 * t58;
-        let t69 = k.k30 * t60;
-        let t70 = t68 + t69;
-        let t71 = t67 + t70;
-        let t72 = c3 * t71;
-        let t73 = t65 + t72;
-        let t74 = s1 * t73;
-        let t75 = t57 - t74;
-        let t77 = t75 * s2;
-        let t78 = t40 + t77;
-        let t79 = t38 * s2;
-        let t80 = t52 - t54;
-        let t81 = c1 * t80;
-        let t82 = t49 + t81;
-        let t83 = t74 + t82;
-        let t84 = c2 * t83;
-        let t85 = t79 + t84;
-        let t86 = s1 * t80;
-        let t88 = t86 + k.k33;
-        let t89 = t67 + t69;
-        let t90 = c3 * t89;
-        let t91 = t64 + t90;
-        let t92 = c1 * t91;
-        let t93 = t88 - t92;
-        let t95 = a0 * k.k34;
-        let t96 = t13 + t95;
-        let t97 = t16 + k.k34;
-        let t98 = a2 * t97;
-        let t99 = s1 * t98;
-        let t100 = t96 + t99;
-        let t102 = t23 + k.k35;
-        let t103 = u1 * t102;
-        let t104 = c1 * t103;
-        let t105 = t104 - t35;
-        let t106 = u2 * t105;
-        let t107 = t100 + t106;
-        let t109 = s1 * k.k36;
-        let t110 = t52 + t109;
-        let t111 = a1 * t97;
-        let t112 = t110 - t111;
-        let t113 = u0 * k.k34;
-        let t114 = t46 + t113;
-        let t115 = u2 * t97;
-        let t116 = s1 * t115;
-        let t117 = t114 + t116;
-        let t118 = u2 * t117;
-        let t119 = t42 + t118;
-        let t120 = c1 * t119;
-        let t121 = t112 + t120;
-        let t122 = t60 * k.k34;
-        let t123 = c1 * k.k36;
-        let t124 = t123 - t122;
-        let t125 = t124 - t90;
-        let t126 = a3 * k.k30;
-        let t127 = a2 * s1;
-        let t128 = k.k30 * t127;
-        let t129 = t126 + t128;
-        let t130 = s3 * t129;
-        let t131 = t125 - t130;
-        let t132 = s1 * t114;
-        let t133 = c1 * t97;
-        let t134 = c1 * t133;
-        let t135 = t134 - t97;
-        let t136 = u2 * t135;
-        let t137 = t136 - t132;
-        let t138 = u2 * t137;
-        let t139 = t131 + t138;
-        let t141 = a3 * k.k37;
-        let t142 = t127 * k.k37;
-        let t143 = t141 + t142;
-        let t145 = a0 * k.k38;
-        let t146 = t127 * k.k38;
-        let t147 = t145 + t146;
-        let t149 = c3 * k.k39;
-        let t151 = t149 + k.k40;
-        let t152 = u2 * t151;
-        let t153 = u1 * t152;
-        let t154 = c1 * t153;
-        let t155 = t147 + t154;
-        let t156 = c3 * t155;
-        let t157 = t143 + t156;
-        let t159 = c1 * k.k41;
-        let t160 = c3 * k.k37;
-        let t161 = k.k38 + t160;
-        let t162 = u1 * t161;
-        let t163 = u1 * t162;
-        let t164 = t163 - t159;
-        let t165 = s1 * u0;
-        let t166 = k.k38 * t165;
-        let t167 = c1 * t161;
-        let t168 = c1 * t167;
-        let t169 = k.k38 - t168;
-        let t170 = u2 * t169;
-        let t171 = t166 + t170;
-        let t172 = u2 * t171;
-        let t173 = t164 + t172;
-        let t174 = s3 * t173;
-        let t175 = t157 + t174;
-        let t176 = t51 * k.k39;
-        let t177 = s1 * k.k41;
-        let t178 = t176 + t177;
-        let t179 = a1 * t161;
-        let t180 = t178 - t179;
-        let t181 = t41 * k.k37;
-        let t182 = u0 * k.k38;
-        let t183 = t45 * k.k39;
-        let t184 = t182 + t183;
-        let t185 = u2 * t161;
-        let t186 = s1 * t185;
-        let t187 = t184 + t186;
-        let t188 = u2 * t187;
-        let t189 = t181 + t188;
-        let t190 = c1 * t189;
-        let t191 = t180 + t190;
-        let t192 = t66 * k.k37;
-        let t193 = u2 * k.k37;
-        let t194 = t32 * k.k39;
-        let t195 = t193 + t194;
-        let t196 = u2 * t195;
-        let t197 = t192 + t196;
-        let t198 = u1 * c1;
-        let t199 = u2 * t198;
-        let t200 = k.k40 * t199;
-        let t201 = t146 + t200;
-        let t202 = t145 + t201;
-        let t203 = s3 * t202;
-        let t204 = t203 - t197;
-        let t205 = t159 - t163;
-        let t206 = u2 * k.k38;
-        let t207 = t166 + t206;
-        let t208 = t50 * k.k39;
-        let t209 = c1 * t185;
-        let t210 = t208 + t209;
-        let t211 = c1 * t210;
-        let t212 = t211 - t207;
-        let t213 = u2 * t212;
-        let t214 = t205 + t213;
-        let t215 = c3 * t214;
-        let t216 = t204 + t215;
-        [t78, t85, t93, t107, t121, t139, t175, t191, t216]
+        let [u0, u1, u2, u3, u4] = *u;
+        let [a0, a1, a2, a3, a4] = *udot;
+        let [tau0, tau1] = *tau;
+        let (
+            t2,
+            t5,
+            t7,
+            t10,
+            t11,
+            t12,
+            t13,
+            t14,
+            t16,
+            t17,
+            t18,
+            t20,
+            t21,
+            t23,
+            t25,
+            t27,
+            t29,
+            t31,
+            t32,
+            t33,
+            t34,
+            t35,
+            t36,
+            t37,
+            t38,
+            t40,
+            t41,
+            t42,
+            t44,
+            t45,
+            t46,
+            t47,
+            t48,
+            t49,
+            t50,
+            t51,
+            t52,
+            t54,
+            t55,
+            t56,
+            t57,
+            t58,
+            t59,
+            t60,
+            t61,
+            t62,
+            t63,
+            t64,
+            t65,
+            t66,
+            t67,
+            t68,
+            t69,
+            t70,
+            t71,
+            t72,
+            t73,
+            t74,
+            t75,
+            t77,
+            t78,
+            t79,
+            t80,
+            t81,
+            t82,
+            t83,
+            t84,
+            t85,
+            t86,
+            t88,
+            t89,
+            t90,
+            t91,
+            t92,
+            t93,
+            t95,
+            t96,
+            t97,
+            t98,
+            t99,
+            t100,
+            t102,
+            t103,
+            t104,
+            t105,
+            t106,
+            t107,
+            t109,
+            t110,
+            t111,
+            t112,
+            t113,
+            t114,
+            t115,
+            t116,
+            t117,
+            t118,
+            t119,
+            t120,
+            t121,
+            t122,
+            t123,
+            t124,
+            t125,
+            t126,
+            t127,
+            t128,
+            t129,
+            t130,
+            t131,
+            t132,
+            t133,
+            t134,
+            t135,
+            t136,
+            t137,
+            t138,
+            t139,
+            t141,
+            t142,
+            t143,
+            t145,
+            t146,
+            t147,
+            t149,
+            t151,
+            t152,
+            t153,
+            t154,
+            t155,
+            t156,
+            t157,
+            t159,
+            t160,
+            t161,
+            t162,
+            t163,
+            t164,
+            t165,
+            t166,
+            t167,
+            t168,
+            t169,
+            t170,
+            t171,
+            t172,
+            t173,
+            t174,
+            t175,
+            t176,
+            t177,
+            t178,
+            t179,
+            t180,
+            t181,
+            t182,
+            t183,
+            t184,
+            t185,
+            t186,
+            t187,
+            t188,
+            t189,
+            t190,
+            t191,
+            t192,
+            t193,
+            t194,
+            t195,
+            t196,
+            t197,
+            t198,
+            t199,
+            t200,
+            t201,
+            t202,
+            t203,
+            t204,
+            t205,
+            t206,
+            t207,
+            t208,
+            t209,
+            t210,
+            t211,
+            t212,
+            t213,
+            t214,
+            t215,
+            t216,
+            t217,
+            t218,
+            t219,
+            t220,
+            t222,
+            t224,
+            t225,
+            t226,
+            t227,
+            t228,
+            t229,
+            t230,
+            t231,
+            t232,
+            t233,
+            t234,
+            t235,
+            t236,
+            t237,
+            t238,
+            t239,
+            t240,
+            t241,
+            t242,
+            t243,
+            t244,
+            t245,
+            t246,
+            t247,
+            t248,
+            t249,
+            t250,
+            t251,
+            t252,
+            t253,
+            t254,
+            t255,
+            t256,
+            t257,
+            t258,
+            t259,
+            t260,
+            t261,
+            t262,
+            t263,
+            t264,
+            t265,
+            t266,
+            t267,
+            t268,
+            t269,
+            t270,
+            t271,
+            t272,
+            t273,
+            t274,
+            t275,
+            t276,
+            t277,
+            t278,
+            t279,
+            t280,
+            t281,
+            t282,
+            t283,
+            t284,
+            t285,
+            t286,
+            t287,
+            t288,
+            t289,
+            t290,
+            t291,
+            t292,
+            t293,
+            t294,
+            t295,
+            t296,
+            t297,
+            t298,
+            t299,
+            t300,
+            t301,
+            t302,
+            t303,
+            t304,
+            t305,
+            t306,
+            t308,
+            t310,
+            t311,
+            t312,
+            t313,
+            t314,
+            t315,
+            t316,
+            t317,
+            t318,
+            t319,
+            t320,
+            t321,
+            t322,
+            t323,
+            t324,
+            t325,
+            t326,
+            t327,
+            t329,
+            t331,
+            t332,
+            t334,
+            t335,
+            t336,
+            t337,
+            t338,
+            t339,
+            t340,
+            t341,
+            t343,
+            t344,
+            t345,
+            t346,
+            t347,
+            t348,
+            t349,
+            t350,
+            t351,
+            t352,
+            t353,
+            t354,
+            t355,
+            t356,
+            t357,
+            t358,
+            t359,
+            t360,
+            t362,
+            t363,
+            t364,
+            t366,
+            t367,
+            t368,
+            t369,
+            t370,
+            t371,
+            t372,
+            t374,
+            t375,
+            t376,
+            t377,
+            t378,
+            t379,
+            t380,
+            t381,
+            t382,
+            t383,
+            t384,
+            t385,
+            t386,
+            t387,
+            t388,
+            t389,
+            t390,
+            t391,
+            t392,
+            t393,
+            t394,
+            t395,
+            t396,
+            t398,
+            t399,
+            t400,
+            t401,
+            t402,
+            t403,
+            t404,
+            t405,
+            t406,
+            t407,
+            t408,
+            t409,
+            t410,
+            t412,
+            t413,
+            t415,
+            t416,
+            t417,
+            t419,
+            t420,
+            t421,
+            t422,
+            t423,
+            t424,
+            t425,
+            t426,
+            t427,
+            t429,
+            t430,
+            t431,
+            t432,
+            t433,
+            t434,
+            t435,
+            t436,
+            t437,
+            t438,
+            t439,
+            t440,
+            t441,
+            t442,
+            t443,
+            t444,
+            t445,
+            t446,
+            t447,
+            t448,
+            t449,
+            t450,
+            t451,
+            t452,
+            t453,
+            t454,
+            t455,
+            t456,
+            t457,
+            t458,
+            t459,
+            t460,
+            t461,
+            t462,
+            t463,
+            t464,
+            t465,
+            t466,
+            t467,
+            t468,
+            t469,
+            t470,
+            t471,
+            t472,
+            t473,
+            t474,
+            t475,
+            t476,
+            t477,
+            t478,
+            t479,
+            t480,
+            t481,
+            t482,
+            t483,
+            t484,
+            t485,
+            t486,
+            t487,
+            t488,
+            t489,
+            t490,
+            t491,
+            t492,
+            t493,
+            t494,
+            t495,
+            t496,
+            t497,
+            t498,
+            t499,
+            t500,
+            t501,
+            t502,
+            t503,
+            t504,
+            t505,
+            t506,
+            t507,
+            t508,
+            t509,
+            t510,
+            t511,
+            t512,
+            t513,
+            t514,
+            t515,
+            t516,
+            t517,
+        );
+        t2 = a0 * k.k29;
+        t5 = a3 * c3;
+        t7 = t5 * k.k30;
+        t10 = u3 * s3;
+        t11 = u3 * t10;
+        t12 = k.k30 * t11;
+        t13 = t7 - t12;
+        t14 = t2 + t13;
+        t16 = c3 * k.k30;
+        t17 = k.k29 + t16;
+        t18 = a2 * t17;
+        t20 = t18 * s1;
+        t21 = t14 + t20;
+        t23 = c3 * k.k31;
+        t25 = t23 + k.k32;
+        t27 = t25 * u1;
+        t29 = t27 * c1;
+        t31 = k.k30 * u2;
+        t32 = u3 * s1;
+        t33 = k.k31 * t32;
+        t34 = t31 + t33;
+        t35 = s3 * t34;
+        t36 = t29 - t35;
+        t37 = u2 * t36;
+        t38 = t21 + t37;
+        t40 = t38 * c2;
+        t41 = s3 * a2;
+        t42 = k.k30 * t41;
+        t44 = k.k29 * u0;
+        t45 = c3 * u3;
+        t46 = k.k31 * t45;
+        t47 = t44 + t46;
+        t48 = u2 * t47;
+        t49 = t42 + t48;
+        t50 = s3 * u1;
+        t51 = u3 * t50;
+        t52 = k.k31 * t51;
+        t54 = t17 * a1;
+        t55 = t54 - t52;
+        t56 = c1 * t55;
+        t57 = t56 - t49;
+        t58 = u2 * u2;
+        t59 = k.k29 * t58;
+        t60 = u1 * u1;
+        t61 = k.k29 * t60;
+        t62 = a3 * s3;
+        t63 = k.k30 * t62;
+        t64 = t61 + t63;
+        t65 = t59 + t64;
+        t66 = u3 * u3;
+        t67 = k.k30 * t66;
+        t68 = k.k30 * t58;
+        t69 = k.k30 * t60;
+        t70 = t68 + t69;
+        t71 = t67 + t70;
+        t72 = c3 * t71;
+        t73 = t65 + t72;
+        t74 = s1 * t73;
+        t75 = t57 - t74;
+        t77 = t75 * s2;
+        t78 = t40 + t77;
+        t79 = t38 * s2;
+        t80 = t52 - t54;
+        t81 = c1 * t80;
+        t82 = t49 + t81;
+        t83 = t74 + t82;
+        t84 = c2 * t83;
+        t85 = t79 + t84;
+        t86 = s1 * t80;
+        t88 = t86 + k.k33;
+        t89 = t67 + t69;
+        t90 = c3 * t89;
+        t91 = t64 + t90;
+        t92 = c1 * t91;
+        t93 = t88 - t92;
+        t95 = a0 * k.k34;
+        t96 = t13 + t95;
+        t97 = t16 + k.k34;
+        t98 = a2 * t97;
+        t99 = s1 * t98;
+        t100 = t96 + t99;
+        t102 = t23 + k.k35;
+        t103 = u1 * t102;
+        t104 = c1 * t103;
+        t105 = t104 - t35;
+        t106 = u2 * t105;
+        t107 = t100 + t106;
+        t109 = s1 * k.k36;
+        t110 = t52 + t109;
+        t111 = a1 * t97;
+        t112 = t110 - t111;
+        t113 = u0 * k.k34;
+        t114 = t46 + t113;
+        t115 = u2 * t97;
+        t116 = s1 * t115;
+        t117 = t114 + t116;
+        t118 = u2 * t117;
+        t119 = t42 + t118;
+        t120 = c1 * t119;
+        t121 = t112 + t120;
+        t122 = t60 * k.k34;
+        t123 = c1 * k.k36;
+        t124 = t123 - t122;
+        t125 = t124 - t90;
+        t126 = a3 * k.k30;
+        t127 = a2 * s1;
+        t128 = k.k30 * t127;
+        t129 = t126 + t128;
+        t130 = s3 * t129;
+        t131 = t125 - t130;
+        t132 = s1 * t114;
+        t133 = c1 * t97;
+        t134 = c1 * t133;
+        t135 = t134 - t97;
+        t136 = u2 * t135;
+        t137 = t136 - t132;
+        t138 = u2 * t137;
+        t139 = t131 + t138;
+        t141 = a3 * k.k37;
+        t142 = t127 * k.k37;
+        t143 = t141 + t142;
+        t145 = a0 * k.k38;
+        t146 = t127 * k.k38;
+        t147 = t145 + t146;
+        t149 = c3 * k.k39;
+        t151 = t149 + k.k40;
+        t152 = u2 * t151;
+        t153 = u1 * t152;
+        t154 = c1 * t153;
+        t155 = t147 + t154;
+        t156 = c3 * t155;
+        t157 = t143 + t156;
+        t159 = c1 * k.k41;
+        t160 = c3 * k.k37;
+        t161 = k.k38 + t160;
+        t162 = u1 * t161;
+        t163 = u1 * t162;
+        t164 = t163 - t159;
+        t165 = s1 * u0;
+        t166 = k.k38 * t165;
+        t167 = c1 * t161;
+        t168 = c1 * t167;
+        t169 = k.k38 - t168;
+        t170 = u2 * t169;
+        t171 = t166 + t170;
+        t172 = u2 * t171;
+        t173 = t164 + t172;
+        t174 = s3 * t173;
+        t175 = t157 + t174;
+        t176 = t51 * k.k39;
+        t177 = s1 * k.k41;
+        t178 = t176 + t177;
+        t179 = a1 * t161;
+        t180 = t178 - t179;
+        t181 = t41 * k.k37;
+        t182 = u0 * k.k38;
+        t183 = t45 * k.k39;
+        t184 = t182 + t183;
+        t185 = u2 * t161;
+        t186 = s1 * t185;
+        t187 = t184 + t186;
+        t188 = u2 * t187;
+        t189 = t181 + t188;
+        t190 = c1 * t189;
+        t191 = t180 + t190;
+        t192 = t66 * k.k37;
+        t193 = u2 * k.k37;
+        t194 = t32 * k.k39;
+        t195 = t193 + t194;
+        t196 = u2 * t195;
+        t197 = t192 + t196;
+        t198 = u1 * c1;
+        t199 = u2 * t198;
+        t200 = k.k40 * t199;
+        t201 = t146 + t200;
+        t202 = t145 + t201;
+        t203 = s3 * t202;
+        t204 = t203 - t197;
+        t205 = t159 - t163;
+        t206 = u2 * k.k38;
+        t207 = t166 + t206;
+        t208 = t50 * k.k39;
+        t209 = c1 * t185;
+        t210 = t208 + t209;
+        t211 = c1 * t210;
+        t212 = t211 - t207;
+        t213 = u2 * t212;
+        t214 = t205 + t213;
+        t215 = c3 * t214;
+        t216 = t204 + t215;
+        t217 = s1 * s2;
+        t218 = c3 * t217;
+        t219 = s3 * c2;
+        t220 = t218 + t219;
+        t222 = t220 * k.k42;
+        t224 = t217 * k.k25;
+        t225 = t222 + t224;
+        t226 = t225 - t224;
+        t227 = s1 * u2;
+        t228 = u3 + t227;
+        t229 = k.k42 * t228;
+        t230 = t228 * t229;
+        t231 = c1 * u2;
+        t232 = s3 * t231;
+        t233 = c3 * u1;
+        t234 = t233 - t232;
+        t235 = k.k42 * t234;
+        t236 = t234 * t235;
+        t237 = t230 + t236;
+        t238 = k.k25 * t227;
+        t239 = t227 * t238;
+        t240 = u1 * k.k25;
+        t241 = u1 * t240;
+        t242 = t239 + t241;
+        t243 = u2 * c2;
+        t244 = k.k25 * t243;
+        t245 = u0 * t244;
+        t246 = s2 * k.k25;
+        t247 = a0 * t246;
+        t248 = t245 + t247;
+        t249 = c2 * t248;
+        t250 = u2 * s2;
+        t251 = k.k25 * t250;
+        t252 = u0 * t251;
+        t253 = c2 * k.k25;
+        t254 = a0 * t253;
+        t255 = t254 - t252;
+        t256 = s2 * t255;
+        t257 = t249 - t256;
+        t258 = s1 * t257;
+        t259 = t242 + t258;
+        t260 = c3 * t259;
+        t261 = u1 * t231;
+        t262 = t127 + t261;
+        t263 = k.k25 * t262;
+        t264 = s2 * t248;
+        t265 = c2 * t255;
+        t266 = t264 + t265;
+        t267 = t263 + t266;
+        t268 = t231 * t240;
+        t269 = t267 + t268;
+        t270 = s3 * t269;
+        t271 = t270 - t260;
+        t272 = t271 - t237;
+        t273 = c3 * c1;
+        t274 = t272 * t273;
+        t275 = c3 * t231;
+        t276 = t50 + t275;
+        t277 = u3 * t276;
+        t278 = u1 * t227;
+        t279 = a2 * c1;
+        t280 = t279 - t278;
+        t281 = s3 * t280;
+        t282 = c3 * a1;
+        t283 = t282 - t281;
+        t284 = t283 - t277;
+        t285 = k.k42 * t284;
+        t286 = a1 * k.k25;
+        t287 = c1 * t257;
+        t288 = t287 - t286;
+        t289 = t231 * t238;
+        t290 = t288 + t289;
+        t291 = t290 - t285;
+        t292 = t229 * t276;
+        t293 = t291 + t292;
+        t294 = s1 * t293;
+        t295 = a3 + t262;
+        t296 = k.k42 * t295;
+        t297 = s3 * t259;
+        t298 = c3 * t269;
+        t299 = t297 + t298;
+        t300 = t296 + t299;
+        t301 = t235 * t276;
+        t302 = t300 + t301;
+        t303 = s3 * c1;
+        t304 = t302 * t303;
+        t305 = t294 - t304;
+        t306 = t274 + t305;
+        t308 = t306 + k.k43;
+        t310 = t308 * k.k44;
+        t311 = t226 * t310;
+        t312 = c1 * k.k25;
+        t313 = k.k42 * t273;
+        t314 = t312 + t313;
+        t315 = t314 - t312;
+        t316 = t220 * t272;
+        t317 = c1 * s2;
+        t318 = t293 * t317;
+        t319 = s3 * t217;
+        t320 = c3 * c2;
+        t321 = t320 - t319;
+        t322 = t302 * t321;
+        t323 = t322 - t318;
+        t324 = t316 + t323;
+        t325 = k.k44 * t324;
+        t326 = t315 * t325;
+        t327 = t326 - t311;
+        t329 = t234 + u4;
+        t331 = t329 * k.k5;
+        t332 = t228 * t331;
+        t334 = t228 * k.k45;
+        t335 = t234 * t334;
+        t336 = t335 - t332;
+        t337 = u3 * t234;
+        t338 = c3 * t280;
+        t339 = s3 * a1;
+        t340 = t338 + t339;
+        t341 = t337 + t340;
+        t343 = t341 * k.k46;
+        t344 = t336 + t343;
+        t345 = s1 * c2;
+        t346 = c3 * t345;
+        t347 = s3 * s2;
+        t348 = t347 - t346;
+        t349 = t344 * t348;
+        t350 = t276 * k.k46;
+        t351 = t234 * t350;
+        t352 = t276 * t331;
+        t353 = t352 - t351;
+        t354 = t295 * k.k45;
+        t355 = t353 + t354;
+        t356 = c1 * c2;
+        t357 = t355 * t356;
+        t358 = t276 * t334;
+        t359 = t228 * t350;
+        t360 = t359 - t358;
+        t362 = t284 + a4;
+        t363 = k.k5 * t362;
+        t364 = t360 + t363;
+        t366 = t364 - tau0;
+        t367 = s3 * t345;
+        t368 = c3 * s2;
+        t369 = t367 + t368;
+        t370 = t366 * t369;
+        t371 = t357 + t370;
+        t372 = t349 + t371;
+        t374 = t220 * k.k47;
+        t375 = t224 + t374;
+        t376 = t375 - t224;
+        t377 = t228 * k.k47;
+        t378 = t228 * t377;
+        t379 = t234 * k.k47;
+        t380 = t234 * t379;
+        t381 = t378 + t380;
+        t382 = t271 - t381;
+        t383 = t273 * t382;
+        t384 = t284 * k.k47;
+        t385 = t290 - t384;
+        t386 = t276 * t377;
+        t387 = t385 + t386;
+        t388 = s1 * t387;
+        t389 = t295 * k.k47;
+        t390 = t299 + t389;
+        t391 = t276 * t379;
+        t392 = t390 + t391;
+        t393 = t303 * t392;
+        t394 = t388 - t393;
+        t395 = t383 + t394;
+        t396 = k.k43 + t395;
+        t398 = t396 * k.k48;
+        t399 = t376 * t398;
+        t400 = t273 * k.k47;
+        t401 = t312 + t400;
+        t402 = t401 - t312;
+        t403 = t220 * t382;
+        t404 = t317 * t387;
+        t405 = t321 * t392;
+        t406 = t405 - t404;
+        t407 = t403 + t406;
+        t408 = k.k48 * t407;
+        t409 = t402 * t408;
+        t410 = t409 - t399;
+        t412 = t234 * k.k49;
+        t413 = t228 * t412;
+        t415 = t228 * k.k50;
+        t416 = t234 * t415;
+        t417 = t416 - t413;
+        t419 = t341 * k.k51;
+        t420 = t417 + t419;
+        t421 = t348 * t420;
+        t422 = t276 * k.k51;
+        t423 = t234 * t422;
+        t424 = t276 * t412;
+        t425 = t424 - t423;
+        t426 = t295 * k.k50;
+        t427 = t425 + t426;
+        t429 = t427 + tau1;
+        t430 = t356 * t429;
+        t431 = t276 * t415;
+        t432 = t228 * t422;
+        t433 = t432 - t431;
+        t434 = t284 * k.k49;
+        t435 = t433 + t434;
+        t436 = tau0 + t435;
+        t437 = t369 * t436;
+        t438 = t430 + t437;
+        t439 = t421 + t438;
+        t440 = t410 + t439;
+        t441 = t372 + t440;
+        t442 = t327 + t441;
+        t443 = s2 * t442;
+        t444 = t272 * t348;
+        t445 = t293 * t356;
+        t446 = t302 * t369;
+        t447 = t445 + t446;
+        t448 = t444 + t447;
+        t449 = k.k44 * t448;
+        t450 = t315 * t449;
+        t451 = k.k42 * t348;
+        t452 = k.k25 * t345;
+        t453 = t451 - t452;
+        t454 = t452 + t453;
+        t455 = t310 * t454;
+        t456 = t455 - t450;
+        t457 = t220 * t344;
+        t458 = t317 * t355;
+        t459 = t321 * t366;
+        t460 = t459 - t458;
+        t461 = t457 + t460;
+        t462 = t348 * t382;
+        t463 = t356 * t387;
+        t464 = t369 * t392;
+        t465 = t463 + t464;
+        t466 = t462 + t465;
+        t467 = k.k48 * t466;
+        t468 = t402 * t467;
+        t469 = t348 * k.k47;
+        t470 = t469 - t452;
+        t471 = t452 + t470;
+        t472 = t398 * t471;
+        t473 = t472 - t468;
+        t474 = t220 * t420;
+        t475 = t317 * t429;
+        t476 = t321 * t436;
+        t477 = t476 - t475;
+        t478 = t474 + t477;
+        t479 = t473 + t478;
+        t480 = t461 + t479;
+        t481 = t456 + t480;
+        t482 = c2 * t481;
+        t483 = t443 + t482;
+        t484 = t325 * t454;
+        t485 = t226 * t449;
+        t486 = t485 - t484;
+        t487 = t273 * t344;
+        t488 = s1 * t355;
+        t489 = t303 * t366;
+        t490 = t488 - t489;
+        t491 = t487 + t490;
+        t492 = t408 * t471;
+        t493 = t376 * t467;
+        t494 = t493 - t492;
+        t495 = t273 * t420;
+        t496 = s1 * t429;
+        t497 = t303 * t436;
+        t498 = t496 - t497;
+        t499 = t495 + t498;
+        t500 = t494 + t499;
+        t501 = t491 + t500;
+        t502 = t486 + t501;
+        t503 = c1 * t502;
+        t504 = t345 * t442;
+        t505 = t217 * t481;
+        t506 = t505 - t504;
+        t507 = t503 + t506;
+        t508 = s1 * t491;
+        t509 = t356 * t372;
+        t510 = t317 * t461;
+        t511 = t509 - t510;
+        t512 = t508 + t511;
+        t513 = t273 * t491;
+        t514 = t348 * t372;
+        t515 = t220 * t461;
+        t516 = t514 + t515;
+        t517 = t513 + t516;
+        [t78, t85, t93, t107, t121, t139, t175, t191, t216, t483, t507, t512, t517]
     }
 }
 impl crate::Dynamics<DOF, INPUTS> for Model {
@@ -2175,9 +2963,10 @@ impl crate::Dynamics<DOF, INPUTS> for Model {
         q: &[f64; DOF],
         u: &[f64; DOF],
         udot: &[f64; DOF],
+        tau: &[f64; INPUTS],
         out: &mut [f64],
     ) {
-        for (o, v) in out.iter_mut().zip(Model::reactions(self, q, u, udot)) {
+        for (o, v) in out.iter_mut().zip(Model::reactions(self, q, u, udot, tau)) {
             *o = v;
         }
     }
@@ -2186,8 +2975,9 @@ impl crate::Dynamics<DOF, INPUTS> for Model {
         q: &[f64; DOF],
         u: &[f64; DOF],
         udot: &[f64; DOF],
+        tau: &[f64; INPUTS],
     ) -> Option<[f64; 3]> {
-        let r = Model::reactions(self, q, u, udot);
+        let r = Model::reactions(self, q, u, udot, tau);
         Some([r[0usize], r[1usize], r[2usize]])
     }
 }
@@ -2195,7 +2985,7 @@ impl crate::Dynamics<DOF, INPUTS> for Model {
 /// functions as the f64 [`Model`], with the parameter-only constants
 /// computed in f64 at [`Model::new`] and rounded once.
 pub mod f32 {
-    use super::{Params, DOF, INPUTS};
+    use super::{Params, DOF, INPUTS, REACTIONS};
     use crate::Error;
     #[derive(Clone, Copy, Debug, PartialEq)]
     struct Constants {
@@ -2241,6 +3031,16 @@ pub mod f32 {
         k39: f32,
         k40: f32,
         k41: f32,
+        k42: f32,
+        k43: f32,
+        k44: f32,
+        k45: f32,
+        k46: f32,
+        k47: f32,
+        k48: f32,
+        k49: f32,
+        k50: f32,
+        k51: f32,
         inv0: f32,
         inv4: f32,
     }
@@ -2297,6 +3097,16 @@ pub mod f32 {
                 k39: m.k.k39 as f32,
                 k40: m.k.k40 as f32,
                 k41: m.k.k41 as f32,
+                k42: m.k.k42 as f32,
+                k43: m.k.k43 as f32,
+                k44: m.k.k44 as f32,
+                k45: m.k.k45 as f32,
+                k46: m.k.k46 as f32,
+                k47: m.k.k47 as f32,
+                k48: m.k.k48 as f32,
+                k49: m.k.k49 as f32,
+                k50: m.k.k50 as f32,
+                k51: m.k.k51 as f32,
                 inv0: m.k.inv0 as f32,
                 inv4: m.k.inv4 as f32,
             };
@@ -2980,6 +3790,976 @@ pub mod f32 {
             let t6 = u0 * s2;
             let t7 = k.k25 * t6;
             [t4, t7]
+        }
+        /// The reaction forces and moments of [`super::Model::reactions`].
+        #[inline]
+        pub fn reactions(
+            &self,
+            q: &[f32; DOF],
+            u: &[f32; DOF],
+            udot: &[f32; DOF],
+            tau: &[f32; INPUTS],
+        ) -> [f32; REACTIONS.len()] {
+            let k = &self.k;
+            let [_, q1, q2, q3, _] = *q;
+            let ((s1, c1), (s2, c2)) = crate::trig::sin_cos2_f32(q1, q2);
+            let (s3, c3) = crate::trig::sin_cos_f32(q3);
+            let [u0, u1, u2, u3, u4] = *u;
+            let [a0, a1, a2, a3, a4] = *udot;
+            let [tau0, tau1] = *tau;
+            let (
+                t2,
+                t5,
+                t7,
+                t10,
+                t11,
+                t12,
+                t13,
+                t14,
+                t16,
+                t17,
+                t18,
+                t20,
+                t21,
+                t23,
+                t25,
+                t27,
+                t29,
+                t31,
+                t32,
+                t33,
+                t34,
+                t35,
+                t36,
+                t37,
+                t38,
+                t40,
+                t41,
+                t42,
+                t44,
+                t45,
+                t46,
+                t47,
+                t48,
+                t49,
+                t50,
+                t51,
+                t52,
+                t54,
+                t55,
+                t56,
+                t57,
+                t58,
+                t59,
+                t60,
+                t61,
+                t62,
+                t63,
+                t64,
+                t65,
+                t66,
+                t67,
+                t68,
+                t69,
+                t70,
+                t71,
+                t72,
+                t73,
+                t74,
+                t75,
+                t77,
+                t78,
+                t79,
+                t80,
+                t81,
+                t82,
+                t83,
+                t84,
+                t85,
+                t86,
+                t88,
+                t89,
+                t90,
+                t91,
+                t92,
+                t93,
+                t95,
+                t96,
+                t97,
+                t98,
+                t99,
+                t100,
+                t102,
+                t103,
+                t104,
+                t105,
+                t106,
+                t107,
+                t109,
+                t110,
+                t111,
+                t112,
+                t113,
+                t114,
+                t115,
+                t116,
+                t117,
+                t118,
+                t119,
+                t120,
+                t121,
+                t122,
+                t123,
+                t124,
+                t125,
+                t126,
+                t127,
+                t128,
+                t129,
+                t130,
+                t131,
+                t132,
+                t133,
+                t134,
+                t135,
+                t136,
+                t137,
+                t138,
+                t139,
+                t141,
+                t142,
+                t143,
+                t145,
+                t146,
+                t147,
+                t149,
+                t151,
+                t152,
+                t153,
+                t154,
+                t155,
+                t156,
+                t157,
+                t159,
+                t160,
+                t161,
+                t162,
+                t163,
+                t164,
+                t165,
+                t166,
+                t167,
+                t168,
+                t169,
+                t170,
+                t171,
+                t172,
+                t173,
+                t174,
+                t175,
+                t176,
+                t177,
+                t178,
+                t179,
+                t180,
+                t181,
+                t182,
+                t183,
+                t184,
+                t185,
+                t186,
+                t187,
+                t188,
+                t189,
+                t190,
+                t191,
+                t192,
+                t193,
+                t194,
+                t195,
+                t196,
+                t197,
+                t198,
+                t199,
+                t200,
+                t201,
+                t202,
+                t203,
+                t204,
+                t205,
+                t206,
+                t207,
+                t208,
+                t209,
+                t210,
+                t211,
+                t212,
+                t213,
+                t214,
+                t215,
+                t216,
+                t217,
+                t218,
+                t219,
+                t220,
+                t222,
+                t224,
+                t225,
+                t226,
+                t227,
+                t228,
+                t229,
+                t230,
+                t231,
+                t232,
+                t233,
+                t234,
+                t235,
+                t236,
+                t237,
+                t238,
+                t239,
+                t240,
+                t241,
+                t242,
+                t243,
+                t244,
+                t245,
+                t246,
+                t247,
+                t248,
+                t249,
+                t250,
+                t251,
+                t252,
+                t253,
+                t254,
+                t255,
+                t256,
+                t257,
+                t258,
+                t259,
+                t260,
+                t261,
+                t262,
+                t263,
+                t264,
+                t265,
+                t266,
+                t267,
+                t268,
+                t269,
+                t270,
+                t271,
+                t272,
+                t273,
+                t274,
+                t275,
+                t276,
+                t277,
+                t278,
+                t279,
+                t280,
+                t281,
+                t282,
+                t283,
+                t284,
+                t285,
+                t286,
+                t287,
+                t288,
+                t289,
+                t290,
+                t291,
+                t292,
+                t293,
+                t294,
+                t295,
+                t296,
+                t297,
+                t298,
+                t299,
+                t300,
+                t301,
+                t302,
+                t303,
+                t304,
+                t305,
+                t306,
+                t308,
+                t310,
+                t311,
+                t312,
+                t313,
+                t314,
+                t315,
+                t316,
+                t317,
+                t318,
+                t319,
+                t320,
+                t321,
+                t322,
+                t323,
+                t324,
+                t325,
+                t326,
+                t327,
+                t329,
+                t331,
+                t332,
+                t334,
+                t335,
+                t336,
+                t337,
+                t338,
+                t339,
+                t340,
+                t341,
+                t343,
+                t344,
+                t345,
+                t346,
+                t347,
+                t348,
+                t349,
+                t350,
+                t351,
+                t352,
+                t353,
+                t354,
+                t355,
+                t356,
+                t357,
+                t358,
+                t359,
+                t360,
+                t362,
+                t363,
+                t364,
+                t366,
+                t367,
+                t368,
+                t369,
+                t370,
+                t371,
+                t372,
+                t374,
+                t375,
+                t376,
+                t377,
+                t378,
+                t379,
+                t380,
+                t381,
+                t382,
+                t383,
+                t384,
+                t385,
+                t386,
+                t387,
+                t388,
+                t389,
+                t390,
+                t391,
+                t392,
+                t393,
+                t394,
+                t395,
+                t396,
+                t398,
+                t399,
+                t400,
+                t401,
+                t402,
+                t403,
+                t404,
+                t405,
+                t406,
+                t407,
+                t408,
+                t409,
+                t410,
+                t412,
+                t413,
+                t415,
+                t416,
+                t417,
+                t419,
+                t420,
+                t421,
+                t422,
+                t423,
+                t424,
+                t425,
+                t426,
+                t427,
+                t429,
+                t430,
+                t431,
+                t432,
+                t433,
+                t434,
+                t435,
+                t436,
+                t437,
+                t438,
+                t439,
+                t440,
+                t441,
+                t442,
+                t443,
+                t444,
+                t445,
+                t446,
+                t447,
+                t448,
+                t449,
+                t450,
+                t451,
+                t452,
+                t453,
+                t454,
+                t455,
+                t456,
+                t457,
+                t458,
+                t459,
+                t460,
+                t461,
+                t462,
+                t463,
+                t464,
+                t465,
+                t466,
+                t467,
+                t468,
+                t469,
+                t470,
+                t471,
+                t472,
+                t473,
+                t474,
+                t475,
+                t476,
+                t477,
+                t478,
+                t479,
+                t480,
+                t481,
+                t482,
+                t483,
+                t484,
+                t485,
+                t486,
+                t487,
+                t488,
+                t489,
+                t490,
+                t491,
+                t492,
+                t493,
+                t494,
+                t495,
+                t496,
+                t497,
+                t498,
+                t499,
+                t500,
+                t501,
+                t502,
+                t503,
+                t504,
+                t505,
+                t506,
+                t507,
+                t508,
+                t509,
+                t510,
+                t511,
+                t512,
+                t513,
+                t514,
+                t515,
+                t516,
+                t517,
+            );
+            t2 = a0 * k.k29;
+            t5 = a3 * c3;
+            t7 = t5 * k.k30;
+            t10 = u3 * s3;
+            t11 = u3 * t10;
+            t12 = k.k30 * t11;
+            t13 = t7 - t12;
+            t14 = t2 + t13;
+            t16 = c3 * k.k30;
+            t17 = k.k29 + t16;
+            t18 = a2 * t17;
+            t20 = t18 * s1;
+            t21 = t14 + t20;
+            t23 = c3 * k.k31;
+            t25 = t23 + k.k32;
+            t27 = t25 * u1;
+            t29 = t27 * c1;
+            t31 = k.k30 * u2;
+            t32 = u3 * s1;
+            t33 = k.k31 * t32;
+            t34 = t31 + t33;
+            t35 = s3 * t34;
+            t36 = t29 - t35;
+            t37 = u2 * t36;
+            t38 = t21 + t37;
+            t40 = t38 * c2;
+            t41 = s3 * a2;
+            t42 = k.k30 * t41;
+            t44 = k.k29 * u0;
+            t45 = c3 * u3;
+            t46 = k.k31 * t45;
+            t47 = t44 + t46;
+            t48 = u2 * t47;
+            t49 = t42 + t48;
+            t50 = s3 * u1;
+            t51 = u3 * t50;
+            t52 = k.k31 * t51;
+            t54 = t17 * a1;
+            t55 = t54 - t52;
+            t56 = c1 * t55;
+            t57 = t56 - t49;
+            t58 = u2 * u2;
+            t59 = k.k29 * t58;
+            t60 = u1 * u1;
+            t61 = k.k29 * t60;
+            t62 = a3 * s3;
+            t63 = k.k30 * t62;
+            t64 = t61 + t63;
+            t65 = t59 + t64;
+            t66 = u3 * u3;
+            t67 = k.k30 * t66;
+            t68 = k.k30 * t58;
+            t69 = k.k30 * t60;
+            t70 = t68 + t69;
+            t71 = t67 + t70;
+            t72 = c3 * t71;
+            t73 = t65 + t72;
+            t74 = s1 * t73;
+            t75 = t57 - t74;
+            t77 = t75 * s2;
+            t78 = t40 + t77;
+            t79 = t38 * s2;
+            t80 = t52 - t54;
+            t81 = c1 * t80;
+            t82 = t49 + t81;
+            t83 = t74 + t82;
+            t84 = c2 * t83;
+            t85 = t79 + t84;
+            t86 = s1 * t80;
+            t88 = t86 + k.k33;
+            t89 = t67 + t69;
+            t90 = c3 * t89;
+            t91 = t64 + t90;
+            t92 = c1 * t91;
+            t93 = t88 - t92;
+            t95 = a0 * k.k34;
+            t96 = t13 + t95;
+            t97 = t16 + k.k34;
+            t98 = a2 * t97;
+            t99 = s1 * t98;
+            t100 = t96 + t99;
+            t102 = t23 + k.k35;
+            t103 = u1 * t102;
+            t104 = c1 * t103;
+            t105 = t104 - t35;
+            t106 = u2 * t105;
+            t107 = t100 + t106;
+            t109 = s1 * k.k36;
+            t110 = t52 + t109;
+            t111 = a1 * t97;
+            t112 = t110 - t111;
+            t113 = u0 * k.k34;
+            t114 = t46 + t113;
+            t115 = u2 * t97;
+            t116 = s1 * t115;
+            t117 = t114 + t116;
+            t118 = u2 * t117;
+            t119 = t42 + t118;
+            t120 = c1 * t119;
+            t121 = t112 + t120;
+            t122 = t60 * k.k34;
+            t123 = c1 * k.k36;
+            t124 = t123 - t122;
+            t125 = t124 - t90;
+            t126 = a3 * k.k30;
+            t127 = a2 * s1;
+            t128 = k.k30 * t127;
+            t129 = t126 + t128;
+            t130 = s3 * t129;
+            t131 = t125 - t130;
+            t132 = s1 * t114;
+            t133 = c1 * t97;
+            t134 = c1 * t133;
+            t135 = t134 - t97;
+            t136 = u2 * t135;
+            t137 = t136 - t132;
+            t138 = u2 * t137;
+            t139 = t131 + t138;
+            t141 = a3 * k.k37;
+            t142 = t127 * k.k37;
+            t143 = t141 + t142;
+            t145 = a0 * k.k38;
+            t146 = t127 * k.k38;
+            t147 = t145 + t146;
+            t149 = c3 * k.k39;
+            t151 = t149 + k.k40;
+            t152 = u2 * t151;
+            t153 = u1 * t152;
+            t154 = c1 * t153;
+            t155 = t147 + t154;
+            t156 = c3 * t155;
+            t157 = t143 + t156;
+            t159 = c1 * k.k41;
+            t160 = c3 * k.k37;
+            t161 = k.k38 + t160;
+            t162 = u1 * t161;
+            t163 = u1 * t162;
+            t164 = t163 - t159;
+            t165 = s1 * u0;
+            t166 = k.k38 * t165;
+            t167 = c1 * t161;
+            t168 = c1 * t167;
+            t169 = k.k38 - t168;
+            t170 = u2 * t169;
+            t171 = t166 + t170;
+            t172 = u2 * t171;
+            t173 = t164 + t172;
+            t174 = s3 * t173;
+            t175 = t157 + t174;
+            t176 = t51 * k.k39;
+            t177 = s1 * k.k41;
+            t178 = t176 + t177;
+            t179 = a1 * t161;
+            t180 = t178 - t179;
+            t181 = t41 * k.k37;
+            t182 = u0 * k.k38;
+            t183 = t45 * k.k39;
+            t184 = t182 + t183;
+            t185 = u2 * t161;
+            t186 = s1 * t185;
+            t187 = t184 + t186;
+            t188 = u2 * t187;
+            t189 = t181 + t188;
+            t190 = c1 * t189;
+            t191 = t180 + t190;
+            t192 = t66 * k.k37;
+            t193 = u2 * k.k37;
+            t194 = t32 * k.k39;
+            t195 = t193 + t194;
+            t196 = u2 * t195;
+            t197 = t192 + t196;
+            t198 = u1 * c1;
+            t199 = u2 * t198;
+            t200 = k.k40 * t199;
+            t201 = t146 + t200;
+            t202 = t145 + t201;
+            t203 = s3 * t202;
+            t204 = t203 - t197;
+            t205 = t159 - t163;
+            t206 = u2 * k.k38;
+            t207 = t166 + t206;
+            t208 = t50 * k.k39;
+            t209 = c1 * t185;
+            t210 = t208 + t209;
+            t211 = c1 * t210;
+            t212 = t211 - t207;
+            t213 = u2 * t212;
+            t214 = t205 + t213;
+            t215 = c3 * t214;
+            t216 = t204 + t215;
+            t217 = s1 * s2;
+            t218 = c3 * t217;
+            t219 = s3 * c2;
+            t220 = t218 + t219;
+            t222 = t220 * k.k42;
+            t224 = t217 * k.k25;
+            t225 = t222 + t224;
+            t226 = t225 - t224;
+            t227 = s1 * u2;
+            t228 = u3 + t227;
+            t229 = k.k42 * t228;
+            t230 = t228 * t229;
+            t231 = c1 * u2;
+            t232 = s3 * t231;
+            t233 = c3 * u1;
+            t234 = t233 - t232;
+            t235 = k.k42 * t234;
+            t236 = t234 * t235;
+            t237 = t230 + t236;
+            t238 = k.k25 * t227;
+            t239 = t227 * t238;
+            t240 = u1 * k.k25;
+            t241 = u1 * t240;
+            t242 = t239 + t241;
+            t243 = u2 * c2;
+            t244 = k.k25 * t243;
+            t245 = u0 * t244;
+            t246 = s2 * k.k25;
+            t247 = a0 * t246;
+            t248 = t245 + t247;
+            t249 = c2 * t248;
+            t250 = u2 * s2;
+            t251 = k.k25 * t250;
+            t252 = u0 * t251;
+            t253 = c2 * k.k25;
+            t254 = a0 * t253;
+            t255 = t254 - t252;
+            t256 = s2 * t255;
+            t257 = t249 - t256;
+            t258 = s1 * t257;
+            t259 = t242 + t258;
+            t260 = c3 * t259;
+            t261 = u1 * t231;
+            t262 = t127 + t261;
+            t263 = k.k25 * t262;
+            t264 = s2 * t248;
+            t265 = c2 * t255;
+            t266 = t264 + t265;
+            t267 = t263 + t266;
+            t268 = t231 * t240;
+            t269 = t267 + t268;
+            t270 = s3 * t269;
+            t271 = t270 - t260;
+            t272 = t271 - t237;
+            t273 = c3 * c1;
+            t274 = t272 * t273;
+            t275 = c3 * t231;
+            t276 = t50 + t275;
+            t277 = u3 * t276;
+            t278 = u1 * t227;
+            t279 = a2 * c1;
+            t280 = t279 - t278;
+            t281 = s3 * t280;
+            t282 = c3 * a1;
+            t283 = t282 - t281;
+            t284 = t283 - t277;
+            t285 = k.k42 * t284;
+            t286 = a1 * k.k25;
+            t287 = c1 * t257;
+            t288 = t287 - t286;
+            t289 = t231 * t238;
+            t290 = t288 + t289;
+            t291 = t290 - t285;
+            t292 = t229 * t276;
+            t293 = t291 + t292;
+            t294 = s1 * t293;
+            t295 = a3 + t262;
+            t296 = k.k42 * t295;
+            t297 = s3 * t259;
+            t298 = c3 * t269;
+            t299 = t297 + t298;
+            t300 = t296 + t299;
+            t301 = t235 * t276;
+            t302 = t300 + t301;
+            t303 = s3 * c1;
+            t304 = t302 * t303;
+            t305 = t294 - t304;
+            t306 = t274 + t305;
+            t308 = t306 + k.k43;
+            t310 = t308 * k.k44;
+            t311 = t226 * t310;
+            t312 = c1 * k.k25;
+            t313 = k.k42 * t273;
+            t314 = t312 + t313;
+            t315 = t314 - t312;
+            t316 = t220 * t272;
+            t317 = c1 * s2;
+            t318 = t293 * t317;
+            t319 = s3 * t217;
+            t320 = c3 * c2;
+            t321 = t320 - t319;
+            t322 = t302 * t321;
+            t323 = t322 - t318;
+            t324 = t316 + t323;
+            t325 = k.k44 * t324;
+            t326 = t315 * t325;
+            t327 = t326 - t311;
+            t329 = t234 + u4;
+            t331 = t329 * k.k5;
+            t332 = t228 * t331;
+            t334 = t228 * k.k45;
+            t335 = t234 * t334;
+            t336 = t335 - t332;
+            t337 = u3 * t234;
+            t338 = c3 * t280;
+            t339 = s3 * a1;
+            t340 = t338 + t339;
+            t341 = t337 + t340;
+            t343 = t341 * k.k46;
+            t344 = t336 + t343;
+            t345 = s1 * c2;
+            t346 = c3 * t345;
+            t347 = s3 * s2;
+            t348 = t347 - t346;
+            t349 = t344 * t348;
+            t350 = t276 * k.k46;
+            t351 = t234 * t350;
+            t352 = t276 * t331;
+            t353 = t352 - t351;
+            t354 = t295 * k.k45;
+            t355 = t353 + t354;
+            t356 = c1 * c2;
+            t357 = t355 * t356;
+            t358 = t276 * t334;
+            t359 = t228 * t350;
+            t360 = t359 - t358;
+            t362 = t284 + a4;
+            t363 = k.k5 * t362;
+            t364 = t360 + t363;
+            t366 = t364 - tau0;
+            t367 = s3 * t345;
+            t368 = c3 * s2;
+            t369 = t367 + t368;
+            t370 = t366 * t369;
+            t371 = t357 + t370;
+            t372 = t349 + t371;
+            t374 = t220 * k.k47;
+            t375 = t224 + t374;
+            t376 = t375 - t224;
+            t377 = t228 * k.k47;
+            t378 = t228 * t377;
+            t379 = t234 * k.k47;
+            t380 = t234 * t379;
+            t381 = t378 + t380;
+            t382 = t271 - t381;
+            t383 = t273 * t382;
+            t384 = t284 * k.k47;
+            t385 = t290 - t384;
+            t386 = t276 * t377;
+            t387 = t385 + t386;
+            t388 = s1 * t387;
+            t389 = t295 * k.k47;
+            t390 = t299 + t389;
+            t391 = t276 * t379;
+            t392 = t390 + t391;
+            t393 = t303 * t392;
+            t394 = t388 - t393;
+            t395 = t383 + t394;
+            t396 = k.k43 + t395;
+            t398 = t396 * k.k48;
+            t399 = t376 * t398;
+            t400 = t273 * k.k47;
+            t401 = t312 + t400;
+            t402 = t401 - t312;
+            t403 = t220 * t382;
+            t404 = t317 * t387;
+            t405 = t321 * t392;
+            t406 = t405 - t404;
+            t407 = t403 + t406;
+            t408 = k.k48 * t407;
+            t409 = t402 * t408;
+            t410 = t409 - t399;
+            t412 = t234 * k.k49;
+            t413 = t228 * t412;
+            t415 = t228 * k.k50;
+            t416 = t234 * t415;
+            t417 = t416 - t413;
+            t419 = t341 * k.k51;
+            t420 = t417 + t419;
+            t421 = t348 * t420;
+            t422 = t276 * k.k51;
+            t423 = t234 * t422;
+            t424 = t276 * t412;
+            t425 = t424 - t423;
+            t426 = t295 * k.k50;
+            t427 = t425 + t426;
+            t429 = t427 + tau1;
+            t430 = t356 * t429;
+            t431 = t276 * t415;
+            t432 = t228 * t422;
+            t433 = t432 - t431;
+            t434 = t284 * k.k49;
+            t435 = t433 + t434;
+            t436 = tau0 + t435;
+            t437 = t369 * t436;
+            t438 = t430 + t437;
+            t439 = t421 + t438;
+            t440 = t410 + t439;
+            t441 = t372 + t440;
+            t442 = t327 + t441;
+            t443 = s2 * t442;
+            t444 = t272 * t348;
+            t445 = t293 * t356;
+            t446 = t302 * t369;
+            t447 = t445 + t446;
+            t448 = t444 + t447;
+            t449 = k.k44 * t448;
+            t450 = t315 * t449;
+            t451 = k.k42 * t348;
+            t452 = k.k25 * t345;
+            t453 = t451 - t452;
+            t454 = t452 + t453;
+            t455 = t310 * t454;
+            t456 = t455 - t450;
+            t457 = t220 * t344;
+            t458 = t317 * t355;
+            t459 = t321 * t366;
+            t460 = t459 - t458;
+            t461 = t457 + t460;
+            t462 = t348 * t382;
+            t463 = t356 * t387;
+            t464 = t369 * t392;
+            t465 = t463 + t464;
+            t466 = t462 + t465;
+            t467 = k.k48 * t466;
+            t468 = t402 * t467;
+            t469 = t348 * k.k47;
+            t470 = t469 - t452;
+            t471 = t452 + t470;
+            t472 = t398 * t471;
+            t473 = t472 - t468;
+            t474 = t220 * t420;
+            t475 = t317 * t429;
+            t476 = t321 * t436;
+            t477 = t476 - t475;
+            t478 = t474 + t477;
+            t479 = t473 + t478;
+            t480 = t461 + t479;
+            t481 = t456 + t480;
+            t482 = c2 * t481;
+            t483 = t443 + t482;
+            t484 = t325 * t454;
+            t485 = t226 * t449;
+            t486 = t485 - t484;
+            t487 = t273 * t344;
+            t488 = s1 * t355;
+            t489 = t303 * t366;
+            t490 = t488 - t489;
+            t491 = t487 + t490;
+            t492 = t408 * t471;
+            t493 = t376 * t467;
+            t494 = t493 - t492;
+            t495 = t273 * t420;
+            t496 = s1 * t429;
+            t497 = t303 * t436;
+            t498 = t496 - t497;
+            t499 = t495 + t498;
+            t500 = t494 + t499;
+            t501 = t491 + t500;
+            t502 = t486 + t501;
+            t503 = c1 * t502;
+            t504 = t345 * t442;
+            t505 = t217 * t481;
+            t506 = t505 - t504;
+            t507 = t503 + t506;
+            t508 = s1 * t491;
+            t509 = t356 * t372;
+            t510 = t317 * t461;
+            t511 = t509 - t510;
+            t512 = t508 + t511;
+            t513 = t273 * t491;
+            t514 = t348 * t372;
+            t515 = t220 * t461;
+            t516 = t514 + t515;
+            t517 = t513 + t516;
+            [t78, t85, t93, t107, t121, t139, t175, t191, t216, t483, t507, t512, t517]
         }
     }
 }

@@ -10,7 +10,7 @@ pub const INPUTS: usize = 1usize;
 pub const COORDINATES: [&str; DOF] = ["psi", "theta", "phi"];
 /// The inputs' names, in order.
 pub const INPUT_NAMES: [&str; INPUTS] = ["tau2"];
-/// Names of the reaction force components that [`Model::reactions`] returns.
+/// Names of the reaction force and moment components that [`Model::reactions`] returns.
 pub const REACTIONS: [&str; 3usize] = ["F_X", "F_Y", "N"];
 /// Model parameters: the thesis' symbols in snake case.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -481,18 +481,20 @@ impl Model {
         let t13 = c1 * t12;
         [[0f64, t5, 0f64], [0f64, 0f64, 0f64], [0f64, t13, 0f64]]
     }
-    /// Reaction forces from Newton's equations, in the order of [`REACTIONS`]: joint `contact` on body `wheel` (F_X, F_Y, N), components in frame PoC. The rolling model holds while the normal force is positive and the contact force stays inside the friction cone.
+    /// Reaction forces and moments on each joint's child from Newton's and Euler's equations of the subtree it carries, in the order of [`REACTIONS`]: joint `contact` on body `wheel` (F_X, F_Y, N), components in frame PoC. A moment is about the joint's point, along an axis of its frame about which the child cannot turn. The rolling model holds while the normal force is positive and the contact force stays inside the friction cone.
     #[inline]
     pub fn reactions(
         &self,
         q: &[f64; DOF],
         u: &[f64; DOF],
         udot: &[f64; DOF],
+        tau: &[f64; INPUTS],
     ) -> [f64; REACTIONS.len()] {
         let k = &self.k;
         let [_, q1, q2] = *q;
         let ((s1, c1), (s2, c2)) = crate::trig::sin_cos2(q1, q2);
         let [u0, u1, u2] = *u;
+        let _ = tau;
         let [a0, a1, a2] = *udot;
         let t2 = a0 * k.k12;
         let t7 = u1 * c1;
@@ -608,9 +610,10 @@ impl crate::Dynamics<DOF, INPUTS> for Model {
         q: &[f64; DOF],
         u: &[f64; DOF],
         udot: &[f64; DOF],
+        tau: &[f64; INPUTS],
         out: &mut [f64],
     ) {
-        for (o, v) in out.iter_mut().zip(Model::reactions(self, q, u, udot)) {
+        for (o, v) in out.iter_mut().zip(Model::reactions(self, q, u, udot, tau)) {
             *o = v;
         }
     }
@@ -619,8 +622,9 @@ impl crate::Dynamics<DOF, INPUTS> for Model {
         q: &[f64; DOF],
         u: &[f64; DOF],
         udot: &[f64; DOF],
+        tau: &[f64; INPUTS],
     ) -> Option<[f64; 3]> {
-        let r = Model::reactions(self, q, u, udot);
+        let r = Model::reactions(self, q, u, udot, tau);
         Some([r[0usize], r[1usize], r[2usize]])
     }
 }
@@ -628,7 +632,7 @@ impl crate::Dynamics<DOF, INPUTS> for Model {
 /// functions as the f64 [`Model`], with the parameter-only constants
 /// computed in f64 at [`Model::new`] and rounded once.
 pub mod f32 {
-    use super::{Params, DOF, INPUTS};
+    use super::{Params, DOF, INPUTS, REACTIONS};
     use crate::Error;
     #[derive(Clone, Copy, Debug, PartialEq)]
     struct Constants {
@@ -903,6 +907,57 @@ pub mod f32 {
             let t6 = u0 * s2;
             let t7 = k.k10 * t6;
             [t4, t7]
+        }
+        /// The reaction forces and moments of [`super::Model::reactions`].
+        #[inline]
+        pub fn reactions(
+            &self,
+            q: &[f32; DOF],
+            u: &[f32; DOF],
+            udot: &[f32; DOF],
+            tau: &[f32; INPUTS],
+        ) -> [f32; REACTIONS.len()] {
+            let k = &self.k;
+            let [_, q1, q2] = *q;
+            let ((s1, c1), (s2, c2)) = crate::trig::sin_cos2_f32(q1, q2);
+            let [u0, u1, u2] = *u;
+            let _ = tau;
+            let [a0, a1, a2] = *udot;
+            let t2 = a0 * k.k12;
+            let t7 = u1 * c1;
+            let t8 = u2 * t7;
+            let t9 = k.k13 * t8;
+            let t12 = a2 * s1;
+            let t13 = k.k12 * t12;
+            let t14 = t9 + t13;
+            let t15 = t2 + t14;
+            let t17 = t15 * c2;
+            let t19 = u2 * u0;
+            let t20 = k.k12 * t19;
+            let t22 = c1 * a1;
+            let t23 = k.k12 * t22;
+            let t24 = t23 - t20;
+            let t25 = u2 * u2;
+            let t26 = k.k12 * t25;
+            let t27 = u1 * u1;
+            let t28 = k.k12 * t27;
+            let t29 = t26 + t28;
+            let t30 = s1 * t29;
+            let t31 = t24 - t30;
+            let t33 = t31 * s2;
+            let t34 = t17 + t33;
+            let t35 = t15 * s2;
+            let t36 = t20 - t23;
+            let t37 = t30 + t36;
+            let t38 = c2 * t37;
+            let t39 = t35 + t38;
+            let t40 = u1 * t7;
+            let t41 = k.k12 * t40;
+            let t42 = s1 * a1;
+            let t43 = k.k12 * t42;
+            let t45 = k.k14 - t43;
+            let t46 = t45 - t41;
+            [t34, t39, t46]
         }
     }
 }

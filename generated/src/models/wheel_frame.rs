@@ -10,8 +10,17 @@ pub const INPUTS: usize = 1usize;
 pub const COORDINATES: [&str; DOF] = ["psi", "theta", "phi", "beta"];
 /// The inputs' names, in order.
 pub const INPUT_NAMES: [&str; INPUTS] = ["tau2"];
-/// Names of the reaction force components that [`Model::reactions`] returns.
-pub const REACTIONS: [&str; 6usize] = ["F_X", "F_Y", "N", "S_X", "S_Y", "S_Z"];
+/// Names of the reaction force and moment components that [`Model::reactions`] returns.
+pub const REACTIONS: [&str; 8usize] = [
+    "F_X",
+    "F_Y",
+    "N",
+    "S_X",
+    "S_Y",
+    "S_Z",
+    "axle_MX",
+    "axle_MZ",
+];
 /// Model parameters: the thesis' symbols in snake case.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Params {
@@ -143,10 +152,16 @@ struct Constants {
     k32: f64,
     k33: f64,
     k34: f64,
+    k35: f64,
+    k36: f64,
+    k37: f64,
+    k38: f64,
+    k39: f64,
+    k40: f64,
     /// Reciprocals of the constant pivots of M (hoisted out of `forward_dynamics`).
     inv0: f64,
 }
-/// Operation counts of the generated functions: `mass_matrix`: 21 operations: 8 adds/subs, 10 muls, 1 negs, 2 sin_cos; `coriolis`: 90 operations: 29 adds/subs, 59 muls, 0 negs, 2 sin_cos; `gravity`: 9 operations: 1 adds/subs, 4 muls, 2 negs, 2 sin_cos; `generalized_forces`: 1 operations: 0 adds/subs, 0 muls, 1 negs, 0 sin_cos; `mass_and_rhs`: 109 operations: 39 adds/subs, 67 muls, 1 negs, 2 sin_cos; `inverse_dynamics`: 154 operations: 54 adds/subs, 98 muls, 0 negs, 2 sin_cos; `energy`: 52 operations: 17 adds/subs, 33 muls, 0 negs, 2 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `rhs_jacobian`: 260 operations: 85 adds/subs, 169 muls, 4 negs, 2 sin_cos; `mass_matrix_derivative`: 61 operations: 19 adds/subs, 38 muls, 2 negs, 2 sin_cos; `reactions`: 121 operations: 46 adds/subs, 72 muls, 0 negs, 3 sin_cos.
+/// Operation counts of the generated functions: `mass_matrix`: 21 operations: 8 adds/subs, 10 muls, 1 negs, 2 sin_cos; `coriolis`: 90 operations: 29 adds/subs, 59 muls, 0 negs, 2 sin_cos; `gravity`: 9 operations: 1 adds/subs, 4 muls, 2 negs, 2 sin_cos; `generalized_forces`: 1 operations: 0 adds/subs, 0 muls, 1 negs, 0 sin_cos; `mass_and_rhs`: 109 operations: 39 adds/subs, 67 muls, 1 negs, 2 sin_cos; `inverse_dynamics`: 154 operations: 54 adds/subs, 98 muls, 0 negs, 2 sin_cos; `energy`: 52 operations: 17 adds/subs, 33 muls, 0 negs, 2 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `rhs_jacobian`: 260 operations: 85 adds/subs, 169 muls, 4 negs, 2 sin_cos; `mass_matrix_derivative`: 61 operations: 19 adds/subs, 38 muls, 2 negs, 2 sin_cos; `reactions`: 302 operations: 113 adds/subs, 186 muls, 0 negs, 3 sin_cos.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Model {
     p: Params,
@@ -317,6 +332,12 @@ impl Model {
             k32: p.r * p.m2,
             k33: 2f64 * p.r * p.m2,
             k34: p.g * p.m2,
+            k35: p.l,
+            k36: p.g,
+            k37: p.m2,
+            k38: p.il1,
+            k39: p.il2,
+            k40: p.il3,
             inv0: 1.0 / (p.r * p.r * p.m + p.r * p.r * p.m2 + p.iw2),
         };
         if !(k.inv0 > 0.0 && k.inv0.is_finite()) {
@@ -1528,13 +1549,14 @@ impl Model {
             [0f64, t71, 0f64, t75],
         ]
     }
-    /// Reaction forces from Newton's equations, in the order of [`REACTIONS`]: joint `contact` on body `wheel` (F_X, F_Y, N), components in frame PoC; joint `axle` on body `rod` (S_X, S_Y, S_Z), components in frame WCF. The rolling model holds while the normal force is positive and the contact force stays inside the friction cone.
+    /// Reaction forces and moments on each joint's child from Newton's and Euler's equations of the subtree it carries, in the order of [`REACTIONS`]: joint `contact` on body `wheel` (F_X, F_Y, N), components in frame PoC; joint `axle` on body `rod` (S_X, S_Y, S_Z; moments axle_MX, axle_MZ), components in frame WCF. A moment is about the joint's point, along an axis of its frame about which the child cannot turn. The rolling model holds while the normal force is positive and the contact force stays inside the friction cone.
     #[inline]
     pub fn reactions(
         &self,
         q: &[f64; DOF],
         u: &[f64; DOF],
         udot: &[f64; DOF],
+        tau: &[f64; INPUTS],
     ) -> [f64; REACTIONS.len()] {
         let k = &self.k;
         let [_, q1, q2, q3] = *q;
@@ -1542,125 +1564,608 @@ impl Model {
         let (s3, c3) = crate::trig::sin_cos(q3);
         let [u0, u1, u2, u3] = *u;
         let [a0, a1, a2, a3] = *udot;
-        let t2 = a0 * k.k27;
-        let t5 = a3 * c3;
-        let t7 = t5 * k.k28;
-        let t10 = u3 * s3;
-        let t11 = u3 * t10;
-        let t12 = k.k28 * t11;
-        let t13 = t7 - t12;
-        let t14 = t2 + t13;
-        let t16 = c3 * k.k28;
-        let t17 = k.k27 + t16;
-        let t18 = a2 * t17;
-        let t20 = t18 * s1;
-        let t21 = t14 + t20;
-        let t23 = c3 * k.k29;
-        let t25 = t23 + k.k30;
-        let t27 = t25 * u1;
-        let t29 = t27 * c1;
-        let t31 = k.k28 * u2;
-        let t32 = u3 * s1;
-        let t33 = k.k29 * t32;
-        let t34 = t31 + t33;
-        let t35 = s3 * t34;
-        let t36 = t29 - t35;
-        let t37 = u2 * t36;
-        let t38 = t21 + t37;
-        let t40 = t38 * c2;
-        let t41 = s3 * a2;
-        let t42 = k.k28 * t41;
-        let t44 = k.k27 * u0;
-        let t45 = c3 * u3;
-        let t46 = k.k29 * t45;
-        let t47 = t44 + t46;
-        let t48 = u2 * t47;
-        let t49 = t42 + t48;
-        let t50 = s3 * u1;
-        let t51 = u3 * t50;
-        let t52 = k.k29 * t51;
-        let t54 = t17 * a1;
-        let t55 = t54 - t52;
-        let t56 = c1 * t55;
-        let t57 = t56 - t49;
-        let t58 = u2 * u2;
-        let t59 = k.k27 * t58;
-        let t60 = u1 * u1;
-        let t61 = k.k27 * t60;
-        let t62 = a3 * s3;
-        let t63 = k.k28 * t62;
-        let t64 = t61 + t63;
-        let t65 = t59 + t64;
-        let t66 = u3 * u3;
-        let t67 = k.k28 * t66;
-        let t68 = k.k28 * t58;
-        let t69 = k.k28 * t60;
-        let t70 = t68 + t69;
-        let t71 = t67 + t70;
-        let t72 = c3 * t71;
-        let t73 = t65 + t72;
-        let t74 = s1 * t73;
-        let t75 = t57 - t74;
-        let t77 = t75 * s2;
-        let t78 = t40 + t77;
-        let t79 = t38 * s2;
-        let t80 = t52 - t54;
-        let t81 = c1 * t80;
-        let t82 = t49 + t81;
-        let t83 = t74 + t82;
-        let t84 = c2 * t83;
-        let t85 = t79 + t84;
-        let t86 = s1 * t80;
-        let t88 = t86 + k.k31;
-        let t89 = t67 + t69;
-        let t90 = c3 * t89;
-        let t91 = t64 + t90;
-        let t92 = c1 * t91;
-        let t93 = t88 - t92;
-        let t95 = a0 * k.k32;
-        let t96 = t13 + t95;
-        let t97 = t16 + k.k32;
-        let t98 = a2 * t97;
-        let t99 = s1 * t98;
-        let t100 = t96 + t99;
-        let t102 = t23 + k.k33;
-        let t103 = u1 * t102;
-        let t104 = c1 * t103;
-        let t105 = t104 - t35;
-        let t106 = u2 * t105;
-        let t107 = t100 + t106;
-        let t109 = s1 * k.k34;
-        let t110 = t52 + t109;
-        let t111 = a1 * t97;
-        let t112 = t110 - t111;
-        let t113 = u0 * k.k32;
-        let t114 = t46 + t113;
-        let t115 = u2 * t97;
-        let t116 = s1 * t115;
-        let t117 = t114 + t116;
-        let t118 = u2 * t117;
-        let t119 = t42 + t118;
-        let t120 = c1 * t119;
-        let t121 = t112 + t120;
-        let t122 = t60 * k.k32;
-        let t123 = c1 * k.k34;
-        let t124 = t123 - t122;
-        let t125 = t124 - t90;
-        let t126 = a3 * k.k28;
-        let t127 = a2 * s1;
-        let t128 = k.k28 * t127;
-        let t129 = t126 + t128;
-        let t130 = s3 * t129;
-        let t131 = t125 - t130;
-        let t132 = s1 * t114;
-        let t133 = c1 * t97;
-        let t134 = c1 * t133;
-        let t135 = t134 - t97;
-        let t136 = u2 * t135;
-        let t137 = t136 - t132;
-        let t138 = u2 * t137;
-        let t139 = t131 + t138;
-        [t78, t85, t93, t107, t121, t139]
+        let [tau0] = *tau;
+        let (
+            t2,
+            t5,
+            t7,
+            t10,
+            t11,
+            t12,
+            t13,
+            t14,
+            t16,
+            t17,
+            t18,
+            t20,
+            t21,
+            t23,
+            t25,
+            t27,
+            t29,
+            t31,
+            t32,
+            t33,
+            t34,
+            t35,
+            t36,
+            t37,
+            t38,
+            t40,
+            t41,
+            t42,
+            t44,
+            t45,
+            t46,
+            t47,
+            t48,
+            t49,
+            t50,
+            t51,
+            t52,
+            t54,
+            t55,
+            t56,
+            t57,
+            t58,
+            t59,
+            t60,
+            t61,
+            t62,
+            t63,
+            t64,
+            t65,
+            t66,
+            t67,
+            t68,
+            t69,
+            t70,
+            t71,
+            t72,
+            t73,
+            t74,
+            t75,
+            t77,
+            t78,
+            t79,
+            t80,
+            t81,
+            t82,
+            t83,
+            t84,
+            t85,
+            t86,
+            t88,
+            t89,
+            t90,
+            t91,
+            t92,
+            t93,
+            t95,
+            t96,
+            t97,
+            t98,
+            t99,
+            t100,
+            t102,
+            t103,
+            t104,
+            t105,
+            t106,
+            t107,
+            t109,
+            t110,
+            t111,
+            t112,
+            t113,
+            t114,
+            t115,
+            t116,
+            t117,
+            t118,
+            t119,
+            t120,
+            t121,
+            t122,
+            t123,
+            t124,
+            t125,
+            t126,
+            t127,
+            t128,
+            t129,
+            t130,
+            t131,
+            t132,
+            t133,
+            t134,
+            t135,
+            t136,
+            t137,
+            t138,
+            t139,
+            t140,
+            t141,
+            t142,
+            t143,
+            t145,
+            t147,
+            t148,
+            t149,
+            t150,
+            t151,
+            t152,
+            t153,
+            t154,
+            t155,
+            t156,
+            t157,
+            t158,
+            t159,
+            t160,
+            t161,
+            t162,
+            t163,
+            t164,
+            t165,
+            t166,
+            t167,
+            t168,
+            t169,
+            t170,
+            t171,
+            t172,
+            t173,
+            t174,
+            t175,
+            t176,
+            t177,
+            t178,
+            t179,
+            t180,
+            t181,
+            t182,
+            t183,
+            t184,
+            t185,
+            t186,
+            t187,
+            t188,
+            t189,
+            t190,
+            t191,
+            t192,
+            t193,
+            t194,
+            t195,
+            t196,
+            t197,
+            t198,
+            t199,
+            t200,
+            t201,
+            t202,
+            t203,
+            t204,
+            t205,
+            t206,
+            t207,
+            t208,
+            t209,
+            t210,
+            t211,
+            t212,
+            t213,
+            t214,
+            t215,
+            t216,
+            t217,
+            t218,
+            t219,
+            t220,
+            t221,
+            t222,
+            t223,
+            t224,
+            t225,
+            t226,
+            t227,
+            t228,
+            t229,
+            t231,
+            t233,
+            t234,
+            t235,
+            t236,
+            t237,
+            t238,
+            t239,
+            t240,
+            t241,
+            t242,
+            t243,
+            t244,
+            t245,
+            t246,
+            t247,
+            t248,
+            t249,
+            t250,
+            t252,
+            t253,
+            t255,
+            t256,
+            t257,
+            t258,
+            t259,
+            t260,
+            t261,
+            t262,
+            t264,
+            t265,
+            t266,
+            t267,
+            t268,
+            t269,
+            t270,
+            t271,
+            t272,
+            t273,
+            t274,
+            t275,
+            t276,
+            t278,
+            t279,
+            t280,
+            t281,
+            t282,
+            t283,
+            t284,
+            t285,
+            t286,
+            t287,
+            t288,
+            t289,
+            t290,
+            t291,
+            t292,
+            t293,
+            t294,
+            t295,
+            t296,
+            t297,
+            t298,
+            t299,
+            t300,
+            t301,
+            t302,
+            t303,
+            t304,
+            t305,
+            t306,
+            t307,
+            t308,
+            t309,
+            t310,
+            t311,
+            t312,
+            t313,
+            t314,
+            t315,
+            t316,
+            t317,
+            t318,
+            t319,
+            t320,
+            t321,
+            t322,
+            t323,
+            t324,
+            t325,
+            t326,
+            t327,
+            t328,
+        );
+        t2 = a0 * k.k27;
+        t5 = a3 * c3;
+        t7 = t5 * k.k28;
+        t10 = u3 * s3;
+        t11 = u3 * t10;
+        t12 = k.k28 * t11;
+        t13 = t7 - t12;
+        t14 = t2 + t13;
+        t16 = c3 * k.k28;
+        t17 = k.k27 + t16;
+        t18 = a2 * t17;
+        t20 = t18 * s1;
+        t21 = t14 + t20;
+        t23 = c3 * k.k29;
+        t25 = t23 + k.k30;
+        t27 = t25 * u1;
+        t29 = t27 * c1;
+        t31 = k.k28 * u2;
+        t32 = u3 * s1;
+        t33 = k.k29 * t32;
+        t34 = t31 + t33;
+        t35 = s3 * t34;
+        t36 = t29 - t35;
+        t37 = u2 * t36;
+        t38 = t21 + t37;
+        t40 = t38 * c2;
+        t41 = s3 * a2;
+        t42 = k.k28 * t41;
+        t44 = k.k27 * u0;
+        t45 = c3 * u3;
+        t46 = k.k29 * t45;
+        t47 = t44 + t46;
+        t48 = u2 * t47;
+        t49 = t42 + t48;
+        t50 = s3 * u1;
+        t51 = u3 * t50;
+        t52 = k.k29 * t51;
+        t54 = t17 * a1;
+        t55 = t54 - t52;
+        t56 = c1 * t55;
+        t57 = t56 - t49;
+        t58 = u2 * u2;
+        t59 = k.k27 * t58;
+        t60 = u1 * u1;
+        t61 = k.k27 * t60;
+        t62 = a3 * s3;
+        t63 = k.k28 * t62;
+        t64 = t61 + t63;
+        t65 = t59 + t64;
+        t66 = u3 * u3;
+        t67 = k.k28 * t66;
+        t68 = k.k28 * t58;
+        t69 = k.k28 * t60;
+        t70 = t68 + t69;
+        t71 = t67 + t70;
+        t72 = c3 * t71;
+        t73 = t65 + t72;
+        t74 = s1 * t73;
+        t75 = t57 - t74;
+        t77 = t75 * s2;
+        t78 = t40 + t77;
+        t79 = t38 * s2;
+        t80 = t52 - t54;
+        t81 = c1 * t80;
+        t82 = t49 + t81;
+        t83 = t74 + t82;
+        t84 = c2 * t83;
+        t85 = t79 + t84;
+        t86 = s1 * t80;
+        t88 = t86 + k.k31;
+        t89 = t67 + t69;
+        t90 = c3 * t89;
+        t91 = t64 + t90;
+        t92 = c1 * t91;
+        t93 = t88 - t92;
+        t95 = a0 * k.k32;
+        t96 = t13 + t95;
+        t97 = t16 + k.k32;
+        t98 = a2 * t97;
+        t99 = s1 * t98;
+        t100 = t96 + t99;
+        t102 = t23 + k.k33;
+        t103 = u1 * t102;
+        t104 = c1 * t103;
+        t105 = t104 - t35;
+        t106 = u2 * t105;
+        t107 = t100 + t106;
+        t109 = s1 * k.k34;
+        t110 = t52 + t109;
+        t111 = a1 * t97;
+        t112 = t110 - t111;
+        t113 = u0 * k.k32;
+        t114 = t46 + t113;
+        t115 = u2 * t97;
+        t116 = s1 * t115;
+        t117 = t114 + t116;
+        t118 = u2 * t117;
+        t119 = t42 + t118;
+        t120 = c1 * t119;
+        t121 = t112 + t120;
+        t122 = t60 * k.k32;
+        t123 = c1 * k.k34;
+        t124 = t123 - t122;
+        t125 = t124 - t90;
+        t126 = a3 * k.k28;
+        t127 = a2 * s1;
+        t128 = k.k28 * t127;
+        t129 = t126 + t128;
+        t130 = s3 * t129;
+        t131 = t125 - t130;
+        t132 = s1 * t114;
+        t133 = c1 * t97;
+        t134 = c1 * t133;
+        t135 = t134 - t97;
+        t136 = u2 * t135;
+        t137 = t136 - t132;
+        t138 = u2 * t137;
+        t139 = t131 + t138;
+        t140 = s1 * s2;
+        t141 = c3 * t140;
+        t142 = s3 * c2;
+        t143 = t141 + t142;
+        t145 = t143 * k.k35;
+        t147 = t140 * k.k23;
+        t148 = t145 + t147;
+        t149 = t148 - t147;
+        t150 = s1 * u2;
+        t151 = u3 + t150;
+        t152 = k.k35 * t151;
+        t153 = t151 * t152;
+        t154 = c1 * u2;
+        t155 = s3 * t154;
+        t156 = c3 * u1;
+        t157 = t156 - t155;
+        t158 = k.k35 * t157;
+        t159 = t157 * t158;
+        t160 = t153 + t159;
+        t161 = k.k23 * t150;
+        t162 = t150 * t161;
+        t163 = u1 * k.k23;
+        t164 = u1 * t163;
+        t165 = t162 + t164;
+        t166 = u2 * c2;
+        t167 = k.k23 * t166;
+        t168 = u0 * t167;
+        t169 = s2 * k.k23;
+        t170 = a0 * t169;
+        t171 = t168 + t170;
+        t172 = c2 * t171;
+        t173 = u2 * s2;
+        t174 = k.k23 * t173;
+        t175 = u0 * t174;
+        t176 = c2 * k.k23;
+        t177 = a0 * t176;
+        t178 = t177 - t175;
+        t179 = s2 * t178;
+        t180 = t172 - t179;
+        t181 = s1 * t180;
+        t182 = t165 + t181;
+        t183 = c3 * t182;
+        t184 = u1 * t154;
+        t185 = t127 + t184;
+        t186 = k.k23 * t185;
+        t187 = s2 * t171;
+        t188 = c2 * t178;
+        t189 = t187 + t188;
+        t190 = t186 + t189;
+        t191 = t154 * t163;
+        t192 = t190 + t191;
+        t193 = s3 * t192;
+        t194 = t193 - t183;
+        t195 = t194 - t160;
+        t196 = c3 * c1;
+        t197 = t195 * t196;
+        t198 = c3 * t154;
+        t199 = t50 + t198;
+        t200 = u3 * t199;
+        t201 = u1 * t150;
+        t202 = a2 * c1;
+        t203 = t202 - t201;
+        t204 = s3 * t203;
+        t205 = c3 * a1;
+        t206 = t205 - t204;
+        t207 = t206 - t200;
+        t208 = k.k35 * t207;
+        t209 = a1 * k.k23;
+        t210 = c1 * t180;
+        t211 = t210 - t209;
+        t212 = t154 * t161;
+        t213 = t211 + t212;
+        t214 = t213 - t208;
+        t215 = t152 * t199;
+        t216 = t214 + t215;
+        t217 = s1 * t216;
+        t218 = a3 + t185;
+        t219 = k.k35 * t218;
+        t220 = s3 * t182;
+        t221 = c3 * t192;
+        t222 = t220 + t221;
+        t223 = t219 + t222;
+        t224 = t158 * t199;
+        t225 = t223 + t224;
+        t226 = s3 * c1;
+        t227 = t225 * t226;
+        t228 = t217 - t227;
+        t229 = t197 + t228;
+        t231 = t229 + k.k36;
+        t233 = t231 * k.k37;
+        t234 = t149 * t233;
+        t235 = c1 * k.k23;
+        t236 = k.k35 * t196;
+        t237 = t235 + t236;
+        t238 = t237 - t235;
+        t239 = t143 * t195;
+        t240 = c1 * s2;
+        t241 = t216 * t240;
+        t242 = s3 * t140;
+        t243 = c3 * c2;
+        t244 = t243 - t242;
+        t245 = t225 * t244;
+        t246 = t245 - t241;
+        t247 = t239 + t246;
+        t248 = k.k37 * t247;
+        t249 = t238 * t248;
+        t250 = t249 - t234;
+        t252 = t157 * k.k38;
+        t253 = t151 * t252;
+        t255 = t151 * k.k39;
+        t256 = t157 * t255;
+        t257 = t256 - t253;
+        t258 = u3 * t157;
+        t259 = c3 * t203;
+        t260 = s3 * a1;
+        t261 = t259 + t260;
+        t262 = t258 + t261;
+        t264 = t262 * k.k40;
+        t265 = t257 + t264;
+        t266 = s1 * c2;
+        t267 = c3 * t266;
+        t268 = s3 * s2;
+        t269 = t268 - t267;
+        t270 = t265 * t269;
+        t271 = t199 * k.k40;
+        t272 = t157 * t271;
+        t273 = t199 * t252;
+        t274 = t273 - t272;
+        t275 = t218 * k.k39;
+        t276 = t274 + t275;
+        t278 = t276 + tau0;
+        t279 = c1 * c2;
+        t280 = t278 * t279;
+        t281 = t199 * t255;
+        t282 = t151 * t271;
+        t283 = t282 - t281;
+        t284 = t207 * k.k38;
+        t285 = t283 + t284;
+        t286 = s3 * t266;
+        t287 = c3 * s2;
+        t288 = t286 + t287;
+        t289 = t285 * t288;
+        t290 = t280 + t289;
+        t291 = t270 + t290;
+        t292 = t250 + t291;
+        t293 = s2 * t292;
+        t294 = t195 * t269;
+        t295 = t216 * t279;
+        t296 = t225 * t288;
+        t297 = t295 + t296;
+        t298 = t294 + t297;
+        t299 = k.k37 * t298;
+        t300 = t238 * t299;
+        t301 = k.k35 * t269;
+        t302 = k.k23 * t266;
+        t303 = t301 - t302;
+        t304 = t302 + t303;
+        t305 = t233 * t304;
+        t306 = t305 - t300;
+        t307 = t143 * t265;
+        t308 = t240 * t278;
+        t309 = t244 * t285;
+        t310 = t309 - t308;
+        t311 = t307 + t310;
+        t312 = t306 + t311;
+        t313 = c2 * t312;
+        t314 = t293 + t313;
+        t315 = t248 * t304;
+        t316 = t149 * t299;
+        t317 = t316 - t315;
+        t318 = t196 * t265;
+        t319 = s1 * t278;
+        t320 = t226 * t285;
+        t321 = t319 - t320;
+        t322 = t318 + t321;
+        t323 = t317 + t322;
+        t324 = c1 * t323;
+        t325 = t266 * t292;
+        t326 = t140 * t312;
+        t327 = t326 - t325;
+        t328 = t324 + t327;
+        [t78, t85, t93, t107, t121, t139, t314, t328]
     }
 }
 impl crate::Dynamics<DOF, INPUTS> for Model {
@@ -1745,9 +2250,10 @@ impl crate::Dynamics<DOF, INPUTS> for Model {
         q: &[f64; DOF],
         u: &[f64; DOF],
         udot: &[f64; DOF],
+        tau: &[f64; INPUTS],
         out: &mut [f64],
     ) {
-        for (o, v) in out.iter_mut().zip(Model::reactions(self, q, u, udot)) {
+        for (o, v) in out.iter_mut().zip(Model::reactions(self, q, u, udot, tau)) {
             *o = v;
         }
     }
@@ -1756,8 +2262,9 @@ impl crate::Dynamics<DOF, INPUTS> for Model {
         q: &[f64; DOF],
         u: &[f64; DOF],
         udot: &[f64; DOF],
+        tau: &[f64; INPUTS],
     ) -> Option<[f64; 3]> {
-        let r = Model::reactions(self, q, u, udot);
+        let r = Model::reactions(self, q, u, udot, tau);
         Some([r[0usize], r[1usize], r[2usize]])
     }
 }
@@ -1765,7 +2272,7 @@ impl crate::Dynamics<DOF, INPUTS> for Model {
 /// functions as the f64 [`Model`], with the parameter-only constants
 /// computed in f64 at [`Model::new`] and rounded once.
 pub mod f32 {
-    use super::{Params, DOF, INPUTS};
+    use super::{Params, DOF, INPUTS, REACTIONS};
     use crate::Error;
     #[derive(Clone, Copy, Debug, PartialEq)]
     struct Constants {
@@ -1804,6 +2311,12 @@ pub mod f32 {
         k32: f32,
         k33: f32,
         k34: f32,
+        k35: f32,
+        k36: f32,
+        k37: f32,
+        k38: f32,
+        k39: f32,
+        k40: f32,
         inv0: f32,
     }
     /// The single-precision model.
@@ -1852,6 +2365,12 @@ pub mod f32 {
                 k32: m.k.k32 as f32,
                 k33: m.k.k33 as f32,
                 k34: m.k.k34 as f32,
+                k35: m.k.k35 as f32,
+                k36: m.k.k36 as f32,
+                k37: m.k.k37 as f32,
+                k38: m.k.k38 as f32,
+                k39: m.k.k39 as f32,
+                k40: m.k.k40 as f32,
                 inv0: m.k.inv0 as f32,
             };
             Ok(Model { p, k })
@@ -2438,6 +2957,624 @@ pub mod f32 {
             let t6 = u0 * s2;
             let t7 = k.k23 * t6;
             [t4, t7]
+        }
+        /// The reaction forces and moments of [`super::Model::reactions`].
+        #[inline]
+        pub fn reactions(
+            &self,
+            q: &[f32; DOF],
+            u: &[f32; DOF],
+            udot: &[f32; DOF],
+            tau: &[f32; INPUTS],
+        ) -> [f32; REACTIONS.len()] {
+            let k = &self.k;
+            let [_, q1, q2, q3] = *q;
+            let ((s1, c1), (s2, c2)) = crate::trig::sin_cos2_f32(q1, q2);
+            let (s3, c3) = crate::trig::sin_cos_f32(q3);
+            let [u0, u1, u2, u3] = *u;
+            let [a0, a1, a2, a3] = *udot;
+            let [tau0] = *tau;
+            let (
+                t2,
+                t5,
+                t7,
+                t10,
+                t11,
+                t12,
+                t13,
+                t14,
+                t16,
+                t17,
+                t18,
+                t20,
+                t21,
+                t23,
+                t25,
+                t27,
+                t29,
+                t31,
+                t32,
+                t33,
+                t34,
+                t35,
+                t36,
+                t37,
+                t38,
+                t40,
+                t41,
+                t42,
+                t44,
+                t45,
+                t46,
+                t47,
+                t48,
+                t49,
+                t50,
+                t51,
+                t52,
+                t54,
+                t55,
+                t56,
+                t57,
+                t58,
+                t59,
+                t60,
+                t61,
+                t62,
+                t63,
+                t64,
+                t65,
+                t66,
+                t67,
+                t68,
+                t69,
+                t70,
+                t71,
+                t72,
+                t73,
+                t74,
+                t75,
+                t77,
+                t78,
+                t79,
+                t80,
+                t81,
+                t82,
+                t83,
+                t84,
+                t85,
+                t86,
+                t88,
+                t89,
+                t90,
+                t91,
+                t92,
+                t93,
+                t95,
+                t96,
+                t97,
+                t98,
+                t99,
+                t100,
+                t102,
+                t103,
+                t104,
+                t105,
+                t106,
+                t107,
+                t109,
+                t110,
+                t111,
+                t112,
+                t113,
+                t114,
+                t115,
+                t116,
+                t117,
+                t118,
+                t119,
+                t120,
+                t121,
+                t122,
+                t123,
+                t124,
+                t125,
+                t126,
+                t127,
+                t128,
+                t129,
+                t130,
+                t131,
+                t132,
+                t133,
+                t134,
+                t135,
+                t136,
+                t137,
+                t138,
+                t139,
+                t140,
+                t141,
+                t142,
+                t143,
+                t145,
+                t147,
+                t148,
+                t149,
+                t150,
+                t151,
+                t152,
+                t153,
+                t154,
+                t155,
+                t156,
+                t157,
+                t158,
+                t159,
+                t160,
+                t161,
+                t162,
+                t163,
+                t164,
+                t165,
+                t166,
+                t167,
+                t168,
+                t169,
+                t170,
+                t171,
+                t172,
+                t173,
+                t174,
+                t175,
+                t176,
+                t177,
+                t178,
+                t179,
+                t180,
+                t181,
+                t182,
+                t183,
+                t184,
+                t185,
+                t186,
+                t187,
+                t188,
+                t189,
+                t190,
+                t191,
+                t192,
+                t193,
+                t194,
+                t195,
+                t196,
+                t197,
+                t198,
+                t199,
+                t200,
+                t201,
+                t202,
+                t203,
+                t204,
+                t205,
+                t206,
+                t207,
+                t208,
+                t209,
+                t210,
+                t211,
+                t212,
+                t213,
+                t214,
+                t215,
+                t216,
+                t217,
+                t218,
+                t219,
+                t220,
+                t221,
+                t222,
+                t223,
+                t224,
+                t225,
+                t226,
+                t227,
+                t228,
+                t229,
+                t231,
+                t233,
+                t234,
+                t235,
+                t236,
+                t237,
+                t238,
+                t239,
+                t240,
+                t241,
+                t242,
+                t243,
+                t244,
+                t245,
+                t246,
+                t247,
+                t248,
+                t249,
+                t250,
+                t252,
+                t253,
+                t255,
+                t256,
+                t257,
+                t258,
+                t259,
+                t260,
+                t261,
+                t262,
+                t264,
+                t265,
+                t266,
+                t267,
+                t268,
+                t269,
+                t270,
+                t271,
+                t272,
+                t273,
+                t274,
+                t275,
+                t276,
+                t278,
+                t279,
+                t280,
+                t281,
+                t282,
+                t283,
+                t284,
+                t285,
+                t286,
+                t287,
+                t288,
+                t289,
+                t290,
+                t291,
+                t292,
+                t293,
+                t294,
+                t295,
+                t296,
+                t297,
+                t298,
+                t299,
+                t300,
+                t301,
+                t302,
+                t303,
+                t304,
+                t305,
+                t306,
+                t307,
+                t308,
+                t309,
+                t310,
+                t311,
+                t312,
+                t313,
+                t314,
+                t315,
+                t316,
+                t317,
+                t318,
+                t319,
+                t320,
+                t321,
+                t322,
+                t323,
+                t324,
+                t325,
+                t326,
+                t327,
+                t328,
+            );
+            t2 = a0 * k.k27;
+            t5 = a3 * c3;
+            t7 = t5 * k.k28;
+            t10 = u3 * s3;
+            t11 = u3 * t10;
+            t12 = k.k28 * t11;
+            t13 = t7 - t12;
+            t14 = t2 + t13;
+            t16 = c3 * k.k28;
+            t17 = k.k27 + t16;
+            t18 = a2 * t17;
+            t20 = t18 * s1;
+            t21 = t14 + t20;
+            t23 = c3 * k.k29;
+            t25 = t23 + k.k30;
+            t27 = t25 * u1;
+            t29 = t27 * c1;
+            t31 = k.k28 * u2;
+            t32 = u3 * s1;
+            t33 = k.k29 * t32;
+            t34 = t31 + t33;
+            t35 = s3 * t34;
+            t36 = t29 - t35;
+            t37 = u2 * t36;
+            t38 = t21 + t37;
+            t40 = t38 * c2;
+            t41 = s3 * a2;
+            t42 = k.k28 * t41;
+            t44 = k.k27 * u0;
+            t45 = c3 * u3;
+            t46 = k.k29 * t45;
+            t47 = t44 + t46;
+            t48 = u2 * t47;
+            t49 = t42 + t48;
+            t50 = s3 * u1;
+            t51 = u3 * t50;
+            t52 = k.k29 * t51;
+            t54 = t17 * a1;
+            t55 = t54 - t52;
+            t56 = c1 * t55;
+            t57 = t56 - t49;
+            t58 = u2 * u2;
+            t59 = k.k27 * t58;
+            t60 = u1 * u1;
+            t61 = k.k27 * t60;
+            t62 = a3 * s3;
+            t63 = k.k28 * t62;
+            t64 = t61 + t63;
+            t65 = t59 + t64;
+            t66 = u3 * u3;
+            t67 = k.k28 * t66;
+            t68 = k.k28 * t58;
+            t69 = k.k28 * t60;
+            t70 = t68 + t69;
+            t71 = t67 + t70;
+            t72 = c3 * t71;
+            t73 = t65 + t72;
+            t74 = s1 * t73;
+            t75 = t57 - t74;
+            t77 = t75 * s2;
+            t78 = t40 + t77;
+            t79 = t38 * s2;
+            t80 = t52 - t54;
+            t81 = c1 * t80;
+            t82 = t49 + t81;
+            t83 = t74 + t82;
+            t84 = c2 * t83;
+            t85 = t79 + t84;
+            t86 = s1 * t80;
+            t88 = t86 + k.k31;
+            t89 = t67 + t69;
+            t90 = c3 * t89;
+            t91 = t64 + t90;
+            t92 = c1 * t91;
+            t93 = t88 - t92;
+            t95 = a0 * k.k32;
+            t96 = t13 + t95;
+            t97 = t16 + k.k32;
+            t98 = a2 * t97;
+            t99 = s1 * t98;
+            t100 = t96 + t99;
+            t102 = t23 + k.k33;
+            t103 = u1 * t102;
+            t104 = c1 * t103;
+            t105 = t104 - t35;
+            t106 = u2 * t105;
+            t107 = t100 + t106;
+            t109 = s1 * k.k34;
+            t110 = t52 + t109;
+            t111 = a1 * t97;
+            t112 = t110 - t111;
+            t113 = u0 * k.k32;
+            t114 = t46 + t113;
+            t115 = u2 * t97;
+            t116 = s1 * t115;
+            t117 = t114 + t116;
+            t118 = u2 * t117;
+            t119 = t42 + t118;
+            t120 = c1 * t119;
+            t121 = t112 + t120;
+            t122 = t60 * k.k32;
+            t123 = c1 * k.k34;
+            t124 = t123 - t122;
+            t125 = t124 - t90;
+            t126 = a3 * k.k28;
+            t127 = a2 * s1;
+            t128 = k.k28 * t127;
+            t129 = t126 + t128;
+            t130 = s3 * t129;
+            t131 = t125 - t130;
+            t132 = s1 * t114;
+            t133 = c1 * t97;
+            t134 = c1 * t133;
+            t135 = t134 - t97;
+            t136 = u2 * t135;
+            t137 = t136 - t132;
+            t138 = u2 * t137;
+            t139 = t131 + t138;
+            t140 = s1 * s2;
+            t141 = c3 * t140;
+            t142 = s3 * c2;
+            t143 = t141 + t142;
+            t145 = t143 * k.k35;
+            t147 = t140 * k.k23;
+            t148 = t145 + t147;
+            t149 = t148 - t147;
+            t150 = s1 * u2;
+            t151 = u3 + t150;
+            t152 = k.k35 * t151;
+            t153 = t151 * t152;
+            t154 = c1 * u2;
+            t155 = s3 * t154;
+            t156 = c3 * u1;
+            t157 = t156 - t155;
+            t158 = k.k35 * t157;
+            t159 = t157 * t158;
+            t160 = t153 + t159;
+            t161 = k.k23 * t150;
+            t162 = t150 * t161;
+            t163 = u1 * k.k23;
+            t164 = u1 * t163;
+            t165 = t162 + t164;
+            t166 = u2 * c2;
+            t167 = k.k23 * t166;
+            t168 = u0 * t167;
+            t169 = s2 * k.k23;
+            t170 = a0 * t169;
+            t171 = t168 + t170;
+            t172 = c2 * t171;
+            t173 = u2 * s2;
+            t174 = k.k23 * t173;
+            t175 = u0 * t174;
+            t176 = c2 * k.k23;
+            t177 = a0 * t176;
+            t178 = t177 - t175;
+            t179 = s2 * t178;
+            t180 = t172 - t179;
+            t181 = s1 * t180;
+            t182 = t165 + t181;
+            t183 = c3 * t182;
+            t184 = u1 * t154;
+            t185 = t127 + t184;
+            t186 = k.k23 * t185;
+            t187 = s2 * t171;
+            t188 = c2 * t178;
+            t189 = t187 + t188;
+            t190 = t186 + t189;
+            t191 = t154 * t163;
+            t192 = t190 + t191;
+            t193 = s3 * t192;
+            t194 = t193 - t183;
+            t195 = t194 - t160;
+            t196 = c3 * c1;
+            t197 = t195 * t196;
+            t198 = c3 * t154;
+            t199 = t50 + t198;
+            t200 = u3 * t199;
+            t201 = u1 * t150;
+            t202 = a2 * c1;
+            t203 = t202 - t201;
+            t204 = s3 * t203;
+            t205 = c3 * a1;
+            t206 = t205 - t204;
+            t207 = t206 - t200;
+            t208 = k.k35 * t207;
+            t209 = a1 * k.k23;
+            t210 = c1 * t180;
+            t211 = t210 - t209;
+            t212 = t154 * t161;
+            t213 = t211 + t212;
+            t214 = t213 - t208;
+            t215 = t152 * t199;
+            t216 = t214 + t215;
+            t217 = s1 * t216;
+            t218 = a3 + t185;
+            t219 = k.k35 * t218;
+            t220 = s3 * t182;
+            t221 = c3 * t192;
+            t222 = t220 + t221;
+            t223 = t219 + t222;
+            t224 = t158 * t199;
+            t225 = t223 + t224;
+            t226 = s3 * c1;
+            t227 = t225 * t226;
+            t228 = t217 - t227;
+            t229 = t197 + t228;
+            t231 = t229 + k.k36;
+            t233 = t231 * k.k37;
+            t234 = t149 * t233;
+            t235 = c1 * k.k23;
+            t236 = k.k35 * t196;
+            t237 = t235 + t236;
+            t238 = t237 - t235;
+            t239 = t143 * t195;
+            t240 = c1 * s2;
+            t241 = t216 * t240;
+            t242 = s3 * t140;
+            t243 = c3 * c2;
+            t244 = t243 - t242;
+            t245 = t225 * t244;
+            t246 = t245 - t241;
+            t247 = t239 + t246;
+            t248 = k.k37 * t247;
+            t249 = t238 * t248;
+            t250 = t249 - t234;
+            t252 = t157 * k.k38;
+            t253 = t151 * t252;
+            t255 = t151 * k.k39;
+            t256 = t157 * t255;
+            t257 = t256 - t253;
+            t258 = u3 * t157;
+            t259 = c3 * t203;
+            t260 = s3 * a1;
+            t261 = t259 + t260;
+            t262 = t258 + t261;
+            t264 = t262 * k.k40;
+            t265 = t257 + t264;
+            t266 = s1 * c2;
+            t267 = c3 * t266;
+            t268 = s3 * s2;
+            t269 = t268 - t267;
+            t270 = t265 * t269;
+            t271 = t199 * k.k40;
+            t272 = t157 * t271;
+            t273 = t199 * t252;
+            t274 = t273 - t272;
+            t275 = t218 * k.k39;
+            t276 = t274 + t275;
+            t278 = t276 + tau0;
+            t279 = c1 * c2;
+            t280 = t278 * t279;
+            t281 = t199 * t255;
+            t282 = t151 * t271;
+            t283 = t282 - t281;
+            t284 = t207 * k.k38;
+            t285 = t283 + t284;
+            t286 = s3 * t266;
+            t287 = c3 * s2;
+            t288 = t286 + t287;
+            t289 = t285 * t288;
+            t290 = t280 + t289;
+            t291 = t270 + t290;
+            t292 = t250 + t291;
+            t293 = s2 * t292;
+            t294 = t195 * t269;
+            t295 = t216 * t279;
+            t296 = t225 * t288;
+            t297 = t295 + t296;
+            t298 = t294 + t297;
+            t299 = k.k37 * t298;
+            t300 = t238 * t299;
+            t301 = k.k35 * t269;
+            t302 = k.k23 * t266;
+            t303 = t301 - t302;
+            t304 = t302 + t303;
+            t305 = t233 * t304;
+            t306 = t305 - t300;
+            t307 = t143 * t265;
+            t308 = t240 * t278;
+            t309 = t244 * t285;
+            t310 = t309 - t308;
+            t311 = t307 + t310;
+            t312 = t306 + t311;
+            t313 = c2 * t312;
+            t314 = t293 + t313;
+            t315 = t248 * t304;
+            t316 = t149 * t299;
+            t317 = t316 - t315;
+            t318 = t196 * t265;
+            t319 = s1 * t278;
+            t320 = t226 * t285;
+            t321 = t319 - t320;
+            t322 = t318 + t321;
+            t323 = t317 + t322;
+            t324 = c1 * t323;
+            t325 = t266 * t292;
+            t326 = t140 * t312;
+            t327 = t326 - t325;
+            t328 = t324 + t327;
+            [t78, t85, t93, t107, t121, t139, t314, t328]
         }
     }
 }

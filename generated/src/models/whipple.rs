@@ -17,7 +17,7 @@ pub const COORDINATES: [&str; DOF] = [
 ];
 /// The inputs' names, in order.
 pub const INPUT_NAMES: [&str; INPUTS] = ["lean_torque", "steer_torque"];
-/// Names of the reaction force components that [`Model::reactions`] returns.
+/// None: a wheel's contact closes a loop, so a joint's subtree also feels the contact forces (see [`Model::constraint_forces`]).
 pub const REACTIONS: [&str; 0usize] = [];
 /// Model parameters: the thesis' symbols in snake case.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -258,7 +258,7 @@ struct Constants {
     inv3: f64,
     inv5: f64,
 }
-/// Operation counts of the generated functions: `mass_matrix`: 539 operations: 210 adds/subs, 325 muls, 0 negs, 4 sin_cos; `coriolis`: 617 operations: 241 adds/subs, 372 muls, 0 negs, 4 sin_cos; `gravity`: 92 operations: 32 adds/subs, 57 muls, 0 negs, 3 sin_cos; `generalized_forces`: 61 operations: 19 adds/subs, 39 muls, 0 negs, 3 sin_cos; `mass_and_rhs`: 1088 operations: 433 adds/subs, 649 muls, 2 negs, 4 sin_cos; `holonomic`: 37 operations: 12 adds/subs, 21 muls, 0 negs, 3 sin_cos, 1 divs/sqrts; `holonomic_jacobian`: 39 operations: 11 adds/subs, 23 muls, 0 negs, 3 sin_cos, 2 divs/sqrts; `constraint_matrix`: 175 operations: 60 adds/subs, 108 muls, 1 negs, 4 sin_cos, 2 divs/sqrts; `constraint_bias`: 284 operations: 102 adds/subs, 176 muls, 0 negs, 4 sin_cos, 2 divs/sqrts; `constrained_terms`: 1216 operations: 485 adds/subs, 722 muls, 3 negs, 4 sin_cos, 2 divs/sqrts; `energy`: 345 operations: 127 adds/subs, 214 muls, 0 negs, 4 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `rhs_jacobian`: 3756 operations: 1594 adds/subs, 2114 muls, 44 negs, 4 sin_cos; `mass_matrix_derivative`: 1801 operations: 736 adds/subs, 1061 muls, 0 negs, 4 sin_cos; `reactions`: 0 operations: 0 adds/subs, 0 muls, 0 negs, 0 sin_cos.
+/// Operation counts of the generated functions: `mass_matrix`: 539 operations: 210 adds/subs, 325 muls, 0 negs, 4 sin_cos; `coriolis`: 617 operations: 241 adds/subs, 372 muls, 0 negs, 4 sin_cos; `gravity`: 92 operations: 32 adds/subs, 57 muls, 0 negs, 3 sin_cos; `generalized_forces`: 61 operations: 19 adds/subs, 39 muls, 0 negs, 3 sin_cos; `mass_and_rhs`: 1088 operations: 433 adds/subs, 649 muls, 2 negs, 4 sin_cos; `holonomic`: 37 operations: 12 adds/subs, 21 muls, 0 negs, 3 sin_cos, 1 divs/sqrts; `holonomic_jacobian`: 39 operations: 11 adds/subs, 23 muls, 0 negs, 3 sin_cos, 2 divs/sqrts; `constraint_matrix`: 175 operations: 60 adds/subs, 108 muls, 1 negs, 4 sin_cos, 2 divs/sqrts; `constraint_bias`: 284 operations: 102 adds/subs, 176 muls, 0 negs, 4 sin_cos, 2 divs/sqrts; `constrained_terms`: 1216 operations: 485 adds/subs, 722 muls, 3 negs, 4 sin_cos, 2 divs/sqrts; `energy`: 345 operations: 127 adds/subs, 214 muls, 0 negs, 4 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `rhs_jacobian`: 3756 operations: 1594 adds/subs, 2114 muls, 44 negs, 4 sin_cos; `mass_matrix_derivative`: 1801 operations: 736 adds/subs, 1061 muls, 0 negs, 4 sin_cos.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Model {
     p: Params,
@@ -20630,19 +20630,6 @@ impl Model {
             [0f64, t1843, t1846, t1851, 0f64, 0f64],
         ]
     }
-    /// Reaction forces: none (a wheel's contact closes a loop, so a joint's subtree also feels that contact's force).
-    #[inline]
-    pub fn reactions(
-        &self,
-        q: &[f64; DOF],
-        u: &[f64; DOF],
-        udot: &[f64; DOF],
-    ) -> [f64; REACTIONS.len()] {
-        let _ = q;
-        let _ = u;
-        let _ = udot;
-        []
-    }
 }
 impl crate::Dynamics<DOF, INPUTS> for Model {
     const NAME: &'static str = "whipple";
@@ -20741,19 +20728,19 @@ impl crate::Dynamics<DOF, INPUTS> for Model {
         q: &[f64; DOF],
         u: &[f64; DOF],
         udot: &[f64; DOF],
+        tau: &[f64; INPUTS],
         out: &mut [f64],
     ) {
-        for (o, v) in out.iter_mut().zip(Model::reactions(self, q, u, udot)) {
-            *o = v;
-        }
+        let _ = (q, u, udot, tau, out);
     }
     fn contact_force(
         &self,
         q: &[f64; DOF],
         u: &[f64; DOF],
         udot: &[f64; DOF],
+        tau: &[f64; INPUTS],
     ) -> Option<[f64; 3]> {
-        let _ = (q, u, udot);
+        let _ = (q, u, udot, tau);
         None
     }
     const DEPENDENT: &'static [usize] = &Model::DEPENDENT;
