@@ -1,39 +1,41 @@
-//! Symbolic derivation of the equations of motion of the thesis' unicycle models.
+//! Symbolic derivation of the equations of motion of the thesis' unicycle models, and of
+//! any mechanism written in the same model language.
 //!
-//! A model file ([`model`]) describes frames, bodies and rolling constraints; the derivation
-//! builds the transforms (`kinematics`), Lagrange's equations (`lagrange`) and Newton–Euler
-//! ([`newton_euler`](mod@newton_euler)) and hands back backend-neutral polynomials ([`ir`]). Symbolica does the
-//! algebra on one worker thread at a time (`cas`); nothing of it leaks into the results, and
-//! the modules that hold Symbolica values are private, so that no caller can create one on
-//! another thread (which would abort a restricted Symbolica).
+//! The pipeline has one folder per stage: the model language (`language/`: [`model`],
+//! [`expr`], [`loader`]), kinematics (`kinematics/`: frame products in Symbolica, [`pose`]
+//! numerically), the two methods (`methods/`: Lagrange, [`newton_euler`](mod@newton_euler),
+//! both on a graph in [`structured`], the wheels' [`constrained`] rows), the checks that they
+//! agree (`checks/`: [`identity`]) and the outputs (`outputs/`: the one IR [`lowered`] for code
+//! generation, [`docs`], [`latex`], [`output`]), over the algebra both compute in
+//! (`algebra/`: backend-neutral polynomials [`ir`], the expression [`graph`]). Symbolica does
+//! the algebra on one worker thread at a time (`cas`); nothing of it leaks into the results,
+//! and the modules that hold Symbolica values are private, so that no caller can create one
+//! on another thread (which would abort a restricted Symbolica).
 // Matrix code indexes rows and columns together, as the formulas do.
 #![allow(clippy::needless_range_loop)]
 
-pub(crate) mod cas;
+// One folder per stage of the pipeline: model language -> kinematics -> methods -> checks ->
+// outputs, on the algebra both methods compute in. The modules keep their short paths
+// (`unicycle_derive::loader`, `crate::graph`, ...).
+mod algebra;
+mod checks;
+pub mod error;
+pub(crate) mod kinematics;
+mod language;
+mod methods;
+mod outputs;
+
+pub(crate) use algebra::{cas, symbolic};
+pub use algebra::{graph, ir};
 /// Where this user's processes queue for Symbolica (see the README's licence section).
 pub use cas::lock_path;
-pub mod constrained;
-pub mod docs;
-pub mod equations;
-pub mod error;
-pub mod escape;
-pub mod expr;
-pub mod family;
-pub mod graph;
-pub mod identity;
-pub mod ir;
-pub(crate) mod kinematics;
-pub(crate) mod lagrange;
-pub mod latex;
-pub mod loader;
-pub mod lowered;
-pub mod model;
-pub mod newton_euler;
-pub mod output;
-pub mod pose;
-mod sample;
-pub mod structured;
-pub(crate) mod symbolic;
+pub use checks::identity;
+pub(crate) use checks::sample;
+pub use kinematics::pose;
+pub use language::{escape, expr, family, loader, model};
+pub(crate) use methods::lagrange;
+pub use methods::{constrained, equations, newton_euler, structured};
+pub use outputs::{docs, latex, lowered, output};
 
 pub use equations::{Equations, Method};
 pub use error::Error;

@@ -1,4 +1,10 @@
-//! Frames, positions and velocities from the thesis' products of homogeneous transforms.
+//! Stage 2, kinematics: frames, positions and velocities from the thesis' products of
+//! homogeneous transforms, in Symbolica (here) and numerically without the CAS ([`pose`]);
+//! the structured form builds the same on its graph (`crate::structured`).
+//!
+//! Symbolic: Frames, positions and velocities from the thesis' products of homogeneous transforms.
+
+pub mod pose;
 
 use symbolica::atom::{Atom, AtomCore};
 
