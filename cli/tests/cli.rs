@@ -2370,5 +2370,5 @@ fn joint_springs_are_refused_where_they_cannot_be() {
     std::fs::write(&f, wheel).unwrap();
     let o = derive_to(&f, &dir.join("out"));
     let e = String::from_utf8_lossy(&o.stderr);
-    assert!(!o.status.success() && e.contains("joint 'contact': a spring or damper acts on the one coordinate that moves the joint, but"), "{e}");
+    assert!(!o.status.success() && e.contains("joint 'contact': a spring, damper or drive acts on the one coordinate that moves the joint, but"), "{e}");
 }

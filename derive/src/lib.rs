@@ -32,7 +32,7 @@ pub use cas::lock_path;
 pub use checks::identity;
 pub(crate) use checks::sample;
 pub use kinematics::pose;
-pub use language::{escape, expr, family, loader, model};
+pub use language::{escape, expr, family, loader, model, urdf};
 pub(crate) use methods::lagrange;
 pub use methods::{constrained, equations, newton_euler, structured};
 pub use outputs::{docs, latex, lowered, output};

@@ -62,6 +62,8 @@ struct RawJoint {
     stiffness: Option<Spanned<String>>,
     damping: Option<Spanned<String>>,
     rest: Option<Spanned<String>>,
+    /// An actuator on that coordinate: its torque (force) as an expression of the inputs.
+    drive: Option<Spanned<String>>,
     #[serde(default)]
     thesis: String,
 }
@@ -207,6 +209,26 @@ impl Model {
                 ));
             }
         };
+        // A robot description: written as a model file first, then loaded like one.
+        if path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("urdf"))
+        {
+            let model_text = crate::urdf::model_text(path, &text)?;
+            // What the loader finds in the written model points into that text, not the URDF.
+            return Model::parse(path, &model_text).map_err(|e| match e {
+                Error::Model {
+                    file,
+                    line,
+                    column,
+                    message,
+                } => Error::Derivation(format!(
+                    "{}: {message} (line {line}, column {column} of the model written from this URDF)",
+                    file.display()
+                )),
+                e => e,
+            });
+        }
         Model::parse(path, &text)
     }
 
@@ -535,7 +557,7 @@ impl Loader<'_> {
             wheels: Vec::new(),
             dependent: Vec::new(),
             dependent_speeds: Vec::new(),
-            springs: Vec::new(),
+            joint_loads: Vec::new(),
             form: match &raw.derivation {
                 None => None,
                 Some(f) => Some(match f.get_ref().as_str() {
@@ -654,8 +676,12 @@ impl Loader<'_> {
             let mass = self.scalar(&model, &b.mass, false)?;
             self.positive(&mut model, &mass, &b.mass, "mass")?;
             let inertia = self.vector(&model, &b.inertia, "inertia", false)?;
+            // A literal 0 is a point or line mass about that axis (URDF files have them); any
+            // other moment of inertia must be positive.
             for (a, s) in inertia.iter().zip(b.inertia.get_ref()) {
-                self.positive(&mut model, a, s, "inertia")?;
+                if !a.is_zero() {
+                    self.positive(&mut model, a, s, "inertia")?;
+                }
             }
             let constant =
                 |what: &str, v: &Spanned<Vec<Spanned<String>>>| -> Result<[Ast; 3], Error> {
@@ -829,20 +855,25 @@ impl Loader<'_> {
         }
         model.derived = square_roots(&model);
         self.check_joint_points(&model, &raw.joints)?;
-        model.springs = self.springs(&model, &raw.joints)?;
+        model.joint_loads = self.joint_loads(&model, &raw.joints)?;
         model.derived = square_roots(&model);
         Ok(model)
     }
 
-    /// The joints' springs and dampers: each acts on the one generalized coordinate whose
+    /// The joints' springs, dampers and drives: each acts on the one generalized coordinate whose
     /// change turns (or slides) the joint, and that coordinate must be the joint's angle (or
     /// travel) itself — turning it by δ turns the child by δ relative to the parent — so that
     /// `−k (q − rest) − c q̇` is the torque (force) pair's virtual power. Checked at a random
     /// configuration with the default parameters.
-    fn springs(&self, model: &Model, raw: &[RawJoint]) -> Result<Vec<Spring>, Error> {
+    fn joint_loads(&self, model: &Model, raw: &[RawJoint]) -> Result<Vec<JointLoad>, Error> {
         let mut out = Vec::new();
         for (ji, (joint, rj)) in model.joints.iter().zip(raw).enumerate() {
-            let Some(key) = rj.stiffness.as_ref().or(rj.damping.as_ref()) else {
+            let Some(key) = rj
+                .stiffness
+                .as_ref()
+                .or(rj.damping.as_ref())
+                .or(rj.drive.as_ref())
+            else {
                 if let Some(r) = &rj.rest {
                     return Err(self.err(
                         r.span().start,
@@ -870,6 +901,10 @@ impl Loader<'_> {
             let stiffness = value(&rj.stiffness, "stiffness")?;
             let damping = value(&rj.damping, "damping")?;
             let rest = value(&rj.rest, "rest")?;
+            let drive = match &rj.drive {
+                None => Ast::Num(crate::ir::Rational::integer(0)),
+                Some(s) => self.scalar(model, s, true)?,
+            };
             let at = key.span().start;
             let Some(params) = model.with_derived(&model.default_values()) else {
                 return Err(self.err(at, "a square root of the default parameters is not real"));
@@ -913,7 +948,7 @@ impl Loader<'_> {
                 [] => {
                     return Err(self.err(
                         at,
-                        format!("joint '{name}': a spring or damper needs a joint that a coordinate turns or slides; its frames let no coordinate move it"),
+                        format!("joint '{name}': a spring, damper or drive needs a joint that a coordinate turns or slides; its frames let no coordinate move it"),
                     ))
                 }
                 many => {
@@ -922,7 +957,7 @@ impl Loader<'_> {
                     return Err(self.err(
                         at,
                         format!(
-                            "joint '{name}': a spring or damper acts on the one coordinate that moves the joint, but {} move it (write the torques instead)",
+                            "joint '{name}': a spring, damper or drive acts on the one coordinate that moves the joint, but {} move it (write the torques instead)",
                             names.join(", ")
                         ),
                     ));
@@ -935,19 +970,20 @@ impl Loader<'_> {
                 return Err(self.err(
                     at,
                     format!(
-                        "joint '{name}': coordinate '{}' {} the joint by {:.6} per unit; a spring or damper needs the joint's angle or travel itself as the coordinate (write the torques instead)",
+                        "joint '{name}': coordinate '{}' {} the joint by {:.6} per unit; a spring, damper or drive needs the joint's angle or travel itself as the coordinate (write the torques instead)",
                         model.coords[coord],
                         if turn > 1e-9 { "turns" } else { "slides" },
                         moved / step
                     ),
                 ));
             }
-            out.push(Spring {
+            out.push(JointLoad {
                 joint: ji,
                 coord,
                 stiffness,
                 rest,
                 damping,
+                drive,
             });
         }
         Ok(out)
@@ -1876,8 +1912,8 @@ fn square_roots(model: &Model) -> Vec<Ast> {
         }
     }
     all.extend(model.forces.iter().flat_map(|f| f.value.iter()));
-    for s in &model.springs {
-        all.extend([&s.stiffness, &s.damping, &s.rest]);
+    for s in &model.joint_loads {
+        all.extend([&s.stiffness, &s.damping, &s.rest, &s.drive]);
     }
     for j in &model.joints {
         all.extend(j.moments.iter().flatten());

@@ -216,45 +216,49 @@ pub struct Model {
     /// Generalized coordinates and speeds the wheels' constraints make dependent.
     pub dependent: Vec<usize>,
     pub dependent_speeds: Vec<usize>,
-    /// Joints' springs and dampers (`stiffness`, `damping`, `rest` on a joint).
-    pub springs: Vec<Spring>,
+    /// Joints' springs, dampers and drives (`stiffness`, `damping`, `rest`, `drive` on a
+    /// joint).
+    pub joint_loads: Vec<JointLoad>,
 }
 
-/// A joint's spring and damper, acting on the one generalized coordinate that turns or slides
-/// the joint (its angle or its travel, checked by the loader): the generalized force
-/// `−k (q − rest) − c q̇` on that coordinate, the potential energy `k (q − rest)² / 2`. Both
-/// methods add the force to the coordinate's row (a torque pair about the axis, or a force
-/// pair along it, has exactly that virtual power); the stiffness lands in `G`, the damping in
-/// `C`, the potential in the energy.
+/// A joint's spring, damper and drive, acting on the one generalized coordinate that turns or
+/// slides the joint (its angle or its travel, checked by the loader): the generalized force
+/// `drive − k (q − rest) − c q̇` on that coordinate, the potential energy `k (q − rest)² / 2`.
+/// Both methods add the force to the coordinate's row (a torque pair about the axis, or a
+/// force pair along it, has exactly that virtual power); the stiffness lands in `G`, the
+/// damping in `C`, the drive (an expression of the inputs: an actuator's torque or force) in
+/// `Q`, the potential in the energy.
 #[derive(Clone, Debug)]
-pub struct Spring {
+pub struct JointLoad {
     pub joint: usize,
     pub coord: usize,
     pub stiffness: Ast,
     pub rest: Ast,
     pub damping: Ast,
+    pub drive: Ast,
 }
 
 impl Model {
-    /// The springs' and dampers' generalized force on coordinate `j` (zero if none).
-    pub fn spring_force(&self, j: usize) -> Ast {
+    /// The joints' springs', dampers' and drives' generalized force on coordinate `j`.
+    pub fn joint_force(&self, j: usize) -> Ast {
         let mut total = Ast::Num(crate::ir::Rational::integer(0));
-        for s in self.springs.iter().filter(|s| s.coord == j) {
+        for s in self.joint_loads.iter().filter(|s| s.coord == j) {
             let q = Ast::Ident(self.coords[j].clone(), 0);
             let rate = Ast::Ident(format!("{}_dot", self.coords[j]), 0);
             let stretch = Ast::Sub(Box::new(q), Box::new(s.rest.clone()));
             let spring = Ast::Mul(Box::new(s.stiffness.clone()), Box::new(stretch));
             let damper = Ast::Mul(Box::new(s.damping.clone()), Box::new(rate));
             let both = Ast::Add(Box::new(spring), Box::new(damper));
-            total = Ast::Sub(Box::new(total), Box::new(both));
+            let driven = Ast::Add(Box::new(total), Box::new(s.drive.clone()));
+            total = Ast::Sub(Box::new(driven), Box::new(both));
         }
         total
     }
 
     /// The springs' potential energy, `Σ k (q − rest)² / 2`.
-    pub fn spring_energy(&self) -> Ast {
+    pub fn joint_energy(&self) -> Ast {
         let mut total = Ast::Num(crate::ir::Rational::integer(0));
-        for s in &self.springs {
+        for s in &self.joint_loads {
             let q = Ast::Ident(self.coords[s.coord].clone(), 0);
             let stretch = Ast::Sub(Box::new(q), Box::new(s.rest.clone()));
             let square = Ast::Pow(Box::new(stretch), 2);

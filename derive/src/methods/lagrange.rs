@@ -124,7 +124,7 @@ pub fn derive(ctx: &Ctx<'_>) -> Result<Lagrangian, Error> {
         let forces = match &model.forces {
             Some(f) => ctx.atom(&f.value[j])?,
             None => applied[j].clone(),
-        } + ctx.atom(&model.spring_force(j))?;
+        } + ctx.atom(&model.joint_force(j))?;
         let row = ctx.eliminate_contact(&(row - forces), &rolling);
         rows.push(ctx.poly(&row)?);
     }
@@ -132,7 +132,7 @@ pub fn derive(ctx: &Ctx<'_>) -> Result<Lagrangian, Error> {
 
     // The springs' potential is in the energy; their forces are in the rows (not in V, which
     // would count them twice).
-    let energy_atom = ctx.eliminate_contact(&(t + v + ctx.atom(&model.spring_energy())?), &rolling);
+    let energy_atom = ctx.eliminate_contact(&(t + v + ctx.atom(&model.joint_energy())?), &rolling);
     let energy = ctx.poly(&energy_atom)?;
     let energy_rate = ctx.poly(&ctx.dt(&energy_atom))?;
     let contact_accels = rolling

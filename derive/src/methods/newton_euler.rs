@@ -268,7 +268,7 @@ pub(crate) fn derive(ctx: &Ctx<'_>, variant: Variant) -> Result<NewtonEuler, Err
             }
         }
         // A joint's spring and damper: its torque (force) pair's virtual power on this row.
-        sum -= ctx.atom(&model.spring_force(j))?;
+        sum -= ctx.atom(&model.joint_force(j))?;
         let p = ctx.poly(&ctx.eliminate_contact(&sum, &rolling))?;
         if let Some((m, _)) = p
             .terms

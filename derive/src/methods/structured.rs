@@ -650,7 +650,7 @@ impl Builder<'_> {
             rows.coriolis.push(c);
             rows.gravity.push(gr);
             // A joint's spring and damper: its torque (force) pair's virtual power.
-            let spring = self.ast(&self.model.spring_force(i))?;
+            let spring = self.ast(&self.model.joint_force(i))?;
             rows.forces.push(self.g.add(q, spring));
         }
         Ok(rows)
@@ -732,12 +732,12 @@ impl Builder<'_> {
                 Some(f) => self.ast(&f.value[j])?,
                 None => applied[j],
             };
-            let spring = self.ast(&model.spring_force(j))?;
+            let spring = self.ast(&model.joint_force(j))?;
             rows.forces.push(self.g.add(q, spring));
         }
         // The springs' potential is in the energy (their forces are in the rows).
         let tv = self.g.add(t, v);
-        let springs = self.ast(&model.spring_energy())?;
+        let springs = self.ast(&model.joint_energy())?;
         let tv = self.g.add(tv, springs);
         let energy = self.g.substitute(&[tv], contact)[0];
         Ok((rows, energy))

@@ -1,0 +1,702 @@
+//! URDF in: a robot description (links, joints, inertials) written as this tool's model
+//! language, then loaded like any model file. Each number of the URDF becomes a named
+//! parameter (`<link>_mass`, `<joint>_x`, `<joint>_roll`, ...) so that `--set` and `Params`
+//! reach it; an exact zero is left out (the sparsity the generated code keeps). Parsing is
+//! `urdf-rs`'s; what it cannot tell (where an element is written) is found in the text, so
+//! that every error names the element and its line.
+//!
+//! The model: gravity along −Z; one generalized coordinate per revolute, continuous or
+//! prismatic joint, named after the joint, in depth-first order from the root with a link's
+//! children in the order of their joints' names (urdfdom's, so Pinocchio's: for a chain the
+//! file's order), and one input `tau_<joint>` per such joint, its torque
+//! or force (a joint `drive`). Links welded to the root are the ground; a massive link welded
+//! to a moving one is a body on a fixed joint; a link without `<inertial>` is a frame only,
+//! allowed where no joint of its own moves it (as is an inertial of zero mass and inertia). A joint's `<dynamics damping>` is its damper (Coulomb
+//! `friction` is not modelled). Refused, naming the joint: `floating`, `planar` and
+//! `spherical` joints, `mimic` joints, closed loops; also an unknown link, a link with two
+//! parents, several roots, a missing or non-positive mass, a non-unit axis.
+
+use std::collections::{HashMap, HashSet};
+use std::fmt::Write as _;
+use std::path::Path;
+
+use crate::error::Error;
+
+/// Numbers written into the model: parameters, and axis components that are exactly 0 or ±1.
+const UNIT_TOLERANCE: f64 = 1e-9;
+
+/// A URDF robot as model-language text (TOML), for [`crate::Model::parse`] with the same path.
+pub fn model_text(path: &Path, text: &str) -> Result<String, Error> {
+    let at = |offset: usize, message: String| Error::at(path, text, offset, message);
+    let robot = urdf_rs::read_from_string(text)
+        .map_err(|e| at(0, format!("not a valid URDF: {}", one_line(&e.to_string()))))?;
+    let where_is = |tag: &str, name: &str| element_offset(text, tag, name);
+    let link_at = |name: &str| where_is("link", name);
+    let joint_at = |name: &str| where_is("joint", name);
+
+    // Links and the tree the joints make of them.
+    let mut links: HashMap<&str, usize> = HashMap::new();
+    for (i, l) in robot.links.iter().enumerate() {
+        if links.insert(l.name.as_str(), i).is_some() {
+            return Err(at(
+                link_at(&l.name),
+                format!("link '{}' is defined twice", l.name),
+            ));
+        }
+    }
+    let mut parent_joint: Vec<Option<usize>> = vec![None; robot.links.len()];
+    let mut joint_names = HashSet::new();
+    for (ji, j) in robot.joints.iter().enumerate() {
+        let here = joint_at(&j.name);
+        if !joint_names.insert(j.name.as_str()) {
+            return Err(at(here, format!("joint '{}' is defined twice", j.name)));
+        }
+        for (role, link) in [("parent", &j.parent.link), ("child", &j.child.link)] {
+            if !links.contains_key(link.as_str()) {
+                return Err(at(
+                    here,
+                    format!(
+                        "joint '{}': its {role} link '{link}' is not defined",
+                        j.name
+                    ),
+                ));
+            }
+        }
+        let child = links[j.child.link.as_str()];
+        if let Some(other) = parent_joint[child] {
+            return Err(at(
+                here,
+                format!(
+                    "joint '{}': link '{}' already hangs from joint '{}' (a closed loop, which URDF cannot describe and this tool does not take)",
+                    j.name, j.child.link, robot.joints[other].name
+                ),
+            ));
+        }
+        parent_joint[child] = Some(ji);
+        use urdf_rs::JointType as T;
+        let kind = match j.joint_type {
+            T::Revolute | T::Continuous | T::Prismatic | T::Fixed => None,
+            T::Floating => Some("floating"),
+            T::Planar => Some("planar"),
+            T::Spherical => Some("spherical"),
+        };
+        if let Some(kind) = kind {
+            return Err(at(
+                here,
+                format!(
+                    "joint '{}' is {kind}: only revolute, continuous, prismatic and fixed joints are taken (write a floating base as a model file with its own coordinates)",
+                    j.name
+                ),
+            ));
+        }
+        if let Some(m) = &j.mimic {
+            return Err(at(
+                here,
+                format!(
+                    "joint '{}' mimics joint '{}': mimic joints are not supported (make it a joint of its own, or fixed)",
+                    j.name, m.joint
+                ),
+            ));
+        }
+        for v in j
+            .origin
+            .xyz
+            .0
+            .iter()
+            .chain(&j.origin.rpy.0)
+            .chain(&j.axis.xyz.0)
+        {
+            if !v.is_finite() {
+                return Err(at(
+                    here,
+                    format!("joint '{}': a number is not finite", j.name),
+                ));
+            }
+        }
+        if j.joint_type != T::Fixed {
+            let a = j.axis.xyz.0;
+            let norm = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+            if (norm - 1.0).abs() > 1e-6 {
+                return Err(at(
+                    element_offset_after(text, here, "axis"),
+                    format!(
+                        "joint '{}': axis ({} {} {}) is not a unit vector (length {norm})",
+                        j.name, a[0], a[1], a[2]
+                    ),
+                ));
+            }
+        }
+    }
+    let roots: Vec<usize> = (0..robot.links.len())
+        .filter(|&i| parent_joint[i].is_none())
+        .collect();
+    let root = match roots.as_slice() {
+        [r] => *r,
+        [] => {
+            return Err(at(
+                0,
+                "no root link: every link hangs from a joint (a cycle)".into(),
+            ))
+        }
+        many => {
+            let names: Vec<&str> = many.iter().map(|&i| robot.links[i].name.as_str()).collect();
+            return Err(at(
+                link_at(&robot.links[many[1]].name),
+                format!(
+                    "several root links ({}): a robot is one tree hanging from one root",
+                    names.join(", ")
+                ),
+            ));
+        }
+    };
+
+    // Depth-first from the root; a link's children in the order of their joints' names (the
+    // order urdfdom keeps them in, and so Pinocchio's; for a chain, the file's).
+    let mut order = Vec::new();
+    let mut stack = vec![root];
+    while let Some(l) = stack.pop() {
+        order.push(l);
+        let mut children: Vec<&urdf_rs::Joint> = robot
+            .joints
+            .iter()
+            .filter(|j| j.parent.link == robot.links[l].name)
+            .collect();
+        children.sort_by(|a, b| a.name.cmp(&b.name));
+        stack.extend(
+            children
+                .into_iter()
+                .rev()
+                .map(|j| links[j.child.link.as_str()]),
+        );
+    }
+    if order.len() != robot.links.len() {
+        return Err(at(
+            0,
+            "the joints do not connect every link to the root".into(),
+        ));
+    }
+
+    // The loader's limits, said here in the URDF's terms.
+    let movable_joints: Vec<&urdf_rs::Joint> = robot
+        .joints
+        .iter()
+        .filter(|j| j.joint_type != urdf_rs::JointType::Fixed)
+        .collect();
+    if movable_joints.len() > crate::loader::MAX_COORDINATES {
+        let j = movable_joints[crate::loader::MAX_COORDINATES];
+        return Err(at(
+            joint_at(&j.name),
+            format!(
+                "{} movable joints: more than the limit of {} coordinates (joint '{}' is one too many)",
+                movable_joints.len(),
+                crate::loader::MAX_COORDINATES,
+                j.name
+            ),
+        ));
+    }
+
+    // Identifiers: link and joint names as the model language takes them.
+    let mut used = HashSet::new();
+    let mut ident = |name: &str, what: &str, offset: usize| -> Result<String, Error> {
+        let id = identifier(name);
+        if !used.insert(id.clone()) {
+            return Err(at(
+                offset,
+                format!("{what} '{name}' is named '{id}' in the model, as is another element"),
+            ));
+        }
+        Ok(id)
+    };
+    let joint_id: Vec<String> = robot
+        .joints
+        .iter()
+        .map(|j| ident(&j.name, "joint", joint_at(&j.name)))
+        .collect::<Result<_, _>>()?;
+    // URDF keeps links and joints apart; here both name things in the same expressions: a
+    // link named like a joint is `<name>_link`.
+    let taken: HashSet<String> = joint_id.iter().cloned().collect();
+    let link_id: Vec<String> = robot
+        .links
+        .iter()
+        .map(|l| {
+            let id = identifier(&l.name);
+            let name = if taken.contains(&id) {
+                format!("{}_link", l.name)
+            } else {
+                l.name.clone()
+            };
+            ident(&name, "link", link_at(&l.name))
+        })
+        .collect::<Result<_, _>>()?;
+
+    // What moves: a link moves when a joint with a coordinate lies between it and the root.
+    let movable = |ji: usize| robot.joints[ji].joint_type != urdf_rs::JointType::Fixed;
+    let mut moves = vec![false; robot.links.len()];
+    for &l in &order {
+        if let Some(ji) = parent_joint[l] {
+            let p = links[robot.joints[ji].parent.link.as_str()];
+            moves[l] = moves[p] || movable(ji);
+        }
+    }
+    // Which links are bodies: moving, with an inertial. A moving link without one is refused.
+    let mut body = vec![false; robot.links.len()];
+    for &l in &order {
+        let link = &robot.links[l];
+        // An inertial of zero mass and zero inertia is a frame only, as no inertial is.
+        let written = element_has_child(text, link_at(&link.name), "link", "inertial");
+        let i = &link.inertial.inertia;
+        let nothing = link.inertial.mass.value == 0.0
+            && [i.ixx, i.iyy, i.izz, i.ixy, i.ixz, i.iyz]
+                .iter()
+                .all(|v| *v == 0.0);
+        let has_inertial = written && !nothing;
+        if has_inertial {
+            let m = link.inertial.mass.value;
+            if !(m > 0.0 && m.is_finite()) {
+                return Err(at(
+                    element_offset_after(text, link_at(&link.name), "mass"),
+                    format!("link '{}': mass {m} is not positive", link.name),
+                ));
+            }
+        }
+        if !moves[l] {
+            continue;
+        }
+        if !has_inertial {
+            let ji = parent_joint[l].unwrap_or(0);
+            if movable(ji) {
+                return Err(at(
+                    link_at(&link.name),
+                    format!(
+                        "link '{}' has no <inertial>, but joint '{}' moves it: a moving link needs its mass and inertia",
+                        link.name, robot.joints[ji].name
+                    ),
+                ));
+            }
+            continue;
+        }
+        body[l] = true;
+    }
+    // The model text.
+    let mut params = String::new();
+    let mut frames = String::new();
+    let mut bodies = String::new();
+    let mut joints = String::new();
+    let mut coords = Vec::new();
+    let mut inputs = Vec::new();
+    let mut param = |name: &str, value: f64, doc: &str| -> String {
+        let _ = writeln!(
+            params,
+            "{name} = {{ value = {}, doc = {} }}",
+            float(value),
+            toml_string(doc)
+        );
+        name.to_string()
+    };
+    let _ = param("g", 9.81, "gravitational acceleration [m/s^2]");
+    let mut frame_of: Vec<Option<String>> = vec![None; robot.links.len()];
+    // The nearest body above a link (its joints' parent), or the ground.
+    let mut carrier: Vec<Option<usize>> = vec![None; robot.links.len()];
+    for &l in &order {
+        let link = &robot.links[l];
+        let lid = &link_id[l];
+        let Some(ji) = parent_joint[l] else {
+            continue;
+        };
+        let j = &robot.joints[ji];
+        let jid = &joint_id[ji];
+        let p = links[j.parent.link.as_str()];
+        carrier[l] = if body[p] { Some(p) } else { carrier[p] };
+        // Frames: the parent's, the joint's origin, then its motion.
+        let mut factors: Vec<String> = frame_of[p].iter().cloned().collect();
+        let o = j.origin.xyz.0;
+        if o.iter().any(|v| *v != 0.0) {
+            let names = ["x", "y", "z"];
+            let parts: Vec<String> = (0..3)
+                .map(|k| match o[k] {
+                    0.0 => "0".to_string(),
+                    v => param(
+                        &format!("{jid}_{}", names[k]),
+                        v,
+                        &format!("joint {}: origin {} [m]", j.name, names[k]),
+                    ),
+                })
+                .collect();
+            factors.push(format!("Trans({})", parts.join(", ")));
+        }
+        // URDF rpy: R = Rz(yaw) Ry(pitch) Rx(roll).
+        let r = j.origin.rpy.0;
+        for (k, axis, what) in [(2, "Z", "yaw"), (1, "Y", "pitch"), (0, "X", "roll")] {
+            if r[k] != 0.0 {
+                let name = param(
+                    &format!("{jid}_{what}"),
+                    r[k],
+                    &format!("joint {}: origin {what} [rad]", j.name),
+                );
+                factors.push(format!("Rot{axis}({name})"));
+            }
+        }
+        let a = j.axis.xyz.0;
+        let mut joint_frame = None;
+        use urdf_rs::JointType as T;
+        match j.joint_type {
+            T::Revolute | T::Continuous => {
+                coords.push(jid.clone());
+                match unit_axis(&a) {
+                    Some((k, sign)) => {
+                        let s = if sign < 0.0 { "-" } else { "" };
+                        factors.push(format!("Rot{}({s}{jid})", ["X", "Y", "Z"][k]));
+                    }
+                    None => {
+                        // About a tilted axis: turn Z onto it, turn about Z, turn back; the
+                        // joint's own frame (Z along the axis) carries its reactions.
+                        let azimuth = a[1].atan2(a[0]);
+                        let polar = a[2].clamp(-1.0, 1.0).acos();
+                        let az = param(
+                            &format!("{jid}_azimuth"),
+                            azimuth,
+                            &format!("joint {}: its axis' azimuth [rad]", j.name),
+                        );
+                        let po = param(
+                            &format!("{jid}_polar"),
+                            polar,
+                            &format!("joint {}: its axis' angle from Z [rad]", j.name),
+                        );
+                        let mut jf = factors.clone();
+                        jf.extend([
+                            format!("RotZ({az})"),
+                            format!("RotY({po})"),
+                            format!("RotZ({jid})"),
+                        ]);
+                        let name = format!("{jid}_axis_frame");
+                        let _ = writeln!(
+                            frames,
+                            "[[frames]]\nname = {}\ntransform = {}\n",
+                            toml_string(&name),
+                            toml_string(&jf.join(" * "))
+                        );
+                        joint_frame = Some(name.clone());
+                        factors = vec![name, format!("RotY(-{po})"), format!("RotZ(-{az})")];
+                    }
+                }
+            }
+            T::Prismatic => {
+                coords.push(jid.clone());
+                let names = ["x", "y", "z"];
+                let parts: Vec<String> = (0..3)
+                    .map(|k| {
+                        if a[k].abs() < UNIT_TOLERANCE {
+                            "0".to_string()
+                        } else if (a[k].abs() - 1.0).abs() < UNIT_TOLERANCE {
+                            format!("{}{jid}", if a[k] < 0.0 { "-" } else { "" })
+                        } else {
+                            let n = param(
+                                &format!("{jid}_axis_{}", names[k]),
+                                a[k],
+                                &format!("joint {}: axis {}", j.name, names[k]),
+                            );
+                            format!("{n}*{jid}")
+                        }
+                    })
+                    .collect();
+                factors.push(format!("Trans({})", parts.join(", ")));
+            }
+            _ => {}
+        }
+        if factors.is_empty() {
+            // Welded to the ground at its origin: no frame of its own.
+            continue;
+        }
+        let _ = writeln!(
+            frames,
+            "[[frames]]\nname = {}\ntransform = {}\n",
+            toml_string(lid),
+            toml_string(&factors.join(" * "))
+        );
+        frame_of[l] = Some(lid.clone());
+        if movable(ji) {
+            inputs.push(format!("tau_{jid}"));
+        }
+        if !body[l] {
+            continue;
+        }
+        // The body: mass, centre and inertia in the link's frame (the inertial frame's
+        // rotation applied to the tensor here).
+        let inertial = &link.inertial;
+        let mass = param(
+            &format!("{lid}_mass"),
+            inertial.mass.value,
+            &format!("link {}: mass [kg]", link.name),
+        );
+        let c = inertial.origin.xyz.0;
+        let com: Vec<String> = (0..3)
+            .map(|k| match c[k] {
+                0.0 => "0".to_string(),
+                v => param(
+                    &format!("{lid}_com_{}", ["x", "y", "z"][k]),
+                    v,
+                    &format!(
+                        "link {}: centre of mass {} [m]",
+                        link.name,
+                        ["x", "y", "z"][k]
+                    ),
+                ),
+            })
+            .collect();
+        let t = rotated_inertia(&inertial.inertia, &inertial.origin.rpy.0);
+        let names = ["ixx", "iyy", "izz"];
+        let mut diag = Vec::new();
+        for k in 0..3 {
+            if t[k][k] == 0.0 {
+                diag.push("0".to_string());
+                continue;
+            }
+            if !(t[k][k] > 0.0 && t[k][k].is_finite()) {
+                return Err(at(
+                    element_offset_after(text, link_at(&link.name), "inertia"),
+                    format!(
+                        "link '{}': its inertia about the link's {} axis is {}, negative",
+                        link.name,
+                        ["X", "Y", "Z"][k],
+                        t[k][k]
+                    ),
+                ));
+            }
+            diag.push(param(
+                &format!("{lid}_{}", names[k]),
+                t[k][k],
+                &format!(
+                    "link {}: inertia {} in the link's axes [kg m^2]",
+                    link.name, names[k]
+                ),
+            ));
+        }
+        let off = [(0, 1, "ixy"), (0, 2, "ixz"), (1, 2, "iyz")];
+        let products: Vec<String> = off
+            .iter()
+            .map(|&(r, k, n)| {
+                if t[r][k].abs() <= 1e-15 * (t[r][r] + t[k][k]) {
+                    "0".to_string()
+                } else {
+                    param(
+                        &format!("{lid}_{n}"),
+                        t[r][k],
+                        &format!(
+                            "link {}: product of inertia {n} in the link's axes [kg m^2]",
+                            link.name
+                        ),
+                    )
+                }
+            })
+            .collect();
+        let list = |v: &[String]| -> String {
+            let q: Vec<String> = v.iter().map(|s| toml_string(s)).collect();
+            format!("[{}]", q.join(", "))
+        };
+        let _ = writeln!(
+            bodies,
+            "[[bodies]]\nname = {}\nframe = {}\nmass = {}\ninertia = {}",
+            toml_string(lid),
+            toml_string(lid),
+            toml_string(&mass),
+            list(&diag)
+        );
+        if products.iter().any(|p| p != "0") {
+            let _ = writeln!(bodies, "products = {}", list(&products));
+        }
+        if com.iter().any(|p| p != "0") {
+            let _ = writeln!(bodies, "com = {}", list(&com));
+        }
+        bodies.push('\n');
+        // Its joint: from the nearest body above (or the ground), at the joint's origin.
+        let parent = carrier[l].map_or("ground".to_string(), |b| link_id[b].clone());
+        let forces: Vec<String> = ["FX", "FY", "FZ"]
+            .iter()
+            .map(|f| format!("{jid}_{f}"))
+            .collect();
+        let kind = match j.joint_type {
+            T::Prismatic => "prismatic",
+            T::Fixed => "fixed",
+            _ => "revolute",
+        };
+        let at_frame = joint_frame.unwrap_or_else(|| lid.clone());
+        let _ = writeln!(
+            joints,
+            "[[joints]]\nname = {}\nparent = {}\nchild = {}\nat = {}\nforces = {}\nkind = {}",
+            toml_string(jid),
+            toml_string(&parent),
+            toml_string(lid),
+            toml_string(&at_frame),
+            list(&forces),
+            toml_string(kind)
+        );
+        if movable(ji) {
+            let _ = writeln!(joints, "drive = {}", toml_string(&format!("tau_{jid}")));
+            if let Some(d) = j.dynamics.as_ref().filter(|d| d.damping != 0.0) {
+                let n = param(
+                    &format!("{jid}_damping"),
+                    d.damping,
+                    &format!("joint {}: viscous damping", j.name),
+                );
+                let _ = writeln!(joints, "damping = {}", toml_string(&n));
+            }
+        }
+        joints.push('\n');
+    }
+    let file = path
+        .file_name()
+        .map_or_else(|| "URDF".to_string(), |f| f.to_string_lossy().into_owned());
+    let name = snake_case(&robot.name);
+    let quoted = |v: &[String]| -> String {
+        let q: Vec<String> = v.iter().map(|s| toml_string(s)).collect();
+        format!("[{}]", q.join(", "))
+    };
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "# Written from the URDF {} by unicycle (urdf import).",
+        toml_string(&file)
+    );
+    let _ = writeln!(out, "name = {}", toml_string(&name));
+    let _ = writeln!(
+        out,
+        "title = {}",
+        toml_string(&format!("{} (from {file})", robot.name))
+    );
+    let _ = writeln!(out, "inputs = {}", quoted(&inputs));
+    let _ = writeln!(out, "gravity = [\"0\", \"0\", \"-g\"]\n");
+    let _ = writeln!(out, "[parameters]\n{params}");
+    let _ = writeln!(out, "[coordinates]\ngeneralized = {}\n", quoted(&coords));
+    out.push_str(&frames);
+    out.push_str(&bodies);
+    out.push_str(&joints);
+    Ok(out)
+}
+
+/// `(axis, sign)` when `a` is ±X, ±Y or ±Z.
+fn unit_axis(a: &[f64; 3]) -> Option<(usize, f64)> {
+    (0..3).find_map(|k| {
+        let others = (0..3)
+            .filter(|&i| i != k)
+            .all(|i| a[i].abs() < UNIT_TOLERANCE);
+        ((a[k].abs() - 1.0).abs() < UNIT_TOLERANCE && others).then_some((k, a[k].signum()))
+    })
+}
+
+/// The inertia tensor of an `<inertial>` in its link's axes: `R I Rᵀ` with `R` its rpy.
+fn rotated_inertia(i: &urdf_rs::Inertia, rpy: &[f64; 3]) -> [[f64; 3]; 3] {
+    let t = [
+        [i.ixx, i.ixy, i.ixz],
+        [i.ixy, i.iyy, i.iyz],
+        [i.ixz, i.iyz, i.izz],
+    ];
+    let (sr, cr) = rpy[0].sin_cos();
+    let (sp, cp) = rpy[1].sin_cos();
+    let (sy, cy) = rpy[2].sin_cos();
+    let rx = [[1.0, 0.0, 0.0], [0.0, cr, -sr], [0.0, sr, cr]];
+    let ry = [[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]];
+    let rz = [[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]];
+    let mul = |a: &[[f64; 3]; 3], b: &[[f64; 3]; 3]| -> [[f64; 3]; 3] {
+        std::array::from_fn(|r| std::array::from_fn(|c| (0..3).map(|k| a[r][k] * b[k][c]).sum()))
+    };
+    let r = mul(&mul(&rz, &ry), &rx);
+    let rt: [[f64; 3]; 3] = std::array::from_fn(|a| std::array::from_fn(|b| r[b][a]));
+    let out = mul(&mul(&r, &t), &rt);
+    // Symmetric by construction; average away the rounding.
+    std::array::from_fn(|a| std::array::from_fn(|b| (out[a][b] + out[b][a]) / 2.0))
+}
+
+/// A name as an identifier of the model language: letters, digits and `_`, starting with a
+/// letter (others become `_`; a leading digit gets a `j_` prefix).
+fn identifier(name: &str) -> String {
+    let mut s: String = name
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+        .collect();
+    if !s.starts_with(|c: char| c.is_ascii_alphabetic()) {
+        s.insert_str(0, "j_");
+    }
+    s
+}
+
+/// The robot's name in snake case, as the model's name.
+fn snake_case(name: &str) -> String {
+    let mut out = String::new();
+    let mut prev_lower = false;
+    for c in name.chars() {
+        if c.is_ascii_uppercase() {
+            if prev_lower {
+                out.push('_');
+            }
+            out.push(c.to_ascii_lowercase());
+            prev_lower = false;
+        } else if c.is_ascii_alphanumeric() {
+            out.push(c);
+            prev_lower = c.is_ascii_lowercase() || c.is_ascii_digit();
+        } else {
+            if !out.ends_with('_') && !out.is_empty() {
+                out.push('_');
+            }
+            prev_lower = false;
+        }
+    }
+    let out = out.trim_matches('_').to_string();
+    match out.chars().next() {
+        Some(c) if c.is_ascii_alphabetic() => out,
+        _ => format!("robot_{out}"),
+    }
+}
+
+/// A TOML basic string.
+fn toml_string(s: &str) -> String {
+    toml::Value::String(s.to_string()).to_string()
+}
+
+/// A float as TOML writes it (finite: the callers check).
+fn float(v: f64) -> String {
+    toml::Value::Float(v).to_string()
+}
+
+fn one_line(s: &str) -> String {
+    s.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+/// Where `<tag ... name="NAME"` opens in the text (0 when not found).
+fn element_offset(text: &str, tag: &str, name: &str) -> usize {
+    let open = format!("<{tag}");
+    let mut from = 0;
+    while let Some(i) = text[from..].find(&open) {
+        let start = from + i;
+        let end = text[start..].find('>').map_or(text.len(), |e| start + e);
+        let head = &text[start..end];
+        let after = head.as_bytes().get(open.len()).copied().unwrap_or(b' ');
+        if after.is_ascii_whitespace()
+            && (head.contains(&format!("name=\"{name}\""))
+                || head.contains(&format!("name='{name}'")))
+        {
+            return start;
+        }
+        from = start + open.len();
+    }
+    0
+}
+
+/// Where the first `<tag` after `offset` opens (or `offset`).
+fn element_offset_after(text: &str, offset: usize, tag: &str) -> usize {
+    text.get(offset..)
+        .and_then(|t| t.find(&format!("<{tag}")))
+        .map_or(offset, |i| offset + i)
+}
+
+/// Whether the element `<outer ...>` opening at `offset` holds a `<child` before it closes.
+fn element_has_child(text: &str, offset: usize, outer: &str, child: &str) -> bool {
+    let Some(rest) = text.get(offset..) else {
+        return false;
+    };
+    let head_end = rest.find('>').unwrap_or(rest.len());
+    if rest[..head_end].ends_with('/') {
+        return false;
+    }
+    let close = rest.find(&format!("</{outer}")).unwrap_or(rest.len());
+    rest[..close].contains(&format!("<{child}"))
+}
