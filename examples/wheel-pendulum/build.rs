@@ -10,6 +10,9 @@ fn main() {
         "models/double_pendulum.toml",
         "models/gyro_arm.toml",
         "models/gyro_arm_rotor.toml",
+        // Robots described in URDF, through the same Config.
+        "models/tilted_pendulum.urdf",
+        "models/tilted_arm.urdf",
     ] {
         if let Err(e) = unicycle_codegen::Config::new().compile(model) {
             println!("cargo:warning={e}");

@@ -564,7 +564,10 @@ pub fn model_text(path: &Path, text: &str) -> Result<String, Error> {
         toml_string(&format!("{} (from {file})", robot.name))
     );
     let _ = writeln!(out, "inputs = {}", quoted(&inputs));
-    let _ = writeln!(out, "gravity = [\"0\", \"0\", \"-g\"]\n");
+    let _ = writeln!(out, "gravity = [\"0\", \"0\", \"-g\"]");
+    // The expanded form would multiply out every constant rotation's sine and cosine: the
+    // structured form keeps them as they come (and a robot's canonical text is no reading).
+    let _ = writeln!(out, "derivation = \"structured\"\n");
     let _ = writeln!(out, "[parameters]\n{params}");
     let _ = writeln!(out, "[coordinates]\ngeneralized = {}\n", quoted(&coords));
     out.push_str(&frames);

@@ -28,6 +28,18 @@ pub mod gyro_arm_rotor {
     include!(concat!(env!("OUT_DIR"), "/gyro_arm_rotor.rs"));
 }
 
+/// A pendulum on a tilted hinge, from a URDF file.
+#[allow(clippy::all, unused_parens)]
+pub mod tilted_pendulum {
+    include!(concat!(env!("OUT_DIR"), "/tilted_pendulum.rs"));
+}
+
+/// A small arm from a URDF file: tilted axis, slider, welded link, continuous wrist.
+#[allow(clippy::all, unused_parens)]
+pub mod tilted_arm {
+    include!(concat!(env!("OUT_DIR"), "/tilted_arm.rs"));
+}
+
 /// A double pendulum on a fixed pivot: no contact coordinates at all.
 #[allow(clippy::all, unused_parens)]
 pub mod double_pendulum {

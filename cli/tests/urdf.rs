@@ -1,0 +1,236 @@
+//! URDF in: robots derive straight from their files; bad files are refused naming the element
+//! and its line, with nothing written; the generated C equals Pinocchio's `crba`, `rnea` and
+//! `aba` (`benches/urdf_pinocchio.py`) on the committed robots and, where the pip package
+//! `example-robot-data` is installed, on real ones.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+fn unicycle(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_unicycle"))
+        .args(args)
+        .current_dir(root())
+        .output()
+        .expect("run unicycle")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("unicycle-urdf-test-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+const ARM: &str = "examples/wheel-pendulum/models/tilted_arm.urdf";
+
+/// The committed arm derives, simulates and linearizes from its URDF file, by its joints'
+/// names; its parameters are the file's numbers by name.
+#[test]
+fn a_urdf_robot_is_a_model() {
+    let dir = scratch("model");
+    let out = dir.join("eq");
+    let o = unicycle(&[
+        "derive",
+        ARM,
+        "--emit",
+        "c,matlab",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        o.status.success() && e.contains("tilted_arm: Newton-Euler = Lagrange"),
+        "{e}"
+    );
+    let h = std::fs::read_to_string(out.join("c/tilted_arm.h")).unwrap();
+    assert!(h.contains("Coordinates: shoulder, slide, wrist."), "{h}");
+    assert!(
+        h.contains("upper_mass") && h.contains("shoulder_damping"),
+        "{h}"
+    );
+    let csv = dir.join("s.csv");
+    let o = unicycle(&[
+        "simulate",
+        ARM,
+        "--init",
+        "shoulder=0.3",
+        "--t-end",
+        "0.5",
+        "--dt",
+        "0.001",
+        "--out",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let head = std::fs::read_to_string(&csv).unwrap();
+    assert!(
+        head.starts_with("t,shoulder,slide,wrist,"),
+        "{}",
+        &head[..80]
+    );
+    let o = unicycle(&["linearize", ARM, "--set", "upper_mass=3.0"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+/// Bad robot descriptions: each refused with the element and its line, nothing written.
+#[test]
+fn bad_urdf_names_the_element_and_its_line() {
+    let dir = scratch("bad");
+    let arm = std::fs::read_to_string(root().join(ARM)).unwrap();
+    let line_of =
+        |text: &str, needle: &str| text[..text.find(needle).unwrap()].matches('\n').count() + 1;
+    let cases: Vec<(&str, String, &str, &str)> = vec![
+        (
+            "unknown link",
+            arm.replace("<parent link=\"upper\"/>", "<parent link=\"uper\"/>"),
+            "<joint name=\"slide\"",
+            "joint 'slide': its parent link 'uper' is not defined",
+        ),
+        (
+            "two parents",
+            arm.replace(
+                "<child link=\"tcp\"/>",
+                "<child link=\"tcp\"/>\n  </joint>\n  <joint name=\"loop\" type=\"fixed\">\n    <parent link=\"upper\"/>\n    <child link=\"hand\"/>",
+            ),
+            "<joint name=\"loop\"",
+            "joint 'loop': link 'hand' already hangs from joint 'wrist'",
+        ),
+        (
+            "missing inertial",
+            arm.replace(
+                "<link name=\"hand\">\n    <inertial>",
+                "<link name=\"hand\">\n    <visual_only>",
+            )
+            .replace("</inertial>\n  </link>\n  <joint name=\"tcp_joint\"", "</visual_only>\n  </link>\n  <joint name=\"tcp_joint\""),
+            "<link name=\"hand\"",
+            "link 'hand' has no <inertial>, but joint 'wrist' moves it",
+        ),
+        (
+            "negative mass",
+            arm.replace("<mass value=\"0.8\"/>", "<mass value=\"-0.8\"/>"),
+            "<mass value=\"-0.8\"/>",
+            "link 'carriage': mass -0.8 is not positive",
+        ),
+        (
+            "non-unit axis",
+            arm.replace("<axis xyz=\"1 0 0\"/>", "<axis xyz=\"1 1 0\"/>"),
+            "<axis xyz=\"1 1 0\"/>",
+            "joint 'slide': axis (1 1 0) is not a unit vector",
+        ),
+        (
+            "floating joint",
+            arm.replace("<joint name=\"wrist\" type=\"continuous\">", "<joint name=\"wrist\" type=\"floating\">"),
+            "<joint name=\"wrist\"",
+            "joint 'wrist' is floating",
+        ),
+        (
+            "mimic",
+            arm.replace("<axis xyz=\"0 0 -1\"/>", "<axis xyz=\"0 0 -1\"/>\n    <mimic joint=\"shoulder\"/>"),
+            "<joint name=\"wrist\"",
+            "joint 'wrist' mimics joint 'shoulder'",
+        ),
+        (
+            "not XML",
+            "<robot name=\"x\"><link name=\"a\">".to_string(),
+            "<robot",
+            "not a valid URDF",
+        ),
+    ];
+    for (what, text, at, message) in cases {
+        assert_ne!(text, arm, "{what}: the mutation applies");
+        let file = dir.join(format!("{}.urdf", what.replace(' ', "_")));
+        std::fs::write(&file, &text).unwrap();
+        let out = dir.join(format!("out_{}", what.replace(' ', "_")));
+        let o = unicycle(&[
+            "derive",
+            file.to_str().unwrap(),
+            "--emit",
+            "c",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let e = String::from_utf8_lossy(&o.stderr);
+        let line = line_of(&text, at);
+        assert!(!o.status.success() && e.contains(message), "{what}: {e}");
+        assert!(
+            e.contains(&format!("{}:{line}:", file.display())),
+            "{what}: names line {line}: {e}"
+        );
+        assert!(!out.exists(), "{what}: nothing written");
+    }
+}
+
+/// The Python that runs Pinocchio: `UNICYCLE_PINOCCHIO_PYTHON`, else `python3`. Without
+/// Pinocchio the comparison says so and passes, unless `UNICYCLE_REQUIRE_PINOCCHIO=1` (set by
+/// `.ci/run`, which installs it).
+fn pinocchio_python() -> Option<String> {
+    let py = std::env::var("UNICYCLE_PINOCCHIO_PYTHON").unwrap_or_else(|_| "python3".into());
+    let ok = Command::new(&py)
+        .args(["-c", "import pinocchio"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !ok {
+        assert!(
+            std::env::var_os("UNICYCLE_REQUIRE_PINOCCHIO").is_none_or(|v| v != "1"),
+            "Pinocchio is required (UNICYCLE_REQUIRE_PINOCCHIO=1) but `{py} -c 'import pinocchio'` fails"
+        );
+        eprintln!("Pinocchio not found ({py}): comparison skipped (pip install pin)");
+        return None;
+    }
+    Some(py)
+}
+
+#[test]
+fn urdf_robots_equal_pinocchio() {
+    let Some(py) = pinocchio_python() else { return };
+    let mut robots: Vec<PathBuf> = vec![
+        root().join(ARM),
+        root().join("examples/wheel-pendulum/models/tilted_pendulum.urdf"),
+    ];
+    // Real robots, where example-robot-data is installed.
+    let share = Command::new(&py)
+        .args(["-c", "import os, sysconfig; print(os.path.join(sysconfig.get_paths()['purelib'], 'cmeel.prefix', 'share', 'example-robot-data', 'robots'))"])
+        .output()
+        .ok()
+        .map(|o| PathBuf::from(String::from_utf8_lossy(&o.stdout).trim()));
+    if let Some(share) = share.filter(|s| s.is_dir()) {
+        for r in [
+            "panda_description/urdf/panda.urdf",
+            "ur_description/urdf/ur5_robot.urdf",
+            "kinova_description/robots/kinova.urdf",
+            "baxter_description/urdf/baxter.urdf",
+        ] {
+            robots.push(share.join(r));
+        }
+    } else {
+        eprintln!("example-robot-data not found: the committed robots only");
+    }
+    for r in robots {
+        let o = Command::new(&py)
+            .arg(root().join("benches/urdf_pinocchio.py"))
+            .arg(&r)
+            .args([
+                "--states",
+                "100",
+                "--tol",
+                "1e-10",
+                "--unicycle",
+                env!("CARGO_BIN_EXE_unicycle"),
+            ])
+            .current_dir(root())
+            .output()
+            .unwrap();
+        let out = String::from_utf8_lossy(&o.stdout);
+        eprint!("{out}");
+        assert!(
+            o.status.success(),
+            "{}: {out}{}",
+            r.display(),
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+}
