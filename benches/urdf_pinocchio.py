@@ -3,10 +3,15 @@
 acceleration, plus the URDF's joint damping, which Pinocchio's algorithms leave out) and the
 forward dynamics (aba), at random states. Usage:
 
-    urdf_pinocchio.py ROBOT.urdf [--states 200] [--unicycle target/debug/unicycle] [--tol 1e-10]
+    urdf_pinocchio.py ROBOT.urdf... [--states 200] [--unicycle target/debug/unicycle]
+                      [--tol 1e-10] [--time]
 
-Derives the robot with `unicycle derive ROBOT.urdf --emit c`, compiles the generated C with a
+Derives each robot with `unicycle derive ROBOT.urdf --emit c`, compiles the generated C with a
 small driver (gcc -O2), and prints the worst relative errors; exits 1 above the tolerance.
+With --time it also times the generated C's forward and inverse dynamics against Pinocchio's
+aba and rnea, compiled header-only from the pip package with the same compiler and flags
+(g++/gcc -O3 -march=native; benches/pinocchio_timing.cpp), and prints a Markdown table row
+per robot (the derive time is that of the `unicycle` binary given, codegen included).
 Pinocchio is a benchmark and test dependency only: `pip install pin`. Mimic joints are
 dropped from the file first (Pinocchio then takes them as joints of their own, and so does
 this tool).
@@ -51,21 +56,86 @@ int main(void) {
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("urdf")
+    ap.add_argument("urdf", nargs="+")
     ap.add_argument("--states", type=int, default=200)
     ap.add_argument("--unicycle", default="target/debug/unicycle")
     ap.add_argument("--tol", type=float, default=1e-10)
+    ap.add_argument("--time", action="store_true")
     args = ap.parse_args()
+    timer = pinocchio_timer() if args.time else None
+    bad = False
+    for urdf in args.urdf:
+        bad |= check(urdf, args, timer)
+    sys.exit(1 if bad else 0)
+
+
+FLAGS = ["-O3", "-march=native", "-DNDEBUG"]
+
+TIMING = r"""
+#define _POSIX_C_SOURCE 199309L
+#include <stdio.h>
+#include <stdlib.h>
+#include <time.h>
+#include "%(m)s.h"
+static double now(void) { struct timespec t; clock_gettime(CLOCK_MONOTONIC, &t); return t.tv_sec + 1e-9 * t.tv_nsec; }
+enum { S = 64, REPS = 2000, N = %(M)s_DOF, I = %(M)s_INPUTS };
+int main(void) {
+    static double q[S][N], u[S][N], tau[S][I + 1], a[N], f[N];
+    double p[%(M)s_NPARAMS], sink = 0, best_fd = 1e30, best_id = 1e30;
+    %(m)s_model m;
+    %(m)s_default_params(p);
+    if (%(m)s_init(&m, p)) return 2;
+    srand(3);
+    for (int s = 0; s < S; ++s) for (int i = 0; i < N; ++i) {
+        q[s][i] = 2.0 * rand() / RAND_MAX - 1.0; u[s][i] = 2.0 * rand() / RAND_MAX - 1.0;
+        if (i < I) tau[s][i] = 2.0 * rand() / RAND_MAX - 1.0;
+    }
+    for (int round = 0; round < 7; ++round) {
+        double t0 = now();
+        for (int r = 0; r < REPS; ++r) { %(m)s_forward_dynamics(&m, q[r %% S], u[r %% S], tau[r %% S], a); sink += a[0]; }
+        double t1 = now();
+        for (int r = 0; r < REPS; ++r) { %(m)s_inverse_dynamics(&m, q[r %% S], u[r %% S], tau[r %% S], f); sink += f[0]; }
+        double t2 = now();
+        if ((t1 - t0) / REPS < best_fd) best_fd = (t1 - t0) / REPS;
+        if ((t2 - t1) / REPS < best_id) best_id = (t2 - t1) / REPS;
+    }
+    printf("%%.1f %%.1f %%g\n", 1e9 * best_fd, 1e9 * best_id, sink);
+    return 0;
+}
+"""
+
+
+def pinocchio_timer():
+    """Compiles benches/pinocchio_timing.cpp once (header-only Pinocchio, a few minutes)."""
+    import sysconfig
+    prefix = os.path.join(sysconfig.get_paths()["purelib"], "cmeel.prefix")
+    exe = os.path.join(tempfile.mkdtemp(prefix="pinocchio-timing-"), "timing")
+    src = os.path.join(os.path.dirname(os.path.abspath(__file__)), "pinocchio_timing.cpp")
+    defines = ["-DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS", "-DBOOST_MPL_LIMIT_LIST_SIZE=30",
+               "-DBOOST_MPL_LIMIT_VECTOR_SIZE=30", "-DBOOST_FUSION_INVOKE_MAX_ARITY=12"]
+    subprocess.run(["g++", "-std=c++17", *FLAGS, *defines, "-I", os.path.join(prefix, "include"),
+                    "-I", os.path.join(prefix, "include", "eigen3"), src,
+                    "-L", os.path.join(prefix, "lib"), "-lboost_serialization",
+                    "-Wl,-rpath," + os.path.join(prefix, "lib"), "-o", exe], check=True)
+    return exe
+
+
+def check(path, args, timer):
+    """Compares one robot; returns whether it failed."""
     work = tempfile.mkdtemp(prefix="urdf-pinocchio-")
-    text = open(args.urdf).read()
+    text = open(path).read()
     stripped = re.sub(r"<mimic[^>]*/>", "", text)
-    base = os.path.basename(args.urdf)
+    base = os.path.basename(path)
     urdf = os.path.join(work, base)
     open(urdf, "w").write(stripped)
+    import time
+    start = time.perf_counter()
     out = subprocess.run([args.unicycle, "derive", urdf, "--emit", "c", "--out", work],
                          capture_output=True, text=True)
+    derive_s = time.perf_counter() - start
     if out.returncode != 0:
-        sys.exit(f"unicycle derive failed:\n{out.stderr}")
+        print(f"{base}: unicycle derive failed:\n{out.stderr}")
+        return True
     header = [f for f in os.listdir(os.path.join(work, "c")) if f.endswith(".h") and "_f32" not in f][0]
     m = header[:-2]
     drv = os.path.join(work, "driver.c")
@@ -82,7 +152,8 @@ def main():
     joints = [(model.names[j], model.joints[j]) for j in range(1, model.njoints)]
     # The same coordinates in the same order (the tool follows Pinocchio's).
     if ours != [n for n, _ in joints]:
-        sys.exit(f"coordinate order differs: ours {ours}, Pinocchio {[n for n, _ in joints]}")
+        print(f"{base}: coordinate order differs: ours {ours}, Pinocchio {[n for n, _ in joints]}")
+        return True
     rng = np.random.default_rng(7)
     lines, cases = [], []
     nv = model.nv
@@ -117,8 +188,21 @@ def main():
         worst["forward dynamics"] = max(worst["forward dynamics"], np.abs(acc - a).max() / max(1e-300, np.abs(a).max()))
     print(f"{base}: {nv} joints, {args.states} random states against Pinocchio {pin.__version__}: "
           + ", ".join(f"{k} {v:.1e}" for k, v in worst.items()))
-    if max(worst.values()) > args.tol:
-        sys.exit(1)
+    if timer:
+        tdrv = os.path.join(work, "timing.c")
+        open(tdrv, "w").write(TIMING % {"m": m, "M": m.upper()})
+        texe = os.path.join(work, "timing")
+        subprocess.run(["gcc", "-std=c99", *FLAGS, "-I", os.path.join(work, "c"), tdrv,
+                        os.path.join(work, "c", m + ".c"), "-lm", "-o", texe], check=True)
+        fd, inv, _ = subprocess.run([texe], capture_output=True, text=True, check=True).stdout.split()
+        model_txt = os.path.join(work, "model.txt")
+        model.saveToText(model_txt)
+        aba, rnea, _ = subprocess.run([timer, model_txt], capture_output=True, text=True,
+                                      check=True).stdout.split()
+        fd, inv, aba, rnea = float(fd), float(inv), float(aba), float(rnea)
+        print(f"| {base} | {nv} | {derive_s:.2f} s | {fd:.0f} / {aba:.0f} ns = {fd / aba:.2f} "
+              f"| {inv:.0f} / {rnea:.0f} ns = {inv / rnea:.2f} | {max(worst.values()):.0e} |")
+    return max(worst.values()) > args.tol
 
 
 if __name__ == "__main__":

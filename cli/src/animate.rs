@@ -31,6 +31,29 @@ pub struct Camera {
 pub fn page(model: &Model, params: &[f64], rows: &[(f64, Vec<f64>)]) -> Result<String, String> {
     let solids = pose::solids(model, params)
         .ok_or_else(|| format!("{}: cannot evaluate the body shapes", model.name))?;
+    // A body drawn as its inertia box (no declared shape: a robot's link from URDF, say) is
+    // drawn about its centre of mass; a declared shape about the body's frame origin.
+    let centre: Vec<[f64; 3]> = model
+        .bodies
+        .iter()
+        .map(|b| match (&b.shape, &b.com) {
+            (None, Some(c)) => {
+                let at = At {
+                    params,
+                    coords: &[],
+                };
+                let v = |k: usize| pose::eval(model, &c[k], &at);
+                match (v(0), v(1), v(2)) {
+                    (Some(x), Some(y), Some(z)) => Ok([x, y, z]),
+                    _ => Err(format!(
+                        "{}: cannot evaluate the centre of '{}'",
+                        model.name, b.name
+                    )),
+                }
+            }
+            _ => Ok([0.0; 3]),
+        })
+        .collect::<Result<_, _>>()?;
     let mut times = Vec::new();
     let mut poses: Vec<Vec<f64>> = Vec::new();
     let mut track = Vec::new();
@@ -47,12 +70,15 @@ pub fn page(model: &Model, params: &[f64], rows: &[(f64, Vec<f64>)]) -> Result<S
         let bodies = pose::bodies(model, &at)
             .ok_or_else(|| format!("{}: cannot evaluate the body poses at t = {t}", model.name))?;
         let mut flat = Vec::with_capacity(12 * bodies.len());
-        for b in &bodies {
+        for (b, c) in bodies.iter().zip(&centre) {
+            let o: [f64; 3] = std::array::from_fn(|i| {
+                b.origin[i] + (0..3).map(|k| b.rotation[i][k] * c[k]).sum::<f64>()
+            });
             flat.extend(b.rotation.iter().flatten().map(|v| round(*v)));
-            flat.extend(b.origin.iter().map(|v| round(*v)));
+            flat.extend(o.iter().map(|v| round(*v)));
             for i in 0..3 {
-                lo[i] = lo[i].min(b.origin[i]);
-                hi[i] = hi[i].max(b.origin[i]);
+                lo[i] = lo[i].min(o[i]);
+                hi[i] = hi[i].max(o[i]);
             }
         }
         if let Some(f) = contact {

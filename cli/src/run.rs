@@ -415,7 +415,7 @@ fn simulate_model<const N: usize, const I: usize, S: System<N, I>>(
         summary.evaluations,
         crate::report::sci(summary.max_energy_drift, 3),
         if matches!(a.controller, ControllerKind::None) {
-            "integration error: no torques act"
+            "no inputs act: the integration error, and the work of the model's own dampers or loads if it has any"
         } else {
             "the work of the torques and the integration error"
         },
@@ -469,10 +469,11 @@ impl Decimated {
     }
 }
 
-/// The model file of a model argument: the path itself, or `models/<name>.toml`.
+/// The model file of a model argument: the path itself (a model file or a URDF), or
+/// `models/<name>.toml`.
 pub(crate) fn model_file(arg: &str) -> PathBuf {
     let p = Path::new(arg);
-    if p.extension().is_some_and(|e| e == "toml") && p.is_file() {
+    if p.extension().is_some_and(|e| e == "toml" || e == "urdf") && p.is_file() {
         return p.to_path_buf();
     }
     let stem = p.file_stem().and_then(|s| s.to_str()).unwrap_or(arg);

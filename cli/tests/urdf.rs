@@ -234,3 +234,68 @@ fn urdf_robots_equal_pinocchio() {
         );
     }
 }
+
+/// Quarter turns are exact in the model language (`RotX(pi/2)`, `RotX(-pi/2)`, `RotX(pi)`):
+/// a pendulum hinged in a frame turned by `RotX(pi/2) * RotZ(pi) * RotZ(-pi/2) * RotZ(-pi/2) *
+/// RotX(-pi/2)` (the identity) moves as the plain one, and one turned by `RotZ(pi/2)` as one
+/// turned by a parameter of that value.
+#[test]
+fn quarter_turns_are_exact() {
+    let dir = scratch("quarter");
+    let text = std::fs::read_to_string(root().join("cli/tests/data/double_pendulum.toml")).unwrap();
+    let eig = |name: &str, body: String| -> Vec<(f64, f64)> {
+        let f = dir.join(format!("{name}.toml"));
+        std::fs::write(&f, body).unwrap();
+        let out = dir.join(format!("{name}.json"));
+        let o = unicycle(&[
+            "linearize",
+            f.to_str().unwrap(),
+            "--format",
+            "json",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(
+            o.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+        v["eigenvalues"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| (p[0].as_f64().unwrap(), p[1].as_f64().unwrap()))
+            .collect()
+    };
+    let turned = |t: &str| {
+        text.replace(
+            "transform = \"RotY(b1)\"",
+            &format!("transform = \"{t} * RotY(b1)\""),
+        )
+    };
+    let plain = eig("plain", text.clone());
+    let identity = eig(
+        "identity",
+        turned("RotX(pi/2) * RotZ(pi) * RotZ(-pi/2) * RotZ(-pi/2) * RotX(-pi/2)"),
+    );
+    let quarter = eig("quarter", turned("RotZ(pi/2)"));
+    let param = eig(
+        "param",
+        turned("RotZ(h)").replace(
+            "[parameters]",
+            "[parameters]\nh = { value = 1.5707963267948966, doc = \"a quarter turn\" }",
+        ),
+    );
+    let close = |a: &[(f64, f64)], b: &[(f64, f64)], tol: f64| {
+        a.len() == b.len()
+            && a.iter()
+                .zip(b)
+                .all(|(x, y)| (x.0 - y.0).abs() <= tol && (x.1 - y.1).abs() <= tol)
+    };
+    assert!(close(&plain, &identity, 1e-12), "{plain:?} vs {identity:?}");
+    assert!(close(&quarter, &param, 1e-9), "{quarter:?} vs {param:?}");
+    // Turned about Z the Y hinge becomes an X hinge: still a pendulum, the same frequencies.
+    assert!(close(&plain, &quarter, 1e-9), "{plain:?} vs {quarter:?}");
+}

@@ -30,7 +30,10 @@ pub fn frames(ctx: &Ctx<'_>) -> Result<Vec<Mat4>, Error> {
                 }
                 Factor::Rot(axis, Angle::Coord(q)) => rotation(*axis, ctx.sin(*q), ctx.cos(*q)),
                 Factor::Rot(axis, Angle::Param(p)) => rotation(*axis, ctx.sin_p(*p), ctx.cos_p(*p)),
-                Factor::Rot(axis, Angle::Pi) => rotation(*axis, Atom::num(0), Atom::num(-1)),
+                Factor::Rot(axis, Angle::Quarter(k)) => {
+                    let (s, c) = Angle::quarter(*k);
+                    rotation(*axis, Atom::num(s), Atom::num(c))
+                }
                 Factor::Rot(axis, Angle::NegParam(p)) => {
                     rotation(*axis, -ctx.sin_p(*p), ctx.cos_p(*p))
                 }

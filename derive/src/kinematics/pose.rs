@@ -38,6 +38,11 @@ impl Pose {
     /// A rotation by `angle` about axis 0, 1, 2 (X, Y, Z), as the thesis' RotX, RotY, RotZ.
     pub fn rotation_about(axis: usize, angle: f64) -> Pose {
         let (s, c) = angle.sin_cos();
+        Pose::rotation_sc(axis, s, c)
+    }
+
+    /// The rotation whose angle has sine `s` and cosine `c`.
+    pub fn rotation_sc(axis: usize, s: f64, c: f64) -> Pose {
         let (a, b) = match axis {
             0 => (1, 2),
             1 => (2, 0),
@@ -112,7 +117,10 @@ pub fn frames(model: &Model, at: &At<'_>) -> Option<Vec<Pose>> {
                 Factor::Rot(axis, Angle::Param(p)) => {
                     Pose::rotation_about(*axis, *at.params.get(*p)?)
                 }
-                Factor::Rot(axis, Angle::Pi) => Pose::rotation_about(*axis, std::f64::consts::PI),
+                Factor::Rot(axis, Angle::Quarter(k)) => {
+                    let (s, c) = Angle::quarter(*k);
+                    Pose::rotation_sc(*axis, s as f64, c as f64)
+                }
                 Factor::Rot(axis, Angle::NegParam(p)) => {
                     Pose::rotation_about(*axis, -*at.params.get(*p)?)
                 }

@@ -1714,6 +1714,18 @@ impl Loader<'_> {
                     out.push(Factor::Trans([a.clone(), b.clone(), c.clone()]));
                     Ok(())
                 }
+                // Quarter turns, exact: RotX(pi/2), RotX(-pi/2).
+                ("RotX" | "RotY" | "RotZ", [arg @ (Ast::Div(..) | Ast::Neg(_))])
+                    if quarter_turn(arg).is_some() =>
+                {
+                    let axis = match f.as_str() {
+                        "RotX" => 0,
+                        "RotY" => 1,
+                        _ => 2,
+                    };
+                    out.push(Factor::Rot(axis, Angle::Quarter(quarter_turn(arg).unwrap_or(1))));
+                    Ok(())
+                }
                 ("RotX" | "RotY" | "RotZ", [arg @ (Ast::Ident(..) | Ast::Neg(_))]) => {
                     let (q, qoff, negative) = match arg {
                         Ast::Ident(q, qoff) => (q, *qoff, false),
@@ -1729,16 +1741,17 @@ impl Loader<'_> {
                         _ => 2,
                     };
                     let angle = match (model.lookup(q), negative) {
-                        (None, false) if q == "pi" => Angle::Pi,
+                        (None, false) if q == "pi" => Angle::Quarter(2),
+                        (None, true) if q == "pi" => Angle::Quarter(2),
                         (Some(Symbol::Coord(i)), false) => Angle::Coord(i),
                         (Some(Symbol::Coord(i)), true) => {
                             // Minus a coordinate: the rotation conjugated by a half turn about
                             // the next axis, which reverses this one (exact, and nothing
                             // downstream needs to know).
                             let other = (axis + 1) % 3;
-                            out.push(Factor::Rot(other, Angle::Pi));
+                            out.push(Factor::Rot(other, Angle::Quarter(2)));
                             out.push(Factor::Rot(axis, Angle::Coord(i)));
-                            out.push(Factor::Rot(other, Angle::Pi));
+                            out.push(Factor::Rot(other, Angle::Quarter(2)));
                             return Ok(());
                         }
                         (Some(Symbol::Param(i)), false) => Angle::Param(i),
@@ -1807,6 +1820,24 @@ fn shift_column(e: Error, by: isize) -> Error {
             message,
         },
         e => e,
+    }
+}
+
+/// `pi/2` is one quarter turn, `-pi/2` (either way it parses) three.
+fn quarter_turn(a: &Ast) -> Option<u8> {
+    let pi = |a: &Ast| matches!(a, Ast::Ident(p, _) if p == "pi");
+    let two = |a: &Ast| matches!(a, Ast::Num(r) if *r == crate::ir::Rational::integer(2));
+    match a {
+        Ast::Div(n, d) if two(d) => match n.as_ref() {
+            n if pi(n) => Some(1),
+            Ast::Neg(inner) if pi(inner) => Some(3),
+            _ => None,
+        },
+        Ast::Neg(inner) => match inner.as_ref() {
+            Ast::Div(n, d) if pi(n) && two(d) => Some(3),
+            _ => None,
+        },
+        _ => None,
     }
 }
 

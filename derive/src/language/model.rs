@@ -46,8 +46,21 @@ pub enum Angle {
     Param(usize),
     /// Minus a parameter (`RotY(-lambda)`): a constant angle the other way.
     NegParam(usize),
-    /// A half turn, `RotX(pi)` (exact: sin 0, cos −1), to turn axes over (z down).
-    Pi,
+    /// `k` quarter turns, exact: `RotX(pi/2)` (k = 1), `RotX(pi)` (2, to turn axes over),
+    /// `RotX(-pi/2)` (3).
+    Quarter(u8),
+}
+
+impl Angle {
+    /// The sine and cosine of `k` quarter turns.
+    pub fn quarter(k: u8) -> (i64, i64) {
+        match k % 4 {
+            0 => (0, 1),
+            1 => (1, 0),
+            2 => (0, -1),
+            _ => (-1, 0),
+        }
+    }
 }
 
 #[derive(Clone, Debug)]
@@ -351,7 +364,7 @@ impl Model {
             match f {
                 Factor::Frame(i) => out.extend(self.rotations(*i)),
                 Factor::Rot(axis, Angle::Coord(q)) => out.push((*axis, *q)),
-                Factor::Rot(_, Angle::Param(_) | Angle::NegParam(_) | Angle::Pi) => {}
+                Factor::Rot(_, Angle::Param(_) | Angle::NegParam(_) | Angle::Quarter(_)) => {}
                 Factor::Trans(_) => {}
             }
         }

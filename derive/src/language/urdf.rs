@@ -5,6 +5,9 @@
 //! `urdf-rs`'s; what it cannot tell (where an element is written) is found in the text, so
 //! that every error names the element and its line.
 //!
+//! An origin angle that is the double nearest a multiple of π/2 is written as that exact turn
+//! (`RotX(pi/2)`), not as a parameter: the generated code multiplies out its sine and cosine.
+//!
 //! The model: gravity along −Z; one generalized coordinate per revolute, continuous or
 //! prismatic joint, named after the joint, in depth-first order from the root with a link's
 //! children in the order of their joints' names (urdfdom's, so Pinocchio's: for a chain the
@@ -327,14 +330,21 @@ pub fn model_text(path: &Path, text: &str) -> Result<String, Error> {
         // URDF rpy: R = Rz(yaw) Ry(pitch) Rx(roll).
         let r = j.origin.rpy.0;
         for (k, axis, what) in [(2, "Z", "yaw"), (1, "Y", "pitch"), (0, "X", "roll")] {
-            if r[k] != 0.0 {
-                let name = param(
-                    &format!("{jid}_{what}"),
-                    r[k],
-                    &format!("joint {}: origin {what} [rad]", j.name),
-                );
-                factors.push(format!("Rot{axis}({name})"));
+            if r[k] == 0.0 {
+                continue;
             }
+            // A quarter turn (the double nearest ±π/2, π) is exact: its sine and cosine are
+            // 0 and ±1, which the generated code then multiplies out.
+            if let Some(turn) = quarter_turn(r[k]) {
+                factors.push(format!("Rot{axis}({turn})"));
+                continue;
+            }
+            let name = param(
+                &format!("{jid}_{what}"),
+                r[k],
+                &format!("joint {}: origin {what} [rad]", j.name),
+            );
+            factors.push(format!("Rot{axis}({name})"));
         }
         let a = j.axis.xyz.0;
         let mut joint_frame = None;
@@ -574,6 +584,23 @@ pub fn model_text(path: &Path, text: &str) -> Result<String, Error> {
     out.push_str(&bodies);
     out.push_str(&joints);
     Ok(out)
+}
+
+/// An angle that is the double nearest a nonzero multiple of π/2 (within 1e-15: a rounded
+/// literal such as 3.14159265359 stays the number it is), as the model language writes it
+/// exactly.
+fn quarter_turn(angle: f64) -> Option<&'static str> {
+    let quarters = angle / std::f64::consts::FRAC_PI_2;
+    let k = quarters.round();
+    if (angle - k * std::f64::consts::FRAC_PI_2).abs() > 1e-15 {
+        return None;
+    }
+    match (k as i64).rem_euclid(4) {
+        1 => Some("pi/2"),
+        2 => Some("pi"),
+        3 => Some("-pi/2"),
+        _ => None,
+    }
 }
 
 /// `(axis, sign)` when `a` is ±X, ±Y or ±Z.

@@ -381,6 +381,7 @@ impl Builder<'_> {
                 al: self.zeros(),
                 a: self.zeros(),
             };
+            let mut pending: Vec<(Pose, bool)> = Vec::new();
             for (f, first) in self.primitive_factors(&frame.factors, true) {
                 let factor = match &f {
                     // A named frame first is that frame.
@@ -419,7 +420,10 @@ impl Builder<'_> {
                                 let s = self.g.var(Var::SinP(p));
                                 (self.g.neg(s), self.g.var(Var::CosP(p)), None)
                             }
-                            Angle::Pi => (self.g.zero(), self.g.int(-1), None),
+                            Angle::Quarter(k) => {
+                                let (s, c) = Angle::quarter(k);
+                                (self.g.int(s), self.g.int(c), None)
+                            }
                         };
                         let mut r = self.identity();
                         let (i, j) = match axis {
@@ -450,11 +454,44 @@ impl Builder<'_> {
                         }
                     }
                 };
+                let constant = match &f {
+                    Factor::Rot(_, angle) => !matches!(angle, Angle::Coord(_)),
+                    _ => factor.o.iter().all(|&x| self.g.is_constant(x)),
+                };
+                if constant {
+                    let by_parameter =
+                        matches!(&f, Factor::Rot(_, Angle::Param(_) | Angle::NegParam(_)));
+                    pending.push((factor, by_parameter));
+                    continue;
+                }
+                pose = self.constant_run(&pose, &mut pending);
                 pose = self.compose(&pose, &factor);
             }
+            pose = self.constant_run(&pose, &mut pending);
             out.push(pose);
         }
         Ok(out)
+    }
+
+    /// Composes a run of constant factors (parameter offsets and angles, quarter turns) onto
+    /// `pose`. With two or more rotations by parameters (a URDF origin's rpy) the run's product
+    /// is formed first — constants, which code generation hoists — and the moving frame is
+    /// multiplied by it once; otherwise factor by factor, each sparse.
+    fn constant_run(&mut self, pose: &Pose, run: &mut Vec<(Pose, bool)>) -> Pose {
+        let mut out = *pose;
+        if run.iter().filter(|(_, by_parameter)| *by_parameter).count() >= 2 {
+            let mut product = run[0].0;
+            for (f, _) in &run[1..] {
+                product = self.compose(&product, f);
+            }
+            out = self.compose(&out, &product);
+        } else {
+            for (f, _) in run.iter() {
+                out = self.compose(&out, f);
+            }
+        }
+        run.clear();
+        out
     }
 
     fn inertia(&mut self, b: &crate::model::Body) -> Result<M3, Error> {
