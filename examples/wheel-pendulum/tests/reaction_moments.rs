@@ -8,28 +8,10 @@
 use unicycle_dynamics::Dynamics;
 use wheel_pendulum::gyro_arm::{Model, Params, DOF, INPUTS, REACTIONS};
 
-type V = [f64; 3];
-type M = [[f64; 3]; 3];
+mod common;
 
-fn mul(a: &M, b: &M) -> M {
-    core::array::from_fn(|i| core::array::from_fn(|j| (0..3).map(|k| a[i][k] * b[k][j]).sum()))
-}
-fn apply(a: &M, v: &V) -> V {
-    core::array::from_fn(|i| (0..3).map(|k| a[i][k] * v[k]).sum())
-}
-fn apply_t(a: &M, v: &V) -> V {
-    core::array::from_fn(|i| (0..3).map(|k| a[k][i] * v[k]).sum())
-}
-fn cross(a: &V, b: &V) -> V {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-fn add(a: &V, b: &V, s: f64) -> V {
-    core::array::from_fn(|i| a[i] + s * b[i])
-}
+use common::{add, apply, apply_t, cross, mul, Rng, M, V};
+
 fn rot_y(t: f64) -> M {
     let (s, c) = t.sin_cos();
     [[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]]
@@ -119,13 +101,8 @@ fn joints_carry_the_rates_of_momentum_and_angular_momentum() {
     let mass = [p.ma, p.md];
     let mut worst: f64 = 0.0;
     let mut free: f64 = 0.0;
-    let mut seed = 0x2545_f491_4f6c_dd1du64;
-    let mut next = || {
-        seed ^= seed << 13;
-        seed ^= seed >> 7;
-        seed ^= seed << 17;
-        (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-    };
+    let mut rng = Rng(0x2545_f491_4f6c_dd1d);
+    let mut next = || rng.uniform(-1.0, 1.0);
     for case in 0..40 {
         let q = [3.0 * next(), 3.0 * next()];
         let u = [4.0 * next(), 40.0 * next()];

@@ -5,25 +5,10 @@
 
 use wheel_pendulum::{tilted_arm, tilted_pendulum};
 
-type V = [f64; 3];
-type M = [[f64; 3]; 3];
+mod common;
 
-fn mul(a: &M, b: &M) -> M {
-    core::array::from_fn(|i| core::array::from_fn(|j| (0..3).map(|k| a[i][k] * b[k][j]).sum()))
-}
-fn apply(a: &M, v: &V) -> V {
-    core::array::from_fn(|i| (0..3).map(|k| a[i][k] * v[k]).sum())
-}
-fn cross(a: &V, b: &V) -> V {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-fn dot(a: &V, b: &V) -> f64 {
-    (0..3).map(|i| a[i] * b[i]).sum()
-}
+use common::{apply, cross, dot, mul, M, V};
+
 /// URDF's rpy: Rz(yaw) Ry(pitch) Rx(roll).
 fn rpy(r: f64, p: f64, y: f64) -> M {
     let (sr, cr) = r.sin_cos();

@@ -1,5 +1,5 @@
-//! Shared by the example crate's tests: a small deterministic generator and an RK4 step for
-//! any generated model (torque-free).
+//! Shared by the example crate's tests: a small deterministic generator, an RK4 step for
+//! any generated model (torque-free) and 3-vector algebra for closed-form kinematics.
 #![allow(dead_code)]
 
 use unicycle_dynamics::Dynamics;
@@ -42,4 +42,33 @@ pub fn step<D: Dynamics<N, I>, const N: usize, const I: usize>(
         comb(q, &k1q, &k2q, &k3q, &k4q),
         comb(u, &k1u, &k2u, &k3u, &k4u),
     )
+}
+
+/// A 3-vector and a 3×3 matrix (rows), for kinematics written in closed form.
+pub type V = [f64; 3];
+pub type M = [[f64; 3]; 3];
+
+pub fn mul(a: &M, b: &M) -> M {
+    core::array::from_fn(|i| core::array::from_fn(|j| (0..3).map(|k| a[i][k] * b[k][j]).sum()))
+}
+pub fn apply(a: &M, v: &V) -> V {
+    core::array::from_fn(|i| (0..3).map(|k| a[i][k] * v[k]).sum())
+}
+/// `aᵀ v`.
+pub fn apply_t(a: &M, v: &V) -> V {
+    core::array::from_fn(|i| (0..3).map(|k| a[k][i] * v[k]).sum())
+}
+pub fn cross(a: &V, b: &V) -> V {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+pub fn dot(a: &V, b: &V) -> f64 {
+    (0..3).map(|i| a[i] * b[i]).sum()
+}
+/// `a + s b`.
+pub fn add(a: &V, b: &V, s: f64) -> V {
+    core::array::from_fn(|i| a[i] + s * b[i])
 }
