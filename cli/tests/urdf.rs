@@ -134,6 +134,21 @@ fn bad_urdf_names_the_element_and_its_line() {
             "joint 'wrist' mimics joint 'shoulder'",
         ),
         (
+            "too many links",
+            {
+                let mut t = String::from("<robot name=\"big\">\n<link name=\"l0\"/>\n");
+                for i in 1..300 {
+                    t.push_str(&format!(
+                        "<link name=\"l{i}\"/>\n<joint name=\"j{i}\" type=\"fixed\"><parent link=\"l{}\"/><child link=\"l{i}\"/></joint>\n",
+                        i - 1
+                    ));
+                }
+                t + "</robot>\n"
+            },
+            "<robot",
+            "300 links and 299 joints: more than the limit of 256 each",
+        ),
+        (
             "not XML",
             "<robot name=\"x\"><link name=\"a\">".to_string(),
             "<robot",

@@ -33,6 +33,18 @@ pub fn model_text(path: &Path, text: &str) -> Result<String, Error> {
     let at = |offset: usize, message: String| Error::at(path, text, offset, message);
     let robot = urdf_rs::read_from_string(text)
         .map_err(|e| at(0, format!("not a valid URDF: {}", one_line(&e.to_string()))))?;
+    // Bounded work: every element is looked up in the text for its line.
+    let most = 4 * crate::loader::MAX_BODIES;
+    if robot.links.len() > most || robot.joints.len() > most {
+        return Err(at(
+            0,
+            format!(
+                "{} links and {} joints: more than the limit of {most} each",
+                robot.links.len(),
+                robot.joints.len()
+            ),
+        ));
+    }
     let where_is = |tag: &str, name: &str| element_offset(text, tag, name);
     let link_at = |name: &str| where_is("link", name);
     let joint_at = |name: &str| where_is("joint", name);
