@@ -69,6 +69,8 @@
       mark.position.set(0.75 * s.radius, 0, 0);
       disk.add(mark);
       group.add(alongAxis(disk, s.axis));
+    } else if (s.kind === 'sphere') {
+      group.add(new T.Mesh(new T.SphereGeometry(s.radius, 32, 16), mat));
     } else if (s.kind === 'cylinder') {
       group.add(alongAxis(new T.Mesh(new T.CylinderGeometry(s.radius, s.radius, s.length, 24), mat), s.axis));
     } else {

@@ -32,12 +32,13 @@ pub fn page(model: &Model, params: &[f64], rows: &[(f64, Vec<f64>)]) -> Result<S
     let solids = pose::solids(model, params)
         .ok_or_else(|| format!("{}: cannot evaluate the body shapes", model.name))?;
     // A body drawn as its inertia box (no declared shape: a robot's link from URDF, say) is
-    // drawn about its centre of mass; a declared shape about the body's frame origin.
+    // drawn about its centre of mass; a declared shape about its `center` (default: the
+    // body's frame origin).
     let centre: Vec<[f64; 3]> = model
         .bodies
         .iter()
-        .map(|b| match (&b.shape, &b.com) {
-            (None, Some(c)) => {
+        .map(|b| match (&b.shape, &b.com, &b.shape_center) {
+            (None, Some(c), _) | (Some(_), _, Some(c)) => {
                 let at = At {
                     params,
                     coords: &[],
@@ -135,6 +136,7 @@ fn extent(s: &Solid) -> f64 {
         Solid::Disk { radius, .. } => radius,
         Solid::Cylinder { radius, length, .. } => radius.max(0.5 * length),
         Solid::Box { size } => 0.5 * size.iter().fold(0.0f64, |a, b| a.max(*b)),
+        Solid::Sphere { radius } => radius,
     }
 }
 
@@ -151,6 +153,7 @@ fn solid_json(s: &Solid) -> Value {
             axis,
         } => json!({ "kind": "cylinder", "radius": radius, "length": length, "axis": axis }),
         Solid::Box { size } => json!({ "kind": "box", "size": size }),
+        Solid::Sphere { radius } => json!({ "kind": "sphere", "radius": radius }),
     }
 }
 

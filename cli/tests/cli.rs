@@ -190,7 +190,7 @@ fn bad_models() -> Vec<(&'static str, Vec<u8>, &'static str)> {
         (
             "shape-kind",
             replace("kind = \"cylinder\"", "kind = \"cone\""),
-            "unknown shape kind 'cone' (expected disk, cylinder or box)",
+            "unknown shape kind 'cone' (expected disk, cylinder, box or sphere)",
         ),
         (
             "shape-missing-radius",

@@ -101,11 +101,13 @@ fn bad_urdf_names_the_element_and_its_line() {
         ),
         (
             "missing inertial",
-            arm.replace(
-                "<link name=\"hand\">\n    <inertial>",
-                "<link name=\"hand\">\n    <visual_only>",
-            )
-            .replace("</inertial>\n  </link>\n  <joint name=\"tcp_joint\"", "</visual_only>\n  </link>\n  <joint name=\"tcp_joint\""),
+            {
+                // The hand's <inertial> element removed (its visual stays).
+                let start = arm.find("<link name=\"hand\">").unwrap();
+                let open = start + arm[start..].find("<inertial>").unwrap();
+                let close = open + arm[open..].find("</inertial>").unwrap() + "</inertial>".len();
+                format!("{}{}", &arm[..open], &arm[close..])
+            },
             "<link name=\"hand\"",
             "link 'hand' has no <inertial>, but joint 'wrist' moves it",
         ),
@@ -313,4 +315,56 @@ fn quarter_turns_are_exact() {
     assert!(close(&quarter, &param, 1e-9), "{quarter:?} vs {param:?}");
     // Turned about Z the Y hinge becomes an X hinge: still a pendulum, the same frequencies.
     assert!(close(&plain, &quarter, 1e-9), "{plain:?} vs {quarter:?}");
+}
+
+/// `--animate` draws a URDF link's box, cylinder or sphere visual as itself, placed at the
+/// visual's origin in the link's frame (a link without one as its inertia box about its centre
+/// of mass): at the start (all coordinates zero) the upper arm's box is centred at the
+/// shoulder's origin plus its rpy rotation applied to the visual's offset.
+#[test]
+fn urdf_visuals_are_drawn() {
+    let dir = scratch("visuals");
+    let page = dir.join("arm.html");
+    let o = unicycle(&[
+        "simulate",
+        ARM,
+        "--t-end",
+        "0.1",
+        "--dt",
+        "0.01",
+        "--out",
+        dir.join("a.csv").to_str().unwrap(),
+        "--animate",
+        page.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let html = std::fs::read_to_string(&page).unwrap();
+    let start = html.find("id=\"data\">").unwrap() + "id=\"data\">".len();
+    let end = start + html[start..].find("</script>").unwrap();
+    let data: serde_json::Value = serde_json::from_str(&html[start..end]).unwrap();
+    let bodies = data["bodies"].as_array().unwrap();
+    let kind = |name: &str| {
+        let b = bodies.iter().find(|b| b["name"] == name).unwrap();
+        b["solid"].clone()
+    };
+    assert_eq!(kind("upper")["kind"], "box");
+    assert_eq!(kind("carriage")["kind"], "cylinder");
+    assert_eq!(kind("carriage")["axis"], 0, "turned onto X");
+    assert_eq!(kind("hand")["kind"], "sphere");
+    assert_eq!(kind("motor")["kind"], "box", "no visual: its inertia box");
+    // Rz(0.3) Ry(-0.2) Rx(0.1) applied to (0.15, 0, 0), plus (0, 0, 0.4).
+    let (r, p, y) = (0.1f64, -0.2f64, 0.3f64);
+    let col0 = [y.cos() * p.cos(), y.sin() * p.cos(), -p.sin()];
+    let want = [0.15 * col0[0], 0.15 * col0[1], 0.4 + 0.15 * col0[2]];
+    let _ = r;
+    let k = bodies.iter().position(|b| b["name"] == "upper").unwrap();
+    let pose = &data["poses"][0].as_array().unwrap()[12 * k..12 * k + 12];
+    for i in 0..3 {
+        let got = pose[9 + i].as_f64().unwrap();
+        assert!(
+            (got - want[i]).abs() < 1e-6,
+            "upper's box centre {i}: {got} vs {}",
+            want[i]
+        );
+    }
 }

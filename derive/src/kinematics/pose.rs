@@ -165,6 +165,9 @@ pub enum Solid {
     Box {
         size: [f64; 3],
     },
+    Sphere {
+        radius: f64,
+    },
 }
 
 /// How to draw each body at these parameters: its declared shape, or the uniform box with the
@@ -208,6 +211,7 @@ pub fn solids(model: &Model, params: &[f64]) -> Option<Vec<Solid>> {
                 Some(Shape::Box { size }) => Solid::Box {
                     size: [e(&size[0])?, e(&size[1])?, e(&size[2])?],
                 },
+                Some(Shape::Sphere { radius }) => Solid::Sphere { radius: e(radius)? },
                 None => {
                     let m = e(&b.mass)?;
                     let i = [e(&b.inertia[0])?, e(&b.inertia[1])?, e(&b.inertia[2])?];

@@ -163,12 +163,14 @@ struct RawBody {
 }
 
 /// How a body is drawn: `{ kind = "disk", radius = "R", axis = "Y" }` (optional
-/// `thickness`), `{ kind = "cylinder", radius = "r", length = "2*l", axis = "Z" }` or
-/// `{ kind = "box", size = ["a", "b", "c"] }`; dimensions are parameter expressions.
+/// `thickness`), `{ kind = "cylinder", radius = "r", length = "2*l", axis = "Z" }`,
+/// `{ kind = "box", size = ["a", "b", "c"] }` or `{ kind = "sphere", radius = "r" }`;
+/// dimensions are parameter expressions; `center = [x, y, z]` (body frame) places it.
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawShape {
     kind: Spanned<String>,
+    center: Option<Spanned<Vec<Spanned<String>>>>,
     radius: Option<Spanned<String>>,
     thickness: Option<Spanned<String>>,
     length: Option<Spanned<String>>,
@@ -790,6 +792,10 @@ impl Loader<'_> {
                 None => None,
                 Some(s) => Some(self.shape(&model, s)?),
             };
+            let shape_center = match b.shape.as_ref().and_then(|s| s.get_ref().center.as_ref()) {
+                None => None,
+                Some(c) => Some(constant("shape center", c)?),
+            };
             model.bodies.push(Body {
                 name,
                 frame,
@@ -804,6 +810,7 @@ impl Loader<'_> {
                 euler,
                 spin,
                 shape,
+                shape_center,
                 thesis: b.thesis.clone(),
             });
         }
@@ -1299,6 +1306,19 @@ impl Loader<'_> {
                     axis: self.axis(need(&r.axis, "axis")?, "shape axis")?,
                 })
             }
+            "sphere" => {
+                for (p, w) in [
+                    (r.thickness.is_some(), "thickness"),
+                    (r.length.is_some(), "length"),
+                    (r.axis.is_some(), "axis"),
+                    (r.size.is_some(), "size"),
+                ] {
+                    no(p, w)?;
+                }
+                Ok(Shape::Sphere {
+                    radius: self.dimension(model, need(&r.radius, "radius")?, "radius")?,
+                })
+            }
             "box" => {
                 for (p, w) in [
                     (r.radius.is_some(), "radius"),
@@ -1329,7 +1349,7 @@ impl Loader<'_> {
             }
             k => Err(self.err(
                 r.kind.span().start,
-                format!("unknown shape kind '{k}' (expected disk, cylinder or box)"),
+                format!("unknown shape kind '{k}' (expected disk, cylinder, box or sphere)"),
             )),
         }
     }

@@ -100,6 +100,8 @@ pub struct Body {
     pub spin: Option<Spin>,
     /// How to draw it; `None`: the box with the body's inertia.
     pub shape: Option<Shape>,
+    /// Where the shape's centre is in the body's frame (`center`; default: the frame origin).
+    pub shape_center: Option<[Ast; 3]>,
     pub thesis: String,
 }
 
@@ -137,6 +139,8 @@ pub enum Shape {
     },
     /// A box with edges along the frame's axes, centred on the frame origin.
     Box { size: [Ast; 3] },
+    /// A ball.
+    Sphere { radius: Ast },
 }
 
 /// A body whose inertia is written in a non-spinning frame is a gyrostat: a housing that

@@ -529,6 +529,9 @@ pub fn model_text(path: &Path, text: &str) -> Result<String, Error> {
         if com.iter().any(|p| p != "0") {
             let _ = writeln!(bodies, "com = {}", list(&com));
         }
+        if let Some(shape) = link.visual.iter().find_map(visual_shape) {
+            let _ = writeln!(bodies, "shape = {shape}");
+        }
         bodies.push('\n');
         // Its joint: from the nearest body above (or the ground), at the joint's origin.
         let parent = carrier[l].map_or("ground".to_string(), |b| link_id[b].clone());
@@ -596,6 +599,53 @@ pub fn model_text(path: &Path, text: &str) -> Result<String, Error> {
     out.push_str(&bodies);
     out.push_str(&joints);
     Ok(out)
+}
+
+/// How a link is drawn (`--animate`): its first `<visual>` that is a box, a cylinder turned
+/// onto X, Y or Z, or a sphere, placed at the visual's origin; a mesh or another turn draws the
+/// link as its inertia box instead.
+fn visual_shape(v: &urdf_rs::Visual) -> Option<String> {
+    let r = v.origin.rpy.0;
+    let c = v.origin.xyz.0;
+    let num = |x: f64| toml_string(&float(x));
+    let positive = |x: f64| x > 0.0 && x.is_finite();
+    if !c.iter().chain(&r).all(|x| x.is_finite()) {
+        return None;
+    }
+    let center = format!("center = [{}, {}, {}]", num(c[0]), num(c[1]), num(c[2]));
+    let quarter = |x: f64| x != 0.0 && quarter_turn(x).is_some_and(|t| t != "pi");
+    match &v.geometry {
+        urdf_rs::Geometry::Box { size } if r == [0.0; 3] && size.0.iter().all(|x| positive(*x)) => {
+            let s = size.0;
+            Some(format!(
+                "{{ kind = \"box\", size = [{}, {}, {}], {center} }}",
+                num(s[0]),
+                num(s[1]),
+                num(s[2])
+            ))
+        }
+        urdf_rs::Geometry::Cylinder { radius, length }
+            if positive(*radius) && positive(*length) =>
+        {
+            // Along the visual's Z: turned a quarter about X it lies along Y, about Y along X.
+            let axis = match r {
+                [0.0, 0.0, _] => "Z",
+                [x, 0.0, 0.0] if quarter(x) => "Y",
+                [0.0, y, 0.0] if quarter(y) => "X",
+                _ => return None,
+            };
+            Some(format!(
+                "{{ kind = \"cylinder\", radius = {}, length = {}, axis = \"{axis}\", {center} }}",
+                num(*radius),
+                num(*length)
+            ))
+        }
+        urdf_rs::Geometry::Sphere { radius } if positive(*radius) => Some(format!(
+            "{{ kind = \"sphere\", radius = {}, {center} }}",
+            num(*radius)
+        )),
+        _ => None,
+    }
 }
 
 /// An angle that is the double nearest a nonzero multiple of π/2 (within 1e-15: a rounded

@@ -1,7 +1,8 @@
 <?xml version="1.0"?>
 <!-- A small arm with what real URDFs hold: a massless root and tool frame, a revolute joint
      about a tilted axis, a prismatic joint, a continuous joint about -Z, a massive link
-     welded to a moving one, rotated inertial frames with products of inertia, joint damping
+     welded to a moving one, rotated inertial frames with products of inertia, joint damping,
+     visuals (a box, a cylinder turned onto X, a sphere; the motor draws as its inertia box)
      (tests/urdf_closed_form.rs: energy and power balance; cli/tests/urdf.rs: Pinocchio). -->
 <robot name="tilted_arm">
   <link name="base_link"/>
@@ -19,6 +20,10 @@
       <mass value="2.5"/>
       <inertia ixx="0.012" ixy="0.001" ixz="0.0005" iyy="0.05" iyz="-0.0008" izz="0.048"/>
     </inertial>
+    <visual>
+      <origin xyz="0.15 0 0" rpy="0 0 0"/>
+      <geometry><box size="0.3 0.04 0.04"/></geometry>
+    </visual>
   </link>
   <joint name="slide" type="prismatic">
     <origin xyz="0.3 0 0" rpy="0 0 0"/>
@@ -33,6 +38,10 @@
       <mass value="0.8"/>
       <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.002" iyz="0" izz="0.002"/>
     </inertial>
+    <visual>
+      <origin xyz="0.02 0 0" rpy="0 1.5707963267948966 0"/>
+      <geometry><cylinder radius="0.03" length="0.08"/></geometry>
+    </visual>
   </link>
   <joint name="mount" type="fixed">
     <origin xyz="0.05 0 0.03" rpy="0 1.5707963267948966 0"/>
@@ -58,6 +67,10 @@
       <mass value="0.4"/>
       <inertia ixx="0.0006" ixy="0.00005" ixz="0" iyy="0.0004" iyz="0.00002" izz="0.0003"/>
     </inertial>
+    <visual>
+      <origin xyz="0 0 0.03" rpy="0 0 0"/>
+      <geometry><sphere radius="0.035"/></geometry>
+    </visual>
   </link>
   <joint name="tcp_joint" type="fixed">
     <origin xyz="0 0 0.1" rpy="0 0 0"/>
