@@ -7,14 +7,14 @@ forward dynamics (aba), at random states. Usage:
                       [--tol 1e-10] [--time]
 
 Derives each robot with `unicycle derive ROBOT.urdf --emit c`, compiles the generated C with a
-small driver (gcc -O2), and prints the worst relative errors; exits 1 above the tolerance.
+small driver (gcc -O2), and prints the worst relative errors; exits 1 above the tolerance. A
+robot with mimic joints is compared with Pinocchio's mimic model (`mimic=True`: no coordinate
+of their own), its forward dynamics from Pinocchio's M and bias.
 With --time it also times the generated C's forward and inverse dynamics against Pinocchio's
 aba and rnea, compiled header-only from the pip package with the same compiler and flags
 (g++/gcc -O3 -march=native; benches/pinocchio_timing.cpp), and prints a Markdown table row
 per robot (the derive time is that of the `unicycle` binary given, codegen included).
-Pinocchio is a benchmark and test dependency only: `pip install pin`. Mimic joints are
-dropped from the file first (Pinocchio then takes them as joints of their own, and so does
-this tool).
+Pinocchio is a benchmark and test dependency only: `pip install pin`.
 """
 import argparse
 import os
@@ -124,7 +124,8 @@ def check(path, args, timer):
     """Compares one robot; returns whether it failed."""
     work = tempfile.mkdtemp(prefix="urdf-pinocchio-")
     text = open(path).read()
-    stripped = re.sub(r"<mimic[^>]*/>", "", text)
+    mimic = "<mimic" in text
+    stripped = text
     base = os.path.basename(path)
     urdf = os.path.join(work, base)
     open(urdf, "w").write(stripped)
@@ -146,10 +147,12 @@ def check(path, args, timer):
     h = open(os.path.join(work, "c", header)).read()
     ours = re.search(r"Coordinates: ([^.]*)\.", h).group(1).split(", ")
 
-    model = pin.buildModelFromUrdf(urdf)
+    model = pin.buildModelFromUrdf(urdf, mimic=True) if mimic else pin.buildModelFromUrdf(urdf)
     data = model.createData()
     # Our coordinates: the movable joints, depth-first (Pinocchio's order); map by name.
-    joints = [(model.names[j], model.joints[j]) for j in range(1, model.njoints)]
+    # Mimic joints have no coordinate of their own (nv 0).
+    joints = [(model.names[j], model.joints[j]) for j in range(1, model.njoints)
+              if model.joints[j].nv > 0]
     # The same coordinates in the same order (the tool follows Pinocchio's).
     if ours != [n for n, _ in joints]:
         print(f"{base}: coordinate order differs: ours {ours}, Pinocchio {[n for n, _ in joints]}")
@@ -181,7 +184,10 @@ def check(path, args, timer):
         mp = np.triu(mp) + np.triu(mp, 1).T
         damping = model.damping * v
         b = pin.rnea(model, data, q, v, np.zeros(nv)) + damping
-        a = pin.aba(model, data, q, v, tau - damping)
+        if mimic:
+            a = np.linalg.solve(mp, tau - b)
+        else:
+            a = pin.aba(model, data, q, v, tau - damping)
         assert rc == 0, f"forward dynamics returned {rc}"
         worst["M"] = max(worst["M"], np.abs(mm - mp).max() / max(1e-300, np.abs(mp).max()))
         worst["C+G"] = max(worst["C+G"], np.abs(bias - b).max() / max(1e-300, np.abs(b).max()))

@@ -16,7 +16,8 @@
 //! to a moving one is a body on a fixed joint; a link without `<inertial>` is a frame only,
 //! allowed where no joint of its own moves it (as is an inertial of zero mass and inertia). A joint's `<dynamics damping>` is its damper (Coulomb
 //! `friction` is not modelled). Refused, naming the joint: `floating`, `planar` and
-//! `spherical` joints, `mimic` joints, closed loops; also an unknown link, a link with two
+//! `spherical` joints, `mimic` joints that turn (a prismatic mimic joint slides by
+//! `multiplier q + offset` of the joint it follows, with no coordinate of its own), closed loops; also an unknown link, a link with two
 //! parents, several roots, a missing or non-positive mass, a non-unit axis.
 
 use std::collections::{HashMap, HashSet};
@@ -61,6 +62,7 @@ pub fn model_text(path: &Path, text: &str) -> Result<String, Error> {
     }
     let mut parent_joint: Vec<Option<usize>> = vec![None; robot.links.len()];
     let mut joint_names = HashSet::new();
+    use urdf_rs::JointType as T;
     for (ji, j) in robot.joints.iter().enumerate() {
         let here = joint_at(&j.name);
         if !joint_names.insert(j.name.as_str()) {
@@ -88,7 +90,6 @@ pub fn model_text(path: &Path, text: &str) -> Result<String, Error> {
             ));
         }
         parent_joint[child] = Some(ji);
-        use urdf_rs::JointType as T;
         let kind = match j.joint_type {
             T::Revolute | T::Continuous | T::Prismatic | T::Fixed => None,
             T::Floating => Some("floating"),
@@ -105,13 +106,30 @@ pub fn model_text(path: &Path, text: &str) -> Result<String, Error> {
             ));
         }
         if let Some(m) = &j.mimic {
-            return Err(at(
-                here,
-                format!(
-                    "joint '{}' mimics joint '{}': mimic joints are not supported (make it a joint of its own, or fixed)",
-                    j.name, m.joint
-                ),
-            ));
+            // A slider that follows another joint: its travel `multiplier q + offset` is
+            // polynomial in that joint's coordinate. A turning one would need the rotation by
+            // an affine angle, which the model language does not take.
+            let target = robot.joints.iter().find(|k| k.name == m.joint);
+            let why = match target {
+                _ if j.joint_type != T::Prismatic => Some("only a prismatic joint can mimic"),
+                None => Some("that joint is not defined"),
+                Some(t) if t.joint_type == T::Fixed || t.mimic.is_some() => {
+                    Some("that joint is fixed or a mimic itself")
+                }
+                Some(_) => None,
+            };
+            let finite =
+                m.multiplier.unwrap_or(1.0).is_finite() && m.offset.unwrap_or(0.0).is_finite();
+            if let Some(why) = why.or((!finite).then_some("its multiplier or offset is not finite"))
+            {
+                return Err(at(
+                    here,
+                    format!(
+                        "joint '{}' mimics joint '{}': {why} (make it a joint of its own, or fixed)",
+                        j.name, m.joint
+                    ),
+                ));
+            }
         }
         for v in j
             .origin
@@ -195,7 +213,7 @@ pub fn model_text(path: &Path, text: &str) -> Result<String, Error> {
     let movable_joints: Vec<&urdf_rs::Joint> = robot
         .joints
         .iter()
-        .filter(|j| j.joint_type != urdf_rs::JointType::Fixed)
+        .filter(|j| j.joint_type != urdf_rs::JointType::Fixed && j.mimic.is_none())
         .collect();
     if movable_joints.len() > crate::loader::MAX_COORDINATES {
         let j = movable_joints[crate::loader::MAX_COORDINATES];
@@ -246,6 +264,8 @@ pub fn model_text(path: &Path, text: &str) -> Result<String, Error> {
 
     // What moves: a link moves when a joint with a coordinate lies between it and the root.
     let movable = |ji: usize| robot.joints[ji].joint_type != urdf_rs::JointType::Fixed;
+    // A joint with a coordinate and a drive of its own (a mimic joint follows another's).
+    let driven = |ji: usize| movable(ji) && robot.joints[ji].mimic.is_none();
     let mut moves = vec![false; robot.links.len()];
     for &l in &order {
         if let Some(ji) = parent_joint[l] {
@@ -403,21 +423,58 @@ pub fn model_text(path: &Path, text: &str) -> Result<String, Error> {
                 }
             }
             T::Prismatic => {
-                coords.push(jid.clone());
+                // The travel: its own coordinate, or `multiplier q + offset` of the joint it
+                // mimics.
+                let travel = match &j.mimic {
+                    None => {
+                        coords.push(jid.clone());
+                        jid.clone()
+                    }
+                    Some(m) => {
+                        let target = robot
+                            .joints
+                            .iter()
+                            .position(|k| k.name == m.joint)
+                            .unwrap_or(ji);
+                        let q = &joint_id[target];
+                        let mult = m.multiplier.unwrap_or(1.0);
+                        let off = m.offset.unwrap_or(0.0);
+                        let scaled = if mult == 1.0 {
+                            q.clone()
+                        } else {
+                            let n = param(
+                                &format!("{jid}_multiplier"),
+                                mult,
+                                &format!("joint {}: mimic multiplier", j.name),
+                            );
+                            format!("{n}*{q}")
+                        };
+                        if off == 0.0 {
+                            scaled
+                        } else {
+                            let n = param(
+                                &format!("{jid}_offset"),
+                                off,
+                                &format!("joint {}: mimic offset [m]", j.name),
+                            );
+                            format!("({scaled} + {n})")
+                        }
+                    }
+                };
                 let names = ["x", "y", "z"];
                 let parts: Vec<String> = (0..3)
                     .map(|k| {
                         if a[k].abs() < UNIT_TOLERANCE {
                             "0".to_string()
                         } else if (a[k].abs() - 1.0).abs() < UNIT_TOLERANCE {
-                            format!("{}{jid}", if a[k] < 0.0 { "-" } else { "" })
+                            format!("{}{travel}", if a[k] < 0.0 { "-" } else { "" })
                         } else {
                             let n = param(
                                 &format!("{jid}_axis_{}", names[k]),
                                 a[k],
                                 &format!("joint {}: axis {}", j.name, names[k]),
                             );
-                            format!("{n}*{jid}")
+                            format!("{n}*{travel}")
                         }
                     })
                     .collect();
@@ -436,7 +493,7 @@ pub fn model_text(path: &Path, text: &str) -> Result<String, Error> {
             toml_string(&factors.join(" * "))
         );
         frame_of[l] = Some(lid.clone());
-        if movable(ji) {
+        if driven(ji) {
             inputs.push(format!("tau_{jid}"));
         }
         if !body[l] {
@@ -555,7 +612,7 @@ pub fn model_text(path: &Path, text: &str) -> Result<String, Error> {
             list(&forces),
             toml_string(kind)
         );
-        if movable(ji) {
+        if driven(ji) {
             let _ = writeln!(joints, "drive = {}", toml_string(&format!("tau_{jid}")));
             if let Some(d) = j.dynamics.as_ref().filter(|d| d.damping != 0.0) {
                 let n = param(

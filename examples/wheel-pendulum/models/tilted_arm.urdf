@@ -2,7 +2,8 @@
 <!-- A small arm with what real URDFs hold: a massless root and tool frame, a revolute joint
      about a tilted axis, a prismatic joint, a continuous joint about -Z, a massive link
      welded to a moving one, rotated inertial frames with products of inertia, joint damping,
-     visuals (a box, a cylinder turned onto X, a sphere; the motor draws as its inertia box)
+     visuals (a box, a cylinder turned onto X, a sphere; the motor draws as its inertia box),
+     a finger that mimics the slide (travel -0.5 slide + 0.01, no coordinate of its own)
      (tests/urdf_closed_form.rs: energy and power balance; cli/tests/urdf.rs: Pinocchio). -->
 <robot name="tilted_arm">
   <link name="base_link"/>
@@ -78,4 +79,19 @@
     <child link="tcp"/>
   </joint>
   <link name="tcp"/>
+  <joint name="finger" type="prismatic">
+    <origin xyz="0.02 0 0.05" rpy="0 0 0"/>
+    <parent link="hand"/>
+    <child link="finger_link"/>
+    <axis xyz="0 1 0"/>
+    <limit lower="0" upper="0.04" effort="20" velocity="0.2"/>
+    <mimic joint="slide" multiplier="-0.5" offset="0.01"/>
+  </joint>
+  <link name="finger_link">
+    <inertial>
+      <origin xyz="0 0.01 0" rpy="0 0 0"/>
+      <mass value="0.05"/>
+      <inertia ixx="0.00001" ixy="0" ixz="0" iyy="0.00001" iyz="0" izz="0.00001"/>
+    </inertial>
+  </link>
 </robot>
