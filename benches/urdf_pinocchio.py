@@ -22,6 +22,7 @@ import re
 import subprocess
 import sys
 import tempfile
+import time
 
 import numpy as np
 import pinocchio as pin
@@ -123,13 +124,9 @@ def pinocchio_timer():
 def check(path, args, timer):
     """Compares one robot; returns whether it failed."""
     work = tempfile.mkdtemp(prefix="urdf-pinocchio-")
-    text = open(path).read()
-    mimic = "<mimic" in text
-    stripped = text
+    mimic = "<mimic" in open(path).read()
     base = os.path.basename(path)
-    urdf = os.path.join(work, base)
-    open(urdf, "w").write(stripped)
-    import time
+    urdf = path
     start = time.perf_counter()
     out = subprocess.run([args.unicycle, "derive", urdf, "--emit", "c", "--out", work],
                          capture_output=True, text=True)
@@ -149,8 +146,8 @@ def check(path, args, timer):
 
     model = pin.buildModelFromUrdf(urdf, mimic=True) if mimic else pin.buildModelFromUrdf(urdf)
     data = model.createData()
-    # Our coordinates: the movable joints, depth-first (Pinocchio's order); map by name.
-    # Mimic joints have no coordinate of their own (nv 0).
+    # Our coordinates are the movable joints in Pinocchio's order; mimic joints have no
+    # coordinate of their own (nv 0).
     joints = [(model.names[j], model.joints[j]) for j in range(1, model.njoints)
               if model.joints[j].nv > 0]
     # The same coordinates in the same order (the tool follows Pinocchio's).
@@ -194,7 +191,9 @@ def check(path, args, timer):
         worst["forward dynamics"] = max(worst["forward dynamics"], np.abs(acc - a).max() / max(1e-300, np.abs(a).max()))
     print(f"{base}: {nv} joints, {args.states} random states against Pinocchio {pin.__version__}: "
           + ", ".join(f"{k} {v:.1e}" for k, v in worst.items()))
-    if timer:
+    if timer and mimic:
+        print(f"{base}: timing skipped (a mimic model is compared, not timed)")
+    elif timer:
         tdrv = os.path.join(work, "timing.c")
         open(tdrv, "w").write(TIMING % {"m": m, "M": m.upper()})
         texe = os.path.join(work, "timing")

@@ -11,14 +11,15 @@
 //! The model: gravity along −Z; one generalized coordinate per revolute, continuous or
 //! prismatic joint, named after the joint, in depth-first order from the root with a link's
 //! children in the order of their joints' names (urdfdom's, so Pinocchio's: for a chain the
-//! file's order), and one input `tau_<joint>` per such joint, its torque
-//! or force (a joint `drive`). Links welded to the root are the ground; a massive link welded
-//! to a moving one is a body on a fixed joint; a link without `<inertial>` is a frame only,
-//! allowed where no joint of its own moves it (as is an inertial of zero mass and inertia). A joint's `<dynamics damping>` is its damper (Coulomb
-//! `friction` is not modelled). Refused, naming the joint: `floating`, `planar` and
-//! `spherical` joints, `mimic` joints that turn (a prismatic mimic joint slides by
-//! `multiplier q + offset` of the joint it follows, with no coordinate of its own), closed loops; also an unknown link, a link with two
-//! parents, several roots, a missing or non-positive mass, a non-unit axis.
+//! file's order), and one input `tau_<joint>` per such joint, its torque or force (a joint
+//! `drive`). Links welded to the root are the ground; a massive link welded to a moving one is
+//! a body on a fixed joint; a link without `<inertial>` (or with zero mass and inertia) is a
+//! frame only, allowed where no joint of its own moves it. A joint's `<dynamics damping>` is
+//! its damper (Coulomb `friction` is not modelled). A prismatic mimic joint slides by
+//! `multiplier q + offset` of the joint it follows, with no coordinate of its own. Refused,
+//! naming the element: `floating`, `planar` and `spherical` joints, mimic joints that turn,
+//! closed loops, an unknown link, several roots, a moving link without inertial, a
+//! non-positive mass, a negative inertia, a non-unit axis.
 
 use std::collections::{HashMap, HashSet};
 use std::fmt::Write as _;
@@ -26,7 +27,8 @@ use std::path::Path;
 
 use crate::error::Error;
 
-/// Numbers written into the model: parameters, and axis components that are exactly 0 or ±1.
+/// How close an axis component must be to 0 or ±1 to be written as that number (else it is a
+/// parameter).
 const UNIT_TOLERANCE: f64 = 1e-9;
 
 /// A URDF robot as model-language text (TOML), for [`crate::Model::parse`] with the same path.
@@ -534,7 +536,7 @@ pub fn model_text(path: &Path, text: &str) -> Result<String, Error> {
                 return Err(at(
                     element_offset_after(text, link_at(&link.name), "inertia"),
                     format!(
-                        "link '{}': its inertia about the link's {} axis is {}, negative",
+                        "link '{}': its inertia about the link's {} axis is {}, neither zero nor positive",
                         link.name,
                         ["X", "Y", "Z"][k],
                         t[k][k]
@@ -568,23 +570,19 @@ pub fn model_text(path: &Path, text: &str) -> Result<String, Error> {
                 }
             })
             .collect();
-        let list = |v: &[String]| -> String {
-            let q: Vec<String> = v.iter().map(|s| toml_string(s)).collect();
-            format!("[{}]", q.join(", "))
-        };
         let _ = writeln!(
             bodies,
             "[[bodies]]\nname = {}\nframe = {}\nmass = {}\ninertia = {}",
             toml_string(lid),
             toml_string(lid),
             toml_string(&mass),
-            list(&diag)
+            toml_list(&diag)
         );
         if products.iter().any(|p| p != "0") {
-            let _ = writeln!(bodies, "products = {}", list(&products));
+            let _ = writeln!(bodies, "products = {}", toml_list(&products));
         }
         if com.iter().any(|p| p != "0") {
-            let _ = writeln!(bodies, "com = {}", list(&com));
+            let _ = writeln!(bodies, "com = {}", toml_list(&com));
         }
         if let Some(shape) = link.visual.iter().find_map(visual_shape) {
             let _ = writeln!(bodies, "shape = {shape}");
@@ -609,7 +607,7 @@ pub fn model_text(path: &Path, text: &str) -> Result<String, Error> {
             toml_string(&parent),
             toml_string(lid),
             toml_string(&at_frame),
-            list(&forces),
+            toml_list(&forces),
             toml_string(kind)
         );
         if driven(ji) {
@@ -629,10 +627,6 @@ pub fn model_text(path: &Path, text: &str) -> Result<String, Error> {
         .file_name()
         .map_or_else(|| "URDF".to_string(), |f| f.to_string_lossy().into_owned());
     let name = snake_case(&robot.name);
-    let quoted = |v: &[String]| -> String {
-        let q: Vec<String> = v.iter().map(|s| toml_string(s)).collect();
-        format!("[{}]", q.join(", "))
-    };
     let mut out = String::new();
     let _ = writeln!(
         out,
@@ -645,13 +639,13 @@ pub fn model_text(path: &Path, text: &str) -> Result<String, Error> {
         "title = {}",
         toml_string(&format!("{} (from {file})", robot.name))
     );
-    let _ = writeln!(out, "inputs = {}", quoted(&inputs));
+    let _ = writeln!(out, "inputs = {}", toml_list(&inputs));
     let _ = writeln!(out, "gravity = [\"0\", \"0\", \"-g\"]");
     // The expanded form would multiply out every constant rotation's sine and cosine: the
     // structured form keeps them as they come (and a robot's canonical text is no reading).
     let _ = writeln!(out, "derivation = \"structured\"\n");
     let _ = writeln!(out, "[parameters]\n{params}");
-    let _ = writeln!(out, "[coordinates]\ngeneralized = {}\n", quoted(&coords));
+    let _ = writeln!(out, "[coordinates]\ngeneralized = {}\n", toml_list(&coords));
     out.push_str(&frames);
     out.push_str(&bodies);
     out.push_str(&joints);
@@ -799,6 +793,12 @@ fn snake_case(name: &str) -> String {
 /// A TOML basic string.
 fn toml_string(s: &str) -> String {
     toml::Value::String(s.to_string()).to_string()
+}
+
+/// A TOML array of strings.
+fn toml_list(v: &[String]) -> String {
+    let q: Vec<String> = v.iter().map(|s| toml_string(s)).collect();
+    format!("[{}]", q.join(", "))
 }
 
 /// A float as TOML writes it (finite: the callers check).

@@ -788,18 +788,23 @@ impl Builder<'_> {
             let inside = subtree(model, joint.child);
             let mut f = self.zeros();
             for (_, k) in kin.iter().enumerate().filter(|(b, _)| inside[*b]) {
-                let ng = std::array::from_fn(|i| self.g.neg(gravity[i]));
-                let rel = self.add3(&k.a, &ng);
-                let mf = self.scale3(k.mass, &rel);
-                f = self.add3(&f, &mf);
-                // The joint carries what the applied forces do not.
-                let nf = std::array::from_fn(|i| self.g.neg(k.force_ground[i]));
-                f = self.add3(&f, &nf);
+                let carried = self.carried_force(k, gravity);
+                f = self.add3(&f, &carried);
             }
             let local = self.mat_t_vec(&frames[joint.at].r, &f);
             out.push(local);
         }
         out
+    }
+
+    /// What a joint must carry for one body of its subtree by Newton's equation: `m (a − g)`
+    /// less the applied force (ground axes).
+    fn carried_force(&mut self, k: &Kin, gravity: &V3) -> V3 {
+        let ng = std::array::from_fn(|i| self.g.neg(gravity[i]));
+        let acc = self.add3(&k.a, &ng);
+        let mf = self.scale3(k.mass, &acc);
+        let nf = std::array::from_fn(|i| self.g.neg(k.force_ground[i]));
+        self.add3(&mf, &nf)
     }
 
     /// Per joint, the moment its parent exerts on the subtree it carries, about the joint's
@@ -838,7 +843,6 @@ impl Builder<'_> {
                 }
             };
             let rel = self.mat_t_vec(&at.r, &rel);
-            let zero = self.g.zero();
             let blocked: Vec<usize> = (0..3)
                 .filter(|&k| {
                     self.g.is_zero(rel[k])
@@ -862,11 +866,7 @@ impl Builder<'_> {
                 let net = self.mat_vec(&r, &net);
                 m = self.add3(&m, &net);
                 // The moment about the joint's point of what Newton's equation leaves.
-                let ng = std::array::from_fn(|i| self.g.neg(gravity[i]));
-                let acc = self.add3(&k.a, &ng);
-                let mf = self.scale3(k.mass, &acc);
-                let nf = std::array::from_fn(|i| self.g.neg(k.force_ground[i]));
-                let f = self.add3(&mf, &nf);
+                let f = self.carried_force(k, gravity);
                 let no = std::array::from_fn(|i| self.g.neg(at.o[i]));
                 let arm = self.add3(&k.p, &no);
                 let local_arm = self.subst3(&arm, &placed);
