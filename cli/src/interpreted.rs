@@ -96,11 +96,14 @@ const TREE_TAPES: [&str; 1] = ["reactions"];
 
 /// The constraint functions a model with wheels evaluates: the compiled runtime's algorithm
 /// (`unicycle_dynamics::constrained`) over these tapes.
-const CONSTRAINED_TAPES: [&str; 4] = [
+const CONSTRAINED_TAPES: [&str; 7] = [
     "holonomic",
     "holonomic_jacobian",
     "constraint_matrix",
     "constrained_terms",
+    "holonomic_gradient",
+    "constraint_matrix_derivative",
+    "constraint_bias_jacobian",
 ];
 
 impl Shared {
@@ -241,12 +244,17 @@ impl<const N: usize, const I: usize> Interpreted<N, I> {
     /// `A(q)` into the first rows of `rows`.
     fn constraint_rows(&self, q: &[f64], rows: &mut [[f64; N]]) -> Result<(), DynError> {
         let a = self.constraint_outputs("constraint_matrix", q, &[], &[])?;
+        Self::fill_rows(&a, rows);
+        Ok(())
+    }
+
+    /// Row-major values into the first rows of `rows` (NaN past the end).
+    fn fill_rows(v: &[f64], rows: &mut [[f64; N]]) {
         for (r, row) in rows.iter_mut().enumerate() {
             for (j, x) in row.iter_mut().enumerate() {
-                *x = a.get(r * N + j).copied().unwrap_or(f64::NAN);
+                *x = v.get(r * N + j).copied().unwrap_or(f64::NAN);
             }
         }
-        Ok(())
     }
 
     fn symmetric(&self, upper: &[f64]) -> [[f64; N]; N] {
@@ -378,6 +386,59 @@ impl<const N: usize, const I: usize> System<N, I> for Interpreted<N, I> {
             q,
             u,
         )
+    }
+    fn dependent(&self) -> Vec<usize> {
+        self.shared.model.dependent.clone()
+    }
+    fn dependent_speeds(&self) -> Vec<usize> {
+        self.shared.model.dependent_speeds.clone()
+    }
+    fn rhs(&self, q: &[f64; N], u: &[f64; N], tau: &[f64; I]) -> [f64; N] {
+        let nu = self.shared.upper.len();
+        self.run(
+            self.shared.tape("mass_and_rhs"),
+            &self.args(q, u, tau, &[]),
+            |out| std::array::from_fn(|i| out[nu + i]),
+        )
+    }
+    fn holonomic_gradient(&self, q: &[f64; N], out: &mut [f64]) -> Result<(), DynError> {
+        let g = self.constraint_outputs("holonomic_gradient", q, &[], &[])?;
+        for (o, v) in out.iter_mut().zip(g) {
+            *o = v;
+        }
+        Ok(())
+    }
+    fn constraint_matrix(&self, q: &[f64; N], out: &mut [[f64; N]]) -> Result<(), DynError> {
+        self.constraint_rows(q, out)
+    }
+    fn constraint_matrix_derivative(
+        &self,
+        q: &[f64; N],
+        v: &[f64; N],
+        out: &mut [[f64; N]],
+    ) -> Result<(), DynError> {
+        let t = self.shared.tape("constraint_matrix_derivative");
+        let d = self.run(t, &self.args(q, &[], &[], v), |o| o.to_vec());
+        if !d.iter().all(|x| x.is_finite()) {
+            return Err(DynError::Degenerate {
+                what: "a denominator of the contact geometry vanishes or a radicand is negative",
+            });
+        }
+        Self::fill_rows(&d, out);
+        Ok(())
+    }
+    fn constraint_bias_jacobian(
+        &self,
+        q: &[f64; N],
+        u: &[f64; N],
+        dq: &mut [[f64; N]],
+        du: &mut [[f64; N]],
+    ) -> Result<(), DynError> {
+        let j = self.constraint_outputs("constraint_bias_jacobian", q, u, &[])?;
+        let half = j.len() / 2;
+        Self::fill_rows(&j[..half], dq);
+        Self::fill_rows(&j[half..], du);
+        Ok(())
     }
     fn holonomic_residual(&self, q: &[f64; N]) -> Result<f64, DynError> {
         if self.shared.model.dependent.is_empty() {

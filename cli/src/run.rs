@@ -639,17 +639,10 @@ fn linearize_model<const N: usize, const I: usize, S: System<N, I>>(
         })?;
         tau[k] = v;
     }
-    let (states, inputs, a_m, b_m) = if sys.is_constrained() {
-        constrained_linearization(a, &sys, &x, &tau)?
-    } else {
-        let l = lin(&sys, &x.q, &x.u, &tau)?;
-        (
-            l.states.iter().map(|s| s.to_string()).collect(),
-            l.inputs.iter().map(|s| s.to_string()).collect(),
-            l.a,
-            l.b,
-        )
-    };
+    // With wheel constraints: in the independent coordinates and speeds (the state is on
+    // the constraints: `state` completed it).
+    let l = lin(&sys, &x.q, &x.u, &tau)?;
+    let (states, inputs, a_m, b_m) = (l.states, l.inputs, l.a, l.b);
     let ev = crate::report::sorted(eigenvalues(&a_m)?);
     let (am, bm) = (|r, c| a_m[(r, c)], |r, c| b_m[(r, c)]);
     let s = match a.format {
@@ -668,70 +661,6 @@ fn linearize_model<const N: usize, const I: usize, S: System<N, I>>(
         None => print!("{s}"),
     }
     Ok(())
-}
-
-/// State and input names, `A` and `B` of a linearization.
-pub(crate) type Linear = (
-    Vec<String>,
-    Vec<String>,
-    nalgebra::DMatrix<f64>,
-    nalgebra::DMatrix<f64>,
-);
-
-/// A model with wheel constraints, linearized on the constraint manifold (independent
-/// coordinates and speeds) by the CAS-free structured derivation of its model file, exactly.
-fn constrained_linearization<const N: usize, const I: usize, S: System<N, I>>(
-    a: &LinearizeArgs,
-    sys: &S,
-    x: &State<N>,
-    tau: &[f64; I],
-) -> Result<Linear, Error> {
-    let s = manifold_model(&a.model)?;
-    let c = unicycle_derive::constrained::Constrained::new(&s)
-        .map_err(|e| Error::Input(e.to_string()))?;
-    manifold_linearization(&c, &sys.param_values(), x, tau)
-}
-
-/// The structured derivation (no CAS) of a constrained model's file, to linearize on its
-/// constraint manifold. A compiled model's is derived from the text it was generated from,
-/// which the runtime carries (`unicycle_dynamics::SOURCES`): no model file is needed.
-pub(crate) fn manifold_model(arg: &str) -> Result<unicycle_derive::structured::Structured, Error> {
-    let input = |e: unicycle_derive::Error| Error::Input(e.to_string());
-    let model = if is_path(arg) {
-        unicycle_derive::Model::load(&model_file(arg)).map_err(input)?
-    } else {
-        let (_, text) = unicycle_dynamics::MODELS
-            .into_iter()
-            .zip(unicycle_dynamics::SOURCES)
-            .find(|(m, _)| *m == arg)
-            .ok_or_else(|| unknown(arg))?;
-        let shown = PathBuf::from(format!("models/{arg}.toml"));
-        unicycle_derive::Model::parse(&shown, text).map_err(input)?
-    };
-    unicycle_derive::structured::derive(&model).map_err(input)
-}
-
-/// `A` and `B` on the constraint manifold at `x` (its dependent coordinates and speeds are
-/// solved from the others), exactly (dual numbers).
-pub(crate) fn manifold_linearization<const N: usize, const I: usize>(
-    c: &unicycle_derive::constrained::Constrained,
-    params: &[f64],
-    x: &State<N>,
-    tau: &[f64; I],
-) -> Result<Linear, Error> {
-    let mut q = x.q.to_vec();
-    q.extend(x.xy);
-    let l = c
-        .linearize(params, &q, &x.u, tau)
-        .map_err(|e| Error::Input(e.to_string()))?;
-    let to =
-        |m: &Vec<Vec<f64>>, cols: usize| nalgebra::DMatrix::from_fn(m.len(), cols, |r, k| m[r][k]);
-    Ok((
-        l.states.clone(),
-        l.inputs.clone(),
-        to(&l.a, l.states.len()),
-        to(&l.b, l.inputs.len()),
-    ))
 }
 
 pub fn linearize(a: &LinearizeArgs) -> Result<(), Error> {

@@ -15,8 +15,8 @@ use unicycle_sim::{Error, System};
 
 use crate::report::sci;
 use crate::run::{
-    by_size, compiled, manifold_linearization, manifold_model, model_file_to_derive, model_name,
-    pair, param_values, point, unknown, write_atomic,
+    by_size, compiled, model_file_to_derive, model_name, pair, param_values, point, unknown,
+    write_atomic,
 };
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -142,17 +142,6 @@ fn sweep_model<const N: usize, const I: usize, S: System<N, I>>(
         })?;
         tau[k] = v;
     }
-    // A constrained model: its structured derivation, once for the whole sweep.
-    let structured = if sys.is_constrained() {
-        Some(manifold_model(&a.model)?)
-    } else {
-        None
-    };
-    let manifold = structured
-        .as_ref()
-        .map(unicycle_derive::constrained::Constrained::new)
-        .transpose()
-        .map_err(|e| Error::Input(e.to_string()))?;
     let a_at = |v: f64| -> Result<(Vec<String>, nalgebra::DMatrix<f64>), Error> {
         let mut x = x0;
         let mut p = params.clone();
@@ -161,25 +150,22 @@ fn sweep_model<const N: usize, const I: usize, S: System<N, I>>(
             Varied::Speed(k) => x.u[k] = v,
             Varied::Parameter(k) => p[k] = v,
         }
-        let (st, am) = match &manifold {
-            Some(c) => {
-                // A varied parameter is validated as the model does (positivity, roots).
-                if matches!(what, Varied::Parameter(_)) {
-                    sys.with_params(&p)?;
-                }
-                let (st, _, am, _) = manifold_linearization(c, &p, &x, &tau)?;
-                (st, am)
+        // Only a varied parameter needs the model rebuilt.
+        let varied_model;
+        let at = match what {
+            Varied::Parameter(_) => {
+                varied_model = sys.with_params(&p)?;
+                &varied_model
             }
-            None => {
-                // Only a varied parameter needs the model rebuilt.
-                let l = match what {
-                    Varied::Parameter(_) => lin(&sys.with_params(&p)?, &x.q, &x.u, &tau)?,
-                    _ => lin(&sys, &x.q, &x.u, &tau)?,
-                };
-                (l.states, l.a)
-            }
+            _ => &sys,
         };
-        Ok((st, am))
+        // With wheel constraints the dependent coordinates and speeds follow the varied value.
+        if at.is_constrained() {
+            at.make_consistent(&mut x.q, &mut x.u)
+                .map_err(|e| Error::Input(format!("{name} = {v}: no consistent state: {e}")))?;
+        }
+        let l = lin(at, &x.q, &x.u, &tau)?;
+        Ok((l.states, l.a))
     };
     // The state names come with the first linearization.
     let (names, first) = a_at(from)?;

@@ -990,6 +990,28 @@ fn dynamics_impl(plan: &Plan<'_>) -> Result<TokenStream, Error> {
                 }
                 Ok(())
             }
+            fn holonomic_gradient(&self, q: &[f64; DOF], out: &mut [f64]) -> Result<(), Error> {
+                for (o, v) in out.iter_mut().zip(Model::holonomic_gradient(self, q)?) {
+                    *o = v;
+                }
+                Ok(())
+            }
+            fn constraint_matrix_derivative(&self, q: &[f64; DOF], v: &[f64; DOF], out: &mut [[f64; DOF]]) -> Result<(), Error> {
+                for (o, r) in out.iter_mut().zip(Model::constraint_matrix_derivative(self, q, v)?) {
+                    *o = r;
+                }
+                Ok(())
+            }
+            fn constraint_bias_jacobian(&self, q: &[f64; DOF], u: &[f64; DOF], dq: &mut [[f64; DOF]], du: &mut [[f64; DOF]]) -> Result<(), Error> {
+                let (bq, bu) = Model::constraint_bias_jacobian(self, q, u)?;
+                for (o, r) in dq.iter_mut().zip(bq) {
+                    *o = r;
+                }
+                for (o, r) in du.iter_mut().zip(bu) {
+                    *o = r;
+                }
+                Ok(())
+            }
         },
     };
     let count = format!("expected {np} values");

@@ -492,6 +492,90 @@ pub const ROWS: &[Row] = &[
         }),
     },
     Row {
+        name: "holonomic_gradient",
+        args: Q,
+        outs: &[Out::Flat(Len::Holonomic, Len::Dof)],
+        fallible: true,
+        when: When::Constrained,
+        foreign: false,
+        f32: false,
+        always_inline: false,
+        matlab_out: "",
+        doc: "`∂h/∂q` over every coordinate, row-major: with `constraint_matrix_derivative` \
+              and `constraint_bias_jacobian`, the linearization on the constraint manifold.",
+        kind: Kind::Straight,
+        roots: Some(|c| {
+            let n = c.n;
+            let h = constraints(c)?.height.clone();
+            let mut out = Vec::new();
+            for r in h {
+                for l in 0..n {
+                    out.push(c.ir.partial(r, Var::Coord(l))?);
+                }
+            }
+            Ok(out)
+        }),
+    },
+    Row {
+        name: "constraint_matrix_derivative",
+        args: QA,
+        outs: &[Out::Grid(Len::Constraints, Len::Dof)],
+        fallible: true,
+        when: When::Constrained,
+        foreign: false,
+        f32: false,
+        always_inline: false,
+        matlab_out: "",
+        doc: "`D_kl = Σ_j ∂A_kj/∂q_l · v_j` with `v` in the place of `u̇` (`v = u̇`, `v = u`, \
+              or a unit vector for one column of `A`).",
+        kind: Kind::Straight,
+        roots: Some(|c| {
+            let n = c.n;
+            let a = constraints(c)?.a.clone();
+            let mut out = Vec::new();
+            for row in &a {
+                for l in 0..n {
+                    let mut terms = Vec::new();
+                    for (j, &akj) in row.iter().enumerate() {
+                        let d = c.ir.partial(akj, Var::Coord(l))?;
+                        terms.push((1, d, Some(Var::Accel(j))));
+                    }
+                    out.push(c.ir.combine(&terms)?);
+                }
+            }
+            Ok(out)
+        }),
+    },
+    Row {
+        name: "constraint_bias_jacobian",
+        args: QU,
+        outs: &[
+            Out::Grid(Len::Constraints, Len::Dof),
+            Out::Grid(Len::Constraints, Len::Dof),
+        ],
+        fallible: true,
+        when: When::Constrained,
+        foreign: false,
+        f32: false,
+        always_inline: false,
+        matlab_out: "",
+        doc: "Exact Jacobians of the constraint bias: `(∂b_k/∂q_l, ∂b_k/∂u_l)`.",
+        kind: Kind::Straight,
+        roots: Some(|c| {
+            let n = c.n;
+            let b = constraints(c)?.b.clone();
+            let mut out = Vec::new();
+            for var in [Var::Coord as fn(usize) -> Var, Var::Rate] {
+                for &bk in &b {
+                    for l in 0..n {
+                        out.push(c.ir.partial(bk, var(l))?);
+                    }
+                }
+            }
+            Ok(out)
+        }),
+    },
+    Row {
         name: "reactions",
         args: QUAT,
         outs: &[Out::Vector(Len::Reactions)],

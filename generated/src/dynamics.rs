@@ -97,4 +97,30 @@ pub trait Dynamics<const N: usize, const I: usize>: Sized {
         let _ = (q, out);
         Ok(())
     }
+    /// `∂h/∂q` over every coordinate, row-major (`DEPENDENT.len()` rows of `N`).
+    fn holonomic_gradient(&self, q: &[f64; N], out: &mut [f64]) -> Result<(), Error> {
+        let _ = (q, out);
+        Ok(())
+    }
+    /// `D_kl = Σ_j ∂A_kj/∂q_l · v_j`, one row per dependent speed.
+    fn constraint_matrix_derivative(
+        &self,
+        q: &[f64; N],
+        v: &[f64; N],
+        out: &mut [[f64; N]],
+    ) -> Result<(), Error> {
+        let _ = (q, v, out);
+        Ok(())
+    }
+    /// `(∂b/∂q, ∂b/∂u)` of the bias of `A u̇ + b = 0`, one row per dependent speed.
+    fn constraint_bias_jacobian(
+        &self,
+        q: &[f64; N],
+        u: &[f64; N],
+        dq: &mut [[f64; N]],
+        du: &mut [[f64; N]],
+    ) -> Result<(), Error> {
+        let _ = (q, u, dq, du);
+        Ok(())
+    }
 }

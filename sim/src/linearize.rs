@@ -1,9 +1,14 @@
-//! State-space `ẋ = A x + B τ` about an operating point, `x = (q, u)`, from the generated exact
-//! Jacobians: `∂u̇/∂q = M⁻¹ (∂r/∂q − ∂M/∂q · u̇)`, `∂u̇/∂u = M⁻¹ ∂r/∂u`, `∂u̇/∂τ = M⁻¹ ∂r/∂τ`
-//! with `r = Q − C − G`. No finite differences. (`x, y` do not feed back and are left out.)
+//! State-space `ẋ = A x + B τ` about an operating point from the generated exact Jacobians
+//! (no finite differences). Without constraints `x = (q, u)` and `∂u̇/∂q = M⁻¹ (∂r/∂q −
+//! ∂M/∂q · u̇)`, `∂u̇/∂u = M⁻¹ ∂r/∂u`, `∂u̇/∂τ = M⁻¹ ∂r/∂τ` with `r = Q − C − G`. With wheel
+//! constraints `x` is the independent coordinates and speeds (the dependent ones follow from
+//! `h(q) = 0` and `A(q) u = 0`), and the variation of `M u̇ = r + Aᵀ λ, A u̇ + b = 0` is solved
+//! for `δu̇` with the generated derivatives of `A` and `b`. (`x, y` do not feed back and are
+//! left out.)
 
-use nalgebra::DMatrix;
+use nalgebra::{DMatrix, DVector};
 
+use crate::lqr::StateRef;
 use crate::system::System;
 use crate::Error;
 
@@ -12,8 +17,11 @@ use crate::Error;
 pub struct Linearization {
     pub a: DMatrix<f64>,
     pub b: DMatrix<f64>,
-    /// `q...` then `q_dot...`.
+    /// Coordinates, then speeds (`<coordinate>_dot`): every one without constraints, the
+    /// independent ones with them.
     pub states: Vec<String>,
+    /// What each state is, by index into `q` or `u`.
+    pub refs: Vec<StateRef>,
     pub inputs: Vec<String>,
 }
 
@@ -23,6 +31,9 @@ pub fn linearize<const N: usize, const I: usize, S: System<N, I>>(
     u: &[f64; N],
     tau: &[f64; I],
 ) -> Result<Linearization, Error> {
+    if sys.is_constrained() {
+        return on_manifold(sys, q, u, tau);
+    }
     let accel = sys
         .forward_dynamics(q, u, tau)
         .map_err(|e| Error::Design(format!("at the operating point: {e}")))?;
@@ -44,15 +55,187 @@ pub fn linearize<const N: usize, const I: usize, S: System<N, I>>(
     a.view_mut((N, 0), (N, N)).copy_from(&dq);
     a.view_mut((N, N), (N, N)).copy_from(&du);
     b.view_mut((N, 0), (N, I)).copy_from(&dt);
-    let coords = sys.coordinates();
-    let mut states: Vec<String> = coords.iter().map(|c| c.to_string()).collect();
-    states.extend(coords.iter().map(|c| format!("{c}_dot")));
+    let refs: Vec<StateRef> = (0..N)
+        .map(StateRef::Coordinate)
+        .chain((0..N).map(StateRef::Speed))
+        .collect();
     Ok(Linearization {
         a,
         b,
-        states,
+        states: names(sys, &refs),
+        refs,
         inputs: sys.inputs().iter().map(|s| s.to_string()).collect(),
     })
+}
+
+fn names<const N: usize, const I: usize, S: System<N, I>>(
+    sys: &S,
+    refs: &[StateRef],
+) -> Vec<String> {
+    let coords = sys.coordinates();
+    refs.iter()
+        .map(|r| match *r {
+            StateRef::Coordinate(i) => coords[i].to_string(),
+            StateRef::Speed(i) => format!("{}_dot", coords[i]),
+        })
+        .collect()
+}
+
+/// The linearization of a model with wheel constraints in its independent coordinates and
+/// speeds, at a state on the constraints (`forward_dynamics` refuses others).
+fn on_manifold<const N: usize, const I: usize, S: System<N, I>>(
+    sys: &S,
+    q: &[f64; N],
+    u: &[f64; N],
+    tau: &[f64; I],
+) -> Result<Linearization, Error> {
+    let at = |e: unicycle_dynamics::Error| Error::Design(format!("at the operating point: {e}"));
+    let (dep, deps) = (sys.dependent(), sys.dependent_speeds());
+    let (nh, m) = (dep.len(), deps.len());
+    if m == 0 {
+        return Err(Error::Design(
+            "a model with wheel constraints and no dependent speeds".into(),
+        ));
+    }
+    let free_q: Vec<usize> = (0..N).filter(|i| !dep.contains(i)).collect();
+    let free_u: Vec<usize> = (0..N).filter(|i| !deps.contains(i)).collect();
+    let accel = sys.forward_dynamics(q, u, tau).map_err(at)?;
+    let grid = |rows: &[[f64; N]]| DMatrix::from_fn(rows.len(), N, |r, c| rows[r][c]);
+    let mut rows = vec![[0.0; N]; m];
+    sys.constraint_matrix(q, &mut rows).map_err(at)?;
+    let a_c = grid(&rows);
+    let mq = sys.mass_matrix(q);
+    let mass = DMatrix::from_fn(N, N, |i, j| mq[i][j]);
+    // λ from M u̇ − r = Aᵀ λ (A has full row rank).
+    let r = sys.rhs(q, u, tau);
+    let resid = &mass * DVector::from_column_slice(&accel) - DVector::from_column_slice(&r);
+    let lambda = (&a_c * a_c.transpose())
+        .lu()
+        .solve(&(&a_c * resid))
+        .ok_or_else(|| {
+            Error::Design("the constraint rows are dependent at the operating point".into())
+        })?;
+    // Derivatives of A contracted with u̇, with u, and with λ over its rows.
+    let mut d = vec![[0.0; N]; m];
+    sys.constraint_matrix_derivative(q, &accel, &mut d)
+        .map_err(at)?;
+    let d_accel = grid(&d);
+    sys.constraint_matrix_derivative(q, u, &mut d).map_err(at)?;
+    let d_speed = grid(&d);
+    let mut d_lambda = DMatrix::zeros(N, N);
+    for j in 0..N {
+        let mut e = [0.0; N];
+        e[j] = 1.0;
+        sys.constraint_matrix_derivative(q, &e, &mut d)
+            .map_err(at)?;
+        for l in 0..N {
+            d_lambda[(j, l)] = (0..m).map(|k| lambda[k] * d[k][l]).sum();
+        }
+    }
+    let (mut bq, mut bu) = (vec![[0.0; N]; m], vec![[0.0; N]; m]);
+    sys.constraint_bias_jacobian(q, u, &mut bq, &mut bu)
+        .map_err(at)?;
+    let (bq, bu) = (grid(&bq), grid(&bu));
+    let (jq, ju, jt) = sys.rhs_jacobian(q, u, tau);
+    let dm = sys.mass_matrix_derivative(q, &accel);
+    // [M −Aᵀ; A 0] [δu̇; δλ] = [δr − (∂M/∂q u̇) δq + (∂Aᵀ/∂q λ) δq; −δb − (∂A/∂q u̇) δq].
+    let mut kkt = DMatrix::zeros(N + m, N + m);
+    kkt.view_mut((0, 0), (N, N)).copy_from(&mass);
+    kkt.view_mut((0, N), (N, m)).copy_from(&(-a_c.transpose()));
+    kkt.view_mut((N, 0), (m, N)).copy_from(&a_c);
+    let lu = kkt.lu();
+    let solve = |top: DMatrix<f64>, bottom: DMatrix<f64>| -> Result<DMatrix<f64>, Error> {
+        let mut rhs = DMatrix::zeros(N + m, top.ncols());
+        rhs.view_mut((0, 0), (N, top.ncols())).copy_from(&top);
+        rhs.view_mut((N, 0), (m, top.ncols())).copy_from(&bottom);
+        lu.solve(&rhs)
+            .map(|x| x.rows(0, N).into_owned())
+            .ok_or_else(|| {
+                Error::Design(
+                    "the constrained equations are singular at the operating point".into(),
+                )
+            })
+    };
+    let p_q = solve(
+        DMatrix::from_fn(N, N, |i, l| jq[i][l] - dm[i][l]) + &d_lambda,
+        -(&bq + &d_accel),
+    )?;
+    let p_u = solve(DMatrix::from_fn(N, N, |i, l| ju[i][l]), -&bu)?;
+    let p_t = solve(
+        DMatrix::from_fn(N, I, |i, l| jt[i][l]),
+        DMatrix::zeros(m, I),
+    )?;
+    // The manifold: δq = Zq δq_free (h(q) = 0), δu = Zu δu_free + Wq δq (A(q) u = 0).
+    let mut hg = vec![0.0; nh * N];
+    sys.holonomic_gradient(q, &mut hg).map_err(at)?;
+    let hg = DMatrix::from_row_slice(nh, N, &hg);
+    let z_q = tangent(&hg, &dep, &free_q, "holonomic")?;
+    let z_u = tangent(&a_c, &deps, &free_u, "velocity")?;
+    let a_dep = DMatrix::from_fn(m, m, |r, c| a_c[(r, deps[c])]);
+    let w_dep = -a_dep.lu().solve(&d_speed).ok_or_else(|| {
+        Error::Design("the velocity constraints are singular at the operating point".into())
+    })?;
+    let mut w_q = DMatrix::zeros(N, N);
+    for (r, &i) in deps.iter().enumerate() {
+        w_q.set_row(i, &w_dep.row(r));
+    }
+    let du_dq = &w_q * &z_q;
+    let da_dq = (&p_q + &p_u * &w_q) * &z_q;
+    let da_du = &p_u * &z_u;
+    let (nq, nu) = (free_q.len(), free_u.len());
+    let mut a = DMatrix::zeros(nq + nu, nq + nu);
+    let mut b = DMatrix::zeros(nq + nu, I);
+    for (r, &i) in free_q.iter().enumerate() {
+        a.view_mut((r, 0), (1, nq)).copy_from(&du_dq.row(i));
+        a.view_mut((r, nq), (1, nu)).copy_from(&z_u.row(i));
+    }
+    for (r, &j) in free_u.iter().enumerate() {
+        a.view_mut((nq + r, 0), (1, nq)).copy_from(&da_dq.row(j));
+        a.view_mut((nq + r, nq), (1, nu)).copy_from(&da_du.row(j));
+        b.set_row(nq + r, &p_t.row(j));
+    }
+    let refs: Vec<StateRef> = free_q
+        .iter()
+        .map(|&i| StateRef::Coordinate(i))
+        .chain(free_u.iter().map(|&j| StateRef::Speed(j)))
+        .collect();
+    Ok(Linearization {
+        a,
+        b,
+        states: names(sys, &refs),
+        refs,
+        inputs: sys.inputs().iter().map(|s| s.to_string()).collect(),
+    })
+}
+
+/// `Z` with `J Z = 0` and the free entries the identity: `Z[free] = I`, `Z[dep] = −J_dep⁻¹ J_free`.
+fn tangent(
+    j: &DMatrix<f64>,
+    dep: &[usize],
+    free: &[usize],
+    what: &str,
+) -> Result<DMatrix<f64>, Error> {
+    let n = j.ncols();
+    let k = dep.len();
+    let mut z = DMatrix::zeros(n, free.len());
+    for (c, &i) in free.iter().enumerate() {
+        z[(i, c)] = 1.0;
+    }
+    // (nalgebra's LU does not take an empty matrix.)
+    if k == 0 {
+        return Ok(z);
+    }
+    let j_dep = DMatrix::from_fn(j.nrows(), k, |r, c| j[(r, dep[c])]);
+    let j_free = DMatrix::from_fn(j.nrows(), free.len(), |r, c| j[(r, free[c])]);
+    let x = j_dep.lu().solve(&j_free).ok_or_else(|| {
+        Error::Design(format!(
+            "the {what} constraints are singular at the operating point"
+        ))
+    })?;
+    for (r, &i) in dep.iter().enumerate() {
+        z.set_row(i, &(-x.row(r)));
+    }
+    Ok(z)
 }
 
 /// Eigenvalues of `A` as `(re, im)`, sorted by real part then imaginary part.

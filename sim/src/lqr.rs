@@ -98,23 +98,25 @@ pub struct Lqr<const N: usize, const I: usize> {
     pub closed_loop: Vec<(f64, f64)>,
 }
 
-/// The states the LQR acts on: coordinates whose column of `A` is non-zero (not cyclic), and
-/// speeds whose row of `[A B]` is non-zero (the others, like the upright yaw rate, are neither
-/// driven nor driving: an uncontrollable neutral mode that no Riccati solution can weigh).
-pub fn chosen_states(lin: &Linearization, n: usize) -> Vec<StateRef> {
+/// The states the LQR acts on, by index into the linearization's states: coordinates whose
+/// column of `A` is non-zero in a speed's row (not cyclic), and speeds whose row of `[A B]` is
+/// non-zero (the others, like the upright yaw rate, are neither driven nor driving: an
+/// uncontrollable neutral mode that no Riccati solution can weigh).
+pub fn chosen_states(lin: &Linearization) -> Vec<usize> {
     let tol = 1e-12;
+    let ns = lin.refs.len();
+    let speed = |r: usize| matches!(lin.refs[r], StateRef::Speed(_));
     let mut out = Vec::new();
-    for i in 0..n {
-        if (n..2 * n).any(|r| lin.a[(r, i)].abs() > tol) {
-            out.push(StateRef::Coordinate(i));
+    for c in (0..ns).filter(|&c| !speed(c)) {
+        if (0..ns).any(|r| speed(r) && lin.a[(r, c)].abs() > tol) {
+            out.push(c);
         }
     }
-    for i in 0..n {
-        let r = n + i;
-        let row_a = (0..2 * n).any(|c| c != r && lin.a[(r, c)].abs() > tol);
+    for r in (0..ns).filter(|&r| speed(r)) {
+        let row_a = (0..ns).any(|c| c != r && lin.a[(r, c)].abs() > tol);
         let row_b = (0..lin.b.ncols()).any(|c| lin.b[(r, c)].abs() > tol);
         if row_a || row_b {
-            out.push(StateRef::Speed(i));
+            out.push(r);
         }
     }
     out
@@ -155,21 +157,15 @@ impl<const N: usize, const I: usize> Lqr<N, I> {
         let u0 = [0.0; N];
         let tau0 = [0.0; I];
         let lin = linearize(sys, &q0, &u0, &tau0)?;
-        let states = chosen_states(&lin, N);
-        let idx: Vec<usize> = states
-            .iter()
-            .map(|s| match *s {
-                StateRef::Coordinate(i) => i,
-                StateRef::Speed(i) => N + i,
-            })
-            .collect();
+        let idx = chosen_states(&lin);
+        let states: Vec<StateRef> = idx.iter().map(|&k| lin.refs[k]).collect();
         let m = idx.len();
         let a = DMatrix::from_fn(m, m, |i, j| lin.a[(idx[i], idx[j])]);
         let b = DMatrix::from_fn(m, I, |i, j| lin.b[(idx[i], j)]);
         let q = DMatrix::from_fn(m, m, |i, j| {
             if i != j {
                 0.0
-            } else if idx[i] < N {
+            } else if matches!(states[i], StateRef::Coordinate(_)) {
                 w.coordinate
             } else {
                 w.speed

@@ -301,8 +301,19 @@ fn locate(
     let (_, im) = nearest_axis(&ev).unwrap_or((0.0, 0.0));
     // A pair meeting at zero and leaving along the imaginary axis is found where its
     // frequency is still of the order of the roundoff band (it grows like a square root
-    // from the crossing): a Hopf pair crosses at a frequency far above that band.
-    let oscillatory = im.abs() > 100.0 * tolerance(&ev);
+    // from the crossing): a Hopf pair crosses at a frequency far above that band, on both
+    // sides. Both sides are looked at too: where the pair meets a neutral (zero) eigenvalue
+    // the three are defective at the crossing, their roundoff grows like ε^(1/3), and the
+    // count changes a little past it, on the imaginary side.
+    let side = 1e-3 * span;
+    let mut oscillatory = im.abs() > 100.0 * tolerance(&ev);
+    for v in [value - side, value + side] {
+        if oscillatory {
+            let e = eval(v)?;
+            let (_, im) = nearest_axis(&e).unwrap_or((0.0, 0.0));
+            oscillatory = im.abs() > 100.0 * tolerance(&e);
+        }
+    }
     let ascending = hi0 > lo0;
     let (below, above) = if ascending {
         (c_lo, c_hi)

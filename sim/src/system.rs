@@ -67,6 +67,55 @@ pub trait System<const N: usize, const I: usize>: Sized {
         let _ = (q, u);
         Ok(0.0)
     }
+    /// The coordinates solved from the holonomic constraints (none without wheels).
+    fn dependent(&self) -> Vec<usize> {
+        Vec::new()
+    }
+    /// The speeds solved from the velocity constraints `A(q) u = 0`.
+    fn dependent_speeds(&self) -> Vec<usize> {
+        Vec::new()
+    }
+    /// `r = Q − C − G`.
+    fn rhs(&self, q: &[f64; N], u: &[f64; N], tau: &[f64; I]) -> [f64; N];
+    /// `∂h/∂q` over every coordinate, row-major (one row per dependent coordinate).
+    fn holonomic_gradient(
+        &self,
+        q: &[f64; N],
+        out: &mut [f64],
+    ) -> Result<(), unicycle_dynamics::Error> {
+        let _ = (q, out);
+        Ok(())
+    }
+    /// The rows of `A(q)`, one per dependent speed.
+    fn constraint_matrix(
+        &self,
+        q: &[f64; N],
+        out: &mut [[f64; N]],
+    ) -> Result<(), unicycle_dynamics::Error> {
+        let _ = (q, out);
+        Ok(())
+    }
+    /// `D_kl = Σ_j ∂A_kj/∂q_l · v_j`.
+    fn constraint_matrix_derivative(
+        &self,
+        q: &[f64; N],
+        v: &[f64; N],
+        out: &mut [[f64; N]],
+    ) -> Result<(), unicycle_dynamics::Error> {
+        let _ = (q, v, out);
+        Ok(())
+    }
+    /// `(∂b/∂q, ∂b/∂u)` of `A u̇ + b = 0`.
+    fn constraint_bias_jacobian(
+        &self,
+        q: &[f64; N],
+        u: &[f64; N],
+        dq: &mut [[f64; N]],
+        du: &mut [[f64; N]],
+    ) -> Result<(), unicycle_dynamics::Error> {
+        let _ = (q, u, dq, du);
+        Ok(())
+    }
     /// The largest holonomic residual `|h(q)|` (0 without constraints).
     fn holonomic_residual(&self, q: &[f64; N]) -> Result<f64, unicycle_dynamics::Error> {
         let _ = q;
@@ -97,6 +146,51 @@ impl<const N: usize, const I: usize, D: Dynamics<N, I>> System<N, I> for D {
         let k = D::DEPENDENT.len().min(h.len());
         self.holonomic(q, &mut h[..k])?;
         Ok(h[..k].iter().fold(0.0, |a, v| a.max(v.abs())))
+    }
+    fn dependent(&self) -> Vec<usize> {
+        D::DEPENDENT.to_vec()
+    }
+    fn dependent_speeds(&self) -> Vec<usize> {
+        D::DEPENDENT_SPEEDS.to_vec()
+    }
+    fn rhs(&self, q: &[f64; N], u: &[f64; N], tau: &[f64; I]) -> [f64; N] {
+        let (c, g, f) = (
+            self.coriolis(q, u),
+            self.gravity(q),
+            self.generalized_forces(q, tau),
+        );
+        std::array::from_fn(|i| f[i] - c[i] - g[i])
+    }
+    fn holonomic_gradient(
+        &self,
+        q: &[f64; N],
+        out: &mut [f64],
+    ) -> Result<(), unicycle_dynamics::Error> {
+        Dynamics::holonomic_gradient(self, q, out)
+    }
+    fn constraint_matrix(
+        &self,
+        q: &[f64; N],
+        out: &mut [[f64; N]],
+    ) -> Result<(), unicycle_dynamics::Error> {
+        Dynamics::constraint_matrix(self, q, out)
+    }
+    fn constraint_matrix_derivative(
+        &self,
+        q: &[f64; N],
+        v: &[f64; N],
+        out: &mut [[f64; N]],
+    ) -> Result<(), unicycle_dynamics::Error> {
+        Dynamics::constraint_matrix_derivative(self, q, v, out)
+    }
+    fn constraint_bias_jacobian(
+        &self,
+        q: &[f64; N],
+        u: &[f64; N],
+        dq: &mut [[f64; N]],
+        du: &mut [[f64; N]],
+    ) -> Result<(), unicycle_dynamics::Error> {
+        Dynamics::constraint_bias_jacobian(self, q, u, dq, du)
     }
     fn coordinates(&self) -> [&str; N] {
         D::COORDINATES

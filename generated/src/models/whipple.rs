@@ -258,7 +258,7 @@ struct Constants {
     inv3: f64,
     inv5: f64,
 }
-/// Operation counts of the generated functions: `mass_matrix`: 539 operations: 210 adds/subs, 325 muls, 0 negs, 4 sin_cos; `coriolis`: 617 operations: 241 adds/subs, 372 muls, 0 negs, 4 sin_cos; `gravity`: 92 operations: 32 adds/subs, 57 muls, 0 negs, 3 sin_cos; `generalized_forces`: 61 operations: 19 adds/subs, 39 muls, 0 negs, 3 sin_cos; `mass_and_rhs`: 1088 operations: 433 adds/subs, 649 muls, 2 negs, 4 sin_cos; `holonomic`: 37 operations: 12 adds/subs, 21 muls, 0 negs, 3 sin_cos, 1 divs/sqrts; `holonomic_jacobian`: 39 operations: 11 adds/subs, 23 muls, 0 negs, 3 sin_cos, 2 divs/sqrts; `constraint_matrix`: 175 operations: 60 adds/subs, 108 muls, 1 negs, 4 sin_cos, 2 divs/sqrts; `constraint_bias`: 284 operations: 102 adds/subs, 176 muls, 0 negs, 4 sin_cos, 2 divs/sqrts; `constrained_terms`: 1216 operations: 485 adds/subs, 722 muls, 3 negs, 4 sin_cos, 2 divs/sqrts; `energy`: 345 operations: 127 adds/subs, 214 muls, 0 negs, 4 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `rhs_jacobian`: 3756 operations: 1594 adds/subs, 2114 muls, 44 negs, 4 sin_cos; `mass_matrix_derivative`: 1801 operations: 736 adds/subs, 1061 muls, 0 negs, 4 sin_cos.
+/// Operation counts of the generated functions: `mass_matrix`: 539 operations: 210 adds/subs, 325 muls, 0 negs, 4 sin_cos; `coriolis`: 617 operations: 241 adds/subs, 372 muls, 0 negs, 4 sin_cos; `gravity`: 92 operations: 32 adds/subs, 57 muls, 0 negs, 3 sin_cos; `generalized_forces`: 61 operations: 19 adds/subs, 39 muls, 0 negs, 3 sin_cos; `mass_and_rhs`: 1088 operations: 433 adds/subs, 649 muls, 2 negs, 4 sin_cos; `holonomic`: 37 operations: 12 adds/subs, 21 muls, 0 negs, 3 sin_cos, 1 divs/sqrts; `holonomic_jacobian`: 39 operations: 11 adds/subs, 23 muls, 0 negs, 3 sin_cos, 2 divs/sqrts; `constraint_matrix`: 175 operations: 60 adds/subs, 108 muls, 1 negs, 4 sin_cos, 2 divs/sqrts; `constraint_bias`: 284 operations: 102 adds/subs, 176 muls, 0 negs, 4 sin_cos, 2 divs/sqrts; `constrained_terms`: 1216 operations: 485 adds/subs, 722 muls, 3 negs, 4 sin_cos, 2 divs/sqrts; `energy`: 345 operations: 127 adds/subs, 214 muls, 0 negs, 4 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `rhs_jacobian`: 3756 operations: 1594 adds/subs, 2114 muls, 44 negs, 4 sin_cos; `mass_matrix_derivative`: 1801 operations: 736 adds/subs, 1061 muls, 0 negs, 4 sin_cos; `holonomic_gradient`: 88 operations: 27 adds/subs, 56 muls, 0 negs, 3 sin_cos, 2 divs/sqrts; `constraint_matrix_derivative`: 525 operations: 188 adds/subs, 331 muls, 0 negs, 4 sin_cos, 2 divs/sqrts; `constraint_bias_jacobian`: 1652 operations: 674 adds/subs, 971 muls, 1 negs, 4 sin_cos, 2 divs/sqrts.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Model {
     p: Params,
@@ -20630,6 +20630,4488 @@ impl Model {
             [0f64, t1843, t1846, t1851, 0f64, 0f64],
         ]
     }
+    /// `∂h/∂q` over every coordinate, row-major: with `constraint_matrix_derivative` and `constraint_bias_jacobian`, the linearization on the constraint manifold.
+    #[inline]
+    pub fn holonomic_gradient(
+        &self,
+        q: &[f64; DOF],
+    ) -> Result<[f64; 1usize * DOF], Error> {
+        let k = &self.k;
+        let [_, q1, q2, q3, _, _] = *q;
+        let ((s1, c1), (s2, c2)) = crate::trig::sin_cos2(q1, q2);
+        let (s3, c3) = crate::trig::sin_cos(q3);
+        let t3 = c2 * s1;
+        let t5 = t3 * k.k0;
+        let t7 = s1 * s2;
+        let t9 = t7 * k.k1;
+        let t10 = t9 - t5;
+        let t12 = t10 * s3;
+        let t15 = c3 * c1;
+        let t16 = t12 + t15;
+        let t17 = s1 * c3;
+        let t18 = c2 * c1;
+        let t19 = k.k0 * t18;
+        let t20 = s2 * c1;
+        let t21 = k.k1 * t20;
+        let t22 = t19 - t21;
+        let t23 = s3 * t22;
+        let t24 = t17 + t23;
+        let t25 = t16 * t24;
+        let t26 = t25 + t25;
+        let t27 = t24 * t24;
+        let t29 = 1f64 - t27;
+        let t30 = crate::constrained::root(t29)?;
+        let t31 = crate::constrained::inv(t30)?;
+        let t32 = t26 * t31;
+        let t34 = t32 * 0.5f64;
+        let t36 = t34 * k.k6;
+        let t38 = t3 * k.k3;
+        let t40 = t7 * k.k4;
+        let t41 = t38 + t40;
+        let t42 = s1 * k.k3;
+        let t43 = t41 - t42;
+        let t44 = t10 * c3;
+        let t45 = s3 * c1;
+        let t46 = t44 - t45;
+        let t47 = k.k1 * t46;
+        let t48 = t3 * k.k1;
+        let t49 = k.k0 * t7;
+        let t50 = t48 + t49;
+        let t51 = k.k0 * t50;
+        let t52 = t47 + t51;
+        let t54 = t52 * k.k2;
+        let t55 = k.k0 * t46;
+        let t56 = k.k1 * t50;
+        let t57 = t55 - t56;
+        let t58 = k.k6 * t57;
+        let t59 = t58 - t54;
+        let t60 = t43 + t59;
+        let t61 = t36 + t60;
+        let t62 = k.k1 * t18;
+        let t63 = k.k0 * t20;
+        let t64 = t62 + t63;
+        let t65 = s3 * t64;
+        let t66 = t24 * t65;
+        let t67 = t66 + t66;
+        let t68 = t31 * t67;
+        let t69 = 0.5f64 * t68;
+        let t70 = k.k6 * t69;
+        let t71 = t18 * k.k4;
+        let t72 = t20 * k.k3;
+        let t73 = t71 - t72;
+        let t74 = k.k1 * t22;
+        let t75 = c3 * t64;
+        let t76 = k.k0 * t75;
+        let t77 = t74 - t76;
+        let t78 = k.k6 * t77;
+        let t79 = k.k0 * t22;
+        let t80 = k.k1 * t75;
+        let t81 = t79 + t80;
+        let t82 = k.k2 * t81;
+        let t83 = t78 + t82;
+        let t84 = t83 - t73;
+        let t85 = t84 - t70;
+        let t86 = s1 * s3;
+        let t87 = c3 * t22;
+        let t88 = t87 - t86;
+        let t89 = t24 * t88;
+        let t90 = t89 + t89;
+        let t91 = t31 * t90;
+        let t92 = 0.5f64 * t91;
+        let t93 = k.k6 * t92;
+        let t94 = k.k0 * t24;
+        let t95 = k.k6 * t94;
+        let t96 = k.k1 * t24;
+        let t97 = k.k2 * t96;
+        let t98 = t97 - t95;
+        let t99 = t93 + t98;
+        Ok([0f64, t61, t85, t99, 0f64, 0f64])
+    }
+    /// `D_kl = Σ_j ∂A_kj/∂q_l · v_j` with `v` in the place of `u̇` (`v = u̇`, `v = u`, or a unit vector for one column of `A`).
+    #[inline]
+    pub fn constraint_matrix_derivative(
+        &self,
+        q: &[f64; DOF],
+        udot: &[f64; DOF],
+    ) -> Result<[[f64; DOF]; 3usize], Error> {
+        let k = &self.k;
+        let [q0, q1, q2, q3, _, _] = *q;
+        let ((s0, c0), (s1, c1)) = crate::trig::sin_cos2(q0, q1);
+        let ((s2, c2), (s3, c3)) = crate::trig::sin_cos2(q2, q3);
+        let [a0, a1, a2, a3, a4, a5] = *udot;
+        let (
+            t3,
+            t5,
+            t7,
+            t9,
+            t10,
+            t12,
+            t15,
+            t16,
+            t17,
+            t18,
+            t19,
+            t20,
+            t21,
+            t22,
+            t23,
+            t24,
+            t25,
+            t26,
+            t27,
+            t29,
+            t30,
+            t31,
+            t32,
+            t34,
+            t35,
+            t36,
+            t38,
+            t39,
+            t40,
+            t41,
+            t42,
+            t43,
+            t44,
+            t45,
+            t46,
+            t47,
+            t48,
+            t49,
+            t50,
+            t51,
+            t52,
+            t53,
+            t54,
+            t55,
+            t56,
+            t57,
+            t58,
+            t59,
+            t60,
+            t62,
+            t66,
+            t67,
+            t68,
+            t69,
+            t70,
+            t71,
+            t72,
+            t73,
+            t74,
+            t75,
+            t76,
+            t77,
+            t78,
+            t79,
+            t80,
+            t81,
+            t82,
+            t83,
+            t84,
+            t85,
+            t86,
+            t88,
+            t89,
+            t91,
+            t92,
+            t93,
+            t94,
+            t95,
+            t96,
+            t98,
+            t99,
+            t100,
+            t101,
+            t102,
+            t103,
+            t104,
+            t106,
+            t107,
+            t108,
+            t109,
+            t110,
+            t111,
+            t112,
+            t113,
+            t114,
+            t115,
+            t116,
+            t117,
+            t118,
+            t119,
+            t120,
+            t121,
+            t122,
+            t123,
+            t124,
+            t125,
+            t126,
+            t127,
+            t129,
+            t130,
+            t131,
+            t132,
+            t133,
+            t134,
+            t135,
+            t136,
+            t137,
+            t138,
+            t139,
+            t140,
+            t141,
+            t142,
+            t143,
+            t144,
+            t145,
+            t146,
+            t147,
+            t148,
+            t149,
+            t150,
+            t151,
+            t152,
+            t153,
+            t154,
+            t155,
+            t156,
+            t157,
+            t158,
+            t159,
+            t160,
+            t161,
+            t162,
+            t163,
+            t164,
+            t165,
+            t166,
+            t167,
+            t168,
+            t169,
+            t170,
+            t171,
+            t172,
+            t173,
+            t174,
+            t175,
+            t176,
+            t177,
+            t178,
+            t179,
+            t180,
+            t181,
+            t182,
+            t183,
+            t184,
+            t185,
+            t186,
+            t187,
+            t188,
+            t189,
+            t190,
+            t191,
+            t192,
+            t193,
+            t194,
+            t195,
+            t196,
+            t197,
+            t198,
+            t199,
+            t200,
+            t201,
+            t202,
+            t203,
+            t204,
+            t205,
+            t206,
+            t207,
+            t208,
+            t209,
+            t210,
+            t211,
+            t212,
+            t213,
+            t214,
+            t215,
+            t216,
+            t217,
+            t218,
+            t219,
+            t220,
+            t221,
+            t222,
+            t223,
+            t224,
+            t225,
+            t226,
+            t227,
+            t228,
+            t229,
+            t230,
+            t231,
+            t232,
+            t233,
+            t234,
+            t235,
+            t236,
+            t237,
+            t239,
+            t240,
+            t241,
+            t242,
+            t243,
+            t244,
+            t245,
+            t246,
+            t247,
+            t248,
+            t249,
+            t250,
+            t251,
+            t252,
+            t253,
+            t254,
+            t255,
+            t256,
+            t257,
+            t258,
+            t259,
+            t260,
+            t261,
+            t262,
+            t263,
+            t264,
+            t265,
+            t266,
+            t267,
+            t268,
+            t269,
+            t270,
+            t271,
+            t272,
+            t273,
+            t274,
+            t275,
+            t276,
+            t277,
+            t278,
+            t279,
+            t280,
+            t281,
+            t282,
+            t283,
+            t284,
+            t285,
+            t286,
+            t287,
+            t288,
+            t289,
+            t290,
+            t291,
+            t292,
+            t293,
+            t294,
+            t295,
+            t296,
+            t297,
+            t298,
+            t299,
+            t300,
+            t302,
+            t303,
+            t304,
+            t305,
+            t306,
+            t307,
+            t308,
+            t309,
+            t310,
+            t311,
+            t312,
+            t313,
+            t314,
+            t315,
+            t316,
+            t317,
+            t318,
+            t319,
+            t320,
+            t321,
+            t322,
+            t323,
+            t324,
+            t325,
+            t326,
+            t327,
+            t328,
+            t329,
+            t330,
+            t332,
+            t333,
+            t334,
+            t335,
+            t336,
+            t337,
+            t338,
+            t339,
+            t340,
+            t341,
+            t342,
+            t343,
+            t344,
+            t345,
+            t346,
+            t347,
+            t348,
+            t349,
+            t350,
+            t351,
+            t352,
+            t353,
+            t354,
+            t355,
+            t356,
+            t357,
+            t358,
+            t359,
+            t360,
+            t361,
+            t362,
+            t363,
+            t364,
+            t365,
+            t366,
+            t367,
+            t368,
+            t369,
+            t370,
+            t371,
+            t372,
+            t373,
+            t374,
+            t375,
+            t376,
+            t377,
+            t378,
+            t379,
+            t380,
+            t381,
+            t382,
+            t383,
+            t384,
+            t385,
+            t386,
+            t387,
+            t388,
+            t389,
+            t390,
+            t391,
+            t392,
+            t393,
+            t394,
+            t395,
+            t396,
+            t397,
+            t398,
+            t399,
+            t400,
+            t401,
+            t402,
+            t403,
+            t404,
+            t405,
+            t406,
+            t407,
+            t408,
+            t409,
+            t410,
+            t411,
+            t412,
+            t413,
+            t414,
+            t415,
+            t416,
+            t417,
+            t418,
+            t419,
+            t420,
+            t421,
+            t422,
+            t423,
+            t424,
+            t425,
+            t426,
+            t427,
+            t428,
+            t429,
+            t430,
+            t431,
+            t432,
+            t433,
+            t434,
+            t435,
+            t436,
+            t437,
+            t438,
+            t439,
+            t440,
+            t441,
+            t442,
+            t443,
+            t444,
+            t445,
+            t446,
+            t447,
+            t448,
+            t449,
+            t450,
+            t451,
+            t452,
+            t453,
+            t454,
+            t455,
+            t456,
+            t457,
+            t458,
+            t459,
+            t460,
+            t461,
+            t462,
+            t463,
+            t464,
+            t465,
+            t466,
+            t467,
+            t468,
+            t469,
+            t470,
+            t471,
+            t472,
+            t473,
+            t474,
+            t475,
+            t476,
+            t477,
+            t478,
+            t479,
+            t480,
+            t481,
+            t482,
+            t483,
+            t484,
+            t485,
+            t486,
+            t487,
+            t488,
+            t489,
+            t490,
+            t491,
+            t492,
+            t493,
+            t494,
+            t495,
+            t496,
+            t497,
+            t498,
+            t499,
+            t500,
+            t501,
+            t502,
+            t503,
+            t504,
+            t505,
+            t506,
+            t507,
+            t508,
+            t509,
+            t510,
+            t511,
+            t512,
+            t513,
+            t514,
+            t515,
+            t516,
+            t517,
+            t518,
+            t519,
+            t520,
+            t521,
+            t522,
+            t523,
+            t524,
+            t525,
+            t526,
+            t527,
+            t528,
+            t529,
+            t530,
+            t531,
+            t532,
+            t533,
+            t534,
+            t535,
+            t536,
+            t537,
+            t538,
+            t539,
+            t540,
+            t541,
+            t542,
+            t543,
+            t544,
+        );
+        t3 = c2 * s1;
+        t5 = t3 * k.k0;
+        t7 = s1 * s2;
+        t9 = t7 * k.k1;
+        t10 = t9 - t5;
+        t12 = t10 * s3;
+        t15 = c3 * c1;
+        t16 = t12 + t15;
+        t17 = s1 * c3;
+        t18 = c2 * c1;
+        t19 = k.k0 * t18;
+        t20 = s2 * c1;
+        t21 = k.k1 * t20;
+        t22 = t19 - t21;
+        t23 = s3 * t22;
+        t24 = t17 + t23;
+        t25 = t16 * t24;
+        t26 = t25 + t25;
+        t27 = t24 * t24;
+        t29 = 1f64 - t27;
+        t30 = crate::constrained::root(t29)?;
+        t31 = crate::constrained::inv(t30)?;
+        t32 = t26 * t31;
+        t34 = t32 * 0.5f64;
+        t35 = t31 * t31;
+        t36 = t34 * t35;
+        t38 = k.k1 * t18;
+        t39 = k.k0 * t20;
+        t40 = t38 + t39;
+        t41 = k.k1 * t40;
+        t42 = s1 * s3;
+        t43 = c3 * t22;
+        t44 = t43 - t42;
+        t45 = k.k0 * t44;
+        t46 = t41 + t45;
+        t47 = k.k6 * t46;
+        t48 = t36 * t47;
+        t49 = t10 * c3;
+        t50 = s3 * c1;
+        t51 = t49 - t50;
+        t52 = k.k0 * t51;
+        t53 = t3 * k.k1;
+        t54 = k.k0 * t7;
+        t55 = t53 + t54;
+        t56 = k.k1 * t55;
+        t57 = t52 - t56;
+        t58 = k.k6 * t57;
+        t59 = t31 * t58;
+        t60 = t48 + t59;
+        t62 = t60 * a5;
+        t66 = c0 * k.k3;
+        t67 = s0 * t66;
+        t68 = s0 * k.k3;
+        t69 = c0 * t68;
+        t70 = t69 - t67;
+        t71 = c1 * t70;
+        t72 = c2 * t71;
+        t73 = k.k1 * t72;
+        t74 = s2 * t71;
+        t75 = k.k0 * t74;
+        t76 = t73 + t75;
+        t77 = k.k0 * t76;
+        t78 = s1 * t70;
+        t79 = s3 * t78;
+        t80 = k.k0 * t72;
+        t81 = k.k1 * t74;
+        t82 = t81 - t80;
+        t83 = c3 * t82;
+        t84 = t79 + t83;
+        t85 = k.k1 * t84;
+        t86 = t77 + t85;
+        t88 = t86 * a4;
+        t89 = c3 * t60;
+        t91 = t89 * a2;
+        t92 = c2 * k.k1;
+        t93 = k.k0 * s2;
+        t94 = t92 + t93;
+        t95 = s3 * t94;
+        t96 = t60 * t95;
+        t98 = t96 * a1;
+        t99 = t24 * t60;
+        t100 = t31 * t47;
+        t101 = t16 * t100;
+        t102 = t99 + t101;
+        t103 = c1 * k.k3;
+        t104 = s2 * t103;
+        t106 = c1 * k.k4;
+        t107 = t104 - t106;
+        t108 = k.k1 * t107;
+        t109 = c2 * t103;
+        t110 = t109 - t103;
+        t111 = k.k0 * t110;
+        t112 = t108 - t111;
+        t113 = k.k0 * t112;
+        t114 = t7 * k.k3;
+        t115 = t3 * k.k4;
+        t116 = t114 - t115;
+        t117 = s3 * t116;
+        t118 = k.k0 * t107;
+        t119 = k.k1 * t110;
+        t120 = t118 + t119;
+        t121 = c3 * t120;
+        t122 = t121 - t117;
+        t123 = k.k1 * t122;
+        t124 = t123 - t113;
+        t125 = t16 * k.k6;
+        t126 = t124 + t125;
+        t127 = t126 - t102;
+        t129 = t127 * a0;
+        t130 = t129 - t98;
+        t131 = t130 - t91;
+        t132 = t88 + t131;
+        t133 = t132 - t62;
+        t134 = s3 * t40;
+        t135 = t24 * t134;
+        t136 = t135 + t135;
+        t137 = t31 * t136;
+        t138 = 0.5f64 * t137;
+        t139 = t35 * t138;
+        t140 = t47 * t139;
+        t141 = k.k1 * t22;
+        t142 = c3 * t40;
+        t143 = k.k0 * t142;
+        t144 = t141 - t143;
+        t145 = k.k6 * t144;
+        t146 = t31 * t145;
+        t147 = t146 - t140;
+        t148 = a5 * t147;
+        t149 = c0 * t66;
+        t150 = s0 * t68;
+        t151 = t149 + t150;
+        t152 = s2 * t151;
+        t153 = c2 * t78;
+        t154 = t153 - t152;
+        t155 = k.k0 * t154;
+        t156 = c2 * t151;
+        t157 = s2 * t78;
+        t158 = t156 + t157;
+        t159 = k.k1 * t158;
+        t160 = t159 - t155;
+        t161 = k.k0 * t160;
+        t162 = k.k1 * t154;
+        t163 = k.k0 * t158;
+        t164 = t162 + t163;
+        t165 = c3 * t164;
+        t166 = k.k1 * t165;
+        t167 = t166 - t161;
+        t168 = a4 * t167;
+        t169 = c3 * t147;
+        t170 = a2 * t169;
+        t171 = t95 * t147;
+        t172 = s2 * k.k1;
+        t173 = c2 * k.k0;
+        t174 = t173 - t172;
+        t175 = s3 * t174;
+        t176 = t100 * t175;
+        t177 = t171 + t176;
+        t178 = s2 * k.k3;
+        t179 = c2 * k.k4;
+        t180 = t179 - t178;
+        t181 = s3 * t180;
+        t182 = k.k1 * t181;
+        t183 = k.k6 * t175;
+        t184 = t183 - t182;
+        t185 = t184 - t177;
+        t186 = a1 * t185;
+        t187 = t24 * t147;
+        t188 = t100 * t134;
+        t189 = t187 - t188;
+        t190 = s1 * k.k3;
+        t191 = c2 * t190;
+        t192 = k.k1 * t191;
+        t193 = s2 * t190;
+        t194 = k.k0 * t193;
+        t195 = t192 + t194;
+        t196 = k.k0 * t195;
+        t197 = t18 * k.k3;
+        t198 = t20 * k.k4;
+        t199 = t197 + t198;
+        t200 = s3 * t199;
+        t201 = k.k0 * t191;
+        t202 = k.k1 * t193;
+        t203 = t201 - t202;
+        t204 = c3 * t203;
+        t205 = t200 + t204;
+        t206 = k.k1 * t205;
+        t207 = t206 - t196;
+        t208 = k.k6 * t134;
+        t209 = t207 - t208;
+        t210 = t209 - t189;
+        t211 = a0 * t210;
+        t212 = t186 + t211;
+        t213 = t212 - t170;
+        t214 = t168 + t213;
+        t215 = t214 - t148;
+        t216 = t24 * t44;
+        t217 = t216 + t216;
+        t218 = t31 * t217;
+        t219 = 0.5f64 * t218;
+        t220 = t35 * t219;
+        t221 = t47 * t220;
+        t222 = k.k0 * t24;
+        t223 = k.k6 * t222;
+        t224 = t31 * t223;
+        t225 = t221 - t224;
+        t226 = a5 * t225;
+        t227 = t152 - t153;
+        t228 = k.k0 * t227;
+        t229 = t159 + t228;
+        t230 = s3 * t229;
+        t231 = c3 * t71;
+        t232 = t230 + t231;
+        t233 = k.k1 * t232;
+        t234 = a4 * t233;
+        t235 = c3 * t225;
+        t236 = s3 * t100;
+        t237 = t235 - t236;
+        t239 = s3 * k.k26;
+        t240 = k.k1 * t239;
+        t241 = s3 * k.k6;
+        t242 = t240 - t241;
+        t243 = t242 - t237;
+        t244 = a2 * t243;
+        t245 = t95 * t225;
+        t246 = c3 * t94;
+        t247 = t100 * t246;
+        t248 = t245 + t247;
+        t249 = s2 * k.k4;
+        t250 = c2 * k.k3;
+        t251 = t249 + t250;
+        t252 = t251 - k.k3;
+        t253 = c3 * t252;
+        t254 = k.k1 * t253;
+        t255 = k.k6 * t246;
+        t256 = t255 - t254;
+        t257 = t256 - t248;
+        t258 = a1 * t257;
+        t259 = t24 * t225;
+        t260 = t44 * t100;
+        t261 = t259 + t260;
+        t262 = t191 - t190;
+        t263 = k.k1 * t262;
+        t264 = s1 * k.k4;
+        t265 = t193 - t264;
+        t266 = k.k0 * t265;
+        t267 = t263 + t266;
+        t268 = s3 * t267;
+        t269 = t18 * k.k4;
+        t270 = t20 * k.k3;
+        t271 = t269 - t270;
+        t272 = c3 * t271;
+        t273 = t268 + t272;
+        t274 = k.k1 * t273;
+        t275 = k.k6 * t44;
+        t276 = t275 - t274;
+        t277 = t276 - t261;
+        t278 = a0 * t277;
+        t279 = t258 + t278;
+        t280 = t244 + t279;
+        t281 = t280 - t234;
+        t282 = t281 - t226;
+        t283 = c3 * t78;
+        t284 = s3 * t82;
+        t285 = t284 - t283;
+        t286 = a4 * t285;
+        t287 = k.k0 * t60;
+        t288 = k.k0 * t40;
+        t289 = k.k1 * t44;
+        t290 = t289 - t288;
+        t291 = k.k6 * t290;
+        t292 = t36 * t291;
+        t293 = k.k1 * t51;
+        t294 = k.k0 * t55;
+        t295 = t293 + t294;
+        t296 = k.k6 * t295;
+        t297 = t31 * t296;
+        t298 = t292 + t297;
+        t299 = k.k1 * t298;
+        t300 = t287 + t299;
+        t302 = t300 * a3;
+        t303 = k.k1 * s3;
+        t304 = t60 * t303;
+        t305 = k.k0 * s3;
+        t306 = t298 * t305;
+        t307 = t306 - t304;
+        t308 = a2 * t307;
+        t309 = k.k1 * t246;
+        t310 = t172 - t173;
+        t311 = k.k0 * t310;
+        t312 = t309 - t311;
+        t313 = t60 * t312;
+        t314 = k.k0 * t246;
+        t315 = k.k1 * t310;
+        t316 = t314 + t315;
+        t317 = t298 * t316;
+        t318 = t313 - t317;
+        t319 = a1 * t318;
+        t320 = t60 * t290;
+        t321 = t100 * t295;
+        t322 = t320 + t321;
+        t323 = t46 * t298;
+        t324 = t31 * t291;
+        t325 = t57 * t324;
+        t326 = t323 + t325;
+        t327 = t322 - t326;
+        t328 = c3 * t116;
+        t329 = s3 * t120;
+        t330 = t328 + t329;
+        t332 = t57 * k.k2;
+        t333 = t296 + t332;
+        t334 = t330 - t333;
+        t335 = t327 + t334;
+        t336 = a0 * t335;
+        t337 = t319 + t336;
+        t338 = t308 + t337;
+        t339 = t302 + t338;
+        t340 = t286 + t339;
+        t341 = s3 * t164;
+        t342 = a4 * t341;
+        t343 = k.k0 * t147;
+        t344 = t139 * t291;
+        t345 = k.k0 * t22;
+        t346 = k.k1 * t142;
+        t347 = t345 + t346;
+        t348 = k.k6 * t347;
+        t349 = t31 * t348;
+        t350 = t344 + t349;
+        t351 = k.k1 * t350;
+        t352 = t343 - t351;
+        t353 = a3 * t352;
+        t354 = t147 * t303;
+        t355 = t305 * t350;
+        t356 = t354 + t355;
+        t357 = a2 * t356;
+        t358 = t147 * t312;
+        t359 = k.k0 * t94;
+        t360 = c3 * t174;
+        t361 = k.k1 * t360;
+        t362 = t361 - t359;
+        t363 = t100 * t362;
+        t364 = t358 + t363;
+        t365 = t316 * t350;
+        t366 = k.k1 * t94;
+        t367 = k.k0 * t360;
+        t368 = t366 + t367;
+        t369 = t324 * t368;
+        t370 = t369 - t365;
+        t371 = t364 - t370;
+        t372 = c3 * t180;
+        t373 = k.k6 * t362;
+        t374 = k.k2 * t368;
+        t375 = t373 + t374;
+        t376 = t372 - t375;
+        t377 = t371 + t376;
+        t378 = a1 * t377;
+        t379 = t147 * t290;
+        t380 = t100 * t347;
+        t381 = t379 - t380;
+        t382 = t46 * t350;
+        t383 = t144 * t324;
+        t384 = t383 - t382;
+        t385 = t381 - t384;
+        t386 = c3 * t199;
+        t387 = s3 * t203;
+        t388 = t387 - t386;
+        t389 = t144 * k.k2;
+        t390 = t389 - t348;
+        t391 = t388 - t390;
+        t392 = t385 + t391;
+        t393 = a0 * t392;
+        t394 = t378 + t393;
+        t395 = t394 - t357;
+        t396 = t353 + t395;
+        t397 = t342 + t396;
+        t398 = c3 * t229;
+        t399 = s3 * t71;
+        t400 = t398 - t399;
+        t401 = a4 * t400;
+        t402 = k.k0 * t225;
+        t403 = t220 * t291;
+        t404 = k.k1 * t24;
+        t405 = k.k6 * t404;
+        t406 = t31 * t405;
+        t407 = t403 - t406;
+        t408 = k.k1 * t407;
+        t409 = t402 + t408;
+        t410 = a3 * t409;
+        t411 = t225 * t303;
+        t412 = k.k1 * c3;
+        t413 = t100 * t412;
+        t414 = t411 + t413;
+        t415 = t305 * t407;
+        t416 = k.k0 * c3;
+        t417 = t324 * t416;
+        t418 = t415 + t417;
+        t419 = t418 - t414;
+        t420 = k.k6 * t412;
+        t421 = k.k2 * t416;
+        t422 = t420 + t421;
+        t423 = c3 * k.k26;
+        t424 = t422 - t423;
+        t425 = t419 + t424;
+        t426 = a2 * t425;
+        t427 = t225 * t312;
+        t428 = k.k1 * t95;
+        t429 = t100 * t428;
+        t430 = t427 - t429;
+        t431 = t316 * t407;
+        t432 = k.k0 * t95;
+        t433 = t324 * t432;
+        t434 = t431 - t433;
+        t435 = t430 - t434;
+        t436 = k.k6 * t428;
+        t437 = k.k2 * t432;
+        t438 = t436 + t437;
+        t439 = s3 * t252;
+        t440 = t438 - t439;
+        t441 = t435 + t440;
+        t442 = a1 * t441;
+        t443 = t225 * t290;
+        t444 = t100 * t404;
+        t445 = t443 - t444;
+        t446 = t46 * t407;
+        t447 = t222 * t324;
+        t448 = t446 - t447;
+        t449 = t445 - t448;
+        t450 = t222 * k.k2;
+        t451 = t405 + t450;
+        t452 = c3 * t267;
+        t453 = s3 * t271;
+        t454 = t452 - t453;
+        t455 = t451 + t454;
+        t456 = t449 + t455;
+        t457 = a0 * t456;
+        t458 = t442 + t457;
+        t459 = t426 + t458;
+        t460 = t410 + t459;
+        t461 = t401 + t460;
+        t462 = a5 * t298;
+        t463 = k.k1 * t76;
+        t464 = k.k0 * t84;
+        t465 = t464 - t463;
+        t466 = a4 * t465;
+        t467 = c3 * t298;
+        t468 = a2 * t467;
+        t469 = t95 * t298;
+        t470 = a1 * t469;
+        t471 = t24 * t298;
+        t472 = t16 * t324;
+        t473 = t471 + t472;
+        t474 = k.k1 * t112;
+        t475 = k.k0 * t122;
+        t476 = t474 + t475;
+        t477 = t16 * k.k2;
+        t478 = t476 + t477;
+        t479 = t473 + t478;
+        t480 = a0 * t479;
+        t481 = t470 + t480;
+        t482 = t468 + t481;
+        t483 = t466 + t482;
+        t484 = t462 + t483;
+        t485 = a5 * t350;
+        t486 = k.k1 * t160;
+        t487 = k.k0 * t165;
+        t488 = t486 + t487;
+        t489 = a4 * t488;
+        t490 = c3 * t350;
+        t491 = a2 * t490;
+        t492 = t95 * t350;
+        t493 = t175 * t324;
+        t494 = t493 - t492;
+        t495 = k.k0 * t181;
+        t496 = t175 * k.k2;
+        t497 = t496 - t495;
+        t498 = t494 + t497;
+        t499 = a1 * t498;
+        t500 = t24 * t350;
+        t501 = t134 * t324;
+        t502 = t500 + t501;
+        t503 = k.k1 * t195;
+        t504 = k.k0 * t205;
+        t505 = t503 + t504;
+        t506 = t134 * k.k2;
+        t507 = t505 - t506;
+        t508 = t507 - t502;
+        t509 = a0 * t508;
+        t510 = t499 + t509;
+        t511 = t510 - t491;
+        t512 = t489 + t511;
+        t513 = t512 - t485;
+        t514 = a5 * t407;
+        t515 = k.k0 * t232;
+        t516 = a4 * t515;
+        t517 = c3 * t407;
+        t518 = s3 * t324;
+        t519 = t517 - t518;
+        t520 = k.k0 * t239;
+        t521 = s3 * k.k2;
+        t522 = t520 - t521;
+        t523 = t519 + t522;
+        t524 = a2 * t523;
+        t525 = t95 * t407;
+        t526 = t246 * t324;
+        t527 = t525 + t526;
+        t528 = k.k0 * t253;
+        t529 = t246 * k.k2;
+        t530 = t529 - t528;
+        t531 = t527 + t530;
+        t532 = a1 * t531;
+        t533 = t24 * t407;
+        t534 = t44 * t324;
+        t535 = t533 + t534;
+        t536 = k.k0 * t273;
+        t537 = t44 * k.k2;
+        t538 = t537 - t536;
+        t539 = t535 + t538;
+        t540 = a0 * t539;
+        t541 = t532 + t540;
+        t542 = t524 + t541;
+        t543 = t542 - t516;
+        t544 = t514 + t543;
+        Ok([
+            [0f64, t133, t215, t282, 0f64, 0f64],
+            [0f64, t340, t397, t461, 0f64, 0f64],
+            [0f64, t484, t513, t544, 0f64, 0f64],
+        ])
+    }
+    /// Exact Jacobians of the constraint bias: `(∂b_k/∂q_l, ∂b_k/∂u_l)`.
+    #[inline]
+    pub fn constraint_bias_jacobian(
+        &self,
+        q: &[f64; DOF],
+        u: &[f64; DOF],
+    ) -> Result<([[f64; DOF]; 3usize], [[f64; DOF]; 3usize]), Error> {
+        let k = &self.k;
+        let [q0, q1, q2, q3, _, _] = *q;
+        let ((s0, c0), (s1, c1)) = crate::trig::sin_cos2(q0, q1);
+        let ((s2, c2), (s3, c3)) = crate::trig::sin_cos2(q2, q3);
+        let [u0, u1, u2, u3, u4, u5] = *u;
+        let (
+            t4,
+            t5,
+            t7,
+            t9,
+            t11,
+            t12,
+            t14,
+            t17,
+            t18,
+            t19,
+            t20,
+            t21,
+            t22,
+            t23,
+            t24,
+            t25,
+            t26,
+            t27,
+            t28,
+            t29,
+            t30,
+            t31,
+            t32,
+            t33,
+            t34,
+            t35,
+            t36,
+            t37,
+            t38,
+            t39,
+            t40,
+            t41,
+            t42,
+            t44,
+            t46,
+            t47,
+            t48,
+            t49,
+            t50,
+            t51,
+            t52,
+            t53,
+            t54,
+            t55,
+            t57,
+            t58,
+            t59,
+            t60,
+            t61,
+            t62,
+            t63,
+            t64,
+            t65,
+            t66,
+            t67,
+            t68,
+            t69,
+            t70,
+            t71,
+            t72,
+            t73,
+            t74,
+            t75,
+            t76,
+            t77,
+            t78,
+            t79,
+            t80,
+            t81,
+            t82,
+            t83,
+            t84,
+            t85,
+            t86,
+            t87,
+            t88,
+            t89,
+            t90,
+            t91,
+            t92,
+            t93,
+            t94,
+            t95,
+            t96,
+            t98,
+            t99,
+            t100,
+            t101,
+            t102,
+            t103,
+            t104,
+            t106,
+            t107,
+            t108,
+            t109,
+            t110,
+            t111,
+            t112,
+            t113,
+            t114,
+            t115,
+            t116,
+            t117,
+            t118,
+            t119,
+            t120,
+            t121,
+            t122,
+            t123,
+            t124,
+            t125,
+            t126,
+            t127,
+            t128,
+            t129,
+            t130,
+            t131,
+            t132,
+            t133,
+            t134,
+            t135,
+            t136,
+            t137,
+            t138,
+            t139,
+            t140,
+            t141,
+            t142,
+            t143,
+            t144,
+            t145,
+            t146,
+            t147,
+            t148,
+            t149,
+            t150,
+            t151,
+            t152,
+            t153,
+            t154,
+            t155,
+            t157,
+            t159,
+            t160,
+            t161,
+            t162,
+            t163,
+            t164,
+            t165,
+            t166,
+            t168,
+            t169,
+            t171,
+            t173,
+            t175,
+            t176,
+            t177,
+            t178,
+            t179,
+            t180,
+            t181,
+            t182,
+            t183,
+            t184,
+            t185,
+            t186,
+            t187,
+            t189,
+            t190,
+            t191,
+            t192,
+            t193,
+            t194,
+            t195,
+            t196,
+            t197,
+            t198,
+            t199,
+            t200,
+            t201,
+            t202,
+            t203,
+            t204,
+            t205,
+            t206,
+            t208,
+            t209,
+            t210,
+            t211,
+            t212,
+            t213,
+            t214,
+            t215,
+            t216,
+            t217,
+            t218,
+            t219,
+            t220,
+            t221,
+            t222,
+            t223,
+            t224,
+            t225,
+            t226,
+            t227,
+            t228,
+            t229,
+            t230,
+            t231,
+            t232,
+            t233,
+            t234,
+            t235,
+            t236,
+            t237,
+            t238,
+            t239,
+            t240,
+            t241,
+            t242,
+            t243,
+            t244,
+            t245,
+            t246,
+            t247,
+            t248,
+            t249,
+            t250,
+            t251,
+            t252,
+            t253,
+            t254,
+            t255,
+            t256,
+            t257,
+            t258,
+            t259,
+            t260,
+            t261,
+            t262,
+            t263,
+            t264,
+            t265,
+            t266,
+            t267,
+            t268,
+            t269,
+            t270,
+            t271,
+            t272,
+            t273,
+            t274,
+            t275,
+            t276,
+            t277,
+            t278,
+            t279,
+            t280,
+            t281,
+            t282,
+            t283,
+            t284,
+            t285,
+            t286,
+            t287,
+            t288,
+            t289,
+            t290,
+            t291,
+            t292,
+            t293,
+            t294,
+            t295,
+            t296,
+            t297,
+            t298,
+            t299,
+            t300,
+            t301,
+            t302,
+            t303,
+            t304,
+            t305,
+            t306,
+            t307,
+            t308,
+            t309,
+            t310,
+            t311,
+            t312,
+            t313,
+            t314,
+            t315,
+            t316,
+            t317,
+            t318,
+            t319,
+            t320,
+            t321,
+            t322,
+            t323,
+            t324,
+            t325,
+            t326,
+            t327,
+            t328,
+            t329,
+            t330,
+            t331,
+            t332,
+            t333,
+            t334,
+            t335,
+            t336,
+            t337,
+            t338,
+            t339,
+            t340,
+            t341,
+            t342,
+            t343,
+            t344,
+            t345,
+            t346,
+            t347,
+            t348,
+            t349,
+            t350,
+            t351,
+            t352,
+            t353,
+            t354,
+            t355,
+            t356,
+            t357,
+            t358,
+            t359,
+            t360,
+            t361,
+            t362,
+            t363,
+            t364,
+            t365,
+            t366,
+            t367,
+            t368,
+            t369,
+            t370,
+            t371,
+            t372,
+            t373,
+            t374,
+            t375,
+            t376,
+            t377,
+            t378,
+            t379,
+            t380,
+            t381,
+            t382,
+            t383,
+            t384,
+            t385,
+            t386,
+            t387,
+            t388,
+            t389,
+            t390,
+            t391,
+            t392,
+            t393,
+            t394,
+            t395,
+            t396,
+            t397,
+            t398,
+            t399,
+            t400,
+            t401,
+            t402,
+            t403,
+            t404,
+            t405,
+            t406,
+            t407,
+            t408,
+            t409,
+            t410,
+            t411,
+            t412,
+            t413,
+            t414,
+            t415,
+            t416,
+            t417,
+            t418,
+            t419,
+            t420,
+            t421,
+            t422,
+            t423,
+            t424,
+            t425,
+            t426,
+            t427,
+            t428,
+            t429,
+            t430,
+            t431,
+            t432,
+            t433,
+            t434,
+            t435,
+            t436,
+            t437,
+            t438,
+            t439,
+            t440,
+            t441,
+            t442,
+            t443,
+            t444,
+            t445,
+            t446,
+            t447,
+            t448,
+            t449,
+            t450,
+            t451,
+            t452,
+            t453,
+            t454,
+            t455,
+            t456,
+            t457,
+            t458,
+            t459,
+            t460,
+            t461,
+            t462,
+            t463,
+            t464,
+            t465,
+            t466,
+            t467,
+            t468,
+            t469,
+            t470,
+            t471,
+            t472,
+            t473,
+            t474,
+            t475,
+            t476,
+            t477,
+            t478,
+            t479,
+            t480,
+            t481,
+            t482,
+            t483,
+            t484,
+            t485,
+            t486,
+            t487,
+            t488,
+            t489,
+            t490,
+            t491,
+            t492,
+            t493,
+            t494,
+            t495,
+            t496,
+            t497,
+            t498,
+            t499,
+            t500,
+            t501,
+            t502,
+            t503,
+            t504,
+            t505,
+            t506,
+            t507,
+            t508,
+            t509,
+            t510,
+            t511,
+            t512,
+            t513,
+            t514,
+            t515,
+            t516,
+            t517,
+            t518,
+            t519,
+            t520,
+            t521,
+            t522,
+            t523,
+            t524,
+            t525,
+            t526,
+            t527,
+            t528,
+            t529,
+            t530,
+            t531,
+            t532,
+            t533,
+            t534,
+            t535,
+            t536,
+            t537,
+            t538,
+            t539,
+            t540,
+            t541,
+            t542,
+            t543,
+            t544,
+            t545,
+            t546,
+            t547,
+            t548,
+            t549,
+            t550,
+            t551,
+            t552,
+            t553,
+            t554,
+            t555,
+            t556,
+            t557,
+            t558,
+            t559,
+            t560,
+            t561,
+            t562,
+            t563,
+            t564,
+            t565,
+            t566,
+            t567,
+            t568,
+            t569,
+            t570,
+            t571,
+            t572,
+            t573,
+            t574,
+            t575,
+            t576,
+            t577,
+            t578,
+            t579,
+            t580,
+            t581,
+            t582,
+            t583,
+            t584,
+            t585,
+            t586,
+            t587,
+            t588,
+            t589,
+            t590,
+            t591,
+            t592,
+            t593,
+            t594,
+            t595,
+            t596,
+            t597,
+            t598,
+            t599,
+            t600,
+            t601,
+            t602,
+            t603,
+            t604,
+            t605,
+            t606,
+            t607,
+            t608,
+            t609,
+            t610,
+            t611,
+            t612,
+            t613,
+            t614,
+            t615,
+            t616,
+            t617,
+            t618,
+            t619,
+            t620,
+            t621,
+            t622,
+            t623,
+            t624,
+            t625,
+            t626,
+            t627,
+            t628,
+            t629,
+            t630,
+            t631,
+            t632,
+            t633,
+            t634,
+            t635,
+            t636,
+            t637,
+            t638,
+            t639,
+            t640,
+            t641,
+            t642,
+            t643,
+            t644,
+            t645,
+            t646,
+            t647,
+            t648,
+            t649,
+            t650,
+            t651,
+            t652,
+            t653,
+            t654,
+            t655,
+            t656,
+            t657,
+            t658,
+            t659,
+            t660,
+            t661,
+            t662,
+            t663,
+            t664,
+            t665,
+            t666,
+            t667,
+            t668,
+            t669,
+            t670,
+            t671,
+            t672,
+            t673,
+            t674,
+            t675,
+            t676,
+            t677,
+            t678,
+            t679,
+            t680,
+            t681,
+            t682,
+            t683,
+            t684,
+            t685,
+            t686,
+            t687,
+            t688,
+            t689,
+            t690,
+            t691,
+            t692,
+            t693,
+            t694,
+            t695,
+            t696,
+            t697,
+            t698,
+            t699,
+            t700,
+            t701,
+            t702,
+            t703,
+            t704,
+            t705,
+            t706,
+            t707,
+            t708,
+            t709,
+            t710,
+            t711,
+            t712,
+            t713,
+            t714,
+            t715,
+            t716,
+            t717,
+            t718,
+            t719,
+            t720,
+            t721,
+            t722,
+            t723,
+            t724,
+            t725,
+            t726,
+            t727,
+            t728,
+            t729,
+            t730,
+            t731,
+            t732,
+            t733,
+            t734,
+            t735,
+            t736,
+            t737,
+            t738,
+            t739,
+            t740,
+            t741,
+            t742,
+            t743,
+            t744,
+            t745,
+            t746,
+            t747,
+            t748,
+            t749,
+            t750,
+            t751,
+            t752,
+            t753,
+            t754,
+            t755,
+            t756,
+            t757,
+            t758,
+            t759,
+            t760,
+            t761,
+            t762,
+            t763,
+            t764,
+            t765,
+            t766,
+            t767,
+            t768,
+            t769,
+            t770,
+            t771,
+            t772,
+            t773,
+            t774,
+            t775,
+            t776,
+            t777,
+            t778,
+            t779,
+            t780,
+            t781,
+            t782,
+            t783,
+            t784,
+            t785,
+            t786,
+            t787,
+            t788,
+            t789,
+            t790,
+            t791,
+            t792,
+            t793,
+            t794,
+            t795,
+            t796,
+            t797,
+            t798,
+            t799,
+            t800,
+            t801,
+            t802,
+            t803,
+            t804,
+            t805,
+            t806,
+            t807,
+            t808,
+            t809,
+            t810,
+            t811,
+            t812,
+            t813,
+            t814,
+            t815,
+            t816,
+            t817,
+            t818,
+            t819,
+            t820,
+            t821,
+            t822,
+            t823,
+            t824,
+            t825,
+            t826,
+            t827,
+            t828,
+            t829,
+            t830,
+            t831,
+            t832,
+            t833,
+            t834,
+            t835,
+            t836,
+            t837,
+            t838,
+            t839,
+            t840,
+            t841,
+            t842,
+            t843,
+            t844,
+            t845,
+            t846,
+            t847,
+            t848,
+            t849,
+            t850,
+            t851,
+            t852,
+            t853,
+            t854,
+            t855,
+            t856,
+            t857,
+            t858,
+            t859,
+            t860,
+            t861,
+            t862,
+            t863,
+            t864,
+            t865,
+            t866,
+            t867,
+            t868,
+            t869,
+            t870,
+            t871,
+            t872,
+            t873,
+            t874,
+            t875,
+            t876,
+            t877,
+            t878,
+            t879,
+            t880,
+            t881,
+            t882,
+            t883,
+            t884,
+            t885,
+            t886,
+            t887,
+            t888,
+            t889,
+            t890,
+            t891,
+            t892,
+            t893,
+            t894,
+            t895,
+            t896,
+            t897,
+            t898,
+            t899,
+            t900,
+            t901,
+            t902,
+            t903,
+            t904,
+            t905,
+            t906,
+            t907,
+            t908,
+            t909,
+            t910,
+            t911,
+            t912,
+            t913,
+            t914,
+            t915,
+            t916,
+            t917,
+            t918,
+            t919,
+            t920,
+            t921,
+            t922,
+            t923,
+            t924,
+            t925,
+            t926,
+            t927,
+            t928,
+            t929,
+            t930,
+            t931,
+            t932,
+            t933,
+            t934,
+            t935,
+            t936,
+            t937,
+            t938,
+            t939,
+            t940,
+            t941,
+            t942,
+            t943,
+            t944,
+            t945,
+            t946,
+            t947,
+            t948,
+            t949,
+            t950,
+            t951,
+            t952,
+            t953,
+            t954,
+            t955,
+            t956,
+            t957,
+            t958,
+            t959,
+            t960,
+            t961,
+            t962,
+            t963,
+            t964,
+            t965,
+            t966,
+            t967,
+            t968,
+            t969,
+            t970,
+            t971,
+            t972,
+            t973,
+            t974,
+            t975,
+            t976,
+            t977,
+            t978,
+            t979,
+            t980,
+            t981,
+            t982,
+            t983,
+            t984,
+            t985,
+            t986,
+            t987,
+            t988,
+            t989,
+            t990,
+            t991,
+            t992,
+            t993,
+            t994,
+            t995,
+            t996,
+            t997,
+            t998,
+            t999,
+            t1000,
+            t1001,
+            t1002,
+            t1003,
+            t1004,
+            t1005,
+            t1006,
+            t1007,
+            t1008,
+            t1009,
+            t1010,
+            t1011,
+            t1012,
+            t1013,
+            t1014,
+            t1015,
+            t1016,
+            t1017,
+            t1018,
+            t1019,
+            t1020,
+            t1021,
+            t1022,
+            t1023,
+            t1024,
+            t1025,
+            t1026,
+            t1027,
+            t1028,
+            t1029,
+            t1030,
+            t1031,
+            t1032,
+            t1033,
+            t1034,
+            t1035,
+            t1036,
+            t1037,
+            t1038,
+            t1039,
+            t1040,
+            t1041,
+            t1042,
+            t1043,
+            t1044,
+            t1045,
+            t1046,
+            t1047,
+            t1048,
+            t1049,
+            t1050,
+            t1051,
+            t1052,
+            t1053,
+            t1054,
+            t1055,
+            t1056,
+            t1057,
+            t1058,
+            t1059,
+            t1060,
+            t1061,
+            t1062,
+            t1063,
+            t1064,
+            t1065,
+            t1066,
+            t1067,
+            t1068,
+            t1069,
+            t1070,
+            t1071,
+            t1072,
+            t1073,
+            t1074,
+            t1075,
+            t1076,
+            t1077,
+            t1078,
+            t1079,
+            t1080,
+            t1081,
+            t1082,
+            t1083,
+            t1084,
+            t1085,
+            t1086,
+            t1087,
+            t1088,
+            t1089,
+            t1090,
+            t1091,
+            t1092,
+            t1093,
+            t1094,
+            t1095,
+            t1096,
+            t1097,
+            t1098,
+            t1099,
+            t1100,
+            t1101,
+            t1102,
+            t1103,
+            t1104,
+            t1105,
+            t1106,
+            t1107,
+            t1108,
+            t1109,
+            t1110,
+            t1111,
+            t1112,
+            t1113,
+            t1114,
+            t1115,
+            t1116,
+            t1117,
+            t1118,
+            t1119,
+            t1120,
+            t1121,
+            t1122,
+            t1123,
+            t1124,
+            t1125,
+            t1126,
+            t1127,
+            t1128,
+            t1129,
+            t1130,
+            t1131,
+            t1132,
+            t1133,
+            t1134,
+            t1135,
+            t1136,
+            t1137,
+            t1138,
+            t1139,
+            t1140,
+            t1141,
+            t1142,
+            t1143,
+            t1144,
+            t1145,
+            t1146,
+            t1147,
+            t1148,
+            t1149,
+            t1150,
+            t1151,
+            t1152,
+            t1153,
+            t1154,
+            t1155,
+            t1156,
+            t1157,
+            t1158,
+            t1159,
+            t1160,
+            t1161,
+            t1162,
+            t1163,
+            t1164,
+            t1165,
+            t1166,
+            t1167,
+            t1168,
+            t1169,
+            t1170,
+            t1171,
+            t1172,
+            t1173,
+            t1174,
+            t1175,
+            t1176,
+            t1177,
+            t1178,
+            t1179,
+            t1180,
+            t1181,
+            t1182,
+            t1183,
+            t1184,
+            t1185,
+            t1186,
+            t1187,
+            t1188,
+            t1189,
+            t1190,
+            t1191,
+            t1192,
+            t1193,
+            t1194,
+            t1195,
+            t1196,
+            t1197,
+            t1198,
+            t1199,
+            t1200,
+            t1201,
+            t1202,
+            t1203,
+            t1204,
+            t1205,
+            t1206,
+            t1207,
+            t1208,
+            t1209,
+            t1210,
+            t1211,
+            t1212,
+            t1213,
+            t1214,
+            t1215,
+            t1216,
+            t1217,
+            t1218,
+            t1219,
+            t1220,
+            t1221,
+            t1222,
+            t1223,
+            t1224,
+            t1225,
+            t1226,
+            t1227,
+            t1228,
+            t1229,
+            t1230,
+            t1231,
+            t1232,
+            t1233,
+            t1234,
+            t1235,
+            t1236,
+            t1237,
+            t1238,
+            t1239,
+            t1240,
+            t1241,
+            t1242,
+            t1243,
+            t1244,
+            t1245,
+            t1246,
+            t1247,
+            t1248,
+            t1249,
+            t1250,
+            t1251,
+            t1252,
+            t1253,
+            t1255,
+            t1256,
+            t1258,
+            t1259,
+            t1260,
+            t1261,
+            t1262,
+            t1263,
+            t1264,
+            t1265,
+            t1266,
+            t1267,
+            t1268,
+            t1269,
+            t1270,
+            t1271,
+            t1272,
+            t1273,
+            t1274,
+            t1275,
+            t1276,
+            t1277,
+            t1278,
+            t1279,
+            t1280,
+            t1281,
+            t1282,
+            t1283,
+            t1284,
+            t1285,
+            t1286,
+            t1287,
+            t1288,
+            t1289,
+            t1290,
+            t1291,
+            t1292,
+            t1293,
+            t1294,
+            t1295,
+            t1296,
+            t1297,
+            t1298,
+            t1299,
+            t1300,
+            t1301,
+            t1302,
+            t1303,
+            t1304,
+            t1305,
+            t1306,
+            t1307,
+            t1308,
+            t1309,
+            t1310,
+            t1311,
+            t1312,
+            t1313,
+            t1315,
+            t1316,
+            t1317,
+            t1318,
+            t1319,
+            t1320,
+            t1321,
+            t1322,
+            t1323,
+            t1324,
+            t1325,
+            t1326,
+            t1327,
+            t1328,
+            t1329,
+            t1330,
+            t1331,
+            t1332,
+            t1333,
+            t1334,
+            t1335,
+            t1336,
+            t1337,
+            t1338,
+            t1339,
+            t1340,
+            t1341,
+            t1342,
+            t1343,
+            t1344,
+            t1345,
+            t1346,
+            t1347,
+            t1348,
+            t1349,
+            t1350,
+            t1351,
+            t1352,
+            t1353,
+            t1354,
+            t1355,
+            t1356,
+            t1357,
+            t1358,
+            t1359,
+            t1360,
+            t1361,
+            t1362,
+            t1363,
+            t1364,
+            t1365,
+            t1366,
+            t1367,
+            t1368,
+            t1369,
+            t1370,
+            t1371,
+            t1372,
+            t1373,
+            t1374,
+            t1375,
+            t1376,
+            t1377,
+            t1378,
+            t1379,
+            t1380,
+            t1381,
+            t1382,
+            t1383,
+            t1384,
+            t1385,
+            t1386,
+            t1387,
+            t1388,
+            t1389,
+            t1390,
+            t1391,
+            t1392,
+            t1393,
+            t1394,
+            t1395,
+            t1396,
+            t1397,
+            t1398,
+            t1399,
+            t1400,
+            t1401,
+            t1402,
+            t1403,
+            t1404,
+            t1405,
+            t1406,
+            t1407,
+            t1408,
+            t1409,
+            t1410,
+            t1411,
+            t1412,
+            t1413,
+            t1414,
+            t1415,
+            t1416,
+            t1417,
+            t1418,
+            t1419,
+            t1420,
+            t1421,
+            t1422,
+            t1423,
+            t1424,
+            t1425,
+            t1426,
+            t1427,
+            t1428,
+            t1429,
+            t1430,
+            t1431,
+            t1432,
+            t1433,
+            t1434,
+            t1435,
+            t1436,
+            t1437,
+            t1438,
+            t1439,
+            t1440,
+            t1441,
+            t1442,
+            t1443,
+            t1444,
+            t1445,
+            t1446,
+            t1447,
+            t1448,
+            t1449,
+            t1450,
+            t1451,
+            t1452,
+            t1453,
+            t1454,
+            t1455,
+            t1456,
+            t1457,
+            t1458,
+            t1459,
+            t1460,
+            t1461,
+            t1462,
+            t1463,
+            t1464,
+            t1465,
+            t1466,
+            t1467,
+            t1468,
+            t1469,
+            t1470,
+            t1471,
+            t1472,
+            t1473,
+            t1474,
+            t1475,
+            t1476,
+            t1477,
+            t1478,
+            t1479,
+            t1480,
+            t1481,
+            t1482,
+            t1483,
+            t1484,
+            t1485,
+            t1486,
+            t1487,
+            t1488,
+            t1489,
+            t1490,
+            t1491,
+            t1492,
+            t1493,
+            t1494,
+            t1495,
+            t1496,
+            t1497,
+            t1498,
+            t1499,
+            t1500,
+            t1501,
+            t1502,
+            t1503,
+            t1504,
+            t1505,
+            t1506,
+            t1508,
+            t1509,
+            t1510,
+            t1511,
+            t1512,
+            t1513,
+            t1514,
+            t1515,
+            t1516,
+            t1517,
+            t1518,
+            t1519,
+            t1520,
+            t1521,
+            t1522,
+            t1523,
+            t1524,
+            t1525,
+            t1526,
+            t1527,
+            t1528,
+            t1529,
+            t1530,
+            t1531,
+            t1532,
+            t1533,
+            t1534,
+            t1535,
+            t1536,
+            t1537,
+            t1538,
+            t1539,
+            t1540,
+            t1541,
+            t1542,
+            t1543,
+            t1544,
+            t1545,
+            t1546,
+            t1547,
+            t1548,
+            t1549,
+            t1550,
+            t1551,
+            t1552,
+            t1553,
+            t1554,
+            t1555,
+            t1556,
+            t1557,
+            t1558,
+            t1559,
+            t1560,
+            t1561,
+            t1562,
+            t1563,
+            t1564,
+            t1565,
+            t1566,
+            t1567,
+            t1568,
+            t1569,
+            t1570,
+            t1571,
+            t1572,
+            t1573,
+            t1574,
+            t1575,
+            t1576,
+            t1577,
+            t1578,
+            t1579,
+            t1580,
+            t1581,
+            t1582,
+            t1583,
+            t1584,
+            t1585,
+            t1586,
+            t1587,
+            t1588,
+            t1589,
+            t1590,
+            t1591,
+            t1592,
+            t1593,
+            t1594,
+            t1595,
+            t1596,
+            t1597,
+            t1598,
+            t1599,
+            t1600,
+            t1601,
+            t1602,
+            t1603,
+            t1604,
+            t1605,
+            t1606,
+            t1607,
+            t1608,
+            t1609,
+            t1610,
+            t1611,
+            t1612,
+            t1613,
+            t1614,
+            t1615,
+            t1616,
+            t1617,
+            t1618,
+            t1619,
+            t1620,
+            t1621,
+            t1622,
+            t1623,
+            t1624,
+            t1625,
+            t1626,
+            t1627,
+            t1628,
+            t1629,
+            t1630,
+            t1631,
+            t1632,
+            t1633,
+            t1634,
+            t1635,
+            t1636,
+            t1637,
+            t1638,
+            t1639,
+            t1640,
+            t1641,
+            t1642,
+            t1643,
+            t1644,
+            t1645,
+            t1646,
+            t1647,
+            t1648,
+            t1649,
+            t1650,
+            t1651,
+            t1652,
+            t1653,
+            t1654,
+            t1655,
+            t1656,
+            t1657,
+            t1658,
+            t1659,
+            t1660,
+            t1661,
+            t1662,
+            t1663,
+            t1664,
+            t1665,
+            t1666,
+            t1667,
+            t1668,
+            t1669,
+            t1670,
+            t1671,
+            t1672,
+            t1673,
+            t1674,
+        );
+        t4 = s1 * u0;
+        t5 = s2 * t4;
+        t7 = t5 * k.k1;
+        t9 = t4 * c2;
+        t11 = t9 * k.k0;
+        t12 = t7 - t11;
+        t14 = t12 * c3;
+        t17 = u0 * c1;
+        t18 = s3 * t17;
+        t19 = t14 - t18;
+        t20 = k.k1 * t19;
+        t21 = t5 * k.k0;
+        t22 = k.k1 * t9;
+        t23 = t21 + t22;
+        t24 = k.k0 * t23;
+        t25 = t20 + t24;
+        t26 = s1 * c3;
+        t27 = c2 * c1;
+        t28 = k.k0 * t27;
+        t29 = s2 * c1;
+        t30 = k.k1 * t29;
+        t31 = t28 - t30;
+        t32 = s3 * t31;
+        t33 = t26 + t32;
+        t34 = t25 * t33;
+        t35 = s1 * c2;
+        t36 = k.k0 * t35;
+        t37 = s2 * s1;
+        t38 = k.k1 * t37;
+        t39 = t38 - t36;
+        t40 = s3 * t39;
+        t41 = c3 * c1;
+        t42 = t40 + t41;
+        t44 = c2 * t17;
+        t46 = s2 * u1;
+        t47 = t44 + t46;
+        t48 = k.k1 * t47;
+        t49 = s2 * t17;
+        t50 = c2 * u1;
+        t51 = t50 - t49;
+        t52 = k.k0 * t51;
+        t53 = t48 - t52;
+        t54 = u3 - t53;
+        t55 = k.k0 * t54;
+        t57 = t4 + u2;
+        t58 = s3 * t57;
+        t59 = k.k0 * t47;
+        t60 = k.k1 * t51;
+        t61 = t59 + t60;
+        t62 = c3 * t61;
+        t63 = t62 - t58;
+        t64 = k.k1 * t63;
+        t65 = t55 + t64;
+        t66 = t42 * t65;
+        t67 = t34 + t66;
+        t68 = c3 * t39;
+        t69 = s3 * c1;
+        t70 = t68 - t69;
+        t71 = k.k1 * t70;
+        t72 = k.k1 * t35;
+        t73 = k.k0 * t37;
+        t74 = t72 + t73;
+        t75 = k.k0 * t74;
+        t76 = t71 + t75;
+        t77 = c3 * t57;
+        t78 = s3 * t61;
+        t79 = t77 + t78;
+        t80 = t76 * t79;
+        t81 = t12 * s3;
+        t82 = c3 * t17;
+        t83 = t81 + t82;
+        t84 = k.k1 * t27;
+        t85 = k.k0 * t29;
+        t86 = t84 + t85;
+        t87 = k.k0 * t86;
+        t88 = s1 * s3;
+        t89 = c3 * t31;
+        t90 = t89 - t88;
+        t91 = k.k1 * t90;
+        t92 = t91 - t87;
+        t93 = t83 * t92;
+        t94 = t80 + t93;
+        t95 = t67 - t94;
+        t96 = t33 * t33;
+        t98 = 1f64 - t96;
+        t99 = crate::constrained::root(t98)?;
+        t100 = crate::constrained::inv(t99)?;
+        t101 = t95 * t100;
+        t102 = t33 * t42;
+        t103 = t102 + t102;
+        t104 = t100 * t103;
+        t106 = t104 * 0.5f64;
+        t107 = t100 * t100;
+        t108 = t106 * t107;
+        t109 = t79 * t92;
+        t110 = t33 * t65;
+        t111 = t110 - t109;
+        t112 = t108 * t111;
+        t113 = t101 + t112;
+        t114 = k.k0 * t19;
+        t115 = k.k1 * t23;
+        t116 = t114 - t115;
+        t117 = t92 * t116;
+        t118 = k.k1 * t54;
+        t119 = k.k0 * t63;
+        t120 = t119 - t118;
+        t121 = t76 * t120;
+        t122 = t117 + t121;
+        t123 = k.k1 * t86;
+        t124 = k.k0 * t90;
+        t125 = t123 + t124;
+        t126 = t25 * t125;
+        t127 = k.k0 * t70;
+        t128 = k.k1 * t74;
+        t129 = t127 - t128;
+        t130 = t65 * t129;
+        t131 = t126 + t130;
+        t132 = t122 - t131;
+        t133 = t33 * t132;
+        t134 = t65 * t125;
+        t135 = t92 * t120;
+        t136 = t135 - t134;
+        t137 = t42 * t136;
+        t138 = t133 + t137;
+        t139 = t100 * t138;
+        t140 = t33 * t136;
+        t141 = t108 * t140;
+        t142 = t139 + t141;
+        t143 = t100 * t142;
+        t144 = t100 * t140;
+        t145 = t108 * t144;
+        t146 = t143 + t145;
+        t147 = t100 * t125;
+        t148 = t146 * t147;
+        t149 = t108 * t125;
+        t150 = t100 * t129;
+        t151 = t149 + t150;
+        t152 = t100 * t144;
+        t153 = t151 * t152;
+        t154 = t148 + t153;
+        t155 = t113 + t154;
+        t157 = t155 * k.k6;
+        t159 = t79 + u5;
+        t160 = t157 * t159;
+        t161 = t147 * t152;
+        t162 = t100 * t111;
+        t163 = t161 + t162;
+        t164 = k.k6 * t163;
+        t165 = t83 * t164;
+        t166 = t160 + t165;
+        t168 = t17 * k.k3;
+        t169 = c2 * t168;
+        t171 = k.k3 * s0;
+        t173 = t171 * u4;
+        t175 = t173 * c0;
+        t176 = k.k3 * c0;
+        t177 = u4 * t176;
+        t178 = s0 * t177;
+        t179 = t175 - t178;
+        t180 = c1 * t179;
+        t181 = s2 * t180;
+        t182 = t169 + t181;
+        t183 = t182 - t168;
+        t184 = k.k1 * t183;
+        t185 = s2 * t168;
+        t186 = c2 * t180;
+        t187 = t185 - t186;
+        t189 = t17 * k.k4;
+        t190 = t187 - t189;
+        t191 = k.k0 * t190;
+        t192 = t184 + t191;
+        t193 = c3 * t192;
+        t194 = t9 * k.k4;
+        t195 = t5 * k.k3;
+        t196 = t195 - t194;
+        t197 = s1 * t179;
+        t198 = t196 - t197;
+        t199 = s3 * t198;
+        t200 = t193 - t199;
+        t201 = k.k0 * t200;
+        t202 = k.k0 * t183;
+        t203 = k.k1 * t190;
+        t204 = t203 - t202;
+        t205 = k.k1 * t204;
+        t206 = t201 + t205;
+        t208 = t83 * k.k2;
+        t209 = t206 + t208;
+        t210 = t79 * t209;
+        t211 = t79 * k.k2;
+        t212 = t57 * k.k4;
+        t213 = c2 * t197;
+        t214 = t4 * k.k3;
+        t215 = s0 * t173;
+        t216 = c0 * t177;
+        t217 = t215 + t216;
+        t218 = t214 + t217;
+        t219 = s2 * t218;
+        t220 = t219 - t213;
+        t221 = t220 - t212;
+        t222 = k.k1 * t221;
+        t223 = t57 * k.k3;
+        t224 = s2 * t197;
+        t225 = c2 * t218;
+        t226 = t224 + t225;
+        t227 = t226 - t223;
+        t228 = k.k0 * t227;
+        t229 = t222 - t228;
+        t230 = k.k1 * t229;
+        t231 = t51 * k.k3;
+        t232 = t47 * k.k4;
+        t233 = t231 + t232;
+        t234 = u1 * k.k3;
+        t235 = t180 - t234;
+        t236 = t233 + t235;
+        t237 = s3 * t236;
+        t238 = k.k0 * t221;
+        t239 = k.k1 * t227;
+        t240 = t238 + t239;
+        t241 = c3 * t240;
+        t242 = t241 - t237;
+        t243 = k.k0 * t242;
+        t244 = t230 + t243;
+        t245 = t211 + t244;
+        t246 = t83 * t245;
+        t247 = t210 + t246;
+        t248 = s3 * t192;
+        t249 = c3 * t198;
+        t250 = t248 + t249;
+        t251 = t116 * k.k2;
+        t252 = t25 * k.k6;
+        t253 = t251 + t252;
+        t254 = t250 - t253;
+        t255 = t120 * t254;
+        t256 = t65 * k.k6;
+        t257 = t120 * k.k2;
+        t258 = t256 + t257;
+        t259 = c3 * t236;
+        t260 = s3 * t240;
+        t261 = t259 + t260;
+        t262 = t261 - t258;
+        t263 = t116 * t262;
+        t264 = t255 + t263;
+        t265 = t247 - t264;
+        t266 = t79 * t208;
+        t267 = t83 * t211;
+        t268 = t266 + t267;
+        t269 = t120 * t253;
+        t270 = t116 * t258;
+        t271 = t269 + t270;
+        t272 = t268 + t271;
+        t273 = t51 * t196;
+        t274 = t5 * t233;
+        t275 = t273 + t274;
+        t276 = t57 * t168;
+        t277 = t17 * t223;
+        t278 = t276 + t277;
+        t279 = t275 + t278;
+        t280 = t4 * t168;
+        t281 = t17 * t214;
+        t282 = t280 + t281;
+        t283 = u0 * s0;
+        t284 = k.k3 * t283;
+        t285 = u4 * t284;
+        t286 = s0 * t285;
+        t287 = u0 * c0;
+        t288 = k.k3 * t287;
+        t289 = u4 * t288;
+        t290 = c0 * t289;
+        t291 = t286 + t290;
+        t292 = c1 * t291;
+        t293 = t282 + t292;
+        t294 = c2 * t293;
+        t295 = t4 * t234;
+        t296 = t4 * u1;
+        t297 = k.k3 * t296;
+        t298 = t295 + t297;
+        t299 = s2 * t298;
+        t300 = t294 + t299;
+        t301 = k.k4 * t296;
+        t302 = t301 - t300;
+        t303 = t279 + t302;
+        t304 = k.k1 * t303;
+        t305 = t57 * t189;
+        t306 = t17 * t212;
+        t307 = t305 + t306;
+        t308 = t47 * t196;
+        t309 = t9 * t233;
+        t310 = t308 - t309;
+        t311 = t307 + t310;
+        t312 = s2 * t293;
+        t313 = c2 * t298;
+        t314 = t312 - t313;
+        t315 = t297 + t314;
+        t316 = t315 - t311;
+        t317 = k.k0 * t316;
+        t318 = t304 - t317;
+        t319 = k.k0 * t318;
+        t320 = t47 * t168;
+        t321 = t9 * t223;
+        t322 = t320 - t321;
+        t323 = t51 * t189;
+        t324 = t5 * t212;
+        t325 = t323 + t324;
+        t326 = t325 - t322;
+        t327 = t17 * t168;
+        t328 = t4 * t214;
+        t329 = t327 - t328;
+        t330 = s1 * t291;
+        t331 = t329 - t330;
+        t332 = t9 * u2;
+        t333 = t17 * u1;
+        t334 = s2 * t333;
+        t335 = t332 + t334;
+        t336 = k.k3 * t335;
+        t337 = t5 * u2;
+        t338 = c2 * t333;
+        t339 = t337 - t338;
+        t340 = k.k4 * t339;
+        t341 = t336 + t340;
+        t342 = t331 + t341;
+        t343 = t326 + t342;
+        t344 = s3 * t343;
+        t345 = k.k0 * t303;
+        t346 = k.k1 * t316;
+        t347 = t345 + t346;
+        t348 = c3 * t347;
+        t349 = t348 - t344;
+        t350 = k.k1 * t349;
+        t351 = t350 - t319;
+        t352 = t19 * u3;
+        t353 = c3 * t296;
+        t354 = k.k0 * t339;
+        t355 = k.k1 * t335;
+        t356 = t354 + t355;
+        t357 = s3 * t356;
+        t358 = t357 - t353;
+        t359 = t352 + t358;
+        t360 = k.k6 * t359;
+        t361 = t351 + t360;
+        t362 = t272 + t361;
+        t363 = t362 - t265;
+        t364 = t125 * k.k6;
+        t365 = t108 * t364;
+        t366 = t129 * k.k6;
+        t367 = t100 * t366;
+        t368 = t365 + t367;
+        t369 = s2 * t296;
+        t370 = t47 * u2;
+        t371 = t369 - t370;
+        t372 = k.k1 * t371;
+        t373 = c2 * t296;
+        t374 = t51 * u2;
+        t375 = t374 - t373;
+        t376 = k.k0 * t375;
+        t377 = t372 + t376;
+        t378 = s3 * t377;
+        t379 = c3 * t333;
+        t380 = t378 + t379;
+        t381 = u3 * t63;
+        t382 = t380 + t381;
+        t383 = t368 * t382;
+        t384 = t100 * t364;
+        t385 = t359 * t384;
+        t386 = t383 + t385;
+        t387 = t363 - t386;
+        t388 = t166 + t387;
+        t389 = t52 - t48;
+        t390 = c3 * t389;
+        t391 = k.k1 * t390;
+        t392 = k.k0 * t61;
+        t393 = t391 - t392;
+        t394 = t33 * t393;
+        t395 = s3 * t86;
+        t396 = t65 * t395;
+        t397 = t394 - t396;
+        t398 = k.k0 * t31;
+        t399 = c3 * t86;
+        t400 = k.k1 * t399;
+        t401 = t398 + t400;
+        t402 = t79 * t401;
+        t403 = s3 * t389;
+        t404 = t92 * t403;
+        t405 = t404 - t402;
+        t406 = t397 - t405;
+        t407 = t100 * t406;
+        t408 = t33 * t395;
+        t409 = t408 + t408;
+        t410 = t100 * t409;
+        t411 = 0.5f64 * t410;
+        t412 = t107 * t411;
+        t413 = t111 * t412;
+        t414 = t407 - t413;
+        t415 = k.k0 * t390;
+        t416 = k.k1 * t61;
+        t417 = t415 + t416;
+        t418 = t92 * t417;
+        t419 = t120 * t401;
+        t420 = t418 - t419;
+        t421 = t125 * t393;
+        t422 = k.k1 * t31;
+        t423 = k.k0 * t399;
+        t424 = t422 - t423;
+        t425 = t65 * t424;
+        t426 = t421 + t425;
+        t427 = t420 - t426;
+        t428 = t33 * t427;
+        t429 = t136 * t395;
+        t430 = t428 - t429;
+        t431 = t100 * t430;
+        t432 = t140 * t412;
+        t433 = t431 - t432;
+        t434 = t100 * t433;
+        t435 = t144 * t412;
+        t436 = t434 - t435;
+        t437 = t147 * t436;
+        t438 = t125 * t412;
+        t439 = t100 * t424;
+        t440 = t439 - t438;
+        t441 = t152 * t440;
+        t442 = t437 + t441;
+        t443 = t414 + t442;
+        t444 = k.k6 * t443;
+        t445 = t159 * t444;
+        t446 = t164 * t403;
+        t447 = t445 + t446;
+        t448 = t213 - t219;
+        t449 = k.k1 * t448;
+        t450 = k.k0 * t226;
+        t451 = t449 + t450;
+        t452 = c3 * t451;
+        t453 = t51 * k.k4;
+        t454 = t47 * k.k3;
+        t455 = t453 - t454;
+        t456 = s3 * t455;
+        t457 = t452 - t456;
+        t458 = k.k0 * t457;
+        t459 = k.k0 * t448;
+        t460 = k.k1 * t226;
+        t461 = t460 - t459;
+        t462 = k.k1 * t461;
+        t463 = t458 + t462;
+        t464 = k.k2 * t403;
+        t465 = t463 + t464;
+        t466 = t79 * t465;
+        t467 = t245 * t403;
+        t468 = t466 + t467;
+        t469 = s3 * t451;
+        t470 = c3 * t455;
+        t471 = t469 + t470;
+        t472 = k.k2 * t417;
+        t473 = k.k6 * t393;
+        t474 = t472 + t473;
+        t475 = t471 - t474;
+        t476 = t120 * t475;
+        t477 = t262 * t417;
+        t478 = t476 + t477;
+        t479 = t468 - t478;
+        t480 = t79 * t464;
+        t481 = t211 * t403;
+        t482 = t480 + t481;
+        t483 = t120 * t474;
+        t484 = t258 * t417;
+        t485 = t483 + t484;
+        t486 = t482 + t485;
+        t487 = t51 * t455;
+        t488 = t47 * t233;
+        t489 = t487 - t488;
+        t490 = c0 * t285;
+        t491 = s0 * t289;
+        t492 = t491 - t490;
+        t493 = k.k3 * t333;
+        t494 = t492 + t493;
+        t495 = t17 * t234;
+        t496 = t494 + t495;
+        t497 = c2 * t496;
+        t498 = u1 * t234;
+        t499 = t328 + t498;
+        t500 = t330 + t499;
+        t501 = s2 * t500;
+        t502 = t497 + t501;
+        t503 = t489 + t502;
+        t504 = k.k1 * t503;
+        t505 = t47 * t455;
+        t506 = t51 * t233;
+        t507 = t505 + t506;
+        t508 = s2 * t496;
+        t509 = c2 * t500;
+        t510 = t509 - t508;
+        t511 = t510 - t507;
+        t512 = k.k0 * t511;
+        t513 = t504 - t512;
+        t514 = k.k0 * t513;
+        t515 = t51 * t223;
+        t516 = t47 * t212;
+        t517 = t515 + t516;
+        t518 = t373 - t374;
+        t519 = k.k3 * t518;
+        t520 = k.k4 * t371;
+        t521 = t519 + t520;
+        t522 = t521 - t517;
+        t523 = s3 * t522;
+        t524 = k.k0 * t503;
+        t525 = k.k1 * t511;
+        t526 = t524 + t525;
+        t527 = c3 * t526;
+        t528 = t527 - t523;
+        t529 = k.k1 * t528;
+        t530 = t529 - t514;
+        t531 = u3 * t390;
+        t532 = k.k1 * t518;
+        t533 = k.k0 * t371;
+        t534 = t532 + t533;
+        t535 = s3 * t534;
+        t536 = t531 + t535;
+        t537 = k.k6 * t536;
+        t538 = t530 + t537;
+        t539 = t486 + t538;
+        t540 = t539 - t479;
+        t541 = t364 * t412;
+        t542 = k.k6 * t424;
+        t543 = t100 * t542;
+        t544 = t543 - t541;
+        t545 = t382 * t544;
+        t546 = t384 * t536;
+        t547 = t545 + t546;
+        t548 = t540 - t547;
+        t549 = t447 + t548;
+        t550 = k.k1 * t79;
+        t551 = t33 * t550;
+        t552 = t65 * t90;
+        t553 = t552 - t551;
+        t554 = k.k1 * t33;
+        t555 = t79 * t554;
+        t556 = t63 * t92;
+        t557 = t556 - t555;
+        t558 = t553 - t557;
+        t559 = t100 * t558;
+        t560 = t33 * t90;
+        t561 = t560 + t560;
+        t562 = t100 * t561;
+        t563 = 0.5f64 * t562;
+        t564 = t107 * t563;
+        t565 = t111 * t564;
+        t566 = t559 + t565;
+        t567 = k.k0 * t79;
+        t568 = t92 * t567;
+        t569 = t120 * t554;
+        t570 = t568 + t569;
+        t571 = t125 * t550;
+        t572 = k.k0 * t33;
+        t573 = t65 * t572;
+        t574 = t571 + t573;
+        t575 = t574 - t570;
+        t576 = t33 * t575;
+        t577 = t90 * t136;
+        t578 = t576 + t577;
+        t579 = t100 * t578;
+        t580 = t140 * t564;
+        t581 = t579 + t580;
+        t582 = t100 * t581;
+        t583 = t144 * t564;
+        t584 = t582 + t583;
+        t585 = t147 * t584;
+        t586 = t125 * t564;
+        t587 = t100 * t572;
+        t588 = t586 - t587;
+        t589 = t152 * t588;
+        t590 = t585 + t589;
+        t591 = t566 + t590;
+        t592 = k.k6 * t591;
+        t593 = t159 * t592;
+        t594 = t63 * t164;
+        t595 = t593 + t594;
+        t596 = k.k0 * t261;
+        t597 = t63 * k.k2;
+        t598 = t597 - t596;
+        t599 = t79 * t598;
+        t600 = t63 * t245;
+        t601 = t599 + t600;
+        t602 = k.k2 * t567;
+        t603 = k.k6 * t550;
+        t604 = t602 + t603;
+        t605 = t242 + t604;
+        t606 = t120 * t605;
+        t607 = t262 * t567;
+        t608 = t606 - t607;
+        t609 = t601 - t608;
+        t610 = t79 * t597;
+        t611 = t63 * t211;
+        t612 = t610 + t611;
+        t613 = t120 * t604;
+        t614 = t258 * t567;
+        t615 = t613 + t614;
+        t616 = t612 - t615;
+        t617 = t502 - t493;
+        t618 = t57 * t212;
+        t619 = t488 + t618;
+        t620 = t617 - t619;
+        t621 = k.k1 * t620;
+        t622 = k.k4 * t333;
+        t623 = t508 - t509;
+        t624 = t623 - t622;
+        t625 = t57 * t223;
+        t626 = t506 + t625;
+        t627 = t624 + t626;
+        t628 = k.k0 * t627;
+        t629 = t621 + t628;
+        t630 = s3 * t629;
+        t631 = k.k4 * t375;
+        t632 = k.k3 * t371;
+        t633 = t631 + t632;
+        t634 = t281 + t292;
+        t635 = t633 + t634;
+        t636 = t51 * t212;
+        t637 = t47 * t223;
+        t638 = t636 - t637;
+        t639 = t635 + t638;
+        t640 = c3 * t639;
+        t641 = t630 + t640;
+        t642 = k.k1 * t641;
+        t643 = c3 * t377;
+        t644 = s3 * t333;
+        t645 = t643 - t644;
+        t646 = u3 * t79;
+        t647 = t645 - t646;
+        t648 = k.k6 * t647;
+        t649 = t648 - t642;
+        t650 = t616 + t649;
+        t651 = t650 - t609;
+        t652 = t364 * t564;
+        t653 = k.k6 * t572;
+        t654 = t100 * t653;
+        t655 = t652 - t654;
+        t656 = t382 * t655;
+        t657 = t384 * t647;
+        t658 = t656 + t657;
+        t659 = t651 - t658;
+        t660 = t595 + t659;
+        t661 = t79 * t129;
+        t662 = t83 * t125;
+        t663 = t661 + t662;
+        t664 = t33 * t116;
+        t665 = t42 * t120;
+        t666 = t664 + t665;
+        t667 = t663 - t666;
+        t668 = t100 * t667;
+        t669 = t33 * t120;
+        t670 = t79 * t125;
+        t671 = t670 - t669;
+        t672 = t108 * t671;
+        t673 = t668 + t672;
+        t674 = t92 * t100;
+        t675 = t146 * t674;
+        t676 = t92 * t108;
+        t677 = t76 * t100;
+        t678 = t676 + t677;
+        t679 = t152 * t678;
+        t680 = t675 + t679;
+        t681 = t673 + t680;
+        t682 = k.k6 * t681;
+        t683 = t120 * t682;
+        t684 = t152 * t674;
+        t685 = t100 * t671;
+        t686 = t684 + t685;
+        t687 = k.k6 * t686;
+        t688 = t116 * t687;
+        t689 = t683 + t688;
+        t690 = t65 * t157;
+        t691 = t25 * t164;
+        t692 = t690 + t691;
+        t693 = t689 - t692;
+        t694 = k.k1 * t200;
+        t695 = k.k0 * t204;
+        t696 = t694 - t695;
+        t697 = t83 * k.k6;
+        t698 = t696 + t697;
+        t699 = t120 * t698;
+        t700 = t79 * k.k6;
+        t701 = k.k0 * t229;
+        t702 = k.k1 * t242;
+        t703 = t702 - t701;
+        t704 = t700 + t703;
+        t705 = t116 * t704;
+        t706 = t699 + t705;
+        t707 = t65 * t209;
+        t708 = t25 * t245;
+        t709 = t707 + t708;
+        t710 = t706 - t709;
+        t711 = t120 * t697;
+        t712 = t116 * t700;
+        t713 = t711 + t712;
+        t714 = t65 * t208;
+        t715 = t25 * t211;
+        t716 = t714 + t715;
+        t717 = t713 - t716;
+        t718 = c3 * t343;
+        t719 = s3 * t347;
+        t720 = t718 + t719;
+        t721 = k.k1 * t339;
+        t722 = k.k0 * t335;
+        t723 = t721 - t722;
+        t724 = k.k0 * t723;
+        t725 = u3 * t83;
+        t726 = s3 * t296;
+        t727 = c3 * t356;
+        t728 = t726 + t727;
+        t729 = t728 - t725;
+        t730 = k.k1 * t729;
+        t731 = t730 - t724;
+        t732 = k.k6 * t731;
+        t733 = k.k1 * t723;
+        t734 = k.k0 * t729;
+        t735 = t733 + t734;
+        t736 = k.k2 * t735;
+        t737 = t732 + t736;
+        t738 = t720 - t737;
+        t739 = t717 + t738;
+        t740 = t739 - t710;
+        t741 = t92 * k.k6;
+        t742 = t108 * t741;
+        t743 = t76 * k.k6;
+        t744 = t100 * t743;
+        t745 = t742 + t744;
+        t746 = k.k0 * t647;
+        t747 = k.k1 * t375;
+        t748 = t747 - t533;
+        t749 = k.k1 * t748;
+        t750 = t746 + t749;
+        t751 = t745 * t750;
+        t752 = t100 * t741;
+        t753 = t735 * t752;
+        t754 = t751 + t753;
+        t755 = k.k1 * t647;
+        t756 = k.k0 * t748;
+        t757 = t755 - t756;
+        t758 = t368 * t757;
+        t759 = t384 * t731;
+        t760 = t758 + t759;
+        t761 = t760 - t754;
+        t762 = t740 + t761;
+        t763 = t693 + t762;
+        t764 = t79 * t424;
+        t765 = t125 * t403;
+        t766 = t764 + t765;
+        t767 = t33 * t417;
+        t768 = t120 * t395;
+        t769 = t767 - t768;
+        t770 = t766 - t769;
+        t771 = t100 * t770;
+        t772 = t412 * t671;
+        t773 = t771 - t772;
+        t774 = t436 * t674;
+        t775 = t92 * t412;
+        t776 = t100 * t401;
+        t777 = t775 + t776;
+        t778 = t152 * t777;
+        t779 = t774 - t778;
+        t780 = t773 + t779;
+        t781 = k.k6 * t780;
+        t782 = t120 * t781;
+        t783 = t417 * t687;
+        t784 = t782 + t783;
+        t785 = t65 * t444;
+        t786 = t164 * t393;
+        t787 = t785 + t786;
+        t788 = t784 - t787;
+        t789 = k.k1 * t457;
+        t790 = k.k0 * t461;
+        t791 = t789 - t790;
+        t792 = k.k6 * t403;
+        t793 = t791 + t792;
+        t794 = t120 * t793;
+        t795 = t417 * t704;
+        t796 = t794 + t795;
+        t797 = t65 * t465;
+        t798 = t245 * t393;
+        t799 = t797 + t798;
+        t800 = t796 - t799;
+        t801 = t120 * t792;
+        t802 = t417 * t700;
+        t803 = t801 + t802;
+        t804 = t65 * t464;
+        t805 = t211 * t393;
+        t806 = t804 + t805;
+        t807 = t803 - t806;
+        t808 = c3 * t522;
+        t809 = s3 * t526;
+        t810 = t808 + t809;
+        t811 = k.k0 * t518;
+        t812 = t372 - t811;
+        t813 = k.k0 * t812;
+        t814 = u3 * t403;
+        t815 = c3 * t534;
+        t816 = t815 - t814;
+        t817 = k.k1 * t816;
+        t818 = t817 - t813;
+        t819 = k.k6 * t818;
+        t820 = k.k1 * t812;
+        t821 = k.k0 * t816;
+        t822 = t820 + t821;
+        t823 = k.k2 * t822;
+        t824 = t819 + t823;
+        t825 = t810 - t824;
+        t826 = t807 + t825;
+        t827 = t826 - t800;
+        t828 = t412 * t741;
+        t829 = k.k6 * t401;
+        t830 = t100 * t829;
+        t831 = t828 + t830;
+        t832 = t750 * t831;
+        t833 = t752 * t822;
+        t834 = t833 - t832;
+        t835 = t544 * t757;
+        t836 = t384 * t818;
+        t837 = t835 + t836;
+        t838 = t837 - t834;
+        t839 = t827 + t838;
+        t840 = t788 + t839;
+        t841 = t79 * t572;
+        t842 = t63 * t125;
+        t843 = t842 - t841;
+        t844 = t33 * t567;
+        t845 = t90 * t120;
+        t846 = t845 - t844;
+        t847 = t843 - t846;
+        t848 = t100 * t847;
+        t849 = t564 * t671;
+        t850 = t848 + t849;
+        t851 = t584 * t674;
+        t852 = t92 * t564;
+        t853 = t100 * t554;
+        t854 = t852 - t853;
+        t855 = t152 * t854;
+        t856 = t851 + t855;
+        t857 = t850 + t856;
+        t858 = k.k6 * t857;
+        t859 = t120 * t858;
+        t860 = t567 * t687;
+        t861 = t859 - t860;
+        t862 = t65 * t592;
+        t863 = t164 * t550;
+        t864 = t862 - t863;
+        t865 = t861 - t864;
+        t866 = k.k1 * t261;
+        t867 = t63 * k.k6;
+        t868 = t867 - t866;
+        t869 = t120 * t868;
+        t870 = t567 * t704;
+        t871 = t869 - t870;
+        t872 = t65 * t598;
+        t873 = t245 * t550;
+        t874 = t872 - t873;
+        t875 = t871 - t874;
+        t876 = t120 * t867;
+        t877 = t567 * t700;
+        t878 = t876 - t877;
+        t879 = t65 * t597;
+        t880 = t211 * t550;
+        t881 = t879 - t880;
+        t882 = t878 - t881;
+        t883 = k.k1 * t382;
+        t884 = k.k6 * t883;
+        t885 = k.k0 * t382;
+        t886 = k.k2 * t885;
+        t887 = t884 + t886;
+        t888 = c3 * t629;
+        t889 = s3 * t639;
+        t890 = t888 - t889;
+        t891 = t887 + t890;
+        t892 = t882 + t891;
+        t893 = t892 - t875;
+        t894 = t564 * t741;
+        t895 = k.k6 * t554;
+        t896 = t100 * t895;
+        t897 = t894 - t896;
+        t898 = t750 * t897;
+        t899 = t752 * t885;
+        t900 = t898 - t899;
+        t901 = t655 * t757;
+        t902 = t384 * t883;
+        t903 = t901 - t902;
+        t904 = t903 - t900;
+        t905 = t893 + t904;
+        t906 = t865 + t905;
+        t907 = t159 * t682;
+        t908 = t83 * t687;
+        t909 = t907 + t908;
+        t910 = t65 * t254;
+        t911 = t25 * t262;
+        t912 = t910 + t911;
+        t913 = t79 * t698;
+        t914 = t83 * t704;
+        t915 = t913 + t914;
+        t916 = t912 - t915;
+        t917 = t65 * t253;
+        t918 = t25 * t258;
+        t919 = t917 + t918;
+        t920 = t79 * t697;
+        t921 = t83 * t700;
+        t922 = t920 + t921;
+        t923 = t919 + t922;
+        t924 = k.k1 * t318;
+        t925 = k.k0 * t349;
+        t926 = t924 + t925;
+        t927 = k.k2 * t359;
+        t928 = t926 + t927;
+        t929 = t928 - t923;
+        t930 = t929 - t916;
+        t931 = t382 * t745;
+        t932 = t359 * t752;
+        t933 = t931 + t932;
+        t934 = t930 + t933;
+        t935 = t934 - t909;
+        t936 = t159 * t781;
+        t937 = t403 * t687;
+        t938 = t936 + t937;
+        t939 = t65 * t475;
+        t940 = t262 * t393;
+        t941 = t939 + t940;
+        t942 = t79 * t793;
+        t943 = t403 * t704;
+        t944 = t942 + t943;
+        t945 = t941 - t944;
+        t946 = t65 * t474;
+        t947 = t258 * t393;
+        t948 = t946 + t947;
+        t949 = t79 * t792;
+        t950 = t403 * t700;
+        t951 = t949 + t950;
+        t952 = t948 + t951;
+        t953 = k.k1 * t513;
+        t954 = k.k0 * t528;
+        t955 = t953 + t954;
+        t956 = k.k2 * t536;
+        t957 = t955 + t956;
+        t958 = t957 - t952;
+        t959 = t958 - t945;
+        t960 = t382 * t831;
+        t961 = t536 * t752;
+        t962 = t961 - t960;
+        t963 = t959 + t962;
+        t964 = t963 - t938;
+        t965 = t159 * t858;
+        t966 = t63 * t687;
+        t967 = t965 + t966;
+        t968 = t65 * t605;
+        t969 = t262 * t550;
+        t970 = t968 - t969;
+        t971 = t79 * t868;
+        t972 = t63 * t704;
+        t973 = t971 + t972;
+        t974 = t970 - t973;
+        t975 = t65 * t604;
+        t976 = t258 * t550;
+        t977 = t975 + t976;
+        t978 = t79 * t867;
+        t979 = t63 * t700;
+        t980 = t978 + t979;
+        t981 = t980 - t977;
+        t982 = k.k0 * t641;
+        t983 = k.k2 * t647;
+        t984 = t983 - t982;
+        t985 = t984 - t981;
+        t986 = t985 - t974;
+        t987 = t382 * t897;
+        t988 = t647 * t752;
+        t989 = t987 + t988;
+        t990 = t986 + t989;
+        t991 = t990 - t967;
+        t992 = t33 * t164;
+        t993 = t33 * k.k2;
+        t994 = s1 * k.k3;
+        t995 = c2 * t994;
+        t996 = t995 - t994;
+        t997 = k.k1 * t996;
+        t998 = s1 * k.k4;
+        t999 = s2 * t994;
+        t1000 = t999 - t998;
+        t1001 = k.k0 * t1000;
+        t1002 = t997 + t1001;
+        t1003 = c3 * t1002;
+        t1004 = t27 * k.k4;
+        t1005 = t29 * k.k3;
+        t1006 = t1004 - t1005;
+        t1007 = s3 * t1006;
+        t1008 = t1003 - t1007;
+        t1009 = k.k0 * t1008;
+        t1010 = k.k0 * t996;
+        t1011 = k.k1 * t1000;
+        t1012 = t1011 - t1010;
+        t1013 = k.k1 * t1012;
+        t1014 = t1009 + t1013;
+        t1015 = t993 + t1014;
+        t1016 = t79 * t1015;
+        t1017 = t33 * t245;
+        t1018 = t1016 + t1017;
+        t1019 = t125 * k.k2;
+        t1020 = t741 + t1019;
+        t1021 = s3 * t1002;
+        t1022 = c3 * t1006;
+        t1023 = t1021 + t1022;
+        t1024 = t1023 - t1020;
+        t1025 = t120 * t1024;
+        t1026 = t125 * t262;
+        t1027 = t1025 + t1026;
+        t1028 = t1018 - t1027;
+        t1029 = t79 * t993;
+        t1030 = t33 * t211;
+        t1031 = t1029 + t1030;
+        t1032 = t120 * t1020;
+        t1033 = t125 * t258;
+        t1034 = t1032 + t1033;
+        t1035 = t1031 + t1034;
+        t1036 = t51 * t1006;
+        t1037 = t29 * t233;
+        t1038 = t1036 - t1037;
+        t1039 = t57 * t994;
+        t1040 = s1 * t223;
+        t1041 = t1039 + t1040;
+        t1042 = t1038 + t1041;
+        t1043 = t4 * t994;
+        t1044 = s1 * t214;
+        t1045 = t1043 + t1044;
+        t1046 = s1 * t217;
+        t1047 = t1045 + t1046;
+        t1048 = c2 * t1047;
+        t1049 = c1 * t234;
+        t1050 = t178 - t175;
+        t1051 = c1 * u1;
+        t1052 = k.k3 * t1051;
+        t1053 = t1050 + t1052;
+        t1054 = t1049 + t1053;
+        t1055 = s2 * t1054;
+        t1056 = t1055 - t1048;
+        t1057 = k.k4 * t1051;
+        t1058 = t1056 - t1057;
+        t1059 = t1042 + t1058;
+        t1060 = k.k1 * t1059;
+        t1061 = t57 * t998;
+        t1062 = s1 * t212;
+        t1063 = t1061 + t1062;
+        t1064 = t47 * t1006;
+        t1065 = t27 * t233;
+        t1066 = t1064 + t1065;
+        t1067 = t1063 + t1066;
+        t1068 = s2 * t1047;
+        t1069 = c2 * t1054;
+        t1070 = t1068 + t1069;
+        t1071 = t1070 - t1052;
+        t1072 = t1071 - t1067;
+        t1073 = k.k0 * t1072;
+        t1074 = t1060 - t1073;
+        t1075 = k.k0 * t1074;
+        t1076 = t47 * t994;
+        t1077 = t27 * t223;
+        t1078 = t1076 + t1077;
+        t1079 = t51 * t998;
+        t1080 = t29 * t212;
+        t1081 = t1079 - t1080;
+        t1082 = t1081 - t1078;
+        t1083 = t17 * t994;
+        t1084 = c1 * t214;
+        t1085 = t1083 + t1084;
+        t1086 = c1 * t217;
+        t1087 = t1085 + t1086;
+        t1088 = t27 * u2;
+        t1089 = s1 * u1;
+        t1090 = s2 * t1089;
+        t1091 = t1090 - t1088;
+        t1092 = k.k3 * t1091;
+        t1093 = t29 * u2;
+        t1094 = c2 * t1089;
+        t1095 = t1093 + t1094;
+        t1096 = k.k4 * t1095;
+        t1097 = t1092 - t1096;
+        t1098 = t1087 + t1097;
+        t1099 = t1082 + t1098;
+        t1100 = s3 * t1099;
+        t1101 = k.k0 * t1059;
+        t1102 = k.k1 * t1072;
+        t1103 = t1101 + t1102;
+        t1104 = c3 * t1103;
+        t1105 = t1104 - t1100;
+        t1106 = k.k1 * t1105;
+        t1107 = t1106 - t1075;
+        t1108 = u3 * t90;
+        t1109 = k.k0 * t1095;
+        t1110 = k.k1 * t1091;
+        t1111 = t1110 - t1109;
+        t1112 = s3 * t1111;
+        t1113 = c3 * t1051;
+        t1114 = t1112 + t1113;
+        t1115 = t1108 + t1114;
+        t1116 = k.k6 * t1115;
+        t1117 = t1107 + t1116;
+        t1118 = t1035 + t1117;
+        t1119 = t1118 - t1028;
+        t1120 = t384 * t1115;
+        t1121 = t1119 - t1120;
+        t1122 = t992 + t1121;
+        t1123 = k.k1 * c2;
+        t1124 = s2 * k.k0;
+        t1125 = t1123 + t1124;
+        t1126 = c3 * t1125;
+        t1127 = k.k1 * t1126;
+        t1128 = c2 * k.k0;
+        t1129 = s2 * k.k1;
+        t1130 = t1129 - t1128;
+        t1131 = k.k0 * t1130;
+        t1132 = t1127 - t1131;
+        t1133 = t33 * t1132;
+        t1134 = s3 * t1125;
+        t1135 = t92 * t1134;
+        t1136 = t1133 - t1135;
+        t1137 = t100 * t1136;
+        t1138 = k.k0 * t1126;
+        t1139 = k.k1 * t1130;
+        t1140 = t1138 + t1139;
+        t1141 = t92 * t1140;
+        t1142 = t125 * t1132;
+        t1143 = t1141 - t1142;
+        t1144 = t33 * t1143;
+        t1145 = t100 * t1144;
+        t1146 = t100 * t1145;
+        t1147 = t147 * t1146;
+        t1148 = t1137 + t1147;
+        t1149 = k.k6 * t1148;
+        t1150 = t159 * t1149;
+        t1151 = t164 * t1134;
+        t1152 = t1150 + t1151;
+        t1153 = k.k2 * t1134;
+        t1154 = s2 * k.k4;
+        t1155 = c2 * k.k3;
+        t1156 = t1154 + t1155;
+        t1157 = t1156 - k.k3;
+        t1158 = s3 * t1157;
+        t1159 = k.k0 * t1158;
+        t1160 = t1153 - t1159;
+        t1161 = t79 * t1160;
+        t1162 = t245 * t1134;
+        t1163 = t1161 + t1162;
+        t1164 = k.k2 * t1140;
+        t1165 = k.k6 * t1132;
+        t1166 = t1164 + t1165;
+        t1167 = c3 * t1157;
+        t1168 = t1167 - t1166;
+        t1169 = t120 * t1168;
+        t1170 = t262 * t1140;
+        t1171 = t1169 + t1170;
+        t1172 = t1163 - t1171;
+        t1173 = t79 * t1153;
+        t1174 = t211 * t1134;
+        t1175 = t1173 + t1174;
+        t1176 = t120 * t1166;
+        t1177 = t258 * t1140;
+        t1178 = t1176 + t1177;
+        t1179 = t1175 + t1178;
+        t1180 = t51 * t1156;
+        t1181 = c2 * t233;
+        t1182 = t1180 + t1181;
+        t1183 = t234 + t234;
+        t1184 = c2 * t1183;
+        t1185 = t168 + t168;
+        t1186 = s2 * t1185;
+        t1187 = t1186 - t1184;
+        t1188 = t1187 - t189;
+        t1189 = t1182 + t1188;
+        t1190 = k.k1 * t1189;
+        t1191 = t47 * t1156;
+        t1192 = s2 * t233;
+        t1193 = t1191 + t1192;
+        t1194 = s2 * t1183;
+        t1195 = c2 * t1185;
+        t1196 = t1194 + t1195;
+        t1197 = t1196 - t168;
+        t1198 = t1197 - t1193;
+        t1199 = k.k0 * t1198;
+        t1200 = t1190 - t1199;
+        t1201 = k.k0 * t1200;
+        t1202 = s2 * t223;
+        t1203 = c2 * t212;
+        t1204 = t1203 - t1202;
+        t1205 = s2 * u2;
+        t1206 = t5 - t1205;
+        t1207 = k.k3 * t1206;
+        t1208 = c2 * u2;
+        t1209 = t1208 - t9;
+        t1210 = k.k4 * t1209;
+        t1211 = t1207 + t1210;
+        t1212 = t1204 + t1211;
+        t1213 = s3 * t1212;
+        t1214 = k.k0 * t1189;
+        t1215 = k.k1 * t1198;
+        t1216 = t1214 + t1215;
+        t1217 = c3 * t1216;
+        t1218 = t1217 - t1213;
+        t1219 = k.k1 * t1218;
+        t1220 = t1219 - t1201;
+        t1221 = u3 * t1126;
+        t1222 = k.k0 * t1209;
+        t1223 = k.k1 * t1206;
+        t1224 = t1222 + t1223;
+        t1225 = s3 * t1224;
+        t1226 = t82 + t1225;
+        t1227 = t1221 + t1226;
+        t1228 = k.k6 * t1227;
+        t1229 = t1220 + t1228;
+        t1230 = t1179 + t1229;
+        t1231 = t1230 - t1172;
+        t1232 = t384 * t1227;
+        t1233 = t1231 - t1232;
+        t1234 = t1152 + t1233;
+        t1235 = k.k1 * s3;
+        t1236 = t33 * t1235;
+        t1237 = c3 * t92;
+        t1238 = t1236 + t1237;
+        t1239 = t100 * t1238;
+        t1240 = k.k0 * s3;
+        t1241 = t92 * t1240;
+        t1242 = t125 * t1235;
+        t1243 = t1242 - t1241;
+        t1244 = t33 * t1243;
+        t1245 = t100 * t1244;
+        t1246 = t100 * t1245;
+        t1247 = t147 * t1246;
+        t1248 = t1247 - t1239;
+        t1249 = k.k6 * t1248;
+        t1250 = t159 * t1249;
+        t1251 = c3 * t164;
+        t1252 = t1250 + t1251;
+        t1253 = c3 * k.k2;
+        t1255 = c3 * k.k26;
+        t1256 = k.k0 * t1255;
+        t1258 = t1256 + k.k27;
+        t1259 = t1253 - t1258;
+        t1260 = t79 * t1259;
+        t1261 = c3 * t245;
+        t1262 = t1260 + t1261;
+        t1263 = k.k2 * t1240;
+        t1264 = k.k6 * t1235;
+        t1265 = t1263 + t1264;
+        t1266 = s3 * k.k26;
+        t1267 = t1265 - t1266;
+        t1268 = t120 * t1267;
+        t1269 = t262 * t1240;
+        t1270 = t1268 - t1269;
+        t1271 = t1262 - t1270;
+        t1272 = t79 * t1253;
+        t1273 = c3 * t211;
+        t1274 = t1272 + t1273;
+        t1275 = t120 * t1265;
+        t1276 = t258 * t1240;
+        t1277 = t1275 + t1276;
+        t1278 = t1274 - t1277;
+        t1279 = t223 + t223;
+        t1280 = k.k1 * t1279;
+        t1281 = t212 + t212;
+        t1282 = k.k0 * t1281;
+        t1283 = t1280 + t1282;
+        t1284 = k.k0 * t1283;
+        t1285 = t455 + t455;
+        t1286 = s3 * t1285;
+        t1287 = k.k0 * t1279;
+        t1288 = k.k1 * t1281;
+        t1289 = t1287 - t1288;
+        t1290 = c3 * t1289;
+        t1291 = t1290 - t1286;
+        t1292 = k.k1 * t1291;
+        t1293 = t1292 - t1284;
+        t1294 = s3 * u3;
+        t1295 = t403 - t1294;
+        t1296 = k.k6 * t1295;
+        t1297 = t1293 + t1296;
+        t1298 = t1278 + t1297;
+        t1299 = t1298 - t1271;
+        t1300 = t384 * t1295;
+        t1301 = t1299 - t1300;
+        t1302 = t1252 + t1301;
+        t1303 = k.k1 * t92;
+        t1304 = k.k0 * t125;
+        t1305 = t1303 + t1304;
+        t1306 = t33 * t1305;
+        t1307 = t100 * t1306;
+        t1308 = t100 * t1307;
+        t1309 = t147 * t1308;
+        t1310 = t587 - t1309;
+        t1311 = k.k6 * t1310;
+        t1312 = t159 * t1311;
+        t1313 = k.k1 * t262;
+        t1315 = t120 * k.k29;
+        t1316 = t1313 - t1315;
+        t1317 = k.k1 * t258;
+        t1318 = t1315 + t1317;
+        t1319 = t867 - t1318;
+        t1320 = t1319 - t1316;
+        t1321 = t63 * t384;
+        t1322 = t1320 - t1321;
+        t1323 = t1312 + t1322;
+        t1324 = c0 * t176;
+        t1325 = s0 * t171;
+        t1326 = t1324 + t1325;
+        t1327 = c2 * t1326;
+        t1328 = s0 * t176;
+        t1329 = t171 * c0;
+        t1330 = t1329 - t1328;
+        t1331 = s1 * t1330;
+        t1332 = s2 * t1331;
+        t1333 = t1327 + t1332;
+        t1334 = k.k1 * t1333;
+        t1335 = s2 * t1326;
+        t1336 = c2 * t1331;
+        t1337 = t1335 - t1336;
+        t1338 = k.k0 * t1337;
+        t1339 = t1334 + t1338;
+        t1340 = c3 * t1339;
+        t1341 = c1 * t1330;
+        t1342 = s3 * t1341;
+        t1343 = t1340 - t1342;
+        t1344 = k.k0 * t1343;
+        t1345 = k.k0 * t1333;
+        t1346 = k.k1 * t1337;
+        t1347 = t1346 - t1345;
+        t1348 = k.k1 * t1347;
+        t1349 = t1344 + t1348;
+        t1350 = t79 * t1349;
+        t1351 = s3 * t1339;
+        t1352 = c3 * t1341;
+        t1353 = t1351 + t1352;
+        t1354 = t120 * t1353;
+        t1355 = t1350 - t1354;
+        t1356 = c0 * t288;
+        t1357 = s0 * t284;
+        t1358 = t1356 + t1357;
+        t1359 = s1 * t1358;
+        t1360 = c2 * t1359;
+        t1361 = s0 * t288;
+        t1362 = c0 * t284;
+        t1363 = t1361 - t1362;
+        t1364 = s2 * t1363;
+        t1365 = t1364 - t1360;
+        t1366 = k.k1 * t1365;
+        t1367 = s2 * t1359;
+        t1368 = c2 * t1363;
+        t1369 = t1367 + t1368;
+        t1370 = k.k0 * t1369;
+        t1371 = t1366 - t1370;
+        t1372 = k.k0 * t1371;
+        t1373 = c1 * t1358;
+        t1374 = s3 * t1373;
+        t1375 = k.k0 * t1365;
+        t1376 = k.k1 * t1369;
+        t1377 = t1375 + t1376;
+        t1378 = c3 * t1377;
+        t1379 = t1378 - t1374;
+        t1380 = k.k1 * t1379;
+        t1381 = t1380 - t1372;
+        t1382 = t1381 - t1355;
+        t1383 = t125 * t687;
+        t1384 = t92 * t164;
+        t1385 = t1383 - t1384;
+        t1386 = t33 * k.k6;
+        t1387 = k.k1 * t1008;
+        t1388 = k.k0 * t1012;
+        t1389 = t1387 - t1388;
+        t1390 = t1386 + t1389;
+        t1391 = t120 * t1390;
+        t1392 = t125 * t704;
+        t1393 = t1391 + t1392;
+        t1394 = t65 * t1015;
+        t1395 = t92 * t245;
+        t1396 = t1394 + t1395;
+        t1397 = t1393 - t1396;
+        t1398 = t120 * t1386;
+        t1399 = t125 * t700;
+        t1400 = t1398 + t1399;
+        t1401 = t65 * t993;
+        t1402 = t92 * t211;
+        t1403 = t1401 + t1402;
+        t1404 = t1400 - t1403;
+        t1405 = c3 * t1099;
+        t1406 = s3 * t1103;
+        t1407 = t1405 + t1406;
+        t1408 = k.k1 * t1095;
+        t1409 = k.k0 * t1091;
+        t1410 = t1408 + t1409;
+        t1411 = k.k0 * t1410;
+        t1412 = t33 * u3;
+        t1413 = s3 * t1051;
+        t1414 = c3 * t1111;
+        t1415 = t1414 - t1413;
+        t1416 = t1415 - t1412;
+        t1417 = k.k1 * t1416;
+        t1418 = t1411 + t1417;
+        t1419 = k.k6 * t1418;
+        t1420 = k.k1 * t1410;
+        t1421 = k.k0 * t1416;
+        t1422 = t1421 - t1420;
+        t1423 = k.k2 * t1422;
+        t1424 = t1419 + t1423;
+        t1425 = t1407 - t1424;
+        t1426 = t1404 + t1425;
+        t1427 = t1426 - t1397;
+        t1428 = t752 * t1422;
+        t1429 = t384 * t1418;
+        t1430 = t1429 - t1428;
+        t1431 = t1427 + t1430;
+        t1432 = t1385 + t1431;
+        t1433 = t125 * t1134;
+        t1434 = t33 * t1140;
+        t1435 = t1433 - t1434;
+        t1436 = t100 * t1435;
+        t1437 = t674 * t1146;
+        t1438 = t1436 + t1437;
+        t1439 = k.k6 * t1438;
+        t1440 = t120 * t1439;
+        t1441 = t687 * t1140;
+        t1442 = t1440 + t1441;
+        t1443 = t65 * t1149;
+        t1444 = t164 * t1132;
+        t1445 = t1443 + t1444;
+        t1446 = t1442 - t1445;
+        t1447 = k.k6 * t1134;
+        t1448 = k.k1 * t1158;
+        t1449 = t1447 - t1448;
+        t1450 = t120 * t1449;
+        t1451 = t704 * t1140;
+        t1452 = t1450 + t1451;
+        t1453 = t65 * t1160;
+        t1454 = t245 * t1132;
+        t1455 = t1453 + t1454;
+        t1456 = t1452 - t1455;
+        t1457 = t120 * t1447;
+        t1458 = t700 * t1140;
+        t1459 = t1457 + t1458;
+        t1460 = t65 * t1153;
+        t1461 = t211 * t1132;
+        t1462 = t1460 + t1461;
+        t1463 = t1459 - t1462;
+        t1464 = c3 * t1212;
+        t1465 = s3 * t1216;
+        t1466 = t1464 + t1465;
+        t1467 = k.k1 * t1209;
+        t1468 = k.k0 * t1206;
+        t1469 = t1467 - t1468;
+        t1470 = k.k0 * t1469;
+        t1471 = u3 * t1134;
+        t1472 = c3 * t1224;
+        t1473 = t1472 - t18;
+        t1474 = t1473 - t1471;
+        t1475 = k.k1 * t1474;
+        t1476 = t1475 - t1470;
+        t1477 = k.k6 * t1476;
+        t1478 = k.k1 * t1469;
+        t1479 = k.k0 * t1474;
+        t1480 = t1478 + t1479;
+        t1481 = k.k2 * t1480;
+        t1482 = t1477 + t1481;
+        t1483 = t1466 - t1482;
+        t1484 = t1463 + t1483;
+        t1485 = t1484 - t1456;
+        t1486 = t752 * t1480;
+        t1487 = t384 * t1476;
+        t1488 = t1487 - t1486;
+        t1489 = t1485 + t1488;
+        t1490 = t1446 + t1489;
+        t1491 = c3 * t125;
+        t1492 = t33 * t1240;
+        t1493 = t1491 + t1492;
+        t1494 = t100 * t1493;
+        t1495 = t674 * t1246;
+        t1496 = t1494 + t1495;
+        t1497 = k.k6 * t1496;
+        t1498 = t120 * t1497;
+        t1499 = t687 * t1240;
+        t1500 = t1498 - t1499;
+        t1501 = t65 * t1249;
+        t1502 = t164 * t1235;
+        t1503 = t1501 - t1502;
+        t1504 = t1500 - t1503;
+        t1505 = c3 * k.k6;
+        t1506 = k.k1 * t1255;
+        t1508 = t1506 - k.k28;
+        t1509 = t1505 - t1508;
+        t1510 = t120 * t1509;
+        t1511 = t704 * t1240;
+        t1512 = t1510 - t1511;
+        t1513 = t65 * t1259;
+        t1514 = t245 * t1235;
+        t1515 = t1513 - t1514;
+        t1516 = t1512 - t1515;
+        t1517 = t120 * t1505;
+        t1518 = t700 * t1240;
+        t1519 = t1517 - t1518;
+        t1520 = t65 * t1253;
+        t1521 = t211 * t1235;
+        t1522 = t1520 - t1521;
+        t1523 = t1519 - t1522;
+        t1524 = c3 * t1285;
+        t1525 = s3 * t1289;
+        t1526 = t1524 + t1525;
+        t1527 = c3 * u3;
+        t1528 = t390 - t1527;
+        t1529 = k.k1 * t1528;
+        t1530 = t1529 - t392;
+        t1531 = k.k6 * t1530;
+        t1532 = k.k0 * t1528;
+        t1533 = t416 + t1532;
+        t1534 = k.k2 * t1533;
+        t1535 = t1531 + t1534;
+        t1536 = t1526 - t1535;
+        t1537 = t1523 + t1536;
+        t1538 = t1537 - t1516;
+        t1539 = t752 * t1533;
+        t1540 = t384 * t1530;
+        t1541 = t1540 - t1539;
+        t1542 = t1538 + t1541;
+        t1543 = t1504 + t1542;
+        t1544 = t674 * t1308;
+        t1545 = t853 - t1544;
+        t1546 = k.k6 * t1545;
+        t1547 = t120 * t1546;
+        t1548 = k.k1 * t687;
+        t1549 = t1547 - t1548;
+        t1550 = t65 * t1311;
+        t1551 = k.k0 * t164;
+        t1552 = t1550 + t1551;
+        t1553 = t1549 - t1552;
+        t1554 = k.k1 * t704;
+        t1555 = k.k0 * t245;
+        t1556 = t1554 + t1555;
+        t1557 = k.k1 * t700;
+        t1558 = k.k0 * t211;
+        t1559 = t1557 + t1558;
+        t1560 = t604 - t1559;
+        t1561 = t1556 + t1560;
+        t1562 = t567 * t752;
+        t1563 = t384 * t550;
+        t1564 = t1562 - t1563;
+        t1565 = t1561 + t1564;
+        t1566 = t1553 + t1565;
+        t1567 = k.k1 * t1343;
+        t1568 = k.k0 * t1347;
+        t1569 = t1567 - t1568;
+        t1570 = t120 * t1569;
+        t1571 = t65 * t1349;
+        t1572 = t1570 - t1571;
+        t1573 = c3 * t1373;
+        t1574 = s3 * t1377;
+        t1575 = t1573 + t1574;
+        t1576 = t1575 - t1572;
+        t1577 = t33 * t687;
+        t1578 = t65 * t1024;
+        t1579 = t92 * t262;
+        t1580 = t1578 + t1579;
+        t1581 = t79 * t1390;
+        t1582 = t33 * t704;
+        t1583 = t1581 + t1582;
+        t1584 = t1580 - t1583;
+        t1585 = t65 * t1020;
+        t1586 = t92 * t258;
+        t1587 = t1585 + t1586;
+        t1588 = t79 * t1386;
+        t1589 = t33 * t700;
+        t1590 = t1588 + t1589;
+        t1591 = t1587 + t1590;
+        t1592 = k.k1 * t1074;
+        t1593 = k.k0 * t1105;
+        t1594 = t1592 + t1593;
+        t1595 = k.k2 * t1115;
+        t1596 = t1594 + t1595;
+        t1597 = t1596 - t1591;
+        t1598 = t1597 - t1584;
+        t1599 = t752 * t1115;
+        t1600 = t1598 + t1599;
+        t1601 = t1600 - t1577;
+        t1602 = t159 * t1439;
+        t1603 = t687 * t1134;
+        t1604 = t1602 + t1603;
+        t1605 = t65 * t1168;
+        t1606 = t262 * t1132;
+        t1607 = t1605 + t1606;
+        t1608 = t79 * t1449;
+        t1609 = t704 * t1134;
+        t1610 = t1608 + t1609;
+        t1611 = t1607 - t1610;
+        t1612 = t65 * t1166;
+        t1613 = t258 * t1132;
+        t1614 = t1612 + t1613;
+        t1615 = t79 * t1447;
+        t1616 = t700 * t1134;
+        t1617 = t1615 + t1616;
+        t1618 = t1614 + t1617;
+        t1619 = k.k1 * t1200;
+        t1620 = k.k0 * t1218;
+        t1621 = t1619 + t1620;
+        t1622 = k.k2 * t1227;
+        t1623 = t1621 + t1622;
+        t1624 = t1623 - t1618;
+        t1625 = t1624 - t1611;
+        t1626 = t752 * t1227;
+        t1627 = t1625 + t1626;
+        t1628 = t1627 - t1604;
+        t1629 = t159 * t1497;
+        t1630 = c3 * t687;
+        t1631 = t1629 + t1630;
+        t1632 = t65 * t1267;
+        t1633 = t262 * t1235;
+        t1634 = t1632 - t1633;
+        t1635 = t79 * t1509;
+        t1636 = c3 * t704;
+        t1637 = t1635 + t1636;
+        t1638 = t1634 - t1637;
+        t1639 = t65 * t1265;
+        t1640 = t258 * t1235;
+        t1641 = t1639 + t1640;
+        t1642 = t79 * t1505;
+        t1643 = c3 * t700;
+        t1644 = t1642 + t1643;
+        t1645 = t1644 - t1641;
+        t1646 = k.k1 * t1283;
+        t1647 = k.k0 * t1291;
+        t1648 = t1646 + t1647;
+        t1649 = k.k2 * t1295;
+        t1650 = t1648 + t1649;
+        t1651 = t1650 - t1645;
+        t1652 = t1651 - t1638;
+        t1653 = t752 * t1295;
+        t1654 = t1652 + t1653;
+        t1655 = t1654 - t1631;
+        t1656 = t159 * t1546;
+        t1657 = t65 * k.k29;
+        t1658 = k.k0 * t262;
+        t1659 = t1657 + t1658;
+        t1660 = k.k0 * t258;
+        t1661 = t1660 - t1657;
+        t1662 = t597 - t1661;
+        t1663 = t1662 - t1659;
+        t1664 = t63 * t752;
+        t1665 = t1663 + t1664;
+        t1666 = t1665 - t1656;
+        t1667 = t65 * t1353;
+        t1668 = t79 * t1569;
+        t1669 = t1667 - t1668;
+        t1670 = k.k1 * t1371;
+        t1671 = k.k0 * t1379;
+        t1672 = t1670 + t1671;
+        t1673 = t1672 - t1669;
+        t1674 = -t687;
+        Ok((
+            [
+                [0f64, t388, t549, t660, 0f64, 0f64],
+                [0f64, t763, t840, t906, 0f64, 0f64],
+                [0f64, t935, t964, t991, 0f64, 0f64],
+            ],
+            [
+                [t1122, t1234, t1302, t1323, t1382, t164],
+                [t1432, t1490, t1543, t1566, t1576, 0f64],
+                [t1601, t1628, t1655, t1666, t1673, t1674],
+            ],
+        ))
+    }
 }
 impl crate::Dynamics<DOF, INPUTS> for Model {
     const NAME: &'static str = "whipple";
@@ -20764,6 +25246,42 @@ impl crate::Dynamics<DOF, INPUTS> for Model {
     ) -> Result<(), Error> {
         for (o, v) in out.iter_mut().zip(Model::constraint_matrix(self, q)?) {
             *o = v;
+        }
+        Ok(())
+    }
+    fn holonomic_gradient(&self, q: &[f64; DOF], out: &mut [f64]) -> Result<(), Error> {
+        for (o, v) in out.iter_mut().zip(Model::holonomic_gradient(self, q)?) {
+            *o = v;
+        }
+        Ok(())
+    }
+    fn constraint_matrix_derivative(
+        &self,
+        q: &[f64; DOF],
+        v: &[f64; DOF],
+        out: &mut [[f64; DOF]],
+    ) -> Result<(), Error> {
+        for (o, r) in out
+            .iter_mut()
+            .zip(Model::constraint_matrix_derivative(self, q, v)?)
+        {
+            *o = r;
+        }
+        Ok(())
+    }
+    fn constraint_bias_jacobian(
+        &self,
+        q: &[f64; DOF],
+        u: &[f64; DOF],
+        dq: &mut [[f64; DOF]],
+        du: &mut [[f64; DOF]],
+    ) -> Result<(), Error> {
+        let (bq, bu) = Model::constraint_bias_jacobian(self, q, u)?;
+        for (o, r) in dq.iter_mut().zip(bq) {
+            *o = r;
+        }
+        for (o, r) in du.iter_mut().zip(bu) {
+            *o = r;
         }
         Ok(())
     }
