@@ -121,19 +121,32 @@ def pinocchio_timer():
     return exe
 
 
-def check(path, args, timer):
-    """Compares one robot; returns whether it failed."""
+def run_measured(cmd):
+    """Runs `cmd`; returns its exit code, its stderr and its peak resident memory in KB (the
+    process' own, from wait4)."""
+    with tempfile.TemporaryFile() as err:
+        p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=err)
+        _, status, usage = os.wait4(p.pid, 0)
+        p.returncode = os.waitstatus_to_exitcode(status)
+        err.seek(0)
+        return p.returncode, err.read().decode(errors="replace"), usage.ru_maxrss
+
+
+def check(path, args, timer, record=None):
+    """Compares one robot; returns whether it failed. Fills `record` (a dict) with the derive
+    time and memory, the worst errors and, timed, ns per call of ours and Pinocchio's."""
+    record = {} if record is None else record
     work = tempfile.mkdtemp(prefix="urdf-pinocchio-")
     mimic = "<mimic" in open(path).read()
     base = os.path.basename(path)
     urdf = path
     start = time.perf_counter()
-    out = subprocess.run([args.unicycle, "derive", urdf, "--emit", "c", "--out", work],
-                         capture_output=True, text=True)
+    rc, err, peak_kb = run_measured([args.unicycle, "derive", urdf, "--emit", "c", "--out", work])
     derive_s = time.perf_counter() - start
-    if out.returncode != 0:
-        print(f"{base}: unicycle derive failed:\n{out.stderr}")
+    if rc != 0:
+        print(f"{base}: unicycle derive failed:\n{err}")
         return True
+    record.update(derive_s=derive_s, derive_mb=peak_kb / 1024)
     header = [f for f in os.listdir(os.path.join(work, "c")) if f.endswith(".h") and "_f32" not in f][0]
     m = header[:-2]
     drv = os.path.join(work, "driver.c")
@@ -189,6 +202,7 @@ def check(path, args, timer):
         worst["M"] = max(worst["M"], np.abs(mm - mp).max() / max(1e-300, np.abs(mp).max()))
         worst["C+G"] = max(worst["C+G"], np.abs(bias - b).max() / max(1e-300, np.abs(b).max()))
         worst["forward dynamics"] = max(worst["forward dynamics"], np.abs(acc - a).max() / max(1e-300, np.abs(a).max()))
+    record.update(nv=nv, worst=max(worst.values()))
     print(f"{base}: {nv} joints, {args.states} random states against Pinocchio {pin.__version__}: "
           + ", ".join(f"{k} {v:.1e}" for k, v in worst.items()))
     if timer and mimic:
@@ -205,6 +219,7 @@ def check(path, args, timer):
         aba, rnea, _ = subprocess.run([timer, model_txt], capture_output=True, text=True,
                                       check=True).stdout.split()
         fd, inv, aba, rnea = float(fd), float(inv), float(aba), float(rnea)
+        record.update(fd=fd, inv=inv, aba=aba, rnea=rnea)
         print(f"| {base} | {nv} | {derive_s:.2f} s | {fd:.0f} / {aba:.0f} ns = {fd / aba:.2f} "
               f"| {inv:.0f} / {rnea:.0f} ns = {inv / rnea:.2f} | {max(worst.values()):.0e} |")
     return max(worst.values()) > args.tol

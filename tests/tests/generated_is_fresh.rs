@@ -118,9 +118,8 @@ fn the_registry_lists_the_model_files_of_models() {
     assert!(committed == want, "generated/src/models/registry.rs is stale: regenerate with `UNICYCLE_BLESS=1 cargo build -p unicycle-dynamics --features regenerate`");
 }
 
-/// The runtime carries each compiled model's file verbatim (`SOURCES`, what the CLI derives a
-/// compiled bicycle's constraint manifold from without the file at hand), hashing to
-/// `SOURCE_SHA256`.
+/// The runtime carries each compiled model's file verbatim (`SOURCES`: what its code was
+/// generated from, readable without the repository at hand), hashing to `SOURCE_SHA256`.
 #[test]
 fn compiled_models_carry_their_model_files() {
     for ((name, text), hash) in unicycle_dynamics::MODELS
