@@ -2,11 +2,13 @@
 //! methods and their check, as `unicycle derive` does), then evaluated through the code
 //! generator's tapes (`unicycle_codegen::tape`) — the same plan the generated code is printed
 //! from, interpreted instead of compiled; a model with rolling wheels runs the compiled
-//! runtime's constrained solve (`unicycle_dynamics::constrained`) over those tapes. Generated
-//! code stays the fast path.
+//! runtime's constrained solve (`unicycle_dynamics::constrained`) over those tapes. Any size
+//! the derivation takes runs (the sizes are values here, not types). Generated code stays the
+//! fast path.
 
 use std::sync::Arc;
 
+use nalgebra::DMatrix;
 use unicycle_codegen::plan;
 use unicycle_codegen::tape::{self, Args, Tape};
 use unicycle_derive::{Derived, Poly};
@@ -23,25 +25,18 @@ struct Shared {
     tapes: Vec<(&'static str, Tape)>,
 }
 
-/// A derived model evaluated by tapes, with `N` coordinates and `I` inputs.
+/// A derived model evaluated by tapes.
 #[derive(Clone)]
-pub struct Interpreted<const N: usize, const I: usize> {
+pub struct Interpreted {
     shared: Arc<Shared>,
+    /// Generalized coordinates (and speeds).
+    n: usize,
     values: Vec<f64>,
     consts: Vec<f64>,
 }
 
-/// A derived model's tapes, before its sizes become type parameters.
-pub struct Prepared {
-    /// Generalized coordinates and inputs: the `N` and `I` to instantiate with.
-    pub n: usize,
-    pub i: usize,
-    shared: Arc<Shared>,
-    defaults: Vec<f64>,
-}
-
-/// The tapes of a derivation.
-pub fn prepare(d: &Derived) -> Result<Prepared, String> {
+/// The model of a derivation, evaluated by its tapes, at its default parameters.
+pub fn prepare(d: &Derived) -> Result<Interpreted, String> {
     let p = plan::plan(d).map_err(|e| e.to_string())?;
     let model = d.model();
     let contact = p.len(unicycle_codegen::table::Len::Contact);
@@ -72,12 +67,14 @@ pub fn prepare(d: &Derived) -> Result<Prepared, String> {
             .map(|f| (f.row.name, Tape::new(&f.f)))
             .collect(),
     });
-    Ok(Prepared {
-        n: p.n,
-        i: p.n_in,
+    let base = Interpreted {
         shared,
-        defaults: model.default_values(),
-    })
+        n: p.n,
+        values: Vec::new(),
+        consts: Vec::new(),
+    };
+    base.with_params(&model.default_values())
+        .map_err(|e| e.to_string())
 }
 
 /// The generated functions the interpreted model evaluates (with wheels also those of
@@ -118,23 +115,31 @@ impl Shared {
     }
 }
 
-impl<const N: usize, const I: usize> Interpreted<N, I> {
-    /// The model at its default parameters (`N`, `I` must be the prepared sizes).
-    pub fn new(p: &Prepared) -> Result<Interpreted<N, I>, Error> {
-        if (p.n, p.i) != (N, I) {
-            return Err(Error::Input(format!(
-                "{}: {} coordinates and {} inputs, not {N} and {I}",
-                p.shared.model.name, p.n, p.i
-            )));
+/// The runtime's constrained algorithm (`unicycle_dynamics::constrained`) is written for a
+/// size known at compile time: a model runs it at the next of a few capacities, padded with
+/// coordinates of unit mass that no force, no constraint and no other coordinate touches —
+/// which leaves the others' solution exactly as it is.
+macro_rules! padded {
+    ($n:expr, $self:ident . $f:ident ( $($arg:expr),* )) => {
+        match $n {
+            0..=8 => $self.$f::<8>($($arg),*),
+            9..=16 => $self.$f::<16>($($arg),*),
+            17..=24 => $self.$f::<24>($($arg),*),
+            25..=32 => $self.$f::<32>($($arg),*),
+            _ => $self.$f::<PADDED_MAX>($($arg),*),
         }
-        let base = Interpreted {
-            shared: p.shared.clone(),
-            values: Vec::new(),
-            consts: Vec::new(),
-        };
-        base.with_params(&p.defaults)
-    }
+    };
+}
 
+/// The largest capacity: every size the loader accepts.
+const PADDED_MAX: usize = 40;
+const _: () = assert!(unicycle_derive::loader::MAX_COORDINATES <= PADDED_MAX);
+
+const DEGENERATE: DynError = DynError::Degenerate {
+    what: "a denominator of the contact geometry vanishes or a radicand is negative",
+};
+
+impl Interpreted {
     fn args<'a>(&'a self, q: &'a [f64], u: &'a [f64], tau: &'a [f64], udot: &'a [f64]) -> Args<'a> {
         Args {
             consts: &self.consts,
@@ -160,154 +165,178 @@ impl<const N: usize, const I: usize> Interpreted<N, I> {
         })
     }
 
-    /// The outputs of a constraint function's tape; a non-finite one is the degenerate
-    /// contact geometry the generated code reports (a vanishing denominator, a negative
-    /// radicand).
-    fn constraint_outputs(
+    /// The outputs of a tape; a non-finite one is the degenerate contact geometry the
+    /// generated code reports (a vanishing denominator, a negative radicand).
+    fn finite_outputs(
         &self,
         name: &str,
         q: &[f64],
         u: &[f64],
         tau: &[f64],
+        udot: &[f64],
     ) -> Result<Vec<f64>, DynError> {
-        let out = self.run(self.shared.tape(name), &self.args(q, u, tau, &[]), |v| {
+        let out = self.run(self.shared.tape(name), &self.args(q, u, tau, udot), |v| {
             v.to_vec()
         });
         if out.iter().all(|v| v.is_finite()) {
             Ok(out)
         } else {
-            Err(DynError::Degenerate {
-                what: "a denominator of the contact geometry vanishes or a radicand is negative",
-            })
+            Err(DEGENERATE)
         }
+    }
+
+    /// Row-major outputs as a matrix of `n` columns.
+    fn rows(&self, v: &[f64]) -> DMatrix<f64> {
+        let n = self.n;
+        DMatrix::from_fn(v.len() / n.max(1), n, |r, c| v[r * n + c])
+    }
+
+    fn symmetric(&self, upper: &[f64]) -> DMatrix<f64> {
+        let mut m = DMatrix::zeros(self.n, self.n);
+        for (k, &(i, j)) in self.shared.upper.iter().enumerate() {
+            m[(i, j)] = upper[k];
+            m[(j, i)] = upper[k];
+        }
+        m
     }
 
     /// The generated `forward_dynamics` of a model with wheels, over the tapes: the fused
     /// terms, the check that the state is on the constraints, the runtime's reduced solve.
     fn constrained_forward_dynamics(
         &self,
-        q: &[f64; N],
-        u: &[f64; N],
-        tau: &[f64; I],
-    ) -> Result<[f64; N], DynError> {
-        use unicycle_dynamics::constrained::{on_constraints, solve, MAX};
+        q: &[f64],
+        u: &[f64],
+        tau: &[f64],
+    ) -> Result<Vec<f64>, DynError> {
         let model = &self.shared.model;
-        let m = model.dependent_speeds.len();
-        if m > MAX || model.dependent.len() > MAX {
+        let (n, m) = (self.n, model.dependent_speeds.len());
+        if m > unicycle_dynamics::constrained::MAX
+            || model.dependent.len() > unicycle_dynamics::constrained::MAX
+        {
             return Err(DynError::Degenerate {
                 what: "more constraints than the runtime's fixed work arrays hold",
             });
         }
+        let terms = self.finite_outputs("constrained_terms", q, u, tau, &[])?;
+        let h = self.finite_outputs("holonomic", q, &[], &[], &[])?;
         let nu = self.shared.upper.len();
-        let degenerate = DynError::Degenerate {
-            what: "a denominator of the contact geometry vanishes or a radicand is negative",
-        };
-        // Read straight out of the tapes' buffers: nothing is allocated per evaluation.
-        let mut mass = [[0.0; N]; N];
-        let mut rhs = [0.0; N];
-        let mut rows = [[0.0; N]; MAX];
-        let mut bias = [0.0; MAX];
-        let finite = self.run(
-            self.shared.tape("constrained_terms"),
-            &self.args(q, u, tau, &[]),
-            |out| {
-                mass = self.symmetric(&out[..nu]);
-                rhs = std::array::from_fn(|i| out[nu + i]);
-                for r in 0..m {
-                    for j in 0..N {
-                        rows[r][j] = out[nu + N + r * N + j];
-                    }
-                    bias[r] = out[nu + N + m * N + r];
-                }
-                out.iter().all(|v| v.is_finite())
-            },
-        );
-        let mut h = [0.0; MAX];
-        let nh = model.dependent.len();
-        let finite = finite
-            && self.run(
-                self.shared.tape("holonomic"),
-                &self.args(q, &[], &[], &[]),
-                |out| {
-                    h[..nh].copy_from_slice(&out[..nh]);
-                    out.iter().all(|v| v.is_finite())
-                },
-            );
-        if !finite {
-            return Err(degenerate);
-        }
-        // Off the constraints the accelerations mean nothing: refuse (as compiled).
-        on_constraints(&h[..nh], &rows[..m], u)?;
-        solve(mass, rhs, &rows, &bias, &model.dependent_speeds)
+        let mass = self.symmetric(&terms[..nu]);
+        let (rhs, rest) = terms[nu..].split_at(n);
+        let (rows, bias) = rest.split_at(m * n);
+        padded!(n, self.solve_padded(&mass, rhs, rows, bias, &h, u))
     }
 
-    /// `A(q)` into the first rows of `rows`.
-    fn constraint_rows(&self, q: &[f64], rows: &mut [[f64; N]]) -> Result<(), DynError> {
-        let a = self.constraint_outputs("constraint_matrix", q, &[], &[])?;
-        Self::fill_rows(&a, rows);
-        Ok(())
-    }
-
-    /// Row-major values into the first rows of `rows` (NaN past the end).
-    fn fill_rows(v: &[f64], rows: &mut [[f64; N]]) {
-        for (r, row) in rows.iter_mut().enumerate() {
+    /// [`Interpreted::constrained_forward_dynamics`] at capacity `C`.
+    fn solve_padded<const C: usize>(
+        &self,
+        mass: &DMatrix<f64>,
+        rhs: &[f64],
+        rows: &[f64],
+        bias: &[f64],
+        h: &[f64],
+        u: &[f64],
+    ) -> Result<Vec<f64>, DynError> {
+        use unicycle_dynamics::constrained::{on_constraints, solve, MAX};
+        let dep = &self.shared.model.dependent_speeds;
+        let (n, m) = (self.n, dep.len());
+        let mut mm = [[0.0; C]; C];
+        for (i, row) in mm.iter_mut().enumerate() {
             for (j, x) in row.iter_mut().enumerate() {
-                *x = v.get(r * N + j).copied().unwrap_or(f64::NAN);
+                *x = match (i < n && j < n, i == j) {
+                    (true, _) => mass[(i, j)],
+                    (false, true) => 1.0,
+                    (false, false) => 0.0,
+                };
             }
         }
-    }
-
-    fn symmetric(&self, upper: &[f64]) -> [[f64; N]; N] {
-        let mut m = [[0.0; N]; N];
-        for (k, &(i, j)) in self.shared.upper.iter().enumerate() {
-            m[i][j] = upper[k];
-            m[j][i] = upper[k];
+        let mut r = [0.0; C];
+        r[..n].copy_from_slice(rhs);
+        let mut a = [[0.0; C]; MAX];
+        for (k, row) in a.iter_mut().take(m).enumerate() {
+            row[..n].copy_from_slice(&rows[k * n..(k + 1) * n]);
         }
-        m
+        let mut b = [0.0; MAX];
+        b[..m].copy_from_slice(&bias[..m]);
+        let mut uu = [0.0; C];
+        uu[..n].copy_from_slice(&u[..n]);
+        // Off the constraints the accelerations mean nothing: refuse (as compiled).
+        on_constraints(h, &a[..m], &uu)?;
+        solve(mm, r, &a, &b, dep).map(|x| x[..n].to_vec())
     }
 
-    fn grid<const C: usize>(v: &[f64]) -> [[f64; C]; N] {
-        std::array::from_fn(|r| std::array::from_fn(|c| v[r * C + c]))
+    /// [`System::make_consistent`] at capacity `C`: the runtime's `complete` over the tapes.
+    fn complete_padded<const C: usize>(
+        &self,
+        q: &mut [f64],
+        u: &mut [f64],
+    ) -> Result<f64, DynError> {
+        let m = &self.shared.model;
+        let n = self.n;
+        let (mut qa, mut ua) = ([0.0; C], [0.0; C]);
+        qa[..n].copy_from_slice(&q[..n]);
+        ua[..n].copy_from_slice(&u[..n]);
+        let copy = |out: &mut [f64], v: Vec<f64>| {
+            for (o, x) in out.iter_mut().zip(v) {
+                *o = x;
+            }
+        };
+        let residual = unicycle_dynamics::constrained::complete(
+            &m.dependent,
+            &m.dependent_speeds,
+            |q: &[f64; C], out| {
+                copy(
+                    out,
+                    self.finite_outputs("holonomic", &q[..n], &[], &[], &[])?,
+                );
+                Ok(())
+            },
+            |q: &[f64; C], out| {
+                let j = self.finite_outputs("holonomic_jacobian", &q[..n], &[], &[], &[])?;
+                copy(out, j);
+                Ok(())
+            },
+            |q: &[f64; C], rows: &mut [[f64; C]]| {
+                let a = self.finite_outputs("constraint_matrix", &q[..n], &[], &[], &[])?;
+                for (r, row) in rows.iter_mut().enumerate() {
+                    for (j, x) in row.iter_mut().enumerate() {
+                        *x = if j < n {
+                            a.get(r * n + j).copied().unwrap_or(f64::NAN)
+                        } else {
+                            0.0
+                        };
+                    }
+                }
+                Ok(())
+            },
+            &mut qa,
+            &mut ua,
+        )?;
+        q[..n].copy_from_slice(&qa[..n]);
+        u[..n].copy_from_slice(&ua[..n]);
+        Ok(residual)
     }
 }
 
-/// `M x = b` by Cholesky (`M` symmetric positive definite).
-fn solve<const N: usize>(m: &[[f64; N]; N], b: &[f64; N]) -> Result<[f64; N], DynError> {
-    let mut l = [[0.0; N]; N];
-    for j in 0..N {
-        let d = m[j][j] - (0..j).map(|k| l[j][k] * l[j][k]).sum::<f64>();
-        if !(d > 0.0 && d.is_finite()) {
-            return Err(DynError::NotPositiveDefinite);
-        }
-        l[j][j] = d.sqrt();
-        for i in (j + 1)..N {
-            l[i][j] = (m[i][j] - (0..j).map(|k| l[i][k] * l[j][k]).sum::<f64>()) / l[j][j];
-        }
-    }
-    let mut y = [0.0; N];
-    for i in 0..N {
-        y[i] = (b[i] - (0..i).map(|k| l[i][k] * y[k]).sum::<f64>()) / l[i][i];
-    }
-    let mut x = [0.0; N];
-    for i in (0..N).rev() {
-        x[i] = (y[i] - ((i + 1)..N).map(|k| l[k][i] * x[k]).sum::<f64>()) / l[i][i];
-    }
-    if x.iter().all(|v| v.is_finite()) {
-        Ok(x)
-    } else {
-        Err(DynError::NotPositiveDefinite)
-    }
-}
-
-impl<const N: usize, const I: usize> System<N, I> for Interpreted<N, I> {
+impl System for Interpreted {
     fn name(&self) -> &str {
         &self.shared.model.name
     }
-    fn coordinates(&self) -> [&str; N] {
-        std::array::from_fn(|i| self.shared.model.coords[i].as_str())
+    fn coordinates(&self) -> Vec<&str> {
+        self.shared.model.coords[..self.n]
+            .iter()
+            .map(String::as_str)
+            .collect()
     }
-    fn inputs(&self) -> [&str; I] {
-        std::array::from_fn(|i| self.shared.model.inputs[i].as_str())
+    fn inputs(&self) -> Vec<&str> {
+        self.shared
+            .model
+            .inputs
+            .iter()
+            .map(String::as_str)
+            .collect()
+    }
+    fn dof(&self) -> usize {
+        self.n
     }
     fn parameters(&self) -> Vec<&str> {
         self.shared
@@ -348,44 +377,10 @@ impl<const N: usize, const I: usize> System<N, I> for Interpreted<N, I> {
         })?;
         Ok(Interpreted {
             shared: s.clone(),
+            n: self.n,
             values: values.to_vec(),
             consts,
         })
-    }
-    /// A constrained model linearizes on its manifold (from its model file) and simulates
-    /// by the compiled runtime's constrained solve, over the plan's tapes.
-    fn is_constrained(&self) -> bool {
-        let m = &self.shared.model;
-        !m.dependent.is_empty() || !m.dependent_speeds.is_empty()
-    }
-    fn make_consistent(&self, q: &mut [f64; N], u: &mut [f64; N]) -> Result<f64, DynError> {
-        if !self.is_constrained() {
-            return Ok(0.0);
-        }
-        let m = &self.shared.model;
-        let copy = |out: &mut [f64], v: Vec<f64>| {
-            for (o, x) in out.iter_mut().zip(v) {
-                *o = x;
-            }
-        };
-        unicycle_dynamics::constrained::complete(
-            &m.dependent,
-            &m.dependent_speeds,
-            |q, out| {
-                copy(out, self.constraint_outputs("holonomic", q, &[], &[])?);
-                Ok(())
-            },
-            |q, out| {
-                copy(
-                    out,
-                    self.constraint_outputs("holonomic_jacobian", q, &[], &[])?,
-                );
-                Ok(())
-            },
-            |q, rows| self.constraint_rows(q, rows),
-            q,
-            u,
-        )
     }
     fn dependent(&self) -> Vec<usize> {
         self.shared.model.dependent.clone()
@@ -393,58 +388,25 @@ impl<const N: usize, const I: usize> System<N, I> for Interpreted<N, I> {
     fn dependent_speeds(&self) -> Vec<usize> {
         self.shared.model.dependent_speeds.clone()
     }
-    fn rhs(&self, q: &[f64; N], u: &[f64; N], tau: &[f64; I]) -> [f64; N] {
-        let nu = self.shared.upper.len();
-        self.run(
-            self.shared.tape("mass_and_rhs"),
-            &self.args(q, u, tau, &[]),
-            |out| std::array::from_fn(|i| out[nu + i]),
-        )
-    }
-    fn holonomic_gradient(&self, q: &[f64; N], out: &mut [f64]) -> Result<(), DynError> {
-        let g = self.constraint_outputs("holonomic_gradient", q, &[], &[])?;
-        for (o, v) in out.iter_mut().zip(g) {
-            *o = v;
+    /// A constrained model completes its state by the compiled runtime's algorithm, over the
+    /// plan's tapes.
+    fn make_consistent(&self, q: &mut [f64], u: &mut [f64]) -> Result<f64, DynError> {
+        if !self.is_constrained() {
+            return Ok(0.0);
         }
-        Ok(())
-    }
-    fn constraint_matrix(&self, q: &[f64; N], out: &mut [[f64; N]]) -> Result<(), DynError> {
-        self.constraint_rows(q, out)
-    }
-    fn constraint_matrix_derivative(
-        &self,
-        q: &[f64; N],
-        v: &[f64; N],
-        out: &mut [[f64; N]],
-    ) -> Result<(), DynError> {
-        let t = self.shared.tape("constraint_matrix_derivative");
-        let d = self.run(t, &self.args(q, &[], &[], v), |o| o.to_vec());
-        if !d.iter().all(|x| x.is_finite()) {
-            return Err(DynError::Degenerate {
-                what: "a denominator of the contact geometry vanishes or a radicand is negative",
+        if q.len() != self.n || u.len() != self.n {
+            return Err(DynError::NonFinite {
+                what: "q",
+                index: q.len().min(u.len()),
             });
         }
-        Self::fill_rows(&d, out);
-        Ok(())
+        padded!(self.n, self.complete_padded(q, u))
     }
-    fn constraint_bias_jacobian(
-        &self,
-        q: &[f64; N],
-        u: &[f64; N],
-        dq: &mut [[f64; N]],
-        du: &mut [[f64; N]],
-    ) -> Result<(), DynError> {
-        let j = self.constraint_outputs("constraint_bias_jacobian", q, u, &[])?;
-        let half = j.len() / 2;
-        Self::fill_rows(&j[..half], dq);
-        Self::fill_rows(&j[half..], du);
-        Ok(())
-    }
-    fn holonomic_residual(&self, q: &[f64; N]) -> Result<f64, DynError> {
+    fn holonomic_residual(&self, q: &[f64]) -> Result<f64, DynError> {
         if self.shared.model.dependent.is_empty() {
             return Ok(0.0);
         }
-        let h = self.constraint_outputs("holonomic", q, &[], &[])?;
+        let h = self.finite_outputs("holonomic", q, &[], &[], &[])?;
         Ok(h.iter().fold(0.0, |m, v| m.max(v.abs())))
     }
     fn contact_coordinates(&self) -> Vec<&str> {
@@ -457,13 +419,8 @@ impl<const N: usize, const I: usize> System<N, I> for Interpreted<N, I> {
     fn tilt(&self) -> Option<usize> {
         self.shared.model.tilt()
     }
-    fn forward_dynamics(
-        &self,
-        q: &[f64; N],
-        u: &[f64; N],
-        tau: &[f64; I],
-    ) -> Result<[f64; N], DynError> {
-        unicycle_dynamics::check_inputs(q, u, tau)?;
+    fn forward_dynamics(&self, q: &[f64], u: &[f64], tau: &[f64]) -> Result<Vec<f64>, DynError> {
+        check_inputs(q, u, tau, self.n, self.input_count())?;
         if self.is_constrained() {
             return self.constrained_forward_dynamics(q, u, tau);
         }
@@ -472,27 +429,37 @@ impl<const N: usize, const I: usize> System<N, I> for Interpreted<N, I> {
             self.shared.tape("mass_and_rhs"),
             &self.args(q, u, tau, &[]),
             |out| {
-                let rhs: [f64; N] = std::array::from_fn(|i| out[nu + i]);
-                (self.symmetric(&out[..nu]), rhs)
+                (
+                    self.symmetric(&out[..nu]),
+                    nalgebra::DVector::from_column_slice(&out[nu..nu + self.n]),
+                )
             },
         );
-        solve(&m, &rhs)
+        let x = m
+            .cholesky()
+            .ok_or(DynError::NotPositiveDefinite)?
+            .solve(&rhs);
+        if x.iter().all(|v| v.is_finite()) {
+            Ok(x.as_slice().to_vec())
+        } else {
+            Err(DynError::NotPositiveDefinite)
+        }
     }
-    fn mass_matrix(&self, q: &[f64; N]) -> [[f64; N]; N] {
+    fn mass_matrix(&self, q: &[f64]) -> DMatrix<f64> {
         self.run(
             self.shared.tape("mass_matrix"),
             &self.args(q, &[], &[], &[]),
             |v| self.symmetric(v),
         )
     }
-    fn energy(&self, q: &[f64; N], u: &[f64; N]) -> f64 {
+    fn energy(&self, q: &[f64], u: &[f64]) -> f64 {
         self.run(
             self.shared.tape("energy"),
             &self.args(q, u, &[], &[]),
             |v| v[0],
         )
     }
-    fn contact_velocity(&self, q: &[f64; N], u: &[f64; N]) -> [f64; 2] {
+    fn contact_velocity(&self, q: &[f64], u: &[f64]) -> [f64; 2] {
         self.run(
             self.shared.tape("contact_velocity"),
             &self.args(q, u, &[], &[]),
@@ -505,13 +472,7 @@ impl<const N: usize, const I: usize> System<N, I> for Interpreted<N, I> {
             },
         )
     }
-    fn contact_force(
-        &self,
-        q: &[f64; N],
-        u: &[f64; N],
-        a: &[f64; N],
-        tau: &[f64; I],
-    ) -> Option<[f64; 3]> {
+    fn contact_force(&self, q: &[f64], u: &[f64], a: &[f64], tau: &[f64]) -> Option<[f64; 3]> {
         // The rolling contact's force: its three components among the reactions (a rail or
         // pin to the ground has none: lift-off and slipping do not apply to it).
         // With wheels the tree's reactions are not given (the contact closes a loop), as in
@@ -526,30 +487,77 @@ impl<const N: usize, const I: usize> System<N, I> for Interpreted<N, I> {
             |r| r.get(k..k + 3).map(|f| [f[0], f[1], f[2]]),
         )
     }
+    fn rhs(&self, q: &[f64], u: &[f64], tau: &[f64]) -> Vec<f64> {
+        let nu = self.shared.upper.len();
+        self.run(
+            self.shared.tape("mass_and_rhs"),
+            &self.args(q, u, tau, &[]),
+            |out| out[nu..nu + self.n].to_vec(),
+        )
+    }
     fn rhs_jacobian(
         &self,
-        q: &[f64; N],
-        u: &[f64; N],
-        tau: &[f64; I],
-    ) -> ([[f64; N]; N], [[f64; N]; N], [[f64; I]; N]) {
-        let nn = N * N;
+        q: &[f64],
+        u: &[f64],
+        tau: &[f64],
+    ) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
+        let (n, ni) = (self.n, self.input_count());
+        let nn = n * n;
         self.run(
             self.shared.tape("rhs_jacobian"),
             &self.args(q, u, tau, &[]),
             |v| {
                 (
-                    Self::grid::<N>(&v[..nn]),
-                    Self::grid::<N>(&v[nn..2 * nn]),
-                    Self::grid::<I>(&v[2 * nn..]),
+                    DMatrix::from_fn(n, n, |r, c| v[r * n + c]),
+                    DMatrix::from_fn(n, n, |r, c| v[nn + r * n + c]),
+                    DMatrix::from_fn(n, ni, |r, c| v[2 * nn + r * ni + c]),
                 )
             },
         )
     }
-    fn mass_matrix_derivative(&self, q: &[f64; N], a: &[f64; N]) -> [[f64; N]; N] {
+    fn mass_matrix_derivative(&self, q: &[f64], a: &[f64]) -> DMatrix<f64> {
         self.run(
             self.shared.tape("mass_matrix_derivative"),
             &self.args(q, &[], &[], a),
-            Self::grid::<N>,
+            |v| self.rows(v),
         )
     }
+    fn holonomic_gradient(&self, q: &[f64]) -> Result<DMatrix<f64>, DynError> {
+        if self.shared.model.dependent.is_empty() {
+            return Ok(DMatrix::zeros(0, self.n));
+        }
+        Ok(self.rows(&self.finite_outputs("holonomic_gradient", q, &[], &[], &[])?))
+    }
+    fn constraint_matrix(&self, q: &[f64]) -> Result<DMatrix<f64>, DynError> {
+        Ok(self.rows(&self.finite_outputs("constraint_matrix", q, &[], &[], &[])?))
+    }
+    fn constraint_matrix_derivative(&self, q: &[f64], v: &[f64]) -> Result<DMatrix<f64>, DynError> {
+        Ok(self.rows(&self.finite_outputs("constraint_matrix_derivative", q, &[], &[], v)?))
+    }
+    fn constraint_bias_jacobian(
+        &self,
+        q: &[f64],
+        u: &[f64],
+    ) -> Result<(DMatrix<f64>, DMatrix<f64>), DynError> {
+        let j = self.finite_outputs("constraint_bias_jacobian", q, u, &[], &[])?;
+        let (dq, du) = j.split_at(j.len() / 2);
+        Ok((self.rows(dq), self.rows(du)))
+    }
+}
+
+/// The runtime's input check (non-finite entries, as `unicycle_dynamics::check_inputs`) and
+/// the lengths.
+fn check_inputs(q: &[f64], u: &[f64], tau: &[f64], n: usize, ni: usize) -> Result<(), DynError> {
+    for (what, v, len) in [("q", q, n), ("u", u, n), ("tau", tau, ni)] {
+        if v.len() != len {
+            return Err(DynError::NonFinite {
+                what,
+                index: v.len().min(len),
+            });
+        }
+        if let Some(index) = v.iter().position(|x| !x.is_finite()) {
+            return Err(DynError::NonFinite { what, index });
+        }
+    }
+    Ok(())
 }

@@ -8,7 +8,7 @@ use unicycle_dynamics::Dynamics;
 use unicycle_sim::linearize::{eigenvalues, linearize as lin};
 use unicycle_sim::lqr::Lqr;
 use unicycle_sim::output::{plot, Table};
-use unicycle_sim::{Controller, Error, Method, Options, State, System, ZeroTorque};
+use unicycle_sim::{Compiled, Controller, Error, Method, Options, State, System, ZeroTorque};
 
 /// An output error of the derive crate's writers as the simulation's error type.
 fn output_error(e: unicycle_derive::Error) -> Error {
@@ -142,18 +142,12 @@ pub(crate) fn pair<'a>(arg: &'a str, flag: &str) -> Result<(&'a str, f64), Error
 }
 
 /// The model with `--set` applied.
-fn params<const N: usize, const I: usize, S: System<N, I>>(
-    base: &S,
-    set: &[String],
-) -> Result<S, Error> {
+fn params<S: System>(base: &S, set: &[String]) -> Result<S, Error> {
     base.with_params(&param_values(base, set)?)
 }
 
 /// The parameter values (in the model's order) after `--set`.
-pub(crate) fn param_values<const N: usize, const I: usize, S: System<N, I>>(
-    base: &S,
-    set: &[String],
-) -> Result<Vec<f64>, Error> {
+pub(crate) fn param_values<S: System>(base: &S, set: &[String]) -> Result<Vec<f64>, Error> {
     let names = base.parameters();
     let mut values = base.param_values();
     for a in set {
@@ -172,11 +166,7 @@ pub(crate) fn param_values<const N: usize, const I: usize, S: System<N, I>>(
 
 /// The state `--init`/`--at` name, completed on the constraint manifold (and said so) for a
 /// constrained model.
-fn state<const N: usize, const I: usize, S: System<N, I>>(
-    sys: &S,
-    init: &[String],
-    flag: &str,
-) -> Result<State<N>, Error> {
+fn state<S: System>(sys: &S, init: &[String], flag: &str) -> Result<State, Error> {
     let mut x = point(sys, init, flag)?;
     let coords = sys.coordinates();
     if sys.is_constrained() {
@@ -203,17 +193,9 @@ fn state<const N: usize, const I: usize, S: System<N, I>>(
 }
 
 /// The coordinates and speeds named by `--init`/`--at` (the rest zero), as given.
-pub(crate) fn point<const N: usize, const I: usize, S: System<N, I>>(
-    sys: &S,
-    init: &[String],
-    flag: &str,
-) -> Result<State<N>, Error> {
+pub(crate) fn point<S: System>(sys: &S, init: &[String], flag: &str) -> Result<State, Error> {
     let coords = sys.coordinates();
-    let mut x = State {
-        q: [0.0; N],
-        u: [0.0; N],
-        xy: [0.0; 2],
-    };
+    let mut x = State::zero(sys.dof());
     for a in init {
         let (name, v) = pair(a, flag)?;
         if let Some(k) = coords.iter().position(|c| *c == name) {
@@ -242,16 +224,16 @@ pub(crate) fn point<const N: usize, const I: usize, S: System<N, I>>(
 }
 
 /// Either controller behind one type.
-enum Ctrl<const N: usize, const I: usize> {
+enum Ctrl {
     None(ZeroTorque),
-    Lqr(Box<Lqr<N, I>>),
+    Lqr(Box<Lqr>),
 }
 
-impl<const N: usize, const I: usize> Controller<N, I> for Ctrl<N, I> {
-    fn torque(&mut self, t: f64, q: &[f64; N], u: &[f64; N]) -> [f64; I] {
+impl Controller for Ctrl {
+    fn torque(&mut self, t: f64, q: &[f64], u: &[f64], tau: &mut [f64]) {
         match self {
-            Ctrl::None(c) => c.torque(t, q, u),
-            Ctrl::Lqr(c) => c.torque(t, q, u),
+            Ctrl::None(c) => c.torque(t, q, u, tau),
+            Ctrl::Lqr(c) => c.torque(t, q, u, tau),
         }
     }
 }
@@ -263,10 +245,7 @@ pub(crate) fn distinct(outputs: &[Option<&Path>], model: &str) -> Result<(), Err
     unicycle_derive::output::distinct_outputs(&outs, &[file.as_path()]).map_err(output_error)
 }
 
-fn simulate_model<const N: usize, const I: usize, S: System<N, I>>(
-    a: &SimulateArgs,
-    base: S,
-) -> Result<(), Error> {
+fn simulate_model<S: System>(a: &SimulateArgs, base: S) -> Result<(), Error> {
     distinct(
         &[
             Some(a.out.as_path()),
@@ -288,7 +267,7 @@ fn simulate_model<const N: usize, const I: usize, S: System<N, I>>(
     let mut ctrl = match a.controller {
         ControllerKind::None => Ctrl::None(ZeroTorque),
         ControllerKind::Lqr => {
-            let l = Lqr::design(&sys, [0.0; N])?;
+            let l = Lqr::design(&sys, &vec![0.0; sys.dof()])?;
             eprintln!(
                 "LQR on {}; closed-loop eigenvalues: {}",
                 l.names.join(", "),
@@ -343,11 +322,11 @@ fn simulate_model<const N: usize, const I: usize, S: System<N, I>>(
     let constrained = sys.is_constrained();
     let mut line = String::new();
     let result = unicycle_sim::simulate(&sys, &mut ctrl, x0, &opts, |s| {
-        let mut row = Vec::with_capacity(2 * N + 4);
+        let mut row = Vec::with_capacity(2 * s.state.q.len() + 4);
         row.push(s.t);
-        row.extend(s.state.q);
+        row.extend(&s.state.q);
         row.extend(&s.state.xy[..nc]);
-        row.extend(s.state.u);
+        row.extend(&s.state.u);
         row.push(s.energy);
         line.clear();
         for (k, v) in row.iter().enumerate() {
@@ -481,11 +460,7 @@ pub(crate) fn model_file(arg: &str) -> PathBuf {
 }
 
 /// The animation page of a simulated run (the table's rows: t, q, x, y, u, energy).
-fn animation<const N: usize, const I: usize, S: System<N, I>>(
-    a: &SimulateArgs,
-    sys: &S,
-    table: &Table,
-) -> Result<String, Error> {
+fn animation<S: System>(a: &SimulateArgs, sys: &S, table: &Table) -> Result<String, Error> {
     let file = model_file(&a.model);
     let model = unicycle_derive::Model::load(&file).map_err(|e| Error::Input(e.to_string()))?;
     let by_name = sys.param_values();
@@ -513,9 +488,10 @@ fn animation<const N: usize, const I: usize, S: System<N, I>>(
         .iter()
         .map(|r| {
             // q, then the contact point (the origin for a fixed base).
-            let mut v = r[1..N + 1].to_vec();
-            v.extend(&r[N + 1..N + 1 + nc]);
-            v.resize(N + 2, 0.0);
+            let n = sys.dof();
+            let mut v = r[1..n + 1].to_vec();
+            v.extend(&r[n + 1..n + 1 + nc]);
+            v.resize(n + 2, 0.0);
             (r[0], v)
         })
         .collect();
@@ -523,40 +499,22 @@ fn animation<const N: usize, const I: usize, S: System<N, I>>(
 }
 
 /// A compiled model with its default parameters.
-pub(crate) fn compiled<const N: usize, const I: usize, D: Dynamics<N, I>>() -> Result<D, Error> {
-    D::from_params(D::DEFAULTS).map_err(|e| Error::Input(format!("{}: {e}", D::NAME)))
+pub(crate) fn compiled<const N: usize, const I: usize, D: Dynamics<N, I>>(
+) -> Result<Compiled<D, N, I>, Error> {
+    Compiled::with_defaults().map_err(|e| Error::Input(format!("{}: {e}", D::NAME)))
 }
 
 fn simulate_compiled<const N: usize, const I: usize, D: Dynamics<N, I>>(
     a: &SimulateArgs,
 ) -> Result<(), Error> {
-    simulate_model::<N, I, D>(a, compiled()?)
+    simulate_model(a, compiled::<N, I, D>()?)
 }
 
 fn linearize_compiled<const N: usize, const I: usize, D: Dynamics<N, I>>(
     a: &LinearizeArgs,
 ) -> Result<(), Error> {
-    linearize_model::<N, I, D>(a, compiled()?)
+    linearize_model(a, compiled::<N, I, D>()?)
 }
-
-/// Calls `f(a, model)` with the interpreted model at its sizes as type parameters: up to 12
-/// coordinates and as many inputs as coordinates (each size is compiled into the CLI once;
-/// beyond, a model goes into a crate through `unicycle_codegen::Config`).
-macro_rules! by_size {
-    ($p:expr, $f:ident($a:expr)) => {
-        by_size!(@sizes $p, $f, $a, [1: 0 1] [2: 0 1 2] [3: 0 1 2 3] [4: 0 1 2 3 4] [5: 0 1 2 3 4 5] [6: 0 1 2 3 4 5 6] [7: 0 1 2 3 4 5 6 7] [8: 0 1 2 3 4 5 6 7 8] [9: 0 1 2 3 4 5 6 7 8 9] [10: 0 1 2 3 4 5 6 7 8 9 10] [11: 0 1 2 3 4 5 6 7 8 9 10 11] [12: 0 1 2 3 4 5 6 7 8 9 10 11 12])
-    };
-    (@sizes $p:expr, $f:ident, $a:expr, $([$n:literal : $($i:literal)*])*) => {
-        match ($p.n, $p.i) {
-            $($( ($n, $i) => $f($a, crate::interpreted::Interpreted::<$n, $i>::new($p)?), )*)*
-            (n, i) => Err(Error::Input(format!(
-                "a model file with {n} coordinates and {i} inputs is beyond what the CLI interprets (12 coordinates, and no more inputs than coordinates): generate its code into a crate with unicycle_codegen::Config"
-            ))),
-        }
-    };
-}
-
-pub(crate) use by_size;
 
 /// Whether a model argument names a file (a path, or `*.toml`) rather than a compiled model.
 pub(crate) fn is_path(arg: &str) -> bool {
@@ -591,7 +549,7 @@ fn model_at(p: &Path) -> Result<unicycle_derive::Model, Error> {
 /// text a compiled model was generated from runs that model (`Ok(None)`), wherever it lies.
 pub(crate) fn model_file_to_derive(
     arg: &str,
-) -> Result<Option<crate::interpreted::Prepared>, Error> {
+) -> Result<Option<crate::interpreted::Interpreted>, Error> {
     if !is_path(arg) {
         return Ok(None);
     }
@@ -612,22 +570,19 @@ pub(crate) fn model_file_to_derive(
 
 pub fn simulate(a: &SimulateArgs) -> Result<(), Error> {
     if let Some(p) = model_file_to_derive(&a.model)? {
-        return by_size!(&p, simulate_model(a));
+        return simulate_model(a, p);
     }
     let name = model_name(&a.model)?;
     unicycle_dynamics::dispatch!(name, simulate_compiled(a))
         .unwrap_or_else(|| Err(unknown(&a.model)))
 }
 
-fn linearize_model<const N: usize, const I: usize, S: System<N, I>>(
-    a: &LinearizeArgs,
-    base: S,
-) -> Result<(), Error> {
+fn linearize_model<S: System>(a: &LinearizeArgs, base: S) -> Result<(), Error> {
     distinct(&[a.out.as_deref()], &a.model)?;
     let sys: S = params(&base, &a.set)?;
     let x = state(&sys, &a.at, "--at")?;
     let input_names = sys.inputs();
-    let mut tau = [0.0; I];
+    let mut tau = vec![0.0; sys.input_count()];
     for arg in &a.input {
         let (name, v) = pair(arg, "--input")?;
         let k = input_names.iter().position(|n| *n == name).ok_or_else(|| {
@@ -665,7 +620,7 @@ fn linearize_model<const N: usize, const I: usize, S: System<N, I>>(
 
 pub fn linearize(a: &LinearizeArgs) -> Result<(), Error> {
     if let Some(p) = model_file_to_derive(&a.model)? {
-        return by_size!(&p, linearize_model(a));
+        return linearize_model(a, p);
     }
     let name = model_name(&a.model)?;
     unicycle_dynamics::dispatch!(name, linearize_compiled(a))

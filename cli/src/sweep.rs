@@ -15,8 +15,7 @@ use unicycle_sim::{Error, System};
 
 use crate::report::sci;
 use crate::run::{
-    by_size, compiled, model_file_to_derive, model_name, pair, param_values, point, unknown,
-    write_atomic,
+    compiled, model_file_to_derive, model_name, pair, param_values, point, unknown, write_atomic,
 };
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -88,10 +87,7 @@ fn range(arg: &str) -> Result<(&str, f64, f64), Error> {
     Ok((name.trim(), from, to))
 }
 
-fn varied<const N: usize, const I: usize, S: System<N, I>>(
-    sys: &S,
-    name: &str,
-) -> Result<Varied, Error> {
+fn varied<S: System>(sys: &S, name: &str) -> Result<Varied, Error> {
     let coords = sys.coordinates();
     if let Some(k) = coords.iter().position(|c| *c == name) {
         return Ok(Varied::Coordinate(k));
@@ -113,10 +109,7 @@ fn varied<const N: usize, const I: usize, S: System<N, I>>(
     )))
 }
 
-fn sweep_model<const N: usize, const I: usize, S: System<N, I>>(
-    a: &SweepArgs,
-    base: S,
-) -> Result<(), Error> {
+fn sweep_model<S: System>(a: &SweepArgs, base: S) -> Result<(), Error> {
     if !(2..=100_000).contains(&a.steps) {
         return Err(Error::Input(format!(
             "--steps {}: between 2 and 100000",
@@ -130,7 +123,7 @@ fn sweep_model<const N: usize, const I: usize, S: System<N, I>>(
     let what = varied(&sys, name)?;
     let x0 = point(&sys, &a.at, "--at")?;
     let input_names = sys.inputs();
-    let mut tau = [0.0; I];
+    let mut tau = vec![0.0; sys.input_count()];
     for arg in &a.input {
         let (n, v) = pair(arg, "--input")?;
         let k = input_names.iter().position(|i| *i == n).ok_or_else(|| {
@@ -143,7 +136,7 @@ fn sweep_model<const N: usize, const I: usize, S: System<N, I>>(
         tau[k] = v;
     }
     let a_at = |v: f64| -> Result<(Vec<String>, nalgebra::DMatrix<f64>), Error> {
-        let mut x = x0;
+        let mut x = x0.clone();
         let mut p = params.clone();
         match what {
             Varied::Coordinate(k) => x.q[k] = v,
@@ -348,12 +341,12 @@ fn csv_text(s: &Sweep) -> String {
 fn sweep_compiled<const N: usize, const I: usize, D: unicycle_dynamics::Dynamics<N, I>>(
     a: &SweepArgs,
 ) -> Result<(), Error> {
-    sweep_model::<N, I, D>(a, compiled()?)
+    sweep_model(a, compiled::<N, I, D>()?)
 }
 
 pub fn run(a: &SweepArgs) -> Result<(), Error> {
     if let Some(p) = model_file_to_derive(&a.model)? {
-        return by_size!(&p, sweep_model(a));
+        return sweep_model(a, p);
     }
     let name = model_name(&a.model)?;
     unicycle_dynamics::dispatch!(name, sweep_compiled(a)).unwrap_or_else(|| Err(unknown(&a.model)))

@@ -2037,14 +2037,15 @@ int main(void) {{
     }
 }
 
-/// A model file with more inputs than the CLI used to interpret (it stopped at 3): five
-/// independent pendulums, each with its own torque (5 coordinates, 5 inputs), linearizes to
-/// the closed form — eigenvalues `±i ω_k`, `ω_k² = m_k g a_k / (I_k + m_k a_k²)`, and `B` with
-/// `1 / (I_k + m_k a_k²)` where torque k drives pendulum k — and simulates.
+/// A model file of the largest size the loader takes (the CLI used to stop at 3 inputs, then
+/// at 12 coordinates): 40 independent pendulums, each with its own torque (40 coordinates,
+/// 40 inputs), linearizes to the closed form — eigenvalues `±i ω_k`,
+/// `ω_k² = m_k g a_k / (I_k + m_k a_k²)`, and `B` with `1 / (I_k + m_k a_k²)` where torque k
+/// drives pendulum k — and simulates, conserving its energy.
 #[test]
-fn a_model_with_many_inputs_is_interpreted() {
+fn a_model_of_the_largest_size_is_interpreted() {
     let dir = scratch("many-inputs");
-    let k = 5;
+    let k = unicycle_derive::loader::MAX_COORDINATES;
     let (g, m, a, inertia) = (
         9.81,
         |i: usize| 1.0 + 0.3 * i as f64,
@@ -2125,7 +2126,17 @@ fn a_model_with_many_inputs_is_interpreted() {
         "--out",
         dir.join("s.csv").to_str().unwrap(),
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    // "the energy changed by at most X J": RK4 at 1 ms over 1 s.
+    let drift: f64 = err
+        .split("the energy changed by at most ")
+        .nth(1)
+        .and_then(|r| r.split(' ').next())
+        .and_then(|x| x.parse().ok())
+        .unwrap_or_else(|| panic!("{err}"));
+    eprintln!("{k} pendulums: energy drift {drift:e} J over 1 s");
+    assert!(drift < 1e-9, "{drift}");
 }
 
 /// `stiffness`, `damping` and `rest` on a joint: a spring-damper on the coordinate that turns

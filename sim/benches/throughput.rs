@@ -4,36 +4,50 @@
 use divan::{black_box, Bencher};
 use unicycle_dynamics::unicycle::{Model, Params};
 use unicycle_sim::integrate::rk4_step;
-use unicycle_sim::{Error, State, System};
+use unicycle_sim::{Compiled, Error, State, System};
 
 fn main() {
     divan::main();
 }
 
-fn x0() -> State<5> {
+fn x0() -> State {
     State {
-        q: [0.1, 0.05, 0.2, 0.1, 0.3],
-        u: [3.0, 0.1, 0.4, -0.2, 8.0],
+        q: vec![0.1, 0.05, 0.2, 0.1, 0.3],
+        u: vec![3.0, 0.1, 0.4, -0.2, 8.0],
         xy: [0.0, 0.0],
     }
 }
 
+/// The generated code called directly (typed arrays): what the interface adds is the
+/// difference to `rhs_evaluation`.
+#[divan::bench(sample_count = 200, sample_size = 2000)]
+fn generated_call(b: Bencher) {
+    let m = Model::new(Params::default()).unwrap();
+    let (q, u) = ([0.1, 0.05, 0.2, 0.1, 0.3], [3.0, 0.1, 0.4, -0.2, 8.0]);
+    b.counter(divan::counter::ItemsCount::new(1usize))
+        .bench(|| {
+            let (q, u) = black_box((&q, &u));
+            let a = m.forward_dynamics(q, u, &[0.1, 0.2]).unwrap();
+            (a, m.contact_velocity(q, u))
+        });
+}
+
 #[divan::bench(sample_count = 200, sample_size = 2000)]
 fn rhs_evaluation(b: Bencher) {
-    let m = Model::new(Params::default()).unwrap();
+    let m = Compiled(Model::new(Params::default()).unwrap());
     let x = x0();
     b.counter(divan::counter::ItemsCount::new(1usize))
         .bench(|| {
             let x = black_box(&x);
             let a = m.forward_dynamics(&x.q, &x.u, &[0.1, 0.2]).unwrap();
-            (a, System::contact_velocity(&m, &x.q, &x.u))
+            (a, m.contact_velocity(&x.q, &x.u))
         });
 }
 
 #[divan::bench(sample_count = 200, sample_size = 2000)]
 fn rk4_steps(b: Bencher) {
-    let m = Model::new(Params::default()).unwrap();
-    let mut f = |_t: f64, x: &State<5>| -> Result<State<5>, Error> {
+    let m = Compiled(Model::new(Params::default()).unwrap());
+    let mut f = |_t: f64, x: &State| -> Result<State, Error> {
         let a = m
             .forward_dynamics(&x.q, &x.u, &[0.1, 0.2])
             .map_err(|e| Error::Dynamics {
@@ -41,9 +55,9 @@ fn rk4_steps(b: Bencher) {
                 message: e.to_string(),
             })?;
         Ok(State {
-            q: x.u,
+            q: x.u.clone(),
             u: a,
-            xy: System::contact_velocity(&m, &x.q, &x.u),
+            xy: m.contact_velocity(&x.q, &x.u),
         })
     };
     b.counter(divan::counter::ItemsCount::new(1usize))

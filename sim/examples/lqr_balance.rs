@@ -5,17 +5,17 @@
 
 use unicycle_dynamics::unicycle::{Model, Params};
 use unicycle_sim::lqr::Lqr;
-use unicycle_sim::{simulate, Error, Method, Options, State};
+use unicycle_sim::{simulate, Compiled, Error, Method, Options, State};
 
 fn main() -> Result<(), Error> {
-    let model = Model::new(Params::default()).map_err(|e| Error::Input(e.to_string()))?;
-    let mut lqr = Lqr::design(&model, [0.0; 5])?;
+    let model = Compiled(Model::new(Params::default()).map_err(|e| Error::Input(e.to_string()))?);
+    let mut lqr = Lqr::design(&model, &[0.0; 5])?;
     println!("states: {}", lqr.names.join(", "));
     println!("gain K (tau1, tau2 rows):{}", lqr.gain);
     let deg = std::f64::consts::PI / 180.0;
     let x0 = State {
-        q: [0.0, 5.0 * deg, 0.0, 5.0 * deg, 0.0],
-        u: [0.0; 5],
+        q: vec![0.0, 5.0 * deg, 0.0, 5.0 * deg, 0.0],
+        u: vec![0.0; 5],
         xy: [0.0; 2],
     };
     let opts = Options {

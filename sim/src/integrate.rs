@@ -7,30 +7,59 @@
 use crate::Error;
 
 /// The integrated state: coordinates, speeds and the contact point.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct State<const N: usize> {
-    pub q: [f64; N],
-    pub u: [f64; N],
+#[derive(Clone, Debug, PartialEq)]
+pub struct State {
+    pub q: Vec<f64>,
+    pub u: Vec<f64>,
     /// Contact point `x, y`, from the rolling constraints.
     pub xy: [f64; 2],
 }
 
-impl<const N: usize> State<N> {
-    /// `self + h · d`.
-    pub fn add(&self, h: f64, d: &State<N>) -> State<N> {
+impl State {
+    /// The state of `n` coordinates at rest at zero.
+    pub fn zero(n: usize) -> State {
         State {
-            q: std::array::from_fn(|i| self.q[i] + h * d.q[i]),
-            u: std::array::from_fn(|i| self.u[i] + h * d.u[i]),
-            xy: std::array::from_fn(|i| self.xy[i] + h * d.xy[i]),
+            q: vec![0.0; n],
+            u: vec![0.0; n],
+            xy: [0.0; 2],
+        }
+    }
+
+    /// The state at `q`, `u` with the contact point at the origin.
+    pub fn new(q: &[f64], u: &[f64]) -> State {
+        State {
+            q: q.to_vec(),
+            u: u.to_vec(),
+            xy: [0.0; 2],
+        }
+    }
+
+    /// `self + h · d`.
+    pub fn add(&self, h: f64, d: &State) -> State {
+        let mut out = self.clone();
+        out.add_assign(h, d);
+        out
+    }
+
+    /// `self += h · d`.
+    fn add_assign(&mut self, h: f64, d: &State) {
+        for (x, dx) in self.q.iter_mut().zip(&d.q) {
+            *x += h * dx;
+        }
+        for (x, dx) in self.u.iter_mut().zip(&d.u) {
+            *x += h * dx;
+        }
+        for (x, dx) in self.xy.iter_mut().zip(&d.xy) {
+            *x += h * dx;
         }
     }
 
     /// `self + h Σ w_k d_k`.
-    fn weighted(&self, h: f64, w: &[f64], d: &[State<N>]) -> State<N> {
-        let mut out = *self;
+    fn weighted(&self, h: f64, w: &[f64], d: &[State]) -> State {
+        let mut out = self.clone();
         for (c, d) in w.iter().zip(d) {
             if *c != 0.0 {
-                out = out.add(h * c, d);
+                out.add_assign(h * c, d);
             }
         }
         out
@@ -42,12 +71,12 @@ impl<const N: usize> State<N> {
 }
 
 /// Time derivative of the state at `(t, x)`; errors stop the integration.
-pub trait Rhs<const N: usize> {
-    fn eval(&mut self, t: f64, x: &State<N>) -> Result<State<N>, Error>;
+pub trait Rhs {
+    fn eval(&mut self, t: f64, x: &State) -> Result<State, Error>;
 }
 
-impl<const N: usize, F: FnMut(f64, &State<N>) -> Result<State<N>, Error>> Rhs<N> for F {
-    fn eval(&mut self, t: f64, x: &State<N>) -> Result<State<N>, Error> {
+impl<F: FnMut(f64, &State) -> Result<State, Error>> Rhs for F {
+    fn eval(&mut self, t: f64, x: &State) -> Result<State, Error> {
         self(t, x)
     }
 }
@@ -62,12 +91,7 @@ pub enum Method {
 }
 
 /// One RK4 step of size `h`.
-pub fn rk4_step<const N: usize>(
-    f: &mut impl Rhs<N>,
-    t: f64,
-    x: &State<N>,
-    h: f64,
-) -> Result<State<N>, Error> {
+pub fn rk4_step(f: &mut impl Rhs, t: f64, x: &State, h: f64) -> Result<State, Error> {
     let k1 = f.eval(t, x)?;
     let k2 = f.eval(t + h / 2.0, &x.add(h / 2.0, &k1))?;
     let k3 = f.eval(t + h / 2.0, &x.add(h / 2.0, &k2))?;
@@ -132,28 +156,28 @@ pub struct Stats {
 
 /// Advances from `t0` to `t1` with Dormand–Prince; `h` carries the step size between calls.
 #[allow(clippy::too_many_arguments)] // each is one quantity of the step; a struct would only rename them
-pub fn dopri_to<const N: usize>(
-    f: &mut impl Rhs<N>,
+pub fn dopri_to(
+    f: &mut impl Rhs,
     t0: f64,
     t1: f64,
-    x: &State<N>,
+    x: &State,
     h: &mut f64,
     rtol: f64,
     atol: f64,
     stats: &mut Stats,
-) -> Result<State<N>, Error> {
+) -> Result<State, Error> {
     let mut t = t0;
-    let mut x = *x;
+    let mut x = x.clone();
     let h_min = 1e-12 * (1.0 + t1.abs());
     while t1 - t > 1e-14 * t1.abs().max(1.0) {
         // The last step lands exactly on t1 (no sliver steps that cannot advance t).
         let last = *h >= t1 - t;
         let step = if last { t1 - t } else { *h };
-        let mut k = [x; 7];
-        k[0] = f.eval(t, &x)?;
+        let mut k: Vec<State> = Vec::with_capacity(7);
+        k.push(f.eval(t, &x)?);
         for s in 1..7 {
             let xs = x.weighted(step, &A[s][..s], &k[..s]);
-            k[s] = f.eval(t + C[s] * step, &xs)?;
+            k.push(f.eval(t + C[s] * step, &xs)?);
         }
         stats.evaluations += 7;
         let x5 = x.weighted(step, &A[6], &k[..6]);

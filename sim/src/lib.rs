@@ -1,7 +1,7 @@
 //! Simulation, linearization and LQR balance on the generated dynamics (`unicycle-dynamics`).
 //!
-//! - [`system`]: one trait, [`System`], over the three generated models, so that everything
-//!   here is written once for any number of coordinates.
+//! - [`system`]: one trait, [`System`], for generated models ([`Compiled`]) and models known
+//!   only at run time, so that everything here is written once for any size.
 //! - [`integrate`]: fixed-step RK4 and adaptive Dormand–Prince 5(4); the state carries the
 //!   contact point `x, y`, integrated from the rolling constraints.
 //! - [`simulate`](mod@simulate): the loop with its stop conditions (singular `M`, non-finite values, the
@@ -22,4 +22,4 @@ pub mod system;
 pub use error::Error;
 pub use integrate::{Method, State};
 pub use simulate::{simulate, Controller, Options, Sample, Summary, ZeroTorque};
-pub use system::System;
+pub use system::{Compiled, System};

@@ -25,39 +25,50 @@ pub struct Linearization {
     pub inputs: Vec<String>,
 }
 
-pub fn linearize<const N: usize, const I: usize, S: System<N, I>>(
+/// `A` and `B` about `(q, u, τ)`; with wheel constraints the state must be on them
+/// ([`System::make_consistent`]).
+pub fn linearize<S: System>(
     sys: &S,
-    q: &[f64; N],
-    u: &[f64; N],
-    tau: &[f64; I],
+    q: &[f64],
+    u: &[f64],
+    tau: &[f64],
 ) -> Result<Linearization, Error> {
+    let (n, ni) = (sys.dof(), sys.input_count());
+    if q.len() != n || u.len() != n || tau.len() != ni {
+        return Err(Error::Input(format!(
+            "linearize: {} coordinates, {} speeds and {} inputs given; {} has {n}, {n} and {ni}",
+            q.len(),
+            u.len(),
+            tau.len(),
+            sys.name()
+        )));
+    }
     if sys.is_constrained() {
         return on_manifold(sys, q, u, tau);
     }
     let accel = sys
         .forward_dynamics(q, u, tau)
         .map_err(|e| Error::Design(format!("at the operating point: {e}")))?;
-    let mq = sys.mass_matrix(q);
-    let m = DMatrix::from_fn(N, N, |i, j| mq[i][j]);
-    let chol = m
+    let chol = sys
+        .mass_matrix(q)
         .cholesky()
         .ok_or_else(|| Error::Design("M is not positive definite at the operating point".into()))?;
     let (jq, ju, jt) = sys.rhs_jacobian(q, u, tau);
     let dm = sys.mass_matrix_derivative(q, &accel);
-    let dq = chol.solve(&DMatrix::from_fn(N, N, |i, k| jq[i][k] - dm[i][k]));
-    let du = chol.solve(&DMatrix::from_fn(N, N, |i, k| ju[i][k]));
-    let dt = chol.solve(&DMatrix::from_fn(N, I, |i, k| jt[i][k]));
-    let mut a = DMatrix::zeros(2 * N, 2 * N);
-    let mut b = DMatrix::zeros(2 * N, I);
-    for i in 0..N {
-        a[(i, N + i)] = 1.0;
+    let dq = chol.solve(&(jq - dm));
+    let du = chol.solve(&ju);
+    let dt = chol.solve(&jt);
+    let mut a = DMatrix::zeros(2 * n, 2 * n);
+    let mut b = DMatrix::zeros(2 * n, ni);
+    for i in 0..n {
+        a[(i, n + i)] = 1.0;
     }
-    a.view_mut((N, 0), (N, N)).copy_from(&dq);
-    a.view_mut((N, N), (N, N)).copy_from(&du);
-    b.view_mut((N, 0), (N, I)).copy_from(&dt);
-    let refs: Vec<StateRef> = (0..N)
+    a.view_mut((n, 0), (n, n)).copy_from(&dq);
+    a.view_mut((n, n), (n, n)).copy_from(&du);
+    b.view_mut((n, 0), (n, ni)).copy_from(&dt);
+    let refs: Vec<StateRef> = (0..n)
         .map(StateRef::Coordinate)
-        .chain((0..N).map(StateRef::Speed))
+        .chain((0..n).map(StateRef::Speed))
         .collect();
     Ok(Linearization {
         a,
@@ -68,10 +79,7 @@ pub fn linearize<const N: usize, const I: usize, S: System<N, I>>(
     })
 }
 
-fn names<const N: usize, const I: usize, S: System<N, I>>(
-    sys: &S,
-    refs: &[StateRef],
-) -> Vec<String> {
+fn names<S: System>(sys: &S, refs: &[StateRef]) -> Vec<String> {
     let coords = sys.coordinates();
     refs.iter()
         .map(|r| match *r {
@@ -83,32 +91,29 @@ fn names<const N: usize, const I: usize, S: System<N, I>>(
 
 /// The linearization of a model with wheel constraints in its independent coordinates and
 /// speeds, at a state on the constraints (`forward_dynamics` refuses others).
-fn on_manifold<const N: usize, const I: usize, S: System<N, I>>(
+fn on_manifold<S: System>(
     sys: &S,
-    q: &[f64; N],
-    u: &[f64; N],
-    tau: &[f64; I],
+    q: &[f64],
+    u: &[f64],
+    tau: &[f64],
 ) -> Result<Linearization, Error> {
     let at = |e: unicycle_dynamics::Error| Error::Design(format!("at the operating point: {e}"));
+    let (n, ni) = (sys.dof(), sys.input_count());
     let (dep, deps) = (sys.dependent(), sys.dependent_speeds());
-    let (nh, m) = (dep.len(), deps.len());
+    let m = deps.len();
     if m == 0 {
         return Err(Error::Design(
             "a model with wheel constraints and no dependent speeds".into(),
         ));
     }
-    let free_q: Vec<usize> = (0..N).filter(|i| !dep.contains(i)).collect();
-    let free_u: Vec<usize> = (0..N).filter(|i| !deps.contains(i)).collect();
+    let free_q: Vec<usize> = (0..n).filter(|i| !dep.contains(i)).collect();
+    let free_u: Vec<usize> = (0..n).filter(|i| !deps.contains(i)).collect();
     let accel = sys.forward_dynamics(q, u, tau).map_err(at)?;
-    let grid = |rows: &[[f64; N]]| DMatrix::from_fn(rows.len(), N, |r, c| rows[r][c]);
-    let mut rows = vec![[0.0; N]; m];
-    sys.constraint_matrix(q, &mut rows).map_err(at)?;
-    let a_c = grid(&rows);
-    let mq = sys.mass_matrix(q);
-    let mass = DMatrix::from_fn(N, N, |i, j| mq[i][j]);
+    let a_c = sys.constraint_matrix(q).map_err(at)?;
+    let mass = sys.mass_matrix(q);
     // λ from M u̇ − r = Aᵀ λ (A has full row rank).
-    let r = sys.rhs(q, u, tau);
-    let resid = &mass * DVector::from_column_slice(&accel) - DVector::from_column_slice(&r);
+    let r = DVector::from_vec(sys.rhs(q, u, tau));
+    let resid = &mass * DVector::from_column_slice(&accel) - r;
     let lambda = (&a_c * a_c.transpose())
         .lu()
         .solve(&(&a_c * resid))
@@ -116,66 +121,48 @@ fn on_manifold<const N: usize, const I: usize, S: System<N, I>>(
             Error::Design("the constraint rows are dependent at the operating point".into())
         })?;
     // Derivatives of A contracted with u̇, with u, and with λ over its rows.
-    let mut d = vec![[0.0; N]; m];
-    sys.constraint_matrix_derivative(q, &accel, &mut d)
-        .map_err(at)?;
-    let d_accel = grid(&d);
-    sys.constraint_matrix_derivative(q, u, &mut d).map_err(at)?;
-    let d_speed = grid(&d);
-    let mut d_lambda = DMatrix::zeros(N, N);
-    for j in 0..N {
-        let mut e = [0.0; N];
+    let d_accel = sys.constraint_matrix_derivative(q, &accel).map_err(at)?;
+    let d_speed = sys.constraint_matrix_derivative(q, u).map_err(at)?;
+    let mut d_lambda = DMatrix::zeros(n, n);
+    for j in 0..n {
+        let mut e = vec![0.0; n];
         e[j] = 1.0;
-        sys.constraint_matrix_derivative(q, &e, &mut d)
-            .map_err(at)?;
-        for l in 0..N {
-            d_lambda[(j, l)] = (0..m).map(|k| lambda[k] * d[k][l]).sum();
-        }
+        let d = sys.constraint_matrix_derivative(q, &e).map_err(at)?;
+        d_lambda.set_row(j, &(lambda.transpose() * d).row(0));
     }
-    let (mut bq, mut bu) = (vec![[0.0; N]; m], vec![[0.0; N]; m]);
-    sys.constraint_bias_jacobian(q, u, &mut bq, &mut bu)
-        .map_err(at)?;
-    let (bq, bu) = (grid(&bq), grid(&bu));
+    let (bq, bu) = sys.constraint_bias_jacobian(q, u).map_err(at)?;
     let (jq, ju, jt) = sys.rhs_jacobian(q, u, tau);
     let dm = sys.mass_matrix_derivative(q, &accel);
     // [M −Aᵀ; A 0] [δu̇; δλ] = [δr − (∂M/∂q u̇) δq + (∂Aᵀ/∂q λ) δq; −δb − (∂A/∂q u̇) δq].
-    let mut kkt = DMatrix::zeros(N + m, N + m);
-    kkt.view_mut((0, 0), (N, N)).copy_from(&mass);
-    kkt.view_mut((0, N), (N, m)).copy_from(&(-a_c.transpose()));
-    kkt.view_mut((N, 0), (m, N)).copy_from(&a_c);
+    let mut kkt = DMatrix::zeros(n + m, n + m);
+    kkt.view_mut((0, 0), (n, n)).copy_from(&mass);
+    kkt.view_mut((0, n), (n, m)).copy_from(&(-a_c.transpose()));
+    kkt.view_mut((n, 0), (m, n)).copy_from(&a_c);
     let lu = kkt.lu();
     let solve = |top: DMatrix<f64>, bottom: DMatrix<f64>| -> Result<DMatrix<f64>, Error> {
-        let mut rhs = DMatrix::zeros(N + m, top.ncols());
-        rhs.view_mut((0, 0), (N, top.ncols())).copy_from(&top);
-        rhs.view_mut((N, 0), (m, top.ncols())).copy_from(&bottom);
+        let mut rhs = DMatrix::zeros(n + m, top.ncols());
+        rhs.view_mut((0, 0), (n, top.ncols())).copy_from(&top);
+        rhs.view_mut((n, 0), (m, top.ncols())).copy_from(&bottom);
         lu.solve(&rhs)
-            .map(|x| x.rows(0, N).into_owned())
+            .map(|x| x.rows(0, n).into_owned())
             .ok_or_else(|| {
                 Error::Design(
                     "the constrained equations are singular at the operating point".into(),
                 )
             })
     };
-    let p_q = solve(
-        DMatrix::from_fn(N, N, |i, l| jq[i][l] - dm[i][l]) + &d_lambda,
-        -(&bq + &d_accel),
-    )?;
-    let p_u = solve(DMatrix::from_fn(N, N, |i, l| ju[i][l]), -&bu)?;
-    let p_t = solve(
-        DMatrix::from_fn(N, I, |i, l| jt[i][l]),
-        DMatrix::zeros(m, I),
-    )?;
+    let p_q = solve(jq - dm + &d_lambda, -(&bq + &d_accel))?;
+    let p_u = solve(ju, -&bu)?;
+    let p_t = solve(jt, DMatrix::zeros(m, ni))?;
     // The manifold: δq = Zq δq_free (h(q) = 0), δu = Zu δu_free + Wq δq (A(q) u = 0).
-    let mut hg = vec![0.0; nh * N];
-    sys.holonomic_gradient(q, &mut hg).map_err(at)?;
-    let hg = DMatrix::from_row_slice(nh, N, &hg);
+    let hg = sys.holonomic_gradient(q).map_err(at)?;
     let z_q = tangent(&hg, &dep, &free_q, "holonomic")?;
     let z_u = tangent(&a_c, &deps, &free_u, "velocity")?;
     let a_dep = DMatrix::from_fn(m, m, |r, c| a_c[(r, deps[c])]);
     let w_dep = -a_dep.lu().solve(&d_speed).ok_or_else(|| {
         Error::Design("the velocity constraints are singular at the operating point".into())
     })?;
-    let mut w_q = DMatrix::zeros(N, N);
+    let mut w_q = DMatrix::zeros(n, n);
     for (r, &i) in deps.iter().enumerate() {
         w_q.set_row(i, &w_dep.row(r));
     }
@@ -184,7 +171,7 @@ fn on_manifold<const N: usize, const I: usize, S: System<N, I>>(
     let da_du = &p_u * &z_u;
     let (nq, nu) = (free_q.len(), free_u.len());
     let mut a = DMatrix::zeros(nq + nu, nq + nu);
-    let mut b = DMatrix::zeros(nq + nu, I);
+    let mut b = DMatrix::zeros(nq + nu, ni);
     for (r, &i) in free_q.iter().enumerate() {
         a.view_mut((r, 0), (1, nq)).copy_from(&du_dq.row(i));
         a.view_mut((r, nq), (1, nu)).copy_from(&z_u.row(i));

@@ -86,14 +86,14 @@ pub enum StateRef {
 
 /// A full-state LQR on a subset of the states.
 #[derive(Clone, Debug)]
-pub struct Lqr<const N: usize, const I: usize> {
+pub struct Lqr {
     pub states: Vec<StateRef>,
     pub names: Vec<String>,
     /// `I × states.len()`.
     pub gain: DMatrix<f64>,
-    pub q0: [f64; N],
-    pub u0: [f64; N],
-    pub tau0: [f64; I],
+    pub q0: Vec<f64>,
+    pub u0: Vec<f64>,
+    pub tau0: Vec<f64>,
     /// Closed-loop eigenvalues of the linearization on the chosen states.
     pub closed_loop: Vec<(f64, f64)>,
 }
@@ -142,26 +142,24 @@ impl Default for Weights {
     }
 }
 
-impl<const N: usize, const I: usize> Lqr<N, I> {
+impl Lqr {
     /// Designs the controller about `(q0, u0 = 0, τ0 = 0)` with the default [`Weights`].
-    pub fn design<S: System<N, I>>(sys: &S, q0: [f64; N]) -> Result<Lqr<N, I>, Error> {
+    pub fn design<S: System>(sys: &S, q0: &[f64]) -> Result<Lqr, Error> {
         Lqr::design_with(sys, q0, Weights::default())
     }
 
     /// Designs the controller with the given weights.
-    pub fn design_with<S: System<N, I>>(
-        sys: &S,
-        q0: [f64; N],
-        w: Weights,
-    ) -> Result<Lqr<N, I>, Error> {
-        let u0 = [0.0; N];
-        let tau0 = [0.0; I];
+    pub fn design_with<S: System>(sys: &S, q0: &[f64], w: Weights) -> Result<Lqr, Error> {
+        let ni = sys.input_count();
+        let q0 = q0.to_vec();
+        let u0 = vec![0.0; sys.dof()];
+        let tau0 = vec![0.0; ni];
         let lin = linearize(sys, &q0, &u0, &tau0)?;
         let idx = chosen_states(&lin);
         let states: Vec<StateRef> = idx.iter().map(|&k| lin.refs[k]).collect();
         let m = idx.len();
         let a = DMatrix::from_fn(m, m, |i, j| lin.a[(idx[i], idx[j])]);
-        let b = DMatrix::from_fn(m, I, |i, j| lin.b[(idx[i], j)]);
+        let b = DMatrix::from_fn(m, ni, |i, j| lin.b[(idx[i], j)]);
         let q = DMatrix::from_fn(m, m, |i, j| {
             if i != j {
                 0.0
@@ -171,7 +169,7 @@ impl<const N: usize, const I: usize> Lqr<N, I> {
                 w.speed
             }
         });
-        let r = DMatrix::<f64>::identity(I, I) * w.input;
+        let r = DMatrix::<f64>::identity(ni, ni) * w.input;
         let x = care(&a, &b, &q, &r)?;
         let gain = b.transpose() * &x / w.input;
         let closed_loop = crate::linearize::eigenvalues(&(&a - &b * &gain))?;
@@ -193,18 +191,18 @@ impl<const N: usize, const I: usize> Lqr<N, I> {
     }
 }
 
-impl<const N: usize, const I: usize> Controller<N, I> for Lqr<N, I> {
-    fn torque(&mut self, _t: f64, q: &[f64; N], u: &[f64; N]) -> [f64; I] {
-        std::array::from_fn(|k| {
-            let mut tau = self.tau0[k];
+impl Controller for Lqr {
+    fn torque(&mut self, _t: f64, q: &[f64], u: &[f64], tau: &mut [f64]) {
+        for (k, out) in tau.iter_mut().enumerate() {
+            let mut t = self.tau0.get(k).copied().unwrap_or(0.0);
             for (j, s) in self.states.iter().enumerate() {
                 let dev = match *s {
-                    StateRef::Coordinate(i) => q[i] - self.q0[i],
-                    StateRef::Speed(i) => u[i] - self.u0[i],
+                    StateRef::Coordinate(i) => q.get(i).map_or(f64::NAN, |v| v - self.q0[i]),
+                    StateRef::Speed(i) => u.get(i).map_or(f64::NAN, |v| v - self.u0[i]),
                 };
-                tau -= self.gain[(k, j)] * dev;
+                t -= self.gain[(k, j)] * dev;
             }
-            tau
-        })
+            *out = t;
+        }
     }
 }

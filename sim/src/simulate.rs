@@ -4,17 +4,18 @@ use crate::integrate::{dopri_to, rk4_step, Method, State, Stats};
 use crate::system::System;
 use crate::Error;
 
-/// Torques as a function of time and state (evaluated at every stage of the integrator).
-pub trait Controller<const N: usize, const I: usize> {
-    fn torque(&mut self, t: f64, q: &[f64; N], u: &[f64; N]) -> [f64; I];
+/// Torques as a function of time and state (evaluated at every stage of the integrator),
+/// one per input of the model.
+pub trait Controller {
+    fn torque(&mut self, t: f64, q: &[f64], u: &[f64], tau: &mut [f64]);
 }
 
 /// No torque at all.
 pub struct ZeroTorque;
 
-impl<const N: usize, const I: usize> Controller<N, I> for ZeroTorque {
-    fn torque(&mut self, _t: f64, _q: &[f64; N], _u: &[f64; N]) -> [f64; I] {
-        [0.0; I]
+impl Controller for ZeroTorque {
+    fn torque(&mut self, _t: f64, _q: &[f64], _u: &[f64], tau: &mut [f64]) {
+        tau.fill(0.0);
     }
 }
 
@@ -30,12 +31,12 @@ pub struct Options {
 }
 
 /// One output row.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Sample<const N: usize, const I: usize> {
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sample {
     pub t: f64,
-    pub state: State<N>,
+    pub state: State,
     pub energy: f64,
-    pub tau: [f64; I],
+    pub tau: Vec<f64>,
     /// Contact force (components in the contact joint's frame, normal last), if the model has
     /// a joint to the ground.
     pub contact: Option<[f64; 3]>,
@@ -61,16 +62,16 @@ fn dyn_err(t: f64, e: unicycle_dynamics::Error) -> Error {
 }
 
 /// Runs a simulation from `x0`, calling `sample` at `t = 0, dt, 2 dt, ...`.
-pub fn simulate<const N: usize, const I: usize, S, C>(
+pub fn simulate<S, C>(
     sys: &S,
     ctrl: &mut C,
-    x0: State<N>,
+    x0: State,
     opts: &Options,
-    mut sample: impl FnMut(&Sample<N, I>) -> Result<(), Error>,
+    mut sample: impl FnMut(&Sample) -> Result<(), Error>,
 ) -> Result<Summary, Error>
 where
-    S: System<N, I>,
-    C: Controller<N, I>,
+    S: System,
+    C: Controller,
 {
     let Options {
         t_end, dt, method, ..
@@ -101,6 +102,16 @@ where
     }
     // The tilt of the ground-contact body (the model's RotX of that body's frame): flat at ±π/2.
     let theta = sys.tilt();
+    let n = sys.dof();
+    if x0.q.len() != n || x0.u.len() != n {
+        return Err(Error::Input(format!(
+            "the initial state has {} coordinates and {} speeds, {} has {n}",
+            x0.q.len(),
+            x0.u.len(),
+            sys.name()
+        )));
+    }
+    let mut tau = vec![0.0; sys.input_count()];
     let mut evaluations = 0usize;
     let mut summary = Summary {
         min_normal: f64::INFINITY,
@@ -113,14 +124,14 @@ where
         let t = k as f64 * dt;
         if k > 0 {
             let t0 = (k - 1) as f64 * dt;
-            let mut rhs = |t: f64, x: &State<N>| -> Result<State<N>, Error> {
+            let mut rhs = |t: f64, x: &State| -> Result<State, Error> {
                 evaluations += 1;
-                let tau = ctrl.torque(t, &x.q, &x.u);
+                ctrl.torque(t, &x.q, &x.u, &mut tau);
                 let a = sys
                     .forward_dynamics(&x.q, &x.u, &tau)
                     .map_err(|e| dyn_err(t, e))?;
                 Ok(State {
-                    q: x.u,
+                    q: x.u.clone(),
                     u: a,
                     xy: sys.contact_velocity(&x.q, &x.u),
                 })
@@ -143,7 +154,7 @@ where
             }
         }
         // The torque and the contact force at the sample (outside the integrator's count).
-        let tau = ctrl.torque(t, &x.q, &x.u);
+        ctrl.torque(t, &x.q, &x.u, &mut tau);
         let a = sys
             .forward_dynamics(&x.q, &x.u, &tau)
             .map_err(|e| dyn_err(t, e))?;
@@ -165,13 +176,16 @@ where
         summary.max_energy_drift = summary.max_energy_drift.max((energy - e0).abs());
         summary.min_normal = summary.min_normal.min(normal);
         summary.samples += 1;
-        sample(&Sample {
+        // (The sample owns its state and torques: moved back after the callback.)
+        let s = Sample {
             t,
             state: x,
             energy,
             tau,
             contact,
-        })?;
+        };
+        sample(&s)?;
+        (x, tau) = (s.state, s.tau);
     }
     summary.evaluations = evaluations;
     Ok(summary)

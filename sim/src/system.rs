@@ -1,20 +1,32 @@
-//! [`System`]: what the simulation, linearization and LQR need of a model, generic over the
-//! number of coordinates `N` and inputs `I`, so that they are written once. Every generated
-//! model is one (through its [`Dynamics`] impl); a model interpreted at run time from a model
-//! file (the CLI's) is another. Names and the rest of the model's description are methods, so
-//! that a model known only at run time can answer them.
+//! [`System`]: what the simulation, linearization and LQR need of a model, with its sizes known
+//! at run time, so that they are written once for any model — a generated one (through
+//! [`Compiled`], over its [`Dynamics`] impl) or one interpreted from a model file (the CLI's),
+//! of any number of coordinates and inputs. Names and the rest of the model's description are
+//! methods, so that a model known only at run time can answer them.
+//!
+//! Slices in, vectors out: a slice of the wrong length is a programming error, answered
+//! without a panic (missing entries read as NaN, which `forward_dynamics` refuses).
 
-use unicycle_dynamics::Dynamics;
+use nalgebra::DMatrix;
+use unicycle_dynamics::{Dynamics, Error as DynError};
 
 use crate::Error;
 
-/// A model the simulation can run. Every generated model is one (blanket impl over
-/// [`Dynamics`]).
-pub trait System<const N: usize, const I: usize>: Sized {
+/// A model the simulation can run.
+pub trait System: Sized {
     /// The model's name.
     fn name(&self) -> &str;
-    fn coordinates(&self) -> [&str; N];
-    fn inputs(&self) -> [&str; I];
+    /// Generalized coordinates (their number is the model's size).
+    fn coordinates(&self) -> Vec<&str>;
+    fn inputs(&self) -> Vec<&str>;
+    /// The number of coordinates (and speeds).
+    fn dof(&self) -> usize {
+        self.coordinates().len()
+    }
+    /// The number of inputs.
+    fn input_count(&self) -> usize {
+        self.inputs().len()
+    }
     /// Parameter names, in the model file's order.
     fn parameters(&self) -> Vec<&str>;
     /// The parameter values this model was built with, in that order.
@@ -28,44 +40,26 @@ pub trait System<const N: usize, const I: usize>: Sized {
     fn contact_coordinates(&self) -> Vec<&str>;
     /// The coordinate that tilts the ground-contact body about its forward axis, if any.
     fn tilt(&self) -> Option<usize>;
-    fn forward_dynamics(
-        &self,
-        q: &[f64; N],
-        u: &[f64; N],
-        tau: &[f64; I],
-    ) -> Result<[f64; N], unicycle_dynamics::Error>;
-    fn mass_matrix(&self, q: &[f64; N]) -> [[f64; N]; N];
-    fn energy(&self, q: &[f64; N], u: &[f64; N]) -> f64;
-    fn contact_velocity(&self, q: &[f64; N], u: &[f64; N]) -> [f64; 2];
+    fn forward_dynamics(&self, q: &[f64], u: &[f64], tau: &[f64]) -> Result<Vec<f64>, DynError>;
+    fn mass_matrix(&self, q: &[f64]) -> DMatrix<f64>;
+    fn energy(&self, q: &[f64], u: &[f64]) -> f64;
+    fn contact_velocity(&self, q: &[f64], u: &[f64]) -> [f64; 2];
     /// The ground contact force (normal last), if the model has a joint to the ground.
-    fn contact_force(
-        &self,
-        q: &[f64; N],
-        u: &[f64; N],
-        a: &[f64; N],
-        tau: &[f64; I],
-    ) -> Option<[f64; 3]>;
-    #[allow(clippy::type_complexity)]
+    fn contact_force(&self, q: &[f64], u: &[f64], a: &[f64], tau: &[f64]) -> Option<[f64; 3]>;
+    /// `r = Q − C − G`.
+    fn rhs(&self, q: &[f64], u: &[f64], tau: &[f64]) -> Vec<f64>;
+    /// `(∂r/∂q, ∂r/∂u, ∂r/∂τ)`.
     fn rhs_jacobian(
         &self,
-        q: &[f64; N],
-        u: &[f64; N],
-        tau: &[f64; I],
-    ) -> ([[f64; N]; N], [[f64; N]; N], [[f64; I]; N]);
-    fn mass_matrix_derivative(&self, q: &[f64; N], a: &[f64; N]) -> [[f64; N]; N];
+        q: &[f64],
+        u: &[f64],
+        tau: &[f64],
+    ) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>);
+    /// `D_ik = Σ_j ∂M_ij/∂q_k · a_j`.
+    fn mass_matrix_derivative(&self, q: &[f64], a: &[f64]) -> DMatrix<f64>;
     /// Whether the model has wheel constraints (dependent coordinates and speeds).
     fn is_constrained(&self) -> bool {
-        false
-    }
-    /// Completes a state on the constraint manifold (dependent coordinates and speeds);
-    /// returns the remaining holonomic residual.
-    fn make_consistent(
-        &self,
-        q: &mut [f64; N],
-        u: &mut [f64; N],
-    ) -> Result<f64, unicycle_dynamics::Error> {
-        let _ = (q, u);
-        Ok(0.0)
+        !self.dependent().is_empty() || !self.dependent_speeds().is_empty()
     }
     /// The coordinates solved from the holonomic constraints (none without wheels).
     fn dependent(&self) -> Vec<usize> {
@@ -75,139 +69,94 @@ pub trait System<const N: usize, const I: usize>: Sized {
     fn dependent_speeds(&self) -> Vec<usize> {
         Vec::new()
     }
-    /// `r = Q − C − G`.
-    fn rhs(&self, q: &[f64; N], u: &[f64; N], tau: &[f64; I]) -> [f64; N];
-    /// `∂h/∂q` over every coordinate, row-major (one row per dependent coordinate).
-    fn holonomic_gradient(
-        &self,
-        q: &[f64; N],
-        out: &mut [f64],
-    ) -> Result<(), unicycle_dynamics::Error> {
-        let _ = (q, out);
-        Ok(())
+    /// Completes a state on the constraint manifold (dependent coordinates and speeds);
+    /// returns the remaining holonomic residual.
+    fn make_consistent(&self, q: &mut [f64], u: &mut [f64]) -> Result<f64, DynError> {
+        let _ = (q, u);
+        Ok(0.0)
     }
-    /// The rows of `A(q)`, one per dependent speed.
-    fn constraint_matrix(
-        &self,
-        q: &[f64; N],
-        out: &mut [[f64; N]],
-    ) -> Result<(), unicycle_dynamics::Error> {
-        let _ = (q, out);
-        Ok(())
+    /// The largest holonomic residual `|h(q)|` (0 without constraints).
+    fn holonomic_residual(&self, q: &[f64]) -> Result<f64, DynError> {
+        let _ = q;
+        Ok(0.0)
+    }
+    /// `∂h/∂q` over every coordinate (one row per dependent coordinate).
+    fn holonomic_gradient(&self, q: &[f64]) -> Result<DMatrix<f64>, DynError> {
+        Ok(DMatrix::zeros(0, q.len()))
+    }
+    /// `A(q)`, one row per dependent speed.
+    fn constraint_matrix(&self, q: &[f64]) -> Result<DMatrix<f64>, DynError> {
+        Ok(DMatrix::zeros(0, q.len()))
     }
     /// `D_kl = Σ_j ∂A_kj/∂q_l · v_j`.
-    fn constraint_matrix_derivative(
-        &self,
-        q: &[f64; N],
-        v: &[f64; N],
-        out: &mut [[f64; N]],
-    ) -> Result<(), unicycle_dynamics::Error> {
-        let _ = (q, v, out);
-        Ok(())
+    fn constraint_matrix_derivative(&self, q: &[f64], v: &[f64]) -> Result<DMatrix<f64>, DynError> {
+        let _ = v;
+        Ok(DMatrix::zeros(0, q.len()))
     }
     /// `(∂b/∂q, ∂b/∂u)` of `A u̇ + b = 0`.
     fn constraint_bias_jacobian(
         &self,
-        q: &[f64; N],
-        u: &[f64; N],
-        dq: &mut [[f64; N]],
-        du: &mut [[f64; N]],
-    ) -> Result<(), unicycle_dynamics::Error> {
-        let _ = (q, u, dq, du);
-        Ok(())
-    }
-    /// The largest holonomic residual `|h(q)|` (0 without constraints).
-    fn holonomic_residual(&self, q: &[f64; N]) -> Result<f64, unicycle_dynamics::Error> {
-        let _ = q;
-        Ok(0.0)
+        q: &[f64],
+        u: &[f64],
+    ) -> Result<(DMatrix<f64>, DMatrix<f64>), DynError> {
+        let _ = u;
+        Ok((DMatrix::zeros(0, q.len()), DMatrix::zeros(0, q.len())))
     }
 }
 
-impl<const N: usize, const I: usize, D: Dynamics<N, I>> System<N, I> for D {
+/// A generated model as a [`System`]: `Compiled(unicycle_dynamics::unicycle::Model::new(p)?)`.
+/// (The sizes `N`, `I` are the model's own, inferred from its one [`Dynamics`] impl.)
+#[derive(Clone, Debug)]
+pub struct Compiled<D, const N: usize, const I: usize>(pub D);
+
+/// `s` as an array (NaN where it is short: a wrong length is refused downstream, not a panic).
+#[inline(always)]
+fn arr<const K: usize>(s: &[f64]) -> [f64; K] {
+    match <[f64; K]>::try_from(s) {
+        Ok(a) => a,
+        Err(_) => std::array::from_fn(|i| s.get(i).copied().unwrap_or(f64::NAN)),
+    }
+}
+
+fn grid<const C: usize>(rows: &[[f64; C]]) -> DMatrix<f64> {
+    DMatrix::from_fn(rows.len(), C, |r, c| rows[r][c])
+}
+
+impl<const N: usize, const I: usize, D: Dynamics<N, I>> Compiled<D, N, I> {
+    /// The generated model with its default parameters.
+    pub fn with_defaults() -> Result<Self, DynError> {
+        D::from_params(D::DEFAULTS).map(Compiled)
+    }
+}
+
+impl<const N: usize, const I: usize, D: Dynamics<N, I>> System for Compiled<D, N, I> {
     fn name(&self) -> &str {
         D::NAME
     }
-    fn is_constrained(&self) -> bool {
-        !D::DEPENDENT.is_empty() || !D::DEPENDENT_SPEEDS.is_empty()
+    fn coordinates(&self) -> Vec<&str> {
+        D::COORDINATES.to_vec()
     }
-    fn make_consistent(
-        &self,
-        q: &mut [f64; N],
-        u: &mut [f64; N],
-    ) -> Result<f64, unicycle_dynamics::Error> {
-        if System::is_constrained(self) {
-            unicycle_dynamics::constrained::consistent(self, q, u)
-        } else {
-            Ok(0.0)
-        }
+    fn inputs(&self) -> Vec<&str> {
+        D::INPUTS.to_vec()
     }
-    fn holonomic_residual(&self, q: &[f64; N]) -> Result<f64, unicycle_dynamics::Error> {
-        let mut h = [0.0; unicycle_dynamics::constrained::MAX];
-        let k = D::DEPENDENT.len().min(h.len());
-        self.holonomic(q, &mut h[..k])?;
-        Ok(h[..k].iter().fold(0.0, |a, v| a.max(v.abs())))
+    fn dof(&self) -> usize {
+        N
     }
-    fn dependent(&self) -> Vec<usize> {
-        D::DEPENDENT.to_vec()
-    }
-    fn dependent_speeds(&self) -> Vec<usize> {
-        D::DEPENDENT_SPEEDS.to_vec()
-    }
-    fn rhs(&self, q: &[f64; N], u: &[f64; N], tau: &[f64; I]) -> [f64; N] {
-        let (c, g, f) = (
-            self.coriolis(q, u),
-            self.gravity(q),
-            self.generalized_forces(q, tau),
-        );
-        std::array::from_fn(|i| f[i] - c[i] - g[i])
-    }
-    fn holonomic_gradient(
-        &self,
-        q: &[f64; N],
-        out: &mut [f64],
-    ) -> Result<(), unicycle_dynamics::Error> {
-        Dynamics::holonomic_gradient(self, q, out)
-    }
-    fn constraint_matrix(
-        &self,
-        q: &[f64; N],
-        out: &mut [[f64; N]],
-    ) -> Result<(), unicycle_dynamics::Error> {
-        Dynamics::constraint_matrix(self, q, out)
-    }
-    fn constraint_matrix_derivative(
-        &self,
-        q: &[f64; N],
-        v: &[f64; N],
-        out: &mut [[f64; N]],
-    ) -> Result<(), unicycle_dynamics::Error> {
-        Dynamics::constraint_matrix_derivative(self, q, v, out)
-    }
-    fn constraint_bias_jacobian(
-        &self,
-        q: &[f64; N],
-        u: &[f64; N],
-        dq: &mut [[f64; N]],
-        du: &mut [[f64; N]],
-    ) -> Result<(), unicycle_dynamics::Error> {
-        Dynamics::constraint_bias_jacobian(self, q, u, dq, du)
-    }
-    fn coordinates(&self) -> [&str; N] {
-        D::COORDINATES
-    }
-    fn inputs(&self) -> [&str; I] {
-        D::INPUTS
+    fn input_count(&self) -> usize {
+        I
     }
     fn parameters(&self) -> Vec<&str> {
         D::PARAMETERS.to_vec()
     }
     fn param_values(&self) -> Vec<f64> {
         let mut v = vec![0.0; D::PARAMETERS.len()];
-        self.write_params(&mut v);
+        self.0.write_params(&mut v);
         v
     }
     fn with_params(&self, values: &[f64]) -> Result<Self, Error> {
-        D::from_params(values).map_err(|e| Error::Input(format!("{}: {e}", D::NAME)))
+        D::from_params(values)
+            .map(Compiled)
+            .map_err(|e| Error::Input(format!("{}: {e}", D::NAME)))
     }
     fn spin_coordinates(&self) -> Vec<usize> {
         D::SPIN_COORDINATES.to_vec()
@@ -218,41 +167,95 @@ impl<const N: usize, const I: usize, D: Dynamics<N, I>> System<N, I> for D {
     fn tilt(&self) -> Option<usize> {
         D::TILT
     }
-    fn forward_dynamics(
-        &self,
-        q: &[f64; N],
-        u: &[f64; N],
-        tau: &[f64; I],
-    ) -> Result<[f64; N], unicycle_dynamics::Error> {
-        Dynamics::forward_dynamics(self, q, u, tau)
+    #[inline]
+    fn forward_dynamics(&self, q: &[f64], u: &[f64], tau: &[f64]) -> Result<Vec<f64>, DynError> {
+        self.0
+            .forward_dynamics(&arr(q), &arr(u), &arr(tau))
+            .map(|a| a.to_vec())
     }
-    fn mass_matrix(&self, q: &[f64; N]) -> [[f64; N]; N] {
-        Dynamics::mass_matrix(self, q)
+    fn mass_matrix(&self, q: &[f64]) -> DMatrix<f64> {
+        grid(&self.0.mass_matrix(&arr(q)))
     }
-    fn energy(&self, q: &[f64; N], u: &[f64; N]) -> f64 {
-        Dynamics::energy(self, q, u)
+    fn energy(&self, q: &[f64], u: &[f64]) -> f64 {
+        self.0.energy(&arr(q), &arr(u))
     }
-    fn contact_velocity(&self, q: &[f64; N], u: &[f64; N]) -> [f64; 2] {
-        Dynamics::contact_velocity(self, q, u)
+    #[inline]
+    fn contact_velocity(&self, q: &[f64], u: &[f64]) -> [f64; 2] {
+        self.0.contact_velocity(&arr(q), &arr(u))
     }
-    fn contact_force(
-        &self,
-        q: &[f64; N],
-        u: &[f64; N],
-        a: &[f64; N],
-        tau: &[f64; I],
-    ) -> Option<[f64; 3]> {
-        Dynamics::contact_force(self, q, u, a, tau)
+    fn contact_force(&self, q: &[f64], u: &[f64], a: &[f64], tau: &[f64]) -> Option<[f64; 3]> {
+        self.0.contact_force(&arr(q), &arr(u), &arr(a), &arr(tau))
+    }
+    fn rhs(&self, q: &[f64], u: &[f64], tau: &[f64]) -> Vec<f64> {
+        let (q, u) = (arr::<N>(q), arr::<N>(u));
+        let (c, g) = (self.0.coriolis(&q, &u), self.0.gravity(&q));
+        let f = self.0.generalized_forces(&q, &arr(tau));
+        (0..N).map(|i| f[i] - c[i] - g[i]).collect()
     }
     fn rhs_jacobian(
         &self,
-        q: &[f64; N],
-        u: &[f64; N],
-        tau: &[f64; I],
-    ) -> ([[f64; N]; N], [[f64; N]; N], [[f64; I]; N]) {
-        Dynamics::rhs_jacobian(self, q, u, tau)
+        q: &[f64],
+        u: &[f64],
+        tau: &[f64],
+    ) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
+        let (jq, ju, jt) = self.0.rhs_jacobian(&arr(q), &arr(u), &arr(tau));
+        (grid(&jq), grid(&ju), grid(&jt))
     }
-    fn mass_matrix_derivative(&self, q: &[f64; N], a: &[f64; N]) -> [[f64; N]; N] {
-        Dynamics::mass_matrix_derivative(self, q, a)
+    fn mass_matrix_derivative(&self, q: &[f64], a: &[f64]) -> DMatrix<f64> {
+        grid(&self.0.mass_matrix_derivative(&arr(q), &arr(a)))
+    }
+    fn dependent(&self) -> Vec<usize> {
+        D::DEPENDENT.to_vec()
+    }
+    fn dependent_speeds(&self) -> Vec<usize> {
+        D::DEPENDENT_SPEEDS.to_vec()
+    }
+    fn make_consistent(&self, q: &mut [f64], u: &mut [f64]) -> Result<f64, DynError> {
+        if !self.is_constrained() {
+            return Ok(0.0);
+        }
+        let (mut qa, mut ua) = (arr::<N>(q), arr::<N>(u));
+        let r = unicycle_dynamics::constrained::consistent(&self.0, &mut qa, &mut ua)?;
+        for (o, v) in q.iter_mut().zip(qa) {
+            *o = v;
+        }
+        for (o, v) in u.iter_mut().zip(ua) {
+            *o = v;
+        }
+        Ok(r)
+    }
+    fn holonomic_residual(&self, q: &[f64]) -> Result<f64, DynError> {
+        let mut h = [0.0; unicycle_dynamics::constrained::MAX];
+        let k = D::DEPENDENT.len().min(h.len());
+        self.0.holonomic(&arr(q), &mut h[..k])?;
+        Ok(h[..k].iter().fold(0.0, |a, v| a.max(v.abs())))
+    }
+    fn holonomic_gradient(&self, q: &[f64]) -> Result<DMatrix<f64>, DynError> {
+        let nh = D::DEPENDENT.len();
+        let mut g = vec![0.0; nh * N];
+        self.0.holonomic_gradient(&arr(q), &mut g)?;
+        Ok(DMatrix::from_row_slice(nh, N, &g))
+    }
+    fn constraint_matrix(&self, q: &[f64]) -> Result<DMatrix<f64>, DynError> {
+        let mut rows = vec![[0.0; N]; D::DEPENDENT_SPEEDS.len()];
+        self.0.constraint_matrix(&arr(q), &mut rows)?;
+        Ok(grid(&rows))
+    }
+    fn constraint_matrix_derivative(&self, q: &[f64], v: &[f64]) -> Result<DMatrix<f64>, DynError> {
+        let mut rows = vec![[0.0; N]; D::DEPENDENT_SPEEDS.len()];
+        self.0
+            .constraint_matrix_derivative(&arr(q), &arr(v), &mut rows)?;
+        Ok(grid(&rows))
+    }
+    fn constraint_bias_jacobian(
+        &self,
+        q: &[f64],
+        u: &[f64],
+    ) -> Result<(DMatrix<f64>, DMatrix<f64>), DynError> {
+        let m = D::DEPENDENT_SPEEDS.len();
+        let (mut dq, mut du) = (vec![[0.0; N]; m], vec![[0.0; N]; m]);
+        self.0
+            .constraint_bias_jacobian(&arr(q), &arr(u), &mut dq, &mut du)?;
+        Ok((grid(&dq), grid(&du)))
     }
 }

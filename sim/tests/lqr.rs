@@ -3,7 +3,7 @@
 use nalgebra::DMatrix;
 use unicycle_dynamics::unicycle;
 use unicycle_sim::lqr::{care, Lqr};
-use unicycle_sim::{simulate, Method, Options, State};
+use unicycle_sim::{simulate, Compiled, Method, Options, State};
 
 #[test]
 fn care_matches_closed_forms() {
@@ -27,8 +27,8 @@ fn care_matches_closed_forms() {
 /// brings the unicycle upright and keeps it there, with the wheel on the ground throughout.
 #[test]
 fn lqr_balances_the_unicycle() {
-    let sys = unicycle::Model::new(unicycle::Params::default()).unwrap();
-    let mut lqr = Lqr::design(&sys, [0.0; 5]).unwrap();
+    let sys = Compiled(unicycle::Model::new(unicycle::Params::default()).unwrap());
+    let mut lqr = Lqr::design(&sys, &[0.0; 5]).unwrap();
     assert_eq!(
         lqr.names,
         [
@@ -42,8 +42,8 @@ fn lqr_balances_the_unicycle() {
     );
     let deg = std::f64::consts::PI / 180.0;
     let x0 = State {
-        q: [0.0, 5.0 * deg, 0.0, 5.0 * deg, 0.0],
-        u: [0.0; 5],
+        q: vec![0.0, 5.0 * deg, 0.0, 5.0 * deg, 0.0],
+        u: vec![0.0; 5],
         xy: [0.0; 2],
     };
     let opts = Options {

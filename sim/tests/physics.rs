@@ -4,20 +4,22 @@
 
 use unicycle_dynamics::{unicycle, wheel};
 use unicycle_sim::linearize::{eigenvalues, linearize};
-use unicycle_sim::{simulate, Controller, Error, Method, Options, State, System, ZeroTorque};
+use unicycle_sim::{
+    simulate, Compiled, Controller, Error, Method, Options, State, System, ZeroTorque,
+};
 
 /// The samples of a run: time, state and energy.
-type Samples<const N: usize> = Vec<(f64, State<N>, f64)>;
+type Samples = Vec<(f64, State, f64)>;
 
-fn run<const N: usize, const I: usize, S: System<N, I>>(
+fn run<S: System>(
     sys: &S,
-    ctrl: &mut impl Controller<N, I>,
-    x0: State<N>,
+    ctrl: &mut impl Controller,
+    x0: State,
     opts: Options,
-) -> Result<(Samples<N>, unicycle_sim::Summary), Error> {
+) -> Result<(Samples, unicycle_sim::Summary), Error> {
     let mut out = Vec::new();
     let s = simulate(sys, ctrl, x0, &opts, |s| {
-        out.push((s.t, s.state, s.energy));
+        out.push((s.t, s.state.clone(), s.energy));
         Ok(())
     })?;
     Ok((out, s))
@@ -35,14 +37,14 @@ fn rk4(t_end: f64, dt: f64) -> Options {
 #[test]
 fn torque_free_motion_conserves_energy() {
     // The unicycle while its rod falls (half a second, before the wheel would lift off).
-    let sys = unicycle::Model::new(unicycle::Params::default()).unwrap();
+    let sys = Compiled(unicycle::Model::new(unicycle::Params::default()).unwrap());
     let x0 = State {
-        q: [0.0, 0.05, 0.0, 0.1, 0.0],
-        u: [3.0, 0.0, 0.4, 0.0, 8.0],
+        q: vec![0.0, 0.05, 0.0, 0.1, 0.0],
+        u: vec![3.0, 0.0, 0.4, 0.0, 8.0],
         xy: [0.0, 0.0],
     };
     let e0 = sys.energy(&x0.q, &x0.u);
-    let (_, s) = run(&sys, &mut ZeroTorque, x0, rk4(0.5, 1e-3)).unwrap();
+    let (_, s) = run(&sys, &mut ZeroTorque, x0.clone(), rk4(0.5, 1e-3)).unwrap();
     let rel = s.max_energy_drift / e0.abs();
     eprintln!("unicycle, RK4 dt = 1 ms, 0.5 s: energy drift {rel:e} (relative)");
     assert!(rel < 1e-9, "{rel:e}");
@@ -63,8 +65,8 @@ fn torque_free_motion_conserves_energy() {
     // A spinning, wobbling gyrostat wheel for 20 s (stable above its critical spin).
     let (wheel, _) = gyro_wheel();
     let x0 = State {
-        q: [0.0, 0.1, 0.0],
-        u: [15.0, 0.3, 0.5],
+        q: vec![0.0, 0.1, 0.0],
+        u: vec![15.0, 0.3, 0.5],
         xy: [0.0, 0.0],
     };
     let e0 = wheel.energy(&x0.q, &x0.u);
@@ -75,13 +77,13 @@ fn torque_free_motion_conserves_energy() {
 }
 
 /// Wheel with unequal diametral inertias (a gyrostat: Iw1 ≠ Iw3).
-fn gyro_wheel() -> (wheel::Model, wheel::Params) {
+fn gyro_wheel() -> (Compiled<wheel::Model, 3, 1>, wheel::Params) {
     let p = wheel::Params {
         iw1: 0.03,
         iw3: 0.045,
         ..wheel::Params::default()
     };
-    (wheel::Model::new(p).unwrap(), p)
+    (Compiled(wheel::Model::new(p).unwrap()), p)
 }
 
 /// Upright rolling at spin Ω: linearizing the derived equations by hand, the yaw row gives
@@ -128,15 +130,15 @@ fn upright_wheel_is_stable_above_the_critical_spin() {
 
 /// The steady turn of the gyrostat wheel at tilt 0.2 rad and yaw rate 4 rad/s: the spin from
 /// the tilt row `(I_w3 − I_w2 − mR²) sin θ cos θ w² − (mR² + I_w2) cos θ Ω w − m g R sin θ = 0`.
-fn steady_turn() -> (wheel::Model, wheel::Params, State<3>) {
+fn steady_turn() -> (Compiled<wheel::Model, 3, 1>, wheel::Params, State) {
     let (sys, p) = gyro_wheel();
     let mr2 = p.m * p.r * p.r;
     let (th, w) = (0.2_f64, 4.0_f64);
     let omega = ((p.iw3 - p.iw2 - mr2) * th.sin() * th.cos() * w * w - p.m * p.g * p.r * th.sin())
         / ((mr2 + p.iw2) * th.cos() * w);
     let x0 = State {
-        q: [0.0, th, 0.0],
-        u: [omega, 0.0, w],
+        q: vec![0.0, th, 0.0],
+        u: vec![omega, 0.0, w],
         xy: [0.0, 0.0],
     };
     (sys, p, x0)
@@ -173,18 +175,18 @@ fn a_wheel_without_spin_falls_and_says_so() {
     // Falling from 0.1 rad: the normal force drops to zero before the wheel lies flat (the
     // rim would lift off), and the run stops there with the reason.
     let x0 = State {
-        q: [0.0, 0.1, 0.0],
-        u: [0.0; 3],
+        q: vec![0.0, 0.1, 0.0],
+        u: vec![0.0; 3],
         xy: [0.0; 2],
     };
-    let err = run(&sys, &mut ZeroTorque, x0, rk4(10.0, 1e-3)).unwrap_err();
+    let err = run(&sys, &mut ZeroTorque, x0.clone(), rk4(10.0, 1e-3)).unwrap_err();
     assert!(
         matches!(err, Error::LostContact { t, .. } if t > 0.3),
         "{err}"
     );
     assert!(err.to_string().contains("leaves the ground"), "{err}");
     let flat = State {
-        q: [0.0, 1.6, 0.0],
+        q: vec![0.0, 1.6, 0.0],
         ..x0
     };
     let err = run(&sys, &mut ZeroTorque, flat, rk4(1.0, 1e-3)).unwrap_err();
@@ -193,9 +195,9 @@ fn a_wheel_without_spin_falls_and_says_so() {
 }
 
 struct Nan;
-impl Controller<3, 1> for Nan {
-    fn torque(&mut self, t: f64, _q: &[f64; 3], _u: &[f64; 3]) -> [f64; 1] {
-        [if t > 0.5 { f64::NAN } else { 0.0 }]
+impl Controller for Nan {
+    fn torque(&mut self, t: f64, _q: &[f64], _u: &[f64], tau: &mut [f64]) {
+        tau.fill(if t > 0.5 { f64::NAN } else { 0.0 });
     }
 }
 
@@ -203,8 +205,8 @@ impl Controller<3, 1> for Nan {
 fn non_finite_torque_stops_the_run() {
     let (sys, _) = gyro_wheel();
     let x0 = State {
-        q: [0.0; 3],
-        u: [20.0, 0.0, 0.0],
+        q: vec![0.0; 3],
+        u: vec![20.0, 0.0, 0.0],
         xy: [0.0; 2],
     };
     let err = run(&sys, &mut Nan, x0, rk4(1.0, 1e-3)).unwrap_err();
@@ -222,7 +224,7 @@ fn leaving_the_friction_cone_is_reported() {
         mu: Some(0.01),
         ..rk4(1.0, 1e-3)
     };
-    let err = run(&sys, &mut ZeroTorque, x0, opts).unwrap_err();
+    let err = run(&sys, &mut ZeroTorque, x0.clone(), opts).unwrap_err();
     assert!(
         matches!(err, Error::Slipping { t, .. } if t == 0.0),
         "{err}"

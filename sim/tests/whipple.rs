@@ -5,18 +5,18 @@
 
 use unicycle_dynamics::whipple::{Model, Params};
 use unicycle_dynamics::{Dynamics, Error as DynError};
-use unicycle_sim::{simulate, Method, Options, State, System, ZeroTorque};
+use unicycle_sim::{simulate, Compiled, Method, Options, State, System, ZeroTorque};
 
 const R_R: f64 = 0.3;
 
 /// Lean and the holonomic residual along a torque-free run from lean 0.05 at speed `v`.
 fn run(v: f64, t_end: f64) -> (Vec<(f64, f64)>, f64, f64) {
-    let sys = Model::new(Params::default()).unwrap();
+    let sys = Compiled(Model::new(Params::default()).unwrap());
     let coords = sys.coordinates();
     let at = |n: &str| coords.iter().position(|c| *c == n).unwrap();
     let mut x0 = State {
-        q: [0.0; 6],
-        u: [0.0; 6],
+        q: vec![0.0; 6],
+        u: vec![0.0; 6],
         xy: [0.0; 2],
     };
     x0.q[at("lean")] = 0.05;

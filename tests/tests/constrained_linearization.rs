@@ -11,7 +11,7 @@ use unicycle_derive::{structured, Model as File};
 use unicycle_dynamics::whipple::{Model, Params, DOF, INPUTS};
 use unicycle_dynamics::Dynamics;
 use unicycle_sim::linearize::{eigenvalues, linearize};
-use unicycle_sim::System;
+use unicycle_sim::{Compiled, System};
 use unicycle_tests::root;
 
 fn dual_model() -> Constrained {
@@ -23,7 +23,7 @@ fn dual_model() -> Constrained {
 #[test]
 fn generated_linearization_equals_dual_numbers_at_random_states() {
     let c = dual_model();
-    let sys = Model::new(Params::default()).unwrap();
+    let sys = Compiled(Model::new(Params::default()).unwrap());
     let params = <Model as Dynamics<DOF, INPUTS>>::DEFAULTS;
     let mut rng = StdRng::seed_from_u64(7);
     let mut worst = 0.0f64;
@@ -63,7 +63,7 @@ fn generated_linearization_equals_dual_numbers_at_random_states() {
 
 #[test]
 fn generated_linearization_gives_the_papers_eigenvalues() {
-    let sys = Model::new(Params::default()).unwrap();
+    let sys = Compiled(Model::new(Params::default()).unwrap());
     let coords = sys.coordinates();
     let at = |n: &str| coords.iter().position(|c| *c == n).unwrap();
     let table: [(f64, &[(f64, f64)]); 4] = [
