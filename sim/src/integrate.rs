@@ -37,12 +37,12 @@ impl State {
     /// `self + h · d`.
     pub fn add(&self, h: f64, d: &State) -> State {
         let mut out = self.clone();
-        out.add_assign(h, d);
+        out.add_scaled(h, d);
         out
     }
 
     /// `self += h · d`.
-    fn add_assign(&mut self, h: f64, d: &State) {
+    fn add_scaled(&mut self, h: f64, d: &State) {
         for (x, dx) in self.q.iter_mut().zip(&d.q) {
             *x += h * dx;
         }
@@ -54,15 +54,16 @@ impl State {
         }
     }
 
-    /// `self + h Σ w_k d_k`.
-    fn weighted(&self, h: f64, w: &[f64], d: &[State]) -> State {
-        let mut out = self.clone();
+    /// `self = x + h Σ w_k d_k`, in place (no allocation).
+    fn set_weighted(&mut self, x: &State, h: f64, w: &[f64], d: &[State]) {
+        self.q.copy_from_slice(&x.q);
+        self.u.copy_from_slice(&x.u);
+        self.xy = x.xy;
         for (c, d) in w.iter().zip(d) {
             if *c != 0.0 {
-                out.add_assign(h * c, d);
+                self.add_scaled(h * c, d);
             }
         }
-        out
     }
 
     fn values(&self) -> impl Iterator<Item = f64> + '_ {
@@ -70,14 +71,34 @@ impl State {
     }
 }
 
-/// Time derivative of the state at `(t, x)`; errors stop the integration.
+/// Time derivative of the state at `(t, x)`, written to `dx` (of the same sizes); errors stop
+/// the integration.
 pub trait Rhs {
-    fn eval(&mut self, t: f64, x: &State) -> Result<State, Error>;
+    fn eval(&mut self, t: f64, x: &State, dx: &mut State) -> Result<(), Error>;
 }
 
-impl<F: FnMut(f64, &State) -> Result<State, Error>> Rhs for F {
-    fn eval(&mut self, t: f64, x: &State) -> Result<State, Error> {
-        self(t, x)
+impl<F: FnMut(f64, &State, &mut State) -> Result<(), Error>> Rhs for F {
+    fn eval(&mut self, t: f64, x: &State, dx: &mut State) -> Result<(), Error> {
+        self(t, x, dx)
+    }
+}
+
+/// The work states of an integrator, allocated once for a run: a step allocates nothing.
+#[derive(Clone, Debug)]
+pub struct Stages {
+    k: Vec<State>,
+    xs: State,
+    x4: State,
+}
+
+impl Stages {
+    /// For states of `n` coordinates.
+    pub fn new(n: usize) -> Stages {
+        Stages {
+            k: vec![State::zero(n); 7],
+            xs: State::zero(n),
+            x4: State::zero(n),
+        }
     }
 }
 
@@ -90,17 +111,29 @@ pub enum Method {
     DormandPrince { rtol: f64, atol: f64 },
 }
 
-/// One RK4 step of size `h`.
-pub fn rk4_step(f: &mut impl Rhs, t: f64, x: &State, h: f64) -> Result<State, Error> {
-    let k1 = f.eval(t, x)?;
-    let k2 = f.eval(t + h / 2.0, &x.add(h / 2.0, &k1))?;
-    let k3 = f.eval(t + h / 2.0, &x.add(h / 2.0, &k2))?;
-    let k4 = f.eval(t + h, &x.add(h, &k3))?;
-    Ok(x.weighted(
-        h,
-        &[1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0],
-        &[k1, k2, k3, k4],
-    ))
+/// One RK4 step of size `h`, `x` advanced in place.
+pub fn rk4_step(
+    f: &mut impl Rhs,
+    w: &mut Stages,
+    t: f64,
+    x: &mut State,
+    h: f64,
+) -> Result<(), Error> {
+    let Stages { k, xs, .. } = w;
+    f.eval(t, x, &mut k[0])?;
+    xs.set_weighted(x, h / 2.0, &[1.0], &k[..1]);
+    f.eval(t + h / 2.0, xs, &mut k[1])?;
+    xs.set_weighted(x, h / 2.0, &[0.0, 1.0], &k[..2]);
+    f.eval(t + h / 2.0, xs, &mut k[2])?;
+    xs.set_weighted(x, h, &[0.0, 0.0, 1.0], &k[..3]);
+    f.eval(t + h, xs, &mut k[3])?;
+    for (c, d) in [1.0 / 6.0, 1.0 / 3.0, 1.0 / 3.0, 1.0 / 6.0]
+        .iter()
+        .zip(&k[..4])
+    {
+        x.add_scaled(h * c, d);
+    }
+    Ok(())
 }
 
 // Dormand–Prince 5(4) coefficients (Hairer, Nørsett, Wanner, Solving ODE I, table 5.2).
@@ -154,38 +187,39 @@ pub struct Stats {
     pub evaluations: usize,
 }
 
-/// Advances from `t0` to `t1` with Dormand–Prince; `h` carries the step size between calls.
+/// Advances `x` from `t0` to `t1` with Dormand–Prince; `h` carries the step size between calls.
 #[allow(clippy::too_many_arguments)] // each is one quantity of the step; a struct would only rename them
 pub fn dopri_to(
     f: &mut impl Rhs,
+    w: &mut Stages,
     t0: f64,
     t1: f64,
-    x: &State,
+    x: &mut State,
     h: &mut f64,
     rtol: f64,
     atol: f64,
     stats: &mut Stats,
-) -> Result<State, Error> {
+) -> Result<(), Error> {
     let mut t = t0;
-    let mut x = x.clone();
     let h_min = 1e-12 * (1.0 + t1.abs());
+    let Stages { k, xs, x4 } = w;
     while t1 - t > 1e-14 * t1.abs().max(1.0) {
         // The last step lands exactly on t1 (no sliver steps that cannot advance t).
         let last = *h >= t1 - t;
         let step = if last { t1 - t } else { *h };
-        let mut k: Vec<State> = Vec::with_capacity(7);
-        k.push(f.eval(t, &x)?);
+        f.eval(t, x, &mut k[0])?;
         for s in 1..7 {
-            let xs = x.weighted(step, &A[s][..s], &k[..s]);
-            k.push(f.eval(t + C[s] * step, &xs)?);
+            xs.set_weighted(x, step, &A[s][..s], &k[..s]);
+            f.eval(t + C[s] * step, xs, &mut k[s])?;
         }
         stats.evaluations += 7;
-        let x5 = x.weighted(step, &A[6], &k[..6]);
-        let x4 = x.weighted(step, &E4, &k);
+        // xs: the fifth-order solution, x4: the embedded fourth order.
+        xs.set_weighted(x, step, &A[6], &k[..6]);
+        x4.set_weighted(x, step, &E4, k);
         // Scaled RMS error norm.
         let mut sum = 0.0;
         let mut count = 0.0;
-        for ((a, b), y0) in x5.values().zip(x4.values()).zip(x.values()) {
+        for ((a, b), y0) in xs.values().zip(x4.values()).zip(x.values()) {
             let sc = atol + rtol * a.abs().max(y0.abs());
             sum += ((a - b) / sc).powi(2);
             count += 1.0;
@@ -204,7 +238,7 @@ pub fn dopri_to(
         };
         if err <= 1.0 {
             t = if last { t1 } else { t + step };
-            x = x5;
+            x.clone_from(xs);
             stats.accepted += 1;
             // A shortened last step says nothing about the step size that works.
             if !last {
@@ -218,5 +252,5 @@ pub fn dopri_to(
             }
         }
     }
-    Ok(x)
+    Ok(())
 }

@@ -1,6 +1,6 @@
 //! The simulation loop: integrate, sample at the output step, stop with a reason.
 
-use crate::integrate::{dopri_to, rk4_step, Method, State, Stats};
+use crate::integrate::{dopri_to, rk4_step, Method, Stages, State, Stats};
 use crate::system::System;
 use crate::Error;
 
@@ -112,6 +112,7 @@ where
         )));
     }
     let mut tau = vec![0.0; sys.input_count()];
+    let mut stages = Stages::new(n);
     let mut evaluations = 0usize;
     let mut summary = Summary {
         min_normal: f64::INFINITY,
@@ -124,25 +125,30 @@ where
         let t = k as f64 * dt;
         if k > 0 {
             let t0 = (k - 1) as f64 * dt;
-            let mut rhs = |t: f64, x: &State| -> Result<State, Error> {
+            let mut rhs = |t: f64, x: &State, dx: &mut State| -> Result<(), Error> {
                 evaluations += 1;
                 ctrl.torque(t, &x.q, &x.u, &mut tau);
-                let a = sys
-                    .forward_dynamics(&x.q, &x.u, &tau)
+                sys.forward_dynamics_into(&x.q, &x.u, &tau, &mut dx.u)
                     .map_err(|e| dyn_err(t, e))?;
-                Ok(State {
-                    q: x.u.clone(),
-                    u: a,
-                    xy: sys.contact_velocity(&x.q, &x.u),
-                })
+                dx.q.copy_from_slice(&x.u);
+                dx.xy = sys.contact_velocity(&x.q, &x.u);
+                Ok(())
             };
 
-            x = match method {
-                Method::Rk4 => rk4_step(&mut rhs, t0, &x, dt)?,
-                Method::DormandPrince { rtol, atol } => {
-                    dopri_to(&mut rhs, t0, t, &x, &mut h, rtol, atol, &mut summary.stats)?
-                }
-            };
+            match method {
+                Method::Rk4 => rk4_step(&mut rhs, &mut stages, t0, &mut x, dt)?,
+                Method::DormandPrince { rtol, atol } => dopri_to(
+                    &mut rhs,
+                    &mut stages,
+                    t0,
+                    t,
+                    &mut x,
+                    &mut h,
+                    rtol,
+                    atol,
+                    &mut summary.stats,
+                )?,
+            }
         }
         if let Some(i) = theta {
             if x.q[i].abs() >= std::f64::consts::FRAC_PI_2 {

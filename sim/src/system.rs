@@ -41,6 +41,20 @@ pub trait System: Sized {
     /// The coordinate that tilts the ground-contact body about its forward axis, if any.
     fn tilt(&self) -> Option<usize>;
     fn forward_dynamics(&self, q: &[f64], u: &[f64], tau: &[f64]) -> Result<Vec<f64>, DynError>;
+    /// [`System::forward_dynamics`] written to `out` (the integrator's form: no allocation
+    /// where the model allows).
+    fn forward_dynamics_into(
+        &self,
+        q: &[f64],
+        u: &[f64],
+        tau: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), DynError> {
+        for (o, v) in out.iter_mut().zip(self.forward_dynamics(q, u, tau)?) {
+            *o = v;
+        }
+        Ok(())
+    }
     fn mass_matrix(&self, q: &[f64]) -> DMatrix<f64>;
     fn energy(&self, q: &[f64], u: &[f64]) -> f64;
     fn contact_velocity(&self, q: &[f64], u: &[f64]) -> [f64; 2];
@@ -172,6 +186,20 @@ impl<const N: usize, const I: usize, D: Dynamics<N, I>> System for Compiled<D, N
         self.0
             .forward_dynamics(&arr(q), &arr(u), &arr(tau))
             .map(|a| a.to_vec())
+    }
+    #[inline]
+    fn forward_dynamics_into(
+        &self,
+        q: &[f64],
+        u: &[f64],
+        tau: &[f64],
+        out: &mut [f64],
+    ) -> Result<(), DynError> {
+        let a = self.0.forward_dynamics(&arr(q), &arr(u), &arr(tau))?;
+        for (o, v) in out.iter_mut().zip(a) {
+            *o = v;
+        }
+        Ok(())
     }
     fn mass_matrix(&self, q: &[f64]) -> DMatrix<f64> {
         grid(&self.0.mass_matrix(&arr(q)))
