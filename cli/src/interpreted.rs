@@ -79,7 +79,8 @@ pub fn prepare(d: &Derived) -> Result<Interpreted, String> {
 
 /// The generated functions the interpreted model evaluates (with wheels also those of
 /// [`CONSTRAINED_TAPES`], without them those of [`TREE_TAPES`]).
-const TAPES: [&str; 6] = [
+const TAPES: [&str; 7] = [
+    "reactions",
     "mass_matrix",
     "mass_and_rhs",
     "energy",
@@ -88,8 +89,8 @@ const TAPES: [&str; 6] = [
     "mass_matrix_derivative",
 ];
 
-/// A tree's joint reactions (with wheels a subtree also feels the contacts: none).
-const TREE_TAPES: [&str; 1] = ["reactions"];
+/// The tree's own functions (none beyond [`TAPES`]).
+const TREE_TAPES: [&str; 0] = [];
 
 /// The constraint functions a model with wheels evaluates: the compiled runtime's algorithm
 /// (`unicycle_dynamics::constrained`) over these tapes.
@@ -147,6 +148,7 @@ impl Interpreted {
             u,
             tau,
             udot,
+            lambda: &[],
         }
     }
 
@@ -262,6 +264,35 @@ impl Interpreted {
         // Off the constraints the accelerations mean nothing: refuse (as compiled).
         on_constraints(h, &a[..m], &uu)?;
         solve(mm, r, &a, &b, dep).map(|x| x[..n].to_vec())
+    }
+
+    /// The multipliers `λ` of accelerations `a` at capacity `C`: the runtime's `multipliers`
+    /// over the tape of the constrained terms.
+    fn multipliers_padded<const C: usize>(
+        &self,
+        q: &[f64],
+        u: &[f64],
+        a: &[f64],
+        tau: &[f64],
+    ) -> Result<Vec<f64>, DynError> {
+        use unicycle_dynamics::constrained::{multipliers, MAX};
+        let (n, m) = (self.n, self.shared.model.dependent_speeds.len());
+        let terms = self.finite_outputs("constrained_terms", q, u, tau, &[])?;
+        let nu = self.shared.upper.len();
+        let mass = self.symmetric(&terms[..nu]);
+        let (mut mm, mut r, mut rows, mut acc) =
+            ([[0.0; C]; C], [0.0; C], [[0.0; C]; MAX], [0.0; C]);
+        for (i, row) in mm.iter_mut().enumerate().take(n) {
+            for (j, x) in row.iter_mut().enumerate().take(n) {
+                *x = mass[(i, j)];
+            }
+        }
+        r[..n].copy_from_slice(&terms[nu..nu + n]);
+        for (k, row) in rows.iter_mut().take(m).enumerate() {
+            row[..n].copy_from_slice(&terms[nu + n + k * n..nu + n + (k + 1) * n]);
+        }
+        acc[..n].copy_from_slice(&a[..n]);
+        multipliers(&mm, &r, &rows, m, &acc).map(|l| l[..m].to_vec())
     }
 
     /// [`System::make_consistent`] at capacity `C`: the runtime's `complete` over the tapes.
@@ -474,18 +505,22 @@ impl System for Interpreted {
     }
     fn contact_force(&self, q: &[f64], u: &[f64], a: &[f64], tau: &[f64]) -> Option<[f64; 3]> {
         // The rolling contact's force: its three components among the reactions (a rail or
-        // pin to the ground has none: lift-off and slipping do not apply to it).
-        // With wheels the tree's reactions are not given (the contact closes a loop), as in
-        // the generated code.
-        if self.is_constrained() {
-            return None;
-        }
+        // pin to the ground has none: lift-off and slipping do not apply to it). With wheels
+        // the subtrees' forces include the wheels' contact forces: the multipliers of `a`,
+        // as the generated code takes them.
         let k = 3 * self.shared.model.rolling_ground_joint()?;
-        self.run(
-            self.shared.tape("reactions"),
-            &self.args(q, u, tau, a),
-            |r| r.get(k..k + 3).map(|f| [f[0], f[1], f[2]]),
-        )
+        let lambda = match self.is_constrained() {
+            true => padded!(self.n, self.multipliers_padded(q, u, a, tau)).ok()?,
+            false => Vec::new(),
+        };
+        let args = Args {
+            lambda: &lambda,
+            ..self.args(q, u, tau, a)
+        };
+        let r = self.run(self.shared.tape("reactions"), &args, |r| {
+            r.get(k..k + 3).map(|f| [f[0], f[1], f[2]])
+        })?;
+        r.iter().all(|v| v.is_finite()).then_some(r)
     }
     fn rhs(&self, q: &[f64], u: &[f64], tau: &[f64]) -> Vec<f64> {
         let nu = self.shared.upper.len();

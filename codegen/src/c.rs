@@ -115,6 +115,7 @@ impl Unit<'_> {
                 Arg::Tau if plan.n_in == 0 => format!("const {ty} *tau"),
                 Arg::Tau => format!("const {ty} tau[{up}_INPUTS]"),
                 Arg::Udot => format!("const {ty} udot[{up}_DOF]"),
+                Arg::Lambda => format!("const {ty} lambda[{up}_NCONSTRAINTS]"),
             })
             .collect();
         if row.kind == Kind::Consistent {
@@ -251,9 +252,7 @@ impl Unit<'_> {
         let _ = writeln!(h, "#define {up}_INPUTS {}", plan.n_in);
         let _ = writeln!(h, "#define {up}_NPARAMS {}", model.params.len());
         let _ = writeln!(h, "#define {up}_NCONTACT {}", plan.len(Len::Contact));
-        if !plan.constrained {
-            let _ = writeln!(h, "#define {up}_NREACTIONS {}", plan.len(Len::Reactions));
-        }
+        let _ = writeln!(h, "#define {up}_NREACTIONS {}", plan.len(Len::Reactions));
         if plan.constrained {
             h.push_str(&self.constrained_macros());
         }
@@ -297,13 +296,11 @@ impl Unit<'_> {
             "/* The model file's name of parameter i, or 0 when i is out of range. */"
         );
         let _ = writeln!(h, "const char *{p}_param_names(int i);");
-        if !plan.constrained {
-            let _ = writeln!(
-                h,
-                "/* The name of reaction component i ({p}_reactions), or 0 when i is out of range. */"
-            );
-            let _ = writeln!(h, "const char *{p}_reaction_names(int i);");
-        }
+        let _ = writeln!(
+            h,
+            "/* The name of reaction component i ({p}_reactions), or 0 when i is out of range. */"
+        );
+        let _ = writeln!(h, "const char *{p}_reaction_names(int i);");
         let _ = writeln!(h, "/* The model file's default parameters. */");
         let _ = writeln!(h, "void {p}_default_params(double params[{up}_NPARAMS]);");
         if plan.constrained {
@@ -362,6 +359,7 @@ impl Unit<'_> {
                 Arg::U => ("u", !f.rates.is_empty()),
                 Arg::Tau => ("tau", !f.inputs.is_empty()),
                 Arg::Udot => ("udot", !f.accels.is_empty()),
+                Arg::Lambda => ("lambda", !f.multipliers.is_empty()),
             };
             if !used {
                 let _ = writeln!(s, "    (void){name};");
@@ -499,17 +497,15 @@ impl Unit<'_> {
             let _ = writeln!(c, "    case {i}: return \"{}\";", q.name);
         }
         let _ = writeln!(c, "    default: return 0;\n    }}\n}}\n");
-        if !plan.constrained {
-            // Identifiers only (the loader's names and `<joint>_M<axis>`).
-            let _ = writeln!(
-                c,
-                "const char *{p}_reaction_names(int i)\n{{\n    switch (i) {{"
-            );
-            for (i, r) in plan.reaction_names.iter().enumerate() {
-                let _ = writeln!(c, "    case {i}: return \"{r}\";");
-            }
-            let _ = writeln!(c, "    default: return 0;\n    }}\n}}\n");
+        // Identifiers only (the loader's names and `<joint>_M<axis>`).
+        let _ = writeln!(
+            c,
+            "const char *{p}_reaction_names(int i)\n{{\n    switch (i) {{"
+        );
+        for (i, r) in plan.reaction_names.iter().enumerate() {
+            let _ = writeln!(c, "    case {i}: return \"{r}\";");
         }
+        let _ = writeln!(c, "    default: return 0;\n    }}\n}}\n");
         let _ = writeln!(
             c,
             "void {p}_default_params(double params[{up}_NPARAMS])\n{{"

@@ -18,6 +18,8 @@ pub enum Node {
     Rate(usize),
     Accel(usize),
     Input(usize),
+    /// A multiplier `λ_k` of the wheels' constraints (the reactions of a model with wheels).
+    Multiplier(usize),
     /// A coordinate's value itself (a slider, a free height), where it enters polynomially.
     Coord(usize),
     Add(Id, Id),

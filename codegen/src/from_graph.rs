@@ -132,6 +132,7 @@ fn leaf(dag: &mut Dag, v: Var) -> Result<Id, Error> {
         Var::Rate(i) => Node::Rate(i),
         Var::Accel(i) => Node::Accel(i),
         Var::Input(i) => Node::Input(i),
+        Var::Multiplier(i) => Node::Multiplier(i),
         Var::Coord(i) => Node::Coord(i),
         other => {
             return Err(Error(format!(

@@ -202,6 +202,7 @@ impl Printer<'_> {
                 Arg::U => "u",
                 Arg::Tau => "tau",
                 Arg::Udot => "udot",
+                Arg::Lambda => "lambda",
             }))
             .collect();
         let (shape, size) = match row.outs {

@@ -41,6 +41,7 @@ pub struct Args {
     pub u: bool,
     pub tau: bool,
     pub a: bool,
+    pub lambda: bool,
 }
 
 impl Args {
@@ -49,6 +50,7 @@ impl Args {
             u: row.has(Arg::U),
             tau: row.has(Arg::Tau),
             a: row.has(Arg::Udot),
+            lambda: row.has(Arg::Lambda),
         }
     }
 }
@@ -70,6 +72,7 @@ pub struct Function {
     pub rates: BTreeSet<usize>,
     pub inputs: BTreeSet<usize>,
     pub accels: BTreeSet<usize>,
+    pub multipliers: BTreeSet<usize>,
     /// Hoisted constants used, by index.
     pub consts: BTreeSet<usize>,
 }
@@ -100,6 +103,7 @@ impl Function {
             rates: BTreeSet::new(),
             inputs: BTreeSet::new(),
             accels: BTreeSet::new(),
+            multipliers: BTreeSet::new(),
             consts: BTreeSet::new(),
         };
         for &id in &f.live {
@@ -119,6 +123,9 @@ impl Function {
                 }
                 Node::Accel(i) => {
                     f.accels.insert(i);
+                }
+                Node::Multiplier(i) => {
+                    f.multipliers.insert(i);
                 }
                 Node::Const(i) => {
                     f.consts.insert(i);
@@ -146,6 +153,9 @@ impl Function {
         }
         if !f.args.a && !f.accels.is_empty() {
             return bad("the accelerations");
+        }
+        if !f.args.lambda && !f.multipliers.is_empty() {
+            return bad("the wheels' contact forces");
         }
         Ok(f)
     }
@@ -292,15 +302,12 @@ pub fn plan<D: Lower + ?Sized>(d: &D) -> Result<Plan<'_>, Error> {
         functions.push(Planned { row, f });
     }
 
-    let reaction_names = match constrained {
-        true => Vec::new(),
-        false => model
-            .joints
-            .iter()
-            .flat_map(|j| j.forces.iter().cloned())
-            .chain(ctx.ir.moments.iter().map(|(name, _)| name.clone()))
-            .collect(),
-    };
+    let reaction_names = model
+        .joints
+        .iter()
+        .flat_map(|j| j.forces.iter().cloned())
+        .chain(ctx.ir.moments.iter().map(|(name, _)| name.clone()))
+        .collect();
     let g = &ctx.ir.graph;
     let pattern: Vec<Vec<bool>> = (0..n)
         .map(|i| (0..n).map(|j| !g.is_zero(rows.mass[i][j])).collect())

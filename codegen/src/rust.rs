@@ -62,6 +62,7 @@ fn leaf_tokens(n: &Node, fl: Float) -> Option<TokenStream> {
         Node::Rate(i) => ident("u", i),
         Node::Accel(i) => ident("a", i),
         Node::Input(i) => ident("tau", i),
+        Node::Multiplier(i) => ident("lambda", i),
         Node::Coord(i) => ident("q", i),
         _ => return None,
     })
@@ -162,6 +163,13 @@ fn body(f: &Function, n: usize, n_in: usize, fl: Float) -> Body {
     if args.tau && !f.inputs.is_empty() {
         let pt = pattern("tau", &f.inputs, n_in);
         stmts.extend(quote!(let #pt = *tau;));
+    }
+    if args.lambda && f.multipliers.is_empty() {
+        stmts.extend(quote!(let _ = lambda;));
+    }
+    for &i in &f.multipliers {
+        let id = ident("lambda", i);
+        stmts.extend(quote!(let #id = lambda[#i];));
     }
     // Each `let` opens a debug-info scope nested in the one before, and LLVM walks that nest
     // recursively: a few thousand `let`s overflow its stack when a user's crate builds this
@@ -323,25 +331,25 @@ pub fn module(plan: &Plan<'_>, source: &str, runtime: Option<&str>) -> Result<Mo
     let input_names: Vec<&str> = model.inputs.iter().map(String::as_str).collect();
     let nr = plan.len(Len::Reactions);
     let reaction_names: Vec<&str> = plan.reaction_names.iter().map(String::as_str).collect();
-    let reactions_names_doc = match plan.constrained {
-        false => " Names of the reaction force and moment components that [`Model::reactions`] \
-                   returns."
-            .to_string(),
-        true => " None: a wheel's contact closes a loop, so a joint's subtree also feels the \
-                  contact forces (see [`Model::constraint_forces`])."
-            .to_string(),
+    let reactions_names_doc = " Names of the reaction force and moment components that \
+                               [`Model::reactions`] returns."
+        .to_string();
+    let with_wheels = match plan.constrained {
+        false => "",
+        true => {
+            " With wheels a subtree's forces include its wheels' contact forces `lambda` \
+                  (those of [`Model::constraint_forces`] at the accelerations of \
+                  [`Model::forward_dynamics`]; the trait's `reactions` takes the multipliers \
+                  of the accelerations it is given); errors at a degenerate contact geometry."
+        }
     };
-    let reactions_doc = if plan.constrained {
-        "Reaction forces: none (a wheel's contact closes a loop, so a joint's subtree \
-         also feels that contact's force)."
-            .to_string()
-    } else {
+    let reactions_doc = {
         format!(
             "Reaction forces and moments on each joint's child from Newton's and Euler's \
          equations of the subtree it carries, in the order of [`REACTIONS`]: {}. A moment \
          is about the joint's point, along an axis of its frame about which the child cannot \
          turn. The rolling model holds while the normal force is positive and the contact \
-         force stays inside the friction cone.",
+         force stays inside the friction cone.{with_wheels}",
             model
                 .joints
                 .iter()
@@ -673,6 +681,10 @@ fn methods(
             Arg::U => quote!(u: &[#ty; DOF]),
             Arg::Tau => quote!(tau: &[#ty; INPUTS]),
             Arg::Udot => quote!(udot: &[#ty; DOF]),
+            Arg::Lambda => {
+                let m = plan.len(Len::Constraints);
+                quote!(lambda: &[#ty; #m])
+            }
         });
         // `#[doc]` as `///` writes: one space after the slashes.
         let doc = match row.name {
@@ -945,11 +957,11 @@ fn dynamics_impl(plan: &Plan<'_>) -> Result<TokenStream, Error> {
         .tilt()
         .map_or_else(|| quote!(None), |q| quote!(Some(#q)));
     let contact_force = match ground {
-        // With wheels the tree's reactions are not given (the contact closes a loop).
-        Some(g) if !plan.constrained => {
+        Some(g) => {
             let (a, b, c) = (3 * g, 3 * g + 1, 3 * g + 2);
             quote! {
-                let r = Model::reactions(self, q, u, udot, tau);
+                let mut r = [0.0; REACTIONS.len()];
+                crate::Dynamics::reactions(self, q, u, udot, tau, &mut r).ok()?;
                 Some([r[#a], r[#b], r[#c]])
             }
         }
@@ -958,14 +970,29 @@ fn dynamics_impl(plan: &Plan<'_>) -> Result<TokenStream, Error> {
             None
         },
     };
-    // With wheels the tree's reactions are not given (see `constraint_forces`).
+    // With wheels, the multipliers of the accelerations given: (A Aᵀ) λ = A (M u̇ − r).
     let reactions = match plan.constrained {
         false => quote! {
             for (o, v) in out.iter_mut().zip(Model::reactions(self, q, u, udot, tau)) {
                 *o = v;
             }
+            Ok(())
         },
-        true => quote!(let _ = (q, u, udot, tau, out);),
+        true => {
+            let m = plan.len(Len::Constraints);
+            quote! {
+                let (mass, rhs, a, _) = Model::constrained_terms(self, q, u, tau)?;
+                let mut rows = [[0.0; DOF]; crate::constrained::MAX];
+                rows[..#m].copy_from_slice(&a);
+                let l = crate::constrained::multipliers(&mass, &rhs, &rows, #m, udot)?;
+                let mut lambda = [0.0; #m];
+                lambda.copy_from_slice(&l[..#m]);
+                for (o, v) in out.iter_mut().zip(Model::reactions(self, q, u, udot, tau, &lambda)?) {
+                    *o = v;
+                }
+                Ok(())
+            }
+        }
     };
     let constrained = match plan.constrained {
         false => quote!(),
@@ -1063,7 +1090,7 @@ fn dynamics_impl(plan: &Plan<'_>) -> Result<TokenStream, Error> {
             fn mass_matrix_derivative(&self, q: &[f64; DOF], udot: &[f64; DOF]) -> [[f64; DOF]; DOF] {
                 Model::mass_matrix_derivative(self, q, udot)
             }
-            fn reactions(&self, q: &[f64; DOF], u: &[f64; DOF], udot: &[f64; DOF], tau: &[f64; INPUTS], out: &mut [f64]) {
+            fn reactions(&self, q: &[f64; DOF], u: &[f64; DOF], udot: &[f64; DOF], tau: &[f64; INPUTS], out: &mut [f64]) -> Result<(), Error> {
                 #reactions
             }
             fn contact_force(&self, q: &[f64; DOF], u: &[f64; DOF], udot: &[f64; DOF], tau: &[f64; INPUTS]) -> Option<[f64; 3]> {

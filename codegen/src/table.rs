@@ -14,6 +14,8 @@ pub enum Arg {
     U,
     Tau,
     Udot,
+    /// The multipliers `λ` of the wheels' constraints (`constraint_forces`).
+    Lambda,
 }
 
 /// A length in an output's shape.
@@ -156,6 +158,13 @@ const QUT: &[Arg] = &[Arg::Q, Arg::U, Arg::Tau];
 const QA: &[Arg] = &[Arg::Q, Arg::Udot];
 const QUA: &[Arg] = &[Arg::Q, Arg::U, Arg::Udot];
 const QUAT: &[Arg] = &[Arg::Q, Arg::U, Arg::Udot, Arg::Tau];
+const QUATL: &[Arg] = &[Arg::Q, Arg::U, Arg::Udot, Arg::Tau, Arg::Lambda];
+
+fn reactions(c: &mut Ctx) -> Result<Vec<Id>, Error> {
+    let mut r: Vec<Id> = c.ir.reactions.iter().flatten().copied().collect();
+    r.extend(c.ir.moments.iter().map(|(_, id)| *id));
+    Ok(r)
+}
 
 /// Every generated function, in the order the plan builds them (which numbers the hoisted
 /// constants) and the printers print them.
@@ -580,8 +589,7 @@ pub const ROWS: &[Row] = &[
         args: QUAT,
         outs: &[Out::Vector(Len::Reactions)],
         fallible: false,
-        // With wheels a joint's subtree also feels the contacts' forces: see
-        // `constraint_forces`.
+        // With wheels a joint's subtree also feels the contacts' forces: the row below.
         when: When::Unconstrained,
         foreign: true,
         f32: true,
@@ -590,10 +598,23 @@ pub const ROWS: &[Row] = &[
         doc: "Reaction forces and moments from Newton's and Euler's equations of the joints' \
               subtrees.",
         kind: Kind::Straight,
-        roots: Some(|c| {
-            let mut r: Vec<Id> = c.ir.reactions.iter().flatten().copied().collect();
-            r.extend(c.ir.moments.iter().map(|(_, id)| *id));
-            Ok(r)
-        }),
+        roots: Some(reactions),
+    },
+    Row {
+        name: "reactions",
+        args: QUATL,
+        outs: &[Out::Vector(Len::Reactions)],
+        // The contact point's arm holds the contact geometry's square root.
+        fallible: true,
+        when: When::Constrained,
+        foreign: true,
+        f32: true,
+        always_inline: false,
+        matlab_out: "r",
+        doc: "Reaction forces and moments from Newton's and Euler's equations of the joints' \
+              subtrees, the wheels' contact forces `λ` (`constraint_forces`, or the \
+              multipliers of other accelerations) among the forces on them.",
+        kind: Kind::Straight,
+        roots: Some(reactions),
     },
 ];

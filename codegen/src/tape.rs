@@ -17,6 +17,7 @@ enum Instr {
     Rate(u32),
     Accel(u32),
     Input(u32),
+    Multiplier(u32),
     Coord(u32),
     Add(u32, u32),
     Sub(u32, u32),
@@ -40,6 +41,8 @@ pub struct Args<'a> {
     pub u: &'a [f64],
     pub tau: &'a [f64],
     pub udot: &'a [f64],
+    /// The wheels' multipliers (the reactions of a model with wheels).
+    pub lambda: &'a [f64],
 }
 
 impl Tape {
@@ -56,6 +59,7 @@ impl Tape {
                 Node::Rate(i) => Instr::Rate(i as u32),
                 Node::Accel(i) => Instr::Accel(i as u32),
                 Node::Input(i) => Instr::Input(i as u32),
+                Node::Multiplier(i) => Instr::Multiplier(i as u32),
                 Node::Coord(i) => Instr::Coord(i as u32),
                 Node::Add(a, b) => Instr::Add(s(a), s(b)),
                 Node::Sub(a, b) => Instr::Sub(s(a), s(b)),
@@ -93,6 +97,7 @@ impl Tape {
                 Instr::Rate(i) => a.u[i as usize],
                 Instr::Accel(i) => a.udot[i as usize],
                 Instr::Input(i) => a.tau[i as usize],
+                Instr::Multiplier(i) => a.lambda[i as usize],
                 Instr::Coord(i) => a.q[i as usize],
                 Instr::Add(p, q) => v(p) + v(q),
                 Instr::Sub(p, q) => v(p) - v(q),

@@ -83,6 +83,7 @@ pub fn name(dag: &Dag, id: Id, sp: &Spelling<'_>) -> String {
         Node::Rate(i) => format!("u{i}"),
         Node::Accel(i) => format!("a{i}"),
         Node::Input(i) => format!("tau{i}"),
+        Node::Multiplier(i) => format!("lambda{i}"),
         Node::Coord(i) => format!("q{i}"),
         _ => format!("t{id}"),
     }
@@ -199,6 +200,9 @@ pub fn body(f: &Function, sp: &Spelling<'_>, st: &Statements<'_>) -> (String, Ve
     }
     for &i in &f.accels {
         line(&mut s, &format!("a{i}"), &(st.element)("udot", i));
+    }
+    for &i in &f.multipliers {
+        line(&mut s, &format!("lambda{i}"), &(st.element)("lambda", i));
     }
     for &id in &f.live {
         if let Some(r) = rhs(&f.dag, id, sp) {

@@ -7,6 +7,7 @@
 #define WHIPPLE_INPUTS 2
 #define WHIPPLE_NPARAMS 26
 #define WHIPPLE_NCONTACT 2
+#define WHIPPLE_NREACTIONS 18
 #define WHIPPLE_NHOLONOMIC 1
 #define WHIPPLE_NCONSTRAINTS 3
 /* Dependent coordinates (fixed by h(q) = 0): pitch (q[2]).
@@ -67,6 +68,8 @@ typedef struct {
 int whipple_init(whipple_model *m, const double params[WHIPPLE_NPARAMS]);
 /* The model file's name of parameter i, or 0 when i is out of range. */
 const char *whipple_param_names(int i);
+/* The name of reaction component i (whipple_reactions), or 0 when i is out of range. */
+const char *whipple_reaction_names(int i);
 /* The model file's default parameters. */
 void whipple_default_params(double params[WHIPPLE_NPARAMS]);
 /* Constrained models: a denominator of the contact geometry vanishes or a radicand is negative. */
@@ -101,5 +104,7 @@ int whipple_constraint_forces(const whipple_model *m, const double q[WHIPPLE_DOF
 double whipple_energy(const whipple_model *m, const double q[WHIPPLE_DOF], const double u[WHIPPLE_DOF]);
 /* Velocity of the ground contact point, from the rolling constraints. */
 void whipple_contact_velocity(const whipple_model *m, const double q[WHIPPLE_DOF], const double u[WHIPPLE_DOF], double out[WHIPPLE_NCONTACT]);
+/* Reaction forces and moments from Newton's and Euler's equations of the joints' subtrees, the wheels' contact forces lambda (constraint_forces, or the multipliers of other accelerations) among the forces on them. Components, in order: FR_X, FR_Y, NR, SR_X, SR_Y, SR_Z, SH_X, SH_Y, SH_Z, SF_X, SF_Y, SF_Z, rear_hub_MX, rear_hub_MZ, steer_bearing_MX, steer_bearing_MY, front_hub_MX, front_hub_MZ (whipple_reaction_names). Returns 0, or WHIPPLE_ERR_DEGENERATE at a degenerate contact geometry (a wheel lying flat); out is written only on success. */
+int whipple_reactions(const whipple_model *m, const double q[WHIPPLE_DOF], const double u[WHIPPLE_DOF], const double udot[WHIPPLE_DOF], const double tau[WHIPPLE_INPUTS], const double lambda[WHIPPLE_NCONSTRAINTS], double out[WHIPPLE_NREACTIONS]);
 
 #endif

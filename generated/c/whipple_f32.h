@@ -7,6 +7,7 @@
 #define WHIPPLE_F32_INPUTS 2
 #define WHIPPLE_F32_NPARAMS 26
 #define WHIPPLE_F32_NCONTACT 2
+#define WHIPPLE_F32_NREACTIONS 18
 #define WHIPPLE_F32_NHOLONOMIC 1
 #define WHIPPLE_F32_NCONSTRAINTS 3
 /* Dependent coordinates (fixed by h(q) = 0): pitch (q[2]).
@@ -67,6 +68,8 @@ typedef struct {
 int whipple_f32_init(whipple_f32_model *m, const double params[WHIPPLE_F32_NPARAMS]);
 /* The model file's name of parameter i, or 0 when i is out of range. */
 const char *whipple_f32_param_names(int i);
+/* The name of reaction component i (whipple_f32_reactions), or 0 when i is out of range. */
+const char *whipple_f32_reaction_names(int i);
 /* The model file's default parameters. */
 void whipple_f32_default_params(double params[WHIPPLE_F32_NPARAMS]);
 /* Constrained models: a denominator of the contact geometry vanishes or a radicand is negative. */
@@ -101,5 +104,7 @@ int whipple_f32_constraint_forces(const whipple_f32_model *m, const float q[WHIP
 float whipple_f32_energy(const whipple_f32_model *m, const float q[WHIPPLE_F32_DOF], const float u[WHIPPLE_F32_DOF]);
 /* Velocity of the ground contact point, from the rolling constraints. */
 void whipple_f32_contact_velocity(const whipple_f32_model *m, const float q[WHIPPLE_F32_DOF], const float u[WHIPPLE_F32_DOF], float out[WHIPPLE_F32_NCONTACT]);
+/* Reaction forces and moments from Newton's and Euler's equations of the joints' subtrees, the wheels' contact forces lambda (constraint_forces, or the multipliers of other accelerations) among the forces on them. Components, in order: FR_X, FR_Y, NR, SR_X, SR_Y, SR_Z, SH_X, SH_Y, SH_Z, SF_X, SF_Y, SF_Z, rear_hub_MX, rear_hub_MZ, steer_bearing_MX, steer_bearing_MY, front_hub_MX, front_hub_MZ (whipple_f32_reaction_names). Returns 0, or WHIPPLE_F32_ERR_DEGENERATE at a degenerate contact geometry (a wheel lying flat); out is written only on success. */
+int whipple_f32_reactions(const whipple_f32_model *m, const float q[WHIPPLE_F32_DOF], const float u[WHIPPLE_F32_DOF], const float udot[WHIPPLE_F32_DOF], const float tau[WHIPPLE_F32_INPUTS], const float lambda[WHIPPLE_F32_NCONSTRAINTS], float out[WHIPPLE_F32_NREACTIONS]);
 
 #endif

@@ -58,7 +58,9 @@ pub trait Dynamics<const N: usize, const I: usize>: Sized {
     /// `Σ_j ∂M_ij/∂q_k · u̇_j`.
     fn mass_matrix_derivative(&self, q: &[f64; N], udot: &[f64; N]) -> [[f64; N]; N];
     /// The reaction forces and moments named by [`Dynamics::REACTIONS`], written to the front
-    /// of `out` (applied forces may depend on the inputs `tau`).
+    /// of `out` (applied forces may depend on the inputs `tau`; with wheels the contact forces
+    /// are the multipliers of the accelerations `udot`). Errors at a degenerate contact
+    /// geometry.
     fn reactions(
         &self,
         q: &[f64; N],
@@ -66,7 +68,7 @@ pub trait Dynamics<const N: usize, const I: usize>: Sized {
         udot: &[f64; N],
         tau: &[f64; I],
         out: &mut [f64],
-    );
+    ) -> Result<(), Error>;
     /// The ground contact force (components in the contact joint's frame, e.g. `F_X, F_Y, N`:
     /// the last is the normal force), if the model has a joint to the ground.
     fn contact_force(

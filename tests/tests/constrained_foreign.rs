@@ -2,7 +2,7 @@
 //! equals the Rust runtime: at 300 random states and parameter sets, `consistent` completes
 //! the same state from the same start, and at that consistent state every function — M, C, G,
 //! Q, the energy, the contact velocity, `h`, `∂h/∂q_D`, `A`, `b`, the constrained forward
-//! dynamics and the constraint forces — agrees (double and Octave: relative error ≤ 1e-12 of each function's output;
+//! dynamics, the constraint forces and the joints' reactions (with the wheel's contact force) — agrees (double and Octave: relative error ≤ 1e-12 of each function's output;
 //! float: ≤ 1e-4). A NaN coordinate and a state off the constraints return the documented
 //! codes (errors in Octave); the tolerances printed into C equal the Rust runtime's.
 
@@ -17,6 +17,7 @@ use unicycle_tests::root;
 
 const NH: usize = Model::DEPENDENT.len();
 const NC: usize = Model::DEPENDENT_SPEEDS.len();
+const NR: usize = unicycle_dynamics::whipple::REACTIONS.len();
 
 /// A start state, its inputs, and the Rust runtime's consistent completion of it.
 #[derive(Clone)]
@@ -137,7 +138,9 @@ fn reference(c: &Case, round: fn(f64) -> f64) -> Vec<f64> {
         Ok(a) => {
             line.push(0.0);
             line.extend(a);
-            line.extend(m.constraint_forces(&q, &u, &tau).unwrap());
+            let l = m.constraint_forces(&q, &u, &tau).unwrap();
+            line.extend(l);
+            line.extend(m.reactions(&q, &u, &a, &tau, &l).unwrap());
         }
         Err(e) => line.push(code(&e)),
     }
@@ -172,6 +175,7 @@ fn segments() -> Vec<Segment> {
         s("forward_dynamics code", 1, true),
         s("forward_dynamics", DOF, false),
         s("constraint_forces", NC, false),
+        s("reactions", NR, false),
     ]
 }
 
@@ -191,6 +195,7 @@ int main(int argc, char **argv) {{
     FILE *f = fopen(argv[argc - 1], "r");
     double params[{up}_NPARAMS];
     {ty} q0[{up}_DOF], u0[{up}_DOF], tau[{up}_INPUTS], q[{up}_DOF], u[{up}_DOF], out[{up}_DOF * {up}_DOF];
+    {ty} a[{up}_DOF], l[{up}_NCONSTRAINTS], r[{up}_NREACTIONS];
     {prefix}_model m;
     int i, rc;
     if (!f) return 2;
@@ -219,8 +224,11 @@ int main(int argc, char **argv) {{
         printf(" %d", rc);
         if (rc == 0) {{
             pr(out, {up}_DOF);
-            if ({prefix}_constraint_forces(&m, q, u, tau, out)) return 5;
-            pr(out, {up}_NCONSTRAINTS);
+            for (i = 0; i < {up}_DOF; ++i) a[i] = out[i];
+            if ({prefix}_constraint_forces(&m, q, u, tau, l)) return 5;
+            pr(l, {up}_NCONSTRAINTS);
+            if ({prefix}_reactions(&m, q, u, a, tau, l, r)) return 6;
+            pr(r, {up}_NREACTIONS);
         }}
         printf("\n");
     }}
@@ -350,7 +358,8 @@ for r = 1:size(X, 1)
        reshape(whipple_constraint_matrix(p, q)', 1, []), whipple_constraint_bias(p, q, u)'];
   try
     a = whipple_forward_dynamics(p, q, u, tau);
-    v = [v, 0, a', whipple_constraint_forces(p, q, u, tau)'];
+    l = whipple_constraint_forces(p, q, u, tau);
+    v = [v, 0, a', l', whipple_reactions(p, q, u, a, tau, l)'];
   catch err
     if strcmp(err.identifier, 'whipple:offConstraints')
       v = [v, -5];

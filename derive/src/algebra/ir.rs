@@ -122,6 +122,9 @@ pub enum Var {
     CosP(usize),
     /// The reciprocal of a parameter (declared positive), for division by parameters.
     InvP(usize),
+    /// A multiplier `λ_k` of the wheels' constraints (`M u̇ = Q − C − G + Aᵀ λ`): per wheel the
+    /// ground's force on it at the contact, an argument of the reactions of a model with wheels.
+    Multiplier(usize),
 }
 
 /// A monomial: variables with positive exponents, sorted by variable.
@@ -158,6 +161,7 @@ impl Names {
             Var::SinP(i) => format!("sin({})", get(&self.params, i)),
             Var::CosP(i) => format!("cos({})", get(&self.params, i)),
             Var::InvP(i) => format!("(1/{})", get(&self.params, i)),
+            Var::Multiplier(i) => format!("lambda{i}"),
         }
     }
 }
@@ -188,6 +192,8 @@ impl Values<'_> {
             Var::SinP(i) => at(self.params, i).sin(),
             Var::CosP(i) => at(self.params, i).cos(),
             Var::InvP(i) => 1.0 / at(self.params, i),
+            // Not in a derivation's polynomials (only in the reactions of the graph).
+            Var::Multiplier(_) => f64::NAN,
         }
     }
 }

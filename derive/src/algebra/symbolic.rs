@@ -264,6 +264,8 @@ impl<'m> Ctx<'m> {
                     Var::SinP(i) => self.sin_p[i].clone(),
                     Var::CosP(i) => self.cos_p[i].clone(),
                     Var::InvP(i) => Atom::num(1) / &self.params[i],
+                    // The expanded form has no wheels, whose multipliers these are.
+                    Var::Multiplier(i) => Atom::var(symbol!(&format!("unicycle::lambda{i}"))),
                 };
                 t *= x.pow(Atom::num(i64::from(e)));
             }

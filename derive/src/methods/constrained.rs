@@ -272,7 +272,7 @@ impl ConstraintRows {
 /// ±1 rad, where a wheel stands) at the default parameters. Its square root has no exact
 /// normal form (`√(cos² θ)` is `cos θ` only where that is positive), so the test is numeric: a
 /// height that is not identically zero is far from 1e-12 at random points.
-fn identically_zero(g: &Graph, model: &crate::Model, h: Id) -> bool {
+pub(crate) fn identically_zero(g: &Graph, model: &crate::Model, h: Id) -> bool {
     let Some(params) = model.with_derived(&model.default_values()) else {
         return false;
     };
@@ -387,7 +387,7 @@ impl Constrained {
             Var::Coord(i) => q.get(i).copied().unwrap_or(T::constant(0.0)),
             Var::Rate(i) => u.get(i).copied().unwrap_or(T::constant(0.0)),
             Var::Input(i) => tau[i],
-            Var::Accel(_) | Var::Extra(_) => T::constant(0.0),
+            Var::Accel(_) | Var::Extra(_) | Var::Multiplier(_) => T::constant(0.0),
         }
     }
 

@@ -81,6 +81,17 @@ pub struct Contact {
     /// take the contact velocity in ground axes where the height holds identically.
     pub rotation: [[Id; 3]; 3],
     pub frame_rate: [Id; 3],
+    /// From the wheel's centre to its contact point, ground axes.
+    pub arm: [Id; 3],
+}
+
+/// A wheel's contact force on its body in ground axes, in the multipliers `λ` of its rows
+/// (see [`Builder::wheel_forces`]), and where it acts.
+struct WheelForce {
+    body: usize,
+    /// The contact point, ground axes.
+    point: V3,
+    force: V3,
 }
 
 /// Contact speeds and accelerations by variable, and each contact coordinate's rate.
@@ -780,8 +791,45 @@ impl Builder<'_> {
         Ok((rows, energy))
     }
 
-    /// Per joint, Newton's equation of the subtree it carries: the force on the child.
-    fn reactions(&mut self, kin: &[Kin], frames: &[Pose], gravity: &V3) -> Vec<[Id; 3]> {
+    /// The wheels' contact forces in their multipliers: the rows of `A` are, per wheel, the
+    /// contact point's velocity in the wheel's axes (three) or, for a wheel its frames keep on
+    /// the ground, in ground X and Y (two), so `Aᵀ λ` is the virtual power of the force with
+    /// those components at the contact point (in the order of the rows).
+    fn wheel_forces(&mut self, contacts: &[Contact], frames: &[Pose]) -> Vec<WheelForce> {
+        let model = self.model;
+        let mut out = Vec::new();
+        let mut next = 0;
+        for (w, c) in model.wheels.iter().zip(contacts) {
+            let grounded = crate::constrained::identically_zero(&self.g, model, c.height);
+            let lambda: V3 = std::array::from_fn(|k| match (grounded, k) {
+                (true, 2) => self.g.zero(),
+                _ => self.g.var(Var::Multiplier(next + k)),
+            });
+            next += if grounded { 2 } else { 3 };
+            let force = match grounded {
+                true => lambda,
+                false => self.mat_vec(&c.rotation, &lambda),
+            };
+            let centre = frames[model.bodies[w.body].frame].o;
+            let point = self.add3(&centre, &c.arm);
+            out.push(WheelForce {
+                body: w.body,
+                point,
+                force,
+            });
+        }
+        out
+    }
+
+    /// Per joint, Newton's equation of the subtree it carries: the force on the child (the
+    /// wheels' contact forces in it included).
+    fn reactions(
+        &mut self,
+        kin: &[Kin],
+        frames: &[Pose],
+        gravity: &V3,
+        wheels: &[WheelForce],
+    ) -> Vec<[Id; 3]> {
         let model = self.model;
         let mut out = Vec::with_capacity(model.joints.len());
         for joint in &model.joints {
@@ -790,6 +838,10 @@ impl Builder<'_> {
             for (_, k) in kin.iter().enumerate().filter(|(b, _)| inside[*b]) {
                 let carried = self.carried_force(k, gravity);
                 f = self.add3(&f, &carried);
+            }
+            for w in wheels.iter().filter(|w| inside[w.body]) {
+                let nf = std::array::from_fn(|i| self.g.neg(w.force[i]));
+                f = self.add3(&f, &nf);
             }
             let local = self.mat_t_vec(&frames[joint.at].r, &f);
             out.push(local);
@@ -818,6 +870,7 @@ impl Builder<'_> {
         kin: &[Kin],
         frames: &[Pose],
         gravity: &V3,
+        wheels: &[WheelForce],
     ) -> Result<Vec<(String, Id)>, Error> {
         let model = self.model;
         let mut out = Vec::new();
@@ -885,6 +938,15 @@ impl Builder<'_> {
                 }
                 let mo = self.cross(&local_arm, &f);
                 m = self.add3(&m, &mo);
+            }
+            // Less the moments of the wheels' contact forces in the subtree.
+            for w in wheels.iter().filter(|w| inside[w.body]) {
+                let no = std::array::from_fn(|i| self.g.neg(at.o[i]));
+                let arm = self.add3(&w.point, &no);
+                let arm = self.subst3(&arm, &placed);
+                let mo = self.cross(&arm, &w.force);
+                let nmo = std::array::from_fn(|i| self.g.neg(mo[i]));
+                m = self.add3(&m, &nmo);
             }
             let local = self.mat_t_vec(&at.r, &m);
             for k in blocked {
@@ -1014,15 +1076,11 @@ pub fn derive(model: &Model) -> Result<Structured, Error> {
             }
         }
     }
-    // With a wheel's contact closing a loop, a joint's subtree also feels that contact's force:
-    // the tree's reactions would be wrong, so none are given.
-    let (reactions, moments) = if model.wheels.is_empty() {
-        let f = b.reactions(&kin, &frames, &gravity);
-        (f, b.reaction_moments(&kin, &frames, &gravity)?)
-    } else {
-        (Vec::new(), Vec::new())
-    };
+    // A joint's subtree also feels the contact forces of its wheels: the multipliers `λ`.
     let contacts = b.contacts(&kin, &frames)?;
+    let wheels = b.wheel_forces(&contacts, &frames);
+    let reactions = b.reactions(&kin, &frames, &gravity, &wheels);
+    let moments = b.reaction_moments(&kin, &frames, &gravity, &wheels)?;
     b.g.check_size("reactions and contacts")?;
     let agreement = agreement(model, &b.g, &ne, &lagrange)?;
     Ok(Structured {
@@ -1097,12 +1155,14 @@ impl Builder<'_> {
             let b2 = self.cross(&k.omega, &rd_rate);
             let bias = self.add3(&vo_rate, &b1);
             let bias = self.add3(&bias, &b2);
+            let arm = self.mat_vec(&pose.r, &rd_w);
             out.push(Contact {
                 height,
                 velocity,
                 bias,
                 rotation: pose.r,
                 frame_rate: pose.w,
+                arm,
             });
         }
         Ok(out)
@@ -1211,7 +1271,7 @@ pub fn reaction_moments(model: &Model, graph: &mut Graph) -> Result<Vec<(String,
         let (contact, _) = b.contact()?;
         let frames = b.frames(&contact)?;
         let kin = b.kinematics(&frames, &contact)?;
-        b.reaction_moments(&kin, &frames, &gravity)
+        b.reaction_moments(&kin, &frames, &gravity, &[])
     })();
     *graph = b.g;
     result

@@ -66,6 +66,7 @@ fn var(names: &Names, v: Var) -> String {
             "\\cos {}",
             symbol(names.params.get(i).map_or("?", String::as_str))
         ),
+        Var::Multiplier(i) => format!("\\lambda_{{{i}}}"),
         Var::InvP(i) => format!(
             "{}^{{-1}}",
             symbol(names.params.get(i).map_or("?", String::as_str))

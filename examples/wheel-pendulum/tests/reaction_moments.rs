@@ -114,7 +114,7 @@ fn joints_carry_the_rates_of_momentum_and_angular_momentum() {
             false => [10.0 * next(), 10.0 * next()],
         };
         let mut got = [0.0; REACTIONS.len()];
-        Dynamics::reactions(&model, &q, &u, &a, &tau, &mut got);
+        Dynamics::reactions(&model, &q, &u, &a, &tau, &mut got).unwrap();
         let [arm, disk] = poses(&p, &q, &u);
         let push = apply(&disk.rot, &[tau[1], 0.0, 0.0]);
         // The hinge carries both bodies: momentum and angular momentum about the hinge's point
@@ -214,8 +214,8 @@ fn a_rotor_has_the_reactions_of_a_spinning_frame() {
         let b = spun.forward_dynamics(&q, &u, &tau).unwrap();
         let mut x = [0.0; REACTIONS.len()];
         let mut y = [0.0; rotor::REACTIONS.len()];
-        Dynamics::reactions(&framed, &q, &u, &a, &[tau[0], 0.0], &mut x);
-        Dynamics::reactions(&spun, &q, &u, &b, &tau, &mut y);
+        Dynamics::reactions(&framed, &q, &u, &a, &[tau[0], 0.0], &mut x).unwrap();
+        Dynamics::reactions(&spun, &q, &u, &b, &tau, &mut y).unwrap();
         assert_eq!(rotor::REACTIONS, REACTIONS);
         // Spindle components: the framed ones are in the spinning axes, the rotor's in the
         // arm's; turn the rotor's by the spin angle into the spinning axes.

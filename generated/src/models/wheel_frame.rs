@@ -2252,10 +2252,11 @@ impl crate::Dynamics<DOF, INPUTS> for Model {
         udot: &[f64; DOF],
         tau: &[f64; INPUTS],
         out: &mut [f64],
-    ) {
+    ) -> Result<(), Error> {
         for (o, v) in out.iter_mut().zip(Model::reactions(self, q, u, udot, tau)) {
             *o = v;
         }
+        Ok(())
     }
     fn contact_force(
         &self,
@@ -2264,7 +2265,8 @@ impl crate::Dynamics<DOF, INPUTS> for Model {
         udot: &[f64; DOF],
         tau: &[f64; INPUTS],
     ) -> Option<[f64; 3]> {
-        let r = Model::reactions(self, q, u, udot, tau);
+        let mut r = [0.0; REACTIONS.len()];
+        crate::Dynamics::reactions(self, q, u, udot, tau, &mut r).ok()?;
         Some([r[0usize], r[1usize], r[2usize]])
     }
 }

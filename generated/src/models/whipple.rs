@@ -17,8 +17,27 @@ pub const COORDINATES: [&str; DOF] = [
 ];
 /// The inputs' names, in order.
 pub const INPUT_NAMES: [&str; INPUTS] = ["lean_torque", "steer_torque"];
-/// None: a wheel's contact closes a loop, so a joint's subtree also feels the contact forces (see [`Model::constraint_forces`]).
-pub const REACTIONS: [&str; 0usize] = [];
+/// Names of the reaction force and moment components that [`Model::reactions`] returns.
+pub const REACTIONS: [&str; 18usize] = [
+    "FR_X",
+    "FR_Y",
+    "NR",
+    "SR_X",
+    "SR_Y",
+    "SR_Z",
+    "SH_X",
+    "SH_Y",
+    "SH_Z",
+    "SF_X",
+    "SF_Y",
+    "SF_Z",
+    "rear_hub_MX",
+    "rear_hub_MZ",
+    "steer_bearing_MX",
+    "steer_bearing_MY",
+    "front_hub_MX",
+    "front_hub_MZ",
+];
 /// Model parameters: the thesis' symbols in snake case.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Params {
@@ -258,7 +277,7 @@ struct Constants {
     inv3: f64,
     inv5: f64,
 }
-/// Operation counts of the generated functions: `mass_matrix`: 539 operations: 210 adds/subs, 325 muls, 0 negs, 4 sin_cos; `coriolis`: 617 operations: 241 adds/subs, 372 muls, 0 negs, 4 sin_cos; `gravity`: 92 operations: 32 adds/subs, 57 muls, 0 negs, 3 sin_cos; `generalized_forces`: 61 operations: 19 adds/subs, 39 muls, 0 negs, 3 sin_cos; `mass_and_rhs`: 1088 operations: 433 adds/subs, 649 muls, 2 negs, 4 sin_cos; `holonomic`: 37 operations: 12 adds/subs, 21 muls, 0 negs, 3 sin_cos, 1 divs/sqrts; `holonomic_jacobian`: 39 operations: 11 adds/subs, 23 muls, 0 negs, 3 sin_cos, 2 divs/sqrts; `constraint_matrix`: 175 operations: 60 adds/subs, 108 muls, 1 negs, 4 sin_cos, 2 divs/sqrts; `constraint_bias`: 284 operations: 102 adds/subs, 176 muls, 0 negs, 4 sin_cos, 2 divs/sqrts; `constrained_terms`: 1216 operations: 485 adds/subs, 722 muls, 3 negs, 4 sin_cos, 2 divs/sqrts; `energy`: 345 operations: 127 adds/subs, 214 muls, 0 negs, 4 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `rhs_jacobian`: 3756 operations: 1594 adds/subs, 2114 muls, 44 negs, 4 sin_cos; `mass_matrix_derivative`: 1801 operations: 736 adds/subs, 1061 muls, 0 negs, 4 sin_cos; `holonomic_gradient`: 88 operations: 27 adds/subs, 56 muls, 0 negs, 3 sin_cos, 2 divs/sqrts; `constraint_matrix_derivative`: 525 operations: 188 adds/subs, 331 muls, 0 negs, 4 sin_cos, 2 divs/sqrts; `constraint_bias_jacobian`: 1652 operations: 674 adds/subs, 971 muls, 1 negs, 4 sin_cos, 2 divs/sqrts.
+/// Operation counts of the generated functions: `mass_matrix`: 539 operations: 210 adds/subs, 325 muls, 0 negs, 4 sin_cos; `coriolis`: 617 operations: 241 adds/subs, 372 muls, 0 negs, 4 sin_cos; `gravity`: 92 operations: 32 adds/subs, 57 muls, 0 negs, 3 sin_cos; `generalized_forces`: 61 operations: 19 adds/subs, 39 muls, 0 negs, 3 sin_cos; `mass_and_rhs`: 1088 operations: 433 adds/subs, 649 muls, 2 negs, 4 sin_cos; `holonomic`: 37 operations: 12 adds/subs, 21 muls, 0 negs, 3 sin_cos, 1 divs/sqrts; `holonomic_jacobian`: 39 operations: 11 adds/subs, 23 muls, 0 negs, 3 sin_cos, 2 divs/sqrts; `constraint_matrix`: 175 operations: 60 adds/subs, 108 muls, 1 negs, 4 sin_cos, 2 divs/sqrts; `constraint_bias`: 284 operations: 102 adds/subs, 176 muls, 0 negs, 4 sin_cos, 2 divs/sqrts; `constrained_terms`: 1216 operations: 485 adds/subs, 722 muls, 3 negs, 4 sin_cos, 2 divs/sqrts; `energy`: 345 operations: 127 adds/subs, 214 muls, 0 negs, 4 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `rhs_jacobian`: 3756 operations: 1594 adds/subs, 2114 muls, 44 negs, 4 sin_cos; `mass_matrix_derivative`: 1801 operations: 736 adds/subs, 1061 muls, 0 negs, 4 sin_cos; `holonomic_gradient`: 88 operations: 27 adds/subs, 56 muls, 0 negs, 3 sin_cos, 2 divs/sqrts; `constraint_matrix_derivative`: 525 operations: 188 adds/subs, 331 muls, 0 negs, 4 sin_cos, 2 divs/sqrts; `constraint_bias_jacobian`: 1652 operations: 674 adds/subs, 971 muls, 1 negs, 4 sin_cos, 2 divs/sqrts; `reactions`: 819 operations: 365 adds/subs, 447 muls, 1 negs, 4 sin_cos, 2 divs/sqrts.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Model {
     p: Params,
@@ -25112,6 +25131,1679 @@ impl Model {
             ],
         ))
     }
+    /// Reaction forces and moments on each joint's child from Newton's and Euler's equations of the subtree it carries, in the order of [`REACTIONS`]: joint `rear_contact` on body `rear_wheel` (FR_X, FR_Y, NR), components in frame PoC; joint `rear_hub` on body `rear_frame` (SR_X, SR_Y, SR_Z; moments rear_hub_MX, rear_hub_MZ), components in frame WR; joint `steer_bearing` on body `front_frame` (SH_X, SH_Y, SH_Z; moments steer_bearing_MX, steer_bearing_MY), components in frame SA; joint `front_hub` on body `front_wheel` (SF_X, SF_Y, SF_Z; moments front_hub_MX, front_hub_MZ), components in frame WF. A moment is about the joint's point, along an axis of its frame about which the child cannot turn. The rolling model holds while the normal force is positive and the contact force stays inside the friction cone. With wheels a subtree's forces include its wheels' contact forces `lambda` (those of [`Model::constraint_forces`] at the accelerations of [`Model::forward_dynamics`]; the trait's `reactions` takes the multipliers of the accelerations it is given); errors at a degenerate contact geometry.
+    #[inline]
+    pub fn reactions(
+        &self,
+        q: &[f64; DOF],
+        u: &[f64; DOF],
+        udot: &[f64; DOF],
+        tau: &[f64; INPUTS],
+        lambda: &[f64; 3usize],
+    ) -> Result<[f64; REACTIONS.len()], Error> {
+        let k = &self.k;
+        let [q0, q1, q2, q3, _, _] = *q;
+        let ((s0, c0), (s1, c1)) = crate::trig::sin_cos2(q0, q1);
+        let ((s2, c2), (s3, c3)) = crate::trig::sin_cos2(q2, q3);
+        let [u0, u1, u2, u3, u4, u5] = *u;
+        let [a0, a1, a2, a3, a4, a5] = *udot;
+        let [tau0, tau1] = *tau;
+        let lambda0 = lambda[0usize];
+        let lambda1 = lambda[1usize];
+        let lambda2 = lambda[2usize];
+        let (
+            t5,
+            t6,
+            t9,
+            t10,
+            t11,
+            t13,
+            t14,
+            t15,
+            t16,
+            t17,
+            t18,
+            t21,
+            t22,
+            t24,
+            t25,
+            t26,
+            t27,
+            t28,
+            t29,
+            t30,
+            t31,
+            t33,
+            t34,
+            t35,
+            t36,
+            t38,
+            t39,
+            t40,
+            t41,
+            t42,
+            t43,
+            t47,
+            t48,
+            t49,
+            t50,
+            t51,
+            t53,
+            t54,
+            t55,
+            t56,
+            t57,
+            t58,
+            t59,
+            t60,
+            t61,
+            t62,
+            t64,
+            t66,
+            t68,
+            t69,
+            t70,
+            t71,
+            t72,
+            t73,
+            t74,
+            t75,
+            t76,
+            t78,
+            t79,
+            t80,
+            t81,
+            t82,
+            t83,
+            t84,
+            t85,
+            t86,
+            t87,
+            t88,
+            t89,
+            t90,
+            t91,
+            t93,
+            t95,
+            t97,
+            t98,
+            t99,
+            t100,
+            t101,
+            t102,
+            t103,
+            t105,
+            t106,
+            t108,
+            t109,
+            t110,
+            t111,
+            t112,
+            t113,
+            t114,
+            t115,
+            t116,
+            t117,
+            t118,
+            t119,
+            t120,
+            t121,
+            t122,
+            t123,
+            t124,
+            t125,
+            t126,
+            t127,
+            t128,
+            t129,
+            t130,
+            t131,
+            t132,
+            t133,
+            t134,
+            t135,
+            t136,
+            t137,
+            t138,
+            t139,
+            t140,
+            t141,
+            t142,
+            t143,
+            t144,
+            t145,
+            t146,
+            t147,
+            t148,
+            t149,
+            t150,
+            t151,
+            t152,
+            t153,
+            t154,
+            t155,
+            t156,
+            t157,
+            t158,
+            t159,
+            t160,
+            t161,
+            t162,
+            t163,
+            t164,
+            t165,
+            t166,
+            t167,
+            t168,
+            t169,
+            t170,
+            t171,
+            t172,
+            t173,
+            t174,
+            t175,
+            t177,
+            t178,
+            t179,
+            t180,
+            t181,
+            t182,
+            t183,
+            t184,
+            t185,
+            t186,
+            t187,
+            t188,
+            t189,
+            t190,
+            t191,
+            t192,
+            t193,
+            t194,
+            t195,
+            t196,
+            t197,
+            t198,
+            t200,
+            t201,
+            t202,
+            t203,
+            t204,
+            t205,
+            t206,
+            t207,
+            t208,
+            t209,
+            t210,
+            t211,
+            t212,
+            t213,
+            t214,
+            t215,
+            t216,
+            t217,
+            t218,
+            t219,
+            t220,
+            t221,
+            t222,
+            t223,
+            t224,
+            t225,
+            t226,
+            t227,
+            t228,
+            t229,
+            t230,
+            t231,
+            t232,
+            t233,
+            t234,
+            t235,
+            t236,
+            t237,
+            t238,
+            t239,
+            t240,
+            t243,
+            t244,
+            t246,
+            t247,
+            t248,
+            t249,
+            t250,
+            t251,
+            t252,
+            t253,
+            t254,
+            t255,
+            t256,
+            t257,
+            t258,
+            t259,
+            t260,
+            t261,
+            t262,
+            t263,
+            t264,
+            t265,
+            t266,
+            t267,
+            t268,
+            t269,
+            t270,
+            t271,
+            t272,
+            t273,
+            t274,
+            t277,
+            t278,
+            t280,
+            t281,
+            t282,
+            t283,
+            t284,
+            t285,
+            t286,
+            t287,
+            t288,
+            t289,
+            t290,
+            t291,
+            t292,
+            t293,
+            t294,
+            t295,
+            t296,
+            t297,
+            t298,
+            t299,
+            t300,
+            t301,
+            t302,
+            t303,
+            t304,
+            t305,
+            t306,
+            t307,
+            t308,
+            t310,
+            t311,
+            t312,
+            t313,
+            t314,
+            t315,
+            t316,
+            t317,
+            t318,
+            t319,
+            t320,
+            t321,
+            t322,
+            t323,
+            t324,
+            t325,
+            t326,
+            t327,
+            t328,
+            t329,
+            t330,
+            t331,
+            t332,
+            t333,
+            t334,
+            t335,
+            t336,
+            t337,
+            t338,
+            t339,
+            t340,
+            t341,
+            t342,
+            t343,
+            t344,
+            t345,
+            t346,
+            t347,
+            t348,
+            t349,
+            t350,
+            t351,
+            t352,
+            t353,
+            t354,
+            t355,
+            t356,
+            t357,
+            t358,
+            t359,
+            t360,
+            t361,
+            t362,
+            t363,
+            t364,
+            t365,
+            t366,
+            t367,
+            t368,
+            t369,
+            t370,
+            t371,
+            t372,
+            t373,
+            t374,
+            t375,
+            t376,
+            t377,
+            t378,
+            t379,
+            t380,
+            t381,
+            t382,
+            t383,
+            t384,
+            t385,
+            t386,
+            t387,
+            t388,
+            t389,
+            t390,
+            t391,
+            t392,
+            t393,
+            t394,
+            t395,
+            t396,
+            t397,
+            t398,
+            t399,
+            t400,
+            t401,
+            t402,
+            t403,
+            t404,
+            t405,
+            t406,
+            t407,
+            t408,
+            t410,
+            t411,
+            t412,
+            t413,
+            t414,
+            t415,
+            t416,
+            t417,
+            t418,
+            t419,
+            t420,
+            t421,
+            t422,
+            t423,
+            t424,
+            t425,
+            t426,
+            t427,
+            t428,
+            t429,
+            t430,
+            t431,
+            t432,
+            t433,
+            t434,
+            t435,
+            t436,
+            t437,
+            t438,
+            t439,
+            t440,
+            t441,
+            t442,
+            t443,
+            t444,
+            t445,
+            t446,
+            t447,
+            t448,
+            t449,
+            t450,
+            t451,
+            t452,
+            t453,
+            t454,
+            t455,
+            t456,
+            t457,
+            t458,
+            t459,
+            t460,
+            t461,
+            t462,
+            t463,
+            t464,
+            t465,
+            t466,
+            t467,
+            t468,
+            t469,
+            t470,
+            t471,
+            t472,
+            t473,
+            t474,
+            t475,
+            t476,
+            t477,
+            t478,
+            t479,
+            t480,
+            t481,
+            t482,
+            t483,
+            t484,
+            t485,
+            t486,
+            t487,
+            t488,
+            t489,
+            t490,
+            t491,
+            t492,
+            t493,
+            t494,
+            t495,
+            t496,
+            t498,
+            t499,
+            t500,
+            t501,
+            t502,
+            t503,
+            t504,
+            t505,
+            t506,
+            t507,
+            t508,
+            t509,
+            t510,
+            t511,
+            t512,
+            t513,
+            t514,
+            t515,
+            t516,
+            t517,
+            t518,
+            t519,
+            t520,
+            t521,
+            t522,
+            t523,
+            t524,
+            t525,
+            t526,
+            t527,
+            t528,
+            t529,
+            t530,
+            t531,
+            t532,
+            t533,
+            t534,
+            t535,
+            t536,
+            t537,
+            t538,
+            t539,
+            t541,
+            t542,
+            t543,
+            t546,
+            t547,
+            t548,
+            t549,
+            t550,
+            t551,
+            t553,
+            t554,
+            t555,
+            t556,
+            t557,
+            t558,
+            t559,
+            t560,
+            t561,
+            t562,
+            t563,
+            t564,
+            t565,
+            t566,
+            t567,
+            t568,
+            t569,
+            t570,
+            t571,
+            t572,
+            t573,
+            t574,
+            t575,
+            t576,
+            t577,
+            t578,
+            t579,
+            t580,
+            t581,
+            t583,
+            t585,
+            t586,
+            t587,
+            t589,
+            t590,
+            t591,
+            t593,
+            t594,
+            t595,
+            t596,
+            t598,
+            t599,
+            t600,
+            t601,
+            t602,
+            t603,
+            t604,
+            t605,
+            t606,
+            t607,
+            t608,
+            t609,
+            t610,
+            t611,
+            t612,
+            t613,
+            t614,
+            t615,
+            t616,
+            t617,
+            t618,
+            t619,
+            t620,
+            t621,
+            t622,
+            t623,
+            t624,
+            t625,
+            t626,
+            t627,
+            t628,
+            t629,
+            t630,
+            t631,
+            t632,
+            t633,
+            t634,
+            t636,
+            t637,
+            t639,
+            t641,
+            t642,
+            t643,
+            t645,
+            t646,
+            t647,
+            t649,
+            t650,
+            t651,
+            t652,
+            t653,
+            t654,
+            t655,
+            t656,
+            t657,
+            t658,
+            t659,
+            t660,
+            t661,
+            t662,
+            t663,
+            t664,
+            t665,
+            t666,
+            t667,
+            t668,
+            t669,
+            t670,
+            t671,
+            t672,
+            t673,
+            t674,
+            t675,
+            t676,
+            t677,
+            t678,
+            t679,
+            t680,
+            t681,
+            t682,
+            t683,
+            t684,
+            t685,
+            t686,
+            t687,
+            t688,
+            t689,
+            t690,
+            t691,
+            t692,
+            t693,
+            t694,
+            t695,
+            t696,
+            t697,
+            t698,
+            t699,
+            t700,
+            t701,
+            t702,
+            t703,
+            t704,
+            t705,
+            t706,
+            t707,
+            t708,
+            t709,
+            t710,
+            t711,
+            t712,
+            t713,
+            t714,
+            t715,
+            t716,
+            t717,
+            t718,
+            t719,
+            t720,
+            t721,
+            t722,
+            t723,
+            t724,
+            t725,
+            t726,
+            t727,
+            t728,
+            t729,
+            t730,
+            t731,
+            t732,
+            t733,
+            t734,
+            t735,
+            t736,
+            t737,
+            t738,
+            t739,
+            t740,
+            t741,
+            t742,
+            t743,
+            t744,
+            t745,
+            t746,
+            t747,
+            t748,
+            t749,
+            t750,
+            t751,
+            t752,
+            t753,
+            t754,
+            t755,
+            t756,
+            t757,
+            t758,
+            t759,
+            t760,
+            t761,
+            t762,
+            t763,
+            t764,
+            t765,
+            t766,
+            t767,
+            t768,
+            t769,
+            t770,
+            t771,
+            t772,
+            t773,
+            t774,
+            t775,
+            t776,
+            t777,
+            t778,
+            t779,
+            t780,
+            t781,
+            t782,
+            t783,
+            t784,
+            t785,
+            t786,
+            t787,
+            t788,
+            t789,
+            t790,
+            t791,
+            t792,
+            t793,
+            t794,
+            t795,
+            t796,
+            t797,
+            t798,
+            t799,
+            t800,
+            t801,
+            t802,
+            t803,
+            t804,
+            t805,
+            t806,
+            t807,
+            t808,
+            t809,
+            t810,
+            t811,
+            t812,
+            t813,
+            t814,
+            t815,
+            t816,
+            t817,
+            t818,
+            t819,
+            t820,
+            t821,
+            t822,
+            t823,
+            t824,
+            t825,
+            t826,
+            t827,
+            t828,
+            t829,
+            t830,
+            t831,
+            t832,
+            t833,
+            t834,
+            t835,
+            t836,
+            t837,
+            t838,
+            t839,
+            t840,
+            t841,
+            t842,
+            t843,
+            t844,
+            t845,
+            t846,
+            t847,
+            t848,
+            t849,
+            t850,
+            t851,
+            t852,
+            t853,
+            t854,
+            t855,
+            t856,
+            t857,
+            t858,
+            t859,
+            t860,
+            t861,
+            t862,
+            t863,
+            t864,
+            t865,
+        );
+        t5 = s1 * s0;
+        t6 = c2 * t5;
+        t9 = s2 * c0;
+        t10 = t6 + t9;
+        t11 = k.k1 * t10;
+        t13 = t5 * s2;
+        t14 = c2 * c0;
+        t15 = t14 - t13;
+        t16 = k.k0 * t15;
+        t17 = t11 - t16;
+        t18 = k.k1 * t17;
+        t21 = s0 * c1;
+        t22 = s3 * t21;
+        t24 = t10 * k.k0;
+        t25 = k.k1 * t15;
+        t26 = t24 + t25;
+        t27 = c3 * t26;
+        t28 = t22 + t27;
+        t29 = k.k0 * t28;
+        t30 = t18 + t29;
+        t31 = lambda2 * t30;
+        t33 = t21 * c3;
+        t34 = s3 * t26;
+        t35 = t33 - t34;
+        t36 = lambda1 * t35;
+        t38 = k.k0 * t17;
+        t39 = k.k1 * t28;
+        t40 = t39 - t38;
+        t41 = lambda0 * t40;
+        t42 = t41 - t36;
+        t43 = t31 + t42;
+        t47 = s1 * u0;
+        t48 = u2 + t47;
+        t49 = s3 * t48;
+        t50 = c1 * u0;
+        t51 = c2 * t50;
+        t53 = s2 * u1;
+        t54 = t51 + t53;
+        t55 = k.k0 * t54;
+        t56 = s2 * t50;
+        t57 = c2 * u1;
+        t58 = t57 - t56;
+        t59 = k.k1 * t58;
+        t60 = t55 + t59;
+        t61 = c3 * t60;
+        t62 = t61 - t49;
+        t64 = t62 * u3;
+        t66 = t50 * u1;
+        t68 = s1 * a0;
+        t69 = t66 + t68;
+        t70 = a2 + t69;
+        t71 = c3 * t70;
+        t72 = u2 * t58;
+        t73 = t47 * u1;
+        t74 = c1 * a0;
+        t75 = t74 - t73;
+        t76 = c2 * t75;
+        t78 = s2 * a1;
+        t79 = t76 + t78;
+        t80 = t72 + t79;
+        t81 = k.k0 * t80;
+        t82 = u2 * t54;
+        t83 = s2 * t75;
+        t84 = c2 * a1;
+        t85 = t84 - t83;
+        t86 = t85 - t82;
+        t87 = k.k1 * t86;
+        t88 = t81 + t87;
+        t89 = s3 * t88;
+        t90 = t71 + t89;
+        t91 = t64 + t90;
+        t93 = t91 * k.k2;
+        t95 = t70 * k.k4;
+        t97 = t47 * k.k3;
+        t98 = t47 * t97;
+        t99 = u1 * k.k3;
+        t100 = u1 * t99;
+        t101 = t98 + t100;
+        t102 = c0 * u0;
+        t103 = k.k3 * t102;
+        t105 = t103 * u4;
+        t106 = s0 * k.k3;
+        t108 = t106 * a4;
+        t109 = t105 + t108;
+        t110 = c0 * t109;
+        t111 = c0 * k.k3;
+        t112 = a4 * t111;
+        t113 = s0 * u0;
+        t114 = k.k3 * t113;
+        t115 = u4 * t114;
+        t116 = t112 - t115;
+        t117 = s0 * t116;
+        t118 = t110 - t117;
+        t119 = s1 * t118;
+        t120 = t101 + t119;
+        t121 = c2 * t120;
+        t122 = t69 * k.k3;
+        t123 = s0 * t109;
+        t124 = c0 * t116;
+        t125 = t123 + t124;
+        t126 = t122 + t125;
+        t127 = t50 * t99;
+        t128 = t126 + t127;
+        t129 = s2 * t128;
+        t130 = t129 - t121;
+        t131 = t130 - t95;
+        t132 = t48 * k.k3;
+        t133 = t48 * t132;
+        t134 = t58 * k.k3;
+        t135 = t54 * k.k4;
+        t136 = t134 + t135;
+        t137 = t58 * t136;
+        t138 = t133 + t137;
+        t139 = t131 + t138;
+        t140 = k.k1 * t139;
+        t141 = t70 * k.k3;
+        t142 = s2 * t120;
+        t143 = c2 * t128;
+        t144 = t142 + t143;
+        t145 = t144 - t141;
+        t146 = t54 * t136;
+        t147 = t48 * k.k4;
+        t148 = t48 * t147;
+        t149 = t146 + t148;
+        t150 = t145 - t149;
+        t151 = k.k0 * t150;
+        t152 = t140 - t151;
+        t153 = k.k1 * t152;
+        t154 = t86 * k.k3;
+        t155 = t80 * k.k4;
+        t156 = t154 + t155;
+        t157 = a1 * k.k3;
+        t158 = c1 * t118;
+        t159 = t158 - t157;
+        t160 = t50 * t97;
+        t161 = t159 + t160;
+        t162 = t156 + t161;
+        t163 = t58 * t147;
+        t164 = t54 * t132;
+        t165 = t163 - t164;
+        t166 = t162 + t165;
+        t167 = s3 * t166;
+        t168 = k.k0 * t139;
+        t169 = k.k1 * t150;
+        t170 = t168 + t169;
+        t171 = c3 * t170;
+        t172 = t171 - t167;
+        t173 = k.k0 * t172;
+        t174 = t153 + t173;
+        t175 = t93 + t174;
+        t177 = c3 * t48;
+        t178 = s3 * t60;
+        t179 = t177 + t178;
+        t180 = k.k6 * t179;
+        t181 = t179 * t180;
+        t182 = k.k1 * t54;
+        t183 = k.k0 * t58;
+        t184 = t182 - t183;
+        t185 = u3 - t184;
+        t186 = k.k0 * t185;
+        t187 = k.k1 * t62;
+        t188 = t186 + t187;
+        t189 = k.k6 * t188;
+        t190 = k.k1 * t185;
+        t191 = k.k0 * t62;
+        t192 = t191 - t190;
+        t193 = k.k2 * t192;
+        t194 = t189 + t193;
+        t195 = t188 * t194;
+        t196 = t181 + t195;
+        t197 = t175 - t196;
+        t198 = t30 * t197;
+        t200 = k.k1 * t80;
+        t201 = k.k0 * t86;
+        t202 = t200 - t201;
+        t203 = a3 - t202;
+        t204 = k.k0 * t203;
+        t205 = u3 * t179;
+        t206 = s3 * t70;
+        t207 = c3 * t88;
+        t208 = t207 - t206;
+        t209 = t208 - t205;
+        t210 = k.k1 * t209;
+        t211 = t204 + t210;
+        t212 = k.k6 * t211;
+        t213 = k.k1 * t203;
+        t214 = k.k0 * t209;
+        t215 = t214 - t213;
+        t216 = k.k2 * t215;
+        t217 = t212 + t216;
+        t218 = c3 * t166;
+        t219 = s3 * t170;
+        t220 = t218 + t219;
+        t221 = t220 - t217;
+        t222 = k.k2 * t179;
+        t223 = t188 * t222;
+        t224 = t180 * t192;
+        t225 = t224 - t223;
+        t226 = t221 + t225;
+        t227 = t35 * t226;
+        t228 = t91 * k.k6;
+        t229 = k.k0 * t152;
+        t230 = k.k1 * t172;
+        t231 = t230 - t229;
+        t232 = t228 + t231;
+        t233 = t192 * t194;
+        t234 = t179 * t222;
+        t235 = t233 + t234;
+        t236 = t232 + t235;
+        t237 = t40 * t236;
+        t238 = t237 - t227;
+        t239 = t198 + t238;
+        t240 = k.k5 * t239;
+        t243 = t91 * k.k7;
+        t244 = t174 + t243;
+        t246 = t179 * k.k9;
+        t247 = t179 * t246;
+        t248 = t188 * k.k9;
+        t249 = t192 * k.k7;
+        t250 = t248 - t249;
+        t251 = t188 * t250;
+        t252 = t247 + t251;
+        t253 = t244 + t252;
+        t254 = t30 * t253;
+        t255 = t211 * k.k9;
+        t256 = t215 * k.k7;
+        t257 = t255 - t256;
+        t258 = t220 + t257;
+        t259 = t179 * k.k7;
+        t260 = t188 * t259;
+        t261 = t192 * t246;
+        t262 = t260 + t261;
+        t263 = t258 - t262;
+        t264 = t35 * t263;
+        t265 = t91 * k.k9;
+        t266 = t231 - t265;
+        t267 = t192 * t250;
+        t268 = t179 * t259;
+        t269 = t267 - t268;
+        t270 = t266 - t269;
+        t271 = t40 * t270;
+        t272 = t271 - t264;
+        t273 = t254 + t272;
+        t274 = k.k8 * t273;
+        t277 = t70 * k.k10;
+        t278 = t130 - t277;
+        t280 = t48 * k.k12;
+        t281 = t48 * t280;
+        t282 = t58 * k.k12;
+        t283 = t54 * k.k10;
+        t284 = t282 + t283;
+        t285 = t58 * t284;
+        t286 = t281 + t285;
+        t287 = t278 + t286;
+        t288 = t10 * t287;
+        t289 = t86 * k.k12;
+        t290 = t80 * k.k10;
+        t291 = t289 + t290;
+        t292 = t161 + t291;
+        t293 = t48 * k.k10;
+        t294 = t58 * t293;
+        t295 = t54 * t280;
+        t296 = t294 - t295;
+        t297 = t292 + t296;
+        t298 = t21 * t297;
+        t299 = t70 * k.k12;
+        t300 = t144 - t299;
+        t301 = t54 * t284;
+        t302 = t48 * t293;
+        t303 = t301 + t302;
+        t304 = t300 - t303;
+        t305 = t15 * t304;
+        t306 = t305 - t298;
+        t307 = t288 + t306;
+        t308 = k.k11 * t307;
+        t310 = t5 * t120;
+        t311 = t21 * t161;
+        t312 = c0 * t128;
+        t313 = t312 - t311;
+        t314 = t313 - t310;
+        t315 = k.k15 * t314;
+        t316 = t308 + t315;
+        t317 = t274 + t316;
+        t318 = t240 + t317;
+        t319 = t318 - t43;
+        t320 = s1 * c0;
+        t321 = c2 * t320;
+        t322 = s0 * s2;
+        t323 = t322 - t321;
+        t324 = k.k1 * t323;
+        t325 = s2 * t320;
+        t326 = c2 * s0;
+        t327 = t325 + t326;
+        t328 = k.k0 * t327;
+        t329 = t324 - t328;
+        t330 = k.k1 * t329;
+        t331 = c0 * c1;
+        t332 = s3 * t331;
+        t333 = k.k0 * t323;
+        t334 = k.k1 * t327;
+        t335 = t333 + t334;
+        t336 = c3 * t335;
+        t337 = t336 - t332;
+        t338 = k.k0 * t337;
+        t339 = t330 + t338;
+        t340 = lambda2 * t339;
+        t341 = c3 * t331;
+        t342 = s3 * t335;
+        t343 = t341 + t342;
+        t344 = lambda1 * t343;
+        t345 = k.k0 * t329;
+        t346 = k.k1 * t337;
+        t347 = t346 - t345;
+        t348 = lambda0 * t347;
+        t349 = t344 + t348;
+        t350 = t340 + t349;
+        t351 = t197 * t339;
+        t352 = t226 * t343;
+        t353 = t236 * t347;
+        t354 = t352 + t353;
+        t355 = t351 + t354;
+        t356 = k.k5 * t355;
+        t357 = t253 * t339;
+        t358 = t263 * t343;
+        t359 = t270 * t347;
+        t360 = t358 + t359;
+        t361 = t357 + t360;
+        t362 = k.k8 * t361;
+        t363 = t287 * t323;
+        t364 = t297 * t331;
+        t365 = t304 * t327;
+        t366 = t364 + t365;
+        t367 = t363 + t366;
+        t368 = k.k11 * t367;
+        t369 = t120 * t320;
+        t370 = t161 * t331;
+        t371 = s0 * t128;
+        t372 = t370 + t371;
+        t373 = t369 + t372;
+        t374 = k.k15 * t373;
+        t375 = t368 + t374;
+        t376 = t362 + t375;
+        t377 = t356 + t376;
+        t378 = t377 - t350;
+        t379 = c2 * c1;
+        t380 = k.k1 * t379;
+        t381 = s2 * c1;
+        t382 = k.k0 * t381;
+        t383 = t380 + t382;
+        t384 = k.k1 * t383;
+        t385 = s1 * s3;
+        t386 = k.k0 * t379;
+        t387 = k.k1 * t381;
+        t388 = t386 - t387;
+        t389 = c3 * t388;
+        t390 = t389 - t385;
+        t391 = k.k0 * t390;
+        t392 = t384 + t391;
+        t393 = lambda2 * t392;
+        t394 = s1 * c3;
+        t395 = s3 * t388;
+        t396 = t394 + t395;
+        t397 = lambda1 * t396;
+        t398 = k.k0 * t383;
+        t399 = k.k1 * t390;
+        t400 = t399 - t398;
+        t401 = lambda0 * t400;
+        t402 = t397 + t401;
+        t403 = t393 + t402;
+        t404 = t197 * t392;
+        t405 = t226 * t396;
+        t406 = t236 * t400;
+        t407 = t405 + t406;
+        t408 = t404 + t407;
+        t410 = t408 + k.k47;
+        t411 = k.k5 * t410;
+        t412 = t253 * t392;
+        t413 = t263 * t396;
+        t414 = t270 * t400;
+        t415 = t413 + t414;
+        t416 = t412 + t415;
+        t417 = k.k47 + t416;
+        t418 = k.k8 * t417;
+        t419 = t287 * t379;
+        t420 = s1 * t297;
+        t421 = t304 * t381;
+        t422 = t420 - t421;
+        t423 = t419 + t422;
+        t424 = k.k47 + t423;
+        t425 = k.k11 * t424;
+        t426 = c1 * t120;
+        t427 = s1 * t161;
+        t428 = t427 - t426;
+        t429 = k.k47 + t428;
+        t430 = k.k15 * t429;
+        t431 = t425 + t430;
+        t432 = t418 + t431;
+        t433 = t411 + t432;
+        t434 = t433 - t403;
+        t435 = t362 + t368;
+        t436 = t356 + t435;
+        t437 = t436 - t350;
+        t438 = s0 * t437;
+        t439 = t274 + t308;
+        t440 = t240 + t439;
+        t441 = t440 - t43;
+        t442 = c0 * t441;
+        t443 = t438 + t442;
+        t444 = t418 + t425;
+        t445 = t411 + t444;
+        t446 = t445 - t403;
+        t447 = s1 * t446;
+        t448 = t331 * t437;
+        t449 = t21 * t441;
+        t450 = t448 - t449;
+        t451 = t447 + t450;
+        t452 = c1 * t446;
+        t453 = t320 * t437;
+        t454 = t5 * t441;
+        t455 = t454 - t453;
+        t456 = t452 + t455;
+        t457 = t411 + t418;
+        t458 = t457 - t403;
+        t459 = t388 * t458;
+        t460 = t356 + t362;
+        t461 = t460 - t350;
+        t462 = t335 * t461;
+        t463 = t240 + t274;
+        t464 = t463 - t43;
+        t465 = t26 * t464;
+        t466 = t462 + t465;
+        t467 = t459 + t466;
+        t468 = s1 * t458;
+        t469 = t331 * t461;
+        t470 = t21 * t464;
+        t471 = t470 - t469;
+        t472 = t471 - t468;
+        t473 = t383 * t458;
+        t474 = t329 * t461;
+        t475 = t17 * t464;
+        t476 = t474 + t475;
+        t477 = t473 + t476;
+        t478 = t411 - t403;
+        t479 = t400 * t478;
+        t480 = t356 - t350;
+        t481 = t347 * t480;
+        t482 = t240 - t43;
+        t483 = t40 * t482;
+        t484 = t481 + t483;
+        t485 = t479 + t484;
+        t486 = t396 * t478;
+        t487 = t343 * t480;
+        t488 = t35 * t482;
+        t489 = t487 - t488;
+        t490 = t486 + t489;
+        t491 = t392 * t478;
+        t492 = t339 * t480;
+        t493 = t30 * t482;
+        t494 = t492 + t493;
+        t495 = t491 + t494;
+        t496 = t396 * t396;
+        t498 = 1f64 - t496;
+        t499 = crate::constrained::root(t498)?;
+        t500 = crate::constrained::inv(t499)?;
+        t501 = k.k6 * t392;
+        t502 = t500 * t501;
+        t503 = t30 * t502;
+        t504 = k.k6 * t400;
+        t505 = t500 * t504;
+        t506 = t40 * t505;
+        t507 = t503 + t506;
+        t508 = t10 * k.k3;
+        t509 = t15 * k.k4;
+        t510 = t509 - t508;
+        t511 = t5 * k.k3;
+        t512 = t510 + t511;
+        t513 = t30 * k.k6;
+        t514 = t40 * k.k2;
+        t515 = t513 - t514;
+        t516 = t512 + t515;
+        t517 = t516 - t507;
+        t518 = t517 - t511;
+        t519 = t403 * t518;
+        t520 = c1 * k.k3;
+        t521 = t392 * t502;
+        t522 = t400 * t505;
+        t523 = t521 + t522;
+        t524 = k.k2 * t400;
+        t525 = t501 - t524;
+        t526 = k.k3 * t379;
+        t527 = k.k4 * t381;
+        t528 = t526 + t527;
+        t529 = t520 - t528;
+        t530 = t525 + t529;
+        t531 = t530 - t523;
+        t532 = t531 - t520;
+        t533 = t43 * t532;
+        t534 = t533 - t519;
+        t535 = t516 - t511;
+        t536 = t411 * t535;
+        t537 = t530 - t520;
+        t538 = t240 * t537;
+        t539 = t538 - t536;
+        t541 = t215 * k.k24;
+        t542 = t188 * k.k24;
+        t543 = t179 * t542;
+        t546 = t179 + u5;
+        t547 = k.k25 * t546;
+        t548 = t188 * t547;
+        t549 = t548 - t543;
+        t550 = t541 + t549;
+        t551 = t339 * t550;
+        t553 = t91 + a5;
+        t554 = k.k25 * t553;
+        t555 = t192 * k.k24;
+        t556 = t188 * t555;
+        t557 = t192 * t542;
+        t558 = t557 - t556;
+        t559 = t554 + t558;
+        t560 = t343 * t559;
+        t561 = t211 * k.k24;
+        t562 = t192 * t547;
+        t563 = t179 * t555;
+        t564 = t563 - t562;
+        t565 = t561 + t564;
+        t566 = t347 * t565;
+        t567 = t560 + t566;
+        t568 = t551 + t567;
+        t569 = t30 * k.k9;
+        t570 = t40 * k.k7;
+        t571 = t569 + t570;
+        t572 = t512 - t571;
+        t573 = t572 - t511;
+        t574 = t418 * t573;
+        t575 = k.k9 * t392;
+        t576 = k.k7 * t400;
+        t577 = t575 + t576;
+        t578 = t529 - t577;
+        t579 = t578 - t520;
+        t580 = t274 * t579;
+        t581 = t580 - t574;
+        t583 = t215 * k.k20;
+        t585 = t211 * k.k21;
+        t586 = t583 - t585;
+        t587 = t192 * k.k21;
+        t589 = t188 * k.k23;
+        t590 = t589 - t587;
+        t591 = t179 * t590;
+        t593 = t179 * k.k22;
+        t594 = t188 * t593;
+        t595 = t594 - t591;
+        t596 = t586 + t595;
+        t598 = k.k1 * tau1;
+        t599 = t596 + t598;
+        t600 = t339 * t599;
+        t601 = t91 * k.k22;
+        t602 = t192 * k.k20;
+        t603 = t188 * k.k21;
+        t604 = t602 - t603;
+        t605 = t188 * t604;
+        t606 = t192 * t590;
+        t607 = t606 - t605;
+        t608 = t601 + t607;
+        t609 = t343 * t608;
+        t610 = t215 * k.k21;
+        t611 = t211 * k.k23;
+        t612 = t611 - t610;
+        t613 = t192 * t593;
+        t614 = t179 * t604;
+        t615 = t614 - t613;
+        t616 = t612 + t615;
+        t617 = k.k0 * tau1;
+        t618 = t616 - t617;
+        t619 = t347 * t618;
+        t620 = t609 + t619;
+        t621 = t600 + t620;
+        t622 = t10 * k.k12;
+        t623 = t15 * k.k10;
+        t624 = t623 - t622;
+        t625 = t511 + t624;
+        t626 = t625 - t511;
+        t627 = t425 * t626;
+        t628 = k.k12 * t379;
+        t629 = k.k10 * t381;
+        t630 = t628 + t629;
+        t631 = t520 - t630;
+        t632 = t631 - t520;
+        t633 = t308 * t632;
+        t634 = t633 - t627;
+        t636 = s2 * tau0;
+        t637 = t598 + t636;
+        t639 = t80 * k.k16;
+        t641 = t86 * k.k17;
+        t642 = t639 - t641;
+        t643 = t54 * k.k17;
+        t645 = t58 * k.k19;
+        t646 = t645 - t643;
+        t647 = t48 * t646;
+        t649 = t48 * k.k18;
+        t650 = t58 * t649;
+        t651 = t650 - t647;
+        t652 = t642 + t651;
+        t653 = t652 - t637;
+        t654 = t323 * t653;
+        t655 = t70 * k.k18;
+        t656 = t54 * k.k16;
+        t657 = t58 * k.k17;
+        t658 = t656 - t657;
+        t659 = t58 * t658;
+        t660 = t54 * t646;
+        t661 = t660 - t659;
+        t662 = t655 + t661;
+        t663 = t331 * t662;
+        t664 = c2 * tau0;
+        t665 = t664 - t617;
+        t666 = t80 * k.k17;
+        t667 = t86 * k.k19;
+        t668 = t667 - t666;
+        t669 = t54 * t649;
+        t670 = t48 * t658;
+        t671 = t670 - t669;
+        t672 = t668 + t671;
+        t673 = t672 - t665;
+        t674 = t327 * t673;
+        t675 = t663 + t674;
+        t676 = t654 + t675;
+        t677 = t634 + t676;
+        t678 = t621 + t677;
+        t679 = t581 + t678;
+        t680 = t568 + t679;
+        t681 = t539 + t680;
+        t682 = t681 - t534;
+        t683 = s0 * t682;
+        t684 = t350 * t532;
+        t685 = k.k3 * t323;
+        t686 = k.k4 * t327;
+        t687 = t686 - t685;
+        t688 = k.k3 * t320;
+        t689 = t687 - t688;
+        t690 = k.k6 * t339;
+        t691 = k.k2 * t347;
+        t692 = t690 - t691;
+        t693 = t689 + t692;
+        t694 = t339 * t502;
+        t695 = t347 * t505;
+        t696 = t694 + t695;
+        t697 = t693 - t696;
+        t698 = t688 + t697;
+        t699 = t403 * t698;
+        t700 = t699 - t684;
+        t701 = t356 * t537;
+        t702 = t688 + t693;
+        t703 = t411 * t702;
+        t704 = t703 - t701;
+        t705 = t30 * t550;
+        t706 = t35 * t559;
+        t707 = t40 * t565;
+        t708 = t707 - t706;
+        t709 = t705 + t708;
+        t710 = t362 * t579;
+        t711 = k.k9 * t339;
+        t712 = k.k7 * t347;
+        t713 = t711 + t712;
+        t714 = t689 - t713;
+        t715 = t688 + t714;
+        t716 = t418 * t715;
+        t717 = t716 - t710;
+        t718 = t30 * t599;
+        t719 = t35 * t608;
+        t720 = t40 * t618;
+        t721 = t720 - t719;
+        t722 = t718 + t721;
+        t723 = t368 * t632;
+        t724 = k.k12 * t323;
+        t725 = k.k10 * t327;
+        t726 = t725 - t724;
+        t727 = t726 - t688;
+        t728 = t688 + t727;
+        t729 = t425 * t728;
+        t730 = t729 - t723;
+        t731 = t10 * t653;
+        t732 = t21 * t662;
+        t733 = t15 * t673;
+        t734 = t733 - t732;
+        t735 = t731 + t734;
+        t736 = t730 + t735;
+        t737 = t722 + t736;
+        t738 = t717 + t737;
+        t739 = t709 + t738;
+        t740 = t704 + t739;
+        t741 = t740 - t700;
+        t742 = c0 * t741;
+        t743 = t683 + t742;
+        t744 = t43 * t698;
+        t745 = t350 * t518;
+        t746 = t745 - t744;
+        t747 = t240 * t702;
+        t748 = t356 * t535;
+        t749 = t748 - t747;
+        t750 = t392 * t550;
+        t751 = t396 * t559;
+        t752 = t400 * t565;
+        t753 = t751 + t752;
+        t754 = t750 + t753;
+        t755 = t274 * t715;
+        t756 = t362 * t573;
+        t757 = t756 - t755;
+        t758 = t392 * t599;
+        t759 = t396 * t608;
+        t760 = t400 * t618;
+        t761 = t759 + t760;
+        t762 = t758 + t761;
+        t763 = t308 * t728;
+        t764 = t368 * t626;
+        t765 = t764 - t763;
+        t766 = t379 * t653;
+        t767 = s1 * t662;
+        t768 = t381 * t673;
+        t769 = t767 - t768;
+        t770 = t766 + t769;
+        t771 = t765 + t770;
+        t772 = t762 + t771;
+        t773 = t757 + t772;
+        t774 = t754 + t773;
+        t775 = t749 + t774;
+        t776 = t775 - t746;
+        t777 = c1 * t776;
+        t778 = t320 * t682;
+        t779 = t5 * t741;
+        t780 = t779 - t778;
+        t781 = t777 + t780;
+        t782 = t697 - t689;
+        t783 = t43 * t782;
+        t784 = t517 - t512;
+        t785 = t350 * t784;
+        t786 = t785 - t783;
+        t787 = t693 - t689;
+        t788 = t240 * t787;
+        t789 = t516 - t512;
+        t790 = t356 * t789;
+        t791 = t790 - t788;
+        t792 = t714 - t689;
+        t793 = t274 * t792;
+        t794 = t572 - t512;
+        t795 = t362 * t794;
+        t796 = t795 - t793;
+        t797 = t762 + t796;
+        t798 = t754 + t797;
+        t799 = t791 + t798;
+        t800 = t799 - t786;
+        t801 = t388 * t800;
+        t802 = t403 * t784;
+        t803 = t531 - t529;
+        t804 = t43 * t803;
+        t805 = t804 - t802;
+        t806 = t411 * t789;
+        t807 = t530 - t529;
+        t808 = t240 * t807;
+        t809 = t808 - t806;
+        t810 = t418 * t794;
+        t811 = t578 - t529;
+        t812 = t274 * t811;
+        t813 = t812 - t810;
+        t814 = t621 + t813;
+        t815 = t568 + t814;
+        t816 = t809 + t815;
+        t817 = t816 - t805;
+        t818 = t335 * t817;
+        t819 = t350 * t803;
+        t820 = t403 * t782;
+        t821 = t820 - t819;
+        t822 = t356 * t807;
+        t823 = t411 * t787;
+        t824 = t823 - t822;
+        t825 = t362 * t811;
+        t826 = t418 * t792;
+        t827 = t826 - t825;
+        t828 = t722 + t827;
+        t829 = t709 + t828;
+        t830 = t824 + t829;
+        t831 = t830 - t821;
+        t832 = t26 * t831;
+        t833 = t818 + t832;
+        t834 = t801 + t833;
+        t835 = s1 * t800;
+        t836 = t331 * t817;
+        t837 = t21 * t831;
+        t838 = t837 - t836;
+        t839 = t838 - t835;
+        t840 = t697 - t693;
+        t841 = t43 * t840;
+        t842 = t517 - t516;
+        t843 = t350 * t842;
+        t844 = t843 - t841;
+        t845 = t754 - t844;
+        t846 = t400 * t845;
+        t847 = t403 * t842;
+        t848 = t531 - t530;
+        t849 = t43 * t848;
+        t850 = t849 - t847;
+        t851 = t568 - t850;
+        t852 = t347 * t851;
+        t853 = t350 * t848;
+        t854 = t403 * t840;
+        t855 = t854 - t853;
+        t856 = t709 - t855;
+        t857 = t40 * t856;
+        t858 = t852 + t857;
+        t859 = t846 + t858;
+        t860 = t392 * t845;
+        t861 = t339 * t851;
+        t862 = t30 * t856;
+        t863 = t861 + t862;
+        t864 = t860 + t863;
+        t865 = -t477;
+        Ok([
+            t319,
+            t378,
+            t434,
+            t443,
+            t451,
+            t456,
+            t467,
+            t472,
+            t865,
+            t485,
+            t490,
+            t495,
+            t743,
+            t781,
+            t834,
+            t839,
+            t859,
+            t864,
+        ])
+    }
 }
 impl crate::Dynamics<DOF, INPUTS> for Model {
     const NAME: &'static str = "whipple";
@@ -25212,8 +26904,20 @@ impl crate::Dynamics<DOF, INPUTS> for Model {
         udot: &[f64; DOF],
         tau: &[f64; INPUTS],
         out: &mut [f64],
-    ) {
-        let _ = (q, u, udot, tau, out);
+    ) -> Result<(), Error> {
+        let (mass, rhs, a, _) = Model::constrained_terms(self, q, u, tau)?;
+        let mut rows = [[0.0; DOF]; crate::constrained::MAX];
+        rows[..3usize].copy_from_slice(&a);
+        let l = crate::constrained::multipliers(&mass, &rhs, &rows, 3usize, udot)?;
+        let mut lambda = [0.0; 3usize];
+        lambda.copy_from_slice(&l[..3usize]);
+        for (o, v) in out
+            .iter_mut()
+            .zip(Model::reactions(self, q, u, udot, tau, &lambda)?)
+        {
+            *o = v;
+        }
+        Ok(())
     }
     fn contact_force(
         &self,
@@ -25222,8 +26926,9 @@ impl crate::Dynamics<DOF, INPUTS> for Model {
         udot: &[f64; DOF],
         tau: &[f64; INPUTS],
     ) -> Option<[f64; 3]> {
-        let _ = (q, u, udot, tau);
-        None
+        let mut r = [0.0; REACTIONS.len()];
+        crate::Dynamics::reactions(self, q, u, udot, tau, &mut r).ok()?;
+        Some([r[0usize], r[1usize], r[2usize]])
     }
     const DEPENDENT: &'static [usize] = &Model::DEPENDENT;
     const DEPENDENT_SPEEDS: &'static [usize] = &Model::DEPENDENT_SPEEDS;
@@ -25290,7 +26995,7 @@ impl crate::Dynamics<DOF, INPUTS> for Model {
 /// functions as the f64 [`Model`], with the parameter-only constants
 /// computed in f64 at [`Model::new`] and rounded once.
 pub mod f32 {
-    use super::{Params, DOF, INPUTS};
+    use super::{Params, DOF, INPUTS, REACTIONS};
     use crate::Error;
     #[derive(Clone, Copy, Debug, PartialEq)]
     struct Constants {
@@ -34224,6 +35929,1679 @@ pub mod f32 {
             let t6 = k.k3 * s0;
             let t7 = u4 * t6;
             [t4, t7]
+        }
+        /// The reaction forces and moments of [`super::Model::reactions`].
+        #[inline]
+        pub fn reactions(
+            &self,
+            q: &[f32; DOF],
+            u: &[f32; DOF],
+            udot: &[f32; DOF],
+            tau: &[f32; INPUTS],
+            lambda: &[f32; 3usize],
+        ) -> Result<[f32; REACTIONS.len()], Error> {
+            let k = &self.k;
+            let [q0, q1, q2, q3, _, _] = *q;
+            let ((s0, c0), (s1, c1)) = crate::trig::sin_cos2_f32(q0, q1);
+            let ((s2, c2), (s3, c3)) = crate::trig::sin_cos2_f32(q2, q3);
+            let [u0, u1, u2, u3, u4, u5] = *u;
+            let [a0, a1, a2, a3, a4, a5] = *udot;
+            let [tau0, tau1] = *tau;
+            let lambda0 = lambda[0usize];
+            let lambda1 = lambda[1usize];
+            let lambda2 = lambda[2usize];
+            let (
+                t5,
+                t6,
+                t9,
+                t10,
+                t11,
+                t13,
+                t14,
+                t15,
+                t16,
+                t17,
+                t18,
+                t21,
+                t22,
+                t24,
+                t25,
+                t26,
+                t27,
+                t28,
+                t29,
+                t30,
+                t31,
+                t33,
+                t34,
+                t35,
+                t36,
+                t38,
+                t39,
+                t40,
+                t41,
+                t42,
+                t43,
+                t47,
+                t48,
+                t49,
+                t50,
+                t51,
+                t53,
+                t54,
+                t55,
+                t56,
+                t57,
+                t58,
+                t59,
+                t60,
+                t61,
+                t62,
+                t64,
+                t66,
+                t68,
+                t69,
+                t70,
+                t71,
+                t72,
+                t73,
+                t74,
+                t75,
+                t76,
+                t78,
+                t79,
+                t80,
+                t81,
+                t82,
+                t83,
+                t84,
+                t85,
+                t86,
+                t87,
+                t88,
+                t89,
+                t90,
+                t91,
+                t93,
+                t95,
+                t97,
+                t98,
+                t99,
+                t100,
+                t101,
+                t102,
+                t103,
+                t105,
+                t106,
+                t108,
+                t109,
+                t110,
+                t111,
+                t112,
+                t113,
+                t114,
+                t115,
+                t116,
+                t117,
+                t118,
+                t119,
+                t120,
+                t121,
+                t122,
+                t123,
+                t124,
+                t125,
+                t126,
+                t127,
+                t128,
+                t129,
+                t130,
+                t131,
+                t132,
+                t133,
+                t134,
+                t135,
+                t136,
+                t137,
+                t138,
+                t139,
+                t140,
+                t141,
+                t142,
+                t143,
+                t144,
+                t145,
+                t146,
+                t147,
+                t148,
+                t149,
+                t150,
+                t151,
+                t152,
+                t153,
+                t154,
+                t155,
+                t156,
+                t157,
+                t158,
+                t159,
+                t160,
+                t161,
+                t162,
+                t163,
+                t164,
+                t165,
+                t166,
+                t167,
+                t168,
+                t169,
+                t170,
+                t171,
+                t172,
+                t173,
+                t174,
+                t175,
+                t177,
+                t178,
+                t179,
+                t180,
+                t181,
+                t182,
+                t183,
+                t184,
+                t185,
+                t186,
+                t187,
+                t188,
+                t189,
+                t190,
+                t191,
+                t192,
+                t193,
+                t194,
+                t195,
+                t196,
+                t197,
+                t198,
+                t200,
+                t201,
+                t202,
+                t203,
+                t204,
+                t205,
+                t206,
+                t207,
+                t208,
+                t209,
+                t210,
+                t211,
+                t212,
+                t213,
+                t214,
+                t215,
+                t216,
+                t217,
+                t218,
+                t219,
+                t220,
+                t221,
+                t222,
+                t223,
+                t224,
+                t225,
+                t226,
+                t227,
+                t228,
+                t229,
+                t230,
+                t231,
+                t232,
+                t233,
+                t234,
+                t235,
+                t236,
+                t237,
+                t238,
+                t239,
+                t240,
+                t243,
+                t244,
+                t246,
+                t247,
+                t248,
+                t249,
+                t250,
+                t251,
+                t252,
+                t253,
+                t254,
+                t255,
+                t256,
+                t257,
+                t258,
+                t259,
+                t260,
+                t261,
+                t262,
+                t263,
+                t264,
+                t265,
+                t266,
+                t267,
+                t268,
+                t269,
+                t270,
+                t271,
+                t272,
+                t273,
+                t274,
+                t277,
+                t278,
+                t280,
+                t281,
+                t282,
+                t283,
+                t284,
+                t285,
+                t286,
+                t287,
+                t288,
+                t289,
+                t290,
+                t291,
+                t292,
+                t293,
+                t294,
+                t295,
+                t296,
+                t297,
+                t298,
+                t299,
+                t300,
+                t301,
+                t302,
+                t303,
+                t304,
+                t305,
+                t306,
+                t307,
+                t308,
+                t310,
+                t311,
+                t312,
+                t313,
+                t314,
+                t315,
+                t316,
+                t317,
+                t318,
+                t319,
+                t320,
+                t321,
+                t322,
+                t323,
+                t324,
+                t325,
+                t326,
+                t327,
+                t328,
+                t329,
+                t330,
+                t331,
+                t332,
+                t333,
+                t334,
+                t335,
+                t336,
+                t337,
+                t338,
+                t339,
+                t340,
+                t341,
+                t342,
+                t343,
+                t344,
+                t345,
+                t346,
+                t347,
+                t348,
+                t349,
+                t350,
+                t351,
+                t352,
+                t353,
+                t354,
+                t355,
+                t356,
+                t357,
+                t358,
+                t359,
+                t360,
+                t361,
+                t362,
+                t363,
+                t364,
+                t365,
+                t366,
+                t367,
+                t368,
+                t369,
+                t370,
+                t371,
+                t372,
+                t373,
+                t374,
+                t375,
+                t376,
+                t377,
+                t378,
+                t379,
+                t380,
+                t381,
+                t382,
+                t383,
+                t384,
+                t385,
+                t386,
+                t387,
+                t388,
+                t389,
+                t390,
+                t391,
+                t392,
+                t393,
+                t394,
+                t395,
+                t396,
+                t397,
+                t398,
+                t399,
+                t400,
+                t401,
+                t402,
+                t403,
+                t404,
+                t405,
+                t406,
+                t407,
+                t408,
+                t410,
+                t411,
+                t412,
+                t413,
+                t414,
+                t415,
+                t416,
+                t417,
+                t418,
+                t419,
+                t420,
+                t421,
+                t422,
+                t423,
+                t424,
+                t425,
+                t426,
+                t427,
+                t428,
+                t429,
+                t430,
+                t431,
+                t432,
+                t433,
+                t434,
+                t435,
+                t436,
+                t437,
+                t438,
+                t439,
+                t440,
+                t441,
+                t442,
+                t443,
+                t444,
+                t445,
+                t446,
+                t447,
+                t448,
+                t449,
+                t450,
+                t451,
+                t452,
+                t453,
+                t454,
+                t455,
+                t456,
+                t457,
+                t458,
+                t459,
+                t460,
+                t461,
+                t462,
+                t463,
+                t464,
+                t465,
+                t466,
+                t467,
+                t468,
+                t469,
+                t470,
+                t471,
+                t472,
+                t473,
+                t474,
+                t475,
+                t476,
+                t477,
+                t478,
+                t479,
+                t480,
+                t481,
+                t482,
+                t483,
+                t484,
+                t485,
+                t486,
+                t487,
+                t488,
+                t489,
+                t490,
+                t491,
+                t492,
+                t493,
+                t494,
+                t495,
+                t496,
+                t498,
+                t499,
+                t500,
+                t501,
+                t502,
+                t503,
+                t504,
+                t505,
+                t506,
+                t507,
+                t508,
+                t509,
+                t510,
+                t511,
+                t512,
+                t513,
+                t514,
+                t515,
+                t516,
+                t517,
+                t518,
+                t519,
+                t520,
+                t521,
+                t522,
+                t523,
+                t524,
+                t525,
+                t526,
+                t527,
+                t528,
+                t529,
+                t530,
+                t531,
+                t532,
+                t533,
+                t534,
+                t535,
+                t536,
+                t537,
+                t538,
+                t539,
+                t541,
+                t542,
+                t543,
+                t546,
+                t547,
+                t548,
+                t549,
+                t550,
+                t551,
+                t553,
+                t554,
+                t555,
+                t556,
+                t557,
+                t558,
+                t559,
+                t560,
+                t561,
+                t562,
+                t563,
+                t564,
+                t565,
+                t566,
+                t567,
+                t568,
+                t569,
+                t570,
+                t571,
+                t572,
+                t573,
+                t574,
+                t575,
+                t576,
+                t577,
+                t578,
+                t579,
+                t580,
+                t581,
+                t583,
+                t585,
+                t586,
+                t587,
+                t589,
+                t590,
+                t591,
+                t593,
+                t594,
+                t595,
+                t596,
+                t598,
+                t599,
+                t600,
+                t601,
+                t602,
+                t603,
+                t604,
+                t605,
+                t606,
+                t607,
+                t608,
+                t609,
+                t610,
+                t611,
+                t612,
+                t613,
+                t614,
+                t615,
+                t616,
+                t617,
+                t618,
+                t619,
+                t620,
+                t621,
+                t622,
+                t623,
+                t624,
+                t625,
+                t626,
+                t627,
+                t628,
+                t629,
+                t630,
+                t631,
+                t632,
+                t633,
+                t634,
+                t636,
+                t637,
+                t639,
+                t641,
+                t642,
+                t643,
+                t645,
+                t646,
+                t647,
+                t649,
+                t650,
+                t651,
+                t652,
+                t653,
+                t654,
+                t655,
+                t656,
+                t657,
+                t658,
+                t659,
+                t660,
+                t661,
+                t662,
+                t663,
+                t664,
+                t665,
+                t666,
+                t667,
+                t668,
+                t669,
+                t670,
+                t671,
+                t672,
+                t673,
+                t674,
+                t675,
+                t676,
+                t677,
+                t678,
+                t679,
+                t680,
+                t681,
+                t682,
+                t683,
+                t684,
+                t685,
+                t686,
+                t687,
+                t688,
+                t689,
+                t690,
+                t691,
+                t692,
+                t693,
+                t694,
+                t695,
+                t696,
+                t697,
+                t698,
+                t699,
+                t700,
+                t701,
+                t702,
+                t703,
+                t704,
+                t705,
+                t706,
+                t707,
+                t708,
+                t709,
+                t710,
+                t711,
+                t712,
+                t713,
+                t714,
+                t715,
+                t716,
+                t717,
+                t718,
+                t719,
+                t720,
+                t721,
+                t722,
+                t723,
+                t724,
+                t725,
+                t726,
+                t727,
+                t728,
+                t729,
+                t730,
+                t731,
+                t732,
+                t733,
+                t734,
+                t735,
+                t736,
+                t737,
+                t738,
+                t739,
+                t740,
+                t741,
+                t742,
+                t743,
+                t744,
+                t745,
+                t746,
+                t747,
+                t748,
+                t749,
+                t750,
+                t751,
+                t752,
+                t753,
+                t754,
+                t755,
+                t756,
+                t757,
+                t758,
+                t759,
+                t760,
+                t761,
+                t762,
+                t763,
+                t764,
+                t765,
+                t766,
+                t767,
+                t768,
+                t769,
+                t770,
+                t771,
+                t772,
+                t773,
+                t774,
+                t775,
+                t776,
+                t777,
+                t778,
+                t779,
+                t780,
+                t781,
+                t782,
+                t783,
+                t784,
+                t785,
+                t786,
+                t787,
+                t788,
+                t789,
+                t790,
+                t791,
+                t792,
+                t793,
+                t794,
+                t795,
+                t796,
+                t797,
+                t798,
+                t799,
+                t800,
+                t801,
+                t802,
+                t803,
+                t804,
+                t805,
+                t806,
+                t807,
+                t808,
+                t809,
+                t810,
+                t811,
+                t812,
+                t813,
+                t814,
+                t815,
+                t816,
+                t817,
+                t818,
+                t819,
+                t820,
+                t821,
+                t822,
+                t823,
+                t824,
+                t825,
+                t826,
+                t827,
+                t828,
+                t829,
+                t830,
+                t831,
+                t832,
+                t833,
+                t834,
+                t835,
+                t836,
+                t837,
+                t838,
+                t839,
+                t840,
+                t841,
+                t842,
+                t843,
+                t844,
+                t845,
+                t846,
+                t847,
+                t848,
+                t849,
+                t850,
+                t851,
+                t852,
+                t853,
+                t854,
+                t855,
+                t856,
+                t857,
+                t858,
+                t859,
+                t860,
+                t861,
+                t862,
+                t863,
+                t864,
+                t865,
+            );
+            t5 = s1 * s0;
+            t6 = c2 * t5;
+            t9 = s2 * c0;
+            t10 = t6 + t9;
+            t11 = k.k1 * t10;
+            t13 = t5 * s2;
+            t14 = c2 * c0;
+            t15 = t14 - t13;
+            t16 = k.k0 * t15;
+            t17 = t11 - t16;
+            t18 = k.k1 * t17;
+            t21 = s0 * c1;
+            t22 = s3 * t21;
+            t24 = t10 * k.k0;
+            t25 = k.k1 * t15;
+            t26 = t24 + t25;
+            t27 = c3 * t26;
+            t28 = t22 + t27;
+            t29 = k.k0 * t28;
+            t30 = t18 + t29;
+            t31 = lambda2 * t30;
+            t33 = t21 * c3;
+            t34 = s3 * t26;
+            t35 = t33 - t34;
+            t36 = lambda1 * t35;
+            t38 = k.k0 * t17;
+            t39 = k.k1 * t28;
+            t40 = t39 - t38;
+            t41 = lambda0 * t40;
+            t42 = t41 - t36;
+            t43 = t31 + t42;
+            t47 = s1 * u0;
+            t48 = u2 + t47;
+            t49 = s3 * t48;
+            t50 = c1 * u0;
+            t51 = c2 * t50;
+            t53 = s2 * u1;
+            t54 = t51 + t53;
+            t55 = k.k0 * t54;
+            t56 = s2 * t50;
+            t57 = c2 * u1;
+            t58 = t57 - t56;
+            t59 = k.k1 * t58;
+            t60 = t55 + t59;
+            t61 = c3 * t60;
+            t62 = t61 - t49;
+            t64 = t62 * u3;
+            t66 = t50 * u1;
+            t68 = s1 * a0;
+            t69 = t66 + t68;
+            t70 = a2 + t69;
+            t71 = c3 * t70;
+            t72 = u2 * t58;
+            t73 = t47 * u1;
+            t74 = c1 * a0;
+            t75 = t74 - t73;
+            t76 = c2 * t75;
+            t78 = s2 * a1;
+            t79 = t76 + t78;
+            t80 = t72 + t79;
+            t81 = k.k0 * t80;
+            t82 = u2 * t54;
+            t83 = s2 * t75;
+            t84 = c2 * a1;
+            t85 = t84 - t83;
+            t86 = t85 - t82;
+            t87 = k.k1 * t86;
+            t88 = t81 + t87;
+            t89 = s3 * t88;
+            t90 = t71 + t89;
+            t91 = t64 + t90;
+            t93 = t91 * k.k2;
+            t95 = t70 * k.k4;
+            t97 = t47 * k.k3;
+            t98 = t47 * t97;
+            t99 = u1 * k.k3;
+            t100 = u1 * t99;
+            t101 = t98 + t100;
+            t102 = c0 * u0;
+            t103 = k.k3 * t102;
+            t105 = t103 * u4;
+            t106 = s0 * k.k3;
+            t108 = t106 * a4;
+            t109 = t105 + t108;
+            t110 = c0 * t109;
+            t111 = c0 * k.k3;
+            t112 = a4 * t111;
+            t113 = s0 * u0;
+            t114 = k.k3 * t113;
+            t115 = u4 * t114;
+            t116 = t112 - t115;
+            t117 = s0 * t116;
+            t118 = t110 - t117;
+            t119 = s1 * t118;
+            t120 = t101 + t119;
+            t121 = c2 * t120;
+            t122 = t69 * k.k3;
+            t123 = s0 * t109;
+            t124 = c0 * t116;
+            t125 = t123 + t124;
+            t126 = t122 + t125;
+            t127 = t50 * t99;
+            t128 = t126 + t127;
+            t129 = s2 * t128;
+            t130 = t129 - t121;
+            t131 = t130 - t95;
+            t132 = t48 * k.k3;
+            t133 = t48 * t132;
+            t134 = t58 * k.k3;
+            t135 = t54 * k.k4;
+            t136 = t134 + t135;
+            t137 = t58 * t136;
+            t138 = t133 + t137;
+            t139 = t131 + t138;
+            t140 = k.k1 * t139;
+            t141 = t70 * k.k3;
+            t142 = s2 * t120;
+            t143 = c2 * t128;
+            t144 = t142 + t143;
+            t145 = t144 - t141;
+            t146 = t54 * t136;
+            t147 = t48 * k.k4;
+            t148 = t48 * t147;
+            t149 = t146 + t148;
+            t150 = t145 - t149;
+            t151 = k.k0 * t150;
+            t152 = t140 - t151;
+            t153 = k.k1 * t152;
+            t154 = t86 * k.k3;
+            t155 = t80 * k.k4;
+            t156 = t154 + t155;
+            t157 = a1 * k.k3;
+            t158 = c1 * t118;
+            t159 = t158 - t157;
+            t160 = t50 * t97;
+            t161 = t159 + t160;
+            t162 = t156 + t161;
+            t163 = t58 * t147;
+            t164 = t54 * t132;
+            t165 = t163 - t164;
+            t166 = t162 + t165;
+            t167 = s3 * t166;
+            t168 = k.k0 * t139;
+            t169 = k.k1 * t150;
+            t170 = t168 + t169;
+            t171 = c3 * t170;
+            t172 = t171 - t167;
+            t173 = k.k0 * t172;
+            t174 = t153 + t173;
+            t175 = t93 + t174;
+            t177 = c3 * t48;
+            t178 = s3 * t60;
+            t179 = t177 + t178;
+            t180 = k.k6 * t179;
+            t181 = t179 * t180;
+            t182 = k.k1 * t54;
+            t183 = k.k0 * t58;
+            t184 = t182 - t183;
+            t185 = u3 - t184;
+            t186 = k.k0 * t185;
+            t187 = k.k1 * t62;
+            t188 = t186 + t187;
+            t189 = k.k6 * t188;
+            t190 = k.k1 * t185;
+            t191 = k.k0 * t62;
+            t192 = t191 - t190;
+            t193 = k.k2 * t192;
+            t194 = t189 + t193;
+            t195 = t188 * t194;
+            t196 = t181 + t195;
+            t197 = t175 - t196;
+            t198 = t30 * t197;
+            t200 = k.k1 * t80;
+            t201 = k.k0 * t86;
+            t202 = t200 - t201;
+            t203 = a3 - t202;
+            t204 = k.k0 * t203;
+            t205 = u3 * t179;
+            t206 = s3 * t70;
+            t207 = c3 * t88;
+            t208 = t207 - t206;
+            t209 = t208 - t205;
+            t210 = k.k1 * t209;
+            t211 = t204 + t210;
+            t212 = k.k6 * t211;
+            t213 = k.k1 * t203;
+            t214 = k.k0 * t209;
+            t215 = t214 - t213;
+            t216 = k.k2 * t215;
+            t217 = t212 + t216;
+            t218 = c3 * t166;
+            t219 = s3 * t170;
+            t220 = t218 + t219;
+            t221 = t220 - t217;
+            t222 = k.k2 * t179;
+            t223 = t188 * t222;
+            t224 = t180 * t192;
+            t225 = t224 - t223;
+            t226 = t221 + t225;
+            t227 = t35 * t226;
+            t228 = t91 * k.k6;
+            t229 = k.k0 * t152;
+            t230 = k.k1 * t172;
+            t231 = t230 - t229;
+            t232 = t228 + t231;
+            t233 = t192 * t194;
+            t234 = t179 * t222;
+            t235 = t233 + t234;
+            t236 = t232 + t235;
+            t237 = t40 * t236;
+            t238 = t237 - t227;
+            t239 = t198 + t238;
+            t240 = k.k5 * t239;
+            t243 = t91 * k.k7;
+            t244 = t174 + t243;
+            t246 = t179 * k.k9;
+            t247 = t179 * t246;
+            t248 = t188 * k.k9;
+            t249 = t192 * k.k7;
+            t250 = t248 - t249;
+            t251 = t188 * t250;
+            t252 = t247 + t251;
+            t253 = t244 + t252;
+            t254 = t30 * t253;
+            t255 = t211 * k.k9;
+            t256 = t215 * k.k7;
+            t257 = t255 - t256;
+            t258 = t220 + t257;
+            t259 = t179 * k.k7;
+            t260 = t188 * t259;
+            t261 = t192 * t246;
+            t262 = t260 + t261;
+            t263 = t258 - t262;
+            t264 = t35 * t263;
+            t265 = t91 * k.k9;
+            t266 = t231 - t265;
+            t267 = t192 * t250;
+            t268 = t179 * t259;
+            t269 = t267 - t268;
+            t270 = t266 - t269;
+            t271 = t40 * t270;
+            t272 = t271 - t264;
+            t273 = t254 + t272;
+            t274 = k.k8 * t273;
+            t277 = t70 * k.k10;
+            t278 = t130 - t277;
+            t280 = t48 * k.k12;
+            t281 = t48 * t280;
+            t282 = t58 * k.k12;
+            t283 = t54 * k.k10;
+            t284 = t282 + t283;
+            t285 = t58 * t284;
+            t286 = t281 + t285;
+            t287 = t278 + t286;
+            t288 = t10 * t287;
+            t289 = t86 * k.k12;
+            t290 = t80 * k.k10;
+            t291 = t289 + t290;
+            t292 = t161 + t291;
+            t293 = t48 * k.k10;
+            t294 = t58 * t293;
+            t295 = t54 * t280;
+            t296 = t294 - t295;
+            t297 = t292 + t296;
+            t298 = t21 * t297;
+            t299 = t70 * k.k12;
+            t300 = t144 - t299;
+            t301 = t54 * t284;
+            t302 = t48 * t293;
+            t303 = t301 + t302;
+            t304 = t300 - t303;
+            t305 = t15 * t304;
+            t306 = t305 - t298;
+            t307 = t288 + t306;
+            t308 = k.k11 * t307;
+            t310 = t5 * t120;
+            t311 = t21 * t161;
+            t312 = c0 * t128;
+            t313 = t312 - t311;
+            t314 = t313 - t310;
+            t315 = k.k15 * t314;
+            t316 = t308 + t315;
+            t317 = t274 + t316;
+            t318 = t240 + t317;
+            t319 = t318 - t43;
+            t320 = s1 * c0;
+            t321 = c2 * t320;
+            t322 = s0 * s2;
+            t323 = t322 - t321;
+            t324 = k.k1 * t323;
+            t325 = s2 * t320;
+            t326 = c2 * s0;
+            t327 = t325 + t326;
+            t328 = k.k0 * t327;
+            t329 = t324 - t328;
+            t330 = k.k1 * t329;
+            t331 = c0 * c1;
+            t332 = s3 * t331;
+            t333 = k.k0 * t323;
+            t334 = k.k1 * t327;
+            t335 = t333 + t334;
+            t336 = c3 * t335;
+            t337 = t336 - t332;
+            t338 = k.k0 * t337;
+            t339 = t330 + t338;
+            t340 = lambda2 * t339;
+            t341 = c3 * t331;
+            t342 = s3 * t335;
+            t343 = t341 + t342;
+            t344 = lambda1 * t343;
+            t345 = k.k0 * t329;
+            t346 = k.k1 * t337;
+            t347 = t346 - t345;
+            t348 = lambda0 * t347;
+            t349 = t344 + t348;
+            t350 = t340 + t349;
+            t351 = t197 * t339;
+            t352 = t226 * t343;
+            t353 = t236 * t347;
+            t354 = t352 + t353;
+            t355 = t351 + t354;
+            t356 = k.k5 * t355;
+            t357 = t253 * t339;
+            t358 = t263 * t343;
+            t359 = t270 * t347;
+            t360 = t358 + t359;
+            t361 = t357 + t360;
+            t362 = k.k8 * t361;
+            t363 = t287 * t323;
+            t364 = t297 * t331;
+            t365 = t304 * t327;
+            t366 = t364 + t365;
+            t367 = t363 + t366;
+            t368 = k.k11 * t367;
+            t369 = t120 * t320;
+            t370 = t161 * t331;
+            t371 = s0 * t128;
+            t372 = t370 + t371;
+            t373 = t369 + t372;
+            t374 = k.k15 * t373;
+            t375 = t368 + t374;
+            t376 = t362 + t375;
+            t377 = t356 + t376;
+            t378 = t377 - t350;
+            t379 = c2 * c1;
+            t380 = k.k1 * t379;
+            t381 = s2 * c1;
+            t382 = k.k0 * t381;
+            t383 = t380 + t382;
+            t384 = k.k1 * t383;
+            t385 = s1 * s3;
+            t386 = k.k0 * t379;
+            t387 = k.k1 * t381;
+            t388 = t386 - t387;
+            t389 = c3 * t388;
+            t390 = t389 - t385;
+            t391 = k.k0 * t390;
+            t392 = t384 + t391;
+            t393 = lambda2 * t392;
+            t394 = s1 * c3;
+            t395 = s3 * t388;
+            t396 = t394 + t395;
+            t397 = lambda1 * t396;
+            t398 = k.k0 * t383;
+            t399 = k.k1 * t390;
+            t400 = t399 - t398;
+            t401 = lambda0 * t400;
+            t402 = t397 + t401;
+            t403 = t393 + t402;
+            t404 = t197 * t392;
+            t405 = t226 * t396;
+            t406 = t236 * t400;
+            t407 = t405 + t406;
+            t408 = t404 + t407;
+            t410 = t408 + k.k47;
+            t411 = k.k5 * t410;
+            t412 = t253 * t392;
+            t413 = t263 * t396;
+            t414 = t270 * t400;
+            t415 = t413 + t414;
+            t416 = t412 + t415;
+            t417 = k.k47 + t416;
+            t418 = k.k8 * t417;
+            t419 = t287 * t379;
+            t420 = s1 * t297;
+            t421 = t304 * t381;
+            t422 = t420 - t421;
+            t423 = t419 + t422;
+            t424 = k.k47 + t423;
+            t425 = k.k11 * t424;
+            t426 = c1 * t120;
+            t427 = s1 * t161;
+            t428 = t427 - t426;
+            t429 = k.k47 + t428;
+            t430 = k.k15 * t429;
+            t431 = t425 + t430;
+            t432 = t418 + t431;
+            t433 = t411 + t432;
+            t434 = t433 - t403;
+            t435 = t362 + t368;
+            t436 = t356 + t435;
+            t437 = t436 - t350;
+            t438 = s0 * t437;
+            t439 = t274 + t308;
+            t440 = t240 + t439;
+            t441 = t440 - t43;
+            t442 = c0 * t441;
+            t443 = t438 + t442;
+            t444 = t418 + t425;
+            t445 = t411 + t444;
+            t446 = t445 - t403;
+            t447 = s1 * t446;
+            t448 = t331 * t437;
+            t449 = t21 * t441;
+            t450 = t448 - t449;
+            t451 = t447 + t450;
+            t452 = c1 * t446;
+            t453 = t320 * t437;
+            t454 = t5 * t441;
+            t455 = t454 - t453;
+            t456 = t452 + t455;
+            t457 = t411 + t418;
+            t458 = t457 - t403;
+            t459 = t388 * t458;
+            t460 = t356 + t362;
+            t461 = t460 - t350;
+            t462 = t335 * t461;
+            t463 = t240 + t274;
+            t464 = t463 - t43;
+            t465 = t26 * t464;
+            t466 = t462 + t465;
+            t467 = t459 + t466;
+            t468 = s1 * t458;
+            t469 = t331 * t461;
+            t470 = t21 * t464;
+            t471 = t470 - t469;
+            t472 = t471 - t468;
+            t473 = t383 * t458;
+            t474 = t329 * t461;
+            t475 = t17 * t464;
+            t476 = t474 + t475;
+            t477 = t473 + t476;
+            t478 = t411 - t403;
+            t479 = t400 * t478;
+            t480 = t356 - t350;
+            t481 = t347 * t480;
+            t482 = t240 - t43;
+            t483 = t40 * t482;
+            t484 = t481 + t483;
+            t485 = t479 + t484;
+            t486 = t396 * t478;
+            t487 = t343 * t480;
+            t488 = t35 * t482;
+            t489 = t487 - t488;
+            t490 = t486 + t489;
+            t491 = t392 * t478;
+            t492 = t339 * t480;
+            t493 = t30 * t482;
+            t494 = t492 + t493;
+            t495 = t491 + t494;
+            t496 = t396 * t396;
+            t498 = 1f32 - t496;
+            t499 = crate::constrained::root(t498)?;
+            t500 = crate::constrained::inv(t499)?;
+            t501 = k.k6 * t392;
+            t502 = t500 * t501;
+            t503 = t30 * t502;
+            t504 = k.k6 * t400;
+            t505 = t500 * t504;
+            t506 = t40 * t505;
+            t507 = t503 + t506;
+            t508 = t10 * k.k3;
+            t509 = t15 * k.k4;
+            t510 = t509 - t508;
+            t511 = t5 * k.k3;
+            t512 = t510 + t511;
+            t513 = t30 * k.k6;
+            t514 = t40 * k.k2;
+            t515 = t513 - t514;
+            t516 = t512 + t515;
+            t517 = t516 - t507;
+            t518 = t517 - t511;
+            t519 = t403 * t518;
+            t520 = c1 * k.k3;
+            t521 = t392 * t502;
+            t522 = t400 * t505;
+            t523 = t521 + t522;
+            t524 = k.k2 * t400;
+            t525 = t501 - t524;
+            t526 = k.k3 * t379;
+            t527 = k.k4 * t381;
+            t528 = t526 + t527;
+            t529 = t520 - t528;
+            t530 = t525 + t529;
+            t531 = t530 - t523;
+            t532 = t531 - t520;
+            t533 = t43 * t532;
+            t534 = t533 - t519;
+            t535 = t516 - t511;
+            t536 = t411 * t535;
+            t537 = t530 - t520;
+            t538 = t240 * t537;
+            t539 = t538 - t536;
+            t541 = t215 * k.k24;
+            t542 = t188 * k.k24;
+            t543 = t179 * t542;
+            t546 = t179 + u5;
+            t547 = k.k25 * t546;
+            t548 = t188 * t547;
+            t549 = t548 - t543;
+            t550 = t541 + t549;
+            t551 = t339 * t550;
+            t553 = t91 + a5;
+            t554 = k.k25 * t553;
+            t555 = t192 * k.k24;
+            t556 = t188 * t555;
+            t557 = t192 * t542;
+            t558 = t557 - t556;
+            t559 = t554 + t558;
+            t560 = t343 * t559;
+            t561 = t211 * k.k24;
+            t562 = t192 * t547;
+            t563 = t179 * t555;
+            t564 = t563 - t562;
+            t565 = t561 + t564;
+            t566 = t347 * t565;
+            t567 = t560 + t566;
+            t568 = t551 + t567;
+            t569 = t30 * k.k9;
+            t570 = t40 * k.k7;
+            t571 = t569 + t570;
+            t572 = t512 - t571;
+            t573 = t572 - t511;
+            t574 = t418 * t573;
+            t575 = k.k9 * t392;
+            t576 = k.k7 * t400;
+            t577 = t575 + t576;
+            t578 = t529 - t577;
+            t579 = t578 - t520;
+            t580 = t274 * t579;
+            t581 = t580 - t574;
+            t583 = t215 * k.k20;
+            t585 = t211 * k.k21;
+            t586 = t583 - t585;
+            t587 = t192 * k.k21;
+            t589 = t188 * k.k23;
+            t590 = t589 - t587;
+            t591 = t179 * t590;
+            t593 = t179 * k.k22;
+            t594 = t188 * t593;
+            t595 = t594 - t591;
+            t596 = t586 + t595;
+            t598 = k.k1 * tau1;
+            t599 = t596 + t598;
+            t600 = t339 * t599;
+            t601 = t91 * k.k22;
+            t602 = t192 * k.k20;
+            t603 = t188 * k.k21;
+            t604 = t602 - t603;
+            t605 = t188 * t604;
+            t606 = t192 * t590;
+            t607 = t606 - t605;
+            t608 = t601 + t607;
+            t609 = t343 * t608;
+            t610 = t215 * k.k21;
+            t611 = t211 * k.k23;
+            t612 = t611 - t610;
+            t613 = t192 * t593;
+            t614 = t179 * t604;
+            t615 = t614 - t613;
+            t616 = t612 + t615;
+            t617 = k.k0 * tau1;
+            t618 = t616 - t617;
+            t619 = t347 * t618;
+            t620 = t609 + t619;
+            t621 = t600 + t620;
+            t622 = t10 * k.k12;
+            t623 = t15 * k.k10;
+            t624 = t623 - t622;
+            t625 = t511 + t624;
+            t626 = t625 - t511;
+            t627 = t425 * t626;
+            t628 = k.k12 * t379;
+            t629 = k.k10 * t381;
+            t630 = t628 + t629;
+            t631 = t520 - t630;
+            t632 = t631 - t520;
+            t633 = t308 * t632;
+            t634 = t633 - t627;
+            t636 = s2 * tau0;
+            t637 = t598 + t636;
+            t639 = t80 * k.k16;
+            t641 = t86 * k.k17;
+            t642 = t639 - t641;
+            t643 = t54 * k.k17;
+            t645 = t58 * k.k19;
+            t646 = t645 - t643;
+            t647 = t48 * t646;
+            t649 = t48 * k.k18;
+            t650 = t58 * t649;
+            t651 = t650 - t647;
+            t652 = t642 + t651;
+            t653 = t652 - t637;
+            t654 = t323 * t653;
+            t655 = t70 * k.k18;
+            t656 = t54 * k.k16;
+            t657 = t58 * k.k17;
+            t658 = t656 - t657;
+            t659 = t58 * t658;
+            t660 = t54 * t646;
+            t661 = t660 - t659;
+            t662 = t655 + t661;
+            t663 = t331 * t662;
+            t664 = c2 * tau0;
+            t665 = t664 - t617;
+            t666 = t80 * k.k17;
+            t667 = t86 * k.k19;
+            t668 = t667 - t666;
+            t669 = t54 * t649;
+            t670 = t48 * t658;
+            t671 = t670 - t669;
+            t672 = t668 + t671;
+            t673 = t672 - t665;
+            t674 = t327 * t673;
+            t675 = t663 + t674;
+            t676 = t654 + t675;
+            t677 = t634 + t676;
+            t678 = t621 + t677;
+            t679 = t581 + t678;
+            t680 = t568 + t679;
+            t681 = t539 + t680;
+            t682 = t681 - t534;
+            t683 = s0 * t682;
+            t684 = t350 * t532;
+            t685 = k.k3 * t323;
+            t686 = k.k4 * t327;
+            t687 = t686 - t685;
+            t688 = k.k3 * t320;
+            t689 = t687 - t688;
+            t690 = k.k6 * t339;
+            t691 = k.k2 * t347;
+            t692 = t690 - t691;
+            t693 = t689 + t692;
+            t694 = t339 * t502;
+            t695 = t347 * t505;
+            t696 = t694 + t695;
+            t697 = t693 - t696;
+            t698 = t688 + t697;
+            t699 = t403 * t698;
+            t700 = t699 - t684;
+            t701 = t356 * t537;
+            t702 = t688 + t693;
+            t703 = t411 * t702;
+            t704 = t703 - t701;
+            t705 = t30 * t550;
+            t706 = t35 * t559;
+            t707 = t40 * t565;
+            t708 = t707 - t706;
+            t709 = t705 + t708;
+            t710 = t362 * t579;
+            t711 = k.k9 * t339;
+            t712 = k.k7 * t347;
+            t713 = t711 + t712;
+            t714 = t689 - t713;
+            t715 = t688 + t714;
+            t716 = t418 * t715;
+            t717 = t716 - t710;
+            t718 = t30 * t599;
+            t719 = t35 * t608;
+            t720 = t40 * t618;
+            t721 = t720 - t719;
+            t722 = t718 + t721;
+            t723 = t368 * t632;
+            t724 = k.k12 * t323;
+            t725 = k.k10 * t327;
+            t726 = t725 - t724;
+            t727 = t726 - t688;
+            t728 = t688 + t727;
+            t729 = t425 * t728;
+            t730 = t729 - t723;
+            t731 = t10 * t653;
+            t732 = t21 * t662;
+            t733 = t15 * t673;
+            t734 = t733 - t732;
+            t735 = t731 + t734;
+            t736 = t730 + t735;
+            t737 = t722 + t736;
+            t738 = t717 + t737;
+            t739 = t709 + t738;
+            t740 = t704 + t739;
+            t741 = t740 - t700;
+            t742 = c0 * t741;
+            t743 = t683 + t742;
+            t744 = t43 * t698;
+            t745 = t350 * t518;
+            t746 = t745 - t744;
+            t747 = t240 * t702;
+            t748 = t356 * t535;
+            t749 = t748 - t747;
+            t750 = t392 * t550;
+            t751 = t396 * t559;
+            t752 = t400 * t565;
+            t753 = t751 + t752;
+            t754 = t750 + t753;
+            t755 = t274 * t715;
+            t756 = t362 * t573;
+            t757 = t756 - t755;
+            t758 = t392 * t599;
+            t759 = t396 * t608;
+            t760 = t400 * t618;
+            t761 = t759 + t760;
+            t762 = t758 + t761;
+            t763 = t308 * t728;
+            t764 = t368 * t626;
+            t765 = t764 - t763;
+            t766 = t379 * t653;
+            t767 = s1 * t662;
+            t768 = t381 * t673;
+            t769 = t767 - t768;
+            t770 = t766 + t769;
+            t771 = t765 + t770;
+            t772 = t762 + t771;
+            t773 = t757 + t772;
+            t774 = t754 + t773;
+            t775 = t749 + t774;
+            t776 = t775 - t746;
+            t777 = c1 * t776;
+            t778 = t320 * t682;
+            t779 = t5 * t741;
+            t780 = t779 - t778;
+            t781 = t777 + t780;
+            t782 = t697 - t689;
+            t783 = t43 * t782;
+            t784 = t517 - t512;
+            t785 = t350 * t784;
+            t786 = t785 - t783;
+            t787 = t693 - t689;
+            t788 = t240 * t787;
+            t789 = t516 - t512;
+            t790 = t356 * t789;
+            t791 = t790 - t788;
+            t792 = t714 - t689;
+            t793 = t274 * t792;
+            t794 = t572 - t512;
+            t795 = t362 * t794;
+            t796 = t795 - t793;
+            t797 = t762 + t796;
+            t798 = t754 + t797;
+            t799 = t791 + t798;
+            t800 = t799 - t786;
+            t801 = t388 * t800;
+            t802 = t403 * t784;
+            t803 = t531 - t529;
+            t804 = t43 * t803;
+            t805 = t804 - t802;
+            t806 = t411 * t789;
+            t807 = t530 - t529;
+            t808 = t240 * t807;
+            t809 = t808 - t806;
+            t810 = t418 * t794;
+            t811 = t578 - t529;
+            t812 = t274 * t811;
+            t813 = t812 - t810;
+            t814 = t621 + t813;
+            t815 = t568 + t814;
+            t816 = t809 + t815;
+            t817 = t816 - t805;
+            t818 = t335 * t817;
+            t819 = t350 * t803;
+            t820 = t403 * t782;
+            t821 = t820 - t819;
+            t822 = t356 * t807;
+            t823 = t411 * t787;
+            t824 = t823 - t822;
+            t825 = t362 * t811;
+            t826 = t418 * t792;
+            t827 = t826 - t825;
+            t828 = t722 + t827;
+            t829 = t709 + t828;
+            t830 = t824 + t829;
+            t831 = t830 - t821;
+            t832 = t26 * t831;
+            t833 = t818 + t832;
+            t834 = t801 + t833;
+            t835 = s1 * t800;
+            t836 = t331 * t817;
+            t837 = t21 * t831;
+            t838 = t837 - t836;
+            t839 = t838 - t835;
+            t840 = t697 - t693;
+            t841 = t43 * t840;
+            t842 = t517 - t516;
+            t843 = t350 * t842;
+            t844 = t843 - t841;
+            t845 = t754 - t844;
+            t846 = t400 * t845;
+            t847 = t403 * t842;
+            t848 = t531 - t530;
+            t849 = t43 * t848;
+            t850 = t849 - t847;
+            t851 = t568 - t850;
+            t852 = t347 * t851;
+            t853 = t350 * t848;
+            t854 = t403 * t840;
+            t855 = t854 - t853;
+            t856 = t709 - t855;
+            t857 = t40 * t856;
+            t858 = t852 + t857;
+            t859 = t846 + t858;
+            t860 = t392 * t845;
+            t861 = t339 * t851;
+            t862 = t30 * t856;
+            t863 = t861 + t862;
+            t864 = t860 + t863;
+            t865 = -t477;
+            Ok([
+                t319,
+                t378,
+                t434,
+                t443,
+                t451,
+                t456,
+                t467,
+                t472,
+                t865,
+                t485,
+                t490,
+                t495,
+                t743,
+                t781,
+                t834,
+                t839,
+                t859,
+                t864,
+            ])
         }
     }
 }
