@@ -12,6 +12,7 @@ mod c;
 mod config;
 pub mod constants;
 pub mod dag;
+pub mod dynamics_trait;
 mod from_graph;
 mod ldlt;
 mod matlab;
@@ -167,6 +168,11 @@ pub fn emit_bundled(
             language: Language::Rust,
             path: "registry.rs".into(),
             code: registry::source(&found.iter().collect::<Vec<_>>()),
+        });
+        out.push(File {
+            language: Language::Rust,
+            path: "dynamics.rs".into(),
+            code: dynamics_trait::source().map_err(|e| e.to_string())?,
         });
     }
     Ok(out)

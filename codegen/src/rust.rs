@@ -934,19 +934,13 @@ fn dynamics_impl(plan: &Plan<'_>) -> Result<TokenStream, Error> {
         .iter()
         .map(String::as_str)
         .collect();
-    let contact_velocity = match plan.len(Len::Contact) {
-        2 => quote!(Model::contact_velocity(self, q, u)),
-        0 => quote! {
-            let _ = (q, u);
-            [0.0, 0.0]
-        },
-        k => {
-            return Err(Error(format!(
-                "model '{}': {k} contact coordinates; the runtime has two (a point rolling on the ground) or none (a fixed base)",
-                model.name
-            )))
-        }
-    };
+    // The trait's contact velocity has two rates (zero for a fixed base).
+    if let k @ (1 | 3..) = plan.len(Len::Contact) {
+        return Err(Error(format!(
+            "model '{}': {k} contact coordinates; the runtime has two (a point rolling on the ground) or none (a fixed base)",
+            model.name
+        )));
+    }
     let name = &model.name;
     let np = model.params.len();
     let defaults: Vec<TokenStream> = model.params.iter().map(|p| lit(p.value)).collect();
@@ -999,48 +993,10 @@ fn dynamics_impl(plan: &Plan<'_>) -> Result<TokenStream, Error> {
         true => quote! {
             const DEPENDENT: &'static [usize] = &Model::DEPENDENT;
             const DEPENDENT_SPEEDS: &'static [usize] = &Model::DEPENDENT_SPEEDS;
-            fn holonomic(&self, q: &[f64; DOF], out: &mut [f64]) -> Result<(), Error> {
-                for (o, v) in out.iter_mut().zip(Model::holonomic(self, q)?) {
-                    *o = v;
-                }
-                Ok(())
-            }
-            fn holonomic_jacobian(&self, q: &[f64; DOF], out: &mut [f64]) -> Result<(), Error> {
-                for (o, v) in out.iter_mut().zip(Model::holonomic_jacobian(self, q)?) {
-                    *o = v;
-                }
-                Ok(())
-            }
-            fn constraint_matrix(&self, q: &[f64; DOF], out: &mut [[f64; DOF]]) -> Result<(), Error> {
-                for (o, v) in out.iter_mut().zip(Model::constraint_matrix(self, q)?) {
-                    *o = v;
-                }
-                Ok(())
-            }
-            fn holonomic_gradient(&self, q: &[f64; DOF], out: &mut [f64]) -> Result<(), Error> {
-                for (o, v) in out.iter_mut().zip(Model::holonomic_gradient(self, q)?) {
-                    *o = v;
-                }
-                Ok(())
-            }
-            fn constraint_matrix_derivative(&self, q: &[f64; DOF], v: &[f64; DOF], out: &mut [[f64; DOF]]) -> Result<(), Error> {
-                for (o, r) in out.iter_mut().zip(Model::constraint_matrix_derivative(self, q, v)?) {
-                    *o = r;
-                }
-                Ok(())
-            }
-            fn constraint_bias_jacobian(&self, q: &[f64; DOF], u: &[f64; DOF], dq: &mut [[f64; DOF]], du: &mut [[f64; DOF]]) -> Result<(), Error> {
-                let (bq, bu) = Model::constraint_bias_jacobian(self, q, u)?;
-                for (o, r) in dq.iter_mut().zip(bq) {
-                    *o = r;
-                }
-                for (o, r) in du.iter_mut().zip(bu) {
-                    *o = r;
-                }
-                Ok(())
-            }
         },
     };
+    // The table's rows of the trait (`crate::dynamics_trait`).
+    let rows = crate::dynamics_trait::impl_methods(plan)?;
     let count = format!("expected {np} values");
     Ok(quote! {
         impl crate::Dynamics<DOF, INPUTS> for Model {
@@ -1063,33 +1019,6 @@ fn dynamics_impl(plan: &Plan<'_>) -> Result<TokenStream, Error> {
                     *o = v;
                 }
             }
-            fn mass_matrix(&self, q: &[f64; DOF]) -> [[f64; DOF]; DOF] {
-                Model::mass_matrix(self, q)
-            }
-            fn coriolis(&self, q: &[f64; DOF], u: &[f64; DOF]) -> [f64; DOF] {
-                Model::coriolis(self, q, u)
-            }
-            fn gravity(&self, q: &[f64; DOF]) -> [f64; DOF] {
-                Model::gravity(self, q)
-            }
-            fn generalized_forces(&self, q: &[f64; DOF], tau: &[f64; INPUTS]) -> [f64; DOF] {
-                Model::generalized_forces(self, q, tau)
-            }
-            fn forward_dynamics(&self, q: &[f64; DOF], u: &[f64; DOF], tau: &[f64; INPUTS]) -> Result<[f64; DOF], Error> {
-                Model::forward_dynamics(self, q, u, tau)
-            }
-            fn energy(&self, q: &[f64; DOF], u: &[f64; DOF]) -> f64 {
-                Model::energy(self, q, u)
-            }
-            fn contact_velocity(&self, q: &[f64; DOF], u: &[f64; DOF]) -> [f64; 2] {
-                #contact_velocity
-            }
-            fn rhs_jacobian(&self, q: &[f64; DOF], u: &[f64; DOF], tau: &[f64; INPUTS]) -> ([[f64; DOF]; DOF], [[f64; DOF]; DOF], [[f64; INPUTS]; DOF]) {
-                Model::rhs_jacobian(self, q, u, tau)
-            }
-            fn mass_matrix_derivative(&self, q: &[f64; DOF], udot: &[f64; DOF]) -> [[f64; DOF]; DOF] {
-                Model::mass_matrix_derivative(self, q, udot)
-            }
             fn reactions(&self, q: &[f64; DOF], u: &[f64; DOF], udot: &[f64; DOF], tau: &[f64; INPUTS], out: &mut [f64]) -> Result<(), Error> {
                 #reactions
             }
@@ -1097,6 +1026,7 @@ fn dynamics_impl(plan: &Plan<'_>) -> Result<TokenStream, Error> {
                 #contact_force
             }
             #constrained
+            #(#rows)*
         }
     })
 }

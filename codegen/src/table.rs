@@ -95,6 +95,9 @@ pub struct Row {
     pub foreign: bool,
     /// In the Rust f32 twin too.
     pub f32: bool,
+    /// A method of the runtime's `Dynamics` trait (required where every model has the row,
+    /// with a default where only models with wheels do; see `dynamics_trait`).
+    pub in_trait: bool,
     /// Small and called in inner loops: Rust `#[inline(always)]`.
     pub always_inline: bool,
     /// MATLAB: the output variable's name.
@@ -177,6 +180,7 @@ pub const ROWS: &[Row] = &[
         when: When::Always,
         foreign: true,
         f32: true,
+        in_trait: true,
         always_inline: true,
         matlab_out: "M",
         doc: "The mass matrix `M(q)`, symmetric positive definite.",
@@ -191,6 +195,7 @@ pub const ROWS: &[Row] = &[
         when: When::Always,
         foreign: true,
         f32: true,
+        in_trait: true,
         always_inline: true,
         matlab_out: "C",
         doc: "Coriolis, centrifugal and gyroscopic terms `C(q, u)`.",
@@ -205,6 +210,7 @@ pub const ROWS: &[Row] = &[
         when: When::Always,
         foreign: true,
         f32: true,
+        in_trait: true,
         always_inline: true,
         matlab_out: "G",
         doc: "Gravity terms `G(q)`.",
@@ -219,6 +225,7 @@ pub const ROWS: &[Row] = &[
         when: When::Always,
         foreign: true,
         f32: true,
+        in_trait: true,
         always_inline: true,
         matlab_out: "Q",
         doc: "Generalized forces `Q(q, tau)` of the inputs.",
@@ -233,6 +240,7 @@ pub const ROWS: &[Row] = &[
         when: When::Always,
         foreign: false,
         f32: true,
+        in_trait: false,
         always_inline: false,
         matlab_out: "",
         doc: "`M` and `Q - C - G` in one pass, sharing subexpressions.",
@@ -251,6 +259,7 @@ pub const ROWS: &[Row] = &[
         when: When::Constrained,
         foreign: true,
         f32: true,
+        in_trait: true,
         always_inline: false,
         matlab_out: "h",
         doc: "The wheels' heights `h(q)` at their contact points: zero on the constraint \
@@ -266,6 +275,7 @@ pub const ROWS: &[Row] = &[
         when: When::Constrained,
         foreign: true,
         f32: true,
+        in_trait: true,
         always_inline: false,
         matlab_out: "J",
         doc: "`∂h/∂q` over the dependent coordinates, row-major.",
@@ -287,6 +297,7 @@ pub const ROWS: &[Row] = &[
         when: When::Constrained,
         foreign: true,
         f32: true,
+        in_trait: true,
         always_inline: false,
         matlab_out: "A",
         doc: "`A(q)` of the velocity constraints `A u = 0`: per wheel the velocity of its \
@@ -302,6 +313,7 @@ pub const ROWS: &[Row] = &[
         when: When::Constrained,
         foreign: true,
         f32: true,
+        in_trait: false,
         always_inline: false,
         matlab_out: "b",
         doc: "`b(q, u)` of the differentiated constraints `A u_dot + b = 0`.",
@@ -321,6 +333,7 @@ pub const ROWS: &[Row] = &[
         when: When::Constrained,
         foreign: false,
         f32: true,
+        in_trait: false,
         always_inline: false,
         matlab_out: "",
         doc: "`M`, `Q − C − G`, `A` and `b` in one pass, sharing subexpressions.",
@@ -342,6 +355,7 @@ pub const ROWS: &[Row] = &[
         when: When::Constrained,
         foreign: true,
         f32: true,
+        in_trait: false,
         always_inline: false,
         matlab_out: "[q, u]",
         doc: "Completes a state on the constraint manifold: the dependent coordinates by \
@@ -358,6 +372,7 @@ pub const ROWS: &[Row] = &[
         when: When::Always,
         foreign: true,
         f32: true,
+        in_trait: true,
         always_inline: false,
         matlab_out: "udot",
         doc: "The accelerations `u_dot`.",
@@ -372,6 +387,7 @@ pub const ROWS: &[Row] = &[
         when: When::Unconstrained,
         foreign: true,
         f32: true,
+        in_trait: false,
         always_inline: false,
         matlab_out: "f",
         doc: "Inverse dynamics: the generalized forces `M(q) u_dot + C(q, u) + G(q)` that \
@@ -401,6 +417,7 @@ pub const ROWS: &[Row] = &[
         when: When::Constrained,
         foreign: true,
         f32: true,
+        in_trait: false,
         always_inline: false,
         matlab_out: "lambda",
         doc: "The constraint forces `λ` of `M u_dot = Q − C − G + Aᵀ λ` at the accelerations \
@@ -418,6 +435,7 @@ pub const ROWS: &[Row] = &[
         when: When::Always,
         foreign: true,
         f32: true,
+        in_trait: true,
         always_inline: false,
         matlab_out: "E",
         doc: "Total energy `T + V`.",
@@ -432,6 +450,7 @@ pub const ROWS: &[Row] = &[
         when: When::Always,
         foreign: true,
         f32: true,
+        in_trait: true,
         always_inline: false,
         matlab_out: "v",
         doc: "Velocity of the ground contact point, from the rolling constraints.",
@@ -450,6 +469,7 @@ pub const ROWS: &[Row] = &[
         when: When::Always,
         foreign: false,
         f32: false,
+        in_trait: true,
         always_inline: false,
         matlab_out: "",
         doc: "Exact Jacobians of `r = Q − C − G`: `(∂r_i/∂q_k, ∂r_i/∂u_k, ∂r_i/∂τ_k)`.",
@@ -479,6 +499,7 @@ pub const ROWS: &[Row] = &[
         when: When::Always,
         foreign: false,
         f32: false,
+        in_trait: true,
         always_inline: false,
         matlab_out: "",
         doc: "`D_ik = Σ_j ∂M_ij/∂q_k · u̇_j`: with `rhs_jacobian`, the linearization \
@@ -508,6 +529,7 @@ pub const ROWS: &[Row] = &[
         when: When::Constrained,
         foreign: false,
         f32: false,
+        in_trait: true,
         always_inline: false,
         matlab_out: "",
         doc: "`∂h/∂q` over every coordinate, row-major: with `constraint_matrix_derivative` \
@@ -533,6 +555,7 @@ pub const ROWS: &[Row] = &[
         when: When::Constrained,
         foreign: false,
         f32: false,
+        in_trait: true,
         always_inline: false,
         matlab_out: "",
         doc: "`D_kl = Σ_j ∂A_kj/∂q_l · v_j` with `v` in the place of `u̇` (`v = u̇`, `v = u`, \
@@ -566,6 +589,7 @@ pub const ROWS: &[Row] = &[
         when: When::Constrained,
         foreign: false,
         f32: false,
+        in_trait: true,
         always_inline: false,
         matlab_out: "",
         doc: "Exact Jacobians of the constraint bias: `(∂b_k/∂q_l, ∂b_k/∂u_l)`.",
@@ -593,6 +617,7 @@ pub const ROWS: &[Row] = &[
         when: When::Unconstrained,
         foreign: true,
         f32: true,
+        in_trait: false,
         always_inline: false,
         matlab_out: "r",
         doc: "Reaction forces and moments from Newton's and Euler's equations of the joints' \
@@ -609,6 +634,7 @@ pub const ROWS: &[Row] = &[
         when: When::Constrained,
         foreign: true,
         f32: true,
+        in_trait: false,
         always_inline: false,
         matlab_out: "r",
         doc: "Reaction forces and moments from Newton's and Euler's equations of the joints' \

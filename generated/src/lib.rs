@@ -20,7 +20,17 @@
 extern crate std;
 
 pub mod constrained;
-mod dynamics;
+/// [`Dynamics`]: the one trait every generated model implements, so that simulation,
+/// linearization, control and tools are written once for any model — generic over the number
+/// of coordinates `N` and inputs `I`, with everything model-specific (names, which coordinate
+/// tilts, which are rotor spins, where the ground contact force is) coming from the model. Its
+/// methods are generated from the rows of the code generator's table (`in_trait`).
+mod dynamics {
+    #[cfg(not(feature = "regenerate"))]
+    include!("models/dynamics.rs");
+    #[cfg(feature = "regenerate")]
+    include!(concat!(env!("OUT_DIR"), "/src/models/dynamics.rs"));
+}
 mod error;
 #[cfg(feature = "nalgebra")]
 pub mod na;

@@ -135,3 +135,16 @@ fn compiled_models_carry_their_model_files() {
         assert_eq!(unicycle_codegen::registry::sha256_hex(text), hash, "{name}");
     }
 }
+
+/// The runtime's `Dynamics` trait is printed from the table of generated functions: the
+/// committed file is what the table makes now.
+#[test]
+fn the_dynamics_trait_is_the_tables() {
+    let want = unicycle_codegen::dynamics_trait::source().unwrap();
+    let committed =
+        std::fs::read_to_string(root().join("generated/src/models/dynamics.rs")).unwrap();
+    assert!(committed == want, "generated/src/models/dynamics.rs is stale: regenerate with `UNICYCLE_BLESS=1 cargo build -p unicycle-dynamics --features regenerate`");
+    for row in unicycle_codegen::table::ROWS.iter().filter(|r| r.in_trait) {
+        assert!(want.contains(&format!("fn {}(", row.name)), "{}", row.name);
+    }
+}

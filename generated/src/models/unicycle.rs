@@ -2917,6 +2917,30 @@ impl crate::Dynamics<DOF, INPUTS> for Model {
             *o = v;
         }
     }
+    fn reactions(
+        &self,
+        q: &[f64; DOF],
+        u: &[f64; DOF],
+        udot: &[f64; DOF],
+        tau: &[f64; INPUTS],
+        out: &mut [f64],
+    ) -> Result<(), Error> {
+        for (o, v) in out.iter_mut().zip(Model::reactions(self, q, u, udot, tau)) {
+            *o = v;
+        }
+        Ok(())
+    }
+    fn contact_force(
+        &self,
+        q: &[f64; DOF],
+        u: &[f64; DOF],
+        udot: &[f64; DOF],
+        tau: &[f64; INPUTS],
+    ) -> Option<[f64; 3]> {
+        let mut r = [0.0; REACTIONS.len()];
+        crate::Dynamics::reactions(self, q, u, udot, tau, &mut r).ok()?;
+        Some([r[0usize], r[1usize], r[2usize]])
+    }
     fn mass_matrix(&self, q: &[f64; DOF]) -> [[f64; DOF]; DOF] {
         Model::mass_matrix(self, q)
     }
@@ -2943,6 +2967,7 @@ impl crate::Dynamics<DOF, INPUTS> for Model {
     fn contact_velocity(&self, q: &[f64; DOF], u: &[f64; DOF]) -> [f64; 2] {
         Model::contact_velocity(self, q, u)
     }
+    #[allow(clippy::type_complexity)]
     fn rhs_jacobian(
         &self,
         q: &[f64; DOF],
@@ -2957,30 +2982,6 @@ impl crate::Dynamics<DOF, INPUTS> for Model {
         udot: &[f64; DOF],
     ) -> [[f64; DOF]; DOF] {
         Model::mass_matrix_derivative(self, q, udot)
-    }
-    fn reactions(
-        &self,
-        q: &[f64; DOF],
-        u: &[f64; DOF],
-        udot: &[f64; DOF],
-        tau: &[f64; INPUTS],
-        out: &mut [f64],
-    ) -> Result<(), Error> {
-        for (o, v) in out.iter_mut().zip(Model::reactions(self, q, u, udot, tau)) {
-            *o = v;
-        }
-        Ok(())
-    }
-    fn contact_force(
-        &self,
-        q: &[f64; DOF],
-        u: &[f64; DOF],
-        udot: &[f64; DOF],
-        tau: &[f64; INPUTS],
-    ) -> Option<[f64; 3]> {
-        let mut r = [0.0; REACTIONS.len()];
-        crate::Dynamics::reactions(self, q, u, udot, tau, &mut r).ok()?;
-        Some([r[0usize], r[1usize], r[2usize]])
     }
 }
 /// The model in single precision (for FPUs without double precision): the same

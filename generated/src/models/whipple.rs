@@ -26856,47 +26856,6 @@ impl crate::Dynamics<DOF, INPUTS> for Model {
             *o = v;
         }
     }
-    fn mass_matrix(&self, q: &[f64; DOF]) -> [[f64; DOF]; DOF] {
-        Model::mass_matrix(self, q)
-    }
-    fn coriolis(&self, q: &[f64; DOF], u: &[f64; DOF]) -> [f64; DOF] {
-        Model::coriolis(self, q, u)
-    }
-    fn gravity(&self, q: &[f64; DOF]) -> [f64; DOF] {
-        Model::gravity(self, q)
-    }
-    fn generalized_forces(&self, q: &[f64; DOF], tau: &[f64; INPUTS]) -> [f64; DOF] {
-        Model::generalized_forces(self, q, tau)
-    }
-    fn forward_dynamics(
-        &self,
-        q: &[f64; DOF],
-        u: &[f64; DOF],
-        tau: &[f64; INPUTS],
-    ) -> Result<[f64; DOF], Error> {
-        Model::forward_dynamics(self, q, u, tau)
-    }
-    fn energy(&self, q: &[f64; DOF], u: &[f64; DOF]) -> f64 {
-        Model::energy(self, q, u)
-    }
-    fn contact_velocity(&self, q: &[f64; DOF], u: &[f64; DOF]) -> [f64; 2] {
-        Model::contact_velocity(self, q, u)
-    }
-    fn rhs_jacobian(
-        &self,
-        q: &[f64; DOF],
-        u: &[f64; DOF],
-        tau: &[f64; INPUTS],
-    ) -> ([[f64; DOF]; DOF], [[f64; DOF]; DOF], [[f64; INPUTS]; DOF]) {
-        Model::rhs_jacobian(self, q, u, tau)
-    }
-    fn mass_matrix_derivative(
-        &self,
-        q: &[f64; DOF],
-        udot: &[f64; DOF],
-    ) -> [[f64; DOF]; DOF] {
-        Model::mass_matrix_derivative(self, q, udot)
-    }
     fn reactions(
         &self,
         q: &[f64; DOF],
@@ -26932,14 +26891,28 @@ impl crate::Dynamics<DOF, INPUTS> for Model {
     }
     const DEPENDENT: &'static [usize] = &Model::DEPENDENT;
     const DEPENDENT_SPEEDS: &'static [usize] = &Model::DEPENDENT_SPEEDS;
+    fn mass_matrix(&self, q: &[f64; DOF]) -> [[f64; DOF]; DOF] {
+        Model::mass_matrix(self, q)
+    }
+    fn coriolis(&self, q: &[f64; DOF], u: &[f64; DOF]) -> [f64; DOF] {
+        Model::coriolis(self, q, u)
+    }
+    fn gravity(&self, q: &[f64; DOF]) -> [f64; DOF] {
+        Model::gravity(self, q)
+    }
+    fn generalized_forces(&self, q: &[f64; DOF], tau: &[f64; INPUTS]) -> [f64; DOF] {
+        Model::generalized_forces(self, q, tau)
+    }
     fn holonomic(&self, q: &[f64; DOF], out: &mut [f64]) -> Result<(), Error> {
-        for (o, v) in out.iter_mut().zip(Model::holonomic(self, q)?) {
+        let v0 = Model::holonomic(self, q)?;
+        for (o, v) in out.iter_mut().zip(v0) {
             *o = v;
         }
         Ok(())
     }
     fn holonomic_jacobian(&self, q: &[f64; DOF], out: &mut [f64]) -> Result<(), Error> {
-        for (o, v) in out.iter_mut().zip(Model::holonomic_jacobian(self, q)?) {
+        let v0 = Model::holonomic_jacobian(self, q)?;
+        for (o, v) in out.iter_mut().zip(v0) {
             *o = v;
         }
         Ok(())
@@ -26949,13 +26922,45 @@ impl crate::Dynamics<DOF, INPUTS> for Model {
         q: &[f64; DOF],
         out: &mut [[f64; DOF]],
     ) -> Result<(), Error> {
-        for (o, v) in out.iter_mut().zip(Model::constraint_matrix(self, q)?) {
+        let v0 = Model::constraint_matrix(self, q)?;
+        for (o, v) in out.iter_mut().zip(v0) {
             *o = v;
         }
         Ok(())
     }
+    fn forward_dynamics(
+        &self,
+        q: &[f64; DOF],
+        u: &[f64; DOF],
+        tau: &[f64; INPUTS],
+    ) -> Result<[f64; DOF], Error> {
+        Model::forward_dynamics(self, q, u, tau)
+    }
+    fn energy(&self, q: &[f64; DOF], u: &[f64; DOF]) -> f64 {
+        Model::energy(self, q, u)
+    }
+    fn contact_velocity(&self, q: &[f64; DOF], u: &[f64; DOF]) -> [f64; 2] {
+        Model::contact_velocity(self, q, u)
+    }
+    #[allow(clippy::type_complexity)]
+    fn rhs_jacobian(
+        &self,
+        q: &[f64; DOF],
+        u: &[f64; DOF],
+        tau: &[f64; INPUTS],
+    ) -> ([[f64; DOF]; DOF], [[f64; DOF]; DOF], [[f64; INPUTS]; DOF]) {
+        Model::rhs_jacobian(self, q, u, tau)
+    }
+    fn mass_matrix_derivative(
+        &self,
+        q: &[f64; DOF],
+        udot: &[f64; DOF],
+    ) -> [[f64; DOF]; DOF] {
+        Model::mass_matrix_derivative(self, q, udot)
+    }
     fn holonomic_gradient(&self, q: &[f64; DOF], out: &mut [f64]) -> Result<(), Error> {
-        for (o, v) in out.iter_mut().zip(Model::holonomic_gradient(self, q)?) {
+        let v0 = Model::holonomic_gradient(self, q)?;
+        for (o, v) in out.iter_mut().zip(v0) {
             *o = v;
         }
         Ok(())
@@ -26963,14 +26968,12 @@ impl crate::Dynamics<DOF, INPUTS> for Model {
     fn constraint_matrix_derivative(
         &self,
         q: &[f64; DOF],
-        v: &[f64; DOF],
+        udot: &[f64; DOF],
         out: &mut [[f64; DOF]],
     ) -> Result<(), Error> {
-        for (o, r) in out
-            .iter_mut()
-            .zip(Model::constraint_matrix_derivative(self, q, v)?)
-        {
-            *o = r;
+        let v0 = Model::constraint_matrix_derivative(self, q, udot)?;
+        for (o, v) in out.iter_mut().zip(v0) {
+            *o = v;
         }
         Ok(())
     }
@@ -26978,15 +26981,15 @@ impl crate::Dynamics<DOF, INPUTS> for Model {
         &self,
         q: &[f64; DOF],
         u: &[f64; DOF],
-        dq: &mut [[f64; DOF]],
-        du: &mut [[f64; DOF]],
+        out0: &mut [[f64; DOF]],
+        out1: &mut [[f64; DOF]],
     ) -> Result<(), Error> {
-        let (bq, bu) = Model::constraint_bias_jacobian(self, q, u)?;
-        for (o, r) in dq.iter_mut().zip(bq) {
-            *o = r;
+        let (v0, v1) = Model::constraint_bias_jacobian(self, q, u)?;
+        for (o, v) in out0.iter_mut().zip(v0) {
+            *o = v;
         }
-        for (o, r) in du.iter_mut().zip(bu) {
-            *o = r;
+        for (o, v) in out1.iter_mut().zip(v1) {
+            *o = v;
         }
         Ok(())
     }
