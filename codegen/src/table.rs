@@ -643,4 +643,30 @@ pub const ROWS: &[Row] = &[
         kind: Kind::Straight,
         roots: Some(reactions),
     },
+    Row {
+        name: "momentum",
+        args: QU,
+        outs: &[Out::Vector(Len::Dof)],
+        fallible: false,
+        when: When::Always,
+        foreign: true,
+        f32: true,
+        in_trait: true,
+        always_inline: false,
+        matlab_out: "p",
+        doc: "The generalized momentum `p = M(q) u = ∂T/∂u` (what momentum observers of \
+              external forces integrate).",
+        kind: Kind::Straight,
+        roots: Some(|c| {
+            let (n, rows) = (c.n, c.ir.rows.clone());
+            (0..n)
+                .map(|i| {
+                    let terms: Vec<_> = (0..n)
+                        .map(|j| (1, rows.mass[i][j], Some(Var::Rate(j))))
+                        .collect();
+                    c.ir.combine(&terms)
+                })
+                .collect()
+        }),
+    },
 ];

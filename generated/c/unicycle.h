@@ -69,5 +69,7 @@ double unicycle_energy(const unicycle_model *m, const double q[UNICYCLE_DOF], co
 void unicycle_contact_velocity(const unicycle_model *m, const double q[UNICYCLE_DOF], const double u[UNICYCLE_DOF], double out[UNICYCLE_NCONTACT]);
 /* Reaction forces and moments from Newton's and Euler's equations of the joints' subtrees. Components, in order: F_X, F_Y, N, S_X, S_Y, S_Z, Sd_X, Sd_Y, Sd_Z, axle_MX, axle_MZ, disk_axle_MY, disk_axle_MZ (unicycle_reaction_names). */
 void unicycle_reactions(const unicycle_model *m, const double q[UNICYCLE_DOF], const double u[UNICYCLE_DOF], const double udot[UNICYCLE_DOF], const double tau[UNICYCLE_INPUTS], double out[UNICYCLE_NREACTIONS]);
+/* The generalized momentum p = M(q) u = dT/du (what momentum observers of external forces integrate). */
+void unicycle_momentum(const unicycle_model *m, const double q[UNICYCLE_DOF], const double u[UNICYCLE_DOF], double out[UNICYCLE_DOF]);
 
 #endif

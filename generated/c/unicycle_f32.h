@@ -69,5 +69,7 @@ float unicycle_f32_energy(const unicycle_f32_model *m, const float q[UNICYCLE_F3
 void unicycle_f32_contact_velocity(const unicycle_f32_model *m, const float q[UNICYCLE_F32_DOF], const float u[UNICYCLE_F32_DOF], float out[UNICYCLE_F32_NCONTACT]);
 /* Reaction forces and moments from Newton's and Euler's equations of the joints' subtrees. Components, in order: F_X, F_Y, N, S_X, S_Y, S_Z, Sd_X, Sd_Y, Sd_Z, axle_MX, axle_MZ, disk_axle_MY, disk_axle_MZ (unicycle_f32_reaction_names). */
 void unicycle_f32_reactions(const unicycle_f32_model *m, const float q[UNICYCLE_F32_DOF], const float u[UNICYCLE_F32_DOF], const float udot[UNICYCLE_F32_DOF], const float tau[UNICYCLE_F32_INPUTS], float out[UNICYCLE_F32_NREACTIONS]);
+/* The generalized momentum p = M(q) u = dT/du (what momentum observers of external forces integrate). */
+void unicycle_f32_momentum(const unicycle_f32_model *m, const float q[UNICYCLE_F32_DOF], const float u[UNICYCLE_F32_DOF], float out[UNICYCLE_F32_DOF]);
 
 #endif

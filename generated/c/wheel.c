@@ -390,3 +390,29 @@ void wheel_reactions(const wheel_model *m, const double q[WHEEL_DOF], const doub
     out[2] = t46;
 }
 
+void wheel_momentum(const wheel_model *m, const double q[WHEEL_DOF], const double u[WHEEL_DOF], double out[WHEEL_DOF])
+{
+    const double *k = m->k;
+    const double q1 = q[1];
+    const double s1 = sin(q1);
+    const double c1 = cos(q1);
+    const double u0 = u[0];
+    const double u1 = u[1];
+    const double u2 = u[2];
+    const double t2 = u2 * s1;
+    const double t4 = t2 * k[0];
+    const double t6 = k[0] * u0;
+    const double t7 = t4 + t6;
+    const double t10 = u1 * k[1];
+    const double t12 = c1 * c1;
+    const double t14 = t12 * k[2];
+    const double t15 = k[0] - t14;
+    const double t16 = u2 * t15;
+    const double t17 = s1 * u0;
+    const double t18 = k[0] * t17;
+    const double t19 = t16 + t18;
+    out[0] = t7;
+    out[1] = t10;
+    out[2] = t19;
+}
+

@@ -59,5 +59,7 @@ double wheel_energy(const wheel_model *m, const double q[WHEEL_DOF], const doubl
 void wheel_contact_velocity(const wheel_model *m, const double q[WHEEL_DOF], const double u[WHEEL_DOF], double out[WHEEL_NCONTACT]);
 /* Reaction forces and moments from Newton's and Euler's equations of the joints' subtrees. Components, in order: F_X, F_Y, N (wheel_reaction_names). */
 void wheel_reactions(const wheel_model *m, const double q[WHEEL_DOF], const double u[WHEEL_DOF], const double udot[WHEEL_DOF], const double tau[WHEEL_INPUTS], double out[WHEEL_NREACTIONS]);
+/* The generalized momentum p = M(q) u = dT/du (what momentum observers of external forces integrate). */
+void wheel_momentum(const wheel_model *m, const double q[WHEEL_DOF], const double u[WHEEL_DOF], double out[WHEEL_DOF]);
 
 #endif

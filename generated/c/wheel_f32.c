@@ -390,3 +390,29 @@ void wheel_f32_reactions(const wheel_f32_model *m, const float q[WHEEL_F32_DOF],
     out[2] = t46;
 }
 
+void wheel_f32_momentum(const wheel_f32_model *m, const float q[WHEEL_F32_DOF], const float u[WHEEL_F32_DOF], float out[WHEEL_F32_DOF])
+{
+    const float *k = m->k;
+    const float q1 = q[1];
+    const float s1 = sinf(q1);
+    const float c1 = cosf(q1);
+    const float u0 = u[0];
+    const float u1 = u[1];
+    const float u2 = u[2];
+    const float t2 = u2 * s1;
+    const float t4 = t2 * k[0];
+    const float t6 = k[0] * u0;
+    const float t7 = t4 + t6;
+    const float t10 = u1 * k[1];
+    const float t12 = c1 * c1;
+    const float t14 = t12 * k[2];
+    const float t15 = k[0] - t14;
+    const float t16 = u2 * t15;
+    const float t17 = s1 * u0;
+    const float t18 = k[0] * t17;
+    const float t19 = t16 + t18;
+    out[0] = t7;
+    out[1] = t10;
+    out[2] = t19;
+}
+

@@ -59,5 +59,7 @@ float wheel_f32_energy(const wheel_f32_model *m, const float q[WHEEL_F32_DOF], c
 void wheel_f32_contact_velocity(const wheel_f32_model *m, const float q[WHEEL_F32_DOF], const float u[WHEEL_F32_DOF], float out[WHEEL_F32_NCONTACT]);
 /* Reaction forces and moments from Newton's and Euler's equations of the joints' subtrees. Components, in order: F_X, F_Y, N (wheel_f32_reaction_names). */
 void wheel_f32_reactions(const wheel_f32_model *m, const float q[WHEEL_F32_DOF], const float u[WHEEL_F32_DOF], const float udot[WHEEL_F32_DOF], const float tau[WHEEL_F32_INPUTS], float out[WHEEL_F32_NREACTIONS]);
+/* The generalized momentum p = M(q) u = dT/du (what momentum observers of external forces integrate). */
+void wheel_f32_momentum(const wheel_f32_model *m, const float q[WHEEL_F32_DOF], const float u[WHEEL_F32_DOF], float out[WHEEL_F32_DOF]);
 
 #endif

@@ -1099,3 +1099,76 @@ void wheel_frame_reactions(const wheel_frame_model *m, const double q[WHEEL_FRAM
     out[7] = t328;
 }
 
+void wheel_frame_momentum(const wheel_frame_model *m, const double q[WHEEL_FRAME_DOF], const double u[WHEEL_FRAME_DOF], double out[WHEEL_FRAME_DOF])
+{
+    const double *k = m->k;
+    const double q1 = q[1];
+    const double s1 = sin(q1);
+    const double c1 = cos(q1);
+    const double q3 = q[3];
+    const double s3 = sin(q3);
+    const double c3 = cos(q3);
+    const double u0 = u[0];
+    const double u1 = u[1];
+    const double u2 = u[2];
+    const double u3 = u[3];
+    const double t2 = u3 * c3;
+    const double t4 = t2 * k[1];
+    const double t7 = u0 * k[0];
+    const double t8 = t4 + t7;
+    const double t10 = c3 * k[1];
+    const double t11 = k[0] + t10;
+    const double t12 = u2 * t11;
+    const double t14 = t12 * s1;
+    const double t15 = t8 + t14;
+    const double t18 = u1 * k[4];
+    const double t21 = s3 * c1;
+    const double t22 = u2 * t21;
+    const double t23 = k[1] * t22;
+    const double t24 = t18 - t23;
+    const double t26 = c3 * k[2];
+    const double t28 = t26 + k[3];
+    const double t29 = u1 * t28;
+    const double t30 = t22 * k[2];
+    const double t31 = t29 - t30;
+    const double t32 = c3 * t31;
+    const double t33 = t24 + t32;
+    const double t35 = u2 * k[5];
+    const double t36 = u2 * c1;
+    const double t38 = t36 * k[6];
+    const double t39 = u1 * s3;
+    const double t40 = k[1] * t39;
+    const double t41 = t38 + t40;
+    const double t42 = c1 * t41;
+    const double t43 = t35 - t42;
+    const double t45 = u3 * k[7];
+    const double t46 = t7 + t45;
+    const double t47 = s1 * t46;
+    const double t48 = t43 + t47;
+    const double t49 = u2 * k[3];
+    const double t50 = u3 * k[1];
+    const double t51 = k[1] * u0;
+    const double t52 = t50 + t51;
+    const double t53 = s1 * t52;
+    const double t54 = t49 + t53;
+    const double t55 = u2 * t28;
+    const double t56 = c1 * t55;
+    const double t57 = k[2] * t39;
+    const double t58 = t56 + t57;
+    const double t59 = c1 * t58;
+    const double t60 = t54 - t59;
+    const double t61 = c3 * t60;
+    const double t62 = t48 + t61;
+    const double t63 = c3 * u0;
+    const double t64 = k[1] * t63;
+    const double t65 = t45 + t64;
+    const double t66 = t10 + k[7];
+    const double t67 = u2 * t66;
+    const double t68 = s1 * t67;
+    const double t69 = t65 + t68;
+    out[0] = t15;
+    out[1] = t33;
+    out[2] = t62;
+    out[3] = t69;
+}
+

@@ -64,5 +64,7 @@ double wheel_frame_energy(const wheel_frame_model *m, const double q[WHEEL_FRAME
 void wheel_frame_contact_velocity(const wheel_frame_model *m, const double q[WHEEL_FRAME_DOF], const double u[WHEEL_FRAME_DOF], double out[WHEEL_FRAME_NCONTACT]);
 /* Reaction forces and moments from Newton's and Euler's equations of the joints' subtrees. Components, in order: F_X, F_Y, N, S_X, S_Y, S_Z, axle_MX, axle_MZ (wheel_frame_reaction_names). */
 void wheel_frame_reactions(const wheel_frame_model *m, const double q[WHEEL_FRAME_DOF], const double u[WHEEL_FRAME_DOF], const double udot[WHEEL_FRAME_DOF], const double tau[WHEEL_FRAME_INPUTS], double out[WHEEL_FRAME_NREACTIONS]);
+/* The generalized momentum p = M(q) u = dT/du (what momentum observers of external forces integrate). */
+void wheel_frame_momentum(const wheel_frame_model *m, const double q[WHEEL_FRAME_DOF], const double u[WHEEL_FRAME_DOF], double out[WHEEL_FRAME_DOF]);
 
 #endif

@@ -1099,3 +1099,76 @@ void wheel_frame_f32_reactions(const wheel_frame_f32_model *m, const float q[WHE
     out[7] = t328;
 }
 
+void wheel_frame_f32_momentum(const wheel_frame_f32_model *m, const float q[WHEEL_FRAME_F32_DOF], const float u[WHEEL_FRAME_F32_DOF], float out[WHEEL_FRAME_F32_DOF])
+{
+    const float *k = m->k;
+    const float q1 = q[1];
+    const float s1 = sinf(q1);
+    const float c1 = cosf(q1);
+    const float q3 = q[3];
+    const float s3 = sinf(q3);
+    const float c3 = cosf(q3);
+    const float u0 = u[0];
+    const float u1 = u[1];
+    const float u2 = u[2];
+    const float u3 = u[3];
+    const float t2 = u3 * c3;
+    const float t4 = t2 * k[1];
+    const float t7 = u0 * k[0];
+    const float t8 = t4 + t7;
+    const float t10 = c3 * k[1];
+    const float t11 = k[0] + t10;
+    const float t12 = u2 * t11;
+    const float t14 = t12 * s1;
+    const float t15 = t8 + t14;
+    const float t18 = u1 * k[4];
+    const float t21 = s3 * c1;
+    const float t22 = u2 * t21;
+    const float t23 = k[1] * t22;
+    const float t24 = t18 - t23;
+    const float t26 = c3 * k[2];
+    const float t28 = t26 + k[3];
+    const float t29 = u1 * t28;
+    const float t30 = t22 * k[2];
+    const float t31 = t29 - t30;
+    const float t32 = c3 * t31;
+    const float t33 = t24 + t32;
+    const float t35 = u2 * k[5];
+    const float t36 = u2 * c1;
+    const float t38 = t36 * k[6];
+    const float t39 = u1 * s3;
+    const float t40 = k[1] * t39;
+    const float t41 = t38 + t40;
+    const float t42 = c1 * t41;
+    const float t43 = t35 - t42;
+    const float t45 = u3 * k[7];
+    const float t46 = t7 + t45;
+    const float t47 = s1 * t46;
+    const float t48 = t43 + t47;
+    const float t49 = u2 * k[3];
+    const float t50 = u3 * k[1];
+    const float t51 = k[1] * u0;
+    const float t52 = t50 + t51;
+    const float t53 = s1 * t52;
+    const float t54 = t49 + t53;
+    const float t55 = u2 * t28;
+    const float t56 = c1 * t55;
+    const float t57 = k[2] * t39;
+    const float t58 = t56 + t57;
+    const float t59 = c1 * t58;
+    const float t60 = t54 - t59;
+    const float t61 = c3 * t60;
+    const float t62 = t48 + t61;
+    const float t63 = c3 * u0;
+    const float t64 = k[1] * t63;
+    const float t65 = t45 + t64;
+    const float t66 = t10 + k[7];
+    const float t67 = u2 * t66;
+    const float t68 = s1 * t67;
+    const float t69 = t65 + t68;
+    out[0] = t15;
+    out[1] = t33;
+    out[2] = t62;
+    out[3] = t69;
+}
+

@@ -64,5 +64,7 @@ float wheel_frame_f32_energy(const wheel_frame_f32_model *m, const float q[WHEEL
 void wheel_frame_f32_contact_velocity(const wheel_frame_f32_model *m, const float q[WHEEL_FRAME_F32_DOF], const float u[WHEEL_FRAME_F32_DOF], float out[WHEEL_FRAME_F32_NCONTACT]);
 /* Reaction forces and moments from Newton's and Euler's equations of the joints' subtrees. Components, in order: F_X, F_Y, N, S_X, S_Y, S_Z, axle_MX, axle_MZ (wheel_frame_f32_reaction_names). */
 void wheel_frame_f32_reactions(const wheel_frame_f32_model *m, const float q[WHEEL_FRAME_F32_DOF], const float u[WHEEL_FRAME_F32_DOF], const float udot[WHEEL_FRAME_F32_DOF], const float tau[WHEEL_FRAME_F32_INPUTS], float out[WHEEL_FRAME_F32_NREACTIONS]);
+/* The generalized momentum p = M(q) u = dT/du (what momentum observers of external forces integrate). */
+void wheel_frame_f32_momentum(const wheel_frame_f32_model *m, const float q[WHEEL_FRAME_F32_DOF], const float u[WHEEL_FRAME_F32_DOF], float out[WHEEL_FRAME_F32_DOF]);
 
 #endif

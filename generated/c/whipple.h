@@ -106,5 +106,7 @@ double whipple_energy(const whipple_model *m, const double q[WHIPPLE_DOF], const
 void whipple_contact_velocity(const whipple_model *m, const double q[WHIPPLE_DOF], const double u[WHIPPLE_DOF], double out[WHIPPLE_NCONTACT]);
 /* Reaction forces and moments from Newton's and Euler's equations of the joints' subtrees, the wheels' contact forces lambda (constraint_forces, or the multipliers of other accelerations) among the forces on them. Components, in order: FR_X, FR_Y, NR, SR_X, SR_Y, SR_Z, SH_X, SH_Y, SH_Z, SF_X, SF_Y, SF_Z, rear_hub_MX, rear_hub_MZ, steer_bearing_MX, steer_bearing_MY, front_hub_MX, front_hub_MZ (whipple_reaction_names). Returns 0, or WHIPPLE_ERR_DEGENERATE at a degenerate contact geometry (a wheel lying flat); out is written only on success. */
 int whipple_reactions(const whipple_model *m, const double q[WHIPPLE_DOF], const double u[WHIPPLE_DOF], const double udot[WHIPPLE_DOF], const double tau[WHIPPLE_INPUTS], const double lambda[WHIPPLE_NCONSTRAINTS], double out[WHIPPLE_NREACTIONS]);
+/* The generalized momentum p = M(q) u = dT/du (what momentum observers of external forces integrate). */
+void whipple_momentum(const whipple_model *m, const double q[WHIPPLE_DOF], const double u[WHIPPLE_DOF], double out[WHIPPLE_DOF]);
 
 #endif

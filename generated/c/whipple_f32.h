@@ -106,5 +106,7 @@ float whipple_f32_energy(const whipple_f32_model *m, const float q[WHIPPLE_F32_D
 void whipple_f32_contact_velocity(const whipple_f32_model *m, const float q[WHIPPLE_F32_DOF], const float u[WHIPPLE_F32_DOF], float out[WHIPPLE_F32_NCONTACT]);
 /* Reaction forces and moments from Newton's and Euler's equations of the joints' subtrees, the wheels' contact forces lambda (constraint_forces, or the multipliers of other accelerations) among the forces on them. Components, in order: FR_X, FR_Y, NR, SR_X, SR_Y, SR_Z, SH_X, SH_Y, SH_Z, SF_X, SF_Y, SF_Z, rear_hub_MX, rear_hub_MZ, steer_bearing_MX, steer_bearing_MY, front_hub_MX, front_hub_MZ (whipple_f32_reaction_names). Returns 0, or WHIPPLE_F32_ERR_DEGENERATE at a degenerate contact geometry (a wheel lying flat); out is written only on success. */
 int whipple_f32_reactions(const whipple_f32_model *m, const float q[WHIPPLE_F32_DOF], const float u[WHIPPLE_F32_DOF], const float udot[WHIPPLE_F32_DOF], const float tau[WHIPPLE_F32_INPUTS], const float lambda[WHIPPLE_F32_NCONSTRAINTS], float out[WHIPPLE_F32_NREACTIONS]);
+/* The generalized momentum p = M(q) u = dT/du (what momentum observers of external forces integrate). */
+void whipple_f32_momentum(const whipple_f32_model *m, const float q[WHIPPLE_F32_DOF], const float u[WHIPPLE_F32_DOF], float out[WHIPPLE_F32_DOF]);
 
 #endif

@@ -133,4 +133,6 @@ pub trait Dynamics<const N: usize, const I: usize>: Sized {
         let _ = (q, u, out0, out1);
         Ok(())
     }
+    /// The generalized momentum `p = M(q) u = ∂T/∂u` (what momentum observers of external forces integrate).
+    fn momentum(&self, q: &[f64; N], u: &[f64; N]) -> [f64; N];
 }

@@ -208,7 +208,7 @@ struct Constants {
     inv0: f64,
     inv4: f64,
 }
-/// Operation counts of the generated functions: `mass_matrix`: 25 operations: 8 adds/subs, 13 muls, 2 negs, 2 sin_cos; `coriolis`: 112 operations: 36 adds/subs, 74 muls, 0 negs, 2 sin_cos; `gravity`: 9 operations: 1 adds/subs, 4 muls, 2 negs, 2 sin_cos; `generalized_forces`: 1 operations: 0 adds/subs, 0 muls, 1 negs, 0 sin_cos; `mass_and_rhs`: 136 operations: 46 adds/subs, 86 muls, 2 negs, 2 sin_cos; `inverse_dynamics`: 185 operations: 67 adds/subs, 116 muls, 0 negs, 2 sin_cos; `energy`: 55 operations: 20 adds/subs, 33 muls, 0 negs, 2 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `rhs_jacobian`: 313 operations: 105 adds/subs, 200 muls, 6 negs, 2 sin_cos; `mass_matrix_derivative`: 81 operations: 25 adds/subs, 51 muls, 3 negs, 2 sin_cos; `reactions`: 478 operations: 189 adds/subs, 286 muls, 0 negs, 3 sin_cos.
+/// Operation counts of the generated functions: `mass_matrix`: 25 operations: 8 adds/subs, 13 muls, 2 negs, 2 sin_cos; `coriolis`: 112 operations: 36 adds/subs, 74 muls, 0 negs, 2 sin_cos; `gravity`: 9 operations: 1 adds/subs, 4 muls, 2 negs, 2 sin_cos; `generalized_forces`: 1 operations: 0 adds/subs, 0 muls, 1 negs, 0 sin_cos; `mass_and_rhs`: 136 operations: 46 adds/subs, 86 muls, 2 negs, 2 sin_cos; `inverse_dynamics`: 185 operations: 67 adds/subs, 116 muls, 0 negs, 2 sin_cos; `energy`: 55 operations: 20 adds/subs, 33 muls, 0 negs, 2 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `rhs_jacobian`: 313 operations: 105 adds/subs, 200 muls, 6 negs, 2 sin_cos; `mass_matrix_derivative`: 81 operations: 25 adds/subs, 51 muls, 3 negs, 2 sin_cos; `reactions`: 478 operations: 189 adds/subs, 286 muls, 0 negs, 3 sin_cos; `momentum`: 60 operations: 23 adds/subs, 35 muls, 0 negs, 2 sin_cos.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Model {
     p: Params,
@@ -2875,6 +2875,73 @@ impl Model {
         t517 = t513 + t516;
         [t78, t85, t93, t107, t121, t139, t175, t191, t216, t483, t507, t512, t517]
     }
+    /// The generalized momentum `p = M(q) u = ∂T/∂u` (what momentum observers of external forces integrate).
+    #[inline]
+    pub fn momentum(&self, q: &[f64; DOF], u: &[f64; DOF]) -> [f64; DOF] {
+        let k = &self.k;
+        let [_, q1, _, q3, _] = *q;
+        let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
+        let [u0, u1, u2, u3, u4] = *u;
+        let t2 = u3 * c3;
+        let t4 = t2 * k.k1;
+        let t7 = u0 * k.k0;
+        let t8 = t4 + t7;
+        let t10 = c3 * k.k1;
+        let t11 = k.k0 + t10;
+        let t12 = u2 * t11;
+        let t14 = t12 * s1;
+        let t15 = t8 + t14;
+        let t18 = u1 * k.k4;
+        let t21 = s3 * c1;
+        let t22 = u2 * t21;
+        let t23 = k.k1 * t22;
+        let t24 = t18 - t23;
+        let t26 = c3 * k.k2;
+        let t28 = t26 + k.k3;
+        let t29 = u1 * t28;
+        let t30 = t22 * k.k2;
+        let t33 = u4 * k.k5;
+        let t34 = t33 - t30;
+        let t35 = t29 + t34;
+        let t36 = c3 * t35;
+        let t37 = t24 + t36;
+        let t38 = c3 * k.k3;
+        let t40 = t38 + k.k6;
+        let t41 = u2 * t40;
+        let t43 = u3 * k.k8;
+        let t44 = t7 + t43;
+        let t45 = u3 * k.k1;
+        let t46 = k.k1 * u0;
+        let t47 = t45 + t46;
+        let t48 = c3 * t47;
+        let t49 = t44 + t48;
+        let t50 = s1 * t49;
+        let t51 = t41 + t50;
+        let t52 = c3 * t28;
+        let t54 = t52 + k.k7;
+        let t55 = u2 * t54;
+        let t56 = c1 * t55;
+        let t57 = k.k1 + t26;
+        let t58 = u1 * t57;
+        let t59 = t33 + t58;
+        let t60 = s3 * t59;
+        let t61 = t56 + t60;
+        let t62 = c1 * t61;
+        let t63 = t51 - t62;
+        let t64 = c3 * u0;
+        let t65 = k.k1 * t64;
+        let t66 = t43 + t65;
+        let t67 = t10 + k.k8;
+        let t68 = u2 * t67;
+        let t69 = s1 * t68;
+        let t70 = t66 + t69;
+        let t71 = c3 * u1;
+        let t72 = k.k5 * t71;
+        let t73 = t22 * k.k5;
+        let t74 = t72 - t73;
+        let t75 = t33 + t74;
+        [t15, t37, t63, t70, t75]
+    }
 }
 impl crate::Dynamics<DOF, INPUTS> for Model {
     const NAME: &'static str = "unicycle";
@@ -2982,6 +3049,9 @@ impl crate::Dynamics<DOF, INPUTS> for Model {
         udot: &[f64; DOF],
     ) -> [[f64; DOF]; DOF] {
         Model::mass_matrix_derivative(self, q, udot)
+    }
+    fn momentum(&self, q: &[f64; DOF], u: &[f64; DOF]) -> [f64; DOF] {
+        Model::momentum(self, q, u)
     }
 }
 /// The model in single precision (for FPUs without double precision): the same
@@ -4763,6 +4833,73 @@ pub mod f32 {
             t516 = t514 + t515;
             t517 = t513 + t516;
             [t78, t85, t93, t107, t121, t139, t175, t191, t216, t483, t507, t512, t517]
+        }
+        /// The generalized momentum `p = M(q) u = ∂T/∂u` (what momentum observers of external forces integrate).
+        #[inline]
+        pub fn momentum(&self, q: &[f32; DOF], u: &[f32; DOF]) -> [f32; DOF] {
+            let k = &self.k;
+            let [_, q1, _, q3, _] = *q;
+            let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2_f32(q1, q3);
+            let [u0, u1, u2, u3, u4] = *u;
+            let t2 = u3 * c3;
+            let t4 = t2 * k.k1;
+            let t7 = u0 * k.k0;
+            let t8 = t4 + t7;
+            let t10 = c3 * k.k1;
+            let t11 = k.k0 + t10;
+            let t12 = u2 * t11;
+            let t14 = t12 * s1;
+            let t15 = t8 + t14;
+            let t18 = u1 * k.k4;
+            let t21 = s3 * c1;
+            let t22 = u2 * t21;
+            let t23 = k.k1 * t22;
+            let t24 = t18 - t23;
+            let t26 = c3 * k.k2;
+            let t28 = t26 + k.k3;
+            let t29 = u1 * t28;
+            let t30 = t22 * k.k2;
+            let t33 = u4 * k.k5;
+            let t34 = t33 - t30;
+            let t35 = t29 + t34;
+            let t36 = c3 * t35;
+            let t37 = t24 + t36;
+            let t38 = c3 * k.k3;
+            let t40 = t38 + k.k6;
+            let t41 = u2 * t40;
+            let t43 = u3 * k.k8;
+            let t44 = t7 + t43;
+            let t45 = u3 * k.k1;
+            let t46 = k.k1 * u0;
+            let t47 = t45 + t46;
+            let t48 = c3 * t47;
+            let t49 = t44 + t48;
+            let t50 = s1 * t49;
+            let t51 = t41 + t50;
+            let t52 = c3 * t28;
+            let t54 = t52 + k.k7;
+            let t55 = u2 * t54;
+            let t56 = c1 * t55;
+            let t57 = k.k1 + t26;
+            let t58 = u1 * t57;
+            let t59 = t33 + t58;
+            let t60 = s3 * t59;
+            let t61 = t56 + t60;
+            let t62 = c1 * t61;
+            let t63 = t51 - t62;
+            let t64 = c3 * u0;
+            let t65 = k.k1 * t64;
+            let t66 = t43 + t65;
+            let t67 = t10 + k.k8;
+            let t68 = u2 * t67;
+            let t69 = s1 * t68;
+            let t70 = t66 + t69;
+            let t71 = c3 * u1;
+            let t72 = k.k5 * t71;
+            let t73 = t22 * k.k5;
+            let t74 = t72 - t73;
+            let t75 = t33 + t74;
+            [t15, t37, t63, t70, t75]
         }
     }
 }

@@ -76,7 +76,7 @@ struct Constants {
     inv0: f64,
     inv1: f64,
 }
-/// Operation counts of the generated functions: `mass_matrix`: 5 operations: 1 adds/subs, 3 muls, 0 negs, 1 sin_cos; `coriolis`: 16 operations: 2 adds/subs, 12 muls, 1 negs, 1 sin_cos; `gravity`: 3 operations: 0 adds/subs, 1 muls, 1 negs, 1 sin_cos; `generalized_forces`: 2 operations: 0 adds/subs, 1 muls, 0 negs, 1 sin_cos; `mass_and_rhs`: 24 operations: 6 adds/subs, 17 muls, 0 negs, 1 sin_cos; `inverse_dynamics`: 34 operations: 9 adds/subs, 24 muls, 0 negs, 1 sin_cos; `energy`: 17 operations: 5 adds/subs, 11 muls, 0 negs, 1 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `rhs_jacobian`: 44 operations: 8 adds/subs, 30 muls, 5 negs, 1 sin_cos; `mass_matrix_derivative`: 8 operations: 1 adds/subs, 6 muls, 0 negs, 1 sin_cos; `reactions`: 36 operations: 11 adds/subs, 23 muls, 0 negs, 2 sin_cos.
+/// Operation counts of the generated functions: `mass_matrix`: 5 operations: 1 adds/subs, 3 muls, 0 negs, 1 sin_cos; `coriolis`: 16 operations: 2 adds/subs, 12 muls, 1 negs, 1 sin_cos; `gravity`: 3 operations: 0 adds/subs, 1 muls, 1 negs, 1 sin_cos; `generalized_forces`: 2 operations: 0 adds/subs, 1 muls, 0 negs, 1 sin_cos; `mass_and_rhs`: 24 operations: 6 adds/subs, 17 muls, 0 negs, 1 sin_cos; `inverse_dynamics`: 34 operations: 9 adds/subs, 24 muls, 0 negs, 1 sin_cos; `energy`: 17 operations: 5 adds/subs, 11 muls, 0 negs, 1 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `rhs_jacobian`: 44 operations: 8 adds/subs, 30 muls, 5 negs, 1 sin_cos; `mass_matrix_derivative`: 8 operations: 1 adds/subs, 6 muls, 0 negs, 1 sin_cos; `reactions`: 36 operations: 11 adds/subs, 23 muls, 0 negs, 2 sin_cos; `momentum`: 13 operations: 3 adds/subs, 9 muls, 0 negs, 1 sin_cos.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Model {
     p: Params,
@@ -532,6 +532,27 @@ impl Model {
         let t46 = t45 - t41;
         [t34, t39, t46]
     }
+    /// The generalized momentum `p = M(q) u = ∂T/∂u` (what momentum observers of external forces integrate).
+    #[inline]
+    pub fn momentum(&self, q: &[f64; DOF], u: &[f64; DOF]) -> [f64; DOF] {
+        let k = &self.k;
+        let [_, q1, _] = *q;
+        let (s1, c1) = crate::trig::sin_cos(q1);
+        let [u0, u1, u2] = *u;
+        let t2 = u2 * s1;
+        let t4 = t2 * k.k0;
+        let t6 = k.k0 * u0;
+        let t7 = t4 + t6;
+        let t10 = u1 * k.k1;
+        let t12 = c1 * c1;
+        let t14 = t12 * k.k2;
+        let t15 = k.k0 - t14;
+        let t16 = u2 * t15;
+        let t17 = s1 * u0;
+        let t18 = k.k0 * t17;
+        let t19 = t16 + t18;
+        [t7, t10, t19]
+    }
 }
 impl crate::Dynamics<DOF, INPUTS> for Model {
     const NAME: &'static str = "wheel";
@@ -629,6 +650,9 @@ impl crate::Dynamics<DOF, INPUTS> for Model {
         udot: &[f64; DOF],
     ) -> [[f64; DOF]; DOF] {
         Model::mass_matrix_derivative(self, q, udot)
+    }
+    fn momentum(&self, q: &[f64; DOF], u: &[f64; DOF]) -> [f64; DOF] {
+        Model::momentum(self, q, u)
     }
 }
 /// The model in single precision (for FPUs without double precision): the same
@@ -961,6 +985,27 @@ pub mod f32 {
             let t45 = k.k14 - t43;
             let t46 = t45 - t41;
             [t34, t39, t46]
+        }
+        /// The generalized momentum `p = M(q) u = ∂T/∂u` (what momentum observers of external forces integrate).
+        #[inline]
+        pub fn momentum(&self, q: &[f32; DOF], u: &[f32; DOF]) -> [f32; DOF] {
+            let k = &self.k;
+            let [_, q1, _] = *q;
+            let (s1, c1) = crate::trig::sin_cos_f32(q1);
+            let [u0, u1, u2] = *u;
+            let t2 = u2 * s1;
+            let t4 = t2 * k.k0;
+            let t6 = k.k0 * u0;
+            let t7 = t4 + t6;
+            let t10 = u1 * k.k1;
+            let t12 = c1 * c1;
+            let t14 = t12 * k.k2;
+            let t15 = k.k0 - t14;
+            let t16 = u2 * t15;
+            let t17 = s1 * u0;
+            let t18 = k.k0 * t17;
+            let t19 = t16 + t18;
+            [t7, t10, t19]
         }
     }
 }

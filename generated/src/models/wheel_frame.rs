@@ -161,7 +161,7 @@ struct Constants {
     /// Reciprocals of the constant pivots of M (hoisted out of `forward_dynamics`).
     inv0: f64,
 }
-/// Operation counts of the generated functions: `mass_matrix`: 21 operations: 8 adds/subs, 10 muls, 1 negs, 2 sin_cos; `coriolis`: 90 operations: 29 adds/subs, 59 muls, 0 negs, 2 sin_cos; `gravity`: 9 operations: 1 adds/subs, 4 muls, 2 negs, 2 sin_cos; `generalized_forces`: 1 operations: 0 adds/subs, 0 muls, 1 negs, 0 sin_cos; `mass_and_rhs`: 109 operations: 39 adds/subs, 67 muls, 1 negs, 2 sin_cos; `inverse_dynamics`: 154 operations: 54 adds/subs, 98 muls, 0 negs, 2 sin_cos; `energy`: 52 operations: 17 adds/subs, 33 muls, 0 negs, 2 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `rhs_jacobian`: 260 operations: 85 adds/subs, 169 muls, 4 negs, 2 sin_cos; `mass_matrix_derivative`: 61 operations: 19 adds/subs, 38 muls, 2 negs, 2 sin_cos; `reactions`: 302 operations: 113 adds/subs, 186 muls, 0 negs, 3 sin_cos.
+/// Operation counts of the generated functions: `mass_matrix`: 21 operations: 8 adds/subs, 10 muls, 1 negs, 2 sin_cos; `coriolis`: 90 operations: 29 adds/subs, 59 muls, 0 negs, 2 sin_cos; `gravity`: 9 operations: 1 adds/subs, 4 muls, 2 negs, 2 sin_cos; `generalized_forces`: 1 operations: 0 adds/subs, 0 muls, 1 negs, 0 sin_cos; `mass_and_rhs`: 109 operations: 39 adds/subs, 67 muls, 1 negs, 2 sin_cos; `inverse_dynamics`: 154 operations: 54 adds/subs, 98 muls, 0 negs, 2 sin_cos; `energy`: 52 operations: 17 adds/subs, 33 muls, 0 negs, 2 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `rhs_jacobian`: 260 operations: 85 adds/subs, 169 muls, 4 negs, 2 sin_cos; `mass_matrix_derivative`: 61 operations: 19 adds/subs, 38 muls, 2 negs, 2 sin_cos; `reactions`: 302 operations: 113 adds/subs, 186 muls, 0 negs, 3 sin_cos; `momentum`: 56 operations: 19 adds/subs, 35 muls, 0 negs, 2 sin_cos.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Model {
     p: Params,
@@ -2167,6 +2167,69 @@ impl Model {
         t328 = t324 + t327;
         [t78, t85, t93, t107, t121, t139, t314, t328]
     }
+    /// The generalized momentum `p = M(q) u = ∂T/∂u` (what momentum observers of external forces integrate).
+    #[inline]
+    pub fn momentum(&self, q: &[f64; DOF], u: &[f64; DOF]) -> [f64; DOF] {
+        let k = &self.k;
+        let [_, q1, _, q3] = *q;
+        let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
+        let [u0, u1, u2, u3] = *u;
+        let t2 = u3 * c3;
+        let t4 = t2 * k.k1;
+        let t7 = u0 * k.k0;
+        let t8 = t4 + t7;
+        let t10 = c3 * k.k1;
+        let t11 = k.k0 + t10;
+        let t12 = u2 * t11;
+        let t14 = t12 * s1;
+        let t15 = t8 + t14;
+        let t18 = u1 * k.k4;
+        let t21 = s3 * c1;
+        let t22 = u2 * t21;
+        let t23 = k.k1 * t22;
+        let t24 = t18 - t23;
+        let t26 = c3 * k.k2;
+        let t28 = t26 + k.k3;
+        let t29 = u1 * t28;
+        let t30 = t22 * k.k2;
+        let t31 = t29 - t30;
+        let t32 = c3 * t31;
+        let t33 = t24 + t32;
+        let t35 = u2 * k.k5;
+        let t36 = u2 * c1;
+        let t38 = t36 * k.k6;
+        let t39 = u1 * s3;
+        let t40 = k.k1 * t39;
+        let t41 = t38 + t40;
+        let t42 = c1 * t41;
+        let t43 = t35 - t42;
+        let t45 = u3 * k.k7;
+        let t46 = t7 + t45;
+        let t47 = s1 * t46;
+        let t48 = t43 + t47;
+        let t49 = u2 * k.k3;
+        let t50 = u3 * k.k1;
+        let t51 = k.k1 * u0;
+        let t52 = t50 + t51;
+        let t53 = s1 * t52;
+        let t54 = t49 + t53;
+        let t55 = u2 * t28;
+        let t56 = c1 * t55;
+        let t57 = k.k2 * t39;
+        let t58 = t56 + t57;
+        let t59 = c1 * t58;
+        let t60 = t54 - t59;
+        let t61 = c3 * t60;
+        let t62 = t48 + t61;
+        let t63 = c3 * u0;
+        let t64 = k.k1 * t63;
+        let t65 = t45 + t64;
+        let t66 = t10 + k.k7;
+        let t67 = u2 * t66;
+        let t68 = s1 * t67;
+        let t69 = t65 + t68;
+        [t15, t33, t62, t69]
+    }
 }
 impl crate::Dynamics<DOF, INPUTS> for Model {
     const NAME: &'static str = "wheel_frame";
@@ -2269,6 +2332,9 @@ impl crate::Dynamics<DOF, INPUTS> for Model {
         udot: &[f64; DOF],
     ) -> [[f64; DOF]; DOF] {
         Model::mass_matrix_derivative(self, q, udot)
+    }
+    fn momentum(&self, q: &[f64; DOF], u: &[f64; DOF]) -> [f64; DOF] {
+        Model::momentum(self, q, u)
     }
 }
 /// The model in single precision (for FPUs without double precision): the same
@@ -3578,6 +3644,69 @@ pub mod f32 {
             t327 = t326 - t325;
             t328 = t324 + t327;
             [t78, t85, t93, t107, t121, t139, t314, t328]
+        }
+        /// The generalized momentum `p = M(q) u = ∂T/∂u` (what momentum observers of external forces integrate).
+        #[inline]
+        pub fn momentum(&self, q: &[f32; DOF], u: &[f32; DOF]) -> [f32; DOF] {
+            let k = &self.k;
+            let [_, q1, _, q3] = *q;
+            let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2_f32(q1, q3);
+            let [u0, u1, u2, u3] = *u;
+            let t2 = u3 * c3;
+            let t4 = t2 * k.k1;
+            let t7 = u0 * k.k0;
+            let t8 = t4 + t7;
+            let t10 = c3 * k.k1;
+            let t11 = k.k0 + t10;
+            let t12 = u2 * t11;
+            let t14 = t12 * s1;
+            let t15 = t8 + t14;
+            let t18 = u1 * k.k4;
+            let t21 = s3 * c1;
+            let t22 = u2 * t21;
+            let t23 = k.k1 * t22;
+            let t24 = t18 - t23;
+            let t26 = c3 * k.k2;
+            let t28 = t26 + k.k3;
+            let t29 = u1 * t28;
+            let t30 = t22 * k.k2;
+            let t31 = t29 - t30;
+            let t32 = c3 * t31;
+            let t33 = t24 + t32;
+            let t35 = u2 * k.k5;
+            let t36 = u2 * c1;
+            let t38 = t36 * k.k6;
+            let t39 = u1 * s3;
+            let t40 = k.k1 * t39;
+            let t41 = t38 + t40;
+            let t42 = c1 * t41;
+            let t43 = t35 - t42;
+            let t45 = u3 * k.k7;
+            let t46 = t7 + t45;
+            let t47 = s1 * t46;
+            let t48 = t43 + t47;
+            let t49 = u2 * k.k3;
+            let t50 = u3 * k.k1;
+            let t51 = k.k1 * u0;
+            let t52 = t50 + t51;
+            let t53 = s1 * t52;
+            let t54 = t49 + t53;
+            let t55 = u2 * t28;
+            let t56 = c1 * t55;
+            let t57 = k.k2 * t39;
+            let t58 = t56 + t57;
+            let t59 = c1 * t58;
+            let t60 = t54 - t59;
+            let t61 = c3 * t60;
+            let t62 = t48 + t61;
+            let t63 = c3 * u0;
+            let t64 = k.k1 * t63;
+            let t65 = t45 + t64;
+            let t66 = t10 + k.k7;
+            let t67 = u2 * t66;
+            let t68 = s1 * t67;
+            let t69 = t65 + t68;
+            [t15, t33, t62, t69]
         }
     }
 }
