@@ -1,7 +1,8 @@
 #!/usr/bin/env python3
 """A URDF robot's generated C against Pinocchio: M (crba), the bias C + G (rnea at zero
-acceleration, plus the URDF's joint damping, which Pinocchio's algorithms leave out) and the
-forward dynamics (aba), at random states. Usage:
+acceleration, plus the URDF's joint damping, which Pinocchio's algorithms leave out), the
+forward dynamics (aba) and the inverse dynamics (rnea at random accelerations), at random
+states. Usage:
 
     urdf_pinocchio.py ROBOT.urdf... [--states 200] [--unicycle target/debug/unicycle]
                       [--tol 1e-10] [--time]
@@ -33,6 +34,7 @@ DRIVER = r"""
 int main(void) {
     double p[%(M)s_NPARAMS], q[%(M)s_DOF], u[%(M)s_DOF], tau[%(M)s_INPUTS + 1];
     double mm[%(M)s_DOF * %(M)s_DOF], c[%(M)s_DOF], g[%(M)s_DOF], a[%(M)s_DOF];
+    double ad[%(M)s_DOF], f[%(M)s_DOF];
     %(m)s_model m;
     int i, rc;
     %(m)s_default_params(p);
@@ -41,6 +43,8 @@ int main(void) {
         for (i = 0; i < %(M)s_DOF; ++i) if (scanf("%%lf", &q[i]) != 1) return 0;
         for (i = 0; i < %(M)s_DOF; ++i) if (scanf("%%lf", &u[i]) != 1) return 3;
         for (i = 0; i < %(M)s_INPUTS; ++i) if (scanf("%%lf", &tau[i]) != 1) return 3;
+        for (i = 0; i < %(M)s_DOF; ++i) if (scanf("%%lf", &ad[i]) != 1) return 3;
+        %(m)s_inverse_dynamics(&m, q, u, ad, f);
         %(m)s_mass_matrix(&m, q, mm);
         %(m)s_coriolis(&m, q, u, c);
         %(m)s_gravity(&m, q, g);
@@ -49,6 +53,7 @@ int main(void) {
         for (i = 0; i < %(M)s_DOF; ++i) printf("%%.17g ", c[i] + g[i]);
         printf("%%d", rc);
         for (i = 0; i < %(M)s_DOF; ++i) printf(" %%.17g", a[i]);
+        for (i = 0; i < %(M)s_DOF; ++i) printf(" %%.17g", f[i]);
         printf("\n");
     }
 }
@@ -174,16 +179,18 @@ def check(path, args, timer, record=None):
         th = rng.uniform(-np.pi, np.pi, nv)
         v = rng.uniform(-2.0, 2.0, nv)
         tau = rng.uniform(-5.0, 5.0, nv)
-        cases.append((th, v, tau))
-        lines.append(" ".join(f"{x:.17g}" for x in np.concatenate([th, v, tau])))
+        acc = rng.uniform(-5.0, 5.0, nv)
+        cases.append((th, v, tau, acc))
+        lines.append(" ".join(f"{x:.17g}" for x in np.concatenate([th, v, tau, acc])))
     res = subprocess.run([exe], input="\n".join(lines) + "\n", capture_output=True, text=True, check=True)
-    worst = {"M": 0.0, "C+G": 0.0, "forward dynamics": 0.0}
-    for (th, v, tau), line in zip(cases, res.stdout.strip().split("\n")):
+    worst = {"M": 0.0, "C+G": 0.0, "forward dynamics": 0.0, "inverse dynamics": 0.0}
+    for (th, v, tau, acc), line in zip(cases, res.stdout.strip().split("\n")):
         vals = line.split()
         mm = np.array([float(x) for x in vals[: nv * nv]]).reshape(nv, nv)
         bias = np.array([float(x) for x in vals[nv * nv: nv * nv + nv]])
         rc = int(vals[nv * nv + nv])
-        acc = np.array([float(x) for x in vals[nv * nv + nv + 1:]])
+        fd = np.array([float(x) for x in vals[nv * nv + nv + 1: nv * nv + 2 * nv + 1]])
+        inv = np.array([float(x) for x in vals[nv * nv + 2 * nv + 1:]])
         q = np.zeros(model.nq)
         for k, (n, jm) in enumerate(joints):
             if jm.nq == 2:  # continuous: cos, sin
@@ -201,7 +208,10 @@ def check(path, args, timer, record=None):
         assert rc == 0, f"forward dynamics returned {rc}"
         worst["M"] = max(worst["M"], np.abs(mm - mp).max() / max(1e-300, np.abs(mp).max()))
         worst["C+G"] = max(worst["C+G"], np.abs(bias - b).max() / max(1e-300, np.abs(b).max()))
-        worst["forward dynamics"] = max(worst["forward dynamics"], np.abs(acc - a).max() / max(1e-300, np.abs(a).max()))
+        worst["forward dynamics"] = max(worst["forward dynamics"], np.abs(fd - a).max() / max(1e-300, np.abs(a).max()))
+        # M u̇ + C + G with the damping in C, as the generated inverse dynamics has it.
+        want = pin.rnea(model, data, q, v, acc) + damping
+        worst["inverse dynamics"] = max(worst["inverse dynamics"], np.abs(inv - want).max() / max(1e-300, np.abs(want).max()))
     record.update(nv=nv, worst=max(worst.values()))
     print(f"{base}: {nv} joints, {args.states} random states against Pinocchio {pin.__version__}: "
           + ", ".join(f"{k} {v:.1e}" for k, v in worst.items()))

@@ -1,6 +1,6 @@
 //! URDF in: robots derive straight from their files; bad files are refused naming the element
-//! and its line, with nothing written; the generated C equals Pinocchio's `crba`, `rnea` and
-//! `aba` (`benches/urdf_pinocchio.py`) on the committed robots and, where the pip package
+//! and its line, with nothing written; the generated C equals Pinocchio's `crba`, `rnea` (bias
+//! and inverse dynamics) and `aba` (`benches/urdf_pinocchio.py`) on the committed robots and, where the pip package
 //! `example-robot-data` is installed, on real ones.
 
 use std::path::{Path, PathBuf};
@@ -207,6 +207,8 @@ fn urdf_robots_equal_pinocchio() {
     let mut robots: Vec<PathBuf> = vec![
         root().join(ARM),
         root().join("examples/wheel-pendulum/models/tilted_pendulum.urdf"),
+        // Its inverse dynamics is the recursive Newton–Euler algorithm's.
+        root().join("examples/wheel-pendulum/models/spatial_chain.urdf"),
     ];
     // Real robots, where example-robot-data is installed.
     let share = Command::new(&py)

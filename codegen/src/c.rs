@@ -183,6 +183,9 @@ impl Unit<'_> {
             ),
             (Kind::Straight, _) => row.plain_doc(),
         };
+        if let Some(note) = self.plan.note(row.name) {
+            let _ = write!(d, " {}", note.replace('`', ""));
+        }
         if row.kind == Kind::Straight {
             if let [Out::Symmetric | Out::Grid(..) | Out::Flat(..)] = row.outs {
                 let (r, c) = match row.outs[0] {

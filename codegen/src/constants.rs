@@ -6,7 +6,7 @@ use std::collections::BTreeMap;
 use unicycle_derive::ir::{Monomial, Poly, Rational};
 
 /// Hoisted parameter-only coefficients, shared by every function of a model.
-#[derive(Default)]
+#[derive(Clone, Default)]
 pub struct Constants {
     pub polys: Vec<Poly>,
     index: BTreeMap<Vec<(Monomial, Rational)>, usize>,

@@ -215,6 +215,9 @@ impl Printer<'_> {
             _ => (Shape::Column, String::new()),
         };
         let mut doc = row.plain_doc() + size.as_str();
+        if let Some(note) = plan.note(row.name) {
+            let _ = write!(doc, "\n%   {}", note.replace('`', ""));
+        }
         if row.outs == [Out::Vector(Len::Reactions)] {
             let _ = write!(
                 doc,

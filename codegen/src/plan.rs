@@ -75,6 +75,8 @@ pub struct Function {
     pub multipliers: BTreeSet<usize>,
     /// Hoisted constants used, by index.
     pub consts: BTreeSet<usize>,
+    /// How the outputs were chosen where the table row has an alternative (for the docs).
+    pub note: Option<String>,
 }
 
 impl Function {
@@ -105,6 +107,7 @@ impl Function {
             accels: BTreeSet::new(),
             multipliers: BTreeSet::new(),
             consts: BTreeSet::new(),
+            note: None,
         };
         for &id in &f.live {
             match f.dag.nodes[id] {
@@ -211,6 +214,11 @@ impl Plan<'_> {
         })
     }
 
+    /// How a function's outputs were chosen, where its row has an alternative.
+    pub fn note(&self, name: &str) -> Option<&str> {
+        self.get(name).and_then(|f| f.note.as_deref())
+    }
+
     /// The rows this model has (straight-line and special), in table order.
     pub fn rows(&self) -> impl Iterator<Item = &'static Row> + '_ {
         let constrained = self.constrained;
@@ -285,7 +293,30 @@ pub fn plan<D: Lower + ?Sized>(d: &D) -> Result<Plan<'_>, Error> {
     for row in ROWS.iter().filter(|r| r.applies(constrained)) {
         let Some(roots) = row.roots else { continue };
         let ids = roots(&mut ctx).map_err(der)?;
-        let f = Function::build(&ctx.ir.graph, &ids, &mut consts, row, model)?;
+        let before = row.alternative.map(|_| consts.clone());
+        let mut f = Function::build(&ctx.ir.graph, &ids, &mut consts, row, model)?;
+        // Another way to the same outputs: whichever takes fewer operations.
+        if let (Some(alt), Some(mut other_consts)) = (row.alternative, before) {
+            let alt_ids = alt(&mut ctx).map_err(der)?;
+            if !alt_ids.is_empty() {
+                let g = Function::build(&ctx.ir.graph, &alt_ids, &mut other_consts, row, model)?;
+                let (mine, theirs) = (f.ops.total(), g.ops.total());
+                if theirs < mine {
+                    f = g;
+                    consts = other_consts;
+                    f.note = Some(format!(
+                        "By the recursive Newton-Euler algorithm over the joints' subtrees: \
+                         {theirs} operations, where `M u_dot + C + G` from the mass matrix \
+                         takes {mine}."
+                    ));
+                } else {
+                    f.note = Some(format!(
+                        "From the mass matrix: {mine} operations, where the recursive \
+                         Newton-Euler algorithm takes {theirs}."
+                    ));
+                }
+            }
+        }
         // Only the constraint functions may divide or take roots (of the contact geometry).
         if !row.fallible
             && f.live

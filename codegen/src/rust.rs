@@ -692,6 +692,10 @@ fn methods(
             "reactions" => format!(" {}", docs.reactions),
             _ => format!(" {}", row.doc),
         };
+        let doc = match plan.note(row.name) {
+            Some(note) => format!("{doc} {note}"),
+            None => doc,
+        };
         let tokens = match row.kind {
             Kind::Straight => {
                 let f = plan.function(row.name)?;

@@ -108,6 +108,9 @@ pub struct Row {
     pub kind: Kind,
     /// The outputs' roots, in order ([`Kind::Straight`] only).
     pub roots: Option<Roots>,
+    /// Other roots of the same outputs (empty where the model has none): the plan keeps
+    /// whichever takes fewer operations, and the docs say which.
+    pub alternative: Option<Roots>,
 }
 
 impl Row {
@@ -185,6 +188,7 @@ pub const ROWS: &[Row] = &[
         matlab_out: "M",
         doc: "The mass matrix `M(q)`, symmetric positive definite.",
         kind: Kind::Straight,
+        alternative: None,
         roots: Some(mass),
     },
     Row {
@@ -200,6 +204,7 @@ pub const ROWS: &[Row] = &[
         matlab_out: "C",
         doc: "Coriolis, centrifugal and gyroscopic terms `C(q, u)`.",
         kind: Kind::Straight,
+        alternative: None,
         roots: Some(|c| Ok(c.ir.rows.coriolis.clone())),
     },
     Row {
@@ -215,6 +220,7 @@ pub const ROWS: &[Row] = &[
         matlab_out: "G",
         doc: "Gravity terms `G(q)`.",
         kind: Kind::Straight,
+        alternative: None,
         roots: Some(|c| Ok(c.ir.rows.gravity.clone())),
     },
     Row {
@@ -230,6 +236,7 @@ pub const ROWS: &[Row] = &[
         matlab_out: "Q",
         doc: "Generalized forces `Q(q, tau)` of the inputs.",
         kind: Kind::Straight,
+        alternative: None,
         roots: Some(|c| Ok(c.ir.rows.forces.clone())),
     },
     Row {
@@ -245,6 +252,7 @@ pub const ROWS: &[Row] = &[
         matlab_out: "",
         doc: "`M` and `Q - C - G` in one pass, sharing subexpressions.",
         kind: Kind::Straight,
+        alternative: None,
         roots: Some(|c| {
             let mut r = mass(c)?;
             r.extend(&c.rhs);
@@ -265,6 +273,7 @@ pub const ROWS: &[Row] = &[
         doc: "The wheels' heights `h(q)` at their contact points: zero on the constraint \
               manifold.",
         kind: Kind::Straight,
+        alternative: None,
         roots: Some(|c| Ok(constraints(c)?.height.clone())),
     },
     Row {
@@ -280,6 +289,7 @@ pub const ROWS: &[Row] = &[
         matlab_out: "J",
         doc: "`∂h/∂q` over the dependent coordinates, row-major.",
         kind: Kind::Straight,
+        alternative: None,
         roots: Some(|c| {
             Ok(constraints(c)?
                 .height_jac
@@ -303,6 +313,7 @@ pub const ROWS: &[Row] = &[
         doc: "`A(q)` of the velocity constraints `A u = 0`: per wheel the velocity of its \
               material contact point, components in the wheel's frame.",
         kind: Kind::Straight,
+        alternative: None,
         roots: Some(|c| Ok(constraints(c)?.a.iter().flatten().copied().collect())),
     },
     Row {
@@ -318,6 +329,7 @@ pub const ROWS: &[Row] = &[
         matlab_out: "b",
         doc: "`b(q, u)` of the differentiated constraints `A u_dot + b = 0`.",
         kind: Kind::Straight,
+        alternative: None,
         roots: Some(|c| Ok(constraints(c)?.b.clone())),
     },
     Row {
@@ -338,6 +350,7 @@ pub const ROWS: &[Row] = &[
         matlab_out: "",
         doc: "`M`, `Q − C − G`, `A` and `b` in one pass, sharing subexpressions.",
         kind: Kind::Straight,
+        alternative: None,
         roots: Some(|c| {
             let mut r = mass(c)?;
             r.extend(&c.rhs);
@@ -362,6 +375,7 @@ pub const ROWS: &[Row] = &[
               Newton on `h(q) = 0` from the values in `q`, then the dependent speeds from \
               `A(q) u = 0` (the other entries as given).",
         kind: Kind::Consistent,
+        alternative: None,
         roots: None,
     },
     Row {
@@ -377,6 +391,7 @@ pub const ROWS: &[Row] = &[
         matlab_out: "udot",
         doc: "The accelerations `u_dot`.",
         kind: Kind::ForwardDynamics,
+        alternative: None,
         roots: None,
     },
     Row {
@@ -394,6 +409,9 @@ pub const ROWS: &[Row] = &[
               produce the accelerations `u_dot` (equal to `generalized_forces` of the inputs \
               that `forward_dynamics` turns into them).",
         kind: Kind::Straight,
+        // The recursive Newton–Euler algorithm over the joints' subtrees, where the model is
+        // such a tree (proved equal to the rows' by the derivation).
+        alternative: Some(|c| Ok(c.ir.inverse_dynamics.clone().unwrap_or_default())),
         roots: Some(|c| {
             let n = c.n;
             let rows = c.ir.rows.clone();
@@ -425,6 +443,7 @@ pub const ROWS: &[Row] = &[
               components as the rows of `A` are (the wheel's frame; ground axes for a wheel kept \
               on the ground by its frames, whose normal force is no constraint force here).",
         kind: Kind::ConstraintForces,
+        alternative: None,
         roots: None,
     },
     Row {
@@ -440,6 +459,7 @@ pub const ROWS: &[Row] = &[
         matlab_out: "E",
         doc: "Total energy `T + V`.",
         kind: Kind::Straight,
+        alternative: None,
         roots: Some(|c| Ok(vec![c.ir.energy])),
     },
     Row {
@@ -455,6 +475,7 @@ pub const ROWS: &[Row] = &[
         matlab_out: "v",
         doc: "Velocity of the ground contact point, from the rolling constraints.",
         kind: Kind::Straight,
+        alternative: None,
         roots: Some(|c| Ok(c.ir.contact_rates.clone())),
     },
     Row {
@@ -474,6 +495,7 @@ pub const ROWS: &[Row] = &[
         matlab_out: "",
         doc: "Exact Jacobians of `r = Q − C − G`: `(∂r_i/∂q_k, ∂r_i/∂u_k, ∂r_i/∂τ_k)`.",
         kind: Kind::Straight,
+        alternative: None,
         roots: Some(|c| {
             let (n, n_in) = (c.n, c.n_in);
             let mut out = Vec::new();
@@ -505,6 +527,7 @@ pub const ROWS: &[Row] = &[
         doc: "`D_ik = Σ_j ∂M_ij/∂q_k · u̇_j`: with `rhs_jacobian`, the linearization \
               `∂u̇/∂q = M⁻¹ (∂r/∂q − D)`.",
         kind: Kind::Straight,
+        alternative: None,
         roots: Some(|c| {
             let n = c.n;
             let mut out = Vec::new();
@@ -535,6 +558,7 @@ pub const ROWS: &[Row] = &[
         doc: "`∂h/∂q` over every coordinate, row-major: with `constraint_matrix_derivative` \
               and `constraint_bias_jacobian`, the linearization on the constraint manifold.",
         kind: Kind::Straight,
+        alternative: None,
         roots: Some(|c| {
             let n = c.n;
             let h = constraints(c)?.height.clone();
@@ -561,6 +585,7 @@ pub const ROWS: &[Row] = &[
         doc: "`D_kl = Σ_j ∂A_kj/∂q_l · v_j` with `v` in the place of `u̇` (`v = u̇`, `v = u`, \
               or a unit vector for one column of `A`).",
         kind: Kind::Straight,
+        alternative: None,
         roots: Some(|c| {
             let n = c.n;
             let a = constraints(c)?.a.clone();
@@ -594,6 +619,7 @@ pub const ROWS: &[Row] = &[
         matlab_out: "",
         doc: "Exact Jacobians of the constraint bias: `(∂b_k/∂q_l, ∂b_k/∂u_l)`.",
         kind: Kind::Straight,
+        alternative: None,
         roots: Some(|c| {
             let n = c.n;
             let b = constraints(c)?.b.clone();
@@ -623,6 +649,7 @@ pub const ROWS: &[Row] = &[
         doc: "Reaction forces and moments from Newton's and Euler's equations of the joints' \
               subtrees.",
         kind: Kind::Straight,
+        alternative: None,
         roots: Some(reactions),
     },
     Row {
@@ -641,6 +668,7 @@ pub const ROWS: &[Row] = &[
               subtrees, the wheels' contact forces `λ` (`constraint_forces`, or the \
               multipliers of other accelerations) among the forces on them.",
         kind: Kind::Straight,
+        alternative: None,
         roots: Some(reactions),
     },
     Row {
@@ -657,6 +685,7 @@ pub const ROWS: &[Row] = &[
         doc: "The generalized momentum `p = M(q) u = ∂T/∂u` (what momentum observers of \
               external forces integrate).",
         kind: Kind::Straight,
+        alternative: None,
         roots: Some(|c| {
             let (n, rows) = (c.n, c.ir.rows.clone());
             (0..n)

@@ -26,7 +26,7 @@ mod methods;
 mod outputs;
 
 pub(crate) use algebra::{cas, symbolic};
-pub use algebra::{graph, ir};
+pub use algebra::{dual, graph, ir};
 /// Where this user's processes queue for Symbolica (see the README's licence section).
 pub use cas::lock_path;
 pub use checks::identity;

@@ -13,6 +13,7 @@ fn main() {
         // Robots described in URDF, through the same Config.
         "models/tilted_pendulum.urdf",
         "models/tilted_arm.urdf",
+        "models/spatial_chain.urdf",
     ] {
         if let Err(e) = unicycle_codegen::Config::new().compile(model) {
             println!("cargo:warning={e}");

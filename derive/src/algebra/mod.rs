@@ -3,6 +3,7 @@
 //! ([`ir`]), and the hash-consed expression graph of large models ([`graph`]).
 
 pub(crate) mod cas;
+pub mod dual;
 pub mod graph;
 pub mod ir;
 pub(crate) mod symbolic;

@@ -31,6 +31,9 @@ pub struct Lowered {
     pub moments: Vec<(String, Id)>,
     /// With rolling wheels: the constraint functions.
     pub constraints: Option<ConstraintRows>,
+    /// `M u̇ + C + G` of these rows by the recursive Newton–Euler algorithm, where the model
+    /// is a tree of joints (`Structured::inverse_dynamics`).
+    pub inverse_dynamics: Option<Vec<Id>>,
     /// The canonical polynomial of each node built from the expanded form.
     polys: HashMap<Id, Poly>,
 }
@@ -127,6 +130,26 @@ impl Lowered {
             Some(ConstraintRows::new(s, &mut graph)?)
         };
         let rows = split_state_forces(&mut graph, &s.newton_euler, &s.model)?;
+        // The applied loads' state part moved from Q to C and G: the same on the recursion.
+        let inverse_dynamics = s.inverse_dynamics.as_ref().map(|tau| {
+            let ne = &s.newton_euler;
+            tau.iter()
+                .enumerate()
+                .map(|(i, &t)| {
+                    let mut t = t;
+                    for (now, was) in [
+                        (rows.coriolis[i], ne.coriolis[i]),
+                        (rows.gravity[i], ne.gravity[i]),
+                    ] {
+                        if now != was {
+                            let d = graph.sub(now, was);
+                            t = graph.add(t, d);
+                        }
+                    }
+                    t
+                })
+                .collect()
+        });
         Ok(Lowered {
             graph,
             rows,
@@ -135,6 +158,7 @@ impl Lowered {
             reactions: s.reactions.clone(),
             moments: s.moments.clone(),
             constraints,
+            inverse_dynamics,
             polys: HashMap::new(),
         })
     }
@@ -153,6 +177,7 @@ impl Lowered {
             reactions: Vec::new(),
             moments: Vec::new(),
             constraints: None,
+            inverse_dynamics: None,
             polys: HashMap::new(),
         };
         let eq = &d.lagrange;

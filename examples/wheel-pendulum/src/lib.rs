@@ -40,6 +40,13 @@ pub mod tilted_arm {
     include!(concat!(env!("OUT_DIR"), "/tilted_arm.rs"));
 }
 
+/// A five-link spatial chain from a URDF file, whose inverse dynamics is the recursive
+/// Newton–Euler algorithm's.
+#[allow(clippy::all, unused_parens)]
+pub mod spatial_chain {
+    include!(concat!(env!("OUT_DIR"), "/spatial_chain.rs"));
+}
+
 /// A double pendulum on a fixed pivot: no contact coordinates at all.
 #[allow(clippy::all, unused_parens)]
 pub mod double_pendulum {
