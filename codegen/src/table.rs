@@ -157,6 +157,22 @@ fn constraints(c: &Ctx) -> Result<&unicycle_derive::constrained::ConstraintRows,
         .ok_or_else(|| Error::Derivation("a constraint function of a model without wheels".into()))
 }
 
+/// `D_kl = Σ_j ∂X_kj/∂q_l · v_j` of a matrix `X` of the IR, with `v` the `u̇` argument.
+fn contracted_derivative(c: &mut Ctx, x: &[Vec<Id>]) -> Result<Vec<Id>, Error> {
+    let mut out = Vec::new();
+    for row in x {
+        for l in 0..c.n {
+            let mut terms = Vec::new();
+            for (j, &xkj) in row.iter().enumerate() {
+                let d = c.ir.partial(xkj, Var::Coord(l))?;
+                terms.push((1, d, Some(Var::Accel(j))));
+            }
+            out.push(c.ir.combine(&terms)?);
+        }
+    }
+    Ok(out)
+}
+
 const Q: &[Arg] = &[Arg::Q];
 const QU: &[Arg] = &[Arg::Q, Arg::U];
 const QT: &[Arg] = &[Arg::Q, Arg::Tau];
@@ -529,19 +545,8 @@ pub const ROWS: &[Row] = &[
         kind: Kind::Straight,
         alternative: None,
         roots: Some(|c| {
-            let n = c.n;
-            let mut out = Vec::new();
-            for i in 0..n {
-                for k in 0..n {
-                    let mut terms = Vec::new();
-                    for j in 0..n {
-                        let d = c.ir.partial(c.ir.rows.mass[i][j], Var::Coord(k))?;
-                        terms.push((1, d, Some(Var::Accel(j))));
-                    }
-                    out.push(c.ir.combine(&terms)?);
-                }
-            }
-            Ok(out)
+            let mass = c.ir.rows.mass.clone();
+            contracted_derivative(c, &mass)
         }),
     },
     Row {
@@ -587,20 +592,8 @@ pub const ROWS: &[Row] = &[
         kind: Kind::Straight,
         alternative: None,
         roots: Some(|c| {
-            let n = c.n;
             let a = constraints(c)?.a.clone();
-            let mut out = Vec::new();
-            for row in &a {
-                for l in 0..n {
-                    let mut terms = Vec::new();
-                    for (j, &akj) in row.iter().enumerate() {
-                        let d = c.ir.partial(akj, Var::Coord(l))?;
-                        terms.push((1, d, Some(Var::Accel(j))));
-                    }
-                    out.push(c.ir.combine(&terms)?);
-                }
-            }
-            Ok(out)
+            contracted_derivative(c, &a)
         }),
     },
     Row {
