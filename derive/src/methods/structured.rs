@@ -1079,18 +1079,30 @@ impl Builder<'_> {
             wrenches.push([m[0], m[1], m[2], f[0], f[1], f[2]]);
         }
         // Their coefficients of each speed, by dual numbers (K speeds per evaluation), at two
-        // configurations: the same integers at both for a joint along a constant axis.
+        // configurations and parameter sets: the same integers at both for a joint along a
+        // constant axis of its frame.
         let mut sampler = crate::sample::Sampler::new(0x2545_f491_4f6c_dd1d);
-        let configs: Vec<Vec<f64>> = (0..2)
-            .map(|_| {
-                (0..model.coords.len())
+        let configs: Vec<(Vec<f64>, Vec<f64>)> = (0..2)
+            .map(|c| {
+                let q = (0..model.coords.len())
                     .map(|_| sampler.uniform(-1.0, 1.0))
-                    .collect()
+                    .collect();
+                let p = params
+                    .iter()
+                    .map(|v| {
+                        if c == 0 {
+                            *v
+                        } else {
+                            v * sampler.uniform(1.1, 1.3)
+                        }
+                    })
+                    .collect();
+                (q, p)
             })
             .collect();
         // coeff[c][r][i]: configuration c, relative-motion component r, speed i.
         let mut coeff = vec![vec![vec![0.0; n]; rel.len()]; configs.len()];
-        for (c, q) in configs.iter().enumerate() {
+        for (c, (q, params)) in configs.iter().enumerate() {
             for block in (0..n).step_by(K) {
                 let val = self.g.eval(&rel, |v| match v {
                     Var::Param(k) => Dual::constant(params[k]),
@@ -1117,21 +1129,22 @@ impl Builder<'_> {
             for i in 0..n {
                 let x = c0[i];
                 let steady = coeff.iter().all(|cc| (cc[r][i] - x).abs() < 1e-9);
-                if !steady || (x - x.round()).abs() > 1e-9 {
-                    return Ok(None);
-                }
-                let whole = x.round() as i64;
-                if whole == 0 {
-                    continue;
-                }
                 let w = wrenches[r / 6][r % 6];
-                let t = match whole {
-                    1 => w,
-                    -1 => self.g.neg(w),
-                    _ => {
-                        let k = self.g.int(whole);
-                        self.g.mul(k, w)
+                let t = if steady && (x - x.round()).abs() < 1e-9 {
+                    match x.round() as i64 {
+                        0 => continue,
+                        1 => w,
+                        -1 => self.g.neg(w),
+                        whole => {
+                            let k = self.g.int(whole);
+                            self.g.mul(k, w)
+                        }
                     }
+                } else {
+                    // Not a constant integer (a mimic joint's multiplier, a parameter): the
+                    // coefficient itself, exactly.
+                    let d = self.g.partial(rel[r], Var::Rate(i))?;
+                    self.g.mul(d, w)
                 };
                 tau[i] = self.g.add(tau[i], t);
             }

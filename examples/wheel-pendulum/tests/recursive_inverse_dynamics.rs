@@ -33,11 +33,46 @@ fn links() -> Vec<Link> {
         inertia,
     };
     vec![
-        l([0.0; 3], [1.0, 0.0, 0.0], false, 1.13, [0.02, -0.030, 0.15], [0.0110, 0.0133, 0.0087]),
-        l([0.04, 0.0, 0.3], [0.0, 1.0, 0.0], false, 1.26, [0.01, -0.045, 0.15], [0.0120, 0.0146, 0.0094]),
-        l([0.0, 0.01, 0.3], [0.6, 0.0, 0.8], false, 1.39, [0.02, -0.015, 0.15], [0.0130, 0.0159, 0.0101]),
-        l([0.02, 0.0, 0.3], [1.0, 0.0, 0.0], false, 1.52, [0.01, -0.030, 0.15], [0.0140, 0.0172, 0.0108]),
-        l([0.04, 0.01, 0.3], [0.0, 1.0, 0.0], true, 1.65, [0.02, -0.045, 0.15], [0.0150, 0.0185, 0.0115]),
+        l(
+            [0.0; 3],
+            [1.0, 0.0, 0.0],
+            false,
+            1.13,
+            [0.02, -0.030, 0.15],
+            [0.0110, 0.0133, 0.0087],
+        ),
+        l(
+            [0.04, 0.0, 0.3],
+            [0.0, 1.0, 0.0],
+            false,
+            1.26,
+            [0.01, -0.045, 0.15],
+            [0.0120, 0.0146, 0.0094],
+        ),
+        l(
+            [0.0, 0.01, 0.3],
+            [0.6, 0.0, 0.8],
+            false,
+            1.39,
+            [0.02, -0.015, 0.15],
+            [0.0130, 0.0159, 0.0101],
+        ),
+        l(
+            [0.02, 0.0, 0.3],
+            [1.0, 0.0, 0.0],
+            false,
+            1.52,
+            [0.01, -0.030, 0.15],
+            [0.0140, 0.0172, 0.0108],
+        ),
+        l(
+            [0.04, 0.01, 0.3],
+            [0.0, 1.0, 0.0],
+            true,
+            1.65,
+            [0.02, -0.045, 0.15],
+            [0.0150, 0.0185, 0.0115],
+        ),
     ]
 }
 
@@ -67,7 +102,10 @@ fn scale(k: f64, a: &V) -> V {
 fn rnea(q: &[f64; DOF], u: &[f64; DOF], a: &[f64; DOF]) -> [f64; DOF] {
     let links = links();
     let g = [0.0, 0.0, -9.81];
-    let (mut r, mut o) = ([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]], [0.0; 3]);
+    let (mut r, mut o) = (
+        [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+        [0.0; 3],
+    );
     let (mut w, mut wd, mut ao) = ([0.0; 3], [0.0; 3], [0.0; 3]);
     let mut fwd = Vec::new();
     for (k, l) in links.iter().enumerate() {
@@ -111,7 +149,11 @@ fn rnea(q: &[f64; DOF], u: &[f64; DOF], a: &[f64; DOF]) -> [f64; DOF] {
             &add(&n_out, &cross(&sub(&o_out, &o), &f_out)),
         );
         let f_here = add(&f, &f_out);
-        tau[k] = if links[k].slides { dot(&e, &f_here) } else { dot(&e, &n_here) };
+        tau[k] = if links[k].slides {
+            dot(&e, &f_here)
+        } else {
+            dot(&e, &n_here)
+        };
         (f_out, n_out, o_out) = (f_here, n_here, o);
     }
     tau
@@ -139,7 +181,11 @@ fn the_recursive_inverse_dynamics_is_newton_euler_s() {
         let mut want = rnea(&q, &u, &a);
         want[2] += damping * u[2];
         let scale = want.iter().fold(1.0f64, |m, v| m.max(v.abs()));
-        let (mm, c, g) = (model.mass_matrix(&q), model.coriolis(&q, &u), model.gravity(&q));
+        let (mm, c, g) = (
+            model.mass_matrix(&q),
+            model.coriolis(&q, &u),
+            model.gravity(&q),
+        );
         for i in 0..DOF {
             against_rnea = against_rnea.max((got[i] - want[i]).abs() / scale);
             let rows: f64 = (0..DOF).map(|j| mm[i][j] * a[j]).sum::<f64>() + c[i] + g[i];
