@@ -127,14 +127,18 @@ def pinocchio_timer():
 
 
 def run_measured(cmd):
-    """Runs `cmd`; returns its exit code, its stderr and its peak resident memory in KB (the
-    process' own, from wait4)."""
-    with tempfile.TemporaryFile() as err:
-        p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=err)
-        _, status, usage = os.wait4(p.pid, 0)
-        p.returncode = os.waitstatus_to_exitcode(status)
-        err.seek(0)
-        return p.returncode, err.read().decode(errors="replace"), usage.ru_maxrss
+    """Runs `cmd`; returns its exit code, its stderr and its peak resident memory in KB (GNU
+    time's `%M`: the process' own; None without /usr/bin/time — a forked Python child's
+    rusage would count the interpreter's pages too)."""
+    timer = "/usr/bin/time" if os.path.exists("/usr/bin/time") else None
+    full = [timer, "-f", "%M"] + cmd if timer else cmd
+    p = subprocess.run(full, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    err = p.stderr
+    peak = None
+    if timer and p.returncode == 0:
+        lines = err.strip().splitlines()
+        peak, err = int(lines[-1]), "\n".join(lines[:-1])
+    return p.returncode, err, peak
 
 
 def check(path, args, timer, record=None):
@@ -151,7 +155,7 @@ def check(path, args, timer, record=None):
     if rc != 0:
         print(f"{base}: unicycle derive failed:\n{err}")
         return True
-    record.update(derive_s=derive_s, derive_mb=peak_kb / 1024)
+    record.update(derive_s=derive_s, derive_mb=peak_kb / 1024 if peak_kb else float("nan"))
     header = [f for f in os.listdir(os.path.join(work, "c")) if f.endswith(".h") and "_f32" not in f][0]
     m = header[:-2]
     drv = os.path.join(work, "driver.c")
