@@ -185,7 +185,7 @@ pub struct Plan<'a> {
     /// A model with rolling wheels: its forward dynamics solves with the constraints.
     pub constrained: bool,
     /// The names of the `reactions` outputs: the joints' force components as written, then
-    /// the derived reaction moments `<joint>_M<axis>` (none with rolling wheels).
+    /// the derived reaction moments `<joint>_M<axis>`.
     pub reaction_names: Vec<String>,
 }
 

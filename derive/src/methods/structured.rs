@@ -1468,8 +1468,8 @@ pub fn outputs(s: &Structured) -> Vec<(&'static str, String)> {
 }
 
 /// The joints' reaction moments of a model (see `Builder::reaction_moments`), built into
-/// `graph`: how the expanded form's IR gets them from the same kinematics. None with rolling
-/// wheels (their contacts close loops).
+/// `graph`: how the expanded form's IR gets them from the same kinematics. The expanded form
+/// has no rolling wheels (a model with them is derived in structured form): none for one.
 pub fn reaction_moments(model: &Model, graph: &mut Graph) -> Result<Vec<(String, Id)>, Error> {
     if !model.wheels.is_empty() {
         return Ok(Vec::new());

@@ -24,10 +24,11 @@ pub struct Lowered {
     pub energy: Id,
     /// `ẋ, ẏ` of the contact point (none for a fixed base).
     pub contact_rates: Vec<Id>,
-    /// Per joint, the force on its child, components in the joint's frame, in q, u, u̇.
+    /// Per joint, the force on its child, components in the joint's frame, in q, u, u̇ (and,
+    /// with rolling wheels, their contact forces `λ`).
     pub reactions: Vec<[Id; 3]>,
     /// The joints' reaction moments about the blocked axes of their frames, named
-    /// `<joint>_M<axis>`, in q, u, u̇, τ (none with rolling wheels).
+    /// `<joint>_M<axis>`, in q, u, u̇, τ (and `λ`).
     pub moments: Vec<(String, Id)>,
     /// With rolling wheels: the constraint functions.
     pub constraints: Option<ConstraintRows>,
