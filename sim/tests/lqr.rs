@@ -71,3 +71,39 @@ fn lqr_balances_the_unicycle() {
     assert!(late < 1e-4, "{late:e}");
     assert!(slip < 0.5 && peak_tau < 10.0);
 }
+
+/// The bicycle standing still (its wheels' constraints: the LQR designs on the manifold's
+/// independent states, from the generated code's linearization) is balanced by lean and steer
+/// torques from a lean of 0.05 rad, its front wheel staying on the ground.
+#[test]
+fn lqr_balances_the_standing_bicycle() {
+    use unicycle_dynamics::whipple;
+    use unicycle_sim::System;
+    let sys = Compiled(whipple::Model::new(whipple::Params::default()).unwrap());
+    let mut lqr = Lqr::design(&sys, &[0.0; 6]).unwrap();
+    assert_eq!(lqr.names, ["lean", "steer", "lean_dot", "steer_dot"]);
+    let lean = sys.coordinates().iter().position(|c| *c == "lean").unwrap();
+    let mut x0 = State::zero(6);
+    x0.q[lean] = 0.05;
+    sys.make_consistent(&mut x0.q, &mut x0.u).unwrap();
+    let opts = Options {
+        t_end: 5.0,
+        dt: 1e-3,
+        method: Method::Rk4,
+        mu: None,
+    };
+    let (mut late, mut drift): (f64, f64) = (0.0, 0.0);
+    simulate(&sys, &mut lqr, x0, &opts, |s| {
+        if s.t >= 4.0 {
+            late = late.max(s.state.q[lean].abs());
+        }
+        drift = drift.max(sys.holonomic_residual(&s.state.q).unwrap());
+        Ok(())
+    })
+    .unwrap();
+    eprintln!(
+        "standing bicycle under LQR: max |lean| over 4..5 s = {late:e}, holonomic drift {drift:e}"
+    );
+    assert!(late < 1e-5, "{late:e}");
+    assert!(drift < 1e-8, "{drift:e}");
+}
