@@ -136,6 +136,8 @@ macro_rules! padded {
 const PADDED_MAX: usize = 40;
 const _: () = assert!(unicycle_derive::loader::MAX_COORDINATES <= PADDED_MAX);
 
+use unicycle_dynamics::constrained::MAX;
+
 const DEGENERATE: DynError = DynError::Degenerate {
     what: "a denominator of the contact geometry vanishes or a radicand is negative",
 };
@@ -210,60 +212,61 @@ impl Interpreted {
         u: &[f64],
         tau: &[f64],
     ) -> Result<Vec<f64>, DynError> {
-        let model = &self.shared.model;
-        let (n, m) = (self.n, model.dependent_speeds.len());
-        if m > unicycle_dynamics::constrained::MAX
-            || model.dependent.len() > unicycle_dynamics::constrained::MAX
-        {
+        let terms = self.finite_outputs("constrained_terms", q, u, tau, &[])?;
+        let h = self.finite_outputs("holonomic", q, &[], &[], &[])?;
+        padded!(self.n, self.solve_padded(&terms, &h, u))
+    }
+
+    /// The constrained terms' outputs (`M`, `Q − C − G`, `A`, `b`) at capacity `C`: `M` padded
+    /// with unit masses, the rest with zeros.
+    #[allow(clippy::type_complexity)]
+    fn padded_terms<const C: usize>(
+        &self,
+        terms: &[f64],
+    ) -> Result<([[f64; C]; C], [f64; C], [[f64; C]; MAX], [f64; MAX]), DynError> {
+        let (n, m) = (self.n, self.shared.model.dependent_speeds.len());
+        if m > MAX || self.shared.model.dependent.len() > MAX {
             return Err(DynError::Degenerate {
                 what: "more constraints than the runtime's fixed work arrays hold",
             });
         }
-        let terms = self.finite_outputs("constrained_terms", q, u, tau, &[])?;
-        let h = self.finite_outputs("holonomic", q, &[], &[], &[])?;
         let nu = self.shared.upper.len();
-        let mass = self.symmetric(&terms[..nu]);
-        let (rhs, rest) = terms[nu..].split_at(n);
-        let (rows, bias) = rest.split_at(m * n);
-        padded!(n, self.solve_padded(&mass, rhs, rows, bias, &h, u))
+        let mut mass = [[0.0; C]; C];
+        for (i, row) in mass.iter_mut().enumerate().skip(n) {
+            row[i] = 1.0;
+        }
+        for (k, &(i, j)) in self.shared.upper.iter().enumerate() {
+            mass[i][j] = terms[k];
+            mass[j][i] = terms[k];
+        }
+        let (rhs_at, rows_at, bias_at) = (nu, nu + n, nu + n + m * n);
+        let mut rhs = [0.0; C];
+        rhs[..n].copy_from_slice(&terms[rhs_at..rows_at]);
+        let mut rows = [[0.0; C]; MAX];
+        for (k, row) in rows.iter_mut().take(m).enumerate() {
+            row[..n].copy_from_slice(&terms[rows_at + k * n..rows_at + (k + 1) * n]);
+        }
+        let mut bias = [0.0; MAX];
+        bias[..m].copy_from_slice(&terms[bias_at..bias_at + m]);
+        Ok((mass, rhs, rows, bias))
     }
 
     /// [`Interpreted::constrained_forward_dynamics`] at capacity `C`.
     fn solve_padded<const C: usize>(
         &self,
-        mass: &DMatrix<f64>,
-        rhs: &[f64],
-        rows: &[f64],
-        bias: &[f64],
+        terms: &[f64],
         h: &[f64],
         u: &[f64],
     ) -> Result<Vec<f64>, DynError> {
-        use unicycle_dynamics::constrained::{on_constraints, solve, MAX};
+        use unicycle_dynamics::constrained::{on_constraints, solve};
         let dep = &self.shared.model.dependent_speeds;
-        let (n, m) = (self.n, dep.len());
-        let mut mm = [[0.0; C]; C];
-        for (i, row) in mm.iter_mut().enumerate() {
-            for (j, x) in row.iter_mut().enumerate() {
-                *x = match (i < n && j < n, i == j) {
-                    (true, _) => mass[(i, j)],
-                    (false, true) => 1.0,
-                    (false, false) => 0.0,
-                };
-            }
-        }
-        let mut r = [0.0; C];
-        r[..n].copy_from_slice(rhs);
-        let mut a = [[0.0; C]; MAX];
-        for (k, row) in a.iter_mut().take(m).enumerate() {
-            row[..n].copy_from_slice(&rows[k * n..(k + 1) * n]);
-        }
-        let mut b = [0.0; MAX];
-        b[..m].copy_from_slice(&bias[..m]);
+        let n = self.n;
+        let (mass, rhs, rows, bias) = self.padded_terms::<C>(terms)?;
         let mut uu = [0.0; C];
         uu[..n].copy_from_slice(&u[..n]);
         // Off the constraints the accelerations mean nothing: refuse (as compiled).
-        on_constraints(h, &a[..m], &uu)?;
-        solve(mm, r, &a, &b, dep).map(|x| x[..n].to_vec())
+        on_constraints(h, &rows[..dep.len()], &uu)?;
+        solve(mass, rhs, &rows, &bias, dep).map(|x| x[..n].to_vec())
     }
 
     /// The multipliers `λ` of accelerations `a` at capacity `C`: the runtime's `multipliers`
@@ -275,24 +278,13 @@ impl Interpreted {
         a: &[f64],
         tau: &[f64],
     ) -> Result<Vec<f64>, DynError> {
-        use unicycle_dynamics::constrained::{multipliers, MAX};
         let (n, m) = (self.n, self.shared.model.dependent_speeds.len());
         let terms = self.finite_outputs("constrained_terms", q, u, tau, &[])?;
-        let nu = self.shared.upper.len();
-        let mass = self.symmetric(&terms[..nu]);
-        let (mut mm, mut r, mut rows, mut acc) =
-            ([[0.0; C]; C], [0.0; C], [[0.0; C]; MAX], [0.0; C]);
-        for (i, row) in mm.iter_mut().enumerate().take(n) {
-            for (j, x) in row.iter_mut().enumerate().take(n) {
-                *x = mass[(i, j)];
-            }
-        }
-        r[..n].copy_from_slice(&terms[nu..nu + n]);
-        for (k, row) in rows.iter_mut().take(m).enumerate() {
-            row[..n].copy_from_slice(&terms[nu + n + k * n..nu + n + (k + 1) * n]);
-        }
+        let (mass, rhs, rows, _) = self.padded_terms::<C>(&terms)?;
+        let mut acc = [0.0; C];
         acc[..n].copy_from_slice(&a[..n]);
-        multipliers(&mm, &r, &rows, m, &acc).map(|l| l[..m].to_vec())
+        unicycle_dynamics::constrained::multipliers(&mass, &rhs, &rows, m, &acc)
+            .map(|l| l[..m].to_vec())
     }
 
     /// [`System::make_consistent`] at capacity `C`: the runtime's `complete` over the tapes.

@@ -293,28 +293,24 @@ pub fn plan<D: Lower + ?Sized>(d: &D) -> Result<Plan<'_>, Error> {
     for row in ROWS.iter().filter(|r| r.applies(constrained)) {
         let Some(roots) = row.roots else { continue };
         let ids = roots(&mut ctx).map_err(der)?;
-        let before = row.alternative.map(|_| consts.clone());
+        let before = row.alternative.as_ref().map(|_| consts.clone());
         let mut f = Function::build(&ctx.ir.graph, &ids, &mut consts, row, model)?;
         // Another way to the same outputs: whichever takes fewer operations.
-        if let (Some(alt), Some(mut other_consts)) = (row.alternative, before) {
-            let alt_ids = alt(&mut ctx).map_err(der)?;
+        if let (Some(alt), Some(mut other_consts)) = (&row.alternative, before) {
+            let alt_ids = (alt.roots)(&mut ctx).map_err(der)?;
             if !alt_ids.is_empty() {
                 let g = Function::build(&ctx.ir.graph, &alt_ids, &mut other_consts, row, model)?;
                 let (mine, theirs) = (f.ops.total(), g.ops.total());
-                if theirs < mine {
+                let (chosen, n_chosen, rejected, n_rejected) = if theirs < mine {
                     f = g;
                     consts = other_consts;
-                    f.note = Some(format!(
-                        "By the recursive Newton-Euler algorithm over the joints' subtrees: \
-                         {theirs} operations, where `M u_dot + C + G` from the mass matrix \
-                         takes {mine}."
-                    ));
+                    (alt.other, theirs, alt.own, mine)
                 } else {
-                    f.note = Some(format!(
-                        "From the mass matrix: {mine} operations, where the recursive \
-                         Newton-Euler algorithm takes {theirs}."
-                    ));
-                }
+                    (alt.own, mine, alt.other, theirs)
+                };
+                f.note = Some(format!(
+                    "By {chosen}: {n_chosen} operations, where {rejected} takes {n_rejected}."
+                ));
             }
         }
         // Only the constraint functions may divide or take roots (of the contact geometry).

@@ -83,6 +83,16 @@ pub struct Ctx {
 
 type Roots = fn(&mut Ctx) -> Result<Vec<Id>, Error>;
 
+/// Other roots of a row's outputs (none where the model has them not), and how the docs name
+/// the two ways.
+pub struct Alternative {
+    /// Empty where the model has no such roots.
+    pub roots: Roots,
+    /// The row's own roots, then these, as in "By {own}: n operations, where {other} takes m".
+    pub own: &'static str,
+    pub other: &'static str,
+}
+
 /// One generated function.
 pub struct Row {
     pub name: &'static str,
@@ -108,9 +118,9 @@ pub struct Row {
     pub kind: Kind,
     /// The outputs' roots, in order ([`Kind::Straight`] only).
     pub roots: Option<Roots>,
-    /// Other roots of the same outputs (empty where the model has none): the plan keeps
-    /// whichever takes fewer operations, and the docs say which.
-    pub alternative: Option<Roots>,
+    /// Another way to the same outputs: the plan keeps whichever takes fewer operations, and
+    /// the docs say which.
+    pub alternative: Option<Alternative>,
 }
 
 impl Row {
@@ -427,7 +437,11 @@ pub const ROWS: &[Row] = &[
         kind: Kind::Straight,
         // The recursive Newton–Euler algorithm over the joints' subtrees, where the model is
         // such a tree (proved equal to the rows' by the derivation).
-        alternative: Some(|c| Ok(c.ir.inverse_dynamics.clone().unwrap_or_default())),
+        alternative: Some(Alternative {
+            roots: |c| Ok(c.ir.inverse_dynamics.clone().unwrap_or_default()),
+            own: "`M u_dot + C + G` from the mass matrix",
+            other: "the recursive Newton-Euler algorithm over the joints' subtrees",
+        }),
         roots: Some(|c| {
             let n = c.n;
             let rows = c.ir.rows.clone();

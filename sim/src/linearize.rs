@@ -8,9 +8,16 @@
 
 use nalgebra::{DMatrix, DVector};
 
-use crate::lqr::StateRef;
 use crate::system::System;
 use crate::Error;
+
+/// One state of a linearization (and of a controller on it): a coordinate or a speed, by
+/// index into `q` or `u`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StateRef {
+    Coordinate(usize),
+    Speed(usize),
+}
 
 /// The linearization and the names of its states and inputs.
 #[derive(Clone, Debug)]

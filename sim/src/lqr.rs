@@ -77,12 +77,7 @@ pub fn care(
     Ok(x)
 }
 
-/// One state of the controller: a coordinate or a speed, by index.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum StateRef {
-    Coordinate(usize),
-    Speed(usize),
-}
+pub use crate::linearize::StateRef;
 
 /// A full-state LQR on a subset of the states.
 #[derive(Clone, Debug)]

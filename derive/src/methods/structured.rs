@@ -857,11 +857,25 @@ impl Builder<'_> {
     /// What a joint must carry for one body of its subtree by Newton's equation: `m (a − g)`
     /// less the applied force (ground axes).
     fn carried_force(&mut self, k: &Kin, gravity: &V3) -> V3 {
-        let ng = std::array::from_fn(|i| self.g.neg(gravity[i]));
-        let acc = self.add3(&k.a, &ng);
-        let mf = self.scale3(k.mass, &acc);
+        let mf = self.weight_and_inertia(k, gravity);
         let nf = std::array::from_fn(|i| self.g.neg(k.force_ground[i]));
         self.add3(&mf, &nf)
+    }
+
+    /// `m (a − g)` of one body (ground axes): Newton's equation without the applied force.
+    fn weight_and_inertia(&mut self, k: &Kin, gravity: &V3) -> V3 {
+        let ng = std::array::from_fn(|i| self.g.neg(gravity[i]));
+        let acc = self.add3(&k.a, &ng);
+        self.scale3(k.mass, &acc)
+    }
+
+    /// `I ω̇ + Ω × I ω` of one body (its axes; Ω its frame's angular velocity, which a rotor's
+    /// spin leaves out): the rate of its angular momentum about its centre.
+    fn angular_momentum_rate(&mut self, k: &Kin) -> V3 {
+        let i_rate = self.mat_vec(&k.inertia, &k.omega_rate);
+        let i_omega = self.mat_vec(&k.inertia, &k.omega);
+        let gyro = self.cross(&k.frame, &i_omega);
+        self.add3(&i_rate, &gyro)
     }
 
     /// Per joint, the moment its parent exerts on the subtree it carries, about the joint's
@@ -915,10 +929,7 @@ impl Builder<'_> {
             for (b, k) in kin.iter().enumerate().filter(|(b, _)| inside[*b]) {
                 let r = frames[model.bodies[b].frame].r;
                 // The rate of angular momentum about the centre, less the applied torque.
-                let i_rate = self.mat_vec(&k.inertia, &k.omega_rate);
-                let i_omega = self.mat_vec(&k.inertia, &k.omega);
-                let gyro = self.cross(&k.frame, &i_omega);
-                let euler = self.add3(&i_rate, &gyro);
+                let euler = self.angular_momentum_rate(k);
                 let nt = std::array::from_fn(|i| self.g.neg(k.torque[i]));
                 let net = self.add3(&euler, &nt);
                 let net = self.mat_vec(&r, &net);
@@ -993,13 +1004,8 @@ impl Builder<'_> {
         // Each body's inertial wrench about its centre, ground axes (no applied loads).
         let mut wrench: Vec<(V3, V3)> = Vec::with_capacity(kin.len());
         for (b, k) in kin.iter().enumerate() {
-            let ng: V3 = std::array::from_fn(|i| self.g.neg(gravity[i]));
-            let acc = self.add3(&k.a, &ng);
-            let f = self.scale3(k.mass, &acc);
-            let i_rate = self.mat_vec(&k.inertia, &k.omega_rate);
-            let i_omega = self.mat_vec(&k.inertia, &k.omega);
-            let gyro = self.cross(&k.frame, &i_omega);
-            let euler = self.add3(&i_rate, &gyro);
+            let f = self.weight_and_inertia(k, gravity);
+            let euler = self.angular_momentum_rate(k);
             let m = self.mat_vec(&frames[model.bodies[b].frame].r, &euler);
             wrench.push((f, m));
         }
