@@ -370,3 +370,187 @@ fn urdf_visuals_are_drawn() {
         );
     }
 }
+
+const IMPORT: &str = "examples/wheel-pendulum/models/unicycle_robot.toml";
+
+/// A model file that imports a URDF (`urdf = "..."`) and adds a moving base and a rolling
+/// wheel simulates like any model: no input acts and rolling does no work, so the energy
+/// stays (RK4's error only); the contact point moves as the thesis' rolling constraints say
+/// (`tests/tests/urdf_import.rs` compares its accelerations with the thesis model's).
+#[test]
+fn a_model_file_imports_a_urdf_and_adds_a_rolling_wheel() {
+    let dir = scratch("import");
+    let csv = dir.join("s.csv");
+    let o = unicycle(&[
+        "simulate",
+        IMPORT,
+        "--init",
+        "theta=0.1",
+        "--init",
+        "wheel_joint_dot=5",
+        "--init",
+        "phi_dot=0.5",
+        "--t-end",
+        "1",
+        "--dt",
+        "0.001",
+        "--out",
+        csv.to_str().unwrap(),
+    ]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{e}");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |n: &str| head.iter().position(|h| *h == n).unwrap();
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .collect();
+    let e0 = rows[0][col("energy")];
+    let drift = rows
+        .iter()
+        .map(|r| (r[col("energy")] - e0).abs())
+        .fold(0.0, f64::max);
+    assert!(drift < 1e-6 * e0.abs(), "energy drift {drift:e} of {e0}");
+    // x' = R cos(phi) psi', psi' = beta' + wheel_joint' (R = 0.25).
+    let mut rolling = 0.0f64;
+    for r in &rows {
+        let dpsi = r[col("beta_dot")] + r[col("wheel_joint_dot")];
+        let phi = r[col("phi")];
+        rolling = rolling
+            .max((r[col("x_dot")] - 0.25 * phi.cos() * dpsi).abs())
+            .max((r[col("y_dot")] - 0.25 * phi.sin() * dpsi).abs());
+    }
+    // The speeds are integrated (RK4 at 1 ms): the constraints hold to the step's error.
+    assert!(rolling < 1e-7, "rolling {rolling:e}");
+    // It moved: the lean grew from 0.1 and the heading turned.
+    let last = rows.last().unwrap();
+    assert!((last[col("theta")] - 0.1).abs() > 0.05 && last[col("phi")].abs() > 0.5);
+}
+
+/// A bad importing file, or a bad URDF under it: each refused naming the file and line it
+/// is in; a URDF outside the model file's folder is not read.
+#[test]
+fn bad_imports_name_the_file_and_line() {
+    let dir = scratch("bad_import");
+    let models = root().join("examples/wheel-pendulum/models");
+    let toml = std::fs::read_to_string(models.join("unicycle_robot.toml")).unwrap();
+    let urdf = std::fs::read_to_string(models.join("unicycle_robot.urdf")).unwrap();
+    std::fs::write(dir.join("unicycle_robot.urdf"), &urdf).unwrap();
+    std::fs::write(dir.join("robot.txt"), &urdf).unwrap();
+    let outside = scratch("bad_import_outside");
+    std::fs::write(outside.join("secret.urdf"), &urdf).unwrap();
+    #[cfg(unix)]
+    std::os::unix::fs::symlink(outside.join("secret.urdf"), dir.join("link.urdf")).unwrap();
+    let line_of =
+        |text: &str, needle: &str| text[..text.find(needle).unwrap()].matches('\n').count() + 1;
+    let key = "urdf = \"unicycle_robot.urdf\"";
+    let mut cases: Vec<(&str, String, Option<String>, &str, &str)> = vec![
+        (
+            "parent folder",
+            toml.replace(key, "urdf = \"../x/unicycle_robot.urdf\""),
+            None,
+            "urdf = ",
+            "without '..' or a leading '/'",
+        ),
+        (
+            "absolute",
+            toml.replace(
+                key,
+                &format!("urdf = \"{}\"", outside.join("secret.urdf").display()),
+            ),
+            None,
+            "urdf = ",
+            "without '..' or a leading '/'",
+        ),
+        (
+            "not urdf",
+            toml.replace(key, "urdf = \"robot.txt\""),
+            None,
+            "urdf = ",
+            "not a .urdf file",
+        ),
+        (
+            "missing",
+            toml.replace(key, "urdf = \"nothing.urdf\""),
+            None,
+            "urdf = ",
+            "nothing.urdf",
+        ),
+        (
+            "unknown base",
+            toml.replace("base = \"axle\"", "base = \"chassis\""),
+            None,
+            "base = ",
+            "base 'chassis' is not a frame of this file",
+        ),
+        (
+            "unknown symbol",
+            toml.replace("radius = \"R\"", "radius = \"Rw\""),
+            None,
+            "radius = ",
+            "Rw",
+        ),
+        (
+            "unknown key",
+            toml.replace("[[wheels]]", "spokes = 3\n\n[[wheels]]"),
+            None,
+            "spokes",
+            "unknown field `spokes`",
+        ),
+        (
+            "bad urdf",
+            toml.clone(),
+            Some(urdf.replace("<axis xyz=\"1 0 0\"/>", "<axis xyz=\"1 0 1\"/>")),
+            "<axis xyz=\"1 0 1\"/>",
+            "joint 'disk_joint': axis (1 0 1) is not a unit vector",
+        ),
+    ];
+    #[cfg(unix)]
+    cases.push((
+        "symlink out",
+        toml.replace(key, "urdf = \"link.urdf\""),
+        None,
+        "urdf = ",
+        "a symbolic link leads outside this file's folder",
+    ));
+    for (what, text, robot, at, message) in cases {
+        let file = dir.join(format!("{}.toml", what.replace(' ', "_")));
+        std::fs::write(&file, &text).unwrap();
+        // A broken URDF is its own file, beside its importer.
+        let (shown, line) = match &robot {
+            Some(r) => {
+                let u = dir.join(format!("{}.urdf", what.replace(' ', "_")));
+                std::fs::write(&u, r).unwrap();
+                std::fs::write(
+                    &file,
+                    text.replace(
+                        "unicycle_robot.urdf",
+                        u.file_name().unwrap().to_str().unwrap(),
+                    ),
+                )
+                .unwrap();
+                (u, line_of(r, at))
+            }
+            None => (file.clone(), line_of(&text, at)),
+        };
+        let out = dir.join(format!("out_{}", what.replace(' ', "_")));
+        let o = unicycle(&[
+            "derive",
+            file.to_str().unwrap(),
+            "--emit",
+            "c",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && e.contains(message), "{what}: {e}");
+        assert!(
+            e.contains(&format!("{}:{line}:", shown.display())),
+            "{what}: names {}:{line}: {e}",
+            shown.display()
+        );
+        assert!(!out.exists(), "{what}: nothing written");
+        assert!(!e.contains("<robot"), "{what}: the URDF is not quoted: {e}");
+    }
+}

@@ -52,7 +52,7 @@ impl Config {
     }
 
     /// Derives `model` and writes its files; returns the Rust module's path. Prints
-    /// `cargo:rerun-if-changed` for the model file. Errors name the model file's line and
+    /// `cargo:rerun-if-changed` for the model file (and the URDF it imports). Errors name the model file's line and
     /// column for bad input; nothing is left half written.
     pub fn compile(&self, model: impl AsRef<Path>) -> Result<PathBuf, Error> {
         let path = model.as_ref();
@@ -73,6 +73,17 @@ impl Config {
             })?),
         };
         let m = unicycle_derive::Model::load(path).map_err(|e| Error(e.to_string()))?;
+        // The URDF a model file imports is an input of the build too.
+        for import in &m.imports {
+            let shown = import.display().to_string();
+            if shown.contains(['\n', '\r']) {
+                return Err(Error(format!(
+                    "{}: the URDF's path contains a line break, which cargo's build-script directives cannot name",
+                    unicycle_derive::escape::line(&shown)
+                )));
+            }
+            println!("cargo:rerun-if-changed={shown}");
+        }
         let d = unicycle_derive::derive_as(&m, None).map_err(|e| Error(e.to_string()))?;
         let source = path.display().to_string();
         let plan = plan::plan(&d)?;

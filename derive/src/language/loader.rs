@@ -179,62 +179,14 @@ struct RawShape {
 }
 
 impl Model {
-    /// Reads and validates a model file.
+    /// Reads and validates a model file (TOML, or a URDF robot description).
     pub fn load(path: &Path) -> Result<Model, Error> {
-        // Read at most one byte past the limit: a huge (or endless: a FIFO, /dev/zero) file
-        // is refused without being read whole.
-        use std::io::Read as _;
-        let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-        let mut bytes = Vec::new();
-        file.take(MAX_FILE_BYTES + 1)
-            .read_to_end(&mut bytes)
-            .map_err(|e| Error::io(path, e))?;
-        if bytes.len() as u64 > MAX_FILE_BYTES {
-            return Err(Error::Io {
-                path: path.to_path_buf(),
-                message: format!(
-                    "larger than the limit for a model file ({} MiB)",
-                    MAX_FILE_BYTES >> 20
-                ),
-            });
-        }
-        let text = match String::from_utf8(bytes) {
-            Ok(t) => t,
-            Err(e) => {
-                let valid = e.utf8_error().valid_up_to();
-                let prefix = String::from_utf8_lossy(&e.as_bytes()[..valid]).into_owned();
-                return Err(Error::at(
-                    path,
-                    &prefix,
-                    valid,
-                    "not a text file: invalid UTF-8 (expected a TOML model)",
-                ));
-            }
-        };
-        // A robot description: written as a model file first, then loaded like one.
-        if path
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("urdf"))
-        {
-            let model_text = crate::urdf::model_text(path, &text)?;
-            // What the loader finds in the written model points into that text, not the URDF.
-            return Model::parse(path, &model_text).map_err(|e| match e {
-                Error::Model {
-                    file,
-                    line,
-                    column,
-                    message,
-                } => Error::Derivation(format!(
-                    "{}: {message} (line {line}, column {column} of the model written from this URDF)",
-                    file.display()
-                )),
-                e => e,
-            });
-        }
+        let text = read_text(path, "a TOML model or a URDF")?;
         Model::parse(path, &text)
     }
 
-    /// Validates model text; `path` is only used in error messages.
+    /// Validates model text; `path` is only used in error messages (and to find a URDF the
+    /// text imports, next to it).
     pub fn parse(path: &Path, text: &str) -> Result<Model, Error> {
         if text.contains('\0') {
             let at = text.find('\0').unwrap_or(0);
@@ -248,25 +200,29 @@ impl Model {
         if text.trim().is_empty() {
             return Err(Error::at(path, text, 0, "empty model file"));
         }
-        let raw: RawModel = toml::from_str(text).map_err(|e| {
-            let at = e.span().map_or(0, |s| s.start);
-            let msg = e.message().trim().replace('\n', " ");
-            Error::at(path, text, at, format!("invalid model: {msg}"))
-        })?;
-        Loader {
-            path,
-            text,
-            accels_ok: false,
+        // A robot description: written as a model file first, then loaded like one.
+        if path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("urdf"))
+        {
+            let written = crate::urdf::model_text(path, text)?;
+            let loader = Loader::written(path, &written);
+            let raw: RawModel = toml::from_str(&written).map_err(|e| loader.invalid(e))?;
+            return loader.build(raw);
         }
-        .build(raw)
+        let probe: compose::Probe = toml::from_str(text).map_err(|e| invalid(path, text, e))?;
+        if probe.urdf.is_some() {
+            return compose::parse(path, text);
+        }
+        let raw: RawModel = toml::from_str(text).map_err(|e| invalid(path, text, e))?;
+        Loader::plain(path, text).build(raw)
     }
 
     /// Parses and checks an expression over this model's symbols (for tests and tools).
     pub fn expression(&self, text: &str) -> Result<Ast, Error> {
         let loader = Loader {
-            path: &self.file,
-            text,
             accels_ok: true,
+            ..Loader::plain(&self.file, text)
         };
         let spanned = Spanned::new(0..text.len(), text.to_string());
         // The span of a TOML string includes its opening quote; this text has none.
@@ -280,10 +236,80 @@ impl Model {
 
 struct Loader<'a> {
     path: &'a Path,
+    /// What the spans point into: the model file's text, then (if it imports a URDF) the
+    /// model written from the URDF.
     text: &'a str,
+    /// The model file's own text is `text[..own]`.
+    own: usize,
+    /// The URDF whose written model starts at this offset of `text`, if any.
+    written: Option<(&'a Path, usize)>,
     /// Accelerations are for checking printed equations, not for model files.
     accels_ok: bool,
 }
+
+impl<'a> Loader<'a> {
+    /// A model file.
+    fn plain(path: &'a Path, text: &'a str) -> Loader<'a> {
+        Loader {
+            path,
+            text,
+            own: text.len(),
+            written: None,
+            accels_ok: false,
+        }
+    }
+
+    /// The model written from the URDF at `path`.
+    fn written(path: &'a Path, text: &'a str) -> Loader<'a> {
+        Loader {
+            path,
+            text,
+            own: 0,
+            written: Some((path, 0)),
+            accels_ok: false,
+        }
+    }
+}
+
+/// A TOML syntax or schema error, at its place.
+fn invalid(path: &Path, text: &str, e: toml::de::Error) -> Error {
+    let at = e.span().map_or(0, |s| s.start);
+    let msg = e.message().trim().replace('\n', " ");
+    Error::at(path, text, at, format!("invalid model: {msg}"))
+}
+
+/// A file's text, read bounded (a huge or endless file — a FIFO, /dev/zero — is refused
+/// without being read whole) and checked to be UTF-8; `expected` says what it should be.
+pub(crate) fn read_text(path: &Path, expected: &str) -> Result<String, Error> {
+    use std::io::Read as _;
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let mut bytes = Vec::new();
+    file.take(MAX_FILE_BYTES + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| Error::io(path, e))?;
+    if bytes.len() as u64 > MAX_FILE_BYTES {
+        return Err(Error::Io {
+            path: path.to_path_buf(),
+            message: format!(
+                "larger than the limit for a model file ({} MiB)",
+                MAX_FILE_BYTES >> 20
+            ),
+        });
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        let valid = e.utf8_error().valid_up_to();
+        let prefix = String::from_utf8_lossy(&e.as_bytes()[..valid]).into_owned();
+        Error::at(
+            path,
+            &prefix,
+            valid,
+            format!("not a text file: invalid UTF-8 (expected {expected})"),
+        )
+    })
+}
+
+#[path = "compose.rs"]
+mod compose;
 
 /// An expression as quoted in an error: at most 60 characters (the column points at the place).
 fn shorten(e: &str) -> String {
@@ -410,8 +436,28 @@ fn reserved_in(name: &str) -> Option<&'static str> {
 }
 
 impl Loader<'_> {
+    /// A TOML error in this loader's text.
+    fn invalid(&self, e: toml::de::Error) -> Error {
+        let at = e.span().map_or(0, |s| s.start);
+        self.err(
+            at,
+            format!("invalid model: {}", e.message().trim().replace('\n', " ")),
+        )
+    }
+
     fn err(&self, at: usize, msg: impl Into<String>) -> Error {
-        Error::at(self.path, self.text, at, msg)
+        match self.written {
+            // Said in the written model's terms, which the URDF's author has not seen.
+            Some((urdf, start)) if at >= start => {
+                let (line, column) = crate::error::line_col(&self.text[start..], at - start);
+                Error::Derivation(format!(
+                    "{}: {} (line {line}, column {column} of the model written from this URDF)",
+                    urdf.display(),
+                    msg.into()
+                ))
+            }
+            _ => Error::at(self.path, &self.text[..self.own], at, msg),
+        }
     }
 
     /// Parses the expression in a TOML string whose value spans `span` (quotes included).
@@ -535,7 +581,11 @@ impl Loader<'_> {
         }
         let mut model = Model {
             file: self.path.to_path_buf(),
-            source: self.text.to_string(),
+            source: match self.written {
+                Some((_, 0)) => self.text.to_string(),
+                _ => self.text[..self.own].to_string(),
+            },
+            imports: Vec::new(),
             name: raw.name.get_ref().clone(),
             title: raw.title,
             chapter: raw.chapter,
@@ -1132,7 +1182,12 @@ impl Loader<'_> {
     }
 
     fn position(&self, offset: usize) -> Position {
-        let (line, column) = crate::error::line_col(self.text, offset);
+        let (line, column) = match self.written {
+            Some((_, start)) if offset >= start => {
+                crate::error::line_col(&self.text[start..], offset - start)
+            }
+            _ => crate::error::line_col(&self.text[..self.own], offset),
+        };
         Position { line, column }
     }
 
@@ -1518,10 +1573,24 @@ impl Loader<'_> {
                 thesis: j.thesis.clone(),
             });
         }
+        // A rolling wheel's connection to the ground is its derived contact; a body above a
+        // rolling wheel (a URDF robot's root on a moving base) stands on the ground through it.
+        let rolls = |b: usize| wheel_bodies.iter().any(|w| w == &model.bodies[b].name);
+        let carried_by_wheel = |b: usize| {
+            (0..model.bodies.len()).filter(|&w| rolls(w)).any(|w| {
+                let mut at = Some(w);
+                for _ in 0..=joints.len() {
+                    match at {
+                        Some(p) if p == b => return true,
+                        Some(p) => at = joints.iter().find(|k| k.child == p).and_then(|k| k.parent),
+                        None => break,
+                    }
+                }
+                false
+            })
+        };
         for (b, body) in model.bodies.iter().enumerate() {
-            // A rolling wheel's connection to the ground is its derived contact.
-            let rolls = wheel_bodies.iter().any(|w| w == &body.name);
-            if !rolls && !joints.iter().any(|j| j.child == b) {
+            if !rolls(b) && !carried_by_wheel(b) && !joints.iter().any(|j| j.child == b) {
                 return Err(self.err(
                     0,
                     format!(

@@ -202,6 +202,8 @@ pub struct Model {
     pub file: PathBuf,
     /// The model file's text (what it was loaded from, to tell one file from another).
     pub source: String,
+    /// The files the model file imports (its URDF): a build script reruns when they change.
+    pub imports: Vec<PathBuf>,
     pub name: String,
     pub title: String,
     pub chapter: Option<u32>,

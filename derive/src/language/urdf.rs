@@ -31,8 +31,23 @@ use crate::error::Error;
 /// parameter).
 const UNIT_TOLERANCE: f64 = 1e-9;
 
+/// Where the URDF's root link is: on the ground (a fixed-base robot), or riding on a frame of
+/// the model file that imports it (a mobile base, a wheeled robot).
+#[derive(Clone, Debug, Default)]
+pub struct Base {
+    /// The importing file's frame the root link is welded to; `None`: the ground.
+    pub frame: Option<String>,
+    /// The importing file's body of that frame, if any: the joints on the root act on it.
+    pub body: Option<String>,
+}
+
 /// A URDF robot as model-language text (TOML), for [`crate::Model::parse`] with the same path.
 pub fn model_text(path: &Path, text: &str) -> Result<String, Error> {
+    model_text_on(path, text, &Base::default())
+}
+
+/// As [`model_text`], with the root link on `base`.
+pub fn model_text_on(path: &Path, text: &str, base: &Base) -> Result<String, Error> {
     let at = |offset: usize, message: String| Error::at(path, text, offset, message);
     let robot = urdf_rs::read_from_string(text)
         .map_err(|e| at(0, format!("not a valid URDF: {}", one_line(&e.to_string()))))?;
@@ -269,6 +284,7 @@ pub fn model_text(path: &Path, text: &str) -> Result<String, Error> {
     // A joint with a coordinate and a drive of its own (a mimic joint follows another's).
     let driven = |ji: usize| movable(ji) && robot.joints[ji].mimic.is_none();
     let mut moves = vec![false; robot.links.len()];
+    moves[root] = base.frame.is_some();
     for &l in &order {
         if let Some(ji) = parent_joint[l] {
             let p = links[robot.joints[ji].parent.link.as_str()];
@@ -300,7 +316,8 @@ pub fn model_text(path: &Path, text: &str) -> Result<String, Error> {
             continue;
         }
         if !has_inertial {
-            let ji = parent_joint[l].unwrap_or(0);
+            // The root (on a moving base) without an inertial is a frame only.
+            let Some(ji) = parent_joint[l] else { continue };
             if movable(ji) {
                 return Err(at(
                     link_at(&link.name),
@@ -334,6 +351,30 @@ pub fn model_text(path: &Path, text: &str) -> Result<String, Error> {
     let mut frame_of: Vec<Option<String>> = vec![None; robot.links.len()];
     // The nearest body above a link (its joints' parent), or the ground.
     let mut carrier: Vec<Option<usize>> = vec![None; robot.links.len()];
+    // On a moving base the root is a frame welded to the base's, and a body if it has an
+    // inertial (with no joint: the base's coordinates move it).
+    if let Some(frame) = &base.frame {
+        let lid = &link_id[root];
+        let _ = writeln!(
+            frames,
+            "[[frames]]\nname = {}\ntransform = {}\n",
+            toml_string(lid),
+            toml_string(frame)
+        );
+        frame_of[root] = Some(lid.clone());
+        if body[root] {
+            bodies.push_str(&body_entry(
+                &robot.links[root],
+                lid,
+                &mut param,
+                &at,
+                text,
+                &link_at,
+            )?);
+        }
+    }
+    // What the joints nearest the root act on: the base's body, or the ground.
+    let ground = base.body.clone().unwrap_or_else(|| "ground".to_string());
     for &l in &order {
         let link = &robot.links[l];
         let lid = &link_id[l];
@@ -501,95 +542,9 @@ pub fn model_text(path: &Path, text: &str) -> Result<String, Error> {
         if !body[l] {
             continue;
         }
-        // The body: mass, centre and inertia in the link's frame (the inertial frame's
-        // rotation applied to the tensor here).
-        let inertial = &link.inertial;
-        let mass = param(
-            &format!("{lid}_mass"),
-            inertial.mass.value,
-            &format!("link {}: mass [kg]", link.name),
-        );
-        let c = inertial.origin.xyz.0;
-        let com: Vec<String> = (0..3)
-            .map(|k| match c[k] {
-                0.0 => "0".to_string(),
-                v => param(
-                    &format!("{lid}_com_{}", ["x", "y", "z"][k]),
-                    v,
-                    &format!(
-                        "link {}: centre of mass {} [m]",
-                        link.name,
-                        ["x", "y", "z"][k]
-                    ),
-                ),
-            })
-            .collect();
-        let t = rotated_inertia(&inertial.inertia, &inertial.origin.rpy.0);
-        let names = ["ixx", "iyy", "izz"];
-        let mut diag = Vec::new();
-        for k in 0..3 {
-            if t[k][k] == 0.0 {
-                diag.push("0".to_string());
-                continue;
-            }
-            if !(t[k][k] > 0.0 && t[k][k].is_finite()) {
-                return Err(at(
-                    element_offset_after(text, link_at(&link.name), "inertia"),
-                    format!(
-                        "link '{}': its inertia about the link's {} axis is {}, neither zero nor positive",
-                        link.name,
-                        ["X", "Y", "Z"][k],
-                        t[k][k]
-                    ),
-                ));
-            }
-            diag.push(param(
-                &format!("{lid}_{}", names[k]),
-                t[k][k],
-                &format!(
-                    "link {}: inertia {} in the link's axes [kg m^2]",
-                    link.name, names[k]
-                ),
-            ));
-        }
-        let off = [(0, 1, "ixy"), (0, 2, "ixz"), (1, 2, "iyz")];
-        let products: Vec<String> = off
-            .iter()
-            .map(|&(r, k, n)| {
-                if t[r][k].abs() <= 1e-15 * (t[r][r] + t[k][k]) {
-                    "0".to_string()
-                } else {
-                    param(
-                        &format!("{lid}_{n}"),
-                        t[r][k],
-                        &format!(
-                            "link {}: product of inertia {n} in the link's axes [kg m^2]",
-                            link.name
-                        ),
-                    )
-                }
-            })
-            .collect();
-        let _ = writeln!(
-            bodies,
-            "[[bodies]]\nname = {}\nframe = {}\nmass = {}\ninertia = {}",
-            toml_string(lid),
-            toml_string(lid),
-            toml_string(&mass),
-            toml_list(&diag)
-        );
-        if products.iter().any(|p| p != "0") {
-            let _ = writeln!(bodies, "products = {}", toml_list(&products));
-        }
-        if com.iter().any(|p| p != "0") {
-            let _ = writeln!(bodies, "com = {}", toml_list(&com));
-        }
-        if let Some(shape) = link.visual.iter().find_map(visual_shape) {
-            let _ = writeln!(bodies, "shape = {shape}");
-        }
-        bodies.push('\n');
+        bodies.push_str(&body_entry(link, lid, &mut param, &at, text, &link_at)?);
         // Its joint: from the nearest body above (or the ground), at the joint's origin.
-        let parent = carrier[l].map_or("ground".to_string(), |b| link_id[b].clone());
+        let parent = carrier[l].map_or_else(|| ground.clone(), |b| link_id[b].clone());
         let forces: Vec<String> = ["FX", "FY", "FZ"]
             .iter()
             .map(|f| format!("{jid}_{f}"))
@@ -650,6 +605,105 @@ pub fn model_text(path: &Path, text: &str) -> Result<String, Error> {
     out.push_str(&bodies);
     out.push_str(&joints);
     Ok(out)
+}
+
+/// A link's `[[bodies]]` entry: mass, centre and inertia in the link's frame (the inertial
+/// frame's rotation applied to the tensor here); its numbers become parameters by `param`.
+fn body_entry(
+    link: &urdf_rs::Link,
+    lid: &str,
+    param: &mut dyn FnMut(&str, f64, &str) -> String,
+    at: &dyn Fn(usize, String) -> Error,
+    text: &str,
+    link_at: &dyn Fn(&str) -> usize,
+) -> Result<String, Error> {
+    let mut bodies = String::new();
+    let inertial = &link.inertial;
+    let mass = param(
+        &format!("{lid}_mass"),
+        inertial.mass.value,
+        &format!("link {}: mass [kg]", link.name),
+    );
+    let c = inertial.origin.xyz.0;
+    let com: Vec<String> = (0..3)
+        .map(|k| match c[k] {
+            0.0 => "0".to_string(),
+            v => param(
+                &format!("{lid}_com_{}", ["x", "y", "z"][k]),
+                v,
+                &format!(
+                    "link {}: centre of mass {} [m]",
+                    link.name,
+                    ["x", "y", "z"][k]
+                ),
+            ),
+        })
+        .collect();
+    let t = rotated_inertia(&inertial.inertia, &inertial.origin.rpy.0);
+    let names = ["ixx", "iyy", "izz"];
+    let mut diag = Vec::new();
+    for k in 0..3 {
+        if t[k][k] == 0.0 {
+            diag.push("0".to_string());
+            continue;
+        }
+        if !(t[k][k] > 0.0 && t[k][k].is_finite()) {
+            return Err(at(
+                element_offset_after(text, link_at(&link.name), "inertia"),
+                format!(
+                    "link '{}': its inertia about the link's {} axis is {}, neither zero nor positive",
+                    link.name,
+                    ["X", "Y", "Z"][k],
+                    t[k][k]
+                ),
+            ));
+        }
+        diag.push(param(
+            &format!("{lid}_{}", names[k]),
+            t[k][k],
+            &format!(
+                "link {}: inertia {} in the link's axes [kg m^2]",
+                link.name, names[k]
+            ),
+        ));
+    }
+    let off = [(0, 1, "ixy"), (0, 2, "ixz"), (1, 2, "iyz")];
+    let products: Vec<String> = off
+        .iter()
+        .map(|&(r, k, n)| {
+            if t[r][k].abs() <= 1e-15 * (t[r][r] + t[k][k]) {
+                "0".to_string()
+            } else {
+                param(
+                    &format!("{lid}_{n}"),
+                    t[r][k],
+                    &format!(
+                        "link {}: product of inertia {n} in the link's axes [kg m^2]",
+                        link.name
+                    ),
+                )
+            }
+        })
+        .collect();
+    let _ = writeln!(
+        bodies,
+        "[[bodies]]\nname = {}\nframe = {}\nmass = {}\ninertia = {}",
+        toml_string(lid),
+        toml_string(lid),
+        toml_string(&mass),
+        toml_list(&diag)
+    );
+    if products.iter().any(|p| p != "0") {
+        let _ = writeln!(bodies, "products = {}", toml_list(&products));
+    }
+    if com.iter().any(|p| p != "0") {
+        let _ = writeln!(bodies, "com = {}", toml_list(&com));
+    }
+    if let Some(shape) = link.visual.iter().find_map(visual_shape) {
+        let _ = writeln!(bodies, "shape = {shape}");
+    }
+    bodies.push('\n');
+    Ok(bodies)
 }
 
 /// How a link is drawn (`--animate`): its first `<visual>` that is a box, a cylinder turned
