@@ -14,6 +14,8 @@ fn main() {
         "models/tilted_pendulum.urdf",
         "models/tilted_arm.urdf",
         "models/spatial_chain.urdf",
+        // A model file importing a URDF: the unicycle's links from it, base and wheel here.
+        "models/unicycle_robot.toml",
     ] {
         if let Err(e) = unicycle_codegen::Config::new().compile(model) {
             println!("cargo:warning={e}");

@@ -68,7 +68,7 @@ fn compare(file: &File, push: f64) -> f64 {
         ],
         "base coordinates first, then the URDF's joints"
     );
-    let s = structured::derive(&file).unwrap_or_else(|e| panic!("{e}"));
+    let s = structured::derive(file).unwrap_or_else(|e| panic!("{e}"));
     let c = Constrained::new(&s).unwrap_or_else(|e| panic!("{e}"));
     let params = file.default_values();
     let thesis = Model::new(Params::default()).unwrap();

@@ -52,3 +52,10 @@ pub mod spatial_chain {
 pub mod double_pendulum {
     include!(concat!(env!("OUT_DIR"), "/double_pendulum.rs"));
 }
+
+/// The thesis' unicycle from `models/unicycle_robot.urdf` (its links and joints), imported by
+/// `models/unicycle_robot.toml` (the frame's pose over the ground, the rolling wheel).
+#[allow(clippy::all, unused_parens)]
+pub mod unicycle_robot {
+    include!(concat!(env!("OUT_DIR"), "/unicycle_robot.rs"));
+}
