@@ -102,14 +102,20 @@ fn bad_urdf_names_the_element_and_its_line() {
         (
             "missing inertial",
             {
-                // The hand's <inertial> element removed (its visual stays).
-                let start = arm.find("<link name=\"hand\">").unwrap();
-                let open = start + arm[start..].find("<inertial>").unwrap();
-                let close = open + arm[open..].find("</inertial>").unwrap() + "</inertial>".len();
-                format!("{}{}", &arm[..open], &arm[close..])
+                // The <inertial> elements of the hand and the finger below it removed (their
+                // visuals stay): the wrist would move no mass. (Without the hand's alone, the
+                // hand is a massless link carrying the finger.)
+                let strip = |text: &str, link: &str| {
+                    let start = text.find(&format!("<link name=\"{link}\">")).unwrap();
+                    let open = start + text[start..].find("<inertial>").unwrap();
+                    let close =
+                        open + text[open..].find("</inertial>").unwrap() + "</inertial>".len();
+                    format!("{}{}", &text[..open], &text[close..])
+                };
+                strip(&strip(&arm, "hand"), "finger_link")
             },
             "<link name=\"hand\"",
-            "link 'hand' has no <inertial>, but joint 'wrist' moves it",
+            "link 'hand' has no <inertial>, and no link with one hangs below it, but joint 'wrist' moves it",
         ),
         (
             "negative mass",
@@ -131,9 +137,9 @@ fn bad_urdf_names_the_element_and_its_line() {
         ),
         (
             "mimic",
-            arm.replace("<axis xyz=\"0 0 -1\"/>", "<axis xyz=\"0 0 -1\"/>\n    <mimic joint=\"shoulder\"/>"),
+            arm.replace("<axis xyz=\"0 0 -1\"/>", "<axis xyz=\"0 0 -1\"/>\n    <mimic joint=\"shoulder\" multiplier=\"0.5\"/>"),
             "<joint name=\"wrist\"",
-            "joint 'wrist' mimics joint 'shoulder'",
+            "joint 'wrist' mimics joint 'shoulder': a turning joint follows with a whole multiplier (±1 to ±4: n rotations by the coordinate, exact), not 0.5",
         ),
         (
             "too many links",
@@ -149,6 +155,18 @@ fn bad_urdf_names_the_element_and_its_line() {
             },
             "<robot",
             "300 links and 299 joints: more than the limit of 256 each",
+        ),
+        (
+            "welded robot",
+            "<robot name=\"statue\">\n  <link name=\"plinth\"/>\n</robot>\n".to_string(),
+            "<robot",
+            "robot 'statue' has no revolute, continuous or prismatic joint",
+        ),
+        (
+            "no links",
+            "<robot name=\"empty\">\n</robot>\n".to_string(),
+            "<robot",
+            "the robot has no links",
         ),
         (
             "not XML",
@@ -209,6 +227,8 @@ fn urdf_robots_equal_pinocchio() {
         root().join("examples/wheel-pendulum/models/tilted_pendulum.urdf"),
         // Its inverse dynamics is the recursive Newton–Euler algorithm's.
         root().join("examples/wheel-pendulum/models/spatial_chain.urdf"),
+        // A massless link between two hinges, turning mimic joints (Pinocchio's mimic model).
+        root().join("examples/wheel-pendulum/models/hip_gripper.urdf"),
     ];
     // Real robots, where example-robot-data is installed.
     let share = Command::new(&py)
@@ -222,6 +242,9 @@ fn urdf_robots_equal_pinocchio() {
             "ur_description/urdf/ur5_robot.urdf",
             "kinova_description/robots/kinova.urdf",
             "baxter_description/urdf/baxter.urdf",
+            // Gripper fingers that mimic, mirrored (multiplier -1), and a fixed joint with a
+            // stray <mimic>.
+            "talos_data/robots/talos_left_arm.urdf",
         ] {
             robots.push(share.join(r));
         }

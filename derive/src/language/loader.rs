@@ -726,8 +726,23 @@ impl Loader<'_> {
                     )
                 })?;
             let mass = self.scalar(&model, &b.mass, false)?;
-            self.positive(&mut model, &mass, &b.mass, "mass")?;
             let inertia = self.vector(&model, &b.inertia, "inertia", false)?;
+            // A literal 0 mass is a massless link (a frame between joints, as URDF files
+            // write a spherical joint): no inertia, no centre, no products either.
+            if mass.is_zero() {
+                let nothing = inertia.iter().all(|a| a.is_zero())
+                    && b.com.is_none()
+                    && b.products.is_none()
+                    && b.spin.is_none();
+                if !nothing {
+                    return Err(self.err(
+                        b.mass.span().start + 1,
+                        format!("body '{name}' has mass 0: a massless body has no inertia, centre of mass, products or rotor either"),
+                    ));
+                }
+            } else {
+                self.positive(&mut model, &mass, &b.mass, "mass")?;
+            }
             // A literal 0 is a point or line mass about that axis (URDF files have them); any
             // other moment of inertia must be positive.
             for (a, s) in inertia.iter().zip(b.inertia.get_ref()) {

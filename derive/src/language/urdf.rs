@@ -15,9 +15,10 @@
 //! `drive`). Links welded to the root are the ground; a massive link welded to a moving one is
 //! a body on a fixed joint; a link without `<inertial>` (or with zero mass and inertia) is a
 //! frame only, allowed where no joint of its own moves it. A joint's `<dynamics damping>` is
-//! its damper (Coulomb `friction` is not modelled). A prismatic mimic joint slides by
-//! `multiplier q + offset` of the joint it follows, with no coordinate of its own. Refused,
-//! naming the element: `floating`, `planar` and `spherical` joints, mimic joints that turn,
+//! its damper (Coulomb `friction` is not modelled). A mimic joint moves by `multiplier q +
+//! offset` of the joint it follows, with no coordinate or input of its own: a slider with any
+//! multiplier, a turning joint with a whole one (±1 to ±4). Refused, naming the element:
+//! `floating`, `planar` and `spherical` joints, turning mimic joints of another multiplier,
 //! closed loops, an unknown link, several roots, a moving link without inertial, a
 //! non-positive mass, a negative inertia, a non-unit axis.
 
@@ -122,23 +123,28 @@ pub fn model_text_on(path: &Path, text: &str, base: &Base) -> Result<String, Err
                 ),
             ));
         }
-        if let Some(m) = &j.mimic {
-            // A slider that follows another joint: its travel `multiplier q + offset` is
-            // polynomial in that joint's coordinate. A turning one would need the rotation by
-            // an affine angle, which the model language does not take.
+        // A fixed joint stays fixed, mimic or not (as urdfdom reads it).
+        if let Some(m) = j.mimic.as_ref().filter(|_| j.joint_type != T::Fixed) {
+            // A joint that follows another: a slider's travel `multiplier q + offset` is
+            // polynomial in that joint's coordinate; a turning joint's angle is too when the
+            // multiplier is whole (the rotation by n q is n rotations by q), not otherwise.
             let target = robot.joints.iter().find(|k| k.name == m.joint);
+            let mult = m.multiplier.unwrap_or(1.0);
+            let turning = matches!(j.joint_type, T::Revolute | T::Continuous);
             let why = match target {
-                _ if j.joint_type != T::Prismatic => Some("only a prismatic joint can mimic"),
-                None => Some("that joint is not defined"),
+                _ if !(mult.is_finite() && m.offset.unwrap_or(0.0).is_finite()) => {
+                    Some("its multiplier or offset is not finite".to_string())
+                }
+                _ if turning && !whole_multiplier(mult) => Some(format!(
+                    "a turning joint follows with a whole multiplier (±1 to ±{MAX_MULTIPLIER}: n rotations by the coordinate, exact), not {mult}"
+                )),
+                None => Some("that joint is not defined".to_string()),
                 Some(t) if t.joint_type == T::Fixed || t.mimic.is_some() => {
-                    Some("that joint is fixed or a mimic itself")
+                    Some("that joint is fixed or a mimic itself".to_string())
                 }
                 Some(_) => None,
             };
-            let finite =
-                m.multiplier.unwrap_or(1.0).is_finite() && m.offset.unwrap_or(0.0).is_finite();
-            if let Some(why) = why.or((!finite).then_some("its multiplier or offset is not finite"))
-            {
+            if let Some(why) = why {
                 return Err(at(
                     here,
                     format!(
@@ -182,6 +188,9 @@ pub fn model_text_on(path: &Path, text: &str, base: &Base) -> Result<String, Err
         .collect();
     let root = match roots.as_slice() {
         [r] => *r,
+        [] if robot.links.is_empty() => {
+            return Err(at(0, "the robot has no links".into()));
+        }
         [] => {
             return Err(at(
                 0,
@@ -245,6 +254,16 @@ pub fn model_text_on(path: &Path, text: &str, base: &Base) -> Result<String, Err
         ));
     }
 
+    if movable_joints.is_empty() && base.frame.is_none() {
+        return Err(at(
+            0,
+            format!(
+                "robot '{}' has no revolute, continuous or prismatic joint: welded to the ground, it does not move (import it in a model file with a moving `base`, e.g. a quadrotor's)",
+                robot.name
+            ),
+        ));
+    }
+
     // Identifiers: link and joint names as the model language takes them.
     let mut used = HashSet::new();
     let mut ident = |name: &str, what: &str, offset: usize| -> Result<String, Error> {
@@ -291,9 +310,11 @@ pub fn model_text_on(path: &Path, text: &str, base: &Base) -> Result<String, Err
             moves[l] = moves[p] || movable(ji);
         }
     }
-    // Which links are bodies: moving, with an inertial. A moving link without one is refused.
-    let mut body = vec![false; robot.links.len()];
-    for &l in &order {
+    // Which links are bodies: moving, with an inertial; or moved by a joint of their own
+    // without one (a massless link between joints: a spherical hip as three hinges) where a
+    // link with mass hangs below, whose inertia the coordinate then moves. A moving link
+    // with nothing massive below is refused: its coordinate would have no inertia.
+    let inertial_of = |l: usize| -> bool {
         let link = &robot.links[l];
         // An inertial of zero mass and zero inertia is a frame only, as no inertial is.
         let written = element_has_child(text, link_at(&link.name), "link", "inertial");
@@ -302,7 +323,20 @@ pub fn model_text_on(path: &Path, text: &str, base: &Base) -> Result<String, Err
             && [i.ixx, i.iyy, i.izz, i.ixy, i.ixz, i.iyz]
                 .iter()
                 .all(|v| *v == 0.0);
-        let has_inertial = written && !nothing;
+        written && !nothing
+    };
+    let mut massive_below: Vec<bool> = (0..robot.links.len()).map(inertial_of).collect();
+    for &l in order.iter().rev() {
+        if let Some(ji) = parent_joint[l] {
+            let p = links[robot.joints[ji].parent.link.as_str()];
+            massive_below[p] |= massive_below[l];
+        }
+    }
+    let mut body = vec![false; robot.links.len()];
+    let mut massless = vec![false; robot.links.len()];
+    for &l in &order {
+        let link = &robot.links[l];
+        let has_inertial = inertial_of(l);
         if has_inertial {
             let m = link.inertial.mass.value;
             if !(m > 0.0 && m.is_finite()) {
@@ -318,16 +352,23 @@ pub fn model_text_on(path: &Path, text: &str, base: &Base) -> Result<String, Err
         if !has_inertial {
             // The root (on a moving base) without an inertial is a frame only.
             let Some(ji) = parent_joint[l] else { continue };
-            if movable(ji) {
+            if !movable(ji) {
+                continue;
+            }
+            // Moved by another joint's coordinate (a mimic) with nothing below: a frame.
+            if !massive_below[l] && !driven(ji) {
+                continue;
+            }
+            if !massive_below[l] {
                 return Err(at(
                     link_at(&link.name),
                     format!(
-                        "link '{}' has no <inertial>, but joint '{}' moves it: a moving link needs its mass and inertia",
+                        "link '{}' has no <inertial>, and no link with one hangs below it, but joint '{}' moves it: its coordinate would move no mass",
                         link.name, robot.joints[ji].name
                     ),
                 ));
             }
-            continue;
+            massless[l] = true;
         }
         body[l] = true;
     }
@@ -426,11 +467,45 @@ pub fn model_text_on(path: &Path, text: &str, base: &Base) -> Result<String, Err
         use urdf_rs::JointType as T;
         match j.joint_type {
             T::Revolute | T::Continuous => {
-                coords.push(jid.clone());
+                // The angle: its own coordinate, or `n q + offset` of the joint it mimics.
+                let (q, times, offset) = match &j.mimic {
+                    None => {
+                        coords.push(jid.clone());
+                        (jid.clone(), 1i32, None)
+                    }
+                    Some(m) => {
+                        let target = robot
+                            .joints
+                            .iter()
+                            .position(|k| k.name == m.joint)
+                            .unwrap_or(ji);
+                        let off = m.offset.unwrap_or(0.0);
+                        let offset = (off != 0.0).then(|| {
+                            param(
+                                &format!("{jid}_offset"),
+                                off,
+                                &format!("joint {}: mimic offset [rad]", j.name),
+                            )
+                        });
+                        let n = m.multiplier.unwrap_or(1.0).round() as i32;
+                        (joint_id[target].clone(), n, offset)
+                    }
+                };
+                // About `sign` times the frame's axis: by `sign n q`, then `sign offset`.
+                let rotations = |axis: &str, sign: f64| -> Vec<String> {
+                    let minus = |negative: bool| if negative { "-" } else { "" };
+                    let turn_by_q = minus((sign < 0.0) != (times < 0));
+                    let mut v: Vec<String> = (0..times.unsigned_abs())
+                        .map(|_| format!("Rot{axis}({turn_by_q}{q})"))
+                        .collect();
+                    if let Some(o) = &offset {
+                        v.push(format!("Rot{axis}({}{o})", minus(sign < 0.0)));
+                    }
+                    v
+                };
                 match unit_axis(&a) {
                     Some((k, sign)) => {
-                        let s = if sign < 0.0 { "-" } else { "" };
-                        factors.push(format!("Rot{}({s}{jid})", ["X", "Y", "Z"][k]));
+                        factors.extend(rotations(["X", "Y", "Z"][k], sign));
                     }
                     None => {
                         // About a tilted axis: turn Z onto it, turn about Z, turn back; the
@@ -448,11 +523,8 @@ pub fn model_text_on(path: &Path, text: &str, base: &Base) -> Result<String, Err
                             &format!("joint {}: its axis' angle from Z [rad]", j.name),
                         );
                         let mut jf = factors.clone();
-                        jf.extend([
-                            format!("RotZ({az})"),
-                            format!("RotY({po})"),
-                            format!("RotZ({jid})"),
-                        ]);
+                        jf.extend([format!("RotZ({az})"), format!("RotY({po})")]);
+                        jf.extend(rotations("Z", 1.0));
                         let name = format!("{jid}_axis_frame");
                         let _ = writeln!(
                             frames,
@@ -542,7 +614,17 @@ pub fn model_text_on(path: &Path, text: &str, base: &Base) -> Result<String, Err
         if !body[l] {
             continue;
         }
-        bodies.push_str(&body_entry(link, lid, &mut param, &at, text, &link_at)?);
+        if massless[l] {
+            // A frame for its joint only: no mass, no inertia, nothing drawn.
+            let _ = writeln!(
+                bodies,
+                "[[bodies]]\nname = {}\nframe = {}\nmass = \"0\"\ninertia = [\"0\", \"0\", \"0\"]\n",
+                toml_string(lid),
+                toml_string(lid)
+            );
+        } else {
+            bodies.push_str(&body_entry(link, lid, &mut param, &at, text, &link_at)?);
+        }
         // Its joint: from the nearest body above (or the ground), at the joint's origin.
         let parent = carrier[l].map_or_else(|| ground.clone(), |b| link_id[b].clone());
         let forces: Vec<String> = ["FX", "FY", "FZ"]
@@ -598,7 +680,12 @@ pub fn model_text_on(path: &Path, text: &str, base: &Base) -> Result<String, Err
     let _ = writeln!(out, "gravity = [\"0\", \"0\", \"-g\"]");
     // The expanded form would multiply out every constant rotation's sine and cosine: the
     // structured form keeps them as they come (and a robot's canonical text is no reading).
-    let _ = writeln!(out, "derivation = \"structured\"\n");
+    let _ = writeln!(out, "derivation = \"structured\"");
+    // A massless robot on a moving base: the importing file brings the bodies.
+    if bodies.is_empty() {
+        let _ = writeln!(out, "bodies = []");
+    }
+    out.push('\n');
     let _ = writeln!(out, "[parameters]\n{params}");
     let _ = writeln!(out, "[coordinates]\ngeneralized = {}\n", toml_list(&coords));
     out.push_str(&frames);
@@ -704,6 +791,15 @@ fn body_entry(
     }
     bodies.push('\n');
     Ok(bodies)
+}
+
+/// The largest multiplier of a turning mimic joint (n rotations by its coordinate).
+const MAX_MULTIPLIER: i32 = 4;
+
+/// A turning mimic joint's multiplier that is a whole number, not zero, at most
+/// [`MAX_MULTIPLIER`].
+fn whole_multiplier(m: f64) -> bool {
+    m == m.round() && m != 0.0 && m.abs() <= f64::from(MAX_MULTIPLIER)
 }
 
 /// How a link is drawn (`--animate`): its first `<visual>` that is a box, a cylinder turned
