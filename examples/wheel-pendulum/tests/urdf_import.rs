@@ -5,7 +5,6 @@
 //! coordinates `psi = beta + wheel_joint` (the URDF measures the wheel's turn on the frame).
 
 use rand::{rngs::StdRng, Rng, SeedableRng};
-use unicycle_dynamics::Dynamics;
 use wheel_pendulum::unicycle_robot::{Model, Params, COORDINATES, INPUTS};
 
 #[test]
