@@ -10,6 +10,11 @@
 
 use std::collections::{BTreeMap, HashMap};
 
+/// Hash maps keyed by nodes and ids: a fast hash with a fixed seed (SipHash's DoS resistance
+/// buys nothing here, and its cost was a fifth of a large robot's derivation).
+type FastMap<K, V> = HashMap<K, V, foldhash::fast::FixedState>;
+type FastSet<K> = std::collections::HashSet<K, foldhash::fast::FixedState>;
+
 use crate::error::Error;
 use crate::ir::{Monomial, Poly, Rational, Var};
 
@@ -17,7 +22,7 @@ use crate::ir::{Monomial, Poly, Rational, Var};
 pub type Id = u32;
 
 /// A number, a variable, or an operation on earlier nodes.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Node {
     Num(Rational),
     Var(Var),
@@ -28,6 +33,24 @@ pub enum Node {
     Inv(Id),
     /// `√a` of a state expression, never constant.
     Sqrt(Id),
+}
+
+/// Two writes per node (its kind with its first operand, its second): nodes are interned by
+/// the million.
+impl std::hash::Hash for Node {
+    fn hash<H: std::hash::Hasher>(&self, state: &mut H) {
+        let (kind, a, b) = match *self {
+            Node::Num(r) => (0u64, r.num as u64, r.den as u64),
+            Node::Var(v) => (1, v.code(), 0),
+            Node::Add(a, b) => (2, u64::from(a), u64::from(b)),
+            Node::Mul(a, b) => (3, u64::from(a), u64::from(b)),
+            Node::Neg(a) => (4, u64::from(a), 0),
+            Node::Inv(a) => (5, u64::from(a), 0),
+            Node::Sqrt(a) => (6, u64::from(a), 0),
+        };
+        state.write_u64(a.rotate_left(3) ^ kind);
+        state.write_u64(b);
+    }
 }
 
 /// The arithmetic a graph can be evaluated in (f64, dual numbers for exact derivatives).
@@ -83,10 +106,10 @@ pub enum D {
 #[derive(Clone, Default)]
 pub struct Graph {
     nodes: Vec<Node>,
-    index: HashMap<Node, Id>,
+    index: FastMap<Node, Id>,
     /// Whether a node depends on parameters (and numbers) only.
     constant: Vec<bool>,
-    memo: HashMap<(D, Id), Id>,
+    memo: FastMap<(D, Id), Id>,
     /// Set when a node past [`MAX_NODES`] was asked for: the graph is then unusable, and
     /// [`Graph::check_size`] says so.
     full: bool,
@@ -392,7 +415,7 @@ impl Graph {
 
     /// `root` with variables replaced by expressions (memoized within the call).
     pub fn substitute(&mut self, roots: &[Id], map: &HashMap<Var, Id>) -> Vec<Id> {
-        let mut done: HashMap<Id, Id> = HashMap::new();
+        let mut done: FastMap<Id, Id> = FastMap::default();
         let mut out = Vec::with_capacity(roots.len());
         for &root in roots {
             let mut stack = vec![(root, false)];
@@ -430,17 +453,18 @@ impl Graph {
 
     /// The nodes reachable from `roots`, children first.
     pub fn reachable(&self, roots: &[Id]) -> Vec<Id> {
-        let mut seen = vec![false; self.nodes.len()];
+        // In time proportional to what is reached, not to the graph: each hoisted constant
+        // of a large robot is a small subgraph of a big graph. Ids ascend children first.
+        let mut seen: FastSet<Id> = FastSet::default();
         let mut stack: Vec<Id> = roots.to_vec();
         while let Some(id) = stack.pop() {
-            if std::mem::replace(&mut seen[id as usize], true) {
-                continue;
+            if seen.insert(id) {
+                stack.extend(children(self.node(id)));
             }
-            stack.extend(children(self.node(id)));
         }
-        (0..self.nodes.len() as Id)
-            .filter(|&i| seen[i as usize])
-            .collect()
+        let mut out: Vec<Id> = seen.into_iter().collect();
+        out.sort_unstable();
+        out
     }
 
     /// Evaluates `roots` in any arithmetic, with `leaf` giving each variable's value (once;
@@ -452,7 +476,8 @@ impl Graph {
     /// The nodes reachable from `roots` as a compact program, for repeated evaluation.
     pub fn program(&self, roots: &[Id]) -> Program {
         let live = self.reachable(roots);
-        let mut slot: HashMap<Id, u32> = HashMap::with_capacity(live.len());
+        let mut slot: FastMap<Id, u32> =
+            FastMap::with_capacity_and_hasher(live.len(), Default::default());
         let mut code = Vec::with_capacity(live.len());
         for (k, &id) in live.iter().enumerate() {
             let s = |c: Id| slot[&c];
@@ -491,7 +516,7 @@ impl Graph {
         if !self.is_constant(id) {
             return Ok(None);
         }
-        let mut polys: HashMap<Id, Poly> = HashMap::new();
+        let mut polys: FastMap<Id, Poly> = FastMap::default();
         for n in self.reachable(&[id]) {
             let p = match self.node(n) {
                 Node::Num(r) => Poly::constant(r),
@@ -696,7 +721,7 @@ impl Graph {
     pub fn listing(&self, outputs: &[(String, Id)], sp: &Spelling<'_>) -> String {
         let roots: Vec<Id> = outputs.iter().map(|(_, id)| *id).collect();
         let live = self.reachable(&roots);
-        let mut uses: HashMap<Id, usize> = HashMap::new();
+        let mut uses: FastMap<Id, usize> = FastMap::default();
         for &id in &live {
             for c in children(self.node(id)) {
                 *uses.entry(c).or_default() += 1;
@@ -709,7 +734,7 @@ impl Graph {
                 s.clone()
             }
         };
-        let mut text: HashMap<Id, (String, u8)> = HashMap::new();
+        let mut text: FastMap<Id, (String, u8)> = FastMap::default();
         let mut out = String::new();
         let mut temps = 0usize;
         for &id in &live {

@@ -104,7 +104,7 @@ impl std::ops::Neg for Rational {
     }
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Var {
     Param(usize),
     Sin(usize),
@@ -125,6 +125,35 @@ pub enum Var {
     /// A multiplier `λ_k` of the wheels' constraints (`M u̇ = Q − C − G + Aᵀ λ`): per wheel the
     /// ground's force on it at the contact, an argument of the reactions of a model with wheels.
     Multiplier(usize),
+}
+
+impl Var {
+    /// The variable as one number (its kind, then its index): distinct variables, distinct
+    /// codes.
+    pub fn code(self) -> u64 {
+        let (kind, i) = match self {
+            Var::Param(i) => (0u64, i),
+            Var::Sin(i) => (1, i),
+            Var::Cos(i) => (2, i),
+            Var::Coord(i) => (3, i),
+            Var::Rate(i) => (4, i),
+            Var::Accel(i) => (5, i),
+            Var::Input(i) => (6, i),
+            Var::Extra(i) => (7, i),
+            Var::SinP(i) => (8, i),
+            Var::CosP(i) => (9, i),
+            Var::InvP(i) => (10, i),
+            Var::Multiplier(i) => (11, i),
+        };
+        (kind << 56) | (i as u64 & ((1 << 56) - 1))
+    }
+}
+
+/// One write per variable: graph nodes and derivative memos are hashed by the million.
+impl std::hash::Hash for Var {
+    fn hash<H: std::hash::Hasher>(&self, state: &mut H) {
+        state.write_u64(self.code());
+    }
 }
 
 /// A monomial: variables with positive exponents, sorted by variable.
