@@ -109,7 +109,8 @@ pub struct Graph {
     index: FastMap<Node, Id>,
     /// Whether a node depends on parameters (and numbers) only.
     constant: Vec<bool>,
-    memo: FastMap<(D, Id), Id>,
+    /// Derivatives taken, per variable: node → its derivative.
+    memo: FastMap<D, FastMap<Id, Id>>,
     /// Set when a node past [`MAX_NODES`] was asked for: the graph is then unusable, and
     /// [`Graph::check_size`] says so.
     full: bool,
@@ -316,21 +317,34 @@ impl Graph {
     /// The derivative of `root` (memoized across calls, so shared structure is differentiated
     /// once). `d/dt` of an acceleration is an error: the equations are of second order.
     pub fn derivative(&mut self, root: Id, d: D) -> Result<Id, Error> {
+        // This variable's memo, taken out while the graph grows (its keys are plain ids).
+        let mut memo = self.memo.remove(&d).unwrap_or_default();
+        let out = self.derivative_with(root, d, &mut memo);
+        self.memo.insert(d, memo);
+        out
+    }
+
+    fn derivative_with(
+        &mut self,
+        root: Id,
+        d: D,
+        memo: &mut FastMap<Id, Id>,
+    ) -> Result<Id, Error> {
         // Iterative post-order: chains are deep, recursion would overflow the stack.
         let mut stack = vec![(root, false)];
         while let Some((id, ready)) = stack.pop() {
-            if self.memo.contains_key(&(d, id)) {
+            if memo.contains_key(&id) {
                 continue;
             }
             let node = self.node(id);
             if self.is_constant(id) && !matches!(d, D::Partial(v) if v.is_parameter()) {
                 let z = self.zero();
-                self.memo.insert((d, id), z);
+                memo.insert(id, z);
                 continue;
             }
             if !ready {
                 let pending: Vec<Id> = children(node)
-                    .filter(|c| !self.memo.contains_key(&(d, *c)))
+                    .filter(|c| !memo.contains_key(c))
                     .collect();
                 if !pending.is_empty() {
                     stack.push((id, true));
@@ -338,42 +352,42 @@ impl Graph {
                     continue;
                 }
             }
-            let get = |g: &Graph, c: Id| g.memo[&(d, c)];
+            let get = |m: &FastMap<Id, Id>, c: Id| m[&c];
             let out = match node {
                 Node::Num(_) => self.zero(),
                 Node::Var(v) => self.leaf_derivative(v, d)?,
                 Node::Add(a, b) => {
-                    let (da, db) = (get(self, a), get(self, b));
+                    let (da, db) = (get(memo, a), get(memo, b));
                     self.add(da, db)
                 }
                 Node::Neg(a) => {
-                    let da = get(self, a);
+                    let da = get(memo, a);
                     self.neg(da)
                 }
                 Node::Mul(a, b) => {
-                    let (da, db) = (get(self, a), get(self, b));
+                    let (da, db) = (get(memo, a), get(memo, b));
                     let x = self.mul(da, b);
                     let y = self.mul(a, db);
                     self.add(x, y)
                 }
                 // d(1/a) = −da / a², d√a = da / (2√a)
                 Node::Inv(a) => {
-                    let da = get(self, a);
+                    let da = get(memo, a);
                     let sq = self.mul(id, id);
                     let p = self.mul(da, sq);
                     self.neg(p)
                 }
                 Node::Sqrt(a) => {
-                    let da = get(self, a);
+                    let da = get(memo, a);
                     let i = self.inv(id)?;
                     let half = self.num(Rational { num: 1, den: 2 });
                     let p = self.mul(da, i);
                     self.mul(half, p)
                 }
             };
-            self.memo.insert((d, id), out);
+            memo.insert(id, out);
         }
-        Ok(self.memo[&(d, root)])
+        Ok(memo[&root])
     }
 
     fn leaf_derivative(&mut self, v: Var, d: D) -> Result<Id, Error> {
