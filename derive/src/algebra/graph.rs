@@ -343,14 +343,19 @@ impl Graph {
                 continue;
             }
             if !ready {
-                let pending: Vec<Id> = children(node)
-                    .filter(|c| !memo.contains_key(c))
-                    .collect();
-                if !pending.is_empty() {
-                    stack.push((id, true));
-                    stack.extend(pending.into_iter().map(|c| (c, false)));
+                // Its children not yet differentiated go on the stack above it (no
+                // allocation per node: this loop visits millions).
+                let mark = stack.len();
+                stack.push((id, true));
+                stack.extend(
+                    children(node)
+                        .filter(|c| !memo.contains_key(c))
+                        .map(|c| (c, false)),
+                );
+                if stack.len() > mark + 1 {
                     continue;
                 }
+                stack.pop();
             }
             let get = |m: &FastMap<Id, Id>, c: Id| m[&c];
             let out = match node {
