@@ -577,3 +577,48 @@ fn bad_imports_name_the_file_and_line() {
         assert!(!e.contains("<robot"), "{what}: the URDF is not quoted: {e}");
     }
 }
+
+/// What real files carry that is no part of the dynamics changes nothing: an empty material
+/// `<texture />` (urdfdom takes it; iCub's and Romeo's files have them) and moments and
+/// products of inertia written as roundoff of zero (iCub's `-5.42101e-20`, `1.35525e-20`).
+/// The generated C is the committed arm's, byte for byte, but for the file name it names.
+#[test]
+fn empty_textures_and_roundoff_inertias_change_nothing() {
+    let dir = scratch("roundoff");
+    let arm = std::fs::read_to_string(root().join(ARM)).unwrap();
+    let noisy = arm
+        .replacen(
+            "<geometry><box size=\"0.3 0.04 0.04\"/></geometry>",
+            "<geometry><box size=\"0.3 0.04 0.04\"/></geometry>\n      <material name=\"grey\"><color rgba=\"0.5 0.5 0.5 1\"/><texture /></material>",
+            1,
+        )
+        .replacen(
+            "<inertia ixx=\"0.001\" ixy=\"0\" ixz=\"0\"",
+            "<inertia ixx=\"0.001\" ixy=\"-5.42101e-20\" ixz=\"1.35525e-20\"",
+            1,
+        );
+    assert_ne!(noisy, arm);
+    let (plain, odd) = (
+        dir.join("tilted_arm.urdf"),
+        dir.join("odd").join("tilted_arm.urdf"),
+    );
+    std::fs::create_dir_all(odd.parent().unwrap()).unwrap();
+    std::fs::write(&plain, &arm).unwrap();
+    std::fs::write(&odd, &noisy).unwrap();
+    let c = |file: &Path, out: &str| {
+        let out = dir.join(out);
+        let o = unicycle(&[
+            "derive",
+            file.to_str().unwrap(),
+            "--emit",
+            "c",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        std::fs::read_to_string(out.join("c/tilted_arm.c"))
+            .unwrap()
+            .replace(file.to_str().unwrap(), "FILE")
+    };
+    assert!(c(&plain, "a") == c(&odd, "b"), "the generated C differs");
+}

@@ -324,12 +324,7 @@ impl Graph {
         out
     }
 
-    fn derivative_with(
-        &mut self,
-        root: Id,
-        d: D,
-        memo: &mut FastMap<Id, Id>,
-    ) -> Result<Id, Error> {
+    fn derivative_with(&mut self, root: Id, d: D, memo: &mut FastMap<Id, Id>) -> Result<Id, Error> {
         // Iterative post-order: chains are deep, recursion would overflow the stack.
         let mut stack = vec![(root, false)];
         while let Some((id, ready)) = stack.pop() {

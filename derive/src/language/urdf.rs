@@ -28,6 +28,9 @@ use std::path::Path;
 
 use crate::error::Error;
 
+/// A moment of inertia this small and negative is a zero written with roundoff [kg m^2].
+const NEGLIGIBLE_INERTIA: f64 = 1e-12;
+
 /// How close an axis component must be to 0 or ±1 to be written as that number (else it is a
 /// parameter).
 const UNIT_TOLERANCE: f64 = 1e-9;
@@ -50,7 +53,7 @@ pub fn model_text(path: &Path, text: &str) -> Result<String, Error> {
 /// As [`model_text`], with the root link on `base`.
 pub fn model_text_on(path: &Path, text: &str, base: &Base) -> Result<String, Error> {
     let at = |offset: usize, message: String| Error::at(path, text, offset, message);
-    let robot = urdf_rs::read_from_string(text)
+    let robot = urdf_rs::read_from_string(&without_empty_textures(text))
         .map_err(|e| at(0, format!("not a valid URDF: {}", one_line(&e.to_string()))))?;
     // Bounded work: every element is looked up in the text for its line.
     let most = 4 * crate::loader::MAX_BODIES;
@@ -730,7 +733,9 @@ fn body_entry(
     let names = ["ixx", "iyy", "izz"];
     let mut diag = Vec::new();
     for k in 0..3 {
-        if t[k][k] == 0.0 {
+        // A zero written with roundoff (iCub's `-5.42101e-20`) is zero: 10⁻¹² kg m² is a
+        // milligram a millimetre off the axis.
+        if t[k][k] == 0.0 || (t[k][k] < 0.0 && t[k][k] > -NEGLIGIBLE_INERTIA) {
             diag.push("0".to_string());
             continue;
         }
@@ -758,7 +763,9 @@ fn body_entry(
     let products: Vec<String> = off
         .iter()
         .map(|&(r, k, n)| {
-            if t[r][k].abs() <= 1e-15 * (t[r][r] + t[k][k]) {
+            // Roundoff next to the diagonal, or a product written with roundoff (iCub's
+            // `1.35525e-20` beside zero moments).
+            if t[r][k].abs() <= 1e-15 * (t[r][r] + t[k][k]) || t[r][k].abs() < NEGLIGIBLE_INERTIA {
                 "0".to_string()
             } else {
                 param(
@@ -791,6 +798,35 @@ fn body_entry(
     }
     bodies.push('\n');
     Ok(bodies)
+}
+
+/// `text` with each `<texture/>` that names no file blanked out (same length, so every offset
+/// and line stays): urdfdom takes such an empty material texture, `urdf-rs` does not, and a
+/// material is no part of the dynamics (iCub's and Romeo's files have them).
+fn without_empty_textures(text: &str) -> std::borrow::Cow<'_, str> {
+    let mut out: Option<String> = None;
+    let mut from = 0;
+    while let Some(k) = text[from..].find("<texture") {
+        let start = from + k;
+        let Some(len) = text[start..].find('>') else {
+            break;
+        };
+        let end = start + len + 1;
+        let element = &text[start..end];
+        let after = element["<texture".len()..].chars().next();
+        let empty = element.ends_with("/>")
+            && !element.contains("filename")
+            && after.is_some_and(|c| c.is_whitespace() || c == '/');
+        if empty {
+            let o = out.get_or_insert_with(|| text.to_string());
+            o.replace_range(start..end, &" ".repeat(end - start));
+        }
+        from = end;
+    }
+    match out {
+        Some(o) => std::borrow::Cow::Owned(o),
+        None => std::borrow::Cow::Borrowed(text),
+    }
 }
 
 /// The largest multiplier of a turning mimic joint (n rotations by its coordinate).
