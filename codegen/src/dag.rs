@@ -35,7 +35,7 @@ pub enum Node {
 #[derive(Default)]
 pub struct Dag {
     pub nodes: Vec<Node>,
-    index: HashMap<Node, Id>,
+    index: HashMap<Node, Id, foldhash::fast::FixedState>,
 }
 
 /// A node with a pending sign, so that sums of negative terms become subtractions.

@@ -18,7 +18,7 @@ pub fn build(
     g: &Graph,
     roots: &[graph::Id],
 ) -> Result<Vec<Option<Id>>, Error> {
-    let mut done: HashMap<graph::Id, Signed> = HashMap::new();
+    let mut done: HashMap<graph::Id, Signed, foldhash::fast::FixedState> = HashMap::default();
     for &root in roots {
         // Iterative post-order; constants are leaves here.
         let mut stack = vec![(root, false)];
@@ -27,15 +27,19 @@ pub fn build(
                 continue;
             }
             let node = g.node(id);
-            let children: Vec<graph::Id> = if g.is_constant(id) {
-                vec![]
-            } else {
-                graph::children(node).collect()
-            };
-            if !ready && children.iter().any(|c| !done.contains_key(c)) {
+            // Children not yet built go on the stack above it (no allocation per node).
+            if !ready && !g.is_constant(id) {
+                let mark = stack.len();
                 stack.push((id, true));
-                stack.extend(children.into_iter().map(|c| (c, false)));
-                continue;
+                stack.extend(
+                    graph::children(node)
+                        .filter(|c| !done.contains_key(c))
+                        .map(|c| (c, false)),
+                );
+                if stack.len() > mark + 1 {
+                    continue;
+                }
+                stack.pop();
             }
             let s = if g.is_constant(id) {
                 constant(dag, consts, g, id)?
