@@ -56,16 +56,7 @@ impl Config {
     /// column for bad input; nothing is left half written.
     pub fn compile(&self, model: impl AsRef<Path>) -> Result<PathBuf, Error> {
         let path = model.as_ref();
-        let shown = path.display().to_string();
-        // Cargo reads the build script's stdout line by line: a line break in the path would
-        // start a directive of its own.
-        if shown.contains(['\n', '\r']) {
-            return Err(Error(format!(
-                "{}: the model path contains a line break, which cargo's build-script directives cannot name",
-                unicycle_derive::escape::line(&shown)
-            )));
-        }
-        println!("cargo:rerun-if-changed={shown}");
+        rerun_if_changed(path, "model path")?;
         let out = match &self.out_dir {
             Some(d) => d.clone(),
             None => PathBuf::from(std::env::var_os("OUT_DIR").ok_or_else(|| {
@@ -75,14 +66,7 @@ impl Config {
         let m = unicycle_derive::Model::load(path).map_err(|e| Error(e.to_string()))?;
         // The URDF a model file imports is an input of the build too.
         for import in &m.imports {
-            let shown = import.display().to_string();
-            if shown.contains(['\n', '\r']) {
-                return Err(Error(format!(
-                    "{}: the URDF's path contains a line break, which cargo's build-script directives cannot name",
-                    unicycle_derive::escape::line(&shown)
-                )));
-            }
-            println!("cargo:rerun-if-changed={shown}");
+            rerun_if_changed(import, "URDF's path")?;
         }
         let d = unicycle_derive::derive_as(&m, None).map_err(|e| Error(e.to_string()))?;
         let source = path.display().to_string();
@@ -104,4 +88,19 @@ impl Config {
         }
         Ok(rs)
     }
+}
+
+/// Prints `cargo:rerun-if-changed` for `path` (`what` names it in the error).
+fn rerun_if_changed(path: &Path, what: &str) -> Result<(), Error> {
+    let shown = path.display().to_string();
+    // Cargo reads the build script's stdout line by line: a line break in the path would
+    // start a directive of its own.
+    if shown.contains(['\n', '\r']) {
+        return Err(Error(format!(
+            "{}: the {what} contains a line break, which cargo's build-script directives cannot name",
+            unicycle_derive::escape::line(&shown)
+        )));
+    }
+    println!("cargo:rerun-if-changed={shown}");
+    Ok(())
 }

@@ -38,8 +38,10 @@ struct RawImport {
     /// More parameters; one named as a URDF number replaces its value.
     #[serde(default)]
     parameters: IndexMap<String, Spanned<RawParam>>,
+    /// The base's coordinates (before the URDF joints'), contact coordinates, and what the
+    /// wheels fix.
     #[serde(default)]
-    coordinates: RawMoreCoordinates,
+    coordinates: RawCoordinates,
     gravity: Option<Spanned<Vec<Spanned<String>>>>,
     #[serde(default)]
     constraints: Vec<RawConstraint>,
@@ -67,21 +69,6 @@ struct RawLoad {
     torque: Option<Spanned<Vec<Spanned<String>>>>,
     force: Option<Spanned<Vec<Spanned<String>>>>,
     force_at: Option<Spanned<Vec<Spanned<String>>>>,
-}
-
-/// Coordinates besides the URDF joints': the base's (they come first), contact coordinates,
-/// and what the wheels fix.
-#[derive(Deserialize, Default)]
-#[serde(deny_unknown_fields)]
-struct RawMoreCoordinates {
-    #[serde(default)]
-    generalized: Vec<Spanned<String>>,
-    #[serde(default)]
-    contact: Vec<Spanned<String>>,
-    #[serde(default)]
-    dependent: Vec<Spanned<String>>,
-    #[serde(default)]
-    dependent_speeds: Vec<Spanned<String>>,
 }
 
 /// Loads the model file `path` (text `text`), which imports a URDF.
@@ -192,15 +179,9 @@ fn merge(import: RawImport, mut m: RawModel, own: &Loader) -> Result<RawModel, E
     for (name, p) in import.parameters {
         m.parameters.insert(name, p);
     }
-    let c = import.coordinates;
-    let mut generalized = c.generalized;
-    generalized.append(&mut m.coordinates.generalized);
-    m.coordinates = RawCoordinates {
-        generalized,
-        contact: c.contact,
-        dependent: c.dependent,
-        dependent_speeds: c.dependent_speeds,
-    };
+    let mut c = import.coordinates;
+    c.generalized.append(&mut m.coordinates.generalized);
+    m.coordinates = c;
     if let Some(g) = import.gravity {
         m.gravity = g;
     }

@@ -103,9 +103,11 @@ struct RawParam {
     positive: bool,
 }
 
-#[derive(Deserialize)]
+#[derive(Deserialize, Default)]
 #[serde(deny_unknown_fields)]
 struct RawCoordinates {
+    /// Required but for a file that imports a URDF (its joints' coordinates follow these).
+    #[serde(default)]
     generalized: Vec<Spanned<String>>,
     #[serde(default)]
     contact: Vec<Spanned<String>>,

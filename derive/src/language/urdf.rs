@@ -477,11 +477,7 @@ pub fn model_text_on(path: &Path, text: &str, base: &Base) -> Result<String, Err
                         (jid.clone(), 1i32, None)
                     }
                     Some(m) => {
-                        let target = robot
-                            .joints
-                            .iter()
-                            .position(|k| k.name == m.joint)
-                            .unwrap_or(ji);
+                        let target = mimicked(&robot, m, ji);
                         let off = m.offset.unwrap_or(0.0);
                         let offset = (off != 0.0).then(|| {
                             param(
@@ -549,11 +545,7 @@ pub fn model_text_on(path: &Path, text: &str, base: &Base) -> Result<String, Err
                         jid.clone()
                     }
                     Some(m) => {
-                        let target = robot
-                            .joints
-                            .iter()
-                            .position(|k| k.name == m.joint)
-                            .unwrap_or(ji);
+                        let target = mimicked(&robot, m, ji);
                         let q = &joint_id[target];
                         let mult = m.multiplier.unwrap_or(1.0);
                         let off = m.offset.unwrap_or(0.0);
@@ -827,6 +819,15 @@ fn without_empty_textures(text: &str) -> std::borrow::Cow<'_, str> {
         Some(o) => std::borrow::Cow::Owned(o),
         None => std::borrow::Cow::Borrowed(text),
     }
+}
+
+/// The joint that `m` (of joint `ji`) follows (checked to exist before).
+fn mimicked(robot: &urdf_rs::Robot, m: &urdf_rs::Mimic, ji: usize) -> usize {
+    robot
+        .joints
+        .iter()
+        .position(|k| k.name == m.joint)
+        .unwrap_or(ji)
 }
 
 /// The largest multiplier of a turning mimic joint (n rotations by its coordinate).
