@@ -622,3 +622,26 @@ fn empty_textures_and_roundoff_inertias_change_nothing() {
     };
     assert!(c(&plain, "a") == c(&odd, "b"), "the generated C differs");
 }
+
+/// Two rolling wheels on one axle (a differential drive from its URDF) say the same
+/// no-sideslip constraint twice: refused with that said, not a failed check of the methods.
+#[test]
+fn dependent_wheel_constraints_are_refused_clearly() {
+    let dir = scratch("diff_drive");
+    let out = dir.join("out");
+    let o = unicycle(&[
+        "derive",
+        "cli/tests/data/diff_drive/diff_drive.toml",
+        "--emit",
+        "c",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success(), "{e}");
+    assert!(
+        e.contains("the wheels' 4 velocity constraints are not independent (rank 3"),
+        "{e}"
+    );
+    assert!(!out.exists(), "nothing written");
+}

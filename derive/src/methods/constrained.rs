@@ -427,6 +427,44 @@ impl Constrained {
         })
     }
 
+    /// The numerical rank of the velocity constraints' matrix `A` at `q` (every coordinate):
+    /// elimination with full pivoting, pivots below 10⁻⁹ of the largest entry taken as zero.
+    pub fn constraint_rank(&self, params: &[f64], q: &[f64]) -> Result<usize, Error> {
+        let params = self
+            .model
+            .with_derived(params)
+            .ok_or_else(|| Error::Derivation("a square root of a negative radicand".into()))?;
+        let n = self.model.n();
+        let leaf = self.leaf::<f64>(&params, q, &[], &[]);
+        let v = self.matrix.eval(&leaf, &mut Vec::new());
+        let mut a: Vec<Vec<f64>> = v.chunks(n.max(1)).map(|r| r.to_vec()).collect();
+        let scale = v.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        let mut rank = 0;
+        while rank < a.len() {
+            let mut best = (0.0, rank, 0);
+            for (r, row) in a.iter().enumerate().skip(rank) {
+                for (c, x) in row.iter().enumerate() {
+                    if x.abs() > best.0 {
+                        best = (x.abs(), r, c);
+                    }
+                }
+            }
+            if !(best.0 > 1e-9 * scale) {
+                break;
+            }
+            a.swap(rank, best.1);
+            let (pivot, col) = (a[rank][best.2], best.2);
+            for r in rank + 1..a.len() {
+                let f = a[r][col] / pivot;
+                for c in 0..n {
+                    a[r][c] -= f * a[rank][c];
+                }
+            }
+            rank += 1;
+        }
+        Ok(rank)
+    }
+
     /// The holonomic constraints `h(q)` (zero on the manifold) at `q` (every coordinate).
     pub fn holonomic(&self, params: &[f64], q: &[f64]) -> Result<Vec<f64>, Error> {
         let params = self
@@ -644,6 +682,26 @@ pub fn check_methods(s: &Structured, states: usize) -> Result<ManifoldCheck, Err
     let params = model.default_values();
     let mut sampler = crate::sample::Sampler::new(0x9e37_79b9_7f4a_7c15);
     let mut uniform = |lo: f64, hi: f64| sampler.uniform(lo, hi);
+    // The constraints must be independent; two wheels on one axle (a differential drive)
+    // both forbid sliding along it: one constraint written twice.
+    let rows = ne.rows;
+    let rank = (0..3)
+        .map(|_| {
+            let q: Vec<f64> = (0..model.coords.len())
+                .map(|_| uniform(-0.5, 0.5))
+                .collect();
+            ne.constraint_rank(&params, &q)
+        })
+        .collect::<Result<Vec<_>, _>>()?
+        .into_iter()
+        .max()
+        .unwrap_or(rows);
+    if rank < rows {
+        return Err(Error::Derivation(format!(
+            "{}: the wheels' {rows} velocity constraints are not independent (rank {rank} at random configurations): two wheels whose rolling forbids the same motion — on one axle, both forbid sliding along it — say one constraint twice, which this tool does not take (model such a pair as one wheel, or give one a caster's freedom)",
+            model.file.display()
+        )));
+    }
     let mut worst = 0.0f64;
     let mut done = 0;
     let mut tries = 0;
