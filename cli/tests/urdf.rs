@@ -522,6 +522,27 @@ fn bad_imports_name_the_file_and_line() {
             "unknown field `spokes`",
         ),
         (
+            "second load",
+            toml.clone()
+                + "\n[[loads]]\nbody = \"disk\"\ntorque = [\"0\", \"0\", \"0\"]\n"
+                + "\n[[loads]]\nbody = \"disk\" # again\nforce = [\"0\", \"0\", \"0\"]\n",
+            None,
+            "body = \"disk\" # again",
+            "a second load on 'disk'",
+        ),
+        (
+            "massless root",
+            toml.clone(),
+            Some({
+                // The frame's <inertial> removed: nothing carries the joints on it.
+                let open = urdf.find("<inertial>").unwrap();
+                let close = open + urdf[open..].find("</inertial>").unwrap() + "</inertial>".len();
+                format!("{}{}", &urdf[..open], &urdf[close..])
+            }),
+            "<joint name=\"disk_joint\"",
+            "joint 'disk_joint' hangs from the root link 'frame', which has no <inertial> and rides on frame 'axle'",
+        ),
+        (
             "bad urdf",
             toml.clone(),
             Some(urdf.replace("<axis xyz=\"1 0 0\"/>", "<axis xyz=\"1 0 1\"/>")),

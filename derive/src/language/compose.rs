@@ -211,6 +211,13 @@ fn merge(import: RawImport, mut m: RawModel, own: &Loader) -> Result<RawModel, E
                 format!("load on '{name}', which is no body (a URDF link with an inertial, or a body of this file)"),
             ));
         };
+        // One load per body, on a body without its own: a second would replace the first.
+        if b.torque.is_some() || b.force.is_some() || b.force_at.is_some() {
+            return Err(own.err(
+                load.body.span().start,
+                format!("a second load on '{name}' (write its torque and force in one [[loads]] entry, or in the body)"),
+            ));
+        }
         b.torque = load.torque;
         b.force = load.force;
         b.force_at = load.force_at;

@@ -212,12 +212,13 @@ impl Model {
             let raw: RawModel = toml::from_str(&written).map_err(|e| loader.invalid(e))?;
             return loader.build(raw);
         }
-        let probe: compose::Probe = toml::from_str(text).map_err(|e| invalid(path, text, e))?;
+        let loader = Loader::plain(path, text);
+        let probe: compose::Probe = toml::from_str(text).map_err(|e| loader.invalid(e))?;
         if probe.urdf.is_some() {
             return compose::parse(path, text);
         }
-        let raw: RawModel = toml::from_str(text).map_err(|e| invalid(path, text, e))?;
-        Loader::plain(path, text).build(raw)
+        let raw: RawModel = toml::from_str(text).map_err(|e| loader.invalid(e))?;
+        loader.build(raw)
     }
 
     /// Parses and checks an expression over this model's symbols (for tests and tools).
@@ -241,7 +242,8 @@ struct Loader<'a> {
     /// What the spans point into: the model file's text, then (if it imports a URDF) the
     /// model written from the URDF.
     text: &'a str,
-    /// The model file's own text is `text[..own]`.
+    /// The text the model keeps as its `source`, `text[..own]`: the model file's (or, for a
+    /// URDF, the model written from it).
     own: usize,
     /// The URDF whose written model starts at this offset of `text`, if any.
     written: Option<(&'a Path, usize)>,
@@ -266,18 +268,11 @@ impl<'a> Loader<'a> {
         Loader {
             path,
             text,
-            own: 0,
+            own: text.len(),
             written: Some((path, 0)),
             accels_ok: false,
         }
     }
-}
-
-/// A TOML syntax or schema error, at its place.
-fn invalid(path: &Path, text: &str, e: toml::de::Error) -> Error {
-    let at = e.span().map_or(0, |s| s.start);
-    let msg = e.message().trim().replace('\n', " ");
-    Error::at(path, text, at, format!("invalid model: {msg}"))
 }
 
 /// A file's text, read bounded (a huge or endless file — a FIFO, /dev/zero — is refused
@@ -583,10 +578,7 @@ impl Loader<'_> {
         }
         let mut model = Model {
             file: self.path.to_path_buf(),
-            source: match self.written {
-                Some((_, 0)) => self.text.to_string(),
-                _ => self.text[..self.own].to_string(),
-            },
+            source: self.text[..self.own].to_string(),
             imports: Vec::new(),
             name: raw.name.get_ref().clone(),
             title: raw.title,

@@ -41,7 +41,8 @@ const UNIT_TOLERANCE: f64 = 1e-9;
 pub struct Base {
     /// The importing file's frame the root link is welded to; `None`: the ground.
     pub frame: Option<String>,
-    /// The importing file's body of that frame, if any: the joints on the root act on it.
+    /// The importing file's body of that frame, if any: the joints on a root link without
+    /// an inertial act on it (on a root with one, they act on the root's body).
     pub body: Option<String>,
 }
 
@@ -328,7 +329,8 @@ pub fn model_text_on(path: &Path, text: &str, base: &Base) -> Result<String, Err
                 .all(|v| *v == 0.0);
         written && !nothing
     };
-    let mut massive_below: Vec<bool> = (0..robot.links.len()).map(inertial_of).collect();
+    let has_inertial: Vec<bool> = (0..robot.links.len()).map(inertial_of).collect();
+    let mut massive_below = has_inertial.clone();
     for &l in order.iter().rev() {
         if let Some(ji) = parent_joint[l] {
             let p = links[robot.joints[ji].parent.link.as_str()];
@@ -339,7 +341,7 @@ pub fn model_text_on(path: &Path, text: &str, base: &Base) -> Result<String, Err
     let mut massless = vec![false; robot.links.len()];
     for &l in &order {
         let link = &robot.links[l];
-        let has_inertial = inertial_of(l);
+        let has_inertial = has_inertial[l];
         if has_inertial {
             let m = link.inertial.mass.value;
             if !(m > 0.0 && m.is_finite()) {
@@ -417,8 +419,13 @@ pub fn model_text_on(path: &Path, text: &str, base: &Base) -> Result<String, Err
             )?);
         }
     }
-    // What the joints nearest the root act on: the base's body, or the ground.
-    let ground = base.body.clone().unwrap_or_else(|| "ground".to_string());
+    // What the joints on a massless root act on: the base's body; the ground, unless the
+    // root rides on a moving base without one (then nothing carries them).
+    let ground = match (&base.frame, &base.body) {
+        (_, Some(b)) => Some(b.clone()),
+        (None, None) => Some("ground".to_string()),
+        (Some(_), None) => None,
+    };
     for &l in &order {
         let link = &robot.links[l];
         let lid = &link_id[l];
@@ -621,7 +628,21 @@ pub fn model_text_on(path: &Path, text: &str, base: &Base) -> Result<String, Err
             bodies.push_str(&body_entry(link, lid, &mut param, &at, text, &link_at)?);
         }
         // Its joint: from the nearest body above (or the ground), at the joint's origin.
-        let parent = carrier[l].map_or_else(|| ground.clone(), |b| link_id[b].clone());
+        let parent = match (carrier[l], &ground) {
+            (Some(b), _) => link_id[b].clone(),
+            (None, Some(g)) => g.clone(),
+            (None, None) => {
+                let root_name = &robot.links[root].name;
+                return Err(at(
+                    joint_at(&j.name),
+                    format!(
+                        "joint '{}' hangs from the root link '{root_name}', which has no <inertial> and rides on frame '{}' of the importing file, which carries no body: the joint needs a body to act on (give '{root_name}' an <inertial>, or write a body on that frame)",
+                        j.name,
+                        base.frame.as_deref().unwrap_or_default()
+                    ),
+                ));
+            }
+        };
         let forces: Vec<String> = ["FX", "FY", "FZ"]
             .iter()
             .map(|f| format!("{jid}_{f}"))

@@ -449,7 +449,7 @@ impl Constrained {
                     }
                 }
             }
-            if !(best.0 > 1e-9 * scale) {
+            if best.0 <= 1e-9 * scale {
                 break;
             }
             a.swap(rank, best.1);
