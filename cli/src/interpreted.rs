@@ -114,6 +114,12 @@ impl Shared {
             .map(|(_, t)| t)
             .unwrap_or(&self.tapes[0].1)
     }
+
+    /// A tape the plan may or may not have (`forward_dynamics` where the articulated-body
+    /// algorithm was chosen).
+    fn find(&self, name: &str) -> Option<&Tape> {
+        self.tapes.iter().find(|(n, _)| *n == name).map(|(_, t)| t)
+    }
 }
 
 /// The runtime's constrained algorithm (`unicycle_dynamics::constrained`) is written for a
@@ -446,6 +452,14 @@ impl System for Interpreted {
         check_inputs(q, u, tau, self.n, self.input_count())?;
         if self.is_constrained() {
             return self.constrained_forward_dynamics(q, u, tau);
+        }
+        if let Some(t) = self.shared.find("forward_dynamics") {
+            // The articulated-body algorithm: a pivot that is not positive gives NaN.
+            let x = self.run(t, &self.args(q, u, tau, &[]), |out| out.to_vec());
+            return match x.iter().all(|v| v.is_finite()) {
+                true => Ok(x),
+                false => Err(DynError::NotPositiveDefinite),
+            };
         }
         let nu = self.shared.upper.len();
         let (m, rhs) = self.run(

@@ -155,9 +155,14 @@ impl Unit<'_> {
         let constrained = self.plan.constrained;
         let mut d = match (row.kind, constrained) {
             (Kind::ForwardDynamics, false) => format!(
-                "The accelerations u_dot from M u_dot + C + G = Q (unrolled LDL^T). Returns 0, \
+                "The accelerations u_dot from M u_dot + C + G = Q ({}). Returns 0, \
                  {up}_ERR_NON_FINITE for a NaN or infinite input, {up}_ERR_NOT_POSITIVE_DEFINITE \
-                 when M is not positive definite; out is written only on success."
+                 when M is not positive definite; out is written only on success.",
+                if self.plan.get("forward_dynamics").is_some() {
+                    "articulated-body algorithm"
+                } else {
+                    "unrolled LDL^T"
+                }
             ),
             (Kind::ForwardDynamics, true) => format!(
                 "The accelerations u_dot from M u_dot + C + G = Q + A^T lambda with the wheels' \
@@ -547,18 +552,10 @@ impl Unit<'_> {
         }
     }
 
-    fn forward_dynamics(&self, row: &Row) -> String {
-        let plan = self.plan;
-        let (up, ty) = (&self.upper, self.ty());
-        let n = plan.n;
-        let Some(f) = plan.get("mass_and_rhs") else {
-            return String::new();
-        };
+    /// The input checks that open `forward_dynamics`.
+    fn finite_inputs(&self) -> String {
+        let up = &self.upper;
         let mut c = String::new();
-        let _ = writeln!(c, "{}\n{{", self.signature(row));
-        if plan.hoisted.is_empty() && f.consts.is_empty() {
-            c.push_str("    (void)m;\n");
-        }
         let _ = writeln!(c, "    int i;");
         let _ = writeln!(
             c,
@@ -568,6 +565,63 @@ impl Unit<'_> {
             c,
             "    for (i = 0; i < {up}_INPUTS; ++i) {{\n        if (!isfinite(tau[i])) {{\n            return {up}_ERR_NON_FINITE;\n        }}\n    }}"
         );
+        c
+    }
+
+    /// `forward_dynamics` by the articulated-body algorithm: straight-line code whose
+    /// reciprocal pivots are checked positive and finite (`ERR_NOT_POSITIVE_DEFINITE`).
+    fn recursive_forward_dynamics(&self, row: &Row, f: &Function) -> String {
+        let up = self.upper.clone();
+        let mut c = String::new();
+        let _ = writeln!(c, "{}\n{{", self.signature(row));
+        if f.consts.is_empty() {
+            c.push_str("    (void)m;\n");
+        }
+        c.push_str(&self.finite_inputs());
+        let _ = writeln!(c, "    {{");
+        let zero = self.prec.lit(0.0);
+        let pivot = {
+            let up = up.clone();
+            move |_: &crate::dag::Node, _: &str, arg: &str| {
+                (
+                    format!("    if (!({arg} > {zero} && isfinite({arg}))) {{\n        return {up}_ERR_NOT_POSITIVE_DEFINITE;\n    }}\n"),
+                    String::new(),
+                )
+            }
+        };
+        let (stmts, outs) = self.body_with(f, Some(&pivot));
+        for line in stmts.lines() {
+            let _ = writeln!(c, "    {line}");
+        }
+        let finite: Vec<String> = outs.iter().map(|x| format!("isfinite({x})")).collect();
+        let _ = writeln!(
+            c,
+            "        if (!({})) {{\n            return {up}_ERR_NOT_POSITIVE_DEFINITE;\n        }}",
+            finite.join(" && ")
+        );
+        for (i, x) in outs.iter().enumerate() {
+            let _ = writeln!(c, "        out[{i}] = {x};");
+        }
+        let _ = writeln!(c, "    }}\n    return {up}_OK;\n}}");
+        c
+    }
+
+    fn forward_dynamics(&self, row: &Row) -> String {
+        let plan = self.plan;
+        let (up, ty) = (&self.upper, self.ty());
+        let n = plan.n;
+        if let Some(f) = plan.get("forward_dynamics") {
+            return self.recursive_forward_dynamics(row, f);
+        }
+        let Some(f) = plan.get("mass_and_rhs") else {
+            return String::new();
+        };
+        let mut c = String::new();
+        let _ = writeln!(c, "{}\n{{", self.signature(row));
+        if plan.hoisted.is_empty() && f.consts.is_empty() {
+            c.push_str("    (void)m;\n");
+        }
+        c.push_str(&self.finite_inputs());
         let _ = writeln!(c, "    {{");
         let (stmts, outs) = self.body(f);
         for line in stmts.lines() {

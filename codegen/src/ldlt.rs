@@ -57,6 +57,24 @@ pub enum Step {
     Pivot { d: String, inv: String },
 }
 
+impl Solve {
+    /// Its operations: a multiplication and a subtraction per term subtracted, a
+    /// multiplication per product, a division per pivot.
+    pub fn ops(&self) -> crate::dag::Ops {
+        let mut ops = crate::dag::Ops::default();
+        for step in &self.steps {
+            match step {
+                Step::Let { base, minus, .. } => {
+                    ops.muls += minus.len() + usize::from(matches!(base, Base::Product(..)));
+                    ops.adds += minus.len();
+                }
+                Step::Pivot { .. } => ops.divs += 1,
+            }
+        }
+        ops
+    }
+}
+
 /// The first term of a [`Step::Let`].
 #[derive(Clone, Debug)]
 pub enum Base {

@@ -247,12 +247,19 @@ impl Printer<'_> {
     fn forward_dynamics(&self) -> String {
         let plan = self.plan;
         let name = self.name;
-        let mut s = self.header(
-            "udot",
-            "forward_dynamics",
-            "p, q, u, tau",
-            "The accelerations udot from M udot + C + G = Q (unrolled LDL^T).",
+        let recursive = plan.get("forward_dynamics");
+        let mut doc = format!(
+            "The accelerations udot from M udot + C + G = Q ({}).",
+            if recursive.is_some() {
+                "articulated-body algorithm"
+            } else {
+                "unrolled LDL^T"
+            }
         );
+        if let Some(note) = plan.note("forward_dynamics") {
+            let _ = write!(doc, "\n%   {}", note.replace('`', ""));
+        }
+        let mut s = self.header("udot", "forward_dynamics", "p, q, u, tau", &doc);
         let _ = writeln!(
             s,
             "%   Errors ({name}:nonFinite, {name}:notPositiveDefinite) on a non-finite input or\n%   a mass matrix that is not positive definite."
@@ -261,6 +268,30 @@ impl Printer<'_> {
             s,
             "if ~all(isfinite([q(:); u(:); tau(:)]))\n  error('{name}:nonFinite', '{name}_forward_dynamics: q, u or tau is not finite');\nend"
         );
+        let npd = format!(
+            "error('{name}:notPositiveDefinite', '{name}_forward_dynamics: the mass matrix is not positive definite');"
+        );
+        if let Some(f) = recursive {
+            // The articulated-body algorithm: each reciprocal pivot checked positive.
+            if !f.consts.is_empty() {
+                s.push_str(&self.roots());
+            }
+            let npd_pivot = npd.clone();
+            let pivot = move |_: &crate::dag::Node, _: &str, arg: &str| {
+                (
+                    format!("if ~({arg} > 0 && isfinite({arg}))\n  {npd_pivot}\nend\n"),
+                    String::new(),
+                )
+            };
+            let (stmts, outs) = self.body_with(f, Some(&pivot));
+            s.push_str(&stmts);
+            let _ = writeln!(
+                s,
+                "udot = [{}];\nif ~all(isfinite(udot))\n  {npd}\nend\nend",
+                outs.join("; ")
+            );
+            return s;
+        }
         let params = &plan.model.params;
         let np = params.len();
         let param = |i: usize| {
@@ -300,9 +331,6 @@ impl Printer<'_> {
         }
         let hoisted = |row: usize| format!("kinv{row}");
         let sp = Spelling::solve(&lit, &hoisted);
-        let npd = format!(
-            "error('{name}:notPositiveDefinite', '{name}_forward_dynamics: the mass matrix is not positive definite');"
-        );
         for st in &plan.solve.steps {
             match st {
                 Step::Let { name, base, minus } => {

@@ -11,7 +11,7 @@ use unicycle_derive::{Lower, Model};
 use crate::constants::Constants;
 use crate::dag::{Dag, Id, Node, Ops};
 use crate::ldlt::{self, Solve};
-use crate::table::{Arg, Ctx, Len, Out, Row, ROWS};
+use crate::table::{Arg, Ctx, Kind, Len, Out, Row, ROWS};
 use crate::Error;
 
 /// The tolerances of a constrained model's runtime, printed into its C and MATLAB (the Rust
@@ -77,6 +77,9 @@ pub struct Function {
     pub consts: BTreeSet<usize>,
     /// How the outputs were chosen where the table row has an alternative (for the docs).
     pub note: Option<String>,
+    /// Its reciprocals are pivots, positive where the mass matrix is positive definite (the
+    /// articulated-body algorithm's): evaluation fails on one that is not.
+    pub pivots: bool,
 }
 
 impl Function {
@@ -108,6 +111,7 @@ impl Function {
             multipliers: BTreeSet::new(),
             consts: BTreeSet::new(),
             note: None,
+            pivots: false,
         };
         for &id in &f.live {
             match f.dag.nodes[id] {
@@ -184,6 +188,9 @@ pub struct Plan<'a> {
     pub ops: Vec<(&'static str, Ops)>,
     /// A model with rolling wheels: its forward dynamics solves with the constraints.
     pub constrained: bool,
+    /// Notes of rows planned without a function of their own (`forward_dynamics` by the solve,
+    /// where the recursion took more operations).
+    pub notes: Vec<(&'static str, String)>,
     /// The names of the `reactions` outputs: the joints' force components as written, then
     /// the derived reaction moments `<joint>_M<axis>`.
     pub reaction_names: Vec<String>,
@@ -216,7 +223,12 @@ impl Plan<'_> {
 
     /// How a function's outputs were chosen, where its row has an alternative.
     pub fn note(&self, name: &str) -> Option<&str> {
-        self.get(name).and_then(|f| f.note.as_deref())
+        self.get(name).and_then(|f| f.note.as_deref()).or_else(|| {
+            self.notes
+                .iter()
+                .find(|(n, _)| *n == name)
+                .map(|(_, note)| note.as_str())
+        })
     }
 
     /// The rows this model has (straight-line and special), in table order.
@@ -287,10 +299,36 @@ pub fn plan<D: Lower + ?Sized>(d: &D) -> Result<Plan<'_>, Error> {
         })
         .collect::<Result<_, _>>()
         .map_err(der)?;
+    let g = &ctx.ir.graph;
+    let pattern: Vec<Vec<bool>> = (0..n)
+        .map(|i| (0..n).map(|j| !g.is_zero(rows.mass[i][j])).collect())
+        .collect();
+    let constant: Vec<bool> = (0..n).map(|i| g.is_constant(rows.mass[i][i])).collect();
+    let pivots = (0..n)
+        .map(|i| {
+            Ok(g.constant_poly(rows.mass[i][i])
+                .map_err(der)?
+                .unwrap_or_default())
+        })
+        .collect::<Result<_, Error>>()?;
+    let hoisted = ldlt::hoistable(&pattern, &constant);
+    let solve = ldlt::solve(&pattern, &hoisted);
     let mut consts = Constants::default();
     let mut ops = Vec::new();
     let mut functions = Vec::new();
+    let mut notes = Vec::new();
     for row in ROWS.iter().filter(|r| r.applies(constrained)) {
+        if row.kind == Kind::ForwardDynamics && !constrained {
+            match recursive_forward_dynamics(&mut ctx, &mut consts, &functions, &solve, row, model)? {
+                Some(Ok(f)) => {
+                    ops.push((row.name, f.ops));
+                    functions.push(Planned { row, f });
+                }
+                Some(Err(note)) => notes.push((row.name, note)),
+                None => {}
+            }
+            continue;
+        }
         let Some(roots) = row.roots else { continue };
         let ids = roots(&mut ctx).map_err(der)?;
         let before = row.alternative.as_ref().map(|_| consts.clone());
@@ -335,20 +373,6 @@ pub fn plan<D: Lower + ?Sized>(d: &D) -> Result<Plan<'_>, Error> {
         .flat_map(|j| j.forces.iter().cloned())
         .chain(ctx.ir.moments.iter().map(|(name, _)| name.clone()))
         .collect();
-    let g = &ctx.ir.graph;
-    let pattern: Vec<Vec<bool>> = (0..n)
-        .map(|i| (0..n).map(|j| !g.is_zero(rows.mass[i][j])).collect())
-        .collect();
-    let constant: Vec<bool> = (0..n).map(|i| g.is_constant(rows.mass[i][i])).collect();
-    let pivots = (0..n)
-        .map(|i| {
-            Ok(g.constant_poly(rows.mass[i][i])
-                .map_err(der)?
-                .unwrap_or_default())
-        })
-        .collect::<Result<_, Error>>()?;
-    let hoisted = ldlt::hoistable(&pattern, &constant);
-    let solve = ldlt::solve(&pattern, &hoisted);
     Ok(Plan {
         model,
         pivots,
@@ -361,6 +385,48 @@ pub fn plan<D: Lower + ?Sized>(d: &D) -> Result<Plan<'_>, Error> {
         solve,
         ops,
         constrained,
+        notes,
         reaction_names,
     })
 }
+
+/// `forward_dynamics` by the articulated-body algorithm (straight-line code, its pivots
+/// checked positive), where the derivation has it and it takes fewer operations than
+/// `mass_and_rhs` with the unrolled LDLᵀ solve; else the note that keeps the solve (`None`:
+/// the derivation has no recursion). The note says which and why, in every language's docs.
+fn recursive_forward_dynamics(
+    ctx: &mut Ctx,
+    consts: &mut Constants,
+    functions: &[Planned],
+    solve: &Solve,
+    row: &'static Row,
+    model: &Model,
+) -> Result<Option<Result<Function, String>>, Error> {
+    let Some(ids) = ctx.ir.forward_dynamics.clone() else {
+        return Ok(None);
+    };
+    let Some(terms) = functions.iter().find(|p| p.row.name == "mass_and_rhs") else {
+        return Ok(None);
+    };
+    let own = terms.f.ops.total() + solve.ops().total();
+    let mut other_consts = consts.clone();
+    let mut f = Function::build(&ctx.ir.graph, &ids, &mut other_consts, row, model)?;
+    let theirs = f.ops.total();
+    let (chosen, n_chosen, rejected, n_rejected) = if theirs < own {
+        *consts = other_consts;
+        (RECURSIVE, theirs, SOLVE, own)
+    } else {
+        (SOLVE, own, RECURSIVE, theirs)
+    };
+    let note = format!("By {chosen}: {n_chosen} operations, where {rejected} takes {n_rejected}.");
+    if theirs < own {
+        f.note = Some(note);
+        f.pivots = true;
+        Ok(Some(Ok(f)))
+    } else {
+        Ok(Some(Err(note)))
+    }
+}
+
+const RECURSIVE: &str = "the articulated-body algorithm";
+const SOLVE: &str = "`M` and `Q - C - G` with an unrolled LDL^T solve";

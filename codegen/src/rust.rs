@@ -79,6 +79,12 @@ struct Body {
 
 /// Straight-line code for a planned function.
 fn body(f: &Function, n: usize, n_in: usize, fl: Float) -> Body {
+    body_with(f, n, n_in, fl, quote!(crate::constrained::inv))
+}
+
+/// [`body`] with the function that takes a reciprocal (`crate::pivot` in the articulated-body
+/// algorithm, the contact geometry's checked `inv` elsewhere).
+fn body_with(f: &Function, n: usize, n_in: usize, fl: Float, inv: TokenStream) -> Body {
     let dag = &f.dag;
     let args = f.args;
     let tok = |id: Id| leaf_tokens(&dag.nodes[id], fl).unwrap_or_else(|| ident("t", id));
@@ -215,10 +221,10 @@ fn body(f: &Function, n: usize, n_in: usize, fl: Float) -> Body {
                 let a = tok(a);
                 quote!(-#a)
             }
-            // Only in the constraint functions, which return Result.
+            // Only in functions which return Result (the constraints', the recursion's).
             Node::Inv(a) => {
                 let a = tok(a);
-                quote!(crate::constrained::inv(#a)?)
+                quote!(#inv(#a)?)
             }
             Node::Sqrt(a) => {
                 let a = tok(a);
@@ -836,10 +842,37 @@ fn forward_dynamics(plan: &Plan<'_>, fl: Float, solve: &TokenStream) -> TokenStr
             }
         };
     }
+    if let Some(f) = plan.get("forward_dynamics") {
+        let Body { stmts, outputs } = body_with(f, plan.n, plan.n_in, fl, quote!(crate::pivot));
+        let note = plan.note("forward_dynamics").unwrap_or_default();
+        let doc = format!(
+            " The accelerations `u_dot` from `M u_dot + C + G = Q`, by the articulated-body \
+             algorithm unrolled for this model. {note} Errors on non-finite input or a joint \
+             pivot that is not positive (a mass matrix that is not positive definite)."
+        );
+        return quote! {
+            #[doc = #doc]
+            #[inline]
+            pub fn forward_dynamics(&self, q: &[#ty; DOF], u: &[#ty; DOF], tau: &[#ty; INPUTS]) -> Result<[#ty; DOF], Error> {
+                crate::check_inputs(q, u, tau)?;
+                #stmts
+                let x = [#(#outputs),*];
+                if x.iter().all(|v| v.is_finite()) { Ok(x) } else { Err(Error::NotPositiveDefinite) }
+            }
+        };
+    }
+    let note = match plan.note("forward_dynamics") {
+        Some(note) => {
+            let note = format!(" {note}");
+            quote!(#[doc = #note])
+        }
+        None => quote!(),
+    };
     quote! {
         /// The accelerations `u_dot` from `M u_dot + C + G = Q`, by an unrolled LDLᵀ
         /// solve that skips M's structural zeros. Errors on non-finite input or a mass
         /// matrix that is not positive definite.
+        #note
         #[inline]
         pub fn forward_dynamics(&self, q: &[#ty; DOF], u: &[#ty; DOF], tau: &[#ty; INPUTS]) -> Result<[#ty; DOF], Error> {
             crate::check_inputs(q, u, tau)?;

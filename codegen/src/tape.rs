@@ -24,6 +24,8 @@ enum Instr {
     Mul(u32, u32),
     Neg(u32),
     Inv(u32),
+    /// `1 / x` of a pivot: NaN unless `x > 0` (the outputs then are not finite).
+    Pivot(u32),
     Sqrt(u32),
 }
 
@@ -65,6 +67,7 @@ impl Tape {
                 Node::Sub(a, b) => Instr::Sub(s(a), s(b)),
                 Node::Mul(a, b) => Instr::Mul(s(a), s(b)),
                 Node::Neg(a) => Instr::Neg(s(a)),
+                Node::Inv(a) if f.pivots => Instr::Pivot(s(a)),
                 Node::Inv(a) => Instr::Inv(s(a)),
                 Node::Sqrt(a) => Instr::Sqrt(s(a)),
             };
@@ -105,6 +108,8 @@ impl Tape {
                 Instr::Neg(p) => -v(p),
                 // NaN where the compiled code returns Err (the interpreted path checks results).
                 Instr::Inv(p) => 1.0 / v(p),
+                Instr::Pivot(p) if v(p) > 0.0 => 1.0 / v(p),
+                Instr::Pivot(_) => f64::NAN,
                 Instr::Sqrt(p) => v(p).sqrt(),
             };
             scratch.push(x);

@@ -119,6 +119,13 @@ impl Derived {
                 if let Some(m) = &s.manifold {
                     v.push_str(&format!("; with the wheels' constraints: {}", m.describe()));
                 }
+                if let Some(a) = &s.forward_agreement {
+                    v.push_str(&format!(
+                        "; the articulated-body algorithm's accelerations satisfy M u_dot + C + G \
+                         = Q: {}",
+                        a.describe()
+                    ));
+                }
                 v
             }
         }

@@ -14,6 +14,7 @@ fn main() {
         "models/tilted_pendulum.urdf",
         "models/tilted_arm.urdf",
         "models/spatial_chain.urdf",
+        "models/branched_arm.urdf",
         // A model file importing a URDF: the unicycle's links from it, base and wheel here.
         "models/unicycle_robot.toml",
     ] {

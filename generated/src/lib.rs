@@ -164,3 +164,15 @@ fn first_non_finite<T: Real, const N: usize, const M: usize>(
     }
     Ok(())
 }
+
+/// `1 / d` of a pivot of the articulated-body algorithm (`D = sᵀ Iᴬ s` of a joint): it is a
+/// pivot of a factorization of the mass matrix, so `Err(NotPositiveDefinite)` unless it is
+/// positive and finite, as the LDLᵀ solve's pivots.
+#[inline(always)]
+pub fn pivot<T: Real>(d: T) -> Result<T, Error> {
+    if d > T::ZERO && d.finite() {
+        Ok(T::ONE / d)
+    } else {
+        Err(Error::NotPositiveDefinite)
+    }
+}

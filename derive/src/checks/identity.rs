@@ -97,14 +97,22 @@ impl Rng {
     }
 }
 
+/// A prime field the graph is evaluated in: integers modulo a Mersenne prime `2^bits − 1`
+/// (`≡ 3 mod 4`, so `1 + t²` never vanishes).
+trait Field: Arith + PartialEq {
+    const BITS: u32;
+    /// Uniform in `1..P`.
+    fn random(rng: &mut Rng) -> Self;
+}
+
 /// One random point: a value for every variable, consistent on the unit circle.
-struct Point {
-    values: HashMap<Var, u64>,
+struct Point<F> {
+    values: HashMap<Var, F>,
     rng: Rng,
 }
 
-impl Point {
-    fn value(&mut self, v: Var) -> u64 {
+impl<F: Field> Point<F> {
+    fn value(&mut self, v: Var) -> F {
         if let Some(&x) = self.values.get(&v) {
             return x;
         }
@@ -113,10 +121,10 @@ impl Point {
             Var::SinP(i) | Var::CosP(i) => self.circle(Var::SinP(i), Var::CosP(i)),
             Var::InvP(i) => {
                 let p = self.value(Var::Param(i));
-                self.values.insert(v, inv(p));
+                self.values.insert(v, p.inv());
             }
             _ => {
-                let x = self.rng.nonzero();
+                let x = F::random(&mut self.rng);
                 self.values.insert(v, x);
             }
         }
@@ -124,11 +132,13 @@ impl Point {
     }
 
     fn circle(&mut self, s: Var, c: Var) {
-        let t = self.rng.nonzero();
-        let t2 = mul(t, t);
-        let d = inv(add(1, t2));
-        self.values.insert(s, mul(mul(2, t), d));
-        self.values.insert(c, mul(add(1, neg(t2)), d));
+        let t = F::random(&mut self.rng);
+        let t2 = t.mul(t);
+        let one = F::from_rational(Rational::integer(1));
+        let two = F::from_rational(Rational::integer(2));
+        let d = one.add(t2).inv();
+        self.values.insert(s, two.mul(t).mul(d));
+        self.values.insert(c, one.add(t2.neg()).mul(d));
     }
 }
 
@@ -138,26 +148,123 @@ impl Point {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Agreement {
     pub points: usize,
-    pub degree: u64,
+    pub degree: u128,
+    /// The prime modulus is `2^bits − 1` (61, or 127 for fractions of large degree).
+    pub bits: u32,
     pub entries: usize,
 }
 
 impl Agreement {
     /// The chance that unequal equations passed.
     pub fn bound(&self) -> f64 {
-        (self.degree as f64 / P as f64).powi(self.points as i32)
+        (self.degree as f64 / 2f64.powi(self.bits as i32)).powi(self.points as i32)
     }
 
     pub fn describe(&self) -> String {
         format!(
-            "exact randomized identity test: {} entries at {} random points modulo 2^61-1 \
+            "exact randomized identity test: {} entries at {} random points modulo 2^{}-1 \
              (angles on rational points of the unit circle), degree <= {}, \
              chance that unequal equations pass <= {:.1e} (Schwartz-Zippel)",
             self.entries,
             self.points,
+            self.bits,
             self.degree,
             self.bound()
         )
+    }
+}
+
+impl Field for Residue {
+    const BITS: u32 = 61;
+    fn random(rng: &mut Rng) -> Residue {
+        Residue(rng.nonzero())
+    }
+}
+
+/// The Mersenne prime `2^127 − 1`, for fractions whose degree bound outgrows `2^61 − 1`.
+const P127: u128 = (1 << 127) - 1;
+
+/// A residue modulo [`P127`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Residue127(u128);
+
+impl Residue127 {
+    fn reduce(x: u128) -> u128 {
+        let r = (x & P127) + (x >> 127);
+        if r >= P127 {
+            r - P127
+        } else {
+            r
+        }
+    }
+
+    /// `a b mod 2^127 − 1` from four 64-bit products (`2^128 ≡ 2`, `2^127 ≡ 1`).
+    fn mul_mod(a: u128, b: u128) -> u128 {
+        let (a1, a0) = (a >> 64, a & u64::MAX as u128);
+        let (b1, b0) = (b >> 64, b & u64::MAX as u128);
+        let mid = a1 * b0 + a0 * b1;
+        let (lo, carry) = (a0 * b0).overflowing_add(mid << 64);
+        let hi = a1 * b1 + (mid >> 64) + u128::from(carry);
+        // hi < 2^126: 2 hi + the two halves of lo stays below 2^128.
+        Self::reduce(2 * hi + (lo >> 127) + (lo & P127))
+    }
+
+    fn pow(mut a: u128, mut e: u128) -> u128 {
+        let mut r = 1;
+        while e > 0 {
+            if e & 1 == 1 {
+                r = Self::mul_mod(r, a);
+            }
+            a = Self::mul_mod(a, a);
+            e >>= 1;
+        }
+        r
+    }
+
+    fn from_i64(n: i64) -> u128 {
+        if n >= 0 {
+            n as u128
+        } else {
+            P127 - n.unsigned_abs() as u128
+        }
+    }
+}
+
+impl Arith for Residue127 {
+    fn from_rational(r: Rational) -> Residue127 {
+        let den = Self::pow(Self::from_i64(r.den), P127 - 2);
+        Residue127(Self::mul_mod(Self::from_i64(r.num), den))
+    }
+    fn add(self, o: Residue127) -> Residue127 {
+        Residue127(Self::reduce(self.0 + o.0))
+    }
+    fn mul(self, o: Residue127) -> Residue127 {
+        Residue127(Self::mul_mod(self.0, o.0))
+    }
+    fn neg(self) -> Residue127 {
+        Residue127(if self.0 == 0 { 0 } else { P127 - self.0 })
+    }
+    fn inv(self) -> Residue127 {
+        if self.0 == 0 {
+            POLE.with(|p| p.set(true));
+        }
+        Residue127(Self::pow(self.0, P127 - 2))
+    }
+    /// Never met: square roots are refused before evaluation.
+    fn sqrt(self) -> Residue127 {
+        Residue127(0)
+    }
+}
+
+impl Field for Residue127 {
+    const BITS: u32 = 127;
+    fn random(rng: &mut Rng) -> Residue127 {
+        loop {
+            let x = ((u128::from(rng.next()) << 64) | u128::from(rng.next())) & P127;
+            if x != 0 && x != P127 {
+                return Residue127(x);
+            }
+        }
     }
 }
 
@@ -179,6 +286,9 @@ impl Arith for Residue {
         Residue(neg(self.0))
     }
     fn inv(self) -> Residue {
+        if self.0 == 0 {
+            POLE.with(|p| p.set(true));
+        }
         Residue(inv(self.0))
     }
     /// Never met: [`agree`] refuses graphs with square roots (not polynomials).
@@ -197,7 +307,7 @@ enum Key {
     Other(Var),
 }
 
-fn key(v: Var) -> (Key, u64) {
+fn key(v: Var) -> (Key, u128) {
     match v {
         Var::Sin(i) | Var::Cos(i) => (Key::Angle(i), 2),
         Var::SinP(i) | Var::CosP(i) => (Key::ParamAngle(i), 2),
@@ -206,9 +316,9 @@ fn key(v: Var) -> (Key, u64) {
     }
 }
 
-type Degrees = Vec<(Key, u64)>;
+type Degrees = Vec<(Key, u128)>;
 
-fn merge(a: &Degrees, b: &Degrees, f: fn(u64, u64) -> u64) -> Degrees {
+fn merge(a: &Degrees, b: &Degrees, f: fn(u128, u128) -> u128) -> Degrees {
     let mut out = Vec::with_capacity(a.len().max(b.len()));
     let (mut i, mut j) = (0, 0);
     while i < a.len() || j < b.len() {
@@ -236,37 +346,147 @@ fn merge(a: &Degrees, b: &Degrees, f: fn(u64, u64) -> u64) -> Degrees {
     out
 }
 
-/// Per-variable degree bounds of every node reachable from `roots` (a sum: the larger, a
-/// product: the sum).
-fn degrees(graph: &Graph, roots: &[Id]) -> HashMap<Id, Degrees> {
-    let mut deg: HashMap<Id, Degrees> = HashMap::new();
+/// A node as a fraction: per-variable degree bounds of its numerator, and its denominator as
+/// a product of the graph's reciprocals' arguments (`Inv` nodes, with exponents).
+#[derive(Clone, Debug, Default)]
+struct Fraction {
+    num: Degrees,
+    den: Vec<(Id, u128)>,
+}
+
+/// The degrees of the numerators of the reciprocals' arguments, the factors of denominators.
+type Factors = HashMap<Id, Degrees>;
+
+fn plus(x: u128, y: u128) -> u128 {
+    x.saturating_add(y)
+}
+
+/// Per-variable degree of a product of factors.
+fn den_degree(den: &[(Id, u128)], factors: &Factors) -> Degrees {
+    let mut out = Vec::new();
+    for &(k, e) in den {
+        let scaled: Degrees = factors[&k].iter().map(|&(v, d)| (v, d.saturating_mul(e))).collect();
+        out = merge(&out, &scaled, plus);
+    }
+    out
+}
+
+/// The least common multiple of two denominators (larger exponents), and what each side's
+/// numerator is multiplied by to reach it.
+fn common(a: &Fraction, b: &Fraction, factors: &Factors) -> (Vec<(Id, u128)>, Degrees, Degrees) {
+    let mut lcm: Vec<(Id, u128)> = Vec::with_capacity(a.den.len().max(b.den.len()));
+    let (mut extra_a, mut extra_b) = (Vec::new(), Vec::new());
+    let (mut i, mut j) = (0, 0);
+    while i < a.den.len() || j < b.den.len() {
+        let (x, y) = (a.den.get(i), b.den.get(j));
+        match (x, y) {
+            (Some(&(k, e)), Some(&(l, f))) if k == l => {
+                lcm.push((k, e.max(f)));
+                if e < f {
+                    extra_a.push((k, f - e));
+                } else if f < e {
+                    extra_b.push((k, e - f));
+                }
+                i += 1;
+                j += 1;
+            }
+            (Some(&(k, e)), Some(&(l, _))) if k < l => {
+                lcm.push((k, e));
+                extra_b.push((k, e));
+                i += 1;
+            }
+            (Some(&(k, e)), None) => {
+                lcm.push((k, e));
+                extra_b.push((k, e));
+                i += 1;
+            }
+            (_, Some(&(l, f))) => {
+                lcm.push((l, f));
+                extra_a.push((l, f));
+                j += 1;
+            }
+            (None, None) => break,
+        }
+    }
+    let na = merge(&a.num, &den_degree(&extra_a, factors), plus);
+    let nb = merge(&b.num, &den_degree(&extra_b, factors), plus);
+    (lcm, na, nb)
+}
+
+/// Per-variable degree bounds of every node reachable from `roots` as a fraction: a sum over
+/// the least common denominator, a product the sums, a reciprocal `1/(n/d) = d/n` with `n` a
+/// new factor. Saturating: a bound too large to be useful says so (see [`agree_rational`]).
+fn degrees(graph: &Graph, roots: &[Id]) -> (HashMap<Id, Fraction>, Factors) {
+    let mut deg: HashMap<Id, Fraction> = HashMap::new();
+    let mut factors: Factors = HashMap::new();
     for id in graph.reachable(roots) {
         let d = match graph.node(id) {
-            Node::Num(_) => Vec::new(),
-            Node::Var(v) => vec![(key(v).0, 1)],
-            Node::Add(a, b) => merge(&deg[&a], &deg[&b], u64::max),
-            Node::Mul(a, b) => merge(&deg[&a], &deg[&b], |x, y| x + y),
+            Node::Num(_) | Node::Sqrt(_) => Fraction::default(),
+            Node::Var(v) => Fraction {
+                num: vec![(key(v).0, 1)],
+                den: Vec::new(),
+            },
+            Node::Add(a, b) => {
+                let (fa, fb) = (&deg[&a], &deg[&b]);
+                if fa.den.is_empty() && fb.den.is_empty() {
+                    Fraction {
+                        num: merge(&fa.num, &fb.num, u128::max),
+                        den: Vec::new(),
+                    }
+                } else {
+                    let (den, na, nb) = common(fa, fb, &factors);
+                    Fraction {
+                        num: merge(&na, &nb, u128::max),
+                        den,
+                    }
+                }
+            }
+            Node::Mul(a, b) => {
+                let (fa, fb) = (&deg[&a], &deg[&b]);
+                let mut den = fa.den.clone();
+                for &(k, e) in &fb.den {
+                    match den.binary_search_by_key(&k, |x| x.0) {
+                        Ok(i) => den[i].1 = plus(den[i].1, e),
+                        Err(i) => den.insert(i, (k, e)),
+                    }
+                }
+                Fraction {
+                    num: merge(&fa.num, &fb.num, plus),
+                    den,
+                }
+            }
             Node::Neg(a) => deg[&a].clone(),
-            Node::Inv(_) | Node::Sqrt(_) => Vec::new(),
+            Node::Inv(a) => {
+                let fa = &deg[&a];
+                let num = den_degree(&fa.den, &factors);
+                factors.insert(a, fa.num.clone());
+                Fraction {
+                    num,
+                    den: vec![(a, 1)],
+                }
+            }
         };
         deg.insert(id, d);
     }
-    deg
+    (deg, factors)
 }
 
-/// The degree of the cleared numerator of `a − b`, bounded: `Σ weight · degree` over the
-/// variables, an angle weighing 2 (its parametrization has degree 2 in `t`).
-fn difference_degree(deg: &HashMap<Id, Degrees>, a: Id, b: Id) -> u64 {
-    merge(&deg[&a], &deg[&b], u64::max)
+/// The degree of the cleared numerator of `a − b` (over their least common denominator),
+/// bounded: `Σ weight · degree` over the variables, an angle weighing 2 (its parametrization
+/// has degree 2 in `t`).
+fn difference_degree(deg: &(HashMap<Id, Fraction>, Factors), a: Id, b: Id) -> u128 {
+    let (fa, fb) = (&deg.0[&a], &deg.0[&b]);
+    let (_, na, nb) = common(fa, fb, &deg.1);
+    merge(&na, &nb, u128::max)
         .iter()
         .map(|&(k, d)| {
             let w = match k {
                 Key::Angle(_) | Key::ParamAngle(_) => 2,
                 _ => 1,
             };
-            w * d
+            d.saturating_mul(w)
         })
-        .sum()
+        .fold(0, plus)
 }
 
 /// Tests `a == b` for every pair at `points` random points; on a difference, the label of the
@@ -283,16 +503,93 @@ pub fn agree<L: Clone>(
     {
         return Err(label.clone());
     }
+    test(graph, pairs, points)
+}
+
+/// [`agree`] for rational functions: divisions allowed (square roots not). Two fractions are
+/// equal when the cleared numerator of their difference is zero: the same Schwartz–Zippel
+/// bound on its degree, at points where no denominator vanishes (a point where one does, a
+/// chance of at most its degree over the modulus, is drawn again). Modulo `2^127 − 1`: the
+/// degree bound of nested divisions grows quickly (the articulated-body algorithm's about
+/// threefold per joint of depth, as no cancellation is assumed).
+pub fn agree_rational<L: Clone>(
+    graph: &Graph,
+    pairs: &[(L, Id, Id)],
+    points: usize,
+) -> Result<Agreement, L> {
+    let roots: Vec<Id> = pairs.iter().flat_map(|(_, a, b)| [*a, *b]).collect();
+    if let Some((label, _, _)) = pairs.first().filter(|_| {
+        graph
+            .reachable(&roots)
+            .iter()
+            .any(|&id| matches!(graph.node(id), Node::Sqrt(_)))
+    }) {
+        return Err(label.clone());
+    }
+    test_in::<Residue127, L>(graph, pairs, points)
+}
+
+/// [`agree_rational`] at as many points as it takes for the chance that unequal functions pass
+/// to be at most `bound` (a fraction's degree bound grows with the nesting of its divisions);
+/// fails (with the first label) where the degree bound is too large to give one.
+pub fn agree_rational_within<L: Clone>(
+    graph: &Graph,
+    pairs: &[(L, Id, Id)],
+    bound: f64,
+) -> Result<Agreement, L> {
+    let first = agree_rational(graph, pairs, 2)?;
+    if first.bound() <= bound {
+        return Ok(first);
+    }
+    let per_point = first.degree as f64 / P127 as f64;
+    let points = (bound.ln() / per_point.ln()).ceil();
+    match pairs.first() {
+        Some(p) if !(per_point < 0.5 && points <= 32.0) => Err(p.0.clone()),
+        _ => agree_rational(graph, pairs, points as usize),
+    }
+}
+
+thread_local! {
+    /// Set when an evaluation took the reciprocal of zero (the point is then drawn again).
+    static POLE: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Tries at a point before giving up on avoiding the denominators' zeros.
+const DRAWS: usize = 8;
+
+fn test<L: Clone>(graph: &Graph, pairs: &[(L, Id, Id)], points: usize) -> Result<Agreement, L> {
+    test_in::<Residue, L>(graph, pairs, points)
+}
+
+fn test_in<F: Field, L: Clone>(
+    graph: &Graph,
+    pairs: &[(L, Id, Id)],
+    points: usize,
+) -> Result<Agreement, L> {
     let roots: Vec<Id> = pairs.iter().flat_map(|(_, a, b)| [*a, *b]).collect();
     let program = graph.program(&roots);
     let mut scratch = Vec::new();
     let mut rng = Rng::new();
     for _ in 0..points {
-        let mut point = Point {
-            values: HashMap::new(),
-            rng: Rng(rng.next()),
+        let mut draws = 0;
+        let val = loop {
+            let mut point = Point::<F> {
+                values: HashMap::new(),
+                rng: Rng(rng.next()),
+            };
+            POLE.with(|p| p.set(false));
+            let val = program.eval(|v| point.value(v), &mut scratch);
+            if !POLE.with(|p| p.get()) {
+                break val;
+            }
+            draws += 1;
+            if draws == DRAWS {
+                match pairs.first() {
+                    Some(first) => return Err(first.0.clone()),
+                    None => break val,
+                }
+            }
         };
-        let val = program.eval(|v| Residue(point.value(v)), &mut scratch);
         // The roots come in pairs (a, b), in the order of `pairs`.
         if let Some(k) = (0..pairs.len()).find(|&k| val[2 * k] != val[2 * k + 1]) {
             return Err(pairs[k].0.clone());
@@ -308,6 +605,7 @@ pub fn agree<L: Clone>(
         points,
         degree,
         entries: pairs.len(),
+        bits: F::BITS,
     })
 }
 
@@ -334,6 +632,43 @@ mod tests {
         let tc = g.mul(small, c);
         let wrong = g.add(double, tc);
         assert_eq!(agree(&g, &[("off", double, wrong)], 2), Err("off"));
+    }
+
+    #[test]
+    fn fractions_are_compared_by_their_cleared_numerators() {
+        let mut g = Graph::default();
+        let (x, y) = (g.var(Var::Coord(0)), g.var(Var::Coord(1)));
+        // 1/x + 1/y = (x + y) / (x y), and not (x + y) / (x y) + 1/x².
+        let (ix, iy) = (g.inv(x).unwrap(), g.inv(y).unwrap());
+        let lhs = g.add(ix, iy);
+        let s = g.add(x, y);
+        let p = g.mul(x, y);
+        let ip = g.inv(p).unwrap();
+        let rhs = g.mul(s, ip);
+        let ok = agree_rational(&g, &[("sum", lhs, rhs)], 2).unwrap();
+        // n_a d_b − n_b d_a: (x + y)(x y) against (x + y)(x y), degree 2 in each.
+        assert_eq!(ok.degree, 4);
+        assert_eq!(agree(&g, &[("sum", lhs, rhs)], 2), Err("sum"));
+        let ixx = g.mul(ix, ix);
+        let wrong = g.add(rhs, ixx);
+        assert_eq!(agree_rational(&g, &[("off", lhs, wrong)], 2), Err("off"));
+        let root = g.sqrt(x);
+        assert_eq!(agree_rational(&g, &[("root", root, root)], 2), Err("root"));
+    }
+
+    #[test]
+    fn the_127_bit_field() {
+        let r = |x: u128| Residue127(x);
+        assert_eq!(r(P127 - 1).mul(r(P127 - 1)), r(1));
+        assert_eq!(r(1 << 126).mul(r(2)), r(1));
+        for a in [2u128, 3, 12345, 1 << 100, P127 - 2] {
+            assert_eq!(r(a).mul(r(a).inv()), r(1));
+        }
+        let half = Residue127::from_rational(Rational::new(-1, 2).unwrap());
+        assert_eq!(half.add(half), r(P127 - 1));
+        // (2^64 + 3)² = 2^128 + 6·2^64 + 9 ≡ 2 + 6·2^64 + 9.
+        let x = r((1 << 64) + 3);
+        assert_eq!(x.mul(x), r(11 + (6 << 64)));
     }
 
     #[test]

@@ -20,13 +20,15 @@
 
 use std::collections::HashMap;
 
-use crate::dual::{Dual, K};
 use crate::error::Error;
 use crate::expr::Ast;
 use crate::graph::{Graph, Id};
 use crate::identity::{self, Agreement};
 use crate::ir::{Rational, Var};
 use crate::model::{Angle, Factor, Model, Symbol};
+
+#[path = "recursive.rs"]
+mod recursive;
 
 /// Random points of the agreement test.
 pub const POINTS: usize = 2;
@@ -66,6 +68,12 @@ pub struct Structured {
     /// Newton–Euler algorithm over the joints' subtrees, proved equal to the rows' by the
     /// exact identity test; `None` where the model is not a tree of such joints.
     pub inverse_dynamics: Option<Vec<Id>>,
+    /// `u̇` of `M u̇ + C + G = Q` by the articulated-body algorithm, proved to satisfy the rows
+    /// by the exact identity test of rational functions; `None` where the model is not a tree
+    /// of one-speed joints.
+    pub forward_dynamics: Option<Vec<Id>>,
+    /// How `forward_dynamics` was proved to satisfy the rows.
+    pub forward_agreement: Option<Agreement>,
 }
 
 /// A knife-edge wheel's contact with the ground plane. With `e` the axle (unit, ground axes)
@@ -973,206 +981,6 @@ impl Builder<'_> {
     }
 }
 
-impl Builder<'_> {
-    /// The recursive Newton–Euler algorithm on the joints' tree: each body's inertial wrench
-    /// (`m (a − g)` and the rate of angular momentum), summed from the leaves inwards about
-    /// each joint's point, projected on the joint's motion — `O(bodies)` nodes where the rows
-    /// of `M u̇ + C + G` take `O(n² bodies)`. For a fixed-base tree without rotors in which
-    /// every body is one joint's child and each joint turns (or slides) by its coordinates
-    /// along constant axes of its frame: those axes are read off numerically, and the result
-    /// must equal the rows' `M u̇ + C + G` by the exact identity test, else there is none.
-    fn subtree_inverse_dynamics(
-        &mut self,
-        kin: &[Kin],
-        frames: &[Pose],
-        gravity: &V3,
-        ne: &Rows,
-    ) -> Result<Option<Vec<Id>>, Error> {
-        let model = self.model;
-        let n = model.n();
-        let tree = model.wheels.is_empty()
-            && n == model.coords.len()
-            && model.bodies.iter().all(|b| b.spin.is_none())
-            && (0..model.bodies.len())
-                .all(|b| model.joints.iter().filter(|j| j.child == b).count() == 1);
-        if !tree || n == 0 {
-            return Ok(None);
-        }
-        let Some(params) = model.with_derived(&model.default_values()) else {
-            return Ok(None);
-        };
-        // Each body's inertial wrench about its centre, ground axes (no applied loads).
-        let mut wrench: Vec<(V3, V3)> = Vec::with_capacity(kin.len());
-        for (b, k) in kin.iter().enumerate() {
-            let f = self.weight_and_inertia(k, gravity);
-            let euler = self.angular_momentum_rate(k);
-            let m = self.mat_vec(&frames[model.bodies[b].frame].r, &euler);
-            wrench.push((f, m));
-        }
-        // Joints from the leaves inwards: a joint's depth is its chain of parents.
-        let joint_of = |b: usize| model.joints.iter().position(|j| j.child == b);
-        let depth = |mut j: usize| {
-            let mut d = 0;
-            while let Some(p) = model.joints[j].parent.and_then(joint_of) {
-                d += 1;
-                j = p;
-                if d > model.joints.len() {
-                    break;
-                }
-            }
-            d
-        };
-        let mut order: Vec<usize> = (0..model.joints.len()).collect();
-        order.sort_by_key(|&j| std::cmp::Reverse(depth(j)));
-        let mut carried: Vec<Option<(V3, V3)>> = vec![None; model.joints.len()];
-        for &j in &order {
-            let joint = &model.joints[j];
-            let o = frames[joint.at].o;
-            let no: V3 = std::array::from_fn(|i| self.g.neg(o[i]));
-            let (fc, mc) = wrench[joint.child];
-            let arm = self.add3(&kin[joint.child].p, &no);
-            let mo = self.cross(&arm, &fc);
-            let (mut f, mut m) = (fc, self.add3(&mc, &mo));
-            for (k, below) in model.joints.iter().enumerate() {
-                if below.parent != Some(joint.child) {
-                    continue;
-                }
-                let Some((fk, mk)) = carried[k] else {
-                    return Ok(None);
-                };
-                let ok = frames[below.at].o;
-                let arm = self.add3(&ok, &no);
-                let mo = self.cross(&arm, &fk);
-                f = self.add3(&f, &fk);
-                m = self.add3(&m, &mk);
-                m = self.add3(&m, &mo);
-            }
-            carried[j] = Some((f, m));
-        }
-        // Each joint's relative angular velocity and the relative velocity at its point, in
-        // its frame's axes: linear in the speeds, with constant coefficients for such joints.
-        let mut rel: Vec<Id> = Vec::with_capacity(6 * model.joints.len());
-        let mut wrenches: Vec<[Id; 6]> = Vec::with_capacity(model.joints.len());
-        for (j, joint) in model.joints.iter().enumerate() {
-            let at = frames[joint.at];
-            let child = frames[model.bodies[joint.child].frame];
-            let point = |b: &mut Self, f: &Pose| {
-                // Velocity of the point of frame `f` at the joint's point, and `f`'s ω, ground.
-                let w = b.mat_vec(&f.r, &f.w);
-                let v = b.mat_vec(&f.r, &f.v);
-                let nf: V3 = std::array::from_fn(|i| b.g.neg(f.o[i]));
-                let arm = b.add3(&at.o, &nf);
-                let wr = b.cross(&w, &arm);
-                (w, b.add3(&v, &wr))
-            };
-            let (wc, vc) = point(self, &child);
-            let (rel_w, rel_v) = match joint.parent {
-                None => (wc, vc),
-                Some(p) => {
-                    let (wp, vp) = point(self, &frames[model.bodies[p].frame]);
-                    let dw = std::array::from_fn(|i| self.g.sub(wc[i], wp[i]));
-                    let dv = std::array::from_fn(|i| self.g.sub(vc[i], vp[i]));
-                    (dw, dv)
-                }
-            };
-            rel.extend(self.mat_t_vec(&at.r, &rel_w));
-            rel.extend(self.mat_t_vec(&at.r, &rel_v));
-            let Some((f, m)) = carried[j] else {
-                return Ok(None);
-            };
-            let f = self.mat_t_vec(&at.r, &f);
-            let m = self.mat_t_vec(&at.r, &m);
-            wrenches.push([m[0], m[1], m[2], f[0], f[1], f[2]]);
-        }
-        // Their coefficients of each speed, by dual numbers (K speeds per evaluation), at two
-        // configurations and parameter sets: the same integers at both for a joint along a
-        // constant axis of its frame.
-        let mut sampler = crate::sample::Sampler::new(0x2545_f491_4f6c_dd1d);
-        let configs: Vec<(Vec<f64>, Vec<f64>)> = (0..2)
-            .map(|c| {
-                let q = (0..model.coords.len())
-                    .map(|_| sampler.uniform(-1.0, 1.0))
-                    .collect();
-                let p = params
-                    .iter()
-                    .map(|v| {
-                        if c == 0 {
-                            *v
-                        } else {
-                            v * sampler.uniform(1.1, 1.3)
-                        }
-                    })
-                    .collect();
-                (q, p)
-            })
-            .collect();
-        // coeff[c][r][i]: configuration c, relative-motion component r, speed i.
-        let mut coeff = vec![vec![vec![0.0; n]; rel.len()]; configs.len()];
-        for (c, (q, params)) in configs.iter().enumerate() {
-            for block in (0..n).step_by(K) {
-                let val = self.g.eval(&rel, |v| match v {
-                    Var::Param(k) => Dual::constant(params[k]),
-                    Var::InvP(k) => Dual::constant(1.0 / params[k]),
-                    Var::SinP(k) => Dual::constant(params[k].sin()),
-                    Var::CosP(k) => Dual::constant(params[k].cos()),
-                    Var::Sin(k) => Dual::constant(q[k].sin()),
-                    Var::Cos(k) => Dual::constant(q[k].cos()),
-                    Var::Coord(k) => Dual::constant(q[k]),
-                    Var::Rate(k) if (block..block + K).contains(&k) => {
-                        Dual::variable(0.0, k - block)
-                    }
-                    _ => Dual::constant(0.0),
-                });
-                for (r, d) in val.iter().enumerate() {
-                    for i in block..(block + K).min(n) {
-                        coeff[c][r][i] = d.d[i - block];
-                    }
-                }
-            }
-        }
-        let mut tau: Vec<Id> = (0..n).map(|_| self.g.zero()).collect();
-        for (r, c0) in coeff[0].iter().enumerate() {
-            for i in 0..n {
-                let x = c0[i];
-                let steady = coeff.iter().all(|cc| (cc[r][i] - x).abs() < 1e-9);
-                let w = wrenches[r / 6][r % 6];
-                let t = if steady && (x - x.round()).abs() < 1e-9 {
-                    match x.round() as i64 {
-                        0 => continue,
-                        1 => w,
-                        -1 => self.g.neg(w),
-                        whole => {
-                            let k = self.g.int(whole);
-                            self.g.mul(k, w)
-                        }
-                    }
-                } else {
-                    // Not a constant integer (a mimic joint's multiplier, a parameter): the
-                    // coefficient itself, exactly.
-                    let d = self.g.partial(rel[r], Var::Rate(i))?;
-                    self.g.mul(d, w)
-                };
-                tau[i] = self.g.add(tau[i], t);
-            }
-        }
-        // Proved against the rows: M u̇ + C + G.
-        let mut pairs = Vec::with_capacity(n);
-        for (i, &t) in tau.iter().enumerate() {
-            let mut row = self.g.add(ne.coriolis[i], ne.gravity[i]);
-            for (k, &mij) in ne.mass[i].iter().enumerate() {
-                let a = self.g.var(Var::Accel(k));
-                let p = self.g.mul(mij, a);
-                row = self.g.add(row, p);
-            }
-            pairs.push(((), t, row));
-        }
-        if identity::agree(&self.g, &pairs, POINTS).is_err() {
-            return Ok(None);
-        }
-        Ok(Some(tau))
-    }
-}
-
 /// The bodies a joint's child carries (itself included), through the joints below it.
 fn subtree(model: &Model, child: usize) -> Vec<bool> {
     let mut inside = vec![false; model.bodies.len()];
@@ -1297,7 +1105,14 @@ pub fn derive(model: &Model) -> Result<Structured, Error> {
     let wheels = b.wheel_forces(&contacts, &frames);
     let reactions = b.reactions(&kin, &frames, &gravity, &wheels);
     let moments = b.reaction_moments(&kin, &frames, &gravity, &wheels)?;
-    let inverse_dynamics = b.subtree_inverse_dynamics(&kin, &frames, &gravity, &ne)?;
+    let (inverse_dynamics, forward) = match b.joint_motion(&frames)? {
+        Some(motion) => (
+            b.subtree_inverse_dynamics(&kin, &frames, &gravity, &ne, &motion)?,
+            b.articulated_body(&kin, &frames, &gravity, &ne, &motion)?,
+        ),
+        None => (None, None),
+    };
+    let (forward_dynamics, forward_agreement) = forward.unzip();
     b.g.check_size("reactions and contacts")?;
     let agreement = agreement(model, &b.g, &ne, &lagrange)?;
     Ok(Structured {
@@ -1313,6 +1128,8 @@ pub fn derive(model: &Model) -> Result<Structured, Error> {
         contacts,
         manifold: None,
         inverse_dynamics,
+        forward_dynamics,
+        forward_agreement,
     })
 }
 

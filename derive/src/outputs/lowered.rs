@@ -35,6 +35,10 @@ pub struct Lowered {
     /// `M u̇ + C + G` of these rows by the recursive Newton–Euler algorithm, where the model
     /// is a tree of joints (`Structured::inverse_dynamics`).
     pub inverse_dynamics: Option<Vec<Id>>,
+    /// `u̇` by the articulated-body algorithm, where the model is a tree of one-speed joints
+    /// (`Structured::forward_dynamics`; it solves `M u̇ = Q − C − G`, which the split of the
+    /// state forces leaves unchanged).
+    pub forward_dynamics: Option<Vec<Id>>,
     /// The canonical polynomial of each node built from the expanded form.
     polys: HashMap<Id, Poly>,
 }
@@ -160,6 +164,7 @@ impl Lowered {
             moments: s.moments.clone(),
             constraints,
             inverse_dynamics,
+            forward_dynamics: s.forward_dynamics.clone(),
             polys: HashMap::new(),
         })
     }
@@ -179,6 +184,7 @@ impl Lowered {
             moments: Vec::new(),
             constraints: None,
             inverse_dynamics: None,
+            forward_dynamics: None,
             polys: HashMap::new(),
         };
         let eq = &d.lagrange;

@@ -47,6 +47,13 @@ pub mod spatial_chain {
     include!(concat!(env!("OUT_DIR"), "/spatial_chain.rs"));
 }
 
+/// A 12-joint tree (a trunk, two branches; tilted axes, sliders, a damper, a welded hand)
+/// from URDF: its forward dynamics is the articulated-body algorithm's.
+#[allow(clippy::all, unused_parens)]
+pub mod branched_arm {
+    include!(concat!(env!("OUT_DIR"), "/branched_arm.rs"));
+}
+
 /// A double pendulum on a fixed pivot: no contact coordinates at all.
 #[allow(clippy::all, unused_parens)]
 pub mod double_pendulum {

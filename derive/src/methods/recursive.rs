@@ -1,0 +1,500 @@
+//! The recursive algorithms on a fixed-base tree of joints, built on the structured
+//! derivation's graph: the recursive Newton–Euler algorithm (inverse dynamics) and the
+//! articulated-body algorithm (forward dynamics). Both take `O(bodies)` nodes where the rows
+//! `M u̇ + C + G = Q` take `O(n² bodies)`, and both are proved equal to those rows by the
+//! exact identity test before they are used (else there is none, and code generation keeps
+//! the rows).
+
+use super::{Builder, Kin, Pose, Rows, M3, POINTS, V3};
+use crate::dual::{Dual, K};
+use crate::error::Error;
+use crate::graph::Id;
+use crate::identity::{self, Agreement};
+
+/// The articulated-body algorithm's proof may pass unequal functions with at most this chance
+/// (as many random points as its degree bound takes).
+pub const CHANCE: f64 = 1e-30;
+use crate::ir::Var;
+use crate::model::Model;
+
+/// A spatial vector in ground axes about the ground's origin: `(ω, v)` of a motion (`v` the
+/// velocity of the body's point at the origin), `(n, f)` of a force (`n` the moment about it).
+type S6 = [Id; 6];
+/// A spatial inertia in the same coordinates (symmetric: `[r][c]` and `[c][r]` are one node).
+type I6 = [[Id; 6]; 6];
+
+/// Each joint's motion relative to its parent, as the recursions read it.
+pub(super) struct JointMotion {
+    /// Per joint, six nodes: the relative angular velocity and the relative velocity at the
+    /// joint's point, in its frame's axes (linear in the speeds).
+    rel: Vec<Id>,
+    /// `coeff[c][r][i]`: at configuration and parameter set `c`, the coefficient of speed `i`
+    /// in component `r` of `rel`.
+    coeff: Vec<Vec<Vec<f64>>>,
+}
+
+impl JointMotion {
+    /// The coefficient of speed `i` in component `r`, where it is the same integer at every
+    /// configuration and parameter set (a joint along a constant axis of its frame).
+    fn integer(&self, r: usize, i: usize) -> Option<i64> {
+        let x = self.coeff[0][r][i];
+        let steady = self.coeff.iter().all(|cc| (cc[r][i] - x).abs() < 1e-9);
+        (steady && (x - x.round()).abs() < 1e-9).then(|| x.round() as i64)
+    }
+}
+
+/// A fixed-base tree without rotors in which every body is one joint's child: what both
+/// recursions need.
+fn is_tree(model: &Model) -> bool {
+    model.wheels.is_empty()
+        && model.n() == model.coords.len()
+        && model.n() > 0
+        && model.bodies.iter().all(|b| b.spin.is_none())
+        && (0..model.bodies.len())
+            .all(|b| model.joints.iter().filter(|j| j.child == b).count() == 1)
+}
+
+/// The joints, parents before children (by the length of their chain of parents).
+fn root_first(model: &Model) -> Vec<usize> {
+    let joint_of = |b: usize| model.joints.iter().position(|j| j.child == b);
+    let depth = |mut j: usize| {
+        let mut d = 0;
+        while let Some(p) = model.joints[j].parent.and_then(joint_of) {
+            d += 1;
+            j = p;
+            if d > model.joints.len() {
+                break;
+            }
+        }
+        d
+    };
+    let mut order: Vec<usize> = (0..model.joints.len()).collect();
+    order.sort_by_key(|&j| depth(j));
+    order
+}
+
+impl Builder<'_> {
+    /// Each joint's relative motion and its coefficients of the speeds, by dual numbers (K
+    /// speeds per evaluation), at two configurations and parameter sets; `None` where the
+    /// model is not such a tree.
+    pub(super) fn joint_motion(&mut self, frames: &[Pose]) -> Result<Option<JointMotion>, Error> {
+        let model = self.model;
+        let n = model.n();
+        if !is_tree(model) {
+            return Ok(None);
+        }
+        let Some(params) = model.with_derived(&model.default_values()) else {
+            return Ok(None);
+        };
+        let mut rel: Vec<Id> = Vec::with_capacity(6 * model.joints.len());
+        for joint in &model.joints {
+            let at = frames[joint.at];
+            let child = frames[model.bodies[joint.child].frame];
+            let point = |b: &mut Self, f: &Pose| {
+                // Velocity of the point of frame `f` at the joint's point, and `f`'s ω, ground.
+                let w = b.mat_vec(&f.r, &f.w);
+                let v = b.mat_vec(&f.r, &f.v);
+                let nf: V3 = std::array::from_fn(|i| b.g.neg(f.o[i]));
+                let arm = b.add3(&at.o, &nf);
+                let wr = b.cross(&w, &arm);
+                (w, b.add3(&v, &wr))
+            };
+            let (wc, vc) = point(self, &child);
+            let (rel_w, rel_v) = match joint.parent {
+                None => (wc, vc),
+                Some(p) => {
+                    let (wp, vp) = point(self, &frames[model.bodies[p].frame]);
+                    let dw = std::array::from_fn(|i| self.g.sub(wc[i], wp[i]));
+                    let dv = std::array::from_fn(|i| self.g.sub(vc[i], vp[i]));
+                    (dw, dv)
+                }
+            };
+            rel.extend(self.mat_t_vec(&at.r, &rel_w));
+            rel.extend(self.mat_t_vec(&at.r, &rel_v));
+        }
+        let mut sampler = crate::sample::Sampler::new(0x2545_f491_4f6c_dd1d);
+        let configs: Vec<(Vec<f64>, Vec<f64>)> = (0..2)
+            .map(|c| {
+                let q = (0..model.coords.len())
+                    .map(|_| sampler.uniform(-1.0, 1.0))
+                    .collect();
+                let p = params
+                    .iter()
+                    .map(|v| {
+                        if c == 0 {
+                            *v
+                        } else {
+                            v * sampler.uniform(1.1, 1.3)
+                        }
+                    })
+                    .collect();
+                (q, p)
+            })
+            .collect();
+        let mut coeff = vec![vec![vec![0.0; n]; rel.len()]; configs.len()];
+        for (c, (q, params)) in configs.iter().enumerate() {
+            for block in (0..n).step_by(K) {
+                let val = self.g.eval(&rel, |v| match v {
+                    Var::Param(k) => Dual::constant(params[k]),
+                    Var::InvP(k) => Dual::constant(1.0 / params[k]),
+                    Var::SinP(k) => Dual::constant(params[k].sin()),
+                    Var::CosP(k) => Dual::constant(params[k].cos()),
+                    Var::Sin(k) => Dual::constant(q[k].sin()),
+                    Var::Cos(k) => Dual::constant(q[k].cos()),
+                    Var::Coord(k) => Dual::constant(q[k]),
+                    Var::Rate(k) if (block..block + K).contains(&k) => {
+                        Dual::variable(0.0, k - block)
+                    }
+                    _ => Dual::constant(0.0),
+                });
+                for (r, d) in val.iter().enumerate() {
+                    for i in block..(block + K).min(n) {
+                        coeff[c][r][i] = d.d[i - block];
+                    }
+                }
+            }
+        }
+        Ok(Some(JointMotion { rel, coeff }))
+    }
+
+    /// The recursive Newton–Euler algorithm on the joints' tree: each body's inertial wrench
+    /// (`m (a − g)` and the rate of angular momentum), summed from the leaves inwards about
+    /// each joint's point, projected on the joint's motion. For a tree in which each joint
+    /// turns (or slides) by its coordinates along constant axes of its frame (a coefficient
+    /// that is not a constant integer, a mimic multiplier, is taken exactly from the graph);
+    /// the result must equal the rows' `M u̇ + C + G` by the exact identity test.
+    pub(super) fn subtree_inverse_dynamics(
+        &mut self,
+        kin: &[Kin],
+        frames: &[Pose],
+        gravity: &V3,
+        ne: &Rows,
+        motion: &JointMotion,
+    ) -> Result<Option<Vec<Id>>, Error> {
+        let model = self.model;
+        let n = model.n();
+        // Each body's inertial wrench about its centre, ground axes (no applied loads).
+        let mut wrench: Vec<(V3, V3)> = Vec::with_capacity(kin.len());
+        for (b, k) in kin.iter().enumerate() {
+            let f = self.weight_and_inertia(k, gravity);
+            let euler = self.angular_momentum_rate(k);
+            let m = self.mat_vec(&frames[model.bodies[b].frame].r, &euler);
+            wrench.push((f, m));
+        }
+        // From the leaves inwards, each joint's wrench about its point.
+        let mut carried: Vec<Option<(V3, V3)>> = vec![None; model.joints.len()];
+        for &j in root_first(model).iter().rev() {
+            let joint = &model.joints[j];
+            let o = frames[joint.at].o;
+            let no: V3 = std::array::from_fn(|i| self.g.neg(o[i]));
+            let (fc, mc) = wrench[joint.child];
+            let arm = self.add3(&kin[joint.child].p, &no);
+            let mo = self.cross(&arm, &fc);
+            let (mut f, mut m) = (fc, self.add3(&mc, &mo));
+            for (k, below) in model.joints.iter().enumerate() {
+                if below.parent != Some(joint.child) {
+                    continue;
+                }
+                let Some((fk, mk)) = carried[k] else {
+                    return Ok(None);
+                };
+                let ok = frames[below.at].o;
+                let arm = self.add3(&ok, &no);
+                let mo = self.cross(&arm, &fk);
+                f = self.add3(&f, &fk);
+                m = self.add3(&m, &mk);
+                m = self.add3(&m, &mo);
+            }
+            carried[j] = Some((f, m));
+        }
+        let mut wrenches: Vec<[Id; 6]> = Vec::with_capacity(model.joints.len());
+        for (j, joint) in model.joints.iter().enumerate() {
+            let at = frames[joint.at];
+            let Some((f, m)) = carried[j] else {
+                return Ok(None);
+            };
+            let f = self.mat_t_vec(&at.r, &f);
+            let m = self.mat_t_vec(&at.r, &m);
+            wrenches.push([m[0], m[1], m[2], f[0], f[1], f[2]]);
+        }
+        let mut tau: Vec<Id> = (0..n).map(|_| self.g.zero()).collect();
+        for r in 0..motion.rel.len() {
+            for i in 0..n {
+                let w = wrenches[r / 6][r % 6];
+                let t = match motion.integer(r, i) {
+                    Some(0) => continue,
+                    Some(1) => w,
+                    Some(-1) => self.g.neg(w),
+                    Some(whole) => {
+                        let k = self.g.int(whole);
+                        self.g.mul(k, w)
+                    }
+                    None => {
+                        // Not a constant integer (a mimic joint's multiplier, a parameter):
+                        // the coefficient itself, exactly.
+                        let d = self.g.partial(motion.rel[r], Var::Rate(i))?;
+                        self.g.mul(d, w)
+                    }
+                };
+                tau[i] = self.g.add(tau[i], t);
+            }
+        }
+        // Proved against the rows: M u̇ + C + G.
+        let mut pairs = Vec::with_capacity(n);
+        for (i, &t) in tau.iter().enumerate() {
+            let row = self.mass_times_accel_plus_bias(ne, i);
+            pairs.push(((), t, row));
+        }
+        if identity::agree(&self.g, &pairs, POINTS).is_err() {
+            return Ok(None);
+        }
+        Ok(Some(tau))
+    }
+
+    /// Row `i` of `M u̇ + C + G`.
+    fn mass_times_accel_plus_bias(&mut self, rows: &Rows, i: usize) -> Id {
+        let mut row = self.g.add(rows.coriolis[i], rows.gravity[i]);
+        for (k, &mij) in rows.mass[i].iter().enumerate() {
+            let a = self.g.var(Var::Accel(k));
+            let p = self.g.mul(mij, a);
+            row = self.g.add(row, p);
+        }
+        row
+    }
+
+    /// The articulated-body algorithm (Featherstone) on the joints' tree, in ground axes about
+    /// the ground's origin: no coordinate transforms between bodies (a body's articulated
+    /// inertia adds to its parent's as it is). Outwards the joints' axes `s`, the bodies'
+    /// velocities `V = V_parent + s u` and velocity-product accelerations `c = V_parent × s u`;
+    /// inwards the articulated inertias `Iᴬ` and bias forces `pᴬ = V ×* I V + Σ children`,
+    /// with `U = Iᴬ s`, `D = sᵀ U`, `u = Q − sᵀ pᴬ`; outwards again
+    /// `u̇ = (u − Uᵀ (a_parent + c)) / D` from the base's acceleration `−g`. For a tree in
+    /// which each joint moves by at most one speed, along a constant axis of its frame, and
+    /// each speed moves one joint (no mimic joints); proved to satisfy the rows
+    /// `M u̇ + C + G = Q` by the exact identity test of rational functions.
+    pub(super) fn articulated_body(
+        &mut self,
+        kin: &[Kin],
+        frames: &[Pose],
+        gravity: &V3,
+        ne: &Rows,
+        motion: &JointMotion,
+    ) -> Result<Option<(Vec<Id>, Agreement)>, Error> {
+        let model = self.model;
+        let n = model.n();
+        // Each joint's speed and its constant integer coefficients (twist per unit speed).
+        let mut speed_of: Vec<Option<(usize, [i64; 6])>> = Vec::new();
+        let mut moves = vec![0usize; n];
+        for j in 0..model.joints.len() {
+            let mut found = None;
+            for i in 0..n {
+                let mut k = [0i64; 6];
+                for (r, kr) in k.iter_mut().enumerate() {
+                    match motion.integer(6 * j + r, i) {
+                        Some(x) => *kr = x,
+                        None => return Ok(None),
+                    }
+                }
+                if k.iter().all(|&x| x == 0) {
+                    continue;
+                }
+                if found.is_some() {
+                    return Ok(None);
+                }
+                found = Some((i, k));
+                moves[i] += 1;
+            }
+            speed_of.push(found);
+        }
+        if moves.iter().any(|&m| m != 1) {
+            return Ok(None);
+        }
+        let order = root_first(model);
+        let zero = self.g.zero();
+        let bodies = model.bodies.len();
+        let mut vel: Vec<S6> = vec![[zero; 6]; bodies];
+        let mut inertia: Vec<I6> = vec![[[zero; 6]; 6]; bodies];
+        let mut bias_force: Vec<S6> = vec![[zero; 6]; bodies];
+        let mut axis: Vec<Option<(usize, S6)>> = vec![None; model.joints.len()];
+        let mut bias_accel: Vec<S6> = vec![[zero; 6]; model.joints.len()];
+        // Outwards: velocities, axes, the bodies' inertias and velocity-product forces.
+        for &j in &order {
+            let joint = &model.joints[j];
+            let parent = joint.parent.map_or([zero; 6], |p| vel[p]);
+            let mut v = parent;
+            if let Some((i, k)) = speed_of[j] {
+                let at = frames[joint.at];
+                let kw: V3 = std::array::from_fn(|r| self.g.int(k[r]));
+                let kv: V3 = std::array::from_fn(|r| self.g.int(k[3 + r]));
+                let a = self.mat_vec(&at.r, &kw);
+                let rv = self.mat_vec(&at.r, &kv);
+                let oa = self.cross(&at.o, &a);
+                let b = self.add3(&rv, &oa);
+                let s = [a[0], a[1], a[2], b[0], b[1], b[2]];
+                let u = self.g.var(Var::Rate(i));
+                let su = s.map(|x| self.g.mul(u, x));
+                v = std::array::from_fn(|r| self.g.add(parent[r], su[r]));
+                bias_accel[j] = self.motion_cross(&parent, &su);
+                axis[j] = Some((i, s));
+            }
+            let c = joint.child;
+            vel[c] = v;
+            let r = frames[model.bodies[c].frame].r;
+            inertia[c] = self.spatial_inertia(&kin[c], &r);
+            let h = self.mat6_vec(&inertia[c], &v);
+            bias_force[c] = self.force_cross(&v, &h);
+        }
+        // Inwards: articulated inertias and bias forces.
+        let mut pivots: Vec<Option<(S6, Id, Id)>> = vec![None; model.joints.len()];
+        for &j in order.iter().rev() {
+            let joint = &model.joints[j];
+            let c = joint.child;
+            let (ic, pc) = (inertia[c], bias_force[c]);
+            let (up_i, up_p) = match axis[j] {
+                None => (ic, pc),
+                Some((i, s)) => {
+                    let u_vec = self.mat6_vec(&ic, &s);
+                    let d = self.g.dot(&s, &u_vec);
+                    let d_inv = self.g.inv(d)?;
+                    let sp = self.g.dot(&s, &pc);
+                    let uu = self.g.sub(ne.forces[i], sp);
+                    let scaled = u_vec.map(|x| self.g.mul(d_inv, x));
+                    let mut ia = ic;
+                    for r in 0..6 {
+                        for cc in r..6 {
+                            let t = self.g.mul(u_vec[r], scaled[cc]);
+                            let x = self.g.sub(ic[r][cc], t);
+                            ia[r][cc] = x;
+                            ia[cc][r] = x;
+                        }
+                    }
+                    let ic_c = self.mat6_vec(&ia, &bias_accel[j]);
+                    let ud = self.g.mul(uu, d_inv);
+                    let pa = std::array::from_fn(|r| {
+                        let x = self.g.add(pc[r], ic_c[r]);
+                        let y = self.g.mul(ud, u_vec[r]);
+                        self.g.add(x, y)
+                    });
+                    pivots[j] = Some((u_vec, d_inv, uu));
+                    (ia, pa)
+                }
+            };
+            if let Some(p) = joint.parent {
+                for r in 0..6 {
+                    for cc in r..6 {
+                        let x = self.g.add(inertia[p][r][cc], up_i[r][cc]);
+                        inertia[p][r][cc] = x;
+                        inertia[p][cc][r] = x;
+                    }
+                    bias_force[p][r] = self.g.add(bias_force[p][r], up_p[r]);
+                }
+            }
+        }
+        // Outwards again: accelerations, from the base's `−g` (gravity as a lift).
+        let base: S6 = std::array::from_fn(|r| {
+            if r < 3 {
+                zero
+            } else {
+                self.g.neg(gravity[r - 3])
+            }
+        });
+        let mut accel: Vec<S6> = vec![[zero; 6]; bodies];
+        let mut udot: Vec<Id> = vec![zero; n];
+        for &j in &order {
+            let joint = &model.joints[j];
+            let parent = joint.parent.map_or(base, |p| accel[p]);
+            let a1: S6 = std::array::from_fn(|r| self.g.add(parent[r], bias_accel[j][r]));
+            accel[joint.child] = match (axis[j], pivots[j]) {
+                (Some((i, s)), Some((u_vec, d_inv, uu))) => {
+                    let ua = self.g.dot(&u_vec, &a1);
+                    let num = self.g.sub(uu, ua);
+                    let qdd = self.g.mul(d_inv, num);
+                    udot[i] = qdd;
+                    std::array::from_fn(|r| {
+                        let x = self.g.mul(qdd, s[r]);
+                        self.g.add(a1[r], x)
+                    })
+                }
+                _ => a1,
+            };
+        }
+        // Proved against the rows: M u̇ + C + G = Q at these accelerations.
+        let map: std::collections::HashMap<Var, Id> =
+            udot.iter().enumerate().map(|(i, &a)| (Var::Accel(i), a)).collect();
+        let mut pairs = Vec::with_capacity(n);
+        for i in 0..n {
+            let row = self.mass_times_accel_plus_bias(ne, i);
+            let at = self.g.substitute(&[row], &map)[0];
+            pairs.push(((), at, ne.forces[i]));
+        }
+        match identity::agree_rational_within(&self.g, &pairs, CHANCE) {
+            Ok(agreement) => Ok(Some((udot, agreement))),
+            Err(()) => Ok(None),
+        }
+    }
+
+    /// A body's spatial inertia about the ground's origin, ground axes: with `Ī = R I Rᵀ` about
+    /// its centre `p`, `[[Ī + m [p]× [p]×ᵀ, m [p]×], [m [p]×ᵀ, m 1]]`.
+    fn spatial_inertia(&mut self, k: &Kin, r: &M3) -> I6 {
+        let zero = self.g.zero();
+        let ri: M3 = std::array::from_fn(|i| {
+            std::array::from_fn(|j| {
+                let col = [k.inertia[0][j], k.inertia[1][j], k.inertia[2][j]];
+                self.g.dot(&r[i], &col)
+            })
+        });
+        let mp = self.scale3(k.mass, &k.p);
+        let mpp = self.g.dot(&mp, &k.p);
+        let mut out = [[zero; 6]; 6];
+        for i in 0..3 {
+            for j in i..3 {
+                // (R I Rᵀ)_ij = Σ_k (R I)_ik R_jk.
+                let ibar = self.g.dot(&ri[i], &r[j]);
+                let t = self.g.mul(mp[i], k.p[j]);
+                let mut x = self.g.sub(ibar, t);
+                if i == j {
+                    x = self.g.add(x, mpp);
+                }
+                out[i][j] = x;
+                out[j][i] = x;
+            }
+            out[3 + i][3 + i] = k.mass;
+        }
+        // m [p]×: row i, column j of the cross-product matrix of m p, and its transpose.
+        for i in 0..3 {
+            let (j, l) = ((i + 1) % 3, (i + 2) % 3);
+            let neg = self.g.neg(mp[l]);
+            for (row, col, x) in [(i, j, neg), (i, l, mp[j])] {
+                out[row][3 + col] = x;
+                out[3 + col][row] = x;
+            }
+        }
+        out
+    }
+
+    fn mat6_vec(&mut self, m: &I6, v: &S6) -> S6 {
+        std::array::from_fn(|i| self.g.dot(&m[i], v))
+    }
+
+    /// `(ω, v) × (a, b) = (ω × a, ω × b + v × a)` of two motions.
+    fn motion_cross(&mut self, m: &S6, x: &S6) -> S6 {
+        let (w, v) = ([m[0], m[1], m[2]], [m[3], m[4], m[5]]);
+        let (a, b) = ([x[0], x[1], x[2]], [x[3], x[4], x[5]]);
+        let wa = self.cross(&w, &a);
+        let wb = self.cross(&w, &b);
+        let va = self.cross(&v, &a);
+        let lin = self.add3(&wb, &va);
+        [wa[0], wa[1], wa[2], lin[0], lin[1], lin[2]]
+    }
+
+    /// `(ω, v) ×* (n, f) = (ω × n + v × f, ω × f)` of a motion and a force.
+    fn force_cross(&mut self, m: &S6, x: &S6) -> S6 {
+        let (w, v) = ([m[0], m[1], m[2]], [m[3], m[4], m[5]]);
+        let (n, f) = ([x[0], x[1], x[2]], [x[3], x[4], x[5]]);
+        let wn = self.cross(&w, &n);
+        let vf = self.cross(&v, &f);
+        let wf = self.cross(&w, &f);
+        let ang = self.add3(&wn, &vf);
+        [ang[0], ang[1], ang[2], wf[0], wf[1], wf[2]]
+    }
+}
