@@ -119,6 +119,9 @@ def main():
     ap.add_argument("--out", default=os.path.join(ROOT, "docs"))
     args = ap.parse_args()
     args.time = True
+    # Derive time and memory of the whole API; compared and timed: forward and inverse
+    # dynamics only (M and C + G for the comparison from the latter).
+    args.only = True
     kinds = args.kinds.split(",")
     timer = urdf_pinocchio.pinocchio_timer()
     work = tempfile.mkdtemp(prefix="chains-")

@@ -45,9 +45,26 @@ int main(void) {
         for (i = 0; i < %(M)s_INPUTS; ++i) if (scanf("%%lf", &tau[i]) != 1) return 3;
         for (i = 0; i < %(M)s_DOF; ++i) if (scanf("%%lf", &ad[i]) != 1) return 3;
         %(m)s_inverse_dynamics(&m, q, u, ad, f);
+#ifdef FROM_INVERSE_DYNAMICS
+        /* Only forward and inverse dynamics generated: M and C + G from the latter. */
+        {
+            double z[%(M)s_DOF] = {0}, e[%(M)s_DOF] = {0}, col[%(M)s_DOF];
+            int j;
+            %(m)s_inverse_dynamics(&m, q, u, z, c);
+            %(m)s_inverse_dynamics(&m, q, z, z, g);
+            for (j = 0; j < %(M)s_DOF; ++j) {
+                e[j] = 1.0;
+                %(m)s_inverse_dynamics(&m, q, z, e, col);
+                for (i = 0; i < %(M)s_DOF; ++i) mm[i * %(M)s_DOF + j] = col[i] - g[i];
+                e[j] = 0.0;
+            }
+            for (i = 0; i < %(M)s_DOF; ++i) c[i] -= g[i];
+        }
+#else
         %(m)s_mass_matrix(&m, q, mm);
         %(m)s_coriolis(&m, q, u, c);
         %(m)s_gravity(&m, q, g);
+#endif
         rc = %(m)s_forward_dynamics(&m, q, u, tau, a);
         for (i = 0; i < %(M)s_DOF * %(M)s_DOF; ++i) printf("%%.17g ", mm[i]);
         for (i = 0; i < %(M)s_DOF; ++i) printf("%%.17g ", c[i] + g[i]);
@@ -156,12 +173,23 @@ def check(path, args, timer, record=None):
         print(f"{base}: unicycle derive failed:\n{err}")
         return True
     record.update(derive_s=derive_s, derive_mb=peak_kb / 1024 if peak_kb else float("nan"))
+    only = getattr(args, "only", None)
+    if only:
+        # The same model with forward and inverse dynamics only: its C compiles in seconds
+        # where the whole API (the mass matrix's O(N^3) Jacobians) takes gcc half an hour.
+        work = tempfile.mkdtemp(prefix="urdf-pinocchio-only-")
+        rc, err, _ = run_measured([args.unicycle, "derive", urdf, "--emit", "c", "--only",
+                                   "forward_dynamics,inverse_dynamics", "--out", work])
+        if rc != 0:
+            print(f"{base}: unicycle derive --only failed:\n{err}")
+            return True
     header = [f for f in os.listdir(os.path.join(work, "c")) if f.endswith(".h") and "_f32" not in f][0]
     m = header[:-2]
     drv = os.path.join(work, "driver.c")
     open(drv, "w").write(DRIVER % {"m": m, "M": m.upper()})
     exe = os.path.join(work, "driver")
-    subprocess.run(["gcc", "-O2", "-std=c99", "-I", os.path.join(work, "c"), drv,
+    subprocess.run(["gcc", "-O2", "-std=c99", *(["-DFROM_INVERSE_DYNAMICS"] if only else []),
+                    "-I", os.path.join(work, "c"), drv,
                     os.path.join(work, "c", m + ".c"), "-lm", "-o", exe], check=True)
     h = open(os.path.join(work, "c", header)).read()
     ours = re.search(r"Coordinates: ([^.]*)\.", h).group(1).split(", ")

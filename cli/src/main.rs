@@ -44,6 +44,11 @@ enum Command {
         /// matlab (MATLAB/Octave functions), comma separated.
         #[arg(long, value_name = "LANGS", value_delimiter = ',', requires = "out")]
         emit: Vec<String>,
+        /// With `--emit c` or `matlab`: only these generated functions (comma separated, e.g.
+        /// `forward_dynamics,inverse_dynamics`) and what they are built from; a large model's
+        /// C then compiles in a fraction of the time.
+        #[arg(long, value_name = "FUNCTIONS", value_delimiter = ',', requires = "emit")]
+        only: Vec<String>,
         /// The derivation: `expanded` (canonical polynomials, compared term by term) or
         /// `structured` (shared subexpressions, compared by an exact randomized identity test);
         /// default: the model file's `derivation`, else expanded up to 4 coordinates.
@@ -147,12 +152,14 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             out,
             docs,
             emit,
+            only,
             form,
         } => Ok(derive_models(
             models,
             out,
             docs,
             &emit,
+            &only,
             form.map(FormArg::form),
         )?),
         Command::Family { links, out } => {
@@ -205,6 +212,7 @@ fn derive_models(
     out: Option<PathBuf>,
     docs: Option<PathBuf>,
     emit: &[String],
+    only: &[String],
     form: Option<Form>,
 ) -> Result<(), Box<dyn std::error::Error>> {
     let langs = languages(emit)?;
@@ -234,8 +242,11 @@ fn derive_models(
         }
         if let (Some(out), false) = (&out, langs.is_empty()) {
             let source = path.display().to_string();
-            let code = unicycle_codegen::emit(&d, &source, &langs)
-                .map_err(|e| Error::Derivation(format!("{}: {e}", path.display())))?;
+            let code = match only {
+                [] => unicycle_codegen::emit(&d, &source, &langs),
+                some => unicycle_codegen::emit_only(&d, &source, &langs, some),
+            }
+            .map_err(|e| Error::Derivation(format!("{}: {e}", path.display())))?;
             for f in code {
                 files.push((out.join(f.language.name()).join(&f.path), f.code));
             }

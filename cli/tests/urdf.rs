@@ -229,6 +229,8 @@ fn urdf_robots_equal_pinocchio() {
         root().join("examples/wheel-pendulum/models/spatial_chain.urdf"),
         // A massless link between two hinges, turning mimic joints (Pinocchio's mimic model).
         root().join("examples/wheel-pendulum/models/hip_gripper.urdf"),
+        // A 12-joint tree: its forward dynamics is the articulated-body algorithm's.
+        root().join("examples/wheel-pendulum/models/branched_arm.urdf"),
     ];
     // Real robots, where example-robot-data is installed.
     let share = Command::new(&py)
@@ -665,4 +667,60 @@ fn dependent_wheel_constraints_are_refused_clearly() {
         "{e}"
     );
     assert!(!out.exists(), "nothing written");
+}
+
+/// A 12-joint tree (trunk and two branches, tilted axes, sliders, a damper) takes its forward
+/// dynamics from the articulated-body algorithm, in the C (said in its docs; `--only` prints
+/// that function alone) and in the CLI's interpreted path, which keeps the power balance: at
+/// zero torque the energy falls by the damper's work, `E(t) − E(0) = −∫ c u₅² dt` (c = 0.3 N m s
+/// on `j05`), to 1e-5 of that work over 1 s of RK4.
+#[test]
+fn a_tree_moves_by_the_articulated_body_algorithm() {
+    let tree = "examples/wheel-pendulum/models/branched_arm.urdf";
+    let dir = scratch("aba");
+    let out = dir.join("eq");
+    let o = unicycle(&[
+        "derive",
+        tree,
+        "--emit",
+        "c",
+        "--only",
+        "forward_dynamics",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{e}");
+    assert!(e.contains("the articulated-body algorithm's accelerations satisfy"), "{e}");
+    let c = std::fs::read_to_string(out.join("c/branched_arm.c")).unwrap();
+    let h = std::fs::read_to_string(out.join("c/branched_arm.h")).unwrap();
+    assert!(h.contains("By the articulated-body algorithm:"), "{h}");
+    assert!(c.contains("branched_arm_forward_dynamics(") && !c.contains("branched_arm_mass_matrix("));
+    let o = unicycle(&["derive", tree, "--emit", "c", "--only", "mass_matrx", "--out", out.to_str().unwrap()]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && e.contains("unknown generated function 'mass_matrx' (known: mass_matrix, "), "{e}");
+
+    let csv = dir.join("s.csv");
+    let o = unicycle(&[
+        "simulate", tree, "--init", "j02=0.4", "--init", "j05=0.3", "--t-end", "1", "--dt",
+        "0.001", "--out", csv.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = text.lines();
+    let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| head.iter().position(|h| *h == name).unwrap();
+    let (t, u5, energy) = (col("t"), col("j05_dot"), col("energy"));
+    let rows: Vec<Vec<f64>> = lines
+        .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+        .collect();
+    let (mut work, mut worst) = (0.0, 0.0f64);
+    for k in 1..rows.len() {
+        let dt = rows[k][t] - rows[k - 1][t];
+        work += 0.5 * dt * 0.3 * (rows[k][u5].powi(2) + rows[k - 1][u5].powi(2));
+        worst = worst.max((rows[k][energy] - rows[0][energy] + work).abs());
+    }
+    eprintln!("damper's work {work:.4} J, worst power-balance residual {worst:.1e} J");
+    assert!(work > 0.1 && worst < 1e-5 * work, "{worst:e} of {work}");
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -60,7 +60,14 @@ pub fn files(plan: &Plan<'_>, source: &str) -> Result<Vec<(String, String)>, Err
         format!("{name}/{name}_default_params.m"),
         pr.default_params(),
     ));
-    out.push((format!("{name}/{name}_example.m"), pr.example()));
+    // The example simulates with the forward dynamics and prints the energy.
+    if plan
+        .selected
+        .as_ref()
+        .is_none_or(|s| s.contains("forward_dynamics") && s.contains("energy"))
+    {
+        out.push((format!("{name}/{name}_example.m"), pr.example()));
+    }
     Ok(out)
 }
 

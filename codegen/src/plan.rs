@@ -188,6 +188,8 @@ pub struct Plan<'a> {
     pub ops: Vec<(&'static str, Ops)>,
     /// A model with rolling wheels: its forward dynamics solves with the constraints.
     pub constrained: bool,
+    /// The rows asked for and those they are built from (`None`: all; see [`plan_only`]).
+    pub selected: Option<BTreeSet<&'static str>>,
     /// Notes of rows planned without a function of their own (`forward_dynamics` by the solve,
     /// where the recursion took more operations).
     pub notes: Vec<(&'static str, String)>,
@@ -231,10 +233,13 @@ impl Plan<'_> {
         })
     }
 
-    /// The rows this model has (straight-line and special), in table order.
+    /// The rows this model has (straight-line and special), in table order; of a plan of some
+    /// functions only, those.
     pub fn rows(&self) -> impl Iterator<Item = &'static Row> + '_ {
         let constrained = self.constrained;
-        ROWS.iter().filter(move |r| r.applies(constrained))
+        ROWS.iter()
+            .filter(move |r| r.applies(constrained))
+            .filter(|r| self.selected.as_ref().is_none_or(|s| s.contains(r.name)))
     }
 
     /// The length of a shape's dimension for this model.
@@ -273,6 +278,17 @@ impl Plan<'_> {
 /// form alike: one function per row of the table that the model has, in table order (which
 /// numbers the hoisted constants).
 pub fn plan<D: Lower + ?Sized>(d: &D) -> Result<Plan<'_>, Error> {
+    plan_only(d, None)
+}
+
+/// [`plan`] of some of the generated functions only (by their table names; the C and MATLAB
+/// API of a large model without the functions whose code a user does not want to compile),
+/// with the functions they are built from; `None`: all. An unknown name is an error that
+/// lists the known ones.
+pub fn plan_only<'d, D: Lower + ?Sized>(
+    d: &'d D,
+    only: Option<&[String]>,
+) -> Result<Plan<'d>, Error> {
     let model = d.model();
     let der = |e: unicycle_derive::Error| Error(e.to_string());
     let ir = d.lower().map_err(der)?;
@@ -317,7 +333,12 @@ pub fn plan<D: Lower + ?Sized>(d: &D) -> Result<Plan<'_>, Error> {
     let mut ops = Vec::new();
     let mut functions = Vec::new();
     let mut notes = Vec::new();
-    for row in ROWS.iter().filter(|r| r.applies(constrained)) {
+    let selected = select(only, constrained)?;
+    for row in ROWS
+        .iter()
+        .filter(|r| r.applies(constrained))
+        .filter(|r| selected.as_ref().is_none_or(|s| s.contains(r.name)))
+    {
         if row.kind == Kind::ForwardDynamics && !constrained {
             match recursive_forward_dynamics(&mut ctx, &mut consts, &functions, &solve, row, model)? {
                 Some(Ok(f)) => {
@@ -386,6 +407,7 @@ pub fn plan<D: Lower + ?Sized>(d: &D) -> Result<Plan<'_>, Error> {
         ops,
         constrained,
         notes,
+        selected,
         reaction_names,
     })
 }
@@ -430,3 +452,38 @@ fn recursive_forward_dynamics(
 
 const RECURSIVE: &str = "the articulated-body algorithm";
 const SOLVE: &str = "`M` and `Q - C - G` with an unrolled LDL^T solve";
+
+/// The rows of `only` and the rows they are built from: the unconstrained forward dynamics from
+/// `mass_and_rhs`; with wheels, the solve, `consistent` and the constraint forces from every
+/// constraint function.
+fn select(
+    only: Option<&[String]>,
+    constrained: bool,
+) -> Result<Option<BTreeSet<&'static str>>, Error> {
+    let Some(only) = only else { return Ok(None) };
+    let mut out = BTreeSet::new();
+    for name in only {
+        match ROWS.iter().find(|r| r.name == name.as_str()) {
+            Some(row) => out.insert(row.name),
+            None => {
+                let mut known: Vec<&str> = ROWS.iter().map(|r| r.name).collect();
+                known.dedup();
+                return Err(Error(format!(
+                    "unknown generated function '{name}' (known: {})",
+                    known.join(", ")
+                )));
+            }
+        };
+    }
+    let special = ["forward_dynamics", "constraint_forces", "consistent"];
+    if special.iter().any(|s| out.contains(s)) {
+        out.insert("mass_and_rhs");
+        if constrained {
+            for r in ROWS.iter().filter(|r| r.when == crate::table::When::Constrained) {
+                out.insert(r.name);
+            }
+            out.insert("forward_dynamics");
+        }
+    }
+    Ok(Some(out))
+}
