@@ -47,7 +47,12 @@ enum Command {
         /// With `--emit c` or `matlab`: only these generated functions (comma separated, e.g.
         /// `forward_dynamics,inverse_dynamics`) and what they are built from; a large model's
         /// C then compiles in a fraction of the time.
-        #[arg(long, value_name = "FUNCTIONS", value_delimiter = ',', requires = "emit")]
+        #[arg(
+            long,
+            value_name = "FUNCTIONS",
+            value_delimiter = ',',
+            requires = "emit"
+        )]
         only: Vec<String>,
         /// The derivation: `expanded` (canonical polynomials, compared term by term) or
         /// `structured` (shared subexpressions, compared by an exact randomized identity test);

@@ -229,7 +229,7 @@ fn urdf_robots_equal_pinocchio() {
         root().join("examples/wheel-pendulum/models/spatial_chain.urdf"),
         // A massless link between two hinges, turning mimic joints (Pinocchio's mimic model).
         root().join("examples/wheel-pendulum/models/hip_gripper.urdf"),
-        // A 12-joint tree: its forward dynamics is the articulated-body algorithm's.
+        // A 9-joint tree: its forward dynamics is the articulated-body algorithm's.
         root().join("examples/wheel-pendulum/models/branched_arm.urdf"),
     ];
     // Real robots, where example-robot-data is installed.
@@ -669,11 +669,11 @@ fn dependent_wheel_constraints_are_refused_clearly() {
     assert!(!out.exists(), "nothing written");
 }
 
-/// A 12-joint tree (trunk and two branches, tilted axes, sliders, a damper) takes its forward
+/// A 9-joint tree (trunk and two branches, tilted axes, sliders, a damper) takes its forward
 /// dynamics from the articulated-body algorithm, in the C (said in its docs; `--only` prints
 /// that function alone) and in the CLI's interpreted path, which keeps the power balance: at
-/// zero torque the energy falls by the damper's work, `E(t) − E(0) = −∫ c u₅² dt` (c = 0.3 N m s
-/// on `j05`), to 1e-5 of that work over 1 s of RK4.
+/// zero torque the energy falls by the damper's work, `E(t) − E(0) = −∫ c u₄² dt` (c = 0.3 N m s
+/// on `j04`), to 1e-5 of that work over 1 s of RK4.
 #[test]
 fn a_tree_moves_by_the_articulated_body_algorithm() {
     let tree = "examples/wheel-pendulum/models/branched_arm.urdf";
@@ -691,36 +691,148 @@ fn a_tree_moves_by_the_articulated_body_algorithm() {
     ]);
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{e}");
-    assert!(e.contains("the articulated-body algorithm's accelerations satisfy"), "{e}");
+    assert!(
+        e.contains("the articulated-body algorithm's accelerations satisfy"),
+        "{e}"
+    );
     let c = std::fs::read_to_string(out.join("c/branched_arm.c")).unwrap();
     let h = std::fs::read_to_string(out.join("c/branched_arm.h")).unwrap();
     assert!(h.contains("By the articulated-body algorithm:"), "{h}");
-    assert!(c.contains("branched_arm_forward_dynamics(") && !c.contains("branched_arm_mass_matrix("));
-    let o = unicycle(&["derive", tree, "--emit", "c", "--only", "mass_matrx", "--out", out.to_str().unwrap()]);
+    assert!(
+        c.contains("branched_arm_forward_dynamics(") && !c.contains("branched_arm_mass_matrix(")
+    );
+    let o = unicycle(&[
+        "derive",
+        tree,
+        "--emit",
+        "c",
+        "--only",
+        "mass_matrx",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
     let e = String::from_utf8_lossy(&o.stderr);
-    assert!(!o.status.success() && e.contains("unknown generated function 'mass_matrx' (known: mass_matrix, "), "{e}");
+    assert!(
+        !o.status.success()
+            && e.contains("unknown generated function 'mass_matrx' (known: mass_matrix, "),
+        "{e}"
+    );
 
     let csv = dir.join("s.csv");
     let o = unicycle(&[
-        "simulate", tree, "--init", "j02=0.4", "--init", "j05=0.3", "--t-end", "1", "--dt",
-        "0.001", "--out", csv.to_str().unwrap(),
+        "simulate",
+        tree,
+        "--init",
+        "j02=0.4",
+        "--init",
+        "j04=0.3",
+        "--t-end",
+        "1",
+        "--dt",
+        "0.001",
+        "--out",
+        csv.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let text = std::fs::read_to_string(&csv).unwrap();
     let mut lines = text.lines();
     let head: Vec<&str> = lines.next().unwrap().split(',').collect();
     let col = |name: &str| head.iter().position(|h| *h == name).unwrap();
-    let (t, u5, energy) = (col("t"), col("j05_dot"), col("energy"));
+    let (t, u4, energy) = (col("t"), col("j04_dot"), col("energy"));
     let rows: Vec<Vec<f64>> = lines
         .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
         .collect();
     let (mut work, mut worst) = (0.0, 0.0f64);
     for k in 1..rows.len() {
         let dt = rows[k][t] - rows[k - 1][t];
-        work += 0.5 * dt * 0.3 * (rows[k][u5].powi(2) + rows[k - 1][u5].powi(2));
+        work += 0.5 * dt * 0.3 * (rows[k][u4].powi(2) + rows[k - 1][u4].powi(2));
         worst = worst.max((rows[k][energy] - rows[0][energy] + work).abs());
     }
     eprintln!("damper's work {work:.4} J, worst power-balance residual {worst:.1e} J");
     assert!(work > 0.1 && worst < 1e-5 * work, "{worst:e} of {work}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// The articulated-body algorithm in MATLAB/Octave: `branched_arm_forward_dynamics` (its docs
+/// say which algorithm) satisfies `M u̇ + C + G = Q` of the mass-matrix functions at 50 random
+/// states to 1e-12 of the largest term, and a NaN raises `branched_arm:nonFinite`.
+#[test]
+fn the_articulated_body_algorithm_in_octave_satisfies_the_rows() {
+    let found = Command::new("octave")
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !found {
+        assert!(
+            std::env::var_os("UNICYCLE_REQUIRE_OCTAVE").is_none_or(|v| v != "1"),
+            "octave is required (UNICYCLE_REQUIRE_OCTAVE=1) but not found"
+        );
+        eprintln!("octave not found: test skipped");
+        return;
+    }
+    let dir = scratch("aba-octave");
+    let out = dir.join("eq");
+    let only = "forward_dynamics,mass_matrix,coriolis,gravity,generalized_forces";
+    let tree = "examples/wheel-pendulum/models/branched_arm.urdf";
+    let o = unicycle(&[
+        "derive",
+        tree,
+        "--emit",
+        "matlab",
+        "--only",
+        only,
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let m = out.join("matlab/branched_arm");
+    let fd = std::fs::read_to_string(m.join("branched_arm_forward_dynamics.m")).unwrap();
+    assert!(
+        fd.contains("(articulated-body algorithm)")
+            && fd.contains("By the articulated-body algorithm:"),
+        "{fd}"
+    );
+    let script = format!(
+        r#"addpath('{dir}');
+p = branched_arm_default_params();
+rand('seed', 3);
+worst = 0;
+for k = 1:50
+  q = 3 * rand(9, 1) - 1.5; u = 4 * rand(9, 1) - 2; tau = 6 * rand(9, 1) - 3;
+  a = branched_arm_forward_dynamics(p, q, u, tau);
+  M = branched_arm_mass_matrix(p, q);
+  c = branched_arm_coriolis(p, q, u); g = branched_arm_gravity(p, q);
+  Q = branched_arm_generalized_forces(p, q, tau);
+  r = M * a + c + g - Q;
+  worst = max(worst, max(abs(r)) / max([abs(M * a); abs(c); abs(g); abs(Q)]));
+end
+printf('worst %g\n', worst);
+try
+  branched_arm_forward_dynamics(p, [NaN; zeros(8, 1)], zeros(9, 1), zeros(9, 1));
+  disp('no error');
+catch err
+  disp(err.identifier);
+end
+"#,
+        dir = m.display()
+    );
+    let o = Command::new("octave")
+        .args(["--no-gui", "--norc", "--silent", "--eval", &script])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "octave: {stdout}\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    eprint!("{stdout}");
+    let worst: f64 = stdout
+        .lines()
+        .find_map(|l| l.strip_prefix("worst "))
+        .and_then(|w| w.trim().parse().ok())
+        .unwrap_or(f64::NAN);
+    assert!(worst < 1e-12, "{stdout}");
+    assert!(stdout.contains("branched_arm:nonFinite"), "{stdout}");
     let _ = std::fs::remove_dir_all(&dir);
 }

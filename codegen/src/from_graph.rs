@@ -15,6 +15,7 @@ use crate::Error;
 pub fn build(
     dag: &mut Dag,
     consts: &mut Constants,
+    memo: &mut graph::PolyMemo,
     g: &Graph,
     roots: &[graph::Id],
 ) -> Result<Vec<Option<Id>>, Error> {
@@ -42,7 +43,7 @@ pub fn build(
                 stack.pop();
             }
             let s = if g.is_constant(id) {
-                constant(dag, consts, g, id)?
+                constant(dag, consts, memo, g, id)?
             } else {
                 match node {
                     graph::Node::Var(v) => Signed {
@@ -100,11 +101,12 @@ pub fn build(
 fn constant(
     dag: &mut Dag,
     consts: &mut Constants,
+    memo: &mut graph::PolyMemo,
     g: &Graph,
     id: graph::Id,
 ) -> Result<Signed, Error> {
     let p = g
-        .constant_poly(id)
+        .constant_poly_in(id, memo)
         .map_err(|e| Error(e.to_string()))?
         .unwrap_or_default();
     if p.is_zero() {

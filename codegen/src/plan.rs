@@ -4,7 +4,7 @@
 
 use std::collections::BTreeSet;
 
-use unicycle_derive::graph::{Graph, Id as GraphId};
+use unicycle_derive::graph::{Graph, Id as GraphId, PolyMemo};
 use unicycle_derive::ir::Poly;
 use unicycle_derive::{Lower, Model};
 
@@ -88,12 +88,13 @@ impl Function {
         g: &Graph,
         ids: &[GraphId],
         consts: &mut Constants,
+        memo: &mut PolyMemo,
         row: &Row,
         model: &Model,
     ) -> Result<Function, Error> {
         let args = Args::of(row);
         let mut dag = Dag::default();
-        let roots = crate::from_graph::build(&mut dag, consts, g, ids)?;
+        let roots = crate::from_graph::build(&mut dag, consts, memo, g, ids)?;
         let live: Vec<Id> = dag.reachable(&roots.iter().flatten().copied().collect::<Vec<_>>());
         let ops = Ops::of(&dag, &live);
         let mut f = Function {
@@ -333,6 +334,7 @@ pub fn plan_only<'d, D: Lower + ?Sized>(
     let mut ops = Vec::new();
     let mut functions = Vec::new();
     let mut notes = Vec::new();
+    let mut memo = PolyMemo::default();
     let selected = select(only, constrained)?;
     for row in ROWS
         .iter()
@@ -340,7 +342,15 @@ pub fn plan_only<'d, D: Lower + ?Sized>(
         .filter(|r| selected.as_ref().is_none_or(|s| s.contains(r.name)))
     {
         if row.kind == Kind::ForwardDynamics && !constrained {
-            match recursive_forward_dynamics(&mut ctx, &mut consts, &functions, &solve, row, model)? {
+            match recursive_forward_dynamics(
+                &mut ctx,
+                &mut consts,
+                &mut memo,
+                &functions,
+                &solve,
+                row,
+                model,
+            )? {
                 Some(Ok(f)) => {
                     ops.push((row.name, f.ops));
                     functions.push(Planned { row, f });
@@ -353,12 +363,19 @@ pub fn plan_only<'d, D: Lower + ?Sized>(
         let Some(roots) = row.roots else { continue };
         let ids = roots(&mut ctx).map_err(der)?;
         let before = row.alternative.as_ref().map(|_| consts.clone());
-        let mut f = Function::build(&ctx.ir.graph, &ids, &mut consts, row, model)?;
+        let mut f = Function::build(&ctx.ir.graph, &ids, &mut consts, &mut memo, row, model)?;
         // Another way to the same outputs: whichever takes fewer operations.
         if let (Some(alt), Some(mut other_consts)) = (&row.alternative, before) {
             let alt_ids = (alt.roots)(&mut ctx).map_err(der)?;
             if !alt_ids.is_empty() {
-                let g = Function::build(&ctx.ir.graph, &alt_ids, &mut other_consts, row, model)?;
+                let g = Function::build(
+                    &ctx.ir.graph,
+                    &alt_ids,
+                    &mut other_consts,
+                    &mut memo,
+                    row,
+                    model,
+                )?;
                 let (mine, theirs) = (f.ops.total(), g.ops.total());
                 let (chosen, n_chosen, rejected, n_rejected) = if theirs < mine {
                     f = g;
@@ -419,6 +436,7 @@ pub fn plan_only<'d, D: Lower + ?Sized>(
 fn recursive_forward_dynamics(
     ctx: &mut Ctx,
     consts: &mut Constants,
+    memo: &mut PolyMemo,
     functions: &[Planned],
     solve: &Solve,
     row: &'static Row,
@@ -432,7 +450,7 @@ fn recursive_forward_dynamics(
     };
     let own = terms.f.ops.total() + solve.ops().total();
     let mut other_consts = consts.clone();
-    let mut f = Function::build(&ctx.ir.graph, &ids, &mut other_consts, row, model)?;
+    let mut f = Function::build(&ctx.ir.graph, &ids, &mut other_consts, memo, row, model)?;
     let theirs = f.ops.total();
     let (chosen, n_chosen, rejected, n_rejected) = if theirs < own {
         *consts = other_consts;
@@ -479,7 +497,10 @@ fn select(
     if special.iter().any(|s| out.contains(s)) {
         out.insert("mass_and_rhs");
         if constrained {
-            for r in ROWS.iter().filter(|r| r.when == crate::table::When::Constrained) {
+            for r in ROWS
+                .iter()
+                .filter(|r| r.when == crate::table::When::Constrained)
+            {
                 out.insert(r.name);
             }
             out.insert("forward_dynamics");

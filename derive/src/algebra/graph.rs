@@ -13,6 +13,10 @@ use std::collections::{BTreeMap, HashMap};
 /// Hash maps keyed by nodes and ids: a fast hash with a fixed seed (SipHash's DoS resistance
 /// buys nothing here, and its cost was a fifth of a large robot's derivation).
 type FastMap<K, V> = HashMap<K, V, foldhash::fast::FixedState>;
+
+/// The polynomials of constant nodes found so far (see [`Graph::constant_poly_in`]).
+#[derive(Default)]
+pub struct PolyMemo(FastMap<Id, Poly>);
 type FastSet<K> = std::collections::HashSet<K, foldhash::fast::FixedState>;
 
 use crate::error::Error;
@@ -543,6 +547,47 @@ impl Graph {
             polys.insert(n, p);
         }
         Ok(polys.remove(&id))
+    }
+
+    /// [`Graph::constant_poly`] through a memo of the polynomials already found (hoisted
+    /// constants share parameter subexpressions, and every generated function meets them
+    /// again): each constant node is expanded once per memo.
+    pub fn constant_poly_in(&self, id: Id, memo: &mut PolyMemo) -> Result<Option<Poly>, Error> {
+        if !self.is_constant(id) {
+            return Ok(None);
+        }
+        // Iterative post-order that stops at the nodes already known.
+        let mut stack = vec![(id, false)];
+        while let Some((n, ready)) = stack.pop() {
+            if memo.0.contains_key(&n) {
+                continue;
+            }
+            let node = self.node(n);
+            if !ready {
+                let mark = stack.len();
+                stack.push((n, true));
+                stack.extend(
+                    children(node)
+                        .filter(|c| !memo.0.contains_key(c))
+                        .map(|c| (c, false)),
+                );
+                if stack.len() > mark + 1 {
+                    continue;
+                }
+                stack.pop();
+            }
+            let m = &memo.0;
+            let p = match node {
+                Node::Num(r) => Poly::constant(r),
+                Node::Var(v) => Poly::variable(v),
+                Node::Add(a, b) => m[&a].plus(&m[&b]).ok_or_else(overflow)?,
+                Node::Mul(a, b) => m[&a].times(&m[&b]).ok_or_else(overflow)?,
+                Node::Neg(a) => m[&a].scaled(-Rational::ONE).ok_or_else(overflow)?,
+                Node::Inv(_) | Node::Sqrt(_) => return Ok(None),
+            };
+            memo.0.insert(n, p);
+        }
+        Ok(memo.0.get(&id).cloned())
     }
 
     /// Builds a polynomial into the graph as generated code evaluates it: the parameter-only

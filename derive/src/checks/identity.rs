@@ -365,7 +365,10 @@ fn plus(x: u128, y: u128) -> u128 {
 fn den_degree(den: &[(Id, u128)], factors: &Factors) -> Degrees {
     let mut out = Vec::new();
     for &(k, e) in den {
-        let scaled: Degrees = factors[&k].iter().map(|&(v, d)| (v, d.saturating_mul(e))).collect();
+        let scaled: Degrees = factors[&k]
+            .iter()
+            .map(|&(v, d)| (v, d.saturating_mul(e)))
+            .collect();
         out = merge(&out, &scaled, plus);
     }
     out

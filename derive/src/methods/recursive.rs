@@ -419,8 +419,11 @@ impl Builder<'_> {
             };
         }
         // Proved against the rows: M u̇ + C + G = Q at these accelerations.
-        let map: std::collections::HashMap<Var, Id> =
-            udot.iter().enumerate().map(|(i, &a)| (Var::Accel(i), a)).collect();
+        let map: std::collections::HashMap<Var, Id> = udot
+            .iter()
+            .enumerate()
+            .map(|(i, &a)| (Var::Accel(i), a))
+            .collect();
         let mut pairs = Vec::with_capacity(n);
         for i in 0..n {
             let row = self.mass_times_accel_plus_bias(ne, i);

@@ -47,7 +47,7 @@ pub mod spatial_chain {
     include!(concat!(env!("OUT_DIR"), "/spatial_chain.rs"));
 }
 
-/// A 12-joint tree (a trunk, two branches; tilted axes, sliders, a damper, a welded hand)
+/// A 9-joint tree (a trunk, two branches; tilted axes, sliders, a damper, a welded hand)
 /// from URDF: its forward dynamics is the articulated-body algorithm's.
 #[allow(clippy::all, unused_parens)]
 pub mod branched_arm {

@@ -1,11 +1,12 @@
-//! The generated forward dynamics of a 12-joint tree (`models/branched_arm.urdf`: a six-link
-//! trunk carrying two three-link branches; axes along X, Y, Z and tilted, two sliders, joint
-//! origins and inertial frames turned, products of inertia, a damper, a hand welded on), which
+//! The generated forward dynamics of a 9-joint tree (`models/branched_arm.urdf`: a four-link
+//! trunk carrying a three-link and a two-link branch; axes along X, Y, Z and tilted, two
+//! sliders, a joint origin and an inertial frame turned, products of inertia, a damper, a hand
+//! welded on), which
 //! the code generator takes from the articulated-body algorithm, against
 //! - the mass-matrix route of the same generated model: `M u̇ = Q − C − G` solved by nalgebra's
 //!   Cholesky factorization (the rows that both methods derived and the exact check compared);
-//! - physics: along the motion `d(T + V)/dt = u · τ − c u₅²` (the drives' power less the
-//!   damper's), `dE/dt` by a central difference along the flow;
+//! - physics: along the motion `d(T + V)/dt = u · τ − c u₄²` (the drives' power less the
+//!   damper's), `dE/dt` by a central difference along the flow (`u₄` here);
 //! - single precision: the f32 twin within 1e-3 of the f64 result.
 
 mod common;
@@ -14,7 +15,7 @@ use common::Rng;
 use nalgebra::{DMatrix, DVector};
 use wheel_pendulum::branched_arm::{f32, Model, Params, DOF, INPUTS};
 
-/// The damper of joint `j05` (N m s; its `<dynamics damping>`), the fifth coordinate.
+/// The damper of joint `j04` (N m s; its `<dynamics damping>`), the fourth coordinate.
 const DAMPING: f64 = 0.3;
 
 fn state(rng: &mut Rng) -> ([f64; DOF], [f64; DOF], [f64; INPUTS]) {
@@ -34,7 +35,11 @@ fn the_recursion_equals_the_mass_matrix_route() {
         let (q, u, tau) = state(&mut rng);
         let got = m.forward_dynamics(&q, &u, &tau).unwrap();
         let mass = DMatrix::from_fn(DOF, DOF, |i, j| m.mass_matrix(&q)[i][j]);
-        let (qf, c, g) = (m.generalized_forces(&q, &tau), m.coriolis(&q, &u), m.gravity(&q));
+        let (qf, c, g) = (
+            m.generalized_forces(&q, &tau),
+            m.coriolis(&q, &u),
+            m.gravity(&q),
+        );
         let rhs = DVector::from_fn(DOF, |i, _| qf[i] - c[i] - g[i]);
         let want = mass.cholesky().expect("positive definite").solve(&rhs);
         let scale = want.amax().max(1.0);
@@ -69,7 +74,7 @@ fn energy_rate_is_the_drives_power_less_the_dampers() {
         };
         let rate = (e(h) - e(-h)) / (2.0 * h);
         let power: f64 =
-            u.iter().zip(&tau).map(|(a, b)| a * b).sum::<f64>() - DAMPING * u[4] * u[4];
+            u.iter().zip(&tau).map(|(a, b)| a * b).sum::<f64>() - DAMPING * u[3] * u[3];
         let scale = 1.0 + power.abs() + m.energy(&q, &u).abs();
         worst = worst.max((rate - power).abs() / scale);
     }
