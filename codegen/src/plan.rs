@@ -35,6 +35,12 @@ pub mod tolerance {
     pub const NEWTON_LATE_F32: f64 = 1e-6;
 }
 
+/// Above this many coordinates a table row's alternative (the recursions' way, where a model
+/// has it) is taken alone: measured, it takes fewer operations there (TALOS, 32 joints: its
+/// Jacobians 155461 against 185950, `∂(M u̇)/∂q` 68954 against 177748; below, small arms keep
+/// the rows' in some functions), and building both doubled the code generation's time.
+pub const RECURSION_ALONE_ABOVE: usize = 16;
+
 /// Which arguments a generated function takes (besides `q`).
 #[derive(Clone, Copy, Debug)]
 pub struct Args {
@@ -361,6 +367,29 @@ pub fn plan_only<'d, D: Lower + ?Sized>(
             continue;
         }
         let Some(roots) = row.roots else { continue };
+        // Above RECURSION_ALONE_ABOVE coordinates the recursion's way (O(n) nodes per row
+        // where the rows' take O(n²)) is taken without building the other for comparison.
+        if let Some(alt) = row
+            .alternative
+            .as_ref()
+            .filter(|_| n > RECURSION_ALONE_ABOVE)
+        {
+            let alt_ids = (alt.roots)(&mut ctx).map_err(der)?;
+            if !alt_ids.is_empty() {
+                let mut f =
+                    Function::build(&ctx.ir.graph, &alt_ids, &mut consts, &mut memo, row, model)?;
+                f.note = Some(format!(
+                    "By {}: {} operations (above {RECURSION_ALONE_ABOVE} coordinates without \
+                     building {} for comparison).",
+                    alt.other,
+                    f.ops.total(),
+                    alt.own
+                ));
+                ops.push((row.name, f.ops));
+                functions.push(Planned { row, f });
+                continue;
+            }
+        }
         let ids = roots(&mut ctx).map_err(der)?;
         let before = row.alternative.as_ref().map(|_| consts.clone());
         let mut f = Function::build(&ctx.ir.graph, &ids, &mut consts, &mut memo, row, model)?;

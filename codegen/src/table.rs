@@ -3,6 +3,8 @@
 //! plan builds every row's function; the Rust (f64 and f32), C and MATLAB printers and the
 //! CLI's interpreted tapes read the rows. A new generated function is one row here.
 
+use std::collections::HashMap;
+
 use unicycle_derive::graph::Id;
 use unicycle_derive::ir::Var;
 use unicycle_derive::{Error, Lowered};
@@ -181,6 +183,42 @@ fn contracted_derivative(c: &mut Ctx, x: &[Vec<Id>]) -> Result<Vec<Id>, Error> {
         }
     }
     Ok(out)
+}
+
+/// `(∂r_i/∂q_k, ∂r_i/∂u_k, ∂r_i/∂τ_k)` of some rows `r` (row-major blocks).
+fn rhs_jacobian(c: &mut Ctx, rhs: &[Id]) -> Result<Vec<Id>, Error> {
+    let (n, n_in) = (c.n, c.n_in);
+    let mut out = Vec::new();
+    for vars in [
+        (0..n).map(Var::Coord).collect::<Vec<_>>(),
+        (0..n).map(Var::Rate).collect(),
+        (0..n_in).map(Var::Input).collect(),
+    ] {
+        for &r in rhs {
+            for &v in &vars {
+                out.push(c.ir.partial(r, v)?);
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// `Q − C − G` with `C + G` from the recursive Newton–Euler algorithm at u̇ = 0, where the
+/// model has it.
+fn recursive_rhs(c: &mut Ctx) -> Result<Option<Vec<Id>>, Error> {
+    let Some(tau) = c.ir.inverse_dynamics.clone() else {
+        return Ok(None);
+    };
+    let zero = c.ir.graph.zero();
+    let still: HashMap<Var, Id> = (0..c.n).map(|k| (Var::Accel(k), zero)).collect();
+    let bias = c.ir.graph.substitute(&tau, &still);
+    let forces = c.ir.rows.forces.clone();
+    forces
+        .iter()
+        .zip(&bias)
+        .map(|(&q, &b)| c.ir.combine(&[(1, q, None), (-1, b, None)]))
+        .collect::<Result<_, _>>()
+        .map(Some)
 }
 
 const Q: &[Arg] = &[Arg::Q];
@@ -525,22 +563,19 @@ pub const ROWS: &[Row] = &[
         matlab_out: "",
         doc: "Exact Jacobians of `r = Q − C − G`: `(∂r_i/∂q_k, ∂r_i/∂u_k, ∂r_i/∂τ_k)`.",
         kind: Kind::Straight,
-        alternative: None,
+        // Differentiated through the recursion (`Q − (C + G)` of the recursive Newton–Euler
+        // algorithm at u̇ = 0), where the model has it: O(n) nodes per row, not O(n²).
+        alternative: Some(Alternative {
+            roots: |c| match recursive_rhs(c)? {
+                Some(rhs) => rhs_jacobian(c, &rhs),
+                None => Ok(Vec::new()),
+            },
+            own: "differentiating the rows' `Q − C − G`",
+            other: "differentiating the recursive Newton-Euler algorithm's `C + G`",
+        }),
         roots: Some(|c| {
-            let (n, n_in) = (c.n, c.n_in);
-            let mut out = Vec::new();
-            for vars in [
-                (0..n).map(Var::Coord).collect::<Vec<_>>(),
-                (0..n).map(Var::Rate).collect(),
-                (0..n_in).map(Var::Input).collect(),
-            ] {
-                for i in 0..n {
-                    for &v in &vars {
-                        out.push(c.ir.partial(c.rhs[i], v)?);
-                    }
-                }
-            }
-            Ok(out)
+            let rhs = c.rhs.clone();
+            rhs_jacobian(c, &rhs)
         }),
     },
     Row {
@@ -557,7 +592,30 @@ pub const ROWS: &[Row] = &[
         doc: "`D_ik = Σ_j ∂M_ij/∂q_k · u̇_j`: with `rhs_jacobian`, the linearization \
               `∂u̇/∂q = M⁻¹ (∂r/∂q − D)`.",
         kind: Kind::Straight,
-        alternative: None,
+        // `∂(M u̇)/∂q_k` with `M u̇` from the recursion (at u = 0, less its u̇ = 0 part).
+        alternative: Some(Alternative {
+            roots: |c| {
+                let Some(tau) = c.ir.inverse_dynamics.clone() else {
+                    return Ok(Vec::new());
+                };
+                let zero = c.ir.graph.zero();
+                let at_rest: HashMap<Var, Id> = (0..c.n).map(|k| (Var::Rate(k), zero)).collect();
+                let still: HashMap<Var, Id> = (0..c.n).map(|k| (Var::Accel(k), zero)).collect();
+                let g = &mut c.ir.graph;
+                let with_accel = g.substitute(&tau, &at_rest);
+                let without = g.substitute(&with_accel, &still);
+                let mut out = Vec::new();
+                for (&a, &b) in with_accel.iter().zip(&without) {
+                    let ma = c.ir.graph.sub(a, b);
+                    for l in 0..c.n {
+                        out.push(c.ir.partial(ma, Var::Coord(l))?);
+                    }
+                }
+                Ok(out)
+            },
+            own: "differentiating the rows' `M`",
+            other: "differentiating the recursive Newton-Euler algorithm's `M u_dot`",
+        }),
         roots: Some(|c| {
             let mass = c.ir.rows.mass.clone();
             contracted_derivative(c, &mass)

@@ -271,7 +271,8 @@ impl Builder<'_> {
     /// `u̇ = (u − Uᵀ (a_parent + c)) / D` from the base's acceleration `−g`. For a tree in
     /// which each joint moves by at most one speed, along a constant axis of its frame, and
     /// each speed moves one joint (no mimic joints); proved to satisfy the rows
-    /// `M u̇ + C + G = Q` by the exact identity test of rational functions.
+    /// `M u̇ + C + G = Q` by the exact identity test of rational functions (through `inverse`,
+    /// the recursive inverse dynamics proved equal to the rows, where there is one).
     pub(super) fn articulated_body(
         &mut self,
         kin: &[Kin],
@@ -279,6 +280,7 @@ impl Builder<'_> {
         gravity: &V3,
         ne: &Rows,
         motion: &JointMotion,
+        inverse: Option<&[Id]>,
     ) -> Result<Option<(Vec<Id>, Agreement)>, Error> {
         let model = self.model;
         let n = model.n();
@@ -418,7 +420,9 @@ impl Builder<'_> {
                 _ => a1,
             };
         }
-        // Proved against the rows: M u̇ + C + G = Q at these accelerations.
+        // Proved against the rows: M u̇ + C + G = Q at these accelerations — through the
+        // recursive Newton–Euler algorithm where it was proved equal to M u̇ + C + G (an
+        // identity in u̇, so it holds at these u̇ too; O(n) nodes where M has O(n³)).
         let map: std::collections::HashMap<Var, Id> = udot
             .iter()
             .enumerate()
@@ -426,7 +430,10 @@ impl Builder<'_> {
             .collect();
         let mut pairs = Vec::with_capacity(n);
         for i in 0..n {
-            let row = self.mass_times_accel_plus_bias(ne, i);
+            let row = match inverse {
+                Some(tau) => tau[i],
+                None => self.mass_times_accel_plus_bias(ne, i),
+            };
             let at = self.g.substitute(&[row], &map)[0];
             pairs.push(((), at, ne.forces[i]));
         }

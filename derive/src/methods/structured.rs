@@ -744,8 +744,10 @@ impl Builder<'_> {
         // E_i for every coordinate, contact ones included (their speeds still free).
         let mut e_t = Vec::with_capacity(model.coords.len());
         let mut e_v = Vec::with_capacity(model.coords.len());
+        let mut momenta = Vec::with_capacity(model.coords.len());
         for i in 0..model.coords.len() {
             let p = self.g.partial(t, Var::Rate(i))?;
+            momenta.push(p);
             let dp = self.g.dt(p)?;
             let dq = self.g.partial(t, Var::Coord(i))?;
             e_t.push(self.g.sub(dp, dq));
@@ -783,9 +785,21 @@ impl Builder<'_> {
                 rv = self.g.add(rv, y);
             }
             let rt = self.g.substitute(&[rt], contact)[0];
-            let m: Vec<Id> = (0..n)
-                .map(|i| self.g.partial(rt, Var::Accel(i)))
-                .collect::<Result<_, _>>()?;
+            let m: Vec<Id> = if rates.is_empty() {
+                // No contact speeds: M_jk = ∂²T/∂u_j∂u_k, the momentum's rate coefficient —
+                // a derivative of the momentum, not of its larger time derivative, and once
+                // per pair (M is symmetric).
+                (0..n)
+                    .map(|k| match k < j {
+                        true => Ok(rows.mass[k][j]),
+                        false => self.g.partial(momenta[j], Var::Rate(k)),
+                    })
+                    .collect::<Result<_, _>>()?
+            } else {
+                (0..n)
+                    .map(|i| self.g.partial(rt, Var::Accel(i)))
+                    .collect::<Result<_, _>>()?
+            };
             rows.mass.push(m);
             rows.coriolis.push(self.g.substitute(&[rt], &zero_accel)[0]);
             rows.gravity.push(rv);
@@ -1106,10 +1120,12 @@ pub fn derive(model: &Model) -> Result<Structured, Error> {
     let reactions = b.reactions(&kin, &frames, &gravity, &wheels);
     let moments = b.reaction_moments(&kin, &frames, &gravity, &wheels)?;
     let (inverse_dynamics, forward) = match b.joint_motion(&frames)? {
-        Some(motion) => (
-            b.subtree_inverse_dynamics(&kin, &frames, &gravity, &ne, &motion)?,
-            b.articulated_body(&kin, &frames, &gravity, &ne, &motion)?,
-        ),
+        Some(motion) => {
+            let inverse = b.subtree_inverse_dynamics(&kin, &frames, &gravity, &ne, &motion)?;
+            let forward =
+                b.articulated_body(&kin, &frames, &gravity, &ne, &motion, inverse.as_deref())?;
+            (inverse, forward)
+        }
         None => (None, None),
     };
     let (forward_dynamics, forward_agreement) = forward.unzip();
