@@ -98,6 +98,29 @@ pub fn children(n: Node) -> impl Iterator<Item = Id> {
     a.into_iter().chain(b)
 }
 
+/// A variable's bit in a node's dependency mask: coordinates (their sin and cos too), speeds
+/// and accelerations one bit each (modulo 40), everything else in eight shared bits. Shared
+/// bits only make a mask say "may depend" more often, never wrongly "does not".
+fn dependency_bit(v: Var) -> u128 {
+    let bit = match v {
+        Var::Sin(i) | Var::Cos(i) | Var::Coord(i) => i % 40,
+        Var::Rate(i) => 40 + i % 40,
+        Var::Accel(i) => 80 + i % 40,
+        Var::Param(i) | Var::SinP(i) | Var::CosP(i) | Var::InvP(i) => 120 + i % 4,
+        Var::Input(i) | Var::Extra(i) | Var::Multiplier(i) => 124 + i % 4,
+    };
+    1 << bit
+}
+
+/// The variables whose derivative along `d` is not zero, as a dependency mask: time moves the
+/// coordinates and speeds (and reaches the accelerations, an error).
+fn derivative_mask(d: D) -> u128 {
+    match d {
+        D::Partial(v) => dependency_bit(v),
+        D::Time => (1 << 120) - 1,
+    }
+}
+
 /// What to differentiate by: one variable (a coordinate through its sin and cos), or time
 /// along the motion (`q̇ = u`, `u̇` = the accelerations).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -113,6 +136,10 @@ pub struct Graph {
     index: FastMap<Node, Id>,
     /// Whether a node depends on parameters (and numbers) only.
     constant: Vec<bool>,
+    /// Which variables a node may depend on, as a [`dependency_bit`] mask: a derivative or a
+    /// substitution skips the subgraphs that cannot hold its variable (in a tree, most of a
+    /// joint's descendants' nodes do not hold its ancestors' coordinates... and conversely).
+    deps: Vec<u128>,
     /// Derivatives taken, per variable: node → its derivative.
     memo: FastMap<D, FastMap<Id, Id>>,
     /// Set when a node past [`MAX_NODES`] was asked for: the graph is then unusable, and
@@ -177,9 +204,16 @@ impl Graph {
             self.full = true;
             return 0;
         }
+        let deps = match n {
+            Node::Num(_) => 0,
+            Node::Var(v) => dependency_bit(v),
+            Node::Add(a, b) | Node::Mul(a, b) => self.deps[a as usize] | self.deps[b as usize],
+            Node::Neg(a) | Node::Inv(a) | Node::Sqrt(a) => self.deps[a as usize],
+        };
         let id = self.nodes.len() as Id;
         self.nodes.push(n);
         self.constant.push(constant);
+        self.deps.push(deps);
         self.index.insert(n, id);
         id
     }
@@ -330,15 +364,19 @@ impl Graph {
 
     fn derivative_with(&mut self, root: Id, d: D, memo: &mut FastMap<Id, Id>) -> Result<Id, Error> {
         // Iterative post-order: chains are deep, recursion would overflow the stack.
+        // A node whose mask misses d's variables has derivative zero: neither visited nor
+        // remembered.
+        let mask = derivative_mask(d);
+        let zero = self.zero();
         let mut stack = vec![(root, false)];
         while let Some((id, ready)) = stack.pop() {
             if memo.contains_key(&id) {
                 continue;
             }
             let node = self.node(id);
-            if self.is_constant(id) && !matches!(d, D::Partial(v) if v.is_parameter()) {
-                let z = self.zero();
-                memo.insert(id, z);
+            let free = self.deps[id as usize] & mask == 0;
+            if free || self.is_constant(id) && !matches!(d, D::Partial(v) if v.is_parameter()) {
+                memo.insert(id, zero);
                 continue;
             }
             if !ready {
@@ -346,9 +384,10 @@ impl Graph {
                 // allocation per node: this loop visits millions).
                 let mark = stack.len();
                 stack.push((id, true));
+                let deps = &self.deps;
                 stack.extend(
                     children(node)
-                        .filter(|c| !memo.contains_key(c))
+                        .filter(|c| deps[*c as usize] & mask != 0 && !memo.contains_key(c))
                         .map(|c| (c, false)),
                 );
                 if stack.len() > mark + 1 {
@@ -356,7 +395,11 @@ impl Graph {
                 }
                 stack.pop();
             }
-            let get = |m: &FastMap<Id, Id>, c: Id| m[&c];
+            let deps = &self.deps;
+            let get = |m: &FastMap<Id, Id>, c: Id| match deps[c as usize] & mask {
+                0 => zero,
+                _ => m[&c],
+            };
             let out = match node {
                 Node::Num(_) => self.zero(),
                 Node::Var(v) => self.leaf_derivative(v, d)?,
@@ -435,6 +478,8 @@ impl Graph {
     pub fn substitute(&mut self, roots: &[Id], map: &HashMap<Var, Id>) -> Vec<Id> {
         let mut done: FastMap<Id, Id> = FastMap::default();
         let mut out = Vec::with_capacity(roots.len());
+        // A node whose mask misses every substituted variable stays itself.
+        let mask = map.keys().fold(0, |m, &v| m | dependency_bit(v));
         for &root in roots {
             let mut stack = vec![(root, false)];
             while let Some((id, ready)) = stack.pop() {
@@ -442,7 +487,7 @@ impl Graph {
                     continue;
                 }
                 let node = self.node(id);
-                if self.is_constant(id) {
+                if self.is_constant(id) || self.deps[id as usize] & mask == 0 {
                     done.insert(id, id);
                     continue;
                 }
