@@ -159,6 +159,34 @@ impl std::hash::Hash for Var {
 /// A monomial: variables with positive exponents, sorted by variable.
 pub type Monomial = Vec<(Var, u32)>;
 
+/// The product of two monomials: their sorted lists merged, exponents of a shared variable
+/// added.
+fn product(a: &Monomial, b: &Monomial) -> Monomial {
+    let mut out = Vec::with_capacity(a.len() + b.len());
+    let (mut i, mut j) = (0, 0);
+    while i < a.len() && j < b.len() {
+        match a[i].0.cmp(&b[j].0) {
+            std::cmp::Ordering::Less => {
+                out.push(a[i]);
+                i += 1;
+            }
+            std::cmp::Ordering::Greater => {
+                out.push(b[j]);
+                j += 1;
+            }
+            std::cmp::Ordering::Equal => {
+                out.push((a[i].0, a[i].1 + b[j].1));
+                i += 1;
+                j += 1;
+            }
+        }
+    }
+    out.extend_from_slice(&a[i..]);
+    out.extend_from_slice(&b[j..]);
+    debug_assert!(out.windows(2).all(|w| w[0].0 < w[1].0), "unsorted monomial");
+    out
+}
+
 /// A polynomial in normal form: monomial → non-zero coefficient, in a fixed order.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct Poly {
@@ -252,14 +280,18 @@ impl Poly {
         if c.is_zero() {
             return Some(());
         }
-        let sum = match self.terms.get(&m) {
-            Some(old) => old.checked_add(c)?,
-            None => c,
-        };
-        if sum.is_zero() {
-            self.terms.remove(&m);
-        } else {
-            self.terms.insert(m, sum);
+        match self.terms.entry(m) {
+            std::collections::btree_map::Entry::Vacant(e) => {
+                e.insert(c);
+            }
+            std::collections::btree_map::Entry::Occupied(mut e) => {
+                let sum = e.get().checked_add(c)?;
+                if sum.is_zero() {
+                    e.remove();
+                } else {
+                    *e.get_mut() = sum;
+                }
+            }
         }
         Some(())
     }
@@ -358,8 +390,13 @@ impl Poly {
 
     /// `self + other` (None on coefficient overflow).
     pub fn plus(&self, other: &Poly) -> Option<Poly> {
-        let mut out = self.clone();
-        for (m, c) in &other.terms {
+        // The smaller added into a copy of the larger (each coefficient is the same sum).
+        let (big, small) = match self.terms.len() >= other.terms.len() {
+            true => (self, other),
+            false => (other, self),
+        };
+        let mut out = big.clone();
+        for (m, c) in &small.terms {
             out.add_term(m.clone(), *c)?;
         }
         Some(out)
@@ -379,15 +416,7 @@ impl Poly {
         let mut out = Poly::zero();
         for (m1, c1) in &self.terms {
             for (m2, c2) in &other.terms {
-                let mut m: Monomial = m1.clone();
-                for &(v, e) in m2 {
-                    match m.iter_mut().find(|(w, _)| *w == v) {
-                        Some(entry) => entry.1 += e,
-                        None => m.push((v, e)),
-                    }
-                }
-                m.sort();
-                out.add_reduced(m, c1.checked_mul(*c2)?)?;
+                out.add_reduced(product(m1, m2), c1.checked_mul(*c2)?)?;
             }
         }
         Some(out)
