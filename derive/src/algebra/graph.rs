@@ -12,7 +12,7 @@ use std::collections::{BTreeMap, HashMap};
 
 /// Hash maps keyed by nodes and ids: a fast hash with a fixed seed (SipHash's DoS resistance
 /// buys nothing here, and its cost was a fifth of a large robot's derivation).
-type FastMap<K, V> = HashMap<K, V, foldhash::fast::FixedState>;
+pub(crate) type FastMap<K, V> = HashMap<K, V, foldhash::fast::FixedState>;
 
 /// The polynomials of constant nodes found so far (see [`Graph::constant_poly_in`]).
 #[derive(Default)]

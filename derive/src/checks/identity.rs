@@ -12,7 +12,7 @@
 
 use std::collections::HashMap;
 
-use crate::graph::{Arith, Graph, Id, Node};
+use crate::graph::{children, Arith, FastMap, Graph, Id, Node};
 use crate::ir::{Rational, Var};
 
 /// The prime modulus, `2^61 − 1`.
@@ -101,6 +101,8 @@ impl Rng {
 /// (`≡ 3 mod 4`, so `1 + t²` never vanishes).
 trait Field: Arith + PartialEq {
     const BITS: u32;
+    /// What degree bounds are counted in (see [`Degree`]).
+    type Degree: Degree;
     /// Uniform in `1..P`.
     fn random(rng: &mut Rng) -> Self;
 }
@@ -176,6 +178,7 @@ impl Agreement {
 
 impl Field for Residue {
     const BITS: u32 = 61;
+    type Degree = u32;
     fn random(rng: &mut Rng) -> Residue {
         Residue(rng.nonzero())
     }
@@ -258,6 +261,7 @@ impl Arith for Residue127 {
 
 impl Field for Residue127 {
     const BITS: u32 = 127;
+    type Degree = u128;
     fn random(rng: &mut Rng) -> Residue127 {
         loop {
             let x = ((u128::from(rng.next()) << 64) | u128::from(rng.next())) & P127;
@@ -297,87 +301,150 @@ impl Arith for Residue {
     }
 }
 
-/// A degree variable: an angle (its sin and cos together), or one other variable (a
-/// parameter together with its reciprocal).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
-enum Key {
-    Angle(usize),
-    ParamAngle(usize),
-    Param(usize),
-    Other(Var),
+/// A degree variable as one sortable code: an angle (its sin and cos together), a parameter's
+/// angle, a parameter (together with its reciprocal), or one other variable — the kind in
+/// the top bits, the index below (indices are far below 2^27: models have at most
+/// `MAX_COORDINATES` coordinates and the graph `MAX_NODES` nodes).
+type Key = u32;
+
+const INDEX_BITS: u32 = 27;
+
+fn key(v: Var) -> Key {
+    let (kind, i) = match v {
+        Var::Sin(i) | Var::Cos(i) => (0, i),
+        Var::SinP(i) | Var::CosP(i) => (1, i),
+        Var::Param(i) | Var::InvP(i) => (2, i),
+        Var::Coord(i) => (3, i),
+        Var::Rate(i) => (4, i),
+        Var::Accel(i) => (5, i),
+        Var::Input(i) => (6, i),
+        Var::Extra(i) => (7, i),
+        Var::Multiplier(i) => (8, i),
+    };
+    (kind << INDEX_BITS) | (i as u32 & ((1 << INDEX_BITS) - 1))
 }
 
-fn key(v: Var) -> (Key, u128) {
-    match v {
-        Var::Sin(i) | Var::Cos(i) => (Key::Angle(i), 2),
-        Var::SinP(i) | Var::CosP(i) => (Key::ParamAngle(i), 2),
-        Var::Param(i) | Var::InvP(i) => (Key::Param(i), 1),
-        other => (Key::Other(other), 1),
+/// Whether a key is an angle's (its parametrization has degree 2 in `t`).
+fn is_angle(k: Key) -> bool {
+    k >> INDEX_BITS <= 1
+}
+
+/// A degree or exponent, saturating: a saturated value stays saturated and reads as
+/// unbounded. Polynomials (modulo 2^61 − 1) count in `u32`, which keeps the per-node tables
+/// of a large graph small; fractions (modulo 2^127 − 1), whose nested divisions' bounds grow
+/// geometrically, in `u128`.
+pub(crate) trait Degree: Copy + Ord + Default + std::fmt::Debug {
+    const ONE: Self;
+    fn plus(self, o: Self) -> Self;
+    fn times(self, o: Self) -> Self;
+    /// `self − o` for `o < self`; saturated stays saturated.
+    fn minus(self, o: Self) -> Self;
+    /// As a `u128`, a saturated value as `u128::MAX`.
+    fn wide(self) -> u128;
+}
+
+impl Degree for u32 {
+    const ONE: u32 = 1;
+    fn plus(self, o: u32) -> u32 {
+        self.saturating_add(o)
+    }
+    fn times(self, o: u32) -> u32 {
+        self.saturating_mul(o)
+    }
+    fn minus(self, o: u32) -> u32 {
+        if self == u32::MAX {
+            self
+        } else {
+            self - o
+        }
+    }
+    fn wide(self) -> u128 {
+        if self == u32::MAX {
+            u128::MAX
+        } else {
+            u128::from(self)
+        }
     }
 }
 
-type Degrees = Vec<(Key, u128)>;
+impl Degree for u128 {
+    const ONE: u128 = 1;
+    fn plus(self, o: u128) -> u128 {
+        self.saturating_add(o)
+    }
+    fn times(self, o: u128) -> u128 {
+        self.saturating_mul(o)
+    }
+    fn minus(self, o: u128) -> u128 {
+        if self == u128::MAX {
+            self
+        } else {
+            self - o
+        }
+    }
+    fn wide(self) -> u128 {
+        self
+    }
+}
 
-fn merge(a: &Degrees, b: &Degrees, f: fn(u128, u128) -> u128) -> Degrees {
+type Degrees<T> = Vec<(Key, T)>;
+
+fn merge<T: Degree>(a: &Degrees<T>, b: &Degrees<T>, f: fn(T, T) -> T) -> Degrees<T> {
     let mut out = Vec::with_capacity(a.len().max(b.len()));
     let (mut i, mut j) = (0, 0);
-    while i < a.len() || j < b.len() {
-        match (a.get(i), b.get(j)) {
-            (Some(x), Some(y)) if x.0 == y.0 => {
+    while i < a.len() && j < b.len() {
+        let (x, y) = (a[i], b[j]);
+        match x.0.cmp(&y.0) {
+            std::cmp::Ordering::Equal => {
                 out.push((x.0, f(x.1, y.1)));
                 i += 1;
                 j += 1;
             }
-            (Some(x), Some(y)) if x.0 < y.0 => {
-                out.push(*x);
+            std::cmp::Ordering::Less => {
+                out.push(x);
                 i += 1;
             }
-            (Some(x), None) => {
-                out.push(*x);
-                i += 1;
-            }
-            (_, Some(y)) => {
-                out.push(*y);
+            std::cmp::Ordering::Greater => {
+                out.push(y);
                 j += 1;
             }
-            (None, None) => break,
         }
     }
+    out.extend_from_slice(&a[i..]);
+    out.extend_from_slice(&b[j..]);
     out
 }
 
 /// A node as a fraction: per-variable degree bounds of its numerator, and its denominator as
 /// a product of the graph's reciprocals' arguments (`Inv` nodes, with exponents).
 #[derive(Clone, Debug, Default)]
-struct Fraction {
-    num: Degrees,
-    den: Vec<(Id, u128)>,
+struct Fraction<T> {
+    num: Degrees<T>,
+    den: Vec<(Id, T)>,
 }
 
 /// The degrees of the numerators of the reciprocals' arguments, the factors of denominators.
-type Factors = HashMap<Id, Degrees>;
-
-fn plus(x: u128, y: u128) -> u128 {
-    x.saturating_add(y)
-}
+type Factors<T> = FastMap<Id, Degrees<T>>;
 
 /// Per-variable degree of a product of factors.
-fn den_degree(den: &[(Id, u128)], factors: &Factors) -> Degrees {
+fn den_degree<T: Degree>(den: &[(Id, T)], factors: &Factors<T>) -> Degrees<T> {
     let mut out = Vec::new();
     for &(k, e) in den {
-        let scaled: Degrees = factors[&k]
-            .iter()
-            .map(|&(v, d)| (v, d.saturating_mul(e)))
-            .collect();
-        out = merge(&out, &scaled, plus);
+        let scaled: Degrees<T> = factors[&k].iter().map(|&(v, d)| (v, d.times(e))).collect();
+        out = merge(&out, &scaled, T::plus);
     }
     out
 }
 
 /// The least common multiple of two denominators (larger exponents), and what each side's
 /// numerator is multiplied by to reach it.
-fn common(a: &Fraction, b: &Fraction, factors: &Factors) -> (Vec<(Id, u128)>, Degrees, Degrees) {
-    let mut lcm: Vec<(Id, u128)> = Vec::with_capacity(a.den.len().max(b.den.len()));
+#[allow(clippy::type_complexity)]
+fn common<T: Degree>(
+    a: &Fraction<T>,
+    b: &Fraction<T>,
+    factors: &Factors<T>,
+) -> (Vec<(Id, T)>, Degrees<T>, Degrees<T>) {
+    let mut lcm: Vec<(Id, T)> = Vec::with_capacity(a.den.len().max(b.den.len()));
     let (mut extra_a, mut extra_b) = (Vec::new(), Vec::new());
     let (mut i, mut j) = (0, 0);
     while i < a.den.len() || j < b.den.len() {
@@ -386,9 +453,9 @@ fn common(a: &Fraction, b: &Fraction, factors: &Factors) -> (Vec<(Id, u128)>, De
             (Some(&(k, e)), Some(&(l, f))) if k == l => {
                 lcm.push((k, e.max(f)));
                 if e < f {
-                    extra_a.push((k, f - e));
+                    extra_a.push((k, f.minus(e)));
                 } else if f < e {
-                    extra_b.push((k, e - f));
+                    extra_b.push((k, e.minus(f)));
                 }
                 i += 1;
                 j += 1;
@@ -411,35 +478,61 @@ fn common(a: &Fraction, b: &Fraction, factors: &Factors) -> (Vec<(Id, u128)>, De
             (None, None) => break,
         }
     }
-    let na = merge(&a.num, &den_degree(&extra_a, factors), plus);
-    let nb = merge(&b.num, &den_degree(&extra_b, factors), plus);
+    let na = merge(&a.num, &den_degree(&extra_a, factors), T::plus);
+    let nb = merge(&b.num, &den_degree(&extra_b, factors), T::plus);
     (lcm, na, nb)
 }
 
-/// Per-variable degree bounds of every node reachable from `roots` as a fraction: a sum over
-/// the least common denominator, a product the sums, a reciprocal `1/(n/d) = d/n` with `n` a
-/// new factor. Saturating: a bound too large to be useful says so (see [`agree_rational`]).
-fn degrees(graph: &Graph, roots: &[Id]) -> (HashMap<Id, Fraction>, Factors) {
-    let mut deg: HashMap<Id, Fraction> = HashMap::new();
-    let mut factors: Factors = HashMap::new();
-    for id in graph.reachable(roots) {
-        let d = match graph.node(id) {
+/// The weighted degree of the cleared numerator of `a − b` (over their least common
+/// denominator), bounded: `Σ weight · degree` over the variables, an angle weighing 2 (its
+/// parametrization has degree 2 in `t`).
+fn difference_degree<T: Degree>(fa: &Fraction<T>, fb: &Fraction<T>, factors: &Factors<T>) -> u128 {
+    let (_, na, nb) = common(fa, fb, factors);
+    merge(&na, &nb, T::max)
+        .iter()
+        .map(|&(k, d)| d.wide().saturating_mul(if is_angle(k) { 2 } else { 1 }))
+        .fold(0, u128::saturating_add)
+}
+
+/// Per-variable degree bounds of every node reachable from the pairs as a fraction — a sum
+/// over the least common denominator, a product the sums, a reciprocal `1/(n/d) = d/n` with
+/// `n` a new factor — and the largest [`difference_degree`] of the pairs. A node's table is
+/// dropped once its last parent has read it (the tables of a large graph would not fit
+/// otherwise). Saturating: a bound too large to be useful says so (see [`agree_rational`]).
+fn pairs_degree<T: Degree, L>(graph: &Graph, pairs: &[(L, Id, Id)]) -> u128 {
+    let roots: Vec<Id> = pairs.iter().flat_map(|(_, a, b)| [*a, *b]).collect();
+    let order = graph.reachable(&roots);
+    let mut readers: FastMap<Id, u32> = FastMap::default();
+    for &id in &order {
+        for c in children(graph.node(id)) {
+            *readers.entry(c).or_default() += 1;
+        }
+    }
+    for &r in &roots {
+        // Roots are read by the pairs at the end.
+        *readers.entry(r).or_default() += 1;
+    }
+    let mut deg: FastMap<Id, Fraction<T>> = FastMap::default();
+    let mut factors: Factors<T> = FastMap::default();
+    for id in order {
+        let node = graph.node(id);
+        let d = match node {
             Node::Num(_) | Node::Sqrt(_) => Fraction::default(),
             Node::Var(v) => Fraction {
-                num: vec![(key(v).0, 1)],
+                num: vec![(key(v), T::ONE)],
                 den: Vec::new(),
             },
             Node::Add(a, b) => {
                 let (fa, fb) = (&deg[&a], &deg[&b]);
                 if fa.den.is_empty() && fb.den.is_empty() {
                     Fraction {
-                        num: merge(&fa.num, &fb.num, u128::max),
+                        num: merge(&fa.num, &fb.num, T::max),
                         den: Vec::new(),
                     }
                 } else {
                     let (den, na, nb) = common(fa, fb, &factors);
                     Fraction {
-                        num: merge(&na, &nb, u128::max),
+                        num: merge(&na, &nb, T::max),
                         den,
                     }
                 }
@@ -449,12 +542,12 @@ fn degrees(graph: &Graph, roots: &[Id]) -> (HashMap<Id, Fraction>, Factors) {
                 let mut den = fa.den.clone();
                 for &(k, e) in &fb.den {
                     match den.binary_search_by_key(&k, |x| x.0) {
-                        Ok(i) => den[i].1 = plus(den[i].1, e),
+                        Ok(i) => den[i].1 = den[i].1.plus(e),
                         Err(i) => den.insert(i, (k, e)),
                     }
                 }
                 Fraction {
-                    num: merge(&fa.num, &fb.num, plus),
+                    num: merge(&fa.num, &fb.num, T::plus),
                     den,
                 }
             }
@@ -465,31 +558,30 @@ fn degrees(graph: &Graph, roots: &[Id]) -> (HashMap<Id, Fraction>, Factors) {
                 factors.insert(a, fa.num.clone());
                 Fraction {
                     num,
-                    den: vec![(a, 1)],
+                    den: vec![(a, T::ONE)],
                 }
             }
         };
         deg.insert(id, d);
+        for c in children(node) {
+            release(&mut readers, &mut deg, c);
+        }
     }
-    (deg, factors)
+    pairs
+        .iter()
+        .map(|(_, a, b)| difference_degree(&deg[a], &deg[b], &factors))
+        .max()
+        .unwrap_or(0)
 }
 
-/// The degree of the cleared numerator of `a − b` (over their least common denominator),
-/// bounded: `Σ weight · degree` over the variables, an angle weighing 2 (its parametrization
-/// has degree 2 in `t`).
-fn difference_degree(deg: &(HashMap<Id, Fraction>, Factors), a: Id, b: Id) -> u128 {
-    let (fa, fb) = (&deg.0[&a], &deg.0[&b]);
-    let (_, na, nb) = common(fa, fb, &deg.1);
-    merge(&na, &nb, u128::max)
-        .iter()
-        .map(|&(k, d)| {
-            let w = match k {
-                Key::Angle(_) | Key::ParamAngle(_) => 2,
-                _ => 1,
-            };
-            d.saturating_mul(w)
-        })
-        .fold(0, plus)
+/// One read of `id`'s table done; the table dropped after the last.
+fn release<T>(readers: &mut FastMap<Id, u32>, deg: &mut FastMap<Id, Fraction<T>>, id: Id) {
+    if let Some(n) = readers.get_mut(&id) {
+        *n -= 1;
+        if *n == 0 {
+            deg.remove(&id);
+        }
+    }
 }
 
 /// Tests `a == b` for every pair at `points` random points; on a difference, the label of the
@@ -598,12 +690,7 @@ fn test_in<F: Field, L: Clone>(
             return Err(pairs[k].0.clone());
         }
     }
-    let deg = degrees(graph, &roots);
-    let degree = pairs
-        .iter()
-        .map(|(_, a, b)| difference_degree(&deg, *a, *b))
-        .max()
-        .unwrap_or(0);
+    let degree = pairs_degree::<F::Degree, L>(graph, pairs);
     Ok(Agreement {
         points,
         degree,
