@@ -5,7 +5,7 @@ forward dynamics (aba) and the inverse dynamics (rnea at random accelerations), 
 states. Usage:
 
     urdf_pinocchio.py ROBOT.urdf... [--states 200] [--unicycle target/debug/unicycle]
-                      [--tol 1e-10] [--time]
+                      [--tol 1e-10] [--time] [--only]
 
 Derives each robot with `unicycle derive ROBOT.urdf --emit c`, compiles the generated C with a
 small driver (gcc -O2), and prints the worst relative errors; exits 1 above the tolerance. A
@@ -84,6 +84,9 @@ def main():
     ap.add_argument("--unicycle", default="target/debug/unicycle")
     ap.add_argument("--tol", type=float, default=1e-10)
     ap.add_argument("--time", action="store_true")
+    ap.add_argument("--only", action="store_true",
+                    help="generate forward and inverse dynamics only (M and C + G for the "
+                         "comparison from the latter): a large robot's C compiles in seconds")
     args = ap.parse_args()
     timer = pinocchio_timer() if args.time else None
     bad = False

@@ -139,7 +139,7 @@ macro_rules! padded {
 }
 
 /// The largest capacity: every size the loader accepts.
-const PADDED_MAX: usize = 40;
+const PADDED_MAX: usize = 64;
 const _: () = assert!(unicycle_derive::loader::MAX_COORDINATES <= PADDED_MAX);
 
 use unicycle_dynamics::constrained::MAX;

@@ -863,7 +863,7 @@ fn a_large_model_is_derived_in_structured_form_and_says_how_it_was_checked() {
     assert!(doc.contains("$$t_{1} = ") && doc.contains("chance that unequal equations pass"));
     let o = unicycle(&["family", "--links", "0", "--out", file.to_str().unwrap()]);
     assert!(!o.status.success());
-    assert!(String::from_utf8_lossy(&o.stderr).contains("from 1 to 37 links"));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("from 1 to 61 links"));
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -2038,8 +2038,8 @@ int main(void) {{
 }
 
 /// A model file of the largest size the loader takes (the CLI used to stop at 3 inputs, then
-/// at 12 coordinates): 40 independent pendulums, each with its own torque (40 coordinates,
-/// 40 inputs), linearizes to the closed form — eigenvalues `±i ω_k`,
+/// at 12 coordinates): 64 independent pendulums, each with its own torque (64 coordinates,
+/// 64 inputs), linearizes to the closed form — eigenvalues `±i ω_k`,
 /// `ω_k² = m_k g a_k / (I_k + m_k a_k²)`, and `B` with `1 / (I_k + m_k a_k²)` where torque k
 /// drives pendulum k — and simulates, conserving its energy.
 #[test]

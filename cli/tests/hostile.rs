@@ -578,7 +578,7 @@ fn bombs_stop_at_their_limit_with_the_place() {
         dir.join("f.toml").to_str().unwrap(),
     ]);
     assert_eq!(o.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("from 1 to 37"));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("from 1 to 61"));
     // A model file that never ends (a character device of zeros) is refused, not read whole.
     let o = unicycle(&[
         "derive",

@@ -98,14 +98,14 @@ pub fn children(n: Node) -> impl Iterator<Item = Id> {
     a.into_iter().chain(b)
 }
 
-/// A variable's bit in a node's dependency mask: coordinates (their sin and cos too), speeds
-/// and accelerations one bit each (modulo 40), everything else in eight shared bits. Shared
-/// bits only make a mask say "may depend" more often, never wrongly "does not".
+/// A variable's bit in a node's dependency mask: coordinates (their sin and cos too) and
+/// speeds one bit each modulo 48, accelerations modulo 24, everything else in eight shared
+/// bits. Shared bits only make a mask say "may depend" more often, never wrongly "does not".
 fn dependency_bit(v: Var) -> u128 {
     let bit = match v {
-        Var::Sin(i) | Var::Cos(i) | Var::Coord(i) => i % 40,
-        Var::Rate(i) => 40 + i % 40,
-        Var::Accel(i) => 80 + i % 40,
+        Var::Sin(i) | Var::Cos(i) | Var::Coord(i) => i % 48,
+        Var::Rate(i) => 48 + i % 48,
+        Var::Accel(i) => 96 + i % 24,
         Var::Param(i) | Var::SinP(i) | Var::CosP(i) | Var::InvP(i) => 120 + i % 4,
         Var::Input(i) | Var::Extra(i) | Var::Multiplier(i) => 124 + i % 4,
     };
@@ -140,6 +140,8 @@ pub struct Graph {
     /// substitution skips the subgraphs that cannot hold its variable (in a tree, most of a
     /// joint's descendants' nodes do not hold its ancestors' coordinates... and conversely).
     deps: Vec<u128>,
+    /// Whether a division or square root of a state expression is reachable from a node.
+    divides: Vec<bool>,
     /// Derivatives taken, per variable: node → its derivative.
     memo: FastMap<D, FastMap<Id, Id>>,
     /// Set when a node past [`MAX_NODES`] was asked for: the graph is then unusable, and
@@ -210,10 +212,19 @@ impl Graph {
             Node::Add(a, b) | Node::Mul(a, b) => self.deps[a as usize] | self.deps[b as usize],
             Node::Neg(a) | Node::Inv(a) | Node::Sqrt(a) => self.deps[a as usize],
         };
+        let divides = match n {
+            Node::Num(_) | Node::Var(_) => false,
+            Node::Inv(_) | Node::Sqrt(_) => true,
+            Node::Add(a, b) | Node::Mul(a, b) => {
+                self.divides[a as usize] || self.divides[b as usize]
+            }
+            Node::Neg(a) => self.divides[a as usize],
+        };
         let id = self.nodes.len() as Id;
         self.nodes.push(n);
         self.constant.push(constant);
         self.deps.push(deps);
+        self.divides.push(divides);
         self.index.insert(n, id);
         id
     }
@@ -568,9 +579,7 @@ impl Graph {
 
     /// Whether a division or square root of a state expression is reachable from `roots`.
     pub fn is_rational_or_algebraic(&self, roots: &[Id]) -> bool {
-        self.reachable(roots)
-            .iter()
-            .any(|&id| matches!(self.node(id), Node::Inv(_) | Node::Sqrt(_)))
+        roots.iter().any(|&id| self.divides[id as usize])
     }
 
     /// A constant node as a polynomial in the parameters (for the generated code's hoisted

@@ -319,7 +319,7 @@ fn shorten(e: &str) -> String {
 
 /// The most generalized coordinates and bodies of a model (a 32-link chain on a wheel has 35
 /// and 33).
-pub const MAX_COORDINATES: usize = 40;
+pub const MAX_COORDINATES: usize = 64;
 pub const MAX_BODIES: usize = 64;
 
 /// The largest model file read (the bicycle's is 9 KB; a 32-link chain's 20 KB).
@@ -559,7 +559,7 @@ impl Loader<'_> {
             return Err(self.err(
                 raw.coordinates.generalized[MAX_COORDINATES].span().start,
                 format!(
-                    "{n_generalized} generalized coordinates: more than the limit of {MAX_COORDINATES} (the derivation's time and memory grow steeply with them: a 32-link chain takes seconds and 2 GB)"
+                    "{n_generalized} generalized coordinates: more than the limit of {MAX_COORDINATES} (the derivation's time and memory grow steeply with them: a 64-link spatial chain takes some 13 s and 1.3 GB)"
                 ),
             ));
         }
