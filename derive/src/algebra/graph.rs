@@ -98,6 +98,9 @@ pub fn children(n: Node) -> impl Iterator<Item = Id> {
     a.into_iter().chain(b)
 }
 
+/// From this many roots on, [`Graph::reachable`] marks a bit per node instead of hashing.
+const DENSE_ROOTS: usize = 16;
+
 /// A variable's bit in a node's dependency mask: coordinates (their sin and cos too) and
 /// speeds one bit each modulo 48, accelerations modulo 24, everything else in eight shared
 /// bits. Shared bits only make a mask say "may depend" more often, never wrongly "does not".
@@ -529,6 +532,11 @@ impl Graph {
     pub fn reachable(&self, roots: &[Id]) -> Vec<Id> {
         // In time proportional to what is reached, not to the graph: each hoisted constant
         // of a large robot is a small subgraph of a big graph. Ids ascend children first.
+        // Many roots (a function's outputs, an identity test's pairs) reach much of the
+        // graph: then a bit per node beats hashing.
+        if roots.len() >= DENSE_ROOTS {
+            return self.reachable_dense(roots);
+        }
         let mut seen: FastSet<Id> = FastSet::default();
         let mut stack: Vec<Id> = roots.to_vec();
         while let Some(id) = stack.pop() {
@@ -538,6 +546,28 @@ impl Graph {
         }
         let mut out: Vec<Id> = seen.into_iter().collect();
         out.sort_unstable();
+        out
+    }
+
+    /// [`Graph::reachable`] with a bit per node of the graph.
+    fn reachable_dense(&self, roots: &[Id]) -> Vec<Id> {
+        let mut seen = vec![0u64; self.nodes.len() / 64 + 1];
+        let mut stack: Vec<Id> = roots.to_vec();
+        while let Some(id) = stack.pop() {
+            let (w, b) = (id as usize / 64, id % 64);
+            if seen[w] & (1 << b) == 0 {
+                seen[w] |= 1 << b;
+                stack.extend(children(self.node(id)));
+            }
+        }
+        let mut out = Vec::new();
+        for (w, &bits) in seen.iter().enumerate() {
+            let mut rest = bits;
+            while rest != 0 {
+                out.push((w * 64) as Id + rest.trailing_zeros());
+                rest &= rest - 1;
+            }
+        }
         out
     }
 

@@ -262,9 +262,12 @@ impl Builder<'_> {
         row
     }
 
-    /// The articulated-body algorithm (Featherstone) on the joints' tree, in ground axes about
-    /// the ground's origin: no coordinate transforms between bodies (a body's articulated
-    /// inertia adds to its parent's as it is). Outwards the joints' axes `s`, the bodies'
+    /// The articulated-body algorithm (Featherstone) on the joints' tree, in ground axes, each
+    /// body's quantities about its joint's origin: no rotations between bodies, only the shift
+    /// by the lever `r` from the parent's joint to the child's (`Tᵀ Iᴬ T`, `n + r × f`,
+    /// `v + ω × r`). About the ground's origin instead, a light link far out carries inertia
+    /// terms `m |p|²` many times its own and the pivots lose digits to their cancellation
+    /// (TIAGo's forward dynamics: 2·10⁻¹⁰ against Pinocchio). Outwards the joints' axes `s`, the bodies'
     /// velocities `V = V_parent + s u` and velocity-product accelerations `c = V_parent × s u`;
     /// inwards the articulated inertias `Iᴬ` and bias forces `pᴬ = V ×* I V + Σ children`,
     /// with `U = Iᴬ s`, `D = sᵀ U`, `u = Q − sᵀ pᴬ`; outwards again
@@ -319,19 +322,27 @@ impl Builder<'_> {
         let mut bias_force: Vec<S6> = vec![[zero; 6]; bodies];
         let mut axis: Vec<Option<(usize, S6)>> = vec![None; model.joints.len()];
         let mut bias_accel: Vec<S6> = vec![[zero; 6]; model.joints.len()];
+        // Each body's reference point (its joint's origin) and each joint's lever from its
+        // parent's point (the ground's origin for a root joint).
+        let mut point: Vec<V3> = vec![[zero; 3]; bodies];
+        let mut lever: Vec<V3> = vec![[zero; 3]; model.joints.len()];
         // Outwards: velocities, axes, the bodies' inertias and velocity-product forces.
         for &j in &order {
             let joint = &model.joints[j];
-            let parent = joint.parent.map_or([zero; 6], |p| vel[p]);
+            let at = frames[joint.at];
+            let from = joint.parent.map_or([zero; 3], |p| point[p]);
+            let minus = from.map(|x| self.g.neg(x));
+            lever[j] = self.add3(&at.o, &minus);
+            let parent = match joint.parent {
+                Some(p) => self.shift_motion(&vel[p], &lever[j]),
+                None => [zero; 6],
+            };
             let mut v = parent;
             if let Some((i, k)) = speed_of[j] {
-                let at = frames[joint.at];
                 let kw: V3 = std::array::from_fn(|r| self.g.int(k[r]));
                 let kv: V3 = std::array::from_fn(|r| self.g.int(k[3 + r]));
                 let a = self.mat_vec(&at.r, &kw);
-                let rv = self.mat_vec(&at.r, &kv);
-                let oa = self.cross(&at.o, &a);
-                let b = self.add3(&rv, &oa);
+                let b = self.mat_vec(&at.r, &kv);
                 let s = [a[0], a[1], a[2], b[0], b[1], b[2]];
                 let u = self.g.var(Var::Rate(i));
                 let su = s.map(|x| self.g.mul(u, x));
@@ -341,8 +352,11 @@ impl Builder<'_> {
             }
             let c = joint.child;
             vel[c] = v;
+            point[c] = at.o;
             let r = frames[model.bodies[c].frame].r;
-            inertia[c] = self.spatial_inertia(&kin[c], &r);
+            let back = at.o.map(|x| self.g.neg(x));
+            let centre = self.add3(&kin[c].p, &back);
+            inertia[c] = self.spatial_inertia(&kin[c], &r, &centre);
             let h = self.mat6_vec(&inertia[c], &v);
             bias_force[c] = self.force_cross(&v, &h);
         }
@@ -382,6 +396,8 @@ impl Builder<'_> {
                 }
             };
             if let Some(p) = joint.parent {
+                let up_i = self.shift_inertia(&up_i, &lever[j]);
+                let up_p = self.shift_force(&up_p, &lever[j]);
                 for r in 0..6 {
                     for cc in r..6 {
                         let x = self.g.add(inertia[p][r][cc], up_i[r][cc]);
@@ -405,6 +421,7 @@ impl Builder<'_> {
         for &j in &order {
             let joint = &model.joints[j];
             let parent = joint.parent.map_or(base, |p| accel[p]);
+            let parent = self.shift_motion(&parent, &lever[j]);
             let a1: S6 = std::array::from_fn(|r| self.g.add(parent[r], bias_accel[j][r]));
             accel[joint.child] = match (axis[j], pivots[j]) {
                 (Some((i, s)), Some((u_vec, d_inv, uu))) => {
@@ -443,9 +460,9 @@ impl Builder<'_> {
         }
     }
 
-    /// A body's spatial inertia about the ground's origin, ground axes: with `Ī = R I Rᵀ` about
-    /// its centre `p`, `[[Ī + m [p]× [p]×ᵀ, m [p]×], [m [p]×ᵀ, m 1]]`.
-    fn spatial_inertia(&mut self, k: &Kin, r: &M3) -> I6 {
+    /// A body's spatial inertia in ground axes about a point from which its centre lies at
+    /// `p`: with `Ī = R I Rᵀ` about the centre, `[[Ī + m [p]× [p]×ᵀ, m [p]×], [m [p]×ᵀ, m 1]]`.
+    fn spatial_inertia(&mut self, k: &Kin, r: &M3, p: &V3) -> I6 {
         let zero = self.g.zero();
         let ri: M3 = std::array::from_fn(|i| {
             std::array::from_fn(|j| {
@@ -453,14 +470,14 @@ impl Builder<'_> {
                 self.g.dot(&r[i], &col)
             })
         });
-        let mp = self.scale3(k.mass, &k.p);
-        let mpp = self.g.dot(&mp, &k.p);
+        let mp = self.scale3(k.mass, p);
+        let mpp = self.g.dot(&mp, p);
         let mut out = [[zero; 6]; 6];
         for i in 0..3 {
             for j in i..3 {
                 // (R I Rᵀ)_ij = Σ_k (R I)_ik R_jk.
                 let ibar = self.g.dot(&ri[i], &r[j]);
-                let t = self.g.mul(mp[i], k.p[j]);
+                let t = self.g.mul(mp[i], p[j]);
                 let mut x = self.g.sub(ibar, t);
                 if i == j {
                     x = self.g.add(x, mpp);
@@ -477,6 +494,62 @@ impl Builder<'_> {
             for (row, col, x) in [(i, j, neg), (i, l, mp[j])] {
                 out[row][3 + col] = x;
                 out[3 + col][row] = x;
+            }
+        }
+        out
+    }
+
+    /// A motion `(ω, v)` about a point, about the point `r` further: `(ω, v + ω × r)`.
+    fn shift_motion(&mut self, m: &S6, r: &V3) -> S6 {
+        let w = [m[0], m[1], m[2]];
+        let wr = self.cross(&w, r);
+        let v = self.add3(&[m[3], m[4], m[5]], &wr);
+        [w[0], w[1], w[2], v[0], v[1], v[2]]
+    }
+
+    /// A force `(n, f)` about a point, about the point `r` back: `(n + r × f, f)`.
+    fn shift_force(&mut self, x: &S6, r: &V3) -> S6 {
+        let f = [x[3], x[4], x[5]];
+        let rf = self.cross(r, &f);
+        let n = self.add3(&[x[0], x[1], x[2]], &rf);
+        [n[0], n[1], n[2], f[0], f[1], f[2]]
+    }
+
+    /// An inertia `[[A, B], [Bᵀ, C]]` about a point, about the point `r` back: `Tᵀ I T` with
+    /// `T = [[1, 0], [−[r]×, 1]]`, i.e. `B' = B + [r]× C`, `A' = A + [r]× B'ᵀ − B [r]×`
+    /// (symmetric; `C` unchanged).
+    fn shift_inertia(&mut self, m: &I6, r: &V3) -> I6 {
+        let zero = self.g.zero();
+        let neg: V3 = r.map(|x| self.g.neg(x));
+        // [r]× row by row.
+        let rx: M3 = [
+            [zero, neg[2], r[1]],
+            [r[2], zero, neg[0]],
+            [neg[1], r[0], zero],
+        ];
+        let b: M3 = std::array::from_fn(|i| std::array::from_fn(|j| m[i][3 + j]));
+        let b2: M3 = std::array::from_fn(|i| {
+            std::array::from_fn(|j| {
+                let col = [m[3][3 + j], m[4][3 + j], m[5][3 + j]];
+                let t = self.g.dot(&rx[i], &col);
+                self.g.add(b[i][j], t)
+            })
+        });
+        let mut out = *m;
+        for i in 0..3 {
+            for j in 0..3 {
+                out[i][3 + j] = b2[i][j];
+                out[3 + j][i] = b2[i][j];
+            }
+            for j in i..3 {
+                // ([r]× B'ᵀ)_ij = Σ_k rx_ik B'_jk; (B [r]×)_ij = Σ_k B_ik rx_kj.
+                let x = self.g.dot(&rx[i], &b2[j]);
+                let col = [rx[0][j], rx[1][j], rx[2][j]];
+                let y = self.g.dot(&b[i], &col);
+                let t = self.g.sub(x, y);
+                let a = self.g.add(m[i][j], t);
+                out[i][j] = a;
+                out[j][i] = a;
             }
         }
         out

@@ -1,6 +1,7 @@
 <?xml version="1.0"?>
 <!-- A 9-joint tree for the articulated-body algorithm (models/ of the example crate):
-     a four-link trunk and two branches (three links, two); axes X, Y, Z and tilted, two sliders,
+     a six-link trunk and two branches (one link with a hand, two links); axes X, Y, Z and
+     tilted, two sliders,
      a joint origin turned by rpy, an inertial frame turned, products of inertia, a damper, a
      hand welded on by a fixed joint. -->
 <robot name="branched_arm">
@@ -125,7 +126,7 @@
     <axis xyz="0 1 0"/>
   </joint>
   <joint name="j08" type="revolute">
-    <parent link="l4"/>
+    <parent link="a2"/>
     <child link="b1"/>
     <origin xyz="0 -0.15 0.1" rpy="0.5 0 0"/>
     <axis xyz="1 0 0"/>

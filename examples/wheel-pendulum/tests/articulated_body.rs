@@ -1,5 +1,5 @@
-//! The generated forward dynamics of a 9-joint tree (`models/branched_arm.urdf`: a four-link
-//! trunk carrying a three-link and a two-link branch; axes along X, Y, Z and tilted, two
+//! The generated forward dynamics of a 9-joint tree (`models/branched_arm.urdf`: a six-link
+//! trunk carrying a one-link and a two-link branch; axes along X, Y, Z and tilted, two
 //! sliders, a joint origin and an inertial frame turned, products of inertia, a damper, a hand
 //! welded on), which
 //! the code generator takes from the articulated-body algorithm, against
