@@ -836,3 +836,118 @@ end
     assert!(stdout.contains("branched_arm:nonFinite"), "{stdout}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// An 8-link spatial chain 27 m from the ground's origin, its distal links light (50 g,
+/// 10⁻⁵ kg m²): the generated articulated-body algorithm equals the mass-matrix route —
+/// `M` and `C + G` from the generated inverse dynamics (the recursive Newton–Euler
+/// algorithm, accurate wherever it runs), solved by a Cholesky factorization in the driver —
+/// to 1e-11 relative at 50 random states (measured 6.4e-13). Worked about the ground's
+/// origin, as the first version did, the recursion's pivots lost digits to the lever arms'
+/// `m |p|²`: 2.2e-10 here, which fails.
+#[test]
+fn the_articulated_body_algorithm_keeps_its_digits_far_from_the_origin() {
+    let dir = scratch("aba-far");
+    let n = 8;
+    let mut urdf = String::from(
+        "<?xml version=\"1.0\"?>\n<robot name=\"far_chain\">\n  <link name=\"base\"/>\n",
+    );
+    for k in 1..=n {
+        let parent = if k == 1 {
+            "base".to_string()
+        } else {
+            format!("l{}", k - 1)
+        };
+        let origin = if k == 1 {
+            "25 -10 3".to_string()
+        } else {
+            format!("0.0{} 0.01 0.3", k % 3)
+        };
+        let axis = ["1 0 0", "0 1 0", "0 0 1"][(k - 1) % 3];
+        let (mass, inertia) = if k <= 3 {
+            (2.0 - 0.3 * k as f64, 0.02)
+        } else {
+            (0.05, 1e-5)
+        };
+        urdf.push_str(&format!(
+            "  <link name=\"l{k}\">\n    <inertial>\n      <origin xyz=\"0.01 -0.02 0.12\"/>\n      <mass value=\"{mass}\"/>\n      <inertia ixx=\"{inertia}\" ixy=\"0\" ixz=\"0\" iyy=\"{}\" iyz=\"0\" izz=\"{}\"/>\n    </inertial>\n  </link>\n  <joint name=\"j{k}\" type=\"revolute\">\n    <parent link=\"{parent}\"/>\n    <child link=\"l{k}\"/>\n    <origin xyz=\"{origin}\"/>\n    <axis xyz=\"{axis}\"/>\n    <limit lower=\"-3\" upper=\"3\" effort=\"10\" velocity=\"10\"/>\n  </joint>\n",
+            1.3 * inertia,
+            0.7 * inertia
+        ));
+    }
+    urdf.push_str("</robot>\n");
+    let file = dir.join("far_chain.urdf");
+    std::fs::write(&file, urdf).unwrap();
+    let out = dir.join("eq");
+    let o = unicycle(&[
+        "derive",
+        file.to_str().unwrap(),
+        "--emit",
+        "c",
+        "--only",
+        "forward_dynamics,inverse_dynamics",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let h = std::fs::read_to_string(out.join("c/far_chain.h")).unwrap();
+    assert!(h.contains("By the articulated-body algorithm:"), "{h}");
+    let driver = r#"
+#include <math.h>
+#include <stdio.h>
+#include "far_chain.h"
+enum { N = FAR_CHAIN_DOF };
+static unsigned long long s = 12345;
+static double rnd(void) { s = s * 6364136223846793005ULL + 1442695040888963407ULL; return (double)(s >> 11) / 9007199254740992.0 * 2.0 - 1.0; }
+int main(void) {
+    double p[FAR_CHAIN_NPARAMS], q[N], u[N], tau[N + 1], a[N], z[N] = {0}, e[N] = {0};
+    double g[N], cg[N], col[N], m[N][N], l[N][N], x[N], worst = 0;
+    far_chain_model mo;
+    int i, j, k, t;
+    far_chain_default_params(p);
+    if (far_chain_init(&mo, p)) return 2;
+    for (t = 0; t < 50; ++t) {
+        for (i = 0; i < N; ++i) { q[i] = 3 * rnd(); u[i] = 2 * rnd(); tau[i] = rnd(); }
+        if (far_chain_forward_dynamics(&mo, q, u, tau, a)) return 3;
+        far_chain_inverse_dynamics(&mo, q, z, z, g);
+        far_chain_inverse_dynamics(&mo, q, u, z, cg);
+        for (j = 0; j < N; ++j) {
+            e[j] = 1; far_chain_inverse_dynamics(&mo, q, z, e, col); e[j] = 0;
+            for (i = 0; i < N; ++i) m[i][j] = col[i] - g[i];
+        }
+        for (j = 0; j < N; ++j) for (i = j; i < N; ++i) {
+            double v = 0.5 * (m[i][j] + m[j][i]);
+            for (k = 0; k < j; ++k) v -= l[i][k] * l[j][k];
+            l[i][j] = i == j ? sqrt(v) : v / l[j][j];
+        }
+        for (i = 0; i < N; ++i) { x[i] = tau[i] - cg[i]; for (k = 0; k < i; ++k) x[i] -= l[i][k] * x[k]; x[i] /= l[i][i]; }
+        for (i = N - 1; i >= 0; --i) { for (k = i + 1; k < N; ++k) x[i] -= l[k][i] * x[k]; x[i] /= l[i][i]; }
+        { double big = 0, d = 0; for (i = 0; i < N; ++i) { if (fabs(x[i]) > big) big = fabs(x[i]); if (fabs(a[i] - x[i]) > d) d = fabs(a[i] - x[i]); } if (d / big > worst) worst = d / big; }
+    }
+    printf("%.3e\n", worst);
+    return 0;
+}
+"#;
+    let c = out.join("c");
+    std::fs::write(c.join("driver.c"), driver).unwrap();
+    let exe = dir.join("driver");
+    let cc = Command::new("gcc")
+        .args(["-std=c99", "-O2", "-I"])
+        .arg(&c)
+        .arg(c.join("driver.c"))
+        .arg(c.join("far_chain.c"))
+        .args(["-lm", "-o"])
+        .arg(&exe)
+        .output()
+        .expect("gcc runs");
+    assert!(
+        cc.status.success(),
+        "{}",
+        String::from_utf8_lossy(&cc.stderr)
+    );
+    let run = Command::new(&exe).output().unwrap();
+    assert!(run.status.success(), "driver exit {:?}", run.status);
+    let worst: f64 = String::from_utf8_lossy(&run.stdout).trim().parse().unwrap();
+    eprintln!("far chain: articulated-body algorithm against Cholesky of M: {worst:.1e}");
+    assert!(worst < 1e-11, "{worst:e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
