@@ -232,6 +232,7 @@ fn urdf_robots_equal_pinocchio() {
         // A 9-joint tree: its forward dynamics is the articulated-body algorithm's.
         root().join("examples/wheel-pendulum/models/branched_arm.urdf"),
     ];
+    let mut only: Vec<PathBuf> = Vec::new();
     // Real robots, where example-robot-data is installed.
     let share = Command::new(&py)
         .args(["-c", "import os, sysconfig; print(os.path.join(sysconfig.get_paths()['purelib'], 'cmeel.prefix', 'share', 'example-robot-data', 'robots'))"])
@@ -250,10 +251,20 @@ fn urdf_robots_equal_pinocchio() {
         ] {
             robots.push(share.join(r));
         }
+        // Point masses (no rotational inertia) on 32 joints: some of its articulated-body
+        // pivots came out negated in the generated code's sign folding, and the pivot check
+        // refused every state (forward and inverse dynamics only: the whole C takes gcc long).
+        // Its M is ill-conditioned (up to 3.8e8; Pinocchio's aba and its Cholesky of crba
+        // differ by 7.2e-11): 1e-8 here (measured 1.1e-10 at these 30 states).
+        only.push(share.join("icub_description/robots/icub.urdf"));
     } else {
         eprintln!("example-robot-data not found: the committed robots only");
     }
-    for r in robots {
+    let runs = robots
+        .into_iter()
+        .map(|r| (r, false))
+        .chain(only.into_iter().map(|r| (r, true)));
+    for (r, only) in runs {
         let o = Command::new(&py)
             .arg(root().join("benches/urdf_pinocchio.py"))
             .arg(&r)
@@ -265,6 +276,12 @@ fn urdf_robots_equal_pinocchio() {
                 "--unicycle",
                 env!("CARGO_BIN_EXE_unicycle"),
             ])
+            // argparse keeps the last of a repeated option.
+            .args(if only {
+                &["--only", "--states", "30", "--tol", "1e-8"][..]
+            } else {
+                &[][..]
+            })
             .current_dir(root())
             .output()
             .unwrap();

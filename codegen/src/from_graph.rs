@@ -65,12 +65,14 @@ pub fn build(
                             neg: x.neg != y.neg,
                         }
                     }
-                    // 1/(−x) = −(1/x); a square root takes the resolved sign.
+                    // A reciprocal, like a square root, takes the resolved sign: its argument
+                    // is the value itself, as the articulated-body algorithm's pivot checks
+                    // (`> 0`) need (`1/(−x) = −(1/x)` would check `x`, the pivot's negative).
                     graph::Node::Inv(a) => {
-                        let x = done[&a];
+                        let x = dag.resolve(done[&a]);
                         Signed {
-                            id: dag.intern(Node::Inv(x.id)),
-                            neg: x.neg,
+                            id: dag.intern(Node::Inv(x)),
+                            neg: false,
                         }
                     }
                     graph::Node::Sqrt(a) => {
