@@ -203,8 +203,9 @@ def check(path, args, timer, record=None):
     # coordinate of their own (nv 0).
     joints = [(model.names[j], model.joints[j]) for j in range(1, model.njoints)
               if model.joints[j].nv > 0]
-    # The same coordinates in the same order (the tool follows Pinocchio's).
-    if ours != [n for n, _ in joints]:
+    # The same coordinates in the same order (the tool follows Pinocchio's), named as the
+    # tool spells names (a character other than a letter, digit or `_` becomes `_`).
+    if ours != [re.sub(r"\W", "_", n, flags=re.ASCII) for n, _ in joints]:
         print(f"{base}: coordinate order differs: ours {ours}, Pinocchio {[n for n, _ in joints]}")
         return True
     rng = np.random.default_rng(7)
