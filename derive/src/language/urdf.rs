@@ -776,9 +776,13 @@ fn body_entry(
     let products: Vec<String> = off
         .iter()
         .map(|&(r, k, n)| {
-            // Roundoff next to the diagonal, or a product written with roundoff (iCub's
-            // `1.35525e-20` beside zero moments).
-            if t[r][k].abs() <= 1e-15 * (t[r][r] + t[k][k]) || t[r][k].abs() < NEGLIGIBLE_INERTIA {
+            // Roundoff next to the diagonal, or a product written with roundoff beside
+            // moments that are themselves zero (iCub's `1.35525e-20`). A small product beside
+            // small moments is kept: hextilt's arm writes 5.1e-13 beside 2.4e-5.
+            let beside_zero = t[r][r].max(t[k][k]) < NEGLIGIBLE_INERTIA;
+            if t[r][k].abs() <= 1e-15 * (t[r][r] + t[k][k])
+                || (beside_zero && t[r][k].abs() < NEGLIGIBLE_INERTIA)
+            {
                 "0".to_string()
             } else {
                 param(
