@@ -593,10 +593,17 @@ impl Unit<'_> {
         for line in stmts.lines() {
             let _ = writeln!(c, "    {line}");
         }
+        c.push_str(&self.finite_outputs(&outs));
+        c
+    }
+
+    /// The end of a forward dynamics: a non-finite output is `ERR_NOT_POSITIVE_DEFINITE`
+    /// (a pivot so small that its reciprocal overflowed), else `out` is written.
+    fn finite_outputs(&self, outs: &[String]) -> String {
+        let up = &self.upper;
         let finite: Vec<String> = outs.iter().map(|x| format!("isfinite({x})")).collect();
-        let _ = writeln!(
-            c,
-            "        if (!({})) {{\n            return {up}_ERR_NOT_POSITIVE_DEFINITE;\n        }}",
+        let mut c = format!(
+            "        if (!({})) {{\n            return {up}_ERR_NOT_POSITIVE_DEFINITE;\n        }}\n",
             finite.join(" && ")
         );
         for (i, x) in outs.iter().enumerate() {
@@ -660,17 +667,7 @@ impl Unit<'_> {
                 }
             }
         }
-        let outs = &plan.solve.outputs;
-        let finite: Vec<String> = outs.iter().map(|x| format!("isfinite({x})")).collect();
-        let _ = writeln!(
-            c,
-            "        if (!({})) {{\n            return {up}_ERR_NOT_POSITIVE_DEFINITE;\n        }}",
-            finite.join(" && ")
-        );
-        for (i, x) in outs.iter().enumerate() {
-            let _ = writeln!(c, "        out[{i}] = {x};");
-        }
-        let _ = writeln!(c, "    }}\n    return {up}_OK;\n}}");
+        c.push_str(&self.finite_outputs(&plan.solve.outputs));
         c
     }
 }

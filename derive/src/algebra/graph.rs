@@ -140,8 +140,8 @@ pub struct Graph {
     /// Whether a node depends on parameters (and numbers) only.
     constant: Vec<bool>,
     /// Which variables a node may depend on, as a [`dependency_bit`] mask: a derivative or a
-    /// substitution skips the subgraphs that cannot hold its variable (in a tree, most of a
-    /// joint's descendants' nodes do not hold its ancestors' coordinates... and conversely).
+    /// substitution skips the subgraphs that cannot hold its variable (in a tree, the nodes
+    /// of a joint's ancestors do not hold its coordinate).
     deps: Vec<u128>,
     /// Whether a division or square root of a state expression is reachable from a node.
     divides: Vec<bool>,

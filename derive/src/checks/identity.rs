@@ -343,49 +343,37 @@ pub(crate) trait Degree: Copy + Ord + Default + std::fmt::Debug {
     fn wide(self) -> u128;
 }
 
-impl Degree for u32 {
-    const ONE: u32 = 1;
-    fn plus(self, o: u32) -> u32 {
-        self.saturating_add(o)
-    }
-    fn times(self, o: u32) -> u32 {
-        self.saturating_mul(o)
-    }
-    fn minus(self, o: u32) -> u32 {
-        if self == u32::MAX {
-            self
-        } else {
-            self - o
+/// Saturating unsigned degrees: the type's `MAX` is the saturated value.
+macro_rules! saturating_degree {
+    ($t:ty) => {
+        impl Degree for $t {
+            const ONE: $t = 1;
+            fn plus(self, o: $t) -> $t {
+                self.saturating_add(o)
+            }
+            fn times(self, o: $t) -> $t {
+                self.saturating_mul(o)
+            }
+            fn minus(self, o: $t) -> $t {
+                if self == <$t>::MAX {
+                    self
+                } else {
+                    self - o
+                }
+            }
+            fn wide(self) -> u128 {
+                if self == <$t>::MAX {
+                    u128::MAX
+                } else {
+                    u128::from(self)
+                }
+            }
         }
-    }
-    fn wide(self) -> u128 {
-        if self == u32::MAX {
-            u128::MAX
-        } else {
-            u128::from(self)
-        }
-    }
+    };
 }
 
-impl Degree for u128 {
-    const ONE: u128 = 1;
-    fn plus(self, o: u128) -> u128 {
-        self.saturating_add(o)
-    }
-    fn times(self, o: u128) -> u128 {
-        self.saturating_mul(o)
-    }
-    fn minus(self, o: u128) -> u128 {
-        if self == u128::MAX {
-            self
-        } else {
-            self - o
-        }
-    }
-    fn wide(self) -> u128 {
-        self
-    }
-}
+saturating_degree!(u32);
+saturating_degree!(u128);
 
 type Degrees<T> = Vec<(Key, T)>;
 

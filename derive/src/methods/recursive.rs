@@ -331,8 +331,7 @@ impl Builder<'_> {
             let joint = &model.joints[j];
             let at = frames[joint.at];
             let from = joint.parent.map_or([zero; 3], |p| point[p]);
-            let minus = from.map(|x| self.g.neg(x));
-            lever[j] = self.add3(&at.o, &minus);
+            lever[j] = self.sub3(&at.o, &from);
             let parent = match joint.parent {
                 Some(p) => self.shift_motion(&vel[p], &lever[j]),
                 None => [zero; 6],
@@ -354,8 +353,7 @@ impl Builder<'_> {
             vel[c] = v;
             point[c] = at.o;
             let r = frames[model.bodies[c].frame].r;
-            let back = at.o.map(|x| self.g.neg(x));
-            let centre = self.add3(&kin[c].p, &back);
+            let centre = self.sub3(&kin[c].p, &at.o);
             inertia[c] = self.spatial_inertia(&kin[c], &r, &centre);
             let h = self.mat6_vec(&inertia[c], &v);
             bias_force[c] = self.force_cross(&v, &h);

@@ -307,6 +307,10 @@ impl Builder<'_> {
         std::array::from_fn(|i| self.g.add(a[i], b[i]))
     }
 
+    fn sub3(&mut self, a: &V3, b: &V3) -> V3 {
+        std::array::from_fn(|i| self.g.sub(a[i], b[i]))
+    }
+
     fn scale3(&mut self, k: Id, a: &V3) -> V3 {
         std::array::from_fn(|i| self.g.mul(k, a[i]))
     }
