@@ -14,6 +14,11 @@ use clap::{Parser, Subcommand};
 use unicycle_codegen::Language;
 use unicycle_derive::{derive_as, output, Error, Form, Model};
 
+/// A large model's derivation allocates and frees millions of small nodes, strings and tables;
+/// mimalloc does that in about half the time of glibc's allocator (a 64-link chain's derive).
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 #[derive(Parser)]
 #[command(
     name = "unicycle",

@@ -870,47 +870,98 @@ impl Graph {
                 *uses.entry(c).or_default() += 1;
             }
         }
-        let wrap = |(s, p): &(String, u8), min: u8| {
-            if *p < min {
-                (sp.group)(s)
+        let kept: std::collections::HashSet<Id, foldhash::fast::FixedState> =
+            roots.iter().copied().collect();
+        // A node's text is moved into its one reader rather than copied (a long sum is then
+        // written in linear time, not quadratic); an output's is kept for its line.
+        let mut text: FastMap<Id, Text> = FastMap::default();
+        let take = |text: &mut FastMap<Id, Text>, id: Id, keep: bool| -> Spelled {
+            let t = if keep {
+                text.get(&id).cloned()
             } else {
-                s.clone()
+                text.remove(&id)
+            };
+            match t.unwrap_or(Text::Ready((String::new(), 2))) {
+                Text::Ready(e) => e,
+                Text::Neg(e) => (format!("-{}", wrap(e, 1, sp).0), 1),
             }
         };
-        let mut text: FastMap<Id, (String, u8)> = FastMap::default();
         let mut out = String::new();
         let mut temps = 0usize;
         for &id in &live {
+            let once = |c: Id| uses.get(&c) == Some(&1) && !kept.contains(&c);
             let e = match self.node(id) {
                 Node::Num(r) => (sp.num)(r),
                 Node::Var(v) => ((sp.var)(v), 2),
-                Node::Add(a, b) => match self.node(b) {
-                    Node::Neg(nb) if text.contains_key(&nb) && uses.get(&b) == Some(&1) => {
-                        (format!("{} - {}", text[&a].0, wrap(&text[&nb], 1)), 0)
+                Node::Add(a, b) => {
+                    let (mut s, _) = take(&mut text, a, !once(a));
+                    let negated = match text.get(&b) {
+                        Some(Text::Neg(nb)) if kept.contains(&b) => Some(nb.clone()),
+                        Some(Text::Neg(_)) => match text.remove(&b) {
+                            Some(Text::Neg(nb)) => Some(nb),
+                            _ => None,
+                        },
+                        _ => None,
+                    };
+                    if let Some(nb) = negated {
+                        s.push_str(" - ");
+                        s.push_str(&wrap(nb, 1, sp).0);
+                    } else {
+                        let (t, _) = take(&mut text, b, !once(b));
+                        s.push_str(" + ");
+                        s.push_str(&t);
                     }
-                    _ => (format!("{} + {}", text[&a].0, text[&b].0), 0),
-                },
-                Node::Mul(a, b) => (
-                    format!("{}{}{}", wrap(&text[&a], 1), sp.times, wrap(&text[&b], 1)),
-                    1,
-                ),
-                Node::Neg(a) => (format!("-{}", wrap(&text[&a], 1)), 1),
-                Node::Inv(a) => (sp.inv)(&text[&a]),
-                Node::Sqrt(a) => ((sp.sqrt)(&text[&a].0), 2),
+                    (s, 0)
+                }
+                Node::Mul(a, b) => {
+                    let (mut s, _) = wrap(take(&mut text, a, !once(a)), 1, sp);
+                    let t = wrap(take(&mut text, b, !once(b)), 1, sp);
+                    s.push_str(sp.times);
+                    s.push_str(&t.0);
+                    (s, 1)
+                }
+                Node::Neg(a) => {
+                    let e = take(&mut text, a, !once(a));
+                    if uses.get(&id) == Some(&1) {
+                        text.insert(id, Text::Neg(e));
+                        continue;
+                    }
+                    (format!("-{}", wrap(e, 1, sp).0), 1)
+                }
+                Node::Inv(a) => (sp.inv)(&take(&mut text, a, !once(a))),
+                Node::Sqrt(a) => ((sp.sqrt)(&take(&mut text, a, !once(a)).0), 2),
             };
             if uses.get(&id).copied().unwrap_or(0) > 1 && e.1 < 2 {
                 temps += 1;
                 let t = (sp.temp)(temps);
                 out.push_str(&(sp.line)(&t, &e.0));
-                text.insert(id, (t, 2));
+                text.insert(id, Text::Ready((t, 2)));
             } else {
-                text.insert(id, e);
+                text.insert(id, Text::Ready(e));
             }
         }
         for (lhs, id) in outputs {
-            out.push_str(&(sp.line)(lhs, &text[id].0));
+            let (rhs, _) = take(&mut text, *id, true);
+            out.push_str(&(sp.line)(lhs, &rhs));
         }
         out
+    }
+}
+
+/// A node's text while a listing is written: ready, or a negation `-e` read once, kept apart
+/// until its reader says whether it is written `- e` (the second term of a sum) or `-e`.
+#[derive(Clone)]
+enum Text {
+    Ready(Spelled),
+    Neg(Spelled),
+}
+
+/// `e` in parentheses where its precedence is under `min`.
+fn wrap(e: Spelled, min: u8, sp: &Spelling<'_>) -> Spelled {
+    if e.1 < min {
+        ((sp.group)(&e.0), e.1.max(min))
+    } else {
+        e
     }
 }
 

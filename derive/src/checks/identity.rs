@@ -157,6 +157,16 @@ pub struct Agreement {
 }
 
 impl Agreement {
+    /// Nothing compared (no pairs).
+    fn empty(bits: u32) -> Agreement {
+        Agreement {
+            points: 0,
+            degree: 0,
+            bits,
+            entries: 0,
+        }
+    }
+
     /// The chance that unequal equations passed.
     pub fn bound(&self) -> f64 {
         (self.degree as f64 / 2f64.powi(self.bits as i32)).powi(self.points as i32)
@@ -333,7 +343,7 @@ fn is_angle(k: Key) -> bool {
 /// unbounded. Polynomials (modulo 2^61 − 1) count in `u32`, which keeps the per-node tables
 /// of a large graph small; fractions (modulo 2^127 − 1), whose nested divisions' bounds grow
 /// geometrically, in `u128`.
-pub(crate) trait Degree: Copy + Ord + Default + std::fmt::Debug {
+pub(crate) trait Degree: Copy + Ord + Default + std::hash::Hash + std::fmt::Debug {
     const ONE: Self;
     fn plus(self, o: Self) -> Self;
     fn times(self, o: Self) -> Self;
@@ -411,17 +421,29 @@ struct Fraction<T> {
     den: Vec<(Id, T)>,
 }
 
-/// The degrees of the numerators of the reciprocals' arguments, the factors of denominators.
-type Factors<T> = FastMap<Id, Degrees<T>>;
+/// The degrees of the numerators of the reciprocals' arguments, the factors of denominators,
+/// and the degrees of the products of them asked for so far (the same few products of a
+/// deep tree's pivots are asked for at many of its sums).
+#[derive(Default)]
+struct Factors<T> {
+    of: FastMap<Id, Degrees<T>>,
+    products: FastMap<Vec<(Id, T)>, Degrees<T>>,
+}
 
-/// Per-variable degree of a product of factors.
-fn den_degree<T: Degree>(den: &[(Id, T)], factors: &Factors<T>) -> Degrees<T> {
-    let mut out = Vec::new();
-    for &(k, e) in den {
-        let scaled: Degrees<T> = factors[&k].iter().map(|&(v, d)| (v, d.times(e))).collect();
-        out = merge(&out, &scaled, T::plus);
+impl<T: Degree> Factors<T> {
+    /// Per-variable degree of a product of factors.
+    fn degree(&mut self, den: &[(Id, T)]) -> &Degrees<T> {
+        let of = &self.of;
+        self.products.entry(den.to_vec()).or_insert_with(|| {
+            let mut out = Vec::new();
+            for &(k, e) in den {
+                let Some(factor) = of.get(&k) else { continue };
+                let scaled: Degrees<T> = factor.iter().map(|&(v, d)| (v, d.times(e))).collect();
+                out = merge(&out, &scaled, T::plus);
+            }
+            out
+        })
     }
-    out
 }
 
 /// The least common multiple of two denominators (larger exponents), and what each side's
@@ -430,7 +452,7 @@ fn den_degree<T: Degree>(den: &[(Id, T)], factors: &Factors<T>) -> Degrees<T> {
 fn common<T: Degree>(
     a: &Fraction<T>,
     b: &Fraction<T>,
-    factors: &Factors<T>,
+    factors: &mut Factors<T>,
 ) -> (Vec<(Id, T)>, Degrees<T>, Degrees<T>) {
     let mut lcm: Vec<(Id, T)> = Vec::with_capacity(a.den.len().max(b.den.len()));
     let (mut extra_a, mut extra_b) = (Vec::new(), Vec::new());
@@ -466,15 +488,15 @@ fn common<T: Degree>(
             (None, None) => break,
         }
     }
-    let na = merge(&a.num, &den_degree(&extra_a, factors), T::plus);
-    let nb = merge(&b.num, &den_degree(&extra_b, factors), T::plus);
+    let na = merge(&a.num, factors.degree(&extra_a), T::plus);
+    let nb = merge(&b.num, factors.degree(&extra_b), T::plus);
     (lcm, na, nb)
 }
 
 /// The weighted degree of the cleared numerator of `a − b` (over their least common
 /// denominator), bounded: `Σ weight · degree` over the variables, an angle weighing 2 (its
 /// parametrization has degree 2 in `t`).
-fn difference_degree<T: Degree>(fa: &Fraction<T>, fb: &Fraction<T>, factors: &Factors<T>) -> u128 {
+fn difference_degree<T: Degree>(fa: &Fraction<T>, fb: &Fraction<T>, factors: &mut Factors<T>) -> u128 {
     let (_, na, nb) = common(fa, fb, factors);
     merge(&na, &nb, T::max)
         .iter()
@@ -501,7 +523,7 @@ fn pairs_degree<T: Degree, L>(graph: &Graph, pairs: &[(L, Id, Id)]) -> u128 {
         *readers.entry(r).or_default() += 1;
     }
     let mut deg: FastMap<Id, Fraction<T>> = FastMap::default();
-    let mut factors: Factors<T> = FastMap::default();
+    let mut factors: Factors<T> = Factors::default();
     for id in order {
         let node = graph.node(id);
         let d = match node {
@@ -518,7 +540,7 @@ fn pairs_degree<T: Degree, L>(graph: &Graph, pairs: &[(L, Id, Id)]) -> u128 {
                         den: Vec::new(),
                     }
                 } else {
-                    let (den, na, nb) = common(fa, fb, &factors);
+                    let (den, na, nb) = common(fa, fb, &mut factors);
                     Fraction {
                         num: merge(&na, &nb, T::max),
                         den,
@@ -542,8 +564,8 @@ fn pairs_degree<T: Degree, L>(graph: &Graph, pairs: &[(L, Id, Id)]) -> u128 {
             Node::Neg(a) => deg[&a].clone(),
             Node::Inv(a) => {
                 let fa = &deg[&a];
-                let num = den_degree(&fa.den, &factors);
-                factors.insert(a, fa.num.clone());
+                let num = factors.degree(&fa.den).clone();
+                factors.of.insert(a, fa.num.clone());
                 Fraction {
                     num,
                     den: vec![(a, T::ONE)],
@@ -557,7 +579,7 @@ fn pairs_degree<T: Degree, L>(graph: &Graph, pairs: &[(L, Id, Id)]) -> u128 {
     }
     pairs
         .iter()
-        .map(|(_, a, b)| difference_degree(&deg[a], &deg[b], &factors))
+        .map(|(_, a, b)| difference_degree(&deg[a], &deg[b], &mut factors))
         .max()
         .unwrap_or(0)
 }
@@ -600,13 +622,7 @@ pub fn agree_rational<L: Clone>(
     pairs: &[(L, Id, Id)],
     points: usize,
 ) -> Result<Agreement, L> {
-    let roots: Vec<Id> = pairs.iter().flat_map(|(_, a, b)| [*a, *b]).collect();
-    if let Some((label, _, _)) = pairs.first().filter(|_| {
-        graph
-            .reachable(&roots)
-            .iter()
-            .any(|&id| matches!(graph.node(id), Node::Sqrt(_)))
-    }) {
+    if let Some((label, _, _)) = pairs.first().filter(|_| has_root(graph, pairs)) {
         return Err(label.clone());
     }
     test_in::<Residue127, L>(graph, pairs, points)
@@ -620,16 +636,38 @@ pub fn agree_rational_within<L: Clone>(
     pairs: &[(L, Id, Id)],
     bound: f64,
 ) -> Result<Agreement, L> {
-    let first = agree_rational(graph, pairs, 2)?;
-    if first.bound() <= bound {
-        return Ok(first);
+    let first = || pairs.first().map(|p| p.0.clone());
+    if has_root(graph, pairs) {
+        return first().map_or(Ok(Agreement::empty(Residue127::BITS)), Err);
     }
-    let per_point = first.degree as f64 / P127 as f64;
-    let points = (bound.ln() / per_point.ln()).ceil();
-    match pairs.first() {
-        Some(p) if !(per_point < 0.5 && points <= 32.0) => Err(p.0.clone()),
-        _ => agree_rational(graph, pairs, points as usize),
+    // The degree first (once; in a deep tree it is the larger part of the work), then as
+    // many points as it takes.
+    let degree = pairs_degree::<u128, L>(graph, pairs);
+    let per_point = degree as f64 / P127 as f64;
+    let points = if degree == 0 {
+        2.0
+    } else {
+        (bound.ln() / per_point.ln()).ceil().max(2.0)
+    };
+    if !(per_point < 0.5 && points <= 32.0) {
+        return first().map_or(Ok(Agreement::empty(Residue127::BITS)), Err);
     }
+    evaluate::<Residue127, L>(graph, pairs, points as usize)?;
+    Ok(Agreement {
+        points: points as usize,
+        degree,
+        entries: pairs.len(),
+        bits: Residue127::BITS,
+    })
+}
+
+/// Whether a square root is reachable from the pairs (the rational test does not take one).
+fn has_root<L>(graph: &Graph, pairs: &[(L, Id, Id)]) -> bool {
+    let roots: Vec<Id> = pairs.iter().flat_map(|(_, a, b)| [*a, *b]).collect();
+    graph
+        .reachable(&roots)
+        .iter()
+        .any(|&id| matches!(graph.node(id), Node::Sqrt(_)))
 }
 
 thread_local! {
@@ -649,6 +687,19 @@ fn test_in<F: Field, L: Clone>(
     pairs: &[(L, Id, Id)],
     points: usize,
 ) -> Result<Agreement, L> {
+    evaluate::<F, L>(graph, pairs, points)?;
+    let degree = pairs_degree::<F::Degree, L>(graph, pairs);
+    Ok(Agreement {
+        points,
+        degree,
+        entries: pairs.len(),
+        bits: F::BITS,
+    })
+}
+
+/// Both sides of every pair at `points` random points (drawn again where a denominator
+/// vanishes); the label of the first pair that differs.
+fn evaluate<F: Field, L: Clone>(graph: &Graph, pairs: &[(L, Id, Id)], points: usize) -> Result<(), L> {
     let roots: Vec<Id> = pairs.iter().flat_map(|(_, a, b)| [*a, *b]).collect();
     let program = graph.program(&roots);
     let mut scratch = Vec::new();
@@ -678,13 +729,7 @@ fn test_in<F: Field, L: Clone>(
             return Err(pairs[k].0.clone());
         }
     }
-    let degree = pairs_degree::<F::Degree, L>(graph, pairs);
-    Ok(Agreement {
-        points,
-        degree,
-        entries: pairs.len(),
-        bits: F::BITS,
-    })
+    Ok(())
 }
 
 #[cfg(test)]

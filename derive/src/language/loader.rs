@@ -933,6 +933,10 @@ impl Loader<'_> {
     /// configuration with the default parameters.
     fn joint_loads(&self, model: &Model, raw: &[RawJoint]) -> Result<Vec<JointLoad>, Error> {
         let mut out = Vec::new();
+        // Every frame at one random configuration and at each coordinate stepped from it,
+        // evaluated once for all the joints (`None` where the frames cannot be evaluated).
+        let step = 0.3;
+        let mut sampled: Option<Option<Vec<Vec<crate::pose::Pose>>>> = None;
         for (ji, (joint, rj)) in model.joints.iter().zip(raw).enumerate() {
             let Some(key) = rj
                 .stiffness
@@ -975,18 +979,25 @@ impl Loader<'_> {
             let Some(params) = model.with_derived(&model.default_values()) else {
                 return Err(self.err(at, "a square root of the default parameters is not real"));
             };
-            let pose = |coords: &[f64]| {
-                let at = crate::pose::At {
-                    params: &params,
-                    coords,
-                };
-                crate::pose::frames(model, &at)
-                    .map(|f| relative_pose(model, &f, joint.parent, joint.child))
-            };
-            let mut sampler = crate::sample::Sampler::new(0x9e37_79b9_7f4a_7c15);
-            let c0: Vec<f64> = (0..model.coords.len())
-                .map(|_| sampler.uniform(-0.5, 0.5))
-                .collect();
+            let frames = sampled.get_or_insert_with(|| {
+                let mut sampler = crate::sample::Sampler::new(0x9e37_79b9_7f4a_7c15);
+                let c0: Vec<f64> = (0..model.coords.len())
+                    .map(|_| sampler.uniform(-0.5, 0.5))
+                    .collect();
+                (0..=model.n())
+                    .map(|i| {
+                        let mut c = c0.clone();
+                        if i < model.n() {
+                            c[i] += step;
+                        }
+                        let at = crate::pose::At {
+                            params: &params,
+                            coords: &c,
+                        };
+                        crate::pose::frames(model, &at)
+                    })
+                    .collect()
+            });
             let undefined = || {
                 self.err(
                     at,
@@ -996,13 +1007,13 @@ impl Loader<'_> {
                     ),
                 )
             };
-            let (r0, o0) = pose(&c0).ok_or_else(undefined)?;
-            let step = 0.3;
+            let frames = frames.as_ref().ok_or_else(undefined)?;
+            let pose = |f: &[crate::pose::Pose]| relative_pose(model, f, joint.parent, joint.child);
+            // The last entry is the configuration itself, entry i has coordinate i stepped.
+            let (r0, o0) = pose(&frames[model.n()]);
             let mut movers = Vec::new();
-            for i in 0..model.n() {
-                let mut c = c0.clone();
-                c[i] += step;
-                let (r, o) = pose(&c).ok_or_else(undefined)?;
+            for (i, f) in frames[..model.n()].iter().enumerate() {
+                let (r, o) = pose(f);
                 let (turn, slide) = change(&r0, &o0, &r, &o);
                 if turn > 1e-9 || slide > 1e-9 {
                     movers.push((i, turn, slide));
