@@ -1,8 +1,6 @@
 //! A hash-consed expression DAG: equal subexpressions get one node, so they are computed once
 //! per call however many outputs share them.
 
-use std::collections::HashMap;
-
 /// Index of a node in a [`Dag`].
 pub type Id = usize;
 
@@ -35,7 +33,9 @@ pub enum Node {
 #[derive(Default)]
 pub struct Dag {
     pub nodes: Vec<Node>,
-    index: HashMap<Node, Id, foldhash::fast::FixedState>,
+    /// The ids of the nodes, found by a node's hash (the node itself is `nodes[id]`).
+    index: hashbrown::HashTable<Id>,
+    hasher: foldhash::fast::FixedState,
 }
 
 /// A node with a pending sign, so that sums of negative terms become subtractions.
@@ -47,12 +47,18 @@ pub struct Signed {
 
 impl Dag {
     pub fn intern(&mut self, n: Node) -> Id {
-        if let Some(&id) = self.index.get(&n) {
+        use std::hash::BuildHasher;
+        let hash = self.hasher.hash_one(&n);
+        let nodes = &self.nodes;
+        if let Some(&id) = self.index.find(hash, |&id| nodes[id] == n) {
             return id;
         }
-        self.nodes.push(n.clone());
-        self.index.insert(n, self.nodes.len() - 1);
-        self.nodes.len() - 1
+        let id = self.nodes.len();
+        self.nodes.push(n);
+        let (nodes, hasher) = (&self.nodes, &self.hasher);
+        self.index
+            .insert_unique(hash, id, |&id| hasher.hash_one(&nodes[id]));
+        id
     }
 
     pub fn lit(&mut self, v: f64) -> Id {

@@ -136,7 +136,9 @@ pub enum D {
 #[derive(Clone, Default)]
 pub struct Graph {
     nodes: Vec<Node>,
-    index: FastMap<Node, Id>,
+    /// The ids of the nodes, found by a node's hash (the node itself is `nodes[id]`).
+    index: hashbrown::HashTable<Id>,
+    hasher: foldhash::fast::FixedState,
     /// Whether a node depends on parameters (and numbers) only.
     constant: Vec<bool>,
     /// Which variables a node may depend on, as a [`dependency_bit`] mask: a derivative or a
@@ -195,7 +197,10 @@ impl Graph {
     }
 
     fn intern(&mut self, n: Node) -> Id {
-        if let Some(&id) = self.index.get(&n) {
+        use std::hash::BuildHasher;
+        let hash = self.hasher.hash_one(n);
+        let nodes = &self.nodes;
+        if let Some(&id) = self.index.find(hash, |&id| nodes[id as usize] == n) {
             return id;
         }
         let constant = match n {
@@ -228,7 +233,9 @@ impl Graph {
         self.constant.push(constant);
         self.deps.push(deps);
         self.divides.push(divides);
-        self.index.insert(n, id);
+        let (nodes, hasher) = (&self.nodes, &self.hasher);
+        self.index
+            .insert_unique(hash, id, |&id| hasher.hash_one(nodes[id as usize]));
         id
     }
 
