@@ -337,10 +337,11 @@ impl Unit<'_> {
         let konst = |i: usize| format!("k[{i}]");
         let sp = Spelling::body(&lit, &konst);
         let (sin, cos) = self.prec.trig();
-        let assign = |t: &str, e: &str| format!("    const {ty} {t} = {e};");
+        let open = format!("    const {ty} ");
         let element = |a: &str, i: usize| format!("{a}[{i}]");
         let st = text::Statements {
-            assign: &assign,
+            open: &open,
+            close: ";",
             element: &element,
             sin,
             cos,

@@ -145,10 +145,10 @@ impl Printer<'_> {
     fn body_with(&self, f: &Function, guard: Option<&text::Guard>) -> (String, Vec<String>) {
         let konst = |i: usize| format!("k{i}");
         let sp = Spelling::body(&lit, &konst);
-        let assign = |t: &str, e: &str| format!("{t} = {e};");
         let element = |a: &str, i: usize| format!("{a}({})", i + 1);
         let st = text::Statements {
-            assign: &assign,
+            open: "",
+            close: ";",
             element: &element,
             sin: "sin",
             cos: "cos",

@@ -75,32 +75,64 @@ impl<'a> Spelling<'a> {
 
 /// The name of a node: a leaf's spelling, or `t<id>` for an operation.
 pub fn name(dag: &Dag, id: Id, sp: &Spelling<'_>) -> String {
-    match dag.nodes[id] {
-        Node::Lit(bits) => (sp.lit)(f64::from_bits(bits)),
-        Node::Const(i) => (sp.konst)(i),
-        Node::Sin(i) => format!("s{i}"),
-        Node::Cos(i) => format!("c{i}"),
-        Node::Rate(i) => format!("u{i}"),
-        Node::Accel(i) => format!("a{i}"),
-        Node::Input(i) => format!("tau{i}"),
-        Node::Multiplier(i) => format!("lambda{i}"),
-        Node::Coord(i) => format!("q{i}"),
-        _ => format!("t{id}"),
-    }
+    let mut s = String::new();
+    push_name(&mut s, dag, id, sp);
+    s
 }
 
-/// The right-hand side of an operation node (`None` for leaves).
-pub fn rhs(dag: &Dag, id: Id, sp: &Spelling<'_>) -> Option<String> {
-    let n = |i: Id| name(dag, i, sp);
-    Some(match dag.nodes[id] {
-        Node::Add(a, b) => format!("{} + {}", n(a), n(b)),
-        Node::Sub(a, b) => format!("{} - {}", n(a), n(b)),
-        Node::Mul(a, b) => format!("{} * {}", n(a), n(b)),
-        Node::Neg(a) => format!("-{}", n(a)),
-        Node::Inv(a) => format!("{} / {}", (sp.lit)(1.0), n(a)),
-        Node::Sqrt(a) => format!("sqrt({})", n(a)),
-        _ => return None,
-    })
+/// [`name`], written onto `s` (a large model's body has a million of them).
+fn push_name(s: &mut String, dag: &Dag, id: Id, sp: &Spelling<'_>) {
+    use std::fmt::Write;
+    let _ = match dag.nodes[id] {
+        Node::Lit(bits) => {
+            s.push_str(&(sp.lit)(f64::from_bits(bits)));
+            Ok(())
+        }
+        Node::Const(i) => {
+            s.push_str(&(sp.konst)(i));
+            Ok(())
+        }
+        Node::Sin(i) => write!(s, "s{i}"),
+        Node::Cos(i) => write!(s, "c{i}"),
+        Node::Rate(i) => write!(s, "u{i}"),
+        Node::Accel(i) => write!(s, "a{i}"),
+        Node::Input(i) => write!(s, "tau{i}"),
+        Node::Multiplier(i) => write!(s, "lambda{i}"),
+        Node::Coord(i) => write!(s, "q{i}"),
+        _ => write!(s, "t{id}"),
+    };
+}
+
+/// The right-hand side of an operation node, written onto `s` (`false`, nothing written, for
+/// leaves).
+fn push_rhs(s: &mut String, dag: &Dag, id: Id, sp: &Spelling<'_>) -> bool {
+    let (a, op, b) = match dag.nodes[id] {
+        Node::Add(a, b) => (a, " + ", Some(b)),
+        Node::Sub(a, b) => (a, " - ", Some(b)),
+        Node::Mul(a, b) => (a, " * ", Some(b)),
+        Node::Neg(a) => {
+            s.push('-');
+            (a, "", None)
+        }
+        Node::Inv(a) => {
+            s.push_str(&(sp.lit)(1.0));
+            s.push_str(" / ");
+            (a, "", None)
+        }
+        Node::Sqrt(a) => {
+            s.push_str("sqrt(");
+            push_name(s, dag, a, sp);
+            s.push(')');
+            return true;
+        }
+        _ => return false,
+    };
+    push_name(s, dag, a, sp);
+    if let Some(b) = b {
+        s.push_str(op);
+        push_name(s, dag, b, sp);
+    }
+    true
 }
 
 /// A parameter polynomial as `c * a * b + ... - ...`.
@@ -159,8 +191,9 @@ pub type Guard = dyn Fn(&Node, &str, &str) -> (String, String);
 
 /// How a language writes a function body's statements.
 pub struct Statements<'a> {
-    /// `target = expression` as one statement line.
-    pub assign: &'a dyn Fn(&str, &str) -> String,
+    /// A statement line is `open target = expression close`.
+    pub open: &'a str,
+    pub close: &'a str,
     /// Element `i` (0-based) of argument array `array`.
     pub element: &'a dyn Fn(&str, usize) -> String,
     /// The sine and cosine functions.
@@ -175,9 +208,14 @@ pub struct Statements<'a> {
 /// A planned function's body: the loads of the angles (with their sin and cos), speeds,
 /// inputs and accelerations it uses, one statement per operation; and one expression per output.
 pub fn body(f: &Function, sp: &Spelling<'_>, st: &Statements<'_>) -> (String, Vec<String>) {
+    use std::fmt::Write;
     let mut s = String::new();
     let line = |s: &mut String, target: &str, e: &str| {
-        s.push_str(&(st.assign)(target, e));
+        s.push_str(st.open);
+        s.push_str(target);
+        s.push_str(" = ");
+        s.push_str(e);
+        s.push_str(st.close);
         s.push('\n');
     };
     for &i in f.coords.difference(&f.angles) {
@@ -205,23 +243,28 @@ pub fn body(f: &Function, sp: &Spelling<'_>, st: &Statements<'_>) -> (String, Ve
         line(&mut s, &format!("lambda{i}"), &(st.element)("lambda", i));
     }
     for &id in &f.live {
-        if let Some(r) = rhs(&f.dag, id, sp) {
-            let target = format!("t{id}");
-            let node = &f.dag.nodes[id];
-            let checked = match (node, st.guard) {
-                (Node::Inv(a) | Node::Sqrt(a), Some(g)) => {
-                    Some(g(node, &target, &name(&f.dag, *a, sp)))
-                }
-                _ => None,
-            };
-            match checked {
-                Some((before, after)) => {
-                    s.push_str(&before);
-                    line(&mut s, &target, &r);
-                    s.push_str(&after);
-                }
-                None => line(&mut s, &target, &r),
+        let node = &f.dag.nodes[id];
+        let checked = match (node, st.guard) {
+            (Node::Inv(a) | Node::Sqrt(a), Some(g)) => {
+                Some(g(node, &format!("t{id}"), &name(&f.dag, *a, sp)))
             }
+            _ => None,
+        };
+        if let Some((before, _)) = &checked {
+            s.push_str(before);
+        }
+        // The statement straight onto the body: no string per operand or line.
+        let mark = s.len();
+        s.push_str(st.open);
+        let _ = write!(s, "t{id} = ");
+        if !push_rhs(&mut s, &f.dag, id, sp) {
+            s.truncate(mark);
+            continue;
+        }
+        s.push_str(st.close);
+        s.push('\n');
+        if let Some((_, after)) = &checked {
+            s.push_str(after);
         }
     }
     let outs = f
