@@ -345,6 +345,8 @@ fn is_angle(k: Key) -> bool {
 /// geometrically, in `u128`.
 pub(crate) trait Degree: Copy + Ord + Default + std::hash::Hash + std::fmt::Debug {
     const ONE: Self;
+    /// Unbounded.
+    const SATURATED: Self;
     fn plus(self, o: Self) -> Self;
     fn times(self, o: Self) -> Self;
     /// `self − o` for `o < self`; saturated stays saturated.
@@ -358,6 +360,7 @@ macro_rules! saturating_degree {
     ($t:ty) => {
         impl Degree for $t {
             const ONE: $t = 1;
+            const SATURATED: $t = <$t>::MAX;
             fn plus(self, o: $t) -> $t {
                 self.saturating_add(o)
             }
@@ -437,8 +440,12 @@ impl<T: Degree> Factors<T> {
         self.products.entry(den.to_vec()).or_insert_with(|| {
             let mut out = Vec::new();
             for &(k, e) in den {
-                let Some(factor) = of.get(&k) else { continue };
-                let scaled: Degrees<T> = factor.iter().map(|&(v, d)| (v, d.times(e))).collect();
+                let scaled: Degrees<T> = match of.get(&k) {
+                    Some(factor) => factor.iter().map(|&(v, d)| (v, d.times(e))).collect(),
+                    // A factor is recorded at its reciprocal, before any denominator holds
+                    // it; were one missing, there would be no bound.
+                    None => vec![(0, T::SATURATED)],
+                };
                 out = merge(&out, &scaled, T::plus);
             }
             out
