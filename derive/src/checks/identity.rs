@@ -503,7 +503,11 @@ fn common<T: Degree>(
 /// The weighted degree of the cleared numerator of `a − b` (over their least common
 /// denominator), bounded: `Σ weight · degree` over the variables, an angle weighing 2 (its
 /// parametrization has degree 2 in `t`).
-fn difference_degree<T: Degree>(fa: &Fraction<T>, fb: &Fraction<T>, factors: &mut Factors<T>) -> u128 {
+fn difference_degree<T: Degree>(
+    fa: &Fraction<T>,
+    fb: &Fraction<T>,
+    factors: &mut Factors<T>,
+) -> u128 {
     let (_, na, nb) = common(fa, fb, factors);
     merge(&na, &nb, T::max)
         .iter()
@@ -706,7 +710,11 @@ fn test_in<F: Field, L: Clone>(
 
 /// Both sides of every pair at `points` random points (drawn again where a denominator
 /// vanishes); the label of the first pair that differs.
-fn evaluate<F: Field, L: Clone>(graph: &Graph, pairs: &[(L, Id, Id)], points: usize) -> Result<(), L> {
+fn evaluate<F: Field, L: Clone>(
+    graph: &Graph,
+    pairs: &[(L, Id, Id)],
+    points: usize,
+) -> Result<(), L> {
     let roots: Vec<Id> = pairs.iter().flat_map(|(_, a, b)| [*a, *b]).collect();
     let program = graph.program(&roots);
     let mut scratch = Vec::new();
