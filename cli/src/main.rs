@@ -15,7 +15,8 @@ use unicycle_codegen::Language;
 use unicycle_derive::{derive_as, output, Error, Form, Model};
 
 /// A large model's derivation allocates and frees millions of small nodes, strings and tables;
-/// mimalloc does that in about half the time of glibc's allocator (a 64-link chain's derive).
+/// with mimalloc it runs 10–20 % faster than with glibc's allocator (TIAGo with its hand, a
+/// 32-link chain), for some 80 MB more peak memory.
 #[global_allocator]
 static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 

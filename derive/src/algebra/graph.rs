@@ -882,17 +882,20 @@ impl Graph {
         // A node's text is moved into its one reader rather than copied (a long sum is then
         // written in linear time, not quadratic); an output's is kept for its line.
         let mut text: FastMap<Id, Text> = FastMap::default();
-        let take = |text: &mut FastMap<Id, Text>, id: Id, keep: bool| -> Spelled {
+        let fetch = |text: &mut FastMap<Id, Text>, id: Id, keep: bool| -> Text {
             let t = if keep {
                 text.get(&id).cloned()
             } else {
                 text.remove(&id)
             };
-            match t.unwrap_or(Text::Ready((String::new(), 2))) {
-                Text::Ready(e) => e,
-                Text::Neg(e) => (format!("-{}", wrap(e, 1, sp).0), 1),
-            }
+            t.unwrap_or(Text::Ready((String::new(), 2)))
         };
+        let spelled = |t: Text| match t {
+            Text::Ready(e) => e,
+            Text::Neg(e) => (format!("-{}", wrap(e, 1, sp).0), 1),
+        };
+        let take =
+            |text: &mut FastMap<Id, Text>, id: Id, keep: bool| spelled(fetch(text, id, keep));
         let mut out = String::new();
         let mut temps = 0usize;
         for &id in &live {
@@ -902,21 +905,15 @@ impl Graph {
                 Node::Var(v) => ((sp.var)(v), 2),
                 Node::Add(a, b) => {
                     let (mut s, _) = take(&mut text, a, !once(a));
-                    let negated = match text.get(&b) {
-                        Some(Text::Neg(nb)) if kept.contains(&b) => Some(nb.clone()),
-                        Some(Text::Neg(_)) => match text.remove(&b) {
-                            Some(Text::Neg(nb)) => Some(nb),
-                            _ => None,
-                        },
-                        _ => None,
-                    };
-                    if let Some(nb) = negated {
-                        s.push_str(" - ");
-                        s.push_str(&wrap(nb, 1, sp).0);
-                    } else {
-                        let (t, _) = take(&mut text, b, !once(b));
-                        s.push_str(" + ");
-                        s.push_str(&t);
+                    match fetch(&mut text, b, !once(b)) {
+                        Text::Neg(nb) => {
+                            s.push_str(" - ");
+                            s.push_str(&wrap(nb, 1, sp).0);
+                        }
+                        t => {
+                            s.push_str(" + ");
+                            s.push_str(&spelled(t).0);
+                        }
                     }
                     (s, 0)
                 }

@@ -157,16 +157,6 @@ pub struct Agreement {
 }
 
 impl Agreement {
-    /// Nothing compared (no pairs).
-    fn empty(bits: u32) -> Agreement {
-        Agreement {
-            points: 0,
-            degree: 0,
-            bits,
-            entries: 0,
-        }
-    }
-
     /// The chance that unequal equations passed.
     pub fn bound(&self) -> f64 {
         (self.degree as f64 / 2f64.powi(self.bits as i32)).powi(self.points as i32)
@@ -647,9 +637,10 @@ pub fn agree_rational_within<L: Clone>(
     pairs: &[(L, Id, Id)],
     bound: f64,
 ) -> Result<Agreement, L> {
-    let first = || pairs.first().map(|p| p.0.clone());
-    if has_root(graph, pairs) {
-        return first().map_or(Ok(Agreement::empty(Residue127::BITS)), Err);
+    // Without pairs neither refusal below can happen (no root, degree 0).
+    let refuse = || pairs.first().map(|p| Err(p.0.clone()));
+    if let Some(err) = refuse().filter(|_| has_root(graph, pairs)) {
+        return err;
     }
     // The degree first (once; in a deep tree it is the larger part of the work), then as
     // many points as it takes.
@@ -660,8 +651,8 @@ pub fn agree_rational_within<L: Clone>(
     } else {
         (bound.ln() / per_point.ln()).ceil().max(2.0)
     };
-    if !(per_point < 0.5 && points <= 32.0) {
-        return first().map_or(Ok(Agreement::empty(Residue127::BITS)), Err);
+    if let Some(err) = refuse().filter(|_| !(per_point < 0.5 && points <= 32.0)) {
+        return err;
     }
     evaluate::<Residue127, L>(graph, pairs, points as usize)?;
     Ok(Agreement {
