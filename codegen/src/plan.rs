@@ -65,7 +65,8 @@ impl Args {
 pub struct Function {
     pub args: Args,
     pub dag: Dag,
-    /// The nodes to evaluate, children first.
+    /// The nodes to evaluate, children first, in the order that keeps few values live
+    /// ([`Dag::schedule`]).
     pub live: Vec<Id>,
     /// One root per output (`None`: the output is zero).
     pub roots: Vec<Option<Id>>,
@@ -101,7 +102,8 @@ impl Function {
         let args = Args::of(row);
         let mut dag = Dag::default();
         let roots = crate::from_graph::build(&mut dag, consts, memo, g, ids)?;
-        let live: Vec<Id> = dag.reachable(&roots.iter().flatten().copied().collect::<Vec<_>>());
+        let outputs: Vec<Id> = roots.iter().flatten().copied().collect();
+        let live: Vec<Id> = dag.schedule(&dag.reachable(&outputs), &outputs);
         let ops = Ops::of(&dag, &live);
         let mut f = Function {
             args,

@@ -205,8 +205,9 @@ pub struct Statements<'a> {
     pub guard: Option<&'a Guard>,
 }
 
-/// A planned function's body: the loads of the angles (with their sin and cos), speeds,
-/// inputs and accelerations it uses, one statement per operation; and one expression per output.
+/// A planned function's body in its schedule's order: each argument read (a coordinate with its
+/// sin and cos, a speed, an input, an acceleration) where it is first needed, one statement
+/// per operation; and one expression per output.
 pub fn body(f: &Function, sp: &Spelling<'_>, st: &Statements<'_>) -> (String, Vec<String>) {
     use std::fmt::Write;
     let mut s = String::new();
@@ -218,32 +219,32 @@ pub fn body(f: &Function, sp: &Spelling<'_>, st: &Statements<'_>) -> (String, Ve
         s.push_str(st.close);
         s.push('\n');
     };
-    for &i in f.coords.difference(&f.angles) {
-        line(&mut s, &format!("q{i}"), &(st.element)("q", i));
-    }
-    for &i in &f.angles {
-        line(&mut s, &format!("q{i}"), &(st.element)("q", i));
-        if f.used_trig.contains(&Node::Sin(i)) {
-            line(&mut s, &format!("s{i}"), &format!("{}(q{i})", st.sin));
-        }
-        if f.used_trig.contains(&Node::Cos(i)) {
-            line(&mut s, &format!("c{i}"), &format!("{}(q{i})", st.cos));
-        }
-    }
-    for &i in &f.rates {
-        line(&mut s, &format!("u{i}"), &(st.element)("u", i));
-    }
-    for &i in &f.inputs {
-        line(&mut s, &format!("tau{i}"), &(st.element)("tau", i));
-    }
-    for &i in &f.accels {
-        line(&mut s, &format!("a{i}"), &(st.element)("udot", i));
-    }
-    for &i in &f.multipliers {
-        line(&mut s, &format!("lambda{i}"), &(st.element)("lambda", i));
-    }
+    // The arguments are read where the schedule first needs them (a coordinate once, before
+    // its first sin, cos or value).
+    let mut read_q = std::collections::BTreeSet::new();
     for &id in &f.live {
         let node = &f.dag.nodes[id];
+        let load = match *node {
+            Node::Sin(i) | Node::Cos(i) | Node::Coord(i) => {
+                if read_q.insert(i) {
+                    line(&mut s, &format!("q{i}"), &(st.element)("q", i));
+                }
+                match node {
+                    Node::Sin(_) => Some((format!("s{i}"), format!("{}(q{i})", st.sin))),
+                    Node::Cos(_) => Some((format!("c{i}"), format!("{}(q{i})", st.cos))),
+                    _ => None,
+                }
+            }
+            Node::Rate(i) => Some((format!("u{i}"), (st.element)("u", i))),
+            Node::Input(i) => Some((format!("tau{i}"), (st.element)("tau", i))),
+            Node::Accel(i) => Some((format!("a{i}"), (st.element)("udot", i))),
+            Node::Multiplier(i) => Some((format!("lambda{i}"), (st.element)("lambda", i))),
+            _ => None,
+        };
+        if let Some((target, e)) = load {
+            line(&mut s, &target, &e);
+            continue;
+        }
         let checked = match (node, st.guard) {
             (Node::Inv(a) | Node::Sqrt(a), Some(g)) => {
                 Some(g(node, &format!("t{id}"), &name(&f.dag, *a, sp)))

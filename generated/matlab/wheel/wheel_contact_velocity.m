@@ -9,8 +9,8 @@ s2 = sin(q2);
 c2 = cos(q2);
 u0 = u(1);
 t2 = c2 * u0;
-t4 = t2 * k10;
 t6 = u0 * s2;
 t7 = k10 * t6;
+t4 = t2 * k10;
 v = [t4; t7];
 end

@@ -6,11 +6,11 @@ function v = whipple_contact_velocity(p, q, u)
 k3 = p.rR;
 q0 = q(1);
 s0 = sin(q0);
-c0 = cos(q0);
-u4 = u(5);
-t3 = c0 * k3;
-t4 = u4 * t3;
 t6 = k3 * s0;
+c0 = cos(q0);
+t3 = c0 * k3;
+u4 = u(5);
+t4 = u4 * t3;
 t7 = u4 * t6;
 v = [t4; t7];
 end

@@ -486,29 +486,29 @@ impl Model {
         let k = &self.k;
         let [_, q1, _, q3, _] = *q;
         let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
+        let t33 = s3 * c1;
+        let t34 = k.k5 * t33;
+        let t36 = -t34;
         let t5 = c3 * k.k1;
         let t6 = k.k0 + t5;
         let t7 = s1 * t6;
+        let t31 = t5 + k.k8;
+        let t32 = s1 * t31;
         let t9 = c3 * k.k2;
         let t11 = t9 + k.k3;
         let t12 = c3 * t11;
-        let t14 = t12 + k.k4;
         let t17 = k.k1 + t9;
         let t18 = c1 * t17;
         let t19 = s3 * t18;
-        let t21 = c3 * k.k5;
-        let t22 = c3 * k.k3;
-        let t24 = t22 + k.k6;
+        let t35 = -t19;
+        let t14 = t12 + k.k4;
         let t26 = t12 + k.k7;
         let t27 = c1 * t26;
         let t28 = c1 * t27;
+        let t21 = c3 * k.k5;
+        let t22 = c3 * k.k3;
+        let t24 = t22 + k.k6;
         let t29 = t24 - t28;
-        let t31 = t5 + k.k8;
-        let t32 = s1 * t31;
-        let t33 = s3 * c1;
-        let t34 = k.k5 * t33;
-        let t35 = -t19;
-        let t36 = -t34;
         [
             [k.k0, 0f64, t7, t5, 0f64],
             [0f64, t14, t35, 0f64, t21],
@@ -524,14 +524,64 @@ impl Model {
         let [_, q1, _, q3, _] = *q;
         let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
         let [u0, u1, u2, u3, u4] = *u;
+        let t35 = s3 * s1;
+        let t109 = s3 * c1;
+        let t10 = k.k3 * c3;
+        let t11 = k.k9 + t10;
+        let t29 = c3 * k.k10;
+        let t30 = k.k3 + t29;
+        let t92 = t29 + k.k14;
+        let t93 = c3 * t92;
+        let t95 = t93 + k.k15;
+        let t52 = c3 * k.k2;
+        let t53 = k.k3 + t52;
+        let t68 = k.k1 + t52;
+        let t85 = c3 * c3;
+        let t86 = k.k10 * t85;
+        let t88 = k.k13 - t86;
+        let t122 = c3 * c1;
+        let t42 = u0 * k.k0;
+        let t48 = k.k1 * u0;
+        let t84 = u0 * k.k12;
+        let t104 = s1 * u0;
+        let t105 = k.k1 * t104;
+        let t12 = u1 * t11;
+        let t14 = t12 * c1;
+        let t69 = u1 * t68;
+        let t31 = u1 * t30;
+        let t108 = u1 * k.k11;
+        let t54 = u2 * t53;
+        let t55 = s1 * t54;
+        let t96 = u2 * t95;
+        let t97 = s1 * t96;
+        let t110 = u2 * t109;
+        let t123 = u2 * t122;
+        let t111 = k.k1 * t110;
+        let t112 = t108 + t111;
+        let t113 = k.k2 * t110;
+        let t16 = k.k1 * u2;
+        let t106 = t16 + t105;
+        let t107 = s3 * t106;
+        let t43 = u2 * s1;
+        let t45 = t43 * k.k7;
+        let t46 = t42 + t45;
+        let t127 = k.k5 * t43;
+        let t78 = u2 * t30;
+        let t79 = c1 * t78;
+        let t80 = s3 * t79;
+        let t49 = u3 * t30;
+        let t50 = t48 + t49;
+        let t56 = t50 + t55;
+        let t57 = c3 * t56;
+        let t89 = u3 * t88;
+        let t90 = t84 + t89;
+        let t98 = t90 + t97;
+        let t99 = u1 * t98;
+        let t124 = u3 * t123;
+        let t125 = k.k5 * t124;
         let t2 = u3 * s3;
         let t3 = u3 * t2;
         let t5 = t3 * k.k1;
-        let t10 = k.k3 * c3;
-        let t11 = k.k9 + t10;
-        let t12 = u1 * t11;
-        let t14 = t12 * c1;
-        let t16 = k.k1 * u2;
         let t18 = u3 * s1;
         let t19 = k.k3 * t18;
         let t20 = t16 + t19;
@@ -539,101 +589,51 @@ impl Model {
         let t22 = t14 - t21;
         let t23 = u2 * t22;
         let t24 = t23 - t5;
-        let t27 = u4 * k.k5;
-        let t29 = c3 * k.k10;
-        let t30 = k.k3 + t29;
-        let t31 = u1 * t30;
-        let t32 = t27 + t31;
-        let t33 = u3 * t32;
-        let t34 = s3 * t33;
-        let t35 = s3 * s1;
-        let t36 = u4 * t35;
-        let t37 = k.k5 * t36;
         let t39 = u3 * k.k11;
-        let t42 = u0 * k.k0;
-        let t43 = u2 * s1;
-        let t45 = t43 * k.k7;
-        let t46 = t42 + t45;
         let t47 = t39 - t46;
-        let t48 = k.k1 * u0;
-        let t49 = u3 * t30;
-        let t50 = t48 + t49;
-        let t52 = c3 * k.k2;
-        let t53 = k.k3 + t52;
-        let t54 = u2 * t53;
-        let t55 = s1 * t54;
-        let t56 = t50 + t55;
-        let t57 = c3 * t56;
         let t58 = t47 - t57;
         let t59 = c1 * t58;
-        let t60 = t59 - t37;
-        let t61 = u2 * t60;
-        let t62 = t61 - t34;
         let t63 = u3 * k.k3;
         let t64 = t48 - t63;
         let t65 = u2 * t64;
         let t66 = u3 * u3;
         let t67 = k.k1 * t66;
-        let t68 = k.k1 + t52;
-        let t69 = u1 * t68;
+        let t126 = u3 * k.k5;
+        let t128 = t127 - t126;
+        let t129 = u1 * t128;
+        let t130 = s3 * t129;
+        let t131 = t130 - t125;
+        let t36 = u4 * t35;
+        let t37 = k.k5 * t36;
+        let t60 = t59 - t37;
+        let t61 = u2 * t60;
+        let t27 = u4 * k.k5;
         let t70 = t27 + t69;
         let t71 = u1 * t70;
         let t72 = t71 - t67;
         let t73 = s1 * t72;
         let t74 = t65 + t73;
         let t75 = s3 * t74;
+        let t103 = s3 * t71;
+        let t114 = t27 - t113;
+        let t115 = t31 + t114;
+        let t32 = t27 + t31;
+        let t33 = u3 * t32;
+        let t34 = s3 * t33;
+        let t62 = t61 - t34;
+        let t116 = c3 * t115;
+        let t117 = t116 - t112;
         let t76 = c3 * u4;
         let t77 = k.k5 * t76;
-        let t78 = u2 * t30;
-        let t79 = c1 * t78;
-        let t80 = s3 * t79;
         let t81 = t80 - t77;
         let t82 = u3 * t81;
-        let t84 = u0 * k.k12;
-        let t85 = c3 * c3;
-        let t86 = k.k10 * t85;
-        let t88 = k.k13 - t86;
-        let t89 = u3 * t88;
-        let t90 = t84 + t89;
-        let t92 = t29 + k.k14;
-        let t93 = c3 * t92;
-        let t95 = t93 + k.k15;
-        let t96 = u2 * t95;
-        let t97 = s1 * t96;
-        let t98 = t90 + t97;
-        let t99 = u1 * t98;
         let t100 = t82 + t99;
         let t101 = c1 * t100;
         let t102 = t75 + t101;
-        let t103 = s3 * t71;
-        let t104 = s1 * u0;
-        let t105 = k.k1 * t104;
-        let t106 = t16 + t105;
-        let t107 = s3 * t106;
-        let t108 = u1 * k.k11;
-        let t109 = s3 * c1;
-        let t110 = u2 * t109;
-        let t111 = k.k1 * t110;
-        let t112 = t108 + t111;
-        let t113 = k.k2 * t110;
-        let t114 = t27 - t113;
-        let t115 = t31 + t114;
-        let t116 = c3 * t115;
-        let t117 = t116 - t112;
         let t118 = c1 * t117;
         let t119 = t107 + t118;
         let t120 = u2 * t119;
         let t121 = t103 + t120;
-        let t122 = c3 * c1;
-        let t123 = u2 * t122;
-        let t124 = u3 * t123;
-        let t125 = k.k5 * t124;
-        let t126 = u3 * k.k5;
-        let t127 = k.k5 * t43;
-        let t128 = t127 - t126;
-        let t129 = u1 * t128;
-        let t130 = s3 * t129;
-        let t131 = t130 - t125;
         [t24, t62, t102, t121, t131]
     }
     /// Gravity terms `G(q)`.
@@ -642,13 +642,13 @@ impl Model {
         let k = &self.k;
         let [_, q1, _, q3, _] = *q;
         let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
+        let t10 = s3 * c1;
+        let t11 = k.k16 * t10;
+        let t13 = -t11;
         let t3 = k.k16 * c3;
         let t5 = t3 + k.k17;
         let t7 = t5 * s1;
-        let t10 = s3 * c1;
-        let t11 = k.k16 * t10;
         let t12 = -t7;
-        let t13 = -t11;
         [0f64, t12, 0f64, t13, 0f64]
     }
     /// Generalized forces `Q(q, tau)` of the inputs.
@@ -672,140 +672,140 @@ impl Model {
         let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
         let [u0, u1, u2, u3, u4] = *u;
         let [tau0, tau1] = *tau;
+        let t138 = c1 * k.k16;
+        let t33 = s3 * c1;
+        let t34 = k.k5 * t33;
+        let t163 = -t34;
+        let t87 = s1 * s3;
         let t5 = c3 * k.k1;
         let t6 = k.k0 + t5;
         let t7 = s1 * t6;
+        let t31 = t5 + k.k8;
+        let t32 = s1 * t31;
         let t9 = c3 * k.k2;
         let t11 = t9 + k.k3;
-        let t12 = c3 * t11;
-        let t14 = t12 + k.k4;
         let t17 = k.k1 + t9;
         let t18 = c1 * t17;
         let t19 = s3 * t18;
-        let t21 = c3 * k.k5;
-        let t22 = c3 * k.k3;
-        let t24 = t22 + k.k6;
+        let t162 = -t19;
+        let t142 = c1 * t18;
+        let t143 = t142 - k.k1;
+        let t12 = c3 * t11;
+        let t14 = t12 + k.k4;
         let t26 = t12 + k.k7;
         let t27 = c1 * t26;
         let t28 = c1 * t27;
+        let t21 = c3 * k.k5;
+        let t22 = c3 * k.k3;
+        let t24 = t22 + k.k6;
         let t29 = t24 - t28;
-        let t31 = t5 + k.k8;
-        let t32 = s1 * t31;
-        let t33 = s3 * c1;
-        let t34 = k.k5 * t33;
+        let t42 = t22 + k.k9;
+        let t56 = c3 * k.k10;
+        let t57 = k.k3 + t56;
+        let t121 = t56 + k.k14;
+        let t122 = c3 * t121;
+        let t124 = t122 + k.k15;
+        let t65 = c3 * k.k16;
+        let t67 = t65 + k.k17;
+        let t68 = s1 * t67;
+        let t114 = c3 * c3;
+        let t115 = k.k10 * t114;
+        let t117 = t115 - k.k13;
+        let t151 = c3 * c1;
+        let t75 = k.k0 * u0;
+        let t79 = k.k1 * u0;
+        let t113 = u0 * k.k12;
+        let t140 = s1 * u0;
+        let t141 = k.k1 * t140;
+        let t44 = t42 * u1;
+        let t45 = c1 * t44;
+        let t96 = t17 * u1;
+        let t58 = u1 * t57;
+        let t132 = u1 * k.k11;
+        let t81 = t11 * u2;
+        let t82 = s1 * t81;
+        let t125 = u2 * t124;
+        let t126 = s1 * t125;
+        let t144 = u2 * t143;
+        let t145 = t144 - t141;
+        let t146 = u2 * t145;
+        let t152 = u2 * t151;
+        let t49 = k.k1 * u2;
+        let t72 = s1 * u2;
+        let t73 = k.k7 * t72;
+        let t76 = t73 + t75;
+        let t156 = k.k5 * t72;
+        let t105 = u2 * t57;
+        let t106 = c1 * t105;
+        let t107 = s3 * t106;
+        let t78 = u3 * t57;
+        let t80 = t78 + t79;
+        let t83 = t80 + t82;
+        let t84 = c3 * t83;
+        let t118 = u3 * t117;
+        let t119 = t118 - t113;
+        let t127 = t119 - t126;
+        let t128 = u1 * t127;
+        let t153 = u3 * t152;
+        let t154 = k.k5 * t153;
         let t37 = s3 * u3;
         let t38 = u3 * t37;
         let t39 = k.k1 * t38;
-        let t40 = tau1 + t39;
-        let t42 = t22 + k.k9;
-        let t44 = t42 * u1;
-        let t45 = c1 * t44;
         let t46 = s1 * u3;
         let t47 = k.k3 * t46;
-        let t49 = k.k1 * u2;
         let t50 = t47 + t49;
         let t51 = s3 * t50;
         let t52 = t51 - t45;
         let t53 = u2 * t52;
-        let t54 = t40 + t53;
-        let t56 = c3 * k.k10;
-        let t57 = k.k3 + t56;
-        let t58 = u1 * t57;
-        let t60 = k.k5 * u4;
-        let t61 = t58 + t60;
-        let t62 = u3 * t61;
-        let t63 = s3 * t62;
-        let t65 = c3 * k.k16;
-        let t67 = t65 + k.k17;
-        let t68 = s1 * t67;
-        let t69 = t63 + t68;
         let t71 = u3 * k.k11;
-        let t72 = s1 * u2;
-        let t73 = k.k7 * t72;
-        let t75 = k.k0 * u0;
-        let t76 = t73 + t75;
         let t77 = t76 - t71;
-        let t78 = u3 * t57;
-        let t79 = k.k1 * u0;
-        let t80 = t78 + t79;
-        let t81 = t11 * u2;
-        let t82 = s1 * t81;
-        let t83 = t80 + t82;
-        let t84 = c3 * t83;
         let t85 = t77 + t84;
         let t86 = c1 * t85;
-        let t87 = s1 * s3;
-        let t88 = u4 * t87;
-        let t89 = k.k5 * t88;
-        let t90 = t86 + t89;
-        let t91 = u2 * t90;
-        let t92 = t69 + t91;
         let t93 = k.k3 * u3;
         let t94 = t93 - t79;
         let t95 = u2 * t94;
-        let t96 = t17 * u1;
-        let t97 = t60 + t96;
-        let t98 = u1 * t97;
         let t99 = u3 * u3;
         let t100 = k.k1 * t99;
-        let t101 = t100 - t98;
-        let t102 = s1 * t101;
-        let t103 = t95 + t102;
-        let t104 = s3 * t103;
-        let t105 = u2 * t57;
-        let t106 = c1 * t105;
-        let t107 = s3 * t106;
-        let t108 = c3 * u4;
-        let t109 = k.k5 * t108;
-        let t110 = t109 - t107;
-        let t111 = u3 * t110;
-        let t113 = u0 * k.k12;
-        let t114 = c3 * c3;
-        let t115 = k.k10 * t114;
-        let t117 = t115 - k.k13;
-        let t118 = u3 * t117;
-        let t119 = t118 - t113;
-        let t121 = t56 + k.k14;
-        let t122 = c3 * t121;
-        let t124 = t122 + k.k15;
-        let t125 = u2 * t124;
-        let t126 = s1 * t125;
-        let t127 = t119 - t126;
-        let t128 = u1 * t127;
-        let t129 = t111 + t128;
-        let t130 = c1 * t129;
-        let t131 = t104 + t130;
-        let t132 = u1 * k.k11;
-        let t133 = c3 * t61;
-        let t134 = t132 - t133;
-        let t135 = u2 * t134;
-        let t136 = c1 * t135;
-        let t137 = t136 - tau1;
-        let t138 = c1 * k.k16;
-        let t139 = t138 - t98;
-        let t140 = s1 * u0;
-        let t141 = k.k1 * t140;
-        let t142 = c1 * t18;
-        let t143 = t142 - k.k1;
-        let t144 = u2 * t143;
-        let t145 = t144 - t141;
-        let t146 = u2 * t145;
-        let t147 = t139 + t146;
-        let t148 = s3 * t147;
-        let t149 = t137 + t148;
-        let t151 = c3 * c1;
-        let t152 = u2 * t151;
-        let t153 = u3 * t152;
-        let t154 = k.k5 * t153;
-        let t155 = tau0 + t154;
-        let t156 = k.k5 * t72;
         let t157 = k.k5 * u3;
         let t158 = t157 - t156;
         let t159 = u1 * t158;
         let t160 = s3 * t159;
+        let t88 = u4 * t87;
+        let t89 = k.k5 * t88;
+        let t90 = t86 + t89;
+        let t91 = u2 * t90;
+        let t60 = k.k5 * u4;
+        let t61 = t58 + t60;
+        let t97 = t60 + t96;
+        let t98 = u1 * t97;
+        let t101 = t100 - t98;
+        let t102 = s1 * t101;
+        let t103 = t95 + t102;
+        let t139 = t138 - t98;
+        let t147 = t139 + t146;
+        let t148 = s3 * t147;
+        let t104 = s3 * t103;
+        let t108 = c3 * u4;
+        let t109 = k.k5 * t108;
+        let t110 = t109 - t107;
+        let t111 = u3 * t110;
+        let t129 = t111 + t128;
+        let t130 = c1 * t129;
+        let t131 = t104 + t130;
+        let t62 = u3 * t61;
+        let t63 = s3 * t62;
+        let t69 = t63 + t68;
+        let t92 = t69 + t91;
+        let t133 = c3 * t61;
+        let t134 = t132 - t133;
+        let t135 = u2 * t134;
+        let t136 = c1 * t135;
+        let t155 = tau0 + t154;
         let t161 = t155 + t160;
-        let t162 = -t19;
-        let t163 = -t34;
+        let t40 = tau1 + t39;
+        let t54 = t40 + t53;
+        let t137 = t136 - tau1;
+        let t149 = t137 + t148;
         (
             [
                 [k.k0, 0f64, t7, t5, 0f64],
@@ -891,188 +891,188 @@ impl Model {
         let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
         let [u0, u1, u2, u3, u4] = *u;
         let [a0, a1, a2, a3, a4] = *udot;
-        let t2 = a0 * k.k0;
-        let t5 = a3 * c3;
-        let t7 = t5 * k.k1;
+        let t43 = s1 * k.k17;
+        let t78 = s1 * k.k16;
+        let t189 = c1 * k.k16;
+        let t16 = c3 * k.k1;
+        let t17 = k.k0 + t16;
+        let t25 = c3 * k.k3;
+        let t26 = k.k9 + t25;
+        let t103 = t25 + k.k6;
+        let t82 = c3 * k.k2;
+        let t83 = k.k3 + t82;
+        let t120 = k.k1 + t82;
+        let t191 = c1 * t120;
+        let t192 = c1 * t191;
+        let t193 = k.k1 - t192;
+        let t89 = c3 * k.k10;
+        let t90 = k.k3 + t89;
+        let t156 = t89 + k.k14;
+        let t48 = k.k0 * u0;
+        let t88 = k.k1 * u0;
+        let t135 = u0 * k.k12;
+        let t195 = s1 * u0;
+        let t196 = k.k1 * t195;
+        let t27 = u1 * t26;
+        let t29 = t27 * c1;
+        let t121 = u1 * t120;
+        let t64 = u1 * k.k3;
+        let t73 = s3 * u1;
+        let t173 = u1 * c1;
+        let t182 = u1 * t90;
+        let t157 = u2 * t156;
+        let t158 = s1 * t157;
+        let t174 = u2 * t173;
+        let t175 = k.k11 * t174;
+        let t194 = u2 * t193;
+        let t197 = t194 + t196;
+        let t198 = u2 * t197;
+        let t31 = k.k1 * u2;
+        let t49 = s1 * u2;
+        let t51 = t49 * k.k7;
+        let t52 = t48 + t51;
+        let t133 = t49 * k.k15;
+        let t136 = t133 + t135;
+        let t209 = t49 * k.k5;
+        let t93 = u2 * t83;
+        let t94 = s1 * t93;
+        let t140 = c1 * u2;
+        let t162 = s3 * u2;
+        let t74 = u3 * t73;
+        let t76 = t74 * k.k10;
+        let t79 = t76 + t78;
+        let t91 = u3 * t90;
+        let t92 = t88 + t91;
+        let t95 = t92 + t94;
+        let t96 = u2 * t95;
+        let t141 = u3 * t140;
+        let t163 = u3 * t162;
+        let t164 = k.k10 * t163;
+        let t142 = k.k3 * t141;
+        let t203 = k.k5 * t141;
         let t10 = u3 * s3;
         let t11 = u3 * t10;
         let t12 = k.k1 * t11;
-        let t13 = t7 - t12;
-        let t14 = t2 + t13;
-        let t16 = c3 * k.k1;
-        let t17 = k.k0 + t16;
-        let t18 = a2 * t17;
-        let t20 = t18 * s1;
-        let t21 = t14 + t20;
-        let t25 = c3 * k.k3;
-        let t26 = k.k9 + t25;
-        let t27 = u1 * t26;
-        let t29 = t27 * c1;
-        let t31 = k.k1 * u2;
         let t32 = u3 * s1;
         let t33 = k.k3 * t32;
         let t34 = t31 + t33;
         let t35 = s3 * t34;
         let t36 = t29 - t35;
         let t37 = u2 * t36;
-        let t38 = t21 + t37;
-        let t41 = a1 * k.k4;
-        let t43 = s1 * k.k17;
-        let t44 = t41 - t43;
         let t46 = u3 * k.k11;
-        let t48 = k.k0 * u0;
-        let t49 = s1 * u2;
-        let t51 = t49 * k.k7;
-        let t52 = t48 + t51;
         let t53 = t46 - t52;
         let t54 = u2 * t53;
         let t55 = c1 * t54;
-        let t56 = t44 + t55;
-        let t57 = a2 * c1;
-        let t58 = k.k1 * t57;
-        let t60 = t49 * u4;
-        let t62 = t60 * k.k5;
-        let t63 = t58 + t62;
-        let t64 = u1 * k.k3;
-        let t65 = u4 * k.k5;
-        let t66 = t64 + t65;
-        let t67 = u3 * t66;
-        let t68 = t63 + t67;
-        let t69 = s3 * t68;
-        let t70 = t56 - t69;
-        let t72 = k.k5 * a4;
-        let t73 = s3 * u1;
-        let t74 = u3 * t73;
-        let t76 = t74 * k.k10;
-        let t78 = s1 * k.k16;
-        let t79 = t76 + t78;
-        let t80 = t72 - t79;
-        let t82 = c3 * k.k2;
-        let t83 = k.k3 + t82;
-        let t84 = a1 * t83;
-        let t85 = t80 + t84;
-        let t86 = s3 * a2;
-        let t87 = k.k2 * t86;
-        let t88 = k.k1 * u0;
-        let t89 = c3 * k.k10;
-        let t90 = k.k3 + t89;
-        let t91 = u3 * t90;
-        let t92 = t88 + t91;
-        let t93 = u2 * t83;
-        let t94 = s1 * t93;
-        let t95 = t92 + t94;
-        let t96 = u2 * t95;
-        let t97 = t87 + t96;
-        let t98 = c1 * t97;
-        let t99 = t85 - t98;
-        let t100 = c3 * t99;
-        let t101 = t70 + t100;
-        let t103 = t25 + k.k6;
-        let t104 = a2 * t103;
         let t105 = u3 * k.k3;
         let t106 = t88 - t105;
         let t107 = u2 * t106;
         let t108 = s3 * t107;
-        let t109 = t104 + t108;
-        let t111 = a3 * k.k8;
-        let t112 = t2 + t111;
-        let t113 = a3 * k.k1;
-        let t114 = a0 * k.k1;
-        let t115 = t113 + t114;
-        let t116 = c3 * t115;
-        let t117 = t112 + t116;
         let t118 = u3 * u3;
         let t119 = k.k1 * t118;
-        let t120 = k.k1 + t82;
-        let t121 = u1 * t120;
-        let t122 = t65 + t121;
-        let t123 = u1 * t122;
-        let t124 = t123 - t119;
-        let t125 = s3 * t124;
-        let t126 = t117 + t125;
-        let t127 = s1 * t126;
-        let t128 = t109 + t127;
-        let t129 = k.k7 * t57;
         let t131 = u3 * k.k13;
-        let t133 = t49 * k.k15;
-        let t135 = u0 * k.k12;
-        let t136 = t133 + t135;
         let t137 = t131 + t136;
         let t138 = u1 * t137;
-        let t139 = t138 - t129;
-        let t140 = c1 * u2;
-        let t141 = u3 * t140;
-        let t142 = k.k3 * t141;
-        let t143 = k.k1 * a1;
-        let t144 = t72 + t143;
-        let t145 = t142 - t144;
-        let t146 = s3 * t145;
-        let t147 = t139 + t146;
+        let t153 = c3 * u3;
+        let t154 = k.k10 * t153;
+        let t159 = t158 - t154;
+        let t160 = u1 * t159;
+        let t208 = u3 * k.k5;
+        let t210 = t209 - t208;
+        let t211 = u1 * t210;
+        let t60 = t49 * u4;
+        let t62 = t60 * k.k5;
+        let t65 = u4 * k.k5;
+        let t66 = t64 + t65;
+        let t67 = u3 * t66;
         let t148 = u3 * u4;
         let t149 = k.k5 * t148;
+        let t122 = t65 + t121;
+        let t123 = u1 * t122;
+        let t183 = t65 + t182;
+        let t184 = u2 * t183;
+        let t185 = c1 * t184;
+        let t124 = t123 - t119;
+        let t190 = t123 - t189;
+        let t199 = t190 + t198;
+        let t200 = s3 * t199;
+        let t125 = s3 * t124;
+        let t2 = a0 * k.k0;
+        let t114 = a0 * k.k1;
+        let t41 = a1 * k.k4;
+        let t44 = t41 - t43;
+        let t56 = t44 + t55;
+        let t84 = a1 * t83;
+        let t143 = k.k1 * a1;
         let t150 = s3 * a1;
         let t151 = k.k2 * t150;
         let t152 = t149 + t151;
-        let t153 = c3 * u3;
-        let t154 = k.k10 * t153;
-        let t156 = t89 + k.k14;
-        let t157 = u2 * t156;
-        let t158 = s1 * t157;
-        let t159 = t158 - t154;
-        let t160 = u1 * t159;
         let t161 = t160 - t152;
-        let t162 = s3 * u2;
-        let t163 = u3 * t162;
-        let t164 = k.k10 * t163;
+        let t202 = a1 * k.k5;
+        let t204 = t202 - t203;
+        let t205 = c3 * t204;
+        let t18 = a2 * t17;
+        let t20 = t18 * s1;
+        let t104 = a2 * t103;
+        let t109 = t104 + t108;
         let t165 = a2 * t83;
         let t166 = t164 - t165;
         let t167 = c1 * t166;
         let t168 = t161 + t167;
         let t169 = c3 * t168;
-        let t170 = t147 + t169;
-        let t171 = c1 * t170;
-        let t172 = t128 + t171;
-        let t173 = u1 * c1;
-        let t174 = u2 * t173;
-        let t175 = k.k11 * t174;
+        let t57 = a2 * c1;
+        let t58 = k.k1 * t57;
+        let t63 = t58 + t62;
+        let t68 = t63 + t67;
+        let t69 = s3 * t68;
+        let t70 = t56 - t69;
+        let t129 = k.k7 * t57;
+        let t139 = t138 - t129;
+        let t207 = t57 * k.k5;
+        let t212 = t211 - t207;
+        let t213 = s3 * t212;
+        let t86 = s3 * a2;
+        let t87 = k.k2 * t86;
+        let t97 = t87 + t96;
+        let t98 = c1 * t97;
         let t176 = a2 * s1;
         let t177 = k.k8 * t176;
         let t178 = t177 - t175;
-        let t179 = t111 + t178;
         let t180 = k.k1 * t176;
         let t181 = t114 + t180;
-        let t182 = u1 * t90;
-        let t183 = t65 + t182;
-        let t184 = u2 * t183;
-        let t185 = c1 * t184;
         let t186 = t181 + t185;
         let t187 = c3 * t186;
+        let t5 = a3 * c3;
+        let t7 = t5 * k.k1;
+        let t13 = t7 - t12;
+        let t14 = t2 + t13;
+        let t21 = t14 + t20;
+        let t38 = t21 + t37;
+        let t111 = a3 * k.k8;
+        let t112 = t2 + t111;
+        let t179 = t111 + t178;
         let t188 = t179 + t187;
-        let t189 = c1 * k.k16;
-        let t190 = t123 - t189;
-        let t191 = c1 * t120;
-        let t192 = c1 * t191;
-        let t193 = k.k1 - t192;
-        let t194 = u2 * t193;
-        let t195 = s1 * u0;
-        let t196 = k.k1 * t195;
-        let t197 = t194 + t196;
-        let t198 = u2 * t197;
-        let t199 = t190 + t198;
-        let t200 = s3 * t199;
         let t201 = t188 + t200;
-        let t202 = a1 * k.k5;
-        let t203 = k.k5 * t141;
-        let t204 = t202 - t203;
-        let t205 = c3 * t204;
+        let t113 = a3 * k.k1;
+        let t115 = t113 + t114;
+        let t116 = c3 * t115;
+        let t117 = t112 + t116;
+        let t126 = t117 + t125;
+        let t127 = s1 * t126;
+        let t128 = t109 + t127;
+        let t72 = k.k5 * a4;
+        let t80 = t72 - t79;
+        let t85 = t80 + t84;
+        let t99 = t85 - t98;
+        let t100 = c3 * t99;
+        let t101 = t70 + t100;
+        let t144 = t72 + t143;
+        let t145 = t142 - t144;
+        let t146 = s3 * t145;
+        let t147 = t139 + t146;
+        let t170 = t147 + t169;
+        let t171 = c1 * t170;
+        let t172 = t128 + t171;
         let t206 = t72 + t205;
-        let t207 = t57 * k.k5;
-        let t208 = u3 * k.k5;
-        let t209 = t49 * k.k5;
-        let t210 = t209 - t208;
-        let t211 = u1 * t210;
-        let t212 = t211 - t207;
-        let t213 = s3 * t212;
         let t214 = t206 + t213;
         [t38, t101, t172, t201, t214]
     }
@@ -1083,52 +1083,52 @@ impl Model {
         let [_, q1, _, q3, _] = *q;
         let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
         let [u0, u1, u2, u3, u4] = *u;
-        let t1 = u4 * u4;
-        let t3 = t1 * k.k18;
-        let t6 = u3 * u3;
-        let t7 = k.k19 * t6;
-        let t9 = u1 * u1;
-        let t11 = t9 * k.k20;
-        let t13 = u0 * u0;
-        let t15 = t13 * k.k21;
         let t18 = k.k17 * c1;
-        let t19 = t15 + t18;
-        let t20 = t11 + t19;
-        let t21 = t7 + t20;
-        let t22 = t3 + t21;
-        let t23 = u3 * u0;
-        let t25 = t23 * k.k1;
         let t27 = c1 * k.k16;
-        let t28 = t25 + t27;
         let t31 = k.k22 * c3;
         let t32 = k.k1 + t31;
+        let t59 = c3 * t32;
+        let t61 = t59 + k.k24;
+        let t42 = k.k1 * c3;
+        let t43 = k.k23 + t42;
+        let t65 = c3 * k.k2;
+        let t66 = k.k1 + t65;
+        let t13 = u0 * u0;
+        let t15 = t13 * k.k21;
+        let t19 = t15 + t18;
+        let t49 = u0 * k.k0;
+        let t52 = u0 * k.k1;
         let t33 = u1 * t32;
+        let t67 = u1 * t66;
+        let t9 = u1 * u1;
+        let t11 = t9 * k.k20;
+        let t20 = t11 + t19;
+        let t45 = t43 * u2;
+        let t62 = u2 * t61;
+        let t63 = c1 * t62;
+        let t23 = u3 * u0;
+        let t25 = t23 * k.k1;
+        let t28 = t25 + t27;
+        let t6 = u3 * u3;
+        let t7 = k.k19 * t6;
+        let t21 = t7 + t20;
+        let t47 = u3 * k.k8;
+        let t50 = t47 + t49;
+        let t51 = u3 * k.k1;
+        let t53 = t51 + t52;
+        let t54 = c3 * t53;
+        let t55 = t50 + t54;
+        let t57 = t55 * s1;
+        let t58 = t45 + t57;
+        let t1 = u4 * u4;
+        let t3 = t1 * k.k18;
+        let t22 = t3 + t21;
         let t35 = u4 * k.k5;
         let t36 = t33 + t35;
         let t37 = u1 * t36;
         let t38 = t28 + t37;
         let t39 = c3 * t38;
         let t40 = t22 + t39;
-        let t42 = k.k1 * c3;
-        let t43 = k.k23 + t42;
-        let t45 = t43 * u2;
-        let t47 = u3 * k.k8;
-        let t49 = u0 * k.k0;
-        let t50 = t47 + t49;
-        let t51 = u3 * k.k1;
-        let t52 = u0 * k.k1;
-        let t53 = t51 + t52;
-        let t54 = c3 * t53;
-        let t55 = t50 + t54;
-        let t57 = t55 * s1;
-        let t58 = t45 + t57;
-        let t59 = c3 * t32;
-        let t61 = t59 + k.k24;
-        let t62 = u2 * t61;
-        let t63 = c1 * t62;
-        let t65 = c3 * k.k2;
-        let t66 = k.k1 + t65;
-        let t67 = u1 * t66;
         let t68 = t35 + t67;
         let t70 = t68 * s3;
         let t71 = t63 + t70;
@@ -1146,9 +1146,9 @@ impl Model {
         let (s2, c2) = crate::trig::sin_cos(q2);
         let [u0, _, _, _, _] = *u;
         let t2 = c2 * u0;
-        let t4 = t2 * k.k25;
         let t6 = u0 * s2;
         let t7 = k.k25 * t6;
+        let t4 = t2 * k.k25;
         [t4, t7]
     }
     /// Exact Jacobians of `r = Q − C − G`: `(∂r_i/∂q_k, ∂r_i/∂u_k, ∂r_i/∂τ_k)`.
@@ -1166,179 +1166,263 @@ impl Model {
         let [u0, u1, u2, u3, u4] = *u;
         let _ = tau;
         let (
+            t101,
+            t209,
             t4,
-            t5,
-            t7,
+            t183,
+            t264,
             t11,
             t12,
+            t34,
+            t36,
+            t37,
+            t60,
+            t61,
+            t268,
+            t269,
+            t316,
+            t66,
+            t171,
+            t67,
+            t68,
+            t125,
+            t126,
+            t70,
+            t71,
+            t72,
+            t136,
+            t82,
+            t83,
+            t161,
+            t162,
+            t163,
+            t106,
+            t130,
+            t131,
+            t133,
+            t118,
+            t119,
+            t121,
+            t282,
+            t226,
+            t250,
+            t251,
+            t308,
+            t54,
+            t58,
+            t117,
+            t180,
+            t211,
+            t212,
+            t137,
             t13,
             t15,
-            t16,
-            t18,
+            t244,
             t19,
+            t225,
+            t84,
+            t145,
+            t146,
+            t147,
+            t172,
+            t185,
+            t189,
+            t197,
+            t198,
+            t200,
+            t214,
+            t215,
+            t330,
+            t277,
+            t278,
+            t294,
+            t295,
+            t299,
+            t301,
+            t302,
+            t311,
+            t312,
+            t73,
+            t107,
+            t108,
+            t109,
+            t127,
+            t134,
+            t135,
+            t150,
+            t151,
+            t181,
+            t182,
+            t216,
+            t217,
+            t218,
+            t219,
+            t239,
+            t240,
+            t335,
+            t252,
+            t253,
+            t258,
+            t259,
+            t270,
+            t271,
+            t317,
+            t318,
+            t286,
             t20,
             t21,
+            t25,
+            t213,
+            t220,
+            t221,
+            t39,
+            t40,
+            t42,
+            t199,
+            t88,
+            t233,
+            t246,
+            t255,
+            t256,
+            t96,
+            t97,
+            t168,
+            t169,
+            t184,
+            t186,
+            t300,
+            t187,
+            t241,
+            t320,
+            t321,
+            t279,
+            t280,
+            t281,
+            t336,
+            t314,
+            t315,
+            t337,
+            t328,
+            t329,
+            t331,
+            t338,
+            t5,
+            t62,
+            t94,
+            t95,
+            t98,
+            t99,
+            t100,
+            t102,
+            t103,
+            t122,
+            t123,
+            t124,
+            t128,
+            t148,
+            t149,
+            t159,
+            t160,
+            t164,
+            t165,
+            t166,
+            t167,
+            t227,
+            t228,
+            t229,
+            t230,
+            t334,
+            t231,
+            t232,
+            t283,
+            t284,
+            t285,
+            t309,
+            t310,
+            t313,
+            t63,
+            t260,
+            t261,
+            t64,
+            t74,
+            t75,
+            t254,
+            t292,
+            t293,
+            t296,
+            t297,
+            t7,
+            t16,
+            t18,
+            t105,
             t22,
             t23,
-            t25,
             t26,
+            t242,
+            t243,
+            t245,
             t27,
             t28,
             t29,
             t30,
             t31,
             t32,
-            t34,
-            t36,
-            t37,
-            t39,
-            t40,
-            t42,
+            t51,
+            t55,
+            t257,
+            t262,
+            t263,
+            t56,
+            t79,
+            t80,
+            t234,
+            t235,
+            t275,
+            t276,
+            t236,
+            t237,
+            t238,
+            t332,
+            t247,
+            t248,
+            t290,
+            t291,
+            t298,
+            t249,
+            t89,
+            t90,
+            t265,
+            t266,
+            t267,
             t44,
             t46,
             t47,
             t48,
             t49,
-            t51,
-            t54,
-            t55,
-            t56,
             t57,
-            t58,
-            t60,
-            t61,
-            t62,
-            t63,
-            t64,
-            t66,
-            t67,
-            t68,
-            t70,
-            t71,
-            t72,
-            t73,
-            t74,
-            t75,
             t76,
             t77,
             t78,
-            t79,
-            t80,
-            t82,
-            t83,
-            t84,
             t85,
             t86,
             t87,
-            t88,
-            t89,
-            t90,
             t91,
             t92,
             t93,
-            t94,
-            t95,
-            t96,
-            t97,
-            t98,
-            t99,
-            t100,
-            t101,
-            t102,
-            t103,
             t104,
-            t105,
-            t106,
-            t107,
-            t108,
-            t109,
-            t110,
-            t111,
-            t112,
-            t113,
-            t114,
-            t115,
-            t117,
-            t118,
-            t119,
-            t121,
-            t122,
-            t123,
-            t124,
-            t125,
-            t126,
-            t127,
-            t128,
-            t130,
-            t131,
-            t133,
-            t134,
-            t135,
-            t136,
-            t137,
             t138,
             t139,
             t140,
             t141,
             t142,
             t143,
-            t144,
-            t145,
-            t146,
-            t147,
-            t148,
-            t149,
-            t150,
-            t151,
-            t152,
-            t153,
-            t154,
-            t155,
-            t156,
-            t157,
-            t158,
-            t159,
-            t160,
-            t161,
-            t162,
-            t163,
-            t164,
-            t165,
-            t166,
-            t167,
-            t168,
-            t169,
             t170,
-            t171,
-            t172,
             t173,
             t174,
             t175,
             t176,
             t177,
             t178,
-            t179,
-            t180,
-            t181,
-            t182,
-            t183,
-            t184,
-            t185,
-            t186,
-            t187,
-            t188,
-            t189,
-            t190,
-            t191,
-            t192,
-            t193,
-            t194,
-            t195,
-            t196,
-            t197,
-            t198,
-            t199,
-            t200,
             t201,
             t202,
             t203,
@@ -1347,310 +1431,310 @@ impl Model {
             t206,
             t207,
             t208,
-            t209,
             t210,
-            t211,
-            t212,
-            t213,
-            t214,
-            t215,
-            t216,
-            t217,
-            t218,
-            t219,
-            t220,
-            t221,
             t222,
             t223,
             t224,
-            t225,
-            t226,
-            t227,
-            t228,
-            t229,
-            t230,
-            t231,
-            t232,
-            t233,
-            t234,
-            t235,
-            t236,
-            t237,
-            t238,
-            t239,
-            t240,
-            t241,
-            t242,
-            t243,
-            t244,
-            t245,
-            t246,
-            t247,
-            t248,
-            t249,
-            t250,
-            t251,
-            t252,
-            t253,
-            t254,
-            t255,
-            t256,
-            t257,
-            t258,
-            t259,
-            t260,
-            t261,
-            t262,
-            t263,
-            t264,
-            t265,
-            t266,
-            t267,
-            t268,
-            t269,
-            t270,
-            t271,
-            t272,
-            t273,
-            t274,
-            t275,
-            t276,
-            t277,
-            t278,
-            t279,
-            t280,
-            t281,
-            t282,
-            t283,
-            t284,
-            t285,
-            t286,
-            t287,
-            t288,
-            t289,
-            t290,
-            t291,
-            t292,
-            t293,
-            t294,
-            t295,
-            t296,
-            t297,
-            t298,
-            t299,
-            t300,
-            t301,
-            t302,
+            t188,
             t303,
             t304,
             t305,
             t306,
             t307,
-            t308,
-            t309,
-            t310,
-            t311,
-            t312,
-            t313,
-            t314,
-            t315,
-            t316,
-            t317,
-            t318,
-            t319,
-            t320,
-            t321,
+            t190,
+            t191,
+            t192,
+            t193,
+            t194,
+            t195,
+            t196,
             t322,
             t323,
+            t272,
+            t273,
+            t274,
+            t287,
+            t319,
+            t288,
+            t289,
             t324,
             t325,
             t326,
             t327,
-            t328,
-            t329,
-            t330,
-            t331,
-            t332,
-            t334,
-            t335,
-            t336,
-            t337,
-            t338,
+            t110,
+            t111,
+            t112,
+            t113,
+            t114,
+            t115,
+            t144,
+            t152,
+            t153,
+            t154,
+            t155,
+            t156,
+            t157,
+            t158,
+            t179,
             t339,
         );
+        t101 = s1 * k.k16;
+        t209 = c1 * k.k16;
         t4 = s3 * c1;
-        t5 = u3 * t4;
-        t7 = t5 * k.k3;
+        t183 = s3 * k.k16;
+        t264 = s3 * s1;
         t11 = k.k3 * c3;
         t12 = k.k9 + t11;
+        t34 = c3 * k.k16;
+        t36 = t34 + k.k17;
+        t37 = c1 * t36;
+        t60 = c3 * k.k10;
+        t61 = k.k3 + t60;
+        t268 = c3 * t61;
+        t269 = t268 - k.k11;
+        t316 = k.k11 - t268;
+        t66 = t60 + k.k14;
+        t171 = k.k1 + t60;
+        t67 = c1 * t66;
+        t68 = c1 * t67;
+        t125 = c3 * t66;
+        t126 = k.k15 + t125;
+        t70 = c3 * k.k2;
+        t71 = k.k3 + t70;
+        t72 = t68 - t71;
+        t136 = k.k1 + t70;
+        t82 = c3 * k.k26;
+        t83 = k.k3 + t82;
+        t161 = c1 * t83;
+        t162 = c1 * t161;
+        t163 = k.k3 - t162;
+        t106 = k.k14 + t82;
+        t130 = t82 + k.k27;
+        t131 = c3 * t130;
+        t133 = t131 + k.k28;
+        t118 = c3 * c3;
+        t119 = k.k10 * t118;
+        t121 = k.k13 - t119;
+        t282 = t119 - k.k13;
+        t226 = c3 * s1;
+        t250 = c3 * k.k1;
+        t251 = k.k0 + t250;
+        t308 = c1 * c3;
+        t54 = u0 * k.k0;
+        t58 = k.k1 * u0;
+        t117 = u0 * k.k12;
+        t180 = t4 * u0;
+        t211 = s1 * u0;
+        t212 = k.k1 * t211;
+        t137 = u1 * t136;
         t13 = u1 * t12;
         t15 = t13 * s1;
-        t16 = t7 + t15;
-        t18 = t16 * u2;
+        t244 = c1 * t13;
         t19 = t4 * u1;
+        t225 = t19 * k.k5;
+        t84 = u1 * t83;
+        t145 = u1 * s1;
+        t146 = u1 * t145;
+        t147 = k.k2 * t146;
+        t172 = u1 * t171;
+        t185 = u1 * k.k11;
+        t189 = u1 * t61;
+        t197 = u1 * u1;
+        t198 = k.k2 * t197;
+        t200 = k.k3 * u1;
+        t214 = s3 * u1;
+        t215 = k.k26 * t214;
+        t330 = k.k5 * t214;
+        t277 = c1 * u1;
+        t278 = k.k12 * t277;
+        t294 = u1 * t126;
+        t295 = s1 * t294;
+        t299 = u1 * k.k13;
+        t301 = u1 * c3;
+        t302 = k.k10 * t301;
+        t311 = u1 * t264;
+        t312 = k.k5 * t311;
+        t73 = u2 * t72;
+        t107 = u2 * t106;
+        t108 = c1 * t107;
+        t109 = s3 * t108;
+        t127 = u2 * t126;
+        t134 = u2 * t133;
+        t135 = c1 * t134;
+        t150 = u2 * t145;
+        t151 = k.k14 * t150;
+        t181 = u2 * t180;
+        t182 = k.k1 * t181;
+        t216 = u2 * t171;
+        t217 = c1 * t216;
+        t218 = t215 + t217;
+        t219 = c1 * t218;
+        t239 = t12 * u2;
+        t240 = c1 * t239;
+        t335 = -t240;
+        t252 = u2 * t251;
+        t253 = c1 * t252;
+        t258 = u2 * t66;
+        t259 = s1 * t258;
+        t270 = u2 * t269;
+        t271 = c1 * t270;
+        t317 = u2 * t316;
+        t318 = c1 * t317;
+        t286 = c1 * t127;
         t20 = u2 * t19;
         t21 = k.k3 * t20;
+        t25 = u2 * k.k1;
+        t213 = t25 + t212;
+        t220 = t219 - t213;
+        t221 = u2 * t220;
+        t39 = u2 * k.k7;
+        t40 = c1 * u2;
+        t42 = t40 * k.k15;
+        t199 = t40 * k.k2;
+        t88 = s1 * u2;
+        t233 = k.k5 * t88;
+        t246 = k.k3 * t88;
+        t255 = k.k15 * t88;
+        t256 = t54 + t255;
+        t96 = u2 * t61;
+        t97 = s1 * t96;
+        t168 = t4 * u2;
+        t169 = k.k26 * t168;
+        t184 = k.k3 * t168;
+        t186 = t184 + t185;
+        t300 = t184 + t299;
+        t187 = k.k10 * t168;
+        t241 = k.k3 * u2;
+        t320 = t212 + t241;
+        t321 = s3 * t320;
+        t279 = s3 * u2;
+        t280 = k.k1 * t279;
+        t281 = t278 + t280;
+        t336 = -t281;
+        t314 = u2 * t264;
+        t315 = k.k1 * t314;
+        t337 = -t315;
+        t328 = u2 * t308;
+        t329 = k.k5 * t328;
+        t331 = t329 + t330;
+        t338 = -t331;
+        t5 = u3 * t4;
+        t62 = u3 * t61;
+        t94 = u3 * t83;
+        t95 = t58 + t94;
+        t98 = t95 + t97;
+        t99 = u2 * t98;
+        t100 = c1 * t99;
+        t102 = t100 + t101;
+        t103 = s3 * t102;
+        t122 = u3 * t121;
+        t123 = t117 + t122;
+        t124 = s1 * t123;
+        t128 = t124 + t127;
+        t148 = u3 * t40;
+        t149 = k.k10 * t148;
+        t159 = u3 * t19;
+        t160 = k.k26 * t159;
+        t164 = u3 * t163;
+        t165 = t164 - t58;
+        t166 = u2 * t165;
+        t167 = t166 - t160;
+        t227 = u3 * t226;
+        t228 = k.k5 * t227;
+        t229 = t225 + t228;
+        t230 = u2 * t229;
+        t334 = -t230;
+        t231 = u3 * t168;
+        t232 = k.k5 * t231;
+        t283 = u3 * t282;
+        t284 = t283 - t117;
+        t285 = c1 * t284;
+        t309 = u3 * t308;
+        t310 = k.k5 * t309;
+        t313 = t310 - t312;
+        t63 = t58 + t62;
+        t260 = t63 + t259;
+        t261 = c3 * t260;
+        t64 = s1 * t63;
+        t74 = t73 - t64;
+        t75 = c3 * t74;
+        t254 = s3 * t62;
+        t292 = c1 * t62;
+        t293 = s3 * t292;
+        t296 = t293 + t295;
+        t297 = c1 * t296;
+        t7 = t5 * k.k3;
+        t16 = t7 + t15;
+        t18 = t16 * u2;
+        t105 = t5 * k.k1;
         t22 = u3 * s1;
         t23 = k.k3 * t22;
-        t25 = u2 * k.k1;
         t26 = t23 + t25;
+        t242 = t23 + t241;
+        t243 = s3 * t242;
+        t245 = t243 - t244;
         t27 = u2 * t26;
         t28 = u3 * u3;
         t29 = k.k1 * t28;
         t30 = t27 + t29;
         t31 = c3 * t30;
         t32 = t21 + t31;
-        t34 = c3 * k.k16;
-        t36 = t34 + k.k17;
-        t37 = c1 * t36;
-        t39 = u2 * k.k7;
-        t40 = c1 * u2;
-        t42 = t40 * k.k15;
+        t51 = u3 * k.k11;
+        t55 = t51 - t54;
+        t257 = t256 - t51;
+        t262 = t257 + t261;
+        t263 = c1 * t262;
+        t56 = s1 * t55;
+        t79 = u3 * u1;
+        t80 = k.k10 * t79;
+        t234 = u3 * k.k5;
+        t235 = t234 - t233;
+        t275 = t233 + t234;
+        t276 = s3 * t275;
+        t236 = u1 * t235;
+        t237 = c3 * t236;
+        t238 = t237 - t232;
+        t332 = s3 * t235;
+        t247 = u3 * k.k3;
+        t248 = t246 + t247;
+        t290 = t247 - t58;
+        t291 = s3 * t290;
+        t298 = t291 - t297;
+        t249 = s3 * t248;
+        t89 = u4 * t88;
+        t90 = k.k5 * t89;
+        t265 = u4 * t264;
+        t266 = k.k5 * t265;
+        t267 = t263 + t266;
         t44 = s3 * u4;
         t46 = t44 * k.k5;
         t47 = t42 + t46;
         t48 = c1 * t47;
         t49 = t48 - t39;
-        t51 = u3 * k.k11;
-        t54 = u0 * k.k0;
-        t55 = t51 - t54;
-        t56 = s1 * t55;
         t57 = t49 + t56;
-        t58 = k.k1 * u0;
-        t60 = c3 * k.k10;
-        t61 = k.k3 + t60;
-        t62 = u3 * t61;
-        t63 = t58 + t62;
-        t64 = s1 * t63;
-        t66 = t60 + k.k14;
-        t67 = c1 * t66;
-        t68 = c1 * t67;
-        t70 = c3 * k.k2;
-        t71 = k.k3 + t70;
-        t72 = t68 - t71;
-        t73 = u2 * t72;
-        t74 = t73 - t64;
-        t75 = c3 * t74;
         t76 = t57 + t75;
         t77 = u2 * t76;
         t78 = t37 + t77;
-        t79 = u3 * u1;
-        t80 = k.k10 * t79;
-        t82 = c3 * k.k26;
-        t83 = k.k3 + t82;
-        t84 = u1 * t83;
         t85 = u4 * k.k5;
         t86 = t84 + t85;
         t87 = u3 * t86;
-        t88 = s1 * u2;
-        t89 = u4 * t88;
-        t90 = k.k5 * t89;
         t91 = t87 + t90;
         t92 = c3 * t91;
         t93 = t92 - t80;
-        t94 = u3 * t83;
-        t95 = t58 + t94;
-        t96 = u2 * t61;
-        t97 = s1 * t96;
-        t98 = t95 + t97;
-        t99 = u2 * t98;
-        t100 = c1 * t99;
-        t101 = s1 * k.k16;
-        t102 = t100 + t101;
-        t103 = s3 * t102;
         t104 = t93 - t103;
-        t105 = t5 * k.k1;
-        t106 = k.k14 + t82;
-        t107 = u2 * t106;
-        t108 = c1 * t107;
-        t109 = s3 * t108;
-        t110 = c3 * u4;
-        t111 = k.k5 * t110;
-        t112 = t109 - t111;
-        t113 = s1 * t112;
-        t114 = t105 + t113;
-        t115 = u3 * t114;
-        t117 = u0 * k.k12;
-        t118 = c3 * c3;
-        t119 = k.k10 * t118;
-        t121 = k.k13 - t119;
-        t122 = u3 * t121;
-        t123 = t117 + t122;
-        t124 = s1 * t123;
-        t125 = c3 * t66;
-        t126 = k.k15 + t125;
-        t127 = u2 * t126;
-        t128 = t124 + t127;
-        t130 = t82 + k.k27;
-        t131 = c3 * t130;
-        t133 = t131 + k.k28;
-        t134 = u2 * t133;
-        t135 = c1 * t134;
-        t136 = k.k1 + t70;
-        t137 = u1 * t136;
         t138 = t85 + t137;
         t139 = s3 * t138;
         t140 = t135 + t139;
         t141 = c1 * t140;
         t142 = t128 - t141;
         t143 = u1 * t142;
-        t144 = t115 + t143;
-        t145 = u1 * s1;
-        t146 = u1 * t145;
-        t147 = k.k2 * t146;
-        t148 = u3 * t40;
-        t149 = k.k10 * t148;
-        t150 = u2 * t145;
-        t151 = k.k14 * t150;
-        t152 = u3 * u4;
-        t153 = k.k5 * t152;
-        t154 = t151 - t153;
-        t155 = s3 * t154;
-        t156 = t149 + t155;
-        t157 = c1 * t156;
-        t158 = t147 + t157;
-        t159 = u3 * t19;
-        t160 = k.k26 * t159;
-        t161 = c1 * t83;
-        t162 = c1 * t161;
-        t163 = k.k3 - t162;
-        t164 = u3 * t163;
-        t165 = t164 - t58;
-        t166 = u2 * t165;
-        t167 = t166 - t160;
-        t168 = t4 * u2;
-        t169 = k.k26 * t168;
         t170 = t169 - t85;
-        t171 = k.k1 + t60;
-        t172 = u1 * t171;
         t173 = t170 - t172;
         t174 = u1 * t173;
         t175 = t29 + t174;
         t176 = s1 * t175;
         t177 = t167 + t176;
         t178 = c3 * t177;
-        t179 = t158 + t178;
-        t180 = t4 * u0;
-        t181 = u2 * t180;
-        t182 = k.k1 * t181;
-        t183 = s3 * k.k16;
-        t184 = k.k3 * t168;
-        t185 = u1 * k.k11;
-        t186 = t184 + t185;
-        t187 = k.k10 * t168;
-        t188 = t85 - t187;
-        t189 = u1 * t61;
-        t190 = t188 + t189;
-        t191 = c3 * t190;
-        t192 = t191 - t186;
-        t193 = u2 * t192;
-        t194 = t193 - t183;
-        t195 = s1 * t194;
-        t196 = t195 - t182;
-        t197 = u1 * u1;
-        t198 = k.k2 * t197;
-        t199 = t40 * k.k2;
-        t200 = k.k3 * u1;
         t201 = t85 + t200;
         t202 = s3 * t201;
         t203 = t202 - t199;
@@ -1659,135 +1743,51 @@ impl Model {
         t206 = t198 + t205;
         t207 = t85 + t172;
         t208 = u1 * t207;
-        t209 = c1 * k.k16;
         t210 = t209 - t208;
-        t211 = s1 * u0;
-        t212 = k.k1 * t211;
-        t213 = t25 + t212;
-        t214 = s3 * u1;
-        t215 = k.k26 * t214;
-        t216 = u2 * t171;
-        t217 = c1 * t216;
-        t218 = t215 + t217;
-        t219 = c1 * t218;
-        t220 = t219 - t213;
-        t221 = u2 * t220;
         t222 = t210 + t221;
         t223 = c3 * t222;
         t224 = t206 + t223;
-        t225 = t19 * k.k5;
-        t226 = c3 * s1;
-        t227 = u3 * t226;
-        t228 = k.k5 * t227;
-        t229 = t225 + t228;
-        t230 = u2 * t229;
-        t231 = u3 * t168;
-        t232 = k.k5 * t231;
-        t233 = k.k5 * t88;
-        t234 = u3 * k.k5;
-        t235 = t234 - t233;
-        t236 = u1 * t235;
-        t237 = c3 * t236;
-        t238 = t237 - t232;
-        t239 = t12 * u2;
-        t240 = c1 * t239;
-        t241 = k.k3 * u2;
-        t242 = t23 + t241;
-        t243 = s3 * t242;
-        t244 = c1 * t13;
-        t245 = t243 - t244;
-        t246 = k.k3 * t88;
-        t247 = u3 * k.k3;
-        t248 = t246 + t247;
-        t249 = s3 * t248;
-        t250 = c3 * k.k1;
-        t251 = k.k0 + t250;
-        t252 = u2 * t251;
-        t253 = c1 * t252;
-        t254 = s3 * t62;
-        t255 = k.k15 * t88;
-        t256 = t54 + t255;
-        t257 = t256 - t51;
-        t258 = u2 * t66;
-        t259 = s1 * t258;
-        t260 = t63 + t259;
-        t261 = c3 * t260;
-        t262 = t257 + t261;
-        t263 = c1 * t262;
-        t264 = s3 * s1;
-        t265 = u4 * t264;
-        t266 = k.k5 * t265;
-        t267 = t263 + t266;
-        t268 = c3 * t61;
-        t269 = t268 - k.k11;
-        t270 = u2 * t269;
-        t271 = c1 * t270;
-        t272 = t85 + t189;
-        t273 = s3 * t272;
-        t274 = t271 + t273;
-        t275 = t233 + t234;
-        t276 = s3 * t275;
-        t277 = c1 * u1;
-        t278 = k.k12 * t277;
-        t279 = s3 * u2;
-        t280 = k.k1 * t279;
-        t281 = t278 + t280;
-        t282 = t119 - k.k13;
-        t283 = u3 * t282;
-        t284 = t283 - t117;
-        t285 = c1 * t284;
-        t286 = c1 * t127;
-        t287 = t273 + t286;
-        t288 = s1 * t287;
-        t289 = t285 - t288;
-        t290 = t247 - t58;
-        t291 = s3 * t290;
-        t292 = c1 * t62;
-        t293 = s3 * t292;
-        t294 = u1 * t126;
-        t295 = s1 * t294;
-        t296 = t293 + t295;
-        t297 = c1 * t296;
-        t298 = t291 - t297;
-        t299 = u1 * k.k13;
-        t300 = t184 + t299;
-        t301 = u1 * c3;
-        t302 = k.k10 * t301;
+        t188 = t85 - t187;
         t303 = t188 + t302;
         t304 = c3 * t303;
         t305 = t304 - t300;
         t306 = c1 * t305;
         t307 = t243 + t306;
-        t308 = c1 * c3;
-        t309 = u3 * t308;
-        t310 = k.k5 * t309;
-        t311 = u1 * t264;
-        t312 = k.k5 * t311;
-        t313 = t310 - t312;
-        t314 = u2 * t264;
-        t315 = k.k1 * t314;
-        t316 = k.k11 - t268;
-        t317 = u2 * t316;
-        t318 = c1 * t317;
-        t319 = t318 - t273;
-        t320 = t212 + t241;
-        t321 = s3 * t320;
+        t190 = t188 + t189;
+        t191 = c3 * t190;
+        t192 = t191 - t186;
+        t193 = u2 * t192;
+        t194 = t193 - t183;
+        t195 = s1 * t194;
+        t196 = t195 - t182;
         t322 = t187 - t85;
         t323 = t322 - t189;
+        t272 = t85 + t189;
+        t273 = s3 * t272;
+        t274 = t271 + t273;
+        t287 = t273 + t286;
+        t319 = t318 - t273;
+        t288 = s1 * t287;
+        t289 = t285 - t288;
         t324 = c3 * t323;
         t325 = t186 + t324;
         t326 = c1 * t325;
         t327 = t326 - t321;
-        t328 = u2 * t308;
-        t329 = k.k5 * t328;
-        t330 = k.k5 * t214;
-        t331 = t329 + t330;
-        t332 = s3 * t235;
-        t334 = -t230;
-        t335 = -t240;
-        t336 = -t281;
-        t337 = -t315;
-        t338 = -t331;
+        t110 = c3 * u4;
+        t111 = k.k5 * t110;
+        t112 = t109 - t111;
+        t113 = s1 * t112;
+        t114 = t105 + t113;
+        t115 = u3 * t114;
+        t144 = t115 + t143;
+        t152 = u3 * u4;
+        t153 = k.k5 * t152;
+        t154 = t151 - t153;
+        t155 = s3 * t154;
+        t156 = t149 + t155;
+        t157 = c1 * t156;
+        t158 = t147 + t157;
+        t179 = t158 + t178;
         t339 = -1f64;
         (
             [
@@ -1818,85 +1818,85 @@ impl Model {
         let [_, q1, _, q3, _] = *q;
         let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
         let [a0, a1, a2, a3, a4] = *udot;
+        let t69 = c1 * s3;
+        let t86 = s1 * s3;
         let t4 = c3 * k.k1;
         let t6 = t4 + k.k0;
-        let t7 = a2 * t6;
-        let t9 = t7 * c1;
-        let t11 = a2 * s1;
-        let t12 = k.k1 * t11;
-        let t14 = k.k1 * a3;
-        let t15 = t12 + t14;
-        let t17 = t15 * s3;
+        let t81 = t4 + k.k8;
         let t19 = c3 * k.k2;
         let t20 = k.k1 + t19;
-        let t21 = a2 * t20;
-        let t22 = s3 * t21;
-        let t23 = s1 * t22;
         let t25 = c3 * k.k10;
         let t26 = k.k1 + t25;
         let t27 = c3 * t26;
         let t28 = k.k2 - t27;
+        let t33 = t25 + k.k3;
+        let t54 = t25 + k.k14;
+        let t89 = c3 * c1;
+        let t48 = k.k0 * a0;
+        let t57 = k.k1 * a0;
+        let t34 = a1 * t33;
+        let t75 = t26 * a1;
+        let t41 = t20 * a1;
+        let t68 = k.k2 * a1;
+        let t92 = s3 * a1;
+        let t93 = k.k5 * t92;
+        let t7 = a2 * t6;
+        let t9 = t7 * c1;
+        let t21 = a2 * t20;
+        let t22 = s3 * t21;
+        let t23 = s1 * t22;
         let t29 = a2 * t28;
         let t30 = c1 * t29;
-        let t33 = t25 + k.k3;
-        let t34 = a1 * t33;
+        let t55 = a2 * t54;
+        let t56 = s1 * t55;
+        let t70 = a2 * t69;
+        let t82 = a2 * t81;
+        let t83 = c1 * t82;
+        let t87 = a2 * t86;
+        let t88 = k.k5 * t87;
+        let t90 = a2 * t89;
+        let t91 = k.k5 * t90;
+        let t94 = t91 + t93;
+        let t97 = -t94;
+        let t71 = k.k3 * t70;
+        let t72 = t68 + t71;
+        let t73 = k.k10 * t70;
+        let t11 = a2 * s1;
+        let t64 = a2 * k.k3;
+        let t12 = k.k1 * t11;
+        let t46 = t11 * k.k15;
+        let t49 = t46 + t48;
+        let t84 = t12 + t57;
+        let t85 = s3 * t84;
+        let t96 = -t85;
+        let t14 = k.k1 * a3;
+        let t15 = t12 + t14;
+        let t58 = t14 + t57;
+        let t59 = t56 + t58;
+        let t60 = c3 * t59;
+        let t65 = s1 * t58;
+        let t66 = t64 + t65;
+        let t67 = s3 * t66;
+        let t17 = t15 * s3;
+        let t95 = -t17;
+        let t51 = a3 * k.k8;
+        let t52 = t49 + t51;
+        let t61 = t52 + t60;
+        let t62 = c1 * t61;
         let t37 = a4 * k.k5;
         let t38 = t34 + t37;
         let t39 = s3 * t38;
         let t40 = t30 - t39;
-        let t41 = t20 * a1;
         let t42 = t37 + t41;
         let t43 = s3 * t42;
         let t44 = s1 * t43;
-        let t46 = t11 * k.k15;
-        let t48 = k.k0 * a0;
-        let t49 = t46 + t48;
-        let t51 = a3 * k.k8;
-        let t52 = t49 + t51;
-        let t54 = t25 + k.k14;
-        let t55 = a2 * t54;
-        let t56 = s1 * t55;
-        let t57 = k.k1 * a0;
-        let t58 = t14 + t57;
-        let t59 = t56 + t58;
-        let t60 = c3 * t59;
-        let t61 = t52 + t60;
-        let t62 = c1 * t61;
         let t63 = t44 + t62;
-        let t64 = a2 * k.k3;
-        let t65 = s1 * t58;
-        let t66 = t64 + t65;
-        let t67 = s3 * t66;
-        let t68 = k.k2 * a1;
-        let t69 = c1 * s3;
-        let t70 = a2 * t69;
-        let t71 = k.k3 * t70;
-        let t72 = t68 + t71;
-        let t73 = k.k10 * t70;
         let t74 = t73 - t37;
-        let t75 = t26 * a1;
         let t76 = t74 - t75;
         let t77 = c3 * t76;
         let t78 = t72 + t77;
         let t79 = c1 * t78;
         let t80 = t79 - t67;
-        let t81 = t4 + k.k8;
-        let t82 = a2 * t81;
-        let t83 = c1 * t82;
-        let t84 = t12 + t57;
-        let t85 = s3 * t84;
-        let t86 = s1 * s3;
-        let t87 = a2 * t86;
-        let t88 = k.k5 * t87;
-        let t89 = c3 * c1;
-        let t90 = a2 * t89;
-        let t91 = k.k5 * t90;
-        let t92 = s3 * a1;
-        let t93 = k.k5 * t92;
-        let t94 = t91 + t93;
-        let t95 = -t17;
-        let t96 = -t85;
-        let t97 = -t94;
         [
             [0f64, t9, 0f64, t95, 0f64],
             [0f64, t23, 0f64, t40, 0f64],
@@ -1922,130 +1922,130 @@ impl Model {
         let [a0, a1, a2, a3, a4] = *udot;
         let [tau0, tau1] = *tau;
         let (
+            t246,
+            t253,
+            t227,
+            t231,
+            t261,
+            t243,
+            t244,
+            t245,
+            t250,
+            t251,
+            t252,
+            t247,
+            t248,
+            t254,
+            t255,
+            t127,
+            t262,
+            t263,
+            t128,
+            t142,
+            t146,
+            t279,
+            t256,
+            t265,
+            t249,
+            t257,
+            t264,
+            t266,
+            t267,
+            t258,
+            t287,
             t2,
-            t5,
-            t7,
-            t10,
-            t11,
-            t12,
-            t13,
-            t14,
-            t16,
-            t17,
-            t18,
-            t20,
-            t21,
-            t23,
-            t25,
-            t27,
-            t29,
+            t95,
+            t145,
+            t147,
+            t238,
+            t239,
+            t289,
+            t278,
+            t280,
             t31,
-            t32,
-            t33,
-            t34,
-            t35,
-            t36,
-            t37,
-            t38,
-            t40,
-            t41,
-            t42,
-            t44,
-            t45,
-            t46,
-            t47,
-            t48,
-            t49,
-            t50,
-            t51,
-            t52,
-            t54,
-            t55,
-            t56,
-            t57,
             t58,
             t59,
+            t68,
+            t193,
+            t206,
             t60,
             t61,
-            t62,
-            t63,
-            t64,
-            t65,
-            t66,
-            t67,
-            t68,
             t69,
             t70,
-            t71,
-            t72,
-            t73,
-            t74,
-            t75,
-            t77,
-            t78,
-            t79,
-            t80,
-            t81,
-            t82,
-            t83,
-            t84,
-            t85,
-            t86,
-            t88,
-            t89,
-            t90,
-            t91,
-            t92,
-            t93,
-            t95,
-            t96,
+            t122,
+            t198,
+            t199,
+            t200,
+            t201,
+            t202,
+            t240,
+            t241,
+            t242,
+            t259,
+            t268,
+            t269,
+            t44,
+            t113,
+            t165,
+            t166,
+            t207,
+            t182,
+            t345,
+            t452,
+            t356,
+            t217,
+            t224,
+            t317,
+            t123,
+            t124,
+            t159,
+            t312,
+            t109,
+            t177,
+            t203,
+            t41,
+            t42,
+            t181,
+            t50,
+            t208,
+            t219,
+            t232,
+            t270,
+            t281,
+            t297,
+            t303,
+            t319,
+            t347,
+            t367,
+            t260,
+            t271,
+            t275,
+            t276,
+            t298,
+            t299,
+            t338,
+            t350,
+            t422,
+            t16,
+            t17,
             t97,
             t98,
             t99,
-            t100,
-            t102,
-            t103,
-            t104,
-            t105,
-            t106,
-            t107,
-            t109,
-            t110,
-            t111,
-            t112,
-            t113,
-            t114,
+            t18,
+            t20,
             t115,
             t116,
-            t117,
-            t118,
-            t119,
-            t120,
-            t121,
-            t122,
-            t123,
-            t124,
-            t125,
-            t126,
-            t127,
-            t128,
-            t129,
-            t130,
-            t131,
-            t132,
             t133,
             t134,
             t135,
             t136,
-            t137,
-            t138,
-            t139,
-            t141,
-            t142,
-            t143,
-            t145,
-            t146,
-            t147,
+            t23,
+            t25,
+            t27,
+            t29,
+            t102,
+            t103,
+            t104,
             t149,
             t151,
             t152,
@@ -2053,15 +2053,25 @@ impl Model {
             t154,
             t155,
             t156,
-            t157,
-            t159,
             t160,
             t161,
             t162,
             t163,
+            t233,
+            t234,
+            t235,
+            t236,
+            t301,
+            t351,
+            t379,
+            t380,
+            t391,
+            t412,
+            t424,
+            t423,
+            t425,
             t164,
-            t165,
-            t166,
+            t205,
             t167,
             t168,
             t169,
@@ -2070,40 +2080,8 @@ impl Model {
             t172,
             t173,
             t174,
-            t175,
-            t176,
-            t177,
-            t178,
-            t179,
-            t180,
-            t181,
-            t182,
-            t183,
-            t184,
             t185,
             t186,
-            t187,
-            t188,
-            t189,
-            t190,
-            t191,
-            t192,
-            t193,
-            t194,
-            t195,
-            t196,
-            t197,
-            t198,
-            t199,
-            t200,
-            t201,
-            t202,
-            t203,
-            t204,
-            t205,
-            t206,
-            t207,
-            t208,
             t209,
             t210,
             t211,
@@ -2111,417 +2089,439 @@ impl Model {
             t213,
             t214,
             t215,
-            t216,
-            t217,
             t218,
-            t219,
             t220,
             t222,
-            t224,
             t225,
             t226,
-            t227,
+            t374,
+            t375,
+            t376,
+            t273,
+            t313,
+            t314,
+            t315,
+            t400,
+            t401,
+            t402,
+            t320,
+            t321,
+            t346,
+            t348,
+            t451,
+            t453,
+            t454,
+            t469,
+            t470,
+            t471,
+            t368,
+            t369,
+            t51,
             t228,
+            t359,
+            t413,
+            t432,
             t229,
             t230,
-            t231,
-            t232,
-            t233,
-            t234,
-            t235,
-            t236,
             t237,
-            t238,
-            t239,
-            t240,
-            t241,
-            t242,
-            t243,
-            t244,
-            t245,
-            t246,
-            t247,
-            t248,
-            t249,
-            t250,
-            t251,
-            t252,
-            t253,
-            t254,
-            t255,
-            t256,
-            t257,
-            t258,
-            t259,
-            t260,
-            t261,
-            t262,
-            t263,
-            t264,
-            t265,
-            t266,
-            t267,
-            t268,
-            t269,
-            t270,
-            t271,
             t272,
-            t273,
+            t292,
             t274,
-            t275,
-            t276,
+            t316,
+            t444,
+            t334,
+            t335,
+            t358,
+            t360,
+            t377,
+            t378,
+            t381,
+            t382,
+            t386,
+            t383,
+            t403,
+            t462,
+            t415,
+            t416,
+            t417,
+            t431,
+            t433,
+            t52,
+            t110,
+            t176,
+            t178,
+            t10,
+            t11,
+            t12,
+            t32,
+            t33,
+            t34,
+            t35,
+            t36,
+            t105,
+            t106,
+            t37,
+            t194,
+            t195,
+            t196,
+            t45,
+            t46,
+            t47,
+            t114,
+            t117,
+            t118,
+            t119,
+            t120,
+            t132,
+            t137,
+            t138,
+            t48,
+            t49,
+            t183,
+            t184,
+            t187,
+            t188,
+            t189,
+            t190,
+            t66,
+            t67,
+            t71,
+            t89,
+            t90,
+            t125,
+            t72,
+            t192,
+            t197,
+            t204,
+            t216,
             t277,
-            t278,
-            t279,
-            t280,
-            t281,
+            t337,
+            t329,
+            t331,
+            t332,
+            t336,
+            t352,
+            t353,
+            t54,
+            t111,
+            t112,
+            t121,
+            t179,
+            t180,
+            t191,
+            t55,
+            t80,
+            t56,
+            t57,
+            t81,
+            t82,
+            t86,
+            t88,
             t282,
             t283,
             t284,
             t285,
+            t384,
+            t434,
+            t435,
+            t436,
+            t437,
+            t476,
+            t497,
             t286,
-            t287,
             t288,
-            t289,
             t290,
             t291,
-            t292,
             t293,
+            t385,
+            t387,
+            t339,
+            t340,
+            t341,
+            t343,
+            t344,
+            t419,
+            t420,
+            t421,
+            t474,
+            t495,
+            t349,
+            t457,
+            t487,
+            t388,
+            t404,
+            t463,
             t294,
+            t318,
+            t445,
+            t5,
+            t7,
+            t13,
+            t14,
+            t21,
+            t38,
+            t96,
+            t100,
+            t107,
             t295,
             t296,
-            t297,
-            t298,
-            t299,
             t300,
-            t301,
             t302,
-            t303,
             t304,
             t305,
             t306,
             t308,
             t310,
             t311,
-            t312,
-            t313,
-            t314,
-            t315,
-            t316,
-            t317,
-            t318,
-            t319,
-            t320,
-            t321,
+            t455,
             t322,
             t323,
             t324,
             t325,
+            t484,
             t326,
             t327,
-            t329,
-            t331,
-            t332,
-            t334,
-            t335,
-            t336,
-            t337,
-            t338,
-            t339,
-            t340,
-            t341,
-            t343,
-            t344,
-            t345,
-            t346,
-            t347,
-            t348,
-            t349,
-            t350,
-            t351,
-            t352,
-            t353,
+            t446,
+            t447,
+            t448,
+            t449,
+            t450,
+            t456,
+            t485,
+            t486,
             t354,
             t355,
-            t356,
             t357,
-            t358,
-            t359,
-            t360,
-            t362,
-            t363,
-            t364,
-            t366,
-            t367,
-            t368,
-            t369,
-            t370,
-            t371,
-            t372,
-            t374,
-            t375,
-            t376,
-            t377,
-            t378,
-            t379,
-            t380,
-            t381,
-            t382,
-            t383,
-            t384,
-            t385,
-            t386,
-            t387,
-            t388,
+            t458,
+            t488,
             t389,
             t390,
-            t391,
             t392,
+            t426,
+            t427,
+            t429,
+            t430,
+            t438,
+            t439,
+            t475,
+            t477,
+            t478,
+            t496,
+            t498,
+            t499,
             t393,
             t394,
             t395,
             t396,
             t398,
             t399,
-            t400,
-            t401,
-            t402,
-            t403,
-            t404,
+            t472,
             t405,
             t406,
             t407,
             t408,
+            t492,
             t409,
             t410,
-            t412,
-            t413,
-            t415,
-            t416,
-            t417,
-            t419,
-            t420,
-            t421,
-            t422,
-            t423,
-            t424,
-            t425,
-            t426,
-            t427,
-            t429,
-            t430,
-            t431,
-            t432,
-            t433,
-            t434,
-            t435,
-            t436,
-            t437,
-            t438,
-            t439,
             t440,
-            t441,
-            t442,
-            t443,
-            t444,
-            t445,
-            t446,
-            t447,
-            t448,
-            t449,
-            t450,
-            t451,
-            t452,
-            t453,
-            t454,
-            t455,
-            t456,
-            t457,
-            t458,
-            t459,
-            t460,
-            t461,
-            t462,
-            t463,
             t464,
             t465,
             t466,
             t467,
             t468,
-            t469,
-            t470,
-            t471,
-            t472,
             t473,
-            t474,
-            t475,
-            t476,
-            t477,
-            t478,
             t479,
+            t493,
+            t494,
+            t500,
+            t40,
+            t79,
+            t62,
+            t63,
+            t64,
+            t65,
+            t73,
+            t91,
+            t92,
+            t93,
+            t74,
+            t75,
+            t83,
+            t84,
+            t85,
+            t77,
+            t78,
+            t126,
+            t129,
+            t130,
+            t131,
+            t139,
+            t141,
+            t143,
+            t157,
+            t175,
+            t362,
+            t363,
+            t364,
+            t366,
+            t370,
+            t371,
+            t372,
+            t441,
+            t442,
+            t443,
+            t504,
+            t509,
+            t514,
+            t459,
+            t460,
+            t461,
+            t489,
+            t490,
+            t491,
+            t501,
+            t502,
+            t503,
+            t508,
+            t513,
             t480,
             t481,
             t482,
             t483,
-            t484,
-            t485,
-            t486,
-            t487,
-            t488,
-            t489,
-            t490,
-            t491,
-            t492,
-            t493,
-            t494,
-            t495,
-            t496,
-            t497,
-            t498,
-            t499,
-            t500,
-            t501,
-            t502,
-            t503,
-            t504,
             t505,
             t506,
             t507,
-            t508,
-            t509,
             t510,
             t511,
             t512,
-            t513,
-            t514,
             t515,
             t516,
             t517,
         );
+        t246 = s2 * k.k25;
+        t253 = c2 * k.k25;
+        t227 = s1 * u2;
+        t231 = c1 * u2;
+        t261 = u1 * t231;
+        t243 = u2 * c2;
+        t244 = k.k25 * t243;
+        t245 = u0 * t244;
+        t250 = u2 * s2;
+        t251 = k.k25 * t250;
+        t252 = u0 * t251;
+        t247 = a0 * t246;
+        t248 = t245 + t247;
+        t254 = a0 * t253;
+        t255 = t254 - t252;
+        t127 = a2 * s1;
+        t262 = t127 + t261;
+        t263 = k.k25 * t262;
+        t128 = k.k30 * t127;
+        t142 = t127 * k.k37;
+        t146 = t127 * k.k38;
+        t279 = a2 * c1;
+        t256 = s2 * t255;
+        t265 = c2 * t255;
+        t249 = c2 * t248;
+        t257 = t249 - t256;
+        t264 = s2 * t248;
+        t266 = t264 + t265;
+        t267 = t263 + t266;
+        t258 = s1 * t257;
+        t287 = c1 * t257;
         t2 = a0 * k.k29;
-        t5 = a3 * c3;
-        t7 = t5 * k.k30;
-        t10 = u3 * s3;
-        t11 = u3 * t10;
-        t12 = k.k30 * t11;
-        t13 = t7 - t12;
-        t14 = t2 + t13;
-        t16 = c3 * k.k30;
-        t17 = k.k29 + t16;
-        t18 = a2 * t17;
-        t20 = t18 * s1;
-        t21 = t14 + t20;
-        t23 = c3 * k.k31;
-        t25 = t23 + k.k32;
-        t27 = t25 * u1;
-        t29 = t27 * c1;
+        t95 = a0 * k.k34;
+        t145 = a0 * k.k38;
+        t147 = t145 + t146;
+        t238 = k.k25 * t227;
+        t239 = t227 * t238;
+        t289 = t231 * t238;
+        t278 = u1 * t227;
+        t280 = t279 - t278;
         t31 = k.k30 * u2;
-        t32 = u3 * s1;
-        t33 = k.k31 * t32;
-        t34 = t31 + t33;
-        t35 = s3 * t34;
-        t36 = t29 - t35;
-        t37 = u2 * t36;
-        t38 = t21 + t37;
-        t40 = t38 * c2;
-        t41 = s3 * a2;
-        t42 = k.k30 * t41;
-        t44 = k.k29 * u0;
-        t45 = c3 * u3;
-        t46 = k.k31 * t45;
-        t47 = t44 + t46;
-        t48 = u2 * t47;
-        t49 = t42 + t48;
-        t50 = s3 * u1;
-        t51 = u3 * t50;
-        t52 = k.k31 * t51;
-        t54 = t17 * a1;
-        t55 = t54 - t52;
-        t56 = c1 * t55;
-        t57 = t56 - t49;
         t58 = u2 * u2;
         t59 = k.k29 * t58;
+        t68 = k.k30 * t58;
+        t193 = u2 * k.k37;
+        t206 = u2 * k.k38;
         t60 = u1 * u1;
         t61 = k.k29 * t60;
-        t62 = a3 * s3;
-        t63 = k.k30 * t62;
-        t64 = t61 + t63;
-        t65 = t59 + t64;
-        t66 = u3 * u3;
-        t67 = k.k30 * t66;
-        t68 = k.k30 * t58;
         t69 = k.k30 * t60;
         t70 = t68 + t69;
-        t71 = t67 + t70;
-        t72 = c3 * t71;
-        t73 = t65 + t72;
-        t74 = s1 * t73;
-        t75 = t57 - t74;
-        t77 = t75 * s2;
-        t78 = t40 + t77;
-        t79 = t38 * s2;
-        t80 = t52 - t54;
-        t81 = c1 * t80;
-        t82 = t49 + t81;
-        t83 = t74 + t82;
-        t84 = c2 * t83;
-        t85 = t79 + t84;
-        t86 = s1 * t80;
-        t88 = t86 + k.k33;
-        t89 = t67 + t69;
-        t90 = c3 * t89;
-        t91 = t64 + t90;
-        t92 = c1 * t91;
-        t93 = t88 - t92;
-        t95 = a0 * k.k34;
-        t96 = t13 + t95;
+        t122 = t60 * k.k34;
+        t198 = u1 * c1;
+        t199 = u2 * t198;
+        t200 = k.k40 * t199;
+        t201 = t146 + t200;
+        t202 = t145 + t201;
+        t240 = u1 * k.k25;
+        t241 = u1 * t240;
+        t242 = t239 + t241;
+        t259 = t242 + t258;
+        t268 = t231 * t240;
+        t269 = t267 + t268;
+        t44 = k.k29 * u0;
+        t113 = u0 * k.k34;
+        t165 = s1 * u0;
+        t166 = k.k38 * t165;
+        t207 = t166 + t206;
+        t182 = u0 * k.k38;
+        t345 = s1 * c2;
+        t452 = k.k25 * t345;
+        t356 = c1 * c2;
+        t217 = s1 * s2;
+        t224 = t217 * k.k25;
+        t317 = c1 * s2;
+        t123 = c1 * k.k36;
+        t124 = t123 - t122;
+        t159 = c1 * k.k41;
+        t312 = c1 * k.k25;
+        t109 = s1 * k.k36;
+        t177 = s1 * k.k41;
+        t203 = s3 * t202;
+        t41 = s3 * a2;
+        t42 = k.k30 * t41;
+        t181 = t41 * k.k37;
+        t50 = s3 * u1;
+        t208 = t50 * k.k39;
+        t219 = s3 * c2;
+        t232 = s3 * t231;
+        t270 = s3 * t269;
+        t281 = s3 * t280;
+        t297 = s3 * t259;
+        t303 = s3 * c1;
+        t319 = s3 * t217;
+        t347 = s3 * s2;
+        t367 = s3 * t345;
+        t260 = c3 * t259;
+        t271 = t270 - t260;
+        t275 = c3 * t231;
+        t276 = t50 + t275;
+        t298 = c3 * t269;
+        t299 = t297 + t298;
+        t338 = c3 * t280;
+        t350 = t276 * k.k46;
+        t422 = t276 * k.k51;
+        t16 = c3 * k.k30;
+        t17 = k.k29 + t16;
         t97 = t16 + k.k34;
         t98 = a2 * t97;
         t99 = s1 * t98;
-        t100 = t96 + t99;
-        t102 = t23 + k.k35;
-        t103 = u1 * t102;
-        t104 = c1 * t103;
-        t105 = t104 - t35;
-        t106 = u2 * t105;
-        t107 = t100 + t106;
-        t109 = s1 * k.k36;
-        t110 = t52 + t109;
-        t111 = a1 * t97;
-        t112 = t110 - t111;
-        t113 = u0 * k.k34;
-        t114 = t46 + t113;
+        t18 = a2 * t17;
+        t20 = t18 * s1;
         t115 = u2 * t97;
         t116 = s1 * t115;
-        t117 = t114 + t116;
-        t118 = u2 * t117;
-        t119 = t42 + t118;
-        t120 = c1 * t119;
-        t121 = t112 + t120;
-        t122 = t60 * k.k34;
-        t123 = c1 * k.k36;
-        t124 = t123 - t122;
-        t125 = t124 - t90;
-        t126 = a3 * k.k30;
-        t127 = a2 * s1;
-        t128 = k.k30 * t127;
-        t129 = t126 + t128;
-        t130 = s3 * t129;
-        t131 = t125 - t130;
-        t132 = s1 * t114;
         t133 = c1 * t97;
         t134 = c1 * t133;
         t135 = t134 - t97;
         t136 = u2 * t135;
-        t137 = t136 - t132;
-        t138 = u2 * t137;
-        t139 = t131 + t138;
-        t141 = a3 * k.k37;
-        t142 = t127 * k.k37;
-        t143 = t141 + t142;
-        t145 = a0 * k.k38;
-        t146 = t127 * k.k38;
-        t147 = t145 + t146;
+        t23 = c3 * k.k31;
+        t25 = t23 + k.k32;
+        t27 = t25 * u1;
+        t29 = t27 * c1;
+        t102 = t23 + k.k35;
+        t103 = u1 * t102;
+        t104 = c1 * t103;
         t149 = c3 * k.k39;
         t151 = t149 + k.k40;
         t152 = u2 * t151;
@@ -2529,15 +2529,25 @@ impl Model {
         t154 = c1 * t153;
         t155 = t147 + t154;
         t156 = c3 * t155;
-        t157 = t143 + t156;
-        t159 = c1 * k.k41;
         t160 = c3 * k.k37;
         t161 = k.k38 + t160;
         t162 = u1 * t161;
         t163 = u1 * t162;
+        t233 = c3 * u1;
+        t234 = t233 - t232;
+        t235 = k.k42 * t234;
+        t236 = t234 * t235;
+        t301 = t235 * t276;
+        t351 = t234 * t350;
+        t379 = t234 * k.k47;
+        t380 = t234 * t379;
+        t391 = t276 * t379;
+        t412 = t234 * k.k49;
+        t424 = t276 * t412;
+        t423 = t234 * t422;
+        t425 = t424 - t423;
         t164 = t163 - t159;
-        t165 = s1 * u0;
-        t166 = k.k38 * t165;
+        t205 = t159 - t163;
         t167 = c1 * t161;
         t168 = c1 * t167;
         t169 = k.k38 - t168;
@@ -2546,40 +2556,8 @@ impl Model {
         t172 = u2 * t171;
         t173 = t164 + t172;
         t174 = s3 * t173;
-        t175 = t157 + t174;
-        t176 = t51 * k.k39;
-        t177 = s1 * k.k41;
-        t178 = t176 + t177;
-        t179 = a1 * t161;
-        t180 = t178 - t179;
-        t181 = t41 * k.k37;
-        t182 = u0 * k.k38;
-        t183 = t45 * k.k39;
-        t184 = t182 + t183;
         t185 = u2 * t161;
         t186 = s1 * t185;
-        t187 = t184 + t186;
-        t188 = u2 * t187;
-        t189 = t181 + t188;
-        t190 = c1 * t189;
-        t191 = t180 + t190;
-        t192 = t66 * k.k37;
-        t193 = u2 * k.k37;
-        t194 = t32 * k.k39;
-        t195 = t193 + t194;
-        t196 = u2 * t195;
-        t197 = t192 + t196;
-        t198 = u1 * c1;
-        t199 = u2 * t198;
-        t200 = k.k40 * t199;
-        t201 = t146 + t200;
-        t202 = t145 + t201;
-        t203 = s3 * t202;
-        t204 = t203 - t197;
-        t205 = t159 - t163;
-        t206 = u2 * k.k38;
-        t207 = t166 + t206;
-        t208 = t50 * k.k39;
         t209 = c1 * t185;
         t210 = t208 + t209;
         t211 = c1 * t210;
@@ -2587,289 +2565,311 @@ impl Model {
         t213 = u2 * t212;
         t214 = t205 + t213;
         t215 = c3 * t214;
-        t216 = t204 + t215;
-        t217 = s1 * s2;
         t218 = c3 * t217;
-        t219 = s3 * c2;
         t220 = t218 + t219;
         t222 = t220 * k.k42;
-        t224 = t217 * k.k25;
         t225 = t222 + t224;
         t226 = t225 - t224;
-        t227 = s1 * u2;
+        t374 = t220 * k.k47;
+        t375 = t224 + t374;
+        t376 = t375 - t224;
+        t273 = c3 * c1;
+        t313 = k.k42 * t273;
+        t314 = t312 + t313;
+        t315 = t314 - t312;
+        t400 = t273 * k.k47;
+        t401 = t312 + t400;
+        t402 = t401 - t312;
+        t320 = c3 * c2;
+        t321 = t320 - t319;
+        t346 = c3 * t345;
+        t348 = t347 - t346;
+        t451 = k.k42 * t348;
+        t453 = t451 - t452;
+        t454 = t452 + t453;
+        t469 = t348 * k.k47;
+        t470 = t469 - t452;
+        t471 = t452 + t470;
+        t368 = c3 * s2;
+        t369 = t367 + t368;
+        t51 = u3 * t50;
         t228 = u3 + t227;
+        t359 = t228 * t350;
+        t413 = t228 * t412;
+        t432 = t228 * t422;
         t229 = k.k42 * t228;
         t230 = t228 * t229;
-        t231 = c1 * u2;
-        t232 = s3 * t231;
-        t233 = c3 * u1;
-        t234 = t233 - t232;
-        t235 = k.k42 * t234;
-        t236 = t234 * t235;
         t237 = t230 + t236;
-        t238 = k.k25 * t227;
-        t239 = t227 * t238;
-        t240 = u1 * k.k25;
-        t241 = u1 * t240;
-        t242 = t239 + t241;
-        t243 = u2 * c2;
-        t244 = k.k25 * t243;
-        t245 = u0 * t244;
-        t246 = s2 * k.k25;
-        t247 = a0 * t246;
-        t248 = t245 + t247;
-        t249 = c2 * t248;
-        t250 = u2 * s2;
-        t251 = k.k25 * t250;
-        t252 = u0 * t251;
-        t253 = c2 * k.k25;
-        t254 = a0 * t253;
-        t255 = t254 - t252;
-        t256 = s2 * t255;
-        t257 = t249 - t256;
-        t258 = s1 * t257;
-        t259 = t242 + t258;
-        t260 = c3 * t259;
-        t261 = u1 * t231;
-        t262 = t127 + t261;
-        t263 = k.k25 * t262;
-        t264 = s2 * t248;
-        t265 = c2 * t255;
-        t266 = t264 + t265;
-        t267 = t263 + t266;
-        t268 = t231 * t240;
-        t269 = t267 + t268;
-        t270 = s3 * t269;
-        t271 = t270 - t260;
         t272 = t271 - t237;
-        t273 = c3 * c1;
+        t292 = t229 * t276;
         t274 = t272 * t273;
-        t275 = c3 * t231;
-        t276 = t50 + t275;
+        t316 = t220 * t272;
+        t444 = t272 * t348;
+        t334 = t228 * k.k45;
+        t335 = t234 * t334;
+        t358 = t276 * t334;
+        t360 = t359 - t358;
+        t377 = t228 * k.k47;
+        t378 = t228 * t377;
+        t381 = t378 + t380;
+        t382 = t271 - t381;
+        t386 = t276 * t377;
+        t383 = t273 * t382;
+        t403 = t220 * t382;
+        t462 = t348 * t382;
+        t415 = t228 * k.k50;
+        t416 = t234 * t415;
+        t417 = t416 - t413;
+        t431 = t276 * t415;
+        t433 = t432 - t431;
+        t52 = k.k31 * t51;
+        t110 = t52 + t109;
+        t176 = t51 * k.k39;
+        t178 = t176 + t177;
+        t10 = u3 * s3;
+        t11 = u3 * t10;
+        t12 = k.k30 * t11;
+        t32 = u3 * s1;
+        t33 = k.k31 * t32;
+        t34 = t31 + t33;
+        t35 = s3 * t34;
+        t36 = t29 - t35;
+        t105 = t104 - t35;
+        t106 = u2 * t105;
+        t37 = u2 * t36;
+        t194 = t32 * k.k39;
+        t195 = t193 + t194;
+        t196 = u2 * t195;
+        t45 = c3 * u3;
+        t46 = k.k31 * t45;
+        t47 = t44 + t46;
+        t114 = t46 + t113;
+        t117 = t114 + t116;
+        t118 = u2 * t117;
+        t119 = t42 + t118;
+        t120 = c1 * t119;
+        t132 = s1 * t114;
+        t137 = t136 - t132;
+        t138 = u2 * t137;
+        t48 = u2 * t47;
+        t49 = t42 + t48;
+        t183 = t45 * k.k39;
+        t184 = t182 + t183;
+        t187 = t184 + t186;
+        t188 = u2 * t187;
+        t189 = t181 + t188;
+        t190 = c1 * t189;
+        t66 = u3 * u3;
+        t67 = k.k30 * t66;
+        t71 = t67 + t70;
+        t89 = t67 + t69;
+        t90 = c3 * t89;
+        t125 = t124 - t90;
+        t72 = c3 * t71;
+        t192 = t66 * k.k37;
+        t197 = t192 + t196;
+        t204 = t203 - t197;
+        t216 = t204 + t215;
         t277 = u3 * t276;
-        t278 = u1 * t227;
-        t279 = a2 * c1;
-        t280 = t279 - t278;
-        t281 = s3 * t280;
+        t337 = u3 * t234;
+        t329 = t234 + u4;
+        t331 = t329 * k.k5;
+        t332 = t228 * t331;
+        t336 = t335 - t332;
+        t352 = t276 * t331;
+        t353 = t352 - t351;
+        t54 = t17 * a1;
+        t111 = a1 * t97;
+        t112 = t110 - t111;
+        t121 = t112 + t120;
+        t179 = a1 * t161;
+        t180 = t178 - t179;
+        t191 = t180 + t190;
+        t55 = t54 - t52;
+        t80 = t52 - t54;
+        t56 = c1 * t55;
+        t57 = t56 - t49;
+        t81 = c1 * t80;
+        t82 = t49 + t81;
+        t86 = s1 * t80;
+        t88 = t86 + k.k33;
         t282 = c3 * a1;
         t283 = t282 - t281;
         t284 = t283 - t277;
         t285 = k.k42 * t284;
+        t384 = t284 * k.k47;
+        t434 = t284 * k.k49;
+        t435 = t433 + t434;
+        t436 = tau0 + t435;
+        t437 = t369 * t436;
+        t476 = t321 * t436;
+        t497 = t303 * t436;
         t286 = a1 * k.k25;
-        t287 = c1 * t257;
         t288 = t287 - t286;
-        t289 = t231 * t238;
         t290 = t288 + t289;
         t291 = t290 - t285;
-        t292 = t229 * t276;
         t293 = t291 + t292;
+        t385 = t290 - t384;
+        t387 = t385 + t386;
+        t339 = s3 * a1;
+        t340 = t338 + t339;
+        t341 = t337 + t340;
+        t343 = t341 * k.k46;
+        t344 = t336 + t343;
+        t419 = t341 * k.k51;
+        t420 = t417 + t419;
+        t421 = t348 * t420;
+        t474 = t220 * t420;
+        t495 = t273 * t420;
+        t349 = t344 * t348;
+        t457 = t220 * t344;
+        t487 = t273 * t344;
+        t388 = s1 * t387;
+        t404 = t317 * t387;
+        t463 = t356 * t387;
         t294 = s1 * t293;
+        t318 = t293 * t317;
+        t445 = t293 * t356;
+        t5 = a3 * c3;
+        t7 = t5 * k.k30;
+        t13 = t7 - t12;
+        t14 = t2 + t13;
+        t21 = t14 + t20;
+        t38 = t21 + t37;
+        t96 = t13 + t95;
+        t100 = t96 + t99;
+        t107 = t100 + t106;
         t295 = a3 + t262;
         t296 = k.k42 * t295;
-        t297 = s3 * t259;
-        t298 = c3 * t269;
-        t299 = t297 + t298;
         t300 = t296 + t299;
-        t301 = t235 * t276;
         t302 = t300 + t301;
-        t303 = s3 * c1;
         t304 = t302 * t303;
         t305 = t294 - t304;
         t306 = t274 + t305;
         t308 = t306 + k.k43;
         t310 = t308 * k.k44;
         t311 = t226 * t310;
-        t312 = c1 * k.k25;
-        t313 = k.k42 * t273;
-        t314 = t312 + t313;
-        t315 = t314 - t312;
-        t316 = t220 * t272;
-        t317 = c1 * s2;
-        t318 = t293 * t317;
-        t319 = s3 * t217;
-        t320 = c3 * c2;
-        t321 = t320 - t319;
+        t455 = t310 * t454;
         t322 = t302 * t321;
         t323 = t322 - t318;
         t324 = t316 + t323;
         t325 = k.k44 * t324;
+        t484 = t325 * t454;
         t326 = t315 * t325;
         t327 = t326 - t311;
-        t329 = t234 + u4;
-        t331 = t329 * k.k5;
-        t332 = t228 * t331;
-        t334 = t228 * k.k45;
-        t335 = t234 * t334;
-        t336 = t335 - t332;
-        t337 = u3 * t234;
-        t338 = c3 * t280;
-        t339 = s3 * a1;
-        t340 = t338 + t339;
-        t341 = t337 + t340;
-        t343 = t341 * k.k46;
-        t344 = t336 + t343;
-        t345 = s1 * c2;
-        t346 = c3 * t345;
-        t347 = s3 * s2;
-        t348 = t347 - t346;
-        t349 = t344 * t348;
-        t350 = t276 * k.k46;
-        t351 = t234 * t350;
-        t352 = t276 * t331;
-        t353 = t352 - t351;
+        t446 = t302 * t369;
+        t447 = t445 + t446;
+        t448 = t444 + t447;
+        t449 = k.k44 * t448;
+        t450 = t315 * t449;
+        t456 = t455 - t450;
+        t485 = t226 * t449;
+        t486 = t485 - t484;
         t354 = t295 * k.k45;
         t355 = t353 + t354;
-        t356 = c1 * c2;
         t357 = t355 * t356;
-        t358 = t276 * t334;
-        t359 = t228 * t350;
-        t360 = t359 - t358;
-        t362 = t284 + a4;
-        t363 = k.k5 * t362;
-        t364 = t360 + t363;
-        t366 = t364 - tau0;
-        t367 = s3 * t345;
-        t368 = c3 * s2;
-        t369 = t367 + t368;
-        t370 = t366 * t369;
-        t371 = t357 + t370;
-        t372 = t349 + t371;
-        t374 = t220 * k.k47;
-        t375 = t224 + t374;
-        t376 = t375 - t224;
-        t377 = t228 * k.k47;
-        t378 = t228 * t377;
-        t379 = t234 * k.k47;
-        t380 = t234 * t379;
-        t381 = t378 + t380;
-        t382 = t271 - t381;
-        t383 = t273 * t382;
-        t384 = t284 * k.k47;
-        t385 = t290 - t384;
-        t386 = t276 * t377;
-        t387 = t385 + t386;
-        t388 = s1 * t387;
+        t458 = t317 * t355;
+        t488 = s1 * t355;
         t389 = t295 * k.k47;
         t390 = t299 + t389;
-        t391 = t276 * t379;
         t392 = t390 + t391;
+        t426 = t295 * k.k50;
+        t427 = t425 + t426;
+        t429 = t427 + tau1;
+        t430 = t356 * t429;
+        t438 = t430 + t437;
+        t439 = t421 + t438;
+        t475 = t317 * t429;
+        t477 = t476 - t475;
+        t478 = t474 + t477;
+        t496 = s1 * t429;
+        t498 = t496 - t497;
+        t499 = t495 + t498;
         t393 = t303 * t392;
         t394 = t388 - t393;
         t395 = t383 + t394;
         t396 = k.k43 + t395;
         t398 = t396 * k.k48;
         t399 = t376 * t398;
-        t400 = t273 * k.k47;
-        t401 = t312 + t400;
-        t402 = t401 - t312;
-        t403 = t220 * t382;
-        t404 = t317 * t387;
+        t472 = t398 * t471;
         t405 = t321 * t392;
         t406 = t405 - t404;
         t407 = t403 + t406;
         t408 = k.k48 * t407;
+        t492 = t408 * t471;
         t409 = t402 * t408;
         t410 = t409 - t399;
-        t412 = t234 * k.k49;
-        t413 = t228 * t412;
-        t415 = t228 * k.k50;
-        t416 = t234 * t415;
-        t417 = t416 - t413;
-        t419 = t341 * k.k51;
-        t420 = t417 + t419;
-        t421 = t348 * t420;
-        t422 = t276 * k.k51;
-        t423 = t234 * t422;
-        t424 = t276 * t412;
-        t425 = t424 - t423;
-        t426 = t295 * k.k50;
-        t427 = t425 + t426;
-        t429 = t427 + tau1;
-        t430 = t356 * t429;
-        t431 = t276 * t415;
-        t432 = t228 * t422;
-        t433 = t432 - t431;
-        t434 = t284 * k.k49;
-        t435 = t433 + t434;
-        t436 = tau0 + t435;
-        t437 = t369 * t436;
-        t438 = t430 + t437;
-        t439 = t421 + t438;
         t440 = t410 + t439;
-        t441 = t372 + t440;
-        t442 = t327 + t441;
-        t443 = s2 * t442;
-        t444 = t272 * t348;
-        t445 = t293 * t356;
-        t446 = t302 * t369;
-        t447 = t445 + t446;
-        t448 = t444 + t447;
-        t449 = k.k44 * t448;
-        t450 = t315 * t449;
-        t451 = k.k42 * t348;
-        t452 = k.k25 * t345;
-        t453 = t451 - t452;
-        t454 = t452 + t453;
-        t455 = t310 * t454;
-        t456 = t455 - t450;
-        t457 = t220 * t344;
-        t458 = t317 * t355;
-        t459 = t321 * t366;
-        t460 = t459 - t458;
-        t461 = t457 + t460;
-        t462 = t348 * t382;
-        t463 = t356 * t387;
         t464 = t369 * t392;
         t465 = t463 + t464;
         t466 = t462 + t465;
         t467 = k.k48 * t466;
         t468 = t402 * t467;
-        t469 = t348 * k.k47;
-        t470 = t469 - t452;
-        t471 = t452 + t470;
-        t472 = t398 * t471;
         t473 = t472 - t468;
-        t474 = t220 * t420;
-        t475 = t317 * t429;
-        t476 = t321 * t436;
-        t477 = t476 - t475;
-        t478 = t474 + t477;
         t479 = t473 + t478;
+        t493 = t376 * t467;
+        t494 = t493 - t492;
+        t500 = t494 + t499;
+        t40 = t38 * c2;
+        t79 = t38 * s2;
+        t62 = a3 * s3;
+        t63 = k.k30 * t62;
+        t64 = t61 + t63;
+        t65 = t59 + t64;
+        t73 = t65 + t72;
+        t91 = t64 + t90;
+        t92 = c1 * t91;
+        t93 = t88 - t92;
+        t74 = s1 * t73;
+        t75 = t57 - t74;
+        t83 = t74 + t82;
+        t84 = c2 * t83;
+        t85 = t79 + t84;
+        t77 = t75 * s2;
+        t78 = t40 + t77;
+        t126 = a3 * k.k30;
+        t129 = t126 + t128;
+        t130 = s3 * t129;
+        t131 = t125 - t130;
+        t139 = t131 + t138;
+        t141 = a3 * k.k37;
+        t143 = t141 + t142;
+        t157 = t143 + t156;
+        t175 = t157 + t174;
+        t362 = t284 + a4;
+        t363 = k.k5 * t362;
+        t364 = t360 + t363;
+        t366 = t364 - tau0;
+        t370 = t366 * t369;
+        t371 = t357 + t370;
+        t372 = t349 + t371;
+        t441 = t372 + t440;
+        t442 = t327 + t441;
+        t443 = s2 * t442;
+        t504 = t345 * t442;
+        t509 = t356 * t372;
+        t514 = t348 * t372;
+        t459 = t321 * t366;
+        t460 = t459 - t458;
+        t461 = t457 + t460;
+        t489 = t303 * t366;
+        t490 = t488 - t489;
+        t491 = t487 + t490;
+        t501 = t491 + t500;
+        t502 = t486 + t501;
+        t503 = c1 * t502;
+        t508 = s1 * t491;
+        t513 = t273 * t491;
         t480 = t461 + t479;
         t481 = t456 + t480;
         t482 = c2 * t481;
         t483 = t443 + t482;
-        t484 = t325 * t454;
-        t485 = t226 * t449;
-        t486 = t485 - t484;
-        t487 = t273 * t344;
-        t488 = s1 * t355;
-        t489 = t303 * t366;
-        t490 = t488 - t489;
-        t491 = t487 + t490;
-        t492 = t408 * t471;
-        t493 = t376 * t467;
-        t494 = t493 - t492;
-        t495 = t273 * t420;
-        t496 = s1 * t429;
-        t497 = t303 * t436;
-        t498 = t496 - t497;
-        t499 = t495 + t498;
-        t500 = t494 + t499;
-        t501 = t491 + t500;
-        t502 = t486 + t501;
-        t503 = c1 * t502;
-        t504 = t345 * t442;
         t505 = t217 * t481;
         t506 = t505 - t504;
         t507 = t503 + t506;
-        t508 = s1 * t491;
-        t509 = t356 * t372;
         t510 = t317 * t461;
         t511 = t509 - t510;
         t512 = t508 + t511;
-        t513 = t273 * t491;
-        t514 = t348 * t372;
         t515 = t220 * t461;
         t516 = t514 + t515;
         t517 = t513 + t516;
@@ -2882,63 +2882,63 @@ impl Model {
         let [_, q1, _, q3, _] = *q;
         let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
         let [u0, u1, u2, u3, u4] = *u;
-        let t2 = u3 * c3;
-        let t4 = t2 * k.k1;
-        let t7 = u0 * k.k0;
-        let t8 = t4 + t7;
+        let t21 = s3 * c1;
         let t10 = c3 * k.k1;
         let t11 = k.k0 + t10;
-        let t12 = u2 * t11;
-        let t14 = t12 * s1;
-        let t15 = t8 + t14;
-        let t18 = u1 * k.k4;
-        let t21 = s3 * c1;
-        let t22 = u2 * t21;
-        let t23 = k.k1 * t22;
-        let t24 = t18 - t23;
+        let t67 = t10 + k.k8;
         let t26 = c3 * k.k2;
         let t28 = t26 + k.k3;
-        let t29 = u1 * t28;
-        let t30 = t22 * k.k2;
-        let t33 = u4 * k.k5;
-        let t34 = t33 - t30;
-        let t35 = t29 + t34;
-        let t36 = c3 * t35;
-        let t37 = t24 + t36;
+        let t57 = k.k1 + t26;
+        let t52 = c3 * t28;
+        let t54 = t52 + k.k7;
         let t38 = c3 * k.k3;
         let t40 = t38 + k.k6;
+        let t7 = u0 * k.k0;
+        let t46 = k.k1 * u0;
+        let t64 = c3 * u0;
+        let t65 = k.k1 * t64;
+        let t29 = u1 * t28;
+        let t58 = u1 * t57;
+        let t18 = u1 * k.k4;
+        let t71 = c3 * u1;
+        let t72 = k.k5 * t71;
+        let t12 = u2 * t11;
+        let t14 = t12 * s1;
+        let t22 = u2 * t21;
         let t41 = u2 * t40;
+        let t55 = u2 * t54;
+        let t68 = u2 * t67;
+        let t69 = s1 * t68;
+        let t56 = c1 * t55;
+        let t23 = k.k1 * t22;
+        let t24 = t18 - t23;
+        let t30 = t22 * k.k2;
+        let t73 = t22 * k.k5;
+        let t74 = t72 - t73;
+        let t2 = u3 * c3;
+        let t4 = t2 * k.k1;
+        let t8 = t4 + t7;
+        let t15 = t8 + t14;
         let t43 = u3 * k.k8;
         let t44 = t7 + t43;
+        let t66 = t43 + t65;
+        let t70 = t66 + t69;
         let t45 = u3 * k.k1;
-        let t46 = k.k1 * u0;
         let t47 = t45 + t46;
         let t48 = c3 * t47;
         let t49 = t44 + t48;
         let t50 = s1 * t49;
         let t51 = t41 + t50;
-        let t52 = c3 * t28;
-        let t54 = t52 + k.k7;
-        let t55 = u2 * t54;
-        let t56 = c1 * t55;
-        let t57 = k.k1 + t26;
-        let t58 = u1 * t57;
+        let t33 = u4 * k.k5;
+        let t34 = t33 - t30;
+        let t35 = t29 + t34;
+        let t36 = c3 * t35;
+        let t37 = t24 + t36;
         let t59 = t33 + t58;
         let t60 = s3 * t59;
         let t61 = t56 + t60;
         let t62 = c1 * t61;
         let t63 = t51 - t62;
-        let t64 = c3 * u0;
-        let t65 = k.k1 * t64;
-        let t66 = t43 + t65;
-        let t67 = t10 + k.k8;
-        let t68 = u2 * t67;
-        let t69 = s1 * t68;
-        let t70 = t66 + t69;
-        let t71 = c3 * u1;
-        let t72 = k.k5 * t71;
-        let t73 = t22 * k.k5;
-        let t74 = t72 - t73;
         let t75 = t33 + t74;
         [t15, t37, t63, t70, t75]
     }
@@ -3195,29 +3195,29 @@ pub mod f32 {
             let k = &self.k;
             let [_, q1, _, q3, _] = *q;
             let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2_f32(q1, q3);
+            let t33 = s3 * c1;
+            let t34 = k.k5 * t33;
+            let t36 = -t34;
             let t5 = c3 * k.k1;
             let t6 = k.k0 + t5;
             let t7 = s1 * t6;
+            let t31 = t5 + k.k8;
+            let t32 = s1 * t31;
             let t9 = c3 * k.k2;
             let t11 = t9 + k.k3;
             let t12 = c3 * t11;
-            let t14 = t12 + k.k4;
             let t17 = k.k1 + t9;
             let t18 = c1 * t17;
             let t19 = s3 * t18;
-            let t21 = c3 * k.k5;
-            let t22 = c3 * k.k3;
-            let t24 = t22 + k.k6;
+            let t35 = -t19;
+            let t14 = t12 + k.k4;
             let t26 = t12 + k.k7;
             let t27 = c1 * t26;
             let t28 = c1 * t27;
+            let t21 = c3 * k.k5;
+            let t22 = c3 * k.k3;
+            let t24 = t22 + k.k6;
             let t29 = t24 - t28;
-            let t31 = t5 + k.k8;
-            let t32 = s1 * t31;
-            let t33 = s3 * c1;
-            let t34 = k.k5 * t33;
-            let t35 = -t19;
-            let t36 = -t34;
             [
                 [k.k0, 0f32, t7, t5, 0f32],
                 [0f32, t14, t35, 0f32, t21],
@@ -3233,14 +3233,64 @@ pub mod f32 {
             let [_, q1, _, q3, _] = *q;
             let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2_f32(q1, q3);
             let [u0, u1, u2, u3, u4] = *u;
+            let t35 = s3 * s1;
+            let t109 = s3 * c1;
+            let t10 = k.k3 * c3;
+            let t11 = k.k9 + t10;
+            let t29 = c3 * k.k10;
+            let t30 = k.k3 + t29;
+            let t92 = t29 + k.k14;
+            let t93 = c3 * t92;
+            let t95 = t93 + k.k15;
+            let t52 = c3 * k.k2;
+            let t53 = k.k3 + t52;
+            let t68 = k.k1 + t52;
+            let t85 = c3 * c3;
+            let t86 = k.k10 * t85;
+            let t88 = k.k13 - t86;
+            let t122 = c3 * c1;
+            let t42 = u0 * k.k0;
+            let t48 = k.k1 * u0;
+            let t84 = u0 * k.k12;
+            let t104 = s1 * u0;
+            let t105 = k.k1 * t104;
+            let t12 = u1 * t11;
+            let t14 = t12 * c1;
+            let t69 = u1 * t68;
+            let t31 = u1 * t30;
+            let t108 = u1 * k.k11;
+            let t54 = u2 * t53;
+            let t55 = s1 * t54;
+            let t96 = u2 * t95;
+            let t97 = s1 * t96;
+            let t110 = u2 * t109;
+            let t123 = u2 * t122;
+            let t111 = k.k1 * t110;
+            let t112 = t108 + t111;
+            let t113 = k.k2 * t110;
+            let t16 = k.k1 * u2;
+            let t106 = t16 + t105;
+            let t107 = s3 * t106;
+            let t43 = u2 * s1;
+            let t45 = t43 * k.k7;
+            let t46 = t42 + t45;
+            let t127 = k.k5 * t43;
+            let t78 = u2 * t30;
+            let t79 = c1 * t78;
+            let t80 = s3 * t79;
+            let t49 = u3 * t30;
+            let t50 = t48 + t49;
+            let t56 = t50 + t55;
+            let t57 = c3 * t56;
+            let t89 = u3 * t88;
+            let t90 = t84 + t89;
+            let t98 = t90 + t97;
+            let t99 = u1 * t98;
+            let t124 = u3 * t123;
+            let t125 = k.k5 * t124;
             let t2 = u3 * s3;
             let t3 = u3 * t2;
             let t5 = t3 * k.k1;
-            let t10 = k.k3 * c3;
-            let t11 = k.k9 + t10;
-            let t12 = u1 * t11;
-            let t14 = t12 * c1;
-            let t16 = k.k1 * u2;
             let t18 = u3 * s1;
             let t19 = k.k3 * t18;
             let t20 = t16 + t19;
@@ -3248,101 +3298,51 @@ pub mod f32 {
             let t22 = t14 - t21;
             let t23 = u2 * t22;
             let t24 = t23 - t5;
-            let t27 = u4 * k.k5;
-            let t29 = c3 * k.k10;
-            let t30 = k.k3 + t29;
-            let t31 = u1 * t30;
-            let t32 = t27 + t31;
-            let t33 = u3 * t32;
-            let t34 = s3 * t33;
-            let t35 = s3 * s1;
-            let t36 = u4 * t35;
-            let t37 = k.k5 * t36;
             let t39 = u3 * k.k11;
-            let t42 = u0 * k.k0;
-            let t43 = u2 * s1;
-            let t45 = t43 * k.k7;
-            let t46 = t42 + t45;
             let t47 = t39 - t46;
-            let t48 = k.k1 * u0;
-            let t49 = u3 * t30;
-            let t50 = t48 + t49;
-            let t52 = c3 * k.k2;
-            let t53 = k.k3 + t52;
-            let t54 = u2 * t53;
-            let t55 = s1 * t54;
-            let t56 = t50 + t55;
-            let t57 = c3 * t56;
             let t58 = t47 - t57;
             let t59 = c1 * t58;
-            let t60 = t59 - t37;
-            let t61 = u2 * t60;
-            let t62 = t61 - t34;
             let t63 = u3 * k.k3;
             let t64 = t48 - t63;
             let t65 = u2 * t64;
             let t66 = u3 * u3;
             let t67 = k.k1 * t66;
-            let t68 = k.k1 + t52;
-            let t69 = u1 * t68;
+            let t126 = u3 * k.k5;
+            let t128 = t127 - t126;
+            let t129 = u1 * t128;
+            let t130 = s3 * t129;
+            let t131 = t130 - t125;
+            let t36 = u4 * t35;
+            let t37 = k.k5 * t36;
+            let t60 = t59 - t37;
+            let t61 = u2 * t60;
+            let t27 = u4 * k.k5;
             let t70 = t27 + t69;
             let t71 = u1 * t70;
             let t72 = t71 - t67;
             let t73 = s1 * t72;
             let t74 = t65 + t73;
             let t75 = s3 * t74;
+            let t103 = s3 * t71;
+            let t114 = t27 - t113;
+            let t115 = t31 + t114;
+            let t32 = t27 + t31;
+            let t33 = u3 * t32;
+            let t34 = s3 * t33;
+            let t62 = t61 - t34;
+            let t116 = c3 * t115;
+            let t117 = t116 - t112;
             let t76 = c3 * u4;
             let t77 = k.k5 * t76;
-            let t78 = u2 * t30;
-            let t79 = c1 * t78;
-            let t80 = s3 * t79;
             let t81 = t80 - t77;
             let t82 = u3 * t81;
-            let t84 = u0 * k.k12;
-            let t85 = c3 * c3;
-            let t86 = k.k10 * t85;
-            let t88 = k.k13 - t86;
-            let t89 = u3 * t88;
-            let t90 = t84 + t89;
-            let t92 = t29 + k.k14;
-            let t93 = c3 * t92;
-            let t95 = t93 + k.k15;
-            let t96 = u2 * t95;
-            let t97 = s1 * t96;
-            let t98 = t90 + t97;
-            let t99 = u1 * t98;
             let t100 = t82 + t99;
             let t101 = c1 * t100;
             let t102 = t75 + t101;
-            let t103 = s3 * t71;
-            let t104 = s1 * u0;
-            let t105 = k.k1 * t104;
-            let t106 = t16 + t105;
-            let t107 = s3 * t106;
-            let t108 = u1 * k.k11;
-            let t109 = s3 * c1;
-            let t110 = u2 * t109;
-            let t111 = k.k1 * t110;
-            let t112 = t108 + t111;
-            let t113 = k.k2 * t110;
-            let t114 = t27 - t113;
-            let t115 = t31 + t114;
-            let t116 = c3 * t115;
-            let t117 = t116 - t112;
             let t118 = c1 * t117;
             let t119 = t107 + t118;
             let t120 = u2 * t119;
             let t121 = t103 + t120;
-            let t122 = c3 * c1;
-            let t123 = u2 * t122;
-            let t124 = u3 * t123;
-            let t125 = k.k5 * t124;
-            let t126 = u3 * k.k5;
-            let t127 = k.k5 * t43;
-            let t128 = t127 - t126;
-            let t129 = u1 * t128;
-            let t130 = s3 * t129;
-            let t131 = t130 - t125;
             [t24, t62, t102, t121, t131]
         }
         /// Gravity terms `G(q)`.
@@ -3351,13 +3351,13 @@ pub mod f32 {
             let k = &self.k;
             let [_, q1, _, q3, _] = *q;
             let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2_f32(q1, q3);
+            let t10 = s3 * c1;
+            let t11 = k.k16 * t10;
+            let t13 = -t11;
             let t3 = k.k16 * c3;
             let t5 = t3 + k.k17;
             let t7 = t5 * s1;
-            let t10 = s3 * c1;
-            let t11 = k.k16 * t10;
             let t12 = -t7;
-            let t13 = -t11;
             [0f32, t12, 0f32, t13, 0f32]
         }
         /// Generalized forces `Q(q, tau)` of the inputs.
@@ -3385,140 +3385,140 @@ pub mod f32 {
             let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2_f32(q1, q3);
             let [u0, u1, u2, u3, u4] = *u;
             let [tau0, tau1] = *tau;
+            let t138 = c1 * k.k16;
+            let t33 = s3 * c1;
+            let t34 = k.k5 * t33;
+            let t163 = -t34;
+            let t87 = s1 * s3;
             let t5 = c3 * k.k1;
             let t6 = k.k0 + t5;
             let t7 = s1 * t6;
+            let t31 = t5 + k.k8;
+            let t32 = s1 * t31;
             let t9 = c3 * k.k2;
             let t11 = t9 + k.k3;
-            let t12 = c3 * t11;
-            let t14 = t12 + k.k4;
             let t17 = k.k1 + t9;
             let t18 = c1 * t17;
             let t19 = s3 * t18;
-            let t21 = c3 * k.k5;
-            let t22 = c3 * k.k3;
-            let t24 = t22 + k.k6;
+            let t162 = -t19;
+            let t142 = c1 * t18;
+            let t143 = t142 - k.k1;
+            let t12 = c3 * t11;
+            let t14 = t12 + k.k4;
             let t26 = t12 + k.k7;
             let t27 = c1 * t26;
             let t28 = c1 * t27;
+            let t21 = c3 * k.k5;
+            let t22 = c3 * k.k3;
+            let t24 = t22 + k.k6;
             let t29 = t24 - t28;
-            let t31 = t5 + k.k8;
-            let t32 = s1 * t31;
-            let t33 = s3 * c1;
-            let t34 = k.k5 * t33;
+            let t42 = t22 + k.k9;
+            let t56 = c3 * k.k10;
+            let t57 = k.k3 + t56;
+            let t121 = t56 + k.k14;
+            let t122 = c3 * t121;
+            let t124 = t122 + k.k15;
+            let t65 = c3 * k.k16;
+            let t67 = t65 + k.k17;
+            let t68 = s1 * t67;
+            let t114 = c3 * c3;
+            let t115 = k.k10 * t114;
+            let t117 = t115 - k.k13;
+            let t151 = c3 * c1;
+            let t75 = k.k0 * u0;
+            let t79 = k.k1 * u0;
+            let t113 = u0 * k.k12;
+            let t140 = s1 * u0;
+            let t141 = k.k1 * t140;
+            let t44 = t42 * u1;
+            let t45 = c1 * t44;
+            let t96 = t17 * u1;
+            let t58 = u1 * t57;
+            let t132 = u1 * k.k11;
+            let t81 = t11 * u2;
+            let t82 = s1 * t81;
+            let t125 = u2 * t124;
+            let t126 = s1 * t125;
+            let t144 = u2 * t143;
+            let t145 = t144 - t141;
+            let t146 = u2 * t145;
+            let t152 = u2 * t151;
+            let t49 = k.k1 * u2;
+            let t72 = s1 * u2;
+            let t73 = k.k7 * t72;
+            let t76 = t73 + t75;
+            let t156 = k.k5 * t72;
+            let t105 = u2 * t57;
+            let t106 = c1 * t105;
+            let t107 = s3 * t106;
+            let t78 = u3 * t57;
+            let t80 = t78 + t79;
+            let t83 = t80 + t82;
+            let t84 = c3 * t83;
+            let t118 = u3 * t117;
+            let t119 = t118 - t113;
+            let t127 = t119 - t126;
+            let t128 = u1 * t127;
+            let t153 = u3 * t152;
+            let t154 = k.k5 * t153;
             let t37 = s3 * u3;
             let t38 = u3 * t37;
             let t39 = k.k1 * t38;
-            let t40 = tau1 + t39;
-            let t42 = t22 + k.k9;
-            let t44 = t42 * u1;
-            let t45 = c1 * t44;
             let t46 = s1 * u3;
             let t47 = k.k3 * t46;
-            let t49 = k.k1 * u2;
             let t50 = t47 + t49;
             let t51 = s3 * t50;
             let t52 = t51 - t45;
             let t53 = u2 * t52;
-            let t54 = t40 + t53;
-            let t56 = c3 * k.k10;
-            let t57 = k.k3 + t56;
-            let t58 = u1 * t57;
-            let t60 = k.k5 * u4;
-            let t61 = t58 + t60;
-            let t62 = u3 * t61;
-            let t63 = s3 * t62;
-            let t65 = c3 * k.k16;
-            let t67 = t65 + k.k17;
-            let t68 = s1 * t67;
-            let t69 = t63 + t68;
             let t71 = u3 * k.k11;
-            let t72 = s1 * u2;
-            let t73 = k.k7 * t72;
-            let t75 = k.k0 * u0;
-            let t76 = t73 + t75;
             let t77 = t76 - t71;
-            let t78 = u3 * t57;
-            let t79 = k.k1 * u0;
-            let t80 = t78 + t79;
-            let t81 = t11 * u2;
-            let t82 = s1 * t81;
-            let t83 = t80 + t82;
-            let t84 = c3 * t83;
             let t85 = t77 + t84;
             let t86 = c1 * t85;
-            let t87 = s1 * s3;
-            let t88 = u4 * t87;
-            let t89 = k.k5 * t88;
-            let t90 = t86 + t89;
-            let t91 = u2 * t90;
-            let t92 = t69 + t91;
             let t93 = k.k3 * u3;
             let t94 = t93 - t79;
             let t95 = u2 * t94;
-            let t96 = t17 * u1;
-            let t97 = t60 + t96;
-            let t98 = u1 * t97;
             let t99 = u3 * u3;
             let t100 = k.k1 * t99;
-            let t101 = t100 - t98;
-            let t102 = s1 * t101;
-            let t103 = t95 + t102;
-            let t104 = s3 * t103;
-            let t105 = u2 * t57;
-            let t106 = c1 * t105;
-            let t107 = s3 * t106;
-            let t108 = c3 * u4;
-            let t109 = k.k5 * t108;
-            let t110 = t109 - t107;
-            let t111 = u3 * t110;
-            let t113 = u0 * k.k12;
-            let t114 = c3 * c3;
-            let t115 = k.k10 * t114;
-            let t117 = t115 - k.k13;
-            let t118 = u3 * t117;
-            let t119 = t118 - t113;
-            let t121 = t56 + k.k14;
-            let t122 = c3 * t121;
-            let t124 = t122 + k.k15;
-            let t125 = u2 * t124;
-            let t126 = s1 * t125;
-            let t127 = t119 - t126;
-            let t128 = u1 * t127;
-            let t129 = t111 + t128;
-            let t130 = c1 * t129;
-            let t131 = t104 + t130;
-            let t132 = u1 * k.k11;
-            let t133 = c3 * t61;
-            let t134 = t132 - t133;
-            let t135 = u2 * t134;
-            let t136 = c1 * t135;
-            let t137 = t136 - tau1;
-            let t138 = c1 * k.k16;
-            let t139 = t138 - t98;
-            let t140 = s1 * u0;
-            let t141 = k.k1 * t140;
-            let t142 = c1 * t18;
-            let t143 = t142 - k.k1;
-            let t144 = u2 * t143;
-            let t145 = t144 - t141;
-            let t146 = u2 * t145;
-            let t147 = t139 + t146;
-            let t148 = s3 * t147;
-            let t149 = t137 + t148;
-            let t151 = c3 * c1;
-            let t152 = u2 * t151;
-            let t153 = u3 * t152;
-            let t154 = k.k5 * t153;
-            let t155 = tau0 + t154;
-            let t156 = k.k5 * t72;
             let t157 = k.k5 * u3;
             let t158 = t157 - t156;
             let t159 = u1 * t158;
             let t160 = s3 * t159;
+            let t88 = u4 * t87;
+            let t89 = k.k5 * t88;
+            let t90 = t86 + t89;
+            let t91 = u2 * t90;
+            let t60 = k.k5 * u4;
+            let t61 = t58 + t60;
+            let t97 = t60 + t96;
+            let t98 = u1 * t97;
+            let t101 = t100 - t98;
+            let t102 = s1 * t101;
+            let t103 = t95 + t102;
+            let t139 = t138 - t98;
+            let t147 = t139 + t146;
+            let t148 = s3 * t147;
+            let t104 = s3 * t103;
+            let t108 = c3 * u4;
+            let t109 = k.k5 * t108;
+            let t110 = t109 - t107;
+            let t111 = u3 * t110;
+            let t129 = t111 + t128;
+            let t130 = c1 * t129;
+            let t131 = t104 + t130;
+            let t62 = u3 * t61;
+            let t63 = s3 * t62;
+            let t69 = t63 + t68;
+            let t92 = t69 + t91;
+            let t133 = c3 * t61;
+            let t134 = t132 - t133;
+            let t135 = u2 * t134;
+            let t136 = c1 * t135;
+            let t155 = tau0 + t154;
             let t161 = t155 + t160;
-            let t162 = -t19;
-            let t163 = -t34;
+            let t40 = tau1 + t39;
+            let t54 = t40 + t53;
+            let t137 = t136 - tau1;
+            let t149 = t137 + t148;
             (
                 [
                     [k.k0, 0f32, t7, t5, 0f32],
@@ -3604,188 +3604,188 @@ pub mod f32 {
             let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2_f32(q1, q3);
             let [u0, u1, u2, u3, u4] = *u;
             let [a0, a1, a2, a3, a4] = *udot;
-            let t2 = a0 * k.k0;
-            let t5 = a3 * c3;
-            let t7 = t5 * k.k1;
+            let t43 = s1 * k.k17;
+            let t78 = s1 * k.k16;
+            let t189 = c1 * k.k16;
+            let t16 = c3 * k.k1;
+            let t17 = k.k0 + t16;
+            let t25 = c3 * k.k3;
+            let t26 = k.k9 + t25;
+            let t103 = t25 + k.k6;
+            let t82 = c3 * k.k2;
+            let t83 = k.k3 + t82;
+            let t120 = k.k1 + t82;
+            let t191 = c1 * t120;
+            let t192 = c1 * t191;
+            let t193 = k.k1 - t192;
+            let t89 = c3 * k.k10;
+            let t90 = k.k3 + t89;
+            let t156 = t89 + k.k14;
+            let t48 = k.k0 * u0;
+            let t88 = k.k1 * u0;
+            let t135 = u0 * k.k12;
+            let t195 = s1 * u0;
+            let t196 = k.k1 * t195;
+            let t27 = u1 * t26;
+            let t29 = t27 * c1;
+            let t121 = u1 * t120;
+            let t64 = u1 * k.k3;
+            let t73 = s3 * u1;
+            let t173 = u1 * c1;
+            let t182 = u1 * t90;
+            let t157 = u2 * t156;
+            let t158 = s1 * t157;
+            let t174 = u2 * t173;
+            let t175 = k.k11 * t174;
+            let t194 = u2 * t193;
+            let t197 = t194 + t196;
+            let t198 = u2 * t197;
+            let t31 = k.k1 * u2;
+            let t49 = s1 * u2;
+            let t51 = t49 * k.k7;
+            let t52 = t48 + t51;
+            let t133 = t49 * k.k15;
+            let t136 = t133 + t135;
+            let t209 = t49 * k.k5;
+            let t93 = u2 * t83;
+            let t94 = s1 * t93;
+            let t140 = c1 * u2;
+            let t162 = s3 * u2;
+            let t74 = u3 * t73;
+            let t76 = t74 * k.k10;
+            let t79 = t76 + t78;
+            let t91 = u3 * t90;
+            let t92 = t88 + t91;
+            let t95 = t92 + t94;
+            let t96 = u2 * t95;
+            let t141 = u3 * t140;
+            let t163 = u3 * t162;
+            let t164 = k.k10 * t163;
+            let t142 = k.k3 * t141;
+            let t203 = k.k5 * t141;
             let t10 = u3 * s3;
             let t11 = u3 * t10;
             let t12 = k.k1 * t11;
-            let t13 = t7 - t12;
-            let t14 = t2 + t13;
-            let t16 = c3 * k.k1;
-            let t17 = k.k0 + t16;
-            let t18 = a2 * t17;
-            let t20 = t18 * s1;
-            let t21 = t14 + t20;
-            let t25 = c3 * k.k3;
-            let t26 = k.k9 + t25;
-            let t27 = u1 * t26;
-            let t29 = t27 * c1;
-            let t31 = k.k1 * u2;
             let t32 = u3 * s1;
             let t33 = k.k3 * t32;
             let t34 = t31 + t33;
             let t35 = s3 * t34;
             let t36 = t29 - t35;
             let t37 = u2 * t36;
-            let t38 = t21 + t37;
-            let t41 = a1 * k.k4;
-            let t43 = s1 * k.k17;
-            let t44 = t41 - t43;
             let t46 = u3 * k.k11;
-            let t48 = k.k0 * u0;
-            let t49 = s1 * u2;
-            let t51 = t49 * k.k7;
-            let t52 = t48 + t51;
             let t53 = t46 - t52;
             let t54 = u2 * t53;
             let t55 = c1 * t54;
-            let t56 = t44 + t55;
-            let t57 = a2 * c1;
-            let t58 = k.k1 * t57;
-            let t60 = t49 * u4;
-            let t62 = t60 * k.k5;
-            let t63 = t58 + t62;
-            let t64 = u1 * k.k3;
-            let t65 = u4 * k.k5;
-            let t66 = t64 + t65;
-            let t67 = u3 * t66;
-            let t68 = t63 + t67;
-            let t69 = s3 * t68;
-            let t70 = t56 - t69;
-            let t72 = k.k5 * a4;
-            let t73 = s3 * u1;
-            let t74 = u3 * t73;
-            let t76 = t74 * k.k10;
-            let t78 = s1 * k.k16;
-            let t79 = t76 + t78;
-            let t80 = t72 - t79;
-            let t82 = c3 * k.k2;
-            let t83 = k.k3 + t82;
-            let t84 = a1 * t83;
-            let t85 = t80 + t84;
-            let t86 = s3 * a2;
-            let t87 = k.k2 * t86;
-            let t88 = k.k1 * u0;
-            let t89 = c3 * k.k10;
-            let t90 = k.k3 + t89;
-            let t91 = u3 * t90;
-            let t92 = t88 + t91;
-            let t93 = u2 * t83;
-            let t94 = s1 * t93;
-            let t95 = t92 + t94;
-            let t96 = u2 * t95;
-            let t97 = t87 + t96;
-            let t98 = c1 * t97;
-            let t99 = t85 - t98;
-            let t100 = c3 * t99;
-            let t101 = t70 + t100;
-            let t103 = t25 + k.k6;
-            let t104 = a2 * t103;
             let t105 = u3 * k.k3;
             let t106 = t88 - t105;
             let t107 = u2 * t106;
             let t108 = s3 * t107;
-            let t109 = t104 + t108;
-            let t111 = a3 * k.k8;
-            let t112 = t2 + t111;
-            let t113 = a3 * k.k1;
-            let t114 = a0 * k.k1;
-            let t115 = t113 + t114;
-            let t116 = c3 * t115;
-            let t117 = t112 + t116;
             let t118 = u3 * u3;
             let t119 = k.k1 * t118;
-            let t120 = k.k1 + t82;
-            let t121 = u1 * t120;
-            let t122 = t65 + t121;
-            let t123 = u1 * t122;
-            let t124 = t123 - t119;
-            let t125 = s3 * t124;
-            let t126 = t117 + t125;
-            let t127 = s1 * t126;
-            let t128 = t109 + t127;
-            let t129 = k.k7 * t57;
             let t131 = u3 * k.k13;
-            let t133 = t49 * k.k15;
-            let t135 = u0 * k.k12;
-            let t136 = t133 + t135;
             let t137 = t131 + t136;
             let t138 = u1 * t137;
-            let t139 = t138 - t129;
-            let t140 = c1 * u2;
-            let t141 = u3 * t140;
-            let t142 = k.k3 * t141;
-            let t143 = k.k1 * a1;
-            let t144 = t72 + t143;
-            let t145 = t142 - t144;
-            let t146 = s3 * t145;
-            let t147 = t139 + t146;
+            let t153 = c3 * u3;
+            let t154 = k.k10 * t153;
+            let t159 = t158 - t154;
+            let t160 = u1 * t159;
+            let t208 = u3 * k.k5;
+            let t210 = t209 - t208;
+            let t211 = u1 * t210;
+            let t60 = t49 * u4;
+            let t62 = t60 * k.k5;
+            let t65 = u4 * k.k5;
+            let t66 = t64 + t65;
+            let t67 = u3 * t66;
             let t148 = u3 * u4;
             let t149 = k.k5 * t148;
+            let t122 = t65 + t121;
+            let t123 = u1 * t122;
+            let t183 = t65 + t182;
+            let t184 = u2 * t183;
+            let t185 = c1 * t184;
+            let t124 = t123 - t119;
+            let t190 = t123 - t189;
+            let t199 = t190 + t198;
+            let t200 = s3 * t199;
+            let t125 = s3 * t124;
+            let t2 = a0 * k.k0;
+            let t114 = a0 * k.k1;
+            let t41 = a1 * k.k4;
+            let t44 = t41 - t43;
+            let t56 = t44 + t55;
+            let t84 = a1 * t83;
+            let t143 = k.k1 * a1;
             let t150 = s3 * a1;
             let t151 = k.k2 * t150;
             let t152 = t149 + t151;
-            let t153 = c3 * u3;
-            let t154 = k.k10 * t153;
-            let t156 = t89 + k.k14;
-            let t157 = u2 * t156;
-            let t158 = s1 * t157;
-            let t159 = t158 - t154;
-            let t160 = u1 * t159;
             let t161 = t160 - t152;
-            let t162 = s3 * u2;
-            let t163 = u3 * t162;
-            let t164 = k.k10 * t163;
+            let t202 = a1 * k.k5;
+            let t204 = t202 - t203;
+            let t205 = c3 * t204;
+            let t18 = a2 * t17;
+            let t20 = t18 * s1;
+            let t104 = a2 * t103;
+            let t109 = t104 + t108;
             let t165 = a2 * t83;
             let t166 = t164 - t165;
             let t167 = c1 * t166;
             let t168 = t161 + t167;
             let t169 = c3 * t168;
-            let t170 = t147 + t169;
-            let t171 = c1 * t170;
-            let t172 = t128 + t171;
-            let t173 = u1 * c1;
-            let t174 = u2 * t173;
-            let t175 = k.k11 * t174;
+            let t57 = a2 * c1;
+            let t58 = k.k1 * t57;
+            let t63 = t58 + t62;
+            let t68 = t63 + t67;
+            let t69 = s3 * t68;
+            let t70 = t56 - t69;
+            let t129 = k.k7 * t57;
+            let t139 = t138 - t129;
+            let t207 = t57 * k.k5;
+            let t212 = t211 - t207;
+            let t213 = s3 * t212;
+            let t86 = s3 * a2;
+            let t87 = k.k2 * t86;
+            let t97 = t87 + t96;
+            let t98 = c1 * t97;
             let t176 = a2 * s1;
             let t177 = k.k8 * t176;
             let t178 = t177 - t175;
-            let t179 = t111 + t178;
             let t180 = k.k1 * t176;
             let t181 = t114 + t180;
-            let t182 = u1 * t90;
-            let t183 = t65 + t182;
-            let t184 = u2 * t183;
-            let t185 = c1 * t184;
             let t186 = t181 + t185;
             let t187 = c3 * t186;
+            let t5 = a3 * c3;
+            let t7 = t5 * k.k1;
+            let t13 = t7 - t12;
+            let t14 = t2 + t13;
+            let t21 = t14 + t20;
+            let t38 = t21 + t37;
+            let t111 = a3 * k.k8;
+            let t112 = t2 + t111;
+            let t179 = t111 + t178;
             let t188 = t179 + t187;
-            let t189 = c1 * k.k16;
-            let t190 = t123 - t189;
-            let t191 = c1 * t120;
-            let t192 = c1 * t191;
-            let t193 = k.k1 - t192;
-            let t194 = u2 * t193;
-            let t195 = s1 * u0;
-            let t196 = k.k1 * t195;
-            let t197 = t194 + t196;
-            let t198 = u2 * t197;
-            let t199 = t190 + t198;
-            let t200 = s3 * t199;
             let t201 = t188 + t200;
-            let t202 = a1 * k.k5;
-            let t203 = k.k5 * t141;
-            let t204 = t202 - t203;
-            let t205 = c3 * t204;
+            let t113 = a3 * k.k1;
+            let t115 = t113 + t114;
+            let t116 = c3 * t115;
+            let t117 = t112 + t116;
+            let t126 = t117 + t125;
+            let t127 = s1 * t126;
+            let t128 = t109 + t127;
+            let t72 = k.k5 * a4;
+            let t80 = t72 - t79;
+            let t85 = t80 + t84;
+            let t99 = t85 - t98;
+            let t100 = c3 * t99;
+            let t101 = t70 + t100;
+            let t144 = t72 + t143;
+            let t145 = t142 - t144;
+            let t146 = s3 * t145;
+            let t147 = t139 + t146;
+            let t170 = t147 + t169;
+            let t171 = c1 * t170;
+            let t172 = t128 + t171;
             let t206 = t72 + t205;
-            let t207 = t57 * k.k5;
-            let t208 = u3 * k.k5;
-            let t209 = t49 * k.k5;
-            let t210 = t209 - t208;
-            let t211 = u1 * t210;
-            let t212 = t211 - t207;
-            let t213 = s3 * t212;
             let t214 = t206 + t213;
             [t38, t101, t172, t201, t214]
         }
@@ -3796,52 +3796,52 @@ pub mod f32 {
             let [_, q1, _, q3, _] = *q;
             let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2_f32(q1, q3);
             let [u0, u1, u2, u3, u4] = *u;
-            let t1 = u4 * u4;
-            let t3 = t1 * k.k18;
-            let t6 = u3 * u3;
-            let t7 = k.k19 * t6;
-            let t9 = u1 * u1;
-            let t11 = t9 * k.k20;
-            let t13 = u0 * u0;
-            let t15 = t13 * k.k21;
             let t18 = k.k17 * c1;
-            let t19 = t15 + t18;
-            let t20 = t11 + t19;
-            let t21 = t7 + t20;
-            let t22 = t3 + t21;
-            let t23 = u3 * u0;
-            let t25 = t23 * k.k1;
             let t27 = c1 * k.k16;
-            let t28 = t25 + t27;
             let t31 = k.k22 * c3;
             let t32 = k.k1 + t31;
+            let t59 = c3 * t32;
+            let t61 = t59 + k.k24;
+            let t42 = k.k1 * c3;
+            let t43 = k.k23 + t42;
+            let t65 = c3 * k.k2;
+            let t66 = k.k1 + t65;
+            let t13 = u0 * u0;
+            let t15 = t13 * k.k21;
+            let t19 = t15 + t18;
+            let t49 = u0 * k.k0;
+            let t52 = u0 * k.k1;
             let t33 = u1 * t32;
+            let t67 = u1 * t66;
+            let t9 = u1 * u1;
+            let t11 = t9 * k.k20;
+            let t20 = t11 + t19;
+            let t45 = t43 * u2;
+            let t62 = u2 * t61;
+            let t63 = c1 * t62;
+            let t23 = u3 * u0;
+            let t25 = t23 * k.k1;
+            let t28 = t25 + t27;
+            let t6 = u3 * u3;
+            let t7 = k.k19 * t6;
+            let t21 = t7 + t20;
+            let t47 = u3 * k.k8;
+            let t50 = t47 + t49;
+            let t51 = u3 * k.k1;
+            let t53 = t51 + t52;
+            let t54 = c3 * t53;
+            let t55 = t50 + t54;
+            let t57 = t55 * s1;
+            let t58 = t45 + t57;
+            let t1 = u4 * u4;
+            let t3 = t1 * k.k18;
+            let t22 = t3 + t21;
             let t35 = u4 * k.k5;
             let t36 = t33 + t35;
             let t37 = u1 * t36;
             let t38 = t28 + t37;
             let t39 = c3 * t38;
             let t40 = t22 + t39;
-            let t42 = k.k1 * c3;
-            let t43 = k.k23 + t42;
-            let t45 = t43 * u2;
-            let t47 = u3 * k.k8;
-            let t49 = u0 * k.k0;
-            let t50 = t47 + t49;
-            let t51 = u3 * k.k1;
-            let t52 = u0 * k.k1;
-            let t53 = t51 + t52;
-            let t54 = c3 * t53;
-            let t55 = t50 + t54;
-            let t57 = t55 * s1;
-            let t58 = t45 + t57;
-            let t59 = c3 * t32;
-            let t61 = t59 + k.k24;
-            let t62 = u2 * t61;
-            let t63 = c1 * t62;
-            let t65 = c3 * k.k2;
-            let t66 = k.k1 + t65;
-            let t67 = u1 * t66;
             let t68 = t35 + t67;
             let t70 = t68 * s3;
             let t71 = t63 + t70;
@@ -3859,9 +3859,9 @@ pub mod f32 {
             let (s2, c2) = crate::trig::sin_cos_f32(q2);
             let [u0, _, _, _, _] = *u;
             let t2 = c2 * u0;
-            let t4 = t2 * k.k25;
             let t6 = u0 * s2;
             let t7 = k.k25 * t6;
+            let t4 = t2 * k.k25;
             [t4, t7]
         }
         /// The reaction forces and moments of [`super::Model::reactions`].
@@ -3881,130 +3881,130 @@ pub mod f32 {
             let [a0, a1, a2, a3, a4] = *udot;
             let [tau0, tau1] = *tau;
             let (
+                t246,
+                t253,
+                t227,
+                t231,
+                t261,
+                t243,
+                t244,
+                t245,
+                t250,
+                t251,
+                t252,
+                t247,
+                t248,
+                t254,
+                t255,
+                t127,
+                t262,
+                t263,
+                t128,
+                t142,
+                t146,
+                t279,
+                t256,
+                t265,
+                t249,
+                t257,
+                t264,
+                t266,
+                t267,
+                t258,
+                t287,
                 t2,
-                t5,
-                t7,
-                t10,
-                t11,
-                t12,
-                t13,
-                t14,
-                t16,
-                t17,
-                t18,
-                t20,
-                t21,
-                t23,
-                t25,
-                t27,
-                t29,
+                t95,
+                t145,
+                t147,
+                t238,
+                t239,
+                t289,
+                t278,
+                t280,
                 t31,
-                t32,
-                t33,
-                t34,
-                t35,
-                t36,
-                t37,
-                t38,
-                t40,
-                t41,
-                t42,
-                t44,
-                t45,
-                t46,
-                t47,
-                t48,
-                t49,
-                t50,
-                t51,
-                t52,
-                t54,
-                t55,
-                t56,
-                t57,
                 t58,
                 t59,
+                t68,
+                t193,
+                t206,
                 t60,
                 t61,
-                t62,
-                t63,
-                t64,
-                t65,
-                t66,
-                t67,
-                t68,
                 t69,
                 t70,
-                t71,
-                t72,
-                t73,
-                t74,
-                t75,
-                t77,
-                t78,
-                t79,
-                t80,
-                t81,
-                t82,
-                t83,
-                t84,
-                t85,
-                t86,
-                t88,
-                t89,
-                t90,
-                t91,
-                t92,
-                t93,
-                t95,
-                t96,
+                t122,
+                t198,
+                t199,
+                t200,
+                t201,
+                t202,
+                t240,
+                t241,
+                t242,
+                t259,
+                t268,
+                t269,
+                t44,
+                t113,
+                t165,
+                t166,
+                t207,
+                t182,
+                t345,
+                t452,
+                t356,
+                t217,
+                t224,
+                t317,
+                t123,
+                t124,
+                t159,
+                t312,
+                t109,
+                t177,
+                t203,
+                t41,
+                t42,
+                t181,
+                t50,
+                t208,
+                t219,
+                t232,
+                t270,
+                t281,
+                t297,
+                t303,
+                t319,
+                t347,
+                t367,
+                t260,
+                t271,
+                t275,
+                t276,
+                t298,
+                t299,
+                t338,
+                t350,
+                t422,
+                t16,
+                t17,
                 t97,
                 t98,
                 t99,
-                t100,
-                t102,
-                t103,
-                t104,
-                t105,
-                t106,
-                t107,
-                t109,
-                t110,
-                t111,
-                t112,
-                t113,
-                t114,
+                t18,
+                t20,
                 t115,
                 t116,
-                t117,
-                t118,
-                t119,
-                t120,
-                t121,
-                t122,
-                t123,
-                t124,
-                t125,
-                t126,
-                t127,
-                t128,
-                t129,
-                t130,
-                t131,
-                t132,
                 t133,
                 t134,
                 t135,
                 t136,
-                t137,
-                t138,
-                t139,
-                t141,
-                t142,
-                t143,
-                t145,
-                t146,
-                t147,
+                t23,
+                t25,
+                t27,
+                t29,
+                t102,
+                t103,
+                t104,
                 t149,
                 t151,
                 t152,
@@ -4012,15 +4012,25 @@ pub mod f32 {
                 t154,
                 t155,
                 t156,
-                t157,
-                t159,
                 t160,
                 t161,
                 t162,
                 t163,
+                t233,
+                t234,
+                t235,
+                t236,
+                t301,
+                t351,
+                t379,
+                t380,
+                t391,
+                t412,
+                t424,
+                t423,
+                t425,
                 t164,
-                t165,
-                t166,
+                t205,
                 t167,
                 t168,
                 t169,
@@ -4029,40 +4039,8 @@ pub mod f32 {
                 t172,
                 t173,
                 t174,
-                t175,
-                t176,
-                t177,
-                t178,
-                t179,
-                t180,
-                t181,
-                t182,
-                t183,
-                t184,
                 t185,
                 t186,
-                t187,
-                t188,
-                t189,
-                t190,
-                t191,
-                t192,
-                t193,
-                t194,
-                t195,
-                t196,
-                t197,
-                t198,
-                t199,
-                t200,
-                t201,
-                t202,
-                t203,
-                t204,
-                t205,
-                t206,
-                t207,
-                t208,
                 t209,
                 t210,
                 t211,
@@ -4070,417 +4048,439 @@ pub mod f32 {
                 t213,
                 t214,
                 t215,
-                t216,
-                t217,
                 t218,
-                t219,
                 t220,
                 t222,
-                t224,
                 t225,
                 t226,
-                t227,
+                t374,
+                t375,
+                t376,
+                t273,
+                t313,
+                t314,
+                t315,
+                t400,
+                t401,
+                t402,
+                t320,
+                t321,
+                t346,
+                t348,
+                t451,
+                t453,
+                t454,
+                t469,
+                t470,
+                t471,
+                t368,
+                t369,
+                t51,
                 t228,
+                t359,
+                t413,
+                t432,
                 t229,
                 t230,
-                t231,
-                t232,
-                t233,
-                t234,
-                t235,
-                t236,
                 t237,
-                t238,
-                t239,
-                t240,
-                t241,
-                t242,
-                t243,
-                t244,
-                t245,
-                t246,
-                t247,
-                t248,
-                t249,
-                t250,
-                t251,
-                t252,
-                t253,
-                t254,
-                t255,
-                t256,
-                t257,
-                t258,
-                t259,
-                t260,
-                t261,
-                t262,
-                t263,
-                t264,
-                t265,
-                t266,
-                t267,
-                t268,
-                t269,
-                t270,
-                t271,
                 t272,
-                t273,
+                t292,
                 t274,
-                t275,
-                t276,
+                t316,
+                t444,
+                t334,
+                t335,
+                t358,
+                t360,
+                t377,
+                t378,
+                t381,
+                t382,
+                t386,
+                t383,
+                t403,
+                t462,
+                t415,
+                t416,
+                t417,
+                t431,
+                t433,
+                t52,
+                t110,
+                t176,
+                t178,
+                t10,
+                t11,
+                t12,
+                t32,
+                t33,
+                t34,
+                t35,
+                t36,
+                t105,
+                t106,
+                t37,
+                t194,
+                t195,
+                t196,
+                t45,
+                t46,
+                t47,
+                t114,
+                t117,
+                t118,
+                t119,
+                t120,
+                t132,
+                t137,
+                t138,
+                t48,
+                t49,
+                t183,
+                t184,
+                t187,
+                t188,
+                t189,
+                t190,
+                t66,
+                t67,
+                t71,
+                t89,
+                t90,
+                t125,
+                t72,
+                t192,
+                t197,
+                t204,
+                t216,
                 t277,
-                t278,
-                t279,
-                t280,
-                t281,
+                t337,
+                t329,
+                t331,
+                t332,
+                t336,
+                t352,
+                t353,
+                t54,
+                t111,
+                t112,
+                t121,
+                t179,
+                t180,
+                t191,
+                t55,
+                t80,
+                t56,
+                t57,
+                t81,
+                t82,
+                t86,
+                t88,
                 t282,
                 t283,
                 t284,
                 t285,
+                t384,
+                t434,
+                t435,
+                t436,
+                t437,
+                t476,
+                t497,
                 t286,
-                t287,
                 t288,
-                t289,
                 t290,
                 t291,
-                t292,
                 t293,
+                t385,
+                t387,
+                t339,
+                t340,
+                t341,
+                t343,
+                t344,
+                t419,
+                t420,
+                t421,
+                t474,
+                t495,
+                t349,
+                t457,
+                t487,
+                t388,
+                t404,
+                t463,
                 t294,
+                t318,
+                t445,
+                t5,
+                t7,
+                t13,
+                t14,
+                t21,
+                t38,
+                t96,
+                t100,
+                t107,
                 t295,
                 t296,
-                t297,
-                t298,
-                t299,
                 t300,
-                t301,
                 t302,
-                t303,
                 t304,
                 t305,
                 t306,
                 t308,
                 t310,
                 t311,
-                t312,
-                t313,
-                t314,
-                t315,
-                t316,
-                t317,
-                t318,
-                t319,
-                t320,
-                t321,
+                t455,
                 t322,
                 t323,
                 t324,
                 t325,
+                t484,
                 t326,
                 t327,
-                t329,
-                t331,
-                t332,
-                t334,
-                t335,
-                t336,
-                t337,
-                t338,
-                t339,
-                t340,
-                t341,
-                t343,
-                t344,
-                t345,
-                t346,
-                t347,
-                t348,
-                t349,
-                t350,
-                t351,
-                t352,
-                t353,
+                t446,
+                t447,
+                t448,
+                t449,
+                t450,
+                t456,
+                t485,
+                t486,
                 t354,
                 t355,
-                t356,
                 t357,
-                t358,
-                t359,
-                t360,
-                t362,
-                t363,
-                t364,
-                t366,
-                t367,
-                t368,
-                t369,
-                t370,
-                t371,
-                t372,
-                t374,
-                t375,
-                t376,
-                t377,
-                t378,
-                t379,
-                t380,
-                t381,
-                t382,
-                t383,
-                t384,
-                t385,
-                t386,
-                t387,
-                t388,
+                t458,
+                t488,
                 t389,
                 t390,
-                t391,
                 t392,
+                t426,
+                t427,
+                t429,
+                t430,
+                t438,
+                t439,
+                t475,
+                t477,
+                t478,
+                t496,
+                t498,
+                t499,
                 t393,
                 t394,
                 t395,
                 t396,
                 t398,
                 t399,
-                t400,
-                t401,
-                t402,
-                t403,
-                t404,
+                t472,
                 t405,
                 t406,
                 t407,
                 t408,
+                t492,
                 t409,
                 t410,
-                t412,
-                t413,
-                t415,
-                t416,
-                t417,
-                t419,
-                t420,
-                t421,
-                t422,
-                t423,
-                t424,
-                t425,
-                t426,
-                t427,
-                t429,
-                t430,
-                t431,
-                t432,
-                t433,
-                t434,
-                t435,
-                t436,
-                t437,
-                t438,
-                t439,
                 t440,
-                t441,
-                t442,
-                t443,
-                t444,
-                t445,
-                t446,
-                t447,
-                t448,
-                t449,
-                t450,
-                t451,
-                t452,
-                t453,
-                t454,
-                t455,
-                t456,
-                t457,
-                t458,
-                t459,
-                t460,
-                t461,
-                t462,
-                t463,
                 t464,
                 t465,
                 t466,
                 t467,
                 t468,
-                t469,
-                t470,
-                t471,
-                t472,
                 t473,
-                t474,
-                t475,
-                t476,
-                t477,
-                t478,
                 t479,
+                t493,
+                t494,
+                t500,
+                t40,
+                t79,
+                t62,
+                t63,
+                t64,
+                t65,
+                t73,
+                t91,
+                t92,
+                t93,
+                t74,
+                t75,
+                t83,
+                t84,
+                t85,
+                t77,
+                t78,
+                t126,
+                t129,
+                t130,
+                t131,
+                t139,
+                t141,
+                t143,
+                t157,
+                t175,
+                t362,
+                t363,
+                t364,
+                t366,
+                t370,
+                t371,
+                t372,
+                t441,
+                t442,
+                t443,
+                t504,
+                t509,
+                t514,
+                t459,
+                t460,
+                t461,
+                t489,
+                t490,
+                t491,
+                t501,
+                t502,
+                t503,
+                t508,
+                t513,
                 t480,
                 t481,
                 t482,
                 t483,
-                t484,
-                t485,
-                t486,
-                t487,
-                t488,
-                t489,
-                t490,
-                t491,
-                t492,
-                t493,
-                t494,
-                t495,
-                t496,
-                t497,
-                t498,
-                t499,
-                t500,
-                t501,
-                t502,
-                t503,
-                t504,
                 t505,
                 t506,
                 t507,
-                t508,
-                t509,
                 t510,
                 t511,
                 t512,
-                t513,
-                t514,
                 t515,
                 t516,
                 t517,
             );
+            t246 = s2 * k.k25;
+            t253 = c2 * k.k25;
+            t227 = s1 * u2;
+            t231 = c1 * u2;
+            t261 = u1 * t231;
+            t243 = u2 * c2;
+            t244 = k.k25 * t243;
+            t245 = u0 * t244;
+            t250 = u2 * s2;
+            t251 = k.k25 * t250;
+            t252 = u0 * t251;
+            t247 = a0 * t246;
+            t248 = t245 + t247;
+            t254 = a0 * t253;
+            t255 = t254 - t252;
+            t127 = a2 * s1;
+            t262 = t127 + t261;
+            t263 = k.k25 * t262;
+            t128 = k.k30 * t127;
+            t142 = t127 * k.k37;
+            t146 = t127 * k.k38;
+            t279 = a2 * c1;
+            t256 = s2 * t255;
+            t265 = c2 * t255;
+            t249 = c2 * t248;
+            t257 = t249 - t256;
+            t264 = s2 * t248;
+            t266 = t264 + t265;
+            t267 = t263 + t266;
+            t258 = s1 * t257;
+            t287 = c1 * t257;
             t2 = a0 * k.k29;
-            t5 = a3 * c3;
-            t7 = t5 * k.k30;
-            t10 = u3 * s3;
-            t11 = u3 * t10;
-            t12 = k.k30 * t11;
-            t13 = t7 - t12;
-            t14 = t2 + t13;
-            t16 = c3 * k.k30;
-            t17 = k.k29 + t16;
-            t18 = a2 * t17;
-            t20 = t18 * s1;
-            t21 = t14 + t20;
-            t23 = c3 * k.k31;
-            t25 = t23 + k.k32;
-            t27 = t25 * u1;
-            t29 = t27 * c1;
+            t95 = a0 * k.k34;
+            t145 = a0 * k.k38;
+            t147 = t145 + t146;
+            t238 = k.k25 * t227;
+            t239 = t227 * t238;
+            t289 = t231 * t238;
+            t278 = u1 * t227;
+            t280 = t279 - t278;
             t31 = k.k30 * u2;
-            t32 = u3 * s1;
-            t33 = k.k31 * t32;
-            t34 = t31 + t33;
-            t35 = s3 * t34;
-            t36 = t29 - t35;
-            t37 = u2 * t36;
-            t38 = t21 + t37;
-            t40 = t38 * c2;
-            t41 = s3 * a2;
-            t42 = k.k30 * t41;
-            t44 = k.k29 * u0;
-            t45 = c3 * u3;
-            t46 = k.k31 * t45;
-            t47 = t44 + t46;
-            t48 = u2 * t47;
-            t49 = t42 + t48;
-            t50 = s3 * u1;
-            t51 = u3 * t50;
-            t52 = k.k31 * t51;
-            t54 = t17 * a1;
-            t55 = t54 - t52;
-            t56 = c1 * t55;
-            t57 = t56 - t49;
             t58 = u2 * u2;
             t59 = k.k29 * t58;
+            t68 = k.k30 * t58;
+            t193 = u2 * k.k37;
+            t206 = u2 * k.k38;
             t60 = u1 * u1;
             t61 = k.k29 * t60;
-            t62 = a3 * s3;
-            t63 = k.k30 * t62;
-            t64 = t61 + t63;
-            t65 = t59 + t64;
-            t66 = u3 * u3;
-            t67 = k.k30 * t66;
-            t68 = k.k30 * t58;
             t69 = k.k30 * t60;
             t70 = t68 + t69;
-            t71 = t67 + t70;
-            t72 = c3 * t71;
-            t73 = t65 + t72;
-            t74 = s1 * t73;
-            t75 = t57 - t74;
-            t77 = t75 * s2;
-            t78 = t40 + t77;
-            t79 = t38 * s2;
-            t80 = t52 - t54;
-            t81 = c1 * t80;
-            t82 = t49 + t81;
-            t83 = t74 + t82;
-            t84 = c2 * t83;
-            t85 = t79 + t84;
-            t86 = s1 * t80;
-            t88 = t86 + k.k33;
-            t89 = t67 + t69;
-            t90 = c3 * t89;
-            t91 = t64 + t90;
-            t92 = c1 * t91;
-            t93 = t88 - t92;
-            t95 = a0 * k.k34;
-            t96 = t13 + t95;
+            t122 = t60 * k.k34;
+            t198 = u1 * c1;
+            t199 = u2 * t198;
+            t200 = k.k40 * t199;
+            t201 = t146 + t200;
+            t202 = t145 + t201;
+            t240 = u1 * k.k25;
+            t241 = u1 * t240;
+            t242 = t239 + t241;
+            t259 = t242 + t258;
+            t268 = t231 * t240;
+            t269 = t267 + t268;
+            t44 = k.k29 * u0;
+            t113 = u0 * k.k34;
+            t165 = s1 * u0;
+            t166 = k.k38 * t165;
+            t207 = t166 + t206;
+            t182 = u0 * k.k38;
+            t345 = s1 * c2;
+            t452 = k.k25 * t345;
+            t356 = c1 * c2;
+            t217 = s1 * s2;
+            t224 = t217 * k.k25;
+            t317 = c1 * s2;
+            t123 = c1 * k.k36;
+            t124 = t123 - t122;
+            t159 = c1 * k.k41;
+            t312 = c1 * k.k25;
+            t109 = s1 * k.k36;
+            t177 = s1 * k.k41;
+            t203 = s3 * t202;
+            t41 = s3 * a2;
+            t42 = k.k30 * t41;
+            t181 = t41 * k.k37;
+            t50 = s3 * u1;
+            t208 = t50 * k.k39;
+            t219 = s3 * c2;
+            t232 = s3 * t231;
+            t270 = s3 * t269;
+            t281 = s3 * t280;
+            t297 = s3 * t259;
+            t303 = s3 * c1;
+            t319 = s3 * t217;
+            t347 = s3 * s2;
+            t367 = s3 * t345;
+            t260 = c3 * t259;
+            t271 = t270 - t260;
+            t275 = c3 * t231;
+            t276 = t50 + t275;
+            t298 = c3 * t269;
+            t299 = t297 + t298;
+            t338 = c3 * t280;
+            t350 = t276 * k.k46;
+            t422 = t276 * k.k51;
+            t16 = c3 * k.k30;
+            t17 = k.k29 + t16;
             t97 = t16 + k.k34;
             t98 = a2 * t97;
             t99 = s1 * t98;
-            t100 = t96 + t99;
-            t102 = t23 + k.k35;
-            t103 = u1 * t102;
-            t104 = c1 * t103;
-            t105 = t104 - t35;
-            t106 = u2 * t105;
-            t107 = t100 + t106;
-            t109 = s1 * k.k36;
-            t110 = t52 + t109;
-            t111 = a1 * t97;
-            t112 = t110 - t111;
-            t113 = u0 * k.k34;
-            t114 = t46 + t113;
+            t18 = a2 * t17;
+            t20 = t18 * s1;
             t115 = u2 * t97;
             t116 = s1 * t115;
-            t117 = t114 + t116;
-            t118 = u2 * t117;
-            t119 = t42 + t118;
-            t120 = c1 * t119;
-            t121 = t112 + t120;
-            t122 = t60 * k.k34;
-            t123 = c1 * k.k36;
-            t124 = t123 - t122;
-            t125 = t124 - t90;
-            t126 = a3 * k.k30;
-            t127 = a2 * s1;
-            t128 = k.k30 * t127;
-            t129 = t126 + t128;
-            t130 = s3 * t129;
-            t131 = t125 - t130;
-            t132 = s1 * t114;
             t133 = c1 * t97;
             t134 = c1 * t133;
             t135 = t134 - t97;
             t136 = u2 * t135;
-            t137 = t136 - t132;
-            t138 = u2 * t137;
-            t139 = t131 + t138;
-            t141 = a3 * k.k37;
-            t142 = t127 * k.k37;
-            t143 = t141 + t142;
-            t145 = a0 * k.k38;
-            t146 = t127 * k.k38;
-            t147 = t145 + t146;
+            t23 = c3 * k.k31;
+            t25 = t23 + k.k32;
+            t27 = t25 * u1;
+            t29 = t27 * c1;
+            t102 = t23 + k.k35;
+            t103 = u1 * t102;
+            t104 = c1 * t103;
             t149 = c3 * k.k39;
             t151 = t149 + k.k40;
             t152 = u2 * t151;
@@ -4488,15 +4488,25 @@ pub mod f32 {
             t154 = c1 * t153;
             t155 = t147 + t154;
             t156 = c3 * t155;
-            t157 = t143 + t156;
-            t159 = c1 * k.k41;
             t160 = c3 * k.k37;
             t161 = k.k38 + t160;
             t162 = u1 * t161;
             t163 = u1 * t162;
+            t233 = c3 * u1;
+            t234 = t233 - t232;
+            t235 = k.k42 * t234;
+            t236 = t234 * t235;
+            t301 = t235 * t276;
+            t351 = t234 * t350;
+            t379 = t234 * k.k47;
+            t380 = t234 * t379;
+            t391 = t276 * t379;
+            t412 = t234 * k.k49;
+            t424 = t276 * t412;
+            t423 = t234 * t422;
+            t425 = t424 - t423;
             t164 = t163 - t159;
-            t165 = s1 * u0;
-            t166 = k.k38 * t165;
+            t205 = t159 - t163;
             t167 = c1 * t161;
             t168 = c1 * t167;
             t169 = k.k38 - t168;
@@ -4505,40 +4515,8 @@ pub mod f32 {
             t172 = u2 * t171;
             t173 = t164 + t172;
             t174 = s3 * t173;
-            t175 = t157 + t174;
-            t176 = t51 * k.k39;
-            t177 = s1 * k.k41;
-            t178 = t176 + t177;
-            t179 = a1 * t161;
-            t180 = t178 - t179;
-            t181 = t41 * k.k37;
-            t182 = u0 * k.k38;
-            t183 = t45 * k.k39;
-            t184 = t182 + t183;
             t185 = u2 * t161;
             t186 = s1 * t185;
-            t187 = t184 + t186;
-            t188 = u2 * t187;
-            t189 = t181 + t188;
-            t190 = c1 * t189;
-            t191 = t180 + t190;
-            t192 = t66 * k.k37;
-            t193 = u2 * k.k37;
-            t194 = t32 * k.k39;
-            t195 = t193 + t194;
-            t196 = u2 * t195;
-            t197 = t192 + t196;
-            t198 = u1 * c1;
-            t199 = u2 * t198;
-            t200 = k.k40 * t199;
-            t201 = t146 + t200;
-            t202 = t145 + t201;
-            t203 = s3 * t202;
-            t204 = t203 - t197;
-            t205 = t159 - t163;
-            t206 = u2 * k.k38;
-            t207 = t166 + t206;
-            t208 = t50 * k.k39;
             t209 = c1 * t185;
             t210 = t208 + t209;
             t211 = c1 * t210;
@@ -4546,289 +4524,311 @@ pub mod f32 {
             t213 = u2 * t212;
             t214 = t205 + t213;
             t215 = c3 * t214;
-            t216 = t204 + t215;
-            t217 = s1 * s2;
             t218 = c3 * t217;
-            t219 = s3 * c2;
             t220 = t218 + t219;
             t222 = t220 * k.k42;
-            t224 = t217 * k.k25;
             t225 = t222 + t224;
             t226 = t225 - t224;
-            t227 = s1 * u2;
+            t374 = t220 * k.k47;
+            t375 = t224 + t374;
+            t376 = t375 - t224;
+            t273 = c3 * c1;
+            t313 = k.k42 * t273;
+            t314 = t312 + t313;
+            t315 = t314 - t312;
+            t400 = t273 * k.k47;
+            t401 = t312 + t400;
+            t402 = t401 - t312;
+            t320 = c3 * c2;
+            t321 = t320 - t319;
+            t346 = c3 * t345;
+            t348 = t347 - t346;
+            t451 = k.k42 * t348;
+            t453 = t451 - t452;
+            t454 = t452 + t453;
+            t469 = t348 * k.k47;
+            t470 = t469 - t452;
+            t471 = t452 + t470;
+            t368 = c3 * s2;
+            t369 = t367 + t368;
+            t51 = u3 * t50;
             t228 = u3 + t227;
+            t359 = t228 * t350;
+            t413 = t228 * t412;
+            t432 = t228 * t422;
             t229 = k.k42 * t228;
             t230 = t228 * t229;
-            t231 = c1 * u2;
-            t232 = s3 * t231;
-            t233 = c3 * u1;
-            t234 = t233 - t232;
-            t235 = k.k42 * t234;
-            t236 = t234 * t235;
             t237 = t230 + t236;
-            t238 = k.k25 * t227;
-            t239 = t227 * t238;
-            t240 = u1 * k.k25;
-            t241 = u1 * t240;
-            t242 = t239 + t241;
-            t243 = u2 * c2;
-            t244 = k.k25 * t243;
-            t245 = u0 * t244;
-            t246 = s2 * k.k25;
-            t247 = a0 * t246;
-            t248 = t245 + t247;
-            t249 = c2 * t248;
-            t250 = u2 * s2;
-            t251 = k.k25 * t250;
-            t252 = u0 * t251;
-            t253 = c2 * k.k25;
-            t254 = a0 * t253;
-            t255 = t254 - t252;
-            t256 = s2 * t255;
-            t257 = t249 - t256;
-            t258 = s1 * t257;
-            t259 = t242 + t258;
-            t260 = c3 * t259;
-            t261 = u1 * t231;
-            t262 = t127 + t261;
-            t263 = k.k25 * t262;
-            t264 = s2 * t248;
-            t265 = c2 * t255;
-            t266 = t264 + t265;
-            t267 = t263 + t266;
-            t268 = t231 * t240;
-            t269 = t267 + t268;
-            t270 = s3 * t269;
-            t271 = t270 - t260;
             t272 = t271 - t237;
-            t273 = c3 * c1;
+            t292 = t229 * t276;
             t274 = t272 * t273;
-            t275 = c3 * t231;
-            t276 = t50 + t275;
+            t316 = t220 * t272;
+            t444 = t272 * t348;
+            t334 = t228 * k.k45;
+            t335 = t234 * t334;
+            t358 = t276 * t334;
+            t360 = t359 - t358;
+            t377 = t228 * k.k47;
+            t378 = t228 * t377;
+            t381 = t378 + t380;
+            t382 = t271 - t381;
+            t386 = t276 * t377;
+            t383 = t273 * t382;
+            t403 = t220 * t382;
+            t462 = t348 * t382;
+            t415 = t228 * k.k50;
+            t416 = t234 * t415;
+            t417 = t416 - t413;
+            t431 = t276 * t415;
+            t433 = t432 - t431;
+            t52 = k.k31 * t51;
+            t110 = t52 + t109;
+            t176 = t51 * k.k39;
+            t178 = t176 + t177;
+            t10 = u3 * s3;
+            t11 = u3 * t10;
+            t12 = k.k30 * t11;
+            t32 = u3 * s1;
+            t33 = k.k31 * t32;
+            t34 = t31 + t33;
+            t35 = s3 * t34;
+            t36 = t29 - t35;
+            t105 = t104 - t35;
+            t106 = u2 * t105;
+            t37 = u2 * t36;
+            t194 = t32 * k.k39;
+            t195 = t193 + t194;
+            t196 = u2 * t195;
+            t45 = c3 * u3;
+            t46 = k.k31 * t45;
+            t47 = t44 + t46;
+            t114 = t46 + t113;
+            t117 = t114 + t116;
+            t118 = u2 * t117;
+            t119 = t42 + t118;
+            t120 = c1 * t119;
+            t132 = s1 * t114;
+            t137 = t136 - t132;
+            t138 = u2 * t137;
+            t48 = u2 * t47;
+            t49 = t42 + t48;
+            t183 = t45 * k.k39;
+            t184 = t182 + t183;
+            t187 = t184 + t186;
+            t188 = u2 * t187;
+            t189 = t181 + t188;
+            t190 = c1 * t189;
+            t66 = u3 * u3;
+            t67 = k.k30 * t66;
+            t71 = t67 + t70;
+            t89 = t67 + t69;
+            t90 = c3 * t89;
+            t125 = t124 - t90;
+            t72 = c3 * t71;
+            t192 = t66 * k.k37;
+            t197 = t192 + t196;
+            t204 = t203 - t197;
+            t216 = t204 + t215;
             t277 = u3 * t276;
-            t278 = u1 * t227;
-            t279 = a2 * c1;
-            t280 = t279 - t278;
-            t281 = s3 * t280;
+            t337 = u3 * t234;
+            t329 = t234 + u4;
+            t331 = t329 * k.k5;
+            t332 = t228 * t331;
+            t336 = t335 - t332;
+            t352 = t276 * t331;
+            t353 = t352 - t351;
+            t54 = t17 * a1;
+            t111 = a1 * t97;
+            t112 = t110 - t111;
+            t121 = t112 + t120;
+            t179 = a1 * t161;
+            t180 = t178 - t179;
+            t191 = t180 + t190;
+            t55 = t54 - t52;
+            t80 = t52 - t54;
+            t56 = c1 * t55;
+            t57 = t56 - t49;
+            t81 = c1 * t80;
+            t82 = t49 + t81;
+            t86 = s1 * t80;
+            t88 = t86 + k.k33;
             t282 = c3 * a1;
             t283 = t282 - t281;
             t284 = t283 - t277;
             t285 = k.k42 * t284;
+            t384 = t284 * k.k47;
+            t434 = t284 * k.k49;
+            t435 = t433 + t434;
+            t436 = tau0 + t435;
+            t437 = t369 * t436;
+            t476 = t321 * t436;
+            t497 = t303 * t436;
             t286 = a1 * k.k25;
-            t287 = c1 * t257;
             t288 = t287 - t286;
-            t289 = t231 * t238;
             t290 = t288 + t289;
             t291 = t290 - t285;
-            t292 = t229 * t276;
             t293 = t291 + t292;
+            t385 = t290 - t384;
+            t387 = t385 + t386;
+            t339 = s3 * a1;
+            t340 = t338 + t339;
+            t341 = t337 + t340;
+            t343 = t341 * k.k46;
+            t344 = t336 + t343;
+            t419 = t341 * k.k51;
+            t420 = t417 + t419;
+            t421 = t348 * t420;
+            t474 = t220 * t420;
+            t495 = t273 * t420;
+            t349 = t344 * t348;
+            t457 = t220 * t344;
+            t487 = t273 * t344;
+            t388 = s1 * t387;
+            t404 = t317 * t387;
+            t463 = t356 * t387;
             t294 = s1 * t293;
+            t318 = t293 * t317;
+            t445 = t293 * t356;
+            t5 = a3 * c3;
+            t7 = t5 * k.k30;
+            t13 = t7 - t12;
+            t14 = t2 + t13;
+            t21 = t14 + t20;
+            t38 = t21 + t37;
+            t96 = t13 + t95;
+            t100 = t96 + t99;
+            t107 = t100 + t106;
             t295 = a3 + t262;
             t296 = k.k42 * t295;
-            t297 = s3 * t259;
-            t298 = c3 * t269;
-            t299 = t297 + t298;
             t300 = t296 + t299;
-            t301 = t235 * t276;
             t302 = t300 + t301;
-            t303 = s3 * c1;
             t304 = t302 * t303;
             t305 = t294 - t304;
             t306 = t274 + t305;
             t308 = t306 + k.k43;
             t310 = t308 * k.k44;
             t311 = t226 * t310;
-            t312 = c1 * k.k25;
-            t313 = k.k42 * t273;
-            t314 = t312 + t313;
-            t315 = t314 - t312;
-            t316 = t220 * t272;
-            t317 = c1 * s2;
-            t318 = t293 * t317;
-            t319 = s3 * t217;
-            t320 = c3 * c2;
-            t321 = t320 - t319;
+            t455 = t310 * t454;
             t322 = t302 * t321;
             t323 = t322 - t318;
             t324 = t316 + t323;
             t325 = k.k44 * t324;
+            t484 = t325 * t454;
             t326 = t315 * t325;
             t327 = t326 - t311;
-            t329 = t234 + u4;
-            t331 = t329 * k.k5;
-            t332 = t228 * t331;
-            t334 = t228 * k.k45;
-            t335 = t234 * t334;
-            t336 = t335 - t332;
-            t337 = u3 * t234;
-            t338 = c3 * t280;
-            t339 = s3 * a1;
-            t340 = t338 + t339;
-            t341 = t337 + t340;
-            t343 = t341 * k.k46;
-            t344 = t336 + t343;
-            t345 = s1 * c2;
-            t346 = c3 * t345;
-            t347 = s3 * s2;
-            t348 = t347 - t346;
-            t349 = t344 * t348;
-            t350 = t276 * k.k46;
-            t351 = t234 * t350;
-            t352 = t276 * t331;
-            t353 = t352 - t351;
+            t446 = t302 * t369;
+            t447 = t445 + t446;
+            t448 = t444 + t447;
+            t449 = k.k44 * t448;
+            t450 = t315 * t449;
+            t456 = t455 - t450;
+            t485 = t226 * t449;
+            t486 = t485 - t484;
             t354 = t295 * k.k45;
             t355 = t353 + t354;
-            t356 = c1 * c2;
             t357 = t355 * t356;
-            t358 = t276 * t334;
-            t359 = t228 * t350;
-            t360 = t359 - t358;
-            t362 = t284 + a4;
-            t363 = k.k5 * t362;
-            t364 = t360 + t363;
-            t366 = t364 - tau0;
-            t367 = s3 * t345;
-            t368 = c3 * s2;
-            t369 = t367 + t368;
-            t370 = t366 * t369;
-            t371 = t357 + t370;
-            t372 = t349 + t371;
-            t374 = t220 * k.k47;
-            t375 = t224 + t374;
-            t376 = t375 - t224;
-            t377 = t228 * k.k47;
-            t378 = t228 * t377;
-            t379 = t234 * k.k47;
-            t380 = t234 * t379;
-            t381 = t378 + t380;
-            t382 = t271 - t381;
-            t383 = t273 * t382;
-            t384 = t284 * k.k47;
-            t385 = t290 - t384;
-            t386 = t276 * t377;
-            t387 = t385 + t386;
-            t388 = s1 * t387;
+            t458 = t317 * t355;
+            t488 = s1 * t355;
             t389 = t295 * k.k47;
             t390 = t299 + t389;
-            t391 = t276 * t379;
             t392 = t390 + t391;
+            t426 = t295 * k.k50;
+            t427 = t425 + t426;
+            t429 = t427 + tau1;
+            t430 = t356 * t429;
+            t438 = t430 + t437;
+            t439 = t421 + t438;
+            t475 = t317 * t429;
+            t477 = t476 - t475;
+            t478 = t474 + t477;
+            t496 = s1 * t429;
+            t498 = t496 - t497;
+            t499 = t495 + t498;
             t393 = t303 * t392;
             t394 = t388 - t393;
             t395 = t383 + t394;
             t396 = k.k43 + t395;
             t398 = t396 * k.k48;
             t399 = t376 * t398;
-            t400 = t273 * k.k47;
-            t401 = t312 + t400;
-            t402 = t401 - t312;
-            t403 = t220 * t382;
-            t404 = t317 * t387;
+            t472 = t398 * t471;
             t405 = t321 * t392;
             t406 = t405 - t404;
             t407 = t403 + t406;
             t408 = k.k48 * t407;
+            t492 = t408 * t471;
             t409 = t402 * t408;
             t410 = t409 - t399;
-            t412 = t234 * k.k49;
-            t413 = t228 * t412;
-            t415 = t228 * k.k50;
-            t416 = t234 * t415;
-            t417 = t416 - t413;
-            t419 = t341 * k.k51;
-            t420 = t417 + t419;
-            t421 = t348 * t420;
-            t422 = t276 * k.k51;
-            t423 = t234 * t422;
-            t424 = t276 * t412;
-            t425 = t424 - t423;
-            t426 = t295 * k.k50;
-            t427 = t425 + t426;
-            t429 = t427 + tau1;
-            t430 = t356 * t429;
-            t431 = t276 * t415;
-            t432 = t228 * t422;
-            t433 = t432 - t431;
-            t434 = t284 * k.k49;
-            t435 = t433 + t434;
-            t436 = tau0 + t435;
-            t437 = t369 * t436;
-            t438 = t430 + t437;
-            t439 = t421 + t438;
             t440 = t410 + t439;
-            t441 = t372 + t440;
-            t442 = t327 + t441;
-            t443 = s2 * t442;
-            t444 = t272 * t348;
-            t445 = t293 * t356;
-            t446 = t302 * t369;
-            t447 = t445 + t446;
-            t448 = t444 + t447;
-            t449 = k.k44 * t448;
-            t450 = t315 * t449;
-            t451 = k.k42 * t348;
-            t452 = k.k25 * t345;
-            t453 = t451 - t452;
-            t454 = t452 + t453;
-            t455 = t310 * t454;
-            t456 = t455 - t450;
-            t457 = t220 * t344;
-            t458 = t317 * t355;
-            t459 = t321 * t366;
-            t460 = t459 - t458;
-            t461 = t457 + t460;
-            t462 = t348 * t382;
-            t463 = t356 * t387;
             t464 = t369 * t392;
             t465 = t463 + t464;
             t466 = t462 + t465;
             t467 = k.k48 * t466;
             t468 = t402 * t467;
-            t469 = t348 * k.k47;
-            t470 = t469 - t452;
-            t471 = t452 + t470;
-            t472 = t398 * t471;
             t473 = t472 - t468;
-            t474 = t220 * t420;
-            t475 = t317 * t429;
-            t476 = t321 * t436;
-            t477 = t476 - t475;
-            t478 = t474 + t477;
             t479 = t473 + t478;
+            t493 = t376 * t467;
+            t494 = t493 - t492;
+            t500 = t494 + t499;
+            t40 = t38 * c2;
+            t79 = t38 * s2;
+            t62 = a3 * s3;
+            t63 = k.k30 * t62;
+            t64 = t61 + t63;
+            t65 = t59 + t64;
+            t73 = t65 + t72;
+            t91 = t64 + t90;
+            t92 = c1 * t91;
+            t93 = t88 - t92;
+            t74 = s1 * t73;
+            t75 = t57 - t74;
+            t83 = t74 + t82;
+            t84 = c2 * t83;
+            t85 = t79 + t84;
+            t77 = t75 * s2;
+            t78 = t40 + t77;
+            t126 = a3 * k.k30;
+            t129 = t126 + t128;
+            t130 = s3 * t129;
+            t131 = t125 - t130;
+            t139 = t131 + t138;
+            t141 = a3 * k.k37;
+            t143 = t141 + t142;
+            t157 = t143 + t156;
+            t175 = t157 + t174;
+            t362 = t284 + a4;
+            t363 = k.k5 * t362;
+            t364 = t360 + t363;
+            t366 = t364 - tau0;
+            t370 = t366 * t369;
+            t371 = t357 + t370;
+            t372 = t349 + t371;
+            t441 = t372 + t440;
+            t442 = t327 + t441;
+            t443 = s2 * t442;
+            t504 = t345 * t442;
+            t509 = t356 * t372;
+            t514 = t348 * t372;
+            t459 = t321 * t366;
+            t460 = t459 - t458;
+            t461 = t457 + t460;
+            t489 = t303 * t366;
+            t490 = t488 - t489;
+            t491 = t487 + t490;
+            t501 = t491 + t500;
+            t502 = t486 + t501;
+            t503 = c1 * t502;
+            t508 = s1 * t491;
+            t513 = t273 * t491;
             t480 = t461 + t479;
             t481 = t456 + t480;
             t482 = c2 * t481;
             t483 = t443 + t482;
-            t484 = t325 * t454;
-            t485 = t226 * t449;
-            t486 = t485 - t484;
-            t487 = t273 * t344;
-            t488 = s1 * t355;
-            t489 = t303 * t366;
-            t490 = t488 - t489;
-            t491 = t487 + t490;
-            t492 = t408 * t471;
-            t493 = t376 * t467;
-            t494 = t493 - t492;
-            t495 = t273 * t420;
-            t496 = s1 * t429;
-            t497 = t303 * t436;
-            t498 = t496 - t497;
-            t499 = t495 + t498;
-            t500 = t494 + t499;
-            t501 = t491 + t500;
-            t502 = t486 + t501;
-            t503 = c1 * t502;
-            t504 = t345 * t442;
             t505 = t217 * t481;
             t506 = t505 - t504;
             t507 = t503 + t506;
-            t508 = s1 * t491;
-            t509 = t356 * t372;
             t510 = t317 * t461;
             t511 = t509 - t510;
             t512 = t508 + t511;
-            t513 = t273 * t491;
-            t514 = t348 * t372;
             t515 = t220 * t461;
             t516 = t514 + t515;
             t517 = t513 + t516;
@@ -4841,63 +4841,63 @@ pub mod f32 {
             let [_, q1, _, q3, _] = *q;
             let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2_f32(q1, q3);
             let [u0, u1, u2, u3, u4] = *u;
-            let t2 = u3 * c3;
-            let t4 = t2 * k.k1;
-            let t7 = u0 * k.k0;
-            let t8 = t4 + t7;
+            let t21 = s3 * c1;
             let t10 = c3 * k.k1;
             let t11 = k.k0 + t10;
-            let t12 = u2 * t11;
-            let t14 = t12 * s1;
-            let t15 = t8 + t14;
-            let t18 = u1 * k.k4;
-            let t21 = s3 * c1;
-            let t22 = u2 * t21;
-            let t23 = k.k1 * t22;
-            let t24 = t18 - t23;
+            let t67 = t10 + k.k8;
             let t26 = c3 * k.k2;
             let t28 = t26 + k.k3;
-            let t29 = u1 * t28;
-            let t30 = t22 * k.k2;
-            let t33 = u4 * k.k5;
-            let t34 = t33 - t30;
-            let t35 = t29 + t34;
-            let t36 = c3 * t35;
-            let t37 = t24 + t36;
+            let t57 = k.k1 + t26;
+            let t52 = c3 * t28;
+            let t54 = t52 + k.k7;
             let t38 = c3 * k.k3;
             let t40 = t38 + k.k6;
+            let t7 = u0 * k.k0;
+            let t46 = k.k1 * u0;
+            let t64 = c3 * u0;
+            let t65 = k.k1 * t64;
+            let t29 = u1 * t28;
+            let t58 = u1 * t57;
+            let t18 = u1 * k.k4;
+            let t71 = c3 * u1;
+            let t72 = k.k5 * t71;
+            let t12 = u2 * t11;
+            let t14 = t12 * s1;
+            let t22 = u2 * t21;
             let t41 = u2 * t40;
+            let t55 = u2 * t54;
+            let t68 = u2 * t67;
+            let t69 = s1 * t68;
+            let t56 = c1 * t55;
+            let t23 = k.k1 * t22;
+            let t24 = t18 - t23;
+            let t30 = t22 * k.k2;
+            let t73 = t22 * k.k5;
+            let t74 = t72 - t73;
+            let t2 = u3 * c3;
+            let t4 = t2 * k.k1;
+            let t8 = t4 + t7;
+            let t15 = t8 + t14;
             let t43 = u3 * k.k8;
             let t44 = t7 + t43;
+            let t66 = t43 + t65;
+            let t70 = t66 + t69;
             let t45 = u3 * k.k1;
-            let t46 = k.k1 * u0;
             let t47 = t45 + t46;
             let t48 = c3 * t47;
             let t49 = t44 + t48;
             let t50 = s1 * t49;
             let t51 = t41 + t50;
-            let t52 = c3 * t28;
-            let t54 = t52 + k.k7;
-            let t55 = u2 * t54;
-            let t56 = c1 * t55;
-            let t57 = k.k1 + t26;
-            let t58 = u1 * t57;
+            let t33 = u4 * k.k5;
+            let t34 = t33 - t30;
+            let t35 = t29 + t34;
+            let t36 = c3 * t35;
+            let t37 = t24 + t36;
             let t59 = t33 + t58;
             let t60 = s3 * t59;
             let t61 = t56 + t60;
             let t62 = c1 * t61;
             let t63 = t51 - t62;
-            let t64 = c3 * u0;
-            let t65 = k.k1 * t64;
-            let t66 = t43 + t65;
-            let t67 = t10 + k.k8;
-            let t68 = u2 * t67;
-            let t69 = s1 * t68;
-            let t70 = t66 + t69;
-            let t71 = c3 * u1;
-            let t72 = k.k5 * t71;
-            let t73 = t22 * k.k5;
-            let t74 = t72 - t73;
             let t75 = t33 + t74;
             [t15, t37, t63, t70, t75]
         }

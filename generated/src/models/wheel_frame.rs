@@ -358,22 +358,22 @@ impl Model {
         let t5 = c3 * k.k1;
         let t6 = k.k0 + t5;
         let t7 = s1 * t6;
+        let t29 = t5 + k.k7;
+        let t30 = s1 * t29;
         let t9 = c3 * k.k2;
         let t11 = t9 + k.k3;
         let t12 = c3 * t11;
-        let t14 = t12 + k.k4;
         let t17 = k.k1 + t9;
         let t18 = c1 * t17;
         let t19 = s3 * t18;
+        let t31 = -t19;
         let t20 = c3 * k.k3;
         let t22 = t20 + k.k5;
+        let t14 = t12 + k.k4;
         let t24 = t12 + k.k6;
         let t25 = c1 * t24;
         let t26 = c1 * t25;
         let t27 = t22 - t26;
-        let t29 = t5 + k.k7;
-        let t30 = s1 * t29;
-        let t31 = -t19;
         [
             [k.k0, 0f64, t7, t5],
             [0f64, t14, t31, 0f64],
@@ -388,14 +388,71 @@ impl Model {
         let [_, q1, _, q3] = *q;
         let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
         let [u0, u1, u2, u3] = *u;
+        let t95 = s3 * c1;
+        let t10 = k.k3 * c3;
+        let t11 = k.k8 + t10;
+        let t26 = c3 * k.k9;
+        let t27 = k.k3 + t26;
+        let t78 = t26 + k.k13;
+        let t79 = c3 * t78;
+        let t81 = t79 + k.k14;
+        let t44 = c3 * k.k2;
+        let t45 = k.k3 + t44;
+        let t59 = k.k1 + t44;
+        let t71 = c3 * c3;
+        let t72 = k.k9 * t71;
+        let t74 = k.k12 - t72;
+        let t35 = u0 * k.k0;
+        let t41 = k.k1 * u0;
+        let t70 = u0 * k.k11;
+        let t90 = s1 * u0;
+        let t91 = k.k1 * t90;
+        let t12 = u1 * t11;
+        let t14 = t12 * c1;
+        let t60 = u1 * t59;
+        let t61 = u1 * t60;
+        let t89 = s3 * t61;
+        let t94 = u1 * k.k10;
+        let t100 = u1 * t27;
+        let t46 = u2 * t45;
+        let t47 = s1 * t46;
+        let t82 = u2 * t81;
+        let t83 = s1 * t82;
+        let t96 = u2 * t95;
+        let t97 = k.k1 * t96;
+        let t98 = t94 + t97;
+        let t99 = k.k2 * t96;
+        let t101 = t100 - t99;
+        let t102 = c3 * t101;
+        let t103 = t102 - t98;
+        let t104 = c1 * t103;
+        let t16 = k.k1 * u2;
+        let t92 = t16 + t91;
+        let t93 = s3 * t92;
+        let t105 = t93 + t104;
+        let t106 = u2 * t105;
+        let t107 = t89 + t106;
+        let t36 = u2 * s1;
+        let t38 = t36 * k.k6;
+        let t39 = t35 + t38;
+        let t28 = u3 * t27;
+        let t75 = u3 * t74;
+        let t76 = t70 + t75;
+        let t84 = t76 + t83;
+        let t85 = u1 * t84;
+        let t29 = u1 * t28;
+        let t30 = s3 * t29;
+        let t42 = t28 + t41;
+        let t48 = t42 + t47;
+        let t49 = c3 * t48;
+        let t66 = u2 * t28;
+        let t67 = c1 * t66;
+        let t68 = s3 * t67;
+        let t86 = t68 + t85;
+        let t87 = c1 * t86;
         let t2 = u3 * s3;
         let t3 = u3 * t2;
         let t5 = t3 * k.k1;
-        let t10 = k.k3 * c3;
-        let t11 = k.k8 + t10;
-        let t12 = u1 * t11;
-        let t14 = t12 * c1;
-        let t16 = k.k1 * u2;
         let t18 = u3 * s1;
         let t19 = k.k3 * t18;
         let t20 = t16 + t19;
@@ -403,25 +460,8 @@ impl Model {
         let t22 = t14 - t21;
         let t23 = u2 * t22;
         let t24 = t23 - t5;
-        let t26 = c3 * k.k9;
-        let t27 = k.k3 + t26;
-        let t28 = u3 * t27;
-        let t29 = u1 * t28;
-        let t30 = s3 * t29;
         let t32 = u3 * k.k10;
-        let t35 = u0 * k.k0;
-        let t36 = u2 * s1;
-        let t38 = t36 * k.k6;
-        let t39 = t35 + t38;
         let t40 = t32 - t39;
-        let t41 = k.k1 * u0;
-        let t42 = t28 + t41;
-        let t44 = c3 * k.k2;
-        let t45 = k.k3 + t44;
-        let t46 = u2 * t45;
-        let t47 = s1 * t46;
-        let t48 = t42 + t47;
-        let t49 = c3 * t48;
         let t50 = t40 - t49;
         let t51 = u2 * t50;
         let t52 = c1 * t51;
@@ -431,51 +471,11 @@ impl Model {
         let t56 = u2 * t55;
         let t57 = u3 * u3;
         let t58 = k.k1 * t57;
-        let t59 = k.k1 + t44;
-        let t60 = u1 * t59;
-        let t61 = u1 * t60;
         let t62 = t61 - t58;
         let t63 = s1 * t62;
         let t64 = t56 + t63;
         let t65 = s3 * t64;
-        let t66 = u2 * t28;
-        let t67 = c1 * t66;
-        let t68 = s3 * t67;
-        let t70 = u0 * k.k11;
-        let t71 = c3 * c3;
-        let t72 = k.k9 * t71;
-        let t74 = k.k12 - t72;
-        let t75 = u3 * t74;
-        let t76 = t70 + t75;
-        let t78 = t26 + k.k13;
-        let t79 = c3 * t78;
-        let t81 = t79 + k.k14;
-        let t82 = u2 * t81;
-        let t83 = s1 * t82;
-        let t84 = t76 + t83;
-        let t85 = u1 * t84;
-        let t86 = t68 + t85;
-        let t87 = c1 * t86;
         let t88 = t65 + t87;
-        let t89 = s3 * t61;
-        let t90 = s1 * u0;
-        let t91 = k.k1 * t90;
-        let t92 = t16 + t91;
-        let t93 = s3 * t92;
-        let t94 = u1 * k.k10;
-        let t95 = s3 * c1;
-        let t96 = u2 * t95;
-        let t97 = k.k1 * t96;
-        let t98 = t94 + t97;
-        let t99 = k.k2 * t96;
-        let t100 = u1 * t27;
-        let t101 = t100 - t99;
-        let t102 = c3 * t101;
-        let t103 = t102 - t98;
-        let t104 = c1 * t103;
-        let t105 = t93 + t104;
-        let t106 = u2 * t105;
-        let t107 = t89 + t106;
         [t24, t53, t88, t107]
     }
     /// Gravity terms `G(q)`.
@@ -484,13 +484,13 @@ impl Model {
         let k = &self.k;
         let [_, q1, _, q3] = *q;
         let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
+        let t10 = s3 * c1;
+        let t11 = k.k15 * t10;
+        let t13 = -t11;
         let t3 = k.k15 * c3;
         let t5 = t3 + k.k16;
         let t7 = t5 * s1;
-        let t10 = s3 * c1;
-        let t11 = k.k15 * t10;
         let t12 = -t7;
-        let t13 = -t11;
         [0f64, t12, 0f64, t13]
     }
     /// Generalized forces `Q(q, tau)` of the inputs.
@@ -514,60 +514,95 @@ impl Model {
         let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
         let [u0, u1, u2, u3] = *u;
         let [tau0] = *tau;
+        let t121 = c1 * k.k15;
         let t5 = c3 * k.k1;
         let t6 = k.k0 + t5;
         let t7 = s1 * t6;
+        let t29 = t5 + k.k7;
+        let t30 = s1 * t29;
         let t9 = c3 * k.k2;
         let t11 = t9 + k.k3;
-        let t12 = c3 * t11;
-        let t14 = t12 + k.k4;
         let t17 = k.k1 + t9;
         let t18 = c1 * t17;
         let t19 = s3 * t18;
-        let t20 = c3 * k.k3;
-        let t22 = t20 + k.k5;
+        let t133 = -t19;
+        let t125 = c1 * t18;
+        let t126 = t125 - k.k1;
+        let t12 = c3 * t11;
+        let t14 = t12 + k.k4;
         let t24 = t12 + k.k6;
         let t25 = c1 * t24;
         let t26 = c1 * t25;
+        let t20 = c3 * k.k3;
+        let t22 = t20 + k.k5;
         let t27 = t22 - t26;
-        let t29 = t5 + k.k7;
-        let t30 = s1 * t29;
+        let t38 = t20 + k.k8;
+        let t52 = c3 * k.k9;
+        let t53 = k.k3 + t52;
+        let t104 = t52 + k.k13;
+        let t105 = c3 * t104;
+        let t107 = t105 + k.k14;
+        let t115 = c3 * t53;
+        let t116 = k.k10 - t115;
+        let t58 = c3 * k.k15;
+        let t60 = t58 + k.k16;
+        let t61 = s1 * t60;
+        let t97 = c3 * c3;
+        let t98 = k.k9 * t97;
+        let t100 = t98 - k.k12;
+        let t68 = k.k0 * u0;
+        let t71 = k.k1 * u0;
+        let t96 = u0 * k.k11;
+        let t123 = s1 * u0;
+        let t124 = k.k1 * t123;
+        let t40 = t38 * u1;
+        let t41 = c1 * t40;
+        let t84 = t17 * u1;
+        let t85 = u1 * t84;
+        let t122 = t121 - t85;
+        let t73 = t11 * u2;
+        let t74 = s1 * t73;
+        let t108 = u2 * t107;
+        let t109 = s1 * t108;
+        let t117 = u2 * t116;
+        let t118 = u1 * t117;
+        let t119 = c1 * t118;
+        let t127 = u2 * t126;
+        let t128 = t127 - t124;
+        let t129 = u2 * t128;
+        let t130 = t122 + t129;
+        let t131 = s3 * t130;
+        let t45 = k.k1 * u2;
+        let t65 = s1 * u2;
+        let t66 = k.k6 * t65;
+        let t69 = t66 + t68;
+        let t54 = u3 * t53;
+        let t101 = u3 * t100;
+        let t102 = t101 - t96;
+        let t110 = t102 - t109;
+        let t111 = u1 * t110;
+        let t55 = u1 * t54;
+        let t56 = s3 * t55;
+        let t62 = t56 + t61;
+        let t72 = t54 + t71;
+        let t75 = t72 + t74;
+        let t76 = c3 * t75;
+        let t92 = u2 * t54;
+        let t93 = c1 * t92;
+        let t94 = s3 * t93;
+        let t112 = t111 - t94;
+        let t113 = c1 * t112;
         let t33 = s3 * u3;
         let t34 = u3 * t33;
         let t35 = k.k1 * t34;
-        let t36 = tau0 + t35;
-        let t38 = t20 + k.k8;
-        let t40 = t38 * u1;
-        let t41 = c1 * t40;
         let t42 = s1 * u3;
         let t43 = k.k3 * t42;
-        let t45 = k.k1 * u2;
         let t46 = t43 + t45;
         let t47 = s3 * t46;
         let t48 = t47 - t41;
         let t49 = u2 * t48;
-        let t50 = t36 + t49;
-        let t52 = c3 * k.k9;
-        let t53 = k.k3 + t52;
-        let t54 = u3 * t53;
-        let t55 = u1 * t54;
-        let t56 = s3 * t55;
-        let t58 = c3 * k.k15;
-        let t60 = t58 + k.k16;
-        let t61 = s1 * t60;
-        let t62 = t56 + t61;
         let t64 = u3 * k.k10;
-        let t65 = s1 * u2;
-        let t66 = k.k6 * t65;
-        let t68 = k.k0 * u0;
-        let t69 = t66 + t68;
         let t70 = t69 - t64;
-        let t71 = k.k1 * u0;
-        let t72 = t54 + t71;
-        let t73 = t11 * u2;
-        let t74 = s1 * t73;
-        let t75 = t72 + t74;
-        let t76 = c3 * t75;
         let t77 = t70 + t76;
         let t78 = u2 * t77;
         let t79 = c1 * t78;
@@ -575,52 +610,17 @@ impl Model {
         let t81 = k.k3 * u3;
         let t82 = t81 - t71;
         let t83 = u2 * t82;
-        let t84 = t17 * u1;
-        let t85 = u1 * t84;
         let t86 = u3 * u3;
         let t87 = k.k1 * t86;
         let t88 = t87 - t85;
         let t89 = s1 * t88;
         let t90 = t83 + t89;
         let t91 = s3 * t90;
-        let t92 = u2 * t54;
-        let t93 = c1 * t92;
-        let t94 = s3 * t93;
-        let t96 = u0 * k.k11;
-        let t97 = c3 * c3;
-        let t98 = k.k9 * t97;
-        let t100 = t98 - k.k12;
-        let t101 = u3 * t100;
-        let t102 = t101 - t96;
-        let t104 = t52 + k.k13;
-        let t105 = c3 * t104;
-        let t107 = t105 + k.k14;
-        let t108 = u2 * t107;
-        let t109 = s1 * t108;
-        let t110 = t102 - t109;
-        let t111 = u1 * t110;
-        let t112 = t111 - t94;
-        let t113 = c1 * t112;
         let t114 = t91 + t113;
-        let t115 = c3 * t53;
-        let t116 = k.k10 - t115;
-        let t117 = u2 * t116;
-        let t118 = u1 * t117;
-        let t119 = c1 * t118;
+        let t36 = tau0 + t35;
+        let t50 = t36 + t49;
         let t120 = t119 - tau0;
-        let t121 = c1 * k.k15;
-        let t122 = t121 - t85;
-        let t123 = s1 * u0;
-        let t124 = k.k1 * t123;
-        let t125 = c1 * t18;
-        let t126 = t125 - k.k1;
-        let t127 = u2 * t126;
-        let t128 = t127 - t124;
-        let t129 = u2 * t128;
-        let t130 = t122 + t129;
-        let t131 = s3 * t130;
         let t132 = t120 + t131;
-        let t133 = -t19;
         (
             [
                 [k.k0, 0f64, t7, t5],
@@ -698,158 +698,158 @@ impl Model {
         let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
         let [u0, u1, u2, u3] = *u;
         let [a0, a1, a2, a3] = *udot;
-        let t2 = a0 * k.k0;
-        let t5 = a3 * c3;
-        let t7 = t5 * k.k1;
+        let t46 = s1 * k.k16;
+        let t52 = s1 * k.k15;
+        let t168 = c1 * k.k15;
+        let t16 = c3 * k.k1;
+        let t17 = k.k0 + t16;
+        let t25 = c3 * k.k3;
+        let t26 = k.k8 + t25;
+        let t88 = t25 + k.k5;
+        let t55 = c3 * k.k2;
+        let t56 = k.k3 + t55;
+        let t61 = k.k1 + t55;
+        let t170 = c1 * t61;
+        let t171 = c1 * t170;
+        let t172 = k.k1 - t171;
+        let t74 = c3 * k.k9;
+        let t75 = k.k3 + t74;
+        let t136 = t74 + k.k13;
+        let t67 = k.k0 * u0;
+        let t73 = k.k1 * u0;
+        let t126 = u0 * k.k11;
+        let t174 = s1 * u0;
+        let t175 = k.k1 * t174;
+        let t27 = u1 * t26;
+        let t29 = t27 * c1;
+        let t42 = s3 * u1;
+        let t105 = u1 * t61;
+        let t106 = u1 * t105;
+        let t169 = t106 - t168;
+        let t153 = u1 * c1;
+        let t137 = u2 * t136;
+        let t138 = s1 * t137;
+        let t154 = u2 * t153;
+        let t155 = k.k10 * t154;
+        let t173 = u2 * t172;
+        let t176 = t173 + t175;
+        let t177 = u2 * t176;
+        let t178 = t169 + t177;
+        let t179 = s3 * t178;
+        let t31 = k.k1 * u2;
+        let t68 = s1 * u2;
+        let t70 = t68 * k.k6;
+        let t71 = t67 + t70;
+        let t124 = t68 * k.k14;
+        let t127 = t124 + t126;
+        let t78 = u2 * t56;
+        let t79 = s1 * t78;
+        let t114 = c1 * u2;
+        let t142 = s3 * u2;
+        let t162 = u2 * t75;
+        let t163 = u1 * t162;
+        let t164 = c1 * t163;
+        let t43 = u3 * t42;
+        let t76 = u3 * t75;
+        let t77 = t73 + t76;
+        let t80 = t77 + t79;
+        let t81 = c3 * t80;
+        let t115 = u3 * t114;
+        let t116 = k.k3 * t115;
+        let t143 = u3 * t142;
+        let t144 = k.k9 * t143;
+        let t44 = k.k3 * t43;
+        let t47 = t44 + t46;
+        let t50 = t43 * k.k9;
+        let t53 = t50 + t52;
         let t10 = u3 * s3;
         let t11 = u3 * t10;
         let t12 = k.k1 * t11;
-        let t13 = t7 - t12;
-        let t14 = t2 + t13;
-        let t16 = c3 * k.k1;
-        let t17 = k.k0 + t16;
-        let t18 = a2 * t17;
-        let t20 = t18 * s1;
-        let t21 = t14 + t20;
-        let t25 = c3 * k.k3;
-        let t26 = k.k8 + t25;
-        let t27 = u1 * t26;
-        let t29 = t27 * c1;
-        let t31 = k.k1 * u2;
         let t32 = u3 * s1;
         let t33 = k.k3 * t32;
         let t34 = t31 + t33;
         let t35 = s3 * t34;
         let t36 = t29 - t35;
         let t37 = u2 * t36;
-        let t38 = t21 + t37;
-        let t41 = a1 * k.k4;
-        let t42 = s3 * u1;
-        let t43 = u3 * t42;
-        let t44 = k.k3 * t43;
-        let t46 = s1 * k.k16;
-        let t47 = t44 + t46;
-        let t48 = t41 - t47;
-        let t50 = t43 * k.k9;
-        let t52 = s1 * k.k15;
-        let t53 = t50 + t52;
-        let t55 = c3 * k.k2;
-        let t56 = k.k3 + t55;
-        let t57 = a1 * t56;
-        let t58 = t57 - t53;
-        let t59 = c3 * t58;
-        let t60 = t48 + t59;
-        let t61 = k.k1 + t55;
-        let t62 = a2 * t61;
-        let t63 = s3 * t62;
         let t65 = u3 * k.k10;
-        let t67 = k.k0 * u0;
-        let t68 = s1 * u2;
-        let t70 = t68 * k.k6;
-        let t71 = t67 + t70;
         let t72 = t65 - t71;
-        let t73 = k.k1 * u0;
-        let t74 = c3 * k.k9;
-        let t75 = k.k3 + t74;
-        let t76 = u3 * t75;
-        let t77 = t73 + t76;
-        let t78 = u2 * t56;
-        let t79 = s1 * t78;
-        let t80 = t77 + t79;
-        let t81 = c3 * t80;
         let t82 = t72 - t81;
         let t83 = u2 * t82;
-        let t84 = t83 - t63;
-        let t85 = c1 * t84;
-        let t86 = t60 + t85;
-        let t88 = t25 + k.k5;
-        let t89 = a2 * t88;
         let t90 = u3 * k.k3;
         let t91 = t73 - t90;
         let t92 = u2 * t91;
         let t93 = s3 * t92;
-        let t94 = t89 + t93;
-        let t96 = a3 * k.k7;
-        let t97 = t2 + t96;
-        let t98 = a3 * k.k1;
-        let t99 = a0 * k.k1;
-        let t100 = t98 + t99;
-        let t101 = c3 * t100;
-        let t102 = t97 + t101;
         let t103 = u3 * u3;
         let t104 = k.k1 * t103;
-        let t105 = u1 * t61;
-        let t106 = u1 * t105;
         let t107 = t106 - t104;
         let t108 = s3 * t107;
-        let t109 = t102 + t108;
-        let t110 = s1 * t109;
-        let t111 = t94 + t110;
-        let t112 = a2 * c1;
-        let t113 = k.k6 * t112;
-        let t114 = c1 * u2;
-        let t115 = u3 * t114;
-        let t116 = k.k3 * t115;
+        let t122 = u3 * k.k12;
+        let t128 = t122 + t127;
+        let t129 = u1 * t128;
+        let t133 = c3 * u3;
+        let t134 = k.k9 * t133;
+        let t139 = t138 - t134;
+        let t140 = u1 * t139;
+        let t2 = a0 * k.k0;
+        let t99 = a0 * k.k1;
+        let t41 = a1 * k.k4;
+        let t48 = t41 - t47;
+        let t57 = a1 * t56;
+        let t58 = t57 - t53;
+        let t59 = c3 * t58;
+        let t60 = t48 + t59;
         let t117 = k.k1 * a1;
         let t118 = t116 - t117;
         let t119 = s3 * t118;
-        let t120 = t119 - t113;
-        let t122 = u3 * k.k12;
-        let t124 = t68 * k.k14;
-        let t126 = u0 * k.k11;
-        let t127 = t124 + t126;
-        let t128 = t122 + t127;
-        let t129 = u1 * t128;
-        let t130 = t120 + t129;
         let t131 = s3 * a1;
         let t132 = k.k2 * t131;
-        let t133 = c3 * u3;
-        let t134 = k.k9 * t133;
-        let t136 = t74 + k.k13;
-        let t137 = u2 * t136;
-        let t138 = s1 * t137;
-        let t139 = t138 - t134;
-        let t140 = u1 * t139;
         let t141 = t140 - t132;
-        let t142 = s3 * u2;
-        let t143 = u3 * t142;
-        let t144 = k.k9 * t143;
+        let t18 = a2 * t17;
+        let t20 = t18 * s1;
+        let t62 = a2 * t61;
+        let t63 = s3 * t62;
+        let t84 = t83 - t63;
+        let t85 = c1 * t84;
+        let t86 = t60 + t85;
+        let t89 = a2 * t88;
+        let t94 = t89 + t93;
         let t145 = a2 * t56;
         let t146 = t144 - t145;
         let t147 = c1 * t146;
         let t148 = t141 + t147;
         let t149 = c3 * t148;
+        let t112 = a2 * c1;
+        let t113 = k.k6 * t112;
+        let t120 = t119 - t113;
+        let t130 = t120 + t129;
         let t150 = t130 + t149;
         let t151 = c1 * t150;
-        let t152 = t111 + t151;
-        let t153 = u1 * c1;
-        let t154 = u2 * t153;
-        let t155 = k.k10 * t154;
         let t156 = a2 * s1;
         let t157 = k.k7 * t156;
         let t158 = t157 - t155;
-        let t159 = t96 + t158;
         let t160 = k.k1 * t156;
         let t161 = t99 + t160;
-        let t162 = u2 * t75;
-        let t163 = u1 * t162;
-        let t164 = c1 * t163;
         let t165 = t161 + t164;
         let t166 = c3 * t165;
+        let t5 = a3 * c3;
+        let t7 = t5 * k.k1;
+        let t13 = t7 - t12;
+        let t14 = t2 + t13;
+        let t21 = t14 + t20;
+        let t38 = t21 + t37;
+        let t96 = a3 * k.k7;
+        let t97 = t2 + t96;
+        let t159 = t96 + t158;
         let t167 = t159 + t166;
-        let t168 = c1 * k.k15;
-        let t169 = t106 - t168;
-        let t170 = c1 * t61;
-        let t171 = c1 * t170;
-        let t172 = k.k1 - t171;
-        let t173 = u2 * t172;
-        let t174 = s1 * u0;
-        let t175 = k.k1 * t174;
-        let t176 = t173 + t175;
-        let t177 = u2 * t176;
-        let t178 = t169 + t177;
-        let t179 = s3 * t178;
         let t180 = t167 + t179;
+        let t98 = a3 * k.k1;
+        let t100 = t98 + t99;
+        let t101 = c3 * t100;
+        let t102 = t97 + t101;
+        let t109 = t102 + t108;
+        let t110 = s1 * t109;
+        let t111 = t94 + t110;
+        let t152 = t111 + t151;
         [t38, t86, t152, t180]
     }
     /// Total energy `T + V`.
@@ -859,51 +859,51 @@ impl Model {
         let [_, q1, _, q3] = *q;
         let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
         let [u0, u1, u2, u3] = *u;
-        let t2 = u3 * u3;
-        let t3 = k.k17 * t2;
-        let t5 = u1 * u1;
-        let t7 = t5 * k.k18;
-        let t9 = u0 * u0;
-        let t11 = t9 * k.k19;
         let t14 = k.k16 * c1;
-        let t15 = t11 + t14;
-        let t16 = t7 + t15;
-        let t17 = t3 + t16;
-        let t18 = u3 * u0;
-        let t20 = t18 * k.k1;
         let t22 = c1 * k.k15;
-        let t23 = t20 + t22;
         let t26 = k.k20 * c3;
         let t27 = k.k1 + t26;
-        let t28 = u1 * t27;
-        let t29 = u1 * t28;
-        let t30 = t23 + t29;
-        let t31 = c3 * t30;
-        let t32 = t17 + t31;
-        let t35 = k.k21 * u2;
-        let t36 = c1 * u2;
-        let t38 = t36 * k.k22;
+        let t9 = u0 * u0;
+        let t11 = t9 * k.k19;
+        let t15 = t11 + t14;
+        let t48 = u0 * k.k0;
+        let t54 = u0 * k.k1;
         let t40 = u1 * s3;
         let t41 = k.k1 * t40;
-        let t42 = t38 + t41;
-        let t43 = c1 * t42;
-        let t44 = t35 - t43;
-        let t46 = u3 * k.k7;
-        let t48 = u0 * k.k0;
-        let t49 = t46 + t48;
-        let t51 = t49 * s1;
-        let t52 = t44 + t51;
-        let t53 = u3 * k.k1;
-        let t54 = u0 * k.k1;
-        let t55 = t53 + t54;
-        let t56 = s1 * t55;
-        let t57 = k.k1 * u2;
-        let t58 = t56 + t57;
         let t60 = t40 * k.k2;
+        let t5 = u1 * u1;
+        let t7 = t5 * k.k18;
+        let t16 = t7 + t15;
+        let t28 = u1 * t27;
+        let t29 = u1 * t28;
         let t61 = t27 * u2;
         let t62 = c1 * t61;
         let t63 = t60 + t62;
         let t64 = c1 * t63;
+        let t35 = k.k21 * u2;
+        let t36 = c1 * u2;
+        let t38 = t36 * k.k22;
+        let t42 = t38 + t41;
+        let t43 = c1 * t42;
+        let t44 = t35 - t43;
+        let t57 = k.k1 * u2;
+        let t18 = u3 * u0;
+        let t20 = t18 * k.k1;
+        let t23 = t20 + t22;
+        let t30 = t23 + t29;
+        let t31 = c3 * t30;
+        let t2 = u3 * u3;
+        let t3 = k.k17 * t2;
+        let t17 = t3 + t16;
+        let t32 = t17 + t31;
+        let t46 = u3 * k.k7;
+        let t49 = t46 + t48;
+        let t51 = t49 * s1;
+        let t52 = t44 + t51;
+        let t53 = u3 * k.k1;
+        let t55 = t53 + t54;
+        let t56 = s1 * t55;
+        let t58 = t56 + t57;
         let t65 = t58 - t64;
         let t66 = c3 * t65;
         let t67 = t52 + t66;
@@ -919,9 +919,9 @@ impl Model {
         let (s2, c2) = crate::trig::sin_cos(q2);
         let [u0, _, _, _] = *u;
         let t2 = c2 * u0;
-        let t4 = t2 * k.k23;
         let t6 = u0 * s2;
         let t7 = k.k23 * t6;
+        let t4 = t2 * k.k23;
         [t4, t7]
     }
     /// Exact Jacobians of `r = Q − C − G`: `(∂r_i/∂q_k, ∂r_i/∂u_k, ∂r_i/∂τ_k)`.
@@ -939,522 +939,522 @@ impl Model {
         let [u0, u1, u2, u3] = *u;
         let _ = tau;
         let (
-            t3,
-            t5,
-            t7,
-            t11,
-            t12,
-            t13,
-            t15,
-            t16,
-            t18,
-            t19,
-            t20,
-            t21,
-            t22,
-            t23,
-            t25,
-            t26,
-            t27,
-            t28,
-            t29,
-            t30,
-            t31,
-            t32,
-            t34,
-            t36,
-            t37,
+            t87,
             t38,
             t40,
             t42,
-            t43,
-            t45,
-            t48,
-            t49,
-            t50,
-            t51,
-            t52,
+            t186,
+            t3,
+            t149,
+            t165,
+            t11,
+            t12,
+            t34,
+            t36,
+            t37,
             t54,
             t55,
-            t56,
-            t57,
-            t58,
+            t227,
+            t228,
+            t269,
+            t260,
+            t261,
+            t262,
             t60,
+            t143,
             t61,
             t62,
+            t243,
+            t244,
             t64,
             t65,
             t66,
-            t67,
-            t68,
-            t69,
-            t70,
-            t71,
-            t72,
             t74,
             t75,
             t76,
             t77,
-            t78,
-            t79,
-            t80,
-            t81,
-            t82,
-            t83,
-            t84,
-            t85,
-            t86,
-            t87,
-            t88,
-            t89,
-            t90,
             t91,
-            t92,
-            t93,
-            t94,
-            t95,
-            t96,
-            t97,
-            t98,
-            t99,
-            t101,
-            t102,
-            t103,
-            t104,
-            t105,
-            t106,
-            t107,
-            t109,
-            t111,
-            t112,
-            t113,
-            t114,
-            t115,
-            t116,
-            t117,
-            t118,
-            t119,
             t121,
             t122,
             t123,
             t124,
-            t125,
-            t126,
-            t127,
-            t128,
-            t129,
-            t130,
-            t131,
-            t132,
-            t133,
+            t116,
+            t212,
+            t213,
+            t238,
+            t239,
+            t240,
+            t48,
+            t52,
+            t111,
+            t162,
+            t188,
+            t189,
+            t13,
+            t15,
+            t206,
+            t19,
+            t115,
+            t103,
+            t104,
+            t181,
+            t191,
             t134,
+            t144,
+            t145,
+            t187,
+            t150,
+            t151,
+            t167,
+            t170,
+            t226,
+            t237,
+            t178,
+            t179,
+            t232,
+            t233,
+            t253,
+            t254,
+            t258,
+            t259,
+            t43,
+            t67,
+            t92,
+            t93,
+            t125,
+            t131,
+            t163,
+            t164,
+            t192,
+            t193,
+            t194,
+            t195,
+            t201,
+            t202,
+            t281,
+            t214,
+            t215,
+            t220,
+            t221,
+            t229,
+            t230,
+            t231,
+            t245,
+            t246,
+            t263,
+            t267,
+            t268,
+            t283,
+            t270,
+            t271,
+            t272,
+            t20,
+            t21,
+            t25,
+            t190,
+            t196,
+            t197,
+            t198,
+            t199,
+            t82,
+            t83,
+            t99,
+            t101,
+            t102,
+            t105,
+            t106,
+            t107,
+            t180,
+            t182,
+            t183,
+            t184,
+            t185,
+            t200,
             t135,
             t136,
             t137,
             t138,
             t139,
-            t140,
-            t141,
-            t142,
-            t143,
-            t144,
-            t145,
-            t146,
-            t147,
-            t148,
-            t149,
-            t150,
-            t151,
-            t152,
-            t153,
-            t154,
-            t155,
-            t156,
-            t157,
-            t158,
-            t159,
-            t160,
-            t161,
-            t162,
-            t163,
-            t164,
-            t165,
             t166,
-            t167,
             t168,
             t169,
-            t170,
             t171,
+            t275,
+            t276,
+            t277,
+            t278,
             t172,
             t173,
             t174,
             t175,
             t176,
             t177,
-            t178,
-            t179,
-            t180,
-            t181,
-            t182,
-            t183,
-            t184,
-            t185,
-            t186,
-            t187,
-            t188,
-            t189,
-            t190,
-            t191,
-            t192,
-            t193,
-            t194,
-            t195,
-            t196,
-            t197,
-            t198,
-            t199,
-            t200,
-            t201,
-            t202,
             t203,
-            t204,
-            t205,
-            t206,
-            t207,
+            t273,
+            t274,
+            t279,
             t208,
             t209,
-            t210,
-            t211,
-            t212,
-            t213,
-            t214,
-            t215,
-            t216,
             t217,
             t218,
-            t219,
-            t220,
-            t221,
-            t222,
-            t223,
-            t224,
-            t225,
-            t226,
-            t227,
-            t228,
-            t229,
-            t230,
-            t231,
-            t232,
-            t233,
             t234,
             t235,
             t236,
-            t237,
-            t238,
-            t239,
-            t240,
+            t282,
+            t5,
+            t7,
+            t16,
+            t18,
+            t56,
+            t78,
+            t79,
+            t80,
+            t117,
+            t118,
+            t119,
+            t126,
+            t127,
+            t132,
+            t133,
+            t140,
+            t141,
+            t142,
             t241,
             t242,
-            t243,
-            t244,
-            t245,
-            t246,
             t247,
             t248,
             t249,
-            t250,
+            t81,
+            t84,
+            t85,
+            t86,
+            t88,
+            t89,
+            t90,
+            t152,
+            t153,
+            t154,
+            t57,
+            t222,
+            t223,
+            t58,
+            t68,
+            t69,
+            t216,
             t251,
             t252,
-            t253,
-            t254,
             t255,
             t256,
-            t257,
-            t258,
-            t259,
-            t260,
-            t261,
-            t262,
-            t263,
+            t22,
+            t23,
+            t26,
+            t27,
+            t204,
             t264,
             t265,
             t266,
-            t267,
-            t268,
-            t269,
-            t270,
-            t271,
-            t272,
-            t273,
-            t274,
-            t275,
-            t276,
-            t277,
-            t278,
-            t279,
-            t281,
-            t282,
-            t283,
+            t205,
+            t207,
+            t28,
+            t29,
+            t30,
+            t146,
+            t147,
+            t148,
+            t31,
+            t32,
+            t45,
+            t49,
+            t219,
+            t224,
+            t225,
+            t50,
+            t51,
+            t70,
+            t71,
+            t72,
+            t94,
+            t95,
+            t96,
+            t97,
+            t98,
+            t109,
+            t112,
+            t113,
+            t114,
+            t128,
+            t129,
+            t130,
+            t155,
+            t156,
+            t210,
+            t211,
+            t157,
+            t158,
+            t159,
+            t160,
+            t161,
+            t250,
+            t257,
             t284,
         );
-        t3 = s3 * c1;
-        t5 = t3 * u3;
-        t7 = t5 * k.k3;
-        t11 = k.k3 * c3;
-        t12 = k.k8 + t11;
-        t13 = u1 * t12;
-        t15 = t13 * s1;
-        t16 = t7 + t15;
-        t18 = t16 * u2;
-        t19 = t3 * u1;
-        t20 = u2 * t19;
-        t21 = k.k3 * t20;
-        t22 = u3 * s1;
-        t23 = k.k3 * t22;
-        t25 = u2 * k.k1;
-        t26 = t23 + t25;
-        t27 = u2 * t26;
-        t28 = u3 * u3;
-        t29 = k.k1 * t28;
-        t30 = t27 + t29;
-        t31 = c3 * t30;
-        t32 = t21 + t31;
-        t34 = c3 * k.k15;
-        t36 = t34 + k.k16;
-        t37 = c1 * t36;
+        t87 = s1 * k.k15;
         t38 = c1 * c1;
         t40 = t38 * k.k14;
         t42 = t40 - k.k6;
-        t43 = u2 * t42;
-        t45 = u3 * k.k10;
-        t48 = u0 * k.k0;
-        t49 = t45 - t48;
-        t50 = s1 * t49;
-        t51 = t43 + t50;
-        t52 = k.k1 * u0;
+        t186 = c1 * k.k15;
+        t3 = s3 * c1;
+        t149 = s3 * s1;
+        t165 = s3 * k.k15;
+        t11 = k.k3 * c3;
+        t12 = k.k8 + t11;
+        t34 = c3 * k.k15;
+        t36 = t34 + k.k16;
+        t37 = c1 * t36;
         t54 = c3 * k.k9;
         t55 = k.k3 + t54;
-        t56 = u3 * t55;
-        t57 = t52 + t56;
-        t58 = s1 * t57;
+        t227 = c3 * t55;
+        t228 = t227 - k.k10;
+        t269 = k.k10 - t227;
+        t260 = c1 * t55;
+        t261 = c1 * t260;
+        t262 = k.k3 - t261;
         t60 = t54 + k.k13;
+        t143 = k.k1 + t54;
         t61 = c1 * t60;
         t62 = c1 * t61;
+        t243 = c3 * t60;
+        t244 = k.k14 + t243;
         t64 = c3 * k.k2;
         t65 = k.k3 + t64;
         t66 = t62 - t65;
-        t67 = u2 * t66;
-        t68 = t67 - t58;
-        t69 = c3 * t68;
-        t70 = t51 + t69;
-        t71 = u2 * t70;
-        t72 = t37 + t71;
         t74 = c3 * k.k24;
         t75 = k.k3 + t74;
         t76 = c3 * t75;
         t77 = t76 - k.k9;
-        t78 = u3 * t77;
-        t79 = u1 * t78;
-        t80 = u3 * t75;
-        t81 = t52 + t80;
-        t82 = u2 * t55;
-        t83 = s1 * t82;
-        t84 = t81 + t83;
-        t85 = u2 * t84;
-        t86 = c1 * t85;
-        t87 = s1 * k.k15;
-        t88 = t86 + t87;
-        t89 = s3 * t88;
-        t90 = t79 - t89;
         t91 = k.k13 + t74;
-        t92 = u2 * t91;
-        t93 = s1 * t92;
-        t94 = u3 * k.k1;
-        t95 = t93 + t94;
-        t96 = u3 * t95;
-        t97 = c1 * t96;
-        t98 = s3 * t97;
-        t99 = u2 * k.k14;
-        t101 = c1 * u2;
-        t102 = k.k25 * t101;
-        t103 = s3 * u1;
-        t104 = k.k1 * t103;
-        t105 = t102 + t104;
-        t106 = c1 * t105;
-        t107 = t99 - t106;
-        t109 = u3 * k.k12;
-        t111 = u0 * k.k11;
-        t112 = t109 + t111;
-        t113 = s1 * t112;
-        t114 = t107 + t113;
-        t115 = t19 * k.k2;
-        t116 = c3 * s1;
-        t117 = u3 * t116;
-        t118 = k.k9 * t117;
-        t119 = t115 + t118;
         t121 = t74 + k.k26;
         t122 = c1 * t121;
         t123 = c1 * t122;
         t124 = t60 - t123;
-        t125 = u2 * t124;
-        t126 = t125 - t119;
-        t127 = c3 * t126;
-        t128 = t114 + t127;
-        t129 = u1 * t128;
-        t130 = t98 + t129;
-        t131 = u2 * t38;
-        t132 = u3 * t131;
-        t133 = k.k9 * t132;
+        t116 = c3 * s1;
+        t212 = c3 * k.k1;
+        t213 = k.k0 + t212;
+        t238 = c3 * c3;
+        t239 = k.k9 * t238;
+        t240 = t239 - k.k12;
+        t48 = u0 * k.k0;
+        t52 = k.k1 * u0;
+        t111 = u0 * k.k11;
+        t162 = t3 * u0;
+        t188 = s1 * u0;
+        t189 = k.k1 * t188;
+        t13 = u1 * t12;
+        t15 = t13 * s1;
+        t206 = c1 * t13;
+        t19 = t3 * u1;
+        t115 = t19 * k.k2;
+        t103 = s3 * u1;
+        t104 = k.k1 * t103;
+        t181 = k.k3 * t103;
+        t191 = k.k24 * t103;
         t134 = u1 * k.k2;
+        t144 = u1 * t143;
+        t145 = u1 * t144;
+        t187 = t186 - t145;
+        t150 = u1 * t149;
+        t151 = k.k24 * t150;
+        t167 = u1 * k.k10;
+        t170 = u1 * t55;
+        t226 = s3 * t170;
+        t237 = s1 * t226;
+        t178 = u1 * u1;
+        t179 = k.k2 * t178;
+        t232 = c1 * u1;
+        t233 = k.k11 * t232;
+        t253 = u1 * t244;
+        t254 = s1 * t253;
+        t258 = u1 * t240;
+        t259 = c1 * t258;
+        t43 = u2 * t42;
+        t67 = u2 * t66;
+        t92 = u2 * t91;
+        t93 = s1 * t92;
+        t125 = u2 * t124;
+        t131 = u2 * t38;
+        t163 = u2 * t162;
+        t164 = k.k1 * t163;
+        t192 = u2 * t143;
+        t193 = c1 * t192;
+        t194 = t191 + t193;
+        t195 = c1 * t194;
+        t201 = t12 * u2;
+        t202 = c1 * t201;
+        t281 = -t202;
+        t214 = u2 * t213;
+        t215 = c1 * t214;
+        t220 = u2 * t60;
+        t221 = s1 * t220;
+        t229 = u2 * t228;
+        t230 = c1 * t229;
+        t231 = t226 + t230;
+        t245 = u2 * t244;
+        t246 = s1 * t245;
+        t263 = u2 * t262;
+        t267 = u2 * t149;
+        t268 = k.k1 * t267;
+        t283 = -t268;
+        t270 = u2 * t269;
+        t271 = c1 * t270;
+        t272 = t271 - t226;
+        t20 = u2 * t19;
+        t21 = k.k3 * t20;
+        t25 = u2 * k.k1;
+        t190 = t25 + t189;
+        t196 = t195 - t190;
+        t197 = u2 * t196;
+        t198 = t187 + t197;
+        t199 = c3 * t198;
+        t82 = u2 * t55;
+        t83 = s1 * t82;
+        t99 = u2 * k.k14;
+        t101 = c1 * u2;
+        t102 = k.k25 * t101;
+        t105 = t102 + t104;
+        t106 = c1 * t105;
+        t107 = t99 - t106;
+        t180 = k.k2 * t101;
+        t182 = t181 - t180;
+        t183 = u2 * t182;
+        t184 = c1 * t183;
+        t185 = t179 + t184;
+        t200 = t185 + t199;
         t135 = t3 * u2;
         t136 = k.k13 * t135;
         t137 = t134 + t136;
         t138 = u1 * t137;
         t139 = s1 * t138;
-        t140 = t133 + t139;
-        t141 = u3 * t19;
-        t142 = k.k24 * t141;
-        t143 = k.k1 + t54;
-        t144 = u1 * t143;
-        t145 = u1 * t144;
-        t146 = t29 - t145;
-        t147 = s1 * t146;
-        t148 = t147 - t142;
-        t149 = s3 * s1;
-        t150 = u1 * t149;
-        t151 = k.k24 * t150;
-        t152 = c1 * t80;
-        t153 = t151 - t152;
-        t154 = c1 * t153;
-        t155 = u3 * k.k3;
-        t156 = t155 - t52;
-        t157 = t154 + t156;
-        t158 = u2 * t157;
-        t159 = t148 + t158;
-        t160 = c3 * t159;
-        t161 = t140 + t160;
-        t162 = t3 * u0;
-        t163 = u2 * t162;
-        t164 = k.k1 * t163;
-        t165 = s3 * k.k15;
         t166 = k.k3 * t135;
-        t167 = u1 * k.k10;
         t168 = t166 + t167;
         t169 = k.k9 * t135;
-        t170 = u1 * t55;
         t171 = t170 - t169;
+        t275 = t169 - t170;
+        t276 = c3 * t275;
+        t277 = t168 + t276;
+        t278 = c1 * t277;
         t172 = c3 * t171;
         t173 = t172 - t168;
         t174 = u2 * t173;
         t175 = t174 - t165;
         t176 = s1 * t175;
         t177 = t176 - t164;
-        t178 = u1 * u1;
-        t179 = k.k2 * t178;
-        t180 = k.k2 * t101;
-        t181 = k.k3 * t103;
-        t182 = t181 - t180;
-        t183 = u2 * t182;
-        t184 = c1 * t183;
-        t185 = t179 + t184;
-        t186 = c1 * k.k15;
-        t187 = t186 - t145;
-        t188 = s1 * u0;
-        t189 = k.k1 * t188;
-        t190 = t25 + t189;
-        t191 = k.k24 * t103;
-        t192 = u2 * t143;
-        t193 = c1 * t192;
-        t194 = t191 + t193;
-        t195 = c1 * t194;
-        t196 = t195 - t190;
-        t197 = u2 * t196;
-        t198 = t187 + t197;
-        t199 = c3 * t198;
-        t200 = t185 + t199;
-        t201 = t12 * u2;
-        t202 = c1 * t201;
         t203 = k.k3 * u2;
-        t204 = t23 + t203;
-        t205 = s3 * t204;
-        t206 = c1 * t13;
-        t207 = t205 - t206;
+        t273 = t189 + t203;
+        t274 = s3 * t273;
+        t279 = t278 - t274;
         t208 = s1 * u2;
         t209 = k.k3 * t208;
-        t210 = t155 + t209;
-        t211 = s3 * t210;
-        t212 = c3 * k.k1;
-        t213 = k.k0 + t212;
-        t214 = u2 * t213;
-        t215 = c1 * t214;
-        t216 = s3 * t56;
         t217 = k.k14 * t208;
         t218 = t48 + t217;
-        t219 = t218 - t45;
-        t220 = u2 * t60;
-        t221 = s1 * t220;
-        t222 = t57 + t221;
-        t223 = c3 * t222;
-        t224 = t219 + t223;
-        t225 = c1 * t224;
-        t226 = s3 * t170;
-        t227 = c3 * t55;
-        t228 = t227 - k.k10;
-        t229 = u2 * t228;
-        t230 = c1 * t229;
-        t231 = t226 + t230;
-        t232 = c1 * u1;
-        t233 = k.k11 * t232;
         t234 = s3 * u2;
         t235 = k.k1 * t234;
         t236 = t233 + t235;
-        t237 = s1 * t226;
-        t238 = c3 * c3;
-        t239 = k.k9 * t238;
-        t240 = t239 - k.k12;
+        t282 = -t236;
+        t5 = t3 * u3;
+        t7 = t5 * k.k3;
+        t16 = t7 + t15;
+        t18 = t16 * u2;
+        t56 = u3 * t55;
+        t78 = u3 * t77;
+        t79 = u1 * t78;
+        t80 = u3 * t75;
+        t117 = u3 * t116;
+        t118 = k.k9 * t117;
+        t119 = t115 + t118;
+        t126 = t125 - t119;
+        t127 = c3 * t126;
+        t132 = u3 * t131;
+        t133 = k.k9 * t132;
+        t140 = t133 + t139;
+        t141 = u3 * t19;
+        t142 = k.k24 * t141;
         t241 = u3 * t240;
         t242 = t241 - t111;
-        t243 = c3 * t60;
-        t244 = k.k14 + t243;
-        t245 = u2 * t244;
-        t246 = s1 * t245;
         t247 = t242 - t246;
         t248 = c1 * t247;
         t249 = t248 - t237;
-        t250 = s3 * t156;
+        t81 = t52 + t80;
+        t84 = t81 + t83;
+        t85 = u2 * t84;
+        t86 = c1 * t85;
+        t88 = t86 + t87;
+        t89 = s3 * t88;
+        t90 = t79 - t89;
+        t152 = c1 * t80;
+        t153 = t151 - t152;
+        t154 = c1 * t153;
+        t57 = t52 + t56;
+        t222 = t57 + t221;
+        t223 = c3 * t222;
+        t58 = s1 * t57;
+        t68 = t67 - t58;
+        t69 = c3 * t68;
+        t216 = s3 * t56;
         t251 = c1 * t56;
         t252 = s3 * t251;
-        t253 = u1 * t244;
-        t254 = s1 * t253;
         t255 = t252 + t254;
         t256 = c1 * t255;
-        t257 = t250 - t256;
-        t258 = u1 * t240;
-        t259 = c1 * t258;
-        t260 = c1 * t55;
-        t261 = c1 * t260;
-        t262 = k.k3 - t261;
-        t263 = u2 * t262;
+        t22 = u3 * s1;
+        t23 = k.k3 * t22;
+        t26 = t23 + t25;
+        t27 = u2 * t26;
+        t204 = t23 + t203;
         t264 = t23 + t263;
         t265 = s3 * t264;
         t266 = t259 + t265;
-        t267 = u2 * t149;
-        t268 = k.k1 * t267;
-        t269 = k.k10 - t227;
-        t270 = u2 * t269;
-        t271 = c1 * t270;
-        t272 = t271 - t226;
-        t273 = t189 + t203;
-        t274 = s3 * t273;
-        t275 = t169 - t170;
-        t276 = c3 * t275;
-        t277 = t168 + t276;
-        t278 = c1 * t277;
-        t279 = t278 - t274;
-        t281 = -t202;
-        t282 = -t236;
-        t283 = -t268;
+        t205 = s3 * t204;
+        t207 = t205 - t206;
+        t28 = u3 * u3;
+        t29 = k.k1 * t28;
+        t30 = t27 + t29;
+        t146 = t29 - t145;
+        t147 = s1 * t146;
+        t148 = t147 - t142;
+        t31 = c3 * t30;
+        t32 = t21 + t31;
+        t45 = u3 * k.k10;
+        t49 = t45 - t48;
+        t219 = t218 - t45;
+        t224 = t219 + t223;
+        t225 = c1 * t224;
+        t50 = s1 * t49;
+        t51 = t43 + t50;
+        t70 = t51 + t69;
+        t71 = u2 * t70;
+        t72 = t37 + t71;
+        t94 = u3 * k.k1;
+        t95 = t93 + t94;
+        t96 = u3 * t95;
+        t97 = c1 * t96;
+        t98 = s3 * t97;
+        t109 = u3 * k.k12;
+        t112 = t109 + t111;
+        t113 = s1 * t112;
+        t114 = t107 + t113;
+        t128 = t114 + t127;
+        t129 = u1 * t128;
+        t130 = t98 + t129;
+        t155 = u3 * k.k3;
+        t156 = t155 - t52;
+        t210 = t155 + t209;
+        t211 = s3 * t210;
+        t157 = t154 + t156;
+        t158 = u2 * t157;
+        t159 = t148 + t158;
+        t160 = c3 * t159;
+        t161 = t140 + t160;
+        t250 = s3 * t156;
+        t257 = t250 - t256;
         t284 = -1f64;
         (
             [
@@ -1485,63 +1485,63 @@ impl Model {
         let [a0, a1, a2, a3] = *udot;
         let t4 = c3 * k.k1;
         let t6 = t4 + k.k0;
-        let t7 = a2 * t6;
-        let t9 = t7 * c1;
-        let t11 = a2 * s1;
-        let t12 = k.k1 * t11;
-        let t14 = k.k1 * a3;
-        let t15 = t12 + t14;
-        let t17 = t15 * s3;
+        let t69 = t4 + k.k7;
         let t19 = c3 * k.k2;
         let t20 = k.k1 + t19;
-        let t21 = a2 * t20;
-        let t22 = s3 * t21;
-        let t23 = s1 * t22;
         let t26 = c3 * k.k9;
         let t28 = t26 + k.k3;
-        let t29 = a1 * t28;
-        let t30 = s3 * t29;
-        let t31 = k.k1 + t26;
-        let t32 = c3 * t31;
-        let t33 = k.k2 - t32;
-        let t34 = a2 * t33;
-        let t35 = c1 * t34;
-        let t36 = t35 - t30;
-        let t37 = t20 * a1;
-        let t38 = s3 * t37;
-        let t39 = s1 * t38;
-        let t41 = t11 * k.k14;
-        let t43 = k.k0 * a0;
-        let t44 = t41 + t43;
-        let t46 = a3 * k.k7;
-        let t47 = t44 + t46;
-        let t49 = t26 + k.k13;
-        let t50 = a2 * t49;
-        let t51 = s1 * t50;
-        let t52 = k.k1 * a0;
-        let t53 = t14 + t52;
-        let t54 = t51 + t53;
-        let t55 = c3 * t54;
-        let t56 = t47 + t55;
-        let t57 = c1 * t56;
-        let t58 = t39 + t57;
-        let t59 = a1 * t33;
-        let t60 = c1 * t59;
-        let t61 = s1 * t53;
         let t62 = c1 * t28;
         let t63 = c1 * t62;
         let t64 = t63 - k.k3;
+        let t31 = k.k1 + t26;
+        let t32 = c3 * t31;
+        let t33 = k.k2 - t32;
+        let t49 = t26 + k.k13;
+        let t43 = k.k0 * a0;
+        let t52 = k.k1 * a0;
+        let t29 = a1 * t28;
+        let t30 = s3 * t29;
+        let t37 = t20 * a1;
+        let t38 = s3 * t37;
+        let t39 = s1 * t38;
+        let t59 = a1 * t33;
+        let t60 = c1 * t59;
+        let t7 = a2 * t6;
+        let t9 = t7 * c1;
+        let t21 = a2 * t20;
+        let t22 = s3 * t21;
+        let t23 = s1 * t22;
+        let t34 = a2 * t33;
+        let t35 = c1 * t34;
+        let t36 = t35 - t30;
+        let t50 = a2 * t49;
+        let t51 = s1 * t50;
         let t65 = a2 * t64;
+        let t70 = a2 * t69;
+        let t71 = c1 * t70;
+        let t11 = a2 * s1;
+        let t12 = k.k1 * t11;
+        let t41 = t11 * k.k14;
+        let t44 = t41 + t43;
+        let t72 = t12 + t52;
+        let t73 = s3 * t72;
+        let t75 = -t73;
+        let t14 = k.k1 * a3;
+        let t15 = t12 + t14;
+        let t53 = t14 + t52;
+        let t54 = t51 + t53;
+        let t55 = c3 * t54;
+        let t61 = s1 * t53;
         let t66 = t65 - t61;
         let t67 = s3 * t66;
         let t68 = t60 + t67;
-        let t69 = t4 + k.k7;
-        let t70 = a2 * t69;
-        let t71 = c1 * t70;
-        let t72 = t12 + t52;
-        let t73 = s3 * t72;
+        let t17 = t15 * s3;
         let t74 = -t17;
-        let t75 = -t73;
+        let t46 = a3 * k.k7;
+        let t47 = t44 + t46;
+        let t56 = t47 + t55;
+        let t57 = c1 * t56;
+        let t58 = t39 + t57;
         [
             [0f64, t9, 0f64, t74],
             [0f64, t23, 0f64, t36],
@@ -1566,605 +1566,605 @@ impl Model {
         let [a0, a1, a2, a3] = *udot;
         let [tau0] = *tau;
         let (
+            t169,
+            t176,
+            t166,
+            t167,
+            t168,
+            t173,
+            t174,
+            t175,
+            t170,
+            t171,
+            t177,
+            t178,
+            t179,
+            t188,
+            t172,
+            t180,
+            t187,
+            t189,
+            t210,
             t2,
-            t5,
-            t7,
+            t95,
+            t31,
+            t58,
+            t59,
+            t68,
+            t154,
+            t44,
+            t113,
+            t279,
+            t240,
+            t123,
+            t235,
+            t181,
+            t109,
+            t140,
+            t147,
+            t150,
+            t161,
+            t162,
+            t212,
+            t266,
+            t302,
+            t142,
+            t155,
+            t226,
+            t242,
+            t268,
+            t286,
+            t16,
+            t17,
+            t97,
+            t115,
+            t116,
+            t133,
+            t134,
+            t135,
+            t136,
+            t23,
+            t25,
+            t102,
+            t141,
+            t143,
+            t145,
+            t148,
+            t149,
+            t196,
+            t236,
+            t237,
+            t238,
+            t198,
+            t243,
+            t244,
+            t267,
+            t269,
+            t301,
+            t303,
+            t304,
+            t287,
+            t288,
+            t27,
+            t29,
+            t103,
+            t104,
+            t50,
+            t199,
+            t271,
+            t60,
+            t61,
+            t69,
+            t70,
+            t122,
+            t124,
+            t156,
+            t157,
+            t158,
+            t159,
+            t224,
+            t252,
+            t273,
+            t272,
+            t274,
+            t163,
+            t164,
+            t165,
+            t182,
+            t191,
+            t184,
+            t201,
+            t183,
+            t220,
+            t51,
+            t52,
+            t110,
+            t151,
+            t253,
+            t282,
+            t152,
+            t153,
+            t160,
+            t215,
+            t255,
+            t256,
+            t257,
+            t281,
+            t283,
+            t200,
+            t258,
             t10,
             t11,
             t12,
-            t13,
-            t14,
-            t16,
-            t17,
-            t18,
-            t20,
-            t21,
-            t23,
-            t25,
-            t27,
-            t29,
-            t31,
             t32,
             t33,
             t34,
             t35,
             t36,
+            t105,
+            t106,
             t37,
-            t38,
-            t40,
-            t41,
-            t42,
-            t44,
             t45,
             t46,
             t47,
-            t48,
-            t49,
-            t50,
-            t51,
-            t52,
-            t54,
-            t55,
-            t56,
-            t57,
-            t58,
-            t59,
-            t60,
-            t61,
-            t62,
-            t63,
-            t64,
-            t65,
-            t66,
-            t67,
-            t68,
-            t69,
-            t70,
-            t71,
-            t72,
-            t73,
-            t74,
-            t75,
-            t77,
-            t78,
-            t79,
-            t80,
-            t81,
-            t82,
-            t83,
-            t84,
-            t85,
-            t86,
-            t88,
-            t89,
-            t90,
-            t91,
-            t92,
-            t93,
-            t95,
-            t96,
-            t97,
-            t98,
-            t99,
-            t100,
-            t102,
-            t103,
-            t104,
-            t105,
-            t106,
-            t107,
-            t109,
-            t110,
-            t111,
-            t112,
-            t113,
             t114,
-            t115,
-            t116,
             t117,
             t118,
+            t132,
+            t137,
+            t138,
+            t48,
+            t66,
+            t67,
+            t71,
+            t89,
+            t90,
+            t125,
+            t72,
+            t54,
+            t55,
+            t80,
+            t56,
+            t81,
+            t86,
+            t88,
+            t111,
+            t112,
+            t205,
+            t209,
+            t211,
+            t213,
+            t260,
+            t18,
+            t20,
+            t98,
+            t99,
+            t41,
+            t42,
+            t49,
             t119,
             t120,
             t121,
-            t122,
-            t123,
-            t124,
-            t125,
-            t126,
+            t57,
+            t82,
             t127,
-            t128,
-            t129,
-            t130,
-            t131,
-            t132,
-            t133,
-            t134,
-            t135,
-            t136,
-            t137,
-            t138,
-            t139,
-            t140,
-            t141,
-            t142,
-            t143,
-            t145,
-            t147,
-            t148,
-            t149,
-            t150,
-            t151,
-            t152,
-            t153,
-            t154,
-            t155,
-            t156,
-            t157,
-            t158,
-            t159,
-            t160,
-            t161,
-            t162,
-            t163,
-            t164,
-            t165,
-            t166,
-            t167,
-            t168,
-            t169,
-            t170,
-            t171,
-            t172,
-            t173,
-            t174,
-            t175,
-            t176,
-            t177,
-            t178,
-            t179,
-            t180,
-            t181,
-            t182,
-            t183,
-            t184,
             t185,
+            t128,
+            t202,
+            t203,
+            t204,
+            t206,
+            t207,
+            t259,
+            t261,
+            t262,
+            t264,
+            t265,
+            t270,
+            t307,
+            t318,
+            t208,
+            t214,
+            t216,
+            t284,
+            t285,
+            t289,
+            t309,
+            t320,
+            t217,
+            t241,
+            t295,
             t186,
-            t187,
-            t188,
-            t189,
             t190,
-            t191,
             t192,
             t193,
             t194,
             t195,
-            t196,
             t197,
-            t198,
-            t199,
-            t200,
-            t201,
-            t202,
-            t203,
-            t204,
-            t205,
-            t206,
-            t207,
-            t208,
-            t209,
-            t210,
-            t211,
-            t212,
-            t213,
-            t214,
-            t215,
-            t216,
-            t217,
-            t218,
-            t219,
-            t220,
+            t239,
+            t294,
             t221,
             t222,
+            t5,
+            t7,
+            t13,
+            t14,
+            t21,
+            t38,
+            t96,
+            t100,
+            t107,
+            t218,
+            t219,
             t223,
-            t224,
             t225,
-            t226,
             t227,
             t228,
             t229,
             t231,
             t233,
-            t234,
-            t235,
-            t236,
-            t237,
-            t238,
-            t239,
-            t240,
-            t241,
-            t242,
-            t243,
-            t244,
             t245,
             t246,
             t247,
-            t248,
-            t249,
-            t250,
-            t252,
-            t253,
-            t255,
-            t256,
-            t257,
-            t258,
-            t259,
-            t260,
-            t261,
-            t262,
-            t264,
-            t265,
-            t266,
-            t267,
-            t268,
-            t269,
-            t270,
-            t271,
-            t272,
-            t273,
-            t274,
-            t275,
-            t276,
-            t278,
-            t279,
-            t280,
-            t281,
-            t282,
-            t283,
-            t284,
-            t285,
-            t286,
-            t287,
-            t288,
-            t289,
-            t290,
-            t291,
-            t292,
-            t293,
-            t294,
-            t295,
             t296,
             t297,
             t298,
             t299,
-            t300,
-            t301,
-            t302,
-            t303,
-            t304,
-            t305,
-            t306,
-            t307,
+            t248,
+            t275,
+            t276,
+            t278,
+            t280,
+            t290,
+            t291,
             t308,
-            t309,
             t310,
             t311,
-            t312,
-            t313,
-            t314,
-            t315,
-            t316,
-            t317,
-            t318,
             t319,
-            t320,
             t321,
             t322,
+            t249,
+            t315,
+            t300,
+            t316,
+            t317,
             t323,
             t324,
-            t325,
+            t234,
+            t250,
+            t292,
+            t305,
+            t306,
+            t312,
             t326,
+            t313,
+            t325,
             t327,
             t328,
+            t293,
+            t314,
+            t40,
+            t79,
+            t62,
+            t63,
+            t64,
+            t65,
+            t73,
+            t74,
+            t91,
+            t92,
+            t93,
+            t75,
+            t77,
+            t78,
+            t83,
+            t84,
+            t85,
+            t126,
+            t129,
+            t130,
+            t131,
+            t139,
         );
+        t169 = s2 * k.k23;
+        t176 = c2 * k.k23;
+        t166 = u2 * c2;
+        t167 = k.k23 * t166;
+        t168 = u0 * t167;
+        t173 = u2 * s2;
+        t174 = k.k23 * t173;
+        t175 = u0 * t174;
+        t170 = a0 * t169;
+        t171 = t168 + t170;
+        t177 = a0 * t176;
+        t178 = t177 - t175;
+        t179 = s2 * t178;
+        t188 = c2 * t178;
+        t172 = c2 * t171;
+        t180 = t172 - t179;
+        t187 = s2 * t171;
+        t189 = t187 + t188;
+        t210 = c1 * t180;
         t2 = a0 * k.k27;
-        t5 = a3 * c3;
-        t7 = t5 * k.k28;
+        t95 = a0 * k.k32;
+        t31 = k.k28 * u2;
+        t58 = u2 * u2;
+        t59 = k.k27 * t58;
+        t68 = k.k28 * t58;
+        t154 = c1 * u2;
+        t44 = k.k27 * u0;
+        t113 = u0 * k.k32;
+        t279 = c1 * c2;
+        t240 = c1 * s2;
+        t123 = c1 * k.k34;
+        t235 = c1 * k.k23;
+        t181 = s1 * t180;
+        t109 = s1 * k.k34;
+        t140 = s1 * s2;
+        t147 = t140 * k.k23;
+        t150 = s1 * u2;
+        t161 = k.k23 * t150;
+        t162 = t150 * t161;
+        t212 = t154 * t161;
+        t266 = s1 * c2;
+        t302 = k.k23 * t266;
+        t142 = s3 * c2;
+        t155 = s3 * t154;
+        t226 = s3 * c1;
+        t242 = s3 * t140;
+        t268 = s3 * s2;
+        t286 = s3 * t266;
+        t16 = c3 * k.k28;
+        t17 = k.k27 + t16;
+        t97 = t16 + k.k32;
+        t115 = u2 * t97;
+        t116 = s1 * t115;
+        t133 = c1 * t97;
+        t134 = c1 * t133;
+        t135 = t134 - t97;
+        t136 = u2 * t135;
+        t23 = c3 * k.k29;
+        t25 = t23 + k.k30;
+        t102 = t23 + k.k33;
+        t141 = c3 * t140;
+        t143 = t141 + t142;
+        t145 = t143 * k.k35;
+        t148 = t145 + t147;
+        t149 = t148 - t147;
+        t196 = c3 * c1;
+        t236 = k.k35 * t196;
+        t237 = t235 + t236;
+        t238 = t237 - t235;
+        t198 = c3 * t154;
+        t243 = c3 * c2;
+        t244 = t243 - t242;
+        t267 = c3 * t266;
+        t269 = t268 - t267;
+        t301 = k.k35 * t269;
+        t303 = t301 - t302;
+        t304 = t302 + t303;
+        t287 = c3 * s2;
+        t288 = t286 + t287;
+        t27 = t25 * u1;
+        t29 = t27 * c1;
+        t103 = u1 * t102;
+        t104 = c1 * t103;
+        t50 = s3 * u1;
+        t199 = t50 + t198;
+        t271 = t199 * k.k40;
+        t60 = u1 * u1;
+        t61 = k.k27 * t60;
+        t69 = k.k28 * t60;
+        t70 = t68 + t69;
+        t122 = t60 * k.k32;
+        t124 = t123 - t122;
+        t156 = c3 * u1;
+        t157 = t156 - t155;
+        t158 = k.k35 * t157;
+        t159 = t157 * t158;
+        t224 = t158 * t199;
+        t252 = t157 * k.k38;
+        t273 = t199 * t252;
+        t272 = t157 * t271;
+        t274 = t273 - t272;
+        t163 = u1 * k.k23;
+        t164 = u1 * t163;
+        t165 = t162 + t164;
+        t182 = t165 + t181;
+        t191 = t154 * t163;
+        t184 = u1 * t154;
+        t201 = u1 * t150;
+        t183 = c3 * t182;
+        t220 = s3 * t182;
+        t51 = u3 * t50;
+        t52 = k.k29 * t51;
+        t110 = t52 + t109;
+        t151 = u3 + t150;
+        t253 = t151 * t252;
+        t282 = t151 * t271;
+        t152 = k.k35 * t151;
+        t153 = t151 * t152;
+        t160 = t153 + t159;
+        t215 = t152 * t199;
+        t255 = t151 * k.k39;
+        t256 = t157 * t255;
+        t257 = t256 - t253;
+        t281 = t199 * t255;
+        t283 = t282 - t281;
+        t200 = u3 * t199;
+        t258 = u3 * t157;
         t10 = u3 * s3;
         t11 = u3 * t10;
         t12 = k.k28 * t11;
-        t13 = t7 - t12;
-        t14 = t2 + t13;
-        t16 = c3 * k.k28;
-        t17 = k.k27 + t16;
-        t18 = a2 * t17;
-        t20 = t18 * s1;
-        t21 = t14 + t20;
-        t23 = c3 * k.k29;
-        t25 = t23 + k.k30;
-        t27 = t25 * u1;
-        t29 = t27 * c1;
-        t31 = k.k28 * u2;
         t32 = u3 * s1;
         t33 = k.k29 * t32;
         t34 = t31 + t33;
         t35 = s3 * t34;
         t36 = t29 - t35;
+        t105 = t104 - t35;
+        t106 = u2 * t105;
         t37 = u2 * t36;
-        t38 = t21 + t37;
-        t40 = t38 * c2;
-        t41 = s3 * a2;
-        t42 = k.k28 * t41;
-        t44 = k.k27 * u0;
         t45 = c3 * u3;
         t46 = k.k29 * t45;
         t47 = t44 + t46;
-        t48 = u2 * t47;
-        t49 = t42 + t48;
-        t50 = s3 * u1;
-        t51 = u3 * t50;
-        t52 = k.k29 * t51;
-        t54 = t17 * a1;
-        t55 = t54 - t52;
-        t56 = c1 * t55;
-        t57 = t56 - t49;
-        t58 = u2 * u2;
-        t59 = k.k27 * t58;
-        t60 = u1 * u1;
-        t61 = k.k27 * t60;
-        t62 = a3 * s3;
-        t63 = k.k28 * t62;
-        t64 = t61 + t63;
-        t65 = t59 + t64;
-        t66 = u3 * u3;
-        t67 = k.k28 * t66;
-        t68 = k.k28 * t58;
-        t69 = k.k28 * t60;
-        t70 = t68 + t69;
-        t71 = t67 + t70;
-        t72 = c3 * t71;
-        t73 = t65 + t72;
-        t74 = s1 * t73;
-        t75 = t57 - t74;
-        t77 = t75 * s2;
-        t78 = t40 + t77;
-        t79 = t38 * s2;
-        t80 = t52 - t54;
-        t81 = c1 * t80;
-        t82 = t49 + t81;
-        t83 = t74 + t82;
-        t84 = c2 * t83;
-        t85 = t79 + t84;
-        t86 = s1 * t80;
-        t88 = t86 + k.k31;
-        t89 = t67 + t69;
-        t90 = c3 * t89;
-        t91 = t64 + t90;
-        t92 = c1 * t91;
-        t93 = t88 - t92;
-        t95 = a0 * k.k32;
-        t96 = t13 + t95;
-        t97 = t16 + k.k32;
-        t98 = a2 * t97;
-        t99 = s1 * t98;
-        t100 = t96 + t99;
-        t102 = t23 + k.k33;
-        t103 = u1 * t102;
-        t104 = c1 * t103;
-        t105 = t104 - t35;
-        t106 = u2 * t105;
-        t107 = t100 + t106;
-        t109 = s1 * k.k34;
-        t110 = t52 + t109;
-        t111 = a1 * t97;
-        t112 = t110 - t111;
-        t113 = u0 * k.k32;
         t114 = t46 + t113;
-        t115 = u2 * t97;
-        t116 = s1 * t115;
         t117 = t114 + t116;
         t118 = u2 * t117;
+        t132 = s1 * t114;
+        t137 = t136 - t132;
+        t138 = u2 * t137;
+        t48 = u2 * t47;
+        t66 = u3 * u3;
+        t67 = k.k28 * t66;
+        t71 = t67 + t70;
+        t89 = t67 + t69;
+        t90 = c3 * t89;
+        t125 = t124 - t90;
+        t72 = c3 * t71;
+        t54 = t17 * a1;
+        t55 = t54 - t52;
+        t80 = t52 - t54;
+        t56 = c1 * t55;
+        t81 = c1 * t80;
+        t86 = s1 * t80;
+        t88 = t86 + k.k31;
+        t111 = a1 * t97;
+        t112 = t110 - t111;
+        t205 = c3 * a1;
+        t209 = a1 * k.k23;
+        t211 = t210 - t209;
+        t213 = t211 + t212;
+        t260 = s3 * a1;
+        t18 = a2 * t17;
+        t20 = t18 * s1;
+        t98 = a2 * t97;
+        t99 = s1 * t98;
+        t41 = s3 * a2;
+        t42 = k.k28 * t41;
+        t49 = t42 + t48;
         t119 = t42 + t118;
         t120 = c1 * t119;
         t121 = t112 + t120;
-        t122 = t60 * k.k32;
-        t123 = c1 * k.k34;
-        t124 = t123 - t122;
-        t125 = t124 - t90;
-        t126 = a3 * k.k28;
+        t57 = t56 - t49;
+        t82 = t49 + t81;
         t127 = a2 * s1;
-        t128 = k.k28 * t127;
-        t129 = t126 + t128;
-        t130 = s3 * t129;
-        t131 = t125 - t130;
-        t132 = s1 * t114;
-        t133 = c1 * t97;
-        t134 = c1 * t133;
-        t135 = t134 - t97;
-        t136 = u2 * t135;
-        t137 = t136 - t132;
-        t138 = u2 * t137;
-        t139 = t131 + t138;
-        t140 = s1 * s2;
-        t141 = c3 * t140;
-        t142 = s3 * c2;
-        t143 = t141 + t142;
-        t145 = t143 * k.k35;
-        t147 = t140 * k.k23;
-        t148 = t145 + t147;
-        t149 = t148 - t147;
-        t150 = s1 * u2;
-        t151 = u3 + t150;
-        t152 = k.k35 * t151;
-        t153 = t151 * t152;
-        t154 = c1 * u2;
-        t155 = s3 * t154;
-        t156 = c3 * u1;
-        t157 = t156 - t155;
-        t158 = k.k35 * t157;
-        t159 = t157 * t158;
-        t160 = t153 + t159;
-        t161 = k.k23 * t150;
-        t162 = t150 * t161;
-        t163 = u1 * k.k23;
-        t164 = u1 * t163;
-        t165 = t162 + t164;
-        t166 = u2 * c2;
-        t167 = k.k23 * t166;
-        t168 = u0 * t167;
-        t169 = s2 * k.k23;
-        t170 = a0 * t169;
-        t171 = t168 + t170;
-        t172 = c2 * t171;
-        t173 = u2 * s2;
-        t174 = k.k23 * t173;
-        t175 = u0 * t174;
-        t176 = c2 * k.k23;
-        t177 = a0 * t176;
-        t178 = t177 - t175;
-        t179 = s2 * t178;
-        t180 = t172 - t179;
-        t181 = s1 * t180;
-        t182 = t165 + t181;
-        t183 = c3 * t182;
-        t184 = u1 * t154;
         t185 = t127 + t184;
+        t128 = k.k28 * t127;
+        t202 = a2 * c1;
+        t203 = t202 - t201;
+        t204 = s3 * t203;
+        t206 = t205 - t204;
+        t207 = t206 - t200;
+        t259 = c3 * t203;
+        t261 = t259 + t260;
+        t262 = t258 + t261;
+        t264 = t262 * k.k40;
+        t265 = t257 + t264;
+        t270 = t265 * t269;
+        t307 = t143 * t265;
+        t318 = t196 * t265;
+        t208 = k.k35 * t207;
+        t214 = t213 - t208;
+        t216 = t214 + t215;
+        t284 = t207 * k.k38;
+        t285 = t283 + t284;
+        t289 = t285 * t288;
+        t309 = t244 * t285;
+        t320 = t226 * t285;
+        t217 = s1 * t216;
+        t241 = t216 * t240;
+        t295 = t216 * t279;
         t186 = k.k23 * t185;
-        t187 = s2 * t171;
-        t188 = c2 * t178;
-        t189 = t187 + t188;
         t190 = t186 + t189;
-        t191 = t154 * t163;
         t192 = t190 + t191;
         t193 = s3 * t192;
         t194 = t193 - t183;
         t195 = t194 - t160;
-        t196 = c3 * c1;
         t197 = t195 * t196;
-        t198 = c3 * t154;
-        t199 = t50 + t198;
-        t200 = u3 * t199;
-        t201 = u1 * t150;
-        t202 = a2 * c1;
-        t203 = t202 - t201;
-        t204 = s3 * t203;
-        t205 = c3 * a1;
-        t206 = t205 - t204;
-        t207 = t206 - t200;
-        t208 = k.k35 * t207;
-        t209 = a1 * k.k23;
-        t210 = c1 * t180;
-        t211 = t210 - t209;
-        t212 = t154 * t161;
-        t213 = t211 + t212;
-        t214 = t213 - t208;
-        t215 = t152 * t199;
-        t216 = t214 + t215;
-        t217 = s1 * t216;
-        t218 = a3 + t185;
-        t219 = k.k35 * t218;
-        t220 = s3 * t182;
+        t239 = t143 * t195;
+        t294 = t195 * t269;
         t221 = c3 * t192;
         t222 = t220 + t221;
+        t5 = a3 * c3;
+        t7 = t5 * k.k28;
+        t13 = t7 - t12;
+        t14 = t2 + t13;
+        t21 = t14 + t20;
+        t38 = t21 + t37;
+        t96 = t13 + t95;
+        t100 = t96 + t99;
+        t107 = t100 + t106;
+        t218 = a3 + t185;
+        t219 = k.k35 * t218;
         t223 = t219 + t222;
-        t224 = t158 * t199;
         t225 = t223 + t224;
-        t226 = s3 * c1;
         t227 = t225 * t226;
         t228 = t217 - t227;
         t229 = t197 + t228;
         t231 = t229 + k.k36;
         t233 = t231 * k.k37;
-        t234 = t149 * t233;
-        t235 = c1 * k.k23;
-        t236 = k.k35 * t196;
-        t237 = t235 + t236;
-        t238 = t237 - t235;
-        t239 = t143 * t195;
-        t240 = c1 * s2;
-        t241 = t216 * t240;
-        t242 = s3 * t140;
-        t243 = c3 * c2;
-        t244 = t243 - t242;
         t245 = t225 * t244;
         t246 = t245 - t241;
         t247 = t239 + t246;
-        t248 = k.k37 * t247;
-        t249 = t238 * t248;
-        t250 = t249 - t234;
-        t252 = t157 * k.k38;
-        t253 = t151 * t252;
-        t255 = t151 * k.k39;
-        t256 = t157 * t255;
-        t257 = t256 - t253;
-        t258 = u3 * t157;
-        t259 = c3 * t203;
-        t260 = s3 * a1;
-        t261 = t259 + t260;
-        t262 = t258 + t261;
-        t264 = t262 * k.k40;
-        t265 = t257 + t264;
-        t266 = s1 * c2;
-        t267 = c3 * t266;
-        t268 = s3 * s2;
-        t269 = t268 - t267;
-        t270 = t265 * t269;
-        t271 = t199 * k.k40;
-        t272 = t157 * t271;
-        t273 = t199 * t252;
-        t274 = t273 - t272;
-        t275 = t218 * k.k39;
-        t276 = t274 + t275;
-        t278 = t276 + tau0;
-        t279 = c1 * c2;
-        t280 = t278 * t279;
-        t281 = t199 * t255;
-        t282 = t151 * t271;
-        t283 = t282 - t281;
-        t284 = t207 * k.k38;
-        t285 = t283 + t284;
-        t286 = s3 * t266;
-        t287 = c3 * s2;
-        t288 = t286 + t287;
-        t289 = t285 * t288;
-        t290 = t280 + t289;
-        t291 = t270 + t290;
-        t292 = t250 + t291;
-        t293 = s2 * t292;
-        t294 = t195 * t269;
-        t295 = t216 * t279;
         t296 = t225 * t288;
         t297 = t295 + t296;
         t298 = t294 + t297;
         t299 = k.k37 * t298;
-        t300 = t238 * t299;
-        t301 = k.k35 * t269;
-        t302 = k.k23 * t266;
-        t303 = t301 - t302;
-        t304 = t302 + t303;
-        t305 = t233 * t304;
-        t306 = t305 - t300;
-        t307 = t143 * t265;
+        t248 = k.k37 * t247;
+        t275 = t218 * k.k39;
+        t276 = t274 + t275;
+        t278 = t276 + tau0;
+        t280 = t278 * t279;
+        t290 = t280 + t289;
+        t291 = t270 + t290;
         t308 = t240 * t278;
-        t309 = t244 * t285;
         t310 = t309 - t308;
         t311 = t307 + t310;
-        t312 = t306 + t311;
-        t313 = c2 * t312;
-        t314 = t293 + t313;
-        t315 = t248 * t304;
-        t316 = t149 * t299;
-        t317 = t316 - t315;
-        t318 = t196 * t265;
         t319 = s1 * t278;
-        t320 = t226 * t285;
         t321 = t319 - t320;
         t322 = t318 + t321;
+        t249 = t238 * t248;
+        t315 = t248 * t304;
+        t300 = t238 * t299;
+        t316 = t149 * t299;
+        t317 = t316 - t315;
         t323 = t317 + t322;
         t324 = c1 * t323;
-        t325 = t266 * t292;
+        t234 = t149 * t233;
+        t250 = t249 - t234;
+        t292 = t250 + t291;
+        t305 = t233 * t304;
+        t306 = t305 - t300;
+        t312 = t306 + t311;
         t326 = t140 * t312;
+        t313 = c2 * t312;
+        t325 = t266 * t292;
         t327 = t326 - t325;
         t328 = t324 + t327;
+        t293 = s2 * t292;
+        t314 = t293 + t313;
+        t40 = t38 * c2;
+        t79 = t38 * s2;
+        t62 = a3 * s3;
+        t63 = k.k28 * t62;
+        t64 = t61 + t63;
+        t65 = t59 + t64;
+        t73 = t65 + t72;
+        t74 = s1 * t73;
+        t91 = t64 + t90;
+        t92 = c1 * t91;
+        t93 = t88 - t92;
+        t75 = t57 - t74;
+        t77 = t75 * s2;
+        t78 = t40 + t77;
+        t83 = t74 + t82;
+        t84 = c2 * t83;
+        t85 = t79 + t84;
+        t126 = a3 * k.k28;
+        t129 = t126 + t128;
+        t130 = s3 * t129;
+        t131 = t125 - t130;
+        t139 = t131 + t138;
         [t78, t85, t93, t107, t121, t139, t314, t328]
     }
     /// The generalized momentum `p = M(q) u = ∂T/∂u` (what momentum observers of external forces integrate).
@@ -2174,23 +2174,32 @@ impl Model {
         let [_, q1, _, q3] = *q;
         let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
         let [u0, u1, u2, u3] = *u;
-        let t2 = u3 * c3;
-        let t4 = t2 * k.k1;
-        let t7 = u0 * k.k0;
-        let t8 = t4 + t7;
+        let t21 = s3 * c1;
         let t10 = c3 * k.k1;
         let t11 = k.k0 + t10;
-        let t12 = u2 * t11;
-        let t14 = t12 * s1;
-        let t15 = t8 + t14;
-        let t18 = u1 * k.k4;
-        let t21 = s3 * c1;
-        let t22 = u2 * t21;
-        let t23 = k.k1 * t22;
-        let t24 = t18 - t23;
+        let t66 = t10 + k.k7;
         let t26 = c3 * k.k2;
         let t28 = t26 + k.k3;
+        let t7 = u0 * k.k0;
+        let t51 = k.k1 * u0;
+        let t63 = c3 * u0;
+        let t64 = k.k1 * t63;
+        let t39 = u1 * s3;
+        let t40 = k.k1 * t39;
+        let t57 = k.k2 * t39;
+        let t18 = u1 * k.k4;
         let t29 = u1 * t28;
+        let t12 = u2 * t11;
+        let t14 = t12 * s1;
+        let t22 = u2 * t21;
+        let t55 = u2 * t28;
+        let t56 = c1 * t55;
+        let t58 = t56 + t57;
+        let t59 = c1 * t58;
+        let t67 = u2 * t66;
+        let t68 = s1 * t67;
+        let t23 = k.k1 * t22;
+        let t24 = t18 - t23;
         let t30 = t22 * k.k2;
         let t31 = t29 - t30;
         let t32 = c3 * t31;
@@ -2198,36 +2207,27 @@ impl Model {
         let t35 = u2 * k.k5;
         let t36 = u2 * c1;
         let t38 = t36 * k.k6;
-        let t39 = u1 * s3;
-        let t40 = k.k1 * t39;
         let t41 = t38 + t40;
         let t42 = c1 * t41;
         let t43 = t35 - t42;
+        let t49 = u2 * k.k3;
+        let t2 = u3 * c3;
+        let t4 = t2 * k.k1;
+        let t8 = t4 + t7;
+        let t15 = t8 + t14;
         let t45 = u3 * k.k7;
         let t46 = t7 + t45;
+        let t65 = t45 + t64;
+        let t69 = t65 + t68;
         let t47 = s1 * t46;
         let t48 = t43 + t47;
-        let t49 = u2 * k.k3;
         let t50 = u3 * k.k1;
-        let t51 = k.k1 * u0;
         let t52 = t50 + t51;
         let t53 = s1 * t52;
         let t54 = t49 + t53;
-        let t55 = u2 * t28;
-        let t56 = c1 * t55;
-        let t57 = k.k2 * t39;
-        let t58 = t56 + t57;
-        let t59 = c1 * t58;
         let t60 = t54 - t59;
         let t61 = c3 * t60;
         let t62 = t48 + t61;
-        let t63 = c3 * u0;
-        let t64 = k.k1 * t63;
-        let t65 = t45 + t64;
-        let t66 = t10 + k.k7;
-        let t67 = u2 * t66;
-        let t68 = s1 * t67;
-        let t69 = t65 + t68;
         [t15, t33, t62, t69]
     }
 }
@@ -2457,22 +2457,22 @@ pub mod f32 {
             let t5 = c3 * k.k1;
             let t6 = k.k0 + t5;
             let t7 = s1 * t6;
+            let t29 = t5 + k.k7;
+            let t30 = s1 * t29;
             let t9 = c3 * k.k2;
             let t11 = t9 + k.k3;
             let t12 = c3 * t11;
-            let t14 = t12 + k.k4;
             let t17 = k.k1 + t9;
             let t18 = c1 * t17;
             let t19 = s3 * t18;
+            let t31 = -t19;
             let t20 = c3 * k.k3;
             let t22 = t20 + k.k5;
+            let t14 = t12 + k.k4;
             let t24 = t12 + k.k6;
             let t25 = c1 * t24;
             let t26 = c1 * t25;
             let t27 = t22 - t26;
-            let t29 = t5 + k.k7;
-            let t30 = s1 * t29;
-            let t31 = -t19;
             [
                 [k.k0, 0f32, t7, t5],
                 [0f32, t14, t31, 0f32],
@@ -2487,14 +2487,71 @@ pub mod f32 {
             let [_, q1, _, q3] = *q;
             let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2_f32(q1, q3);
             let [u0, u1, u2, u3] = *u;
+            let t95 = s3 * c1;
+            let t10 = k.k3 * c3;
+            let t11 = k.k8 + t10;
+            let t26 = c3 * k.k9;
+            let t27 = k.k3 + t26;
+            let t78 = t26 + k.k13;
+            let t79 = c3 * t78;
+            let t81 = t79 + k.k14;
+            let t44 = c3 * k.k2;
+            let t45 = k.k3 + t44;
+            let t59 = k.k1 + t44;
+            let t71 = c3 * c3;
+            let t72 = k.k9 * t71;
+            let t74 = k.k12 - t72;
+            let t35 = u0 * k.k0;
+            let t41 = k.k1 * u0;
+            let t70 = u0 * k.k11;
+            let t90 = s1 * u0;
+            let t91 = k.k1 * t90;
+            let t12 = u1 * t11;
+            let t14 = t12 * c1;
+            let t60 = u1 * t59;
+            let t61 = u1 * t60;
+            let t89 = s3 * t61;
+            let t94 = u1 * k.k10;
+            let t100 = u1 * t27;
+            let t46 = u2 * t45;
+            let t47 = s1 * t46;
+            let t82 = u2 * t81;
+            let t83 = s1 * t82;
+            let t96 = u2 * t95;
+            let t97 = k.k1 * t96;
+            let t98 = t94 + t97;
+            let t99 = k.k2 * t96;
+            let t101 = t100 - t99;
+            let t102 = c3 * t101;
+            let t103 = t102 - t98;
+            let t104 = c1 * t103;
+            let t16 = k.k1 * u2;
+            let t92 = t16 + t91;
+            let t93 = s3 * t92;
+            let t105 = t93 + t104;
+            let t106 = u2 * t105;
+            let t107 = t89 + t106;
+            let t36 = u2 * s1;
+            let t38 = t36 * k.k6;
+            let t39 = t35 + t38;
+            let t28 = u3 * t27;
+            let t75 = u3 * t74;
+            let t76 = t70 + t75;
+            let t84 = t76 + t83;
+            let t85 = u1 * t84;
+            let t29 = u1 * t28;
+            let t30 = s3 * t29;
+            let t42 = t28 + t41;
+            let t48 = t42 + t47;
+            let t49 = c3 * t48;
+            let t66 = u2 * t28;
+            let t67 = c1 * t66;
+            let t68 = s3 * t67;
+            let t86 = t68 + t85;
+            let t87 = c1 * t86;
             let t2 = u3 * s3;
             let t3 = u3 * t2;
             let t5 = t3 * k.k1;
-            let t10 = k.k3 * c3;
-            let t11 = k.k8 + t10;
-            let t12 = u1 * t11;
-            let t14 = t12 * c1;
-            let t16 = k.k1 * u2;
             let t18 = u3 * s1;
             let t19 = k.k3 * t18;
             let t20 = t16 + t19;
@@ -2502,25 +2559,8 @@ pub mod f32 {
             let t22 = t14 - t21;
             let t23 = u2 * t22;
             let t24 = t23 - t5;
-            let t26 = c3 * k.k9;
-            let t27 = k.k3 + t26;
-            let t28 = u3 * t27;
-            let t29 = u1 * t28;
-            let t30 = s3 * t29;
             let t32 = u3 * k.k10;
-            let t35 = u0 * k.k0;
-            let t36 = u2 * s1;
-            let t38 = t36 * k.k6;
-            let t39 = t35 + t38;
             let t40 = t32 - t39;
-            let t41 = k.k1 * u0;
-            let t42 = t28 + t41;
-            let t44 = c3 * k.k2;
-            let t45 = k.k3 + t44;
-            let t46 = u2 * t45;
-            let t47 = s1 * t46;
-            let t48 = t42 + t47;
-            let t49 = c3 * t48;
             let t50 = t40 - t49;
             let t51 = u2 * t50;
             let t52 = c1 * t51;
@@ -2530,51 +2570,11 @@ pub mod f32 {
             let t56 = u2 * t55;
             let t57 = u3 * u3;
             let t58 = k.k1 * t57;
-            let t59 = k.k1 + t44;
-            let t60 = u1 * t59;
-            let t61 = u1 * t60;
             let t62 = t61 - t58;
             let t63 = s1 * t62;
             let t64 = t56 + t63;
             let t65 = s3 * t64;
-            let t66 = u2 * t28;
-            let t67 = c1 * t66;
-            let t68 = s3 * t67;
-            let t70 = u0 * k.k11;
-            let t71 = c3 * c3;
-            let t72 = k.k9 * t71;
-            let t74 = k.k12 - t72;
-            let t75 = u3 * t74;
-            let t76 = t70 + t75;
-            let t78 = t26 + k.k13;
-            let t79 = c3 * t78;
-            let t81 = t79 + k.k14;
-            let t82 = u2 * t81;
-            let t83 = s1 * t82;
-            let t84 = t76 + t83;
-            let t85 = u1 * t84;
-            let t86 = t68 + t85;
-            let t87 = c1 * t86;
             let t88 = t65 + t87;
-            let t89 = s3 * t61;
-            let t90 = s1 * u0;
-            let t91 = k.k1 * t90;
-            let t92 = t16 + t91;
-            let t93 = s3 * t92;
-            let t94 = u1 * k.k10;
-            let t95 = s3 * c1;
-            let t96 = u2 * t95;
-            let t97 = k.k1 * t96;
-            let t98 = t94 + t97;
-            let t99 = k.k2 * t96;
-            let t100 = u1 * t27;
-            let t101 = t100 - t99;
-            let t102 = c3 * t101;
-            let t103 = t102 - t98;
-            let t104 = c1 * t103;
-            let t105 = t93 + t104;
-            let t106 = u2 * t105;
-            let t107 = t89 + t106;
             [t24, t53, t88, t107]
         }
         /// Gravity terms `G(q)`.
@@ -2583,13 +2583,13 @@ pub mod f32 {
             let k = &self.k;
             let [_, q1, _, q3] = *q;
             let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2_f32(q1, q3);
+            let t10 = s3 * c1;
+            let t11 = k.k15 * t10;
+            let t13 = -t11;
             let t3 = k.k15 * c3;
             let t5 = t3 + k.k16;
             let t7 = t5 * s1;
-            let t10 = s3 * c1;
-            let t11 = k.k15 * t10;
             let t12 = -t7;
-            let t13 = -t11;
             [0f32, t12, 0f32, t13]
         }
         /// Generalized forces `Q(q, tau)` of the inputs.
@@ -2617,60 +2617,95 @@ pub mod f32 {
             let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2_f32(q1, q3);
             let [u0, u1, u2, u3] = *u;
             let [tau0] = *tau;
+            let t121 = c1 * k.k15;
             let t5 = c3 * k.k1;
             let t6 = k.k0 + t5;
             let t7 = s1 * t6;
+            let t29 = t5 + k.k7;
+            let t30 = s1 * t29;
             let t9 = c3 * k.k2;
             let t11 = t9 + k.k3;
-            let t12 = c3 * t11;
-            let t14 = t12 + k.k4;
             let t17 = k.k1 + t9;
             let t18 = c1 * t17;
             let t19 = s3 * t18;
-            let t20 = c3 * k.k3;
-            let t22 = t20 + k.k5;
+            let t133 = -t19;
+            let t125 = c1 * t18;
+            let t126 = t125 - k.k1;
+            let t12 = c3 * t11;
+            let t14 = t12 + k.k4;
             let t24 = t12 + k.k6;
             let t25 = c1 * t24;
             let t26 = c1 * t25;
+            let t20 = c3 * k.k3;
+            let t22 = t20 + k.k5;
             let t27 = t22 - t26;
-            let t29 = t5 + k.k7;
-            let t30 = s1 * t29;
+            let t38 = t20 + k.k8;
+            let t52 = c3 * k.k9;
+            let t53 = k.k3 + t52;
+            let t104 = t52 + k.k13;
+            let t105 = c3 * t104;
+            let t107 = t105 + k.k14;
+            let t115 = c3 * t53;
+            let t116 = k.k10 - t115;
+            let t58 = c3 * k.k15;
+            let t60 = t58 + k.k16;
+            let t61 = s1 * t60;
+            let t97 = c3 * c3;
+            let t98 = k.k9 * t97;
+            let t100 = t98 - k.k12;
+            let t68 = k.k0 * u0;
+            let t71 = k.k1 * u0;
+            let t96 = u0 * k.k11;
+            let t123 = s1 * u0;
+            let t124 = k.k1 * t123;
+            let t40 = t38 * u1;
+            let t41 = c1 * t40;
+            let t84 = t17 * u1;
+            let t85 = u1 * t84;
+            let t122 = t121 - t85;
+            let t73 = t11 * u2;
+            let t74 = s1 * t73;
+            let t108 = u2 * t107;
+            let t109 = s1 * t108;
+            let t117 = u2 * t116;
+            let t118 = u1 * t117;
+            let t119 = c1 * t118;
+            let t127 = u2 * t126;
+            let t128 = t127 - t124;
+            let t129 = u2 * t128;
+            let t130 = t122 + t129;
+            let t131 = s3 * t130;
+            let t45 = k.k1 * u2;
+            let t65 = s1 * u2;
+            let t66 = k.k6 * t65;
+            let t69 = t66 + t68;
+            let t54 = u3 * t53;
+            let t101 = u3 * t100;
+            let t102 = t101 - t96;
+            let t110 = t102 - t109;
+            let t111 = u1 * t110;
+            let t55 = u1 * t54;
+            let t56 = s3 * t55;
+            let t62 = t56 + t61;
+            let t72 = t54 + t71;
+            let t75 = t72 + t74;
+            let t76 = c3 * t75;
+            let t92 = u2 * t54;
+            let t93 = c1 * t92;
+            let t94 = s3 * t93;
+            let t112 = t111 - t94;
+            let t113 = c1 * t112;
             let t33 = s3 * u3;
             let t34 = u3 * t33;
             let t35 = k.k1 * t34;
-            let t36 = tau0 + t35;
-            let t38 = t20 + k.k8;
-            let t40 = t38 * u1;
-            let t41 = c1 * t40;
             let t42 = s1 * u3;
             let t43 = k.k3 * t42;
-            let t45 = k.k1 * u2;
             let t46 = t43 + t45;
             let t47 = s3 * t46;
             let t48 = t47 - t41;
             let t49 = u2 * t48;
-            let t50 = t36 + t49;
-            let t52 = c3 * k.k9;
-            let t53 = k.k3 + t52;
-            let t54 = u3 * t53;
-            let t55 = u1 * t54;
-            let t56 = s3 * t55;
-            let t58 = c3 * k.k15;
-            let t60 = t58 + k.k16;
-            let t61 = s1 * t60;
-            let t62 = t56 + t61;
             let t64 = u3 * k.k10;
-            let t65 = s1 * u2;
-            let t66 = k.k6 * t65;
-            let t68 = k.k0 * u0;
-            let t69 = t66 + t68;
             let t70 = t69 - t64;
-            let t71 = k.k1 * u0;
-            let t72 = t54 + t71;
-            let t73 = t11 * u2;
-            let t74 = s1 * t73;
-            let t75 = t72 + t74;
-            let t76 = c3 * t75;
             let t77 = t70 + t76;
             let t78 = u2 * t77;
             let t79 = c1 * t78;
@@ -2678,52 +2713,17 @@ pub mod f32 {
             let t81 = k.k3 * u3;
             let t82 = t81 - t71;
             let t83 = u2 * t82;
-            let t84 = t17 * u1;
-            let t85 = u1 * t84;
             let t86 = u3 * u3;
             let t87 = k.k1 * t86;
             let t88 = t87 - t85;
             let t89 = s1 * t88;
             let t90 = t83 + t89;
             let t91 = s3 * t90;
-            let t92 = u2 * t54;
-            let t93 = c1 * t92;
-            let t94 = s3 * t93;
-            let t96 = u0 * k.k11;
-            let t97 = c3 * c3;
-            let t98 = k.k9 * t97;
-            let t100 = t98 - k.k12;
-            let t101 = u3 * t100;
-            let t102 = t101 - t96;
-            let t104 = t52 + k.k13;
-            let t105 = c3 * t104;
-            let t107 = t105 + k.k14;
-            let t108 = u2 * t107;
-            let t109 = s1 * t108;
-            let t110 = t102 - t109;
-            let t111 = u1 * t110;
-            let t112 = t111 - t94;
-            let t113 = c1 * t112;
             let t114 = t91 + t113;
-            let t115 = c3 * t53;
-            let t116 = k.k10 - t115;
-            let t117 = u2 * t116;
-            let t118 = u1 * t117;
-            let t119 = c1 * t118;
+            let t36 = tau0 + t35;
+            let t50 = t36 + t49;
             let t120 = t119 - tau0;
-            let t121 = c1 * k.k15;
-            let t122 = t121 - t85;
-            let t123 = s1 * u0;
-            let t124 = k.k1 * t123;
-            let t125 = c1 * t18;
-            let t126 = t125 - k.k1;
-            let t127 = u2 * t126;
-            let t128 = t127 - t124;
-            let t129 = u2 * t128;
-            let t130 = t122 + t129;
-            let t131 = s3 * t130;
             let t132 = t120 + t131;
-            let t133 = -t19;
             (
                 [
                     [k.k0, 0f32, t7, t5],
@@ -2801,158 +2801,158 @@ pub mod f32 {
             let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2_f32(q1, q3);
             let [u0, u1, u2, u3] = *u;
             let [a0, a1, a2, a3] = *udot;
-            let t2 = a0 * k.k0;
-            let t5 = a3 * c3;
-            let t7 = t5 * k.k1;
+            let t46 = s1 * k.k16;
+            let t52 = s1 * k.k15;
+            let t168 = c1 * k.k15;
+            let t16 = c3 * k.k1;
+            let t17 = k.k0 + t16;
+            let t25 = c3 * k.k3;
+            let t26 = k.k8 + t25;
+            let t88 = t25 + k.k5;
+            let t55 = c3 * k.k2;
+            let t56 = k.k3 + t55;
+            let t61 = k.k1 + t55;
+            let t170 = c1 * t61;
+            let t171 = c1 * t170;
+            let t172 = k.k1 - t171;
+            let t74 = c3 * k.k9;
+            let t75 = k.k3 + t74;
+            let t136 = t74 + k.k13;
+            let t67 = k.k0 * u0;
+            let t73 = k.k1 * u0;
+            let t126 = u0 * k.k11;
+            let t174 = s1 * u0;
+            let t175 = k.k1 * t174;
+            let t27 = u1 * t26;
+            let t29 = t27 * c1;
+            let t42 = s3 * u1;
+            let t105 = u1 * t61;
+            let t106 = u1 * t105;
+            let t169 = t106 - t168;
+            let t153 = u1 * c1;
+            let t137 = u2 * t136;
+            let t138 = s1 * t137;
+            let t154 = u2 * t153;
+            let t155 = k.k10 * t154;
+            let t173 = u2 * t172;
+            let t176 = t173 + t175;
+            let t177 = u2 * t176;
+            let t178 = t169 + t177;
+            let t179 = s3 * t178;
+            let t31 = k.k1 * u2;
+            let t68 = s1 * u2;
+            let t70 = t68 * k.k6;
+            let t71 = t67 + t70;
+            let t124 = t68 * k.k14;
+            let t127 = t124 + t126;
+            let t78 = u2 * t56;
+            let t79 = s1 * t78;
+            let t114 = c1 * u2;
+            let t142 = s3 * u2;
+            let t162 = u2 * t75;
+            let t163 = u1 * t162;
+            let t164 = c1 * t163;
+            let t43 = u3 * t42;
+            let t76 = u3 * t75;
+            let t77 = t73 + t76;
+            let t80 = t77 + t79;
+            let t81 = c3 * t80;
+            let t115 = u3 * t114;
+            let t116 = k.k3 * t115;
+            let t143 = u3 * t142;
+            let t144 = k.k9 * t143;
+            let t44 = k.k3 * t43;
+            let t47 = t44 + t46;
+            let t50 = t43 * k.k9;
+            let t53 = t50 + t52;
             let t10 = u3 * s3;
             let t11 = u3 * t10;
             let t12 = k.k1 * t11;
-            let t13 = t7 - t12;
-            let t14 = t2 + t13;
-            let t16 = c3 * k.k1;
-            let t17 = k.k0 + t16;
-            let t18 = a2 * t17;
-            let t20 = t18 * s1;
-            let t21 = t14 + t20;
-            let t25 = c3 * k.k3;
-            let t26 = k.k8 + t25;
-            let t27 = u1 * t26;
-            let t29 = t27 * c1;
-            let t31 = k.k1 * u2;
             let t32 = u3 * s1;
             let t33 = k.k3 * t32;
             let t34 = t31 + t33;
             let t35 = s3 * t34;
             let t36 = t29 - t35;
             let t37 = u2 * t36;
-            let t38 = t21 + t37;
-            let t41 = a1 * k.k4;
-            let t42 = s3 * u1;
-            let t43 = u3 * t42;
-            let t44 = k.k3 * t43;
-            let t46 = s1 * k.k16;
-            let t47 = t44 + t46;
-            let t48 = t41 - t47;
-            let t50 = t43 * k.k9;
-            let t52 = s1 * k.k15;
-            let t53 = t50 + t52;
-            let t55 = c3 * k.k2;
-            let t56 = k.k3 + t55;
-            let t57 = a1 * t56;
-            let t58 = t57 - t53;
-            let t59 = c3 * t58;
-            let t60 = t48 + t59;
-            let t61 = k.k1 + t55;
-            let t62 = a2 * t61;
-            let t63 = s3 * t62;
             let t65 = u3 * k.k10;
-            let t67 = k.k0 * u0;
-            let t68 = s1 * u2;
-            let t70 = t68 * k.k6;
-            let t71 = t67 + t70;
             let t72 = t65 - t71;
-            let t73 = k.k1 * u0;
-            let t74 = c3 * k.k9;
-            let t75 = k.k3 + t74;
-            let t76 = u3 * t75;
-            let t77 = t73 + t76;
-            let t78 = u2 * t56;
-            let t79 = s1 * t78;
-            let t80 = t77 + t79;
-            let t81 = c3 * t80;
             let t82 = t72 - t81;
             let t83 = u2 * t82;
-            let t84 = t83 - t63;
-            let t85 = c1 * t84;
-            let t86 = t60 + t85;
-            let t88 = t25 + k.k5;
-            let t89 = a2 * t88;
             let t90 = u3 * k.k3;
             let t91 = t73 - t90;
             let t92 = u2 * t91;
             let t93 = s3 * t92;
-            let t94 = t89 + t93;
-            let t96 = a3 * k.k7;
-            let t97 = t2 + t96;
-            let t98 = a3 * k.k1;
-            let t99 = a0 * k.k1;
-            let t100 = t98 + t99;
-            let t101 = c3 * t100;
-            let t102 = t97 + t101;
             let t103 = u3 * u3;
             let t104 = k.k1 * t103;
-            let t105 = u1 * t61;
-            let t106 = u1 * t105;
             let t107 = t106 - t104;
             let t108 = s3 * t107;
-            let t109 = t102 + t108;
-            let t110 = s1 * t109;
-            let t111 = t94 + t110;
-            let t112 = a2 * c1;
-            let t113 = k.k6 * t112;
-            let t114 = c1 * u2;
-            let t115 = u3 * t114;
-            let t116 = k.k3 * t115;
+            let t122 = u3 * k.k12;
+            let t128 = t122 + t127;
+            let t129 = u1 * t128;
+            let t133 = c3 * u3;
+            let t134 = k.k9 * t133;
+            let t139 = t138 - t134;
+            let t140 = u1 * t139;
+            let t2 = a0 * k.k0;
+            let t99 = a0 * k.k1;
+            let t41 = a1 * k.k4;
+            let t48 = t41 - t47;
+            let t57 = a1 * t56;
+            let t58 = t57 - t53;
+            let t59 = c3 * t58;
+            let t60 = t48 + t59;
             let t117 = k.k1 * a1;
             let t118 = t116 - t117;
             let t119 = s3 * t118;
-            let t120 = t119 - t113;
-            let t122 = u3 * k.k12;
-            let t124 = t68 * k.k14;
-            let t126 = u0 * k.k11;
-            let t127 = t124 + t126;
-            let t128 = t122 + t127;
-            let t129 = u1 * t128;
-            let t130 = t120 + t129;
             let t131 = s3 * a1;
             let t132 = k.k2 * t131;
-            let t133 = c3 * u3;
-            let t134 = k.k9 * t133;
-            let t136 = t74 + k.k13;
-            let t137 = u2 * t136;
-            let t138 = s1 * t137;
-            let t139 = t138 - t134;
-            let t140 = u1 * t139;
             let t141 = t140 - t132;
-            let t142 = s3 * u2;
-            let t143 = u3 * t142;
-            let t144 = k.k9 * t143;
+            let t18 = a2 * t17;
+            let t20 = t18 * s1;
+            let t62 = a2 * t61;
+            let t63 = s3 * t62;
+            let t84 = t83 - t63;
+            let t85 = c1 * t84;
+            let t86 = t60 + t85;
+            let t89 = a2 * t88;
+            let t94 = t89 + t93;
             let t145 = a2 * t56;
             let t146 = t144 - t145;
             let t147 = c1 * t146;
             let t148 = t141 + t147;
             let t149 = c3 * t148;
+            let t112 = a2 * c1;
+            let t113 = k.k6 * t112;
+            let t120 = t119 - t113;
+            let t130 = t120 + t129;
             let t150 = t130 + t149;
             let t151 = c1 * t150;
-            let t152 = t111 + t151;
-            let t153 = u1 * c1;
-            let t154 = u2 * t153;
-            let t155 = k.k10 * t154;
             let t156 = a2 * s1;
             let t157 = k.k7 * t156;
             let t158 = t157 - t155;
-            let t159 = t96 + t158;
             let t160 = k.k1 * t156;
             let t161 = t99 + t160;
-            let t162 = u2 * t75;
-            let t163 = u1 * t162;
-            let t164 = c1 * t163;
             let t165 = t161 + t164;
             let t166 = c3 * t165;
+            let t5 = a3 * c3;
+            let t7 = t5 * k.k1;
+            let t13 = t7 - t12;
+            let t14 = t2 + t13;
+            let t21 = t14 + t20;
+            let t38 = t21 + t37;
+            let t96 = a3 * k.k7;
+            let t97 = t2 + t96;
+            let t159 = t96 + t158;
             let t167 = t159 + t166;
-            let t168 = c1 * k.k15;
-            let t169 = t106 - t168;
-            let t170 = c1 * t61;
-            let t171 = c1 * t170;
-            let t172 = k.k1 - t171;
-            let t173 = u2 * t172;
-            let t174 = s1 * u0;
-            let t175 = k.k1 * t174;
-            let t176 = t173 + t175;
-            let t177 = u2 * t176;
-            let t178 = t169 + t177;
-            let t179 = s3 * t178;
             let t180 = t167 + t179;
+            let t98 = a3 * k.k1;
+            let t100 = t98 + t99;
+            let t101 = c3 * t100;
+            let t102 = t97 + t101;
+            let t109 = t102 + t108;
+            let t110 = s1 * t109;
+            let t111 = t94 + t110;
+            let t152 = t111 + t151;
             [t38, t86, t152, t180]
         }
         /// Total energy `T + V`.
@@ -2962,51 +2962,51 @@ pub mod f32 {
             let [_, q1, _, q3] = *q;
             let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2_f32(q1, q3);
             let [u0, u1, u2, u3] = *u;
-            let t2 = u3 * u3;
-            let t3 = k.k17 * t2;
-            let t5 = u1 * u1;
-            let t7 = t5 * k.k18;
-            let t9 = u0 * u0;
-            let t11 = t9 * k.k19;
             let t14 = k.k16 * c1;
-            let t15 = t11 + t14;
-            let t16 = t7 + t15;
-            let t17 = t3 + t16;
-            let t18 = u3 * u0;
-            let t20 = t18 * k.k1;
             let t22 = c1 * k.k15;
-            let t23 = t20 + t22;
             let t26 = k.k20 * c3;
             let t27 = k.k1 + t26;
-            let t28 = u1 * t27;
-            let t29 = u1 * t28;
-            let t30 = t23 + t29;
-            let t31 = c3 * t30;
-            let t32 = t17 + t31;
-            let t35 = k.k21 * u2;
-            let t36 = c1 * u2;
-            let t38 = t36 * k.k22;
+            let t9 = u0 * u0;
+            let t11 = t9 * k.k19;
+            let t15 = t11 + t14;
+            let t48 = u0 * k.k0;
+            let t54 = u0 * k.k1;
             let t40 = u1 * s3;
             let t41 = k.k1 * t40;
-            let t42 = t38 + t41;
-            let t43 = c1 * t42;
-            let t44 = t35 - t43;
-            let t46 = u3 * k.k7;
-            let t48 = u0 * k.k0;
-            let t49 = t46 + t48;
-            let t51 = t49 * s1;
-            let t52 = t44 + t51;
-            let t53 = u3 * k.k1;
-            let t54 = u0 * k.k1;
-            let t55 = t53 + t54;
-            let t56 = s1 * t55;
-            let t57 = k.k1 * u2;
-            let t58 = t56 + t57;
             let t60 = t40 * k.k2;
+            let t5 = u1 * u1;
+            let t7 = t5 * k.k18;
+            let t16 = t7 + t15;
+            let t28 = u1 * t27;
+            let t29 = u1 * t28;
             let t61 = t27 * u2;
             let t62 = c1 * t61;
             let t63 = t60 + t62;
             let t64 = c1 * t63;
+            let t35 = k.k21 * u2;
+            let t36 = c1 * u2;
+            let t38 = t36 * k.k22;
+            let t42 = t38 + t41;
+            let t43 = c1 * t42;
+            let t44 = t35 - t43;
+            let t57 = k.k1 * u2;
+            let t18 = u3 * u0;
+            let t20 = t18 * k.k1;
+            let t23 = t20 + t22;
+            let t30 = t23 + t29;
+            let t31 = c3 * t30;
+            let t2 = u3 * u3;
+            let t3 = k.k17 * t2;
+            let t17 = t3 + t16;
+            let t32 = t17 + t31;
+            let t46 = u3 * k.k7;
+            let t49 = t46 + t48;
+            let t51 = t49 * s1;
+            let t52 = t44 + t51;
+            let t53 = u3 * k.k1;
+            let t55 = t53 + t54;
+            let t56 = s1 * t55;
+            let t58 = t56 + t57;
             let t65 = t58 - t64;
             let t66 = c3 * t65;
             let t67 = t52 + t66;
@@ -3022,9 +3022,9 @@ pub mod f32 {
             let (s2, c2) = crate::trig::sin_cos_f32(q2);
             let [u0, _, _, _] = *u;
             let t2 = c2 * u0;
-            let t4 = t2 * k.k23;
             let t6 = u0 * s2;
             let t7 = k.k23 * t6;
+            let t4 = t2 * k.k23;
             [t4, t7]
         }
         /// The reaction forces and moments of [`super::Model::reactions`].
@@ -3044,605 +3044,605 @@ pub mod f32 {
             let [a0, a1, a2, a3] = *udot;
             let [tau0] = *tau;
             let (
+                t169,
+                t176,
+                t166,
+                t167,
+                t168,
+                t173,
+                t174,
+                t175,
+                t170,
+                t171,
+                t177,
+                t178,
+                t179,
+                t188,
+                t172,
+                t180,
+                t187,
+                t189,
+                t210,
                 t2,
-                t5,
-                t7,
+                t95,
+                t31,
+                t58,
+                t59,
+                t68,
+                t154,
+                t44,
+                t113,
+                t279,
+                t240,
+                t123,
+                t235,
+                t181,
+                t109,
+                t140,
+                t147,
+                t150,
+                t161,
+                t162,
+                t212,
+                t266,
+                t302,
+                t142,
+                t155,
+                t226,
+                t242,
+                t268,
+                t286,
+                t16,
+                t17,
+                t97,
+                t115,
+                t116,
+                t133,
+                t134,
+                t135,
+                t136,
+                t23,
+                t25,
+                t102,
+                t141,
+                t143,
+                t145,
+                t148,
+                t149,
+                t196,
+                t236,
+                t237,
+                t238,
+                t198,
+                t243,
+                t244,
+                t267,
+                t269,
+                t301,
+                t303,
+                t304,
+                t287,
+                t288,
+                t27,
+                t29,
+                t103,
+                t104,
+                t50,
+                t199,
+                t271,
+                t60,
+                t61,
+                t69,
+                t70,
+                t122,
+                t124,
+                t156,
+                t157,
+                t158,
+                t159,
+                t224,
+                t252,
+                t273,
+                t272,
+                t274,
+                t163,
+                t164,
+                t165,
+                t182,
+                t191,
+                t184,
+                t201,
+                t183,
+                t220,
+                t51,
+                t52,
+                t110,
+                t151,
+                t253,
+                t282,
+                t152,
+                t153,
+                t160,
+                t215,
+                t255,
+                t256,
+                t257,
+                t281,
+                t283,
+                t200,
+                t258,
                 t10,
                 t11,
                 t12,
-                t13,
-                t14,
-                t16,
-                t17,
-                t18,
-                t20,
-                t21,
-                t23,
-                t25,
-                t27,
-                t29,
-                t31,
                 t32,
                 t33,
                 t34,
                 t35,
                 t36,
+                t105,
+                t106,
                 t37,
-                t38,
-                t40,
-                t41,
-                t42,
-                t44,
                 t45,
                 t46,
                 t47,
-                t48,
-                t49,
-                t50,
-                t51,
-                t52,
-                t54,
-                t55,
-                t56,
-                t57,
-                t58,
-                t59,
-                t60,
-                t61,
-                t62,
-                t63,
-                t64,
-                t65,
-                t66,
-                t67,
-                t68,
-                t69,
-                t70,
-                t71,
-                t72,
-                t73,
-                t74,
-                t75,
-                t77,
-                t78,
-                t79,
-                t80,
-                t81,
-                t82,
-                t83,
-                t84,
-                t85,
-                t86,
-                t88,
-                t89,
-                t90,
-                t91,
-                t92,
-                t93,
-                t95,
-                t96,
-                t97,
-                t98,
-                t99,
-                t100,
-                t102,
-                t103,
-                t104,
-                t105,
-                t106,
-                t107,
-                t109,
-                t110,
-                t111,
-                t112,
-                t113,
                 t114,
-                t115,
-                t116,
                 t117,
                 t118,
+                t132,
+                t137,
+                t138,
+                t48,
+                t66,
+                t67,
+                t71,
+                t89,
+                t90,
+                t125,
+                t72,
+                t54,
+                t55,
+                t80,
+                t56,
+                t81,
+                t86,
+                t88,
+                t111,
+                t112,
+                t205,
+                t209,
+                t211,
+                t213,
+                t260,
+                t18,
+                t20,
+                t98,
+                t99,
+                t41,
+                t42,
+                t49,
                 t119,
                 t120,
                 t121,
-                t122,
-                t123,
-                t124,
-                t125,
-                t126,
+                t57,
+                t82,
                 t127,
-                t128,
-                t129,
-                t130,
-                t131,
-                t132,
-                t133,
-                t134,
-                t135,
-                t136,
-                t137,
-                t138,
-                t139,
-                t140,
-                t141,
-                t142,
-                t143,
-                t145,
-                t147,
-                t148,
-                t149,
-                t150,
-                t151,
-                t152,
-                t153,
-                t154,
-                t155,
-                t156,
-                t157,
-                t158,
-                t159,
-                t160,
-                t161,
-                t162,
-                t163,
-                t164,
-                t165,
-                t166,
-                t167,
-                t168,
-                t169,
-                t170,
-                t171,
-                t172,
-                t173,
-                t174,
-                t175,
-                t176,
-                t177,
-                t178,
-                t179,
-                t180,
-                t181,
-                t182,
-                t183,
-                t184,
                 t185,
+                t128,
+                t202,
+                t203,
+                t204,
+                t206,
+                t207,
+                t259,
+                t261,
+                t262,
+                t264,
+                t265,
+                t270,
+                t307,
+                t318,
+                t208,
+                t214,
+                t216,
+                t284,
+                t285,
+                t289,
+                t309,
+                t320,
+                t217,
+                t241,
+                t295,
                 t186,
-                t187,
-                t188,
-                t189,
                 t190,
-                t191,
                 t192,
                 t193,
                 t194,
                 t195,
-                t196,
                 t197,
-                t198,
-                t199,
-                t200,
-                t201,
-                t202,
-                t203,
-                t204,
-                t205,
-                t206,
-                t207,
-                t208,
-                t209,
-                t210,
-                t211,
-                t212,
-                t213,
-                t214,
-                t215,
-                t216,
-                t217,
-                t218,
-                t219,
-                t220,
+                t239,
+                t294,
                 t221,
                 t222,
+                t5,
+                t7,
+                t13,
+                t14,
+                t21,
+                t38,
+                t96,
+                t100,
+                t107,
+                t218,
+                t219,
                 t223,
-                t224,
                 t225,
-                t226,
                 t227,
                 t228,
                 t229,
                 t231,
                 t233,
-                t234,
-                t235,
-                t236,
-                t237,
-                t238,
-                t239,
-                t240,
-                t241,
-                t242,
-                t243,
-                t244,
                 t245,
                 t246,
                 t247,
-                t248,
-                t249,
-                t250,
-                t252,
-                t253,
-                t255,
-                t256,
-                t257,
-                t258,
-                t259,
-                t260,
-                t261,
-                t262,
-                t264,
-                t265,
-                t266,
-                t267,
-                t268,
-                t269,
-                t270,
-                t271,
-                t272,
-                t273,
-                t274,
-                t275,
-                t276,
-                t278,
-                t279,
-                t280,
-                t281,
-                t282,
-                t283,
-                t284,
-                t285,
-                t286,
-                t287,
-                t288,
-                t289,
-                t290,
-                t291,
-                t292,
-                t293,
-                t294,
-                t295,
                 t296,
                 t297,
                 t298,
                 t299,
-                t300,
-                t301,
-                t302,
-                t303,
-                t304,
-                t305,
-                t306,
-                t307,
+                t248,
+                t275,
+                t276,
+                t278,
+                t280,
+                t290,
+                t291,
                 t308,
-                t309,
                 t310,
                 t311,
-                t312,
-                t313,
-                t314,
-                t315,
-                t316,
-                t317,
-                t318,
                 t319,
-                t320,
                 t321,
                 t322,
+                t249,
+                t315,
+                t300,
+                t316,
+                t317,
                 t323,
                 t324,
-                t325,
+                t234,
+                t250,
+                t292,
+                t305,
+                t306,
+                t312,
                 t326,
+                t313,
+                t325,
                 t327,
                 t328,
+                t293,
+                t314,
+                t40,
+                t79,
+                t62,
+                t63,
+                t64,
+                t65,
+                t73,
+                t74,
+                t91,
+                t92,
+                t93,
+                t75,
+                t77,
+                t78,
+                t83,
+                t84,
+                t85,
+                t126,
+                t129,
+                t130,
+                t131,
+                t139,
             );
+            t169 = s2 * k.k23;
+            t176 = c2 * k.k23;
+            t166 = u2 * c2;
+            t167 = k.k23 * t166;
+            t168 = u0 * t167;
+            t173 = u2 * s2;
+            t174 = k.k23 * t173;
+            t175 = u0 * t174;
+            t170 = a0 * t169;
+            t171 = t168 + t170;
+            t177 = a0 * t176;
+            t178 = t177 - t175;
+            t179 = s2 * t178;
+            t188 = c2 * t178;
+            t172 = c2 * t171;
+            t180 = t172 - t179;
+            t187 = s2 * t171;
+            t189 = t187 + t188;
+            t210 = c1 * t180;
             t2 = a0 * k.k27;
-            t5 = a3 * c3;
-            t7 = t5 * k.k28;
+            t95 = a0 * k.k32;
+            t31 = k.k28 * u2;
+            t58 = u2 * u2;
+            t59 = k.k27 * t58;
+            t68 = k.k28 * t58;
+            t154 = c1 * u2;
+            t44 = k.k27 * u0;
+            t113 = u0 * k.k32;
+            t279 = c1 * c2;
+            t240 = c1 * s2;
+            t123 = c1 * k.k34;
+            t235 = c1 * k.k23;
+            t181 = s1 * t180;
+            t109 = s1 * k.k34;
+            t140 = s1 * s2;
+            t147 = t140 * k.k23;
+            t150 = s1 * u2;
+            t161 = k.k23 * t150;
+            t162 = t150 * t161;
+            t212 = t154 * t161;
+            t266 = s1 * c2;
+            t302 = k.k23 * t266;
+            t142 = s3 * c2;
+            t155 = s3 * t154;
+            t226 = s3 * c1;
+            t242 = s3 * t140;
+            t268 = s3 * s2;
+            t286 = s3 * t266;
+            t16 = c3 * k.k28;
+            t17 = k.k27 + t16;
+            t97 = t16 + k.k32;
+            t115 = u2 * t97;
+            t116 = s1 * t115;
+            t133 = c1 * t97;
+            t134 = c1 * t133;
+            t135 = t134 - t97;
+            t136 = u2 * t135;
+            t23 = c3 * k.k29;
+            t25 = t23 + k.k30;
+            t102 = t23 + k.k33;
+            t141 = c3 * t140;
+            t143 = t141 + t142;
+            t145 = t143 * k.k35;
+            t148 = t145 + t147;
+            t149 = t148 - t147;
+            t196 = c3 * c1;
+            t236 = k.k35 * t196;
+            t237 = t235 + t236;
+            t238 = t237 - t235;
+            t198 = c3 * t154;
+            t243 = c3 * c2;
+            t244 = t243 - t242;
+            t267 = c3 * t266;
+            t269 = t268 - t267;
+            t301 = k.k35 * t269;
+            t303 = t301 - t302;
+            t304 = t302 + t303;
+            t287 = c3 * s2;
+            t288 = t286 + t287;
+            t27 = t25 * u1;
+            t29 = t27 * c1;
+            t103 = u1 * t102;
+            t104 = c1 * t103;
+            t50 = s3 * u1;
+            t199 = t50 + t198;
+            t271 = t199 * k.k40;
+            t60 = u1 * u1;
+            t61 = k.k27 * t60;
+            t69 = k.k28 * t60;
+            t70 = t68 + t69;
+            t122 = t60 * k.k32;
+            t124 = t123 - t122;
+            t156 = c3 * u1;
+            t157 = t156 - t155;
+            t158 = k.k35 * t157;
+            t159 = t157 * t158;
+            t224 = t158 * t199;
+            t252 = t157 * k.k38;
+            t273 = t199 * t252;
+            t272 = t157 * t271;
+            t274 = t273 - t272;
+            t163 = u1 * k.k23;
+            t164 = u1 * t163;
+            t165 = t162 + t164;
+            t182 = t165 + t181;
+            t191 = t154 * t163;
+            t184 = u1 * t154;
+            t201 = u1 * t150;
+            t183 = c3 * t182;
+            t220 = s3 * t182;
+            t51 = u3 * t50;
+            t52 = k.k29 * t51;
+            t110 = t52 + t109;
+            t151 = u3 + t150;
+            t253 = t151 * t252;
+            t282 = t151 * t271;
+            t152 = k.k35 * t151;
+            t153 = t151 * t152;
+            t160 = t153 + t159;
+            t215 = t152 * t199;
+            t255 = t151 * k.k39;
+            t256 = t157 * t255;
+            t257 = t256 - t253;
+            t281 = t199 * t255;
+            t283 = t282 - t281;
+            t200 = u3 * t199;
+            t258 = u3 * t157;
             t10 = u3 * s3;
             t11 = u3 * t10;
             t12 = k.k28 * t11;
-            t13 = t7 - t12;
-            t14 = t2 + t13;
-            t16 = c3 * k.k28;
-            t17 = k.k27 + t16;
-            t18 = a2 * t17;
-            t20 = t18 * s1;
-            t21 = t14 + t20;
-            t23 = c3 * k.k29;
-            t25 = t23 + k.k30;
-            t27 = t25 * u1;
-            t29 = t27 * c1;
-            t31 = k.k28 * u2;
             t32 = u3 * s1;
             t33 = k.k29 * t32;
             t34 = t31 + t33;
             t35 = s3 * t34;
             t36 = t29 - t35;
+            t105 = t104 - t35;
+            t106 = u2 * t105;
             t37 = u2 * t36;
-            t38 = t21 + t37;
-            t40 = t38 * c2;
-            t41 = s3 * a2;
-            t42 = k.k28 * t41;
-            t44 = k.k27 * u0;
             t45 = c3 * u3;
             t46 = k.k29 * t45;
             t47 = t44 + t46;
-            t48 = u2 * t47;
-            t49 = t42 + t48;
-            t50 = s3 * u1;
-            t51 = u3 * t50;
-            t52 = k.k29 * t51;
-            t54 = t17 * a1;
-            t55 = t54 - t52;
-            t56 = c1 * t55;
-            t57 = t56 - t49;
-            t58 = u2 * u2;
-            t59 = k.k27 * t58;
-            t60 = u1 * u1;
-            t61 = k.k27 * t60;
-            t62 = a3 * s3;
-            t63 = k.k28 * t62;
-            t64 = t61 + t63;
-            t65 = t59 + t64;
-            t66 = u3 * u3;
-            t67 = k.k28 * t66;
-            t68 = k.k28 * t58;
-            t69 = k.k28 * t60;
-            t70 = t68 + t69;
-            t71 = t67 + t70;
-            t72 = c3 * t71;
-            t73 = t65 + t72;
-            t74 = s1 * t73;
-            t75 = t57 - t74;
-            t77 = t75 * s2;
-            t78 = t40 + t77;
-            t79 = t38 * s2;
-            t80 = t52 - t54;
-            t81 = c1 * t80;
-            t82 = t49 + t81;
-            t83 = t74 + t82;
-            t84 = c2 * t83;
-            t85 = t79 + t84;
-            t86 = s1 * t80;
-            t88 = t86 + k.k31;
-            t89 = t67 + t69;
-            t90 = c3 * t89;
-            t91 = t64 + t90;
-            t92 = c1 * t91;
-            t93 = t88 - t92;
-            t95 = a0 * k.k32;
-            t96 = t13 + t95;
-            t97 = t16 + k.k32;
-            t98 = a2 * t97;
-            t99 = s1 * t98;
-            t100 = t96 + t99;
-            t102 = t23 + k.k33;
-            t103 = u1 * t102;
-            t104 = c1 * t103;
-            t105 = t104 - t35;
-            t106 = u2 * t105;
-            t107 = t100 + t106;
-            t109 = s1 * k.k34;
-            t110 = t52 + t109;
-            t111 = a1 * t97;
-            t112 = t110 - t111;
-            t113 = u0 * k.k32;
             t114 = t46 + t113;
-            t115 = u2 * t97;
-            t116 = s1 * t115;
             t117 = t114 + t116;
             t118 = u2 * t117;
+            t132 = s1 * t114;
+            t137 = t136 - t132;
+            t138 = u2 * t137;
+            t48 = u2 * t47;
+            t66 = u3 * u3;
+            t67 = k.k28 * t66;
+            t71 = t67 + t70;
+            t89 = t67 + t69;
+            t90 = c3 * t89;
+            t125 = t124 - t90;
+            t72 = c3 * t71;
+            t54 = t17 * a1;
+            t55 = t54 - t52;
+            t80 = t52 - t54;
+            t56 = c1 * t55;
+            t81 = c1 * t80;
+            t86 = s1 * t80;
+            t88 = t86 + k.k31;
+            t111 = a1 * t97;
+            t112 = t110 - t111;
+            t205 = c3 * a1;
+            t209 = a1 * k.k23;
+            t211 = t210 - t209;
+            t213 = t211 + t212;
+            t260 = s3 * a1;
+            t18 = a2 * t17;
+            t20 = t18 * s1;
+            t98 = a2 * t97;
+            t99 = s1 * t98;
+            t41 = s3 * a2;
+            t42 = k.k28 * t41;
+            t49 = t42 + t48;
             t119 = t42 + t118;
             t120 = c1 * t119;
             t121 = t112 + t120;
-            t122 = t60 * k.k32;
-            t123 = c1 * k.k34;
-            t124 = t123 - t122;
-            t125 = t124 - t90;
-            t126 = a3 * k.k28;
+            t57 = t56 - t49;
+            t82 = t49 + t81;
             t127 = a2 * s1;
-            t128 = k.k28 * t127;
-            t129 = t126 + t128;
-            t130 = s3 * t129;
-            t131 = t125 - t130;
-            t132 = s1 * t114;
-            t133 = c1 * t97;
-            t134 = c1 * t133;
-            t135 = t134 - t97;
-            t136 = u2 * t135;
-            t137 = t136 - t132;
-            t138 = u2 * t137;
-            t139 = t131 + t138;
-            t140 = s1 * s2;
-            t141 = c3 * t140;
-            t142 = s3 * c2;
-            t143 = t141 + t142;
-            t145 = t143 * k.k35;
-            t147 = t140 * k.k23;
-            t148 = t145 + t147;
-            t149 = t148 - t147;
-            t150 = s1 * u2;
-            t151 = u3 + t150;
-            t152 = k.k35 * t151;
-            t153 = t151 * t152;
-            t154 = c1 * u2;
-            t155 = s3 * t154;
-            t156 = c3 * u1;
-            t157 = t156 - t155;
-            t158 = k.k35 * t157;
-            t159 = t157 * t158;
-            t160 = t153 + t159;
-            t161 = k.k23 * t150;
-            t162 = t150 * t161;
-            t163 = u1 * k.k23;
-            t164 = u1 * t163;
-            t165 = t162 + t164;
-            t166 = u2 * c2;
-            t167 = k.k23 * t166;
-            t168 = u0 * t167;
-            t169 = s2 * k.k23;
-            t170 = a0 * t169;
-            t171 = t168 + t170;
-            t172 = c2 * t171;
-            t173 = u2 * s2;
-            t174 = k.k23 * t173;
-            t175 = u0 * t174;
-            t176 = c2 * k.k23;
-            t177 = a0 * t176;
-            t178 = t177 - t175;
-            t179 = s2 * t178;
-            t180 = t172 - t179;
-            t181 = s1 * t180;
-            t182 = t165 + t181;
-            t183 = c3 * t182;
-            t184 = u1 * t154;
             t185 = t127 + t184;
+            t128 = k.k28 * t127;
+            t202 = a2 * c1;
+            t203 = t202 - t201;
+            t204 = s3 * t203;
+            t206 = t205 - t204;
+            t207 = t206 - t200;
+            t259 = c3 * t203;
+            t261 = t259 + t260;
+            t262 = t258 + t261;
+            t264 = t262 * k.k40;
+            t265 = t257 + t264;
+            t270 = t265 * t269;
+            t307 = t143 * t265;
+            t318 = t196 * t265;
+            t208 = k.k35 * t207;
+            t214 = t213 - t208;
+            t216 = t214 + t215;
+            t284 = t207 * k.k38;
+            t285 = t283 + t284;
+            t289 = t285 * t288;
+            t309 = t244 * t285;
+            t320 = t226 * t285;
+            t217 = s1 * t216;
+            t241 = t216 * t240;
+            t295 = t216 * t279;
             t186 = k.k23 * t185;
-            t187 = s2 * t171;
-            t188 = c2 * t178;
-            t189 = t187 + t188;
             t190 = t186 + t189;
-            t191 = t154 * t163;
             t192 = t190 + t191;
             t193 = s3 * t192;
             t194 = t193 - t183;
             t195 = t194 - t160;
-            t196 = c3 * c1;
             t197 = t195 * t196;
-            t198 = c3 * t154;
-            t199 = t50 + t198;
-            t200 = u3 * t199;
-            t201 = u1 * t150;
-            t202 = a2 * c1;
-            t203 = t202 - t201;
-            t204 = s3 * t203;
-            t205 = c3 * a1;
-            t206 = t205 - t204;
-            t207 = t206 - t200;
-            t208 = k.k35 * t207;
-            t209 = a1 * k.k23;
-            t210 = c1 * t180;
-            t211 = t210 - t209;
-            t212 = t154 * t161;
-            t213 = t211 + t212;
-            t214 = t213 - t208;
-            t215 = t152 * t199;
-            t216 = t214 + t215;
-            t217 = s1 * t216;
-            t218 = a3 + t185;
-            t219 = k.k35 * t218;
-            t220 = s3 * t182;
+            t239 = t143 * t195;
+            t294 = t195 * t269;
             t221 = c3 * t192;
             t222 = t220 + t221;
+            t5 = a3 * c3;
+            t7 = t5 * k.k28;
+            t13 = t7 - t12;
+            t14 = t2 + t13;
+            t21 = t14 + t20;
+            t38 = t21 + t37;
+            t96 = t13 + t95;
+            t100 = t96 + t99;
+            t107 = t100 + t106;
+            t218 = a3 + t185;
+            t219 = k.k35 * t218;
             t223 = t219 + t222;
-            t224 = t158 * t199;
             t225 = t223 + t224;
-            t226 = s3 * c1;
             t227 = t225 * t226;
             t228 = t217 - t227;
             t229 = t197 + t228;
             t231 = t229 + k.k36;
             t233 = t231 * k.k37;
-            t234 = t149 * t233;
-            t235 = c1 * k.k23;
-            t236 = k.k35 * t196;
-            t237 = t235 + t236;
-            t238 = t237 - t235;
-            t239 = t143 * t195;
-            t240 = c1 * s2;
-            t241 = t216 * t240;
-            t242 = s3 * t140;
-            t243 = c3 * c2;
-            t244 = t243 - t242;
             t245 = t225 * t244;
             t246 = t245 - t241;
             t247 = t239 + t246;
-            t248 = k.k37 * t247;
-            t249 = t238 * t248;
-            t250 = t249 - t234;
-            t252 = t157 * k.k38;
-            t253 = t151 * t252;
-            t255 = t151 * k.k39;
-            t256 = t157 * t255;
-            t257 = t256 - t253;
-            t258 = u3 * t157;
-            t259 = c3 * t203;
-            t260 = s3 * a1;
-            t261 = t259 + t260;
-            t262 = t258 + t261;
-            t264 = t262 * k.k40;
-            t265 = t257 + t264;
-            t266 = s1 * c2;
-            t267 = c3 * t266;
-            t268 = s3 * s2;
-            t269 = t268 - t267;
-            t270 = t265 * t269;
-            t271 = t199 * k.k40;
-            t272 = t157 * t271;
-            t273 = t199 * t252;
-            t274 = t273 - t272;
-            t275 = t218 * k.k39;
-            t276 = t274 + t275;
-            t278 = t276 + tau0;
-            t279 = c1 * c2;
-            t280 = t278 * t279;
-            t281 = t199 * t255;
-            t282 = t151 * t271;
-            t283 = t282 - t281;
-            t284 = t207 * k.k38;
-            t285 = t283 + t284;
-            t286 = s3 * t266;
-            t287 = c3 * s2;
-            t288 = t286 + t287;
-            t289 = t285 * t288;
-            t290 = t280 + t289;
-            t291 = t270 + t290;
-            t292 = t250 + t291;
-            t293 = s2 * t292;
-            t294 = t195 * t269;
-            t295 = t216 * t279;
             t296 = t225 * t288;
             t297 = t295 + t296;
             t298 = t294 + t297;
             t299 = k.k37 * t298;
-            t300 = t238 * t299;
-            t301 = k.k35 * t269;
-            t302 = k.k23 * t266;
-            t303 = t301 - t302;
-            t304 = t302 + t303;
-            t305 = t233 * t304;
-            t306 = t305 - t300;
-            t307 = t143 * t265;
+            t248 = k.k37 * t247;
+            t275 = t218 * k.k39;
+            t276 = t274 + t275;
+            t278 = t276 + tau0;
+            t280 = t278 * t279;
+            t290 = t280 + t289;
+            t291 = t270 + t290;
             t308 = t240 * t278;
-            t309 = t244 * t285;
             t310 = t309 - t308;
             t311 = t307 + t310;
-            t312 = t306 + t311;
-            t313 = c2 * t312;
-            t314 = t293 + t313;
-            t315 = t248 * t304;
-            t316 = t149 * t299;
-            t317 = t316 - t315;
-            t318 = t196 * t265;
             t319 = s1 * t278;
-            t320 = t226 * t285;
             t321 = t319 - t320;
             t322 = t318 + t321;
+            t249 = t238 * t248;
+            t315 = t248 * t304;
+            t300 = t238 * t299;
+            t316 = t149 * t299;
+            t317 = t316 - t315;
             t323 = t317 + t322;
             t324 = c1 * t323;
-            t325 = t266 * t292;
+            t234 = t149 * t233;
+            t250 = t249 - t234;
+            t292 = t250 + t291;
+            t305 = t233 * t304;
+            t306 = t305 - t300;
+            t312 = t306 + t311;
             t326 = t140 * t312;
+            t313 = c2 * t312;
+            t325 = t266 * t292;
             t327 = t326 - t325;
             t328 = t324 + t327;
+            t293 = s2 * t292;
+            t314 = t293 + t313;
+            t40 = t38 * c2;
+            t79 = t38 * s2;
+            t62 = a3 * s3;
+            t63 = k.k28 * t62;
+            t64 = t61 + t63;
+            t65 = t59 + t64;
+            t73 = t65 + t72;
+            t74 = s1 * t73;
+            t91 = t64 + t90;
+            t92 = c1 * t91;
+            t93 = t88 - t92;
+            t75 = t57 - t74;
+            t77 = t75 * s2;
+            t78 = t40 + t77;
+            t83 = t74 + t82;
+            t84 = c2 * t83;
+            t85 = t79 + t84;
+            t126 = a3 * k.k28;
+            t129 = t126 + t128;
+            t130 = s3 * t129;
+            t131 = t125 - t130;
+            t139 = t131 + t138;
             [t78, t85, t93, t107, t121, t139, t314, t328]
         }
         /// The generalized momentum `p = M(q) u = ∂T/∂u` (what momentum observers of external forces integrate).
@@ -3652,23 +3652,32 @@ pub mod f32 {
             let [_, q1, _, q3] = *q;
             let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2_f32(q1, q3);
             let [u0, u1, u2, u3] = *u;
-            let t2 = u3 * c3;
-            let t4 = t2 * k.k1;
-            let t7 = u0 * k.k0;
-            let t8 = t4 + t7;
+            let t21 = s3 * c1;
             let t10 = c3 * k.k1;
             let t11 = k.k0 + t10;
-            let t12 = u2 * t11;
-            let t14 = t12 * s1;
-            let t15 = t8 + t14;
-            let t18 = u1 * k.k4;
-            let t21 = s3 * c1;
-            let t22 = u2 * t21;
-            let t23 = k.k1 * t22;
-            let t24 = t18 - t23;
+            let t66 = t10 + k.k7;
             let t26 = c3 * k.k2;
             let t28 = t26 + k.k3;
+            let t7 = u0 * k.k0;
+            let t51 = k.k1 * u0;
+            let t63 = c3 * u0;
+            let t64 = k.k1 * t63;
+            let t39 = u1 * s3;
+            let t40 = k.k1 * t39;
+            let t57 = k.k2 * t39;
+            let t18 = u1 * k.k4;
             let t29 = u1 * t28;
+            let t12 = u2 * t11;
+            let t14 = t12 * s1;
+            let t22 = u2 * t21;
+            let t55 = u2 * t28;
+            let t56 = c1 * t55;
+            let t58 = t56 + t57;
+            let t59 = c1 * t58;
+            let t67 = u2 * t66;
+            let t68 = s1 * t67;
+            let t23 = k.k1 * t22;
+            let t24 = t18 - t23;
             let t30 = t22 * k.k2;
             let t31 = t29 - t30;
             let t32 = c3 * t31;
@@ -3676,36 +3685,27 @@ pub mod f32 {
             let t35 = u2 * k.k5;
             let t36 = u2 * c1;
             let t38 = t36 * k.k6;
-            let t39 = u1 * s3;
-            let t40 = k.k1 * t39;
             let t41 = t38 + t40;
             let t42 = c1 * t41;
             let t43 = t35 - t42;
+            let t49 = u2 * k.k3;
+            let t2 = u3 * c3;
+            let t4 = t2 * k.k1;
+            let t8 = t4 + t7;
+            let t15 = t8 + t14;
             let t45 = u3 * k.k7;
             let t46 = t7 + t45;
+            let t65 = t45 + t64;
+            let t69 = t65 + t68;
             let t47 = s1 * t46;
             let t48 = t43 + t47;
-            let t49 = u2 * k.k3;
             let t50 = u3 * k.k1;
-            let t51 = k.k1 * u0;
             let t52 = t50 + t51;
             let t53 = s1 * t52;
             let t54 = t49 + t53;
-            let t55 = u2 * t28;
-            let t56 = c1 * t55;
-            let t57 = k.k2 * t39;
-            let t58 = t56 + t57;
-            let t59 = c1 * t58;
             let t60 = t54 - t59;
             let t61 = c3 * t60;
             let t62 = t48 + t61;
-            let t63 = c3 * u0;
-            let t64 = k.k1 * t63;
-            let t65 = t45 + t64;
-            let t66 = t10 + k.k7;
-            let t67 = u2 * t66;
-            let t68 = s1 * t67;
-            let t69 = t65 + t68;
             [t15, t33, t62, t69]
         }
     }
