@@ -133,14 +133,6 @@ impl Dag {
     pub fn schedule(&self, live: &[Id], roots: &[Id]) -> Vec<Id> {
         use std::cmp::Reverse;
         use std::collections::BinaryHeap;
-        let operands = |id: Id| -> ([Id; 2], usize) {
-            match self.nodes[id] {
-                Node::Add(a, b) | Node::Sub(a, b) | Node::Mul(a, b) if a == b => ([a, a], 1),
-                Node::Add(a, b) | Node::Sub(a, b) | Node::Mul(a, b) => ([a, b], 2),
-                Node::Neg(a) | Node::Inv(a) | Node::Sqrt(a) => ([a, a], 1),
-                _ => ([0, 0], 0),
-            }
-        };
         // The nodes scheduled (all but literals and constants), each at its position for the
         // ties: the loads first, by argument and index (each angle's sin before its cos, as
         // they used to be read), then the operations as in `live`.
@@ -166,68 +158,95 @@ impl Dag {
         }
         loads.sort_by_key(|&id| load(id));
         let ops: Vec<Id> = loads.into_iter().chain(ops).collect();
-        let mut at = vec![usize::MAX; self.nodes.len()];
+        const NONE: u32 = u32::MAX;
+        let mut at = vec![NONE; self.nodes.len()];
         for (k, &id) in ops.iter().enumerate() {
-            at[id] = k;
+            at[id] = k as u32;
         }
-        let internal = |x: Id| at[x] != usize::MAX;
-        // Per operation: its users (each once), its unscheduled users, its unscheduled
-        // operands.
-        let mut users: Vec<Vec<usize>> = vec![Vec::new(); ops.len()];
-        let mut waiting = vec![0usize; ops.len()];
-        for (k, &id) in ops.iter().enumerate() {
-            let (xs, n) = operands(id);
-            for &x in &xs[..n] {
-                if internal(x) {
-                    users[at[x]].push(k);
-                    waiting[k] += 1;
+        // Each node's scheduled operands (by position; a square's once), and its users as
+        // one flat list (`users[first[k]..first[k + 1]]`).
+        let operands: Vec<[u32; 2]> = ops
+            .iter()
+            .map(|&id| {
+                let (a, b) = match self.nodes[id] {
+                    Node::Add(a, b) | Node::Sub(a, b) | Node::Mul(a, b) => (at[a], at[b]),
+                    Node::Neg(a) | Node::Inv(a) | Node::Sqrt(a) => (at[a], NONE),
+                    _ => (NONE, NONE),
+                };
+                if a == b {
+                    [a, NONE]
+                } else {
+                    [a, b]
                 }
+            })
+            .collect();
+        let n = ops.len();
+        let mut first = vec![0u32; n + 1];
+        for xs in &operands {
+            for &x in xs.iter().filter(|&&x| x != NONE) {
+                first[x as usize + 1] += 1;
             }
         }
-        let mut uses: Vec<usize> = users.iter().map(Vec::len).collect();
-        let mut kept = vec![false; ops.len()];
+        for k in 0..n {
+            first[k + 1] += first[k];
+        }
+        let mut users = vec![0u32; first[n] as usize];
+        let mut fill: Vec<u32> = first[..n].to_vec();
+        let mut waiting = vec![0u8; n];
+        for (k, xs) in operands.iter().enumerate() {
+            for &x in xs.iter().filter(|&&x| x != NONE) {
+                users[fill[x as usize] as usize] = k as u32;
+                fill[x as usize] += 1;
+                waiting[k] += 1;
+            }
+        }
+        let users_of = |k: usize| &users[first[k] as usize..first[k + 1] as usize];
+        let mut uses: Vec<u32> = (0..n).map(|k| first[k + 1] - first[k]).collect();
+        let mut kept = vec![false; n];
         for &r in roots {
-            if internal(r) {
-                kept[at[r]] = true;
+            if at[r] != NONE {
+                kept[at[r] as usize] = true;
             }
         }
-        let mut placed = vec![usize::MAX; ops.len()];
         // Each node's height: its longest path of latencies to an output (a product or a sum
         // 3 cycles, a division 13), by which the processor's overlap of independent chains is
         // kept where taking the latest values first would make one long chain.
-        let mut height = vec![0u32; ops.len()];
-        for k in (0..ops.len()).rev() {
+        let mut height = vec![0u32; n];
+        for k in (0..n).rev() {
             let latency = match self.nodes[ops[k]] {
                 Node::Inv(_) | Node::Sqrt(_) => 13,
                 Node::Add(..) | Node::Sub(..) | Node::Mul(..) | Node::Neg(_) => 3,
                 _ => 1,
             };
-            height[k] = users[k].iter().map(|&y| height[y]).max().unwrap_or(0) + latency;
+            height[k] = users_of(k)
+                .iter()
+                .map(|&y| height[y as usize])
+                .max()
+                .unwrap_or(0)
+                + latency;
         }
+        let mut placed = vec![NONE; n];
         // The key to take the smallest of: the values it adds to the live set (1 minus the
         // operands it is the last use of), its height in steps of 64 (longest first), its latest
         // operand's place (latest first), its position.
-        let key = |k: usize, uses: &[usize], placed: &[usize]| {
-            let (xs, n) = operands(ops[k]);
-            let (mut ends, mut latest) = (0i64, -1i64);
-            for &x in &xs[..n] {
-                if internal(x) {
-                    let j = at[x];
-                    if uses[j] == 1 && !kept[j] {
-                        ends += 1;
-                    }
-                    latest = latest.max(placed[j] as i64);
+        let key = |k: usize, uses: &[u32], placed: &[u32]| {
+            let (mut ends, mut latest) = (0i8, -1i64);
+            for &x in operands[k].iter().filter(|&&x| x != NONE) {
+                let j = x as usize;
+                if uses[j] == 1 && !kept[j] {
+                    ends += 1;
                 }
+                latest = latest.max(i64::from(placed[j]));
             }
-            Reverse((1 - ends, Reverse(height[k] / 64), Reverse(latest), k))
+            Reverse((1 - ends, Reverse(height[k] / 64), Reverse(latest), k as u32))
         };
-        let mut ready: BinaryHeap<_> = (0..ops.len())
+        let mut ready: BinaryHeap<_> = (0..n)
             .filter(|&k| waiting[k] == 0)
             .map(|k| key(k, &uses, &placed))
             .collect();
-        let mut done = vec![false; ops.len()];
+        let mut done = vec![false; n];
         while let Some(Reverse(entry)) = ready.pop() {
-            let k = entry.3;
+            let k = entry.3 as usize;
             if done[k] {
                 continue;
             }
@@ -239,24 +258,22 @@ impl Dag {
                 continue;
             }
             done[k] = true;
-            placed[k] = order.len();
+            placed[k] = order.len() as u32;
             order.push(ops[k]);
-            let (xs, n) = operands(ops[k]);
-            for &x in &xs[..n] {
-                if internal(x) {
-                    let j = at[x];
-                    uses[j] -= 1;
-                    if uses[j] == 1 {
-                        for &y in &users[j] {
-                            if !done[y] && waiting[y] == 0 {
-                                ready.push(key(y, &uses, &placed));
-                            }
+            for &x in operands[k].iter().filter(|&&x| x != NONE) {
+                let j = x as usize;
+                uses[j] -= 1;
+                // Its last user left ends its life: that user's key gets better.
+                if uses[j] == 1 && !kept[j] {
+                    if let Some(&y) = users_of(j).iter().find(|&&y| !done[y as usize]) {
+                        if waiting[y as usize] == 0 {
+                            ready.push(key(y as usize, &uses, &placed));
                         }
                     }
                 }
             }
-            for i in 0..users[k].len() {
-                let y = users[k][i];
+            for &y in users_of(k) {
+                let y = y as usize;
                 waiting[y] -= 1;
                 if waiting[y] == 0 {
                     ready.push(key(y, &uses, &placed));
@@ -319,5 +336,37 @@ impl std::fmt::Display for Ops {
             write!(f, ", {} divs/sqrts", self.divs)?;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The schedule is an order of the same nodes with each after its operands, and reads an
+    /// argument where it is first needed (`u1` after the chain that does not use it).
+    #[test]
+    fn schedule_is_topological_and_reads_late() {
+        let mut d = Dag::default();
+        let (s0, c0) = (d.intern(Node::Sin(0)), d.intern(Node::Cos(0)));
+        let (u0, u1) = (d.intern(Node::Rate(0)), d.intern(Node::Rate(1)));
+        let t1 = d.mul(s0, u0);
+        let t2 = d.mul(t1, c0);
+        let t3 = d.mul(t2, u1);
+        let two = d.lit(2.0);
+        let t4 = d.mul(t3, two);
+        let live = d.reachable(&[t4]);
+        let order = d.schedule(&live, &[t4]);
+        let mut sorted = order.clone();
+        sorted.sort_unstable();
+        assert_eq!(sorted, live);
+        let place = |id: Id| order.iter().position(|&x| x == id).unwrap();
+        for &id in &order {
+            if let Node::Add(a, b) | Node::Sub(a, b) | Node::Mul(a, b) = d.nodes[id] {
+                assert!(place(a) < place(id) && place(b) < place(id));
+            }
+        }
+        assert!(place(u1) > place(t2), "{order:?}");
+        assert_eq!(order, d.schedule(&live, &[t4]));
     }
 }
