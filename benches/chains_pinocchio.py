@@ -8,6 +8,8 @@ both methods, their check and code generation; wall time and peak memory), compa
 generated C with Pinocchio's crba, rnea and aba at random states, and times the generated
 forward and inverse dynamics against `pinocchio::aba` and `pinocchio::rnea` compiled from the
 pip package's headers with the same compiler and flags (urdf_pinocchio.py does each robot).
+The generated Rust of the same two functions (`--emit rust --only ...`, built by cargo in
+release with `-C target-cpu=native`) is compared with Pinocchio and timed the same way.
 
 Writes docs/chains_pinocchio.csv and docs/chains_pinocchio.svg (ns per call against N, log-log)
 and prints a Markdown table. Run from the project root after `cargo build --release -p
@@ -59,8 +61,110 @@ def chain_urdf(n, kind):
     return "\n".join(out) + "\n"
 
 
-SERIES = [("fd", "ours: forward dynamics", "#1f77b4", ""), ("aba", "Pinocchio aba", "#1f77b4", "6,4"),
-          ("inv", "ours: inverse dynamics", "#d62728", ""), ("rnea", "Pinocchio rnea", "#d62728", "6,4")]
+SERIES = [("fd", "ours (C): forward dynamics", "#1f77b4", ""),
+          ("rust_fd", "ours (Rust): forward", "#1f77b4", "2,2"),
+          ("aba", "Pinocchio aba", "#1f77b4", "6,4"),
+          ("inv", "ours (C): inverse dynamics", "#d62728", ""),
+          ("rust_inv", "ours (Rust): inverse", "#d62728", "2,2"),
+          ("rnea", "Pinocchio rnea", "#d62728", "6,4")]
+
+RUST_MAIN = r"""
+// The generated module's `crate::` paths, from the runtime crate.
+pub use unicycle_dynamics::{check_inputs, constrained, pivot, trig, Error, Real};
+#[path = "%(module)s"]
+#[allow(dead_code)]
+mod model;
+use std::io::BufRead;
+use std::time::Instant;
+const N: usize = model::DOF;
+fn main() {
+    let m = model::Model::new(model::Params::default()).unwrap();
+    // Cross-check: per stdin line `q u tau udot`, the forward and inverse dynamics.
+    for line in std::io::stdin().lock().lines() {
+        let v: Vec<f64> = line.unwrap().split_whitespace().map(|x| x.parse().unwrap()).collect();
+        let part = |k: usize| -> [f64; N] { std::array::from_fn(|i| v[k * N + i]) };
+        let (q, u, tau, udot) = (part(0), part(1), part(2), part(3));
+        let a = m.forward_dynamics(&q, &u, &tau).unwrap();
+        let f = m.inverse_dynamics(&q, &u, &udot);
+        let text: Vec<String> = a.iter().chain(f.iter()).map(|x| format!("{x:e}")).collect();
+        println!("{}", text.join(" "));
+    }
+    // Timing: as the C's, 64 states, best of 7 rounds of 2000 calls.
+    const S: usize = 64;
+    let mut seed = 3u64;
+    let mut rnd = || {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((seed >> 11) as f64 / (1u64 << 53) as f64) * 2.0 - 1.0
+    };
+    let states: Vec<[[f64; N]; 3]> =
+        (0..S).map(|_| std::array::from_fn(|_| std::array::from_fn(|_| rnd()))).collect();
+    let (mut best_fd, mut best_id, mut sink) = (f64::MAX, f64::MAX, 0.0);
+    const REPS: usize = 2000;
+    for _ in 0..7 {
+        let t0 = Instant::now();
+        for r in 0..REPS {
+            let [q, u, tau] = &states[r % S];
+            sink += std::hint::black_box(m.forward_dynamics(q, u, tau)).map_or(0.0, |a| a[0]);
+        }
+        let t1 = Instant::now();
+        for r in 0..REPS {
+            let [q, u, udot] = &states[r % S];
+            sink += std::hint::black_box(m.inverse_dynamics(q, u, udot))[0];
+        }
+        let t2 = Instant::now();
+        best_fd = best_fd.min((t1 - t0).as_secs_f64() / REPS as f64);
+        best_id = best_id.min((t2 - t1).as_secs_f64() / REPS as f64);
+    }
+    eprintln!("{:.1} {:.1} {}", 1e9 * best_fd, 1e9 * best_id, sink);
+}
+"""
+
+
+def rust_check(path, args, target, rec):
+    """Derives the chain's Rust (`--emit rust --only forward_dynamics,inverse_dynamics`),
+    builds it in release with `-C target-cpu=native` (the C's `-march=native`), compares it with
+    Pinocchio's aba and rnea at random states and times it as the C is; fills `rec` with
+    rust_fd, rust_inv (ns), rust_worst and rust_build_s. Returns whether it failed."""
+    import numpy as np
+    import pinocchio as pin
+    import subprocess
+    import time
+    work = tempfile.mkdtemp(prefix="chain-rust-")
+    subprocess.run([args.unicycle, "derive", path, "--emit", "rust", "--only",
+                    "forward_dynamics,inverse_dynamics", "--out", work], check=True,
+                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    rs = os.path.join(work, "rust", os.path.basename(path)[:-5] + ".rs")
+    os.makedirs(os.path.join(work, "src"))
+    with open(os.path.join(work, "Cargo.toml"), "w") as f:
+        f.write('[package]\nname = "chain-timing"\nversion = "0.0.0"\nedition = "2021"\n'
+                f'[dependencies]\nunicycle-dynamics = {{ path = "{os.path.join(ROOT, "generated")}" }}\n'
+                "[workspace]\n")
+    with open(os.path.join(work, "src", "main.rs"), "w") as f:
+        f.write(RUST_MAIN.replace("%(module)s", rs))
+    env = dict(os.environ, CARGO_TARGET_DIR=target, RUSTFLAGS="-C target-cpu=native")
+    start = time.perf_counter()
+    subprocess.run(["cargo", "build", "--release", "--quiet"], cwd=work, env=env, check=True)
+    rec["rust_build_s"] = time.perf_counter() - start
+    model = pin.buildModelFromUrdf(path)
+    data = model.createData()
+    rng = np.random.default_rng(11)
+    cases = [tuple(rng.uniform(lo, hi, model.nv) for lo, hi in [(-3, 3), (-2, 2), (-5, 5), (-5, 5)])
+             for _ in range(args.states)]
+    lines = "\n".join(" ".join(f"{x:.17g}" for x in np.concatenate(c)) for c in cases) + "\n"
+    exe = os.path.join(target, "release", "chain-timing")
+    p = subprocess.run([exe], input=lines, capture_output=True, text=True, check=True)
+    worst = 0.0
+    for (q, v, tau, acc), out in zip(cases, p.stdout.strip().split("\n")):
+        vals = np.array([float(x) for x in out.split()])
+        a = pin.aba(model, data, q, v, tau)
+        f = pin.rnea(model, data, q, v, acc)
+        worst = max(worst, np.abs(vals[:model.nv] - a).max() / np.abs(a).max(),
+                    np.abs(vals[model.nv:] - f).max() / np.abs(f).max())
+    fd, inv, _ = p.stderr.split()
+    rec.update(rust_fd=float(fd), rust_inv=float(inv), rust_worst=worst)
+    print(f"{os.path.basename(path)}: Rust {fd} / {inv} ns, worst error against Pinocchio "
+          f"{worst:.1e}, built in {rec['rust_build_s']:.0f} s", flush=True)
+    return worst > args.tol
 
 
 def svg(rows, kinds, path):
@@ -97,7 +201,7 @@ def svg(rows, kinds, path):
             line = " ".join(f"{x:.1f},{y:.1f}" for x, y in pts)
             parts.append(f'<polyline points="{line}" fill="none" stroke="{color}" stroke-width="1.6" '
                          f'stroke-dasharray="{dash}"/>')
-        parts.append(f'<rect x="{x0 + pad + 4}" y="18" width="150" height="{14 * len(SERIES) + 4}" '
+        parts.append(f'<rect x="{x0 + pad + 4}" y="18" width="170" height="{14 * len(SERIES) + 4}" '
                      'fill="white" fill-opacity="0.85" stroke="#ccc"/>')
         for i, (key, label, color, dash) in enumerate(SERIES):
             y = 32 + 14 * i
@@ -125,6 +229,7 @@ def main():
     kinds = args.kinds.split(",")
     timer = urdf_pinocchio.pinocchio_timer()
     work = tempfile.mkdtemp(prefix="chains-")
+    target = os.path.join(work, "target")  # one build of the runtime crate for all chains
     rows, bad = [], False
     for kind in kinds:
         n = 2
@@ -134,23 +239,27 @@ def main():
                 f.write(chain_urdf(n, kind))
             rec = {}
             bad |= urdf_pinocchio.check(path, args, timer, rec)
+            bad |= rust_check(path, args, target, rec)
             if "fd" not in rec:
                 sys.exit(f"{path}: no timing")
             rows.append(dict(kind=kind, n=n, **rec))
             n *= 2
     os.makedirs(args.out, exist_ok=True)
     with open(os.path.join(args.out, "chains_pinocchio.csv"), "w", newline="") as f:
-        keys = ["kind", "n", "fd", "aba", "inv", "rnea", "worst", "derive_s", "derive_mb"]
+        keys = ["kind", "n", "fd", "aba", "inv", "rnea", "worst", "derive_s", "derive_mb",
+                "rust_fd", "rust_inv", "rust_worst", "rust_build_s"]
         wr = csv.DictWriter(f, fieldnames=keys, extrasaction="ignore")
         wr.writeheader()
         wr.writerows(rows)
     svg(rows, kinds, os.path.join(args.out, "chains_pinocchio.svg"))
-    print("| chain | N | forward: ours / aba | inverse: ours / rnea | worst error | derive |")
+    print("| chain | N | forward: C, Rust / aba | inverse: C, Rust / rnea | worst error | derive |")
     print("|---|---|---|---|---|---|")
     for r in rows:
-        print(f"| {r['kind']} | {r['n']} | {r['fd']:.0f} / {r['aba']:.0f} ns = {r['fd'] / r['aba']:.2f} "
-              f"| {r['inv']:.0f} / {r['rnea']:.0f} ns = {r['inv'] / r['rnea']:.2f} | {r['worst']:.0e} "
-              f"| {r['derive_s']:.2f} s, {r['derive_mb']:.0f} MB |")
+        print(f"| {r['kind']} | {r['n']} | {r['fd']:.0f}, {r['rust_fd']:.0f} / {r['aba']:.0f} ns = "
+              f"{r['fd'] / r['aba']:.2f}, {r['rust_fd'] / r['aba']:.2f} "
+              f"| {r['inv']:.0f}, {r['rust_inv']:.0f} / {r['rnea']:.0f} ns = "
+              f"{r['inv'] / r['rnea']:.2f}, {r['rust_inv'] / r['rnea']:.2f} "
+              f"| {max(r['worst'], r['rust_worst']):.0e} | {r['derive_s']:.2f} s, {r['derive_mb']:.0f} MB |")
     sys.exit(1 if bad else 0)
 
 

@@ -50,9 +50,10 @@ enum Command {
         /// matlab (MATLAB/Octave functions), comma separated.
         #[arg(long, value_name = "LANGS", value_delimiter = ',', requires = "out")]
         emit: Vec<String>,
-        /// With `--emit c` or `matlab`: only these generated functions (comma separated, e.g.
+        /// Only these generated functions (comma separated, e.g.
         /// `forward_dynamics,inverse_dynamics`) and what they are built from; a large model's
-        /// C then compiles in a fraction of the time.
+        /// code then compiles in a fraction of the time. Rust: as methods of its `Model`,
+        /// without the `Dynamics` trait (which needs them all).
         #[arg(
             long,
             value_name = "FUNCTIONS",

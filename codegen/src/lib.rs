@@ -116,22 +116,15 @@ pub fn emit<D: unicycle_derive::Lower + ?Sized>(
     print(&plan::plan(d)?, source, languages)
 }
 
-/// [`emit`] of some generated functions only (C and MATLAB; see [`plan::plan_only`]): a large
-/// model's forward dynamics without the Jacobians' code, say. The Rust module implements the
-/// runtime's `Dynamics` trait, which needs them all: refused.
+/// [`emit`] of some generated functions only (see [`plan::plan_only`]): a large model's
+/// forward dynamics without the Jacobians' code, say. The Rust module then has them as methods
+/// of its `Model`, without the runtime's `Dynamics` trait (which needs them all).
 pub fn emit_only<D: unicycle_derive::Lower + ?Sized>(
     d: &D,
     source: &str,
     languages: &[Language],
     only: &[String],
 ) -> Result<Vec<File>, Error> {
-    if languages.contains(&Language::Rust) {
-        return Err(Error(
-            "a selection of functions is for C and MATLAB only: the Rust module implements \
-             the Dynamics trait, which needs them all"
-                .into(),
-        ));
-    }
     print(&plan::plan_only(d, Some(only))?, source, languages)
 }
 

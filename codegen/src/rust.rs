@@ -68,8 +68,8 @@ fn leaf_tokens(n: &Node, fl: Float) -> Option<TokenStream> {
     })
 }
 
-/// Functions with more temporaries than this declare them in one pattern (see [`body`]).
-const FLAT_SCOPE_ABOVE: usize = 256;
+/// Functions with more statements than this run in blocks of this many (see [`body_with`]).
+const BLOCK: usize = 256;
 
 /// A function's `let`s and one expression per output (zero outputs as literals).
 struct Body {
@@ -179,64 +179,82 @@ fn body_with(f: &Function, n: usize, n_in: usize, fl: Float, inv: TokenStream) -
     }
     // Each `let` opens a debug-info scope nested in the one before, and LLVM walks that nest
     // recursively: a few thousand `let`s overflow its stack when a user's crate builds this
-    // code with debug info (cargo's default dev profile). Long functions therefore declare
-    // their temporaries in one pattern and assign each once: the same machine code optimized
-    // (compared), one flat scope in the debugger.
-    let temps: Vec<Id> = f
+    // code with debug info (cargo's default dev profile). Long functions therefore run in
+    // blocks of at most `BLOCK` statements, each handing on the values used after it
+    // (`let (t7, t9) = { let t5 = ..; let t7 = ..; let t9 = ..; (t7, t9) };`): the nest is
+    // no deeper than a block plus the blocks before. Declaring the temporaries first and
+    // assigning them later does the same for LLVM but not for rustc, whose checks of deferred
+    // initialisation grow with temporaries × statements (the 16-link chain's forward and
+    // inverse dynamics: 31 s and 4.2 GB to type-check, against 2.3 s and 0.3 GB so; at 32
+    // links rustc ran out of 23 GB).
+    let lines: Vec<(Id, TokenStream)> = f
         .live
         .iter()
-        .copied()
-        .filter(|&id| {
-            matches!(
-                dag.nodes[id],
-                Node::Add(..)
-                    | Node::Sub(..)
-                    | Node::Mul(..)
-                    | Node::Neg(_)
-                    | Node::Inv(_)
-                    | Node::Sqrt(_)
-            )
+        .filter_map(|&id| {
+            let rhs = match dag.nodes[id] {
+                Node::Add(a, b) => {
+                    let (a, b) = (tok(a), tok(b));
+                    quote!(#a + #b)
+                }
+                Node::Sub(a, b) => {
+                    let (a, b) = (tok(a), tok(b));
+                    quote!(#a - #b)
+                }
+                Node::Mul(a, b) => {
+                    let (a, b) = (tok(a), tok(b));
+                    quote!(#a * #b)
+                }
+                Node::Neg(a) => {
+                    let a = tok(a);
+                    quote!(-#a)
+                }
+                // Only in functions which return Result (the constraints', the recursion's).
+                Node::Inv(a) => {
+                    let a = tok(a);
+                    quote!(#inv(#a)?)
+                }
+                Node::Sqrt(a) => {
+                    let a = tok(a);
+                    quote!(crate::constrained::root(#a)?)
+                }
+                _ => return None,
+            };
+            Some((id, rhs))
         })
         .collect();
-    let flat = temps.len() > FLAT_SCOPE_ABOVE;
-    if flat {
-        let names = temps.iter().map(|&id| format_ident!("t{}", id));
-        stmts.extend(quote!(let (#(#names),*);));
-    }
-    for &id in &f.live {
-        let rhs = match dag.nodes[id] {
-            Node::Add(a, b) => {
-                let (a, b) = (tok(a), tok(b));
-                quote!(#a + #b)
-            }
-            Node::Sub(a, b) => {
-                let (a, b) = (tok(a), tok(b));
-                quote!(#a - #b)
-            }
-            Node::Mul(a, b) => {
-                let (a, b) = (tok(a), tok(b));
-                quote!(#a * #b)
-            }
-            Node::Neg(a) => {
-                let a = tok(a);
-                quote!(-#a)
-            }
-            // Only in functions which return Result (the constraints', the recursion's).
-            Node::Inv(a) => {
-                let a = tok(a);
-                quote!(#inv(#a)?)
-            }
-            Node::Sqrt(a) => {
-                let a = tok(a);
-                quote!(crate::constrained::root(#a)?)
-            }
-            _ => continue,
-        };
-        let t = format_ident!("t{}", id);
-        if flat {
-            stmts.extend(quote!(#t = #rhs;));
-        } else {
+    if lines.len() <= BLOCK {
+        for (id, rhs) in &lines {
+            let t = format_ident!("t{}", id);
             stmts.extend(quote!(let #t = #rhs;));
+        }
+    } else {
+        // The last block that reads each temporary (an output's: after all).
+        let mut last = vec![0usize; dag.nodes.len()];
+        for (k, (id, _)) in lines.iter().enumerate() {
+            if let Node::Add(a, b) | Node::Sub(a, b) | Node::Mul(a, b) = dag.nodes[*id] {
+                last[a] = last[a].max(k / BLOCK);
+                last[b] = last[b].max(k / BLOCK);
+            } else if let Node::Neg(a) | Node::Inv(a) | Node::Sqrt(a) = dag.nodes[*id] {
+                last[a] = last[a].max(k / BLOCK);
+            }
+        }
+        for r in f.roots.iter().flatten() {
+            last[*r] = usize::MAX;
+        }
+        for (b, block) in lines.chunks(BLOCK).enumerate() {
+            let inner = block.iter().map(|(id, rhs)| {
+                let t = format_ident!("t{}", id);
+                quote!(let #t = #rhs;)
+            });
+            let out: Vec<_> = block
+                .iter()
+                .filter(|(id, _)| last[*id] > b)
+                .map(|(id, _)| format_ident!("t{}", id))
+                .collect();
+            stmts.extend(match out.is_empty() {
+                true => quote!({ #(#inner)* }),
+                false => quote!(let (#(#out,)*) = { #(#inner)* (#(#out,)*) };),
+            });
         }
     }
     let outputs = f
@@ -335,7 +353,8 @@ pub fn module(plan: &Plan<'_>, source: &str, runtime: Option<&str>) -> Result<Mo
 
     let coord_names: Vec<&str> = model.coords[..n].iter().map(String::as_str).collect();
     let input_names: Vec<&str> = model.inputs.iter().map(String::as_str).collect();
-    let nr = plan.len(Len::Reactions);
+    // From the names: a module of some functions only may lack `reactions` itself.
+    let nr = plan.reaction_names.len();
     let reaction_names: Vec<&str> = plan.reaction_names.iter().map(String::as_str).collect();
     let reactions_names_doc = " Names of the reaction force and moment components that \
                                [`Model::reactions`] returns."
@@ -484,7 +503,11 @@ pub fn module(plan: &Plan<'_>, source: &str, runtime: Option<&str>) -> Result<Mo
         })
         .collect::<Result<_, Error>>()?;
     let f32_module = single_module(plan, &k_fields, &inv_fields, &solve)?;
-    let dynamics_impl = dynamics_impl(plan)?;
+    // The trait needs every function: a module of some functions only has them as methods.
+    let dynamics_impl = match plan.selected {
+        None => dynamics_impl(plan)?,
+        Some(_) => TokenStream::new(),
+    };
     let docs = Docs {
         contact: contact_doc,
         reactions: reactions_doc,
