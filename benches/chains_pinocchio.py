@@ -160,9 +160,12 @@ def rust_check(path, args, target, rec):
         f = pin.rnea(model, data, q, v, acc)
         worst = max(worst, np.abs(vals[:model.nv] - a).max() / np.abs(a).max(),
                     np.abs(vals[model.nv:] - f).max() / np.abs(f).max())
-    fd, inv, _ = p.stderr.split()
-    rec.update(rust_fd=float(fd), rust_inv=float(inv), rust_worst=worst)
-    print(f"{os.path.basename(path)}: Rust {fd} / {inv} ns, worst error against Pinocchio "
+    fd, inv = (float(x) for x in p.stderr.split()[:2])
+    for _ in range(args.runs - 1):
+        out = subprocess.run([exe], input="", capture_output=True, text=True, check=True).stderr.split()
+        fd, inv = min(fd, float(out[0])), min(inv, float(out[1]))
+    rec.update(rust_fd=fd, rust_inv=inv, rust_worst=worst)
+    print(f"{os.path.basename(path)}: Rust {fd:.0f} / {inv:.0f} ns, worst error against Pinocchio "
           f"{worst:.1e}, built in {rec['rust_build_s']:.0f} s", flush=True)
     return worst > args.tol
 
@@ -220,6 +223,7 @@ def main():
     ap.add_argument("--unicycle", default=os.path.join(ROOT, "target", "release", "unicycle"))
     ap.add_argument("--states", type=int, default=50)
     ap.add_argument("--tol", type=float, default=1e-10)
+    ap.add_argument("--runs", type=int, default=3, help="timing runs per timer (best of)")
     ap.add_argument("--out", default=os.path.join(ROOT, "docs"))
     args = ap.parse_args()
     args.time = True

@@ -84,6 +84,7 @@ def main():
     ap.add_argument("--unicycle", default="target/debug/unicycle")
     ap.add_argument("--tol", type=float, default=1e-10)
     ap.add_argument("--time", action="store_true")
+    ap.add_argument("--runs", type=int, default=1, help="with --time: runs per timer, alternating (best of)")
     ap.add_argument("--only", action="store_true",
                     help="generate forward and inverse dynamics only (M and C + G for the "
                          "comparison from the latter): a large robot's C compiles in seconds")
@@ -259,12 +260,17 @@ def check(path, args, timer, record=None):
         texe = os.path.join(work, "timing")
         subprocess.run(["gcc", "-std=c99", *FLAGS, "-I", os.path.join(work, "c"), tdrv,
                         os.path.join(work, "c", m + ".c"), "-lm", "-o", texe], check=True)
-        fd, inv, _ = subprocess.run([texe], capture_output=True, text=True, check=True).stdout.split()
         model_txt = os.path.join(work, "model.txt")
         model.saveToText(model_txt)
-        aba, rnea, _ = subprocess.run([timer, model_txt], capture_output=True, text=True,
-                                      check=True).stdout.split()
-        fd, inv, aba, rnea = float(fd), float(inv), float(aba), float(rnea)
+        # Each timer `runs` times, alternating, the best of each: a burst of load on a shared
+        # machine then spoils one run of both, not the ratio.
+        fd = inv = aba = rnea = float("inf")
+        for _ in range(getattr(args, "runs", 1)):
+            out = subprocess.run([texe], capture_output=True, text=True, check=True).stdout.split()
+            fd, inv = min(fd, float(out[0])), min(inv, float(out[1]))
+            out = subprocess.run([timer, model_txt], capture_output=True, text=True,
+                                 check=True).stdout.split()
+            aba, rnea = min(aba, float(out[0])), min(rnea, float(out[1]))
         record.update(fd=fd, inv=inv, aba=aba, rnea=rnea)
         print(f"| {base} | {nv} | {derive_s:.2f} s | {fd:.0f} / {aba:.0f} ns = {fd / aba:.2f} "
               f"| {inv:.0f} / {rnea:.0f} ns = {inv / rnea:.2f} | {max(worst.values()):.0e} |")

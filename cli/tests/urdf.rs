@@ -718,6 +718,26 @@ fn a_tree_moves_by_the_articulated_body_algorithm() {
     assert!(
         c.contains("branched_arm_forward_dynamics(") && !c.contains("branched_arm_mass_matrix(")
     );
+    // The same selection in Rust: the methods asked for (and what they are built from), no
+    // trait (which needs every function).
+    let o = unicycle(&[
+        "derive",
+        tree,
+        "--emit",
+        "rust",
+        "--only",
+        "forward_dynamics",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rs = std::fs::read_to_string(out.join("rust/branched_arm.rs")).unwrap();
+    assert!(
+        rs.contains("pub fn forward_dynamics(")
+            && !rs.contains("pub fn mass_matrix(")
+            && !rs.contains("Dynamics<DOF, INPUTS> for Model"),
+        "{rs}"
+    );
     let o = unicycle(&[
         "derive",
         tree,
