@@ -41,6 +41,13 @@ pub mod tolerance {
 /// the rows' in some functions), and building both doubled the code generation's time.
 pub const RECURSION_ALONE_ABOVE: usize = 16;
 
+/// Functions of more nodes than this keep the graph's order (children first, depth first
+/// from the outputs) instead of [`Dag::schedule`]'s: measured, scheduling the 64-link spatial
+/// chain's mass matrix and momentum (600k statements each) took 1.5–3 s of its 10–13 s
+/// derive, for functions whose C takes gcc many minutes anyway; its forward and inverse
+/// dynamics (34k and 14k statements) are scheduled.
+pub const SCHEDULE_UP_TO: usize = 100_000;
+
 /// Which arguments a generated function takes (besides `q`).
 #[derive(Clone, Copy, Debug)]
 pub struct Args {
@@ -103,7 +110,11 @@ impl Function {
         let mut dag = Dag::default();
         let roots = crate::from_graph::build(&mut dag, consts, memo, g, ids)?;
         let outputs: Vec<Id> = roots.iter().flatten().copied().collect();
-        let live: Vec<Id> = dag.schedule(&dag.reachable(&outputs), &outputs);
+        let live = dag.reachable(&outputs);
+        let live: Vec<Id> = match live.len() > SCHEDULE_UP_TO {
+            true => live,
+            false => dag.schedule(&live, &outputs),
+        };
         let ops = Ops::of(&dag, &live);
         let mut f = Function {
             args,
