@@ -22,8 +22,13 @@ import argparse
 import csv
 import math
 import os
+import subprocess
 import sys
 import tempfile
+import time
+
+import numpy as np
+import pinocchio as pin
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
@@ -125,10 +130,6 @@ def rust_check(path, args, target, rec):
     builds it in release with `-C target-cpu=native` (the C's `-march=native`), compares it with
     Pinocchio's aba and rnea at random states and times it as the C is; fills `rec` with
     rust_fd, rust_inv (ns), rust_worst and rust_build_s. Returns whether it failed."""
-    import numpy as np
-    import pinocchio as pin
-    import subprocess
-    import time
     work = tempfile.mkdtemp(prefix="chain-rust-")
     subprocess.run([args.unicycle, "derive", path, "--emit", "rust", "--only",
                     "forward_dynamics,inverse_dynamics", "--out", work], check=True,

@@ -30,6 +30,18 @@ pub enum Node {
     Sqrt(Id),
 }
 
+impl Node {
+    /// The operands of an operation (a square's once); none for a leaf.
+    pub fn operands(&self) -> impl Iterator<Item = Id> {
+        let (a, b) = match *self {
+            Node::Add(a, b) | Node::Sub(a, b) | Node::Mul(a, b) => (Some(a), (a != b).then_some(b)),
+            Node::Neg(a) | Node::Inv(a) | Node::Sqrt(a) => (Some(a), None),
+            _ => (None, None),
+        };
+        a.into_iter().chain(b)
+    }
+}
+
 #[derive(Default)]
 pub struct Dag {
     pub nodes: Vec<Node>,
@@ -109,11 +121,7 @@ impl Dag {
                 continue;
             }
             seen[id] = true;
-            match self.nodes[id] {
-                Node::Add(a, b) | Node::Sub(a, b) | Node::Mul(a, b) => stack.extend([a, b]),
-                Node::Neg(a) | Node::Inv(a) | Node::Sqrt(a) => stack.push(a),
-                _ => {}
-            }
+            stack.extend(self.nodes[id].operands());
         }
         (0..self.nodes.len()).filter(|&i| seen[i]).collect()
     }
@@ -168,16 +176,11 @@ impl Dag {
         let operands: Vec<[u32; 2]> = ops
             .iter()
             .map(|&id| {
-                let (a, b) = match self.nodes[id] {
-                    Node::Add(a, b) | Node::Sub(a, b) | Node::Mul(a, b) => (at[a], at[b]),
-                    Node::Neg(a) | Node::Inv(a) | Node::Sqrt(a) => (at[a], NONE),
-                    _ => (NONE, NONE),
-                };
-                if a == b {
-                    [a, NONE]
-                } else {
-                    [a, b]
+                let mut xs = [NONE; 2];
+                for (x, a) in xs.iter_mut().zip(self.nodes[id].operands()) {
+                    *x = at[a];
                 }
+                xs
             })
             .collect();
         let n = ops.len();

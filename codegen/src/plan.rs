@@ -41,8 +41,8 @@ pub mod tolerance {
 /// the rows' in some functions), and building both doubled the code generation's time.
 pub const RECURSION_ALONE_ABOVE: usize = 16;
 
-/// Functions of more nodes than this keep the graph's order (children first, depth first
-/// from the outputs) instead of [`Dag::schedule`]'s: measured, scheduling the 64-link spatial
+/// Functions of more nodes than this keep the DAG's order (by id: children first, as
+/// `from_graph` built them) instead of [`Dag::schedule`]'s: measured, scheduling the 64-link spatial
 /// chain's mass matrix and momentum (600k statements each) took 1.5–3 s of its 10–13 s
 /// derive, for functions whose C takes gcc many minutes anyway; its forward and inverse
 /// dynamics (34k and 14k statements) are scheduled.
@@ -72,8 +72,8 @@ impl Args {
 pub struct Function {
     pub args: Args,
     pub dag: Dag,
-    /// The nodes to evaluate, children first, in the order that keeps few values live
-    /// ([`Dag::schedule`]).
+    /// The nodes to evaluate, children first: in [`Dag::schedule`]'s order up to
+    /// [`SCHEDULE_UP_TO`] nodes, else by id.
     pub live: Vec<Id>,
     /// One root per output (`None`: the output is zero).
     pub roots: Vec<Option<Id>>,

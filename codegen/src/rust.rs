@@ -185,8 +185,8 @@ fn body_with(f: &Function, n: usize, n_in: usize, fl: Float, inv: TokenStream) -
     // no deeper than a block plus the blocks before. Declaring the temporaries first and
     // assigning them later does the same for LLVM but not for rustc, whose checks of deferred
     // initialisation grow with temporaries × statements (the 16-link chain's forward and
-    // inverse dynamics: 31 s and 4.2 GB to type-check, against 2.3 s and 0.3 GB so; at 32
-    // links rustc ran out of 23 GB).
+    // inverse dynamics: 31 s and 4.2 GB to type-check, against 2.7 s and 0.37 GB in blocks;
+    // at 32 links rustc ran out of 23 GB).
     let lines: Vec<(Id, TokenStream)> = f
         .live
         .iter()
@@ -231,10 +231,7 @@ fn body_with(f: &Function, n: usize, n_in: usize, fl: Float, inv: TokenStream) -
         // The last block that reads each temporary (an output's: after all).
         let mut last = vec![0usize; dag.nodes.len()];
         for (k, (id, _)) in lines.iter().enumerate() {
-            if let Node::Add(a, b) | Node::Sub(a, b) | Node::Mul(a, b) = dag.nodes[*id] {
-                last[a] = last[a].max(k / BLOCK);
-                last[b] = last[b].max(k / BLOCK);
-            } else if let Node::Neg(a) | Node::Inv(a) | Node::Sqrt(a) = dag.nodes[*id] {
+            for a in dag.nodes[*id].operands() {
                 last[a] = last[a].max(k / BLOCK);
             }
         }
