@@ -71,7 +71,8 @@ enum Command {
     /// N-link planar chain (`--links 1` is the thesis' wheel with its rod).
     #[command(after_help = "Example:\n  unicycle family --links 6 --out chain6.toml")]
     Family {
-        /// Number of links (1 to 37).
+        /// Number of links (1 to 61: the wheel's three coordinates and the chain's stay within
+        /// the model file limit of 64).
         #[arg(long, value_name = "N")]
         links: usize,
         /// The model file to write.

@@ -30,7 +30,8 @@ pub(crate) fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), Error> {
 pub enum ControllerKind {
     /// No torques.
     None,
-    /// LQR balance about the upright rest state (disk τ1 lateral, wheel τ2 longitudinal).
+    /// LQR about the rest state at zero coordinates and speeds, on all of the model's inputs
+    /// (default weights; the regulated states and the closed-loop eigenvalues are printed).
     Lqr,
 }
 
@@ -44,7 +45,7 @@ pub enum MethodKind {
 
 #[derive(Args, Debug)]
 pub struct SimulateArgs {
-    /// Model: wheel, wheel_frame, unicycle (or models/NAME.toml).
+    /// Model: a bundled model's name (wheel, unicycle, whipple, ...), a model file or a URDF.
     pub model: String,
     /// A parameter by its thesis symbol, e.g. --set R=0.3 --set Iw1=0.02.
     #[arg(long = "set", value_name = "NAME=VALUE")]
@@ -59,6 +60,7 @@ pub struct SimulateArgs {
     pub dt: f64,
     #[arg(long, value_name = "FILE.csv")]
     pub out: PathBuf,
+    /// Inputs during the run: none (zero torques) or an LQR about the rest state.
     #[arg(long, value_enum, default_value_t = ControllerKind::None)]
     pub controller: ControllerKind,
     #[arg(long, value_name = "FILE.svg")]
@@ -82,7 +84,7 @@ pub struct SimulateArgs {
 
 #[derive(Args, Debug)]
 pub struct LinearizeArgs {
-    /// Model: wheel, wheel_frame, unicycle (or models/NAME.toml).
+    /// Model: a bundled model's name (wheel, unicycle, whipple, ...), a model file or a URDF.
     pub model: String,
     #[arg(long = "set", value_name = "NAME=VALUE")]
     pub set: Vec<String>,

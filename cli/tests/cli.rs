@@ -134,10 +134,11 @@ fn bad_models() -> Vec<(&'static str, Vec<u8>, &'static str)> {
             replace("\"beta\", \"eta\"]", "\"beta\", \"beta\"]"),
             "duplicate coordinate 'beta'",
         ),
+        // (A body without `inertia` is a point mass; one without `mass` is an error.)
         (
-            "inertia",
-            replace("inertia = [\"Il1\", \"Il2\", \"Il3\"]\n", ""),
-            "missing field `inertia`",
+            "mass",
+            replace("mass = \"m2\"\n", ""),
+            "missing field `mass`",
         ),
         (
             "short-inertia",

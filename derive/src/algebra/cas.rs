@@ -114,7 +114,7 @@ pub fn run<R: Send>(job: impl FnOnce() -> R + Send) -> Result<R, Error> {
         std::thread::Builder::new()
             .name("symbolica".into())
             // Walks of an expression tree recurse once per level; the model language bounds
-            // the depth (expr::MAX_DEPTH, MAX_TERMS), and this stack holds that depth with room
+            // the depth (expr::MAX_DEPTH, MAX_TREE_DEPTH), and this stack holds that depth with room
             // to spare even unoptimized (the pages are only reserved, not used).
             .stack_size(256 << 20)
             .spawn_scoped(s, job)

@@ -28,7 +28,9 @@ pub type Id = u32;
 /// A number, a variable, or an operation on earlier nodes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Node {
-    Num(Rational),
+    /// A number, by its place in the graph's table of numbers ([`Graph::number`]): a node
+    /// stays 24 bytes while numbers are 128-bit rationals.
+    Num(u32),
     Var(Var),
     Add(Id, Id),
     Mul(Id, Id),
@@ -44,7 +46,7 @@ pub enum Node {
 impl std::hash::Hash for Node {
     fn hash<H: std::hash::Hasher>(&self, state: &mut H) {
         let (kind, a, b) = match *self {
-            Node::Num(r) => (0u64, r.num as u64, r.den as u64),
+            Node::Num(k) => (0u64, u64::from(k), 0),
             Node::Var(v) => (1, v.code(), 0),
             Node::Add(a, b) => (2, u64::from(a), u64::from(b)),
             Node::Mul(a, b) => (3, u64::from(a), u64::from(b)),
@@ -136,6 +138,9 @@ pub enum D {
 #[derive(Clone, Default)]
 pub struct Graph {
     nodes: Vec<Node>,
+    /// The numbers that `Node::Num` points into, each once.
+    numbers: Vec<Rational>,
+    number_index: FastMap<Rational, u32>,
     /// The ids of the nodes, found by a node's hash (the node itself is `nodes[id]`).
     index: hashbrown::HashTable<Id>,
     hasher: foldhash::fast::FixedState,
@@ -240,7 +245,17 @@ impl Graph {
     }
 
     pub fn num(&mut self, r: Rational) -> Id {
-        self.intern(Node::Num(r))
+        let next = self.numbers.len() as u32;
+        let k = *self.number_index.entry(r).or_insert(next);
+        if k == next {
+            self.numbers.push(r);
+        }
+        self.intern(Node::Num(k))
+    }
+
+    /// The number a `Node::Num(k)` stands for.
+    pub fn number(&self, k: u32) -> Rational {
+        self.numbers[k as usize]
     }
 
     pub fn int(&mut self, n: i64) -> Id {
@@ -261,7 +276,7 @@ impl Graph {
 
     fn as_num(&self, id: Id) -> Option<Rational> {
         match self.node(id) {
-            Node::Num(r) => Some(r),
+            Node::Num(k) => Some(self.number(k)),
             _ => None,
         }
     }
@@ -302,7 +317,7 @@ impl Graph {
 
     pub fn neg(&mut self, a: Id) -> Id {
         match self.node(a) {
-            Node::Num(r) => self.num(-r),
+            Node::Num(k) => self.num(-self.number(k)),
             Node::Neg(x) => x,
             _ => self.intern(Node::Neg(a)),
         }
@@ -339,7 +354,7 @@ impl Graph {
     /// `1 / a`; an error for a zero number.
     pub fn inv(&mut self, a: Id) -> Result<Id, Error> {
         match self.node(a) {
-            Node::Num(r) => Rational::new(r.den as i128, r.num as i128)
+            Node::Num(k) => Rational::new(self.number(k).den, self.number(k).num)
                 .map(|x| self.num(x))
                 .ok_or_else(|| Error::Derivation("division by zero".into())),
             Node::Inv(x) => Ok(x),
@@ -593,7 +608,7 @@ impl Graph {
         for (k, &id) in live.iter().enumerate() {
             let s = |c: Id| slot[&c];
             code.push(match self.node(id) {
-                Node::Num(r) => Node::Num(r),
+                Node::Num(k) => Node::Num(k),
                 Node::Var(v) => Node::Var(v),
                 Node::Add(a, b) => Node::Add(s(a), s(b)),
                 Node::Mul(a, b) => Node::Mul(s(a), s(b)),
@@ -605,6 +620,7 @@ impl Graph {
         }
         Program {
             code,
+            numbers: self.numbers.clone(),
             roots: roots.iter().map(|r| slot[r]).collect(),
         }
     }
@@ -628,7 +644,7 @@ impl Graph {
         let mut polys: FastMap<Id, Poly> = FastMap::default();
         for n in self.reachable(&[id]) {
             let p = match self.node(n) {
-                Node::Num(r) => Poly::constant(r),
+                Node::Num(k) => Poly::constant(self.number(k)),
                 Node::Var(v) => Poly::variable(v),
                 Node::Add(a, b) => polys[&a].plus(&polys[&b]).ok_or_else(overflow)?,
                 Node::Mul(a, b) => polys[&a].times(&polys[&b]).ok_or_else(overflow)?,
@@ -669,7 +685,7 @@ impl Graph {
             }
             let m = &memo.0;
             let p = match node {
-                Node::Num(r) => Poly::constant(r),
+                Node::Num(k) => Poly::constant(self.number(k)),
                 Node::Var(v) => Poly::variable(v),
                 Node::Add(a, b) => m[&a].plus(&m[&b]).ok_or_else(overflow)?,
                 Node::Mul(a, b) => m[&a].times(&m[&b]).ok_or_else(overflow)?,
@@ -901,7 +917,7 @@ impl Graph {
         for &id in &live {
             let once = |c: Id| uses.get(&c) == Some(&1) && !kept.contains(&c);
             let e = match self.node(id) {
-                Node::Num(r) => (sp.num)(r),
+                Node::Num(k) => (sp.num)(self.number(k)),
                 Node::Var(v) => ((sp.var)(v), 2),
                 Node::Add(a, b) => {
                     let (mut s, _) = take(&mut text, a, !once(a));
@@ -974,6 +990,7 @@ fn wrap(e: Spelled, min: u8, sp: &Spelling<'_>) -> Spelled {
 #[derive(Clone, Debug)]
 pub struct Program {
     code: Vec<Node>,
+    numbers: Vec<Rational>,
     roots: Vec<Id>,
 }
 
@@ -984,7 +1001,7 @@ impl Program {
         for n in &self.code {
             let v = |i: Id| scratch[i as usize];
             let x = match *n {
-                Node::Num(r) => T::from_rational(r),
+                Node::Num(k) => T::from_rational(self.numbers[k as usize]),
                 Node::Var(x) => leaf(x),
                 Node::Add(a, b) => v(a).add(v(b)),
                 Node::Mul(a, b) => v(a).mul(v(b)),

@@ -9,27 +9,32 @@
 use std::collections::BTreeMap;
 use std::fmt::{self, Write as _};
 
-/// An exact rational `num / den`, `den > 0`, in lowest terms.
+/// An exact rational `num / den`, `den > 0`, in lowest terms. 128 bits each way: numbers as
+/// scripts write them (`6.02214076e23`, `1.2345678901234567e-05`, integers past 2^63) are
+/// exact, and products of a few such stay exact; what overflows is reported, never rounded.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
 pub struct Rational {
-    pub num: i64,
-    pub den: i64,
+    pub num: i128,
+    pub den: i128,
 }
 
-fn gcd(mut a: i128, mut b: i128) -> i128 {
+fn gcd(a: i128, b: i128) -> i128 {
+    let (mut a, mut b) = (a.unsigned_abs(), b.unsigned_abs());
     while b != 0 {
         (a, b) = (b, a % b);
     }
-    a.abs()
+    // At most |i128::MIN| = 2^127, only for gcd(MIN, 0) or gcd(MIN, MIN), which `new` refuses.
+    i128::try_from(a).unwrap_or(i128::MAX)
 }
 
 impl Rational {
     pub const ZERO: Rational = Rational { num: 0, den: 1 };
     pub const ONE: Rational = Rational { num: 1, den: 1 };
 
-    /// Builds `num / den` in lowest terms; `None` when `den == 0` or it does not fit in i64.
+    /// Builds `num / den` in lowest terms; `None` when `den == 0` or a part is `i128::MIN`
+    /// (whose negation would not fit).
     pub fn new(num: i128, den: i128) -> Option<Rational> {
-        if den == 0 {
+        if den == 0 || num == i128::MIN || den == i128::MIN {
             return None;
         }
         let g = gcd(num, den).max(1);
@@ -37,25 +42,67 @@ impl Rational {
         if d < 0 {
             (n, d) = (-n, -d);
         }
-        Some(Rational {
-            num: i64::try_from(n).ok()?,
-            den: i64::try_from(d).ok()?,
-        })
+        Some(Rational { num: n, den: d })
     }
 
     pub fn integer(n: i64) -> Rational {
-        Rational { num: n, den: 1 }
+        Rational {
+            num: i128::from(n),
+            den: 1,
+        }
     }
 
-    /// Reads an exact decimal such as `0.25` or `12`.
+    /// Reads an exact decimal such as `0.25` or `12` (see [`Rational::parse_number`]).
     pub fn parse_decimal(s: &str) -> Option<Rational> {
-        let (int, frac) = s.split_once('.').unwrap_or((s, ""));
-        if int.is_empty() && frac.is_empty() || frac.contains('.') || frac.len() > 15 {
-            return None;
+        Rational::parse_number(s).ok()
+    }
+
+    /// Reads a number as scripts write it, exactly: `12`, `0.25`, `.5`, `1e5`, `2.5E-3`,
+    /// `1.2345678901234567e-05`, `0.0000000000000001`, `18446744073709551614`. `Err` says why
+    /// a number is refused: malformed, or an exact value outside 128-bit numerators and
+    /// denominators (such as `1e-40`; a parameter holds any double).
+    pub fn parse_number(s: &str) -> Result<Rational, String> {
+        let (mantissa, exp) = match s.find(['e', 'E']) {
+            Some(k) => (&s[..k], &s[k + 1..]),
+            None => (s, "0"),
+        };
+        let (int, frac) = mantissa.split_once('.').unwrap_or((mantissa, ""));
+        let digits_only = |t: &str| t.bytes().all(|b| b.is_ascii_digit());
+        let exp_digits = exp.strip_prefix(['+', '-']).unwrap_or(exp);
+        if int.is_empty() && frac.is_empty()
+            || !digits_only(int)
+            || !digits_only(frac)
+            || exp_digits.is_empty()
+            || !digits_only(exp_digits)
+        {
+            return Err("malformed number".into());
         }
+        let too_large =
+            || "its exact value does not fit 128-bit numerator and denominator".to_string();
+        // value = digits × 10^(exp − |frac|), digits without their leading zeros.
         let digits = format!("{int}{frac}");
-        let num: i128 = digits.parse().ok()?;
-        Rational::new(num, 10i128.pow(frac.len() as u32))
+        let digits = digits.trim_start_matches('0');
+        let trailing = digits.len() - digits.trim_end_matches('0').len();
+        let digits = &digits[..digits.len() - trailing];
+        if digits.is_empty() {
+            return Ok(Rational::ZERO);
+        }
+        let exp: i64 = match exp.parse::<i64>() {
+            Ok(e) if e.abs() <= 1000 => e,
+            _ => return Err(too_large()),
+        };
+        let scale = exp - frac.len() as i64 + trailing as i64;
+        if digits.len() > 38 || scale.abs() > 38 {
+            return Err(too_large());
+        }
+        let m: i128 = digits.parse().map_err(|_| too_large())?;
+        let ten = 10i128.pow(scale.unsigned_abs() as u32);
+        let r = if scale >= 0 {
+            m.checked_mul(ten).and_then(|n| Rational::new(n, 1))
+        } else {
+            Rational::new(m, ten)
+        };
+        r.ok_or_else(too_large)
     }
 
     pub fn to_f64(self) -> f64 {
@@ -66,17 +113,25 @@ impl Rational {
         self.num == 0
     }
 
+    /// `self · o`, `None` on overflow (factors cross-reduced first).
     pub fn checked_mul(self, o: Rational) -> Option<Rational> {
+        let g1 = gcd(self.num, o.den).max(1);
+        let g2 = gcd(o.num, self.den).max(1);
         Rational::new(
-            self.num as i128 * o.num as i128,
-            self.den as i128 * o.den as i128,
+            (self.num / g1).checked_mul(o.num / g2)?,
+            (self.den / g2).checked_mul(o.den / g1)?,
         )
     }
 
+    /// `self + o`, `None` on overflow.
     pub fn checked_add(self, o: Rational) -> Option<Rational> {
+        let g = gcd(self.den, o.den).max(1);
+        let (a, b) = (self.den / g, o.den / g);
         Rational::new(
-            self.num as i128 * o.den as i128 + o.num as i128 * self.den as i128,
-            self.den as i128 * o.den as i128,
+            self.num
+                .checked_mul(b)?
+                .checked_add(o.num.checked_mul(a)?)?,
+            self.den.checked_mul(b)?,
         )
     }
 }
@@ -493,6 +548,45 @@ mod tests {
         assert_eq!(Rational::parse_decimal("12"), Some(Rational::integer(12)));
         assert_eq!(Rational::parse_decimal("1.2.3"), None);
         assert_eq!(Rational::parse_decimal("."), None);
+        let n = |s: &str| Rational::parse_number(s);
+        assert_eq!(n("1e5"), Ok(Rational::integer(100_000)));
+        assert_eq!(n("2.5e-3"), Ok(Rational::new(1, 400).unwrap()));
+        assert_eq!(n("2.5E-3"), n("0.0025"));
+        assert_eq!(n("1e+2"), Ok(Rational::integer(100)));
+        assert_eq!(n(".5"), Ok(Rational::new(1, 2).unwrap()));
+        assert_eq!(
+            n("0.0000000000000001"),
+            Ok(Rational::new(1, 10i128.pow(16)).unwrap())
+        );
+        assert_eq!(
+            n("1.2345678901234567e-05"),
+            Ok(Rational::new(12345678901234567, 10i128.pow(21)).unwrap())
+        );
+        assert_eq!(n("18446744073709551614").unwrap().num, 18446744073709551614);
+        assert_eq!(n("6.02214076e23").unwrap().num, 602214076 * 10i128.pow(15));
+        assert_eq!(n("0e999"), Ok(Rational::ZERO));
+        assert_eq!(n("1000e-3"), Ok(Rational::ONE));
+        for bad in ["1e", "1e+", "e5", "1.2.3", ".", "1e5.5", "1ee5"] {
+            assert_eq!(n(bad), Err("malformed number".into()), "{bad}");
+        }
+        for huge in [
+            "1e-40",
+            "1e39",
+            "1e100000000000000000000",
+            "1234567890123456789012345678901234567890",
+        ] {
+            assert!(n(huge).unwrap_err().contains("128-bit"), "{huge}");
+        }
+        // Products that overflow say so.
+        let big = Rational::new(i128::MAX / 2, 1).unwrap();
+        assert_eq!(big.checked_mul(Rational::integer(4)), None);
+        assert_eq!(big.checked_add(big).unwrap().checked_add(big), None);
+        assert_eq!(
+            Rational::new(2, 3)
+                .unwrap()
+                .checked_mul(Rational::new(3, 2).unwrap()),
+            Some(Rational::ONE)
+        );
     }
 
     #[test]

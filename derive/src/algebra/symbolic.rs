@@ -284,9 +284,11 @@ impl<'m> Ctx<'m> {
         for f in factors {
             match f {
                 AtomView::Num(_) => {
-                    coeff = coeff
-                        .checked_mul(number(f)?)
-                        .ok_or_else(|| Error::Derivation("coefficient overflow".into()))?
+                    coeff = coeff.checked_mul(number(f)?).ok_or_else(|| {
+                        Error::Derivation(format!(
+                            "coefficient overflow in the term {t} of the expanded equations"
+                        ))
+                    })?
                 }
                 AtomView::Var(v) => mono.push((self.var(v.get_symbol())?, 1)),
                 AtomView::Pow(pw) => {
@@ -322,10 +324,26 @@ impl<'m> Ctx<'m> {
 }
 
 fn number(v: AtomView<'_>) -> Result<Rational, Error> {
+    let overflow = || {
+        Error::Derivation(format!(
+            "the coefficient {v} of the expanded equations does not fit 128-bit integers (derivation = \"structured\" keeps products of the model's numbers apart)"
+        ))
+    };
     if let AtomView::Num(n) = v {
-        if let CoefficientView::Natural(num, den, 0, _) = n.get_coeff_view() {
-            return Rational::new(num as i128, den as i128)
-                .ok_or_else(|| Error::Derivation("coefficient overflow".into()));
+        match n.get_coeff_view() {
+            CoefficientView::Natural(num, den, 0, _) => {
+                return Rational::new(i128::from(num), i128::from(den)).ok_or_else(overflow)
+            }
+            // A rational past 64 bits, read from its printed form `[-]n[/d]`.
+            CoefficientView::Large(..) => {
+                let text = v.to_string();
+                let (num, den) = text.split_once('/').unwrap_or((&text, "1"));
+                return match (num.parse::<i128>(), den.parse::<i128>()) {
+                    (Ok(n), Ok(d)) => Rational::new(n, d).ok_or_else(overflow),
+                    _ => Err(overflow()),
+                };
+            }
+            _ => {}
         }
     }
     Err(Error::Derivation(format!("unsupported number {v}")))

@@ -56,9 +56,8 @@ fn inv(a: u64) -> u64 {
     pow(a, P - 2)
 }
 
-fn residue(n: i64) -> u64 {
-    let r = (n as i128).rem_euclid(P as i128);
-    r as u64
+fn residue(n: i128) -> u64 {
+    n.rem_euclid(P as i128) as u64
 }
 
 fn rational(r: Rational) -> u64 {
@@ -224,19 +223,20 @@ impl Residue127 {
         r
     }
 
-    fn from_i64(n: i64) -> u128 {
-        if n >= 0 {
-            n as u128
+    fn from_i128(n: i128) -> u128 {
+        let m = n.unsigned_abs() % P127;
+        if n >= 0 || m == 0 {
+            m
         } else {
-            P127 - n.unsigned_abs() as u128
+            P127 - m
         }
     }
 }
 
 impl Arith for Residue127 {
     fn from_rational(r: Rational) -> Residue127 {
-        let den = Self::pow(Self::from_i64(r.den), P127 - 2);
-        Residue127(Self::mul_mod(Self::from_i64(r.num), den))
+        let den = Self::pow(Self::from_i128(r.den), P127 - 2);
+        Residue127(Self::mul_mod(Self::from_i128(r.num), den))
     }
     fn add(self, o: Residue127) -> Residue127 {
         Residue127(Self::reduce(self.0 + o.0))

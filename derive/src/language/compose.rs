@@ -173,7 +173,7 @@ fn merge(import: RawImport, mut m: RawModel, own: &Loader) -> Result<RawModel, E
         m.name = n;
     }
     if let Some(t) = import.title {
-        m.title = t;
+        m.title = Some(t);
     }
     m.inputs.extend(import.inputs);
     for (name, p) in import.parameters {

@@ -17,7 +17,8 @@ use crate::model::*;
 #[serde(deny_unknown_fields)]
 struct RawModel {
     name: Spanned<String>,
-    title: String,
+    /// Documentation only; default: the name.
+    title: Option<String>,
     chapter: Option<u32>,
     inputs: Vec<Spanned<String>>,
     // Maps of tables are not `Spanned`: a standard TOML writer leaves their parent table
@@ -144,7 +145,8 @@ struct RawBody {
     name: Spanned<String>,
     frame: Spanned<String>,
     mass: Spanned<String>,
-    inertia: Spanned<Vec<Spanned<String>>>,
+    /// Principal moments about the centre of mass; default: none (a point mass).
+    inertia: Option<Spanned<Vec<Spanned<String>>>>,
     /// Products of inertia `[Ixy, Ixz, Iyz]`: the off-diagonal entries of the inertia matrix
     /// about the centre of mass, in the body's frame.
     products: Option<Spanned<Vec<Spanned<String>>>>,
@@ -323,7 +325,7 @@ pub const MAX_COORDINATES: usize = 64;
 pub const MAX_BODIES: usize = 64;
 
 /// The largest model file read (the bicycle's is 9 KB; a 32-link chain's 20 KB).
-pub const MAX_FILE_BYTES: u64 = 4 << 20;
+pub const MAX_FILE_BYTES: u64 = 16 << 20;
 
 const KEYWORDS: [&str; 6] = ["sin", "cos", "Trans", "RotX", "RotY", "RotZ"];
 
@@ -581,7 +583,7 @@ impl Loader<'_> {
             source: self.text[..self.own].to_string(),
             imports: Vec::new(),
             name: raw.name.get_ref().clone(),
-            title: raw.title,
+            title: raw.title.unwrap_or_else(|| raw.name.get_ref().clone()),
             chapter: raw.chapter,
             params,
             coords,
@@ -720,7 +722,10 @@ impl Loader<'_> {
                     )
                 })?;
             let mass = self.scalar(&model, &b.mass, false)?;
-            let inertia = self.vector(&model, &b.inertia, "inertia", false)?;
+            let inertia = match &b.inertia {
+                Some(v) => self.vector(&model, v, "inertia", false)?,
+                None => std::array::from_fn(|_| Ast::Num(crate::ir::Rational::ZERO)),
+            };
             // A literal 0 mass is a massless link (a frame between joints, as URDF files
             // write a spherical joint): no inertia, no centre, no products either.
             if mass.is_zero() {
@@ -739,7 +744,10 @@ impl Loader<'_> {
             }
             // A literal 0 is a point or line mass about that axis (URDF files have them); any
             // other moment of inertia must be positive.
-            for (a, s) in inertia.iter().zip(b.inertia.get_ref()) {
+            for (a, s) in inertia
+                .iter()
+                .zip(b.inertia.iter().flat_map(|v| v.get_ref()))
+            {
                 if !a.is_zero() {
                     self.positive(&mut model, a, s, "inertia")?;
                 }

@@ -54,6 +54,9 @@ pub fn model_text(path: &Path, text: &str) -> Result<String, Error> {
 /// As [`model_text`], with the root link on `base`.
 pub fn model_text_on(path: &Path, text: &str, base: &Base) -> Result<String, Error> {
     let at = |offset: usize, message: String| Error::at(path, text, offset, message);
+    // Nesting bounded and numbers checked before the parser, which recurses per element and
+    // tells its errors without a place.
+    super::urdf_scan::scan(text).map_err(|(offset, why)| at(offset, why))?;
     let robot = urdf_rs::read_from_string(&without_empty_textures(text))
         .map_err(|e| at(0, format!("not a valid URDF: {}", one_line(&e.to_string()))))?;
     // Bounded work: every element is looked up in the text for its line.
