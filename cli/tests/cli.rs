@@ -1474,6 +1474,62 @@ fn a_fixed_base_pendulum_is_a_model_of_its_own() {
     }
 }
 
+/// The least a model file says (no title, parameters, inputs or inertia: a point mass on a
+/// massless rod, numbers inline) derives, prints strict C (one unused parameter slot: ISO C
+/// has no empty arrays), simulates conserving energy, and linearizes to the small
+/// oscillations of a simple pendulum, `ω = √(g / l)`.
+#[test]
+fn the_least_a_model_file_says_derives_everywhere() {
+    let dir = scratch("bare");
+    let file = "cli/tests/data/bare_pendulum.toml";
+    let o = unicycle(&[
+        "derive",
+        file,
+        "--emit",
+        "rust,c,matlab",
+        "--out",
+        dir.to_str().unwrap(),
+    ]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{e}");
+    for c in ["bare_pendulum.c", "bare_pendulum_f32.c"] {
+        gcc_strict(&dir.join("c").join(c), &dir.join("x.o"));
+    }
+    assert!(dir.join("rust/bare_pendulum.rs").is_file());
+    let v = json_of(&["linearize", file, "--at", "q=0"], &dir.join("lin.json"));
+    let w: Vec<f64> = v["eigenvalues"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p[1].as_f64().unwrap())
+        .filter(|im| *im > 0.0)
+        .collect();
+    let want = (9.81f64 / 0.5).sqrt();
+    assert!(
+        w.len() == 1 && (w[0] - want).abs() < 1e-9 * want,
+        "{w:?} vs {want}"
+    );
+    let csv = dir.join("s.csv");
+    let o = unicycle(&[
+        "simulate",
+        file,
+        "--init",
+        "q=2.5",
+        "--t-end",
+        "2",
+        "--dt",
+        "0.001",
+        "--out",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (header, rows) = csv_rows(&csv);
+    assert_eq!(header, ["t", "q", "q_dot", "energy"]);
+    let e0 = rows[0][3];
+    let drift = rows.iter().map(|r| (r[3] - e0).abs()).fold(0.0, f64::max);
+    assert!(drift < 1e-8 * e0.abs(), "{drift}");
+}
+
 /// Springs and dampers are expressions of the state in torques (or forces): a torsional
 /// spring-damper at the elbow, `-k b2 - c b2_dot` on link 2 and its reaction on link 1. The
 /// spring lands in G, the damper in C, both methods agree exactly; undamped, the frequencies

@@ -482,20 +482,25 @@ fn bombs_stop_at_their_limit_with_the_place() {
     let dir = scratch("bombs");
     let base = std::fs::read_to_string(root().join("models/wheel.toml")).unwrap();
     let cases: Vec<(String, &str)> = vec![
+        (format!("g*{}", "1".repeat(2 << 20)), "longer than"),
         (
             format!("{}g{}", "(".repeat(10_000), ")".repeat(10_000)),
-            "longer than",
+            "nests deeper",
         ),
         (
             format!("{}g{}", "(".repeat(300), ")".repeat(300)),
             "nests deeper",
         ),
         (format!("{}g", "-".repeat(100_000)), "limit"),
-        (vec!["g"; 100_000].join("+"), "limit"),
+        (format!("g{}", "^1".repeat(300_000)), "limit"),
         ("g^4294967295".into(), "from 0 to 64"),
         ("g^4294967296".into(), "from 0 to 64"),
         ("g^100000".into(), "from 0 to 64"),
         ("(g + R)^64^64".into(), "degree"),
+        // Billions of terms once multiplied out, refused before anything expands.
+        (vec!["(g + R)"; 40].join("*"), "could expand"),
+        ("(g + R + m + Iw1 + Iw2)^60".into(), "could expand"),
+        ("g*1e-40".into(), "128-bit"),
     ];
     for (k, (expr, says)) in cases.iter().enumerate() {
         let text = base.replace(
@@ -518,11 +523,13 @@ fn bombs_stop_at_their_limit_with_the_place() {
             "case {k} names no place: {e}"
         );
     }
-    // Just inside the limits: no stack overflow in either derivation, and the same equations
-    // as the bundled wheel (g written as 990 terms, or 190 parentheses deep).
+    // Inside the limits: no stack overflow in either derivation, and the same equations as
+    // the bundled wheel (g written as 100,000 terms, 190 parentheses deep, or in scientific
+    // notation).
     for (k, expr) in [
-        format!("-({})/990", vec!["g"; 990].join("+")),
+        format!("-({})/100000", vec!["g"; 100_000].join("+")),
         format!("-{}g{}", "(".repeat(190), ")".repeat(190)),
+        "-g*1e5*1E-5".to_string(),
     ]
     .iter()
     .enumerate()
@@ -552,7 +559,7 @@ fn bombs_stop_at_their_limit_with_the_place() {
                 "--out",
                 reference.to_str().unwrap(),
             ]));
-            // The structured form's text is a program (it keeps the 990 terms); the expanded
+            // The structured form's text is a program (it keeps the 100,000 terms); the expanded
             // form's canonical text must equal the wheel's.
             if form == "structured" {
                 continue;
@@ -569,6 +576,17 @@ fn bombs_stop_at_their_limit_with_the_place() {
                 assert_eq!(body(&out), body(&reference), "edge {k}, {form}, {method}");
             }
         }
+    }
+    // Refused in bounded memory: the 2 MB expression and the product of 40 sums.
+    for k in [0, 9] {
+        let f = dir.join(format!("b{k}.toml"));
+        let kib = peak_kib(&[
+            "derive",
+            f.to_str().unwrap(),
+            "--out",
+            dir.join("o").to_str().unwrap(),
+        ]);
+        assert!(kib < 300 << 10, "case {k}: peak {kib} KiB");
     }
     let o = unicycle(&[
         "family",
@@ -587,6 +605,42 @@ fn bombs_stop_at_their_limit_with_the_place() {
         dir.join("o").to_str().unwrap(),
     ]);
     assert_eq!(o.status.code(), Some(1));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// A URDF of 100,000 nested elements (the XML parser would recurse once per level) and one
+/// whose mass is not a number: each refused with the element's line, without a crash.
+#[test]
+fn urdf_bombs_and_bad_numbers_are_refused_at_their_element() {
+    let dir = scratch("urdf-bombs");
+    let deep = format!(
+        "<?xml version=\"1.0\"?>\n<robot name=\"r\">\n{}\n</robot>\n",
+        "<link name=\"a\">\n".repeat(100_000)
+    );
+    let hex = "<robot name=\"r\">\n  <link name=\"base\"/>\n  <link name=\"arm\">\n    <inertial>\n      <mass value=\"0x10\"/>\n      <inertia ixx=\"1\" ixy=\"0\" ixz=\"0\" iyy=\"1\" iyz=\"0\" izz=\"1\"/>\n    </inertial>\n  </link>\n  <joint name=\"j\" type=\"revolute\">\n    <parent link=\"base\"/>\n    <child link=\"arm\"/>\n    <axis xyz=\"0 0 1\"/>\n    <limit effort=\"1\" velocity=\"1\"/>\n  </joint>\n</robot>\n";
+    for (name, text, says, line) in [
+        (
+            "nested.urdf",
+            deep.as_str(),
+            "nest deeper than the limit",
+            102,
+        ),
+        ("hex_mass.urdf", hex, "'0x10' is not a number", 5),
+    ] {
+        let f = dir.join(name);
+        std::fs::write(&f, text).unwrap();
+        let o = unicycle(&[
+            "derive",
+            f.to_str().unwrap(),
+            "--out",
+            dir.join("o").to_str().unwrap(),
+        ]);
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{name}: {e}");
+        assert!(e.contains(says), "{name}: {e}");
+        assert!(e.contains(&format!("{name}:{line}:")), "{name}: {e}");
+        assert!(!dir.join("o").exists(), "{name}: wrote output");
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
 

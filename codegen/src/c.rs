@@ -259,6 +259,7 @@ impl Unit<'_> {
         let _ = writeln!(h, "#define {up}_DOF {}", plan.n);
         let _ = writeln!(h, "#define {up}_INPUTS {}", plan.n_in);
         let _ = writeln!(h, "#define {up}_NPARAMS {}", model.params.len());
+        let psize = self.psize();
         let _ = writeln!(h, "#define {up}_NCONTACT {}", plan.len(Len::Contact));
         let _ = writeln!(h, "#define {up}_NREACTIONS {}", plan.len(Len::Reactions));
         if plan.constrained {
@@ -283,7 +284,7 @@ impl Unit<'_> {
             "/* The model: parameters and their hoisted constants (filled by {p}_init). */"
         );
         let _ = writeln!(h, "typedef struct {{");
-        let _ = writeln!(h, "    double p[{up}_NPARAMS];");
+        let _ = writeln!(h, "    double p[{psize}];");
         let _ = writeln!(h, "    {ty} k[{}];", plan.consts.polys.len().max(1));
         let _ = writeln!(h, "    {ty} inv[{}];", plan.hoisted.len().max(1));
         let _ = writeln!(h, "}} {p}_model;\n");
@@ -297,7 +298,7 @@ impl Unit<'_> {
         let _ = writeln!(h, "*/");
         let _ = writeln!(
             h,
-            "int {p}_init({p}_model *m, const double params[{up}_NPARAMS]);"
+            "int {p}_init({p}_model *m, const double params[{psize}]);"
         );
         let _ = writeln!(
             h,
@@ -310,7 +311,7 @@ impl Unit<'_> {
         );
         let _ = writeln!(h, "const char *{p}_reaction_names(int i);");
         let _ = writeln!(h, "/* The model file's default parameters. */");
-        let _ = writeln!(h, "void {p}_default_params(double params[{up}_NPARAMS]);");
+        let _ = writeln!(h, "void {p}_default_params(double params[{psize}]);");
         if plan.constrained {
             h.push_str(&self.constrained_codes());
         }
@@ -423,10 +424,21 @@ impl Unit<'_> {
         c
     }
 
+    /// The length of a parameter array. ISO C has no empty arrays: a model without
+    /// parameters keeps one unused slot.
+    fn psize(&self) -> String {
+        if self.plan.model.params.is_empty() {
+            "1".to_string()
+        } else {
+            format!("{}_NPARAMS", self.upper)
+        }
+    }
+
     fn source(&self) -> String {
         let plan = self.plan;
         let model = &plan.model;
         let (p, up, ty) = (self.prefix, &self.upper, self.ty());
+        let psize = self.psize();
         let mut c = String::new();
         let _ = writeln!(
             c,
@@ -438,7 +450,7 @@ impl Unit<'_> {
         // init: validate in double, compute the constants in double, store as T.
         let _ = writeln!(
             c,
-            "int {p}_init({p}_model *m, const double params[{up}_NPARAMS])\n{{"
+            "int {p}_init({p}_model *m, const double params[{psize}])\n{{"
         );
         let _ = writeln!(c, "    {p}_model r;\n    int i;");
         let _ = writeln!(
@@ -515,12 +527,12 @@ impl Unit<'_> {
             let _ = writeln!(c, "    case {i}: return \"{r}\";");
         }
         let _ = writeln!(c, "    default: return 0;\n    }}\n}}\n");
-        let _ = writeln!(
-            c,
-            "void {p}_default_params(double params[{up}_NPARAMS])\n{{"
-        );
+        let _ = writeln!(c, "void {p}_default_params(double params[{psize}])\n{{");
         for (i, q) in model.params.iter().enumerate() {
             let _ = writeln!(c, "    params[{i}] = {}; /* {} */", dlit(q.value), q.name);
+        }
+        if model.params.is_empty() {
+            let _ = writeln!(c, "    (void)params; /* no parameters */");
         }
         let _ = writeln!(c, "}}\n");
 

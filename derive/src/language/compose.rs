@@ -183,7 +183,7 @@ fn merge(import: RawImport, mut m: RawModel, own: &Loader) -> Result<RawModel, E
     c.generalized.append(&mut m.coordinates.generalized);
     m.coordinates = c;
     if let Some(g) = import.gravity {
-        m.gravity = g;
+        m.gravity = Some(g);
     }
     m.constraints = import.constraints;
     let mut after: HashSet<String> = m.frames.iter().map(|f| f.name.get_ref().clone()).collect();

@@ -20,12 +20,17 @@ struct RawModel {
     /// Documentation only; default: the name.
     title: Option<String>,
     chapter: Option<u32>,
+    /// Default: none (a passive mechanism).
+    #[serde(default)]
     inputs: Vec<Spanned<String>>,
     // Maps of tables are not `Spanned`: a standard TOML writer leaves their parent table
     // implicit (`[parameters.g]` without `[parameters]`), which has no span.
+    /// Default: none (every number written in the expressions).
+    #[serde(default)]
     parameters: indexmap::IndexMap<String, Spanned<RawParam>>,
     coordinates: RawCoordinates,
-    gravity: Spanned<Vec<Spanned<String>>>,
+    /// Default: no gravity (only what the file writes acts).
+    gravity: Option<Spanned<Vec<Spanned<String>>>>,
     #[serde(default)]
     constraints: Vec<RawConstraint>,
     frames: Vec<RawFrame>,
@@ -653,7 +658,9 @@ impl Loader<'_> {
             ));
         }
 
-        model.gravity = self.vector(&model, &raw.gravity, "gravity", false)?;
+        if let Some(g) = &raw.gravity {
+            model.gravity = self.vector(&model, g, "gravity", false)?;
+        }
 
         // Rolling constraints: exactly one per contact coordinate.
         for c in &raw.constraints {
