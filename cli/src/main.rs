@@ -1,5 +1,5 @@
-//! `unicycle`: derive the thesis' models and write their equations; simulate and linearize
-//! the generated dynamics (which needs no CAS).
+//! `unicycle`: derive models (model files, URDF robots, the bundled ones) and write their
+//! equations and code; simulate, linearize and sweep them.
 
 mod animate;
 mod interpreted;
@@ -24,7 +24,8 @@ static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
 #[command(
     name = "unicycle",
     version,
-    about = "Equations of motion of the thesis' unicycle models"
+    about = "Equations of motion of robots and vehicles (model files, URDF), derived by Lagrange and Newton-Euler, checked equal, generated as Rust, C and MATLAB",
+    after_help = "Examples:\n  unicycle derive --out out\n  unicycle derive robot.urdf --emit c,rust,matlab --out out\n  unicycle simulate unicycle --init theta=0.1 --t-end 5 --dt 0.005 --out out/run.csv"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -35,10 +36,11 @@ struct Cli {
 enum Command {
     /// Derive models (all bundled ones when none is given) and write their equations to DIR.
     #[command(
-        after_help = "Examples:\n  unicycle derive --out out\n  unicycle derive models/unicycle.toml --emit c,matlab --out out"
+        after_help = "Examples:\n  unicycle derive --out out\n  unicycle derive models/unicycle.toml --emit c,matlab --out out\n  unicycle derive robot.urdf --emit c --only forward_dynamics,inverse_dynamics --out out"
     )]
     Derive {
-        /// Model files (TOML); default: models/wheel.toml, models/wheel_frame.toml, models/unicycle.toml
+        /// Model files (TOML) or URDF robots; default: every model in models/ (the thesis'
+        /// wheel, wheel_frame and unicycle, the Whipple bicycle)
         models: Vec<PathBuf>,
         /// Directory for the canonical equations `<model>.<method>.txt`, created if missing.
         #[arg(long, value_name = "DIR", required_unless_present = "docs")]

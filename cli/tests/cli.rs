@@ -681,6 +681,10 @@ fn every_subcommand_help_shows_an_example() {
             text.contains("Example") && text.contains(&format!("unicycle {sub} ")),
             "{sub}: {text}"
         );
+        // Help serves every model: no word of one model's parts.
+        for word in ["disk", "τ1", "lateral", "wheel τ2"] {
+            assert!(!text.contains(word), "{sub} --help speaks of '{word}': {text}");
+        }
     }
 }
 
