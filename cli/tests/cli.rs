@@ -683,7 +683,10 @@ fn every_subcommand_help_shows_an_example() {
         );
         // Help serves every model: no word of one model's parts.
         for word in ["disk", "τ1", "lateral", "wheel τ2"] {
-            assert!(!text.contains(word), "{sub} --help speaks of '{word}': {text}");
+            assert!(
+                !text.contains(word),
+                "{sub} --help speaks of '{word}': {text}"
+            );
         }
     }
 }

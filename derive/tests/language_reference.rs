@@ -84,7 +84,12 @@ fn every_key_the_loader_accepts_is_documented() {
         ("`[[wheels]]`", &whipple, "[[wheels]]", plain),
         ("`[transformations]`", &wheel, "psi = {", plain),
         ("`[printed]`", &wheel, "[printed]", plain),
-        ("`[generalized_forces]`", &wheel, "[generalized_forces]", plain),
+        (
+            "`[generalized_forces]`",
+            &wheel,
+            "[generalized_forces]",
+            plain,
+        ),
         ("Importing a URDF", &import, "", &import_path),
         ("`[[loads]]`", &with_load, "[[loads]]", &import_path),
     ];
@@ -139,5 +144,8 @@ fn every_example_in_the_reference_derives() {
             .unwrap_or_else(|e| panic!("block {k} does not derive: {e}"));
         models += 1;
     }
-    assert!(models >= 3, "only {models} complete models in the reference");
+    assert!(
+        models >= 3,
+        "only {models} complete models in the reference"
+    );
 }

@@ -1,21 +1,12 @@
-//! The recursive algorithms on a fixed-base tree of joints, built on the structured
-//! derivation's graph: the recursive Newton–Euler algorithm (inverse dynamics) and the
-//! articulated-body algorithm (forward dynamics). Both take `O(bodies)` nodes where the rows
-//! `M u̇ + C + G = Q` take `O(n² bodies)`, and both are proved equal to those rows by the
-//! exact identity test before they are used (else there is none, and code generation keeps
-//! the rows).
+//! The articulated-body algorithm (forward dynamics) on the joints' tree, in ground axes about
+//! each joint's origin, proved to satisfy the rows `M u̇ + C + G = Q` by the exact identity
+//! test of rational functions before it is used.
 
-use super::{Builder, Kin, Pose, Rows, M3, POINTS, V3};
-use crate::dual::{Dual, K};
-use crate::error::Error;
-use crate::graph::Id;
-use crate::identity::{self, Agreement};
-
+use super::joints::{root_first, JointMotion};
+use super::*;
 /// The articulated-body algorithm's proof may pass unequal functions with at most this chance
 /// (as many random points as its degree bound takes).
-pub const CHANCE: f64 = 1e-30;
-use crate::ir::Var;
-use crate::model::Model;
+const CHANCE: f64 = 1e-30;
 
 /// A spatial vector in ground axes about the ground's origin: `(ω, v)` of a motion (`v` the
 /// velocity of the body's point at the origin), `(n, f)` of a force (`n` the moment about it).
@@ -23,245 +14,7 @@ type S6 = [Id; 6];
 /// A spatial inertia in the same coordinates (symmetric: `[r][c]` and `[c][r]` are one node).
 type I6 = [[Id; 6]; 6];
 
-/// Each joint's motion relative to its parent, as the recursions read it.
-pub(super) struct JointMotion {
-    /// Per joint, six nodes: the relative angular velocity and the relative velocity at the
-    /// joint's point, in its frame's axes (linear in the speeds).
-    rel: Vec<Id>,
-    /// `coeff[c][r][i]`: at configuration and parameter set `c`, the coefficient of speed `i`
-    /// in component `r` of `rel`.
-    coeff: Vec<Vec<Vec<f64>>>,
-}
-
-impl JointMotion {
-    /// The coefficient of speed `i` in component `r`, where it is the same integer at every
-    /// configuration and parameter set (a joint along a constant axis of its frame).
-    fn integer(&self, r: usize, i: usize) -> Option<i64> {
-        let x = self.coeff[0][r][i];
-        let steady = self.coeff.iter().all(|cc| (cc[r][i] - x).abs() < 1e-9);
-        (steady && (x - x.round()).abs() < 1e-9).then(|| x.round() as i64)
-    }
-}
-
-/// A fixed-base tree without rotors in which every body is one joint's child: what both
-/// recursions need.
-fn is_tree(model: &Model) -> bool {
-    model.wheels.is_empty()
-        && model.n() == model.coords.len()
-        && model.n() > 0
-        && model.bodies.iter().all(|b| b.spin.is_none())
-        && (0..model.bodies.len())
-            .all(|b| model.joints.iter().filter(|j| j.child == b).count() == 1)
-}
-
-/// The joints, parents before children (by the length of their chain of parents).
-fn root_first(model: &Model) -> Vec<usize> {
-    let joint_of = |b: usize| model.joints.iter().position(|j| j.child == b);
-    let depth = |mut j: usize| {
-        let mut d = 0;
-        while let Some(p) = model.joints[j].parent.and_then(joint_of) {
-            d += 1;
-            j = p;
-            if d > model.joints.len() {
-                break;
-            }
-        }
-        d
-    };
-    let mut order: Vec<usize> = (0..model.joints.len()).collect();
-    order.sort_by_key(|&j| depth(j));
-    order
-}
-
 impl Builder<'_> {
-    /// Each joint's relative motion and its coefficients of the speeds, by dual numbers (K
-    /// speeds per evaluation), at two configurations and parameter sets; `None` where the
-    /// model is not such a tree.
-    pub(super) fn joint_motion(&mut self, frames: &[Pose]) -> Result<Option<JointMotion>, Error> {
-        let model = self.model;
-        let n = model.n();
-        if !is_tree(model) {
-            return Ok(None);
-        }
-        let Some(params) = model.with_derived(&model.default_values()) else {
-            return Ok(None);
-        };
-        let mut rel: Vec<Id> = Vec::with_capacity(6 * model.joints.len());
-        for joint in &model.joints {
-            let at = frames[joint.at];
-            let child = frames[model.bodies[joint.child].frame];
-            let point = |b: &mut Self, f: &Pose| {
-                // Velocity of the point of frame `f` at the joint's point, and `f`'s ω, ground.
-                let w = b.mat_vec(&f.r, &f.w);
-                let v = b.mat_vec(&f.r, &f.v);
-                let nf: V3 = std::array::from_fn(|i| b.g.neg(f.o[i]));
-                let arm = b.add3(&at.o, &nf);
-                let wr = b.cross(&w, &arm);
-                (w, b.add3(&v, &wr))
-            };
-            let (wc, vc) = point(self, &child);
-            let (rel_w, rel_v) = match joint.parent {
-                None => (wc, vc),
-                Some(p) => {
-                    let (wp, vp) = point(self, &frames[model.bodies[p].frame]);
-                    let dw = std::array::from_fn(|i| self.g.sub(wc[i], wp[i]));
-                    let dv = std::array::from_fn(|i| self.g.sub(vc[i], vp[i]));
-                    (dw, dv)
-                }
-            };
-            rel.extend(self.mat_t_vec(&at.r, &rel_w));
-            rel.extend(self.mat_t_vec(&at.r, &rel_v));
-        }
-        let mut sampler = crate::sample::Sampler::new(0x2545_f491_4f6c_dd1d);
-        let configs: Vec<(Vec<f64>, Vec<f64>)> = (0..2)
-            .map(|c| {
-                let q = (0..model.coords.len())
-                    .map(|_| sampler.uniform(-1.0, 1.0))
-                    .collect();
-                let p = params
-                    .iter()
-                    .map(|v| {
-                        if c == 0 {
-                            *v
-                        } else {
-                            v * sampler.uniform(1.1, 1.3)
-                        }
-                    })
-                    .collect();
-                (q, p)
-            })
-            .collect();
-        let mut coeff = vec![vec![vec![0.0; n]; rel.len()]; configs.len()];
-        for (c, (q, params)) in configs.iter().enumerate() {
-            for block in (0..n).step_by(K) {
-                let val = self.g.eval(&rel, |v| match v {
-                    Var::Param(k) => Dual::constant(params[k]),
-                    Var::InvP(k) => Dual::constant(1.0 / params[k]),
-                    Var::SinP(k) => Dual::constant(params[k].sin()),
-                    Var::CosP(k) => Dual::constant(params[k].cos()),
-                    Var::Sin(k) => Dual::constant(q[k].sin()),
-                    Var::Cos(k) => Dual::constant(q[k].cos()),
-                    Var::Coord(k) => Dual::constant(q[k]),
-                    Var::Rate(k) if (block..block + K).contains(&k) => {
-                        Dual::variable(0.0, k - block)
-                    }
-                    _ => Dual::constant(0.0),
-                });
-                for (r, d) in val.iter().enumerate() {
-                    for i in block..(block + K).min(n) {
-                        coeff[c][r][i] = d.d[i - block];
-                    }
-                }
-            }
-        }
-        Ok(Some(JointMotion { rel, coeff }))
-    }
-
-    /// The recursive Newton–Euler algorithm on the joints' tree: each body's inertial wrench
-    /// (`m (a − g)` and the rate of angular momentum), summed from the leaves inwards about
-    /// each joint's point, projected on the joint's motion. For a tree in which each joint
-    /// turns (or slides) by its coordinates along constant axes of its frame (a coefficient
-    /// that is not a constant integer, a mimic multiplier, is taken exactly from the graph);
-    /// the result must equal the rows' `M u̇ + C + G` by the exact identity test.
-    pub(super) fn subtree_inverse_dynamics(
-        &mut self,
-        kin: &[Kin],
-        frames: &[Pose],
-        gravity: &V3,
-        ne: &Rows,
-        motion: &JointMotion,
-    ) -> Result<Option<Vec<Id>>, Error> {
-        let model = self.model;
-        let n = model.n();
-        // Each body's inertial wrench about its centre, ground axes (no applied loads).
-        let mut wrench: Vec<(V3, V3)> = Vec::with_capacity(kin.len());
-        for (b, k) in kin.iter().enumerate() {
-            let f = self.weight_and_inertia(k, gravity);
-            let euler = self.angular_momentum_rate(k);
-            let m = self.mat_vec(&frames[model.bodies[b].frame].r, &euler);
-            wrench.push((f, m));
-        }
-        // From the leaves inwards, each joint's wrench about its point.
-        let mut carried: Vec<Option<(V3, V3)>> = vec![None; model.joints.len()];
-        for &j in root_first(model).iter().rev() {
-            let joint = &model.joints[j];
-            let o = frames[joint.at].o;
-            let no: V3 = std::array::from_fn(|i| self.g.neg(o[i]));
-            let (fc, mc) = wrench[joint.child];
-            let arm = self.add3(&kin[joint.child].p, &no);
-            let mo = self.cross(&arm, &fc);
-            let (mut f, mut m) = (fc, self.add3(&mc, &mo));
-            for (k, below) in model.joints.iter().enumerate() {
-                if below.parent != Some(joint.child) {
-                    continue;
-                }
-                let Some((fk, mk)) = carried[k] else {
-                    return Ok(None);
-                };
-                let ok = frames[below.at].o;
-                let arm = self.add3(&ok, &no);
-                let mo = self.cross(&arm, &fk);
-                f = self.add3(&f, &fk);
-                m = self.add3(&m, &mk);
-                m = self.add3(&m, &mo);
-            }
-            carried[j] = Some((f, m));
-        }
-        let mut wrenches: Vec<[Id; 6]> = Vec::with_capacity(model.joints.len());
-        for (j, joint) in model.joints.iter().enumerate() {
-            let at = frames[joint.at];
-            let Some((f, m)) = carried[j] else {
-                return Ok(None);
-            };
-            let f = self.mat_t_vec(&at.r, &f);
-            let m = self.mat_t_vec(&at.r, &m);
-            wrenches.push([m[0], m[1], m[2], f[0], f[1], f[2]]);
-        }
-        let mut tau: Vec<Id> = (0..n).map(|_| self.g.zero()).collect();
-        for r in 0..motion.rel.len() {
-            for i in 0..n {
-                let w = wrenches[r / 6][r % 6];
-                let t = match motion.integer(r, i) {
-                    Some(0) => continue,
-                    Some(1) => w,
-                    Some(-1) => self.g.neg(w),
-                    Some(whole) => {
-                        let k = self.g.int(whole);
-                        self.g.mul(k, w)
-                    }
-                    None => {
-                        // Not a constant integer (a mimic joint's multiplier, a parameter):
-                        // the coefficient itself, exactly.
-                        let d = self.g.partial(motion.rel[r], Var::Rate(i))?;
-                        self.g.mul(d, w)
-                    }
-                };
-                tau[i] = self.g.add(tau[i], t);
-            }
-        }
-        // Proved against the rows: M u̇ + C + G.
-        let mut pairs = Vec::with_capacity(n);
-        for (i, &t) in tau.iter().enumerate() {
-            let row = self.mass_times_accel_plus_bias(ne, i);
-            pairs.push(((), t, row));
-        }
-        if identity::agree(&self.g, &pairs, POINTS).is_err() {
-            return Ok(None);
-        }
-        Ok(Some(tau))
-    }
-
-    /// Row `i` of `M u̇ + C + G`.
-    fn mass_times_accel_plus_bias(&mut self, rows: &Rows, i: usize) -> Id {
-        let mut row = self.g.add(rows.coriolis[i], rows.gravity[i]);
-        for (k, &mij) in rows.mass[i].iter().enumerate() {
-            let a = self.g.var(Var::Accel(k));
-            let p = self.g.mul(mij, a);
-            row = self.g.add(row, p);
-        }
-        row
-    }
-
     /// The articulated-body algorithm (Featherstone) on the joints' tree, in ground axes, each
     /// body's quantities about its joint's origin: no rotations between bodies, only the shift
     /// by the lever `r` from the parent's joint to the child's (`Tᵀ Iᴬ T`, `n + r × f`,
@@ -460,7 +213,7 @@ impl Builder<'_> {
 
     /// A body's spatial inertia in ground axes about a point from which its centre lies at
     /// `p`: with `Ī = R I Rᵀ` about the centre, `[[Ī + m [p]× [p]×ᵀ, m [p]×], [m [p]×ᵀ, m 1]]`.
-    fn spatial_inertia(&mut self, k: &Kin, r: &M3, p: &V3) -> I6 {
+    pub(super) fn spatial_inertia(&mut self, k: &Kin, r: &M3, p: &V3) -> I6 {
         let zero = self.g.zero();
         let ri: M3 = std::array::from_fn(|i| {
             std::array::from_fn(|j| {
@@ -498,7 +251,7 @@ impl Builder<'_> {
     }
 
     /// A motion `(ω, v)` about a point, about the point `r` further: `(ω, v + ω × r)`.
-    fn shift_motion(&mut self, m: &S6, r: &V3) -> S6 {
+    pub(super) fn shift_motion(&mut self, m: &S6, r: &V3) -> S6 {
         let w = [m[0], m[1], m[2]];
         let wr = self.cross(&w, r);
         let v = self.add3(&[m[3], m[4], m[5]], &wr);
@@ -506,7 +259,7 @@ impl Builder<'_> {
     }
 
     /// A force `(n, f)` about a point, about the point `r` back: `(n + r × f, f)`.
-    fn shift_force(&mut self, x: &S6, r: &V3) -> S6 {
+    pub(super) fn shift_force(&mut self, x: &S6, r: &V3) -> S6 {
         let f = [x[3], x[4], x[5]];
         let rf = self.cross(r, &f);
         let n = self.add3(&[x[0], x[1], x[2]], &rf);
@@ -516,7 +269,7 @@ impl Builder<'_> {
     /// An inertia `[[A, B], [Bᵀ, C]]` about a point, about the point `r` back: `Tᵀ I T` with
     /// `T = [[1, 0], [−[r]×, 1]]`, i.e. `B' = B + [r]× C`, `A' = A + [r]× B'ᵀ − B [r]×`
     /// (symmetric; `C` unchanged).
-    fn shift_inertia(&mut self, m: &I6, r: &V3) -> I6 {
+    pub(super) fn shift_inertia(&mut self, m: &I6, r: &V3) -> I6 {
         let zero = self.g.zero();
         let neg: V3 = r.map(|x| self.g.neg(x));
         // [r]× row by row.
@@ -553,12 +306,12 @@ impl Builder<'_> {
         out
     }
 
-    fn mat6_vec(&mut self, m: &I6, v: &S6) -> S6 {
+    pub(super) fn mat6_vec(&mut self, m: &I6, v: &S6) -> S6 {
         std::array::from_fn(|i| self.g.dot(&m[i], v))
     }
 
     /// `(ω, v) × (a, b) = (ω × a, ω × b + v × a)` of two motions.
-    fn motion_cross(&mut self, m: &S6, x: &S6) -> S6 {
+    pub(super) fn motion_cross(&mut self, m: &S6, x: &S6) -> S6 {
         let (w, v) = ([m[0], m[1], m[2]], [m[3], m[4], m[5]]);
         let (a, b) = ([x[0], x[1], x[2]], [x[3], x[4], x[5]]);
         let wa = self.cross(&w, &a);
@@ -569,7 +322,7 @@ impl Builder<'_> {
     }
 
     /// `(ω, v) ×* (n, f) = (ω × n + v × f, ω × f)` of a motion and a force.
-    fn force_cross(&mut self, m: &S6, x: &S6) -> S6 {
+    pub(super) fn force_cross(&mut self, m: &S6, x: &S6) -> S6 {
         let (w, v) = ([m[0], m[1], m[2]], [m[3], m[4], m[5]]);
         let (n, f) = ([x[0], x[1], x[2]], [x[3], x[4], x[5]]);
         let wn = self.cross(&w, &n);

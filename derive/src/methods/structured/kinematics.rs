@@ -1,0 +1,285 @@
+//! Recursive kinematics: each frame's rotation, origin, angular velocity and acceleration and
+//! its origin's velocity and acceleration from its parent's, and per body its kinematics with
+//! the contact speeds eliminated.
+
+use super::*;
+
+impl Builder<'_> {
+    /// `A·B` of two frames: `ω = R_Bᵀ ω_A + ω_B`, `v = R_Bᵀ (v_A + ω_A × o_B) + v_B`: each
+    /// frame's rates from its parent's in a few operations.
+    ///
+    /// Accelerations the same way (the recursion of Newton–Euler algorithms):
+    /// `α = R_Bᵀ α_A + (R_Bᵀ ω_A) × ω_B + α_B` and
+    /// `a = R_Bᵀ (a_A + α_A × o_B + ω_A × (ω_A × o_B) + 2 ω_A × ȯ_B + ö_B)`. `b` is a primitive
+    /// factor: a translation (`R_B = I`) or a rotation (`o_B = 0`).
+    pub(super) fn compose(&mut self, a: &Pose, b: &Pose) -> Pose {
+        let r = self.mat_mul(&a.r, &b.r);
+        let ro = self.mat_vec(&a.r, &b.o);
+        let o = self.add3(&a.o, &ro);
+        let wa = self.mat_t_vec(&b.r, &a.w);
+        let w = self.add3(&wa, &b.w);
+        let wo = self.cross(&a.w, &b.o);
+        let va = self.add3(&a.v, &wo);
+        let va = self.add3(&va, &b.v);
+        let v = self.mat_t_vec(&b.r, &va);
+        let ala = self.mat_t_vec(&b.r, &a.al);
+        let transport = self.cross(&wa, &b.w);
+        let al = self.add3(&ala, &transport);
+        let al = self.add3(&al, &b.al);
+        let alo = self.cross(&a.al, &b.o);
+        let wwo = self.cross(&a.w, &wo);
+        let wv = self.cross(&a.w, &b.v);
+        let two = self.g.int(2);
+        let cor = self.scale3(two, &wv);
+        let mut acc = self.add3(&a.a, &alo);
+        acc = self.add3(&acc, &wwo);
+        acc = self.add3(&acc, &cor);
+        acc = self.add3(&acc, &b.a);
+        let acc = self.mat_t_vec(&b.r, &acc);
+        Pose {
+            r,
+            o,
+            w,
+            v,
+            al,
+            a: acc,
+        }
+    }
+
+    /// A frame's factors with named frames after the first spelled out (so that every factor
+    /// `compose` meets is primitive).
+    pub(super) fn primitive_factors(&self, factors: &[Factor], first: bool) -> Vec<(Factor, bool)> {
+        let mut out = Vec::new();
+        for (k, f) in factors.iter().enumerate() {
+            match f {
+                Factor::Frame(i) if !(first && k == 0) => {
+                    out.extend(self.primitive_factors(&self.model.frames[*i].factors, false))
+                }
+                other => out.push((other.clone(), first && k == 0)),
+            }
+        }
+        out
+    }
+
+    /// Each frame of the model, built from the frames it names.
+    pub(super) fn frames(&mut self, contact: &HashMap<Var, Id>) -> Result<Vec<Pose>, Error> {
+        let mut out: Vec<Pose> = Vec::with_capacity(self.model.frames.len());
+        for frame in &self.model.frames {
+            let mut pose = Pose {
+                r: self.identity(),
+                o: self.zeros(),
+                w: self.zeros(),
+                v: self.zeros(),
+                al: self.zeros(),
+                a: self.zeros(),
+            };
+            let mut pending: Vec<(Pose, bool)> = Vec::new();
+            for (f, first) in self.primitive_factors(&frame.factors, true) {
+                let factor = match &f {
+                    // A named frame first is that frame.
+                    Factor::Frame(i) if first => {
+                        pose = out[*i];
+                        continue;
+                    }
+                    Factor::Frame(_) => {
+                        return Err(Error::Derivation("a named frame inside a product".into()))
+                    }
+                    Factor::Trans(t) => {
+                        let o = self.vec3(t)?;
+                        let rate = self.dt3(&o)?;
+                        let rate = self.subst3(&rate, contact);
+                        let acc = self.dt3(&rate)?;
+                        Pose {
+                            r: self.identity(),
+                            o,
+                            w: self.zeros(),
+                            v: rate,
+                            al: self.zeros(),
+                            a: self.subst3(&acc, contact),
+                        }
+                    }
+                    Factor::Rot(axis, angle) => {
+                        let (s, c, rate) = match *angle {
+                            Angle::Coord(q) => (
+                                self.g.var(Var::Sin(q)),
+                                self.g.var(Var::Cos(q)),
+                                Some(Var::Rate(q)),
+                            ),
+                            Angle::Param(p) => {
+                                (self.g.var(Var::SinP(p)), self.g.var(Var::CosP(p)), None)
+                            }
+                            Angle::NegParam(p) => {
+                                let s = self.g.var(Var::SinP(p));
+                                (self.g.neg(s), self.g.var(Var::CosP(p)), None)
+                            }
+                            Angle::Quarter(k) => {
+                                let (s, c) = Angle::quarter(k);
+                                (self.g.int(s), self.g.int(c), None)
+                            }
+                        };
+                        let mut r = self.identity();
+                        let (i, j) = match axis {
+                            0 => (1, 2),
+                            1 => (2, 0),
+                            _ => (0, 1),
+                        };
+                        let ns = self.g.neg(s);
+                        r[i][i] = c;
+                        r[j][j] = c;
+                        r[i][j] = ns;
+                        r[j][i] = s;
+                        let mut w = self.zeros();
+                        let mut al = self.zeros();
+                        if let Some(Var::Rate(q)) = rate {
+                            let (u, ud) = (self.g.var(Var::Rate(q)), self.g.var(Var::Accel(q)));
+                            let sub = self.g.substitute(&[u, ud], contact);
+                            w[*axis] = sub[0];
+                            al[*axis] = sub[1];
+                        }
+                        Pose {
+                            r,
+                            o: self.zeros(),
+                            w,
+                            v: self.zeros(),
+                            al,
+                            a: self.zeros(),
+                        }
+                    }
+                };
+                let constant = match &f {
+                    Factor::Rot(_, angle) => !matches!(angle, Angle::Coord(_)),
+                    _ => factor.o.iter().all(|&x| self.g.is_constant(x)),
+                };
+                if constant {
+                    let by_parameter =
+                        matches!(&f, Factor::Rot(_, Angle::Param(_) | Angle::NegParam(_)));
+                    pending.push((factor, by_parameter));
+                    continue;
+                }
+                pose = self.constant_run(&pose, &mut pending);
+                pose = self.compose(&pose, &factor);
+            }
+            pose = self.constant_run(&pose, &mut pending);
+            out.push(pose);
+        }
+        Ok(out)
+    }
+
+    /// Composes a run of constant factors (parameter offsets and angles, quarter turns) onto
+    /// `pose`. With two or more rotations by parameters (a URDF origin's rpy) the run's product
+    /// is formed first — constants, which code generation hoists — and the moving frame is
+    /// multiplied by it once; otherwise factor by factor, each sparse.
+    pub(super) fn constant_run(&mut self, pose: &Pose, run: &mut Vec<(Pose, bool)>) -> Pose {
+        let mut out = *pose;
+        if run.iter().filter(|(_, by_parameter)| *by_parameter).count() >= 2 {
+            let mut product = run[0].0;
+            for (f, _) in &run[1..] {
+                product = self.compose(&product, f);
+            }
+            out = self.compose(&out, &product);
+        } else {
+            for (f, _) in run.iter() {
+                out = self.compose(&out, f);
+            }
+        }
+        run.clear();
+        out
+    }
+
+    pub(super) fn inertia(&mut self, b: &crate::model::Body) -> Result<M3, Error> {
+        let d = self.vec3(&b.inertia)?;
+        let p = match &b.products {
+            Some(p) => self.vec3(p)?,
+            None => self.zeros(),
+        };
+        Ok([[d[0], p[0], p[1]], [p[0], d[1], p[2]], [p[1], p[2], d[2]]])
+    }
+
+    /// Contact speeds and accelerations in terms of the generalized ones.
+    pub(super) fn contact(&mut self) -> Result<ContactRates, Error> {
+        let mut map = HashMap::new();
+        let mut rates = Vec::new();
+        for c in &self.model.constraints {
+            let r = self.ast(&c.rate)?;
+            let a = self.g.dt(r)?;
+            map.insert(Var::Rate(c.coord), r);
+            map.insert(Var::Accel(c.coord), a);
+            rates.push((c.coord, r));
+        }
+        Ok((map, rates))
+    }
+
+    pub(super) fn kinematics(
+        &mut self,
+        frames: &[Pose],
+        contact: &HashMap<Var, Id>,
+    ) -> Result<Vec<Kin>, Error> {
+        let model = self.model;
+        let mut out = Vec::with_capacity(model.bodies.len());
+        for b in &model.bodies {
+            let pose = frames[b.frame];
+            let p = match &b.com {
+                None => pose.o,
+                Some(c) => {
+                    let c = self.vec3(c)?;
+                    let rc = self.mat_vec(&pose.r, &c);
+                    self.add3(&pose.o, &rc)
+                }
+            };
+            // Ground axes: gravity's partials simplify best from d/dt of the position.
+            let v_free = self.dt3(&p)?;
+            let v = self.subst3(&v_free, contact);
+            let mut omega = pose.w;
+            if let Some(s) = &b.spin {
+                let u = self.g.var(Var::Rate(s.coord));
+                omega[s.axis] = self.g.add(omega[s.axis], u);
+            }
+            let omega = self.subst3(&omega, contact);
+            let frame = self.subst3(&pose.w, contact);
+            // In the body's frame: v = v_o + ω × c, a = a_o + α × c + ω × (ω × c) (the frame's
+            // ω and α; the centre is fixed in the frame).
+            let (v_body, a_body) = match &b.com {
+                None => (pose.v, pose.a),
+                Some(c) => {
+                    let c = self.vec3(c)?;
+                    let wc = self.cross(&pose.w, &c);
+                    let v = self.add3(&pose.v, &wc);
+                    let alc = self.cross(&pose.al, &c);
+                    let wwc = self.cross(&pose.w, &wc);
+                    let a = self.add3(&pose.a, &alc);
+                    (v, self.add3(&a, &wwc))
+                }
+            };
+            // d/dt of the body's ω components: the frame's α (the rate of its own ω
+            // components), plus the rotor's spin acceleration about its axis.
+            let mut omega_rate = pose.al;
+            if let Some(s) = &b.spin {
+                let ud = self.g.var(Var::Accel(s.coord));
+                omega_rate[s.axis] = self.g.add(omega_rate[s.axis], ud);
+            }
+            let omega_rate = self.subst3(&omega_rate, contact);
+            // The centre's acceleration in ground axes (for the reactions).
+            let a = self.mat_vec(&pose.r, &a_body);
+            let force = self.vec3(&b.force)?;
+            let force_ground = self.mat_vec(&pose.r, &force);
+            out.push(Kin {
+                v_body,
+                a_body,
+                omega_rate,
+                mass: self.ast(&b.mass)?,
+                inertia: self.inertia(b)?,
+                p,
+                v,
+                a,
+                v_free,
+                omega,
+                frame,
+                torque: self.vec3(&b.torque)?,
+                force,
+                force_ground,
+                spin: b.spin.as_ref().map(|s| (s.coord, s.axis)),
+            });
+        }
+        Ok(out)
+    }
+}
