@@ -14,26 +14,11 @@ use crate::ldlt::{self, Solve};
 use crate::table::{Arg, Ctx, Kind, Len, Out, Row, ROWS};
 use crate::Error;
 
-/// The tolerances of a constrained model's runtime, printed into its C and MATLAB (the Rust
-/// runtime's `unicycle_dynamics::constrained` holds the same values; a test compares them).
-pub mod tolerance {
-    /// The largest `|h(q)|` forward dynamics accepts (the model's length unit).
-    pub const HOLONOMIC: f64 = 1e-3;
-    /// Per velocity-constraint row at most `VELOCITY_ABS + VELOCITY · Σ_j |A_rj u_j|`.
-    pub const VELOCITY: f64 = 1e-2;
-    pub const VELOCITY_ABS: f64 = 1e-3;
-    /// The holonomic residual that completing a state must reach, in double precision.
-    pub const CONVERGED: f64 = 1e-10;
-    /// The same in single precision (about a hundred ulps of a unit length).
-    pub const CONVERGED_F32: f64 = 1e-5;
-    /// Newton on `h(q) = 0` stops below `NEWTON_STOP`, or below `NEWTON_LATE` after 30
-    /// iterations (the runtime's `Real::NEWTON_STOP`, `Real::NEWTON_LATE`), in double and in
-    /// single precision.
-    pub const NEWTON_STOP: f64 = 1e-14;
-    pub const NEWTON_LATE: f64 = 1e-12;
-    pub const NEWTON_STOP_F32: f64 = 1e-7;
-    pub const NEWTON_LATE_F32: f64 = 1e-6;
-}
+/// The tolerances of a constrained model's runtime, printed into its C and MATLAB: the
+/// runtime's own file, included by path (this crate cannot depend on the runtime, whose
+/// `build.rs` depends on this one), so that there is one set.
+#[path = "../../generated/src/tolerance.rs"]
+pub mod tolerance;
 
 /// Above this many coordinates a table row's alternative (the recursions' way, where a model
 /// has it) is taken alone: measured, it takes fewer operations there (TALOS, 32 joints: its

@@ -3,7 +3,9 @@
 //! `M u̇ = r + Aᵀ λ`, `A u̇ + b = 0` are solved together (the dependent speeds eliminated). The generated `forward_dynamics` of
 //! such a model calls [`solve`]; [`consistent`] completes a state (dependent coordinates by
 //! Newton on the holonomic constraints, dependent speeds from `A u = 0`). No allocation: the
-//! work arrays are fixed-size (up to [`MAX`] constraints).
+//! work arrays are fixed-size (up to [`MAX`] constraints). The functions the generated code
+//! calls (the solve, the checks, the guarded division and root) are public for modules
+//! generated into other crates, and hidden from the documentation.
 
 // Matrix code indexes rows and columns together, as the formulas do.
 #![allow(clippy::needless_range_loop)]
@@ -14,6 +16,7 @@ use crate::{Dynamics, Error, Real};
 pub const MAX: usize = 8;
 
 /// `1 / x` where `x` is a state expression of the contact geometry: `Err` when it vanishes.
+#[doc(hidden)]
 #[inline(always)]
 pub fn inv<T: Real>(x: T) -> Result<T, Error> {
     let r = T::ONE / x;
@@ -27,6 +30,7 @@ pub fn inv<T: Real>(x: T) -> Result<T, Error> {
 }
 
 /// `√x` of a state expression of the contact geometry: `Err` when `x < 0`.
+#[doc(hidden)]
 #[inline(always)]
 pub fn root<T: Real>(x: T) -> Result<T, Error> {
     if x >= T::ZERO {
@@ -80,17 +84,14 @@ fn cholesky_solve<T: Real, const N: usize>(l: &[[T; N]; N], k: usize, b: &mut [T
 }
 
 /// The largest `|h(q)|` a constrained model's `forward_dynamics` accepts (in the model's
-/// length unit): a wheel that far above (or into) the ground is off the model.
-pub const HOLONOMIC_TOLERANCE: f64 = 1e-3;
+/// length unit; [`crate::tolerance`] holds every tolerance).
+pub const HOLONOMIC_TOLERANCE: f64 = crate::tolerance::HOLONOMIC;
 /// `A(q) u` a constrained model's `forward_dynamics` accepts: per row at most
-/// `VELOCITY_TOLERANCE_ABS + VELOCITY_TOLERANCE · Σ_j |A_rj u_j|` (a contact point sliding
-/// that fast is off the rolling model). Loose enough for the stages of RK4 at ordinary steps,
-/// tight enough to catch dependent speeds left unsolved.
-pub const VELOCITY_TOLERANCE: f64 = 1e-2;
-pub const VELOCITY_TOLERANCE_ABS: f64 = 1e-3;
-/// The holonomic residual `consistent` must reach in single precision (about a hundred ulps
-/// of a unit length).
-pub const CONVERGED_F32: f64 = 1e-5;
+/// `VELOCITY_TOLERANCE_ABS + VELOCITY_TOLERANCE · Σ_j |A_rj u_j|`.
+pub const VELOCITY_TOLERANCE: f64 = crate::tolerance::VELOCITY;
+pub const VELOCITY_TOLERANCE_ABS: f64 = crate::tolerance::VELOCITY_ABS;
+/// The holonomic residual `consistent` must reach in single precision.
+pub const CONVERGED_F32: f64 = crate::tolerance::CONVERGED_F32;
 
 /// `max |h|` and `max_r |Σ_j A_rj u_j|` of a state, and whether the velocity rows are within
 /// their tolerance.
@@ -117,6 +118,7 @@ fn residuals<T: Real, const N: usize>(h: &[T], a: &[[T; N]], u: &[T; N]) -> (f64
 
 /// `Err(OffConstraints)` unless `h(q)` and `A(q) u` are within the tolerances: the check of
 /// every constrained `forward_dynamics`, whose result means nothing off the constraints.
+#[doc(hidden)]
 pub fn on_constraints<T: Real, const N: usize>(
     h: &[T],
     a: &[[T; N]],
@@ -137,6 +139,7 @@ pub fn on_constraints<T: Real, const N: usize>(
 /// eliminating the dependent speeds `dep`: `u̇_D = B u̇_I + c` with `B = −A_D⁻¹ A_I`,
 /// `c = −A_D⁻¹ b`, then `(Bᵀ M B) u̇_I = Bᵀ (r − M c)` (the multipliers drop out), where
 /// `Bᵀ M B` includes the identity block of the independent speeds.
+#[doc(hidden)]
 pub fn solve<T: Real, const N: usize>(
     mass: [[T; N]; N],
     rhs: [T; N],
@@ -225,6 +228,7 @@ pub fn solve<T: Real, const N: usize>(
 /// The constraint forces `λ` of `M u̇ = r + Aᵀ λ` at accelerations `u̇` that satisfy it (from
 /// [`solve`]): `(A Aᵀ) λ = A (M u̇ − r)` over the first `m` rows of `a` — per wheel the
 /// ground's force on it at the contact, components as `A`'s rows are.
+#[doc(hidden)]
 pub fn multipliers<T: Real, const N: usize>(
     mass: &[[T; N]; N],
     rhs: &[T; N],
@@ -311,6 +315,7 @@ pub fn consistent<D: Dynamics<N, I>, const N: usize, const I: usize>(
 /// [`consistent`] in either precision, from a model's constraint functions (`dep`, `speeds`:
 /// its dependent coordinates and speeds; the functions write `h`, `∂h/∂q_D` row-major and
 /// the rows of `A`). The f32 models' `consistent` calls it.
+#[doc(hidden)]
 pub fn complete<T: Real, const N: usize>(
     dep: &[usize],
     speeds: &[usize],
@@ -384,4 +389,4 @@ pub fn complete<T: Real, const N: usize>(
 }
 
 /// The holonomic residual `consistent` must reach.
-pub const CONVERGED: f64 = 1e-10;
+pub const CONVERGED: f64 = crate::tolerance::CONVERGED;

@@ -1,9 +1,11 @@
-//! Dynamics of the thesis' unicycle models, `M(q) u̇ + C(q, u) + G(q) = Q(q, τ)`, as flattened,
-//! allocation-free code generated from `models/` by `unicycle-codegen`.
+//! Equations of motion `M(q) u̇ + C(q, u) + G(q) = Q(q, τ)` of the bundled models (the thesis'
+//! wheel, wheel with frame and unicycle, the Whipple bicycle) as flattened, allocation-free
+//! code generated from `models/` by `unicycle-codegen`; the runtime that modules generated
+//! into other crates (`unicycle_codegen::Config`) run on.
 //!
 //! `#![no_std]`, no heap, no panics, no unsafe, no CAS, no dependencies (its sin and cos are
 //! pure Rust, [`trig`]): import it on a microcontroller or in a simulator. Coordinates are in
-//! the thesis' equation order (ψ, θ, φ, β, η).
+//! each model file's order (the unicycle's: the thesis' ψ, θ, φ, β, η).
 //!
 //! ```
 //! use unicycle_dynamics::unicycle::{Model, Params};
@@ -34,6 +36,7 @@ mod dynamics {
 mod error;
 #[cfg(feature = "nalgebra")]
 pub mod na;
+pub mod tolerance;
 pub mod trig;
 
 pub use dynamics::Dynamics;
@@ -78,10 +81,10 @@ pub trait Real:
 impl Real for f64 {
     const ZERO: f64 = 0.0;
     const ONE: f64 = 1.0;
-    const TINY: f64 = 1e-300;
-    const NEWTON_STOP: f64 = 1e-14;
-    const NEWTON_LATE: f64 = 1e-12;
-    const CONVERGED: f64 = constrained::CONVERGED;
+    const TINY: f64 = tolerance::PIVOT;
+    const NEWTON_STOP: f64 = tolerance::NEWTON_STOP;
+    const NEWTON_LATE: f64 = tolerance::NEWTON_LATE;
+    const CONVERGED: f64 = tolerance::CONVERGED;
     #[inline(always)]
     fn finite(self) -> bool {
         self.is_finite()
@@ -103,10 +106,10 @@ impl Real for f64 {
 impl Real for f32 {
     const ZERO: f32 = 0.0;
     const ONE: f32 = 1.0;
-    const TINY: f32 = 1e-30;
-    const NEWTON_STOP: f32 = 1e-7;
-    const NEWTON_LATE: f32 = 1e-6;
-    const CONVERGED: f32 = constrained::CONVERGED_F32 as f32;
+    const TINY: f32 = tolerance::PIVOT_F32 as f32;
+    const NEWTON_STOP: f32 = tolerance::NEWTON_STOP_F32 as f32;
+    const NEWTON_LATE: f32 = tolerance::NEWTON_LATE_F32 as f32;
+    const CONVERGED: f32 = tolerance::CONVERGED_F32 as f32;
     #[inline(always)]
     fn finite(self) -> bool {
         self.is_finite()
@@ -132,6 +135,7 @@ impl Real for f32 {
 ///
 /// The hot path is one sum of `x * 0.0` (0 for finite x, NaN otherwise) and one predicted
 /// branch; the search for the culprit runs only when something is not finite.
+#[doc(hidden)]
 #[inline(always)]
 pub fn check_inputs<T: Real, const N: usize, const M: usize>(
     q: &[T; N],
@@ -168,6 +172,7 @@ fn first_non_finite<T: Real, const N: usize, const M: usize>(
 /// `1 / d` of a pivot of the articulated-body algorithm (`D = sᵀ Iᴬ s` of a joint): it is a
 /// pivot of a factorization of the mass matrix, so `Err(NotPositiveDefinite)` unless it is
 /// positive and finite, as the LDLᵀ solve's pivots.
+#[doc(hidden)]
 #[inline(always)]
 pub fn pivot<T: Real>(d: T) -> Result<T, Error> {
     if d > T::ZERO && d.finite() {

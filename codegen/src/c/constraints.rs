@@ -185,8 +185,8 @@ impl Unit<'_> {
         );
         // Gaussian elimination with partial pivoting, k × k in a {lu} × {lu} array.
         let tiny = match self.prec {
-            Prec::Double => "1e-300",
-            Prec::Float => "1e-30f",
+            Prec::Double => format!("{:e}", tolerance::PIVOT),
+            Prec::Float => format!("{:e}f", tolerance::PIVOT_F32),
         };
         let _ = writeln!(
             c,
