@@ -165,17 +165,15 @@ fn config_user_crate_builds_from_a_fresh_lock_file_and_matches() {
     }
     write(
         &dir.join("build.rs"),
-        "fn main() {\n    for f in [\"models/unicycle.toml\", \"models/whipple.toml\"] {\n        \
-         if let Err(e) = unicycle_codegen::Config::new().compile(f) {\n            \
-         println!(\"cargo:warning={e}\");\n            std::process::exit(1);\n        }\n    }\n}\n",
+        "fn main() {\n    let models = [\"models/unicycle.toml\", \"models/whipple.toml\"];\n    \
+         if let Err(e) = unicycle_codegen::Config::new().include_file(\"models.rs\").compile_all(&models) {\n        \
+         println!(\"cargo:warning={e}\");\n        std::process::exit(1);\n    }\n}\n",
     );
+    // One include for every model: the include file declares the modules.
     write(
         &dir.join("src/main.rs"),
         &format!(
-            "#[allow(clippy::all, unused_parens)]\npub mod unicycle {{\n    \
-             include!(concat!(env!(\"OUT_DIR\"), \"/unicycle.rs\"));\n}}\n\n\
-             #[allow(clippy::all, unused_parens)]\npub mod whipple {{\n    \
-             include!(concat!(env!(\"OUT_DIR\"), \"/whipple.rs\"));\n}}\n\n{}\n\
+            "include!(concat!(env!(\"OUT_DIR\"), \"/models.rs\"));\n\n{}\n\
              fn main() {{\n    let m = unicycle::Model::new(unicycle::Params::default()).unwrap();\n    \
              for (q, u, tau) in &STATES {{\n        println!(\"{{:?}}\", m.forward_dynamics(q, u, tau).unwrap());\n    }}\n    \
              let b = whipple::Model::new(whipple::Params::default()).unwrap();\n    \
