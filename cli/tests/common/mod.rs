@@ -4,3 +4,4 @@
 mod shared;
 #[allow(unused_imports)]
 pub use shared::*;
+pub mod run;
