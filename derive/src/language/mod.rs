@@ -1,7 +1,7 @@
 //! Stage 1, the model language: what a model file says ([`model`]), its expressions
 //! ([`expr`]), reading and validating it with positions for every error ([`loader`]), how its
 //! free text is escaped on the way into outputs ([`escape`]), generated model families
-//! ([`family`]) and robots described in URDF ([`urdf`], its text checked first by [`urdf_scan`]).
+//! ([`family`]) and robots described in URDF ([`urdf`]).
 
 pub mod escape;
 pub mod expr;
@@ -9,4 +9,3 @@ pub mod family;
 pub mod loader;
 pub mod model;
 pub mod urdf;
-pub mod urdf_scan;

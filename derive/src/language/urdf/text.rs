@@ -1,385 +1,34 @@
-//! URDF in: a robot description (links, joints, inertials) written as this tool's model
-//! language, then loaded like any model file. Each number of the URDF becomes a named
-//! parameter (`<link>_mass`, `<joint>_x`, `<joint>_roll`, ...) so that `--set` and `Params`
-//! reach it; an exact zero is left out (the sparsity the generated code keeps). Parsing is
-//! `urdf-rs`'s; what it cannot tell (where an element is written) is found in the text, so
-//! that every error names the element and its line.
-//!
-//! An origin angle that is the double nearest a multiple of π/2 is written as that exact turn
-//! (`RotX(pi/2)`), not as a parameter: the generated code multiplies out its sine and cosine.
-//!
-//! The model: gravity along −Z; one generalized coordinate per revolute, continuous or
-//! prismatic joint, named after the joint, in depth-first order from the root with a link's
-//! children in the order of their joints' names (urdfdom's, so Pinocchio's: for a chain the
-//! file's order), and one input `tau_<joint>` per such joint, its torque or force (a joint
-//! `drive`). Links welded to the root are the ground; a massive link welded to a moving one is
-//! a body on a fixed joint; a link without `<inertial>` (or with zero mass and inertia) is a
-//! frame only, allowed where no joint of its own moves it. A joint's `<dynamics damping>` is
-//! its damper (Coulomb `friction` is not modelled). A mimic joint moves by `multiplier q +
-//! offset` of the joint it follows, with no coordinate or input of its own: a slider with any
-//! multiplier, a turning joint with a whole one (±1 to ±4). Refused, naming the element:
-//! `floating`, `planar` and `spherical` joints, turning mimic joints of another multiplier,
-//! closed loops, an unknown link, several roots, a moving link without inertial, a
-//! non-positive mass, a negative inertia, a non-unit axis.
+//! The model text: parameters (every URDF number named), coordinates, frames (origin,
+//! rotation, motion), bodies, joints with their drives and dampers.
 
-use std::collections::{HashMap, HashSet};
 use std::fmt::Write as _;
-use std::path::Path;
 
+use super::bodies::Bodies;
+use super::names::{snake_case, Names};
+use super::read::{element_offset_after, Source};
+use super::tree::Tree;
+use super::{Base, NEGLIGIBLE_INERTIA, UNIT_TOLERANCE};
 use crate::error::Error;
 
-/// A moment of inertia this small and negative is a zero written with roundoff [kg m^2].
-const NEGLIGIBLE_INERTIA: f64 = 1e-12;
-
-/// How close an axis component must be to 0 or ±1 to be written as that number (else it is a
-/// parameter).
-const UNIT_TOLERANCE: f64 = 1e-9;
-
-/// Where the URDF's root link is: on the ground (a fixed-base robot), or riding on a frame of
-/// the model file that imports it (a mobile base, a wheeled robot).
-#[derive(Clone, Debug, Default)]
-pub struct Base {
-    /// The importing file's frame the root link is welded to; `None`: the ground.
-    pub frame: Option<String>,
-    /// The importing file's body of that frame, if any: the joints on a root link without
-    /// an inertial act on it (on a root with one, they act on the root's body).
-    pub body: Option<String>,
-}
-
-/// A URDF robot as model-language text (TOML), for [`crate::Model::parse`] with the same path.
-pub fn model_text(path: &Path, text: &str) -> Result<String, Error> {
-    model_text_on(path, text, &Base::default())
-}
-
-/// As [`model_text`], with the root link on `base`.
-pub fn model_text_on(path: &Path, text: &str, base: &Base) -> Result<String, Error> {
-    let at = |offset: usize, message: String| Error::at(path, text, offset, message);
-    // Nesting bounded and numbers checked before the parser, which recurses per element and
-    // tells its errors without a place.
-    super::urdf_scan::scan(text).map_err(|(offset, why)| at(offset, why))?;
-    let robot = urdf_rs::read_from_string(&without_empty_textures(text))
-        .map_err(|e| at(0, format!("not a valid URDF: {}", one_line(&e.to_string()))))?;
-    // Bounded work: every element is looked up in the text for its line.
-    let most = 4 * crate::loader::MAX_BODIES;
-    if robot.links.len() > most || robot.joints.len() > most {
-        return Err(at(
-            0,
-            format!(
-                "{} links and {} joints: more than the limit of {most} each",
-                robot.links.len(),
-                robot.joints.len()
-            ),
-        ));
-    }
-    let where_is = |tag: &str, name: &str| element_offset(text, tag, name);
-    let link_at = |name: &str| where_is("link", name);
-    let joint_at = |name: &str| where_is("joint", name);
-
-    // Links and the tree the joints make of them.
-    let mut links: HashMap<&str, usize> = HashMap::new();
-    for (i, l) in robot.links.iter().enumerate() {
-        if links.insert(l.name.as_str(), i).is_some() {
-            return Err(at(
-                link_at(&l.name),
-                format!("link '{}' is defined twice", l.name),
-            ));
-        }
-    }
-    let mut parent_joint: Vec<Option<usize>> = vec![None; robot.links.len()];
-    let mut joint_names = HashSet::new();
-    use urdf_rs::JointType as T;
-    for (ji, j) in robot.joints.iter().enumerate() {
-        let here = joint_at(&j.name);
-        if !joint_names.insert(j.name.as_str()) {
-            return Err(at(here, format!("joint '{}' is defined twice", j.name)));
-        }
-        for (role, link) in [("parent", &j.parent.link), ("child", &j.child.link)] {
-            if !links.contains_key(link.as_str()) {
-                return Err(at(
-                    here,
-                    format!(
-                        "joint '{}': its {role} link '{link}' is not defined",
-                        j.name
-                    ),
-                ));
-            }
-        }
-        let child = links[j.child.link.as_str()];
-        if let Some(other) = parent_joint[child] {
-            return Err(at(
-                here,
-                format!(
-                    "joint '{}': link '{}' already hangs from joint '{}' (a closed loop, which URDF cannot describe and this tool does not take)",
-                    j.name, j.child.link, robot.joints[other].name
-                ),
-            ));
-        }
-        parent_joint[child] = Some(ji);
-        let kind = match j.joint_type {
-            T::Revolute | T::Continuous | T::Prismatic | T::Fixed => None,
-            T::Floating => Some("floating"),
-            T::Planar => Some("planar"),
-            T::Spherical => Some("spherical"),
-        };
-        if let Some(kind) = kind {
-            return Err(at(
-                here,
-                format!(
-                    "joint '{}' is {kind}: only revolute, continuous, prismatic and fixed joints are taken (write a floating base as a model file with its own coordinates)",
-                    j.name
-                ),
-            ));
-        }
-        // A fixed joint stays fixed, mimic or not (as urdfdom reads it).
-        if let Some(m) = j.mimic.as_ref().filter(|_| j.joint_type != T::Fixed) {
-            // A joint that follows another: a slider's travel `multiplier q + offset` is
-            // polynomial in that joint's coordinate; a turning joint's angle is too when the
-            // multiplier is whole (the rotation by n q is n rotations by q), not otherwise.
-            let target = robot.joints.iter().find(|k| k.name == m.joint);
-            let mult = m.multiplier.unwrap_or(1.0);
-            let turning = matches!(j.joint_type, T::Revolute | T::Continuous);
-            let why = match target {
-                _ if !(mult.is_finite() && m.offset.unwrap_or(0.0).is_finite()) => {
-                    Some("its multiplier or offset is not finite".to_string())
-                }
-                _ if turning && !whole_multiplier(mult) => Some(format!(
-                    "a turning joint follows with a whole multiplier (±1 to ±{MAX_MULTIPLIER}: n rotations by the coordinate, exact), not {mult}"
-                )),
-                None => Some("that joint is not defined".to_string()),
-                Some(t) if t.joint_type == T::Fixed || t.mimic.is_some() => {
-                    Some("that joint is fixed or a mimic itself".to_string())
-                }
-                Some(_) => None,
-            };
-            if let Some(why) = why {
-                return Err(at(
-                    here,
-                    format!(
-                        "joint '{}' mimics joint '{}': {why} (make it a joint of its own, or fixed)",
-                        j.name, m.joint
-                    ),
-                ));
-            }
-        }
-        for v in j
-            .origin
-            .xyz
-            .0
-            .iter()
-            .chain(&j.origin.rpy.0)
-            .chain(&j.axis.xyz.0)
-        {
-            if !v.is_finite() {
-                return Err(at(
-                    here,
-                    format!("joint '{}': a number is not finite", j.name),
-                ));
-            }
-        }
-        if j.joint_type != T::Fixed {
-            let a = j.axis.xyz.0;
-            let norm = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
-            if (norm - 1.0).abs() > 1e-6 {
-                return Err(at(
-                    element_offset_after(text, here, "axis"),
-                    format!(
-                        "joint '{}': axis ({} {} {}) is not a unit vector (length {norm})",
-                        j.name, a[0], a[1], a[2]
-                    ),
-                ));
-            }
-        }
-    }
-    let roots: Vec<usize> = (0..robot.links.len())
-        .filter(|&i| parent_joint[i].is_none())
-        .collect();
-    let root = match roots.as_slice() {
-        [r] => *r,
-        [] if robot.links.is_empty() => {
-            return Err(at(0, "the robot has no links".into()));
-        }
-        [] => {
-            return Err(at(
-                0,
-                "no root link: every link hangs from a joint (a cycle)".into(),
-            ))
-        }
-        many => {
-            let names: Vec<&str> = many.iter().map(|&i| robot.links[i].name.as_str()).collect();
-            return Err(at(
-                link_at(&robot.links[many[1]].name),
-                format!(
-                    "several root links ({}): a robot is one tree hanging from one root",
-                    names.join(", ")
-                ),
-            ));
-        }
-    };
-
-    // Depth-first from the root; a link's children in the order of their joints' names (the
-    // order urdfdom keeps them in, and so Pinocchio's; for a chain, the file's).
-    let mut order = Vec::new();
-    let mut stack = vec![root];
-    while let Some(l) = stack.pop() {
-        order.push(l);
-        let mut children: Vec<&urdf_rs::Joint> = robot
-            .joints
-            .iter()
-            .filter(|j| j.parent.link == robot.links[l].name)
-            .collect();
-        children.sort_by(|a, b| a.name.cmp(&b.name));
-        stack.extend(
-            children
-                .into_iter()
-                .rev()
-                .map(|j| links[j.child.link.as_str()]),
-        );
-    }
-    if order.len() != robot.links.len() {
-        return Err(at(
-            0,
-            "the joints do not connect every link to the root".into(),
-        ));
-    }
-
-    // The loader's limits, said here in the URDF's terms.
-    let movable_joints: Vec<&urdf_rs::Joint> = robot
-        .joints
-        .iter()
-        .filter(|j| j.joint_type != urdf_rs::JointType::Fixed && j.mimic.is_none())
-        .collect();
-    if movable_joints.len() > crate::loader::MAX_COORDINATES {
-        let j = movable_joints[crate::loader::MAX_COORDINATES];
-        return Err(at(
-            joint_at(&j.name),
-            format!(
-                "{} movable joints: more than the limit of {} coordinates (joint '{}' is one too many)",
-                movable_joints.len(),
-                crate::loader::MAX_COORDINATES,
-                j.name
-            ),
-        ));
-    }
-
-    if movable_joints.is_empty() && base.frame.is_none() {
-        return Err(at(
-            0,
-            format!(
-                "robot '{}' has no revolute, continuous or prismatic joint: welded to the ground, it does not move (import it in a model file with a moving `base`, e.g. a quadrotor's)",
-                robot.name
-            ),
-        ));
-    }
-
-    // Identifiers: link and joint names as the model language takes them.
-    let mut used = HashSet::new();
-    let mut ident = |name: &str, what: &str, offset: usize| -> Result<String, Error> {
-        let id = identifier(name);
-        if !used.insert(id.clone()) {
-            return Err(at(
-                offset,
-                format!("{what} '{name}' is named '{id}' in the model, as is another element"),
-            ));
-        }
-        Ok(id)
-    };
-    let joint_id: Vec<String> = robot
-        .joints
-        .iter()
-        .map(|j| ident(&j.name, "joint", joint_at(&j.name)))
-        .collect::<Result<_, _>>()?;
-    // URDF keeps links and joints apart; here both name things in the same expressions: a
-    // link named like a joint is `<name>_link`.
-    let taken: HashSet<String> = joint_id.iter().cloned().collect();
-    let link_id: Vec<String> = robot
-        .links
-        .iter()
-        .map(|l| {
-            let id = identifier(&l.name);
-            let name = if taken.contains(&id) {
-                format!("{}_link", l.name)
-            } else {
-                l.name.clone()
-            };
-            ident(&name, "link", link_at(&l.name))
-        })
-        .collect::<Result<_, _>>()?;
-
-    // What moves: a link moves when a joint with a coordinate lies between it and the root.
-    let movable = |ji: usize| robot.joints[ji].joint_type != urdf_rs::JointType::Fixed;
-    // A joint with a coordinate and a drive of its own (a mimic joint follows another's).
-    let driven = |ji: usize| movable(ji) && robot.joints[ji].mimic.is_none();
-    let mut moves = vec![false; robot.links.len()];
-    moves[root] = base.frame.is_some();
-    for &l in &order {
-        if let Some(ji) = parent_joint[l] {
-            let p = links[robot.joints[ji].parent.link.as_str()];
-            moves[l] = moves[p] || movable(ji);
-        }
-    }
-    // Which links are bodies: moving, with an inertial; or moved by a joint of their own
-    // without one (a massless link between joints: a spherical hip as three hinges) where a
-    // link with mass hangs below, whose inertia the coordinate then moves. A moving link
-    // with nothing massive below is refused: its coordinate would have no inertia.
-    let inertial_of = |l: usize| -> bool {
-        let link = &robot.links[l];
-        // An inertial of zero mass and zero inertia is a frame only, as no inertial is.
-        let written = element_has_child(text, link_at(&link.name), "link", "inertial");
-        let i = &link.inertial.inertia;
-        let nothing = link.inertial.mass.value == 0.0
-            && [i.ixx, i.iyy, i.izz, i.ixy, i.ixz, i.iyz]
-                .iter()
-                .all(|v| *v == 0.0);
-        written && !nothing
-    };
-    let has_inertial: Vec<bool> = (0..robot.links.len()).map(inertial_of).collect();
-    let mut massive_below = has_inertial.clone();
-    for &l in order.iter().rev() {
-        if let Some(ji) = parent_joint[l] {
-            let p = links[robot.joints[ji].parent.link.as_str()];
-            massive_below[p] |= massive_below[l];
-        }
-    }
-    let mut body = vec![false; robot.links.len()];
-    let mut massless = vec![false; robot.links.len()];
-    for &l in &order {
-        let link = &robot.links[l];
-        let has_inertial = has_inertial[l];
-        if has_inertial {
-            let m = link.inertial.mass.value;
-            if !(m > 0.0 && m.is_finite()) {
-                return Err(at(
-                    element_offset_after(text, link_at(&link.name), "mass"),
-                    format!("link '{}': mass {m} is not positive", link.name),
-                ));
-            }
-        }
-        if !moves[l] {
-            continue;
-        }
-        if !has_inertial {
-            // The root (on a moving base) without an inertial is a frame only.
-            let Some(ji) = parent_joint[l] else { continue };
-            if !movable(ji) {
-                continue;
-            }
-            // Moved by another joint's coordinate (a mimic) with nothing below: a frame.
-            if !massive_below[l] && !driven(ji) {
-                continue;
-            }
-            if !massive_below[l] {
-                return Err(at(
-                    link_at(&link.name),
-                    format!(
-                        "link '{}' has no <inertial>, and no link with one hangs below it, but joint '{}' moves it: its coordinate would move no mass",
-                        link.name, robot.joints[ji].name
-                    ),
-                ));
-            }
-            massless[l] = true;
-        }
-        body[l] = true;
-    }
+/// The model text of the robot.
+pub(super) fn write(
+    src: &Source<'_>,
+    tree: &Tree<'_>,
+    names: &Names,
+    bodies_of: &Bodies,
+    base: &Base,
+) -> Result<String, Error> {
+    let robot = &src.robot;
+    let text = src.text;
+    let path = src.path;
+    let at = |offset: usize, message: String| src.at(offset, message);
+    let link_at = |name: &str| src.link_at(name);
+    let joint_at = |name: &str| src.joint_at(name);
+    let (links, parent_joint, root) = (&tree.links, &tree.parent_joint, tree.root);
+    let order = tree.order.clone();
+    let (joint_id, link_id) = (&names.joint_id, &names.link_id);
+    let (body, massless) = (&bodies_of.body, &bodies_of.massless);
+    let driven = |ji: usize| src.driven(ji);
     // The model text.
     let mut params = String::new();
     let mut frames = String::new();
@@ -820,35 +469,6 @@ fn body_entry(
     Ok(bodies)
 }
 
-/// `text` with each `<texture/>` that names no file blanked out (same length, so every offset
-/// and line stays): urdfdom takes such an empty material texture, `urdf-rs` does not, and a
-/// material is no part of the dynamics (iCub's and Romeo's files have them).
-fn without_empty_textures(text: &str) -> std::borrow::Cow<'_, str> {
-    let mut out: Option<String> = None;
-    let mut from = 0;
-    while let Some(k) = text[from..].find("<texture") {
-        let start = from + k;
-        let Some(len) = text[start..].find('>') else {
-            break;
-        };
-        let end = start + len + 1;
-        let element = &text[start..end];
-        let after = element["<texture".len()..].chars().next();
-        let empty = element.ends_with("/>")
-            && !element.contains("filename")
-            && after.is_some_and(|c| c.is_whitespace() || c == '/');
-        if empty {
-            let o = out.get_or_insert_with(|| text.to_string());
-            o.replace_range(start..end, &" ".repeat(end - start));
-        }
-        from = end;
-    }
-    match out {
-        Some(o) => std::borrow::Cow::Owned(o),
-        None => std::borrow::Cow::Borrowed(text),
-    }
-}
-
 /// The joint that `m` (of joint `ji`) follows (checked to exist before).
 fn mimicked(robot: &urdf_rs::Robot, m: &urdf_rs::Mimic, ji: usize) -> usize {
     robot
@@ -856,15 +476,6 @@ fn mimicked(robot: &urdf_rs::Robot, m: &urdf_rs::Mimic, ji: usize) -> usize {
         .iter()
         .position(|k| k.name == m.joint)
         .unwrap_or(ji)
-}
-
-/// The largest multiplier of a turning mimic joint (n rotations by its coordinate).
-const MAX_MULTIPLIER: i32 = 4;
-
-/// A turning mimic joint's multiplier that is a whole number, not zero, at most
-/// [`MAX_MULTIPLIER`].
-fn whole_multiplier(m: f64) -> bool {
-    m == m.round() && m != 0.0 && m.abs() <= f64::from(MAX_MULTIPLIER)
 }
 
 /// How a link is drawn (`--animate`): its first `<visual>` that is a box, a cylinder turned
@@ -964,47 +575,6 @@ fn rotated_inertia(i: &urdf_rs::Inertia, rpy: &[f64; 3]) -> [[f64; 3]; 3] {
     std::array::from_fn(|a| std::array::from_fn(|b| (out[a][b] + out[b][a]) / 2.0))
 }
 
-/// A name as an identifier of the model language: letters, digits and `_`, starting with a
-/// letter (others become `_`; a leading digit gets a `j_` prefix).
-fn identifier(name: &str) -> String {
-    let mut s: String = name
-        .chars()
-        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
-        .collect();
-    if !s.starts_with(|c: char| c.is_ascii_alphabetic()) {
-        s.insert_str(0, "j_");
-    }
-    s
-}
-
-/// The robot's name in snake case, as the model's name.
-fn snake_case(name: &str) -> String {
-    let mut out = String::new();
-    let mut prev_lower = false;
-    for c in name.chars() {
-        if c.is_ascii_uppercase() {
-            if prev_lower {
-                out.push('_');
-            }
-            out.push(c.to_ascii_lowercase());
-            prev_lower = false;
-        } else if c.is_ascii_alphanumeric() {
-            out.push(c);
-            prev_lower = c.is_ascii_lowercase() || c.is_ascii_digit();
-        } else {
-            if !out.ends_with('_') && !out.is_empty() {
-                out.push('_');
-            }
-            prev_lower = false;
-        }
-    }
-    let out = out.trim_matches('_').to_string();
-    match out.chars().next() {
-        Some(c) if c.is_ascii_alphabetic() => out,
-        _ => format!("robot_{out}"),
-    }
-}
-
 /// A TOML basic string.
 fn toml_string(s: &str) -> String {
     toml::Value::String(s.to_string()).to_string()
@@ -1019,48 +589,4 @@ fn toml_list(v: &[String]) -> String {
 /// A float as TOML writes it (finite: the callers check).
 fn float(v: f64) -> String {
     toml::Value::Float(v).to_string()
-}
-
-fn one_line(s: &str) -> String {
-    s.split_whitespace().collect::<Vec<_>>().join(" ")
-}
-
-/// Where `<tag ... name="NAME"` opens in the text (0 when not found).
-fn element_offset(text: &str, tag: &str, name: &str) -> usize {
-    let open = format!("<{tag}");
-    let mut from = 0;
-    while let Some(i) = text[from..].find(&open) {
-        let start = from + i;
-        let end = text[start..].find('>').map_or(text.len(), |e| start + e);
-        let head = &text[start..end];
-        let after = head.as_bytes().get(open.len()).copied().unwrap_or(b' ');
-        if after.is_ascii_whitespace()
-            && (head.contains(&format!("name=\"{name}\""))
-                || head.contains(&format!("name='{name}'")))
-        {
-            return start;
-        }
-        from = start + open.len();
-    }
-    0
-}
-
-/// Where the first `<tag` after `offset` opens (or `offset`).
-fn element_offset_after(text: &str, offset: usize, tag: &str) -> usize {
-    text.get(offset..)
-        .and_then(|t| t.find(&format!("<{tag}")))
-        .map_or(offset, |i| offset + i)
-}
-
-/// Whether the element `<outer ...>` opening at `offset` holds a `<child` before it closes.
-fn element_has_child(text: &str, offset: usize, outer: &str, child: &str) -> bool {
-    let Some(rest) = text.get(offset..) else {
-        return false;
-    };
-    let head_end = rest.find('>').unwrap_or(rest.len());
-    if rest[..head_end].ends_with('/') {
-        return false;
-    }
-    let close = rest.find(&format!("</{outer}")).unwrap_or(rest.len());
-    rest[..close].contains(&format!("<{child}"))
 }
