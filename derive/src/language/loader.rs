@@ -510,11 +510,54 @@ impl Loader<'_> {
 
     fn build(&self, raw: RawModel) -> Result<Model, Error> {
         let mut seen = HashSet::new();
+        let mut model = self.skeleton(&raw, &mut seen)?;
+        if let Some(g) = &raw.gravity {
+            model.gravity = self.vector(&model, g, "gravity", false)?;
+        }
+        self.constraints(&mut model, &raw.constraints)?;
+        self.frames(&mut model, &raw.frames)?;
+        self.bodies(&mut model, &raw.bodies)?;
+        if model.bodies.is_empty() {
+            return Err(self.err(0, "a model needs at least one [[bodies]] entry"));
+        }
+        let mut labels = HashSet::new();
+        for (b, raw_b) in model.bodies.iter().zip(&raw.bodies) {
+            for l in &b.euler {
+                if !labels.insert(l.clone()) {
+                    let at = raw_b.euler.as_ref().map_or(0, |e| e.span().start);
+                    return Err(self.err(at, format!("Euler equation label '{l}' is used twice")));
+                }
+            }
+        }
+        let wheel_bodies: Vec<String> = raw
+            .wheels
+            .iter()
+            .map(|w| w.body.get_ref().clone())
+            .collect();
+        self.joints(&mut model, &raw.joints, &wheel_bodies, &mut seen)?;
+        self.wheels(&mut model, &raw.wheels, &raw.coordinates)?;
+
+        if let Some(gf) = &raw.generalized_forces {
+            model.forces = Some(self.generalized_forces(&model, gf)?);
+        }
+        if let Some(t) = &raw.transformations {
+            model.transformations = Some(self.transformations(&model, t)?);
+        }
+        model.derived = square_roots(&model);
+        self.check_joint_points(&model, &raw.joints)?;
+        model.joint_loads = self.joint_loads(&model, &raw.joints)?;
+        model.derived = square_roots(&model);
+        Ok(model)
+    }
+
+    /// The model's parameters, coordinates and inputs (names unique across the three), its
+    /// name, title and form: everything later sections refer to.
+    fn skeleton(&self, raw: &RawModel, seen: &mut HashSet<String>) -> Result<Model, Error> {
         let mut params = Vec::new();
         for (name, p) in &raw.parameters {
             let at = p.span().start;
             let named = Spanned::new(at..at, name.clone());
-            let name = self.name(&named, "parameter", &mut seen)?;
+            let name = self.name(&named, "parameter", seen)?;
             let v = *p.get_ref().value.get_ref();
             if !v.is_finite() {
                 return Err(self.err(
@@ -543,7 +586,7 @@ impl Loader<'_> {
             .iter()
             .chain(&raw.coordinates.contact)
         {
-            coords.push(self.name(c, "coordinate", &mut seen).map_err(|e| match e {
+            coords.push(self.name(c, "coordinate", seen).map_err(|e| match e {
                 Error::Model {
                     file,
                     line,
@@ -581,14 +624,17 @@ impl Loader<'_> {
         }
         let mut inputs = Vec::new();
         for i in &raw.inputs {
-            inputs.push(self.name(i, "input", &mut seen)?);
+            inputs.push(self.name(i, "input", seen)?);
         }
-        let mut model = Model {
+        let model = Model {
             file: self.path.to_path_buf(),
             source: self.text[..self.own].to_string(),
             imports: Vec::new(),
             name: raw.name.get_ref().clone(),
-            title: raw.title.unwrap_or_else(|| raw.name.get_ref().clone()),
+            title: raw
+                .title
+                .clone()
+                .unwrap_or_else(|| raw.name.get_ref().clone()),
             chapter: raw.chapter,
             params,
             coords,
@@ -605,7 +651,7 @@ impl Loader<'_> {
             forces: None,
             joints: Vec::new(),
             transformations: None,
-            printed: raw.printed,
+            printed: raw.printed.clone(),
             derived: Vec::new(),
             wheels: Vec::new(),
             dependent: Vec::new(),
@@ -657,13 +703,13 @@ impl Loader<'_> {
                 ),
             ));
         }
+        Ok(model)
+    }
 
-        if let Some(g) = &raw.gravity {
-            model.gravity = self.vector(&model, g, "gravity", false)?;
-        }
-
-        // Rolling constraints: exactly one per contact coordinate.
-        for c in &raw.constraints {
+    /// Rolling constraints written by hand: exactly one per contact coordinate.
+    fn constraints(&self, model: &mut Model, raw: &[RawConstraint]) -> Result<(), Error> {
+        let n_generalized = model.n_generalized;
+        for c in raw {
             let idx = model
                 .coords
                 .iter()
@@ -690,7 +736,7 @@ impl Loader<'_> {
                     "second constraint for the same coordinate",
                 ));
             }
-            let rate = self.scalar(&model, &c.rate, true)?;
+            let rate = self.scalar(model, &c.rate, true)?;
             model.constraints.push(Constraint {
                 coord: idx,
                 rate,
@@ -703,242 +749,240 @@ impl Loader<'_> {
                 "every contact coordinate needs one [[constraints]] entry",
             ));
         }
+        Ok(())
+    }
 
+    /// The frames, each a product of transforms and earlier frames.
+    fn frames(&self, model: &mut Model, raw: &[RawFrame]) -> Result<(), Error> {
         let mut frame_names = HashSet::new();
-        for f in &raw.frames {
+        for f in raw {
             let name = self.name(&f.name, "frame", &mut frame_names)?;
-            let factors = self.transform(&model, &f.transform)?;
+            let factors = self.transform(model, &f.transform)?;
             model.frames.push(Frame {
                 name,
                 factors,
                 thesis: f.thesis.clone(),
             });
         }
+        Ok(())
+    }
 
-        let mut body_names = HashSet::new();
-        for b in &raw.bodies {
-            let name = self.name(&b.name, "body", &mut body_names)?;
-            let frame = model
-                .frames
-                .iter()
-                .position(|f| &f.name == b.frame.get_ref())
-                .ok_or_else(|| {
-                    self.err(
-                        b.frame.span().start,
-                        format!("unknown frame '{}'", b.frame.get_ref()),
-                    )
-                })?;
-            let mass = self.scalar(&model, &b.mass, false)?;
-            let inertia = match &b.inertia {
-                Some(v) => self.vector(&model, v, "inertia", false)?,
-                None => std::array::from_fn(|_| Ast::Num(crate::ir::Rational::ZERO)),
-            };
-            // A literal 0 mass is a massless link (a frame between joints, as URDF files
-            // write a spherical joint): no inertia, no centre, no products either.
-            if mass.is_zero() {
-                let nothing = inertia.iter().all(|a| a.is_zero())
-                    && b.com.is_none()
-                    && b.products.is_none()
-                    && b.spin.is_none();
-                if !nothing {
+    /// The bodies, in order.
+    fn bodies(&self, model: &mut Model, raw: &[RawBody]) -> Result<(), Error> {
+        let mut names = HashSet::new();
+        for b in raw {
+            let body = self.body(model, b, &mut names)?;
+            model.bodies.push(body);
+        }
+        Ok(())
+    }
+
+    /// One body: its frame, mass and inertia (positive, or a literal 0), centre of mass and
+    /// products (parameters only, positive definite at the defaults), declared rates, loads
+    /// (a force at a point as the force and its couple), Euler labels, rotor and shape.
+    fn body(
+        &self,
+        model: &mut Model,
+        b: &RawBody,
+        names: &mut HashSet<String>,
+    ) -> Result<Body, Error> {
+        let name = self.name(&b.name, "body", names)?;
+        let frame = model
+            .frames
+            .iter()
+            .position(|f| &f.name == b.frame.get_ref())
+            .ok_or_else(|| {
+                self.err(
+                    b.frame.span().start,
+                    format!("unknown frame '{}'", b.frame.get_ref()),
+                )
+            })?;
+        let mass = self.scalar(model, &b.mass, false)?;
+        let inertia = match &b.inertia {
+            Some(v) => self.vector(model, v, "inertia", false)?,
+            None => std::array::from_fn(|_| Ast::Num(crate::ir::Rational::ZERO)),
+        };
+        // A literal 0 mass is a massless link (a frame between joints, as URDF files
+        // write a spherical joint): no inertia, no centre, no products either.
+        if mass.is_zero() {
+            let nothing = inertia.iter().all(|a| a.is_zero())
+                && b.com.is_none()
+                && b.products.is_none()
+                && b.spin.is_none();
+            if !nothing {
+                return Err(self.err(
+                    b.mass.span().start + 1,
+                    format!("body '{name}' has mass 0: a massless body has no inertia, centre of mass, products or rotor either"),
+                ));
+            }
+        } else {
+            self.positive(model, &mass, &b.mass, "mass")?;
+        }
+        // A literal 0 is a point or line mass about that axis (URDF files have them); any
+        // other moment of inertia must be positive.
+        for (a, s) in inertia
+            .iter()
+            .zip(b.inertia.iter().flat_map(|v| v.get_ref()))
+        {
+            if !a.is_zero() {
+                self.positive(model, a, s, "inertia")?;
+            }
+        }
+        let constant = |what: &str, v: &Spanned<Vec<Spanned<String>>>| -> Result<[Ast; 3], Error> {
+            let a = self.vector(model, v, what, false)?;
+            for (c, s) in a.iter().zip(v.get_ref()) {
+                if eval_constant(model, c).is_none() {
                     return Err(self.err(
-                        b.mass.span().start + 1,
-                        format!("body '{name}' has mass 0: a massless body has no inertia, centre of mass, products or rotor either"),
+                        s.span().start + 1,
+                        format!("{what} must depend on parameters only"),
                     ));
                 }
-            } else {
-                self.positive(&mut model, &mass, &b.mass, "mass")?;
             }
-            // A literal 0 is a point or line mass about that axis (URDF files have them); any
-            // other moment of inertia must be positive.
-            for (a, s) in inertia
-                .iter()
-                .zip(b.inertia.iter().flat_map(|v| v.get_ref()))
-            {
-                if !a.is_zero() {
-                    self.positive(&mut model, a, s, "inertia")?;
-                }
-            }
-            let constant =
-                |what: &str, v: &Spanned<Vec<Spanned<String>>>| -> Result<[Ast; 3], Error> {
-                    let a = self.vector(&model, v, what, false)?;
-                    for (c, s) in a.iter().zip(v.get_ref()) {
-                        if eval_constant(&model, c).is_none() {
-                            return Err(self.err(
-                                s.span().start + 1,
-                                format!("{what} must depend on parameters only"),
-                            ));
-                        }
-                    }
-                    Ok(a)
-                };
-            let com = match &b.com {
-                Some(v) => Some(constant("com (centre of mass)", v)?),
-                None => None,
-            };
-            let products = match &b.products {
-                Some(v) => {
-                    if b.spin.is_some() {
-                        return Err(self.err(
-                            v.span().start,
-                            "a rotor (`spin`) must be symmetric about its axis: no products of inertia",
-                        ));
-                    }
-                    let p = constant("products of inertia", v)?;
-                    // Positive definite at the defaults (Sylvester's criterion).
-                    let val = |a: &Ast| eval_constant(&model, a).unwrap_or(f64::NAN);
-                    let (xx, yy, zz) = (val(&inertia[0]), val(&inertia[1]), val(&inertia[2]));
-                    let (xy, xz, yz) = (val(&p[0]), val(&p[1]), val(&p[2]));
-                    let minor2 = xx * yy - xy * xy;
-                    let det = xx * (yy * zz - yz * yz) - xy * (xy * zz - yz * xz)
-                        + xz * (xy * yz - yy * xz);
-                    if !(minor2 > 0.0 && det > 0.0) {
-                        return Err(self.err(
-                            v.span().start,
-                            format!("the inertia matrix of body '{name}' is not positive definite with the default parameter values"),
-                        ));
-                    }
-                    Some(p)
-                }
-                None => None,
-            };
-            let omega = match &b.angular_velocity {
-                Some(v) => Some(self.declared(&model, v, "angular_velocity")?),
-                None => None,
-            };
-            let frame_omega = match &b.frame_angular_velocity {
-                Some(v) => Some(self.declared(&model, v, "frame_angular_velocity")?),
-                None => None,
-            };
-            let torque = match &b.torque {
-                Some(t) => self.vector(&model, t, "torque", true)?,
-                None => std::array::from_fn(|_| Ast::Num(crate::ir::Rational::ZERO)),
-            };
-            let force = match &b.force {
-                Some(t) => self.vector(&model, t, "force", true)?,
-                None => std::array::from_fn(|_| Ast::Num(crate::ir::Rational::ZERO)),
-            };
-            // A force at a point is the same force at the centre plus the couple r × F
-            // (r from the centre to the point, body axes): both methods then take it as such.
-            let torque = match &b.force_at {
-                None => torque,
-                Some(p) => {
-                    if b.force.is_none() {
-                        return Err(self.err(p.span().start, "force_at without a force"));
-                    }
-                    let at = constant("force_at", p)?;
-                    let zero = || Ast::Num(crate::ir::Rational::ZERO);
-                    let r: [Ast; 3] = std::array::from_fn(|i| {
-                        let c = com.as_ref().map_or_else(zero, |c| c[i].clone());
-                        Ast::Sub(Box::new(at[i].clone()), Box::new(c))
-                    });
-                    let mul = |a: &Ast, b: &Ast| Ast::Mul(Box::new(a.clone()), Box::new(b.clone()));
-                    let cross = |i: usize, j: usize| {
-                        Ast::Sub(
-                            Box::new(mul(&r[i], &force[j])),
-                            Box::new(mul(&r[j], &force[i])),
-                        )
-                    };
-                    let couple = [cross(1, 2), cross(2, 0), cross(0, 1)];
-                    std::array::from_fn(|i| {
-                        Ast::Add(Box::new(torque[i].clone()), Box::new(couple[i].clone()))
-                    })
-                }
-            };
-            let euler = match &b.euler {
-                None => ["X", "Y", "Z"].map(|a| format!("{name}.{a}")),
-                Some(v) if v.get_ref().len() == 3 => {
-                    let l = v.get_ref();
-                    [0, 1, 2].map(|i| l[i].get_ref().clone())
-                }
-                Some(v) => {
+            Ok(a)
+        };
+        let com = match &b.com {
+            Some(v) => Some(constant("com (centre of mass)", v)?),
+            None => None,
+        };
+        let products = match &b.products {
+            Some(v) => {
+                if b.spin.is_some() {
                     return Err(self.err(
                         v.span().start,
-                        "euler needs 3 labels (the equations about X, Y, Z)",
-                    ))
-                }
-            };
-            let spin = match &b.spin {
-                None => None,
-                Some(sp) => Some(self.spin(&model, sp)?),
-            };
-            let shape = match &b.shape {
-                None => None,
-                Some(s) => Some(self.shape(&model, s)?),
-            };
-            let shape_center = match b.shape.as_ref().and_then(|s| s.get_ref().center.as_ref()) {
-                None => None,
-                Some(c) => Some(constant("shape center", c)?),
-            };
-            model.bodies.push(Body {
-                name,
-                frame,
-                mass,
-                inertia,
-                products,
-                com,
-                omega,
-                frame_omega,
-                torque,
-                force,
-                euler,
-                spin,
-                shape,
-                shape_center,
-                thesis: b.thesis.clone(),
-            });
-        }
-        if model.bodies.is_empty() {
-            return Err(self.err(0, "a model needs at least one [[bodies]] entry"));
-        }
-        let mut labels = HashSet::new();
-        for (b, raw_b) in model.bodies.iter().zip(&raw.bodies) {
-            for l in &b.euler {
-                if !labels.insert(l.clone()) {
-                    let at = raw_b.euler.as_ref().map_or(0, |e| e.span().start);
-                    return Err(self.err(at, format!("Euler equation label '{l}' is used twice")));
-                }
-            }
-        }
-        let wheel_bodies: Vec<String> = raw
-            .wheels
-            .iter()
-            .map(|w| w.body.get_ref().clone())
-            .collect();
-        self.joints(&mut model, &raw.joints, &wheel_bodies, &mut seen)?;
-        self.wheels(&mut model, &raw.wheels, &raw.coordinates)?;
-
-        if let Some(gf) = &raw.generalized_forces {
-            let section = self.section("generalized_forces");
-            let mut forces = Vec::new();
-            let mut at = Vec::new();
-            for (key, _) in gf {
-                if !model.coords[..n_generalized].contains(key) {
-                    return Err(self.err(
-                        section,
-                        format!(
-                            "generalized force for '{key}', which is not a generalized coordinate"
-                        ),
+                        "a rotor (`spin`) must be symmetric about its axis: no products of inertia",
                     ));
                 }
+                let p = constant("products of inertia", v)?;
+                // Positive definite at the defaults (Sylvester's criterion).
+                let val = |a: &Ast| eval_constant(model, a).unwrap_or(f64::NAN);
+                let (xx, yy, zz) = (val(&inertia[0]), val(&inertia[1]), val(&inertia[2]));
+                let (xy, xz, yz) = (val(&p[0]), val(&p[1]), val(&p[2]));
+                let minor2 = xx * yy - xy * xy;
+                let det =
+                    xx * (yy * zz - yz * yz) - xy * (xy * zz - yz * xz) + xz * (xy * yz - yy * xz);
+                if !(minor2 > 0.0 && det > 0.0) {
+                    return Err(self.err(
+                        v.span().start,
+                        format!("the inertia matrix of body '{name}' is not positive definite with the default parameter values"),
+                    ));
+                }
+                Some(p)
             }
-            for q in &model.coords[..n_generalized] {
-                let s = gf.get(q).ok_or_else(|| {
-                    self.err(section, format!("missing generalized force for '{q}'"))
-                })?;
-                forces.push(self.scalar(&model, s, true)?);
-                at.push(self.position(s.span().start + 1));
+            None => None,
+        };
+        let omega = match &b.angular_velocity {
+            Some(v) => Some(self.declared(model, v, "angular_velocity")?),
+            None => None,
+        };
+        let frame_omega = match &b.frame_angular_velocity {
+            Some(v) => Some(self.declared(model, v, "frame_angular_velocity")?),
+            None => None,
+        };
+        let torque = match &b.torque {
+            Some(t) => self.vector(model, t, "torque", true)?,
+            None => std::array::from_fn(|_| Ast::Num(crate::ir::Rational::ZERO)),
+        };
+        let force = match &b.force {
+            Some(t) => self.vector(model, t, "force", true)?,
+            None => std::array::from_fn(|_| Ast::Num(crate::ir::Rational::ZERO)),
+        };
+        // A force at a point is the same force at the centre plus the couple r × F
+        // (r from the centre to the point, body axes): both methods then take it as such.
+        let torque = match &b.force_at {
+            None => torque,
+            Some(p) => {
+                if b.force.is_none() {
+                    return Err(self.err(p.span().start, "force_at without a force"));
+                }
+                let at = constant("force_at", p)?;
+                let zero = || Ast::Num(crate::ir::Rational::ZERO);
+                let r: [Ast; 3] = std::array::from_fn(|i| {
+                    let c = com.as_ref().map_or_else(zero, |c| c[i].clone());
+                    Ast::Sub(Box::new(at[i].clone()), Box::new(c))
+                });
+                let mul = |a: &Ast, b: &Ast| Ast::Mul(Box::new(a.clone()), Box::new(b.clone()));
+                let cross = |i: usize, j: usize| {
+                    Ast::Sub(
+                        Box::new(mul(&r[i], &force[j])),
+                        Box::new(mul(&r[j], &force[i])),
+                    )
+                };
+                let couple = [cross(1, 2), cross(2, 0), cross(0, 1)];
+                std::array::from_fn(|i| {
+                    Ast::Add(Box::new(torque[i].clone()), Box::new(couple[i].clone()))
+                })
             }
-            model.forces = Some(Declared { value: forces, at });
+        };
+        let euler = match &b.euler {
+            None => ["X", "Y", "Z"].map(|a| format!("{name}.{a}")),
+            Some(v) if v.get_ref().len() == 3 => {
+                let l = v.get_ref();
+                [0, 1, 2].map(|i| l[i].get_ref().clone())
+            }
+            Some(v) => {
+                return Err(self.err(
+                    v.span().start,
+                    "euler needs 3 labels (the equations about X, Y, Z)",
+                ))
+            }
+        };
+        let spin = match &b.spin {
+            None => None,
+            Some(sp) => Some(self.spin(model, sp)?),
+        };
+        let shape = match &b.shape {
+            None => None,
+            Some(s) => Some(self.shape(model, s)?),
+        };
+        let shape_center = match b.shape.as_ref().and_then(|s| s.get_ref().center.as_ref()) {
+            None => None,
+            Some(c) => Some(constant("shape center", c)?),
+        };
+        Ok(Body {
+            name,
+            frame,
+            mass,
+            inertia,
+            products,
+            com,
+            omega,
+            frame_omega,
+            torque,
+            force,
+            euler,
+            spin,
+            shape,
+            shape_center,
+            thesis: b.thesis.clone(),
+        })
+    }
+
+    /// The generalized forces a file declares, one per generalized coordinate.
+    fn generalized_forces(
+        &self,
+        model: &Model,
+        gf: &indexmap::IndexMap<String, Spanned<String>>,
+    ) -> Result<Declared<Vec<Ast>>, Error> {
+        let n_generalized = model.n_generalized;
+        let section = self.section("generalized_forces");
+        let mut forces = Vec::new();
+        let mut at = Vec::new();
+        for (key, _) in gf {
+            if !model.coords[..n_generalized].contains(key) {
+                return Err(self.err(
+                    section,
+                    format!("generalized force for '{key}', which is not a generalized coordinate"),
+                ));
+            }
         }
-        if let Some(t) = &raw.transformations {
-            model.transformations = Some(self.transformations(&model, t)?);
+        for q in &model.coords[..n_generalized] {
+            let s = gf
+                .get(q)
+                .ok_or_else(|| self.err(section, format!("missing generalized force for '{q}'")))?;
+            forces.push(self.scalar(model, s, true)?);
+            at.push(self.position(s.span().start + 1));
         }
-        model.derived = square_roots(&model);
-        self.check_joint_points(&model, &raw.joints)?;
-        model.joint_loads = self.joint_loads(&model, &raw.joints)?;
-        model.derived = square_roots(&model);
-        Ok(model)
+        Ok(Declared { value: forces, at })
     }
 
     /// The joints' springs, dampers and drives: each acts on the one generalized coordinate whose
