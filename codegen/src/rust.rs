@@ -334,11 +334,45 @@ fn snake(name: &str) -> String {
 /// `runtime`: the path of the runtime crate in the generated code (`None`: the module is
 /// compiled inside `unicycle-dynamics`, and refers to it as `crate`).
 pub fn module(plan: &Plan<'_>, source: &str, runtime: Option<&str>) -> Result<Module, Error> {
-    let model = plan.model;
-    let (n, n_in) = (plan.n, plan.n_in);
-    let consts = &plan.consts;
-    let ops = &plan.ops;
+    let n = plan.n;
+    let fields = param_fields(plan)?;
+    let k_fields: Vec<proc_macro2::Ident> = (0..plan.consts.polys.len())
+        .map(|i| format_ident!("k{}", i))
+        .collect();
+    let inv_fields: Vec<proc_macro2::Ident> = plan
+        .hoisted
+        .iter()
+        .map(|i| format_ident!("inv{}", i))
+        .collect();
+    let solve = solve_tokens(&plan.solve, n);
+    let names = names_items(plan);
+    let params = params_items(plan, &fields);
+    let model = model_items(plan, &fields, &k_fields, &inv_fields, &solve)?;
+    let f32_module = single_module(plan, &k_fields, &inv_fields, &solve)?;
+    // The trait needs every function: a module of some functions only has them as methods.
+    let dynamics_impl = match plan.selected {
+        None => dynamics_impl(plan)?,
+        Some(_) => TokenStream::new(),
+    };
+    let tokens = quote! {
+        use crate::Error;
 
+        #names
+
+        #params
+
+        #model
+
+        #dynamics_impl
+
+        #f32_module
+    };
+    finish(plan, tokens, source, runtime)
+}
+
+/// The parameters' field names (snake case, distinct).
+fn param_fields(plan: &Plan<'_>) -> Result<Vec<proc_macro2::Ident>, Error> {
+    let model = plan.model;
     let field_names: Vec<String> = model.params.iter().map(|p| snake(&p.name)).collect();
     for (i, f) in field_names.iter().enumerate() {
         if field_names[..i].contains(f) {
@@ -347,7 +381,13 @@ pub fn module(plan: &Plan<'_>, source: &str, runtime: Option<&str>) -> Result<Mo
     }
     let fields: Vec<proc_macro2::Ident> =
         field_names.iter().map(|f| format_ident!("{}", f)).collect();
+    Ok(fields)
+}
 
+/// `DOF`, `INPUTS` and the names of the coordinates, inputs and reactions.
+fn names_items(plan: &Plan<'_>) -> TokenStream {
+    let model = plan.model;
+    let (n, n_in) = (plan.n, plan.n_in);
     let coord_names: Vec<&str> = model.coords[..n].iter().map(String::as_str).collect();
     let input_names: Vec<&str> = model.inputs.iter().map(String::as_str).collect();
     // From the names: a module of some functions only may lack `reactions` itself.
@@ -356,6 +396,86 @@ pub fn module(plan: &Plan<'_>, source: &str, runtime: Option<&str>) -> Result<Mo
     let reactions_names_doc = " Names of the reaction force and moment components that \
                                [`Model::reactions`] returns."
         .to_string();
+    let coords_doc = format!(
+        "Generalized coordinates, in the thesis' equation order: {}.",
+        model.coords[..n].join(", ")
+    );
+    let inputs_doc = format!(
+        "Inputs (applied torques), in order: {}.",
+        model.inputs.join(", ")
+    );
+    quote! {
+    #[doc = #coords_doc]
+    pub const DOF: usize = #n;
+    #[doc = #inputs_doc]
+    pub const INPUTS: usize = #n_in;
+    /// The generalized coordinates' names, in order (as in the model file).
+    pub const COORDINATES: [&str; DOF] = [#(#coord_names),*];
+    /// The inputs' names, in order.
+    pub const INPUT_NAMES: [&str; INPUTS] = [#(#input_names),*];
+    #[doc = #reactions_names_doc]
+    pub const REACTIONS: [&str; #nr] = [#(#reaction_names),*];
+    }
+}
+
+/// `Params`: a field per parameter, their names, defaults and array forms.
+fn params_items(plan: &Plan<'_>, fields: &[proc_macro2::Ident]) -> TokenStream {
+    let model = plan.model;
+    let np = model.params.len();
+    let param_names: Vec<&str> = model.params.iter().map(|p| p.name.as_str()).collect();
+    let param_docs: Vec<String> = model
+        .params
+        .iter()
+        // Free text from the model file: one line, Markdown punctuation escaped (no doctest,
+        // no HTML, no links; units in brackets stay text).
+        .map(|p| format!("`{}`: {}", p.name, escape::rust_doc(&p.doc)))
+        .collect();
+    let defaults: Vec<TokenStream> = model.params.iter().map(|p| lit(p.value)).collect();
+    quote! {
+    /// Model parameters: the thesis' symbols in snake case.
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct Params {
+        #( #[doc = #param_docs] pub #fields: f64, )*
+    }
+
+    impl Params {
+        /// The thesis symbols of the fields, in model-file order.
+        pub const NAMES: [&'static str; #np] = [#(#param_names),*];
+
+        /// The fields in the order of [`Params::NAMES`].
+        pub fn to_array(&self) -> [f64; #np] {
+            [#(self.#fields),*]
+        }
+
+        /// Parameters from values in the order of [`Params::NAMES`].
+        pub fn from_array(v: [f64; #np]) -> Params {
+            let [#(#fields),*] = v;
+            Params { #(#fields),* }
+        }
+    }
+
+    impl Default for Params {
+        /// The defaults of the model file.
+        fn default() -> Params {
+            Params { #( #fields: #defaults, )* }
+        }
+    }
+    }
+}
+
+/// The hoisted constants and `Model`: `new` (checks, square roots, constants, constant
+/// pivots), the generated functions as methods.
+fn model_items(
+    plan: &Plan<'_>,
+    fields: &[proc_macro2::Ident],
+    k_fields: &[proc_macro2::Ident],
+    inv_fields: &[proc_macro2::Ident],
+    solve: &TokenStream,
+) -> Result<TokenStream, Error> {
+    let model = plan.model;
+    let n = plan.n;
+    let consts = &plan.consts;
+    let ops = &plan.ops;
     let with_wheels = match plan.constrained {
         false => "",
         true => {
@@ -397,29 +517,15 @@ pub fn module(plan: &Plan<'_>, source: &str, runtime: Option<&str>) -> Result<Mo
                 .join("; ")
         )
     };
-    let k_fields: Vec<proc_macro2::Ident> = (0..consts.polys.len())
-        .map(|i| format_ident!("k{}", i))
-        .collect();
     let k_values: Vec<TokenStream> = consts
         .polys
         .iter()
-        .map(|p| product_sum(p, &fields))
+        .map(|p| product_sum(p, fields))
         .collect();
-
-    let np = model.params.len();
-    let param_names: Vec<&str> = model.params.iter().map(|p| p.name.as_str()).collect();
-    let param_docs: Vec<String> = model
-        .params
-        .iter()
-        // Free text from the model file: one line, Markdown punctuation escaped (no doctest,
-        // no HTML, no links; units in brackets stay text).
-        .map(|p| format!("`{}`: {}", p.name, escape::rust_doc(&p.doc)))
-        .collect();
-    let defaults: Vec<TokenStream> = model.params.iter().map(|p| lit(p.value)).collect();
     let checks: Vec<TokenStream> = model
         .params
         .iter()
-        .zip(&fields)
+        .zip(fields)
         .map(|(p, f)| {
             let name = &p.name;
             if p.positive {
@@ -434,14 +540,6 @@ pub fn module(plan: &Plan<'_>, source: &str, runtime: Option<&str>) -> Result<Mo
             }
         })
         .collect();
-    let coords_doc = format!(
-        "Generalized coordinates, in the thesis' equation order: {}.",
-        model.coords[..n].join(", ")
-    );
-    let inputs_doc = format!(
-        "Inputs (applied torques), in order: {}.",
-        model.inputs.join(", ")
-    );
     let contact_doc = format!(
         "Velocity of the ground contact point ({}), from the rolling constraints.",
         model.coords[n..]
@@ -455,11 +553,7 @@ pub fn module(plan: &Plan<'_>, source: &str, runtime: Option<&str>) -> Result<Mo
         " Operation counts of the generated functions: {}.",
         ops_doc.join("; ")
     );
-
     let hoisted = &plan.hoisted;
-    let solve = solve_tokens(&plan.solve, n);
-    let inv_fields: Vec<proc_macro2::Ident> =
-        hoisted.iter().map(|i| format_ident!("inv{}", i)).collect();
     // The doc comment sits on the first reciprocal (a doc before no field does not parse).
     let inv_decl = match inv_fields.split_first() {
         None => quote!(),
@@ -472,11 +566,10 @@ pub fn module(plan: &Plan<'_>, source: &str, runtime: Option<&str>) -> Result<Mo
     let inv_values: Vec<TokenStream> = hoisted
         .iter()
         .map(|&i| {
-            let d = product_sum(&plan.pivots[i], &fields);
+            let d = product_sum(&plan.pivots[i], fields);
             quote!(1.0 / (#d))
         })
         .collect();
-
     // The model's square roots of parameter formulas, computed (and checked) before the
     // constants that use them.
     let roots: Vec<TokenStream> = model
@@ -499,17 +592,11 @@ pub fn module(plan: &Plan<'_>, source: &str, runtime: Option<&str>) -> Result<Mo
             })
         })
         .collect::<Result<_, Error>>()?;
-    let f32_module = single_module(plan, &k_fields, &inv_fields, &solve)?;
-    // The trait needs every function: a module of some functions only has them as methods.
-    let dynamics_impl = match plan.selected {
-        None => dynamics_impl(plan)?,
-        Some(_) => TokenStream::new(),
-    };
     let docs = Docs {
         contact: contact_doc,
         reactions: reactions_doc,
     };
-    let methods = methods(plan, Float::F64, &solve, &docs)?;
+    let methods = methods(plan, Float::F64, solve, &docs)?;
     let dependent = if plan.constrained {
         let (dep, speeds) = (&model.dependent, &model.dependent_speeds);
         let (nh, m) = (dep.len(), speeds.len());
@@ -522,88 +609,54 @@ pub fn module(plan: &Plan<'_>, source: &str, runtime: Option<&str>) -> Result<Mo
     } else {
         quote!()
     };
-    let tokens = quote! {
-        use crate::Error;
+    Ok(quote! {
+    /// Parameter-only subexpressions, computed once in [`Model::new`].
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    struct Constants {
+        #( #k_fields: f64, )*
+        #inv_decl
+    }
 
-        #[doc = #coords_doc]
-        pub const DOF: usize = #n;
-        #[doc = #inputs_doc]
-        pub const INPUTS: usize = #n_in;
-        /// The generalized coordinates' names, in order (as in the model file).
-        pub const COORDINATES: [&str; DOF] = [#(#coord_names),*];
-        /// The inputs' names, in order.
-        pub const INPUT_NAMES: [&str; INPUTS] = [#(#input_names),*];
-        #[doc = #reactions_names_doc]
-        pub const REACTIONS: [&str; #nr] = [#(#reaction_names),*];
+    #[doc = #ops_doc]
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct Model {
+        p: Params,
+        k: Constants,
+    }
 
-        /// Model parameters: the thesis' symbols in snake case.
-        #[derive(Clone, Copy, Debug, PartialEq)]
-        pub struct Params {
-            #( #[doc = #param_docs] pub #fields: f64, )*
+    impl Model {
+        /// Validates the parameters (finite; masses, inertias and declared-positive ones
+        /// positive) and hoists the constants.
+        pub fn new(p: Params) -> Result<Model, Error> {
+            #(#checks)*
+            #(#roots)*
+            let k = Constants { #( #k_fields: #k_values, )* #( #inv_fields: #inv_values, )* };
+            #( if !(k.#inv_fields > 0.0 && k.#inv_fields.is_finite()) { return Err(Error::NotPositiveDefinite); } )*
+            Ok(Model { p, k })
         }
 
-        impl Params {
-            /// The thesis symbols of the fields, in model-file order.
-            pub const NAMES: [&'static str; #np] = [#(#param_names),*];
-
-            /// The fields in the order of [`Params::NAMES`].
-            pub fn to_array(&self) -> [f64; #np] {
-                [#(self.#fields),*]
-            }
-
-            /// Parameters from values in the order of [`Params::NAMES`].
-            pub fn from_array(v: [f64; #np]) -> Params {
-                let [#(#fields),*] = v;
-                Params { #(#fields),* }
-            }
+        /// The parameters this model was built with.
+        pub fn params(&self) -> &Params {
+            &self.p
         }
 
-        impl Default for Params {
-            /// The defaults of the model file.
-            fn default() -> Params {
-                Params { #( #fields: #defaults, )* }
-            }
-        }
+        #dependent
 
-        /// Parameter-only subexpressions, computed once in [`Model::new`].
-        #[derive(Clone, Copy, Debug, PartialEq)]
-        struct Constants {
-            #( #k_fields: f64, )*
-            #inv_decl
-        }
+        #(#methods)*
+    }
+    })
+}
 
-        #[doc = #ops_doc]
-        #[derive(Clone, Copy, Debug, PartialEq)]
-        pub struct Model {
-            p: Params,
-            k: Constants,
-        }
-
-        impl Model {
-            /// Validates the parameters (finite; masses, inertias and declared-positive ones
-            /// positive) and hoists the constants.
-            pub fn new(p: Params) -> Result<Model, Error> {
-                #(#checks)*
-                #(#roots)*
-                let k = Constants { #( #k_fields: #k_values, )* #( #inv_fields: #inv_values, )* };
-                #( if !(k.#inv_fields > 0.0 && k.#inv_fields.is_finite()) { return Err(Error::NotPositiveDefinite); } )*
-                Ok(Model { p, k })
-            }
-
-            /// The parameters this model was built with.
-            pub fn params(&self) -> &Params {
-                &self.p
-            }
-
-            #dependent
-
-            #(#methods)*
-        }
-
-        #dynamics_impl
-
-        #f32_module
-    };
+/// The module's text: the runtime path set, parsed (so that what is printed is Rust), printed
+/// by prettyplease under its header.
+fn finish(
+    plan: &Plan<'_>,
+    tokens: TokenStream,
+    source: &str,
+    runtime: Option<&str>,
+) -> Result<Module, Error> {
+    let model = plan.model;
+    let ops = &plan.ops;
     let tokens = match runtime {
         None => tokens,
         Some(path) => {
@@ -638,7 +691,6 @@ pub fn module(plan: &Plan<'_>, source: &str, runtime: Option<&str>) -> Result<Mo
         ops: ops.clone(),
     })
 }
-
 /// Docs that depend on the model.
 struct Docs {
     contact: String,
