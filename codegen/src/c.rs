@@ -54,7 +54,9 @@ impl Prec {
 pub fn files(plan: &Plan<'_>, source: &str) -> Result<Vec<(String, String)>, Error> {
     let name = &plan.model.name;
     if !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
-        return Err(Error(format!("model name '{name}' is not a C identifier")));
+        return Err(Error::Generate(format!(
+            "model name '{name}' is not a C identifier"
+        )));
     }
     let mut out = Vec::new();
     for (prec, prefix) in [

@@ -81,8 +81,7 @@ impl Config {
                 ));
             }
             let path = self.out()?.join(name);
-            unicycle_derive::output::write_atomic(&path, text.as_bytes())
-                .map_err(|e| Error(e.to_string()))?;
+            unicycle_derive::output::write_atomic(&path, text.as_bytes()).map_err(Error::Model)?;
         }
         Ok(written)
     }
@@ -92,7 +91,11 @@ impl Config {
         match &self.out_dir {
             Some(d) => Ok(d.clone()),
             None => Ok(PathBuf::from(std::env::var_os("OUT_DIR").ok_or_else(
-                || Error("OUT_DIR is not set: call Config::out_dir outside a build script".into()),
+                || {
+                    Error::Generate(
+                        "OUT_DIR is not set: call Config::out_dir outside a build script".into(),
+                    )
+                },
             )?)),
         }
     }
@@ -105,25 +108,25 @@ impl Config {
         let mut written = self.compile_all(&[model.as_ref()])?;
         written
             .pop()
-            .ok_or_else(|| Error("no module was written".into()))
+            .ok_or_else(|| Error::Generate("no module was written".into()))
     }
 
     fn compile_one(&self, path: &Path) -> Result<PathBuf, Error> {
         rerun_if_changed(path, "model path")?;
         let out = self.out()?;
-        let m = unicycle_derive::Model::load(path).map_err(|e| Error(e.to_string()))?;
+        let m = unicycle_derive::Model::load(path).map_err(Error::Model)?;
         // The URDF a model file imports is an input of the build too.
         for import in &m.imports {
             rerun_if_changed(import, "URDF's path")?;
         }
-        let d = unicycle_derive::derive_as(&m, None).map_err(|e| Error(e.to_string()))?;
+        let d = unicycle_derive::derive_as(&m, None).map_err(Error::Model)?;
         let source = path.display().to_string();
         let plan = plan::plan(&d)?;
-        std::fs::create_dir_all(&out).map_err(|e| Error(format!("{}: {e}", out.display())))?;
+        std::fs::create_dir_all(&out)
+            .map_err(|e| Error::Generate(format!("{}: {e}", out.display())))?;
         let module = rust::module(&plan, &source, Some(&self.runtime))?;
         let rs = out.join(&module.file_name);
-        unicycle_derive::output::write_atomic(&rs, module.code.as_bytes())
-            .map_err(|e| Error(e.to_string()))?;
+        unicycle_derive::output::write_atomic(&rs, module.code.as_bytes()).map_err(Error::Model)?;
         let others: Vec<Language> = self
             .languages
             .iter()
@@ -132,7 +135,7 @@ impl Config {
             .collect();
         if !others.is_empty() {
             let files = crate::print(&plan, &source, &others)?;
-            crate::write_all(&out, &files).map_err(|e| Error(e.to_string()))?;
+            crate::write_all(&out, &files).map_err(Error::Model)?;
         }
         Ok(rs)
     }
@@ -144,7 +147,7 @@ fn rerun_if_changed(path: &Path, what: &str) -> Result<(), Error> {
     // Cargo reads the build script's stdout line by line: a line break in the path would
     // start a directive of its own.
     if shown.contains(['\n', '\r']) {
-        return Err(Error(format!(
+        return Err(Error::Generate(format!(
             "{}: the {what} contains a line break, which cargo's build-script directives cannot name",
             unicycle_derive::escape::line(&shown)
         )));

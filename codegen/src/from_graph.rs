@@ -109,7 +109,7 @@ fn constant(
 ) -> Result<Signed, Error> {
     let p = g
         .constant_poly_in(id, memo)
-        .map_err(|e| Error(e.to_string()))?
+        .map_err(Error::Model)?
         .unwrap_or_default();
     if p.is_zero() {
         return Ok(Signed {
@@ -143,7 +143,7 @@ fn leaf(dag: &mut Dag, v: Var) -> Result<Id, Error> {
         Var::Multiplier(i) => Node::Multiplier(i),
         Var::Coord(i) => Node::Coord(i),
         other => {
-            return Err(Error(format!(
+            return Err(Error::Generate(format!(
                 "cannot generate code for variable {other:?}"
             )))
         }

@@ -29,12 +29,28 @@ pub use config::Config;
 pub use dag::Ops;
 
 /// A code generation failure.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct Error(pub String);
+#[derive(Debug)]
+pub enum Error {
+    /// The model file, its derivation, or an output file: the derive crate's error, which
+    /// names the file (and the line and column where the model file is wrong).
+    Model(unicycle_derive::Error),
+    /// The derived model cannot be printed as asked (a name that is no identifier in a target
+    /// language, parameters that collide in snake case, an unknown `--only` function, ...).
+    Generate(String),
+}
+
+impl From<unicycle_derive::Error> for Error {
+    fn from(e: unicycle_derive::Error) -> Error {
+        Error::Model(e)
+    }
+}
 
 impl fmt::Display for Error {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "code generation failed: {}", self.0)
+        match self {
+            Error::Model(e) => write!(f, "{e}"),
+            Error::Generate(m) => write!(f, "code generation failed: {m}"),
+        }
     }
 }
 

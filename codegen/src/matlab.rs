@@ -30,7 +30,7 @@ pub fn files(plan: &Plan<'_>, source: &str) -> Result<Vec<(String, String)>, Err
     if !name.starts_with(|c: char| c.is_ascii_alphabetic())
         || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
     {
-        return Err(Error(format!(
+        return Err(Error::Generate(format!(
             "model name '{name}' is not a MATLAB identifier"
         )));
     }

@@ -148,7 +148,7 @@ impl Function {
         // Every variable must be an argument: a quantity the state does not hold (a contact
         // coordinate, an input of a function without `tau`) would print as an unknown name.
         let bad = |what: &str| {
-            Err(Error(format!(
+            Err(Error::Generate(format!(
                 "model '{}': {} depends on {what}, which is not one of its arguments",
                 model.name, row.name
             )))
@@ -221,7 +221,7 @@ impl Plan<'_> {
     /// [`Plan::get`], an error when the model has no such function.
     pub fn function(&self, name: &str) -> Result<&Function, Error> {
         self.get(name).ok_or_else(|| {
-            Error(format!(
+            Error::Generate(format!(
                 "model '{}' has no generated function '{name}'",
                 self.model.name
             ))
@@ -295,7 +295,7 @@ pub fn plan_only<'d, D: Lower + ?Sized>(
     only: Option<&[String]>,
 ) -> Result<Plan<'d>, Error> {
     let model = d.model();
-    let der = |e: unicycle_derive::Error| Error(e.to_string());
+    let der = Error::Model;
     let ir = d.lower().map_err(der)?;
     let n = model.n();
     let n_in = model.inputs.len();
@@ -422,7 +422,7 @@ pub fn plan_only<'d, D: Lower + ?Sized>(
                 .iter()
                 .any(|&id| matches!(f.dag.nodes[id], Node::Inv(_) | Node::Sqrt(_)))
         {
-            return Err(Error(format!(
+            return Err(Error::Generate(format!(
                 "{} holds a division or square root of the state: only the constraint \
                  functions may",
                 row.name
@@ -513,7 +513,7 @@ fn select(
             None => {
                 let mut known: Vec<&str> = ROWS.iter().map(|r| r.name).collect();
                 known.dedup();
-                return Err(Error(format!(
+                return Err(Error::Generate(format!(
                     "unknown generated function '{name}' (known: {})",
                     known.join(", ")
                 )));

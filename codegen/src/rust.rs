@@ -376,7 +376,9 @@ fn param_fields(plan: &Plan<'_>) -> Result<Vec<proc_macro2::Ident>, Error> {
     let field_names: Vec<String> = model.params.iter().map(|p| snake(&p.name)).collect();
     for (i, f) in field_names.iter().enumerate() {
         if field_names[..i].contains(f) {
-            return Err(Error(format!("parameters collide in snake case: '{f}'")));
+            return Err(Error::Generate(format!(
+                "parameters collide in snake case: '{f}'"
+            )));
         }
     }
     let fields: Vec<proc_macro2::Ident> =
@@ -582,7 +584,7 @@ fn model_items(
                 &|n| format!("p.{}", snake(n)),
                 &|f, a| format!("crate::trig::{f}({a})"),
             );
-            let e: TokenStream = text.parse().map_err(|e| Error(format!("radicand {text}: {e}")))?;
+            let e: TokenStream = text.parse().map_err(|e| Error::Generate(format!("radicand {text}: {e}")))?;
             let (rad, root) = (format_ident!("rad{}", k), format_ident!("root{}", k));
             let name = unicycle_derive::model::root_name(r);
             Ok(quote! {
@@ -662,7 +664,7 @@ fn finish(
         Some(path) => {
             let rt: TokenStream = path
                 .parse()
-                .map_err(|e| Error(format!("runtime path '{path}': {e}")))?;
+                .map_err(|e| Error::Generate(format!("runtime path '{path}': {e}")))?;
             retarget(tokens, &rt)
         }
     };
@@ -670,7 +672,7 @@ fn finish(
         if std::env::var_os("UNICYCLE_CODEGEN_DEBUG").is_some() {
             eprintln!("{tokens}");
         }
-        Error(format!(
+        Error::Generate(format!(
             "generated code does not parse: {e} (set UNICYCLE_CODEGEN_DEBUG=1 to print it)"
         ))
     })?;
@@ -1045,7 +1047,7 @@ fn dynamics_impl(plan: &Plan<'_>) -> Result<TokenStream, Error> {
         .collect();
     // The trait's contact velocity has two rates (zero for a fixed base).
     if let k @ (1 | 3..) = plan.len(Len::Contact) {
-        return Err(Error(format!(
+        return Err(Error::Generate(format!(
             "model '{}': {k} contact coordinates; the runtime has two (a point rolling on the ground) or none (a fixed base)",
             model.name
         )));
