@@ -10,6 +10,7 @@ use std::sync::Arc;
 
 use nalgebra::DMatrix;
 use unicycle_codegen::plan;
+use unicycle_codegen::table::RowId;
 use unicycle_codegen::tape::{self, Args, Tape};
 use unicycle_derive::{Derived, Poly};
 use unicycle_dynamics::Error as DynError;
@@ -22,7 +23,7 @@ struct Shared {
     upper: Vec<(usize, usize)>,
     const_polys: Vec<Poly>,
     /// One tape per planned function of the generator's table, by its name.
-    tapes: Vec<(&'static str, Tape)>,
+    tapes: Vec<(RowId, Tape)>,
 }
 
 /// A derived model evaluated by tapes.
@@ -50,12 +51,12 @@ pub fn prepare(d: &Derived) -> Result<Interpreted, String> {
     // The functions the simulation evaluates (every model has them: checked here once, so
     // that looking one up later cannot miss).
     let constrained = !model.wheels.is_empty();
-    let extra: &[&str] = match constrained {
+    let extra: &[RowId] = match constrained {
         true => &CONSTRAINED_TAPES,
         false => &TREE_TAPES,
     };
-    for name in TAPES.iter().chain(extra) {
-        p.function(name).map_err(|e| e.to_string())?;
+    for &id in TAPES.iter().chain(extra) {
+        p.function(id).map_err(|e| e.to_string())?;
     }
     let shared = Arc::new(Shared {
         model: model.clone(),
@@ -64,7 +65,7 @@ pub fn prepare(d: &Derived) -> Result<Interpreted, String> {
         tapes: p
             .functions
             .iter()
-            .map(|f| (f.row.name, Tape::new(&f.f)))
+            .map(|f| (f.row.id, Tape::new(&f.f)))
             .collect(),
     });
     let base = Interpreted {
@@ -79,46 +80,46 @@ pub fn prepare(d: &Derived) -> Result<Interpreted, String> {
 
 /// The generated functions the interpreted model evaluates (with wheels also those of
 /// [`CONSTRAINED_TAPES`], without them those of [`TREE_TAPES`]).
-const TAPES: [&str; 7] = [
-    "reactions",
-    "mass_matrix",
-    "mass_and_rhs",
-    "energy",
-    "contact_velocity",
-    "rhs_jacobian",
-    "mass_matrix_derivative",
+const TAPES: [RowId; 7] = [
+    RowId::Reactions,
+    RowId::MassMatrix,
+    RowId::MassAndRhs,
+    RowId::Energy,
+    RowId::ContactVelocity,
+    RowId::RhsJacobian,
+    RowId::MassMatrixDerivative,
 ];
 
 /// The tree's own functions (none beyond [`TAPES`]).
-const TREE_TAPES: [&str; 0] = [];
+const TREE_TAPES: [RowId; 0] = [];
 
 /// The constraint functions a model with wheels evaluates: the compiled runtime's algorithm
 /// (`unicycle_dynamics::constrained`) over these tapes.
-const CONSTRAINED_TAPES: [&str; 7] = [
-    "holonomic",
-    "holonomic_jacobian",
-    "constraint_matrix",
-    "constrained_terms",
-    "holonomic_gradient",
-    "constraint_matrix_derivative",
-    "constraint_bias_jacobian",
+const CONSTRAINED_TAPES: [RowId; 7] = [
+    RowId::Holonomic,
+    RowId::HolonomicJacobian,
+    RowId::ConstraintMatrix,
+    RowId::ConstrainedTerms,
+    RowId::HolonomicGradient,
+    RowId::ConstraintMatrixDerivative,
+    RowId::ConstraintBiasJacobian,
 ];
 
 impl Shared {
     /// The tape of one of [`TAPES`], [`TREE_TAPES`] or [`CONSTRAINED_TAPES`] (present:
     /// `prepare` checked).
-    fn tape(&self, name: &str) -> &Tape {
+    fn tape(&self, id: RowId) -> &Tape {
         self.tapes
             .iter()
-            .find(|(n, _)| *n == name)
+            .find(|(n, _)| *n == id)
             .map(|(_, t)| t)
             .unwrap_or(&self.tapes[0].1)
     }
 
     /// A tape the plan may or may not have (`forward_dynamics` where the articulated-body
     /// algorithm was chosen).
-    fn find(&self, name: &str) -> Option<&Tape> {
-        self.tapes.iter().find(|(n, _)| *n == name).map(|(_, t)| t)
+    fn find(&self, id: RowId) -> Option<&Tape> {
+        self.tapes.iter().find(|(n, _)| *n == id).map(|(_, t)| t)
     }
 }
 
@@ -179,13 +180,13 @@ impl Interpreted {
     /// generated code reports (a vanishing denominator, a negative radicand).
     fn finite_outputs(
         &self,
-        name: &str,
+        id: RowId,
         q: &[f64],
         u: &[f64],
         tau: &[f64],
         udot: &[f64],
     ) -> Result<Vec<f64>, DynError> {
-        let out = self.run(self.shared.tape(name), &self.args(q, u, tau, udot), |v| {
+        let out = self.run(self.shared.tape(id), &self.args(q, u, tau, udot), |v| {
             v.to_vec()
         });
         if out.iter().all(|v| v.is_finite()) {
@@ -218,8 +219,8 @@ impl Interpreted {
         u: &[f64],
         tau: &[f64],
     ) -> Result<Vec<f64>, DynError> {
-        let terms = self.finite_outputs("constrained_terms", q, u, tau, &[])?;
-        let h = self.finite_outputs("holonomic", q, &[], &[], &[])?;
+        let terms = self.finite_outputs(RowId::ConstrainedTerms, q, u, tau, &[])?;
+        let h = self.finite_outputs(RowId::Holonomic, q, &[], &[], &[])?;
         padded!(self.n, self.solve_padded(&terms, &h, u))
     }
 
@@ -285,7 +286,7 @@ impl Interpreted {
         tau: &[f64],
     ) -> Result<Vec<f64>, DynError> {
         let (n, m) = (self.n, self.shared.model.dependent_speeds.len());
-        let terms = self.finite_outputs("constrained_terms", q, u, tau, &[])?;
+        let terms = self.finite_outputs(RowId::ConstrainedTerms, q, u, tau, &[])?;
         let (mass, rhs, rows, _) = self.padded_terms::<C>(&terms)?;
         let mut acc = [0.0; C];
         acc[..n].copy_from_slice(&a[..n]);
@@ -315,17 +316,17 @@ impl Interpreted {
             |q: &[f64; C], out| {
                 copy(
                     out,
-                    self.finite_outputs("holonomic", &q[..n], &[], &[], &[])?,
+                    self.finite_outputs(RowId::Holonomic, &q[..n], &[], &[], &[])?,
                 );
                 Ok(())
             },
             |q: &[f64; C], out| {
-                let j = self.finite_outputs("holonomic_jacobian", &q[..n], &[], &[], &[])?;
+                let j = self.finite_outputs(RowId::HolonomicJacobian, &q[..n], &[], &[], &[])?;
                 copy(out, j);
                 Ok(())
             },
             |q: &[f64; C], rows: &mut [[f64; C]]| {
-                let a = self.finite_outputs("constraint_matrix", &q[..n], &[], &[], &[])?;
+                let a = self.finite_outputs(RowId::ConstraintMatrix, &q[..n], &[], &[], &[])?;
                 for (r, row) in rows.iter_mut().enumerate() {
                     for (j, x) in row.iter_mut().enumerate() {
                         *x = if j < n {
@@ -435,7 +436,7 @@ impl System for Interpreted {
         if self.shared.model.dependent.is_empty() {
             return Ok(0.0);
         }
-        let h = self.finite_outputs("holonomic", q, &[], &[], &[])?;
+        let h = self.finite_outputs(RowId::Holonomic, q, &[], &[], &[])?;
         Ok(h.iter().fold(0.0, |m, v| m.max(v.abs())))
     }
     fn contact_coordinates(&self) -> Vec<&str> {
@@ -453,7 +454,7 @@ impl System for Interpreted {
         if self.is_constrained() {
             return self.constrained_forward_dynamics(q, u, tau);
         }
-        if let Some(t) = self.shared.find("forward_dynamics") {
+        if let Some(t) = self.shared.find(RowId::ForwardDynamics) {
             // The articulated-body algorithm: a pivot that is not positive gives NaN.
             let x = self.run(t, &self.args(q, u, tau, &[]), |out| out.to_vec());
             return match x.iter().all(|v| v.is_finite()) {
@@ -463,7 +464,7 @@ impl System for Interpreted {
         }
         let nu = self.shared.upper.len();
         let (m, rhs) = self.run(
-            self.shared.tape("mass_and_rhs"),
+            self.shared.tape(RowId::MassAndRhs),
             &self.args(q, u, tau, &[]),
             |out| {
                 (
@@ -484,21 +485,21 @@ impl System for Interpreted {
     }
     fn mass_matrix(&self, q: &[f64]) -> DMatrix<f64> {
         self.run(
-            self.shared.tape("mass_matrix"),
+            self.shared.tape(RowId::MassMatrix),
             &self.args(q, &[], &[], &[]),
             |v| self.symmetric(v),
         )
     }
     fn energy(&self, q: &[f64], u: &[f64]) -> f64 {
         self.run(
-            self.shared.tape("energy"),
+            self.shared.tape(RowId::Energy),
             &self.args(q, u, &[], &[]),
             |v| v[0],
         )
     }
     fn contact_velocity(&self, q: &[f64], u: &[f64]) -> [f64; 2] {
         self.run(
-            self.shared.tape("contact_velocity"),
+            self.shared.tape(RowId::ContactVelocity),
             &self.args(q, u, &[], &[]),
             // A fixed base has no contact point: it stays where it is.
             |v| {
@@ -523,7 +524,7 @@ impl System for Interpreted {
             lambda: &lambda,
             ..self.args(q, u, tau, a)
         };
-        let r = self.run(self.shared.tape("reactions"), &args, |r| {
+        let r = self.run(self.shared.tape(RowId::Reactions), &args, |r| {
             r.get(k..k + 3).map(|f| [f[0], f[1], f[2]])
         })?;
         r.iter().all(|v| v.is_finite()).then_some(r)
@@ -531,7 +532,7 @@ impl System for Interpreted {
     fn rhs(&self, q: &[f64], u: &[f64], tau: &[f64]) -> Vec<f64> {
         let nu = self.shared.upper.len();
         self.run(
-            self.shared.tape("mass_and_rhs"),
+            self.shared.tape(RowId::MassAndRhs),
             &self.args(q, u, tau, &[]),
             |out| out[nu..nu + self.n].to_vec(),
         )
@@ -545,7 +546,7 @@ impl System for Interpreted {
         let (n, ni) = (self.n, self.input_count());
         let nn = n * n;
         self.run(
-            self.shared.tape("rhs_jacobian"),
+            self.shared.tape(RowId::RhsJacobian),
             &self.args(q, u, tau, &[]),
             |v| {
                 (
@@ -558,7 +559,7 @@ impl System for Interpreted {
     }
     fn mass_matrix_derivative(&self, q: &[f64], a: &[f64]) -> DMatrix<f64> {
         self.run(
-            self.shared.tape("mass_matrix_derivative"),
+            self.shared.tape(RowId::MassMatrixDerivative),
             &self.args(q, &[], &[], a),
             |v| self.rows(v),
         )
@@ -567,20 +568,20 @@ impl System for Interpreted {
         if self.shared.model.dependent.is_empty() {
             return Ok(DMatrix::zeros(0, self.n));
         }
-        Ok(self.rows(&self.finite_outputs("holonomic_gradient", q, &[], &[], &[])?))
+        Ok(self.rows(&self.finite_outputs(RowId::HolonomicGradient, q, &[], &[], &[])?))
     }
     fn constraint_matrix(&self, q: &[f64]) -> Result<DMatrix<f64>, DynError> {
-        Ok(self.rows(&self.finite_outputs("constraint_matrix", q, &[], &[], &[])?))
+        Ok(self.rows(&self.finite_outputs(RowId::ConstraintMatrix, q, &[], &[], &[])?))
     }
     fn constraint_matrix_derivative(&self, q: &[f64], v: &[f64]) -> Result<DMatrix<f64>, DynError> {
-        Ok(self.rows(&self.finite_outputs("constraint_matrix_derivative", q, &[], &[], v)?))
+        Ok(self.rows(&self.finite_outputs(RowId::ConstraintMatrixDerivative, q, &[], &[], v)?))
     }
     fn constraint_bias_jacobian(
         &self,
         q: &[f64],
         u: &[f64],
     ) -> Result<(DMatrix<f64>, DMatrix<f64>), DynError> {
-        let j = self.finite_outputs("constraint_bias_jacobian", q, u, &[], &[])?;
+        let j = self.finite_outputs(RowId::ConstraintBiasJacobian, q, u, &[], &[])?;
         let (dq, du) = j.split_at(j.len() / 2);
         Ok((self.rows(dq), self.rows(du)))
     }

@@ -7,6 +7,7 @@ use unicycle_derive::escape;
 
 use crate::ldlt::Step;
 use crate::plan::{Function, Plan};
+use crate::table::RowId;
 use crate::table::{Arg, Kind, Len, Out, Row};
 use crate::text::{self, Spelling};
 use crate::Error;
@@ -146,7 +147,7 @@ impl Unit<'_> {
         }
         format!(
             "{ret} {p}_{}(const {p}_model *m, {})",
-            row.name,
+            row.name(),
             args.join(", ")
         )
     }
@@ -160,7 +161,7 @@ impl Unit<'_> {
                 "The accelerations u_dot from M u_dot + C + G = Q ({}). Returns 0, \
                  {up}_ERR_NON_FINITE for a NaN or infinite input, {up}_ERR_NOT_POSITIVE_DEFINITE \
                  when M is not positive definite; out is written only on success.",
-                if self.plan.get("forward_dynamics").is_some() {
+                if self.plan.get(RowId::ForwardDynamics).is_some() {
                     "articulated-body algorithm"
                 } else {
                     "unrolled LDL^T"
@@ -190,7 +191,7 @@ impl Unit<'_> {
             ),
             (Kind::Straight, _) => row.plain_doc(),
         };
-        if let Some(note) = self.plan.note(row.name) {
+        if let Some(note) = self.plan.note(row.id) {
             let _ = write!(d, " {}", note.replace('`', ""));
         }
         if row.kind == Kind::Straight {
@@ -231,7 +232,7 @@ impl Unit<'_> {
         let plan = self.plan;
         plan.rows()
             .filter(|r| r.foreign)
-            .filter(|r| r.name != "contact_velocity" || plan.len(Len::Contact) > 0)
+            .filter(|r| r.name() != "contact_velocity" || plan.len(Len::Contact) > 0)
             .collect()
     }
 
@@ -542,7 +543,7 @@ impl Unit<'_> {
         for row in self.rows() {
             match row.kind {
                 Kind::Straight => {
-                    if let Some(f) = plan.get(row.name) {
+                    if let Some(f) = plan.get(row.id) {
                         c.push_str(&self.straight(row, f));
                     }
                 }
@@ -632,10 +633,10 @@ impl Unit<'_> {
         let plan = self.plan;
         let (up, ty) = (&self.upper, self.ty());
         let n = plan.n;
-        if let Some(f) = plan.get("forward_dynamics") {
+        if let Some(f) = plan.get(RowId::ForwardDynamics) {
             return self.recursive_forward_dynamics(row, f);
         }
-        let Some(f) = plan.get("mass_and_rhs") else {
+        let Some(f) = plan.get(RowId::MassAndRhs) else {
             return String::new();
         };
         let mut c = String::new();

@@ -101,7 +101,7 @@ fn shape(row: &Row, n: &TokenStream, i: &TokenStream) -> Result<Shape, Error> {
             _ => {
                 return Err(Error::Generate(format!(
                     "table row {}: an output the Dynamics trait cannot pass",
-                    row.name
+                    row.name()
                 )))
             }
         };
@@ -128,7 +128,7 @@ pub fn source() -> Result<String, Error> {
     let mut methods = Vec::new();
     for row in trait_rows() {
         let s = shape(row, &n, &i)?;
-        let name = format_ident!("{}", row.name);
+        let name = format_ident!("{}", row.name());
         let doc = format!(" {}", row.doc);
         let Shape {
             args,
@@ -242,7 +242,7 @@ pub fn impl_methods(plan: &Plan<'_>) -> Result<Vec<TokenStream>, Error> {
             ret,
             outs,
         } = shape(row, &n, &i)?;
-        let name = format_ident!("{}", row.name);
+        let name = format_ident!("{}", row.name());
         let allow = match row.outs.len() > 2 {
             true => quote!(#[allow(clippy::type_complexity)]),
             false => quote!(),

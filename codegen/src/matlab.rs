@@ -8,6 +8,7 @@ use unicycle_derive::escape;
 
 use crate::ldlt::Step;
 use crate::plan::{Function, Plan};
+use crate::table::RowId;
 use crate::table::{Arg, Kind, Len, Out, Row};
 use crate::text::{self, Spelling};
 use crate::Error;
@@ -42,10 +43,10 @@ pub fn files(plan: &Plan<'_>, source: &str) -> Result<Vec<(String, String)>, Err
     for row in plan
         .rows()
         .filter(|r| r.foreign)
-        .filter(|r| r.name != "contact_velocity" || plan.len(Len::Contact) > 0)
+        .filter(|r| r.name() != "contact_velocity" || plan.len(Len::Contact) > 0)
     {
         let code = match row.kind {
-            Kind::Straight => match plan.get(row.name) {
+            Kind::Straight => match plan.get(row.id) {
                 Some(f) => pr.straight(row, f),
                 None => continue,
             },
@@ -54,7 +55,7 @@ pub fn files(plan: &Plan<'_>, source: &str) -> Result<Vec<(String, String)>, Err
             Kind::ForwardDynamics if plan.constrained => pr.constrained_forward_dynamics(),
             Kind::ForwardDynamics => pr.forward_dynamics(),
         };
-        out.push((format!("{name}/{name}_{}.m", row.name), code));
+        out.push((format!("{name}/{name}_{}.m", row.name()), code));
     }
     out.push((
         format!("{name}/{name}_default_params.m"),
@@ -64,7 +65,7 @@ pub fn files(plan: &Plan<'_>, source: &str) -> Result<Vec<(String, String)>, Err
     if plan
         .selected
         .as_ref()
-        .is_none_or(|s| s.contains("forward_dynamics") && s.contains("energy"))
+        .is_none_or(|s| s.contains(&RowId::ForwardDynamics) && s.contains(&RowId::Energy))
     {
         out.push((format!("{name}/{name}_example.m"), pr.example()));
     }
@@ -222,7 +223,7 @@ impl Printer<'_> {
             _ => (Shape::Column, String::new()),
         };
         let mut doc = row.plain_doc() + size.as_str();
-        if let Some(note) = plan.note(row.name) {
+        if let Some(note) = plan.note(row.id) {
             let _ = write!(doc, "\n%   {}", note.replace('`', ""));
         }
         if row.outs == [Out::Vector(Len::Reactions)] {
@@ -232,7 +233,7 @@ impl Printer<'_> {
                 plan.reaction_names.join(", ")
             );
         }
-        let guard = row.fallible.then(|| self.degenerate(row.name));
+        let guard = row.fallible.then(|| self.degenerate(row.name()));
         if row.fallible {
             let _ = write!(
                 doc,
@@ -242,7 +243,7 @@ impl Printer<'_> {
         }
         self.function_with(
             row.matlab_out,
-            row.name,
+            row.name(),
             &args.join(", "),
             &doc,
             f,
@@ -254,7 +255,7 @@ impl Printer<'_> {
     fn forward_dynamics(&self) -> String {
         let plan = self.plan;
         let name = self.name;
-        let recursive = plan.get("forward_dynamics");
+        let recursive = plan.get(RowId::ForwardDynamics);
         let mut doc = format!(
             "The accelerations udot from M udot + C + G = Q ({}).",
             if recursive.is_some() {
@@ -263,7 +264,7 @@ impl Printer<'_> {
                 "unrolled LDL^T"
             }
         );
-        if let Some(note) = plan.note("forward_dynamics") {
+        if let Some(note) = plan.note(RowId::ForwardDynamics) {
             let _ = write!(doc, "\n%   {}", note.replace('`', ""));
         }
         let mut s = self.header("udot", "forward_dynamics", "p, q, u, tau", &doc);
@@ -312,7 +313,7 @@ impl Printer<'_> {
         // The square roots once, for the hoisted pivots and the body's constants alike.
         if !plan.hoisted.is_empty()
             || plan
-                .get("mass_and_rhs")
+                .get(RowId::MassAndRhs)
                 .is_some_and(|f| !f.consts.is_empty())
         {
             s.push_str(&self.roots());
@@ -324,7 +325,7 @@ impl Printer<'_> {
                 text::param_poly(&plan.pivots[row], &psp)
             );
         }
-        let Some(fused) = plan.get("mass_and_rhs") else {
+        let Some(fused) = plan.get(RowId::MassAndRhs) else {
             return String::new();
         };
         let (stmts, outs) = self.body(fused);

@@ -11,7 +11,7 @@ use unicycle_derive::{Lower, Model};
 use crate::constants::Constants;
 use crate::dag::{Dag, Id, Node, Ops};
 use crate::ldlt::{self, Solve};
-use crate::table::{Arg, Ctx, Kind, Len, Out, Row, ROWS};
+use crate::table::{Arg, Ctx, Kind, Len, Out, Row, RowId, ROWS};
 use crate::Error;
 
 /// The tolerances of a constrained model's runtime, printed into its C and MATLAB: the
@@ -150,7 +150,8 @@ impl Function {
         let bad = |what: &str| {
             Err(Error::Generate(format!(
                 "model '{}': {} depends on {what}, which is not one of its arguments",
-                model.name, row.name
+                model.name,
+                row.name()
             )))
         };
         let n = model.n();
@@ -194,10 +195,10 @@ pub struct Plan<'a> {
     /// A model with rolling wheels: its forward dynamics solves with the constraints.
     pub constrained: bool,
     /// The rows asked for and those they are built from (`None`: all; see [`plan_only`]).
-    pub selected: Option<BTreeSet<&'static str>>,
+    pub selected: Option<BTreeSet<RowId>>,
     /// Notes of rows planned without a function of their own (`forward_dynamics` by the solve,
     /// where the recursion took more operations).
-    pub notes: Vec<(&'static str, String)>,
+    pub notes: Vec<(RowId, String)>,
     /// The names of the `reactions` outputs: the joints' force components as written, then
     /// the derived reaction moments `<joint>_M<axis>`.
     pub reaction_names: Vec<String>,
@@ -210,30 +211,28 @@ pub struct Planned {
 }
 
 impl Plan<'_> {
-    /// The planned function of a row, by name.
-    pub fn get(&self, name: &str) -> Option<&Function> {
-        self.functions
-            .iter()
-            .find(|p| p.row.name == name)
-            .map(|p| &p.f)
+    /// The planned function of a row.
+    pub fn get(&self, id: RowId) -> Option<&Function> {
+        self.functions.iter().find(|p| p.row.id == id).map(|p| &p.f)
     }
 
     /// [`Plan::get`], an error when the model has no such function.
-    pub fn function(&self, name: &str) -> Result<&Function, Error> {
-        self.get(name).ok_or_else(|| {
+    pub fn function(&self, id: RowId) -> Result<&Function, Error> {
+        self.get(id).ok_or_else(|| {
             Error::Generate(format!(
-                "model '{}' has no generated function '{name}'",
-                self.model.name
+                "model '{}' has no generated function '{}'",
+                self.model.name,
+                id.name()
             ))
         })
     }
 
     /// How a function's outputs were chosen, where its row has an alternative.
-    pub fn note(&self, name: &str) -> Option<&str> {
-        self.get(name).and_then(|f| f.note.as_deref()).or_else(|| {
+    pub fn note(&self, id: RowId) -> Option<&str> {
+        self.get(id).and_then(|f| f.note.as_deref()).or_else(|| {
             self.notes
                 .iter()
-                .find(|(n, _)| *n == name)
+                .find(|(n, _)| *n == id)
                 .map(|(_, note)| note.as_str())
         })
     }
@@ -244,7 +243,7 @@ impl Plan<'_> {
         let constrained = self.constrained;
         ROWS.iter()
             .filter(move |r| r.applies(constrained))
-            .filter(|r| self.selected.as_ref().is_none_or(|s| s.contains(r.name)))
+            .filter(|r| self.selected.as_ref().is_none_or(|s| s.contains(&r.id)))
     }
 
     /// The length of a shape's dimension for this model.
@@ -255,7 +254,7 @@ impl Plan<'_> {
             Len::Contact => self.model.coords.len() - self.n,
             Len::Holonomic => self.model.dependent.len(),
             Len::Constraints => self.model.dependent_speeds.len(),
-            Len::Reactions => self.get("reactions").map_or(0, |f| f.roots.len()),
+            Len::Reactions => self.get(RowId::Reactions).map_or(0, |f| f.roots.len()),
         }
     }
 
@@ -343,7 +342,7 @@ pub fn plan_only<'d, D: Lower + ?Sized>(
     for row in ROWS
         .iter()
         .filter(|r| r.applies(constrained))
-        .filter(|r| selected.as_ref().is_none_or(|s| s.contains(r.name)))
+        .filter(|r| selected.as_ref().is_none_or(|s| s.contains(&r.id)))
     {
         if row.kind == Kind::ForwardDynamics && !constrained {
             match recursive_forward_dynamics(
@@ -356,10 +355,10 @@ pub fn plan_only<'d, D: Lower + ?Sized>(
                 model,
             )? {
                 Some(Ok(f)) => {
-                    ops.push((row.name, f.ops));
+                    ops.push((row.name(), f.ops));
                     functions.push(Planned { row, f });
                 }
-                Some(Err(note)) => notes.push((row.name, note)),
+                Some(Err(note)) => notes.push((row.id, note)),
                 None => {}
             }
             continue;
@@ -383,7 +382,7 @@ pub fn plan_only<'d, D: Lower + ?Sized>(
                     f.ops.total(),
                     alt.own
                 ));
-                ops.push((row.name, f.ops));
+                ops.push((row.name(), f.ops));
                 functions.push(Planned { row, f });
                 continue;
             }
@@ -425,10 +424,10 @@ pub fn plan_only<'d, D: Lower + ?Sized>(
             return Err(Error::Generate(format!(
                 "{} holds a division or square root of the state: only the constraint \
                  functions may",
-                row.name
+                row.name()
             )));
         }
-        ops.push((row.name, f.ops));
+        ops.push((row.name(), f.ops));
         functions.push(Planned { row, f });
     }
 
@@ -472,7 +471,7 @@ fn recursive_forward_dynamics(
     let Some(ids) = ctx.ir.forward_dynamics.clone() else {
         return Ok(None);
     };
-    let Some(terms) = functions.iter().find(|p| p.row.name == "mass_and_rhs") else {
+    let Some(terms) = functions.iter().find(|p| p.row.id == RowId::MassAndRhs) else {
         return Ok(None);
     };
     let own = terms.f.ops.total() + solve.ops().total();
@@ -501,17 +500,14 @@ const SOLVE: &str = "`M` and `Q - C - G` with an unrolled LDL^T solve";
 /// The rows of `only` and the rows they are built from: the unconstrained forward dynamics from
 /// `mass_and_rhs`; with wheels, the solve, `consistent` and the constraint forces from every
 /// constraint function.
-fn select(
-    only: Option<&[String]>,
-    constrained: bool,
-) -> Result<Option<BTreeSet<&'static str>>, Error> {
+fn select(only: Option<&[String]>, constrained: bool) -> Result<Option<BTreeSet<RowId>>, Error> {
     let Some(only) = only else { return Ok(None) };
     let mut out = BTreeSet::new();
     for name in only {
-        match ROWS.iter().find(|r| r.name == name.as_str()) {
-            Some(row) => out.insert(row.name),
+        match RowId::from_name(name) {
+            Some(id) => out.insert(id),
             None => {
-                let mut known: Vec<&str> = ROWS.iter().map(|r| r.name).collect();
+                let mut known: Vec<&str> = ROWS.iter().map(|r| r.name()).collect();
                 known.dedup();
                 return Err(Error::Generate(format!(
                     "unknown generated function '{name}' (known: {})",
@@ -520,17 +516,21 @@ fn select(
             }
         };
     }
-    let special = ["forward_dynamics", "constraint_forces", "consistent"];
+    let special = [
+        RowId::ForwardDynamics,
+        RowId::ConstraintForces,
+        RowId::Consistent,
+    ];
     if special.iter().any(|s| out.contains(s)) {
-        out.insert("mass_and_rhs");
+        out.insert(RowId::MassAndRhs);
         if constrained {
             for r in ROWS
                 .iter()
                 .filter(|r| r.when == crate::table::When::Constrained)
             {
-                out.insert(r.name);
+                out.insert(r.id);
             }
-            out.insert("forward_dynamics");
+            out.insert(RowId::ForwardDynamics);
         }
     }
     Ok(Some(out))

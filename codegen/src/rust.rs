@@ -11,6 +11,7 @@ use unicycle_derive::ir::{Poly, Var};
 use crate::dag::{Id, Node};
 use crate::ldlt::{Base, Solve, Step};
 use crate::plan::{Function, Plan};
+use crate::table::RowId;
 use crate::table::{Arg, Kind, Len, Out};
 use crate::{Error, Module};
 
@@ -755,7 +756,7 @@ fn methods(
         if fl == Float::F32 && !row.f32 {
             continue;
         }
-        let name = format_ident!("{}", row.name);
+        let name = format_ident!("{}", row.name());
         let args = row.args.iter().map(|a| match a {
             Arg::Q => quote!(q: &[#ty; DOF]),
             Arg::U => quote!(u: &[#ty; DOF]),
@@ -767,18 +768,18 @@ fn methods(
             }
         });
         // `#[doc]` as `///` writes: one space after the slashes.
-        let doc = match row.name {
+        let doc = match row.name() {
             "contact_velocity" => format!(" {}", docs.contact),
             "reactions" => format!(" {}", docs.reactions),
             _ => format!(" {}", row.doc),
         };
-        let doc = match plan.note(row.name) {
+        let doc = match plan.note(row.id) {
             Some(note) => format!("{doc} {note}"),
             None => doc,
         };
         let tokens = match row.kind {
             Kind::Straight => {
-                let f = plan.function(row.name)?;
+                let f = plan.function(row.id)?;
                 let Body { stmts, outputs } = body(f, plan.n, plan.n_in, fl);
                 let (mut rets, mut vals) = (Vec::new(), Vec::new());
                 let mut at = 0;
@@ -916,9 +917,9 @@ fn forward_dynamics(plan: &Plan<'_>, fl: Float, solve: &TokenStream) -> TokenStr
             }
         };
     }
-    if let Some(f) = plan.get("forward_dynamics") {
+    if let Some(f) = plan.get(RowId::ForwardDynamics) {
         let Body { stmts, outputs } = body_with(f, plan.n, plan.n_in, fl, quote!(crate::pivot));
-        let note = plan.note("forward_dynamics").unwrap_or_default();
+        let note = plan.note(RowId::ForwardDynamics).unwrap_or_default();
         let doc = format!(
             " The accelerations `u_dot` from `M u_dot + C + G = Q`, by the articulated-body \
              algorithm unrolled for this model. {note} Errors on non-finite input or a joint \
@@ -935,7 +936,7 @@ fn forward_dynamics(plan: &Plan<'_>, fl: Float, solve: &TokenStream) -> TokenStr
             }
         };
     }
-    let note = match plan.note("forward_dynamics") {
+    let note = match plan.note(RowId::ForwardDynamics) {
         Some(note) => {
             let note = format!(" {note}");
             quote!(#[doc = #note])
@@ -990,7 +991,7 @@ fn single_module(
         reactions: "The reaction forces and moments of [`super::Model::reactions`].".into(),
     };
     let methods = methods(plan, Float::F32, solve, &docs)?;
-    let reactions = match plan.get("reactions") {
+    let reactions = match plan.get(RowId::Reactions) {
         Some(_) => quote!(, REACTIONS),
         None => quote!(),
     };

@@ -95,9 +95,101 @@ pub struct Alternative {
     pub other: &'static str,
 }
 
+/// A generated function, by the name every output gives it: what the plan, the printers and
+/// the interpreted path look functions up by (a misspelt name does not compile).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum RowId {
+    MassMatrix,
+    Coriolis,
+    Gravity,
+    GeneralizedForces,
+    MassAndRhs,
+    Holonomic,
+    HolonomicJacobian,
+    ConstraintMatrix,
+    ConstraintBias,
+    ConstrainedTerms,
+    Consistent,
+    ForwardDynamics,
+    InverseDynamics,
+    ConstraintForces,
+    Energy,
+    ContactVelocity,
+    RhsJacobian,
+    MassMatrixDerivative,
+    HolonomicGradient,
+    ConstraintMatrixDerivative,
+    ConstraintBiasJacobian,
+    Reactions,
+    Momentum,
+}
+
+impl RowId {
+    /// Every function, in table order.
+    pub const ALL: &'static [RowId] = &[
+        RowId::MassMatrix,
+        RowId::Coriolis,
+        RowId::Gravity,
+        RowId::GeneralizedForces,
+        RowId::MassAndRhs,
+        RowId::Holonomic,
+        RowId::HolonomicJacobian,
+        RowId::ConstraintMatrix,
+        RowId::ConstraintBias,
+        RowId::ConstrainedTerms,
+        RowId::Consistent,
+        RowId::ForwardDynamics,
+        RowId::InverseDynamics,
+        RowId::ConstraintForces,
+        RowId::Energy,
+        RowId::ContactVelocity,
+        RowId::RhsJacobian,
+        RowId::MassMatrixDerivative,
+        RowId::HolonomicGradient,
+        RowId::ConstraintMatrixDerivative,
+        RowId::ConstraintBiasJacobian,
+        RowId::Reactions,
+        RowId::Momentum,
+    ];
+
+    /// The function's name in every language (`mass_matrix`, `<m>_mass_matrix`, ...).
+    pub const fn name(self) -> &'static str {
+        match self {
+            RowId::MassMatrix => "mass_matrix",
+            RowId::Coriolis => "coriolis",
+            RowId::Gravity => "gravity",
+            RowId::GeneralizedForces => "generalized_forces",
+            RowId::MassAndRhs => "mass_and_rhs",
+            RowId::Holonomic => "holonomic",
+            RowId::HolonomicJacobian => "holonomic_jacobian",
+            RowId::ConstraintMatrix => "constraint_matrix",
+            RowId::ConstraintBias => "constraint_bias",
+            RowId::ConstrainedTerms => "constrained_terms",
+            RowId::Consistent => "consistent",
+            RowId::ForwardDynamics => "forward_dynamics",
+            RowId::InverseDynamics => "inverse_dynamics",
+            RowId::ConstraintForces => "constraint_forces",
+            RowId::Energy => "energy",
+            RowId::ContactVelocity => "contact_velocity",
+            RowId::RhsJacobian => "rhs_jacobian",
+            RowId::MassMatrixDerivative => "mass_matrix_derivative",
+            RowId::HolonomicGradient => "holonomic_gradient",
+            RowId::ConstraintMatrixDerivative => "constraint_matrix_derivative",
+            RowId::ConstraintBiasJacobian => "constraint_bias_jacobian",
+            RowId::Reactions => "reactions",
+            RowId::Momentum => "momentum",
+        }
+    }
+
+    /// The function of that name (`--only`'s arguments).
+    pub fn from_name(name: &str) -> Option<RowId> {
+        RowId::ALL.iter().copied().find(|r| r.name() == name)
+    }
+}
+
 /// One generated function.
 pub struct Row {
-    pub name: &'static str,
+    pub id: RowId,
     pub args: &'static [Arg],
     pub outs: &'static [Out],
     /// Returns an error (Rust `Result`, C `int`, MATLAB `error`) rather than a value only.
@@ -126,6 +218,11 @@ pub struct Row {
 }
 
 impl Row {
+    /// The function's name (see [`RowId::name`]).
+    pub const fn name(&self) -> &'static str {
+        self.id.name()
+    }
+
     pub fn has(&self, a: Arg) -> bool {
         self.args.contains(&a)
     }
@@ -240,7 +337,7 @@ fn reactions(c: &mut Ctx) -> Result<Vec<Id>, Error> {
 /// constants) and the printers print them.
 pub const ROWS: &[Row] = &[
     Row {
-        name: "mass_matrix",
+        id: RowId::MassMatrix,
         args: Q,
         outs: &[Out::Symmetric],
         fallible: false,
@@ -256,7 +353,7 @@ pub const ROWS: &[Row] = &[
         roots: Some(mass),
     },
     Row {
-        name: "coriolis",
+        id: RowId::Coriolis,
         args: QU,
         outs: &[Out::Vector(Len::Dof)],
         fallible: false,
@@ -272,7 +369,7 @@ pub const ROWS: &[Row] = &[
         roots: Some(|c| Ok(c.ir.rows.coriolis.clone())),
     },
     Row {
-        name: "gravity",
+        id: RowId::Gravity,
         args: Q,
         outs: &[Out::Vector(Len::Dof)],
         fallible: false,
@@ -288,7 +385,7 @@ pub const ROWS: &[Row] = &[
         roots: Some(|c| Ok(c.ir.rows.gravity.clone())),
     },
     Row {
-        name: "generalized_forces",
+        id: RowId::GeneralizedForces,
         args: QT,
         outs: &[Out::Vector(Len::Dof)],
         fallible: false,
@@ -304,7 +401,7 @@ pub const ROWS: &[Row] = &[
         roots: Some(|c| Ok(c.ir.rows.forces.clone())),
     },
     Row {
-        name: "mass_and_rhs",
+        id: RowId::MassAndRhs,
         args: QUT,
         outs: &[Out::Symmetric, Out::Vector(Len::Dof)],
         fallible: false,
@@ -324,7 +421,7 @@ pub const ROWS: &[Row] = &[
         }),
     },
     Row {
-        name: "holonomic",
+        id: RowId::Holonomic,
         args: Q,
         outs: &[Out::Vector(Len::Holonomic)],
         fallible: true,
@@ -341,7 +438,7 @@ pub const ROWS: &[Row] = &[
         roots: Some(|c| Ok(constraints(c)?.height.clone())),
     },
     Row {
-        name: "holonomic_jacobian",
+        id: RowId::HolonomicJacobian,
         args: Q,
         outs: &[Out::Flat(Len::Holonomic, Len::Holonomic)],
         fallible: true,
@@ -364,7 +461,7 @@ pub const ROWS: &[Row] = &[
         }),
     },
     Row {
-        name: "constraint_matrix",
+        id: RowId::ConstraintMatrix,
         args: Q,
         outs: &[Out::Grid(Len::Constraints, Len::Dof)],
         fallible: true,
@@ -381,7 +478,7 @@ pub const ROWS: &[Row] = &[
         roots: Some(|c| Ok(constraints(c)?.a.iter().flatten().copied().collect())),
     },
     Row {
-        name: "constraint_bias",
+        id: RowId::ConstraintBias,
         args: QU,
         outs: &[Out::Vector(Len::Constraints)],
         fallible: true,
@@ -397,7 +494,7 @@ pub const ROWS: &[Row] = &[
         roots: Some(|c| Ok(constraints(c)?.b.clone())),
     },
     Row {
-        name: "constrained_terms",
+        id: RowId::ConstrainedTerms,
         args: QUT,
         outs: &[
             Out::Symmetric,
@@ -425,7 +522,7 @@ pub const ROWS: &[Row] = &[
         }),
     },
     Row {
-        name: "consistent",
+        id: RowId::Consistent,
         args: &[],
         outs: &[],
         fallible: true,
@@ -443,7 +540,7 @@ pub const ROWS: &[Row] = &[
         roots: None,
     },
     Row {
-        name: "forward_dynamics",
+        id: RowId::ForwardDynamics,
         args: QUT,
         outs: &[Out::Vector(Len::Dof)],
         fallible: true,
@@ -459,7 +556,7 @@ pub const ROWS: &[Row] = &[
         roots: None,
     },
     Row {
-        name: "inverse_dynamics",
+        id: RowId::InverseDynamics,
         args: QUA,
         outs: &[Out::Vector(Len::Dof)],
         fallible: false,
@@ -496,7 +593,7 @@ pub const ROWS: &[Row] = &[
         }),
     },
     Row {
-        name: "constraint_forces",
+        id: RowId::ConstraintForces,
         args: QUT,
         outs: &[Out::Vector(Len::Constraints)],
         fallible: true,
@@ -515,7 +612,7 @@ pub const ROWS: &[Row] = &[
         roots: None,
     },
     Row {
-        name: "energy",
+        id: RowId::Energy,
         args: QU,
         outs: &[Out::Scalar],
         fallible: false,
@@ -531,7 +628,7 @@ pub const ROWS: &[Row] = &[
         roots: Some(|c| Ok(vec![c.ir.energy])),
     },
     Row {
-        name: "contact_velocity",
+        id: RowId::ContactVelocity,
         args: QU,
         outs: &[Out::Vector(Len::Contact)],
         fallible: false,
@@ -547,7 +644,7 @@ pub const ROWS: &[Row] = &[
         roots: Some(|c| Ok(c.ir.contact_rates.clone())),
     },
     Row {
-        name: "rhs_jacobian",
+        id: RowId::RhsJacobian,
         args: QUT,
         outs: &[
             Out::Grid(Len::Dof, Len::Dof),
@@ -579,7 +676,7 @@ pub const ROWS: &[Row] = &[
         }),
     },
     Row {
-        name: "mass_matrix_derivative",
+        id: RowId::MassMatrixDerivative,
         args: QA,
         outs: &[Out::Grid(Len::Dof, Len::Dof)],
         fallible: false,
@@ -622,7 +719,7 @@ pub const ROWS: &[Row] = &[
         }),
     },
     Row {
-        name: "holonomic_gradient",
+        id: RowId::HolonomicGradient,
         args: Q,
         outs: &[Out::Flat(Len::Holonomic, Len::Dof)],
         fallible: true,
@@ -649,7 +746,7 @@ pub const ROWS: &[Row] = &[
         }),
     },
     Row {
-        name: "constraint_matrix_derivative",
+        id: RowId::ConstraintMatrixDerivative,
         args: QA,
         outs: &[Out::Grid(Len::Constraints, Len::Dof)],
         fallible: true,
@@ -669,7 +766,7 @@ pub const ROWS: &[Row] = &[
         }),
     },
     Row {
-        name: "constraint_bias_jacobian",
+        id: RowId::ConstraintBiasJacobian,
         args: QU,
         outs: &[
             Out::Grid(Len::Constraints, Len::Dof),
@@ -700,7 +797,7 @@ pub const ROWS: &[Row] = &[
         }),
     },
     Row {
-        name: "reactions",
+        id: RowId::Reactions,
         args: QUAT,
         outs: &[Out::Vector(Len::Reactions)],
         fallible: false,
@@ -718,7 +815,7 @@ pub const ROWS: &[Row] = &[
         roots: Some(reactions),
     },
     Row {
-        name: "reactions",
+        id: RowId::Reactions,
         args: QUATL,
         outs: &[Out::Vector(Len::Reactions)],
         // The contact point's arm holds the contact geometry's square root.
@@ -737,7 +834,7 @@ pub const ROWS: &[Row] = &[
         roots: Some(reactions),
     },
     Row {
-        name: "momentum",
+        id: RowId::Momentum,
         args: QU,
         outs: &[Out::Vector(Len::Dof)],
         fallible: false,

@@ -145,6 +145,10 @@ fn the_dynamics_trait_is_the_tables() {
         std::fs::read_to_string(root().join("generated/src/models/dynamics.rs")).unwrap();
     assert!(committed == want, "generated/src/models/dynamics.rs is stale: regenerate with `UNICYCLE_BLESS=1 cargo build -p unicycle-dynamics --features regenerate`");
     for row in unicycle_codegen::table::ROWS.iter().filter(|r| r.in_trait) {
-        assert!(want.contains(&format!("fn {}(", row.name)), "{}", row.name);
+        assert!(
+            want.contains(&format!("fn {}(", row.name())),
+            "{}",
+            row.name()
+        );
     }
 }

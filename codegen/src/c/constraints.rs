@@ -10,6 +10,7 @@ use super::{Prec, Unit};
 use crate::dag::Node;
 use crate::plan::{tolerance, Function};
 use crate::table::Row;
+use crate::table::RowId;
 
 impl Unit<'_> {
     /// The constraint sizes, tolerances and error codes of the header.
@@ -106,7 +107,7 @@ impl Unit<'_> {
     /// the reduced solve, the constraint check.
     pub(super) fn constrained_helpers(&self) -> String {
         let plan = self.plan;
-        let Some(f) = plan.get("constrained_terms") else {
+        let Some(f) = plan.get(RowId::ConstrainedTerms) else {
             return String::new();
         };
         let model = plan.model;

@@ -9,6 +9,7 @@ use super::{lit, Printer};
 use crate::dag::Node;
 use crate::plan::tolerance;
 use crate::table::Row;
+use crate::table::RowId;
 
 /// `[a, b, c]` of 1-based indices.
 fn indices(v: &[usize]) -> String {
@@ -83,7 +84,7 @@ impl Printer<'_> {
 
     pub(super) fn constrained_forward_dynamics(&self) -> String {
         let plan = self.plan;
-        let Some(f) = plan.get("constrained_terms") else {
+        let Some(f) = plan.get(RowId::ConstrainedTerms) else {
             return String::new();
         };
         let model = plan.model;
