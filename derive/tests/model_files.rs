@@ -285,3 +285,66 @@ fn a_machine_written_ten_link_chain_derives_and_equals_the_compact_one() {
         }
     }
 }
+
+/// What a script's TOML writer makes of numbers: `mass = 0.7`, `gravity = [0, 0, -9.81]`,
+/// `l1 = 0.6` for a parameter without a doc — and joints without reaction names. The same
+/// equations as the file written with strings and tables.
+#[test]
+fn numbers_as_toml_numbers_and_parameters_as_values_mean_the_same() {
+    let text = double_pendulum();
+    let scripted = text
+        .replace(
+            "gravity = [\"0\", \"0\", \"-g\"]",
+            "gravity = [0, 0, -9.81]",
+        )
+        .replace("mass = \"m2\"", "mass = 0.7")
+        .replace(
+            "l1 = { value = 0.6, doc = \"link 1 length [m]\", positive = true }",
+            "l1 = 0.6",
+        )
+        .replace(
+            "a2 = { value = 0.25, doc = \"hinge to link 2's centre [m]\" }",
+            "a2 = 0.25",
+        )
+        .replace(
+            "inertia = [\"I2\", \"I2\", \"I2\"]",
+            "inertia = [0.02, 2e-2, 0.02]",
+        )
+        .replace("forces = [\"E_X\", \"E_Y\", \"E_Z\"]\n", "");
+    let plain = text
+        .replace(
+            "gravity = [\"0\", \"0\", \"-g\"]",
+            "gravity = [\"0\", \"0\", \"-981/100\"]",
+        )
+        .replace("mass = \"m2\"", "mass = \"7/10\"")
+        .replace(
+            "inertia = [\"I2\", \"I2\", \"I2\"]",
+            "inertia = [\"0.02\", \"0.02\", \"0.02\"]",
+        )
+        .replace(
+            "forces = [\"E_X\", \"E_Y\", \"E_Z\"]",
+            "forces = [\"elbow_FX\", \"elbow_FY\", \"elbow_FZ\"]",
+        );
+    assert!(scripted.contains("mass = 0.7") && !scripted.contains("E_X"));
+    let a = derive(&parse("scripted.toml", &scripted)).unwrap();
+    let b = derive(&parse("plain.toml", &plain)).unwrap();
+    let names = |m: &Model| m.params.iter().map(|p| p.name.clone()).collect::<Vec<_>>();
+    assert_eq!(names(&a.model), names(&b.model));
+    assert_eq!(
+        a.model.joints[1].forces,
+        ["elbow_FX", "elbow_FY", "elbow_FZ"]
+    );
+    assert_eq!(a.lagrange.mass, b.lagrange.mass);
+    assert_eq!(a.lagrange.coriolis, b.lagrange.coriolis);
+    assert_eq!(a.lagrange.gravity, b.lagrange.gravity);
+    assert_eq!(a.reactions, b.reactions);
+    // A number in a string position still reads as a number; a typo in a parameter table is
+    // still named.
+    let e = Model::parse(
+        Path::new("typo.toml"),
+        &text.replace("value = 0.6", "vaule = 0.6"),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("unknown field `vaule`"), "{e}");
+}

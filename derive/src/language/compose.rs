@@ -42,7 +42,7 @@ struct RawImport {
     /// wheels fix.
     #[serde(default)]
     coordinates: RawCoordinates,
-    gravity: Option<Spanned<Vec<Spanned<String>>>>,
+    gravity: Option<Spanned<Vec<Spanned<Expr>>>>,
     #[serde(default)]
     constraints: Vec<RawConstraint>,
     #[serde(default)]
@@ -56,7 +56,7 @@ struct RawImport {
     /// Forces and torques on the URDF's links.
     #[serde(default)]
     loads: Vec<RawLoad>,
-    generalized_forces: Option<IndexMap<String, Spanned<String>>>,
+    generalized_forces: Option<IndexMap<String, Spanned<Expr>>>,
     derivation: Option<Spanned<String>>,
 }
 
@@ -66,9 +66,9 @@ struct RawImport {
 #[serde(deny_unknown_fields)]
 struct RawLoad {
     body: Spanned<String>,
-    torque: Option<Spanned<Vec<Spanned<String>>>>,
-    force: Option<Spanned<Vec<Spanned<String>>>>,
-    force_at: Option<Spanned<Vec<Spanned<String>>>>,
+    torque: Option<Spanned<Vec<Spanned<Expr>>>>,
+    force: Option<Spanned<Vec<Spanned<Expr>>>>,
+    force_at: Option<Spanned<Vec<Spanned<Expr>>>>,
 }
 
 /// Loads the model file `path` (text `text`), which imports a URDF.

@@ -13,6 +13,84 @@ use crate::error::Error;
 use crate::expr::{self, Ast};
 use crate::model::*;
 
+/// An expression as a model file writes it: a TOML string (`"m*l^2"`), or a TOML number
+/// (`mass = 2.5`, `gravity = [0, 0, -9.81]`, as scripts write numbers), read as the
+/// expression of that number.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub(super) struct Expr {
+    text: String,
+    /// Written as a string: its text starts one byte after the value's span (the quote).
+    quoted: bool,
+}
+
+impl Expr {
+    /// Where the text starts, for a value whose span starts at `span_start`.
+    fn start(&self, span_start: usize) -> usize {
+        span_start + usize::from(self.quoted)
+    }
+}
+
+impl std::fmt::Display for Expr {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.text)
+    }
+}
+
+impl AsRef<str> for Expr {
+    fn as_ref(&self) -> &str {
+        &self.text
+    }
+}
+
+impl std::ops::Deref for Expr {
+    type Target = String;
+    fn deref(&self) -> &String {
+        &self.text
+    }
+}
+
+impl<'de> Deserialize<'de> for Expr {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Expr, D::Error> {
+        struct Visitor;
+        impl serde::de::Visitor<'_> for Visitor {
+            type Value = Expr;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("an expression (a string) or a number")
+            }
+            fn visit_str<E: serde::de::Error>(self, v: &str) -> Result<Expr, E> {
+                Ok(Expr {
+                    text: v.to_string(),
+                    quoted: true,
+                })
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<Expr, E> {
+                Ok(Expr {
+                    text: v.to_string(),
+                    quoted: false,
+                })
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<Expr, E> {
+                Ok(Expr {
+                    text: v.to_string(),
+                    quoted: false,
+                })
+            }
+            fn visit_f64<E: serde::de::Error>(self, v: f64) -> Result<Expr, E> {
+                // The shortest text that reads back as the same double, in scientific
+                // notation (exact as a decimal; no 300-digit integers for 1e300).
+                if !v.is_finite() {
+                    return Err(E::custom(format!("{v} is not a finite number")));
+                }
+                Ok(Expr {
+                    text: format!("{v:e}"),
+                    quoted: false,
+                })
+            }
+        }
+        d.deserialize_any(Visitor)
+    }
+}
+
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawModel {
@@ -30,7 +108,7 @@ struct RawModel {
     parameters: indexmap::IndexMap<String, Spanned<RawParam>>,
     coordinates: RawCoordinates,
     /// Default: no gravity (only what the file writes acts).
-    gravity: Option<Spanned<Vec<Spanned<String>>>>,
+    gravity: Option<Spanned<Vec<Spanned<Expr>>>>,
     #[serde(default)]
     constraints: Vec<RawConstraint>,
     frames: Vec<RawFrame>,
@@ -40,7 +118,7 @@ struct RawModel {
     /// Knife-edge wheels rolling on the ground (contact point and constraints derived).
     #[serde(default)]
     wheels: Vec<RawWheel>,
-    generalized_forces: Option<indexmap::IndexMap<String, Spanned<String>>>,
+    generalized_forces: Option<indexmap::IndexMap<String, Spanned<Expr>>>,
     transformations: Option<indexmap::IndexMap<String, RawRow>>,
     printed: Option<Printed>,
     /// `"expanded"` or `"structured"`; default: by size (see `crate::Form::for_model`).
@@ -54,7 +132,8 @@ struct RawJoint {
     parent: Spanned<String>,
     child: Spanned<String>,
     at: Spanned<String>,
-    forces: Spanned<Vec<Spanned<String>>>,
+    /// The reaction force's component names; default `<joint>_FX`, `_FY`, `_FZ`.
+    forces: Option<Spanned<Vec<Spanned<String>>>>,
     /// A revolute joint's axis in the child's frame (X, Y or Z): the reaction moments are
     /// then derived (the other two axes).
     axis: Option<Spanned<String>>,
@@ -62,14 +141,14 @@ struct RawJoint {
     /// against what its frames let move).
     kind: Option<Spanned<String>>,
     #[serde(default)]
-    moments: Vec<Spanned<Vec<Spanned<String>>>>,
+    moments: Vec<Spanned<Vec<Spanned<Expr>>>>,
     /// A spring about the joint's axis (revolute) or along it (prismatic), on the coordinate
     /// that moves the joint: `−stiffness (q − rest) − damping q̇` (parameter expressions).
-    stiffness: Option<Spanned<String>>,
-    damping: Option<Spanned<String>>,
-    rest: Option<Spanned<String>>,
+    stiffness: Option<Spanned<Expr>>,
+    damping: Option<Spanned<Expr>>,
+    rest: Option<Spanned<Expr>>,
     /// An actuator on that coordinate: its torque (force) as an expression of the inputs.
-    drive: Option<Spanned<String>>,
+    drive: Option<Spanned<Expr>>,
     #[serde(default)]
     thesis: String,
 }
@@ -80,7 +159,7 @@ struct RawWheel {
     body: Spanned<String>,
     /// The axle: X, Y or Z of the body's frame.
     axle: Spanned<String>,
-    radius: Spanned<String>,
+    radius: Spanned<Expr>,
 }
 
 #[derive(Deserialize)]
@@ -89,24 +168,66 @@ struct RawSpin {
     coordinate: Spanned<String>,
     axis: Spanned<String>,
     /// Omitted: derived (the directions the frame cannot turn about).
-    housing: Option<Vec<Spanned<Vec<Spanned<String>>>>>,
+    housing: Option<Vec<Spanned<Vec<Spanned<Expr>>>>>,
 }
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawRow {
     thesis: String,
-    terms: Vec<Spanned<Vec<Spanned<String>>>>,
+    terms: Vec<Spanned<Vec<Spanned<Expr>>>>,
+}
+
+/// A parameter: `{ value = 0.3, doc = "...", positive = true }`, or just its value
+/// (`l = 0.3`).
+struct RawParam {
+    value: f64,
+    doc: String,
+    positive: bool,
 }
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RawParam {
-    value: Spanned<f64>,
+struct ParamTable {
+    value: f64,
     #[serde(default)]
     doc: String,
     #[serde(default)]
     positive: bool,
+}
+
+impl<'de> Deserialize<'de> for RawParam {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<RawParam, D::Error> {
+        struct Visitor;
+        impl<'de> serde::de::Visitor<'de> for Visitor {
+            type Value = RawParam;
+            fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str("a number or a table { value = ..., doc = \"...\" }")
+            }
+            fn visit_f64<E: serde::de::Error>(self, value: f64) -> Result<RawParam, E> {
+                Ok(RawParam {
+                    value,
+                    doc: String::new(),
+                    positive: false,
+                })
+            }
+            fn visit_i64<E: serde::de::Error>(self, v: i64) -> Result<RawParam, E> {
+                self.visit_f64(v as f64)
+            }
+            fn visit_u64<E: serde::de::Error>(self, v: u64) -> Result<RawParam, E> {
+                self.visit_f64(v as f64)
+            }
+            fn visit_map<A: serde::de::MapAccess<'de>>(self, map: A) -> Result<RawParam, A::Error> {
+                let t = ParamTable::deserialize(serde::de::value::MapAccessDeserializer::new(map))?;
+                Ok(RawParam {
+                    value: t.value,
+                    doc: t.doc,
+                    positive: t.positive,
+                })
+            }
+        }
+        d.deserialize_any(Visitor)
+    }
 }
 
 #[derive(Deserialize, Default)]
@@ -130,7 +251,7 @@ struct RawCoordinates {
 #[serde(deny_unknown_fields)]
 struct RawConstraint {
     coordinate: Spanned<String>,
-    rate: Spanned<String>,
+    rate: Spanned<Expr>,
     #[serde(default)]
     thesis: String,
 }
@@ -139,7 +260,7 @@ struct RawConstraint {
 #[serde(deny_unknown_fields)]
 struct RawFrame {
     name: Spanned<String>,
-    transform: Spanned<String>,
+    transform: Spanned<Expr>,
     #[serde(default)]
     thesis: String,
 }
@@ -149,21 +270,21 @@ struct RawFrame {
 struct RawBody {
     name: Spanned<String>,
     frame: Spanned<String>,
-    mass: Spanned<String>,
+    mass: Spanned<Expr>,
     /// Principal moments about the centre of mass; default: none (a point mass).
-    inertia: Option<Spanned<Vec<Spanned<String>>>>,
+    inertia: Option<Spanned<Vec<Spanned<Expr>>>>,
     /// Products of inertia `[Ixy, Ixz, Iyz]`: the off-diagonal entries of the inertia matrix
     /// about the centre of mass, in the body's frame.
-    products: Option<Spanned<Vec<Spanned<String>>>>,
+    products: Option<Spanned<Vec<Spanned<Expr>>>>,
     /// The centre of mass in the body's frame (default: its origin).
-    com: Option<Spanned<Vec<Spanned<String>>>>,
-    angular_velocity: Option<Spanned<Vec<Spanned<String>>>>,
-    frame_angular_velocity: Option<Spanned<Vec<Spanned<String>>>>,
-    torque: Option<Spanned<Vec<Spanned<String>>>>,
+    com: Option<Spanned<Vec<Spanned<Expr>>>>,
+    angular_velocity: Option<Spanned<Vec<Spanned<Expr>>>>,
+    frame_angular_velocity: Option<Spanned<Vec<Spanned<Expr>>>>,
+    torque: Option<Spanned<Vec<Spanned<Expr>>>>,
     /// An applied force through the centre of mass, components in the body's frame.
-    force: Option<Spanned<Vec<Spanned<String>>>>,
+    force: Option<Spanned<Vec<Spanned<Expr>>>>,
     /// Where the force acts, in the body's frame (default: the centre of mass).
-    force_at: Option<Spanned<Vec<Spanned<String>>>>,
+    force_at: Option<Spanned<Vec<Spanned<Expr>>>>,
     euler: Option<Spanned<Vec<Spanned<String>>>>,
     spin: Option<RawSpin>,
     shape: Option<Spanned<RawShape>>,
@@ -179,12 +300,12 @@ struct RawBody {
 #[serde(deny_unknown_fields)]
 struct RawShape {
     kind: Spanned<String>,
-    center: Option<Spanned<Vec<Spanned<String>>>>,
-    radius: Option<Spanned<String>>,
-    thickness: Option<Spanned<String>>,
-    length: Option<Spanned<String>>,
-    axis: Option<Spanned<String>>,
-    size: Option<Spanned<Vec<Spanned<String>>>>,
+    center: Option<Spanned<Vec<Spanned<Expr>>>>,
+    radius: Option<Spanned<Expr>>,
+    thickness: Option<Spanned<Expr>>,
+    length: Option<Spanned<Expr>>,
+    axis: Option<Spanned<Expr>>,
+    size: Option<Spanned<Vec<Spanned<Expr>>>>,
 }
 
 impl Model {
@@ -234,11 +355,14 @@ impl Model {
             accels_ok: true,
             ..Loader::plain(&self.file, text)
         };
-        let spanned = Spanned::new(0..text.len(), text.to_string());
-        // The span of a TOML string includes its opening quote; this text has none.
-        let (ast, _) = loader
-            .parse_expr(&spanned)
-            .map_err(|e| shift_column(e, -1))?;
+        let spanned = Spanned::new(
+            0..text.len(),
+            Expr {
+                text: text.to_string(),
+                quoted: false,
+            },
+        );
+        let (ast, _) = loader.parse_expr(&spanned)?;
         loader.check(self, &ast, 0, true)?;
         Ok(ast)
     }
@@ -464,9 +588,10 @@ impl Loader<'_> {
         }
     }
 
-    /// Parses the expression in a TOML string whose value spans `span` (quotes included).
-    fn parse_expr(&self, s: &Spanned<String>) -> Result<(Ast, usize), Error> {
-        let base = s.span().start + 1;
+    /// Parses the expression in a TOML string (or number) whose value spans `span` (quotes
+    /// included).
+    fn parse_expr(&self, s: &Spanned<Expr>) -> Result<(Ast, usize), Error> {
+        let base = s.get_ref().start(s.span().start);
         expr::parse(s.get_ref()).map(|a| (a, base)).map_err(|e| {
             self.err(
                 base + e.offset,
@@ -558,17 +683,14 @@ impl Loader<'_> {
             let at = p.span().start;
             let named = Spanned::new(at..at, name.clone());
             let name = self.name(&named, "parameter", seen)?;
-            let v = *p.get_ref().value.get_ref();
+            let v = p.get_ref().value;
             if !v.is_finite() {
-                return Err(self.err(
-                    p.get_ref().value.span().start,
-                    format!("parameter '{name}' must be finite"),
-                ));
+                return Err(self.err(p.span().start, format!("parameter '{name}' must be finite")));
             }
             let positive = p.get_ref().positive;
             if positive && v <= 0.0 {
                 return Err(self.err(
-                    p.get_ref().value.span().start,
+                    p.span().start,
                     format!("parameter '{name}' must be positive, is {v}"),
                 ));
             }
@@ -828,7 +950,7 @@ impl Loader<'_> {
                 self.positive(model, a, s, "inertia")?;
             }
         }
-        let constant = |what: &str, v: &Spanned<Vec<Spanned<String>>>| -> Result<[Ast; 3], Error> {
+        let constant = |what: &str, v: &Spanned<Vec<Spanned<Expr>>>| -> Result<[Ast; 3], Error> {
             let a = self.vector(model, v, what, false)?;
             for (c, s) in a.iter().zip(v.get_ref()) {
                 if eval_constant(model, c).is_none() {
@@ -961,7 +1083,7 @@ impl Loader<'_> {
     fn generalized_forces(
         &self,
         model: &Model,
-        gf: &indexmap::IndexMap<String, Spanned<String>>,
+        gf: &indexmap::IndexMap<String, Spanned<Expr>>,
     ) -> Result<Declared<Vec<Ast>>, Error> {
         let n_generalized = model.n_generalized;
         let section = self.section("generalized_forces");
@@ -1011,7 +1133,7 @@ impl Loader<'_> {
                 }
                 continue;
             };
-            let value = |s: &Option<Spanned<String>>, what: &str| -> Result<Ast, Error> {
+            let value = |s: &Option<Spanned<Expr>>, what: &str| -> Result<Ast, Error> {
                 let Some(s) = s else {
                     return Ok(Ast::Num(crate::ir::Rational::integer(0)));
                 };
@@ -1274,14 +1396,14 @@ impl Loader<'_> {
     fn declared(
         &self,
         model: &Model,
-        v: &Spanned<Vec<Spanned<String>>>,
+        v: &Spanned<Vec<Spanned<Expr>>>,
         what: &str,
     ) -> Result<Declared<[Ast; 3]>, Error> {
         let value = self.vector(model, v, what, true)?;
         let at = v
             .get_ref()
             .iter()
-            .map(|s| self.position(s.span().start + 1))
+            .map(|s| self.position(s.get_ref().start(s.span().start)))
             .collect();
         Ok(Declared { value, at })
     }
@@ -1369,8 +1491,8 @@ impl Loader<'_> {
         Ok(())
     }
 
-    fn axis(&self, s: &Spanned<String>, what: &str) -> Result<usize, Error> {
-        match s.get_ref().as_str() {
+    fn axis<T: AsRef<str>>(&self, s: &Spanned<T>, what: &str) -> Result<usize, Error> {
+        match s.get_ref().as_ref() {
             "X" => Ok(0),
             "Y" => Ok(1),
             "Z" => Ok(2),
@@ -1379,7 +1501,7 @@ impl Loader<'_> {
     }
 
     /// A shape dimension: a parameter expression, positive at the defaults.
-    fn dimension(&self, model: &Model, s: &Spanned<String>, what: &str) -> Result<Ast, Error> {
+    fn dimension(&self, model: &Model, s: &Spanned<Expr>, what: &str) -> Result<Ast, Error> {
         let ast = self.scalar(model, s, false)?;
         match eval_constant(model, &ast) {
             Some(v) if v > 0.0 && v.is_finite() => Ok(ast),
@@ -1401,9 +1523,9 @@ impl Loader<'_> {
             this: &Loader<'_>,
             at: usize,
             kind: &str,
-            f: &'a Option<Spanned<String>>,
+            f: &'a Option<Spanned<Expr>>,
             what: &str,
-        ) -> Result<&'a Spanned<String>, Error> {
+        ) -> Result<&'a Spanned<Expr>, Error> {
             f.as_ref()
                 .ok_or_else(|| this.err(at, format!("a {kind} shape needs '{what}'")))
         }
@@ -1582,18 +1704,33 @@ impl Loader<'_> {
                         format!("unknown frame '{}'", j.at.get_ref()),
                     )
                 })?;
-            let f = j.forces.get_ref();
-            if f.len() != 3 {
-                return Err(self.err(
-                    j.forces.span().start,
-                    "forces needs 3 names (the reaction force's components in frame 'at')",
-                ));
-            }
-            let forces = [
-                self.name(&f[0], "reaction force", seen)?,
-                self.name(&f[1], "reaction force", seen)?,
-                self.name(&f[2], "reaction force", seen)?,
-            ];
+            let forces = match &j.forces {
+                Some(forces) => {
+                    let f = forces.get_ref();
+                    if f.len() != 3 {
+                        return Err(self.err(
+                            forces.span().start,
+                            "forces needs 3 names (the reaction force's components in frame 'at')",
+                        ));
+                    }
+                    [
+                        self.name(&f[0], "reaction force", seen)?,
+                        self.name(&f[1], "reaction force", seen)?,
+                        self.name(&f[2], "reaction force", seen)?,
+                    ]
+                }
+                // Named after the joint, as the URDF import names them.
+                None => {
+                    let at = j.name.span();
+                    let named =
+                        |c: &str| Spanned::new(at.clone(), format!("{}_{c}", j.name.get_ref()));
+                    [
+                        self.name(&named("FX"), "reaction force", seen)?,
+                        self.name(&named("FY"), "reaction force", seen)?,
+                        self.name(&named("FZ"), "reaction force", seen)?,
+                    ]
+                }
+            };
             let declared: Vec<[Ast; 3]> = j
                 .moments
                 .iter()
@@ -1732,7 +1869,7 @@ impl Loader<'_> {
                 let found = model.bodies.iter().enumerate().find_map(|(b, body)| {
                     body.euler
                         .iter()
-                        .position(|l| l == label.get_ref())
+                        .position(|l| l == label.get_ref().as_str())
                         .map(|axis| (b, axis))
                 });
                 let (b, axis) = found.ok_or_else(|| {
@@ -1755,7 +1892,7 @@ impl Loader<'_> {
     }
 
     /// Parses a scalar expression and checks its names; `rates_ok` allows speeds and inputs.
-    fn scalar(&self, model: &Model, s: &Spanned<String>, rates_ok: bool) -> Result<Ast, Error> {
+    fn scalar(&self, model: &Model, s: &Spanned<Expr>, rates_ok: bool) -> Result<Ast, Error> {
         let (ast, base) = self.parse_expr(s)?;
         self.check(model, &ast, base, rates_ok)?;
         Ok(ast)
@@ -1764,7 +1901,7 @@ impl Loader<'_> {
     fn vector(
         &self,
         model: &Model,
-        v: &Spanned<Vec<Spanned<String>>>,
+        v: &Spanned<Vec<Spanned<Expr>>>,
         what: &str,
         rates_ok: bool,
     ) -> Result<[Ast; 3], Error> {
@@ -1848,7 +1985,7 @@ impl Loader<'_> {
     }
 
     /// A frame transform: a product of earlier frames, `Trans(a, b, c)` and `RotX/RotY/RotZ(q)`.
-    fn transform(&self, model: &Model, s: &Spanned<String>) -> Result<Vec<Factor>, Error> {
+    fn transform(&self, model: &Model, s: &Spanned<Expr>) -> Result<Vec<Factor>, Error> {
         let (ast, base) = self.parse_expr(s)?;
         let mut factors = Vec::new();
         self.factors(model, &ast, base, &mut factors)?;
@@ -1948,7 +2085,7 @@ impl Loader<'_> {
         &self,
         model: &mut Model,
         ast: &Ast,
-        s: &Spanned<String>,
+        s: &Spanned<Expr>,
         what: &str,
     ) -> Result<(), Error> {
         if let Ast::Ident(name, _) = ast {
@@ -1971,23 +2108,6 @@ impl Loader<'_> {
                 format!("{what} must depend on parameters only"),
             )),
         }
-    }
-}
-
-fn shift_column(e: Error, by: isize) -> Error {
-    match e {
-        Error::Model {
-            file,
-            line,
-            column,
-            message,
-        } => Error::Model {
-            file,
-            line,
-            column: column.saturating_add_signed(by).max(1),
-            message,
-        },
-        e => e,
     }
 }
 
