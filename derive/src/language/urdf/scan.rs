@@ -2,7 +2,9 @@
 //! serde) recurses once per nested element and reports its errors without a place: a file of
 //! 100,000 nested elements would overflow the stack, and a malformed number would be told at
 //! `1:1`. This pass bounds the nesting and checks every numeric attribute URDF defines, each
-//! problem told at its element's offset (the caller turns it into `file:line:column`).
+//! problem told at its element's offset (the caller turns it into `file:line:column`). It also
+//! checks what the parser would refuse without a place: elements not properly nested, a
+//! required attribute missing, a joint type URDF does not define, a joint without its links.
 
 /// Elements nested deeper than this are refused (real URDFs nest 5 deep: robot, link,
 /// visual, geometry, mesh; Gazebo extensions a few more).
@@ -38,9 +40,45 @@ const NUMERIC: [(&str, &[&str]); 14] = [
 /// A problem at a byte offset of the text.
 pub type Problem = (usize, String);
 
-/// Checks the nesting and the numeric attributes of a URDF's text.
+/// Attributes URDF requires, on elements in their place (`parent` the enclosing element):
+/// a link's and a joint's of the robot, a joint's parent and child links, an inertial's mass
+/// and inertia.
+const REQUIRED: [(&str, &str, &[&str]); 6] = [
+    ("robot", "link", &["name"]),
+    ("robot", "joint", &["name", "type"]),
+    ("joint", "parent", &["link"]),
+    ("joint", "child", &["link"]),
+    ("inertial", "mass", &["value"]),
+    (
+        "inertial",
+        "inertia",
+        &["ixx", "ixy", "ixz", "iyy", "iyz", "izz"],
+    ),
+];
+
+/// The joint types URDF defines.
+const JOINT_TYPES: [&str; 7] = [
+    "revolute",
+    "continuous",
+    "prismatic",
+    "fixed",
+    "floating",
+    "planar",
+    "spherical",
+];
+
+/// An element being read: its name, where its tag opens, the elements it holds.
+struct Open<'a> {
+    name: &'a str,
+    at: usize,
+    children: Vec<&'a str>,
+}
+
+/// Checks the structure, the nesting, the required attributes, the joint types and the
+/// numeric attributes of a URDF's text, each problem at its element.
 pub fn scan(text: &str) -> Result<(), Problem> {
-    let mut depth = 0usize;
+    let line = |offset: usize| crate::error::line_col(text, offset).0;
+    let mut stack: Vec<Open<'_>> = Vec::new();
     let mut i = 0;
     while let Some(k) = text[i..].find('<') {
         let start = i + k;
@@ -65,27 +103,81 @@ pub fn scan(text: &str) -> Result<(), Problem> {
             tag_end(rest).ok_or((start, "an element's tag is not closed by '>'".to_string()))?;
         let tag = &rest[1..end];
         i = start + end + 1;
-        if tag.starts_with('/') {
-            depth = depth.saturating_sub(1);
+        if let Some(closing) = tag.strip_prefix('/') {
+            let closing = closing.trim();
+            let Some(open) = stack.pop() else {
+                return Err((start, format!("</{closing}> closes no element")));
+            };
+            if open.name != closing {
+                return Err((
+                    start,
+                    format!(
+                        "</{closing}> closes <{}> of line {} (elements not properly nested)",
+                        open.name,
+                        line(open.at)
+                    ),
+                ));
+            }
+            let in_robot = stack.last().is_some_and(|p| p.name == "robot");
+            if open.name == "joint" && in_robot {
+                for needed in ["parent", "child"] {
+                    if !open.children.contains(&needed) {
+                        return Err((open.at, format!("<joint> has no <{needed}>")));
+                    }
+                }
+            }
             continue;
         }
         let name_len = tag
             .find(|c: char| c.is_whitespace() || c == '/')
             .unwrap_or(tag.len());
         let name = &tag[..name_len];
+        let attrs = attributes(&tag[name_len..]);
+        let parent = stack.last().map(|p| p.name);
+        if let Some((_, _, needed)) = REQUIRED
+            .iter()
+            .find(|(p, n, _)| Some(*p) == parent && *n == name)
+        {
+            if let Some(missing) = needed.iter().find(|a| !attrs.iter().any(|(k, _)| k == *a)) {
+                return Err((start, format!("<{name}> has no attribute '{missing}'")));
+            }
+        }
+        if name == "joint" && parent == Some("robot") {
+            let kind = attrs
+                .iter()
+                .find(|(k, _)| *k == "type")
+                .map_or("", |(_, v)| *v);
+            if !JOINT_TYPES.contains(&kind) {
+                return Err((
+                    start,
+                    format!(
+                        "<joint type=\"{}\">: not a URDF joint type (one of {})",
+                        crate::escape::line(&shorten(kind)),
+                        JOINT_TYPES.join(", ")
+                    ),
+                ));
+            }
+        }
+        if let Some(top) = stack.last_mut() {
+            top.children.push(name);
+        }
         if !tag.ends_with('/') {
-            depth += 1;
-            if depth > MAX_NESTING {
+            if stack.len() >= MAX_NESTING {
                 return Err((
                     start,
                     format!("elements nest deeper than the limit of {MAX_NESTING} levels"),
                 ));
             }
+            stack.push(Open {
+                name,
+                at: start,
+                children: Vec::new(),
+            });
         }
         let Some((_, numeric)) = NUMERIC.iter().find(|(n, _)| *n == name) else {
             continue;
         };
-        for (attr, value) in attributes(&tag[name_len..]) {
+        for (attr, value) in attrs {
             if !numeric.contains(&attr) {
                 continue;
             }
@@ -100,6 +192,9 @@ pub fn scan(text: &str) -> Result<(), Problem> {
                 ));
             }
         }
+    }
+    if let Some(open) = stack.last() {
+        return Err((open.at, format!("<{}> is never closed", open.name)));
     }
     Ok(())
 }
@@ -161,6 +256,32 @@ mod tests {
         assert!(why.contains("'0x10' is not a number"), "{why}");
         let ok = "<?xml version='1.0'?><!-- <a <b --><robot><origin xyz='1e-3 0 -2.5' rpy=\"0 0 0\"/>\
                   <limit effort='10' lower=\"-1\" upper='1' velocity='2'/><mass value='1'/></robot>";
+        // Structure, required attributes and joint types, at the element.
+        let at = |t: &str, what: &str| {
+            let (offset, why) = scan(t).unwrap_err();
+            assert!(why.contains(what), "{why}");
+            offset
+        };
+        let t = "<robot name='r'>\n  <link name='a'>\n  <link name='b'/>\n</robot>\n";
+        assert_eq!(
+            at(t, "closes <link> of line 2"),
+            t.find("</robot>").unwrap()
+        );
+        let t = "<robot name='r'>\n  <link/>\n</robot>";
+        assert_eq!(at(t, "no attribute 'name'"), t.find("<link").unwrap());
+        let t = "<robot name='r'><joint name='j' type='hinge'><parent link='a'/><child link='b'/></joint></robot>";
+        assert_eq!(at(t, "not a URDF joint type"), t.find("<joint").unwrap());
+        let t = "<robot name='r'><joint name='j' type='fixed'><child link='b'/></joint></robot>";
+        assert_eq!(at(t, "has no <parent>"), t.find("<joint").unwrap());
+        assert!(scan("<robot name='r'><link name='a'>")
+            .unwrap_err()
+            .1
+            .contains("never closed"));
+        // A transmission's joint is no robot joint: it has no type.
+        assert_eq!(
+            scan("<robot name='r'><transmission name='t'><joint name='j'/></transmission></robot>"),
+            Ok(())
+        );
         assert_eq!(scan(ok), Ok(()));
         // A '>' inside a quoted value does not end the tag.
         assert_eq!(scan("<robot name='a>b'><mass value='2'/></robot>"), Ok(()));
