@@ -608,8 +608,10 @@ fn bombs_stop_at_their_limit_with_the_place() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-/// A URDF of 100,000 nested elements (the XML parser would recurse once per level) and one
-/// whose mass is not a number: each refused with the element's line, without a crash.
+/// A URDF of 100,000 nested elements (the XML parser would recurse once per level), one whose
+/// mass is not a number, elements not properly nested, a link without a name, a joint type
+/// URDF does not define, a joint without its parent: each refused with the element's line
+/// (the XML parser's own errors name no place), without a crash.
 #[test]
 fn urdf_bombs_and_bad_numbers_are_refused_at_their_element() {
     let dir = scratch("urdf-bombs");
@@ -618,6 +620,12 @@ fn urdf_bombs_and_bad_numbers_are_refused_at_their_element() {
         "<link name=\"a\">\n".repeat(100_000)
     );
     let hex = "<robot name=\"r\">\n  <link name=\"base\"/>\n  <link name=\"arm\">\n    <inertial>\n      <mass value=\"0x10\"/>\n      <inertia ixx=\"1\" ixy=\"0\" ixz=\"0\" iyy=\"1\" iyz=\"0\" izz=\"1\"/>\n    </inertial>\n  </link>\n  <joint name=\"j\" type=\"revolute\">\n    <parent link=\"base\"/>\n    <child link=\"arm\"/>\n    <axis xyz=\"0 0 1\"/>\n    <limit effort=\"1\" velocity=\"1\"/>\n  </joint>\n</robot>\n";
+    let unclosed = "<robot name=\"r\">\n  <link name=\"a\">\n  <link name=\"b\"/>\n</robot>\n";
+    let nameless = "<robot name=\"r\">\n  <link name=\"a\"/>\n  <link>\n  </link>\n</robot>\n";
+    let good = hex.replace("0x10", "1");
+    let hinge = good.replace("type=\"revolute\"", "type=\"hinge\"");
+    let orphan = good.replace("    <parent link=\"base\"/>\n", "");
+    assert!(hinge.contains("hinge") && !orphan.contains("<parent"));
     for (name, text, says, line) in [
         (
             "nested.urdf",
@@ -626,6 +634,15 @@ fn urdf_bombs_and_bad_numbers_are_refused_at_their_element() {
             102,
         ),
         ("hex_mass.urdf", hex, "'0x10' is not a number", 5),
+        ("unclosed.urdf", unclosed, "closes <link> of line 2", 4),
+        (
+            "nameless.urdf",
+            nameless,
+            "<link> has no attribute 'name'",
+            3,
+        ),
+        ("hinge.urdf", hinge.as_str(), "not a URDF joint type", 9),
+        ("orphan.urdf", orphan.as_str(), "<joint> has no <parent>", 9),
     ] {
         let f = dir.join(name);
         std::fs::write(&f, text).unwrap();
