@@ -171,8 +171,8 @@ fn bad_urdf_names_the_element_and_its_line() {
         (
             "not XML",
             "<robot name=\"x\"><link name=\"a\">".to_string(),
-            "<robot",
-            "not a valid URDF",
+            "<link",
+            "<link> is never closed",
         ),
     ];
     for (what, text, at, message) in cases {
