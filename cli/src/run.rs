@@ -63,6 +63,20 @@ pub struct SimulateArgs {
     /// Inputs during the run: none (zero torques) or an LQR about the rest state.
     #[arg(long, value_enum, default_value_t = ControllerKind::None)]
     pub controller: ControllerKind,
+    /// A constant input added to the controller's, e.g. --input F=0.5.
+    #[arg(long = "input", value_name = "NAME=VALUE")]
+    pub input: Vec<String>,
+    /// Inputs over time, added to the controller's: a CSV with a header `t,NAME,...` (a
+    /// column per input it sets), times increasing; linear between rows, held after the last.
+    #[arg(long = "inputs", value_name = "FILE.csv")]
+    pub inputs: Option<PathBuf>,
+    /// LQR weight of a state (a coordinate or `<coordinate>_dot`), e.g. --q-weight s=100;
+    /// a state named here is regulated (0 leaves it out). Default: 10 on coordinates, 1 on speeds.
+    #[arg(long = "q-weight", value_name = "STATE=W")]
+    pub q_weight: Vec<String>,
+    /// LQR weight of an input, e.g. --r-weight F=1. Default: 100.
+    #[arg(long = "r-weight", value_name = "INPUT=W")]
+    pub r_weight: Vec<String>,
     #[arg(long, value_name = "FILE.svg")]
     pub plot: Option<PathBuf>,
     /// Coordinates to plot, comma separated (default: all but the spin angles psi, eta).
@@ -225,17 +239,131 @@ pub(crate) fn point<S: System>(sys: &S, init: &[String], flag: &str) -> Result<S
     Ok(x)
 }
 
-/// Either controller behind one type.
-enum Ctrl {
+/// Either controller behind one type, plus the inputs given by `--input` and `--inputs`.
+struct Ctrl {
+    law: Law,
+    /// Constant inputs (zero where none is given).
+    constant: Vec<f64>,
+    series: Option<Series>,
+}
+
+enum Law {
     None(ZeroTorque),
     Lqr(Box<Lqr>),
 }
 
 impl Controller for Ctrl {
     fn torque(&mut self, t: f64, q: &[f64], u: &[f64], tau: &mut [f64]) {
-        match self {
-            Ctrl::None(c) => c.torque(t, q, u, tau),
-            Ctrl::Lqr(c) => c.torque(t, q, u, tau),
+        match &mut self.law {
+            Law::None(c) => c.torque(t, q, u, tau),
+            Law::Lqr(c) => c.torque(t, q, u, tau),
+        }
+        for (out, c) in tau.iter_mut().zip(&self.constant) {
+            *out += c;
+        }
+        if let Some(s) = &self.series {
+            s.add(t, tau);
+        }
+    }
+}
+
+/// Inputs over time from a CSV: per input column, values at increasing times.
+struct Series {
+    times: Vec<f64>,
+    /// (input index, its values at `times`).
+    columns: Vec<(usize, Vec<f64>)>,
+}
+
+impl Series {
+    /// Reads `path` against the model's inputs; errors name the file, line and column.
+    fn read(path: &Path, inputs: &[&str]) -> Result<Series, Error> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::Io {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        let at =
+            |line: usize, what: String| Error::Input(format!("{}:{line}: {what}", path.display()));
+        let mut lines = text
+            .lines()
+            .enumerate()
+            .filter(|(_, l)| !l.trim().is_empty());
+        let Some((_, header)) = lines.next() else {
+            return Err(at(1, "empty: expected a header t,INPUT,...".into()));
+        };
+        let names: Vec<&str> = header.split(',').map(str::trim).collect();
+        if names.first() != Some(&"t") {
+            return Err(at(1, "the first column must be t".into()));
+        }
+        let mut columns = Vec::new();
+        for name in &names[1..] {
+            let k = inputs.iter().position(|i| i == name).ok_or_else(|| {
+                at(
+                    1,
+                    format!(
+                        "'{}' is not an input (inputs: {})",
+                        unicycle_derive::escape::line(name),
+                        inputs.join(", ")
+                    ),
+                )
+            })?;
+            columns.push((k, Vec::new()));
+        }
+        let mut times: Vec<f64> = Vec::new();
+        for (n, line) in lines {
+            let cells: Vec<&str> = line.split(',').map(str::trim).collect();
+            if cells.len() != names.len() {
+                return Err(at(
+                    n + 1,
+                    format!("{} values, the header has {}", cells.len(), names.len()),
+                ));
+            }
+            let num = |c: usize| -> Result<f64, Error> {
+                cells[c]
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|v| v.is_finite())
+                    .ok_or_else(|| {
+                        at(
+                            n + 1,
+                            format!(
+                                "column {}: '{}' is not a finite number",
+                                c + 1,
+                                unicycle_derive::escape::line(cells[c])
+                            ),
+                        )
+                    })
+            };
+            let t = num(0)?;
+            if times.last().is_some_and(|&p| t <= p) {
+                return Err(at(n + 1, format!("time {t} does not increase")));
+            }
+            times.push(t);
+            for (c, (_, v)) in columns.iter_mut().enumerate() {
+                v.push(num(c + 1)?);
+            }
+        }
+        if times.is_empty() {
+            return Err(at(2, "no rows after the header".into()));
+        }
+        Ok(Series { times, columns })
+    }
+
+    /// Adds the inputs at time `t` to `tau`.
+    fn add(&self, t: f64, tau: &mut [f64]) {
+        let n = self.times.len();
+        let k = self.times.partition_point(|&s| s <= t);
+        for (i, v) in &self.columns {
+            let x = if k == 0 {
+                v[0]
+            } else if k >= n {
+                v[n - 1]
+            } else {
+                let (t0, t1) = (self.times[k - 1], self.times[k]);
+                v[k - 1] + (v[k] - v[k - 1]) * (t - t0) / (t1 - t0)
+            };
+            if let Some(out) = tau.get_mut(*i) {
+                *out += x;
+            }
         }
     }
 }
@@ -266,10 +394,29 @@ fn simulate_model<S: System>(a: &SimulateArgs, base: S) -> Result<(), Error> {
             coords.join(", ")
         )));
     }
-    let mut ctrl = match a.controller {
-        ControllerKind::None => Ctrl::None(ZeroTorque),
+    if a.controller != ControllerKind::Lqr && !(a.q_weight.is_empty() && a.r_weight.is_empty()) {
+        return Err(Error::Input(
+            "--q-weight and --r-weight weigh the LQR: add --controller lqr".into(),
+        ));
+    }
+    let law = match a.controller {
+        ControllerKind::None => Law::None(ZeroTorque),
         ControllerKind::Lqr => {
-            let l = Lqr::design(&sys, &vec![0.0; sys.dof()])?;
+            let weights = |list: &[String], flag: &str| -> Result<Vec<(String, f64)>, Error> {
+                list.iter()
+                    .map(|w| pair(w, flag).map(|(n, v)| (n.to_string(), v)))
+                    .collect()
+            };
+            let over = unicycle_sim::lqr::Overrides {
+                states: weights(&a.q_weight, "--q-weight")?,
+                inputs: weights(&a.r_weight, "--r-weight")?,
+            };
+            let l = Lqr::design_weighted(
+                &sys,
+                &vec![0.0; sys.dof()],
+                unicycle_sim::lqr::Weights::default(),
+                &over,
+            )?;
             eprintln!(
                 "LQR on {}; closed-loop eigenvalues: {}",
                 l.names.join(", "),
@@ -279,8 +426,35 @@ fn simulate_model<S: System>(a: &SimulateArgs, base: S) -> Result<(), Error> {
                     .collect::<Vec<_>>()
                     .join(", ")
             );
-            Ctrl::Lqr(Box::new(l))
+            for (state, why) in &l.left_out {
+                eprintln!("LQR leaves out {state}: {why}");
+            }
+            eprint!("LQR gain (inputs = -K (x - x0)):\n{}", l.gain_table());
+            Law::Lqr(Box::new(l))
         }
+    };
+    let inputs = sys.inputs();
+    let mut constant = vec![0.0; sys.input_count()];
+    for arg in &a.input {
+        let (name, v) = pair(arg, "--input")?;
+        let k = inputs.iter().position(|i| *i == name).ok_or_else(|| {
+            Error::Input(format!(
+                "--input {arg}: '{name}' is not an input of {} (inputs: {})",
+                sys.name(),
+                inputs.join(", ")
+            ))
+        })?;
+        constant[k] += v;
+    }
+    let series = match &a.inputs {
+        Some(p) => Some(Series::read(p, &inputs)?),
+        None => None,
+    };
+    let given = !a.input.is_empty() || series.is_some();
+    let mut ctrl = Ctrl {
+        law,
+        constant,
+        series,
     };
     let method = match a.method {
         MethodKind::Rk4 => Method::Rk4,
@@ -323,7 +497,21 @@ fn simulate_model<S: System>(a: &SimulateArgs, base: S) -> Result<(), Error> {
     let mut drift = 0.0f64;
     let constrained = sys.is_constrained();
     let mut line = String::new();
+    // Progress on stderr for runs that take a while: a line every few seconds of wall time.
+    let started = std::time::Instant::now();
+    let mut told = 0u64;
     let result = unicycle_sim::simulate(&sys, &mut ctrl, x0, &opts, |s| {
+        let secs = started.elapsed().as_secs();
+        if secs >= 3 && secs / 3 > told {
+            told = secs / 3;
+            eprintln!(
+                "simulating {}: t = {:.3} of {} s ({:.0} %), {secs} s so far",
+                sys.name(),
+                s.t,
+                a.t_end,
+                100.0 * s.t / a.t_end
+            );
+        }
         let mut row = Vec::with_capacity(2 * s.state.q.len() + 4);
         row.push(s.t);
         row.extend(&s.state.q);
@@ -395,7 +583,7 @@ fn simulate_model<S: System>(a: &SimulateArgs, base: S) -> Result<(), Error> {
         summary.samples,
         summary.evaluations,
         crate::report::sci(summary.max_energy_drift, 3),
-        if matches!(a.controller, ControllerKind::None) {
+        if matches!(a.controller, ControllerKind::None) && !given {
             "no inputs act: the integration error, and the work of the model's own dampers or loads if it has any"
         } else {
             "the work of the torques and the integration error"

@@ -342,3 +342,165 @@ fn a_model_of_the_largest_size_is_interpreted() {
     eprintln!("{k} pendulums: energy drift {drift:e} J over 1 s");
     assert!(drift < 1e-9, "{drift}");
 }
+
+/// The cart-pole's LQR regulates every state it can move, the cart's position among them
+/// (cyclic: no force depends on it, but the push moves its speed), prints its gain, and holds
+/// the cart within 1 cm of its start after 60 s; the unicycle's says what it leaves out.
+#[test]
+fn the_lqr_regulates_what_it_can_and_says_what_it_leaves_out() {
+    let dir = scratch("lqr-cart");
+    let csv = dir.join("cp.csv");
+    let o = unicycle(&[
+        "simulate",
+        "cli/tests/data/cart_pole.toml",
+        "--init",
+        "th=0.1",
+        "--t-end",
+        "60",
+        "--dt",
+        "0.002",
+        "--controller",
+        "lqr",
+        "--out",
+        csv.to_str().unwrap(),
+    ]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{e}");
+    assert!(e.contains("LQR on s, th, s_dot, th_dot"), "{e}");
+    assert!(e.contains("LQR gain") && !e.contains("leaves out"), "{e}");
+    let (header, rows) = csv_rows(&csv);
+    assert_eq!(header[1], "s");
+    let last = rows.last().unwrap();
+    assert_eq!(last[0], 60.0);
+    eprintln!("cart after 60 s under LQR: s = {:e} m", last[1]);
+    assert!(last[1].abs() < 0.01, "the cart drifted to {} m", last[1]);
+    // The unicycle: its rotors' angles and the neutral heading are left out, each said why.
+    let o = unicycle(&[
+        "simulate",
+        "unicycle",
+        "--init",
+        "theta=0.05",
+        "--t-end",
+        "0.1",
+        "--dt",
+        "0.01",
+        "--controller",
+        "lqr",
+        "--out",
+        dir.join("u.csv").to_str().unwrap(),
+    ]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{e}");
+    assert!(
+        e.contains("LQR leaves out psi: a rotor's spin angle"),
+        "{e}"
+    );
+    assert!(e.contains("LQR leaves out phi: cyclic"), "{e}");
+    // Weights: a named state is regulated; misnamed ones and weights without an LQR are refused.
+    let o = unicycle(&[
+        "simulate",
+        "cli/tests/data/cart_pole.toml",
+        "--t-end",
+        "0.1",
+        "--dt",
+        "0.01",
+        "--controller",
+        "lqr",
+        "--q-weight",
+        "s=0",
+        "--out",
+        dir.join("w.csv").to_str().unwrap(),
+    ]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        o.status.success() && e.contains("LQR leaves out s: weight 0 given"),
+        "{e}"
+    );
+    for (args, says) in [
+        (
+            vec!["--controller", "lqr", "--q-weight", "z=1"],
+            "not a state",
+        ),
+        (
+            vec!["--controller", "lqr", "--r-weight", "G=1"],
+            "not an input",
+        ),
+        (vec!["--q-weight", "s=1"], "add --controller lqr"),
+        (vec!["--input", "G=1"], "'G' is not an input"),
+    ] {
+        let mut all = vec![
+            "simulate",
+            "cli/tests/data/cart_pole.toml",
+            "--t-end",
+            "0.1",
+            "--dt",
+            "0.01",
+            "--out",
+        ];
+        let out = dir.join("x.csv");
+        all.push(out.to_str().unwrap());
+        all.extend(args);
+        let o = unicycle(&all);
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{e}");
+        assert!(e.contains(says), "{says}: {e}");
+    }
+}
+
+/// `--input` (constant) and `--inputs` (a time series) push the cart-pole: the change of its
+/// horizontal momentum `(mc + mp) s_dot + mp l cos(th) th_dot` equals the impulse of the push
+/// (the rail is frictionless and gravity vertical).
+#[test]
+fn inputs_given_push_with_their_impulse() {
+    let dir = scratch("inputs");
+    let (mc, mp, l) = (1.0, 0.1, 0.5);
+    let momentum = |r: &[f64]| (mc + mp) * r[3] + mp * l * r[2].cos() * r[4];
+    let series = dir.join("push.csv");
+    // 0 N at t = 0 rising to 2 N at t = 1, then held: impulse 1 + 2 (T - 1).
+    std::fs::write(&series, "t,F\n0,0\n1,2\n").unwrap();
+    for (args, impulse) in [
+        (vec!["--input", "F=0.5"], 0.5 * 3.0),
+        (vec!["--inputs", series.to_str().unwrap()], 1.0 + 2.0 * 2.0),
+    ] {
+        let csv = dir.join("p.csv");
+        let mut all = vec![
+            "simulate",
+            "cli/tests/data/cart_pole.toml",
+            "--init",
+            "th=0.3",
+            "--t-end",
+            "3",
+            "--dt",
+            "0.001",
+            "--out",
+            csv.to_str().unwrap(),
+        ];
+        all.extend(args.iter().copied());
+        let o = unicycle(&all);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let (header, rows) = csv_rows(&csv);
+        assert_eq!(header[..5], ["t", "s", "th", "s_dot", "th_dot"]);
+        let got = momentum(rows.last().unwrap()) - momentum(&rows[0]);
+        assert!(
+            (got - impulse).abs() < 1e-6,
+            "{args:?}: {got} against {impulse}"
+        );
+    }
+    // A bad series names its file and line.
+    std::fs::write(&series, "t,F\n0,0\n0,1\n").unwrap();
+    let o = unicycle(&[
+        "simulate",
+        "cli/tests/data/cart_pole.toml",
+        "--t-end",
+        "1",
+        "--dt",
+        "0.01",
+        "--inputs",
+        series.to_str().unwrap(),
+        "--out",
+        dir.join("q.csv").to_str().unwrap(),
+    ]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(e.contains("push.csv:3: time 0 does not increase"), "{e}");
+}

@@ -91,6 +91,10 @@ pub struct Lqr {
     pub tau0: Vec<f64>,
     /// Closed-loop eigenvalues of the linearization on the chosen states.
     pub closed_loop: Vec<(f64, f64)>,
+    /// The inputs, the gain's rows.
+    pub inputs: Vec<String>,
+    /// The states left out, each with the reason.
+    pub left_out: Vec<(String, String)>,
 }
 
 /// The states the LQR acts on, by index into the linearization's states: coordinates whose
@@ -117,6 +121,26 @@ pub fn chosen_states(lin: &Linearization) -> Vec<usize> {
     out
 }
 
+/// Cyclic coordinates the LQR can regulate too: a coordinate that no force depends on but
+/// whose own speed is chosen (a cart's position, whose speed the force drives: its integral),
+/// unless it is a rotor's spin angle (whose rate is what a balance controller regulates).
+fn reachable_cyclic(lin: &Linearization, chosen: &[usize], spins: &[usize]) -> Vec<usize> {
+    (0..lin.refs.len())
+        .filter(|k| !chosen.contains(k))
+        .filter(|&k| match lin.refs[k] {
+            StateRef::Coordinate(i) => {
+                !spins.contains(&i)
+                    && lin
+                        .refs
+                        .iter()
+                        .position(|r| *r == StateRef::Speed(i))
+                        .is_some_and(|s| chosen.contains(&s))
+            }
+            StateRef::Speed(_) => false,
+        })
+        .collect()
+}
+
 /// Diagonal LQR weights: `Q` on coordinates and on speeds, `R` on every input.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Weights {
@@ -137,6 +161,15 @@ impl Default for Weights {
     }
 }
 
+/// Per-state and per-input weights over [`Weights`]: `(name, weight)` of a state
+/// (`theta`, `theta_dot`) or of an input. A state named here is regulated even where the
+/// default choice leaves it out (a rotor's angle); weight 0 leaves it out.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Overrides {
+    pub states: Vec<(String, f64)>,
+    pub inputs: Vec<(String, f64)>,
+}
+
 impl Lqr {
     /// Designs the controller about `(q0, u0 = 0, τ0 = 0)` with the default [`Weights`].
     pub fn design<S: System>(sys: &S, q0: &[f64]) -> Result<Lqr, Error> {
@@ -145,45 +178,177 @@ impl Lqr {
 
     /// Designs the controller with the given weights.
     pub fn design_with<S: System>(sys: &S, q0: &[f64], w: Weights) -> Result<Lqr, Error> {
+        Lqr::design_weighted(sys, q0, w, &Overrides::default())
+    }
+
+    /// Designs the controller with the given weights and overrides. The states: those
+    /// [`chosen_states`] finds, the cyclic coordinates whose speed is among them (unless a
+    /// rotor's angle), and any the overrides name; the others are left out, each with the
+    /// reason in [`Lqr::left_out`].
+    pub fn design_weighted<S: System>(
+        sys: &S,
+        q0: &[f64],
+        w: Weights,
+        over: &Overrides,
+    ) -> Result<Lqr, Error> {
         let ni = sys.input_count();
         let q0 = q0.to_vec();
         let u0 = vec![0.0; sys.dof()];
         let tau0 = vec![0.0; ni];
         let lin = linearize(sys, &q0, &u0, &tau0)?;
-        let idx = chosen_states(&lin);
-        let states: Vec<StateRef> = idx.iter().map(|&k| lin.refs[k]).collect();
-        let m = idx.len();
-        let a = DMatrix::from_fn(m, m, |i, j| lin.a[(idx[i], idx[j])]);
-        let b = DMatrix::from_fn(m, ni, |i, j| lin.b[(idx[i], j)]);
-        let q = DMatrix::from_fn(m, m, |i, j| {
-            if i != j {
-                0.0
-            } else if matches!(states[i], StateRef::Coordinate(_)) {
-                w.coordinate
-            } else {
-                w.speed
+        for (name, _) in &over.states {
+            if !lin.states.contains(name) {
+                return Err(Error::Design(format!(
+                    "--q-weight {name}: not a state of the linearization (states: {})",
+                    lin.states.join(", ")
+                )));
             }
-        });
-        let r = DMatrix::<f64>::identity(ni, ni) * w.input;
-        let x = care(&a, &b, &q, &r)?;
-        let gain = b.transpose() * &x / w.input;
-        let closed_loop = crate::linearize::eigenvalues(&(&a - &b * &gain))?;
-        if let Some(bad) = closed_loop.iter().find(|e| e.0 >= 0.0) {
-            return Err(Error::Design(format!(
-                "closed loop not stable: eigenvalue {} + {}i",
-                bad.0, bad.1
-            )));
         }
+        for (name, _) in &over.inputs {
+            if !lin.inputs.contains(name) {
+                return Err(Error::Design(format!(
+                    "--r-weight {name}: not an input (inputs: {})",
+                    lin.inputs.join(", ")
+                )));
+            }
+        }
+        let weight_of = |k: usize| over.states.iter().find(|(n, _)| *n == lin.states[k]);
+        let mut chosen = chosen_states(&lin);
+        let spins = sys.spin_coordinates();
+        let extra = reachable_cyclic(&lin, &chosen, &spins);
+        // Named in the overrides: in with a positive weight, out with zero.
+        let named: Vec<usize> = (0..lin.states.len())
+            .filter(|&k| weight_of(k).is_some_and(|(_, w)| *w > 0.0))
+            .filter(|k| !chosen.contains(k) && !extra.contains(k))
+            .collect();
+        chosen.retain(|&k| weight_of(k).is_none_or(|(_, w)| *w > 0.0));
+        let extra: Vec<usize> = extra
+            .into_iter()
+            .filter(|&k| weight_of(k).is_none_or(|(_, w)| *w > 0.0))
+            .collect();
+        let with_all: Vec<usize> = chosen.iter().chain(&extra).chain(&named).copied().collect();
+        let mut failed_extra = None;
+        let design = match solve(&lin, &sort(with_all), w, over) {
+            Ok(d) => d,
+            Err(e) if !extra.is_empty() && named.is_empty() => {
+                failed_extra = Some(e.to_string());
+                solve(&lin, &sort(chosen.clone()), w, over)?
+            }
+            Err(e) => return Err(e),
+        };
+        let (idx, states, gain, closed_loop) = design;
+        let left_out = (0..lin.states.len())
+            .filter(|k| !idx.contains(k))
+            .map(|k| {
+                let why = if weight_of(k).is_some() {
+                    "weight 0 given".to_string()
+                } else if let Some(e) = failed_extra.as_ref().filter(|_| extra.contains(&k)) {
+                    format!("cyclic; the design with it failed ({e})")
+                } else {
+                    match lin.refs[k] {
+                        StateRef::Coordinate(i) if spins.contains(&i) => {
+                            "a rotor's spin angle (its rate is regulated; --q-weight NAME=W regulates the angle too)".to_string()
+                        }
+                        StateRef::Coordinate(_) => {
+                            "cyclic, and no input moves its speed (a neutral mode)".to_string()
+                        }
+                        StateRef::Speed(_) => {
+                            "neither moved by the inputs nor moving any other state (a neutral mode)"
+                                .to_string()
+                        }
+                    }
+                };
+                (lin.states[k].clone(), why)
+            })
+            .collect();
         Ok(Lqr {
             names: idx.iter().map(|&k| lin.states[k].clone()).collect(),
+            inputs: lin.inputs.clone(),
             states,
             gain,
             q0,
             u0,
             tau0,
             closed_loop,
+            left_out,
         })
     }
+
+    /// The gain as text: a row per input, a column per state.
+    pub fn gain_table(&self) -> String {
+        let mut out = format!("{:>12}", "K");
+        for n in &self.names {
+            out.push_str(&format!(" {n:>14}"));
+        }
+        out.push('\n');
+        for (r, input) in self.inputs.iter().enumerate() {
+            out.push_str(&format!("{input:>12}"));
+            for c in 0..self.names.len() {
+                out.push_str(&format!(" {:>14.6e}", self.gain[(r, c)]));
+            }
+            out.push('\n');
+        }
+        out
+    }
+}
+
+fn sort(mut v: Vec<usize>) -> Vec<usize> {
+    v.sort_unstable();
+    v.dedup();
+    v
+}
+
+/// The Riccati design on the states `idx`: their refs, the gain and the closed-loop
+/// eigenvalues; `Err` unless the closed loop is stable.
+#[allow(clippy::type_complexity)]
+fn solve(
+    lin: &Linearization,
+    idx: &[usize],
+    w: Weights,
+    over: &Overrides,
+) -> Result<(Vec<usize>, Vec<StateRef>, DMatrix<f64>, Vec<(f64, f64)>), Error> {
+    let ni = lin.b.ncols();
+    let states: Vec<StateRef> = idx.iter().map(|&k| lin.refs[k]).collect();
+    let m = idx.len();
+    let a = DMatrix::from_fn(m, m, |i, j| lin.a[(idx[i], idx[j])]);
+    let b = DMatrix::from_fn(m, ni, |i, j| lin.b[(idx[i], j)]);
+    let q = DMatrix::from_fn(m, m, |i, j| {
+        if i != j {
+            return 0.0;
+        }
+        let name = &lin.states[idx[i]];
+        match over.states.iter().find(|(n, _)| n == name) {
+            Some((_, v)) => *v,
+            None if matches!(states[i], StateRef::Coordinate(_)) => w.coordinate,
+            None => w.speed,
+        }
+    });
+    let r = DMatrix::from_fn(ni, ni, |i, j| {
+        if i != j {
+            return 0.0;
+        }
+        over.inputs
+            .iter()
+            .find(|(n, _)| *n == lin.inputs[i])
+            .map_or(w.input, |(_, v)| *v)
+    });
+    if let Some(bad) = (0..ni).find(|&i| !(r[(i, i)] > 0.0)) {
+        return Err(Error::Design(format!(
+            "the weight of input {} must be positive",
+            lin.inputs[bad]
+        )));
+    }
+    let x = care(&a, &b, &q, &r)?;
+    let r_inv = DMatrix::from_fn(ni, ni, |i, j| if i == j { 1.0 / r[(i, i)] } else { 0.0 });
+    let gain = &r_inv * b.transpose() * &x;
+    let closed_loop = crate::linearize::eigenvalues(&(&a - &b * &gain))?;
+    if let Some(bad) = closed_loop.iter().find(|e| e.0 >= 0.0) {
+        return Err(Error::Design(format!(
+            "closed loop not stable: eigenvalue {} + {}i",
+            bad.0, bad.1
+        )));
+    }
+    Ok((idx.to_vec(), states, gain, closed_loop))
 }
 
 impl Controller for Lqr {
