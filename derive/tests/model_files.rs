@@ -116,13 +116,9 @@ fn a_file_without_title_and_point_masses_derive() {
             g * m2 * a2 * s12,
         ];
         for i in 0..2 {
-            for j in 0..2 {
+            for (j, want) in want_m[i].iter().enumerate() {
                 let got = d.lagrange.mass[i][j].eval(&v);
-                assert!(
-                    (got - want_m[i][j]).abs() < 1e-12,
-                    "M[{i},{j}] {got} {}",
-                    want_m[i][j]
-                );
+                assert!((got - want).abs() < 1e-12, "M[{i},{j}] {got} {want}");
             }
             let got = d.lagrange.gravity[i].eval(&v);
             assert!(

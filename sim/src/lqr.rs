@@ -332,7 +332,10 @@ fn solve(
             .find(|(n, _)| *n == lin.inputs[i])
             .map_or(w.input, |(_, v)| *v)
     });
-    if let Some(bad) = (0..ni).find(|&i| !(r[(i, i)] > 0.0)) {
+    // NaN is no weight either.
+    if let Some(bad) =
+        (0..ni).find(|&i| r[(i, i)].partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater))
+    {
         return Err(Error::Design(format!(
             "the weight of input {} must be positive",
             lin.inputs[bad]

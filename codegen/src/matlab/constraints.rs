@@ -145,10 +145,10 @@ impl Printer<'_> {
         );
         let _ = writeln!(
             s,
-            "dep = {};\nfree = {};\nAd = A(:, dep);\nif ~(rcond(Ad) > {pivot})\n  error('{name}:degenerate', '{name}_forward_dynamics: the constraints do not fix the dependent speeds here');\nend",
+            "dep = {};\nfree = {};\nAd = A(:, dep);\nif ~(rcond(Ad) > {pivot:e})\n  error('{name}:degenerate', '{name}_forward_dynamics: the constraints do not fix the dependent speeds here');\nend",
             indices(&model.dependent_speeds),
             indices(&free),
-            pivot = format!("{:e}", tolerance::PIVOT)
+            pivot = tolerance::PIVOT
         );
         let _ = writeln!(
             s,

@@ -136,7 +136,7 @@ pub(super) fn write(
                         (jid.clone(), 1i32, None)
                     }
                     Some(m) => {
-                        let target = mimicked(&robot, m, ji);
+                        let target = mimicked(robot, m, ji);
                         let off = m.offset.unwrap_or(0.0);
                         let offset = (off != 0.0).then(|| {
                             param(
@@ -204,7 +204,7 @@ pub(super) fn write(
                         jid.clone()
                     }
                     Some(m) => {
-                        let target = mimicked(&robot, m, ji);
+                        let target = mimicked(robot, m, ji);
                         let q = &joint_id[target];
                         let mult = m.multiplier.unwrap_or(1.0);
                         let off = m.offset.unwrap_or(0.0);

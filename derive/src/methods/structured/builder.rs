@@ -72,7 +72,7 @@ impl Builder<'_> {
     pub(super) fn inverse(&mut self, a: &Ast) -> Result<Id, Error> {
         Ok(match a {
             Ast::Num(r) => {
-                let inv = Rational::new(r.den as i128, r.num as i128)
+                let inv = Rational::new(r.den, r.num)
                     .ok_or_else(|| Error::Derivation("division by zero".into()))?;
                 self.g.num(inv)
             }
