@@ -541,13 +541,13 @@ fn bad_imports_name_the_file_and_line() {
             "unknown field `spokes`",
         ),
         (
-            "second load",
+            "load on no body",
             toml.clone()
                 + "\n[[loads]]\nbody = \"disk\"\ntorque = [\"0\", \"0\", \"0\"]\n"
-                + "\n[[loads]]\nbody = \"disk\" # again\nforce = [\"0\", \"0\", \"0\"]\n",
+                + "\n[[loads]]\nbody = \"rim\"\nforce = [\"0\", \"0\", \"0\"]\n",
             None,
-            "body = \"disk\" # again",
-            "a second load on 'disk'",
+            "body = \"rim\"",
+            "load on 'rim', which is no body",
         ),
         (
             "massless root",

@@ -344,3 +344,36 @@ fn numbers_as_toml_numbers_and_parameters_as_values_mean_the_same() {
     .to_string();
     assert!(e.contains("unknown field `vaule`"), "{e}");
 }
+
+/// Several `[[loads]]` on one body — torques, and forces each at its own point — are the body's
+/// own torque and force: the same equations as one force through the centre of mass with the
+/// couples of the points written out (`(p − c) × F`).
+#[test]
+fn several_loads_on_one_body_are_their_sum() {
+    let text = double_pendulum();
+    let loaded = format!(
+        "{text}\n[[loads]]\nbody = \"link2\"\nforce = [\"tau1\", \"0\", \"0\"]\nforce_at = [\"0\", \"0\", \"a2\"]\n\n\
+         [[loads]]\nbody = \"link2\"\ntorque = [\"0\", \"tau1\", \"0\"]\nforce = [\"0\", \"0\", \"-tau2\"]\nforce_at = [\"a1\", \"0\", \"0\"]\n"
+    );
+    // r1 = (0, 0, a2), F1 = (tau1, 0, 0): r1 × F1 = (0, a2 tau1, 0); r2 = (a1, 0, 0),
+    // F2 = (0, 0, -tau2): r2 × F2 = (0, a1 tau2, 0).
+    let written = text.replacen(
+        "torque = [\"0\", \"tau2\", \"0\"]",
+        "torque = [\"0\", \"tau2 + tau1 + a2*tau1 + a1*tau2\", \"0\"]\nforce = [\"tau1\", \"0\", \"-tau2\"]",
+        1,
+    );
+    assert_ne!(written, text);
+    let a = derive(&parse("loaded.toml", &loaded)).unwrap();
+    let b = derive(&parse("written.toml", &written)).unwrap();
+    assert!(!a.lagrange.forces[1].is_zero());
+    assert_eq!(a.lagrange.forces, b.lagrange.forces);
+    assert_eq!(a.newton_euler.forces, b.newton_euler.forces);
+    assert_eq!(a.lagrange.mass, b.lagrange.mass);
+    let e = Model::parse(
+        Path::new("x.toml"),
+        &format!("{text}\n[[loads]]\nbody = \"rim\"\n"),
+    )
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("load on 'rim', which is no body"), "{e}");
+}

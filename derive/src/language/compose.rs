@@ -60,17 +60,6 @@ struct RawImport {
     derivation: Option<Spanned<String>>,
 }
 
-/// A load on a URDF link, as a body's own `torque`, `force` and `force_at` (its frame's
-/// axes): expressions of the inputs, coordinates and speeds.
-#[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
-struct RawLoad {
-    body: Spanned<String>,
-    torque: Option<Spanned<Vec<Spanned<Expr>>>>,
-    force: Option<Spanned<Vec<Spanned<Expr>>>>,
-    force_at: Option<Spanned<Vec<Spanned<Expr>>>>,
-}
-
 /// Loads the model file `path` (text `text`), which imports a URDF.
 pub(super) fn parse(path: &Path, text: &str) -> Result<Model, Error> {
     let own = Loader::plain(path, text);
@@ -118,7 +107,7 @@ pub(super) fn parse(path: &Path, text: &str) -> Result<Model, Error> {
     };
     let padded = format!("{}{written}", " ".repeat(start));
     let from_urdf: RawModel = toml::from_str(&padded).map_err(|e| loader.invalid(e))?;
-    let mut model = loader.build(merge(import, from_urdf, &own)?)?;
+    let mut model = loader.build(merge(import, from_urdf)?)?;
     model.imports.push(urdf);
     Ok(model)
 }
@@ -168,7 +157,7 @@ fn resolve(model: &Path, named: &str) -> Result<PathBuf, String> {
 /// this file that uses a URDF frame (or such a frame of this file) goes after the URDF's
 /// frames, every other before them (the base must be defined before the URDF's links).
 /// This file's bodies and joints come after the URDF's; its loads go onto the URDF's bodies.
-fn merge(import: RawImport, mut m: RawModel, own: &Loader) -> Result<RawModel, Error> {
+fn merge(import: RawImport, mut m: RawModel) -> Result<RawModel, Error> {
     if let Some(n) = import.name {
         m.name = n;
     }
@@ -203,25 +192,8 @@ fn merge(import: RawImport, mut m: RawModel, own: &Loader) -> Result<RawModel, E
     m.bodies.extend(import.bodies);
     m.joints.extend(import.joints);
     m.wheels = import.wheels;
-    for load in import.loads {
-        let name = load.body.get_ref();
-        let Some(b) = m.bodies.iter_mut().find(|b| b.name.get_ref() == name) else {
-            return Err(own.err(
-                load.body.span().start,
-                format!("load on '{name}', which is no body (a URDF link with an inertial, or a body of this file)"),
-            ));
-        };
-        // One load per body, on a body without its own: a second would replace the first.
-        if b.torque.is_some() || b.force.is_some() || b.force_at.is_some() {
-            return Err(own.err(
-                load.body.span().start,
-                format!("a second load on '{name}' (write its torque and force in one [[loads]] entry, or in the body)"),
-            ));
-        }
-        b.torque = load.torque;
-        b.force = load.force;
-        b.force_at = load.force_at;
-    }
+    // The loads go onto the URDF's bodies (and this file's), after the URDF's own.
+    m.loads.extend(import.loads);
     m.generalized_forces = import.generalized_forces;
     if let Some(d) = import.derivation {
         m.derivation = Some(d);

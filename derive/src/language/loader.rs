@@ -118,11 +118,27 @@ struct RawModel {
     /// Knife-edge wheels rolling on the ground (contact point and constraints derived).
     #[serde(default)]
     wheels: Vec<RawWheel>,
+    /// Forces and torques on bodies, any number per body, each force at its own point.
+    #[serde(default)]
+    loads: Vec<RawLoad>,
     generalized_forces: Option<indexmap::IndexMap<String, Spanned<Expr>>>,
     transformations: Option<indexmap::IndexMap<String, RawRow>>,
     printed: Option<Printed>,
     /// `"expanded"` or `"structured"`; default: by size (see `crate::Form::for_model`).
     derivation: Option<Spanned<String>>,
+}
+
+/// A load on a body: a torque, and a force at a point, components in the body's frame
+/// (expressions of the inputs, coordinates and speeds; the point a parameter expression,
+/// default the centre of mass). Added to the body's own, as the force at the centre of mass
+/// and its couple.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawLoad {
+    pub body: Spanned<String>,
+    pub torque: Option<Spanned<Vec<Spanned<Expr>>>>,
+    pub force: Option<Spanned<Vec<Spanned<Expr>>>>,
+    pub force_at: Option<Spanned<Vec<Spanned<Expr>>>>,
 }
 
 #[derive(Deserialize)]
@@ -642,6 +658,7 @@ impl Loader<'_> {
         self.constraints(&mut model, &raw.constraints)?;
         self.frames(&mut model, &raw.frames)?;
         self.bodies(&mut model, &raw.bodies)?;
+        self.loads(&mut model, &raw.loads)?;
         if model.bodies.is_empty() {
             return Err(self.err(0, "a model needs at least one [[bodies]] entry"));
         }
@@ -895,6 +912,66 @@ impl Loader<'_> {
         for b in raw {
             let body = self.body(model, b, &mut names)?;
             model.bodies.push(body);
+        }
+        Ok(())
+    }
+
+    /// The `[[loads]]` entries, each added to its body's torque and force: the force at the
+    /// centre of mass plus the couple `(p − c) × F` of its point `p`.
+    fn loads(&self, model: &mut Model, raw: &[RawLoad]) -> Result<(), Error> {
+        for load in raw {
+            let name = load.body.get_ref();
+            let Some(b) = model.bodies.iter().position(|b| &b.name == name) else {
+                return Err(self.err(
+                    load.body.span().start,
+                    format!(
+                        "load on '{name}', which is no body (bodies: {})",
+                        model
+                            .bodies
+                            .iter()
+                            .map(|b| b.name.as_str())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                ));
+            };
+            let zero = || Ast::Num(crate::ir::Rational::ZERO);
+            let torque = match &load.torque {
+                Some(t) => self.vector(model, t, "torque", true)?,
+                None => std::array::from_fn(|_| zero()),
+            };
+            let force = match &load.force {
+                Some(f) => self.vector(model, f, "force", true)?,
+                None => std::array::from_fn(|_| zero()),
+            };
+            let couple = match &load.force_at {
+                None => std::array::from_fn(|_| zero()),
+                Some(p) => {
+                    if load.force.is_none() {
+                        return Err(self.err(p.span().start, "force_at without a force"));
+                    }
+                    let at = self.vector(model, p, "force_at", false)?;
+                    for (c, s) in at.iter().zip(p.get_ref()) {
+                        if eval_constant(model, c).is_none() {
+                            return Err(self.err(
+                                s.span().start + 1,
+                                "force_at must depend on parameters only",
+                            ));
+                        }
+                    }
+                    let com = model.bodies[b].com.clone();
+                    let r: [Ast; 3] = std::array::from_fn(|i| {
+                        let c = com.as_ref().map_or_else(zero, |c| c[i].clone());
+                        Ast::Sub(Box::new(at[i].clone()), Box::new(c))
+                    });
+                    cross(&r, &force)
+                }
+            };
+            let body = &mut model.bodies[b];
+            let add = |a: &Ast, b: &Ast| Ast::Add(Box::new(a.clone()), Box::new(b.clone()));
+            body.torque =
+                std::array::from_fn(|i| add(&add(&body.torque[i], &torque[i]), &couple[i]));
+            body.force = std::array::from_fn(|i| add(&body.force[i], &force[i]));
         }
         Ok(())
     }
@@ -2278,4 +2355,11 @@ pub fn bundled(dir: &Path) -> Result<Vec<Model>, Error> {
         }
     }
     Ok(models)
+}
+
+/// `r × f` of two vectors of expressions.
+fn cross(r: &[Ast; 3], f: &[Ast; 3]) -> [Ast; 3] {
+    let mul = |a: &Ast, b: &Ast| Ast::Mul(Box::new(a.clone()), Box::new(b.clone()));
+    let c = |i: usize, j: usize| Ast::Sub(Box::new(mul(&r[i], &f[j])), Box::new(mul(&r[j], &f[i])));
+    [c(1, 2), c(2, 0), c(0, 1)]
 }
