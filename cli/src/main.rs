@@ -244,7 +244,7 @@ fn derive_models(
     let mut verdicts = Vec::new();
     for path in &models {
         let model = Model::load(path)?;
-        let d = derive_as(&model, form)?;
+        let d = derive_as(&model, form).map_err(|e| named(e, path))?;
         verdicts.push(format!("{}: {}", model.name, d.verdict()));
         if let Some(out) = &out {
             for (slug, text) in d.outputs() {
@@ -261,7 +261,13 @@ fn derive_models(
                 [] => unicycle_codegen::emit(&d, &source, &langs),
                 some => unicycle_codegen::emit_only(&d, &source, &langs, some),
             }
-            .map_err(|e| Error::Derivation(format!("{}: {e}", path.display())))?;
+            .map_err(|e| match e {
+                // Already names its file (and line, for a model file).
+                unicycle_codegen::Error::Model(e) => named(e, path),
+                e @ unicycle_codegen::Error::Generate(_) => {
+                    Error::Derivation(format!("{}: {e}", path.display()))
+                }
+            })?;
             for f in code {
                 files.push((out.join(f.language.name()).join(&f.path), f.code));
             }
@@ -289,4 +295,15 @@ fn derive_models(
         eprintln!("wrote {}", path.display());
     }
     Ok(())
+}
+
+/// A derivation's error with the model file named, where its message does not name it yet
+/// (with several models, "coefficient overflow" alone would not say which).
+fn named(e: Error, path: &Path) -> Error {
+    let shown = path.display().to_string();
+    match e {
+        Error::Derivation(m) if !m.contains(&shown) => Error::Derivation(format!("{shown}: {m}")),
+        Error::Mismatch(m) if !m.contains(&shown) => Error::Mismatch(format!("{shown}: {m}")),
+        e => e,
+    }
 }

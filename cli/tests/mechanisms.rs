@@ -608,6 +608,30 @@ fn a_joint_off_its_hinge_is_named() {
             && e.contains("moves relative to its parent 'wheel'"),
         "{e}"
     );
+    // On the ground of a fixed base: the bare pendulum's joint written at the bob (whose
+    // Newton–Euler then took moments about a moving point) is named, not derived.
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/bare_pendulum.toml"
+    ))
+    .unwrap()
+    .replace("at = \"pivot\"", "at = \"bob\"");
+    let file = dir.join("bob.toml");
+    std::fs::write(&file, text).unwrap();
+    let o = unicycle(&[
+        "derive",
+        file.to_str().unwrap(),
+        "--out",
+        dir.join("o").to_str().unwrap(),
+    ]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{e}");
+    assert!(
+        e.contains("bob.toml:")
+            && e.contains("joint 'pivot'")
+            && e.contains("moves relative to the ground"),
+        "{e}"
+    );
 }
 
 /// A lone rolling disc by `[[wheels]]` needs no invented joint (it used to be refused: "hangs

@@ -92,7 +92,7 @@ impl Rational {
             _ => return Err(too_large()),
         };
         let scale = exp - frac.len() as i64 + trailing as i64;
-        if digits.len() > 38 || scale.abs() > 38 {
+        if digits.len() > 39 || scale.abs() > 38 {
             return Err(too_large());
         }
         let m: i128 = digits.parse().map_err(|_| too_large())?;
@@ -563,6 +563,8 @@ mod tests {
             Ok(Rational::new(12345678901234567, 10i128.pow(21)).unwrap())
         );
         assert_eq!(n("18446744073709551614").unwrap().num, 18446744073709551614);
+        assert_eq!(n("170141183460469231731687303715884105727").unwrap().num, i128::MAX);
+        assert!(n("170141183460469231731687303715884105728").is_err());
         assert_eq!(n("6.02214076e23").unwrap().num, 602214076 * 10i128.pow(15));
         assert_eq!(n("0e999"), Ok(Rational::ZERO));
         assert_eq!(n("1000e-3"), Ok(Rational::ONE));

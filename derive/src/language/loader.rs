@@ -1408,7 +1408,35 @@ impl Loader<'_> {
                     ));
                 }
             }
-            let Some(parent) = joint.parent else { continue };
+            let Some(parent) = joint.parent else {
+                // On the ground of a fixed-base model: the point of a hinge (or a weld) stays
+                // where it is in the ground's axes (a slider's moves; with contact
+                // coordinates the ground joint is the contact's, at a point they place).
+                let contact = model.coords.len() > model.n_generalized;
+                if contact || rolling == Some(ji) || derived == "prismatic" {
+                    continue;
+                }
+                let o = |f: &[crate::pose::Pose]| f[joint.at].origin;
+                let first = o(&samples[0]);
+                for s in &samples[1..] {
+                    let other = o(s);
+                    let moved = (0..3)
+                        .map(|i| (other[i] - first[i]).abs())
+                        .fold(0.0, f64::max);
+                    let scale = 1.0 + first.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+                    if moved > 1e-9 * scale {
+                        return Err(self.err(
+                            rj.at.span().start,
+                            format!(
+                                "joint '{}': its point (the origin of frame '{}') moves relative to the ground (by {moved:.3} at random configurations): a joint acts at a point fixed in both bodies, e.g. on a hinge's axis",
+                                joint.name,
+                                model.frames[joint.at].name,
+                            ),
+                        ));
+                    }
+                }
+                continue;
+            };
             // A slider's point is fixed in the child and moves along the parent.
             let bodies: &[(&str, usize)] = if derived == "prismatic" {
                 &[("child", joint.child)]
