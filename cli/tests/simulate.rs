@@ -374,48 +374,31 @@ fn the_lqr_regulates_what_it_can_and_says_what_it_leaves_out() {
     assert_eq!(last[0], 60.0);
     eprintln!("cart after 60 s under LQR: s = {:e} m", last[1]);
     assert!(last[1].abs() < 0.01, "the cart drifted to {} m", last[1]);
+    // A 0.1 s run of `model` with `extra` arguments.
+    let short = |model: &str, extra: &[&str]| {
+        let out = dir.join("short.csv");
+        let mut args = vec!["simulate", model, "--t-end", "0.1", "--dt", "0.01"];
+        args.extend(extra);
+        args.extend(["--out", out.to_str().unwrap()]);
+        let o = unicycle(&args);
+        (
+            o.status.code(),
+            String::from_utf8_lossy(&o.stderr).into_owned(),
+        )
+    };
     // The unicycle: its rotors' angles and the neutral heading are left out, each said why.
-    let o = unicycle(&[
-        "simulate",
-        "unicycle",
-        "--init",
-        "theta=0.05",
-        "--t-end",
-        "0.1",
-        "--dt",
-        "0.01",
-        "--controller",
-        "lqr",
-        "--out",
-        dir.join("u.csv").to_str().unwrap(),
-    ]);
-    let e = String::from_utf8_lossy(&o.stderr);
-    assert!(o.status.success(), "{e}");
+    let (code, e) = short("unicycle", &["--init", "theta=0.05", "--controller", "lqr"]);
+    assert_eq!(code, Some(0), "{e}");
     assert!(
         e.contains("LQR leaves out psi: a rotor's spin angle"),
         "{e}"
     );
     assert!(e.contains("LQR leaves out phi: cyclic"), "{e}");
     // Weights: a named state is regulated; misnamed ones and weights without an LQR are refused.
-    let o = unicycle(&[
-        "simulate",
-        "cli/tests/data/cart_pole.toml",
-        "--t-end",
-        "0.1",
-        "--dt",
-        "0.01",
-        "--controller",
-        "lqr",
-        "--q-weight",
-        "s=0",
-        "--out",
-        dir.join("w.csv").to_str().unwrap(),
-    ]);
-    let e = String::from_utf8_lossy(&o.stderr);
-    assert!(
-        o.status.success() && e.contains("LQR leaves out s: weight 0 given"),
-        "{e}"
-    );
+    let cart = "cli/tests/data/cart_pole.toml";
+    let (code, e) = short(cart, &["--controller", "lqr", "--q-weight", "s=0"]);
+    assert_eq!(code, Some(0), "{e}");
+    assert!(e.contains("LQR leaves out s: weight 0 given"), "{e}");
     for (args, says) in [
         (
             vec!["--controller", "lqr", "--q-weight", "z=1"],
@@ -428,21 +411,8 @@ fn the_lqr_regulates_what_it_can_and_says_what_it_leaves_out() {
         (vec!["--q-weight", "s=1"], "add --controller lqr"),
         (vec!["--input", "G=1"], "'G' is not an input"),
     ] {
-        let mut all = vec![
-            "simulate",
-            "cli/tests/data/cart_pole.toml",
-            "--t-end",
-            "0.1",
-            "--dt",
-            "0.01",
-            "--out",
-        ];
-        let out = dir.join("x.csv");
-        all.push(out.to_str().unwrap());
-        all.extend(args);
-        let o = unicycle(&all);
-        let e = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(1), "{e}");
+        let (code, e) = short(cart, &args);
+        assert_eq!(code, Some(1), "{e}");
         assert!(e.contains(says), "{says}: {e}");
     }
 }

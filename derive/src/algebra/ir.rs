@@ -52,11 +52,6 @@ impl Rational {
         }
     }
 
-    /// Reads an exact decimal such as `0.25` or `12` (see [`Rational::parse_number`]).
-    pub fn parse_decimal(s: &str) -> Option<Rational> {
-        Rational::parse_number(s).ok()
-    }
-
     /// Reads a number as scripts write it, exactly: `12`, `0.25`, `.5`, `1e5`, `2.5E-3`,
     /// `1.2345678901234567e-05`, `0.0000000000000001`, `18446744073709551614`. `Err` says why
     /// a number is refused: malformed, or an exact value outside 128-bit numerators and
@@ -544,10 +539,10 @@ mod tests {
 
     #[test]
     fn decimals_are_exact() {
-        assert_eq!(Rational::parse_decimal("0.25"), Rational::new(1, 4));
-        assert_eq!(Rational::parse_decimal("12"), Some(Rational::integer(12)));
-        assert_eq!(Rational::parse_decimal("1.2.3"), None);
-        assert_eq!(Rational::parse_decimal("."), None);
+        assert_eq!(Rational::parse_number("0.25").ok(), Rational::new(1, 4));
+        assert_eq!(Rational::parse_number("12"), Ok(Rational::integer(12)));
+        assert!(Rational::parse_number("1.2.3").is_err());
+        assert!(Rational::parse_number(".").is_err());
         let n = |s: &str| Rational::parse_number(s);
         assert_eq!(n("1e5"), Ok(Rational::integer(100_000)));
         assert_eq!(n("2.5e-3"), Ok(Rational::new(1, 400).unwrap()));
@@ -563,7 +558,10 @@ mod tests {
             Ok(Rational::new(12345678901234567, 10i128.pow(21)).unwrap())
         );
         assert_eq!(n("18446744073709551614").unwrap().num, 18446744073709551614);
-        assert_eq!(n("170141183460469231731687303715884105727").unwrap().num, i128::MAX);
+        assert_eq!(
+            n("170141183460469231731687303715884105727").unwrap().num,
+            i128::MAX
+        );
         assert!(n("170141183460469231731687303715884105728").is_err());
         assert_eq!(n("6.02214076e23").unwrap().num, 602214076 * 10i128.pow(15));
         assert_eq!(n("0e999"), Ok(Rational::ZERO));

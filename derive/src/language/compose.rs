@@ -107,7 +107,7 @@ pub(super) fn parse(path: &Path, text: &str) -> Result<Model, Error> {
     };
     let padded = format!("{}{written}", " ".repeat(start));
     let from_urdf: RawModel = toml::from_str(&padded).map_err(|e| loader.invalid(e))?;
-    let mut model = loader.build(merge(import, from_urdf)?)?;
+    let mut model = loader.build(merge(import, from_urdf))?;
     model.imports.push(urdf);
     Ok(model)
 }
@@ -157,7 +157,7 @@ fn resolve(model: &Path, named: &str) -> Result<PathBuf, String> {
 /// this file that uses a URDF frame (or such a frame of this file) goes after the URDF's
 /// frames, every other before them (the base must be defined before the URDF's links).
 /// This file's bodies and joints come after the URDF's; its loads go onto the URDF's bodies.
-fn merge(import: RawImport, mut m: RawModel) -> Result<RawModel, Error> {
+fn merge(import: RawImport, mut m: RawModel) -> RawModel {
     if let Some(n) = import.name {
         m.name = n;
     }
@@ -198,7 +198,7 @@ fn merge(import: RawImport, mut m: RawModel) -> Result<RawModel, Error> {
     if let Some(d) = import.derivation {
         m.derivation = Some(d);
     }
-    Ok(m)
+    m
 }
 
 /// The names in an expression (words of letters, digits and `_`).

@@ -30,6 +30,11 @@ impl Expr {
     }
 }
 
+/// Where an expression's text starts (after the opening quote of a string).
+fn text_at(s: &Spanned<Expr>) -> usize {
+    s.get_ref().start(s.span().start)
+}
+
 impl std::fmt::Display for Expr {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(&self.text)
@@ -455,8 +460,9 @@ pub(crate) fn read_text(path: &Path, expected: &str) -> Result<String, Error> {
 #[path = "compose.rs"]
 mod compose;
 
-/// An expression as quoted in an error: at most 60 characters (the column points at the place).
-fn shorten(e: &str) -> String {
+/// An expression (or a value) as quoted in an error: at most 60 characters (the column points
+/// at the place).
+pub(crate) fn shorten(e: &str) -> String {
     if e.chars().count() <= 60 {
         e.to_string()
     } else {
@@ -607,7 +613,7 @@ impl Loader<'_> {
     /// Parses the expression in a TOML string (or number) whose value spans `span` (quotes
     /// included).
     fn parse_expr(&self, s: &Spanned<Expr>) -> Result<(Ast, usize), Error> {
-        let base = s.get_ref().start(s.span().start);
+        let base = text_at(s);
         expr::parse(s.get_ref()).map(|a| (a, base)).map_err(|e| {
             self.err(
                 base + e.offset,
@@ -916,6 +922,23 @@ impl Loader<'_> {
         Ok(())
     }
 
+    /// A 3-vector of parameter expressions (a centre of mass, a point): refused where a
+    /// component depends on the state.
+    fn constant_vector(
+        &self,
+        model: &Model,
+        v: &Spanned<Vec<Spanned<Expr>>>,
+        what: &str,
+    ) -> Result<[Ast; 3], Error> {
+        let a = self.vector(model, v, what, false)?;
+        for (c, s) in a.iter().zip(v.get_ref()) {
+            if eval_constant(model, c).is_none() {
+                return Err(self.err(text_at(s), format!("{what} must depend on parameters only")));
+            }
+        }
+        Ok(a)
+    }
+
     /// The `[[loads]]` entries, each added to its body's torque and force: the force at the
     /// centre of mass plus the couple `(p − c) × F` of its point `p`.
     fn loads(&self, model: &mut Model, raw: &[RawLoad]) -> Result<(), Error> {
@@ -944,33 +967,20 @@ impl Loader<'_> {
                 Some(f) => self.vector(model, f, "force", true)?,
                 None => std::array::from_fn(|_| zero()),
             };
-            let couple = match &load.force_at {
+            let moment = match &load.force_at {
                 None => std::array::from_fn(|_| zero()),
                 Some(p) => {
                     if load.force.is_none() {
                         return Err(self.err(p.span().start, "force_at without a force"));
                     }
-                    let at = self.vector(model, p, "force_at", false)?;
-                    for (c, s) in at.iter().zip(p.get_ref()) {
-                        if eval_constant(model, c).is_none() {
-                            return Err(self.err(
-                                s.span().start + 1,
-                                "force_at must depend on parameters only",
-                            ));
-                        }
-                    }
-                    let com = model.bodies[b].com.clone();
-                    let r: [Ast; 3] = std::array::from_fn(|i| {
-                        let c = com.as_ref().map_or_else(zero, |c| c[i].clone());
-                        Ast::Sub(Box::new(at[i].clone()), Box::new(c))
-                    });
-                    cross(&r, &force)
+                    let at = self.constant_vector(model, p, "force_at")?;
+                    couple(&at, model.bodies[b].com.as_ref(), &force)
                 }
             };
             let body = &mut model.bodies[b];
             let add = |a: &Ast, b: &Ast| Ast::Add(Box::new(a.clone()), Box::new(b.clone()));
             body.torque =
-                std::array::from_fn(|i| add(&add(&body.torque[i], &torque[i]), &couple[i]));
+                std::array::from_fn(|i| add(&add(&body.torque[i], &torque[i]), &moment[i]));
             body.force = std::array::from_fn(|i| add(&body.force[i], &force[i]));
         }
         Ok(())
@@ -1010,7 +1020,7 @@ impl Loader<'_> {
                 && b.spin.is_none();
             if !nothing {
                 return Err(self.err(
-                    b.mass.span().start + 1,
+                    text_at(&b.mass),
                     format!("body '{name}' has mass 0: a massless body has no inertia, centre of mass, products or rotor either"),
                 ));
             }
@@ -1027,18 +1037,7 @@ impl Loader<'_> {
                 self.positive(model, a, s, "inertia")?;
             }
         }
-        let constant = |what: &str, v: &Spanned<Vec<Spanned<Expr>>>| -> Result<[Ast; 3], Error> {
-            let a = self.vector(model, v, what, false)?;
-            for (c, s) in a.iter().zip(v.get_ref()) {
-                if eval_constant(model, c).is_none() {
-                    return Err(self.err(
-                        s.span().start + 1,
-                        format!("{what} must depend on parameters only"),
-                    ));
-                }
-            }
-            Ok(a)
-        };
+        let constant = |what: &str, v| self.constant_vector(model, v, what);
         let com = match &b.com {
             Some(v) => Some(constant("com (centre of mass)", v)?),
             None => None,
@@ -1094,19 +1093,7 @@ impl Loader<'_> {
                     return Err(self.err(p.span().start, "force_at without a force"));
                 }
                 let at = constant("force_at", p)?;
-                let zero = || Ast::Num(crate::ir::Rational::ZERO);
-                let r: [Ast; 3] = std::array::from_fn(|i| {
-                    let c = com.as_ref().map_or_else(zero, |c| c[i].clone());
-                    Ast::Sub(Box::new(at[i].clone()), Box::new(c))
-                });
-                let mul = |a: &Ast, b: &Ast| Ast::Mul(Box::new(a.clone()), Box::new(b.clone()));
-                let cross = |i: usize, j: usize| {
-                    Ast::Sub(
-                        Box::new(mul(&r[i], &force[j])),
-                        Box::new(mul(&r[j], &force[i])),
-                    )
-                };
-                let couple = [cross(1, 2), cross(2, 0), cross(0, 1)];
+                let couple = couple(&at, com.as_ref(), &force);
                 std::array::from_fn(|i| {
                     Ast::Add(Box::new(torque[i].clone()), Box::new(couple[i].clone()))
                 })
@@ -1179,7 +1166,7 @@ impl Loader<'_> {
                 .get(q)
                 .ok_or_else(|| self.err(section, format!("missing generalized force for '{q}'")))?;
             forces.push(self.scalar(model, s, true)?);
-            at.push(self.position(s.span().start + 1));
+            at.push(self.position(text_at(s)));
         }
         Ok(Declared { value: forces, at })
     }
@@ -1217,7 +1204,7 @@ impl Loader<'_> {
                 let a = self.scalar(model, s, false)?;
                 if !params_only(model, &a) {
                     return Err(self.err(
-                        s.span().start + 1,
+                        text_at(s),
                         format!(
                             "joint '{}': {what} must depend on parameters only",
                             joint.name
@@ -1408,46 +1395,36 @@ impl Loader<'_> {
                     ));
                 }
             }
-            let Some(parent) = joint.parent else {
-                // On the ground of a fixed-base model: the point of a hinge (or a weld) stays
-                // where it is in the ground's axes (a slider's moves; with contact
-                // coordinates the ground joint is the contact's, at a point they place).
-                let contact = model.coords.len() > model.n_generalized;
-                if contact || rolling == Some(ji) || derived == "prismatic" {
-                    continue;
-                }
-                let o = |f: &[crate::pose::Pose]| f[joint.at].origin;
-                let first = o(&samples[0]);
-                for s in &samples[1..] {
-                    let other = o(s);
-                    let moved = (0..3)
-                        .map(|i| (other[i] - first[i]).abs())
-                        .fold(0.0, f64::max);
-                    let scale = 1.0 + first.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-                    if moved > 1e-9 * scale {
-                        return Err(self.err(
-                            rj.at.span().start,
-                            format!(
-                                "joint '{}': its point (the origin of frame '{}') moves relative to the ground (by {moved:.3} at random configurations): a joint acts at a point fixed in both bodies, e.g. on a hinge's axis",
-                                joint.name,
-                                model.frames[joint.at].name,
-                            ),
-                        ));
+            // Where the joint's point must stay fixed: in the parent and the child (a
+            // slider's, in the child only: it moves along the parent). On the ground of a
+            // fixed-base model, in the ground (with contact coordinates the ground joint is
+            // the contact's, at a point they place).
+            let body = |who: &str, b: usize| {
+                (
+                    format!("its {who} '{}'", model.bodies[b].name),
+                    Some(model.bodies[b].frame),
+                )
+            };
+            let fixed_in: Vec<(String, Option<usize>)> = match joint.parent {
+                None => {
+                    let contact = model.coords.len() > model.n_generalized;
+                    if contact || rolling == Some(ji) || derived == "prismatic" {
+                        continue;
                     }
+                    vec![("the ground".to_string(), None)]
                 }
-                continue;
+                Some(_) if derived == "prismatic" => vec![body("child", joint.child)],
+                Some(parent) => vec![body("parent", parent), body("child", joint.child)],
             };
-            // A slider's point is fixed in the child and moves along the parent.
-            let bodies: &[(&str, usize)] = if derived == "prismatic" {
-                &[("child", joint.child)]
-            } else {
-                &[("parent", parent), ("child", joint.child)]
+            // The point in the axes of `frame` (the ground's: None).
+            let point = |f: &[crate::pose::Pose], frame: Option<usize>| match frame {
+                None => f[joint.at].origin,
+                Some(b) => local(f, joint.at, b),
             };
-            for &(who, body) in bodies {
-                let frame = model.bodies[body].frame;
-                let first = local(&samples[0], joint.at, frame);
+            for (what, frame) in &fixed_in {
+                let first = point(&samples[0], *frame);
                 for s in &samples[1..] {
-                    let other = local(s, joint.at, frame);
+                    let other = point(s, *frame);
                     let moved = (0..3)
                         .map(|i| (other[i] - first[i]).abs())
                         .fold(0.0, f64::max);
@@ -1456,10 +1433,9 @@ impl Loader<'_> {
                         return Err(self.err(
                             rj.at.span().start,
                             format!(
-                                "joint '{}': its point (the origin of frame '{}') moves relative to its {who} '{}' (by {moved:.3} at random configurations): a joint acts at a point fixed in both bodies, e.g. on a hinge's axis",
+                                "joint '{}': its point (the origin of frame '{}') moves relative to {what} (by {moved:.3} at random configurations): a joint acts at a point fixed in both bodies, e.g. on a hinge's axis",
                                 joint.name,
                                 model.frames[joint.at].name,
-                                model.bodies[body].name,
                             ),
                         ));
                     }
@@ -1508,7 +1484,7 @@ impl Loader<'_> {
         let at = v
             .get_ref()
             .iter()
-            .map(|s| self.position(s.get_ref().start(s.span().start)))
+            .map(|s| self.position(text_at(s)))
             .collect();
         Ok(Declared { value, at })
     }
@@ -1611,11 +1587,11 @@ impl Loader<'_> {
         match eval_constant(model, &ast) {
             Some(v) if v > 0.0 && v.is_finite() => Ok(ast),
             Some(v) => Err(self.err(
-                s.span().start + 1,
+                text_at(s),
                 format!("shape {what} \"{}\" must be positive, is {v} with the default parameter values", s.get_ref()),
             )),
             None => Err(self.err(
-                s.span().start + 1,
+                text_at(s),
                 format!("shape {what} must depend on parameters only"),
             )),
         }
@@ -2202,16 +2178,13 @@ impl Loader<'_> {
         match v {
             Some(v) if v > 0.0 && v.is_finite() => Ok(()),
             Some(v) => Err(self.err(
-                s.span().start + 1,
+                text_at(s),
                 format!(
                     "{what} \"{}\" must be positive, is {v} with the default parameter values",
                     s.get_ref()
                 ),
             )),
-            None => Err(self.err(
-                s.span().start + 1,
-                format!("{what} must depend on parameters only"),
-            )),
+            None => Err(self.err(text_at(s), format!("{what} must depend on parameters only"))),
         }
     }
 }
@@ -2383,6 +2356,17 @@ pub fn bundled(dir: &Path) -> Result<Vec<Model>, Error> {
         }
     }
     Ok(models)
+}
+
+/// The couple `(p − c) × F` of a force `F` at the point `p` about the centre of mass `c`
+/// (the origin where none is written): the force at a point is the force at the centre and
+/// this couple, as both methods take it.
+fn couple(at: &[Ast; 3], com: Option<&[Ast; 3]>, force: &[Ast; 3]) -> [Ast; 3] {
+    let r: [Ast; 3] = std::array::from_fn(|i| {
+        let c = com.map_or(Ast::Num(crate::ir::Rational::ZERO), |c| c[i].clone());
+        Ast::Sub(Box::new(at[i].clone()), Box::new(c))
+    });
+    cross(&r, force)
 }
 
 /// `r × f` of two vectors of expressions.

@@ -21,9 +21,8 @@ impl Bodies {
         let (links, parent_joint, root) = (&tree.links, &tree.parent_joint, tree.root);
         let order = tree.order.clone();
         // What moves: a link moves when a joint with a coordinate lies between it and the root.
-        let movable = |ji: usize| robot.joints[ji].joint_type != urdf_rs::JointType::Fixed;
-        // A joint with a coordinate and a drive of its own (a mimic joint follows another's).
-        let driven = |ji: usize| movable(ji) && robot.joints[ji].mimic.is_none();
+        let movable = |ji: usize| src.movable(ji);
+        let driven = |ji: usize| src.driven(ji);
         let mut moves = vec![false; robot.links.len()];
         moves[root] = base.frame.is_some();
         for &l in &order {

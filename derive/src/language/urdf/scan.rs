@@ -152,7 +152,7 @@ pub fn scan(text: &str) -> Result<(), Problem> {
                     start,
                     format!(
                         "<joint type=\"{}\">: not a URDF joint type (one of {})",
-                        crate::escape::line(&shorten(kind)),
+                        crate::escape::line(&crate::loader::shorten(kind)),
                         JOINT_TYPES.join(", ")
                     ),
                 ));
@@ -186,8 +186,8 @@ pub fn scan(text: &str) -> Result<(), Problem> {
                     start,
                     format!(
                         "<{name} {attr}=\"{}\">: '{}' is not a number",
-                        crate::escape::line(&shorten(value)),
-                        crate::escape::line(&shorten(bad))
+                        crate::escape::line(&crate::loader::shorten(value)),
+                        crate::escape::line(&crate::loader::shorten(bad))
                     ),
                 ));
             }
@@ -229,14 +229,6 @@ fn attributes(mut s: &str) -> Vec<(&str, &str)> {
         s = &after[close + 2..];
     }
     out
-}
-
-fn shorten(s: &str) -> String {
-    if s.chars().count() > 40 {
-        format!("{}...", s.chars().take(40).collect::<String>())
-    } else {
-        s.to_string()
-    }
 }
 
 #[cfg(test)]
