@@ -2,7 +2,8 @@
 """A URDF robot's generated C against Pinocchio: M (crba), the bias C + G (rnea at zero
 acceleration, plus the URDF's joint damping, which Pinocchio's algorithms leave out), the
 forward dynamics (aba) and the inverse dynamics (rnea at random accelerations), at random
-states. Usage:
+states; without --only also the task-space functions (each output frame's placement,
+Jacobian and classical acceleration, the centre of mass, its Jacobian, the centroidal map). Usage:
 
     urdf_pinocchio.py ROBOT.urdf... [--states 200] [--unicycle target/debug/unicycle]
                       [--tol 1e-10] [--time] [--only]
@@ -75,6 +76,103 @@ int main(void) {
     }
 }
 """
+
+
+KINEMATICS = r"""
+#include <stdio.h>
+#include "%(m)s.h"
+int main(void) {
+    double p[%(M)s_NPARAMS], q[%(M)s_DOF], u[%(M)s_DOF];
+    double R[9], o[3], J[6 * %(M)s_DOF], a[6], c[3], Jc[3 * %(M)s_DOF], A[6 * %(M)s_DOF];
+    %(m)s_model m;
+    int i, k;
+    %(m)s_default_params(p);
+    if (%(m)s_init(&m, p)) return 2;
+    if (%(m)s_frame_placement(&m, q, %(M)s_NFRAMES, R, o) != %(M)s_ERR_FRAME) return 4;
+    if (%(m)s_frame_jacobian(&m, q, -1, J) != %(M)s_ERR_FRAME) return 4;
+    for (;;) {
+        for (i = 0; i < %(M)s_DOF; ++i) if (scanf("%%lf", &q[i]) != 1) return 0;
+        for (i = 0; i < %(M)s_DOF; ++i) if (scanf("%%lf", &u[i]) != 1) return 3;
+        for (k = 0; k < %(M)s_NFRAMES; ++k) {
+            if (%(m)s_frame_placement(&m, q, k, R, o) || %(m)s_frame_jacobian(&m, q, k, J)
+                || %(m)s_frame_acceleration_bias(&m, q, u, k, a)) return 5;
+            for (i = 0; i < 9; ++i) printf("%%.17g ", R[i]);
+            for (i = 0; i < 3; ++i) printf("%%.17g ", o[i]);
+            for (i = 0; i < 6 * %(M)s_DOF; ++i) printf("%%.17g ", J[i]);
+            for (i = 0; i < 6; ++i) printf("%%.17g ", a[i]);
+        }
+        %(m)s_center_of_mass(&m, q, c);
+        %(m)s_com_jacobian(&m, q, Jc);
+        %(m)s_centroidal_momentum_matrix(&m, q, A);
+        for (i = 0; i < 3; ++i) printf("%%.17g ", c[i]);
+        for (i = 0; i < 3 * %(M)s_DOF; ++i) printf("%%.17g ", Jc[i]);
+        for (i = 0; i < 6 * %(M)s_DOF; ++i) printf("%%.17g ", A[i]);
+        printf("\n");
+    }
+}
+"""
+
+
+def check_kinematics(work, m, model, data, states, base):
+    """The task-space functions against Pinocchio at the states `(q_ours, q_pin, v)`: each
+    output frame's placement, LOCAL_WORLD_ALIGNED Jacobian and classical acceleration at
+    zero u_dot, the centre of mass, its Jacobian and the centroidal map. Returns the worst
+    relative errors by quantity."""
+    src = open(os.path.join(work, "c", m + ".c")).read()
+    body = re.search(r"_frame_names\(int i\)\n\{\n    switch \(i\) \{\n(.*?)    default", src, re.S)
+    names = re.findall(r'return "([^"]*)";', body.group(1))
+    frames = []
+    for n in names:
+        hits = [f for f in range(model.nframes)
+                if re.sub(r"\W", "_", model.frames[f].name, flags=re.ASCII) == n
+                and model.frames[f].type == pin.FrameType.BODY]
+        if len(hits) != 1:
+            raise SystemExit(f"{base}: output frame {n} is no one Pinocchio body frame")
+        frames.append(hits[0])
+    drv = os.path.join(work, "kinematics.c")
+    open(drv, "w").write(KINEMATICS % {"m": m, "M": m.upper()})
+    exe = os.path.join(work, "kinematics")
+    subprocess.run(["gcc", "-O2", "-std=c99", "-I", os.path.join(work, "c"), drv,
+                    os.path.join(work, "c", m + ".c"), "-lm", "-o", exe], check=True)
+    nv = model.nv
+    lines = [" ".join(f"{x:.17g}" for x in np.concatenate([th, v])) for th, _, v in states]
+    res = subprocess.run([exe], input="\n".join(lines) + "\n", capture_output=True, text=True)
+    if res.returncode != 0:
+        raise SystemExit(f"{base}: kinematics driver exited {res.returncode}")
+    worst = {k: 0.0 for k in ["placement", "frame Jacobian", "J-dot u", "com", "com Jacobian",
+                              "centroidal map"]}
+
+    def err(key, ours, ref):
+        # Pinocchio returns a one-column matrix as a vector.
+        ref = np.reshape(ref, ours.shape)
+        worst[key] = max(worst[key], np.abs(ours - ref).max() / max(1.0, np.abs(ref).max()))
+
+    for (th, q, v), line in zip(states, res.stdout.strip().split("\n")):
+        vals = np.array([float(x) for x in line.split()])
+        pin.forwardKinematics(model, data, q, v, np.zeros(nv))
+        pin.updateFramePlacements(model, data)
+        at = 0
+        for f in frames:
+            R, o = vals[at:at + 9].reshape(3, 3), vals[at + 9:at + 12]
+            at += 12
+            J = vals[at:at + 6 * nv].reshape(6, nv)
+            at += 6 * nv
+            a = vals[at:at + 6]
+            at += 6
+            err("placement", np.concatenate([R.ravel(), o]),
+                np.concatenate([data.oMf[f].rotation.ravel(), data.oMf[f].translation]))
+            acc = pin.getFrameClassicalAcceleration(model, data, f, pin.LOCAL_WORLD_ALIGNED)
+            err("J-dot u", a, np.concatenate([acc.linear, acc.angular]))
+            err("frame Jacobian", J, pin.computeFrameJacobian(model, data, q, f, pin.LOCAL_WORLD_ALIGNED))
+        c = vals[at:at + 3]
+        Jc = vals[at + 3:at + 3 + 3 * nv].reshape(3, nv)
+        A = vals[at + 3 + 3 * nv:].reshape(6, nv)
+        err("com", c, pin.centerOfMass(model, data, q))
+        err("com Jacobian", Jc, pin.jacobianCenterOfMass(model, data, q))
+        err("centroidal map", A, pin.computeCentroidalMap(model, data, q))
+    print(f"{base}: {len(frames)} output frames ({', '.join(names)}) against Pinocchio: "
+          + ", ".join(f"{k} {v:.1e}" for k, v in worst.items()))
+    return worst
 
 
 def main():
@@ -249,6 +347,17 @@ def check(path, args, timer, record=None):
         # M u̇ + C + G with the damping in C, as the generated inverse dynamics has it.
         want = pin.rnea(model, data, q, v, acc) + damping
         worst["inverse dynamics"] = max(worst["inverse dynamics"], np.abs(inv - want).max() / max(1e-300, np.abs(want).max()))
+    if not only:
+        states = []
+        for th, v, _, _ in cases:
+            q = np.zeros(model.nq)
+            for k, (n, jm) in enumerate(joints):
+                if jm.nq == 2:
+                    q[jm.idx_q], q[jm.idx_q + 1] = np.cos(th[k]), np.sin(th[k])
+                else:
+                    q[jm.idx_q] = th[k]
+            states.append((th, q, v))
+        worst.update(check_kinematics(work, m, model, data, states, base))
     record.update(nv=nv, worst=max(worst.values()))
     print(f"{base}: {nv} joints, {args.states} random states against Pinocchio {pin.__version__}: "
           + ", ".join(f"{k} {v:.1e}" for k, v in worst.items()))

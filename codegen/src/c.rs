@@ -100,6 +100,22 @@ impl Unit<'_> {
             Len::Holonomic => format!("{up}_NHOLONOMIC"),
             Len::Constraints => format!("{up}_NCONSTRAINTS"),
             Len::Reactions => format!("{up}_NREACTIONS"),
+            Len::Three => "3".to_string(),
+            Len::Six => "6".to_string(),
+        }
+    }
+
+    /// The C parameter names of a row's outputs: `out`, or a multi-output row's names as
+    /// MATLAB returns them (`[R, p]`).
+    fn out_names(row: &Row) -> Vec<String> {
+        match row.outs.len() {
+            1 => vec!["out".to_string()],
+            _ => row
+                .matlab_out
+                .trim_matches(|c| c == '[' || c == ']')
+                .split(',')
+                .map(|s| s.trim().to_string())
+                .collect(),
         }
     }
 
@@ -119,6 +135,7 @@ impl Unit<'_> {
                 Arg::Tau => format!("const {ty} tau[{up}_INPUTS]"),
                 Arg::Udot => format!("const {ty} udot[{up}_DOF]"),
                 Arg::Lambda => format!("const {ty} lambda[{up}_NCONSTRAINTS]"),
+                Arg::Frame => "int frame".to_string(),
             })
             .collect();
         if row.kind == Kind::Consistent {
@@ -127,6 +144,11 @@ impl Unit<'_> {
         let mut ret = if row.fallible { "int" } else { "void" };
         match row.outs {
             [Out::Scalar] if !row.fallible => ret = ty,
+            [_, _, ..] if row.kind == Kind::PerFrame => {
+                for (o, name) in row.outs.iter().zip(Self::out_names(row)) {
+                    args.push(format!("{ty} {name}[{}]", plan.size(*o)));
+                }
+            }
             [o] => {
                 let size = match *o {
                     Out::Scalar => "1".to_string(),
@@ -190,6 +212,22 @@ impl Unit<'_> {
                 self.prefix
             ),
             (Kind::Straight, _) => row.plain_doc(),
+            (Kind::PerFrame, _) => format!(
+                "{} frame: 0 to {up}_NFRAMES - 1 ({p}_frame_names). {}Returns 0, or \
+                 {up}_ERR_FRAME for a frame out of range; the outputs are written only on \
+                 success.",
+                row.plain_doc(),
+                match row.outs[0] {
+                    Out::Grid(r, c) => format!(
+                        "{} row-major {} x {}. ",
+                        Self::out_names(row)[0],
+                        self.len_macro(r),
+                        self.len_macro(c)
+                    ),
+                    _ => String::new(),
+                },
+                p = self.prefix
+            ),
         };
         if let Some(note) = self.plan.note(row.id) {
             let _ = write!(d, " {}", note.replace('`', ""));
@@ -265,6 +303,9 @@ impl Unit<'_> {
         let psize = self.psize();
         let _ = writeln!(h, "#define {up}_NCONTACT {}", plan.len(Len::Contact));
         let _ = writeln!(h, "#define {up}_NREACTIONS {}", plan.len(Len::Reactions));
+        if plan.task_space {
+            let _ = writeln!(h, "#define {up}_NFRAMES {}", plan.frame_names.len());
+        }
         if plan.constrained {
             h.push_str(&self.constrained_macros());
         }
@@ -281,6 +322,13 @@ impl Unit<'_> {
             h,
             "/* {p}_init returns {up}_ERR_PARAM - i for invalid parameter i ({p}_param_names(i)). */"
         );
+        if plan.task_space {
+            let _ = writeln!(
+                h,
+                "/* frame_placement, frame_jacobian, frame_acceleration_bias: no such frame. */"
+            );
+            let _ = writeln!(h, "#define {up}_ERR_FRAME (-7)");
+        }
         let _ = writeln!(h, "#define {up}_ERR_PARAM (-100)\n");
         let _ = writeln!(
             h,
@@ -313,6 +361,13 @@ impl Unit<'_> {
             "/* The name of reaction component i ({p}_reactions), or 0 when i is out of range. */"
         );
         let _ = writeln!(h, "const char *{p}_reaction_names(int i);");
+        if plan.task_space {
+            let _ = writeln!(
+                h,
+                "/* The name of output frame i (the frame index of {p}_frame_placement, ...), or 0 when i is out of range. */"
+            );
+            let _ = writeln!(h, "const char *{p}_frame_names(int i);");
+        }
         let _ = writeln!(h, "/* The model file's default parameters. */");
         let _ = writeln!(h, "void {p}_default_params(double params[{psize}]);");
         if plan.constrained {
@@ -373,6 +428,7 @@ impl Unit<'_> {
                 Arg::Tau => ("tau", !f.inputs.is_empty()),
                 Arg::Udot => ("udot", !f.accels.is_empty()),
                 Arg::Lambda => ("lambda", !f.multipliers.is_empty()),
+                Arg::Frame => ("frame", true),
             };
             if !used {
                 let _ = writeln!(s, "    (void){name};");
@@ -427,6 +483,51 @@ impl Unit<'_> {
         c
     }
 
+    /// A [`Kind::PerFrame`] row: a `switch` on the frame, each case one frame's body and
+    /// outputs.
+    fn per_frame(&self, row: &Row) -> String {
+        let up = &self.upper;
+        let mut c = String::new();
+        let _ = writeln!(c, "{}\n{{", self.signature(row));
+        let _ = writeln!(c, "    switch (frame) {{");
+        let names = Self::out_names(row);
+        for (k, f) in self.plan.frames(row.id).iter().enumerate() {
+            let _ = writeln!(c, "    case {k}: {{");
+            let inner = |s: String| {
+                s.lines()
+                    .map(|l| format!("    {l}\n"))
+                    .collect::<String>()
+            };
+            c.push_str(&inner(self.unused(f, false, row)));
+            let (stmts, outs) = self.body(f);
+            c.push_str(&inner(stmts));
+            let mut at = 0;
+            for (&o, name) in row.outs.iter().zip(&names) {
+                for i in 0..self.plan.size(o) {
+                    let _ = writeln!(c, "        {name}[{i}] = {};", outs[at + i]);
+                }
+                at += self.plan.size(o);
+            }
+            let _ = writeln!(c, "        return {up}_OK;\n    }}");
+        }
+        let _ = writeln!(c, "    default:\n        (void)m;");
+        for a in row.args.iter().filter(|a| **a != Arg::Frame) {
+            let name = match a {
+                Arg::Q => "q",
+                Arg::U => "u",
+                Arg::Tau => "tau",
+                Arg::Udot => "udot",
+                _ => "lambda",
+            };
+            let _ = writeln!(c, "        (void){name};");
+        }
+        for name in &names {
+            let _ = writeln!(c, "        (void){name};");
+        }
+        let _ = writeln!(c, "        return {up}_ERR_FRAME;\n    }}\n}}\n");
+        c
+    }
+
     /// The length of a parameter array. ISO C has no empty arrays: a model without
     /// parameters keeps one unused slot.
     fn psize(&self) -> String {
@@ -471,15 +572,18 @@ impl Unit<'_> {
         }
         let dlit = |v: f64| Prec::Double.lit(v);
         let np = model.params.len();
+        let total = model.total_mass_index();
         let param = |i: usize| {
             if i < np {
                 format!("params[{i}]")
+            } else if i == total {
+                "mtotal".to_string()
             } else {
                 format!("root{}", i - np)
             }
         };
-        for (k, r) in model.derived.iter().enumerate() {
-            let e = unicycle_derive::expr::infix(
+        let spelt = |r: &unicycle_derive::expr::Ast| {
+            unicycle_derive::expr::infix(
                 r,
                 &|n| {
                     format!(
@@ -488,11 +592,17 @@ impl Unit<'_> {
                     )
                 },
                 &|f, a| format!("{f}({a})"),
-            );
+            )
+        };
+        for (k, r) in model.derived.iter().enumerate() {
+            let e = spelt(r);
             let _ = writeln!(
                 c,
                 "    const double rad{k} = {e};\n    if (!(rad{k} > 0.0)) {{\n        return {up}_ERR_RADICAND;\n    }}\n    const double root{k} = sqrt(rad{k});"
             );
+        }
+        if crate::rust::uses_total_mass(plan) {
+            let _ = writeln!(c, "    const double mtotal = {};", spelt(&model.total_mass()));
         }
         let sp = Spelling::formulas(&dlit, &param);
         for (i, k) in plan.consts.polys.iter().enumerate() {
@@ -530,6 +640,13 @@ impl Unit<'_> {
             let _ = writeln!(c, "    case {i}: return \"{r}\";");
         }
         let _ = writeln!(c, "    default: return 0;\n    }}\n}}\n");
+        if plan.task_space {
+            let _ = writeln!(c, "const char *{p}_frame_names(int i)\n{{\n    switch (i) {{");
+            for (i, r) in plan.frame_names.iter().enumerate() {
+                let _ = writeln!(c, "    case {i}: return \"{r}\";");
+            }
+            let _ = writeln!(c, "    default: return 0;\n    }}\n}}\n");
+        }
         let _ = writeln!(c, "void {p}_default_params(double params[{psize}])\n{{");
         for (i, q) in model.params.iter().enumerate() {
             let _ = writeln!(c, "    params[{i}] = {}; /* {} */", dlit(q.value), q.name);
@@ -547,6 +664,7 @@ impl Unit<'_> {
                         c.push_str(&self.straight(row, f));
                     }
                 }
+                Kind::PerFrame => c.push_str(&self.per_frame(row)),
                 // The solver's static helpers go before their first user.
                 Kind::Consistent | Kind::ForwardDynamics if std::mem::take(&mut helpers) => {
                     c.push_str(&self.constrained_helpers());

@@ -24,7 +24,7 @@ struct Shape {
 
 /// Whether a length is one the trait's type parameters name.
 fn named(l: Len) -> bool {
-    matches!(l, Len::Dof | Len::Inputs | Len::Contact)
+    matches!(l, Len::Dof | Len::Inputs | Len::Contact | Len::Three | Len::Six)
 }
 
 fn shape(row: &Row, n: &TokenStream, i: &TokenStream) -> Result<Shape, Error> {
@@ -37,6 +37,7 @@ fn shape(row: &Row, n: &TokenStream, i: &TokenStream) -> Result<Shape, Error> {
             Arg::Tau => ("tau", quote!(&[f64; #i])),
             Arg::Udot => ("udot", quote!(&[f64; #n])),
             Arg::Lambda => ("lambda", quote!(&[f64])),
+            Arg::Frame => ("frame", quote!(usize)),
         };
         let id = format_ident!("{name}");
         args.push(quote!(#id: #ty));
@@ -45,6 +46,8 @@ fn shape(row: &Row, n: &TokenStream, i: &TokenStream) -> Result<Shape, Error> {
     let len = |l: Len| match l {
         Len::Dof => n.clone(),
         Len::Inputs => i.clone(),
+        Len::Three => quote!(3),
+        Len::Six => quote!(6),
         // The contact point's two rates (zero for a fixed base).
         _ => quote!(2),
     };
@@ -235,7 +238,7 @@ pub fn source() -> Result<String, Error> {
 pub fn impl_methods(plan: &Plan<'_>) -> Result<Vec<TokenStream>, Error> {
     let (n, i) = (quote!(DOF), quote!(INPUTS));
     let mut out = Vec::new();
-    for row in trait_rows().filter(|r| r.applies(plan.constrained)) {
+    for row in trait_rows().filter(|r| r.applies(plan.constrained, plan.task_space)) {
         let Shape {
             args,
             arg_names,

@@ -54,6 +54,7 @@ pub fn files(plan: &Plan<'_>, source: &str) -> Result<Vec<(String, String)>, Err
             Kind::ConstraintForces => pr.constraint_forces(row),
             Kind::ForwardDynamics if plan.constrained => pr.constrained_forward_dynamics(),
             Kind::ForwardDynamics => pr.forward_dynamics(),
+            Kind::PerFrame => pr.per_frame(row),
         };
         out.push((format!("{name}/{name}_{}.m", row.name()), code));
     }
@@ -111,6 +112,22 @@ impl Printer<'_> {
                 unicycle_derive::expr::infix(r, &|n| format!("p.{n}"), &|f, a| format!("{f}({a})"));
             let _ = writeln!(s, "root{k} = sqrt({e});");
         }
+        // The total mass, where a constant divides by it (the centre of mass's).
+        let total = model.total_mass_index();
+        let uses = self.plan.consts.polys.iter().any(|p| {
+            p.terms
+                .keys()
+                .flatten()
+                .any(|&(v, _)| v == unicycle_derive::ir::Var::InvP(total))
+        });
+        if uses {
+            let e = unicycle_derive::expr::infix(
+                &model.total_mass(),
+                &|n| format!("p.{n}"),
+                &|f, a| format!("{f}({a})"),
+            );
+            let _ = writeln!(s, "mtotal = {e};");
+        }
         s
     }
 
@@ -119,9 +136,12 @@ impl Printer<'_> {
     fn constants(&self, f: &Function) -> String {
         let params = &self.plan.model.params;
         let np = params.len();
+        let total = self.plan.model.total_mass_index();
         let param = |i: usize| {
             if i < np {
                 format!("p.{}", params[i].name)
+            } else if i == total {
+                "mtotal".to_string()
             } else {
                 format!("root{}", i - np)
             }
@@ -211,6 +231,7 @@ impl Printer<'_> {
                 Arg::Tau => "tau",
                 Arg::Udot => "udot",
                 Arg::Lambda => "lambda",
+                Arg::Frame => "frame",
             }))
             .collect();
         let (shape, size) = match row.outs {
@@ -250,6 +271,68 @@ impl Printer<'_> {
             shape,
             guard.as_ref().map(|g| g as &text::Guard),
         )
+    }
+
+    /// A [`Kind::PerFrame`] row: a `switch` on the frame (1-based, MATLAB's indexing), each
+    /// case one frame's body and outputs.
+    fn per_frame(&self, row: &Row) -> String {
+        let plan = self.plan;
+        let args: Vec<&str> = std::iter::once("p")
+            .chain(row.args.iter().map(|a| match a {
+                Arg::Q => "q",
+                Arg::U => "u",
+                _ => "frame",
+            }))
+            .collect();
+        let names: Vec<&str> = row
+            .matlab_out
+            .trim_matches(|c| c == '[' || c == ']')
+            .split(',')
+            .map(str::trim)
+            .collect();
+        let nf = plan.frame_names.len();
+        let doc = format!(
+            "{}\n%   frame: 1 to {nf}, in the order of {}_frame_names (1-based); an error \
+             ({}:frame) out of range.",
+            row.plain_doc(),
+            self.name,
+            self.name
+        );
+        let mut s = self.header(row.matlab_out, row.name(), &args.join(", "), &doc);
+        let fs = plan.frames(row.id);
+        if fs.iter().any(|f| !f.consts.is_empty()) {
+            s.push_str(&self.roots());
+        }
+        let _ = writeln!(s, "switch frame");
+        for (k, f) in fs.iter().enumerate() {
+            let _ = writeln!(s, "case {}", k + 1);
+            let (stmts, outs) = self.body(f);
+            for l in stmts.lines() {
+                let _ = writeln!(s, "    {l}");
+            }
+            let mut at = 0;
+            for (&o, name) in row.outs.iter().zip(&names) {
+                let size = plan.size(o);
+                let part = &outs[at..at + size];
+                let value = match o {
+                    Out::Grid(r, _) => {
+                        let cols = size / plan.len(r).max(1);
+                        let rows: Vec<String> =
+                            part.chunks(cols.max(1)).map(|c| c.join(", ")).collect();
+                        format!("[{}]", rows.join("; ...\n        "))
+                    }
+                    _ => format!("[{}]", part.join("; ")),
+                };
+                let _ = writeln!(s, "    {name} = {value};");
+                at += size;
+            }
+        }
+        let _ = writeln!(
+            s,
+            "otherwise\n    error('{}:frame', 'frame %d is out of range (1 to {nf})', frame);\nend\nend",
+            self.name
+        );
+        s
     }
 
     fn forward_dynamics(&self) -> String {

@@ -202,6 +202,12 @@ pub struct Plan<'a> {
     /// The names of the `reactions` outputs: the joints' force components as written, then
     /// the derived reaction moments `<joint>_M<axis>`.
     pub reaction_names: Vec<String>,
+    /// The model has the task-space kinematics (`When::TaskSpace` rows).
+    pub task_space: bool,
+    /// The output frames' names, in index order (empty without the task-space kinematics).
+    pub frame_names: Vec<String>,
+    /// The [`Kind::PerFrame`] rows' functions, one per output frame.
+    pub per_frame: Vec<(RowId, Vec<Function>)>,
 }
 
 /// A table row's function, planned.
@@ -237,12 +243,21 @@ impl Plan<'_> {
         })
     }
 
+    /// A [`Kind::PerFrame`] row's functions, one per output frame (none where the model has
+    /// not that row).
+    pub fn frames(&self, id: RowId) -> &[Function] {
+        self.per_frame
+            .iter()
+            .find(|(r, _)| *r == id)
+            .map_or(&[], |(_, f)| f.as_slice())
+    }
+
     /// The rows this model has (straight-line and special), in table order; of a plan of some
     /// functions only, those.
     pub fn rows(&self) -> impl Iterator<Item = &'static Row> + '_ {
-        let constrained = self.constrained;
+        let (constrained, task_space) = (self.constrained, self.task_space);
         ROWS.iter()
-            .filter(move |r| r.applies(constrained))
+            .filter(move |r| r.applies(constrained, task_space))
             .filter(|r| self.selected.as_ref().is_none_or(|s| s.contains(&r.id)))
     }
 
@@ -255,6 +270,8 @@ impl Plan<'_> {
             Len::Holonomic => self.model.dependent.len(),
             Len::Constraints => self.model.dependent_speeds.len(),
             Len::Reactions => self.get(RowId::Reactions).map_or(0, |f| f.roots.len()),
+            Len::Three => 3,
+            Len::Six => 6,
         }
     }
 
@@ -299,6 +316,7 @@ pub fn plan_only<'d, D: Lower + ?Sized>(
     let n = model.n();
     let n_in = model.inputs.len();
     let constrained = ir.constraints.is_some();
+    let task_space = ir.task_space.is_some();
     let upper: Vec<(usize, usize)> = (0..n).flat_map(|i| (i..n).map(move |j| (i, j))).collect();
     let mut ctx = Ctx {
         ir,
@@ -339,11 +357,25 @@ pub fn plan_only<'d, D: Lower + ?Sized>(
     let mut notes = Vec::new();
     let mut memo = PolyMemo::default();
     let selected = select(only, constrained)?;
+    let mut per_frame = Vec::new();
     for row in ROWS
         .iter()
-        .filter(|r| r.applies(constrained))
+        .filter(|r| r.applies(constrained, task_space))
         .filter(|r| selected.as_ref().is_none_or(|s| s.contains(&r.id)))
     {
+        if row.kind == Kind::PerFrame {
+            let mut fs = Vec::with_capacity(model.frames_out.len());
+            for k in 0..model.frames_out.len() {
+                let ids = crate::table::frame_roots(row.id, &ctx, k).map_err(der)?;
+                fs.push(Function::build(&ctx.ir.graph, &ids, &mut consts, &mut memo, row, model)?);
+            }
+            // The costliest frame's count (each call evaluates one).
+            if let Some(f) = fs.iter().max_by_key(|f| f.ops.total()) {
+                ops.push((row.name(), f.ops));
+            }
+            per_frame.push((row.id, fs));
+            continue;
+        }
         if row.kind == Kind::ForwardDynamics && !constrained {
             match recursive_forward_dynamics(
                 &mut ctx,
@@ -452,6 +484,12 @@ pub fn plan_only<'d, D: Lower + ?Sized>(
         notes,
         selected,
         reaction_names,
+        task_space,
+        frame_names: match task_space {
+            true => model.frames_out.iter().map(|f| f.name.clone()).collect(),
+            false => Vec::new(),
+        },
+        per_frame,
     })
 }
 

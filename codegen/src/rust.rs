@@ -371,6 +371,15 @@ pub fn module(plan: &Plan<'_>, source: &str, runtime: Option<&str>) -> Result<Mo
     finish(plan, tokens, source, runtime)
 }
 
+/// Whether a hoisted constant holds the reciprocal of the total mass.
+pub(crate) fn uses_total_mass(plan: &Plan<'_>) -> bool {
+    let k = plan.model.total_mass_index();
+    plan.consts
+        .polys
+        .iter()
+        .any(|p| p.terms.keys().flatten().any(|&(v, _)| v == Var::InvP(k)))
+}
+
 /// The parameters' field names (snake case, distinct).
 fn param_fields(plan: &Plan<'_>) -> Result<Vec<proc_macro2::Ident>, Error> {
     let model = plan.model;
@@ -399,6 +408,18 @@ fn names_items(plan: &Plan<'_>) -> TokenStream {
     let reactions_names_doc = " Names of the reaction force and moment components that \
                                [`Model::reactions`] returns."
         .to_string();
+    let frames = match plan.task_space {
+        false => quote!(),
+        true => {
+            let names = &plan.frame_names;
+            let nf = names.len();
+            quote! {
+                /// The output frames' names: the `frame` index of [`Model::frame_placement`],
+                /// [`Model::frame_jacobian`] and [`Model::frame_acceleration_bias`].
+                pub const FRAME_NAMES: [&str; #nf] = [#(#names),*];
+            }
+        }
+    };
     let coords_doc = format!(
         "Generalized coordinates, in the thesis' equation order: {}.",
         model.coords[..n].join(", ")
@@ -418,6 +439,7 @@ fn names_items(plan: &Plan<'_>) -> TokenStream {
     pub const INPUT_NAMES: [&str; INPUTS] = [#(#input_names),*];
     #[doc = #reactions_names_doc]
     pub const REACTIONS: [&str; #nr] = [#(#reaction_names),*];
+    #frames
     }
 }
 
@@ -595,6 +617,19 @@ fn model_items(
             })
         })
         .collect::<Result<_, Error>>()?;
+    // The reciprocal of the total mass (the centre of mass's), where a constant uses it.
+    let mut roots = roots;
+    if uses_total_mass(plan) {
+        let text = unicycle_derive::expr::infix(
+            &model.total_mass(),
+            &|n| format!("p.{}", snake(n)),
+            &|f, a| format!("crate::trig::{f}({a})"),
+        );
+        let e: TokenStream = text
+            .parse()
+            .map_err(|e| Error::Generate(format!("total mass {text}: {e}")))?;
+        roots.push(quote!(let mtotal = #e;));
+    }
     let docs = Docs {
         contact: contact_doc,
         reactions: reactions_doc,
@@ -766,7 +801,8 @@ fn methods(
                 let m = plan.len(Len::Constraints);
                 quote!(lambda: &[#ty; #m])
             }
-        });
+            Arg::Frame => quote!(),
+        }).filter(|t| !t.is_empty());
         // `#[doc]` as `///` writes: one space after the slashes.
         let doc = match row.name() {
             "contact_velocity" => format!(" {}", docs.contact),
@@ -777,7 +813,47 @@ fn methods(
             Some(note) => format!("{doc} {note}"),
             None => doc,
         };
+        let frame_arg = row.has(Arg::Frame).then(|| quote!(frame: usize));
+        let args = args.chain(frame_arg);
         let tokens = match row.kind {
+            Kind::PerFrame => {
+                let fs = plan.frames(row.id);
+                let nf = fs.len();
+                let mut arms = Vec::with_capacity(nf);
+                let mut ret = quote!();
+                for (k, f) in fs.iter().enumerate() {
+                    let Body { stmts, outputs } = body(f, plan.n, plan.n_in, fl);
+                    let (mut rets, mut vals) = (Vec::new(), Vec::new());
+                    let mut at = 0;
+                    for &o in row.outs {
+                        let size = plan.size(o);
+                        rets.push(out_type(plan, o, &ty));
+                        vals.push(out_value(plan, o, &outputs[at..at + size]));
+                        at += size;
+                    }
+                    ret = match rets.as_slice() {
+                        [r] => r.clone(),
+                        _ => quote!((#(#rets),*)),
+                    };
+                    let val = match vals.as_slice() {
+                        [v] => v.clone(),
+                        _ => quote!((#(#vals),*)),
+                    };
+                    arms.push(quote!(#k => { #stmts Ok(#val) }));
+                }
+                // `q` (and `u`) are unread by a frame that does not move.
+                quote! {
+                    #[doc = #doc]
+                    #[inline]
+                    #[allow(unused_variables)]
+                    pub fn #name(&self, #(#args),*) -> Result<#ret, Error> {
+                        match frame {
+                            #(#arms)*
+                            _ => Err(Error::FrameIndex { index: frame, frames: #nf }),
+                        }
+                    }
+                }
+            }
             Kind::Straight => {
                 let f = plan.function(row.id)?;
                 let Body { stmts, outputs } = body(f, plan.n, plan.n_in, fl);
@@ -1182,10 +1258,12 @@ fn product_sum(p: &Poly, fields: &[proc_macro2::Ident]) -> TokenStream {
                     let f = &fields[i];
                     quote!(crate::trig::sin_cos(p.#f).1)
                 }
-                Var::InvP(i) => {
+                Var::InvP(i) if i < fields.len() => {
                     let f = &fields[i];
                     quote!((1.0 / p.#f))
                 }
+                // The reciprocal of the total mass (`Model::total_mass_index`).
+                Var::InvP(_) => quote!((1.0 / mtotal)),
                 _ => continue,
             };
             for _ in 0..e {

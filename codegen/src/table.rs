@@ -18,6 +18,9 @@ pub enum Arg {
     Udot,
     /// The multipliers `λ` of the wheels' constraints (`constraint_forces`).
     Lambda,
+    /// An output frame's index (`FRAME_NAMES`): the function is one straight-line body per
+    /// frame behind a dispatch on it ([`Kind::PerFrame`]).
+    Frame,
 }
 
 /// A length in an output's shape.
@@ -33,6 +36,10 @@ pub enum Len {
     Constraints,
     /// The joints' reaction force components, then their reaction moments.
     Reactions,
+    /// Three: a point or a direction in space.
+    Three,
+    /// Six: a linear then an angular part.
+    Six,
 }
 
 /// One output of a generated function.
@@ -56,6 +63,9 @@ pub enum When {
     Unconstrained,
     /// Models with rolling `[[wheels]]` (constraint functions).
     Constrained,
+    /// Models whose frames are all placed by `q` (no contact coordinates: a rolling base's
+    /// `x, y` are not in the state): the task-space kinematics.
+    TaskSpace,
 }
 
 /// How a function's body is made.
@@ -70,6 +80,9 @@ pub enum Kind {
     Consistent,
     /// The constraint forces at the accelerations of the forward dynamics (per language).
     ConstraintForces,
+    /// One straight-line body per output frame ([`frame_roots`]), chosen by the `frame`
+    /// argument; an index out of range is an error.
+    PerFrame,
 }
 
 /// What a row's roots are built from: the IR and the rows of `r = Q − C − G`.
@@ -122,6 +135,12 @@ pub enum RowId {
     ConstraintBiasJacobian,
     Reactions,
     Momentum,
+    FramePlacement,
+    FrameJacobian,
+    FrameAccelerationBias,
+    CenterOfMass,
+    ComJacobian,
+    CentroidalMomentumMatrix,
 }
 
 impl RowId {
@@ -150,6 +169,12 @@ impl RowId {
         RowId::ConstraintBiasJacobian,
         RowId::Reactions,
         RowId::Momentum,
+        RowId::FramePlacement,
+        RowId::FrameJacobian,
+        RowId::FrameAccelerationBias,
+        RowId::CenterOfMass,
+        RowId::ComJacobian,
+        RowId::CentroidalMomentumMatrix,
     ];
 
     /// The function's name in every language (`mass_matrix`, `<m>_mass_matrix`, ...).
@@ -178,6 +203,12 @@ impl RowId {
             RowId::ConstraintBiasJacobian => "constraint_bias_jacobian",
             RowId::Reactions => "reactions",
             RowId::Momentum => "momentum",
+            RowId::FramePlacement => "frame_placement",
+            RowId::FrameJacobian => "frame_jacobian",
+            RowId::FrameAccelerationBias => "frame_acceleration_bias",
+            RowId::CenterOfMass => "center_of_mass",
+            RowId::ComJacobian => "com_jacobian",
+            RowId::CentroidalMomentumMatrix => "centroidal_momentum_matrix",
         }
     }
 
@@ -227,12 +258,14 @@ impl Row {
         self.args.contains(&a)
     }
 
-    /// Whether a model with or without constraints has this function.
-    pub fn applies(&self, constrained: bool) -> bool {
+    /// Whether a model with or without constraints, with or without the task-space
+    /// kinematics, has this function.
+    pub fn applies(&self, constrained: bool, task_space: bool) -> bool {
         match self.when {
             When::Always => true,
             When::Unconstrained => !constrained,
             When::Constrained => constrained,
+            When::TaskSpace => task_space,
         }
     }
 
@@ -326,6 +359,28 @@ const QA: &[Arg] = &[Arg::Q, Arg::Udot];
 const QUA: &[Arg] = &[Arg::Q, Arg::U, Arg::Udot];
 const QUAT: &[Arg] = &[Arg::Q, Arg::U, Arg::Udot, Arg::Tau];
 const QUATL: &[Arg] = &[Arg::Q, Arg::U, Arg::Udot, Arg::Tau, Arg::Lambda];
+const QF: &[Arg] = &[Arg::Q, Arg::Frame];
+const QUF: &[Arg] = &[Arg::Q, Arg::U, Arg::Frame];
+
+fn task_space(c: &Ctx) -> Result<&unicycle_derive::structured::TaskSpace, Error> {
+    c.ir.task_space.as_ref().ok_or_else(|| {
+        Error::Derivation("a task-space function of a model with contact coordinates".into())
+    })
+}
+
+/// The roots of a [`Kind::PerFrame`] row for output frame `k`.
+pub fn frame_roots(id: RowId, c: &Ctx, k: usize) -> Result<Vec<Id>, Error> {
+    let f = task_space(c)?
+        .frames
+        .get(k)
+        .ok_or_else(|| Error::Derivation(format!("no output frame {k}")))?;
+    Ok(match id {
+        RowId::FramePlacement => f.rotation.iter().chain(&f.origin).copied().collect(),
+        RowId::FrameJacobian => f.jacobian.clone(),
+        RowId::FrameAccelerationBias => f.bias.to_vec(),
+        _ => return Err(Error::Derivation(format!("{} is not per frame", id.name()))),
+    })
+}
 
 fn reactions(c: &mut Ctx) -> Result<Vec<Id>, Error> {
     let mut r: Vec<Id> = c.ir.reactions.iter().flatten().copied().collect();
@@ -859,5 +914,107 @@ pub const ROWS: &[Row] = &[
                 })
                 .collect()
         }),
+    },
+    Row {
+        id: RowId::FramePlacement,
+        args: QF,
+        outs: &[Out::Grid(Len::Three, Len::Three), Out::Vector(Len::Three)],
+        fallible: true,
+        when: When::TaskSpace,
+        foreign: true,
+        f32: true,
+        in_trait: false,
+        always_inline: false,
+        matlab_out: "[R, origin]",
+        doc: "An output frame's placement: its rotation `R` (frame to world axes) and its \
+              origin `p`, world axes. An error for a frame index out of range.",
+        kind: Kind::PerFrame,
+        alternative: None,
+        roots: None,
+    },
+    Row {
+        id: RowId::FrameJacobian,
+        args: QF,
+        outs: &[Out::Grid(Len::Six, Len::Dof)],
+        fallible: true,
+        when: When::TaskSpace,
+        foreign: true,
+        f32: true,
+        in_trait: false,
+        always_inline: false,
+        matlab_out: "J",
+        doc: "An output frame's Jacobian `J(q)`, 6 × DOF: rows the velocity of its origin, \
+              then its angular velocity, world axes (Pinocchio's `LOCAL_WORLD_ALIGNED`). An \
+              error for a frame index out of range.",
+        kind: Kind::PerFrame,
+        alternative: None,
+        roots: None,
+    },
+    Row {
+        id: RowId::FrameAccelerationBias,
+        args: QUF,
+        outs: &[Out::Vector(Len::Six)],
+        fallible: true,
+        when: When::TaskSpace,
+        foreign: true,
+        f32: true,
+        in_trait: false,
+        always_inline: false,
+        matlab_out: "a",
+        doc: "An output frame's acceleration at zero `u̇`, `J̇ u`: the classical acceleration \
+              of its origin, then its angular acceleration, world axes. An error for a frame \
+              index out of range.",
+        kind: Kind::PerFrame,
+        alternative: None,
+        roots: None,
+    },
+    Row {
+        id: RowId::CenterOfMass,
+        args: Q,
+        outs: &[Out::Vector(Len::Three)],
+        fallible: false,
+        when: When::TaskSpace,
+        foreign: true,
+        f32: true,
+        in_trait: false,
+        always_inline: false,
+        matlab_out: "c",
+        doc: "The centre of mass of all bodies, world axes.",
+        kind: Kind::Straight,
+        alternative: None,
+        roots: Some(|c| Ok(task_space(c)?.com.to_vec())),
+    },
+    Row {
+        id: RowId::ComJacobian,
+        args: Q,
+        outs: &[Out::Grid(Len::Three, Len::Dof)],
+        fallible: false,
+        when: When::TaskSpace,
+        foreign: true,
+        f32: true,
+        in_trait: false,
+        always_inline: false,
+        matlab_out: "J",
+        doc: "The Jacobian of the centre of mass, 3 × DOF, world axes.",
+        kind: Kind::Straight,
+        alternative: None,
+        roots: Some(|c| Ok(task_space(c)?.com_jacobian.clone())),
+    },
+    Row {
+        id: RowId::CentroidalMomentumMatrix,
+        args: Q,
+        outs: &[Out::Grid(Len::Six, Len::Dof)],
+        fallible: false,
+        when: When::TaskSpace,
+        foreign: true,
+        f32: true,
+        in_trait: false,
+        always_inline: false,
+        matlab_out: "A",
+        doc: "The centroidal momentum matrix `A(q)`, 6 × DOF: `A u` is the linear momentum, then \
+              the angular momentum about the centre of mass, world axes (Pinocchio's `Ag`).",
+        kind: Kind::Straight,
+        alternative: None,
+        roots: Some(|c| Ok(task_space(c)?.centroidal.clone())),
     },
 ];

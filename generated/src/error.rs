@@ -25,6 +25,8 @@ pub enum Error {
     /// [`crate::constrained::consistent`] found no state on the constraints near the one
     /// given (Newton did not converge): the residuals it reached.
     NotConverged { holonomic: f64, velocity: f64 },
+    /// A frame index past the model's output frames (`FRAME_NAMES`): `index` of `frames`.
+    FrameIndex { index: usize, frames: usize },
 }
 
 impl fmt::Display for Error {
@@ -41,6 +43,10 @@ impl fmt::Display for Error {
             Error::NotConverged { holonomic, velocity } => write!(
                 f,
                 "no consistent state found near the one given: max |h(q)| = {holonomic:e}, max |A(q) u| = {velocity:e} after Newton's iterations"
+            ),
+            Error::FrameIndex { index, frames } => write!(
+                f,
+                "frame index {index} is out of range: the model has {frames} output frames (FRAME_NAMES)"
             ),
         }
     }

@@ -58,6 +58,8 @@ struct RawImport {
     loads: Vec<RawLoad>,
     generalized_forces: Option<IndexMap<String, Spanned<Expr>>>,
     derivation: Option<Spanned<String>>,
+    /// Replaces the URDF's (its leaf links).
+    frames_out: Option<Vec<Spanned<String>>>,
 }
 
 /// Loads the model file `path` (text `text`), which imports a URDF.
@@ -197,6 +199,9 @@ fn merge(import: RawImport, mut m: RawModel) -> RawModel {
     m.generalized_forces = import.generalized_forces;
     if let Some(d) = import.derivation {
         m.derivation = Some(d);
+    }
+    if let Some(f) = import.frames_out {
+        m.frames_out = Some(f);
     }
     m
 }

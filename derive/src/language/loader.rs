@@ -131,6 +131,9 @@ struct RawModel {
     printed: Option<Printed>,
     /// `"expanded"` or `"structured"`; default: by size (see `crate::Form::for_model`).
     derivation: Option<Spanned<String>>,
+    /// The frames (or bodies) whose placement and Jacobian the generated code gives; default:
+    /// every body.
+    frames_out: Option<Vec<Spanned<String>>>,
 }
 
 /// A load on a body: a torque, and a force at a point, components in the body's frame
@@ -695,7 +698,36 @@ impl Loader<'_> {
         self.check_joint_points(&model, &raw.joints)?;
         model.joint_loads = self.joint_loads(&model, &raw.joints)?;
         model.derived = square_roots(&model);
+        model.frames_out = self.frames_out(&model, raw.frames_out.as_deref())?;
         Ok(model)
+    }
+
+    /// The output frames: as written (each once, a frame or a body), or every body's.
+    fn frames_out(&self, model: &Model, raw: Option<&[Spanned<String>]>) -> Result<Vec<FrameOut>, Error> {
+        let Some(raw) = raw else {
+            return Ok(model
+                .bodies
+                .iter()
+                .map(|b| FrameOut {
+                    name: b.name.clone(),
+                    frame: b.frame,
+                })
+                .collect());
+        };
+        let mut out: Vec<FrameOut> = Vec::with_capacity(raw.len());
+        for name in raw {
+            let f = model
+                .frame_out(name.get_ref())
+                .map_err(|m| self.err(name.span().start, format!("frames_out: {m}")))?;
+            if out.iter().any(|o| o.name == f.name) {
+                return Err(self.err(
+                    name.span().start,
+                    format!("frames_out: '{}' is named twice", f.name),
+                ));
+            }
+            out.push(f);
+        }
+        Ok(out)
     }
 
     /// The model's parameters, coordinates and inputs (names unique across the three), its
@@ -802,6 +834,7 @@ impl Loader<'_> {
             dependent: Vec::new(),
             dependent_speeds: Vec::new(),
             joint_loads: Vec::new(),
+            frames_out: Vec::new(),
             form: match &raw.derivation {
                 None => None,
                 Some(f) => Some(match f.get_ref().as_str() {

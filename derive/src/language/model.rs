@@ -238,6 +238,16 @@ pub struct Model {
     /// Joints' springs, dampers and drives (`stiffness`, `damping`, `rest`, `drive` on a
     /// joint).
     pub joint_loads: Vec<JointLoad>,
+    /// The frames whose placement, Jacobian and acceleration bias the generated code gives
+    /// (`frames_out`; default: every body's frame, by the body's name).
+    pub frames_out: Vec<FrameOut>,
+}
+
+/// An output frame: its name in the outputs and the model frame it is.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct FrameOut {
+    pub name: String,
+    pub frame: usize,
 }
 
 /// A joint's spring, damper and drive, acting on the one generalized coordinate that turns or
@@ -450,6 +460,54 @@ impl Model {
     /// The joint that carries body `b`.
     pub fn inbound(&self, b: usize) -> Option<&Joint> {
         self.joints.iter().find(|j| j.child == b)
+    }
+
+    /// The sum of the bodies' masses (zero masses left out): the centre of mass divides by it.
+    pub fn total_mass(&self) -> Ast {
+        let masses = self.bodies.iter().map(|b| &b.mass).filter(|m| !m.is_zero());
+        masses
+            .cloned()
+            .reduce(|a, b| Ast::Add(Box::new(a), Box::new(b)))
+            .unwrap_or(Ast::Num(crate::ir::Rational::integer(0)))
+    }
+
+    /// The parameter index whose reciprocal (`Var::InvP`) is `1 / total_mass()`: one past the
+    /// declared parameters and the square roots, computed with them in `Model::new`.
+    pub fn total_mass_index(&self) -> usize {
+        self.params.len() + self.derived.len()
+    }
+
+    /// The output frame of a name (a `[[frames]]` entry, or a body: its frame); an unknown name
+    /// is an error that lists the nearest known ones.
+    pub fn frame_out(&self, name: &str) -> Result<FrameOut, String> {
+        let frame = match self.bodies.iter().find(|b| b.name == name) {
+            Some(b) => b.frame,
+            None => match self.frames.iter().position(|f| f.name == name) {
+                Some(f) => f,
+                None => {
+                    let mut known: Vec<&str> = self
+                        .bodies
+                        .iter()
+                        .map(|b| b.name.as_str())
+                        .chain(self.frames.iter().map(|f| f.name.as_str()))
+                        .collect();
+                    known.sort_by(|a, b| {
+                        let d = |x: &str| strsim::damerau_levenshtein(name, x);
+                        d(a).cmp(&d(b)).then(a.cmp(b))
+                    });
+                    known.dedup();
+                    known.truncate(5);
+                    return Err(format!(
+                        "unknown frame '{name}' (nearest: {})",
+                        known.join(", ")
+                    ));
+                }
+            },
+        };
+        Ok(FrameOut {
+            name: name.to_string(),
+            frame,
+        })
     }
 
     /// Default parameter values, in declaration order.

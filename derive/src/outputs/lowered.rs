@@ -39,6 +39,9 @@ pub struct Lowered {
     /// (`Structured::forward_dynamics`; it solves `M u̇ = Q − C − G`, which the split of the
     /// state forces leaves unchanged).
     pub forward_dynamics: Option<Vec<Id>>,
+    /// The output frames' placements and Jacobians, the centre of mass and the centroidal
+    /// map (`None` for a model with contact coordinates).
+    pub task_space: Option<crate::structured::TaskSpace>,
     /// The canonical polynomial of each node built from the expanded form.
     polys: HashMap<Id, Poly>,
 }
@@ -155,7 +158,10 @@ impl Lowered {
                 })
                 .collect()
         });
+        // Built last, so that the nodes of everything before keep their ids.
+        let task_space = crate::structured::task_space(&s.model, &mut graph)?;
         Ok(Lowered {
+            task_space,
             graph,
             rows,
             energy: s.energy,
@@ -185,6 +191,7 @@ impl Lowered {
             constraints: None,
             inverse_dynamics: None,
             forward_dynamics: None,
+            task_space: None,
             polys: HashMap::new(),
         };
         let eq = &d.lagrange;
@@ -222,6 +229,7 @@ impl Lowered {
         // Both forms' moments from the one kinematics (the expanded form has no moments of
         // its own: its Newton–Euler eliminates them).
         l.moments = crate::structured::reaction_moments(&d.model, &mut l.graph)?;
+        l.task_space = crate::structured::task_space(&d.model, &mut l.graph)?;
         Ok(l)
     }
 

@@ -349,6 +349,14 @@ pub(super) fn write(
     // The expanded form would multiply out every constant rotation's sine and cosine: the
     // structured form keeps them as they come (and a robot's canonical text is no reading).
     let _ = writeln!(out, "derivation = \"structured\"");
+    // The frames the generated code places: the leaf links (an end effector, a foot), in
+    // the tree's order; a leaf welded to the ground at its origin has no frame to give.
+    let leaves: Vec<String> = order
+        .iter()
+        .filter(|&&l| !robot.joints.iter().any(|j| links[j.parent.link.as_str()] == l))
+        .filter_map(|&l| frame_of[l].clone())
+        .collect();
+    let _ = writeln!(out, "frames_out = {}", toml_list(&leaves));
     // A massless robot on a moving base: the importing file brings the bodies.
     if bodies.is_empty() {
         let _ = writeln!(out, "bodies = []");

@@ -23,7 +23,8 @@
 //! and [`lagrange`] are the two methods, [`reactions`] the joint forces and moments,
 //! [`contacts`] the wheels' contact geometry; on a tree of joints [`joints`] reads each
 //! joint's motion for the recursive Newton–Euler algorithm ([`rnea`]) and the
-//! articulated-body algorithm ([`aba`]). This file holds the shared types and
+//! articulated-body algorithm ([`aba`]); [`task_space`] gives the output frames' placements
+//! and Jacobians, the centre of mass and the centroidal map. This file holds the shared types and
 //! [`derive`], which runs them in order and proves the results equal.
 
 use std::collections::HashMap;
@@ -44,8 +45,10 @@ mod lagrange;
 mod newton_euler;
 mod reactions;
 mod rnea;
+mod task_space;
 
 pub use reactions::reaction_moments;
+pub use task_space::{task_space, FrameRoots, TaskSpace};
 
 /// Random points of the agreement test.
 pub const POINTS: usize = 2;
