@@ -175,6 +175,33 @@ def check_kinematics(work, m, model, data, states, base):
     return worst
 
 
+def time_kinematics(work, m, model, base, timer, runs, record):
+    """Times the last output frame's placement and Jacobian, the centre of mass with its
+    Jacobian and the centroidal map against Pinocchio's, alternating, the best of `runs`."""
+    src = open(os.path.join(work, "c", m + ".c")).read()
+    body = re.search(r"_frame_names\(int i\)\n\{\n    switch \(i\) \{\n(.*?)    default", src, re.S)
+    last = re.findall(r'return "([^"]*)";', body.group(1))[-1]
+    pin_name = [model.frames[f].name for f in range(model.nframes)
+                if re.sub(r"\W", "_", model.frames[f].name, flags=re.ASCII) == last][0]
+    drv = os.path.join(work, "kinematics_timing.c")
+    open(drv, "w").write(KINEMATICS_TIMING % {"m": m, "M": m.upper()})
+    exe = os.path.join(work, "kinematics_timing")
+    subprocess.run(["gcc", "-std=c99", *FLAGS, "-I", os.path.join(work, "c"), drv,
+                    os.path.join(work, "c", m + ".c"), "-lm", "-o", exe], check=True)
+    model_txt = os.path.join(work, "model.txt")
+    model.saveToText(model_txt)
+    ours, theirs = [float("inf")] * 3, [float("inf")] * 3
+    for _ in range(runs):
+        out = subprocess.run([exe], capture_output=True, text=True, check=True).stdout.split()
+        ours = [min(a, float(b)) for a, b in zip(ours, out[:3])]
+        out = subprocess.run([timer, model_txt, pin_name], capture_output=True, text=True,
+                             check=True).stdout.split()
+        theirs = [min(a, float(b)) for a, b in zip(theirs, out[:3])]
+    record.update(kinematics=(ours, theirs))
+    cells = [f"{o:.0f} / {t:.0f} ns = {o / t:.2f}" for o, t in zip(ours, theirs)]
+    print(f"| {base} | {model.nv} | {last} | " + " | ".join(cells) + " |")
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("urdf", nargs="+")
@@ -183,11 +210,16 @@ def main():
     ap.add_argument("--tol", type=float, default=1e-10)
     ap.add_argument("--time", action="store_true")
     ap.add_argument("--runs", type=int, default=1, help="with --time: runs per timer, alternating (best of)")
+    ap.add_argument("--time-kinematics", action="store_true",
+                    help="also time the task-space functions of the last output frame against "
+                         "Pinocchio's computeFrameJacobian, jacobianCenterOfMass and "
+                         "computeCentroidalMap (benches/kinematics_timing.cpp)")
     ap.add_argument("--only", action="store_true",
                     help="generate forward and inverse dynamics only (M and C + G for the "
                          "comparison from the latter): a large robot's C compiles in seconds")
     args = ap.parse_args()
     timer = pinocchio_timer() if args.time else None
+    args.kinematics_timer = pinocchio_timer("kinematics_timing.cpp") if args.time_kinematics else None
     bad = False
     for urdf in args.urdf:
         bad |= check(urdf, args, timer)
@@ -195,6 +227,45 @@ def main():
 
 
 FLAGS = ["-O3", "-march=native", "-DNDEBUG"]
+
+KINEMATICS_TIMING = r"""
+#define _POSIX_C_SOURCE 199309L
+#include <stdio.h>
+#include <stdlib.h>
+#include <time.h>
+#include "%(m)s.h"
+static double now(void) { struct timespec t; clock_gettime(CLOCK_MONOTONIC, &t); return t.tv_sec + 1e-9 * t.tv_nsec; }
+enum { S = 64, REPS = 2000, N = %(M)s_DOF, F = %(M)s_NFRAMES - 1 };
+int main(void) {
+    static double q[S][N], R[9], o[3], J[6 * N], c[3], Jc[3 * N], A[6 * N];
+    double p[%(M)s_NPARAMS], sink = 0, best[3] = {1e30, 1e30, 1e30};
+    %(m)s_model m;
+    %(m)s_default_params(p);
+    if (%(m)s_init(&m, p)) return 2;
+    srand(3);
+    for (int s = 0; s < S; ++s) for (int i = 0; i < N; ++i) q[s][i] = 2.0 * rand() / RAND_MAX - 1.0;
+    for (int round = 0; round < 7; ++round) {
+        double t0 = now();
+        for (int r = 0; r < REPS; ++r) {
+            sink += %(m)s_frame_placement(&m, q[r %% S], F, R, o) + %(m)s_frame_jacobian(&m, q[r %% S], F, J);
+            sink += J[0] + o[0];
+        }
+        double t1 = now();
+        for (int r = 0; r < REPS; ++r) {
+            %(m)s_center_of_mass(&m, q[r %% S], c);
+            %(m)s_com_jacobian(&m, q[r %% S], Jc);
+            sink += c[0] + Jc[0];
+        }
+        double t2 = now();
+        for (int r = 0; r < REPS; ++r) { %(m)s_centroidal_momentum_matrix(&m, q[r %% S], A); sink += A[0]; }
+        double t3 = now();
+        double d[3] = {t1 - t0, t2 - t1, t3 - t2};
+        for (int k = 0; k < 3; ++k) if (d[k] / REPS < best[k]) best[k] = d[k] / REPS;
+    }
+    printf("%%.1f %%.1f %%.1f %%g\n", 1e9 * best[0], 1e9 * best[1], 1e9 * best[2], sink);
+    return 0;
+}
+"""
 
 TIMING = r"""
 #define _POSIX_C_SOURCE 199309L
@@ -230,12 +301,13 @@ int main(void) {
 """
 
 
-def pinocchio_timer():
-    """Compiles benches/pinocchio_timing.cpp once (header-only Pinocchio, a few minutes)."""
+def pinocchio_timer(source="pinocchio_timing.cpp"):
+    """Compiles benches/pinocchio_timing.cpp (or another timer) once (header-only Pinocchio,
+    a few minutes)."""
     import sysconfig
     prefix = os.path.join(sysconfig.get_paths()["purelib"], "cmeel.prefix")
     exe = os.path.join(tempfile.mkdtemp(prefix="pinocchio-timing-"), "timing")
-    src = os.path.join(os.path.dirname(os.path.abspath(__file__)), "pinocchio_timing.cpp")
+    src = os.path.join(os.path.dirname(os.path.abspath(__file__)), source)
     defines = ["-DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS", "-DBOOST_MPL_LIMIT_LIST_SIZE=30",
                "-DBOOST_MPL_LIMIT_VECTOR_SIZE=30", "-DBOOST_FUSION_INVOKE_MAX_ARITY=12"]
     subprocess.run(["g++", "-std=c++17", *FLAGS, *defines, "-I", os.path.join(prefix, "include"),
@@ -358,6 +430,9 @@ def check(path, args, timer, record=None):
                     q[jm.idx_q] = th[k]
             states.append((th, q, v))
         worst.update(check_kinematics(work, m, model, data, states, base))
+        ktimer = getattr(args, "kinematics_timer", None)
+        if ktimer and not mimic:
+            time_kinematics(work, m, model, base, ktimer, getattr(args, "runs", 1), record)
     record.update(nv=nv, worst=max(worst.values()))
     print(f"{base}: {nv} joints, {args.states} random states against Pinocchio {pin.__version__}: "
           + ", ".join(f"{k} {v:.1e}" for k, v in worst.items()))

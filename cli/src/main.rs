@@ -36,7 +36,7 @@ struct Cli {
 enum Command {
     /// Derive models (all bundled ones when none is given) and write their equations to DIR.
     #[command(
-        after_help = "Examples:\n  unicycle derive --out out\n  unicycle derive models/unicycle.toml --emit c,matlab --out out\n  unicycle derive robot.urdf --emit c --only forward_dynamics,inverse_dynamics --out out"
+        after_help = "Examples:\n  unicycle derive --out out\n  unicycle derive models/unicycle.toml --emit c,matlab --out out\n  unicycle derive robot.urdf --emit c --only forward_dynamics,inverse_dynamics --out out\n  unicycle derive robot.urdf --emit c --frames tool0,wrist_3_link --out out"
     )]
     Derive {
         /// Model files (TOML) or URDF robots; default: every model in models/ (the thesis'
@@ -63,6 +63,12 @@ enum Command {
             requires = "emit"
         )]
         only: Vec<String>,
+        /// The frames whose placement, Jacobian and acceleration the task-space functions give
+        /// (comma separated: links of a URDF, frames or bodies of a model file), in this
+        /// order; default: the model file's `frames_out`, else every leaf link of a URDF and
+        /// every body of a model file.
+        #[arg(long, value_name = "FRAMES", value_delimiter = ',')]
+        frames: Vec<String>,
         /// The derivation: `expanded` (canonical polynomials, compared term by term) or
         /// `structured` (shared subexpressions, compared by an exact randomized identity test);
         /// default: the model file's `derivation`, else expanded up to 4 coordinates.
@@ -168,6 +174,7 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             docs,
             emit,
             only,
+            frames,
             form,
         } => Ok(derive_models(
             models,
@@ -175,6 +182,7 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             docs,
             &emit,
             &only,
+            &frames,
             form.map(FormArg::form),
         )?),
         Command::Family { links, out } => {
@@ -193,6 +201,22 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             Ok(())
         }
     }
+}
+
+/// The model's output frames of `--frames` (each once).
+fn output_frames(
+    model: &Model,
+    names: &[String],
+) -> Result<Vec<unicycle_derive::model::FrameOut>, String> {
+    let mut out: Vec<unicycle_derive::model::FrameOut> = Vec::with_capacity(names.len());
+    for n in names {
+        let f = model.frame_out(n)?;
+        if out.iter().any(|o| o.name == f.name) {
+            return Err(format!("'{n}' is named twice"));
+        }
+        out.push(f);
+    }
+    Ok(out)
 }
 
 /// `--form`.
@@ -228,6 +252,7 @@ fn derive_models(
     docs: Option<PathBuf>,
     emit: &[String],
     only: &[String],
+    frames: &[String],
     form: Option<Form>,
 ) -> Result<(), Box<dyn std::error::Error>> {
     let langs = languages(emit)?;
@@ -243,7 +268,11 @@ fn derive_models(
     let mut files = Vec::new();
     let mut verdicts = Vec::new();
     for path in &models {
-        let model = Model::load(path)?;
+        let mut model = Model::load(path)?;
+        if !frames.is_empty() {
+            model.frames_out = output_frames(&model, frames)
+                .map_err(|e| format!("{}: --frames: {e}", path.display()))?;
+        }
         let d = derive_as(&model, form).map_err(|e| named(e, path))?;
         verdicts.push(format!("{}: {}", model.name, d.verdict()));
         if let Some(out) = &out {

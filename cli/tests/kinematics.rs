@@ -124,7 +124,12 @@ fn double_pendulum_frames_match_closed_form() {
     assert_eq!(lines[0], "-7 -7", "frame out of range");
     let q = [0.4f64, -1.1];
     let (m1, m2, l1, a1, a2, i1, i2) = (1.0, 0.7, 0.6, 0.3, 0.25, 0.03, 0.02);
-    let (s1, c1, s12, c12) = (q[0].sin(), q[0].cos(), (q[0] + q[1]).sin(), (q[0] + q[1]).cos());
+    let (s1, c1, s12, c12) = (
+        q[0].sin(),
+        q[0].cos(),
+        (q[0] + q[1]).sin(),
+        (q[0] + q[1]).cos(),
+    );
     // RotY(b): x' = x cos b + z sin b, z' = −x sin b + z cos b; the links hang along −Z.
     let p1 = [-a1 * s1, 0.0, -a1 * c1];
     let p2 = [-l1 * s1 - a2 * s12, 0.0, -l1 * c1 - a2 * c12];

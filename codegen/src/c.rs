@@ -493,11 +493,7 @@ impl Unit<'_> {
         let names = Self::out_names(row);
         for (k, f) in self.plan.frames(row.id).iter().enumerate() {
             let _ = writeln!(c, "    case {k}: {{");
-            let inner = |s: String| {
-                s.lines()
-                    .map(|l| format!("    {l}\n"))
-                    .collect::<String>()
-            };
+            let inner = |s: String| s.lines().map(|l| format!("    {l}\n")).collect::<String>();
             c.push_str(&inner(self.unused(f, false, row)));
             let (stmts, outs) = self.body(f);
             c.push_str(&inner(stmts));
@@ -602,7 +598,11 @@ impl Unit<'_> {
             );
         }
         if crate::rust::uses_total_mass(plan) {
-            let _ = writeln!(c, "    const double mtotal = {};", spelt(&model.total_mass()));
+            let _ = writeln!(
+                c,
+                "    const double mtotal = {};",
+                spelt(&model.total_mass())
+            );
         }
         let sp = Spelling::formulas(&dlit, &param);
         for (i, k) in plan.consts.polys.iter().enumerate() {
@@ -641,7 +641,10 @@ impl Unit<'_> {
         }
         let _ = writeln!(c, "    default: return 0;\n    }}\n}}\n");
         if plan.task_space {
-            let _ = writeln!(c, "const char *{p}_frame_names(int i)\n{{\n    switch (i) {{");
+            let _ = writeln!(
+                c,
+                "const char *{p}_frame_names(int i)\n{{\n    switch (i) {{"
+            );
             for (i, r) in plan.frame_names.iter().enumerate() {
                 let _ = writeln!(c, "    case {i}: return \"{r}\";");
             }

@@ -24,7 +24,10 @@ struct Shape {
 
 /// Whether a length is one the trait's type parameters name.
 fn named(l: Len) -> bool {
-    matches!(l, Len::Dof | Len::Inputs | Len::Contact | Len::Three | Len::Six)
+    matches!(
+        l,
+        Len::Dof | Len::Inputs | Len::Contact | Len::Three | Len::Six
+    )
 }
 
 fn shape(row: &Row, n: &TokenStream, i: &TokenStream) -> Result<Shape, Error> {
@@ -56,9 +59,12 @@ fn shape(row: &Row, n: &TokenStream, i: &TokenStream) -> Result<Shape, Error> {
         Out::Vector(l) => named(l),
         Out::Grid(r, c) | Out::Flat(r, c) => named(r) && named(c),
     });
-    let fallible = |t: TokenStream| match row.fallible {
-        true => quote!(Result<#t, Error>),
-        false => t,
+    // A task-space row the trait's default cannot compute: `None` for a model without
+    // them (the per-frame rows' error says so instead: no frame is in range).
+    let fallible = |t: TokenStream| match (row.fallible, row.when) {
+        (true, _) => quote!(Result<#t, Error>),
+        (false, When::TaskSpace) => quote!(Option<#t>),
+        (false, _) => t,
     };
     if fixed {
         let types: Vec<TokenStream> = row
@@ -144,6 +150,24 @@ pub fn source() -> Result<String, Error> {
             false => quote!(),
         };
         methods.push(match row.when {
+            When::TaskSpace => {
+                let none = match row.has(Arg::Frame) {
+                    true => quote!(Err(Error::FrameIndex {
+                        index: frame,
+                        frames: 0
+                    })),
+                    false => quote!(None),
+                };
+                quote! {
+                    #[doc = #doc]
+                    /// (Models with contact coordinates: none.)
+                    #allow
+                    fn #name(&self, #(#args),*) -> #ret {
+                        let _ = (#(#arg_names,)* #(#outs),*);
+                        #none
+                    }
+                }
+            }
             When::Constrained => {
                 let ok = match row.fallible {
                     true => quote!(Ok(())),
@@ -196,6 +220,9 @@ pub fn source() -> Result<String, Error> {
             const DEPENDENT: &'static [usize] = &[];
             /// Speeds fixed by the velocity constraints (`A(q) u = 0`).
             const DEPENDENT_SPEEDS: &'static [usize] = &[];
+            /// The output frames of the task-space functions ([`Dynamics::frame_placement`], ...),
+            /// by index; empty for a model with contact coordinates.
+            const FRAME_NAMES: &'static [&'static str] = &[];
 
             /// The model with parameters in the order of [`Dynamics::PARAMETERS`] (validated).
             fn from_params(values: &[f64]) -> Result<Self, Error>;
@@ -256,6 +283,8 @@ pub fn impl_methods(plan: &Plan<'_>) -> Result<Vec<TokenStream>, Error> {
                 let _ = (#(#arg_names),*);
                 [0.0, 0.0]
             }
+        } else if outs.is_empty() && row.when == When::TaskSpace && !row.fallible {
+            quote!(Some(Model::#name(self, #(#arg_names),*)))
         } else if outs.is_empty() {
             quote!(Model::#name(self, #(#arg_names),*))
         } else {

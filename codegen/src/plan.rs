@@ -367,7 +367,14 @@ pub fn plan_only<'d, D: Lower + ?Sized>(
             let mut fs = Vec::with_capacity(model.frames_out.len());
             for k in 0..model.frames_out.len() {
                 let ids = crate::table::frame_roots(row.id, &ctx, k).map_err(der)?;
-                fs.push(Function::build(&ctx.ir.graph, &ids, &mut consts, &mut memo, row, model)?);
+                fs.push(Function::build(
+                    &ctx.ir.graph,
+                    &ids,
+                    &mut consts,
+                    &mut memo,
+                    row,
+                    model,
+                )?);
             }
             // The costliest frame's count (each call evaluates one).
             if let Some(f) = fs.iter().max_by_key(|f| f.ops.total()) {

@@ -792,17 +792,21 @@ fn methods(
             continue;
         }
         let name = format_ident!("{}", row.name());
-        let args = row.args.iter().map(|a| match a {
-            Arg::Q => quote!(q: &[#ty; DOF]),
-            Arg::U => quote!(u: &[#ty; DOF]),
-            Arg::Tau => quote!(tau: &[#ty; INPUTS]),
-            Arg::Udot => quote!(udot: &[#ty; DOF]),
-            Arg::Lambda => {
-                let m = plan.len(Len::Constraints);
-                quote!(lambda: &[#ty; #m])
-            }
-            Arg::Frame => quote!(),
-        }).filter(|t| !t.is_empty());
+        let args = row
+            .args
+            .iter()
+            .map(|a| match a {
+                Arg::Q => quote!(q: &[#ty; DOF]),
+                Arg::U => quote!(u: &[#ty; DOF]),
+                Arg::Tau => quote!(tau: &[#ty; INPUTS]),
+                Arg::Udot => quote!(udot: &[#ty; DOF]),
+                Arg::Lambda => {
+                    let m = plan.len(Len::Constraints);
+                    quote!(lambda: &[#ty; #m])
+                }
+                Arg::Frame => quote!(),
+            })
+            .filter(|t| !t.is_empty());
         // `#[doc]` as `///` writes: one space after the slashes.
         let doc = match row.name() {
             "contact_velocity" => format!(" {}", docs.contact),
@@ -1176,13 +1180,18 @@ fn dynamics_impl(plan: &Plan<'_>) -> Result<TokenStream, Error> {
             }
         }
     };
-    let constrained = match plan.constrained {
+    let mut constrained = match plan.constrained {
         false => quote!(),
         true => quote! {
             const DEPENDENT: &'static [usize] = &Model::DEPENDENT;
             const DEPENDENT_SPEEDS: &'static [usize] = &Model::DEPENDENT_SPEEDS;
         },
     };
+    if plan.task_space {
+        constrained.extend(quote!(
+            const FRAME_NAMES: &'static [&'static str] = &FRAME_NAMES;
+        ));
+    }
     // The table's rows of the trait (`crate::dynamics_trait`).
     let rows = crate::dynamics_trait::impl_methods(plan)?;
     let count = format!("expected {np} values");

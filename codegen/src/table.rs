@@ -282,6 +282,8 @@ impl Row {
             ("τ", "tau"),
             ("u̇", "u_dot"),
             ("⁻¹", "^-1"),
+            ("J̇", "Jdot"),
+            ("×", "x"),
         ] {
             s = s.replace(from, to);
         }
@@ -923,11 +925,11 @@ pub const ROWS: &[Row] = &[
         when: When::TaskSpace,
         foreign: true,
         f32: true,
-        in_trait: false,
+        in_trait: true,
         always_inline: false,
         matlab_out: "[R, origin]",
         doc: "An output frame's placement: its rotation `R` (frame to world axes) and its \
-              origin `p`, world axes. An error for a frame index out of range.",
+              origin, world axes. An error for a frame index out of range.",
         kind: Kind::PerFrame,
         alternative: None,
         roots: None,
@@ -940,7 +942,7 @@ pub const ROWS: &[Row] = &[
         when: When::TaskSpace,
         foreign: true,
         f32: true,
-        in_trait: false,
+        in_trait: true,
         always_inline: false,
         matlab_out: "J",
         doc: "An output frame's Jacobian `J(q)`, 6 × DOF: rows the velocity of its origin, \
@@ -958,7 +960,7 @@ pub const ROWS: &[Row] = &[
         when: When::TaskSpace,
         foreign: true,
         f32: true,
-        in_trait: false,
+        in_trait: true,
         always_inline: false,
         matlab_out: "a",
         doc: "An output frame's acceleration at zero `u̇`, `J̇ u`: the classical acceleration \
@@ -976,7 +978,7 @@ pub const ROWS: &[Row] = &[
         when: When::TaskSpace,
         foreign: true,
         f32: true,
-        in_trait: false,
+        in_trait: true,
         always_inline: false,
         matlab_out: "c",
         doc: "The centre of mass of all bodies, world axes.",
@@ -992,7 +994,7 @@ pub const ROWS: &[Row] = &[
         when: When::TaskSpace,
         foreign: true,
         f32: true,
-        in_trait: false,
+        in_trait: true,
         always_inline: false,
         matlab_out: "J",
         doc: "The Jacobian of the centre of mass, 3 × DOF, world axes.",
@@ -1008,7 +1010,7 @@ pub const ROWS: &[Row] = &[
         when: When::TaskSpace,
         foreign: true,
         f32: true,
-        in_trait: false,
+        in_trait: true,
         always_inline: false,
         matlab_out: "A",
         doc: "The centroidal momentum matrix `A(q)`, 6 × DOF: `A u` is the linear momentum, then \

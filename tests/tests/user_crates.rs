@@ -163,9 +163,15 @@ fn config_user_crate_builds_from_a_fresh_lock_file_and_matches() {
         )
         .unwrap();
     }
+    // And a fixed-base mechanism: the task-space functions (f64, f32, the trait).
+    std::fs::copy(
+        root().join("cli/tests/data/double_pendulum.toml"),
+        dir.join("models/double_pendulum.toml"),
+    )
+    .unwrap();
     write(
         &dir.join("build.rs"),
-        "fn main() {\n    let models = [\"models/unicycle.toml\", \"models/whipple.toml\"];\n    \
+        "fn main() {\n    let models = [\"models/unicycle.toml\", \"models/whipple.toml\", \"models/double_pendulum.toml\"];\n    \
          if let Err(e) = unicycle_codegen::Config::new().include_file(\"models.rs\").compile_all(&models) {\n        \
          println!(\"cargo:warning={e}\");\n        std::process::exit(1);\n    }\n}\n",
     );
@@ -180,11 +186,47 @@ fn config_user_crate_builds_from_a_fresh_lock_file_and_matches() {
              let (mut q, mut u) = ({BIKE_Q:?}, {BIKE_U:?});\n    \
              b.consistent(&mut q, &mut u).unwrap();\n    \
              println!(\"{{:?}}\", b.forward_dynamics(&q, &u, &[0.1, -0.2]).unwrap());\n    \
-             println!(\"{{:?}}\", b.constraint_forces(&q, &u, &[0.1, -0.2]).unwrap());\n}}\n",
+             println!(\"{{:?}}\", b.constraint_forces(&q, &u, &[0.1, -0.2]).unwrap());\n    \
+             use unicycle_dynamics::Dynamics;\n    \
+             let p = double_pendulum::Model::new(Default::default()).unwrap();\n    \
+             let (r, o) = p.frame_placement(&[0.4, -1.1], 1).unwrap();\n    \
+             let (_, o32) = double_pendulum::f32::Model::new(Default::default()).unwrap().frame_placement(&[0.4, -1.1], 1).unwrap();\n    \
+             let c = Dynamics::center_of_mass(&p, &[0.4, -1.1]).unwrap();\n    \
+             let j = Dynamics::frame_jacobian(&p, &[0.4, -1.1], 1).unwrap();\n    \
+             let e = p.frame_jacobian(&[0.4, -1.1], 2).unwrap_err();\n    \
+             println!(\"pendulum {{:?}} {{}} {{}} {{}} {{}} {{}} {{}} {{}} {{}}\", <double_pendulum::Model as Dynamics<2, 2>>::FRAME_NAMES, r[0][2], o[0], o[2], o32[0], c[2], j[4][0], j[4][1], e);\n}}\n",
             states_source()
         ),
     );
-    let (lines, lock) = build_and_run(&dir, &target_dir());
+    let (mut lines, lock) = build_and_run(&dir, &target_dir());
+    // The double pendulum's line: link 2's placement against its closed form.
+    let at = lines
+        .iter()
+        .position(|l| l.starts_with("pendulum "))
+        .expect("the pendulum's line");
+    let pendulum = lines.remove(at);
+    let (names, values) = pendulum["pendulum ".len()..]
+        .split_once("] ")
+        .expect("names, then values");
+    assert_eq!(names, "[\"link1\", \"link2\"");
+    let v: Vec<&str> = values.split(' ').collect();
+    let num = |i: usize| v[i].parse::<f64>().unwrap();
+    let (b1, b12) = (0.4f64, 0.4f64 - 1.1);
+    let x2 = -0.6 * b1.sin() - 0.25 * b12.sin();
+    let z2 = -0.6 * b1.cos() - 0.25 * b12.cos();
+    let zc = (1.0 * (-0.3 * b1.cos()) + 0.7 * z2) / 1.7;
+    for (i, want, tol) in [
+        (0, b12.sin(), 1e-15),
+        (1, x2, 1e-15),
+        (2, z2, 1e-15),
+        (3, x2, 1e-6),
+        (4, zc, 1e-15),
+        (5, 1.0, 0.0),
+        (6, 1.0, 0.0),
+    ] {
+        assert!((num(i) - want).abs() <= tol, "pendulum value {i}: {} against {want}", v[i]);
+    }
+    assert!(values.contains("frame index 2 is out of range"), "{values}");
     for (name, want) in [
         ("symbolica", "3.0.0"),
         ("numerica", "3.0.0"),

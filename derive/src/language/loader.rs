@@ -703,7 +703,11 @@ impl Loader<'_> {
     }
 
     /// The output frames: as written (each once, a frame or a body), or every body's.
-    fn frames_out(&self, model: &Model, raw: Option<&[Spanned<String>]>) -> Result<Vec<FrameOut>, Error> {
+    fn frames_out(
+        &self,
+        model: &Model,
+        raw: Option<&[Spanned<String>]>,
+    ) -> Result<Vec<FrameOut>, Error> {
         let Some(raw) = raw else {
             return Ok(model
                 .bodies

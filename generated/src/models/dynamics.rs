@@ -28,6 +28,9 @@ pub trait Dynamics<const N: usize, const I: usize>: Sized {
     const DEPENDENT: &'static [usize] = &[];
     /// Speeds fixed by the velocity constraints (`A(q) u = 0`).
     const DEPENDENT_SPEEDS: &'static [usize] = &[];
+    /// The output frames of the task-space functions ([`Dynamics::frame_placement`], ...),
+    /// by index; empty for a model with contact coordinates.
+    const FRAME_NAMES: &'static [&'static str] = &[];
     /// The model with parameters in the order of [`Dynamics::PARAMETERS`] (validated).
     fn from_params(values: &[f64]) -> Result<Self, Error>;
     /// Writes the model's parameter values (in that order) to the front of `out`.
@@ -135,4 +138,62 @@ pub trait Dynamics<const N: usize, const I: usize>: Sized {
     }
     /// The generalized momentum `p = M(q) u = ∂T/∂u` (what momentum observers of external forces integrate).
     fn momentum(&self, q: &[f64; N], u: &[f64; N]) -> [f64; N];
+    /// An output frame's placement: its rotation `R` (frame to world axes) and its origin, world axes. An error for a frame index out of range.
+    /// (Models with contact coordinates: none.)
+    fn frame_placement(
+        &self,
+        q: &[f64; N],
+        frame: usize,
+    ) -> Result<([[f64; 3]; 3], [f64; 3]), Error> {
+        let _ = (q, frame);
+        Err(Error::FrameIndex {
+            index: frame,
+            frames: 0,
+        })
+    }
+    /// An output frame's Jacobian `J(q)`, 6 × DOF: rows the velocity of its origin, then its angular velocity, world axes (Pinocchio's `LOCAL_WORLD_ALIGNED`). An error for a frame index out of range.
+    /// (Models with contact coordinates: none.)
+    fn frame_jacobian(
+        &self,
+        q: &[f64; N],
+        frame: usize,
+    ) -> Result<[[f64; N]; 6], Error> {
+        let _ = (q, frame);
+        Err(Error::FrameIndex {
+            index: frame,
+            frames: 0,
+        })
+    }
+    /// An output frame's acceleration at zero `u̇`, `J̇ u`: the classical acceleration of its origin, then its angular acceleration, world axes. An error for a frame index out of range.
+    /// (Models with contact coordinates: none.)
+    fn frame_acceleration_bias(
+        &self,
+        q: &[f64; N],
+        u: &[f64; N],
+        frame: usize,
+    ) -> Result<[f64; 6], Error> {
+        let _ = (q, u, frame);
+        Err(Error::FrameIndex {
+            index: frame,
+            frames: 0,
+        })
+    }
+    /// The centre of mass of all bodies, world axes.
+    /// (Models with contact coordinates: none.)
+    fn center_of_mass(&self, q: &[f64; N]) -> Option<[f64; 3]> {
+        let _ = (q,);
+        None
+    }
+    /// The Jacobian of the centre of mass, 3 × DOF, world axes.
+    /// (Models with contact coordinates: none.)
+    fn com_jacobian(&self, q: &[f64; N]) -> Option<[[f64; N]; 3]> {
+        let _ = (q,);
+        None
+    }
+    /// The centroidal momentum matrix `A(q)`, 6 × DOF: `A u` is the linear momentum, then the angular momentum about the centre of mass, world axes (Pinocchio's `Ag`).
+    /// (Models with contact coordinates: none.)
+    fn centroidal_momentum_matrix(&self, q: &[f64; N]) -> Option<[[f64; N]; 6]> {
+        let _ = (q,);
+        None
+    }
 }

@@ -353,7 +353,12 @@ pub(super) fn write(
     // the tree's order; a leaf welded to the ground at its origin has no frame to give.
     let leaves: Vec<String> = order
         .iter()
-        .filter(|&&l| !robot.joints.iter().any(|j| links[j.parent.link.as_str()] == l))
+        .filter(|&&l| {
+            !robot
+                .joints
+                .iter()
+                .any(|j| links[j.parent.link.as_str()] == l)
+        })
         .filter_map(|&l| frame_of[l].clone())
         .collect();
     let _ = writeln!(out, "frames_out = {}", toml_list(&leaves));

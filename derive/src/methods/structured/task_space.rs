@@ -80,8 +80,7 @@ impl Builder<'_> {
             let r = pose.r;
             out.push(FrameRoots {
                 rotation: [
-                    r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1],
-                    r[2][2],
+                    r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2],
                 ],
                 origin: pose.o,
                 jacobian,
