@@ -224,7 +224,11 @@ fn config_user_crate_builds_from_a_fresh_lock_file_and_matches() {
         (5, 1.0, 0.0),
         (6, 1.0, 0.0),
     ] {
-        assert!((num(i) - want).abs() <= tol, "pendulum value {i}: {} against {want}", v[i]);
+        assert!(
+            (num(i) - want).abs() <= tol,
+            "pendulum value {i}: {} against {want}",
+            v[i]
+        );
     }
     assert!(values.contains("frame index 2 is out of range"), "{values}");
     for (name, want) in [

@@ -63,8 +63,22 @@ impl Builder<'_> {
 
     /// Each frame of the model, built from the frames it names.
     pub(super) fn frames(&mut self, contact: &HashMap<Var, Id>) -> Result<Vec<Pose>, Error> {
+        Ok(self.frames_and_chain(contact)?.0)
+    }
+
+    /// [`Builder::frames`], and the motions that move each frame (for the task-space
+    /// Jacobians).
+    pub(super) fn frames_and_chain(
+        &mut self,
+        contact: &HashMap<Var, Id>,
+    ) -> Result<(Vec<Pose>, Chain), Error> {
         let mut out: Vec<Pose> = Vec::with_capacity(self.model.frames.len());
+        let mut chain = Chain {
+            motions: Vec::new(),
+            heads: Vec::with_capacity(self.model.frames.len()),
+        };
         for frame in &self.model.frames {
+            let mut head = None;
             let mut pose = Pose {
                 r: self.identity(),
                 o: self.zeros(),
@@ -79,6 +93,7 @@ impl Builder<'_> {
                     // A named frame first is that frame.
                     Factor::Frame(i) if first => {
                         pose = out[*i];
+                        head = chain.heads[*i];
                         continue;
                     }
                     Factor::Frame(_) => {
@@ -157,12 +172,27 @@ impl Builder<'_> {
                     continue;
                 }
                 pose = self.constant_run(&pose, &mut pending);
+                let motion = match f {
+                    // The axis is the frame's before it turns (a turn keeps its own axis).
+                    Factor::Rot(axis, Angle::Coord(q)) => Motion::Turn {
+                        coord: q,
+                        axis: [pose.r[0][axis], pose.r[1][axis], pose.r[2][axis]],
+                        origin: pose.o,
+                    },
+                    _ => Motion::Slide {
+                        r: pose.r,
+                        offset: factor.o,
+                    },
+                };
+                chain.motions.push((head, motion));
+                head = Some(chain.motions.len() - 1);
                 pose = self.compose(&pose, &factor);
             }
             pose = self.constant_run(&pose, &mut pending);
             out.push(pose);
+            chain.heads.push(head);
         }
-        Ok(out)
+        Ok((out, chain))
     }
 
     /// Composes a run of constant factors (parameter offsets and angles, quarter turns) onto

@@ -148,6 +148,23 @@ struct Pose {
     a: V3,
 }
 
+/// What moves a frame: one moving factor of its transform product, in world axes.
+#[derive(Clone, Copy)]
+enum Motion {
+    /// A turn by coordinate `coord` about `axis` through `origin`.
+    Turn { coord: usize, axis: V3, origin: V3 },
+    /// A translation by `offset` (a function of the coordinates) in the axes `r` of the frame
+    /// before it.
+    Slide { r: M3, offset: V3 },
+}
+
+/// The motions of every frame: a tree, each motion after the one before it in its frame's
+/// product (`None`: the first from the ground), and per model frame its last motion.
+struct Chain {
+    motions: Vec<(Option<usize>, Motion)>,
+    heads: Vec<Option<usize>>,
+}
+
 /// One body's kinematics, contact speeds eliminated.
 struct Kin {
     mass: Id,

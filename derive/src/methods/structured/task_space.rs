@@ -2,8 +2,11 @@
 //! acceleration bias, the centre of mass with its Jacobian, and the centroidal momentum
 //! matrix — all in ground (world) axes, Pinocchio's `LOCAL_WORLD_ALIGNED` convention. They
 //! are read off the one recursive pass of [`Builder::frames`] (each frame built from its
-//! parent's), so no frame is derived twice; a Jacobian column is a partial derivative of the
-//! frame's velocity, taken node by node.
+//! parent's), so no frame is derived twice. A Jacobian column is Pinocchio's: a turn's axis
+//! `z` and `z × (p − o)` from its origin `o`, a slide's direction, in world axes; the centre
+//! of mass' and the centroidal columns take each motion's subtree once, its mass, first
+//! moment and inertia summed from the leaves up (the composite-rigid-body way), so each
+//! column costs O(1).
 
 use super::*;
 
@@ -39,7 +42,7 @@ pub struct TaskSpace {
 /// model with contact coordinates (a rolling base: its placements would depend on the
 /// contact point's `x, y`, which are not in `q`) or without mass.
 pub fn task_space(model: &Model, graph: &mut Graph) -> Result<Option<TaskSpace>, Error> {
-    if model.coords.len() > model.n() {
+    if model.coords.len() > model.n() || model.total_mass().is_zero() {
         return Ok(None);
     }
     let mut b = Builder {
@@ -48,30 +51,90 @@ pub fn task_space(model: &Model, graph: &mut Graph) -> Result<Option<TaskSpace>,
     };
     let result = (|| {
         let (contact, _) = b.contact()?;
-        let frames = b.frames(&contact)?;
+        let (frames, chain) = b.frames_and_chain(&contact)?;
         let kin = b.kinematics(&frames, &contact)?;
-        b.task_space(&frames, &kin)
+        b.task_space(&frames, &chain, &kin).map(Some)
     })();
     *graph = b.g;
     result
 }
 
+/// A motion's column for a point `p` moved rigidly by it: the point's velocity and the angular
+/// velocity per unit speed of the motion's coordinate(s).
+enum Column {
+    /// `(axis × (p − origin), axis)` for coordinate `coord`.
+    Turn { coord: usize, axis: V3, origin: V3 },
+    /// `(r ∂offset/∂q_j, 0)` for each coordinate `j` the offset depends on.
+    Slide(Vec<(usize, V3)>),
+}
+
 impl Builder<'_> {
-    fn task_space(&mut self, frames: &[Pose], kin: &[Kin]) -> Result<Option<TaskSpace>, Error> {
+    fn task_space(
+        &mut self,
+        frames: &[Pose],
+        chain: &Chain,
+        kin: &[Kin],
+    ) -> Result<TaskSpace, Error> {
         let model = self.model;
         let n = model.n();
+        let zero = self.g.zero();
+        // Each motion's columns: Pinocchio's, in world axes (a turn's axis and origin, a
+        // slide's direction), shared by every frame and body it moves.
+        let mut columns = Vec::with_capacity(chain.motions.len());
+        for (_, m) in &chain.motions {
+            columns.push(match *m {
+                Motion::Turn {
+                    coord,
+                    axis,
+                    origin,
+                } => Column::Turn {
+                    coord,
+                    axis,
+                    origin,
+                },
+                Motion::Slide { r, offset } => {
+                    let mut by = Vec::new();
+                    for j in 0..n {
+                        let d = self.partial3(&offset, Var::Coord(j))?;
+                        if d.iter().all(|&x| self.g.is_zero(x)) {
+                            continue;
+                        }
+                        by.push((j, self.mat_vec(&r, &d)));
+                    }
+                    Column::Slide(by)
+                }
+            });
+        }
         let still = self.no_accel();
         let mut out = Vec::with_capacity(model.frames_out.len());
         for f in &model.frames_out {
             let pose = frames[f.frame];
-            // World axes: R times the own-axes rates.
-            let v = self.mat_vec(&pose.r, &pose.v);
-            let w = self.mat_vec(&pose.r, &pose.w);
-            let mut jacobian = vec![0; 6 * n];
-            for (row, x) in v.iter().chain(&w).enumerate() {
-                for j in 0..n {
-                    jacobian[row * n + j] = self.g.partial(*x, Var::Rate(j))?;
+            let mut jacobian = vec![zero; 6 * n];
+            let mut at = chain.heads[f.frame];
+            while let Some(k) = at {
+                match &columns[k] {
+                    Column::Turn {
+                        coord,
+                        axis,
+                        origin,
+                    } => {
+                        let arm = self.sub3(&pose.o, origin);
+                        let v = self.cross(axis, &arm);
+                        for r in 0..3 {
+                            let (lin, ang) = (r * n + coord, (3 + r) * n + coord);
+                            jacobian[lin] = self.g.add(jacobian[lin], v[r]);
+                            jacobian[ang] = self.g.add(jacobian[ang], axis[r]);
+                        }
+                    }
+                    Column::Slide(by) => {
+                        for (j, v) in by {
+                            for r in 0..3 {
+                                jacobian[r * n + j] = self.g.add(jacobian[r * n + j], v[r]);
+                            }
+                        }
+                    }
                 }
+                at = chain.motions[k].0;
             }
             let a = self.subst3(&pose.a, &still);
             let al = self.subst3(&pose.al, &still);
@@ -89,51 +152,139 @@ impl Builder<'_> {
         }
         // Centre of mass: Σ m p / Σ m, the reciprocal of the total mass a parameter of its own
         // (`Model::total_mass_index`), computed once with the model's constants.
-        if model.total_mass().is_zero() {
-            return Ok(None);
-        }
         let inv = self.g.var(Var::InvP(model.total_mass_index()));
         let mut moment = self.zeros();
-        // Per speed: the linear momentum Σ m ∂v/∂u_j and Σ (p × m ∂v/∂u_j + R I ∂ω/∂u_j).
-        let mut linear = vec![self.zeros(); n];
-        let mut angular = vec![self.zeros(); n];
+        for k in kin {
+            if !self.g.is_zero(k.mass) {
+                let mp = self.scale3(k.mass, &k.p);
+                moment = self.add3(&moment, &mp);
+            }
+        }
+        let com = self.scale3(inv, &moment);
+        // Per motion, of the bodies it moves (its subtree): the mass, the first moment and the
+        // inertia about the centre of mass `c`, world axes — summed from the leaves up, as the
+        // composite-rigid-body algorithm does, so that each column costs O(1).
+        let count = chain.motions.len();
+        let mut mass = vec![zero; count];
+        let mut first = vec![self.zeros(); count];
+        let mut inertia = vec![[[zero; 3]; 3]; count];
+        let mut spins: Vec<(usize, V3)> = Vec::new();
         for (body, k) in model.bodies.iter().zip(kin) {
             if self.g.is_zero(k.mass) {
                 continue;
             }
-            let mp = self.scale3(k.mass, &k.p);
-            moment = self.add3(&moment, &mp);
             let r = frames[body.frame].r;
-            for j in 0..n {
-                let dv = self.partial3(&k.v, Var::Rate(j))?;
-                let dw = self.partial3(&k.omega, Var::Rate(j))?;
-                let mdv = self.scale3(k.mass, &dv);
-                linear[j] = self.add3(&linear[j], &mdv);
-                let pm = self.cross(&k.p, &mdv);
-                let iw = self.mat_vec(&k.inertia, &dw);
-                let spin = self.mat_vec(&r, &iw);
-                let h = self.add3(&pm, &spin);
-                angular[j] = self.add3(&angular[j], &h);
+            // R I Rᵀ plus the point mass' m ([ρ]ᵀ[ρ]) about c, ρ = p − c.
+            let ri = self.mat_mul(&r, &k.inertia);
+            let mut world = [[zero; 3]; 3];
+            for i in 0..3 {
+                for j in i..3 {
+                    let row = [ri[i][0], ri[i][1], ri[i][2]];
+                    let col = [r[j][0], r[j][1], r[j][2]];
+                    world[i][j] = self.g.dot(&row, &col);
+                    world[j][i] = world[i][j];
+                }
+            }
+            if let Some((coord, axis)) = k.spin {
+                // A rotor spinning in its housing: `R I e_axis` per unit of its spin speed.
+                let e = [ri[0][axis], ri[1][axis], ri[2][axis]];
+                spins.push((coord, e));
+            }
+            let rho = self.sub3(&k.p, &com);
+            let rr = self.g.dot(&rho, &rho);
+            for i in 0..3 {
+                for j in i..3 {
+                    let mut x = self.g.mul(rho[i], rho[j]);
+                    x = self.g.neg(x);
+                    if i == j {
+                        x = self.g.add(x, rr);
+                    }
+                    let mx = self.g.mul(k.mass, x);
+                    let w = self.g.add(world[i][j], mx);
+                    world[i][j] = w;
+                    world[j][i] = w;
+                }
+            }
+            let Some(e) = chain.heads[body.frame] else {
+                continue;
+            };
+            let mp = self.scale3(k.mass, &k.p);
+            mass[e] = self.g.add(mass[e], k.mass);
+            first[e] = self.add3(&first[e], &mp);
+            for i in 0..3 {
+                for j in 0..3 {
+                    inertia[e][i][j] = self.g.add(inertia[e][i][j], world[i][j]);
+                }
             }
         }
-        let com = self.scale3(inv, &moment);
-        let (mut com_jacobian, mut centroidal) = (vec![0; 3 * n], vec![0; 6 * n]);
+        // Children come after their parents: the sums flow up in reverse order.
+        for e in (0..count).rev() {
+            if let Some(p) = chain.motions[e].0 {
+                mass[p] = self.g.add(mass[p], mass[e]);
+                first[p] = self.add3(&first[p], &first[e]);
+                for i in 0..3 {
+                    for j in 0..3 {
+                        inertia[p][i][j] = self.g.add(inertia[p][i][j], inertia[e][i][j]);
+                    }
+                }
+            }
+        }
+        // Columns: the linear momentum and the angular momentum about c per unit speed.
+        let mut linear = vec![self.zeros(); n];
+        let mut angular = vec![self.zeros(); n];
+        for (e, column) in columns.iter().enumerate() {
+            if self.g.is_zero(mass[e]) {
+                continue;
+            }
+            // Σ m (p − c) over the subtree.
+            let mc = self.scale3(mass[e], &com);
+            let w = self.sub3(&first[e], &mc);
+            match column {
+                Column::Turn {
+                    coord,
+                    axis,
+                    origin,
+                } => {
+                    // Σ m z × (p − o) = z × (first − m o).
+                    let mo = self.scale3(mass[e], origin);
+                    let arm = self.sub3(&first[e], &mo);
+                    let l = self.cross(axis, &arm);
+                    // Σ m (p − c) × (z × (p − o)) + R I Rᵀ z = K z + w × (z × (c − o)).
+                    let kz = self.mat_vec(&inertia[e], axis);
+                    let d = self.sub3(&com, origin);
+                    let zd = self.cross(axis, &d);
+                    let wzd = self.cross(&w, &zd);
+                    let h = self.add3(&kz, &wzd);
+                    linear[*coord] = self.add3(&linear[*coord], &l);
+                    angular[*coord] = self.add3(&angular[*coord], &h);
+                }
+                Column::Slide(by) => {
+                    for (j, v) in by {
+                        let l = self.scale3(mass[e], v);
+                        let h = self.cross(&w, v);
+                        linear[*j] = self.add3(&linear[*j], &l);
+                        angular[*j] = self.add3(&angular[*j], &h);
+                    }
+                }
+            }
+        }
+        for (coord, e) in spins {
+            angular[coord] = self.add3(&angular[coord], &e);
+        }
+        let (mut com_jacobian, mut centroidal) = (vec![zero; 3 * n], vec![zero; 6 * n]);
         for j in 0..n {
-            // About the centre of mass: Σ p × m v − c × Σ m v.
-            let cl = self.cross(&com, &linear[j]);
-            let about = self.sub3(&angular[j], &cl);
             let dc = self.scale3(inv, &linear[j]);
             for axis in 0..3 {
                 com_jacobian[axis * n + j] = dc[axis];
                 centroidal[axis * n + j] = linear[j][axis];
-                centroidal[(3 + axis) * n + j] = about[axis];
+                centroidal[(3 + axis) * n + j] = angular[j][axis];
             }
         }
-        Ok(Some(TaskSpace {
+        Ok(TaskSpace {
             frames: out,
             com,
             com_jacobian,
             centroidal,
-        }))
+        })
     }
 }
