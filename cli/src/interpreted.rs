@@ -50,7 +50,7 @@ pub fn prepare(d: &Derived) -> Result<Interpreted, String> {
     }
     // The functions the simulation evaluates (every model has them: checked here once, so
     // that looking one up later cannot miss).
-    let constrained = !model.wheels.is_empty();
+    let constrained = model.constrained();
     let extra: &[RowId] = match constrained {
         true => &CONSTRAINED_TAPES,
         false => &TREE_TAPES,

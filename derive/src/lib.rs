@@ -90,11 +90,13 @@ pub const EXPANDED_UP_TO: usize = 4;
 impl Form {
     /// The model file's `derivation = "expanded" | "structured"`, else by size.
     pub fn for_model(model: &Model) -> Form {
-        model.form.unwrap_or(if model.n() <= EXPANDED_UP_TO {
-            Form::Expanded
-        } else {
-            Form::Structured
-        })
+        model
+            .form
+            .unwrap_or(if model.n() <= EXPANDED_UP_TO && !model.constrained() {
+                Form::Expanded
+            } else {
+                Form::Structured
+            })
     }
 }
 
@@ -153,7 +155,7 @@ pub fn derive_as(model: &Model, form: Option<Form>) -> Result<Derived, Error> {
         Form::Expanded => Ok(Derived::Expanded(derive(model)?)),
         Form::Structured => {
             let mut s = structured::derive(model)?;
-            if !model.wheels.is_empty() {
+            if model.constrained() {
                 s.manifold = Some(constrained::check_methods(&s, 1000)?);
             }
             Ok(Derived::Structured(s))
@@ -196,9 +198,9 @@ pub fn normal_forms(model: &Model, exprs: &[expr::Ast]) -> Result<Vec<Poly>, Err
 }
 
 fn derive_on_worker(model: &Model) -> Result<Derivation, Error> {
-    if !model.wheels.is_empty() {
+    if model.constrained() {
         return Err(Error::Derivation(format!(
-            "{}: [[wheels]] (derived rolling contact) need the structured derivation",
+            "{}: [[wheels]] (derived rolling contact) and [[loops]] need the structured derivation",
             model.file.display()
         )));
     }

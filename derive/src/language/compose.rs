@@ -53,6 +53,9 @@ struct RawImport {
     joints: Vec<RawJoint>,
     #[serde(default)]
     wheels: Vec<RawWheel>,
+    /// Joints that close loops among the URDF's links (a parallel robot's).
+    #[serde(default)]
+    loops: Vec<RawLoop>,
     /// Forces and torques on the URDF's links.
     #[serde(default)]
     loads: Vec<RawLoad>,
@@ -194,6 +197,7 @@ fn merge(import: RawImport, mut m: RawModel) -> RawModel {
     m.bodies.extend(import.bodies);
     m.joints.extend(import.joints);
     m.wheels = import.wheels;
+    m.loops = import.loops;
     // The loads go onto the URDF's bodies (and this file's), after the URDF's own.
     m.loads.extend(import.loads);
     m.generalized_forces = import.generalized_forces;

@@ -123,6 +123,9 @@ struct RawModel {
     /// Knife-edge wheels rolling on the ground (contact point and constraints derived).
     #[serde(default)]
     wheels: Vec<RawWheel>,
+    /// Joints that close kinematic loops.
+    #[serde(default)]
+    loops: Vec<RawLoop>,
     /// Forces and torques on bodies, any number per body, each force at its own point.
     #[serde(default)]
     loads: Vec<RawLoad>,
@@ -177,9 +180,23 @@ struct RawJoint {
     thesis: String,
 }
 
+/// A loop-closing joint: points of two bodies (or the ground) that coincide.
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
-struct RawWheel {
+pub(super) struct RawLoop {
+    pub name: Spanned<String>,
+    pub a: Spanned<String>,
+    /// A point in `a`'s frame (parameter expressions); default: its origin.
+    pub a_at: Option<Spanned<Vec<Spanned<Expr>>>>,
+    pub b: Spanned<String>,
+    pub b_at: Option<Spanned<Vec<Spanned<Expr>>>>,
+    /// `"point"` (the default): the points coincide.
+    pub kind: Option<Spanned<String>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+pub(super) struct RawWheel {
     body: Spanned<String>,
     /// The axle: X, Y or Z of the body's frame.
     axle: Spanned<String>,
@@ -686,6 +703,7 @@ impl Loader<'_> {
             .map(|w| w.body.get_ref().clone())
             .collect();
         self.joints(&mut model, &raw.joints, &wheel_bodies, &mut seen)?;
+        self.loops(&mut model, &raw.loops, &mut seen)?;
         self.wheels(&mut model, &raw.wheels, &raw.coordinates)?;
 
         if let Some(gf) = &raw.generalized_forces {
@@ -835,6 +853,7 @@ impl Loader<'_> {
             printed: raw.printed.clone(),
             derived: Vec::new(),
             wheels: Vec::new(),
+            loops: Vec::new(),
             dependent: Vec::new(),
             dependent_speeds: Vec::new(),
             joint_loads: Vec::new(),
@@ -1527,6 +1546,74 @@ impl Loader<'_> {
     }
 
     /// `[[wheels]]` and the dependent coordinates and speeds their constraints fix.
+    /// The loop-closing joints: two bodies (or a body and the ground) and their points.
+    fn loops(
+        &self,
+        model: &mut Model,
+        raw: &[RawLoop],
+        seen: &mut HashSet<String>,
+    ) -> Result<(), Error> {
+        for l in raw {
+            let name = self.name(&l.name, "loop", seen)?;
+            if let Some(k) = &l.kind {
+                if k.get_ref() != "point" {
+                    return Err(self.err(
+                        k.span().start,
+                        format!(
+                            "loop '{name}': kind '{}' is not known (\"point\": the two points coincide)",
+                            k.get_ref()
+                        ),
+                    ));
+                }
+            }
+            if model.coords.len() > model.n() {
+                return Err(self.err(
+                    l.name.span().start,
+                    format!(
+                        "loop '{name}': a model with contact coordinates cannot close loops yet"
+                    ),
+                ));
+            }
+            let body = |b: &Spanned<String>| -> Result<Option<usize>, Error> {
+                if b.get_ref() == "ground" {
+                    return Ok(None);
+                }
+                model
+                    .bodies
+                    .iter()
+                    .position(|x| &x.name == b.get_ref())
+                    .map(Some)
+                    .ok_or_else(|| {
+                        self.err(
+                            b.span().start,
+                            format!("loop '{name}': unknown body '{}'", b.get_ref()),
+                        )
+                    })
+            };
+            let (a, b) = (body(&l.a)?, body(&l.b)?);
+            if a == b {
+                return Err(self.err(
+                    l.b.span().start,
+                    format!("loop '{name}': `a` and `b` are the same body"),
+                ));
+            }
+            let zero = || std::array::from_fn(|_| Ast::Num(crate::ir::Rational::integer(0)));
+            let point = |p: &Option<Spanned<Vec<Spanned<Expr>>>>, key: &str| match p {
+                Some(p) => self.constant_vector(model, p, key),
+                None => Ok(zero()),
+            };
+            let (a_at, b_at) = (point(&l.a_at, "a_at")?, point(&l.b_at, "b_at")?);
+            model.loops.push(Loop {
+                name,
+                a,
+                a_at,
+                b,
+                b_at,
+            });
+        }
+        Ok(())
+    }
+
     fn wheels(
         &self,
         model: &mut Model,
@@ -1580,13 +1667,27 @@ impl Loader<'_> {
         let at = |list: &[Spanned<String>]| list.first().map_or(0, |s| s.span().start);
         // A wheel kept on the ground by its frames fixes no coordinate and two speeds: the
         // exact counts are checked where the contact is derived (constrained::ConstraintRows).
-        if dependent.len() > model.wheels.len() {
+        if model.loops.is_empty() && dependent.len() > model.wheels.len() {
             return Err(self.err(
                 at(&coordinates.dependent),
                 format!(
                     "{} wheel(s) fix {} coordinate(s): `dependent` lists {}",
                     model.wheels.len(),
                     model.wheels.len(),
+                    dependent.len()
+                ),
+            ));
+        }
+        // A loop fixes as many coordinates as speeds (its independent constraints, counted
+        // where they are derived): the speeds are the coordinates' count plus the wheels'.
+        if !model.loops.is_empty() && dependent.len() > model.wheels.len() + 3 * model.loops.len() {
+            return Err(self.err(
+                at(&coordinates.dependent),
+                format!(
+                    "{} wheel(s) and {} loop(s) fix at most {} coordinate(s): `dependent` lists {}",
+                    model.wheels.len(),
+                    model.loops.len(),
+                    model.wheels.len() + 3 * model.loops.len(),
                     dependent.len()
                 ),
             ));
@@ -1598,8 +1699,15 @@ impl Loader<'_> {
             return Err(self.err(
                 at(&coordinates.dependent_speeds),
                 format!(
-                    "{} wheel(s) fix {want} speed(s): `dependent_speeds` lists {}",
-                    model.wheels.len(),
+                    "{} fix {want} speed(s): `dependent_speeds` lists {}",
+                    match model.loops.len() {
+                        0 => format!("{} wheel(s)", model.wheels.len()),
+                        l => format!(
+                            "{} wheel(s) and {l} loop(s) with {} dependent coordinate(s)",
+                            model.wheels.len(),
+                            dependent.len()
+                        ),
+                    },
                     speeds.len()
                 ),
             ));

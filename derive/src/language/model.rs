@@ -188,6 +188,20 @@ pub struct Wheel {
     pub radius: Ast,
 }
 
+/// A joint that closes a kinematic loop (`[[loops]]`, `kind = "point"`): point `a_at` of body
+/// `a` and point `b_at` of body `b` (`None`: the ground; its points in ground axes) coincide.
+/// Three holonomic constraints `p_a − p_b = 0` in ground axes, of which the derivation keeps
+/// an independent set (a planar loop keeps two); their multipliers are the force of `b` on
+/// `a` at the joint, ground axes.
+#[derive(Clone, Debug)]
+pub struct Loop {
+    pub name: String,
+    pub a: Option<usize>,
+    pub a_at: [Ast; 3],
+    pub b: Option<usize>,
+    pub b_at: [Ast; 3],
+}
+
 /// A rolling constraint `d(coordinate)/dt = rate`, for a contact coordinate.
 #[derive(Clone, Debug)]
 pub struct Constraint {
@@ -232,6 +246,8 @@ pub struct Model {
     pub form: Option<crate::Form>,
     /// Rolling wheels whose contact the tool derives (holonomic and velocity constraints).
     pub wheels: Vec<Wheel>,
+    /// Joints that close kinematic loops (holonomic constraints).
+    pub loops: Vec<Loop>,
     /// Generalized coordinates and speeds the wheels' constraints make dependent.
     pub dependent: Vec<usize>,
     pub dependent_speeds: Vec<usize>,
@@ -316,6 +332,12 @@ pub enum Symbol {
 impl Model {
     pub fn n(&self) -> usize {
         self.n_generalized
+    }
+
+    /// Whether the model has constraints that the generated code solves with (`[[wheels]]`,
+    /// `[[loops]]`): dependent coordinates and speeds, multipliers.
+    pub fn constrained(&self) -> bool {
+        !self.wheels.is_empty() || !self.loops.is_empty()
     }
 
     /// Resolves a name used in an expression.

@@ -122,7 +122,17 @@ impl ConstraintRows {
             .filter(|(_, &z)| !z)
             .map(|(c, _)| c.height)
             .collect();
-        let rows: usize = grounded.iter().map(|&z| if z { 2 } else { 3 }).sum();
+        let mut height = height;
+        // Each loop's kept components: a holonomic constraint each.
+        for l in &s.loops {
+            height.extend(l.kept.iter().map(|&k| l.gap[k]));
+        }
+        let closing: usize = s.loops.iter().map(|l| l.kept.len()).sum();
+        let rows: usize = grounded
+            .iter()
+            .map(|&z| if z { 2 } else { 3 })
+            .sum::<usize>()
+            + closing;
         if height.len() != model.dependent.len() || rows != model.dependent_speeds.len() {
             let names: Vec<String> = model
                 .wheels
@@ -139,9 +149,16 @@ impl ConstraintRows {
                         }
                     )
                 })
+                .chain(model.loops.iter().zip(&s.loops).map(|(l, r)| {
+                    format!(
+                        "loop '{}' ({} independent constraint(s): fixes as many coordinates and speeds)",
+                        l.name,
+                        r.kept.len()
+                    )
+                }))
                 .collect();
             return Err(Error::Derivation(format!(
-                "{}: the wheels {} fix {} coordinate(s) and {rows} speed(s), but `dependent` lists {} and `dependent_speeds` {}",
+                "{}: the constraints {} fix {} coordinate(s) and {rows} speed(s), but `dependent` lists {} and `dependent_speeds` {}",
                 model.file.display(),
                 names.join(", "),
                 height.len(),
@@ -193,6 +210,21 @@ impl ConstraintRows {
                         .collect::<Result<Vec<_>, _>>()?,
                 );
                 b.push(bb);
+            }
+        }
+        // A loop's rows: `A u = ḣ`, `b = ḧ` at `u̇ = 0` (ground axes, the kept components).
+        let still: std::collections::HashMap<Var, Id> =
+            (0..n).map(|j| (Var::Accel(j), g.zero())).collect();
+        for l in &s.loops {
+            for &k in &l.kept {
+                let rate = g.dt(l.gap[k])?;
+                a.push(
+                    (0..n)
+                        .map(|j| g.partial(rate, Var::Rate(j)))
+                        .collect::<Result<Vec<_>, _>>()?,
+                );
+                let acc = g.dt(rate)?;
+                b.push(g.substitute(&[acc], &still)[0]);
             }
         }
         Ok(ConstraintRows {

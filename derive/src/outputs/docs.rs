@@ -162,7 +162,7 @@ pub fn structured_document(s: &crate::structured::Structured) -> String {
         "Equations of motion $M(q)\\,\\ddot q + C(q, \\dot q) + G(q) = Q(q, \\tau)$ in the generalized coordinates $q = ({})$, derived in the structured form: every entry below is written over shared subexpressions $t_k$ (the expression graph the generated code is built from), not expanded.\n",
         q.join(", ")
     );
-    if !m.wheels.is_empty() {
+    if m.constrained() {
         let dep: Vec<&str> = m.dependent.iter().map(|&i| m.coords[i].as_str()).collect();
         let speeds: Vec<&str> = m
             .dependent_speeds
@@ -217,7 +217,7 @@ pub fn structured_document(s: &crate::structured::Structured) -> String {
         }
     }
     out.push_str(&latex::program(&s.graph, &names, &rows));
-    if m.joints.is_empty() || !m.wheels.is_empty() {
+    if m.joints.is_empty() || m.constrained() {
         return out;
     }
     let _ = writeln!(

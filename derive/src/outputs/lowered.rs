@@ -132,7 +132,7 @@ fn overflow() -> Error {
 impl Lowered {
     fn from_structured(s: &Structured) -> Result<Lowered, Error> {
         let mut graph = s.graph.clone();
-        let constraints = if s.model.wheels.is_empty() {
+        let constraints = if !s.model.constrained() {
             None
         } else {
             Some(ConstraintRows::new(s, &mut graph)?)

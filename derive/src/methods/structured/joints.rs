@@ -27,7 +27,7 @@ impl JointMotion {
 /// A fixed-base tree without rotors in which every body is one joint's child: what both
 /// recursions need.
 pub(super) fn is_tree(model: &Model) -> bool {
-    model.wheels.is_empty()
+    !model.constrained()
         && model.n() == model.coords.len()
         && model.n() > 0
         && model.bodies.iter().all(|b| b.spin.is_none())

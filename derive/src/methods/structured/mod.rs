@@ -42,11 +42,13 @@ mod contacts;
 mod joints;
 mod kinematics;
 mod lagrange;
+mod loops;
 mod newton_euler;
 mod reactions;
 mod rnea;
 mod task_space;
 
+pub use loops::LoopRows;
 pub use reactions::reaction_moments;
 pub use task_space::{task_space, FrameRoots, TaskSpace};
 
@@ -82,6 +84,8 @@ pub struct Structured {
     pub agreement: Agreement,
     /// Per `[[wheels]]` entry, its contact with the ground (derived).
     pub contacts: Vec<Contact>,
+    /// Per `[[loops]]` entry, its constraints (derived).
+    pub loops: Vec<LoopRows>,
     /// With wheels: the methods compared with the constraints (set by `crate::derive_as`).
     pub manifold: Option<crate::identity::ManifoldCheck>,
     /// `M u̇ + C + G` (Newton–Euler's, inputs and applied loads left out) by the recursive
@@ -118,8 +122,9 @@ pub struct Contact {
     pub arm: [Id; 3],
 }
 
-/// A wheel's contact force on its body in ground axes, in the multipliers `λ` of its rows
-/// (see [`Builder::wheel_forces`]), and where it acts.
+/// A constraint force on a body in ground axes, in the multipliers `λ` of its rows (a wheel's
+/// contact force, see [`Builder::wheel_forces`]; a loop's joint force, `Builder::loop_forces`),
+/// and where it acts.
 struct WheelForce {
     body: usize,
     /// The contact point, ground axes.
@@ -296,7 +301,11 @@ pub fn derive(model: &Model) -> Result<Structured, Error> {
     }
     // A joint's subtree also feels the contact forces of its wheels: the multipliers `λ`.
     let contacts = b.contacts(&kin, &frames)?;
-    let wheels = b.wheel_forces(&contacts, &frames);
+    let loops = b.loops(&frames)?;
+    let (mut wheels, first) = b.wheel_forces(&contacts, &frames);
+    // The loops' multipliers follow the wheels'.
+    let joined = b.loop_forces(&loops, first);
+    wheels.extend(joined);
     let reactions = b.reactions(&kin, &frames, &gravity, &wheels);
     let moments = b.reaction_moments(&kin, &frames, &gravity, &wheels)?;
     let (inverse_dynamics, forward) = match b.joint_motion(&frames)? {
@@ -322,6 +331,7 @@ pub fn derive(model: &Model) -> Result<Structured, Error> {
         moments,
         agreement,
         contacts,
+        loops,
         manifold: None,
         inverse_dynamics,
         forward_dynamics,

@@ -7,12 +7,13 @@ impl Builder<'_> {
     /// The wheels' contact forces in their multipliers: the rows of `A` are, per wheel, the
     /// contact point's velocity in the wheel's axes (three) or, for a wheel its frames keep on
     /// the ground, in ground X and Y (two), so `Aᵀ λ` is the virtual power of the force with
-    /// those components at the contact point (in the order of the rows).
+    /// those components at the contact point (in the order of the rows). Also how many
+    /// multipliers they take.
     pub(super) fn wheel_forces(
         &mut self,
         contacts: &[Contact],
         frames: &[Pose],
-    ) -> Vec<WheelForce> {
+    ) -> (Vec<WheelForce>, usize) {
         let model = self.model;
         let mut out = Vec::new();
         let mut next = 0;
@@ -35,7 +36,7 @@ impl Builder<'_> {
                 force,
             });
         }
-        out
+        (out, next)
     }
 
     /// Per joint, Newton's equation of the subtree it carries: the force on the child (the
@@ -210,7 +211,7 @@ fn subtree(model: &Model, child: usize) -> Vec<bool> {
 /// `graph`: how the expanded form's IR gets them from the same kinematics. The expanded form
 /// has no rolling wheels (a model with them is derived in structured form): none for one.
 pub fn reaction_moments(model: &Model, graph: &mut Graph) -> Result<Vec<(String, Id)>, Error> {
-    if !model.wheels.is_empty() {
+    if model.constrained() {
         return Ok(Vec::new());
     }
     let mut b = Builder {

@@ -1,0 +1,261 @@
+//! Closed loops (`[[loops]]`): a four-bar linkage's generated C — its state completed on the
+//! constraint manifold by `consistent`, its crank acceleration by the constrained forward
+//! dynamics — against the exact one-degree-of-freedom Lagrange form, written here from the
+//! linkage's geometry alone (closure solved by Newton, velocity ratios from its derivative,
+//! `m(θ) θ̈ + m'(θ) θ̇² / 2 + V'(θ) = τ`), for crank-rocker and double-crank proportions.
+
+mod common;
+
+use std::process::Command;
+
+use common::run::{gcc_strict, scratch, unicycle};
+
+const DRIVER: &str = r#"
+#include <stdio.h>
+#include "four_bar.h"
+/* Reads: a b c d, then per line th1 th2 th3 (guesses) th1dot tau; prints the completed
+   th2 th3, their rates and the crank acceleration. */
+int main(void) {
+    double p[FOUR_BAR_NPARAMS], q[3], u[3], tau[1], udot[3], lambda[FOUR_BAR_NCONSTRAINTS];
+    double geo[4];
+    four_bar_model m;
+    int i, rc;
+    four_bar_default_params(p);
+    for (i = 0; i < 4; ++i) if (scanf("%lf", &geo[i]) != 1) return 3;
+    for (i = 0; i < FOUR_BAR_NPARAMS; ++i) {
+        const char *n = four_bar_param_names(i);
+        if (n[0] >= 'a' && n[0] <= 'd' && n[1] == 0) p[i] = geo[n[0] - 'a'];
+    }
+    if (four_bar_init(&m, p)) return 2;
+    while (scanf("%lf %lf %lf %lf %lf", &q[0], &q[1], &q[2], &u[0], &tau[0]) == 5) {
+        u[1] = u[2] = 0.0;
+        rc = four_bar_consistent(&m, q, u);
+        if (rc) { printf("consistent %d\n", rc); continue; }
+        rc = four_bar_forward_dynamics(&m, q, u, tau, udot);
+        if (rc) { printf("forward %d\n", rc); continue; }
+        rc = four_bar_constraint_forces(&m, q, u, tau, lambda);
+        printf("%.17g %.17g %.17g %.17g %.17g %d\n", q[1], q[2], u[1], u[2], udot[0], rc);
+    }
+    return 0;
+}
+"#;
+
+/// The four-bar's geometry and masses (the model file's defaults but for the lengths).
+struct Linkage {
+    a: f64,
+    b: f64,
+    c: f64,
+    d: f64,
+}
+
+const M: [f64; 3] = [0.5, 1.2, 0.9];
+const I: [f64; 3] = [0.0004, 0.012, 0.007];
+const G: f64 = 9.81;
+
+/// Unit vector of a link turned by `RotY(φ)` (its X axis) and its derivative, in (x, z).
+fn dir(phi: f64) -> ([f64; 2], [f64; 2]) {
+    ([phi.cos(), -phi.sin()], [-phi.sin(), -phi.cos()])
+}
+
+impl Linkage {
+    /// Closes the loop at crank angle `t1`: the coupler's absolute angle and the rocker's, by
+    /// Newton from a guess.
+    fn close(&self, t1: f64, mut x: [f64; 2]) -> [f64; 2] {
+        for _ in 0..50 {
+            let (e1, _) = dir(t1);
+            let (e2, d2) = dir(x[0]);
+            let (e3, d3) = dir(x[1]);
+            let r = [
+                self.a * e1[0] + self.b * e2[0] - self.d - self.c * e3[0],
+                self.a * e1[1] + self.b * e2[1] - self.c * e3[1],
+            ];
+            let j = [
+                [self.b * d2[0], -self.c * d3[0]],
+                [self.b * d2[1], -self.c * d3[1]],
+            ];
+            let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
+            x[0] -= (j[1][1] * r[0] - j[0][1] * r[1]) / det;
+            x[1] -= (-j[1][0] * r[0] + j[0][0] * r[1]) / det;
+        }
+        x
+    }
+
+    /// The coupler's and rocker's rates per unit crank rate at a closed configuration.
+    fn ratios(&self, t1: f64, x: [f64; 2]) -> [f64; 2] {
+        let (_, d1) = dir(t1);
+        let (_, d2) = dir(x[0]);
+        let (_, d3) = dir(x[1]);
+        // a d1 + b d2 φ̇ − c d3 θ̇3 = 0.
+        let j = [
+            [self.b * d2[0], -self.c * d3[0]],
+            [self.b * d2[1], -self.c * d3[1]],
+        ];
+        let r = [-self.a * d1[0], -self.a * d1[1]];
+        let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
+        [
+            (j[1][1] * r[0] - j[0][1] * r[1]) / det,
+            (-j[1][0] * r[0] + j[0][0] * r[1]) / det,
+        ]
+    }
+
+    /// `m(θ)` and `V(θ)` of the reduced Lagrangian at crank angle `t1`.
+    fn reduced(&self, t1: f64, x: [f64; 2]) -> (f64, f64) {
+        let w = self.ratios(t1, x);
+        let (e1, d1) = dir(t1);
+        let (e2, d2) = dir(x[0]);
+        let (e3, d3) = dir(x[1]);
+        // Centres (x, z) and their velocities per unit crank rate.
+        let c1 = [self.a / 2.0 * e1[0], self.a / 2.0 * e1[1]];
+        let v1 = [self.a / 2.0 * d1[0], self.a / 2.0 * d1[1]];
+        let c2 = [
+            self.a * e1[0] + self.b / 2.0 * e2[0],
+            self.a * e1[1] + self.b / 2.0 * e2[1],
+        ];
+        let v2 = [
+            self.a * d1[0] + self.b / 2.0 * d2[0] * w[0],
+            self.a * d1[1] + self.b / 2.0 * d2[1] * w[0],
+        ];
+        let c3 = [self.d + self.c / 2.0 * e3[0], self.c / 2.0 * e3[1]];
+        let v3 = [self.c / 2.0 * d3[0] * w[1], self.c / 2.0 * d3[1] * w[1]];
+        let sq = |v: [f64; 2]| v[0] * v[0] + v[1] * v[1];
+        let m = M[0] * sq(v1)
+            + I[0]
+            + M[1] * sq(v2)
+            + I[1] * w[0] * w[0]
+            + M[2] * sq(v3)
+            + I[2] * w[1] * w[1];
+        let v = G * (M[0] * c1[1] + M[1] * c2[1] + M[2] * c3[1]);
+        (m, v)
+    }
+
+    /// The crank acceleration of `m θ̈ + m' θ̇² / 2 + V' = τ` (derivatives along the closed
+    /// loop by central differences).
+    fn accel(&self, t1: f64, x: [f64; 2], rate: f64, tau: f64) -> f64 {
+        let h = 1e-5;
+        let (m, _) = self.reduced(t1, x);
+        let (mp, vp) = self.reduced(t1 + h, self.close(t1 + h, x));
+        let (mm, vm) = self.reduced(t1 - h, self.close(t1 - h, x));
+        let dm = (mp - mm) / (2.0 * h);
+        let dv = (vp - vm) / (2.0 * h);
+        (tau - 0.5 * dm * rate * rate - dv) / m
+    }
+}
+
+#[test]
+fn four_bar_matches_its_one_degree_of_freedom_lagrange_form() {
+    let dir_ = scratch("four-bar");
+    let out = dir_.join("out");
+    let o = unicycle(&[
+        "derive",
+        "cli/tests/data/four_bar.toml",
+        "--emit",
+        "c",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let c = out.join("c");
+    gcc_strict(&c.join("four_bar.c"), &dir_.join("m.o"));
+    let driver = dir_.join("driver.c");
+    std::fs::write(&driver, DRIVER).unwrap();
+    let exe = dir_.join("driver");
+    let Ok(g) = Command::new("gcc")
+        .args(["-std=c99", "-O2", "-I"])
+        .arg(&c)
+        .arg(&driver)
+        .arg(c.join("four_bar.c"))
+        .args(["-lm", "-o"])
+        .arg(&exe)
+        .output()
+    else {
+        eprintln!("no gcc: skipped");
+        return;
+    };
+    assert!(g.status.success(), "{}", String::from_utf8_lossy(&g.stderr));
+    // Crank-rocker (a + d < b + c, the crank shortest) and double crank (the ground link
+    // shortest): the crank turns all the way round in both.
+    for (what, l) in [
+        (
+            "crank-rocker",
+            Linkage {
+                a: 0.1,
+                b: 0.35,
+                c: 0.3,
+                d: 0.4,
+            },
+        ),
+        (
+            "double crank",
+            Linkage {
+                a: 0.3,
+                b: 0.35,
+                c: 0.4,
+                d: 0.1,
+            },
+        ),
+    ] {
+        // States round the crank's turn, each closed by the tool from a rough guess (the
+        // test's own closure from the same guess picks the same branch).
+        let mut input = format!("{} {} {} {}\n", l.a, l.b, l.c, l.d);
+        let mut cases = Vec::new();
+        let mut x = l.close(0.3, [0.5, 1.5]);
+        for k in 0..12 {
+            let t1 = 0.3 + k as f64 * std::f64::consts::TAU / 12.0;
+            x = l.close(t1, x);
+            let (rate, tau) = (1.5 - 0.2 * k as f64, 0.4 * (k as f64 - 5.0));
+            // The tool's coordinates: th2 is the coupler's angle relative to the crank.
+            let guess = [x[0] - t1 + 0.02, x[1] - 0.03];
+            input.push_str(&format!("{t1} {} {} {rate} {tau}\n", guess[0], guess[1]));
+            cases.push((t1, x, rate, tau));
+        }
+        let run = Command::new(&exe)
+            .stdin(std::process::Stdio::piped())
+            .stdout(std::process::Stdio::piped())
+            .spawn()
+            .and_then(|mut child| {
+                use std::io::Write;
+                child.stdin.take().unwrap().write_all(input.as_bytes())?;
+                child.wait_with_output()
+            })
+            .unwrap();
+        assert!(run.status.success(), "{what}: driver failed");
+        let text = String::from_utf8(run.stdout).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines.len(), cases.len(), "{what}: {text}");
+        for ((t1, x, rate, tau), line) in cases.iter().zip(lines) {
+            let v: Vec<f64> = line
+                .split_whitespace()
+                .map(|s| s.parse().unwrap_or(f64::NAN))
+                .collect();
+            assert_eq!(v.len(), 6, "{what} at {t1}: {line}");
+            assert_eq!(v[5], 0.0, "{what}: constraint forces failed");
+            // The completed state is the closed loop.
+            let wrap = |a: f64| (a + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU);
+            assert!(
+                (wrap(v[0] + t1) - wrap(x[0])).abs() < 1e-9,
+                "{what} at {t1}: coupler angle {} against {}",
+                v[0] + t1,
+                x[0]
+            );
+            assert!(
+                (wrap(v[1]) - wrap(x[1])).abs() < 1e-9,
+                "{what}: rocker angle"
+            );
+            let w = l.ratios(*t1, *x);
+            assert!(
+                ((v[2] + rate) - w[0] * rate).abs() < 1e-9 * (1.0 + rate.abs()),
+                "{what}: coupler rate"
+            );
+            assert!(
+                (v[3] - w[1] * rate).abs() < 1e-9 * (1.0 + rate.abs()),
+                "{what}: rocker rate"
+            );
+            let want = l.accel(*t1, *x, *rate, *tau);
+            assert!(
+                (v[4] - want).abs() <= 1e-7 * (1.0 + want.abs()),
+                "{what} at crank angle {t1}: crank acceleration {} against the reduced Lagrange form's {want}",
+                v[4]
+            );
+        }
+    }
+}
