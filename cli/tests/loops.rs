@@ -259,3 +259,59 @@ fn four_bar_matches_its_one_degree_of_freedom_lagrange_form() {
         }
     }
 }
+
+/// Simulated for 10 s from a state the tool completes, the four-bar stays closed (the loop's
+/// gap, from the CSV by the linkage's own geometry, within 1e-9) and keeps its energy.
+#[test]
+fn four_bar_simulation_stays_closed_and_keeps_its_energy() {
+    let dir_ = scratch("four-bar-sim");
+    let csv = dir_.join("run.csv");
+    let o = unicycle(&[
+        "simulate",
+        "cli/tests/data/four_bar.toml",
+        "--init",
+        "th1=0.3",
+        "--init",
+        "th2=0.9",
+        "--init",
+        "th3=1.9",
+        "--init",
+        "th1_dot=2",
+        "--t-end",
+        "10",
+        "--dt",
+        "0.001",
+        "--out",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (header, rows) = common::run::csv_rows(&csv);
+    let col = |n: &str| header.iter().position(|h| h == n).unwrap();
+    let (t1, t2, t3, e) = (col("th1"), col("th2"), col("th3"), col("energy"));
+    let l = Linkage {
+        a: 0.1,
+        b: 0.35,
+        c: 0.3,
+        d: 0.4,
+    };
+    let e0 = rows[0][e];
+    let mut worst: f64 = 0.0;
+    for r in &rows {
+        let (e1, _) = dir(r[t1]);
+        let (e2, _) = dir(r[t1] + r[t2]);
+        let (e3, _) = dir(r[t3]);
+        let gap = [
+            l.a * e1[0] + l.b * e2[0] - l.d - l.c * e3[0],
+            l.a * e1[1] + l.b * e2[1] - l.c * e3[1],
+        ];
+        worst = worst.max(gap[0].abs()).max(gap[1].abs());
+        assert!(
+            (r[e] - e0).abs() <= 1e-8 * e0.abs(),
+            "energy {} against {e0} at t = {}",
+            r[e],
+            r[0]
+        );
+    }
+    assert!(worst <= 1e-9, "the loop opened by {worst} m");
+    assert!(rows.len() == 10001 && rows[10000][0] == 10.0);
+}

@@ -66,6 +66,7 @@ fn every_key_the_loader_accepts_is_documented() {
     let unicycle = read("models/unicycle.toml");
     let whipple = read("models/whipple.toml");
     let arm = read("cli/tests/data/arm_bead.toml");
+    let four_bar = read("cli/tests/data/four_bar.toml");
     let import = read("cli/tests/data/diff_drive/diff_drive.toml");
     let import_path = root().join("cli/tests/data/diff_drive/probe.toml");
     let plain = Path::new("probe.toml");
@@ -82,6 +83,7 @@ fn every_key_the_loader_accepts_is_documented() {
         ("`shape`", &wheel, "shape = {", plain),
         ("`[[joints]]`", &unicycle, "[[joints]]", plain),
         ("`[[wheels]]`", &whipple, "[[wheels]]", plain),
+        ("`[[loops]]`", &four_bar, "[[loops]]", plain),
         ("`[transformations]`", &wheel, "psi = {", plain),
         ("`[printed]`", &wheel, "[printed]", plain),
         (

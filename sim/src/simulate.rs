@@ -118,6 +118,7 @@ where
         min_normal: f64::INFINITY,
         ..Summary::default()
     };
+    let constrained = !sys.dependent().is_empty() || !sys.dependent_speeds().is_empty();
     let e0 = sys.energy(&x0.q, &x0.u);
     let mut x = x0;
     let mut h = dt;
@@ -148,6 +149,13 @@ where
                     atol,
                     &mut summary.stats,
                 )?,
+            }
+            // Coordinate partitioning: the dependent coordinates and speeds solved again from
+            // the independent ones after each step, so the state stays on the constraints
+            // (to Newton's tolerance) instead of drifting off with the integration error.
+            if constrained {
+                sys.make_consistent(&mut x.q, &mut x.u)
+                    .map_err(|e| dyn_err(t, e))?;
             }
         }
         if let Some(i) = theta {
