@@ -315,3 +315,58 @@ fn four_bar_simulation_stays_closed_and_keeps_its_energy() {
     assert!(worst <= 1e-9, "the loop opened by {worst} m");
     assert!(rows.len() == 10001 && rows[10000][0] == 10.0);
 }
+
+/// Linearized on the constraint manifold (the crank angle and rate its states), the four-bar's
+/// `A` and `B` equal the reduced Lagrange form's derivatives, by central differences.
+#[test]
+fn four_bar_linearizes_on_its_manifold() {
+    let dir_ = scratch("four-bar-lin");
+    let json = dir_.join("lin.json");
+    let v = common::run::json_of(
+        &[
+            "linearize",
+            "cli/tests/data/four_bar.toml",
+            "--at",
+            "th1=0.3",
+            "--at",
+            "th2=0.9",
+            "--at",
+            "th3=1.9",
+        ],
+        &json,
+    );
+    let states: Vec<&str> = v["state"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s.as_str().unwrap())
+        .collect();
+    assert_eq!(states, ["th1", "th1_dot"]);
+    let a = |i: usize, j: usize| v["A"][i][j].as_f64().unwrap();
+    let b = v["B"][1][0].as_f64().unwrap();
+    let l = Linkage {
+        a: 0.1,
+        b: 0.35,
+        c: 0.3,
+        d: 0.4,
+    };
+    let t1 = 0.3;
+    let x = l.close(t1, [0.5, 1.5]);
+    let h = 1e-4;
+    let da_dt = (l.accel(t1 + h, l.close(t1 + h, x), 0.0, 0.0)
+        - l.accel(t1 - h, l.close(t1 - h, x), 0.0, 0.0))
+        / (2.0 * h);
+    let da_du = (l.accel(t1, x, h, 0.0) - l.accel(t1, x, -h, 0.0)) / (2.0 * h);
+    let da_dtau = (l.accel(t1, x, 0.0, h) - l.accel(t1, x, 0.0, -h)) / (2.0 * h);
+    for (what, got, want) in [
+        ("A[0][1]", a(0, 1), 1.0),
+        ("A[1][0]", a(1, 0), da_dt),
+        ("A[1][1]", a(1, 1), da_du),
+        ("B[1]", b, da_dtau),
+    ] {
+        assert!(
+            (got - want).abs() < 1e-5 * (1.0 + want.abs()),
+            "{what}: {got} against {want}"
+        );
+    }
+}

@@ -177,6 +177,14 @@ pub fn derive(model: &Model) -> Result<Derivation, Error> {
     cas::run(|| derive_on_worker(model))?
 }
 
+/// A contact coordinate that turns a frame (the heading of a rolling base), if any.
+fn turning_contact(model: &Model) -> Option<usize> {
+    (0..model.frames.len())
+        .flat_map(|f| model.rotations(f))
+        .map(|(_, q)| q)
+        .find(|&q| q >= model.n())
+}
+
 /// The most generalized coordinates the expanded form derives (the six-link chain's nine take
 /// seconds).
 pub const MAX_EXPANDED: usize = 12;
@@ -202,6 +210,15 @@ fn derive_on_worker(model: &Model) -> Result<Derivation, Error> {
         return Err(Error::Derivation(format!(
             "{}: [[wheels]] (derived rolling contact) and [[loops]] need the structured derivation",
             model.file.display()
+        )));
+    }
+    // The thesis' Newton–Euler projects Euler's equations on the partial angular velocities:
+    // a contact point that a contact coordinate turns (a heading) moves in ways it misses.
+    if let Some(c) = turning_contact(model) {
+        return Err(Error::Derivation(format!(
+            "{}: the contact coordinate '{}' turns a frame: the expanded derivation's Newton-Euler (the thesis' transformations) does not take it; use derivation = \"structured\" (--form structured)",
+            model.file.display(),
+            model.coords[c]
         )));
     }
     let ctx = symbolic::Ctx::new(model);

@@ -236,6 +236,18 @@ impl Builder<'_> {
             map.insert(Var::Accel(c.coord), a);
             rates.push((c.coord, r));
         }
+        // A rate that depends on a contact coordinate (the heading of a rolling base) brings
+        // that coordinate's rate into its derivative: eliminated too.
+        let n = self.model.n();
+        for &(k, r) in &rates {
+            let on_contact = self.g.reachable(&[r]).into_iter().any(|id| {
+                matches!(self.g.node(id), Node::Var(Var::Sin(i) | Var::Cos(i) | Var::Coord(i)) if i >= n)
+            });
+            if on_contact {
+                let a = self.g.substitute(&[map[&Var::Accel(k)]], &map)[0];
+                map.insert(Var::Accel(k), a);
+            }
+        }
         Ok((map, rates))
     }
 
@@ -246,6 +258,16 @@ impl Builder<'_> {
     ) -> Result<Vec<Kin>, Error> {
         let model = self.model;
         let mut out = Vec::with_capacity(model.bodies.len());
+        // Where a contact coordinate turns a frame (a heading of the rolling base), Lagrange's
+        // `T` needs the angular velocities with the contact speeds still free, as the
+        // velocities are: the frames once more without the substitution.
+        let n = model.n();
+        let turns =
+            (0..model.frames.len()).any(|f| model.rotations(f).iter().any(|&(_, q)| q >= n));
+        let free = match turns {
+            true => Some(self.frames(&HashMap::new())?),
+            false => None,
+        };
         for b in &model.bodies {
             let pose = frames[b.frame];
             let p = match &b.com {
@@ -264,6 +286,17 @@ impl Builder<'_> {
                 let u = self.g.var(Var::Rate(s.coord));
                 omega[s.axis] = self.g.add(omega[s.axis], u);
             }
+            let omega_free = match &free {
+                None => omega,
+                Some(f) => {
+                    let mut w = f[b.frame].w;
+                    if let Some(s) = &b.spin {
+                        let u = self.g.var(Var::Rate(s.coord));
+                        w[s.axis] = self.g.add(w[s.axis], u);
+                    }
+                    w
+                }
+            };
             let omega = self.subst3(&omega, contact);
             let frame = self.subst3(&pose.w, contact);
             // In the body's frame: v = v_o + ω × c, a = a_o + α × c + ω × (ω × c) (the frame's
@@ -303,6 +336,7 @@ impl Builder<'_> {
                 a,
                 v_free,
                 omega,
+                omega_free,
                 frame,
                 torque: self.vec3(&b.torque)?,
                 force,

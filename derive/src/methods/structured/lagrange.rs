@@ -19,8 +19,10 @@ impl Builder<'_> {
         for k in kin {
             let vv = self.g.dot(&k.v_free, &k.v_free);
             let trans = self.g.mul(k.mass, vv);
-            let iw = self.mat_vec(&k.inertia, &k.omega);
-            let rot = self.g.dot(&k.omega, &iw);
+            // The Lagrangian before the constraints: every speed free (Maggi's equations below
+            // eliminate the multipliers).
+            let iw = self.mat_vec(&k.inertia, &k.omega_free);
+            let rot = self.g.dot(&k.omega_free, &iw);
             let e = self.g.add(trans, rot);
             let e = self.g.mul(half, e);
             t = self.g.add(t, e);

@@ -31,7 +31,7 @@ use std::collections::HashMap;
 
 use crate::error::Error;
 use crate::expr::Ast;
-use crate::graph::{Graph, Id};
+use crate::graph::{Graph, Id, Node};
 use crate::identity::{self, Agreement};
 use crate::ir::{Rational, Var};
 use crate::model::{Angle, Factor, Model, Symbol};
@@ -187,6 +187,9 @@ struct Kin {
     omega_rate: V3,
     /// Angular velocity of the body and of its frame, body axes.
     omega: V3,
+    /// The body's angular velocity with the contact speeds still free (for Lagrange's `T`;
+    /// `omega` itself where no contact coordinate turns a frame).
+    omega_free: V3,
     frame: V3,
     torque: V3,
     /// The applied force, body axes and ground axes.
