@@ -370,3 +370,116 @@ fn four_bar_linearizes_on_its_manifold() {
         );
     }
 }
+
+const HINGED: &str = r#"
+#include <stdio.h>
+#include "hinged_ball.h"
+/* Per line: a b (guesses) c c_dot tau; prints a b c_ddot and the hinge's multipliers. */
+int main(void) {
+    double p[HINGED_BALL_NPARAMS], q[3], u[3], tau[1], udot[3], l[HINGED_BALL_NCONSTRAINTS];
+    hinged_ball_model m;
+    int rc;
+    hinged_ball_default_params(p);
+    if (hinged_ball_init(&m, p)) return 2;
+    if (HINGED_BALL_NCONSTRAINTS != 2) return 5;
+    while (scanf("%lf %lf %lf %lf %lf", &q[0], &q[1], &q[2], &u[2], &tau[0]) == 5) {
+        u[0] = 0.3; u[1] = -0.2;
+        if ((rc = hinged_ball_consistent(&m, q, u))) return 10 - rc;
+        if ((rc = hinged_ball_forward_dynamics(&m, q, u, tau, udot))) return 20 - rc;
+        if ((rc = hinged_ball_constraint_forces(&m, q, u, tau, l))) return 30 - rc;
+        printf("%.17g %.17g %.17g %.17g %.17g %.17g %.17g\n", q[0], q[1], u[0], u[1], udot[2], l[0], l[1]);
+    }
+    return 0;
+}
+"#;
+
+/// A hinge loop (`kind = "hinge"`, axis Z) on a body that hangs from a ball joint: the tool
+/// completes the state to the hinge (the ball's tilts and their rates zero), the body swings
+/// as the physical pendulum `(I_z + m l²) c̈ = τ − m g l cos c`, and the hinge's multipliers
+/// are the couple its products of inertia need, from Euler's equations:
+/// `R_z(c) (I_xz c̈ − I_yz ċ², I_yz c̈ + I_xz ċ²)`.
+#[test]
+fn a_hinge_loop_holds_a_pendulum_to_its_axis() {
+    let dir_ = scratch("hinged-ball");
+    let out = dir_.join("out");
+    let o = unicycle(&[
+        "derive",
+        "cli/tests/data/hinged_ball.toml",
+        "--emit",
+        "c",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let c = out.join("c");
+    gcc_strict(&c.join("hinged_ball.c"), &dir_.join("m.o"));
+    let driver = dir_.join("driver.c");
+    std::fs::write(&driver, HINGED).unwrap();
+    let exe = dir_.join("driver");
+    let Ok(g) = Command::new("gcc")
+        .args(["-std=c99", "-O2", "-I"])
+        .arg(&c)
+        .arg(&driver)
+        .arg(c.join("hinged_ball.c"))
+        .args(["-lm", "-o"])
+        .arg(&exe)
+        .output()
+    else {
+        eprintln!("no gcc: skipped");
+        return;
+    };
+    assert!(g.status.success(), "{}", String::from_utf8_lossy(&g.stderr));
+    let cases: [(f64, f64, f64); 3] = [(0.3, 1.2, 0.5), (-1.0, -2.0, 0.0), (2.5, 0.7, -1.0)];
+    let input: String = cases
+        .iter()
+        .map(|(c, w, tau)| format!("0.05 -0.03 {c} {w} {tau}\n"))
+        .collect();
+    let run = Command::new(&exe)
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .and_then(|mut child| {
+            use std::io::Write;
+            child.stdin.take().unwrap().write_all(input.as_bytes())?;
+            child.wait_with_output()
+        })
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "driver exited {:?}",
+        run.status.code()
+    );
+    let text = String::from_utf8(run.stdout).unwrap();
+    let (g_, m, l, iz, ixz, iyz) = (9.81, 1.5, 0.4, 0.06, 0.004, -0.003);
+    for ((c, w, tau), line) in cases.iter().zip(text.lines()) {
+        let v: Vec<f64> = line
+            .split_whitespace()
+            .map(|x| x.parse().unwrap())
+            .collect();
+        for (what, x) in [("a", v[0]), ("b", v[1]), ("a_dot", v[2]), ("b_dot", v[3])] {
+            assert!(
+                x.abs() < 1e-10,
+                "at c = {c}: {what} = {x}, not on the hinge"
+            );
+        }
+        let cdd = (tau - m * g_ * l * c.cos()) / (iz + m * l * l);
+        assert!(
+            (v[4] - cdd).abs() < 1e-12 * (1.0 + cdd.abs()),
+            "c_ddot {} against {cdd}",
+            v[4]
+        );
+        let body = [ixz * cdd - iyz * w * w, iyz * cdd + ixz * w * w];
+        let world = [
+            c.cos() * body[0] - c.sin() * body[1],
+            c.sin() * body[0] + c.cos() * body[1],
+        ];
+        for k in 0..2 {
+            assert!(
+                (v[5 + k] - world[k]).abs() < 1e-12,
+                "at c = {c}: the hinge's couple {k}: {} against {}",
+                v[5 + k],
+                world[k]
+            );
+        }
+    }
+}

@@ -190,8 +190,10 @@ pub(super) struct RawLoop {
     pub a_at: Option<Spanned<Vec<Spanned<Expr>>>>,
     pub b: Spanned<String>,
     pub b_at: Option<Spanned<Vec<Spanned<Expr>>>>,
-    /// `"point"` (the default): the points coincide.
+    /// `"point"` (the default): the points coincide; `"hinge"`: and `axis` stays parallel.
     pub kind: Option<Spanned<String>>,
+    /// A hinge's axis: X, Y or Z of both bodies' frames.
+    pub axis: Option<Spanned<String>>,
 }
 
 #[derive(Deserialize)]
@@ -1555,17 +1557,34 @@ impl Loader<'_> {
     ) -> Result<(), Error> {
         for l in raw {
             let name = self.name(&l.name, "loop", seen)?;
-            if let Some(k) = &l.kind {
-                if k.get_ref() != "point" {
+            let hinge = match l.kind.as_ref().map(|k| (k, k.get_ref().as_str())) {
+                None | Some((_, "point")) => {
+                    if let Some(a) = &l.axis {
+                        return Err(self.err(
+                            a.span().start,
+                            format!("loop '{name}': an axis is for kind = \"hinge\""),
+                        ));
+                    }
+                    None
+                }
+                Some((k, "hinge")) => match &l.axis {
+                    Some(a) => Some(self.axis(a, "axis")?),
+                    None => {
+                        return Err(self.err(
+                            k.span().start,
+                            format!("loop '{name}': a hinge needs `axis` (X, Y or Z of both bodies' frames)"),
+                        ))
+                    }
+                },
+                Some((k, other)) => {
                     return Err(self.err(
                         k.span().start,
                         format!(
-                            "loop '{name}': kind '{}' is not known (\"point\": the two points coincide)",
-                            k.get_ref()
+                            "loop '{name}': kind '{other}' is not known (\"point\": the two points coincide; \"hinge\": and an axis stays parallel)"
                         ),
-                    ));
+                    ))
                 }
-            }
+            };
             if model.coords.len() > model.n() {
                 return Err(self.err(
                     l.name.span().start,
@@ -1609,6 +1628,7 @@ impl Loader<'_> {
                 a_at,
                 b,
                 b_at,
+                hinge,
             });
         }
         Ok(())

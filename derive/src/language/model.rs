@@ -188,11 +188,12 @@ pub struct Wheel {
     pub radius: Ast,
 }
 
-/// A joint that closes a kinematic loop (`[[loops]]`, `kind = "point"`): point `a_at` of body
-/// `a` and point `b_at` of body `b` (`None`: the ground; its points in ground axes) coincide.
-/// Three holonomic constraints `p_a − p_b = 0` in ground axes, of which the derivation keeps
-/// an independent set (a planar loop keeps two); their multipliers are the force of `b` on
-/// `a` at the joint, ground axes.
+/// A joint that closes a kinematic loop (`[[loops]]`): point `a_at` of body `a` and point
+/// `b_at` of body `b` (`None`: the ground; its points in ground axes) coincide, and for a
+/// hinge one axis of their frames stays parallel. The holonomic constraints `p_a − p_b = 0`
+/// and `e_a × e_b = 0` in ground axes, of which the derivation keeps an independent set (a
+/// planar loop keeps two); their multipliers are the force of `b` on `a` at the joint and
+/// the couple's, ground axes.
 #[derive(Clone, Debug)]
 pub struct Loop {
     pub name: String,
@@ -200,6 +201,8 @@ pub struct Loop {
     pub a_at: [Ast; 3],
     pub b: Option<usize>,
     pub b_at: [Ast; 3],
+    /// `kind = "hinge"`: also axis `X`, `Y` or `Z` (0, 1, 2) of both frames stays parallel.
+    pub hinge: Option<usize>,
 }
 
 /// A rolling constraint `d(coordinate)/dt = rate`, for a contact coordinate.

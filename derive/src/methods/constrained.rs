@@ -125,7 +125,7 @@ impl ConstraintRows {
         let mut height = height;
         // Each loop's kept components: a holonomic constraint each.
         for l in &s.loops {
-            height.extend(l.kept.iter().map(|&k| l.gap[k]));
+            height.extend(l.kept.iter().map(|&k| l.parts[k]));
         }
         let closing: usize = s.loops.iter().map(|l| l.kept.len()).sum();
         let rows: usize = grounded
@@ -217,7 +217,7 @@ impl ConstraintRows {
             (0..n).map(|j| (Var::Accel(j), g.zero())).collect();
         for l in &s.loops {
             for &k in &l.kept {
-                let rate = g.dt(l.gap[k])?;
+                let rate = g.dt(l.parts[k])?;
                 a.push(
                     (0..n)
                         .map(|j| g.partial(rate, Var::Rate(j)))

@@ -1,20 +1,24 @@
 //! The loop-closing joints' constraints: per `[[loops]]` entry the gap `p_a − p_b` between its
-//! two points (ground axes), and which of its components are independent — of each other and
-//! of the earlier loops' — by the rank of their Jacobian at random configurations (a planar
-//! loop's out-of-plane component vanishes identically; two loops may close the same way).
+//! two points and, for a hinge, `e_a × e_b` of its axes (ground axes), and which of these
+//! components are independent — of each other and of the earlier loops' — by the rank of
+//! their Jacobian at random configurations (a planar loop's out-of-plane component vanishes
+//! identically; two loops may close the same way).
 
 use super::*;
 
 /// A loop-closing joint's constraints.
 #[derive(Clone, Debug)]
 pub struct LoopRows {
-    /// The gap `p_a − p_b`, ground axes.
-    pub gap: [Id; 3],
-    /// The components of the gap kept as constraints (ground axes X, Y, Z = 0, 1, 2).
+    /// The constraint functions, ground axes: the gap `p_a − p_b` (three), then for a hinge
+    /// `e_a × e_b` of its axes (three).
+    pub parts: Vec<Id>,
+    /// The parts kept as constraints (independent), by index.
     pub kept: Vec<usize>,
     /// Where the joint's force acts on `a` and on `b` (ground axes): the same point once the
     /// loop is closed.
     pub points: [[Id; 3]; 2],
+    /// A hinge's axes `e_a`, `e_b`, ground axes.
+    pub axes: Option<[[Id; 3]; 2]>,
 }
 
 /// Random configurations at which the rank is taken.
@@ -44,19 +48,38 @@ impl Builder<'_> {
             let pa = point(l.a, &l.a_at)?;
             let pb = point(l.b, &l.b_at)?;
             let gap = self.sub3(&pa, &pb);
+            let mut parts = gap.to_vec();
+            let axes = match l.hinge {
+                None => None,
+                Some(k) => {
+                    let mut axis = |body: Option<usize>| -> V3 {
+                        match body {
+                            None => std::array::from_fn(|i| self.g.int(i64::from(i == k))),
+                            Some(b) => {
+                                let r = frames[model.bodies[b].frame].r;
+                                [r[0][k], r[1][k], r[2][k]]
+                            }
+                        }
+                    };
+                    let (ea, eb) = (axis(l.a), axis(l.b));
+                    parts.extend(self.cross(&ea, &eb));
+                    Some([ea, eb])
+                }
+            };
             out.push(LoopRows {
-                gap,
+                parts,
                 kept: Vec::new(),
                 points: [pa, pb],
+                axes,
             });
         }
         // The Jacobian rows of every component, then the greedy choice of independent ones.
         let n = model.n();
         let mut rows = Vec::new();
         for (i, l) in out.iter().enumerate() {
-            for k in 0..3 {
+            for (k, &part) in l.parts.iter().enumerate() {
                 let row = (0..n)
-                    .map(|j| self.g.partial(l.gap[k], Var::Coord(j)))
+                    .map(|j| self.g.partial(part, Var::Coord(j)))
                     .collect::<Result<Vec<_>, _>>()?;
                 rows.push(((i, k), row));
             }
@@ -117,24 +140,41 @@ impl Builder<'_> {
     }
 
     /// The loops' joint forces in their multipliers (after the wheels' `first`): per kept
-    /// component `λ` along that ground axis on `a` at its point, and `−λ` on `b`.
+    /// gap component `λ` along that ground axis on `a` at its point, and `−λ` on `b`; a
+    /// hinge's kept parts `μ` of `e_a × e_b` a couple `e_a × (e_b × μ)` on `a` and
+    /// `e_b × (μ × e_a)` on `b` (their virtual power is `μ · d/dt (e_a × e_b)`).
     pub(super) fn loop_forces(&mut self, loops: &[LoopRows], first: usize) -> Vec<WheelForce> {
         let model = self.model;
         let mut out = Vec::new();
         let mut next = first;
         for (l, rows) in model.loops.iter().zip(loops) {
-            let mut force = self.zeros();
+            let (mut force, mut mu) = (self.zeros(), self.zeros());
             for &k in &rows.kept {
-                force[k] = self.g.var(Var::Multiplier(next));
+                let m = self.g.var(Var::Multiplier(next));
                 next += 1;
+                match k {
+                    0..3 => force[k] = m,
+                    _ => mu[k - 3] = m,
+                }
             }
+            let couples = rows.axes.map(|[ea, eb]| {
+                let bm = self.cross(&eb, &mu);
+                let ta = self.cross(&ea, &bm);
+                let ma = self.cross(&mu, &ea);
+                let tb = self.cross(&eb, &ma);
+                [ta, tb]
+            });
             let minus = std::array::from_fn(|k| self.g.neg(force[k]));
-            for (body, point, f) in [(l.a, rows.points[0], force), (l.b, rows.points[1], minus)] {
+            for (side, body, point, f) in [
+                (0, l.a, rows.points[0], force),
+                (1, l.b, rows.points[1], minus),
+            ] {
                 if let Some(body) = body {
                     out.push(WheelForce {
                         body,
                         point,
                         force: f,
+                        torque: couples.map(|c| c[side]),
                     });
                 }
             }

@@ -130,6 +130,8 @@ struct WheelForce {
     /// The contact point, ground axes.
     point: V3,
     force: V3,
+    /// A couple with it (a hinge loop's, keeping two axes parallel), ground axes.
+    torque: Option<V3>,
 }
 
 /// Contact speeds and accelerations by variable, and each contact coordinate's rate.

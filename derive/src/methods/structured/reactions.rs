@@ -34,6 +34,7 @@ impl Builder<'_> {
                 body: w.body,
                 point,
                 force,
+                torque: None,
             });
         }
         (out, next)
@@ -168,12 +169,15 @@ impl Builder<'_> {
                 let mo = self.cross(&local_arm, &f);
                 m = self.add3(&m, &mo);
             }
-            // Less the moments of the wheels' contact forces in the subtree.
+            // Less the moments of the constraint forces (and couples) in the subtree.
             for w in wheels.iter().filter(|w| inside[w.body]) {
                 let no = std::array::from_fn(|i| self.g.neg(at.o[i]));
                 let arm = self.add3(&w.point, &no);
                 let arm = self.subst3(&arm, &placed);
-                let mo = self.cross(&arm, &w.force);
+                let mut mo = self.cross(&arm, &w.force);
+                if let Some(t) = &w.torque {
+                    mo = self.add3(&mo, t);
+                }
                 let nmo = std::array::from_fn(|i| self.g.neg(mo[i]));
                 m = self.add3(&m, &nmo);
             }
