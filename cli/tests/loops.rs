@@ -483,3 +483,68 @@ fn a_hinge_loop_holds_a_pendulum_to_its_axis() {
         }
     }
 }
+
+/// Bad loops are refused, naming what is wrong (and, for dependent coordinates the loops
+/// cannot fix, a choice they can), with nothing written.
+#[test]
+fn bad_loops_are_refused_clearly() {
+    let dir_ = scratch("bad-loops");
+    let hinged = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/hinged_ball.toml"
+    ))
+    .unwrap();
+    let cases = [
+        (
+            "singular",
+            hinged
+                .replace("dependent = [\"a\", \"b\"]", "dependent = [\"a\", \"c\"]")
+                .replace(
+                    "dependent_speeds = [\"a\", \"b\"]",
+                    "dependent_speeds = [\"a\", \"c\"]",
+                ),
+            "a choice they fix: [a, b]",
+        ),
+        (
+            "kind",
+            hinged.replace("kind = \"hinge\"", "kind = \"ball\""),
+            "kind 'ball' is not known",
+        ),
+        (
+            "axis",
+            hinged.replace("axis = \"Z\"\n", ""),
+            "a hinge needs `axis`",
+        ),
+        (
+            "body",
+            hinged.replace("b = \"bob\"", "b = \"bobb\""),
+            "unknown body 'bobb'",
+        ),
+        (
+            "same",
+            hinged.replace("a = \"ground\"", "a = \"bob\""),
+            "the same body",
+        ),
+    ];
+    for (what, text, want) in cases {
+        assert_ne!(text, hinged, "{what}: the case changes the file");
+        let file = dir_.join(format!("{what}.toml"));
+        std::fs::write(&file, text).unwrap();
+        let out = dir_.join(format!("{what}-out"));
+        let o = unicycle(&[
+            "derive",
+            file.to_str().unwrap(),
+            "--emit",
+            "c",
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && e.contains(want), "{what}: {e}");
+        assert!(
+            e.contains(&file.display().to_string()),
+            "{what}: names the file: {e}"
+        );
+        assert!(!out.exists(), "{what}: nothing written");
+    }
+}

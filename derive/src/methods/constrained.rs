@@ -673,12 +673,24 @@ fn no_contact(model: &crate::Model, found: usize, last: Option<Error>) -> Error 
         .iter()
         .map(|&i| model.coords[i].as_str())
         .collect();
-    let message = format!(
-        "wheel(s) {}: no state with them on the ground was found near moderate angles (|q| <= 0.5 rad, {found} of the methods' check states found; last attempt: {}) - check the wheels' radius and the frames above them, and that the dependent coordinates [{}] can bring each wheel to the ground",
-        wheels.join(", "),
-        last.map_or_else(|| "none".to_string(), |e| e.to_string()),
-        dependent.join(", ")
-    );
+    let last = last.map_or_else(|| "none".to_string(), |e| e.to_string());
+    let message = match wheels.is_empty() {
+        false => format!(
+            "wheel(s) {}: no state with them on the ground was found near moderate angles (|q| <= 0.5 rad, {found} of the methods' check states found; last attempt: {last}) - check the wheels' radius and the frames above them, and that the dependent coordinates [{}] can bring each wheel to the ground",
+            wheels.join(", "),
+            dependent.join(", ")
+        ),
+        true => format!(
+            "loop(s) {}: no closed state was found near moderate angles (|q| <= 0.5 rad, {found} of the methods' check states found; last attempt: {last}) - check the loops' points and that the dependent coordinates [{}] can close each loop from there",
+            model
+                .loops
+                .iter()
+                .map(|l| format!("'{}'", l.name))
+                .collect::<Vec<_>>()
+                .join(", "),
+            dependent.join(", ")
+        ),
+    };
     // Point at the first wheel's entry in the file.
     let first = model
         .wheels

@@ -136,7 +136,79 @@ impl Builder<'_> {
                 out[*i].kept.push(*k);
             }
         }
+        let kept: Vec<usize> = rows
+            .iter()
+            .enumerate()
+            .filter(|(_, ((i, k), _))| out[*i].kept.contains(k))
+            .map(|(r, _)| r)
+            .collect();
+        self.check_dependent(&values, &kept)?;
         Ok(out)
+    }
+
+    /// The loops' constraints must fix the dependent coordinates the file names: their
+    /// Jacobian over them regular (at some sampled configuration; a choice that is singular
+    /// everywhere cannot be solved for). Otherwise the error names a choice that is regular.
+    /// (Models with loops only; the counts are checked where the rows are built.)
+    fn check_dependent(&self, values: &[Vec<Vec<f64>>], kept: &[usize]) -> Result<(), Error> {
+        let model = self.model;
+        let dep = &model.dependent;
+        if !model.wheels.is_empty() || kept.len() != dep.len() || kept.is_empty() {
+            return Ok(());
+        }
+        // Gaussian elimination with partial pivoting over the columns `cols` (in order):
+        // the columns that gave a pivot.
+        let pivots = |vals: &[Vec<f64>], cols: &[usize]| -> Vec<usize> {
+            let mut a: Vec<Vec<f64>> = kept
+                .iter()
+                .map(|&r| cols.iter().map(|&c| vals[r][c]).collect())
+                .collect();
+            let scale = a
+                .iter()
+                .flatten()
+                .fold(0.0f64, |m, x| m.max(x.abs()))
+                .max(1e-300);
+            let mut chosen = Vec::new();
+            let mut row = 0;
+            for (j, &c) in cols.iter().enumerate() {
+                if row == a.len() {
+                    break;
+                }
+                let p = (row..a.len())
+                    .max_by(|&x, &y| a[x][j].abs().total_cmp(&a[y][j].abs()))
+                    .unwrap_or(row);
+                if a[p][j].abs() <= 1e-9 * scale {
+                    continue;
+                }
+                a.swap(row, p);
+                for r in row + 1..a.len() {
+                    let f = a[r][j] / a[row][j];
+                    for k in j..cols.len() {
+                        a[r][k] -= f * a[row][k];
+                    }
+                }
+                chosen.push(c);
+                row += 1;
+            }
+            chosen
+        };
+        if values.iter().any(|v| pivots(v, dep).len() == dep.len()) {
+            return Ok(());
+        }
+        let all: Vec<usize> = (0..model.n()).collect();
+        let better = pivots(&values[0], &all);
+        let names = |list: &[usize]| {
+            list.iter()
+                .map(|&i| model.coords[i].as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        Err(Error::Derivation(format!(
+            "{}: `dependent` = [{}]: the loops' constraints do not fix these coordinates (their Jacobian over them is singular everywhere); a choice they fix: [{}] (and the same for `dependent_speeds`)",
+            model.file.display(),
+            names(dep),
+            names(&better)
+        )))
     }
 
     /// The loops' joint forces in their multipliers (after the wheels' `first`): per kept
