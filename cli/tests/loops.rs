@@ -141,6 +141,36 @@ impl Linkage {
     }
 }
 
+/// The four-bar's MATLAB functions in Octave (`None` without it): the crank acceleration at
+/// crank angle 0.3, rate 2, torque 0.5, from a rough guess completed by `four_bar_consistent`.
+fn octave_four_bar(out: &std::path::Path, dir: &std::path::Path) -> Option<f64> {
+    if Command::new("octave").arg("--version").output().is_err() {
+        assert!(
+            std::env::var_os("UNICYCLE_REQUIRE_OCTAVE").is_none_or(|v| v != "1"),
+            "Octave is required"
+        );
+        return None;
+    }
+    let answer = dir.join("octave.txt");
+    let script = format!(
+        "p = four_bar_default_params(); [q, u] = four_bar_consistent(p, [0.3; 0.9; 1.9], [2; 0; 0]); \
+         a = four_bar_forward_dynamics(p, q, u, 0.5); f = fopen('{}', 'w'); fprintf(f, '%.17g', a(1)); fclose(f);",
+        answer.display()
+    );
+    let o = Command::new("octave")
+        .args(["--no-gui", "--quiet", "--eval", &script])
+        .current_dir(out.join("matlab/four_bar"))
+        .output()
+        .unwrap();
+    let text = std::fs::read_to_string(&answer).unwrap_or_else(|_| {
+        panic!(
+            "Octave wrote nothing: {}",
+            String::from_utf8_lossy(&o.stderr)
+        )
+    });
+    Some(text.trim().parse().unwrap())
+}
+
 #[test]
 fn four_bar_matches_its_one_degree_of_freedom_lagrange_form() {
     let dir_ = scratch("four-bar");
@@ -149,7 +179,7 @@ fn four_bar_matches_its_one_degree_of_freedom_lagrange_form() {
         "derive",
         "cli/tests/data/four_bar.toml",
         "--emit",
-        "c",
+        "c,matlab",
         "--out",
         out.to_str().unwrap(),
     ]);
@@ -172,6 +202,21 @@ fn four_bar_matches_its_one_degree_of_freedom_lagrange_form() {
         return;
     };
     assert!(g.status.success(), "{}", String::from_utf8_lossy(&g.stderr));
+    // MATLAB/Octave, where installed: the same completion and crank acceleration.
+    if let Some(v) = octave_four_bar(&out, &dir_) {
+        let l = Linkage {
+            a: 0.1,
+            b: 0.35,
+            c: 0.3,
+            d: 0.4,
+        };
+        let x = l.close(0.3, [0.5, 1.5]);
+        let want = l.accel(0.3, x, 2.0, 0.5);
+        assert!(
+            (v - want).abs() <= 1e-7 * (1.0 + want.abs()),
+            "MATLAB crank acceleration {v} against {want}"
+        );
+    }
     // Crank-rocker (a + d < b + c, the crank shortest) and double crank (the ground link
     // shortest): the crank turns all the way round in both.
     for (what, l) in [
