@@ -593,3 +593,274 @@ fn bad_loops_are_refused_clearly() {
         assert!(!out.exists(), "{what}: nothing written");
     }
 }
+
+const WHEELED: &str = r#"
+#include <stdio.h>
+#include "diff_drive_wheels.h"
+/* Per line: psi thL_dot thR_dot tL tR; completes x, y, psi rates, prints the accelerations,
+   the speeds and the wheels' multipliers. */
+int main(void) {
+    double p[DIFF_DRIVE_WHEELS_NPARAMS], q[5] = {0.3, -0.2, 0, 0.4, -1.0}, u[5], tau[2], a[5];
+    double l[DIFF_DRIVE_WHEELS_NCONSTRAINTS];
+    diff_drive_wheels_model m;
+    int i, rc;
+    diff_drive_wheels_default_params(p);
+    if (diff_drive_wheels_init(&m, p)) return 2;
+    if (DIFF_DRIVE_WHEELS_NCONSTRAINTS != 3) return 5;
+    while (scanf("%lf %lf %lf %lf %lf", &q[2], &u[3], &u[4], &tau[0], &tau[1]) == 5) {
+        u[0] = u[1] = u[2] = 0.0;
+        if ((rc = diff_drive_wheels_consistent(&m, q, u))) return 10 - rc;
+        if ((rc = diff_drive_wheels_forward_dynamics(&m, q, u, tau, a))) return 20 - rc;
+        if ((rc = diff_drive_wheels_constraint_forces(&m, q, u, tau, l))) return 30 - rc;
+        for (i = 0; i < 5; ++i) printf("%.17g ", a[i]);
+        for (i = 0; i < 5; ++i) printf("%.17g ", u[i]);
+        for (i = 0; i < 3; ++i) printf("%.17g ", l[i]);
+        printf("\n");
+    }
+    return 0;
+}
+"#;
+
+/// Two `[[wheels]]` on one axle (a differential drive): their four velocity constraints have
+/// rank three, the dependent one is dropped, and the accelerations equal the closed form
+/// `(m_c + 2 m_w + 2 I_w / r²) v̇ − m_c d ω² = (τ_L + τ_R) / r`,
+/// `(I_c + m_c d² + 2 I_d + (m_w + I_w / r²) b² / 2) ω̇ + m_c d v ω = b (τ_R − τ_L) / (2 r)`;
+/// the contact forces sum to what Newton's law asks of the robot: `m v̇ − m_c d ω²` along its
+/// heading, `m v ω + m_c d ω̇` across (`m = m_c + 2 m_w`).
+#[test]
+fn two_wheels_on_one_axle_drive_as_the_closed_form() {
+    let dir_ = scratch("diff-drive-wheels");
+    let out = dir_.join("out");
+    let o = unicycle(&[
+        "derive",
+        "cli/tests/data/diff_drive_wheels.toml",
+        "--emit",
+        "c",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let c = out.join("c");
+    gcc_strict(&c.join("diff_drive_wheels.c"), &dir_.join("m.o"));
+    let driver = dir_.join("driver.c");
+    std::fs::write(&driver, WHEELED).unwrap();
+    let exe = dir_.join("driver");
+    let Ok(g) = Command::new("gcc")
+        .args(["-std=c99", "-O2", "-I"])
+        .arg(&c)
+        .arg(&driver)
+        .arg(c.join("diff_drive_wheels.c"))
+        .args(["-lm", "-o"])
+        .arg(&exe)
+        .output()
+    else {
+        eprintln!("no gcc: skipped");
+        return;
+    };
+    assert!(g.status.success(), "{}", String::from_utf8_lossy(&g.stderr));
+    let cases: [[f64; 5]; 3] = [
+        [0.5, 0.8, -0.4, 0.2, -0.1],
+        [-1.2, 3.0, 1.0, 0.0, 0.0],
+        [2.0, -2.0, 4.0, 0.5, 0.3],
+    ];
+    let input: String = cases
+        .iter()
+        .map(|c| format!("{} {} {} {} {}\n", c[0], c[1], c[2], c[3], c[4]))
+        .collect();
+    let run = Command::new(&exe)
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .and_then(|mut child| {
+            use std::io::Write;
+            child.stdin.take().unwrap().write_all(input.as_bytes())?;
+            child.wait_with_output()
+        })
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "driver exited {:?}",
+        run.status.code()
+    );
+    let (r, b, d, mc, mw, ic, iw, id) = (0.1, 0.4, 0.05, 5.0, 0.5, 0.1, 0.002, 0.001);
+    let text = String::from_utf8(run.stdout).unwrap();
+    for (s, line) in cases.iter().zip(text.lines()) {
+        let x: Vec<f64> = line
+            .split_whitespace()
+            .map(|v| v.parse().unwrap())
+            .collect();
+        let (a, u) = (&x[0..5], &x[5..10]);
+        // The completed speeds: the chassis rolls with its wheels.
+        let (v, w) = (r / 2.0 * (s[1] + s[2]), r / b * (s[2] - s[1]));
+        for (what, got, want) in [
+            ("x_dot", u[0], v * s[0].cos()),
+            ("y_dot", u[1], v * s[0].sin()),
+            ("psi_dot", u[2], w),
+        ] {
+            assert!((got - want).abs() < 1e-12, "{what} {got} against {want}");
+        }
+        let (fv, fw) = ((s[3] + s[4]) / r, b * (s[4] - s[3]) / (2.0 * r));
+        let mass = mc + 2.0 * mw + 2.0 * iw / (r * r);
+        let yaw = ic + mc * d * d + 2.0 * id + (mw + iw / (r * r)) * b * b / 2.0;
+        let vdot = (fv + mc * d * w * w) / mass;
+        let wdot = (fw - mc * d * v * w) / yaw;
+        let (got_v, got_w) = (r / 2.0 * (a[3] + a[4]), a[2]);
+        assert!(
+            (got_v - vdot).abs() < 1e-10 * (1.0 + vdot.abs()),
+            "forward acceleration {got_v} against {vdot}"
+        );
+        assert!(
+            (got_w - wdot).abs() < 1e-10 * (1.0 + wdot.abs()),
+            "yaw acceleration {got_w} against {wdot}"
+        );
+        assert!(
+            (r / b * (a[4] - a[3]) - a[2]).abs() < 1e-10,
+            "the yaw acceleration rolls with the wheels"
+        );
+        // Newton for the whole robot in the ground plane: the contact forces (ground X and
+        // Y per wheel, the dependent row's share in the first that says it) are its only
+        // horizontal forces.
+        let l = &x[10..13];
+        let (fx, fy) = (l[0] + l[2], l[1]);
+        let (e, n) = ([s[0].cos(), s[0].sin()], [-s[0].sin(), s[0].cos()]);
+        let mt = mc + 2.0 * mw;
+        let along = mt * vdot - mc * d * w * w;
+        let across = mt * v * w + mc * d * wdot;
+        for (what, got, want) in [
+            ("along", fx * e[0] + fy * e[1], along),
+            ("across", fx * n[0] + fy * n[1], across),
+        ] {
+            assert!(
+                (got - want).abs() < 1e-10 * (1.0 + want.abs()),
+                "contact force {what} the heading: {got} against {want}"
+            );
+        }
+    }
+}
+
+const SLIDER: &str = r#"
+#include <stdio.h>
+#include "slider_crank.h"
+/* Per line th1 th1dot tau: completes th2, s from a guess, prints s, the rates, th1_ddot. */
+int main(void) {
+    double p[SLIDER_CRANK_NPARAMS], q[3], u[3], tau[1], a[3];
+    slider_crank_model m;
+    int rc;
+    slider_crank_default_params(p);
+    if (slider_crank_init(&m, p)) return 2;
+    while (scanf("%lf %lf %lf", &q[0], &u[0], &tau[0]) == 3) {
+        q[1] = -q[0]; q[2] = 0.35; u[1] = u[2] = 0.0;
+        if ((rc = slider_crank_consistent(&m, q, u))) return 10 - rc;
+        if ((rc = slider_crank_forward_dynamics(&m, q, u, tau, a))) return 20 - rc;
+        printf("%.17g %.17g %.17g %.17g\n", q[2], u[1], u[2], a[0]);
+    }
+    return 0;
+}
+"#;
+
+/// A slider-crank (`[[loops]]` between the rod's end and a slider on a prismatic rail):
+/// its crank acceleration against the exact one-degree-of-freedom Lagrange form, the
+/// closure in closed form (`sin φ = −(a/b) sin θ`, `s = a cos θ + b cos φ`).
+#[test]
+fn slider_crank_matches_its_one_degree_of_freedom_lagrange_form() {
+    let dir_ = scratch("slider-crank");
+    let out = dir_.join("out");
+    let o = unicycle(&[
+        "derive",
+        "cli/tests/data/slider_crank.toml",
+        "--emit",
+        "c",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let c = out.join("c");
+    let driver = dir_.join("driver.c");
+    std::fs::write(&driver, SLIDER).unwrap();
+    let exe = dir_.join("driver");
+    let Ok(g) = Command::new("gcc")
+        .args(["-std=c99", "-O2", "-I"])
+        .arg(&c)
+        .arg(&driver)
+        .arg(c.join("slider_crank.c"))
+        .args(["-lm", "-o"])
+        .arg(&exe)
+        .output()
+    else {
+        eprintln!("no gcc: skipped");
+        return;
+    };
+    assert!(g.status.success(), "{}", String::from_utf8_lossy(&g.stderr));
+    let (a, b, m1, m2, m3, i1, i2) = (0.1f64, 0.3f64, 0.5, 0.8, 1.5, 0.0005, 0.006);
+    // The rod's absolute angle φ and the slider's travel s at crank angle θ; m(θ), V(θ).
+    let closure = |t: f64| {
+        let phi = (-(a / b) * t.sin()).asin();
+        (phi, a * t.cos() + b * phi.cos())
+    };
+    let reduced = |t: f64| {
+        let (phi, _) = closure(t);
+        let dphi = -(a / b) * t.cos() / phi.cos();
+        let ds = -a * t.sin() - b * phi.sin() * dphi;
+        // Centres (x, z) and their rates per unit crank rate.
+        let v1 = [-a / 2.0 * t.sin(), -a / 2.0 * t.cos()];
+        let v2 = [
+            -a * t.sin() - b / 2.0 * phi.sin() * dphi,
+            -a * t.cos() - b / 2.0 * phi.cos() * dphi,
+        ];
+        let sq = |v: [f64; 2]| v[0] * v[0] + v[1] * v[1];
+        let m = m1 * sq(v1) + i1 + m2 * sq(v2) + i2 * dphi * dphi + m3 * ds * ds;
+        let z1 = -a / 2.0 * t.sin();
+        let z2 = -a * t.sin() - b / 2.0 * phi.sin();
+        (m, 9.81 * (m1 * z1 + m2 * z2), dphi, ds)
+    };
+    let cases: [(f64, f64, f64); 4] = [
+        (0.3, 2.0, 0.5),
+        (1.9, -1.0, 0.0),
+        (3.5, 4.0, -1.0),
+        (5.0, 0.5, 2.0),
+    ];
+    let input: String = cases
+        .iter()
+        .map(|(t, w, tau)| format!("{t} {w} {tau}\n"))
+        .collect();
+    let run = Command::new(&exe)
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .and_then(|mut child| {
+            use std::io::Write;
+            child.stdin.take().unwrap().write_all(input.as_bytes())?;
+            child.wait_with_output()
+        })
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "driver exited {:?}",
+        run.status.code()
+    );
+    let text = String::from_utf8(run.stdout).unwrap();
+    for ((t, w, tau), line) in cases.iter().zip(text.lines()) {
+        let v: Vec<f64> = line
+            .split_whitespace()
+            .map(|x| x.parse().unwrap())
+            .collect();
+        let (_, s) = closure(*t);
+        let (m, _, dphi, ds) = reduced(*t);
+        assert!(
+            (v[0] - s).abs() < 1e-10,
+            "at {t}: travel {} against {s}",
+            v[0]
+        );
+        assert!(((v[1] + w) - dphi * w).abs() < 1e-9, "at {t}: rod rate");
+        assert!((v[2] - ds * w).abs() < 1e-9, "at {t}: slider rate");
+        let h = 1e-5;
+        let (mp, vp, _, _) = reduced(t + h);
+        let (mm, vm, _, _) = reduced(t - h);
+        let want = (tau - 0.5 * (mp - mm) / (2.0 * h) * w * w - (vp - vm) / (2.0 * h)) / m;
+        assert!(
+            (v[3] - want).abs() <= 1e-7 * (1.0 + want.abs()),
+            "at crank angle {t}: {} against the reduced Lagrange form's {want}",
+            v[3]
+        );
+    }
+}

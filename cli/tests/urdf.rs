@@ -664,9 +664,11 @@ fn empty_textures_and_roundoff_inertias_change_nothing() {
 }
 
 /// Two rolling wheels on one axle (a differential drive from its URDF) say the same
-/// no-sideslip constraint twice: refused with that said, not a failed check of the methods.
+/// no-sideslip constraint twice: the dependent row is dropped and the robot derives; a file
+/// that names four dependent speeds is told that three of the four constraints are
+/// independent, with nothing written.
 #[test]
-fn dependent_wheel_constraints_are_refused_clearly() {
+fn dependent_wheel_constraints_drop_the_dependent_row() {
     let dir = scratch("diff_drive");
     let out = dir.join("out");
     let o = unicycle(&[
@@ -678,12 +680,39 @@ fn dependent_wheel_constraints_are_refused_clearly() {
         out.to_str().unwrap(),
     ]);
     let e = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{e}");
+    let h = std::fs::read_to_string(out.join("c/diff_drive.h")).unwrap();
+    assert!(h.contains("#define DIFF_DRIVE_NCONSTRAINTS 3"), "{h}");
+    let text = std::fs::read_to_string(root().join("cli/tests/data/diff_drive/diff_drive.toml"))
+        .unwrap()
+        .replace(
+            "dependent_speeds = [\"x\", \"y\", \"yaw\"]",
+            "dependent_speeds = [\"x\", \"y\", \"yaw\", \"right\"]",
+        );
+    // Beside its URDF, in the scratch folder (the URDF is read from the file's folder).
+    std::fs::copy(
+        root().join("cli/tests/data/diff_drive/diff_drive.urdf"),
+        dir.join("diff_drive.urdf"),
+    )
+    .unwrap();
+    let four = dir.join("four_speeds.toml");
+    std::fs::write(&four, text).unwrap();
+    let out4 = dir.join("out4");
+    let o = unicycle(&[
+        "derive",
+        four.to_str().unwrap(),
+        "--emit",
+        "c",
+        "--out",
+        out4.to_str().unwrap(),
+    ]);
+    let e = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success(), "{e}");
     assert!(
-        e.contains("the wheels' 4 velocity constraints are not independent (rank 3"),
+        e.contains("the wheels' 4 velocity constraints of which 3 independent"),
         "{e}"
     );
-    assert!(!out.exists(), "nothing written");
+    assert!(!out4.exists(), "nothing written");
 }
 
 /// A 9-joint tree (trunk and two branches, tilted axes, sliders, a damper) takes its forward

@@ -1715,7 +1715,9 @@ impl Loader<'_> {
         // Each wheel fixes three speeds with its coordinate, or two without (kept on the ground
         // by its frames): 2 per wheel plus one per dependent coordinate.
         let want = 2 * model.wheels.len() + dependent.len();
-        if speeds.len() != want {
+        // Fewer where some of the wheels' rows are dependent (two on one axle): the exact
+        // count, of the independent ones, is checked where they are derived.
+        if speeds.len() > want || (model.wheels.len() < 2 && speeds.len() != want) {
             return Err(self.err(
                 at(&coordinates.dependent_speeds),
                 format!(

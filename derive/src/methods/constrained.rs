@@ -128,11 +128,8 @@ impl ConstraintRows {
             height.extend(l.kept.iter().map(|&k| l.parts[k]));
         }
         let closing: usize = s.loops.iter().map(|l| l.kept.len()).sum();
-        let rows: usize = grounded
-            .iter()
-            .map(|&z| if z { 2 } else { 3 })
-            .sum::<usize>()
-            + closing;
+        let wheel_rows = s.wheel_rows.iter().filter(|&&k| k).count();
+        let rows = wheel_rows + closing;
         if height.len() != model.dependent.len() || rows != model.dependent_speeds.len() {
             let names: Vec<String> = model
                 .wheels
@@ -149,6 +146,12 @@ impl ConstraintRows {
                         }
                     )
                 })
+                .chain((wheel_rows < s.wheel_rows.len()).then(|| {
+                    format!(
+                        "(the wheels' {} velocity constraints of which {wheel_rows} independent: two wheels on one axle say one twice)",
+                        s.wheel_rows.len()
+                    )
+                }))
                 .chain(model.loops.iter().zip(&s.loops).map(|(l, r)| {
                     format!(
                         "loop '{}' ({} independent constraint(s): fixes as many coordinates and speeds)",
@@ -178,39 +181,19 @@ impl ConstraintRows {
         }
         let mut a = Vec::new();
         let mut b = Vec::new();
-        for (c, &z) in s.contacts.iter().zip(&grounded) {
-            let (velocity, bias): (Vec<Id>, Vec<Id>) = if z {
-                // Ground axes: v_g = R v, and d/dt v_g = R (v̇ + ω × v); X and Y only.
-                let wv = [
-                    cross_component(g, &c.frame_rate, &c.velocity, 0),
-                    cross_component(g, &c.frame_rate, &c.velocity, 1),
-                    cross_component(g, &c.frame_rate, &c.velocity, 2),
-                ];
-                let rate: [Id; 3] = std::array::from_fn(|k| g.add(c.bias[k], wv[k]));
-                (0..2)
-                    .map(|i| {
-                        let mut v = g.zero();
-                        let mut b = g.zero();
-                        for k in 0..3 {
-                            let t = g.mul(c.rotation[i][k], c.velocity[k]);
-                            v = g.add(v, t);
-                            let t = g.mul(c.rotation[i][k], rate[k]);
-                            b = g.add(b, t);
-                        }
-                        (v, b)
-                    })
-                    .unzip()
-            } else {
-                (c.velocity.to_vec(), c.bias.to_vec())
-            };
-            for (v, bb) in velocity.into_iter().zip(bias) {
-                a.push(
-                    (0..n)
-                        .map(|j| g.partial(v, Var::Rate(j)))
-                        .collect::<Result<Vec<_>, _>>()?,
-                );
-                b.push(bb);
-            }
+        // The independent ones only (two wheels on one axle say one constraint twice).
+        let wheel_rows = wheel_velocity_rows(g, &s.contacts, &grounded);
+        for ((v, bb), _) in wheel_rows
+            .into_iter()
+            .zip(&s.wheel_rows)
+            .filter(|(_, &keep)| keep)
+        {
+            a.push(
+                (0..n)
+                    .map(|j| g.partial(v, Var::Rate(j)))
+                    .collect::<Result<Vec<_>, _>>()?,
+            );
+            b.push(bb);
         }
         // A loop's rows: `A u = ḣ`, `b = ḧ` at `u̇ = 0` (ground axes, the kept components).
         let still: std::collections::HashMap<Var, Id> =
@@ -234,6 +217,42 @@ impl ConstraintRows {
             b,
         })
     }
+}
+
+/// The wheels' velocity constraints `A u = 0` as rows of the contact points' velocities, with
+/// the bias `b` of each: per wheel its material contact point's velocity in the wheel's axes
+/// (three rows) or, for a wheel its frames keep on the ground (`grounded`), in ground X and Y
+/// (two: `v_g = R v`, `d/dt v_g = R (v̇ + ω × v)`).
+pub(crate) fn wheel_velocity_rows(
+    g: &mut Graph,
+    contacts: &[crate::structured::Contact],
+    grounded: &[bool],
+) -> Vec<(Id, Id)> {
+    let mut out = Vec::new();
+    for (c, &z) in contacts.iter().zip(grounded) {
+        if z {
+            let wv = [
+                cross_component(g, &c.frame_rate, &c.velocity, 0),
+                cross_component(g, &c.frame_rate, &c.velocity, 1),
+                cross_component(g, &c.frame_rate, &c.velocity, 2),
+            ];
+            let rate: [Id; 3] = std::array::from_fn(|k| g.add(c.bias[k], wv[k]));
+            for i in 0..2 {
+                let mut v = g.zero();
+                let mut b = g.zero();
+                for k in 0..3 {
+                    let t = g.mul(c.rotation[i][k], c.velocity[k]);
+                    v = g.add(v, t);
+                    let t = g.mul(c.rotation[i][k], rate[k]);
+                    b = g.add(b, t);
+                }
+                out.push((v, b));
+            }
+        } else {
+            out.extend(c.velocity.iter().copied().zip(c.bias.iter().copied()));
+        }
+    }
+    out
 }
 
 /// Whether `h` vanishes at every state: evaluated at eight random configurations (angles in

@@ -21,6 +21,9 @@ pub struct LoopRows {
     pub axes: Option<[[Id; 3]; 2]>,
 }
 
+/// Rows' values at the sampled configurations: per configuration, per row, per column.
+type Sampled = Vec<Vec<Vec<f64>>>;
+
 /// Random configurations at which the rank is taken.
 const RANK_POINTS: usize = 4;
 
@@ -76,14 +79,74 @@ impl Builder<'_> {
         // The Jacobian rows of every component, then the greedy choice of independent ones.
         let n = model.n();
         let mut rows = Vec::new();
+        let mut labels = Vec::new();
         for (i, l) in out.iter().enumerate() {
             for (k, &part) in l.parts.iter().enumerate() {
                 let row = (0..n)
                     .map(|j| self.g.partial(part, Var::Coord(j)))
                     .collect::<Result<Vec<_>, _>>()?;
-                rows.push(((i, k), row));
+                rows.push(row);
+                labels.push((i, k));
             }
         }
+        let (independent, values) = self.independent_rows(&rows, std::f64::consts::PI)?;
+        for (&(i, k), &keep) in labels.iter().zip(&independent) {
+            if keep {
+                out[i].kept.push(k);
+            }
+        }
+        let kept: Vec<usize> = (0..rows.len()).filter(|&r| independent[r]).collect();
+        self.check_dependent(&values, &kept)?;
+        Ok(out)
+    }
+
+    /// Which of the wheels' velocity rows (`constrained::wheel_velocity_rows`) are independent,
+    /// at moderate angles (the wheels upright): two wheels on one axle both forbid sliding
+    /// along it, one constraint said twice.
+    pub(super) fn independent_wheel_rows(
+        &mut self,
+        contacts: &[Contact],
+    ) -> Result<Vec<bool>, Error> {
+        if contacts.is_empty() {
+            return Ok(Vec::new());
+        }
+        let model = self.model;
+        let grounded: Vec<bool> = contacts
+            .iter()
+            .map(|c| crate::constrained::identically_zero(&self.g, model, c.height))
+            .collect();
+        // On a copy: the rows' nodes are built again where the constraint functions are
+        // (`constrained::ConstraintRows`), and the derivation's graph keeps its numbering.
+        let saved = self.g.clone();
+        let result = (|| {
+            let rows = crate::constrained::wheel_velocity_rows(&mut self.g, contacts, &grounded);
+            let n = model.n();
+            let jac = rows
+                .iter()
+                .map(|&(v, _)| {
+                    (0..n)
+                        .map(|j| self.g.partial(v, Var::Rate(j)))
+                        .collect::<Result<Vec<_>, _>>()
+                })
+                .collect::<Result<Vec<_>, _>>()?;
+            Ok(self.independent_rows(&jac, 0.5)?.0)
+        })();
+        self.g = saved;
+        result
+    }
+
+    /// Which of some constraint rows (each a row of graph nodes over the speeds or the
+    /// coordinates) are independent of the ones before: greedily, by Gram–Schmidt at
+    /// [`RANK_POINTS`] random configurations with angles in `±range` (a row is kept where it
+    /// is independent at one of them: dependence holds everywhere). Also the rows' values at
+    /// those configurations.
+    pub(super) fn independent_rows(
+        &self,
+        rows: &[Vec<Id>],
+        range: f64,
+    ) -> Result<(Vec<bool>, Sampled), Error> {
+        let model = self.model;
+        let n = model.n();
         let Some(params) = model.with_derived(&model.default_values()) else {
             return Err(Error::Derivation(format!(
                 "{}: the parameters' square roots are not real at the defaults",
@@ -91,12 +154,12 @@ impl Builder<'_> {
             )));
         };
         let mut sampler = crate::sample::Sampler::new(0x2545_f491_4f6c_dd1d);
-        let mut values: Vec<Vec<Vec<f64>>> = Vec::with_capacity(RANK_POINTS);
+        let mut values: Sampled = Vec::with_capacity(RANK_POINTS);
+        let roots: Vec<Id> = rows.iter().flat_map(|r| r.iter().copied()).collect();
         for _ in 0..RANK_POINTS {
             let q: Vec<f64> = (0..model.coords.len())
-                .map(|_| sampler.uniform(-std::f64::consts::PI, std::f64::consts::PI))
+                .map(|_| sampler.uniform(-range, range))
                 .collect();
-            let roots: Vec<Id> = rows.iter().flat_map(|(_, r)| r.iter().copied()).collect();
             let v = self.g.eval_f64(&roots, |var| match var {
                 Var::Param(i) => params[i],
                 Var::InvP(i) => 1.0 / params[i],
@@ -109,9 +172,10 @@ impl Builder<'_> {
             });
             values.push(v.chunks(n.max(1)).map(<[f64]>::to_vec).collect());
         }
-        // Per point, an orthonormal basis of the kept rows (Gram–Schmidt).
+        // Per point, an orthonormal basis of the kept rows.
         let mut basis: Vec<Vec<Vec<f64>>> = vec![Vec::new(); RANK_POINTS];
-        for (r, ((i, k), _)) in rows.iter().enumerate() {
+        let mut keep = Vec::with_capacity(rows.len());
+        for r in 0..rows.len() {
             let mut independent = false;
             let mut residuals = Vec::with_capacity(RANK_POINTS);
             for (p, vals) in values.iter().enumerate() {
@@ -133,24 +197,17 @@ impl Builder<'_> {
                         basis[p].push(x.iter().map(|v| v / rest).collect());
                     }
                 }
-                out[*i].kept.push(*k);
             }
+            keep.push(independent);
         }
-        let kept: Vec<usize> = rows
-            .iter()
-            .enumerate()
-            .filter(|(_, ((i, k), _))| out[*i].kept.contains(k))
-            .map(|(r, _)| r)
-            .collect();
-        self.check_dependent(&values, &kept)?;
-        Ok(out)
+        Ok((keep, values))
     }
 
     /// The loops' constraints must fix the dependent coordinates the file names: their
     /// Jacobian over them regular (at some sampled configuration; a choice that is singular
     /// everywhere cannot be solved for). Otherwise the error names a choice that is regular.
     /// (Models with loops only; the counts are checked where the rows are built.)
-    fn check_dependent(&self, values: &[Vec<Vec<f64>>], kept: &[usize]) -> Result<(), Error> {
+    fn check_dependent(&self, values: &Sampled, kept: &[usize]) -> Result<(), Error> {
         let model = self.model;
         let dep = &model.dependent;
         if !model.wheels.is_empty() || kept.len() != dep.len() || kept.is_empty() {

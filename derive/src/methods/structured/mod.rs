@@ -86,6 +86,9 @@ pub struct Structured {
     pub contacts: Vec<Contact>,
     /// Per `[[loops]]` entry, its constraints (derived).
     pub loops: Vec<LoopRows>,
+    /// Per velocity row of the wheels (three per wheel, two for one its frames keep on the
+    /// ground), whether it is independent of the ones before: the rows kept.
+    pub wheel_rows: Vec<bool>,
     /// With wheels: the methods compared with the constraints (set by `crate::derive_as`).
     pub manifold: Option<crate::identity::ManifoldCheck>,
     /// `M u̇ + C + G` (Newton–Euler's, inputs and applied loads left out) by the recursive
@@ -307,7 +310,8 @@ pub fn derive(model: &Model) -> Result<Structured, Error> {
     // A joint's subtree also feels the contact forces of its wheels: the multipliers `λ`.
     let contacts = b.contacts(&kin, &frames)?;
     let loops = b.loops(&frames)?;
-    let (mut wheels, first) = b.wheel_forces(&contacts, &frames);
+    let wheel_rows = b.independent_wheel_rows(&contacts)?;
+    let (mut wheels, first) = b.wheel_forces(&contacts, &frames, &wheel_rows);
     // The loops' multipliers follow the wheels'.
     let joined = b.loop_forces(&loops, first);
     wheels.extend(joined);
@@ -337,6 +341,7 @@ pub fn derive(model: &Model) -> Result<Structured, Error> {
         agreement,
         contacts,
         loops,
+        wheel_rows,
         manifold: None,
         inverse_dynamics,
         forward_dynamics,

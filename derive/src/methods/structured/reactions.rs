@@ -7,23 +7,34 @@ impl Builder<'_> {
     /// The wheels' contact forces in their multipliers: the rows of `A` are, per wheel, the
     /// contact point's velocity in the wheel's axes (three) or, for a wheel its frames keep on
     /// the ground, in ground X and Y (two), so `Aᵀ λ` is the virtual power of the force with
-    /// those components at the contact point (in the order of the rows). Also how many
-    /// multipliers they take.
+    /// those components at the contact point (in the order of the rows kept, `kept`: see
+    /// [`Builder::independent_wheel_rows`]). Also how many multipliers they take.
     pub(super) fn wheel_forces(
         &mut self,
         contacts: &[Contact],
         frames: &[Pose],
+        kept: &[bool],
     ) -> (Vec<WheelForce>, usize) {
         let model = self.model;
         let mut out = Vec::new();
         let mut next = 0;
+        let mut row = 0;
         for (w, c) in model.wheels.iter().zip(contacts) {
             let grounded = crate::constrained::identically_zero(&self.g, model, c.height);
-            let lambda: V3 = std::array::from_fn(|k| match (grounded, k) {
-                (true, 2) => self.g.zero(),
-                _ => self.g.var(Var::Multiplier(next + k)),
-            });
-            next += if grounded { 2 } else { 3 };
+            // A row dependent on earlier ones has no multiplier of its own: the force it
+            // shares goes to the first row that says it (rigid bodies do not tell the split).
+            let mut lambda = self.zeros();
+            for (k, l) in lambda
+                .iter_mut()
+                .enumerate()
+                .take(if grounded { 2 } else { 3 })
+            {
+                if kept.get(row + k).copied().unwrap_or(true) {
+                    *l = self.g.var(Var::Multiplier(next));
+                    next += 1;
+                }
+            }
+            row += if grounded { 2 } else { 3 };
             let force = match grounded {
                 true => lambda,
                 false => self.mat_vec(&c.rotation, &lambda),
