@@ -24,6 +24,10 @@ struct Shared {
     const_polys: Vec<Poly>,
     /// One tape per planned function of the generator's table, by its name.
     tapes: Vec<(RowId, Tape)>,
+    /// The per-frame functions' tapes, one per output frame, by the row's name.
+    frame_tapes: Vec<(RowId, Vec<Tape>)>,
+    /// The output frames' names.
+    frame_names: Vec<String>,
 }
 
 /// A derived model evaluated by tapes.
@@ -67,6 +71,12 @@ pub fn prepare(d: &Derived) -> Result<Interpreted, String> {
             .iter()
             .map(|f| (f.row.id, Tape::new(&f.f)))
             .collect(),
+        frame_tapes: p
+            .per_frame
+            .iter()
+            .map(|(id, fs)| (*id, fs.iter().map(Tape::new).collect()))
+            .collect(),
+        frame_names: p.frame_names.clone(),
     });
     let base = Interpreted {
         shared,
@@ -149,7 +159,71 @@ const DEGENERATE: DynError = DynError::Degenerate {
     what: "a denominator of the contact geometry vanishes or a radicand is negative",
 };
 
+/// The task-space kinematics at one configuration (and speeds, for the biases), world axes:
+/// per output frame its name, `R` (row-major), origin, Jacobian (6 × n, row-major) and `J̇ u`;
+/// the centre of mass, its Jacobian (3 × n) and the centroidal map (6 × n).
+pub struct TaskSpace {
+    pub frames: Vec<FrameState>,
+    pub com: Vec<f64>,
+    pub com_jacobian: Vec<f64>,
+    pub centroidal: Vec<f64>,
+}
+
+/// One output frame of [`TaskSpace`].
+pub struct FrameState {
+    pub name: String,
+    pub rotation: Vec<f64>,
+    pub origin: Vec<f64>,
+    pub jacobian: Vec<f64>,
+    pub bias: Vec<f64>,
+}
+
 impl Interpreted {
+    /// The task-space functions' outputs at `q`, `u` (the generated code's
+    /// `frame_placement`, `frame_jacobian`, `frame_acceleration_bias` per frame,
+    /// `center_of_mass`, `com_jacobian`, `centroidal_momentum_matrix`), or why the model has
+    /// none.
+    pub fn task_space(&self, q: &[f64], u: &[f64]) -> Result<TaskSpace, String> {
+        let sh = &self.shared;
+        let per_frame = |id: RowId| {
+            sh.frame_tapes
+                .iter()
+                .find(|(r, _)| *r == id)
+                .map(|(_, t)| t)
+        };
+        let (Some(place), Some(jac), Some(bias)) = (
+            per_frame(RowId::FramePlacement),
+            per_frame(RowId::FrameJacobian),
+            per_frame(RowId::FrameAccelerationBias),
+        ) else {
+            return Err(format!(
+                "{}: no task-space kinematics: its contact coordinates ({}) are not in the state",
+                sh.model.name,
+                sh.model.coords[self.n..].join(", ")
+            ));
+        };
+        let a = self.args(q, u, &[], &[]);
+        let eval = |t: &Tape| self.run(t, &a, |v| v.to_vec());
+        let mut frames = Vec::with_capacity(sh.frame_names.len());
+        for (k, name) in sh.frame_names.iter().enumerate() {
+            let p = eval(&place[k]);
+            frames.push(FrameState {
+                name: name.clone(),
+                rotation: p[..9].to_vec(),
+                origin: p[9..12].to_vec(),
+                jacobian: eval(&jac[k]),
+                bias: eval(&bias[k]),
+            });
+        }
+        let straight = |id: RowId| sh.find(id).map(eval).unwrap_or_default();
+        Ok(TaskSpace {
+            frames,
+            com: straight(RowId::CenterOfMass),
+            com_jacobian: straight(RowId::ComJacobian),
+            centroidal: straight(RowId::CentroidalMomentumMatrix),
+        })
+    }
+
     fn args<'a>(&'a self, q: &'a [f64], u: &'a [f64], tau: &'a [f64], udot: &'a [f64]) -> Args<'a> {
         Args {
             consts: &self.consts,

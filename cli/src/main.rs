@@ -3,6 +3,7 @@
 
 mod animate;
 mod interpreted;
+mod kinematics;
 mod report;
 mod run;
 mod sweep;
@@ -97,6 +98,12 @@ enum Command {
         after_help = "Example:\n  unicycle linearize wheel --at psi_dot=10 --set Iw3=0.045 [--format json]"
     )]
     Linearize(run::LinearizeArgs),
+    /// A model's task-space kinematics at one state, as JSON: each output frame's placement,
+    /// Jacobian and acceleration bias, the centre of mass and its Jacobian, the centroidal map.
+    #[command(
+        after_help = "Example:\n  unicycle kinematics robot.urdf --at shoulder=0.3 --at elbow=-1 --out out/kin.json"
+    )]
+    Kinematics(kinematics::KinematicsArgs),
     /// Linearize at evenly spaced values of one quantity (a speed, a coordinate, a parameter):
     /// eigenvalues, stability boundaries (bisection to 1e-12) and stable intervals.
     #[command(
@@ -167,6 +174,7 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
     match cli.command {
         Command::Simulate(a) => Ok(run::simulate(&a)?),
         Command::Linearize(a) => Ok(run::linearize(&a)?),
+        Command::Kinematics(a) => Ok(kinematics::run(&a)?),
         Command::Sweep(a) => Ok(sweep::run(&a)?),
         Command::Derive {
             models,

@@ -182,7 +182,7 @@ pub(crate) fn param_values<S: System>(base: &S, set: &[String]) -> Result<Vec<f6
 
 /// The state `--init`/`--at` name, completed on the constraint manifold (and said so) for a
 /// constrained model.
-fn state<S: System>(sys: &S, init: &[String], flag: &str) -> Result<State, Error> {
+pub(crate) fn state<S: System>(sys: &S, init: &[String], flag: &str) -> Result<State, Error> {
     let mut x = point(sys, init, flag)?;
     let coords = sys.coordinates();
     if sys.is_constrained() {

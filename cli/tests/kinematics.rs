@@ -235,3 +235,80 @@ fn double_pendulum_frames_match_closed_form() {
         String::from_utf8_lossy(&o.stderr)
     );
 }
+
+/// The interpreted path (`unicycle kinematics`, the plan's tapes) gives the same closed form:
+/// link 2's placement and angular Jacobian, the centre of mass and its Jacobian; a bundled
+/// rolling model is told it has none.
+#[test]
+fn the_kinematics_command_interprets_the_same_functions() {
+    let dir = scratch("kinematics-cli");
+    let out = dir.join("kin.json");
+    let o = unicycle(&[
+        "kinematics",
+        "cli/tests/data/double_pendulum.toml",
+        "--at",
+        "b1=0.4",
+        "--at",
+        "b2=-1.1",
+        "--at",
+        "b1_dot=0.8",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&out).unwrap()).unwrap();
+    let nums = |x: &serde_json::Value| -> Vec<f64> {
+        x.as_array()
+            .unwrap()
+            .iter()
+            .map(|e| e.as_f64().unwrap())
+            .collect()
+    };
+    let q = [0.4f64, -1.1];
+    let (m1, m2, l1, a1, a2) = (1.0, 0.7, 0.6, 0.3, 0.25);
+    let (s1, c1, s12, c12) = (
+        q[0].sin(),
+        q[0].cos(),
+        (q[0] + q[1]).sin(),
+        (q[0] + q[1]).cos(),
+    );
+    let p1 = [-a1 * s1, 0.0, -a1 * c1];
+    let p2 = [-l1 * s1 - a2 * s12, 0.0, -l1 * c1 - a2 * c12];
+    let f = &v["frames"][1];
+    assert_eq!(f["name"], "link2");
+    close(
+        "R",
+        &nums(&f["R"]),
+        &[c12, 0.0, s12, 0.0, 1.0, 0.0, -s12, 0.0, c12],
+        1e-14,
+    );
+    close("origin", &nums(&f["origin"]), &p2, 1e-14);
+    close(
+        "angular",
+        &nums(&f["jacobian"])[6..12],
+        &[0.0, 0.0, 1.0, 1.0, 0.0, 0.0],
+        0.0,
+    );
+    let com: Vec<f64> = (0..3)
+        .map(|i| (m1 * p1[i] + m2 * p2[i]) / (m1 + m2))
+        .collect();
+    close("com", &nums(&v["com"]), &com, 1e-14);
+    let jc = nums(&v["com_jacobian"]);
+    let want = [
+        (m1 * -a1 * c1 + m2 * (-l1 * c1 - a2 * c12)) / (m1 + m2),
+        m2 * (-a2 * c12) / (m1 + m2),
+    ];
+    close("com Jacobian x", &jc[0..2], &want, 1e-14);
+    let o = unicycle(&[
+        "kinematics",
+        "unicycle",
+        "--out",
+        dir.join("u.json").to_str().unwrap(),
+    ]);
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        !o.status.success() && e.contains("no task-space kinematics"),
+        "{e}"
+    );
+}

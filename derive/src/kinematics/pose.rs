@@ -231,20 +231,23 @@ pub fn solids(model: &Model, params: &[f64]) -> Option<Vec<Solid>> {
 
 impl Model {
     /// The parameter values followed by the derived square roots (what the derivation's
-    /// polynomials are evaluated at); `None` if a radicand is not positive.
+    /// polynomials are evaluated at) and the total mass (whose reciprocal, `Var::InvP` at
+    /// [`Model::total_mass_index`], the centre of mass takes); `None` if a radicand is not
+    /// positive.
     pub fn with_derived(&self, params: &[f64]) -> Option<Vec<f64>> {
         let mut out = params.to_vec();
+        let at = crate::pose::At {
+            params,
+            coords: &[],
+        };
         for r in &self.derived {
-            let at = crate::pose::At {
-                params,
-                coords: &[],
-            };
             let v = crate::pose::eval(self, r, &at)?;
             if !(v > 0.0 && v.is_finite()) {
                 return None;
             }
             out.push(v.sqrt());
         }
+        out.push(crate::pose::eval(self, &self.total_mass(), &at)?);
         Some(out)
     }
 }
