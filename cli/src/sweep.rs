@@ -135,6 +135,8 @@ fn sweep_model<S: System>(a: &SweepArgs, base: S) -> Result<(), Error> {
         })?;
         tau[k] = v;
     }
+    let solved: std::cell::RefCell<Vec<(f64, unicycle_sim::State)>> = Default::default();
+    let (dependent, dependent_speeds) = (sys.dependent(), sys.dependent_speeds());
     let a_at = |v: f64| -> Result<(Vec<String>, nalgebra::DMatrix<f64>), Error> {
         let mut x = x0.clone();
         let mut p = params.clone();
@@ -152,10 +154,26 @@ fn sweep_model<S: System>(a: &SweepArgs, base: S) -> Result<(), Error> {
             }
             _ => &sys,
         };
-        // With wheel constraints the dependent coordinates and speeds follow the varied value.
+        // With constraints the dependent coordinates and speeds follow the varied value, by
+        // continuation: Newton starts from the completed state of the nearest value done (a
+        // closed loop's far configurations are out of reach of the first guess).
         if at.is_constrained() {
+            let done = solved.borrow();
+            let nearest = done
+                .iter()
+                .min_by(|(a, _), (b, _)| (a - v).abs().total_cmp(&(b - v).abs()));
+            if let Some((_, prev)) = nearest {
+                for &k in &dependent {
+                    x.q[k] = prev.q[k];
+                }
+                for &k in &dependent_speeds {
+                    x.u[k] = prev.u[k];
+                }
+            }
+            drop(done);
             at.make_consistent(&mut x.q, &mut x.u)
                 .map_err(|e| Error::Input(format!("{name} = {v}: no consistent state: {e}")))?;
+            solved.borrow_mut().push((v, x.clone()));
         }
         let l = lin(at, &x.q, &x.u, &tau)?;
         Ok((l.states, l.a))

@@ -864,3 +864,56 @@ fn slider_crank_matches_its_one_degree_of_freedom_lagrange_form() {
         );
     }
 }
+
+/// Swept along the crank angle (the loop completed by continuation from the nearest value
+/// done), the four-bar's eigenvalues are `±√(∂θ̈/∂θ)` of the reduced Lagrange form.
+#[test]
+fn four_bar_sweeps_along_its_crank_angle() {
+    let dir_ = scratch("four-bar-sweep");
+    let csv = dir_.join("sweep.csv");
+    let o = unicycle(&[
+        "sweep",
+        "cli/tests/data/four_bar.toml",
+        "--vary",
+        "th1=0.2:2.0",
+        "--steps",
+        "7",
+        "--at",
+        "th2=0.9",
+        "--at",
+        "th3=1.9",
+        "--format",
+        "csv",
+        "--out",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (_, rows) = common::run::csv_rows(&csv);
+    assert_eq!(rows.len(), 7);
+    let l = Linkage {
+        a: 0.1,
+        b: 0.35,
+        c: 0.3,
+        d: 0.4,
+    };
+    let mut x = l.close(0.2, [0.5, 1.5]);
+    for r in &rows {
+        let t1 = r[0];
+        x = l.close(t1, x);
+        let h = 1e-4;
+        let k = (l.accel(t1 + h, l.close(t1 + h, x), 0.0, 0.0)
+            - l.accel(t1 - h, l.close(t1 - h, x), 0.0, 0.0))
+            / (2.0 * h);
+        let got = r[2].hypot(r[3]).powi(2);
+        assert!(
+            (got - k.abs()).abs() < 1e-5 * (1.0 + k.abs()),
+            "at crank angle {t1}: |λ|² = {got} against |∂θ̈/∂θ| = {}",
+            k.abs()
+        );
+        assert_eq!(
+            r[1],
+            if k > 0.0 { 1.0 } else { 0.0 },
+            "unstable count at {t1}"
+        );
+    }
+}
