@@ -917,3 +917,256 @@ fn four_bar_sweeps_along_its_crank_angle() {
         );
     }
 }
+
+const FIVE: &str = r#"
+#include <stdio.h>
+#include "five_bar.h"
+/* Per line: t1 p1 t2 p2 (guesses for p) w1 w2 tau1 tau2; prints p1 p2 and the cranks'
+   accelerations. */
+int main(void) {
+    double p[FIVE_BAR_NPARAMS], q[4], u[4], tau[2], a[4];
+    five_bar_model m;
+    int rc;
+    five_bar_default_params(p);
+    if (five_bar_init(&m, p)) return 2;
+    while (scanf("%lf %lf %lf %lf %lf %lf %lf %lf", &q[0], &q[1], &q[2], &q[3], &u[0], &u[2], &tau[0], &tau[1]) == 8) {
+        u[1] = u[3] = 0.0;
+        if ((rc = five_bar_consistent(&m, q, u))) return 10 - rc;
+        if ((rc = five_bar_forward_dynamics(&m, q, u, tau, a))) return 20 - rc;
+        printf("%.17g %.17g %.17g %.17g\n", q[1], q[3], a[0], a[2]);
+    }
+    return 0;
+}
+"#;
+
+/// The five-bar's geometry (its model file's defaults) and the reduced two-degree-of-freedom
+/// Lagrange form in the crank angles.
+struct FiveBar;
+
+impl FiveBar {
+    const D: f64 = 0.2;
+    /// Lengths `l1, l2, l3, l4`.
+    const L: [f64; 4] = [0.25, 0.25, 0.35, 0.35];
+    /// Masses and inertias in body order: crank 1, distal 1, crank 2, distal 2.
+    const M: [f64; 4] = [0.6, 0.4, 0.6, 0.4];
+    const I: [f64; 4] = [0.003, 0.004, 0.003, 0.004];
+
+    /// The distal links' absolute angles closing the loop at crank angles `t`, by Newton.
+    fn close(t: [f64; 2], mut phi: [f64; 2]) -> [f64; 2] {
+        let [l1, l2, l3, l4] = Self::L;
+        for _ in 0..60 {
+            let (e1, _) = dir(t[0]);
+            let (e2, _) = dir(t[1]);
+            let (f1, g1) = dir(phi[0]);
+            let (f2, g2) = dir(phi[1]);
+            let r = [
+                l1 * e1[0] + l3 * f1[0] - Self::D - l2 * e2[0] - l4 * f2[0],
+                l1 * e1[1] + l3 * f1[1] - l2 * e2[1] - l4 * f2[1],
+            ];
+            let j = [[l3 * g1[0], -l4 * g2[0]], [l3 * g1[1], -l4 * g2[1]]];
+            let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
+            phi[0] -= (j[1][1] * r[0] - j[0][1] * r[1]) / det;
+            phi[1] -= (-j[1][0] * r[0] + j[0][0] * r[1]) / det;
+        }
+        phi
+    }
+
+    /// The reduced mass matrix and the potential at crank angles `t`.
+    fn reduced(t: [f64; 2], phi: [f64; 2]) -> ([[f64; 2]; 2], f64) {
+        let [l1, l2, l3, l4] = Self::L;
+        let (e1, d1) = dir(t[0]);
+        let (e2, d2) = dir(t[1]);
+        let (f1, g1) = dir(phi[0]);
+        let (f2, g2) = dir(phi[1]);
+        // φ̇ = G ẇ from the closure's rate: l1 d1 w1 + l3 g1 φ̇1 = l2 d2 w2 + l4 g2 φ̇2.
+        let j = [[l3 * g1[0], -l4 * g2[0]], [l3 * g1[1], -l4 * g2[1]]];
+        let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
+        let solve = |r: [f64; 2]| {
+            [
+                (j[1][1] * r[0] - j[0][1] * r[1]) / det,
+                (-j[1][0] * r[0] + j[0][0] * r[1]) / det,
+            ]
+        };
+        let c0 = solve([-l1 * d1[0], -l1 * d1[1]]);
+        let c1 = solve([l2 * d2[0], l2 * d2[1]]);
+        let g = [[c0[0], c1[0]], [c0[1], c1[1]]];
+        // Per body: its centre's velocity and its angular velocity per unit crank rate k.
+        let mut m = [[0.0; 2]; 2];
+        let mut v = 0.0;
+        for k in 0..2 {
+            for l in 0..2 {
+                let w = |b: usize, i: usize| -> f64 {
+                    match b {
+                        0 => f64::from(i == 0),
+                        1 => g[0][i],
+                        2 => f64::from(i == 1),
+                        _ => g[1][i],
+                    }
+                };
+                let vel = |b: usize, i: usize| -> [f64; 2] {
+                    match b {
+                        0 => [l1 / 2.0 * d1[0] * w(0, i), l1 / 2.0 * d1[1] * w(0, i)],
+                        1 => [
+                            l1 * d1[0] * w(0, i) + l3 / 2.0 * g1[0] * w(1, i),
+                            l1 * d1[1] * w(0, i) + l3 / 2.0 * g1[1] * w(1, i),
+                        ],
+                        2 => [l2 / 2.0 * d2[0] * w(2, i), l2 / 2.0 * d2[1] * w(2, i)],
+                        _ => [
+                            l2 * d2[0] * w(2, i) + l4 / 2.0 * g2[0] * w(3, i),
+                            l2 * d2[1] * w(2, i) + l4 / 2.0 * g2[1] * w(3, i),
+                        ],
+                    }
+                };
+                for b in 0..4 {
+                    let (x, y) = (vel(b, k), vel(b, l));
+                    m[k][l] +=
+                        Self::M[b] * (x[0] * y[0] + x[1] * y[1]) + Self::I[b] * w(b, k) * w(b, l);
+                }
+            }
+        }
+        let z = [
+            l1 / 2.0 * e1[1],
+            l1 * e1[1] + l3 / 2.0 * f1[1],
+            l2 / 2.0 * e2[1],
+            l2 * e2[1] + l4 / 2.0 * f2[1],
+        ];
+        for b in 0..4 {
+            v += 9.81 * Self::M[b] * z[b];
+        }
+        (m, v)
+    }
+
+    /// The cranks' accelerations: `M ẅ + c + ∇V = τ`, `c_i = Σ (∂M_ij/∂t_k − ∂M_jk/∂t_i / 2) w_j w_k`.
+    fn accel(t: [f64; 2], phi: [f64; 2], w: [f64; 2], tau: [f64; 2]) -> [f64; 2] {
+        let h = 1e-5;
+        let (m, _) = Self::reduced(t, phi);
+        let mut dm = [[[0.0; 2]; 2]; 2];
+        let mut dv = [0.0; 2];
+        for k in 0..2 {
+            let (mut tp, mut tm) = (t, t);
+            tp[k] += h;
+            tm[k] -= h;
+            let (mp, vp) = Self::reduced(tp, Self::close(tp, phi));
+            let (mm, vm) = Self::reduced(tm, Self::close(tm, phi));
+            dv[k] = (vp - vm) / (2.0 * h);
+            for i in 0..2 {
+                for j in 0..2 {
+                    dm[k][i][j] = (mp[i][j] - mm[i][j]) / (2.0 * h);
+                }
+            }
+        }
+        let mut r = [0.0; 2];
+        for i in 0..2 {
+            let mut c = 0.0;
+            for j in 0..2 {
+                for k in 0..2 {
+                    c += (dm[k][i][j] - 0.5 * dm[i][j][k]) * w[j] * w[k];
+                }
+            }
+            r[i] = tau[i] - c - dv[i];
+        }
+        let det = m[0][0] * m[1][1] - m[0][1] * m[1][0];
+        [
+            (m[1][1] * r[0] - m[0][1] * r[1]) / det,
+            (-m[1][0] * r[0] + m[0][0] * r[1]) / det,
+        ]
+    }
+}
+
+/// A planar five-bar parallel robot (two driven cranks, a `[[loops]]` joint at the
+/// effector): the cranks' accelerations against the reduced two-degree-of-freedom Lagrange
+/// form (closure by Newton, velocity ratios from its rate, `M ẅ + c + ∇V = τ` with the
+/// Christoffel terms by central differences).
+#[test]
+fn five_bar_matches_its_two_degree_of_freedom_lagrange_form() {
+    let dir_ = scratch("five-bar");
+    let out = dir_.join("out");
+    let o = unicycle(&[
+        "derive",
+        "cli/tests/data/five_bar.toml",
+        "--emit",
+        "c",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let c = out.join("c");
+    let driver = dir_.join("driver.c");
+    std::fs::write(&driver, FIVE).unwrap();
+    let exe = dir_.join("driver");
+    let Ok(g) = Command::new("gcc")
+        .args(["-std=c99", "-O2", "-I"])
+        .arg(&c)
+        .arg(&driver)
+        .arg(c.join("five_bar.c"))
+        .args(["-lm", "-o"])
+        .arg(&exe)
+        .output()
+    else {
+        eprintln!("no gcc: skipped");
+        return;
+    };
+    assert!(g.status.success(), "{}", String::from_utf8_lossy(&g.stderr));
+    let cases: [([f64; 2], [f64; 2], [f64; 2]); 3] = [
+        ([-2.0, -1.1], [1.5, -0.5], [0.3, -0.2]),
+        ([-1.8, -1.3], [0.0, 0.0], [0.0, 0.0]),
+        ([-2.2, -0.9], [-2.0, 3.0], [1.0, 0.5]),
+    ];
+    let mut input = String::new();
+    let mut want = Vec::new();
+    for (t, w, tau) in &cases {
+        let phi = FiveBar::close(*t, [-0.6, -2.5]);
+        // The tool's guesses: its relative angles, a little off.
+        input.push_str(&format!(
+            "{} {} {} {} {} {} {} {}\n",
+            t[0],
+            phi[0] - t[0] + 0.03,
+            t[1],
+            phi[1] - t[1] - 0.02,
+            w[0],
+            w[1],
+            tau[0],
+            tau[1]
+        ));
+        want.push((phi, FiveBar::accel(*t, phi, *w, *tau)));
+    }
+    let run = Command::new(&exe)
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .and_then(|mut child| {
+            use std::io::Write;
+            child.stdin.take().unwrap().write_all(input.as_bytes())?;
+            child.wait_with_output()
+        })
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "driver exited {:?}",
+        run.status.code()
+    );
+    let text = String::from_utf8(run.stdout).unwrap();
+    for (((t, _, _), (phi, acc)), line) in cases.iter().zip(&want).zip(text.lines()) {
+        let v: Vec<f64> = line
+            .split_whitespace()
+            .map(|x| x.parse().unwrap())
+            .collect();
+        assert!(
+            (v[0] + t[0] - phi[0]).abs() < 1e-9,
+            "at {t:?}: distal 1 angle"
+        );
+        assert!(
+            (v[1] + t[1] - phi[1]).abs() < 1e-9,
+            "at {t:?}: distal 2 angle"
+        );
+        for k in 0..2 {
+            assert!(
+                (v[2 + k] - acc[k]).abs() <= 1e-7 * (1.0 + acc[k].abs()),
+                "at {t:?}: crank {} acceleration {} against the reduced form's {}",
+                k + 1,
+                v[2 + k],
+                acc[k]
+            );
+        }
+    }
+}
