@@ -943,6 +943,8 @@ int main(void) {
 /// Lagrange form in the crank angles.
 struct FiveBar;
 
+// Matrices by their indices, as the formulas write them.
+#[allow(clippy::needless_range_loop)]
 impl FiveBar {
     const D: f64 = 0.2;
     /// Lengths `l1, l2, l3, l4`.
