@@ -117,7 +117,10 @@ impl Derived {
             Derived::Structured(s) => {
                 let mut v = format!("Newton-Euler = Lagrange: {}", s.agreement.describe());
                 if let Some(m) = &s.manifold {
-                    v.push_str(&format!("; with the wheels' constraints: {}", m.describe()));
+                    v.push_str(&format!(
+                        "; with the {}",
+                        structured::constraints_verdict(s, m)
+                    ));
                 }
                 if let Some(a) = &s.forward_agreement {
                     v.push_str(&format!(

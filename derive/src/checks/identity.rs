@@ -823,6 +823,17 @@ pub struct ManifoldCheck {
 }
 
 impl ManifoldCheck {
+    /// For a model with loops only: the same check, said without the wheels' square root
+    /// (the manifold itself is solved numerically).
+    pub fn describe_loops(&self) -> String {
+        format!(
+            "constrained accelerations of both methods at {} random consistent states (dependent \
+             coordinates and speeds solved numerically), worst relative difference {:.1e} (bound \
+             {:.0e})",
+            self.states, self.worst, MANIFOLD_BOUND
+        )
+    }
+
     pub fn describe(&self) -> String {
         format!(
             "constrained accelerations of both methods at {} random consistent states (dependent \

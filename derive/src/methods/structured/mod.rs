@@ -349,6 +349,38 @@ pub fn derive(model: &Model) -> Result<Structured, Error> {
     })
 }
 
+/// How the constraints were taken and the methods compared with them: `wheels' constraints:
+/// ...` as before for a model with wheels; with loops, each loop's independent constraints
+/// kept (of its three, or six for a hinge) and the check.
+pub fn constraints_verdict(s: &Structured, m: &crate::identity::ManifoldCheck) -> String {
+    if s.model.loops.is_empty() {
+        return format!("wheels' constraints: {}", m.describe());
+    }
+    let kept: Vec<String> = s
+        .model
+        .loops
+        .iter()
+        .zip(&s.loops)
+        .map(|(l, r)| format!("'{}' keeps {} of {}", l.name, r.kept.len(), r.parts.len()))
+        .collect();
+    let wheels = match s.model.wheels.is_empty() {
+        true => String::new(),
+        false => format!(
+            "the wheels' {} velocity constraints of which {} independent; ",
+            s.wheel_rows.len(),
+            s.wheel_rows.iter().filter(|&&k| k).count()
+        ),
+    };
+    format!(
+        "constraints ({wheels}loops: {}, the rest dependent on these): {}",
+        kept.join(", "),
+        match s.model.wheels.is_empty() {
+            true => m.describe_loops(),
+            false => m.describe(),
+        }
+    )
+}
+
 /// Renders graph nodes as a straight-line program: nodes used more than once become
 /// temporaries `t1, t2, …` (in dependency order), the rest is written inline.
 pub fn program(graph: &Graph, names: &crate::ir::Names, outputs: &[(String, Id)]) -> String {
@@ -403,7 +435,7 @@ pub fn outputs(s: &Structured) -> Vec<(&'static str, String)> {
              # Newton-Euler = Lagrange: {}\n{}",
             s.agreement.describe(),
             match &s.manifold {
-                Some(m) => format!("# with the wheels' constraints: {}\n", m.describe()),
+                Some(m) => format!("# with the {}\n", constraints_verdict(s, m)),
                 None => String::new(),
             }
         )
