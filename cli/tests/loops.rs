@@ -1172,3 +1172,120 @@ fn five_bar_matches_its_two_degree_of_freedom_lagrange_form() {
         }
     }
 }
+
+const BEAD: &str = r#"
+#include <stdio.h>
+#include "bead_on_rod.h"
+/* Per line: th x th_dot x_dot tau; prints y, y_dot, th_ddot, x_ddot and the carriage's
+   reaction force (FX, FY, FZ) and moment about Z. */
+int main(void) {
+    double p[BEAD_ON_ROD_NPARAMS], q[3], u[3], tau[1], a[3], l[BEAD_ON_ROD_NCONSTRAINTS];
+    double r[BEAD_ON_ROD_NREACTIONS];
+    bead_on_rod_model m;
+    int rc;
+    bead_on_rod_default_params(p);
+    if (bead_on_rod_init(&m, p)) return 2;
+    while (scanf("%lf %lf %lf %lf %lf", &q[0], &q[1], &u[0], &u[1], &tau[0]) == 5) {
+        q[2] = 0.05; u[2] = 0.3;
+        if ((rc = bead_on_rod_consistent(&m, q, u))) return 10 - rc;
+        if ((rc = bead_on_rod_forward_dynamics(&m, q, u, tau, a))) return 20 - rc;
+        if ((rc = bead_on_rod_constraint_forces(&m, q, u, tau, l))) return 30 - rc;
+        if ((rc = bead_on_rod_reactions(&m, q, u, a, tau, l, r))) return 40 - rc;
+        printf("%.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g\n", q[2], u[2], a[0], a[1], r[3], r[4], r[5], r[10]);
+    }
+    return 0;
+}
+"#;
+
+/// A slider loop (`kind = "slider"`, along the rod's X) keeps a bead on a turning rod: the
+/// closed form `(I_r + I_b + m x²) θ̈ + 2 m x ẋ θ̇ = τ`, `ẍ = x θ̇²`; the bead's carriage
+/// (free in the rod's plane) carries its weight only, the slider its sideways force, and
+/// the carriage's moment about Z turns the bead, `I_b θ̈`.
+#[test]
+fn a_slider_loop_keeps_a_bead_on_a_turning_rod() {
+    let dir_ = scratch("bead-on-rod");
+    let out = dir_.join("out");
+    let o = unicycle(&[
+        "derive",
+        "cli/tests/data/bead_on_rod.toml",
+        "--emit",
+        "c",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let c = out.join("c");
+    let driver = dir_.join("driver.c");
+    std::fs::write(&driver, BEAD).unwrap();
+    let exe = dir_.join("driver");
+    let Ok(g) = Command::new("gcc")
+        .args(["-std=c99", "-O2", "-I"])
+        .arg(&c)
+        .arg(&driver)
+        .arg(c.join("bead_on_rod.c"))
+        .args(["-lm", "-o"])
+        .arg(&exe)
+        .output()
+    else {
+        eprintln!("no gcc: skipped");
+        return;
+    };
+    assert!(g.status.success(), "{}", String::from_utf8_lossy(&g.stderr));
+    let cases: [[f64; 5]; 3] = [
+        [0.3, 0.4, 2.0, 0.5, 0.1],
+        [2.0, -0.2, -1.0, 1.5, 0.0],
+        [-1.0, 0.7, 0.5, -0.3, -0.4],
+    ];
+    let input: String = cases
+        .iter()
+        .map(|c| format!("{} {} {} {} {}\n", c[0], c[1], c[2], c[3], c[4]))
+        .collect();
+    let run = Command::new(&exe)
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .and_then(|mut child| {
+            use std::io::Write;
+            child.stdin.take().unwrap().write_all(input.as_bytes())?;
+            child.wait_with_output()
+        })
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "driver exited {:?}",
+        run.status.code()
+    );
+    let (m, ir, ib) = (0.3, 0.02, 0.0004);
+    let text = String::from_utf8(run.stdout).unwrap();
+    for (s, line) in cases.iter().zip(text.lines()) {
+        let v: Vec<f64> = line
+            .split_whitespace()
+            .map(|x| x.parse().unwrap())
+            .collect();
+        assert!(
+            v[0].abs() < 1e-12 && v[1].abs() < 1e-12,
+            "off the rod: {line}"
+        );
+        let (x, w, xd, tau) = (s[1], s[2], s[3], s[4]);
+        let thdd = (tau - 2.0 * m * x * xd * w) / (ir + ib + m * x * x);
+        let xdd = x * w * w;
+        assert!(
+            (v[2] - thdd).abs() < 1e-12 * (1.0 + thdd.abs()),
+            "th_ddot {} against {thdd}",
+            v[2]
+        );
+        assert!(
+            (v[3] - xdd).abs() < 1e-12 * (1.0 + xdd.abs()),
+            "x_ddot {} against {xdd}",
+            v[3]
+        );
+        for (what, got, want) in [
+            ("carriage FX", v[4], 0.0),
+            ("carriage FY", v[5], 0.0),
+            ("carriage FZ", v[6], m * 9.81),
+            ("carriage MZ", v[7], ib * thdd),
+        ] {
+            assert!((got - want).abs() < 1e-12, "{what} {got} against {want}");
+        }
+    }
+}

@@ -190,9 +190,10 @@ pub(super) struct RawLoop {
     pub a_at: Option<Spanned<Vec<Spanned<Expr>>>>,
     pub b: Spanned<String>,
     pub b_at: Option<Spanned<Vec<Spanned<Expr>>>>,
-    /// `"point"` (the default): the points coincide; `"hinge"`: and `axis` stays parallel.
+    /// `"point"` (the default): the points coincide; `"hinge"`: and `axis` stays parallel;
+    /// `"slider"`: the points on a line along `axis`, the frames aligned.
     pub kind: Option<Spanned<String>>,
-    /// A hinge's axis: X, Y or Z of both bodies' frames.
+    /// A hinge's or a slider's axis: X, Y or Z of both bodies' frames.
     pub axis: Option<Spanned<String>>,
 }
 
@@ -1557,22 +1558,28 @@ impl Loader<'_> {
     ) -> Result<(), Error> {
         for l in raw {
             let name = self.name(&l.name, "loop", seen)?;
-            let hinge = match l.kind.as_ref().map(|k| (k, k.get_ref().as_str())) {
+            let kind = match l.kind.as_ref().map(|k| (k, k.get_ref().as_str())) {
                 None | Some((_, "point")) => {
                     if let Some(a) = &l.axis {
                         return Err(self.err(
                             a.span().start,
-                            format!("loop '{name}': an axis is for kind = \"hinge\""),
+                            format!("loop '{name}': an axis is for kind = \"hinge\" or \"slider\""),
                         ));
                     }
-                    None
+                    LoopKind::Point
                 }
-                Some((k, "hinge")) => match &l.axis {
-                    Some(a) => Some(self.axis(a, "axis")?),
+                Some((k, which @ ("hinge" | "slider"))) => match &l.axis {
+                    Some(a) => {
+                        let axis = self.axis(a, "axis")?;
+                        match which {
+                            "hinge" => LoopKind::Hinge(axis),
+                            _ => LoopKind::Slider(axis),
+                        }
+                    }
                     None => {
                         return Err(self.err(
                             k.span().start,
-                            format!("loop '{name}': a hinge needs `axis` (X, Y or Z of both bodies' frames)"),
+                            format!("loop '{name}': a {which} needs `axis` (X, Y or Z of both bodies' frames)"),
                         ))
                     }
                 },
@@ -1580,7 +1587,7 @@ impl Loader<'_> {
                     return Err(self.err(
                         k.span().start,
                         format!(
-                            "loop '{name}': kind '{other}' is not known (\"point\": the two points coincide; \"hinge\": and an axis stays parallel)"
+                            "loop '{name}': kind '{other}' is not known (\"point\": the two points coincide; \"hinge\": and an axis stays parallel; \"slider\": the points on a line along an axis, the frames aligned)"
                         ),
                     ))
                 }
@@ -1628,7 +1635,7 @@ impl Loader<'_> {
                 a_at,
                 b,
                 b_at,
-                hinge,
+                kind,
             });
         }
         Ok(())
@@ -1699,15 +1706,15 @@ impl Loader<'_> {
             ));
         }
         // A loop fixes as many coordinates as speeds (its independent constraints, counted
-        // where they are derived): the speeds are the coordinates' count plus the wheels'.
-        if !model.loops.is_empty() && dependent.len() > model.wheels.len() + 3 * model.loops.len() {
+        // where they are derived: at most six, a rigid joint's).
+        let most = model.wheels.len() + 6 * model.loops.len();
+        if !model.loops.is_empty() && dependent.len() > most {
             return Err(self.err(
                 at(&coordinates.dependent),
                 format!(
-                    "{} wheel(s) and {} loop(s) fix at most {} coordinate(s): `dependent` lists {}",
+                    "{} wheel(s) and {} loop(s) fix at most {most} coordinate(s): `dependent` lists {}",
                     model.wheels.len(),
                     model.loops.len(),
-                    model.wheels.len() + 3 * model.loops.len(),
                     dependent.len()
                 ),
             ));

@@ -190,10 +190,11 @@ pub struct Wheel {
 
 /// A joint that closes a kinematic loop (`[[loops]]`): point `a_at` of body `a` and point
 /// `b_at` of body `b` (`None`: the ground; its points in ground axes) coincide, and for a
-/// hinge one axis of their frames stays parallel. The holonomic constraints `p_a − p_b = 0`
-/// and `e_a × e_b = 0` in ground axes, of which the derivation keeps an independent set (a
-/// planar loop keeps two); their multipliers are the force of `b` on `a` at the joint and
-/// the couple's, ground axes.
+/// hinge one axis of their frames stays parallel; a slider keeps the points on a line along
+/// an axis of `a` and the frames aligned. The holonomic constraints (`p_a − p_b = 0` or
+/// `(p_a − p_b) × e_a = 0`, `e_a × e_b = 0` per parallel axis, ground axes), of which the
+/// derivation keeps an independent set (a planar loop keeps two); their multipliers are the
+/// joint's force on `a` and its couple, ground axes.
 #[derive(Clone, Debug)]
 pub struct Loop {
     pub name: String,
@@ -201,8 +202,19 @@ pub struct Loop {
     pub a_at: [Ast; 3],
     pub b: Option<usize>,
     pub b_at: [Ast; 3],
-    /// `kind = "hinge"`: also axis `X`, `Y` or `Z` (0, 1, 2) of both frames stays parallel.
-    pub hinge: Option<usize>,
+    pub kind: LoopKind,
+}
+
+/// What a loop-closing joint keeps (axes `X`, `Y`, `Z` = 0, 1, 2 of both bodies' frames).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LoopKind {
+    /// The two points coincide.
+    Point,
+    /// The points coincide and this axis of the two frames stays parallel.
+    Hinge(usize),
+    /// The points stay on a line along this axis of `a`'s frame, and the two frames do not
+    /// turn relative to each other (their other two axes stay parallel).
+    Slider(usize),
 }
 
 /// A rolling constraint `d(coordinate)/dt = rate`, for a contact coordinate.

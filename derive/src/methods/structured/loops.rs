@@ -1,24 +1,28 @@
 //! The loop-closing joints' constraints: per `[[loops]]` entry the gap `p_a − p_b` between its
-//! two points and, for a hinge, `e_a × e_b` of its axes (ground axes), and which of these
+//! two points (a slider's `gap × e_a`) and, per axis kept parallel, `e_a × e_b` (ground
+//! axes), and which of these
 //! components are independent — of each other and of the earlier loops' — by the rank of
 //! their Jacobian at random configurations (a planar loop's out-of-plane component vanishes
 //! identically; two loops may close the same way).
 
 use super::*;
+use crate::model::LoopKind;
 
 /// A loop-closing joint's constraints.
 #[derive(Clone, Debug)]
 pub struct LoopRows {
-    /// The constraint functions, ground axes: the gap `p_a − p_b` (three), then for a hinge
-    /// `e_a × e_b` of its axes (three).
+    /// The constraint functions, ground axes, in groups of three: the gap `p_a − p_b` (a
+    /// slider's: `(p_a − p_b) × e_a`), then per axis kept parallel `e_a × e_b`.
     pub parts: Vec<Id>,
     /// The parts kept as constraints (independent), by index.
     pub kept: Vec<usize>,
-    /// Where the joint's force acts on `a` and on `b` (ground axes): the same point once the
-    /// loop is closed.
+    /// Where the joint's force acts on `a` and on `b` (ground axes): the same point once a
+    /// point or hinge loop is closed.
     pub points: [[Id; 3]; 2],
-    /// A hinge's axes `e_a`, `e_b`, ground axes.
-    pub axes: Option<[[Id; 3]; 2]>,
+    /// The axes kept parallel, `(e_a, e_b)` in ground axes, one per group after the first.
+    pub axes: Vec<[[Id; 3]; 2]>,
+    /// A slider's axis `e_a` and the gap (the first group is then `gap × e_a`).
+    pub slide: Option<[[Id; 3]; 2]>,
 }
 
 /// Rows' values at the sampled configurations: per configuration, per row, per column.
@@ -51,29 +55,39 @@ impl Builder<'_> {
             let pa = point(l.a, &l.a_at)?;
             let pb = point(l.b, &l.b_at)?;
             let gap = self.sub3(&pa, &pb);
-            let mut parts = gap.to_vec();
-            let axes = match l.hinge {
-                None => None,
-                Some(k) => {
-                    let mut axis = |body: Option<usize>| -> V3 {
-                        match body {
-                            None => std::array::from_fn(|i| self.g.int(i64::from(i == k))),
-                            Some(b) => {
-                                let r = frames[model.bodies[b].frame].r;
-                                [r[0][k], r[1][k], r[2][k]]
-                            }
-                        }
-                    };
-                    let (ea, eb) = (axis(l.a), axis(l.b));
-                    parts.extend(self.cross(&ea, &eb));
-                    Some([ea, eb])
+            let axis_of = |this: &mut Self, body: Option<usize>, k: usize| -> V3 {
+                match body {
+                    None => std::array::from_fn(|i| this.g.int(i64::from(i == k))),
+                    Some(b) => {
+                        let r = frames[model.bodies[b].frame].r;
+                        [r[0][k], r[1][k], r[2][k]]
+                    }
                 }
             };
+            let (parallel, slide): (Vec<usize>, Option<usize>) = match l.kind {
+                LoopKind::Point => (Vec::new(), None),
+                LoopKind::Hinge(k) => (vec![k], None),
+                LoopKind::Slider(k) => (vec![(k + 1) % 3, (k + 2) % 3], Some(k)),
+            };
+            let (mut parts, slide) = match slide {
+                None => (gap.to_vec(), None),
+                Some(k) => {
+                    let e = axis_of(self, l.a, k);
+                    (self.cross(&gap, &e).to_vec(), Some([e, gap]))
+                }
+            };
+            let mut axes = Vec::new();
+            for k in parallel {
+                let (ea, eb) = (axis_of(self, l.a, k), axis_of(self, l.b, k));
+                parts.extend(self.cross(&ea, &eb));
+                axes.push([ea, eb]);
+            }
             out.push(LoopRows {
                 parts,
                 kept: Vec::new(),
                 points: [pa, pb],
                 axes,
+                slide,
             });
         }
         // The Jacobian rows of every component, then the greedy choice of independent ones.
@@ -269,30 +283,40 @@ impl Builder<'_> {
     }
 
     /// The loops' joint forces in their multipliers (after the wheels' `first`): per kept
-    /// gap component `λ` along that ground axis on `a` at its point, and `−λ` on `b`; a
-    /// hinge's kept parts `μ` of `e_a × e_b` a couple `e_a × (e_b × μ)` on `a` and
-    /// `e_b × (μ × e_a)` on `b` (their virtual power is `μ · d/dt (e_a × e_b)`).
+    /// gap component `λ` along that ground axis on `a` at its point, and `−λ` on `b` (a
+    /// slider's `(p_a − p_b) × e_a` parts: the force `e_a × λ`, and on `a` the couple
+    /// `e_a × (λ × gap)` of its turning axis); per parallel axis the kept parts `μ` of
+    /// `e_a × e_b` a couple `e_a × (e_b × μ)` on `a` and `e_b × (μ × e_a)` on `b` (each term's
+    /// virtual power is the multiplier times the rate of its constraint).
     pub(super) fn loop_forces(&mut self, loops: &[LoopRows], first: usize) -> Vec<WheelForce> {
         let model = self.model;
         let mut out = Vec::new();
         let mut next = first;
         for (l, rows) in model.loops.iter().zip(loops) {
-            let (mut force, mut mu) = (self.zeros(), self.zeros());
+            let mut groups = vec![self.zeros(); 1 + rows.axes.len()];
             for &k in &rows.kept {
-                let m = self.g.var(Var::Multiplier(next));
+                groups[k / 3][k % 3] = self.g.var(Var::Multiplier(next));
                 next += 1;
-                match k {
-                    0..3 => force[k] = m,
-                    _ => mu[k - 3] = m,
-                }
             }
-            let couples = rows.axes.map(|[ea, eb]| {
-                let bm = self.cross(&eb, &mu);
-                let ta = self.cross(&ea, &bm);
-                let ma = self.cross(&mu, &ea);
-                let tb = self.cross(&eb, &ma);
-                [ta, tb]
-            });
+            let (mut ta, mut tb) = (self.zeros(), self.zeros());
+            let force = match rows.slide {
+                None => groups[0],
+                Some([e, gap]) => {
+                    let lg = self.cross(&groups[0], &gap);
+                    let t = self.cross(&e, &lg);
+                    ta = self.add3(&ta, &t);
+                    self.cross(&e, &groups[0])
+                }
+            };
+            for (mu, [ea, eb]) in groups[1..].iter().zip(&rows.axes) {
+                let bm = self.cross(eb, mu);
+                let a = self.cross(ea, &bm);
+                ta = self.add3(&ta, &a);
+                let ma = self.cross(mu, ea);
+                let b = self.cross(eb, &ma);
+                tb = self.add3(&tb, &b);
+            }
+            let couples = (!rows.axes.is_empty() || rows.slide.is_some()).then_some([ta, tb]);
             let minus = std::array::from_fn(|k| self.g.neg(force[k]));
             for (side, body, point, f) in [
                 (0, l.a, rows.points[0], force),
