@@ -658,10 +658,13 @@ fn two_wheels_on_one_axle_drive_as_the_closed_form() {
         return;
     };
     assert!(g.status.success(), "{}", String::from_utf8_lossy(&g.stderr));
-    let cases: [[f64; 5]; 3] = [
+    let cases: [[f64; 5]; 5] = [
         [0.5, 0.8, -0.4, 0.2, -0.1],
         [-1.2, 3.0, 1.0, 0.0, 0.0],
         [2.0, -2.0, 4.0, 0.5, 0.3],
+        // Heading along Y: the rows kept stay independent at every heading.
+        [std::f64::consts::FRAC_PI_2, 1.0, 2.0, 0.1, 0.2],
+        [std::f64::consts::PI, -0.5, 0.5, 0.0, 0.3],
     ];
     let input: String = cases
         .iter()
@@ -717,12 +720,19 @@ fn two_wheels_on_one_axle_drive_as_the_closed_form() {
             (r / b * (a[4] - a[3]) - a[2]).abs() < 1e-10,
             "the yaw acceleration rolls with the wheels"
         );
-        // Newton for the whole robot in the ground plane: the contact forces (ground X and
-        // Y per wheel, the dependent row's share in the first that says it) are its only
-        // horizontal forces.
+        // Newton for the whole robot in the ground plane: the contact forces are its only
+        // horizontal forces. The rows kept: the left wheel's along d₁ = k × e and
+        // d₂ = k × d₁ (e its axle), the right wheel's along d₁ (its sideways row is the
+        // left's said again, dropped).
         let l = &x[10..13];
-        let (fx, fy) = (l[0] + l[2], l[1]);
         let (e, n) = ([s[0].cos(), s[0].sin()], [-s[0].sin(), s[0].cos()]);
+        let axle = n;
+        let d1 = [-axle[1], axle[0]];
+        let d2 = [-axle[0], -axle[1]];
+        let (fx, fy) = (
+            (l[0] + l[2]) * d1[0] + l[1] * d2[0],
+            (l[0] + l[2]) * d1[1] + l[1] * d2[1],
+        );
         let mt = mc + 2.0 * mw;
         let along = mt * vdot - mc * d * w * w;
         let across = mt * v * w + mc * d * wdot;

@@ -221,8 +221,11 @@ impl ConstraintRows {
 
 /// The wheels' velocity constraints `A u = 0` as rows of the contact points' velocities, with
 /// the bias `b` of each: per wheel its material contact point's velocity in the wheel's axes
-/// (three rows) or, for a wheel its frames keep on the ground (`grounded`), in ground X and Y
-/// (two: `v_g = R v`, `d/dt v_g = R (v̇ + ω × v)`).
+/// (three rows) or, for a wheel its frames keep on the ground (`grounded`), two horizontal
+/// components: along `d₁ = k × e` (rolling) and `d₂ = k × d₁` (sideways), `e` the axle in
+/// ground axes — so that two wheels on one axle say their sideways constraint in the same
+/// words at every heading, and the one said twice drops out everywhere. `v_g = R v`,
+/// `d/dt v_g = R (v̇ + ω × v)`, `ḋ` from `ė = (R ω) × e`.
 pub(crate) fn wheel_velocity_rows(
     g: &mut Graph,
     contacts: &[crate::structured::Contact],
@@ -230,26 +233,49 @@ pub(crate) fn wheel_velocity_rows(
 ) -> Vec<(Id, Id)> {
     let mut out = Vec::new();
     for (c, &z) in contacts.iter().zip(grounded) {
-        if z {
-            let wv = [
-                cross_component(g, &c.frame_rate, &c.velocity, 0),
-                cross_component(g, &c.frame_rate, &c.velocity, 1),
-                cross_component(g, &c.frame_rate, &c.velocity, 2),
-            ];
-            let rate: [Id; 3] = std::array::from_fn(|k| g.add(c.bias[k], wv[k]));
-            for i in 0..2 {
-                let mut v = g.zero();
-                let mut b = g.zero();
-                for k in 0..3 {
-                    let t = g.mul(c.rotation[i][k], c.velocity[k]);
-                    v = g.add(v, t);
-                    let t = g.mul(c.rotation[i][k], rate[k]);
-                    b = g.add(b, t);
-                }
-                out.push((v, b));
-            }
-        } else {
+        if !z {
             out.extend(c.velocity.iter().copied().zip(c.bias.iter().copied()));
+            continue;
+        }
+        let wv = [
+            cross_component(g, &c.frame_rate, &c.velocity, 0),
+            cross_component(g, &c.frame_rate, &c.velocity, 1),
+            cross_component(g, &c.frame_rate, &c.velocity, 2),
+        ];
+        let rate: [Id; 3] = std::array::from_fn(|k| g.add(c.bias[k], wv[k]));
+        let rotate = |g: &mut Graph, x: &[Id; 3]| -> [Id; 3] {
+            std::array::from_fn(|i| {
+                let mut s = g.zero();
+                for k in 0..3 {
+                    let t = g.mul(c.rotation[i][k], x[k]);
+                    s = g.add(s, t);
+                }
+                s
+            })
+        };
+        let vg = rotate(g, &c.velocity);
+        let bg = rotate(g, &rate);
+        let w = rotate(g, &c.frame_rate);
+        let e: [Id; 3] = std::array::from_fn(|i| c.rotation[i][c.axle]);
+        let ed = [
+            cross_component(g, &w, &e, 0),
+            cross_component(g, &w, &e, 1),
+            cross_component(g, &w, &e, 2),
+        ];
+        // d₁ = (−e_y, e_x, 0), d₂ = (−e_x, −e_y, 0), and their rates.
+        let z0 = g.zero();
+        let dirs = [
+            ([g.neg(e[1]), e[0], z0], [g.neg(ed[1]), ed[0], z0]),
+            (
+                [g.neg(e[0]), g.neg(e[1]), z0],
+                [g.neg(ed[0]), g.neg(ed[1]), z0],
+            ),
+        ];
+        for (d, dd) in dirs {
+            let v = g.dot(&d[..2], &vg[..2]);
+            let x = g.dot(&dd[..2], &vg[..2]);
+            let y = g.dot(&d[..2], &bg[..2]);
+            out.push((v, g.add(x, y)));
         }
     }
     out

@@ -68,6 +68,7 @@ impl Builder<'_> {
                 rotation: pose.r,
                 frame_rate: pose.w,
                 arm,
+                axle: w.axle,
             });
         }
         Ok(out)

@@ -123,6 +123,8 @@ pub struct Contact {
     pub frame_rate: [Id; 3],
     /// From the wheel's centre to its contact point, ground axes.
     pub arm: [Id; 3],
+    /// The axle: X, Y or Z (0, 1, 2) of the wheel's frame.
+    pub axle: usize,
 }
 
 /// A constraint force on a body in ground axes, in the multipliers `λ` of its rows (a wheel's

@@ -6,8 +6,8 @@ use super::*;
 impl Builder<'_> {
     /// The wheels' contact forces in their multipliers: the rows of `A` are, per wheel, the
     /// contact point's velocity in the wheel's axes (three) or, for a wheel its frames keep on
-    /// the ground, in ground X and Y (two), so `Aᵀ λ` is the virtual power of the force with
-    /// those components at the contact point (in the order of the rows kept, `kept`: see
+    /// the ground, along `k × e` and `k × (k × e)` (two, `e` the axle), so `Aᵀ λ` is the virtual
+    /// power of the force `Σ λ_r d_r` at the contact point (in the order of the rows kept, `kept`: see
     /// [`Builder::independent_wheel_rows`]). Also how many multipliers they take.
     pub(super) fn wheel_forces(
         &mut self,
@@ -35,8 +35,18 @@ impl Builder<'_> {
                 }
             }
             row += if grounded { 2 } else { 3 };
+            // A grounded wheel's rows are along d₁ = k × e and d₂ = k × d₁ (e the axle, ground
+            // axes; see `constrained::wheel_velocity_rows`).
             let force = match grounded {
-                true => lambda,
+                true => {
+                    let e: V3 = std::array::from_fn(|i| c.rotation[i][c.axle]);
+                    let z = self.g.zero();
+                    let d1 = [self.g.neg(e[1]), e[0], z];
+                    let d2 = [self.g.neg(e[0]), self.g.neg(e[1]), z];
+                    let f1 = self.scale3(lambda[0], &d1);
+                    let f2 = self.scale3(lambda[1], &d2);
+                    self.add3(&f1, &f2)
+                }
                 false => self.mat_vec(&c.rotation, &lambda),
             };
             let centre = frames[model.bodies[w.body].frame].o;
