@@ -109,6 +109,15 @@ impl Builder<'_> {
     }
 
     /// Every acceleration set to zero (the bias parts of accelerations).
+    /// The state-dependent nodes some roots reach: what their code costs, roughly.
+    pub(super) fn cost(&self, roots: &[Id]) -> usize {
+        self.g
+            .reachable(roots)
+            .into_iter()
+            .filter(|&id| !self.g.is_constant(id))
+            .count()
+    }
+
     pub(super) fn no_accel(&mut self) -> HashMap<Var, Id> {
         let z = self.g.zero();
         (0..self.model.coords.len())

@@ -114,35 +114,11 @@ impl Builder<'_> {
                         }
                     }
                     Factor::Rot(axis, angle) => {
-                        let (s, c, rate) = match *angle {
-                            Angle::Coord(q) => (
-                                self.g.var(Var::Sin(q)),
-                                self.g.var(Var::Cos(q)),
-                                Some(Var::Rate(q)),
-                            ),
-                            Angle::Param(p) => {
-                                (self.g.var(Var::SinP(p)), self.g.var(Var::CosP(p)), None)
-                            }
-                            Angle::NegParam(p) => {
-                                let s = self.g.var(Var::SinP(p));
-                                (self.g.neg(s), self.g.var(Var::CosP(p)), None)
-                            }
-                            Angle::Quarter(k) => {
-                                let (s, c) = Angle::quarter(k);
-                                (self.g.int(s), self.g.int(c), None)
-                            }
+                        let r = self.rotation(*axis, *angle);
+                        let rate = match *angle {
+                            Angle::Coord(q) => Some(Var::Rate(q)),
+                            _ => None,
                         };
-                        let mut r = self.identity();
-                        let (i, j) = match axis {
-                            0 => (1, 2),
-                            1 => (2, 0),
-                            _ => (0, 1),
-                        };
-                        let ns = self.g.neg(s);
-                        r[i][i] = c;
-                        r[j][j] = c;
-                        r[i][j] = ns;
-                        r[j][i] = s;
                         let mut w = self.zeros();
                         let mut al = self.zeros();
                         if let Some(Var::Rate(q)) = rate {
@@ -193,6 +169,66 @@ impl Builder<'_> {
             chain.heads.push(head);
         }
         Ok((out, chain))
+    }
+
+    /// The matrix of a rotation factor about axis 0 (X), 1 (Y) or 2 (Z) by `angle`.
+    pub(super) fn rotation(&mut self, axis: usize, angle: Angle) -> M3 {
+        let (s, c) = match angle {
+            Angle::Coord(q) => (self.g.var(Var::Sin(q)), self.g.var(Var::Cos(q))),
+            Angle::Param(p) => (self.g.var(Var::SinP(p)), self.g.var(Var::CosP(p))),
+            Angle::NegParam(p) => {
+                let s = self.g.var(Var::SinP(p));
+                (self.g.neg(s), self.g.var(Var::CosP(p)))
+            }
+            Angle::Quarter(k) => {
+                let (s, c) = Angle::quarter(k);
+                (self.g.int(s), self.g.int(c))
+            }
+        };
+        let mut r = self.identity();
+        let (i, j) = match axis {
+            0 => (1, 2),
+            1 => (2, 0),
+            _ => (0, 1),
+        };
+        let ns = self.g.neg(s);
+        r[i][i] = c;
+        r[j][j] = c;
+        r[i][j] = ns;
+        r[j][i] = s;
+        r
+    }
+
+    /// Frame `to` seen from frame `from`: `(R, o)` with `x_from = R x_to + o`, where `to`'s
+    /// product starts from `from` (directly or through the frames it names first): the
+    /// factors between them composed, without a rotation from the ground. `None` where `to`
+    /// does not descend from `from`.
+    pub(super) fn relative(&mut self, from: usize, to: usize) -> Result<Option<(M3, V3)>, Error> {
+        if from == to {
+            return Ok(Some((self.identity(), self.zeros())));
+        }
+        let factors = &self.model.frames[to].factors;
+        let Some(Factor::Frame(first)) = factors.first() else {
+            return Ok(None);
+        };
+        let Some((mut r, mut o)) = self.relative(from, *first)? else {
+            return Ok(None);
+        };
+        for (f, _) in self.primitive_factors(&factors[1..], false) {
+            match f {
+                Factor::Trans(t) => {
+                    let t = self.vec3(&t)?;
+                    let rt = self.mat_vec(&r, &t);
+                    o = self.add3(&o, &rt);
+                }
+                Factor::Rot(axis, angle) => {
+                    let b = self.rotation(axis, angle);
+                    r = self.mat_mul(&r, &b);
+                }
+                Factor::Frame(_) => return Ok(None),
+            }
+        }
+        Ok(Some((r, o)))
     }
 
     /// Composes a run of constant factors (parameter offsets and angles, quarter turns) onto

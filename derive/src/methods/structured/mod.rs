@@ -321,7 +321,15 @@ pub fn derive(model: &Model) -> Result<Structured, Error> {
     let moments = b.reaction_moments(&kin, &frames, &gravity, &wheels)?;
     let (inverse_dynamics, forward) = match b.joint_motion(&frames)? {
         Some(motion) => {
-            let inverse = b.subtree_inverse_dynamics(&kin, &frames, &gravity, &ne, &motion)?;
+            // In ground axes and in link frames: the one of fewer nodes (the link frames'
+            // where frames are written from their parents', as a URDF's are).
+            let ground = b.subtree_inverse_dynamics(&kin, &frames, &gravity, &ne, &motion)?;
+            let link = b.link_inverse_dynamics(&kin, &frames, &gravity, &ne, &motion)?;
+            let inverse = match (ground, link) {
+                (Some(g), Some(l)) if b.cost(&l) < b.cost(&g) => Some(l),
+                (Some(g), _) => Some(g),
+                (None, l) => l,
+            };
             let forward =
                 b.articulated_body(&kin, &frames, &gravity, &ne, &motion, inverse.as_deref())?;
             (inverse, forward)

@@ -21,7 +21,6 @@ impl Builder<'_> {
         motion: &JointMotion,
     ) -> Result<Option<Vec<Id>>, Error> {
         let model = self.model;
-        let n = model.n();
         // Each body's inertial wrench about its centre, ground axes (no applied loads).
         let mut wrench: Vec<(V3, V3)> = Vec::with_capacity(kin.len());
         for (b, k) in kin.iter().enumerate() {
@@ -66,6 +65,93 @@ impl Builder<'_> {
             let m = self.mat_t_vec(&at.r, &m);
             wrenches.push([m[0], m[1], m[2], f[0], f[1], f[2]]);
         }
+        self.project_and_prove(&wrenches, ne, motion)
+    }
+
+    /// The same algorithm in link frames (Featherstone's way): each body's wrench about its
+    /// own frame's origin in its own axes (gravity there as the first row of `Rᵀ g` needs),
+    /// carried inwards by each child's frame as seen from its parent's — a product of the
+    /// few factors between them, no rotation from the ground — and to each joint's frame.
+    /// `None` where a frame is not written from its parent's (then only the ground-axes form
+    /// applies), or where the result is not proved equal to the rows.
+    pub(super) fn link_inverse_dynamics(
+        &mut self,
+        kin: &[Kin],
+        frames: &[Pose],
+        gravity: &V3,
+        ne: &Rows,
+        motion: &JointMotion,
+    ) -> Result<Option<Vec<Id>>, Error> {
+        let model = self.model;
+        // Each body's wrench about its frame's origin, its own axes: m (a − Rᵀ g) at the
+        // centre and the rate of angular momentum, plus the centre's arm.
+        let mut own: Vec<(V3, V3)> = Vec::with_capacity(kin.len());
+        for (body, k) in model.bodies.iter().zip(kin) {
+            let r = frames[body.frame].r;
+            let g_local = self.mat_t_vec(&r, gravity);
+            let ng: V3 = std::array::from_fn(|i| self.g.neg(g_local[i]));
+            let acc = self.add3(&k.a_body, &ng);
+            let f = self.scale3(k.mass, &acc);
+            let mut m = self.angular_momentum_rate(k);
+            if let Some(c) = &body.com {
+                let c = self.vec3(c)?;
+                let cf = self.cross(&c, &f);
+                m = self.add3(&m, &cf);
+            }
+            own.push((f, m));
+        }
+        // A wrench in frame `to`'s axes about its origin, seen from frame `from`.
+        let carry = |b: &mut Self, from: usize, to: usize, (f, m): (V3, V3)| {
+            let Some((r, o)) = b.relative(from, to)? else {
+                return Ok::<_, Error>(None);
+            };
+            let f = b.mat_vec(&r, &f);
+            let m = b.mat_vec(&r, &m);
+            let of = b.cross(&o, &f);
+            Ok(Some((f, b.add3(&m, &of))))
+        };
+        let mut carried: Vec<Option<(V3, V3)>> = vec![None; model.joints.len()];
+        for &j in root_first(model).iter().rev() {
+            let child = model.joints[j].child;
+            let (mut f, mut m) = own[child];
+            for (k, below) in model.joints.iter().enumerate() {
+                if below.parent != Some(child) {
+                    continue;
+                }
+                let (Some(w), to) = (carried[k], model.bodies[below.child].frame) else {
+                    return Ok(None);
+                };
+                let Some((fk, mk)) = carry(self, model.bodies[child].frame, to, w)? else {
+                    return Ok(None);
+                };
+                f = self.add3(&f, &fk);
+                m = self.add3(&m, &mk);
+            }
+            carried[j] = Some((f, m));
+        }
+        let mut wrenches: Vec<[Id; 6]> = Vec::with_capacity(model.joints.len());
+        for (j, joint) in model.joints.iter().enumerate() {
+            let Some(w) = carried[j] else {
+                return Ok(None);
+            };
+            let Some((f, m)) = carry(self, joint.at, model.bodies[joint.child].frame, w)? else {
+                return Ok(None);
+            };
+            wrenches.push([m[0], m[1], m[2], f[0], f[1], f[2]]);
+        }
+        self.project_and_prove(&wrenches, ne, motion)
+    }
+
+    /// Each joint's wrench (moment, force; its frame's axes, about its point) projected on its
+    /// motion: the generalized forces, kept where they equal the rows' `M u̇ + C + G` by the
+    /// exact identity test.
+    fn project_and_prove(
+        &mut self,
+        wrenches: &[[Id; 6]],
+        ne: &Rows,
+        motion: &JointMotion,
+    ) -> Result<Option<Vec<Id>>, Error> {
+        let n = self.model.n();
         let mut tau: Vec<Id> = (0..n).map(|_| self.g.zero()).collect();
         for r in 0..motion.rel.len() {
             for i in 0..n {
