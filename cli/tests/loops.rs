@@ -596,6 +596,7 @@ fn bad_loops_are_refused_clearly() {
 
 const WHEELED: &str = r#"
 #include <stdio.h>
+#include <string.h>
 #include "diff_drive_wheels.h"
 /* Per line: psi thL_dot thR_dot tL tR; completes x, y, psi rates, prints the accelerations,
    the speeds and the wheels' multipliers. */
@@ -615,6 +616,14 @@ int main(void) {
         for (i = 0; i < 5; ++i) printf("%.17g ", a[i]);
         for (i = 0; i < 5; ++i) printf("%.17g ", u[i]);
         for (i = 0; i < 3; ++i) printf("%.17g ", l[i]);
+        {
+            double r[DIFF_DRIVE_WHEELS_NREACTIONS];
+            if ((rc = diff_drive_wheels_reactions(&m, q, u, a, tau, l, r))) return 40 - rc;
+            for (i = 0; i < DIFF_DRIVE_WHEELS_NREACTIONS; ++i) {
+                const char *n = diff_drive_wheels_reaction_names(i);
+                if (!strcmp(n, "axleL_FY") || !strcmp(n, "axleR_FY")) printf("%.17g ", r[i]);
+            }
+        }
         printf("\n");
     }
     return 0;
@@ -743,6 +752,20 @@ fn two_wheels_on_one_axle_drive_as_the_closed_form() {
             assert!(
                 (got - want).abs() < 1e-10 * (1.0 + want.abs()),
                 "contact force {what} the heading: {got} against {want}"
+            );
+        }
+        // The sideways force the two rows share is split by the least norm: half on each
+        // wheel. Each wheel's axle then holds the rest of its own sideways need,
+        // `m_w v_w ω − across / 2` (v_w = v ∓ b ω / 2), along the axle (its joint's Y).
+        let (al, ar) = (x[13], x[14]);
+        for (what, got, vw) in [
+            ("left", al, v - b * w / 2.0),
+            ("right", ar, v + b * w / 2.0),
+        ] {
+            let want = mw * vw * w - across / 2.0;
+            assert!(
+                (got - want).abs() < 1e-10 * (1.0 + want.abs()),
+                "{what} axle's sideways reaction {got} against {want}"
             );
         }
     }

@@ -25,6 +25,111 @@ pub struct LoopRows {
     pub slide: Option<[[Id; 3]; 2]>,
 }
 
+/// The minimum-norm split of the kept rows' multipliers over all the rows, where every
+/// dropped row is the same constant combination of kept ones at every sampled configuration
+/// (two wheels on one axle: the sideways row said again): with `C` (rows × kept) the kept
+/// rows' identity and the dropped rows' coefficients, `λ_all = C (Cᵀ C)⁻¹ λ_kept` — the
+/// multipliers of least norm that exert the same generalized forces (`Cᵀ λ_all = λ_kept`).
+/// As exact rationals of small denominators (`None` where a coefficient is not constant or
+/// not such a number: then a dropped row's force stays with the first row that says it).
+fn minimum_norm_split(keep: &[bool], values: &Sampled) -> Option<Vec<Vec<Rational>>> {
+    let kept: Vec<usize> = (0..keep.len()).filter(|&r| keep[r]).collect();
+    if kept.len() == keep.len() {
+        return None;
+    }
+    let k = kept.len();
+    // Each dropped row's coefficients over the kept ones, at each point (normal equations).
+    let mut c = vec![vec![0.0; k]; keep.len()];
+    for (i, &r) in kept.iter().enumerate() {
+        c[r][i] = 1.0;
+    }
+    for r in (0..keep.len()).filter(|&r| !keep[r]) {
+        let mut first: Option<Vec<f64>> = None;
+        for vals in values {
+            let gram: Vec<Vec<f64>> = kept
+                .iter()
+                .map(|&a| kept.iter().map(|&b| dot(&vals[a], &vals[b])).collect())
+                .collect();
+            let rhs: Vec<f64> = kept.iter().map(|&a| dot(&vals[a], &vals[r])).collect();
+            let x = solve(gram, rhs)?;
+            match &first {
+                None => first = Some(x),
+                Some(f) => {
+                    if f.iter().zip(&x).any(|(a, b)| (a - b).abs() > 1e-9) {
+                        return None;
+                    }
+                }
+            }
+        }
+        c[r] = first?;
+    }
+    // P = C (Cᵀ C)⁻¹.
+    let ctc: Vec<Vec<f64>> = (0..k)
+        .map(|a| {
+            (0..k)
+                .map(|b| c.iter().map(|row| row[a] * row[b]).sum())
+                .collect()
+        })
+        .collect();
+    let mut inv = vec![vec![0.0; k]; k];
+    for col in 0..k {
+        let e: Vec<f64> = (0..k).map(|i| f64::from(u8::from(i == col))).collect();
+        let x = solve(ctc.clone(), e)?;
+        for (row, v) in x.into_iter().enumerate() {
+            inv[row][col] = v;
+        }
+    }
+    c.iter()
+        .map(|row| {
+            (0..k)
+                .map(|b| rational((0..k).map(|a| row[a] * inv[a][b]).sum()))
+                .collect::<Option<Vec<_>>>()
+        })
+        .collect()
+}
+
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+/// `a x = b` by Gaussian elimination with partial pivoting; `None` if singular.
+fn solve(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Option<Vec<f64>> {
+    let n = b.len();
+    for col in 0..n {
+        let p = (col..n).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))?;
+        if a[p][col].abs() < 1e-12 {
+            return None;
+        }
+        a.swap(col, p);
+        b.swap(col, p);
+        for r in col + 1..n {
+            let f = a[r][col] / a[col][col];
+            for c in col..n {
+                a[r][c] -= f * a[col][c];
+            }
+            b[r] -= f * b[col];
+        }
+    }
+    let mut x = vec![0.0; n];
+    for r in (0..n).rev() {
+        let s: f64 = (r + 1..n).map(|c| a[r][c] * x[c]).sum();
+        x[r] = (b[r] - s) / a[r][r];
+    }
+    Some(x)
+}
+
+/// `v` as a rational of denominator at most 64, where it is one (to 1e-9).
+fn rational(v: f64) -> Option<Rational> {
+    (1..=64i128).find_map(|den| {
+        let num = (v * den as f64).round();
+        if (v - num / den as f64).abs() < 1e-9 {
+            Rational::new(num as i128, den)
+        } else {
+            None
+        }
+    })
+}
+
 /// Rows' values at the sampled configurations: per configuration, per row, per column.
 type Sampled = Vec<Vec<Vec<f64>>>;
 
@@ -120,9 +225,9 @@ impl Builder<'_> {
     pub(super) fn independent_wheel_rows(
         &mut self,
         contacts: &[Contact],
-    ) -> Result<Vec<bool>, Error> {
+    ) -> Result<(Vec<bool>, Option<Vec<Vec<Rational>>>), Error> {
         if contacts.is_empty() {
-            return Ok(Vec::new());
+            return Ok((Vec::new(), None));
         }
         let model = self.model;
         let grounded: Vec<bool> = contacts
@@ -143,7 +248,9 @@ impl Builder<'_> {
                         .collect::<Result<Vec<_>, _>>()
                 })
                 .collect::<Result<Vec<_>, _>>()?;
-            Ok(self.independent_rows(&jac, 0.5)?.0)
+            let (keep, values) = self.independent_rows(&jac, 0.5)?;
+            let split = minimum_norm_split(&keep, &values);
+            Ok((keep, split))
         })();
         self.g = saved;
         result

@@ -312,8 +312,8 @@ pub fn derive(model: &Model) -> Result<Structured, Error> {
     // A joint's subtree also feels the contact forces of its wheels: the multipliers `λ`.
     let contacts = b.contacts(&kin, &frames)?;
     let loops = b.loops(&frames)?;
-    let wheel_rows = b.independent_wheel_rows(&contacts)?;
-    let (mut wheels, first) = b.wheel_forces(&contacts, &frames, &wheel_rows);
+    let (wheel_rows, split) = b.independent_wheel_rows(&contacts)?;
+    let (mut wheels, first) = b.wheel_forces(&contacts, &frames, &wheel_rows, split.as_deref());
     // The loops' multipliers follow the wheels'.
     let joined = b.loop_forces(&loops, first);
     wheels.extend(joined);

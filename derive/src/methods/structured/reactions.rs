@@ -14,24 +14,50 @@ impl Builder<'_> {
         contacts: &[Contact],
         frames: &[Pose],
         kept: &[bool],
+        split: Option<&[Vec<Rational>]>,
     ) -> (Vec<WheelForce>, usize) {
         let model = self.model;
         let mut out = Vec::new();
+        let count = kept.iter().filter(|&&k| k).count();
+        let multipliers: Vec<Id> = (0..count).map(|k| self.g.var(Var::Multiplier(k))).collect();
+        // Each row's multiplier: its own where it is kept; with a dependent row, the
+        // minimum-norm split of the kept ones over all rows where it is known (`split`: per
+        // row, over the kept ones), else nothing (its force stays with the first row that
+        // says it).
+        let mut row_multiplier = Vec::with_capacity(kept.len());
         let mut next = 0;
+        for (r, &keep) in kept.iter().enumerate() {
+            let m = match split {
+                Some(p) => {
+                    let mut sum = self.g.zero();
+                    for (k, &coef) in p[r].iter().enumerate() {
+                        if !coef.is_zero() {
+                            let c = self.g.num(coef);
+                            let t = self.g.mul(c, multipliers[k]);
+                            sum = self.g.add(sum, t);
+                        }
+                    }
+                    sum
+                }
+                None if keep => multipliers[next],
+                None => self.g.zero(),
+            };
+            if keep {
+                next += 1;
+            }
+            row_multiplier.push(m);
+        }
         let mut row = 0;
         for (w, c) in model.wheels.iter().zip(contacts) {
             let grounded = crate::constrained::identically_zero(&self.g, model, c.height);
-            // A row dependent on earlier ones has no multiplier of its own: the force it
-            // shares goes to the first row that says it (rigid bodies do not tell the split).
             let mut lambda = self.zeros();
             for (k, l) in lambda
                 .iter_mut()
                 .enumerate()
                 .take(if grounded { 2 } else { 3 })
             {
-                if kept.get(row + k).copied().unwrap_or(true) {
-                    *l = self.g.var(Var::Multiplier(next));
-                    next += 1;
+                if let Some(&m) = row_multiplier.get(row + k) {
+                    *l = m;
                 }
             }
             row += if grounded { 2 } else { 3 };
@@ -58,7 +84,7 @@ impl Builder<'_> {
                 torque: None,
             });
         }
-        (out, next)
+        (out, count)
     }
 
     /// Per joint, Newton's equation of the subtree it carries: the force on the child (the
