@@ -25,6 +25,9 @@ pub struct LoopRows {
     pub slide: Option<[[Id; 3]; 2]>,
 }
 
+/// Per row, its multiplier over the kept rows' (see [`minimum_norm_split`]).
+pub(super) type Split = Vec<Vec<Rational>>;
+
 /// The minimum-norm split of the kept rows' multipliers over all the rows, where every
 /// dropped row is the same constant combination of kept ones at every sampled configuration
 /// (two wheels on one axle: the sideways row said again): with `C` (rows × kept) the kept
@@ -32,7 +35,7 @@ pub struct LoopRows {
 /// multipliers of least norm that exert the same generalized forces (`Cᵀ λ_all = λ_kept`).
 /// As exact rationals of small denominators (`None` where a coefficient is not constant or
 /// not such a number: then a dropped row's force stays with the first row that says it).
-fn minimum_norm_split(keep: &[bool], values: &Sampled) -> Option<Vec<Vec<Rational>>> {
+fn minimum_norm_split(keep: &[bool], values: &Sampled) -> Option<Split> {
     let kept: Vec<usize> = (0..keep.len()).filter(|&r| keep[r]).collect();
     if kept.len() == keep.len() {
         return None;
@@ -225,7 +228,7 @@ impl Builder<'_> {
     pub(super) fn independent_wheel_rows(
         &mut self,
         contacts: &[Contact],
-    ) -> Result<(Vec<bool>, Option<Vec<Vec<Rational>>>), Error> {
+    ) -> Result<(Vec<bool>, Option<Split>), Error> {
         if contacts.is_empty() {
             return Ok((Vec::new(), None));
         }
