@@ -147,6 +147,70 @@ fn target_dir() -> PathBuf {
     root().join("target/user-crates")
 }
 
+/// The four-bar of `cli/tests/data/four_bar.toml` (a 0.1, b 0.35, c 0.3, d 0.4; masses, inertias
+/// as there): the coupler's and rocker's absolute angles closing it at crank angle `t`.
+fn four_bar_closure(t: f64, mut x: [f64; 2]) -> (f64, f64) {
+    let (a, b, c, d) = (0.1, 0.35, 0.3, 0.4);
+    for _ in 0..60 {
+        let r = [
+            a * t.cos() + b * x[0].cos() - d - c * x[1].cos(),
+            -a * t.sin() - b * x[0].sin() + c * x[1].sin(),
+        ];
+        let j = [
+            [-b * x[0].sin(), c * x[1].sin()],
+            [-b * x[0].cos(), c * x[1].cos()],
+        ];
+        let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
+        x[0] -= (j[1][1] * r[0] - j[0][1] * r[1]) / det;
+        x[1] -= (-j[1][0] * r[0] + j[0][0] * r[1]) / det;
+    }
+    (x[0], x[1])
+}
+
+/// The four-bar's reduced mass `m(t)` and potential `V(t)` at crank angle `t`.
+fn four_bar_reduced(t: f64, guess: [f64; 2]) -> (f64, f64, [f64; 2]) {
+    let (a, b, c, d) = (0.1, 0.35, 0.3, 0.4);
+    let (m, i) = ([0.5, 1.2, 0.9], [0.0004, 0.012, 0.007]);
+    let (p, r) = four_bar_closure(t, guess);
+    // Rates per unit crank rate: a e'(t) + b e'(p) ṗ = c e'(r) ṙ, e'(φ) = (−sin φ, −cos φ).
+    let j = [[-b * p.sin(), c * r.sin()], [-b * p.cos(), c * r.cos()]];
+    let rhs = [a * t.sin(), a * t.cos()];
+    let det = j[0][0] * j[1][1] - j[0][1] * j[1][0];
+    let dp = (j[1][1] * rhs[0] - j[0][1] * rhs[1]) / det;
+    let dr = (-j[1][0] * rhs[0] + j[0][0] * rhs[1]) / det;
+    let e = |f: f64| [-f.sin(), -f.cos()];
+    let v1 = e(t).map(|x| a / 2.0 * x);
+    let v2 = [
+        a * e(t)[0] + b / 2.0 * e(p)[0] * dp,
+        a * e(t)[1] + b / 2.0 * e(p)[1] * dp,
+    ];
+    let v3 = e(r).map(|x| c / 2.0 * x * dr);
+    let sq = |v: [f64; 2]| v[0] * v[0] + v[1] * v[1];
+    let mass =
+        m[0] * sq(v1) + i[0] + m[1] * sq(v2) + i[1] * dp * dp + m[2] * sq(v3) + i[2] * dr * dr;
+    let z = [
+        -a / 2.0 * t.sin(),
+        -a * t.sin() - b / 2.0 * p.sin(),
+        -c / 2.0 * r.sin(),
+    ];
+    let _ = d;
+    (
+        mass,
+        9.81 * (m[0] * z[0] + m[1] * z[1] + m[2] * z[2]),
+        [p, r],
+    )
+}
+
+/// The crank acceleration of `m θ̈ + m' θ̇² / 2 + V' = τ`.
+fn four_bar_accel(t: f64, rate: f64, tau: f64) -> f64 {
+    let (p, r) = four_bar_closure(t, [0.5 + t, 1.8]);
+    let h = 1e-5;
+    let (m, _, x) = four_bar_reduced(t, [p, r]);
+    let (mp, vp, _) = four_bar_reduced(t + h, x);
+    let (mm, vm, _) = four_bar_reduced(t - h, x);
+    (tau - 0.5 * (mp - mm) / (2.0 * h) * rate * rate - (vp - vm) / (2.0 * h)) / m
+}
+
 #[test]
 fn config_user_crate_builds_from_a_fresh_lock_file_and_matches() {
     let tmp = tempfile::tempdir().unwrap();
@@ -169,9 +233,15 @@ fn config_user_crate_builds_from_a_fresh_lock_file_and_matches() {
         dir.join("models/double_pendulum.toml"),
     )
     .unwrap();
+    // And a closed loop: the four-bar's constrained runtime (f64, f32).
+    std::fs::copy(
+        root().join("cli/tests/data/four_bar.toml"),
+        dir.join("models/four_bar.toml"),
+    )
+    .unwrap();
     write(
         &dir.join("build.rs"),
-        "fn main() {\n    let models = [\"models/unicycle.toml\", \"models/whipple.toml\", \"models/double_pendulum.toml\"];\n    \
+        "fn main() {\n    let models = [\"models/unicycle.toml\", \"models/whipple.toml\", \"models/double_pendulum.toml\", \"models/four_bar.toml\"];\n    \
          if let Err(e) = unicycle_codegen::Config::new().include_file(\"models.rs\").compile_all(&models) {\n        \
          println!(\"cargo:warning={e}\");\n        std::process::exit(1);\n    }\n}\n",
     );
@@ -194,11 +264,49 @@ fn config_user_crate_builds_from_a_fresh_lock_file_and_matches() {
              let c = Dynamics::center_of_mass(&p, &[0.4, -1.1]).unwrap();\n    \
              let j = Dynamics::frame_jacobian(&p, &[0.4, -1.1], 1).unwrap();\n    \
              let e = p.frame_jacobian(&[0.4, -1.1], 2).unwrap_err();\n    \
-             println!(\"pendulum {{:?}} {{}} {{}} {{}} {{}} {{}} {{}} {{}} {{}}\", <double_pendulum::Model as Dynamics<2, 2>>::FRAME_NAMES, r[0][2], o[0], o[2], o32[0], c[2], j[4][0], j[4][1], e);\n}}\n",
+             println!(\"pendulum {{:?}} {{}} {{}} {{}} {{}} {{}} {{}} {{}} {{}}\", <double_pendulum::Model as Dynamics<2, 2>>::FRAME_NAMES, r[0][2], o[0], o[2], o32[0], c[2], j[4][0], j[4][1], e);\n    \
+             let fb = four_bar::Model::new(Default::default()).unwrap();\n    \
+             let (mut q, mut u) = ([0.3, 0.9, 1.9], [2.0, 0.0, 0.0]);\n    \
+             fb.consistent(&mut q, &mut u).unwrap();\n    \
+             let a = fb.forward_dynamics(&q, &u, &[0.5]).unwrap();\n    \
+             let fb32 = four_bar::f32::Model::new(Default::default()).unwrap();\n    \
+             let (mut q32, mut u32) = ([0.3f32, 0.9, 1.9], [2.0f32, 0.0, 0.0]);\n    \
+             fb32.consistent(&mut q32, &mut u32).unwrap();\n    \
+             let a32 = fb32.forward_dynamics(&q32, &u32, &[0.5]).unwrap();\n    \
+             println!(\"four_bar {{}} {{}} {{}} {{}} {{}}\", q[1], q[2], u[1], a[0], a32[0]);\n}}\n",
             states_source()
         ),
     );
     let (mut lines, lock) = build_and_run(&dir, &target_dir());
+    // The four-bar's line: completed on its loop and driven, in f64 and f32, against the
+    // exact one-degree-of-freedom Lagrange form (closure by Newton, the reduced mass and
+    // potential by central differences along the loop).
+    let at = lines
+        .iter()
+        .position(|l| l.starts_with("four_bar "))
+        .expect("the four-bar's line");
+    let line = lines.remove(at);
+    let v: Vec<f64> = line["four_bar ".len()..]
+        .split(' ')
+        .map(|x| x.parse().unwrap())
+        .collect();
+    let (th1, rate, tau) = (0.3f64, 2.0f64, 0.5f64);
+    let (phi, rocker) = four_bar_closure(th1, [0.5 + th1, 1.8]);
+    assert!(
+        (v[0] + th1 - phi).abs() < 1e-9 && (v[1] - rocker).abs() < 1e-9,
+        "four-bar closed: {line}"
+    );
+    let want = four_bar_accel(th1, rate, tau);
+    assert!(
+        (v[3] - want).abs() < 1e-7 * (1.0 + want.abs()),
+        "four-bar f64: {} against {want}",
+        v[3]
+    );
+    assert!(
+        (v[4] - want).abs() < 1e-3 * (1.0 + want.abs()),
+        "four-bar f32: {} against {want}",
+        v[4]
+    );
     // The double pendulum's line: link 2's placement against its closed form.
     let at = lines
         .iter()
