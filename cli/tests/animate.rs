@@ -7,26 +7,15 @@
 //! Needs `chromium` on PATH. Without it the test says so and passes, unless
 //! `UNICYCLE_REQUIRE_BROWSER=1` (set by `.ci/run`, which installs Chromium) makes it fail.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
+use std::process::Command;
+
+mod common;
+
+use common::run::{scratch, unicycle};
 
 const W: u32 = 800;
 const H: u32 = 600;
-
-fn unicycle(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_unicycle"))
-        .args(args)
-        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
-        .output()
-        .expect("run unicycle")
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("unicycle-animate-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
 
 fn chromium() -> Option<&'static str> {
     let found = ["chromium", "chromium-browser", "google-chrome"]

@@ -7,24 +7,9 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-fn root() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
-}
+mod common;
 
-fn unicycle(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_unicycle"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .expect("run unicycle")
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("unicycle-hostile-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+use common::run::{root, scratch, unicycle};
 
 /// A TOML basic string holding `s` exactly.
 fn toml_str(s: &str) -> String {

@@ -6,23 +6,11 @@
 //! - the upright rolling wheel's critical spin, Routh's `Ω_c² = m g R I_w3 / (I_w2 (mR² + I_w2))`;
 //! - the SVG renders (valid XML with the marked crossings), CSV and text forms, bad input.
 
-use std::path::PathBuf;
-use std::process::{Command, Output};
+use std::process::Output;
 
-fn unicycle(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_unicycle"))
-        .args(args)
-        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
-        .output()
-        .expect("run unicycle")
-}
+mod common;
 
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("unicycle-sweep-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+use common::run::{scratch, unicycle};
 
 fn json(out: &Output, file: &std::path::Path) -> serde_json::Value {
     assert!(

@@ -4,26 +4,11 @@
 //! `example-robot-data` is installed, on real ones.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 
-fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
-}
+mod common;
 
-fn unicycle(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_unicycle"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .expect("run unicycle")
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("unicycle-urdf-test-{}-{name}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
+use common::run::{root, scratch, unicycle};
 
 const ARM: &str = "examples/wheel-pendulum/models/tilted_arm.urdf";
 

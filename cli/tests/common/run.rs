@@ -5,6 +5,11 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+/// The repository's root (the tests' paths are relative to it).
+pub fn root() -> PathBuf {
+    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+}
+
 pub fn unicycle(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_unicycle"))
         .args(args)
