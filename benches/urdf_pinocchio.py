@@ -35,7 +35,7 @@ DRIVER = r"""
 int main(void) {
     double p[%(M)s_NPARAMS], q[%(M)s_DOF], u[%(M)s_DOF], tau[%(M)s_INPUTS + 1];
     double mm[%(M)s_DOF * %(M)s_DOF], c[%(M)s_DOF], g[%(M)s_DOF], a[%(M)s_DOF];
-    double ad[%(M)s_DOF], f[%(M)s_DOF];
+    double ad[%(M)s_DOF], f[%(M)s_DOF], mom[%(M)s_DOF] = {0};
     %(m)s_model m;
     int i, rc;
     %(m)s_default_params(p);
@@ -65,6 +65,7 @@ int main(void) {
         %(m)s_mass_matrix(&m, q, mm);
         %(m)s_coriolis(&m, q, u, c);
         %(m)s_gravity(&m, q, g);
+        %(m)s_momentum(&m, q, u, mom);
 #endif
         rc = %(m)s_forward_dynamics(&m, q, u, tau, a);
         for (i = 0; i < %(M)s_DOF * %(M)s_DOF; ++i) printf("%%.17g ", mm[i]);
@@ -72,6 +73,7 @@ int main(void) {
         printf("%%d", rc);
         for (i = 0; i < %(M)s_DOF; ++i) printf(" %%.17g", a[i]);
         for (i = 0; i < %(M)s_DOF; ++i) printf(" %%.17g", f[i]);
+        for (i = 0; i < %(M)s_DOF; ++i) printf(" %%.17g", mom[i]);
         printf("\n");
     }
 }
@@ -397,7 +399,8 @@ def check(path, args, timer, record=None):
         bias = np.array([float(x) for x in vals[nv * nv: nv * nv + nv]])
         rc = int(vals[nv * nv + nv])
         fd = np.array([float(x) for x in vals[nv * nv + nv + 1: nv * nv + 2 * nv + 1]])
-        inv = np.array([float(x) for x in vals[nv * nv + 2 * nv + 1:]])
+        inv = np.array([float(x) for x in vals[nv * nv + 2 * nv + 1: nv * nv + 3 * nv + 1]])
+        mom = np.array([float(x) for x in vals[nv * nv + 3 * nv + 1:]])
         q = np.zeros(model.nq)
         for k, (n, jm) in enumerate(joints):
             if jm.nq == 2:  # continuous: cos, sin
@@ -419,6 +422,10 @@ def check(path, args, timer, record=None):
         # M u̇ + C + G with the damping in C, as the generated inverse dynamics has it.
         want = pin.rnea(model, data, q, v, acc) + damping
         worst["inverse dynamics"] = max(worst["inverse dynamics"], np.abs(inv - want).max() / max(1e-300, np.abs(want).max()))
+        if not only:
+            # The generalized momentum M v (crba's M).
+            pm = mp @ v
+            worst["momentum"] = max(worst.get("momentum", 0.0), np.abs(mom - pm).max() / max(1e-300, np.abs(pm).max()))
     if not only:
         states = []
         for th, v, _, _ in cases:

@@ -904,7 +904,13 @@ pub const ROWS: &[Row] = &[
         doc: "The generalized momentum `p = M(q) u = ∂T/∂u` (what momentum observers of \
               external forces integrate).",
         kind: Kind::Straight,
-        alternative: None,
+        // The link-frame recursion over the joints' subtrees, where the model is such a tree
+        // (proved equal to `M u` by the derivation).
+        alternative: Some(Alternative {
+            roots: |c| Ok(c.ir.momentum.clone().unwrap_or_default()),
+            own: "`M u` from the mass matrix",
+            other: "the link-frame recursion over the joints' subtrees",
+        }),
         roots: Some(|c| {
             let (n, rows) = (c.n, c.ir.rows.clone());
             (0..n)

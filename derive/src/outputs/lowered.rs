@@ -39,6 +39,8 @@ pub struct Lowered {
     /// (`Structured::forward_dynamics`; it solves `M u̇ = Q − C − G`, which the split of the
     /// state forces leaves unchanged).
     pub forward_dynamics: Option<Vec<Id>>,
+    /// `M u` by the link-frame recursion (`Structured::momentum`).
+    pub momentum: Option<Vec<Id>>,
     /// The output frames' placements and Jacobians, the centre of mass and the centroidal
     /// map (`None` for a model with contact coordinates).
     pub task_space: Option<crate::structured::TaskSpace>,
@@ -162,6 +164,7 @@ impl Lowered {
         let task_space = crate::structured::task_space(&s.model, &mut graph)?;
         Ok(Lowered {
             task_space,
+            momentum: s.momentum.clone(),
             graph,
             rows,
             energy: s.energy,
@@ -191,6 +194,7 @@ impl Lowered {
             constraints: None,
             inverse_dynamics: None,
             forward_dynamics: None,
+            momentum: None,
             task_space: None,
             polys: HashMap::new(),
         };

@@ -101,6 +101,9 @@ pub struct Structured {
     pub forward_dynamics: Option<Vec<Id>>,
     /// How `forward_dynamics` was proved to satisfy the rows.
     pub forward_agreement: Option<Agreement>,
+    /// `M u` by the link-frame recursion over the joints' subtrees, proved equal to the rows';
+    /// `None` where the model is not such a tree.
+    pub momentum: Option<Vec<Id>>,
 }
 
 /// A knife-edge wheel's contact with the ground plane. With `e` the axle (unit, ground axes)
@@ -319,7 +322,7 @@ pub fn derive(model: &Model) -> Result<Structured, Error> {
     wheels.extend(joined);
     let reactions = b.reactions(&kin, &frames, &gravity, &wheels);
     let moments = b.reaction_moments(&kin, &frames, &gravity, &wheels)?;
-    let (inverse_dynamics, forward) = match b.joint_motion(&frames)? {
+    let (inverse_dynamics, forward, momentum) = match b.joint_motion(&frames)? {
         Some(motion) => {
             // In ground axes and in link frames: the one of fewer nodes (the link frames'
             // where frames are written from their parents', as a URDF's are).
@@ -332,9 +335,10 @@ pub fn derive(model: &Model) -> Result<Structured, Error> {
             };
             let forward =
                 b.articulated_body(&kin, &frames, &gravity, &ne, &motion, inverse.as_deref())?;
-            (inverse, forward)
+            let momentum = b.link_momentum(&kin, &ne, &motion)?;
+            (inverse, forward, momentum)
         }
-        None => (None, None),
+        None => (None, None, None),
     };
     let (forward_dynamics, forward_agreement) = forward.unzip();
     b.g.check_size("reactions and contacts")?;
@@ -356,6 +360,7 @@ pub fn derive(model: &Model) -> Result<Structured, Error> {
         inverse_dynamics,
         forward_dynamics,
         forward_agreement,
+        momentum,
     })
 }
 

@@ -100,7 +100,63 @@ impl Builder<'_> {
             }
             own.push((f, m));
         }
-        // A wrench in frame `to`'s axes about its origin, seen from frame `from`.
+        let Some(wrenches) = self.link_wrenches(&own)? else {
+            return Ok(None);
+        };
+        self.project_and_prove(&wrenches, ne, motion)
+    }
+
+    /// The generalized momentum `M u` by the same link-frame recursion: each body's linear
+    /// momentum `m v` at its centre and angular momentum `I ω` (its own axes; a rotor's spin
+    /// in `ω`), about its frame's origin, carried inwards and projected on the joints'
+    /// motions (`p = ∂T/∂u` is each speed's twist paired with the momentum it moves); proved
+    /// equal to the rows' `M u`. `O(bodies)` where `M u` from the mass matrix takes `O(n²)`.
+    pub(super) fn link_momentum(
+        &mut self,
+        kin: &[Kin],
+        ne: &Rows,
+        motion: &JointMotion,
+    ) -> Result<Option<Vec<Id>>, Error> {
+        let model = self.model;
+        let mut own: Vec<(V3, V3)> = Vec::with_capacity(kin.len());
+        for (body, k) in model.bodies.iter().zip(kin) {
+            let l = self.scale3(k.mass, &k.v_body);
+            let mut h = self.mat_vec(&k.inertia, &k.omega);
+            if let Some(c) = &body.com {
+                let c = self.vec3(c)?;
+                let cl = self.cross(&c, &l);
+                h = self.add3(&h, &cl);
+            }
+            own.push((l, h));
+        }
+        let Some(wrenches) = self.link_wrenches(&own)? else {
+            return Ok(None);
+        };
+        let p = self.project(&wrenches, motion)?;
+        let n = self.model.n();
+        let mut pairs = Vec::with_capacity(n);
+        for (i, &t) in p.iter().enumerate() {
+            let mut row = self.g.zero();
+            for (k, &mik) in ne.mass[i].iter().enumerate() {
+                let u = self.g.var(Var::Rate(k));
+                let x = self.g.mul(mik, u);
+                row = self.g.add(row, x);
+            }
+            pairs.push(((), t, row));
+        }
+        if identity::agree(&self.g, &pairs, POINTS).is_err() {
+            return Ok(None);
+        }
+        Ok(Some(p))
+    }
+
+    /// Per joint, the sum over the subtree it carries of the bodies' `own` (force, moment)
+    /// pairs (each about its body frame's origin, its axes), about the joint's point in its
+    /// frame's axes: carried inwards through each child's frame as seen from its parent's.
+    /// `None` where a frame is not written from its parent's.
+    fn link_wrenches(&mut self, own: &[(V3, V3)]) -> Result<Option<Vec<[Id; 6]>>, Error> {
+        let model = self.model;
+        // A pair in frame `to`'s axes about its origin, seen from frame `from`.
         let carry = |b: &mut Self, from: usize, to: usize, (f, m): (V3, V3)| {
             let Some((r, o)) = b.relative(from, to)? else {
                 return Ok::<_, Error>(None);
@@ -139,7 +195,7 @@ impl Builder<'_> {
             };
             wrenches.push([m[0], m[1], m[2], f[0], f[1], f[2]]);
         }
-        self.project_and_prove(&wrenches, ne, motion)
+        Ok(Some(wrenches))
     }
 
     /// Each joint's wrench (moment, force; its frame's axes, about its point) projected on its
@@ -151,6 +207,23 @@ impl Builder<'_> {
         ne: &Rows,
         motion: &JointMotion,
     ) -> Result<Option<Vec<Id>>, Error> {
+        let n = self.model.n();
+        let tau = self.project(wrenches, motion)?;
+        // Proved against the rows: M u̇ + C + G.
+        let mut pairs = Vec::with_capacity(n);
+        for (i, &t) in tau.iter().enumerate() {
+            let row = self.mass_times_accel_plus_bias(ne, i);
+            pairs.push(((), t, row));
+        }
+        if identity::agree(&self.g, &pairs, POINTS).is_err() {
+            return Ok(None);
+        }
+        Ok(Some(tau))
+    }
+
+    /// Each joint's wrench projected on its motion: `τ_i = Σ_r (coefficient of u_i in the
+    /// joint's relative twist r) · wrench_r`.
+    fn project(&mut self, wrenches: &[[Id; 6]], motion: &JointMotion) -> Result<Vec<Id>, Error> {
         let n = self.model.n();
         let mut tau: Vec<Id> = (0..n).map(|_| self.g.zero()).collect();
         for r in 0..motion.rel.len() {
@@ -174,16 +247,7 @@ impl Builder<'_> {
                 tau[i] = self.g.add(tau[i], t);
             }
         }
-        // Proved against the rows: M u̇ + C + G.
-        let mut pairs = Vec::with_capacity(n);
-        for (i, &t) in tau.iter().enumerate() {
-            let row = self.mass_times_accel_plus_bias(ne, i);
-            pairs.push(((), t, row));
-        }
-        if identity::agree(&self.g, &pairs, POINTS).is_err() {
-            return Ok(None);
-        }
-        Ok(Some(tau))
+        Ok(tau)
     }
 
     /// Row `i` of `M u̇ + C + G`.
