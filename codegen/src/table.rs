@@ -406,7 +406,22 @@ pub const ROWS: &[Row] = &[
         matlab_out: "M",
         doc: "The mass matrix `M(q)`, symmetric positive definite.",
         kind: Kind::Straight,
-        alternative: None,
+        // The speed Jacobian of the link-frame momentum recursion (`M = ∂(M u)/∂u`), where
+        // the model is a tree of joints.
+        alternative: Some(Alternative {
+            roots: |c| {
+                let Some(p) = c.ir.momentum.clone() else {
+                    return Ok(Vec::new());
+                };
+                let upper = c.upper.clone();
+                upper
+                    .iter()
+                    .map(|&(i, j)| c.ir.partial(p[i], Var::Rate(j)))
+                    .collect()
+            },
+            own: "the rows' mass matrix",
+            other: "the speed Jacobian of the link-frame momentum",
+        }),
         roots: Some(mass),
     },
     Row {
