@@ -211,22 +211,6 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
     }
 }
 
-/// The model's output frames of `--frames` (each once).
-fn output_frames(
-    model: &Model,
-    names: &[String],
-) -> Result<Vec<unicycle_derive::model::FrameOut>, String> {
-    let mut out: Vec<unicycle_derive::model::FrameOut> = Vec::with_capacity(names.len());
-    for n in names {
-        let f = model.frame_out(n)?;
-        if out.iter().any(|o| o.name == f.name) {
-            return Err(format!("'{n}' is named twice"));
-        }
-        out.push(f);
-    }
-    Ok(out)
-}
-
 /// `--form`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 enum FormArg {
@@ -278,8 +262,9 @@ fn derive_models(
     for path in &models {
         let mut model = Model::load(path)?;
         if !frames.is_empty() {
-            model.frames_out = output_frames(&model, frames)
-                .map_err(|e| format!("{}: --frames: {e}", path.display()))?;
+            model.frames_out = model
+                .frames_named(frames)
+                .map_err(|(_, e)| format!("{}: --frames: {e}", path.display()))?;
         }
         let d = derive_as(&model, form).map_err(|e| named(e, path))?;
         verdicts.push(format!("{}: {}", model.name, d.verdict()));

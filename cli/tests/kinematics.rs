@@ -8,7 +8,7 @@ mod common;
 
 use std::process::Command;
 
-use common::run::{gcc_strict, scratch, unicycle};
+use common::run::{c_driver, derive_emit, run_with_input, scratch, unicycle};
 
 const DRIVER: &str = r#"
 #include <stdio.h>
@@ -88,37 +88,11 @@ fn close(what: &str, got: &[f64], want: &[f64], tol: f64) {
 #[test]
 fn double_pendulum_frames_match_closed_form() {
     let dir = scratch("kinematics");
-    let out = dir.join("out");
-    let o = unicycle(&[
-        "derive",
-        "cli/tests/data/double_pendulum.toml",
-        "--emit",
-        "c,matlab",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let c = out.join("c");
-    gcc_strict(&c.join("double_pendulum.c"), &dir.join("m.o"));
-    let driver = dir.join("driver.c");
-    std::fs::write(&driver, DRIVER).unwrap();
-    let exe = dir.join("driver");
-    let Ok(g) = Command::new("gcc")
-        .args(["-std=c99", "-O2", "-I"])
-        .arg(&c)
-        .arg(&driver)
-        .arg(c.join("double_pendulum.c"))
-        .args(["-lm", "-o"])
-        .arg(&exe)
-        .output()
-    else {
-        eprintln!("no gcc: skipped");
+    let out = derive_emit("cli/tests/data/double_pendulum.toml", "c,matlab", &dir);
+    let Some(exe) = c_driver(&out, "double_pendulum", DRIVER) else {
         return;
     };
-    assert!(g.status.success(), "{}", String::from_utf8_lossy(&g.stderr));
-    let run = Command::new(&exe).output().unwrap();
-    assert!(run.status.success());
-    let text = String::from_utf8(run.stdout).unwrap();
+    let text = run_with_input(&exe, "");
     let lines: Vec<&str> = text.lines().collect();
     // Out of range: the error code, nothing else.
     assert_eq!(lines[0], "-7 -7", "frame out of range");

@@ -8,7 +8,7 @@ mod common;
 
 use std::process::Command;
 
-use common::run::{gcc_strict, scratch, unicycle};
+use common::run::{c_driver, derive_emit, run_with_input, scratch, unicycle};
 
 const DRIVER: &str = r#"
 #include <stdio.h>
@@ -174,34 +174,10 @@ fn octave_four_bar(out: &std::path::Path, dir: &std::path::Path) -> Option<f64> 
 #[test]
 fn four_bar_matches_its_one_degree_of_freedom_lagrange_form() {
     let dir_ = scratch("four-bar");
-    let out = dir_.join("out");
-    let o = unicycle(&[
-        "derive",
-        "cli/tests/data/four_bar.toml",
-        "--emit",
-        "c,matlab",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let c = out.join("c");
-    gcc_strict(&c.join("four_bar.c"), &dir_.join("m.o"));
-    let driver = dir_.join("driver.c");
-    std::fs::write(&driver, DRIVER).unwrap();
-    let exe = dir_.join("driver");
-    let Ok(g) = Command::new("gcc")
-        .args(["-std=c99", "-O2", "-I"])
-        .arg(&c)
-        .arg(&driver)
-        .arg(c.join("four_bar.c"))
-        .args(["-lm", "-o"])
-        .arg(&exe)
-        .output()
-    else {
-        eprintln!("no gcc: skipped");
+    let out = derive_emit("cli/tests/data/four_bar.toml", "c,matlab", &dir_);
+    let Some(exe) = c_driver(&out, "four_bar", DRIVER) else {
         return;
     };
-    assert!(g.status.success(), "{}", String::from_utf8_lossy(&g.stderr));
     // MATLAB/Octave, where installed: the same completion and crank acceleration.
     if let Some(v) = octave_four_bar(&out, &dir_) {
         let l = Linkage {
@@ -253,18 +229,7 @@ fn four_bar_matches_its_one_degree_of_freedom_lagrange_form() {
             input.push_str(&format!("{t1} {} {} {rate} {tau}\n", guess[0], guess[1]));
             cases.push((t1, x, rate, tau));
         }
-        let run = Command::new(&exe)
-            .stdin(std::process::Stdio::piped())
-            .stdout(std::process::Stdio::piped())
-            .spawn()
-            .and_then(|mut child| {
-                use std::io::Write;
-                child.stdin.take().unwrap().write_all(input.as_bytes())?;
-                child.wait_with_output()
-            })
-            .unwrap();
-        assert!(run.status.success(), "{what}: driver failed");
-        let text = String::from_utf8(run.stdout).unwrap();
+        let text = run_with_input(&exe, &input);
         let lines: Vec<&str> = text.lines().collect();
         assert_eq!(lines.len(), cases.len(), "{what}: {text}");
         for ((t1, x, rate, tau), line) in cases.iter().zip(lines) {
@@ -446,55 +411,16 @@ int main(void) {
 #[test]
 fn a_hinge_loop_holds_a_pendulum_to_its_axis() {
     let dir_ = scratch("hinged-ball");
-    let out = dir_.join("out");
-    let o = unicycle(&[
-        "derive",
-        "cli/tests/data/hinged_ball.toml",
-        "--emit",
-        "c",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let c = out.join("c");
-    gcc_strict(&c.join("hinged_ball.c"), &dir_.join("m.o"));
-    let driver = dir_.join("driver.c");
-    std::fs::write(&driver, HINGED).unwrap();
-    let exe = dir_.join("driver");
-    let Ok(g) = Command::new("gcc")
-        .args(["-std=c99", "-O2", "-I"])
-        .arg(&c)
-        .arg(&driver)
-        .arg(c.join("hinged_ball.c"))
-        .args(["-lm", "-o"])
-        .arg(&exe)
-        .output()
-    else {
-        eprintln!("no gcc: skipped");
+    let out = derive_emit("cli/tests/data/hinged_ball.toml", "c", &dir_);
+    let Some(exe) = c_driver(&out, "hinged_ball", HINGED) else {
         return;
     };
-    assert!(g.status.success(), "{}", String::from_utf8_lossy(&g.stderr));
     let cases: [(f64, f64, f64); 3] = [(0.3, 1.2, 0.5), (-1.0, -2.0, 0.0), (2.5, 0.7, -1.0)];
     let input: String = cases
         .iter()
         .map(|(c, w, tau)| format!("0.05 -0.03 {c} {w} {tau}\n"))
         .collect();
-    let run = Command::new(&exe)
-        .stdin(std::process::Stdio::piped())
-        .stdout(std::process::Stdio::piped())
-        .spawn()
-        .and_then(|mut child| {
-            use std::io::Write;
-            child.stdin.take().unwrap().write_all(input.as_bytes())?;
-            child.wait_with_output()
-        })
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "driver exited {:?}",
-        run.status.code()
-    );
-    let text = String::from_utf8(run.stdout).unwrap();
+    let text = run_with_input(&exe, &input);
     let (g_, m, l, iz, ixz, iyz) = (9.81, 1.5, 0.4, 0.06, 0.004, -0.003);
     for ((c, w, tau), line) in cases.iter().zip(text.lines()) {
         let v: Vec<f64> = line
@@ -639,34 +565,10 @@ int main(void) {
 #[test]
 fn two_wheels_on_one_axle_drive_as_the_closed_form() {
     let dir_ = scratch("diff-drive-wheels");
-    let out = dir_.join("out");
-    let o = unicycle(&[
-        "derive",
-        "cli/tests/data/diff_drive_wheels.toml",
-        "--emit",
-        "c",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let c = out.join("c");
-    gcc_strict(&c.join("diff_drive_wheels.c"), &dir_.join("m.o"));
-    let driver = dir_.join("driver.c");
-    std::fs::write(&driver, WHEELED).unwrap();
-    let exe = dir_.join("driver");
-    let Ok(g) = Command::new("gcc")
-        .args(["-std=c99", "-O2", "-I"])
-        .arg(&c)
-        .arg(&driver)
-        .arg(c.join("diff_drive_wheels.c"))
-        .args(["-lm", "-o"])
-        .arg(&exe)
-        .output()
-    else {
-        eprintln!("no gcc: skipped");
+    let out = derive_emit("cli/tests/data/diff_drive_wheels.toml", "c", &dir_);
+    let Some(exe) = c_driver(&out, "diff_drive_wheels", WHEELED) else {
         return;
     };
-    assert!(g.status.success(), "{}", String::from_utf8_lossy(&g.stderr));
     let cases: [[f64; 5]; 5] = [
         [0.5, 0.8, -0.4, 0.2, -0.1],
         [-1.2, 3.0, 1.0, 0.0, 0.0],
@@ -679,23 +581,8 @@ fn two_wheels_on_one_axle_drive_as_the_closed_form() {
         .iter()
         .map(|c| format!("{} {} {} {} {}\n", c[0], c[1], c[2], c[3], c[4]))
         .collect();
-    let run = Command::new(&exe)
-        .stdin(std::process::Stdio::piped())
-        .stdout(std::process::Stdio::piped())
-        .spawn()
-        .and_then(|mut child| {
-            use std::io::Write;
-            child.stdin.take().unwrap().write_all(input.as_bytes())?;
-            child.wait_with_output()
-        })
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "driver exited {:?}",
-        run.status.code()
-    );
+    let text = run_with_input(&exe, &input);
     let (r, b, d, mc, mw, ic, iw, id) = (0.1, 0.4, 0.05, 5.0, 0.5, 0.1, 0.002, 0.001);
-    let text = String::from_utf8(run.stdout).unwrap();
     for (s, line) in cases.iter().zip(text.lines()) {
         let x: Vec<f64> = line
             .split_whitespace()
@@ -797,33 +684,10 @@ int main(void) {
 #[test]
 fn slider_crank_matches_its_one_degree_of_freedom_lagrange_form() {
     let dir_ = scratch("slider-crank");
-    let out = dir_.join("out");
-    let o = unicycle(&[
-        "derive",
-        "cli/tests/data/slider_crank.toml",
-        "--emit",
-        "c",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let c = out.join("c");
-    let driver = dir_.join("driver.c");
-    std::fs::write(&driver, SLIDER).unwrap();
-    let exe = dir_.join("driver");
-    let Ok(g) = Command::new("gcc")
-        .args(["-std=c99", "-O2", "-I"])
-        .arg(&c)
-        .arg(&driver)
-        .arg(c.join("slider_crank.c"))
-        .args(["-lm", "-o"])
-        .arg(&exe)
-        .output()
-    else {
-        eprintln!("no gcc: skipped");
+    let out = derive_emit("cli/tests/data/slider_crank.toml", "c", &dir_);
+    let Some(exe) = c_driver(&out, "slider_crank", SLIDER) else {
         return;
     };
-    assert!(g.status.success(), "{}", String::from_utf8_lossy(&g.stderr));
     let (a, b, m1, m2, m3, i1, i2) = (0.1f64, 0.3f64, 0.5, 0.8, 1.5, 0.0005, 0.006);
     // The rod's absolute angle φ and the slider's travel s at crank angle θ; m(θ), V(θ).
     let closure = |t: f64| {
@@ -856,22 +720,7 @@ fn slider_crank_matches_its_one_degree_of_freedom_lagrange_form() {
         .iter()
         .map(|(t, w, tau)| format!("{t} {w} {tau}\n"))
         .collect();
-    let run = Command::new(&exe)
-        .stdin(std::process::Stdio::piped())
-        .stdout(std::process::Stdio::piped())
-        .spawn()
-        .and_then(|mut child| {
-            use std::io::Write;
-            child.stdin.take().unwrap().write_all(input.as_bytes())?;
-            child.wait_with_output()
-        })
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "driver exited {:?}",
-        run.status.code()
-    );
-    let text = String::from_utf8(run.stdout).unwrap();
+    let text = run_with_input(&exe, &input);
     for ((t, w, tau), line) in cases.iter().zip(text.lines()) {
         let v: Vec<f64> = line
             .split_whitespace()
@@ -1115,33 +964,10 @@ impl FiveBar {
 #[test]
 fn five_bar_matches_its_two_degree_of_freedom_lagrange_form() {
     let dir_ = scratch("five-bar");
-    let out = dir_.join("out");
-    let o = unicycle(&[
-        "derive",
-        "cli/tests/data/five_bar.toml",
-        "--emit",
-        "c",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let c = out.join("c");
-    let driver = dir_.join("driver.c");
-    std::fs::write(&driver, FIVE).unwrap();
-    let exe = dir_.join("driver");
-    let Ok(g) = Command::new("gcc")
-        .args(["-std=c99", "-O2", "-I"])
-        .arg(&c)
-        .arg(&driver)
-        .arg(c.join("five_bar.c"))
-        .args(["-lm", "-o"])
-        .arg(&exe)
-        .output()
-    else {
-        eprintln!("no gcc: skipped");
+    let out = derive_emit("cli/tests/data/five_bar.toml", "c", &dir_);
+    let Some(exe) = c_driver(&out, "five_bar", FIVE) else {
         return;
     };
-    assert!(g.status.success(), "{}", String::from_utf8_lossy(&g.stderr));
     let cases: [([f64; 2], [f64; 2], [f64; 2]); 3] = [
         ([-2.0, -1.1], [1.5, -0.5], [0.3, -0.2]),
         ([-1.8, -1.3], [0.0, 0.0], [0.0, 0.0]),
@@ -1165,22 +991,7 @@ fn five_bar_matches_its_two_degree_of_freedom_lagrange_form() {
         ));
         want.push((phi, FiveBar::accel(*t, phi, *w, *tau)));
     }
-    let run = Command::new(&exe)
-        .stdin(std::process::Stdio::piped())
-        .stdout(std::process::Stdio::piped())
-        .spawn()
-        .and_then(|mut child| {
-            use std::io::Write;
-            child.stdin.take().unwrap().write_all(input.as_bytes())?;
-            child.wait_with_output()
-        })
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "driver exited {:?}",
-        run.status.code()
-    );
-    let text = String::from_utf8(run.stdout).unwrap();
+    let text = run_with_input(&exe, &input);
     for (((t, _, _), (phi, acc)), line) in cases.iter().zip(&want).zip(text.lines()) {
         let v: Vec<f64> = line
             .split_whitespace()
@@ -1237,33 +1048,10 @@ int main(void) {
 #[test]
 fn a_slider_loop_keeps_a_bead_on_a_turning_rod() {
     let dir_ = scratch("bead-on-rod");
-    let out = dir_.join("out");
-    let o = unicycle(&[
-        "derive",
-        "cli/tests/data/bead_on_rod.toml",
-        "--emit",
-        "c",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let c = out.join("c");
-    let driver = dir_.join("driver.c");
-    std::fs::write(&driver, BEAD).unwrap();
-    let exe = dir_.join("driver");
-    let Ok(g) = Command::new("gcc")
-        .args(["-std=c99", "-O2", "-I"])
-        .arg(&c)
-        .arg(&driver)
-        .arg(c.join("bead_on_rod.c"))
-        .args(["-lm", "-o"])
-        .arg(&exe)
-        .output()
-    else {
-        eprintln!("no gcc: skipped");
+    let out = derive_emit("cli/tests/data/bead_on_rod.toml", "c", &dir_);
+    let Some(exe) = c_driver(&out, "bead_on_rod", BEAD) else {
         return;
     };
-    assert!(g.status.success(), "{}", String::from_utf8_lossy(&g.stderr));
     let cases: [[f64; 5]; 3] = [
         [0.3, 0.4, 2.0, 0.5, 0.1],
         [2.0, -0.2, -1.0, 1.5, 0.0],
@@ -1273,23 +1061,8 @@ fn a_slider_loop_keeps_a_bead_on_a_turning_rod() {
         .iter()
         .map(|c| format!("{} {} {} {} {}\n", c[0], c[1], c[2], c[3], c[4]))
         .collect();
-    let run = Command::new(&exe)
-        .stdin(std::process::Stdio::piped())
-        .stdout(std::process::Stdio::piped())
-        .spawn()
-        .and_then(|mut child| {
-            use std::io::Write;
-            child.stdin.take().unwrap().write_all(input.as_bytes())?;
-            child.wait_with_output()
-        })
-        .unwrap();
-    assert!(
-        run.status.success(),
-        "driver exited {:?}",
-        run.status.code()
-    );
+    let text = run_with_input(&exe, &input);
     let (m, ir, ib) = (0.3, 0.02, 0.0004);
-    let text = String::from_utf8(run.stdout).unwrap();
     for (s, line) in cases.iter().zip(text.lines()) {
         let v: Vec<f64> = line
             .split_whitespace()

@@ -597,7 +597,7 @@ impl Unit<'_> {
                 "    const double rad{k} = {e};\n    if (!(rad{k} > 0.0)) {{\n        return {up}_ERR_RADICAND;\n    }}\n    const double root{k} = sqrt(rad{k});"
             );
         }
-        if crate::rust::uses_total_mass(plan) {
+        if plan.uses_total_mass() {
             let _ = writeln!(
                 c,
                 "    const double mtotal = {};",

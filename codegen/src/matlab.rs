@@ -113,14 +113,7 @@ impl Printer<'_> {
             let _ = writeln!(s, "root{k} = sqrt({e});");
         }
         // The total mass, where a constant divides by it (the centre of mass's).
-        let total = model.total_mass_index();
-        let uses = self.plan.consts.polys.iter().any(|p| {
-            p.terms
-                .keys()
-                .flatten()
-                .any(|&(v, _)| v == unicycle_derive::ir::Var::InvP(total))
-        });
-        if uses {
+        if self.plan.uses_total_mass() {
             let e = unicycle_derive::expr::infix(
                 &model.total_mass(),
                 &|n| format!("p.{n}"),

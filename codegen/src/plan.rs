@@ -261,6 +261,16 @@ impl Plan<'_> {
             .filter(|r| self.selected.as_ref().is_none_or(|s| s.contains(&r.id)))
     }
 
+    /// Whether a hoisted constant holds the reciprocal of the total mass (then `Model::new`
+    /// and `<m>_init` compute the total first).
+    pub fn uses_total_mass(&self) -> bool {
+        let k = unicycle_derive::ir::Var::InvP(self.model.total_mass_index());
+        self.consts
+            .polys
+            .iter()
+            .any(|p| p.terms.keys().flatten().any(|&(v, _)| v == k))
+    }
+
     /// The length of a shape's dimension for this model.
     pub fn len(&self, l: Len) -> usize {
         match l {

@@ -12,7 +12,7 @@ use crate::dag::{Id, Node};
 use crate::ldlt::{Base, Solve, Step};
 use crate::plan::{Function, Plan};
 use crate::table::RowId;
-use crate::table::{Arg, Kind, Len, Out};
+use crate::table::{Arg, Kind, Len, Out, Row};
 use crate::{Error, Module};
 
 /// The float type printed: the f64 model, or its single-precision twin.
@@ -371,15 +371,6 @@ pub fn module(plan: &Plan<'_>, source: &str, runtime: Option<&str>) -> Result<Mo
     finish(plan, tokens, source, runtime)
 }
 
-/// Whether a hoisted constant holds the reciprocal of the total mass.
-pub(crate) fn uses_total_mass(plan: &Plan<'_>) -> bool {
-    let k = plan.model.total_mass_index();
-    plan.consts
-        .polys
-        .iter()
-        .any(|p| p.terms.keys().flatten().any(|&(v, _)| v == Var::InvP(k)))
-}
-
 /// The parameters' field names (snake case, distinct).
 fn param_fields(plan: &Plan<'_>) -> Result<Vec<proc_macro2::Ident>, Error> {
     let model = plan.model;
@@ -619,7 +610,7 @@ fn model_items(
         .collect::<Result<_, Error>>()?;
     // The reciprocal of the total mass (the centre of mass's), where a constant uses it.
     let mut roots = roots;
-    if uses_total_mass(plan) {
+    if plan.uses_total_mass() {
         let text = unicycle_derive::expr::infix(
             &model.total_mass(),
             &|n| format!("p.{}", snake(n)),
@@ -778,6 +769,28 @@ fn out_value(plan: &Plan<'_>, o: Out, outs: &[TokenStream]) -> TokenStream {
     }
 }
 
+/// A row's return type and value from its outputs' expressions (a tuple for several), and
+/// how many outputs it has.
+fn returned(
+    plan: &Plan<'_>,
+    row: &Row,
+    outputs: &[TokenStream],
+    ty: &TokenStream,
+) -> (TokenStream, TokenStream, usize) {
+    let (mut rets, mut vals) = (Vec::new(), Vec::new());
+    let mut at = 0;
+    for &o in row.outs {
+        let k = plan.size(o);
+        rets.push(out_type(plan, o, ty));
+        vals.push(out_value(plan, o, &outputs[at..at + k]));
+        at += k;
+    }
+    match (rets.as_slice(), vals.as_slice()) {
+        ([r], [v]) => (r.clone(), v.clone(), 1),
+        _ => (quote!((#(#rets),*)), quote!((#(#vals),*)), rets.len()),
+    }
+}
+
 /// The methods of `Model` (or `f32::Model`), one per table row the model has, in table order.
 fn methods(
     plan: &Plan<'_>,
@@ -827,22 +840,8 @@ fn methods(
                 let mut ret = quote!();
                 for (k, f) in fs.iter().enumerate() {
                     let Body { stmts, outputs } = body(f, plan.n, plan.n_in, fl);
-                    let (mut rets, mut vals) = (Vec::new(), Vec::new());
-                    let mut at = 0;
-                    for &o in row.outs {
-                        let size = plan.size(o);
-                        rets.push(out_type(plan, o, &ty));
-                        vals.push(out_value(plan, o, &outputs[at..at + size]));
-                        at += size;
-                    }
-                    ret = match rets.as_slice() {
-                        [r] => r.clone(),
-                        _ => quote!((#(#rets),*)),
-                    };
-                    let val = match vals.as_slice() {
-                        [v] => v.clone(),
-                        _ => quote!((#(#vals),*)),
-                    };
+                    let (r, val, _) = returned(plan, row, &outputs, &ty);
+                    ret = r;
                     arms.push(quote!(#k => { #stmts Ok(#val) }));
                 }
                 // `q` (and `u`) are unread by a frame that does not move.
@@ -861,18 +860,7 @@ fn methods(
             Kind::Straight => {
                 let f = plan.function(row.id)?;
                 let Body { stmts, outputs } = body(f, plan.n, plan.n_in, fl);
-                let (mut rets, mut vals) = (Vec::new(), Vec::new());
-                let mut at = 0;
-                for &o in row.outs {
-                    let k = plan.size(o);
-                    rets.push(out_type(plan, o, &ty));
-                    vals.push(out_value(plan, o, &outputs[at..at + k]));
-                    at += k;
-                }
-                let (mut ret, mut val) = match (rets.as_slice(), vals.as_slice()) {
-                    ([r], [v]) => (r.clone(), v.clone()),
-                    _ => (quote!((#(#rets),*)), quote!((#(#vals),*))),
-                };
+                let (mut ret, mut val, outs) = returned(plan, row, &outputs, &ty);
                 if row.fallible {
                     ret = quote!(Result<#ret, Error>);
                     val = quote!(Ok(#val));
@@ -882,7 +870,7 @@ fn methods(
                 } else {
                     quote!(#[inline])
                 };
-                let allow = if rets.len() > 2 {
+                let allow = if outs > 2 {
                     quote!(#[allow(clippy::type_complexity)])
                 } else {
                     quote!()

@@ -303,3 +303,68 @@ pub fn csv_rows(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
         .collect();
     (head, rows)
 }
+
+/// `unicycle derive FILE --emit LANGS --out DIR/out`, which must succeed: the output folder.
+pub fn derive_emit(file: &str, langs: &str, dir: &Path) -> PathBuf {
+    let out = dir.join("out");
+    let o = unicycle(&[
+        "derive",
+        file,
+        "--emit",
+        langs,
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(
+        o.status.success(),
+        "{file}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    out
+}
+
+/// A C driver (`source`) built against model `name`'s generated C in `out/c`, that C also
+/// compiled under the strict flags: the executable, or `None` where gcc is missing.
+pub fn c_driver(out: &Path, name: &str, source: &str) -> Option<PathBuf> {
+    let c = out.join("c");
+    let dir = out.parent().unwrap_or(out);
+    gcc_strict(&c.join(format!("{name}.c")), &dir.join(format!("{name}.o")));
+    let driver = dir.join(format!("{name}_driver.c"));
+    std::fs::write(&driver, source).unwrap();
+    let exe = dir.join(format!("{name}_driver"));
+    let Ok(g) = Command::new("gcc")
+        .args(["-std=c99", "-O2", "-I"])
+        .arg(&c)
+        .arg(&driver)
+        .arg(c.join(format!("{name}.c")))
+        .args(["-lm", "-o"])
+        .arg(&exe)
+        .output()
+    else {
+        eprintln!("no gcc: skipped");
+        return None;
+    };
+    assert!(g.status.success(), "{}", String::from_utf8_lossy(&g.stderr));
+    Some(exe)
+}
+
+/// Runs `exe` with `input` on its standard input: its standard output (the run must succeed).
+pub fn run_with_input(exe: &Path, input: &str) -> String {
+    use std::io::Write;
+    let run = Command::new(exe)
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .and_then(|mut child| {
+            child.stdin.take().unwrap().write_all(input.as_bytes())?;
+            child.wait_with_output()
+        })
+        .unwrap();
+    assert!(
+        run.status.success(),
+        "{} exited {:?}",
+        exe.display(),
+        run.status.code()
+    );
+    String::from_utf8(run.stdout).unwrap()
+}

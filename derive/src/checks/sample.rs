@@ -19,3 +19,23 @@ impl Sampler {
         lo + (hi - lo) * ((*s >> 11) as f64 / (1u64 << 53) as f64)
     }
 }
+
+/// A variable's value at configuration `q` (angles through their sine and cosine) and
+/// parameter values `params` (with the derived ones, `Model::with_derived`); speeds, inputs
+/// and the rest zero: what the numeric checks of positions evaluate graphs at.
+pub(crate) fn at_configuration<'a>(
+    params: &'a [f64],
+    q: &'a [f64],
+) -> impl Fn(crate::ir::Var) -> f64 + 'a {
+    use crate::ir::Var;
+    move |var| match var {
+        Var::Param(i) => params[i],
+        Var::InvP(i) => 1.0 / params[i],
+        Var::SinP(i) => params[i].sin(),
+        Var::CosP(i) => params[i].cos(),
+        Var::Sin(i) => q[i].sin(),
+        Var::Cos(i) => q[i].cos(),
+        Var::Coord(i) => q[i],
+        _ => 0.0,
+    }
+}

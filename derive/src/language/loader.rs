@@ -739,20 +739,10 @@ impl Loader<'_> {
                 })
                 .collect());
         };
-        let mut out: Vec<FrameOut> = Vec::with_capacity(raw.len());
-        for name in raw {
-            let f = model
-                .frame_out(name.get_ref())
-                .map_err(|m| self.err(name.span().start, format!("frames_out: {m}")))?;
-            if out.iter().any(|o| o.name == f.name) {
-                return Err(self.err(
-                    name.span().start,
-                    format!("frames_out: '{}' is named twice", f.name),
-                ));
-            }
-            out.push(f);
-        }
-        Ok(out)
+        let names: Vec<&str> = raw.iter().map(|n| n.get_ref().as_str()).collect();
+        model
+            .frames_named(&names)
+            .map_err(|(k, m)| self.err(raw[k].span().start, format!("frames_out: {m}")))
     }
 
     /// The model's parameters, coordinates and inputs (names unique across the three), its

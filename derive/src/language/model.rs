@@ -547,6 +547,23 @@ impl Model {
         })
     }
 
+    /// The output frames of a list of names (each a frame or a body, named once); an error
+    /// says which entry (its index) and why.
+    pub fn frames_named<S: AsRef<str>>(
+        &self,
+        names: &[S],
+    ) -> Result<Vec<FrameOut>, (usize, String)> {
+        let mut out: Vec<FrameOut> = Vec::with_capacity(names.len());
+        for (k, name) in names.iter().enumerate() {
+            let f = self.frame_out(name.as_ref()).map_err(|m| (k, m))?;
+            if out.iter().any(|o| o.name == f.name) {
+                return Err((k, format!("'{}' is named twice", f.name)));
+            }
+            out.push(f);
+        }
+        Ok(out)
+    }
+
     /// Default parameter values, in declaration order.
     pub fn default_values(&self) -> Vec<f64> {
         self.params.iter().map(|p| p.value).collect()

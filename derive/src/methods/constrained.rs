@@ -61,7 +61,7 @@ impl Scalar for Dual {
 
 /// Solves `a x = b` by Gaussian elimination with partial pivoting (on the values); `None` if
 /// singular.
-fn solve<T: Scalar>(mut a: Vec<Vec<T>>, mut b: Vec<T>) -> Option<Vec<T>> {
+pub(crate) fn solve<T: Scalar>(mut a: Vec<Vec<T>>, mut b: Vec<T>) -> Option<Vec<T>> {
     let n = b.len();
     for col in 0..n {
         let p = (col..n)
@@ -295,16 +295,7 @@ pub(crate) fn identically_zero(g: &Graph, model: &crate::Model, h: Id) -> bool {
         let q: Vec<f64> = (0..model.coords.len())
             .map(|_| sampler.uniform(-1.0, 1.0))
             .collect();
-        let v = g.eval_f64(&[h], |var| match var {
-            Var::Param(i) => params[i],
-            Var::InvP(i) => 1.0 / params[i],
-            Var::SinP(i) => params[i].sin(),
-            Var::CosP(i) => params[i].cos(),
-            Var::Sin(i) => q[i].sin(),
-            Var::Cos(i) => q[i].cos(),
-            Var::Coord(i) => q[i],
-            _ => 0.0,
-        });
+        let v = g.eval_f64(&[h], crate::sample::at_configuration(&params, &q));
         v[0].abs() <= 1e-12 * scale
     })
 }

@@ -54,7 +54,7 @@ fn minimum_norm_split(keep: &[bool], values: &Sampled) -> Option<Split> {
                 .map(|&a| kept.iter().map(|&b| dot(&vals[a], &vals[b])).collect())
                 .collect();
             let rhs: Vec<f64> = kept.iter().map(|&a| dot(&vals[a], &vals[r])).collect();
-            let x = solve(gram, rhs)?;
+            let x = crate::constrained::solve(gram, rhs)?;
             match &first {
                 None => first = Some(x),
                 Some(f) => {
@@ -77,7 +77,7 @@ fn minimum_norm_split(keep: &[bool], values: &Sampled) -> Option<Split> {
     let mut inv = vec![vec![0.0; k]; k];
     for col in 0..k {
         let e: Vec<f64> = (0..k).map(|i| f64::from(u8::from(i == col))).collect();
-        let x = solve(ctc.clone(), e)?;
+        let x = crate::constrained::solve(ctc.clone(), e)?;
         for (row, v) in x.into_iter().enumerate() {
             inv[row][col] = v;
         }
@@ -93,32 +93,6 @@ fn minimum_norm_split(keep: &[bool], values: &Sampled) -> Option<Split> {
 
 fn dot(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| x * y).sum()
-}
-
-/// `a x = b` by Gaussian elimination with partial pivoting; `None` if singular.
-fn solve(mut a: Vec<Vec<f64>>, mut b: Vec<f64>) -> Option<Vec<f64>> {
-    let n = b.len();
-    for col in 0..n {
-        let p = (col..n).max_by(|&i, &j| a[i][col].abs().total_cmp(&a[j][col].abs()))?;
-        if a[p][col].abs() < 1e-12 {
-            return None;
-        }
-        a.swap(col, p);
-        b.swap(col, p);
-        for r in col + 1..n {
-            let f = a[r][col] / a[col][col];
-            for c in col..n {
-                a[r][c] -= f * a[col][c];
-            }
-            b[r] -= f * b[col];
-        }
-    }
-    let mut x = vec![0.0; n];
-    for r in (0..n).rev() {
-        let s: f64 = (r + 1..n).map(|c| a[r][c] * x[c]).sum();
-        x[r] = (b[r] - s) / a[r][r];
-    }
-    Some(x)
 }
 
 /// `v` as a rational of denominator at most 64, where it is one (to 1e-9).
@@ -284,16 +258,9 @@ impl Builder<'_> {
             let q: Vec<f64> = (0..model.coords.len())
                 .map(|_| sampler.uniform(-range, range))
                 .collect();
-            let v = self.g.eval_f64(&roots, |var| match var {
-                Var::Param(i) => params[i],
-                Var::InvP(i) => 1.0 / params[i],
-                Var::SinP(i) => params[i].sin(),
-                Var::CosP(i) => params[i].cos(),
-                Var::Sin(i) => q[i].sin(),
-                Var::Cos(i) => q[i].cos(),
-                Var::Coord(i) => q[i],
-                _ => 0.0,
-            });
+            let v = self
+                .g
+                .eval_f64(&roots, crate::sample::at_configuration(&params, &q));
             values.push(v.chunks(n.max(1)).map(<[f64]>::to_vec).collect());
         }
         // Per point, an orthonormal basis of the kept rows.
