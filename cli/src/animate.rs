@@ -42,6 +42,7 @@ pub fn page(model: &Model, params: &[f64], rows: &[(f64, Vec<f64>)]) -> Result<S
                 let at = At {
                     params,
                     coords: &[],
+                    poses: &[],
                 };
                 let v = |k: usize| pose::eval(model, &c[k], &at);
                 match (v(0), v(1), v(2)) {
@@ -67,7 +68,11 @@ pub fn page(model: &Model, params: &[f64], rows: &[(f64, Vec<f64>)]) -> Result<S
             continue;
         }
         next = t + 1.0 / FPS;
-        let at = At { params, coords };
+        let at = At {
+            params,
+            coords,
+            poses: &[],
+        };
         let bodies = pose::bodies(model, &at)
             .ok_or_else(|| format!("{}: cannot evaluate the body poses at t = {t}", model.name))?;
         let mut flat = Vec::with_capacity(12 * bodies.len());

@@ -30,12 +30,12 @@ fn named(l: Len) -> bool {
     )
 }
 
-fn shape(row: &Row, n: &TokenStream, i: &TokenStream) -> Result<Shape, Error> {
+fn shape(row: &Row, n: &TokenStream, nq: &TokenStream, i: &TokenStream) -> Result<Shape, Error> {
     let mut args = Vec::new();
     let mut arg_names = Vec::new();
     for a in row.args {
         let (name, ty) = match a {
-            Arg::Q => ("q", quote!(&[f64; #n])),
+            Arg::Q => ("q", quote!(&[f64; #nq])),
             Arg::U => ("u", quote!(&[f64; #n])),
             Arg::Tau => ("tau", quote!(&[f64; #i])),
             Arg::Udot => ("udot", quote!(&[f64; #n])),
@@ -133,10 +133,10 @@ fn trait_rows() -> impl Iterator<Item = &'static Row> {
 
 /// `generated/src/models/dynamics.rs`: the trait.
 pub fn source() -> Result<String, Error> {
-    let (n, i) = (quote!(N), quote!(I));
+    let (n, nq, i) = (quote!(N), quote!(NQ), quote!(I));
     let mut methods = Vec::new();
     for row in trait_rows() {
-        let s = shape(row, &n, &i)?;
+        let s = shape(row, &n, &nq, &i)?;
         let name = format_ident!("{}", row.name());
         let doc = format!(" {}", row.doc);
         let Shape {
@@ -194,11 +194,17 @@ pub fn source() -> Result<String, Error> {
         use crate::Error;
 
         /// A generated model: `M(q) u̇ + C(q, u) + G(q) = Q(q, τ)` with rolling contact.
-        pub trait Dynamics<const N: usize, const I: usize>: Sized {
+        ///
+        /// `NQ` is the length of `q`: `N` but for a model with free joints, whose position
+        /// and unit quaternion take seven entries for their six speeds (Pinocchio's layout).
+        pub trait Dynamics<const N: usize, const I: usize, const NQ: usize = N>: Sized {
             /// The model's name (its file's `name`).
             const NAME: &'static str;
-            /// Generalized coordinates, in the model file's order.
-            const COORDINATES: [&'static str; N];
+            /// Generalized coordinates (the entries of `q`), in the model file's order.
+            const COORDINATES: [&'static str; NQ];
+            /// The speeds' names where they are not `<coordinate>_dot` (a free joint's); empty
+            /// for a model without free joints.
+            const SPEEDS: &'static [&'static str] = &[];
             /// Inputs (applied torques), in order.
             const INPUTS: [&'static str; I];
             /// Parameter names (the model file's), in order.
@@ -234,7 +240,7 @@ pub fn source() -> Result<String, Error> {
             /// degenerate contact geometry.
             fn reactions(
                 &self,
-                q: &[f64; N],
+                q: &[f64; NQ],
                 u: &[f64; N],
                 udot: &[f64; N],
                 tau: &[f64; I],
@@ -244,11 +250,21 @@ pub fn source() -> Result<String, Error> {
             /// the last is the normal force), if the model has a joint to the ground.
             fn contact_force(
                 &self,
-                q: &[f64; N],
+                q: &[f64; NQ],
                 u: &[f64; N],
                 udot: &[f64; N],
                 tau: &[f64; I],
             ) -> Option<[f64; 3]>;
+            /// `q` moved by the speeds `u` for a time `dt`: `q + u dt`, and on a free joint the
+            /// exponential map ([`crate::lie::integrate`]), so that its quaternion stays unit.
+            fn integrate(&self, q: &[f64; NQ], u: &[f64; N], dt: f64) -> [f64; NQ] {
+                core::array::from_fn(|i| q[i] + if i < N { u[i] * dt } else { 0.0 })
+            }
+            /// The speeds that [`Dynamics::integrate`] moves `q0` to `q1` with in unit time
+            /// (`q1 − q0`, on a free joint [`crate::lie::difference`]).
+            fn difference(&self, q0: &[f64; NQ], q1: &[f64; NQ]) -> [f64; N] {
+                core::array::from_fn(|i| if i < NQ { q1[i] - q0[i] } else { 0.0 })
+            }
             #(#methods)*
         }
     };
@@ -264,6 +280,10 @@ pub fn source() -> Result<String, Error> {
 /// A model's impl methods of the trait's rows (forwarding to its generated functions).
 pub fn impl_methods(plan: &Plan<'_>) -> Result<Vec<TokenStream>, Error> {
     let (n, i) = (quote!(DOF), quote!(INPUTS));
+    let nq = match plan.model.free.is_empty() {
+        true => quote!(DOF),
+        false => quote!(NQ),
+    };
     let mut out = Vec::new();
     for row in trait_rows().filter(|r| r.applies(plan.constrained, plan.task_space)) {
         let Shape {
@@ -271,7 +291,7 @@ pub fn impl_methods(plan: &Plan<'_>) -> Result<Vec<TokenStream>, Error> {
             arg_names,
             ret,
             outs,
-        } = shape(row, &n, &i)?;
+        } = shape(row, &n, &nq, &i)?;
         let name = format_ident!("{}", row.name());
         let allow = match row.outs.len() > 2 {
             true => quote!(#[allow(clippy::type_complexity)]),

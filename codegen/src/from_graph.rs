@@ -6,18 +6,22 @@ use std::collections::HashMap;
 
 use unicycle_derive::graph::{self, Graph};
 use unicycle_derive::ir::Var;
+use unicycle_derive::Model;
 
 use crate::constants::{Coef, Constants};
 use crate::dag::{Dag, Id, Node, Signed};
 use crate::Error;
 
-/// Builds each root of `g` into `dag`; `None` for a root that is zero.
+/// Builds each root of `g` into `dag`; `None` for a root that is zero. Coordinates become
+/// entries of `q` ([`Model::q_index`]: a free joint's configuration takes seven entries for
+/// its six speeds), so that the DAG's `Coord(i)`, `Sin(i)`, `Cos(i)` read `q[i]`.
 pub fn build(
     dag: &mut Dag,
     consts: &mut Constants,
     memo: &mut graph::PolyMemo,
     g: &Graph,
     roots: &[graph::Id],
+    model: &Model,
 ) -> Result<Vec<Option<Id>>, Error> {
     let mut done: HashMap<graph::Id, Signed, foldhash::fast::FixedState> = HashMap::default();
     for &root in roots {
@@ -47,7 +51,7 @@ pub fn build(
             } else {
                 match node {
                     graph::Node::Var(v) => Signed {
-                        id: leaf(dag, v)?,
+                        id: leaf(dag, v, model)?,
                         neg: false,
                     },
                     graph::Node::Neg(a) => {
@@ -133,15 +137,24 @@ fn constant(
     })
 }
 
-fn leaf(dag: &mut Dag, v: Var) -> Result<Id, Error> {
+fn leaf(dag: &mut Dag, v: Var, model: &Model) -> Result<Id, Error> {
+    let q = |i: usize| {
+        model.q_index(i).ok_or_else(|| {
+            Error::Generate(format!(
+                "free joint's local coordinate '{}' left in an expression",
+                model.coords[i]
+            ))
+        })
+    };
     Ok(dag.intern(match v {
-        Var::Sin(i) => Node::Sin(i),
-        Var::Cos(i) => Node::Cos(i),
+        Var::Sin(i) => Node::Sin(q(i)?),
+        Var::Cos(i) => Node::Cos(q(i)?),
         Var::Rate(i) => Node::Rate(i),
         Var::Accel(i) => Node::Accel(i),
         Var::Input(i) => Node::Input(i),
         Var::Multiplier(i) => Node::Multiplier(i),
-        Var::Coord(i) => Node::Coord(i),
+        Var::Coord(i) => Node::Coord(q(i)?),
+        Var::Pose(k) => Node::Coord(model.pose_q_index(k)),
         other => {
             return Err(Error::Generate(format!(
                 "cannot generate code for variable {other:?}"

@@ -93,7 +93,7 @@ impl Function {
     ) -> Result<Function, Error> {
         let args = Args::of(row);
         let mut dag = Dag::default();
-        let roots = crate::from_graph::build(&mut dag, consts, memo, g, ids)?;
+        let roots = crate::from_graph::build(&mut dag, consts, memo, g, ids, model)?;
         let outputs: Vec<Id> = roots.iter().flatten().copied().collect();
         let live = dag.reachable(&outputs);
         let live: Vec<Id> = match live.len() > SCHEDULE_UP_TO {
@@ -154,9 +154,12 @@ impl Function {
                 row.name()
             )))
         };
-        let n = model.n();
+        // In `q`'s entries: the contact coordinates come after the free joints' seven and
+        // the other generalized ones.
+        let n = model.n() + model.free.len();
         if let Some(&i) = f.coords.iter().chain(&f.angles).find(|&&i| i >= n) {
-            return bad(&format!("the contact coordinate '{}'", model.coords[i]));
+            let name = &model.coords[i - model.free.len()];
+            return bad(&format!("the contact coordinate '{name}'"));
         }
         if !f.args.tau && !f.inputs.is_empty() {
             return bad("the inputs");
@@ -181,6 +184,8 @@ pub struct Plan<'a> {
     /// where not constant): the hoisted pivots' values.
     pub pivots: Vec<Poly>,
     pub n: usize,
+    /// The length of `q`: `n`, or with free joints one more per joint (its quaternion).
+    pub nq: usize,
     pub n_in: usize,
     /// Upper-triangle entries of M, in the order of a symmetric output.
     pub upper: Vec<(usize, usize)>,
@@ -217,6 +222,13 @@ pub struct Planned {
 }
 
 impl Plan<'_> {
+    /// Where each free joint's quaternion stands in `q` (its `[qx, qy, qz, qw]`).
+    pub fn quaternions(&self) -> Vec<usize> {
+        (0..self.model.free.len())
+            .map(|f| self.model.pose_q_index(7 * f + 3))
+            .collect()
+    }
+
     /// The planned function of a row.
     pub fn get(&self, id: RowId) -> Option<&Function> {
         self.functions.iter().find(|p| p.row.id == id).map(|p| &p.f)
@@ -490,6 +502,7 @@ pub fn plan_only<'d, D: Lower + ?Sized>(
         model,
         pivots,
         n,
+        nq: n + model.free.len(),
         n_in,
         upper,
         consts,

@@ -79,13 +79,14 @@ struct Body {
 }
 
 /// Straight-line code for a planned function.
-fn body(f: &Function, n: usize, n_in: usize, fl: Float) -> Body {
-    body_with(f, n, n_in, fl, quote!(crate::constrained::inv))
+fn body(f: &Function, plan: &Plan<'_>, fl: Float) -> Body {
+    body_with(f, plan, fl, quote!(crate::constrained::inv))
 }
 
 /// [`body`] with the function that takes a reciprocal (`crate::pivot` in the articulated-body
 /// algorithm, the contact geometry's checked `inv` elsewhere).
-fn body_with(f: &Function, n: usize, n_in: usize, fl: Float, inv: TokenStream) -> Body {
+fn body_with(f: &Function, plan: &Plan<'_>, fl: Float, inv: TokenStream) -> Body {
+    let (nq, n, n_in) = (plan.nq, plan.n, plan.n_in);
     let dag = &f.dag;
     let args = f.args;
     let tok = |id: Id| leaf_tokens(&dag.nodes[id], fl).unwrap_or_else(|| ident("t", id));
@@ -111,7 +112,7 @@ fn body_with(f: &Function, n: usize, n_in: usize, fl: Float, inv: TokenStream) -
     // Coordinates read: those under sin/cos and those used as values.
     let read: BTreeSet<usize> = f.angles.union(&f.coords).copied().collect();
     if !read.is_empty() {
-        let pq = pattern("q", &read, n);
+        let pq = pattern("q", &read, nq);
         stmts.extend(quote!(let #pq = *q;));
     }
     if !f.angles.is_empty() {
@@ -419,6 +420,39 @@ fn names_items(plan: &Plan<'_>) -> TokenStream {
         "Inputs (applied torques), in order: {}.",
         model.inputs.join(", ")
     );
+    if !model.free.is_empty() {
+        let nq = plan.nq;
+        let q_names = model.configuration_names();
+        let speed_names = model.speed_names();
+        let speed_names = &speed_names[..n];
+        let coords_doc = format!(
+            " Speeds: {} (a free joint's linear and angular velocity in its body's axes, \
+             Pinocchio's layout).",
+            speed_names.join(", ")
+        );
+        let nq_doc = format!(
+            " The configuration's length: {} (a free joint's position and unit quaternion \
+             `x, y, z, qx, qy, qz, qw`, seven entries for its six speeds).",
+            q_names.join(", ")
+        );
+        return quote! {
+        #[doc = #coords_doc]
+        pub const DOF: usize = #n;
+        #[doc = #nq_doc]
+        pub const NQ: usize = #nq;
+        #[doc = #inputs_doc]
+        pub const INPUTS: usize = #n_in;
+        /// The configuration's entries' names, in order.
+        pub const COORDINATES: [&str; NQ] = [#(#q_names),*];
+        /// The speeds' names, in order.
+        pub const SPEEDS: [&str; DOF] = [#(#speed_names),*];
+        /// The inputs' names, in order.
+        pub const INPUT_NAMES: [&str; INPUTS] = [#(#input_names),*];
+        #[doc = #reactions_names_doc]
+        pub const REACTIONS: [&str; #nr] = [#(#reaction_names),*];
+        #frames
+        };
+    }
     quote! {
     #[doc = #coords_doc]
     pub const DOF: usize = #n;
@@ -726,6 +760,23 @@ struct Docs {
     reactions: String,
 }
 
+/// The length of `q`: `NQ` with free joints (a quaternion each), else `DOF`.
+fn q_len(plan: &Plan<'_>) -> TokenStream {
+    match plan.model.free.is_empty() {
+        true => quote!(DOF),
+        false => quote!(NQ),
+    }
+}
+
+/// With free joints, the check that their quaternions are unit (`Error::NotUnit`).
+fn unit_check(plan: &Plan<'_>) -> TokenStream {
+    let at = plan.quaternions();
+    match at.is_empty() {
+        true => quote!(),
+        false => quote!(crate::check_unit(q, &[#(#at),*])?;),
+    }
+}
+
 /// An output shape's Rust type.
 fn out_type(plan: &Plan<'_>, o: Out, ty: &TokenStream) -> TokenStream {
     let len = |l: Len| match l {
@@ -809,7 +860,10 @@ fn methods(
             .args
             .iter()
             .map(|a| match a {
-                Arg::Q => quote!(q: &[#ty; DOF]),
+                Arg::Q => {
+                    let nq = q_len(plan);
+                    quote!(q: &[#ty; #nq])
+                }
                 Arg::U => quote!(u: &[#ty; DOF]),
                 Arg::Tau => quote!(tau: &[#ty; INPUTS]),
                 Arg::Udot => quote!(udot: &[#ty; DOF]),
@@ -836,10 +890,11 @@ fn methods(
             Kind::PerFrame => {
                 let fs = plan.frames(row.id);
                 let nf = fs.len();
+                let unit = unit_check(plan);
                 let mut arms = Vec::with_capacity(nf);
                 let mut ret = quote!();
                 for (k, f) in fs.iter().enumerate() {
-                    let Body { stmts, outputs } = body(f, plan.n, plan.n_in, fl);
+                    let Body { stmts, outputs } = body(f, plan, fl);
                     let (r, val, _) = returned(plan, row, &outputs, &ty);
                     ret = r;
                     arms.push(quote!(#k => { #stmts Ok(#val) }));
@@ -850,6 +905,7 @@ fn methods(
                     #[inline]
                     #[allow(unused_variables)]
                     pub fn #name(&self, #(#args),*) -> Result<#ret, Error> {
+                        #unit
                         match frame {
                             #(#arms)*
                             _ => Err(Error::FrameIndex { index: frame, frames: #nf }),
@@ -859,11 +915,16 @@ fn methods(
             }
             Kind::Straight => {
                 let f = plan.function(row.id)?;
-                let Body { stmts, outputs } = body(f, plan.n, plan.n_in, fl);
+                let Body { stmts, outputs } = body(f, plan, fl);
                 let (mut ret, mut val, outs) = returned(plan, row, &outputs, &ty);
+                let mut stmts = stmts;
                 if row.fallible {
                     ret = quote!(Result<#ret, Error>);
                     val = quote!(Ok(#val));
+                    if row.has(Arg::Q) {
+                        let unit = unit_check(plan);
+                        stmts = quote!(#unit #stmts);
+                    }
                 }
                 let inline = if row.always_inline {
                     quote!(#[inline(always)])
@@ -943,12 +1004,79 @@ fn methods(
         };
         out.push(tokens);
     }
+    out.extend(manifold(plan, fl));
     Ok(out)
+}
+
+/// With free joints, `integrate` and `difference` on the configuration manifold: each free
+/// joint's block by the runtime's exponential map (`crate::lie`, in double precision), the
+/// other coordinates `q + u dt` and `q1 − q0`.
+fn manifold(plan: &Plan<'_>, fl: Float) -> Option<TokenStream> {
+    let model = plan.model;
+    if model.free.is_empty() {
+        return None;
+    }
+    let ty = fl.ty();
+    let wide = |t: TokenStream| match fl {
+        Float::F64 => t,
+        Float::F32 => quote!((#t as f64)),
+    };
+    let narrow = |t: TokenStream| match fl {
+        Float::F64 => t,
+        Float::F32 => quote!((#t as f32)),
+    };
+    let (mut step, mut diff) = (Vec::new(), Vec::new());
+    for (f, joint) in model.free.iter().enumerate() {
+        let (a, b) = (model.pose_q_index(7 * f), joint.coord);
+        let x: Vec<TokenStream> = (a..a + 7).map(|i| wide(quote!(q[#i]))).collect();
+        let x1: Vec<TokenStream> = (a..a + 7).map(|i| wide(quote!(q1[#i]))).collect();
+        let x0: Vec<TokenStream> = (a..a + 7).map(|i| wide(quote!(q0[#i]))).collect();
+        let nu: Vec<TokenStream> = (b..b + 6).map(|i| wide(quote!(u[#i]))).collect();
+        let (qs, us): (Vec<usize>, Vec<usize>) = ((a..a + 7).collect(), (b..b + 6).collect());
+        let (ys, ds): (Vec<TokenStream>, Vec<TokenStream>) = (
+            (0..7usize).map(|k| narrow(quote!(y[#k]))).collect(),
+            (0..6usize).map(|k| narrow(quote!(d[#k]))).collect(),
+        );
+        let dt = wide(quote!(dt));
+        step.push(quote! {
+            let y = crate::lie::integrate(&[#(#x),*], &[#(#nu),*], #dt);
+            #( out[#qs] = #ys; )*
+        });
+        diff.push(quote! {
+            let d = crate::lie::difference(&[#(#x0),*], &[#(#x1),*]);
+            #( out[#us] = #ds; )*
+        });
+    }
+    for i in (0..model.n()).filter(|&i| model.free_local(i).is_none()) {
+        let Some(k) = model.q_index(i) else { continue };
+        step.push(quote!(out[#k] = q[#k] + u[#i] * dt;));
+        diff.push(quote!(out[#i] = q1[#k] - q0[#k];));
+    }
+    Some(quote! {
+        /// `q` moved by the speeds `u` for a time `dt`: a free joint by the exponential map
+        /// of SE(3) (Pinocchio's `integrate`; its quaternion stays unit), the other
+        /// coordinates `q + u dt`.
+        pub fn integrate(&self, q: &[#ty; NQ], u: &[#ty; DOF], dt: #ty) -> [#ty; NQ] {
+            let _ = self;
+            let mut out = *q;
+            #(#step)*
+            out
+        }
+        /// The speeds that [`Model::integrate`] moves `q0` to `q1` with in unit time
+        /// (Pinocchio's `difference`): a free joint's by the logarithm of SE(3).
+        pub fn difference(&self, q0: &[#ty; NQ], q1: &[#ty; NQ]) -> [#ty; DOF] {
+            let _ = self;
+            let mut out = [0.0; DOF];
+            #(#diff)*
+            out
+        }
+    })
 }
 
 /// `forward_dynamics`: the unrolled LDLᵀ, or with constraints the runtime's reduced solve.
 fn forward_dynamics(plan: &Plan<'_>, fl: Float, solve: &TokenStream) -> TokenStream {
     let ty = fl.ty();
+    let (nq, unit) = (q_len(plan), unit_check(plan));
     if plan.constrained {
         let m = plan.len(Len::Constraints);
         let model = match fl {
@@ -986,7 +1114,7 @@ fn forward_dynamics(plan: &Plan<'_>, fl: Float, solve: &TokenStream) -> TokenStr
         };
     }
     if let Some(f) = plan.get(RowId::ForwardDynamics) {
-        let Body { stmts, outputs } = body_with(f, plan.n, plan.n_in, fl, quote!(crate::pivot));
+        let Body { stmts, outputs } = body_with(f, plan, fl, quote!(crate::pivot));
         let note = plan.note(RowId::ForwardDynamics).unwrap_or_default();
         let doc = format!(
             " The accelerations `u_dot` from `M u_dot + C + G = Q`, by the articulated-body \
@@ -996,8 +1124,9 @@ fn forward_dynamics(plan: &Plan<'_>, fl: Float, solve: &TokenStream) -> TokenStr
         return quote! {
             #[doc = #doc]
             #[inline]
-            pub fn forward_dynamics(&self, q: &[#ty; DOF], u: &[#ty; DOF], tau: &[#ty; INPUTS]) -> Result<[#ty; DOF], Error> {
+            pub fn forward_dynamics(&self, q: &[#ty; #nq], u: &[#ty; DOF], tau: &[#ty; INPUTS]) -> Result<[#ty; DOF], Error> {
                 crate::check_inputs(q, u, tau)?;
+                #unit
                 #stmts
                 let x = [#(#outputs),*];
                 if x.iter().all(|v| v.is_finite()) { Ok(x) } else { Err(Error::NotPositiveDefinite) }
@@ -1017,8 +1146,9 @@ fn forward_dynamics(plan: &Plan<'_>, fl: Float, solve: &TokenStream) -> TokenStr
         /// matrix that is not positive definite.
         #note
         #[inline]
-        pub fn forward_dynamics(&self, q: &[#ty; DOF], u: &[#ty; DOF], tau: &[#ty; INPUTS]) -> Result<[#ty; DOF], Error> {
+        pub fn forward_dynamics(&self, q: &[#ty; #nq], u: &[#ty; DOF], tau: &[#ty; INPUTS]) -> Result<[#ty; DOF], Error> {
             crate::check_inputs(q, u, tau)?;
+            #unit
             let (m, rhs) = self.mass_and_rhs(q, u, tau);
             #solve
         }
@@ -1059,10 +1189,13 @@ fn single_module(
         reactions: "The reaction forces and moments of [`super::Model::reactions`].".into(),
     };
     let methods = methods(plan, Float::F32, solve, &docs)?;
-    let reactions = match plan.get(RowId::Reactions) {
+    let mut reactions = match plan.get(RowId::Reactions) {
         Some(_) => quote!(, REACTIONS),
         None => quote!(),
     };
+    if !plan.model.free.is_empty() {
+        reactions.extend(quote!(, NQ));
+    }
     Ok(quote! {
         /// The model in single precision (for FPUs without double precision): the same
         /// functions as the f64 [`Model`], with the parameter-only constants
@@ -1183,10 +1316,27 @@ fn dynamics_impl(plan: &Plan<'_>) -> Result<TokenStream, Error> {
     // The table's rows of the trait (`crate::dynamics_trait`).
     let rows = crate::dynamics_trait::impl_methods(plan)?;
     let count = format!("expected {np} values");
+    let nq = q_len(plan);
+    let (generics, free) = match plan.model.free.is_empty() {
+        true => (quote!(DOF, INPUTS), quote!()),
+        false => (
+            quote!(DOF, INPUTS, NQ),
+            quote! {
+                const SPEEDS: &'static [&'static str] = &SPEEDS;
+                fn integrate(&self, q: &[f64; NQ], u: &[f64; DOF], dt: f64) -> [f64; NQ] {
+                    Model::integrate(self, q, u, dt)
+                }
+                fn difference(&self, q0: &[f64; NQ], q1: &[f64; NQ]) -> [f64; DOF] {
+                    Model::difference(self, q0, q1)
+                }
+            },
+        ),
+    };
     Ok(quote! {
-        impl crate::Dynamics<DOF, INPUTS> for Model {
+        impl crate::Dynamics<#generics> for Model {
             const NAME: &'static str = #name;
-            const COORDINATES: [&'static str; DOF] = COORDINATES;
+            const COORDINATES: [&'static str; #nq] = COORDINATES;
+            #free
             const INPUTS: [&'static str; INPUTS] = INPUT_NAMES;
             const PARAMETERS: &'static [&'static str] = &Params::NAMES;
             const DEFAULTS: &'static [f64] = &[#(#defaults),*];
@@ -1204,10 +1354,10 @@ fn dynamics_impl(plan: &Plan<'_>) -> Result<TokenStream, Error> {
                     *o = v;
                 }
             }
-            fn reactions(&self, q: &[f64; DOF], u: &[f64; DOF], udot: &[f64; DOF], tau: &[f64; INPUTS], out: &mut [f64]) -> Result<(), Error> {
+            fn reactions(&self, q: &[f64; #nq], u: &[f64; DOF], udot: &[f64; DOF], tau: &[f64; INPUTS], out: &mut [f64]) -> Result<(), Error> {
                 #reactions
             }
-            fn contact_force(&self, q: &[f64; DOF], u: &[f64; DOF], udot: &[f64; DOF], tau: &[f64; INPUTS]) -> Option<[f64; 3]> {
+            fn contact_force(&self, q: &[f64; #nq], u: &[f64; DOF], udot: &[f64; DOF], tau: &[f64; INPUTS]) -> Option<[f64; 3]> {
                 #contact_force
             }
             #constrained

@@ -308,7 +308,7 @@ fn contracted_derivative(c: &mut Ctx, x: &[Vec<Id>]) -> Result<Vec<Id>, Error> {
         for l in 0..c.n {
             let mut terms = Vec::new();
             for (j, &xkj) in row.iter().enumerate() {
-                let d = c.ir.partial(xkj, Var::Coord(l))?;
+                let d = c.ir.partial_q(xkj, l)?;
                 terms.push((1, d, Some(Var::Accel(j))));
             }
             out.push(c.ir.combine(&terms)?);
@@ -321,9 +321,14 @@ fn contracted_derivative(c: &mut Ctx, x: &[Vec<Id>]) -> Result<Vec<Id>, Error> {
 fn rhs_jacobian(c: &mut Ctx, rhs: &[Id]) -> Result<Vec<Id>, Error> {
     let (n, n_in) = (c.n, c.n_in);
     let mut out = Vec::new();
+    // ∂/∂q in the tangent space for a free joint (`Lowered::partial_q`).
+    for &r in rhs {
+        for l in 0..n {
+            out.push(c.ir.partial_q(r, l)?);
+        }
+    }
     for vars in [
-        (0..n).map(Var::Coord).collect::<Vec<_>>(),
-        (0..n).map(Var::Rate).collect(),
+        (0..n).map(Var::Rate).collect::<Vec<_>>(),
         (0..n_in).map(Var::Input).collect(),
     ] {
         for &r in rhs {
@@ -777,7 +782,7 @@ pub const ROWS: &[Row] = &[
                 for (&a, &b) in with_accel.iter().zip(&without) {
                     let ma = c.ir.graph.sub(a, b);
                     for l in 0..c.n {
-                        out.push(c.ir.partial(ma, Var::Coord(l))?);
+                        out.push(c.ir.partial_q(ma, l)?);
                     }
                 }
                 Ok(out)
@@ -811,7 +816,7 @@ pub const ROWS: &[Row] = &[
             let mut out = Vec::new();
             for r in h {
                 for l in 0..n {
-                    out.push(c.ir.partial(r, Var::Coord(l))?);
+                    out.push(c.ir.partial_q(r, l)?);
                 }
             }
             Ok(out)

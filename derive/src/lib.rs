@@ -90,13 +90,13 @@ pub const EXPANDED_UP_TO: usize = 4;
 impl Form {
     /// The model file's `derivation = "expanded" | "structured"`, else by size.
     pub fn for_model(model: &Model) -> Form {
-        model
-            .form
-            .unwrap_or(if model.n() <= EXPANDED_UP_TO && !model.constrained() {
+        model.form.unwrap_or(
+            if model.n() <= EXPANDED_UP_TO && !model.constrained() && model.free.is_empty() {
                 Form::Expanded
             } else {
                 Form::Structured
-            })
+            },
+        )
     }
 }
 

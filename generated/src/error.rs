@@ -27,6 +27,9 @@ pub enum Error {
     NotConverged { holonomic: f64, velocity: f64 },
     /// A frame index past the model's output frames (`FRAME_NAMES`): `index` of `frames`.
     FrameIndex { index: usize, frames: usize },
+    /// A free joint's quaternion (`q[index..index + 4]`) whose norm is off 1 by more than
+    /// [`crate::tolerance::UNIT_QUATERNION`] (`norm`).
+    NotUnit { index: usize, norm: f64 },
 }
 
 impl fmt::Display for Error {
@@ -47,6 +50,11 @@ impl fmt::Display for Error {
             Error::FrameIndex { index, frames } => write!(
                 f,
                 "frame index {index} is out of range: the model has {frames} output frames (FRAME_NAMES)"
+            ),
+            Error::NotUnit { index, norm } => write!(
+                f,
+                "the quaternion q[{index}..{}] has norm {norm}, not 1 (normalize it, or integrate with the model's integrate)",
+                index + 4
             ),
         }
     }

@@ -137,8 +137,8 @@ impl Real for f32 {
 /// branch; the search for the culprit runs only when something is not finite.
 #[doc(hidden)]
 #[inline(always)]
-pub fn check_inputs<T: Real, const N: usize, const M: usize>(
-    q: &[T; N],
+pub fn check_inputs<T: Real, const Q: usize, const N: usize, const M: usize>(
+    q: &[T; Q],
     u: &[T; N],
     tau: &[T; M],
 ) -> Result<(), Error> {
@@ -156,8 +156,8 @@ pub fn check_inputs<T: Real, const N: usize, const M: usize>(
 
 #[cold]
 #[inline(never)]
-fn first_non_finite<T: Real, const N: usize, const M: usize>(
-    q: &[T; N],
+fn first_non_finite<T: Real, const Q: usize, const N: usize, const M: usize>(
+    q: &[T; Q],
     u: &[T; N],
     tau: &[T; M],
 ) -> Result<(), Error> {
@@ -168,6 +168,31 @@ fn first_non_finite<T: Real, const N: usize, const M: usize>(
     }
     Ok(())
 }
+
+/// `Err(NotUnit)` unless each quaternion `q[k..k + 4]` (`k` in `at`, a free joint's) has norm
+/// 1 within [`tolerance::UNIT_QUATERNION`]: the generated code of a free joint assumes unit
+/// quaternions (as Pinocchio's), and a wrong one would give a silently wrong answer.
+#[doc(hidden)]
+#[inline(always)]
+pub fn check_unit<T: Real, const Q: usize>(q: &[T; Q], at: &[usize]) -> Result<(), Error> {
+    for &k in at {
+        let Some(v) = q.get(k..k + 4) else {
+            return Err(Error::NotUnit {
+                index: k,
+                norm: f64::NAN,
+            });
+        };
+        let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2] + v[3] * v[3])
+            .sqrt()
+            .to_f64();
+        if !((n - 1.0).abs() <= tolerance::UNIT_QUATERNION) {
+            return Err(Error::NotUnit { index: k, norm: n });
+        }
+    }
+    Ok(())
+}
+
+pub mod lie;
 
 /// `1 / d` of a pivot of the articulated-body algorithm (`D = sᵀ Iᴬ s` of a joint): it is a
 /// pivot of a factorization of the mass matrix, so `Err(NotPositiveDefinite)` unless it is

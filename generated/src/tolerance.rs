@@ -25,3 +25,5 @@ pub const NEWTON_LATE_F32: f64 = 1e-6;
 /// Below this a pivot of the constraint solves counts as zero (double, single precision).
 pub const PIVOT: f64 = 1e-300;
 pub const PIVOT_F32: f64 = 1e-30;
+/// How far from 1 the norm of a free joint's quaternion may be (`Error::NotUnit` beyond).
+pub const UNIT_QUATERNION: f64 = 1e-6;

@@ -112,7 +112,7 @@ fn dependency_bit(v: Var) -> u128 {
         Var::Rate(i) => 48 + i % 48,
         Var::Accel(i) => 96 + i % 24,
         Var::Param(i) | Var::SinP(i) | Var::CosP(i) | Var::InvP(i) => 120 + i % 4,
-        Var::Input(i) | Var::Extra(i) | Var::Multiplier(i) => 124 + i % 4,
+        Var::Input(i) | Var::Extra(i) | Var::Multiplier(i) | Var::Pose(i) => 124 + i % 4,
     };
     1 << bit
 }

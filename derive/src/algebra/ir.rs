@@ -175,6 +175,11 @@ pub enum Var {
     /// A multiplier `λ_k` of the wheels' constraints (`M u̇ = Q − C − G + Aᵀ λ`): per wheel the
     /// ground's force on it at the contact, an argument of the reactions of a model with wheels.
     Multiplier(usize),
+    /// A free joint's configuration at the instant, constant in time: `7 f + k` is component
+    /// `k` of free joint `f`'s `[x, y, z, qx, qy, qz, qw]`. Its motion is carried by the
+    /// joint's six local coordinates (zero at the instant), whose rates are the joint's speeds
+    /// (see `Model::free`).
+    Pose(usize),
 }
 
 impl Var {
@@ -194,6 +199,7 @@ impl Var {
             Var::CosP(i) => (9, i),
             Var::InvP(i) => (10, i),
             Var::Multiplier(i) => (11, i),
+            Var::Pose(i) => (12, i),
         };
         (kind << 56) | (i as u64 & ((1 << 56) - 1))
     }
@@ -250,6 +256,11 @@ pub struct Names {
     pub coords: Vec<String>,
     pub inputs: Vec<String>,
     pub extras: Vec<String>,
+    /// The speeds' names, where they are not `<coordinate>_dot` (a free joint's `base_vx`);
+    /// empty: every speed is.
+    pub speeds: Vec<String>,
+    /// The free joints' configuration components (`base_x`, ..., `base_qw`).
+    pub poses: Vec<String>,
 }
 
 impl Names {
@@ -261,14 +272,21 @@ impl Names {
             Var::Sin(i) => format!("sin({})", get(&self.coords, i)),
             Var::Cos(i) => format!("cos({})", get(&self.coords, i)),
             Var::Coord(i) => get(&self.coords, i),
-            Var::Rate(i) => format!("{}_dot", get(&self.coords, i)),
-            Var::Accel(i) => format!("{}_ddot", get(&self.coords, i)),
+            Var::Rate(i) => match self.speeds.get(i) {
+                Some(s) => s.clone(),
+                None => format!("{}_dot", get(&self.coords, i)),
+            },
+            Var::Accel(i) => match self.speeds.get(i) {
+                Some(s) => format!("{s}_dot"),
+                None => format!("{}_ddot", get(&self.coords, i)),
+            },
             Var::Input(i) => get(&self.inputs, i),
             Var::Extra(i) => get(&self.extras, i),
             Var::SinP(i) => format!("sin({})", get(&self.params, i)),
             Var::CosP(i) => format!("cos({})", get(&self.params, i)),
             Var::InvP(i) => format!("(1/{})", get(&self.params, i)),
             Var::Multiplier(i) => format!("lambda{i}"),
+            Var::Pose(i) => get(&self.poses, i),
         }
     }
 }
@@ -301,6 +319,8 @@ impl Values<'_> {
             Var::InvP(i) => 1.0 / at(self.params, i),
             // Not in a derivation's polynomials (only in the reactions of the graph).
             Var::Multiplier(_) => f64::NAN,
+            // Free joints derive in structured form only (no polynomials).
+            Var::Pose(_) => f64::NAN,
         }
     }
 }

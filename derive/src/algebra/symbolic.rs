@@ -266,6 +266,8 @@ impl<'m> Ctx<'m> {
                     Var::InvP(i) => Atom::num(1) / &self.params[i],
                     // The expanded form has no wheels, whose multipliers these are.
                     Var::Multiplier(i) => Atom::var(symbol!(&format!("unicycle::lambda{i}"))),
+                    // Nor free joints (structured form only).
+                    Var::Pose(i) => Atom::var(symbol!(&format!("unicycle::pose{i}"))),
                 };
                 t *= x.pow(Atom::num(i64::from(e)));
             }

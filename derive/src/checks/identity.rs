@@ -120,6 +120,7 @@ impl<F: Field> Point<F> {
         match v {
             Var::Sin(i) | Var::Cos(i) => self.circle(Var::Sin(i), Var::Cos(i)),
             Var::SinP(i) | Var::CosP(i) => self.circle(Var::SinP(i), Var::CosP(i)),
+            Var::Pose(i) if i % 7 >= 3 => self.sphere(i - i % 7 + 3),
             Var::InvP(i) => {
                 let p = self.value(Var::Param(i));
                 self.values.insert(v, p.inv());
@@ -130,6 +131,22 @@ impl<F: Field> Point<F> {
             }
         }
         self.values[&v]
+    }
+
+    /// A unit quaternion `Var::Pose(first..first + 4)`: `(2 t, 1 − |t|²) / (1 + |t|²)` for a
+    /// random `t` of three components (`1 + |t|²` vanishes with a chance of about `1 / P`,
+    /// then the point is drawn again).
+    fn sphere(&mut self, first: usize) {
+        let t: [F; 3] = std::array::from_fn(|_| F::random(&mut self.rng));
+        let one = F::from_rational(Rational::integer(1));
+        let two = F::from_rational(Rational::integer(2));
+        let tt = t[0].mul(t[0]).add(t[1].mul(t[1])).add(t[2].mul(t[2]));
+        let d = one.add(tt).inv();
+        for (k, x) in t.iter().enumerate() {
+            self.values.insert(Var::Pose(first + k), two.mul(*x).mul(d));
+        }
+        self.values
+            .insert(Var::Pose(first + 3), one.add(tt.neg()).mul(d));
     }
 
     fn circle(&mut self, s: Var, c: Var) {
@@ -320,13 +337,17 @@ fn key(v: Var) -> Key {
         Var::Input(i) => (6, i),
         Var::Extra(i) => (7, i),
         Var::Multiplier(i) => (8, i),
+        // A free joint's quaternion is one point of the unit sphere, parametrized together
+        // (degree 2 in its three parameters, as an angle's sine and cosine in one).
+        Var::Pose(i) if i % 7 >= 3 => (9, i / 7),
+        Var::Pose(i) => (10, i),
     };
     (kind << INDEX_BITS) | (i as u32 & ((1 << INDEX_BITS) - 1))
 }
 
 /// Whether a key is an angle's (its parametrization has degree 2 in `t`).
 fn is_angle(k: Key) -> bool {
-    k >> INDEX_BITS <= 1
+    k >> INDEX_BITS <= 1 || k >> INDEX_BITS == 9
 }
 
 /// A degree or exponent, saturating: a saturated value stays saturated and reads as

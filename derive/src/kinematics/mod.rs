@@ -37,6 +37,11 @@ pub fn frames(ctx: &Ctx<'_>) -> Result<Vec<Mat4>, Error> {
                 Factor::Rot(axis, Angle::NegParam(p)) => {
                     rotation(*axis, -ctx.sin_p(*p), ctx.cos_p(*p))
                 }
+                Factor::Free(_) => {
+                    return Err(Error::Derivation(
+                        "a free joint derives in structured form only".into(),
+                    ))
+                }
             };
             t = mat_mul(&t, &m);
         }

@@ -61,6 +61,37 @@ impl Pose {
 pub struct At<'a> {
     pub params: &'a [f64],
     pub coords: &'a [f64],
+    /// The free joints' configurations, seven each (`Model::pose_names`); missing ones are
+    /// the identity.
+    pub poses: &'a [f64],
+}
+
+impl Pose {
+    /// The placement `[x, y, z, qx, qy, qz, qw]` (the quaternion normalized).
+    pub fn from_configuration(c: &[f64]) -> Pose {
+        let n = (c[3] * c[3] + c[4] * c[4] + c[5] * c[5] + c[6] * c[6]).sqrt();
+        let (x, y, z, w) = (c[3] / n, c[4] / n, c[5] / n, c[6] / n);
+        Pose {
+            rotation: [
+                [
+                    1.0 - 2.0 * (y * y + z * z),
+                    2.0 * (x * y - z * w),
+                    2.0 * (x * z + y * w),
+                ],
+                [
+                    2.0 * (x * y + z * w),
+                    1.0 - 2.0 * (x * x + z * z),
+                    2.0 * (y * z - x * w),
+                ],
+                [
+                    2.0 * (x * z - y * w),
+                    2.0 * (y * z + x * w),
+                    1.0 - 2.0 * (x * x + y * y),
+                ],
+            ],
+            origin: [c[0], c[1], c[2]],
+        }
+    }
 }
 
 /// Evaluates an expression of parameters and coordinates (`None` for anything else: rates,
@@ -124,6 +155,22 @@ pub fn frames(model: &Model, at: &At<'_>) -> Option<Vec<Pose>> {
                 Factor::Rot(axis, Angle::NegParam(p)) => {
                     Pose::rotation_about(*axis, -*at.params.get(*p)?)
                 }
+                Factor::Free(k) => {
+                    let c = model.free[*k].coord;
+                    let placed = match at.poses.get(7 * k..7 * k + 7) {
+                        Some(p) => Pose::from_configuration(p),
+                        None => Pose::IDENTITY,
+                    };
+                    let l = at.coords.get(c..c + 6)?;
+                    let shift = Pose {
+                        origin: [l[0], l[1], l[2]],
+                        ..Pose::IDENTITY
+                    };
+                    let turn = Pose::rotation_about(0, l[3])
+                        .then(&Pose::rotation_about(1, l[4]))
+                        .then(&Pose::rotation_about(2, l[5]));
+                    placed.then(&shift).then(&turn)
+                }
             };
             t = t.then(&m);
         }
@@ -176,6 +223,7 @@ pub fn solids(model: &Model, params: &[f64]) -> Option<Vec<Solid>> {
     let at = At {
         params,
         coords: &[],
+        poses: &[],
     };
     let e = |a: &Ast| eval(model, a, &at);
     model
@@ -239,6 +287,7 @@ impl Model {
         let at = crate::pose::At {
             params,
             coords: &[],
+            poses: &[],
         };
         for r in &self.derived {
             let v = crate::pose::eval(self, r, &at)?;

@@ -93,7 +93,7 @@ pub(super) fn parse(path: &Path, text: &str) -> Result<Model, Error> {
                 body: import
                     .bodies
                     .iter()
-                    .find(|x| x.frame.get_ref() == b.get_ref())
+                    .find(|x| x.frame.as_ref().is_some_and(|f| f.get_ref() == b.get_ref()))
                     .map(|x| x.name.get_ref().clone()),
             }
         }

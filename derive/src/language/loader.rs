@@ -111,11 +111,13 @@ struct RawModel {
     /// Default: none (every number written in the expressions).
     #[serde(default)]
     parameters: indexmap::IndexMap<String, Spanned<RawParam>>,
+    #[serde(default)]
     coordinates: RawCoordinates,
     /// Default: no gravity (only what the file writes acts).
     gravity: Option<Spanned<Vec<Spanned<Expr>>>>,
     #[serde(default)]
     constraints: Vec<RawConstraint>,
+    #[serde(default)]
     frames: Vec<RawFrame>,
     bodies: Vec<RawBody>,
     #[serde(default)]
@@ -158,14 +160,16 @@ struct RawJoint {
     name: Spanned<String>,
     parent: Spanned<String>,
     child: Spanned<String>,
-    at: Spanned<String>,
+    /// Required but for a free joint.
+    at: Option<Spanned<String>>,
     /// The reaction force's component names; default `<joint>_FX`, `_FY`, `_FZ`.
     forces: Option<Spanned<Vec<Spanned<String>>>>,
     /// A revolute joint's axis in the child's frame (X, Y or Z): the reaction moments are
     /// then derived (the other two axes).
     axis: Option<Spanned<String>>,
     /// What the joint lets move, if written: "revolute", "prismatic" or "fixed" (checked
-    /// against what its frames let move).
+    /// against what its frames let move), or "free" (the joint places its child: six degrees
+    /// of freedom, a quaternion).
     kind: Option<Spanned<String>>,
     #[serde(default)]
     moments: Vec<Spanned<Vec<Spanned<Expr>>>>,
@@ -313,7 +317,8 @@ struct RawFrame {
 #[serde(deny_unknown_fields)]
 struct RawBody {
     name: Spanned<String>,
-    frame: Spanned<String>,
+    /// Required but for a body a free joint places.
+    frame: Option<Spanned<String>>,
     mass: Spanned<Expr>,
     /// Principal moments about the centre of mass; default: none (a point mass).
     inertia: Option<Spanned<Vec<Spanned<Expr>>>>,
@@ -681,6 +686,7 @@ impl Loader<'_> {
     fn build(&self, raw: RawModel) -> Result<Model, Error> {
         let mut seen = HashSet::new();
         let mut model = self.skeleton(&raw, &mut seen)?;
+        self.free_joints(&mut model, &raw, &mut seen)?;
         if let Some(g) = &raw.gravity {
             model.gravity = self.vector(&model, g, "gravity", false)?;
         }
@@ -794,7 +800,7 @@ impl Loader<'_> {
             })?);
         }
         let n_generalized = raw.coordinates.generalized.len();
-        if n_generalized == 0 {
+        if n_generalized == 0 && !raw.joints.iter().any(is_free) {
             return Err(self.err(0, "no generalized coordinates"));
         }
         if n_generalized > MAX_COORDINATES {
@@ -851,6 +857,7 @@ impl Loader<'_> {
             dependent_speeds: Vec::new(),
             joint_loads: Vec::new(),
             frames_out: Vec::new(),
+            free: Vec::new(),
             form: match &raw.derivation {
                 None => None,
                 Some(f) => Some(match f.get_ref().as_str() {
@@ -898,6 +905,86 @@ impl Loader<'_> {
             ));
         }
         Ok(model)
+    }
+
+    /// The free joints (`kind = "free"`), before the frames that may name their bodies: each
+    /// gets six local coordinates (first among the coordinates, named after its speeds) and a
+    /// frame named after its body, `Free(k)` from the ground. What a free joint cannot have
+    /// (a parent body, `at`, an axis, springs) is refused here.
+    fn free_joints(
+        &self,
+        model: &mut Model,
+        raw: &RawModel,
+        seen: &mut HashSet<String>,
+    ) -> Result<(), Error> {
+        let mut local = Vec::new();
+        for j in raw.joints.iter().filter(|j| is_free(j)) {
+            let name = j.name.get_ref();
+            let at = j.name.span().start;
+            if j.parent.get_ref() != "ground" {
+                return Err(self.err(
+                    j.parent.span().start,
+                    format!("joint '{name}': a free joint's parent must be \"ground\" (between two bodies it is not supported yet)"),
+                ));
+            }
+            let refused = [
+                ("at", j.at.as_ref().map(|s| s.span().start)),
+                ("axis", j.axis.as_ref().map(|s| s.span().start)),
+                ("forces", j.forces.as_ref().map(|s| s.span().start)),
+                ("moments", j.moments.first().map(|s| s.span().start)),
+                ("stiffness", j.stiffness.as_ref().map(|s| s.span().start)),
+                ("damping", j.damping.as_ref().map(|s| s.span().start)),
+                ("rest", j.rest.as_ref().map(|s| s.span().start)),
+                ("drive", j.drive.as_ref().map(|s| s.span().start)),
+            ];
+            if let Some((key, Some(pos))) = refused.iter().find(|(_, p)| p.is_some()) {
+                return Err(self.err(
+                    *pos,
+                    format!("joint '{name}': a free joint takes no '{key}' (it places its body from the ground, transmits nothing, and is driven by [[loads]])"),
+                ));
+            }
+            if !raw.wheels.is_empty() || !raw.loops.is_empty() || !raw.constraints.is_empty() {
+                return Err(self.err(
+                    at,
+                    format!("joint '{name}': free joints with [[wheels]], [[loops]] or [[constraints]] are not supported yet"),
+                ));
+            }
+            for c in FREE_POSE {
+                self.name(
+                    &Spanned::new(at..at, format!("{name}_{c}")),
+                    "free joint coordinate",
+                    seen,
+                )?;
+            }
+            let first = local.len();
+            for c in FREE_SPEEDS {
+                local.push(self.name(
+                    &Spanned::new(at..at, format!("{name}_{c}")),
+                    "free joint speed",
+                    seen,
+                )?);
+            }
+            let frame = model.frames.len();
+            let k = model.free.len();
+            model.frames.push(Frame {
+                name: j.child.get_ref().clone(),
+                factors: vec![Factor::Free(k)],
+                thesis: String::new(),
+            });
+            model.free.push(Free {
+                name: name.clone(),
+                body: usize::MAX,
+                frame,
+                coord: first,
+            });
+        }
+        if model.n_generalized + local.len() > MAX_COORDINATES {
+            return Err(self.err(0, format!("{} coordinates with the free joints' six each: more than the limit of {MAX_COORDINATES}", model.n_generalized + local.len())));
+        }
+        model.n_generalized += local.len();
+        local.append(&mut model.coords);
+        model.coords = local;
+        Ok(())
     }
 
     /// Rolling constraints written by hand: exactly one per contact coordinate.
@@ -948,7 +1035,8 @@ impl Loader<'_> {
 
     /// The frames, each a product of transforms and earlier frames.
     fn frames(&self, model: &mut Model, raw: &[RawFrame]) -> Result<(), Error> {
-        let mut frame_names = HashSet::new();
+        let mut frame_names: HashSet<String> =
+            model.frames.iter().map(|f| f.name.clone()).collect();
         for f in raw {
             let name = self.name(&f.name, "frame", &mut frame_names)?;
             let factors = self.transform(model, &f.transform)?;
@@ -1045,16 +1133,33 @@ impl Loader<'_> {
         names: &mut HashSet<String>,
     ) -> Result<Body, Error> {
         let name = self.name(&b.name, "body", names)?;
-        let frame = model
-            .frames
+        let placed = model
+            .free
             .iter()
-            .position(|f| &f.name == b.frame.get_ref())
-            .ok_or_else(|| {
-                self.err(
-                    b.frame.span().start,
-                    format!("unknown frame '{}'", b.frame.get_ref()),
-                )
-            })?;
+            .position(|f| model.frames[f.frame].name == name);
+        let frame = match (&b.frame, placed) {
+            (Some(f), Some(_)) => {
+                return Err(self.err(
+                    f.span().start,
+                    format!("body '{name}' is placed by its free joint: it takes no frame"),
+                ))
+            }
+            // A free joint's frame is named after its body (and stands first).
+            (None, Some(k)) => model.free[k].frame,
+            (None, None) => return Err(self.err(
+                b.name.span().start,
+                format!(
+                    "body '{name}' needs a frame (or a free joint, kind = \"free\", to place it)"
+                ),
+            )),
+            (Some(f), None) => model
+                .frames
+                .iter()
+                .position(|fr| &fr.name == f.get_ref())
+                .ok_or_else(|| {
+                    self.err(f.span().start, format!("unknown frame '{}'", f.get_ref()))
+                })?,
+        };
         let mass = self.scalar(model, &b.mass, false)?;
         let inertia = match &b.inertia {
             Some(v) => self.vector(model, v, "inertia", false)?,
@@ -1287,6 +1392,7 @@ impl Loader<'_> {
                         let at = crate::pose::At {
                             params: &params,
                             coords: &c,
+                            poses: &[],
                         };
                         crate::pose::frames(model, &at)
                     })
@@ -1378,6 +1484,7 @@ impl Loader<'_> {
             let at = crate::pose::At {
                 params: &params,
                 coords: &coords,
+                poses: &[],
             };
             match crate::pose::frames(model, &at) {
                 Some(f) => samples.push(f),
@@ -1394,6 +1501,9 @@ impl Loader<'_> {
         };
         let rolling = model.rolling_ground_joint();
         for (ji, (joint, rj)) in model.joints.iter().zip(raw).enumerate() {
+            if is_free(rj) {
+                continue;
+            }
             // What the frames let the child do relative to the parent.
             let (r0, o0) = relative(&samples[0], joint.parent, joint.child);
             let (mut turns, mut slides) = (false, false);
@@ -1480,7 +1590,7 @@ impl Loader<'_> {
                     let scale = 1.0 + first.iter().fold(0.0f64, |m, v| m.max(v.abs()));
                     if moved > 1e-9 * scale {
                         return Err(self.err(
-                            rj.at.span().start,
+                            rj.at.as_ref().map_or(0, |a| a.span().start),
                             format!(
                                 "joint '{}': its point (the origin of frame '{}') moves relative to {what} (by {moved:.3} at random configurations): a joint acts at a point fixed in both bodies, e.g. on a hinge's axis",
                                 joint.name,
@@ -1930,6 +2040,32 @@ impl Loader<'_> {
                     format!("unknown body '{}'", j.child.get_ref()),
                 )
             })?;
+            if is_free(j) {
+                let Some(k) = model.free.iter().position(|f| &f.name == &name) else {
+                    return Err(self.err(j.name.span().start, "free joint not registered"));
+                };
+                if model.bodies[child].frame != model.free[k].frame {
+                    return Err(self.err(j.child.span().start, format!("joint '{name}': body '{}' has its own frame; the free joint places it (leave out its frame)", j.child.get_ref())));
+                }
+                model.free[k].body = child;
+                let mut force = |c: &str| {
+                    self.name(
+                        &Spanned::new(j.name.span(), format!("{name}_{c}")),
+                        "reaction force",
+                        seen,
+                    )
+                };
+                joints.push(Joint {
+                    name: name.clone(),
+                    parent: None,
+                    child,
+                    at: model.free[k].frame,
+                    forces: [force("FX")?, force("FY")?, force("FZ")?],
+                    moments: Vec::new(),
+                    thesis: j.thesis.clone(),
+                });
+                continue;
+            }
             if joints.iter().any(|k: &Joint| k.child == child) {
                 return Err(self.err(
                     j.child.span().start,
@@ -1939,14 +2075,20 @@ impl Loader<'_> {
                     ),
                 ));
             }
+            let Some(j_at) = &j.at else {
+                return Err(self.err(
+                    j.name.span().start,
+                    format!("joint '{name}' needs 'at', the frame at its point"),
+                ));
+            };
             let at = model
                 .frames
                 .iter()
-                .position(|f| &f.name == j.at.get_ref())
+                .position(|f| &f.name == j_at.get_ref())
                 .ok_or_else(|| {
                     self.err(
-                        j.at.span().start,
-                        format!("unknown frame '{}'", j.at.get_ref()),
+                        j_at.span().start,
+                        format!("unknown frame '{}'", j_at.get_ref()),
                     )
                 })?;
             let forces = match &j.forces {
@@ -2055,7 +2197,7 @@ impl Loader<'_> {
                 return Err(self.err(
                     0,
                     format!(
-                        "body '{}' hangs from no [[joints]] entry (parent body or \"ground\")",
+                        "body '{}' hangs from no [[joints]] entry (parent body or \"ground\"; a body that flies or walks hangs from the ground by a joint of kind = \"free\")",
                         body.name
                     ),
                 ));
@@ -2538,4 +2680,9 @@ fn cross(r: &[Ast; 3], f: &[Ast; 3]) -> [Ast; 3] {
     let mul = |a: &Ast, b: &Ast| Ast::Mul(Box::new(a.clone()), Box::new(b.clone()));
     let c = |i: usize, j: usize| Ast::Sub(Box::new(mul(&r[i], &f[j])), Box::new(mul(&r[j], &f[i])));
     [c(1, 2), c(2, 0), c(0, 1)]
+}
+
+/// Whether a joint is written `kind = "free"`.
+fn is_free(j: &RawJoint) -> bool {
+    j.kind.as_ref().is_some_and(|k| k.get_ref() == "free")
 }

@@ -36,6 +36,9 @@ pub enum Factor {
     Trans([Ast; 3]),
     /// Rotation about axis 0 (X), 1 (Y) or 2 (Z) by an angle.
     Rot(usize, Angle),
+    /// Free joint `f`'s motion ([`Free`]): its configuration at the instant (`Var::Pose`), then
+    /// its six local coordinates as `Trans(vx, vy, vz) · RotX(wx) · RotY(wy) · RotZ(wz)`.
+    Free(usize),
 }
 
 /// The angle of a rotation factor: a coordinate, or a parameter (a constant angle, such as a
@@ -217,6 +220,29 @@ pub enum LoopKind {
     Slider(usize),
 }
 
+/// A free joint (`kind = "free"`, from the ground): its body moves in six degrees of freedom.
+/// Its configuration is the position and a unit quaternion, `[x, y, z, qx, qy, qz, qw]`
+/// (`Var::Pose(7 f ..)`), its speeds the body's linear and angular velocity in its own axes
+/// (Pinocchio's layout). The derivation places the body at the configuration of the instant
+/// times six local coordinates, `Trans(vx, vy, vz) · RotX(wx) · RotY(wy) · RotZ(wz)`, which
+/// are zero at the instant and whose rates are the speeds there (a chart that moves with the
+/// body: no Euler-angle singularity anywhere); their accelerations differ from the speeds'
+/// rates by a product of speeds, which the derivation accounts for.
+#[derive(Clone, Debug)]
+pub struct Free {
+    pub name: String,
+    pub body: usize,
+    /// The frame it places (named after its body, first among the frames).
+    pub frame: usize,
+    /// The first of its six local coordinates (named after its speeds, `base_vx`, ...,
+    /// `base_wz`).
+    pub coord: usize,
+}
+
+/// The suffixes of a free joint's configuration and of its speeds.
+pub const FREE_POSE: [&str; 7] = ["x", "y", "z", "qx", "qy", "qz", "qw"];
+pub const FREE_SPEEDS: [&str; 6] = ["vx", "vy", "vz", "wx", "wy", "wz"];
+
 /// A rolling constraint `d(coordinate)/dt = rate`, for a contact coordinate.
 #[derive(Clone, Debug)]
 pub struct Constraint {
@@ -272,6 +298,9 @@ pub struct Model {
     /// The frames whose placement, Jacobian and acceleration bias the generated code gives
     /// (`frames_out`; default: every body's frame, by the body's name).
     pub frames_out: Vec<FrameOut>,
+    /// Free joints, whose local coordinates come first among the coordinates (and their
+    /// configurations first in `q`).
+    pub free: Vec<Free>,
 }
 
 /// An output frame: its name in the outputs and the model frame it is.
@@ -349,6 +378,63 @@ impl Model {
         self.n_generalized
     }
 
+    /// The free joint and component (0..6) whose local coordinate `i` is, if it is one.
+    pub fn free_local(&self, i: usize) -> Option<(usize, usize)> {
+        let f = self
+            .free
+            .iter()
+            .position(|f| (f.coord..f.coord + 6).contains(&i))?;
+        Some((f, i - self.free[f].coord))
+    }
+
+    /// The length of `q`: the coordinates, with seven per free joint for its six.
+    pub fn nq(&self) -> usize {
+        self.coords.len() + self.free.len()
+    }
+
+    /// Where coordinate `i` stands in `q`; `None` for a free joint's local coordinate (zero at
+    /// every instant, not in `q`: its joint's `Var::Pose` are).
+    pub fn q_index(&self, i: usize) -> Option<usize> {
+        match self.free_local(i) {
+            Some(_) => None,
+            None => Some(i + self.free.len()),
+        }
+    }
+
+    /// Where `Var::Pose(k)` stands in `q` (the free joints' configurations come first).
+    pub fn pose_q_index(&self, k: usize) -> usize {
+        k
+    }
+
+    /// The names of `q`'s entries, in order.
+    pub fn configuration_names(&self) -> Vec<String> {
+        let mut out: Vec<String> = self.pose_names();
+        out.extend(
+            (0..self.coords.len())
+                .filter(|&i| self.free_local(i).is_none())
+                .map(|i| self.coords[i].clone()),
+        );
+        out
+    }
+
+    /// The free joints' configuration components (`Var::Pose` order).
+    pub fn pose_names(&self) -> Vec<String> {
+        self.free
+            .iter()
+            .flat_map(|f| FREE_POSE.iter().map(move |c| format!("{}_{c}", f.name)))
+            .collect()
+    }
+
+    /// The speeds' names: `<coordinate>_dot`, or a free joint's (`base_vx`, ...).
+    pub fn speed_names(&self) -> Vec<String> {
+        (0..self.coords.len())
+            .map(|i| match self.free_local(i) {
+                Some(_) => self.coords[i].clone(),
+                None => format!("{}_dot", self.coords[i]),
+            })
+            .collect()
+    }
+
     /// Whether the model has constraints that the generated code solves with (`[[wheels]]`,
     /// `[[loops]]`): dependent coordinates and speeds, multipliers.
     pub fn constrained(&self) -> bool {
@@ -360,17 +446,29 @@ impl Model {
         if let Some(i) = self.params.iter().position(|p| p.name == name) {
             return Some(Symbol::Param(i));
         }
+        // A free joint's local coordinates are named after its speeds (zero at the instant,
+        // they are nothing an expression could use): `base_vx` is the speed, `base_vx_dot` its
+        // rate.
         if let Some(i) = self.coords.iter().position(|c| c == name) {
-            return Some(Symbol::Coord(i));
+            return Some(match self.free_local(i) {
+                Some(_) => Symbol::Rate(i),
+                None => Symbol::Coord(i),
+            });
         }
         if let Some(base) = name.strip_suffix("_ddot") {
             if let Some(i) = self.coords.iter().position(|c| c == base) {
-                return Some(Symbol::Accel(i));
+                return match self.free_local(i) {
+                    Some(_) => None,
+                    None => Some(Symbol::Accel(i)),
+                };
             }
         }
         if let Some(base) = name.strip_suffix("_dot") {
             if let Some(i) = self.coords.iter().position(|c| c == base) {
-                return Some(Symbol::Rate(i));
+                return Some(match self.free_local(i) {
+                    Some(_) => Symbol::Accel(i),
+                    None => Symbol::Rate(i),
+                });
             }
         }
         self.inputs
@@ -391,6 +489,11 @@ impl Model {
             coords: self.coords.clone(),
             inputs: self.inputs.clone(),
             extras: self.moment_unknowns(),
+            speeds: match self.free.is_empty() {
+                true => Vec::new(),
+                false => self.speed_names(),
+            },
+            poses: self.pose_names(),
         }
     }
 
@@ -419,6 +522,10 @@ impl Model {
                 Factor::Rot(axis, Angle::Coord(q)) => out.push((*axis, *q)),
                 Factor::Rot(_, Angle::Param(_) | Angle::NegParam(_) | Angle::Quarter(_)) => {}
                 Factor::Trans(_) => {}
+                Factor::Free(k) => {
+                    let c = self.free[*k].coord;
+                    out.extend([(0, c + 3), (1, c + 4), (2, c + 5)]);
+                }
             }
         }
         out

@@ -391,7 +391,8 @@ impl Constrained {
             Var::Coord(i) => q.get(i).copied().unwrap_or(T::constant(0.0)),
             Var::Rate(i) => u.get(i).copied().unwrap_or(T::constant(0.0)),
             Var::Input(i) => tau[i],
-            Var::Accel(_) | Var::Extra(_) | Var::Multiplier(_) => T::constant(0.0),
+            // Constraints are refused with free joints (`Loader`): no poses here.
+            Var::Accel(_) | Var::Extra(_) | Var::Multiplier(_) | Var::Pose(_) => T::constant(0.0),
         }
     }
 

@@ -51,8 +51,14 @@ fn var(names: &Names, v: Var) -> String {
         Var::Sin(i) => format!("\\sin {}", coord(i)),
         Var::Cos(i) => format!("\\cos {}", coord(i)),
         Var::Coord(i) => coord(i),
-        Var::Rate(i) => format!("\\dot{{{}}}", coord(i)),
-        Var::Accel(i) => format!("\\ddot{{{}}}", coord(i)),
+        Var::Rate(i) => match names.speeds.get(i) {
+            Some(s) => symbol(s),
+            None => format!("\\dot{{{}}}", coord(i)),
+        },
+        Var::Accel(i) => match names.speeds.get(i) {
+            Some(s) => format!("\\dot{{{}}}", symbol(s)),
+            None => format!("\\ddot{{{}}}", coord(i)),
+        },
         Var::Input(i) => symbol(names.inputs.get(i).map_or("?", String::as_str)),
         Var::Extra(i) => format!(
             "\\mathrm{{{}}}",
@@ -67,6 +73,7 @@ fn var(names: &Names, v: Var) -> String {
             symbol(names.params.get(i).map_or("?", String::as_str))
         ),
         Var::Multiplier(i) => format!("\\lambda_{{{i}}}"),
+        Var::Pose(i) => symbol(names.poses.get(i).map_or("?", String::as_str)),
         Var::InvP(i) => format!(
             "{}^{{-1}}",
             symbol(names.params.get(i).map_or("?", String::as_str))
@@ -219,6 +226,7 @@ mod tests {
             coords: vec!["theta".into()],
             inputs: vec![],
             extras: vec![],
+            ..Names::default()
         };
         let mut p = Poly::zero();
         p.add_term(

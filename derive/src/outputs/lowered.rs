@@ -46,6 +46,9 @@ pub struct Lowered {
     pub task_space: Option<crate::structured::TaskSpace>,
     /// The canonical polynomial of each node built from the expanded form.
     polys: HashMap<Id, Poly>,
+    /// Per free joint, its first local coordinate (`Model::free`): derivatives along it are
+    /// taken in the tangent space ([`Lowered::partial_q`]).
+    free: Vec<usize>,
 }
 
 /// A derivation that can be lowered: either form, or [`Derived`] holding one.
@@ -175,6 +178,7 @@ impl Lowered {
             inverse_dynamics,
             forward_dynamics: s.forward_dynamics.clone(),
             polys: HashMap::new(),
+            free: s.model.free.iter().map(|f| f.coord).collect(),
         })
     }
 
@@ -197,6 +201,7 @@ impl Lowered {
             momentum: None,
             task_space: None,
             polys: HashMap::new(),
+            free: Vec::new(),
         };
         let eq = &d.lagrange;
         l.rows.mass = eq
@@ -284,6 +289,73 @@ impl Lowered {
         } else {
             g.sub(plus, minus)
         })
+    }
+
+    /// The derivative along coordinate `l` of the configuration: `∂/∂q_l`, or for a free
+    /// joint's local coordinate the derivative along its speed's direction in the tangent
+    /// space (Pinocchio's: `q ⊕ δ` moves the body by `δ` in its own axes) — by the chain rule
+    /// on the joint's `Var::Pose`: a slide along body axis `i` moves the origin by `R e_i`, a
+    /// turn about it the quaternion by `½ q ⊗ (e_i, 0)`.
+    pub fn partial_q(&mut self, id: Id, l: usize) -> Result<Id, Error> {
+        let Some(f) = self.free.iter().position(|&c| (c..c + 6).contains(&l)) else {
+            return self.partial(id, Var::Coord(l));
+        };
+        let (k, base) = (l - self.free[f], 7 * f);
+        let pose: Vec<Id> = (0..7)
+            .map(|i| self.graph.var(Var::Pose(base + i)))
+            .collect();
+        let g = &mut self.graph;
+        let two = g.int(2);
+        let half = g.num(Rational { num: 1, den: 2 });
+        let (x, y, z, w) = (pose[3], pose[4], pose[5], pose[6]);
+        // The direction in the configuration: (slot, coefficient) pairs.
+        let dir: Vec<(usize, Id)> = if k < 3 {
+            // Column k of R(q).
+            let m = |g: &mut Graph, a: Id, b: Id| g.mul(a, b);
+            let (xx, yy, zz) = (m(g, x, x), m(g, y, y), m(g, z, z));
+            let (xy, xz, yz) = (m(g, x, y), m(g, x, z), m(g, y, z));
+            let (xw, yw, zw) = (m(g, x, w), m(g, y, w), m(g, z, w));
+            let one = g.one();
+            let diag = |g: &mut Graph, a: Id, b: Id| {
+                let s = g.add(a, b);
+                let t = g.mul(two, s);
+                g.sub(one, t)
+            };
+            let off = |g: &mut Graph, a: Id, b: Id, plus: bool| {
+                let s = if plus { g.add(a, b) } else { g.sub(a, b) };
+                g.mul(two, s)
+            };
+            let col = match k {
+                0 => [diag(g, yy, zz), off(g, xy, zw, true), off(g, xz, yw, false)],
+                1 => [off(g, xy, zw, false), diag(g, xx, zz), off(g, yz, xw, true)],
+                _ => [off(g, xz, yw, true), off(g, yz, xw, false), diag(g, xx, yy)],
+            };
+            (0..3).map(|j| (base + j, col[j])).collect()
+        } else {
+            // ½ (w e_i + v × e_i, −v_i), v = (x, y, z).
+            let i = k - 3;
+            let v = [x, y, z];
+            let mut vec = [g.zero(); 3];
+            vec[i] = w;
+            let (a, b) = ((i + 1) % 3, (i + 2) % 3);
+            // (v × e_i)_a = v_b, (v × e_i)_b = −v_a.
+            vec[a] = g.add(vec[a], v[b]);
+            let nva = g.neg(v[a]);
+            vec[b] = g.add(vec[b], nva);
+            let nvi = g.neg(v[i]);
+            let mut out: Vec<(usize, Id)> = (0..3)
+                .map(|j| (base + 3 + j, g.mul(half, vec[j])))
+                .collect();
+            out.push((base + 6, g.mul(half, nvi)));
+            out
+        };
+        let mut sum = self.graph.zero();
+        for (slot, coef) in dir {
+            let d = self.partial(id, Var::Pose(slot))?;
+            let t = self.graph.mul(coef, d);
+            sum = self.graph.add(sum, t);
+        }
+        Ok(sum)
     }
 
     /// `∂node/∂v`: on the node's polynomial where it has one, else on the graph.

@@ -2,11 +2,17 @@
 
 use crate::Error;
 /// A generated model: `M(q) u̇ + C(q, u) + G(q) = Q(q, τ)` with rolling contact.
-pub trait Dynamics<const N: usize, const I: usize>: Sized {
+///
+/// `NQ` is the length of `q`: `N` but for a model with free joints, whose position
+/// and unit quaternion take seven entries for their six speeds (Pinocchio's layout).
+pub trait Dynamics<const N: usize, const I: usize, const NQ: usize = N>: Sized {
     /// The model's name (its file's `name`).
     const NAME: &'static str;
-    /// Generalized coordinates, in the model file's order.
-    const COORDINATES: [&'static str; N];
+    /// Generalized coordinates (the entries of `q`), in the model file's order.
+    const COORDINATES: [&'static str; NQ];
+    /// The speeds' names where they are not `<coordinate>_dot` (a free joint's); empty
+    /// for a model without free joints.
+    const SPEEDS: &'static [&'static str] = &[];
     /// Inputs (applied torques), in order.
     const INPUTS: [&'static str; I];
     /// Parameter names (the model file's), in order.
@@ -41,7 +47,7 @@ pub trait Dynamics<const N: usize, const I: usize>: Sized {
     /// degenerate contact geometry.
     fn reactions(
         &self,
-        q: &[f64; N],
+        q: &[f64; NQ],
         u: &[f64; N],
         udot: &[f64; N],
         tau: &[f64; I],
@@ -51,28 +57,38 @@ pub trait Dynamics<const N: usize, const I: usize>: Sized {
     /// the last is the normal force), if the model has a joint to the ground.
     fn contact_force(
         &self,
-        q: &[f64; N],
+        q: &[f64; NQ],
         u: &[f64; N],
         udot: &[f64; N],
         tau: &[f64; I],
     ) -> Option<[f64; 3]>;
+    /// `q` moved by the speeds `u` for a time `dt`: `q + u dt`, and on a free joint the
+    /// exponential map ([`crate::lie::integrate`]), so that its quaternion stays unit.
+    fn integrate(&self, q: &[f64; NQ], u: &[f64; N], dt: f64) -> [f64; NQ] {
+        core::array::from_fn(|i| q[i] + if i < N { u[i] * dt } else { 0.0 })
+    }
+    /// The speeds that [`Dynamics::integrate`] moves `q0` to `q1` with in unit time
+    /// (`q1 − q0`, on a free joint [`crate::lie::difference`]).
+    fn difference(&self, q0: &[f64; NQ], q1: &[f64; NQ]) -> [f64; N] {
+        core::array::from_fn(|i| if i < NQ { q1[i] - q0[i] } else { 0.0 })
+    }
     /// The mass matrix `M(q)`, symmetric positive definite.
-    fn mass_matrix(&self, q: &[f64; N]) -> [[f64; N]; N];
+    fn mass_matrix(&self, q: &[f64; NQ]) -> [[f64; N]; N];
     /// Coriolis, centrifugal and gyroscopic terms `C(q, u)`.
-    fn coriolis(&self, q: &[f64; N], u: &[f64; N]) -> [f64; N];
+    fn coriolis(&self, q: &[f64; NQ], u: &[f64; N]) -> [f64; N];
     /// Gravity terms `G(q)`.
-    fn gravity(&self, q: &[f64; N]) -> [f64; N];
+    fn gravity(&self, q: &[f64; NQ]) -> [f64; N];
     /// Generalized forces `Q(q, tau)` of the inputs.
-    fn generalized_forces(&self, q: &[f64; N], tau: &[f64; I]) -> [f64; N];
+    fn generalized_forces(&self, q: &[f64; NQ], tau: &[f64; I]) -> [f64; N];
     /// The wheels' heights `h(q)` at their contact points: zero on the constraint manifold.
     /// (Models without wheels: nothing.)
-    fn holonomic(&self, q: &[f64; N], out: &mut [f64]) -> Result<(), Error> {
+    fn holonomic(&self, q: &[f64; NQ], out: &mut [f64]) -> Result<(), Error> {
         let _ = (q, out);
         Ok(())
     }
     /// `∂h/∂q` over the dependent coordinates, row-major.
     /// (Models without wheels: nothing.)
-    fn holonomic_jacobian(&self, q: &[f64; N], out: &mut [f64]) -> Result<(), Error> {
+    fn holonomic_jacobian(&self, q: &[f64; NQ], out: &mut [f64]) -> Result<(), Error> {
         let _ = (q, out);
         Ok(())
     }
@@ -80,7 +96,7 @@ pub trait Dynamics<const N: usize, const I: usize>: Sized {
     /// (Models without wheels: nothing.)
     fn constraint_matrix(
         &self,
-        q: &[f64; N],
+        q: &[f64; NQ],
         out: &mut [[f64; N]],
     ) -> Result<(), Error> {
         let _ = (q, out);
@@ -89,27 +105,27 @@ pub trait Dynamics<const N: usize, const I: usize>: Sized {
     /// The accelerations `u_dot`.
     fn forward_dynamics(
         &self,
-        q: &[f64; N],
+        q: &[f64; NQ],
         u: &[f64; N],
         tau: &[f64; I],
     ) -> Result<[f64; N], Error>;
     /// Total energy `T + V`.
-    fn energy(&self, q: &[f64; N], u: &[f64; N]) -> f64;
+    fn energy(&self, q: &[f64; NQ], u: &[f64; N]) -> f64;
     /// Velocity of the ground contact point, from the rolling constraints.
-    fn contact_velocity(&self, q: &[f64; N], u: &[f64; N]) -> [f64; 2];
+    fn contact_velocity(&self, q: &[f64; NQ], u: &[f64; N]) -> [f64; 2];
     /// Exact Jacobians of `r = Q − C − G`: `(∂r_i/∂q_k, ∂r_i/∂u_k, ∂r_i/∂τ_k)`.
     #[allow(clippy::type_complexity)]
     fn rhs_jacobian(
         &self,
-        q: &[f64; N],
+        q: &[f64; NQ],
         u: &[f64; N],
         tau: &[f64; I],
     ) -> ([[f64; N]; N], [[f64; N]; N], [[f64; I]; N]);
     /// `D_ik = Σ_j ∂M_ij/∂q_k · u̇_j`: with `rhs_jacobian`, the linearization `∂u̇/∂q = M⁻¹ (∂r/∂q − D)`.
-    fn mass_matrix_derivative(&self, q: &[f64; N], udot: &[f64; N]) -> [[f64; N]; N];
+    fn mass_matrix_derivative(&self, q: &[f64; NQ], udot: &[f64; N]) -> [[f64; N]; N];
     /// `∂h/∂q` over every coordinate, row-major: with `constraint_matrix_derivative` and `constraint_bias_jacobian`, the linearization on the constraint manifold.
     /// (Models without wheels: nothing.)
-    fn holonomic_gradient(&self, q: &[f64; N], out: &mut [f64]) -> Result<(), Error> {
+    fn holonomic_gradient(&self, q: &[f64; NQ], out: &mut [f64]) -> Result<(), Error> {
         let _ = (q, out);
         Ok(())
     }
@@ -117,7 +133,7 @@ pub trait Dynamics<const N: usize, const I: usize>: Sized {
     /// (Models without wheels: nothing.)
     fn constraint_matrix_derivative(
         &self,
-        q: &[f64; N],
+        q: &[f64; NQ],
         udot: &[f64; N],
         out: &mut [[f64; N]],
     ) -> Result<(), Error> {
@@ -128,7 +144,7 @@ pub trait Dynamics<const N: usize, const I: usize>: Sized {
     /// (Models without wheels: nothing.)
     fn constraint_bias_jacobian(
         &self,
-        q: &[f64; N],
+        q: &[f64; NQ],
         u: &[f64; N],
         out0: &mut [[f64; N]],
         out1: &mut [[f64; N]],
@@ -137,12 +153,12 @@ pub trait Dynamics<const N: usize, const I: usize>: Sized {
         Ok(())
     }
     /// The generalized momentum `p = M(q) u = ∂T/∂u` (what momentum observers of external forces integrate).
-    fn momentum(&self, q: &[f64; N], u: &[f64; N]) -> [f64; N];
+    fn momentum(&self, q: &[f64; NQ], u: &[f64; N]) -> [f64; N];
     /// An output frame's placement: its rotation `R` (frame to world axes) and its origin, world axes. An error for a frame index out of range.
     /// (Models with contact coordinates: none.)
     fn frame_placement(
         &self,
-        q: &[f64; N],
+        q: &[f64; NQ],
         frame: usize,
     ) -> Result<([[f64; 3]; 3], [f64; 3]), Error> {
         let _ = (q, frame);
@@ -155,7 +171,7 @@ pub trait Dynamics<const N: usize, const I: usize>: Sized {
     /// (Models with contact coordinates: none.)
     fn frame_jacobian(
         &self,
-        q: &[f64; N],
+        q: &[f64; NQ],
         frame: usize,
     ) -> Result<[[f64; N]; 6], Error> {
         let _ = (q, frame);
@@ -168,7 +184,7 @@ pub trait Dynamics<const N: usize, const I: usize>: Sized {
     /// (Models with contact coordinates: none.)
     fn frame_acceleration_bias(
         &self,
-        q: &[f64; N],
+        q: &[f64; NQ],
         u: &[f64; N],
         frame: usize,
     ) -> Result<[f64; 6], Error> {
@@ -180,19 +196,19 @@ pub trait Dynamics<const N: usize, const I: usize>: Sized {
     }
     /// The centre of mass of all bodies, world axes.
     /// (Models with contact coordinates: none.)
-    fn center_of_mass(&self, q: &[f64; N]) -> Option<[f64; 3]> {
+    fn center_of_mass(&self, q: &[f64; NQ]) -> Option<[f64; 3]> {
         let _ = (q,);
         None
     }
     /// The Jacobian of the centre of mass, 3 × DOF, world axes.
     /// (Models with contact coordinates: none.)
-    fn com_jacobian(&self, q: &[f64; N]) -> Option<[[f64; N]; 3]> {
+    fn com_jacobian(&self, q: &[f64; NQ]) -> Option<[[f64; N]; 3]> {
         let _ = (q,);
         None
     }
     /// The centroidal momentum matrix `A(q)`, 6 × DOF: `A u` is the linear momentum, then the angular momentum about the centre of mass, world axes (Pinocchio's `Ag`).
     /// (Models with contact coordinates: none.)
-    fn centroidal_momentum_matrix(&self, q: &[f64; N]) -> Option<[[f64; N]; 6]> {
+    fn centroidal_momentum_matrix(&self, q: &[f64; NQ]) -> Option<[[f64; N]; 6]> {
         let _ = (q,);
         None
     }

@@ -88,7 +88,7 @@ impl Builder<'_> {
                 a: self.zeros(),
             };
             let mut pending: Vec<(Pose, bool)> = Vec::new();
-            for (f, first) in self.primitive_factors(&frame.factors, true) {
+            for (f, first) in self.free_factors(self.primitive_factors(&frame.factors, true)) {
                 let factor = match &f {
                     // A named frame first is that frame.
                     Factor::Frame(i) if first => {
@@ -99,8 +99,15 @@ impl Builder<'_> {
                     Factor::Frame(_) => {
                         return Err(Error::Derivation("a named frame inside a product".into()))
                     }
+                    // A free joint's configuration at the instant: it does not move (its
+                    // local coordinates after it do).
+                    Factor::Free(k) => {
+                        let placed = self.placement(*k);
+                        pending.push((placed, false));
+                        continue;
+                    }
                     Factor::Trans(t) => {
-                        let o = self.vec3(t)?;
+                        let o = self.local_slide(t)?;
                         let rate = self.dt3(&o)?;
                         let rate = self.subst3(&rate, contact);
                         let acc = self.dt3(&rate)?;
@@ -171,6 +178,95 @@ impl Builder<'_> {
         Ok((out, chain))
     }
 
+    /// A free joint spelled out: `Free(k)` (its placement at the instant, see
+    /// [`Builder::placement`]), then its local coordinates as slides along X, Y, Z
+    /// (`Trans` of [`local_coordinate`] markers) and turns about X, Y, Z.
+    pub(super) fn free_factors(&self, factors: Vec<(Factor, bool)>) -> Vec<(Factor, bool)> {
+        let mut out = Vec::with_capacity(factors.len());
+        for (f, first) in factors {
+            let Factor::Free(k) = f else {
+                out.push((f, first));
+                continue;
+            };
+            let c = self.model.free[k].coord;
+            out.push((Factor::Free(k), false));
+            let zero = || Ast::Num(Rational::ZERO);
+            for i in 0..3 {
+                let mut t = [zero(), zero(), zero()];
+                t[i] = local_coordinate(c + i);
+                out.push((Factor::Trans(t), false));
+            }
+            for i in 0..3 {
+                out.push((Factor::Rot(i, Angle::Coord(c + 3 + i)), false));
+            }
+        }
+        out
+    }
+
+    /// Free joint `k`'s placement at the instant: origin `(x, y, z)` and the rotation of the
+    /// unit quaternion `(qx, qy, qz, qw)` (the identity test samples unit quaternions; the
+    /// generated code refuses others), constant in time.
+    pub(super) fn placement(&mut self, k: usize) -> Pose {
+        let p: Vec<Id> = (0..7).map(|i| self.g.var(Var::Pose(7 * k + i))).collect();
+        let (x, y, z, w) = (p[3], p[4], p[5], p[6]);
+        let sq = |b: &mut Self, a: Id| b.g.mul(a, a);
+        let (xx, yy, zz) = (sq(self, x), sq(self, y), sq(self, z));
+        let two_n = self.g.int(2);
+        let mut prod = |a: Id, b: Id| self.g.mul(a, b);
+        let (xy, xz, yz, xw, yw, zw) = (
+            prod(x, y),
+            prod(x, z),
+            prod(y, z),
+            prod(x, w),
+            prod(y, w),
+            prod(z, w),
+        );
+        // R = I + 2 [[−(y² + z²), xy − zw, xz + yw], [xy + zw, −(x² + z²), yz − xw],
+        // [xz − yw, yz + xw, −(x² + y²)]]: (i, j) ↦ (a, b, sign of b).
+        let entries = [
+            [(yy, zz, 1), (xy, zw, -1), (xz, yw, 1)],
+            [(xy, zw, 1), (xx, zz, 1), (yz, xw, -1)],
+            [(xz, yw, -1), (yz, xw, 1), (xx, yy, 1)],
+        ];
+        let mut r = self.identity();
+        for i in 0..3 {
+            for j in 0..3 {
+                let (a, b, sign) = entries[i][j];
+                let b = if sign < 0 { self.g.neg(b) } else { b };
+                let sum = self.g.add(a, b);
+                let t = self.g.mul(two_n, sum);
+                r[i][j] = match i == j {
+                    true => {
+                        let one = self.g.one();
+                        self.g.sub(one, t)
+                    }
+                    false => t,
+                };
+            }
+        }
+        Pose {
+            r,
+            o: [p[0], p[1], p[2]],
+            w: self.zeros(),
+            v: self.zeros(),
+            al: self.zeros(),
+            a: self.zeros(),
+        }
+    }
+
+    /// A translation factor's offset, with [`local_coordinate`] markers read as the free
+    /// joint's local coordinates.
+    fn local_slide(&mut self, t: &[Ast; 3]) -> Result<V3, Error> {
+        let mut o = self.zeros();
+        for i in 0..3 {
+            o[i] = match local_index(&t[i]) {
+                Some(c) => self.g.var(Var::Coord(c)),
+                None => self.ast(&t[i])?,
+            };
+        }
+        Ok(o)
+    }
+
     /// The matrix of a rotation factor about axis 0 (X), 1 (Y) or 2 (Z) by `angle`.
     pub(super) fn rotation(&mut self, axis: usize, angle: Angle) -> M3 {
         let (s, c) = match angle {
@@ -214,10 +310,16 @@ impl Builder<'_> {
         let Some((mut r, mut o)) = self.relative(from, *first)? else {
             return Ok(None);
         };
-        for (f, _) in self.primitive_factors(&factors[1..], false) {
+        for (f, _) in self.free_factors(self.primitive_factors(&factors[1..], false)) {
             match f {
+                Factor::Free(k) => {
+                    let placed = self.placement(k);
+                    let ro = self.mat_vec(&r, &placed.o);
+                    o = self.add3(&o, &ro);
+                    r = self.mat_mul(&r, &placed.r);
+                }
                 Factor::Trans(t) => {
-                    let t = self.vec3(&t)?;
+                    let t = self.local_slide(&t)?;
                     let rt = self.mat_vec(&r, &t);
                     o = self.add3(&o, &rt);
                 }
@@ -381,5 +483,18 @@ impl Builder<'_> {
             });
         }
         Ok(out)
+    }
+}
+
+/// A free joint's local coordinate `c` in a `Trans` factor: a marker no model expression can
+/// spell (an identifier with a space), read by [`Builder::local_slide`] as `Var::Coord(c)`.
+fn local_coordinate(c: usize) -> Ast {
+    Ast::Ident(format!("local {c}"), 0)
+}
+
+fn local_index(a: &Ast) -> Option<usize> {
+    match a {
+        Ast::Ident(n, _) => n.strip_prefix("local ")?.parse().ok(),
+        _ => None,
     }
 }

@@ -39,6 +39,7 @@ use crate::model::{Angle, Factor, Model, Symbol};
 mod aba;
 mod builder;
 mod contacts;
+mod free;
 mod joints;
 mod kinematics;
 mod lagrange;
@@ -340,9 +341,34 @@ pub fn derive(model: &Model) -> Result<Structured, Error> {
         }
         None => (None, None, None),
     };
-    let (forward_dynamics, forward_agreement) = forward.unzip();
+    let (mut forward_dynamics, forward_agreement) = forward.unzip();
     b.g.check_size("reactions and contacts")?;
     let agreement = agreement(model, &b.g, &ne, &lagrange)?;
+    // With free joints, everything at the instant (their local coordinates zero).
+    let instant = b.at_instant();
+    let (mut ne, mut lagrange, mut energy) = (ne, lagrange, energy);
+    let (mut reactions, mut moments) = (reactions, moments);
+    let (mut inverse_dynamics, mut momentum) = (inverse_dynamics, momentum);
+    if !instant.is_empty() {
+        b.rows_at_instant(&instant, &mut ne);
+        b.rows_at_instant(&instant, &mut lagrange);
+        b.to_instant(&instant, std::slice::from_mut(&mut energy));
+        for r in reactions.iter_mut() {
+            b.to_instant(&instant, r);
+        }
+        for (_, m) in moments.iter_mut() {
+            b.to_instant(&instant, std::slice::from_mut(m));
+        }
+        if let Some(v) = inverse_dynamics.as_mut() {
+            b.to_instant(&instant, v);
+        }
+        if let Some(v) = momentum.as_mut() {
+            b.to_instant(&instant, v);
+        }
+        if let Some(v) = forward_dynamics.as_mut() {
+            b.accelerations_at_instant(&instant, v);
+        }
+    }
     Ok(Structured {
         model: model.clone(),
         graph: b.g,

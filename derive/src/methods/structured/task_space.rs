@@ -105,7 +105,8 @@ impl Builder<'_> {
                 }
             });
         }
-        let still = self.no_accel();
+        // At u̇ = 0 (a free joint's local coordinates then accelerate, see `free`).
+        let still = self.at_rest();
         let mut out = Vec::with_capacity(model.frames_out.len());
         for f in &model.frames_out {
             let pose = frames[f.frame];
@@ -280,6 +281,17 @@ impl Builder<'_> {
                 centroidal[(3 + axis) * n + j] = angular[j][axis];
             }
         }
+        let mut com = com;
+        let instant = self.at_instant();
+        for f in out.iter_mut() {
+            self.to_instant(&instant, &mut f.rotation);
+            self.to_instant(&instant, &mut f.origin);
+            self.to_instant(&instant, &mut f.jacobian);
+            self.to_instant(&instant, &mut f.bias);
+        }
+        self.to_instant(&instant, &mut com);
+        self.to_instant(&instant, &mut com_jacobian);
+        self.to_instant(&instant, &mut centroidal);
         Ok(TaskSpace {
             frames: out,
             com,
