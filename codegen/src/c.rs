@@ -13,6 +13,7 @@ use crate::text::{self, Spelling};
 use crate::Error;
 
 mod constraints;
+mod free;
 
 /// The precision of one C translation unit.
 #[derive(Clone, Copy, PartialEq, Eq)]
@@ -128,7 +129,7 @@ impl Unit<'_> {
             .args
             .iter()
             .map(|a| match a {
-                Arg::Q => format!("const {ty} q[{up}_DOF]"),
+                Arg::Q => format!("const {ty} q[{}]", self.q_macro()),
                 Arg::U => format!("const {ty} u[{up}_DOF]"),
                 // A model without inputs takes a pointer (ISO C has no zero-size arrays).
                 Arg::Tau if plan.n_in == 0 => format!("const {ty} *tau"),
@@ -293,11 +294,12 @@ impl Unit<'_> {
             } else {
                 "single"
             },
-            model.coords[..plan.n].join(", "),
+            model.configuration_names()[..plan.nq].join(", "),
             model.inputs.join(", ")
         );
         let _ = writeln!(h, "#ifndef {up}_H\n#define {up}_H\n");
         let _ = writeln!(h, "#define {up}_DOF {}", plan.n);
+        h.push_str(&self.free_macros());
         let _ = writeln!(h, "#define {up}_INPUTS {}", plan.n_in);
         let _ = writeln!(h, "#define {up}_NPARAMS {}", model.params.len());
         let psize = self.psize();
@@ -329,6 +331,7 @@ impl Unit<'_> {
             );
             let _ = writeln!(h, "#define {up}_ERR_FRAME (-7)");
         }
+        h.push_str(&self.free_codes());
         let _ = writeln!(h, "#define {up}_ERR_PARAM (-100)\n");
         let _ = writeln!(
             h,
@@ -376,6 +379,7 @@ impl Unit<'_> {
         for row in self.rows() {
             let _ = writeln!(h, "/* {} */\n{};", self.doc(row), self.signature(row));
         }
+        h.push_str(&self.free_declarations());
         let _ = writeln!(h, "\n#endif");
         h
     }
@@ -450,6 +454,9 @@ impl Unit<'_> {
         } else {
             self.body(f)
         };
+        if row.fallible && row.has(Arg::Q) {
+            c.push_str(&self.unit_check());
+        }
         c.push_str(&stmts);
         match row.outs {
             [Out::Scalar] if !row.fallible => {
@@ -489,6 +496,7 @@ impl Unit<'_> {
         let up = &self.upper;
         let mut c = String::new();
         let _ = writeln!(c, "{}\n{{", self.signature(row));
+        c.push_str(&self.unit_check());
         let _ = writeln!(c, "    switch (frame) {{");
         let names = Self::out_names(row);
         for (k, f) in self.plan.frames(row.id).iter().enumerate() {
@@ -676,6 +684,7 @@ impl Unit<'_> {
                 _ => c.push_str(&self.special(row)),
             }
         }
+        c.push_str(&self.free_functions());
         c
     }
 
@@ -694,6 +703,18 @@ impl Unit<'_> {
         let up = &self.upper;
         let mut c = String::new();
         let _ = writeln!(c, "    int i;");
+        if self.free() {
+            let _ = writeln!(
+                c,
+                "    for (i = 0; i < {up}_NQ; ++i) {{\n        if (!isfinite(q[i])) {{\n            return {up}_ERR_NON_FINITE;\n        }}\n    }}\n    for (i = 0; i < {up}_DOF; ++i) {{\n        if (!isfinite(u[i])) {{\n            return {up}_ERR_NON_FINITE;\n        }}\n    }}"
+            );
+            let _ = writeln!(
+                c,
+                "    for (i = 0; i < {up}_INPUTS; ++i) {{\n        if (!isfinite(tau[i])) {{\n            return {up}_ERR_NON_FINITE;\n        }}\n    }}"
+            );
+            c.push_str(&self.unit_check());
+            return c;
+        }
         let _ = writeln!(
             c,
             "    for (i = 0; i < {up}_DOF; ++i) {{\n        if (!isfinite(q[i]) || !isfinite(u[i])) {{\n            return {up}_ERR_NON_FINITE;\n        }}\n    }}"
