@@ -68,10 +68,26 @@ pub fn page(model: &Model, params: &[f64], rows: &[(f64, Vec<f64>)]) -> Result<S
             continue;
         }
         next = t + 1.0 / FPS;
-        let at = At {
-            params,
-            coords,
-            poses: &[],
+        // With free joints a row is `q`: their configurations first, then the coordinates
+        // (their local ones zero at every instant).
+        let nf = 7 * model.free.len();
+        let local: Vec<f64> = match nf {
+            0 => Vec::new(),
+            _ => std::iter::repeat_n(0.0, 6 * model.free.len())
+                .chain(coords.iter().skip(nf).copied())
+                .collect(),
+        };
+        let at = match nf {
+            0 => At {
+                params,
+                coords,
+                poses: &[],
+            },
+            _ => At {
+                params,
+                coords: &local,
+                poses: &coords[..nf.min(coords.len())],
+            },
         };
         let bodies = pose::bodies(model, &at)
             .ok_or_else(|| format!("{}: cannot evaluate the body poses at t = {t}", model.name))?;

@@ -28,6 +28,8 @@ struct Shared {
     frame_tapes: Vec<(RowId, Vec<Tape>)>,
     /// The output frames' names.
     frame_names: Vec<String>,
+    /// The names of `q`'s entries (`Model::configuration_names`).
+    configuration: Vec<String>,
 }
 
 /// A derived model evaluated by tapes.
@@ -77,6 +79,7 @@ pub fn prepare(d: &Derived) -> Result<Interpreted, String> {
             .map(|(id, fs)| (*id, fs.iter().map(Tape::new).collect()))
             .collect(),
         frame_names: p.frame_names.clone(),
+        configuration: model.configuration_names(),
     });
     let base = Interpreted {
         shared,
@@ -426,9 +429,27 @@ impl System for Interpreted {
         &self.shared.model.name
     }
     fn coordinates(&self) -> Vec<&str> {
-        self.shared.model.coords[..self.n]
-            .iter()
-            .map(String::as_str)
+        let m = &self.shared.model;
+        if !m.free.is_empty() {
+            return self
+                .shared
+                .configuration
+                .iter()
+                .map(String::as_str)
+                .collect();
+        }
+        m.coords[..self.n].iter().map(String::as_str).collect()
+    }
+    fn nq(&self) -> usize {
+        self.n + self.shared.model.free.len()
+    }
+    fn speeds(&self) -> Vec<String> {
+        self.shared.model.speed_names()[..self.n].to_vec()
+    }
+    fn quaternions(&self) -> Vec<usize> {
+        let m = &self.shared.model;
+        (0..m.free.len())
+            .map(|f| m.pose_q_index(7 * f + 3))
             .collect()
     }
     fn inputs(&self) -> Vec<&str> {
@@ -524,7 +545,8 @@ impl System for Interpreted {
         self.shared.model.tilt()
     }
     fn forward_dynamics(&self, q: &[f64], u: &[f64], tau: &[f64]) -> Result<Vec<f64>, DynError> {
-        check_inputs(q, u, tau, self.n, self.input_count())?;
+        check_inputs(q, u, tau, (self.nq(), self.n), self.input_count())?;
+        check_unit(q, &self.quaternions())?;
         if self.is_constrained() {
             return self.constrained_forward_dynamics(q, u, tau);
         }
@@ -663,8 +685,14 @@ impl System for Interpreted {
 
 /// The runtime's input check (non-finite entries, as `unicycle_dynamics::check_inputs`) and
 /// the lengths.
-fn check_inputs(q: &[f64], u: &[f64], tau: &[f64], n: usize, ni: usize) -> Result<(), DynError> {
-    for (what, v, len) in [("q", q, n), ("u", u, n), ("tau", tau, ni)] {
+fn check_inputs(
+    q: &[f64],
+    u: &[f64],
+    tau: &[f64],
+    (nq, n): (usize, usize),
+    ni: usize,
+) -> Result<(), DynError> {
+    for (what, v, len) in [("q", q, nq), ("u", u, n), ("tau", tau, ni)] {
         if v.len() != len {
             return Err(DynError::NonFinite {
                 what,
@@ -673,6 +701,17 @@ fn check_inputs(q: &[f64], u: &[f64], tau: &[f64], n: usize, ni: usize) -> Resul
         }
         if let Some(index) = v.iter().position(|x| !x.is_finite()) {
             return Err(DynError::NonFinite { what, index });
+        }
+    }
+    Ok(())
+}
+
+/// The runtime's check that each free joint's quaternion is unit (`unicycle_dynamics::check_unit`).
+fn check_unit(q: &[f64], at: &[usize]) -> Result<(), DynError> {
+    for &k in at {
+        let n = q[k..k + 4].iter().map(|x| x * x).sum::<f64>().sqrt();
+        if !((n - 1.0).abs() <= unicycle_dynamics::tolerance::UNIT_QUATERNION) {
+            return Err(DynError::NotUnit { index: k, norm: n });
         }
     }
     Ok(())

@@ -200,7 +200,7 @@ pub(crate) fn state<S: System>(sys: &S, init: &[String], flag: &str) -> Result<S
                 .iter()
                 .zip(&x.q)
                 .map(|(c, v)| format!("{c} = {v:.6}"))
-                .chain(coords.iter().zip(&x.u).map(|(c, v)| format!("{c}_dot = {v:.6}")))
+                .chain(sys.speeds().iter().zip(&x.u).map(|(c, v)| format!("{c} = {v:.6}")))
                 .collect::<Vec<_>>()
                 .join(", ")
         );
@@ -208,18 +208,17 @@ pub(crate) fn state<S: System>(sys: &S, init: &[String], flag: &str) -> Result<S
     Ok(x)
 }
 
-/// The coordinates and speeds named by `--init`/`--at` (the rest zero), as given.
+/// The coordinates and speeds named by `--init`/`--at` (the rest zero, a free joint's
+/// quaternion the identity), as given.
 pub(crate) fn point<S: System>(sys: &S, init: &[String], flag: &str) -> Result<State, Error> {
     let coords = sys.coordinates();
-    let mut x = State::zero(sys.dof());
+    let speeds = sys.speeds();
+    let mut x = State::new(&sys.neutral(), &vec![0.0; sys.dof()]);
     for a in init {
         let (name, v) = pair(a, flag)?;
         if let Some(k) = coords.iter().position(|c| *c == name) {
             x.q[k] = v;
-        } else if let Some(k) = name
-            .strip_suffix("_dot")
-            .and_then(|b| coords.iter().position(|c| *c == b))
-        {
+        } else if let Some(k) = speeds.iter().position(|c| *c == name) {
             x.u[k] = v;
         } else if let Some(k) = sys.contact_coordinates().iter().position(|c| *c == name) {
             x.xy[k] = v;
@@ -229,8 +228,12 @@ pub(crate) fn point<S: System>(sys: &S, init: &[String], flag: &str) -> Result<S
                 .copied()
                 .chain(sys.contact_coordinates())
                 .collect();
+            let speeds = match sys.quaternions().is_empty() {
+                true => "<coordinate>_dot".to_string(),
+                false => speeds.join(", "),
+            };
             return Err(Error::Input(format!(
-                "{flag} {a}: '{name}' is not a coordinate of {} (coordinates: {}, and <coordinate>_dot)",
+                "{flag} {a}: '{name}' is not a coordinate of {} (coordinates: {}; speeds: {speeds})",
                 sys.name(),
                 all.join(", ")
             )));
@@ -413,7 +416,7 @@ fn simulate_model<S: System>(a: &SimulateArgs, base: S) -> Result<(), Error> {
             };
             let l = Lqr::design_weighted(
                 &sys,
-                &vec![0.0; sys.dof()],
+                &sys.neutral(),
                 unicycle_sim::lqr::Weights::default(),
                 &over,
             )?;
@@ -476,9 +479,7 @@ fn simulate_model<S: System>(a: &SimulateArgs, base: S) -> Result<(), Error> {
     let contact = sys.contact_coordinates();
     let nc = contact.len();
     table.header.extend(contact.iter().map(|c| c.to_string()));
-    table
-        .header
-        .extend(coords.iter().map(|c| format!("{c}_dot")));
+    table.header.extend(sys.speeds());
     table.header.push("energy".into());
     if let Some(dir) = a.out.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| Error::Io {
@@ -678,7 +679,7 @@ fn animation<S: System>(a: &SimulateArgs, sys: &S, table: &Table) -> Result<Stri
         .iter()
         .map(|r| {
             // q, then the contact point (the origin for a fixed base).
-            let n = sys.dof();
+            let n = sys.nq();
             let mut v = r[1..n + 1].to_vec();
             v.extend(&r[n + 1..n + 1 + nc]);
             v.resize(n + 2, 0.0);

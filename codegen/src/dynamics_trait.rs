@@ -205,6 +205,9 @@ pub fn source() -> Result<String, Error> {
             /// The speeds' names where they are not `<coordinate>_dot` (a free joint's); empty
             /// for a model without free joints.
             const SPEEDS: &'static [&'static str] = &[];
+            /// Where each free joint's quaternion `[qx, qy, qz, qw]` stands in `q` (its position
+            /// before it; the free joints come first in `q` and in the speeds, six each).
+            const QUATERNIONS: &'static [usize] = &[];
             /// Inputs (applied torques), in order.
             const INPUTS: [&'static str; I];
             /// Parameter names (the model file's), in order.

@@ -14,6 +14,7 @@ use crate::text::{self, Spelling};
 use crate::Error;
 
 mod constraints;
+mod free;
 
 fn lit(v: f64) -> String {
     format!("{v:?}")
@@ -62,13 +63,18 @@ pub fn files(plan: &Plan<'_>, source: &str) -> Result<Vec<(String, String)>, Err
         format!("{name}/{name}_default_params.m"),
         pr.default_params(),
     ));
+    out.extend(pr.manifold());
     // The example simulates with the forward dynamics and prints the energy.
     if plan
         .selected
         .as_ref()
         .is_none_or(|s| s.contains(&RowId::ForwardDynamics) && s.contains(&RowId::Energy))
     {
-        out.push((format!("{name}/{name}_example.m"), pr.example()));
+        let example = match plan.model.free.is_empty() {
+            true => pr.example(),
+            false => pr.free_example(),
+        };
+        out.push((format!("{name}/{name}_example.m"), example));
     }
     Ok(out)
 }
@@ -89,11 +95,23 @@ impl Printer<'_> {
         let mut s = String::new();
         let _ = writeln!(s, "function {out} = {name}_{func}({args})");
         let _ = writeln!(s, "%{}_{} {doc}", name.to_uppercase(), func.to_uppercase());
-        let _ = writeln!(
-            s,
-            "%   p: parameters ({name}_default_params); q = [{}] and u = d/dt q",
-            model.coords[..n].join("; ")
-        );
+        match model.free.is_empty() {
+            true => {
+                let _ = writeln!(
+                    s,
+                    "%   p: parameters ({name}_default_params); q = [{}] and u = d/dt q",
+                    model.coords[..n].join("; ")
+                );
+            }
+            false => {
+                let _ = writeln!(
+                    s,
+                    "%   p: parameters ({name}_default_params); q = [{}] (a unit quaternion\n%   per free joint) and u = [{}] (a free joint's in its body's axes)",
+                    model.configuration_names().join("; "),
+                    model.speed_names()[..n].join("; ")
+                );
+            }
+        }
         let _ = writeln!(s, "%   are columns; tau = [{}].", model.inputs.join("; "));
         let _ = writeln!(
             s,
@@ -292,6 +310,7 @@ impl Printer<'_> {
             self.name
         );
         let mut s = self.header(row.matlab_out, row.name(), &args.join(", "), &doc);
+        s.push_str(&self.unit_check(row.name()));
         let fs = plan.frames(row.id);
         if fs.iter().any(|f| !f.consts.is_empty()) {
             s.push_str(&self.roots());
@@ -352,6 +371,7 @@ impl Printer<'_> {
             s,
             "if ~all(isfinite([q(:); u(:); tau(:)]))\n  error('{name}:nonFinite', '{name}_forward_dynamics: q, u or tau is not finite');\nend"
         );
+        s.push_str(&self.unit_check("forward_dynamics"));
         let npd = format!(
             "error('{name}:notPositiveDefinite', '{name}_forward_dynamics: the mass matrix is not positive definite');"
         );

@@ -1317,12 +1317,14 @@ fn dynamics_impl(plan: &Plan<'_>) -> Result<TokenStream, Error> {
     let rows = crate::dynamics_trait::impl_methods(plan)?;
     let count = format!("expected {np} values");
     let nq = q_len(plan);
+    let quaternions = plan.quaternions();
     let (generics, free) = match plan.model.free.is_empty() {
         true => (quote!(DOF, INPUTS), quote!()),
         false => (
             quote!(DOF, INPUTS, NQ),
             quote! {
                 const SPEEDS: &'static [&'static str] = &SPEEDS;
+                const QUATERNIONS: &'static [usize] = &[#(#quaternions),*];
                 fn integrate(&self, q: &[f64; NQ], u: &[f64; DOF], dt: f64) -> [f64; NQ] {
                     Model::integrate(self, q, u, dt)
                 }

@@ -296,9 +296,9 @@ fn lu_solve<T: Real>(a: &mut [[T; MAX]; MAX], b: &mut [T; MAX], k: usize) -> Res
 /// lengths); `Err(NonFinite)` for a NaN or infinite entry; `Err(NotConverged)` with both
 /// residuals when Newton does not get there in 50 iterations (no contact near the
 /// coordinates given).
-pub fn consistent<D: Dynamics<N, I>, const N: usize, const I: usize>(
+pub fn consistent<D: Dynamics<N, I, Q>, const N: usize, const I: usize, const Q: usize>(
     model: &D,
-    q: &mut [f64; N],
+    q: &mut [f64; Q],
     u: &mut [f64; N],
 ) -> Result<f64, Error> {
     complete(
@@ -316,13 +316,13 @@ pub fn consistent<D: Dynamics<N, I>, const N: usize, const I: usize>(
 /// its dependent coordinates and speeds; the functions write `h`, `∂h/∂q_D` row-major and
 /// the rows of `A`). The f32 models' `consistent` calls it.
 #[doc(hidden)]
-pub fn complete<T: Real, const N: usize>(
+pub fn complete<T: Real, const N: usize, const Q: usize>(
     dep: &[usize],
     speeds: &[usize],
-    holonomic: impl Fn(&[T; N], &mut [T]) -> Result<(), Error>,
-    holonomic_jacobian: impl Fn(&[T; N], &mut [T]) -> Result<(), Error>,
-    constraint_matrix: impl Fn(&[T; N], &mut [[T; N]]) -> Result<(), Error>,
-    q: &mut [T; N],
+    holonomic: impl Fn(&[T; Q], &mut [T]) -> Result<(), Error>,
+    holonomic_jacobian: impl Fn(&[T; Q], &mut [T]) -> Result<(), Error>,
+    constraint_matrix: impl Fn(&[T; Q], &mut [[T; N]]) -> Result<(), Error>,
+    q: &mut [T; Q],
     u: &mut [T; N],
 ) -> Result<f64, Error> {
     let (nh, m) = (dep.len(), speeds.len());
@@ -331,7 +331,7 @@ pub fn complete<T: Real, const N: usize>(
             what: "more constraints than the runtime's fixed work arrays hold",
         });
     }
-    for (what, v) in [("q", &*q), ("u", &*u)] {
+    for (what, v) in [("q", &q[..]), ("u", &u[..])] {
         if let Some(index) = v.iter().position(|x| !x.finite()) {
             return Err(Error::NonFinite { what, index });
         }

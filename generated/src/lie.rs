@@ -28,7 +28,7 @@ fn combine(a: &V3, k: f64, b: &V3, l: f64, c: &V3) -> V3 {
 }
 
 /// The Hamilton product `a ⊗ b` of quaternions `[x, y, z, w]`.
-fn product(a: &[f64; 4], b: &[f64; 4]) -> [f64; 4] {
+pub fn product(a: &[f64; 4], b: &[f64; 4]) -> [f64; 4] {
     let (va, vb) = ([a[0], a[1], a[2]], [b[0], b[1], b[2]]);
     let c = cross(&va, &vb);
     [
@@ -40,7 +40,7 @@ fn product(a: &[f64; 4], b: &[f64; 4]) -> [f64; 4] {
 }
 
 /// `p` turned by the unit quaternion `q`: `p + 2 w (v × p) + 2 v × (v × p)`.
-fn rotate(q: &[f64; 4], p: &V3) -> V3 {
+pub fn rotate(q: &[f64; 4], p: &V3) -> V3 {
     let v = [q[0], q[1], q[2]];
     let vp = cross(&v, p);
     let vvp = cross(&v, &vp);
@@ -63,6 +63,35 @@ fn jacobian_coefficients(theta: f64, t: f64) -> (f64, f64) {
     }
 }
 
+/// The unit quaternion of the rotation vector `w`: `(sin(θ/2) w/θ, cos(θ/2))`, `θ = |w|`.
+pub fn exp(w: &[f64; 3]) -> [f64; 4] {
+    let t = dot(w, w);
+    let theta = sqrt(t);
+    let (sh, ch) = sin_cos(0.5 * theta);
+    let k = if theta < 1e-4 {
+        0.5 - t / 48.0
+    } else {
+        sh / theta
+    };
+    [k * w[0], k * w[1], k * w[2], ch]
+}
+
+/// `J_r(θ)⁻¹ ω`: the rate of the rotation vector `θ` of `R = R₀ exp([θ]×)` at body angular
+/// velocity `ω` (`I + ½ [θ]× + (1/θ² − (1 + cos θ)/(2 θ sin θ)) [θ]×²`, a series near zero).
+pub fn rotation_vector_rate(theta: &[f64; 3], w: &[f64; 3]) -> [f64; 3] {
+    let t = dot(theta, theta);
+    let a = sqrt(t);
+    let c = if a < 0.05 {
+        1.0 / 12.0 + t / 720.0 + t * t / 30240.0
+    } else {
+        let (s, co) = sin_cos(a);
+        1.0 / t - (1.0 + co) / (2.0 * a * s)
+    };
+    let tw = cross(theta, w);
+    let ttw = cross(theta, &tw);
+    combine(w, 0.5, &tw, c, &ttw)
+}
+
 /// `q · exp(ν dt)` for a free joint: `q = [x, y, z, qx, qy, qz, qw]`, `ν = [v, ω]` in the
 /// body's axes (Pinocchio's `integrate` of a free flyer).
 pub fn integrate(q: &[f64; 7], nu: &[f64; 6], dt: f64) -> [f64; 7] {
@@ -76,14 +105,7 @@ pub fn integrate(q: &[f64; 7], nu: &[f64; 6], dt: f64) -> [f64; 7] {
     let shift = combine(&v, a, &wv, b, &wwv);
     let q0 = [q[3], q[4], q[5], q[6]];
     let moved = rotate(&q0, &shift);
-    // exp(ω) as a quaternion: (sin(θ/2) ω/θ, cos(θ/2)).
-    let (sh, ch) = sin_cos(0.5 * theta);
-    let k = if theta < 1e-4 {
-        0.5 - t / 48.0
-    } else {
-        sh / theta
-    };
-    let turn = product(&q0, &[k * w[0], k * w[1], k * w[2], ch]);
+    let turn = product(&q0, &exp(&w));
     [
         q[0] + moved[0],
         q[1] + moved[1],

@@ -14,6 +14,7 @@ pub mod error;
 pub mod integrate;
 pub mod linearize;
 pub mod lqr;
+pub mod manifold;
 pub mod output;
 pub mod simulate;
 pub mod sweep;

@@ -40,10 +40,10 @@ pub fn linearize<S: System>(
     u: &[f64],
     tau: &[f64],
 ) -> Result<Linearization, Error> {
-    let (n, ni) = (sys.dof(), sys.input_count());
-    if q.len() != n || u.len() != n || tau.len() != ni {
+    let (n, ni, nq) = (sys.dof(), sys.input_count(), sys.nq());
+    if q.len() != nq || u.len() != n || tau.len() != ni {
         return Err(Error::Input(format!(
-            "linearize: {} coordinates, {} speeds and {} inputs given; {} has {n}, {n} and {ni}",
+            "linearize: {} coordinates, {} speeds and {} inputs given; {} has {nq}, {n} and {ni}",
             q.len(),
             u.len(),
             tau.len(),
@@ -73,6 +73,31 @@ pub fn linearize<S: System>(
     a.view_mut((n, 0), (n, n)).copy_from(&dq);
     a.view_mut((n, n), (n, n)).copy_from(&du);
     b.view_mut((n, 0), (n, ni)).copy_from(&dt);
+    // A free joint's states are the tangent `δ` of `q0 ⊕ δ` (SE(3), body axes of q0):
+    // `δ̇ = ξ − ½ ad_ξ δ` to first order, `ad_ξ = [[ω×, v×], [0, ω×]]` of its speeds ξ = (v, ω).
+    for k in 0..sys.quaternions().len() {
+        let (v, w) = (&u[6 * k..6 * k + 3], &u[6 * k + 3..6 * k + 6]);
+        let cross = |x: &[f64], i: usize, j: usize| -> f64 {
+            // [x]× row i, column j.
+            match (i, j) {
+                (0, 1) => -x[2],
+                (0, 2) => x[1],
+                (1, 0) => x[2],
+                (1, 2) => -x[0],
+                (2, 0) => -x[1],
+                (2, 1) => x[0],
+                _ => 0.0,
+            }
+        };
+        let o = 6 * k;
+        for i in 0..3 {
+            for j in 0..3 {
+                a[(o + i, o + j)] -= 0.5 * cross(w, i, j);
+                a[(o + i, o + 3 + j)] -= 0.5 * cross(v, i, j);
+                a[(o + 3 + i, o + 3 + j)] -= 0.5 * cross(w, i, j);
+            }
+        }
+    }
     let refs: Vec<StateRef> = (0..n)
         .map(StateRef::Coordinate)
         .chain((0..n).map(StateRef::Speed))
@@ -86,12 +111,22 @@ pub fn linearize<S: System>(
     })
 }
 
+/// The states' names: a coordinate's, a speed's (`<coordinate>_dot`, a free joint's own);
+/// a free joint's tangent states are its speeds' with `t` for `v` and `r` for `w`
+/// (`base_tx` ... `base_rz`: displacement and rotation in the body's axes at the operating
+/// point).
 fn names<S: System>(sys: &S, refs: &[StateRef]) -> Vec<String> {
-    let coords = sys.coordinates();
+    let (coords, speeds) = (sys.coordinates(), sys.speeds());
+    let f = sys.quaternions().len();
     refs.iter()
         .map(|r| match *r {
-            StateRef::Coordinate(i) => coords[i].to_string(),
-            StateRef::Speed(i) => format!("{}_dot", coords[i]),
+            StateRef::Coordinate(i) if i < 6 * f => {
+                let s = &speeds[i];
+                let (head, tail) = s.split_at(s.len() - 2);
+                format!("{head}{}", tail.replacen('v', "t", 1).replacen('w', "r", 1))
+            }
+            StateRef::Coordinate(i) => coords[i + f].to_string(),
+            StateRef::Speed(i) => speeds[i].clone(),
         })
         .collect()
 }

@@ -95,6 +95,8 @@ pub struct Lqr {
     pub inputs: Vec<String>,
     /// The states left out, each with the reason.
     pub left_out: Vec<(String, String)>,
+    /// Where the free joints' quaternions stand in `q` (their states are tangent: `q ⊖ q0`).
+    pub quaternions: Vec<usize>,
 }
 
 /// The states the LQR acts on, by index into the linearization's states: coordinates whose
@@ -194,6 +196,14 @@ impl Lqr {
         let ni = sys.input_count();
         let q0 = q0.to_vec();
         let u0 = vec![0.0; sys.dof()];
+        if q0.len() != sys.nq() {
+            return Err(Error::Input(format!(
+                "{} coordinates given, {} has {}",
+                q0.len(),
+                sys.name(),
+                sys.nq()
+            )));
+        }
         let tau0 = vec![0.0; ni];
         let lin = linearize(sys, &q0, &u0, &tau0)?;
         for (name, _) in &over.states {
@@ -271,6 +281,7 @@ impl Lqr {
             tau0,
             closed_loop,
             left_out,
+            quaternions: sys.quaternions(),
         })
     }
 
@@ -356,11 +367,17 @@ fn solve(
 
 impl Controller for Lqr {
     fn torque(&mut self, _t: f64, q: &[f64], u: &[f64], tau: &mut [f64]) {
+        // With free joints the coordinates' deviation is in the tangent space: q ⊖ q0.
+        let tangent = (!self.quaternions.is_empty())
+            .then(|| crate::manifold::difference(&self.quaternions, &self.q0, q));
         for (k, out) in tau.iter_mut().enumerate() {
             let mut t = self.tau0.get(k).copied().unwrap_or(0.0);
             for (j, s) in self.states.iter().enumerate() {
                 let dev = match *s {
-                    StateRef::Coordinate(i) => q.get(i).map_or(f64::NAN, |v| v - self.q0[i]),
+                    StateRef::Coordinate(i) => match &tangent {
+                        Some(d) => d.get(i).copied().unwrap_or(f64::NAN),
+                        None => q.get(i).map_or(f64::NAN, |v| v - self.q0[i]),
+                    },
                     StateRef::Speed(i) => u.get(i).map_or(f64::NAN, |v| v - self.u0[i]),
                 };
                 t -= self.gain[(k, j)] * dev;

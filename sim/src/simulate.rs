@@ -102,10 +102,10 @@ where
     }
     // The tilt of the ground-contact body (the model's RotX of that body's frame): flat at ±π/2.
     let theta = sys.tilt();
-    let n = sys.dof();
-    if x0.q.len() != n || x0.u.len() != n {
+    let (n, nq) = (sys.dof(), sys.nq());
+    if x0.q.len() != nq || x0.u.len() != n {
         return Err(Error::Input(format!(
-            "the initial state has {} coordinates and {} speeds, {} has {n}",
+            "the initial state has {} coordinates and {} speeds, {} has {nq} and {n}",
             x0.q.len(),
             x0.u.len(),
             sys.name()
@@ -113,6 +113,11 @@ where
     }
     let mut tau = vec![0.0; sys.input_count()];
     let mut stages = Stages::new(n);
+    // Each step in a chart centred on its start (the identity without free joints; see
+    // `crate::manifold`): the integrator's state has the speeds' size.
+    let mut chart = crate::manifold::Chart::new(sys.quaternions());
+    let mut local = State::zero(n);
+    let mut q_at = vec![0.0; nq];
     let mut evaluations = 0usize;
     let mut summary = Summary {
         min_normal: f64::INFINITY,
@@ -126,30 +131,37 @@ where
         let t = k as f64 * dt;
         if k > 0 {
             let t0 = (k - 1) as f64 * dt;
+            chart.centre(&x.q, &mut local.q);
+            local.u.copy_from_slice(&x.u);
+            local.xy = x.xy;
             let mut rhs = |t: f64, x: &State, dx: &mut State| -> Result<(), Error> {
                 evaluations += 1;
-                ctrl.torque(t, &x.q, &x.u, &mut tau);
-                sys.forward_dynamics_into(&x.q, &x.u, &tau, &mut dx.u)
+                chart.configuration(&x.q, &mut q_at);
+                ctrl.torque(t, &q_at, &x.u, &mut tau);
+                sys.forward_dynamics_into(&q_at, &x.u, &tau, &mut dx.u)
                     .map_err(|e| dyn_err(t, e))?;
-                dx.q.copy_from_slice(&x.u);
-                dx.xy = sys.contact_velocity(&x.q, &x.u);
+                chart.rate(&x.q, &q_at, &x.u, &mut dx.q);
+                dx.xy = sys.contact_velocity(&q_at, &x.u);
                 Ok(())
             };
 
             match method {
-                Method::Rk4 => rk4_step(&mut rhs, &mut stages, t0, &mut x, dt)?,
+                Method::Rk4 => rk4_step(&mut rhs, &mut stages, t0, &mut local, dt)?,
                 Method::DormandPrince { rtol, atol } => dopri_to(
                     &mut rhs,
                     &mut stages,
                     t0,
                     t,
-                    &mut x,
+                    &mut local,
                     &mut h,
                     rtol,
                     atol,
                     &mut summary.stats,
                 )?,
             }
+            chart.configuration(&local.q, &mut x.q);
+            x.u.copy_from_slice(&local.u);
+            x.xy = local.xy;
             // Coordinate partitioning: the dependent coordinates and speeds solved again from
             // the independent ones after each step, so the state stays on the constraints
             // (to Newton's tolerance) instead of drifting off with the integration error.

@@ -16,12 +16,47 @@ use crate::Error;
 pub trait System: Sized {
     /// The model's name.
     fn name(&self) -> &str;
-    /// Generalized coordinates (their number is the model's size).
+    /// Generalized coordinates: the entries of `q` (a free joint's seven, `x, y, z, qx, qy,
+    /// qz, qw`, for its six speeds).
     fn coordinates(&self) -> Vec<&str>;
     fn inputs(&self) -> Vec<&str>;
-    /// The number of coordinates (and speeds).
+    /// The number of speeds (and of coordinates, but with free joints).
     fn dof(&self) -> usize {
         self.coordinates().len()
+    }
+    /// The length of `q`.
+    fn nq(&self) -> usize {
+        self.coordinates().len()
+    }
+    /// The speeds' names: `<coordinate>_dot`, a free joint's its own (`base_vx`, ...).
+    fn speeds(&self) -> Vec<String> {
+        self.coordinates()
+            .iter()
+            .map(|c| format!("{c}_dot"))
+            .collect()
+    }
+    /// Where each free joint's quaternion stands in `q`. The free joints come first: joint
+    /// `k`'s position at `q[7k..]`, its speeds at `u[6k..]`; each other coordinate `q[i + F]`
+    /// moves at `u[i]` (`F` free joints).
+    fn quaternions(&self) -> Vec<usize> {
+        Vec::new()
+    }
+    /// The neutral configuration: zero, each quaternion the identity.
+    fn neutral(&self) -> Vec<f64> {
+        let mut q = vec![0.0; self.nq()];
+        for k in self.quaternions() {
+            q[k + 3] = 1.0;
+        }
+        q
+    }
+    /// `q` moved by the speeds `u` for `dt`: a free joint by SE(3)'s exponential map
+    /// (`unicycle_dynamics::lie`), the rest `q + u dt`.
+    fn integrate(&self, q: &[f64], u: &[f64], dt: f64) -> Vec<f64> {
+        crate::manifold::integrate(&self.quaternions(), q, u, dt)
+    }
+    /// The speeds that [`System::integrate`] moves `q0` to `q1` with in unit time.
+    fn difference(&self, q0: &[f64], q1: &[f64]) -> Vec<f64> {
+        crate::manifold::difference(&self.quaternions(), q0, q1)
     }
     /// The number of inputs.
     fn input_count(&self) -> usize {
@@ -119,9 +154,10 @@ pub trait System: Sized {
 }
 
 /// A generated model as a [`System`]: `Compiled(unicycle_dynamics::unicycle::Model::new(p)?)`.
-/// (The sizes `N`, `I` are the model's own, inferred from its one [`Dynamics`] impl.)
+/// (The sizes `N`, `I` and `Q` (of `q`) are the model's own, inferred from its one
+/// [`Dynamics`] impl.)
 #[derive(Clone, Debug)]
-pub struct Compiled<D, const N: usize, const I: usize>(pub D);
+pub struct Compiled<D, const N: usize, const I: usize, const Q: usize = N>(pub D);
 
 /// `s` as an array (NaN where it is short: a wrong length is refused downstream, not a panic).
 #[inline(always)]
@@ -136,14 +172,16 @@ fn grid<const C: usize>(rows: &[[f64; C]]) -> DMatrix<f64> {
     DMatrix::from_fn(rows.len(), C, |r, c| rows[r][c])
 }
 
-impl<const N: usize, const I: usize, D: Dynamics<N, I>> Compiled<D, N, I> {
+impl<const N: usize, const I: usize, const Q: usize, D: Dynamics<N, I, Q>> Compiled<D, N, I, Q> {
     /// The generated model with its default parameters.
     pub fn with_defaults() -> Result<Self, DynError> {
         D::from_params(D::DEFAULTS).map(Compiled)
     }
 }
 
-impl<const N: usize, const I: usize, D: Dynamics<N, I>> System for Compiled<D, N, I> {
+impl<const N: usize, const I: usize, const Q: usize, D: Dynamics<N, I, Q>> System
+    for Compiled<D, N, I, Q>
+{
     fn name(&self) -> &str {
         D::NAME
     }
@@ -155,6 +193,24 @@ impl<const N: usize, const I: usize, D: Dynamics<N, I>> System for Compiled<D, N
     }
     fn dof(&self) -> usize {
         N
+    }
+    fn nq(&self) -> usize {
+        Q
+    }
+    fn speeds(&self) -> Vec<String> {
+        match D::SPEEDS.is_empty() {
+            true => D::COORDINATES.iter().map(|c| format!("{c}_dot")).collect(),
+            false => D::SPEEDS.iter().map(|s| s.to_string()).collect(),
+        }
+    }
+    fn quaternions(&self) -> Vec<usize> {
+        D::QUATERNIONS.to_vec()
+    }
+    fn integrate(&self, q: &[f64], u: &[f64], dt: f64) -> Vec<f64> {
+        self.0.integrate(&arr(q), &arr(u), dt).to_vec()
+    }
+    fn difference(&self, q0: &[f64], q1: &[f64]) -> Vec<f64> {
+        self.0.difference(&arr(q0), &arr(q1)).to_vec()
     }
     fn input_count(&self) -> usize {
         I
@@ -215,7 +271,7 @@ impl<const N: usize, const I: usize, D: Dynamics<N, I>> System for Compiled<D, N
         self.0.contact_force(&arr(q), &arr(u), &arr(a), &arr(tau))
     }
     fn rhs(&self, q: &[f64], u: &[f64], tau: &[f64]) -> Vec<f64> {
-        let (q, u) = (arr::<N>(q), arr::<N>(u));
+        let (q, u) = (arr::<Q>(q), arr::<N>(u));
         let (c, g) = (self.0.coriolis(&q, &u), self.0.gravity(&q));
         let f = self.0.generalized_forces(&q, &arr(tau));
         (0..N).map(|i| f[i] - c[i] - g[i]).collect()
@@ -242,7 +298,7 @@ impl<const N: usize, const I: usize, D: Dynamics<N, I>> System for Compiled<D, N
         if !self.is_constrained() {
             return Ok(0.0);
         }
-        let (mut qa, mut ua) = (arr::<N>(q), arr::<N>(u));
+        let (mut qa, mut ua) = (arr::<Q>(q), arr::<N>(u));
         let r = unicycle_dynamics::constrained::consistent(&self.0, &mut qa, &mut ua)?;
         for (o, v) in q.iter_mut().zip(qa) {
             *o = v;

@@ -1146,12 +1146,14 @@ impl Loader<'_> {
             }
             // A free joint's frame is named after its body (and stands first).
             (None, Some(k)) => model.free[k].frame,
-            (None, None) => return Err(self.err(
-                b.name.span().start,
-                format!(
+            (None, None) => {
+                return Err(self.err(
+                    b.name.span().start,
+                    format!(
                     "body '{name}' needs a frame (or a free joint, kind = \"free\", to place it)"
                 ),
-            )),
+                ))
+            }
             (Some(f), None) => model
                 .frames
                 .iter()
