@@ -33,7 +33,7 @@ DRIVER = r"""
 #include <stdio.h>
 #include "%(m)s.h"
 int main(void) {
-    double p[%(M)s_NPARAMS], q[%(M)s_DOF], u[%(M)s_DOF], tau[%(M)s_INPUTS + 1];
+    double p[%(M)s_NPARAMS], q[%(NQ)s], u[%(M)s_DOF], tau[%(M)s_INPUTS + 1];
     double mm[%(M)s_DOF * %(M)s_DOF], c[%(M)s_DOF], g[%(M)s_DOF], a[%(M)s_DOF];
     double ad[%(M)s_DOF], f[%(M)s_DOF], mom[%(M)s_DOF] = {0};
     %(m)s_model m;
@@ -41,7 +41,7 @@ int main(void) {
     %(m)s_default_params(p);
     if (%(m)s_init(&m, p)) return 2;
     for (;;) {
-        for (i = 0; i < %(M)s_DOF; ++i) if (scanf("%%lf", &q[i]) != 1) return 0;
+        for (i = 0; i < %(NQ)s; ++i) if (scanf("%%lf", &q[i]) != 1) return 0;
         for (i = 0; i < %(M)s_DOF; ++i) if (scanf("%%lf", &u[i]) != 1) return 3;
         for (i = 0; i < %(M)s_INPUTS; ++i) if (scanf("%%lf", &tau[i]) != 1) return 3;
         for (i = 0; i < %(M)s_DOF; ++i) if (scanf("%%lf", &ad[i]) != 1) return 3;
@@ -84,16 +84,17 @@ KINEMATICS = r"""
 #include <stdio.h>
 #include "%(m)s.h"
 int main(void) {
-    double p[%(M)s_NPARAMS], q[%(M)s_DOF], u[%(M)s_DOF];
+    double p[%(M)s_NPARAMS], q[%(NQ)s] = {0}, u[%(M)s_DOF];
     double R[9], o[3], J[6 * %(M)s_DOF], a[6], c[3], Jc[3 * %(M)s_DOF], A[6 * %(M)s_DOF];
     %(m)s_model m;
     int i, k;
     %(m)s_default_params(p);
     if (%(m)s_init(&m, p)) return 2;
+    %(UNIT)s
     if (%(m)s_frame_placement(&m, q, %(M)s_NFRAMES, R, o) != %(M)s_ERR_FRAME) return 4;
     if (%(m)s_frame_jacobian(&m, q, -1, J) != %(M)s_ERR_FRAME) return 4;
     for (;;) {
-        for (i = 0; i < %(M)s_DOF; ++i) if (scanf("%%lf", &q[i]) != 1) return 0;
+        for (i = 0; i < %(NQ)s; ++i) if (scanf("%%lf", &q[i]) != 1) return 0;
         for (i = 0; i < %(M)s_DOF; ++i) if (scanf("%%lf", &u[i]) != 1) return 3;
         for (k = 0; k < %(M)s_NFRAMES; ++k) {
             if (%(m)s_frame_placement(&m, q, k, R, o) || %(m)s_frame_jacobian(&m, q, k, J)
@@ -115,7 +116,14 @@ int main(void) {
 """
 
 
-def check_kinematics(work, m, model, data, states, base):
+def sizes(m, free):
+    """The drivers' substitutions: the model's prefixes and the length of q."""
+    M = m.upper()
+    return {"m": m, "M": M, "NQ": f"{M}_NQ" if free else f"{M}_DOF",
+            "UNIT": "q[6] = 1.0;" if free else ""}
+
+
+def check_kinematics(work, m, model, data, states, base, free=False):
     """The task-space functions against Pinocchio at the states `(q_ours, q_pin, v)`: each
     output frame's placement, LOCAL_WORLD_ALIGNED Jacobian and classical acceleration at
     zero u_dot, the centre of mass, its Jacobian and the centroidal map. Returns the worst
@@ -132,12 +140,13 @@ def check_kinematics(work, m, model, data, states, base):
             raise SystemExit(f"{base}: output frame {n} is no one Pinocchio body frame")
         frames.append(hits[0])
     drv = os.path.join(work, "kinematics.c")
-    open(drv, "w").write(KINEMATICS % {"m": m, "M": m.upper()})
+    open(drv, "w").write(KINEMATICS % sizes(m, free))
     exe = os.path.join(work, "kinematics")
     subprocess.run(["gcc", "-O2", "-std=c99", "-I", os.path.join(work, "c"), drv,
                     os.path.join(work, "c", m + ".c"), "-lm", "-o", exe], check=True)
     nv = model.nv
     lines = [" ".join(f"{x:.17g}" for x in np.concatenate([th, v])) for th, _, v in states]
+    # (`th` is our q: with a free joint Pinocchio's own first seven entries.)
     res = subprocess.run([exe], input="\n".join(lines) + "\n", capture_output=True, text=True)
     if res.returncode != 0:
         raise SystemExit(f"{base}: kinematics driver exited {res.returncode}")
@@ -216,6 +225,9 @@ def main():
                     help="also time the task-space functions of the last output frame against "
                          "Pinocchio's computeFrameJacobian, jacobianCenterOfMass and "
                          "computeCentroidalMap (benches/kinematics_timing.cpp)")
+    ap.add_argument("--base", choices=["fixed", "free"], default="fixed",
+                    help="free: a floating base, derived with --base free and compared with "
+                         "Pinocchio's free-flyer model in its own layout (q with a quaternion)")
     ap.add_argument("--only", action="store_true",
                     help="generate forward and inverse dynamics only (M and C + G for the "
                          "comparison from the latter): a large robot's C compiles in seconds")
@@ -334,6 +346,20 @@ def run_measured(cmd):
     return p.returncode, err, peak
 
 
+def pin_configuration(model, joints, th, free):
+    """Pinocchio's q of our q `th`: a continuous joint's angle as (cos, sin); with a free
+    joint its seven entries as they are (the same layout)."""
+    q = np.zeros(model.nq)
+    off = 7 if free else 0
+    q[:off] = th[:off]
+    for k, (n, jm) in enumerate(joints):
+        if jm.nq == 2:  # continuous: cos, sin
+            q[jm.idx_q], q[jm.idx_q + 1] = np.cos(th[off + k]), np.sin(th[off + k])
+        else:
+            q[jm.idx_q] = th[off + k]
+    return q
+
+
 def check(path, args, timer, record=None):
     """Compares one robot; returns whether it failed. Fills `record` (a dict) with the derive
     time and memory, the worst errors and, timed, ns per call of ours and Pinocchio's."""
@@ -343,7 +369,10 @@ def check(path, args, timer, record=None):
     base = os.path.basename(path)
     urdf = path
     start = time.perf_counter()
-    rc, err, peak_kb = run_measured([args.unicycle, "derive", urdf, "--emit", "c", "--out", work])
+    free = getattr(args, "base", "fixed") == "free"
+    floating = ["--base", "free"] if free else []
+    rc, err, peak_kb = run_measured([args.unicycle, "derive", urdf, *floating, "--emit", "c",
+                                     "--out", work])
     derive_s = time.perf_counter() - start
     if rc != 0:
         print(f"{base}: unicycle derive failed:\n{err}")
@@ -354,7 +383,7 @@ def check(path, args, timer, record=None):
         # The same model with forward and inverse dynamics only: its C compiles in seconds
         # where the whole API (the mass matrix's O(N^3) Jacobians) takes gcc half an hour.
         work = tempfile.mkdtemp(prefix="urdf-pinocchio-only-")
-        rc, err, _ = run_measured([args.unicycle, "derive", urdf, "--emit", "c", "--only",
+        rc, err, _ = run_measured([args.unicycle, "derive", urdf, *floating, "--emit", "c", "--only",
                                    "forward_dynamics,inverse_dynamics", "--out", work])
         if rc != 0:
             print(f"{base}: unicycle derive --only failed:\n{err}")
@@ -362,7 +391,7 @@ def check(path, args, timer, record=None):
     header = [f for f in os.listdir(os.path.join(work, "c")) if f.endswith(".h") and "_f32" not in f][0]
     m = header[:-2]
     drv = os.path.join(work, "driver.c")
-    open(drv, "w").write(DRIVER % {"m": m, "M": m.upper()})
+    open(drv, "w").write(DRIVER % sizes(m, free))
     exe = os.path.join(work, "driver")
     subprocess.run(["gcc", "-O2", "-std=c99", *(["-DFROM_INVERSE_DYNAMICS"] if only else []),
                     "-I", os.path.join(work, "c"), drv,
@@ -370,12 +399,19 @@ def check(path, args, timer, record=None):
     h = open(os.path.join(work, "c", header)).read()
     ours = re.search(r"Coordinates: ([^.]*)\.", h).group(1).split(", ")
 
-    model = pin.buildModelFromUrdf(urdf, mimic=True) if mimic else pin.buildModelFromUrdf(urdf)
+    if free:
+        model = pin.buildModelFromUrdf(urdf, pin.JointModelFreeFlyer())
+    else:
+        model = pin.buildModelFromUrdf(urdf, mimic=True) if mimic else pin.buildModelFromUrdf(urdf)
     data = model.createData()
     # Our coordinates are the movable joints in Pinocchio's order; mimic joints have no
-    # coordinate of their own (nv 0).
-    joints = [(model.names[j], model.joints[j]) for j in range(1, model.njoints)
+    # coordinate of their own (nv 0). A free joint's seven come first (`base_x` ... `base_qw`,
+    # Pinocchio's root_joint), in the same layout.
+    first = 2 if free else 1
+    joints = [(model.names[j], model.joints[j]) for j in range(first, model.njoints)
               if model.joints[j].nv > 0]
+    if free:
+        ours = ours[7:]
     # The same coordinates in the same order (the tool follows Pinocchio's), named as the
     # tool spells names (a character other than a letter, digit or `_` becomes `_`).
     if ours != [re.sub(r"\W", "_", n, flags=re.ASCII) for n, _ in joints]:
@@ -384,13 +420,22 @@ def check(path, args, timer, record=None):
     rng = np.random.default_rng(7)
     lines, cases = [], []
     nv = model.nv
+    # Our q: with a free joint a position and a random unit quaternion, then the angles.
+    nth = nv + 1 if free else nv
     for _ in range(args.states):
-        th = rng.uniform(-np.pi, np.pi, nv)
+        th = rng.uniform(-np.pi, np.pi, nth)
+        if free:
+            quat = rng.normal(size=4)
+            th[3:7] = quat / np.linalg.norm(quat)
         v = rng.uniform(-2.0, 2.0, nv)
         tau = rng.uniform(-5.0, 5.0, nv)
         acc = rng.uniform(-5.0, 5.0, nv)
+        # A free joint has no input: its six generalized forces are zero.
+        inputs = tau[6:] if free else tau
+        if free:
+            tau[:6] = 0.0
         cases.append((th, v, tau, acc))
-        lines.append(" ".join(f"{x:.17g}" for x in np.concatenate([th, v, tau, acc])))
+        lines.append(" ".join(f"{x:.17g}" for x in np.concatenate([th, v, inputs, acc])))
     res = subprocess.run([exe], input="\n".join(lines) + "\n", capture_output=True, text=True, check=True)
     worst = {"M": 0.0, "C+G": 0.0, "forward dynamics": 0.0, "inverse dynamics": 0.0}
     for (th, v, tau, acc), line in zip(cases, res.stdout.strip().split("\n")):
@@ -401,12 +446,7 @@ def check(path, args, timer, record=None):
         fd = np.array([float(x) for x in vals[nv * nv + nv + 1: nv * nv + 2 * nv + 1]])
         inv = np.array([float(x) for x in vals[nv * nv + 2 * nv + 1: nv * nv + 3 * nv + 1]])
         mom = np.array([float(x) for x in vals[nv * nv + 3 * nv + 1:]])
-        q = np.zeros(model.nq)
-        for k, (n, jm) in enumerate(joints):
-            if jm.nq == 2:  # continuous: cos, sin
-                q[jm.idx_q], q[jm.idx_q + 1] = np.cos(th[k]), np.sin(th[k])
-            else:
-                q[jm.idx_q] = th[k]
+        q = pin_configuration(model, joints, th, free)
         mp = pin.crba(model, data, q)
         mp = np.triu(mp) + np.triu(mp, 1).T
         damping = model.damping * v
@@ -429,14 +469,8 @@ def check(path, args, timer, record=None):
     if not only:
         states = []
         for th, v, _, _ in cases:
-            q = np.zeros(model.nq)
-            for k, (n, jm) in enumerate(joints):
-                if jm.nq == 2:
-                    q[jm.idx_q], q[jm.idx_q + 1] = np.cos(th[k]), np.sin(th[k])
-                else:
-                    q[jm.idx_q] = th[k]
-            states.append((th, q, v))
-        worst.update(check_kinematics(work, m, model, data, states, base))
+            states.append((th, pin_configuration(model, joints, th, free), v))
+        worst.update(check_kinematics(work, m, model, data, states, base, free))
         ktimer = getattr(args, "kinematics_timer", None)
         if ktimer and not mimic:
             time_kinematics(work, m, model, base, ktimer, getattr(args, "runs", 1), record)

@@ -37,7 +37,7 @@ struct Cli {
 enum Command {
     /// Derive models (all bundled ones when none is given) and write their equations to DIR.
     #[command(
-        after_help = "Examples:\n  unicycle derive --out out\n  unicycle derive models/unicycle.toml --emit c,matlab --out out\n  unicycle derive robot.urdf --emit c --only forward_dynamics,inverse_dynamics --out out\n  unicycle derive robot.urdf --emit c --frames tool0,wrist_3_link --out out"
+        after_help = "Examples:\n  unicycle derive --out out\n  unicycle derive models/unicycle.toml --emit c,matlab --out out\n  unicycle derive robot.urdf --emit c --only forward_dynamics,inverse_dynamics --out out\n  unicycle derive robot.urdf --emit c --frames tool0,wrist_3_link --out out\n  unicycle derive solo12.urdf --base free --emit c --out out"
     )]
     Derive {
         /// Model files (TOML) or URDF robots; default: every model in models/ (the thesis'
@@ -70,6 +70,12 @@ enum Command {
         /// every body of a model file.
         #[arg(long, value_name = "FRAMES", value_delimiter = ',')]
         frames: Vec<String>,
+        /// Where a URDF robot's root link is: `fixed` to the ground (an arm), or `free`: a
+        /// floating base (legged robots, humanoids, drones) placed by a free joint, its
+        /// configuration `[x, y, z, qx, qy, qz, qw, joints...]` and velocity `[v, w (the
+        /// base's own axes), joint rates...]` in Pinocchio's free-flyer layout.
+        #[arg(long, value_enum, default_value = "fixed")]
+        base: BaseArg,
         /// The derivation: `expanded` (canonical polynomials, compared term by term) or
         /// `structured` (shared subexpressions, compared by an exact randomized identity test);
         /// default: the model file's `derivation`, else expanded up to 4 coordinates.
@@ -183,6 +189,7 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             emit,
             only,
             frames,
+            base,
             form,
         } => Ok(derive_models(
             models,
@@ -191,6 +198,7 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             &emit,
             &only,
             &frames,
+            base == BaseArg::Free,
             form.map(FormArg::form),
         )?),
         Command::Family { links, out } => {
@@ -209,6 +217,13 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             Ok(())
         }
     }
+}
+
+/// `--base`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+enum BaseArg {
+    Fixed,
+    Free,
 }
 
 /// `--form`.
@@ -245,6 +260,7 @@ fn derive_models(
     emit: &[String],
     only: &[String],
     frames: &[String],
+    floating: bool,
     form: Option<Form>,
 ) -> Result<(), Box<dyn std::error::Error>> {
     let langs = languages(emit)?;
@@ -260,7 +276,10 @@ fn derive_models(
     let mut files = Vec::new();
     let mut verdicts = Vec::new();
     for path in &models {
-        let mut model = Model::load(path)?;
+        let mut model = match floating {
+            true => Model::load_floating(path)?,
+            false => Model::load(path)?,
+        };
         if !frames.is_empty() {
             model.frames_out = model
                 .frames_named(frames)

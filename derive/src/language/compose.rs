@@ -74,6 +74,16 @@ pub(super) fn parse(path: &Path, text: &str) -> Result<Model, Error> {
     let urdf_text = read_text(&urdf, "a URDF")?;
     let base = match &import.base {
         None => crate::urdf::Base::default(),
+        // A floating base (unless the file names a frame so).
+        Some(b)
+            if b.get_ref() == "free"
+                && !import.frames.iter().any(|f| f.name.get_ref() == "free") =>
+        {
+            crate::urdf::Base {
+                free: true,
+                ..Default::default()
+            }
+        }
         Some(b) => {
             if !import
                 .frames
@@ -89,6 +99,7 @@ pub(super) fn parse(path: &Path, text: &str) -> Result<Model, Error> {
                 ));
             }
             crate::urdf::Base {
+                free: false,
                 frame: Some(b.get_ref().clone()),
                 body: import
                     .bodies
@@ -109,6 +120,7 @@ pub(super) fn parse(path: &Path, text: &str) -> Result<Model, Error> {
         own: text.len(),
         written: Some((&urdf, start)),
         accels_ok: false,
+        semidefinite: Default::default(),
     };
     let padded = format!("{}{written}", " ".repeat(start));
     let from_urdf: RawModel = toml::from_str(&padded).map_err(|e| loader.invalid(e))?;

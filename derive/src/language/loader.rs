@@ -364,6 +364,31 @@ impl Model {
         Model::parse(path, &text)
     }
 
+    /// A URDF robot with a floating base (`--base free`): its root link placed by a free
+    /// joint from the ground, in Pinocchio's free-flyer layout.
+    pub fn load_floating(path: &Path) -> Result<Model, Error> {
+        let text = read_text(path, "a URDF")?;
+        if !path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("urdf"))
+        {
+            return Err(Error::at(
+                path,
+                &text,
+                0,
+                "--base free floats a URDF robot; a model file writes kind = \"free\" on a joint (or base = \"free\" where it imports a URDF)",
+            ));
+        }
+        let base = crate::urdf::Base {
+            free: true,
+            ..Default::default()
+        };
+        let written = crate::urdf::model_text_on(path, &text, &base)?;
+        let loader = Loader::written(path, &written);
+        let raw: RawModel = toml::from_str(&written).map_err(|e| loader.invalid(e))?;
+        loader.build(raw)
+    }
+
     /// Validates model text; `path` is only used in error messages (and to find a URDF the
     /// text imports, next to it).
     pub fn parse(path: &Path, text: &str) -> Result<Model, Error> {
@@ -429,6 +454,10 @@ struct Loader<'a> {
     written: Option<(&'a Path, usize)>,
     /// Accelerations are for checking printed equations, not for model files.
     accels_ok: bool,
+    /// Bodies whose inertia is only semi-definite (ANYmal's `hatch`), with where it is
+    /// written: allowed on a fixed joint to a body (whose inertia then carries it), refused
+    /// otherwise once the joints are known.
+    semidefinite: std::cell::RefCell<Vec<(String, usize)>>,
 }
 
 impl<'a> Loader<'a> {
@@ -440,6 +469,7 @@ impl<'a> Loader<'a> {
             own: text.len(),
             written: None,
             accels_ok: false,
+            semidefinite: Default::default(),
         }
     }
 
@@ -451,6 +481,7 @@ impl<'a> Loader<'a> {
             own: text.len(),
             written: Some((path, 0)),
             accels_ok: false,
+            semidefinite: Default::default(),
         }
     }
 }
@@ -712,6 +743,24 @@ impl Loader<'_> {
             .map(|w| w.body.get_ref().clone())
             .collect();
         self.joints(&mut model, &raw.joints, &wheel_bodies, &mut seen)?;
+        for (name, at) in self.semidefinite.borrow().iter() {
+            let b = model.bodies.iter().position(|b| &b.name == name);
+            let welded = b
+                .and_then(|b| model.joints.iter().position(|j| j.child == b))
+                .is_some_and(|j| {
+                    model.joints[j].parent.is_some()
+                        && raw.joints[j]
+                            .kind
+                            .as_ref()
+                            .is_some_and(|k| k.get_ref() == "fixed")
+                });
+            if !welded {
+                return Err(self.err(
+                    *at,
+                    format!("the inertia matrix of body '{name}' is not positive definite with the default parameter values (a semi-definite one is taken only on a fixed joint to another body)"),
+                ));
+            }
+        }
         self.loops(&mut model, &raw.loops, &mut seen)?;
         self.wheels(&mut model, &raw.wheels, &raw.coordinates)?;
 
@@ -1214,7 +1263,13 @@ impl Loader<'_> {
                 let minor2 = xx * yy - xy * xy;
                 let det =
                     xx * (yy * zz - yz * yz) - xy * (xy * zz - yz * xz) + xz * (xy * yz - yy * xz);
-                if !(minor2 > 0.0 && det > 0.0) {
+                let scale = xx.abs().max(yy.abs()).max(zz.abs());
+                let tiny = 1e-12 * scale * scale;
+                if !(minor2 > 0.0 && det > 0.0) && minor2 >= -tiny && det >= -tiny * scale {
+                    self.semidefinite
+                        .borrow_mut()
+                        .push((name.clone(), v.span().start));
+                } else if !(minor2 > 0.0 && det > 0.0) {
                     return Err(self.err(
                         v.span().start,
                         format!("the inertia matrix of body '{name}' is not positive definite with the default parameter values"),

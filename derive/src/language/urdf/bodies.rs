@@ -24,7 +24,7 @@ impl Bodies {
         let movable = |ji: usize| src.movable(ji);
         let driven = |ji: usize| src.driven(ji);
         let mut moves = vec![false; robot.links.len()];
-        moves[root] = base.frame.is_some();
+        moves[root] = base.frame.is_some() || base.free;
         for &l in &order {
             if let Some(ji) = parent_joint[l] {
                 let p = links[robot.joints[ji].parent.link.as_str()];

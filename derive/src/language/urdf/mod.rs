@@ -53,6 +53,10 @@ pub struct Base {
     /// The importing file's body of that frame, if any: the joints on a root link without
     /// an inertial act on it (on a root with one, they act on the root's body).
     pub body: Option<String>,
+    /// A floating base: the root link hangs from the ground by a free joint (`--base free`,
+    /// Pinocchio's free flyer), named `base` (or `root`, `floating` where a URDF name takes
+    /// it).
+    pub free: bool,
 }
 
 /// A URDF robot as model-language text (TOML), for [`crate::Model::parse`] with the same path.

@@ -71,9 +71,40 @@ pub(super) fn write(
             )?);
         }
     }
+    // A floating base: the root a body placed by a free joint from the ground.
+    if base.free {
+        let lid = &link_id[root];
+        let link = &robot.links[root];
+        // The free joint places it: no frame of its own (its frame is named after it). A
+        // root without an inertial is a body of no mass, carrying the links welded to it
+        // (ANYmal's `base` and its `base_inertia`), as Pinocchio's free flyer does.
+        let entry = match body[root] {
+            true => body_entry(link, lid, &mut param, &at, text, &link_at)?.replacen(
+                &format!("frame = {}\n", toml_string(lid)),
+                "",
+                1,
+            ),
+            false => format!("[[bodies]]\nname = {}\nmass = \"0\"\n\n", toml_string(lid)),
+        };
+        bodies.push_str(&entry);
+        frame_of[root] = Some(lid.clone());
+        let taken = |n: &str| joint_id.iter().chain(link_id.iter()).any(|x| x == n);
+        let name = ["base", "root", "floating"]
+            .into_iter()
+            .find(|n| !taken(n))
+            .unwrap_or("floating_base");
+        let _ = writeln!(
+            joints,
+            "[[joints]]\nname = {}\nkind = \"free\"\nparent = \"ground\"\nchild = {}\n",
+            toml_string(name),
+            toml_string(lid)
+        );
+    }
     // What the joints on a massless root act on: the base's body; the ground, unless the
     // root rides on a moving base without one (then nothing carries them).
     let ground = match (&base.frame, &base.body) {
+        // A floating root is always a body (of no mass without an inertial).
+        _ if base.free => Some(link_id[root].clone()),
         (_, Some(b)) => Some(b.clone()),
         (None, None) => Some("ground".to_string()),
         (Some(_), None) => None,

@@ -214,7 +214,7 @@ impl<'a> Tree<'a> {
             ));
         }
 
-        if movable_joints.is_empty() && base.frame.is_none() {
+        if movable_joints.is_empty() && base.frame.is_none() && !base.free {
             return Err(at(
                 0,
                 format!(
