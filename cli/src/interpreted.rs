@@ -710,7 +710,9 @@ fn check_inputs(
 fn check_unit(q: &[f64], at: &[usize]) -> Result<(), DynError> {
     for &k in at {
         let n = q[k..k + 4].iter().map(|x| x * x).sum::<f64>().sqrt();
-        if !((n - 1.0).abs() <= unicycle_dynamics::tolerance::UNIT_QUATERNION) {
+        // NaN fails too.
+        let unit = (n - 1.0).abs() <= unicycle_dynamics::tolerance::UNIT_QUATERNION;
+        if !unit {
             return Err(DynError::NotUnit { index: k, norm: n });
         }
     }

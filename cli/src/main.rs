@@ -197,8 +197,10 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             docs,
             &emit,
             &only,
-            &frames,
-            base == BaseArg::Free,
+            Loading {
+                frames: &frames,
+                floating: base == BaseArg::Free,
+            },
             form.map(FormArg::form),
         )?),
         Command::Family { links, out } => {
@@ -217,6 +219,13 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             Ok(())
         }
     }
+}
+
+/// How `derive` loads each model: its output frames (`--frames`), a URDF's floating base
+/// (`--base free`).
+struct Loading<'a> {
+    frames: &'a [String],
+    floating: bool,
 }
 
 /// `--base`.
@@ -259,10 +268,10 @@ fn derive_models(
     docs: Option<PathBuf>,
     emit: &[String],
     only: &[String],
-    frames: &[String],
-    floating: bool,
+    loading: Loading<'_>,
     form: Option<Form>,
 ) -> Result<(), Box<dyn std::error::Error>> {
+    let Loading { frames, floating } = loading;
     let langs = languages(emit)?;
     let models = if models.is_empty() {
         bundled()?

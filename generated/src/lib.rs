@@ -185,7 +185,9 @@ pub fn check_unit<T: Real, const Q: usize>(q: &[T; Q], at: &[usize]) -> Result<(
         let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2] + v[3] * v[3])
             .sqrt()
             .to_f64();
-        if !((n - 1.0).abs() <= tolerance::UNIT_QUATERNION) {
+        // NaN fails too.
+        let unit = (n - 1.0).abs() <= tolerance::UNIT_QUATERNION;
+        if !unit {
             return Err(Error::NotUnit { index: k, norm: n });
         }
     }

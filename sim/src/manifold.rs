@@ -41,9 +41,9 @@ pub fn difference(quaternions: &[usize], q0: &[f64], q1: &[f64]) -> Vec<f64> {
         let d = lie::difference(&array(x0), &array(x1));
         out[6 * k..6 * k + 6].copy_from_slice(&d);
     }
-    for i in 6 * f..n {
-        out[i] =
-            q1.get(i + f).copied().unwrap_or(f64::NAN) - q0.get(i + f).copied().unwrap_or(f64::NAN);
+    for (i, o) in out.iter_mut().enumerate().skip(6 * f) {
+        let at = |q: &[f64]| q.get(i + f).copied().unwrap_or(f64::NAN);
+        *o = at(q1) - at(q0);
     }
     out
 }
@@ -76,9 +76,8 @@ impl Chart {
             local[6 * k..6 * k + 3].copy_from_slice(&q[at - 3..at]);
             local[6 * k + 3..6 * k + 6].fill(0.0);
         }
-        for i in 6 * f..local.len() {
-            local[i] = q[i + f];
-        }
+        let n = local.len();
+        local[6 * f..].copy_from_slice(&q[7 * f..n + f]);
     }
 
     /// The configuration `q` of chart coordinates `local`.
@@ -89,9 +88,8 @@ impl Chart {
             let turn = lie::exp(&array(&local[6 * k + 3..6 * k + 6]));
             q[at..at + 4].copy_from_slice(&lie::product(&self.start[k], &turn));
         }
-        for i in 6 * f..local.len() {
-            q[i + f] = local[i];
-        }
+        let n = local.len();
+        q[7 * f..n + f].copy_from_slice(&local[6 * f..]);
     }
 
     /// The chart coordinates' rates at `local` (configuration `q`) and speeds `u`.

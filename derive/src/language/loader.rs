@@ -2098,7 +2098,7 @@ impl Loader<'_> {
                 )
             })?;
             if is_free(j) {
-                let Some(k) = model.free.iter().position(|f| &f.name == &name) else {
+                let Some(k) = model.free.iter().position(|f| f.name == name) else {
                     return Err(self.err(j.name.span().start, "free joint not registered"));
                 };
                 if model.bodies[child].frame != model.free[k].frame {

@@ -63,11 +63,11 @@ impl Builder<'_> {
     pub(super) fn rows_at_instant(&mut self, map: &HashMap<Var, Id>, rows: &mut Rows) {
         let bias = self.free_bias();
         for row in rows.mass.iter_mut() {
-            self.to_instant(map, row);
+            self.read_at_instant(map, row);
         }
-        self.to_instant(map, &mut rows.coriolis);
-        self.to_instant(map, &mut rows.gravity);
-        self.to_instant(map, &mut rows.forces);
+        self.read_at_instant(map, &mut rows.coriolis);
+        self.read_at_instant(map, &mut rows.gravity);
+        self.read_at_instant(map, &mut rows.forces);
         for (i, c) in rows.coriolis.iter_mut().enumerate() {
             for &(j, h) in &bias {
                 let mh = self.g.mul(rows.mass[i][j], h);
@@ -79,7 +79,7 @@ impl Builder<'_> {
     /// Accelerations `q̈` (of the articulated-body algorithm) as the speeds' rates at the
     /// instant: `u̇ = q̈ + h`.
     pub(super) fn accelerations_at_instant(&mut self, map: &HashMap<Var, Id>, accel: &mut [Id]) {
-        self.to_instant(map, accel);
+        self.read_at_instant(map, accel);
         for (i, h) in self.free_bias() {
             accel[i] = self.g.add(accel[i], h);
         }
@@ -127,7 +127,7 @@ impl Builder<'_> {
     }
 
     /// `ids` at the instant (see [`Builder::at_instant`]), in place.
-    pub(super) fn to_instant(&mut self, map: &HashMap<Var, Id>, ids: &mut [Id]) {
+    pub(super) fn read_at_instant(&mut self, map: &HashMap<Var, Id>, ids: &mut [Id]) {
         if map.is_empty() {
             return;
         }

@@ -352,18 +352,18 @@ pub fn derive(model: &Model) -> Result<Structured, Error> {
     if !instant.is_empty() {
         b.rows_at_instant(&instant, &mut ne);
         b.rows_at_instant(&instant, &mut lagrange);
-        b.to_instant(&instant, std::slice::from_mut(&mut energy));
+        b.read_at_instant(&instant, std::slice::from_mut(&mut energy));
         for r in reactions.iter_mut() {
-            b.to_instant(&instant, r);
+            b.read_at_instant(&instant, r);
         }
         for (_, m) in moments.iter_mut() {
-            b.to_instant(&instant, std::slice::from_mut(m));
+            b.read_at_instant(&instant, std::slice::from_mut(m));
         }
         if let Some(v) = inverse_dynamics.as_mut() {
-            b.to_instant(&instant, v);
+            b.read_at_instant(&instant, v);
         }
         if let Some(v) = momentum.as_mut() {
-            b.to_instant(&instant, v);
+            b.read_at_instant(&instant, v);
         }
         if let Some(v) = forward_dynamics.as_mut() {
             b.accelerations_at_instant(&instant, v);

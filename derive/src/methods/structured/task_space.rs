@@ -284,14 +284,14 @@ impl Builder<'_> {
         let mut com = com;
         let instant = self.at_instant();
         for f in out.iter_mut() {
-            self.to_instant(&instant, &mut f.rotation);
-            self.to_instant(&instant, &mut f.origin);
-            self.to_instant(&instant, &mut f.jacobian);
-            self.to_instant(&instant, &mut f.bias);
+            self.read_at_instant(&instant, &mut f.rotation);
+            self.read_at_instant(&instant, &mut f.origin);
+            self.read_at_instant(&instant, &mut f.jacobian);
+            self.read_at_instant(&instant, &mut f.bias);
         }
-        self.to_instant(&instant, &mut com);
-        self.to_instant(&instant, &mut com_jacobian);
-        self.to_instant(&instant, &mut centroidal);
+        self.read_at_instant(&instant, &mut com);
+        self.read_at_instant(&instant, &mut com_jacobian);
+        self.read_at_instant(&instant, &mut centroidal);
         Ok(TaskSpace {
             frames: out,
             com,
