@@ -850,7 +850,10 @@ impl Loader<'_> {
         }
         let n_generalized = raw.coordinates.generalized.len();
         if n_generalized == 0 && !raw.joints.iter().any(is_free) {
-            return Err(self.err(0, "no generalized coordinates"));
+            return Err(self.err(
+                0,
+                "no generalized coordinates (a body that flies or walks hangs from the ground by a joint of kind = \"free\")",
+            ));
         }
         if n_generalized > MAX_COORDINATES {
             return Err(self.err(
