@@ -228,6 +228,9 @@ def main():
     ap.add_argument("--base", choices=["fixed", "free"], default="fixed",
                     help="free: a floating base, derived with --base free and compared with "
                          "Pinocchio's free-flyer model in its own layout (q with a quaternion)")
+    ap.add_argument("--strip-mimic", action="store_true",
+                    help="compare a robot with mimic joints as if each were its own joint "
+                         "(where Pinocchio cannot build the mimic model)")
     ap.add_argument("--only", action="store_true",
                     help="generate forward and inverse dynamics only (M and C + G for the "
                          "comparison from the latter): a large robot's C compiles in seconds")
@@ -368,6 +371,14 @@ def check(path, args, timer, record=None):
     mimic = "<mimic" in open(path).read()
     base = os.path.basename(path)
     urdf = path
+    if mimic and getattr(args, "strip_mimic", False):
+        # Pinocchio 4.1 cannot build some mimic models (TALOS full: "the parent joint of the
+        # mimic joint is not in the kinematic tree"): both sides then take every joint as its
+        # own (the mimic handling is compared on robots Pinocchio builds).
+        text = re.sub(r"<mimic\b[^>]*/>", "", open(path).read())
+        urdf = os.path.join(work, base)
+        open(urdf, "w").write(text)
+        mimic = False
     start = time.perf_counter()
     free = getattr(args, "base", "fixed") == "free"
     floating = ["--base", "free"] if free else []
@@ -400,7 +411,7 @@ def check(path, args, timer, record=None):
     ours = re.search(r"Coordinates: ([^.]*)\.", h).group(1).split(", ")
 
     if free:
-        model = pin.buildModelFromUrdf(urdf, pin.JointModelFreeFlyer())
+        model = pin.buildModelFromUrdf(urdf, pin.JointModelFreeFlyer(), mimic=mimic)
     else:
         model = pin.buildModelFromUrdf(urdf, mimic=True) if mimic else pin.buildModelFromUrdf(urdf)
     data = model.createData()

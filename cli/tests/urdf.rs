@@ -281,6 +281,64 @@ fn urdf_robots_equal_pinocchio() {
     }
 }
 
+/// Floating robots (`--base free`) against Pinocchio's free-flyer model, q and v in its own
+/// layout (a position and quaternion first): M, C + G, aba, rnea, the momentum and the
+/// task-space functions at random states with random unit quaternions — a committed robot
+/// floated, and where example-robot-data is installed solo12, ANYmal C and the iris
+/// quadrotor whole, TALOS (full: 50 joints, its mimic joints as their own) by forward and
+/// inverse dynamics only.
+#[test]
+fn floating_urdf_robots_equal_pinocchios_free_flyer() {
+    let Some(py) = pinocchio_python() else { return };
+    // A pelvis with a massless link between two hinges and turning mimic joints (Pinocchio's
+    // mimic model).
+    let mut runs = vec![(
+        root().join("examples/wheel-pendulum/models/hip_gripper.urdf"),
+        false,
+    )];
+    let share = Command::new(&py)
+        .args(["-c", "import os, sysconfig; print(os.path.join(sysconfig.get_paths()['purelib'], 'cmeel.prefix', 'share', 'example-robot-data', 'robots'))"])
+        .output()
+        .ok()
+        .map(|o| PathBuf::from(String::from_utf8_lossy(&o.stdout).trim()));
+    if let Some(share) = share.filter(|s| s.is_dir()) {
+        for r in [
+            "solo_description/robots/solo12.urdf",
+            // A massless root carrying its welded links (one of semi-definite inertia).
+            "anymal_c_simple_description/urdf/anymal.urdf",
+            "iris_description/robots/iris.urdf",
+        ] {
+            runs.push((share.join(r), false));
+        }
+        runs.push((share.join("talos_data/robots/talos_full_v2.urdf"), true));
+    }
+    for (r, only) in runs {
+        let o = Command::new(&py)
+            .arg(root().join("benches/urdf_pinocchio.py"))
+            .arg(&r)
+            .args(["--base", "free", "--states", "60", "--tol", "1e-10"])
+            .args(["--unicycle", env!("CARGO_BIN_EXE_unicycle")])
+            // TALOS' grippers mimic, which Pinocchio 4.1 cannot build on a free flyer: each
+            // joint its own there.
+            .args(if only {
+                &["--only", "--strip-mimic"][..]
+            } else {
+                &[][..]
+            })
+            .current_dir(root())
+            .output()
+            .unwrap();
+        let out = String::from_utf8_lossy(&o.stdout);
+        eprint!("{out}");
+        assert!(
+            o.status.success() && out.contains("random states against Pinocchio"),
+            "{}: {out}{}",
+            r.display(),
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+}
+
 /// Quarter turns are exact in the model language (`RotX(pi/2)`, `RotX(-pi/2)`, `RotX(pi)`):
 /// a pendulum hinged in a frame turned by `RotX(pi/2) * RotZ(pi) * RotZ(-pi/2) * RotZ(-pi/2) *
 /// RotX(-pi/2)` (the identity) moves as the plain one, and one turned by `RotZ(pi/2)` as one

@@ -78,6 +78,27 @@ pub(super) fn write(
         // The free joint places it: no frame of its own (its frame is named after it). A
         // root without an inertial is a body of no mass, carrying the links welded to it
         // (ANYmal's `base` and its `base_inertia`), as Pinocchio's free flyer does.
+        // Without an inertial the root must carry a massive link welded to it: else the free
+        // joint would turn it with no inertia about a child joint's axis (M singular).
+        if !body[root] {
+            let mut welded = vec![false; robot.links.len()];
+            welded[root] = true;
+            for &l in &order {
+                if let Some(ji) = parent_joint[l] {
+                    let p = links[robot.joints[ji].parent.link.as_str()];
+                    welded[l] = welded[p] && !src.movable(ji);
+                }
+            }
+            if !(0..robot.links.len()).any(|l| l != root && welded[l] && body[l]) {
+                return Err(at(
+                    link_at(&link.name),
+                    format!(
+                        "root link '{}' has no <inertial> and no link with one is welded to it: a floating base (--base free) needs a mass of its own (its free joint would turn it about a child joint's axis with no inertia)",
+                        link.name
+                    ),
+                ));
+            }
+        }
         let entry = match body[root] {
             true => body_entry(link, lid, &mut param, &at, text, &link_at)?.replacen(
                 &format!("frame = {}\n", toml_string(lid)),
