@@ -119,8 +119,11 @@ int main(void) {
 def sizes(m, free):
     """The drivers' substitutions: the model's prefixes and the length of q."""
     M = m.upper()
+    # A free joint's random quaternion, made unit (the timing driver's states).
+    normalize = ("{ double n = 0; for (int i = 3; i < 7; ++i) n += q[s][i] * q[s][i]; "
+                 "for (int i = 3; i < 7; ++i) q[s][i] /= sqrt(n); }")
     return {"m": m, "M": M, "NQ": f"{M}_NQ" if free else f"{M}_DOF",
-            "UNIT": "q[6] = 1.0;" if free else ""}
+            "UNIT": "q[6] = 1.0;" if free else "", "NORMALIZE": normalize if free else ""}
 
 
 def check_kinematics(work, m, model, data, states, base, free=False):
@@ -250,6 +253,7 @@ KINEMATICS_TIMING = r"""
 #include <stdio.h>
 #include <stdlib.h>
 #include <time.h>
+#include <math.h>
 #include "%(m)s.h"
 static double now(void) { struct timespec t; clock_gettime(CLOCK_MONOTONIC, &t); return t.tv_sec + 1e-9 * t.tv_nsec; }
 enum { S = 64, REPS = 2000, N = %(M)s_DOF, F = %(M)s_NFRAMES - 1 };
@@ -291,17 +295,21 @@ TIMING = r"""
 #include <time.h>
 #include "%(m)s.h"
 static double now(void) { struct timespec t; clock_gettime(CLOCK_MONOTONIC, &t); return t.tv_sec + 1e-9 * t.tv_nsec; }
-enum { S = 64, REPS = 2000, N = %(M)s_DOF, I = %(M)s_INPUTS };
+enum { S = 64, REPS = 2000, N = %(M)s_DOF, NQ = %(NQ)s, I = %(M)s_INPUTS };
 int main(void) {
-    static double q[S][N], u[S][N], tau[S][I + 1], a[N], f[N];
+    static double q[S][NQ], u[S][N], tau[S][I + 1], a[N], f[N];
     double p[%(M)s_NPARAMS], sink = 0, best_fd = 1e30, best_id = 1e30;
     %(m)s_model m;
     %(m)s_default_params(p);
     if (%(m)s_init(&m, p)) return 2;
     srand(3);
-    for (int s = 0; s < S; ++s) for (int i = 0; i < N; ++i) {
-        q[s][i] = 2.0 * rand() / RAND_MAX - 1.0; u[s][i] = 2.0 * rand() / RAND_MAX - 1.0;
-        if (i < I) tau[s][i] = 2.0 * rand() / RAND_MAX - 1.0;
+    for (int s = 0; s < S; ++s) {
+        for (int i = 0; i < NQ; ++i) q[s][i] = 2.0 * rand() / RAND_MAX - 1.0;
+        for (int i = 0; i < N; ++i) {
+            u[s][i] = 2.0 * rand() / RAND_MAX - 1.0;
+            if (i < I) tau[s][i] = 2.0 * rand() / RAND_MAX - 1.0;
+        }
+        %(NORMALIZE)s
     }
     for (int round = 0; round < 7; ++round) {
         double t0 = now();
@@ -492,7 +500,7 @@ def check(path, args, timer, record=None):
         print(f"{base}: timing skipped (a mimic model is compared, not timed)")
     elif timer:
         tdrv = os.path.join(work, "timing.c")
-        open(tdrv, "w").write(TIMING % {"m": m, "M": m.upper()})
+        open(tdrv, "w").write(TIMING % sizes(m, free))
         texe = os.path.join(work, "timing")
         subprocess.run(["gcc", "-std=c99", *FLAGS, "-I", os.path.join(work, "c"), tdrv,
                         os.path.join(work, "c", m + ".c"), "-lm", "-o", texe], check=True)

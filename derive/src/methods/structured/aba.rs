@@ -40,10 +40,43 @@ impl Builder<'_> {
     ) -> Result<Option<(Vec<Id>, Agreement)>, Error> {
         let model = self.model;
         let n = model.n();
+        // A free root joint moves by its six speeds (see `free_root`); the rest at the
+        // instant (local coordinates zero), where its motion subspace is its axes.
+        let free = self.free_root();
+        let instant = self.local_zero(false);
+        let frames: Vec<Pose> = match free {
+            None => frames.to_vec(),
+            Some(_) => frames
+                .iter()
+                .map(|f| {
+                    let mut f = *f;
+                    for row in f.r.iter_mut() {
+                        *row = self.subst3(row, &instant);
+                    }
+                    f.o = self.subst3(&f.o, &instant);
+                    f
+                })
+                .collect(),
+        };
+        let frames = &frames[..];
+        let centres: Vec<V3> = kin.iter().map(|k| self.subst3(&k.p, &instant)).collect();
+        let forces: Vec<Id> = match free {
+            None => ne.forces.clone(),
+            Some(_) => self.g.substitute(&ne.forces, &instant),
+        };
         // Each joint's speed and its constant integer coefficients (twist per unit speed).
         let mut speed_of: Vec<Option<(usize, [i64; 6])>> = Vec::new();
         let mut moves = vec![0usize; n];
         for j in 0..model.joints.len() {
+            if let Some((fj, c)) = free {
+                if fj == j {
+                    speed_of.push(None);
+                    for m in &mut moves[c..c + 6] {
+                        *m += 1;
+                    }
+                    continue;
+                }
+            }
             let mut found = None;
             for i in 0..n {
                 let mut k = [0i64; 6];
@@ -90,6 +123,18 @@ impl Builder<'_> {
                 None => [zero; 6],
             };
             let mut v = parent;
+            if let Some(c) = free.filter(|&(fj, _)| fj == j).map(|(_, c)| c) {
+                // The base's twist about its origin: `(R ω_b, R v_b)`, no velocity product
+                // (its axes turn with it: `V × V = 0`).
+                let cols = self.free_columns(&at.r);
+                for (k, s) in cols.iter().enumerate() {
+                    let u = self.g.var(Var::Rate(c + k));
+                    for r in 0..6 {
+                        let su = self.g.mul(u, s[r]);
+                        v[r] = self.g.add(v[r], su);
+                    }
+                }
+            }
             if let Some((i, k)) = speed_of[j] {
                 let kw: V3 = std::array::from_fn(|r| self.g.int(k[r]));
                 let kv: V3 = std::array::from_fn(|r| self.g.int(k[3 + r]));
@@ -106,7 +151,7 @@ impl Builder<'_> {
             vel[c] = v;
             point[c] = at.o;
             let r = frames[model.bodies[c].frame].r;
-            let centre = self.sub3(&kin[c].p, &at.o);
+            let centre = self.sub3(&centres[c], &at.o);
             inertia[c] = self.spatial_inertia(&kin[c], &r, &centre);
             let h = self.mat6_vec(&inertia[c], &v);
             bias_force[c] = self.force_cross(&v, &h);
@@ -124,7 +169,7 @@ impl Builder<'_> {
                     let d = self.g.dot(&s, &u_vec);
                     let d_inv = self.g.inv(d)?;
                     let sp = self.g.dot(&s, &pc);
-                    let uu = self.g.sub(ne.forces[i], sp);
+                    let uu = self.g.sub(forces[i], sp);
                     let scaled = u_vec.map(|x| self.g.mul(d_inv, x));
                     let mut ia = ic;
                     for r in 0..6 {
@@ -159,6 +204,11 @@ impl Builder<'_> {
                 }
             }
         }
+        // The free root's articulated inertia and bias, before the outward pass.
+        let root = free.map(|(fj, _)| {
+            let c = model.joints[fj].child;
+            (inertia[c], bias_force[c])
+        });
         // Outwards again: accelerations, from the base's `−g` (gravity as a lift).
         let base: S6 = std::array::from_fn(|r| {
             if r < 3 {
@@ -174,6 +224,16 @@ impl Builder<'_> {
             let parent = joint.parent.map_or(base, |p| accel[p]);
             let parent = self.shift_motion(&parent, &lever[j]);
             let a1: S6 = std::array::from_fn(|r| self.g.add(parent[r], bias_accel[j][r]));
+            if let (Some((fj, c)), Some((ia, pa))) = (free, root) {
+                if fj == j {
+                    let at = frames[joint.at];
+                    let cols = self.free_columns(&at.r);
+                    let (a, rates) = self.free_root_accel(&cols, &ia, &pa, &a1, &forces[c..c + 6])?;
+                    udot[c..c + 6].copy_from_slice(&rates);
+                    accel[joint.child] = a;
+                    continue;
+                }
+            }
             accel[joint.child] = match (axis[j], pivots[j]) {
                 (Some((i, s)), Some((u_vec, d_inv, uu))) => {
                     let ua = self.g.dot(&u_vec, &a1);
@@ -191,6 +251,9 @@ impl Builder<'_> {
         // Proved against the rows: M u̇ + C + G = Q at these accelerations — through the
         // recursive Newton–Euler algorithm where it was proved equal to M u̇ + C + G (an
         // identity in u̇, so it holds at these u̇ too; O(n) nodes where M has O(n³)).
+        // With a free root, at the instant: the rows' accelerations of its local coordinates
+        // are the speeds' rates less `h` (`Builder::at_instant`).
+        let instant = self.at_instant();
         let map: std::collections::HashMap<Var, Id> = udot
             .iter()
             .enumerate()
@@ -202,13 +265,122 @@ impl Builder<'_> {
                 Some(tau) => tau[i],
                 None => self.mass_times_accel_plus_bias(ne, i),
             };
+            let (mut row, mut q) = (row, ne.forces[i]);
+            if free.is_some() {
+                row = self.g.substitute(&[row], &instant)[0];
+                q = self.g.substitute(&[q], &instant)[0];
+            }
             let at = self.g.substitute(&[row], &map)[0];
-            pairs.push(((), at, ne.forces[i]));
+            pairs.push(((), at, q));
         }
         match identity::agree_rational_within(&self.g, &pairs, CHANCE) {
             Ok(agreement) => Ok(Some((udot, agreement))),
             Err(()) => Ok(None),
         }
+    }
+
+    /// The model's free root joint and its first speed, where the articulated-body algorithm
+    /// takes it whole (one free joint; the rest a tree of one-speed joints).
+    fn free_root(&self) -> Option<(usize, usize)> {
+        let [f] = self.model.free.as_slice() else {
+            return None;
+        };
+        let j = self.model.joints.iter().position(|j| j.child == f.body)?;
+        Some((j, f.coord))
+    }
+
+    /// A free joint's motion subspace in ground axes about its origin, a column per speed
+    /// (`v_x, v_y, v_z, ω_x, ω_y, ω_z` in its axes `r`): `(0, r e_i)`, then `(r e_i, 0)`.
+    fn free_columns(&mut self, r: &M3) -> [S6; 6] {
+        let zero = self.g.zero();
+        std::array::from_fn(|k| {
+            let i = k % 3;
+            let e = [r[0][i], r[1][i], r[2][i]];
+            match k < 3 {
+                true => [zero, zero, zero, e[0], e[1], e[2]],
+                false => [e[0], e[1], e[2], zero, zero, zero],
+            }
+        })
+    }
+
+    /// The free root's speeds' rates and its acceleration: `D u̇ = Q − Sᵀ (pᴬ + Iᴬ a₁)` with
+    /// `D = Sᵀ Iᴬ S` (6 × 6, positive definite), solved by an unrolled LDLᵀ whose reciprocal
+    /// pivots the generated code checks positive; `a = a₁ + S u̇`.
+    fn free_root_accel(
+        &mut self,
+        cols: &[S6; 6],
+        ia: &I6,
+        pa: &S6,
+        a1: &S6,
+        forces: &[Id],
+    ) -> Result<(S6, [Id; 6]), Error> {
+        let ia_a1 = self.mat6_vec(ia, a1);
+        let bias: S6 = std::array::from_fn(|r| self.g.add(pa[r], ia_a1[r]));
+        let u_cols: [S6; 6] = std::array::from_fn(|k| self.mat6_vec(ia, &cols[k]));
+        let mut d = [[self.g.zero(); 6]; 6];
+        for a in 0..6 {
+            for b in a..6 {
+                d[a][b] = self.g.dot(&cols[a], &u_cols[b]);
+                d[b][a] = d[a][b];
+            }
+        }
+        let rhs: [Id; 6] = std::array::from_fn(|k| {
+            let sb = self.g.dot(&cols[k], &bias);
+            self.g.sub(forces[k], sb)
+        });
+        let x = self.ldlt_solve(d, rhs)?;
+        let mut a = *a1;
+        for (k, s) in cols.iter().enumerate() {
+            for r in 0..6 {
+                let t = self.g.mul(x[k], s[r]);
+                a[r] = self.g.add(a[r], t);
+            }
+        }
+        Ok((a, x))
+    }
+
+    /// `x` of `m x = b` for a symmetric positive definite 6 × 6 `m`, by LDLᵀ (structural zeros
+    /// skipped by the graph's folding).
+    fn ldlt_solve(&mut self, m: [[Id; 6]; 6], b: [Id; 6]) -> Result<[Id; 6], Error> {
+        let zero = self.g.zero();
+        let mut l = [[zero; 6]; 6];
+        let mut dinv = [zero; 6];
+        let mut w = m;
+        for j in 0..6 {
+            // d_j = m_jj − Σ_k l_jk² d_k, with w_jk = l_jk d_k kept.
+            let mut dj = m[j][j];
+            for k in 0..j {
+                let t = self.g.mul(l[j][k], w[j][k]);
+                dj = self.g.sub(dj, t);
+            }
+            dinv[j] = self.g.inv(dj)?;
+            for i in j + 1..6 {
+                let mut x = m[i][j];
+                for k in 0..j {
+                    let t = self.g.mul(l[i][k], w[j][k]);
+                    x = self.g.sub(x, t);
+                }
+                w[i][j] = x;
+                l[i][j] = self.g.mul(x, dinv[j]);
+            }
+        }
+        let mut y = b;
+        for i in 0..6 {
+            for k in 0..i {
+                let t = self.g.mul(l[i][k], y[k]);
+                y[i] = self.g.sub(y[i], t);
+            }
+        }
+        let mut x = [zero; 6];
+        for i in (0..6).rev() {
+            let mut v = self.g.mul(y[i], dinv[i]);
+            for k in i + 1..6 {
+                let t = self.g.mul(l[k][i], x[k]);
+                v = self.g.sub(v, t);
+            }
+            x[i] = v;
+        }
+        Ok(x)
     }
 
     /// A body's spatial inertia in ground axes about a point from which its centre lies at

@@ -10,6 +10,57 @@
 use super::*;
 
 impl Builder<'_> {
+    /// Whether a model derives in its free base's frame: one free joint that carries every
+    /// body. Its equations in body-axes speeds do not depend on where the base is, only on
+    /// gravity's direction in its axes, so the derivation places the base at the origin,
+    /// unturned, with gravity `Rᵀ g` (`R` of its quaternion): every frame's rotation then
+    /// starts from the base's instead of a dense product with `R` (Pinocchio's link frames'
+    /// saving), and only the energy's `−m g·p` needs the position.
+    pub(super) fn in_base_frame(model: &Model) -> bool {
+        let [free] = model.free.as_slice() else {
+            return false;
+        };
+        (0..model.bodies.len()).all(|b| {
+            let mut at = Some(b);
+            for _ in 0..=model.joints.len() {
+                match at {
+                    Some(x) if x == free.body => return true,
+                    Some(x) => at = model.inbound(x).and_then(|j| j.parent),
+                    None => return false,
+                }
+            }
+            false
+        })
+    }
+
+    /// Gravity in the derivation's axes: the ground's, or the base's ([`Builder::in_base_frame`]).
+    pub(super) fn gravity(&mut self) -> Result<V3, Error> {
+        let g = self.vec3(&self.model.gravity)?;
+        if !self.base_frame {
+            return Ok(g);
+        }
+        let r = self.quaternion_rotation(0);
+        Ok(self.mat_t_vec(&r, &g))
+    }
+
+    /// `T + V` in the ground's frame: in the base's, `V` lacks `−m g·p` of the base's position
+    /// `p` (`m` the total mass).
+    pub(super) fn world_energy(&mut self, energy: Id) -> Result<Id, Error> {
+        if !self.base_frame {
+            return Ok(energy);
+        }
+        let g = self.vec3(&self.model.gravity)?;
+        let p: V3 = std::array::from_fn(|i| self.g.var(Var::Pose(i)));
+        let gp = self.g.dot(&g, &p);
+        let mut mass = self.g.zero();
+        for b in &self.model.bodies {
+            let m = self.ast(&b.mass)?;
+            mass = self.g.add(mass, m);
+        }
+        let v = self.g.mul(mass, gp);
+        Ok(self.g.sub(energy, v))
+    }
+
     /// Per free joint's local coordinate `c + i`, `h_i` of `q̈ = u̇ − h`: the rate of the
     /// speeds' components at `q̈ = 0`, local coordinates zero — for the angular speeds the
     /// relative angular acceleration `α`, for the linear ones `a − ω × v` (the rate of the
@@ -76,18 +127,9 @@ impl Builder<'_> {
         }
     }
 
-    /// Accelerations `q̈` (of the articulated-body algorithm) as the speeds' rates at the
-    /// instant: `u̇ = q̈ + h`.
-    pub(super) fn accelerations_at_instant(&mut self, map: &HashMap<Var, Id>, accel: &mut [Id]) {
-        self.read_at_instant(map, accel);
-        for (i, h) in self.free_bias() {
-            accel[i] = self.g.add(accel[i], h);
-        }
-    }
-
     /// The local coordinates zero (their sines 0, cosines 1), and with `still` their
     /// accelerations too.
-    fn local_zero(&mut self, still: bool) -> HashMap<Var, Id> {
+    pub(super) fn local_zero(&mut self, still: bool) -> HashMap<Var, Id> {
         let (z, o) = (self.g.zero(), self.g.one());
         let mut map = HashMap::new();
         for f in &self.model.free {

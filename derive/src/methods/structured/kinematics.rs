@@ -208,6 +208,24 @@ impl Builder<'_> {
     /// generated code refuses others), constant in time.
     pub(super) fn placement(&mut self, k: usize) -> Pose {
         let p: Vec<Id> = (0..7).map(|i| self.g.var(Var::Pose(7 * k + i))).collect();
+        // In the base's own frame (`Builder::in_base_frame`) the base stands at the origin.
+        let (r, o) = match self.base_frame {
+            true => (self.identity(), self.zeros()),
+            false => (self.quaternion_rotation(k), [p[0], p[1], p[2]]),
+        };
+        Pose {
+            r,
+            o,
+            w: self.zeros(),
+            v: self.zeros(),
+            al: self.zeros(),
+            a: self.zeros(),
+        }
+    }
+
+    /// The rotation of free joint `k`'s unit quaternion.
+    pub(super) fn quaternion_rotation(&mut self, k: usize) -> M3 {
+        let p: Vec<Id> = (0..7).map(|i| self.g.var(Var::Pose(7 * k + i))).collect();
         let (x, y, z, w) = (p[3], p[4], p[5], p[6]);
         let sq = |b: &mut Self, a: Id| b.g.mul(a, a);
         let (xx, yy, zz) = (sq(self, x), sq(self, y), sq(self, z));
@@ -244,14 +262,7 @@ impl Builder<'_> {
                 };
             }
         }
-        Pose {
-            r,
-            o: [p[0], p[1], p[2]],
-            w: self.zeros(),
-            v: self.zeros(),
-            al: self.zeros(),
-            a: self.zeros(),
-        }
+        r
     }
 
     /// A translation factor's offset, with [`local_coordinate`] markers read as the free

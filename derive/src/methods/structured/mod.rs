@@ -213,6 +213,9 @@ struct Kin {
 struct Builder<'m> {
     model: &'m Model,
     g: Graph,
+    /// Derive in the free base's own frame at the instant (see [`Builder::in_base_frame`]):
+    /// its placement the identity, gravity turned into its axes.
+    base_frame: bool,
 }
 
 /// The label of one compared entry.
@@ -283,8 +286,9 @@ pub fn derive(model: &Model) -> Result<Structured, Error> {
     let mut b = Builder {
         model,
         g: Graph::default(),
+        base_frame: Builder::in_base_frame(model),
     };
-    let gravity = b.vec3(&model.gravity)?;
+    let gravity = b.gravity()?;
     let (contact, rates) = b.contact()?;
     let frames = b.frames(&contact)?;
     let kin = b.kinematics(&frames, &contact)?;
@@ -346,7 +350,7 @@ pub fn derive(model: &Model) -> Result<Structured, Error> {
     let agreement = agreement(model, &b.g, &ne, &lagrange)?;
     // With free joints, everything at the instant (their local coordinates zero).
     let instant = b.at_instant();
-    let (mut ne, mut lagrange, mut energy) = (ne, lagrange, energy);
+    let (mut ne, mut lagrange, mut energy) = (ne, lagrange, b.world_energy(energy)?);
     let (mut reactions, mut moments) = (reactions, moments);
     let (mut inverse_dynamics, mut momentum) = (inverse_dynamics, momentum);
     if !instant.is_empty() {
@@ -365,8 +369,9 @@ pub fn derive(model: &Model) -> Result<Structured, Error> {
         if let Some(v) = momentum.as_mut() {
             b.read_at_instant(&instant, v);
         }
+        // (The articulated-body algorithm gives the speeds' rates at the instant already.)
         if let Some(v) = forward_dynamics.as_mut() {
-            b.accelerations_at_instant(&instant, v);
+            b.read_at_instant(&instant, v);
         }
     }
     Ok(Structured {

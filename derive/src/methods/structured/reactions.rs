@@ -268,6 +268,7 @@ pub fn reaction_moments(model: &Model, graph: &mut Graph) -> Result<Vec<(String,
     let mut b = Builder {
         model,
         g: std::mem::take(graph),
+        base_frame: false,
     };
     let result = (|| {
         let gravity = b.vec3(&model.gravity)?;

@@ -48,6 +48,7 @@ pub fn task_space(model: &Model, graph: &mut Graph) -> Result<Option<TaskSpace>,
     let mut b = Builder {
         model,
         g: std::mem::take(graph),
+        base_frame: false,
     };
     let result = (|| {
         let (contact, _) = b.contact()?;
