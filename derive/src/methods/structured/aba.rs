@@ -40,30 +40,11 @@ impl Builder<'_> {
     ) -> Result<Option<(Vec<Id>, Agreement)>, Error> {
         let model = self.model;
         let n = model.n();
-        // A free root joint moves by its six speeds (see `free_root`); the rest at the
-        // instant (local coordinates zero), where its motion subspace is its axes.
+        // A free root joint moves by its six speeds (see `free_root`); its motion subspace is
+        // its axes (the frames are at the instant: see `Builder::free_motion`).
         let free = self.free_root();
-        let instant = self.local_zero(false);
-        let frames: Vec<Pose> = match free {
-            None => frames.to_vec(),
-            Some(_) => frames
-                .iter()
-                .map(|f| {
-                    let mut f = *f;
-                    for row in f.r.iter_mut() {
-                        *row = self.subst3(row, &instant);
-                    }
-                    f.o = self.subst3(&f.o, &instant);
-                    f
-                })
-                .collect(),
-        };
-        let frames = &frames[..];
-        let centres: Vec<V3> = kin.iter().map(|k| self.subst3(&k.p, &instant)).collect();
-        let forces: Vec<Id> = match free {
-            None => ne.forces.clone(),
-            Some(_) => self.g.substitute(&ne.forces, &instant),
-        };
+        let centres: Vec<V3> = kin.iter().map(|k| k.p).collect();
+        let forces = ne.forces.clone();
         // Each joint's speed and its constant integer coefficients (twist per unit speed).
         let mut speed_of: Vec<Option<(usize, [i64; 6])>> = Vec::new();
         let mut moves = vec![0usize; n];
@@ -228,7 +209,8 @@ impl Builder<'_> {
                 if fj == j {
                     let at = frames[joint.at];
                     let cols = self.free_columns(&at.r);
-                    let (a, rates) = self.free_root_accel(&cols, &ia, &pa, &a1, &forces[c..c + 6])?;
+                    let (a, rates) =
+                        self.free_root_accel(&cols, &ia, &pa, &a1, &forces[c..c + 6])?;
                     udot[c..c + 6].copy_from_slice(&rates);
                     accel[joint.child] = a;
                     continue;
@@ -251,9 +233,6 @@ impl Builder<'_> {
         // Proved against the rows: M u̇ + C + G = Q at these accelerations — through the
         // recursive Newton–Euler algorithm where it was proved equal to M u̇ + C + G (an
         // identity in u̇, so it holds at these u̇ too; O(n) nodes where M has O(n³)).
-        // With a free root, at the instant: the rows' accelerations of its local coordinates
-        // are the speeds' rates less `h` (`Builder::at_instant`).
-        let instant = self.at_instant();
         let map: std::collections::HashMap<Var, Id> = udot
             .iter()
             .enumerate()
@@ -265,13 +244,8 @@ impl Builder<'_> {
                 Some(tau) => tau[i],
                 None => self.mass_times_accel_plus_bias(ne, i),
             };
-            let (mut row, mut q) = (row, ne.forces[i]);
-            if free.is_some() {
-                row = self.g.substitute(&[row], &instant)[0];
-                q = self.g.substitute(&[q], &instant)[0];
-            }
             let at = self.g.substitute(&[row], &map)[0];
-            pairs.push(((), at, q));
+            pairs.push(((), at, ne.forces[i]));
         }
         match identity::agree_rational_within(&self.g, &pairs, CHANCE) {
             Ok(agreement) => Ok(Some((udot, agreement))),

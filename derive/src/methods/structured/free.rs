@@ -158,16 +158,6 @@ impl Builder<'_> {
         map
     }
 
-    /// Accelerations zero for a bias term (`u̇ = 0`): a free joint's local coordinates then
-    /// accelerate by `−h(u)` (see [`Builder::at_instant`]).
-    pub(super) fn at_rest(&mut self) -> HashMap<Var, Id> {
-        let mut map = self.no_accel();
-        for (i, h) in self.free_bias() {
-            map.insert(Var::Accel(i), self.g.neg(h));
-        }
-        map
-    }
-
     /// `ids` at the instant (see [`Builder::at_instant`]), in place.
     pub(super) fn read_at_instant(&mut self, map: &HashMap<Var, Id>, ids: &mut [Id]) {
         if map.is_empty() {

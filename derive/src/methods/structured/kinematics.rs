@@ -99,11 +99,27 @@ impl Builder<'_> {
                     Factor::Frame(_) => {
                         return Err(Error::Derivation("a named frame inside a product".into()))
                     }
-                    // A free joint's configuration at the instant: it does not move (its
-                    // local coordinates after it do).
-                    Factor::Free(k) => {
+                    // A free joint: in the chart (for Lagrange) its configuration at the
+                    // instant, which does not move (its local coordinates after it do); at
+                    // the instant its motion itself, by its speeds (the frame's first factor).
+                    Factor::Free(k) if self.chart => {
                         let placed = self.placement(*k);
                         pending.push((placed, false));
+                        continue;
+                    }
+                    Factor::Free(k) => {
+                        // The loader writes it as its frame's one factor, from the ground.
+                        if !pending.is_empty() || head.is_some() {
+                            return Err(Error::Derivation(
+                                "a free joint's motion after other factors".into(),
+                            ));
+                        }
+                        let (now, motions) = self.free_motion(*k);
+                        for m in motions {
+                            chain.motions.push((head, m));
+                            head = Some(chain.motions.len() - 1);
+                        }
+                        pose = now;
                         continue;
                     }
                     Factor::Trans(t) => {
@@ -182,6 +198,9 @@ impl Builder<'_> {
     /// [`Builder::placement`]), then its local coordinates as slides along X, Y, Z
     /// (`Trans` of [`local_coordinate`] markers) and turns about X, Y, Z.
     pub(super) fn free_factors(&self, factors: Vec<(Factor, bool)>) -> Vec<(Factor, bool)> {
+        if !self.chart {
+            return factors;
+        }
         let mut out = Vec::with_capacity(factors.len());
         for (f, first) in factors {
             let Factor::Free(k) = f else {
@@ -201,6 +220,49 @@ impl Builder<'_> {
             }
         }
         out
+    }
+
+    /// Free joint `k`'s frame at the instant, moved by its speeds (body axes): `ω = (u₃, u₄,
+    /// u₅)`, the origin's velocity `(u₀, u₁, u₂)`, `α = u̇₃..₅`, the origin's acceleration
+    /// `u̇₀..₂ + ω × v` (the rates of body-axes components); and its six motions for the
+    /// Jacobians: slides along its axes, turns about them through its origin.
+    pub(super) fn free_motion(&mut self, k: usize) -> (Pose, Vec<Motion>) {
+        let c = self.model.free[k].coord;
+        let placed = self.placement(k);
+        let speed = |b: &mut Self, i: usize| b.g.var(Var::Rate(c + i));
+        let rate = |b: &mut Self, i: usize| b.g.var(Var::Accel(c + i));
+        let v: V3 = std::array::from_fn(|i| speed(self, i));
+        let w: V3 = std::array::from_fn(|i| speed(self, 3 + i));
+        let vd: V3 = std::array::from_fn(|i| rate(self, i));
+        let al: V3 = std::array::from_fn(|i| rate(self, 3 + i));
+        let wv = self.cross(&w, &v);
+        let a = self.add3(&vd, &wv);
+        let axis = |i: usize| [placed.r[0][i], placed.r[1][i], placed.r[2][i]];
+        let mut motions = Vec::with_capacity(6);
+        for i in 0..3 {
+            let mut offset = self.zeros();
+            offset[i] = self.g.var(Var::Coord(c + i));
+            motions.push(Motion::Slide {
+                r: placed.r,
+                offset,
+            });
+        }
+        for i in 0..3 {
+            motions.push(Motion::Turn {
+                coord: c + 3 + i,
+                axis: axis(i),
+                origin: placed.o,
+            });
+        }
+        let pose = Pose {
+            r: placed.r,
+            o: placed.o,
+            w,
+            v,
+            al,
+            a,
+        };
+        (pose, motions)
     }
 
     /// Free joint `k`'s placement at the instant: origin `(x, y, z)` and the rotation of the
@@ -427,9 +489,14 @@ impl Builder<'_> {
                     self.add3(&pose.o, &rc)
                 }
             };
-            // Ground axes: gravity's partials simplify best from d/dt of the position.
-            let v_free = self.dt3(&p)?;
-            let v = self.subst3(&v_free, contact);
+            // Ground axes: gravity's partials simplify best from d/dt of the position (at a
+            // free joint's instant its motion is in its frame's rates: below).
+            let at_instant = !self.chart && !model.free.is_empty();
+            let mut v_free = match at_instant {
+                true => self.zeros(),
+                false => self.dt3(&p)?,
+            };
+            let mut v = self.subst3(&v_free, contact);
             let mut omega = pose.w;
             if let Some(s) = &b.spin {
                 let u = self.g.var(Var::Rate(s.coord));
@@ -462,6 +529,10 @@ impl Builder<'_> {
                     (v, self.add3(&a, &wwc))
                 }
             };
+            if at_instant {
+                v = self.mat_vec(&pose.r, &v_body);
+                v_free = v;
+            }
             // d/dt of the body's ω components: the frame's α (the rate of its own ω
             // components), plus the rotor's spin acceleration about its axis.
             let mut omega_rate = pose.al;

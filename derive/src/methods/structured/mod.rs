@@ -216,6 +216,9 @@ struct Builder<'m> {
     /// Derive in the free base's own frame at the instant (see [`Builder::in_base_frame`]):
     /// its placement the identity, gravity turned into its axes.
     base_frame: bool,
+    /// Free joints in their chart (six local coordinates, for Lagrange's `∂T/∂q`) rather than
+    /// at the instant (moved by their speeds; see `free`).
+    chart: bool,
 }
 
 /// The label of one compared entry.
@@ -287,6 +290,7 @@ pub fn derive(model: &Model) -> Result<Structured, Error> {
         model,
         g: Graph::default(),
         base_frame: Builder::in_base_frame(model),
+        chart: false,
     };
     let gravity = b.gravity()?;
     let (contact, rates) = b.contact()?;
@@ -296,7 +300,31 @@ pub fn derive(model: &Model) -> Result<Structured, Error> {
     check_declared(model, &mut b, &kin)?;
     let ne = b.newton_euler(&kin, &gravity)?;
     b.g.check_size("Newton-Euler")?;
-    let (lagrange, energy) = b.lagrange(&kin, &gravity, &contact, &rates)?;
+    // Lagrange differentiates by the coordinates: a free joint in its chart.
+    let chart_kin = match model.free.is_empty() {
+        true => None,
+        false => {
+            b.chart = true;
+            let frames = b.frames(&contact)?;
+            let k = b.kinematics(&frames, &contact)?;
+            b.chart = false;
+            Some(k)
+        }
+    };
+    let (mut lagrange, energy) = b.lagrange(
+        chart_kin.as_ref().unwrap_or(&kin),
+        &gravity,
+        &contact,
+        &rates,
+    )?;
+    // With free joints, Lagrange's rows at the instant (its chart's coordinates zero, their
+    // accelerations the speeds' rates less `h`): what Newton–Euler gives there directly.
+    let instant = b.at_instant();
+    let mut energy = b.world_energy(energy)?;
+    if !instant.is_empty() {
+        b.rows_at_instant(&instant, &mut lagrange);
+        b.read_at_instant(&instant, std::slice::from_mut(&mut energy));
+    }
     b.g.check_size("Lagrange")?;
     if let Some(f) = &model.forces {
         for j in 0..model.n() {
@@ -345,35 +373,9 @@ pub fn derive(model: &Model) -> Result<Structured, Error> {
         }
         None => (None, None, None),
     };
-    let (mut forward_dynamics, forward_agreement) = forward.unzip();
+    let (forward_dynamics, forward_agreement) = forward.unzip();
     b.g.check_size("reactions and contacts")?;
     let agreement = agreement(model, &b.g, &ne, &lagrange)?;
-    // With free joints, everything at the instant (their local coordinates zero).
-    let instant = b.at_instant();
-    let (mut ne, mut lagrange, mut energy) = (ne, lagrange, b.world_energy(energy)?);
-    let (mut reactions, mut moments) = (reactions, moments);
-    let (mut inverse_dynamics, mut momentum) = (inverse_dynamics, momentum);
-    if !instant.is_empty() {
-        b.rows_at_instant(&instant, &mut ne);
-        b.rows_at_instant(&instant, &mut lagrange);
-        b.read_at_instant(&instant, std::slice::from_mut(&mut energy));
-        for r in reactions.iter_mut() {
-            b.read_at_instant(&instant, r);
-        }
-        for (_, m) in moments.iter_mut() {
-            b.read_at_instant(&instant, std::slice::from_mut(m));
-        }
-        if let Some(v) = inverse_dynamics.as_mut() {
-            b.read_at_instant(&instant, v);
-        }
-        if let Some(v) = momentum.as_mut() {
-            b.read_at_instant(&instant, v);
-        }
-        // (The articulated-body algorithm gives the speeds' rates at the instant already.)
-        if let Some(v) = forward_dynamics.as_mut() {
-            b.read_at_instant(&instant, v);
-        }
-    }
     Ok(Structured {
         model: model.clone(),
         graph: b.g,

@@ -269,6 +269,7 @@ pub fn reaction_moments(model: &Model, graph: &mut Graph) -> Result<Vec<(String,
         model,
         g: std::mem::take(graph),
         base_frame: false,
+        chart: false,
     };
     let result = (|| {
         let gravity = b.vec3(&model.gravity)?;

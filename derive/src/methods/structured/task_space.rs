@@ -49,6 +49,7 @@ pub fn task_space(model: &Model, graph: &mut Graph) -> Result<Option<TaskSpace>,
         model,
         g: std::mem::take(graph),
         base_frame: false,
+        chart: false,
     };
     let result = (|| {
         let (contact, _) = b.contact()?;
@@ -106,8 +107,7 @@ impl Builder<'_> {
                 }
             });
         }
-        // At u̇ = 0 (a free joint's local coordinates then accelerate, see `free`).
-        let still = self.at_rest();
+        let still = self.no_accel();
         let mut out = Vec::with_capacity(model.frames_out.len());
         for f in &model.frames_out {
             let pose = frames[f.frame];
@@ -282,17 +282,6 @@ impl Builder<'_> {
                 centroidal[(3 + axis) * n + j] = angular[j][axis];
             }
         }
-        let mut com = com;
-        let instant = self.at_instant();
-        for f in out.iter_mut() {
-            self.read_at_instant(&instant, &mut f.rotation);
-            self.read_at_instant(&instant, &mut f.origin);
-            self.read_at_instant(&instant, &mut f.jacobian);
-            self.read_at_instant(&instant, &mut f.bias);
-        }
-        self.read_at_instant(&instant, &mut com);
-        self.read_at_instant(&instant, &mut com_jacobian);
-        self.read_at_instant(&instant, &mut centroidal);
         Ok(TaskSpace {
             frames: out,
             com,
