@@ -3,6 +3,7 @@
 //! test of rational functions before it is used.
 
 use super::joints::{root_first, JointMotion};
+use super::welded::Part;
 use super::*;
 /// The articulated-body algorithm's proof may pass unequal functions with at most this chance
 /// (as many random points as its degree bound takes).
@@ -43,7 +44,8 @@ impl Builder<'_> {
         // A free root joint moves by its six speeds (see `free_root`); its motion subspace is
         // its axes (the frames are at the instant: see `Builder::free_motion`).
         let free = self.free_root();
-        let centres: Vec<V3> = kin.iter().map(|k| k.p).collect();
+        // Welded bodies merged into their cluster's root (`welded`): the others none.
+        let welded = self.welded(kin, motion)?;
         let forces = ne.forces.clone();
         // Each joint's speed and its constant integer coefficients (twist per unit speed).
         let mut speed_of: Vec<Option<(usize, [i64; 6])>> = Vec::new();
@@ -131,11 +133,24 @@ impl Builder<'_> {
             let c = joint.child;
             vel[c] = v;
             point[c] = at.o;
-            let r = frames[model.bodies[c].frame].r;
-            let centre = self.sub3(&centres[c], &at.o);
-            inertia[c] = self.spatial_inertia(&kin[c], &r, &centre);
-            let h = self.mat6_vec(&inertia[c], &v);
-            bias_force[c] = self.force_cross(&v, &h);
+            let pose = frames[model.bodies[c].frame];
+            let own = match welded.part[c] {
+                Part::Merged => None,
+                Part::Alone => {
+                    let centre = self.sub3(&kin[c].p, &at.o);
+                    Some(self.spatial_inertia(&kin[c], &pose.r, &centre))
+                }
+                Part::Cluster {
+                    mass,
+                    first,
+                    inertia,
+                } => Some(self.cluster_inertia(&pose, (mass, first, inertia), &at.o)),
+            };
+            if let Some(i) = own {
+                inertia[c] = i;
+                let h = self.mat6_vec(&inertia[c], &v);
+                bias_force[c] = self.force_cross(&v, &h);
+            }
         }
         // Inwards: articulated inertias and bias forces.
         let mut pivots: Vec<Option<(S6, Id, Id)>> = vec![None; model.joints.len()];

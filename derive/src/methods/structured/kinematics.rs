@@ -562,6 +562,10 @@ impl Builder<'_> {
                 force,
                 force_ground,
                 spin: b.spin.as_ref().map(|s| (s.coord, s.axis)),
+                centre: match &b.com {
+                    Some(c) => self.vec3(c)?,
+                    None => self.zeros(),
+                },
             });
         }
         Ok(out)

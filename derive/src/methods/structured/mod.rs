@@ -48,6 +48,7 @@ mod newton_euler;
 mod reactions;
 mod rnea;
 mod task_space;
+mod welded;
 
 pub use loops::LoopRows;
 pub use reactions::reaction_moments;
@@ -182,6 +183,7 @@ struct Chain {
 }
 
 /// One body's kinematics, contact speeds eliminated.
+#[derive(Clone)]
 struct Kin {
     mass: Id,
     inertia: M3,
@@ -208,6 +210,8 @@ struct Kin {
     force_ground: V3,
     /// For a gyrostat: the spin coordinate and axis.
     spin: Option<(usize, usize)>,
+    /// The centre of mass in the body's frame.
+    centre: V3,
 }
 
 struct Builder<'m> {

@@ -3,6 +3,7 @@
 //! identity test before it is used.
 
 use super::joints::{root_first, JointMotion};
+use super::welded::Part;
 use super::*;
 
 impl Builder<'_> {
@@ -21,13 +22,37 @@ impl Builder<'_> {
         motion: &JointMotion,
     ) -> Result<Option<Vec<Id>>, Error> {
         let model = self.model;
-        // Each body's inertial wrench about its centre, ground axes (no applied loads).
+        // Each body's inertial wrench about its centre, ground axes (no applied loads); welded
+        // bodies with their cluster's root (`welded`).
+        let welded = self.welded(kin, motion)?;
         let mut wrench: Vec<(V3, V3)> = Vec::with_capacity(kin.len());
+        // The point each wrench is about: a body's centre, a cluster's root frame's origin.
+        let mut centre: Vec<V3> = Vec::with_capacity(kin.len());
         for (b, k) in kin.iter().enumerate() {
-            let f = self.weight_and_inertia(k, gravity);
-            let euler = self.angular_momentum_rate(k);
-            let m = self.mat_vec(&frames[model.bodies[b].frame].r, &euler);
-            wrench.push((f, m));
+            let pose = frames[model.bodies[b].frame];
+            match welded.part[b] {
+                Part::Merged => {
+                    wrench.push((self.zeros(), self.zeros()));
+                    centre.push(k.p);
+                }
+                Part::Alone => {
+                    let f = self.weight_and_inertia(k, gravity);
+                    let euler = self.angular_momentum_rate(k);
+                    let m = self.mat_vec(&pose.r, &euler);
+                    wrench.push((f, m));
+                    centre.push(k.p);
+                }
+                Part::Cluster {
+                    mass,
+                    first,
+                    inertia,
+                } => {
+                    let g_local = self.mat_t_vec(&pose.r, gravity);
+                    let (f, m) = self.cluster_wrench(&pose, (mass, first, inertia), &g_local);
+                    wrench.push((self.mat_vec(&pose.r, &f), self.mat_vec(&pose.r, &m)));
+                    centre.push(pose.o);
+                }
+            }
         }
         // From the leaves inwards, each joint's wrench about its point.
         let mut carried: Vec<Option<(V3, V3)>> = vec![None; model.joints.len()];
@@ -36,7 +61,7 @@ impl Builder<'_> {
             let o = frames[joint.at].o;
             let no: V3 = std::array::from_fn(|i| self.g.neg(o[i]));
             let (fc, mc) = wrench[joint.child];
-            let arm = self.add3(&kin[joint.child].p, &no);
+            let arm = self.add3(&centre[joint.child], &no);
             let mo = self.cross(&arm, &fc);
             let (mut f, mut m) = (fc, self.add3(&mc, &mo));
             for (k, below) in model.joints.iter().enumerate() {
@@ -84,23 +109,39 @@ impl Builder<'_> {
     ) -> Result<Option<Vec<Id>>, Error> {
         let model = self.model;
         // Each body's wrench about its frame's origin, its own axes: m (a − Rᵀ g) at the
-        // centre and the rate of angular momentum, plus the centre's arm.
+        // centre and the rate of angular momentum, plus the centre's arm; welded bodies with
+        // their cluster's root (`welded`).
+        let welded = self.welded(kin, motion)?;
         let mut own: Vec<(V3, V3)> = Vec::with_capacity(kin.len());
-        for (body, k) in model.bodies.iter().zip(kin) {
+        for ((body, k), part) in model.bodies.iter().zip(kin).zip(&welded.part) {
             let r = frames[body.frame].r;
             let g_local = self.mat_t_vec(&r, gravity);
+            match *part {
+                Part::Merged => {
+                    own.push((self.zeros(), self.zeros()));
+                    continue;
+                }
+                Part::Cluster {
+                    mass,
+                    first,
+                    inertia,
+                } => {
+                    let w =
+                        self.cluster_wrench(&frames[body.frame], (mass, first, inertia), &g_local);
+                    own.push(w);
+                    continue;
+                }
+                Part::Alone => {}
+            }
             let ng: V3 = std::array::from_fn(|i| self.g.neg(g_local[i]));
             let acc = self.add3(&k.a_body, &ng);
             let f = self.scale3(k.mass, &acc);
             let mut m = self.angular_momentum_rate(k);
-            if let Some(c) = &body.com {
-                let c = self.vec3(c)?;
-                let cf = self.cross(&c, &f);
-                m = self.add3(&m, &cf);
-            }
+            let cf = self.cross(&k.centre, &f);
+            m = self.add3(&m, &cf);
             own.push((f, m));
         }
-        let Some(wrenches) = self.link_wrenches(&own)? else {
+        let Some(wrenches) = self.link_wrenches(&own, &welded.root)? else {
             return Ok(None);
         };
         self.project_and_prove(&wrenches, ne, motion)
@@ -129,7 +170,8 @@ impl Builder<'_> {
             }
             own.push((l, h));
         }
-        let Some(wrenches) = self.link_wrenches(&own)? else {
+        let alone: Vec<usize> = (0..model.bodies.len()).collect();
+        let Some(wrenches) = self.link_wrenches(&own, &alone)? else {
             return Ok(None);
         };
         let p = self.project(&wrenches, motion)?;
@@ -154,8 +196,17 @@ impl Builder<'_> {
     /// pairs (each about its body frame's origin, its axes), about the joint's point in its
     /// frame's axes: carried inwards through each child's frame as seen from its parent's.
     /// `None` where a frame is not written from its parent's.
-    fn link_wrenches(&mut self, own: &[(V3, V3)]) -> Result<Option<Vec<[Id; 6]>>, Error> {
+    /// Each joint's wrench (its frame's axes, about its point): each body's own (`own`, in its
+    /// frame) and those carried from the joints below, a welded body's with its cluster's
+    /// root (`root`: one hop from the root's frame to each joint below the cluster, and a
+    /// welded joint's wrench zero: it moves nothing).
+    fn link_wrenches(
+        &mut self,
+        own: &[(V3, V3)],
+        root: &[usize],
+    ) -> Result<Option<Vec<[Id; 6]>>, Error> {
         let model = self.model;
+        let welded = |j: usize| root[model.joints[j].child] != model.joints[j].child;
         // A pair in frame `to`'s axes about its origin, seen from frame `from`.
         let carry = |b: &mut Self, from: usize, to: usize, (f, m): (V3, V3)| {
             let Some((r, o)) = b.relative(from, to)? else {
@@ -169,9 +220,12 @@ impl Builder<'_> {
         let mut carried: Vec<Option<(V3, V3)>> = vec![None; model.joints.len()];
         for &j in root_first(model).iter().rev() {
             let child = model.joints[j].child;
+            if welded(j) {
+                continue;
+            }
             let (mut f, mut m) = own[child];
             for (k, below) in model.joints.iter().enumerate() {
-                if below.parent != Some(child) {
+                if welded(k) || below.parent.map(|p| root[p]) != Some(child) {
                     continue;
                 }
                 let (Some(w), to) = (carried[k], model.bodies[below.child].frame) else {
@@ -187,6 +241,11 @@ impl Builder<'_> {
         }
         let mut wrenches: Vec<[Id; 6]> = Vec::with_capacity(model.joints.len());
         for (j, joint) in model.joints.iter().enumerate() {
+            if welded(j) {
+                let z = self.g.zero();
+                wrenches.push([z; 6]);
+                continue;
+            }
             let Some(w) = carried[j] else {
                 return Ok(None);
             };
@@ -215,7 +274,14 @@ impl Builder<'_> {
             let row = self.mass_times_accel_plus_bias(ne, i);
             pairs.push(((), t, row));
         }
-        if identity::agree(&self.g, &pairs, POINTS).is_err() {
+        // A welded cluster's centre divides by its mass (a constant): then the test of
+        // rational functions.
+        let roots: Vec<Id> = pairs.iter().flat_map(|&(_, a, b)| [a, b]).collect();
+        let agreed = match self.g.is_rational_or_algebraic(&roots) {
+            false => identity::agree(&self.g, &pairs, POINTS).is_ok(),
+            true => identity::agree_rational_within(&self.g, &pairs, 1e-30).is_ok(),
+        };
+        if !agreed {
             return Ok(None);
         }
         Ok(Some(tau))
