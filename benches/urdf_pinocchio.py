@@ -253,7 +253,6 @@ KINEMATICS_TIMING = r"""
 #include <stdio.h>
 #include <stdlib.h>
 #include <time.h>
-#include <math.h>
 #include "%(m)s.h"
 static double now(void) { struct timespec t; clock_gettime(CLOCK_MONOTONIC, &t); return t.tv_sec + 1e-9 * t.tv_nsec; }
 enum { S = 64, REPS = 2000, N = %(M)s_DOF, F = %(M)s_NFRAMES - 1 };
@@ -290,6 +289,7 @@ int main(void) {
 
 TIMING = r"""
 #define _POSIX_C_SOURCE 199309L
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <time.h>
