@@ -442,3 +442,60 @@ fn free_joint_mistakes_are_refused_with_the_fix() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("kind = \"free\""), "{err}");
 }
+
+/// Loads in ground axes (`in = "world"`): a lift of `m g` straight up at the centre holds the
+/// quadrotor at any attitude; a ground-axes torque and a ground-axes force at a point of its
+/// frame turn it as Euler's equations say, `I ω̇ = Rᵀ T + x × Rᵀ F` (at rest), `v̇ = Rᵀ (F/m + g)`.
+#[test]
+fn loads_in_ground_axes_turn_with_the_body() {
+    let dir = scratch("free-world-loads");
+    let base =
+        std::fs::read_to_string(common::run::root().join("cli/tests/data/quadrotor.toml")).unwrap();
+    let text = base.replace("inputs = [\"f1\", \"f2\", \"f3\", \"f4\"]", "inputs = [\"f1\", \"f2\", \"f3\", \"f4\", \"fx\", \"tz\", \"lift\"]")
+        + "\n[[loads]]\nbody = \"airframe\"\nin = \"world\"\nforce = [\"0\", \"0\", \"lift\"]\n\n\
+           [[loads]]\nbody = \"airframe\"\nin = \"world\"\nforce = [\"fx\", \"0\", \"0\"]\nforce_at = [\"0.1\", \"0.05\", \"-0.02\"]\ntorque = [\"0\", \"0\", \"tz\"]\n";
+    let file = dir.join("quadrotor.toml");
+    std::fs::write(&file, text).unwrap();
+    let out = derive_emit(file.to_str().unwrap(), "c", &dir);
+    let Some(exe) = c_driver(&out, "quadrotor", QUAD_DRIVER) else {
+        return;
+    };
+    let q = [
+        [0.0, 0.0, 1.0][..].to_vec(),
+        turned([0.7, -1.3, 0.4]).to_vec(),
+    ]
+    .concat();
+    let (m, g) = (1.2, 9.81);
+    let lift = [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, m * g];
+    let turn = [0.0, 0.0, 0.0, 0.0, 0.8, 0.3, 0.0];
+    let line = |f: &[f64]| {
+        let all: Vec<String> = q
+            .iter()
+            .chain(&[0.0; 6])
+            .chain(f)
+            .chain(&[0.1])
+            .map(|x| format!("{x:.17}"))
+            .collect();
+        all.join(" ") + "\n"
+    };
+    let text = run_with_input(&exe, &(line(&lift) + line(&turn).as_str()));
+    let rows: Vec<Vec<f64>> = text
+        .lines()
+        .map(|l| l.split_whitespace().map(|x| x.parse().unwrap()).collect())
+        .collect();
+    close(
+        "held by a lift in ground axes",
+        &rows[0][1..7],
+        &[0.0; 6],
+        1e-13,
+    );
+    let r = rotation(&q[3..7]);
+    let f = mat_t_vec(&r, [0.8, 0.0, 0.0]);
+    let t = mat_t_vec(&r, [0.0, 0.0, 0.3]);
+    let xf = cross([0.1, 0.05, -0.02], f);
+    let gb = mat_t_vec(&r, [0.0, 0.0, -g]);
+    let inertia = [0.011, 0.013, 0.021];
+    let mut want: Vec<f64> = (0..3).map(|i| f[i] / m + gb[i]).collect();
+    want.extend((0..3).map(|i| (t[i] + xf[i]) / inertia[i]));
+    close("turned by ground-axes loads", &rows[1][1..7], &want, 1e-13);
+}

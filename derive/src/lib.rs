@@ -91,7 +91,11 @@ impl Form {
     /// The model file's `derivation = "expanded" | "structured"`, else by size.
     pub fn for_model(model: &Model) -> Form {
         model.form.unwrap_or(
-            if model.n() <= EXPANDED_UP_TO && !model.constrained() && model.free.is_empty() {
+            if model.n() <= EXPANDED_UP_TO
+                && !model.constrained()
+                && model.free.is_empty()
+                && model.bodies.iter().all(|b| b.world_loads.is_empty())
+            {
                 Form::Expanded
             } else {
                 Form::Structured
@@ -175,6 +179,13 @@ pub fn derive(model: &Model) -> Result<Derivation, Error> {
             "{}: {} coordinates: the expanded derivation stops at {MAX_EXPANDED} (its terms grow exponentially); use derivation = \"structured\" (--form structured)",
             model.file.display(),
             model.n()
+        )));
+    }
+    // What only the structured derivation takes.
+    if !model.free.is_empty() || model.bodies.iter().any(|b| !b.world_loads.is_empty()) {
+        return Err(Error::Derivation(format!(
+            "{}: free joints and loads in ground axes derive in structured form (derivation = \"structured\", --form structured)",
+            model.file.display()
         )));
     }
     cas::run(|| derive_on_worker(model))?

@@ -239,9 +239,15 @@ fn config_user_crate_builds_from_a_fresh_lock_file_and_matches() {
         dir.join("models/four_bar.toml"),
     )
     .unwrap();
+    // And a free joint: q of seven entries for six speeds (f64, f32, the trait's NQ).
+    std::fs::copy(
+        root().join("cli/tests/data/quadrotor.toml"),
+        dir.join("models/quadrotor.toml"),
+    )
+    .unwrap();
     write(
         &dir.join("build.rs"),
-        "fn main() {\n    let models = [\"models/unicycle.toml\", \"models/whipple.toml\", \"models/double_pendulum.toml\", \"models/four_bar.toml\"];\n    \
+        "fn main() {\n    let models = [\"models/unicycle.toml\", \"models/whipple.toml\", \"models/double_pendulum.toml\", \"models/four_bar.toml\", \"models/quadrotor.toml\"];\n    \
          if let Err(e) = unicycle_codegen::Config::new().include_file(\"models.rs\").compile_all(&models) {\n        \
          println!(\"cargo:warning={e}\");\n        std::process::exit(1);\n    }\n}\n",
     );
@@ -273,11 +279,33 @@ fn config_user_crate_builds_from_a_fresh_lock_file_and_matches() {
              let (mut q32, mut u32) = ([0.3f32, 0.9, 1.9], [2.0f32, 0.0, 0.0]);\n    \
              fb32.consistent(&mut q32, &mut u32).unwrap();\n    \
              let a32 = fb32.forward_dynamics(&q32, &u32, &[0.5]).unwrap();\n    \
-             println!(\"four_bar {{}} {{}} {{}} {{}} {{}}\", q[1], q[2], u[1], a[0], a32[0]);\n}}\n",
+             println!(\"four_bar {{}} {{}} {{}} {{}} {{}}\", q[1], q[2], u[1], a[0], a32[0]);\n    \
+             let qd = quadrotor::Model::new(Default::default()).unwrap();\n    \
+             let hover = [1.2 * 9.81 / 4.0; 4];\n    \
+             let q = [0.3, -0.2, 1.0, 0.0, 0.0, 0.5f64.sin(), 0.5f64.cos()];\n    \
+             let a = qd.forward_dynamics(&q, &[0.0; 6], &hover).unwrap();\n    \
+             let q32 = q.map(|x| x as f32);\n    \
+             let a32 = quadrotor::f32::Model::new(Default::default()).unwrap().forward_dynamics(&q32, &[0.0; 6], &hover.map(|x| x as f32)).unwrap();\n    \
+             let q1 = <quadrotor::Model as Dynamics<6, 4, 7>>::integrate(&qd, &q, &[1.0, 0.0, 0.0, 0.3, 0.0, 1.0], 0.5);\n    \
+             let norm = (q1[3] * q1[3] + q1[4] * q1[4] + q1[5] * q1[5] + q1[6] * q1[6]).sqrt();\n    \
+             let bad = qd.forward_dynamics(&[0.0; 7], &[0.0; 6], &hover).unwrap_err();\n    \
+             println!(\"quadrotor {{}} {{}} {{}} {{}} {{}}\", a.iter().fold(0.0f64, |m, x| m.max(x.abs())), a32.iter().fold(0.0f32, |m, x| m.max(x.abs())), (norm - 1.0).abs(), quadrotor::NQ, bad);\n}}\n",
             states_source()
         ),
     );
     let (mut lines, lock) = build_and_run(&dir, &target_dir());
+    // The quadrotor's line: hovering at m g / 4 a rotor it does not accelerate (f64, f32),
+    // integrate keeps its quaternion unit, a zero quaternion is refused.
+    let at = lines
+        .iter()
+        .position(|l| l.starts_with("quadrotor "))
+        .expect("the quadrotor's line");
+    let line = lines.remove(at);
+    let v: Vec<&str> = line["quadrotor ".len()..].splitn(5, ' ').collect();
+    let num = |k: usize| v[k].parse::<f64>().unwrap();
+    assert!(num(0) < 1e-13 && num(1) < 1e-4 && num(2) < 1e-15, "{line}");
+    assert_eq!(v[3], "7", "{line}");
+    assert!(v[4].contains("norm 0"), "{line}");
     // The four-bar's line: completed on its loop and driven, in f64 and f32, against the
     // exact one-degree-of-freedom Lagrange form (closure by Newton, the reduced mass and
     // potential by central differences along the loop).

@@ -152,6 +152,9 @@ pub(super) struct RawLoad {
     pub torque: Option<Spanned<Vec<Spanned<Expr>>>>,
     pub force: Option<Spanned<Vec<Spanned<Expr>>>>,
     pub force_at: Option<Spanned<Vec<Spanned<Expr>>>>,
+    /// The axes of `force` and `torque`: `"body"` (the default) or `"world"` (ground axes).
+    #[serde(rename = "in")]
+    pub axes: Option<Spanned<String>>,
 }
 
 #[derive(Deserialize)]
@@ -1156,6 +1159,40 @@ impl Loader<'_> {
                 Some(f) => self.vector(model, f, "force", true)?,
                 None => std::array::from_fn(|_| zero()),
             };
+            let world = match &load.axes {
+                None => false,
+                Some(a) => match a.get_ref().as_str() {
+                    "body" => false,
+                    "world" => true,
+                    other => {
+                        return Err(self.err(
+                            a.span().start,
+                            format!("in = \"{other}\": a load's axes are \"body\" or \"world\""),
+                        ))
+                    }
+                },
+            };
+            if world {
+                if model.form == Some(crate::Form::Expanded) {
+                    return Err(self.err(
+                        load.body.span().start,
+                        "a load in ground axes (in = \"world\") derives in structured form: derivation = \"structured\"",
+                    ));
+                }
+                let at = match &load.force_at {
+                    None => None,
+                    Some(p) => {
+                        if load.force.is_none() {
+                            return Err(self.err(p.span().start, "force_at without a force"));
+                        }
+                        Some(self.constant_vector(model, p, "force_at")?)
+                    }
+                };
+                model.bodies[b]
+                    .world_loads
+                    .push(WorldLoad { force, torque, at });
+                continue;
+            }
             let moment = match &load.force_at {
                 None => std::array::from_fn(|_| zero()),
                 Some(p) => {
@@ -1349,6 +1386,7 @@ impl Loader<'_> {
             frame_omega,
             torque,
             force,
+            world_loads: Vec::new(),
             euler,
             spin,
             shape,

@@ -97,6 +97,9 @@ pub struct Body {
     /// Applied force through the centre of mass, components in the body's frame (a push, a
     /// thruster); its generalized forces are its virtual power, as for torques.
     pub force: [Ast; 3],
+    /// Loads written in ground axes (`[[loads]]` with `in = "world"`: wind, a tether):
+    /// turned into the body's axes by the derivation (structured form only).
+    pub world_loads: Vec<WorldLoad>,
     /// Thesis labels of the body's Euler equations about its X, Y, Z axes.
     pub euler: [String; 3],
     /// Set when the inertia is written in a frame that does not spin with the body.
@@ -106,6 +109,15 @@ pub struct Body {
     /// Where the shape's centre is in the body's frame (`center`; default: the frame origin).
     pub shape_center: Option<[Ast; 3]>,
     pub thesis: String,
+}
+
+/// A force and a torque in ground axes on a body, the force at a point of the body's frame
+/// (`None`: the centre of mass).
+#[derive(Clone, Debug)]
+pub struct WorldLoad {
+    pub force: [Ast; 3],
+    pub torque: [Ast; 3],
+    pub at: Option<[Ast; 3]>,
 }
 
 /// Where something stands in the model file (1-based).

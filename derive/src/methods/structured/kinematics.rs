@@ -543,7 +543,33 @@ impl Builder<'_> {
             let omega_rate = self.subst3(&omega_rate, contact);
             // The centre's acceleration in ground axes (for the reactions).
             let a = self.mat_vec(&pose.r, &a_body);
-            let force = self.vec3(&b.force)?;
+            let mut force = self.vec3(&b.force)?;
+            let mut torque = self.vec3(&b.torque)?;
+            // Loads in ground axes, turned into the body's: `Rᵀ F`, `Rᵀ T + (x − c) × Rᵀ F`
+            // (in the free base's frame, `R` is the base's then the body's in it).
+            for w in &b.world_loads {
+                let mut f = self.vec3(&w.force)?;
+                let mut t = self.vec3(&w.torque)?;
+                if self.base_frame {
+                    let base = self.quaternion_rotation(0);
+                    f = self.mat_t_vec(&base, &f);
+                    t = self.mat_t_vec(&base, &t);
+                }
+                let f = self.mat_t_vec(&pose.r, &f);
+                let t = self.mat_t_vec(&pose.r, &t);
+                force = self.add3(&force, &f);
+                torque = self.add3(&torque, &t);
+                if let Some(at) = &w.at {
+                    let x = self.vec3(at)?;
+                    let c = match &b.com {
+                        Some(c) => self.vec3(c)?,
+                        None => self.zeros(),
+                    };
+                    let arm = self.sub3(&x, &c);
+                    let m = self.cross(&arm, &f);
+                    torque = self.add3(&torque, &m);
+                }
+            }
             let force_ground = self.mat_vec(&pose.r, &force);
             out.push(Kin {
                 v_body,
@@ -558,7 +584,7 @@ impl Builder<'_> {
                 omega,
                 omega_free,
                 frame,
-                torque: self.vec3(&b.torque)?,
+                torque,
                 force,
                 force_ground,
                 spin: b.spin.as_ref().map(|s| (s.coord, s.axis)),
