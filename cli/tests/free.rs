@@ -185,6 +185,9 @@ fn close(what: &str, got: &[f64], want: &[f64], tol: f64) {
     }
 }
 
+/// A state of the quadrotor's driver: `q`, `u`, the thrusts, a time step.
+type State = (Vec<f64>, Vec<f64>, Vec<f64>, f64);
+
 /// A unit quaternion of the rotation vector `r`.
 fn turned(r: V3) -> [f64; 4] {
     let a = r.iter().map(|x| x * x).sum::<f64>().sqrt();
@@ -204,7 +207,7 @@ fn a_quadrotor_hovers_and_follows_newton_and_euler_in_every_output() {
     let hover = 1.2 * 9.81 / 4.0;
     let heading = turned([0.0, 0.0, 2.1]);
     let tilted = turned([0.7, -1.3, 0.4]);
-    let states: Vec<(Vec<f64>, Vec<f64>, Vec<f64>, f64)> = vec![
+    let states: Vec<State> = vec![
         (
             [&[0.3, -2.0, 5.0][..], &heading[..]].concat(),
             vec![0.0; 6],
