@@ -748,19 +748,19 @@ impl Loader<'_> {
         self.joints(&mut model, &raw.joints, &wheel_bodies, &mut seen)?;
         for (name, at) in self.semidefinite.borrow().iter() {
             let b = model.bodies.iter().position(|b| &b.name == name);
+            // On a fixed joint to another body, or placed by a free joint (a URDF's dummy root
+            // inertial, go1's, with its trunk welded to it): the cluster's inertia carries it.
             let welded = b
                 .and_then(|b| model.joints.iter().position(|j| j.child == b))
                 .is_some_and(|j| {
-                    model.joints[j].parent.is_some()
-                        && raw.joints[j]
-                            .kind
-                            .as_ref()
-                            .is_some_and(|k| k.get_ref() == "fixed")
+                    let kind = raw.joints[j].kind.as_ref().map(|k| k.get_ref().as_str());
+                    (model.joints[j].parent.is_some() && kind == Some("fixed"))
+                        || kind == Some("free")
                 });
             if !welded {
                 return Err(self.err(
                     *at,
-                    format!("the inertia matrix of body '{name}' is not positive definite with the default parameter values (a semi-definite one is taken only on a fixed joint to another body)"),
+                    format!("the inertia matrix of body '{name}' is not positive definite with the default parameter values (a semi-definite one is taken only on a fixed joint to another body or on a free joint)"),
                 ));
             }
         }
