@@ -502,3 +502,56 @@ fn loads_in_ground_axes_turn_with_the_body() {
     want.extend((0..3).map(|i| (t[i] + xf[i]) / inertia[i]));
     close("turned by ground-axes loads", &rows[1][1..7], &want, 1e-13);
 }
+
+/// The quadrotor linearized at hover in the tangent space (`2 · NV` states: a displacement and
+/// a rotation in its axes, then its speeds) is the textbook one: `v̇_x = g θ_y`, `v̇_y = −g θ_x`,
+/// and the thrusts' columns `1/m`, `± l/I`, `± k/I_z`.
+#[test]
+fn a_hovering_quadrotor_linearizes_in_the_tangent_space() {
+    let dir = scratch("free-linearize");
+    let hover = format!("{}", 1.2 * 9.81 / 4.0);
+    let mut args = vec![
+        "linearize",
+        "cli/tests/data/quadrotor.toml",
+        "--at",
+        "base_z=1",
+    ];
+    let inputs: Vec<String> = ["f1", "f2", "f3", "f4"]
+        .iter()
+        .map(|f| format!("{f}={hover}"))
+        .collect();
+    for i in &inputs {
+        args.extend(["--input", i.as_str()]);
+    }
+    let j = common::run::json_of(&args, &dir.join("lin.json"));
+    let states: Vec<&str> = j["state"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s.as_str().unwrap())
+        .collect();
+    assert_eq!(
+        &states[..6],
+        &["base_tx", "base_ty", "base_tz", "base_rx", "base_ry", "base_rz"]
+    );
+    assert_eq!(states[6], "base_vx");
+    let at = |m: &str, r: &str, c: usize| -> f64 {
+        let r = states.iter().position(|s| *s == r).unwrap();
+        j[m][r][c].as_f64().unwrap()
+    };
+    let (g, m, l, k) = (9.81, 1.2, 0.17, 0.016);
+    let a = |r: &str, c: &str| at("A", r, states.iter().position(|s| *s == c).unwrap());
+    let close = |got: f64, want: f64| assert!((got - want).abs() < 1e-12, "{got} against {want}");
+    close(a("base_vx", "base_ry"), g);
+    close(a("base_vy", "base_rx"), -g);
+    close(a("base_tx", "base_vx"), 1.0);
+    close(a("base_rz", "base_wz"), 1.0);
+    close(a("base_vz", "base_rx"), 0.0);
+    for c in 0..4 {
+        close(at("B", "base_vz", c), 1.0 / m);
+    }
+    close(at("B", "base_wx", 1), l / 0.011);
+    close(at("B", "base_wy", 0), -l / 0.013);
+    close(at("B", "base_wz", 0), k / 0.021);
+    close(at("B", "base_wz", 1), -k / 0.021);
+}
