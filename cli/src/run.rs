@@ -239,6 +239,27 @@ pub(crate) fn point<S: System>(sys: &S, init: &[String], flag: &str) -> Result<S
             )));
         }
     }
+    // A free joint's quaternion as typed (`--init base_qx=0.0998 --init base_qw=0.995`) is
+    // made unit, saying so: the dynamics refuse one off by more than 1e-6.
+    for k in sys.quaternions() {
+        let n = x.q[k..k + 4].iter().map(|v| v * v).sum::<f64>().sqrt();
+        if !(n.is_finite() && n > 0.0) {
+            return Err(Error::Input(format!(
+                "{flag}: the quaternion {} is zero",
+                coords[k..k + 4].join(", ")
+            )));
+        }
+        if (n - 1.0).abs() > 1e-12 {
+            for v in &mut x.q[k..k + 4] {
+                *v /= n;
+            }
+            eprintln!(
+                "{}: {flag}: quaternion {} normalized (its norm was {n})",
+                sys.name(),
+                coords[k..k + 4].join(", ")
+            );
+        }
+    }
     Ok(x)
 }
 

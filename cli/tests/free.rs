@@ -376,7 +376,7 @@ fn a_quadrotor_hovers_and_follows_newton_and_euler_in_every_output() {
         &[0.0, 0.0, 1.0],
         1e-9,
     );
-    // A quaternion off unit norm is an error naming it.
+    // A quaternion typed off unit norm is made unit, saying so; a zero one is refused.
     let o = unicycle(&[
         "simulate",
         "cli/tests/data/quadrotor.toml",
@@ -387,10 +387,35 @@ fn a_quadrotor_hovers_and_follows_newton_and_euler_in_every_output() {
         "--dt",
         "0.01",
         "--out",
+        dir.join("typed.csv").to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        o.status.success() && err.contains("normalized (its norm was 0.5)"),
+        "{err}"
+    );
+    let o = unicycle(&[
+        "simulate",
+        "cli/tests/data/quadrotor.toml",
+        "--init",
+        "base_qw=0",
+        "--t-end",
+        "0.1",
+        "--dt",
+        "0.01",
+        "--out",
         dir.join("bad.csv").to_str().unwrap(),
     ]);
     let err = String::from_utf8_lossy(&o.stderr);
-    assert!(!o.status.success() && err.contains("quaternion"), "{err}");
+    assert!(
+        !o.status.success()
+            && err.contains("quaternion base_qx, base_qy, base_qz, base_qw is zero"),
+        "{err}"
+    );
+    assert!(
+        !dir.join("bad.csv").exists(),
+        "a refused run wrote its output"
+    );
 }
 
 /// A free joint's model text is checked: a parent body, `at` or an axis on it, a body it
@@ -554,4 +579,56 @@ fn a_hovering_quadrotor_linearizes_in_the_tangent_space() {
     close(at("B", "base_wy", 0), -l / 0.013);
     close(at("B", "base_wz", 0), k / 0.021);
     close(at("B", "base_wz", 1), -k / 0.021);
+}
+
+/// LQR on the tangent space brings the quadrotor, tilted 0.2 rad and drifting at 0.5 m/s,
+/// back to hover over the origin, level (its feedback on `q ⊖ q0`).
+#[test]
+fn lqr_brings_a_tilted_quadrotor_back_to_hover() {
+    let dir = scratch("free-lqr");
+    let csv = dir.join("lqr.csv");
+    let hover = format!("{}", 1.2 * 9.81 / 4.0);
+    let inputs: Vec<String> = ["f1", "f2", "f3", "f4"]
+        .iter()
+        .map(|f| format!("{f}={hover}"))
+        .collect();
+    let mut args = vec![
+        "simulate",
+        "cli/tests/data/quadrotor.toml",
+        "--init",
+        "base_qx=0.0998",
+        "--init",
+        "base_qw=0.995",
+        "--init",
+        "base_vx=0.5",
+        "--controller",
+        "lqr",
+        "--t-end",
+        "12",
+        "--dt",
+        "0.01",
+        "--out",
+        csv.to_str().unwrap(),
+    ];
+    for i in &inputs {
+        args.extend(["--input", i.as_str()]);
+    }
+    let o = unicycle(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (head, rows) = csv_rows(&csv);
+    let col = |n: &str| head.iter().position(|h| h == n).unwrap();
+    let last = rows.last().unwrap();
+    for (name, want) in [
+        ("base_x", 0.0),
+        ("base_y", 0.0),
+        ("base_z", 0.0),
+        ("base_qx", 0.0),
+        ("base_qw", 1.0),
+    ] {
+        assert!(
+            (last[col(name)] - want).abs() < 1e-3,
+            "{name} = {} at the end",
+            last[col(name)]
+        );
+    }
 }
