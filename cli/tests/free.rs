@@ -632,3 +632,55 @@ fn lqr_brings_a_tilted_quadrotor_back_to_hover() {
         );
     }
 }
+
+/// A free joint measured from a moving body: a cart pushed along X carries a passenger on a
+/// free joint (its coordinates relative to the cart). Nothing passes between them, so the
+/// passenger's centre flies the parabola of its start whatever pushes the cart, and the cart
+/// moves as `F / M` alone.
+#[test]
+fn a_free_joint_from_a_moving_body_transmits_nothing() {
+    let dir = scratch("free-passenger");
+    let csv = dir.join("hop.csv");
+    let o = unicycle(&[
+        "simulate",
+        "cli/tests/data/cart_passenger.toml",
+        "--init",
+        "hop_z=1",
+        "--init",
+        "hop_vx=0.3",
+        "--init",
+        "hop_vz=2",
+        "--init",
+        "hop_wy=1.5",
+        "--input",
+        "F=6",
+        "--t-end",
+        "1",
+        "--dt",
+        "0.001",
+        "--out",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (head, rows) = csv_rows(&csv);
+    let col = |n: &str| head.iter().position(|h| h == n).unwrap();
+    let (g, c) = (9.81, [0.05, 0.0, 0.02]);
+    // At the start the centre is at (0, 0, 1) + c and moves at v + ω × c (the cart at rest).
+    let w0 = [0.0, 1.5, 0.0];
+    let wc = cross(w0, c);
+    let (p0, v0) = ([c[0], 0.0, 1.0 + c[2]], [0.3 + wc[0], wc[1], 2.0 + wc[2]]);
+    for r in &rows {
+        let t = r[0];
+        let rot = rotation(&r[col("hop_qx")..col("hop_qx") + 4]);
+        let rc = mat_vec(&rot, c);
+        let cart = r[col("s")];
+        let centre: Vec<f64> = (0..3)
+            .map(|i| [cart, 0.0, 0.0][i] + r[col("hop_x") + i] + rc[i])
+            .collect();
+        let want: Vec<f64> = (0..3)
+            .map(|i| p0[i] + v0[i] * t - [0.0, 0.0, g / 2.0][i] * t * t)
+            .collect();
+        close("the passenger's centre", &centre, &want, 1e-9);
+        close("the cart", &[cart], &[6.0 / 3.0 / 2.0 * t * t], 1e-9);
+    }
+}

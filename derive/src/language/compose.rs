@@ -121,6 +121,7 @@ pub(super) fn parse(path: &Path, text: &str) -> Result<Model, Error> {
         written: Some((&urdf, start)),
         accels_ok: false,
         semidefinite: Default::default(),
+        anchored: Default::default(),
     };
     let padded = format!("{}{written}", " ".repeat(start));
     let from_urdf: RawModel = toml::from_str(&padded).map_err(|e| loader.invalid(e))?;

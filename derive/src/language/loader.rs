@@ -461,6 +461,9 @@ struct Loader<'a> {
     /// written: allowed on a fixed joint to a body (whose inertia then carries it), refused
     /// otherwise once the joints are known.
     semidefinite: std::cell::RefCell<Vec<(String, usize)>>,
+    /// Free joints whose pose is measured from a frame (their parent body's, or `at`): the
+    /// free joint and that frame's name, the joint's frame inserted right after it.
+    anchored: std::cell::RefCell<Vec<Anchored>>,
 }
 
 impl<'a> Loader<'a> {
@@ -473,6 +476,7 @@ impl<'a> Loader<'a> {
             written: None,
             accels_ok: false,
             semidefinite: Default::default(),
+            anchored: Default::default(),
         }
     }
 
@@ -485,6 +489,7 @@ impl<'a> Loader<'a> {
             written: Some((path, 0)),
             accels_ok: false,
             semidefinite: Default::default(),
+            anchored: Default::default(),
         }
     }
 }
@@ -976,14 +981,27 @@ impl Loader<'_> {
         for j in raw.joints.iter().filter(|j| is_free(j)) {
             let name = j.name.get_ref();
             let at = j.name.span().start;
-            if j.parent.get_ref() != "ground" {
-                return Err(self.err(
-                    j.parent.span().start,
-                    format!("joint '{name}': a free joint's parent must be \"ground\" (between two bodies it is not supported yet)"),
-                ));
-            }
+            // Where its pose is measured from: `at`, else its parent body's frame (a body a
+            // free joint places has its body's name as frame), else the ground.
+            let anchor = match (&j.at, j.parent.get_ref().as_str()) {
+                (Some(a), _) => Some((a.get_ref().clone(), a.span().start)),
+                (None, "ground") => None,
+                (None, parent) => {
+                    let body = raw.bodies.iter().find(|b| b.name.get_ref() == parent);
+                    let frame = match body.map(|b| &b.frame) {
+                        Some(Some(f)) => f.get_ref().clone(),
+                        Some(None) => parent.to_string(),
+                        None => {
+                            return Err(self.err(
+                                j.parent.span().start,
+                                format!("unknown body '{parent}' (or \"ground\")"),
+                            ))
+                        }
+                    };
+                    Some((frame, j.parent.span().start))
+                }
+            };
             let refused = [
-                ("at", j.at.as_ref().map(|s| s.span().start)),
                 ("axis", j.axis.as_ref().map(|s| s.span().start)),
                 ("forces", j.forces.as_ref().map(|s| s.span().start)),
                 ("moments", j.moments.first().map(|s| s.span().start)),
@@ -995,7 +1013,7 @@ impl Loader<'_> {
             if let Some((key, Some(pos))) = refused.iter().find(|(_, p)| p.is_some()) {
                 return Err(self.err(
                     *pos,
-                    format!("joint '{name}': a free joint takes no '{key}' (it places its body from the ground, transmits nothing, and is driven by [[loads]])"),
+                    format!("joint '{name}': a free joint takes no '{key}' (it places its body, transmits nothing, and is driven by [[loads]])"),
                 ));
             }
             if !raw.wheels.is_empty() || !raw.loops.is_empty() || !raw.constraints.is_empty() {
@@ -1019,13 +1037,28 @@ impl Loader<'_> {
                     seen,
                 )?);
             }
-            let frame = model.frames.len();
             let k = model.free.len();
-            model.frames.push(Frame {
-                name: j.child.get_ref().clone(),
-                factors: vec![Factor::Free(k)],
-                thesis: String::new(),
-            });
+            let frame = match anchor {
+                // From the ground: first among the frames.
+                None => {
+                    model.frames.push(Frame {
+                        name: j.child.get_ref().clone(),
+                        factors: vec![Factor::Free(k)],
+                        thesis: String::new(),
+                    });
+                    model.frames.len() - 1
+                }
+                // From a frame: right after it (`Loader::place_anchored`).
+                Some((frame, pos)) => {
+                    self.anchored.borrow_mut().push(Anchored {
+                        free: k,
+                        from: frame,
+                        at: pos,
+                        body: j.child.get_ref().clone(),
+                    });
+                    usize::MAX
+                }
+            };
             model.free.push(Free {
                 name: name.clone(),
                 body: usize::MAX,
@@ -1038,6 +1071,11 @@ impl Loader<'_> {
         }
         model.n_generalized += local.len();
         local.append(&mut model.coords);
+        // Free joints measured from the frames just placed (a free body's free child).
+        for f in 0..model.frames.len() {
+            let name = model.frames[f].name.clone();
+            self.place_anchored(model, &name, &mut HashSet::new())?;
+        }
         model.coords = local;
         Ok(())
     }
@@ -1096,10 +1134,59 @@ impl Loader<'_> {
             let name = self.name(&f.name, "frame", &mut frame_names)?;
             let factors = self.transform(model, &f.transform)?;
             model.frames.push(Frame {
-                name,
+                name: name.clone(),
                 factors,
                 thesis: f.thesis.clone(),
             });
+            self.place_anchored(model, &name, &mut frame_names)?;
+        }
+        if let Some(a) = self.anchored.borrow().first() {
+            return Err(self.err(
+                a.at,
+                format!(
+                    "joint '{}': its pose is measured from frame '{}', which is no frame of this file",
+                    model.free[a.free].name, a.from
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// Inserts the frames of the free joints measured from frame `name` right after it (and
+    /// those measured from them), each `name · Free(k)`, named after its body.
+    fn place_anchored(
+        &self,
+        model: &mut Model,
+        name: &str,
+        frame_names: &mut HashSet<String>,
+    ) -> Result<(), Error> {
+        let ready: Vec<Anchored> = {
+            let mut list = self.anchored.borrow_mut();
+            let (now, later): (Vec<_>, Vec<_>) = list.drain(..).partition(|a| a.from == name);
+            *list = later;
+            now
+        };
+        let Some(anchor) = model.frames.iter().position(|f| f.name == name) else {
+            return Ok(());
+        };
+        for Anchored {
+            free: k,
+            at: pos,
+            body,
+            ..
+        } in ready
+        {
+            if model.frames.iter().any(|f| f.name == body) {
+                return Err(self.err(pos, format!("frame '{body}' is written twice (a free joint's frame is named after its body)")));
+            }
+            frame_names.insert(body.clone());
+            model.frames.push(Frame {
+                name: body.clone(),
+                factors: vec![Factor::Frame(anchor), Factor::Free(k)],
+                thesis: String::new(),
+            });
+            model.free[k].frame = model.frames.len() - 1;
+            self.place_anchored(model, &body, frame_names)?;
         }
         Ok(())
     }
@@ -2155,7 +2242,7 @@ impl Loader<'_> {
                 };
                 joints.push(Joint {
                     name: name.clone(),
-                    parent: None,
+                    parent,
                     child,
                     at: model.free[k].frame,
                     forces: [force("FX")?, force("FY")?, force("FZ")?],
@@ -2783,4 +2870,15 @@ fn cross(r: &[Ast; 3], f: &[Ast; 3]) -> [Ast; 3] {
 /// Whether a joint is written `kind = "free"`.
 fn is_free(j: &RawJoint) -> bool {
     j.kind.as_ref().is_some_and(|k| k.get_ref() == "free")
+}
+
+/// A free joint whose pose is measured from a frame (`Loader::place_anchored`).
+struct Anchored {
+    free: usize,
+    /// The frame's name.
+    from: String,
+    /// Where the joint is written.
+    at: usize,
+    /// Its body (whose name its frame takes).
+    body: String,
 }

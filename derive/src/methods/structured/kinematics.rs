@@ -108,18 +108,32 @@ impl Builder<'_> {
                         continue;
                     }
                     Factor::Free(k) => {
-                        // The loader writes it as its frame's one factor, from the ground.
-                        if !pending.is_empty() || head.is_some() {
-                            return Err(Error::Derivation(
-                                "a free joint's motion after other factors".into(),
-                            ));
-                        }
-                        let (now, motions) = self.free_motion(*k);
-                        for m in motions {
-                            chain.motions.push((head, m));
+                        // Its frame's one factor from the ground, or after the frame it is
+                        // measured from (the loader writes it so).
+                        pose = self.constant_run(&pose, &mut pending);
+                        let relative = self.free_motion(*k);
+                        pose = self.compose_free(&pose, &relative);
+                        // Its motions for the Jacobians: slides along its axes, turns about
+                        // them through its origin (world axes).
+                        let c = self.model.free[*k].coord;
+                        for i in 0..3 {
+                            let mut offset = self.zeros();
+                            offset[i] = self.g.var(Var::Coord(c + i));
+                            chain
+                                .motions
+                                .push((head, Motion::Slide { r: pose.r, offset }));
                             head = Some(chain.motions.len() - 1);
                         }
-                        pose = now;
+                        for i in 0..3 {
+                            let axis = [pose.r[0][i], pose.r[1][i], pose.r[2][i]];
+                            let turn = Motion::Turn {
+                                coord: c + 3 + i,
+                                axis,
+                                origin: pose.o,
+                            };
+                            chain.motions.push((head, turn));
+                            head = Some(chain.motions.len() - 1);
+                        }
                         continue;
                     }
                     Factor::Trans(t) => {
@@ -222,11 +236,36 @@ impl Builder<'_> {
         out
     }
 
-    /// Free joint `k`'s frame at the instant, moved by its speeds (body axes): `ω = (u₃, u₄,
-    /// u₅)`, the origin's velocity `(u₀, u₁, u₂)`, `α = u̇₃..₅`, the origin's acceleration
-    /// `u̇₀..₂ + ω × v` (the rates of body-axes components); and its six motions for the
-    /// Jacobians: slides along its axes, turns about them through its origin.
-    pub(super) fn free_motion(&mut self, k: usize) -> (Pose, Vec<Motion>) {
+    /// A frame `a` followed by a free joint's relative motion `b` (its pose relative to `a`,
+    /// its speeds in its own axes: [`Builder::free_motion`]). From the ground (`a` the
+    /// identity at rest) that is `b` itself; else the parent's motion carried as
+    /// [`Builder::compose`] does, the offset's rates `R_b v`, `R_b (v̇ + ω × v)` in `a`'s axes.
+    fn compose_free(&mut self, a: &Pose, b: &Pose) -> Pose {
+        let at_rest = |x: &[Id; 3], g: &Graph| x.iter().all(|&i| g.is_zero(i));
+        let identity = self.identity();
+        if a.r == identity
+            && [&a.o, &a.w, &a.v, &a.al, &a.a]
+                .iter()
+                .all(|x| at_rest(x, &self.g))
+        {
+            return *b;
+        }
+        let rel = Pose {
+            r: b.r,
+            o: b.o,
+            w: b.w,
+            v: self.mat_vec(&b.r, &b.v),
+            al: b.al,
+            a: self.mat_vec(&b.r, &b.a),
+        };
+        self.compose(a, &rel)
+    }
+
+    /// Free joint `k`'s frame at the instant relative to the frame it is measured from,
+    /// moved by its speeds (body axes): `ω = (u₃, u₄, u₅)`, the origin's velocity `(u₀, u₁,
+    /// u₂)`, `α = u̇₃..₅`, the origin's acceleration `u̇₀..₂ + ω × v` (the rates of body-axes
+    /// components).
+    pub(super) fn free_motion(&mut self, k: usize) -> Pose {
         let c = self.model.free[k].coord;
         let placed = self.placement(k);
         let speed = |b: &mut Self, i: usize| b.g.var(Var::Rate(c + i));
@@ -237,32 +276,14 @@ impl Builder<'_> {
         let al: V3 = std::array::from_fn(|i| rate(self, 3 + i));
         let wv = self.cross(&w, &v);
         let a = self.add3(&vd, &wv);
-        let axis = |i: usize| [placed.r[0][i], placed.r[1][i], placed.r[2][i]];
-        let mut motions = Vec::with_capacity(6);
-        for i in 0..3 {
-            let mut offset = self.zeros();
-            offset[i] = self.g.var(Var::Coord(c + i));
-            motions.push(Motion::Slide {
-                r: placed.r,
-                offset,
-            });
-        }
-        for i in 0..3 {
-            motions.push(Motion::Turn {
-                coord: c + 3 + i,
-                axis: axis(i),
-                origin: placed.o,
-            });
-        }
-        let pose = Pose {
+        Pose {
             r: placed.r,
             o: placed.o,
             w,
             v,
             al,
             a,
-        };
-        (pose, motions)
+        }
     }
 
     /// Free joint `k`'s placement at the instant: origin `(x, y, z)` and the rotation of the
