@@ -684,3 +684,46 @@ fn a_free_joint_from_a_moving_body_transmits_nothing() {
         close("the cart", &[cart], &[6.0 / 3.0 / 2.0 * t * t], 1e-9);
     }
 }
+
+/// A model file that imports a URDF floats it with `base = "free"`: Pinocchio's layout (the
+/// base's seven, then the joints), and at rest in uniform gravity the whole robot falls as
+/// one body (no internal force: its joints stay), `z = z₀ − g t²/2`.
+#[test]
+fn an_imported_urdf_floats_with_base_free() {
+    let dir = scratch("free-import");
+    std::fs::copy(
+        common::run::root().join("examples/wheel-pendulum/models/hip_gripper.urdf"),
+        dir.join("hip_gripper.urdf"),
+    )
+    .unwrap();
+    let model = dir.join("floating.toml");
+    std::fs::write(&model, "urdf = \"hip_gripper.urdf\"\nbase = \"free\"\n").unwrap();
+    let csv = dir.join("fall.csv");
+    let o = unicycle(&[
+        "simulate",
+        model.to_str().unwrap(),
+        "--init",
+        "base_z=2",
+        "--t-end",
+        "0.5",
+        "--dt",
+        "0.001",
+        "--out",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let (head, rows) = csv_rows(&csv);
+    assert_eq!(
+        &head[1..8],
+        &["base_x", "base_y", "base_z", "base_qx", "base_qy", "base_qz", "base_qw"]
+    );
+    // The joints: after the base's seven, before the speeds (`base_vx` first).
+    let speeds = head.iter().position(|h| h == "base_vx").unwrap();
+    assert!(speeds > 8, "{head:?}");
+    let first = &rows[0];
+    for r in &rows {
+        let t = r[0];
+        close("the base falls", &[r[3]], &[2.0 - 9.81 * t * t / 2.0], 1e-9);
+        close("the joints stay", &r[8..speeds], &first[8..speeds], 1e-9);
+    }
+}
