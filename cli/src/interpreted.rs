@@ -546,7 +546,7 @@ impl System for Interpreted {
     }
     fn forward_dynamics(&self, q: &[f64], u: &[f64], tau: &[f64]) -> Result<Vec<f64>, DynError> {
         check_inputs(q, u, tau, (self.nq(), self.n), self.input_count())?;
-        check_unit(q, &self.quaternions())?;
+        unicycle_dynamics::check_unit(q, &self.quaternions())?;
         if self.is_constrained() {
             return self.constrained_forward_dynamics(q, u, tau);
         }
@@ -701,19 +701,6 @@ fn check_inputs(
         }
         if let Some(index) = v.iter().position(|x| !x.is_finite()) {
             return Err(DynError::NonFinite { what, index });
-        }
-    }
-    Ok(())
-}
-
-/// The runtime's check that each free joint's quaternion is unit (`unicycle_dynamics::check_unit`).
-fn check_unit(q: &[f64], at: &[usize]) -> Result<(), DynError> {
-    for &k in at {
-        let n = q[k..k + 4].iter().map(|x| x * x).sum::<f64>().sqrt();
-        // NaN fails too.
-        let unit = (n - 1.0).abs() <= unicycle_dynamics::tolerance::UNIT_QUATERNION;
-        if !unit {
-            return Err(DynError::NotUnit { index: k, norm: n });
         }
     }
     Ok(())

@@ -174,7 +174,7 @@ fn first_non_finite<T: Real, const Q: usize, const N: usize, const M: usize>(
 /// quaternions (as Pinocchio's), and a wrong one would give a silently wrong answer.
 #[doc(hidden)]
 #[inline(always)]
-pub fn check_unit<T: Real, const Q: usize>(q: &[T; Q], at: &[usize]) -> Result<(), Error> {
+pub fn check_unit<T: Real>(q: &[T], at: &[usize]) -> Result<(), Error> {
     for &k in at {
         let Some(v) = q.get(k..k + 4) else {
             return Err(Error::NotUnit {

@@ -305,32 +305,13 @@ impl Lowered {
             .map(|i| self.graph.var(Var::Pose(base + i)))
             .collect();
         let g = &mut self.graph;
-        let two = g.int(2);
         let half = g.num(Rational { num: 1, den: 2 });
         let (x, y, z, w) = (pose[3], pose[4], pose[5], pose[6]);
         // The direction in the configuration: (slot, coefficient) pairs.
         let dir: Vec<(usize, Id)> = if k < 3 {
             // Column k of R(q).
-            let m = |g: &mut Graph, a: Id, b: Id| g.mul(a, b);
-            let (xx, yy, zz) = (m(g, x, x), m(g, y, y), m(g, z, z));
-            let (xy, xz, yz) = (m(g, x, y), m(g, x, z), m(g, y, z));
-            let (xw, yw, zw) = (m(g, x, w), m(g, y, w), m(g, z, w));
-            let one = g.one();
-            let diag = |g: &mut Graph, a: Id, b: Id| {
-                let s = g.add(a, b);
-                let t = g.mul(two, s);
-                g.sub(one, t)
-            };
-            let off = |g: &mut Graph, a: Id, b: Id, plus: bool| {
-                let s = if plus { g.add(a, b) } else { g.sub(a, b) };
-                g.mul(two, s)
-            };
-            let col = match k {
-                0 => [diag(g, yy, zz), off(g, xy, zw, true), off(g, xz, yw, false)],
-                1 => [off(g, xy, zw, false), diag(g, xx, zz), off(g, yz, xw, true)],
-                _ => [off(g, xz, yw, true), off(g, yz, xw, false), diag(g, xx, yy)],
-            };
-            (0..3).map(|j| (base + j, col[j])).collect()
+            let r = crate::structured::quaternion_rotation(g, f);
+            (0..3).map(|j| (base + j, r[j][k])).collect()
         } else {
             // ½ (w e_i + v × e_i, −v_i), v = (x, y, z).
             let i = k - 3;

@@ -44,9 +44,7 @@ impl Builder<'_> {
         // A free root joint moves by its six speeds (see `free_root`); its motion subspace is
         // its axes (the frames are at the instant: see `Builder::free_motion`).
         let free = self.free_root();
-        // Welded bodies merged into their cluster's root (`welded`): the others none.
-        let welded = self.welded(kin, motion)?;
-        let forces = ne.forces.clone();
+        let welded = &motion.welded;
         // Each joint's speed and its constant integer coefficients (twist per unit speed).
         let mut speed_of: Vec<Option<(usize, [i64; 6])>> = Vec::new();
         let mut moves = vec![0usize; n];
@@ -165,7 +163,7 @@ impl Builder<'_> {
                     let d = self.g.dot(&s, &u_vec);
                     let d_inv = self.g.inv(d)?;
                     let sp = self.g.dot(&s, &pc);
-                    let uu = self.g.sub(forces[i], sp);
+                    let uu = self.g.sub(ne.forces[i], sp);
                     let scaled = u_vec.map(|x| self.g.mul(d_inv, x));
                     let mut ia = ic;
                     for r in 0..6 {
@@ -225,7 +223,7 @@ impl Builder<'_> {
                     let at = frames[joint.at];
                     let cols = self.free_columns(&at.r);
                     let (a, rates) =
-                        self.free_root_accel(&cols, &ia, &pa, &a1, &forces[c..c + 6])?;
+                        self.free_root_accel(&cols, &ia, &pa, &a1, &ne.forces[c..c + 6])?;
                     udot[c..c + 6].copy_from_slice(&rates);
                     accel[joint.child] = a;
                     continue;

@@ -12,6 +12,8 @@ pub(super) struct JointMotion {
     /// `coeff[c][r][i]`: at configuration and parameter set `c`, the coefficient of speed `i`
     /// in component `r` of `rel`.
     pub(super) coeff: Vec<Vec<Vec<f64>>>,
+    /// The bodies as the recursions take them: welded ones merged ([`Builder::welded`]).
+    pub(super) welded: super::welded::Welded,
 }
 
 impl JointMotion {
@@ -58,7 +60,11 @@ impl Builder<'_> {
     /// Each joint's relative motion and its coefficients of the speeds, by dual numbers (K
     /// speeds per evaluation), at two configurations and parameter sets; `None` where the
     /// model is not such a tree.
-    pub(super) fn joint_motion(&mut self, frames: &[Pose]) -> Result<Option<JointMotion>, Error> {
+    pub(super) fn joint_motion(
+        &mut self,
+        frames: &[Pose],
+        kin: &[Kin],
+    ) -> Result<Option<JointMotion>, Error> {
         let model = self.model;
         let n = model.n();
         if !is_tree(model) {
@@ -135,6 +141,12 @@ impl Builder<'_> {
                 }
             }
         }
-        Ok(Some(JointMotion { rel, coeff }))
+        let mut motion = JointMotion {
+            rel,
+            coeff,
+            welded: super::welded::Welded::alone(model.bodies.len()),
+        };
+        motion.welded = self.welded(kin, &motion)?;
+        Ok(Some(motion))
     }
 }

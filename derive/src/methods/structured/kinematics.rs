@@ -306,46 +306,9 @@ impl Builder<'_> {
         }
     }
 
-    /// The rotation of free joint `k`'s unit quaternion.
+    /// The rotation of free joint `k`'s unit quaternion ([`quaternion_rotation`]).
     pub(super) fn quaternion_rotation(&mut self, k: usize) -> M3 {
-        let p: Vec<Id> = (0..7).map(|i| self.g.var(Var::Pose(7 * k + i))).collect();
-        let (x, y, z, w) = (p[3], p[4], p[5], p[6]);
-        let sq = |b: &mut Self, a: Id| b.g.mul(a, a);
-        let (xx, yy, zz) = (sq(self, x), sq(self, y), sq(self, z));
-        let two_n = self.g.int(2);
-        let mut prod = |a: Id, b: Id| self.g.mul(a, b);
-        let (xy, xz, yz, xw, yw, zw) = (
-            prod(x, y),
-            prod(x, z),
-            prod(y, z),
-            prod(x, w),
-            prod(y, w),
-            prod(z, w),
-        );
-        // R = I + 2 [[−(y² + z²), xy − zw, xz + yw], [xy + zw, −(x² + z²), yz − xw],
-        // [xz − yw, yz + xw, −(x² + y²)]]: (i, j) ↦ (a, b, sign of b).
-        let entries = [
-            [(yy, zz, 1), (xy, zw, -1), (xz, yw, 1)],
-            [(xy, zw, 1), (xx, zz, 1), (yz, xw, -1)],
-            [(xz, yw, -1), (yz, xw, 1), (xx, yy, 1)],
-        ];
-        let mut r = self.identity();
-        for i in 0..3 {
-            for j in 0..3 {
-                let (a, b, sign) = entries[i][j];
-                let b = if sign < 0 { self.g.neg(b) } else { b };
-                let sum = self.g.add(a, b);
-                let t = self.g.mul(two_n, sum);
-                r[i][j] = match i == j {
-                    true => {
-                        let one = self.g.one();
-                        self.g.sub(one, t)
-                    }
-                    false => t,
-                };
-            }
-        }
-        r
+        quaternion_rotation(&mut self.g, k)
     }
 
     /// A translation factor's offset, with [`local_coordinate`] markers read as the free
@@ -630,4 +593,38 @@ fn local_index(a: &Ast) -> Option<usize> {
         Ast::Ident(n, _) => n.strip_prefix("local ")?.parse().ok(),
         _ => None,
     }
+}
+
+/// The rotation of free joint `k`'s unit quaternion `Var::Pose(7 k + 3 ..)`, rows: `I + 2 [[−(y²
+/// + z²), xy − zw, xz + yw], [xy + zw, −(x² + z²), yz − xw], [xz − yw, yz + xw, −(x² + y²)]]`
+/// (the identity test samples unit quaternions; the generated code refuses others). Shared
+/// by the derivation and the tangent-space derivatives (`Lowered::partial_q`).
+pub fn quaternion_rotation(g: &mut Graph, k: usize) -> [[Id; 3]; 3] {
+    let p: Vec<Id> = (3..7).map(|i| g.var(Var::Pose(7 * k + i))).collect();
+    let (x, y, z, w) = (p[0], p[1], p[2], p[3]);
+    let (xx, yy, zz) = (g.mul(x, x), g.mul(y, y), g.mul(z, z));
+    let (xy, xz, yz) = (g.mul(x, y), g.mul(x, z), g.mul(y, z));
+    let (xw, yw, zw) = (g.mul(x, w), g.mul(y, w), g.mul(z, w));
+    let two = g.int(2);
+    // (i, j) ↦ (a, b, sign of b) of the bracket's entry.
+    let entries = [
+        [(yy, zz, 1), (xy, zw, -1), (xz, yw, 1)],
+        [(xy, zw, 1), (xx, zz, 1), (yz, xw, -1)],
+        [(xz, yw, -1), (yz, xw, 1), (xx, yy, 1)],
+    ];
+    std::array::from_fn(|i| {
+        std::array::from_fn(|j| {
+            let (a, b, sign) = entries[i][j];
+            let b = if sign < 0 { g.neg(b) } else { b };
+            let sum = g.add(a, b);
+            let t = g.mul(two, sum);
+            match i == j {
+                true => {
+                    let one = g.one();
+                    g.sub(one, t)
+                }
+                false => t,
+            }
+        })
+    })
 }

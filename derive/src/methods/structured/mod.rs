@@ -50,6 +50,7 @@ mod rnea;
 mod task_space;
 mod welded;
 
+pub use kinematics::quaternion_rotation;
 pub use loops::LoopRows;
 pub use reactions::reaction_moments;
 pub use task_space::{task_space, FrameRoots, TaskSpace};
@@ -359,7 +360,7 @@ pub fn derive(model: &Model) -> Result<Structured, Error> {
     wheels.extend(joined);
     let reactions = b.reactions(&kin, &frames, &gravity, &wheels);
     let moments = b.reaction_moments(&kin, &frames, &gravity, &wheels)?;
-    let (inverse_dynamics, forward, momentum) = match b.joint_motion(&frames)? {
+    let (inverse_dynamics, forward, momentum) = match b.joint_motion(&frames, &kin)? {
         Some(motion) => {
             // In ground axes and in link frames: the one of fewer nodes (the link frames'
             // where frames are written from their parents', as a URDF's are).

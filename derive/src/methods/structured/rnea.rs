@@ -22,9 +22,9 @@ impl Builder<'_> {
         motion: &JointMotion,
     ) -> Result<Option<Vec<Id>>, Error> {
         let model = self.model;
+        let welded = &motion.welded;
         // Each body's inertial wrench about its centre, ground axes (no applied loads); welded
         // bodies with their cluster's root (`welded`).
-        let welded = self.welded(kin, motion)?;
         let mut wrench: Vec<(V3, V3)> = Vec::with_capacity(kin.len());
         // The point each wrench is about: a body's centre, a cluster's root frame's origin.
         let mut centre: Vec<V3> = Vec::with_capacity(kin.len());
@@ -111,7 +111,7 @@ impl Builder<'_> {
         // Each body's wrench about its frame's origin, its own axes: m (a − Rᵀ g) at the
         // centre and the rate of angular momentum, plus the centre's arm; welded bodies with
         // their cluster's root (`welded`).
-        let welded = self.welded(kin, motion)?;
+        let welded = &motion.welded;
         let mut own: Vec<(V3, V3)> = Vec::with_capacity(kin.len());
         for ((body, k), part) in model.bodies.iter().zip(kin).zip(&welded.part) {
             let r = frames[body.frame].r;

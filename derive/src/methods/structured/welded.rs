@@ -16,6 +16,16 @@ pub(super) struct Welded {
     pub root: Vec<usize>,
 }
 
+impl Welded {
+    /// Every one of `bodies` on its own.
+    pub(super) fn alone(bodies: usize) -> Welded {
+        Welded {
+            part: vec![Part::Alone; bodies],
+            root: (0..bodies).collect(),
+        }
+    }
+}
+
 /// A body as the recursions take it.
 #[derive(Clone, Copy)]
 pub(super) enum Part {
