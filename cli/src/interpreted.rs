@@ -586,6 +586,12 @@ impl System for Interpreted {
             |v| self.symmetric(v),
         )
     }
+    fn inverse_dynamics(&self, q: &[f64], u: &[f64], udot: &[f64]) -> Vec<f64> {
+        match self.shared.find(RowId::InverseDynamics) {
+            Some(t) => self.run(t, &self.args(q, u, &[], udot), |v| v.to_vec()),
+            None => unicycle_sim::system::inverse_by_rows(self, q, u, udot),
+        }
+    }
     fn energy(&self, q: &[f64], u: &[f64]) -> f64 {
         self.run(
             self.shared.tape(RowId::Energy),

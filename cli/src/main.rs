@@ -1,12 +1,7 @@
 //! `unicycle`: derive models (model files, URDF robots, the bundled ones) and write their
 //! equations and code; simulate, linearize and sweep them.
 
-mod animate;
-mod interpreted;
-mod kinematics;
-mod report;
-mod run;
-mod sweep;
+use unicycle_cli::{kinematics, models_dir, run, sweep};
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -130,16 +125,6 @@ fn main() -> ExitCode {
             );
             ExitCode::FAILURE
         }
-    }
-}
-
-/// The bundled models' folder: ./models when run from the project root, else beside the crate.
-fn models_dir() -> PathBuf {
-    let local = Path::new("models");
-    if local.is_dir() {
-        local.to_path_buf()
-    } else {
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../models")
     }
 }
 

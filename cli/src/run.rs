@@ -182,7 +182,7 @@ pub(crate) fn param_values<S: System>(base: &S, set: &[String]) -> Result<Vec<f6
 
 /// The state `--init`/`--at` name, completed on the constraint manifold (and said so) for a
 /// constrained model.
-pub(crate) fn state<S: System>(sys: &S, init: &[String], flag: &str) -> Result<State, Error> {
+pub fn state<S: System>(sys: &S, init: &[String], flag: &str) -> Result<State, Error> {
     let mut x = point(sys, init, flag)?;
     let coords = sys.coordinates();
     if sys.is_constrained() {
@@ -210,7 +210,7 @@ pub(crate) fn state<S: System>(sys: &S, init: &[String], flag: &str) -> Result<S
 
 /// The coordinates and speeds named by `--init`/`--at` (the rest zero, a free joint's
 /// quaternion the identity), as given.
-pub(crate) fn point<S: System>(sys: &S, init: &[String], flag: &str) -> Result<State, Error> {
+pub fn point<S: System>(sys: &S, init: &[String], flag: &str) -> Result<State, Error> {
     let coords = sys.coordinates();
     let speeds = sys.speeds();
     let mut x = State::new(&sys.neutral(), &vec![0.0; sys.dof()]);
@@ -729,7 +729,7 @@ fn linearize_compiled<const N: usize, const I: usize, D: Dynamics<N, I>>(
 }
 
 /// Whether a model argument names a file (a path, or `*.toml`) rather than a compiled model.
-pub(crate) fn is_path(arg: &str) -> bool {
+pub fn is_path(arg: &str) -> bool {
     arg.contains(['/', '\\'])
         || arg.ends_with(".toml")
         || (!unicycle_dynamics::MODELS.contains(&arg) && Path::new(arg).is_file())

@@ -91,6 +91,12 @@ pub trait System: Sized {
         Ok(())
     }
     fn mass_matrix(&self, q: &[f64]) -> DMatrix<f64>;
+    /// The generalized forces that give the accelerations `udot`: `M u̇ + C + G`, less any
+    /// generalized force the model applies at zero inputs. (A model interpreted from its plan
+    /// evaluates its generated `inverse_dynamics`, `M u̇ + C + G`, where it has one.)
+    fn inverse_dynamics(&self, q: &[f64], u: &[f64], udot: &[f64]) -> Vec<f64> {
+        inverse_by_rows(self, q, u, udot)
+    }
     fn energy(&self, q: &[f64], u: &[f64]) -> f64;
     fn contact_velocity(&self, q: &[f64], u: &[f64]) -> [f64; 2];
     /// The ground contact force (normal last), if the model has a joint to the ground.
@@ -151,6 +157,21 @@ pub trait System: Sized {
         let _ = u;
         Ok((DMatrix::zeros(0, q.len()), DMatrix::zeros(0, q.len())))
     }
+}
+
+/// `M u̇ − (Q − C − G)` at zero inputs, from the rows: [`System::inverse_dynamics`] where a
+/// model has no inverse dynamics of its own.
+pub fn inverse_by_rows<S: System>(sys: &S, q: &[f64], u: &[f64], udot: &[f64]) -> Vec<f64> {
+    let r = sys.rhs(q, u, &vec![0.0; sys.input_count()]);
+    let m = sys.mass_matrix(q);
+    if m.ncols() != udot.len() {
+        return vec![f64::NAN; r.len()];
+    }
+    (m * nalgebra::DVector::from_column_slice(udot))
+        .iter()
+        .zip(&r)
+        .map(|(ma, r)| ma - r)
+        .collect()
 }
 
 /// A generated model as a [`System`]: `Compiled(unicycle_dynamics::unicycle::Model::new(p)?)`.
