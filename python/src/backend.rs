@@ -8,6 +8,9 @@ use unicycle_cli::interpreted::TaskSpace;
 use unicycle_sim::linearize::linearize;
 use unicycle_sim::{Controller, Options, Sample, State, Summary, System};
 
+/// The inputs at `(t, q, u)`, written to the last argument: the simulator's controller.
+pub type Torque<'a> = dyn FnMut(f64, &[f64], &[f64], &mut [f64]) + 'a;
+
 /// A model's dynamics, sizes and names known at run time.
 pub trait Backend: Send + Sync {
     fn name(&self) -> String;
@@ -41,7 +44,7 @@ pub trait Backend: Send + Sync {
         &self,
         x0: State,
         opts: &Options,
-        torque: &mut dyn FnMut(f64, &[f64], &[f64], &mut [f64]),
+        torque: &mut Torque<'_>,
         sample: &mut dyn FnMut(&Sample),
     ) -> Result<Summary, String>;
     /// The task-space functions at `(q, u)`, where the model has them.
@@ -57,9 +60,9 @@ pub struct Linear {
 }
 
 /// A Python callback as the simulator's controller.
-struct Callback<'a>(&'a mut dyn FnMut(f64, &[f64], &[f64], &mut [f64]));
+struct Callback<'a, 'b>(&'a mut Torque<'b>);
 
-impl Controller for Callback<'_> {
+impl Controller for Callback<'_, '_> {
     fn torque(&mut self, t: f64, q: &[f64], u: &[f64], tau: &mut [f64]) {
         (self.0)(t, q, u, tau)
     }
@@ -162,7 +165,7 @@ impl<S: System + Kinematics + Send + Sync + 'static> Backend for S {
         &self,
         x0: State,
         opts: &Options,
-        torque: &mut dyn FnMut(f64, &[f64], &[f64], &mut [f64]),
+        torque: &mut Torque<'_>,
         sample: &mut dyn FnMut(&Sample),
     ) -> Result<Summary, String> {
         unicycle_sim::simulate(self, &mut Callback(torque), x0, opts, |s| {

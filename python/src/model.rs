@@ -207,14 +207,30 @@ impl Model {
     }
 }
 
+/// The threads a batch is split over: the machine's cores, at most 8 (asked once: the answer
+/// reads the cgroup's files, which costs more than a small model's evaluation).
+fn cores() -> usize {
+    static CORES: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
+    *CORES.get_or_init(|| {
+        std::thread::available_parallelism()
+            .map_or(1, |c| c.get())
+            .min(8)
+    })
+}
+
 /// Splits `n` states over the machine's cores when there are enough of them to pay.
 fn parallel<F>(n: usize, width_out: usize, out: &mut [f64], f: F) -> Result<(), (usize, String)>
 where
     F: Fn(usize, &mut [f64]) -> Result<(), String> + Sync,
 {
-    let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
-    let parts = if n >= 2048 { cores.min(8) } else { 1 };
+    let parts = if n >= 2048 { cores() } else { 1 };
     let per = n.div_ceil(parts.max(1)).max(1);
+    if parts == 1 {
+        for (k, o) in out.chunks_mut(width_out.max(1)).enumerate().take(n) {
+            f(k, o).map_err(|e| (k, e))?;
+        }
+        return Ok(());
+    }
     let f = &f;
     std::thread::scope(|s| {
         let handles: Vec<_> = out
@@ -645,7 +661,7 @@ impl Model {
         if let Some(e) = failure {
             return Err(e);
         }
-        r.map_err(|e| DynamicsError::new_err(e))?;
+        r.map_err(DynamicsError::new_err)?;
         let n = ts.len();
         Ok((
             output(py, ts, None, &[n])?,
@@ -835,8 +851,13 @@ fn native_forward(
     } else {
         tau
     };
-    let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
-    let parts = if n >= 4096 { cores.min(8) } else { 1 };
+    let parts = if n >= 4096 { cores() } else { 1 };
+    if parts == 1 {
+        return native
+            .lib
+            .forward_dynamics(&native.instance, n, q, u, tau, out)
+            .map_err(|(k, code)| (k, code_message(code)));
+    }
     let per = n.div_ceil(parts).max(1);
     std::thread::scope(|s| {
         let handles: Vec<_> = out

@@ -89,8 +89,14 @@ fn cache_root() -> Result<PathBuf, String> {
 
 /// A compiled model's library, loaded.
 pub struct Native {
-    lib: Library,
+    /// Kept open while the function pointers below are in use.
+    _lib: Library,
     size: usize,
+    init: Init,
+    param_name: ParamName,
+    forward: Forward,
+    inverse: Inverse,
+    mass: Mass,
     pub path: PathBuf,
 }
 
@@ -129,16 +135,25 @@ impl Native {
         // it runs no initializers of its own.
         let lib_handle = unsafe { Library::new(&lib) }
             .map_err(|e| format!("{}: cannot load the compiled model: {e}", lib.display()))?;
-        let size = {
-            // SAFETY: `uc_model_size` has this signature (printed by `shim`).
-            let f: Symbol<unsafe extern "C" fn() -> usize> =
-                unsafe { lib_handle.get(b"uc_model_size") }.map_err(|e| e.to_string())?;
-            unsafe { f() }
-        };
-        let native = Native {
-            lib: lib_handle,
-            size,
-            path: lib,
+        // SAFETY: each symbol has the signature the shim above prints for it.
+        let native = unsafe {
+            fn get<T: Copy>(lib: &Library, name: &[u8], path: &Path) -> Result<T, String> {
+                // SAFETY: the caller names the symbol's true type.
+                unsafe { lib.get::<T>(name) }
+                    .map(|s: Symbol<T>| *s)
+                    .map_err(|e| format!("{}: {e}", path.display()))
+            }
+            let size: unsafe extern "C" fn() -> usize = get(&lib_handle, b"uc_model_size", &lib)?;
+            Native {
+                size: size(),
+                init: get(&lib_handle, b"uc_init", &lib)?,
+                param_name: get(&lib_handle, b"uc_param_name", &lib)?,
+                forward: get(&lib_handle, b"uc_forward_dynamics", &lib)?,
+                inverse: get(&lib_handle, b"uc_inverse_dynamics", &lib)?,
+                mass: get(&lib_handle, b"uc_mass_matrix", &lib)?,
+                _lib: lib_handle,
+                path: lib,
+            }
         };
         // The C's parameters must be the model's, in its order.
         for (i, want) in s.params.iter().enumerate() {
@@ -156,8 +171,7 @@ impl Native {
     fn param_name(&self, i: usize) -> Result<String, String> {
         // SAFETY: the shim's signature; the C returns a static string or NULL.
         unsafe {
-            let f: Symbol<ParamName> = self.lib.get(b"uc_param_name").map_err(|e| e.to_string())?;
-            let p = f(i as i32);
+            let p = (self.param_name)(i as i32);
             if p.is_null() {
                 return Ok(String::new());
             }
@@ -174,10 +188,7 @@ impl Native {
             params
         };
         // SAFETY: `m` holds `uc_model_size()` bytes, 8-aligned; `p` holds every parameter.
-        let r = unsafe {
-            let f: Symbol<Init> = self.lib.get(b"uc_init").map_err(|e| e.to_string())?;
-            f(m.as_mut_ptr() as *mut u8, p.as_ptr())
-        };
+        let r = unsafe { (self.init)(m.as_mut_ptr() as *mut u8, p.as_ptr()) };
         match r {
             0 => Ok(m),
             r => Err(format!(
@@ -199,11 +210,7 @@ impl Native {
         let mut code = 0;
         // SAFETY: every slice holds `n` states of the model's sizes (checked by the caller).
         let k = unsafe {
-            let f: Symbol<Forward> = match self.lib.get(b"uc_forward_dynamics") {
-                Ok(f) => f,
-                Err(_) => return Err((0, -1)),
-            };
-            f(
+            (self.forward)(
                 m.as_ptr() as *const u8,
                 n as i64,
                 q.as_ptr(),
@@ -230,30 +237,26 @@ impl Native {
     ) {
         // SAFETY: as for `forward_dynamics`.
         unsafe {
-            if let Ok(f) = self.lib.get::<Inverse>(b"uc_inverse_dynamics") {
-                f(
-                    m.as_ptr() as *const u8,
-                    n as i64,
-                    q.as_ptr(),
-                    u.as_ptr(),
-                    udot.as_ptr(),
-                    out.as_mut_ptr(),
-                );
-            }
+            (self.inverse)(
+                m.as_ptr() as *const u8,
+                n as i64,
+                q.as_ptr(),
+                u.as_ptr(),
+                udot.as_ptr(),
+                out.as_mut_ptr(),
+            )
         }
     }
 
     pub fn mass_matrix(&self, m: &[u64], n: usize, q: &[f64], out: &mut [f64]) {
         // SAFETY: as for `forward_dynamics`.
         unsafe {
-            if let Ok(f) = self.lib.get::<Mass>(b"uc_mass_matrix") {
-                f(
-                    m.as_ptr() as *const u8,
-                    n as i64,
-                    q.as_ptr(),
-                    out.as_mut_ptr(),
-                );
-            }
+            (self.mass)(
+                m.as_ptr() as *const u8,
+                n as i64,
+                q.as_ptr(),
+                out.as_mut_ptr(),
+            )
         }
     }
 }

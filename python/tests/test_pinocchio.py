@@ -1,0 +1,70 @@
+"""The Python package against Pinocchio (an independent implementation of rigid-body
+dynamics): Panda fixed to the ground and solo12 on a free flyer, at random states, through the
+interpreted path and through compile()."""
+import numpy as np
+import pytest
+
+import unicycle
+from conftest import pinocchio_or_skip, robots_or_skip
+
+
+def relative(a, b):
+    return np.max(np.abs(a - b)) / max(1.0, np.max(np.abs(b)))
+
+
+def pin_model(pin, urdf, free):
+    mimic = "<mimic" in open(urdf).read()
+    if free:
+        return pin.buildModelFromUrdf(str(urdf), pin.JointModelFreeFlyer(), mimic=mimic), mimic
+    if mimic:
+        return pin.buildModelFromUrdf(str(urdf), mimic=True), mimic
+    return pin.buildModelFromUrdf(str(urdf)), mimic
+
+
+def states(model, free, n, seed):
+    rng = np.random.default_rng(seed)
+    nv = model.nv
+    q = rng.uniform(-np.pi, np.pi, (n, nv + (1 if free else 0)))
+    if free:
+        quat = rng.normal(size=(n, 4))
+        q[:, 3:7] = quat / np.linalg.norm(quat, axis=1, keepdims=True)
+    return q, rng.uniform(-2, 2, (n, nv)), rng.uniform(-5, 5, (n, nv))
+
+
+@pytest.mark.parametrize(
+    "robot, free",
+    [("panda_description/urdf/panda.urdf", False), ("solo_description/robots/solo12.urdf", True)],
+)
+def test_equals_pinocchio(robot, free):
+    pin = pinocchio_or_skip()
+    urdf = robots_or_skip() / robot
+    m = unicycle.load(str(urdf), base="free" if free else "fixed")
+    pm, mimic = pin_model(pin, urdf, free)
+    data = pm.createData()
+    assert pm.nq == m.nq and pm.nv == m.nv, "Pinocchio's layout"
+    # The joints in Pinocchio's order, named as the tool spells them.
+    first = 2 if free else 1
+    names = [pm.names[j] for j in range(first, pm.njoints) if pm.joints[j].nv > 0]
+    assert m.coordinates[(7 if free else 0):] == names
+    q, v, a = states(pm, free, 8, seed=11)
+    compiled = m.compile()
+    assert compiled.compiled
+    ninputs = len(m.inputs)
+    tau_in = np.random.default_rng(3).uniform(-5, 5, (8, ninputs))
+    for ours in (m, compiled):
+        mm = ours.mass_matrix(q)
+        rnea = ours.inverse_dynamics(q, v, a)
+        fd = ours.forward_dynamics(q, v, tau_in)
+        for k in range(len(q)):
+            mp = pin.crba(pm, data, q[k])
+            mp = np.triu(mp) + np.triu(mp, 1).T
+            assert relative(mm[k], mp) < 1e-10
+            damping = pm.damping * v[k]
+            assert relative(rnea[k], pin.rnea(pm, data, q[k], v[k], a[k]) + damping) < 1e-10
+            # The inputs are the joints' torques; a free joint has none.
+            tau = np.concatenate([np.zeros(6), tau_in[k]]) if free else tau_in[k]
+            b = pin.rnea(pm, data, q[k], v[k], np.zeros(pm.nv)) + damping
+            want = np.linalg.solve(mp, tau - b)
+            assert relative(fd[k], want) < 1e-10
+    # One state at a time gives the batch's rows.
+    assert np.array_equal(m.forward_dynamics(q[2], v[2], tau_in[2]), m.forward_dynamics(q, v, tau_in)[2])
