@@ -29,6 +29,8 @@ pub fn rows(value: &Bound<'_, PyAny>, width: usize, what: &str) -> PyResult<Rows
             data,
             batch: Some(*b),
         }),
+        // One number where one is wanted (a single input, say).
+        [] if width == 1 => Ok(Rows { data, batch: None }),
         // No inputs: an empty array, or a batch of empty rows.
         [0] if width == 0 => Ok(Rows { data, batch: None }),
         _ => Err(ModelError::new_err(format!(

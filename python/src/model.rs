@@ -723,10 +723,9 @@ impl Model {
         })
     }
 
+    /// Jupyter's view of a model: the entries of M, C, G and Q, one LaTeX block.
     fn _repr_latex_(&self, py: Python<'_>) -> PyResult<String> {
-        // Jupyter renders Markdown with LaTeX; the first display equation block is enough to
-        // show, the whole document is `latex()`.
-        self.latex(py)
+        Ok(equations_block(&self.latex(py)?))
     }
 
     /// The same model evaluated by its generated C, compiled once with the machine's C
@@ -828,6 +827,20 @@ impl Model {
         let tau = self.inputs_from(inputs)?;
         self.backend.linearize(&x.q, &x.u, &tau).map_err(model_err)
     }
+}
+
+/// The display equations of a derivation document up to its reactions (M, C, G, Q), gathered
+/// into one LaTeX block.
+fn equations_block(document: &str) -> String {
+    let rows: Vec<&str> = document
+        .lines()
+        .take_while(|l| !l.starts_with("## Reaction"))
+        .filter_map(|l| l.strip_prefix("$$").and_then(|l| l.strip_suffix("$$")))
+        .collect();
+    format!(
+        "$$\\begin{{gathered}}\n{}\n\\end{{gathered}}$$",
+        rows.join(" \\\\\n")
+    )
 }
 
 /// A batch through the compiled C, split over the cores.

@@ -115,6 +115,9 @@ def test_controller_errors_propagate(cart_pole):
         cart_pole.simulate(1.0, 0.01, controller=bad)
     with pytest.raises(unicycle.ModelError, match="expected"):
         cart_pole.simulate(1.0, 0.01, controller=lambda t, q, u: [1.0, 2.0])
+    # One input may come back as a plain number.
+    t, q, u = cart_pole.simulate(1.0, 0.01, controller=lambda t, q, u: 0.5)
+    assert np.allclose(cart_pole.forward_dynamics(q[0], u[0], 0.5), cart_pole.forward_dynamics(q[0], u[0], [0.5]))
 
 
 def test_free_body_refuses_a_quaternion_off_unit():
@@ -218,3 +221,12 @@ def test_the_example_runs(tmp_path):
                        capture_output=True, text=True, cwd=tmp_path, timeout=600)
     assert r.returncode == 0, r.stderr
     assert "balanced" in r.stdout
+
+
+def test_latex(cart_pole):
+    doc = cart_pole.latex()
+    assert "## Mass matrix" in doc and "Verdict: the two agree exactly" in doc
+    block = cart_pole._repr_latex_()
+    assert block.startswith("$$\\begin{gathered}") and block.endswith("\\end{gathered}$$")
+    assert "M_{ss} = m_{c} + m_{p}" in block and "G_{t_{h}} = -g m_{p} l \\sin t_{h}" in block
+    assert "Joint" not in block
