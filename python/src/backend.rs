@@ -34,6 +34,10 @@ pub trait Backend: Send + Sync {
     /// Row-major, `nv × nv`.
     fn mass_matrix(&self, q: &[f64]) -> Vec<f64>;
     fn energy(&self, q: &[f64], u: &[f64]) -> f64;
+    /// `q` moved by `u` for `dt`: a free joint by SE(3)'s exponential map, the rest `q + u dt`.
+    fn integrate(&self, q: &[f64], u: &[f64], dt: f64) -> Vec<f64>;
+    /// The speeds that move `q0` to `q1` in unit time (`integrate`'s inverse).
+    fn difference(&self, q0: &[f64], q1: &[f64]) -> Vec<f64>;
     /// `(q, u)` completed on the constraints in place; the holonomic residual left.
     fn consistent(&self, q: &mut [f64], u: &mut [f64]) -> Result<f64, String>;
     /// The state named by `name=value` pairs (the rest neutral), as `--init` reads it.
@@ -145,6 +149,12 @@ impl<S: System + Kinematics + Send + Sync + 'static> Backend for S {
     }
     fn energy(&self, q: &[f64], u: &[f64]) -> f64 {
         System::energy(self, q, u)
+    }
+    fn integrate(&self, q: &[f64], u: &[f64], dt: f64) -> Vec<f64> {
+        System::integrate(self, q, u, dt)
+    }
+    fn difference(&self, q0: &[f64], q1: &[f64]) -> Vec<f64> {
+        System::difference(self, q0, q1)
     }
     fn consistent(&self, q: &mut [f64], u: &mut [f64]) -> Result<f64, String> {
         self.make_consistent(q, u).map_err(|e| e.to_string())

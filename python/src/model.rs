@@ -519,6 +519,49 @@ impl Model {
         }
     }
 
+    /// `q` moved by the speeds `u` for `dt`: a free joint's pose by SE(3)'s exponential map
+    /// (its speeds in its own axes, as Pinocchio's `integrate`), the other coordinates by
+    /// `q + u dt`. The quaternion stays unit.
+    #[pyo3(signature = (q, u, dt = 1.0))]
+    fn integrate<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        u: &Bound<'py, PyAny>,
+        dt: f64,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let (nq, nv) = (self.backend.nq(), self.backend.nv());
+        let c = self.call(&[(q, nq, "q"), (u, nv, "u")], "integrate")?;
+        let n = c.batch.unwrap_or(1);
+        let out: Vec<f64> = (0..n)
+            .flat_map(|k| {
+                self.backend
+                    .integrate(row(&c.args[0], nq, k), row(&c.args[1], nv, k), dt)
+            })
+            .collect();
+        output(py, out, c.batch, &[nq])
+    }
+
+    /// The speeds that `integrate` moves `q0` to `q1` with in unit time (Pinocchio's
+    /// `difference`).
+    fn difference<'py>(
+        &self,
+        py: Python<'py>,
+        q0: &Bound<'py, PyAny>,
+        q1: &Bound<'py, PyAny>,
+    ) -> PyResult<Bound<'py, PyAny>> {
+        let (nq, nv) = (self.backend.nq(), self.backend.nv());
+        let c = self.call(&[(q0, nq, "q0"), (q1, nq, "q1")], "difference")?;
+        let n = c.batch.unwrap_or(1);
+        let out: Vec<f64> = (0..n)
+            .flat_map(|k| {
+                self.backend
+                    .difference(row(&c.args[0], nq, k), row(&c.args[1], nq, k))
+            })
+            .collect();
+        output(py, out, c.batch, &[nv])
+    }
+
     /// `(q, u)` completed on the model's constraints (wheels, loops): the dependent
     /// coordinates and speeds solved; unchanged for a tree.
     fn consistent<'py>(

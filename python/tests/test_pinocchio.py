@@ -68,3 +68,20 @@ def test_equals_pinocchio(robot, free):
             assert relative(fd[k], want) < 1e-10
     # One state at a time gives the batch's rows.
     assert np.array_equal(m.forward_dynamics(q[2], v[2], tau_in[2]), m.forward_dynamics(q, v, tau_in)[2])
+
+
+def test_integrate_and_difference_equal_pinocchios():
+    """A free flyer's configuration moved on SE(3): the same map as Pinocchio's integrate and
+    difference (its speeds in the base's own axes)."""
+    pin = pinocchio_or_skip()
+    urdf = robots_or_skip() / "solo_description/robots/solo12.urdf"
+    m = unicycle.load(str(urdf), base="free")
+    pm, _ = pin_model(pin, urdf, True)
+    q, v, _ = states(pm, True, 6, seed=4)
+    moved = m.integrate(q, v, 0.3)
+    for k in range(len(q)):
+        want = pin.integrate(pm, q[k], 0.3 * v[k])
+        assert np.allclose(moved[k], want, rtol=0, atol=1e-13)
+        assert abs(np.linalg.norm(moved[k][3:7]) - 1.0) < 1e-14
+        assert np.allclose(m.difference(q[k], moved[k]), pin.difference(pm, q[k], want), atol=1e-12)
+        assert np.allclose(m.difference(q[k], moved[k]), 0.3 * v[k], atol=1e-12)
