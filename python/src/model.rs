@@ -207,6 +207,11 @@ impl Model {
     }
 }
 
+/// `f(k)` for each state of a call, one after the other.
+fn each_state(c: &Call, f: impl Fn(usize) -> Vec<f64>) -> Vec<f64> {
+    (0..c.batch.unwrap_or(1)).flat_map(f).collect()
+}
+
 /// The threads a batch is split over: the machine's cores, at most 8 (asked once: the answer
 /// reads the cgroup's files, which costs more than a small model's evaluation).
 fn cores() -> usize {
@@ -218,33 +223,31 @@ fn cores() -> usize {
     })
 }
 
-/// Splits `n` states over the machine's cores when there are enough of them to pay.
-fn parallel<F>(n: usize, width_out: usize, out: &mut [f64], f: F) -> Result<(), (usize, String)>
+/// Runs `f(first, chunk)` over `out` cut into runs of whole states (`width` values each):
+/// one run on this thread, or one per core from `from` states on. The first error is
+/// returned, with its state's index.
+fn over_cores<F>(
+    n: usize,
+    width: usize,
+    from: usize,
+    out: &mut [f64],
+    f: F,
+) -> Result<(), (usize, String)>
 where
-    F: Fn(usize, &mut [f64]) -> Result<(), String> + Sync,
+    F: Fn(usize, &mut [f64]) -> Result<(), (usize, String)> + Sync,
 {
-    let parts = if n >= 2048 { cores() } else { 1 };
-    let per = n.div_ceil(parts.max(1)).max(1);
+    let width = width.max(1);
+    let parts = if n >= from { cores() } else { 1 };
     if parts == 1 {
-        for (k, o) in out.chunks_mut(width_out.max(1)).enumerate().take(n) {
-            f(k, o).map_err(|e| (k, e))?;
-        }
-        return Ok(());
+        return f(0, out);
     }
+    let per = n.div_ceil(parts).max(1);
     let f = &f;
     std::thread::scope(|s| {
         let handles: Vec<_> = out
-            .chunks_mut(per * width_out.max(1))
+            .chunks_mut(per * width)
             .enumerate()
-            .map(|(c, chunk)| {
-                s.spawn(move || {
-                    let first = c * per;
-                    for (j, o) in chunk.chunks_mut(width_out.max(1)).enumerate() {
-                        f(first + j, o).map_err(|e| (first + j, e))?;
-                    }
-                    Ok(())
-                })
-            })
+            .map(|(c, chunk)| s.spawn(move || f(c * per, chunk)))
             .collect();
         let mut result = Ok(());
         for h in handles {
@@ -256,6 +259,19 @@ where
             }
         }
         result
+    })
+}
+
+/// [`over_cores`] one state at a time: `f(k, out_k)`.
+fn parallel<F>(n: usize, width: usize, out: &mut [f64], f: F) -> Result<(), (usize, String)>
+where
+    F: Fn(usize, &mut [f64]) -> Result<(), String> + Sync,
+{
+    over_cores(n, width, 2048, out, |first, chunk| {
+        for (j, o) in chunk.chunks_mut(width.max(1)).enumerate() {
+            f(first + j, o).map_err(|e| (first + j, e))?;
+        }
+        Ok(())
     })
 }
 
@@ -506,13 +522,11 @@ impl Model {
     ) -> PyResult<Bound<'py, PyAny>> {
         let (nq, nv) = (self.backend.nq(), self.backend.nv());
         let c = self.call(&[(q, nq, "q"), (u, nv, "u")], "energy")?;
-        let n = c.batch.unwrap_or(1);
-        let out: Vec<f64> = (0..n)
-            .map(|k| {
-                self.backend
-                    .energy(row(&c.args[0], nq, k), row(&c.args[1], nv, k))
-            })
-            .collect();
+        let out = each_state(&c, |k| {
+            vec![self
+                .backend
+                .energy(row(&c.args[0], nq, k), row(&c.args[1], nv, k))]
+        });
         match c.batch {
             None => Ok(out[0].into_pyobject(py)?.into_any()),
             Some(_) => output(py, out, c.batch, &[]),
@@ -532,13 +546,10 @@ impl Model {
     ) -> PyResult<Bound<'py, PyAny>> {
         let (nq, nv) = (self.backend.nq(), self.backend.nv());
         let c = self.call(&[(q, nq, "q"), (u, nv, "u")], "integrate")?;
-        let n = c.batch.unwrap_or(1);
-        let out: Vec<f64> = (0..n)
-            .flat_map(|k| {
-                self.backend
-                    .integrate(row(&c.args[0], nq, k), row(&c.args[1], nv, k), dt)
-            })
-            .collect();
+        let out = each_state(&c, |k| {
+            self.backend
+                .integrate(row(&c.args[0], nq, k), row(&c.args[1], nv, k), dt)
+        });
         output(py, out, c.batch, &[nq])
     }
 
@@ -552,13 +563,10 @@ impl Model {
     ) -> PyResult<Bound<'py, PyAny>> {
         let (nq, nv) = (self.backend.nq(), self.backend.nv());
         let c = self.call(&[(q0, nq, "q0"), (q1, nq, "q1")], "difference")?;
-        let n = c.batch.unwrap_or(1);
-        let out: Vec<f64> = (0..n)
-            .flat_map(|k| {
-                self.backend
-                    .difference(row(&c.args[0], nq, k), row(&c.args[1], nq, k))
-            })
-            .collect();
+        let out = each_state(&c, |k| {
+            self.backend
+                .difference(row(&c.args[0], nq, k), row(&c.args[1], nq, k))
+        });
         output(py, out, c.batch, &[nv])
     }
 
@@ -907,44 +915,19 @@ fn native_forward(
     } else {
         tau
     };
-    let parts = if n >= 4096 { cores() } else { 1 };
-    if parts == 1 {
-        return native
+    over_cores(n, nv, 4096, out, |first, chunk| {
+        let m = chunk.len() / nv.max(1);
+        native
             .lib
-            .forward_dynamics(&native.instance, n, q, u, tau, out)
-            .map_err(|(k, code)| (k, code_message(code)));
-    }
-    let per = n.div_ceil(parts).max(1);
-    std::thread::scope(|s| {
-        let handles: Vec<_> = out
-            .chunks_mut(per * nv)
-            .enumerate()
-            .map(|(c, chunk)| {
-                let first = c * per;
-                let m = chunk.len() / nv.max(1);
-                let (q, u, t) = (
-                    &q[first * nq..(first + m) * nq],
-                    &u[first * nv..(first + m) * nv],
-                    &tau[first * ni..(first + m) * ni],
-                );
-                s.spawn(move || {
-                    native
-                        .lib
-                        .forward_dynamics(&native.instance, m, q, u, t, chunk)
-                        .map_err(|(k, code)| (first + k, code_message(code)))
-                })
-            })
-            .collect();
-        let mut result = Ok(());
-        for h in handles {
-            let r = h
-                .join()
-                .unwrap_or(Err((0, "a worker thread panicked".into())));
-            if result.is_ok() {
-                result = r;
-            }
-        }
-        result
+            .forward_dynamics(
+                &native.instance,
+                m,
+                &q[first * nq..(first + m) * nq],
+                &u[first * nv..(first + m) * nv],
+                &tau[first * ni..(first + m) * ni],
+                chunk,
+            )
+            .map_err(|(k, code)| (first + k, code_message(code)))
     })
 }
 
