@@ -94,9 +94,15 @@ impl Lower for Derived {
 /// inputs only, as the expanded form splits it: the part of `Q` without inputs moves to `C`
 /// (what depends on the speeds, a damper) and `G` (the rest, a spring), and `Q` becomes
 /// `Σ_k τ_k ∂Q/∂τ_k` (loads are linear in the inputs; checked exactly, else `Q` is left
-/// whole). `Q − C − G` is unchanged.
-fn split_state_forces(graph: &mut Graph, rows: &Rows, model: &Model) -> Result<Rows, Error> {
+/// whole). `Q − C − G` is unchanged. Also returned: per row the part of `Q` moved (`None`
+/// where nothing moved), which `M u̇ + C + G` now holds with a minus sign.
+fn split_state_forces(
+    graph: &mut Graph,
+    rows: &Rows,
+    model: &Model,
+) -> Result<(Rows, Vec<Option<Id>>), Error> {
     let mut out = rows.clone();
+    let mut moved = vec![None; rows.forces.len()];
     let zero = graph.zero();
     let no_inputs: HashMap<Var, Id> = (0..model.inputs.len())
         .map(|i| (Var::Input(i), zero))
@@ -126,8 +132,9 @@ fn split_state_forces(graph: &mut Graph, rows: &Rows, model: &Model) -> Result<R
         out.forces[i] = inputs;
         out.coriolis[i] = graph.sub(rows.coriolis[i], speed);
         out.gravity[i] = graph.sub(rows.gravity[i], position);
+        moved[i] = Some(state);
     }
-    Ok(out)
+    Ok((out, moved))
 }
 
 fn overflow() -> Error {
@@ -142,24 +149,16 @@ impl Lowered {
         } else {
             Some(ConstraintRows::new(s, &mut graph)?)
         };
-        let rows = split_state_forces(&mut graph, &s.newton_euler, &s.model)?;
-        // The applied loads' state part moved from Q to C and G: the same on the recursion.
+        let (rows, moved) = split_state_forces(&mut graph, &s.newton_euler, &s.model)?;
+        // The applied loads' state part moved from Q to C and G: the same on the recursion,
+        // `M u̇ + C + G` less that part. (Not as `C_now − C_was`, which the graph does not
+        // cancel: a joint damper would pull the whole Coriolis row into the recursion.)
         let inverse_dynamics = s.inverse_dynamics.as_ref().map(|tau| {
-            let ne = &s.newton_euler;
             tau.iter()
-                .enumerate()
-                .map(|(i, &t)| {
-                    let mut t = t;
-                    for (now, was) in [
-                        (rows.coriolis[i], ne.coriolis[i]),
-                        (rows.gravity[i], ne.gravity[i]),
-                    ] {
-                        if now != was {
-                            let d = graph.sub(now, was);
-                            t = graph.add(t, d);
-                        }
-                    }
-                    t
+                .zip(&moved)
+                .map(|(&t, part)| match part {
+                    Some(state) => graph.sub(t, *state),
+                    None => t,
                 })
                 .collect()
         });
