@@ -24,6 +24,7 @@ pub fn build(
     model: &Model,
 ) -> Result<Vec<Option<Id>>, Error> {
     let mut done: HashMap<graph::Id, Signed, foldhash::fast::FixedState> = HashMap::default();
+    let mut bound: HashMap<graph::Id, u64, foldhash::fast::FixedState> = HashMap::default();
     for &root in roots {
         // Iterative post-order; constants are leaves here.
         let mut stack = vec![(root, false)];
@@ -32,8 +33,9 @@ pub fn build(
                 continue;
             }
             let node = g.node(id);
+            let hoist = g.is_constant(id) && small(g, id, memo, &mut bound)?;
             // Children not yet built go on the stack above it (no allocation per node).
-            if !ready && !g.is_constant(id) {
+            if !ready && !hoist {
                 let mark = stack.len();
                 stack.push((id, true));
                 stack.extend(
@@ -46,7 +48,7 @@ pub fn build(
                 }
                 stack.pop();
             }
-            let s = if g.is_constant(id) {
+            let s = if hoist {
                 constant(dag, consts, memo, g, id)?
             } else {
                 match node {
@@ -102,6 +104,56 @@ pub fn build(
             }
         })
         .collect())
+}
+
+/// The most terms a hoisted constant may multiply out to. A larger parameter-only node (a
+/// welded chain's inertia through many constant rotations, whose product has millions of
+/// terms) is built from its parts instead, each hoisted where it is small.
+const HOIST_TERMS: usize = 256;
+
+/// Whether the constant `id` multiplies out to at most [`HOIST_TERMS`] terms: first by a
+/// bound that needs no expansion (sums add, products multiply), then, where that bound is
+/// not decisive, by the polynomial itself.
+fn small(
+    g: &Graph,
+    id: graph::Id,
+    memo: &mut graph::PolyMemo,
+    bound: &mut HashMap<graph::Id, u64, foldhash::fast::FixedState>,
+) -> Result<bool, Error> {
+    // Iterative post-order over the constant subgraph.
+    let mut stack = vec![(id, false)];
+    while let Some((n, ready)) = stack.pop() {
+        if bound.contains_key(&n) {
+            continue;
+        }
+        let node = g.node(n);
+        if !ready {
+            stack.push((n, true));
+            stack.extend(
+                graph::children(node)
+                    .filter(|c| !bound.contains_key(c))
+                    .map(|c| (c, false)),
+            );
+            continue;
+        }
+        let b = |c: graph::Id| bound.get(&c).copied().unwrap_or(1);
+        let v = match node {
+            graph::Node::Add(a, c) => b(a).saturating_add(b(c)),
+            graph::Node::Mul(a, c) => b(a).saturating_mul(b(c)),
+            graph::Node::Neg(a) => b(a),
+            _ => 1,
+        };
+        bound.insert(n, v);
+    }
+    if bound[&id] <= HOIST_TERMS as u64 {
+        return Ok(true);
+    }
+    // Beyond a million by the bound, the expansion itself is the danger: built from parts.
+    if bound[&id] > 1 << 20 {
+        return Ok(false);
+    }
+    let p = g.constant_poly_in(id, memo).map_err(Error::Model)?;
+    Ok(p.is_none_or(|p| p.terms.len() <= HOIST_TERMS))
 }
 
 fn constant(
