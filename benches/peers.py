@@ -12,7 +12,8 @@ run, on the same serial chain:
 urdf2casadi takes one chain from a root link to a tip, so each robot is cut to the chain from
 its root to `--tip` (default: the end of its longest chain) and all three take that file.
 Every function is checked against Pinocchio's `aba` and `rnea` at random states before it is
-timed. Per function: operations (ours: the generated header's count; CasADi's: its
+timed (ours with the URDF's joint dampers, which Pinocchio and the peers leave out: a few
+operations more for ours). Per function: operations (ours: the generated header's count; CasADi's: its
 instructions that compute), ns per call (gcc -O3 -march=native, best of --runs alternating
 rounds), the C file's size and gcc's compile time.
 
@@ -247,10 +248,15 @@ def run(path, tip, args, generator, work):
     vals = [np.array([float(t) for t in line.split()]) for line in lines[:6]]
     times = [float(t) for t in lines[6].split()]
     # Against Pinocchio at the first state: accelerations from tau, torques from accelerations.
+    # Ours take the URDF's joint dampers (`<dynamics damping>`), which Pinocchio's aba and
+    # rnea and both peers leave out: added to Pinocchio's for ours.
     data = model.createData()
     q0, v0, t0_ = states[0]
-    want = [pin.aba(model, data, q0, v0, t0_), pin.rnea(model, data, q0, v0, t0_)]
-    errors = [np.max(np.abs(vals[k] - want[k % 2])) / max(1.0, np.max(np.abs(want[k % 2])))
+    d = model.damping * v0
+    plain = [pin.aba(model, data, q0, v0, t0_), pin.rnea(model, data, q0, v0, t0_)]
+    damped = [pin.aba(model, data, q0, v0, t0_ - d), pin.rnea(model, data, q0, v0, t0_) + d]
+    want = damped + plain + plain
+    errors = [np.max(np.abs(vals[k] - want[k])) / max(1.0, np.max(np.abs(want[k])))
               for k in range(6)]
     names = ["ours", "ours", "Pinocchio-CasADi", "Pinocchio-CasADi", "urdf2casadi",
              "urdf2casadi"]
