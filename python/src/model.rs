@@ -159,12 +159,12 @@ impl Model {
         }
     }
 
-    /// The full argument of row `k`, whatever the batch.
-    fn dense(call: &Call, i: usize, width: usize) -> Vec<f64> {
+    /// Argument `i` as `n` whole rows: a batch as given, a single state repeated.
+    fn dense(call: &Call, i: usize, width: usize) -> std::borrow::Cow<'_, [f64]> {
         let n = call.batch.unwrap_or(1);
         let r = &call.args[i];
         match r.batch {
-            Some(_) => r.data.clone(),
+            Some(_) => std::borrow::Cow::Borrowed(&r.data),
             None => (0..n)
                 .flat_map(|_| r.data[..width].iter().copied())
                 .collect(),
@@ -187,24 +187,35 @@ impl Model {
 
     fn inputs_from(&self, values: Option<&Bound<'_, PyDict>>) -> PyResult<Vec<f64>> {
         let names = self.backend.inputs();
-        let mut tau = vec![0.0; names.len()];
-        if let Some(d) = values {
-            for (k, v) in d.iter() {
-                let name: String = k.extract()?;
-                let i = names.iter().position(|n| *n == name).ok_or_else(|| {
-                    model_err(format!(
-                        "inputs: '{name}' is not an input of {} (inputs: {})",
-                        self.backend.name(),
-                        names.join(", ")
-                    ))
-                })?;
-                tau[i] = v
-                    .extract()
-                    .map_err(|_| model_err(format!("{name}: not a number")))?;
-            }
-        }
-        Ok(tau)
+        named(values, &names, vec![0.0; names.len()], |name| {
+            format!(
+                "inputs: '{name}' is not an input of {} (inputs: {})",
+                self.backend.name(),
+                names.join(", ")
+            )
+        })
     }
+}
+
+/// `values` with the entries of a dict `{name: number}` put at their names' places;
+/// `unknown(name)` says what is wrong with a name not among `names`.
+fn named(
+    dict: Option<&Bound<'_, PyDict>>,
+    names: &[String],
+    mut values: Vec<f64>,
+    unknown: impl Fn(&str) -> String,
+) -> PyResult<Vec<f64>> {
+    for (k, v) in dict.into_iter().flat_map(|d| d.iter()) {
+        let name: String = k.extract()?;
+        let i = names
+            .iter()
+            .position(|n| *n == name)
+            .ok_or_else(|| model_err(unknown(&name)))?;
+        values[i] = v
+            .extract()
+            .map_err(|_| model_err(format!("{name}: not a number")))?;
+    }
+    Ok(values)
 }
 
 /// `f(k)` for each state of a call, one after the other.
@@ -222,6 +233,11 @@ fn cores() -> usize {
             .min(8)
     })
 }
+
+/// From how many states a batch is split over the cores: the interpreted tapes' and the
+/// compiled C's (a thread's start costs some 20 µs, a compiled state tens of ns).
+const INTERPRETED_SPLIT: usize = 2048;
+const NATIVE_SPLIT: usize = 4096;
 
 /// Runs `f(first, chunk)` over `out` cut into runs of whole states (`width` values each):
 /// one run on this thread, or one per core from `from` states on. The first error is
@@ -267,7 +283,7 @@ fn parallel<F>(n: usize, width: usize, out: &mut [f64], f: F) -> Result<(), (usi
 where
     F: Fn(usize, &mut [f64]) -> Result<(), String> + Sync,
 {
-    over_cores(n, width, 2048, out, |first, chunk| {
+    over_cores(n, width, INTERPRETED_SPLIT, out, |first, chunk| {
         for (j, o) in chunk.chunks_mut(width.max(1)).enumerate() {
             f(first + j, o).map_err(|e| (first + j, e))?;
         }
@@ -349,22 +365,13 @@ impl Model {
     #[pyo3(signature = (**values))]
     fn with_parameters(&self, values: Option<&Bound<'_, PyDict>>) -> PyResult<Model> {
         let names = self.backend.parameters();
-        let mut p = self.backend.param_values();
-        if let Some(d) = values {
-            for (k, v) in d.iter() {
-                let name: String = k.extract()?;
-                let i = names.iter().position(|n| *n == name).ok_or_else(|| {
-                    model_err(format!(
-                        "'{name}' is not a parameter of {} (parameters: {})",
-                        self.backend.name(),
-                        names.join(", ")
-                    ))
-                })?;
-                p[i] = v
-                    .extract()
-                    .map_err(|_| model_err(format!("{name}: not a number")))?;
-            }
-        }
+        let p = named(values, &names, self.backend.param_values(), |name| {
+            format!(
+                "'{name}' is not a parameter of {} (parameters: {})",
+                self.backend.name(),
+                names.join(", ")
+            )
+        })?;
         let backend: Arc<dyn Backend> = Arc::from(self.backend.with_params(&p).map_err(model_err)?);
         let native = match &self.native {
             Some(c) => Some(Compiled {
@@ -464,10 +471,19 @@ impl Model {
                     Self::dense(&c, 1, nv),
                     Self::dense(&c, 2, nv),
                 );
-                py.detach(|| {
-                    native
-                        .lib
-                        .inverse_dynamics(&native.instance, n, &q, &u, &a, &mut out)
+                let _ = py.detach(|| {
+                    over_cores(n, nv, NATIVE_SPLIT, &mut out, |first, chunk| {
+                        let m = chunk.len() / nv;
+                        let (q, u, a) = (
+                            &q[first * nq..(first + m) * nq],
+                            &u[first * nv..(first + m) * nv],
+                            &a[first * nv..(first + m) * nv],
+                        );
+                        native
+                            .lib
+                            .inverse_dynamics(&native.instance, m, q, u, a, chunk);
+                        Ok(())
+                    })
                 });
             }
             None => {
@@ -499,7 +515,15 @@ impl Model {
         match &self.native {
             Some(native) => {
                 let q = &c.args[0].data;
-                py.detach(|| native.lib.mass_matrix(&native.instance, n, q, &mut out));
+                let w = nv * nv;
+                let _ = py.detach(|| {
+                    over_cores(n, w, NATIVE_SPLIT, &mut out, |first, chunk| {
+                        let m = chunk.len() / w;
+                        let q = &q[first * nq..(first + m) * nq];
+                        native.lib.mass_matrix(&native.instance, m, q, chunk);
+                        Ok(())
+                    })
+                });
             }
             None => {
                 let b = &self.backend;
@@ -581,7 +605,10 @@ impl Model {
         let (nq, nv) = (self.backend.nq(), self.backend.nv());
         let c = self.call(&[(q, nq, "q"), (u, nv, "u")], "consistent")?;
         let n = c.batch.unwrap_or(1);
-        let (mut qs, mut us) = (Self::dense(&c, 0, nq), Self::dense(&c, 1, nv));
+        let (mut qs, mut us) = (
+            Self::dense(&c, 0, nq).into_owned(),
+            Self::dense(&c, 1, nv).into_owned(),
+        );
         for k in 0..n {
             self.backend
                 .consistent(&mut qs[k * nq..(k + 1) * nq], &mut us[k * nv..(k + 1) * nv])
@@ -915,7 +942,7 @@ fn native_forward(
     } else {
         tau
     };
-    over_cores(n, nv, 4096, out, |first, chunk| {
+    over_cores(n, nv, NATIVE_SPLIT, out, |first, chunk| {
         let m = chunk.len() / nv.max(1);
         native
             .lib
