@@ -116,6 +116,72 @@ int main(void) {
 """
 
 
+DERIVATIVES = r"""
+#include <stdio.h>
+#include "%(m)s.h"
+static double dq[%(M)s_DOF * %(M)s_DOF], du[%(M)s_DOF * %(M)s_DOF], dt[%(M)s_DOF * (%(M)s_INPUTS + 1)];
+int main(void) {
+    double p[%(M)s_NPARAMS], q[%(NQ)s], u[%(M)s_DOF], tau[%(M)s_INPUTS + 1], ad[%(M)s_DOF];
+    %(m)s_model m;
+    int i, rc;
+    %(m)s_default_params(p);
+    if (%(m)s_init(&m, p)) return 2;
+    for (;;) {
+        for (i = 0; i < %(NQ)s; ++i) if (scanf("%%lf", &q[i]) != 1) return 0;
+        for (i = 0; i < %(M)s_DOF; ++i) if (scanf("%%lf", &u[i]) != 1) return 3;
+        for (i = 0; i < %(M)s_INPUTS; ++i) if (scanf("%%lf", &tau[i]) != 1) return 3;
+        for (i = 0; i < %(M)s_DOF; ++i) if (scanf("%%lf", &ad[i]) != 1) return 3;
+        %(m)s_inverse_dynamics_derivatives(&m, q, u, ad, dq, du);
+        for (i = 0; i < %(M)s_DOF * %(M)s_DOF; ++i) printf("%%.17g ", dq[i]);
+        for (i = 0; i < %(M)s_DOF * %(M)s_DOF; ++i) printf("%%.17g ", du[i]);
+        rc = %(m)s_forward_dynamics_derivatives(&m, q, u, tau, dq, du, dt);
+        if (rc) return 4;
+        for (i = 0; i < %(M)s_DOF * %(M)s_DOF; ++i) printf("%%.17g ", dq[i]);
+        for (i = 0; i < %(M)s_DOF * %(M)s_DOF; ++i) printf("%%.17g ", du[i]);
+        for (i = 0; i < %(M)s_DOF * %(M)s_INPUTS; ++i) printf("%%.17g ", dt[i]);
+        printf("\n");
+    }
+}
+"""
+
+
+def check_derivatives(work, m, model, data, cases, joints, free):
+    """`inverse_dynamics_derivatives` against Pinocchio's computeRNEADerivatives and
+    `forward_dynamics_derivatives` against computeABADerivatives at the states `cases`, with
+    the URDF's joint damping (`d v`, which Pinocchio's algorithms leave out) added to its
+    inverse dynamics and taken from its torques; the worst relative errors of each."""
+    drv = os.path.join(work, "derivatives.c")
+    open(drv, "w").write(DERIVATIVES % sizes(m, free))
+    exe = os.path.join(work, "derivatives")
+    subprocess.run(["gcc", "-O1", "-std=c99", "-I", os.path.join(work, "c"), drv,
+                    os.path.join(work, "c", m + ".c"), "-lm", "-o", exe], check=True)
+    nv = model.nv
+    lines = []
+    for th, v, tau, acc in cases:
+        inputs = tau[6:] if free else tau
+        lines.append(" ".join(f"{x:.17g}" for x in np.concatenate([th, v, inputs, acc])))
+    res = subprocess.run([exe], input="\n".join(lines) + "\n", capture_output=True, text=True,
+                         check=True)
+    worst = {"d inverse": 0.0, "d forward": 0.0}
+    rel = lambda a, b: np.abs(a - b).max() / max(1e-300, np.abs(b).max())
+    d = np.diag(model.damping)
+    for (th, v, tau, acc), line in zip(cases, res.stdout.strip().split("\n")):
+        x = np.array([float(t) for t in line.split()])
+        blocks = [x[k * nv * nv:(k + 1) * nv * nv].reshape(nv, nv) for k in range(4)]
+        dt = x[4 * nv * nv:].reshape(nv, -1)
+        q = pin_configuration(model, joints, th, free)
+        dtau_dq, dtau_dv, _ = pin.computeRNEADerivatives(model, data, q, v, acc)
+        worst["d inverse"] = max(worst["d inverse"], rel(blocks[0], dtau_dq),
+                                 rel(blocks[1], dtau_dv + d))
+        da_dq, da_dv, minv = pin.computeABADerivatives(model, data, q, v, tau - model.damping * v)
+        minv = np.triu(minv) + np.triu(minv, 1).T
+        # Our inputs are the joints' torques (a free joint has none).
+        b = minv[:, 6:] if free else minv
+        worst["d forward"] = max(worst["d forward"], rel(blocks[2], da_dq),
+                                 rel(blocks[3], da_dv - minv @ d), rel(dt, b))
+    return worst
+
+
 def sizes(m, free):
     """The drivers' substitutions: the model's prefixes and the length of q."""
     M = m.upper()
@@ -485,6 +551,8 @@ def check(path, args, timer, record=None):
             # The generalized momentum M v (crba's M).
             pm = mp @ v
             worst["momentum"] = max(worst.get("momentum", 0.0), np.abs(mom - pm).max() / max(1e-300, np.abs(pm).max()))
+    if not only and not mimic:
+        worst.update(check_derivatives(work, m, model, data, cases, joints, free))
     if not only:
         states = []
         for th, v, _, _ in cases:

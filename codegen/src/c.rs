@@ -145,7 +145,7 @@ impl Unit<'_> {
         let mut ret = if row.fallible { "int" } else { "void" };
         match row.outs {
             [Out::Scalar] if !row.fallible => ret = ty,
-            [_, _, ..] if row.kind == Kind::PerFrame => {
+            [_, _, ..] => {
                 for (o, name) in row.outs.iter().zip(Self::out_names(row)) {
                     args.push(format!("{ty} {name}[{}]", plan.size(*o)));
                 }
@@ -213,6 +213,12 @@ impl Unit<'_> {
                 self.prefix
             ),
             (Kind::Straight, _) => row.plain_doc(),
+            (Kind::Pivoted, _) => format!(
+                "{} Returns 0, {up}_ERR_NON_FINITE for a NaN or infinite input, \
+                 {up}_ERR_NOT_POSITIVE_DEFINITE when M is not positive definite; the outputs \
+                 are written only on success.",
+                row.plain_doc()
+            ),
             (Kind::PerFrame, _) => format!(
                 "{} frame: 0 to {up}_NFRAMES - 1 ({p}_frame_names). {}Returns 0, or \
                  {up}_ERR_FRAME for a frame out of range; the outputs are written only on \
@@ -474,7 +480,7 @@ impl Unit<'_> {
                     }
                 }
             }
-            _ => {
+            [_] => {
                 if outs.is_empty() {
                     c.push_str("    (void)out;\n");
                 }
@@ -482,11 +488,68 @@ impl Unit<'_> {
                     let _ = writeln!(c, "    out[{i}] = {o};");
                 }
             }
+            _ => c.push_str(&self.outputs(row, &outs, "    ")),
         }
         if row.fallible {
             let _ = writeln!(c, "    return {up}_OK;");
         }
         let _ = writeln!(c, "}}\n");
+        c
+    }
+
+    /// A row of several outputs: each written to its array, row-major.
+    fn outputs(&self, row: &Row, outs: &[String], indent: &str) -> String {
+        let mut c = String::new();
+        let mut at = 0;
+        for (&o, name) in row.outs.iter().zip(Self::out_names(row)) {
+            for i in 0..self.plan.size(o) {
+                let _ = writeln!(c, "{indent}{name}[{i}] = {};", outs[at + i]);
+            }
+            at += self.plan.size(o);
+        }
+        c
+    }
+
+    /// A [`Kind::Pivoted`] row: straight-line code whose reciprocal pivots are checked
+    /// positive and finite (`ERR_NOT_POSITIVE_DEFINITE`), the outputs written only when all
+    /// are finite.
+    fn pivoted(&self, row: &Row, f: &Function) -> String {
+        let up = self.upper.clone();
+        let mut c = String::new();
+        let _ = writeln!(c, "{}\n{{", self.signature(row));
+        if f.consts.is_empty() {
+            c.push_str("    (void)m;\n");
+        }
+        c.push_str(&self.finite_inputs());
+        let _ = writeln!(c, "    {{");
+        let zero = self.prec.lit(0.0);
+        let pivot = {
+            let up = up.clone();
+            move |_: &crate::dag::Node, _: &str, arg: &str| {
+                (
+                    format!("    if (!({arg} > {zero} && isfinite({arg}))) {{\n        return {up}_ERR_NOT_POSITIVE_DEFINITE;\n    }}\n"),
+                    String::new(),
+                )
+            }
+        };
+        let (stmts, outs) = self.body_with(f, Some(&pivot));
+        for line in stmts.lines() {
+            let _ = writeln!(c, "    {line}");
+        }
+        let finite: Vec<String> = outs
+            .iter()
+            .filter(|x| !x.starts_with(|ch: char| ch.is_ascii_digit() || ch == '-'))
+            .map(|x| format!("isfinite({x})"))
+            .collect();
+        if !finite.is_empty() {
+            let _ = writeln!(
+                c,
+                "        if (!({})) {{\n            return {up}_ERR_NOT_POSITIVE_DEFINITE;\n        }}",
+                finite.join(" && ")
+            );
+        }
+        c.push_str(&self.outputs(row, &outs, "        "));
+        let _ = writeln!(c, "    }}\n    return {up}_OK;\n}}\n");
         c
     }
 
@@ -676,6 +739,11 @@ impl Unit<'_> {
                     }
                 }
                 Kind::PerFrame => c.push_str(&self.per_frame(row)),
+                Kind::Pivoted => {
+                    if let Some(f) = plan.get(row.id) {
+                        c.push_str(&self.pivoted(row, f));
+                    }
+                }
                 // The solver's static helpers go before their first user.
                 Kind::Consistent | Kind::ForwardDynamics if std::mem::take(&mut helpers) => {
                     c.push_str(&self.constrained_helpers());

@@ -63,7 +63,7 @@ fn shape(row: &Row, n: &TokenStream, nq: &TokenStream, i: &TokenStream) -> Resul
     // them (the per-frame rows' error says so instead: no frame is in range).
     let fallible = |t: TokenStream| match (row.fallible, row.when) {
         (true, _) => quote!(Result<#t, Error>),
-        (false, When::TaskSpace) => quote!(Option<#t>),
+        (false, When::TaskSpace | When::Unconstrained) => quote!(Option<#t>),
         (false, _) => t,
     };
     if fixed {
@@ -138,6 +138,7 @@ pub fn source() -> Result<String, Error> {
     for row in trait_rows() {
         let s = shape(row, &n, &nq, &i)?;
         let name = format_ident!("{}", row.name());
+        let fname = row.name();
         let doc = format!(" {}", row.doc);
         let Shape {
             args,
@@ -161,6 +162,21 @@ pub fn source() -> Result<String, Error> {
                 quote! {
                     #[doc = #doc]
                     /// (Models with contact coordinates: none.)
+                    #allow
+                    fn #name(&self, #(#args),*) -> #ret {
+                        let _ = (#(#arg_names,)* #(#outs),*);
+                        #none
+                    }
+                }
+            }
+            When::Unconstrained => {
+                let none = match row.fallible {
+                    true => quote!(Err(Error::Unavailable { function: #fname })),
+                    false => quote!(None),
+                };
+                quote! {
+                    #[doc = #doc]
+                    /// (Models with wheels: none.)
                     #allow
                     fn #name(&self, #(#args),*) -> #ret {
                         let _ = (#(#arg_names,)* #(#outs),*);
@@ -306,7 +322,10 @@ pub fn impl_methods(plan: &Plan<'_>) -> Result<Vec<TokenStream>, Error> {
                 let _ = (#(#arg_names),*);
                 [0.0, 0.0]
             }
-        } else if outs.is_empty() && row.when == When::TaskSpace && !row.fallible {
+        } else if outs.is_empty()
+            && matches!(row.when, When::TaskSpace | When::Unconstrained)
+            && !row.fallible
+        {
             quote!(Some(Model::#name(self, #(#arg_names),*)))
         } else if outs.is_empty() {
             quote!(Model::#name(self, #(#arg_names),*))

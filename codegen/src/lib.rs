@@ -12,6 +12,7 @@ mod c;
 mod config;
 pub mod constants;
 pub mod dag;
+mod derivatives;
 pub mod dynamics_trait;
 mod from_graph;
 mod ldlt;

@@ -48,6 +48,7 @@ pub fn files(plan: &Plan<'_>, source: &str) -> Result<Vec<(String, String)>, Err
     {
         let code = match row.kind {
             Kind::Straight => match plan.get(row.id) {
+                Some(f) if row.outs.len() > 1 => pr.several(row, f),
                 Some(f) => pr.straight(row, f),
                 None => continue,
             },
@@ -56,6 +57,10 @@ pub fn files(plan: &Plan<'_>, source: &str) -> Result<Vec<(String, String)>, Err
             Kind::ForwardDynamics if plan.constrained => pr.constrained_forward_dynamics(),
             Kind::ForwardDynamics => pr.forward_dynamics(),
             Kind::PerFrame => pr.per_frame(row),
+            Kind::Pivoted => match plan.get(row.id) {
+                Some(f) => pr.several(row, f),
+                None => continue,
+            },
         };
         out.push((format!("{name}/{name}_{}.m", row.name()), code));
     }
@@ -344,6 +349,89 @@ impl Printer<'_> {
             "otherwise\n    error('{}:frame', 'frame %d is out of range (1 to {nf})', frame);\nend\nend",
             self.name
         );
+        s
+    }
+
+    /// A row of several matrix outputs (the derivatives); a [`Kind::Pivoted`] one checks its
+    /// inputs finite and each reciprocal pivot positive.
+    fn several(&self, row: &Row, f: &Function) -> String {
+        let (plan, name) = (self.plan, self.name);
+        let args: Vec<&str> = std::iter::once("p")
+            .chain(row.args.iter().map(|a| match a {
+                Arg::Q => "q",
+                Arg::U => "u",
+                Arg::Tau => "tau",
+                _ => "udot",
+            }))
+            .collect();
+        let names: Vec<&str> = row
+            .matlab_out
+            .trim_matches(|c| c == '[' || c == ']')
+            .split(',')
+            .map(str::trim)
+            .collect();
+        let pivoted = row.kind == Kind::Pivoted;
+        let mut doc = row.plain_doc();
+        if let Some(note) = plan.note(row.id) {
+            let _ = write!(doc, "\n%   {}", note.replace('`', ""));
+        }
+        let func = row.name();
+        let mut s = self.header(row.matlab_out, func, &args.join(", "), &doc);
+        let npd = format!(
+            "error('{name}:notPositiveDefinite', '{name}_{func}: the mass matrix is not positive definite');"
+        );
+        if pivoted {
+            let _ = writeln!(
+                s,
+                "%   Errors ({name}:nonFinite, {name}:notPositiveDefinite) on a non-finite input or\n%   a mass matrix that is not positive definite.\nif ~all(isfinite([{}]))\n  error('{name}:nonFinite', '{name}_{func}: an input is not finite');\nend",
+                args[1..]
+                    .iter()
+                    .map(|a| format!("{a}(:)"))
+                    .collect::<Vec<_>>()
+                    .join("; ")
+            );
+            s.push_str(&self.unit_check(func));
+        }
+        if !f.consts.is_empty() {
+            s.push_str(&self.roots());
+        }
+        let npd_pivot = npd.clone();
+        let pivot = move |_: &crate::dag::Node, _: &str, arg: &str| {
+            (
+                format!("if ~({arg} > 0 && isfinite({arg}))\n  {npd_pivot}\nend\n"),
+                String::new(),
+            )
+        };
+        let (stmts, outs) = match pivoted {
+            true => self.body_with(f, Some(&pivot)),
+            false => self.body(f),
+        };
+        s.push_str(&stmts);
+        let mut at = 0;
+        for (&o, out) in row.outs.iter().zip(&names) {
+            let size = plan.size(o);
+            let part = &outs[at..at + size];
+            let value = match o {
+                Out::Grid(r, c) => {
+                    let (r, c) = (plan.len(r), plan.len(c));
+                    match c {
+                        0 => format!("zeros({r}, 0)"),
+                        _ => {
+                            let rows: Vec<String> = part.chunks(c).map(|c| c.join(", ")).collect();
+                            format!("[{}]", rows.join("; ...\n    "))
+                        }
+                    }
+                }
+                _ => format!("[{}]", part.join("; ")),
+            };
+            let _ = writeln!(s, "{out} = {value};");
+            at += size;
+        }
+        if pivoted {
+            let all: Vec<String> = names.iter().map(|n| format!("{n}(:)")).collect();
+            let _ = writeln!(s, "if ~all(isfinite([{}]))\n  {npd}\nend", all.join("; "));
+        }
+        s.push_str("end\n");
         s
     }
 

@@ -443,6 +443,7 @@ pub fn plan_only<'d, D: Lower + ?Sized>(
                     f.ops.total(),
                     alt.own
                 ));
+                f.pivots = row.kind == Kind::Pivoted;
                 ops.push((row.name(), f.ops));
                 functions.push(Planned { row, f });
                 continue;
@@ -488,6 +489,7 @@ pub fn plan_only<'d, D: Lower + ?Sized>(
                 row.name()
             )));
         }
+        f.pivots = row.kind == Kind::Pivoted;
         ops.push((row.name(), f.ops));
         functions.push(Planned { row, f });
     }

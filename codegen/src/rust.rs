@@ -946,6 +946,34 @@ fn methods(
                     }
                 }
             }
+            Kind::Pivoted => {
+                let f = plan.function(row.id)?;
+                let Body { stmts, outputs } = body_with(f, plan, fl, quote!(crate::pivot));
+                let (ret, val, outs) = returned(plan, row, &outputs, &ty);
+                let unit = unit_check(plan);
+                let allow = if outs > 2 {
+                    quote!(#[allow(clippy::type_complexity)])
+                } else {
+                    quote!()
+                };
+                quote! {
+                    #[doc = #doc]
+                    /// Errors on non-finite input or a pivot that is not positive (a mass matrix
+                    /// that is not positive definite).
+                    #[inline]
+                    #allow
+                    pub fn #name(&self, #(#args),*) -> Result<#ret, Error> {
+                        crate::check_inputs(q, u, tau)?;
+                        #unit
+                        #stmts
+                        if [#(#outputs),*].iter().all(|v| v.is_finite()) {
+                            Ok(#val)
+                        } else {
+                            Err(Error::NotPositiveDefinite)
+                        }
+                    }
+                }
+            }
             Kind::ForwardDynamics => forward_dynamics(plan, fl, solve),
             Kind::ConstraintForces => {
                 let m = plan.len(Len::Constraints);

@@ -83,6 +83,10 @@ pub enum Kind {
     /// One straight-line body per output frame ([`frame_roots`]), chosen by the `frame`
     /// argument; an index out of range is an error.
     PerFrame,
+    /// Straight-line code that divides by pivots of the mass matrix (an LDLᵀ or the
+    /// articulated-body algorithm in the graph): each reciprocal pivot is checked positive,
+    /// the inputs and outputs finite, and the outputs written only on success.
+    Pivoted,
 }
 
 /// What a row's roots are built from: the IR and the rows of `r = Q − C − G`.
@@ -141,6 +145,8 @@ pub enum RowId {
     CenterOfMass,
     ComJacobian,
     CentroidalMomentumMatrix,
+    InverseDynamicsDerivatives,
+    ForwardDynamicsDerivatives,
 }
 
 impl RowId {
@@ -175,6 +181,8 @@ impl RowId {
         RowId::CenterOfMass,
         RowId::ComJacobian,
         RowId::CentroidalMomentumMatrix,
+        RowId::InverseDynamicsDerivatives,
+        RowId::ForwardDynamicsDerivatives,
     ];
 
     /// The function's name in every language (`mass_matrix`, `<m>_mass_matrix`, ...).
@@ -209,6 +217,8 @@ impl RowId {
             RowId::CenterOfMass => "center_of_mass",
             RowId::ComJacobian => "com_jacobian",
             RowId::CentroidalMomentumMatrix => "centroidal_momentum_matrix",
+            RowId::InverseDynamicsDerivatives => "inverse_dynamics_derivatives",
+            RowId::ForwardDynamicsDerivatives => "forward_dynamics_derivatives",
         }
     }
 
@@ -1044,5 +1054,57 @@ pub const ROWS: &[Row] = &[
         kind: Kind::Straight,
         alternative: None,
         roots: Some(|c| Ok(task_space(c)?.centroidal.clone())),
+    },
+    Row {
+        id: RowId::InverseDynamicsDerivatives,
+        args: QUA,
+        outs: &[Out::Grid(Len::Dof, Len::Dof), Out::Grid(Len::Dof, Len::Dof)],
+        fallible: false,
+        when: When::Unconstrained,
+        foreign: true,
+        f32: true,
+        in_trait: true,
+        always_inline: false,
+        matlab_out: "[dtau_dq, dtau_du]",
+        doc: "The derivatives of `inverse_dynamics` at `(q, u, u_dot)`: `∂τ/∂q` (with a free \
+              joint along its speeds: the tangent space, as Pinocchio's) and `∂τ/∂u`, each \
+              DOF × DOF, row-major (`∂τ/∂u_dot` is `M`).",
+        kind: Kind::Straight,
+        // Forward mode through the recursive Newton–Euler algorithm: O(n) nodes per direction.
+        alternative: Some(Alternative {
+            roots: |c| crate::derivatives::inverse_dynamics(c, true),
+            own: "differentiating `M u_dot + C + G` of the rows",
+            other: "differentiating the recursive Newton-Euler algorithm",
+        }),
+        roots: Some(|c| crate::derivatives::inverse_dynamics(c, false)),
+    },
+    Row {
+        id: RowId::ForwardDynamicsDerivatives,
+        args: QUT,
+        outs: &[
+            Out::Grid(Len::Dof, Len::Dof),
+            Out::Grid(Len::Dof, Len::Dof),
+            Out::Grid(Len::Dof, Len::Inputs),
+        ],
+        fallible: true,
+        when: When::Unconstrained,
+        foreign: true,
+        f32: true,
+        in_trait: true,
+        always_inline: false,
+        matlab_out: "[da_dq, da_du, da_dtau]",
+        doc: "The derivatives of `forward_dynamics` at `(q, u, tau)`: `∂u_dot/∂q` (with a free \
+              joint along its speeds: the tangent space, as Pinocchio's), `∂u_dot/∂u`, each DOF \
+              × DOF, and `∂u_dot/∂τ`, DOF × INPUTS, row-major: `M⁻¹` times the derivatives of \
+              `Q − τ_ID` at the accelerations, as Pinocchio's `computeABADerivatives`.",
+        kind: Kind::Pivoted,
+        // The inverse dynamics' derivatives by the recursion, the accelerations by the
+        // articulated-body algorithm.
+        alternative: Some(Alternative {
+            roots: |c| crate::derivatives::forward_dynamics(c, true),
+            own: "differentiating `M u_dot + C + G` of the rows",
+            other: "differentiating the recursive Newton-Euler algorithm",
+        }),
+        roots: Some(|c| crate::derivatives::forward_dynamics(c, false)),
     },
 ];

@@ -71,5 +71,9 @@ void unicycle_contact_velocity(const unicycle_model *m, const double q[UNICYCLE_
 void unicycle_reactions(const unicycle_model *m, const double q[UNICYCLE_DOF], const double u[UNICYCLE_DOF], const double udot[UNICYCLE_DOF], const double tau[UNICYCLE_INPUTS], double out[UNICYCLE_NREACTIONS]);
 /* The generalized momentum p = M(q) u = dT/du (what momentum observers of external forces integrate). */
 void unicycle_momentum(const unicycle_model *m, const double q[UNICYCLE_DOF], const double u[UNICYCLE_DOF], double out[UNICYCLE_DOF]);
+/* The derivatives of inverse_dynamics at (q, u, u_dot): dtau/dq (with a free joint along its speeds: the tangent space, as Pinocchio's) and dtau/du, each DOF x DOF, row-major (dtau/du_dot is M). */
+void unicycle_inverse_dynamics_derivatives(const unicycle_model *m, const double q[UNICYCLE_DOF], const double u[UNICYCLE_DOF], const double udot[UNICYCLE_DOF], double dtau_dq[25], double dtau_du[25]);
+/* The derivatives of forward_dynamics at (q, u, tau): du_dot/dq (with a free joint along its speeds: the tangent space, as Pinocchio's), du_dot/du, each DOF x DOF, and du_dot/dtau, DOF x INPUTS, row-major: M^-1 times the derivatives of Q - tau_ID at the accelerations, as Pinocchio's computeABADerivatives. Returns 0, UNICYCLE_ERR_NON_FINITE for a NaN or infinite input, UNICYCLE_ERR_NOT_POSITIVE_DEFINITE when M is not positive definite; the outputs are written only on success. */
+int unicycle_forward_dynamics_derivatives(const unicycle_model *m, const double q[UNICYCLE_DOF], const double u[UNICYCLE_DOF], const double tau[UNICYCLE_INPUTS], double da_dq[25], double da_du[25], double da_dtau[10]);
 
 #endif

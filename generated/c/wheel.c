@@ -416,3 +416,250 @@ void wheel_momentum(const wheel_model *m, const double q[WHEEL_DOF], const doubl
     out[2] = t19;
 }
 
+void wheel_inverse_dynamics_derivatives(const wheel_model *m, const double q[WHEEL_DOF], const double u[WHEEL_DOF], const double udot[WHEEL_DOF], double dtau_dq[9], double dtau_du[9])
+{
+    const double *k = m->k;
+    const double q1 = q[1];
+    const double s1 = sin(q1);
+    const double c1 = cos(q1);
+    const double t15 = c1 * k[6];
+    const double t17 = c1 * c1;
+    const double t18 = k[5] * t17;
+    const double t20 = k[2] - t18;
+    const double t58 = s1 * c1;
+    const double u0 = u[0];
+    const double t23 = s1 * u0;
+    const double t24 = k[0] * t23;
+    const double t30 = t23 * k[4];
+    const double t51 = k[0] * u0;
+    const double t55 = u0 * k[4];
+    const double u1 = u[1];
+    const double t59 = u1 * t58;
+    const double t60 = k[5] * t59;
+    const double t3 = u1 * s1;
+    const double t34 = u1 * c1;
+    const double t47 = k[3] * t34;
+    const double t54 = k[4] * t34;
+    const double u2 = u[2];
+    const double t5 = t3 * u2;
+    const double t7 = t5 * k[3];
+    const double t21 = u2 * t20;
+    const double t25 = t21 + t24;
+    const double t26 = u2 * t25;
+    const double t27 = t26 - t15;
+    const double t35 = u2 * t34;
+    const double t36 = k[11] * t35;
+    const double t28 = u2 * k[5];
+    const double t31 = t28 + t30;
+    const double t32 = u1 * t31;
+    const double t45 = u2 * c1;
+    const double t49 = s1 * u2;
+    const double t50 = k[5] * t49;
+    const double t52 = t50 + t51;
+    const double t56 = t50 + t55;
+    const double t57 = c1 * t56;
+    const double t53 = c1 * t52;
+    const double t62 = -t53;
+    const double t46 = k[3] * t45;
+    const double t48 = k[0] * t45;
+    const double t61 = -t48;
+    const double a0 = udot[0];
+    const double t40 = k[0] * a0;
+    const double a2 = udot[2];
+    const double t37 = s1 * a2;
+    const double t38 = k[5] * t37;
+    const double t41 = t38 + t40;
+    const double t42 = t36 + t41;
+    const double t43 = c1 * t42;
+    const double t44 = t43 - t32;
+    const double t10 = a2 * c1;
+    const double t12 = t10 * k[0];
+    const double t13 = t12 - t7;
+    dtau_dq[0] = 0.0;
+    dtau_dq[1] = t13;
+    dtau_dq[2] = 0.0;
+    dtau_dq[3] = 0.0;
+    dtau_dq[4] = t27;
+    dtau_dq[5] = 0.0;
+    dtau_dq[6] = 0.0;
+    dtau_dq[7] = t44;
+    dtau_dq[8] = 0.0;
+    dtau_du[0] = 0.0;
+    dtau_du[1] = t46;
+    dtau_du[2] = t47;
+    dtau_du[3] = t61;
+    dtau_du[4] = 0.0;
+    dtau_du[5] = t62;
+    dtau_du[6] = t54;
+    dtau_du[7] = t57;
+    dtau_du[8] = t60;
+}
+
+int wheel_forward_dynamics_derivatives(const wheel_model *m, const double q[WHEEL_DOF], const double u[WHEEL_DOF], const double tau[WHEEL_INPUTS], double da_dq[9], double da_du[9], double da_dtau[3])
+{
+    int i;
+    for (i = 0; i < WHEEL_DOF; ++i) {
+        if (!isfinite(q[i]) || !isfinite(u[i])) {
+            return WHEEL_ERR_NON_FINITE;
+        }
+    }
+    for (i = 0; i < WHEEL_INPUTS; ++i) {
+        if (!isfinite(tau[i])) {
+            return WHEEL_ERR_NON_FINITE;
+        }
+    }
+    {
+        const double *k = m->k;
+        const double q1 = q[1];
+        const double s1 = sin(q1);
+        const double t9 = k[0] * s1;
+        const double c1 = cos(q1);
+        const double t2 = c1 * c1;
+        const double t4 = t2 * k[2];
+        const double t6 = k[0] - t4;
+        if (!(t6 > 0.0 && isfinite(t6))) {
+            return WHEEL_ERR_NOT_POSITIVE_DEFINITE;
+        }
+        const double t7 = 1.0 / t6;
+        const double t67 = t2 * k[5];
+        const double t68 = k[2] - t67;
+        const double t10 = t7 * t9;
+        const double t31 = t9 * t10;
+        const double t32 = k[0] - t31;
+        if (!(t32 > 0.0 && isfinite(t32))) {
+            return WHEEL_ERR_NOT_POSITIVE_DEFINITE;
+        }
+        const double t33 = 1.0 / t32;
+        const double u0 = u[0];
+        const double u1 = u[1];
+        const double t19 = c1 * u1;
+        const double u2 = u[2];
+        const double t69 = u2 * t68;
+        const double t20 = u2 * t19;
+        const double t21 = k[5] * t20;
+        const double t28 = t20 * k[3];
+        const double t43 = t20 * k[11];
+        const double t46 = k[5] * u2;
+        const double t82 = s1 * u2;
+        const double t83 = k[5] * t82;
+        const double t87 = c1 * u2;
+        const double t88 = k[3] * t87;
+        const double t98 = k[0] * t87;
+        const double t78 = k[4] * t19;
+        const double t95 = t19 * k[3];
+        const double t79 = t10 * t78;
+        const double t80 = t33 * t79;
+        const double t105 = t7 * t78;
+        const double t104 = t10 * t80;
+        const double t106 = t104 + t105;
+        const double t122 = -t106;
+        const double t57 = s1 * u1;
+        const double t58 = u2 * t57;
+        const double t59 = k[3] * t58;
+        const double t12 = c1 * u0;
+        const double t14 = t12 * u1;
+        const double t16 = t14 * k[4];
+        const double t47 = s1 * u0;
+        const double t48 = k[4] * t47;
+        const double t49 = t46 + t48;
+        const double t50 = u1 * t49;
+        const double t70 = k[0] * t47;
+        const double t71 = t69 + t70;
+        const double t72 = u2 * t71;
+        const double t81 = u0 * k[4];
+        const double t84 = t81 + t83;
+        const double t85 = c1 * t84;
+        const double t100 = k[0] * u0;
+        const double t101 = t83 + t100;
+        const double t102 = c1 * t101;
+        const double t86 = t10 * t85;
+        const double t89 = t86 - t88;
+        const double t90 = t33 * t89;
+        const double t108 = t7 * t85;
+        const double t107 = t10 * t90;
+        const double t109 = t107 + t108;
+        const double t123 = -t109;
+        const double t113 = s1 * t10;
+        const double t115 = 1.0 - t113;
+        const double t116 = t33 * t115;
+        const double t117 = t10 * t116;
+        const double t118 = t7 * s1;
+        const double t119 = t118 - t117;
+        const double t66 = c1 * k[6];
+        const double t73 = t72 - t66;
+        const double t91 = c1 * s1;
+        const double t92 = u1 * t91;
+        const double t93 = k[5] * t92;
+        const double t94 = t10 * t93;
+        const double t96 = t94 - t95;
+        const double t97 = t33 * t96;
+        const double t111 = t7 * t93;
+        const double t110 = t10 * t97;
+        const double t112 = t110 + t111;
+        const double t124 = -t112;
+        const double tau0 = tau[0];
+        const double t23 = tau0 - t21;
+        const double t24 = s1 * t23;
+        const double t25 = t24 - t16;
+        const double t29 = tau0 - t28;
+        const double t52 = c1 * tau0;
+        const double t26 = t10 * t25;
+        const double t30 = t29 - t26;
+        const double t34 = t30 * t33;
+        const double t37 = t7 * t25;
+        const double t35 = k[0] * t34;
+        const double t36 = t10 * t34;
+        const double t38 = t37 - t36;
+        const double t39 = s1 * t38;
+        const double t40 = k[5] * t39;
+        const double t41 = t35 + t40;
+        const double t44 = t41 + t43;
+        const double t45 = c1 * t44;
+        const double t51 = t45 - t50;
+        const double t53 = t52 - t51;
+        const double t55 = c1 * t38;
+        const double t56 = k[0] * t55;
+        const double t60 = t56 - t59;
+        const double t76 = t7 * t53;
+        const double t54 = t10 * t53;
+        const double t61 = t54 + t60;
+        const double t62 = t33 * t61;
+        const double t75 = t10 * t62;
+        const double t77 = t75 + t76;
+        const double t120 = -t62;
+        if (!(k[1] > 0.0 && isfinite(k[1]))) {
+            return WHEEL_ERR_NOT_POSITIVE_DEFINITE;
+        }
+        const double t64 = 1.0 / k[1];
+        const double t74 = t64 * t73;
+        const double t121 = -t74;
+        const double t99 = t64 * t98;
+        const double t103 = t64 * t102;
+        if (!(isfinite(t120) && isfinite(t121) && isfinite(t77) && isfinite(t80) && isfinite(t90) && isfinite(t97) && isfinite(t99) && isfinite(t103) && isfinite(t122) && isfinite(t123) && isfinite(t124) && isfinite(t116) && isfinite(t119))) {
+            return WHEEL_ERR_NOT_POSITIVE_DEFINITE;
+        }
+        da_dq[0] = 0.0;
+        da_dq[1] = t120;
+        da_dq[2] = 0.0;
+        da_dq[3] = 0.0;
+        da_dq[4] = t121;
+        da_dq[5] = 0.0;
+        da_dq[6] = 0.0;
+        da_dq[7] = t77;
+        da_dq[8] = 0.0;
+        da_du[0] = t80;
+        da_du[1] = t90;
+        da_du[2] = t97;
+        da_du[3] = t99;
+        da_du[4] = 0.0;
+        da_du[5] = t103;
+        da_du[6] = t122;
+        da_du[7] = t123;
+        da_du[8] = t124;
+        da_dtau[0] = t116;
+        da_dtau[1] = 0.0;
+        da_dtau[2] = t119;
+    }
+    return WHEEL_OK;
+}
+

@@ -61,5 +61,9 @@ void wheel_contact_velocity(const wheel_model *m, const double q[WHEEL_DOF], con
 void wheel_reactions(const wheel_model *m, const double q[WHEEL_DOF], const double u[WHEEL_DOF], const double udot[WHEEL_DOF], const double tau[WHEEL_INPUTS], double out[WHEEL_NREACTIONS]);
 /* The generalized momentum p = M(q) u = dT/du (what momentum observers of external forces integrate). */
 void wheel_momentum(const wheel_model *m, const double q[WHEEL_DOF], const double u[WHEEL_DOF], double out[WHEEL_DOF]);
+/* The derivatives of inverse_dynamics at (q, u, u_dot): dtau/dq (with a free joint along its speeds: the tangent space, as Pinocchio's) and dtau/du, each DOF x DOF, row-major (dtau/du_dot is M). */
+void wheel_inverse_dynamics_derivatives(const wheel_model *m, const double q[WHEEL_DOF], const double u[WHEEL_DOF], const double udot[WHEEL_DOF], double dtau_dq[9], double dtau_du[9]);
+/* The derivatives of forward_dynamics at (q, u, tau): du_dot/dq (with a free joint along its speeds: the tangent space, as Pinocchio's), du_dot/du, each DOF x DOF, and du_dot/dtau, DOF x INPUTS, row-major: M^-1 times the derivatives of Q - tau_ID at the accelerations, as Pinocchio's computeABADerivatives. Returns 0, WHEEL_ERR_NON_FINITE for a NaN or infinite input, WHEEL_ERR_NOT_POSITIVE_DEFINITE when M is not positive definite; the outputs are written only on success. */
+int wheel_forward_dynamics_derivatives(const wheel_model *m, const double q[WHEEL_DOF], const double u[WHEEL_DOF], const double tau[WHEEL_INPUTS], double da_dq[9], double da_du[9], double da_dtau[3]);
 
 #endif

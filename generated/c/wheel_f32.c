@@ -416,3 +416,250 @@ void wheel_f32_momentum(const wheel_f32_model *m, const float q[WHEEL_F32_DOF], 
     out[2] = t19;
 }
 
+void wheel_f32_inverse_dynamics_derivatives(const wheel_f32_model *m, const float q[WHEEL_F32_DOF], const float u[WHEEL_F32_DOF], const float udot[WHEEL_F32_DOF], float dtau_dq[9], float dtau_du[9])
+{
+    const float *k = m->k;
+    const float q1 = q[1];
+    const float s1 = sinf(q1);
+    const float c1 = cosf(q1);
+    const float t15 = c1 * k[6];
+    const float t17 = c1 * c1;
+    const float t18 = k[5] * t17;
+    const float t20 = k[2] - t18;
+    const float t58 = s1 * c1;
+    const float u0 = u[0];
+    const float t23 = s1 * u0;
+    const float t24 = k[0] * t23;
+    const float t30 = t23 * k[4];
+    const float t51 = k[0] * u0;
+    const float t55 = u0 * k[4];
+    const float u1 = u[1];
+    const float t59 = u1 * t58;
+    const float t60 = k[5] * t59;
+    const float t3 = u1 * s1;
+    const float t34 = u1 * c1;
+    const float t47 = k[3] * t34;
+    const float t54 = k[4] * t34;
+    const float u2 = u[2];
+    const float t5 = t3 * u2;
+    const float t7 = t5 * k[3];
+    const float t21 = u2 * t20;
+    const float t25 = t21 + t24;
+    const float t26 = u2 * t25;
+    const float t27 = t26 - t15;
+    const float t35 = u2 * t34;
+    const float t36 = k[11] * t35;
+    const float t28 = u2 * k[5];
+    const float t31 = t28 + t30;
+    const float t32 = u1 * t31;
+    const float t45 = u2 * c1;
+    const float t49 = s1 * u2;
+    const float t50 = k[5] * t49;
+    const float t52 = t50 + t51;
+    const float t56 = t50 + t55;
+    const float t57 = c1 * t56;
+    const float t53 = c1 * t52;
+    const float t62 = -t53;
+    const float t46 = k[3] * t45;
+    const float t48 = k[0] * t45;
+    const float t61 = -t48;
+    const float a0 = udot[0];
+    const float t40 = k[0] * a0;
+    const float a2 = udot[2];
+    const float t37 = s1 * a2;
+    const float t38 = k[5] * t37;
+    const float t41 = t38 + t40;
+    const float t42 = t36 + t41;
+    const float t43 = c1 * t42;
+    const float t44 = t43 - t32;
+    const float t10 = a2 * c1;
+    const float t12 = t10 * k[0];
+    const float t13 = t12 - t7;
+    dtau_dq[0] = 0.0f;
+    dtau_dq[1] = t13;
+    dtau_dq[2] = 0.0f;
+    dtau_dq[3] = 0.0f;
+    dtau_dq[4] = t27;
+    dtau_dq[5] = 0.0f;
+    dtau_dq[6] = 0.0f;
+    dtau_dq[7] = t44;
+    dtau_dq[8] = 0.0f;
+    dtau_du[0] = 0.0f;
+    dtau_du[1] = t46;
+    dtau_du[2] = t47;
+    dtau_du[3] = t61;
+    dtau_du[4] = 0.0f;
+    dtau_du[5] = t62;
+    dtau_du[6] = t54;
+    dtau_du[7] = t57;
+    dtau_du[8] = t60;
+}
+
+int wheel_f32_forward_dynamics_derivatives(const wheel_f32_model *m, const float q[WHEEL_F32_DOF], const float u[WHEEL_F32_DOF], const float tau[WHEEL_F32_INPUTS], float da_dq[9], float da_du[9], float da_dtau[3])
+{
+    int i;
+    for (i = 0; i < WHEEL_F32_DOF; ++i) {
+        if (!isfinite(q[i]) || !isfinite(u[i])) {
+            return WHEEL_F32_ERR_NON_FINITE;
+        }
+    }
+    for (i = 0; i < WHEEL_F32_INPUTS; ++i) {
+        if (!isfinite(tau[i])) {
+            return WHEEL_F32_ERR_NON_FINITE;
+        }
+    }
+    {
+        const float *k = m->k;
+        const float q1 = q[1];
+        const float s1 = sinf(q1);
+        const float t9 = k[0] * s1;
+        const float c1 = cosf(q1);
+        const float t2 = c1 * c1;
+        const float t4 = t2 * k[2];
+        const float t6 = k[0] - t4;
+        if (!(t6 > 0.0f && isfinite(t6))) {
+            return WHEEL_F32_ERR_NOT_POSITIVE_DEFINITE;
+        }
+        const float t7 = 1.0f / t6;
+        const float t67 = t2 * k[5];
+        const float t68 = k[2] - t67;
+        const float t10 = t7 * t9;
+        const float t31 = t9 * t10;
+        const float t32 = k[0] - t31;
+        if (!(t32 > 0.0f && isfinite(t32))) {
+            return WHEEL_F32_ERR_NOT_POSITIVE_DEFINITE;
+        }
+        const float t33 = 1.0f / t32;
+        const float u0 = u[0];
+        const float u1 = u[1];
+        const float t19 = c1 * u1;
+        const float u2 = u[2];
+        const float t69 = u2 * t68;
+        const float t20 = u2 * t19;
+        const float t21 = k[5] * t20;
+        const float t28 = t20 * k[3];
+        const float t43 = t20 * k[11];
+        const float t46 = k[5] * u2;
+        const float t82 = s1 * u2;
+        const float t83 = k[5] * t82;
+        const float t87 = c1 * u2;
+        const float t88 = k[3] * t87;
+        const float t98 = k[0] * t87;
+        const float t78 = k[4] * t19;
+        const float t95 = t19 * k[3];
+        const float t79 = t10 * t78;
+        const float t80 = t33 * t79;
+        const float t105 = t7 * t78;
+        const float t104 = t10 * t80;
+        const float t106 = t104 + t105;
+        const float t122 = -t106;
+        const float t57 = s1 * u1;
+        const float t58 = u2 * t57;
+        const float t59 = k[3] * t58;
+        const float t12 = c1 * u0;
+        const float t14 = t12 * u1;
+        const float t16 = t14 * k[4];
+        const float t47 = s1 * u0;
+        const float t48 = k[4] * t47;
+        const float t49 = t46 + t48;
+        const float t50 = u1 * t49;
+        const float t70 = k[0] * t47;
+        const float t71 = t69 + t70;
+        const float t72 = u2 * t71;
+        const float t81 = u0 * k[4];
+        const float t84 = t81 + t83;
+        const float t85 = c1 * t84;
+        const float t100 = k[0] * u0;
+        const float t101 = t83 + t100;
+        const float t102 = c1 * t101;
+        const float t86 = t10 * t85;
+        const float t89 = t86 - t88;
+        const float t90 = t33 * t89;
+        const float t108 = t7 * t85;
+        const float t107 = t10 * t90;
+        const float t109 = t107 + t108;
+        const float t123 = -t109;
+        const float t113 = s1 * t10;
+        const float t115 = 1.0f - t113;
+        const float t116 = t33 * t115;
+        const float t117 = t10 * t116;
+        const float t118 = t7 * s1;
+        const float t119 = t118 - t117;
+        const float t66 = c1 * k[6];
+        const float t73 = t72 - t66;
+        const float t91 = c1 * s1;
+        const float t92 = u1 * t91;
+        const float t93 = k[5] * t92;
+        const float t94 = t10 * t93;
+        const float t96 = t94 - t95;
+        const float t97 = t33 * t96;
+        const float t111 = t7 * t93;
+        const float t110 = t10 * t97;
+        const float t112 = t110 + t111;
+        const float t124 = -t112;
+        const float tau0 = tau[0];
+        const float t23 = tau0 - t21;
+        const float t24 = s1 * t23;
+        const float t25 = t24 - t16;
+        const float t29 = tau0 - t28;
+        const float t52 = c1 * tau0;
+        const float t26 = t10 * t25;
+        const float t30 = t29 - t26;
+        const float t34 = t30 * t33;
+        const float t37 = t7 * t25;
+        const float t35 = k[0] * t34;
+        const float t36 = t10 * t34;
+        const float t38 = t37 - t36;
+        const float t39 = s1 * t38;
+        const float t40 = k[5] * t39;
+        const float t41 = t35 + t40;
+        const float t44 = t41 + t43;
+        const float t45 = c1 * t44;
+        const float t51 = t45 - t50;
+        const float t53 = t52 - t51;
+        const float t55 = c1 * t38;
+        const float t56 = k[0] * t55;
+        const float t60 = t56 - t59;
+        const float t76 = t7 * t53;
+        const float t54 = t10 * t53;
+        const float t61 = t54 + t60;
+        const float t62 = t33 * t61;
+        const float t75 = t10 * t62;
+        const float t77 = t75 + t76;
+        const float t120 = -t62;
+        if (!(k[1] > 0.0f && isfinite(k[1]))) {
+            return WHEEL_F32_ERR_NOT_POSITIVE_DEFINITE;
+        }
+        const float t64 = 1.0f / k[1];
+        const float t74 = t64 * t73;
+        const float t121 = -t74;
+        const float t99 = t64 * t98;
+        const float t103 = t64 * t102;
+        if (!(isfinite(t120) && isfinite(t121) && isfinite(t77) && isfinite(t80) && isfinite(t90) && isfinite(t97) && isfinite(t99) && isfinite(t103) && isfinite(t122) && isfinite(t123) && isfinite(t124) && isfinite(t116) && isfinite(t119))) {
+            return WHEEL_F32_ERR_NOT_POSITIVE_DEFINITE;
+        }
+        da_dq[0] = 0.0f;
+        da_dq[1] = t120;
+        da_dq[2] = 0.0f;
+        da_dq[3] = 0.0f;
+        da_dq[4] = t121;
+        da_dq[5] = 0.0f;
+        da_dq[6] = 0.0f;
+        da_dq[7] = t77;
+        da_dq[8] = 0.0f;
+        da_du[0] = t80;
+        da_du[1] = t90;
+        da_du[2] = t97;
+        da_du[3] = t99;
+        da_du[4] = 0.0f;
+        da_du[5] = t103;
+        da_du[6] = t122;
+        da_du[7] = t123;
+        da_du[8] = t124;
+        da_dtau[0] = t116;
+        da_dtau[1] = 0.0f;
+        da_dtau[2] = t119;
+    }
+    return WHEEL_F32_OK;
+}
+

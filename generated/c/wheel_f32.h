@@ -61,5 +61,9 @@ void wheel_f32_contact_velocity(const wheel_f32_model *m, const float q[WHEEL_F3
 void wheel_f32_reactions(const wheel_f32_model *m, const float q[WHEEL_F32_DOF], const float u[WHEEL_F32_DOF], const float udot[WHEEL_F32_DOF], const float tau[WHEEL_F32_INPUTS], float out[WHEEL_F32_NREACTIONS]);
 /* The generalized momentum p = M(q) u = dT/du (what momentum observers of external forces integrate). */
 void wheel_f32_momentum(const wheel_f32_model *m, const float q[WHEEL_F32_DOF], const float u[WHEEL_F32_DOF], float out[WHEEL_F32_DOF]);
+/* The derivatives of inverse_dynamics at (q, u, u_dot): dtau/dq (with a free joint along its speeds: the tangent space, as Pinocchio's) and dtau/du, each DOF x DOF, row-major (dtau/du_dot is M). */
+void wheel_f32_inverse_dynamics_derivatives(const wheel_f32_model *m, const float q[WHEEL_F32_DOF], const float u[WHEEL_F32_DOF], const float udot[WHEEL_F32_DOF], float dtau_dq[9], float dtau_du[9]);
+/* The derivatives of forward_dynamics at (q, u, tau): du_dot/dq (with a free joint along its speeds: the tangent space, as Pinocchio's), du_dot/du, each DOF x DOF, and du_dot/dtau, DOF x INPUTS, row-major: M^-1 times the derivatives of Q - tau_ID at the accelerations, as Pinocchio's computeABADerivatives. Returns 0, WHEEL_F32_ERR_NON_FINITE for a NaN or infinite input, WHEEL_F32_ERR_NOT_POSITIVE_DEFINITE when M is not positive definite; the outputs are written only on success. */
+int wheel_f32_forward_dynamics_derivatives(const wheel_f32_model *m, const float q[WHEEL_F32_DOF], const float u[WHEEL_F32_DOF], const float tau[WHEEL_F32_INPUTS], float da_dq[9], float da_du[9], float da_dtau[3]);
 
 #endif

@@ -30,6 +30,9 @@ pub enum Error {
     /// A free joint's quaternion (`q[index..index + 4]`) whose norm is off 1 by more than
     /// [`crate::tolerance::UNIT_QUATERNION`] (`norm`).
     NotUnit { index: usize, norm: f64 },
+    /// The model has no such function (`function`): a model with wheels has no
+    /// `forward_dynamics_derivatives`, its accelerations solving the constraints.
+    Unavailable { function: &'static str },
 }
 
 impl fmt::Display for Error {
@@ -56,6 +59,9 @@ impl fmt::Display for Error {
                 "the quaternion q[{index}..{}] has norm {norm}, not 1 (normalize it, or integrate with the model's integrate)",
                 index + 4
             ),
+            Error::Unavailable { function } => {
+                write!(f, "this model has no {function} (a model with wheels)")
+            }
         }
     }
 }

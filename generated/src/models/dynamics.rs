@@ -215,4 +215,29 @@ pub trait Dynamics<const N: usize, const I: usize, const NQ: usize = N>: Sized {
         let _ = (q,);
         None
     }
+    /// The derivatives of `inverse_dynamics` at `(q, u, u_dot)`: `∂τ/∂q` (with a free joint along its speeds: the tangent space, as Pinocchio's) and `∂τ/∂u`, each DOF × DOF, row-major (`∂τ/∂u_dot` is `M`).
+    /// (Models with wheels: none.)
+    fn inverse_dynamics_derivatives(
+        &self,
+        q: &[f64; NQ],
+        u: &[f64; N],
+        udot: &[f64; N],
+    ) -> Option<([[f64; N]; N], [[f64; N]; N])> {
+        let _ = (q, u, udot);
+        None
+    }
+    /// The derivatives of `forward_dynamics` at `(q, u, tau)`: `∂u_dot/∂q` (with a free joint along its speeds: the tangent space, as Pinocchio's), `∂u_dot/∂u`, each DOF × DOF, and `∂u_dot/∂τ`, DOF × INPUTS, row-major: `M⁻¹` times the derivatives of `Q − τ_ID` at the accelerations, as Pinocchio's `computeABADerivatives`.
+    /// (Models with wheels: none.)
+    #[allow(clippy::type_complexity)]
+    fn forward_dynamics_derivatives(
+        &self,
+        q: &[f64; NQ],
+        u: &[f64; N],
+        tau: &[f64; I],
+    ) -> Result<([[f64; N]; N], [[f64; N]; N], [[f64; I]; N]), Error> {
+        let _ = (q, u, tau);
+        Err(Error::Unavailable {
+            function: "forward_dynamics_derivatives",
+        })
+    }
 }

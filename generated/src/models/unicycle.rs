@@ -208,7 +208,7 @@ struct Constants {
     inv0: f64,
     inv4: f64,
 }
-/// Operation counts of the generated functions: `mass_matrix`: 25 operations: 8 adds/subs, 13 muls, 2 negs, 2 sin_cos; `coriolis`: 112 operations: 36 adds/subs, 74 muls, 0 negs, 2 sin_cos; `gravity`: 9 operations: 1 adds/subs, 4 muls, 2 negs, 2 sin_cos; `generalized_forces`: 1 operations: 0 adds/subs, 0 muls, 1 negs, 0 sin_cos; `mass_and_rhs`: 136 operations: 46 adds/subs, 86 muls, 2 negs, 2 sin_cos; `inverse_dynamics`: 185 operations: 67 adds/subs, 116 muls, 0 negs, 2 sin_cos; `energy`: 55 operations: 20 adds/subs, 33 muls, 0 negs, 2 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `rhs_jacobian`: 313 operations: 105 adds/subs, 200 muls, 6 negs, 2 sin_cos; `mass_matrix_derivative`: 81 operations: 25 adds/subs, 51 muls, 3 negs, 2 sin_cos; `reactions`: 478 operations: 189 adds/subs, 286 muls, 0 negs, 3 sin_cos; `momentum`: 60 operations: 23 adds/subs, 35 muls, 0 negs, 2 sin_cos.
+/// Operation counts of the generated functions: `mass_matrix`: 25 operations: 8 adds/subs, 13 muls, 2 negs, 2 sin_cos; `coriolis`: 112 operations: 36 adds/subs, 74 muls, 0 negs, 2 sin_cos; `gravity`: 9 operations: 1 adds/subs, 4 muls, 2 negs, 2 sin_cos; `generalized_forces`: 1 operations: 0 adds/subs, 0 muls, 1 negs, 0 sin_cos; `mass_and_rhs`: 136 operations: 46 adds/subs, 86 muls, 2 negs, 2 sin_cos; `inverse_dynamics`: 185 operations: 67 adds/subs, 116 muls, 0 negs, 2 sin_cos; `energy`: 55 operations: 20 adds/subs, 33 muls, 0 negs, 2 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `rhs_jacobian`: 313 operations: 105 adds/subs, 200 muls, 6 negs, 2 sin_cos; `mass_matrix_derivative`: 81 operations: 25 adds/subs, 51 muls, 3 negs, 2 sin_cos; `reactions`: 478 operations: 189 adds/subs, 286 muls, 0 negs, 3 sin_cos; `momentum`: 60 operations: 23 adds/subs, 35 muls, 0 negs, 2 sin_cos; `inverse_dynamics_derivatives`: 386 operations: 135 adds/subs, 243 muls, 6 negs, 2 sin_cos; `forward_dynamics_derivatives`: 788 operations: 294 adds/subs, 476 muls, 11 negs, 2 sin_cos, 5 divs/sqrts.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Model {
     p: Params,
@@ -2422,6 +2422,1823 @@ impl Model {
         let t75 = t33 + t74;
         [t15, t37, t63, t70, t75]
     }
+    /// The derivatives of `inverse_dynamics` at `(q, u, u_dot)`: `∂τ/∂q` (with a free joint along its speeds: the tangent space, as Pinocchio's) and `∂τ/∂u`, each DOF × DOF, row-major (`∂τ/∂u_dot` is `M`).
+    #[inline]
+    pub fn inverse_dynamics_derivatives(
+        &self,
+        q: &[f64; DOF],
+        u: &[f64; DOF],
+        udot: &[f64; DOF],
+    ) -> ([[f64; DOF]; DOF], [[f64; DOF]; DOF]) {
+        let k = &self.k;
+        let [_, q1, _, q3, _] = *q;
+        let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
+        let [u0, u1, u2, u3, u4] = *u;
+        let [a0, a1, a2, a3, a4] = *udot;
+        let (
+            t121,
+            t267,
+            t21,
+            t251,
+            t51,
+            t54,
+            t80,
+            t86,
+            t102,
+            t201,
+            t262,
+            t381,
+            t186,
+            t250,
+            t277,
+            t303,
+            t353,
+            t397,
+            t259,
+            t379,
+            t260,
+            t139,
+            t366,
+            t38,
+            t160,
+            t215,
+            t11,
+            t324,
+            t361,
+            t400,
+            t414,
+            t394,
+            t410,
+            t417,
+            t306,
+            t365,
+            t392,
+            t203,
+            t313,
+            t132,
+            t234,
+            t16,
+            t190,
+            t327,
+            t330,
+            t35,
+            t415,
+            t98,
+            t413,
+            t377,
+            t240,
+            t416,
+            t320,
+            t411,
+            t107,
+            t152,
+            t349,
+            t95,
+            t113,
+            t115,
+            t210,
+            t177,
+            t299,
+            t230,
+            t281,
+            t261,
+        ) = {
+            let t121 = s1 * k.k16;
+            let t273 = c1 * c1;
+            let t286 = c1 * k.k16;
+            let t255 = s3 * c1;
+            let t267 = s3 * k.k16;
+            let t346 = s1 * s3;
+            let t3 = k.k3 * c3;
+            let t5 = t3 + k.k9;
+            let t19 = c3 * k.k1;
+            let t21 = t19 + k.k0;
+            let t251 = t19 + k.k8;
+            let t48 = c3 * k.k16;
+            let t50 = t48 + k.k17;
+            let t51 = c1 * t50;
+            let t53 = c3 * k.k2;
+            let t54 = k.k1 + t53;
+            let t89 = k.k3 + t53;
+            let t79 = c3 * k.k10;
+            let t80 = k.k3 + t79;
+            let t350 = c3 * t80;
+            let t351 = k.k11 - t350;
+            let t395 = t350 - k.k11;
+            let t86 = t79 + k.k14;
+            let t102 = k.k1 + t79;
+            let t87 = c1 * t86;
+            let t88 = c1 * t87;
+            let t90 = t89 - t88;
+            let t136 = c3 * t86;
+            let t137 = k.k15 + t136;
+            let t110 = c3 * k.k26;
+            let t111 = k.k3 + t110;
+            let t182 = t110 + k.k27;
+            let t145 = c3 * c3;
+            let t146 = k.k10 * t145;
+            let t148 = t146 - k.k13;
+            let t362 = k.k13 - t146;
+            let t387 = c3 * c1;
+            let t74 = k.k0 * u0;
+            let t82 = k.k1 * u0;
+            let t144 = u0 * k.k12;
+            let t248 = s3 * u0;
+            let t293 = s1 * u0;
+            let t294 = k.k1 * t293;
+            let t36 = u1 * c1;
+            let t359 = t36 * k.k12;
+            let t112 = u1 * t111;
+            let t173 = u1 * k.k1;
+            let t179 = u1 * s3;
+            let t180 = k.k2 * t179;
+            let t288 = k.k26 * t179;
+            let t409 = k.k5 * t179;
+            let t199 = u1 * s1;
+            let t200 = u1 * t199;
+            let t201 = k.k2 * t200;
+            let t222 = u1 * t102;
+            let t258 = u1 * k.k11;
+            let t262 = u1 * t80;
+            let t271 = u1 * u1;
+            let t272 = k.k2 * t271;
+            let t278 = k.k3 * u1;
+            let t301 = u1 * t255;
+            let t328 = t5 * u1;
+            let t329 = c1 * t328;
+            let t373 = u1 * t137;
+            let t374 = s1 * t373;
+            let t378 = u1 * k.k13;
+            let t380 = c3 * u1;
+            let t381 = k.k10 * t380;
+            let t390 = u1 * t346;
+            let t391 = k.k5 * t390;
+            let t7 = t5 * u2;
+            let t37 = u2 * t36;
+            let t91 = u2 * t90;
+            let t138 = u2 * t137;
+            let t183 = u2 * t182;
+            let t184 = c1 * t183;
+            let t185 = t180 + t184;
+            let t186 = u1 * t185;
+            let t249 = u2 * t248;
+            let t250 = k.k1 * t249;
+            let t256 = u2 * t255;
+            let t274 = u2 * t273;
+            let t275 = u2 * t274;
+            let t276 = k.k2 * t275;
+            let t277 = t276 - t272;
+            let t302 = u2 * t301;
+            let t303 = k.k5 * t302;
+            let t352 = u2 * t351;
+            let t353 = c1 * t352;
+            let t396 = u2 * t395;
+            let t397 = c1 * t396;
+            let t257 = k.k3 * t256;
+            let t259 = t257 + t258;
+            let t379 = t257 + t378;
+            let t260 = k.k10 * t256;
+            let t139 = u1 * t138;
+            let t366 = c1 * t138;
+            let t38 = k.k3 * t37;
+            let t160 = t37 * k.k28;
+            let t215 = t37 * k.k14;
+            let t9 = t7 * u1;
+            let t11 = t9 * s1;
+            let t324 = t7 * c1;
+            let t13 = u2 * s3;
+            let t360 = t13 * k.k1;
+            let t361 = t359 + t360;
+            let t27 = u2 * k.k1;
+            let t295 = t27 + t294;
+            let t60 = u2 * k.k7;
+            let t62 = u2 * c1;
+            let t63 = k.k15 * t62;
+            let t105 = u2 * s1;
+            let t170 = k.k14 * t105;
+            let t238 = t105 * k.k26;
+            let t318 = k.k5 * t105;
+            let t331 = k.k3 * t105;
+            let t337 = k.k15 * t105;
+            let t338 = t74 + t337;
+            let t128 = u2 * t80;
+            let t129 = s1 * t128;
+            let t289 = u2 * t102;
+            let t290 = c1 * t289;
+            let t291 = t288 + t290;
+            let t292 = c1 * t291;
+            let t296 = t295 - t292;
+            let t297 = u2 * t296;
+            let t304 = c3 * u2;
+            let t325 = k.k3 * u2;
+            let t399 = t294 + t325;
+            let t400 = s3 * t399;
+            let t334 = u2 * t21;
+            let t335 = c1 * t334;
+            let t414 = -t335;
+            let t340 = u2 * t86;
+            let t341 = s1 * t340;
+            let t393 = u2 * t346;
+            let t394 = k.k1 * t393;
+            let t407 = u2 * t387;
+            let t408 = k.k5 * t407;
+            let t410 = t408 + t409;
+            let t417 = -t410;
+            let t15 = t13 * u3;
+            let t126 = u3 * t111;
+            let t149 = u3 * t148;
+            let t150 = t149 - t144;
+            let t151 = u1 * t150;
+            let t202 = u3 * t62;
+            let t305 = u3 * t304;
+            let t306 = k.k5 * t305;
+            let t363 = u3 * t362;
+            let t364 = t144 + t363;
+            let t365 = c1 * t364;
+            let t388 = u3 * t387;
+            let t389 = k.k5 * t388;
+            let t392 = t391 - t389;
+            let t203 = k.k10 * t202;
+            let t313 = k.k5 * t202;
+            let t127 = t82 + t126;
+            let t130 = t127 + t129;
+            let t131 = u2 * t130;
+            let t132 = c1 * t131;
+            let t233 = u2 * t126;
+            let t234 = c1 * t233;
+            let t16 = k.k3 * t15;
+            let t190 = t15 * k.k26;
+            let t28 = s1 * u3;
+            let t29 = k.k3 * t28;
+            let t30 = t27 + t29;
+            let t326 = t29 + t325;
+            let t327 = s3 * t326;
+            let t330 = t329 - t327;
+            let t31 = u2 * t30;
+            let t32 = u3 * u3;
+            let t33 = k.k1 * t32;
+            let t34 = t31 + t33;
+            let t35 = c3 * t34;
+            let t72 = u3 * k.k11;
+            let t75 = t74 - t72;
+            let t339 = t72 - t338;
+            let t76 = s1 * t75;
+            let t81 = u3 * t80;
+            let t83 = t81 + t82;
+            let t342 = t83 + t341;
+            let t343 = c3 * t342;
+            let t344 = t339 - t343;
+            let t345 = c1 * t344;
+            let t84 = s1 * t83;
+            let t92 = t84 + t91;
+            let t93 = c3 * t92;
+            let t336 = s3 * t81;
+            let t415 = -t336;
+            let t371 = c1 * t81;
+            let t372 = s3 * t371;
+            let t375 = t372 + t374;
+            let t376 = c1 * t375;
+            let t97 = u1 * u3;
+            let t98 = k.k10 * t97;
+            let t140 = c3 * u3;
+            let t169 = u3 * k.k1;
+            let t171 = t169 + t170;
+            let t172 = u3 * t171;
+            let t227 = k.k3 * u3;
+            let t228 = t82 - t227;
+            let t332 = t227 + t331;
+            let t333 = s3 * t332;
+            let t413 = -t333;
+            let t229 = u2 * t228;
+            let t370 = s3 * t228;
+            let t377 = t370 + t376;
+            let t237 = u3 * k.k26;
+            let t239 = t237 - t238;
+            let t240 = u1 * t239;
+            let t317 = u3 * k.k5;
+            let t319 = t318 - t317;
+            let t357 = t317 + t318;
+            let t358 = s3 * t357;
+            let t416 = -t358;
+            let t320 = u1 * t319;
+            let t411 = s3 * t319;
+            let t106 = u4 * t105;
+            let t107 = k.k5 * t106;
+            let t141 = u4 * t140;
+            let t142 = k.k5 * t141;
+            let t152 = t142 + t151;
+            let t347 = u4 * t346;
+            let t348 = k.k5 * t347;
+            let t349 = t345 - t348;
+            let t65 = s3 * u4;
+            let t67 = t65 * k.k5;
+            let t68 = t63 + t67;
+            let t69 = c1 * t68;
+            let t70 = t60 - t69;
+            let t77 = t70 + t76;
+            let t94 = t77 + t93;
+            let t95 = u2 * t94;
+            let t113 = u4 * k.k5;
+            let t114 = t112 + t113;
+            let t115 = u3 * t114;
+            let t209 = u3 * u4;
+            let t210 = k.k5 * t209;
+            let t174 = t113 + t173;
+            let t175 = u1 * t174;
+            let t176 = t175 - t172;
+            let t177 = s3 * t176;
+            let t223 = t113 + t222;
+            let t224 = u1 * t223;
+            let t225 = t224 - t33;
+            let t287 = t224 - t286;
+            let t298 = t287 + t297;
+            let t299 = c3 * t298;
+            let t226 = s1 * t225;
+            let t230 = t226 + t229;
+            let t279 = t113 + t278;
+            let t280 = u2 * t279;
+            let t281 = c1 * t280;
+            let t261 = t260 - t113;
+            (
+                t121,
+                t267,
+                t21,
+                t251,
+                t51,
+                t54,
+                t80,
+                t86,
+                t102,
+                t201,
+                t262,
+                t381,
+                t186,
+                t250,
+                t277,
+                t303,
+                t353,
+                t397,
+                t259,
+                t379,
+                t260,
+                t139,
+                t366,
+                t38,
+                t160,
+                t215,
+                t11,
+                t324,
+                t361,
+                t400,
+                t414,
+                t394,
+                t410,
+                t417,
+                t306,
+                t365,
+                t392,
+                t203,
+                t313,
+                t132,
+                t234,
+                t16,
+                t190,
+                t327,
+                t330,
+                t35,
+                t415,
+                t98,
+                t413,
+                t377,
+                t240,
+                t416,
+                t320,
+                t411,
+                t107,
+                t152,
+                t349,
+                t95,
+                t113,
+                t115,
+                t210,
+                t177,
+                t299,
+                t230,
+                t281,
+                t261,
+            )
+        };
+        let (
+            t386,
+            t356,
+            t398,
+            t369,
+            t406,
+            t26,
+            t96,
+            t270,
+            t300,
+            t323,
+            t311,
+            t412,
+            t135,
+            t198,
+            t247,
+        ) = {
+            let t382 = t261 - t381;
+            let t383 = c3 * t382;
+            let t384 = t379 + t383;
+            let t385 = c1 * t384;
+            let t386 = t385 - t327;
+            let t263 = t261 - t262;
+            let t264 = c3 * t263;
+            let t265 = t259 + t264;
+            let t266 = u2 * t265;
+            let t268 = t266 + t267;
+            let t269 = s1 * t268;
+            let t401 = t113 - t260;
+            let t402 = t262 + t401;
+            let t354 = t113 + t262;
+            let t355 = s3 * t354;
+            let t356 = t353 - t355;
+            let t367 = t355 + t366;
+            let t398 = t355 + t397;
+            let t368 = s1 * t367;
+            let t369 = t365 + t368;
+            let t403 = c3 * t402;
+            let t404 = t403 - t259;
+            let t405 = c1 * t404;
+            let t406 = t400 + t405;
+            let t163 = k.k0 * a0;
+            let t187 = k.k1 * a0;
+            let t216 = t187 + t215;
+            let t124 = t80 * a1;
+            let t153 = t54 * a1;
+            let t204 = k.k2 * a1;
+            let t205 = t204 - t203;
+            let t206 = c1 * t205;
+            let t207 = t206 - t201;
+            let t231 = t102 * a1;
+            let t312 = k.k5 * a1;
+            let t314 = t313 - t312;
+            let t315 = s3 * t314;
+            let t22 = a2 * t21;
+            let t23 = t22 - t16;
+            let t25 = t23 * c1;
+            let t26 = t25 - t11;
+            let t55 = a2 * t54;
+            let t56 = s3 * t55;
+            let t57 = s1 * t56;
+            let t58 = t57 - t51;
+            let t96 = t58 + t95;
+            let t103 = a2 * t102;
+            let t104 = c1 * t103;
+            let t108 = t104 + t107;
+            let t116 = t108 + t115;
+            let t117 = c3 * t116;
+            let t191 = a2 * t86;
+            let t192 = t191 - t190;
+            let t193 = s1 * t192;
+            let t252 = a2 * t251;
+            let t253 = t250 + t252;
+            let t254 = c1 * t253;
+            let t270 = t254 + t269;
+            let t39 = s1 * a2;
+            let t40 = k.k1 * t39;
+            let t41 = t38 + t40;
+            let t282 = t40 + t187;
+            let t283 = t281 + t282;
+            let t284 = s3 * t283;
+            let t285 = t277 - t284;
+            let t300 = t285 + t299;
+            let t161 = t39 * k.k15;
+            let t164 = t161 + t163;
+            let t99 = a2 * c1;
+            let t100 = k.k2 * t99;
+            let t101 = t98 + t100;
+            let t118 = t101 - t117;
+            let t208 = k.k3 * t99;
+            let t211 = t208 + t210;
+            let t212 = c1 * t211;
+            let t236 = k.k10 * t99;
+            let t241 = t236 + t240;
+            let t242 = s3 * t241;
+            let t316 = k.k5 * t99;
+            let t321 = t320 - t316;
+            let t322 = c3 * t321;
+            let t323 = t315 + t322;
+            let t213 = k.k3 * a2;
+            let t214 = t212 - t213;
+            let t307 = s3 * a2;
+            let t308 = k.k5 * t307;
+            let t309 = t306 + t308;
+            let t310 = s1 * t309;
+            let t311 = t303 + t310;
+            let t43 = k.k1 * a3;
+            let t44 = t41 + t43;
+            let t45 = s3 * t44;
+            let t46 = t35 + t45;
+            let t412 = -t46;
+            let t188 = t43 + t187;
+            let t189 = t186 + t188;
+            let t194 = t189 + t193;
+            let t217 = t43 + t216;
+            let t218 = s1 * t217;
+            let t219 = t214 - t218;
+            let t220 = s3 * t219;
+            let t221 = t207 + t220;
+            let t195 = c3 * t194;
+            let t166 = a3 * k.k8;
+            let t167 = t164 + t166;
+            let t168 = t160 + t167;
+            let t178 = t168 + t177;
+            let t196 = t178 + t195;
+            let t197 = c1 * t196;
+            let t120 = k.k5 * a4;
+            let t122 = t121 - t120;
+            let t125 = t122 - t124;
+            let t133 = t125 + t132;
+            let t134 = s3 * t133;
+            let t135 = t118 + t134;
+            let t154 = t120 + t153;
+            let t155 = s3 * t154;
+            let t156 = t152 + t155;
+            let t157 = s1 * t156;
+            let t158 = t157 - t139;
+            let t198 = t158 + t197;
+            let t232 = t120 + t231;
+            let t235 = t234 - t232;
+            let t243 = t235 + t242;
+            let t244 = c1 * t243;
+            let t245 = t230 + t244;
+            let t246 = c3 * t245;
+            let t247 = t221 + t246;
+            (
+                t386,
+                t356,
+                t398,
+                t369,
+                t406,
+                t26,
+                t96,
+                t270,
+                t300,
+                t323,
+                t311,
+                t412,
+                t135,
+                t198,
+                t247,
+            )
+        };
+        (
+            [
+                [0f64, t26, 0f64, t412, 0f64],
+                [0f64, t96, 0f64, t135, 0f64],
+                [0f64, t198, 0f64, t247, 0f64],
+                [0f64, t270, 0f64, t300, 0f64],
+                [0f64, t311, 0f64, t323, 0f64],
+            ],
+            [
+                [0f64, t324, t330, t413, 0f64],
+                [t414, t415, t349, t356, t416],
+                [t361, t369, t377, t386, t392],
+                [t394, t398, t406, 0f64, t410],
+                [0f64, t411, t392, t417, 0f64],
+            ],
+        )
+    }
+    /// The derivatives of `forward_dynamics` at `(q, u, tau)`: `∂u_dot/∂q` (with a free joint along its speeds: the tangent space, as Pinocchio's), `∂u_dot/∂u`, each DOF × DOF, and `∂u_dot/∂τ`, DOF × INPUTS, row-major: `M⁻¹` times the derivatives of `Q − τ_ID` at the accelerations, as Pinocchio's `computeABADerivatives`.
+    /// Errors on non-finite input or a pivot that is not positive (a mass matrix
+    /// that is not positive definite).
+    #[inline]
+    #[allow(clippy::type_complexity)]
+    pub fn forward_dynamics_derivatives(
+        &self,
+        q: &[f64; DOF],
+        u: &[f64; DOF],
+        tau: &[f64; INPUTS],
+    ) -> Result<([[f64; DOF]; DOF], [[f64; DOF]; DOF], [[f64; INPUTS]; DOF]), Error> {
+        crate::check_inputs(q, u, tau)?;
+        let k = &self.k;
+        let [_, q1, _, q3, _] = *q;
+        let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
+        let [u0, u1, u2, u3, u4] = *u;
+        let [tau0, tau1] = *tau;
+        let (
+            t37,
+            t155,
+            t6,
+            t165,
+            t19,
+            t98,
+            t380,
+            t32,
+            t121,
+            t41,
+            t73,
+            t144,
+            t219,
+            t64,
+            t465,
+            t102,
+            t609,
+            t569,
+            t600,
+            t62,
+            t69,
+            t72,
+            t77,
+            t141,
+            t147,
+            t148,
+            t190,
+            t15,
+            t50,
+            t27,
+            t108,
+            t2,
+            t9,
+            t163,
+            t53,
+            t56,
+            t130,
+            t112,
+            t131,
+            t176,
+            t168,
+            t177,
+            t206,
+            t135,
+            t561,
+            t157,
+            t159,
+            t440,
+            t428,
+            t399,
+            t673,
+            t183,
+            t311,
+            t474,
+            t414,
+            t498,
+            t245,
+            t223,
+            t226,
+            t230,
+            t596,
+            t240,
+            t252,
+            t353,
+            t332,
+            t447,
+            t405,
+            t188,
+            t195,
+            t356,
+            t264,
+            t392,
+            t641,
+            t545,
+            t284,
+            t433,
+            t492,
+            t294,
+            t369,
+            t382,
+        ) = {
+            let t37 = c1 * k.k16;
+            let t54 = c1 * s3;
+            let t55 = k.k5 * t54;
+            let t155 = s1 * s3;
+            let t5 = c3 * k.k1;
+            let t6 = k.k8 + t5;
+            let t8 = t6 * s1;
+            let t165 = t5 + k.k0;
+            let t166 = s1 * t165;
+            let t17 = c3 * k.k10;
+            let t19 = t17 + k.k3;
+            let t98 = t17 + k.k14;
+            let t380 = k.k1 + t17;
+            let t99 = c3 * t98;
+            let t101 = t99 + k.k15;
+            let t31 = c3 * k.k2;
+            let t32 = k.k1 + t31;
+            let t121 = k.k3 + t31;
+            let t122 = c3 * t121;
+            let t124 = t122 + k.k7;
+            let t125 = c1 * t124;
+            let t126 = c1 * t125;
+            let t173 = t122 + k.k4;
+            let t42 = c1 * t32;
+            let t43 = c1 * t42;
+            let t44 = t43 - k.k1;
+            let t114 = t42 * s3;
+            let t58 = c3 * c1;
+            let t91 = c3 * c3;
+            let t92 = k.k10 * t91;
+            let t94 = t92 - k.k13;
+            let t566 = k.k13 - t92;
+            let t111 = c3 * k.k5;
+            let t118 = c3 * k.k3;
+            let t120 = t118 + k.k6;
+            let t127 = t120 - t126;
+            let t186 = t118 + k.k9;
+            let t40 = s1 * u0;
+            let t41 = k.k1 * t40;
+            let t73 = k.k1 * u0;
+            let t90 = u0 * k.k12;
+            let t144 = u0 * k.k0;
+            let t217 = u0 * s3;
+            let t12 = k.k11 * u1;
+            let t20 = u1 * t19;
+            let t33 = u1 * t32;
+            let t45 = u2 * t44;
+            let t46 = t45 - t41;
+            let t47 = u2 * t46;
+            let t218 = u2 * t217;
+            let t219 = k.k1 * t218;
+            let t59 = u2 * t58;
+            let t64 = s1 * u2;
+            let t65 = k.k5 * t64;
+            let t142 = t64 * k.k7;
+            let t145 = t142 + t144;
+            let t82 = t19 * u2;
+            let t83 = c1 * t82;
+            let t84 = s3 * t83;
+            let t465 = s1 * t82;
+            let t102 = u2 * t101;
+            let t608 = u1 * t101;
+            let t609 = s1 * t608;
+            let t103 = s1 * t102;
+            let t149 = u2 * t121;
+            let t150 = s1 * t149;
+            let t95 = u3 * t94;
+            let t96 = t95 - t90;
+            let t104 = t96 - t103;
+            let t105 = u1 * t104;
+            let t310 = u1 * t96;
+            let t567 = u3 * t566;
+            let t568 = t90 + t567;
+            let t569 = c1 * t568;
+            let t599 = t58 * u3;
+            let t600 = k.k5 * t599;
+            let t61 = t59 * u3;
+            let t62 = k.k5 * t61;
+            let t639 = k.k5 * t59;
+            let t66 = k.k5 * u3;
+            let t67 = t66 - t65;
+            let t68 = u1 * t67;
+            let t69 = s3 * t68;
+            let t72 = k.k3 * u3;
+            let t74 = t72 - t73;
+            let t75 = u2 * t74;
+            let t76 = u3 * u3;
+            let t77 = k.k1 * t76;
+            let t141 = k.k11 * u3;
+            let t146 = t145 - t141;
+            let t147 = t19 * u3;
+            let t148 = t73 + t147;
+            let t151 = t148 + t150;
+            let t152 = c3 * t151;
+            let t153 = t146 + t152;
+            let t154 = c1 * t153;
+            let t189 = s1 * u3;
+            let t190 = k.k3 * t189;
+            let t15 = u4 * k.k5;
+            let t34 = t15 + t33;
+            let t35 = u1 * t34;
+            let t38 = t37 - t35;
+            let t48 = t38 + t47;
+            let t78 = t77 - t35;
+            let t79 = s1 * t78;
+            let t80 = t75 + t79;
+            let t81 = s3 * t80;
+            let t50 = t48 * s3;
+            let t21 = t15 + t20;
+            let t22 = c3 * t21;
+            let t23 = t12 - t22;
+            let t25 = t23 * u2;
+            let t27 = t25 * c1;
+            let t85 = c3 * u4;
+            let t86 = k.k5 * t85;
+            let t87 = t86 - t84;
+            let t88 = u3 * t87;
+            let t106 = t88 + t105;
+            let t107 = c1 * t106;
+            let t108 = t81 + t107;
+            let t2 = crate::pivot(k.k8)?;
+            let t9 = t2 * t8;
+            let t116 = t8 * t9;
+            let t163 = t2 * t5;
+            let t164 = t8 * t163;
+            let t167 = t166 - t164;
+            let t202 = t5 * t163;
+            let t203 = k.k0 - t202;
+            let t53 = crate::pivot(k.k5)?;
+            let t56 = t53 * t55;
+            let t117 = t55 * t56;
+            let t128 = t127 - t117;
+            let t129 = t128 - t116;
+            let t130 = crate::pivot(t129)?;
+            let t112 = t53 * t111;
+            let t113 = t55 * t112;
+            let t115 = t113 - t114;
+            let t171 = t111 * t112;
+            let t174 = t173 - t171;
+            let t131 = t115 * t130;
+            let t170 = t115 * t131;
+            let t175 = t174 - t170;
+            let t176 = crate::pivot(t175)?;
+            let t168 = t130 * t167;
+            let t169 = t115 * t168;
+            let t201 = t167 * t168;
+            let t204 = t203 - t201;
+            let t177 = t169 * t176;
+            let t200 = t169 * t177;
+            let t205 = t204 - t200;
+            let t206 = crate::pivot(t205)?;
+            let t134 = t21 * u3;
+            let t135 = s3 * t134;
+            let t561 = t21 * s3;
+            let t156 = u4 * t155;
+            let t157 = k.k5 * t156;
+            let t158 = t154 + t157;
+            let t159 = u2 * t158;
+            let t329 = u4 * s3;
+            let t330 = k.k5 * t329;
+            let t439 = u4 * u3;
+            let t440 = k.k5 * t439;
+            let t428 = t73 - t72;
+            let t399 = t65 - t66;
+            let t672 = t65 + t66;
+            let t673 = s3 * t672;
+            let t181 = s3 * u3;
+            let t182 = u3 * t181;
+            let t183 = k.k1 * t182;
+            let t286 = k.k1 * u3;
+            let t307 = c3 * u3;
+            let t308 = u4 * t307;
+            let t309 = k.k5 * t308;
+            let t311 = t309 + t310;
+            let t473 = u4 * t64;
+            let t474 = k.k5 * t473;
+            let t411 = u3 * k.k26;
+            let t287 = t64 * k.k14;
+            let t288 = t286 + t287;
+            let t289 = u3 * t288;
+            let t412 = t64 * k.k26;
+            let t413 = t411 - t412;
+            let t414 = u1 * t413;
+            let t191 = k.k1 * u2;
+            let t192 = t190 + t191;
+            let t390 = t41 + t191;
+            let t193 = s3 * t192;
+            let t496 = u2 * t192;
+            let t497 = t77 + t496;
+            let t498 = c3 * t497;
+            let t222 = u2 * t54;
+            let t243 = u1 * t54;
+            let t244 = u2 * t243;
+            let t245 = k.k5 * t244;
+            let t223 = k.k3 * t222;
+            let t224 = t12 + t223;
+            let t225 = k.k10 * t222;
+            let t226 = t225 - t15;
+            let t592 = t15 - t225;
+            let t593 = t20 + t592;
+            let t227 = t226 - t20;
+            let t228 = c3 * t227;
+            let t229 = t224 + t228;
+            let t230 = u2 * t229;
+            let t594 = c3 * t593;
+            let t595 = t594 - t224;
+            let t596 = c1 * t595;
+            let t238 = c3 * u2;
+            let t239 = u3 * t238;
+            let t240 = k.k5 * t239;
+            let t250 = u2 * s3;
+            let t251 = u3 * t250;
+            let t544 = k.k1 * t250;
+            let t252 = k.k26 * t251;
+            let t353 = k.k3 * t251;
+            let t327 = u2 * c1;
+            let t328 = k.k15 * t327;
+            let t331 = t328 + t330;
+            let t404 = u3 * t327;
+            let t332 = c1 * t331;
+            let t447 = k.k10 * t404;
+            let t405 = k.k5 * t404;
+            let t386 = u2 * t380;
+            let t387 = c1 * t386;
+            let t187 = u1 * t186;
+            let t188 = c1 * t187;
+            let t194 = t193 - t188;
+            let t195 = u2 * t194;
+            let t356 = u2 * t186;
+            let t263 = u1 * s3;
+            let t264 = k.k2 * t263;
+            let t385 = k.k26 * t263;
+            let t388 = t385 + t387;
+            let t389 = c1 * t388;
+            let t391 = t390 - t389;
+            let t392 = u2 * t391;
+            let t640 = k.k5 * t263;
+            let t641 = t639 + t640;
+            let t282 = u1 * c1;
+            let t283 = u2 * t282;
+            let t543 = k.k12 * t282;
+            let t545 = t543 + t544;
+            let t284 = k.k28 * t283;
+            let t433 = k.k14 * t283;
+            let t492 = k.k3 * t283;
+            let t290 = k.k1 * u1;
+            let t291 = t15 + t290;
+            let t292 = u1 * t291;
+            let t293 = t292 - t289;
+            let t294 = s3 * t293;
+            let t366 = u1 * k.k3;
+            let t367 = t15 + t366;
+            let t368 = u2 * t367;
+            let t369 = c1 * t368;
+            let t381 = u1 * t380;
+            let t382 = t15 + t381;
+            (
+                t37,
+                t155,
+                t6,
+                t165,
+                t19,
+                t98,
+                t380,
+                t32,
+                t121,
+                t41,
+                t73,
+                t144,
+                t219,
+                t64,
+                t465,
+                t102,
+                t609,
+                t569,
+                t600,
+                t62,
+                t69,
+                t72,
+                t77,
+                t141,
+                t147,
+                t148,
+                t190,
+                t15,
+                t50,
+                t27,
+                t108,
+                t2,
+                t9,
+                t163,
+                t53,
+                t56,
+                t130,
+                t112,
+                t131,
+                t176,
+                t168,
+                t177,
+                t206,
+                t135,
+                t561,
+                t157,
+                t159,
+                t440,
+                t428,
+                t399,
+                t673,
+                t183,
+                t311,
+                t474,
+                t414,
+                t498,
+                t245,
+                t223,
+                t226,
+                t230,
+                t596,
+                t240,
+                t252,
+                t353,
+                t332,
+                t447,
+                t405,
+                t188,
+                t195,
+                t356,
+                t264,
+                t392,
+                t641,
+                t545,
+                t284,
+                t433,
+                t492,
+                t294,
+                t369,
+                t382,
+            )
+        };
+        let (
+            t394,
+            t468,
+            t377,
+            t221,
+            t623,
+            t343,
+            t303,
+            t313,
+            t325,
+            t549,
+            t371,
+            t499,
+            t297,
+            t485,
+            t247,
+            t320,
+            t532,
+            t460,
+            t563,
+            t728,
+            t642,
+            t659,
+            t669,
+            t677,
+            t741,
+            t759,
+            t359,
+            t585,
+            t565,
+            t577,
+            t749,
+            t459,
+            t537,
+            t456,
+            t605,
+            t818,
+            t817,
+            t789,
+            t797,
+            t805,
+            t778,
+            t784,
+            t793,
+        ) = {
+            let t383 = u1 * t382;
+            let t426 = t383 - t77;
+            let t384 = t383 - t37;
+            let t393 = t384 + t392;
+            let t394 = c3 * t393;
+            let t427 = s1 * t426;
+            let t450 = s1 * u1;
+            let t451 = u1 * t450;
+            let t452 = k.k2 * t451;
+            let t338 = c1 * t98;
+            let t339 = c1 * t338;
+            let t340 = t121 - t339;
+            let t341 = u2 * t340;
+            let t136 = c3 * k.k16;
+            let t138 = t136 + k.k17;
+            let t139 = s1 * t138;
+            let t140 = t135 + t139;
+            let t160 = t140 + t159;
+            let t324 = c1 * t138;
+            let t266 = c3 * k.k26;
+            let t267 = k.k27 + t266;
+            let t268 = u2 * t267;
+            let t269 = c1 * t268;
+            let t270 = t264 + t269;
+            let t271 = u1 * t270;
+            let t419 = k.k3 + t266;
+            let t420 = u3 * t419;
+            let t464 = t73 + t420;
+            let t466 = t464 + t465;
+            let t421 = u2 * t420;
+            let t422 = c1 * t421;
+            let t467 = u2 * t466;
+            let t468 = c1 * t467;
+            let t476 = u1 * t419;
+            let t477 = t15 + t476;
+            let t478 = u3 * t477;
+            let t482 = u1 * u3;
+            let t483 = k.k10 * t482;
+            let t374 = c1 * c1;
+            let t375 = u2 * t374;
+            let t376 = u2 * t375;
+            let t377 = k.k2 * t376;
+            let t63 = tau0 + t62;
+            let t70 = t63 + t69;
+            let t71 = t56 * t70;
+            let t109 = t71 + t108;
+            let t133 = t70 * t112;
+            let t161 = t160 - t133;
+            let t300 = t53 * t70;
+            let t29 = t27 - tau1;
+            let t51 = t29 + t50;
+            let t184 = tau1 + t183;
+            let t196 = t184 + t195;
+            let t52 = t9 * t51;
+            let t110 = t109 - t52;
+            let t132 = t110 * t131;
+            let t162 = t161 - t132;
+            let t178 = t162 * t177;
+            let t210 = t162 * t176;
+            let t179 = t110 * t168;
+            let t213 = t110 * t130;
+            let t180 = t51 * t163;
+            let t197 = t196 - t180;
+            let t198 = t197 - t179;
+            let t199 = t178 + t198;
+            let t207 = t199 * t206;
+            let t258 = t2 * t51;
+            let t208 = t168 * t207;
+            let t209 = t177 * t207;
+            let t211 = t209 + t210;
+            let t212 = t131 * t211;
+            let t214 = t213 - t212;
+            let t215 = t214 - t208;
+            let t216 = t6 * t215;
+            let t220 = t216 + t219;
+            let t221 = c1 * t220;
+            let t236 = s3 * t215;
+            let t237 = k.k5 * t236;
+            let t241 = t237 + t240;
+            let t242 = s1 * t241;
+            let t246 = t242 + t245;
+            let t248 = t98 * t215;
+            let t253 = t248 - t252;
+            let t254 = s1 * t253;
+            let t620 = u2 * t98;
+            let t621 = s1 * t620;
+            let t622 = t148 + t621;
+            let t623 = c3 * t622;
+            let t337 = s1 * t148;
+            let t342 = t337 + t341;
+            let t343 = c3 * t342;
+            let t257 = t9 * t215;
+            let t259 = t258 - t257;
+            let t277 = s1 * t215;
+            let t278 = k.k15 * t277;
+            let t364 = k.k1 * t277;
+            let t493 = t364 + t492;
+            let t299 = t56 * t215;
+            let t301 = t299 + t300;
+            let t397 = c1 * t215;
+            let t410 = k.k10 * t397;
+            let t415 = t410 + t414;
+            let t416 = s3 * t415;
+            let t438 = k.k3 * t397;
+            let t441 = t438 + t440;
+            let t442 = c1 * t441;
+            let t437 = k.k3 * t215;
+            let t443 = t442 - t437;
+            let t298 = t112 * t211;
+            let t302 = t301 - t298;
+            let t303 = k.k5 * t302;
+            let t304 = t32 * t211;
+            let t305 = t303 + t304;
+            let t306 = s3 * t305;
+            let t312 = t306 + t311;
+            let t313 = s1 * t312;
+            let t321 = t32 * t215;
+            let t322 = s3 * t321;
+            let t323 = s1 * t322;
+            let t325 = t323 - t324;
+            let t417 = t211 * t380;
+            let t418 = t303 + t417;
+            let t423 = t422 - t418;
+            let t424 = t416 + t423;
+            let t425 = c1 * t424;
+            let t471 = t215 * t380;
+            let t472 = c1 * t471;
+            let t475 = t472 + t474;
+            let t479 = t475 + t478;
+            let t480 = c3 * t479;
+            let t352 = t165 * t215;
+            let t354 = t352 - t353;
+            let t355 = c1 * t354;
+            let t548 = u2 * t165;
+            let t549 = c1 * t548;
+            let t446 = k.k2 * t211;
+            let t448 = t446 - t447;
+            let t449 = c1 * t448;
+            let t453 = t449 - t452;
+            let t255 = k.k1 * t207;
+            let t434 = t255 + t433;
+            let t365 = t255 + t364;
+            let t370 = t365 + t369;
+            let t371 = s3 * t370;
+            let t256 = t163 * t207;
+            let t260 = t259 - t256;
+            let t276 = k.k0 * t207;
+            let t279 = t276 + t278;
+            let t261 = k.k1 * t260;
+            let t262 = t255 + t261;
+            let t272 = t262 + t271;
+            let t273 = t254 + t272;
+            let t435 = t261 + t434;
+            let t494 = t261 + t493;
+            let t275 = k.k8 * t260;
+            let t280 = t275 + t279;
+            let t285 = t280 + t284;
+            let t295 = t285 + t294;
+            let t495 = s3 * t494;
+            let t499 = t495 + t498;
+            let t436 = s1 * t435;
+            let t444 = t443 - t436;
+            let t445 = s3 * t444;
+            let t454 = t445 + t453;
+            let t274 = c3 * t273;
+            let t296 = t274 + t295;
+            let t297 = c1 * t296;
+            let t398 = k.k5 * t397;
+            let t481 = k.k2 * t397;
+            let t484 = t481 + t483;
+            let t485 = t484 - t480;
+            let t247 = t56 * t246;
+            let t320 = t112 * t246;
+            let t532 = t53 * t246;
+            let t403 = k.k5 * t211;
+            let t406 = t405 - t403;
+            let t407 = s3 * t406;
+            let t460 = t19 * t211;
+            let t557 = c3 * t19;
+            let t558 = t557 - k.k11;
+            let t559 = u2 * t558;
+            let t560 = c1 * t559;
+            let t562 = t560 + t561;
+            let t655 = k.k11 - t557;
+            let t656 = u2 * t655;
+            let t657 = c1 * t656;
+            let t658 = t657 - t561;
+            let t563 = t9 * t562;
+            let t583 = t163 * t562;
+            let t728 = t2 * t562;
+            let t642 = t56 * t641;
+            let t654 = t112 * t641;
+            let t659 = t654 + t658;
+            let t669 = t9 * t641;
+            let t677 = t163 * t641;
+            let t741 = t2 * t641;
+            let t759 = t53 * t641;
+            let t357 = u1 * t356;
+            let t358 = s1 * t357;
+            let t359 = t355 - t358;
+            let t584 = c1 * t356;
+            let t585 = t583 - t584;
+            let t400 = u1 * t399;
+            let t401 = t400 - t398;
+            let t402 = c3 * t401;
+            let t408 = t402 + t407;
+            let t564 = s3 * t399;
+            let t565 = t56 * t564;
+            let t577 = t112 * t564;
+            let t749 = t53 * t564;
+            let t409 = t56 * t408;
+            let t459 = t112 * t408;
+            let t537 = t53 * t408;
+            let t429 = u2 * t428;
+            let t430 = t427 + t429;
+            let t431 = t425 + t430;
+            let t432 = c3 * t431;
+            let t455 = t432 + t454;
+            let t456 = t409 + t455;
+            let t605 = s3 * t428;
+            let t768 = t56 * t168;
+            let t773 = t9 * t168;
+            let t765 = t56 * t131;
+            let t766 = t112 + t765;
+            let t767 = t177 * t766;
+            let t769 = t767 + t768;
+            let t770 = t206 * t769;
+            let t780 = t176 * t766;
+            let t779 = t177 * t770;
+            let t781 = t779 + t780;
+            let t786 = t131 * t781;
+            let t802 = t112 * t781;
+            let t818 = -t781;
+            let t785 = t168 * t770;
+            let t795 = t163 * t770;
+            let t817 = -t770;
+            let t771 = t9 * t131;
+            let t772 = t177 * t771;
+            let t783 = t176 * t771;
+            let t787 = t56 * t130;
+            let t788 = t786 + t787;
+            let t789 = t785 + t788;
+            let t796 = t9 * t789;
+            let t797 = t795 - t796;
+            let t803 = t56 * t789;
+            let t804 = t53 + t803;
+            let t805 = t802 + t804;
+            let t792 = t9 * t130;
+            let t775 = t163 + 1f64;
+            let t776 = t775 - t773;
+            let t777 = t776 - t772;
+            let t778 = t206 * t777;
+            let t782 = t177 * t778;
+            let t784 = t782 - t783;
+            let t791 = t131 * t784;
+            let t793 = t792 - t791;
+            (
+                t394,
+                t468,
+                t377,
+                t221,
+                t623,
+                t343,
+                t303,
+                t313,
+                t325,
+                t549,
+                t371,
+                t499,
+                t297,
+                t485,
+                t247,
+                t320,
+                t532,
+                t460,
+                t563,
+                t728,
+                t642,
+                t659,
+                t669,
+                t677,
+                t741,
+                t759,
+                t359,
+                t585,
+                t565,
+                t577,
+                t749,
+                t459,
+                t537,
+                t456,
+                t605,
+                t818,
+                t817,
+                t789,
+                t797,
+                t805,
+                t778,
+                t784,
+                t793,
+            )
+        };
+        let (
+            t794,
+            t808,
+            t819,
+            t588,
+            t686,
+            t705,
+            t751,
+            t814,
+            t680,
+            t695,
+            t720,
+            t764,
+            t816,
+            t638,
+            t689,
+            t710,
+            t756,
+            t815,
+            t556,
+            t683,
+            t700,
+            t746,
+            t813,
+            t812,
+            t715,
+            t761,
+            t738,
+            t811,
+            t522,
+            t503,
+            t509,
+            t519,
+            t539,
+            t810,
+            t512,
+            t360,
+            t505,
+            t349,
+            t350,
+        ) = {
+            let t806 = t112 * t784;
+            let t790 = t168 * t778;
+            let t794 = t793 - t790;
+            let t799 = t9 * t794;
+            let t800 = t2 + t799;
+            let t807 = t56 * t794;
+            let t808 = t807 - t806;
+            let t798 = t163 * t778;
+            let t801 = t798 + t800;
+            let t819 = -t801;
+            let t578 = s3 * t147;
+            let t579 = t577 + t578;
+            let t606 = c1 * t147;
+            let t607 = s3 * t606;
+            let t610 = t607 + t609;
+            let t611 = c1 * t610;
+            let t612 = t605 + t611;
+            let t334 = t144 - t141;
+            let t335 = s1 * t334;
+            let t314 = u1 * t102;
+            let t315 = t313 - t314;
+            let t316 = t297 + t315;
+            let t317 = t247 + t316;
+            let t570 = c1 * t102;
+            let t571 = t561 + t570;
+            let t572 = s1 * t571;
+            let t573 = t569 + t572;
+            let t574 = t565 + t573;
+            let t575 = t563 - t574;
+            let t576 = t131 * t575;
+            let t580 = t579 - t576;
+            let t581 = t177 * t580;
+            let t685 = t176 * t580;
+            let t582 = t168 * t575;
+            let t586 = t585 - t582;
+            let t587 = t581 + t586;
+            let t588 = t206 * t587;
+            let t703 = t130 * t575;
+            let t684 = t177 * t588;
+            let t686 = t684 + t685;
+            let t702 = t131 * t686;
+            let t704 = t703 - t702;
+            let t747 = t112 * t686;
+            let t701 = t168 * t588;
+            let t705 = t704 - t701;
+            let t727 = t9 * t705;
+            let t729 = t727 + t728;
+            let t748 = t56 * t705;
+            let t750 = t748 - t749;
+            let t751 = t750 - t747;
+            let t726 = t163 * t588;
+            let t730 = t726 + t729;
+            let t814 = -t730;
+            let t617 = t64 * k.k15;
+            let t618 = t144 + t617;
+            let t619 = t141 - t618;
+            let t624 = t619 - t623;
+            let t625 = c1 * t624;
+            let t626 = t625 - t157;
+            let t663 = k.k3 * t64;
+            let t664 = t72 + t663;
+            let t665 = s3 * t664;
+            let t326 = u2 * k.k7;
+            let t333 = t326 - t332;
+            let t336 = t333 + t335;
+            let t344 = t336 + t343;
+            let t345 = u2 * t344;
+            let t346 = t325 + t345;
+            let t347 = t320 - t346;
+            let t540 = u2 * t155;
+            let t541 = k.k1 * t540;
+            let t589 = k.k3 * u2;
+            let t590 = t41 + t589;
+            let t632 = t190 + t589;
+            let t633 = s3 * t632;
+            let t634 = t188 - t633;
+            let t591 = s3 * t590;
+            let t597 = t591 + t596;
+            let t601 = u1 * t155;
+            let t602 = k.k5 * t601;
+            let t603 = t602 - t600;
+            let t670 = t669 - t603;
+            let t754 = t53 * t603;
+            let t671 = t131 * t670;
+            let t674 = t673 - t671;
+            let t675 = t177 * t674;
+            let t694 = t176 * t674;
+            let t676 = t168 * t670;
+            let t678 = t677 - t676;
+            let t679 = t675 + t678;
+            let t680 = t206 * t679;
+            let t718 = t130 * t670;
+            let t693 = t177 * t680;
+            let t695 = t693 + t694;
+            let t717 = t131 * t695;
+            let t719 = t718 - t717;
+            let t762 = t112 * t695;
+            let t716 = t168 * t680;
+            let t720 = t719 - t716;
+            let t740 = t9 * t720;
+            let t742 = t740 + t741;
+            let t763 = t56 * t720;
+            let t764 = t763 - t762;
+            let t739 = t163 * t680;
+            let t743 = t739 + t742;
+            let t816 = -t743;
+            let t604 = t56 * t603;
+            let t613 = t604 + t612;
+            let t616 = t112 * t603;
+            let t627 = t616 - t626;
+            let t598 = t9 * t597;
+            let t614 = t598 - t613;
+            let t615 = t131 * t614;
+            let t628 = t627 - t615;
+            let t629 = t177 * t628;
+            let t688 = t176 * t628;
+            let t630 = t168 * t614;
+            let t708 = t130 * t614;
+            let t631 = t163 * t597;
+            let t635 = t631 - t634;
+            let t636 = t635 - t630;
+            let t637 = t629 + t636;
+            let t638 = t206 * t637;
+            let t733 = t2 * t597;
+            let t687 = t177 * t638;
+            let t689 = t687 + t688;
+            let t707 = t131 * t689;
+            let t709 = t708 - t707;
+            let t752 = t112 * t689;
+            let t706 = t168 * t638;
+            let t710 = t709 - t706;
+            let t732 = t9 * t710;
+            let t734 = t732 + t733;
+            let t753 = t56 * t710;
+            let t755 = t753 - t754;
+            let t756 = t755 - t752;
+            let t731 = t163 * t638;
+            let t735 = t731 + t734;
+            let t815 = -t735;
+            let t542 = t9 * t541;
+            let t546 = t542 - t545;
+            let t547 = t131 * t546;
+            let t550 = t549 - t547;
+            let t551 = t177 * t550;
+            let t682 = t176 * t550;
+            let t552 = t168 * t546;
+            let t698 = t130 * t546;
+            let t553 = t163 * t541;
+            let t554 = t553 - t552;
+            let t555 = t551 + t554;
+            let t556 = t206 * t555;
+            let t723 = t2 * t541;
+            let t681 = t177 * t556;
+            let t683 = t681 + t682;
+            let t697 = t131 * t683;
+            let t699 = t698 - t697;
+            let t744 = t112 * t683;
+            let t696 = t168 * t556;
+            let t700 = t699 - t696;
+            let t722 = t9 * t700;
+            let t724 = t722 + t723;
+            let t745 = t56 * t700;
+            let t746 = t745 - t744;
+            let t721 = t163 * t556;
+            let t725 = t721 + t724;
+            let t813 = -t725;
+            let t372 = u1 * u1;
+            let t373 = k.k2 * t372;
+            let t378 = t377 - t373;
+            let t379 = t378 - t371;
+            let t395 = t379 + t394;
+            let t396 = t9 * t395;
+            let t457 = t396 - t456;
+            let t458 = t131 * t457;
+            let t490 = t168 * t457;
+            let t517 = t130 * t457;
+            let t491 = t163 * t395;
+            let t500 = t491 + t499;
+            let t501 = t500 - t490;
+            let t527 = t2 * t395;
+            let t643 = u1 * k.k13;
+            let t644 = t223 + t643;
+            let t645 = c3 * u1;
+            let t646 = k.k10 * t645;
+            let t647 = t226 - t646;
+            let t648 = c3 * t647;
+            let t649 = t644 + t648;
+            let t650 = c1 * t649;
+            let t651 = t650 - t633;
+            let t652 = t642 - t651;
+            let t653 = t131 * t652;
+            let t660 = t653 + t659;
+            let t661 = t177 * t660;
+            let t691 = t176 * t660;
+            let t662 = t168 * t652;
+            let t666 = t662 - t665;
+            let t667 = t661 + t666;
+            let t668 = t206 * t667;
+            let t713 = t130 * t652;
+            let t690 = t177 * t668;
+            let t692 = t690 + t691;
+            let t712 = t131 * t692;
+            let t714 = t712 + t713;
+            let t757 = t112 * t692;
+            let t812 = -t692;
+            let t711 = t168 * t668;
+            let t715 = t711 + t714;
+            let t737 = t9 * t715;
+            let t758 = t56 * t715;
+            let t760 = t758 + t759;
+            let t761 = t757 + t760;
+            let t736 = t163 * t668;
+            let t738 = t736 - t737;
+            let t811 = -t668;
+            let t231 = k.k16 * s3;
+            let t232 = t230 + t231;
+            let t233 = s1 * t232;
+            let t234 = t221 + t233;
+            let t522 = t2 * t234;
+            let t461 = s1 * k.k16;
+            let t462 = t461 - t303;
+            let t463 = t462 - t460;
+            let t469 = t463 + t468;
+            let t470 = s3 * t469;
+            let t486 = t470 + t485;
+            let t487 = t459 - t486;
+            let t488 = t487 - t458;
+            let t489 = t177 * t488;
+            let t502 = t489 + t501;
+            let t503 = t206 * t502;
+            let t508 = t176 * t488;
+            let t507 = t177 * t503;
+            let t509 = t507 + t508;
+            let t516 = t131 * t509;
+            let t518 = t517 - t516;
+            let t535 = t112 * t509;
+            let t515 = t168 * t503;
+            let t519 = t518 - t515;
+            let t526 = t9 * t519;
+            let t528 = t526 + t527;
+            let t536 = t56 * t519;
+            let t538 = t536 - t537;
+            let t539 = t538 - t535;
+            let t525 = t163 * t503;
+            let t529 = t525 + t528;
+            let t810 = -t529;
+            let t235 = t9 * t234;
+            let t318 = t235 - t317;
+            let t512 = t130 * t318;
+            let t351 = t163 * t234;
+            let t360 = t351 - t359;
+            let t319 = t131 * t318;
+            let t348 = t347 - t319;
+            let t505 = t176 * t348;
+            let t349 = t177 * t348;
+            let t350 = t168 * t318;
+            (
+                t794,
+                t808,
+                t819,
+                t588,
+                t686,
+                t705,
+                t751,
+                t814,
+                t680,
+                t695,
+                t720,
+                t764,
+                t816,
+                t638,
+                t689,
+                t710,
+                t756,
+                t815,
+                t556,
+                t683,
+                t700,
+                t746,
+                t813,
+                t812,
+                t715,
+                t761,
+                t738,
+                t811,
+                t522,
+                t503,
+                t509,
+                t519,
+                t539,
+                t810,
+                t512,
+                t360,
+                t505,
+                t349,
+                t350,
+            )
+        };
+        let (t363, t506, t514, t534, t809) = {
+            let t361 = t360 - t350;
+            let t362 = t349 + t361;
+            let t363 = t206 * t362;
+            let t504 = t177 * t363;
+            let t506 = t504 + t505;
+            let t511 = t131 * t506;
+            let t513 = t512 - t511;
+            let t530 = t112 * t506;
+            let t510 = t168 * t363;
+            let t514 = t513 - t510;
+            let t521 = t9 * t514;
+            let t523 = t521 + t522;
+            let t531 = t56 * t514;
+            let t533 = t531 - t532;
+            let t534 = t533 - t530;
+            let t520 = t163 * t363;
+            let t524 = t520 + t523;
+            let t809 = -t524;
+            (t363, t506, t514, t534, t809)
+        };
+        if [
+            0f64,
+            t363,
+            0f64,
+            t503,
+            0f64,
+            0f64,
+            t506,
+            0f64,
+            t509,
+            0f64,
+            0f64,
+            t514,
+            0f64,
+            t519,
+            0f64,
+            0f64,
+            t809,
+            0f64,
+            t810,
+            0f64,
+            0f64,
+            t534,
+            0f64,
+            t539,
+            0f64,
+            t556,
+            t588,
+            t638,
+            t811,
+            t680,
+            t683,
+            t686,
+            t689,
+            t812,
+            t695,
+            t700,
+            t705,
+            t710,
+            t715,
+            t720,
+            t813,
+            t814,
+            t815,
+            t738,
+            t816,
+            t746,
+            t751,
+            t756,
+            t761,
+            t764,
+            t817,
+            t778,
+            t818,
+            t784,
+            t789,
+            t794,
+            t797,
+            t819,
+            t805,
+            t808,
+        ]
+            .iter()
+            .all(|v| v.is_finite())
+        {
+            Ok((
+                [
+                    [0f64, t363, 0f64, t503, 0f64],
+                    [0f64, t506, 0f64, t509, 0f64],
+                    [0f64, t514, 0f64, t519, 0f64],
+                    [0f64, t809, 0f64, t810, 0f64],
+                    [0f64, t534, 0f64, t539, 0f64],
+                ],
+                [
+                    [t556, t588, t638, t811, t680],
+                    [t683, t686, t689, t812, t695],
+                    [t700, t705, t710, t715, t720],
+                    [t813, t814, t815, t738, t816],
+                    [t746, t751, t756, t761, t764],
+                ],
+                [[t817, t778], [t818, t784], [t789, t794], [t797, t819], [t805, t808]],
+            ))
+        } else {
+            Err(Error::NotPositiveDefinite)
+        }
+    }
 }
 impl crate::Dynamics<DOF, INPUTS> for Model {
     const NAME: &'static str = "unicycle";
@@ -2532,6 +4349,23 @@ impl crate::Dynamics<DOF, INPUTS> for Model {
     }
     fn momentum(&self, q: &[f64; DOF], u: &[f64; DOF]) -> [f64; DOF] {
         Model::momentum(self, q, u)
+    }
+    fn inverse_dynamics_derivatives(
+        &self,
+        q: &[f64; DOF],
+        u: &[f64; DOF],
+        udot: &[f64; DOF],
+    ) -> Option<([[f64; DOF]; DOF], [[f64; DOF]; DOF])> {
+        Some(Model::inverse_dynamics_derivatives(self, q, u, udot))
+    }
+    #[allow(clippy::type_complexity)]
+    fn forward_dynamics_derivatives(
+        &self,
+        q: &[f64; DOF],
+        u: &[f64; DOF],
+        tau: &[f64; INPUTS],
+    ) -> Result<([[f64; DOF]; DOF], [[f64; DOF]; DOF], [[f64; INPUTS]; DOF]), Error> {
+        Model::forward_dynamics_derivatives(self, q, u, tau)
     }
 }
 /// The model in single precision (for FPUs without double precision): the same
@@ -4085,6 +5919,1832 @@ pub mod f32 {
             let t63 = t51 - t62;
             let t75 = t33 + t74;
             [t15, t37, t63, t70, t75]
+        }
+        /// The derivatives of `inverse_dynamics` at `(q, u, u_dot)`: `∂τ/∂q` (with a free joint along its speeds: the tangent space, as Pinocchio's) and `∂τ/∂u`, each DOF × DOF, row-major (`∂τ/∂u_dot` is `M`).
+        #[inline]
+        pub fn inverse_dynamics_derivatives(
+            &self,
+            q: &[f32; DOF],
+            u: &[f32; DOF],
+            udot: &[f32; DOF],
+        ) -> ([[f32; DOF]; DOF], [[f32; DOF]; DOF]) {
+            let k = &self.k;
+            let [_, q1, _, q3, _] = *q;
+            let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2_f32(q1, q3);
+            let [u0, u1, u2, u3, u4] = *u;
+            let [a0, a1, a2, a3, a4] = *udot;
+            let (
+                t121,
+                t267,
+                t21,
+                t251,
+                t51,
+                t54,
+                t80,
+                t86,
+                t102,
+                t201,
+                t262,
+                t381,
+                t186,
+                t250,
+                t277,
+                t303,
+                t353,
+                t397,
+                t259,
+                t379,
+                t260,
+                t139,
+                t366,
+                t38,
+                t160,
+                t215,
+                t11,
+                t324,
+                t361,
+                t400,
+                t414,
+                t394,
+                t410,
+                t417,
+                t306,
+                t365,
+                t392,
+                t203,
+                t313,
+                t132,
+                t234,
+                t16,
+                t190,
+                t327,
+                t330,
+                t35,
+                t415,
+                t98,
+                t413,
+                t377,
+                t240,
+                t416,
+                t320,
+                t411,
+                t107,
+                t152,
+                t349,
+                t95,
+                t113,
+                t115,
+                t210,
+                t177,
+                t299,
+                t230,
+                t281,
+                t261,
+            ) = {
+                let t121 = s1 * k.k16;
+                let t273 = c1 * c1;
+                let t286 = c1 * k.k16;
+                let t255 = s3 * c1;
+                let t267 = s3 * k.k16;
+                let t346 = s1 * s3;
+                let t3 = k.k3 * c3;
+                let t5 = t3 + k.k9;
+                let t19 = c3 * k.k1;
+                let t21 = t19 + k.k0;
+                let t251 = t19 + k.k8;
+                let t48 = c3 * k.k16;
+                let t50 = t48 + k.k17;
+                let t51 = c1 * t50;
+                let t53 = c3 * k.k2;
+                let t54 = k.k1 + t53;
+                let t89 = k.k3 + t53;
+                let t79 = c3 * k.k10;
+                let t80 = k.k3 + t79;
+                let t350 = c3 * t80;
+                let t351 = k.k11 - t350;
+                let t395 = t350 - k.k11;
+                let t86 = t79 + k.k14;
+                let t102 = k.k1 + t79;
+                let t87 = c1 * t86;
+                let t88 = c1 * t87;
+                let t90 = t89 - t88;
+                let t136 = c3 * t86;
+                let t137 = k.k15 + t136;
+                let t110 = c3 * k.k26;
+                let t111 = k.k3 + t110;
+                let t182 = t110 + k.k27;
+                let t145 = c3 * c3;
+                let t146 = k.k10 * t145;
+                let t148 = t146 - k.k13;
+                let t362 = k.k13 - t146;
+                let t387 = c3 * c1;
+                let t74 = k.k0 * u0;
+                let t82 = k.k1 * u0;
+                let t144 = u0 * k.k12;
+                let t248 = s3 * u0;
+                let t293 = s1 * u0;
+                let t294 = k.k1 * t293;
+                let t36 = u1 * c1;
+                let t359 = t36 * k.k12;
+                let t112 = u1 * t111;
+                let t173 = u1 * k.k1;
+                let t179 = u1 * s3;
+                let t180 = k.k2 * t179;
+                let t288 = k.k26 * t179;
+                let t409 = k.k5 * t179;
+                let t199 = u1 * s1;
+                let t200 = u1 * t199;
+                let t201 = k.k2 * t200;
+                let t222 = u1 * t102;
+                let t258 = u1 * k.k11;
+                let t262 = u1 * t80;
+                let t271 = u1 * u1;
+                let t272 = k.k2 * t271;
+                let t278 = k.k3 * u1;
+                let t301 = u1 * t255;
+                let t328 = t5 * u1;
+                let t329 = c1 * t328;
+                let t373 = u1 * t137;
+                let t374 = s1 * t373;
+                let t378 = u1 * k.k13;
+                let t380 = c3 * u1;
+                let t381 = k.k10 * t380;
+                let t390 = u1 * t346;
+                let t391 = k.k5 * t390;
+                let t7 = t5 * u2;
+                let t37 = u2 * t36;
+                let t91 = u2 * t90;
+                let t138 = u2 * t137;
+                let t183 = u2 * t182;
+                let t184 = c1 * t183;
+                let t185 = t180 + t184;
+                let t186 = u1 * t185;
+                let t249 = u2 * t248;
+                let t250 = k.k1 * t249;
+                let t256 = u2 * t255;
+                let t274 = u2 * t273;
+                let t275 = u2 * t274;
+                let t276 = k.k2 * t275;
+                let t277 = t276 - t272;
+                let t302 = u2 * t301;
+                let t303 = k.k5 * t302;
+                let t352 = u2 * t351;
+                let t353 = c1 * t352;
+                let t396 = u2 * t395;
+                let t397 = c1 * t396;
+                let t257 = k.k3 * t256;
+                let t259 = t257 + t258;
+                let t379 = t257 + t378;
+                let t260 = k.k10 * t256;
+                let t139 = u1 * t138;
+                let t366 = c1 * t138;
+                let t38 = k.k3 * t37;
+                let t160 = t37 * k.k28;
+                let t215 = t37 * k.k14;
+                let t9 = t7 * u1;
+                let t11 = t9 * s1;
+                let t324 = t7 * c1;
+                let t13 = u2 * s3;
+                let t360 = t13 * k.k1;
+                let t361 = t359 + t360;
+                let t27 = u2 * k.k1;
+                let t295 = t27 + t294;
+                let t60 = u2 * k.k7;
+                let t62 = u2 * c1;
+                let t63 = k.k15 * t62;
+                let t105 = u2 * s1;
+                let t170 = k.k14 * t105;
+                let t238 = t105 * k.k26;
+                let t318 = k.k5 * t105;
+                let t331 = k.k3 * t105;
+                let t337 = k.k15 * t105;
+                let t338 = t74 + t337;
+                let t128 = u2 * t80;
+                let t129 = s1 * t128;
+                let t289 = u2 * t102;
+                let t290 = c1 * t289;
+                let t291 = t288 + t290;
+                let t292 = c1 * t291;
+                let t296 = t295 - t292;
+                let t297 = u2 * t296;
+                let t304 = c3 * u2;
+                let t325 = k.k3 * u2;
+                let t399 = t294 + t325;
+                let t400 = s3 * t399;
+                let t334 = u2 * t21;
+                let t335 = c1 * t334;
+                let t414 = -t335;
+                let t340 = u2 * t86;
+                let t341 = s1 * t340;
+                let t393 = u2 * t346;
+                let t394 = k.k1 * t393;
+                let t407 = u2 * t387;
+                let t408 = k.k5 * t407;
+                let t410 = t408 + t409;
+                let t417 = -t410;
+                let t15 = t13 * u3;
+                let t126 = u3 * t111;
+                let t149 = u3 * t148;
+                let t150 = t149 - t144;
+                let t151 = u1 * t150;
+                let t202 = u3 * t62;
+                let t305 = u3 * t304;
+                let t306 = k.k5 * t305;
+                let t363 = u3 * t362;
+                let t364 = t144 + t363;
+                let t365 = c1 * t364;
+                let t388 = u3 * t387;
+                let t389 = k.k5 * t388;
+                let t392 = t391 - t389;
+                let t203 = k.k10 * t202;
+                let t313 = k.k5 * t202;
+                let t127 = t82 + t126;
+                let t130 = t127 + t129;
+                let t131 = u2 * t130;
+                let t132 = c1 * t131;
+                let t233 = u2 * t126;
+                let t234 = c1 * t233;
+                let t16 = k.k3 * t15;
+                let t190 = t15 * k.k26;
+                let t28 = s1 * u3;
+                let t29 = k.k3 * t28;
+                let t30 = t27 + t29;
+                let t326 = t29 + t325;
+                let t327 = s3 * t326;
+                let t330 = t329 - t327;
+                let t31 = u2 * t30;
+                let t32 = u3 * u3;
+                let t33 = k.k1 * t32;
+                let t34 = t31 + t33;
+                let t35 = c3 * t34;
+                let t72 = u3 * k.k11;
+                let t75 = t74 - t72;
+                let t339 = t72 - t338;
+                let t76 = s1 * t75;
+                let t81 = u3 * t80;
+                let t83 = t81 + t82;
+                let t342 = t83 + t341;
+                let t343 = c3 * t342;
+                let t344 = t339 - t343;
+                let t345 = c1 * t344;
+                let t84 = s1 * t83;
+                let t92 = t84 + t91;
+                let t93 = c3 * t92;
+                let t336 = s3 * t81;
+                let t415 = -t336;
+                let t371 = c1 * t81;
+                let t372 = s3 * t371;
+                let t375 = t372 + t374;
+                let t376 = c1 * t375;
+                let t97 = u1 * u3;
+                let t98 = k.k10 * t97;
+                let t140 = c3 * u3;
+                let t169 = u3 * k.k1;
+                let t171 = t169 + t170;
+                let t172 = u3 * t171;
+                let t227 = k.k3 * u3;
+                let t228 = t82 - t227;
+                let t332 = t227 + t331;
+                let t333 = s3 * t332;
+                let t413 = -t333;
+                let t229 = u2 * t228;
+                let t370 = s3 * t228;
+                let t377 = t370 + t376;
+                let t237 = u3 * k.k26;
+                let t239 = t237 - t238;
+                let t240 = u1 * t239;
+                let t317 = u3 * k.k5;
+                let t319 = t318 - t317;
+                let t357 = t317 + t318;
+                let t358 = s3 * t357;
+                let t416 = -t358;
+                let t320 = u1 * t319;
+                let t411 = s3 * t319;
+                let t106 = u4 * t105;
+                let t107 = k.k5 * t106;
+                let t141 = u4 * t140;
+                let t142 = k.k5 * t141;
+                let t152 = t142 + t151;
+                let t347 = u4 * t346;
+                let t348 = k.k5 * t347;
+                let t349 = t345 - t348;
+                let t65 = s3 * u4;
+                let t67 = t65 * k.k5;
+                let t68 = t63 + t67;
+                let t69 = c1 * t68;
+                let t70 = t60 - t69;
+                let t77 = t70 + t76;
+                let t94 = t77 + t93;
+                let t95 = u2 * t94;
+                let t113 = u4 * k.k5;
+                let t114 = t112 + t113;
+                let t115 = u3 * t114;
+                let t209 = u3 * u4;
+                let t210 = k.k5 * t209;
+                let t174 = t113 + t173;
+                let t175 = u1 * t174;
+                let t176 = t175 - t172;
+                let t177 = s3 * t176;
+                let t223 = t113 + t222;
+                let t224 = u1 * t223;
+                let t225 = t224 - t33;
+                let t287 = t224 - t286;
+                let t298 = t287 + t297;
+                let t299 = c3 * t298;
+                let t226 = s1 * t225;
+                let t230 = t226 + t229;
+                let t279 = t113 + t278;
+                let t280 = u2 * t279;
+                let t281 = c1 * t280;
+                let t261 = t260 - t113;
+                (
+                    t121,
+                    t267,
+                    t21,
+                    t251,
+                    t51,
+                    t54,
+                    t80,
+                    t86,
+                    t102,
+                    t201,
+                    t262,
+                    t381,
+                    t186,
+                    t250,
+                    t277,
+                    t303,
+                    t353,
+                    t397,
+                    t259,
+                    t379,
+                    t260,
+                    t139,
+                    t366,
+                    t38,
+                    t160,
+                    t215,
+                    t11,
+                    t324,
+                    t361,
+                    t400,
+                    t414,
+                    t394,
+                    t410,
+                    t417,
+                    t306,
+                    t365,
+                    t392,
+                    t203,
+                    t313,
+                    t132,
+                    t234,
+                    t16,
+                    t190,
+                    t327,
+                    t330,
+                    t35,
+                    t415,
+                    t98,
+                    t413,
+                    t377,
+                    t240,
+                    t416,
+                    t320,
+                    t411,
+                    t107,
+                    t152,
+                    t349,
+                    t95,
+                    t113,
+                    t115,
+                    t210,
+                    t177,
+                    t299,
+                    t230,
+                    t281,
+                    t261,
+                )
+            };
+            let (
+                t386,
+                t356,
+                t398,
+                t369,
+                t406,
+                t26,
+                t96,
+                t270,
+                t300,
+                t323,
+                t311,
+                t412,
+                t135,
+                t198,
+                t247,
+            ) = {
+                let t382 = t261 - t381;
+                let t383 = c3 * t382;
+                let t384 = t379 + t383;
+                let t385 = c1 * t384;
+                let t386 = t385 - t327;
+                let t263 = t261 - t262;
+                let t264 = c3 * t263;
+                let t265 = t259 + t264;
+                let t266 = u2 * t265;
+                let t268 = t266 + t267;
+                let t269 = s1 * t268;
+                let t401 = t113 - t260;
+                let t402 = t262 + t401;
+                let t354 = t113 + t262;
+                let t355 = s3 * t354;
+                let t356 = t353 - t355;
+                let t367 = t355 + t366;
+                let t398 = t355 + t397;
+                let t368 = s1 * t367;
+                let t369 = t365 + t368;
+                let t403 = c3 * t402;
+                let t404 = t403 - t259;
+                let t405 = c1 * t404;
+                let t406 = t400 + t405;
+                let t163 = k.k0 * a0;
+                let t187 = k.k1 * a0;
+                let t216 = t187 + t215;
+                let t124 = t80 * a1;
+                let t153 = t54 * a1;
+                let t204 = k.k2 * a1;
+                let t205 = t204 - t203;
+                let t206 = c1 * t205;
+                let t207 = t206 - t201;
+                let t231 = t102 * a1;
+                let t312 = k.k5 * a1;
+                let t314 = t313 - t312;
+                let t315 = s3 * t314;
+                let t22 = a2 * t21;
+                let t23 = t22 - t16;
+                let t25 = t23 * c1;
+                let t26 = t25 - t11;
+                let t55 = a2 * t54;
+                let t56 = s3 * t55;
+                let t57 = s1 * t56;
+                let t58 = t57 - t51;
+                let t96 = t58 + t95;
+                let t103 = a2 * t102;
+                let t104 = c1 * t103;
+                let t108 = t104 + t107;
+                let t116 = t108 + t115;
+                let t117 = c3 * t116;
+                let t191 = a2 * t86;
+                let t192 = t191 - t190;
+                let t193 = s1 * t192;
+                let t252 = a2 * t251;
+                let t253 = t250 + t252;
+                let t254 = c1 * t253;
+                let t270 = t254 + t269;
+                let t39 = s1 * a2;
+                let t40 = k.k1 * t39;
+                let t41 = t38 + t40;
+                let t282 = t40 + t187;
+                let t283 = t281 + t282;
+                let t284 = s3 * t283;
+                let t285 = t277 - t284;
+                let t300 = t285 + t299;
+                let t161 = t39 * k.k15;
+                let t164 = t161 + t163;
+                let t99 = a2 * c1;
+                let t100 = k.k2 * t99;
+                let t101 = t98 + t100;
+                let t118 = t101 - t117;
+                let t208 = k.k3 * t99;
+                let t211 = t208 + t210;
+                let t212 = c1 * t211;
+                let t236 = k.k10 * t99;
+                let t241 = t236 + t240;
+                let t242 = s3 * t241;
+                let t316 = k.k5 * t99;
+                let t321 = t320 - t316;
+                let t322 = c3 * t321;
+                let t323 = t315 + t322;
+                let t213 = k.k3 * a2;
+                let t214 = t212 - t213;
+                let t307 = s3 * a2;
+                let t308 = k.k5 * t307;
+                let t309 = t306 + t308;
+                let t310 = s1 * t309;
+                let t311 = t303 + t310;
+                let t43 = k.k1 * a3;
+                let t44 = t41 + t43;
+                let t45 = s3 * t44;
+                let t46 = t35 + t45;
+                let t412 = -t46;
+                let t188 = t43 + t187;
+                let t189 = t186 + t188;
+                let t194 = t189 + t193;
+                let t217 = t43 + t216;
+                let t218 = s1 * t217;
+                let t219 = t214 - t218;
+                let t220 = s3 * t219;
+                let t221 = t207 + t220;
+                let t195 = c3 * t194;
+                let t166 = a3 * k.k8;
+                let t167 = t164 + t166;
+                let t168 = t160 + t167;
+                let t178 = t168 + t177;
+                let t196 = t178 + t195;
+                let t197 = c1 * t196;
+                let t120 = k.k5 * a4;
+                let t122 = t121 - t120;
+                let t125 = t122 - t124;
+                let t133 = t125 + t132;
+                let t134 = s3 * t133;
+                let t135 = t118 + t134;
+                let t154 = t120 + t153;
+                let t155 = s3 * t154;
+                let t156 = t152 + t155;
+                let t157 = s1 * t156;
+                let t158 = t157 - t139;
+                let t198 = t158 + t197;
+                let t232 = t120 + t231;
+                let t235 = t234 - t232;
+                let t243 = t235 + t242;
+                let t244 = c1 * t243;
+                let t245 = t230 + t244;
+                let t246 = c3 * t245;
+                let t247 = t221 + t246;
+                (
+                    t386,
+                    t356,
+                    t398,
+                    t369,
+                    t406,
+                    t26,
+                    t96,
+                    t270,
+                    t300,
+                    t323,
+                    t311,
+                    t412,
+                    t135,
+                    t198,
+                    t247,
+                )
+            };
+            (
+                [
+                    [0f32, t26, 0f32, t412, 0f32],
+                    [0f32, t96, 0f32, t135, 0f32],
+                    [0f32, t198, 0f32, t247, 0f32],
+                    [0f32, t270, 0f32, t300, 0f32],
+                    [0f32, t311, 0f32, t323, 0f32],
+                ],
+                [
+                    [0f32, t324, t330, t413, 0f32],
+                    [t414, t415, t349, t356, t416],
+                    [t361, t369, t377, t386, t392],
+                    [t394, t398, t406, 0f32, t410],
+                    [0f32, t411, t392, t417, 0f32],
+                ],
+            )
+        }
+        /// The derivatives of `forward_dynamics` at `(q, u, tau)`: `∂u_dot/∂q` (with a free joint along its speeds: the tangent space, as Pinocchio's), `∂u_dot/∂u`, each DOF × DOF, and `∂u_dot/∂τ`, DOF × INPUTS, row-major: `M⁻¹` times the derivatives of `Q − τ_ID` at the accelerations, as Pinocchio's `computeABADerivatives`.
+        /// Errors on non-finite input or a pivot that is not positive (a mass matrix
+        /// that is not positive definite).
+        #[inline]
+        #[allow(clippy::type_complexity)]
+        pub fn forward_dynamics_derivatives(
+            &self,
+            q: &[f32; DOF],
+            u: &[f32; DOF],
+            tau: &[f32; INPUTS],
+        ) -> Result<
+            ([[f32; DOF]; DOF], [[f32; DOF]; DOF], [[f32; INPUTS]; DOF]),
+            Error,
+        > {
+            crate::check_inputs(q, u, tau)?;
+            let k = &self.k;
+            let [_, q1, _, q3, _] = *q;
+            let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2_f32(q1, q3);
+            let [u0, u1, u2, u3, u4] = *u;
+            let [tau0, tau1] = *tau;
+            let (
+                t37,
+                t155,
+                t6,
+                t165,
+                t19,
+                t98,
+                t380,
+                t32,
+                t121,
+                t41,
+                t73,
+                t144,
+                t219,
+                t64,
+                t465,
+                t102,
+                t609,
+                t569,
+                t600,
+                t62,
+                t69,
+                t72,
+                t77,
+                t141,
+                t147,
+                t148,
+                t190,
+                t15,
+                t50,
+                t27,
+                t108,
+                t2,
+                t9,
+                t163,
+                t53,
+                t56,
+                t130,
+                t112,
+                t131,
+                t176,
+                t168,
+                t177,
+                t206,
+                t135,
+                t561,
+                t157,
+                t159,
+                t440,
+                t428,
+                t399,
+                t673,
+                t183,
+                t311,
+                t474,
+                t414,
+                t498,
+                t245,
+                t223,
+                t226,
+                t230,
+                t596,
+                t240,
+                t252,
+                t353,
+                t332,
+                t447,
+                t405,
+                t188,
+                t195,
+                t356,
+                t264,
+                t392,
+                t641,
+                t545,
+                t284,
+                t433,
+                t492,
+                t294,
+                t369,
+                t382,
+            ) = {
+                let t37 = c1 * k.k16;
+                let t54 = c1 * s3;
+                let t55 = k.k5 * t54;
+                let t155 = s1 * s3;
+                let t5 = c3 * k.k1;
+                let t6 = k.k8 + t5;
+                let t8 = t6 * s1;
+                let t165 = t5 + k.k0;
+                let t166 = s1 * t165;
+                let t17 = c3 * k.k10;
+                let t19 = t17 + k.k3;
+                let t98 = t17 + k.k14;
+                let t380 = k.k1 + t17;
+                let t99 = c3 * t98;
+                let t101 = t99 + k.k15;
+                let t31 = c3 * k.k2;
+                let t32 = k.k1 + t31;
+                let t121 = k.k3 + t31;
+                let t122 = c3 * t121;
+                let t124 = t122 + k.k7;
+                let t125 = c1 * t124;
+                let t126 = c1 * t125;
+                let t173 = t122 + k.k4;
+                let t42 = c1 * t32;
+                let t43 = c1 * t42;
+                let t44 = t43 - k.k1;
+                let t114 = t42 * s3;
+                let t58 = c3 * c1;
+                let t91 = c3 * c3;
+                let t92 = k.k10 * t91;
+                let t94 = t92 - k.k13;
+                let t566 = k.k13 - t92;
+                let t111 = c3 * k.k5;
+                let t118 = c3 * k.k3;
+                let t120 = t118 + k.k6;
+                let t127 = t120 - t126;
+                let t186 = t118 + k.k9;
+                let t40 = s1 * u0;
+                let t41 = k.k1 * t40;
+                let t73 = k.k1 * u0;
+                let t90 = u0 * k.k12;
+                let t144 = u0 * k.k0;
+                let t217 = u0 * s3;
+                let t12 = k.k11 * u1;
+                let t20 = u1 * t19;
+                let t33 = u1 * t32;
+                let t45 = u2 * t44;
+                let t46 = t45 - t41;
+                let t47 = u2 * t46;
+                let t218 = u2 * t217;
+                let t219 = k.k1 * t218;
+                let t59 = u2 * t58;
+                let t64 = s1 * u2;
+                let t65 = k.k5 * t64;
+                let t142 = t64 * k.k7;
+                let t145 = t142 + t144;
+                let t82 = t19 * u2;
+                let t83 = c1 * t82;
+                let t84 = s3 * t83;
+                let t465 = s1 * t82;
+                let t102 = u2 * t101;
+                let t608 = u1 * t101;
+                let t609 = s1 * t608;
+                let t103 = s1 * t102;
+                let t149 = u2 * t121;
+                let t150 = s1 * t149;
+                let t95 = u3 * t94;
+                let t96 = t95 - t90;
+                let t104 = t96 - t103;
+                let t105 = u1 * t104;
+                let t310 = u1 * t96;
+                let t567 = u3 * t566;
+                let t568 = t90 + t567;
+                let t569 = c1 * t568;
+                let t599 = t58 * u3;
+                let t600 = k.k5 * t599;
+                let t61 = t59 * u3;
+                let t62 = k.k5 * t61;
+                let t639 = k.k5 * t59;
+                let t66 = k.k5 * u3;
+                let t67 = t66 - t65;
+                let t68 = u1 * t67;
+                let t69 = s3 * t68;
+                let t72 = k.k3 * u3;
+                let t74 = t72 - t73;
+                let t75 = u2 * t74;
+                let t76 = u3 * u3;
+                let t77 = k.k1 * t76;
+                let t141 = k.k11 * u3;
+                let t146 = t145 - t141;
+                let t147 = t19 * u3;
+                let t148 = t73 + t147;
+                let t151 = t148 + t150;
+                let t152 = c3 * t151;
+                let t153 = t146 + t152;
+                let t154 = c1 * t153;
+                let t189 = s1 * u3;
+                let t190 = k.k3 * t189;
+                let t15 = u4 * k.k5;
+                let t34 = t15 + t33;
+                let t35 = u1 * t34;
+                let t38 = t37 - t35;
+                let t48 = t38 + t47;
+                let t78 = t77 - t35;
+                let t79 = s1 * t78;
+                let t80 = t75 + t79;
+                let t81 = s3 * t80;
+                let t50 = t48 * s3;
+                let t21 = t15 + t20;
+                let t22 = c3 * t21;
+                let t23 = t12 - t22;
+                let t25 = t23 * u2;
+                let t27 = t25 * c1;
+                let t85 = c3 * u4;
+                let t86 = k.k5 * t85;
+                let t87 = t86 - t84;
+                let t88 = u3 * t87;
+                let t106 = t88 + t105;
+                let t107 = c1 * t106;
+                let t108 = t81 + t107;
+                let t2 = crate::pivot(k.k8)?;
+                let t9 = t2 * t8;
+                let t116 = t8 * t9;
+                let t163 = t2 * t5;
+                let t164 = t8 * t163;
+                let t167 = t166 - t164;
+                let t202 = t5 * t163;
+                let t203 = k.k0 - t202;
+                let t53 = crate::pivot(k.k5)?;
+                let t56 = t53 * t55;
+                let t117 = t55 * t56;
+                let t128 = t127 - t117;
+                let t129 = t128 - t116;
+                let t130 = crate::pivot(t129)?;
+                let t112 = t53 * t111;
+                let t113 = t55 * t112;
+                let t115 = t113 - t114;
+                let t171 = t111 * t112;
+                let t174 = t173 - t171;
+                let t131 = t115 * t130;
+                let t170 = t115 * t131;
+                let t175 = t174 - t170;
+                let t176 = crate::pivot(t175)?;
+                let t168 = t130 * t167;
+                let t169 = t115 * t168;
+                let t201 = t167 * t168;
+                let t204 = t203 - t201;
+                let t177 = t169 * t176;
+                let t200 = t169 * t177;
+                let t205 = t204 - t200;
+                let t206 = crate::pivot(t205)?;
+                let t134 = t21 * u3;
+                let t135 = s3 * t134;
+                let t561 = t21 * s3;
+                let t156 = u4 * t155;
+                let t157 = k.k5 * t156;
+                let t158 = t154 + t157;
+                let t159 = u2 * t158;
+                let t329 = u4 * s3;
+                let t330 = k.k5 * t329;
+                let t439 = u4 * u3;
+                let t440 = k.k5 * t439;
+                let t428 = t73 - t72;
+                let t399 = t65 - t66;
+                let t672 = t65 + t66;
+                let t673 = s3 * t672;
+                let t181 = s3 * u3;
+                let t182 = u3 * t181;
+                let t183 = k.k1 * t182;
+                let t286 = k.k1 * u3;
+                let t307 = c3 * u3;
+                let t308 = u4 * t307;
+                let t309 = k.k5 * t308;
+                let t311 = t309 + t310;
+                let t473 = u4 * t64;
+                let t474 = k.k5 * t473;
+                let t411 = u3 * k.k26;
+                let t287 = t64 * k.k14;
+                let t288 = t286 + t287;
+                let t289 = u3 * t288;
+                let t412 = t64 * k.k26;
+                let t413 = t411 - t412;
+                let t414 = u1 * t413;
+                let t191 = k.k1 * u2;
+                let t192 = t190 + t191;
+                let t390 = t41 + t191;
+                let t193 = s3 * t192;
+                let t496 = u2 * t192;
+                let t497 = t77 + t496;
+                let t498 = c3 * t497;
+                let t222 = u2 * t54;
+                let t243 = u1 * t54;
+                let t244 = u2 * t243;
+                let t245 = k.k5 * t244;
+                let t223 = k.k3 * t222;
+                let t224 = t12 + t223;
+                let t225 = k.k10 * t222;
+                let t226 = t225 - t15;
+                let t592 = t15 - t225;
+                let t593 = t20 + t592;
+                let t227 = t226 - t20;
+                let t228 = c3 * t227;
+                let t229 = t224 + t228;
+                let t230 = u2 * t229;
+                let t594 = c3 * t593;
+                let t595 = t594 - t224;
+                let t596 = c1 * t595;
+                let t238 = c3 * u2;
+                let t239 = u3 * t238;
+                let t240 = k.k5 * t239;
+                let t250 = u2 * s3;
+                let t251 = u3 * t250;
+                let t544 = k.k1 * t250;
+                let t252 = k.k26 * t251;
+                let t353 = k.k3 * t251;
+                let t327 = u2 * c1;
+                let t328 = k.k15 * t327;
+                let t331 = t328 + t330;
+                let t404 = u3 * t327;
+                let t332 = c1 * t331;
+                let t447 = k.k10 * t404;
+                let t405 = k.k5 * t404;
+                let t386 = u2 * t380;
+                let t387 = c1 * t386;
+                let t187 = u1 * t186;
+                let t188 = c1 * t187;
+                let t194 = t193 - t188;
+                let t195 = u2 * t194;
+                let t356 = u2 * t186;
+                let t263 = u1 * s3;
+                let t264 = k.k2 * t263;
+                let t385 = k.k26 * t263;
+                let t388 = t385 + t387;
+                let t389 = c1 * t388;
+                let t391 = t390 - t389;
+                let t392 = u2 * t391;
+                let t640 = k.k5 * t263;
+                let t641 = t639 + t640;
+                let t282 = u1 * c1;
+                let t283 = u2 * t282;
+                let t543 = k.k12 * t282;
+                let t545 = t543 + t544;
+                let t284 = k.k28 * t283;
+                let t433 = k.k14 * t283;
+                let t492 = k.k3 * t283;
+                let t290 = k.k1 * u1;
+                let t291 = t15 + t290;
+                let t292 = u1 * t291;
+                let t293 = t292 - t289;
+                let t294 = s3 * t293;
+                let t366 = u1 * k.k3;
+                let t367 = t15 + t366;
+                let t368 = u2 * t367;
+                let t369 = c1 * t368;
+                let t381 = u1 * t380;
+                let t382 = t15 + t381;
+                (
+                    t37,
+                    t155,
+                    t6,
+                    t165,
+                    t19,
+                    t98,
+                    t380,
+                    t32,
+                    t121,
+                    t41,
+                    t73,
+                    t144,
+                    t219,
+                    t64,
+                    t465,
+                    t102,
+                    t609,
+                    t569,
+                    t600,
+                    t62,
+                    t69,
+                    t72,
+                    t77,
+                    t141,
+                    t147,
+                    t148,
+                    t190,
+                    t15,
+                    t50,
+                    t27,
+                    t108,
+                    t2,
+                    t9,
+                    t163,
+                    t53,
+                    t56,
+                    t130,
+                    t112,
+                    t131,
+                    t176,
+                    t168,
+                    t177,
+                    t206,
+                    t135,
+                    t561,
+                    t157,
+                    t159,
+                    t440,
+                    t428,
+                    t399,
+                    t673,
+                    t183,
+                    t311,
+                    t474,
+                    t414,
+                    t498,
+                    t245,
+                    t223,
+                    t226,
+                    t230,
+                    t596,
+                    t240,
+                    t252,
+                    t353,
+                    t332,
+                    t447,
+                    t405,
+                    t188,
+                    t195,
+                    t356,
+                    t264,
+                    t392,
+                    t641,
+                    t545,
+                    t284,
+                    t433,
+                    t492,
+                    t294,
+                    t369,
+                    t382,
+                )
+            };
+            let (
+                t394,
+                t468,
+                t377,
+                t221,
+                t623,
+                t343,
+                t303,
+                t313,
+                t325,
+                t549,
+                t371,
+                t499,
+                t297,
+                t485,
+                t247,
+                t320,
+                t532,
+                t460,
+                t563,
+                t728,
+                t642,
+                t659,
+                t669,
+                t677,
+                t741,
+                t759,
+                t359,
+                t585,
+                t565,
+                t577,
+                t749,
+                t459,
+                t537,
+                t456,
+                t605,
+                t818,
+                t817,
+                t789,
+                t797,
+                t805,
+                t778,
+                t784,
+                t793,
+            ) = {
+                let t383 = u1 * t382;
+                let t426 = t383 - t77;
+                let t384 = t383 - t37;
+                let t393 = t384 + t392;
+                let t394 = c3 * t393;
+                let t427 = s1 * t426;
+                let t450 = s1 * u1;
+                let t451 = u1 * t450;
+                let t452 = k.k2 * t451;
+                let t338 = c1 * t98;
+                let t339 = c1 * t338;
+                let t340 = t121 - t339;
+                let t341 = u2 * t340;
+                let t136 = c3 * k.k16;
+                let t138 = t136 + k.k17;
+                let t139 = s1 * t138;
+                let t140 = t135 + t139;
+                let t160 = t140 + t159;
+                let t324 = c1 * t138;
+                let t266 = c3 * k.k26;
+                let t267 = k.k27 + t266;
+                let t268 = u2 * t267;
+                let t269 = c1 * t268;
+                let t270 = t264 + t269;
+                let t271 = u1 * t270;
+                let t419 = k.k3 + t266;
+                let t420 = u3 * t419;
+                let t464 = t73 + t420;
+                let t466 = t464 + t465;
+                let t421 = u2 * t420;
+                let t422 = c1 * t421;
+                let t467 = u2 * t466;
+                let t468 = c1 * t467;
+                let t476 = u1 * t419;
+                let t477 = t15 + t476;
+                let t478 = u3 * t477;
+                let t482 = u1 * u3;
+                let t483 = k.k10 * t482;
+                let t374 = c1 * c1;
+                let t375 = u2 * t374;
+                let t376 = u2 * t375;
+                let t377 = k.k2 * t376;
+                let t63 = tau0 + t62;
+                let t70 = t63 + t69;
+                let t71 = t56 * t70;
+                let t109 = t71 + t108;
+                let t133 = t70 * t112;
+                let t161 = t160 - t133;
+                let t300 = t53 * t70;
+                let t29 = t27 - tau1;
+                let t51 = t29 + t50;
+                let t184 = tau1 + t183;
+                let t196 = t184 + t195;
+                let t52 = t9 * t51;
+                let t110 = t109 - t52;
+                let t132 = t110 * t131;
+                let t162 = t161 - t132;
+                let t178 = t162 * t177;
+                let t210 = t162 * t176;
+                let t179 = t110 * t168;
+                let t213 = t110 * t130;
+                let t180 = t51 * t163;
+                let t197 = t196 - t180;
+                let t198 = t197 - t179;
+                let t199 = t178 + t198;
+                let t207 = t199 * t206;
+                let t258 = t2 * t51;
+                let t208 = t168 * t207;
+                let t209 = t177 * t207;
+                let t211 = t209 + t210;
+                let t212 = t131 * t211;
+                let t214 = t213 - t212;
+                let t215 = t214 - t208;
+                let t216 = t6 * t215;
+                let t220 = t216 + t219;
+                let t221 = c1 * t220;
+                let t236 = s3 * t215;
+                let t237 = k.k5 * t236;
+                let t241 = t237 + t240;
+                let t242 = s1 * t241;
+                let t246 = t242 + t245;
+                let t248 = t98 * t215;
+                let t253 = t248 - t252;
+                let t254 = s1 * t253;
+                let t620 = u2 * t98;
+                let t621 = s1 * t620;
+                let t622 = t148 + t621;
+                let t623 = c3 * t622;
+                let t337 = s1 * t148;
+                let t342 = t337 + t341;
+                let t343 = c3 * t342;
+                let t257 = t9 * t215;
+                let t259 = t258 - t257;
+                let t277 = s1 * t215;
+                let t278 = k.k15 * t277;
+                let t364 = k.k1 * t277;
+                let t493 = t364 + t492;
+                let t299 = t56 * t215;
+                let t301 = t299 + t300;
+                let t397 = c1 * t215;
+                let t410 = k.k10 * t397;
+                let t415 = t410 + t414;
+                let t416 = s3 * t415;
+                let t438 = k.k3 * t397;
+                let t441 = t438 + t440;
+                let t442 = c1 * t441;
+                let t437 = k.k3 * t215;
+                let t443 = t442 - t437;
+                let t298 = t112 * t211;
+                let t302 = t301 - t298;
+                let t303 = k.k5 * t302;
+                let t304 = t32 * t211;
+                let t305 = t303 + t304;
+                let t306 = s3 * t305;
+                let t312 = t306 + t311;
+                let t313 = s1 * t312;
+                let t321 = t32 * t215;
+                let t322 = s3 * t321;
+                let t323 = s1 * t322;
+                let t325 = t323 - t324;
+                let t417 = t211 * t380;
+                let t418 = t303 + t417;
+                let t423 = t422 - t418;
+                let t424 = t416 + t423;
+                let t425 = c1 * t424;
+                let t471 = t215 * t380;
+                let t472 = c1 * t471;
+                let t475 = t472 + t474;
+                let t479 = t475 + t478;
+                let t480 = c3 * t479;
+                let t352 = t165 * t215;
+                let t354 = t352 - t353;
+                let t355 = c1 * t354;
+                let t548 = u2 * t165;
+                let t549 = c1 * t548;
+                let t446 = k.k2 * t211;
+                let t448 = t446 - t447;
+                let t449 = c1 * t448;
+                let t453 = t449 - t452;
+                let t255 = k.k1 * t207;
+                let t434 = t255 + t433;
+                let t365 = t255 + t364;
+                let t370 = t365 + t369;
+                let t371 = s3 * t370;
+                let t256 = t163 * t207;
+                let t260 = t259 - t256;
+                let t276 = k.k0 * t207;
+                let t279 = t276 + t278;
+                let t261 = k.k1 * t260;
+                let t262 = t255 + t261;
+                let t272 = t262 + t271;
+                let t273 = t254 + t272;
+                let t435 = t261 + t434;
+                let t494 = t261 + t493;
+                let t275 = k.k8 * t260;
+                let t280 = t275 + t279;
+                let t285 = t280 + t284;
+                let t295 = t285 + t294;
+                let t495 = s3 * t494;
+                let t499 = t495 + t498;
+                let t436 = s1 * t435;
+                let t444 = t443 - t436;
+                let t445 = s3 * t444;
+                let t454 = t445 + t453;
+                let t274 = c3 * t273;
+                let t296 = t274 + t295;
+                let t297 = c1 * t296;
+                let t398 = k.k5 * t397;
+                let t481 = k.k2 * t397;
+                let t484 = t481 + t483;
+                let t485 = t484 - t480;
+                let t247 = t56 * t246;
+                let t320 = t112 * t246;
+                let t532 = t53 * t246;
+                let t403 = k.k5 * t211;
+                let t406 = t405 - t403;
+                let t407 = s3 * t406;
+                let t460 = t19 * t211;
+                let t557 = c3 * t19;
+                let t558 = t557 - k.k11;
+                let t559 = u2 * t558;
+                let t560 = c1 * t559;
+                let t562 = t560 + t561;
+                let t655 = k.k11 - t557;
+                let t656 = u2 * t655;
+                let t657 = c1 * t656;
+                let t658 = t657 - t561;
+                let t563 = t9 * t562;
+                let t583 = t163 * t562;
+                let t728 = t2 * t562;
+                let t642 = t56 * t641;
+                let t654 = t112 * t641;
+                let t659 = t654 + t658;
+                let t669 = t9 * t641;
+                let t677 = t163 * t641;
+                let t741 = t2 * t641;
+                let t759 = t53 * t641;
+                let t357 = u1 * t356;
+                let t358 = s1 * t357;
+                let t359 = t355 - t358;
+                let t584 = c1 * t356;
+                let t585 = t583 - t584;
+                let t400 = u1 * t399;
+                let t401 = t400 - t398;
+                let t402 = c3 * t401;
+                let t408 = t402 + t407;
+                let t564 = s3 * t399;
+                let t565 = t56 * t564;
+                let t577 = t112 * t564;
+                let t749 = t53 * t564;
+                let t409 = t56 * t408;
+                let t459 = t112 * t408;
+                let t537 = t53 * t408;
+                let t429 = u2 * t428;
+                let t430 = t427 + t429;
+                let t431 = t425 + t430;
+                let t432 = c3 * t431;
+                let t455 = t432 + t454;
+                let t456 = t409 + t455;
+                let t605 = s3 * t428;
+                let t768 = t56 * t168;
+                let t773 = t9 * t168;
+                let t765 = t56 * t131;
+                let t766 = t112 + t765;
+                let t767 = t177 * t766;
+                let t769 = t767 + t768;
+                let t770 = t206 * t769;
+                let t780 = t176 * t766;
+                let t779 = t177 * t770;
+                let t781 = t779 + t780;
+                let t786 = t131 * t781;
+                let t802 = t112 * t781;
+                let t818 = -t781;
+                let t785 = t168 * t770;
+                let t795 = t163 * t770;
+                let t817 = -t770;
+                let t771 = t9 * t131;
+                let t772 = t177 * t771;
+                let t783 = t176 * t771;
+                let t787 = t56 * t130;
+                let t788 = t786 + t787;
+                let t789 = t785 + t788;
+                let t796 = t9 * t789;
+                let t797 = t795 - t796;
+                let t803 = t56 * t789;
+                let t804 = t53 + t803;
+                let t805 = t802 + t804;
+                let t792 = t9 * t130;
+                let t775 = t163 + 1f32;
+                let t776 = t775 - t773;
+                let t777 = t776 - t772;
+                let t778 = t206 * t777;
+                let t782 = t177 * t778;
+                let t784 = t782 - t783;
+                let t791 = t131 * t784;
+                let t793 = t792 - t791;
+                (
+                    t394,
+                    t468,
+                    t377,
+                    t221,
+                    t623,
+                    t343,
+                    t303,
+                    t313,
+                    t325,
+                    t549,
+                    t371,
+                    t499,
+                    t297,
+                    t485,
+                    t247,
+                    t320,
+                    t532,
+                    t460,
+                    t563,
+                    t728,
+                    t642,
+                    t659,
+                    t669,
+                    t677,
+                    t741,
+                    t759,
+                    t359,
+                    t585,
+                    t565,
+                    t577,
+                    t749,
+                    t459,
+                    t537,
+                    t456,
+                    t605,
+                    t818,
+                    t817,
+                    t789,
+                    t797,
+                    t805,
+                    t778,
+                    t784,
+                    t793,
+                )
+            };
+            let (
+                t794,
+                t808,
+                t819,
+                t588,
+                t686,
+                t705,
+                t751,
+                t814,
+                t680,
+                t695,
+                t720,
+                t764,
+                t816,
+                t638,
+                t689,
+                t710,
+                t756,
+                t815,
+                t556,
+                t683,
+                t700,
+                t746,
+                t813,
+                t812,
+                t715,
+                t761,
+                t738,
+                t811,
+                t522,
+                t503,
+                t509,
+                t519,
+                t539,
+                t810,
+                t512,
+                t360,
+                t505,
+                t349,
+                t350,
+            ) = {
+                let t806 = t112 * t784;
+                let t790 = t168 * t778;
+                let t794 = t793 - t790;
+                let t799 = t9 * t794;
+                let t800 = t2 + t799;
+                let t807 = t56 * t794;
+                let t808 = t807 - t806;
+                let t798 = t163 * t778;
+                let t801 = t798 + t800;
+                let t819 = -t801;
+                let t578 = s3 * t147;
+                let t579 = t577 + t578;
+                let t606 = c1 * t147;
+                let t607 = s3 * t606;
+                let t610 = t607 + t609;
+                let t611 = c1 * t610;
+                let t612 = t605 + t611;
+                let t334 = t144 - t141;
+                let t335 = s1 * t334;
+                let t314 = u1 * t102;
+                let t315 = t313 - t314;
+                let t316 = t297 + t315;
+                let t317 = t247 + t316;
+                let t570 = c1 * t102;
+                let t571 = t561 + t570;
+                let t572 = s1 * t571;
+                let t573 = t569 + t572;
+                let t574 = t565 + t573;
+                let t575 = t563 - t574;
+                let t576 = t131 * t575;
+                let t580 = t579 - t576;
+                let t581 = t177 * t580;
+                let t685 = t176 * t580;
+                let t582 = t168 * t575;
+                let t586 = t585 - t582;
+                let t587 = t581 + t586;
+                let t588 = t206 * t587;
+                let t703 = t130 * t575;
+                let t684 = t177 * t588;
+                let t686 = t684 + t685;
+                let t702 = t131 * t686;
+                let t704 = t703 - t702;
+                let t747 = t112 * t686;
+                let t701 = t168 * t588;
+                let t705 = t704 - t701;
+                let t727 = t9 * t705;
+                let t729 = t727 + t728;
+                let t748 = t56 * t705;
+                let t750 = t748 - t749;
+                let t751 = t750 - t747;
+                let t726 = t163 * t588;
+                let t730 = t726 + t729;
+                let t814 = -t730;
+                let t617 = t64 * k.k15;
+                let t618 = t144 + t617;
+                let t619 = t141 - t618;
+                let t624 = t619 - t623;
+                let t625 = c1 * t624;
+                let t626 = t625 - t157;
+                let t663 = k.k3 * t64;
+                let t664 = t72 + t663;
+                let t665 = s3 * t664;
+                let t326 = u2 * k.k7;
+                let t333 = t326 - t332;
+                let t336 = t333 + t335;
+                let t344 = t336 + t343;
+                let t345 = u2 * t344;
+                let t346 = t325 + t345;
+                let t347 = t320 - t346;
+                let t540 = u2 * t155;
+                let t541 = k.k1 * t540;
+                let t589 = k.k3 * u2;
+                let t590 = t41 + t589;
+                let t632 = t190 + t589;
+                let t633 = s3 * t632;
+                let t634 = t188 - t633;
+                let t591 = s3 * t590;
+                let t597 = t591 + t596;
+                let t601 = u1 * t155;
+                let t602 = k.k5 * t601;
+                let t603 = t602 - t600;
+                let t670 = t669 - t603;
+                let t754 = t53 * t603;
+                let t671 = t131 * t670;
+                let t674 = t673 - t671;
+                let t675 = t177 * t674;
+                let t694 = t176 * t674;
+                let t676 = t168 * t670;
+                let t678 = t677 - t676;
+                let t679 = t675 + t678;
+                let t680 = t206 * t679;
+                let t718 = t130 * t670;
+                let t693 = t177 * t680;
+                let t695 = t693 + t694;
+                let t717 = t131 * t695;
+                let t719 = t718 - t717;
+                let t762 = t112 * t695;
+                let t716 = t168 * t680;
+                let t720 = t719 - t716;
+                let t740 = t9 * t720;
+                let t742 = t740 + t741;
+                let t763 = t56 * t720;
+                let t764 = t763 - t762;
+                let t739 = t163 * t680;
+                let t743 = t739 + t742;
+                let t816 = -t743;
+                let t604 = t56 * t603;
+                let t613 = t604 + t612;
+                let t616 = t112 * t603;
+                let t627 = t616 - t626;
+                let t598 = t9 * t597;
+                let t614 = t598 - t613;
+                let t615 = t131 * t614;
+                let t628 = t627 - t615;
+                let t629 = t177 * t628;
+                let t688 = t176 * t628;
+                let t630 = t168 * t614;
+                let t708 = t130 * t614;
+                let t631 = t163 * t597;
+                let t635 = t631 - t634;
+                let t636 = t635 - t630;
+                let t637 = t629 + t636;
+                let t638 = t206 * t637;
+                let t733 = t2 * t597;
+                let t687 = t177 * t638;
+                let t689 = t687 + t688;
+                let t707 = t131 * t689;
+                let t709 = t708 - t707;
+                let t752 = t112 * t689;
+                let t706 = t168 * t638;
+                let t710 = t709 - t706;
+                let t732 = t9 * t710;
+                let t734 = t732 + t733;
+                let t753 = t56 * t710;
+                let t755 = t753 - t754;
+                let t756 = t755 - t752;
+                let t731 = t163 * t638;
+                let t735 = t731 + t734;
+                let t815 = -t735;
+                let t542 = t9 * t541;
+                let t546 = t542 - t545;
+                let t547 = t131 * t546;
+                let t550 = t549 - t547;
+                let t551 = t177 * t550;
+                let t682 = t176 * t550;
+                let t552 = t168 * t546;
+                let t698 = t130 * t546;
+                let t553 = t163 * t541;
+                let t554 = t553 - t552;
+                let t555 = t551 + t554;
+                let t556 = t206 * t555;
+                let t723 = t2 * t541;
+                let t681 = t177 * t556;
+                let t683 = t681 + t682;
+                let t697 = t131 * t683;
+                let t699 = t698 - t697;
+                let t744 = t112 * t683;
+                let t696 = t168 * t556;
+                let t700 = t699 - t696;
+                let t722 = t9 * t700;
+                let t724 = t722 + t723;
+                let t745 = t56 * t700;
+                let t746 = t745 - t744;
+                let t721 = t163 * t556;
+                let t725 = t721 + t724;
+                let t813 = -t725;
+                let t372 = u1 * u1;
+                let t373 = k.k2 * t372;
+                let t378 = t377 - t373;
+                let t379 = t378 - t371;
+                let t395 = t379 + t394;
+                let t396 = t9 * t395;
+                let t457 = t396 - t456;
+                let t458 = t131 * t457;
+                let t490 = t168 * t457;
+                let t517 = t130 * t457;
+                let t491 = t163 * t395;
+                let t500 = t491 + t499;
+                let t501 = t500 - t490;
+                let t527 = t2 * t395;
+                let t643 = u1 * k.k13;
+                let t644 = t223 + t643;
+                let t645 = c3 * u1;
+                let t646 = k.k10 * t645;
+                let t647 = t226 - t646;
+                let t648 = c3 * t647;
+                let t649 = t644 + t648;
+                let t650 = c1 * t649;
+                let t651 = t650 - t633;
+                let t652 = t642 - t651;
+                let t653 = t131 * t652;
+                let t660 = t653 + t659;
+                let t661 = t177 * t660;
+                let t691 = t176 * t660;
+                let t662 = t168 * t652;
+                let t666 = t662 - t665;
+                let t667 = t661 + t666;
+                let t668 = t206 * t667;
+                let t713 = t130 * t652;
+                let t690 = t177 * t668;
+                let t692 = t690 + t691;
+                let t712 = t131 * t692;
+                let t714 = t712 + t713;
+                let t757 = t112 * t692;
+                let t812 = -t692;
+                let t711 = t168 * t668;
+                let t715 = t711 + t714;
+                let t737 = t9 * t715;
+                let t758 = t56 * t715;
+                let t760 = t758 + t759;
+                let t761 = t757 + t760;
+                let t736 = t163 * t668;
+                let t738 = t736 - t737;
+                let t811 = -t668;
+                let t231 = k.k16 * s3;
+                let t232 = t230 + t231;
+                let t233 = s1 * t232;
+                let t234 = t221 + t233;
+                let t522 = t2 * t234;
+                let t461 = s1 * k.k16;
+                let t462 = t461 - t303;
+                let t463 = t462 - t460;
+                let t469 = t463 + t468;
+                let t470 = s3 * t469;
+                let t486 = t470 + t485;
+                let t487 = t459 - t486;
+                let t488 = t487 - t458;
+                let t489 = t177 * t488;
+                let t502 = t489 + t501;
+                let t503 = t206 * t502;
+                let t508 = t176 * t488;
+                let t507 = t177 * t503;
+                let t509 = t507 + t508;
+                let t516 = t131 * t509;
+                let t518 = t517 - t516;
+                let t535 = t112 * t509;
+                let t515 = t168 * t503;
+                let t519 = t518 - t515;
+                let t526 = t9 * t519;
+                let t528 = t526 + t527;
+                let t536 = t56 * t519;
+                let t538 = t536 - t537;
+                let t539 = t538 - t535;
+                let t525 = t163 * t503;
+                let t529 = t525 + t528;
+                let t810 = -t529;
+                let t235 = t9 * t234;
+                let t318 = t235 - t317;
+                let t512 = t130 * t318;
+                let t351 = t163 * t234;
+                let t360 = t351 - t359;
+                let t319 = t131 * t318;
+                let t348 = t347 - t319;
+                let t505 = t176 * t348;
+                let t349 = t177 * t348;
+                let t350 = t168 * t318;
+                (
+                    t794,
+                    t808,
+                    t819,
+                    t588,
+                    t686,
+                    t705,
+                    t751,
+                    t814,
+                    t680,
+                    t695,
+                    t720,
+                    t764,
+                    t816,
+                    t638,
+                    t689,
+                    t710,
+                    t756,
+                    t815,
+                    t556,
+                    t683,
+                    t700,
+                    t746,
+                    t813,
+                    t812,
+                    t715,
+                    t761,
+                    t738,
+                    t811,
+                    t522,
+                    t503,
+                    t509,
+                    t519,
+                    t539,
+                    t810,
+                    t512,
+                    t360,
+                    t505,
+                    t349,
+                    t350,
+                )
+            };
+            let (t363, t506, t514, t534, t809) = {
+                let t361 = t360 - t350;
+                let t362 = t349 + t361;
+                let t363 = t206 * t362;
+                let t504 = t177 * t363;
+                let t506 = t504 + t505;
+                let t511 = t131 * t506;
+                let t513 = t512 - t511;
+                let t530 = t112 * t506;
+                let t510 = t168 * t363;
+                let t514 = t513 - t510;
+                let t521 = t9 * t514;
+                let t523 = t521 + t522;
+                let t531 = t56 * t514;
+                let t533 = t531 - t532;
+                let t534 = t533 - t530;
+                let t520 = t163 * t363;
+                let t524 = t520 + t523;
+                let t809 = -t524;
+                (t363, t506, t514, t534, t809)
+            };
+            if [
+                0f32,
+                t363,
+                0f32,
+                t503,
+                0f32,
+                0f32,
+                t506,
+                0f32,
+                t509,
+                0f32,
+                0f32,
+                t514,
+                0f32,
+                t519,
+                0f32,
+                0f32,
+                t809,
+                0f32,
+                t810,
+                0f32,
+                0f32,
+                t534,
+                0f32,
+                t539,
+                0f32,
+                t556,
+                t588,
+                t638,
+                t811,
+                t680,
+                t683,
+                t686,
+                t689,
+                t812,
+                t695,
+                t700,
+                t705,
+                t710,
+                t715,
+                t720,
+                t813,
+                t814,
+                t815,
+                t738,
+                t816,
+                t746,
+                t751,
+                t756,
+                t761,
+                t764,
+                t817,
+                t778,
+                t818,
+                t784,
+                t789,
+                t794,
+                t797,
+                t819,
+                t805,
+                t808,
+            ]
+                .iter()
+                .all(|v| v.is_finite())
+            {
+                Ok((
+                    [
+                        [0f32, t363, 0f32, t503, 0f32],
+                        [0f32, t506, 0f32, t509, 0f32],
+                        [0f32, t514, 0f32, t519, 0f32],
+                        [0f32, t809, 0f32, t810, 0f32],
+                        [0f32, t534, 0f32, t539, 0f32],
+                    ],
+                    [
+                        [t556, t588, t638, t811, t680],
+                        [t683, t686, t689, t812, t695],
+                        [t700, t705, t710, t715, t720],
+                        [t813, t814, t815, t738, t816],
+                        [t746, t751, t756, t761, t764],
+                    ],
+                    [
+                        [t817, t778],
+                        [t818, t784],
+                        [t789, t794],
+                        [t797, t819],
+                        [t805, t808],
+                    ],
+                ))
+            } else {
+                Err(Error::NotPositiveDefinite)
+            }
         }
     }
 }

@@ -76,7 +76,7 @@ struct Constants {
     inv0: f64,
     inv1: f64,
 }
-/// Operation counts of the generated functions: `mass_matrix`: 5 operations: 1 adds/subs, 3 muls, 0 negs, 1 sin_cos; `coriolis`: 16 operations: 2 adds/subs, 12 muls, 1 negs, 1 sin_cos; `gravity`: 3 operations: 0 adds/subs, 1 muls, 1 negs, 1 sin_cos; `generalized_forces`: 2 operations: 0 adds/subs, 1 muls, 0 negs, 1 sin_cos; `mass_and_rhs`: 24 operations: 6 adds/subs, 17 muls, 0 negs, 1 sin_cos; `inverse_dynamics`: 34 operations: 9 adds/subs, 24 muls, 0 negs, 1 sin_cos; `energy`: 17 operations: 5 adds/subs, 11 muls, 0 negs, 1 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `rhs_jacobian`: 44 operations: 8 adds/subs, 30 muls, 5 negs, 1 sin_cos; `mass_matrix_derivative`: 8 operations: 1 adds/subs, 6 muls, 0 negs, 1 sin_cos; `reactions`: 36 operations: 11 adds/subs, 23 muls, 0 negs, 2 sin_cos; `momentum`: 13 operations: 3 adds/subs, 9 muls, 0 negs, 1 sin_cos.
+/// Operation counts of the generated functions: `mass_matrix`: 5 operations: 1 adds/subs, 3 muls, 0 negs, 1 sin_cos; `coriolis`: 16 operations: 2 adds/subs, 12 muls, 1 negs, 1 sin_cos; `gravity`: 3 operations: 0 adds/subs, 1 muls, 1 negs, 1 sin_cos; `generalized_forces`: 2 operations: 0 adds/subs, 1 muls, 0 negs, 1 sin_cos; `mass_and_rhs`: 24 operations: 6 adds/subs, 17 muls, 0 negs, 1 sin_cos; `inverse_dynamics`: 34 operations: 9 adds/subs, 24 muls, 0 negs, 1 sin_cos; `energy`: 17 operations: 5 adds/subs, 11 muls, 0 negs, 1 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `rhs_jacobian`: 44 operations: 8 adds/subs, 30 muls, 5 negs, 1 sin_cos; `mass_matrix_derivative`: 8 operations: 1 adds/subs, 6 muls, 0 negs, 1 sin_cos; `reactions`: 36 operations: 11 adds/subs, 23 muls, 0 negs, 2 sin_cos; `momentum`: 13 operations: 3 adds/subs, 9 muls, 0 negs, 1 sin_cos; `inverse_dynamics_derivatives`: 49 operations: 10 adds/subs, 36 muls, 2 negs, 1 sin_cos; `forward_dynamics_derivatives`: 110 operations: 27 adds/subs, 74 muls, 5 negs, 1 sin_cos, 3 divs/sqrts.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Model {
     p: Params,
@@ -553,6 +553,233 @@ impl Model {
         let t7 = t4 + t6;
         [t7, t10, t19]
     }
+    /// The derivatives of `inverse_dynamics` at `(q, u, u_dot)`: `∂τ/∂q` (with a free joint along its speeds: the tangent space, as Pinocchio's) and `∂τ/∂u`, each DOF × DOF, row-major (`∂τ/∂u_dot` is `M`).
+    #[inline]
+    pub fn inverse_dynamics_derivatives(
+        &self,
+        q: &[f64; DOF],
+        u: &[f64; DOF],
+        udot: &[f64; DOF],
+    ) -> ([[f64; DOF]; DOF], [[f64; DOF]; DOF]) {
+        let k = &self.k;
+        let [_, q1, _] = *q;
+        let (s1, c1) = crate::trig::sin_cos(q1);
+        let [u0, u1, u2] = *u;
+        let [a0, _, a2] = *udot;
+        let t15 = c1 * k.k6;
+        let t17 = c1 * c1;
+        let t18 = k.k5 * t17;
+        let t20 = k.k2 - t18;
+        let t58 = s1 * c1;
+        let t23 = s1 * u0;
+        let t24 = k.k0 * t23;
+        let t30 = t23 * k.k4;
+        let t51 = k.k0 * u0;
+        let t55 = u0 * k.k4;
+        let t59 = u1 * t58;
+        let t60 = k.k5 * t59;
+        let t3 = u1 * s1;
+        let t34 = u1 * c1;
+        let t47 = k.k3 * t34;
+        let t54 = k.k4 * t34;
+        let t5 = t3 * u2;
+        let t7 = t5 * k.k3;
+        let t21 = u2 * t20;
+        let t25 = t21 + t24;
+        let t26 = u2 * t25;
+        let t27 = t26 - t15;
+        let t35 = u2 * t34;
+        let t36 = k.k11 * t35;
+        let t28 = u2 * k.k5;
+        let t31 = t28 + t30;
+        let t32 = u1 * t31;
+        let t45 = u2 * c1;
+        let t49 = s1 * u2;
+        let t50 = k.k5 * t49;
+        let t52 = t50 + t51;
+        let t56 = t50 + t55;
+        let t57 = c1 * t56;
+        let t53 = c1 * t52;
+        let t62 = -t53;
+        let t46 = k.k3 * t45;
+        let t48 = k.k0 * t45;
+        let t61 = -t48;
+        let t40 = k.k0 * a0;
+        let t37 = s1 * a2;
+        let t38 = k.k5 * t37;
+        let t41 = t38 + t40;
+        let t42 = t36 + t41;
+        let t43 = c1 * t42;
+        let t44 = t43 - t32;
+        let t10 = a2 * c1;
+        let t12 = t10 * k.k0;
+        let t13 = t12 - t7;
+        (
+            [[0f64, t13, 0f64], [0f64, t27, 0f64], [0f64, t44, 0f64]],
+            [[0f64, t46, t47], [t61, 0f64, t62], [t54, t57, t60]],
+        )
+    }
+    /// The derivatives of `forward_dynamics` at `(q, u, tau)`: `∂u_dot/∂q` (with a free joint along its speeds: the tangent space, as Pinocchio's), `∂u_dot/∂u`, each DOF × DOF, and `∂u_dot/∂τ`, DOF × INPUTS, row-major: `M⁻¹` times the derivatives of `Q − τ_ID` at the accelerations, as Pinocchio's `computeABADerivatives`.
+    /// Errors on non-finite input or a pivot that is not positive (a mass matrix
+    /// that is not positive definite).
+    #[inline]
+    #[allow(clippy::type_complexity)]
+    pub fn forward_dynamics_derivatives(
+        &self,
+        q: &[f64; DOF],
+        u: &[f64; DOF],
+        tau: &[f64; INPUTS],
+    ) -> Result<([[f64; DOF]; DOF], [[f64; DOF]; DOF], [[f64; INPUTS]; DOF]), Error> {
+        crate::check_inputs(q, u, tau)?;
+        let k = &self.k;
+        let [_, q1, _] = *q;
+        let (s1, c1) = crate::trig::sin_cos(q1);
+        let [u0, u1, u2] = *u;
+        let [tau0] = *tau;
+        let t9 = k.k0 * s1;
+        let t2 = c1 * c1;
+        let t4 = t2 * k.k2;
+        let t6 = k.k0 - t4;
+        let t7 = crate::pivot(t6)?;
+        let t67 = t2 * k.k5;
+        let t68 = k.k2 - t67;
+        let t10 = t7 * t9;
+        let t31 = t9 * t10;
+        let t32 = k.k0 - t31;
+        let t33 = crate::pivot(t32)?;
+        let t19 = c1 * u1;
+        let t69 = u2 * t68;
+        let t20 = u2 * t19;
+        let t21 = k.k5 * t20;
+        let t28 = t20 * k.k3;
+        let t43 = t20 * k.k11;
+        let t46 = k.k5 * u2;
+        let t82 = s1 * u2;
+        let t83 = k.k5 * t82;
+        let t87 = c1 * u2;
+        let t88 = k.k3 * t87;
+        let t98 = k.k0 * t87;
+        let t78 = k.k4 * t19;
+        let t95 = t19 * k.k3;
+        let t79 = t10 * t78;
+        let t80 = t33 * t79;
+        let t105 = t7 * t78;
+        let t104 = t10 * t80;
+        let t106 = t104 + t105;
+        let t122 = -t106;
+        let t57 = s1 * u1;
+        let t58 = u2 * t57;
+        let t59 = k.k3 * t58;
+        let t12 = c1 * u0;
+        let t14 = t12 * u1;
+        let t16 = t14 * k.k4;
+        let t47 = s1 * u0;
+        let t48 = k.k4 * t47;
+        let t49 = t46 + t48;
+        let t50 = u1 * t49;
+        let t70 = k.k0 * t47;
+        let t71 = t69 + t70;
+        let t72 = u2 * t71;
+        let t81 = u0 * k.k4;
+        let t84 = t81 + t83;
+        let t85 = c1 * t84;
+        let t100 = k.k0 * u0;
+        let t101 = t83 + t100;
+        let t102 = c1 * t101;
+        let t86 = t10 * t85;
+        let t89 = t86 - t88;
+        let t90 = t33 * t89;
+        let t108 = t7 * t85;
+        let t107 = t10 * t90;
+        let t109 = t107 + t108;
+        let t123 = -t109;
+        let t113 = s1 * t10;
+        let t115 = 1f64 - t113;
+        let t116 = t33 * t115;
+        let t117 = t10 * t116;
+        let t118 = t7 * s1;
+        let t119 = t118 - t117;
+        let t66 = c1 * k.k6;
+        let t73 = t72 - t66;
+        let t91 = c1 * s1;
+        let t92 = u1 * t91;
+        let t93 = k.k5 * t92;
+        let t94 = t10 * t93;
+        let t96 = t94 - t95;
+        let t97 = t33 * t96;
+        let t111 = t7 * t93;
+        let t110 = t10 * t97;
+        let t112 = t110 + t111;
+        let t124 = -t112;
+        let t23 = tau0 - t21;
+        let t24 = s1 * t23;
+        let t25 = t24 - t16;
+        let t29 = tau0 - t28;
+        let t52 = c1 * tau0;
+        let t26 = t10 * t25;
+        let t30 = t29 - t26;
+        let t34 = t30 * t33;
+        let t37 = t7 * t25;
+        let t35 = k.k0 * t34;
+        let t36 = t10 * t34;
+        let t38 = t37 - t36;
+        let t39 = s1 * t38;
+        let t40 = k.k5 * t39;
+        let t41 = t35 + t40;
+        let t44 = t41 + t43;
+        let t45 = c1 * t44;
+        let t51 = t45 - t50;
+        let t53 = t52 - t51;
+        let t55 = c1 * t38;
+        let t56 = k.k0 * t55;
+        let t60 = t56 - t59;
+        let t76 = t7 * t53;
+        let t54 = t10 * t53;
+        let t61 = t54 + t60;
+        let t62 = t33 * t61;
+        let t75 = t10 * t62;
+        let t77 = t75 + t76;
+        let t120 = -t62;
+        let t64 = crate::pivot(k.k1)?;
+        let t74 = t64 * t73;
+        let t121 = -t74;
+        let t99 = t64 * t98;
+        let t103 = t64 * t102;
+        if [
+            0f64,
+            t120,
+            0f64,
+            0f64,
+            t121,
+            0f64,
+            0f64,
+            t77,
+            0f64,
+            t80,
+            t90,
+            t97,
+            t99,
+            0f64,
+            t103,
+            t122,
+            t123,
+            t124,
+            t116,
+            0f64,
+            t119,
+        ]
+            .iter()
+            .all(|v| v.is_finite())
+        {
+            Ok((
+                [[0f64, t120, 0f64], [0f64, t121, 0f64], [0f64, t77, 0f64]],
+                [[t80, t90, t97], [t99, 0f64, t103], [t122, t123, t124]],
+                [[t116], [0f64], [t119]],
+            ))
+        } else {
+            Err(Error::NotPositiveDefinite)
+        }
+    }
 }
 impl crate::Dynamics<DOF, INPUTS> for Model {
     const NAME: &'static str = "wheel";
@@ -653,6 +880,23 @@ impl crate::Dynamics<DOF, INPUTS> for Model {
     }
     fn momentum(&self, q: &[f64; DOF], u: &[f64; DOF]) -> [f64; DOF] {
         Model::momentum(self, q, u)
+    }
+    fn inverse_dynamics_derivatives(
+        &self,
+        q: &[f64; DOF],
+        u: &[f64; DOF],
+        udot: &[f64; DOF],
+    ) -> Option<([[f64; DOF]; DOF], [[f64; DOF]; DOF])> {
+        Some(Model::inverse_dynamics_derivatives(self, q, u, udot))
+    }
+    #[allow(clippy::type_complexity)]
+    fn forward_dynamics_derivatives(
+        &self,
+        q: &[f64; DOF],
+        u: &[f64; DOF],
+        tau: &[f64; INPUTS],
+    ) -> Result<([[f64; DOF]; DOF], [[f64; DOF]; DOF], [[f64; INPUTS]; DOF]), Error> {
+        Model::forward_dynamics_derivatives(self, q, u, tau)
     }
 }
 /// The model in single precision (for FPUs without double precision): the same
@@ -1006,6 +1250,236 @@ pub mod f32 {
             let t4 = t2 * k.k0;
             let t7 = t4 + t6;
             [t7, t10, t19]
+        }
+        /// The derivatives of `inverse_dynamics` at `(q, u, u_dot)`: `∂τ/∂q` (with a free joint along its speeds: the tangent space, as Pinocchio's) and `∂τ/∂u`, each DOF × DOF, row-major (`∂τ/∂u_dot` is `M`).
+        #[inline]
+        pub fn inverse_dynamics_derivatives(
+            &self,
+            q: &[f32; DOF],
+            u: &[f32; DOF],
+            udot: &[f32; DOF],
+        ) -> ([[f32; DOF]; DOF], [[f32; DOF]; DOF]) {
+            let k = &self.k;
+            let [_, q1, _] = *q;
+            let (s1, c1) = crate::trig::sin_cos_f32(q1);
+            let [u0, u1, u2] = *u;
+            let [a0, _, a2] = *udot;
+            let t15 = c1 * k.k6;
+            let t17 = c1 * c1;
+            let t18 = k.k5 * t17;
+            let t20 = k.k2 - t18;
+            let t58 = s1 * c1;
+            let t23 = s1 * u0;
+            let t24 = k.k0 * t23;
+            let t30 = t23 * k.k4;
+            let t51 = k.k0 * u0;
+            let t55 = u0 * k.k4;
+            let t59 = u1 * t58;
+            let t60 = k.k5 * t59;
+            let t3 = u1 * s1;
+            let t34 = u1 * c1;
+            let t47 = k.k3 * t34;
+            let t54 = k.k4 * t34;
+            let t5 = t3 * u2;
+            let t7 = t5 * k.k3;
+            let t21 = u2 * t20;
+            let t25 = t21 + t24;
+            let t26 = u2 * t25;
+            let t27 = t26 - t15;
+            let t35 = u2 * t34;
+            let t36 = k.k11 * t35;
+            let t28 = u2 * k.k5;
+            let t31 = t28 + t30;
+            let t32 = u1 * t31;
+            let t45 = u2 * c1;
+            let t49 = s1 * u2;
+            let t50 = k.k5 * t49;
+            let t52 = t50 + t51;
+            let t56 = t50 + t55;
+            let t57 = c1 * t56;
+            let t53 = c1 * t52;
+            let t62 = -t53;
+            let t46 = k.k3 * t45;
+            let t48 = k.k0 * t45;
+            let t61 = -t48;
+            let t40 = k.k0 * a0;
+            let t37 = s1 * a2;
+            let t38 = k.k5 * t37;
+            let t41 = t38 + t40;
+            let t42 = t36 + t41;
+            let t43 = c1 * t42;
+            let t44 = t43 - t32;
+            let t10 = a2 * c1;
+            let t12 = t10 * k.k0;
+            let t13 = t12 - t7;
+            (
+                [[0f32, t13, 0f32], [0f32, t27, 0f32], [0f32, t44, 0f32]],
+                [[0f32, t46, t47], [t61, 0f32, t62], [t54, t57, t60]],
+            )
+        }
+        /// The derivatives of `forward_dynamics` at `(q, u, tau)`: `∂u_dot/∂q` (with a free joint along its speeds: the tangent space, as Pinocchio's), `∂u_dot/∂u`, each DOF × DOF, and `∂u_dot/∂τ`, DOF × INPUTS, row-major: `M⁻¹` times the derivatives of `Q − τ_ID` at the accelerations, as Pinocchio's `computeABADerivatives`.
+        /// Errors on non-finite input or a pivot that is not positive (a mass matrix
+        /// that is not positive definite).
+        #[inline]
+        #[allow(clippy::type_complexity)]
+        pub fn forward_dynamics_derivatives(
+            &self,
+            q: &[f32; DOF],
+            u: &[f32; DOF],
+            tau: &[f32; INPUTS],
+        ) -> Result<
+            ([[f32; DOF]; DOF], [[f32; DOF]; DOF], [[f32; INPUTS]; DOF]),
+            Error,
+        > {
+            crate::check_inputs(q, u, tau)?;
+            let k = &self.k;
+            let [_, q1, _] = *q;
+            let (s1, c1) = crate::trig::sin_cos_f32(q1);
+            let [u0, u1, u2] = *u;
+            let [tau0] = *tau;
+            let t9 = k.k0 * s1;
+            let t2 = c1 * c1;
+            let t4 = t2 * k.k2;
+            let t6 = k.k0 - t4;
+            let t7 = crate::pivot(t6)?;
+            let t67 = t2 * k.k5;
+            let t68 = k.k2 - t67;
+            let t10 = t7 * t9;
+            let t31 = t9 * t10;
+            let t32 = k.k0 - t31;
+            let t33 = crate::pivot(t32)?;
+            let t19 = c1 * u1;
+            let t69 = u2 * t68;
+            let t20 = u2 * t19;
+            let t21 = k.k5 * t20;
+            let t28 = t20 * k.k3;
+            let t43 = t20 * k.k11;
+            let t46 = k.k5 * u2;
+            let t82 = s1 * u2;
+            let t83 = k.k5 * t82;
+            let t87 = c1 * u2;
+            let t88 = k.k3 * t87;
+            let t98 = k.k0 * t87;
+            let t78 = k.k4 * t19;
+            let t95 = t19 * k.k3;
+            let t79 = t10 * t78;
+            let t80 = t33 * t79;
+            let t105 = t7 * t78;
+            let t104 = t10 * t80;
+            let t106 = t104 + t105;
+            let t122 = -t106;
+            let t57 = s1 * u1;
+            let t58 = u2 * t57;
+            let t59 = k.k3 * t58;
+            let t12 = c1 * u0;
+            let t14 = t12 * u1;
+            let t16 = t14 * k.k4;
+            let t47 = s1 * u0;
+            let t48 = k.k4 * t47;
+            let t49 = t46 + t48;
+            let t50 = u1 * t49;
+            let t70 = k.k0 * t47;
+            let t71 = t69 + t70;
+            let t72 = u2 * t71;
+            let t81 = u0 * k.k4;
+            let t84 = t81 + t83;
+            let t85 = c1 * t84;
+            let t100 = k.k0 * u0;
+            let t101 = t83 + t100;
+            let t102 = c1 * t101;
+            let t86 = t10 * t85;
+            let t89 = t86 - t88;
+            let t90 = t33 * t89;
+            let t108 = t7 * t85;
+            let t107 = t10 * t90;
+            let t109 = t107 + t108;
+            let t123 = -t109;
+            let t113 = s1 * t10;
+            let t115 = 1f32 - t113;
+            let t116 = t33 * t115;
+            let t117 = t10 * t116;
+            let t118 = t7 * s1;
+            let t119 = t118 - t117;
+            let t66 = c1 * k.k6;
+            let t73 = t72 - t66;
+            let t91 = c1 * s1;
+            let t92 = u1 * t91;
+            let t93 = k.k5 * t92;
+            let t94 = t10 * t93;
+            let t96 = t94 - t95;
+            let t97 = t33 * t96;
+            let t111 = t7 * t93;
+            let t110 = t10 * t97;
+            let t112 = t110 + t111;
+            let t124 = -t112;
+            let t23 = tau0 - t21;
+            let t24 = s1 * t23;
+            let t25 = t24 - t16;
+            let t29 = tau0 - t28;
+            let t52 = c1 * tau0;
+            let t26 = t10 * t25;
+            let t30 = t29 - t26;
+            let t34 = t30 * t33;
+            let t37 = t7 * t25;
+            let t35 = k.k0 * t34;
+            let t36 = t10 * t34;
+            let t38 = t37 - t36;
+            let t39 = s1 * t38;
+            let t40 = k.k5 * t39;
+            let t41 = t35 + t40;
+            let t44 = t41 + t43;
+            let t45 = c1 * t44;
+            let t51 = t45 - t50;
+            let t53 = t52 - t51;
+            let t55 = c1 * t38;
+            let t56 = k.k0 * t55;
+            let t60 = t56 - t59;
+            let t76 = t7 * t53;
+            let t54 = t10 * t53;
+            let t61 = t54 + t60;
+            let t62 = t33 * t61;
+            let t75 = t10 * t62;
+            let t77 = t75 + t76;
+            let t120 = -t62;
+            let t64 = crate::pivot(k.k1)?;
+            let t74 = t64 * t73;
+            let t121 = -t74;
+            let t99 = t64 * t98;
+            let t103 = t64 * t102;
+            if [
+                0f32,
+                t120,
+                0f32,
+                0f32,
+                t121,
+                0f32,
+                0f32,
+                t77,
+                0f32,
+                t80,
+                t90,
+                t97,
+                t99,
+                0f32,
+                t103,
+                t122,
+                t123,
+                t124,
+                t116,
+                0f32,
+                t119,
+            ]
+                .iter()
+                .all(|v| v.is_finite())
+            {
+                Ok((
+                    [[0f32, t120, 0f32], [0f32, t121, 0f32], [0f32, t77, 0f32]],
+                    [[t80, t90, t97], [t99, 0f32, t103], [t122, t123, t124]],
+                    [[t116], [0f32], [t119]],
+                ))
+            } else {
+                Err(Error::NotPositiveDefinite)
+            }
         }
     }
 }

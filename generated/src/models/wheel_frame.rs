@@ -161,7 +161,7 @@ struct Constants {
     /// Reciprocals of the constant pivots of M (hoisted out of `forward_dynamics`).
     inv0: f64,
 }
-/// Operation counts of the generated functions: `mass_matrix`: 21 operations: 8 adds/subs, 10 muls, 1 negs, 2 sin_cos; `coriolis`: 90 operations: 29 adds/subs, 59 muls, 0 negs, 2 sin_cos; `gravity`: 9 operations: 1 adds/subs, 4 muls, 2 negs, 2 sin_cos; `generalized_forces`: 1 operations: 0 adds/subs, 0 muls, 1 negs, 0 sin_cos; `mass_and_rhs`: 109 operations: 39 adds/subs, 67 muls, 1 negs, 2 sin_cos; `inverse_dynamics`: 154 operations: 54 adds/subs, 98 muls, 0 negs, 2 sin_cos; `energy`: 52 operations: 17 adds/subs, 33 muls, 0 negs, 2 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `rhs_jacobian`: 260 operations: 85 adds/subs, 169 muls, 4 negs, 2 sin_cos; `mass_matrix_derivative`: 61 operations: 19 adds/subs, 38 muls, 2 negs, 2 sin_cos; `reactions`: 302 operations: 113 adds/subs, 186 muls, 0 negs, 3 sin_cos; `momentum`: 56 operations: 19 adds/subs, 35 muls, 0 negs, 2 sin_cos.
+/// Operation counts of the generated functions: `mass_matrix`: 21 operations: 8 adds/subs, 10 muls, 1 negs, 2 sin_cos; `coriolis`: 90 operations: 29 adds/subs, 59 muls, 0 negs, 2 sin_cos; `gravity`: 9 operations: 1 adds/subs, 4 muls, 2 negs, 2 sin_cos; `generalized_forces`: 1 operations: 0 adds/subs, 0 muls, 1 negs, 0 sin_cos; `mass_and_rhs`: 109 operations: 39 adds/subs, 67 muls, 1 negs, 2 sin_cos; `inverse_dynamics`: 154 operations: 54 adds/subs, 98 muls, 0 negs, 2 sin_cos; `energy`: 52 operations: 17 adds/subs, 33 muls, 0 negs, 2 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `rhs_jacobian`: 260 operations: 85 adds/subs, 169 muls, 4 negs, 2 sin_cos; `mass_matrix_derivative`: 61 operations: 19 adds/subs, 38 muls, 2 negs, 2 sin_cos; `reactions`: 302 operations: 113 adds/subs, 186 muls, 0 negs, 3 sin_cos; `momentum`: 56 operations: 19 adds/subs, 35 muls, 0 negs, 2 sin_cos; `inverse_dynamics_derivatives`: 312 operations: 109 adds/subs, 197 muls, 4 negs, 2 sin_cos; `forward_dynamics_derivatives`: 583 operations: 214 adds/subs, 352 muls, 11 negs, 2 sin_cos, 4 divs/sqrts.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Model {
     p: Params,
@@ -1781,6 +1781,1285 @@ impl Model {
         let t62 = t48 + t61;
         [t15, t33, t62, t69]
     }
+    /// The derivatives of `inverse_dynamics` at `(q, u, u_dot)`: `∂τ/∂q` (with a free joint along its speeds: the tangent space, as Pinocchio's) and `∂τ/∂u`, each DOF × DOF, row-major (`∂τ/∂u_dot` is `M`).
+    #[inline]
+    pub fn inverse_dynamics_derivatives(
+        &self,
+        q: &[f64; DOF],
+        u: &[f64; DOF],
+        udot: &[f64; DOF],
+    ) -> ([[f64; DOF]; DOF], [[f64; DOF]; DOF]) {
+        let k = &self.k;
+        let [_, q1, _, q3] = *q;
+        let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
+        let [u0, u1, u2, u3] = *u;
+        let [a0, a1, a2, a3] = *udot;
+        let (
+            t189,
+            t225,
+            t80,
+            t165,
+            t224,
+            t248,
+            t294,
+            t325,
+            t329,
+            t242,
+            t38,
+            t139,
+            t267,
+            t297,
+            t265,
+            t336,
+            t339,
+            t305,
+            t100,
+            t169,
+            t322,
+            t273,
+            t35,
+            t288,
+            t340,
+            t92,
+            t156,
+            t338,
+            t205,
+            t313,
+            t214,
+            t142,
+            t166,
+            t192,
+            t118,
+            t137,
+            t187,
+            t209,
+            t26,
+            t90,
+            t102,
+        ) = {
+            let t109 = s1 * k.k15;
+            let t59 = c1 * c1;
+            let t61 = t59 * k.k14;
+            let t63 = k.k6 - t61;
+            let t188 = k.k3 * t59;
+            let t189 = t188 - k.k3;
+            let t252 = c1 * k.k15;
+            let t230 = s3 * c1;
+            let t240 = s3 * k.k15;
+            let t323 = s1 * s3;
+            let t3 = k.k3 * c3;
+            let t5 = t3 + k.k8;
+            let t19 = c3 * k.k1;
+            let t21 = t19 + k.k0;
+            let t225 = t19 + k.k7;
+            let t48 = c3 * k.k15;
+            let t50 = t48 + k.k16;
+            let t51 = c1 * t50;
+            let t53 = c3 * k.k2;
+            let t54 = k.k1 + t53;
+            let t83 = k.k3 + t53;
+            let t73 = c3 * k.k9;
+            let t74 = k.k3 + t73;
+            let t289 = c3 * t74;
+            let t290 = k.k10 - t289;
+            let t326 = t289 - k.k10;
+            let t316 = c1 * t74;
+            let t317 = c1 * t316;
+            let t318 = t317 - k.k3;
+            let t80 = t73 + k.k13;
+            let t101 = k.k1 + t73;
+            let t81 = c1 * t80;
+            let t82 = c1 * t81;
+            let t84 = t83 - t82;
+            let t129 = c3 * t80;
+            let t130 = k.k14 + t129;
+            let t97 = c3 * k.k24;
+            let t98 = k.k3 + t97;
+            let t161 = t97 + k.k26;
+            let t122 = c3 * c3;
+            let t123 = k.k9 * t122;
+            let t125 = t123 - k.k12;
+            let t299 = k.k12 - t123;
+            let t68 = k.k0 * u0;
+            let t76 = k.k1 * u0;
+            let t121 = u0 * k.k11;
+            let t222 = s3 * u0;
+            let t259 = s1 * u0;
+            let t260 = k.k1 * t259;
+            let t36 = u1 * c1;
+            let t295 = t36 * k.k11;
+            let t148 = u1 * u1;
+            let t149 = k.k1 * t148;
+            let t244 = k.k2 * t148;
+            let t158 = u1 * s3;
+            let t159 = k.k2 * t158;
+            let t254 = k.k24 * t158;
+            let t178 = u1 * s1;
+            let t179 = u1 * t178;
+            let t180 = k.k2 * t179;
+            let t198 = u1 * t101;
+            let t199 = u1 * t198;
+            let t253 = t199 - t252;
+            let t229 = u1 * k.k10;
+            let t235 = u1 * t74;
+            let t293 = s3 * t235;
+            let t298 = s1 * t293;
+            let t271 = t5 * u1;
+            let t272 = c1 * t271;
+            let t309 = u1 * t130;
+            let t310 = s1 * t309;
+            let t314 = u1 * t299;
+            let t315 = c1 * t314;
+            let t7 = t5 * u2;
+            let t37 = u2 * t36;
+            let t64 = u2 * t63;
+            let t85 = u2 * t84;
+            let t131 = u2 * t130;
+            let t162 = u2 * t161;
+            let t163 = c1 * t162;
+            let t164 = t159 + t163;
+            let t165 = u1 * t164;
+            let t223 = u2 * t222;
+            let t224 = k.k1 * t223;
+            let t231 = u2 * t230;
+            let t245 = u2 * t59;
+            let t246 = u2 * t245;
+            let t247 = k.k2 * t246;
+            let t248 = t247 - t244;
+            let t291 = u2 * t290;
+            let t292 = c1 * t291;
+            let t294 = t292 - t293;
+            let t319 = u2 * t318;
+            let t324 = u2 * t323;
+            let t325 = k.k1 * t324;
+            let t327 = u2 * t326;
+            let t328 = c1 * t327;
+            let t329 = t293 + t328;
+            let t232 = k.k3 * t231;
+            let t233 = t229 + t232;
+            let t234 = k.k9 * t231;
+            let t236 = t234 - t235;
+            let t332 = t235 - t234;
+            let t333 = c3 * t332;
+            let t334 = t333 - t233;
+            let t335 = c1 * t334;
+            let t237 = c3 * t236;
+            let t238 = t233 + t237;
+            let t239 = u2 * t238;
+            let t241 = t239 + t240;
+            let t242 = s1 * t241;
+            let t302 = s1 * t131;
+            let t38 = k.k3 * t37;
+            let t139 = t37 * k.k25;
+            let t191 = t37 * k.k13;
+            let t9 = t7 * u1;
+            let t11 = t9 * s1;
+            let t267 = t7 * c1;
+            let t13 = u2 * s3;
+            let t296 = t13 * k.k1;
+            let t297 = t295 + t296;
+            let t27 = u2 * k.k1;
+            let t261 = t27 + t260;
+            let t112 = u2 * t74;
+            let t113 = s1 * t112;
+            let t151 = u2 * s1;
+            let t152 = k.k13 * t151;
+            let t212 = k.k24 * t151;
+            let t274 = k.k3 * t151;
+            let t280 = k.k14 * t151;
+            let t281 = t68 + t280;
+            let t181 = u2 * c1;
+            let t255 = u2 * t101;
+            let t256 = c1 * t255;
+            let t257 = t254 + t256;
+            let t258 = c1 * t257;
+            let t262 = t261 - t258;
+            let t263 = u2 * t262;
+            let t264 = t253 + t263;
+            let t265 = c3 * t264;
+            let t268 = k.k3 * u2;
+            let t330 = t260 + t268;
+            let t331 = s3 * t330;
+            let t336 = t331 + t335;
+            let t277 = u2 * t21;
+            let t278 = c1 * t277;
+            let t339 = -t278;
+            let t283 = u2 * t80;
+            let t284 = s1 * t283;
+            let t15 = t13 * u3;
+            let t99 = u3 * t98;
+            let t126 = u3 * t125;
+            let t127 = t126 - t121;
+            let t128 = s1 * t127;
+            let t132 = t128 - t131;
+            let t133 = u1 * t132;
+            let t182 = u3 * t181;
+            let t183 = k.k9 * t182;
+            let t300 = u3 * t299;
+            let t301 = t121 + t300;
+            let t303 = t301 + t302;
+            let t304 = c1 * t303;
+            let t305 = t298 + t304;
+            let t100 = u1 * t99;
+            let t111 = t76 + t99;
+            let t114 = t111 + t113;
+            let t115 = u2 * t114;
+            let t116 = c1 * t115;
+            let t207 = u2 * t99;
+            let t208 = c1 * t207;
+            let t16 = k.k3 * t15;
+            let t169 = t15 * k.k24;
+            let t28 = s1 * u3;
+            let t29 = k.k3 * t28;
+            let t30 = t27 + t29;
+            let t31 = u2 * t30;
+            let t269 = t29 + t268;
+            let t320 = t319 - t29;
+            let t321 = s3 * t320;
+            let t322 = t315 + t321;
+            let t270 = s3 * t269;
+            let t273 = t272 - t270;
+            let t32 = u3 * u3;
+            let t33 = k.k1 * t32;
+            let t34 = t31 + t33;
+            let t200 = t199 - t33;
+            let t201 = s1 * t200;
+            let t35 = c3 * t34;
+            let t66 = u3 * k.k10;
+            let t69 = t68 - t66;
+            let t282 = t66 - t281;
+            let t70 = s1 * t69;
+            let t71 = t64 + t70;
+            let t75 = u3 * t74;
+            let t77 = t75 + t76;
+            let t285 = t77 + t284;
+            let t286 = c3 * t285;
+            let t287 = t282 - t286;
+            let t288 = c1 * t287;
+            let t78 = s1 * t77;
+            let t86 = t78 + t85;
+            let t87 = c3 * t86;
+            let t88 = t71 + t87;
+            let t89 = u2 * t88;
+            let t279 = s3 * t75;
+            let t340 = -t279;
+            let t307 = c1 * t75;
+            let t308 = s3 * t307;
+            let t311 = t308 + t310;
+            let t312 = c1 * t311;
+            let t91 = u1 * u3;
+            let t92 = k.k9 * t91;
+            let t150 = u3 * k.k1;
+            let t153 = t150 + t152;
+            let t154 = u3 * t153;
+            let t155 = t149 - t154;
+            let t156 = s3 * t155;
+            let t202 = k.k3 * u3;
+            let t203 = t76 - t202;
+            let t275 = t202 + t274;
+            let t276 = s3 * t275;
+            let t338 = -t276;
+            let t204 = u2 * t203;
+            let t205 = t201 + t204;
+            let t306 = s3 * t203;
+            let t313 = t306 + t312;
+            let t211 = u3 * k.k24;
+            let t213 = t211 - t212;
+            let t214 = u1 * t213;
+            let t142 = k.k0 * a0;
+            let t166 = k.k1 * a0;
+            let t192 = t166 + t191;
+            let t108 = t74 * a1;
+            let t110 = t109 - t108;
+            let t117 = t110 + t116;
+            let t118 = s3 * t117;
+            let t134 = t54 * a1;
+            let t135 = s3 * t134;
+            let t136 = s1 * t135;
+            let t137 = t133 + t136;
+            let t184 = k.k2 * a1;
+            let t185 = t184 - t183;
+            let t186 = c1 * t185;
+            let t187 = t186 - t180;
+            let t206 = t101 * a1;
+            let t209 = t208 - t206;
+            let t22 = a2 * t21;
+            let t23 = t22 - t16;
+            let t25 = t23 * c1;
+            let t26 = t25 - t11;
+            let t55 = a2 * t54;
+            let t56 = s3 * t55;
+            let t57 = s1 * t56;
+            let t58 = t57 - t51;
+            let t90 = t58 + t89;
+            let t102 = a2 * t101;
+            (
+                t189,
+                t225,
+                t80,
+                t165,
+                t224,
+                t248,
+                t294,
+                t325,
+                t329,
+                t242,
+                t38,
+                t139,
+                t267,
+                t297,
+                t265,
+                t336,
+                t339,
+                t305,
+                t100,
+                t169,
+                t322,
+                t273,
+                t35,
+                t288,
+                t340,
+                t92,
+                t156,
+                t338,
+                t205,
+                t313,
+                t214,
+                t142,
+                t166,
+                t192,
+                t118,
+                t137,
+                t187,
+                t209,
+                t26,
+                t90,
+                t102,
+            )
+        };
+        let (t243, t119, t266, t337, t221, t177) = {
+            let t103 = c1 * t102;
+            let t104 = t100 + t103;
+            let t105 = c3 * t104;
+            let t170 = a2 * t80;
+            let t171 = t170 - t169;
+            let t172 = s1 * t171;
+            let t190 = a2 * t189;
+            let t226 = a2 * t225;
+            let t227 = t224 + t226;
+            let t228 = c1 * t227;
+            let t243 = t228 + t242;
+            let t39 = s1 * a2;
+            let t93 = a2 * c1;
+            let t94 = k.k2 * t93;
+            let t95 = t92 + t94;
+            let t106 = t95 - t105;
+            let t119 = t106 + t118;
+            let t210 = k.k9 * t93;
+            let t215 = t210 + t214;
+            let t216 = s3 * t215;
+            let t217 = t209 + t216;
+            let t218 = c1 * t217;
+            let t219 = t205 + t218;
+            let t220 = c3 * t219;
+            let t40 = k.k1 * t39;
+            let t41 = t38 + t40;
+            let t140 = t39 * k.k14;
+            let t143 = t140 + t142;
+            let t249 = t41 + t166;
+            let t250 = s3 * t249;
+            let t251 = t248 - t250;
+            let t266 = t251 + t265;
+            let t43 = k.k1 * a3;
+            let t44 = t41 + t43;
+            let t45 = s3 * t44;
+            let t46 = t35 + t45;
+            let t337 = -t46;
+            let t167 = t43 + t166;
+            let t168 = t165 + t167;
+            let t173 = t168 + t172;
+            let t174 = c3 * t173;
+            let t193 = t43 + t192;
+            let t194 = s1 * t193;
+            let t195 = t190 - t194;
+            let t196 = s3 * t195;
+            let t197 = t187 + t196;
+            let t221 = t197 + t220;
+            let t145 = a3 * k.k7;
+            let t146 = t143 + t145;
+            let t147 = t139 + t146;
+            let t157 = t147 + t156;
+            let t175 = t157 + t174;
+            let t176 = c1 * t175;
+            let t177 = t137 + t176;
+            (t243, t119, t266, t337, t221, t177)
+        };
+        (
+            [
+                [0f64, t26, 0f64, t337],
+                [0f64, t90, 0f64, t119],
+                [0f64, t177, 0f64, t221],
+                [0f64, t243, 0f64, t266],
+            ],
+            [
+                [0f64, t267, t273, t338],
+                [t339, t340, t288, t294],
+                [t297, t305, t313, t322],
+                [t325, t329, t336, 0f64],
+            ],
+        )
+    }
+    /// The derivatives of `forward_dynamics` at `(q, u, tau)`: `∂u_dot/∂q` (with a free joint along its speeds: the tangent space, as Pinocchio's), `∂u_dot/∂u`, each DOF × DOF, and `∂u_dot/∂τ`, DOF × INPUTS, row-major: `M⁻¹` times the derivatives of `Q − τ_ID` at the accelerations, as Pinocchio's `computeABADerivatives`.
+    /// Errors on non-finite input or a pivot that is not positive (a mass matrix
+    /// that is not positive definite).
+    #[inline]
+    #[allow(clippy::type_complexity)]
+    pub fn forward_dynamics_derivatives(
+        &self,
+        q: &[f64; DOF],
+        u: &[f64; DOF],
+        tau: &[f64; INPUTS],
+    ) -> Result<([[f64; DOF]; DOF], [[f64; DOF]; DOF], [[f64; INPUTS]; DOF]), Error> {
+        crate::check_inputs(q, u, tau)?;
+        let k = &self.k;
+        let [_, q1, _, q3] = *q;
+        let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
+        let [u0, u1, u2, u3] = *u;
+        let [tau0] = *tau;
+        let (
+            t125,
+            t13,
+            t71,
+            t304,
+            t27,
+            t453,
+            t35,
+            t49,
+            t63,
+            t484,
+            t76,
+            t107,
+            t48,
+            t58,
+            t2,
+            t9,
+            t95,
+            t97,
+            t134,
+            t123,
+            t128,
+            t135,
+            t164,
+            t113,
+            t250,
+            t106,
+            t148,
+            t325,
+            t396,
+            t200,
+            t282,
+            t355,
+            t146,
+            t285,
+            t434,
+            t294,
+            t343,
+            t232,
+            t241,
+            t337,
+            t317,
+            t110,
+            t177,
+            t271,
+            t258,
+            t219,
+            t330,
+            t332,
+            t190,
+            t477,
+            t450,
+            t521,
+            t452,
+            t302,
+            t348,
+            t263,
+            t165,
+            t206,
+            t169,
+            t173,
+            t174,
+        ) = {
+            let t31 = c1 * k.k15;
+            let t5 = c3 * k.k1;
+            let t6 = k.k7 + t5;
+            let t8 = t6 * s1;
+            let t125 = t5 + k.k0;
+            let t126 = s1 * t125;
+            let t11 = c3 * k.k9;
+            let t13 = t11 + k.k3;
+            let t14 = c3 * t13;
+            let t16 = k.k10 - t14;
+            let t447 = t14 - k.k10;
+            let t71 = t11 + k.k13;
+            let t304 = k.k1 + t11;
+            let t72 = c3 * t71;
+            let t74 = t72 + k.k14;
+            let t26 = c3 * k.k2;
+            let t27 = k.k1 + t26;
+            let t87 = k.k3 + t26;
+            let t88 = c3 * t87;
+            let t90 = t88 + k.k6;
+            let t91 = c1 * t90;
+            let t92 = c1 * t91;
+            let t132 = t88 + k.k4;
+            let t36 = c1 * t27;
+            let t37 = c1 * t36;
+            let t38 = t37 - k.k1;
+            let t96 = t36 * s3;
+            let t64 = c3 * c3;
+            let t65 = k.k9 * t64;
+            let t67 = t65 - k.k12;
+            let t453 = k.k12 - t65;
+            let t84 = c3 * k.k3;
+            let t86 = t84 + k.k5;
+            let t93 = t86 - t92;
+            let t144 = t84 + k.k8;
+            let t34 = s1 * u0;
+            let t35 = k.k1 * t34;
+            let t49 = k.k1 * u0;
+            let t63 = u0 * k.k11;
+            let t28 = u1 * t27;
+            let t29 = u1 * t28;
+            let t18 = t16 * u2;
+            let t39 = u2 * t38;
+            let t40 = t39 - t35;
+            let t41 = u2 * t40;
+            let t448 = u2 * t447;
+            let t449 = c1 * t448;
+            let t75 = u2 * t74;
+            let t483 = u1 * t74;
+            let t484 = s1 * t483;
+            let t76 = s1 * t75;
+            let t107 = s1 * u2;
+            let t114 = u2 * t87;
+            let t115 = s1 * t114;
+            let t68 = u3 * t67;
+            let t69 = t68 - t63;
+            let t48 = k.k3 * u3;
+            let t52 = u3 * u3;
+            let t53 = k.k1 * t52;
+            let t58 = t13 * u3;
+            let t59 = u2 * t58;
+            let t60 = c1 * t59;
+            let t61 = s3 * t60;
+            let t2 = crate::pivot(k.k7)?;
+            let t9 = t2 * t8;
+            let t83 = t8 * t9;
+            let t94 = t93 - t83;
+            let t95 = crate::pivot(t94)?;
+            let t97 = t95 * t96;
+            let t130 = t96 * t97;
+            let t133 = t132 - t130;
+            let t134 = crate::pivot(t133)?;
+            let t123 = t2 * t5;
+            let t124 = t8 * t123;
+            let t127 = t126 - t124;
+            let t160 = t5 * t123;
+            let t161 = k.k0 - t160;
+            let t128 = t95 * t127;
+            let t129 = t96 * t128;
+            let t159 = t127 * t128;
+            let t162 = t161 - t159;
+            let t135 = t129 * t134;
+            let t158 = t129 * t135;
+            let t163 = t162 - t158;
+            let t164 = crate::pivot(t163)?;
+            let t99 = u1 * t58;
+            let t100 = s3 * t99;
+            let t113 = t49 + t58;
+            let t116 = t113 + t115;
+            let t117 = c3 * t116;
+            let t54 = t53 - t29;
+            let t55 = s1 * t54;
+            let t32 = t31 - t29;
+            let t42 = t32 + t41;
+            let t44 = t42 * s3;
+            let t50 = t48 - t49;
+            let t51 = u2 * t50;
+            let t56 = t51 + t55;
+            let t57 = s3 * t56;
+            let t77 = t69 - t76;
+            let t78 = u1 * t77;
+            let t79 = t78 - t61;
+            let t80 = c1 * t79;
+            let t81 = t57 + t80;
+            let t248 = s1 * t69;
+            let t249 = t248 - t75;
+            let t250 = u1 * t249;
+            let t106 = k.k10 * u3;
+            let t139 = s3 * u3;
+            let t140 = u3 * t139;
+            let t141 = k.k1 * t140;
+            let t147 = s1 * u3;
+            let t148 = k.k3 * t147;
+            let t236 = k.k1 * u3;
+            let t322 = u3 * k.k24;
+            let t108 = k.k6 * t107;
+            let t237 = k.k13 * t107;
+            let t238 = t236 + t237;
+            let t239 = u3 * t238;
+            let t323 = t107 * k.k24;
+            let t324 = t322 - t323;
+            let t325 = u1 * t324;
+            let t20 = t18 * u1;
+            let t22 = t20 * c1;
+            let t520 = t18 * c1;
+            let t149 = k.k1 * u2;
+            let t150 = t148 + t149;
+            let t313 = t35 + t149;
+            let t151 = s3 * t150;
+            let t394 = u2 * t150;
+            let t395 = t53 + t394;
+            let t396 = c3 * t395;
+            let t198 = u2 * s3;
+            let t199 = u3 * t198;
+            let t433 = k.k1 * t198;
+            let t200 = k.k24 * t199;
+            let t282 = k.k3 * t199;
+            let t309 = u2 * t304;
+            let t310 = c1 * t309;
+            let t353 = u2 * c1;
+            let t354 = u3 * t353;
+            let t355 = k.k9 * t354;
+            let t145 = u1 * t144;
+            let t146 = c1 * t145;
+            let t152 = t151 - t146;
+            let t153 = u2 * t152;
+            let t285 = u2 * t144;
+            let t180 = k.k10 * u1;
+            let t186 = t13 * u1;
+            let t211 = u1 * s3;
+            let t212 = k.k2 * t211;
+            let t308 = k.k24 * t211;
+            let t311 = t308 + t310;
+            let t312 = c1 * t311;
+            let t314 = t313 - t312;
+            let t315 = u2 * t314;
+            let t230 = u1 * c1;
+            let t231 = u2 * t230;
+            let t432 = k.k11 * t230;
+            let t434 = t432 + t433;
+            let t294 = k.k3 * t231;
+            let t343 = k.k13 * t231;
+            let t232 = k.k25 * t231;
+            let t234 = u1 * u1;
+            let t235 = k.k1 * t234;
+            let t240 = t235 - t239;
+            let t241 = s3 * t240;
+            let t298 = k.k2 * t234;
+            let t305 = u1 * t304;
+            let t306 = u1 * t305;
+            let t307 = t306 - t31;
+            let t316 = t307 + t315;
+            let t336 = t306 - t53;
+            let t337 = s1 * t336;
+            let t317 = c3 * t316;
+            let t110 = u0 * k.k0;
+            let t111 = t108 + t110;
+            let t112 = t111 - t106;
+            let t118 = t112 + t117;
+            let t119 = u2 * t118;
+            let t120 = c1 * t119;
+            let t175 = u0 * s3;
+            let t176 = u2 * t175;
+            let t177 = k.k1 * t176;
+            let t268 = c1 * t71;
+            let t269 = c1 * t268;
+            let t270 = t87 - t269;
+            let t271 = u2 * t270;
+            let t101 = c3 * k.k15;
+            let t103 = t101 + k.k16;
+            let t104 = s1 * t103;
+            let t105 = t100 + t104;
+            let t121 = t105 + t120;
+            let t258 = c1 * t103;
+            let t214 = c3 * k.k24;
+            let t215 = k.k26 + t214;
+            let t216 = u2 * t215;
+            let t217 = c1 * t216;
+            let t218 = t212 + t217;
+            let t219 = u1 * t218;
+            let t329 = k.k3 + t214;
+            let t330 = u3 * t329;
+            let t331 = u2 * t330;
+            let t332 = c1 * t331;
+            let t181 = c1 * s3;
+            let t182 = u2 * t181;
+            let t183 = k.k3 * t182;
+            let t184 = t180 + t183;
+            let t185 = k.k9 * t182;
+            let t187 = t185 - t186;
+            let t188 = c3 * t187;
+            let t189 = t184 + t188;
+            let t190 = u2 * t189;
+            let t474 = t186 - t185;
+            let t475 = c3 * t474;
+            let t476 = t475 - t184;
+            let t477 = c1 * t476;
+            let t446 = s3 * t186;
+            let t450 = t446 + t449;
+            let t521 = t520 - t446;
+            let t452 = s1 * t446;
+            let t260 = c1 * c1;
+            let t299 = u2 * t260;
+            let t300 = u2 * t299;
+            let t301 = k.k2 * t300;
+            let t302 = t301 - t298;
+            let t347 = k.k3 * t260;
+            let t348 = t347 - k.k3;
+            let t261 = k.k14 * t260;
+            let t262 = k.k6 - t261;
+            let t263 = u2 * t262;
+            let t24 = t22 - tau0;
+            let t45 = t24 + t44;
+            let t142 = tau0 + t141;
+            let t154 = t142 + t153;
+            let t46 = t9 * t45;
+            let t82 = t81 - t46;
+            let t98 = t82 * t97;
+            let t122 = t98 + t121;
+            let t136 = t122 * t135;
+            let t168 = t122 * t134;
+            let t137 = t82 * t128;
+            let t171 = t82 * t95;
+            let t138 = t45 * t123;
+            let t155 = t154 - t138;
+            let t156 = t155 - t137;
+            let t157 = t156 - t136;
+            let t165 = t157 * t164;
+            let t206 = t2 * t45;
+            let t166 = t128 * t165;
+            let t167 = t135 * t165;
+            let t169 = t168 - t167;
+            let t170 = t97 * t169;
+            let t172 = t170 + t171;
+            let t173 = t172 - t166;
+            let t174 = t6 * t173;
+            (
+                t125,
+                t13,
+                t71,
+                t304,
+                t27,
+                t453,
+                t35,
+                t49,
+                t63,
+                t484,
+                t76,
+                t107,
+                t48,
+                t58,
+                t2,
+                t9,
+                t95,
+                t97,
+                t134,
+                t123,
+                t128,
+                t135,
+                t164,
+                t113,
+                t250,
+                t106,
+                t148,
+                t325,
+                t396,
+                t200,
+                t282,
+                t355,
+                t146,
+                t285,
+                t434,
+                t294,
+                t343,
+                t232,
+                t241,
+                t337,
+                t317,
+                t110,
+                t177,
+                t271,
+                t258,
+                t219,
+                t330,
+                t332,
+                t190,
+                t477,
+                t450,
+                t521,
+                t452,
+                t302,
+                t348,
+                t263,
+                t165,
+                t206,
+                t169,
+                t173,
+                t174,
+            )
+        };
+        let (
+            t425,
+            t438,
+            t366,
+            t288,
+            t588,
+            t591,
+            t596,
+            t611,
+            t386,
+            t470,
+            t536,
+            t552,
+            t609,
+            t374,
+            t530,
+            t606,
+            t607,
+            t580,
+            t509,
+            t605,
+            t557,
+            t610,
+            t365,
+            t399,
+            t415,
+            t194,
+            t253,
+            t278,
+            t403,
+        ) = {
+            let t178 = t174 + t177;
+            let t179 = c1 * t178;
+            let t349 = t173 * t348;
+            let t196 = t71 * t173;
+            let t201 = t196 - t200;
+            let t202 = s1 * t201;
+            let t493 = u2 * t71;
+            let t494 = s1 * t493;
+            let t495 = t113 + t494;
+            let t496 = c3 * t495;
+            let t267 = s1 * t113;
+            let t272 = t267 + t271;
+            let t273 = c3 * t272;
+            let t205 = t9 * t173;
+            let t207 = t206 - t205;
+            let t225 = s1 * t173;
+            let t226 = k.k14 * t225;
+            let t293 = k.k1 * t225;
+            let t295 = t293 + t294;
+            let t320 = c1 * t173;
+            let t321 = k.k9 * t320;
+            let t326 = t321 + t325;
+            let t327 = s3 * t326;
+            let t382 = k.k2 * t320;
+            let t328 = t169 * t304;
+            let t333 = t332 - t328;
+            let t334 = t327 + t333;
+            let t335 = c1 * t334;
+            let t377 = t173 * t304;
+            let t378 = c1 * t377;
+            let t203 = k.k1 * t165;
+            let t344 = t203 + t343;
+            let t204 = t123 * t165;
+            let t208 = t207 - t204;
+            let t224 = k.k0 * t165;
+            let t227 = t224 + t226;
+            let t209 = k.k1 * t208;
+            let t223 = k.k7 * t208;
+            let t228 = t223 + t227;
+            let t233 = t228 + t232;
+            let t242 = t233 + t241;
+            let t345 = t209 + t344;
+            let t346 = s1 * t345;
+            let t350 = t349 - t346;
+            let t351 = s3 * t350;
+            let t210 = t203 + t209;
+            let t220 = t210 + t219;
+            let t221 = t202 + t220;
+            let t222 = c3 * t221;
+            let t243 = t222 + t242;
+            let t244 = c1 * t243;
+            let t392 = t209 + t295;
+            let t296 = t203 + t295;
+            let t297 = s3 * t296;
+            let t303 = t302 - t297;
+            let t318 = t303 + t317;
+            let t393 = s3 * t392;
+            let t397 = t393 + t396;
+            let t319 = t9 * t318;
+            let t391 = t123 * t318;
+            let t398 = t391 + t397;
+            let t425 = t2 * t318;
+            let t255 = t27 * t173;
+            let t256 = s3 * t255;
+            let t257 = s1 * t256;
+            let t259 = t257 - t258;
+            let t281 = t125 * t173;
+            let t283 = t281 - t282;
+            let t284 = c1 * t283;
+            let t245 = t27 * t169;
+            let t246 = s3 * t245;
+            let t247 = s1 * t246;
+            let t251 = t247 + t250;
+            let t252 = t244 + t251;
+            let t437 = u2 * t125;
+            let t438 = c1 * t437;
+            let t352 = k.k2 * t169;
+            let t356 = t352 - t355;
+            let t357 = c1 * t356;
+            let t366 = t13 * t169;
+            let t451 = t9 * t450;
+            let t465 = t123 * t450;
+            let t570 = t2 * t450;
+            let t369 = t49 + t330;
+            let t379 = u1 * t330;
+            let t380 = t378 + t379;
+            let t381 = c3 * t380;
+            let t338 = t49 - t48;
+            let t339 = u2 * t338;
+            let t340 = t337 + t339;
+            let t341 = t335 + t340;
+            let t342 = c3 * t341;
+            let t480 = s3 * t338;
+            let t264 = t110 - t106;
+            let t265 = s1 * t264;
+            let t266 = t263 + t265;
+            let t274 = t266 + t273;
+            let t275 = u2 * t274;
+            let t276 = t259 + t275;
+            let t286 = u1 * t285;
+            let t287 = s1 * t286;
+            let t288 = t284 - t287;
+            let t466 = c1 * t285;
+            let t467 = t465 - t466;
+            let t583 = t9 * t128;
+            let t585 = t123 + 1f64;
+            let t586 = t585 - t583;
+            let t581 = t9 * t97;
+            let t582 = t135 * t581;
+            let t587 = t586 - t582;
+            let t588 = t164 * t587;
+            let t590 = t134 * t581;
+            let t589 = t135 * t588;
+            let t591 = t590 - t589;
+            let t593 = t97 * t591;
+            let t592 = t128 * t588;
+            let t597 = t123 * t588;
+            let t594 = t9 * t95;
+            let t595 = t593 + t594;
+            let t596 = t595 - t592;
+            let t598 = t9 * t596;
+            let t599 = t2 + t598;
+            let t600 = t597 + t599;
+            let t611 = -t600;
+            let t461 = s3 * t58;
+            let t481 = c1 * t58;
+            let t482 = s3 * t481;
+            let t485 = t482 + t484;
+            let t486 = c1 * t485;
+            let t487 = t480 + t486;
+            let t383 = u1 * u3;
+            let t384 = k.k9 * t383;
+            let t385 = t382 + t384;
+            let t386 = t385 - t381;
+            let t454 = u3 * t453;
+            let t455 = t63 + t454;
+            let t456 = t76 + t455;
+            let t457 = c1 * t456;
+            let t458 = t452 + t457;
+            let t459 = t451 - t458;
+            let t510 = u1 * t453;
+            let t511 = c1 * t510;
+            let t460 = t97 * t459;
+            let t462 = t460 + t461;
+            let t463 = t135 * t462;
+            let t535 = t134 * t462;
+            let t464 = t128 * t459;
+            let t468 = t467 - t464;
+            let t469 = t468 - t463;
+            let t470 = t164 * t469;
+            let t550 = t95 * t459;
+            let t534 = t135 * t470;
+            let t536 = t535 - t534;
+            let t549 = t97 * t536;
+            let t551 = t549 + t550;
+            let t548 = t128 * t470;
+            let t552 = t551 - t548;
+            let t569 = t9 * t552;
+            let t571 = t569 + t570;
+            let t568 = t123 * t470;
+            let t572 = t568 + t571;
+            let t609 = -t572;
+            let t490 = k.k14 * t107;
+            let t491 = t110 + t490;
+            let t492 = t106 - t491;
+            let t497 = t492 - t496;
+            let t498 = c1 * t497;
+            let t525 = k.k3 * t107;
+            let t526 = t48 + t525;
+            let t527 = s3 * t526;
+            let t370 = t13 * u2;
+            let t371 = s1 * t370;
+            let t372 = t369 + t371;
+            let t373 = u2 * t372;
+            let t374 = c1 * t373;
+            let t512 = t13 * c1;
+            let t513 = c1 * t512;
+            let t514 = t513 - k.k3;
+            let t515 = u2 * t514;
+            let t516 = t515 - t148;
+            let t517 = s3 * t516;
+            let t518 = t511 + t517;
+            let t519 = t97 * t518;
+            let t522 = t519 + t521;
+            let t523 = t135 * t522;
+            let t541 = t134 * t522;
+            let t524 = t128 * t518;
+            let t528 = t524 + t527;
+            let t529 = t523 + t528;
+            let t530 = t164 * t529;
+            let t560 = t95 * t518;
+            let t540 = t135 * t530;
+            let t542 = t540 + t541;
+            let t559 = t97 * t542;
+            let t561 = t559 + t560;
+            let t606 = -t542;
+            let t558 = t128 * t530;
+            let t562 = t558 + t561;
+            let t579 = t9 * t562;
+            let t607 = -t562;
+            let t578 = t123 * t530;
+            let t580 = t579 - t578;
+            let t471 = k.k3 * u2;
+            let t472 = t35 + t471;
+            let t503 = t148 + t471;
+            let t504 = s3 * t503;
+            let t505 = t146 - t504;
+            let t473 = s3 * t472;
+            let t478 = t473 + t477;
+            let t479 = t9 * t478;
+            let t488 = t479 - t487;
+            let t489 = t97 * t488;
+            let t499 = t498 - t489;
+            let t500 = t135 * t499;
+            let t538 = t134 * t499;
+            let t501 = t128 * t488;
+            let t555 = t95 * t488;
+            let t502 = t123 * t478;
+            let t506 = t502 - t505;
+            let t507 = t506 - t501;
+            let t508 = t500 + t507;
+            let t509 = t164 * t508;
+            let t575 = t2 * t478;
+            let t537 = t135 * t509;
+            let t539 = t537 + t538;
+            let t554 = t97 * t539;
+            let t556 = t555 - t554;
+            let t605 = -t539;
+            let t553 = t128 * t509;
+            let t557 = t556 - t553;
+            let t574 = t9 * t557;
+            let t576 = t574 + t575;
+            let t573 = t123 * t509;
+            let t577 = t573 + t576;
+            let t610 = -t577;
+            let t358 = s1 * u1;
+            let t359 = u1 * t358;
+            let t360 = k.k2 * t359;
+            let t361 = t357 - t360;
+            let t362 = t351 + t361;
+            let t363 = t342 + t362;
+            let t364 = t319 - t363;
+            let t365 = t97 * t364;
+            let t390 = t128 * t364;
+            let t399 = t398 - t390;
+            let t415 = t95 * t364;
+            let t191 = k.k15 * s3;
+            let t192 = t190 + t191;
+            let t193 = s1 * t192;
+            let t194 = t179 + t193;
+            let t195 = t9 * t194;
+            let t253 = t195 - t252;
+            let t254 = t97 * t253;
+            let t277 = t276 - t254;
+            let t278 = t135 * t277;
+            let t403 = t134 * t277;
+            (
+                t425,
+                t438,
+                t366,
+                t288,
+                t588,
+                t591,
+                t596,
+                t611,
+                t386,
+                t470,
+                t536,
+                t552,
+                t609,
+                t374,
+                t530,
+                t606,
+                t607,
+                t580,
+                t509,
+                t605,
+                t557,
+                t610,
+                t365,
+                t399,
+                t415,
+                t194,
+                t253,
+                t278,
+                t403,
+            )
+        };
+        let (t292, t601, t412, t603, t401, t602, t417, t604, t445, t533, t547, t608) = {
+            let t279 = t128 * t253;
+            let t410 = t95 * t253;
+            let t280 = t123 * t194;
+            let t289 = t280 - t288;
+            let t290 = t289 - t279;
+            let t291 = t278 + t290;
+            let t292 = t164 * t291;
+            let t420 = t2 * t194;
+            let t402 = t135 * t292;
+            let t404 = t402 + t403;
+            let t409 = t97 * t404;
+            let t411 = t410 - t409;
+            let t601 = -t404;
+            let t408 = t128 * t292;
+            let t412 = t411 - t408;
+            let t419 = t9 * t412;
+            let t421 = t419 + t420;
+            let t418 = t123 * t292;
+            let t422 = t418 + t421;
+            let t603 = -t422;
+            let t428 = s1 * s3;
+            let t429 = u2 * t428;
+            let t430 = k.k1 * t429;
+            let t565 = t2 * t430;
+            let t367 = s1 * k.k15;
+            let t368 = t367 - t366;
+            let t375 = t368 + t374;
+            let t376 = s3 * t375;
+            let t387 = t376 + t386;
+            let t388 = t387 - t365;
+            let t389 = t135 * t388;
+            let t400 = t389 + t399;
+            let t401 = t164 * t400;
+            let t406 = t134 * t388;
+            let t405 = t135 * t401;
+            let t407 = t405 + t406;
+            let t414 = t97 * t407;
+            let t416 = t415 - t414;
+            let t602 = -t407;
+            let t413 = t128 * t401;
+            let t417 = t416 - t413;
+            let t424 = t9 * t417;
+            let t426 = t424 + t425;
+            let t423 = t123 * t401;
+            let t427 = t423 + t426;
+            let t604 = -t427;
+            let t431 = t9 * t430;
+            let t435 = t431 - t434;
+            let t545 = t95 * t435;
+            let t442 = t123 * t430;
+            let t436 = t97 * t435;
+            let t439 = t436 + t438;
+            let t532 = t134 * t439;
+            let t440 = t135 * t439;
+            let t441 = t128 * t435;
+            let t443 = t442 - t441;
+            let t444 = t443 - t440;
+            let t445 = t164 * t444;
+            let t531 = t135 * t445;
+            let t533 = t532 - t531;
+            let t544 = t97 * t533;
+            let t546 = t544 + t545;
+            let t543 = t128 * t445;
+            let t547 = t546 - t543;
+            let t564 = t9 * t547;
+            let t566 = t564 + t565;
+            let t563 = t123 * t445;
+            let t567 = t563 + t566;
+            let t608 = -t567;
+            (t292, t601, t412, t603, t401, t602, t417, t604, t445, t533, t547, t608)
+        };
+        if [
+            0f64,
+            t292,
+            0f64,
+            t401,
+            0f64,
+            t601,
+            0f64,
+            t602,
+            0f64,
+            t412,
+            0f64,
+            t417,
+            0f64,
+            t603,
+            0f64,
+            t604,
+            t445,
+            t470,
+            t509,
+            t530,
+            t533,
+            t536,
+            t605,
+            t606,
+            t547,
+            t552,
+            t557,
+            t607,
+            t608,
+            t609,
+            t610,
+            t580,
+            t588,
+            t591,
+            t596,
+            t611,
+        ]
+            .iter()
+            .all(|v| v.is_finite())
+        {
+            Ok((
+                [
+                    [0f64, t292, 0f64, t401],
+                    [0f64, t601, 0f64, t602],
+                    [0f64, t412, 0f64, t417],
+                    [0f64, t603, 0f64, t604],
+                ],
+                [
+                    [t445, t470, t509, t530],
+                    [t533, t536, t605, t606],
+                    [t547, t552, t557, t607],
+                    [t608, t609, t610, t580],
+                ],
+                [[t588], [t591], [t596], [t611]],
+            ))
+        } else {
+            Err(Error::NotPositiveDefinite)
+        }
+    }
 }
 impl crate::Dynamics<DOF, INPUTS> for Model {
     const NAME: &'static str = "wheel_frame";
@@ -1886,6 +3165,23 @@ impl crate::Dynamics<DOF, INPUTS> for Model {
     }
     fn momentum(&self, q: &[f64; DOF], u: &[f64; DOF]) -> [f64; DOF] {
         Model::momentum(self, q, u)
+    }
+    fn inverse_dynamics_derivatives(
+        &self,
+        q: &[f64; DOF],
+        u: &[f64; DOF],
+        udot: &[f64; DOF],
+    ) -> Option<([[f64; DOF]; DOF], [[f64; DOF]; DOF])> {
+        Some(Model::inverse_dynamics_derivatives(self, q, u, udot))
+    }
+    #[allow(clippy::type_complexity)]
+    fn forward_dynamics_derivatives(
+        &self,
+        q: &[f64; DOF],
+        u: &[f64; DOF],
+        tau: &[f64; INPUTS],
+    ) -> Result<([[f64; DOF]; DOF], [[f64; DOF]; DOF], [[f64; INPUTS]; DOF]), Error> {
+        Model::forward_dynamics_derivatives(self, q, u, tau)
     }
 }
 /// The model in single precision (for FPUs without double precision): the same
@@ -3015,6 +4311,1301 @@ pub mod f32 {
             let t61 = c3 * t60;
             let t62 = t48 + t61;
             [t15, t33, t62, t69]
+        }
+        /// The derivatives of `inverse_dynamics` at `(q, u, u_dot)`: `∂τ/∂q` (with a free joint along its speeds: the tangent space, as Pinocchio's) and `∂τ/∂u`, each DOF × DOF, row-major (`∂τ/∂u_dot` is `M`).
+        #[inline]
+        pub fn inverse_dynamics_derivatives(
+            &self,
+            q: &[f32; DOF],
+            u: &[f32; DOF],
+            udot: &[f32; DOF],
+        ) -> ([[f32; DOF]; DOF], [[f32; DOF]; DOF]) {
+            let k = &self.k;
+            let [_, q1, _, q3] = *q;
+            let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2_f32(q1, q3);
+            let [u0, u1, u2, u3] = *u;
+            let [a0, a1, a2, a3] = *udot;
+            let (
+                t189,
+                t225,
+                t80,
+                t165,
+                t224,
+                t248,
+                t294,
+                t325,
+                t329,
+                t242,
+                t38,
+                t139,
+                t267,
+                t297,
+                t265,
+                t336,
+                t339,
+                t305,
+                t100,
+                t169,
+                t322,
+                t273,
+                t35,
+                t288,
+                t340,
+                t92,
+                t156,
+                t338,
+                t205,
+                t313,
+                t214,
+                t142,
+                t166,
+                t192,
+                t118,
+                t137,
+                t187,
+                t209,
+                t26,
+                t90,
+                t102,
+            ) = {
+                let t109 = s1 * k.k15;
+                let t59 = c1 * c1;
+                let t61 = t59 * k.k14;
+                let t63 = k.k6 - t61;
+                let t188 = k.k3 * t59;
+                let t189 = t188 - k.k3;
+                let t252 = c1 * k.k15;
+                let t230 = s3 * c1;
+                let t240 = s3 * k.k15;
+                let t323 = s1 * s3;
+                let t3 = k.k3 * c3;
+                let t5 = t3 + k.k8;
+                let t19 = c3 * k.k1;
+                let t21 = t19 + k.k0;
+                let t225 = t19 + k.k7;
+                let t48 = c3 * k.k15;
+                let t50 = t48 + k.k16;
+                let t51 = c1 * t50;
+                let t53 = c3 * k.k2;
+                let t54 = k.k1 + t53;
+                let t83 = k.k3 + t53;
+                let t73 = c3 * k.k9;
+                let t74 = k.k3 + t73;
+                let t289 = c3 * t74;
+                let t290 = k.k10 - t289;
+                let t326 = t289 - k.k10;
+                let t316 = c1 * t74;
+                let t317 = c1 * t316;
+                let t318 = t317 - k.k3;
+                let t80 = t73 + k.k13;
+                let t101 = k.k1 + t73;
+                let t81 = c1 * t80;
+                let t82 = c1 * t81;
+                let t84 = t83 - t82;
+                let t129 = c3 * t80;
+                let t130 = k.k14 + t129;
+                let t97 = c3 * k.k24;
+                let t98 = k.k3 + t97;
+                let t161 = t97 + k.k26;
+                let t122 = c3 * c3;
+                let t123 = k.k9 * t122;
+                let t125 = t123 - k.k12;
+                let t299 = k.k12 - t123;
+                let t68 = k.k0 * u0;
+                let t76 = k.k1 * u0;
+                let t121 = u0 * k.k11;
+                let t222 = s3 * u0;
+                let t259 = s1 * u0;
+                let t260 = k.k1 * t259;
+                let t36 = u1 * c1;
+                let t295 = t36 * k.k11;
+                let t148 = u1 * u1;
+                let t149 = k.k1 * t148;
+                let t244 = k.k2 * t148;
+                let t158 = u1 * s3;
+                let t159 = k.k2 * t158;
+                let t254 = k.k24 * t158;
+                let t178 = u1 * s1;
+                let t179 = u1 * t178;
+                let t180 = k.k2 * t179;
+                let t198 = u1 * t101;
+                let t199 = u1 * t198;
+                let t253 = t199 - t252;
+                let t229 = u1 * k.k10;
+                let t235 = u1 * t74;
+                let t293 = s3 * t235;
+                let t298 = s1 * t293;
+                let t271 = t5 * u1;
+                let t272 = c1 * t271;
+                let t309 = u1 * t130;
+                let t310 = s1 * t309;
+                let t314 = u1 * t299;
+                let t315 = c1 * t314;
+                let t7 = t5 * u2;
+                let t37 = u2 * t36;
+                let t64 = u2 * t63;
+                let t85 = u2 * t84;
+                let t131 = u2 * t130;
+                let t162 = u2 * t161;
+                let t163 = c1 * t162;
+                let t164 = t159 + t163;
+                let t165 = u1 * t164;
+                let t223 = u2 * t222;
+                let t224 = k.k1 * t223;
+                let t231 = u2 * t230;
+                let t245 = u2 * t59;
+                let t246 = u2 * t245;
+                let t247 = k.k2 * t246;
+                let t248 = t247 - t244;
+                let t291 = u2 * t290;
+                let t292 = c1 * t291;
+                let t294 = t292 - t293;
+                let t319 = u2 * t318;
+                let t324 = u2 * t323;
+                let t325 = k.k1 * t324;
+                let t327 = u2 * t326;
+                let t328 = c1 * t327;
+                let t329 = t293 + t328;
+                let t232 = k.k3 * t231;
+                let t233 = t229 + t232;
+                let t234 = k.k9 * t231;
+                let t236 = t234 - t235;
+                let t332 = t235 - t234;
+                let t333 = c3 * t332;
+                let t334 = t333 - t233;
+                let t335 = c1 * t334;
+                let t237 = c3 * t236;
+                let t238 = t233 + t237;
+                let t239 = u2 * t238;
+                let t241 = t239 + t240;
+                let t242 = s1 * t241;
+                let t302 = s1 * t131;
+                let t38 = k.k3 * t37;
+                let t139 = t37 * k.k25;
+                let t191 = t37 * k.k13;
+                let t9 = t7 * u1;
+                let t11 = t9 * s1;
+                let t267 = t7 * c1;
+                let t13 = u2 * s3;
+                let t296 = t13 * k.k1;
+                let t297 = t295 + t296;
+                let t27 = u2 * k.k1;
+                let t261 = t27 + t260;
+                let t112 = u2 * t74;
+                let t113 = s1 * t112;
+                let t151 = u2 * s1;
+                let t152 = k.k13 * t151;
+                let t212 = k.k24 * t151;
+                let t274 = k.k3 * t151;
+                let t280 = k.k14 * t151;
+                let t281 = t68 + t280;
+                let t181 = u2 * c1;
+                let t255 = u2 * t101;
+                let t256 = c1 * t255;
+                let t257 = t254 + t256;
+                let t258 = c1 * t257;
+                let t262 = t261 - t258;
+                let t263 = u2 * t262;
+                let t264 = t253 + t263;
+                let t265 = c3 * t264;
+                let t268 = k.k3 * u2;
+                let t330 = t260 + t268;
+                let t331 = s3 * t330;
+                let t336 = t331 + t335;
+                let t277 = u2 * t21;
+                let t278 = c1 * t277;
+                let t339 = -t278;
+                let t283 = u2 * t80;
+                let t284 = s1 * t283;
+                let t15 = t13 * u3;
+                let t99 = u3 * t98;
+                let t126 = u3 * t125;
+                let t127 = t126 - t121;
+                let t128 = s1 * t127;
+                let t132 = t128 - t131;
+                let t133 = u1 * t132;
+                let t182 = u3 * t181;
+                let t183 = k.k9 * t182;
+                let t300 = u3 * t299;
+                let t301 = t121 + t300;
+                let t303 = t301 + t302;
+                let t304 = c1 * t303;
+                let t305 = t298 + t304;
+                let t100 = u1 * t99;
+                let t111 = t76 + t99;
+                let t114 = t111 + t113;
+                let t115 = u2 * t114;
+                let t116 = c1 * t115;
+                let t207 = u2 * t99;
+                let t208 = c1 * t207;
+                let t16 = k.k3 * t15;
+                let t169 = t15 * k.k24;
+                let t28 = s1 * u3;
+                let t29 = k.k3 * t28;
+                let t30 = t27 + t29;
+                let t31 = u2 * t30;
+                let t269 = t29 + t268;
+                let t320 = t319 - t29;
+                let t321 = s3 * t320;
+                let t322 = t315 + t321;
+                let t270 = s3 * t269;
+                let t273 = t272 - t270;
+                let t32 = u3 * u3;
+                let t33 = k.k1 * t32;
+                let t34 = t31 + t33;
+                let t200 = t199 - t33;
+                let t201 = s1 * t200;
+                let t35 = c3 * t34;
+                let t66 = u3 * k.k10;
+                let t69 = t68 - t66;
+                let t282 = t66 - t281;
+                let t70 = s1 * t69;
+                let t71 = t64 + t70;
+                let t75 = u3 * t74;
+                let t77 = t75 + t76;
+                let t285 = t77 + t284;
+                let t286 = c3 * t285;
+                let t287 = t282 - t286;
+                let t288 = c1 * t287;
+                let t78 = s1 * t77;
+                let t86 = t78 + t85;
+                let t87 = c3 * t86;
+                let t88 = t71 + t87;
+                let t89 = u2 * t88;
+                let t279 = s3 * t75;
+                let t340 = -t279;
+                let t307 = c1 * t75;
+                let t308 = s3 * t307;
+                let t311 = t308 + t310;
+                let t312 = c1 * t311;
+                let t91 = u1 * u3;
+                let t92 = k.k9 * t91;
+                let t150 = u3 * k.k1;
+                let t153 = t150 + t152;
+                let t154 = u3 * t153;
+                let t155 = t149 - t154;
+                let t156 = s3 * t155;
+                let t202 = k.k3 * u3;
+                let t203 = t76 - t202;
+                let t275 = t202 + t274;
+                let t276 = s3 * t275;
+                let t338 = -t276;
+                let t204 = u2 * t203;
+                let t205 = t201 + t204;
+                let t306 = s3 * t203;
+                let t313 = t306 + t312;
+                let t211 = u3 * k.k24;
+                let t213 = t211 - t212;
+                let t214 = u1 * t213;
+                let t142 = k.k0 * a0;
+                let t166 = k.k1 * a0;
+                let t192 = t166 + t191;
+                let t108 = t74 * a1;
+                let t110 = t109 - t108;
+                let t117 = t110 + t116;
+                let t118 = s3 * t117;
+                let t134 = t54 * a1;
+                let t135 = s3 * t134;
+                let t136 = s1 * t135;
+                let t137 = t133 + t136;
+                let t184 = k.k2 * a1;
+                let t185 = t184 - t183;
+                let t186 = c1 * t185;
+                let t187 = t186 - t180;
+                let t206 = t101 * a1;
+                let t209 = t208 - t206;
+                let t22 = a2 * t21;
+                let t23 = t22 - t16;
+                let t25 = t23 * c1;
+                let t26 = t25 - t11;
+                let t55 = a2 * t54;
+                let t56 = s3 * t55;
+                let t57 = s1 * t56;
+                let t58 = t57 - t51;
+                let t90 = t58 + t89;
+                let t102 = a2 * t101;
+                (
+                    t189,
+                    t225,
+                    t80,
+                    t165,
+                    t224,
+                    t248,
+                    t294,
+                    t325,
+                    t329,
+                    t242,
+                    t38,
+                    t139,
+                    t267,
+                    t297,
+                    t265,
+                    t336,
+                    t339,
+                    t305,
+                    t100,
+                    t169,
+                    t322,
+                    t273,
+                    t35,
+                    t288,
+                    t340,
+                    t92,
+                    t156,
+                    t338,
+                    t205,
+                    t313,
+                    t214,
+                    t142,
+                    t166,
+                    t192,
+                    t118,
+                    t137,
+                    t187,
+                    t209,
+                    t26,
+                    t90,
+                    t102,
+                )
+            };
+            let (t243, t119, t266, t337, t221, t177) = {
+                let t103 = c1 * t102;
+                let t104 = t100 + t103;
+                let t105 = c3 * t104;
+                let t170 = a2 * t80;
+                let t171 = t170 - t169;
+                let t172 = s1 * t171;
+                let t190 = a2 * t189;
+                let t226 = a2 * t225;
+                let t227 = t224 + t226;
+                let t228 = c1 * t227;
+                let t243 = t228 + t242;
+                let t39 = s1 * a2;
+                let t93 = a2 * c1;
+                let t94 = k.k2 * t93;
+                let t95 = t92 + t94;
+                let t106 = t95 - t105;
+                let t119 = t106 + t118;
+                let t210 = k.k9 * t93;
+                let t215 = t210 + t214;
+                let t216 = s3 * t215;
+                let t217 = t209 + t216;
+                let t218 = c1 * t217;
+                let t219 = t205 + t218;
+                let t220 = c3 * t219;
+                let t40 = k.k1 * t39;
+                let t41 = t38 + t40;
+                let t140 = t39 * k.k14;
+                let t143 = t140 + t142;
+                let t249 = t41 + t166;
+                let t250 = s3 * t249;
+                let t251 = t248 - t250;
+                let t266 = t251 + t265;
+                let t43 = k.k1 * a3;
+                let t44 = t41 + t43;
+                let t45 = s3 * t44;
+                let t46 = t35 + t45;
+                let t337 = -t46;
+                let t167 = t43 + t166;
+                let t168 = t165 + t167;
+                let t173 = t168 + t172;
+                let t174 = c3 * t173;
+                let t193 = t43 + t192;
+                let t194 = s1 * t193;
+                let t195 = t190 - t194;
+                let t196 = s3 * t195;
+                let t197 = t187 + t196;
+                let t221 = t197 + t220;
+                let t145 = a3 * k.k7;
+                let t146 = t143 + t145;
+                let t147 = t139 + t146;
+                let t157 = t147 + t156;
+                let t175 = t157 + t174;
+                let t176 = c1 * t175;
+                let t177 = t137 + t176;
+                (t243, t119, t266, t337, t221, t177)
+            };
+            (
+                [
+                    [0f32, t26, 0f32, t337],
+                    [0f32, t90, 0f32, t119],
+                    [0f32, t177, 0f32, t221],
+                    [0f32, t243, 0f32, t266],
+                ],
+                [
+                    [0f32, t267, t273, t338],
+                    [t339, t340, t288, t294],
+                    [t297, t305, t313, t322],
+                    [t325, t329, t336, 0f32],
+                ],
+            )
+        }
+        /// The derivatives of `forward_dynamics` at `(q, u, tau)`: `∂u_dot/∂q` (with a free joint along its speeds: the tangent space, as Pinocchio's), `∂u_dot/∂u`, each DOF × DOF, and `∂u_dot/∂τ`, DOF × INPUTS, row-major: `M⁻¹` times the derivatives of `Q − τ_ID` at the accelerations, as Pinocchio's `computeABADerivatives`.
+        /// Errors on non-finite input or a pivot that is not positive (a mass matrix
+        /// that is not positive definite).
+        #[inline]
+        #[allow(clippy::type_complexity)]
+        pub fn forward_dynamics_derivatives(
+            &self,
+            q: &[f32; DOF],
+            u: &[f32; DOF],
+            tau: &[f32; INPUTS],
+        ) -> Result<
+            ([[f32; DOF]; DOF], [[f32; DOF]; DOF], [[f32; INPUTS]; DOF]),
+            Error,
+        > {
+            crate::check_inputs(q, u, tau)?;
+            let k = &self.k;
+            let [_, q1, _, q3] = *q;
+            let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2_f32(q1, q3);
+            let [u0, u1, u2, u3] = *u;
+            let [tau0] = *tau;
+            let (
+                t125,
+                t13,
+                t71,
+                t304,
+                t27,
+                t453,
+                t35,
+                t49,
+                t63,
+                t484,
+                t76,
+                t107,
+                t48,
+                t58,
+                t2,
+                t9,
+                t95,
+                t97,
+                t134,
+                t123,
+                t128,
+                t135,
+                t164,
+                t113,
+                t250,
+                t106,
+                t148,
+                t325,
+                t396,
+                t200,
+                t282,
+                t355,
+                t146,
+                t285,
+                t434,
+                t294,
+                t343,
+                t232,
+                t241,
+                t337,
+                t317,
+                t110,
+                t177,
+                t271,
+                t258,
+                t219,
+                t330,
+                t332,
+                t190,
+                t477,
+                t450,
+                t521,
+                t452,
+                t302,
+                t348,
+                t263,
+                t165,
+                t206,
+                t169,
+                t173,
+                t174,
+            ) = {
+                let t31 = c1 * k.k15;
+                let t5 = c3 * k.k1;
+                let t6 = k.k7 + t5;
+                let t8 = t6 * s1;
+                let t125 = t5 + k.k0;
+                let t126 = s1 * t125;
+                let t11 = c3 * k.k9;
+                let t13 = t11 + k.k3;
+                let t14 = c3 * t13;
+                let t16 = k.k10 - t14;
+                let t447 = t14 - k.k10;
+                let t71 = t11 + k.k13;
+                let t304 = k.k1 + t11;
+                let t72 = c3 * t71;
+                let t74 = t72 + k.k14;
+                let t26 = c3 * k.k2;
+                let t27 = k.k1 + t26;
+                let t87 = k.k3 + t26;
+                let t88 = c3 * t87;
+                let t90 = t88 + k.k6;
+                let t91 = c1 * t90;
+                let t92 = c1 * t91;
+                let t132 = t88 + k.k4;
+                let t36 = c1 * t27;
+                let t37 = c1 * t36;
+                let t38 = t37 - k.k1;
+                let t96 = t36 * s3;
+                let t64 = c3 * c3;
+                let t65 = k.k9 * t64;
+                let t67 = t65 - k.k12;
+                let t453 = k.k12 - t65;
+                let t84 = c3 * k.k3;
+                let t86 = t84 + k.k5;
+                let t93 = t86 - t92;
+                let t144 = t84 + k.k8;
+                let t34 = s1 * u0;
+                let t35 = k.k1 * t34;
+                let t49 = k.k1 * u0;
+                let t63 = u0 * k.k11;
+                let t28 = u1 * t27;
+                let t29 = u1 * t28;
+                let t18 = t16 * u2;
+                let t39 = u2 * t38;
+                let t40 = t39 - t35;
+                let t41 = u2 * t40;
+                let t448 = u2 * t447;
+                let t449 = c1 * t448;
+                let t75 = u2 * t74;
+                let t483 = u1 * t74;
+                let t484 = s1 * t483;
+                let t76 = s1 * t75;
+                let t107 = s1 * u2;
+                let t114 = u2 * t87;
+                let t115 = s1 * t114;
+                let t68 = u3 * t67;
+                let t69 = t68 - t63;
+                let t48 = k.k3 * u3;
+                let t52 = u3 * u3;
+                let t53 = k.k1 * t52;
+                let t58 = t13 * u3;
+                let t59 = u2 * t58;
+                let t60 = c1 * t59;
+                let t61 = s3 * t60;
+                let t2 = crate::pivot(k.k7)?;
+                let t9 = t2 * t8;
+                let t83 = t8 * t9;
+                let t94 = t93 - t83;
+                let t95 = crate::pivot(t94)?;
+                let t97 = t95 * t96;
+                let t130 = t96 * t97;
+                let t133 = t132 - t130;
+                let t134 = crate::pivot(t133)?;
+                let t123 = t2 * t5;
+                let t124 = t8 * t123;
+                let t127 = t126 - t124;
+                let t160 = t5 * t123;
+                let t161 = k.k0 - t160;
+                let t128 = t95 * t127;
+                let t129 = t96 * t128;
+                let t159 = t127 * t128;
+                let t162 = t161 - t159;
+                let t135 = t129 * t134;
+                let t158 = t129 * t135;
+                let t163 = t162 - t158;
+                let t164 = crate::pivot(t163)?;
+                let t99 = u1 * t58;
+                let t100 = s3 * t99;
+                let t113 = t49 + t58;
+                let t116 = t113 + t115;
+                let t117 = c3 * t116;
+                let t54 = t53 - t29;
+                let t55 = s1 * t54;
+                let t32 = t31 - t29;
+                let t42 = t32 + t41;
+                let t44 = t42 * s3;
+                let t50 = t48 - t49;
+                let t51 = u2 * t50;
+                let t56 = t51 + t55;
+                let t57 = s3 * t56;
+                let t77 = t69 - t76;
+                let t78 = u1 * t77;
+                let t79 = t78 - t61;
+                let t80 = c1 * t79;
+                let t81 = t57 + t80;
+                let t248 = s1 * t69;
+                let t249 = t248 - t75;
+                let t250 = u1 * t249;
+                let t106 = k.k10 * u3;
+                let t139 = s3 * u3;
+                let t140 = u3 * t139;
+                let t141 = k.k1 * t140;
+                let t147 = s1 * u3;
+                let t148 = k.k3 * t147;
+                let t236 = k.k1 * u3;
+                let t322 = u3 * k.k24;
+                let t108 = k.k6 * t107;
+                let t237 = k.k13 * t107;
+                let t238 = t236 + t237;
+                let t239 = u3 * t238;
+                let t323 = t107 * k.k24;
+                let t324 = t322 - t323;
+                let t325 = u1 * t324;
+                let t20 = t18 * u1;
+                let t22 = t20 * c1;
+                let t520 = t18 * c1;
+                let t149 = k.k1 * u2;
+                let t150 = t148 + t149;
+                let t313 = t35 + t149;
+                let t151 = s3 * t150;
+                let t394 = u2 * t150;
+                let t395 = t53 + t394;
+                let t396 = c3 * t395;
+                let t198 = u2 * s3;
+                let t199 = u3 * t198;
+                let t433 = k.k1 * t198;
+                let t200 = k.k24 * t199;
+                let t282 = k.k3 * t199;
+                let t309 = u2 * t304;
+                let t310 = c1 * t309;
+                let t353 = u2 * c1;
+                let t354 = u3 * t353;
+                let t355 = k.k9 * t354;
+                let t145 = u1 * t144;
+                let t146 = c1 * t145;
+                let t152 = t151 - t146;
+                let t153 = u2 * t152;
+                let t285 = u2 * t144;
+                let t180 = k.k10 * u1;
+                let t186 = t13 * u1;
+                let t211 = u1 * s3;
+                let t212 = k.k2 * t211;
+                let t308 = k.k24 * t211;
+                let t311 = t308 + t310;
+                let t312 = c1 * t311;
+                let t314 = t313 - t312;
+                let t315 = u2 * t314;
+                let t230 = u1 * c1;
+                let t231 = u2 * t230;
+                let t432 = k.k11 * t230;
+                let t434 = t432 + t433;
+                let t294 = k.k3 * t231;
+                let t343 = k.k13 * t231;
+                let t232 = k.k25 * t231;
+                let t234 = u1 * u1;
+                let t235 = k.k1 * t234;
+                let t240 = t235 - t239;
+                let t241 = s3 * t240;
+                let t298 = k.k2 * t234;
+                let t305 = u1 * t304;
+                let t306 = u1 * t305;
+                let t307 = t306 - t31;
+                let t316 = t307 + t315;
+                let t336 = t306 - t53;
+                let t337 = s1 * t336;
+                let t317 = c3 * t316;
+                let t110 = u0 * k.k0;
+                let t111 = t108 + t110;
+                let t112 = t111 - t106;
+                let t118 = t112 + t117;
+                let t119 = u2 * t118;
+                let t120 = c1 * t119;
+                let t175 = u0 * s3;
+                let t176 = u2 * t175;
+                let t177 = k.k1 * t176;
+                let t268 = c1 * t71;
+                let t269 = c1 * t268;
+                let t270 = t87 - t269;
+                let t271 = u2 * t270;
+                let t101 = c3 * k.k15;
+                let t103 = t101 + k.k16;
+                let t104 = s1 * t103;
+                let t105 = t100 + t104;
+                let t121 = t105 + t120;
+                let t258 = c1 * t103;
+                let t214 = c3 * k.k24;
+                let t215 = k.k26 + t214;
+                let t216 = u2 * t215;
+                let t217 = c1 * t216;
+                let t218 = t212 + t217;
+                let t219 = u1 * t218;
+                let t329 = k.k3 + t214;
+                let t330 = u3 * t329;
+                let t331 = u2 * t330;
+                let t332 = c1 * t331;
+                let t181 = c1 * s3;
+                let t182 = u2 * t181;
+                let t183 = k.k3 * t182;
+                let t184 = t180 + t183;
+                let t185 = k.k9 * t182;
+                let t187 = t185 - t186;
+                let t188 = c3 * t187;
+                let t189 = t184 + t188;
+                let t190 = u2 * t189;
+                let t474 = t186 - t185;
+                let t475 = c3 * t474;
+                let t476 = t475 - t184;
+                let t477 = c1 * t476;
+                let t446 = s3 * t186;
+                let t450 = t446 + t449;
+                let t521 = t520 - t446;
+                let t452 = s1 * t446;
+                let t260 = c1 * c1;
+                let t299 = u2 * t260;
+                let t300 = u2 * t299;
+                let t301 = k.k2 * t300;
+                let t302 = t301 - t298;
+                let t347 = k.k3 * t260;
+                let t348 = t347 - k.k3;
+                let t261 = k.k14 * t260;
+                let t262 = k.k6 - t261;
+                let t263 = u2 * t262;
+                let t24 = t22 - tau0;
+                let t45 = t24 + t44;
+                let t142 = tau0 + t141;
+                let t154 = t142 + t153;
+                let t46 = t9 * t45;
+                let t82 = t81 - t46;
+                let t98 = t82 * t97;
+                let t122 = t98 + t121;
+                let t136 = t122 * t135;
+                let t168 = t122 * t134;
+                let t137 = t82 * t128;
+                let t171 = t82 * t95;
+                let t138 = t45 * t123;
+                let t155 = t154 - t138;
+                let t156 = t155 - t137;
+                let t157 = t156 - t136;
+                let t165 = t157 * t164;
+                let t206 = t2 * t45;
+                let t166 = t128 * t165;
+                let t167 = t135 * t165;
+                let t169 = t168 - t167;
+                let t170 = t97 * t169;
+                let t172 = t170 + t171;
+                let t173 = t172 - t166;
+                let t174 = t6 * t173;
+                (
+                    t125,
+                    t13,
+                    t71,
+                    t304,
+                    t27,
+                    t453,
+                    t35,
+                    t49,
+                    t63,
+                    t484,
+                    t76,
+                    t107,
+                    t48,
+                    t58,
+                    t2,
+                    t9,
+                    t95,
+                    t97,
+                    t134,
+                    t123,
+                    t128,
+                    t135,
+                    t164,
+                    t113,
+                    t250,
+                    t106,
+                    t148,
+                    t325,
+                    t396,
+                    t200,
+                    t282,
+                    t355,
+                    t146,
+                    t285,
+                    t434,
+                    t294,
+                    t343,
+                    t232,
+                    t241,
+                    t337,
+                    t317,
+                    t110,
+                    t177,
+                    t271,
+                    t258,
+                    t219,
+                    t330,
+                    t332,
+                    t190,
+                    t477,
+                    t450,
+                    t521,
+                    t452,
+                    t302,
+                    t348,
+                    t263,
+                    t165,
+                    t206,
+                    t169,
+                    t173,
+                    t174,
+                )
+            };
+            let (
+                t425,
+                t438,
+                t366,
+                t288,
+                t588,
+                t591,
+                t596,
+                t611,
+                t386,
+                t470,
+                t536,
+                t552,
+                t609,
+                t374,
+                t530,
+                t606,
+                t607,
+                t580,
+                t509,
+                t605,
+                t557,
+                t610,
+                t365,
+                t399,
+                t415,
+                t194,
+                t253,
+                t278,
+                t403,
+            ) = {
+                let t178 = t174 + t177;
+                let t179 = c1 * t178;
+                let t349 = t173 * t348;
+                let t196 = t71 * t173;
+                let t201 = t196 - t200;
+                let t202 = s1 * t201;
+                let t493 = u2 * t71;
+                let t494 = s1 * t493;
+                let t495 = t113 + t494;
+                let t496 = c3 * t495;
+                let t267 = s1 * t113;
+                let t272 = t267 + t271;
+                let t273 = c3 * t272;
+                let t205 = t9 * t173;
+                let t207 = t206 - t205;
+                let t225 = s1 * t173;
+                let t226 = k.k14 * t225;
+                let t293 = k.k1 * t225;
+                let t295 = t293 + t294;
+                let t320 = c1 * t173;
+                let t321 = k.k9 * t320;
+                let t326 = t321 + t325;
+                let t327 = s3 * t326;
+                let t382 = k.k2 * t320;
+                let t328 = t169 * t304;
+                let t333 = t332 - t328;
+                let t334 = t327 + t333;
+                let t335 = c1 * t334;
+                let t377 = t173 * t304;
+                let t378 = c1 * t377;
+                let t203 = k.k1 * t165;
+                let t344 = t203 + t343;
+                let t204 = t123 * t165;
+                let t208 = t207 - t204;
+                let t224 = k.k0 * t165;
+                let t227 = t224 + t226;
+                let t209 = k.k1 * t208;
+                let t223 = k.k7 * t208;
+                let t228 = t223 + t227;
+                let t233 = t228 + t232;
+                let t242 = t233 + t241;
+                let t345 = t209 + t344;
+                let t346 = s1 * t345;
+                let t350 = t349 - t346;
+                let t351 = s3 * t350;
+                let t210 = t203 + t209;
+                let t220 = t210 + t219;
+                let t221 = t202 + t220;
+                let t222 = c3 * t221;
+                let t243 = t222 + t242;
+                let t244 = c1 * t243;
+                let t392 = t209 + t295;
+                let t296 = t203 + t295;
+                let t297 = s3 * t296;
+                let t303 = t302 - t297;
+                let t318 = t303 + t317;
+                let t393 = s3 * t392;
+                let t397 = t393 + t396;
+                let t319 = t9 * t318;
+                let t391 = t123 * t318;
+                let t398 = t391 + t397;
+                let t425 = t2 * t318;
+                let t255 = t27 * t173;
+                let t256 = s3 * t255;
+                let t257 = s1 * t256;
+                let t259 = t257 - t258;
+                let t281 = t125 * t173;
+                let t283 = t281 - t282;
+                let t284 = c1 * t283;
+                let t245 = t27 * t169;
+                let t246 = s3 * t245;
+                let t247 = s1 * t246;
+                let t251 = t247 + t250;
+                let t252 = t244 + t251;
+                let t437 = u2 * t125;
+                let t438 = c1 * t437;
+                let t352 = k.k2 * t169;
+                let t356 = t352 - t355;
+                let t357 = c1 * t356;
+                let t366 = t13 * t169;
+                let t451 = t9 * t450;
+                let t465 = t123 * t450;
+                let t570 = t2 * t450;
+                let t369 = t49 + t330;
+                let t379 = u1 * t330;
+                let t380 = t378 + t379;
+                let t381 = c3 * t380;
+                let t338 = t49 - t48;
+                let t339 = u2 * t338;
+                let t340 = t337 + t339;
+                let t341 = t335 + t340;
+                let t342 = c3 * t341;
+                let t480 = s3 * t338;
+                let t264 = t110 - t106;
+                let t265 = s1 * t264;
+                let t266 = t263 + t265;
+                let t274 = t266 + t273;
+                let t275 = u2 * t274;
+                let t276 = t259 + t275;
+                let t286 = u1 * t285;
+                let t287 = s1 * t286;
+                let t288 = t284 - t287;
+                let t466 = c1 * t285;
+                let t467 = t465 - t466;
+                let t583 = t9 * t128;
+                let t585 = t123 + 1f32;
+                let t586 = t585 - t583;
+                let t581 = t9 * t97;
+                let t582 = t135 * t581;
+                let t587 = t586 - t582;
+                let t588 = t164 * t587;
+                let t590 = t134 * t581;
+                let t589 = t135 * t588;
+                let t591 = t590 - t589;
+                let t593 = t97 * t591;
+                let t592 = t128 * t588;
+                let t597 = t123 * t588;
+                let t594 = t9 * t95;
+                let t595 = t593 + t594;
+                let t596 = t595 - t592;
+                let t598 = t9 * t596;
+                let t599 = t2 + t598;
+                let t600 = t597 + t599;
+                let t611 = -t600;
+                let t461 = s3 * t58;
+                let t481 = c1 * t58;
+                let t482 = s3 * t481;
+                let t485 = t482 + t484;
+                let t486 = c1 * t485;
+                let t487 = t480 + t486;
+                let t383 = u1 * u3;
+                let t384 = k.k9 * t383;
+                let t385 = t382 + t384;
+                let t386 = t385 - t381;
+                let t454 = u3 * t453;
+                let t455 = t63 + t454;
+                let t456 = t76 + t455;
+                let t457 = c1 * t456;
+                let t458 = t452 + t457;
+                let t459 = t451 - t458;
+                let t510 = u1 * t453;
+                let t511 = c1 * t510;
+                let t460 = t97 * t459;
+                let t462 = t460 + t461;
+                let t463 = t135 * t462;
+                let t535 = t134 * t462;
+                let t464 = t128 * t459;
+                let t468 = t467 - t464;
+                let t469 = t468 - t463;
+                let t470 = t164 * t469;
+                let t550 = t95 * t459;
+                let t534 = t135 * t470;
+                let t536 = t535 - t534;
+                let t549 = t97 * t536;
+                let t551 = t549 + t550;
+                let t548 = t128 * t470;
+                let t552 = t551 - t548;
+                let t569 = t9 * t552;
+                let t571 = t569 + t570;
+                let t568 = t123 * t470;
+                let t572 = t568 + t571;
+                let t609 = -t572;
+                let t490 = k.k14 * t107;
+                let t491 = t110 + t490;
+                let t492 = t106 - t491;
+                let t497 = t492 - t496;
+                let t498 = c1 * t497;
+                let t525 = k.k3 * t107;
+                let t526 = t48 + t525;
+                let t527 = s3 * t526;
+                let t370 = t13 * u2;
+                let t371 = s1 * t370;
+                let t372 = t369 + t371;
+                let t373 = u2 * t372;
+                let t374 = c1 * t373;
+                let t512 = t13 * c1;
+                let t513 = c1 * t512;
+                let t514 = t513 - k.k3;
+                let t515 = u2 * t514;
+                let t516 = t515 - t148;
+                let t517 = s3 * t516;
+                let t518 = t511 + t517;
+                let t519 = t97 * t518;
+                let t522 = t519 + t521;
+                let t523 = t135 * t522;
+                let t541 = t134 * t522;
+                let t524 = t128 * t518;
+                let t528 = t524 + t527;
+                let t529 = t523 + t528;
+                let t530 = t164 * t529;
+                let t560 = t95 * t518;
+                let t540 = t135 * t530;
+                let t542 = t540 + t541;
+                let t559 = t97 * t542;
+                let t561 = t559 + t560;
+                let t606 = -t542;
+                let t558 = t128 * t530;
+                let t562 = t558 + t561;
+                let t579 = t9 * t562;
+                let t607 = -t562;
+                let t578 = t123 * t530;
+                let t580 = t579 - t578;
+                let t471 = k.k3 * u2;
+                let t472 = t35 + t471;
+                let t503 = t148 + t471;
+                let t504 = s3 * t503;
+                let t505 = t146 - t504;
+                let t473 = s3 * t472;
+                let t478 = t473 + t477;
+                let t479 = t9 * t478;
+                let t488 = t479 - t487;
+                let t489 = t97 * t488;
+                let t499 = t498 - t489;
+                let t500 = t135 * t499;
+                let t538 = t134 * t499;
+                let t501 = t128 * t488;
+                let t555 = t95 * t488;
+                let t502 = t123 * t478;
+                let t506 = t502 - t505;
+                let t507 = t506 - t501;
+                let t508 = t500 + t507;
+                let t509 = t164 * t508;
+                let t575 = t2 * t478;
+                let t537 = t135 * t509;
+                let t539 = t537 + t538;
+                let t554 = t97 * t539;
+                let t556 = t555 - t554;
+                let t605 = -t539;
+                let t553 = t128 * t509;
+                let t557 = t556 - t553;
+                let t574 = t9 * t557;
+                let t576 = t574 + t575;
+                let t573 = t123 * t509;
+                let t577 = t573 + t576;
+                let t610 = -t577;
+                let t358 = s1 * u1;
+                let t359 = u1 * t358;
+                let t360 = k.k2 * t359;
+                let t361 = t357 - t360;
+                let t362 = t351 + t361;
+                let t363 = t342 + t362;
+                let t364 = t319 - t363;
+                let t365 = t97 * t364;
+                let t390 = t128 * t364;
+                let t399 = t398 - t390;
+                let t415 = t95 * t364;
+                let t191 = k.k15 * s3;
+                let t192 = t190 + t191;
+                let t193 = s1 * t192;
+                let t194 = t179 + t193;
+                let t195 = t9 * t194;
+                let t253 = t195 - t252;
+                let t254 = t97 * t253;
+                let t277 = t276 - t254;
+                let t278 = t135 * t277;
+                let t403 = t134 * t277;
+                (
+                    t425,
+                    t438,
+                    t366,
+                    t288,
+                    t588,
+                    t591,
+                    t596,
+                    t611,
+                    t386,
+                    t470,
+                    t536,
+                    t552,
+                    t609,
+                    t374,
+                    t530,
+                    t606,
+                    t607,
+                    t580,
+                    t509,
+                    t605,
+                    t557,
+                    t610,
+                    t365,
+                    t399,
+                    t415,
+                    t194,
+                    t253,
+                    t278,
+                    t403,
+                )
+            };
+            let (
+                t292,
+                t601,
+                t412,
+                t603,
+                t401,
+                t602,
+                t417,
+                t604,
+                t445,
+                t533,
+                t547,
+                t608,
+            ) = {
+                let t279 = t128 * t253;
+                let t410 = t95 * t253;
+                let t280 = t123 * t194;
+                let t289 = t280 - t288;
+                let t290 = t289 - t279;
+                let t291 = t278 + t290;
+                let t292 = t164 * t291;
+                let t420 = t2 * t194;
+                let t402 = t135 * t292;
+                let t404 = t402 + t403;
+                let t409 = t97 * t404;
+                let t411 = t410 - t409;
+                let t601 = -t404;
+                let t408 = t128 * t292;
+                let t412 = t411 - t408;
+                let t419 = t9 * t412;
+                let t421 = t419 + t420;
+                let t418 = t123 * t292;
+                let t422 = t418 + t421;
+                let t603 = -t422;
+                let t428 = s1 * s3;
+                let t429 = u2 * t428;
+                let t430 = k.k1 * t429;
+                let t565 = t2 * t430;
+                let t367 = s1 * k.k15;
+                let t368 = t367 - t366;
+                let t375 = t368 + t374;
+                let t376 = s3 * t375;
+                let t387 = t376 + t386;
+                let t388 = t387 - t365;
+                let t389 = t135 * t388;
+                let t400 = t389 + t399;
+                let t401 = t164 * t400;
+                let t406 = t134 * t388;
+                let t405 = t135 * t401;
+                let t407 = t405 + t406;
+                let t414 = t97 * t407;
+                let t416 = t415 - t414;
+                let t602 = -t407;
+                let t413 = t128 * t401;
+                let t417 = t416 - t413;
+                let t424 = t9 * t417;
+                let t426 = t424 + t425;
+                let t423 = t123 * t401;
+                let t427 = t423 + t426;
+                let t604 = -t427;
+                let t431 = t9 * t430;
+                let t435 = t431 - t434;
+                let t545 = t95 * t435;
+                let t442 = t123 * t430;
+                let t436 = t97 * t435;
+                let t439 = t436 + t438;
+                let t532 = t134 * t439;
+                let t440 = t135 * t439;
+                let t441 = t128 * t435;
+                let t443 = t442 - t441;
+                let t444 = t443 - t440;
+                let t445 = t164 * t444;
+                let t531 = t135 * t445;
+                let t533 = t532 - t531;
+                let t544 = t97 * t533;
+                let t546 = t544 + t545;
+                let t543 = t128 * t445;
+                let t547 = t546 - t543;
+                let t564 = t9 * t547;
+                let t566 = t564 + t565;
+                let t563 = t123 * t445;
+                let t567 = t563 + t566;
+                let t608 = -t567;
+                (t292, t601, t412, t603, t401, t602, t417, t604, t445, t533, t547, t608)
+            };
+            if [
+                0f32,
+                t292,
+                0f32,
+                t401,
+                0f32,
+                t601,
+                0f32,
+                t602,
+                0f32,
+                t412,
+                0f32,
+                t417,
+                0f32,
+                t603,
+                0f32,
+                t604,
+                t445,
+                t470,
+                t509,
+                t530,
+                t533,
+                t536,
+                t605,
+                t606,
+                t547,
+                t552,
+                t557,
+                t607,
+                t608,
+                t609,
+                t610,
+                t580,
+                t588,
+                t591,
+                t596,
+                t611,
+            ]
+                .iter()
+                .all(|v| v.is_finite())
+            {
+                Ok((
+                    [
+                        [0f32, t292, 0f32, t401],
+                        [0f32, t601, 0f32, t602],
+                        [0f32, t412, 0f32, t417],
+                        [0f32, t603, 0f32, t604],
+                    ],
+                    [
+                        [t445, t470, t509, t530],
+                        [t533, t536, t605, t606],
+                        [t547, t552, t557, t607],
+                        [t608, t609, t610, t580],
+                    ],
+                    [[t588], [t591], [t596], [t611]],
+                ))
+            } else {
+                Err(Error::NotPositiveDefinite)
+            }
         }
     }
 }

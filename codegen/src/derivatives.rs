@@ -1,0 +1,189 @@
+//! The derivatives of the dynamics for optimal control (`inverse_dynamics_derivatives`,
+//! `forward_dynamics_derivatives`), as roots of the IR's graph.
+//!
+//! Inverse dynamics is differentiated through the recursion that computes it (forward mode,
+//! node by node: O(n) nodes per direction, O(n²) in all), as Pinocchio's
+//! `computeRNEADerivatives` does. The forward dynamics follows from it as Pinocchio's
+//! `computeABADerivatives` does: with `E(q, u, u̇, τ) = Q − τ_ID(q, u, u̇)`, zero along the
+//! motion, `M ∂u̇/∂x = ∂E/∂x` at `u̇` of the forward dynamics, for `x` = `q` (in the tangent
+//! space of a free joint), `u` and `τ`. The columns are solved by an LDLᵀ of `M` built in
+//! the graph (its reciprocal pivots checked positive by the printers), leaves first, so that
+//! a tree's mass matrix fills in nothing.
+
+use std::collections::HashMap;
+
+use unicycle_derive::graph::{Graph, Id};
+use unicycle_derive::ir::Var;
+use unicycle_derive::Error;
+
+use crate::table::Ctx;
+
+/// `M u̇ + C + G` of the rows (`recursive`: of the recursive Newton–Euler algorithm; empty
+/// where the model has none).
+fn inverse(c: &mut Ctx, recursive: bool) -> Result<Vec<Id>, Error> {
+    if recursive {
+        return Ok(c.ir.inverse_dynamics.clone().unwrap_or_default());
+    }
+    let rows = c.ir.rows.clone();
+    (0..c.n)
+        .map(|i| {
+            let mut terms: Vec<_> = (0..c.n)
+                .map(|j| (1, rows.mass[i][j], Some(Var::Accel(j))))
+                .collect();
+            terms.push((1, rows.coriolis[i], None));
+            terms.push((1, rows.gravity[i], None));
+            c.ir.combine(&terms)
+        })
+        .collect()
+}
+
+/// `(∂τ/∂q, ∂τ/∂u)` of the inverse dynamics, row-major (`∂τ_i/∂q_l` with `q_l` in the tangent
+/// space of a free joint); empty where the model has no recursion and `recursive` is asked.
+pub fn inverse_dynamics(c: &mut Ctx, recursive: bool) -> Result<Vec<Id>, Error> {
+    let tau = inverse(c, recursive)?;
+    if tau.is_empty() {
+        return Ok(Vec::new());
+    }
+    let n = c.n;
+    let mut out = Vec::with_capacity(2 * n * n);
+    for &t in &tau {
+        for l in 0..n {
+            out.push(c.ir.partial_q(t, l)?);
+        }
+    }
+    for &t in &tau {
+        for l in 0..n {
+            out.push(c.ir.partial(t, Var::Rate(l))?);
+        }
+    }
+    Ok(out)
+}
+
+/// `(∂u̇/∂q, ∂u̇/∂u, ∂u̇/∂τ)` of the forward dynamics, row-major; empty where the model has
+/// no recursion and `recursive` is asked.
+pub fn forward_dynamics(c: &mut Ctx, recursive: bool) -> Result<Vec<Id>, Error> {
+    let tau = inverse(c, recursive)?;
+    if tau.is_empty() {
+        return Ok(Vec::new());
+    }
+    let (n, n_in) = (c.n, c.n_in);
+    let forces = c.ir.rows.forces.clone();
+    // ∂E/∂x, one column per x.
+    let mut cols: Vec<Vec<Id>> = Vec::with_capacity(2 * n + n_in);
+    for l in 0..n {
+        let mut col = Vec::with_capacity(n);
+        for i in 0..n {
+            let (f, t) = (c.ir.partial_q(forces[i], l)?, c.ir.partial_q(tau[i], l)?);
+            col.push(c.ir.graph.sub(f, t));
+        }
+        cols.push(col);
+    }
+    for l in 0..n {
+        let mut col = Vec::with_capacity(n);
+        for i in 0..n {
+            let v = Var::Rate(l);
+            let (f, t) = (c.ir.partial(forces[i], v)?, c.ir.partial(tau[i], v)?);
+            col.push(c.ir.graph.sub(f, t));
+        }
+        cols.push(col);
+    }
+    for k in 0..n_in {
+        let col = (0..n)
+            .map(|i| c.ir.partial(forces[i], Var::Input(k)))
+            .collect::<Result<Vec<_>, _>>()?;
+        cols.push(col);
+    }
+    let mass = c.ir.rows.mass.clone();
+    // u̇ by the articulated-body algorithm where the model has it, else by the same LDLᵀ.
+    let accel = match (recursive, c.ir.forward_dynamics.clone()) {
+        (true, Some(a)) => a,
+        _ => {
+            let rhs = c.rhs.clone();
+            solve(&mut c.ir.graph, &mass, &[rhs])?.remove(0)
+        }
+    };
+    let at: HashMap<Var, Id> = (0..n).map(|j| (Var::Accel(j), accel[j])).collect();
+    let flat: Vec<Id> = cols.iter().flatten().copied().collect();
+    let flat = c.ir.graph.substitute(&flat, &at);
+    let cols: Vec<Vec<Id>> = flat.chunks(n).map(<[Id]>::to_vec).collect();
+    let x = solve(&mut c.ir.graph, &mass, &cols)?;
+    // Row-major blocks: ∂u̇_i/∂q_l, then ∂u̇_i/∂u_l, then ∂u̇_i/∂τ_k.
+    let mut out = Vec::with_capacity(n * (2 * n + n_in));
+    for (from, width) in [(0, n), (n, n), (2 * n, n_in)] {
+        for i in 0..n {
+            for col in &x[from..from + width] {
+                out.push(col[i]);
+            }
+        }
+    }
+    Ok(out)
+}
+
+/// `M X = B` for the columns `B` by `M = Lᵀ D L` eliminated from the last coordinate to the
+/// first (a tree numbers parents before children, so its factor has no fill-in), structural
+/// zeros skipped by the graph's folding.
+fn solve(g: &mut Graph, m: &[Vec<Id>], cols: &[Vec<Id>]) -> Result<Vec<Vec<Id>>, Error> {
+    let n = m.len();
+    // Eliminating in reversed order is the usual LDLᵀ of the reversed matrix: `p` maps the
+    // elimination's index to the coordinate.
+    let p: Vec<usize> = (0..n).rev().collect();
+    let a = |i: usize, j: usize| m[p[i]][p[j]];
+    let mut l = vec![vec![None::<Id>; n]; n];
+    let mut w = vec![vec![None::<Id>; n]; n];
+    let mut inv = Vec::with_capacity(n);
+    for j in 0..n {
+        let mut d = a(j, j);
+        for k in 0..j {
+            if let (Some(ljk), Some(wjk)) = (l[j][k], w[j][k]) {
+                let t = g.mul(ljk, wjk);
+                d = g.sub(d, t);
+            }
+        }
+        let dj = g.inv(d)?;
+        inv.push(dj);
+        for i in j + 1..n {
+            let mut s = a(i, j);
+            for k in 0..j {
+                if let (Some(lik), Some(wjk)) = (l[i][k], w[j][k]) {
+                    let t = g.mul(lik, wjk);
+                    s = g.sub(s, t);
+                }
+            }
+            if !g.is_zero(s) {
+                w[i][j] = Some(s);
+                l[i][j] = Some(g.mul(s, dj));
+            }
+        }
+    }
+    let mut out = Vec::with_capacity(cols.len());
+    for b in cols {
+        let mut y = vec![g.zero(); n];
+        for i in 0..n {
+            let mut s = b[p[i]];
+            for k in 0..i {
+                if let Some(lik) = l[i][k] {
+                    let t = g.mul(lik, y[k]);
+                    s = g.sub(s, t);
+                }
+            }
+            y[i] = s;
+        }
+        let mut x = vec![g.zero(); n];
+        for i in (0..n).rev() {
+            let mut s = g.mul(y[i], inv[i]);
+            for k in i + 1..n {
+                if let Some(lki) = l[k][i] {
+                    let t = g.mul(lki, x[k]);
+                    s = g.sub(s, t);
+                }
+            }
+            x[i] = s;
+        }
+        let mut col = vec![g.zero(); n];
+        for i in 0..n {
+            col[p[i]] = x[i];
+        }
+        out.push(col);
+    }
+    Ok(out)
+}
