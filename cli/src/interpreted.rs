@@ -103,8 +103,11 @@ const TAPES: [RowId; 7] = [
     RowId::MassMatrixDerivative,
 ];
 
-/// The tree's own functions (none beyond [`TAPES`]).
-const TREE_TAPES: [RowId; 0] = [];
+/// The functions of a model without wheels beyond [`TAPES`].
+const TREE_TAPES: [RowId; 2] = [
+    RowId::ForwardDynamicsDerivatives,
+    RowId::InverseDynamicsDerivatives,
+];
 
 /// The constraint functions a model with wheels evaluates: the compiled runtime's algorithm
 /// (`unicycle_dynamics::constrained`) over these tapes.
@@ -665,6 +668,42 @@ impl System for Interpreted {
             &self.args(q, &[], &[], a),
             |v| self.rows(v),
         )
+    }
+    fn forward_dynamics_derivatives(
+        &self,
+        q: &[f64],
+        u: &[f64],
+        tau: &[f64],
+    ) -> Result<(DMatrix<f64>, DMatrix<f64>, DMatrix<f64>), DynError> {
+        check_inputs(q, u, tau, (self.nq(), self.n), self.input_count())?;
+        unicycle_dynamics::check_unit(q, &self.quaternions())?;
+        let Some(t) = self.shared.find(RowId::ForwardDynamicsDerivatives) else {
+            return Err(DynError::Unavailable {
+                function: RowId::ForwardDynamicsDerivatives.name(),
+            });
+        };
+        // A pivot that is not positive gives NaN, as in `forward_dynamics`.
+        let v = self.run(t, &self.args(q, u, tau, &[]), |out| out.to_vec());
+        if !v.iter().all(|x| x.is_finite()) {
+            return Err(DynError::NotPositiveDefinite);
+        }
+        let (n, ni, nn) = (self.n, self.input_count(), self.n * self.n);
+        Ok((
+            DMatrix::from_fn(n, n, |r, c| v[r * n + c]),
+            DMatrix::from_fn(n, n, |r, c| v[nn + r * n + c]),
+            DMatrix::from_fn(n, ni, |r, c| v[2 * nn + r * ni + c]),
+        ))
+    }
+    fn inverse_dynamics_derivatives(
+        &self,
+        q: &[f64],
+        u: &[f64],
+        udot: &[f64],
+    ) -> Option<(DMatrix<f64>, DMatrix<f64>)> {
+        let t = self.shared.find(RowId::InverseDynamicsDerivatives)?;
+        let v = self.run(t, &self.args(q, u, &[], udot), |out| out.to_vec());
+        let (dq, du) = v.split_at(v.len() / 2);
+        Some((self.rows(dq), self.rows(du)))
     }
     fn holonomic_gradient(&self, q: &[f64]) -> Result<DMatrix<f64>, DynError> {
         if self.shared.model.dependent.is_empty() {

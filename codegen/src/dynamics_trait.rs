@@ -177,7 +177,7 @@ pub fn source() -> Result<String, Error> {
                 quote! {
                     #[doc = #doc]
                     /// (Models with wheels: none.)
-                    #allow
+                    #[allow(clippy::type_complexity)]
                     fn #name(&self, #(#args),*) -> #ret {
                         let _ = (#(#arg_names,)* #(#outs),*);
                         #none

@@ -31,6 +31,18 @@ pub trait Backend: Send + Sync {
         out: &mut [f64],
     ) -> Result<(), String>;
     fn inverse_dynamics(&self, q: &[f64], u: &[f64], udot: &[f64]) -> Vec<f64>;
+    /// `∂u̇/∂q`, `∂u̇/∂u` (`nv × nv`) and `∂u̇/∂τ` (`nv × inputs`), each row-major, one after
+    /// the other.
+    fn forward_dynamics_derivatives(
+        &self,
+        q: &[f64],
+        u: &[f64],
+        tau: &[f64],
+    ) -> Result<Vec<f64>, String>;
+    /// `∂τ/∂q` and `∂τ/∂u` (`nv × nv`), each row-major, one after the other; `None` with
+    /// wheels.
+    fn inverse_dynamics_derivatives(&self, q: &[f64], u: &[f64], udot: &[f64])
+        -> Option<Vec<f64>>;
     /// Row-major, `nv × nv`.
     fn mass_matrix(&self, q: &[f64]) -> Vec<f64>;
     fn energy(&self, q: &[f64], u: &[f64]) -> f64;
@@ -142,6 +154,25 @@ impl<S: System + Kinematics + Send + Sync + 'static> Backend for S {
     fn inverse_dynamics(&self, q: &[f64], u: &[f64], udot: &[f64]) -> Vec<f64> {
         System::inverse_dynamics(self, q, u, udot)
     }
+    fn forward_dynamics_derivatives(
+        &self,
+        q: &[f64],
+        u: &[f64],
+        tau: &[f64],
+    ) -> Result<Vec<f64>, String> {
+        let (dq, du, dt) =
+            System::forward_dynamics_derivatives(self, q, u, tau).map_err(|e| e.to_string())?;
+        Ok([dq, du, dt].iter().flat_map(row_major).collect())
+    }
+    fn inverse_dynamics_derivatives(
+        &self,
+        q: &[f64],
+        u: &[f64],
+        udot: &[f64],
+    ) -> Option<Vec<f64>> {
+        let (dq, du) = System::inverse_dynamics_derivatives(self, q, u, udot)?;
+        Some([dq, du].iter().flat_map(row_major).collect())
+    }
     fn mass_matrix(&self, q: &[f64]) -> Vec<f64> {
         let m = System::mass_matrix(self, q);
         // nalgebra stores columns; the matrix is symmetric, but say row-major anyway.
@@ -193,4 +224,9 @@ impl<S: System + Kinematics + Send + Sync + 'static> Backend for S {
             )),
         }
     }
+}
+
+/// A matrix's entries row by row (nalgebra stores columns).
+fn row_major(m: &DMatrix<f64>) -> Vec<f64> {
+    m.transpose().as_slice().to_vec()
 }

@@ -537,6 +537,90 @@ impl Model {
         output(py, out, c.batch, &[nv, nv])
     }
 
+    /// The derivatives of `forward_dynamics` at `(q, u, tau)`: `(da_dq, da_du, da_dtau)`,
+    /// `nv × nv`, `nv × nv` and `nv × inputs` (a leading batch axis for a batch), with `∂/∂q`
+    /// of a free joint along its speeds (the tangent space, as Pinocchio's
+    /// `computeABADerivatives`).
+    #[pyo3(signature = (q, u, tau = None))]
+    fn forward_dynamics_derivatives<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        u: &Bound<'py, PyAny>,
+        tau: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+        let (nq, nv, ni) = (self.backend.nq(), self.backend.nv(), self.backend.inputs().len());
+        let tau = self.inputs_or_zero(py, tau)?;
+        let c = self.call(
+            &[(q, nq, "q"), (u, nv, "u"), (&tau, ni, "tau")],
+            "forward_dynamics_derivatives",
+        )?;
+        let n = c.batch.unwrap_or(1);
+        let (mut dq, mut du, mut dt) = (
+            Vec::with_capacity(n * nv * nv),
+            Vec::with_capacity(n * nv * nv),
+            Vec::with_capacity(n * nv * ni),
+        );
+        for k in 0..n {
+            let v = self
+                .backend
+                .forward_dynamics_derivatives(
+                    row(&c.args[0], nq, k),
+                    row(&c.args[1], nv, k),
+                    row(&c.args[2], ni, k),
+                )
+                .map_err(|e| dynamics_error(c.batch, k, &e))?;
+            dq.extend_from_slice(&v[..nv * nv]);
+            du.extend_from_slice(&v[nv * nv..2 * nv * nv]);
+            dt.extend_from_slice(&v[2 * nv * nv..]);
+        }
+        Ok((
+            output(py, dq, c.batch, &[nv, nv])?,
+            output(py, du, c.batch, &[nv, nv])?,
+            output(py, dt, c.batch, &[nv, ni])?,
+        ))
+    }
+
+    /// The derivatives of `inverse_dynamics` at `(q, u, udot)`: `(dtau_dq, dtau_du)`, each
+    /// `nv × nv` (`∂τ/∂u̇` is the mass matrix), with `∂/∂q` of a free joint in the tangent
+    /// space (as Pinocchio's `computeRNEADerivatives`).
+    fn inverse_dynamics_derivatives<'py>(
+        &self,
+        py: Python<'py>,
+        q: &Bound<'py, PyAny>,
+        u: &Bound<'py, PyAny>,
+        udot: &Bound<'py, PyAny>,
+    ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+        let (nq, nv) = (self.backend.nq(), self.backend.nv());
+        let c = self.call(
+            &[(q, nq, "q"), (u, nv, "u"), (udot, nv, "udot")],
+            "inverse_dynamics_derivatives",
+        )?;
+        let n = c.batch.unwrap_or(1);
+        let (mut dq, mut du) = (Vec::with_capacity(n * nv * nv), Vec::with_capacity(n * nv * nv));
+        for k in 0..n {
+            let v = self
+                .backend
+                .inverse_dynamics_derivatives(
+                    row(&c.args[0], nq, k),
+                    row(&c.args[1], nv, k),
+                    row(&c.args[2], nv, k),
+                )
+                .ok_or_else(|| {
+                    DynamicsError::new_err(
+                        "a model with wheels has no inverse_dynamics_derivatives (its \
+                         accelerations solve the constraints)",
+                    )
+                })?;
+            dq.extend_from_slice(&v[..nv * nv]);
+            du.extend_from_slice(&v[nv * nv..]);
+        }
+        Ok((
+            output(py, dq, c.batch, &[nv, nv])?,
+            output(py, du, c.batch, &[nv, nv])?,
+        ))
+    }
+
     /// The total energy `T + V` (a float, or one per state).
     fn energy<'py>(
         &self,

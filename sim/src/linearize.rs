@@ -53,18 +53,10 @@ pub fn linearize<S: System>(
     if sys.is_constrained() {
         return on_manifold(sys, q, u, tau);
     }
-    let accel = sys
-        .forward_dynamics(q, u, tau)
+    // The generated derivatives of the forward dynamics (O(n²), through the recursions).
+    let (dq, du, dt) = sys
+        .forward_dynamics_derivatives(q, u, tau)
         .map_err(|e| Error::Design(format!("at the operating point: {e}")))?;
-    let chol = sys
-        .mass_matrix(q)
-        .cholesky()
-        .ok_or_else(|| Error::Design("M is not positive definite at the operating point".into()))?;
-    let (jq, ju, jt) = sys.rhs_jacobian(q, u, tau);
-    let dm = sys.mass_matrix_derivative(q, &accel);
-    let dq = chol.solve(&(jq - dm));
-    let du = chol.solve(&ju);
-    let dt = chol.solve(&jt);
     let mut a = DMatrix::zeros(2 * n, 2 * n);
     let mut b = DMatrix::zeros(2 * n, ni);
     for i in 0..n {

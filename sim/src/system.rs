@@ -112,6 +112,23 @@ pub trait System: Sized {
     ) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>);
     /// `D_ik = Σ_j ∂M_ij/∂q_k · a_j`.
     fn mass_matrix_derivative(&self, q: &[f64], a: &[f64]) -> DMatrix<f64>;
+    /// `(∂u̇/∂q, ∂u̇/∂u, ∂u̇/∂τ)` of the forward dynamics (`∂/∂q` in the tangent space of a
+    /// free joint): the generated `forward_dynamics_derivatives`. Errors as
+    /// `forward_dynamics`, and `Unavailable` for a model with wheels.
+    fn forward_dynamics_derivatives(
+        &self,
+        q: &[f64],
+        u: &[f64],
+        tau: &[f64],
+    ) -> Result<(DMatrix<f64>, DMatrix<f64>, DMatrix<f64>), DynError>;
+    /// `(∂τ/∂q, ∂τ/∂u)` of the inverse dynamics at `(q, u, u̇)` (`∂τ/∂u̇` is `M`): the
+    /// generated `inverse_dynamics_derivatives`; `None` for a model with wheels.
+    fn inverse_dynamics_derivatives(
+        &self,
+        q: &[f64],
+        u: &[f64],
+        udot: &[f64],
+    ) -> Option<(DMatrix<f64>, DMatrix<f64>)>;
     /// Whether the model has wheel constraints (dependent coordinates and speeds).
     fn is_constrained(&self) -> bool {
         !self.dependent().is_empty() || !self.dependent_speeds().is_empty()
@@ -308,6 +325,28 @@ impl<const N: usize, const I: usize, const Q: usize, D: Dynamics<N, I, Q>> Syste
     }
     fn mass_matrix_derivative(&self, q: &[f64], a: &[f64]) -> DMatrix<f64> {
         grid(&self.0.mass_matrix_derivative(&arr(q), &arr(a)))
+    }
+    fn forward_dynamics_derivatives(
+        &self,
+        q: &[f64],
+        u: &[f64],
+        tau: &[f64],
+    ) -> Result<(DMatrix<f64>, DMatrix<f64>, DMatrix<f64>), DynError> {
+        let (dq, du, dt) = self
+            .0
+            .forward_dynamics_derivatives(&arr(q), &arr(u), &arr(tau))?;
+        Ok((grid(&dq), grid(&du), grid(&dt)))
+    }
+    fn inverse_dynamics_derivatives(
+        &self,
+        q: &[f64],
+        u: &[f64],
+        udot: &[f64],
+    ) -> Option<(DMatrix<f64>, DMatrix<f64>)> {
+        let (dq, du) = self
+            .0
+            .inverse_dynamics_derivatives(&arr(q), &arr(u), &arr(udot))?;
+        Some((grid(&dq), grid(&du)))
     }
     fn dependent(&self) -> Vec<usize> {
         D::DEPENDENT.to_vec()

@@ -73,8 +73,24 @@ pub fn samples(
 
 /// Sizes of a line's segments after the init code: M, C, G, Q, energy, contact velocity,
 /// forward-dynamics code, accelerations, the reactions at those accelerations.
-pub fn segments(dof: usize, contact: usize, reactions: usize) -> [usize; 9] {
-    [dof * dof, dof, dof, dof, 1, contact, 1, dof, reactions]
+pub fn segments(dof: usize, inputs: usize, contact: usize, reactions: usize) -> [usize; 14] {
+    let nn = dof * dof;
+    [
+        nn,
+        dof,
+        dof,
+        dof,
+        1,
+        contact,
+        1,
+        dof,
+        reactions,
+        nn,
+        nn,
+        dof * inputs,
+        nn,
+        nn,
+    ]
 }
 
 /// The Rust reference line of a sample, for a generated model module (`$m`) or its `f32`
@@ -112,6 +128,24 @@ macro_rules! reference_line {
                         line.push(0.0);
                         line.extend(a.iter().map(|v| *v as f64));
                         line.extend(m.reactions(&q, &u, &a, &tau).iter().map(|v| *v as f64));
+                        // The derivatives of the forward dynamics here, of the inverse
+                        // dynamics at its accelerations.
+                        match m.forward_dynamics_derivatives(&q, &u, &tau) {
+                            Ok((dq, du, dt)) => {
+                                for v in dq.iter().chain(&du).flatten() {
+                                    line.push(*v as f64);
+                                }
+                                line.extend(dt.iter().flatten().map(|v| *v as f64));
+                            }
+                            Err(_) => line.extend(std::iter::repeat_n(
+                                f64::NAN,
+                                model_mod::DOF * (2 * model_mod::DOF + model_mod::INPUTS),
+                            )),
+                        }
+                        let (iq, iu) = m.inverse_dynamics_derivatives(&q, &u, &a);
+                        for v in iq.iter().chain(&iu).flatten() {
+                            line.push(*v as f64);
+                        }
                     }
                     Err(unicycle_dynamics::Error::NonFinite { .. }) => line.push(-1.0),
                     Err(_) => line.push(-2.0),
@@ -130,10 +164,10 @@ pub fn compare(
     what: &str,
     reference: &[Vec<f64>],
     output: &str,
-    segs: &[usize; 9],
+    segs: &[usize; 14],
     tol: f64,
 ) -> Result<f64, String> {
-    const NAMES: [&str; 9] = [
+    const NAMES: [&str; 14] = [
         "mass_matrix",
         "coriolis",
         "gravity",
@@ -143,6 +177,11 @@ pub fn compare(
         "forward_dynamics code",
         "forward_dynamics",
         "reactions",
+        "forward_dynamics_derivatives da_dq",
+        "forward_dynamics_derivatives da_du",
+        "forward_dynamics_derivatives da_dtau",
+        "inverse_dynamics_derivatives dtau_dq",
+        "inverse_dynamics_derivatives dtau_du",
     ];
     let named: Vec<Segment> = NAMES
         .iter()
@@ -152,6 +191,12 @@ pub fn compare(
             len,
             code: name.ends_with(" code"),
             floor: 0.0,
+            // `M⁻¹` of the accelerations and again of their derivatives: near a wheel lying
+            // flat (the samples tilt up to 1.5 rad) the condition number squared.
+            slack: match name.starts_with("forward_dynamics_derivatives") {
+                true => 100.0,
+                false => 1.0,
+            },
         })
         .collect();
     compare_segments(what, reference, output, &named, tol)
@@ -166,6 +211,8 @@ pub struct Segment {
     /// The least scale of the relative error: for outputs that vanish at the samples (the
     /// holonomic residual on the constraint manifold), their natural unit.
     pub floor: f64,
+    /// This segment's tolerance as a multiple of the comparison's.
+    pub slack: f64,
 }
 
 /// [`compare`] over named segments.
@@ -228,13 +275,14 @@ pub fn compare_segments(
                 }
                 let err = (a - b).abs();
                 let rel = if scale > 0.0 { err / scale } else { err };
+                let tol = tol * seg.slack;
                 if rel.is_nan() || rel > tol {
                     return Err(format!(
                         "{what}: sample {k}: {}[{i}] = {a:e}, want {b:e} (relative {rel:e} > {tol:e})",
                         seg.name
                     ));
                 }
-                worst = worst.max(rel);
+                worst = worst.max(rel / seg.slack);
             }
         }
     }

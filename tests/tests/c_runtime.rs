@@ -1,6 +1,7 @@
 //! The committed C code (`generated/c/`) compiles with `gcc -std=c99 -O2 -Wall -Wextra
 //! -Werror -pedantic` and, at 300 random states and parameter sets per model, every function
-//! equals the Rust runtime (f64: relative error ≤ 1e-12 of each function's output; f32:
+//! (the derivatives of the forward and inverse dynamics too) equals the Rust runtime (f64:
+//! relative error ≤ 1e-12 of each function's output; f32:
 //! ≤ 1e-4 at tilts up to 1 rad). The error paths — a negative inertia, a NaN coordinate —
 //! return the codes the header documents.
 
@@ -21,6 +22,7 @@ int main(int argc, char **argv) {{
     FILE *f = fopen(argv[argc - 1], "r");
     double params[{up}_NPARAMS], v;
     {ty} q[{up}_DOF], u[{up}_DOF], tau[{up}_INPUTS], out[{up}_DOF * {up}_DOF], r[{up}_NREACTIONS];
+    {ty} dq[{up}_DOF * {up}_DOF], du[{up}_DOF * {up}_DOF], dt[{up}_DOF * {up}_INPUTS];
     {prefix}_model m;
     int i, rc;
     if (!f) return 2;
@@ -49,6 +51,13 @@ int main(int argc, char **argv) {{
                 for (i = 0; i < {up}_DOF; ++i) printf(" %.17g", (double)out[i]);
                 {prefix}_reactions(&m, q, u, out, tau, r);
                 for (i = 0; i < {up}_NREACTIONS; ++i) printf(" %.17g", (double)r[i]);
+                if ({prefix}_forward_dynamics_derivatives(&m, q, u, tau, dq, du, dt) != 0) return 4;
+                for (i = 0; i < {up}_DOF * {up}_DOF; ++i) printf(" %.17g", (double)dq[i]);
+                for (i = 0; i < {up}_DOF * {up}_DOF; ++i) printf(" %.17g", (double)du[i]);
+                for (i = 0; i < {up}_DOF * {up}_INPUTS; ++i) printf(" %.17g", (double)dt[i]);
+                {prefix}_inverse_dynamics_derivatives(&m, q, u, out, dq, du);
+                for (i = 0; i < {up}_DOF * {up}_DOF; ++i) printf(" %.17g", (double)dq[i]);
+                for (i = 0; i < {up}_DOF * {up}_DOF; ++i) printf(" %.17g", (double)du[i]);
             }}
         }}
         printf("\n");
@@ -72,7 +81,7 @@ macro_rules! check {
     ($name:literal, $m:ident) => {{
         use unicycle_dynamics::$m::{Params, DOF, INPUTS};
         let dir = tempfile::tempdir().unwrap();
-        let segs = segments(DOF, 2, unicycle_dynamics::$m::REACTIONS.len());
+        let segs = segments(DOF, INPUTS, 2, unicycle_dynamics::$m::REACTIONS.len());
         let defaults = Params::default().to_array();
         // f64: broad states (tilt up to 1.5 rad), all functions, 1e-12.
         let s = samples(&defaults, DOF, INPUTS, 300, 1.5, 12);

@@ -153,6 +153,7 @@ fn segments() -> Vec<Segment> {
         len,
         code,
         floor: 0.0,
+        slack: 1.0,
     };
     vec![
         s("consistent code", 1, true),
@@ -167,6 +168,7 @@ fn segments() -> Vec<Segment> {
         // Zero on the manifold: compared in the model's length unit (metres).
         Segment {
             floor: 1.0,
+            slack: 1.0,
             ..s("holonomic", NH, false)
         },
         s("holonomic_jacobian", NH * NH, false),

@@ -34,6 +34,10 @@ for r = 1:size(X, 1)
   try
     a = {name}_forward_dynamics(p, q, u, tau);
     v = [v, 0, a', {name}_reactions(p, q, u, a, tau)'];
+    [dq, du, dt] = {name}_forward_dynamics_derivatives(p, q, u, tau);
+    [iq, iu] = {name}_inverse_dynamics_derivatives(p, q, u, a);
+    v = [v, reshape(dq', 1, []), reshape(du', 1, []), reshape(dt', 1, []), ...
+         reshape(iq', 1, []), reshape(iu', 1, [])];
   catch err
     if strcmp(err.identifier, '{name}:nonFinite')
       v = [v, -1];
@@ -102,7 +106,7 @@ macro_rules! check {
             concat!($name, " (Octave)"),
             &want,
             data,
-            &segments(DOF, 2, unicycle_dynamics::$m::REACTIONS.len()),
+            &segments(DOF, INPUTS, 2, unicycle_dynamics::$m::REACTIONS.len()),
             1e-12,
         )
         .unwrap_or_else(|e| panic!("{e}"));

@@ -217,6 +217,7 @@ pub trait Dynamics<const N: usize, const I: usize, const NQ: usize = N>: Sized {
     }
     /// The derivatives of `inverse_dynamics` at `(q, u, u_dot)`: `∂τ/∂q` (with a free joint along its speeds: the tangent space, as Pinocchio's) and `∂τ/∂u`, each DOF × DOF, row-major (`∂τ/∂u_dot` is `M`).
     /// (Models with wheels: none.)
+    #[allow(clippy::type_complexity)]
     fn inverse_dynamics_derivatives(
         &self,
         q: &[f64; NQ],
