@@ -14,7 +14,7 @@ use unicycle_codegen::table::RowId;
 use unicycle_codegen::tape::{self, Args, Tape};
 use unicycle_derive::{Derived, Poly};
 use unicycle_dynamics::Error as DynError;
-use unicycle_sim::{Error, System};
+use unicycle_sim::{Error, ForwardDerivatives, System};
 
 /// Everything that does not change with the parameters.
 struct Shared {
@@ -674,7 +674,7 @@ impl System for Interpreted {
         q: &[f64],
         u: &[f64],
         tau: &[f64],
-    ) -> Result<(DMatrix<f64>, DMatrix<f64>, DMatrix<f64>), DynError> {
+    ) -> Result<ForwardDerivatives, DynError> {
         check_inputs(q, u, tau, (self.nq(), self.n), self.input_count())?;
         unicycle_dynamics::check_unit(q, &self.quaternions())?;
         let Some(t) = self.shared.find(RowId::ForwardDynamicsDerivatives) else {

@@ -70,6 +70,40 @@ def test_equals_pinocchio(robot, free):
     assert np.array_equal(m.forward_dynamics(q[2], v[2], tau_in[2]), m.forward_dynamics(q, v, tau_in)[2])
 
 
+@pytest.mark.parametrize(
+    "robot, free",
+    [("ur_description/urdf/ur5_robot.urdf", False), ("solo_description/robots/solo12.urdf", True)],
+)
+def test_derivatives_equal_pinocchios(robot, free):
+    """forward_dynamics_derivatives and inverse_dynamics_derivatives against Pinocchio's
+    computeABADerivatives and computeRNEADerivatives (a free flyer's in its tangent space)."""
+    pin = pinocchio_or_skip()
+    urdf = robots_or_skip() / robot
+    m = unicycle.load(str(urdf), base="free" if free else "fixed")
+    pm, _ = pin_model(pin, urdf, free)
+    data = pm.createData()
+    q, v, a = states(pm, free, 5, seed=12)
+    ninputs = len(m.inputs)
+    tau_in = np.random.default_rng(5).uniform(-5, 5, (5, ninputs))
+    dq, du, dt = m.forward_dynamics_derivatives(q, v, tau_in)
+    iq, iu = m.inverse_dynamics_derivatives(q, v, a)
+    assert dq.shape == (5, m.nv, m.nv) and dt.shape == (5, m.nv, ninputs)
+    for k in range(len(q)):
+        damping = np.diag(pm.damping)
+        pq, pv, _ = pin.computeRNEADerivatives(pm, data, q[k], v[k], a[k])
+        assert relative(iq[k], pq) < 1e-10
+        assert relative(iu[k], pv + damping) < 1e-10
+        tau = np.concatenate([np.zeros(6), tau_in[k]]) if free else tau_in[k]
+        aq, av, minv = pin.computeABADerivatives(pm, data, q[k], v[k], tau - pm.damping * v[k])
+        minv = np.triu(minv) + np.triu(minv, 1).T
+        assert relative(dq[k], aq) < 1e-9
+        assert relative(du[k], av - minv @ damping) < 1e-9
+        assert relative(dt[k], minv[:, 6:] if free else minv) < 1e-9
+    # One state gives the batch's row.
+    one = m.forward_dynamics_derivatives(q[1], v[1], tau_in[1])
+    assert np.array_equal(one[0], dq[1])
+
+
 def test_integrate_and_difference_equal_pinocchios():
     """A free flyer's configuration moved on SE(3): the same map as Pinocchio's integrate and
     difference (its speeds in the base's own axes)."""

@@ -23,4 +23,4 @@ pub mod system;
 pub use error::Error;
 pub use integrate::{Method, State};
 pub use simulate::{simulate, Controller, Options, Sample, Summary, ZeroTorque};
-pub use system::{Compiled, System};
+pub use system::{Compiled, ForwardDerivatives, System};

@@ -120,7 +120,7 @@ pub trait System: Sized {
         q: &[f64],
         u: &[f64],
         tau: &[f64],
-    ) -> Result<(DMatrix<f64>, DMatrix<f64>, DMatrix<f64>), DynError>;
+    ) -> Result<ForwardDerivatives, DynError>;
     /// `(∂τ/∂q, ∂τ/∂u)` of the inverse dynamics at `(q, u, u̇)` (`∂τ/∂u̇` is `M`): the
     /// generated `inverse_dynamics_derivatives`; `None` for a model with wheels.
     fn inverse_dynamics_derivatives(
@@ -175,6 +175,9 @@ pub trait System: Sized {
         Ok((DMatrix::zeros(0, q.len()), DMatrix::zeros(0, q.len())))
     }
 }
+
+/// `(∂u̇/∂q, ∂u̇/∂u, ∂u̇/∂τ)` of [`System::forward_dynamics_derivatives`].
+pub type ForwardDerivatives = (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>);
 
 /// `M u̇ − (Q − C − G)` at zero inputs, from the rows: [`System::inverse_dynamics`] where a
 /// model has no inverse dynamics of its own.
@@ -331,7 +334,7 @@ impl<const N: usize, const I: usize, const Q: usize, D: Dynamics<N, I, Q>> Syste
         q: &[f64],
         u: &[f64],
         tau: &[f64],
-    ) -> Result<(DMatrix<f64>, DMatrix<f64>, DMatrix<f64>), DynError> {
+    ) -> Result<ForwardDerivatives, DynError> {
         let (dq, du, dt) = self
             .0
             .forward_dynamics_derivatives(&arr(q), &arr(u), &arr(tau))?;
