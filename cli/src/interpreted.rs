@@ -93,14 +93,12 @@ pub fn prepare(d: &Derived) -> Result<Interpreted, String> {
 
 /// The generated functions the interpreted model evaluates (with wheels also those of
 /// [`CONSTRAINED_TAPES`], without them those of [`TREE_TAPES`]).
-const TAPES: [RowId; 7] = [
+const TAPES: [RowId; 5] = [
     RowId::Reactions,
     RowId::MassMatrix,
     RowId::MassAndRhs,
     RowId::Energy,
     RowId::ContactVelocity,
-    RowId::RhsJacobian,
-    RowId::MassMatrixDerivative,
 ];
 
 /// The functions of a model without wheels beyond [`TAPES`].
@@ -111,7 +109,9 @@ const TREE_TAPES: [RowId; 2] = [
 
 /// The constraint functions a model with wheels evaluates: the compiled runtime's algorithm
 /// (`unicycle_dynamics::constrained`) over these tapes.
-const CONSTRAINED_TAPES: [RowId; 7] = [
+const CONSTRAINED_TAPES: [RowId; 9] = [
+    RowId::RhsJacobian,
+    RowId::MassMatrixDerivative,
     RowId::Holonomic,
     RowId::HolonomicJacobian,
     RowId::ConstraintMatrix,
@@ -642,32 +642,21 @@ impl System for Interpreted {
             |out| out[nu..nu + self.n].to_vec(),
         )
     }
-    fn rhs_jacobian(
-        &self,
-        q: &[f64],
-        u: &[f64],
-        tau: &[f64],
-    ) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
+    fn rhs_jacobian(&self, q: &[f64], u: &[f64], tau: &[f64]) -> Option<ForwardDerivatives> {
         let (n, ni) = (self.n, self.input_count());
         let nn = n * n;
-        self.run(
-            self.shared.tape(RowId::RhsJacobian),
-            &self.args(q, u, tau, &[]),
-            |v| {
-                (
-                    DMatrix::from_fn(n, n, |r, c| v[r * n + c]),
-                    DMatrix::from_fn(n, n, |r, c| v[nn + r * n + c]),
-                    DMatrix::from_fn(n, ni, |r, c| v[2 * nn + r * ni + c]),
-                )
-            },
-        )
+        let t = self.shared.find(RowId::RhsJacobian)?;
+        Some(self.run(t, &self.args(q, u, tau, &[]), |v| {
+            (
+                DMatrix::from_fn(n, n, |r, c| v[r * n + c]),
+                DMatrix::from_fn(n, n, |r, c| v[nn + r * n + c]),
+                DMatrix::from_fn(n, ni, |r, c| v[2 * nn + r * ni + c]),
+            )
+        }))
     }
-    fn mass_matrix_derivative(&self, q: &[f64], a: &[f64]) -> DMatrix<f64> {
-        self.run(
-            self.shared.tape(RowId::MassMatrixDerivative),
-            &self.args(q, &[], &[], a),
-            |v| self.rows(v),
-        )
+    fn mass_matrix_derivative(&self, q: &[f64], a: &[f64]) -> Option<DMatrix<f64>> {
+        let t = self.shared.find(RowId::MassMatrixDerivative)?;
+        Some(self.run(t, &self.args(q, &[], &[], a), |v| self.rows(v)))
     }
     fn forward_dynamics_derivatives(
         &self,

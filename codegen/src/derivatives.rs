@@ -18,6 +18,17 @@ use unicycle_derive::Error;
 
 use crate::table::Ctx;
 
+/// How a row's derivatives are taken.
+#[derive(Clone, Copy, PartialEq, Eq)]
+pub enum How {
+    /// Node by node through the recursive Newton–Euler algorithm where the model has it, else
+    /// through the rows' `M u̇ + C + G`.
+    ForwardMode,
+    /// The recursion's analytical derivatives (`Lowered::inverse_dynamics_derivatives`;
+    /// empty without them).
+    Analytical,
+}
+
 /// `M u̇ + C + G` of the rows (`recursive`: of the recursive Newton–Euler algorithm; empty
 /// where the model has none).
 fn inverse(c: &mut Ctx, recursive: bool) -> Result<Vec<Id>, Error> {
@@ -38,9 +49,16 @@ fn inverse(c: &mut Ctx, recursive: bool) -> Result<Vec<Id>, Error> {
 }
 
 /// `(∂τ/∂q, ∂τ/∂u)` of the inverse dynamics, row-major (`∂τ_i/∂q_l` with `q_l` in the tangent
-/// space of a free joint); empty where the model has no recursion and `recursive` is asked.
-pub fn inverse_dynamics(c: &mut Ctx, recursive: bool) -> Result<Vec<Id>, Error> {
-    let tau = inverse(c, recursive)?;
+/// space of a free joint); empty where the model has no analytical derivatives and they are
+/// asked.
+pub fn inverse_dynamics(c: &mut Ctx, how: How) -> Result<Vec<Id>, Error> {
+    if how == How::Analytical {
+        return Ok(match &c.ir.inverse_dynamics_derivatives {
+            Some((dq, du)) => dq.iter().chain(du).copied().collect(),
+            None => Vec::new(),
+        });
+    }
+    let tau = inverse(c, c.ir.inverse_dynamics.is_some())?;
     if tau.is_empty() {
         return Ok(Vec::new());
     }
@@ -60,30 +78,50 @@ pub fn inverse_dynamics(c: &mut Ctx, recursive: bool) -> Result<Vec<Id>, Error> 
 }
 
 /// `(∂u̇/∂q, ∂u̇/∂u, ∂u̇/∂τ)` of the forward dynamics, row-major; empty where the model has
-/// no recursion and `recursive` is asked.
-pub fn forward_dynamics(c: &mut Ctx, recursive: bool) -> Result<Vec<Id>, Error> {
-    let tau = inverse(c, recursive)?;
+/// no analytical derivatives and they are asked.
+pub fn forward_dynamics(c: &mut Ctx, how: How) -> Result<Vec<Id>, Error> {
+    let analytic = match how {
+        How::Analytical => match c.ir.inverse_dynamics_derivatives.clone() {
+            Some(d) => Some(d),
+            None => return Ok(Vec::new()),
+        },
+        _ => None,
+    };
+    let tau = inverse(c, c.ir.inverse_dynamics.is_some())?;
     if tau.is_empty() {
         return Ok(Vec::new());
     }
     let (n, n_in) = (c.n, c.n_in);
     let forces = c.ir.rows.forces.clone();
+    // ∂τ_ID/∂q and ∂τ_ID/∂u, row-major.
+    let (tq, tu) = match analytic {
+        Some(d) => d,
+        None => {
+            let (mut tq, mut tu) = (Vec::with_capacity(n * n), Vec::with_capacity(n * n));
+            for &t in &tau {
+                for l in 0..n {
+                    tq.push(c.ir.partial_q(t, l)?);
+                    tu.push(c.ir.partial(t, Var::Rate(l))?);
+                }
+            }
+            (tq, tu)
+        }
+    };
     // ∂E/∂x, one column per x.
     let mut cols: Vec<Vec<Id>> = Vec::with_capacity(2 * n + n_in);
     for l in 0..n {
         let mut col = Vec::with_capacity(n);
         for i in 0..n {
-            let (f, t) = (c.ir.partial_q(forces[i], l)?, c.ir.partial_q(tau[i], l)?);
-            col.push(c.ir.graph.sub(f, t));
+            let f = c.ir.partial_q(forces[i], l)?;
+            col.push(c.ir.graph.sub(f, tq[i * n + l]));
         }
         cols.push(col);
     }
     for l in 0..n {
         let mut col = Vec::with_capacity(n);
         for i in 0..n {
-            let v = Var::Rate(l);
-            let (f, t) = (c.ir.partial(forces[i], v)?, c.ir.partial(tau[i], v)?);
-            col.push(c.ir.graph.sub(f, t));
+            let f = c.ir.partial(forces[i], Var::Rate(l))?;
+            col.push(c.ir.graph.sub(f, tu[i * n + l]));
         }
         cols.push(col);
     }
@@ -95,9 +133,9 @@ pub fn forward_dynamics(c: &mut Ctx, recursive: bool) -> Result<Vec<Id>, Error> 
     }
     let mass = c.ir.rows.mass.clone();
     // u̇ by the articulated-body algorithm where the model has it, else by the same LDLᵀ.
-    let accel = match (recursive, c.ir.forward_dynamics.clone()) {
-        (true, Some(a)) => a,
-        _ => {
+    let accel = match c.ir.forward_dynamics.clone() {
+        Some(a) => a,
+        None => {
             let rhs = c.rhs.clone();
             solve(&mut c.ir.graph, &mass, &[rhs])?.remove(0)
         }

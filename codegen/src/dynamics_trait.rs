@@ -63,7 +63,7 @@ fn shape(row: &Row, n: &TokenStream, nq: &TokenStream, i: &TokenStream) -> Resul
     // them (the per-frame rows' error says so instead: no frame is in range).
     let fallible = |t: TokenStream| match (row.fallible, row.when) {
         (true, _) => quote!(Result<#t, Error>),
-        (false, When::TaskSpace | When::Unconstrained) => quote!(Option<#t>),
+        (false, When::TaskSpace | When::Unconstrained | When::Constrained) => quote!(Option<#t>),
         (false, _) => t,
     };
     if fixed {
@@ -187,7 +187,7 @@ pub fn source() -> Result<String, Error> {
             When::Constrained => {
                 let ok = match row.fallible {
                     true => quote!(Ok(())),
-                    false => quote!(()),
+                    false => quote!(None),
                 };
                 quote! {
                     #[doc = #doc]
@@ -322,10 +322,7 @@ pub fn impl_methods(plan: &Plan<'_>) -> Result<Vec<TokenStream>, Error> {
                 let _ = (#(#arg_names),*);
                 [0.0, 0.0]
             }
-        } else if outs.is_empty()
-            && matches!(row.when, When::TaskSpace | When::Unconstrained)
-            && !row.fallible
-        {
+        } else if outs.is_empty() && row.when != When::Always && !row.fallible {
             quote!(Some(Model::#name(self, #(#arg_names),*)))
         } else if outs.is_empty() {
             quote!(Model::#name(self, #(#arg_names),*))

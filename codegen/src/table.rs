@@ -9,6 +9,8 @@ use unicycle_derive::graph::Id;
 use unicycle_derive::ir::Var;
 use unicycle_derive::{Error, Lowered};
 
+use crate::derivatives::How;
+
 /// An argument of a generated function (besides the model).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Arg {
@@ -405,6 +407,10 @@ fn reactions(c: &mut Ctx) -> Result<Vec<Id>, Error> {
     Ok(r)
 }
 
+const FORWARD_MODE: &str = "differentiating `M u_dot + C + G` node by node (through the \
+                            recursive Newton-Euler algorithm where the model has it)";
+const ANALYTICAL: &str = "the recursive Newton-Euler algorithm's analytical derivatives";
+
 /// Every generated function, in the order the plan builds them (which numbers the hoisted
 /// constants) and the printers print them.
 pub const ROWS: &[Row] = &[
@@ -739,7 +745,7 @@ pub const ROWS: &[Row] = &[
             Out::Grid(Len::Dof, Len::Inputs),
         ],
         fallible: false,
-        when: When::Always,
+        when: When::Constrained,
         foreign: false,
         f32: false,
         in_trait: true,
@@ -767,7 +773,7 @@ pub const ROWS: &[Row] = &[
         args: QA,
         outs: &[Out::Grid(Len::Dof, Len::Dof)],
         fallible: false,
-        when: When::Always,
+        when: When::Constrained,
         foreign: false,
         f32: false,
         in_trait: true,
@@ -1070,13 +1076,14 @@ pub const ROWS: &[Row] = &[
               joint along its speeds: the tangent space, as Pinocchio's) and `∂τ/∂u`, each \
               DOF × DOF, row-major (`∂τ/∂u_dot` is `M`).",
         kind: Kind::Straight,
-        // Forward mode through the recursive Newton–Euler algorithm: O(n) nodes per direction.
+        // Forward mode through the recursion (O(n) nodes per direction), or the recursion's
+        // analytical derivatives (a few dot products per pair of coordinates).
         alternative: Some(Alternative {
-            roots: |c| crate::derivatives::inverse_dynamics(c, true),
-            own: "differentiating `M u_dot + C + G` of the rows",
-            other: "differentiating the recursive Newton-Euler algorithm",
+            roots: |c| crate::derivatives::inverse_dynamics(c, How::Analytical),
+            own: FORWARD_MODE,
+            other: ANALYTICAL,
         }),
-        roots: Some(|c| crate::derivatives::inverse_dynamics(c, false)),
+        roots: Some(|c| crate::derivatives::inverse_dynamics(c, How::ForwardMode)),
     },
     Row {
         id: RowId::ForwardDynamicsDerivatives,
@@ -1098,13 +1105,13 @@ pub const ROWS: &[Row] = &[
               × DOF, and `∂u_dot/∂τ`, DOF × INPUTS, row-major: `M⁻¹` times the derivatives of \
               `Q − τ_ID` at the accelerations, as Pinocchio's `computeABADerivatives`.",
         kind: Kind::Pivoted,
-        // The inverse dynamics' derivatives by the recursion, the accelerations by the
-        // articulated-body algorithm.
+        // The inverse dynamics' derivatives either way, the accelerations by the
+        // articulated-body algorithm where the model has it.
         alternative: Some(Alternative {
-            roots: |c| crate::derivatives::forward_dynamics(c, true),
-            own: "differentiating `M u_dot + C + G` of the rows",
-            other: "differentiating the recursive Newton-Euler algorithm",
+            roots: |c| crate::derivatives::forward_dynamics(c, How::Analytical),
+            own: FORWARD_MODE,
+            other: ANALYTICAL,
         }),
-        roots: Some(|c| crate::derivatives::forward_dynamics(c, false)),
+        roots: Some(|c| crate::derivatives::forward_dynamics(c, How::ForwardMode)),
     },
 ];

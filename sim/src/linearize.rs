@@ -165,8 +165,9 @@ fn on_manifold<S: System>(
         d_lambda.set_row(j, &(lambda.transpose() * d).row(0));
     }
     let (bq, bu) = sys.constraint_bias_jacobian(q, u).map_err(at)?;
-    let (jq, ju, jt) = sys.rhs_jacobian(q, u, tau);
-    let dm = sys.mass_matrix_derivative(q, &accel);
+    let missing = || Error::Design(format!("{} has no rhs_jacobian", sys.name()));
+    let (jq, ju, jt) = sys.rhs_jacobian(q, u, tau).ok_or_else(missing)?;
+    let dm = sys.mass_matrix_derivative(q, &accel).ok_or_else(missing)?;
     // [M −Aᵀ; A 0] [δu̇; δλ] = [δr − (∂M/∂q u̇) δq + (∂Aᵀ/∂q λ) δq; −δb − (∂A/∂q u̇) δq].
     let mut kkt = DMatrix::zeros(n + m, n + m);
     kkt.view_mut((0, 0), (n, n)).copy_from(&mass);

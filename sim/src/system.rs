@@ -103,15 +103,11 @@ pub trait System: Sized {
     fn contact_force(&self, q: &[f64], u: &[f64], a: &[f64], tau: &[f64]) -> Option<[f64; 3]>;
     /// `r = Q − C − G`.
     fn rhs(&self, q: &[f64], u: &[f64], tau: &[f64]) -> Vec<f64>;
-    /// `(∂r/∂q, ∂r/∂u, ∂r/∂τ)`.
-    fn rhs_jacobian(
-        &self,
-        q: &[f64],
-        u: &[f64],
-        tau: &[f64],
-    ) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>);
-    /// `D_ik = Σ_j ∂M_ij/∂q_k · a_j`.
-    fn mass_matrix_derivative(&self, q: &[f64], a: &[f64]) -> DMatrix<f64>;
+    /// `(∂r/∂q, ∂r/∂u, ∂r/∂τ)` of a model with wheels (the linearization on their
+    /// constraints); `None` without (its forward dynamics has derivatives of its own).
+    fn rhs_jacobian(&self, q: &[f64], u: &[f64], tau: &[f64]) -> Option<ForwardDerivatives>;
+    /// `D_ik = Σ_j ∂M_ij/∂q_k · a_j` of a model with wheels; `None` without.
+    fn mass_matrix_derivative(&self, q: &[f64], a: &[f64]) -> Option<DMatrix<f64>>;
     /// `(∂u̇/∂q, ∂u̇/∂u, ∂u̇/∂τ)` of the forward dynamics (`∂/∂q` in the tangent space of a
     /// free joint): the generated `forward_dynamics_derivatives`. Errors as
     /// `forward_dynamics`, and `Unavailable` for a model with wheels.
@@ -317,17 +313,12 @@ impl<const N: usize, const I: usize, const Q: usize, D: Dynamics<N, I, Q>> Syste
         let f = self.0.generalized_forces(&q, &arr(tau));
         (0..N).map(|i| f[i] - c[i] - g[i]).collect()
     }
-    fn rhs_jacobian(
-        &self,
-        q: &[f64],
-        u: &[f64],
-        tau: &[f64],
-    ) -> (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>) {
-        let (jq, ju, jt) = self.0.rhs_jacobian(&arr(q), &arr(u), &arr(tau));
-        (grid(&jq), grid(&ju), grid(&jt))
+    fn rhs_jacobian(&self, q: &[f64], u: &[f64], tau: &[f64]) -> Option<ForwardDerivatives> {
+        let (jq, ju, jt) = self.0.rhs_jacobian(&arr(q), &arr(u), &arr(tau))?;
+        Some((grid(&jq), grid(&ju), grid(&jt)))
     }
-    fn mass_matrix_derivative(&self, q: &[f64], a: &[f64]) -> DMatrix<f64> {
-        grid(&self.0.mass_matrix_derivative(&arr(q), &arr(a)))
+    fn mass_matrix_derivative(&self, q: &[f64], a: &[f64]) -> Option<DMatrix<f64>> {
+        Some(grid(&self.0.mass_matrix_derivative(&arr(q), &arr(a))?))
     }
     fn forward_dynamics_derivatives(
         &self,

@@ -40,12 +40,12 @@ fn committed_c_and_matlab_are_fresh_and_deterministic() {
         )
         .unwrap();
         assert_eq!(a.len(), b.len());
-        // Header, source and their f32 twins; twelve MATLAB files (one per foreign row of the
+        // Header, source and their f32 twins; fourteen MATLAB files (one per foreign row of the
         // table, the defaults and the example), seventeen with constraints (holonomic, its
         // Jacobian, A, b, consistent, the constraint forces, and the reactions taking them; no
-        // inverse dynamics).
+        // inverse dynamics and its derivatives, no derivatives of the forward dynamics).
         assert_eq!(a.iter().filter(|f| f.language == Language::C).count(), 4);
-        let matlab = if d.model().wheels.is_empty() { 12 } else { 17 };
+        let matlab = if d.model().wheels.is_empty() { 14 } else { 17 };
         assert_eq!(
             a.iter().filter(|f| f.language == Language::Matlab).count(),
             matlab,

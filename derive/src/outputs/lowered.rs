@@ -35,6 +35,9 @@ pub struct Lowered {
     /// `M u̇ + C + G` of these rows by the recursive Newton–Euler algorithm, where the model
     /// is a tree of joints (`Structured::inverse_dynamics`).
     pub inverse_dynamics: Option<Vec<Id>>,
+    /// `(∂τ/∂q, ∂τ/∂u)` of [`Lowered::inverse_dynamics`] (row-major), by the analytical
+    /// derivatives of the recursion (`structured::rnea_derivatives`), where the model has them.
+    pub inverse_dynamics_derivatives: Option<(Vec<Id>, Vec<Id>)>,
     /// `u̇` by the articulated-body algorithm, where the model is a tree of one-speed joints
     /// (`Structured::forward_dynamics`; it solves `M u̇ = Q − C − G`, which the split of the
     /// state forces leaves unchanged).
@@ -164,6 +167,27 @@ impl Lowered {
         });
         // Built last, so that the nodes of everything before keep their ids.
         let task_space = crate::structured::task_space(&s.model, &mut graph)?;
+        // The recursion's derivatives, less those of the state forces moved to C and G.
+        let inverse_dynamics_derivatives = match &s.inverse_dynamics {
+            Some(raw) => crate::structured::rnea_derivatives(&s.model, &mut graph, raw)?,
+            None => None,
+        };
+        let inverse_dynamics_derivatives = match inverse_dynamics_derivatives {
+            Some((mut dq, mut du)) => {
+                let n = s.model.n();
+                for (i, part) in moved.iter().enumerate() {
+                    let Some(state) = *part else { continue };
+                    for l in 0..n {
+                        let d = graph.partial(state, Var::Coord(l))?;
+                        dq[i * n + l] = graph.sub(dq[i * n + l], d);
+                        let d = graph.partial(state, Var::Rate(l))?;
+                        du[i * n + l] = graph.sub(du[i * n + l], d);
+                    }
+                }
+                Some((dq, du))
+            }
+            None => None,
+        };
         Ok(Lowered {
             task_space,
             momentum: s.momentum.clone(),
@@ -175,6 +199,7 @@ impl Lowered {
             moments: s.moments.clone(),
             constraints,
             inverse_dynamics,
+            inverse_dynamics_derivatives,
             forward_dynamics: s.forward_dynamics.clone(),
             polys: HashMap::new(),
             free: s.model.free.iter().map(|f| f.coord).collect(),
@@ -196,6 +221,7 @@ impl Lowered {
             moments: Vec::new(),
             constraints: None,
             inverse_dynamics: None,
+            inverse_dynamics_derivatives: None,
             forward_dynamics: None,
             momentum: None,
             task_space: None,

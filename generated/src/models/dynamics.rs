@@ -117,15 +117,27 @@ pub trait Dynamics<const N: usize, const I: usize, const NQ: usize = N>: Sized {
     /// Velocity of the ground contact point, from the rolling constraints.
     fn contact_velocity(&self, q: &[f64; NQ], u: &[f64; N]) -> [f64; 2];
     /// Exact Jacobians of `r = Q − C − G`: `(∂r_i/∂q_k, ∂r_i/∂u_k, ∂r_i/∂τ_k)`.
+    /// (Models without wheels: nothing.)
     #[allow(clippy::type_complexity)]
     fn rhs_jacobian(
         &self,
         q: &[f64; NQ],
         u: &[f64; N],
         tau: &[f64; I],
-    ) -> ([[f64; N]; N], [[f64; N]; N], [[f64; I]; N]);
+    ) -> Option<([[f64; N]; N], [[f64; N]; N], [[f64; I]; N])> {
+        let _ = (q, u, tau);
+        None
+    }
     /// `D_ik = Σ_j ∂M_ij/∂q_k · u̇_j`: with `rhs_jacobian`, the linearization `∂u̇/∂q = M⁻¹ (∂r/∂q − D)`.
-    fn mass_matrix_derivative(&self, q: &[f64; NQ], udot: &[f64; N]) -> [[f64; N]; N];
+    /// (Models without wheels: nothing.)
+    fn mass_matrix_derivative(
+        &self,
+        q: &[f64; NQ],
+        udot: &[f64; N],
+    ) -> Option<[[f64; N]; N]> {
+        let _ = (q, udot);
+        None
+    }
     /// `∂h/∂q` over every coordinate, row-major: with `constraint_matrix_derivative` and `constraint_bias_jacobian`, the linearization on the constraint manifold.
     /// (Models without wheels: nothing.)
     fn holonomic_gradient(&self, q: &[f64; NQ], out: &mut [f64]) -> Result<(), Error> {

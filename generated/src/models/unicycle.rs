@@ -208,7 +208,7 @@ struct Constants {
     inv0: f64,
     inv4: f64,
 }
-/// Operation counts of the generated functions: `mass_matrix`: 25 operations: 8 adds/subs, 13 muls, 2 negs, 2 sin_cos; `coriolis`: 112 operations: 36 adds/subs, 74 muls, 0 negs, 2 sin_cos; `gravity`: 9 operations: 1 adds/subs, 4 muls, 2 negs, 2 sin_cos; `generalized_forces`: 1 operations: 0 adds/subs, 0 muls, 1 negs, 0 sin_cos; `mass_and_rhs`: 136 operations: 46 adds/subs, 86 muls, 2 negs, 2 sin_cos; `inverse_dynamics`: 185 operations: 67 adds/subs, 116 muls, 0 negs, 2 sin_cos; `energy`: 55 operations: 20 adds/subs, 33 muls, 0 negs, 2 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `rhs_jacobian`: 313 operations: 105 adds/subs, 200 muls, 6 negs, 2 sin_cos; `mass_matrix_derivative`: 81 operations: 25 adds/subs, 51 muls, 3 negs, 2 sin_cos; `reactions`: 478 operations: 189 adds/subs, 286 muls, 0 negs, 3 sin_cos; `momentum`: 60 operations: 23 adds/subs, 35 muls, 0 negs, 2 sin_cos; `inverse_dynamics_derivatives`: 386 operations: 135 adds/subs, 243 muls, 6 negs, 2 sin_cos; `forward_dynamics_derivatives`: 788 operations: 294 adds/subs, 476 muls, 11 negs, 2 sin_cos, 5 divs/sqrts.
+/// Operation counts of the generated functions: `mass_matrix`: 25 operations: 8 adds/subs, 13 muls, 2 negs, 2 sin_cos; `coriolis`: 112 operations: 36 adds/subs, 74 muls, 0 negs, 2 sin_cos; `gravity`: 9 operations: 1 adds/subs, 4 muls, 2 negs, 2 sin_cos; `generalized_forces`: 1 operations: 0 adds/subs, 0 muls, 1 negs, 0 sin_cos; `mass_and_rhs`: 136 operations: 46 adds/subs, 86 muls, 2 negs, 2 sin_cos; `inverse_dynamics`: 185 operations: 67 adds/subs, 116 muls, 0 negs, 2 sin_cos; `energy`: 55 operations: 20 adds/subs, 33 muls, 0 negs, 2 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `reactions`: 478 operations: 189 adds/subs, 286 muls, 0 negs, 3 sin_cos; `momentum`: 60 operations: 23 adds/subs, 35 muls, 0 negs, 2 sin_cos; `inverse_dynamics_derivatives`: 386 operations: 135 adds/subs, 243 muls, 6 negs, 2 sin_cos; `forward_dynamics_derivatives`: 788 operations: 294 adds/subs, 476 muls, 11 negs, 2 sin_cos, 5 divs/sqrts.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Model {
     p: Params,
@@ -436,35 +436,35 @@ impl Model {
                 + 0.5f64 * p.r * p.r * p.md + 0.5f64 * p.iw2 - 0.5f64 * p.iw3
                 - 0.5f64 * p.il1 + 0.5f64 * p.il2 - 0.5f64 * p.id1 + 0.5f64 * p.id2,
             k25: p.r,
-            k26: 4f64 * p.m2 * p.l * p.l + 4f64 * p.il1 - 4f64 * p.il3
+            k26: p.r * p.m + p.r * p.m2 + p.r * p.md,
+            k27: p.m2 * p.l + p.md * p.ld,
+            k28: 2f64 * p.m2 * p.l + 2f64 * p.md * p.ld,
+            k29: 2f64 * p.r * p.m + 2f64 * p.r * p.m2 + 2f64 * p.r * p.md,
+            k30: p.g * p.m + p.g * p.m2 + p.g * p.md,
+            k31: p.r * p.m2 + p.r * p.md,
+            k32: 2f64 * p.r * p.m2 + 2f64 * p.r * p.md,
+            k33: p.g * p.m2 + p.g * p.md,
+            k34: p.md * p.ld,
+            k35: p.r * p.md,
+            k36: 2f64 * p.md * p.ld,
+            k37: 2f64 * p.r * p.md,
+            k38: p.g * p.md,
+            k39: p.ld,
+            k40: p.g,
+            k41: p.md,
+            k42: p.id2,
+            k43: p.id3,
+            k44: p.l,
+            k45: p.m2,
+            k46: p.il1,
+            k47: p.il2,
+            k48: p.il3,
+            k49: 4f64 * p.m2 * p.l * p.l + 4f64 * p.il1 - 4f64 * p.il3
                 + 4f64 * p.md * p.ld * p.ld + 4f64 * p.id1 - 4f64 * p.id3,
-            k27: 8f64 * p.r * p.m2 * p.l + 8f64 * p.r * p.md * p.ld,
-            k28: 4f64 * p.r * p.r * p.m + 4f64 * p.r * p.r * p.m2
+            k50: 4f64 * p.r * p.r * p.m + 4f64 * p.r * p.r * p.m2
                 + 4f64 * p.r * p.r * p.md + 4f64 * p.iw2 - 4f64 * p.iw3 - 4f64 * p.il1
                 + 4f64 * p.il2 - 4f64 * p.id1 + 4f64 * p.id2,
-            k29: p.r * p.m + p.r * p.m2 + p.r * p.md,
-            k30: p.m2 * p.l + p.md * p.ld,
-            k31: 2f64 * p.m2 * p.l + 2f64 * p.md * p.ld,
-            k32: 2f64 * p.r * p.m + 2f64 * p.r * p.m2 + 2f64 * p.r * p.md,
-            k33: p.g * p.m + p.g * p.m2 + p.g * p.md,
-            k34: p.r * p.m2 + p.r * p.md,
-            k35: 2f64 * p.r * p.m2 + 2f64 * p.r * p.md,
-            k36: p.g * p.m2 + p.g * p.md,
-            k37: p.md * p.ld,
-            k38: p.r * p.md,
-            k39: 2f64 * p.md * p.ld,
-            k40: 2f64 * p.r * p.md,
-            k41: p.g * p.md,
-            k42: p.ld,
-            k43: p.g,
-            k44: p.md,
-            k45: p.id2,
-            k46: p.id3,
-            k47: p.l,
-            k48: p.m2,
-            k49: p.il1,
-            k50: p.il2,
-            k51: p.il3,
+            k51: 8f64 * p.r * p.m2 * p.l + 8f64 * p.r * p.md * p.ld,
             inv0: 1.0 / (p.r * p.r * p.m + p.r * p.r * p.m2 + p.r * p.r * p.md + p.iw2),
             inv4: 1.0 / (p.id1),
         };
@@ -1151,549 +1151,6 @@ impl Model {
         let t4 = t2 * k.k25;
         [t4, t7]
     }
-    /// Exact Jacobians of `r = Q − C − G`: `(∂r_i/∂q_k, ∂r_i/∂u_k, ∂r_i/∂τ_k)`.
-    #[inline]
-    #[allow(clippy::type_complexity)]
-    pub fn rhs_jacobian(
-        &self,
-        q: &[f64; DOF],
-        u: &[f64; DOF],
-        tau: &[f64; INPUTS],
-    ) -> ([[f64; DOF]; DOF], [[f64; DOF]; DOF], [[f64; INPUTS]; DOF]) {
-        let k = &self.k;
-        let [_, q1, _, q3, _] = *q;
-        let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
-        let [u0, u1, u2, u3, u4] = *u;
-        let _ = tau;
-        let (
-            t209,
-            t183,
-            t147,
-            t172,
-            t189,
-            t198,
-            t200,
-            t302,
-            t109,
-            t151,
-            t182,
-            t335,
-            t253,
-            t271,
-            t318,
-            t286,
-            t221,
-            t199,
-            t186,
-            t300,
-            t187,
-            t321,
-            t336,
-            t337,
-            t331,
-            t338,
-            t149,
-            t334,
-            t285,
-            t313,
-            t254,
-            t18,
-            t105,
-            t243,
-            t245,
-            t32,
-            t276,
-            t238,
-            t332,
-            t298,
-            t249,
-            t267,
-            t78,
-            t85,
-            t104,
-            t143,
-            t177,
-        ) = {
-            let t101 = s1 * k.k16;
-            let t209 = c1 * k.k16;
-            let t4 = s3 * c1;
-            let t183 = s3 * k.k16;
-            let t264 = s3 * s1;
-            let t11 = k.k3 * c3;
-            let t12 = k.k9 + t11;
-            let t34 = c3 * k.k16;
-            let t36 = t34 + k.k17;
-            let t37 = c1 * t36;
-            let t60 = c3 * k.k10;
-            let t61 = k.k3 + t60;
-            let t268 = c3 * t61;
-            let t269 = t268 - k.k11;
-            let t316 = k.k11 - t268;
-            let t66 = t60 + k.k14;
-            let t171 = k.k1 + t60;
-            let t67 = c1 * t66;
-            let t68 = c1 * t67;
-            let t125 = c3 * t66;
-            let t126 = k.k15 + t125;
-            let t70 = c3 * k.k2;
-            let t71 = k.k3 + t70;
-            let t72 = t68 - t71;
-            let t136 = k.k1 + t70;
-            let t82 = c3 * k.k26;
-            let t83 = k.k3 + t82;
-            let t161 = c1 * t83;
-            let t162 = c1 * t161;
-            let t163 = k.k3 - t162;
-            let t106 = k.k14 + t82;
-            let t130 = t82 + k.k27;
-            let t131 = c3 * t130;
-            let t133 = t131 + k.k28;
-            let t118 = c3 * c3;
-            let t119 = k.k10 * t118;
-            let t121 = k.k13 - t119;
-            let t282 = t119 - k.k13;
-            let t226 = c3 * s1;
-            let t250 = c3 * k.k1;
-            let t251 = k.k0 + t250;
-            let t308 = c1 * c3;
-            let t54 = u0 * k.k0;
-            let t58 = k.k1 * u0;
-            let t117 = u0 * k.k12;
-            let t180 = t4 * u0;
-            let t211 = s1 * u0;
-            let t212 = k.k1 * t211;
-            let t137 = u1 * t136;
-            let t13 = u1 * t12;
-            let t15 = t13 * s1;
-            let t244 = c1 * t13;
-            let t19 = t4 * u1;
-            let t225 = t19 * k.k5;
-            let t84 = u1 * t83;
-            let t145 = u1 * s1;
-            let t146 = u1 * t145;
-            let t147 = k.k2 * t146;
-            let t172 = u1 * t171;
-            let t185 = u1 * k.k11;
-            let t189 = u1 * t61;
-            let t197 = u1 * u1;
-            let t198 = k.k2 * t197;
-            let t200 = k.k3 * u1;
-            let t214 = s3 * u1;
-            let t215 = k.k26 * t214;
-            let t330 = k.k5 * t214;
-            let t277 = c1 * u1;
-            let t278 = k.k12 * t277;
-            let t294 = u1 * t126;
-            let t295 = s1 * t294;
-            let t299 = u1 * k.k13;
-            let t301 = u1 * c3;
-            let t302 = k.k10 * t301;
-            let t311 = u1 * t264;
-            let t312 = k.k5 * t311;
-            let t73 = u2 * t72;
-            let t107 = u2 * t106;
-            let t108 = c1 * t107;
-            let t109 = s3 * t108;
-            let t127 = u2 * t126;
-            let t134 = u2 * t133;
-            let t135 = c1 * t134;
-            let t150 = u2 * t145;
-            let t151 = k.k14 * t150;
-            let t181 = u2 * t180;
-            let t182 = k.k1 * t181;
-            let t216 = u2 * t171;
-            let t217 = c1 * t216;
-            let t218 = t215 + t217;
-            let t219 = c1 * t218;
-            let t239 = t12 * u2;
-            let t240 = c1 * t239;
-            let t335 = -t240;
-            let t252 = u2 * t251;
-            let t253 = c1 * t252;
-            let t258 = u2 * t66;
-            let t259 = s1 * t258;
-            let t270 = u2 * t269;
-            let t271 = c1 * t270;
-            let t317 = u2 * t316;
-            let t318 = c1 * t317;
-            let t286 = c1 * t127;
-            let t20 = u2 * t19;
-            let t21 = k.k3 * t20;
-            let t25 = u2 * k.k1;
-            let t213 = t25 + t212;
-            let t220 = t219 - t213;
-            let t221 = u2 * t220;
-            let t39 = u2 * k.k7;
-            let t40 = c1 * u2;
-            let t42 = t40 * k.k15;
-            let t199 = t40 * k.k2;
-            let t88 = s1 * u2;
-            let t233 = k.k5 * t88;
-            let t246 = k.k3 * t88;
-            let t255 = k.k15 * t88;
-            let t256 = t54 + t255;
-            let t96 = u2 * t61;
-            let t97 = s1 * t96;
-            let t168 = t4 * u2;
-            let t169 = k.k26 * t168;
-            let t184 = k.k3 * t168;
-            let t186 = t184 + t185;
-            let t300 = t184 + t299;
-            let t187 = k.k10 * t168;
-            let t241 = k.k3 * u2;
-            let t320 = t212 + t241;
-            let t321 = s3 * t320;
-            let t279 = s3 * u2;
-            let t280 = k.k1 * t279;
-            let t281 = t278 + t280;
-            let t336 = -t281;
-            let t314 = u2 * t264;
-            let t315 = k.k1 * t314;
-            let t337 = -t315;
-            let t328 = u2 * t308;
-            let t329 = k.k5 * t328;
-            let t331 = t329 + t330;
-            let t338 = -t331;
-            let t5 = u3 * t4;
-            let t62 = u3 * t61;
-            let t94 = u3 * t83;
-            let t95 = t58 + t94;
-            let t98 = t95 + t97;
-            let t99 = u2 * t98;
-            let t100 = c1 * t99;
-            let t102 = t100 + t101;
-            let t103 = s3 * t102;
-            let t122 = u3 * t121;
-            let t123 = t117 + t122;
-            let t124 = s1 * t123;
-            let t128 = t124 + t127;
-            let t148 = u3 * t40;
-            let t149 = k.k10 * t148;
-            let t159 = u3 * t19;
-            let t160 = k.k26 * t159;
-            let t164 = u3 * t163;
-            let t165 = t164 - t58;
-            let t166 = u2 * t165;
-            let t167 = t166 - t160;
-            let t227 = u3 * t226;
-            let t228 = k.k5 * t227;
-            let t229 = t225 + t228;
-            let t230 = u2 * t229;
-            let t334 = -t230;
-            let t231 = u3 * t168;
-            let t232 = k.k5 * t231;
-            let t283 = u3 * t282;
-            let t284 = t283 - t117;
-            let t285 = c1 * t284;
-            let t309 = u3 * t308;
-            let t310 = k.k5 * t309;
-            let t313 = t310 - t312;
-            let t63 = t58 + t62;
-            let t260 = t63 + t259;
-            let t261 = c3 * t260;
-            let t64 = s1 * t63;
-            let t74 = t73 - t64;
-            let t75 = c3 * t74;
-            let t254 = s3 * t62;
-            let t292 = c1 * t62;
-            let t293 = s3 * t292;
-            let t296 = t293 + t295;
-            let t297 = c1 * t296;
-            let t7 = t5 * k.k3;
-            let t16 = t7 + t15;
-            let t18 = t16 * u2;
-            let t105 = t5 * k.k1;
-            let t22 = u3 * s1;
-            let t23 = k.k3 * t22;
-            let t26 = t23 + t25;
-            let t242 = t23 + t241;
-            let t243 = s3 * t242;
-            let t245 = t243 - t244;
-            let t27 = u2 * t26;
-            let t28 = u3 * u3;
-            let t29 = k.k1 * t28;
-            let t30 = t27 + t29;
-            let t31 = c3 * t30;
-            let t32 = t21 + t31;
-            let t51 = u3 * k.k11;
-            let t55 = t51 - t54;
-            let t257 = t256 - t51;
-            let t262 = t257 + t261;
-            let t263 = c1 * t262;
-            let t56 = s1 * t55;
-            let t79 = u3 * u1;
-            let t80 = k.k10 * t79;
-            let t234 = u3 * k.k5;
-            let t235 = t234 - t233;
-            let t275 = t233 + t234;
-            let t276 = s3 * t275;
-            let t236 = u1 * t235;
-            let t237 = c3 * t236;
-            let t238 = t237 - t232;
-            let t332 = s3 * t235;
-            let t247 = u3 * k.k3;
-            let t248 = t246 + t247;
-            let t290 = t247 - t58;
-            let t291 = s3 * t290;
-            let t298 = t291 - t297;
-            let t249 = s3 * t248;
-            let t89 = u4 * t88;
-            let t90 = k.k5 * t89;
-            let t265 = u4 * t264;
-            let t266 = k.k5 * t265;
-            let t267 = t263 + t266;
-            let t44 = s3 * u4;
-            let t46 = t44 * k.k5;
-            let t47 = t42 + t46;
-            let t48 = c1 * t47;
-            let t49 = t48 - t39;
-            let t57 = t49 + t56;
-            let t76 = t57 + t75;
-            let t77 = u2 * t76;
-            let t78 = t37 + t77;
-            let t85 = u4 * k.k5;
-            let t86 = t84 + t85;
-            let t87 = u3 * t86;
-            let t91 = t87 + t90;
-            let t92 = c3 * t91;
-            let t93 = t92 - t80;
-            let t104 = t93 - t103;
-            let t138 = t85 + t137;
-            let t139 = s3 * t138;
-            let t140 = t135 + t139;
-            let t141 = c1 * t140;
-            let t142 = t128 - t141;
-            let t143 = u1 * t142;
-            let t170 = t169 - t85;
-            let t173 = t170 - t172;
-            let t174 = u1 * t173;
-            let t175 = t29 + t174;
-            let t176 = s1 * t175;
-            let t177 = t167 + t176;
-            (
-                t209,
-                t183,
-                t147,
-                t172,
-                t189,
-                t198,
-                t200,
-                t302,
-                t109,
-                t151,
-                t182,
-                t335,
-                t253,
-                t271,
-                t318,
-                t286,
-                t221,
-                t199,
-                t186,
-                t300,
-                t187,
-                t321,
-                t336,
-                t337,
-                t331,
-                t338,
-                t149,
-                t334,
-                t285,
-                t313,
-                t254,
-                t18,
-                t105,
-                t243,
-                t245,
-                t32,
-                t276,
-                t238,
-                t332,
-                t298,
-                t249,
-                t267,
-                t78,
-                t85,
-                t104,
-                t143,
-                t177,
-            )
-        };
-        let (t224, t307, t196, t274, t319, t289, t327, t144, t179, t339) = {
-            let t178 = c3 * t177;
-            let t201 = t85 + t200;
-            let t202 = s3 * t201;
-            let t203 = t202 - t199;
-            let t204 = u2 * t203;
-            let t205 = c1 * t204;
-            let t206 = t198 + t205;
-            let t207 = t85 + t172;
-            let t208 = u1 * t207;
-            let t210 = t209 - t208;
-            let t222 = t210 + t221;
-            let t223 = c3 * t222;
-            let t224 = t206 + t223;
-            let t188 = t85 - t187;
-            let t303 = t188 + t302;
-            let t304 = c3 * t303;
-            let t305 = t304 - t300;
-            let t306 = c1 * t305;
-            let t307 = t243 + t306;
-            let t190 = t188 + t189;
-            let t191 = c3 * t190;
-            let t192 = t191 - t186;
-            let t193 = u2 * t192;
-            let t194 = t193 - t183;
-            let t195 = s1 * t194;
-            let t196 = t195 - t182;
-            let t322 = t187 - t85;
-            let t323 = t322 - t189;
-            let t272 = t85 + t189;
-            let t273 = s3 * t272;
-            let t274 = t271 + t273;
-            let t287 = t273 + t286;
-            let t319 = t318 - t273;
-            let t288 = s1 * t287;
-            let t289 = t285 - t288;
-            let t324 = c3 * t323;
-            let t325 = t186 + t324;
-            let t326 = c1 * t325;
-            let t327 = t326 - t321;
-            let t110 = c3 * u4;
-            let t111 = k.k5 * t110;
-            let t112 = t109 - t111;
-            let t113 = s1 * t112;
-            let t114 = t105 + t113;
-            let t115 = u3 * t114;
-            let t144 = t115 + t143;
-            let t152 = u3 * u4;
-            let t153 = k.k5 * t152;
-            let t154 = t151 - t153;
-            let t155 = s3 * t154;
-            let t156 = t149 + t155;
-            let t157 = c1 * t156;
-            let t158 = t147 + t157;
-            let t179 = t158 + t178;
-            let t339 = -1f64;
-            (t224, t307, t196, t274, t319, t289, t327, t144, t179, t339)
-        };
-        (
-            [
-                [0f64, t18, 0f64, t32, 0f64],
-                [0f64, t78, 0f64, t104, 0f64],
-                [0f64, t144, 0f64, t179, 0f64],
-                [0f64, t196, 0f64, t224, 0f64],
-                [0f64, t334, 0f64, t238, 0f64],
-            ],
-            [
-                [0f64, t335, t245, t249, 0f64],
-                [t253, t254, t267, t274, t276],
-                [t336, t289, t298, t307, t313],
-                [t337, t319, t327, 0f64, t338],
-                [0f64, t332, t313, t331, 0f64],
-            ],
-            [[0f64, 1f64], [0f64, 0f64], [0f64, 0f64], [0f64, t339], [1f64, 0f64]],
-        )
-    }
-    /// `D_ik = Σ_j ∂M_ij/∂q_k · u̇_j`: with `rhs_jacobian`, the linearization `∂u̇/∂q = M⁻¹ (∂r/∂q − D)`.
-    #[inline]
-    pub fn mass_matrix_derivative(
-        &self,
-        q: &[f64; DOF],
-        udot: &[f64; DOF],
-    ) -> [[f64; DOF]; DOF] {
-        let k = &self.k;
-        let [_, q1, _, q3, _] = *q;
-        let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
-        let [a0, a1, a2, a3, a4] = *udot;
-        let t69 = c1 * s3;
-        let t86 = s1 * s3;
-        let t4 = c3 * k.k1;
-        let t6 = t4 + k.k0;
-        let t81 = t4 + k.k8;
-        let t19 = c3 * k.k2;
-        let t20 = k.k1 + t19;
-        let t25 = c3 * k.k10;
-        let t26 = k.k1 + t25;
-        let t27 = c3 * t26;
-        let t28 = k.k2 - t27;
-        let t33 = t25 + k.k3;
-        let t54 = t25 + k.k14;
-        let t89 = c3 * c1;
-        let t48 = k.k0 * a0;
-        let t57 = k.k1 * a0;
-        let t34 = a1 * t33;
-        let t75 = t26 * a1;
-        let t41 = t20 * a1;
-        let t68 = k.k2 * a1;
-        let t92 = s3 * a1;
-        let t93 = k.k5 * t92;
-        let t7 = a2 * t6;
-        let t9 = t7 * c1;
-        let t21 = a2 * t20;
-        let t22 = s3 * t21;
-        let t23 = s1 * t22;
-        let t29 = a2 * t28;
-        let t30 = c1 * t29;
-        let t55 = a2 * t54;
-        let t56 = s1 * t55;
-        let t70 = a2 * t69;
-        let t82 = a2 * t81;
-        let t83 = c1 * t82;
-        let t87 = a2 * t86;
-        let t88 = k.k5 * t87;
-        let t90 = a2 * t89;
-        let t91 = k.k5 * t90;
-        let t94 = t91 + t93;
-        let t97 = -t94;
-        let t71 = k.k3 * t70;
-        let t72 = t68 + t71;
-        let t73 = k.k10 * t70;
-        let t11 = a2 * s1;
-        let t64 = a2 * k.k3;
-        let t12 = k.k1 * t11;
-        let t46 = t11 * k.k15;
-        let t49 = t46 + t48;
-        let t84 = t12 + t57;
-        let t85 = s3 * t84;
-        let t96 = -t85;
-        let t14 = k.k1 * a3;
-        let t15 = t12 + t14;
-        let t58 = t14 + t57;
-        let t59 = t56 + t58;
-        let t60 = c3 * t59;
-        let t65 = s1 * t58;
-        let t66 = t64 + t65;
-        let t67 = s3 * t66;
-        let t17 = t15 * s3;
-        let t95 = -t17;
-        let t51 = a3 * k.k8;
-        let t52 = t49 + t51;
-        let t61 = t52 + t60;
-        let t62 = c1 * t61;
-        let t37 = a4 * k.k5;
-        let t38 = t34 + t37;
-        let t39 = s3 * t38;
-        let t40 = t30 - t39;
-        let t42 = t37 + t41;
-        let t43 = s3 * t42;
-        let t44 = s1 * t43;
-        let t63 = t44 + t62;
-        let t74 = t73 - t37;
-        let t76 = t74 - t75;
-        let t77 = c3 * t76;
-        let t78 = t72 + t77;
-        let t79 = c1 * t78;
-        let t80 = t79 - t67;
-        [
-            [0f64, t9, 0f64, t95, 0f64],
-            [0f64, t23, 0f64, t40, 0f64],
-            [0f64, t63, 0f64, t80, 0f64],
-            [0f64, t83, 0f64, t96, 0f64],
-            [0f64, t88, 0f64, t97, 0f64],
-        ]
-    }
     /// Reaction forces and moments on each joint's child from Newton's and Euler's equations of the subtree it carries, in the order of [`REACTIONS`]: joint `contact` on body `wheel` (F_X, F_Y, N), components in frame PoC; joint `axle` on body `rod` (S_X, S_Y, S_Z; moments axle_MX, axle_MZ), components in frame WCF; joint `disk_axle` on body `disk` (Sd_X, Sd_Y, Sd_Z; moments disk_axle_MY, disk_axle_MZ), components in frame DCF. A moment is about the joint's point, along an axis of its frame about which the child cannot turn. The rolling model holds while the normal force is positive and the contact force stays inside the friction cone.
     #[inline]
     pub fn reactions(
@@ -1803,9 +1260,9 @@ impl Model {
             let t127 = a2 * s1;
             let t262 = t127 + t261;
             let t263 = k.k25 * t262;
-            let t128 = k.k30 * t127;
-            let t142 = t127 * k.k37;
-            let t146 = t127 * k.k38;
+            let t128 = k.k27 * t127;
+            let t142 = t127 * k.k34;
+            let t146 = t127 * k.k35;
             let t279 = a2 * c1;
             let t256 = s2 * t255;
             let t265 = c2 * t255;
@@ -1816,29 +1273,29 @@ impl Model {
             let t267 = t263 + t266;
             let t258 = s1 * t257;
             let t287 = c1 * t257;
-            let t2 = a0 * k.k29;
-            let t95 = a0 * k.k34;
-            let t145 = a0 * k.k38;
+            let t2 = a0 * k.k26;
+            let t95 = a0 * k.k31;
+            let t145 = a0 * k.k35;
             let t147 = t145 + t146;
             let t238 = k.k25 * t227;
             let t239 = t227 * t238;
             let t289 = t231 * t238;
             let t278 = u1 * t227;
             let t280 = t279 - t278;
-            let t31 = k.k30 * u2;
+            let t31 = k.k27 * u2;
             let t58 = u2 * u2;
-            let t59 = k.k29 * t58;
-            let t68 = k.k30 * t58;
-            let t193 = u2 * k.k37;
-            let t206 = u2 * k.k38;
+            let t59 = k.k26 * t58;
+            let t68 = k.k27 * t58;
+            let t193 = u2 * k.k34;
+            let t206 = u2 * k.k35;
             let t60 = u1 * u1;
-            let t61 = k.k29 * t60;
-            let t69 = k.k30 * t60;
+            let t61 = k.k26 * t60;
+            let t69 = k.k27 * t60;
             let t70 = t68 + t69;
-            let t122 = t60 * k.k34;
+            let t122 = t60 * k.k31;
             let t198 = u1 * c1;
             let t199 = u2 * t198;
-            let t200 = k.k40 * t199;
+            let t200 = k.k37 * t199;
             let t201 = t146 + t200;
             let t202 = t145 + t201;
             let t240 = u1 * k.k25;
@@ -1847,30 +1304,30 @@ impl Model {
             let t259 = t242 + t258;
             let t268 = t231 * t240;
             let t269 = t267 + t268;
-            let t44 = k.k29 * u0;
-            let t113 = u0 * k.k34;
+            let t44 = k.k26 * u0;
+            let t113 = u0 * k.k31;
             let t165 = s1 * u0;
-            let t166 = k.k38 * t165;
+            let t166 = k.k35 * t165;
             let t207 = t166 + t206;
-            let t182 = u0 * k.k38;
+            let t182 = u0 * k.k35;
             let t345 = s1 * c2;
             let t452 = k.k25 * t345;
             let t356 = c1 * c2;
             let t217 = s1 * s2;
             let t224 = t217 * k.k25;
             let t317 = c1 * s2;
-            let t123 = c1 * k.k36;
+            let t123 = c1 * k.k33;
             let t124 = t123 - t122;
-            let t159 = c1 * k.k41;
+            let t159 = c1 * k.k38;
             let t312 = c1 * k.k25;
-            let t109 = s1 * k.k36;
-            let t177 = s1 * k.k41;
+            let t109 = s1 * k.k33;
+            let t177 = s1 * k.k38;
             let t203 = s3 * t202;
             let t41 = s3 * a2;
-            let t42 = k.k30 * t41;
-            let t181 = t41 * k.k37;
+            let t42 = k.k27 * t41;
+            let t181 = t41 * k.k34;
             let t50 = s3 * u1;
-            let t208 = t50 * k.k39;
+            let t208 = t50 * k.k36;
             let t219 = s3 * c2;
             let t232 = s3 * t231;
             let t270 = s3 * t269;
@@ -1887,11 +1344,11 @@ impl Model {
             let t298 = c3 * t269;
             let t299 = t297 + t298;
             let t338 = c3 * t280;
-            let t350 = t276 * k.k46;
-            let t422 = t276 * k.k51;
-            let t16 = c3 * k.k30;
-            let t17 = k.k29 + t16;
-            let t97 = t16 + k.k34;
+            let t350 = t276 * k.k43;
+            let t422 = t276 * k.k48;
+            let t16 = c3 * k.k27;
+            let t17 = k.k26 + t16;
+            let t97 = t16 + k.k31;
             let t98 = a2 * t97;
             let t99 = s1 * t98;
             let t18 = a2 * t17;
@@ -1902,34 +1359,34 @@ impl Model {
             let t134 = c1 * t133;
             let t135 = t134 - t97;
             let t136 = u2 * t135;
-            let t23 = c3 * k.k31;
-            let t25 = t23 + k.k32;
+            let t23 = c3 * k.k28;
+            let t25 = t23 + k.k29;
             let t27 = t25 * u1;
             let t29 = t27 * c1;
-            let t102 = t23 + k.k35;
+            let t102 = t23 + k.k32;
             let t103 = u1 * t102;
             let t104 = c1 * t103;
-            let t149 = c3 * k.k39;
-            let t151 = t149 + k.k40;
+            let t149 = c3 * k.k36;
+            let t151 = t149 + k.k37;
             let t152 = u2 * t151;
             let t153 = u1 * t152;
             let t154 = c1 * t153;
             let t155 = t147 + t154;
             let t156 = c3 * t155;
-            let t160 = c3 * k.k37;
-            let t161 = k.k38 + t160;
+            let t160 = c3 * k.k34;
+            let t161 = k.k35 + t160;
             let t162 = u1 * t161;
             let t163 = u1 * t162;
             let t233 = c3 * u1;
             let t234 = t233 - t232;
-            let t235 = k.k42 * t234;
+            let t235 = k.k39 * t234;
             let t236 = t234 * t235;
             let t301 = t235 * t276;
             let t351 = t234 * t350;
-            let t379 = t234 * k.k47;
+            let t379 = t234 * k.k44;
             let t380 = t234 * t379;
             let t391 = t276 * t379;
-            let t412 = t234 * k.k49;
+            let t412 = t234 * k.k46;
             let t424 = t276 * t412;
             let t423 = t234 * t422;
             let t425 = t424 - t423;
@@ -1937,7 +1394,7 @@ impl Model {
             let t205 = t159 - t163;
             let t167 = c1 * t161;
             let t168 = c1 * t167;
-            let t169 = k.k38 - t168;
+            let t169 = k.k35 - t168;
             let t170 = u2 * t169;
             let t171 = t166 + t170;
             let t172 = u2 * t171;
@@ -1954,27 +1411,27 @@ impl Model {
             let t215 = c3 * t214;
             let t218 = c3 * t217;
             let t220 = t218 + t219;
-            let t222 = t220 * k.k42;
+            let t222 = t220 * k.k39;
             let t225 = t222 + t224;
             let t226 = t225 - t224;
-            let t374 = t220 * k.k47;
+            let t374 = t220 * k.k44;
             let t375 = t224 + t374;
             let t376 = t375 - t224;
             let t273 = c3 * c1;
-            let t313 = k.k42 * t273;
+            let t313 = k.k39 * t273;
             let t314 = t312 + t313;
             let t315 = t314 - t312;
-            let t400 = t273 * k.k47;
+            let t400 = t273 * k.k44;
             let t401 = t312 + t400;
             let t402 = t401 - t312;
             let t320 = c3 * c2;
             let t321 = t320 - t319;
             let t346 = c3 * t345;
             let t348 = t347 - t346;
-            let t451 = k.k42 * t348;
+            let t451 = k.k39 * t348;
             let t453 = t451 - t452;
             let t454 = t452 + t453;
-            let t469 = t348 * k.k47;
+            let t469 = t348 * k.k44;
             let t470 = t469 - t452;
             let t471 = t452 + t470;
             let t368 = c3 * s2;
@@ -1984,7 +1441,7 @@ impl Model {
             let t359 = t228 * t350;
             let t413 = t228 * t412;
             let t432 = t228 * t422;
-            let t229 = k.k42 * t228;
+            let t229 = k.k39 * t228;
             let t230 = t228 * t229;
             let t237 = t230 + t236;
             let t272 = t271 - t237;
@@ -1992,11 +1449,11 @@ impl Model {
             let t274 = t272 * t273;
             let t316 = t220 * t272;
             let t444 = t272 * t348;
-            let t334 = t228 * k.k45;
+            let t334 = t228 * k.k42;
             let t335 = t234 * t334;
             let t358 = t276 * t334;
             let t360 = t359 - t358;
-            let t377 = t228 * k.k47;
+            let t377 = t228 * k.k44;
             let t378 = t228 * t377;
             let t381 = t378 + t380;
             let t382 = t271 - t381;
@@ -2004,31 +1461,31 @@ impl Model {
             let t383 = t273 * t382;
             let t403 = t220 * t382;
             let t462 = t348 * t382;
-            let t415 = t228 * k.k50;
+            let t415 = t228 * k.k47;
             let t416 = t234 * t415;
             let t417 = t416 - t413;
             let t431 = t276 * t415;
             let t433 = t432 - t431;
-            let t52 = k.k31 * t51;
+            let t52 = k.k28 * t51;
             let t110 = t52 + t109;
-            let t176 = t51 * k.k39;
+            let t176 = t51 * k.k36;
             let t178 = t176 + t177;
             let t10 = u3 * s3;
             let t11 = u3 * t10;
-            let t12 = k.k30 * t11;
+            let t12 = k.k27 * t11;
             let t32 = u3 * s1;
-            let t33 = k.k31 * t32;
+            let t33 = k.k28 * t32;
             let t34 = t31 + t33;
             let t35 = s3 * t34;
             let t36 = t29 - t35;
             let t105 = t104 - t35;
             let t106 = u2 * t105;
             let t37 = u2 * t36;
-            let t194 = t32 * k.k39;
+            let t194 = t32 * k.k36;
             let t195 = t193 + t194;
             let t196 = u2 * t195;
             let t45 = c3 * u3;
-            let t46 = k.k31 * t45;
+            let t46 = k.k28 * t45;
             let t47 = t44 + t46;
             let t114 = t46 + t113;
             let t117 = t114 + t116;
@@ -2040,7 +1497,7 @@ impl Model {
             let t138 = u2 * t137;
             let t48 = u2 * t47;
             let t49 = t42 + t48;
-            let t183 = t45 * k.k39;
+            let t183 = t45 * k.k36;
             (
                 t262,
                 t128,
@@ -2138,13 +1595,13 @@ impl Model {
             let t189 = t181 + t188;
             let t190 = c1 * t189;
             let t66 = u3 * u3;
-            let t67 = k.k30 * t66;
+            let t67 = k.k27 * t66;
             let t71 = t67 + t70;
             let t89 = t67 + t69;
             let t90 = c3 * t89;
             let t125 = t124 - t90;
             let t72 = c3 * t71;
-            let t192 = t66 * k.k37;
+            let t192 = t66 * k.k34;
             let t197 = t192 + t196;
             let t204 = t203 - t197;
             let t216 = t204 + t215;
@@ -2170,13 +1627,13 @@ impl Model {
             let t81 = c1 * t80;
             let t82 = t49 + t81;
             let t86 = s1 * t80;
-            let t88 = t86 + k.k33;
+            let t88 = t86 + k.k30;
             let t282 = c3 * a1;
             let t283 = t282 - t281;
             let t284 = t283 - t277;
-            let t285 = k.k42 * t284;
-            let t384 = t284 * k.k47;
-            let t434 = t284 * k.k49;
+            let t285 = k.k39 * t284;
+            let t384 = t284 * k.k44;
+            let t434 = t284 * k.k46;
             let t435 = t433 + t434;
             let t436 = tau0 + t435;
             let t437 = t369 * t436;
@@ -2192,9 +1649,9 @@ impl Model {
             let t339 = s3 * a1;
             let t340 = t338 + t339;
             let t341 = t337 + t340;
-            let t343 = t341 * k.k46;
+            let t343 = t341 * k.k43;
             let t344 = t336 + t343;
-            let t419 = t341 * k.k51;
+            let t419 = t341 * k.k48;
             let t420 = t417 + t419;
             let t421 = t348 * t420;
             let t474 = t220 * t420;
@@ -2209,7 +1666,7 @@ impl Model {
             let t318 = t293 * t317;
             let t445 = t293 * t356;
             let t5 = a3 * c3;
-            let t7 = t5 * k.k30;
+            let t7 = t5 * k.k27;
             let t13 = t7 - t12;
             let t14 = t2 + t13;
             let t21 = t14 + t20;
@@ -2218,40 +1675,40 @@ impl Model {
             let t100 = t96 + t99;
             let t107 = t100 + t106;
             let t295 = a3 + t262;
-            let t296 = k.k42 * t295;
+            let t296 = k.k39 * t295;
             let t300 = t296 + t299;
             let t302 = t300 + t301;
             let t304 = t302 * t303;
             let t305 = t294 - t304;
             let t306 = t274 + t305;
-            let t308 = t306 + k.k43;
-            let t310 = t308 * k.k44;
+            let t308 = t306 + k.k40;
+            let t310 = t308 * k.k41;
             let t311 = t226 * t310;
             let t455 = t310 * t454;
             let t322 = t302 * t321;
             let t323 = t322 - t318;
             let t324 = t316 + t323;
-            let t325 = k.k44 * t324;
+            let t325 = k.k41 * t324;
             let t484 = t325 * t454;
             let t326 = t315 * t325;
             let t327 = t326 - t311;
             let t446 = t302 * t369;
             let t447 = t445 + t446;
             let t448 = t444 + t447;
-            let t449 = k.k44 * t448;
+            let t449 = k.k41 * t448;
             let t450 = t315 * t449;
             let t456 = t455 - t450;
             let t485 = t226 * t449;
             let t486 = t485 - t484;
-            let t354 = t295 * k.k45;
+            let t354 = t295 * k.k42;
             let t355 = t353 + t354;
             let t357 = t355 * t356;
             let t458 = t317 * t355;
             let t488 = s1 * t355;
-            let t389 = t295 * k.k47;
+            let t389 = t295 * k.k44;
             let t390 = t299 + t389;
             let t392 = t390 + t391;
-            let t426 = t295 * k.k50;
+            let t426 = t295 * k.k47;
             let t427 = t425 + t426;
             let t429 = t427 + tau1;
             let t430 = t356 * t429;
@@ -2266,14 +1723,14 @@ impl Model {
             let t393 = t303 * t392;
             let t394 = t388 - t393;
             let t395 = t383 + t394;
-            let t396 = k.k43 + t395;
-            let t398 = t396 * k.k48;
+            let t396 = k.k40 + t395;
+            let t398 = t396 * k.k45;
             let t399 = t376 * t398;
             let t472 = t398 * t471;
             let t405 = t321 * t392;
             let t406 = t405 - t404;
             let t407 = t403 + t406;
-            let t408 = k.k48 * t407;
+            let t408 = k.k45 * t407;
             let t492 = t408 * t471;
             let t409 = t402 * t408;
             let t410 = t409 - t399;
@@ -2281,7 +1738,7 @@ impl Model {
             let t464 = t369 * t392;
             let t465 = t463 + t464;
             let t466 = t462 + t465;
-            let t467 = k.k48 * t466;
+            let t467 = k.k45 * t466;
             let t468 = t402 * t467;
             let t473 = t472 - t468;
             let t479 = t473 + t478;
@@ -2291,7 +1748,7 @@ impl Model {
             let t40 = t38 * c2;
             let t79 = t38 * s2;
             let t62 = a3 * s3;
-            let t63 = k.k30 * t62;
+            let t63 = k.k27 * t62;
             let t64 = t61 + t63;
             let t65 = t59 + t64;
             let t73 = t65 + t72;
@@ -2305,12 +1762,12 @@ impl Model {
             let t85 = t79 + t84;
             let t77 = t75 * s2;
             let t78 = t40 + t77;
-            let t126 = a3 * k.k30;
+            let t126 = a3 * k.k27;
             let t129 = t126 + t128;
             let t130 = s3 * t129;
             let t131 = t125 - t130;
             let t139 = t131 + t138;
-            let t141 = a3 * k.k37;
+            let t141 = a3 * k.k34;
             let t143 = t141 + t142;
             let t157 = t143 + t156;
             let t175 = t157 + t174;
@@ -2437,7 +1894,7 @@ impl Model {
         let [a0, a1, a2, a3, a4] = *udot;
         let (
             t121,
-            t267,
+            t255,
             t21,
             t251,
             t51,
@@ -2446,7 +1903,7 @@ impl Model {
             t86,
             t102,
             t201,
-            t262,
+            t263,
             t381,
             t186,
             t250,
@@ -2454,12 +1911,12 @@ impl Model {
             t303,
             t353,
             t397,
-            t259,
-            t379,
             t260,
+            t379,
+            t261,
             t139,
             t366,
-            t38,
+            t40,
             t160,
             t215,
             t11,
@@ -2496,18 +1953,18 @@ impl Model {
             t95,
             t113,
             t115,
-            t210,
+            t211,
             t177,
             t299,
             t230,
-            t281,
-            t261,
+            t282,
+            t262,
         ) = {
             let t121 = s1 * k.k16;
             let t273 = c1 * c1;
             let t286 = c1 * k.k16;
-            let t255 = s3 * c1;
-            let t267 = s3 * k.k16;
+            let t255 = s3 * k.k16;
+            let t256 = s3 * c1;
             let t346 = s1 * s3;
             let t3 = k.k3 * c3;
             let t5 = t3 + k.k9;
@@ -2532,9 +1989,9 @@ impl Model {
             let t90 = t89 - t88;
             let t136 = c3 * t86;
             let t137 = k.k15 + t136;
-            let t110 = c3 * k.k26;
+            let t110 = c3 * k.k49;
             let t111 = k.k3 + t110;
-            let t182 = t110 + k.k27;
+            let t182 = t110 + k.k51;
             let t145 = c3 * c3;
             let t146 = k.k10 * t145;
             let t148 = t146 - k.k13;
@@ -2546,24 +2003,24 @@ impl Model {
             let t248 = s3 * u0;
             let t293 = s1 * u0;
             let t294 = k.k1 * t293;
-            let t36 = u1 * c1;
-            let t359 = t36 * k.k12;
+            let t38 = u1 * c1;
+            let t359 = t38 * k.k12;
             let t112 = u1 * t111;
             let t173 = u1 * k.k1;
             let t179 = u1 * s3;
             let t180 = k.k2 * t179;
-            let t288 = k.k26 * t179;
+            let t288 = k.k49 * t179;
             let t409 = k.k5 * t179;
             let t199 = u1 * s1;
             let t200 = u1 * t199;
             let t201 = k.k2 * t200;
             let t222 = u1 * t102;
-            let t258 = u1 * k.k11;
-            let t262 = u1 * t80;
+            let t259 = u1 * k.k11;
+            let t263 = u1 * t80;
             let t271 = u1 * u1;
             let t272 = k.k2 * t271;
-            let t278 = k.k3 * u1;
-            let t301 = u1 * t255;
+            let t279 = k.k3 * u1;
+            let t301 = u1 * t256;
             let t328 = t5 * u1;
             let t329 = c1 * t328;
             let t373 = u1 * t137;
@@ -2574,7 +2031,7 @@ impl Model {
             let t390 = u1 * t346;
             let t391 = k.k5 * t390;
             let t7 = t5 * u2;
-            let t37 = u2 * t36;
+            let t39 = u2 * t38;
             let t91 = u2 * t90;
             let t138 = u2 * t137;
             let t183 = u2 * t182;
@@ -2583,7 +2040,7 @@ impl Model {
             let t186 = u1 * t185;
             let t249 = u2 * t248;
             let t250 = k.k1 * t249;
-            let t256 = u2 * t255;
+            let t257 = u2 * t256;
             let t274 = u2 * t273;
             let t275 = u2 * t274;
             let t276 = k.k2 * t275;
@@ -2594,15 +2051,15 @@ impl Model {
             let t353 = c1 * t352;
             let t396 = u2 * t395;
             let t397 = c1 * t396;
-            let t257 = k.k3 * t256;
-            let t259 = t257 + t258;
-            let t379 = t257 + t378;
-            let t260 = k.k10 * t256;
+            let t258 = k.k3 * t257;
+            let t260 = t258 + t259;
+            let t379 = t258 + t378;
+            let t261 = k.k10 * t257;
             let t139 = u1 * t138;
             let t366 = c1 * t138;
-            let t38 = k.k3 * t37;
-            let t160 = t37 * k.k28;
-            let t215 = t37 * k.k14;
+            let t40 = k.k3 * t39;
+            let t160 = t39 * k.k50;
+            let t215 = t39 * k.k14;
             let t9 = t7 * u1;
             let t11 = t9 * s1;
             let t324 = t7 * c1;
@@ -2616,7 +2073,7 @@ impl Model {
             let t63 = k.k15 * t62;
             let t105 = u2 * s1;
             let t170 = k.k14 * t105;
-            let t238 = t105 * k.k26;
+            let t238 = t105 * k.k49;
             let t318 = k.k5 * t105;
             let t331 = k.k3 * t105;
             let t337 = k.k15 * t105;
@@ -2667,7 +2124,7 @@ impl Model {
             let t233 = u2 * t126;
             let t234 = c1 * t233;
             let t16 = k.k3 * t15;
-            let t190 = t15 * k.k26;
+            let t190 = t15 * k.k49;
             let t28 = s1 * u3;
             let t29 = k.k3 * t28;
             let t30 = t27 + t29;
@@ -2712,7 +2169,7 @@ impl Model {
             let t229 = u2 * t228;
             let t370 = s3 * t228;
             let t377 = t370 + t376;
-            let t237 = u3 * k.k26;
+            let t237 = u3 * k.k49;
             let t239 = t237 - t238;
             let t240 = u1 * t239;
             let t317 = u3 * k.k5;
@@ -2741,8 +2198,8 @@ impl Model {
             let t113 = u4 * k.k5;
             let t114 = t112 + t113;
             let t115 = u3 * t114;
-            let t209 = u3 * u4;
-            let t210 = k.k5 * t209;
+            let t210 = u3 * u4;
+            let t211 = k.k5 * t210;
             let t174 = t113 + t173;
             let t175 = u1 * t174;
             let t176 = t175 - t172;
@@ -2755,13 +2212,13 @@ impl Model {
             let t299 = c3 * t298;
             let t226 = s1 * t225;
             let t230 = t226 + t229;
-            let t279 = t113 + t278;
-            let t280 = u2 * t279;
-            let t281 = c1 * t280;
-            let t261 = t260 - t113;
+            let t280 = t113 + t279;
+            let t281 = u2 * t280;
+            let t282 = c1 * t281;
+            let t262 = t261 - t113;
             (
                 t121,
-                t267,
+                t255,
                 t21,
                 t251,
                 t51,
@@ -2770,7 +2227,7 @@ impl Model {
                 t86,
                 t102,
                 t201,
-                t262,
+                t263,
                 t381,
                 t186,
                 t250,
@@ -2778,12 +2235,12 @@ impl Model {
                 t303,
                 t353,
                 t397,
-                t259,
-                t379,
                 t260,
+                t379,
+                t261,
                 t139,
                 t366,
-                t38,
+                t40,
                 t160,
                 t215,
                 t11,
@@ -2820,12 +2277,12 @@ impl Model {
                 t95,
                 t113,
                 t115,
-                t210,
+                t211,
                 t177,
                 t299,
                 t230,
-                t281,
-                t261,
+                t282,
+                t262,
             )
         };
         let (
@@ -2845,20 +2302,20 @@ impl Model {
             t198,
             t247,
         ) = {
-            let t382 = t261 - t381;
+            let t382 = t262 - t381;
             let t383 = c3 * t382;
             let t384 = t379 + t383;
             let t385 = c1 * t384;
             let t386 = t385 - t327;
-            let t263 = t261 - t262;
-            let t264 = c3 * t263;
-            let t265 = t259 + t264;
-            let t266 = u2 * t265;
-            let t268 = t266 + t267;
+            let t264 = t262 - t263;
+            let t265 = c3 * t264;
+            let t266 = t260 + t265;
+            let t267 = u2 * t266;
+            let t268 = t255 + t267;
             let t269 = s1 * t268;
-            let t401 = t113 - t260;
-            let t402 = t262 + t401;
-            let t354 = t113 + t262;
+            let t401 = t113 - t261;
+            let t402 = t263 + t401;
+            let t354 = t113 + t263;
             let t355 = s3 * t354;
             let t356 = t353 - t355;
             let t367 = t355 + t366;
@@ -2866,7 +2323,7 @@ impl Model {
             let t368 = s1 * t367;
             let t369 = t365 + t368;
             let t403 = c3 * t402;
-            let t404 = t403 - t259;
+            let t404 = t403 - t260;
             let t405 = c1 * t404;
             let t406 = t400 + t405;
             let t163 = k.k0 * a0;
@@ -2903,23 +2360,23 @@ impl Model {
             let t253 = t250 + t252;
             let t254 = c1 * t253;
             let t270 = t254 + t269;
-            let t39 = s1 * a2;
-            let t40 = k.k1 * t39;
-            let t41 = t38 + t40;
-            let t282 = t40 + t187;
-            let t283 = t281 + t282;
+            let t41 = s1 * a2;
+            let t42 = k.k1 * t41;
+            let t43 = t40 + t42;
+            let t278 = t42 + t187;
+            let t283 = t278 + t282;
             let t284 = s3 * t283;
             let t285 = t277 - t284;
             let t300 = t285 + t299;
-            let t161 = t39 * k.k15;
+            let t161 = t41 * k.k15;
             let t164 = t161 + t163;
             let t99 = a2 * c1;
             let t100 = k.k2 * t99;
             let t101 = t98 + t100;
             let t118 = t101 - t117;
-            let t208 = k.k3 * t99;
-            let t211 = t208 + t210;
-            let t212 = c1 * t211;
+            let t209 = k.k3 * t99;
+            let t212 = t209 + t211;
+            let t213 = c1 * t212;
             let t236 = k.k10 * t99;
             let t241 = t236 + t240;
             let t242 = s3 * t241;
@@ -2927,22 +2384,22 @@ impl Model {
             let t321 = t320 - t316;
             let t322 = c3 * t321;
             let t323 = t315 + t322;
-            let t213 = k.k3 * a2;
-            let t214 = t212 - t213;
+            let t208 = k.k3 * a2;
+            let t214 = t213 - t208;
             let t307 = s3 * a2;
             let t308 = k.k5 * t307;
             let t309 = t306 + t308;
             let t310 = s1 * t309;
             let t311 = t303 + t310;
-            let t43 = k.k1 * a3;
-            let t44 = t41 + t43;
+            let t37 = k.k1 * a3;
+            let t44 = t37 + t43;
             let t45 = s3 * t44;
             let t46 = t35 + t45;
             let t412 = -t46;
-            let t188 = t43 + t187;
+            let t188 = t37 + t187;
             let t189 = t186 + t188;
             let t194 = t189 + t193;
-            let t217 = t43 + t216;
+            let t217 = t37 + t216;
             let t218 = s1 * t217;
             let t219 = t214 - t218;
             let t220 = s3 * t219;
@@ -3073,7 +2530,7 @@ impl Model {
             t561,
             t157,
             t159,
-            t440,
+            t439,
             t428,
             t399,
             t673,
@@ -3083,9 +2540,9 @@ impl Model {
             t414,
             t498,
             t245,
-            t223,
-            t226,
-            t230,
+            t224,
+            t227,
+            t231,
             t596,
             t240,
             t252,
@@ -3267,8 +2724,8 @@ impl Model {
             let t159 = u2 * t158;
             let t329 = u4 * s3;
             let t330 = k.k5 * t329;
-            let t439 = u4 * u3;
-            let t440 = k.k5 * t439;
+            let t438 = u4 * u3;
+            let t439 = k.k5 * t438;
             let t428 = t73 - t72;
             let t399 = t65 - t66;
             let t672 = t65 + t66;
@@ -3283,11 +2740,11 @@ impl Model {
             let t311 = t309 + t310;
             let t473 = u4 * t64;
             let t474 = k.k5 * t473;
-            let t411 = u3 * k.k26;
+            let t411 = u3 * k.k49;
             let t287 = t64 * k.k14;
             let t288 = t286 + t287;
             let t289 = u3 * t288;
-            let t412 = t64 * k.k26;
+            let t412 = t64 * k.k49;
             let t413 = t411 - t412;
             let t414 = u1 * t413;
             let t191 = k.k1 * u2;
@@ -3297,22 +2754,22 @@ impl Model {
             let t496 = u2 * t192;
             let t497 = t77 + t496;
             let t498 = c3 * t497;
-            let t222 = u2 * t54;
+            let t223 = u2 * t54;
             let t243 = u1 * t54;
             let t244 = u2 * t243;
             let t245 = k.k5 * t244;
-            let t223 = k.k3 * t222;
-            let t224 = t12 + t223;
-            let t225 = k.k10 * t222;
-            let t226 = t225 - t15;
-            let t592 = t15 - t225;
+            let t224 = k.k3 * t223;
+            let t225 = t12 + t224;
+            let t226 = k.k10 * t223;
+            let t227 = t226 - t15;
+            let t592 = t15 - t226;
             let t593 = t20 + t592;
-            let t227 = t226 - t20;
-            let t228 = c3 * t227;
-            let t229 = t224 + t228;
-            let t230 = u2 * t229;
+            let t228 = t227 - t20;
+            let t229 = c3 * t228;
+            let t230 = t225 + t229;
+            let t231 = u2 * t230;
             let t594 = c3 * t593;
-            let t595 = t594 - t224;
+            let t595 = t594 - t225;
             let t596 = c1 * t595;
             let t238 = c3 * u2;
             let t239 = u3 * t238;
@@ -3320,7 +2777,7 @@ impl Model {
             let t250 = u2 * s3;
             let t251 = u3 * t250;
             let t544 = k.k1 * t250;
-            let t252 = k.k26 * t251;
+            let t252 = k.k49 * t251;
             let t353 = k.k3 * t251;
             let t327 = u2 * c1;
             let t328 = k.k15 * t327;
@@ -3338,7 +2795,7 @@ impl Model {
             let t356 = u2 * t186;
             let t263 = u1 * s3;
             let t264 = k.k2 * t263;
-            let t385 = k.k26 * t263;
+            let t385 = k.k49 * t263;
             let t388 = t385 + t387;
             let t389 = c1 * t388;
             let t391 = t390 - t389;
@@ -3349,7 +2806,7 @@ impl Model {
             let t283 = u2 * t282;
             let t543 = k.k12 * t282;
             let t545 = t543 + t544;
-            let t284 = k.k28 * t283;
+            let t284 = k.k50 * t283;
             let t433 = k.k14 * t283;
             let t492 = k.k3 * t283;
             let t290 = k.k1 * u1;
@@ -3411,7 +2868,7 @@ impl Model {
                 t561,
                 t157,
                 t159,
-                t440,
+                t439,
                 t428,
                 t399,
                 t673,
@@ -3421,9 +2878,9 @@ impl Model {
                 t414,
                 t498,
                 t245,
-                t223,
-                t226,
-                t230,
+                t224,
+                t227,
+                t231,
                 t596,
                 t240,
                 t252,
@@ -3510,8 +2967,8 @@ impl Model {
             let t140 = t135 + t139;
             let t160 = t140 + t159;
             let t324 = c1 * t138;
-            let t266 = c3 * k.k26;
-            let t267 = k.k27 + t266;
+            let t266 = c3 * k.k49;
+            let t267 = k.k51 + t266;
             let t268 = u2 * t267;
             let t269 = c1 * t268;
             let t270 = t264 + t269;
@@ -3594,11 +3051,11 @@ impl Model {
             let t410 = k.k10 * t397;
             let t415 = t410 + t414;
             let t416 = s3 * t415;
-            let t438 = k.k3 * t397;
-            let t441 = t438 + t440;
-            let t442 = c1 * t441;
-            let t437 = k.k3 * t215;
-            let t443 = t442 - t437;
+            let t437 = k.k3 * t397;
+            let t440 = t437 + t439;
+            let t441 = c1 * t440;
+            let t442 = k.k3 * t215;
+            let t443 = t441 - t442;
             let t298 = t112 * t211;
             let t302 = t301 - t298;
             let t303 = k.k5 * t302;
@@ -4015,10 +3472,10 @@ impl Model {
             let t501 = t500 - t490;
             let t527 = t2 * t395;
             let t643 = u1 * k.k13;
-            let t644 = t223 + t643;
+            let t644 = t224 + t643;
             let t645 = c3 * u1;
             let t646 = k.k10 * t645;
-            let t647 = t226 - t646;
+            let t647 = t227 - t646;
             let t648 = c3 * t647;
             let t649 = t644 + t648;
             let t650 = c1 * t649;
@@ -4048,8 +3505,8 @@ impl Model {
             let t736 = t163 * t668;
             let t738 = t736 - t737;
             let t811 = -t668;
-            let t231 = k.k16 * s3;
-            let t232 = t230 + t231;
+            let t222 = k.k16 * s3;
+            let t232 = t222 + t231;
             let t233 = s1 * t232;
             let t234 = t221 + t233;
             let t522 = t2 * t234;
@@ -4330,22 +3787,6 @@ impl crate::Dynamics<DOF, INPUTS> for Model {
     }
     fn contact_velocity(&self, q: &[f64; DOF], u: &[f64; DOF]) -> [f64; 2] {
         Model::contact_velocity(self, q, u)
-    }
-    #[allow(clippy::type_complexity)]
-    fn rhs_jacobian(
-        &self,
-        q: &[f64; DOF],
-        u: &[f64; DOF],
-        tau: &[f64; INPUTS],
-    ) -> ([[f64; DOF]; DOF], [[f64; DOF]; DOF], [[f64; INPUTS]; DOF]) {
-        Model::rhs_jacobian(self, q, u, tau)
-    }
-    fn mass_matrix_derivative(
-        &self,
-        q: &[f64; DOF],
-        udot: &[f64; DOF],
-    ) -> [[f64; DOF]; DOF] {
-        Model::mass_matrix_derivative(self, q, udot)
     }
     fn momentum(&self, q: &[f64; DOF], u: &[f64; DOF]) -> [f64; DOF] {
         Model::momentum(self, q, u)
@@ -5287,9 +4728,9 @@ pub mod f32 {
                 let t127 = a2 * s1;
                 let t262 = t127 + t261;
                 let t263 = k.k25 * t262;
-                let t128 = k.k30 * t127;
-                let t142 = t127 * k.k37;
-                let t146 = t127 * k.k38;
+                let t128 = k.k27 * t127;
+                let t142 = t127 * k.k34;
+                let t146 = t127 * k.k35;
                 let t279 = a2 * c1;
                 let t256 = s2 * t255;
                 let t265 = c2 * t255;
@@ -5300,29 +4741,29 @@ pub mod f32 {
                 let t267 = t263 + t266;
                 let t258 = s1 * t257;
                 let t287 = c1 * t257;
-                let t2 = a0 * k.k29;
-                let t95 = a0 * k.k34;
-                let t145 = a0 * k.k38;
+                let t2 = a0 * k.k26;
+                let t95 = a0 * k.k31;
+                let t145 = a0 * k.k35;
                 let t147 = t145 + t146;
                 let t238 = k.k25 * t227;
                 let t239 = t227 * t238;
                 let t289 = t231 * t238;
                 let t278 = u1 * t227;
                 let t280 = t279 - t278;
-                let t31 = k.k30 * u2;
+                let t31 = k.k27 * u2;
                 let t58 = u2 * u2;
-                let t59 = k.k29 * t58;
-                let t68 = k.k30 * t58;
-                let t193 = u2 * k.k37;
-                let t206 = u2 * k.k38;
+                let t59 = k.k26 * t58;
+                let t68 = k.k27 * t58;
+                let t193 = u2 * k.k34;
+                let t206 = u2 * k.k35;
                 let t60 = u1 * u1;
-                let t61 = k.k29 * t60;
-                let t69 = k.k30 * t60;
+                let t61 = k.k26 * t60;
+                let t69 = k.k27 * t60;
                 let t70 = t68 + t69;
-                let t122 = t60 * k.k34;
+                let t122 = t60 * k.k31;
                 let t198 = u1 * c1;
                 let t199 = u2 * t198;
-                let t200 = k.k40 * t199;
+                let t200 = k.k37 * t199;
                 let t201 = t146 + t200;
                 let t202 = t145 + t201;
                 let t240 = u1 * k.k25;
@@ -5331,30 +4772,30 @@ pub mod f32 {
                 let t259 = t242 + t258;
                 let t268 = t231 * t240;
                 let t269 = t267 + t268;
-                let t44 = k.k29 * u0;
-                let t113 = u0 * k.k34;
+                let t44 = k.k26 * u0;
+                let t113 = u0 * k.k31;
                 let t165 = s1 * u0;
-                let t166 = k.k38 * t165;
+                let t166 = k.k35 * t165;
                 let t207 = t166 + t206;
-                let t182 = u0 * k.k38;
+                let t182 = u0 * k.k35;
                 let t345 = s1 * c2;
                 let t452 = k.k25 * t345;
                 let t356 = c1 * c2;
                 let t217 = s1 * s2;
                 let t224 = t217 * k.k25;
                 let t317 = c1 * s2;
-                let t123 = c1 * k.k36;
+                let t123 = c1 * k.k33;
                 let t124 = t123 - t122;
-                let t159 = c1 * k.k41;
+                let t159 = c1 * k.k38;
                 let t312 = c1 * k.k25;
-                let t109 = s1 * k.k36;
-                let t177 = s1 * k.k41;
+                let t109 = s1 * k.k33;
+                let t177 = s1 * k.k38;
                 let t203 = s3 * t202;
                 let t41 = s3 * a2;
-                let t42 = k.k30 * t41;
-                let t181 = t41 * k.k37;
+                let t42 = k.k27 * t41;
+                let t181 = t41 * k.k34;
                 let t50 = s3 * u1;
-                let t208 = t50 * k.k39;
+                let t208 = t50 * k.k36;
                 let t219 = s3 * c2;
                 let t232 = s3 * t231;
                 let t270 = s3 * t269;
@@ -5371,11 +4812,11 @@ pub mod f32 {
                 let t298 = c3 * t269;
                 let t299 = t297 + t298;
                 let t338 = c3 * t280;
-                let t350 = t276 * k.k46;
-                let t422 = t276 * k.k51;
-                let t16 = c3 * k.k30;
-                let t17 = k.k29 + t16;
-                let t97 = t16 + k.k34;
+                let t350 = t276 * k.k43;
+                let t422 = t276 * k.k48;
+                let t16 = c3 * k.k27;
+                let t17 = k.k26 + t16;
+                let t97 = t16 + k.k31;
                 let t98 = a2 * t97;
                 let t99 = s1 * t98;
                 let t18 = a2 * t17;
@@ -5386,34 +4827,34 @@ pub mod f32 {
                 let t134 = c1 * t133;
                 let t135 = t134 - t97;
                 let t136 = u2 * t135;
-                let t23 = c3 * k.k31;
-                let t25 = t23 + k.k32;
+                let t23 = c3 * k.k28;
+                let t25 = t23 + k.k29;
                 let t27 = t25 * u1;
                 let t29 = t27 * c1;
-                let t102 = t23 + k.k35;
+                let t102 = t23 + k.k32;
                 let t103 = u1 * t102;
                 let t104 = c1 * t103;
-                let t149 = c3 * k.k39;
-                let t151 = t149 + k.k40;
+                let t149 = c3 * k.k36;
+                let t151 = t149 + k.k37;
                 let t152 = u2 * t151;
                 let t153 = u1 * t152;
                 let t154 = c1 * t153;
                 let t155 = t147 + t154;
                 let t156 = c3 * t155;
-                let t160 = c3 * k.k37;
-                let t161 = k.k38 + t160;
+                let t160 = c3 * k.k34;
+                let t161 = k.k35 + t160;
                 let t162 = u1 * t161;
                 let t163 = u1 * t162;
                 let t233 = c3 * u1;
                 let t234 = t233 - t232;
-                let t235 = k.k42 * t234;
+                let t235 = k.k39 * t234;
                 let t236 = t234 * t235;
                 let t301 = t235 * t276;
                 let t351 = t234 * t350;
-                let t379 = t234 * k.k47;
+                let t379 = t234 * k.k44;
                 let t380 = t234 * t379;
                 let t391 = t276 * t379;
-                let t412 = t234 * k.k49;
+                let t412 = t234 * k.k46;
                 let t424 = t276 * t412;
                 let t423 = t234 * t422;
                 let t425 = t424 - t423;
@@ -5421,7 +4862,7 @@ pub mod f32 {
                 let t205 = t159 - t163;
                 let t167 = c1 * t161;
                 let t168 = c1 * t167;
-                let t169 = k.k38 - t168;
+                let t169 = k.k35 - t168;
                 let t170 = u2 * t169;
                 let t171 = t166 + t170;
                 let t172 = u2 * t171;
@@ -5438,27 +4879,27 @@ pub mod f32 {
                 let t215 = c3 * t214;
                 let t218 = c3 * t217;
                 let t220 = t218 + t219;
-                let t222 = t220 * k.k42;
+                let t222 = t220 * k.k39;
                 let t225 = t222 + t224;
                 let t226 = t225 - t224;
-                let t374 = t220 * k.k47;
+                let t374 = t220 * k.k44;
                 let t375 = t224 + t374;
                 let t376 = t375 - t224;
                 let t273 = c3 * c1;
-                let t313 = k.k42 * t273;
+                let t313 = k.k39 * t273;
                 let t314 = t312 + t313;
                 let t315 = t314 - t312;
-                let t400 = t273 * k.k47;
+                let t400 = t273 * k.k44;
                 let t401 = t312 + t400;
                 let t402 = t401 - t312;
                 let t320 = c3 * c2;
                 let t321 = t320 - t319;
                 let t346 = c3 * t345;
                 let t348 = t347 - t346;
-                let t451 = k.k42 * t348;
+                let t451 = k.k39 * t348;
                 let t453 = t451 - t452;
                 let t454 = t452 + t453;
-                let t469 = t348 * k.k47;
+                let t469 = t348 * k.k44;
                 let t470 = t469 - t452;
                 let t471 = t452 + t470;
                 let t368 = c3 * s2;
@@ -5468,7 +4909,7 @@ pub mod f32 {
                 let t359 = t228 * t350;
                 let t413 = t228 * t412;
                 let t432 = t228 * t422;
-                let t229 = k.k42 * t228;
+                let t229 = k.k39 * t228;
                 let t230 = t228 * t229;
                 let t237 = t230 + t236;
                 let t272 = t271 - t237;
@@ -5476,11 +4917,11 @@ pub mod f32 {
                 let t274 = t272 * t273;
                 let t316 = t220 * t272;
                 let t444 = t272 * t348;
-                let t334 = t228 * k.k45;
+                let t334 = t228 * k.k42;
                 let t335 = t234 * t334;
                 let t358 = t276 * t334;
                 let t360 = t359 - t358;
-                let t377 = t228 * k.k47;
+                let t377 = t228 * k.k44;
                 let t378 = t228 * t377;
                 let t381 = t378 + t380;
                 let t382 = t271 - t381;
@@ -5488,31 +4929,31 @@ pub mod f32 {
                 let t383 = t273 * t382;
                 let t403 = t220 * t382;
                 let t462 = t348 * t382;
-                let t415 = t228 * k.k50;
+                let t415 = t228 * k.k47;
                 let t416 = t234 * t415;
                 let t417 = t416 - t413;
                 let t431 = t276 * t415;
                 let t433 = t432 - t431;
-                let t52 = k.k31 * t51;
+                let t52 = k.k28 * t51;
                 let t110 = t52 + t109;
-                let t176 = t51 * k.k39;
+                let t176 = t51 * k.k36;
                 let t178 = t176 + t177;
                 let t10 = u3 * s3;
                 let t11 = u3 * t10;
-                let t12 = k.k30 * t11;
+                let t12 = k.k27 * t11;
                 let t32 = u3 * s1;
-                let t33 = k.k31 * t32;
+                let t33 = k.k28 * t32;
                 let t34 = t31 + t33;
                 let t35 = s3 * t34;
                 let t36 = t29 - t35;
                 let t105 = t104 - t35;
                 let t106 = u2 * t105;
                 let t37 = u2 * t36;
-                let t194 = t32 * k.k39;
+                let t194 = t32 * k.k36;
                 let t195 = t193 + t194;
                 let t196 = u2 * t195;
                 let t45 = c3 * u3;
-                let t46 = k.k31 * t45;
+                let t46 = k.k28 * t45;
                 let t47 = t44 + t46;
                 let t114 = t46 + t113;
                 let t117 = t114 + t116;
@@ -5524,7 +4965,7 @@ pub mod f32 {
                 let t138 = u2 * t137;
                 let t48 = u2 * t47;
                 let t49 = t42 + t48;
-                let t183 = t45 * k.k39;
+                let t183 = t45 * k.k36;
                 (
                     t262,
                     t128,
@@ -5622,13 +5063,13 @@ pub mod f32 {
                 let t189 = t181 + t188;
                 let t190 = c1 * t189;
                 let t66 = u3 * u3;
-                let t67 = k.k30 * t66;
+                let t67 = k.k27 * t66;
                 let t71 = t67 + t70;
                 let t89 = t67 + t69;
                 let t90 = c3 * t89;
                 let t125 = t124 - t90;
                 let t72 = c3 * t71;
-                let t192 = t66 * k.k37;
+                let t192 = t66 * k.k34;
                 let t197 = t192 + t196;
                 let t204 = t203 - t197;
                 let t216 = t204 + t215;
@@ -5654,13 +5095,13 @@ pub mod f32 {
                 let t81 = c1 * t80;
                 let t82 = t49 + t81;
                 let t86 = s1 * t80;
-                let t88 = t86 + k.k33;
+                let t88 = t86 + k.k30;
                 let t282 = c3 * a1;
                 let t283 = t282 - t281;
                 let t284 = t283 - t277;
-                let t285 = k.k42 * t284;
-                let t384 = t284 * k.k47;
-                let t434 = t284 * k.k49;
+                let t285 = k.k39 * t284;
+                let t384 = t284 * k.k44;
+                let t434 = t284 * k.k46;
                 let t435 = t433 + t434;
                 let t436 = tau0 + t435;
                 let t437 = t369 * t436;
@@ -5676,9 +5117,9 @@ pub mod f32 {
                 let t339 = s3 * a1;
                 let t340 = t338 + t339;
                 let t341 = t337 + t340;
-                let t343 = t341 * k.k46;
+                let t343 = t341 * k.k43;
                 let t344 = t336 + t343;
-                let t419 = t341 * k.k51;
+                let t419 = t341 * k.k48;
                 let t420 = t417 + t419;
                 let t421 = t348 * t420;
                 let t474 = t220 * t420;
@@ -5693,7 +5134,7 @@ pub mod f32 {
                 let t318 = t293 * t317;
                 let t445 = t293 * t356;
                 let t5 = a3 * c3;
-                let t7 = t5 * k.k30;
+                let t7 = t5 * k.k27;
                 let t13 = t7 - t12;
                 let t14 = t2 + t13;
                 let t21 = t14 + t20;
@@ -5702,40 +5143,40 @@ pub mod f32 {
                 let t100 = t96 + t99;
                 let t107 = t100 + t106;
                 let t295 = a3 + t262;
-                let t296 = k.k42 * t295;
+                let t296 = k.k39 * t295;
                 let t300 = t296 + t299;
                 let t302 = t300 + t301;
                 let t304 = t302 * t303;
                 let t305 = t294 - t304;
                 let t306 = t274 + t305;
-                let t308 = t306 + k.k43;
-                let t310 = t308 * k.k44;
+                let t308 = t306 + k.k40;
+                let t310 = t308 * k.k41;
                 let t311 = t226 * t310;
                 let t455 = t310 * t454;
                 let t322 = t302 * t321;
                 let t323 = t322 - t318;
                 let t324 = t316 + t323;
-                let t325 = k.k44 * t324;
+                let t325 = k.k41 * t324;
                 let t484 = t325 * t454;
                 let t326 = t315 * t325;
                 let t327 = t326 - t311;
                 let t446 = t302 * t369;
                 let t447 = t445 + t446;
                 let t448 = t444 + t447;
-                let t449 = k.k44 * t448;
+                let t449 = k.k41 * t448;
                 let t450 = t315 * t449;
                 let t456 = t455 - t450;
                 let t485 = t226 * t449;
                 let t486 = t485 - t484;
-                let t354 = t295 * k.k45;
+                let t354 = t295 * k.k42;
                 let t355 = t353 + t354;
                 let t357 = t355 * t356;
                 let t458 = t317 * t355;
                 let t488 = s1 * t355;
-                let t389 = t295 * k.k47;
+                let t389 = t295 * k.k44;
                 let t390 = t299 + t389;
                 let t392 = t390 + t391;
-                let t426 = t295 * k.k50;
+                let t426 = t295 * k.k47;
                 let t427 = t425 + t426;
                 let t429 = t427 + tau1;
                 let t430 = t356 * t429;
@@ -5750,14 +5191,14 @@ pub mod f32 {
                 let t393 = t303 * t392;
                 let t394 = t388 - t393;
                 let t395 = t383 + t394;
-                let t396 = k.k43 + t395;
-                let t398 = t396 * k.k48;
+                let t396 = k.k40 + t395;
+                let t398 = t396 * k.k45;
                 let t399 = t376 * t398;
                 let t472 = t398 * t471;
                 let t405 = t321 * t392;
                 let t406 = t405 - t404;
                 let t407 = t403 + t406;
-                let t408 = k.k48 * t407;
+                let t408 = k.k45 * t407;
                 let t492 = t408 * t471;
                 let t409 = t402 * t408;
                 let t410 = t409 - t399;
@@ -5765,7 +5206,7 @@ pub mod f32 {
                 let t464 = t369 * t392;
                 let t465 = t463 + t464;
                 let t466 = t462 + t465;
-                let t467 = k.k48 * t466;
+                let t467 = k.k45 * t466;
                 let t468 = t402 * t467;
                 let t473 = t472 - t468;
                 let t479 = t473 + t478;
@@ -5775,7 +5216,7 @@ pub mod f32 {
                 let t40 = t38 * c2;
                 let t79 = t38 * s2;
                 let t62 = a3 * s3;
-                let t63 = k.k30 * t62;
+                let t63 = k.k27 * t62;
                 let t64 = t61 + t63;
                 let t65 = t59 + t64;
                 let t73 = t65 + t72;
@@ -5789,12 +5230,12 @@ pub mod f32 {
                 let t85 = t79 + t84;
                 let t77 = t75 * s2;
                 let t78 = t40 + t77;
-                let t126 = a3 * k.k30;
+                let t126 = a3 * k.k27;
                 let t129 = t126 + t128;
                 let t130 = s3 * t129;
                 let t131 = t125 - t130;
                 let t139 = t131 + t138;
-                let t141 = a3 * k.k37;
+                let t141 = a3 * k.k34;
                 let t143 = t141 + t142;
                 let t157 = t143 + t156;
                 let t175 = t157 + t174;
@@ -5935,7 +5376,7 @@ pub mod f32 {
             let [a0, a1, a2, a3, a4] = *udot;
             let (
                 t121,
-                t267,
+                t255,
                 t21,
                 t251,
                 t51,
@@ -5944,7 +5385,7 @@ pub mod f32 {
                 t86,
                 t102,
                 t201,
-                t262,
+                t263,
                 t381,
                 t186,
                 t250,
@@ -5952,12 +5393,12 @@ pub mod f32 {
                 t303,
                 t353,
                 t397,
-                t259,
-                t379,
                 t260,
+                t379,
+                t261,
                 t139,
                 t366,
-                t38,
+                t40,
                 t160,
                 t215,
                 t11,
@@ -5994,18 +5435,18 @@ pub mod f32 {
                 t95,
                 t113,
                 t115,
-                t210,
+                t211,
                 t177,
                 t299,
                 t230,
-                t281,
-                t261,
+                t282,
+                t262,
             ) = {
                 let t121 = s1 * k.k16;
                 let t273 = c1 * c1;
                 let t286 = c1 * k.k16;
-                let t255 = s3 * c1;
-                let t267 = s3 * k.k16;
+                let t255 = s3 * k.k16;
+                let t256 = s3 * c1;
                 let t346 = s1 * s3;
                 let t3 = k.k3 * c3;
                 let t5 = t3 + k.k9;
@@ -6030,9 +5471,9 @@ pub mod f32 {
                 let t90 = t89 - t88;
                 let t136 = c3 * t86;
                 let t137 = k.k15 + t136;
-                let t110 = c3 * k.k26;
+                let t110 = c3 * k.k49;
                 let t111 = k.k3 + t110;
-                let t182 = t110 + k.k27;
+                let t182 = t110 + k.k51;
                 let t145 = c3 * c3;
                 let t146 = k.k10 * t145;
                 let t148 = t146 - k.k13;
@@ -6044,24 +5485,24 @@ pub mod f32 {
                 let t248 = s3 * u0;
                 let t293 = s1 * u0;
                 let t294 = k.k1 * t293;
-                let t36 = u1 * c1;
-                let t359 = t36 * k.k12;
+                let t38 = u1 * c1;
+                let t359 = t38 * k.k12;
                 let t112 = u1 * t111;
                 let t173 = u1 * k.k1;
                 let t179 = u1 * s3;
                 let t180 = k.k2 * t179;
-                let t288 = k.k26 * t179;
+                let t288 = k.k49 * t179;
                 let t409 = k.k5 * t179;
                 let t199 = u1 * s1;
                 let t200 = u1 * t199;
                 let t201 = k.k2 * t200;
                 let t222 = u1 * t102;
-                let t258 = u1 * k.k11;
-                let t262 = u1 * t80;
+                let t259 = u1 * k.k11;
+                let t263 = u1 * t80;
                 let t271 = u1 * u1;
                 let t272 = k.k2 * t271;
-                let t278 = k.k3 * u1;
-                let t301 = u1 * t255;
+                let t279 = k.k3 * u1;
+                let t301 = u1 * t256;
                 let t328 = t5 * u1;
                 let t329 = c1 * t328;
                 let t373 = u1 * t137;
@@ -6072,7 +5513,7 @@ pub mod f32 {
                 let t390 = u1 * t346;
                 let t391 = k.k5 * t390;
                 let t7 = t5 * u2;
-                let t37 = u2 * t36;
+                let t39 = u2 * t38;
                 let t91 = u2 * t90;
                 let t138 = u2 * t137;
                 let t183 = u2 * t182;
@@ -6081,7 +5522,7 @@ pub mod f32 {
                 let t186 = u1 * t185;
                 let t249 = u2 * t248;
                 let t250 = k.k1 * t249;
-                let t256 = u2 * t255;
+                let t257 = u2 * t256;
                 let t274 = u2 * t273;
                 let t275 = u2 * t274;
                 let t276 = k.k2 * t275;
@@ -6092,15 +5533,15 @@ pub mod f32 {
                 let t353 = c1 * t352;
                 let t396 = u2 * t395;
                 let t397 = c1 * t396;
-                let t257 = k.k3 * t256;
-                let t259 = t257 + t258;
-                let t379 = t257 + t378;
-                let t260 = k.k10 * t256;
+                let t258 = k.k3 * t257;
+                let t260 = t258 + t259;
+                let t379 = t258 + t378;
+                let t261 = k.k10 * t257;
                 let t139 = u1 * t138;
                 let t366 = c1 * t138;
-                let t38 = k.k3 * t37;
-                let t160 = t37 * k.k28;
-                let t215 = t37 * k.k14;
+                let t40 = k.k3 * t39;
+                let t160 = t39 * k.k50;
+                let t215 = t39 * k.k14;
                 let t9 = t7 * u1;
                 let t11 = t9 * s1;
                 let t324 = t7 * c1;
@@ -6114,7 +5555,7 @@ pub mod f32 {
                 let t63 = k.k15 * t62;
                 let t105 = u2 * s1;
                 let t170 = k.k14 * t105;
-                let t238 = t105 * k.k26;
+                let t238 = t105 * k.k49;
                 let t318 = k.k5 * t105;
                 let t331 = k.k3 * t105;
                 let t337 = k.k15 * t105;
@@ -6165,7 +5606,7 @@ pub mod f32 {
                 let t233 = u2 * t126;
                 let t234 = c1 * t233;
                 let t16 = k.k3 * t15;
-                let t190 = t15 * k.k26;
+                let t190 = t15 * k.k49;
                 let t28 = s1 * u3;
                 let t29 = k.k3 * t28;
                 let t30 = t27 + t29;
@@ -6210,7 +5651,7 @@ pub mod f32 {
                 let t229 = u2 * t228;
                 let t370 = s3 * t228;
                 let t377 = t370 + t376;
-                let t237 = u3 * k.k26;
+                let t237 = u3 * k.k49;
                 let t239 = t237 - t238;
                 let t240 = u1 * t239;
                 let t317 = u3 * k.k5;
@@ -6239,8 +5680,8 @@ pub mod f32 {
                 let t113 = u4 * k.k5;
                 let t114 = t112 + t113;
                 let t115 = u3 * t114;
-                let t209 = u3 * u4;
-                let t210 = k.k5 * t209;
+                let t210 = u3 * u4;
+                let t211 = k.k5 * t210;
                 let t174 = t113 + t173;
                 let t175 = u1 * t174;
                 let t176 = t175 - t172;
@@ -6253,13 +5694,13 @@ pub mod f32 {
                 let t299 = c3 * t298;
                 let t226 = s1 * t225;
                 let t230 = t226 + t229;
-                let t279 = t113 + t278;
-                let t280 = u2 * t279;
-                let t281 = c1 * t280;
-                let t261 = t260 - t113;
+                let t280 = t113 + t279;
+                let t281 = u2 * t280;
+                let t282 = c1 * t281;
+                let t262 = t261 - t113;
                 (
                     t121,
-                    t267,
+                    t255,
                     t21,
                     t251,
                     t51,
@@ -6268,7 +5709,7 @@ pub mod f32 {
                     t86,
                     t102,
                     t201,
-                    t262,
+                    t263,
                     t381,
                     t186,
                     t250,
@@ -6276,12 +5717,12 @@ pub mod f32 {
                     t303,
                     t353,
                     t397,
-                    t259,
-                    t379,
                     t260,
+                    t379,
+                    t261,
                     t139,
                     t366,
-                    t38,
+                    t40,
                     t160,
                     t215,
                     t11,
@@ -6318,12 +5759,12 @@ pub mod f32 {
                     t95,
                     t113,
                     t115,
-                    t210,
+                    t211,
                     t177,
                     t299,
                     t230,
-                    t281,
-                    t261,
+                    t282,
+                    t262,
                 )
             };
             let (
@@ -6343,20 +5784,20 @@ pub mod f32 {
                 t198,
                 t247,
             ) = {
-                let t382 = t261 - t381;
+                let t382 = t262 - t381;
                 let t383 = c3 * t382;
                 let t384 = t379 + t383;
                 let t385 = c1 * t384;
                 let t386 = t385 - t327;
-                let t263 = t261 - t262;
-                let t264 = c3 * t263;
-                let t265 = t259 + t264;
-                let t266 = u2 * t265;
-                let t268 = t266 + t267;
+                let t264 = t262 - t263;
+                let t265 = c3 * t264;
+                let t266 = t260 + t265;
+                let t267 = u2 * t266;
+                let t268 = t255 + t267;
                 let t269 = s1 * t268;
-                let t401 = t113 - t260;
-                let t402 = t262 + t401;
-                let t354 = t113 + t262;
+                let t401 = t113 - t261;
+                let t402 = t263 + t401;
+                let t354 = t113 + t263;
                 let t355 = s3 * t354;
                 let t356 = t353 - t355;
                 let t367 = t355 + t366;
@@ -6364,7 +5805,7 @@ pub mod f32 {
                 let t368 = s1 * t367;
                 let t369 = t365 + t368;
                 let t403 = c3 * t402;
-                let t404 = t403 - t259;
+                let t404 = t403 - t260;
                 let t405 = c1 * t404;
                 let t406 = t400 + t405;
                 let t163 = k.k0 * a0;
@@ -6401,23 +5842,23 @@ pub mod f32 {
                 let t253 = t250 + t252;
                 let t254 = c1 * t253;
                 let t270 = t254 + t269;
-                let t39 = s1 * a2;
-                let t40 = k.k1 * t39;
-                let t41 = t38 + t40;
-                let t282 = t40 + t187;
-                let t283 = t281 + t282;
+                let t41 = s1 * a2;
+                let t42 = k.k1 * t41;
+                let t43 = t40 + t42;
+                let t278 = t42 + t187;
+                let t283 = t278 + t282;
                 let t284 = s3 * t283;
                 let t285 = t277 - t284;
                 let t300 = t285 + t299;
-                let t161 = t39 * k.k15;
+                let t161 = t41 * k.k15;
                 let t164 = t161 + t163;
                 let t99 = a2 * c1;
                 let t100 = k.k2 * t99;
                 let t101 = t98 + t100;
                 let t118 = t101 - t117;
-                let t208 = k.k3 * t99;
-                let t211 = t208 + t210;
-                let t212 = c1 * t211;
+                let t209 = k.k3 * t99;
+                let t212 = t209 + t211;
+                let t213 = c1 * t212;
                 let t236 = k.k10 * t99;
                 let t241 = t236 + t240;
                 let t242 = s3 * t241;
@@ -6425,22 +5866,22 @@ pub mod f32 {
                 let t321 = t320 - t316;
                 let t322 = c3 * t321;
                 let t323 = t315 + t322;
-                let t213 = k.k3 * a2;
-                let t214 = t212 - t213;
+                let t208 = k.k3 * a2;
+                let t214 = t213 - t208;
                 let t307 = s3 * a2;
                 let t308 = k.k5 * t307;
                 let t309 = t306 + t308;
                 let t310 = s1 * t309;
                 let t311 = t303 + t310;
-                let t43 = k.k1 * a3;
-                let t44 = t41 + t43;
+                let t37 = k.k1 * a3;
+                let t44 = t37 + t43;
                 let t45 = s3 * t44;
                 let t46 = t35 + t45;
                 let t412 = -t46;
-                let t188 = t43 + t187;
+                let t188 = t37 + t187;
                 let t189 = t186 + t188;
                 let t194 = t189 + t193;
-                let t217 = t43 + t216;
+                let t217 = t37 + t216;
                 let t218 = s1 * t217;
                 let t219 = t214 - t218;
                 let t220 = s3 * t219;
@@ -6574,7 +6015,7 @@ pub mod f32 {
                 t561,
                 t157,
                 t159,
-                t440,
+                t439,
                 t428,
                 t399,
                 t673,
@@ -6584,9 +6025,9 @@ pub mod f32 {
                 t414,
                 t498,
                 t245,
-                t223,
-                t226,
-                t230,
+                t224,
+                t227,
+                t231,
                 t596,
                 t240,
                 t252,
@@ -6768,8 +6209,8 @@ pub mod f32 {
                 let t159 = u2 * t158;
                 let t329 = u4 * s3;
                 let t330 = k.k5 * t329;
-                let t439 = u4 * u3;
-                let t440 = k.k5 * t439;
+                let t438 = u4 * u3;
+                let t439 = k.k5 * t438;
                 let t428 = t73 - t72;
                 let t399 = t65 - t66;
                 let t672 = t65 + t66;
@@ -6784,11 +6225,11 @@ pub mod f32 {
                 let t311 = t309 + t310;
                 let t473 = u4 * t64;
                 let t474 = k.k5 * t473;
-                let t411 = u3 * k.k26;
+                let t411 = u3 * k.k49;
                 let t287 = t64 * k.k14;
                 let t288 = t286 + t287;
                 let t289 = u3 * t288;
-                let t412 = t64 * k.k26;
+                let t412 = t64 * k.k49;
                 let t413 = t411 - t412;
                 let t414 = u1 * t413;
                 let t191 = k.k1 * u2;
@@ -6798,22 +6239,22 @@ pub mod f32 {
                 let t496 = u2 * t192;
                 let t497 = t77 + t496;
                 let t498 = c3 * t497;
-                let t222 = u2 * t54;
+                let t223 = u2 * t54;
                 let t243 = u1 * t54;
                 let t244 = u2 * t243;
                 let t245 = k.k5 * t244;
-                let t223 = k.k3 * t222;
-                let t224 = t12 + t223;
-                let t225 = k.k10 * t222;
-                let t226 = t225 - t15;
-                let t592 = t15 - t225;
+                let t224 = k.k3 * t223;
+                let t225 = t12 + t224;
+                let t226 = k.k10 * t223;
+                let t227 = t226 - t15;
+                let t592 = t15 - t226;
                 let t593 = t20 + t592;
-                let t227 = t226 - t20;
-                let t228 = c3 * t227;
-                let t229 = t224 + t228;
-                let t230 = u2 * t229;
+                let t228 = t227 - t20;
+                let t229 = c3 * t228;
+                let t230 = t225 + t229;
+                let t231 = u2 * t230;
                 let t594 = c3 * t593;
-                let t595 = t594 - t224;
+                let t595 = t594 - t225;
                 let t596 = c1 * t595;
                 let t238 = c3 * u2;
                 let t239 = u3 * t238;
@@ -6821,7 +6262,7 @@ pub mod f32 {
                 let t250 = u2 * s3;
                 let t251 = u3 * t250;
                 let t544 = k.k1 * t250;
-                let t252 = k.k26 * t251;
+                let t252 = k.k49 * t251;
                 let t353 = k.k3 * t251;
                 let t327 = u2 * c1;
                 let t328 = k.k15 * t327;
@@ -6839,7 +6280,7 @@ pub mod f32 {
                 let t356 = u2 * t186;
                 let t263 = u1 * s3;
                 let t264 = k.k2 * t263;
-                let t385 = k.k26 * t263;
+                let t385 = k.k49 * t263;
                 let t388 = t385 + t387;
                 let t389 = c1 * t388;
                 let t391 = t390 - t389;
@@ -6850,7 +6291,7 @@ pub mod f32 {
                 let t283 = u2 * t282;
                 let t543 = k.k12 * t282;
                 let t545 = t543 + t544;
-                let t284 = k.k28 * t283;
+                let t284 = k.k50 * t283;
                 let t433 = k.k14 * t283;
                 let t492 = k.k3 * t283;
                 let t290 = k.k1 * u1;
@@ -6912,7 +6353,7 @@ pub mod f32 {
                     t561,
                     t157,
                     t159,
-                    t440,
+                    t439,
                     t428,
                     t399,
                     t673,
@@ -6922,9 +6363,9 @@ pub mod f32 {
                     t414,
                     t498,
                     t245,
-                    t223,
-                    t226,
-                    t230,
+                    t224,
+                    t227,
+                    t231,
                     t596,
                     t240,
                     t252,
@@ -7011,8 +6452,8 @@ pub mod f32 {
                 let t140 = t135 + t139;
                 let t160 = t140 + t159;
                 let t324 = c1 * t138;
-                let t266 = c3 * k.k26;
-                let t267 = k.k27 + t266;
+                let t266 = c3 * k.k49;
+                let t267 = k.k51 + t266;
                 let t268 = u2 * t267;
                 let t269 = c1 * t268;
                 let t270 = t264 + t269;
@@ -7095,11 +6536,11 @@ pub mod f32 {
                 let t410 = k.k10 * t397;
                 let t415 = t410 + t414;
                 let t416 = s3 * t415;
-                let t438 = k.k3 * t397;
-                let t441 = t438 + t440;
-                let t442 = c1 * t441;
-                let t437 = k.k3 * t215;
-                let t443 = t442 - t437;
+                let t437 = k.k3 * t397;
+                let t440 = t437 + t439;
+                let t441 = c1 * t440;
+                let t442 = k.k3 * t215;
+                let t443 = t441 - t442;
                 let t298 = t112 * t211;
                 let t302 = t301 - t298;
                 let t303 = k.k5 * t302;
@@ -7516,10 +6957,10 @@ pub mod f32 {
                 let t501 = t500 - t490;
                 let t527 = t2 * t395;
                 let t643 = u1 * k.k13;
-                let t644 = t223 + t643;
+                let t644 = t224 + t643;
                 let t645 = c3 * u1;
                 let t646 = k.k10 * t645;
-                let t647 = t226 - t646;
+                let t647 = t227 - t646;
                 let t648 = c3 * t647;
                 let t649 = t644 + t648;
                 let t650 = c1 * t649;
@@ -7549,8 +6990,8 @@ pub mod f32 {
                 let t736 = t163 * t668;
                 let t738 = t736 - t737;
                 let t811 = -t668;
-                let t231 = k.k16 * s3;
-                let t232 = t230 + t231;
+                let t222 = k.k16 * s3;
+                let t232 = t222 + t231;
                 let t233 = s1 * t232;
                 let t234 = t221 + t233;
                 let t522 = t2 * t234;

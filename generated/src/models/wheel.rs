@@ -76,7 +76,7 @@ struct Constants {
     inv0: f64,
     inv1: f64,
 }
-/// Operation counts of the generated functions: `mass_matrix`: 5 operations: 1 adds/subs, 3 muls, 0 negs, 1 sin_cos; `coriolis`: 16 operations: 2 adds/subs, 12 muls, 1 negs, 1 sin_cos; `gravity`: 3 operations: 0 adds/subs, 1 muls, 1 negs, 1 sin_cos; `generalized_forces`: 2 operations: 0 adds/subs, 1 muls, 0 negs, 1 sin_cos; `mass_and_rhs`: 24 operations: 6 adds/subs, 17 muls, 0 negs, 1 sin_cos; `inverse_dynamics`: 34 operations: 9 adds/subs, 24 muls, 0 negs, 1 sin_cos; `energy`: 17 operations: 5 adds/subs, 11 muls, 0 negs, 1 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `rhs_jacobian`: 44 operations: 8 adds/subs, 30 muls, 5 negs, 1 sin_cos; `mass_matrix_derivative`: 8 operations: 1 adds/subs, 6 muls, 0 negs, 1 sin_cos; `reactions`: 36 operations: 11 adds/subs, 23 muls, 0 negs, 2 sin_cos; `momentum`: 13 operations: 3 adds/subs, 9 muls, 0 negs, 1 sin_cos; `inverse_dynamics_derivatives`: 49 operations: 10 adds/subs, 36 muls, 2 negs, 1 sin_cos; `forward_dynamics_derivatives`: 110 operations: 27 adds/subs, 74 muls, 5 negs, 1 sin_cos, 3 divs/sqrts.
+/// Operation counts of the generated functions: `mass_matrix`: 5 operations: 1 adds/subs, 3 muls, 0 negs, 1 sin_cos; `coriolis`: 16 operations: 2 adds/subs, 12 muls, 1 negs, 1 sin_cos; `gravity`: 3 operations: 0 adds/subs, 1 muls, 1 negs, 1 sin_cos; `generalized_forces`: 2 operations: 0 adds/subs, 1 muls, 0 negs, 1 sin_cos; `mass_and_rhs`: 24 operations: 6 adds/subs, 17 muls, 0 negs, 1 sin_cos; `inverse_dynamics`: 34 operations: 9 adds/subs, 24 muls, 0 negs, 1 sin_cos; `energy`: 17 operations: 5 adds/subs, 11 muls, 0 negs, 1 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `reactions`: 36 operations: 11 adds/subs, 23 muls, 0 negs, 2 sin_cos; `momentum`: 13 operations: 3 adds/subs, 9 muls, 0 negs, 1 sin_cos; `inverse_dynamics_derivatives`: 49 operations: 10 adds/subs, 36 muls, 2 negs, 1 sin_cos; `forward_dynamics_derivatives`: 110 operations: 27 adds/subs, 74 muls, 5 negs, 1 sin_cos, 3 divs/sqrts.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Model {
     p: Params,
@@ -164,10 +164,10 @@ impl Model {
             k8: 0.5f64 * p.r * p.r * p.m + 0.5f64 * p.iw2,
             k9: 0.5f64 * p.r * p.r * p.m + 0.5f64 * p.iw2 - 0.5f64 * p.iw3,
             k10: p.r,
-            k11: 4f64 * p.r * p.r * p.m + 4f64 * p.iw2 - 4f64 * p.iw3,
-            k12: p.r * p.m,
-            k13: 2f64 * p.r * p.m,
-            k14: p.g * p.m,
+            k11: p.r * p.m,
+            k12: 2f64 * p.r * p.m,
+            k13: p.g * p.m,
+            k14: 4f64 * p.r * p.r * p.m + 4f64 * p.iw2 - 4f64 * p.iw3,
             inv0: 1.0 / (p.r * p.r * p.m + p.iw2),
             inv1: 1.0 / (p.r * p.r * p.m + p.iw1),
         };
@@ -398,89 +398,6 @@ impl Model {
         let t4 = t2 * k.k10;
         [t4, t7]
     }
-    /// Exact Jacobians of `r = Q − C − G`: `(∂r_i/∂q_k, ∂r_i/∂u_k, ∂r_i/∂τ_k)`.
-    #[inline]
-    #[allow(clippy::type_complexity)]
-    pub fn rhs_jacobian(
-        &self,
-        q: &[f64; DOF],
-        u: &[f64; DOF],
-        tau: &[f64; INPUTS],
-    ) -> ([[f64; DOF]; DOF], [[f64; DOF]; DOF], [[f64; INPUTS]; DOF]) {
-        let k = &self.k;
-        let [_, q1, _] = *q;
-        let (s1, c1) = crate::trig::sin_cos(q1);
-        let [u0, u1, u2] = *u;
-        let [tau0] = *tau;
-        let t14 = c1 * c1;
-        let t15 = k.k5 * t14;
-        let t17 = t15 - k.k2;
-        let t29 = t14 * k.k11;
-        let t30 = k.k5 - t29;
-        let t22 = c1 * k.k6;
-        let t49 = s1 * c1;
-        let t9 = s1 * u0;
-        let t11 = t9 * k.k0;
-        let t27 = t9 * k.k4;
-        let t42 = u0 * k.k0;
-        let t46 = u0 * k.k4;
-        let t50 = u1 * t49;
-        let t51 = k.k5 * t50;
-        let t57 = -t51;
-        let t3 = u1 * s1;
-        let t37 = u1 * c1;
-        let t38 = k.k3 * t37;
-        let t54 = -t38;
-        let t45 = k.k4 * t37;
-        let t55 = -t45;
-        let t5 = t3 * u2;
-        let t7 = t5 * k.k3;
-        let t18 = u2 * t17;
-        let t19 = t18 - t11;
-        let t20 = u2 * t19;
-        let t23 = t20 + t22;
-        let t31 = u2 * t30;
-        let t32 = t27 + t31;
-        let t33 = u1 * t32;
-        let t35 = u2 * c1;
-        let t40 = s1 * u2;
-        let t41 = k.k5 * t40;
-        let t43 = t41 + t42;
-        let t47 = t41 + t46;
-        let t48 = c1 * t47;
-        let t56 = -t48;
-        let t44 = c1 * t43;
-        let t36 = k.k3 * t35;
-        let t53 = -t36;
-        let t39 = k.k0 * t35;
-        let t25 = c1 * tau0;
-        let t34 = t25 + t33;
-        (
-            [[0f64, t7, 0f64], [0f64, t23, 0f64], [0f64, t34, 0f64]],
-            [[0f64, t53, t54], [t39, 0f64, t44], [t55, t56, t57]],
-            [[1f64], [0f64], [s1]],
-        )
-    }
-    /// `D_ik = Σ_j ∂M_ij/∂q_k · u̇_j`: with `rhs_jacobian`, the linearization `∂u̇/∂q = M⁻¹ (∂r/∂q − D)`.
-    #[inline]
-    pub fn mass_matrix_derivative(
-        &self,
-        q: &[f64; DOF],
-        udot: &[f64; DOF],
-    ) -> [[f64; DOF]; DOF] {
-        let k = &self.k;
-        let [_, q1, _] = *q;
-        let (s1, c1) = crate::trig::sin_cos(q1);
-        let [a0, _, a2] = *udot;
-        let t11 = k.k0 * a0;
-        let t7 = a2 * s1;
-        let t9 = t7 * k.k5;
-        let t12 = t9 + t11;
-        let t13 = c1 * t12;
-        let t3 = a2 * c1;
-        let t5 = t3 * k.k0;
-        [[0f64, t5, 0f64], [0f64, 0f64, 0f64], [0f64, t13, 0f64]]
-    }
     /// Reaction forces and moments on each joint's child from Newton's and Euler's equations of the subtree it carries, in the order of [`REACTIONS`]: joint `contact` on body `wheel` (F_X, F_Y, N), components in frame PoC. A moment is about the joint's point, along an axis of its frame about which the child cannot turn. The rolling model holds while the normal force is positive and the contact force stays inside the friction cone.
     #[inline]
     pub fn reactions(
@@ -498,23 +415,23 @@ impl Model {
         let [a0, a1, a2] = *udot;
         let t7 = u1 * c1;
         let t40 = u1 * t7;
-        let t41 = k.k12 * t40;
+        let t41 = k.k11 * t40;
         let t27 = u1 * u1;
-        let t28 = k.k12 * t27;
+        let t28 = k.k11 * t27;
         let t8 = u2 * t7;
-        let t9 = k.k13 * t8;
+        let t9 = k.k12 * t8;
         let t19 = u2 * u0;
-        let t20 = k.k12 * t19;
+        let t20 = k.k11 * t19;
         let t25 = u2 * u2;
-        let t26 = k.k12 * t25;
+        let t26 = k.k11 * t25;
         let t29 = t26 + t28;
         let t30 = s1 * t29;
-        let t2 = a0 * k.k12;
+        let t2 = a0 * k.k11;
         let t22 = c1 * a1;
-        let t23 = k.k12 * t22;
+        let t23 = k.k11 * t22;
         let t42 = s1 * a1;
-        let t43 = k.k12 * t42;
-        let t45 = k.k14 - t43;
+        let t43 = k.k11 * t42;
+        let t45 = k.k13 - t43;
         let t46 = t45 - t41;
         let t24 = t23 - t20;
         let t36 = t20 - t23;
@@ -523,7 +440,7 @@ impl Model {
         let t33 = t31 * s2;
         let t38 = c2 * t37;
         let t12 = a2 * s1;
-        let t13 = k.k12 * t12;
+        let t13 = k.k11 * t12;
         let t14 = t9 + t13;
         let t15 = t2 + t14;
         let t17 = t15 * c2;
@@ -570,7 +487,7 @@ impl Model {
         let t17 = c1 * c1;
         let t18 = k.k5 * t17;
         let t20 = k.k2 - t18;
-        let t58 = s1 * c1;
+        let t58 = c1 * s1;
         let t23 = s1 * u0;
         let t24 = k.k0 * t23;
         let t30 = t23 * k.k4;
@@ -578,22 +495,22 @@ impl Model {
         let t55 = u0 * k.k4;
         let t59 = u1 * t58;
         let t60 = k.k5 * t59;
-        let t3 = u1 * s1;
-        let t34 = u1 * c1;
+        let t8 = u1 * s1;
+        let t34 = c1 * u1;
         let t47 = k.k3 * t34;
         let t54 = k.k4 * t34;
-        let t5 = t3 * u2;
-        let t7 = t5 * k.k3;
+        let t10 = t8 * u2;
+        let t12 = t10 * k.k3;
         let t21 = u2 * t20;
         let t25 = t21 + t24;
         let t26 = u2 * t25;
         let t27 = t26 - t15;
         let t35 = u2 * t34;
-        let t36 = k.k11 * t35;
+        let t36 = k.k14 * t35;
         let t28 = u2 * k.k5;
         let t31 = t28 + t30;
         let t32 = u1 * t31;
-        let t45 = u2 * c1;
+        let t45 = c1 * u2;
         let t49 = s1 * u2;
         let t50 = k.k5 * t49;
         let t52 = t50 + t51;
@@ -605,15 +522,15 @@ impl Model {
         let t48 = k.k0 * t45;
         let t61 = -t48;
         let t40 = k.k0 * a0;
-        let t37 = s1 * a2;
+        let t37 = a2 * s1;
         let t38 = k.k5 * t37;
         let t41 = t38 + t40;
         let t42 = t36 + t41;
         let t43 = c1 * t42;
         let t44 = t43 - t32;
-        let t10 = a2 * c1;
-        let t12 = t10 * k.k0;
-        let t13 = t12 - t7;
+        let t3 = a2 * c1;
+        let t5 = t3 * k.k0;
+        let t13 = t5 - t12;
         (
             [[0f64, t13, 0f64], [0f64, t27, 0f64], [0f64, t44, 0f64]],
             [[0f64, t46, t47], [t61, 0f64, t62], [t54, t57, t60]],
@@ -652,7 +569,7 @@ impl Model {
         let t20 = u2 * t19;
         let t21 = k.k5 * t20;
         let t28 = t20 * k.k3;
-        let t43 = t20 * k.k11;
+        let t43 = t20 * k.k14;
         let t46 = k.k5 * u2;
         let t82 = s1 * u2;
         let t83 = k.k5 * t82;
@@ -861,22 +778,6 @@ impl crate::Dynamics<DOF, INPUTS> for Model {
     }
     fn contact_velocity(&self, q: &[f64; DOF], u: &[f64; DOF]) -> [f64; 2] {
         Model::contact_velocity(self, q, u)
-    }
-    #[allow(clippy::type_complexity)]
-    fn rhs_jacobian(
-        &self,
-        q: &[f64; DOF],
-        u: &[f64; DOF],
-        tau: &[f64; INPUTS],
-    ) -> ([[f64; DOF]; DOF], [[f64; DOF]; DOF], [[f64; INPUTS]; DOF]) {
-        Model::rhs_jacobian(self, q, u, tau)
-    }
-    fn mass_matrix_derivative(
-        &self,
-        q: &[f64; DOF],
-        udot: &[f64; DOF],
-    ) -> [[f64; DOF]; DOF] {
-        Model::mass_matrix_derivative(self, q, udot)
     }
     fn momentum(&self, q: &[f64; DOF], u: &[f64; DOF]) -> [f64; DOF] {
         Model::momentum(self, q, u)
@@ -1196,23 +1097,23 @@ pub mod f32 {
             let [a0, a1, a2] = *udot;
             let t7 = u1 * c1;
             let t40 = u1 * t7;
-            let t41 = k.k12 * t40;
+            let t41 = k.k11 * t40;
             let t27 = u1 * u1;
-            let t28 = k.k12 * t27;
+            let t28 = k.k11 * t27;
             let t8 = u2 * t7;
-            let t9 = k.k13 * t8;
+            let t9 = k.k12 * t8;
             let t19 = u2 * u0;
-            let t20 = k.k12 * t19;
+            let t20 = k.k11 * t19;
             let t25 = u2 * u2;
-            let t26 = k.k12 * t25;
+            let t26 = k.k11 * t25;
             let t29 = t26 + t28;
             let t30 = s1 * t29;
-            let t2 = a0 * k.k12;
+            let t2 = a0 * k.k11;
             let t22 = c1 * a1;
-            let t23 = k.k12 * t22;
+            let t23 = k.k11 * t22;
             let t42 = s1 * a1;
-            let t43 = k.k12 * t42;
-            let t45 = k.k14 - t43;
+            let t43 = k.k11 * t42;
+            let t45 = k.k13 - t43;
             let t46 = t45 - t41;
             let t24 = t23 - t20;
             let t36 = t20 - t23;
@@ -1221,7 +1122,7 @@ pub mod f32 {
             let t33 = t31 * s2;
             let t38 = c2 * t37;
             let t12 = a2 * s1;
-            let t13 = k.k12 * t12;
+            let t13 = k.k11 * t12;
             let t14 = t9 + t13;
             let t15 = t2 + t14;
             let t17 = t15 * c2;
@@ -1268,7 +1169,7 @@ pub mod f32 {
             let t17 = c1 * c1;
             let t18 = k.k5 * t17;
             let t20 = k.k2 - t18;
-            let t58 = s1 * c1;
+            let t58 = c1 * s1;
             let t23 = s1 * u0;
             let t24 = k.k0 * t23;
             let t30 = t23 * k.k4;
@@ -1276,22 +1177,22 @@ pub mod f32 {
             let t55 = u0 * k.k4;
             let t59 = u1 * t58;
             let t60 = k.k5 * t59;
-            let t3 = u1 * s1;
-            let t34 = u1 * c1;
+            let t8 = u1 * s1;
+            let t34 = c1 * u1;
             let t47 = k.k3 * t34;
             let t54 = k.k4 * t34;
-            let t5 = t3 * u2;
-            let t7 = t5 * k.k3;
+            let t10 = t8 * u2;
+            let t12 = t10 * k.k3;
             let t21 = u2 * t20;
             let t25 = t21 + t24;
             let t26 = u2 * t25;
             let t27 = t26 - t15;
             let t35 = u2 * t34;
-            let t36 = k.k11 * t35;
+            let t36 = k.k14 * t35;
             let t28 = u2 * k.k5;
             let t31 = t28 + t30;
             let t32 = u1 * t31;
-            let t45 = u2 * c1;
+            let t45 = c1 * u2;
             let t49 = s1 * u2;
             let t50 = k.k5 * t49;
             let t52 = t50 + t51;
@@ -1303,15 +1204,15 @@ pub mod f32 {
             let t48 = k.k0 * t45;
             let t61 = -t48;
             let t40 = k.k0 * a0;
-            let t37 = s1 * a2;
+            let t37 = a2 * s1;
             let t38 = k.k5 * t37;
             let t41 = t38 + t40;
             let t42 = t36 + t41;
             let t43 = c1 * t42;
             let t44 = t43 - t32;
-            let t10 = a2 * c1;
-            let t12 = t10 * k.k0;
-            let t13 = t12 - t7;
+            let t3 = a2 * c1;
+            let t5 = t3 * k.k0;
+            let t13 = t5 - t12;
             (
                 [[0f32, t13, 0f32], [0f32, t27, 0f32], [0f32, t44, 0f32]],
                 [[0f32, t46, t47], [t61, 0f32, t62], [t54, t57, t60]],
@@ -1353,7 +1254,7 @@ pub mod f32 {
             let t20 = u2 * t19;
             let t21 = k.k5 * t20;
             let t28 = t20 * k.k3;
-            let t43 = t20 * k.k11;
+            let t43 = t20 * k.k14;
             let t46 = k.k5 * u2;
             let t82 = s1 * u2;
             let t83 = k.k5 * t82;

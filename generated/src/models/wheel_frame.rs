@@ -161,7 +161,7 @@ struct Constants {
     /// Reciprocals of the constant pivots of M (hoisted out of `forward_dynamics`).
     inv0: f64,
 }
-/// Operation counts of the generated functions: `mass_matrix`: 21 operations: 8 adds/subs, 10 muls, 1 negs, 2 sin_cos; `coriolis`: 90 operations: 29 adds/subs, 59 muls, 0 negs, 2 sin_cos; `gravity`: 9 operations: 1 adds/subs, 4 muls, 2 negs, 2 sin_cos; `generalized_forces`: 1 operations: 0 adds/subs, 0 muls, 1 negs, 0 sin_cos; `mass_and_rhs`: 109 operations: 39 adds/subs, 67 muls, 1 negs, 2 sin_cos; `inverse_dynamics`: 154 operations: 54 adds/subs, 98 muls, 0 negs, 2 sin_cos; `energy`: 52 operations: 17 adds/subs, 33 muls, 0 negs, 2 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `rhs_jacobian`: 260 operations: 85 adds/subs, 169 muls, 4 negs, 2 sin_cos; `mass_matrix_derivative`: 61 operations: 19 adds/subs, 38 muls, 2 negs, 2 sin_cos; `reactions`: 302 operations: 113 adds/subs, 186 muls, 0 negs, 3 sin_cos; `momentum`: 56 operations: 19 adds/subs, 35 muls, 0 negs, 2 sin_cos; `inverse_dynamics_derivatives`: 312 operations: 109 adds/subs, 197 muls, 4 negs, 2 sin_cos; `forward_dynamics_derivatives`: 583 operations: 214 adds/subs, 352 muls, 11 negs, 2 sin_cos, 4 divs/sqrts.
+/// Operation counts of the generated functions: `mass_matrix`: 21 operations: 8 adds/subs, 10 muls, 1 negs, 2 sin_cos; `coriolis`: 90 operations: 29 adds/subs, 59 muls, 0 negs, 2 sin_cos; `gravity`: 9 operations: 1 adds/subs, 4 muls, 2 negs, 2 sin_cos; `generalized_forces`: 1 operations: 0 adds/subs, 0 muls, 1 negs, 0 sin_cos; `mass_and_rhs`: 109 operations: 39 adds/subs, 67 muls, 1 negs, 2 sin_cos; `inverse_dynamics`: 154 operations: 54 adds/subs, 98 muls, 0 negs, 2 sin_cos; `energy`: 52 operations: 17 adds/subs, 33 muls, 0 negs, 2 sin_cos; `contact_velocity`: 5 operations: 0 adds/subs, 4 muls, 0 negs, 1 sin_cos; `reactions`: 302 operations: 113 adds/subs, 186 muls, 0 negs, 3 sin_cos; `momentum`: 56 operations: 19 adds/subs, 35 muls, 0 negs, 2 sin_cos; `inverse_dynamics_derivatives`: 312 operations: 109 adds/subs, 197 muls, 4 negs, 2 sin_cos; `forward_dynamics_derivatives`: 583 operations: 214 adds/subs, 352 muls, 11 negs, 2 sin_cos, 4 divs/sqrts.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Model {
     p: Params,
@@ -320,24 +320,24 @@ impl Model {
             k22: 0.5f64 * p.r * p.r * p.m + 0.5f64 * p.r * p.r * p.m2 + 0.5f64 * p.iw2
                 - 0.5f64 * p.iw3 - 0.5f64 * p.il1 + 0.5f64 * p.il2,
             k23: p.r,
-            k24: 4f64 * p.m2 * p.l * p.l + 4f64 * p.il1 - 4f64 * p.il3,
-            k25: 4f64 * p.r * p.r * p.m + 4f64 * p.r * p.r * p.m2 + 4f64 * p.iw2
+            k24: p.r * p.m + p.r * p.m2,
+            k25: p.m2 * p.l,
+            k26: 2f64 * p.m2 * p.l,
+            k27: 2f64 * p.r * p.m + 2f64 * p.r * p.m2,
+            k28: p.g * p.m + p.g * p.m2,
+            k29: p.r * p.m2,
+            k30: 2f64 * p.r * p.m2,
+            k31: p.g * p.m2,
+            k32: p.l,
+            k33: p.g,
+            k34: p.m2,
+            k35: p.il1,
+            k36: p.il2,
+            k37: p.il3,
+            k38: 4f64 * p.m2 * p.l * p.l + 4f64 * p.il1 - 4f64 * p.il3,
+            k39: 4f64 * p.r * p.r * p.m + 4f64 * p.r * p.r * p.m2 + 4f64 * p.iw2
                 - 4f64 * p.iw3 - 4f64 * p.il1 + 4f64 * p.il2,
-            k26: 8f64 * p.r * p.m2 * p.l,
-            k27: p.r * p.m + p.r * p.m2,
-            k28: p.m2 * p.l,
-            k29: 2f64 * p.m2 * p.l,
-            k30: 2f64 * p.r * p.m + 2f64 * p.r * p.m2,
-            k31: p.g * p.m + p.g * p.m2,
-            k32: p.r * p.m2,
-            k33: 2f64 * p.r * p.m2,
-            k34: p.g * p.m2,
-            k35: p.l,
-            k36: p.g,
-            k37: p.m2,
-            k38: p.il1,
-            k39: p.il2,
-            k40: p.il3,
+            k40: 8f64 * p.r * p.m2 * p.l,
             inv0: 1.0 / (p.r * p.r * p.m + p.r * p.r * p.m2 + p.iw2),
         };
         if !(k.inv0 > 0.0 && k.inv0.is_finite()) {
@@ -924,425 +924,6 @@ impl Model {
         let t4 = t2 * k.k23;
         [t4, t7]
     }
-    /// Exact Jacobians of `r = Q − C − G`: `(∂r_i/∂q_k, ∂r_i/∂u_k, ∂r_i/∂τ_k)`.
-    #[inline]
-    #[allow(clippy::type_complexity)]
-    pub fn rhs_jacobian(
-        &self,
-        q: &[f64; DOF],
-        u: &[f64; DOF],
-        tau: &[f64; INPUTS],
-    ) -> ([[f64; DOF]; DOF], [[f64; DOF]; DOF], [[f64; INPUTS]; DOF]) {
-        let k = &self.k;
-        let [_, q1, _, q3] = *q;
-        let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
-        let [u0, u1, u2, u3] = *u;
-        let _ = tau;
-        let (
-            t281,
-            t215,
-            t231,
-            t283,
-            t272,
-            t200,
-            t177,
-            t279,
-            t282,
-            t18,
-            t249,
-            t90,
-            t216,
-            t256,
-            t266,
-            t207,
-            t32,
-            t225,
-            t72,
-            t130,
-            t211,
-            t161,
-            t250,
-        ) = {
-            let t87 = s1 * k.k15;
-            let t38 = c1 * c1;
-            let t40 = t38 * k.k14;
-            let t42 = t40 - k.k6;
-            let t186 = c1 * k.k15;
-            let t3 = s3 * c1;
-            let t149 = s3 * s1;
-            let t165 = s3 * k.k15;
-            let t11 = k.k3 * c3;
-            let t12 = k.k8 + t11;
-            let t34 = c3 * k.k15;
-            let t36 = t34 + k.k16;
-            let t37 = c1 * t36;
-            let t54 = c3 * k.k9;
-            let t55 = k.k3 + t54;
-            let t227 = c3 * t55;
-            let t228 = t227 - k.k10;
-            let t269 = k.k10 - t227;
-            let t260 = c1 * t55;
-            let t261 = c1 * t260;
-            let t262 = k.k3 - t261;
-            let t60 = t54 + k.k13;
-            let t143 = k.k1 + t54;
-            let t61 = c1 * t60;
-            let t62 = c1 * t61;
-            let t243 = c3 * t60;
-            let t244 = k.k14 + t243;
-            let t64 = c3 * k.k2;
-            let t65 = k.k3 + t64;
-            let t66 = t62 - t65;
-            let t74 = c3 * k.k24;
-            let t75 = k.k3 + t74;
-            let t76 = c3 * t75;
-            let t77 = t76 - k.k9;
-            let t91 = k.k13 + t74;
-            let t121 = t74 + k.k26;
-            let t122 = c1 * t121;
-            let t123 = c1 * t122;
-            let t124 = t60 - t123;
-            let t116 = c3 * s1;
-            let t212 = c3 * k.k1;
-            let t213 = k.k0 + t212;
-            let t238 = c3 * c3;
-            let t239 = k.k9 * t238;
-            let t240 = t239 - k.k12;
-            let t48 = u0 * k.k0;
-            let t52 = k.k1 * u0;
-            let t111 = u0 * k.k11;
-            let t162 = t3 * u0;
-            let t188 = s1 * u0;
-            let t189 = k.k1 * t188;
-            let t13 = u1 * t12;
-            let t15 = t13 * s1;
-            let t206 = c1 * t13;
-            let t19 = t3 * u1;
-            let t115 = t19 * k.k2;
-            let t103 = s3 * u1;
-            let t104 = k.k1 * t103;
-            let t181 = k.k3 * t103;
-            let t191 = k.k24 * t103;
-            let t134 = u1 * k.k2;
-            let t144 = u1 * t143;
-            let t145 = u1 * t144;
-            let t187 = t186 - t145;
-            let t150 = u1 * t149;
-            let t151 = k.k24 * t150;
-            let t167 = u1 * k.k10;
-            let t170 = u1 * t55;
-            let t226 = s3 * t170;
-            let t237 = s1 * t226;
-            let t178 = u1 * u1;
-            let t179 = k.k2 * t178;
-            let t232 = c1 * u1;
-            let t233 = k.k11 * t232;
-            let t253 = u1 * t244;
-            let t254 = s1 * t253;
-            let t258 = u1 * t240;
-            let t259 = c1 * t258;
-            let t43 = u2 * t42;
-            let t67 = u2 * t66;
-            let t92 = u2 * t91;
-            let t93 = s1 * t92;
-            let t125 = u2 * t124;
-            let t131 = u2 * t38;
-            let t163 = u2 * t162;
-            let t164 = k.k1 * t163;
-            let t192 = u2 * t143;
-            let t193 = c1 * t192;
-            let t194 = t191 + t193;
-            let t195 = c1 * t194;
-            let t201 = t12 * u2;
-            let t202 = c1 * t201;
-            let t281 = -t202;
-            let t214 = u2 * t213;
-            let t215 = c1 * t214;
-            let t220 = u2 * t60;
-            let t221 = s1 * t220;
-            let t229 = u2 * t228;
-            let t230 = c1 * t229;
-            let t231 = t226 + t230;
-            let t245 = u2 * t244;
-            let t246 = s1 * t245;
-            let t263 = u2 * t262;
-            let t267 = u2 * t149;
-            let t268 = k.k1 * t267;
-            let t283 = -t268;
-            let t270 = u2 * t269;
-            let t271 = c1 * t270;
-            let t272 = t271 - t226;
-            let t20 = u2 * t19;
-            let t21 = k.k3 * t20;
-            let t25 = u2 * k.k1;
-            let t190 = t25 + t189;
-            let t196 = t195 - t190;
-            let t197 = u2 * t196;
-            let t198 = t187 + t197;
-            let t199 = c3 * t198;
-            let t82 = u2 * t55;
-            let t83 = s1 * t82;
-            let t99 = u2 * k.k14;
-            let t101 = c1 * u2;
-            let t102 = k.k25 * t101;
-            let t105 = t102 + t104;
-            let t106 = c1 * t105;
-            let t107 = t99 - t106;
-            let t180 = k.k2 * t101;
-            let t182 = t181 - t180;
-            let t183 = u2 * t182;
-            let t184 = c1 * t183;
-            let t185 = t179 + t184;
-            let t200 = t185 + t199;
-            let t135 = t3 * u2;
-            let t136 = k.k13 * t135;
-            let t137 = t134 + t136;
-            let t138 = u1 * t137;
-            let t139 = s1 * t138;
-            let t166 = k.k3 * t135;
-            let t168 = t166 + t167;
-            let t169 = k.k9 * t135;
-            let t171 = t170 - t169;
-            let t275 = t169 - t170;
-            let t276 = c3 * t275;
-            let t277 = t168 + t276;
-            let t278 = c1 * t277;
-            let t172 = c3 * t171;
-            let t173 = t172 - t168;
-            let t174 = u2 * t173;
-            let t175 = t174 - t165;
-            let t176 = s1 * t175;
-            let t177 = t176 - t164;
-            let t203 = k.k3 * u2;
-            let t273 = t189 + t203;
-            let t274 = s3 * t273;
-            let t279 = t278 - t274;
-            let t208 = s1 * u2;
-            let t209 = k.k3 * t208;
-            let t217 = k.k14 * t208;
-            let t218 = t48 + t217;
-            let t234 = s3 * u2;
-            let t235 = k.k1 * t234;
-            let t236 = t233 + t235;
-            let t282 = -t236;
-            let t5 = t3 * u3;
-            let t7 = t5 * k.k3;
-            let t16 = t7 + t15;
-            let t18 = t16 * u2;
-            let t56 = u3 * t55;
-            let t78 = u3 * t77;
-            let t79 = u1 * t78;
-            let t80 = u3 * t75;
-            let t117 = u3 * t116;
-            let t118 = k.k9 * t117;
-            let t119 = t115 + t118;
-            let t126 = t125 - t119;
-            let t127 = c3 * t126;
-            let t132 = u3 * t131;
-            let t133 = k.k9 * t132;
-            let t140 = t133 + t139;
-            let t141 = u3 * t19;
-            let t142 = k.k24 * t141;
-            let t241 = u3 * t240;
-            let t242 = t241 - t111;
-            let t247 = t242 - t246;
-            let t248 = c1 * t247;
-            let t249 = t248 - t237;
-            let t81 = t52 + t80;
-            let t84 = t81 + t83;
-            let t85 = u2 * t84;
-            let t86 = c1 * t85;
-            let t88 = t86 + t87;
-            let t89 = s3 * t88;
-            let t90 = t79 - t89;
-            let t152 = c1 * t80;
-            let t153 = t151 - t152;
-            let t154 = c1 * t153;
-            let t57 = t52 + t56;
-            let t222 = t57 + t221;
-            let t223 = c3 * t222;
-            let t58 = s1 * t57;
-            let t68 = t67 - t58;
-            let t69 = c3 * t68;
-            let t216 = s3 * t56;
-            let t251 = c1 * t56;
-            let t252 = s3 * t251;
-            let t255 = t252 + t254;
-            let t256 = c1 * t255;
-            let t22 = u3 * s1;
-            let t23 = k.k3 * t22;
-            let t26 = t23 + t25;
-            let t27 = u2 * t26;
-            let t204 = t23 + t203;
-            let t264 = t23 + t263;
-            let t265 = s3 * t264;
-            let t266 = t259 + t265;
-            let t205 = s3 * t204;
-            let t207 = t205 - t206;
-            let t28 = u3 * u3;
-            let t29 = k.k1 * t28;
-            let t30 = t27 + t29;
-            let t146 = t29 - t145;
-            let t147 = s1 * t146;
-            let t148 = t147 - t142;
-            let t31 = c3 * t30;
-            let t32 = t21 + t31;
-            let t45 = u3 * k.k10;
-            let t49 = t45 - t48;
-            let t219 = t218 - t45;
-            let t224 = t219 + t223;
-            let t225 = c1 * t224;
-            let t50 = s1 * t49;
-            let t51 = t43 + t50;
-            let t70 = t51 + t69;
-            let t71 = u2 * t70;
-            let t72 = t37 + t71;
-            let t94 = u3 * k.k1;
-            let t95 = t93 + t94;
-            let t96 = u3 * t95;
-            let t97 = c1 * t96;
-            let t98 = s3 * t97;
-            let t109 = u3 * k.k12;
-            let t112 = t109 + t111;
-            let t113 = s1 * t112;
-            let t114 = t107 + t113;
-            let t128 = t114 + t127;
-            let t129 = u1 * t128;
-            let t130 = t98 + t129;
-            let t155 = u3 * k.k3;
-            let t156 = t155 - t52;
-            let t210 = t155 + t209;
-            let t211 = s3 * t210;
-            let t157 = t154 + t156;
-            let t158 = u2 * t157;
-            let t159 = t148 + t158;
-            let t160 = c3 * t159;
-            let t161 = t140 + t160;
-            let t250 = s3 * t156;
-            (
-                t281,
-                t215,
-                t231,
-                t283,
-                t272,
-                t200,
-                t177,
-                t279,
-                t282,
-                t18,
-                t249,
-                t90,
-                t216,
-                t256,
-                t266,
-                t207,
-                t32,
-                t225,
-                t72,
-                t130,
-                t211,
-                t161,
-                t250,
-            )
-        };
-        let (t257, t284) = {
-            let t257 = t250 - t256;
-            let t284 = -1f64;
-            (t257, t284)
-        };
-        (
-            [
-                [0f64, t18, 0f64, t32],
-                [0f64, t72, 0f64, t90],
-                [0f64, t130, 0f64, t161],
-                [0f64, t177, 0f64, t200],
-            ],
-            [
-                [0f64, t281, t207, t211],
-                [t215, t216, t225, t231],
-                [t282, t249, t257, t266],
-                [t283, t272, t279, 0f64],
-            ],
-            [[1f64], [0f64], [0f64], [t284]],
-        )
-    }
-    /// `D_ik = Σ_j ∂M_ij/∂q_k · u̇_j`: with `rhs_jacobian`, the linearization `∂u̇/∂q = M⁻¹ (∂r/∂q − D)`.
-    #[inline]
-    pub fn mass_matrix_derivative(
-        &self,
-        q: &[f64; DOF],
-        udot: &[f64; DOF],
-    ) -> [[f64; DOF]; DOF] {
-        let k = &self.k;
-        let [_, q1, _, q3] = *q;
-        let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
-        let [a0, a1, a2, a3] = *udot;
-        let t4 = c3 * k.k1;
-        let t6 = t4 + k.k0;
-        let t69 = t4 + k.k7;
-        let t19 = c3 * k.k2;
-        let t20 = k.k1 + t19;
-        let t26 = c3 * k.k9;
-        let t28 = t26 + k.k3;
-        let t62 = c1 * t28;
-        let t63 = c1 * t62;
-        let t64 = t63 - k.k3;
-        let t31 = k.k1 + t26;
-        let t32 = c3 * t31;
-        let t33 = k.k2 - t32;
-        let t49 = t26 + k.k13;
-        let t43 = k.k0 * a0;
-        let t52 = k.k1 * a0;
-        let t29 = a1 * t28;
-        let t30 = s3 * t29;
-        let t37 = t20 * a1;
-        let t38 = s3 * t37;
-        let t39 = s1 * t38;
-        let t59 = a1 * t33;
-        let t60 = c1 * t59;
-        let t7 = a2 * t6;
-        let t9 = t7 * c1;
-        let t21 = a2 * t20;
-        let t22 = s3 * t21;
-        let t23 = s1 * t22;
-        let t34 = a2 * t33;
-        let t35 = c1 * t34;
-        let t36 = t35 - t30;
-        let t50 = a2 * t49;
-        let t51 = s1 * t50;
-        let t65 = a2 * t64;
-        let t70 = a2 * t69;
-        let t71 = c1 * t70;
-        let t11 = a2 * s1;
-        let t12 = k.k1 * t11;
-        let t41 = t11 * k.k14;
-        let t44 = t41 + t43;
-        let t72 = t12 + t52;
-        let t73 = s3 * t72;
-        let t75 = -t73;
-        let t14 = k.k1 * a3;
-        let t15 = t12 + t14;
-        let t53 = t14 + t52;
-        let t54 = t51 + t53;
-        let t55 = c3 * t54;
-        let t61 = s1 * t53;
-        let t66 = t65 - t61;
-        let t67 = s3 * t66;
-        let t68 = t60 + t67;
-        let t17 = t15 * s3;
-        let t74 = -t17;
-        let t46 = a3 * k.k7;
-        let t47 = t44 + t46;
-        let t56 = t47 + t55;
-        let t57 = c1 * t56;
-        let t58 = t39 + t57;
-        [
-            [0f64, t9, 0f64, t74],
-            [0f64, t23, 0f64, t36],
-            [0f64, t58, 0f64, t68],
-            [0f64, t71, 0f64, t75],
-        ]
-    }
     /// Reaction forces and moments on each joint's child from Newton's and Euler's equations of the subtree it carries, in the order of [`REACTIONS`]: joint `contact` on body `wheel` (F_X, F_Y, N), components in frame PoC; joint `axle` on body `rod` (S_X, S_Y, S_Z; moments axle_MX, axle_MZ), components in frame WCF. A moment is about the joint's point, along an axis of its frame about which the child cannot turn. The rolling model holds while the normal force is positive and the contact force stays inside the friction cone.
     #[inline]
     pub fn reactions(
@@ -1405,21 +986,21 @@ impl Model {
             let t187 = s2 * t171;
             let t189 = t187 + t188;
             let t210 = c1 * t180;
-            let t2 = a0 * k.k27;
-            let t95 = a0 * k.k32;
-            let t31 = k.k28 * u2;
+            let t2 = a0 * k.k24;
+            let t95 = a0 * k.k29;
+            let t31 = k.k25 * u2;
             let t58 = u2 * u2;
-            let t59 = k.k27 * t58;
-            let t68 = k.k28 * t58;
+            let t59 = k.k24 * t58;
+            let t68 = k.k25 * t58;
             let t154 = c1 * u2;
-            let t44 = k.k27 * u0;
-            let t113 = u0 * k.k32;
+            let t44 = k.k24 * u0;
+            let t113 = u0 * k.k29;
             let t279 = c1 * c2;
             let t240 = c1 * s2;
-            let t123 = c1 * k.k34;
+            let t123 = c1 * k.k31;
             let t235 = c1 * k.k23;
             let t181 = s1 * t180;
-            let t109 = s1 * k.k34;
+            let t109 = s1 * k.k31;
             let t140 = s1 * s2;
             let t147 = t140 * k.k23;
             let t150 = s1 * u2;
@@ -1434,25 +1015,25 @@ impl Model {
             let t242 = s3 * t140;
             let t268 = s3 * s2;
             let t286 = s3 * t266;
-            let t16 = c3 * k.k28;
-            let t17 = k.k27 + t16;
-            let t97 = t16 + k.k32;
+            let t16 = c3 * k.k25;
+            let t17 = k.k24 + t16;
+            let t97 = t16 + k.k29;
             let t115 = u2 * t97;
             let t116 = s1 * t115;
             let t133 = c1 * t97;
             let t134 = c1 * t133;
             let t135 = t134 - t97;
             let t136 = u2 * t135;
-            let t23 = c3 * k.k29;
-            let t25 = t23 + k.k30;
-            let t102 = t23 + k.k33;
+            let t23 = c3 * k.k26;
+            let t25 = t23 + k.k27;
+            let t102 = t23 + k.k30;
             let t141 = c3 * t140;
             let t143 = t141 + t142;
-            let t145 = t143 * k.k35;
+            let t145 = t143 * k.k32;
             let t148 = t145 + t147;
             let t149 = t148 - t147;
             let t196 = c3 * c1;
-            let t236 = k.k35 * t196;
+            let t236 = k.k32 * t196;
             let t237 = t235 + t236;
             let t238 = t237 - t235;
             let t198 = c3 * t154;
@@ -1460,7 +1041,7 @@ impl Model {
             let t244 = t243 - t242;
             let t267 = c3 * t266;
             let t269 = t268 - t267;
-            let t301 = k.k35 * t269;
+            let t301 = k.k32 * t269;
             let t303 = t301 - t302;
             let t304 = t302 + t303;
             let t287 = c3 * s2;
@@ -1471,19 +1052,19 @@ impl Model {
             let t104 = c1 * t103;
             let t50 = s3 * u1;
             let t199 = t50 + t198;
-            let t271 = t199 * k.k40;
+            let t271 = t199 * k.k37;
             let t60 = u1 * u1;
-            let t61 = k.k27 * t60;
-            let t69 = k.k28 * t60;
+            let t61 = k.k24 * t60;
+            let t69 = k.k25 * t60;
             let t70 = t68 + t69;
-            let t122 = t60 * k.k32;
+            let t122 = t60 * k.k29;
             let t124 = t123 - t122;
             let t156 = c3 * u1;
             let t157 = t156 - t155;
-            let t158 = k.k35 * t157;
+            let t158 = k.k32 * t157;
             let t159 = t157 * t158;
             let t224 = t158 * t199;
-            let t252 = t157 * k.k38;
+            let t252 = t157 * k.k35;
             let t273 = t199 * t252;
             let t272 = t157 * t271;
             let t274 = t273 - t272;
@@ -1497,16 +1078,16 @@ impl Model {
             let t183 = c3 * t182;
             let t220 = s3 * t182;
             let t51 = u3 * t50;
-            let t52 = k.k29 * t51;
+            let t52 = k.k26 * t51;
             let t110 = t52 + t109;
             let t151 = u3 + t150;
             let t253 = t151 * t252;
             let t282 = t151 * t271;
-            let t152 = k.k35 * t151;
+            let t152 = k.k32 * t151;
             let t153 = t151 * t152;
             let t160 = t153 + t159;
             let t215 = t152 * t199;
-            let t255 = t151 * k.k39;
+            let t255 = t151 * k.k36;
             let t256 = t157 * t255;
             let t257 = t256 - t253;
             let t281 = t199 * t255;
@@ -1515,9 +1096,9 @@ impl Model {
             let t258 = u3 * t157;
             let t10 = u3 * s3;
             let t11 = u3 * t10;
-            let t12 = k.k28 * t11;
+            let t12 = k.k25 * t11;
             let t32 = u3 * s1;
-            let t33 = k.k29 * t32;
+            let t33 = k.k26 * t32;
             let t34 = t31 + t33;
             let t35 = s3 * t34;
             let t36 = t29 - t35;
@@ -1525,7 +1106,7 @@ impl Model {
             let t106 = u2 * t105;
             let t37 = u2 * t36;
             let t45 = c3 * u3;
-            let t46 = k.k29 * t45;
+            let t46 = k.k26 * t45;
             let t47 = t44 + t46;
             let t114 = t46 + t113;
             let t117 = t114 + t116;
@@ -1535,7 +1116,7 @@ impl Model {
             let t138 = u2 * t137;
             let t48 = u2 * t47;
             let t66 = u3 * u3;
-            let t67 = k.k28 * t66;
+            let t67 = k.k25 * t66;
             let t71 = t67 + t70;
             let t89 = t67 + t69;
             let t90 = c3 * t89;
@@ -1547,7 +1128,7 @@ impl Model {
             let t56 = c1 * t55;
             let t81 = c1 * t80;
             let t86 = s1 * t80;
-            let t88 = t86 + k.k31;
+            let t88 = t86 + k.k28;
             let t111 = a1 * t97;
             let t112 = t110 - t111;
             let t205 = c3 * a1;
@@ -1560,7 +1141,7 @@ impl Model {
             let t98 = a2 * t97;
             let t99 = s1 * t98;
             let t41 = s3 * a2;
-            let t42 = k.k28 * t41;
+            let t42 = k.k25 * t41;
             let t49 = t42 + t48;
             let t119 = t42 + t118;
             let t120 = c1 * t119;
@@ -1569,7 +1150,7 @@ impl Model {
             let t82 = t49 + t81;
             let t127 = a2 * s1;
             let t185 = t127 + t184;
-            let t128 = k.k28 * t127;
+            let t128 = k.k25 * t127;
             let t202 = a2 * c1;
             let t203 = t202 - t201;
             let t204 = s3 * t203;
@@ -1578,15 +1159,15 @@ impl Model {
             let t259 = c3 * t203;
             let t261 = t259 + t260;
             let t262 = t258 + t261;
-            let t264 = t262 * k.k40;
+            let t264 = t262 * k.k37;
             let t265 = t257 + t264;
             let t270 = t265 * t269;
             let t307 = t143 * t265;
             let t318 = t196 * t265;
-            let t208 = k.k35 * t207;
+            let t208 = k.k32 * t207;
             let t214 = t213 - t208;
             let t216 = t214 + t215;
-            let t284 = t207 * k.k38;
+            let t284 = t207 * k.k35;
             let t285 = t283 + t284;
             let t289 = t285 * t288;
             let t309 = t244 * t285;
@@ -1606,7 +1187,7 @@ impl Model {
             let t221 = c3 * t192;
             let t222 = t220 + t221;
             let t5 = a3 * c3;
-            let t7 = t5 * k.k28;
+            let t7 = t5 * k.k25;
             let t13 = t7 - t12;
             let t14 = t2 + t13;
             let t21 = t14 + t20;
@@ -1615,23 +1196,23 @@ impl Model {
             let t100 = t96 + t99;
             let t107 = t100 + t106;
             let t218 = a3 + t185;
-            let t219 = k.k35 * t218;
+            let t219 = k.k32 * t218;
             let t223 = t219 + t222;
             let t225 = t223 + t224;
             let t227 = t225 * t226;
             let t228 = t217 - t227;
             let t229 = t197 + t228;
-            let t231 = t229 + k.k36;
-            let t233 = t231 * k.k37;
+            let t231 = t229 + k.k33;
+            let t233 = t231 * k.k34;
             let t245 = t225 * t244;
             let t246 = t245 - t241;
             let t247 = t239 + t246;
             let t296 = t225 * t288;
             let t297 = t295 + t296;
             let t298 = t294 + t297;
-            let t299 = k.k37 * t298;
-            let t248 = k.k37 * t247;
-            let t275 = t218 * k.k39;
+            let t299 = k.k34 * t298;
+            let t248 = k.k34 * t247;
+            let t275 = t218 * k.k36;
             let t276 = t274 + t275;
             let t278 = t276 + tau0;
             let t280 = t278 * t279;
@@ -1695,7 +1276,7 @@ impl Model {
             let t40 = t38 * c2;
             let t79 = t38 * s2;
             let t62 = a3 * s3;
-            let t63 = k.k28 * t62;
+            let t63 = k.k25 * t62;
             let t64 = t61 + t63;
             let t65 = t59 + t64;
             let t73 = t65 + t72;
@@ -1709,7 +1290,7 @@ impl Model {
             let t83 = t74 + t82;
             let t84 = c2 * t83;
             let t85 = t79 + t84;
-            let t126 = a3 * k.k28;
+            let t126 = a3 * k.k25;
             let t129 = t126 + t128;
             let t130 = s3 * t129;
             let t131 = t125 - t130;
@@ -1805,7 +1386,7 @@ impl Model {
             t325,
             t329,
             t242,
-            t38,
+            t40,
             t139,
             t267,
             t297,
@@ -1844,8 +1425,8 @@ impl Model {
             let t188 = k.k3 * t59;
             let t189 = t188 - k.k3;
             let t252 = c1 * k.k15;
-            let t230 = s3 * c1;
-            let t240 = s3 * k.k15;
+            let t229 = s3 * k.k15;
+            let t231 = s3 * c1;
             let t323 = s1 * s3;
             let t3 = k.k3 * c3;
             let t5 = t3 + k.k8;
@@ -1860,9 +1441,9 @@ impl Model {
             let t83 = k.k3 + t53;
             let t73 = c3 * k.k9;
             let t74 = k.k3 + t73;
-            let t289 = c3 * t74;
-            let t290 = k.k10 - t289;
-            let t326 = t289 - k.k10;
+            let t290 = c3 * t74;
+            let t291 = k.k10 - t290;
+            let t326 = t290 - k.k10;
             let t316 = c1 * t74;
             let t317 = c1 * t316;
             let t318 = t317 - k.k3;
@@ -1871,87 +1452,87 @@ impl Model {
             let t81 = c1 * t80;
             let t82 = c1 * t81;
             let t84 = t83 - t82;
-            let t129 = c3 * t80;
-            let t130 = k.k14 + t129;
-            let t97 = c3 * k.k24;
+            let t132 = c3 * t80;
+            let t133 = k.k14 + t132;
+            let t97 = c3 * k.k38;
             let t98 = k.k3 + t97;
-            let t161 = t97 + k.k26;
-            let t122 = c3 * c3;
-            let t123 = k.k9 * t122;
-            let t125 = t123 - k.k12;
-            let t299 = k.k12 - t123;
+            let t161 = t97 + k.k40;
+            let t125 = c3 * c3;
+            let t126 = k.k9 * t125;
+            let t128 = t126 - k.k12;
+            let t299 = k.k12 - t126;
             let t68 = k.k0 * u0;
             let t76 = k.k1 * u0;
-            let t121 = u0 * k.k11;
+            let t124 = u0 * k.k11;
             let t222 = s3 * u0;
             let t259 = s1 * u0;
             let t260 = k.k1 * t259;
-            let t36 = u1 * c1;
-            let t295 = t36 * k.k11;
+            let t38 = u1 * c1;
+            let t295 = t38 * k.k11;
             let t148 = u1 * u1;
             let t149 = k.k1 * t148;
             let t244 = k.k2 * t148;
             let t158 = u1 * s3;
             let t159 = k.k2 * t158;
-            let t254 = k.k24 * t158;
+            let t254 = k.k38 * t158;
             let t178 = u1 * s1;
             let t179 = u1 * t178;
             let t180 = k.k2 * t179;
             let t198 = u1 * t101;
             let t199 = u1 * t198;
             let t253 = t199 - t252;
-            let t229 = u1 * k.k10;
-            let t235 = u1 * t74;
-            let t293 = s3 * t235;
-            let t298 = s1 * t293;
+            let t230 = u1 * k.k10;
+            let t236 = u1 * t74;
+            let t289 = s3 * t236;
+            let t298 = s1 * t289;
             let t271 = t5 * u1;
             let t272 = c1 * t271;
-            let t309 = u1 * t130;
+            let t309 = u1 * t133;
             let t310 = s1 * t309;
             let t314 = u1 * t299;
             let t315 = c1 * t314;
             let t7 = t5 * u2;
-            let t37 = u2 * t36;
+            let t39 = u2 * t38;
             let t64 = u2 * t63;
             let t85 = u2 * t84;
-            let t131 = u2 * t130;
+            let t134 = u2 * t133;
             let t162 = u2 * t161;
             let t163 = c1 * t162;
             let t164 = t159 + t163;
             let t165 = u1 * t164;
             let t223 = u2 * t222;
             let t224 = k.k1 * t223;
-            let t231 = u2 * t230;
+            let t232 = u2 * t231;
             let t245 = u2 * t59;
             let t246 = u2 * t245;
             let t247 = k.k2 * t246;
             let t248 = t247 - t244;
-            let t291 = u2 * t290;
-            let t292 = c1 * t291;
-            let t294 = t292 - t293;
+            let t292 = u2 * t291;
+            let t293 = c1 * t292;
+            let t294 = t293 - t289;
             let t319 = u2 * t318;
             let t324 = u2 * t323;
             let t325 = k.k1 * t324;
             let t327 = u2 * t326;
             let t328 = c1 * t327;
-            let t329 = t293 + t328;
-            let t232 = k.k3 * t231;
-            let t233 = t229 + t232;
-            let t234 = k.k9 * t231;
-            let t236 = t234 - t235;
-            let t332 = t235 - t234;
+            let t329 = t289 + t328;
+            let t233 = k.k3 * t232;
+            let t234 = t230 + t233;
+            let t235 = k.k9 * t232;
+            let t237 = t235 - t236;
+            let t332 = t236 - t235;
             let t333 = c3 * t332;
-            let t334 = t333 - t233;
+            let t334 = t333 - t234;
             let t335 = c1 * t334;
-            let t237 = c3 * t236;
-            let t238 = t233 + t237;
-            let t239 = u2 * t238;
-            let t241 = t239 + t240;
+            let t238 = c3 * t237;
+            let t239 = t234 + t238;
+            let t240 = u2 * t239;
+            let t241 = t229 + t240;
             let t242 = s1 * t241;
-            let t302 = s1 * t131;
-            let t38 = k.k3 * t37;
-            let t139 = t37 * k.k25;
-            let t191 = t37 * k.k13;
+            let t302 = s1 * t134;
+            let t40 = k.k3 * t39;
+            let t139 = t39 * k.k39;
+            let t191 = t39 * k.k13;
             let t9 = t7 * u1;
             let t11 = t9 * s1;
             let t267 = t7 * c1;
@@ -1964,7 +1545,7 @@ impl Model {
             let t113 = s1 * t112;
             let t151 = u2 * s1;
             let t152 = k.k13 * t151;
-            let t212 = k.k24 * t151;
+            let t212 = k.k38 * t151;
             let t274 = k.k3 * t151;
             let t280 = k.k14 * t151;
             let t281 = t68 + t280;
@@ -1988,15 +1569,15 @@ impl Model {
             let t284 = s1 * t283;
             let t15 = t13 * u3;
             let t99 = u3 * t98;
-            let t126 = u3 * t125;
-            let t127 = t126 - t121;
-            let t128 = s1 * t127;
-            let t132 = t128 - t131;
-            let t133 = u1 * t132;
+            let t129 = u3 * t128;
+            let t130 = t129 - t124;
+            let t131 = s1 * t130;
+            let t135 = t131 - t134;
+            let t136 = u1 * t135;
             let t182 = u3 * t181;
             let t183 = k.k9 * t182;
             let t300 = u3 * t299;
-            let t301 = t121 + t300;
+            let t301 = t124 + t300;
             let t303 = t301 + t302;
             let t304 = c1 * t303;
             let t305 = t298 + t304;
@@ -2008,7 +1589,7 @@ impl Model {
             let t207 = u2 * t99;
             let t208 = c1 * t207;
             let t16 = k.k3 * t15;
-            let t169 = t15 * k.k24;
+            let t169 = t15 * k.k38;
             let t28 = s1 * u3;
             let t29 = k.k3 * t28;
             let t30 = t27 + t29;
@@ -2063,7 +1644,7 @@ impl Model {
             let t205 = t201 + t204;
             let t306 = s3 * t203;
             let t313 = t306 + t312;
-            let t211 = u3 * k.k24;
+            let t211 = u3 * k.k38;
             let t213 = t211 - t212;
             let t214 = u1 * t213;
             let t142 = k.k0 * a0;
@@ -2073,10 +1654,10 @@ impl Model {
             let t110 = t109 - t108;
             let t117 = t110 + t116;
             let t118 = s3 * t117;
-            let t134 = t54 * a1;
-            let t135 = s3 * t134;
-            let t136 = s1 * t135;
-            let t137 = t133 + t136;
+            let t120 = t54 * a1;
+            let t121 = s3 * t120;
+            let t122 = s1 * t121;
+            let t137 = t122 + t136;
             let t184 = k.k2 * a1;
             let t185 = t184 - t183;
             let t186 = c1 * t185;
@@ -2104,7 +1685,7 @@ impl Model {
                 t325,
                 t329,
                 t242,
-                t38,
+                t40,
                 t139,
                 t267,
                 t297,
@@ -2149,7 +1730,7 @@ impl Model {
             let t227 = t224 + t226;
             let t228 = c1 * t227;
             let t243 = t228 + t242;
-            let t39 = s1 * a2;
+            let t41 = s1 * a2;
             let t93 = a2 * c1;
             let t94 = k.k2 * t93;
             let t95 = t92 + t94;
@@ -2162,24 +1743,24 @@ impl Model {
             let t218 = c1 * t217;
             let t219 = t205 + t218;
             let t220 = c3 * t219;
-            let t40 = k.k1 * t39;
-            let t41 = t38 + t40;
-            let t140 = t39 * k.k14;
+            let t42 = k.k1 * t41;
+            let t43 = t40 + t42;
+            let t140 = t41 * k.k14;
             let t143 = t140 + t142;
-            let t249 = t41 + t166;
+            let t249 = t43 + t166;
             let t250 = s3 * t249;
             let t251 = t248 - t250;
             let t266 = t251 + t265;
-            let t43 = k.k1 * a3;
-            let t44 = t41 + t43;
+            let t37 = k.k1 * a3;
+            let t44 = t37 + t43;
             let t45 = s3 * t44;
             let t46 = t35 + t45;
             let t337 = -t46;
-            let t167 = t43 + t166;
+            let t167 = t37 + t166;
             let t168 = t165 + t167;
             let t173 = t168 + t172;
             let t174 = c3 * t173;
-            let t193 = t43 + t192;
+            let t193 = t37 + t192;
             let t194 = s1 * t193;
             let t195 = t190 - t194;
             let t196 = s3 * t195;
@@ -2275,7 +1856,7 @@ impl Model {
             t219,
             t330,
             t332,
-            t190,
+            t191,
             t477,
             t450,
             t521,
@@ -2299,7 +1880,7 @@ impl Model {
             let t13 = t11 + k.k3;
             let t14 = c3 * t13;
             let t16 = k.k10 - t14;
-            let t447 = t14 - k.k10;
+            let t446 = t14 - k.k10;
             let t71 = t11 + k.k13;
             let t304 = k.k1 + t11;
             let t72 = c3 * t71;
@@ -2334,8 +1915,8 @@ impl Model {
             let t39 = u2 * t38;
             let t40 = t39 - t35;
             let t41 = u2 * t40;
-            let t448 = u2 * t447;
-            let t449 = c1 * t448;
+            let t447 = u2 * t446;
+            let t448 = c1 * t447;
             let t75 = u2 * t74;
             let t483 = u1 * t74;
             let t484 = s1 * t483;
@@ -2403,12 +1984,12 @@ impl Model {
             let t147 = s1 * u3;
             let t148 = k.k3 * t147;
             let t236 = k.k1 * u3;
-            let t322 = u3 * k.k24;
+            let t322 = u3 * k.k38;
             let t108 = k.k6 * t107;
             let t237 = k.k13 * t107;
             let t238 = t236 + t237;
             let t239 = u3 * t238;
-            let t323 = t107 * k.k24;
+            let t323 = t107 * k.k38;
             let t324 = t322 - t323;
             let t325 = u1 * t324;
             let t20 = t18 * u1;
@@ -2424,7 +2005,7 @@ impl Model {
             let t198 = u2 * s3;
             let t199 = u3 * t198;
             let t433 = k.k1 * t198;
-            let t200 = k.k24 * t199;
+            let t200 = k.k38 * t199;
             let t282 = k.k3 * t199;
             let t309 = u2 * t304;
             let t310 = c1 * t309;
@@ -2436,11 +2017,11 @@ impl Model {
             let t152 = t151 - t146;
             let t153 = u2 * t152;
             let t285 = u2 * t144;
-            let t180 = k.k10 * u1;
-            let t186 = t13 * u1;
+            let t181 = k.k10 * u1;
+            let t187 = t13 * u1;
             let t211 = u1 * s3;
             let t212 = k.k2 * t211;
-            let t308 = k.k24 * t211;
+            let t308 = k.k38 * t211;
             let t311 = t308 + t310;
             let t312 = c1 * t311;
             let t314 = t313 - t312;
@@ -2451,7 +2032,7 @@ impl Model {
             let t434 = t432 + t433;
             let t294 = k.k3 * t231;
             let t343 = k.k13 * t231;
-            let t232 = k.k25 * t231;
+            let t232 = k.k39 * t231;
             let t234 = u1 * u1;
             let t235 = k.k1 * t234;
             let t240 = t235 - t239;
@@ -2483,8 +2064,8 @@ impl Model {
             let t105 = t100 + t104;
             let t121 = t105 + t120;
             let t258 = c1 * t103;
-            let t214 = c3 * k.k24;
-            let t215 = k.k26 + t214;
+            let t214 = c3 * k.k38;
+            let t215 = k.k40 + t214;
             let t216 = u2 * t215;
             let t217 = c1 * t216;
             let t218 = t212 + t217;
@@ -2493,23 +2074,23 @@ impl Model {
             let t330 = u3 * t329;
             let t331 = u2 * t330;
             let t332 = c1 * t331;
-            let t181 = c1 * s3;
-            let t182 = u2 * t181;
-            let t183 = k.k3 * t182;
-            let t184 = t180 + t183;
-            let t185 = k.k9 * t182;
-            let t187 = t185 - t186;
-            let t188 = c3 * t187;
-            let t189 = t184 + t188;
-            let t190 = u2 * t189;
-            let t474 = t186 - t185;
+            let t182 = c1 * s3;
+            let t183 = u2 * t182;
+            let t184 = k.k3 * t183;
+            let t185 = t181 + t184;
+            let t186 = k.k9 * t183;
+            let t188 = t186 - t187;
+            let t189 = c3 * t188;
+            let t190 = t185 + t189;
+            let t191 = u2 * t190;
+            let t474 = t187 - t186;
             let t475 = c3 * t474;
-            let t476 = t475 - t184;
+            let t476 = t475 - t185;
             let t477 = c1 * t476;
-            let t446 = s3 * t186;
-            let t450 = t446 + t449;
-            let t521 = t520 - t446;
-            let t452 = s1 * t446;
+            let t449 = s3 * t187;
+            let t450 = t448 + t449;
+            let t521 = t520 - t449;
+            let t452 = s1 * t449;
             let t260 = c1 * c1;
             let t299 = u2 * t260;
             let t300 = u2 * t299;
@@ -2594,7 +2175,7 @@ impl Model {
                 t219,
                 t330,
                 t332,
-                t190,
+                t191,
                 t477,
                 t450,
                 t521,
@@ -2886,8 +2467,8 @@ impl Model {
             let t390 = t128 * t364;
             let t399 = t398 - t390;
             let t415 = t95 * t364;
-            let t191 = k.k15 * s3;
-            let t192 = t190 + t191;
+            let t180 = k.k15 * s3;
+            let t192 = t180 + t191;
             let t193 = s1 * t192;
             let t194 = t179 + t193;
             let t195 = t9 * t194;
@@ -3146,22 +2727,6 @@ impl crate::Dynamics<DOF, INPUTS> for Model {
     }
     fn contact_velocity(&self, q: &[f64; DOF], u: &[f64; DOF]) -> [f64; 2] {
         Model::contact_velocity(self, q, u)
-    }
-    #[allow(clippy::type_complexity)]
-    fn rhs_jacobian(
-        &self,
-        q: &[f64; DOF],
-        u: &[f64; DOF],
-        tau: &[f64; INPUTS],
-    ) -> ([[f64; DOF]; DOF], [[f64; DOF]; DOF], [[f64; INPUTS]; DOF]) {
-        Model::rhs_jacobian(self, q, u, tau)
-    }
-    fn mass_matrix_derivative(
-        &self,
-        q: &[f64; DOF],
-        udot: &[f64; DOF],
-    ) -> [[f64; DOF]; DOF] {
-        Model::mass_matrix_derivative(self, q, udot)
     }
     fn momentum(&self, q: &[f64; DOF], u: &[f64; DOF]) -> [f64; DOF] {
         Model::momentum(self, q, u)
@@ -3936,21 +3501,21 @@ pub mod f32 {
                 let t187 = s2 * t171;
                 let t189 = t187 + t188;
                 let t210 = c1 * t180;
-                let t2 = a0 * k.k27;
-                let t95 = a0 * k.k32;
-                let t31 = k.k28 * u2;
+                let t2 = a0 * k.k24;
+                let t95 = a0 * k.k29;
+                let t31 = k.k25 * u2;
                 let t58 = u2 * u2;
-                let t59 = k.k27 * t58;
-                let t68 = k.k28 * t58;
+                let t59 = k.k24 * t58;
+                let t68 = k.k25 * t58;
                 let t154 = c1 * u2;
-                let t44 = k.k27 * u0;
-                let t113 = u0 * k.k32;
+                let t44 = k.k24 * u0;
+                let t113 = u0 * k.k29;
                 let t279 = c1 * c2;
                 let t240 = c1 * s2;
-                let t123 = c1 * k.k34;
+                let t123 = c1 * k.k31;
                 let t235 = c1 * k.k23;
                 let t181 = s1 * t180;
-                let t109 = s1 * k.k34;
+                let t109 = s1 * k.k31;
                 let t140 = s1 * s2;
                 let t147 = t140 * k.k23;
                 let t150 = s1 * u2;
@@ -3965,25 +3530,25 @@ pub mod f32 {
                 let t242 = s3 * t140;
                 let t268 = s3 * s2;
                 let t286 = s3 * t266;
-                let t16 = c3 * k.k28;
-                let t17 = k.k27 + t16;
-                let t97 = t16 + k.k32;
+                let t16 = c3 * k.k25;
+                let t17 = k.k24 + t16;
+                let t97 = t16 + k.k29;
                 let t115 = u2 * t97;
                 let t116 = s1 * t115;
                 let t133 = c1 * t97;
                 let t134 = c1 * t133;
                 let t135 = t134 - t97;
                 let t136 = u2 * t135;
-                let t23 = c3 * k.k29;
-                let t25 = t23 + k.k30;
-                let t102 = t23 + k.k33;
+                let t23 = c3 * k.k26;
+                let t25 = t23 + k.k27;
+                let t102 = t23 + k.k30;
                 let t141 = c3 * t140;
                 let t143 = t141 + t142;
-                let t145 = t143 * k.k35;
+                let t145 = t143 * k.k32;
                 let t148 = t145 + t147;
                 let t149 = t148 - t147;
                 let t196 = c3 * c1;
-                let t236 = k.k35 * t196;
+                let t236 = k.k32 * t196;
                 let t237 = t235 + t236;
                 let t238 = t237 - t235;
                 let t198 = c3 * t154;
@@ -3991,7 +3556,7 @@ pub mod f32 {
                 let t244 = t243 - t242;
                 let t267 = c3 * t266;
                 let t269 = t268 - t267;
-                let t301 = k.k35 * t269;
+                let t301 = k.k32 * t269;
                 let t303 = t301 - t302;
                 let t304 = t302 + t303;
                 let t287 = c3 * s2;
@@ -4002,19 +3567,19 @@ pub mod f32 {
                 let t104 = c1 * t103;
                 let t50 = s3 * u1;
                 let t199 = t50 + t198;
-                let t271 = t199 * k.k40;
+                let t271 = t199 * k.k37;
                 let t60 = u1 * u1;
-                let t61 = k.k27 * t60;
-                let t69 = k.k28 * t60;
+                let t61 = k.k24 * t60;
+                let t69 = k.k25 * t60;
                 let t70 = t68 + t69;
-                let t122 = t60 * k.k32;
+                let t122 = t60 * k.k29;
                 let t124 = t123 - t122;
                 let t156 = c3 * u1;
                 let t157 = t156 - t155;
-                let t158 = k.k35 * t157;
+                let t158 = k.k32 * t157;
                 let t159 = t157 * t158;
                 let t224 = t158 * t199;
-                let t252 = t157 * k.k38;
+                let t252 = t157 * k.k35;
                 let t273 = t199 * t252;
                 let t272 = t157 * t271;
                 let t274 = t273 - t272;
@@ -4028,16 +3593,16 @@ pub mod f32 {
                 let t183 = c3 * t182;
                 let t220 = s3 * t182;
                 let t51 = u3 * t50;
-                let t52 = k.k29 * t51;
+                let t52 = k.k26 * t51;
                 let t110 = t52 + t109;
                 let t151 = u3 + t150;
                 let t253 = t151 * t252;
                 let t282 = t151 * t271;
-                let t152 = k.k35 * t151;
+                let t152 = k.k32 * t151;
                 let t153 = t151 * t152;
                 let t160 = t153 + t159;
                 let t215 = t152 * t199;
-                let t255 = t151 * k.k39;
+                let t255 = t151 * k.k36;
                 let t256 = t157 * t255;
                 let t257 = t256 - t253;
                 let t281 = t199 * t255;
@@ -4046,9 +3611,9 @@ pub mod f32 {
                 let t258 = u3 * t157;
                 let t10 = u3 * s3;
                 let t11 = u3 * t10;
-                let t12 = k.k28 * t11;
+                let t12 = k.k25 * t11;
                 let t32 = u3 * s1;
-                let t33 = k.k29 * t32;
+                let t33 = k.k26 * t32;
                 let t34 = t31 + t33;
                 let t35 = s3 * t34;
                 let t36 = t29 - t35;
@@ -4056,7 +3621,7 @@ pub mod f32 {
                 let t106 = u2 * t105;
                 let t37 = u2 * t36;
                 let t45 = c3 * u3;
-                let t46 = k.k29 * t45;
+                let t46 = k.k26 * t45;
                 let t47 = t44 + t46;
                 let t114 = t46 + t113;
                 let t117 = t114 + t116;
@@ -4066,7 +3631,7 @@ pub mod f32 {
                 let t138 = u2 * t137;
                 let t48 = u2 * t47;
                 let t66 = u3 * u3;
-                let t67 = k.k28 * t66;
+                let t67 = k.k25 * t66;
                 let t71 = t67 + t70;
                 let t89 = t67 + t69;
                 let t90 = c3 * t89;
@@ -4078,7 +3643,7 @@ pub mod f32 {
                 let t56 = c1 * t55;
                 let t81 = c1 * t80;
                 let t86 = s1 * t80;
-                let t88 = t86 + k.k31;
+                let t88 = t86 + k.k28;
                 let t111 = a1 * t97;
                 let t112 = t110 - t111;
                 let t205 = c3 * a1;
@@ -4091,7 +3656,7 @@ pub mod f32 {
                 let t98 = a2 * t97;
                 let t99 = s1 * t98;
                 let t41 = s3 * a2;
-                let t42 = k.k28 * t41;
+                let t42 = k.k25 * t41;
                 let t49 = t42 + t48;
                 let t119 = t42 + t118;
                 let t120 = c1 * t119;
@@ -4100,7 +3665,7 @@ pub mod f32 {
                 let t82 = t49 + t81;
                 let t127 = a2 * s1;
                 let t185 = t127 + t184;
-                let t128 = k.k28 * t127;
+                let t128 = k.k25 * t127;
                 let t202 = a2 * c1;
                 let t203 = t202 - t201;
                 let t204 = s3 * t203;
@@ -4109,15 +3674,15 @@ pub mod f32 {
                 let t259 = c3 * t203;
                 let t261 = t259 + t260;
                 let t262 = t258 + t261;
-                let t264 = t262 * k.k40;
+                let t264 = t262 * k.k37;
                 let t265 = t257 + t264;
                 let t270 = t265 * t269;
                 let t307 = t143 * t265;
                 let t318 = t196 * t265;
-                let t208 = k.k35 * t207;
+                let t208 = k.k32 * t207;
                 let t214 = t213 - t208;
                 let t216 = t214 + t215;
-                let t284 = t207 * k.k38;
+                let t284 = t207 * k.k35;
                 let t285 = t283 + t284;
                 let t289 = t285 * t288;
                 let t309 = t244 * t285;
@@ -4137,7 +3702,7 @@ pub mod f32 {
                 let t221 = c3 * t192;
                 let t222 = t220 + t221;
                 let t5 = a3 * c3;
-                let t7 = t5 * k.k28;
+                let t7 = t5 * k.k25;
                 let t13 = t7 - t12;
                 let t14 = t2 + t13;
                 let t21 = t14 + t20;
@@ -4146,23 +3711,23 @@ pub mod f32 {
                 let t100 = t96 + t99;
                 let t107 = t100 + t106;
                 let t218 = a3 + t185;
-                let t219 = k.k35 * t218;
+                let t219 = k.k32 * t218;
                 let t223 = t219 + t222;
                 let t225 = t223 + t224;
                 let t227 = t225 * t226;
                 let t228 = t217 - t227;
                 let t229 = t197 + t228;
-                let t231 = t229 + k.k36;
-                let t233 = t231 * k.k37;
+                let t231 = t229 + k.k33;
+                let t233 = t231 * k.k34;
                 let t245 = t225 * t244;
                 let t246 = t245 - t241;
                 let t247 = t239 + t246;
                 let t296 = t225 * t288;
                 let t297 = t295 + t296;
                 let t298 = t294 + t297;
-                let t299 = k.k37 * t298;
-                let t248 = k.k37 * t247;
-                let t275 = t218 * k.k39;
+                let t299 = k.k34 * t298;
+                let t248 = k.k34 * t247;
+                let t275 = t218 * k.k36;
                 let t276 = t274 + t275;
                 let t278 = t276 + tau0;
                 let t280 = t278 * t279;
@@ -4226,7 +3791,7 @@ pub mod f32 {
                 let t40 = t38 * c2;
                 let t79 = t38 * s2;
                 let t62 = a3 * s3;
-                let t63 = k.k28 * t62;
+                let t63 = k.k25 * t62;
                 let t64 = t61 + t63;
                 let t65 = t59 + t64;
                 let t73 = t65 + t72;
@@ -4240,7 +3805,7 @@ pub mod f32 {
                 let t83 = t74 + t82;
                 let t84 = c2 * t83;
                 let t85 = t79 + t84;
-                let t126 = a3 * k.k28;
+                let t126 = a3 * k.k25;
                 let t129 = t126 + t128;
                 let t130 = s3 * t129;
                 let t131 = t125 - t130;
@@ -4336,7 +3901,7 @@ pub mod f32 {
                 t325,
                 t329,
                 t242,
-                t38,
+                t40,
                 t139,
                 t267,
                 t297,
@@ -4375,8 +3940,8 @@ pub mod f32 {
                 let t188 = k.k3 * t59;
                 let t189 = t188 - k.k3;
                 let t252 = c1 * k.k15;
-                let t230 = s3 * c1;
-                let t240 = s3 * k.k15;
+                let t229 = s3 * k.k15;
+                let t231 = s3 * c1;
                 let t323 = s1 * s3;
                 let t3 = k.k3 * c3;
                 let t5 = t3 + k.k8;
@@ -4391,9 +3956,9 @@ pub mod f32 {
                 let t83 = k.k3 + t53;
                 let t73 = c3 * k.k9;
                 let t74 = k.k3 + t73;
-                let t289 = c3 * t74;
-                let t290 = k.k10 - t289;
-                let t326 = t289 - k.k10;
+                let t290 = c3 * t74;
+                let t291 = k.k10 - t290;
+                let t326 = t290 - k.k10;
                 let t316 = c1 * t74;
                 let t317 = c1 * t316;
                 let t318 = t317 - k.k3;
@@ -4402,87 +3967,87 @@ pub mod f32 {
                 let t81 = c1 * t80;
                 let t82 = c1 * t81;
                 let t84 = t83 - t82;
-                let t129 = c3 * t80;
-                let t130 = k.k14 + t129;
-                let t97 = c3 * k.k24;
+                let t132 = c3 * t80;
+                let t133 = k.k14 + t132;
+                let t97 = c3 * k.k38;
                 let t98 = k.k3 + t97;
-                let t161 = t97 + k.k26;
-                let t122 = c3 * c3;
-                let t123 = k.k9 * t122;
-                let t125 = t123 - k.k12;
-                let t299 = k.k12 - t123;
+                let t161 = t97 + k.k40;
+                let t125 = c3 * c3;
+                let t126 = k.k9 * t125;
+                let t128 = t126 - k.k12;
+                let t299 = k.k12 - t126;
                 let t68 = k.k0 * u0;
                 let t76 = k.k1 * u0;
-                let t121 = u0 * k.k11;
+                let t124 = u0 * k.k11;
                 let t222 = s3 * u0;
                 let t259 = s1 * u0;
                 let t260 = k.k1 * t259;
-                let t36 = u1 * c1;
-                let t295 = t36 * k.k11;
+                let t38 = u1 * c1;
+                let t295 = t38 * k.k11;
                 let t148 = u1 * u1;
                 let t149 = k.k1 * t148;
                 let t244 = k.k2 * t148;
                 let t158 = u1 * s3;
                 let t159 = k.k2 * t158;
-                let t254 = k.k24 * t158;
+                let t254 = k.k38 * t158;
                 let t178 = u1 * s1;
                 let t179 = u1 * t178;
                 let t180 = k.k2 * t179;
                 let t198 = u1 * t101;
                 let t199 = u1 * t198;
                 let t253 = t199 - t252;
-                let t229 = u1 * k.k10;
-                let t235 = u1 * t74;
-                let t293 = s3 * t235;
-                let t298 = s1 * t293;
+                let t230 = u1 * k.k10;
+                let t236 = u1 * t74;
+                let t289 = s3 * t236;
+                let t298 = s1 * t289;
                 let t271 = t5 * u1;
                 let t272 = c1 * t271;
-                let t309 = u1 * t130;
+                let t309 = u1 * t133;
                 let t310 = s1 * t309;
                 let t314 = u1 * t299;
                 let t315 = c1 * t314;
                 let t7 = t5 * u2;
-                let t37 = u2 * t36;
+                let t39 = u2 * t38;
                 let t64 = u2 * t63;
                 let t85 = u2 * t84;
-                let t131 = u2 * t130;
+                let t134 = u2 * t133;
                 let t162 = u2 * t161;
                 let t163 = c1 * t162;
                 let t164 = t159 + t163;
                 let t165 = u1 * t164;
                 let t223 = u2 * t222;
                 let t224 = k.k1 * t223;
-                let t231 = u2 * t230;
+                let t232 = u2 * t231;
                 let t245 = u2 * t59;
                 let t246 = u2 * t245;
                 let t247 = k.k2 * t246;
                 let t248 = t247 - t244;
-                let t291 = u2 * t290;
-                let t292 = c1 * t291;
-                let t294 = t292 - t293;
+                let t292 = u2 * t291;
+                let t293 = c1 * t292;
+                let t294 = t293 - t289;
                 let t319 = u2 * t318;
                 let t324 = u2 * t323;
                 let t325 = k.k1 * t324;
                 let t327 = u2 * t326;
                 let t328 = c1 * t327;
-                let t329 = t293 + t328;
-                let t232 = k.k3 * t231;
-                let t233 = t229 + t232;
-                let t234 = k.k9 * t231;
-                let t236 = t234 - t235;
-                let t332 = t235 - t234;
+                let t329 = t289 + t328;
+                let t233 = k.k3 * t232;
+                let t234 = t230 + t233;
+                let t235 = k.k9 * t232;
+                let t237 = t235 - t236;
+                let t332 = t236 - t235;
                 let t333 = c3 * t332;
-                let t334 = t333 - t233;
+                let t334 = t333 - t234;
                 let t335 = c1 * t334;
-                let t237 = c3 * t236;
-                let t238 = t233 + t237;
-                let t239 = u2 * t238;
-                let t241 = t239 + t240;
+                let t238 = c3 * t237;
+                let t239 = t234 + t238;
+                let t240 = u2 * t239;
+                let t241 = t229 + t240;
                 let t242 = s1 * t241;
-                let t302 = s1 * t131;
-                let t38 = k.k3 * t37;
-                let t139 = t37 * k.k25;
-                let t191 = t37 * k.k13;
+                let t302 = s1 * t134;
+                let t40 = k.k3 * t39;
+                let t139 = t39 * k.k39;
+                let t191 = t39 * k.k13;
                 let t9 = t7 * u1;
                 let t11 = t9 * s1;
                 let t267 = t7 * c1;
@@ -4495,7 +4060,7 @@ pub mod f32 {
                 let t113 = s1 * t112;
                 let t151 = u2 * s1;
                 let t152 = k.k13 * t151;
-                let t212 = k.k24 * t151;
+                let t212 = k.k38 * t151;
                 let t274 = k.k3 * t151;
                 let t280 = k.k14 * t151;
                 let t281 = t68 + t280;
@@ -4519,15 +4084,15 @@ pub mod f32 {
                 let t284 = s1 * t283;
                 let t15 = t13 * u3;
                 let t99 = u3 * t98;
-                let t126 = u3 * t125;
-                let t127 = t126 - t121;
-                let t128 = s1 * t127;
-                let t132 = t128 - t131;
-                let t133 = u1 * t132;
+                let t129 = u3 * t128;
+                let t130 = t129 - t124;
+                let t131 = s1 * t130;
+                let t135 = t131 - t134;
+                let t136 = u1 * t135;
                 let t182 = u3 * t181;
                 let t183 = k.k9 * t182;
                 let t300 = u3 * t299;
-                let t301 = t121 + t300;
+                let t301 = t124 + t300;
                 let t303 = t301 + t302;
                 let t304 = c1 * t303;
                 let t305 = t298 + t304;
@@ -4539,7 +4104,7 @@ pub mod f32 {
                 let t207 = u2 * t99;
                 let t208 = c1 * t207;
                 let t16 = k.k3 * t15;
-                let t169 = t15 * k.k24;
+                let t169 = t15 * k.k38;
                 let t28 = s1 * u3;
                 let t29 = k.k3 * t28;
                 let t30 = t27 + t29;
@@ -4594,7 +4159,7 @@ pub mod f32 {
                 let t205 = t201 + t204;
                 let t306 = s3 * t203;
                 let t313 = t306 + t312;
-                let t211 = u3 * k.k24;
+                let t211 = u3 * k.k38;
                 let t213 = t211 - t212;
                 let t214 = u1 * t213;
                 let t142 = k.k0 * a0;
@@ -4604,10 +4169,10 @@ pub mod f32 {
                 let t110 = t109 - t108;
                 let t117 = t110 + t116;
                 let t118 = s3 * t117;
-                let t134 = t54 * a1;
-                let t135 = s3 * t134;
-                let t136 = s1 * t135;
-                let t137 = t133 + t136;
+                let t120 = t54 * a1;
+                let t121 = s3 * t120;
+                let t122 = s1 * t121;
+                let t137 = t122 + t136;
                 let t184 = k.k2 * a1;
                 let t185 = t184 - t183;
                 let t186 = c1 * t185;
@@ -4635,7 +4200,7 @@ pub mod f32 {
                     t325,
                     t329,
                     t242,
-                    t38,
+                    t40,
                     t139,
                     t267,
                     t297,
@@ -4680,7 +4245,7 @@ pub mod f32 {
                 let t227 = t224 + t226;
                 let t228 = c1 * t227;
                 let t243 = t228 + t242;
-                let t39 = s1 * a2;
+                let t41 = s1 * a2;
                 let t93 = a2 * c1;
                 let t94 = k.k2 * t93;
                 let t95 = t92 + t94;
@@ -4693,24 +4258,24 @@ pub mod f32 {
                 let t218 = c1 * t217;
                 let t219 = t205 + t218;
                 let t220 = c3 * t219;
-                let t40 = k.k1 * t39;
-                let t41 = t38 + t40;
-                let t140 = t39 * k.k14;
+                let t42 = k.k1 * t41;
+                let t43 = t40 + t42;
+                let t140 = t41 * k.k14;
                 let t143 = t140 + t142;
-                let t249 = t41 + t166;
+                let t249 = t43 + t166;
                 let t250 = s3 * t249;
                 let t251 = t248 - t250;
                 let t266 = t251 + t265;
-                let t43 = k.k1 * a3;
-                let t44 = t41 + t43;
+                let t37 = k.k1 * a3;
+                let t44 = t37 + t43;
                 let t45 = s3 * t44;
                 let t46 = t35 + t45;
                 let t337 = -t46;
-                let t167 = t43 + t166;
+                let t167 = t37 + t166;
                 let t168 = t165 + t167;
                 let t173 = t168 + t172;
                 let t174 = c3 * t173;
-                let t193 = t43 + t192;
+                let t193 = t37 + t192;
                 let t194 = s1 * t193;
                 let t195 = t190 - t194;
                 let t196 = s3 * t195;
@@ -4809,7 +4374,7 @@ pub mod f32 {
                 t219,
                 t330,
                 t332,
-                t190,
+                t191,
                 t477,
                 t450,
                 t521,
@@ -4833,7 +4398,7 @@ pub mod f32 {
                 let t13 = t11 + k.k3;
                 let t14 = c3 * t13;
                 let t16 = k.k10 - t14;
-                let t447 = t14 - k.k10;
+                let t446 = t14 - k.k10;
                 let t71 = t11 + k.k13;
                 let t304 = k.k1 + t11;
                 let t72 = c3 * t71;
@@ -4868,8 +4433,8 @@ pub mod f32 {
                 let t39 = u2 * t38;
                 let t40 = t39 - t35;
                 let t41 = u2 * t40;
-                let t448 = u2 * t447;
-                let t449 = c1 * t448;
+                let t447 = u2 * t446;
+                let t448 = c1 * t447;
                 let t75 = u2 * t74;
                 let t483 = u1 * t74;
                 let t484 = s1 * t483;
@@ -4937,12 +4502,12 @@ pub mod f32 {
                 let t147 = s1 * u3;
                 let t148 = k.k3 * t147;
                 let t236 = k.k1 * u3;
-                let t322 = u3 * k.k24;
+                let t322 = u3 * k.k38;
                 let t108 = k.k6 * t107;
                 let t237 = k.k13 * t107;
                 let t238 = t236 + t237;
                 let t239 = u3 * t238;
-                let t323 = t107 * k.k24;
+                let t323 = t107 * k.k38;
                 let t324 = t322 - t323;
                 let t325 = u1 * t324;
                 let t20 = t18 * u1;
@@ -4958,7 +4523,7 @@ pub mod f32 {
                 let t198 = u2 * s3;
                 let t199 = u3 * t198;
                 let t433 = k.k1 * t198;
-                let t200 = k.k24 * t199;
+                let t200 = k.k38 * t199;
                 let t282 = k.k3 * t199;
                 let t309 = u2 * t304;
                 let t310 = c1 * t309;
@@ -4970,11 +4535,11 @@ pub mod f32 {
                 let t152 = t151 - t146;
                 let t153 = u2 * t152;
                 let t285 = u2 * t144;
-                let t180 = k.k10 * u1;
-                let t186 = t13 * u1;
+                let t181 = k.k10 * u1;
+                let t187 = t13 * u1;
                 let t211 = u1 * s3;
                 let t212 = k.k2 * t211;
-                let t308 = k.k24 * t211;
+                let t308 = k.k38 * t211;
                 let t311 = t308 + t310;
                 let t312 = c1 * t311;
                 let t314 = t313 - t312;
@@ -4985,7 +4550,7 @@ pub mod f32 {
                 let t434 = t432 + t433;
                 let t294 = k.k3 * t231;
                 let t343 = k.k13 * t231;
-                let t232 = k.k25 * t231;
+                let t232 = k.k39 * t231;
                 let t234 = u1 * u1;
                 let t235 = k.k1 * t234;
                 let t240 = t235 - t239;
@@ -5017,8 +4582,8 @@ pub mod f32 {
                 let t105 = t100 + t104;
                 let t121 = t105 + t120;
                 let t258 = c1 * t103;
-                let t214 = c3 * k.k24;
-                let t215 = k.k26 + t214;
+                let t214 = c3 * k.k38;
+                let t215 = k.k40 + t214;
                 let t216 = u2 * t215;
                 let t217 = c1 * t216;
                 let t218 = t212 + t217;
@@ -5027,23 +4592,23 @@ pub mod f32 {
                 let t330 = u3 * t329;
                 let t331 = u2 * t330;
                 let t332 = c1 * t331;
-                let t181 = c1 * s3;
-                let t182 = u2 * t181;
-                let t183 = k.k3 * t182;
-                let t184 = t180 + t183;
-                let t185 = k.k9 * t182;
-                let t187 = t185 - t186;
-                let t188 = c3 * t187;
-                let t189 = t184 + t188;
-                let t190 = u2 * t189;
-                let t474 = t186 - t185;
+                let t182 = c1 * s3;
+                let t183 = u2 * t182;
+                let t184 = k.k3 * t183;
+                let t185 = t181 + t184;
+                let t186 = k.k9 * t183;
+                let t188 = t186 - t187;
+                let t189 = c3 * t188;
+                let t190 = t185 + t189;
+                let t191 = u2 * t190;
+                let t474 = t187 - t186;
                 let t475 = c3 * t474;
-                let t476 = t475 - t184;
+                let t476 = t475 - t185;
                 let t477 = c1 * t476;
-                let t446 = s3 * t186;
-                let t450 = t446 + t449;
-                let t521 = t520 - t446;
-                let t452 = s1 * t446;
+                let t449 = s3 * t187;
+                let t450 = t448 + t449;
+                let t521 = t520 - t449;
+                let t452 = s1 * t449;
                 let t260 = c1 * c1;
                 let t299 = u2 * t260;
                 let t300 = u2 * t299;
@@ -5128,7 +4693,7 @@ pub mod f32 {
                     t219,
                     t330,
                     t332,
-                    t190,
+                    t191,
                     t477,
                     t450,
                     t521,
@@ -5420,8 +4985,8 @@ pub mod f32 {
                 let t390 = t128 * t364;
                 let t399 = t398 - t390;
                 let t415 = t95 * t364;
-                let t191 = k.k15 * s3;
-                let t192 = t190 + t191;
+                let t180 = k.k15 * s3;
+                let t192 = t180 + t191;
                 let t193 = s1 * t192;
                 let t194 = t179 + t193;
                 let t195 = t9 * t194;

@@ -21521,15 +21521,15 @@ impl crate::Dynamics<DOF, INPUTS> for Model {
         q: &[f64; DOF],
         u: &[f64; DOF],
         tau: &[f64; INPUTS],
-    ) -> ([[f64; DOF]; DOF], [[f64; DOF]; DOF], [[f64; INPUTS]; DOF]) {
-        Model::rhs_jacobian(self, q, u, tau)
+    ) -> Option<([[f64; DOF]; DOF], [[f64; DOF]; DOF], [[f64; INPUTS]; DOF])> {
+        Some(Model::rhs_jacobian(self, q, u, tau))
     }
     fn mass_matrix_derivative(
         &self,
         q: &[f64; DOF],
         udot: &[f64; DOF],
-    ) -> [[f64; DOF]; DOF] {
-        Model::mass_matrix_derivative(self, q, udot)
+    ) -> Option<[[f64; DOF]; DOF]> {
+        Some(Model::mass_matrix_derivative(self, q, udot))
     }
     fn holonomic_gradient(&self, q: &[f64; DOF], out: &mut [f64]) -> Result<(), Error> {
         let v0 = Model::holonomic_gradient(self, q)?;

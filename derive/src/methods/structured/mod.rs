@@ -39,6 +39,7 @@ use crate::model::{Angle, Factor, Model, Symbol};
 mod aba;
 mod builder;
 mod contacts;
+mod derivatives;
 mod free;
 mod joints;
 mod kinematics;
@@ -50,6 +51,7 @@ mod rnea;
 mod task_space;
 mod welded;
 
+pub use derivatives::rnea_derivatives;
 pub use kinematics::quaternion_rotation;
 pub use loops::LoopRows;
 pub use reactions::reaction_moments;
