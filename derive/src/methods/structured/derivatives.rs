@@ -30,6 +30,9 @@ use super::*;
 
 type S6 = [Id; 6];
 
+/// `(∂τ/∂q, ∂τ/∂u)`, each row-major `n × n`.
+pub type Derivatives = (Vec<Id>, Vec<Id>);
+
 /// A composite rigid body about the world origin: its mass, first moment `Σ m p` and
 /// rotational inertia `Σ (R I Rᵀ + m [p]ᵀ[p])`.
 #[derive(Clone, Copy)]
@@ -45,7 +48,7 @@ pub fn rnea_derivatives(
     model: &Model,
     graph: &mut Graph,
     raw: &[Id],
-) -> Result<Option<(Vec<Id>, Vec<Id>)>, Error> {
+) -> Result<Option<Derivatives>, Error> {
     let n = model.n();
     if !model.free.is_empty()
         || model.coords.len() > n
@@ -82,7 +85,7 @@ impl Builder<'_> {
         chain: &Chain,
         kin: &[Kin],
         gravity: &V3,
-    ) -> Result<Option<(Vec<Id>, Vec<Id>)>, Error> {
+    ) -> Result<Option<Derivatives>, Error> {
         let model = self.model;
         let n = model.n();
         let count = chain.motions.len();
@@ -410,13 +413,13 @@ impl Builder<'_> {
 
     /// Whether the derivatives match central differences of the recursion `raw` at random
     /// states and the default parameters (relative 1e-6 of each matrix's largest entry).
-    fn matches_differences(&mut self, raw: &[Id], (dq, du): &(Vec<Id>, Vec<Id>)) -> bool {
+    fn matches_differences(&mut self, raw: &[Id], (dq, du): &Derivatives) -> bool {
         let model = self.model;
         let n = model.n();
         let Some(params) = model.with_derived(&model.default_values()) else {
             return false;
         };
-        let mut sampler = crate::sample::Sampler::new(0x5eed_d1ff_0f_7ac7);
+        let mut sampler = crate::sample::Sampler::new(0x5eed_d1ff_0f7a_c7c7);
         for _ in 0..2 {
             let q: Vec<f64> = (0..n).map(|_| sampler.uniform(-1.5, 1.5)).collect();
             let u: Vec<f64> = (0..n).map(|_| sampler.uniform(-1.0, 1.0)).collect();
