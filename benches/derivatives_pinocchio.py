@@ -82,9 +82,12 @@ ROWS = "forward_dynamics_derivatives,inverse_dynamics_derivatives"
 
 def operations(header, row):
     """The operation count the header's comment gives for a row ("...: N operations")."""
-    docs = re.findall(r"/\* The derivatives of (\w+) at [^*]*?(\d+) operations", header)
     want = row.replace("_derivatives", "")
-    return next((int(n) for name, n in docs if name == want), None)
+    for comment in re.findall(r"/\*(.*?)\*/", header, re.S):
+        if comment.strip().startswith(f"The derivatives of {want} at"):
+            m = re.search(r"(\d+) operations", comment)
+            return int(m.group(1)) if m else None
+    return None
 
 
 def one(path, free, args, timer, label):

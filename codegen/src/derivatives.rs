@@ -6,9 +6,9 @@
 //! `computeRNEADerivatives` does. The forward dynamics follows from it as Pinocchio's
 //! `computeABADerivatives` does: with `E(q, u, u̇, τ) = Q − τ_ID(q, u, u̇)`, zero along the
 //! motion, `M ∂u̇/∂x = ∂E/∂x` at `u̇` of the forward dynamics, for `x` = `q` (in the tangent
-//! space of a free joint), `u` and `τ`. The columns are solved by an LDLᵀ of `M` built in
-//! the graph (its reciprocal pivots checked positive by the printers), leaves first, so that
-//! a tree's mass matrix fills in nothing.
+//! space of a free joint), `u` and `τ`. The accelerations and the columns are solved by one
+//! LDLᵀ of `M` built in the graph (its reciprocal pivots checked positive by the printers),
+//! leaves first, so that a tree's mass matrix fills in nothing.
 
 use std::collections::HashMap;
 
@@ -132,14 +132,21 @@ pub fn forward_dynamics(c: &mut Ctx, how: How) -> Result<Vec<Id>, Error> {
         cols.push(col);
     }
     let mass = c.ir.rows.mass.clone();
-    // u̇ by the articulated-body algorithm where the model has it, else by the same LDLᵀ.
-    let accel = match c.ir.forward_dynamics.clone() {
-        Some(a) => a,
-        None => {
-            let rhs = c.rhs.clone();
-            solve(&mut c.ir.graph, &mass, &[rhs])?.remove(0)
+    // u̇ by the same LDLᵀ the columns take (one more column, where the articulated-body
+    // algorithm would repeat the factorization's work): `Q − τ_ID(q, u, 0)` by the recursion
+    // where the model has it.
+    let rhs = match c.ir.inverse_dynamics.is_some() {
+        true => {
+            let zero = c.ir.graph.zero();
+            let still: HashMap<Var, Id> = (0..n).map(|k| (Var::Accel(k), zero)).collect();
+            let bias = c.ir.graph.substitute(&tau, &still);
+            (0..n)
+                .map(|i| c.ir.graph.sub(forces[i], bias[i]))
+                .collect()
         }
+        false => c.rhs.clone(),
     };
+    let accel = solve(&mut c.ir.graph, &mass, &[rhs])?.remove(0);
     let at: HashMap<Var, Id> = (0..n).map(|j| (Var::Accel(j), accel[j])).collect();
     let flat: Vec<Id> = cols.iter().flatten().copied().collect();
     let flat = c.ir.graph.substitute(&flat, &at);

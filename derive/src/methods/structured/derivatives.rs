@@ -462,7 +462,7 @@ impl Builder<'_> {
                     .iter()
                     .zip(want.iter())
                     .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
-                if !(off <= 1e-6 * scale) {
+                if off.is_nan() || off > 1e-6 * scale {
                     return false;
                 }
             }
