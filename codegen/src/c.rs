@@ -147,7 +147,11 @@ impl Unit<'_> {
             [Out::Scalar] if !row.fallible => ret = ty,
             [_, _, ..] => {
                 for (o, name) in row.outs.iter().zip(Self::out_names(row)) {
-                    args.push(format!("{ty} {name}[{}]", plan.size(*o)));
+                    // ISO C has no zero-size arrays: a pointer, as for tau.
+                    match plan.size(*o) {
+                        0 => args.push(format!("{ty} *{name}")),
+                        k => args.push(format!("{ty} {name}[{k}]")),
+                    }
                 }
             }
             [o] => {
@@ -502,6 +506,9 @@ impl Unit<'_> {
         let mut c = String::new();
         let mut at = 0;
         for (&o, name) in row.outs.iter().zip(Self::out_names(row)) {
+            if self.plan.size(o) == 0 {
+                let _ = writeln!(c, "{indent}(void){name};");
+            }
             for i in 0..self.plan.size(o) {
                 let _ = writeln!(c, "{indent}{name}[{i}] = {};", outs[at + i]);
             }
