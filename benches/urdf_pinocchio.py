@@ -163,7 +163,11 @@ def check_derivatives(work, m, model, data, cases, joints, free):
     res = subprocess.run([exe], input="\n".join(lines) + "\n", capture_output=True, text=True,
                          check=True)
     worst = {"d inverse": 0.0, "d forward": 0.0}
-    rel = lambda a, b: np.abs(a - b).max() / max(1e-300, np.abs(b).max())
+    # Relative to the largest entry of the function's matrices (one may vanish: a pendulum
+    # without damping has no ∂τ/∂v).
+    def rel(pairs):
+        scale = max(1e-300, max(np.abs(b).max(initial=0.0) for _, b in pairs))
+        return max(np.abs(a - b).max(initial=0.0) for a, b in pairs) / scale
     d = np.diag(model.damping)
     for (th, v, tau, acc), line in zip(cases, res.stdout.strip().split("\n")):
         x = np.array([float(t) for t in line.split()])
@@ -171,14 +175,14 @@ def check_derivatives(work, m, model, data, cases, joints, free):
         dt = x[4 * nv * nv:].reshape(nv, -1)
         q = pin_configuration(model, joints, th, free)
         dtau_dq, dtau_dv, _ = pin.computeRNEADerivatives(model, data, q, v, acc)
-        worst["d inverse"] = max(worst["d inverse"], rel(blocks[0], dtau_dq),
-                                 rel(blocks[1], dtau_dv + d))
+        worst["d inverse"] = max(worst["d inverse"],
+                                 rel([(blocks[0], dtau_dq), (blocks[1], dtau_dv + d)]))
         da_dq, da_dv, minv = pin.computeABADerivatives(model, data, q, v, tau - model.damping * v)
         minv = np.triu(minv) + np.triu(minv, 1).T
         # Our inputs are the joints' torques (a free joint has none).
         b = minv[:, 6:] if free else minv
-        worst["d forward"] = max(worst["d forward"], rel(blocks[2], da_dq),
-                                 rel(blocks[3], da_dv - minv @ d), rel(dt, b))
+        worst["d forward"] = max(worst["d forward"],
+                                 rel([(blocks[2], da_dq), (blocks[3], da_dv - minv @ d), (dt, b)]))
     return worst
 
 
