@@ -140,9 +140,7 @@ pub fn forward_dynamics(c: &mut Ctx, how: How) -> Result<Vec<Id>, Error> {
             let zero = c.ir.graph.zero();
             let still: HashMap<Var, Id> = (0..n).map(|k| (Var::Accel(k), zero)).collect();
             let bias = c.ir.graph.substitute(&tau, &still);
-            (0..n)
-                .map(|i| c.ir.graph.sub(forces[i], bias[i]))
-                .collect()
+            (0..n).map(|i| c.ir.graph.sub(forces[i], bias[i])).collect()
         }
         false => c.rhs.clone(),
     };
