@@ -41,8 +41,7 @@ pub trait Backend: Send + Sync {
     ) -> Result<Vec<f64>, String>;
     /// `∂τ/∂q` and `∂τ/∂u` (`nv × nv`), each row-major, one after the other; `None` with
     /// wheels.
-    fn inverse_dynamics_derivatives(&self, q: &[f64], u: &[f64], udot: &[f64])
-        -> Option<Vec<f64>>;
+    fn inverse_dynamics_derivatives(&self, q: &[f64], u: &[f64], udot: &[f64]) -> Option<Vec<f64>>;
     /// Row-major, `nv × nv`.
     fn mass_matrix(&self, q: &[f64]) -> Vec<f64>;
     fn energy(&self, q: &[f64], u: &[f64]) -> f64;
@@ -164,12 +163,7 @@ impl<S: System + Kinematics + Send + Sync + 'static> Backend for S {
             System::forward_dynamics_derivatives(self, q, u, tau).map_err(|e| e.to_string())?;
         Ok([dq, du, dt].iter().flat_map(row_major).collect())
     }
-    fn inverse_dynamics_derivatives(
-        &self,
-        q: &[f64],
-        u: &[f64],
-        udot: &[f64],
-    ) -> Option<Vec<f64>> {
+    fn inverse_dynamics_derivatives(&self, q: &[f64], u: &[f64], udot: &[f64]) -> Option<Vec<f64>> {
         let (dq, du) = System::inverse_dynamics_derivatives(self, q, u, udot)?;
         Some([dq, du].iter().flat_map(row_major).collect())
     }

@@ -549,7 +549,11 @@ impl Model {
         u: &Bound<'py, PyAny>,
         tau: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>)> {
-        let (nq, nv, ni) = (self.backend.nq(), self.backend.nv(), self.backend.inputs().len());
+        let (nq, nv, ni) = (
+            self.backend.nq(),
+            self.backend.nv(),
+            self.backend.inputs().len(),
+        );
         let tau = self.inputs_or_zero(py, tau)?;
         let c = self.call(
             &[(q, nq, "q"), (u, nv, "u"), (&tau, ni, "tau")],
@@ -597,7 +601,10 @@ impl Model {
             "inverse_dynamics_derivatives",
         )?;
         let n = c.batch.unwrap_or(1);
-        let (mut dq, mut du) = (Vec::with_capacity(n * nv * nv), Vec::with_capacity(n * nv * nv));
+        let (mut dq, mut du) = (
+            Vec::with_capacity(n * nv * nv),
+            Vec::with_capacity(n * nv * nv),
+        );
         for k in 0..n {
             let v = self
                 .backend
@@ -921,8 +928,13 @@ impl Model {
         let lib = py.detach(|| -> PyResult<Native> {
             let d = unicycle_derive::derive_as(&model, None).map_err(model_err)?;
             let source = model.file.display().to_string();
-            let files = unicycle_codegen::emit(&d, &source, &[unicycle_codegen::Language::C])
-                .map_err(model_err)?;
+            // The three functions the batch loops call, and what they are built from: the
+            // whole API (Jacobians, derivatives) would only lengthen gcc's run.
+            let rows: Vec<String> = ["forward_dynamics", "inverse_dynamics", "mass_matrix"]
+                .map(String::from)
+                .to_vec();
+            let c = [unicycle_codegen::Language::C];
+            let files = unicycle_codegen::emit_only(&d, &source, &c, &rows).map_err(model_err)?;
             let prefix = files
                 .iter()
                 .find(|f| f.path.ends_with(".c") && !f.path.ends_with("_f32.c"))
