@@ -2,8 +2,10 @@
 //! `forward_dynamics_derivatives`), as roots of the IR's graph.
 //!
 //! Inverse dynamics is differentiated through the recursion that computes it (forward mode,
-//! node by node: O(n) nodes per direction, O(n²) in all), as Pinocchio's
-//! `computeRNEADerivatives` does. The forward dynamics follows from it as Pinocchio's
+//! node by node: O(n) nodes per direction, O(n²) in all), or taken from the recursion's
+//! analytical derivatives (`structured::rnea_derivatives`, Pinocchio's
+//! `computeRNEADerivatives`), whichever the plan finds cheaper. The forward dynamics follows
+//! from it as Pinocchio's
 //! `computeABADerivatives` does: with `E(q, u, u̇, τ) = Q − τ_ID(q, u, u̇)`, zero along the
 //! motion, `M ∂u̇/∂x = ∂E/∂x` at `u̇` of the forward dynamics, for `x` = `q` (in the tangent
 //! space of a free joint), `u` and `τ`. The accelerations and the columns are solved by one
