@@ -80,14 +80,17 @@ int main(int argc, char **argv) {
 ROWS = "forward_dynamics_derivatives,inverse_dynamics_derivatives"
 
 
-def operations(header, row):
-    """The operation count the header's comment gives for a row ("...: N operations")."""
+def operations(header, row, rust=""):
+    """The operation count the header's comment gives for a row ("...: N operations"), else
+    the Rust module's list of counts (a row printed without a choice to note)."""
     want = row.replace("_derivatives", "")
     for comment in re.findall(r"/\*(.*?)\*/", header, re.S):
         if comment.strip().startswith(f"The derivatives of {want} at"):
             m = re.search(r"(\d+) operations", comment)
-            return int(m.group(1)) if m else None
-    return None
+            if m:
+                return int(m.group(1))
+    m = re.search(rf"`{row}`: (\d+) operations", rust)
+    return int(m.group(1)) if m else None
 
 
 def one(path, free, args, timer, label):
@@ -95,13 +98,14 @@ def one(path, free, args, timer, label):
     work = tempfile.mkdtemp(prefix="derivatives-pinocchio-")
     floating = ["--base", "free"] if free else []
     start = time.perf_counter()
-    subprocess.run([args.unicycle, "derive", path, *floating, "--emit", "c", "--only", ROWS,
+    subprocess.run([args.unicycle, "derive", path, *floating, "--emit", "c,rust", "--only", ROWS,
                     "--out", work], check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     derive_s = time.perf_counter() - start
     cdir = os.path.join(work, "c")
     header = [f for f in os.listdir(cdir) if f.endswith(".h") and "_f32" not in f][0]
     m = header[:-2]
     h = open(os.path.join(cdir, header)).read()
+    rust = open(os.path.join(work, "rust", m + ".rs")).read()
     src = os.path.join(cdir, m + ".c")
     lines = sum(1 for _ in open(src))
     model = pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer()) if free else pin.buildModelFromUrdf(path)
@@ -141,8 +145,8 @@ def one(path, free, args, timer, label):
                              check=True).stdout.split()
         aba, rnea = min(aba, float(out[0])), min(rnea, float(out[1]))
     return {"model": label, "nv": nv, "derive_s": derive_s, "gcc_s": gcc_s, "c_lines": lines,
-            "fd_ops": operations(h, "forward_dynamics_derivatives"),
-            "id_ops": operations(h, "inverse_dynamics_derivatives"),
+            "fd_ops": operations(h, "forward_dynamics_derivatives", rust),
+            "id_ops": operations(h, "inverse_dynamics_derivatives", rust),
             "fd_ns": fd, "aba_derivatives_ns": aba, "id_ns": inv, "rnea_derivatives_ns": rnea,
             "worst": max(worst.values())}
 
