@@ -4,7 +4,7 @@ benchmark): `forward_dynamics_derivatives` against `computeABADerivatives` and
 `inverse_dynamics_derivatives` against `computeRNEADerivatives`, on URDF robots and on the
 fixed-base chains of benches/chains_pinocchio.py (planar and spatial, N links).
 
-Each model is derived with `unicycle derive M.urdf --emit c --only
+Each model is derived with `unicycle derive M.urdf --emit c,rust --only
 forward_dynamics_derivatives,inverse_dynamics_derivatives`, checked against Pinocchio at random
 states (benches/urdf_pinocchio.py's comparison: the URDF's joint damping added to Pinocchio's),
 compiled with gcc -O3 -march=native and timed against Pinocchio's C++ (header-only from the pip

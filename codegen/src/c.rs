@@ -517,6 +517,18 @@ impl Unit<'_> {
         c
     }
 
+    /// The check of each reciprocal pivot: positive and finite, else
+    /// `ERR_NOT_POSITIVE_DEFINITE`.
+    fn pivot_guard(&self) -> impl Fn(&crate::dag::Node, &str, &str) -> (String, String) {
+        let (up, zero) = (self.upper.clone(), self.prec.lit(0.0));
+        move |_: &crate::dag::Node, _: &str, arg: &str| {
+            (
+                format!("    if (!({arg} > {zero} && isfinite({arg}))) {{\n        return {up}_ERR_NOT_POSITIVE_DEFINITE;\n    }}\n"),
+                String::new(),
+            )
+        }
+    }
+
     /// A [`Kind::Pivoted`] row: straight-line code whose reciprocal pivots are checked
     /// positive and finite (`ERR_NOT_POSITIVE_DEFINITE`), the outputs written only when all
     /// are finite.
@@ -529,17 +541,7 @@ impl Unit<'_> {
         }
         c.push_str(&self.finite_inputs());
         let _ = writeln!(c, "    {{");
-        let zero = self.prec.lit(0.0);
-        let pivot = {
-            let up = up.clone();
-            move |_: &crate::dag::Node, _: &str, arg: &str| {
-                (
-                    format!("    if (!({arg} > {zero} && isfinite({arg}))) {{\n        return {up}_ERR_NOT_POSITIVE_DEFINITE;\n    }}\n"),
-                    String::new(),
-                )
-            }
-        };
-        let (stmts, outs) = self.body_with(f, Some(&pivot));
+        let (stmts, outs) = self.body_with(f, Some(&self.pivot_guard()));
         for line in stmts.lines() {
             let _ = writeln!(c, "    {line}");
         }
@@ -556,7 +558,7 @@ impl Unit<'_> {
             );
         }
         c.push_str(&self.outputs(row, &outs, "        "));
-        let _ = writeln!(c, "    }}\n    return {up}_OK;\n}}\n");
+        let _ = writeln!(c, "    }}\n    return {up}_OK;\n}}");
         c
     }
 
@@ -749,6 +751,7 @@ impl Unit<'_> {
                 Kind::Pivoted => {
                     if let Some(f) = plan.get(row.id) {
                         c.push_str(&self.pivoted(row, f));
+                        c.push('\n');
                     }
                 }
                 // The solver's static helpers go before their first user.
@@ -801,33 +804,9 @@ impl Unit<'_> {
         c
     }
 
-    /// `forward_dynamics` by the articulated-body algorithm: straight-line code whose
-    /// reciprocal pivots are checked positive and finite (`ERR_NOT_POSITIVE_DEFINITE`).
+    /// `forward_dynamics` by the articulated-body algorithm: a [`Kind::Pivoted`] body.
     fn recursive_forward_dynamics(&self, row: &Row, f: &Function) -> String {
-        let up = self.upper.clone();
-        let mut c = String::new();
-        let _ = writeln!(c, "{}\n{{", self.signature(row));
-        if f.consts.is_empty() {
-            c.push_str("    (void)m;\n");
-        }
-        c.push_str(&self.finite_inputs());
-        let _ = writeln!(c, "    {{");
-        let zero = self.prec.lit(0.0);
-        let pivot = {
-            let up = up.clone();
-            move |_: &crate::dag::Node, _: &str, arg: &str| {
-                (
-                    format!("    if (!({arg} > {zero} && isfinite({arg}))) {{\n        return {up}_ERR_NOT_POSITIVE_DEFINITE;\n    }}\n"),
-                    String::new(),
-                )
-            }
-        };
-        let (stmts, outs) = self.body_with(f, Some(&pivot));
-        for line in stmts.lines() {
-            let _ = writeln!(c, "    {line}");
-        }
-        c.push_str(&self.finite_outputs(&outs));
-        c
+        self.pivoted(row, f)
     }
 
     /// The end of a forward dynamics: a non-finite output is `ERR_NOT_POSITIVE_DEFINITE`

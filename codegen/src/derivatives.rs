@@ -31,28 +31,18 @@ pub enum How {
     Analytical,
 }
 
-/// `M u̇ + C + G` of the rows (`recursive`: of the recursive Newton–Euler algorithm; empty
-/// where the model has none).
-fn inverse(c: &mut Ctx, recursive: bool) -> Result<Vec<Id>, Error> {
-    if recursive {
-        return Ok(c.ir.inverse_dynamics.clone().unwrap_or_default());
+/// `M u̇ + C + G`: the recursive Newton–Euler algorithm's where the model has it, else the
+/// rows'.
+fn inverse(c: &mut Ctx) -> Result<Vec<Id>, Error> {
+    match c.ir.inverse_dynamics.clone() {
+        Some(tau) => Ok(tau),
+        None => crate::table::rows_inverse_dynamics(c),
     }
-    let rows = c.ir.rows.clone();
-    (0..c.n)
-        .map(|i| {
-            let mut terms: Vec<_> = (0..c.n)
-                .map(|j| (1, rows.mass[i][j], Some(Var::Accel(j))))
-                .collect();
-            terms.push((1, rows.coriolis[i], None));
-            terms.push((1, rows.gravity[i], None));
-            c.ir.combine(&terms)
-        })
-        .collect()
 }
 
-/// `(∂τ/∂q, ∂τ/∂u)` of the inverse dynamics, row-major (`∂τ_i/∂q_l` with `q_l` in the tangent
-/// space of a free joint); empty where the model has no analytical derivatives and they are
-/// asked.
+/// `(∂τ/∂q, ∂τ/∂u)` of the inverse dynamics, the two blocks row-major one after the other
+/// (`∂τ_i/∂q_l` with `q_l` in the tangent space of a free joint); empty where the model has
+/// no analytical derivatives and they are asked.
 pub fn inverse_dynamics(c: &mut Ctx, how: How) -> Result<Vec<Id>, Error> {
     if how == How::Analytical {
         return Ok(match &c.ir.inverse_dynamics_derivatives {
@@ -60,10 +50,7 @@ pub fn inverse_dynamics(c: &mut Ctx, how: How) -> Result<Vec<Id>, Error> {
             None => Vec::new(),
         });
     }
-    let tau = inverse(c, c.ir.inverse_dynamics.is_some())?;
-    if tau.is_empty() {
-        return Ok(Vec::new());
-    }
+    let tau = inverse(c)?;
     let n = c.n;
     let mut out = Vec::with_capacity(2 * n * n);
     for &t in &tau {
@@ -82,33 +69,14 @@ pub fn inverse_dynamics(c: &mut Ctx, how: How) -> Result<Vec<Id>, Error> {
 /// `(∂u̇/∂q, ∂u̇/∂u, ∂u̇/∂τ)` of the forward dynamics, row-major; empty where the model has
 /// no analytical derivatives and they are asked.
 pub fn forward_dynamics(c: &mut Ctx, how: How) -> Result<Vec<Id>, Error> {
-    let analytic = match how {
-        How::Analytical => match c.ir.inverse_dynamics_derivatives.clone() {
-            Some(d) => Some(d),
-            None => return Ok(Vec::new()),
-        },
-        _ => None,
-    };
-    let tau = inverse(c, c.ir.inverse_dynamics.is_some())?;
-    if tau.is_empty() {
+    // ∂τ_ID/∂q and ∂τ_ID/∂u, row-major.
+    let d = inverse_dynamics(c, how)?;
+    if d.is_empty() {
         return Ok(Vec::new());
     }
     let (n, n_in) = (c.n, c.n_in);
+    let (tq, tu) = d.split_at(n * n);
     let forces = c.ir.rows.forces.clone();
-    // ∂τ_ID/∂q and ∂τ_ID/∂u, row-major.
-    let (tq, tu) = match analytic {
-        Some(d) => d,
-        None => {
-            let (mut tq, mut tu) = (Vec::with_capacity(n * n), Vec::with_capacity(n * n));
-            for &t in &tau {
-                for l in 0..n {
-                    tq.push(c.ir.partial_q(t, l)?);
-                    tu.push(c.ir.partial(t, Var::Rate(l))?);
-                }
-            }
-            (tq, tu)
-        }
-    };
     // ∂E/∂x, one column per x.
     let mut cols: Vec<Vec<Id>> = Vec::with_capacity(2 * n + n_in);
     for l in 0..n {
@@ -137,14 +105,9 @@ pub fn forward_dynamics(c: &mut Ctx, how: How) -> Result<Vec<Id>, Error> {
     // u̇ by the same LDLᵀ the columns take (one more column, where the articulated-body
     // algorithm would repeat the factorization's work): `Q − τ_ID(q, u, 0)` by the recursion
     // where the model has it.
-    let rhs = match c.ir.inverse_dynamics.is_some() {
-        true => {
-            let zero = c.ir.graph.zero();
-            let still: HashMap<Var, Id> = (0..n).map(|k| (Var::Accel(k), zero)).collect();
-            let bias = c.ir.graph.substitute(&tau, &still);
-            (0..n).map(|i| c.ir.graph.sub(forces[i], bias[i])).collect()
-        }
-        false => c.rhs.clone(),
+    let rhs = match crate::table::recursive_rhs(c)? {
+        Some(rhs) => rhs,
+        None => c.rhs.clone(),
     };
     let accel = solve(&mut c.ir.graph, &mass, &[rhs])?.remove(0);
     let at: HashMap<Var, Id> = (0..n).map(|j| (Var::Accel(j), accel[j])).collect();

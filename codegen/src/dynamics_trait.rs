@@ -146,60 +146,44 @@ pub fn source() -> Result<String, Error> {
             ret,
             outs,
         } = s;
-        let allow = match row.outs.len() > 2 {
+        // A row only some models have: a default for the others, saying which.
+        let absent = match (row.when, row.fallible) {
+            (When::Always, _) => None,
+            (When::TaskSpace, _) if row.has(Arg::Frame) => Some((
+                "Models with contact coordinates: none.",
+                quote!(Err(Error::FrameIndex {
+                    index: frame,
+                    frames: 0
+                })),
+            )),
+            (When::TaskSpace, _) => Some(("Models with contact coordinates: none.", quote!(None))),
+            (When::Unconstrained, true) => Some((
+                "Models with wheels: none.",
+                quote!(Err(Error::Unavailable { function: #fname })),
+            )),
+            (When::Unconstrained, false) => Some(("Models with wheels: none.", quote!(None))),
+            (When::Constrained, true) => Some(("Models without wheels: nothing.", quote!(Ok(())))),
+            (When::Constrained, false) => Some(("Models without wheels: nothing.", quote!(None))),
+        };
+        // An `Option` of several arrays is a complex type too.
+        let allow = match row.outs.len() > 2 || row.when == When::Unconstrained {
             true => quote!(#[allow(clippy::type_complexity)]),
             false => quote!(),
         };
-        methods.push(match row.when {
-            When::TaskSpace => {
-                let none = match row.has(Arg::Frame) {
-                    true => quote!(Err(Error::FrameIndex {
-                        index: frame,
-                        frames: 0
-                    })),
-                    false => quote!(None),
-                };
+        methods.push(match absent {
+            Some((who, value)) => {
+                let who = format!(" ({who})");
                 quote! {
                     #[doc = #doc]
-                    /// (Models with contact coordinates: none.)
+                    #[doc = #who]
                     #allow
                     fn #name(&self, #(#args),*) -> #ret {
                         let _ = (#(#arg_names,)* #(#outs),*);
-                        #none
+                        #value
                     }
                 }
             }
-            When::Unconstrained => {
-                let none = match row.fallible {
-                    true => quote!(Err(Error::Unavailable { function: #fname })),
-                    false => quote!(None),
-                };
-                quote! {
-                    #[doc = #doc]
-                    /// (Models with wheels: none.)
-                    #[allow(clippy::type_complexity)]
-                    fn #name(&self, #(#args),*) -> #ret {
-                        let _ = (#(#arg_names,)* #(#outs),*);
-                        #none
-                    }
-                }
-            }
-            When::Constrained => {
-                let ok = match row.fallible {
-                    true => quote!(Ok(())),
-                    false => quote!(None),
-                };
-                quote! {
-                    #[doc = #doc]
-                    /// (Models without wheels: nothing.)
-                    #allow
-                    fn #name(&self, #(#args),*) -> #ret {
-                        let _ = (#(#arg_names,)* #(#outs),*);
-                        #ok
-                    }
-                }
-            }
-            _ => quote! {
+            None => quote! {
                 #[doc = #doc]
                 #allow
                 fn #name(&self, #(#args),*) -> #ret;

@@ -330,16 +330,7 @@ impl Printer<'_> {
             let mut at = 0;
             for (&o, name) in row.outs.iter().zip(&names) {
                 let size = plan.size(o);
-                let part = &outs[at..at + size];
-                let value = match o {
-                    Out::Grid(r, _) => {
-                        let cols = size / plan.len(r).max(1);
-                        let rows: Vec<String> =
-                            part.chunks(cols.max(1)).map(|c| c.join(", ")).collect();
-                        format!("[{}]", rows.join("; ...\n        "))
-                    }
-                    _ => format!("[{}]", part.join("; ")),
-                };
+                let value = self.value(o, &outs[at..at + size], "        ");
                 let _ = writeln!(s, "    {name} = {value};");
                 at += size;
             }
@@ -350,6 +341,21 @@ impl Printer<'_> {
             self.name
         );
         s
+    }
+
+    /// One output's value from its entries: a grid as a matrix (its rows continued on lines
+    /// indented by `indent`), anything else as a column.
+    fn value(&self, o: Out, part: &[String], indent: &str) -> String {
+        match o {
+            Out::Grid(r, c) => match (self.plan.len(r), self.plan.len(c)) {
+                (r, 0) => format!("zeros({r}, 0)"),
+                (_, c) => {
+                    let rows: Vec<String> = part.chunks(c).map(|c| c.join(", ")).collect();
+                    format!("[{}]", rows.join(&format!("; ...\n{indent}")))
+                }
+            },
+            _ => format!("[{}]", part.join("; ")),
+        }
     }
 
     /// A row of several matrix outputs (the derivatives); a [`Kind::Pivoted`] one checks its
@@ -395,35 +401,15 @@ impl Printer<'_> {
         if !f.consts.is_empty() {
             s.push_str(&self.roots());
         }
-        let npd_pivot = npd.clone();
-        let pivot = move |_: &crate::dag::Node, _: &str, arg: &str| {
-            (
-                format!("if ~({arg} > 0 && isfinite({arg}))\n  {npd_pivot}\nend\n"),
-                String::new(),
-            )
-        };
         let (stmts, outs) = match pivoted {
-            true => self.body_with(f, Some(&pivot)),
+            true => self.body_with(f, Some(&pivot_guard(&npd))),
             false => self.body(f),
         };
         s.push_str(&stmts);
         let mut at = 0;
         for (&o, out) in row.outs.iter().zip(&names) {
             let size = plan.size(o);
-            let part = &outs[at..at + size];
-            let value = match o {
-                Out::Grid(r, c) => {
-                    let (r, c) = (plan.len(r), plan.len(c));
-                    match c {
-                        0 => format!("zeros({r}, 0)"),
-                        _ => {
-                            let rows: Vec<String> = part.chunks(c).map(|c| c.join(", ")).collect();
-                            format!("[{}]", rows.join("; ...\n    "))
-                        }
-                    }
-                }
-                _ => format!("[{}]", part.join("; ")),
-            };
+            let value = self.value(o, &outs[at..at + size], "    ");
             let _ = writeln!(s, "{out} = {value};");
             at += size;
         }
@@ -468,14 +454,7 @@ impl Printer<'_> {
             if !f.consts.is_empty() {
                 s.push_str(&self.roots());
             }
-            let npd_pivot = npd.clone();
-            let pivot = move |_: &crate::dag::Node, _: &str, arg: &str| {
-                (
-                    format!("if ~({arg} > 0 && isfinite({arg}))\n  {npd_pivot}\nend\n"),
-                    String::new(),
-                )
-            };
-            let (stmts, outs) = self.body_with(f, Some(&pivot));
+            let (stmts, outs) = self.body_with(f, Some(&pivot_guard(&npd)));
             s.push_str(&stmts);
             let _ = writeln!(
                 s,
@@ -638,5 +617,16 @@ impl Printer<'_> {
             legend.join(", ")
         );
         s
+    }
+}
+
+/// The check of each reciprocal pivot: positive and finite, else the error `npd`.
+fn pivot_guard(npd: &str) -> impl Fn(&crate::dag::Node, &str, &str) -> (String, String) {
+    let npd = npd.to_string();
+    move |_: &crate::dag::Node, _: &str, arg: &str| {
+        (
+            format!("if ~({arg} > 0 && isfinite({arg}))\n  {npd}\nend\n"),
+            String::new(),
+        )
     }
 }

@@ -116,7 +116,7 @@ impl Function {
             multipliers: BTreeSet::new(),
             consts: BTreeSet::new(),
             note: None,
-            pivots: false,
+            pivots: row.kind == Kind::Pivoted,
         };
         for &id in &f.live {
             match f.dag.nodes[id] {
@@ -443,7 +443,6 @@ pub fn plan_only<'d, D: Lower + ?Sized>(
                     f.ops.total(),
                     alt.own
                 ));
-                f.pivots = row.kind == Kind::Pivoted;
                 ops.push((row.name(), f.ops));
                 functions.push(Planned { row, f });
                 continue;
@@ -489,7 +488,6 @@ pub fn plan_only<'d, D: Lower + ?Sized>(
                 row.name()
             )));
         }
-        f.pivots = row.kind == Kind::Pivoted;
         ops.push((row.name(), f.ops));
         functions.push(Planned { row, f });
     }

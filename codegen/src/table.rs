@@ -352,9 +352,24 @@ fn rhs_jacobian(c: &mut Ctx, rhs: &[Id]) -> Result<Vec<Id>, Error> {
     Ok(out)
 }
 
+/// `M u̇ + C + G` of the rows.
+pub(crate) fn rows_inverse_dynamics(c: &mut Ctx) -> Result<Vec<Id>, Error> {
+    let rows = c.ir.rows.clone();
+    (0..c.n)
+        .map(|i| {
+            let mut terms: Vec<_> = (0..c.n)
+                .map(|j| (1, rows.mass[i][j], Some(Var::Accel(j))))
+                .collect();
+            terms.push((1, rows.coriolis[i], None));
+            terms.push((1, rows.gravity[i], None));
+            c.ir.combine(&terms)
+        })
+        .collect()
+}
+
 /// `Q − C − G` with `C + G` from the recursive Newton–Euler algorithm at u̇ = 0, where the
 /// model has it.
-fn recursive_rhs(c: &mut Ctx) -> Result<Option<Vec<Id>>, Error> {
+pub(crate) fn recursive_rhs(c: &mut Ctx) -> Result<Option<Vec<Id>>, Error> {
     let Some(tau) = c.ir.inverse_dynamics.clone() else {
         return Ok(None);
     };
@@ -670,20 +685,7 @@ pub const ROWS: &[Row] = &[
             own: "`M u_dot + C + G` from the mass matrix",
             other: "the recursive Newton-Euler algorithm over the joints' subtrees",
         }),
-        roots: Some(|c| {
-            let n = c.n;
-            let rows = c.ir.rows.clone();
-            (0..n)
-                .map(|i| {
-                    let mut terms: Vec<_> = (0..n)
-                        .map(|j| (1, rows.mass[i][j], Some(Var::Accel(j))))
-                        .collect();
-                    terms.push((1, rows.coriolis[i], None));
-                    terms.push((1, rows.gravity[i], None));
-                    c.ir.combine(&terms)
-                })
-                .collect()
-        }),
+        roots: Some(rows_inverse_dynamics),
     },
     Row {
         id: RowId::ConstraintForces,

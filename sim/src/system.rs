@@ -172,7 +172,9 @@ pub trait System: Sized {
     }
 }
 
-/// `(∂u̇/∂q, ∂u̇/∂u, ∂u̇/∂τ)` of [`System::forward_dynamics_derivatives`].
+/// Three Jacobians of a function of the state and the inputs, by `q`, `u` and `τ`: those of
+/// the accelerations ([`System::forward_dynamics_derivatives`]) or of `Q − C − G`
+/// ([`System::rhs_jacobian`]).
 pub type ForwardDerivatives = (DMatrix<f64>, DMatrix<f64>, DMatrix<f64>);
 
 /// `M u̇ − (Q − C − G)` at zero inputs, from the rows: [`System::inverse_dynamics`] where a
