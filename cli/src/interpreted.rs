@@ -291,17 +291,15 @@ impl Interpreted {
         m
     }
 
-    /// The generated `forward_dynamics` of a model with wheels, over the tapes: the fused
-    /// terms, the check that the state is on the constraints, the runtime's reduced solve.
+    /// The generated `forward_dynamics` of a model with wheels, over the tapes: the steps of
+    /// `unicycle_codegen::constrained::SOLVE`, as the generated code takes them.
     fn constrained_forward_dynamics(
         &self,
         q: &[f64],
         u: &[f64],
         tau: &[f64],
     ) -> Result<Vec<f64>, DynError> {
-        let terms = self.finite_outputs(RowId::ConstrainedTerms, q, u, tau, &[])?;
-        let h = self.finite_outputs(RowId::Holonomic, q, &[], &[], &[])?;
-        padded!(self.n, self.solve_padded(&terms, &h, u))
+        padded!(self.n, self.solve_padded(q, u, tau))
     }
 
     /// The constrained terms' outputs (`M`, `Q − C − G`, `A`, `b`) at capacity `C`: `M` padded
@@ -338,22 +336,41 @@ impl Interpreted {
         Ok((mass, rhs, rows, bias))
     }
 
-    /// [`Interpreted::constrained_forward_dynamics`] at capacity `C`.
+    /// [`Interpreted::constrained_forward_dynamics`] at capacity `C`: each step by the
+    /// runtime's `unicycle_dynamics::constrained` over the tapes.
     fn solve_padded<const C: usize>(
         &self,
-        terms: &[f64],
-        h: &[f64],
+        q: &[f64],
         u: &[f64],
+        tau: &[f64],
     ) -> Result<Vec<f64>, DynError> {
+        use unicycle_codegen::constrained::{Step, SOLVE};
         use unicycle_dynamics::constrained::{on_constraints, solve};
         let dep = &self.shared.model.dependent_speeds;
         let n = self.n;
-        let (mass, rhs, rows, bias) = self.padded_terms::<C>(terms)?;
         let mut uu = [0.0; C];
         uu[..n].copy_from_slice(&u[..n]);
-        // Off the constraints the accelerations mean nothing: refuse (as compiled).
-        on_constraints(h, &rows[..dep.len()], &uu)?;
-        solve(mass, rhs, &rows, &bias, dep).map(|x| x[..n].to_vec())
+        let mut terms = None;
+        for step in SOLVE {
+            match (step, &terms) {
+                (Step::Finite, _) => check_inputs(q, u, tau, (self.nq(), n), self.input_count())?,
+                (Step::Terms, _) => {
+                    let t = self.finite_outputs(RowId::ConstrainedTerms, q, u, tau, &[])?;
+                    terms = Some(self.padded_terms::<C>(&t)?);
+                }
+                (Step::OnConstraints, Some((_, _, rows, _))) => {
+                    let h = self.finite_outputs(RowId::Holonomic, q, &[], &[], &[])?;
+                    on_constraints(&h, &rows[..dep.len()], &uu)?;
+                }
+                (Step::Eliminate, Some((mass, rhs, rows, bias))) => {
+                    return solve(*mass, *rhs, rows, bias, dep).map(|x| x[..n].to_vec());
+                }
+                _ => break,
+            }
+        }
+        Err(DynError::Degenerate {
+            what: "the constrained solve's steps end without accelerations",
+        })
     }
 
     /// The multipliers `λ` of accelerations `a` at capacity `C`: the runtime's `multipliers`

@@ -769,9 +769,7 @@ impl Unit<'_> {
     /// Forward dynamics or `consistent`.
     fn special(&self, row: &Row) -> String {
         match (row.kind, self.plan.constrained) {
-            (Kind::Consistent, _) => self.consistent(row),
-            (Kind::ConstraintForces, _) => self.constraint_forces(row),
-            (_, true) => self.constrained_forward_dynamics(row),
+            (Kind::Consistent | Kind::ConstraintForces, _) | (_, true) => self.constrained(row),
             _ => self.forward_dynamics(row),
         }
     }

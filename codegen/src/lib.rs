@@ -11,6 +11,7 @@
 mod c;
 mod config;
 pub mod constants;
+pub mod constrained;
 pub mod dag;
 mod derivatives;
 pub mod dynamics_trait;

@@ -52,9 +52,8 @@ pub fn files(plan: &Plan<'_>, source: &str) -> Result<Vec<(String, String)>, Err
                 Some(f) => pr.straight(row, f),
                 None => continue,
             },
-            Kind::Consistent => pr.consistent(),
-            Kind::ConstraintForces => pr.constraint_forces(row),
-            Kind::ForwardDynamics if plan.constrained => pr.constrained_forward_dynamics(),
+            Kind::Consistent | Kind::ConstraintForces => pr.constrained(row),
+            Kind::ForwardDynamics if plan.constrained => pr.constrained(row),
             Kind::ForwardDynamics => pr.forward_dynamics(),
             Kind::PerFrame => pr.per_frame(row),
             Kind::Pivoted => match plan.get(row.id) {

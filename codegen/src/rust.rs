@@ -8,6 +8,7 @@ use proc_macro2::{Literal, TokenStream};
 use quote::{format_ident, quote};
 use unicycle_derive::ir::{Poly, Var};
 
+use crate::constrained;
 use crate::dag::{Id, Node};
 use crate::ldlt::{Base, Solve, Step};
 use crate::plan::{Function, Plan};
@@ -977,16 +978,13 @@ fn methods(
             Kind::ForwardDynamics => forward_dynamics(plan, fl, solve),
             Kind::ConstraintForces => {
                 let m = plan.len(Len::Constraints);
+                let steps = constrained_steps(plan, fl, constrained::steps(row.kind));
                 quote! {
                     #[doc = #doc]
                     /// Errors as `forward_dynamics`.
                     #[inline]
                     pub fn constraint_forces(&self, q: &[#ty; DOF], u: &[#ty; DOF], tau: &[#ty; INPUTS]) -> Result<[#ty; #m], Error> {
-                        let (m, rhs, rows, udot) = self.constrained_solve(q, u, tau)?;
-                        let l = crate::constrained::multipliers(&m, &rhs, &rows, #m, &udot)?;
-                        let mut out = [0.0; #m];
-                        out.copy_from_slice(&l[..#m]);
-                        Ok(out)
+                        #steps
                     }
                 }
             }
@@ -1101,16 +1099,64 @@ fn manifold(plan: &Plan<'_>, fl: Float) -> Option<TokenStream> {
     })
 }
 
+/// The steps of a constrained function (`crate::constrained`) over the runtime's
+/// `unicycle_dynamics::constrained`: the last one gives the function's value.
+fn constrained_steps(
+    plan: &Plan<'_>,
+    fl: Float,
+    steps: Option<&[constrained::Step]>,
+) -> TokenStream {
+    let steps = steps.unwrap_or_default();
+    let m = plan.len(Len::Constraints);
+    let model = match fl {
+        Float::F64 => quote!(Model),
+        Float::F32 => quote!(super::Model),
+    };
+    let spell = |(k, step): (usize, &constrained::Step)| {
+        let last = k + 1 == steps.len();
+        match step {
+            constrained::Step::Finite => quote!(crate::check_inputs(q, u, tau)?;),
+            constrained::Step::Terms => {
+                quote!(let (m, rhs, a, b) = self.constrained_terms(q, u, tau)?;)
+            }
+            constrained::Step::OnConstraints => {
+                quote!(crate::constrained::on_constraints(&self.holonomic(q)?, &a, u)?;)
+            }
+            constrained::Step::Eliminate => quote! {
+                let mut rows = [[0.0; DOF]; crate::constrained::MAX];
+                let mut bias = [0.0; crate::constrained::MAX];
+                rows[..#m].copy_from_slice(&a);
+                bias[..#m].copy_from_slice(&b);
+                let udot = crate::constrained::solve(m, rhs, &rows, &bias, &#model::DEPENDENT_SPEEDS)?;
+            },
+            constrained::Step::Solve if last => {
+                quote!(self
+                    .constrained_solve(q, u, tau)
+                    .map(|(_, _, _, udot)| udot))
+            }
+            constrained::Step::Solve => {
+                quote!(let (m, rhs, rows, udot) = self.constrained_solve(q, u, tau)?;)
+            }
+            constrained::Step::Multipliers => quote! {
+                let l = crate::constrained::multipliers(&m, &rhs, &rows, #m, &udot)?;
+                let mut out = [0.0; #m];
+                out.copy_from_slice(&l[..#m]);
+                Ok(out)
+            },
+            // The runtime's `complete` is these two steps, for `consistent` in either precision.
+            constrained::Step::Newton | constrained::Step::DependentSpeeds => TokenStream::new(),
+        }
+    };
+    steps.iter().enumerate().map(spell).collect()
+}
+
 /// `forward_dynamics`: the unrolled LDLᵀ, or with constraints the runtime's reduced solve.
 fn forward_dynamics(plan: &Plan<'_>, fl: Float, solve: &TokenStream) -> TokenStream {
     let ty = fl.ty();
     let (nq, unit) = (q_len(plan), unit_check(plan));
     if plan.constrained {
-        let m = plan.len(Len::Constraints);
-        let model = match fl {
-            Float::F64 => quote!(Model),
-            Float::F32 => quote!(super::Model),
-        };
+        let steps = constrained_steps(plan, fl, constrained::steps(Kind::ForwardDynamics));
+        let solve = constrained_steps(plan, fl, Some(constrained::SOLVE));
         return quote! {
             /// The accelerations `u_dot` from `M u_dot + C + G = Q + Aᵀ λ` with the wheels'
             /// constraints `A u_dot + b = 0` (dependent speeds eliminated). Errors on
@@ -1120,7 +1166,7 @@ fn forward_dynamics(plan: &Plan<'_>, fl: Float, solve: &TokenStream) -> TokenStr
             /// `unicycle_dynamics::constrained` (complete a state with `consistent`).
             #[inline]
             pub fn forward_dynamics(&self, q: &[#ty; DOF], u: &[#ty; DOF], tau: &[#ty; INPUTS]) -> Result<[#ty; DOF], Error> {
-                self.constrained_solve(q, u, tau).map(|(_, _, _, udot)| udot)
+                #steps
             }
 
             /// The constrained forward dynamics, keeping `M`, `Q − C − G` and `A` (which
@@ -1128,15 +1174,7 @@ fn forward_dynamics(plan: &Plan<'_>, fl: Float, solve: &TokenStream) -> TokenStr
             #[inline(always)]
             #[allow(clippy::type_complexity)]
             fn constrained_solve(&self, q: &[#ty; DOF], u: &[#ty; DOF], tau: &[#ty; INPUTS]) -> Result<([[#ty; DOF]; DOF], [#ty; DOF], [[#ty; DOF]; crate::constrained::MAX], [#ty; DOF]), Error> {
-                crate::check_inputs(q, u, tau)?;
-                let (m, rhs, a, b) = self.constrained_terms(q, u, tau)?;
-                // Off the constraints the accelerations mean nothing: refuse (documented tolerances).
-                crate::constrained::on_constraints(&self.holonomic(q)?, &a, u)?;
-                let mut rows = [[0.0; DOF]; crate::constrained::MAX];
-                let mut bias = [0.0; crate::constrained::MAX];
-                rows[..#m].copy_from_slice(&a);
-                bias[..#m].copy_from_slice(&b);
-                let udot = crate::constrained::solve(m, rhs, &rows, &bias, &#model::DEPENDENT_SPEEDS)?;
+                #solve
                 Ok((m, rhs, rows, udot))
             }
         };

@@ -3884,6 +3884,7 @@ int whipple_forward_dynamics(const whipple_model *m, const double q[WHIPPLE_DOF]
     double mass[WHIPPLE_DOF * WHIPPLE_DOF], rhs[WHIPPLE_DOF], a[WHIPPLE_NCONSTRAINTS * WHIPPLE_DOF];
     return whipple_constrained_solve(m, q, u, tau, mass, rhs, a, out);
 }
+
 int whipple_constraint_forces(const whipple_model *m, const double q[WHIPPLE_DOF], const double u[WHIPPLE_DOF], const double tau[WHIPPLE_INPUTS], double out[WHIPPLE_NCONSTRAINTS])
 {
     double udot[WHIPPLE_DOF], mass[WHIPPLE_DOF * WHIPPLE_DOF], rhs[WHIPPLE_DOF], a[WHIPPLE_NCONSTRAINTS * WHIPPLE_DOF], g[WHIPPLE_DOF], aat[3 * 3], ag[3];

@@ -3884,6 +3884,7 @@ int whipple_f32_forward_dynamics(const whipple_f32_model *m, const float q[WHIPP
     float mass[WHIPPLE_F32_DOF * WHIPPLE_F32_DOF], rhs[WHIPPLE_F32_DOF], a[WHIPPLE_F32_NCONSTRAINTS * WHIPPLE_F32_DOF];
     return whipple_f32_constrained_solve(m, q, u, tau, mass, rhs, a, out);
 }
+
 int whipple_f32_constraint_forces(const whipple_f32_model *m, const float q[WHIPPLE_F32_DOF], const float u[WHIPPLE_F32_DOF], const float tau[WHIPPLE_F32_INPUTS], float out[WHIPPLE_F32_NCONSTRAINTS])
 {
     float udot[WHIPPLE_F32_DOF], mass[WHIPPLE_F32_DOF * WHIPPLE_F32_DOF], rhs[WHIPPLE_F32_DOF], a[WHIPPLE_F32_NCONSTRAINTS * WHIPPLE_F32_DOF], g[WHIPPLE_F32_DOF], aat[3 * 3], ag[3];

@@ -6,6 +6,10 @@
 //! work arrays are fixed-size (up to [`MAX`] constraints). The functions the generated code
 //! calls (the solve, the checks, the guarded division and root) are public for modules
 //! generated into other crates, and hidden from the documentation.
+//!
+//! These are the Rust spelling of the steps that the code generator's `constrained` module
+//! lists for every printer: [`on_constraints`] and [`solve`] (its `OnConstraints` and
+//! `Eliminate`), [`multipliers`], and [`complete`] (`Finite`, `Newton`, `DependentSpeeds`).
 
 // Matrix code indexes rows and columns together, as the formulas do.
 #![allow(clippy::needless_range_loop)]

@@ -1,16 +1,16 @@
-//! The C of a model whose wheels close kinematic loops (the bicycle's front wheel): the
-//! constraint functions `h(q)`, `∂h/∂q_D`, `A(q)`, `b(q, u)`, `consistent` and the forward
-//! dynamics that solves `M u̇ = r + Aᵀ λ`, `A u̇ + b = 0` by eliminating the dependent speeds.
-//! The same algorithm as the Rust runtime's `unicycle_dynamics::constrained`, printed with the
-//! model's sizes: fixed arrays, no heap.
+//! The C of a model whose wheels or loops constrain it: the constraint functions `h(q)`,
+//! `∂h/∂q_D`, `A(q)`, `b(q, u)`, and the functions of `crate::constrained` (forward dynamics,
+//! `constraint_forces`, `consistent`), each step spelled in C with the model's sizes over
+//! static helpers (the fused terms, Gaussian elimination, the reduced solve, the constraint
+//! check): fixed arrays, no heap.
 
 use std::fmt::Write as _;
 
 use super::{Prec, Unit};
+use crate::constrained::{self, Step};
 use crate::dag::Node;
 use crate::plan::{tolerance, Function};
-use crate::table::Row;
-use crate::table::RowId;
+use crate::table::{Kind, Row, RowId};
 
 impl Unit<'_> {
     /// The constraint sizes, tolerances and error codes of the header.
@@ -227,82 +227,187 @@ impl Unit<'_> {
             "/* {up}_OK when max |h| and every row of A u are within the tolerances (NaN is outside). */\nstatic int {p}_on_constraints(const {ty} *h, const {ty} a[{up}_NCONSTRAINTS * {up}_DOF], const {ty} u[{up}_DOF])\n{{\n    int i, j;\n    for (i = 0; i < {up}_NHOLONOMIC; ++i) {{\n        if (!({fabs}(h[i]) <= ({ty}){up}_HOLONOMIC_TOLERANCE)) {{\n            return {up}_ERR_OFF_CONSTRAINTS;\n        }}\n    }}\n    for (i = 0; i < {up}_NCONSTRAINTS; ++i) {{\n        {ty} s = {zero}, scale = {zero};\n        for (j = 0; j < {up}_DOF; ++j) {{\n            s += a[i * {up}_DOF + j] * u[j];\n            scale += {fabs}(a[i * {up}_DOF + j] * u[j]);\n        }}\n        if (!({fabs}(s) <= ({ty}){up}_VELOCITY_TOLERANCE_ABS + ({ty}){up}_VELOCITY_TOLERANCE * scale)) {{\n            return {up}_ERR_OFF_CONSTRAINTS;\n        }}\n    }}\n    return {up}_OK;\n}}\n"
         );
         // The forward dynamics' steps, shared with the constraint forces (which need M, the
-        // right-hand side and A at the same state): the fused terms, the check that the state
-        // is on the constraints, the reduced solve.
-        let nh1 = model.dependent.len().max(1);
-        let _ = writeln!(
-            c,
-            "/* The constrained forward dynamics, keeping M, Q - C - G and A; udot written only on success. */\nstatic int {p}_constrained_solve(const {p}_model *m, const {ty} q[{up}_DOF], const {ty} u[{up}_DOF], const {ty} *tau, {ty} mass[{up}_DOF * {up}_DOF], {ty} rhs[{up}_DOF], {ty} a[{up}_NCONSTRAINTS * {up}_DOF], {ty} udot[{up}_DOF])\n{{\n    {ty} b[{up}_NCONSTRAINTS], h[{nh1}];\n    int i, rc;\n    for (i = 0; i < {up}_DOF; ++i) {{\n        if (!isfinite(q[i]) || !isfinite(u[i])) {{\n            return {up}_ERR_NON_FINITE;\n        }}\n    }}\n    for (i = 0; i < {up}_INPUTS; ++i) {{\n        if (!isfinite(tau[i])) {{\n            return {up}_ERR_NON_FINITE;\n        }}\n    }}\n    rc = {p}_terms(m, q, u, tau, mass, rhs, a, b);\n    if (rc != {up}_OK) {{\n        return rc;\n    }}\n    /* Off the constraints the accelerations mean nothing: refuse. */\n    rc = {p}_holonomic(m, q, h);\n    if (rc != {up}_OK) {{\n        return rc;\n    }}\n    rc = {p}_on_constraints(h, a, u);\n    if (rc != {up}_OK) {{\n        return rc;\n    }}\n    return {p}_solve(mass, rhs, a, b, udot);\n}}\n"
+        // right-hand side and A at the same state).
+        let head = format!(
+            "/* The constrained forward dynamics, keeping M, Q - C - G and A; udot written only on success. */\nstatic int {p}_constrained_solve(const {p}_model *m, const {ty} q[{up}_DOF], const {ty} u[{up}_DOF], const {ty} *tau, {ty} mass[{up}_DOF * {up}_DOF], {ty} rhs[{up}_DOF], {ty} a[{up}_NCONSTRAINTS * {up}_DOF], {ty} udot[{up}_DOF])"
         );
+        c.push_str(&self.function(&head, constrained::SOLVE, false, "udot"));
         c
     }
 
-    /// `consistent`: Newton on `h(q) = 0` over the dependent coordinates, then `A u = 0`.
-    pub(super) fn consistent(&self, row: &Row) -> String {
+    /// A constrained function of the table (`forward_dynamics`, `constraint_forces`,
+    /// `consistent`), from its steps.
+    pub(super) fn constrained(&self, row: &Row) -> String {
+        let steps = constrained::steps(row.kind).unwrap_or_default();
+        self.function(
+            &self.signature(row),
+            steps,
+            row.kind == Kind::Consistent,
+            "out",
+        )
+    }
+
+    /// A function from its steps: `head`, the locals the steps need, the steps. `in_place`:
+    /// it completes `q` and `u` (on copies, written back on success); `out`: the name of the
+    /// accelerations or forces it writes.
+    fn function(&self, head: &str, steps: &[Step], in_place: bool, out: &str) -> String {
+        let (ty, zero) = (self.ty(), self.prec.lit(0.0));
+        let mut arrays: Vec<&str> = Vec::new();
+        let mut ints: Vec<&str> = Vec::new();
+        let mut residual = false;
+        for (k, &step) in steps.iter().enumerate() {
+            let (a, i, r) = needs(step, in_place, k + 1 == steps.len());
+            for name in a {
+                if !arrays.contains(name) {
+                    arrays.push(name);
+                }
+            }
+            ints.extend(i);
+            residual |= r;
+        }
+        let mut c = format!("{head}\n{{\n");
+        if !arrays.is_empty() {
+            let decls: Vec<String> = arrays.iter().map(|a| self.local(a)).collect();
+            let _ = writeln!(c, "    {ty} {};", decls.join(", "));
+        }
+        if residual {
+            let _ = writeln!(c, "    {ty} residual = {zero};");
+        }
+        let ints: Vec<&str> = INTS.iter().copied().filter(|i| ints.contains(i)).collect();
+        if !ints.is_empty() {
+            let _ = writeln!(c, "    int {};", ints.join(", "));
+        }
+        for (k, &step) in steps.iter().enumerate() {
+            c.push_str(&self.step(step, in_place, k + 1 == steps.len(), out));
+        }
+        c.push_str("}\n\n");
+        c
+    }
+
+    /// The declaration of a step's local array.
+    fn local(&self, name: &str) -> String {
+        let up = &self.upper;
+        let lu = self.lu();
+        let nh1 = self.plan.model.dependent.len().max(1);
+        match name {
+            "b" => format!("b[{up}_NCONSTRAINTS]"),
+            "h" => format!("h[{nh1}]"),
+            "mass" => format!("mass[{up}_DOF * {up}_DOF]"),
+            "a" => format!("a[{up}_NCONSTRAINTS * {up}_DOF]"),
+            "aat" | "lu" => format!("{name}[{lu} * {lu}]"),
+            "ag" | "x" => format!("{name}[{lu}]"),
+            _ => format!("{name}[{up}_DOF]"),
+        }
+    }
+
+    /// The size of the small solves' square work arrays.
+    fn lu(&self) -> usize {
+        let model = self.plan.model;
+        model
+            .dependent
+            .len()
+            .max(model.dependent_speeds.len())
+            .max(1)
+    }
+
+    /// `rc = call; if (rc != OK) return rc;`, or `return call;` as the last statement.
+    fn call(&self, call: &str, last: bool) -> String {
+        let up = &self.upper;
+        match last {
+            true => format!("    return {call};\n"),
+            false => {
+                format!("    rc = {call};\n    if (rc != {up}_OK) {{\n        return rc;\n    }}\n")
+            }
+        }
+    }
+
+    /// One step in C.
+    fn step(&self, step: Step, in_place: bool, last: bool, out: &str) -> String {
         let plan = self.plan;
         let model = plan.model;
         let (p, up, ty) = (self.prefix, &self.upper, self.ty());
         let (n, nh, m) = (plan.n, model.dependent.len(), model.dependent_speeds.len());
         let ni = n - m.min(n);
-        let lu = nh.max(m).max(1);
+        let lu = self.lu();
         let fabs = self.prec.fabs();
         let zero = self.prec.lit(0.0);
-        let mut c = String::new();
-        let (tight, loose) = match self.prec {
-            Prec::Double => (tolerance::NEWTON_STOP, tolerance::NEWTON_LATE),
-            Prec::Float => (tolerance::NEWTON_STOP_F32, tolerance::NEWTON_LATE_F32),
-        };
-        let (tight, loose) = (self.prec.lit(tight), self.prec.lit(loose));
-        let nhb = (nh * nh).max(1);
-        let _ = writeln!(
-            c,
-            "{}\n{{\n    {ty} qq[{up}_DOF], uu[{up}_DOF], lu[{lu} * {lu}], a[{up}_NCONSTRAINTS * {up}_DOF], x[{lu}];\n    {ty} residual = {zero};\n    int i, j, kk, rc;\n    for (i = 0; i < {up}_DOF; ++i) {{\n        if (!isfinite(q[i]) || !isfinite(u[i])) {{\n            return {up}_ERR_NON_FINITE;\n        }}\n        qq[i] = q[i];\n        uu[i] = u[i];\n    }}",
-            self.signature(row)
+        let nonfinite = format!(
+            "        if (!isfinite(q[i]) || !isfinite(u[i])) {{\n            return {up}_ERR_NON_FINITE;\n        }}\n"
         );
-        if nh > 0 {
-            // In a block of its own: a model without dependent coordinates has no such locals.
-            let mut newton = String::new();
-            let _ = writeln!(
-                newton,
-                "    {ty} h[{lu}], jac[{nhb}];\n    int it;\n    for (it = 0; it < 50; ++it) {{\n        rc = {p}_holonomic(m, qq, h);\n        if (rc != {up}_OK) {{\n            return rc;\n        }}\n        residual = {zero};\n        for (i = 0; i < {up}_NHOLONOMIC; ++i) {{\n            if (!({fabs}(h[i]) <= residual)) {{\n                residual = {fabs}(h[i]);\n            }}\n        }}\n        if (residual < {tight} || (it > 30 && residual < {loose})) {{\n            break;\n        }}\n        rc = {p}_holonomic_jacobian(m, qq, jac);\n        if (rc != {up}_OK) {{\n            return rc;\n        }}\n        for (i = 0; i < {up}_NHOLONOMIC; ++i) {{\n            for (j = 0; j < {up}_NHOLONOMIC; ++j) {{\n                lu[i * {lu} + j] = jac[i * {up}_NHOLONOMIC + j];\n            }}\n        }}\n        rc = {p}_lu_solve(lu, h, {up}_NHOLONOMIC);\n        if (rc != {up}_OK) {{\n            return rc;\n        }}\n        for (kk = 0; kk < {up}_NHOLONOMIC; ++kk) {{\n            qq[{p}_dependent[kk]] -= h[kk];\n        }}\n    }}"
-            );
-            c.push_str("    {\n");
-            for line in newton.lines() {
-                let _ = writeln!(c, "    {line}");
+        match step {
+            Step::Finite if in_place => format!(
+                "    for (i = 0; i < {up}_DOF; ++i) {{\n{nonfinite}        qq[i] = q[i];\n        uu[i] = u[i];\n    }}\n"
+            ),
+            Step::Finite => format!(
+                "    for (i = 0; i < {up}_DOF; ++i) {{\n{nonfinite}    }}\n    for (i = 0; i < {up}_INPUTS; ++i) {{\n        if (!isfinite(tau[i])) {{\n            return {up}_ERR_NON_FINITE;\n        }}\n    }}\n"
+            ),
+            Step::Terms => self.call(&format!("{p}_terms(m, q, u, tau, mass, rhs, a, b)"), false),
+            Step::OnConstraints => format!(
+                "    /* Off the constraints the accelerations mean nothing: refuse. */\n{}{}",
+                self.call(&format!("{p}_holonomic(m, q, h)"), false),
+                self.call(&format!("{p}_on_constraints(h, a, u)"), last)
+            ),
+            Step::Eliminate => self.call(&format!("{p}_solve(mass, rhs, a, b, {out})"), last),
+            Step::Solve => {
+                let udot = if last { out } else { "udot" };
+                self.call(
+                    &format!("{p}_constrained_solve(m, q, u, tau, mass, rhs, a, {udot})"),
+                    last,
+                )
             }
-            c.push_str("    }\n");
+            Step::Multipliers => format!(
+                "    for (i = 0; i < {up}_DOF; ++i) {{\n        g[i] = -rhs[i];\n        for (j = 0; j < {up}_DOF; ++j) {{\n            g[i] += mass[i * {up}_DOF + j] * udot[j];\n        }}\n    }}\n    for (r = 0; r < {m}; ++r) {{\n        ag[r] = {zero};\n        for (j = 0; j < {up}_DOF; ++j) {{\n            ag[r] += a[r * {up}_DOF + j] * g[j];\n        }}\n        for (s = 0; s < {m}; ++s) {{\n            aat[r * {lu} + s] = {zero};\n            for (j = 0; j < {up}_DOF; ++j) {{\n                aat[r * {lu} + s] += a[r * {up}_DOF + j] * a[s * {up}_DOF + j];\n            }}\n        }}\n    }}\n{}    for (r = 0; r < {m}; ++r) {{\n        {out}[r] = ag[r];\n    }}\n    return {up}_OK;\n",
+                self.call(&format!("{p}_lu_solve(aat, ag, {m})"), false)
+            ),
+            // In a block of its own: a model without dependent coordinates has no such locals.
+            Step::Newton if nh == 0 => String::new(),
+            Step::Newton => {
+                let (tight, loose) = match self.prec {
+                    Prec::Double => (tolerance::NEWTON_STOP, tolerance::NEWTON_LATE),
+                    Prec::Float => (tolerance::NEWTON_STOP_F32, tolerance::NEWTON_LATE_F32),
+                };
+                let (tight, loose) = (self.prec.lit(tight), self.prec.lit(loose));
+                let nhb = (nh * nh).max(1);
+                let newton = format!(
+                    "    {ty} h[{lu}], jac[{nhb}];\n    int it;\n    for (it = 0; it < 50; ++it) {{\n        rc = {p}_holonomic(m, qq, h);\n        if (rc != {up}_OK) {{\n            return rc;\n        }}\n        residual = {zero};\n        for (i = 0; i < {up}_NHOLONOMIC; ++i) {{\n            if (!({fabs}(h[i]) <= residual)) {{\n                residual = {fabs}(h[i]);\n            }}\n        }}\n        if (residual < {tight} || (it > 30 && residual < {loose})) {{\n            break;\n        }}\n        rc = {p}_holonomic_jacobian(m, qq, jac);\n        if (rc != {up}_OK) {{\n            return rc;\n        }}\n        for (i = 0; i < {up}_NHOLONOMIC; ++i) {{\n            for (j = 0; j < {up}_NHOLONOMIC; ++j) {{\n                lu[i * {lu} + j] = jac[i * {up}_NHOLONOMIC + j];\n            }}\n        }}\n        rc = {p}_lu_solve(lu, h, {up}_NHOLONOMIC);\n        if (rc != {up}_OK) {{\n            return rc;\n        }}\n        for (kk = 0; kk < {up}_NHOLONOMIC; ++kk) {{\n            qq[{p}_dependent[kk]] -= h[kk];\n        }}\n    }}\n"
+                );
+                let mut c = String::from("    {\n");
+                for line in newton.lines() {
+                    let _ = writeln!(c, "    {line}");
+                }
+                c.push_str("    }\n");
+                c
+            }
+            Step::DependentSpeeds => format!(
+                "{}    for (i = 0; i < {up}_NCONSTRAINTS; ++i) {{\n        {ty} s = {zero};\n        for (kk = 0; kk < {up}_NCONSTRAINTS; ++kk) {{\n            lu[i * {lu} + kk] = a[i * {up}_DOF + {p}_dependent_speeds[kk]];\n        }}\n        for (j = 0; j < {ni}; ++j) {{\n            s += a[i * {up}_DOF + {p}_independent_speeds[j]] * uu[{p}_independent_speeds[j]];\n        }}\n        x[i] = -s;\n    }}\n{}    for (kk = 0; kk < {up}_NCONSTRAINTS; ++kk) {{\n        uu[{p}_dependent_speeds[kk]] = x[kk];\n    }}\n    if (!(residual <= ({ty}){up}_CONVERGED)) {{\n        return {up}_ERR_NOT_CONVERGED;\n    }}\n    for (i = 0; i < {up}_DOF; ++i) {{\n        if (!isfinite(uu[i])) {{\n            return {up}_ERR_NOT_CONVERGED;\n        }}\n        q[i] = qq[i];\n        u[i] = uu[i];\n    }}\n    return {up}_OK;\n",
+                self.call(&format!("{p}_constraint_matrix(m, qq, a)"), false),
+                self.call(&format!("{p}_lu_solve(lu, x, {up}_NCONSTRAINTS)"), false)
+            ),
         }
-        let _ = writeln!(
-            c,
-            "    rc = {p}_constraint_matrix(m, qq, a);\n    if (rc != {up}_OK) {{\n        return rc;\n    }}\n    for (i = 0; i < {up}_NCONSTRAINTS; ++i) {{\n        {ty} s = {zero};\n        for (kk = 0; kk < {up}_NCONSTRAINTS; ++kk) {{\n            lu[i * {lu} + kk] = a[i * {up}_DOF + {p}_dependent_speeds[kk]];\n        }}\n        for (j = 0; j < {ni}; ++j) {{\n            s += a[i * {up}_DOF + {p}_independent_speeds[j]] * uu[{p}_independent_speeds[j]];\n        }}\n        x[i] = -s;\n    }}\n    rc = {p}_lu_solve(lu, x, {up}_NCONSTRAINTS);\n    if (rc != {up}_OK) {{\n        return rc;\n    }}\n    for (kk = 0; kk < {up}_NCONSTRAINTS; ++kk) {{\n        uu[{p}_dependent_speeds[kk]] = x[kk];\n    }}\n    if (!(residual <= ({ty}){up}_CONVERGED)) {{\n        return {up}_ERR_NOT_CONVERGED;\n    }}\n    for (i = 0; i < {up}_DOF; ++i) {{\n        if (!isfinite(uu[i])) {{\n            return {up}_ERR_NOT_CONVERGED;\n        }}\n        q[i] = qq[i];\n        u[i] = uu[i];\n    }}\n    return {up}_OK;\n}}\n"
-        );
-        c
     }
+}
 
-    /// The forward dynamics with the constraints: the shared solve, `out` written only on
-    /// success.
-    pub(super) fn constrained_forward_dynamics(&self, row: &Row) -> String {
-        let (p, up, ty) = (self.prefix, &self.upper, self.ty());
-        format!(
-            "{}\n{{\n    {ty} mass[{up}_DOF * {up}_DOF], rhs[{up}_DOF], a[{up}_NCONSTRAINTS * {up}_DOF];\n    return {p}_constrained_solve(m, q, u, tau, mass, rhs, a, out);\n}}\n",
-            self.signature(row)
-        )
-    }
+/// The order of the C functions' `int` locals.
+const INTS: [&str; 6] = ["i", "j", "r", "s", "kk", "rc"];
 
-    /// `constraint_forces`: the forward dynamics' solve (keeping M, r, A), then
-    /// `(A Aᵀ) λ = A (M u_dot − r)`.
-    pub(super) fn constraint_forces(&self, row: &Row) -> String {
-        let plan = self.plan;
-        let (p, up, ty) = (self.prefix, &self.upper, self.ty());
-        let m = plan.model.dependent_speeds.len();
-        let lu = plan.model.dependent.len().max(m).max(1);
-        let zero = self.prec.lit(0.0);
-        let mut c = String::new();
-        let _ = writeln!(
-            c,
-            "{}\n{{\n    {ty} udot[{up}_DOF], mass[{up}_DOF * {up}_DOF], rhs[{up}_DOF], a[{up}_NCONSTRAINTS * {up}_DOF], g[{up}_DOF], aat[{lu} * {lu}], ag[{lu}];\n    int i, j, r, s, rc;\n    rc = {p}_constrained_solve(m, q, u, tau, mass, rhs, a, udot);\n    if (rc != {up}_OK) {{\n        return rc;\n    }}\n    for (i = 0; i < {up}_DOF; ++i) {{\n        g[i] = -rhs[i];\n        for (j = 0; j < {up}_DOF; ++j) {{\n            g[i] += mass[i * {up}_DOF + j] * udot[j];\n        }}\n    }}\n    for (r = 0; r < {m}; ++r) {{\n        ag[r] = {zero};\n        for (j = 0; j < {up}_DOF; ++j) {{\n            ag[r] += a[r * {up}_DOF + j] * g[j];\n        }}\n        for (s = 0; s < {m}; ++s) {{\n            aat[r * {lu} + s] = {zero};\n            for (j = 0; j < {up}_DOF; ++j) {{\n                aat[r * {lu} + s] += a[r * {up}_DOF + j] * a[s * {up}_DOF + j];\n            }}\n        }}\n    }}\n    rc = {p}_lu_solve(aat, ag, {m});\n    if (rc != {up}_OK) {{\n        return rc;\n    }}\n    for (r = 0; r < {m}; ++r) {{\n        out[r] = ag[r];\n    }}\n    return {up}_OK;\n}}\n",
-            self.signature(row)
-        );
-        c
+/// The local arrays, `int`s and whether a `residual` a step needs (`last`: the function's last
+/// step, which returns its code).
+fn needs(
+    step: Step,
+    in_place: bool,
+    last: bool,
+) -> (&'static [&'static str], &'static [&'static str], bool) {
+    let rc: &[&str] = if last { &[] } else { &["rc"] };
+    match step {
+        Step::Finite if in_place => (&["qq", "uu"], &["i"], false),
+        Step::Finite => (&[], &["i"], false),
+        Step::Terms => (&["b"], &["rc"], false),
+        Step::OnConstraints => (&["h"], &["rc"], false),
+        Step::Eliminate => (&[], rc, false),
+        Step::Solve if last => (&["mass", "rhs", "a"], &[], false),
+        Step::Solve => (&["udot", "mass", "rhs", "a"], &["rc"], false),
+        Step::Multipliers => (&["g", "aat", "ag"], &["i", "j", "r", "s", "rc"], false),
+        Step::Newton => (&["lu"], &["i", "j", "kk", "rc"], true),
+        Step::DependentSpeeds => (&["lu", "a", "x"], &["i", "j", "kk", "rc"], true),
     }
 }
