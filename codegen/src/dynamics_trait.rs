@@ -208,8 +208,9 @@ pub fn source() -> Result<String, Error> {
             /// Where each free joint's quaternion `[qx, qy, qz, qw]` stands in `q` (its position
             /// before it; the free joints come first in `q` and in the speeds, six each).
             const QUATERNIONS: &'static [usize] = &[];
-            /// Inputs (applied torques), in order.
-            const INPUTS: [&'static str; I];
+            /// The inputs' names (applied torques), in order: as the model module's
+            /// `INPUT_NAMES`, whose `INPUTS` is their number.
+            const INPUT_NAMES: [&'static str; I];
             /// Parameter names (the model file's), in order.
             const PARAMETERS: &'static [&'static str];
             /// The model file's default parameter values, in the order of [`Dynamics::PARAMETERS`].

@@ -1405,7 +1405,7 @@ fn dynamics_impl(plan: &Plan<'_>) -> Result<TokenStream, Error> {
             const NAME: &'static str = #name;
             const COORDINATES: [&'static str; #nq] = COORDINATES;
             #free
-            const INPUTS: [&'static str; INPUTS] = INPUT_NAMES;
+            const INPUT_NAMES: [&'static str; INPUTS] = INPUT_NAMES;
             const PARAMETERS: &'static [&'static str] = &Params::NAMES;
             const DEFAULTS: &'static [f64] = &[#(#defaults),*];
             const REACTIONS: &'static [&'static str] = &REACTIONS;

@@ -228,7 +228,7 @@ impl<const N: usize, const I: usize, const Q: usize, D: Dynamics<N, I, Q>> Syste
         D::COORDINATES.to_vec()
     }
     fn inputs(&self) -> Vec<&str> {
-        D::INPUTS.to_vec()
+        D::INPUT_NAMES.to_vec()
     }
     fn dof(&self) -> usize {
         N

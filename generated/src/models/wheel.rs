@@ -701,7 +701,7 @@ impl Model {
 impl crate::Dynamics<DOF, INPUTS> for Model {
     const NAME: &'static str = "wheel";
     const COORDINATES: [&'static str; DOF] = COORDINATES;
-    const INPUTS: [&'static str; INPUTS] = INPUT_NAMES;
+    const INPUT_NAMES: [&'static str; INPUTS] = INPUT_NAMES;
     const PARAMETERS: &'static [&'static str] = &Params::NAMES;
     const DEFAULTS: &'static [f64] = &[
         9.81f64,
