@@ -93,6 +93,7 @@ int main(void) {
     %(UNIT)s
     if (%(m)s_frame_placement(&m, q, %(M)s_NFRAMES, R, o) != %(M)s_ERR_FRAME) return 4;
     if (%(m)s_frame_jacobian(&m, q, -1, J) != %(M)s_ERR_FRAME) return 4;
+    if (%(m)s_frame_kinematics(&m, q, %(M)s_NFRAMES, R, o, J) != %(M)s_ERR_FRAME) return 4;
     for (;;) {
         for (i = 0; i < %(NQ)s; ++i) if (scanf("%%lf", &q[i]) != 1) return 0;
         for (i = 0; i < %(M)s_DOF; ++i) if (scanf("%%lf", &u[i]) != 1) return 3;
@@ -103,6 +104,11 @@ int main(void) {
             for (i = 0; i < 3; ++i) printf("%%.17g ", o[i]);
             for (i = 0; i < 6 * %(M)s_DOF; ++i) printf("%%.17g ", J[i]);
             for (i = 0; i < 6; ++i) printf("%%.17g ", a[i]);
+            /* The placement and Jacobian again, in one pass. */
+            if (%(m)s_frame_kinematics(&m, q, k, R, o, J)) return 5;
+            for (i = 0; i < 9; ++i) printf("%%.17g ", R[i]);
+            for (i = 0; i < 3; ++i) printf("%%.17g ", o[i]);
+            for (i = 0; i < 6 * %(M)s_DOF; ++i) printf("%%.17g ", J[i]);
         }
         %(m)s_center_of_mass(&m, q, c);
         %(m)s_com_jacobian(&m, q, Jc);
@@ -110,6 +116,10 @@ int main(void) {
         for (i = 0; i < 3; ++i) printf("%%.17g ", c[i]);
         for (i = 0; i < 3 * %(M)s_DOF; ++i) printf("%%.17g ", Jc[i]);
         for (i = 0; i < 6 * %(M)s_DOF; ++i) printf("%%.17g ", A[i]);
+        /* The centre of mass and its Jacobian again, in one pass. */
+        %(m)s_com_kinematics(&m, q, c, Jc);
+        for (i = 0; i < 3; ++i) printf("%%.17g ", c[i]);
+        for (i = 0; i < 3 * %(M)s_DOF; ++i) printf("%%.17g ", Jc[i]);
         printf("\n");
     }
 }
@@ -223,8 +233,8 @@ def check_kinematics(work, m, model, data, states, base, free=False):
     res = subprocess.run([exe], input="\n".join(lines) + "\n", capture_output=True, text=True)
     if res.returncode != 0:
         raise SystemExit(f"{base}: kinematics driver exited {res.returncode}")
-    worst = {k: 0.0 for k in ["placement", "frame Jacobian", "J-dot u", "com", "com Jacobian",
-                              "centroidal map"]}
+    worst = {k: 0.0 for k in ["placement", "frame Jacobian", "frame_kinematics", "J-dot u", "com",
+                              "com Jacobian", "com_kinematics", "centroidal map"]}
 
     def err(key, ours, ref):
         # Pinocchio returns a one-column matrix as a vector.
@@ -243,23 +253,36 @@ def check_kinematics(work, m, model, data, states, base, free=False):
             at += 6 * nv
             a = vals[at:at + 6]
             at += 6
-            err("placement", np.concatenate([R.ravel(), o]),
-                np.concatenate([data.oMf[f].rotation.ravel(), data.oMf[f].translation]))
+            # frame_kinematics: the same placement and Jacobian in one pass.
+            R1, o1 = vals[at:at + 9].reshape(3, 3), vals[at + 9:at + 12]
+            at += 12
+            J1 = vals[at:at + 6 * nv].reshape(6, nv)
+            at += 6 * nv
+            placement = np.concatenate([data.oMf[f].rotation.ravel(), data.oMf[f].translation])
+            err("placement", np.concatenate([R.ravel(), o]), placement)
+            err("frame_kinematics", np.concatenate([R1.ravel(), o1]), placement)
             acc = pin.getFrameClassicalAcceleration(model, data, f, pin.LOCAL_WORLD_ALIGNED)
             err("J-dot u", a, np.concatenate([acc.linear, acc.angular]))
-            err("frame Jacobian", J, pin.computeFrameJacobian(model, data, q, f, pin.LOCAL_WORLD_ALIGNED))
+            Jref = pin.computeFrameJacobian(model, data, q, f, pin.LOCAL_WORLD_ALIGNED)
+            err("frame Jacobian", J, Jref)
+            err("frame_kinematics", J1, Jref)
         c = vals[at:at + 3]
         Jc = vals[at + 3:at + 3 + 3 * nv].reshape(3, nv)
-        A = vals[at + 3 + 3 * nv:].reshape(6, nv)
-        err("com", c, pin.centerOfMass(model, data, q))
-        err("com Jacobian", Jc, pin.jacobianCenterOfMass(model, data, q))
+        A = vals[at + 3 + 3 * nv:at + 3 + 9 * nv].reshape(6, nv)
+        c1 = vals[at + 3 + 9 * nv:at + 6 + 9 * nv]
+        Jc1 = vals[at + 6 + 9 * nv:].reshape(3, nv)
+        cref, Jcref = pin.centerOfMass(model, data, q), pin.jacobianCenterOfMass(model, data, q)
+        err("com", c, cref)
+        err("com Jacobian", Jc, Jcref)
+        err("com_kinematics", c1, cref)
+        err("com_kinematics", Jc1, Jcref)
         err("centroidal map", A, pin.computeCentroidalMap(model, data, q))
     print(f"{base}: {len(frames)} output frames ({', '.join(names)}) against Pinocchio: "
           + ", ".join(f"{k} {v:.1e}" for k, v in worst.items()))
     return worst
 
 
-def time_kinematics(work, m, model, base, timer, runs, record):
+def time_kinematics(work, m, model, base, timer, runs, record, free=False):
     """Times the last output frame's placement and Jacobian, the centre of mass with its
     Jacobian and the centroidal map against Pinocchio's, alternating, the best of `runs`."""
     src = open(os.path.join(work, "c", m + ".c")).read()
@@ -268,7 +291,7 @@ def time_kinematics(work, m, model, base, timer, runs, record):
     pin_name = [model.frames[f].name for f in range(model.nframes)
                 if re.sub(r"\W", "_", model.frames[f].name, flags=re.ASCII) == last][0]
     drv = os.path.join(work, "kinematics_timing.c")
-    open(drv, "w").write(KINEMATICS_TIMING % {"m": m, "M": m.upper()})
+    open(drv, "w").write(KINEMATICS_TIMING % sizes(m, free))
     exe = os.path.join(work, "kinematics_timing")
     subprocess.run(["gcc", "-std=c99", *FLAGS, "-I", os.path.join(work, "c"), drv,
                     os.path.join(work, "c", m + ".c"), "-lm", "-o", exe], check=True)
@@ -316,34 +339,41 @@ def main():
     sys.exit(1 if bad else 0)
 
 
-FLAGS = ["-O3", "-march=native", "-DNDEBUG"]
+# Floating-point contraction (fused multiply-add) explicit: g++ contracts by default, gcc in
+# ISO C mode (-std=c99) does not, so the same -O3 would compile the two sides differently.
+FLAGS = ["-O3", "-march=native", "-ffp-contract=fast", "-DNDEBUG"]
 
 KINEMATICS_TIMING = r"""
 #define _POSIX_C_SOURCE 199309L
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <time.h>
 #include "%(m)s.h"
 static double now(void) { struct timespec t; clock_gettime(CLOCK_MONOTONIC, &t); return t.tv_sec + 1e-9 * t.tv_nsec; }
-enum { S = 64, REPS = 2000, N = %(M)s_DOF, F = %(M)s_NFRAMES - 1 };
+enum { S = 64, REPS = 2000, N = %(M)s_DOF, NQ = %(NQ)s, F = %(M)s_NFRAMES - 1 };
 int main(void) {
-    static double q[S][N], R[9], o[3], J[6 * N], c[3], Jc[3 * N], A[6 * N];
+    static double q[S][NQ], R[9], o[3], J[6 * N], c[3], Jc[3 * N], A[6 * N];
     double p[%(M)s_NPARAMS], sink = 0, best[3] = {1e30, 1e30, 1e30};
     %(m)s_model m;
     %(m)s_default_params(p);
     if (%(m)s_init(&m, p)) return 2;
     srand(3);
-    for (int s = 0; s < S; ++s) for (int i = 0; i < N; ++i) q[s][i] = 2.0 * rand() / RAND_MAX - 1.0;
+    for (int s = 0; s < S; ++s) {
+        for (int i = 0; i < NQ; ++i) q[s][i] = 2.0 * rand() / RAND_MAX - 1.0;
+        %(NORMALIZE)s
+    }
+    /* Every state is one the per-frame functions take (a unit quaternion). */
+    for (int s = 0; s < S; ++s) if (%(m)s_frame_kinematics(&m, q[s], F, R, o, J)) return 3;
     for (int round = 0; round < 7; ++round) {
         double t0 = now();
         for (int r = 0; r < REPS; ++r) {
-            sink += %(m)s_frame_placement(&m, q[r %% S], F, R, o) + %(m)s_frame_jacobian(&m, q[r %% S], F, J);
+            sink += %(m)s_frame_kinematics(&m, q[r %% S], F, R, o, J);
             sink += J[0] + o[0];
         }
         double t1 = now();
         for (int r = 0; r < REPS; ++r) {
-            %(m)s_center_of_mass(&m, q[r %% S], c);
-            %(m)s_com_jacobian(&m, q[r %% S], Jc);
+            %(m)s_com_kinematics(&m, q[r %% S], c, Jc);
             sink += c[0] + Jc[0];
         }
         double t2 = now();
@@ -564,7 +594,7 @@ def check(path, args, timer, record=None):
         worst.update(check_kinematics(work, m, model, data, states, base, free))
         ktimer = getattr(args, "kinematics_timer", None)
         if ktimer and not mimic:
-            time_kinematics(work, m, model, base, ktimer, getattr(args, "runs", 1), record)
+            time_kinematics(work, m, model, base, ktimer, getattr(args, "runs", 1), record, free)
     record.update(nv=nv, worst=max(worst.values()))
     print(f"{base}: {nv} joints, {args.states} random states against Pinocchio {pin.__version__}: "
           + ", ".join(f"{k} {v:.1e}" for k, v in worst.items()))

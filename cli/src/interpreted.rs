@@ -186,9 +186,8 @@ pub struct FrameState {
 
 impl Interpreted {
     /// The task-space functions' outputs at `q`, `u` (the generated code's
-    /// `frame_placement`, `frame_jacobian`, `frame_acceleration_bias` per frame,
-    /// `center_of_mass`, `com_jacobian`, `centroidal_momentum_matrix`), or why the model has
-    /// none.
+    /// `frame_kinematics` (placement and Jacobian in one pass) and `frame_acceleration_bias`
+    /// per frame, `com_kinematics`, `centroidal_momentum_matrix`), or why the model has none.
     pub fn task_space(&self, q: &[f64], u: &[f64]) -> Result<TaskSpace, String> {
         let sh = &self.shared;
         let per_frame = |id: RowId| {
@@ -197,9 +196,8 @@ impl Interpreted {
                 .find(|(r, _)| *r == id)
                 .map(|(_, t)| t)
         };
-        let (Some(place), Some(jac), Some(bias)) = (
-            per_frame(RowId::FramePlacement),
-            per_frame(RowId::FrameJacobian),
+        let (Some(kinematics), Some(bias)) = (
+            per_frame(RowId::FrameKinematics),
             per_frame(RowId::FrameAccelerationBias),
         ) else {
             return Err(format!(
@@ -212,20 +210,22 @@ impl Interpreted {
         let eval = |t: &Tape| self.run(t, &a, |v| v.to_vec());
         let mut frames = Vec::with_capacity(sh.frame_names.len());
         for (k, name) in sh.frame_names.iter().enumerate() {
-            let p = eval(&place[k]);
+            let p = eval(&kinematics[k]);
             frames.push(FrameState {
                 name: name.clone(),
                 rotation: p[..9].to_vec(),
                 origin: p[9..12].to_vec(),
-                jacobian: eval(&jac[k]),
+                jacobian: p[12..].to_vec(),
                 bias: eval(&bias[k]),
             });
         }
         let straight = |id: RowId| sh.find(id).map(eval).unwrap_or_default();
+        let mut com = straight(RowId::ComKinematics);
+        let com_jacobian = com.split_off(com.len().min(3));
         Ok(TaskSpace {
             frames,
-            com: straight(RowId::CenterOfMass),
-            com_jacobian: straight(RowId::ComJacobian),
+            com,
+            com_jacobian,
             centroidal: straight(RowId::CentroidalMomentumMatrix),
         })
     }

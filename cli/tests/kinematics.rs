@@ -22,7 +22,7 @@ static void place(const double q[2], int k, double R[9], double o[3]) {
 int main(void) {
     const double q[2] = {0.4, -1.1}, u[2] = {0.8, 1.7}, h = 1e-6;
     double R[9], o[3], J[12], a[6], c[3], Jc[6], A[12], Rp[9], op[3], Rm[9], om[3];
-    double Jp[12], Jm[12];
+    double Jp[12], Jm[12], R2[9], o2[3], J2[12], c2[3], Jc2[6];
     int k, i, j;
     double_pendulum_default_params(p);
     if (double_pendulum_init(&m, p)) return 2;
@@ -62,6 +62,11 @@ int main(void) {
             for (i = 0; i < 6; ++i)
                 printf(" %.17g", ((Jp[2 * i] - Jm[2 * i]) * u[0] + (Jp[2 * i + 1] - Jm[2 * i + 1]) * u[1]) / (2 * h));
         }
+        /* The placement and Jacobian again, in one pass. */
+        if (double_pendulum_frame_kinematics(&m, q, k, R2, o2, J2)) { printf("fail\n"); }
+        for (i = 0; i < 9; ++i) printf(" %.17g", R2[i]);
+        for (i = 0; i < 3; ++i) printf(" %.17g", o2[i]);
+        for (i = 0; i < 12; ++i) printf(" %.17g", J2[i]);
         printf("\n");
     }
     double_pendulum_center_of_mass(&m, q, c);
@@ -70,7 +75,10 @@ int main(void) {
     for (i = 0; i < 3; ++i) printf("%.17g ", c[i]);
     for (i = 0; i < 6; ++i) printf("%.17g ", Jc[i]);
     for (i = 0; i < 12; ++i) printf("%.17g ", A[i]);
-    printf("\n");
+    double_pendulum_com_kinematics(&m, q, c2, Jc2);
+    for (i = 0; i < 3; ++i) printf("%.17g ", c2[i]);
+    for (i = 0; i < 6; ++i) printf("%.17g ", Jc2[i]);
+    printf("%d\n", double_pendulum_frame_kinematics(&m, q, 2, R2, o2, J2));
     return 0;
 }
 "#;
@@ -120,6 +128,20 @@ fn double_pendulum_frames_match_closed_form() {
             1e-14,
         );
         close(&format!("{name} p"), &x[9..12], p, 1e-14);
+        // frame_kinematics: the same placement (closed form) and Jacobian in one pass.
+        close(
+            &format!("{name} frame_kinematics R"),
+            &x[48..57],
+            &[c, 0.0, s, 0.0, 1.0, 0.0, -s, 0.0, c],
+            1e-14,
+        );
+        close(&format!("{name} frame_kinematics p"), &x[57..60], p, 1e-14);
+        close(
+            &format!("{name} frame_kinematics J"),
+            &x[60..72],
+            &x[12..24],
+            1e-15,
+        );
         // The Jacobian, row-major 6 x 2, against the finite differences (linear, angular
         // per column).
         let jac = &x[12..24];
@@ -176,6 +198,9 @@ fn double_pendulum_frames_match_closed_form() {
         a[2 * 4 + j] = h(p1, dp1, m1) + h(p2, dp2, m2) + i1 * w1 + i2 * 1.0;
     }
     close("centroidal map", &x[9..21], &a, 1e-13);
+    close("com_kinematics c", &x[21..24], &com, 1e-14);
+    close("com_kinematics J", &x[24..30], &jc, 1e-14);
+    assert_eq!(x[30], -7.0, "frame_kinematics out of range");
     // MATLAB/Octave, where installed: the same placement and an error out of range.
     let octave = Command::new("octave").arg("--version").output();
     if octave.is_err() {
@@ -188,6 +213,8 @@ fn double_pendulum_frames_match_closed_form() {
     let script = "p = double_pendulum_default_params(); \
         [R, o] = double_pendulum_frame_placement(p, [0.4; -1.1], 2); \
         printf('%.15g %.15g %.15g %.15g\\n', R(1,3), o(1), o(3), double_pendulum_center_of_mass(p, [0.4; -1.1])(3)); \
+        [R2, o2, J2] = double_pendulum_frame_kinematics(p, [0.4; -1.1], 2); [c2, Jc2] = double_pendulum_com_kinematics(p, [0.4; -1.1]); \
+        printf('%.15g %.15g %.15g %.15g %.15g\\n', R2(1,3), o2(1), o2(3), J2(5,2), c2(3)); \
         try, double_pendulum_frame_placement(p, [0.4; -1.1], 3); catch e, disp(e.identifier); end";
     let o = Command::new("octave")
         .args(["--no-gui", "--quiet", "--eval", script])
@@ -203,6 +230,20 @@ fn double_pendulum_frames_match_closed_form() {
         .map(|s| s.parse().unwrap())
         .collect();
     close("MATLAB", &v, &[s12, p2[0], p2[2], com[2]], 1e-13);
+    let v2: Vec<f64> = text
+        .lines()
+        .nth(1)
+        .unwrap_or_default()
+        .split_whitespace()
+        .map(|s| s.parse().unwrap())
+        .collect();
+    // Link 2's angular velocity about Y per unit b2_dot: J(5, 2) = 1.
+    close(
+        "MATLAB frame_kinematics, com_kinematics",
+        &v2,
+        &[s12, p2[0], p2[2], 1.0, com[2]],
+        1e-13,
+    );
     assert!(
         text.contains("double_pendulum:frame"),
         "MATLAB frame out of range: {text}{}",

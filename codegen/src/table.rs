@@ -143,9 +143,11 @@ pub enum RowId {
     Momentum,
     FramePlacement,
     FrameJacobian,
+    FrameKinematics,
     FrameAccelerationBias,
     CenterOfMass,
     ComJacobian,
+    ComKinematics,
     CentroidalMomentumMatrix,
     InverseDynamicsDerivatives,
     ForwardDynamicsDerivatives,
@@ -179,9 +181,11 @@ impl RowId {
         RowId::Momentum,
         RowId::FramePlacement,
         RowId::FrameJacobian,
+        RowId::FrameKinematics,
         RowId::FrameAccelerationBias,
         RowId::CenterOfMass,
         RowId::ComJacobian,
+        RowId::ComKinematics,
         RowId::CentroidalMomentumMatrix,
         RowId::InverseDynamicsDerivatives,
         RowId::ForwardDynamicsDerivatives,
@@ -215,9 +219,11 @@ impl RowId {
             RowId::Momentum => "momentum",
             RowId::FramePlacement => "frame_placement",
             RowId::FrameJacobian => "frame_jacobian",
+            RowId::FrameKinematics => "frame_kinematics",
             RowId::FrameAccelerationBias => "frame_acceleration_bias",
             RowId::CenterOfMass => "center_of_mass",
             RowId::ComJacobian => "com_jacobian",
+            RowId::ComKinematics => "com_kinematics",
             RowId::CentroidalMomentumMatrix => "centroidal_momentum_matrix",
             RowId::InverseDynamicsDerivatives => "inverse_dynamics_derivatives",
             RowId::ForwardDynamicsDerivatives => "forward_dynamics_derivatives",
@@ -411,6 +417,13 @@ pub fn frame_roots(id: RowId, c: &Ctx, k: usize) -> Result<Vec<Id>, Error> {
     Ok(match id {
         RowId::FramePlacement => f.rotation.iter().chain(&f.origin).copied().collect(),
         RowId::FrameJacobian => f.jacobian.clone(),
+        RowId::FrameKinematics => f
+            .rotation
+            .iter()
+            .chain(&f.origin)
+            .chain(&f.jacobian)
+            .copied()
+            .collect(),
         RowId::FrameAccelerationBias => f.bias.to_vec(),
         _ => return Err(Error::Derivation(format!("{} is not per frame", id.name()))),
     })
@@ -997,6 +1010,29 @@ pub const ROWS: &[Row] = &[
         roots: None,
     },
     Row {
+        id: RowId::FrameKinematics,
+        args: QF,
+        outs: &[
+            Out::Grid(Len::Three, Len::Three),
+            Out::Vector(Len::Three),
+            Out::Grid(Len::Six, Len::Dof),
+        ],
+        fallible: true,
+        when: When::TaskSpace,
+        foreign: true,
+        f32: true,
+        in_trait: true,
+        always_inline: false,
+        matlab_out: "[R, origin, J]",
+        doc: "An output frame's placement and Jacobian in one pass, sharing the chain's \
+              placements (Pinocchio's `computeFrameJacobian` with its `oMf`): `R` and the \
+              origin as `frame_placement` gives them, `J` as `frame_jacobian`. An error for a \
+              frame index out of range.",
+        kind: Kind::PerFrame,
+        alternative: None,
+        roots: None,
+    },
+    Row {
         id: RowId::FrameAccelerationBias,
         args: QUF,
         outs: &[Out::Vector(Len::Six)],
@@ -1045,6 +1081,27 @@ pub const ROWS: &[Row] = &[
         kind: Kind::Straight,
         alternative: None,
         roots: Some(|c| Ok(task_space(c)?.com_jacobian.clone())),
+    },
+    Row {
+        id: RowId::ComKinematics,
+        args: Q,
+        outs: &[Out::Vector(Len::Three), Out::Grid(Len::Three, Len::Dof)],
+        fallible: false,
+        when: When::TaskSpace,
+        foreign: true,
+        f32: true,
+        in_trait: true,
+        always_inline: false,
+        matlab_out: "[c, J]",
+        doc: "The centre of mass and its Jacobian in one pass, sharing the bodies' placements \
+              (Pinocchio's `jacobianCenterOfMass` with its `com`): `c` as `center_of_mass` \
+              gives it, `J` as `com_jacobian`.",
+        kind: Kind::Straight,
+        alternative: None,
+        roots: Some(|c| {
+            let t = task_space(c)?;
+            Ok(t.com.iter().chain(&t.com_jacobian).copied().collect())
+        }),
     },
     Row {
         id: RowId::CentroidalMomentumMatrix,

@@ -29,6 +29,14 @@ const NOT_IN_SYSTEM: &[(&str, &str)] = &[
         "task space: the CLI's and Python's kinematics",
     ),
     (
+        "frame_kinematics",
+        "task space: the CLI's and Python's kinematics",
+    ),
+    (
+        "com_kinematics",
+        "task space: the CLI's and Python's kinematics",
+    ),
+    (
         "frame_jacobian",
         "task space: the CLI's and Python's kinematics",
     ),

@@ -270,7 +270,9 @@ fn config_user_crate_builds_from_a_fresh_lock_file_and_matches() {
              let c = Dynamics::center_of_mass(&p, &[0.4, -1.1]).unwrap();\n    \
              let j = Dynamics::frame_jacobian(&p, &[0.4, -1.1], 1).unwrap();\n    \
              let e = p.frame_jacobian(&[0.4, -1.1], 2).unwrap_err();\n    \
-             println!(\"pendulum {{:?}} {{}} {{}} {{}} {{}} {{}} {{}} {{}} {{}}\", <double_pendulum::Model as Dynamics<2, 2>>::FRAME_NAMES, r[0][2], o[0], o[2], o32[0], c[2], j[4][0], j[4][1], e);\n    \
+             let (r2, o2, j2) = Dynamics::frame_kinematics(&p, &[0.4, -1.1], 1).unwrap();\n    \
+             let (c32, _) = double_pendulum::f32::Model::new(Default::default()).unwrap().com_kinematics(&[0.4, -1.1]);\n    \
+             println!(\"pendulum {{:?}} {{}} {{}} {{}} {{}} {{}} {{}} {{}} {{}} {{}} {{}} {{}} {{}}\", <double_pendulum::Model as Dynamics<2, 2>>::FRAME_NAMES, r[0][2], o[0], o[2], o32[0], c[2], j[4][0], j[4][1], r2[0][2], o2[2], j2[4][1], c32[2], e);\n    \
              let fb = four_bar::Model::new(Default::default()).unwrap();\n    \
              let (mut q, mut u) = ([0.3, 0.9, 1.9], [2.0, 0.0, 0.0]);\n    \
              fb.consistent(&mut q, &mut u).unwrap();\n    \
@@ -359,6 +361,11 @@ fn config_user_crate_builds_from_a_fresh_lock_file_and_matches() {
         (4, zc, 1e-15),
         (5, 1.0, 0.0),
         (6, 1.0, 0.0),
+        // frame_kinematics (the trait's) and com_kinematics (f32): the same in one pass.
+        (7, b12.sin(), 1e-15),
+        (8, z2, 1e-15),
+        (9, 1.0, 0.0),
+        (10, zc, 1e-6),
     ] {
         assert!(
             (num(i) - want).abs() <= tol,

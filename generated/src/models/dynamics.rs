@@ -196,6 +196,20 @@ pub trait Dynamics<const N: usize, const I: usize, const NQ: usize = N>: Sized {
             frames: 0,
         })
     }
+    /// An output frame's placement and Jacobian in one pass, sharing the chain's placements (Pinocchio's `computeFrameJacobian` with its `oMf`): `R` and the origin as `frame_placement` gives them, `J` as `frame_jacobian`. An error for a frame index out of range.
+    /// (Models with contact coordinates: none.)
+    #[allow(clippy::type_complexity)]
+    fn frame_kinematics(
+        &self,
+        q: &[f64; NQ],
+        frame: usize,
+    ) -> Result<([[f64; 3]; 3], [f64; 3], [[f64; N]; 6]), Error> {
+        let _ = (q, frame);
+        Err(Error::FrameIndex {
+            index: frame,
+            frames: 0,
+        })
+    }
     /// An output frame's acceleration at zero `u̇`, `J̇ u`: the classical acceleration of its origin, then its angular acceleration, world axes. An error for a frame index out of range.
     /// (Models with contact coordinates: none.)
     fn frame_acceleration_bias(
@@ -219,6 +233,12 @@ pub trait Dynamics<const N: usize, const I: usize, const NQ: usize = N>: Sized {
     /// The Jacobian of the centre of mass, 3 × DOF, world axes.
     /// (Models with contact coordinates: none.)
     fn com_jacobian(&self, q: &[f64; NQ]) -> Option<[[f64; N]; 3]> {
+        let _ = (q,);
+        None
+    }
+    /// The centre of mass and its Jacobian in one pass, sharing the bodies' placements (Pinocchio's `jacobianCenterOfMass` with its `com`): `c` as `center_of_mass` gives it, `J` as `com_jacobian`.
+    /// (Models with contact coordinates: none.)
+    fn com_kinematics(&self, q: &[f64; NQ]) -> Option<([f64; 3], [[f64; N]; 3])> {
         let _ = (q,);
         None
     }

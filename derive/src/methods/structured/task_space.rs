@@ -8,6 +8,7 @@
 //! moment and inertia summed from the leaves up (the composite-rigid-body way), so each
 //! column costs O(1).
 
+use super::welded::Part;
 use super::*;
 
 /// One output frame: `R` (row-major, frame to ground), its origin `p`, the Jacobian `J`
@@ -55,7 +56,12 @@ pub fn task_space(model: &Model, graph: &mut Graph) -> Result<Option<TaskSpace>,
         let (contact, _) = b.contact()?;
         let (frames, chain) = b.frames_and_chain(&contact)?;
         let kin = b.kinematics(&frames, &contact)?;
-        b.task_space(&frames, &chain, &kin).map(Some)
+        // Welded bodies as one, as the recursions take them (a hand's fingers, a foot).
+        let welded = match b.joint_motion(&frames, &kin)? {
+            Some(motion) => motion.welded,
+            None => super::welded::Welded::alone(model.bodies.len()),
+        };
+        b.task_space(&frames, &chain, &kin, &welded).map(Some)
     })();
     *graph = b.g;
     result
@@ -76,6 +82,7 @@ impl Builder<'_> {
         frames: &[Pose],
         chain: &Chain,
         kin: &[Kin],
+        welded: &super::welded::Welded,
     ) -> Result<TaskSpace, Error> {
         let model = self.model;
         let n = model.n();
@@ -154,13 +161,29 @@ impl Builder<'_> {
         }
         // Centre of mass: Σ m p / Σ m, the reciprocal of the total mass a parameter of its own
         // (`Model::total_mass_index`), computed once with the model's constants.
+        // A cluster of welded bodies counts once, by its constant mass, first moment `h` and
+        // inertia about its root frame's origin `o` (root axes): `Σ m p = M o + R h`.
         let inv = self.g.var(Var::InvP(model.total_mass_index()));
         let mut moment = self.zeros();
-        for k in kin {
-            if !self.g.is_zero(k.mass) {
-                let mp = self.scale3(k.mass, &k.p);
-                moment = self.add3(&moment, &mp);
-            }
+        let mut clusters = Vec::new();
+        for (b, k) in kin.iter().enumerate() {
+            let mp = match welded.part[b] {
+                Part::Merged => continue,
+                Part::Alone if self.g.is_zero(k.mass) => continue,
+                Part::Alone => self.scale3(k.mass, &k.p),
+                Part::Cluster {
+                    mass,
+                    first,
+                    inertia,
+                } => {
+                    let pose = frames[model.bodies[b].frame];
+                    let h = self.mat_vec(&pose.r, &first);
+                    let mo = self.scale3(mass, &pose.o);
+                    clusters.push((b, mass, h, inertia));
+                    self.add3(&mo, &h)
+                }
+            };
+            moment = self.add3(&moment, &mp);
         }
         let com = self.scale3(inv, &moment);
         // Per motion, of the bodies it moves (its subtree): the mass, the first moment and the
@@ -171,22 +194,52 @@ impl Builder<'_> {
         let mut first = vec![self.zeros(); count];
         let mut inertia = vec![[[zero; 3]; 3]; count];
         let mut spins: Vec<(usize, V3)> = Vec::new();
-        for (body, k) in model.bodies.iter().zip(kin) {
-            if self.g.is_zero(k.mass) {
+        for &(b, m, h, inertia_o) in &clusters {
+            let Some(e) = chain.heads[model.bodies[b].frame] else {
+                continue;
+            };
+            // About c: R J_o Rᵀ + (2 h·d) 1 − h dᵀ − d hᵀ + M (|d|² 1 − d dᵀ), d = o − c.
+            let pose = frames[model.bodies[b].frame];
+            let world = self.rotate_inertia(&pose.r, &inertia_o);
+            let d = self.sub3(&pose.o, &com);
+            let hd = self.g.dot(&h, &d);
+            let hd2 = self.g.add(hd, hd);
+            let dd = self.g.dot(&d, &d);
+            for i in 0..3 {
+                for j in i..3 {
+                    let a = self.g.mul(h[i], d[j]);
+                    let c = self.g.mul(d[i], h[j]);
+                    let ddij = self.g.mul(d[i], d[j]);
+                    let mut point = self.g.neg(ddij);
+                    if i == j {
+                        point = self.g.add(point, dd);
+                    }
+                    let mut x = self.g.mul(m, point);
+                    x = self.g.sub(x, a);
+                    x = self.g.sub(x, c);
+                    if i == j {
+                        x = self.g.add(x, hd2);
+                    }
+                    let w = self.g.add(world[i][j], x);
+                    inertia[e][i][j] = self.g.add(inertia[e][i][j], w);
+                    if i != j {
+                        inertia[e][j][i] = inertia[e][i][j];
+                    }
+                }
+            }
+            let mo = self.scale3(m, &pose.o);
+            let f = self.add3(&mo, &h);
+            mass[e] = self.g.add(mass[e], m);
+            first[e] = self.add3(&first[e], &f);
+        }
+        for (b, (body, k)) in model.bodies.iter().zip(kin).enumerate() {
+            if self.g.is_zero(k.mass) || !matches!(welded.part[b], Part::Alone) {
                 continue;
             }
             let r = frames[body.frame].r;
             // R I Rᵀ plus the point mass' m ([ρ]ᵀ[ρ]) about c, ρ = p − c.
             let ri = self.mat_mul(&r, &k.inertia);
-            let mut world = [[zero; 3]; 3];
-            for i in 0..3 {
-                for j in i..3 {
-                    let row = [ri[i][0], ri[i][1], ri[i][2]];
-                    let col = [r[j][0], r[j][1], r[j][2]];
-                    world[i][j] = self.g.dot(&row, &col);
-                    world[j][i] = world[i][j];
-                }
-            }
+            let mut world = self.rotate_inertia(&r, &k.inertia);
             if let Some((coord, axis)) = k.spin {
                 // A rotor spinning in its housing: `R I e_axis` per unit of its spin speed.
                 let e = [ri[0][axis], ri[1][axis], ri[2][axis]];
@@ -288,5 +341,19 @@ impl Builder<'_> {
             com_jacobian,
             centroidal,
         })
+    }
+
+    /// `R I Rᵀ` of a symmetric `I`: the six distinct entries.
+    fn rotate_inertia(&mut self, r: &M3, inertia: &M3) -> M3 {
+        let zero = self.g.zero();
+        let ri = self.mat_mul(r, inertia);
+        let mut world = [[zero; 3]; 3];
+        for i in 0..3 {
+            for j in i..3 {
+                world[i][j] = self.g.dot(&ri[i], &r[j]);
+                world[j][i] = world[i][j];
+            }
+        }
+        world
     }
 }
