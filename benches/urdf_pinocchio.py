@@ -6,10 +6,11 @@ states; without --only also the task-space functions (each output frame's placem
 Jacobian and classical acceleration, the centre of mass, its Jacobian, the centroidal map). Usage:
 
     urdf_pinocchio.py ROBOT.urdf... [--states 200] [--unicycle target/debug/unicycle]
-                      [--tol 1e-10] [--time] [--only]
+                      [--tol 1e-10] [--tol-kinematics 1e-12] [--time] [--only]
 
 Derives each robot with `unicycle derive ROBOT.urdf --emit c`, compiles the generated C with a
-small driver (gcc -O2), and prints the worst relative errors; exits 1 above the tolerance. A
+small driver (gcc -O2), and prints the worst relative errors; exits 1 above the tolerance (the
+task-space functions' own, 1e-12, for those). A
 robot with mimic joints is compared with Pinocchio's mimic model (`mimic=True`: no coordinate
 of their own), its forward dynamics from Pinocchio's M and bias.
 With --time it also times the generated C's forward and inverse dynamics against Pinocchio's
@@ -315,6 +316,9 @@ def main():
     ap.add_argument("--states", type=int, default=200)
     ap.add_argument("--unicycle", default="target/debug/unicycle")
     ap.add_argument("--tol", type=float, default=1e-10)
+    ap.add_argument("--tol-kinematics", type=float, default=1e-12,
+                    help="the task-space functions' own bound (placements, Jacobians, centre of "
+                         "mass, centroidal map)")
     ap.add_argument("--time", action="store_true")
     ap.add_argument("--runs", type=int, default=1, help="with --time: runs per timer, alternating (best of)")
     ap.add_argument("--time-kinematics", action="store_true",
@@ -475,6 +479,7 @@ def check(path, args, timer, record=None):
     """Compares one robot; returns whether it failed. Fills `record` (a dict) with the derive
     time and memory, the worst errors and, timed, ns per call of ours and Pinocchio's."""
     record = {} if record is None else record
+    bad_kinematics = False
     work = tempfile.mkdtemp(prefix="urdf-pinocchio-")
     mimic = "<mimic" in open(path).read()
     base = os.path.basename(path)
@@ -591,7 +596,12 @@ def check(path, args, timer, record=None):
         states = []
         for th, v, _, _ in cases:
             states.append((th, pin_configuration(model, joints, th, free), v))
-        worst.update(check_kinematics(work, m, model, data, states, base, free))
+        kinematics = check_kinematics(work, m, model, data, states, base, free)
+        worst.update(kinematics)
+        tol_k = getattr(args, "tol_kinematics", 1e-12)
+        if max(kinematics.values()) > tol_k:
+            print(f"{base}: task-space kinematics beyond {tol_k:g}")
+            bad_kinematics = True
         ktimer = getattr(args, "kinematics_timer", None)
         if ktimer and not mimic:
             time_kinematics(work, m, model, base, ktimer, getattr(args, "runs", 1), record, free)
@@ -620,7 +630,7 @@ def check(path, args, timer, record=None):
         record.update(fd=fd, inv=inv, aba=aba, rnea=rnea)
         print(f"| {base} | {nv} | {derive_s:.2f} s | {fd:.0f} / {aba:.0f} ns = {fd / aba:.2f} "
               f"| {inv:.0f} / {rnea:.0f} ns = {inv / rnea:.2f} | {max(worst.values()):.0e} |")
-    return max(worst.values()) > args.tol
+    return max(worst.values()) > args.tol or bad_kinematics
 
 
 if __name__ == "__main__":
