@@ -565,11 +565,12 @@ impl System for Interpreted {
         self.shared.model.tilt()
     }
     fn forward_dynamics(&self, q: &[f64], u: &[f64], tau: &[f64]) -> Result<Vec<f64>, DynError> {
-        check_inputs(q, u, tau, (self.nq(), self.n), self.input_count())?;
-        unicycle_dynamics::check_unit(q, &self.quaternions())?;
+        // Its steps check the inputs themselves (`Step::Finite`); no free joint has wheels.
         if self.is_constrained() {
             return self.constrained_forward_dynamics(q, u, tau);
         }
+        check_inputs(q, u, tau, (self.nq(), self.n), self.input_count())?;
+        unicycle_dynamics::check_unit(q, &self.quaternions())?;
         if let Some(t) = self.shared.find(RowId::ForwardDynamics) {
             // The articulated-body algorithm: a pivot that is not positive gives NaN.
             let x = self.run(t, &self.args(q, u, tau, &[]), |out| out.to_vec());

@@ -35,14 +35,15 @@ pub enum Step {
     /// The steps of [`SOLVE`], keeping `M`, `r` and `A` for the steps after it.
     Solve,
     /// `λ` of `(A Aᵀ) λ = A (M u̇ − r)` at the accelerations of [`Step::Solve`]
-    /// (`Degenerate`): per wheel the ground's force on it.
+    /// (`Degenerate`): per wheel the ground's force on it. The last step of its function,
+    /// whose value it is.
     Multipliers,
     /// The dependent coordinates by Newton on `h(q) = 0` from the values given, at most 50
     /// iterations (`Degenerate` where `∂h/∂q_D` is singular).
     Newton,
     /// The dependent speeds from `A(q) u = 0`, the others as given (`Degenerate` where `A_D`
     /// is singular); `NotConverged` unless Newton reached `max |h| ≤ CONVERGED` and every
-    /// speed is finite.
+    /// speed is finite. The last step of its function: it writes the completed state back.
     DependentSpeeds,
 }
 

@@ -978,7 +978,8 @@ fn methods(
             Kind::ForwardDynamics => forward_dynamics(plan, fl, solve),
             Kind::ConstraintForces => {
                 let m = plan.len(Len::Constraints);
-                let steps = constrained_steps(plan, fl, constrained::steps(row.kind));
+                let steps =
+                    constrained_steps(plan, fl, constrained::steps(row.kind).unwrap_or_default());
                 quote! {
                     #[doc = #doc]
                     /// Errors as `forward_dynamics`.
@@ -1101,12 +1102,7 @@ fn manifold(plan: &Plan<'_>, fl: Float) -> Option<TokenStream> {
 
 /// The steps of a constrained function (`crate::constrained`) over the runtime's
 /// `unicycle_dynamics::constrained`: the last one gives the function's value.
-fn constrained_steps(
-    plan: &Plan<'_>,
-    fl: Float,
-    steps: Option<&[constrained::Step]>,
-) -> TokenStream {
-    let steps = steps.unwrap_or_default();
+fn constrained_steps(plan: &Plan<'_>, fl: Float, steps: &[constrained::Step]) -> TokenStream {
     let m = plan.len(Len::Constraints);
     let model = match fl {
         Float::F64 => quote!(Model),
@@ -1155,8 +1151,12 @@ fn forward_dynamics(plan: &Plan<'_>, fl: Float, solve: &TokenStream) -> TokenStr
     let ty = fl.ty();
     let (nq, unit) = (q_len(plan), unit_check(plan));
     if plan.constrained {
-        let steps = constrained_steps(plan, fl, constrained::steps(Kind::ForwardDynamics));
-        let solve = constrained_steps(plan, fl, Some(constrained::SOLVE));
+        let steps = constrained_steps(
+            plan,
+            fl,
+            constrained::steps(Kind::ForwardDynamics).unwrap_or_default(),
+        );
+        let solve = constrained_steps(plan, fl, constrained::SOLVE);
         return quote! {
             /// The accelerations `u_dot` from `M u_dot + C + G = Q + Aᵀ λ` with the wheels'
             /// constraints `A u_dot + b = 0` (dependent speeds eliminated). Errors on

@@ -117,7 +117,7 @@ impl Unit<'_> {
             .filter(|j| !model.dependent_speeds.contains(j))
             .collect();
         let ni = ind.len();
-        let lu = nh.max(m).max(1);
+        let lu = self.lu();
         let fabs = self.prec.fabs();
         let lit = |v: f64| self.prec.lit(v);
         let (zero, one) = (lit(0.0), lit(1.0));

@@ -83,12 +83,11 @@ impl Printer<'_> {
             }
         };
         let steps = constrained::steps(row.kind).unwrap_or_default();
-        let mut sets = false;
+        // The index sets the steps use, named before the first step that reads one.
+        let need: Vec<Set> = steps.iter().flat_map(|&s| index_sets(s)).collect();
+        let first = steps.iter().position(|&s| index_sets(s).next().is_some());
         for (k, &step) in steps.iter().enumerate() {
-            // The index sets the steps from here on use, before the first of them.
-            let need: Vec<Set> = steps[k..].iter().flat_map(|&s| index_sets(s)).collect();
-            if !sets && index_sets(step).next().is_some() {
-                sets = true;
+            if Some(k) == first {
                 for set in [Set::Dep, Set::Speeds, Set::Free] {
                     if need.contains(&set) {
                         s.push_str(&self.set(set));
@@ -104,14 +103,17 @@ impl Printer<'_> {
     /// `dep`, `speeds` or `free` as a MATLAB row of indices.
     fn set(&self, set: Set) -> String {
         let model = self.plan.model;
-        let free: Vec<usize> = (0..self.plan.n)
-            .filter(|j| !model.dependent_speeds.contains(j))
-            .collect();
         match set {
             Set::Dep => format!("dep = {};\n", indices(&model.dependent)),
             Set::Speeds => format!("speeds = {};\n", indices(&model.dependent_speeds)),
-            Set::Free => format!("free = {};\n", indices(&free)),
+            Set::Free => format!("free = {};\n", indices(&self.free_speeds())),
         }
+    }
+
+    /// The independent speeds (0-based).
+    fn free_speeds(&self) -> Vec<usize> {
+        let dep = &self.plan.model.dependent_speeds;
+        (0..self.plan.n).filter(|j| !dep.contains(j)).collect()
     }
 
     /// One step in MATLAB, in the function of `row`.
@@ -121,9 +123,7 @@ impl Printer<'_> {
         let name = self.name;
         let func = format!("{name}_{}", row.name());
         let (n, m) = (plan.n, model.dependent_speeds.len());
-        let free: Vec<usize> = (0..n)
-            .filter(|j| !model.dependent_speeds.contains(j))
-            .collect();
+        let free = self.free_speeds();
         let npd = format!(
             "error('{name}:notPositiveDefinite', '{func}: the reduced mass matrix is not positive definite');"
         );

@@ -238,10 +238,10 @@ impl Builder<'_> {
             }
             let r = frames[body.frame].r;
             // R I Rᵀ plus the point mass' m ([ρ]ᵀ[ρ]) about c, ρ = p − c.
-            let ri = self.mat_mul(&r, &k.inertia);
             let mut world = self.rotate_inertia(&r, &k.inertia);
             if let Some((coord, axis)) = k.spin {
                 // A rotor spinning in its housing: `R I e_axis` per unit of its spin speed.
+                let ri = self.mat_mul(&r, &k.inertia);
                 let e = [ri[0][axis], ri[1][axis], ri[2][axis]];
                 spins.push((coord, e));
             }
