@@ -1,6 +1,6 @@
 //! The C99 printer: a [`Plan`] as `<model>.h` / `<model>.c` (double) and `<model>_f32.h` /
-//! `<model>_f32.c` (float, `sinf`/`cosf`; constants computed in double at init). No heap, no
-//! globals, only `<math.h>`; clean under `gcc -std=c99 -Wall -Wextra -Werror -pedantic`.
+//! `<model>_f32.c` (float; constants computed in double at init). No heap, no globals, only
+//! `<math.h>` (the coordinates' sin and cos inlined: `trig`); clean under `gcc -std=c99 -Wall -Wextra -Werror -pedantic`.
 
 use std::fmt::Write as _;
 use unicycle_derive::escape;
@@ -14,6 +14,7 @@ use crate::Error;
 
 mod constraints;
 mod free;
+mod trig;
 
 /// The precision of one C translation unit.
 #[derive(Clone, Copy, PartialEq, Eq)]
@@ -41,13 +42,6 @@ impl Prec {
         match self {
             Prec::Double => "fabs",
             Prec::Float => "fabsf",
-        }
-    }
-
-    fn trig(self) -> (&'static str, &'static str) {
-        match self {
-            Prec::Double => ("sin", "cos"),
-            Prec::Float => ("sinf", "cosf"),
         }
     }
 }
@@ -409,15 +403,18 @@ impl Unit<'_> {
         let lit = self.spelling_lit();
         let konst = |i: usize| format!("k[{i}]");
         let sp = Spelling::body(&lit, &konst);
-        let (sin, cos) = self.prec.trig();
+        let (sin, cos) = (
+            format!("{}_sin", self.prefix),
+            format!("{}_cos", self.prefix),
+        );
         let open = format!("    const {ty} ");
         let element = |a: &str, i: usize| format!("{a}[{i}]");
         let st = text::Statements {
             open: &open,
             close: ";",
             element: &element,
-            sin,
-            cos,
+            sin: &sin,
+            cos: &cos,
             guard,
         };
         let (body, outs) = text::body(f, &sp, &st);
@@ -763,6 +760,10 @@ impl Unit<'_> {
             }
         }
         c.push_str(&self.free_functions());
+        // The coordinates' sin and cos, before their first user.
+        let helpers = trig::helpers(p, self.prec == Prec::Double, &c);
+        let at = c.find("#include <math.h>\n\n").map_or(0, |i| i + 19);
+        c.insert_str(at, &helpers);
         c
     }
 

@@ -3,6 +3,66 @@
 
 #include <math.h>
 
+/* sin and cos of the coordinates, inlined (libm's beyond |x| = 2^19): a Cody-Waite
+   reduction by pi/2 and fdlibm's kernels; a sin and a cos of one angle share the reduction. */
+static inline double unicycle_ksin(double y)
+{
+    const double z = y * y, w = z * z;
+    const double r = (8.33333333332248946124e-03 + z * -1.98412698298579493134e-04)
+        + w * (2.75573137070700676789e-06 + z * -2.50507602534068634195e-08)
+        + w * w * 1.58969099521155010221e-10;
+    return y + z * y * (-1.66666666666666324348e-01 + z * r);
+}
+
+static inline double unicycle_kcos(double y)
+{
+    const double z = y * y, w = z * z;
+    const double r = z * ((4.16666666666666019037e-02 + z * -1.38888888888741095749e-03)
+            + w * 2.48015872894767294178e-05)
+        + w * w * ((-2.75573143513906633035e-07 + z * 2.08757232129817482790e-09)
+            + w * -1.13596475577881948265e-11);
+    const double hz = 0.5 * z, v = 1.0 - hz;
+    return v + (((1.0 - v) - hz) + z * r);
+}
+
+/* x = n pi/2 + y, |y| <= pi/4, for |x| <= 2^19 (pi/2 in three parts: n times each is exact). */
+static inline double unicycle_reduce(double x, unsigned *n)
+{
+    const int k = (int)(x * 6.36619772367581382433e-01 + (x < 0.0 ? -0.5 : 0.5));
+    const double f = (double)k;
+    *n = (unsigned)k;
+    return ((x - f * 1.57079632673412561417e+00) - f * 6.07710050630396597660e-11)
+        - f * 2.02226624871116645580e-21;
+}
+
+static inline double unicycle_sin(double x)
+{
+    unsigned n;
+    double y, s, c;
+    if (!(fabs(x) <= 524288.0)) {
+        return sin(x);
+    }
+    y = unicycle_reduce(x, &n);
+    s = unicycle_ksin(y);
+    c = unicycle_kcos(y);
+    s = (n & 1u) ? c : s;
+    return (n & 2u) ? -s : s;
+}
+
+static inline double unicycle_cos(double x)
+{
+    unsigned n;
+    double y, s, c;
+    if (!(fabs(x) <= 524288.0)) {
+        return cos(x);
+    }
+    y = unicycle_reduce(x, &n);
+    s = unicycle_ksin(y);
+    c = unicycle_kcos(y);
+    c = (n & 1u) ? s : c;
+    return ((n + 1u) & 2u) ? -c : c;
+}
+
 int unicycle_init(unicycle_model *m, const double params[UNICYCLE_NPARAMS])
 {
     unicycle_model r;
@@ -189,14 +249,14 @@ void unicycle_mass_matrix(const unicycle_model *m, const double q[UNICYCLE_DOF],
 {
     const double *k = m->k;
     const double q1 = q[1];
-    const double s1 = sin(q1);
-    const double c1 = cos(q1);
+    const double s1 = unicycle_sin(q1);
+    const double c1 = unicycle_cos(q1);
     const double q3 = q[3];
-    const double s3 = sin(q3);
+    const double s3 = unicycle_sin(q3);
     const double t33 = s3 * c1;
     const double t34 = k[5] * t33;
     const double t36 = -t34;
-    const double c3 = cos(q3);
+    const double c3 = unicycle_cos(q3);
     const double t5 = c3 * k[1];
     const double t6 = k[0] + t5;
     const double t7 = s1 * t6;
@@ -248,13 +308,13 @@ void unicycle_coriolis(const unicycle_model *m, const double q[UNICYCLE_DOF], co
 {
     const double *k = m->k;
     const double q1 = q[1];
-    const double s1 = sin(q1);
-    const double c1 = cos(q1);
+    const double s1 = unicycle_sin(q1);
+    const double c1 = unicycle_cos(q1);
     const double q3 = q[3];
-    const double s3 = sin(q3);
+    const double s3 = unicycle_sin(q3);
     const double t35 = s3 * s1;
     const double t109 = s3 * c1;
-    const double c3 = cos(q3);
+    const double c3 = unicycle_cos(q3);
     const double t10 = k[3] * c3;
     const double t11 = k[9] + t10;
     const double t29 = c3 * k[10];
@@ -379,14 +439,14 @@ void unicycle_gravity(const unicycle_model *m, const double q[UNICYCLE_DOF], dou
 {
     const double *k = m->k;
     const double q1 = q[1];
-    const double s1 = sin(q1);
-    const double c1 = cos(q1);
+    const double s1 = unicycle_sin(q1);
+    const double c1 = unicycle_cos(q1);
     const double q3 = q[3];
-    const double s3 = sin(q3);
+    const double s3 = unicycle_sin(q3);
     const double t10 = s3 * c1;
     const double t11 = k[16] * t10;
     const double t13 = -t11;
-    const double c3 = cos(q3);
+    const double c3 = unicycle_cos(q3);
     const double t3 = k[16] * c3;
     const double t5 = t3 + k[17];
     const double t7 = t5 * s1;
@@ -428,16 +488,16 @@ int unicycle_forward_dynamics(const unicycle_model *m, const double q[UNICYCLE_D
     {
         const double *k = m->k;
         const double q1 = q[1];
-        const double s1 = sin(q1);
-        const double c1 = cos(q1);
+        const double s1 = unicycle_sin(q1);
+        const double c1 = unicycle_cos(q1);
         const double t138 = c1 * k[16];
         const double q3 = q[3];
-        const double s3 = sin(q3);
+        const double s3 = unicycle_sin(q3);
         const double t33 = s3 * c1;
         const double t34 = k[5] * t33;
         const double t163 = -t34;
         const double t87 = s1 * s3;
-        const double c3 = cos(q3);
+        const double c3 = unicycle_cos(q3);
         const double t5 = c3 * k[1];
         const double t6 = k[0] + t5;
         const double t7 = s1 * t6;
@@ -642,14 +702,14 @@ void unicycle_inverse_dynamics(const unicycle_model *m, const double q[UNICYCLE_
 {
     const double *k = m->k;
     const double q1 = q[1];
-    const double s1 = sin(q1);
+    const double s1 = unicycle_sin(q1);
     const double t43 = s1 * k[17];
     const double t78 = s1 * k[16];
-    const double c1 = cos(q1);
+    const double c1 = unicycle_cos(q1);
     const double t189 = c1 * k[16];
     const double q3 = q[3];
-    const double s3 = sin(q3);
-    const double c3 = cos(q3);
+    const double s3 = unicycle_sin(q3);
+    const double c3 = unicycle_cos(q3);
     const double t16 = c3 * k[1];
     const double t17 = k[0] + t16;
     const double t25 = c3 * k[3];
@@ -851,13 +911,13 @@ double unicycle_energy(const unicycle_model *m, const double q[UNICYCLE_DOF], co
 {
     const double *k = m->k;
     const double q1 = q[1];
-    const double s1 = sin(q1);
-    const double c1 = cos(q1);
+    const double s1 = unicycle_sin(q1);
+    const double c1 = unicycle_cos(q1);
     const double t18 = k[17] * c1;
     const double t27 = c1 * k[16];
     const double q3 = q[3];
-    const double s3 = sin(q3);
-    const double c3 = cos(q3);
+    const double s3 = unicycle_sin(q3);
+    const double c3 = unicycle_cos(q3);
     const double t31 = k[22] * c3;
     const double t32 = k[1] + t31;
     const double t59 = c3 * t32;
@@ -921,8 +981,8 @@ void unicycle_contact_velocity(const unicycle_model *m, const double q[UNICYCLE_
 {
     const double *k = m->k;
     const double q2 = q[2];
-    const double s2 = sin(q2);
-    const double c2 = cos(q2);
+    const double s2 = unicycle_sin(q2);
+    const double c2 = unicycle_cos(q2);
     const double u0 = u[0];
     const double t2 = c2 * u0;
     const double t6 = u0 * s2;
@@ -936,12 +996,12 @@ void unicycle_reactions(const unicycle_model *m, const double q[UNICYCLE_DOF], c
 {
     const double *k = m->k;
     const double q1 = q[1];
-    const double s1 = sin(q1);
-    const double c1 = cos(q1);
+    const double s1 = unicycle_sin(q1);
+    const double c1 = unicycle_cos(q1);
     const double q2 = q[2];
-    const double s2 = sin(q2);
+    const double s2 = unicycle_sin(q2);
     const double t246 = s2 * k[25];
-    const double c2 = cos(q2);
+    const double c2 = unicycle_cos(q2);
     const double t253 = c2 * k[25];
     const double u0 = u[0];
     const double u1 = u[1];
@@ -1027,7 +1087,7 @@ void unicycle_reactions(const unicycle_model *m, const double q[UNICYCLE_DOF], c
     const double t109 = s1 * k[33];
     const double t177 = s1 * k[38];
     const double q3 = q[3];
-    const double s3 = sin(q3);
+    const double s3 = unicycle_sin(q3);
     const double t203 = s3 * t202;
     const double t41 = s3 * a2;
     const double t42 = k[27] * t41;
@@ -1043,7 +1103,7 @@ void unicycle_reactions(const unicycle_model *m, const double q[UNICYCLE_DOF], c
     const double t319 = s3 * t217;
     const double t347 = s3 * s2;
     const double t367 = s3 * t345;
-    const double c3 = cos(q3);
+    const double c3 = unicycle_cos(q3);
     const double t260 = c3 * t259;
     const double t271 = t270 - t260;
     const double t275 = c3 * t231;
@@ -1450,12 +1510,12 @@ void unicycle_momentum(const unicycle_model *m, const double q[UNICYCLE_DOF], co
 {
     const double *k = m->k;
     const double q1 = q[1];
-    const double s1 = sin(q1);
-    const double c1 = cos(q1);
+    const double s1 = unicycle_sin(q1);
+    const double c1 = unicycle_cos(q1);
     const double q3 = q[3];
-    const double s3 = sin(q3);
+    const double s3 = unicycle_sin(q3);
     const double t21 = s3 * c1;
-    const double c3 = cos(q3);
+    const double c3 = unicycle_cos(q3);
     const double t10 = c3 * k[1];
     const double t11 = k[0] + t10;
     const double t67 = t10 + k[8];
@@ -1529,17 +1589,17 @@ void unicycle_inverse_dynamics_derivatives(const unicycle_model *m, const double
 {
     const double *k = m->k;
     const double q1 = q[1];
-    const double s1 = sin(q1);
+    const double s1 = unicycle_sin(q1);
     const double t121 = s1 * k[16];
-    const double c1 = cos(q1);
+    const double c1 = unicycle_cos(q1);
     const double t273 = c1 * c1;
     const double t286 = c1 * k[16];
     const double q3 = q[3];
-    const double s3 = sin(q3);
+    const double s3 = unicycle_sin(q3);
     const double t255 = s3 * k[16];
     const double t256 = s3 * c1;
     const double t346 = s1 * s3;
-    const double c3 = cos(q3);
+    const double c3 = unicycle_cos(q3);
     const double t3 = k[3] * c3;
     const double t5 = t3 + k[9];
     const double t19 = c3 * k[1];
@@ -1996,15 +2056,15 @@ int unicycle_forward_dynamics_derivatives(const unicycle_model *m, const double 
     {
         const double *k = m->k;
         const double q1 = q[1];
-        const double s1 = sin(q1);
-        const double c1 = cos(q1);
+        const double s1 = unicycle_sin(q1);
+        const double c1 = unicycle_cos(q1);
         const double t37 = c1 * k[16];
         const double q3 = q[3];
-        const double s3 = sin(q3);
+        const double s3 = unicycle_sin(q3);
         const double t54 = c1 * s3;
         const double t55 = k[5] * t54;
         const double t155 = s1 * s3;
-        const double c3 = cos(q3);
+        const double c3 = unicycle_cos(q3);
         const double t5 = c3 * k[1];
         const double t6 = k[8] + t5;
         const double t8 = t6 * s1;

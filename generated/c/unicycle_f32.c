@@ -3,6 +3,59 @@
 
 #include <math.h>
 
+/* sin and cos of the coordinates, inlined (libm's beyond |x| = 8192): a Cody-Waite
+   reduction by pi/2 and Cephes' kernels; a sin and a cos of one angle share the reduction. */
+static inline float unicycle_f32_ksin(float y)
+{
+    const float z = y * y;
+    return ((-1.9515295891e-4f * z + 8.3321608736e-3f) * z - 1.6666654611e-1f) * z * y + y;
+}
+
+static inline float unicycle_f32_kcos(float y)
+{
+    const float z = y * y;
+    return 1.0f - 0.5f * z
+        + z * z * ((2.443315711809948e-5f * z - 1.388731625493765e-3f) * z
+            + 4.166664568298827e-2f);
+}
+
+/* x = n pi/2 + y, |y| <= pi/4, for |x| <= 8192 (pi/2 in three parts). */
+static inline float unicycle_f32_reduce(float x, unsigned *n)
+{
+    const int k = (int)(x * 0.636619772f + (x < 0.0f ? -0.5f : 0.5f));
+    const float f = (float)k;
+    *n = (unsigned)k;
+    return ((x - f * 1.5703125f) - f * 4.837512969970703125e-4f) - f * 7.54978995489188216e-8f;
+}
+
+static inline float unicycle_f32_sin(float x)
+{
+    unsigned n;
+    float y, s, c;
+    if (!(fabsf(x) <= 8192.0f)) {
+        return sinf(x);
+    }
+    y = unicycle_f32_reduce(x, &n);
+    s = unicycle_f32_ksin(y);
+    c = unicycle_f32_kcos(y);
+    s = (n & 1u) ? c : s;
+    return (n & 2u) ? -s : s;
+}
+
+static inline float unicycle_f32_cos(float x)
+{
+    unsigned n;
+    float y, s, c;
+    if (!(fabsf(x) <= 8192.0f)) {
+        return cosf(x);
+    }
+    y = unicycle_f32_reduce(x, &n);
+    s = unicycle_f32_ksin(y);
+    c = unicycle_f32_kcos(y);
+    c = (n & 1u) ? s : c;
+    return ((n + 1u) & 2u) ? -c : c;
+}
+
 int unicycle_f32_init(unicycle_f32_model *m, const double params[UNICYCLE_F32_NPARAMS])
 {
     unicycle_f32_model r;
@@ -189,14 +242,14 @@ void unicycle_f32_mass_matrix(const unicycle_f32_model *m, const float q[UNICYCL
 {
     const float *k = m->k;
     const float q1 = q[1];
-    const float s1 = sinf(q1);
-    const float c1 = cosf(q1);
+    const float s1 = unicycle_f32_sin(q1);
+    const float c1 = unicycle_f32_cos(q1);
     const float q3 = q[3];
-    const float s3 = sinf(q3);
+    const float s3 = unicycle_f32_sin(q3);
     const float t33 = s3 * c1;
     const float t34 = k[5] * t33;
     const float t36 = -t34;
-    const float c3 = cosf(q3);
+    const float c3 = unicycle_f32_cos(q3);
     const float t5 = c3 * k[1];
     const float t6 = k[0] + t5;
     const float t7 = s1 * t6;
@@ -248,13 +301,13 @@ void unicycle_f32_coriolis(const unicycle_f32_model *m, const float q[UNICYCLE_F
 {
     const float *k = m->k;
     const float q1 = q[1];
-    const float s1 = sinf(q1);
-    const float c1 = cosf(q1);
+    const float s1 = unicycle_f32_sin(q1);
+    const float c1 = unicycle_f32_cos(q1);
     const float q3 = q[3];
-    const float s3 = sinf(q3);
+    const float s3 = unicycle_f32_sin(q3);
     const float t35 = s3 * s1;
     const float t109 = s3 * c1;
-    const float c3 = cosf(q3);
+    const float c3 = unicycle_f32_cos(q3);
     const float t10 = k[3] * c3;
     const float t11 = k[9] + t10;
     const float t29 = c3 * k[10];
@@ -379,14 +432,14 @@ void unicycle_f32_gravity(const unicycle_f32_model *m, const float q[UNICYCLE_F3
 {
     const float *k = m->k;
     const float q1 = q[1];
-    const float s1 = sinf(q1);
-    const float c1 = cosf(q1);
+    const float s1 = unicycle_f32_sin(q1);
+    const float c1 = unicycle_f32_cos(q1);
     const float q3 = q[3];
-    const float s3 = sinf(q3);
+    const float s3 = unicycle_f32_sin(q3);
     const float t10 = s3 * c1;
     const float t11 = k[16] * t10;
     const float t13 = -t11;
-    const float c3 = cosf(q3);
+    const float c3 = unicycle_f32_cos(q3);
     const float t3 = k[16] * c3;
     const float t5 = t3 + k[17];
     const float t7 = t5 * s1;
@@ -428,16 +481,16 @@ int unicycle_f32_forward_dynamics(const unicycle_f32_model *m, const float q[UNI
     {
         const float *k = m->k;
         const float q1 = q[1];
-        const float s1 = sinf(q1);
-        const float c1 = cosf(q1);
+        const float s1 = unicycle_f32_sin(q1);
+        const float c1 = unicycle_f32_cos(q1);
         const float t138 = c1 * k[16];
         const float q3 = q[3];
-        const float s3 = sinf(q3);
+        const float s3 = unicycle_f32_sin(q3);
         const float t33 = s3 * c1;
         const float t34 = k[5] * t33;
         const float t163 = -t34;
         const float t87 = s1 * s3;
-        const float c3 = cosf(q3);
+        const float c3 = unicycle_f32_cos(q3);
         const float t5 = c3 * k[1];
         const float t6 = k[0] + t5;
         const float t7 = s1 * t6;
@@ -642,14 +695,14 @@ void unicycle_f32_inverse_dynamics(const unicycle_f32_model *m, const float q[UN
 {
     const float *k = m->k;
     const float q1 = q[1];
-    const float s1 = sinf(q1);
+    const float s1 = unicycle_f32_sin(q1);
     const float t43 = s1 * k[17];
     const float t78 = s1 * k[16];
-    const float c1 = cosf(q1);
+    const float c1 = unicycle_f32_cos(q1);
     const float t189 = c1 * k[16];
     const float q3 = q[3];
-    const float s3 = sinf(q3);
-    const float c3 = cosf(q3);
+    const float s3 = unicycle_f32_sin(q3);
+    const float c3 = unicycle_f32_cos(q3);
     const float t16 = c3 * k[1];
     const float t17 = k[0] + t16;
     const float t25 = c3 * k[3];
@@ -851,13 +904,13 @@ float unicycle_f32_energy(const unicycle_f32_model *m, const float q[UNICYCLE_F3
 {
     const float *k = m->k;
     const float q1 = q[1];
-    const float s1 = sinf(q1);
-    const float c1 = cosf(q1);
+    const float s1 = unicycle_f32_sin(q1);
+    const float c1 = unicycle_f32_cos(q1);
     const float t18 = k[17] * c1;
     const float t27 = c1 * k[16];
     const float q3 = q[3];
-    const float s3 = sinf(q3);
-    const float c3 = cosf(q3);
+    const float s3 = unicycle_f32_sin(q3);
+    const float c3 = unicycle_f32_cos(q3);
     const float t31 = k[22] * c3;
     const float t32 = k[1] + t31;
     const float t59 = c3 * t32;
@@ -921,8 +974,8 @@ void unicycle_f32_contact_velocity(const unicycle_f32_model *m, const float q[UN
 {
     const float *k = m->k;
     const float q2 = q[2];
-    const float s2 = sinf(q2);
-    const float c2 = cosf(q2);
+    const float s2 = unicycle_f32_sin(q2);
+    const float c2 = unicycle_f32_cos(q2);
     const float u0 = u[0];
     const float t2 = c2 * u0;
     const float t6 = u0 * s2;
@@ -936,12 +989,12 @@ void unicycle_f32_reactions(const unicycle_f32_model *m, const float q[UNICYCLE_
 {
     const float *k = m->k;
     const float q1 = q[1];
-    const float s1 = sinf(q1);
-    const float c1 = cosf(q1);
+    const float s1 = unicycle_f32_sin(q1);
+    const float c1 = unicycle_f32_cos(q1);
     const float q2 = q[2];
-    const float s2 = sinf(q2);
+    const float s2 = unicycle_f32_sin(q2);
     const float t246 = s2 * k[25];
-    const float c2 = cosf(q2);
+    const float c2 = unicycle_f32_cos(q2);
     const float t253 = c2 * k[25];
     const float u0 = u[0];
     const float u1 = u[1];
@@ -1027,7 +1080,7 @@ void unicycle_f32_reactions(const unicycle_f32_model *m, const float q[UNICYCLE_
     const float t109 = s1 * k[33];
     const float t177 = s1 * k[38];
     const float q3 = q[3];
-    const float s3 = sinf(q3);
+    const float s3 = unicycle_f32_sin(q3);
     const float t203 = s3 * t202;
     const float t41 = s3 * a2;
     const float t42 = k[27] * t41;
@@ -1043,7 +1096,7 @@ void unicycle_f32_reactions(const unicycle_f32_model *m, const float q[UNICYCLE_
     const float t319 = s3 * t217;
     const float t347 = s3 * s2;
     const float t367 = s3 * t345;
-    const float c3 = cosf(q3);
+    const float c3 = unicycle_f32_cos(q3);
     const float t260 = c3 * t259;
     const float t271 = t270 - t260;
     const float t275 = c3 * t231;
@@ -1450,12 +1503,12 @@ void unicycle_f32_momentum(const unicycle_f32_model *m, const float q[UNICYCLE_F
 {
     const float *k = m->k;
     const float q1 = q[1];
-    const float s1 = sinf(q1);
-    const float c1 = cosf(q1);
+    const float s1 = unicycle_f32_sin(q1);
+    const float c1 = unicycle_f32_cos(q1);
     const float q3 = q[3];
-    const float s3 = sinf(q3);
+    const float s3 = unicycle_f32_sin(q3);
     const float t21 = s3 * c1;
-    const float c3 = cosf(q3);
+    const float c3 = unicycle_f32_cos(q3);
     const float t10 = c3 * k[1];
     const float t11 = k[0] + t10;
     const float t67 = t10 + k[8];
@@ -1529,17 +1582,17 @@ void unicycle_f32_inverse_dynamics_derivatives(const unicycle_f32_model *m, cons
 {
     const float *k = m->k;
     const float q1 = q[1];
-    const float s1 = sinf(q1);
+    const float s1 = unicycle_f32_sin(q1);
     const float t121 = s1 * k[16];
-    const float c1 = cosf(q1);
+    const float c1 = unicycle_f32_cos(q1);
     const float t273 = c1 * c1;
     const float t286 = c1 * k[16];
     const float q3 = q[3];
-    const float s3 = sinf(q3);
+    const float s3 = unicycle_f32_sin(q3);
     const float t255 = s3 * k[16];
     const float t256 = s3 * c1;
     const float t346 = s1 * s3;
-    const float c3 = cosf(q3);
+    const float c3 = unicycle_f32_cos(q3);
     const float t3 = k[3] * c3;
     const float t5 = t3 + k[9];
     const float t19 = c3 * k[1];
@@ -1996,15 +2049,15 @@ int unicycle_f32_forward_dynamics_derivatives(const unicycle_f32_model *m, const
     {
         const float *k = m->k;
         const float q1 = q[1];
-        const float s1 = sinf(q1);
-        const float c1 = cosf(q1);
+        const float s1 = unicycle_f32_sin(q1);
+        const float c1 = unicycle_f32_cos(q1);
         const float t37 = c1 * k[16];
         const float q3 = q[3];
-        const float s3 = sinf(q3);
+        const float s3 = unicycle_f32_sin(q3);
         const float t54 = c1 * s3;
         const float t55 = k[5] * t54;
         const float t155 = s1 * s3;
-        const float c3 = cosf(q3);
+        const float c3 = unicycle_f32_cos(q3);
         const float t5 = c3 * k[1];
         const float t6 = k[8] + t5;
         const float t8 = t6 * s1;

@@ -3,6 +3,66 @@
 
 #include <math.h>
 
+/* sin and cos of the coordinates, inlined (libm's beyond |x| = 2^19): a Cody-Waite
+   reduction by pi/2 and fdlibm's kernels; a sin and a cos of one angle share the reduction. */
+static inline double wheel_ksin(double y)
+{
+    const double z = y * y, w = z * z;
+    const double r = (8.33333333332248946124e-03 + z * -1.98412698298579493134e-04)
+        + w * (2.75573137070700676789e-06 + z * -2.50507602534068634195e-08)
+        + w * w * 1.58969099521155010221e-10;
+    return y + z * y * (-1.66666666666666324348e-01 + z * r);
+}
+
+static inline double wheel_kcos(double y)
+{
+    const double z = y * y, w = z * z;
+    const double r = z * ((4.16666666666666019037e-02 + z * -1.38888888888741095749e-03)
+            + w * 2.48015872894767294178e-05)
+        + w * w * ((-2.75573143513906633035e-07 + z * 2.08757232129817482790e-09)
+            + w * -1.13596475577881948265e-11);
+    const double hz = 0.5 * z, v = 1.0 - hz;
+    return v + (((1.0 - v) - hz) + z * r);
+}
+
+/* x = n pi/2 + y, |y| <= pi/4, for |x| <= 2^19 (pi/2 in three parts: n times each is exact). */
+static inline double wheel_reduce(double x, unsigned *n)
+{
+    const int k = (int)(x * 6.36619772367581382433e-01 + (x < 0.0 ? -0.5 : 0.5));
+    const double f = (double)k;
+    *n = (unsigned)k;
+    return ((x - f * 1.57079632673412561417e+00) - f * 6.07710050630396597660e-11)
+        - f * 2.02226624871116645580e-21;
+}
+
+static inline double wheel_sin(double x)
+{
+    unsigned n;
+    double y, s, c;
+    if (!(fabs(x) <= 524288.0)) {
+        return sin(x);
+    }
+    y = wheel_reduce(x, &n);
+    s = wheel_ksin(y);
+    c = wheel_kcos(y);
+    s = (n & 1u) ? c : s;
+    return (n & 2u) ? -s : s;
+}
+
+static inline double wheel_cos(double x)
+{
+    unsigned n;
+    double y, s, c;
+    if (!(fabs(x) <= 524288.0)) {
+        return cos(x);
+    }
+    y = wheel_reduce(x, &n);
+    s = wheel_ksin(y);
+    c = wheel_kcos(y);
+    c = (n & 1u) ? s : c;
+    return ((n + 1u) & 2u) ? -c : c;
+}
+
 int wheel_init(wheel_model *m, const double params[WHEEL_NPARAMS])
 {
     wheel_model r;
@@ -98,9 +158,9 @@ void wheel_mass_matrix(const wheel_model *m, const double q[WHEEL_DOF], double o
 {
     const double *k = m->k;
     const double q1 = q[1];
-    const double s1 = sin(q1);
+    const double s1 = wheel_sin(q1);
     const double t3 = k[0] * s1;
-    const double c1 = cos(q1);
+    const double c1 = wheel_cos(q1);
     const double t6 = c1 * c1;
     const double t8 = t6 * k[2];
     const double t9 = k[0] - t8;
@@ -119,8 +179,8 @@ void wheel_coriolis(const wheel_model *m, const double q[WHEEL_DOF], const doubl
 {
     const double *k = m->k;
     const double q1 = q[1];
-    const double s1 = sin(q1);
-    const double c1 = cos(q1);
+    const double s1 = wheel_sin(q1);
+    const double c1 = wheel_cos(q1);
     const double u0 = u[0];
     const double t9 = u0 * k[0];
     const double t18 = u0 * k[4];
@@ -148,7 +208,7 @@ void wheel_gravity(const wheel_model *m, const double q[WHEEL_DOF], double out[W
 {
     const double *k = m->k;
     const double q1 = q[1];
-    const double s1 = sin(q1);
+    const double s1 = wheel_sin(q1);
     const double t3 = k[6] * s1;
     const double t4 = -t3;
     out[0] = 0.0;
@@ -160,7 +220,7 @@ void wheel_generalized_forces(const wheel_model *m, const double q[WHEEL_DOF], c
 {
     (void)m;
     const double q1 = q[1];
-    const double s1 = sin(q1);
+    const double s1 = wheel_sin(q1);
     const double tau0 = tau[0];
     const double t3 = tau0 * s1;
     out[0] = tau0;
@@ -184,9 +244,9 @@ int wheel_forward_dynamics(const wheel_model *m, const double q[WHEEL_DOF], cons
     {
         const double *k = m->k;
         const double q1 = q[1];
-        const double s1 = sin(q1);
+        const double s1 = wheel_sin(q1);
         const double t3 = k[0] * s1;
-        const double c1 = cos(q1);
+        const double c1 = wheel_cos(q1);
         const double t6 = c1 * c1;
         const double t8 = t6 * k[2];
         const double t9 = k[0] - t8;
@@ -246,8 +306,8 @@ void wheel_inverse_dynamics(const wheel_model *m, const double q[WHEEL_DOF], con
 {
     const double *k = m->k;
     const double q1 = q[1];
-    const double s1 = sin(q1);
-    const double c1 = cos(q1);
+    const double s1 = wheel_sin(q1);
+    const double c1 = wheel_cos(q1);
     const double u0 = u[0];
     const double t20 = c1 * u0;
     const double t39 = u0 * k[4];
@@ -296,8 +356,8 @@ double wheel_energy(const wheel_model *m, const double q[WHEEL_DOF], const doubl
 {
     const double *k = m->k;
     const double q1 = q[1];
-    const double s1 = sin(q1);
-    const double c1 = cos(q1);
+    const double s1 = wheel_sin(q1);
+    const double c1 = wheel_cos(q1);
     const double t10 = k[6] * c1;
     const double t18 = c1 * c1;
     const double t19 = k[9] * t18;
@@ -324,8 +384,8 @@ void wheel_contact_velocity(const wheel_model *m, const double q[WHEEL_DOF], con
 {
     const double *k = m->k;
     const double q2 = q[2];
-    const double s2 = sin(q2);
-    const double c2 = cos(q2);
+    const double s2 = wheel_sin(q2);
+    const double c2 = wheel_cos(q2);
     const double u0 = u[0];
     const double t2 = c2 * u0;
     const double t6 = u0 * s2;
@@ -340,11 +400,11 @@ void wheel_reactions(const wheel_model *m, const double q[WHEEL_DOF], const doub
     (void)tau;
     const double *k = m->k;
     const double q1 = q[1];
-    const double s1 = sin(q1);
-    const double c1 = cos(q1);
+    const double s1 = wheel_sin(q1);
+    const double c1 = wheel_cos(q1);
     const double q2 = q[2];
-    const double s2 = sin(q2);
-    const double c2 = cos(q2);
+    const double s2 = wheel_sin(q2);
+    const double c2 = wheel_cos(q2);
     const double u0 = u[0];
     const double u1 = u[1];
     const double t7 = u1 * c1;
@@ -394,8 +454,8 @@ void wheel_momentum(const wheel_model *m, const double q[WHEEL_DOF], const doubl
 {
     const double *k = m->k;
     const double q1 = q[1];
-    const double s1 = sin(q1);
-    const double c1 = cos(q1);
+    const double s1 = wheel_sin(q1);
+    const double c1 = wheel_cos(q1);
     const double t12 = c1 * c1;
     const double t14 = t12 * k[2];
     const double t15 = k[0] - t14;
@@ -420,8 +480,8 @@ void wheel_inverse_dynamics_derivatives(const wheel_model *m, const double q[WHE
 {
     const double *k = m->k;
     const double q1 = q[1];
-    const double s1 = sin(q1);
-    const double c1 = cos(q1);
+    const double s1 = wheel_sin(q1);
+    const double c1 = wheel_cos(q1);
     const double t15 = c1 * k[6];
     const double t17 = c1 * c1;
     const double t18 = k[5] * t17;
@@ -511,9 +571,9 @@ int wheel_forward_dynamics_derivatives(const wheel_model *m, const double q[WHEE
     {
         const double *k = m->k;
         const double q1 = q[1];
-        const double s1 = sin(q1);
+        const double s1 = wheel_sin(q1);
         const double t9 = k[0] * s1;
-        const double c1 = cos(q1);
+        const double c1 = wheel_cos(q1);
         const double t2 = c1 * c1;
         const double t4 = t2 * k[2];
         const double t6 = k[0] - t4;

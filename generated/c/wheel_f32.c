@@ -3,6 +3,59 @@
 
 #include <math.h>
 
+/* sin and cos of the coordinates, inlined (libm's beyond |x| = 8192): a Cody-Waite
+   reduction by pi/2 and Cephes' kernels; a sin and a cos of one angle share the reduction. */
+static inline float wheel_f32_ksin(float y)
+{
+    const float z = y * y;
+    return ((-1.9515295891e-4f * z + 8.3321608736e-3f) * z - 1.6666654611e-1f) * z * y + y;
+}
+
+static inline float wheel_f32_kcos(float y)
+{
+    const float z = y * y;
+    return 1.0f - 0.5f * z
+        + z * z * ((2.443315711809948e-5f * z - 1.388731625493765e-3f) * z
+            + 4.166664568298827e-2f);
+}
+
+/* x = n pi/2 + y, |y| <= pi/4, for |x| <= 8192 (pi/2 in three parts). */
+static inline float wheel_f32_reduce(float x, unsigned *n)
+{
+    const int k = (int)(x * 0.636619772f + (x < 0.0f ? -0.5f : 0.5f));
+    const float f = (float)k;
+    *n = (unsigned)k;
+    return ((x - f * 1.5703125f) - f * 4.837512969970703125e-4f) - f * 7.54978995489188216e-8f;
+}
+
+static inline float wheel_f32_sin(float x)
+{
+    unsigned n;
+    float y, s, c;
+    if (!(fabsf(x) <= 8192.0f)) {
+        return sinf(x);
+    }
+    y = wheel_f32_reduce(x, &n);
+    s = wheel_f32_ksin(y);
+    c = wheel_f32_kcos(y);
+    s = (n & 1u) ? c : s;
+    return (n & 2u) ? -s : s;
+}
+
+static inline float wheel_f32_cos(float x)
+{
+    unsigned n;
+    float y, s, c;
+    if (!(fabsf(x) <= 8192.0f)) {
+        return cosf(x);
+    }
+    y = wheel_f32_reduce(x, &n);
+    s = wheel_f32_ksin(y);
+    c = wheel_f32_kcos(y);
+    c = (n & 1u) ? s : c;
+    return ((n + 1u) & 2u) ? -c : c;
+}
+
 int wheel_f32_init(wheel_f32_model *m, const double params[WHEEL_F32_NPARAMS])
 {
     wheel_f32_model r;
@@ -98,9 +151,9 @@ void wheel_f32_mass_matrix(const wheel_f32_model *m, const float q[WHEEL_F32_DOF
 {
     const float *k = m->k;
     const float q1 = q[1];
-    const float s1 = sinf(q1);
+    const float s1 = wheel_f32_sin(q1);
     const float t3 = k[0] * s1;
-    const float c1 = cosf(q1);
+    const float c1 = wheel_f32_cos(q1);
     const float t6 = c1 * c1;
     const float t8 = t6 * k[2];
     const float t9 = k[0] - t8;
@@ -119,8 +172,8 @@ void wheel_f32_coriolis(const wheel_f32_model *m, const float q[WHEEL_F32_DOF], 
 {
     const float *k = m->k;
     const float q1 = q[1];
-    const float s1 = sinf(q1);
-    const float c1 = cosf(q1);
+    const float s1 = wheel_f32_sin(q1);
+    const float c1 = wheel_f32_cos(q1);
     const float u0 = u[0];
     const float t9 = u0 * k[0];
     const float t18 = u0 * k[4];
@@ -148,7 +201,7 @@ void wheel_f32_gravity(const wheel_f32_model *m, const float q[WHEEL_F32_DOF], f
 {
     const float *k = m->k;
     const float q1 = q[1];
-    const float s1 = sinf(q1);
+    const float s1 = wheel_f32_sin(q1);
     const float t3 = k[6] * s1;
     const float t4 = -t3;
     out[0] = 0.0f;
@@ -160,7 +213,7 @@ void wheel_f32_generalized_forces(const wheel_f32_model *m, const float q[WHEEL_
 {
     (void)m;
     const float q1 = q[1];
-    const float s1 = sinf(q1);
+    const float s1 = wheel_f32_sin(q1);
     const float tau0 = tau[0];
     const float t3 = tau0 * s1;
     out[0] = tau0;
@@ -184,9 +237,9 @@ int wheel_f32_forward_dynamics(const wheel_f32_model *m, const float q[WHEEL_F32
     {
         const float *k = m->k;
         const float q1 = q[1];
-        const float s1 = sinf(q1);
+        const float s1 = wheel_f32_sin(q1);
         const float t3 = k[0] * s1;
-        const float c1 = cosf(q1);
+        const float c1 = wheel_f32_cos(q1);
         const float t6 = c1 * c1;
         const float t8 = t6 * k[2];
         const float t9 = k[0] - t8;
@@ -246,8 +299,8 @@ void wheel_f32_inverse_dynamics(const wheel_f32_model *m, const float q[WHEEL_F3
 {
     const float *k = m->k;
     const float q1 = q[1];
-    const float s1 = sinf(q1);
-    const float c1 = cosf(q1);
+    const float s1 = wheel_f32_sin(q1);
+    const float c1 = wheel_f32_cos(q1);
     const float u0 = u[0];
     const float t20 = c1 * u0;
     const float t39 = u0 * k[4];
@@ -296,8 +349,8 @@ float wheel_f32_energy(const wheel_f32_model *m, const float q[WHEEL_F32_DOF], c
 {
     const float *k = m->k;
     const float q1 = q[1];
-    const float s1 = sinf(q1);
-    const float c1 = cosf(q1);
+    const float s1 = wheel_f32_sin(q1);
+    const float c1 = wheel_f32_cos(q1);
     const float t10 = k[6] * c1;
     const float t18 = c1 * c1;
     const float t19 = k[9] * t18;
@@ -324,8 +377,8 @@ void wheel_f32_contact_velocity(const wheel_f32_model *m, const float q[WHEEL_F3
 {
     const float *k = m->k;
     const float q2 = q[2];
-    const float s2 = sinf(q2);
-    const float c2 = cosf(q2);
+    const float s2 = wheel_f32_sin(q2);
+    const float c2 = wheel_f32_cos(q2);
     const float u0 = u[0];
     const float t2 = c2 * u0;
     const float t6 = u0 * s2;
@@ -340,11 +393,11 @@ void wheel_f32_reactions(const wheel_f32_model *m, const float q[WHEEL_F32_DOF],
     (void)tau;
     const float *k = m->k;
     const float q1 = q[1];
-    const float s1 = sinf(q1);
-    const float c1 = cosf(q1);
+    const float s1 = wheel_f32_sin(q1);
+    const float c1 = wheel_f32_cos(q1);
     const float q2 = q[2];
-    const float s2 = sinf(q2);
-    const float c2 = cosf(q2);
+    const float s2 = wheel_f32_sin(q2);
+    const float c2 = wheel_f32_cos(q2);
     const float u0 = u[0];
     const float u1 = u[1];
     const float t7 = u1 * c1;
@@ -394,8 +447,8 @@ void wheel_f32_momentum(const wheel_f32_model *m, const float q[WHEEL_F32_DOF], 
 {
     const float *k = m->k;
     const float q1 = q[1];
-    const float s1 = sinf(q1);
-    const float c1 = cosf(q1);
+    const float s1 = wheel_f32_sin(q1);
+    const float c1 = wheel_f32_cos(q1);
     const float t12 = c1 * c1;
     const float t14 = t12 * k[2];
     const float t15 = k[0] - t14;
@@ -420,8 +473,8 @@ void wheel_f32_inverse_dynamics_derivatives(const wheel_f32_model *m, const floa
 {
     const float *k = m->k;
     const float q1 = q[1];
-    const float s1 = sinf(q1);
-    const float c1 = cosf(q1);
+    const float s1 = wheel_f32_sin(q1);
+    const float c1 = wheel_f32_cos(q1);
     const float t15 = c1 * k[6];
     const float t17 = c1 * c1;
     const float t18 = k[5] * t17;
@@ -511,9 +564,9 @@ int wheel_f32_forward_dynamics_derivatives(const wheel_f32_model *m, const float
     {
         const float *k = m->k;
         const float q1 = q[1];
-        const float s1 = sinf(q1);
+        const float s1 = wheel_f32_sin(q1);
         const float t9 = k[0] * s1;
-        const float c1 = cosf(q1);
+        const float c1 = wheel_f32_cos(q1);
         const float t2 = c1 * c1;
         const float t4 = t2 * k[2];
         const float t6 = k[0] - t4;

@@ -3,6 +3,66 @@
 
 #include <math.h>
 
+/* sin and cos of the coordinates, inlined (libm's beyond |x| = 2^19): a Cody-Waite
+   reduction by pi/2 and fdlibm's kernels; a sin and a cos of one angle share the reduction. */
+static inline double wheel_frame_ksin(double y)
+{
+    const double z = y * y, w = z * z;
+    const double r = (8.33333333332248946124e-03 + z * -1.98412698298579493134e-04)
+        + w * (2.75573137070700676789e-06 + z * -2.50507602534068634195e-08)
+        + w * w * 1.58969099521155010221e-10;
+    return y + z * y * (-1.66666666666666324348e-01 + z * r);
+}
+
+static inline double wheel_frame_kcos(double y)
+{
+    const double z = y * y, w = z * z;
+    const double r = z * ((4.16666666666666019037e-02 + z * -1.38888888888741095749e-03)
+            + w * 2.48015872894767294178e-05)
+        + w * w * ((-2.75573143513906633035e-07 + z * 2.08757232129817482790e-09)
+            + w * -1.13596475577881948265e-11);
+    const double hz = 0.5 * z, v = 1.0 - hz;
+    return v + (((1.0 - v) - hz) + z * r);
+}
+
+/* x = n pi/2 + y, |y| <= pi/4, for |x| <= 2^19 (pi/2 in three parts: n times each is exact). */
+static inline double wheel_frame_reduce(double x, unsigned *n)
+{
+    const int k = (int)(x * 6.36619772367581382433e-01 + (x < 0.0 ? -0.5 : 0.5));
+    const double f = (double)k;
+    *n = (unsigned)k;
+    return ((x - f * 1.57079632673412561417e+00) - f * 6.07710050630396597660e-11)
+        - f * 2.02226624871116645580e-21;
+}
+
+static inline double wheel_frame_sin(double x)
+{
+    unsigned n;
+    double y, s, c;
+    if (!(fabs(x) <= 524288.0)) {
+        return sin(x);
+    }
+    y = wheel_frame_reduce(x, &n);
+    s = wheel_frame_ksin(y);
+    c = wheel_frame_kcos(y);
+    s = (n & 1u) ? c : s;
+    return (n & 2u) ? -s : s;
+}
+
+static inline double wheel_frame_cos(double x)
+{
+    unsigned n;
+    double y, s, c;
+    if (!(fabs(x) <= 524288.0)) {
+        return cos(x);
+    }
+    y = wheel_frame_reduce(x, &n);
+    s = wheel_frame_ksin(y);
+    c = wheel_frame_kcos(y);
+    c = (n & 1u) ? s : c;
+    return ((n + 1u) & 2u) ? -c : c;
+}
+
 int wheel_frame_init(wheel_frame_model *m, const double params[WHEEL_FRAME_NPARAMS])
 {
     wheel_frame_model r;
@@ -144,11 +204,11 @@ void wheel_frame_mass_matrix(const wheel_frame_model *m, const double q[WHEEL_FR
 {
     const double *k = m->k;
     const double q1 = q[1];
-    const double s1 = sin(q1);
-    const double c1 = cos(q1);
+    const double s1 = wheel_frame_sin(q1);
+    const double c1 = wheel_frame_cos(q1);
     const double q3 = q[3];
-    const double s3 = sin(q3);
-    const double c3 = cos(q3);
+    const double s3 = wheel_frame_sin(q3);
+    const double c3 = wheel_frame_cos(q3);
     const double t5 = c3 * k[1];
     const double t6 = k[0] + t5;
     const double t7 = s1 * t6;
@@ -190,12 +250,12 @@ void wheel_frame_coriolis(const wheel_frame_model *m, const double q[WHEEL_FRAME
 {
     const double *k = m->k;
     const double q1 = q[1];
-    const double s1 = sin(q1);
-    const double c1 = cos(q1);
+    const double s1 = wheel_frame_sin(q1);
+    const double c1 = wheel_frame_cos(q1);
     const double q3 = q[3];
-    const double s3 = sin(q3);
+    const double s3 = wheel_frame_sin(q3);
     const double t95 = s3 * c1;
-    const double c3 = cos(q3);
+    const double c3 = wheel_frame_cos(q3);
     const double t10 = k[3] * c3;
     const double t11 = k[8] + t10;
     const double t26 = c3 * k[9];
@@ -297,14 +357,14 @@ void wheel_frame_gravity(const wheel_frame_model *m, const double q[WHEEL_FRAME_
 {
     const double *k = m->k;
     const double q1 = q[1];
-    const double s1 = sin(q1);
-    const double c1 = cos(q1);
+    const double s1 = wheel_frame_sin(q1);
+    const double c1 = wheel_frame_cos(q1);
     const double q3 = q[3];
-    const double s3 = sin(q3);
+    const double s3 = wheel_frame_sin(q3);
     const double t10 = s3 * c1;
     const double t11 = k[15] * t10;
     const double t13 = -t11;
-    const double c3 = cos(q3);
+    const double c3 = wheel_frame_cos(q3);
     const double t3 = k[15] * c3;
     const double t5 = t3 + k[16];
     const double t7 = t5 * s1;
@@ -343,12 +403,12 @@ int wheel_frame_forward_dynamics(const wheel_frame_model *m, const double q[WHEE
     {
         const double *k = m->k;
         const double q1 = q[1];
-        const double s1 = sin(q1);
-        const double c1 = cos(q1);
+        const double s1 = wheel_frame_sin(q1);
+        const double c1 = wheel_frame_cos(q1);
         const double t121 = c1 * k[15];
         const double q3 = q[3];
-        const double s3 = sin(q3);
-        const double c3 = cos(q3);
+        const double s3 = wheel_frame_sin(q3);
+        const double c3 = wheel_frame_cos(q3);
         const double t5 = c3 * k[1];
         const double t6 = k[0] + t5;
         const double t7 = s1 * t6;
@@ -517,14 +577,14 @@ void wheel_frame_inverse_dynamics(const wheel_frame_model *m, const double q[WHE
 {
     const double *k = m->k;
     const double q1 = q[1];
-    const double s1 = sin(q1);
+    const double s1 = wheel_frame_sin(q1);
     const double t46 = s1 * k[16];
     const double t52 = s1 * k[15];
-    const double c1 = cos(q1);
+    const double c1 = wheel_frame_cos(q1);
     const double t168 = c1 * k[15];
     const double q3 = q[3];
-    const double s3 = sin(q3);
-    const double c3 = cos(q3);
+    const double s3 = wheel_frame_sin(q3);
+    const double c3 = wheel_frame_cos(q3);
     const double t16 = c3 * k[1];
     const double t17 = k[0] + t16;
     const double t25 = c3 * k[3];
@@ -692,13 +752,13 @@ double wheel_frame_energy(const wheel_frame_model *m, const double q[WHEEL_FRAME
 {
     const double *k = m->k;
     const double q1 = q[1];
-    const double s1 = sin(q1);
-    const double c1 = cos(q1);
+    const double s1 = wheel_frame_sin(q1);
+    const double c1 = wheel_frame_cos(q1);
     const double t14 = k[16] * c1;
     const double t22 = c1 * k[15];
     const double q3 = q[3];
-    const double s3 = sin(q3);
-    const double c3 = cos(q3);
+    const double s3 = wheel_frame_sin(q3);
+    const double c3 = wheel_frame_cos(q3);
     const double t26 = k[20] * c3;
     const double t27 = k[1] + t26;
     const double u0 = u[0];
@@ -758,8 +818,8 @@ void wheel_frame_contact_velocity(const wheel_frame_model *m, const double q[WHE
 {
     const double *k = m->k;
     const double q2 = q[2];
-    const double s2 = sin(q2);
-    const double c2 = cos(q2);
+    const double s2 = wheel_frame_sin(q2);
+    const double c2 = wheel_frame_cos(q2);
     const double u0 = u[0];
     const double t2 = c2 * u0;
     const double t6 = u0 * s2;
@@ -773,11 +833,11 @@ void wheel_frame_reactions(const wheel_frame_model *m, const double q[WHEEL_FRAM
 {
     const double *k = m->k;
     const double q1 = q[1];
-    const double c1 = cos(q1);
+    const double c1 = wheel_frame_cos(q1);
     const double q2 = q[2];
-    const double s2 = sin(q2);
+    const double s2 = wheel_frame_sin(q2);
     const double t169 = s2 * k[23];
-    const double c2 = cos(q2);
+    const double c2 = wheel_frame_cos(q2);
     const double t176 = c2 * k[23];
     const double u0 = u[0];
     const double u2 = u[2];
@@ -812,7 +872,7 @@ void wheel_frame_reactions(const wheel_frame_model *m, const double q[WHEEL_FRAM
     const double t240 = c1 * s2;
     const double t123 = c1 * k[31];
     const double t235 = c1 * k[23];
-    const double s1 = sin(q1);
+    const double s1 = wheel_frame_sin(q1);
     const double t181 = s1 * t180;
     const double t109 = s1 * k[31];
     const double t140 = s1 * s2;
@@ -824,14 +884,14 @@ void wheel_frame_reactions(const wheel_frame_model *m, const double q[WHEEL_FRAM
     const double t266 = s1 * c2;
     const double t302 = k[23] * t266;
     const double q3 = q[3];
-    const double s3 = sin(q3);
+    const double s3 = wheel_frame_sin(q3);
     const double t142 = s3 * c2;
     const double t155 = s3 * t154;
     const double t226 = s3 * c1;
     const double t242 = s3 * t140;
     const double t268 = s3 * s2;
     const double t286 = s3 * t266;
-    const double c3 = cos(q3);
+    const double c3 = wheel_frame_cos(q3);
     const double t16 = c3 * k[25];
     const double t17 = k[24] + t16;
     const double t97 = t16 + k[29];
@@ -1103,12 +1163,12 @@ void wheel_frame_momentum(const wheel_frame_model *m, const double q[WHEEL_FRAME
 {
     const double *k = m->k;
     const double q1 = q[1];
-    const double s1 = sin(q1);
-    const double c1 = cos(q1);
+    const double s1 = wheel_frame_sin(q1);
+    const double c1 = wheel_frame_cos(q1);
     const double q3 = q[3];
-    const double s3 = sin(q3);
+    const double s3 = wheel_frame_sin(q3);
     const double t21 = s3 * c1;
-    const double c3 = cos(q3);
+    const double c3 = wheel_frame_cos(q3);
     const double t10 = c3 * k[1];
     const double t11 = k[0] + t10;
     const double t66 = t10 + k[7];
@@ -1176,9 +1236,9 @@ void wheel_frame_inverse_dynamics_derivatives(const wheel_frame_model *m, const 
 {
     const double *k = m->k;
     const double q1 = q[1];
-    const double s1 = sin(q1);
+    const double s1 = wheel_frame_sin(q1);
     const double t109 = s1 * k[15];
-    const double c1 = cos(q1);
+    const double c1 = wheel_frame_cos(q1);
     const double t59 = c1 * c1;
     const double t61 = t59 * k[14];
     const double t63 = k[6] - t61;
@@ -1186,11 +1246,11 @@ void wheel_frame_inverse_dynamics_derivatives(const wheel_frame_model *m, const 
     const double t189 = t188 - k[3];
     const double t252 = c1 * k[15];
     const double q3 = q[3];
-    const double s3 = sin(q3);
+    const double s3 = wheel_frame_sin(q3);
     const double t229 = s3 * k[15];
     const double t231 = s3 * c1;
     const double t323 = s1 * s3;
-    const double c3 = cos(q3);
+    const double c3 = wheel_frame_cos(q3);
     const double t3 = k[3] * c3;
     const double t5 = t3 + k[8];
     const double t19 = c3 * k[1];
@@ -1549,12 +1609,12 @@ int wheel_frame_forward_dynamics_derivatives(const wheel_frame_model *m, const d
     {
         const double *k = m->k;
         const double q1 = q[1];
-        const double s1 = sin(q1);
-        const double c1 = cos(q1);
+        const double s1 = wheel_frame_sin(q1);
+        const double c1 = wheel_frame_cos(q1);
         const double t31 = c1 * k[15];
         const double q3 = q[3];
-        const double s3 = sin(q3);
-        const double c3 = cos(q3);
+        const double s3 = wheel_frame_sin(q3);
+        const double c3 = wheel_frame_cos(q3);
         const double t5 = c3 * k[1];
         const double t6 = k[7] + t5;
         const double t8 = t6 * s1;

@@ -3,6 +3,59 @@
 
 #include <math.h>
 
+/* sin and cos of the coordinates, inlined (libm's beyond |x| = 8192): a Cody-Waite
+   reduction by pi/2 and Cephes' kernels; a sin and a cos of one angle share the reduction. */
+static inline float wheel_frame_f32_ksin(float y)
+{
+    const float z = y * y;
+    return ((-1.9515295891e-4f * z + 8.3321608736e-3f) * z - 1.6666654611e-1f) * z * y + y;
+}
+
+static inline float wheel_frame_f32_kcos(float y)
+{
+    const float z = y * y;
+    return 1.0f - 0.5f * z
+        + z * z * ((2.443315711809948e-5f * z - 1.388731625493765e-3f) * z
+            + 4.166664568298827e-2f);
+}
+
+/* x = n pi/2 + y, |y| <= pi/4, for |x| <= 8192 (pi/2 in three parts). */
+static inline float wheel_frame_f32_reduce(float x, unsigned *n)
+{
+    const int k = (int)(x * 0.636619772f + (x < 0.0f ? -0.5f : 0.5f));
+    const float f = (float)k;
+    *n = (unsigned)k;
+    return ((x - f * 1.5703125f) - f * 4.837512969970703125e-4f) - f * 7.54978995489188216e-8f;
+}
+
+static inline float wheel_frame_f32_sin(float x)
+{
+    unsigned n;
+    float y, s, c;
+    if (!(fabsf(x) <= 8192.0f)) {
+        return sinf(x);
+    }
+    y = wheel_frame_f32_reduce(x, &n);
+    s = wheel_frame_f32_ksin(y);
+    c = wheel_frame_f32_kcos(y);
+    s = (n & 1u) ? c : s;
+    return (n & 2u) ? -s : s;
+}
+
+static inline float wheel_frame_f32_cos(float x)
+{
+    unsigned n;
+    float y, s, c;
+    if (!(fabsf(x) <= 8192.0f)) {
+        return cosf(x);
+    }
+    y = wheel_frame_f32_reduce(x, &n);
+    s = wheel_frame_f32_ksin(y);
+    c = wheel_frame_f32_kcos(y);
+    c = (n & 1u) ? s : c;
+    return ((n + 1u) & 2u) ? -c : c;
+}
+
 int wheel_frame_f32_init(wheel_frame_f32_model *m, const double params[WHEEL_FRAME_F32_NPARAMS])
 {
     wheel_frame_f32_model r;
@@ -144,11 +197,11 @@ void wheel_frame_f32_mass_matrix(const wheel_frame_f32_model *m, const float q[W
 {
     const float *k = m->k;
     const float q1 = q[1];
-    const float s1 = sinf(q1);
-    const float c1 = cosf(q1);
+    const float s1 = wheel_frame_f32_sin(q1);
+    const float c1 = wheel_frame_f32_cos(q1);
     const float q3 = q[3];
-    const float s3 = sinf(q3);
-    const float c3 = cosf(q3);
+    const float s3 = wheel_frame_f32_sin(q3);
+    const float c3 = wheel_frame_f32_cos(q3);
     const float t5 = c3 * k[1];
     const float t6 = k[0] + t5;
     const float t7 = s1 * t6;
@@ -190,12 +243,12 @@ void wheel_frame_f32_coriolis(const wheel_frame_f32_model *m, const float q[WHEE
 {
     const float *k = m->k;
     const float q1 = q[1];
-    const float s1 = sinf(q1);
-    const float c1 = cosf(q1);
+    const float s1 = wheel_frame_f32_sin(q1);
+    const float c1 = wheel_frame_f32_cos(q1);
     const float q3 = q[3];
-    const float s3 = sinf(q3);
+    const float s3 = wheel_frame_f32_sin(q3);
     const float t95 = s3 * c1;
-    const float c3 = cosf(q3);
+    const float c3 = wheel_frame_f32_cos(q3);
     const float t10 = k[3] * c3;
     const float t11 = k[8] + t10;
     const float t26 = c3 * k[9];
@@ -297,14 +350,14 @@ void wheel_frame_f32_gravity(const wheel_frame_f32_model *m, const float q[WHEEL
 {
     const float *k = m->k;
     const float q1 = q[1];
-    const float s1 = sinf(q1);
-    const float c1 = cosf(q1);
+    const float s1 = wheel_frame_f32_sin(q1);
+    const float c1 = wheel_frame_f32_cos(q1);
     const float q3 = q[3];
-    const float s3 = sinf(q3);
+    const float s3 = wheel_frame_f32_sin(q3);
     const float t10 = s3 * c1;
     const float t11 = k[15] * t10;
     const float t13 = -t11;
-    const float c3 = cosf(q3);
+    const float c3 = wheel_frame_f32_cos(q3);
     const float t3 = k[15] * c3;
     const float t5 = t3 + k[16];
     const float t7 = t5 * s1;
@@ -343,12 +396,12 @@ int wheel_frame_f32_forward_dynamics(const wheel_frame_f32_model *m, const float
     {
         const float *k = m->k;
         const float q1 = q[1];
-        const float s1 = sinf(q1);
-        const float c1 = cosf(q1);
+        const float s1 = wheel_frame_f32_sin(q1);
+        const float c1 = wheel_frame_f32_cos(q1);
         const float t121 = c1 * k[15];
         const float q3 = q[3];
-        const float s3 = sinf(q3);
-        const float c3 = cosf(q3);
+        const float s3 = wheel_frame_f32_sin(q3);
+        const float c3 = wheel_frame_f32_cos(q3);
         const float t5 = c3 * k[1];
         const float t6 = k[0] + t5;
         const float t7 = s1 * t6;
@@ -517,14 +570,14 @@ void wheel_frame_f32_inverse_dynamics(const wheel_frame_f32_model *m, const floa
 {
     const float *k = m->k;
     const float q1 = q[1];
-    const float s1 = sinf(q1);
+    const float s1 = wheel_frame_f32_sin(q1);
     const float t46 = s1 * k[16];
     const float t52 = s1 * k[15];
-    const float c1 = cosf(q1);
+    const float c1 = wheel_frame_f32_cos(q1);
     const float t168 = c1 * k[15];
     const float q3 = q[3];
-    const float s3 = sinf(q3);
-    const float c3 = cosf(q3);
+    const float s3 = wheel_frame_f32_sin(q3);
+    const float c3 = wheel_frame_f32_cos(q3);
     const float t16 = c3 * k[1];
     const float t17 = k[0] + t16;
     const float t25 = c3 * k[3];
@@ -692,13 +745,13 @@ float wheel_frame_f32_energy(const wheel_frame_f32_model *m, const float q[WHEEL
 {
     const float *k = m->k;
     const float q1 = q[1];
-    const float s1 = sinf(q1);
-    const float c1 = cosf(q1);
+    const float s1 = wheel_frame_f32_sin(q1);
+    const float c1 = wheel_frame_f32_cos(q1);
     const float t14 = k[16] * c1;
     const float t22 = c1 * k[15];
     const float q3 = q[3];
-    const float s3 = sinf(q3);
-    const float c3 = cosf(q3);
+    const float s3 = wheel_frame_f32_sin(q3);
+    const float c3 = wheel_frame_f32_cos(q3);
     const float t26 = k[20] * c3;
     const float t27 = k[1] + t26;
     const float u0 = u[0];
@@ -758,8 +811,8 @@ void wheel_frame_f32_contact_velocity(const wheel_frame_f32_model *m, const floa
 {
     const float *k = m->k;
     const float q2 = q[2];
-    const float s2 = sinf(q2);
-    const float c2 = cosf(q2);
+    const float s2 = wheel_frame_f32_sin(q2);
+    const float c2 = wheel_frame_f32_cos(q2);
     const float u0 = u[0];
     const float t2 = c2 * u0;
     const float t6 = u0 * s2;
@@ -773,11 +826,11 @@ void wheel_frame_f32_reactions(const wheel_frame_f32_model *m, const float q[WHE
 {
     const float *k = m->k;
     const float q1 = q[1];
-    const float c1 = cosf(q1);
+    const float c1 = wheel_frame_f32_cos(q1);
     const float q2 = q[2];
-    const float s2 = sinf(q2);
+    const float s2 = wheel_frame_f32_sin(q2);
     const float t169 = s2 * k[23];
-    const float c2 = cosf(q2);
+    const float c2 = wheel_frame_f32_cos(q2);
     const float t176 = c2 * k[23];
     const float u0 = u[0];
     const float u2 = u[2];
@@ -812,7 +865,7 @@ void wheel_frame_f32_reactions(const wheel_frame_f32_model *m, const float q[WHE
     const float t240 = c1 * s2;
     const float t123 = c1 * k[31];
     const float t235 = c1 * k[23];
-    const float s1 = sinf(q1);
+    const float s1 = wheel_frame_f32_sin(q1);
     const float t181 = s1 * t180;
     const float t109 = s1 * k[31];
     const float t140 = s1 * s2;
@@ -824,14 +877,14 @@ void wheel_frame_f32_reactions(const wheel_frame_f32_model *m, const float q[WHE
     const float t266 = s1 * c2;
     const float t302 = k[23] * t266;
     const float q3 = q[3];
-    const float s3 = sinf(q3);
+    const float s3 = wheel_frame_f32_sin(q3);
     const float t142 = s3 * c2;
     const float t155 = s3 * t154;
     const float t226 = s3 * c1;
     const float t242 = s3 * t140;
     const float t268 = s3 * s2;
     const float t286 = s3 * t266;
-    const float c3 = cosf(q3);
+    const float c3 = wheel_frame_f32_cos(q3);
     const float t16 = c3 * k[25];
     const float t17 = k[24] + t16;
     const float t97 = t16 + k[29];
@@ -1103,12 +1156,12 @@ void wheel_frame_f32_momentum(const wheel_frame_f32_model *m, const float q[WHEE
 {
     const float *k = m->k;
     const float q1 = q[1];
-    const float s1 = sinf(q1);
-    const float c1 = cosf(q1);
+    const float s1 = wheel_frame_f32_sin(q1);
+    const float c1 = wheel_frame_f32_cos(q1);
     const float q3 = q[3];
-    const float s3 = sinf(q3);
+    const float s3 = wheel_frame_f32_sin(q3);
     const float t21 = s3 * c1;
-    const float c3 = cosf(q3);
+    const float c3 = wheel_frame_f32_cos(q3);
     const float t10 = c3 * k[1];
     const float t11 = k[0] + t10;
     const float t66 = t10 + k[7];
@@ -1176,9 +1229,9 @@ void wheel_frame_f32_inverse_dynamics_derivatives(const wheel_frame_f32_model *m
 {
     const float *k = m->k;
     const float q1 = q[1];
-    const float s1 = sinf(q1);
+    const float s1 = wheel_frame_f32_sin(q1);
     const float t109 = s1 * k[15];
-    const float c1 = cosf(q1);
+    const float c1 = wheel_frame_f32_cos(q1);
     const float t59 = c1 * c1;
     const float t61 = t59 * k[14];
     const float t63 = k[6] - t61;
@@ -1186,11 +1239,11 @@ void wheel_frame_f32_inverse_dynamics_derivatives(const wheel_frame_f32_model *m
     const float t189 = t188 - k[3];
     const float t252 = c1 * k[15];
     const float q3 = q[3];
-    const float s3 = sinf(q3);
+    const float s3 = wheel_frame_f32_sin(q3);
     const float t229 = s3 * k[15];
     const float t231 = s3 * c1;
     const float t323 = s1 * s3;
-    const float c3 = cosf(q3);
+    const float c3 = wheel_frame_f32_cos(q3);
     const float t3 = k[3] * c3;
     const float t5 = t3 + k[8];
     const float t19 = c3 * k[1];
@@ -1549,12 +1602,12 @@ int wheel_frame_f32_forward_dynamics_derivatives(const wheel_frame_f32_model *m,
     {
         const float *k = m->k;
         const float q1 = q[1];
-        const float s1 = sinf(q1);
-        const float c1 = cosf(q1);
+        const float s1 = wheel_frame_f32_sin(q1);
+        const float c1 = wheel_frame_f32_cos(q1);
         const float t31 = c1 * k[15];
         const float q3 = q[3];
-        const float s3 = sinf(q3);
-        const float c3 = cosf(q3);
+        const float s3 = wheel_frame_f32_sin(q3);
+        const float c3 = wheel_frame_f32_cos(q3);
         const float t5 = c3 * k[1];
         const float t6 = k[7] + t5;
         const float t8 = t6 * s1;

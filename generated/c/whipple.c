@@ -3,6 +3,66 @@
 
 #include <math.h>
 
+/* sin and cos of the coordinates, inlined (libm's beyond |x| = 2^19): a Cody-Waite
+   reduction by pi/2 and fdlibm's kernels; a sin and a cos of one angle share the reduction. */
+static inline double whipple_ksin(double y)
+{
+    const double z = y * y, w = z * z;
+    const double r = (8.33333333332248946124e-03 + z * -1.98412698298579493134e-04)
+        + w * (2.75573137070700676789e-06 + z * -2.50507602534068634195e-08)
+        + w * w * 1.58969099521155010221e-10;
+    return y + z * y * (-1.66666666666666324348e-01 + z * r);
+}
+
+static inline double whipple_kcos(double y)
+{
+    const double z = y * y, w = z * z;
+    const double r = z * ((4.16666666666666019037e-02 + z * -1.38888888888741095749e-03)
+            + w * 2.48015872894767294178e-05)
+        + w * w * ((-2.75573143513906633035e-07 + z * 2.08757232129817482790e-09)
+            + w * -1.13596475577881948265e-11);
+    const double hz = 0.5 * z, v = 1.0 - hz;
+    return v + (((1.0 - v) - hz) + z * r);
+}
+
+/* x = n pi/2 + y, |y| <= pi/4, for |x| <= 2^19 (pi/2 in three parts: n times each is exact). */
+static inline double whipple_reduce(double x, unsigned *n)
+{
+    const int k = (int)(x * 6.36619772367581382433e-01 + (x < 0.0 ? -0.5 : 0.5));
+    const double f = (double)k;
+    *n = (unsigned)k;
+    return ((x - f * 1.57079632673412561417e+00) - f * 6.07710050630396597660e-11)
+        - f * 2.02226624871116645580e-21;
+}
+
+static inline double whipple_sin(double x)
+{
+    unsigned n;
+    double y, s, c;
+    if (!(fabs(x) <= 524288.0)) {
+        return sin(x);
+    }
+    y = whipple_reduce(x, &n);
+    s = whipple_ksin(y);
+    c = whipple_kcos(y);
+    s = (n & 1u) ? c : s;
+    return (n & 2u) ? -s : s;
+}
+
+static inline double whipple_cos(double x)
+{
+    unsigned n;
+    double y, s, c;
+    if (!(fabs(x) <= 524288.0)) {
+        return cos(x);
+    }
+    y = whipple_reduce(x, &n);
+    s = whipple_ksin(y);
+    c = whipple_kcos(y);
+    c = (n & 1u) ? s : c;
+    return ((n + 1u) & 2u) ? -c : c;
+}
+
 int whipple_init(whipple_model *m, const double params[WHIPPLE_NPARAMS])
 {
     whipple_model r;
@@ -222,10 +282,10 @@ void whipple_mass_matrix(const whipple_model *m, const double q[WHIPPLE_DOF], do
 {
     const double *k = m->k;
     const double q0 = q[0];
-    const double s0 = sin(q0);
+    const double s0 = whipple_sin(q0);
     const double t345 = k[3] * s0;
     const double t346 = s0 * t345;
-    const double c0 = cos(q0);
+    const double c0 = whipple_cos(q0);
     const double t350 = c0 * t345;
     const double t342 = k[3] * c0;
     const double t343 = c0 * t342;
@@ -235,7 +295,7 @@ void whipple_mass_matrix(const whipple_model *m, const double q[WHIPPLE_DOF], do
     const double t579 = k[15] * t347;
     const double t580 = t347 * t579;
     const double q1 = q[1];
-    const double s1 = sin(q1);
+    const double s1 = whipple_sin(q1);
     const double t19 = s1 * k[3];
     const double t121 = t19 * k[15];
     const double t122 = t19 * t121;
@@ -251,7 +311,7 @@ void whipple_mass_matrix(const whipple_model *m, const double q[WHIPPLE_DOF], do
     const double t352 = s1 * t351;
     const double t575 = k[15] * t352;
     const double t576 = t352 * t575;
-    const double c1 = cos(q1);
+    const double c1 = whipple_cos(q1);
     const double t362 = c1 * t351;
     const double t481 = t362 * k[36];
     const double t569 = k[11] * t362;
@@ -266,7 +326,7 @@ void whipple_mass_matrix(const whipple_model *m, const double q[WHIPPLE_DOF], do
     const double t119 = t115 + t118;
     const double t123 = t119 + t122;
     const double q2 = q[2];
-    const double s2 = sin(q2);
+    const double s2 = whipple_sin(q2);
     const double t11 = c1 * s2;
     const double t12 = k[1] * t11;
     const double t31 = t11 * k[3];
@@ -290,7 +350,7 @@ void whipple_mass_matrix(const whipple_model *m, const double q[WHIPPLE_DOF], do
     const double t229 = s2 * k[10];
     const double t353 = s2 * t352;
     const double t356 = s2 * t347;
-    const double c2 = cos(q2);
+    const double c2 = whipple_cos(q2);
     const double t7 = c2 * c1;
     const double t348 = c2 * t347;
     const double t354 = t348 + t353;
@@ -389,7 +449,7 @@ void whipple_mass_matrix(const whipple_model *m, const double q[WHIPPLE_DOF], do
     const double t479 = t362 * t413;
     const double t482 = t479 - t481;
     const double q3 = q[3];
-    const double s3 = sin(q3);
+    const double s3 = whipple_sin(q3);
     const double t14 = s3 * t13;
     const double t33 = s3 * t32;
     const double t49 = s1 * s3;
@@ -458,7 +518,7 @@ void whipple_mass_matrix(const whipple_model *m, const double q[WHIPPLE_DOF], do
     const double t526 = t522 + t525;
     const double t363 = s3 * t362;
     const double t372 = s3 * t360;
-    const double c3 = cos(q3);
+    const double c3 = whipple_cos(q3);
     const double t2 = c3 * s1;
     const double t15 = t2 + t14;
     const double t241 = t15 * t240;
@@ -810,14 +870,14 @@ void whipple_coriolis(const whipple_model *m, const double q[WHIPPLE_DOF], const
 {
     const double *k = m->k;
     const double q0 = q[0];
-    const double s0 = sin(q0);
-    const double c0 = cos(q0);
+    const double s0 = whipple_sin(q0);
+    const double c0 = whipple_cos(q0);
     const double q1 = q[1];
-    const double s1 = sin(q1);
-    const double c1 = cos(q1);
+    const double s1 = whipple_sin(q1);
+    const double c1 = whipple_cos(q1);
     const double q2 = q[2];
-    const double s2 = sin(q2);
-    const double c2 = cos(q2);
+    const double s2 = whipple_sin(q2);
+    const double c2 = whipple_cos(q2);
     const double u0 = u[0];
     const double t3 = s1 * u0;
     const double t68 = t3 * k[3];
@@ -1107,7 +1167,7 @@ void whipple_coriolis(const whipple_model *m, const double q[WHIPPLE_DOF], const
     const double t625 = k[1] * t624;
     const double t633 = k[0] * t624;
     const double q3 = q[3];
-    const double s3 = sin(q3);
+    const double s3 = whipple_sin(q3);
     const double t28 = t26 * s3;
     const double t34 = s3 * t33;
     const double t110 = s3 * t109;
@@ -1143,7 +1203,7 @@ void whipple_coriolis(const whipple_model *m, const double q[WHIPPLE_DOF], const
     const double t561 = t544 + t560;
     const double t619 = s3 * t618;
     const double t628 = s3 * t616;
-    const double c3 = cos(q3);
+    const double c3 = whipple_cos(q3);
     const double t31 = c3 * t30;
     const double t32 = t28 + t31;
     const double t38 = c3 * t37;
@@ -1452,12 +1512,12 @@ void whipple_gravity(const whipple_model *m, const double q[WHIPPLE_DOF], double
 {
     const double *k = m->k;
     const double q1 = q[1];
-    const double s1 = sin(q1);
+    const double s1 = whipple_sin(q1);
     const double t11 = s1 * k[3];
     const double t58 = t11 * k[46];
-    const double c1 = cos(q1);
+    const double c1 = whipple_cos(q1);
     const double q2 = q[2];
-    const double s2 = sin(q2);
+    const double s2 = whipple_sin(q2);
     const double t7 = s1 * s2;
     const double t64 = s2 * c1;
     const double t65 = k[3] * t64;
@@ -1468,7 +1528,7 @@ void whipple_gravity(const whipple_model *m, const double q[WHIPPLE_DOF], double
     const double t16 = t7 * k[0];
     const double t23 = t7 * k[1];
     const double t52 = t7 * k[10];
-    const double c2 = cos(q2);
+    const double c2 = whipple_cos(q2);
     const double t3 = c2 * s1;
     const double t62 = c2 * c1;
     const double t63 = k[4] * t62;
@@ -1497,10 +1557,10 @@ void whipple_gravity(const whipple_model *m, const double q[WHIPPLE_DOF], double
     const double t56 = t54 * k[45];
     const double t59 = t56 + t58;
     const double q3 = q[3];
-    const double s3 = sin(q3);
+    const double s3 = whipple_sin(q3);
     const double t21 = s3 * c1;
     const double t97 = s3 * t69;
-    const double c3 = cos(q3);
+    const double c3 = whipple_cos(q3);
     const double t26 = t24 * c3;
     const double t27 = t21 + t26;
     const double t74 = c3 * t73;
@@ -1561,16 +1621,16 @@ void whipple_generalized_forces(const whipple_model *m, const double q[WHIPPLE_D
 {
     const double *k = m->k;
     const double q1 = q[1];
-    const double s1 = sin(q1);
-    const double c1 = cos(q1);
+    const double s1 = whipple_sin(q1);
+    const double c1 = whipple_cos(q1);
     const double q2 = q[2];
-    const double s2 = sin(q2);
+    const double s2 = whipple_sin(q2);
     const double t9 = c1 * s2;
     const double t10 = k[0] * t9;
     const double t18 = k[1] * t9;
     const double t41 = k[0] * s2;
     const double t46 = k[1] * s2;
-    const double c2 = cos(q2);
+    const double c2 = whipple_cos(q2);
     const double t5 = c2 * c1;
     const double t6 = k[1] * t5;
     const double t11 = t6 + t10;
@@ -1585,11 +1645,11 @@ void whipple_generalized_forces(const whipple_model *m, const double q[WHIPPLE_D
     const double t48 = k[1] * t47;
     const double t52 = k[0] * t47;
     const double q3 = q[3];
-    const double s3 = sin(q3);
+    const double s3 = whipple_sin(q3);
     const double t15 = s3 * s1;
     const double t60 = k[0] * s3;
     const double t62 = k[1] * s3;
-    const double c3 = cos(q3);
+    const double c3 = whipple_cos(q3);
     const double t20 = c3 * t19;
     const double t21 = t20 - t15;
     const double t43 = c3 * t42;
@@ -1641,16 +1701,16 @@ int whipple_holonomic(const whipple_model *m, const double q[WHIPPLE_DOF], doubl
 {
     const double *k = m->k;
     const double q1 = q[1];
-    const double s1 = sin(q1);
-    const double c1 = cos(q1);
+    const double s1 = whipple_sin(q1);
+    const double c1 = whipple_cos(q1);
     const double t43 = c1 * k[3];
     const double q2 = q[2];
-    const double s2 = sin(q2);
+    const double s2 = whipple_sin(q2);
     const double t11 = c1 * s2;
     const double t12 = k[1] * t11;
     const double t23 = k[0] * t11;
     const double t41 = t11 * k[4];
-    const double c2 = cos(q2);
+    const double c2 = whipple_cos(q2);
     const double t7 = c2 * c1;
     const double t8 = k[0] * t7;
     const double t13 = t8 - t12;
@@ -1662,10 +1722,10 @@ int whipple_holonomic(const whipple_model *m, const double q[WHIPPLE_DOF], doubl
     const double t25 = k[1] * t24;
     const double t32 = k[0] * t24;
     const double q3 = q[3];
-    const double s3 = sin(q3);
+    const double s3 = whipple_sin(q3);
     const double t14 = s3 * t13;
     const double t26 = s1 * s3;
-    const double c3 = cos(q3);
+    const double c3 = whipple_cos(q3);
     const double t2 = c3 * s1;
     const double t15 = t2 + t14;
     const double t27 = c3 * t13;
@@ -1694,15 +1754,15 @@ int whipple_holonomic_jacobian(const whipple_model *m, const double q[WHIPPLE_DO
 {
     const double *k = m->k;
     const double q1 = q[1];
-    const double s1 = sin(q1);
-    const double c1 = cos(q1);
+    const double s1 = whipple_sin(q1);
+    const double c1 = whipple_cos(q1);
     const double q2 = q[2];
-    const double s2 = sin(q2);
+    const double s2 = whipple_sin(q2);
     const double t8 = c1 * s2;
     const double t9 = k[0] * t8;
     const double t16 = k[1] * t8;
     const double t35 = t8 * k[3];
-    const double c2 = cos(q2);
+    const double c2 = whipple_cos(q2);
     const double t4 = c2 * c1;
     const double t5 = k[1] * t4;
     const double t10 = t5 + t9;
@@ -1713,10 +1773,10 @@ int whipple_holonomic_jacobian(const whipple_model *m, const double q[WHIPPLE_DO
     const double t37 = k[1] * t17;
     const double t42 = k[0] * t17;
     const double q3 = q[3];
-    const double s3 = sin(q3);
+    const double s3 = whipple_sin(q3);
     const double t18 = s3 * t17;
     const double t11 = s3 * t10;
-    const double c3 = cos(q3);
+    const double c3 = whipple_cos(q3);
     const double t14 = c3 * s1;
     const double t19 = t14 + t18;
     const double t38 = t10 * c3;
@@ -1752,10 +1812,10 @@ int whipple_constraint_matrix(const whipple_model *m, const double q[WHIPPLE_DOF
 {
     const double *k = m->k;
     const double q0 = q[0];
-    const double s0 = sin(q0);
+    const double s0 = whipple_sin(q0);
     const double t88 = k[3] * s0;
     const double t89 = s0 * t88;
-    const double c0 = cos(q0);
+    const double c0 = whipple_cos(q0);
     const double t93 = c0 * t88;
     const double t85 = k[3] * c0;
     const double t86 = c0 * t85;
@@ -1763,14 +1823,14 @@ int whipple_constraint_matrix(const whipple_model *m, const double q[WHIPPLE_DOF
     const double t92 = t85 * s0;
     const double t94 = t93 - t92;
     const double q1 = q[1];
-    const double s1 = sin(q1);
+    const double s1 = whipple_sin(q1);
     const double t36 = s1 * k[3];
     const double t41 = s1 * k[4];
     const double t95 = s1 * t94;
-    const double c1 = cos(q1);
+    const double c1 = whipple_cos(q1);
     const double t105 = c1 * t94;
     const double q2 = q[2];
-    const double s2 = sin(q2);
+    const double s2 = whipple_sin(q2);
     const double t11 = c1 * s2;
     const double t12 = k[1] * t11;
     const double t23 = k[0] * t11;
@@ -1784,7 +1844,7 @@ int whipple_constraint_matrix(const whipple_model *m, const double q[WHIPPLE_DOF
     const double t96 = s2 * t95;
     const double t99 = s2 * t90;
     const double t133 = k[1] * s2;
-    const double c2 = cos(q2);
+    const double c2 = whipple_cos(q2);
     const double t7 = c2 * c1;
     const double t91 = c2 * t90;
     const double t97 = t91 + t96;
@@ -1824,7 +1884,7 @@ int whipple_constraint_matrix(const whipple_model *m, const double q[WHIPPLE_DOF
     const double t135 = k[1] * t134;
     const double t139 = k[0] * t134;
     const double q3 = q[3];
-    const double s3 = sin(q3);
+    const double s3 = whipple_sin(q3);
     const double t14 = s3 * t13;
     const double t26 = s1 * s3;
     const double t50 = s3 * t49;
@@ -1846,7 +1906,7 @@ int whipple_constraint_matrix(const whipple_model *m, const double q[WHIPPLE_DOF
     const double t157 = s3 * k[26];
     const double t158 = t156 - t157;
     const double t165 = s3 * t103;
-    const double c3 = cos(q3);
+    const double c3 = whipple_cos(q3);
     const double t2 = c3 * s1;
     const double t15 = t2 + t14;
     const double t27 = c3 * t13;
@@ -1965,16 +2025,16 @@ int whipple_constraint_bias(const whipple_model *m, const double q[WHIPPLE_DOF],
 {
     const double *k = m->k;
     const double q0 = q[0];
-    const double s0 = sin(q0);
-    const double c0 = cos(q0);
+    const double s0 = whipple_sin(q0);
+    const double c0 = whipple_cos(q0);
     const double q1 = q[1];
-    const double c1 = cos(q1);
+    const double c1 = whipple_cos(q1);
     const double q2 = q[2];
-    const double s2 = sin(q2);
+    const double s2 = whipple_sin(q2);
     const double t11 = c1 * s2;
     const double t12 = k[1] * t11;
     const double t23 = k[0] * t11;
-    const double c2 = cos(q2);
+    const double c2 = whipple_cos(q2);
     const double t7 = c2 * c1;
     const double t8 = k[0] * t7;
     const double t13 = t8 - t12;
@@ -1992,16 +2052,16 @@ int whipple_constraint_bias(const whipple_model *m, const double q[WHIPPLE_DOF],
     const double t212 = k[0] * t24;
     const double t95 = k[3] * c0;
     const double t90 = k[3] * s0;
-    const double s1 = sin(q1);
+    const double s1 = whipple_sin(q1);
     const double t34 = s1 * u0;
     const double t106 = t34 * k[3];
     const double t161 = t34 * t106;
     const double t189 = t38 * t106;
     const double q3 = q[3];
-    const double s3 = sin(q3);
+    const double s3 = whipple_sin(q3);
     const double t14 = s3 * t13;
     const double t26 = s1 * s3;
-    const double c3 = cos(q3);
+    const double c3 = whipple_cos(q3);
     const double t27 = c3 * t13;
     const double t28 = t27 - t26;
     const double t29 = k[0] * t28;
@@ -2279,16 +2339,16 @@ static int whipple_terms(const whipple_model *m, const double q[WHIPPLE_DOF], co
 {
     const double *k = m->k;
     const double q0 = q[0];
-    const double s0 = sin(q0);
-    const double c0 = cos(q0);
+    const double s0 = whipple_sin(q0);
+    const double c0 = whipple_cos(q0);
     const double q1 = q[1];
-    const double s1 = sin(q1);
-    const double c1 = cos(q1);
+    const double s1 = whipple_sin(q1);
+    const double c1 = whipple_cos(q1);
     const double q2 = q[2];
-    const double s2 = sin(q2);
+    const double s2 = whipple_sin(q2);
     const double t11 = c1 * s2;
     const double t12 = k[1] * t11;
-    const double c2 = cos(q2);
+    const double c2 = whipple_cos(q2);
     const double t7 = c2 * c1;
     const double t8 = k[0] * t7;
     const double t13 = t8 - t12;
@@ -2713,7 +2773,7 @@ static int whipple_terms(const whipple_model *m, const double q[WHIPPLE_DOF], co
     const double t1215 = k[1] * t1214;
     const double t1246 = k[0] * t1214;
     const double q3 = q[3];
-    const double s3 = sin(q3);
+    const double s3 = whipple_sin(q3);
     const double t962 = s3 * c1;
     const double t14 = s3 * t13;
     const double t33 = s3 * t32;
@@ -2791,7 +2851,7 @@ static int whipple_terms(const whipple_model *m, const double q[WHIPPLE_DOF], co
     const double t733 = s3 * t671;
     const double t1208 = s3 * t1207;
     const double t1216 = s3 * t1190;
-    const double c3 = cos(q3);
+    const double c3 = whipple_cos(q3);
     const double t2 = c3 * s1;
     const double t15 = t2 + t14;
     const double t241 = t15 * t240;
@@ -3925,16 +3985,16 @@ double whipple_energy(const whipple_model *m, const double q[WHIPPLE_DOF], const
 {
     const double *k = m->k;
     const double q0 = q[0];
-    const double s0 = sin(q0);
-    const double c0 = cos(q0);
+    const double s0 = whipple_sin(q0);
+    const double c0 = whipple_cos(q0);
     const double q1 = q[1];
-    const double s1 = sin(q1);
+    const double s1 = whipple_sin(q1);
     const double t58 = s0 * s1;
     const double t80 = s1 * c0;
-    const double c1 = cos(q1);
+    const double c1 = whipple_cos(q1);
     const double q2 = q[2];
-    const double s2 = sin(q2);
-    const double c2 = cos(q2);
+    const double s2 = whipple_sin(q2);
+    const double c2 = whipple_cos(q2);
     const double u0 = u[0];
     const double t8 = u0 * c0;
     const double t9 = s1 * t8;
@@ -4117,14 +4177,14 @@ double whipple_energy(const whipple_model *m, const double q[WHIPPLE_DOF], const
     const double t379 = t376 + t378;
     const double t14 = c0 * k[3];
     const double q3 = q[3];
-    const double s3 = sin(q3);
+    const double s3 = whipple_sin(q3);
     const double t170 = s3 * t169;
     const double t213 = s3 * t212;
     const double t247 = t2 * s3;
     const double t273 = t125 * s3;
     const double t291 = s3 * t276;
     const double t345 = s1 * s3;
-    const double c3 = cos(q3);
+    const double c3 = whipple_cos(q3);
     const double t162 = t160 * c3;
     const double t206 = c3 * t205;
     const double t244 = c3 * t243;
@@ -4290,9 +4350,9 @@ void whipple_contact_velocity(const whipple_model *m, const double q[WHIPPLE_DOF
 {
     const double *k = m->k;
     const double q0 = q[0];
-    const double s0 = sin(q0);
+    const double s0 = whipple_sin(q0);
     const double t6 = k[3] * s0;
-    const double c0 = cos(q0);
+    const double c0 = whipple_cos(q0);
     const double t3 = c0 * k[3];
     const double u4 = u[4];
     const double t4 = u4 * t3;
@@ -4305,27 +4365,27 @@ int whipple_reactions(const whipple_model *m, const double q[WHIPPLE_DOF], const
 {
     const double *k = m->k;
     const double q0 = q[0];
-    const double s0 = sin(q0);
+    const double s0 = whipple_sin(q0);
     const double t106 = s0 * k[3];
-    const double c0 = cos(q0);
+    const double c0 = whipple_cos(q0);
     const double t111 = c0 * k[3];
     const double q1 = q[1];
-    const double s1 = sin(q1);
+    const double s1 = whipple_sin(q1);
     const double t5 = s1 * s0;
     const double t320 = s1 * c0;
-    const double c1 = cos(q1);
+    const double c1 = whipple_cos(q1);
     const double q2 = q[2];
-    const double s2 = sin(q2);
+    const double s2 = whipple_sin(q2);
     const double t381 = s2 * c1;
     const double t387 = k[1] * t381;
-    const double c2 = cos(q2);
+    const double c2 = whipple_cos(q2);
     const double t379 = c2 * c1;
     const double t386 = k[0] * t379;
     const double t388 = t386 - t387;
     const double q3 = q[3];
-    const double s3 = sin(q3);
+    const double s3 = whipple_sin(q3);
     const double t395 = s3 * t388;
-    const double c3 = cos(q3);
+    const double c3 = whipple_cos(q3);
     const double t394 = s1 * c3;
     const double t396 = t394 + t395;
     const double t496 = t396 * t396;
@@ -5179,23 +5239,23 @@ void whipple_momentum(const whipple_model *m, const double q[WHIPPLE_DOF], const
 {
     const double *k = m->k;
     const double q0 = q[0];
-    const double s0 = sin(q0);
+    const double s0 = whipple_sin(q0);
     const double t52 = k[3] * s0;
-    const double c0 = cos(q0);
+    const double c0 = whipple_cos(q0);
     const double t49 = k[3] * c0;
     const double q1 = q[1];
-    const double s1 = sin(q1);
+    const double s1 = whipple_sin(q1);
     const double t23 = s1 * k[3];
     const double t28 = s1 * k[4];
-    const double c1 = cos(q1);
+    const double c1 = whipple_cos(q1);
     const double q2 = q[2];
-    const double s2 = sin(q2);
+    const double s2 = whipple_sin(q2);
     const double t12 = c1 * s2;
     const double t13 = k[1] * t12;
     const double t29 = s2 * t23;
     const double t30 = t29 - t28;
     const double t258 = k[0] * s2;
-    const double c2 = cos(q2);
+    const double c2 = whipple_cos(q2);
     const double t8 = c2 * c1;
     const double t9 = k[0] * t8;
     const double t14 = t9 - t13;
@@ -5204,8 +5264,8 @@ void whipple_momentum(const whipple_model *m, const double q[WHIPPLE_DOF], const
     const double t257 = c2 * k[1];
     const double t259 = t257 + t258;
     const double q3 = q[3];
-    const double s3 = sin(q3);
-    const double c3 = cos(q3);
+    const double s3 = whipple_sin(q3);
+    const double c3 = whipple_cos(q3);
     const double t3 = c3 * s1;
     const double t84 = c3 * t14;
     const double t15 = s3 * t14;

@@ -3,6 +3,59 @@
 
 #include <math.h>
 
+/* sin and cos of the coordinates, inlined (libm's beyond |x| = 8192): a Cody-Waite
+   reduction by pi/2 and Cephes' kernels; a sin and a cos of one angle share the reduction. */
+static inline float whipple_f32_ksin(float y)
+{
+    const float z = y * y;
+    return ((-1.9515295891e-4f * z + 8.3321608736e-3f) * z - 1.6666654611e-1f) * z * y + y;
+}
+
+static inline float whipple_f32_kcos(float y)
+{
+    const float z = y * y;
+    return 1.0f - 0.5f * z
+        + z * z * ((2.443315711809948e-5f * z - 1.388731625493765e-3f) * z
+            + 4.166664568298827e-2f);
+}
+
+/* x = n pi/2 + y, |y| <= pi/4, for |x| <= 8192 (pi/2 in three parts). */
+static inline float whipple_f32_reduce(float x, unsigned *n)
+{
+    const int k = (int)(x * 0.636619772f + (x < 0.0f ? -0.5f : 0.5f));
+    const float f = (float)k;
+    *n = (unsigned)k;
+    return ((x - f * 1.5703125f) - f * 4.837512969970703125e-4f) - f * 7.54978995489188216e-8f;
+}
+
+static inline float whipple_f32_sin(float x)
+{
+    unsigned n;
+    float y, s, c;
+    if (!(fabsf(x) <= 8192.0f)) {
+        return sinf(x);
+    }
+    y = whipple_f32_reduce(x, &n);
+    s = whipple_f32_ksin(y);
+    c = whipple_f32_kcos(y);
+    s = (n & 1u) ? c : s;
+    return (n & 2u) ? -s : s;
+}
+
+static inline float whipple_f32_cos(float x)
+{
+    unsigned n;
+    float y, s, c;
+    if (!(fabsf(x) <= 8192.0f)) {
+        return cosf(x);
+    }
+    y = whipple_f32_reduce(x, &n);
+    s = whipple_f32_ksin(y);
+    c = whipple_f32_kcos(y);
+    c = (n & 1u) ? s : c;
+    return ((n + 1u) & 2u) ? -c : c;
+}
+
 int whipple_f32_init(whipple_f32_model *m, const double params[WHIPPLE_F32_NPARAMS])
 {
     whipple_f32_model r;
@@ -222,10 +275,10 @@ void whipple_f32_mass_matrix(const whipple_f32_model *m, const float q[WHIPPLE_F
 {
     const float *k = m->k;
     const float q0 = q[0];
-    const float s0 = sinf(q0);
+    const float s0 = whipple_f32_sin(q0);
     const float t345 = k[3] * s0;
     const float t346 = s0 * t345;
-    const float c0 = cosf(q0);
+    const float c0 = whipple_f32_cos(q0);
     const float t350 = c0 * t345;
     const float t342 = k[3] * c0;
     const float t343 = c0 * t342;
@@ -235,7 +288,7 @@ void whipple_f32_mass_matrix(const whipple_f32_model *m, const float q[WHIPPLE_F
     const float t579 = k[15] * t347;
     const float t580 = t347 * t579;
     const float q1 = q[1];
-    const float s1 = sinf(q1);
+    const float s1 = whipple_f32_sin(q1);
     const float t19 = s1 * k[3];
     const float t121 = t19 * k[15];
     const float t122 = t19 * t121;
@@ -251,7 +304,7 @@ void whipple_f32_mass_matrix(const whipple_f32_model *m, const float q[WHIPPLE_F
     const float t352 = s1 * t351;
     const float t575 = k[15] * t352;
     const float t576 = t352 * t575;
-    const float c1 = cosf(q1);
+    const float c1 = whipple_f32_cos(q1);
     const float t362 = c1 * t351;
     const float t481 = t362 * k[36];
     const float t569 = k[11] * t362;
@@ -266,7 +319,7 @@ void whipple_f32_mass_matrix(const whipple_f32_model *m, const float q[WHIPPLE_F
     const float t119 = t115 + t118;
     const float t123 = t119 + t122;
     const float q2 = q[2];
-    const float s2 = sinf(q2);
+    const float s2 = whipple_f32_sin(q2);
     const float t11 = c1 * s2;
     const float t12 = k[1] * t11;
     const float t31 = t11 * k[3];
@@ -290,7 +343,7 @@ void whipple_f32_mass_matrix(const whipple_f32_model *m, const float q[WHIPPLE_F
     const float t229 = s2 * k[10];
     const float t353 = s2 * t352;
     const float t356 = s2 * t347;
-    const float c2 = cosf(q2);
+    const float c2 = whipple_f32_cos(q2);
     const float t7 = c2 * c1;
     const float t348 = c2 * t347;
     const float t354 = t348 + t353;
@@ -389,7 +442,7 @@ void whipple_f32_mass_matrix(const whipple_f32_model *m, const float q[WHIPPLE_F
     const float t479 = t362 * t413;
     const float t482 = t479 - t481;
     const float q3 = q[3];
-    const float s3 = sinf(q3);
+    const float s3 = whipple_f32_sin(q3);
     const float t14 = s3 * t13;
     const float t33 = s3 * t32;
     const float t49 = s1 * s3;
@@ -458,7 +511,7 @@ void whipple_f32_mass_matrix(const whipple_f32_model *m, const float q[WHIPPLE_F
     const float t526 = t522 + t525;
     const float t363 = s3 * t362;
     const float t372 = s3 * t360;
-    const float c3 = cosf(q3);
+    const float c3 = whipple_f32_cos(q3);
     const float t2 = c3 * s1;
     const float t15 = t2 + t14;
     const float t241 = t15 * t240;
@@ -810,14 +863,14 @@ void whipple_f32_coriolis(const whipple_f32_model *m, const float q[WHIPPLE_F32_
 {
     const float *k = m->k;
     const float q0 = q[0];
-    const float s0 = sinf(q0);
-    const float c0 = cosf(q0);
+    const float s0 = whipple_f32_sin(q0);
+    const float c0 = whipple_f32_cos(q0);
     const float q1 = q[1];
-    const float s1 = sinf(q1);
-    const float c1 = cosf(q1);
+    const float s1 = whipple_f32_sin(q1);
+    const float c1 = whipple_f32_cos(q1);
     const float q2 = q[2];
-    const float s2 = sinf(q2);
-    const float c2 = cosf(q2);
+    const float s2 = whipple_f32_sin(q2);
+    const float c2 = whipple_f32_cos(q2);
     const float u0 = u[0];
     const float t3 = s1 * u0;
     const float t68 = t3 * k[3];
@@ -1107,7 +1160,7 @@ void whipple_f32_coriolis(const whipple_f32_model *m, const float q[WHIPPLE_F32_
     const float t625 = k[1] * t624;
     const float t633 = k[0] * t624;
     const float q3 = q[3];
-    const float s3 = sinf(q3);
+    const float s3 = whipple_f32_sin(q3);
     const float t28 = t26 * s3;
     const float t34 = s3 * t33;
     const float t110 = s3 * t109;
@@ -1143,7 +1196,7 @@ void whipple_f32_coriolis(const whipple_f32_model *m, const float q[WHIPPLE_F32_
     const float t561 = t544 + t560;
     const float t619 = s3 * t618;
     const float t628 = s3 * t616;
-    const float c3 = cosf(q3);
+    const float c3 = whipple_f32_cos(q3);
     const float t31 = c3 * t30;
     const float t32 = t28 + t31;
     const float t38 = c3 * t37;
@@ -1452,12 +1505,12 @@ void whipple_f32_gravity(const whipple_f32_model *m, const float q[WHIPPLE_F32_D
 {
     const float *k = m->k;
     const float q1 = q[1];
-    const float s1 = sinf(q1);
+    const float s1 = whipple_f32_sin(q1);
     const float t11 = s1 * k[3];
     const float t58 = t11 * k[46];
-    const float c1 = cosf(q1);
+    const float c1 = whipple_f32_cos(q1);
     const float q2 = q[2];
-    const float s2 = sinf(q2);
+    const float s2 = whipple_f32_sin(q2);
     const float t7 = s1 * s2;
     const float t64 = s2 * c1;
     const float t65 = k[3] * t64;
@@ -1468,7 +1521,7 @@ void whipple_f32_gravity(const whipple_f32_model *m, const float q[WHIPPLE_F32_D
     const float t16 = t7 * k[0];
     const float t23 = t7 * k[1];
     const float t52 = t7 * k[10];
-    const float c2 = cosf(q2);
+    const float c2 = whipple_f32_cos(q2);
     const float t3 = c2 * s1;
     const float t62 = c2 * c1;
     const float t63 = k[4] * t62;
@@ -1497,10 +1550,10 @@ void whipple_f32_gravity(const whipple_f32_model *m, const float q[WHIPPLE_F32_D
     const float t56 = t54 * k[45];
     const float t59 = t56 + t58;
     const float q3 = q[3];
-    const float s3 = sinf(q3);
+    const float s3 = whipple_f32_sin(q3);
     const float t21 = s3 * c1;
     const float t97 = s3 * t69;
-    const float c3 = cosf(q3);
+    const float c3 = whipple_f32_cos(q3);
     const float t26 = t24 * c3;
     const float t27 = t21 + t26;
     const float t74 = c3 * t73;
@@ -1561,16 +1614,16 @@ void whipple_f32_generalized_forces(const whipple_f32_model *m, const float q[WH
 {
     const float *k = m->k;
     const float q1 = q[1];
-    const float s1 = sinf(q1);
-    const float c1 = cosf(q1);
+    const float s1 = whipple_f32_sin(q1);
+    const float c1 = whipple_f32_cos(q1);
     const float q2 = q[2];
-    const float s2 = sinf(q2);
+    const float s2 = whipple_f32_sin(q2);
     const float t9 = c1 * s2;
     const float t10 = k[0] * t9;
     const float t18 = k[1] * t9;
     const float t41 = k[0] * s2;
     const float t46 = k[1] * s2;
-    const float c2 = cosf(q2);
+    const float c2 = whipple_f32_cos(q2);
     const float t5 = c2 * c1;
     const float t6 = k[1] * t5;
     const float t11 = t6 + t10;
@@ -1585,11 +1638,11 @@ void whipple_f32_generalized_forces(const whipple_f32_model *m, const float q[WH
     const float t48 = k[1] * t47;
     const float t52 = k[0] * t47;
     const float q3 = q[3];
-    const float s3 = sinf(q3);
+    const float s3 = whipple_f32_sin(q3);
     const float t15 = s3 * s1;
     const float t60 = k[0] * s3;
     const float t62 = k[1] * s3;
-    const float c3 = cosf(q3);
+    const float c3 = whipple_f32_cos(q3);
     const float t20 = c3 * t19;
     const float t21 = t20 - t15;
     const float t43 = c3 * t42;
@@ -1641,16 +1694,16 @@ int whipple_f32_holonomic(const whipple_f32_model *m, const float q[WHIPPLE_F32_
 {
     const float *k = m->k;
     const float q1 = q[1];
-    const float s1 = sinf(q1);
-    const float c1 = cosf(q1);
+    const float s1 = whipple_f32_sin(q1);
+    const float c1 = whipple_f32_cos(q1);
     const float t43 = c1 * k[3];
     const float q2 = q[2];
-    const float s2 = sinf(q2);
+    const float s2 = whipple_f32_sin(q2);
     const float t11 = c1 * s2;
     const float t12 = k[1] * t11;
     const float t23 = k[0] * t11;
     const float t41 = t11 * k[4];
-    const float c2 = cosf(q2);
+    const float c2 = whipple_f32_cos(q2);
     const float t7 = c2 * c1;
     const float t8 = k[0] * t7;
     const float t13 = t8 - t12;
@@ -1662,10 +1715,10 @@ int whipple_f32_holonomic(const whipple_f32_model *m, const float q[WHIPPLE_F32_
     const float t25 = k[1] * t24;
     const float t32 = k[0] * t24;
     const float q3 = q[3];
-    const float s3 = sinf(q3);
+    const float s3 = whipple_f32_sin(q3);
     const float t14 = s3 * t13;
     const float t26 = s1 * s3;
-    const float c3 = cosf(q3);
+    const float c3 = whipple_f32_cos(q3);
     const float t2 = c3 * s1;
     const float t15 = t2 + t14;
     const float t27 = c3 * t13;
@@ -1694,15 +1747,15 @@ int whipple_f32_holonomic_jacobian(const whipple_f32_model *m, const float q[WHI
 {
     const float *k = m->k;
     const float q1 = q[1];
-    const float s1 = sinf(q1);
-    const float c1 = cosf(q1);
+    const float s1 = whipple_f32_sin(q1);
+    const float c1 = whipple_f32_cos(q1);
     const float q2 = q[2];
-    const float s2 = sinf(q2);
+    const float s2 = whipple_f32_sin(q2);
     const float t8 = c1 * s2;
     const float t9 = k[0] * t8;
     const float t16 = k[1] * t8;
     const float t35 = t8 * k[3];
-    const float c2 = cosf(q2);
+    const float c2 = whipple_f32_cos(q2);
     const float t4 = c2 * c1;
     const float t5 = k[1] * t4;
     const float t10 = t5 + t9;
@@ -1713,10 +1766,10 @@ int whipple_f32_holonomic_jacobian(const whipple_f32_model *m, const float q[WHI
     const float t37 = k[1] * t17;
     const float t42 = k[0] * t17;
     const float q3 = q[3];
-    const float s3 = sinf(q3);
+    const float s3 = whipple_f32_sin(q3);
     const float t18 = s3 * t17;
     const float t11 = s3 * t10;
-    const float c3 = cosf(q3);
+    const float c3 = whipple_f32_cos(q3);
     const float t14 = c3 * s1;
     const float t19 = t14 + t18;
     const float t38 = t10 * c3;
@@ -1752,10 +1805,10 @@ int whipple_f32_constraint_matrix(const whipple_f32_model *m, const float q[WHIP
 {
     const float *k = m->k;
     const float q0 = q[0];
-    const float s0 = sinf(q0);
+    const float s0 = whipple_f32_sin(q0);
     const float t88 = k[3] * s0;
     const float t89 = s0 * t88;
-    const float c0 = cosf(q0);
+    const float c0 = whipple_f32_cos(q0);
     const float t93 = c0 * t88;
     const float t85 = k[3] * c0;
     const float t86 = c0 * t85;
@@ -1763,14 +1816,14 @@ int whipple_f32_constraint_matrix(const whipple_f32_model *m, const float q[WHIP
     const float t92 = t85 * s0;
     const float t94 = t93 - t92;
     const float q1 = q[1];
-    const float s1 = sinf(q1);
+    const float s1 = whipple_f32_sin(q1);
     const float t36 = s1 * k[3];
     const float t41 = s1 * k[4];
     const float t95 = s1 * t94;
-    const float c1 = cosf(q1);
+    const float c1 = whipple_f32_cos(q1);
     const float t105 = c1 * t94;
     const float q2 = q[2];
-    const float s2 = sinf(q2);
+    const float s2 = whipple_f32_sin(q2);
     const float t11 = c1 * s2;
     const float t12 = k[1] * t11;
     const float t23 = k[0] * t11;
@@ -1784,7 +1837,7 @@ int whipple_f32_constraint_matrix(const whipple_f32_model *m, const float q[WHIP
     const float t96 = s2 * t95;
     const float t99 = s2 * t90;
     const float t133 = k[1] * s2;
-    const float c2 = cosf(q2);
+    const float c2 = whipple_f32_cos(q2);
     const float t7 = c2 * c1;
     const float t91 = c2 * t90;
     const float t97 = t91 + t96;
@@ -1824,7 +1877,7 @@ int whipple_f32_constraint_matrix(const whipple_f32_model *m, const float q[WHIP
     const float t135 = k[1] * t134;
     const float t139 = k[0] * t134;
     const float q3 = q[3];
-    const float s3 = sinf(q3);
+    const float s3 = whipple_f32_sin(q3);
     const float t14 = s3 * t13;
     const float t26 = s1 * s3;
     const float t50 = s3 * t49;
@@ -1846,7 +1899,7 @@ int whipple_f32_constraint_matrix(const whipple_f32_model *m, const float q[WHIP
     const float t157 = s3 * k[26];
     const float t158 = t156 - t157;
     const float t165 = s3 * t103;
-    const float c3 = cosf(q3);
+    const float c3 = whipple_f32_cos(q3);
     const float t2 = c3 * s1;
     const float t15 = t2 + t14;
     const float t27 = c3 * t13;
@@ -1965,16 +2018,16 @@ int whipple_f32_constraint_bias(const whipple_f32_model *m, const float q[WHIPPL
 {
     const float *k = m->k;
     const float q0 = q[0];
-    const float s0 = sinf(q0);
-    const float c0 = cosf(q0);
+    const float s0 = whipple_f32_sin(q0);
+    const float c0 = whipple_f32_cos(q0);
     const float q1 = q[1];
-    const float c1 = cosf(q1);
+    const float c1 = whipple_f32_cos(q1);
     const float q2 = q[2];
-    const float s2 = sinf(q2);
+    const float s2 = whipple_f32_sin(q2);
     const float t11 = c1 * s2;
     const float t12 = k[1] * t11;
     const float t23 = k[0] * t11;
-    const float c2 = cosf(q2);
+    const float c2 = whipple_f32_cos(q2);
     const float t7 = c2 * c1;
     const float t8 = k[0] * t7;
     const float t13 = t8 - t12;
@@ -1992,16 +2045,16 @@ int whipple_f32_constraint_bias(const whipple_f32_model *m, const float q[WHIPPL
     const float t212 = k[0] * t24;
     const float t95 = k[3] * c0;
     const float t90 = k[3] * s0;
-    const float s1 = sinf(q1);
+    const float s1 = whipple_f32_sin(q1);
     const float t34 = s1 * u0;
     const float t106 = t34 * k[3];
     const float t161 = t34 * t106;
     const float t189 = t38 * t106;
     const float q3 = q[3];
-    const float s3 = sinf(q3);
+    const float s3 = whipple_f32_sin(q3);
     const float t14 = s3 * t13;
     const float t26 = s1 * s3;
-    const float c3 = cosf(q3);
+    const float c3 = whipple_f32_cos(q3);
     const float t27 = c3 * t13;
     const float t28 = t27 - t26;
     const float t29 = k[0] * t28;
@@ -2279,16 +2332,16 @@ static int whipple_f32_terms(const whipple_f32_model *m, const float q[WHIPPLE_F
 {
     const float *k = m->k;
     const float q0 = q[0];
-    const float s0 = sinf(q0);
-    const float c0 = cosf(q0);
+    const float s0 = whipple_f32_sin(q0);
+    const float c0 = whipple_f32_cos(q0);
     const float q1 = q[1];
-    const float s1 = sinf(q1);
-    const float c1 = cosf(q1);
+    const float s1 = whipple_f32_sin(q1);
+    const float c1 = whipple_f32_cos(q1);
     const float q2 = q[2];
-    const float s2 = sinf(q2);
+    const float s2 = whipple_f32_sin(q2);
     const float t11 = c1 * s2;
     const float t12 = k[1] * t11;
-    const float c2 = cosf(q2);
+    const float c2 = whipple_f32_cos(q2);
     const float t7 = c2 * c1;
     const float t8 = k[0] * t7;
     const float t13 = t8 - t12;
@@ -2713,7 +2766,7 @@ static int whipple_f32_terms(const whipple_f32_model *m, const float q[WHIPPLE_F
     const float t1215 = k[1] * t1214;
     const float t1246 = k[0] * t1214;
     const float q3 = q[3];
-    const float s3 = sinf(q3);
+    const float s3 = whipple_f32_sin(q3);
     const float t962 = s3 * c1;
     const float t14 = s3 * t13;
     const float t33 = s3 * t32;
@@ -2791,7 +2844,7 @@ static int whipple_f32_terms(const whipple_f32_model *m, const float q[WHIPPLE_F
     const float t733 = s3 * t671;
     const float t1208 = s3 * t1207;
     const float t1216 = s3 * t1190;
-    const float c3 = cosf(q3);
+    const float c3 = whipple_f32_cos(q3);
     const float t2 = c3 * s1;
     const float t15 = t2 + t14;
     const float t241 = t15 * t240;
@@ -3925,16 +3978,16 @@ float whipple_f32_energy(const whipple_f32_model *m, const float q[WHIPPLE_F32_D
 {
     const float *k = m->k;
     const float q0 = q[0];
-    const float s0 = sinf(q0);
-    const float c0 = cosf(q0);
+    const float s0 = whipple_f32_sin(q0);
+    const float c0 = whipple_f32_cos(q0);
     const float q1 = q[1];
-    const float s1 = sinf(q1);
+    const float s1 = whipple_f32_sin(q1);
     const float t58 = s0 * s1;
     const float t80 = s1 * c0;
-    const float c1 = cosf(q1);
+    const float c1 = whipple_f32_cos(q1);
     const float q2 = q[2];
-    const float s2 = sinf(q2);
-    const float c2 = cosf(q2);
+    const float s2 = whipple_f32_sin(q2);
+    const float c2 = whipple_f32_cos(q2);
     const float u0 = u[0];
     const float t8 = u0 * c0;
     const float t9 = s1 * t8;
@@ -4117,14 +4170,14 @@ float whipple_f32_energy(const whipple_f32_model *m, const float q[WHIPPLE_F32_D
     const float t379 = t376 + t378;
     const float t14 = c0 * k[3];
     const float q3 = q[3];
-    const float s3 = sinf(q3);
+    const float s3 = whipple_f32_sin(q3);
     const float t170 = s3 * t169;
     const float t213 = s3 * t212;
     const float t247 = t2 * s3;
     const float t273 = t125 * s3;
     const float t291 = s3 * t276;
     const float t345 = s1 * s3;
-    const float c3 = cosf(q3);
+    const float c3 = whipple_f32_cos(q3);
     const float t162 = t160 * c3;
     const float t206 = c3 * t205;
     const float t244 = c3 * t243;
@@ -4290,9 +4343,9 @@ void whipple_f32_contact_velocity(const whipple_f32_model *m, const float q[WHIP
 {
     const float *k = m->k;
     const float q0 = q[0];
-    const float s0 = sinf(q0);
+    const float s0 = whipple_f32_sin(q0);
     const float t6 = k[3] * s0;
-    const float c0 = cosf(q0);
+    const float c0 = whipple_f32_cos(q0);
     const float t3 = c0 * k[3];
     const float u4 = u[4];
     const float t4 = u4 * t3;
@@ -4305,27 +4358,27 @@ int whipple_f32_reactions(const whipple_f32_model *m, const float q[WHIPPLE_F32_
 {
     const float *k = m->k;
     const float q0 = q[0];
-    const float s0 = sinf(q0);
+    const float s0 = whipple_f32_sin(q0);
     const float t106 = s0 * k[3];
-    const float c0 = cosf(q0);
+    const float c0 = whipple_f32_cos(q0);
     const float t111 = c0 * k[3];
     const float q1 = q[1];
-    const float s1 = sinf(q1);
+    const float s1 = whipple_f32_sin(q1);
     const float t5 = s1 * s0;
     const float t320 = s1 * c0;
-    const float c1 = cosf(q1);
+    const float c1 = whipple_f32_cos(q1);
     const float q2 = q[2];
-    const float s2 = sinf(q2);
+    const float s2 = whipple_f32_sin(q2);
     const float t381 = s2 * c1;
     const float t387 = k[1] * t381;
-    const float c2 = cosf(q2);
+    const float c2 = whipple_f32_cos(q2);
     const float t379 = c2 * c1;
     const float t386 = k[0] * t379;
     const float t388 = t386 - t387;
     const float q3 = q[3];
-    const float s3 = sinf(q3);
+    const float s3 = whipple_f32_sin(q3);
     const float t395 = s3 * t388;
-    const float c3 = cosf(q3);
+    const float c3 = whipple_f32_cos(q3);
     const float t394 = s1 * c3;
     const float t396 = t394 + t395;
     const float t496 = t396 * t396;
@@ -5179,23 +5232,23 @@ void whipple_f32_momentum(const whipple_f32_model *m, const float q[WHIPPLE_F32_
 {
     const float *k = m->k;
     const float q0 = q[0];
-    const float s0 = sinf(q0);
+    const float s0 = whipple_f32_sin(q0);
     const float t52 = k[3] * s0;
-    const float c0 = cosf(q0);
+    const float c0 = whipple_f32_cos(q0);
     const float t49 = k[3] * c0;
     const float q1 = q[1];
-    const float s1 = sinf(q1);
+    const float s1 = whipple_f32_sin(q1);
     const float t23 = s1 * k[3];
     const float t28 = s1 * k[4];
-    const float c1 = cosf(q1);
+    const float c1 = whipple_f32_cos(q1);
     const float q2 = q[2];
-    const float s2 = sinf(q2);
+    const float s2 = whipple_f32_sin(q2);
     const float t12 = c1 * s2;
     const float t13 = k[1] * t12;
     const float t29 = s2 * t23;
     const float t30 = t29 - t28;
     const float t258 = k[0] * s2;
-    const float c2 = cosf(q2);
+    const float c2 = whipple_f32_cos(q2);
     const float t8 = c2 * c1;
     const float t9 = k[0] * t8;
     const float t14 = t9 - t13;
@@ -5204,8 +5257,8 @@ void whipple_f32_momentum(const whipple_f32_model *m, const float q[WHIPPLE_F32_
     const float t257 = c2 * k[1];
     const float t259 = t257 + t258;
     const float q3 = q[3];
-    const float s3 = sinf(q3);
-    const float c3 = cosf(q3);
+    const float s3 = whipple_f32_sin(q3);
+    const float c3 = whipple_f32_cos(q3);
     const float t3 = c3 * s1;
     const float t84 = c3 * t14;
     const float t15 = s3 * t14;

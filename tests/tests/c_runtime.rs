@@ -148,3 +148,68 @@ fn c_equals_rust_runtime() {
     check!("wheel_frame", wheel_frame);
     check!("unicycle", unicycle);
 }
+
+/// The C files' own sin and cos of the coordinates (`codegen/src/c/trig.rs`: a Cody–Waite
+/// reduction and fdlibm's kernels, Cephes' in float) against libm's, over ±1000 rad and at
+/// the edges of their ranges: within 2^-52 in double (one ulp near ±1), 2^-22 in float, and
+/// NaN for NaN and ±∞. The committed `unicycle.c` is included whole, so its helpers are
+/// exactly what a user compiles.
+#[test]
+fn c_trig_matches_libm() {
+    use unicycle_tests::foreign::run;
+    let dir = tempfile::tempdir().unwrap();
+    let c_dir = unicycle_tests::root().join("generated/c");
+    for (prefix, ty, tol) in [
+        ("unicycle", "double", f64::EPSILON),
+        ("unicycle_f32", "float", 2.0 * f64::from(f32::EPSILON)),
+    ] {
+        let program = format!(
+            r#"#include <stdio.h>
+#include "{prefix}.c"
+static double worst = 0.0;
+static void at(double x) {{
+    const {ty} t = ({ty})x;
+    const double e = fabs((double){prefix}_sin(t) - sin((double)t));
+    const double f = fabs((double){prefix}_cos(t) - cos((double)t));
+    if (e > worst) worst = e;
+    if (f > worst) worst = f;
+}}
+int main(void) {{
+    const double edges[] = {{0.0, 1e-300, 1e-8, 0.7853981633974483, 1.5707963267948966,
+        3.141592653589793, 8191.9, 8192.0, 8192.5, 524287.9, 524288.0, 524288.1, 1e7, 1e300}};
+    double x;
+    unsigned i;
+    for (x = -1000.0; x < 1000.0; x += 0.0012345678) at(x);
+    for (i = 0; i < sizeof edges / sizeof edges[0]; ++i) {{ at(edges[i]); at(-edges[i]); }}
+    printf("%.17g %d\n", worst,
+           isnan((double){prefix}_sin(({ty})NAN)) && isnan((double){prefix}_cos(({ty})INFINITY)));
+    return 0;
+}}
+"#
+        );
+        let src = dir.path().join(format!("{prefix}_trig.c"));
+        std::fs::write(&src, program).unwrap();
+        let exe = dir.path().join(format!("{prefix}_trig"));
+        run(
+            std::process::Command::new("gcc")
+                .args(["-std=c99", "-O2", "-Wall", "-Werror", "-I"])
+                .arg(&c_dir)
+                .arg(&src)
+                .arg("-lm")
+                .arg("-o")
+                .arg(&exe),
+            &format!("gcc {prefix}_trig.c"),
+        );
+        let out = run(
+            &mut std::process::Command::new(&exe),
+            &exe.display().to_string(),
+        );
+        let mut it = out.split_whitespace();
+        let worst: f64 = it.next().unwrap().parse().unwrap();
+        assert!(
+            worst <= tol,
+            "{prefix}: sin/cos within {worst:e} of libm, want ≤ {tol:e}"
+        );
+        assert_eq!(it.next(), Some("1"), "{prefix}: NaN and ∞ give NaN");
+    }
+}

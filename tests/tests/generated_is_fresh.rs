@@ -72,7 +72,9 @@ fn committed_c_and_matlab_are_fresh_and_deterministic() {
                 for line in f.code.lines().filter(|l| l.contains("static ")) {
                     assert!(
                         line.starts_with("static const int ")
-                            || (line.starts_with("static int ") && line.ends_with(')')),
+                            || ((line.starts_with("static int ")
+                                || line.starts_with("static inline "))
+                                && line.ends_with(')')),
                         "{}: a static that is not a function or a constant table: {line}",
                         f.path
                     );
