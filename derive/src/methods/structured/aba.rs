@@ -11,9 +11,13 @@ const CHANCE: f64 = 1e-30;
 
 /// A spatial vector in ground axes about the ground's origin: `(ω, v)` of a motion (`v` the
 /// velocity of the body's point at the origin), `(n, f)` of a force (`n` the moment about it).
-type S6 = [Id; 6];
+pub(super) type S6 = [Id; 6];
 /// A spatial inertia in the same coordinates (symmetric: `[r][c]` and `[c][r]` are one node).
-type I6 = [[Id; 6]; 6];
+pub(super) type I6 = [[Id; 6]; 6];
+/// A joint's pivot for the outward pass: `(U, 1/D, u)`.
+pub(super) type Pivot = (S6, Id, Id);
+/// Each joint's one speed and its twist per unit speed (constant integers), if it moves.
+pub(super) type Speeds = Vec<Option<(usize, [i64; 6])>>;
 
 impl Builder<'_> {
     /// The articulated-body algorithm (Featherstone) on the joints' tree, in ground axes, each
@@ -45,42 +49,9 @@ impl Builder<'_> {
         // its axes (the frames are at the instant: see `Builder::free_motion`).
         let free = self.free_root();
         let welded = &motion.welded;
-        // Each joint's speed and its constant integer coefficients (twist per unit speed).
-        let mut speed_of: Vec<Option<(usize, [i64; 6])>> = Vec::new();
-        let mut moves = vec![0usize; n];
-        for j in 0..model.joints.len() {
-            if let Some((fj, c)) = free {
-                if fj == j {
-                    speed_of.push(None);
-                    for m in &mut moves[c..c + 6] {
-                        *m += 1;
-                    }
-                    continue;
-                }
-            }
-            let mut found = None;
-            for i in 0..n {
-                let mut k = [0i64; 6];
-                for (r, kr) in k.iter_mut().enumerate() {
-                    match motion.integer(6 * j + r, i) {
-                        Some(x) => *kr = x,
-                        None => return Ok(None),
-                    }
-                }
-                if k.iter().all(|&x| x == 0) {
-                    continue;
-                }
-                if found.is_some() {
-                    return Ok(None);
-                }
-                found = Some((i, k));
-                moves[i] += 1;
-            }
-            speed_of.push(found);
-        }
-        if moves.iter().any(|&m| m != 1) {
+        let Some(speed_of) = self.joint_speeds(motion, free) else {
             return Ok(None);
-        }
+        };
         let order = root_first(model);
         let zero = self.g.zero();
         let bodies = model.bodies.len();
@@ -151,7 +122,7 @@ impl Builder<'_> {
             }
         }
         // Inwards: articulated inertias and bias forces.
-        let mut pivots: Vec<Option<(S6, Id, Id)>> = vec![None; model.joints.len()];
+        let mut pivots: Vec<Option<Pivot>> = vec![None; model.joints.len()];
         for &j in order.iter().rev() {
             let joint = &model.joints[j];
             let c = joint.child;
@@ -159,29 +130,9 @@ impl Builder<'_> {
             let (up_i, up_p) = match axis[j] {
                 None => (ic, pc),
                 Some((i, s)) => {
-                    let u_vec = self.mat6_vec(&ic, &s);
-                    let d = self.g.dot(&s, &u_vec);
-                    let d_inv = self.g.inv(d)?;
-                    let sp = self.g.dot(&s, &pc);
-                    let uu = self.g.sub(ne.forces[i], sp);
-                    let scaled = u_vec.map(|x| self.g.mul(d_inv, x));
-                    let mut ia = ic;
-                    for r in 0..6 {
-                        for cc in r..6 {
-                            let t = self.g.mul(u_vec[r], scaled[cc]);
-                            let x = self.g.sub(ic[r][cc], t);
-                            ia[r][cc] = x;
-                            ia[cc][r] = x;
-                        }
-                    }
-                    let ic_c = self.mat6_vec(&ia, &bias_accel[j]);
-                    let ud = self.g.mul(uu, d_inv);
-                    let pa = std::array::from_fn(|r| {
-                        let x = self.g.add(pc[r], ic_c[r]);
-                        let y = self.g.mul(ud, u_vec[r]);
-                        self.g.add(x, y)
-                    });
-                    pivots[j] = Some((u_vec, d_inv, uu));
+                    let (ia, pa, pivot) =
+                        self.project_articulated(&ic, &pc, &s, &bias_accel[j], ne.forces[i])?;
+                    pivots[j] = Some(pivot);
                     (ia, pa)
                 }
             };
@@ -243,9 +194,118 @@ impl Builder<'_> {
                 _ => a1,
             };
         }
-        // Proved against the rows: M u̇ + C + G = Q at these accelerations — through the
-        // recursive Newton–Euler algorithm where it was proved equal to M u̇ + C + G (an
-        // identity in u̇, so it holds at these u̇ too; O(n) nodes where M has O(n³)).
+        self.prove_forward(udot, ne, inverse)
+    }
+
+    /// One joint's step of the inward pass: the articulated inertia `ic` and bias `pc` of its
+    /// child, projected across its axis `s` (velocity-product acceleration `c`, generalized
+    /// force `q`): `U = Iᴬ s`, `D = sᵀ U`, `u = q − sᵀ pᴬ`, `Iᵃ = Iᴬ − U Uᵀ / D`,
+    /// `pᵃ = pᴬ + Iᵃ c + U u / D`; with `(U, 1/D, u)` for the outward pass.
+    pub(super) fn project_articulated(
+        &mut self,
+        ic: &I6,
+        pc: &S6,
+        s: &S6,
+        c: &S6,
+        q: Id,
+    ) -> Result<(I6, S6, Pivot), Error> {
+        let u_vec = self.mat6_vec(ic, s);
+        let d = self.g.dot(s, &u_vec);
+        let d_inv = self.g.inv(d)?;
+        let sp = self.g.dot(s, pc);
+        let uu = self.g.sub(q, sp);
+        let scaled = u_vec.map(|x| self.g.mul(d_inv, x));
+        let mut ia = *ic;
+        for r in 0..6 {
+            for cc in r..6 {
+                let t = self.g.mul(u_vec[r], scaled[cc]);
+                let x = self.g.sub(ic[r][cc], t);
+                ia[r][cc] = x;
+                ia[cc][r] = x;
+            }
+        }
+        // `Iᵃ s = 0` and `sᵀ pᵃ = q` hold exactly; where `s` is ±e_k (an axis along one of the
+        // frame's own, as in link frames) that makes row and column k of `Iᵃ` zero and
+        // `pᵃ_k = ±q`, which the graph cannot see from the entries' formulas: set so.
+        let zero = self.g.zero();
+        let (one, minus) = (self.g.int(1), self.g.int(-1));
+        let along: Vec<usize> = (0..6).filter(|&r| !self.g.is_zero(s[r])).collect();
+        let unit = match along[..] {
+            [k] if s[k] == one || s[k] == minus => Some(k),
+            _ => None,
+        };
+        if let Some(k) = unit {
+            for r in 0..6 {
+                ia[k][r] = zero;
+                ia[r][k] = zero;
+            }
+        }
+        let ic_c = self.mat6_vec(&ia, c);
+        let ud = self.g.mul(uu, d_inv);
+        let mut pa: S6 = std::array::from_fn(|r| {
+            let x = self.g.add(pc[r], ic_c[r]);
+            let y = self.g.mul(ud, u_vec[r]);
+            self.g.add(x, y)
+        });
+        if let Some(k) = unit {
+            pa[k] = if s[k] == one { q } else { self.g.neg(q) };
+        }
+        Ok((ia, pa, (u_vec, d_inv, uu)))
+    }
+
+    /// Each joint's speed and its constant integer coefficients (its twist per unit speed, in
+    /// its frame's axes): `None` unless each joint but a free root moves by at most one speed
+    /// and each speed moves one joint (no mimic joints, no rotors).
+    pub(super) fn joint_speeds(
+        &mut self,
+        motion: &JointMotion,
+        free: Option<(usize, usize)>,
+    ) -> Option<Speeds> {
+        let model = self.model;
+        let n = model.n();
+        let mut speed_of: Speeds = Vec::new();
+        let mut moves = vec![0usize; n];
+        for j in 0..model.joints.len() {
+            if let Some((fj, c)) = free {
+                if fj == j {
+                    speed_of.push(None);
+                    for m in &mut moves[c..c + 6] {
+                        *m += 1;
+                    }
+                    continue;
+                }
+            }
+            let mut found = None;
+            for i in 0..n {
+                let mut k = [0i64; 6];
+                for (r, kr) in k.iter_mut().enumerate() {
+                    *kr = motion.integer(6 * j + r, i)?;
+                }
+                if k.iter().all(|&x| x == 0) {
+                    continue;
+                }
+                if found.is_some() {
+                    return None;
+                }
+                found = Some((i, k));
+                moves[i] += 1;
+            }
+            speed_of.push(found);
+        }
+        moves.iter().all(|&m| m == 1).then_some(speed_of)
+    }
+
+    /// Accelerations `udot` of the articulated-body algorithm, proved to satisfy the rows
+    /// `M u̇ + C + G = Q` — through the recursive Newton–Euler algorithm where it was proved
+    /// equal to `M u̇ + C + G` (an identity in u̇, so it holds at these u̇ too; O(n) nodes
+    /// where M has O(n³)).
+    pub(super) fn prove_forward(
+        &mut self,
+        udot: Vec<Id>,
+        ne: &Rows,
+        inverse: Option<&[Id]>,
+    ) -> Result<Option<(Vec<Id>, Agreement)>, Error> {
+        let n = self.model.n();
         let map: std::collections::HashMap<Var, Id> = udot
             .iter()
             .enumerate()
@@ -268,7 +328,7 @@ impl Builder<'_> {
 
     /// The model's free root joint and its first speed, where the articulated-body algorithm
     /// takes it whole (one free joint; the rest a tree of one-speed joints).
-    fn free_root(&self) -> Option<(usize, usize)> {
+    pub(super) fn free_root(&self) -> Option<(usize, usize)> {
         let [f] = self.model.free.as_slice() else {
             return None;
         };
@@ -278,7 +338,7 @@ impl Builder<'_> {
 
     /// A free joint's motion subspace in ground axes about its origin, a column per speed
     /// (`v_x, v_y, v_z, ω_x, ω_y, ω_z` in its axes `r`): `(0, r e_i)`, then `(r e_i, 0)`.
-    fn free_columns(&mut self, r: &M3) -> [S6; 6] {
+    pub(super) fn free_columns(&mut self, r: &M3) -> [S6; 6] {
         let zero = self.g.zero();
         std::array::from_fn(|k| {
             let i = k % 3;
@@ -293,7 +353,7 @@ impl Builder<'_> {
     /// The free root's speeds' rates and its acceleration: `D u̇ = Q − Sᵀ (pᴬ + Iᴬ a₁)` with
     /// `D = Sᵀ Iᴬ S` (6 × 6, positive definite), solved by an unrolled LDLᵀ whose reciprocal
     /// pivots the generated code checks positive; `a = a₁ + S u̇`.
-    fn free_root_accel(
+    pub(super) fn free_root_accel(
         &mut self,
         cols: &[S6; 6],
         ia: &I6,

@@ -72,6 +72,26 @@ impl Builder<'_> {
         &mut self,
         contact: &HashMap<Var, Id>,
     ) -> Result<(Vec<Pose>, Chain), Error> {
+        let still = self.zeros();
+        self.frames_from(contact, still)
+    }
+
+    /// [`Builder::frames`] with the ground accelerating at `lift` (its axes): with `−g`, each
+    /// frame's acceleration less gravity (Featherstone's trick), which the link-frame inverse
+    /// dynamics takes in place of turning `g` into each body's axes.
+    pub(super) fn lifted_frames(
+        &mut self,
+        contact: &HashMap<Var, Id>,
+        lift: V3,
+    ) -> Result<Vec<Pose>, Error> {
+        Ok(self.frames_from(contact, lift)?.0)
+    }
+
+    fn frames_from(
+        &mut self,
+        contact: &HashMap<Var, Id>,
+        ground: V3,
+    ) -> Result<(Vec<Pose>, Chain), Error> {
         let mut out: Vec<Pose> = Vec::with_capacity(self.model.frames.len());
         let mut chain = Chain {
             motions: Vec::new(),
@@ -85,7 +105,7 @@ impl Builder<'_> {
                 w: self.zeros(),
                 v: self.zeros(),
                 al: self.zeros(),
-                a: self.zeros(),
+                a: ground,
             };
             let mut pending: Vec<(Pose, bool)> = Vec::new();
             for (f, first) in self.free_factors(self.primitive_factors(&frame.factors, true)) {
@@ -339,11 +359,7 @@ impl Builder<'_> {
             }
         };
         let mut r = self.identity();
-        let (i, j) = match axis {
-            0 => (1, 2),
-            1 => (2, 0),
-            _ => (0, 1),
-        };
+        let (i, j) = plane(axis);
         let ns = self.g.neg(s);
         r[i][i] = c;
         r[j][j] = c;
@@ -388,6 +404,50 @@ impl Builder<'_> {
             }
         }
         Ok(Some((r, o)))
+    }
+
+    /// The factors from frame `from` to frame `to`, outermost first, each a turn or a shift:
+    /// `x_from = h₁(h₂(… h_k(x_to)))` — what [`Builder::relative`] composes, kept apart so that
+    /// a spatial inertia carried through them meets each sparse factor on its own (a joint's
+    /// one-axis turn, an offset) rather than their dense product. `None` where `to` does not
+    /// descend from `from`.
+    pub(super) fn hops(&mut self, from: usize, to: usize) -> Result<Option<Vec<Hop>>, Error> {
+        if from == to {
+            return Ok(Some(Vec::new()));
+        }
+        let factors = &self.model.frames[to].factors;
+        let Some(Factor::Frame(first)) = factors.first() else {
+            return Ok(None);
+        };
+        let Some(mut out) = self.hops(from, *first)? else {
+            return Ok(None);
+        };
+        for (f, _) in self.free_factors(self.primitive_factors(&factors[1..], false)) {
+            match f {
+                Factor::Free(k) => {
+                    let placed = self.placement(k);
+                    out.push(Hop::Shift(placed.o));
+                    out.push(Hop::Turn {
+                        r: placed.r,
+                        spin: None,
+                    });
+                }
+                Factor::Trans(t) => out.push(Hop::Shift(self.local_slide(&t)?)),
+                Factor::Rot(axis, angle) => {
+                    let r = self.rotation(axis, angle);
+                    let spin = match angle {
+                        Angle::Quarter(_) => None,
+                        _ => {
+                            let (i, j) = plane(axis);
+                            Some((axis, r[j][i], r[i][i]))
+                        }
+                    };
+                    out.push(Hop::Turn { r, spin });
+                }
+                Factor::Frame(_) => return Ok(None),
+            }
+        }
+        Ok(Some(out))
     }
 
     /// Composes a run of constant factors (parameter offsets and angles, quarter turns) onto
@@ -627,4 +687,14 @@ pub fn quaternion_rotation(g: &mut Graph, k: usize) -> [[Id; 3]; 3] {
             }
         })
     })
+}
+
+/// The plane a turn about axis `axis` turns, in the order its matrix takes: `(i, j)` with
+/// `R_ij = −sin`, `R_ji = sin`.
+pub(super) fn plane(axis: usize) -> (usize, usize) {
+    match axis {
+        0 => (1, 2),
+        1 => (2, 0),
+        _ => (0, 1),
+    }
 }

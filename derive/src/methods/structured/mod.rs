@@ -44,6 +44,7 @@ mod free;
 mod joints;
 mod kinematics;
 mod lagrange;
+mod link_aba;
 mod loops;
 mod newton_euler;
 mod reactions;
@@ -183,6 +184,19 @@ enum Motion {
 struct Chain {
     motions: Vec<(Option<usize>, Motion)>,
     heads: Vec<Option<usize>>,
+}
+
+/// One factor between two frames (see [`Builder::hops`]): `x_outer = R x_inner` or
+/// `x_outer = x_inner + t`; a turn about one of the frame's axes by an angle other than
+/// quarter turns keeps that axis and the angle's sine and cosine (`spin`), so that a symmetric
+/// matrix turned by it can take the double angle.
+#[derive(Clone, Copy)]
+enum Hop {
+    Turn {
+        r: M3,
+        spin: Option<(usize, Id, Id)>,
+    },
+    Shift(V3),
 }
 
 /// One body's kinematics, contact speeds eliminated.
@@ -367,14 +381,22 @@ pub fn derive(model: &Model) -> Result<Structured, Error> {
             // In ground axes and in link frames: the one of fewer nodes (the link frames'
             // where frames are written from their parents', as a URDF's are).
             let ground = b.subtree_inverse_dynamics(&kin, &frames, &gravity, &ne, &motion)?;
-            let link = b.link_inverse_dynamics(&kin, &frames, &gravity, &ne, &motion)?;
+            let link = b.link_inverse_dynamics(&contact, &gravity, &ne, &motion)?;
             let inverse = match (ground, link) {
                 (Some(g), Some(l)) if b.cost(&l) < b.cost(&g) => Some(l),
                 (Some(g), _) => Some(g),
                 (None, l) => l,
             };
-            let forward =
+            // The articulated-body algorithm likewise: the form of fewer nodes.
+            let ground =
                 b.articulated_body(&kin, &frames, &gravity, &ne, &motion, inverse.as_deref())?;
+            let link =
+                b.link_articulated_body(&kin, &frames, &gravity, &ne, &motion, inverse.as_deref())?;
+            let forward = match (ground, link) {
+                (Some(g), Some(l)) if b.cost(&l.0) < b.cost(&g.0) => Some(l),
+                (Some(g), _) => Some(g),
+                (None, l) => l,
+            };
             let momentum = b.link_momentum(&kin, &ne, &motion)?;
             (inverse, forward, momentum)
         }

@@ -94,28 +94,31 @@ impl Builder<'_> {
     }
 
     /// The same algorithm in link frames (Featherstone's way): each body's wrench about its
-    /// own frame's origin in its own axes (gravity there as the first row of `Rᵀ g` needs),
+    /// own frame's origin in its own axes (gravity as the ground accelerating upwards at `−g`,
+    /// Featherstone's trick, rather than `Rᵀ g` turned into each body's axes),
     /// carried inwards by each child's frame as seen from its parent's — a product of the
     /// few factors between them, no rotation from the ground — and to each joint's frame.
     /// `None` where a frame is not written from its parent's (then only the ground-axes form
     /// applies), or where the result is not proved equal to the rows.
     pub(super) fn link_inverse_dynamics(
         &mut self,
-        kin: &[Kin],
-        frames: &[Pose],
+        contact: &HashMap<Var, Id>,
         gravity: &V3,
         ne: &Rows,
         motion: &JointMotion,
     ) -> Result<Option<Vec<Id>>, Error> {
         let model = self.model;
+        // The frames with the ground lifted at `−g`: each acceleration less gravity.
+        let lift = gravity.map(|x| self.g.neg(x));
+        let frames = self.lifted_frames(contact, lift)?;
+        let kin = self.kinematics(&frames, contact)?;
+        let still = self.zeros();
         // Each body's wrench about its frame's origin, its own axes: m (a − Rᵀ g) at the
         // centre and the rate of angular momentum, plus the centre's arm; welded bodies with
         // their cluster's root (`welded`).
         let welded = &motion.welded;
         let mut own: Vec<(V3, V3)> = Vec::with_capacity(kin.len());
-        for ((body, k), part) in model.bodies.iter().zip(kin).zip(&welded.part) {
-            let r = frames[body.frame].r;
-            let g_local = self.mat_t_vec(&r, gravity);
+        for ((body, k), part) in model.bodies.iter().zip(&kin).zip(&welded.part) {
             match *part {
                 Part::Merged => {
                     own.push((self.zeros(), self.zeros()));
@@ -127,15 +130,13 @@ impl Builder<'_> {
                     inertia,
                 } => {
                     let w =
-                        self.cluster_wrench(&frames[body.frame], (mass, first, inertia), &g_local);
+                        self.cluster_wrench(&frames[body.frame], (mass, first, inertia), &still);
                     own.push(w);
                     continue;
                 }
                 Part::Alone => {}
             }
-            let ng: V3 = std::array::from_fn(|i| self.g.neg(g_local[i]));
-            let acc = self.add3(&k.a_body, &ng);
-            let f = self.scale3(k.mass, &acc);
+            let f = self.scale3(k.mass, &k.a_body);
             let mut m = self.angular_momentum_rate(k);
             let cf = self.cross(&k.centre, &f);
             m = self.add3(&m, &cf);
