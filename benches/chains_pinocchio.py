@@ -75,7 +75,7 @@ SERIES = [("fd", "ours (C): forward dynamics", "#1f77b4", ""),
 
 RUST_MAIN = r"""
 // The generated module's `crate::` paths, from the runtime crate.
-pub use unicycle_dynamics::{check_inputs, constrained, pivot, trig, Error, Real};
+pub use unicycle_dynamics::{check_inputs, constrained, lazy_pivot, trig, Error, Real};
 #[path = "%(module)s"]
 #[allow(dead_code)]
 mod model;

@@ -516,19 +516,12 @@ impl Unit<'_> {
 
     /// The check of each reciprocal pivot: positive and finite, else
     /// `ERR_NOT_POSITIVE_DEFINITE`.
-    fn pivot_guard(&self) -> impl Fn(&crate::dag::Node, &str, &str) -> (String, String) {
-        let (up, zero) = (self.upper.clone(), self.prec.lit(0.0));
-        move |_: &crate::dag::Node, _: &str, arg: &str| {
-            (
-                format!("    if (!({arg} > {zero} && isfinite({arg}))) {{\n        return {up}_ERR_NOT_POSITIVE_DEFINITE;\n    }}\n"),
-                String::new(),
-            )
-        }
-    }
-
     /// A [`Kind::Pivoted`] row: straight-line code whose reciprocal pivots are checked
     /// positive and finite (`ERR_NOT_POSITIVE_DEFINITE`), the outputs written only when all
-    /// are finite.
+    /// are finite. The pivots are checked once, with the outputs, rather than each before its
+    /// division: a branch per joint split the code into blocks the compiler scheduled apart
+    /// (the 8-link chain's forward dynamics 490 → 397 ns); a pivot that is not positive gives
+    /// IEEE infinities or NaNs on the way, never a trap, and the same error at the end.
     fn pivoted(&self, row: &Row, f: &Function) -> String {
         let up = self.upper.clone();
         let mut c = String::new();
@@ -538,20 +531,35 @@ impl Unit<'_> {
         }
         c.push_str(&self.finite_inputs());
         let _ = writeln!(c, "    {{");
-        let (stmts, outs) = self.body_with(f, Some(&self.pivot_guard()));
+        // Each division's argument, in order, for the one check at the end.
+        let pivots = std::rc::Rc::new(std::cell::RefCell::new(Vec::<String>::new()));
+        let seen = std::rc::Rc::clone(&pivots);
+        let record = move |_: &crate::dag::Node, _: &str, arg: &str| {
+            seen.borrow_mut().push(arg.to_string());
+            (String::new(), String::new())
+        };
+        let (stmts, outs) = self.body_with(f, Some(&record));
         for line in stmts.lines() {
             let _ = writeln!(c, "    {line}");
         }
-        let finite: Vec<String> = outs
-            .iter()
-            .filter(|x| !x.starts_with(|ch: char| ch.is_ascii_digit() || ch == '-'))
-            .map(|x| format!("isfinite({x})"))
-            .collect();
-        if !finite.is_empty() {
+        let zero = self.prec.lit(0.0);
+        let mut checks: Vec<String> = Vec::new();
+        for p in pivots.borrow().iter() {
+            let check = format!("{p} > {zero} && isfinite({p})");
+            if !checks.contains(&check) {
+                checks.push(check);
+            }
+        }
+        checks.extend(
+            outs.iter()
+                .filter(|x| !x.starts_with(|ch: char| ch.is_ascii_digit() || ch == '-'))
+                .map(|x| format!("isfinite({x})")),
+        );
+        if !checks.is_empty() {
             let _ = writeln!(
                 c,
                 "        if (!({})) {{\n            return {up}_ERR_NOT_POSITIVE_DEFINITE;\n        }}",
-                finite.join(" && ")
+                checks.join(" && ")
             );
         }
         c.push_str(&self.outputs(row, &outs, "        "));

@@ -79,14 +79,26 @@ struct Body {
     outputs: Vec<TokenStream>,
 }
 
-/// Straight-line code for a planned function.
-fn body(f: &Function, plan: &Plan<'_>, fl: Float) -> Body {
-    body_with(f, plan, fl, quote!(crate::constrained::inv))
+/// A pivot's reciprocal, its positivity noted for the check at the end (as C's, one branch
+/// for the function rather than one per joint).
+fn lazy_pivot(a: TokenStream) -> TokenStream {
+    quote!(crate::lazy_pivot(#a, &mut pivots))
 }
 
-/// [`body`] with the function that takes a reciprocal (`crate::pivot` in the articulated-body
-/// algorithm, the contact geometry's checked `inv` elsewhere).
-fn body_with(f: &Function, plan: &Plan<'_>, fl: Float, inv: TokenStream) -> Body {
+/// Straight-line code for a planned function.
+fn body(f: &Function, plan: &Plan<'_>, fl: Float) -> Body {
+    body_with(f, plan, fl, &|a| quote!(crate::constrained::inv(#a)?))
+}
+
+/// [`body`] with the expression that takes a reciprocal of `a` (`crate::lazy_pivot` in the
+/// articulated-body algorithm, which notes a pivot that is not positive in `pivots` for the
+/// one check at the end; the contact geometry's checked `inv` elsewhere).
+fn body_with(
+    f: &Function,
+    plan: &Plan<'_>,
+    fl: Float,
+    inv: &dyn Fn(TokenStream) -> TokenStream,
+) -> Body {
     let (nq, n, n_in) = (plan.nq, plan.n, plan.n_in);
     let dag = &f.dag;
     let args = f.args;
@@ -212,10 +224,7 @@ fn body_with(f: &Function, plan: &Plan<'_>, fl: Float, inv: TokenStream) -> Body
                     quote!(-#a)
                 }
                 // Only in functions which return Result (the constraints', the recursion's).
-                Node::Inv(a) => {
-                    let a = tok(a);
-                    quote!(#inv(#a)?)
-                }
+                Node::Inv(a) => inv(tok(a)),
                 Node::Sqrt(a) => {
                     let a = tok(a);
                     quote!(crate::constrained::root(#a)?)
@@ -949,7 +958,7 @@ fn methods(
             }
             Kind::Pivoted => {
                 let f = plan.function(row.id)?;
-                let Body { stmts, outputs } = body_with(f, plan, fl, quote!(crate::pivot));
+                let Body { stmts, outputs } = body_with(f, plan, fl, &lazy_pivot);
                 let (ret, val, outs) = returned(plan, row, &outputs, &ty);
                 let unit = unit_check(plan);
                 let allow = if outs > 2 {
@@ -966,8 +975,10 @@ fn methods(
                     pub fn #name(&self, #(#args),*) -> Result<#ret, Error> {
                         crate::check_inputs(q, u, tau)?;
                         #unit
+                        #[allow(unused_mut)]
+                let mut pivots = true;
                         #stmts
-                        if [#(#outputs),*].iter().all(|v| v.is_finite()) {
+                        if pivots && [#(#outputs),*].iter().all(|v| v.is_finite()) {
                             Ok(#val)
                         } else {
                             Err(Error::NotPositiveDefinite)
@@ -1180,7 +1191,7 @@ fn forward_dynamics(plan: &Plan<'_>, fl: Float, solve: &TokenStream) -> TokenStr
         };
     }
     if let Some(f) = plan.get(RowId::ForwardDynamics) {
-        let Body { stmts, outputs } = body_with(f, plan, fl, quote!(crate::pivot));
+        let Body { stmts, outputs } = body_with(f, plan, fl, &lazy_pivot);
         let note = plan.note(RowId::ForwardDynamics).unwrap_or_default();
         let doc = format!(
             " The accelerations `u_dot` from `M u_dot + C + G = Q`, by the articulated-body \
@@ -1193,9 +1204,11 @@ fn forward_dynamics(plan: &Plan<'_>, fl: Float, solve: &TokenStream) -> TokenStr
             pub fn forward_dynamics(&self, q: &[#ty; #nq], u: &[#ty; DOF], tau: &[#ty; INPUTS]) -> Result<[#ty; DOF], Error> {
                 crate::check_inputs(q, u, tau)?;
                 #unit
+                #[allow(unused_mut)]
+                let mut pivots = true;
                 #stmts
                 let x = [#(#outputs),*];
-                if x.iter().all(|v| v.is_finite()) { Ok(x) } else { Err(Error::NotPositiveDefinite) }
+                if pivots && x.iter().all(|v| v.is_finite()) { Ok(x) } else { Err(Error::NotPositiveDefinite) }
             }
         };
     }

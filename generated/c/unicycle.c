@@ -2186,9 +2186,6 @@ int unicycle_forward_dynamics_derivatives(const unicycle_model *m, const double 
         const double t106 = t88 + t105;
         const double t107 = c1 * t106;
         const double t108 = t81 + t107;
-        if (!(k[8] > 0.0 && isfinite(k[8]))) {
-            return UNICYCLE_ERR_NOT_POSITIVE_DEFINITE;
-        }
         const double t2 = 1.0 / k[8];
         const double t9 = t2 * t8;
         const double t116 = t8 * t9;
@@ -2197,17 +2194,11 @@ int unicycle_forward_dynamics_derivatives(const unicycle_model *m, const double 
         const double t167 = t166 - t164;
         const double t202 = t5 * t163;
         const double t203 = k[0] - t202;
-        if (!(k[5] > 0.0 && isfinite(k[5]))) {
-            return UNICYCLE_ERR_NOT_POSITIVE_DEFINITE;
-        }
         const double t53 = 1.0 / k[5];
         const double t56 = t53 * t55;
         const double t117 = t55 * t56;
         const double t128 = t127 - t117;
         const double t129 = t128 - t116;
-        if (!(t129 > 0.0 && isfinite(t129))) {
-            return UNICYCLE_ERR_NOT_POSITIVE_DEFINITE;
-        }
         const double t130 = 1.0 / t129;
         const double t112 = t53 * t111;
         const double t113 = t55 * t112;
@@ -2217,9 +2208,6 @@ int unicycle_forward_dynamics_derivatives(const unicycle_model *m, const double 
         const double t131 = t115 * t130;
         const double t170 = t115 * t131;
         const double t175 = t174 - t170;
-        if (!(t175 > 0.0 && isfinite(t175))) {
-            return UNICYCLE_ERR_NOT_POSITIVE_DEFINITE;
-        }
         const double t176 = 1.0 / t175;
         const double t168 = t130 * t167;
         const double t169 = t115 * t168;
@@ -2228,9 +2216,6 @@ int unicycle_forward_dynamics_derivatives(const unicycle_model *m, const double 
         const double t177 = t169 * t176;
         const double t200 = t169 * t177;
         const double t205 = t204 - t200;
-        if (!(t205 > 0.0 && isfinite(t205))) {
-            return UNICYCLE_ERR_NOT_POSITIVE_DEFINITE;
-        }
         const double t206 = 1.0 / t205;
         const double t134 = t21 * u3;
         const double t135 = s3 * t134;
@@ -2869,7 +2854,7 @@ int unicycle_forward_dynamics_derivatives(const unicycle_model *m, const double 
         const double t520 = t163 * t363;
         const double t524 = t520 + t523;
         const double t809 = -t524;
-        if (!(isfinite(t363) && isfinite(t503) && isfinite(t506) && isfinite(t509) && isfinite(t514) && isfinite(t519) && isfinite(t809) && isfinite(t810) && isfinite(t534) && isfinite(t539) && isfinite(t556) && isfinite(t588) && isfinite(t638) && isfinite(t811) && isfinite(t680) && isfinite(t683) && isfinite(t686) && isfinite(t689) && isfinite(t812) && isfinite(t695) && isfinite(t700) && isfinite(t705) && isfinite(t710) && isfinite(t715) && isfinite(t720) && isfinite(t813) && isfinite(t814) && isfinite(t815) && isfinite(t738) && isfinite(t816) && isfinite(t746) && isfinite(t751) && isfinite(t756) && isfinite(t761) && isfinite(t764) && isfinite(t817) && isfinite(t778) && isfinite(t818) && isfinite(t784) && isfinite(t789) && isfinite(t794) && isfinite(t797) && isfinite(t819) && isfinite(t805) && isfinite(t808))) {
+        if (!(k[8] > 0.0 && isfinite(k[8]) && k[5] > 0.0 && isfinite(k[5]) && t129 > 0.0 && isfinite(t129) && t175 > 0.0 && isfinite(t175) && t205 > 0.0 && isfinite(t205) && isfinite(t363) && isfinite(t503) && isfinite(t506) && isfinite(t509) && isfinite(t514) && isfinite(t519) && isfinite(t809) && isfinite(t810) && isfinite(t534) && isfinite(t539) && isfinite(t556) && isfinite(t588) && isfinite(t638) && isfinite(t811) && isfinite(t680) && isfinite(t683) && isfinite(t686) && isfinite(t689) && isfinite(t812) && isfinite(t695) && isfinite(t700) && isfinite(t705) && isfinite(t710) && isfinite(t715) && isfinite(t720) && isfinite(t813) && isfinite(t814) && isfinite(t815) && isfinite(t738) && isfinite(t816) && isfinite(t746) && isfinite(t751) && isfinite(t756) && isfinite(t761) && isfinite(t764) && isfinite(t817) && isfinite(t778) && isfinite(t818) && isfinite(t784) && isfinite(t789) && isfinite(t794) && isfinite(t797) && isfinite(t819) && isfinite(t805) && isfinite(t808))) {
             return UNICYCLE_ERR_NOT_POSITIVE_DEFINITE;
         }
         da_dq[0] = 0.0;

@@ -2179,9 +2179,6 @@ int unicycle_f32_forward_dynamics_derivatives(const unicycle_f32_model *m, const
         const float t106 = t88 + t105;
         const float t107 = c1 * t106;
         const float t108 = t81 + t107;
-        if (!(k[8] > 0.0f && isfinite(k[8]))) {
-            return UNICYCLE_F32_ERR_NOT_POSITIVE_DEFINITE;
-        }
         const float t2 = 1.0f / k[8];
         const float t9 = t2 * t8;
         const float t116 = t8 * t9;
@@ -2190,17 +2187,11 @@ int unicycle_f32_forward_dynamics_derivatives(const unicycle_f32_model *m, const
         const float t167 = t166 - t164;
         const float t202 = t5 * t163;
         const float t203 = k[0] - t202;
-        if (!(k[5] > 0.0f && isfinite(k[5]))) {
-            return UNICYCLE_F32_ERR_NOT_POSITIVE_DEFINITE;
-        }
         const float t53 = 1.0f / k[5];
         const float t56 = t53 * t55;
         const float t117 = t55 * t56;
         const float t128 = t127 - t117;
         const float t129 = t128 - t116;
-        if (!(t129 > 0.0f && isfinite(t129))) {
-            return UNICYCLE_F32_ERR_NOT_POSITIVE_DEFINITE;
-        }
         const float t130 = 1.0f / t129;
         const float t112 = t53 * t111;
         const float t113 = t55 * t112;
@@ -2210,9 +2201,6 @@ int unicycle_f32_forward_dynamics_derivatives(const unicycle_f32_model *m, const
         const float t131 = t115 * t130;
         const float t170 = t115 * t131;
         const float t175 = t174 - t170;
-        if (!(t175 > 0.0f && isfinite(t175))) {
-            return UNICYCLE_F32_ERR_NOT_POSITIVE_DEFINITE;
-        }
         const float t176 = 1.0f / t175;
         const float t168 = t130 * t167;
         const float t169 = t115 * t168;
@@ -2221,9 +2209,6 @@ int unicycle_f32_forward_dynamics_derivatives(const unicycle_f32_model *m, const
         const float t177 = t169 * t176;
         const float t200 = t169 * t177;
         const float t205 = t204 - t200;
-        if (!(t205 > 0.0f && isfinite(t205))) {
-            return UNICYCLE_F32_ERR_NOT_POSITIVE_DEFINITE;
-        }
         const float t206 = 1.0f / t205;
         const float t134 = t21 * u3;
         const float t135 = s3 * t134;
@@ -2862,7 +2847,7 @@ int unicycle_f32_forward_dynamics_derivatives(const unicycle_f32_model *m, const
         const float t520 = t163 * t363;
         const float t524 = t520 + t523;
         const float t809 = -t524;
-        if (!(isfinite(t363) && isfinite(t503) && isfinite(t506) && isfinite(t509) && isfinite(t514) && isfinite(t519) && isfinite(t809) && isfinite(t810) && isfinite(t534) && isfinite(t539) && isfinite(t556) && isfinite(t588) && isfinite(t638) && isfinite(t811) && isfinite(t680) && isfinite(t683) && isfinite(t686) && isfinite(t689) && isfinite(t812) && isfinite(t695) && isfinite(t700) && isfinite(t705) && isfinite(t710) && isfinite(t715) && isfinite(t720) && isfinite(t813) && isfinite(t814) && isfinite(t815) && isfinite(t738) && isfinite(t816) && isfinite(t746) && isfinite(t751) && isfinite(t756) && isfinite(t761) && isfinite(t764) && isfinite(t817) && isfinite(t778) && isfinite(t818) && isfinite(t784) && isfinite(t789) && isfinite(t794) && isfinite(t797) && isfinite(t819) && isfinite(t805) && isfinite(t808))) {
+        if (!(k[8] > 0.0f && isfinite(k[8]) && k[5] > 0.0f && isfinite(k[5]) && t129 > 0.0f && isfinite(t129) && t175 > 0.0f && isfinite(t175) && t205 > 0.0f && isfinite(t205) && isfinite(t363) && isfinite(t503) && isfinite(t506) && isfinite(t509) && isfinite(t514) && isfinite(t519) && isfinite(t809) && isfinite(t810) && isfinite(t534) && isfinite(t539) && isfinite(t556) && isfinite(t588) && isfinite(t638) && isfinite(t811) && isfinite(t680) && isfinite(t683) && isfinite(t686) && isfinite(t689) && isfinite(t812) && isfinite(t695) && isfinite(t700) && isfinite(t705) && isfinite(t710) && isfinite(t715) && isfinite(t720) && isfinite(t813) && isfinite(t814) && isfinite(t815) && isfinite(t738) && isfinite(t816) && isfinite(t746) && isfinite(t751) && isfinite(t756) && isfinite(t761) && isfinite(t764) && isfinite(t817) && isfinite(t778) && isfinite(t818) && isfinite(t784) && isfinite(t789) && isfinite(t794) && isfinite(t797) && isfinite(t819) && isfinite(t805) && isfinite(t808))) {
             return UNICYCLE_F32_ERR_NOT_POSITIVE_DEFINITE;
         }
         da_dq[0] = 0.0f;

@@ -577,18 +577,12 @@ int wheel_forward_dynamics_derivatives(const wheel_model *m, const double q[WHEE
         const double t2 = c1 * c1;
         const double t4 = t2 * k[2];
         const double t6 = k[0] - t4;
-        if (!(t6 > 0.0 && isfinite(t6))) {
-            return WHEEL_ERR_NOT_POSITIVE_DEFINITE;
-        }
         const double t7 = 1.0 / t6;
         const double t67 = t2 * k[5];
         const double t68 = k[2] - t67;
         const double t10 = t7 * t9;
         const double t31 = t9 * t10;
         const double t32 = k[0] - t31;
-        if (!(t32 > 0.0 && isfinite(t32))) {
-            return WHEEL_ERR_NOT_POSITIVE_DEFINITE;
-        }
         const double t33 = 1.0 / t32;
         const double u0 = u[0];
         const double u1 = u[1];
@@ -687,15 +681,12 @@ int wheel_forward_dynamics_derivatives(const wheel_model *m, const double q[WHEE
         const double t75 = t10 * t62;
         const double t77 = t75 + t76;
         const double t120 = -t62;
-        if (!(k[1] > 0.0 && isfinite(k[1]))) {
-            return WHEEL_ERR_NOT_POSITIVE_DEFINITE;
-        }
         const double t64 = 1.0 / k[1];
         const double t74 = t64 * t73;
         const double t121 = -t74;
         const double t99 = t64 * t98;
         const double t103 = t64 * t102;
-        if (!(isfinite(t120) && isfinite(t121) && isfinite(t77) && isfinite(t80) && isfinite(t90) && isfinite(t97) && isfinite(t99) && isfinite(t103) && isfinite(t122) && isfinite(t123) && isfinite(t124) && isfinite(t116) && isfinite(t119))) {
+        if (!(t6 > 0.0 && isfinite(t6) && t32 > 0.0 && isfinite(t32) && k[1] > 0.0 && isfinite(k[1]) && isfinite(t120) && isfinite(t121) && isfinite(t77) && isfinite(t80) && isfinite(t90) && isfinite(t97) && isfinite(t99) && isfinite(t103) && isfinite(t122) && isfinite(t123) && isfinite(t124) && isfinite(t116) && isfinite(t119))) {
             return WHEEL_ERR_NOT_POSITIVE_DEFINITE;
         }
         da_dq[0] = 0.0;

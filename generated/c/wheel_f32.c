@@ -570,18 +570,12 @@ int wheel_f32_forward_dynamics_derivatives(const wheel_f32_model *m, const float
         const float t2 = c1 * c1;
         const float t4 = t2 * k[2];
         const float t6 = k[0] - t4;
-        if (!(t6 > 0.0f && isfinite(t6))) {
-            return WHEEL_F32_ERR_NOT_POSITIVE_DEFINITE;
-        }
         const float t7 = 1.0f / t6;
         const float t67 = t2 * k[5];
         const float t68 = k[2] - t67;
         const float t10 = t7 * t9;
         const float t31 = t9 * t10;
         const float t32 = k[0] - t31;
-        if (!(t32 > 0.0f && isfinite(t32))) {
-            return WHEEL_F32_ERR_NOT_POSITIVE_DEFINITE;
-        }
         const float t33 = 1.0f / t32;
         const float u0 = u[0];
         const float u1 = u[1];
@@ -680,15 +674,12 @@ int wheel_f32_forward_dynamics_derivatives(const wheel_f32_model *m, const float
         const float t75 = t10 * t62;
         const float t77 = t75 + t76;
         const float t120 = -t62;
-        if (!(k[1] > 0.0f && isfinite(k[1]))) {
-            return WHEEL_F32_ERR_NOT_POSITIVE_DEFINITE;
-        }
         const float t64 = 1.0f / k[1];
         const float t74 = t64 * t73;
         const float t121 = -t74;
         const float t99 = t64 * t98;
         const float t103 = t64 * t102;
-        if (!(isfinite(t120) && isfinite(t121) && isfinite(t77) && isfinite(t80) && isfinite(t90) && isfinite(t97) && isfinite(t99) && isfinite(t103) && isfinite(t122) && isfinite(t123) && isfinite(t124) && isfinite(t116) && isfinite(t119))) {
+        if (!(t6 > 0.0f && isfinite(t6) && t32 > 0.0f && isfinite(t32) && k[1] > 0.0f && isfinite(k[1]) && isfinite(t120) && isfinite(t121) && isfinite(t77) && isfinite(t80) && isfinite(t90) && isfinite(t97) && isfinite(t99) && isfinite(t103) && isfinite(t122) && isfinite(t123) && isfinite(t124) && isfinite(t116) && isfinite(t119))) {
             return WHEEL_F32_ERR_NOT_POSITIVE_DEFINITE;
         }
         da_dq[0] = 0.0f;

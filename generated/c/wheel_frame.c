@@ -1681,23 +1681,14 @@ int wheel_frame_forward_dynamics_derivatives(const wheel_frame_model *m, const d
         const double t59 = u2 * t58;
         const double t60 = c1 * t59;
         const double t61 = s3 * t60;
-        if (!(k[7] > 0.0 && isfinite(k[7]))) {
-            return WHEEL_FRAME_ERR_NOT_POSITIVE_DEFINITE;
-        }
         const double t2 = 1.0 / k[7];
         const double t9 = t2 * t8;
         const double t83 = t8 * t9;
         const double t94 = t93 - t83;
-        if (!(t94 > 0.0 && isfinite(t94))) {
-            return WHEEL_FRAME_ERR_NOT_POSITIVE_DEFINITE;
-        }
         const double t95 = 1.0 / t94;
         const double t97 = t95 * t96;
         const double t130 = t96 * t97;
         const double t133 = t132 - t130;
-        if (!(t133 > 0.0 && isfinite(t133))) {
-            return WHEEL_FRAME_ERR_NOT_POSITIVE_DEFINITE;
-        }
         const double t134 = 1.0 / t133;
         const double t123 = t2 * t5;
         const double t124 = t8 * t123;
@@ -1711,9 +1702,6 @@ int wheel_frame_forward_dynamics_derivatives(const wheel_frame_model *m, const d
         const double t135 = t129 * t134;
         const double t158 = t129 * t135;
         const double t163 = t162 - t158;
-        if (!(t163 > 0.0 && isfinite(t163))) {
-            return WHEEL_FRAME_ERR_NOT_POSITIVE_DEFINITE;
-        }
         const double t164 = 1.0 / t163;
         const double t99 = u1 * t58;
         const double t100 = s3 * t99;
@@ -2212,7 +2200,7 @@ int wheel_frame_forward_dynamics_derivatives(const wheel_frame_model *m, const d
         const double t563 = t123 * t445;
         const double t567 = t563 + t566;
         const double t608 = -t567;
-        if (!(isfinite(t292) && isfinite(t401) && isfinite(t601) && isfinite(t602) && isfinite(t412) && isfinite(t417) && isfinite(t603) && isfinite(t604) && isfinite(t445) && isfinite(t470) && isfinite(t509) && isfinite(t530) && isfinite(t533) && isfinite(t536) && isfinite(t605) && isfinite(t606) && isfinite(t547) && isfinite(t552) && isfinite(t557) && isfinite(t607) && isfinite(t608) && isfinite(t609) && isfinite(t610) && isfinite(t580) && isfinite(t588) && isfinite(t591) && isfinite(t596) && isfinite(t611))) {
+        if (!(k[7] > 0.0 && isfinite(k[7]) && t94 > 0.0 && isfinite(t94) && t133 > 0.0 && isfinite(t133) && t163 > 0.0 && isfinite(t163) && isfinite(t292) && isfinite(t401) && isfinite(t601) && isfinite(t602) && isfinite(t412) && isfinite(t417) && isfinite(t603) && isfinite(t604) && isfinite(t445) && isfinite(t470) && isfinite(t509) && isfinite(t530) && isfinite(t533) && isfinite(t536) && isfinite(t605) && isfinite(t606) && isfinite(t547) && isfinite(t552) && isfinite(t557) && isfinite(t607) && isfinite(t608) && isfinite(t609) && isfinite(t610) && isfinite(t580) && isfinite(t588) && isfinite(t591) && isfinite(t596) && isfinite(t611))) {
             return WHEEL_FRAME_ERR_NOT_POSITIVE_DEFINITE;
         }
         da_dq[0] = 0.0;

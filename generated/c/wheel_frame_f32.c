@@ -1674,23 +1674,14 @@ int wheel_frame_f32_forward_dynamics_derivatives(const wheel_frame_f32_model *m,
         const float t59 = u2 * t58;
         const float t60 = c1 * t59;
         const float t61 = s3 * t60;
-        if (!(k[7] > 0.0f && isfinite(k[7]))) {
-            return WHEEL_FRAME_F32_ERR_NOT_POSITIVE_DEFINITE;
-        }
         const float t2 = 1.0f / k[7];
         const float t9 = t2 * t8;
         const float t83 = t8 * t9;
         const float t94 = t93 - t83;
-        if (!(t94 > 0.0f && isfinite(t94))) {
-            return WHEEL_FRAME_F32_ERR_NOT_POSITIVE_DEFINITE;
-        }
         const float t95 = 1.0f / t94;
         const float t97 = t95 * t96;
         const float t130 = t96 * t97;
         const float t133 = t132 - t130;
-        if (!(t133 > 0.0f && isfinite(t133))) {
-            return WHEEL_FRAME_F32_ERR_NOT_POSITIVE_DEFINITE;
-        }
         const float t134 = 1.0f / t133;
         const float t123 = t2 * t5;
         const float t124 = t8 * t123;
@@ -1704,9 +1695,6 @@ int wheel_frame_f32_forward_dynamics_derivatives(const wheel_frame_f32_model *m,
         const float t135 = t129 * t134;
         const float t158 = t129 * t135;
         const float t163 = t162 - t158;
-        if (!(t163 > 0.0f && isfinite(t163))) {
-            return WHEEL_FRAME_F32_ERR_NOT_POSITIVE_DEFINITE;
-        }
         const float t164 = 1.0f / t163;
         const float t99 = u1 * t58;
         const float t100 = s3 * t99;
@@ -2205,7 +2193,7 @@ int wheel_frame_f32_forward_dynamics_derivatives(const wheel_frame_f32_model *m,
         const float t563 = t123 * t445;
         const float t567 = t563 + t566;
         const float t608 = -t567;
-        if (!(isfinite(t292) && isfinite(t401) && isfinite(t601) && isfinite(t602) && isfinite(t412) && isfinite(t417) && isfinite(t603) && isfinite(t604) && isfinite(t445) && isfinite(t470) && isfinite(t509) && isfinite(t530) && isfinite(t533) && isfinite(t536) && isfinite(t605) && isfinite(t606) && isfinite(t547) && isfinite(t552) && isfinite(t557) && isfinite(t607) && isfinite(t608) && isfinite(t609) && isfinite(t610) && isfinite(t580) && isfinite(t588) && isfinite(t591) && isfinite(t596) && isfinite(t611))) {
+        if (!(k[7] > 0.0f && isfinite(k[7]) && t94 > 0.0f && isfinite(t94) && t133 > 0.0f && isfinite(t133) && t163 > 0.0f && isfinite(t163) && isfinite(t292) && isfinite(t401) && isfinite(t601) && isfinite(t602) && isfinite(t412) && isfinite(t417) && isfinite(t603) && isfinite(t604) && isfinite(t445) && isfinite(t470) && isfinite(t509) && isfinite(t530) && isfinite(t533) && isfinite(t536) && isfinite(t605) && isfinite(t606) && isfinite(t547) && isfinite(t552) && isfinite(t557) && isfinite(t607) && isfinite(t608) && isfinite(t609) && isfinite(t610) && isfinite(t580) && isfinite(t588) && isfinite(t591) && isfinite(t596) && isfinite(t611))) {
             return WHEEL_FRAME_F32_ERR_NOT_POSITIVE_DEFINITE;
         }
         da_dq[0] = 0.0f;

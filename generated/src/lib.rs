@@ -197,14 +197,12 @@ pub fn check_unit<T: Real>(q: &[T], at: &[usize]) -> Result<(), Error> {
 pub mod lie;
 
 /// `1 / d` of a pivot of the articulated-body algorithm (`D = sᵀ Iᴬ s` of a joint): it is a
-/// pivot of a factorization of the mass matrix, so `Err(NotPositiveDefinite)` unless it is
-/// positive and finite, as the LDLᵀ solve's pivots.
+/// pivot of a factorization of the mass matrix, so the function that takes it returns
+/// `Err(NotPositiveDefinite)` unless it is positive and finite, as the LDLᵀ solve's pivots;
+/// `ok` turns false otherwise, for that function's one check at its end.
 #[doc(hidden)]
 #[inline(always)]
-pub fn pivot<T: Real>(d: T) -> Result<T, Error> {
-    if d > T::ZERO && d.finite() {
-        Ok(T::ONE / d)
-    } else {
-        Err(Error::NotPositiveDefinite)
-    }
+pub fn lazy_pivot<T: Real>(d: T, ok: &mut bool) -> T {
+    *ok &= d > T::ZERO && d.finite();
+    T::ONE / d
 }

@@ -6,7 +6,7 @@
 //! Beyond |x| = 2^19 (2^13 in single precision), and for NaN and ±∞, libm's own.
 
 /// The double-precision helpers, `P` standing for the file's prefix (within 2^-53 of libm's
-/// over ±1000, measured; `tests/tests/c_trig.rs` holds them to 2^-52).
+/// over ±1000, measured; `tests/tests/c_runtime.rs` holds them to 2^-52).
 const DOUBLE: &str = "\
 /* sin and cos of the coordinates, inlined (libm's beyond |x| = 2^19): a Cody-Waite
    reduction by pi/2 and fdlibm's kernels; a sin and a cos of one angle share the reduction. */

@@ -2477,6 +2477,8 @@ impl Model {
         tau: &[f64; INPUTS],
     ) -> Result<([[f64; DOF]; DOF], [[f64; DOF]; DOF], [[f64; INPUTS]; DOF]), Error> {
         crate::check_inputs(q, u, tau)?;
+        #[allow(unused_mut)]
+        let mut pivots = true;
         let k = &self.k;
         let [_, q1, _, q3, _] = *q;
         let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
@@ -2684,7 +2686,7 @@ impl Model {
             let t106 = t88 + t105;
             let t107 = c1 * t106;
             let t108 = t81 + t107;
-            let t2 = crate::pivot(k.k8)?;
+            let t2 = crate::lazy_pivot(k.k8, &mut pivots);
             let t9 = t2 * t8;
             let t116 = t8 * t9;
             let t163 = t2 * t5;
@@ -2692,12 +2694,12 @@ impl Model {
             let t167 = t166 - t164;
             let t202 = t5 * t163;
             let t203 = k.k0 - t202;
-            let t53 = crate::pivot(k.k5)?;
+            let t53 = crate::lazy_pivot(k.k5, &mut pivots);
             let t56 = t53 * t55;
             let t117 = t55 * t56;
             let t128 = t127 - t117;
             let t129 = t128 - t116;
-            let t130 = crate::pivot(t129)?;
+            let t130 = crate::lazy_pivot(t129, &mut pivots);
             let t112 = t53 * t111;
             let t113 = t55 * t112;
             let t115 = t113 - t114;
@@ -2706,7 +2708,7 @@ impl Model {
             let t131 = t115 * t130;
             let t170 = t115 * t131;
             let t175 = t174 - t170;
-            let t176 = crate::pivot(t175)?;
+            let t176 = crate::lazy_pivot(t175, &mut pivots);
             let t168 = t130 * t167;
             let t169 = t115 * t168;
             let t201 = t167 * t168;
@@ -2714,7 +2716,7 @@ impl Model {
             let t177 = t169 * t176;
             let t200 = t169 * t177;
             let t205 = t204 - t200;
-            let t206 = crate::pivot(t205)?;
+            let t206 = crate::lazy_pivot(t205, &mut pivots);
             let t134 = t21 * u3;
             let t135 = s3 * t134;
             let t561 = t21 * s3;
@@ -3610,70 +3612,71 @@ impl Model {
             let t809 = -t524;
             (t363, t506, t514, t534, t809)
         };
-        if [
-            0f64,
-            t363,
-            0f64,
-            t503,
-            0f64,
-            0f64,
-            t506,
-            0f64,
-            t509,
-            0f64,
-            0f64,
-            t514,
-            0f64,
-            t519,
-            0f64,
-            0f64,
-            t809,
-            0f64,
-            t810,
-            0f64,
-            0f64,
-            t534,
-            0f64,
-            t539,
-            0f64,
-            t556,
-            t588,
-            t638,
-            t811,
-            t680,
-            t683,
-            t686,
-            t689,
-            t812,
-            t695,
-            t700,
-            t705,
-            t710,
-            t715,
-            t720,
-            t813,
-            t814,
-            t815,
-            t738,
-            t816,
-            t746,
-            t751,
-            t756,
-            t761,
-            t764,
-            t817,
-            t778,
-            t818,
-            t784,
-            t789,
-            t794,
-            t797,
-            t819,
-            t805,
-            t808,
-        ]
-            .iter()
-            .all(|v| v.is_finite())
+        if pivots
+            && [
+                0f64,
+                t363,
+                0f64,
+                t503,
+                0f64,
+                0f64,
+                t506,
+                0f64,
+                t509,
+                0f64,
+                0f64,
+                t514,
+                0f64,
+                t519,
+                0f64,
+                0f64,
+                t809,
+                0f64,
+                t810,
+                0f64,
+                0f64,
+                t534,
+                0f64,
+                t539,
+                0f64,
+                t556,
+                t588,
+                t638,
+                t811,
+                t680,
+                t683,
+                t686,
+                t689,
+                t812,
+                t695,
+                t700,
+                t705,
+                t710,
+                t715,
+                t720,
+                t813,
+                t814,
+                t815,
+                t738,
+                t816,
+                t746,
+                t751,
+                t756,
+                t761,
+                t764,
+                t817,
+                t778,
+                t818,
+                t784,
+                t789,
+                t794,
+                t797,
+                t819,
+                t805,
+                t808,
+            ]
+                .iter()
+                .all(|v| v.is_finite())
         {
             Ok((
                 [
@@ -5962,6 +5965,8 @@ pub mod f32 {
             Error,
         > {
             crate::check_inputs(q, u, tau)?;
+            #[allow(unused_mut)]
+            let mut pivots = true;
             let k = &self.k;
             let [_, q1, _, q3, _] = *q;
             let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2_f32(q1, q3);
@@ -6169,7 +6174,7 @@ pub mod f32 {
                 let t106 = t88 + t105;
                 let t107 = c1 * t106;
                 let t108 = t81 + t107;
-                let t2 = crate::pivot(k.k8)?;
+                let t2 = crate::lazy_pivot(k.k8, &mut pivots);
                 let t9 = t2 * t8;
                 let t116 = t8 * t9;
                 let t163 = t2 * t5;
@@ -6177,12 +6182,12 @@ pub mod f32 {
                 let t167 = t166 - t164;
                 let t202 = t5 * t163;
                 let t203 = k.k0 - t202;
-                let t53 = crate::pivot(k.k5)?;
+                let t53 = crate::lazy_pivot(k.k5, &mut pivots);
                 let t56 = t53 * t55;
                 let t117 = t55 * t56;
                 let t128 = t127 - t117;
                 let t129 = t128 - t116;
-                let t130 = crate::pivot(t129)?;
+                let t130 = crate::lazy_pivot(t129, &mut pivots);
                 let t112 = t53 * t111;
                 let t113 = t55 * t112;
                 let t115 = t113 - t114;
@@ -6191,7 +6196,7 @@ pub mod f32 {
                 let t131 = t115 * t130;
                 let t170 = t115 * t131;
                 let t175 = t174 - t170;
-                let t176 = crate::pivot(t175)?;
+                let t176 = crate::lazy_pivot(t175, &mut pivots);
                 let t168 = t130 * t167;
                 let t169 = t115 * t168;
                 let t201 = t167 * t168;
@@ -6199,7 +6204,7 @@ pub mod f32 {
                 let t177 = t169 * t176;
                 let t200 = t169 * t177;
                 let t205 = t204 - t200;
-                let t206 = crate::pivot(t205)?;
+                let t206 = crate::lazy_pivot(t205, &mut pivots);
                 let t134 = t21 * u3;
                 let t135 = s3 * t134;
                 let t561 = t21 * s3;
@@ -7095,70 +7100,71 @@ pub mod f32 {
                 let t809 = -t524;
                 (t363, t506, t514, t534, t809)
             };
-            if [
-                0f32,
-                t363,
-                0f32,
-                t503,
-                0f32,
-                0f32,
-                t506,
-                0f32,
-                t509,
-                0f32,
-                0f32,
-                t514,
-                0f32,
-                t519,
-                0f32,
-                0f32,
-                t809,
-                0f32,
-                t810,
-                0f32,
-                0f32,
-                t534,
-                0f32,
-                t539,
-                0f32,
-                t556,
-                t588,
-                t638,
-                t811,
-                t680,
-                t683,
-                t686,
-                t689,
-                t812,
-                t695,
-                t700,
-                t705,
-                t710,
-                t715,
-                t720,
-                t813,
-                t814,
-                t815,
-                t738,
-                t816,
-                t746,
-                t751,
-                t756,
-                t761,
-                t764,
-                t817,
-                t778,
-                t818,
-                t784,
-                t789,
-                t794,
-                t797,
-                t819,
-                t805,
-                t808,
-            ]
-                .iter()
-                .all(|v| v.is_finite())
+            if pivots
+                && [
+                    0f32,
+                    t363,
+                    0f32,
+                    t503,
+                    0f32,
+                    0f32,
+                    t506,
+                    0f32,
+                    t509,
+                    0f32,
+                    0f32,
+                    t514,
+                    0f32,
+                    t519,
+                    0f32,
+                    0f32,
+                    t809,
+                    0f32,
+                    t810,
+                    0f32,
+                    0f32,
+                    t534,
+                    0f32,
+                    t539,
+                    0f32,
+                    t556,
+                    t588,
+                    t638,
+                    t811,
+                    t680,
+                    t683,
+                    t686,
+                    t689,
+                    t812,
+                    t695,
+                    t700,
+                    t705,
+                    t710,
+                    t715,
+                    t720,
+                    t813,
+                    t814,
+                    t815,
+                    t738,
+                    t816,
+                    t746,
+                    t751,
+                    t756,
+                    t761,
+                    t764,
+                    t817,
+                    t778,
+                    t818,
+                    t784,
+                    t789,
+                    t794,
+                    t797,
+                    t819,
+                    t805,
+                    t808,
+                ]
+                    .iter()
+                    .all(|v| v.is_finite())
             {
                 Ok((
                     [

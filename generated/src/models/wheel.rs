@@ -548,6 +548,8 @@ impl Model {
         tau: &[f64; INPUTS],
     ) -> Result<([[f64; DOF]; DOF], [[f64; DOF]; DOF], [[f64; INPUTS]; DOF]), Error> {
         crate::check_inputs(q, u, tau)?;
+        #[allow(unused_mut)]
+        let mut pivots = true;
         let k = &self.k;
         let [_, q1, _] = *q;
         let (s1, c1) = crate::trig::sin_cos(q1);
@@ -557,13 +559,13 @@ impl Model {
         let t2 = c1 * c1;
         let t4 = t2 * k.k2;
         let t6 = k.k0 - t4;
-        let t7 = crate::pivot(t6)?;
+        let t7 = crate::lazy_pivot(t6, &mut pivots);
         let t67 = t2 * k.k5;
         let t68 = k.k2 - t67;
         let t10 = t7 * t9;
         let t31 = t9 * t10;
         let t32 = k.k0 - t31;
-        let t33 = crate::pivot(t32)?;
+        let t33 = crate::lazy_pivot(t32, &mut pivots);
         let t19 = c1 * u1;
         let t69 = u2 * t68;
         let t20 = u2 * t19;
@@ -657,36 +659,37 @@ impl Model {
         let t75 = t10 * t62;
         let t77 = t75 + t76;
         let t120 = -t62;
-        let t64 = crate::pivot(k.k1)?;
+        let t64 = crate::lazy_pivot(k.k1, &mut pivots);
         let t74 = t64 * t73;
         let t121 = -t74;
         let t99 = t64 * t98;
         let t103 = t64 * t102;
-        if [
-            0f64,
-            t120,
-            0f64,
-            0f64,
-            t121,
-            0f64,
-            0f64,
-            t77,
-            0f64,
-            t80,
-            t90,
-            t97,
-            t99,
-            0f64,
-            t103,
-            t122,
-            t123,
-            t124,
-            t116,
-            0f64,
-            t119,
-        ]
-            .iter()
-            .all(|v| v.is_finite())
+        if pivots
+            && [
+                0f64,
+                t120,
+                0f64,
+                0f64,
+                t121,
+                0f64,
+                0f64,
+                t77,
+                0f64,
+                t80,
+                t90,
+                t97,
+                t99,
+                0f64,
+                t103,
+                t122,
+                t123,
+                t124,
+                t116,
+                0f64,
+                t119,
+            ]
+                .iter()
+                .all(|v| v.is_finite())
         {
             Ok((
                 [[0f64, t120, 0f64], [0f64, t121, 0f64], [0f64, t77, 0f64]],
@@ -1233,6 +1236,8 @@ pub mod f32 {
             Error,
         > {
             crate::check_inputs(q, u, tau)?;
+            #[allow(unused_mut)]
+            let mut pivots = true;
             let k = &self.k;
             let [_, q1, _] = *q;
             let (s1, c1) = crate::trig::sin_cos_f32(q1);
@@ -1242,13 +1247,13 @@ pub mod f32 {
             let t2 = c1 * c1;
             let t4 = t2 * k.k2;
             let t6 = k.k0 - t4;
-            let t7 = crate::pivot(t6)?;
+            let t7 = crate::lazy_pivot(t6, &mut pivots);
             let t67 = t2 * k.k5;
             let t68 = k.k2 - t67;
             let t10 = t7 * t9;
             let t31 = t9 * t10;
             let t32 = k.k0 - t31;
-            let t33 = crate::pivot(t32)?;
+            let t33 = crate::lazy_pivot(t32, &mut pivots);
             let t19 = c1 * u1;
             let t69 = u2 * t68;
             let t20 = u2 * t19;
@@ -1342,36 +1347,37 @@ pub mod f32 {
             let t75 = t10 * t62;
             let t77 = t75 + t76;
             let t120 = -t62;
-            let t64 = crate::pivot(k.k1)?;
+            let t64 = crate::lazy_pivot(k.k1, &mut pivots);
             let t74 = t64 * t73;
             let t121 = -t74;
             let t99 = t64 * t98;
             let t103 = t64 * t102;
-            if [
-                0f32,
-                t120,
-                0f32,
-                0f32,
-                t121,
-                0f32,
-                0f32,
-                t77,
-                0f32,
-                t80,
-                t90,
-                t97,
-                t99,
-                0f32,
-                t103,
-                t122,
-                t123,
-                t124,
-                t116,
-                0f32,
-                t119,
-            ]
-                .iter()
-                .all(|v| v.is_finite())
+            if pivots
+                && [
+                    0f32,
+                    t120,
+                    0f32,
+                    0f32,
+                    t121,
+                    0f32,
+                    0f32,
+                    t77,
+                    0f32,
+                    t80,
+                    t90,
+                    t97,
+                    t99,
+                    0f32,
+                    t103,
+                    t122,
+                    t123,
+                    t124,
+                    t116,
+                    0f32,
+                    t119,
+                ]
+                    .iter()
+                    .all(|v| v.is_finite())
             {
                 Ok((
                     [[0f32, t120, 0f32], [0f32, t121, 0f32], [0f32, t77, 0f32]],

@@ -1802,6 +1802,8 @@ impl Model {
         tau: &[f64; INPUTS],
     ) -> Result<([[f64; DOF]; DOF], [[f64; DOF]; DOF], [[f64; INPUTS]; DOF]), Error> {
         crate::check_inputs(q, u, tau)?;
+        #[allow(unused_mut)]
+        let mut pivots = true;
         let k = &self.k;
         let [_, q1, _, q3] = *q;
         let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2(q1, q3);
@@ -1933,15 +1935,15 @@ impl Model {
             let t59 = u2 * t58;
             let t60 = c1 * t59;
             let t61 = s3 * t60;
-            let t2 = crate::pivot(k.k7)?;
+            let t2 = crate::lazy_pivot(k.k7, &mut pivots);
             let t9 = t2 * t8;
             let t83 = t8 * t9;
             let t94 = t93 - t83;
-            let t95 = crate::pivot(t94)?;
+            let t95 = crate::lazy_pivot(t94, &mut pivots);
             let t97 = t95 * t96;
             let t130 = t96 * t97;
             let t133 = t132 - t130;
-            let t134 = crate::pivot(t133)?;
+            let t134 = crate::lazy_pivot(t133, &mut pivots);
             let t123 = t2 * t5;
             let t124 = t8 * t123;
             let t127 = t126 - t124;
@@ -1954,7 +1956,7 @@ impl Model {
             let t135 = t129 * t134;
             let t158 = t129 * t135;
             let t163 = t162 - t158;
-            let t164 = crate::pivot(t163)?;
+            let t164 = crate::lazy_pivot(t163, &mut pivots);
             let t99 = u1 * t58;
             let t100 = s3 * t99;
             let t113 = t49 + t58;
@@ -2581,46 +2583,47 @@ impl Model {
             let t608 = -t567;
             (t292, t601, t412, t603, t401, t602, t417, t604, t445, t533, t547, t608)
         };
-        if [
-            0f64,
-            t292,
-            0f64,
-            t401,
-            0f64,
-            t601,
-            0f64,
-            t602,
-            0f64,
-            t412,
-            0f64,
-            t417,
-            0f64,
-            t603,
-            0f64,
-            t604,
-            t445,
-            t470,
-            t509,
-            t530,
-            t533,
-            t536,
-            t605,
-            t606,
-            t547,
-            t552,
-            t557,
-            t607,
-            t608,
-            t609,
-            t610,
-            t580,
-            t588,
-            t591,
-            t596,
-            t611,
-        ]
-            .iter()
-            .all(|v| v.is_finite())
+        if pivots
+            && [
+                0f64,
+                t292,
+                0f64,
+                t401,
+                0f64,
+                t601,
+                0f64,
+                t602,
+                0f64,
+                t412,
+                0f64,
+                t417,
+                0f64,
+                t603,
+                0f64,
+                t604,
+                t445,
+                t470,
+                t509,
+                t530,
+                t533,
+                t536,
+                t605,
+                t606,
+                t547,
+                t552,
+                t557,
+                t607,
+                t608,
+                t609,
+                t610,
+                t580,
+                t588,
+                t591,
+                t596,
+                t611,
+            ]
+                .iter()
+                .all(|v| v.is_finite())
         {
             Ok((
                 [
@@ -4320,6 +4323,8 @@ pub mod f32 {
             Error,
         > {
             crate::check_inputs(q, u, tau)?;
+            #[allow(unused_mut)]
+            let mut pivots = true;
             let k = &self.k;
             let [_, q1, _, q3] = *q;
             let ((s1, c1), (s3, c3)) = crate::trig::sin_cos2_f32(q1, q3);
@@ -4451,15 +4456,15 @@ pub mod f32 {
                 let t59 = u2 * t58;
                 let t60 = c1 * t59;
                 let t61 = s3 * t60;
-                let t2 = crate::pivot(k.k7)?;
+                let t2 = crate::lazy_pivot(k.k7, &mut pivots);
                 let t9 = t2 * t8;
                 let t83 = t8 * t9;
                 let t94 = t93 - t83;
-                let t95 = crate::pivot(t94)?;
+                let t95 = crate::lazy_pivot(t94, &mut pivots);
                 let t97 = t95 * t96;
                 let t130 = t96 * t97;
                 let t133 = t132 - t130;
-                let t134 = crate::pivot(t133)?;
+                let t134 = crate::lazy_pivot(t133, &mut pivots);
                 let t123 = t2 * t5;
                 let t124 = t8 * t123;
                 let t127 = t126 - t124;
@@ -4472,7 +4477,7 @@ pub mod f32 {
                 let t135 = t129 * t134;
                 let t158 = t129 * t135;
                 let t163 = t162 - t158;
-                let t164 = crate::pivot(t163)?;
+                let t164 = crate::lazy_pivot(t163, &mut pivots);
                 let t99 = u1 * t58;
                 let t100 = s3 * t99;
                 let t113 = t49 + t58;
@@ -5112,46 +5117,47 @@ pub mod f32 {
                 let t608 = -t567;
                 (t292, t601, t412, t603, t401, t602, t417, t604, t445, t533, t547, t608)
             };
-            if [
-                0f32,
-                t292,
-                0f32,
-                t401,
-                0f32,
-                t601,
-                0f32,
-                t602,
-                0f32,
-                t412,
-                0f32,
-                t417,
-                0f32,
-                t603,
-                0f32,
-                t604,
-                t445,
-                t470,
-                t509,
-                t530,
-                t533,
-                t536,
-                t605,
-                t606,
-                t547,
-                t552,
-                t557,
-                t607,
-                t608,
-                t609,
-                t610,
-                t580,
-                t588,
-                t591,
-                t596,
-                t611,
-            ]
-                .iter()
-                .all(|v| v.is_finite())
+            if pivots
+                && [
+                    0f32,
+                    t292,
+                    0f32,
+                    t401,
+                    0f32,
+                    t601,
+                    0f32,
+                    t602,
+                    0f32,
+                    t412,
+                    0f32,
+                    t417,
+                    0f32,
+                    t603,
+                    0f32,
+                    t604,
+                    t445,
+                    t470,
+                    t509,
+                    t530,
+                    t533,
+                    t536,
+                    t605,
+                    t606,
+                    t547,
+                    t552,
+                    t557,
+                    t607,
+                    t608,
+                    t609,
+                    t610,
+                    t580,
+                    t588,
+                    t591,
+                    t596,
+                    t611,
+                ]
+                    .iter()
+                    .all(|v| v.is_finite())
             {
                 Ok((
                     [
