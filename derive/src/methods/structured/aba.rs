@@ -139,14 +139,7 @@ impl Builder<'_> {
             if let Some(p) = joint.parent {
                 let up_i = self.shift_inertia(&up_i, &lever[j]);
                 let up_p = self.shift_force(&up_p, &lever[j]);
-                for r in 0..6 {
-                    for cc in r..6 {
-                        let x = self.g.add(inertia[p][r][cc], up_i[r][cc]);
-                        inertia[p][r][cc] = x;
-                        inertia[p][cc][r] = x;
-                    }
-                    bias_force[p][r] = self.g.add(bias_force[p][r], up_p[r]);
-                }
+                self.add_articulated(&mut inertia[p], &mut bias_force[p], &up_i, &up_p);
             }
         }
         // The free root's articulated inertia and bias, before the outward pass.
@@ -180,21 +173,50 @@ impl Builder<'_> {
                     continue;
                 }
             }
-            accel[joint.child] = match (axis[j], pivots[j]) {
-                (Some((i, s)), Some((u_vec, d_inv, uu))) => {
-                    let ua = self.g.dot(&u_vec, &a1);
-                    let num = self.g.sub(uu, ua);
-                    let qdd = self.g.mul(d_inv, num);
-                    udot[i] = qdd;
-                    std::array::from_fn(|r| {
-                        let x = self.g.mul(qdd, s[r]);
-                        self.g.add(a1[r], x)
-                    })
-                }
-                _ => a1,
-            };
+            accel[joint.child] = self.joint_accel(axis[j], pivots[j], &a1, &mut udot);
         }
         self.prove_forward(udot, ne, inverse)
+    }
+
+    /// A joint's step of the last outward pass: `u̇ = (u − Uᵀ a₁) / D` and the child's
+    /// acceleration `a₁ + s u̇`; `a₁` itself where the joint moves by no speed of its own.
+    pub(super) fn joint_accel(
+        &mut self,
+        axis: Option<(usize, S6)>,
+        pivot: Option<Pivot>,
+        a1: &S6,
+        udot: &mut [Id],
+    ) -> S6 {
+        let (Some((i, s)), Some((u_vec, d_inv, uu))) = (axis, pivot) else {
+            return *a1;
+        };
+        let ua = self.g.dot(&u_vec, a1);
+        let num = self.g.sub(uu, ua);
+        let qdd = self.g.mul(d_inv, num);
+        udot[i] = qdd;
+        std::array::from_fn(|r| {
+            let x = self.g.mul(qdd, s[r]);
+            self.g.add(a1[r], x)
+        })
+    }
+
+    /// A child's articulated inertia and bias force, already in its parent's coordinates,
+    /// added to the parent's.
+    pub(super) fn add_articulated(
+        &mut self,
+        inertia: &mut I6,
+        bias: &mut S6,
+        up_i: &I6,
+        up_p: &S6,
+    ) {
+        for r in 0..6 {
+            for cc in r..6 {
+                let x = self.g.add(inertia[r][cc], up_i[r][cc]);
+                inertia[r][cc] = x;
+                inertia[cc][r] = x;
+            }
+            bias[r] = self.g.add(bias[r], up_p[r]);
+        }
     }
 
     /// One joint's step of the inward pass: the articulated inertia `ic` and bias `pc` of its

@@ -129,14 +129,7 @@ impl Builder<'_> {
                 let p = root[p];
                 let up_i = self.inertia_out(up_i, &up[j]);
                 let up_p = self.force_out(up_p, &up[j]);
-                for r in 0..6 {
-                    for cc in r..6 {
-                        let x = self.g.add(inertia[p][r][cc], up_i[r][cc]);
-                        inertia[p][r][cc] = x;
-                        inertia[p][cc][r] = x;
-                    }
-                    bias_force[p][r] = self.g.add(bias_force[p][r], up_p[r]);
-                }
+                self.add_articulated(&mut inertia[p], &mut bias_force[p], &up_i, &up_p);
             }
         }
         // Outwards again: accelerations, from the ground's `−g` (gravity as a lift) in each
@@ -169,19 +162,7 @@ impl Builder<'_> {
                     continue;
                 }
             }
-            accel[c] = match (axis[j], pivots[j]) {
-                (Some((i, s)), Some((u_vec, d_inv, uu))) => {
-                    let ua = self.g.dot(&u_vec, &a1);
-                    let num = self.g.sub(uu, ua);
-                    let qdd = self.g.mul(d_inv, num);
-                    udot[i] = qdd;
-                    std::array::from_fn(|r| {
-                        let x = self.g.mul(qdd, s[r]);
-                        self.g.add(a1[r], x)
-                    })
-                }
-                _ => a1,
-            };
+            accel[c] = self.joint_accel(axis[j], pivots[j], &a1, &mut udot);
         }
         self.prove_forward(udot, ne, inverse)
     }
