@@ -1,6 +1,7 @@
 //! The C99 printer: a [`Plan`] as `<model>.h` / `<model>.c` (double) and `<model>_f32.h` /
 //! `<model>_f32.c` (float; constants computed in double at init). No heap, no globals, only
-//! `<math.h>` (the coordinates' sin and cos inlined: `trig`); clean under `gcc -std=c99 -Wall -Wextra -Werror -pedantic`.
+//! `<math.h>` (the coordinates' sin and cos inlined: `trig`); clean under `gcc -std=c99 -Wall
+//! -Wextra -Werror -pedantic`.
 
 use std::fmt::Write as _;
 use unicycle_derive::escape;
