@@ -515,14 +515,13 @@ impl Unit<'_> {
         c
     }
 
-    /// The check of each reciprocal pivot: positive and finite, else
-    /// `ERR_NOT_POSITIVE_DEFINITE`.
     /// A [`Kind::Pivoted`] row: straight-line code whose reciprocal pivots are checked
     /// positive and finite (`ERR_NOT_POSITIVE_DEFINITE`), the outputs written only when all
     /// are finite. The pivots are checked once, with the outputs, rather than each before its
-    /// division: a branch per joint split the code into blocks the compiler scheduled apart
-    /// (the 8-link chain's forward dynamics 490 → 397 ns); a pivot that is not positive gives
-    /// IEEE infinities or NaNs on the way, never a trap, and the same error at the end.
+    /// division (one branch per function instead of one per joint; measured on the 8-link
+    /// chain's forward dynamics, 422 → 414 ns, within this VM's noise); a pivot that is not
+    /// positive gives IEEE infinities or NaNs on the way, never a trap, and the same error at
+    /// the end.
     fn pivoted(&self, row: &Row, f: &Function) -> String {
         let up = self.upper.clone();
         let mut c = String::new();
@@ -771,7 +770,8 @@ impl Unit<'_> {
         c.push_str(&self.free_functions());
         // The coordinates' sin and cos, before their first user.
         let helpers = trig::helpers(p, self.prec == Prec::Double, &c);
-        let at = c.find("#include <math.h>\n\n").map_or(0, |i| i + 19);
+        const MATH: &str = "#include <math.h>\n\n";
+        let at = c.find(MATH).map_or(0, |i| i + MATH.len());
         c.insert_str(at, &helpers);
         c
     }

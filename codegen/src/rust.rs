@@ -976,7 +976,7 @@ fn methods(
                         crate::check_inputs(q, u, tau)?;
                         #unit
                         #[allow(unused_mut)]
-                let mut pivots = true;
+                        let mut pivots = true;
                         #stmts
                         if pivots && [#(#outputs),*].iter().all(|v| v.is_finite()) {
                             Ok(#val)

@@ -373,34 +373,17 @@ impl Builder<'_> {
     /// factors between them composed, without a rotation from the ground. `None` where `to`
     /// does not descend from `from`.
     pub(super) fn relative(&mut self, from: usize, to: usize) -> Result<Option<(M3, V3)>, Error> {
-        if from == to {
-            return Ok(Some((self.identity(), self.zeros())));
-        }
-        let factors = &self.model.frames[to].factors;
-        let Some(Factor::Frame(first)) = factors.first() else {
+        let Some(hops) = self.hops(from, to)? else {
             return Ok(None);
         };
-        let Some((mut r, mut o)) = self.relative(from, *first)? else {
-            return Ok(None);
-        };
-        for (f, _) in self.free_factors(self.primitive_factors(&factors[1..], false)) {
-            match f {
-                Factor::Free(k) => {
-                    let placed = self.placement(k);
-                    let ro = self.mat_vec(&r, &placed.o);
-                    o = self.add3(&o, &ro);
-                    r = self.mat_mul(&r, &placed.r);
-                }
-                Factor::Trans(t) => {
-                    let t = self.local_slide(&t)?;
+        let (mut r, mut o) = (self.identity(), self.zeros());
+        for h in hops {
+            match h {
+                Hop::Shift(t) => {
                     let rt = self.mat_vec(&r, &t);
                     o = self.add3(&o, &rt);
                 }
-                Factor::Rot(axis, angle) => {
-                    let b = self.rotation(axis, angle);
-                    r = self.mat_mul(&r, &b);
-                }
-                Factor::Frame(_) => return Ok(None),
+                Hop::Turn { r: b, .. } => r = self.mat_mul(&r, &b),
             }
         }
         Ok(Some((r, o)))
