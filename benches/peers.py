@@ -15,7 +15,8 @@ Every function is checked against Pinocchio's `aba` and `rnea` at random states 
 timed (ours with the URDF's joint dampers, which Pinocchio and the peers leave out: a few
 operations more for ours). Per function: operations (ours: the generated header's count; CasADi's: its
 instructions that compute), ns per call (gcc -O3 -march=native, best of --runs alternating
-rounds), the C file's size and gcc's compile time.
+rounds, in each of three executables that link the same object files in other orders), the C
+file's size and gcc's compile time.
 
 Needs `pip install pin casadi urdf2casadi` in the Python that runs it.
 
@@ -235,18 +236,34 @@ def run(path, tip, args, generator, work):
     drv = os.path.join(work, "drive.c")
     with open(drv, "w") as f:
         f.write(DRIVER % {"m": m, "M": m.upper(), "nv": nv, "runs": args.runs})
-    exe = os.path.join(work, "drive")
-    subprocess.run(["gcc", "-std=gnu99", *FLAGS, "-I", c_dir, drv, ours_c, pc_c, u2c_c, "-lm",
-                    "-o", exe], check=True)
+    # Each file compiled once, then linked in three orders: the same machine code at other
+    # addresses. Measured here (AMD EPYC), one object file's straight-line function ran up to
+    # 1.4x slower in one executable than in another; each function's time is its best over
+    # the three, so that no one placement decides a ratio.
+    objs = []
+    for c in (drv, ours_c, pc_c, u2c_c):
+        o = os.path.join(work, os.path.basename(c) + ".link.o")
+        subprocess.run(["gcc", "-std=gnu99", *FLAGS, "-I", c_dir, "-c", c, "-o", o], check=True)
+        objs.append(o)
+    exes = []
+    for k, order in enumerate(([1, 2, 3], [2, 3, 1], [3, 1, 2])):
+        exe = os.path.join(work, f"drive{k}")
+        subprocess.run(["gcc", objs[0], *[objs[i] for i in order], "-lm", "-o", exe],
+                       check=True)
+        exes.append(exe)
     rng = np.random.default_rng(5)
     states = [(rng.uniform(-np.pi, np.pi, nv), rng.uniform(-2, 2, nv), rng.uniform(-5, 5, nv))
               for _ in range(64)]
     text = "\n".join(" ".join(f"{a:.17g} {b:.17g} {c:.17g}" for a, b, c in zip(*s))
                      for s in states)
-    res = subprocess.run([exe], input=text + "\n", capture_output=True, text=True, check=True)
-    lines = res.stdout.strip().split("\n")
-    vals = [np.array([float(t) for t in line.split()]) for line in lines[:6]]
-    times = [float(t) for t in lines[6].split()]
+    times = None
+    for exe in exes:
+        res = subprocess.run([exe], input=text + "\n", capture_output=True, text=True,
+                             check=True)
+        lines = res.stdout.strip().split("\n")
+        vals = [np.array([float(t) for t in line.split()]) for line in lines[:6]]
+        t = [float(x) for x in lines[6].split()]
+        times = t if times is None else [min(a, b) for a, b in zip(times, t)]
     # Against Pinocchio at the first state: accelerations from tau, torques from accelerations.
     # Ours take the URDF's joint dampers (`<dynamics damping>`), which Pinocchio's aba and
     # rnea and both peers leave out: added to Pinocchio's for ours.

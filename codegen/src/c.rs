@@ -409,6 +409,10 @@ impl Unit<'_> {
             format!("{}_cos", self.prefix),
         );
         let open = format!("    const {ty} ");
+        let declare = format!("    {ty} ");
+        let p = self.prefix;
+        let sincos =
+            |i: usize| format!("    {ty} s{i}, c{i};\n    {p}_sincos(q{i}, &s{i}, &c{i});\n");
         let element = |a: &str, i: usize| format!("{a}[{i}]");
         let st = text::Statements {
             open: &open,
@@ -417,6 +421,11 @@ impl Unit<'_> {
             sin: &sin,
             cos: &cos,
             guard,
+            compact: Some(text::Compact {
+                indent: "    ",
+                declare: &declare,
+            }),
+            sincos: Some(&sincos),
         };
         let (body, outs) = text::body(f, &sp, &st);
         let mut s = String::new();
@@ -530,7 +539,6 @@ impl Unit<'_> {
             c.push_str("    (void)m;\n");
         }
         c.push_str(&self.finite_inputs());
-        let _ = writeln!(c, "    {{");
         // Each division's argument, in order, for the one check at the end.
         let pivots = std::rc::Rc::new(std::cell::RefCell::new(Vec::<String>::new()));
         let seen = std::rc::Rc::clone(&pivots);
@@ -539,9 +547,7 @@ impl Unit<'_> {
             (String::new(), String::new())
         };
         let (stmts, outs) = self.body_with(f, Some(&record));
-        for line in stmts.lines() {
-            let _ = writeln!(c, "    {line}");
-        }
+        c.push_str(&stmts);
         let zero = self.prec.lit(0.0);
         let mut checks: Vec<String> = Vec::new();
         for p in pivots.borrow().iter() {
@@ -558,12 +564,12 @@ impl Unit<'_> {
         if !checks.is_empty() {
             let _ = writeln!(
                 c,
-                "        if (!({})) {{\n            return {up}_ERR_NOT_POSITIVE_DEFINITE;\n        }}",
+                "    if (!({})) {{\n        return {up}_ERR_NOT_POSITIVE_DEFINITE;\n    }}",
                 checks.join(" && ")
             );
         }
-        c.push_str(&self.outputs(row, &outs, "        "));
-        let _ = writeln!(c, "    }}\n    return {up}_OK;\n}}");
+        c.push_str(&self.outputs(row, &outs, "    "));
+        let _ = writeln!(c, "    return {up}_OK;\n}}");
         c
     }
 
@@ -823,13 +829,13 @@ impl Unit<'_> {
         let up = &self.upper;
         let finite: Vec<String> = outs.iter().map(|x| format!("isfinite({x})")).collect();
         let mut c = format!(
-            "        if (!({})) {{\n            return {up}_ERR_NOT_POSITIVE_DEFINITE;\n        }}\n",
+            "    if (!({})) {{\n        return {up}_ERR_NOT_POSITIVE_DEFINITE;\n    }}\n",
             finite.join(" && ")
         );
         for (i, x) in outs.iter().enumerate() {
-            let _ = writeln!(c, "        out[{i}] = {x};");
+            let _ = writeln!(c, "    out[{i}] = {x};");
         }
-        let _ = writeln!(c, "    }}\n    return {up}_OK;\n}}");
+        let _ = writeln!(c, "    return {up}_OK;\n}}");
         c
     }
 
@@ -849,21 +855,18 @@ impl Unit<'_> {
             c.push_str("    (void)m;\n");
         }
         c.push_str(&self.finite_inputs());
-        let _ = writeln!(c, "    {{");
         let (stmts, outs) = self.body(f);
-        for line in stmts.lines() {
-            let _ = writeln!(c, "    {line}");
-        }
+        c.push_str(&stmts);
         for &(r, col) in &plan.solve.reads {
             let _ = writeln!(
                 c,
-                "        const {ty} m{r}_{col} = {};",
+                "    const {ty} m{r}_{col} = {};",
                 outs[plan.upper_index(r, col)]
             );
         }
         let nu = plan.upper.len();
         for i in 0..n {
-            let _ = writeln!(c, "        const {ty} b{i} = {};", outs[nu + i]);
+            let _ = writeln!(c, "    const {ty} b{i} = {};", outs[nu + i]);
         }
         let lit = self.spelling_lit();
         let hoisted = |row: usize| {
@@ -877,12 +880,12 @@ impl Unit<'_> {
             match s {
                 Step::Let { name, base, minus } => {
                     let e = text::let_rhs(base, minus, &sp);
-                    let _ = writeln!(c, "        const {ty} {name} = {e};");
+                    let _ = writeln!(c, "    const {ty} {name} = {e};");
                 }
                 Step::Pivot { d, inv } => {
                     let _ = writeln!(
                         c,
-                        "        if (!({d} > {zero} && isfinite({d}))) {{\n            return {up}_ERR_NOT_POSITIVE_DEFINITE;\n        }}\n        const {ty} {inv} = {one} / {d};"
+                        "    if (!({d} > {zero} && isfinite({d}))) {{\n        return {up}_ERR_NOT_POSITIVE_DEFINITE;\n    }}\n    const {ty} {inv} = {one} / {d};"
                     );
                 }
             }

@@ -189,6 +189,8 @@ impl Printer<'_> {
             sin: "sin",
             cos: "cos",
             guard,
+            compact: None,
+            sincos: None,
         };
         let (body, outs) = text::body(f, &sp, &st);
         (self.constants(f) + body.as_str(), outs)

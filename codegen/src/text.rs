@@ -73,66 +73,168 @@ impl<'a> Spelling<'a> {
     }
 }
 
-/// The name of a node: a leaf's spelling, or `t<id>` for an operation.
-pub fn name(dag: &Dag, id: Id, sp: &Spelling<'_>) -> String {
-    let mut s = String::new();
-    push_name(&mut s, dag, id, sp);
-    s
+/// How operation nodes are named: `t<id>`, one name per node; or `t<slot>` where a slot is
+/// reused once its value is dead ([`Statements::compact`]).
+struct Names<'a> {
+    dag: &'a Dag,
+    sp: &'a Spelling<'a>,
+    /// The slot of each operation node, by id (empty: named by id).
+    slot: Vec<u32>,
+    /// Operators without spaces around them.
+    tight: bool,
 }
 
-/// [`name`], written onto `s` (a large model's body has a million of them).
-fn push_name(s: &mut String, dag: &Dag, id: Id, sp: &Spelling<'_>) {
-    use std::fmt::Write;
-    let _ = match dag.nodes[id] {
-        Node::Lit(bits) => {
-            s.push_str(&(sp.lit)(f64::from_bits(bits)));
-            Ok(())
-        }
-        Node::Const(i) => {
-            s.push_str(&(sp.konst)(i));
-            Ok(())
-        }
-        Node::Sin(i) => write!(s, "s{i}"),
-        Node::Cos(i) => write!(s, "c{i}"),
-        Node::Rate(i) => write!(s, "u{i}"),
-        Node::Accel(i) => write!(s, "a{i}"),
-        Node::Input(i) => write!(s, "tau{i}"),
-        Node::Multiplier(i) => write!(s, "lambda{i}"),
-        Node::Coord(i) => write!(s, "q{i}"),
-        _ => write!(s, "t{id}"),
-    };
-}
-
-/// The right-hand side of an operation node, written onto `s` (`false`, nothing written, for
-/// leaves).
-fn push_rhs(s: &mut String, dag: &Dag, id: Id, sp: &Spelling<'_>) -> bool {
-    let (a, op, b) = match dag.nodes[id] {
-        Node::Add(a, b) => (a, " + ", Some(b)),
-        Node::Sub(a, b) => (a, " - ", Some(b)),
-        Node::Mul(a, b) => (a, " * ", Some(b)),
-        Node::Neg(a) => {
-            s.push('-');
-            (a, "", None)
-        }
-        Node::Inv(a) => {
-            s.push_str(&(sp.lit)(1.0));
-            s.push_str(" / ");
-            (a, "", None)
-        }
-        Node::Sqrt(a) => {
-            s.push_str("sqrt(");
-            push_name(s, dag, a, sp);
-            s.push(')');
-            return true;
-        }
-        _ => return false,
-    };
-    push_name(s, dag, a, sp);
-    if let Some(b) = b {
-        s.push_str(op);
-        push_name(s, dag, b, sp);
+impl Names<'_> {
+    /// The name of a node: a leaf's spelling, or `t<id>` (`t<slot>`) for an operation.
+    fn name(&self, id: Id) -> String {
+        let mut s = String::new();
+        self.push_name(&mut s, id);
+        s
     }
-    true
+
+    /// [`Names::name`], written onto `s` (a large model's body has a million of them).
+    fn push_name(&self, s: &mut String, id: Id) {
+        use std::fmt::Write;
+        let sp = self.sp;
+        let _ = match self.dag.nodes[id] {
+            Node::Lit(bits) => {
+                s.push_str(&(sp.lit)(f64::from_bits(bits)));
+                Ok(())
+            }
+            Node::Const(i) => {
+                s.push_str(&(sp.konst)(i));
+                Ok(())
+            }
+            Node::Sin(i) => write!(s, "s{i}"),
+            Node::Cos(i) => write!(s, "c{i}"),
+            Node::Rate(i) => write!(s, "u{i}"),
+            Node::Accel(i) => write!(s, "a{i}"),
+            Node::Input(i) => write!(s, "tau{i}"),
+            Node::Multiplier(i) => write!(s, "lambda{i}"),
+            Node::Coord(i) => write!(s, "q{i}"),
+            _ if self.slot.is_empty() => write!(s, "t{id}"),
+            _ => write!(s, "t{}", self.slot[id]),
+        };
+    }
+
+    /// An operand: a negative literal in parentheses where operators are tight (`t1-(-2.0)`,
+    /// not the decrement `t1--2.0`).
+    fn push_operand(&self, s: &mut String, id: Id) {
+        let mark = s.len();
+        self.push_name(s, id);
+        if self.tight && s[mark..].starts_with('-') {
+            s.insert(mark, '(');
+            s.push(')');
+        }
+    }
+
+    /// The right-hand side of an operation node, written onto `s` (`false`, nothing written,
+    /// for leaves).
+    fn push_rhs(&self, s: &mut String, id: Id) -> bool {
+        let (a, op, b) = match self.dag.nodes[id] {
+            Node::Add(a, b) => (a, "+", Some(b)),
+            Node::Sub(a, b) => (a, "-", Some(b)),
+            Node::Mul(a, b) => (a, "*", Some(b)),
+            Node::Neg(a) => {
+                s.push('-');
+                (a, "", None)
+            }
+            Node::Inv(a) => {
+                s.push_str(&(self.sp.lit)(1.0));
+                s.push_str(if self.tight { "/" } else { " / " });
+                (a, "", None)
+            }
+            Node::Sqrt(a) => {
+                s.push_str("sqrt(");
+                self.push_name(s, a);
+                s.push(')');
+                return true;
+            }
+            _ => return false,
+        };
+        self.push_operand(s, a);
+        if let Some(b) = b {
+            if self.tight {
+                s.push_str(op);
+            } else {
+                s.push(' ');
+                s.push_str(op);
+                s.push(' ');
+            }
+            self.push_operand(s, b);
+        }
+        true
+    }
+}
+
+/// Whether a node is an operation (has a statement) rather than a leaf.
+fn is_op(n: &Node) -> bool {
+    matches!(
+        n,
+        Node::Add(..) | Node::Sub(..) | Node::Mul(..) | Node::Neg(_) | Node::Inv(_) | Node::Sqrt(_)
+    )
+}
+
+/// The operands of an operation node.
+fn operands(n: &Node) -> [Option<Id>; 2] {
+    match *n {
+        Node::Add(a, b) | Node::Sub(a, b) | Node::Mul(a, b) => [Some(a), Some(b)],
+        Node::Neg(a) | Node::Inv(a) | Node::Sqrt(a) => [Some(a), None],
+        _ => [None, None],
+    }
+}
+
+/// A slot for each operation node of `f`'s schedule, the smallest free one, freed after the
+/// node's last reader; outputs, and the arguments of guarded divisions and square roots
+/// (`keep`), are held to the end. Returns the slots by id and how many there are.
+fn slots(f: &Function, keep: bool) -> (Vec<u32>, u32) {
+    use std::cmp::Reverse;
+    use std::collections::BinaryHeap;
+    const END: Option<usize> = Some(usize::MAX);
+    let nodes = &f.dag.nodes;
+    // The position of each node's last reader in the schedule.
+    let mut last: Vec<Option<usize>> = vec![None; nodes.len()];
+    for (p, &id) in f.live.iter().enumerate() {
+        for a in operands(&nodes[id]).into_iter().flatten() {
+            last[a] = Some(p);
+        }
+    }
+    for id in f.roots.iter().flatten() {
+        last[*id] = END;
+    }
+    if keep {
+        for &id in &f.live {
+            if let Node::Inv(a) | Node::Sqrt(a) = nodes[id] {
+                last[a] = END;
+            }
+        }
+    }
+    let mut slot = vec![0u32; nodes.len()];
+    let mut free = BinaryHeap::new();
+    let mut count = 0u32;
+    for (p, &id) in f.live.iter().enumerate() {
+        if !is_op(&nodes[id]) {
+            continue;
+        }
+        let [a, b] = operands(&nodes[id]);
+        for x in [a, b.filter(|&b| Some(b) != a)].into_iter().flatten() {
+            if last[x] == Some(p) && is_op(&nodes[x]) {
+                free.push(Reverse(slot[x]));
+            }
+        }
+        slot[id] = match free.pop() {
+            Some(Reverse(s)) => s,
+            None => {
+                count += 1;
+                count - 1
+            }
+        };
+        if last[id].is_none() {
+            // Read by nothing: its slot is free again at once.
+            free.push(Reverse(slot[id]));
+        }
+    }
+    (slot, count)
 }
 
 /// A parameter polynomial as `c * a * b + ... - ...`.
@@ -203,6 +305,24 @@ pub struct Statements<'a> {
     /// degenerate contact geometry): given the node, its target and its argument, the lines to
     /// put before and after its statement. `None` where the function has neither.
     pub guard: Option<&'a Guard>,
+    /// CasADi's compact style, where the language declares its variables: an operation's
+    /// statement is `indent t<slot>=expression close`, without spaces, each slot reused once
+    /// its value is dead and all declared in one line at the top, `declare t0, t1, ...;`.
+    /// About half the bytes of one declaration per operation (the C of a 32-link chain), and
+    /// the same machine code, since the compiler renames them anyway.
+    pub compact: Option<Compact<'a>>,
+    /// The lines that set `s<i>` and `c<i>` from `q<i>` at once, where a body uses both (at
+    /// the first of the two): C's `sincos`, which the compiler does not merge from a `sin` and
+    /// a `cos` apart. `None`: one statement each.
+    pub sincos: Option<&'a dyn Fn(usize) -> String>,
+}
+
+/// The decoration of [`Statements::compact`].
+pub struct Compact<'a> {
+    /// Before each operation's statement.
+    pub indent: &'a str,
+    /// Before the list of slots (`    double `).
+    pub declare: &'a str,
 }
 
 /// A planned function's body in its schedule's order: each argument read (a coordinate with its
@@ -210,7 +330,35 @@ pub struct Statements<'a> {
 /// per operation; and one expression per output.
 pub fn body(f: &Function, sp: &Spelling<'_>, st: &Statements<'_>) -> (String, Vec<String>) {
     use std::fmt::Write;
+    let (slot, count) = match st.compact {
+        Some(_) => slots(f, st.guard.is_some()),
+        None => (Vec::new(), 0),
+    };
+    let names = Names {
+        dag: &f.dag,
+        sp,
+        slot,
+        tight: st.compact.is_some(),
+    };
     let mut s = String::new();
+    if let Some(c) = &st.compact {
+        if count > 0 {
+            // The slots' declaration, wrapped at about 100 columns.
+            let mut line = c.declare.to_string();
+            for k in 0..count {
+                let item = format!("t{k}{}", if k + 1 < count { "," } else { ";" });
+                if line.len() + item.len() > 100 {
+                    s.push_str(line.trim_end());
+                    s.push('\n');
+                    line = " ".repeat(c.declare.len());
+                }
+                line.push_str(&item);
+                line.push(' ');
+            }
+            s.push_str(line.trim_end());
+            s.push('\n');
+        }
+    }
     let line = |s: &mut String, target: &str, e: &str| {
         s.push_str(st.open);
         s.push_str(target);
@@ -222,12 +370,36 @@ pub fn body(f: &Function, sp: &Spelling<'_>, st: &Statements<'_>) -> (String, Ve
     // The arguments are read where the schedule first needs them (a coordinate once, before
     // its first sin, cos or value).
     let mut read_q = std::collections::BTreeSet::new();
+    // The angles whose sin and cos are both used, where they are set at once.
+    let both: std::collections::BTreeSet<usize> = match st.sincos {
+        Some(_) => {
+            let used = |want: fn(&Node) -> Option<usize>| -> std::collections::BTreeSet<usize> {
+                f.live
+                    .iter()
+                    .filter_map(|&id| want(&f.dag.nodes[id]))
+                    .collect()
+            };
+            let sins = used(|n| if let Node::Sin(i) = *n { Some(i) } else { None });
+            let coss = used(|n| if let Node::Cos(i) = *n { Some(i) } else { None });
+            sins.intersection(&coss).copied().collect()
+        }
+        None => Default::default(),
+    };
+    let mut set_both = std::collections::BTreeSet::new();
     for &id in &f.live {
         let node = &f.dag.nodes[id];
         let load = match *node {
             Node::Sin(i) | Node::Cos(i) | Node::Coord(i) => {
                 if read_q.insert(i) {
                     line(&mut s, &format!("q{i}"), &(st.element)("q", i));
+                }
+                if let (Some(sc), Node::Sin(_) | Node::Cos(_)) = (st.sincos, node) {
+                    if both.contains(&i) {
+                        if set_both.insert(i) {
+                            s.push_str(&sc(i));
+                        }
+                        continue;
+                    }
                 }
                 match node {
                     Node::Sin(_) => Some((format!("s{i}"), format!("{}(q{i})", st.sin))),
@@ -245,9 +417,12 @@ pub fn body(f: &Function, sp: &Spelling<'_>, st: &Statements<'_>) -> (String, Ve
             line(&mut s, &target, &e);
             continue;
         }
+        if !is_op(node) {
+            continue;
+        }
         let checked = match (node, st.guard) {
             (Node::Inv(a) | Node::Sqrt(a), Some(g)) => {
-                Some(g(node, &format!("t{id}"), &name(&f.dag, *a, sp)))
+                Some(g(node, &names.name(id), &names.name(*a)))
             }
             _ => None,
         };
@@ -255,13 +430,18 @@ pub fn body(f: &Function, sp: &Spelling<'_>, st: &Statements<'_>) -> (String, Ve
             s.push_str(before);
         }
         // The statement straight onto the body: no string per operand or line.
-        let mark = s.len();
-        s.push_str(st.open);
-        let _ = write!(s, "t{id} = ");
-        if !push_rhs(&mut s, &f.dag, id, sp) {
-            s.truncate(mark);
-            continue;
+        match &st.compact {
+            Some(c) => {
+                s.push_str(c.indent);
+                names.push_name(&mut s, id);
+                s.push('=');
+            }
+            None => {
+                s.push_str(st.open);
+                let _ = write!(s, "t{id} = ");
+            }
         }
+        names.push_rhs(&mut s, id);
         s.push_str(st.close);
         s.push('\n');
         if let Some((_, after)) = &checked {
@@ -271,7 +451,7 @@ pub fn body(f: &Function, sp: &Spelling<'_>, st: &Statements<'_>) -> (String, Ve
     let outs = f
         .roots
         .iter()
-        .map(|r| r.map_or_else(|| (sp.lit)(0.0), |id| name(&f.dag, id, sp)))
+        .map(|r| r.map_or_else(|| (sp.lit)(0.0), |id| names.name(id)))
         .collect();
     (s, outs)
 }

@@ -152,8 +152,8 @@ fn c_equals_rust_runtime() {
 /// The C files' own sin and cos of the coordinates (`codegen/src/c/trig.rs`: a Cody–Waite
 /// reduction and fdlibm's kernels, Cephes' in float) against libm's, over ±1000 rad and at
 /// the edges of their ranges: within 2^-52 in double (one ulp near ±1), 2^-22 in float, and
-/// NaN for NaN and ±∞. The committed `unicycle.c` is included whole, so its helpers are
-/// exactly what a user compiles.
+/// NaN for NaN and ±∞; `sincos` bit for bit the two apart. The committed `unicycle.c` is
+/// included whole, so its helpers are exactly what a user compiles.
 #[test]
 fn c_trig_matches_libm() {
     use unicycle_tests::foreign::run;
@@ -167,12 +167,18 @@ fn c_trig_matches_libm() {
             r#"#include <stdio.h>
 #include "{prefix}.c"
 static double worst = 0.0;
+static int apart = 0;
 static void at(double x) {{
     const {ty} t = ({ty})x;
     const double e = fabs((double){prefix}_sin(t) - sin((double)t));
     const double f = fabs((double){prefix}_cos(t) - cos((double)t));
+    {ty} sn, cs;
+    {prefix}_sincos(t, &sn, &cs);
     if (e > worst) worst = e;
     if (f > worst) worst = f;
+    /* (float)1e300 is infinite: NaN there, from both. */
+    if (!(sn == {prefix}_sin(t) || (isnan(sn) && isnan({prefix}_sin(t))))) apart = 1;
+    if (!(cs == {prefix}_cos(t) || (isnan(cs) && isnan({prefix}_cos(t))))) apart = 1;
 }}
 int main(void) {{
     const double edges[] = {{0.0, 1e-300, 1e-8, 0.7853981633974483, 1.5707963267948966,
@@ -181,8 +187,12 @@ int main(void) {{
     unsigned i;
     for (x = -1000.0; x < 1000.0; x += 0.0012345678) at(x);
     for (i = 0; i < sizeof edges / sizeof edges[0]; ++i) {{ at(edges[i]); at(-edges[i]); }}
-    printf("%.17g %d\n", worst,
-           isnan((double){prefix}_sin(({ty})NAN)) && isnan((double){prefix}_cos(({ty})INFINITY)));
+    {ty} sn, cs;
+    {prefix}_sincos(({ty})NAN, &sn, &cs);
+    printf("%.17g %d %d\n", worst,
+           isnan((double){prefix}_sin(({ty})NAN)) && isnan((double){prefix}_cos(({ty})INFINITY))
+               && isnan((double)sn) && isnan((double)cs),
+           apart);
     return 0;
 }}
 "#
@@ -211,5 +221,10 @@ int main(void) {{
             "{prefix}: sin/cos within {worst:e} of libm, want ≤ {tol:e}"
         );
         assert_eq!(it.next(), Some("1"), "{prefix}: NaN and ∞ give NaN");
+        assert_eq!(
+            it.next(),
+            Some("0"),
+            "{prefix}: sincos differs from sin and cos apart"
+        );
     }
 }

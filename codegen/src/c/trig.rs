@@ -1,7 +1,7 @@
 //! The sine and cosine of the coordinates, printed into each C file as `static inline`
 //! functions: a Cody–Waite reduction by π/2 and fdlibm's kernels (Cephes' in single
 //! precision), the same as the Rust runtime's `trig`. Why not libm's: a call spills every live
-//! value around it and hides the sin and cos of one angle from each other, and the joint
+//! value around it and hides the sin and cos of one angle from each other (`P_sincos` takes both at once), and the joint
 //! angles' trig took more than half of a 6-joint arm's inverse dynamics (UR5: 165 → 115 ns).
 //! Beyond |x| = 2^19 (2^13 in single precision), and for NaN and ±∞, libm's own.
 
@@ -9,7 +9,8 @@
 /// over ±1000, measured; `tests/tests/c_runtime.rs` holds them to 2^-52).
 const DOUBLE: &str = "\
 /* sin and cos of the coordinates, inlined (libm's beyond |x| = 2^19): a Cody-Waite
-   reduction by pi/2 and fdlibm's kernels; a sin and a cos of one angle share the reduction. */
+   reduction by pi/2 and fdlibm's kernels, both of one angle from one reduction in
+   P_sincos. */
 static inline double P_ksin(double y)
 {
     const double z = y * y, w = z * z;
@@ -67,13 +68,34 @@ static inline double P_cos(double x)
     c = (n & 1u) ? s : c;
     return ((n + 1u) & 2u) ? -c : c;
 }
+
+/* Both of one angle: one reduction and both kernels, where a sin and a cos apart would each
+   take them (the compiler does not merge the two, measured: 32-link chain 2.7 -> 2.2 us). */
+static inline void P_sincos(double x, double *sin_x, double *cos_x)
+{
+    unsigned n;
+    double y, s, c, a, b;
+    if (!(fabs(x) <= 524288.0)) {
+        *sin_x = sin(x);
+        *cos_x = cos(x);
+        return;
+    }
+    y = P_reduce(x, &n);
+    s = P_ksin(y);
+    c = P_kcos(y);
+    a = (n & 1u) ? c : s;
+    b = (n & 1u) ? s : c;
+    *sin_x = (n & 2u) ? -a : a;
+    *cos_x = ((n + 1u) & 2u) ? -b : b;
+}
 ";
 
 /// The single-precision helpers (float arithmetic throughout, as an FPU without double
 /// precision runs it).
 const FLOAT: &str = "\
 /* sin and cos of the coordinates, inlined (libm's beyond |x| = 8192): a Cody-Waite
-   reduction by pi/2 and Cephes' kernels; a sin and a cos of one angle share the reduction. */
+   reduction by pi/2 and Cephes' kernels, both of one angle from one reduction in
+   P_sincos. */
 static inline float P_ksin(float y)
 {
     const float z = y * y;
@@ -124,12 +146,33 @@ static inline float P_cos(float x)
     c = (n & 1u) ? s : c;
     return ((n + 1u) & 2u) ? -c : c;
 }
+
+/* Both of one angle: one reduction and both kernels. */
+static inline void P_sincos(float x, float *sin_x, float *cos_x)
+{
+    unsigned n;
+    float y, s, c, a, b;
+    if (!(fabsf(x) <= 8192.0f)) {
+        *sin_x = sinf(x);
+        *cos_x = cosf(x);
+        return;
+    }
+    y = P_reduce(x, &n);
+    s = P_ksin(y);
+    c = P_kcos(y);
+    a = (n & 1u) ? c : s;
+    b = (n & 1u) ? s : c;
+    *sin_x = (n & 2u) ? -a : a;
+    *cos_x = ((n + 1u) & 2u) ? -b : b;
+}
 ";
 
 /// The helpers for a file of prefix `prefix`, in double or single precision; empty where the
 /// file takes no sin or cos of a coordinate (`body` holds the rest of the file).
 pub(super) fn helpers(prefix: &str, double: bool, body: &str) -> String {
-    let used = body.contains(&format!("{prefix}_sin(")) || body.contains(&format!("{prefix}_cos("));
+    let used = ["sin", "cos", "sincos"]
+        .iter()
+        .any(|f| body.contains(&format!("{prefix}_{f}(")));
     if !used {
         return String::new();
     }
