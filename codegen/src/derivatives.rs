@@ -109,12 +109,22 @@ pub fn forward_dynamics(c: &mut Ctx, how: How) -> Result<Vec<Id>, Error> {
         Some(rhs) => rhs,
         None => c.rhs.clone(),
     };
-    let accel = solve(&mut c.ir.graph, &mass, &[rhs])?.remove(0);
+    let accel = solve(&mut c.ir.graph, &mass, &[rhs], &[None])?.remove(0);
     let at: HashMap<Var, Id> = (0..n).map(|j| (Var::Accel(j), accel[j])).collect();
     let flat: Vec<Id> = cols.iter().flatten().copied().collect();
     let flat = c.ir.graph.substitute(&flat, &at);
     let cols: Vec<Vec<Id>> = flat.chunks(n).map(<[Id]>::to_vec).collect();
-    let x = solve(&mut c.ir.graph, &mass, &cols)?;
+    // ∂u̇/∂τ_k is column r of M⁻¹ where τ_k drives coordinate r alone: half of each such
+    // column is another's row (M⁻¹ is symmetric), taken from it instead of solved.
+    let units: Vec<Option<usize>> = cols
+        .iter()
+        .enumerate()
+        .map(|(k, col)| match k < 2 * n {
+            true => None,
+            false => unit(&mut c.ir.graph, col),
+        })
+        .collect();
+    let x = solve(&mut c.ir.graph, &mass, &cols, &units)?;
     // Row-major blocks: ∂u̇_i/∂q_l, then ∂u̇_i/∂u_l, then ∂u̇_i/∂τ_k.
     let mut out = Vec::with_capacity(n * (2 * n + n_in));
     for (from, width) in [(0, n), (n, n), (2 * n, n_in)] {
@@ -127,10 +137,28 @@ pub fn forward_dynamics(c: &mut Ctx, how: How) -> Result<Vec<Id>, Error> {
     Ok(out)
 }
 
+/// The coordinate `r` where `col` is the unit vector `e_r`, else `None`.
+fn unit(g: &mut Graph, col: &[Id]) -> Option<usize> {
+    let one = g.one();
+    let mut nonzero = col.iter().enumerate().filter(|(_, &x)| !g.is_zero(x));
+    match (nonzero.next(), nonzero.next()) {
+        (Some((r, &x)), None) if x == one => Some(r),
+        _ => None,
+    }
+}
+
 /// `M X = B` for the columns `B` by `M = Lᵀ D L` eliminated from the last coordinate to the
 /// first (a tree numbers parents before children, so its factor has no fill-in), structural
-/// zeros skipped by the graph's folding.
-fn solve(g: &mut Graph, m: &[Vec<Id>], cols: &[Vec<Id>]) -> Result<Vec<Vec<Id>>, Error> {
+/// zeros skipped by the graph's folding. A column that is the unit vector `e_r` (`units`) is
+/// column `r` of `M⁻¹`: its entries in the rows eliminated before `r`'s are taken from the
+/// other unit columns by symmetry where those are solved too (about `n³/3` products fewer
+/// when every coordinate has one).
+fn solve(
+    g: &mut Graph,
+    m: &[Vec<Id>],
+    cols: &[Vec<Id>],
+    units: &[Option<usize>],
+) -> Result<Vec<Vec<Id>>, Error> {
     let n = m.len();
     // Eliminating in reversed order is the usual LDLᵀ of the reversed matrix: `p` maps the
     // elimination's index to the coordinate.
@@ -163,8 +191,22 @@ fn solve(g: &mut Graph, m: &[Vec<Id>], cols: &[Vec<Id>]) -> Result<Vec<Vec<Id>>,
             }
         }
     }
-    let mut out = Vec::with_capacity(cols.len());
-    for b in cols {
+    // The elimination index of each unit column's coordinate, and the unit column of each
+    // elimination index (where there is one).
+    let mut pos = vec![0; n];
+    for (i, &r) in p.iter().enumerate() {
+        pos[r] = i;
+    }
+    let mut unit_at: Vec<Option<usize>> = vec![None; n];
+    for (c, u) in units.iter().enumerate() {
+        if let Some(r) = *u {
+            unit_at[pos[r]].get_or_insert(c);
+        }
+    }
+    // Forward substitution, and the back substitution's rows from the last down to the unit
+    // column's own (all rows of a column that is not a unit).
+    let mut xs: Vec<Vec<Option<Id>>> = Vec::with_capacity(cols.len());
+    for (b, u) in cols.iter().zip(units) {
         let mut y = vec![g.zero(); n];
         for i in 0..n {
             let mut s = b[p[i]];
@@ -176,22 +218,55 @@ fn solve(g: &mut Graph, m: &[Vec<Id>], cols: &[Vec<Id>]) -> Result<Vec<Vec<Id>>,
             }
             y[i] = s;
         }
-        let mut x = vec![g.zero(); n];
-        for i in (0..n).rev() {
-            let mut s = g.mul(y[i], inv[i]);
-            for k in i + 1..n {
-                if let Some(lki) = l[k][i] {
-                    let t = g.mul(lki, x[k]);
-                    s = g.sub(s, t);
-                }
-            }
-            x[i] = s;
+        let own = u.map_or(0, |r| pos[r]);
+        let mut x = vec![None; n];
+        for i in (own..n).rev() {
+            x[i] = Some(back(g, &l, &inv, &y, &x, i));
         }
-        let mut col = vec![g.zero(); n];
+        xs.push(x);
+    }
+    // The rows above a unit column's own: by symmetry from the unit column of that row, or
+    // solved on where it has none. `y` is not needed again: those rows take `y_i = 0`, since
+    // the forward substitution of `e_r` is zero before `r`'s index.
+    let zero = g.zero();
+    let y0 = vec![zero; n];
+    let mut out = Vec::with_capacity(cols.len());
+    for c in 0..cols.len() {
+        if let Some(r) = units[c] {
+            let j = pos[r];
+            for i in (0..j).rev() {
+                let v = match unit_at[i].and_then(|other| xs[other][j]) {
+                    Some(v) => v,
+                    None => back(g, &l, &inv, &y0, &xs[c], i),
+                };
+                xs[c][i] = Some(v);
+            }
+        }
+        let mut col = vec![zero; n];
         for i in 0..n {
-            col[p[i]] = x[i];
+            col[p[i]] = xs[c][i].unwrap_or(zero);
         }
         out.push(col);
     }
     Ok(out)
+}
+
+/// Row `i` of the back substitution `x_i = y_i / d_i − Σ_{k > i} l_ki x_k` (rows below `i`
+/// already solved).
+fn back(
+    g: &mut Graph,
+    l: &[Vec<Option<Id>>],
+    inv: &[Id],
+    y: &[Id],
+    x: &[Option<Id>],
+    i: usize,
+) -> Id {
+    let mut s = g.mul(y[i], inv[i]);
+    for k in i + 1..l.len() {
+        if let (Some(lki), Some(xk)) = (l[k][i], x[k]) {
+            let t = g.mul(lki, xk);
+            s = g.sub(s, t);
+        }
+    }
+    s
 }
