@@ -161,11 +161,17 @@ def main():
     ap.add_argument("--unicycle", default="target/release/unicycle")
     ap.add_argument("--csv")
     args = ap.parse_args()
-    timer = urdf_pinocchio.pinocchio_timer("derivatives_timing.cpp")
     targets = []
     for u in args.urdfs:
         path, _, base = u.partition(":")
+        # Ours couples a mimic joint to its leader (one coordinate), Pinocchio's model from the
+        # same file keeps both: say so before any work rather than fail in the comparison.
+        if re.search(r"<mimic\b", open(path).read()):
+            sys.exit(f"{path}: has <mimic> joints, which Pinocchio's model leaves uncoupled, so "
+                     f"the two would not compare; remove the tags first "
+                     f"(sed '/<mimic/d' {path} > nomimic.urdf)")
         targets.append((path, base == "free", os.path.basename(path) + (" (free)" if base == "free" else "")))
+    timer = urdf_pinocchio.pinocchio_timer("derivatives_timing.cpp")
     work = tempfile.mkdtemp(prefix="derivatives-chains-")
     for kind in [k for k in args.kinds.split(",") if k]:
         for n in [int(x) for x in args.chains.split(",") if x]:
