@@ -175,15 +175,6 @@ fn is_op(n: &Node) -> bool {
     )
 }
 
-/// The operands of an operation node.
-fn operands(n: &Node) -> [Option<Id>; 2] {
-    match *n {
-        Node::Add(a, b) | Node::Sub(a, b) | Node::Mul(a, b) => [Some(a), Some(b)],
-        Node::Neg(a) | Node::Inv(a) | Node::Sqrt(a) => [Some(a), None],
-        _ => [None, None],
-    }
-}
-
 /// A slot for each operation node of `f`'s schedule, the smallest free one, freed after the
 /// node's last reader; outputs, and the arguments of guarded divisions and square roots
 /// (`keep`), are held to the end. Returns the slots by id and how many there are.
@@ -195,7 +186,7 @@ fn slots(f: &Function, keep: bool) -> (Vec<u32>, u32) {
     // The position of each node's last reader in the schedule.
     let mut last: Vec<Option<usize>> = vec![None; nodes.len()];
     for (p, &id) in f.live.iter().enumerate() {
-        for a in operands(&nodes[id]).into_iter().flatten() {
+        for a in nodes[id].operands() {
             last[a] = Some(p);
         }
     }
@@ -216,8 +207,7 @@ fn slots(f: &Function, keep: bool) -> (Vec<u32>, u32) {
         if !is_op(&nodes[id]) {
             continue;
         }
-        let [a, b] = operands(&nodes[id]);
-        for x in [a, b.filter(|&b| Some(b) != a)].into_iter().flatten() {
+        for x in nodes[id].operands() {
             if last[x] == Some(p) && is_op(&nodes[x]) {
                 free.push(Reverse(slot[x]));
             }
