@@ -226,7 +226,7 @@ fn solve(
         xs.push(x);
     }
     // The rows above a unit column's own: by symmetry from the unit column of that row, or
-    // solved on where it has none. `y` is not needed again: those rows take `y_i = 0`, since
+    // solved where it has none. `y` is not needed again: those rows take `y_i = 0`, since
     // the forward substitution of `e_r` is zero before `r`'s index.
     let zero = g.zero();
     let y0 = vec![zero; n];
