@@ -128,9 +128,8 @@ impl Names<'_> {
         }
     }
 
-    /// The right-hand side of an operation node, written onto `s` (`false`, nothing written,
-    /// for leaves).
-    fn push_rhs(&self, s: &mut String, id: Id) -> bool {
+    /// The right-hand side of an operation node, written onto `s` (nothing for a leaf).
+    fn push_rhs(&self, s: &mut String, id: Id) {
         let (a, op, b) = match self.dag.nodes[id] {
             Node::Add(a, b) => (a, "+", Some(b)),
             Node::Sub(a, b) => (a, "-", Some(b)),
@@ -148,9 +147,9 @@ impl Names<'_> {
                 s.push_str("sqrt(");
                 self.push_name(s, a);
                 s.push(')');
-                return true;
+                return;
             }
-            _ => return false,
+            _ => return,
         };
         self.push_operand(s, a);
         if let Some(b) = b {
@@ -163,7 +162,6 @@ impl Names<'_> {
             }
             self.push_operand(s, b);
         }
-        true
     }
 }
 
@@ -299,7 +297,8 @@ pub struct Statements<'a> {
     /// statement is `indent t<slot>=expression close`, without spaces, each slot reused once
     /// its value is dead and all declared in one line at the top, `declare t0, t1, ...;`.
     /// About half the bytes of one declaration per operation (the C of a 32-link chain), and
-    /// the same machine code, since the compiler renames them anyway.
+    /// nearly the same machine code, since the compiler renames them anyway (that chain's
+    /// forward dynamics: 17,716 instructions against 17,708).
     pub compact: Option<Compact<'a>>,
     /// The lines that set `s<i>` and `c<i>` from `q<i>` at once, where a body uses both (at
     /// the first of the two): C's `sincos`, which the compiler does not merge from a `sin` and
@@ -361,19 +360,10 @@ pub fn body(f: &Function, sp: &Spelling<'_>, st: &Statements<'_>) -> (String, Ve
     // its first sin, cos or value).
     let mut read_q = std::collections::BTreeSet::new();
     // The angles whose sin and cos are both used, where they are set at once.
-    let both: std::collections::BTreeSet<usize> = match st.sincos {
-        Some(_) => {
-            let used = |want: fn(&Node) -> Option<usize>| -> std::collections::BTreeSet<usize> {
-                f.live
-                    .iter()
-                    .filter_map(|&id| want(&f.dag.nodes[id]))
-                    .collect()
-            };
-            let sins = used(|n| if let Node::Sin(i) = *n { Some(i) } else { None });
-            let coss = used(|n| if let Node::Cos(i) = *n { Some(i) } else { None });
-            sins.intersection(&coss).copied().collect()
-        }
-        None => Default::default(),
+    let both = |i: usize| {
+        st.sincos.is_some()
+            && f.used_trig.contains(&Node::Sin(i))
+            && f.used_trig.contains(&Node::Cos(i))
     };
     let mut set_both = std::collections::BTreeSet::new();
     for &id in &f.live {
@@ -384,7 +374,7 @@ pub fn body(f: &Function, sp: &Spelling<'_>, st: &Statements<'_>) -> (String, Ve
                     line(&mut s, &format!("q{i}"), &(st.element)("q", i));
                 }
                 if let (Some(sc), Node::Sin(_) | Node::Cos(_)) = (st.sincos, node) {
-                    if both.contains(&i) {
+                    if both(i) {
                         if set_both.insert(i) {
                             s.push_str(&sc(i));
                         }

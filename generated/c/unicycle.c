@@ -65,7 +65,8 @@ static inline double unicycle_cos(double x)
 }
 
 /* Both of one angle: one reduction and both kernels, where a sin and a cos apart would each
-   take them (the compiler does not merge the two, measured: 32-link chain 2.7 -> 2.2 us). */
+   take them (gcc does not merge the two: a 32-link chain's forward dynamics, 17716 -> 16988
+   instructions). */
 static inline void unicycle_sincos(double x, double *sin_x, double *cos_x)
 {
     unsigned n;

@@ -1,8 +1,9 @@
 //! The sine and cosine of the coordinates, printed into each C file as `static inline`
 //! functions: a Cody–Waite reduction by π/2 and fdlibm's kernels (Cephes' in single
 //! precision), the same as the Rust runtime's `trig`. Why not libm's: a call spills every live
-//! value around it and hides the sin and cos of one angle from each other (`P_sincos` takes both at once), and the joint
+//! value around it and hides the sin and cos of one angle from each other, and the joint
 //! angles' trig took more than half of a 6-joint arm's inverse dynamics (UR5: 165 → 115 ns).
+//! Where a function needs both of one angle, `P_sincos` gives them from one reduction.
 //! Beyond |x| = 2^19 (2^13 in single precision), and for NaN and ±∞, libm's own.
 
 /// The double-precision helpers, `P` standing for the file's prefix (within 2^-53 of libm's
@@ -70,7 +71,8 @@ static inline double P_cos(double x)
 }
 
 /* Both of one angle: one reduction and both kernels, where a sin and a cos apart would each
-   take them (the compiler does not merge the two, measured: 32-link chain 2.7 -> 2.2 us). */
+   take them (gcc does not merge the two: a 32-link chain's forward dynamics, 17716 -> 16988
+   instructions). */
 static inline void P_sincos(double x, double *sin_x, double *cos_x)
 {
     unsigned n;
