@@ -101,7 +101,13 @@ pub fn forward_dynamics(c: &mut Ctx, how: How) -> Result<Vec<Id>, Error> {
             .collect::<Result<Vec<_>, _>>()?;
         cols.push(col);
     }
-    let mass = c.ir.rows.mass.clone();
+    // M from the analytical derivatives' composite inertias where the model has them (a dot
+    // product per pair, on the `Y S` the derivatives take anyway: spatial chains 8 / 16 / 32
+    // 13,226 → 11,686, 56,554 → 45,495, 314,874 → 236,018 operations), else the rows'.
+    let mass: Vec<Vec<Id>> = match &c.ir.composite_mass {
+        Some(m) => m.chunks(n.max(1)).map(<[Id]>::to_vec).collect(),
+        None => c.ir.rows.mass.clone(),
+    };
     // u̇ by the same LDLᵀ the columns take (one more column, where the articulated-body
     // algorithm would repeat the factorization's work): `Q − τ_ID(q, u, 0)` by the recursion
     // where the model has it.

@@ -11,7 +11,7 @@ use unicycle_derive::{Lower, Model};
 use crate::constants::Constants;
 use crate::dag::{Dag, Id, Node, Ops};
 use crate::ldlt::{self, Solve};
-use crate::table::{Arg, Ctx, Kind, Len, Out, Row, RowId, ROWS};
+use crate::table::{Alternative, Arg, Ctx, Kind, Len, Out, Row, RowId, ROWS};
 use crate::Error;
 
 /// The tolerances of a constrained model's runtime, printed into its C and MATLAB: the
@@ -425,57 +425,74 @@ pub fn plan_only<'d, D: Lower + ?Sized>(
             continue;
         }
         let Some(roots) = row.roots else { continue };
-        // Above RECURSION_ALONE_ABOVE coordinates the recursion's way (O(n) nodes per row
-        // where the rows' take O(n²)) is taken without building the other for comparison.
-        if let Some(alt) = row
-            .alternative
-            .as_ref()
-            .filter(|_| n > RECURSION_ALONE_ABOVE)
-        {
-            let alt_ids = (alt.roots)(&mut ctx).map_err(der)?;
-            if !alt_ids.is_empty() {
-                let mut f =
-                    Function::build(&ctx.ir.graph, &alt_ids, &mut consts, &mut memo, row, model)?;
-                f.note = Some(format!(
-                    "By {}: {} operations (above {RECURSION_ALONE_ABOVE} coordinates without \
-                     building {} for comparison).",
-                    alt.other,
-                    f.ops.total(),
-                    alt.own
-                ));
-                ops.push((row.name(), f.ops));
-                functions.push(Planned { row, f });
-                continue;
+        // Other ways to the same outputs: whichever takes fewest operations (the row's own
+        // first on a tie). Above RECURSION_ALONE_ABOVE coordinates the recursions' ways (O(n)
+        // nodes per row where the rows' take O(n²)) are taken without building the row's own
+        // for comparison.
+        let alts: Vec<&Alternative> =
+            std::iter::successors(row.alternative.as_ref(), |a| a.more).collect();
+        let alone = n > RECURSION_ALONE_ABOVE && !alts.is_empty();
+        let before = consts.clone();
+        let mut built: Vec<(&str, Function, Constants)> = Vec::new();
+        let mut build = |ctx: &mut Ctx, ids: &[GraphId], name: &'static str| {
+            let mut k = before.clone();
+            Function::build(&ctx.ir.graph, ids, &mut k, &mut memo, row, model).map(|f| (name, f, k))
+        };
+        if alone {
+            for alt in &alts {
+                let ids = (alt.roots)(&mut ctx).map_err(der)?;
+                if !ids.is_empty() {
+                    built.push(build(&mut ctx, &ids, alt.other)?);
+                }
             }
         }
-        let ids = roots(&mut ctx).map_err(der)?;
-        let before = row.alternative.as_ref().map(|_| consts.clone());
-        let mut f = Function::build(&ctx.ir.graph, &ids, &mut consts, &mut memo, row, model)?;
-        // Another way to the same outputs: whichever takes fewer operations.
-        if let (Some(alt), Some(mut other_consts)) = (&row.alternative, before) {
-            let alt_ids = (alt.roots)(&mut ctx).map_err(der)?;
-            if !alt_ids.is_empty() {
-                let g = Function::build(
-                    &ctx.ir.graph,
-                    &alt_ids,
-                    &mut other_consts,
-                    &mut memo,
-                    row,
-                    model,
-                )?;
-                let (mine, theirs) = (f.ops.total(), g.ops.total());
-                let (chosen, n_chosen, rejected, n_rejected) = if theirs < mine {
-                    f = g;
-                    consts = other_consts;
-                    (alt.other, theirs, alt.own, mine)
-                } else {
-                    (alt.own, mine, alt.other, theirs)
-                };
-                f.note = Some(format!(
-                    "By {chosen}: {n_chosen} operations, where {rejected} takes {n_rejected}."
-                ));
+        let own_built = built.is_empty();
+        if own_built {
+            let ids = roots(&mut ctx).map_err(der)?;
+            built.push(build(&mut ctx, &ids, alts.first().map_or("", |a| a.own))?);
+            for alt in alts.iter().filter(|_| !alone) {
+                let ids = (alt.roots)(&mut ctx).map_err(der)?;
+                if !ids.is_empty() {
+                    built.push(build(&mut ctx, &ids, alt.other)?);
+                }
             }
         }
+        let best = (0..built.len())
+            .min_by_key(|&i| (built[i].1.ops.total(), i))
+            .unwrap_or_default();
+        let others: Vec<String> = built
+            .iter()
+            .enumerate()
+            .filter(|&(i, _)| i != best)
+            .map(|(_, (name, f, _))| format!("{name} takes {}", f.ops.total()))
+            .collect();
+        let (name, mut f, k) = built.swap_remove(best);
+        consts = k;
+        let without = |alt: &Alternative| {
+            format!(
+                "above {RECURSION_ALONE_ABOVE} coordinates without building {} for comparison",
+                alt.own
+            )
+        };
+        f.note = match (alone && !own_built, others.is_empty(), alts.first()) {
+            (true, true, Some(alt)) => Some(format!(
+                "By {name}: {} operations ({}).",
+                f.ops.total(),
+                without(alt)
+            )),
+            (true, false, Some(alt)) => Some(format!(
+                "By {name}: {} operations, where {} ({}).",
+                f.ops.total(),
+                others.join(" and "),
+                without(alt)
+            )),
+            (false, false, _) => Some(format!(
+                "By {name}: {} operations, where {}.",
+                f.ops.total(),
+                others.join(" and ")
+            )),
+            _ => None,
+        };
         // Only the constraint functions may divide or take roots (of the contact geometry).
         if !row.fallible
             && f.live

@@ -112,6 +112,8 @@ pub struct Alternative {
     /// The row's own roots, then these, as in "By {own}: n operations, where {other} takes m".
     pub own: &'static str,
     pub other: &'static str,
+    /// One more way, compared with these (its `own` is not read).
+    pub more: Option<&'static Alternative>,
 }
 
 /// A generated function, by the name every output gives it: what the plan, the printers and
@@ -470,6 +472,19 @@ pub const ROWS: &[Row] = &[
             },
             own: "the rows' mass matrix",
             other: "the speed Jacobian of the link-frame momentum",
+            // The composite rigid body algorithm in world axes, from the composite inertias
+            // of the recursion's analytical derivatives (a dot product per pair).
+            more: Some(&Alternative {
+                roots: |c| {
+                    let Some(m) = &c.ir.composite_mass else {
+                        return Ok(Vec::new());
+                    };
+                    Ok(c.upper.iter().map(|&(i, j)| m[i * c.n + j]).collect())
+                },
+                own: "",
+                other: "the composite rigid body algorithm in world axes",
+                more: None,
+            }),
         }),
         roots: Some(mass),
     },
@@ -697,6 +712,7 @@ pub const ROWS: &[Row] = &[
             roots: |c| Ok(c.ir.inverse_dynamics.clone().unwrap_or_default()),
             own: "`M u_dot + C + G` from the mass matrix",
             other: "the recursive Newton-Euler algorithm over the joints' subtrees",
+            more: None,
         }),
         roots: Some(rows_inverse_dynamics),
     },
@@ -777,6 +793,7 @@ pub const ROWS: &[Row] = &[
             },
             own: "differentiating the rows' `Q − C − G`",
             other: "differentiating the recursive Newton-Euler algorithm's `C + G`",
+            more: None,
         }),
         roots: Some(|c| {
             let rhs = c.rhs.clone();
@@ -820,6 +837,7 @@ pub const ROWS: &[Row] = &[
             },
             own: "differentiating the rows' `M`",
             other: "differentiating the recursive Newton-Euler algorithm's `M u_dot`",
+            more: None,
         }),
         roots: Some(|c| {
             let mass = c.ir.rows.mass.clone();
@@ -961,6 +979,7 @@ pub const ROWS: &[Row] = &[
             roots: |c| Ok(c.ir.momentum.clone().unwrap_or_default()),
             own: "`M u` from the mass matrix",
             other: "the link-frame recursion over the joints' subtrees",
+            more: None,
         }),
         roots: Some(|c| {
             let (n, rows) = (c.n, c.ir.rows.clone());
@@ -1141,6 +1160,7 @@ pub const ROWS: &[Row] = &[
             roots: |c| crate::derivatives::inverse_dynamics(c, How::Analytical),
             own: FORWARD_MODE,
             other: ANALYTICAL,
+            more: None,
         }),
         roots: Some(|c| crate::derivatives::inverse_dynamics(c, How::ForwardMode)),
     },
@@ -1170,6 +1190,7 @@ pub const ROWS: &[Row] = &[
             roots: |c| crate::derivatives::forward_dynamics(c, How::Analytical),
             own: FORWARD_MODE,
             other: ANALYTICAL,
+            more: None,
         }),
         roots: Some(|c| crate::derivatives::forward_dynamics(c, How::ForwardMode)),
     },

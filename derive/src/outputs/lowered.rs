@@ -38,6 +38,10 @@ pub struct Lowered {
     /// `(∂τ/∂q, ∂τ/∂u)` of [`Lowered::inverse_dynamics`] (row-major), by the analytical
     /// derivatives of the recursion (`structured::rnea_derivatives`), where the model has them.
     pub inverse_dynamics_derivatives: Option<(Vec<Id>, Vec<Id>)>,
+    /// `M` (row-major) from the composite inertias those derivatives take, a dot product per
+    /// pair of coordinates (the composite rigid body algorithm in world axes); present with
+    /// them, checked against the recursion's `∂/∂u̇` at random states.
+    pub composite_mass: Option<Vec<Id>>,
     /// `u̇` by the articulated-body algorithm, where the model is a tree of one-speed joints
     /// (`Structured::forward_dynamics`; it solves `M u̇ = Q − C − G`, which the split of the
     /// state forces leaves unchanged).
@@ -172,8 +176,11 @@ impl Lowered {
             Some(raw) => crate::structured::rnea_derivatives(&s.model, &mut graph, raw)?,
             None => None,
         };
+        let composite_mass = inverse_dynamics_derivatives
+            .as_ref()
+            .map(|(_, _, m): &(Vec<Id>, Vec<Id>, Vec<Id>)| m.clone());
         let inverse_dynamics_derivatives = match inverse_dynamics_derivatives {
-            Some((mut dq, mut du)) => {
+            Some((mut dq, mut du, _)) => {
                 let n = s.model.n();
                 for (i, part) in moved.iter().enumerate() {
                     let Some(state) = *part else { continue };
@@ -200,6 +207,7 @@ impl Lowered {
             constraints,
             inverse_dynamics,
             inverse_dynamics_derivatives,
+            composite_mass,
             forward_dynamics: s.forward_dynamics.clone(),
             polys: HashMap::new(),
             free: s.model.free.iter().map(|f| f.coord).collect(),
@@ -222,6 +230,7 @@ impl Lowered {
             constraints: None,
             inverse_dynamics: None,
             inverse_dynamics_derivatives: None,
+            composite_mass: None,
             forward_dynamics: None,
             momentum: None,
             task_space: None,

@@ -92,7 +92,7 @@ fn energy_rate_is_the_drives_power_less_the_dampers() {
 fn forward_derivatives_equal_central_differences() {
     let m = Model::new(Params::default()).unwrap();
     let m32 = f32::Model::new(Params::default()).unwrap();
-    let mut rng = Rng(0x5EED_0F_DE21_7A11);
+    let mut rng = Rng(0x5EED_0FDE_217A_1100);
     let (mut worst, mut worst32) = (0.0f64, 0.0f64);
     const H: f64 = 1e-5;
     for _ in 0..20 {

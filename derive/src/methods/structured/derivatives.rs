@@ -2,7 +2,8 @@
 //! with a few dot products per pair of coordinates — the analytical derivatives of Carpentier
 //! and Mansard (Pinocchio's `computeRNEADerivatives`), written for this crate's motion tree.
 //!
-//! All spatial vectors are in world axes about the world origin, angular part first: a motion
+//! All spatial vectors are in world axes about a fixed point `r₀` (the first joint's origin
+//! where it is fixed, else the world origin), angular part first: a motion
 //! `x = (ω; v)`, a force `h = (n; f)`. Each coordinate `j` moves one motion of the tree (a
 //! turn or a slide) whose axis is `S_j`. Moving `q_j` moves the subtree of `j` rigidly about
 //! `S_j`, so each quantity of the subtree changes by `S_j ×` itself (`S_j ×*` for forces)
@@ -19,7 +20,7 @@
 //!   `∂τ_i/∂u_j = S_i · (Ẏ_j S_j + S_j ×* H_j + 2 Y_j Ṡ_j)`.
 //!
 //! An inertia and its rate take nine and nine numbers (mass, first moment, rotational inertia
-//! about the origin; the rates of the last two), so each subtree's sums cost O(1).
+//! about `r₀`; the rates of the last two), so each subtree's sums cost O(1).
 //!
 //! For a fixed-base tree whose every coordinate moves one turn or one slide of constant
 //! direction (no free joint, no mimic coupling, no rotor, no contact coordinate); `None`
@@ -30,10 +31,13 @@ use super::*;
 
 type S6 = [Id; 6];
 
-/// `(∂τ/∂q, ∂τ/∂u)`, each row-major `n × n`.
-pub type Derivatives = (Vec<Id>, Vec<Id>);
+/// `(∂τ/∂q, ∂τ/∂u)`, each row-major `n × n`, and the mass matrix `M` of the same
+/// recursion's composite inertias (row-major `n × n`): `M_ij = S_j · (Y_i S_i)` for `j` at or
+/// above `i` (the composite rigid body algorithm in world axes, a dot product per pair, from
+/// the `Y_i S_i` the derivatives take anyway).
+pub type Derivatives = (Vec<Id>, Vec<Id>, Vec<Id>);
 
-/// A composite rigid body about the world origin: its mass, first moment `Σ m p` and
+/// A composite rigid body about `r₀` (`p` measured from it): its mass, first moment `Σ m p` and
 /// rotational inertia `Σ (R I Rᵀ + m [p]ᵀ[p])`.
 #[derive(Clone, Copy)]
 struct Inertia {
@@ -42,7 +46,7 @@ struct Inertia {
     j: M3,
 }
 
-/// `(∂τ/∂q, ∂τ/∂u)` (row-major `n × n`) of `raw`, the recursion's `M u̇ + C + G` without
+/// `(∂τ/∂q, ∂τ/∂u, M)` (row-major `n × n`) of `raw`, the recursion's `M u̇ + C + G` without
 /// applied loads, built into `graph` (see the module doc).
 pub fn rnea_derivatives(
     model: &Model,
@@ -90,7 +94,20 @@ impl Builder<'_> {
         let n = model.n();
         let count = chain.motions.len();
         let zero = self.g.zero();
-        // Each motion's coordinate and axis S (world, about the origin).
+        // About a fixed point near the tree rather than the world origin: the first motion's
+        // origin where it is constant (a fixed base's first joint), so that the lever arms in
+        // the composite inertias stay short. (Measured: an 8-link chain 27 m from the origin,
+        // its distal links light, took its `M` with 5e-13 of error relative to the largest
+        // entry and `∂u̇/∂q` with 1e-9 about the world origin.)
+        let r0: V3 = match chain.motions.first() {
+            Some((_, Motion::Turn { origin, .. }))
+                if origin.iter().all(|&x| self.g.is_constant(x)) =>
+            {
+                *origin
+            }
+            _ => [zero; 3],
+        };
+        // Each motion's coordinate and axis S (world axes, about r0).
         let mut coord_of = Vec::with_capacity(count);
         let mut axis: Vec<S6> = Vec::with_capacity(count);
         for (_, m) in &chain.motions {
@@ -100,7 +117,8 @@ impl Builder<'_> {
                     axis: z,
                     origin,
                 } => {
-                    let v = self.cross(&origin, &z);
+                    let o = self.sub3(&origin, &r0);
+                    let v = self.cross(&o, &z);
                     coord_of.push(coord);
                     axis.push([z[0], z[1], z[2], v[0], v[1], v[2]]);
                 }
@@ -182,16 +200,17 @@ impl Builder<'_> {
             }
             let r = frames[body.frame].r;
             let w = self.mat_vec(&r, &k.omega);
-            let (y, yd) = self.body_inertia(&r, k, &w);
+            let p = self.sub3(&k.p, &r0);
+            let (y, yd) = self.body_inertia(&r, k, &p, &w);
             // Spatial velocity (ω; v_c + p × ω), momentum and the inertial force with gravity.
-            let pw = self.cross(&k.p, &w);
+            let pw = self.cross(&p, &w);
             let vo = self.add3(&k.v, &pw);
             let vel: S6 = [w[0], w[1], w[2], vo[0], vo[1], vo[2]];
             let h = self.apply(&y, &vel);
             let f = self.weight_and_inertia(k, gravity);
             let euler = self.angular_momentum_rate(k);
             let ne = self.mat_vec(&r, &euler);
-            let pf = self.cross(&k.p, &f);
+            let pf = self.cross(&p, &f);
             let no = self.add3(&ne, &pf);
             let fb: S6 = [no[0], no[1], no[2], f[0], f[1], f[2]];
             force[e] = self.s_add(&force[e], &fb);
@@ -252,6 +271,7 @@ impl Builder<'_> {
         }
         let mut dq = vec![zero; n * n];
         let mut du = vec![zero; n * n];
+        let mut mass = vec![zero; n * n];
         for i in 0..count {
             let ci = coord_of[i];
             // j at or above i.
@@ -266,6 +286,9 @@ impl Builder<'_> {
                 let two = self.g.int(2);
                 let gs2 = self.g.mul(two, gs);
                 du[ci * n + cj] = self.g.sub(gs2, bs);
+                let m = self.s_dot(&axis[j], &gamma[i]);
+                mass[ci * n + cj] = m;
+                mass[cj * n + ci] = m;
                 if j != i {
                     // i below j: the row of j, column i.
                     dq[cj * n + ci] = self.s_dot(&axis[j], &phi[i]);
@@ -274,12 +297,12 @@ impl Builder<'_> {
                 at = chain.motions[j].0;
             }
         }
-        Ok(Some((dq, du)))
+        Ok(Some((dq, du, mass)))
     }
 
-    /// A body about the world origin (see [`Inertia`]), and its rate: `ċ = m v`, `J̇ = P + Pᵀ
+    /// A body about `r₀`, `p` its centre of mass from there (see [`Inertia`]), and its rate: `ċ = m v`, `J̇ = P + Pᵀ
     /// + m (2 (p·v) 1 − v pᵀ − p vᵀ)` with `P = [ω]× R I Rᵀ` (`ω` world axes), mass rate 0.
-    fn body_inertia(&mut self, r: &M3, k: &Kin, w: &V3) -> (Inertia, Inertia) {
+    fn body_inertia(&mut self, r: &M3, k: &Kin, p: &V3, w: &V3) -> (Inertia, Inertia) {
         let ri = self.mat_mul(r, &k.inertia);
         let zero = self.g.zero();
         let mut rot = [[zero; 3]; 3];
@@ -291,7 +314,7 @@ impl Builder<'_> {
                 rot[c][a] = rot[a][c];
             }
         }
-        let (p, v) = (k.p, k.v);
+        let (p, v) = (*p, k.v);
         let pp = self.g.dot(&p, &p);
         let pv = self.g.dot(&p, &v);
         let two = self.g.int(2);
@@ -412,8 +435,10 @@ impl Builder<'_> {
     }
 
     /// Whether the derivatives match central differences of the recursion `raw` at random
-    /// states and the default parameters (relative 1e-6 of each matrix's largest entry).
-    fn matches_differences(&mut self, raw: &[Id], (dq, du): &Derivatives) -> bool {
+    /// states and the default parameters (relative 1e-6 of each matrix's largest entry), and
+    /// the mass matrix its columns `raw(u̇ = e_k) − raw(u̇ = 0)` (`raw` is linear in `u̇`;
+    /// relative 1e-9).
+    fn matches_differences(&mut self, raw: &[Id], (dq, du, mass): &Derivatives) -> bool {
         let model = self.model;
         let n = model.n();
         let Some(params) = model.with_derived(&model.default_values()) else {
@@ -424,7 +449,7 @@ impl Builder<'_> {
             let q: Vec<f64> = (0..n).map(|_| sampler.uniform(-1.5, 1.5)).collect();
             let u: Vec<f64> = (0..n).map(|_| sampler.uniform(-1.0, 1.0)).collect();
             let a: Vec<f64> = (0..n).map(|_| sampler.uniform(-1.0, 1.0)).collect();
-            let eval = |g: &Graph, roots: &[Id], q: &[f64], u: &[f64]| {
+            let eval_at = |g: &Graph, roots: &[Id], q: &[f64], u: &[f64], a: &[f64]| {
                 g.eval_f64(roots, |v| match v {
                     Var::Param(k) => params[k],
                     Var::InvP(k) => 1.0 / params[k],
@@ -438,6 +463,26 @@ impl Builder<'_> {
                     _ => 0.0,
                 })
             };
+            let eval = |g: &Graph, roots: &[Id], q: &[f64], u: &[f64]| eval_at(g, roots, q, u, &a);
+            let gm = eval(&self.g, mass, &q, &u);
+            let rest = eval_at(&self.g, raw, &q, &u, &vec![0.0; n]);
+            let mut want_m = vec![0.0; n * n];
+            for k in 0..n {
+                let mut e = vec![0.0; n];
+                e[k] = 1.0;
+                let col = eval_at(&self.g, raw, &q, &u, &e);
+                for i in 0..n {
+                    want_m[i * n + k] = col[i] - rest[i];
+                }
+            }
+            let scale = want_m.iter().fold(1e-9f64, |m, v| m.max(v.abs()));
+            let off = gm
+                .iter()
+                .zip(&want_m)
+                .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()));
+            if off.is_nan() || off > 1e-9 * scale {
+                return false;
+            }
             let (gq, gu) = (eval(&self.g, dq, &q, &u), eval(&self.g, du, &q, &u));
             let h = 1e-6;
             let mut want_q = vec![0.0; n * n];
