@@ -104,9 +104,12 @@ pub fn forward_dynamics(c: &mut Ctx, how: How) -> Result<Vec<Id>, Error> {
     // M from the analytical derivatives' composite inertias where the model has them (a dot
     // product per pair, on the `Y S` the derivatives take anyway: spatial chains 8 / 16 / 32
     // 13,226 → 11,686, 56,554 → 45,495, 314,874 → 236,018 operations), else the rows'.
-    let mass: Vec<Vec<Id>> = match &c.ir.composite_mass {
-        Some(m) => m.chunks(n.max(1)).map(<[Id]>::to_vec).collect(),
-        None => c.ir.rows.mass.clone(),
+    // Forward mode keeps the rows' (measured: UR5, whose plan takes forward mode, 3,760
+    // operations with the rows' M and 4,273 with the composite one, whose inertias forward
+    // mode does not share).
+    let mass: Vec<Vec<Id>> = match (&c.ir.composite_mass, how) {
+        (Some(m), How::Analytical) => m.chunks(n.max(1)).map(<[Id]>::to_vec).collect(),
+        _ => c.ir.rows.mass.clone(),
     };
     // u̇ by the same LDLᵀ the columns take (one more column, where the articulated-body
     // algorithm would repeat the factorization's work): `Q − τ_ID(q, u, 0)` by the recursion
