@@ -468,31 +468,22 @@ pub fn plan_only<'d, D: Lower + ?Sized>(
             .collect();
         let (name, mut f, k) = built.swap_remove(best);
         consts = k;
-        let without = |alt: &Alternative| {
-            format!(
-                "above {RECURSION_ALONE_ABOVE} coordinates without building {} for comparison",
+        // "By X: n operations[, where Y takes m[ and Z takes k]][ (above N coordinates without
+        // building W for comparison)]." (nothing where nothing else was built or skipped).
+        let total = f.ops.total();
+        let mut note = format!("By {name}: {total} operations");
+        if !others.is_empty() {
+            note.push_str(&format!(", where {}", others.join(" and ")));
+        }
+        let skipped = alts.first().filter(|_| alone && !own_built);
+        if let Some(alt) = skipped {
+            note.push_str(&format!(
+                " (above {RECURSION_ALONE_ABOVE} coordinates without building {} for comparison)",
                 alt.own
-            )
-        };
-        f.note = match (alone && !own_built, others.is_empty(), alts.first()) {
-            (true, true, Some(alt)) => Some(format!(
-                "By {name}: {} operations ({}).",
-                f.ops.total(),
-                without(alt)
-            )),
-            (true, false, Some(alt)) => Some(format!(
-                "By {name}: {} operations, where {} ({}).",
-                f.ops.total(),
-                others.join(" and "),
-                without(alt)
-            )),
-            (false, false, _) => Some(format!(
-                "By {name}: {} operations, where {}.",
-                f.ops.total(),
-                others.join(" and ")
-            )),
-            _ => None,
-        };
+            ));
+        }
+        note.push('.');
+        f.note = (skipped.is_some() || !others.is_empty()).then_some(note);
         // Only the constraint functions may divide or take roots (of the contact geometry).
         if !row.fallible
             && f.live

@@ -96,9 +96,10 @@ impl Builder<'_> {
         let zero = self.g.zero();
         // About a fixed point near the tree rather than the world origin: the first motion's
         // origin where it is constant (a fixed base's first joint), so that the lever arms in
-        // the composite inertias stay short. (Measured: an 8-link chain 27 m from the origin,
-        // its distal links light, took its `M` with 5e-13 of error relative to the largest
-        // entry and `∂u̇/∂q` with 1e-9 about the world origin.)
+        // the composite inertias stay short. (Measured on an 8-link chain 27 m from the
+        // origin, its distal links light: against Pinocchio, the inverse derivatives within
+        // 1.0e-12 about the world origin, 3.3e-13 about r0; `M` within 9.7e-15, where the
+        // rows' is within 5.8e-16.)
         let r0: V3 = match chain.motions.first() {
             Some((_, Motion::Turn { origin, .. }))
                 if origin.iter().all(|&x| self.g.is_constant(x)) =>
@@ -300,8 +301,9 @@ impl Builder<'_> {
         Ok(Some((dq, du, mass)))
     }
 
-    /// A body about `r₀`, `p` its centre of mass from there (see [`Inertia`]), and its rate: `ċ = m v`, `J̇ = P + Pᵀ
-    /// + m (2 (p·v) 1 − v pᵀ − p vᵀ)` with `P = [ω]× R I Rᵀ` (`ω` world axes), mass rate 0.
+    /// A body about `r₀`, `p` its centre of mass from there (see [`Inertia`]), and its rate:
+    /// `ċ = m v`, `J̇ = P + Pᵀ + m (2 (p·v) 1 − v pᵀ − p vᵀ)` with `P = [ω]× R I Rᵀ` (`ω` world
+    /// axes), mass rate 0.
     fn body_inertia(&mut self, r: &M3, k: &Kin, p: &V3, w: &V3) -> (Inertia, Inertia) {
         let ri = self.mat_mul(r, &k.inertia);
         let zero = self.g.zero();
