@@ -13,6 +13,7 @@ use crate::table::{Arg, Kind, Len, Out, Row};
 use crate::text::{self, Spelling};
 use crate::Error;
 
+mod columns;
 mod constraints;
 mod free;
 mod trig;
@@ -66,6 +67,7 @@ pub fn files(plan: &Plan<'_>, source: &str) -> Result<Vec<(String, String)>, Err
             prefix: &prefix,
             upper: prefix.to_uppercase(),
             source,
+            parts: Default::default(),
         };
         out.push((format!("{prefix}.h"), unit.header()));
         out.push((format!("{prefix}.c"), unit.source()));
@@ -79,7 +81,18 @@ struct Unit<'a> {
     prefix: &'a str,
     upper: String,
     source: &'a str,
+    /// The part functions of the bodies printed so far ([`PART_OPS`]), for the caller to
+    /// put before the function they belong to; and how many there have been in the file.
+    parts: std::cell::RefCell<(String, usize)>,
 }
+
+/// Bodies of more operations than this are cut into functions of at most this many, as few
+/// as can be, of equal size (`text::pieces`): gcc's register allocation grows faster than the
+/// function it allocates. Measured, gcc 12 -O2 took 0.6 ms per operation on spatial chain 8's
+/// inverse derivatives (8,228 operations), 1.1 on chain 16's (22,401) and 2.7 on chain 32's
+/// (64,012: 173 s, 60 % of it in LRA's hard register assignment); cut into parts of 4,000,
+/// 8,000 or 16,000, chain 32's took 28–31 s at -O3 and ran in 10.7–11.3 µs (MEASURE whole).
+const PART_OPS: usize = 16_000;
 
 impl Unit<'_> {
     fn ty(&self) -> &'static str {
@@ -427,6 +440,13 @@ impl Unit<'_> {
             }),
             sincos: Some(&sincos),
         };
+        let statements = f.ops.total() - f.ops.trig;
+        if statements > PART_OPS {
+            // As few parts as the bound allows, of equal size.
+            let parts = statements.div_ceil(PART_OPS);
+            let pieces = text::pieces(f, &sp, &st, statements.div_ceil(parts));
+            return (self.parts_of(f, pieces.parts, pieces.carried), pieces.outs);
+        }
         let (body, outs) = text::body(f, &sp, &st);
         let mut s = String::new();
         if !f.consts.is_empty() {
@@ -434,6 +454,68 @@ impl Unit<'_> {
         }
         s.push_str(&body);
         (s, outs)
+    }
+
+    /// The part functions of a body cut into [`text::Part`]s (kept in `self.parts` for the
+    /// caller to print first), and the body that calls them on its `w`.
+    fn parts_of(&self, f: &Function, parts: Vec<text::Part>, carried: usize) -> String {
+        let (p, up, ty) = (self.prefix, &self.upper, self.ty());
+        let mut held = self.parts.borrow_mut();
+        let (text, count) = &mut *held;
+        if *count == 0 {
+            let _ = writeln!(
+                text,
+                "/* The parts of a large body, each a function of its own: the compiler's register\n   allocation then stays small. */\n#if defined(__GNUC__)\n#define {up}_NOINLINE __attribute__((noinline))\n#else\n#define {up}_NOINLINE\n#endif\n"
+            );
+        }
+        let a = f.args;
+        let args: Vec<(&str, bool)> = [
+            ("q", true),
+            ("u", a.u),
+            ("tau", a.tau),
+            ("udot", a.a),
+            ("lambda", a.lambda),
+        ]
+        .into_iter()
+        .filter(|&(_, has)| has)
+        .collect();
+        let mut call = String::new();
+        let _ = writeln!(call, "    {ty} w[{}];", carried.max(1));
+        for part in parts {
+            let name = format!("{p}_part{count}");
+            *count += 1;
+            let params: Vec<String> = args
+                .iter()
+                .map(|(n, _)| format!("const {ty} *{n}"))
+                .collect();
+            let _ = writeln!(
+                text,
+                "static {up}_NOINLINE void {name}(const {p}_model *m, {}, {ty} *w)\n{{",
+                params.join(", ")
+            );
+            let reads = |n: &str| match n {
+                "q" => part.q,
+                "u" => part.u,
+                "tau" => part.tau,
+                "udot" => part.udot,
+                _ => part.lambda,
+            };
+            if part.k {
+                let _ = writeln!(text, "    const {ty} *k = m->k;");
+            } else {
+                text.push_str("    (void)m;\n");
+            }
+            for (n, _) in &args {
+                if !reads(n) {
+                    let _ = writeln!(text, "    (void){n};");
+                }
+            }
+            text.push_str(&part.text);
+            text.push_str("}\n\n");
+            let names: Vec<&str> = args.iter().map(|(n, _)| *n).collect();
+            let _ = writeln!(call, "    {name}(m, {}, w);", names.join(", "));
+        }
+        call
     }
 
     /// `(void)x;` for the arguments a body does not read.
@@ -556,21 +638,82 @@ impl Unit<'_> {
                 checks.push(check);
             }
         }
-        checks.extend(
-            outs.iter()
-                .filter(|x| !x.starts_with(|ch: char| ch.is_ascii_digit() || ch == '-'))
-                .map(|x| format!("isfinite({x})")),
-        );
+        let solved = f.columns.as_ref().map(|cols| self.columns(cols, &outs));
+        let outs = match &solved {
+            Some((_, x)) => x.clone(),
+            None => {
+                checks.extend(
+                    outs.iter()
+                        .filter(|x| !x.starts_with(|ch: char| ch.is_ascii_digit() || ch == '-'))
+                        .map(|x| format!("isfinite({x})")),
+                );
+                outs
+            }
+        };
+        let fail = format!("{up}_ERR_NOT_POSITIVE_DEFINITE");
         if !checks.is_empty() {
             let _ = writeln!(
                 c,
-                "    if (!({})) {{\n        return {up}_ERR_NOT_POSITIVE_DEFINITE;\n    }}",
+                "    if (!({})) {{\n        return {fail};\n    }}",
                 checks.join(" && ")
             );
         }
-        c.push_str(&self.outputs(row, &outs, "    "));
+        match &solved {
+            Some((solve, _)) => {
+                c.push_str(solve);
+                let mut at = 0;
+                for (&o, name) in row.outs.iter().zip(Self::out_names(row)) {
+                    let k = self.plan.size(o);
+                    let _ = writeln!(
+                        c,
+                        "    for (i = 0; i < {k}; ++i) {{\n        {name}[i] = x_[{at} + i];\n    }}"
+                    );
+                    at += k;
+                }
+            }
+            None => c.push_str(&self.outputs(row, &outs, "    ")),
+        }
         let _ = writeln!(c, "    return {up}_OK;\n}}");
         c
+    }
+
+    /// A [`Function::columns`] solve: the right-hand sides and the factor into arrays, the
+    /// loops (`<m>_columns`, one call per output), the check that every entry is finite;
+    /// and the entries' names for the outputs.
+    fn columns(&self, cols: &crate::plan::Columns, outs: &[String]) -> (String, Vec<String>) {
+        let (p, up, ty) = (self.prefix, &self.upper, self.ty());
+        let total = cols.outputs();
+        let lower = cols.lower().max(1);
+        let mut c = String::new();
+        let _ = writeln!(c, "    {ty} x_[{total}];");
+        let _ = writeln!(
+            c,
+            "    {{\n        /* M X = B by loops: the right-hand sides and the factor. */"
+        );
+        let _ = writeln!(c, "        {ty} l_[{lower}], d_[{up}_DOF];");
+        let (b, factor) = outs.split_at(total);
+        let (l, d) = factor.split_at(cols.lower());
+        for (i, v) in l.iter().enumerate() {
+            let _ = writeln!(c, "        l_[{i}] = {v};");
+        }
+        for (i, v) in d.iter().enumerate() {
+            let _ = writeln!(c, "        d_[{i}] = {v};");
+        }
+        for (i, v) in b.iter().enumerate() {
+            let _ = writeln!(c, "        x_[{i}] = {v};");
+        }
+        let mut at = 0;
+        for &w in &cols.widths {
+            let _ = writeln!(c, "        {p}_columns(l_, d_, x_ + {at}, {w});");
+            at += cols.n * w;
+        }
+        let _ = writeln!(
+            c,
+            "    }}\n    for (i = 0; i < {total}; ++i) {{\n        if (!isfinite(x_[i])) {{\n            \
+             return {up}_ERR_NOT_POSITIVE_DEFINITE;\n        }}\n    }}"
+        );
+        let names = (0..total).map(|i| format!("x_[{i}]")).collect();
+        (c, names)
     }
 
     /// A [`Kind::PerFrame`] row: a `switch` on the frame, each case one frame's body and
@@ -752,26 +895,34 @@ impl Unit<'_> {
 
         let mut helpers = plan.constrained;
         for row in self.rows() {
-            match row.kind {
-                Kind::Straight => {
-                    if let Some(f) = plan.get(row.id) {
-                        c.push_str(&self.straight(row, f));
+            let text = match row.kind {
+                Kind::Straight => match plan.get(row.id) {
+                    Some(f) => self.straight(row, f),
+                    None => String::new(),
+                },
+                Kind::PerFrame => self.per_frame(row),
+                Kind::Pivoted => match plan.get(row.id) {
+                    Some(f) => {
+                        let mut text = String::new();
+                        if f.columns.is_some() {
+                            let zero = self.prec.lit(0.0);
+                            text.push_str(&columns::helpers(p, up, ty, &zero));
+                        }
+                        text.push_str(&self.pivoted(row, f));
+                        text.push('\n');
+                        text
                     }
-                }
-                Kind::PerFrame => c.push_str(&self.per_frame(row)),
-                Kind::Pivoted => {
-                    if let Some(f) = plan.get(row.id) {
-                        c.push_str(&self.pivoted(row, f));
-                        c.push('\n');
-                    }
-                }
+                    None => String::new(),
+                },
                 // The solver's static helpers go before their first user.
                 Kind::Consistent | Kind::ForwardDynamics if std::mem::take(&mut helpers) => {
-                    c.push_str(&self.constrained_helpers());
-                    c.push_str(&self.special(row));
+                    format!("{}{}", self.constrained_helpers(), self.special(row))
                 }
-                _ => c.push_str(&self.special(row)),
-            }
+                _ => self.special(row),
+            };
+            // A large body's parts go before it.
+            c.push_str(&std::mem::take(&mut self.parts.borrow_mut().0));
+            c.push_str(&text);
         }
         c.push_str(&self.free_functions());
         // The coordinates' sin and cos, before their first user.

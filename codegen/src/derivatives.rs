@@ -18,7 +18,15 @@ use unicycle_derive::graph::{Graph, Id};
 use unicycle_derive::ir::Var;
 use unicycle_derive::Error;
 
+use crate::plan::Columns;
 use crate::table::Ctx;
+
+/// Above this many operations of their unrolled solve (`w (4 nnz(L) + n)` for `w` columns:
+/// `6n³` for a chain) `forward_dynamics_derivatives` leaves its columns to loops after the
+/// straight-line code ([`Columns`]), where unrolled they would be code larger than the
+/// caches. Measured (C, gcc -O3 -march=native, spatial chains): 32 links (193,000 operations)
+/// MEASURE; at 8 links (3,300) the loops were 15 % slower, at 16 (24,000) even.
+pub const COLUMNS_BY_LOOPS_ABOVE: usize = 40_000;
 
 /// How a row's derivatives are taken.
 #[derive(Clone, Copy, PartialEq, Eq)]
@@ -118,7 +126,8 @@ pub fn forward_dynamics(c: &mut Ctx, how: How) -> Result<Vec<Id>, Error> {
         Some(rhs) => rhs,
         None => c.rhs.clone(),
     };
-    let accel = solve(&mut c.ir.graph, &mass, &[rhs], &[None])?.remove(0);
+    let factor = factor(&mut c.ir.graph, &mass)?;
+    let accel = solve(&mut c.ir.graph, &factor, &[rhs], &[None]).remove(0);
     let at: HashMap<Var, Id> = (0..n).map(|j| (Var::Accel(j), accel[j])).collect();
     let flat: Vec<Id> = cols.iter().flatten().copied().collect();
     let flat = c.ir.graph.substitute(&flat, &at);
@@ -133,10 +142,29 @@ pub fn forward_dynamics(c: &mut Ctx, how: How) -> Result<Vec<Id>, Error> {
             false => unit(&mut c.ir.graph, col),
         })
         .collect();
-    let x = solve(&mut c.ir.graph, &mass, &cols, &units)?;
     // Row-major blocks: ∂u̇_i/∂q_l, then ∂u̇_i/∂u_l, then ∂u̇_i/∂τ_k.
+    let blocks = [(0, n), (n, n), (2 * n, n_in)];
+    let nonzero: usize = factor.l.iter().map(|r| r.iter().flatten().count()).sum();
+    if cols.len() * (4 * nonzero + n) > COLUMNS_BY_LOOPS_ABOVE {
+        // The right-hand sides, then the factor: the printers solve them by loops.
+        let mut out: Vec<Id> = blocks
+            .iter()
+            .flat_map(|&(from, width)| {
+                let cols = &cols[from..from + width];
+                (0..n).flat_map(move |i| cols.iter().map(move |col| col[i]))
+            })
+            .collect();
+        out.extend(factor.packed(&mut c.ir.graph));
+        c.columns = Some(Columns {
+            n,
+            widths: blocks.iter().map(|&(_, w)| w).collect(),
+            ops: 0,
+        });
+        return Ok(out);
+    }
+    let x = solve(&mut c.ir.graph, &factor, &cols, &units);
     let mut out = Vec::with_capacity(n * (2 * n + n_in));
-    for (from, width) in [(0, n), (n, n), (2 * n, n_in)] {
+    for (from, width) in blocks {
         for i in 0..n {
             for col in &x[from..from + width] {
                 out.push(col[i]);
@@ -156,21 +184,20 @@ fn unit(g: &mut Graph, col: &[Id]) -> Option<usize> {
     }
 }
 
-/// `M X = B` for the columns `B` by `M = Lᵀ D L` eliminated from the last coordinate to the
-/// first (a tree numbers parents before children, so its factor has no fill-in), structural
-/// zeros skipped by the graph's folding. A column that is the unit vector `e_r` (`units`) is
-/// column `r` of `M⁻¹`: its entries in the rows eliminated before `r`'s are taken from the
-/// other unit columns by symmetry where those are solved too (about `n³/3` products fewer
-/// when every coordinate has one).
-fn solve(
-    g: &mut Graph,
-    m: &[Vec<Id>],
-    cols: &[Vec<Id>],
-    units: &[Option<usize>],
-) -> Result<Vec<Vec<Id>>, Error> {
+/// `M = Lᵀ D L` eliminated from the last coordinate to the first (a tree numbers parents
+/// before children, so its factor has no fill-in), structural zeros skipped by the graph's
+/// folding: elimination index `i` is coordinate `p[i] = n − 1 − i`.
+struct Factor {
+    p: Vec<usize>,
+    /// `l[i][k]`, `k < i`, in elimination indices (`None`: structurally zero).
+    l: Vec<Vec<Option<Id>>>,
+    /// The reciprocal pivots.
+    inv: Vec<Id>,
+}
+
+fn factor(g: &mut Graph, m: &[Vec<Id>]) -> Result<Factor, Error> {
     let n = m.len();
-    // Eliminating in reversed order is the usual LDLᵀ of the reversed matrix: `p` maps the
-    // elimination's index to the coordinate.
+    // Eliminating in reversed order is the usual LDLᵀ of the reversed matrix.
     let p: Vec<usize> = (0..n).rev().collect();
     let a = |i: usize, j: usize| m[p[i]][p[j]];
     let mut l = vec![vec![None::<Id>; n]; n];
@@ -200,6 +227,46 @@ fn solve(
             }
         }
     }
+    Ok(Factor { p, l, inv })
+}
+
+impl Factor {
+    /// Forward substitution of the column `b` (coordinate order), in elimination order.
+    fn forward(&self, g: &mut Graph, b: &[Id]) -> Vec<Id> {
+        let n = self.p.len();
+        let mut y = vec![g.zero(); n];
+        for i in 0..n {
+            let mut s = b[self.p[i]];
+            for k in 0..i {
+                if let Some(lik) = self.l[i][k] {
+                    let t = g.mul(lik, y[k]);
+                    s = g.sub(s, t);
+                }
+            }
+            y[i] = s;
+        }
+        y
+    }
+
+    /// The factor as the column solve by loops reads it (`unicycle_dynamics::columns`): the
+    /// strict lower triangle row by row, then the reciprocal pivots.
+    fn packed(&self, g: &mut Graph) -> Vec<Id> {
+        let n = self.p.len();
+        let zero = g.zero();
+        let l = (0..n).flat_map(|i| (0..i).map(move |k| (i, k)));
+        l.map(|(i, k)| self.l[i][k].unwrap_or(zero))
+            .chain(self.inv.iter().copied())
+            .collect()
+    }
+}
+
+/// `M X = B` for the columns `B` by the [`Factor`] of `M`. A column that is the unit vector
+/// `e_r` (`units`) is column `r` of `M⁻¹`: its entries in the rows eliminated before `r`'s
+/// are taken from the other unit columns by symmetry where those are solved too (about
+/// `n³/3` products fewer when every coordinate has one).
+fn solve(g: &mut Graph, f: &Factor, cols: &[Vec<Id>], units: &[Option<usize>]) -> Vec<Vec<Id>> {
+    let Factor { p, l, inv } = f;
+    let n = p.len();
     // The elimination index of each unit column's coordinate, and the unit column of each
     // elimination index (where there is one).
     let mut pos = vec![0; n];
@@ -216,21 +283,11 @@ fn solve(
     // column's own (all rows of a column that is not a unit).
     let mut xs: Vec<Vec<Option<Id>>> = Vec::with_capacity(cols.len());
     for (b, u) in cols.iter().zip(units) {
-        let mut y = vec![g.zero(); n];
-        for i in 0..n {
-            let mut s = b[p[i]];
-            for k in 0..i {
-                if let Some(lik) = l[i][k] {
-                    let t = g.mul(lik, y[k]);
-                    s = g.sub(s, t);
-                }
-            }
-            y[i] = s;
-        }
+        let y = f.forward(g, b);
         let own = u.map_or(0, |r| pos[r]);
         let mut x = vec![None; n];
         for i in (own..n).rev() {
-            x[i] = Some(back(g, &l, &inv, &y, &x, i));
+            x[i] = Some(back(g, l, inv, &y, &x, i));
         }
         xs.push(x);
     }
@@ -246,7 +303,7 @@ fn solve(
             for i in (0..j).rev() {
                 let v = match unit_at[i].and_then(|other| xs[other][j]) {
                     Some(v) => v,
-                    None => back(g, &l, &inv, &y0, &xs[c], i),
+                    None => back(g, l, inv, &y0, &xs[c], i),
                 };
                 xs[c][i] = Some(v);
             }
@@ -257,7 +314,7 @@ fn solve(
         }
         out.push(col);
     }
-    Ok(out)
+    out
 }
 
 /// Row `i` of the back substitution `x_i = y_i / d_i − Σ_{k > i} l_ki x_k` (rows below `i`

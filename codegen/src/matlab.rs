@@ -92,6 +92,38 @@ enum Shape {
     Rows(usize),
 }
 
+/// A [`Function::columns`] solve after the straight-line code, which has put the
+/// right-hand sides in the outputs `names` and the factor in `factor` (the loops of
+/// `unicycle_dynamics::columns`, a row at a time).
+fn columns(cols: &crate::plan::Columns, factor: &[String], names: &[&str]) -> String {
+    let n = cols.n;
+    let (l, d) = factor.split_at(cols.lower());
+    let mut s = String::new();
+    let _ = writeln!(
+        s,
+        "% M X = B by loops, with the factor M = L' D L the code above took, eliminated from the\n\
+         % last coordinate to the first (elimination row i is coordinate n + 1 - i): L's strict\n\
+         % lower triangle row by row, then the reciprocal pivots."
+    );
+    let _ = writeln!(s, "l_ = [{}];", l.join(", "));
+    let _ = writeln!(s, "d_ = [{}];", d.join(", "));
+    let _ = writeln!(s, "x_ = [{}];", names.join(", "));
+    let _ = writeln!(
+        s,
+        "for i = 1:{n}\n  for k = 1:i-1\n    a = l_((i-1)*(i-2)/2 + k);\n    if a ~= 0\n      \
+         x_({n}+1-i, :) = x_({n}+1-i, :) - a * x_({n}+1-k, :);\n    end\n  end\nend\n\
+         for i = {n}:-1:1\n  x_({n}+1-i, :) = x_({n}+1-i, :) * d_(i);\n  for k = i+1:{n}\n    \
+         a = l_((k-1)*(k-2)/2 + i);\n    if a ~= 0\n      \
+         x_({n}+1-i, :) = x_({n}+1-i, :) - a * x_({n}+1-k, :);\n    end\n  end\nend"
+    );
+    let mut at = 0;
+    for (&w, name) in cols.widths.iter().zip(names) {
+        let _ = writeln!(s, "{name} = x_(:, {}:{});", at + 1, at + w);
+        at += w;
+    }
+    s
+}
+
 impl Printer<'_> {
     fn header(&self, out: &str, func: &str, args: &str, doc: &str) -> String {
         let (name, model) = (self.name, &self.plan.model);
@@ -413,6 +445,9 @@ impl Printer<'_> {
             let value = self.value(o, &outs[at..at + size], "    ");
             let _ = writeln!(s, "{out} = {value};");
             at += size;
+        }
+        if let Some(cols) = &f.columns {
+            s.push_str(&columns(cols, &outs[at..], &names));
         }
         if pivoted {
             let all: Vec<String> = names.iter().map(|n| format!("{n}(:)")).collect();

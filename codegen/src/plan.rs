@@ -53,6 +53,37 @@ impl Args {
     }
 }
 
+/// Outputs that are the right-hand sides `B` of `M X = B`, solved by loops after the
+/// straight-line code (`unicycle_dynamics::columns`, and its spelling in C and MATLAB): the
+/// function's roots are its outputs' `B`, block after block (each `n × width`, row-major), then
+/// the factor of `M` (`n (n − 1) / 2` entries of `L`, `n` reciprocal pivots).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Columns {
+    pub n: usize,
+    pub widths: Vec<usize>,
+    /// The loops' operations at most (set by the plan).
+    pub ops: usize,
+}
+
+impl Columns {
+    /// The number of entries of `B`, the outputs.
+    pub fn outputs(&self) -> usize {
+        self.n * self.widths.iter().sum::<usize>()
+    }
+
+    /// The length of the packed `L`.
+    pub fn lower(&self) -> usize {
+        self.n * self.n.saturating_sub(1) / 2
+    }
+
+    /// The loops' multiplications and subtractions at most, for `nonzero` entries of `L`
+    /// (forward and back substitution, and the pivots).
+    fn ops(&self, nonzero: usize) -> (usize, usize) {
+        let w: usize = self.widths.iter().sum();
+        (2 * nonzero * w + self.n * w, 2 * nonzero * w)
+    }
+}
+
 /// One generated function: straight-line code over its DAG.
 pub struct Function {
     pub args: Args,
@@ -79,6 +110,9 @@ pub struct Function {
     /// Its reciprocals are pivots, positive where the mass matrix is positive definite (the
     /// articulated-body algorithm's): evaluation fails on one that is not.
     pub pivots: bool,
+    /// Outputs solved by loops after the straight-line code (its roots then hold more than
+    /// the outputs); counted in `ops`.
+    pub columns: Option<Columns>,
 }
 
 impl Function {
@@ -117,6 +151,7 @@ impl Function {
             consts: BTreeSet::new(),
             note: None,
             pivots: row.kind == Kind::Pivoted,
+            columns: None,
         };
         for &id in &f.live {
             match f.dag.nodes[id] {
@@ -174,6 +209,23 @@ impl Function {
             return bad("the wheels' contact forces");
         }
         Ok(f)
+    }
+}
+
+impl Function {
+    /// Marks the outputs as right-hand sides solved by loops, their operations counted with
+    /// the factor's nonzero entries.
+    fn solve_by_loops(&mut self, mut cols: Columns) {
+        let at = cols.outputs();
+        let nonzero = self.roots[at..at + cols.lower()]
+            .iter()
+            .filter(|r| r.is_some_and(|id| !matches!(self.dag.nodes[id], Node::Lit(0))))
+            .count();
+        let (muls, adds) = cols.ops(nonzero);
+        self.ops.muls += muls;
+        self.ops.adds += adds;
+        cols.ops = muls + adds;
+        self.columns = Some(cols);
     }
 }
 
@@ -346,6 +398,7 @@ pub fn plan_only<'d, D: Lower + ?Sized>(
         n_in,
         upper: upper.clone(),
         rhs: Vec::new(),
+        columns: None,
     };
     // r = Q − C − G.
     let rows = ctx.ir.rows.clone();
@@ -436,7 +489,11 @@ pub fn plan_only<'d, D: Lower + ?Sized>(
         let mut built: Vec<(&str, Function, Constants)> = Vec::new();
         let mut build = |ctx: &mut Ctx, ids: &[GraphId], name: &'static str| {
             let mut k = before.clone();
-            Function::build(&ctx.ir.graph, ids, &mut k, &mut memo, row, model).map(|f| (name, f, k))
+            let mut f = Function::build(&ctx.ir.graph, ids, &mut k, &mut memo, row, model)?;
+            if let Some(cols) = ctx.columns.take() {
+                f.solve_by_loops(cols);
+            }
+            Ok::<_, Error>((name, f, k))
         };
         if alone {
             for alt in &alts {
@@ -472,6 +529,12 @@ pub fn plan_only<'d, D: Lower + ?Sized>(
         // building W for comparison)]." (nothing where nothing else was built or skipped).
         let total = f.ops.total();
         let mut note = format!("By {name}: {total} operations");
+        if let Some(cols) = &f.columns {
+            note.push_str(&format!(
+                " ({} of them in the loops that solve its columns)",
+                cols.ops
+            ));
+        }
         if !others.is_empty() {
             note.push_str(&format!(", where {}", others.join(" and ")));
         }
@@ -483,7 +546,7 @@ pub fn plan_only<'d, D: Lower + ?Sized>(
             ));
         }
         note.push('.');
-        f.note = (skipped.is_some() || !others.is_empty()).then_some(note);
+        f.note = (skipped.is_some() || !others.is_empty() || f.columns.is_some()).then_some(note);
         // Only the constraint functions may divide or take roots (of the contact geometry).
         if !row.fallible
             && f.live

@@ -85,6 +85,30 @@ fn lazy_pivot(a: TokenStream) -> TokenStream {
     quote!(crate::lazy_pivot(#a, &mut pivots))
 }
 
+/// A [`Function::columns`] solve after the straight-line code: the right-hand sides into
+/// `x_`, solved in place block by block by `unicycle_dynamics::columns` with the factor the
+/// straight-line code took (not where a pivot failed: the check at the end reports it).
+fn columns(cols: &crate::plan::Columns, outputs: &[TokenStream]) -> TokenStream {
+    let (b, factor) = outputs.split_at(cols.outputs());
+    let (l, d) = factor.split_at(cols.lower());
+    let n = cols.n;
+    let mut at = 0;
+    let calls = cols.widths.iter().map(|&w| {
+        let (from, to) = (at, at + n * w);
+        at = to;
+        quote!(crate::columns::solve(&l_, &d_, &mut x_[#from..#to], #n, #w);)
+    });
+    let calls: Vec<TokenStream> = calls.collect();
+    quote! {
+        let l_ = [#(#l),*];
+        let d_ = [#(#d),*];
+        let mut x_ = [#(#b),*];
+        if pivots {
+            #(#calls)*
+        }
+    }
+}
+
 /// Straight-line code for a planned function.
 fn body(f: &Function, plan: &Plan<'_>, fl: Float) -> Body {
     body_with(f, plan, fl, &|a| quote!(crate::constrained::inv(#a)?))
@@ -958,7 +982,15 @@ fn methods(
             }
             Kind::Pivoted => {
                 let f = plan.function(row.id)?;
-                let Body { stmts, outputs } = body_with(f, plan, fl, &lazy_pivot);
+                let Body { mut stmts, outputs } = body_with(f, plan, fl, &lazy_pivot);
+                let outputs = match &f.columns {
+                    Some(cols) => {
+                        stmts.extend(columns(cols, &outputs));
+                        let x = (0..cols.outputs()).map(|i| quote!(x_[#i]));
+                        x.collect()
+                    }
+                    None => outputs,
+                };
                 let (ret, val, outs) = returned(plan, row, &outputs, &ty);
                 let unit = unit_check(plan);
                 let allow = if outs > 2 {

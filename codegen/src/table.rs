@@ -100,6 +100,9 @@ pub struct Ctx {
     pub upper: Vec<(usize, usize)>,
     /// `r = Q − C − G`.
     pub rhs: Vec<Id>,
+    /// Set by a row's roots that are right-hand sides for loops ([`crate::plan::Columns`]);
+    /// the plan takes it with them.
+    pub columns: Option<crate::plan::Columns>,
 }
 
 type Roots = fn(&mut Ctx) -> Result<Vec<Id>, Error>;

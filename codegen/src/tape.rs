@@ -29,11 +29,19 @@ enum Instr {
     Sqrt(u32),
 }
 
+/// The runtime's column solve (`unicycle_dynamics::columns`), included by path: this crate
+/// cannot depend on the runtime, whose `build.rs` depends on this one.
+#[path = "../../generated/src/columns.rs"]
+mod columns;
+
 /// One function's instructions, each writing the next slot, and the slots of its outputs.
 #[derive(Clone, Debug)]
 pub struct Tape {
     code: Vec<Instr>,
     outputs: Vec<Option<u32>>,
+    /// Outputs solved by loops after the instructions ([`Function::columns`]): the slots
+    /// of the factor follow the outputs'.
+    columns: Option<crate::plan::Columns>,
 }
 
 /// The inputs of an evaluation.
@@ -75,12 +83,18 @@ impl Tape {
             code.push(ins);
         }
         let outputs = f.roots.iter().map(|r| r.map(|id| slot[id])).collect();
-        Tape { code, outputs }
+        Tape {
+            code,
+            outputs,
+            columns: f.columns.clone(),
+        }
     }
 
     /// Number of outputs.
     pub fn len(&self) -> usize {
-        self.outputs.len()
+        self.columns
+            .as_ref()
+            .map_or(self.outputs.len(), |c| c.outputs())
     }
 
     pub fn is_empty(&self) -> bool {
@@ -114,8 +128,21 @@ impl Tape {
             };
             scratch.push(x);
         }
+        let value = |r: &Option<u32>| r.map_or(0.0, |i| scratch[i as usize]);
         for (o, r) in out.iter_mut().zip(&self.outputs) {
-            *o = r.map_or(0.0, |i| scratch[i as usize]);
+            *o = value(r);
+        }
+        if let Some(c) = &self.columns {
+            let factor = &self.outputs[c.outputs()..];
+            let (l, d) = factor.split_at(c.lower());
+            let l: Vec<f64> = l.iter().map(value).collect();
+            let d: Vec<f64> = d.iter().map(value).collect();
+            let mut at = 0;
+            for &w in &c.widths {
+                let block = out.get_mut(at..at + c.n * w).unwrap_or_default();
+                columns::solve(&l, &d, block, c.n, w);
+                at += c.n * w;
+            }
         }
     }
 }

@@ -21,6 +21,7 @@
 #[cfg(feature = "std")]
 extern crate std;
 
+pub mod columns;
 pub mod constrained;
 /// [`Dynamics`]: the one trait every generated model implements, so that simulation,
 /// linearization, control and tools are written once for any model — generic over the number

@@ -1,0 +1,245 @@
+//! A model large enough that `forward_dynamics_derivatives` solves its columns by loops after
+//! the straight-line code (a 20-link planar chain: `M` dense, about 47,000 operations of an
+//! unrolled solve), in every output: the C against central differences of its own
+//! `forward_dynamics` (the articulated-body algorithm, which shares no code with the
+//! derivatives' solve), and the interpreted path (`unicycle linearize`, whose `A` and `B` are
+//! those derivatives) and MATLAB/Octave against the C. (The Rust spelling calls the runtime's
+//! `unicycle_dynamics::columns`, tested there against `M X = B`.)
+
+mod common;
+
+use std::process::Command;
+
+use common::run::{c_driver, json_of, run_with_input, scratch, unicycle};
+
+const N: usize = 20;
+
+/// The planar chain of `benches/chains_pinocchio.py`: each link's centre of mass off its
+/// axis, the next joint 0.3 m along.
+fn chain() -> String {
+    let mut s = String::from(
+        "<?xml version=\"1.0\"?>\n<robot name=\"chain20\">\n  <link name=\"base\"/>\n",
+    );
+    for k in 1..=N {
+        let parent = if k == 1 {
+            "base".to_string()
+        } else {
+            format!("link{}", k - 1)
+        };
+        let origin = if k == 1 {
+            "0 0 0".to_string()
+        } else {
+            format!(
+                "{:.2} {:.2} 0.3",
+                0.02 * (k % 3) as f64,
+                0.01 * (k % 2) as f64
+            )
+        };
+        let m = 1.0 + 0.13 * k as f64;
+        let (ixx, iyy, izz) = (
+            0.01 + 0.001 * k as f64,
+            0.012 + 0.0013 * k as f64,
+            0.008 + 0.0007 * k as f64,
+        );
+        s += &format!(
+            "  <link name=\"link{k}\">\n    <inertial>\n      <origin xyz=\"{:.2} {:.3} 0.15\"/>\n      \
+             <mass value=\"{m:.2}\"/>\n      <inertia ixx=\"{ixx:.4}\" ixy=\"0\" ixz=\"0\" iyy=\"{iyy:.4}\" \
+             iyz=\"0\" izz=\"{izz:.4}\"/>\n    </inertial>\n  </link>\n  <joint name=\"j{k:02}\" \
+             type=\"revolute\">\n    <parent link=\"{parent}\"/>\n    <child link=\"link{k}\"/>\n    \
+             <origin xyz=\"{origin}\"/>\n    <axis xyz=\"0 1 0\"/>\n    <limit lower=\"-3\" upper=\"3\" \
+             effort=\"100\" velocity=\"10\"/>\n  </joint>\n",
+            0.01 * (1 + k % 2) as f64,
+            -0.015 * (1 + k % 3) as f64,
+        );
+    }
+    s + "</robot>\n"
+}
+
+/// The state: every joint turned and moving, every input set.
+fn state() -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+    let q = (0..N).map(|i| 0.3 * ((i as f64) * 1.7).sin()).collect();
+    let u = (0..N).map(|i| 0.5 * ((i as f64) * 0.9).cos()).collect();
+    let tau = (0..N).map(|i| 0.2 * ((i as f64) * 2.3).sin()).collect();
+    (q, u, tau)
+}
+
+/// Prints `da_dq`, `da_du`, `da_dtau` (row-major), then each column of the three by central
+/// differences of `forward_dynamics` (step 1e-6).
+const DRIVER: &str = r#"
+#include <stdio.h>
+#include <string.h>
+#include "chain20.h"
+#define N CHAIN20_DOF
+int main(void) {
+    double p[CHAIN20_NPARAMS], q[N], u[N], tau[N], dq[N * N], du[N * N], dt[N * N];
+    double x[3][N], ap[N], am[N], h = 1e-6;
+    chain20_model m;
+    int i, j, w;
+    for (w = 0; w < 3; ++w) for (i = 0; i < N; ++i) if (scanf("%lf", &x[w][i]) != 1) return 3;
+    memcpy(q, x[0], sizeof q); memcpy(u, x[1], sizeof u); memcpy(tau, x[2], sizeof tau);
+    chain20_default_params(p);
+    if (chain20_init(&m, p)) return 2;
+    if (chain20_forward_dynamics_derivatives(&m, q, u, tau, dq, du, dt)) return 4;
+    for (i = 0; i < N * N; ++i) printf("%.17g ", dq[i]);
+    for (i = 0; i < N * N; ++i) printf("%.17g ", du[i]);
+    for (i = 0; i < N * N; ++i) printf("%.17g ", dt[i]);
+    printf("\n");
+    for (w = 0; w < 3; ++w) {
+        for (j = 0; j < N; ++j) {
+            double xp[3][N], xm[3][N];
+            memcpy(xp, x, sizeof x); memcpy(xm, x, sizeof x);
+            xp[w][j] += h; xm[w][j] -= h;
+            if (chain20_forward_dynamics(&m, xp[0], xp[1], xp[2], ap)) return 5;
+            if (chain20_forward_dynamics(&m, xm[0], xm[1], xm[2], am)) return 5;
+            for (i = 0; i < N; ++i) printf("%.17g ", (ap[i] - am[i]) / (2 * h));
+        }
+    }
+    printf("\n");
+    return 0;
+}
+"#;
+
+fn numbers(line: &str) -> Vec<f64> {
+    line.split_whitespace()
+        .map(|v| v.parse().unwrap())
+        .collect()
+}
+
+/// The largest `|a − b|` over the largest `|b|`.
+fn relative(a: &[f64], b: &[f64]) -> f64 {
+    assert_eq!(a.len(), b.len());
+    let scale = b.iter().fold(1e-300f64, |m, v| m.max(v.abs()));
+    a.iter()
+        .zip(b)
+        .fold(0.0f64, |m, (x, y)| m.max((x - y).abs()))
+        / scale
+}
+
+#[test]
+fn derivatives_solved_by_loops_agree_everywhere() {
+    let dir = scratch("columns");
+    let urdf = dir.join("chain20.urdf");
+    std::fs::write(&urdf, chain()).unwrap();
+    let out = dir.join("out");
+    let o = unicycle(&[
+        "derive",
+        urdf.to_str().unwrap(),
+        "--emit",
+        "c,matlab",
+        "--only",
+        "forward_dynamics,forward_dynamics_derivatives",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let c = std::fs::read_to_string(out.join("c/chain20.c")).unwrap();
+    assert!(
+        c.contains("chain20_columns(l_, d_, x_ + 0, 20);"),
+        "the columns are not solved by loops"
+    );
+    let (q, u, tau) = state();
+    let input: Vec<String> = q
+        .iter()
+        .chain(&u)
+        .chain(&tau)
+        .map(|v| format!("{v:.17e}"))
+        .collect();
+    let Some(exe) = c_driver(&out, "chain20", DRIVER) else {
+        return;
+    };
+    let text = run_with_input(&exe, &input.join(" "));
+    let mut lines = text.lines();
+    let got = numbers(lines.next().unwrap());
+    let fd = numbers(lines.next().unwrap());
+    // The differences column by column, as the derivatives' row-major blocks.
+    let mut want = vec![0.0; 3 * N * N];
+    for w in 0..3 {
+        for j in 0..N {
+            for i in 0..N {
+                want[w * N * N + i * N + j] = fd[(w * N + j) * N + i];
+            }
+        }
+    }
+    for (w, name) in ["da_dq", "da_du", "da_dtau"].iter().enumerate() {
+        let r = relative(
+            &got[w * N * N..(w + 1) * N * N],
+            &want[w * N * N..(w + 1) * N * N],
+        );
+        eprintln!("C {name} against central differences: {r:.1e}");
+        assert!(r < 1e-6, "C {name}: {r:e}");
+    }
+
+    // The interpreted path: A = [0 I; da_dq da_du], B = [0; da_dtau].
+    let mut args = vec!["linearize".to_string(), urdf.to_str().unwrap().to_string()];
+    for i in 0..N {
+        args.push("--at".into());
+        args.push(format!("j{:02}={:.17e}", i + 1, q[i]));
+        args.push("--at".into());
+        args.push(format!("j{:02}_dot={:.17e}", i + 1, u[i]));
+        args.push("--input".into());
+        args.push(format!("tau_j{:02}={:.17e}", i + 1, tau[i]));
+    }
+    let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+    let lin = json_of(&refs, &dir.join("lin.json"));
+    let row = |m: &serde_json::Value, r: usize| -> Vec<f64> {
+        m[r].as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .collect()
+    };
+    let mut interpreted = vec![0.0; 3 * N * N];
+    for i in 0..N {
+        let a = row(&lin["A"], N + i);
+        let b = row(&lin["B"], N + i);
+        interpreted[i * N..(i + 1) * N].copy_from_slice(&a[..N]);
+        interpreted[N * N + i * N..N * N + (i + 1) * N].copy_from_slice(&a[N..]);
+        interpreted[2 * N * N + i * N..2 * N * N + (i + 1) * N].copy_from_slice(&b);
+    }
+    let r = relative(&interpreted, &got);
+    eprintln!("interpreted against C: {r:.1e}");
+    assert!(r < 1e-11, "interpreted: {r:e}");
+
+    // MATLAB/Octave, where installed.
+    if Command::new("octave").arg("--version").output().is_err() {
+        assert!(
+            std::env::var_os("UNICYCLE_REQUIRE_OCTAVE").is_none_or(|v| v != "1"),
+            "Octave is required"
+        );
+        return;
+    }
+    let vec = |v: &[f64]| {
+        let s: Vec<String> = v.iter().map(|x| format!("{x:.17e}")).collect();
+        format!("[{}]'", s.join(", "))
+    };
+    let script = format!(
+        "p = chain20_default_params(); [dq, du, dt] = chain20_forward_dynamics_derivatives(p, {}, {}, {}); \
+         x = [reshape(dq', 1, []), reshape(du', 1, []), reshape(dt', 1, [])]; printf('%.17g ', x); printf('\\n');",
+        vec(&q),
+        vec(&u),
+        vec(&tau)
+    );
+    let mfile = out.join("matlab/chain20/chain20_forward_dynamics_derivatives.m");
+    assert!(
+        std::fs::read_to_string(&mfile)
+            .unwrap()
+            .contains("% M X = B by loops"),
+        "{}: the columns are not solved by loops",
+        mfile.display()
+    );
+    let o = Command::new("octave")
+        .args(["--no-gui", "--quiet", "--eval", &script])
+        .current_dir(out.join("matlab/chain20"))
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        o.status.success(),
+        "{text}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let m = numbers(text.lines().next().unwrap_or_default());
+    let r = relative(&m, &got);
+    eprintln!("MATLAB against C: {r:.1e}");
+    assert!(r < 1e-11, "MATLAB: {r:e}");
+}
