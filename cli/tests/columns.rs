@@ -1,6 +1,7 @@
 //! A model large enough that `forward_dynamics_derivatives` solves its columns by loops after
-//! the straight-line code (a 20-link planar chain: `M` dense, about 47,000 operations of an
-//! unrolled solve), in every output: the C against central differences of its own
+//! the straight-line code (a 24-link spatial chain: `M` dense, about 81,000 operations of an
+//! unrolled solve), and its C body, of about 53,000 statements, is cut into part functions,
+//! in every output: the C against central differences of its own
 //! `forward_dynamics` (the articulated-body algorithm, which shares no code with the
 //! derivatives' solve), and the interpreted path (`unicycle linearize`, whose `A` and `B` are
 //! those derivatives) and MATLAB/Octave against the C. (The Rust spelling calls the runtime's
@@ -12,13 +13,13 @@ use std::process::Command;
 
 use common::run::{c_driver, json_of, run_with_input, scratch, unicycle};
 
-const N: usize = 20;
+const N: usize = 24;
 
-/// The planar chain of `benches/chains_pinocchio.py`: each link's centre of mass off its
-/// axis, the next joint 0.3 m along.
+/// The spatial chain of `benches/chains_pinocchio.py`: the axes x, y, z in turn, each link's
+/// centre of mass off its axis, the next joint 0.3 m along.
 fn chain() -> String {
     let mut s = String::from(
-        "<?xml version=\"1.0\"?>\n<robot name=\"chain20\">\n  <link name=\"base\"/>\n",
+        "<?xml version=\"1.0\"?>\n<robot name=\"chain24\">\n  <link name=\"base\"/>\n",
     );
     for k in 1..=N {
         let parent = if k == 1 {
@@ -35,6 +36,7 @@ fn chain() -> String {
                 0.01 * (k % 2) as f64
             )
         };
+        let axis = ["1 0 0", "0 1 0", "0 0 1"][(k - 1) % 3];
         let m = 1.0 + 0.13 * k as f64;
         let (ixx, iyy, izz) = (
             0.01 + 0.001 * k as f64,
@@ -46,7 +48,7 @@ fn chain() -> String {
              <mass value=\"{m:.2}\"/>\n      <inertia ixx=\"{ixx:.4}\" ixy=\"0\" ixz=\"0\" iyy=\"{iyy:.4}\" \
              iyz=\"0\" izz=\"{izz:.4}\"/>\n    </inertial>\n  </link>\n  <joint name=\"j{k:02}\" \
              type=\"revolute\">\n    <parent link=\"{parent}\"/>\n    <child link=\"link{k}\"/>\n    \
-             <origin xyz=\"{origin}\"/>\n    <axis xyz=\"0 1 0\"/>\n    <limit lower=\"-3\" upper=\"3\" \
+             <origin xyz=\"{origin}\"/>\n    <axis xyz=\"{axis}\"/>\n    <limit lower=\"-3\" upper=\"3\" \
              effort=\"100\" velocity=\"10\"/>\n  </joint>\n",
             0.01 * (1 + k % 2) as f64,
             -0.015 * (1 + k % 3) as f64,
@@ -68,18 +70,18 @@ fn state() -> (Vec<f64>, Vec<f64>, Vec<f64>) {
 const DRIVER: &str = r#"
 #include <stdio.h>
 #include <string.h>
-#include "chain20.h"
-#define N CHAIN20_DOF
+#include "chain24.h"
+#define N CHAIN24_DOF
 int main(void) {
-    double p[CHAIN20_NPARAMS], q[N], u[N], tau[N], dq[N * N], du[N * N], dt[N * N];
+    double p[CHAIN24_NPARAMS], q[N], u[N], tau[N], dq[N * N], du[N * N], dt[N * N];
     double x[3][N], ap[N], am[N], h = 1e-6;
-    chain20_model m;
+    chain24_model m;
     int i, j, w;
     for (w = 0; w < 3; ++w) for (i = 0; i < N; ++i) if (scanf("%lf", &x[w][i]) != 1) return 3;
     memcpy(q, x[0], sizeof q); memcpy(u, x[1], sizeof u); memcpy(tau, x[2], sizeof tau);
-    chain20_default_params(p);
-    if (chain20_init(&m, p)) return 2;
-    if (chain20_forward_dynamics_derivatives(&m, q, u, tau, dq, du, dt)) return 4;
+    chain24_default_params(p);
+    if (chain24_init(&m, p)) return 2;
+    if (chain24_forward_dynamics_derivatives(&m, q, u, tau, dq, du, dt)) return 4;
     for (i = 0; i < N * N; ++i) printf("%.17g ", dq[i]);
     for (i = 0; i < N * N; ++i) printf("%.17g ", du[i]);
     for (i = 0; i < N * N; ++i) printf("%.17g ", dt[i]);
@@ -89,8 +91,8 @@ int main(void) {
             double xp[3][N], xm[3][N];
             memcpy(xp, x, sizeof x); memcpy(xm, x, sizeof x);
             xp[w][j] += h; xm[w][j] -= h;
-            if (chain20_forward_dynamics(&m, xp[0], xp[1], xp[2], ap)) return 5;
-            if (chain20_forward_dynamics(&m, xm[0], xm[1], xm[2], am)) return 5;
+            if (chain24_forward_dynamics(&m, xp[0], xp[1], xp[2], ap)) return 5;
+            if (chain24_forward_dynamics(&m, xm[0], xm[1], xm[2], am)) return 5;
             for (i = 0; i < N; ++i) printf("%.17g ", (ap[i] - am[i]) / (2 * h));
         }
     }
@@ -118,7 +120,7 @@ fn relative(a: &[f64], b: &[f64]) -> f64 {
 #[test]
 fn derivatives_solved_by_loops_agree_everywhere() {
     let dir = scratch("columns");
-    let urdf = dir.join("chain20.urdf");
+    let urdf = dir.join("chain24.urdf");
     std::fs::write(&urdf, chain()).unwrap();
     let out = dir.join("out");
     let o = unicycle(&[
@@ -132,10 +134,14 @@ fn derivatives_solved_by_loops_agree_everywhere() {
         out.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let c = std::fs::read_to_string(out.join("c/chain20.c")).unwrap();
+    let c = std::fs::read_to_string(out.join("c/chain24.c")).unwrap();
     assert!(
-        c.contains("chain20_columns(l_, d_, x_ + 0, 20);"),
+        c.contains("chain24_columns(l_, d_, x_ + 0, 24);"),
         "the columns are not solved by loops"
+    );
+    assert!(
+        c.contains("chain24_part1(m, q, u, tau, w);"),
+        "the body is not cut into parts"
     );
     let (q, u, tau) = state();
     let input: Vec<String> = q
@@ -144,7 +150,7 @@ fn derivatives_solved_by_loops_agree_everywhere() {
         .chain(&tau)
         .map(|v| format!("{v:.17e}"))
         .collect();
-    let Some(exe) = c_driver(&out, "chain20", DRIVER) else {
+    let Some(exe) = c_driver(&out, "chain24", DRIVER) else {
         return;
     };
     let text = run_with_input(&exe, &input.join(" "));
@@ -213,13 +219,13 @@ fn derivatives_solved_by_loops_agree_everywhere() {
         format!("[{}]'", s.join(", "))
     };
     let script = format!(
-        "p = chain20_default_params(); [dq, du, dt] = chain20_forward_dynamics_derivatives(p, {}, {}, {}); \
+        "p = chain24_default_params(); [dq, du, dt] = chain24_forward_dynamics_derivatives(p, {}, {}, {}); \
          x = [reshape(dq', 1, []), reshape(du', 1, []), reshape(dt', 1, [])]; printf('%.17g ', x); printf('\\n');",
         vec(&q),
         vec(&u),
         vec(&tau)
     );
-    let mfile = out.join("matlab/chain20/chain20_forward_dynamics_derivatives.m");
+    let mfile = out.join("matlab/chain24/chain24_forward_dynamics_derivatives.m");
     assert!(
         std::fs::read_to_string(&mfile)
             .unwrap()
@@ -229,7 +235,7 @@ fn derivatives_solved_by_loops_agree_everywhere() {
     );
     let o = Command::new("octave")
         .args(["--no-gui", "--quiet", "--eval", &script])
-        .current_dir(out.join("matlab/chain20"))
+        .current_dir(out.join("matlab/chain24"))
         .output()
         .unwrap();
     let text = String::from_utf8_lossy(&o.stdout);

@@ -81,17 +81,25 @@ struct Unit<'a> {
     prefix: &'a str,
     upper: String,
     source: &'a str,
-    /// The part functions of the bodies printed so far ([`PART_OPS`]), for the caller to
+    /// The part functions of the bodies printed so far ([`SPLIT_ABOVE`]), for the caller to
     /// put before the function they belong to; and how many there have been in the file.
     parts: std::cell::RefCell<(String, usize)>,
 }
 
-/// Bodies of more operations than this are cut into functions of at most this many, as few
-/// as can be, of equal size (`text::pieces`): gcc's register allocation grows faster than the
-/// function it allocates. Measured, gcc 12 -O2 took 0.6 ms per operation on spatial chain 8's
-/// inverse derivatives (8,228 operations), 1.1 on chain 16's (22,401) and 2.7 on chain 32's
-/// (64,012: 173 s, 60 % of it in LRA's hard register assignment); cut into parts of 4,000,
-/// 8,000 or 16,000, chain 32's took 28–31 s at -O3 and ran in 10.7–11.3 µs (MEASURE whole).
+/// Bodies of more statements than this are cut into functions of at most [`PART_OPS`], as
+/// few as can be, of equal size (`text::pieces`): gcc's register allocation grows faster than
+/// the function it allocates, but the cut costs time at run time where the function is
+/// smaller. Measured, gcc 12 -O2 took 0.6 ms per operation on spatial chain 8's inverse
+/// derivatives (8,228 operations), 1.1 on chain 16's (22,401) and 2.7 on chain 32's (64,012:
+/// 173 s, 60 % of it in LRA's hard register assignment), about 40 s cut. At -O3 -march=native,
+/// the best of alternating runs: chain 16's forward derivatives (45,000 statements) ran in
+/// 7.7 µs whole and 9.9 µs in parts of 16,000; chain 24's (53,000) in 16.5 µs whole and
+/// 15.1 µs cut, its inverse ones (41,000) in 7.2 µs whole and 7.8 µs cut; chain 32's, cut,
+/// took 1.05 and 0.65 times Pinocchio's time, whole 1.23 and 0.72 (another run), and gcc
+/// 63 s for the two, whole 491 s.
+const SPLIT_ABOVE: usize = 50_000;
+
+/// The most statements of a part.
 const PART_OPS: usize = 16_000;
 
 impl Unit<'_> {
@@ -408,11 +416,18 @@ impl Unit<'_> {
 
     /// Statements and outputs of a planned function.
     fn body(&self, f: &Function) -> (String, Vec<String>) {
-        self.body_with(f, None)
+        self.body_with(f, None, true)
     }
 
-    /// The same with a guard on each division and square root (the constraint functions').
-    fn body_with(&self, f: &Function, guard: Option<&text::Guard>) -> (String, Vec<String>) {
+    /// The same with a guard on each division and square root. `split`: the body may be cut
+    /// into part functions ([`SPLIT_ABOVE`]), where the guard puts nothing in the body (it only
+    /// records what the caller checks after it): a part cannot return the caller's error.
+    fn body_with(
+        &self,
+        f: &Function,
+        guard: Option<&text::Guard>,
+        split: bool,
+    ) -> (String, Vec<String>) {
         let ty = self.ty();
         let lit = self.spelling_lit();
         let konst = |i: usize| format!("k[{i}]");
@@ -440,8 +455,9 @@ impl Unit<'_> {
             }),
             sincos: Some(&sincos),
         };
-        let statements = f.ops.total() - f.ops.trig;
-        if statements > PART_OPS {
+        // The statements: not the trigonometry, nor the loops that solve columns.
+        let statements = f.ops.total() - f.ops.trig - f.columns.as_ref().map_or(0, |c| c.ops);
+        if split && statements > SPLIT_ABOVE {
             // As few parts as the bound allows, of equal size.
             let parts = statements.div_ceil(PART_OPS);
             let pieces = text::pieces(f, &sp, &st, statements.div_ceil(parts));
@@ -628,7 +644,7 @@ impl Unit<'_> {
             seen.borrow_mut().push(arg.to_string());
             (String::new(), String::new())
         };
-        let (stmts, outs) = self.body_with(f, Some(&record));
+        let (stmts, outs) = self.body_with(f, Some(&record), true);
         c.push_str(&stmts);
         let zero = self.prec.lit(0.0);
         let mut checks: Vec<String> = Vec::new();

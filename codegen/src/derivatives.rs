@@ -24,8 +24,10 @@ use crate::table::Ctx;
 /// Above this many operations of their unrolled solve (`w (4 nnz(L) + n)` for `w` columns:
 /// `6n³` for a chain) `forward_dynamics_derivatives` leaves its columns to loops after the
 /// straight-line code ([`Columns`]), where unrolled they would be code larger than the
-/// caches. Measured (C, gcc -O3 -march=native, spatial chains): 32 links (193,000 operations)
-/// MEASURE; at 8 links (3,300) the loops were 15 % slower, at 16 (24,000) even.
+/// caches. Measured (C, gcc -O3 -march=native, spatial chains, against Pinocchio's
+/// `computeABADerivatives`): at 32 links (193,000 operations) 3.69× Pinocchio's time unrolled,
+/// 1.23× by loops; at 24 links 0.94× by loops; at 8 links (3,300) the loops were 15 % slower
+/// than unrolled, at 16 (24,000) even.
 pub const COLUMNS_BY_LOOPS_ABOVE: usize = 40_000;
 
 /// How a row's derivatives are taken.

@@ -7,6 +7,9 @@ use crate::dag::{Dag, Id, Node};
 use crate::ldlt::Base;
 use crate::plan::Function;
 
+mod pieces;
+pub use pieces::{pieces, Part};
+
 /// How a language spells the leaves.
 pub struct Spelling<'a> {
     /// A positive literal.
@@ -182,8 +185,6 @@ fn is_op(n: &Node) -> bool {
 /// node's last reader; outputs, and the arguments of guarded divisions and square roots
 /// (`keep`), are held to the end. Returns the slots by id and how many there are.
 fn slots(f: &Function, keep: bool) -> (Vec<u32>, u32) {
-    use std::cmp::Reverse;
-    use std::collections::BinaryHeap;
     const END: Option<usize> = Some(usize::MAX);
     let nodes = &f.dag.nodes;
     // The position of each node's last reader in the schedule.
@@ -203,10 +204,18 @@ fn slots(f: &Function, keep: bool) -> (Vec<u32>, u32) {
             }
         }
     }
+    allocate(nodes, &f.live, &last)
+}
+
+/// The slots of the operation nodes of the schedule `live`, given the position in `live` of
+/// each node's last reader (`None`: read by nothing here).
+fn allocate(nodes: &[Node], live: &[Id], last: &[Option<usize>]) -> (Vec<u32>, u32) {
+    use std::cmp::Reverse;
+    use std::collections::BinaryHeap;
     let mut slot = vec![0u32; nodes.len()];
     let mut free = BinaryHeap::new();
     let mut count = 0u32;
-    for (p, &id) in f.live.iter().enumerate() {
+    for (p, &id) in live.iter().enumerate() {
         if !is_op(&nodes[id]) {
             continue;
         }
@@ -228,6 +237,26 @@ fn slots(f: &Function, keep: bool) -> (Vec<u32>, u32) {
         }
     }
     (slot, count)
+}
+
+/// The declaration of `count` slots, `declare t0, t1, ...;`, wrapped at about 100 columns.
+fn declare(s: &mut String, declare: &str, count: u32) {
+    if count == 0 {
+        return;
+    }
+    let mut line = declare.to_string();
+    for k in 0..count {
+        let item = format!("t{k}{}", if k + 1 < count { "," } else { ";" });
+        if line.len() + item.len() > 100 {
+            s.push_str(line.trim_end());
+            s.push('\n');
+            line = " ".repeat(declare.len());
+        }
+        line.push_str(&item);
+        line.push(' ');
+    }
+    s.push_str(line.trim_end());
+    s.push('\n');
 }
 
 /// A parameter polynomial as `c * a * b + ... - ...`.
@@ -311,6 +340,26 @@ pub struct Statements<'a> {
     pub sincos: Option<&'a dyn Fn(usize) -> String>,
 }
 
+impl Statements<'_> {
+    /// A statement line, `open target = e close`.
+    fn line(&self, s: &mut String, target: &str, e: &str) {
+        s.push_str(self.open);
+        s.push_str(target);
+        s.push_str(" = ");
+        s.push_str(e);
+        s.push_str(self.close);
+        s.push('\n');
+    }
+
+    /// Whether angle `i`'s sin and cos are set at once ([`Statements::sincos`]): where `f`
+    /// uses both.
+    fn both(&self, f: &Function, i: usize) -> bool {
+        self.sincos.is_some()
+            && f.used_trig.contains(&Node::Sin(i))
+            && f.used_trig.contains(&Node::Cos(i))
+    }
+}
+
 /// The decoration of [`Statements::compact`].
 pub struct Compact<'a> {
     /// Before each operation's statement.
@@ -336,40 +385,13 @@ pub fn body(f: &Function, sp: &Spelling<'_>, st: &Statements<'_>) -> (String, Ve
     };
     let mut s = String::new();
     if let Some(c) = &st.compact {
-        if count > 0 {
-            // The slots' declaration, wrapped at about 100 columns.
-            let mut line = c.declare.to_string();
-            for k in 0..count {
-                let item = format!("t{k}{}", if k + 1 < count { "," } else { ";" });
-                if line.len() + item.len() > 100 {
-                    s.push_str(line.trim_end());
-                    s.push('\n');
-                    line = " ".repeat(c.declare.len());
-                }
-                line.push_str(&item);
-                line.push(' ');
-            }
-            s.push_str(line.trim_end());
-            s.push('\n');
-        }
+        declare(&mut s, c.declare, count);
     }
-    let line = |s: &mut String, target: &str, e: &str| {
-        s.push_str(st.open);
-        s.push_str(target);
-        s.push_str(" = ");
-        s.push_str(e);
-        s.push_str(st.close);
-        s.push('\n');
-    };
+    let line = |s: &mut String, target: &str, e: &str| st.line(s, target, e);
     // The arguments are read where the schedule first needs them (a coordinate once, before
     // its first sin, cos or value).
     let mut read_q = std::collections::BTreeSet::new();
-    // The angles whose sin and cos are both used, where they are set at once.
-    let both = |i: usize| {
-        st.sincos.is_some()
-            && f.used_trig.contains(&Node::Sin(i))
-            && f.used_trig.contains(&Node::Cos(i))
-    };
+    let both = |i: usize| st.both(f, i);
     let mut set_both = std::collections::BTreeSet::new();
     for &id in &f.live {
         let node = &f.dag.nodes[id];
@@ -439,357 +461,4 @@ pub fn body(f: &Function, sp: &Spelling<'_>, st: &Statements<'_>) -> (String, Ve
         .map(|r| r.map_or_else(|| (sp.lit)(0.0), |id| names.name(id)))
         .collect();
     (s, outs)
-}
-
-/// A body cut into parts of at most so many operations, each to be its own function (C: gcc's
-/// register allocation grows faster than the function it allocates; `c.rs`'s `PART_OPS`).
-pub struct Pieces {
-    /// Each part's body: its slots' declaration, its loads and statements, and after each
-    /// value that a later part or the outputs read, its store into `w`.
-    pub parts: Vec<Part>,
-    /// One expression per output (`w[k]`, a literal).
-    pub outs: Vec<String>,
-    /// The length of `w`: the carried values' slots, each reused once its value is dead.
-    pub carried: usize,
-}
-
-/// One part of [`Pieces`]: its text and the arguments it reads.
-pub struct Part {
-    pub text: String,
-    pub q: bool,
-    pub u: bool,
-    pub tau: bool,
-    pub udot: bool,
-    pub lambda: bool,
-    /// Whether it reads the hoisted constants `k`.
-    pub k: bool,
-}
-
-/// [`body`] in parts of at most `ops` operations ([`Pieces`]), the values that cross a part
-/// carried in `w` (spelled `w[k]`); [`Statements::compact`] style, each part's slots its own.
-/// A guard is given the carried spelling of its argument (the check is the caller's, after
-/// the parts).
-pub fn pieces(f: &Function, sp: &Spelling<'_>, st: &Statements<'_>, ops: usize) -> Pieces {
-    use std::cmp::Reverse;
-    use std::collections::{BTreeSet, BinaryHeap};
-    use std::fmt::Write;
-    let nodes = &f.dag.nodes;
-    let len = nodes.len();
-    const NONE: usize = usize::MAX;
-    let both = |i: usize| {
-        st.sincos.is_some()
-            && f.used_trig.contains(&Node::Sin(i))
-            && f.used_trig.contains(&Node::Cos(i))
-    };
-    let trig = |n: &Node| matches!(n, Node::Sin(_) | Node::Cos(_));
-    // The part of each node's definition (a sin and cos set at once: the first of the two's).
-    let mut part = vec![NONE; len];
-    let mut angle_part: std::collections::HashMap<usize, usize> = Default::default();
-    let mut count = 0usize;
-    for &id in &f.live {
-        let p = count / ops.max(1);
-        part[id] = match nodes[id] {
-            Node::Sin(i) | Node::Cos(i) if both(i) => *angle_part.entry(i).or_insert(p),
-            _ => p,
-        };
-        if is_op(&nodes[id]) {
-            count += 1;
-        }
-    }
-    let parts = part
-        .iter()
-        .filter(|&&p| p != NONE)
-        .max()
-        .map_or(1, |p| p + 1);
-    // The sin and cos nodes of each angle.
-    let mut trig_ids: std::collections::HashMap<usize, Vec<Id>> = Default::default();
-    for &id in &f.live {
-        if let Node::Sin(i) | Node::Cos(i) = nodes[id] {
-            trig_ids.entry(i).or_default().push(id);
-        }
-    }
-    // The last part that reads each value; the outputs (and guarded arguments) are read after
-    // all parts.
-    let end = parts;
-    let mut last = vec![NONE; len];
-    let mut carried = vec![false; len];
-    let carries = |n: &Node| is_op(n) || trig(n);
-    for &id in &f.live {
-        for a in nodes[id].operands() {
-            if carries(&nodes[a]) && part[a] != part[id] {
-                carried[a] = true;
-            }
-            last[a] = match last[a] {
-                NONE => part[id],
-                l => l.max(part[id]),
-            };
-        }
-    }
-    // What the caller reads after the parts: the outputs, and the guarded arguments (its
-    // checks). Operations carried; leaves other than literals stored by the last part.
-    let guarded = f
-        .live
-        .iter()
-        .filter_map(|&id| match (&nodes[id], st.guard) {
-            (Node::Inv(a) | Node::Sqrt(a), Some(_)) => Some(*a),
-            _ => None,
-        });
-    let read_after: Vec<Id> = f.roots.iter().flatten().copied().chain(guarded).collect();
-    let mut stored_last: Vec<Id> = Vec::new();
-    for &id in &read_after {
-        if carries(&nodes[id]) {
-            carried[id] = true;
-        } else if !matches!(nodes[id], Node::Lit(_)) && !stored_last.contains(&id) {
-            stored_last.push(id);
-        }
-        last[id] = end;
-    }
-    // Slots of `w`: taken at a value's definition, free from the part after its last reader.
-    let mut w = vec![NONE; len];
-    let mut free: BinaryHeap<Reverse<usize>> = BinaryHeap::new();
-    let mut release: Vec<Vec<usize>> = vec![Vec::new(); end + 1];
-    let mut size = 0usize;
-    let mut current = 0usize;
-    let take = |free: &mut BinaryHeap<Reverse<usize>>, size: &mut usize| match free.pop() {
-        Some(Reverse(k)) => k,
-        None => {
-            *size += 1;
-            *size - 1
-        }
-    };
-    // The nodes of each part in schedule order (a sin and cos set at once in the first's).
-    let by_part = {
-        let mut v: Vec<Vec<Id>> = vec![Vec::new(); parts];
-        for &id in &f.live {
-            v[part[id]].push(id);
-        }
-        v
-    };
-    for &id in by_part.iter().flatten() {
-        while current < part[id] {
-            current += 1;
-            for k in std::mem::take(&mut release[current]) {
-                free.push(Reverse(k));
-            }
-        }
-        if carried[id] && carries(&nodes[id]) && w[id] == NONE {
-            let k = take(&mut free, &mut size);
-            w[id] = k;
-            // Free for the part after the last reader (never, for the outputs).
-            if last[id] < end {
-                release[last[id] + 1].push(k);
-            }
-        }
-    }
-    let mut leaf_slot = Vec::new();
-    for &id in &stored_last {
-        leaf_slot.push((id, take(&mut free, &mut size)));
-    }
-    // How the caller spells a value it reads after the parts.
-    let after = |id: Id| -> String {
-        match leaf_slot.iter().find(|(x, _)| *x == id) {
-            Some((_, k)) => format!("w[{k}]"),
-            None if matches!(nodes[id], Node::Lit(_)) => {
-                let bits = match nodes[id] {
-                    Node::Lit(b) => b,
-                    _ => 0,
-                };
-                (sp.lit)(f64::from_bits(bits))
-            }
-            None => format!("w[{}]", w[id]),
-        }
-    };
-    // The parts, one after the other.
-    let mut out_parts: Vec<Part> = Vec::with_capacity(parts);
-    for (p, live) in by_part.iter().enumerate() {
-        // This part's slots: freed after their last reader here (a value read later is in `w`).
-        let mut last_here: Vec<Option<usize>> = vec![None; len];
-        for (pos, &id) in live.iter().enumerate() {
-            for a in nodes[id].operands() {
-                if part[a] == p {
-                    last_here[a] = Some(pos);
-                }
-            }
-        }
-        let mut slot = vec![0u32; len];
-        let mut free_slots: BinaryHeap<Reverse<u32>> = BinaryHeap::new();
-        let mut slots = 0u32;
-        for (pos, &id) in live.iter().enumerate() {
-            if !is_op(&nodes[id]) {
-                continue;
-            }
-            for x in nodes[id].operands() {
-                if part[x] == p && last_here[x] == Some(pos) && is_op(&nodes[x]) {
-                    free_slots.push(Reverse(slot[x]));
-                }
-            }
-            slot[id] = match free_slots.pop() {
-                Some(Reverse(s)) => s,
-                None => {
-                    slots += 1;
-                    slots - 1
-                }
-            };
-            if last_here[id].is_none() {
-                free_slots.push(Reverse(slot[id]));
-            }
-        }
-        let names = Names {
-            dag: &f.dag,
-            sp,
-            slot,
-            tight: true,
-        };
-        let mut s = String::new();
-        let mut info = Part {
-            text: String::new(),
-            q: false,
-            u: false,
-            tau: false,
-            udot: false,
-            lambda: false,
-            k: false,
-        };
-        let indent = st.compact.as_ref().map_or("    ", |c| c.indent);
-        if slots > 0 {
-            let declare = st.compact.as_ref().map_or("    double ", |c| c.declare);
-            let mut line = declare.to_string();
-            for k in 0..slots {
-                let item = format!("t{k}{}", if k + 1 < slots { "," } else { ";" });
-                if line.len() + item.len() > 100 {
-                    s.push_str(line.trim_end());
-                    s.push('\n');
-                    line = " ".repeat(declare.len());
-                }
-                line.push_str(&item);
-                line.push(' ');
-            }
-            s.push_str(line.trim_end());
-            s.push('\n');
-        }
-        let mut loaded: BTreeSet<Node> = BTreeSet::new();
-        let mut set_both = BTreeSet::new();
-        let line = |s: &mut String, target: &str, e: &str| {
-            s.push_str(st.open);
-            s.push_str(target);
-            s.push_str(" = ");
-            s.push_str(e);
-            s.push_str(st.close);
-            s.push('\n');
-        };
-        // A leaf argument read here: loaded once, where first needed.
-        let mut load = |s: &mut String, info: &mut Part, n: &Node| {
-            let (target, e) = match *n {
-                Node::Coord(i) => (format!("q{i}"), (st.element)("q", i)),
-                Node::Rate(i) => (format!("u{i}"), (st.element)("u", i)),
-                Node::Input(i) => (format!("tau{i}"), (st.element)("tau", i)),
-                Node::Accel(i) => (format!("a{i}"), (st.element)("udot", i)),
-                Node::Multiplier(i) => (format!("lambda{i}"), (st.element)("lambda", i)),
-                Node::Const(_) => {
-                    info.k = true;
-                    return;
-                }
-                _ => return,
-            };
-            if loaded.insert(n.clone()) {
-                match n {
-                    Node::Coord(_) => info.q = true,
-                    Node::Rate(_) => info.u = true,
-                    Node::Input(_) => info.tau = true,
-                    Node::Accel(_) => info.udot = true,
-                    _ => info.lambda = true,
-                }
-                line(s, &target, &e);
-            }
-        };
-        // An operand: `w[k]` where it was defined in an earlier part.
-        let operand = |id: Id| -> Option<String> {
-            (part[id] != p && carried[id]).then(|| format!("w[{}]", w[id]))
-        };
-        for &id in live {
-            let node = &nodes[id];
-            match *node {
-                Node::Sin(i) | Node::Cos(i) => {
-                    if part[id] != p {
-                        continue;
-                    }
-                    load(&mut s, &mut info, &Node::Coord(i));
-                    if let (Some(sc), true) = (st.sincos, both(i)) {
-                        if set_both.insert(i) {
-                            s.push_str(&sc(i));
-                            for &tid in trig_ids.get(&i).into_iter().flatten() {
-                                if carried[tid] {
-                                    let _ =
-                                        writeln!(s, "{indent}w[{}]={};", w[tid], names.name(tid));
-                                }
-                            }
-                        }
-                        continue;
-                    }
-                    let (target, e) = match node {
-                        Node::Sin(_) => (format!("s{i}"), format!("{}(q{i})", st.sin)),
-                        _ => (format!("c{i}"), format!("{}(q{i})", st.cos)),
-                    };
-                    line(&mut s, &target, &e);
-                    if carried[id] {
-                        let _ = writeln!(s, "{indent}w[{}]={target};", w[id]);
-                    }
-                    continue;
-                }
-                _ if !is_op(node) => {
-                    load(&mut s, &mut info, node);
-                    continue;
-                }
-                _ => {}
-            }
-            for a in node.operands() {
-                if part[a] != p || !carries(&nodes[a]) {
-                    load(&mut s, &mut info, &nodes[a].clone());
-                }
-            }
-            let checked = match (node, st.guard) {
-                (Node::Inv(a) | Node::Sqrt(a), Some(g)) => {
-                    Some(g(node, &names.name(id), &after(*a)))
-                }
-                _ => None,
-            };
-            if let Some((before, _)) = &checked {
-                s.push_str(before);
-            }
-            s.push_str(indent);
-            names.push_name(&mut s, id);
-            s.push('=');
-            // The right-hand side, each operand from `w` where an earlier part defined it.
-            names.push_rhs_with(&mut s, id, &|s, a| match operand(a) {
-                Some(c) => s.push_str(&c),
-                None => names.push_operand(s, a),
-            });
-            s.push_str(st.close);
-            s.push('\n');
-            if let Some((_, after)) = &checked {
-                s.push_str(after);
-            }
-            if carried[id] {
-                let _ = writeln!(s, "{indent}w[{}]={};", w[id], names.name(id));
-            }
-        }
-        if p + 1 == parts {
-            for &(id, k) in &leaf_slot {
-                load(&mut s, &mut info, &nodes[id].clone());
-                let _ = writeln!(s, "{indent}w[{k}]={};", names.name(id));
-            }
-        }
-        info.text = s;
-        out_parts.push(info);
-    }
-    let outs = f
-        .roots
-        .iter()
-        .map(|r| r.map_or_else(|| (sp.lit)(0.0), after))
-        .collect();
-    Pieces {
-        parts: out_parts,
-        outs,
-        carried: size,
-    }
 }

@@ -84,7 +84,7 @@ impl Unit<'_> {
     }
 
     /// A fallible function's body: each division and square root checked, `ERR_DEGENERATE`
-    /// returned before anything is written.
+    /// returned before anything is written (so never cut into parts).
     pub(super) fn guarded(&self, f: &Function) -> (String, Vec<String>) {
         let up = self.upper.clone();
         let zero = self.prec.lit(0.0);
@@ -100,7 +100,7 @@ impl Unit<'_> {
             ),
         }
         };
-        self.body_with(f, Some(&guard))
+        self.body_with(f, Some(&guard), false)
     }
 
     /// The solver's static helpers: the fused terms, the index tables, Gaussian elimination,
