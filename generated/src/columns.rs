@@ -88,9 +88,9 @@ mod tests {
             m[i][i] += N as f64;
         }
         // Coordinates 0 and N − 1 uncoupled: zeros in L.
-        for i in 1..N {
-            m[0][i] = 0.0;
-            m[i][0] = 0.0;
+        m[0][1..].fill(0.0);
+        for row in m.iter_mut().skip(1) {
+            row[0] = 0.0;
         }
         // M = Lᵀ D L eliminated from the last coordinate: row i is coordinate N − 1 − i.
         let e = |i: usize, j: usize| m[N - 1 - i][N - 1 - j];
