@@ -1,17 +1,17 @@
 //! A model large enough that `forward_dynamics_derivatives` solves its columns by loops after
 //! the straight-line code (a 24-link spatial chain: `M` dense, about 81,000 operations of an
 //! unrolled solve), and its C body, of about 53,000 statements, is cut into part functions,
-//! in every output: the C against central differences of its own
-//! `forward_dynamics` (the articulated-body algorithm, which shares no code with the
-//! derivatives' solve), and the interpreted path (`unicycle linearize`, whose `A` and `B` are
-//! those derivatives) and MATLAB/Octave against the C. (The Rust spelling calls the runtime's
-//! `unicycle_dynamics::columns`, tested there against `M X = B`.)
+//! in every output: the C against central differences of its own `forward_dynamics` (the
+//! articulated-body algorithm, which shares no code with the derivatives' solve); the
+//! interpreted path (`unicycle linearize`, whose `A` and `B` are those derivatives), the
+//! generated Rust (which calls the runtime's `unicycle_dynamics::columns`) and MATLAB/Octave
+//! against the C.
 
 mod common;
 
 use std::process::Command;
 
-use common::run::{c_driver, json_of, run_with_input, scratch, unicycle};
+use common::run::{c_driver, json_of, root, run_with_input, scratch, unicycle};
 
 const N: usize = 24;
 
@@ -101,6 +101,59 @@ int main(void) {
 }
 "#;
 
+/// The generated Rust's `forward_dynamics_derivatives` at the state `input` (`q u tau`), built
+/// in a scratch crate on the runtime crate: `da_dq`, `da_du`, `da_dtau`, row-major.
+fn rust_values(out: &std::path::Path, dir: &std::path::Path, input: &str) -> Vec<f64> {
+    let krate = dir.join("krate");
+    std::fs::create_dir_all(krate.join("src")).unwrap();
+    let dynamics = root().join("generated").canonicalize().unwrap();
+    std::fs::write(
+        krate.join("Cargo.toml"),
+        format!(
+            "[package]\nname = \"chain24\"\nversion = \"0.1.0\"\nedition = \"2021\"\n\n[dependencies]\nunicycle-dynamics = {{ path = {:?} }}\n\n[workspace]\n",
+            dynamics.display().to_string()
+        ),
+    )
+    .unwrap();
+    let module = out.join("rust/chain24.rs").canonicalize().unwrap();
+    let main = format!(
+        "// The generated module's `crate::` paths, from the runtime crate.\n\
+         pub use unicycle_dynamics::{{check_inputs, columns, lazy_pivot, trig, Error}};\n\
+         #[path = {:?}]\n#[allow(dead_code, clippy::all)]\nmod model;\n\
+         use std::io::Read;\n\
+         fn main() {{\n\
+         \x20   let mut s = String::new();\n\
+         \x20   std::io::stdin().read_to_string(&mut s).unwrap();\n\
+         \x20   let v: Vec<f64> = s.split_whitespace().map(|x| x.parse().unwrap()).collect();\n\
+         \x20   let n = model::DOF;\n\
+         \x20   let part = |k: usize| -> [f64; model::DOF] {{ std::array::from_fn(|i| v[k * n + i]) }};\n\
+         \x20   let m = model::Model::new(model::Params::default()).unwrap();\n\
+         \x20   let (dq, du, dt) = m.forward_dynamics_derivatives(&part(0), &part(1), &part(2)).unwrap();\n\
+         \x20   let all: Vec<String> = dq.iter().chain(&du).flatten().chain(dt.iter().flatten()).map(|x| format!(\"{{x:e}}\")).collect();\n\
+         \x20   println!(\"{{}}\", all.join(\" \"));\n\
+         }}\n",
+        module.display().to_string()
+    );
+    std::fs::write(krate.join("src/main.rs"), main).unwrap();
+    // The lock file of the workspace pins the same versions; the target folder is shared with
+    // the user-crate tests.
+    std::fs::copy(root().join("Cargo.lock"), krate.join("Cargo.lock")).unwrap();
+    let o = Command::new(env!("CARGO"))
+        .args(["build", "--offline", "--quiet"])
+        .current_dir(&krate)
+        .env("CARGO_TARGET_DIR", root().join("target/user-crates"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let exe = root().join("target/user-crates/debug/chain24");
+    numbers(
+        run_with_input(&exe, input)
+            .lines()
+            .next()
+            .unwrap_or_default(),
+    )
+}
+
 fn numbers(line: &str) -> Vec<f64> {
     line.split_whitespace()
         .map(|v| v.parse().unwrap())
@@ -127,7 +180,7 @@ fn derivatives_solved_by_loops_agree_everywhere() {
         "derive",
         urdf.to_str().unwrap(),
         "--emit",
-        "c,matlab",
+        "c,matlab,rust",
         "--only",
         "forward_dynamics,forward_dynamics_derivatives",
         "--out",
@@ -205,6 +258,13 @@ fn derivatives_solved_by_loops_agree_everywhere() {
     let r = relative(&interpreted, &got);
     eprintln!("interpreted against C: {r:.1e}");
     assert!(r < 1e-11, "interpreted: {r:e}");
+
+    // The generated Rust, in a crate of its own on the runtime crate (which solves the
+    // columns with `unicycle_dynamics::columns`).
+    let rust = rust_values(&out, &dir, &input.join(" "));
+    let r = relative(&rust, &got);
+    eprintln!("Rust against C: {r:.1e}");
+    assert!(r < 1e-11, "Rust: {r:e}");
 
     // MATLAB/Octave, where installed.
     if Command::new("octave").arg("--version").output().is_err() {
