@@ -4,8 +4,8 @@
 //! in every output: the C against central differences of its own `forward_dynamics` (the
 //! articulated-body algorithm, which shares no code with the derivatives' solve); the
 //! interpreted path (`unicycle linearize`, whose `A` and `B` are those derivatives), the
-//! generated Rust (which calls the runtime's `unicycle_dynamics::columns`) and MATLAB/Octave
-//! against the C.
+//! generated Rust (which calls the runtime's `unicycle_dynamics::columns`), MATLAB/Octave and
+//! the f32 C and Rust against the C.
 
 mod common;
 
@@ -101,9 +101,35 @@ int main(void) {
 }
 "#;
 
+/// The f32 C's `forward_dynamics_derivatives` at the state on standard input.
+const F32_DRIVER: &str = r#"
+#include <stdio.h>
+#include "chain24_f32.h"
+#define N CHAIN24_F32_DOF
+int main(void) {
+    double p[CHAIN24_F32_NPARAMS], v;
+    float x[3][N], dq[N * N], du[N * N], dt[N * N];
+    chain24_f32_model m;
+    int i, w;
+    for (w = 0; w < 3; ++w) for (i = 0; i < N; ++i) {
+        if (scanf("%lf", &v) != 1) return 3;
+        x[w][i] = (float)v;
+    }
+    chain24_f32_default_params(p);
+    if (chain24_f32_init(&m, p)) return 2;
+    if (chain24_f32_forward_dynamics_derivatives(&m, x[0], x[1], x[2], dq, du, dt)) return 4;
+    for (i = 0; i < N * N; ++i) printf("%.9g ", dq[i]);
+    for (i = 0; i < N * N; ++i) printf("%.9g ", du[i]);
+    for (i = 0; i < N * N; ++i) printf("%.9g ", dt[i]);
+    printf("\n");
+    return 0;
+}
+"#;
+
 /// The generated Rust's `forward_dynamics_derivatives` at the state `input` (`q u tau`), built
-/// in a scratch crate on the runtime crate: `da_dq`, `da_du`, `da_dtau`, row-major.
-fn rust_values(out: &std::path::Path, dir: &std::path::Path, input: &str) -> Vec<f64> {
+/// in a scratch crate on the runtime crate: `da_dq`, `da_du`, `da_dtau`, row-major, in f64
+/// and in f32.
+fn rust_values(out: &std::path::Path, dir: &std::path::Path, input: &str) -> (Vec<f64>, Vec<f64>) {
     let krate = dir.join("krate");
     std::fs::create_dir_all(krate.join("src")).unwrap();
     let dynamics = root().join("generated").canonicalize().unwrap();
@@ -131,6 +157,11 @@ fn rust_values(out: &std::path::Path, dir: &std::path::Path, input: &str) -> Vec
          \x20   let (dq, du, dt) = m.forward_dynamics_derivatives(&part(0), &part(1), &part(2)).unwrap();\n\
          \x20   let all: Vec<String> = dq.iter().chain(&du).flatten().chain(dt.iter().flatten()).map(|x| format!(\"{{x:e}}\")).collect();\n\
          \x20   println!(\"{{}}\", all.join(\" \"));\n\
+         \x20   let m = model::f32::Model::new(model::Params::default()).unwrap();\n\
+         \x20   let f = |k: usize| -> [f32; model::DOF] {{ part(k).map(|x| x as f32) }};\n\
+         \x20   let (dq, du, dt) = m.forward_dynamics_derivatives(&f(0), &f(1), &f(2)).unwrap();\n\
+         \x20   let all: Vec<String> = dq.iter().chain(&du).flatten().chain(dt.iter().flatten()).map(|x| format!(\"{{x:e}}\")).collect();\n\
+         \x20   println!(\"{{}}\", all.join(\" \"));\n\
          }}\n",
         module.display().to_string()
     );
@@ -146,11 +177,11 @@ fn rust_values(out: &std::path::Path, dir: &std::path::Path, input: &str) -> Vec
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let exe = root().join("target/user-crates/debug/chain24");
-    numbers(
-        run_with_input(&exe, input)
-            .lines()
-            .next()
-            .unwrap_or_default(),
+    let text = run_with_input(&exe, input);
+    let mut lines = text.lines().map(numbers);
+    (
+        lines.next().unwrap_or_default(),
+        lines.next().unwrap_or_default(),
     )
 }
 
@@ -261,10 +292,20 @@ fn derivatives_solved_by_loops_agree_everywhere() {
 
     // The generated Rust, in a crate of its own on the runtime crate (which solves the
     // columns with `unicycle_dynamics::columns`).
-    let rust = rust_values(&out, &dir, &input.join(" "));
+    let (rust, rust32) = rust_values(&out, &dir, &input.join(" "));
     let r = relative(&rust, &got);
     eprintln!("Rust against C: {r:.1e}");
     assert!(r < 1e-11, "Rust: {r:e}");
+
+    // The f32 twins against the f64 C (measured 1.5e-3 in C: a 24-link chain's M is far from
+    // the identity, and f32 carries about 7 digits).
+    let exe32 = c_driver(&out, "chain24_f32", F32_DRIVER).expect("gcc ran above");
+    let c32 = numbers(run_with_input(&exe32, &input.join(" ")).trim());
+    for (name, v) in [("C f32", &c32), ("Rust f32", &rust32)] {
+        let r = relative(v, &got);
+        eprintln!("{name} against C: {r:.1e}");
+        assert!(v.len() == got.len() && r < 1e-2, "{name}: {r:e}");
+    }
 
     // MATLAB/Octave, where installed.
     if Command::new("octave").arg("--version").output().is_err() {
