@@ -171,11 +171,12 @@ def rust_check(path, args, target, rec):
     return worst > args.tol
 
 
-def svg(rows, kinds, path):
-    """ns per call against N, log-log, one panel per kind of chain."""
+def svg(rows, kinds, path, series=SERIES):
+    """ns per call against N, log-log, one panel per kind of chain; `series`: (row key, label,
+    colour, dash) per line."""
     w, h, pad = 420, 320, 55
     ns = sorted({r["n"] for r in rows})
-    vals = [r[k] for r in rows for k, *_ in SERIES]
+    vals = [r[k] for r in rows for k, *_ in series]
     lo, hi = math.log10(min(vals)) - 0.1, math.log10(max(vals)) + 0.1
     nlo, nhi = math.log2(ns[0]), math.log2(ns[-1])
     parts = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{w * len(kinds)}" height="{h + 40}" '
@@ -200,14 +201,14 @@ def svg(rows, kinds, path):
             parts.append(f'<line x1="{x0 + pad}" x2="{x0 + w - 15}" y1="{py(10 ** e):.1f}" '
                          f'y2="{py(10 ** e):.1f}" stroke="#eee"/>')
         parts.append(f'<text x="{x0 + w / 2}" y="{h - pad + 45}" text-anchor="middle">links N</text>')
-        for key, label, color, dash in SERIES:
+        for key, label, color, dash in series:
             pts = [(px(r["n"]), py(r[key])) for r in rows if r["kind"] == kind]
             line = " ".join(f"{x:.1f},{y:.1f}" for x, y in pts)
             parts.append(f'<polyline points="{line}" fill="none" stroke="{color}" stroke-width="1.6" '
                          f'stroke-dasharray="{dash}"/>')
-        parts.append(f'<rect x="{x0 + pad + 4}" y="18" width="170" height="{14 * len(SERIES) + 4}" '
+        parts.append(f'<rect x="{x0 + pad + 4}" y="18" width="170" height="{14 * len(series) + 4}" '
                      'fill="white" fill-opacity="0.85" stroke="#ccc"/>')
-        for i, (key, label, color, dash) in enumerate(SERIES):
+        for i, (key, label, color, dash) in enumerate(series):
             y = 32 + 14 * i
             parts.append(f'<line x1="{x0 + pad + 8}" x2="{x0 + pad + 30}" y1="{y - 4}" y2="{y - 4}" '
                          f'stroke="{color}" stroke-width="1.6" stroke-dasharray="{dash}"/>')

@@ -10,10 +10,12 @@ states (benches/urdf_pinocchio.py's comparison: the URDF's joint damping added t
 compiled with gcc -O3 -march=native and timed against Pinocchio's C++ (header-only from the pip
 package, the same flags; benches/derivatives_timing.cpp), each side `--runs` times alternating,
 the best of each. Prints a Markdown table: operations, ns per call, the ratio to Pinocchio, C
-lines, gcc seconds and the worst relative error; `--csv FILE` writes the rows. Usage:
+lines, gcc seconds and the worst relative error; `--csv FILE` writes the rows, `--svg FILE` plots
+the chains' times against N. Usage:
 
     derivatives_pinocchio.py [URDF[:free]...] [--chains 2,4,8,16,32] [--kinds planar,spatial]
                              [--runs 3] [--unicycle target/release/unicycle] [--csv FILE]
+                             [--svg FILE]
 """
 import argparse
 import csv
@@ -151,6 +153,13 @@ def one(path, free, args, timer, label):
             "worst": max(worst.values())}
 
 
+# The plot's lines: ours solid, Pinocchio's dashed.
+SERIES = [("fd_ns", "ours: forward derivatives", "#1f77b4", ""),
+          ("aba_derivatives_ns", "computeABADerivatives", "#1f77b4", "6,4"),
+          ("id_ns", "ours: inverse derivatives", "#d62728", ""),
+          ("rnea_derivatives_ns", "computeRNEADerivatives", "#d62728", "6,4")]
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("urdfs", nargs="*", help="URDF robots; ROBOT.urdf:free for a floating base")
@@ -160,6 +169,7 @@ def main():
     ap.add_argument("--states", type=int, default=20)
     ap.add_argument("--unicycle", default="target/release/unicycle")
     ap.add_argument("--csv")
+    ap.add_argument("--svg", help="plot the chains' times against N (log-log) into this file")
     args = ap.parse_args()
     targets = []
     for u in args.urdfs:
@@ -170,21 +180,25 @@ def main():
             sys.exit(f"{path}: has <mimic> joints, which Pinocchio's model leaves uncoupled, so "
                      f"the two would not compare; remove the tags first "
                      f"(sed '/<mimic/d' {path} > nomimic.urdf)")
-        targets.append((path, base == "free", os.path.basename(path) + (" (free)" if base == "free" else "")))
+        targets.append((path, base == "free", os.path.basename(path) + (" (free)" if base == "free" else ""),
+                        None))
     timer = urdf_pinocchio.pinocchio_timer("derivatives_timing.cpp")
     work = tempfile.mkdtemp(prefix="derivatives-chains-")
     for kind in [k for k in args.kinds.split(",") if k]:
         for n in [int(x) for x in args.chains.split(",") if x]:
             path = os.path.join(work, f"chain_{kind}_{n}.urdf")
             open(path, "w").write(chains_pinocchio.chain_urdf(n, kind))
-            targets.append((path, False, f"{kind} chain {n}"))
+            targets.append((path, False, f"{kind} chain {n}", (kind, n)))
     rows = []
     print("| model | joints | forward: operations | ns / Pinocchio's ns | inverse: operations "
           "| ns / Pinocchio's ns | C lines | gcc -O3 | worst error |")
     print("|---|---|---|---|---|---|---|---|---|")
-    for path, free, label in targets:
+    chains = []
+    for path, free, label, chain in targets:
         r = one(path, free, args, timer, label)
         rows.append(r)
+        if chain:
+            chains.append(dict(r, kind=chain[0], n=chain[1]))
         print(f"| {label} | {r['nv']} | {r['fd_ops']} | {r['fd_ns']:.0f} / {r['aba_derivatives_ns']:.0f} = "
               f"{r['fd_ns'] / r['aba_derivatives_ns']:.2f} | {r['id_ops']} | {r['id_ns']:.0f} / "
               f"{r['rnea_derivatives_ns']:.0f} = {r['id_ns'] / r['rnea_derivatives_ns']:.2f} | "
@@ -194,6 +208,8 @@ def main():
             w = csv.DictWriter(f, fieldnames=list(rows[0]))
             w.writeheader()
             w.writerows(rows)
+    if args.svg and chains:
+        chains_pinocchio.svg(chains, sorted({r["kind"] for r in chains}), args.svg, SERIES)
 
 
 if __name__ == "__main__":
