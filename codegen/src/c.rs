@@ -94,9 +94,9 @@ struct Unit<'a> {
 /// 173 s, 60 % of it in LRA's hard register assignment), about 40 s cut. At -O3 -march=native,
 /// the best of alternating runs: chain 16's forward derivatives (45,000 statements) ran in
 /// 7.7 µs whole and 9.9 µs in parts of 16,000; chain 24's (53,000) in 16.5 µs whole and
-/// 15.1 µs cut, its inverse ones (41,000) in 7.2 µs whole and 7.8 µs cut; chain 32's, cut,
-/// took 1.05 and 0.65 times Pinocchio's time, whole 1.23 and 0.72 (another run), and gcc
-/// 63 s for the two, whole 491 s.
+/// 15.1 µs cut, its inverse ones (41,000) in 7.2 µs whole and 7.8 µs cut. Chain 32's, cut,
+/// took 1.05–1.42 and 0.65–0.80 times Pinocchio's time in three runs, whole 1.23 and 0.72 in
+/// one: not clearly faster either way, but gcc took 63–80 s for the two cut, 491 s whole.
 const SPLIT_ABOVE: usize = 50_000;
 
 /// The most statements of a part.
@@ -485,7 +485,7 @@ impl Unit<'_> {
             );
         }
         let a = f.args;
-        let args: Vec<(&str, bool)> = [
+        let args: Vec<&str> = [
             ("q", true),
             ("u", a.u),
             ("tau", a.tau),
@@ -493,17 +493,14 @@ impl Unit<'_> {
             ("lambda", a.lambda),
         ]
         .into_iter()
-        .filter(|&(_, has)| has)
+        .filter_map(|(n, has)| has.then_some(n))
         .collect();
+        let params: Vec<String> = args.iter().map(|n| format!("const {ty} *{n}")).collect();
         let mut call = String::new();
         let _ = writeln!(call, "    {ty} w[{}];", carried.max(1));
         for part in parts {
             let name = format!("{p}_part{count}");
             *count += 1;
-            let params: Vec<String> = args
-                .iter()
-                .map(|(n, _)| format!("const {ty} *{n}"))
-                .collect();
             let _ = writeln!(
                 text,
                 "static {up}_NOINLINE void {name}(const {p}_model *m, {}, {ty} *w)\n{{",
@@ -521,15 +518,14 @@ impl Unit<'_> {
             } else {
                 text.push_str("    (void)m;\n");
             }
-            for (n, _) in &args {
+            for n in &args {
                 if !reads(n) {
                     let _ = writeln!(text, "    (void){n};");
                 }
             }
             text.push_str(&part.text);
             text.push_str("}\n\n");
-            let names: Vec<&str> = args.iter().map(|(n, _)| *n).collect();
-            let _ = writeln!(call, "    {name}(m, {}, w);", names.join(", "));
+            let _ = writeln!(call, "    {name}(m, {}, w);", args.join(", "));
         }
         call
     }
