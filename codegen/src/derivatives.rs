@@ -24,11 +24,11 @@ use crate::table::Ctx;
 /// Above this many operations of their unrolled solve (`w (4 nnz(L) + n)` for `w` columns:
 /// `6n³` for a chain) `forward_dynamics_derivatives` leaves its columns to loops after the
 /// straight-line code ([`Columns`]), where unrolled they would be code larger than the
-/// caches. Measured (C, gcc -O3 -march=native, spatial chains, against Pinocchio's
-/// `computeABADerivatives`): at 32 links (193,000 operations) 3.69× Pinocchio's time unrolled,
-/// 1.23× by loops; at 24 links 0.94× by loops; at 8 links (3,300) the loops were 15 % slower
-/// than unrolled, at 16 (24,000) even.
-pub const COLUMNS_BY_LOOPS_ABOVE: usize = 40_000;
+/// caches. Measured (C, gcc -O3 -march=native, spatial chains, alternating, loops in blocks of
+/// 32 columns): 8 links (2,900 operations) 2.2 µs unrolled against 3.0 by loops, 12 (9,900)
+/// 4.2 against 5.5, 14 (15,900) 6.6 against 7.5, 16 (23,800) 9.8 against 7.2; at 32 links
+/// (193,000) unrolled took 3.69× Pinocchio's time, by loops in blocks of 8 1.23×.
+pub const COLUMNS_BY_LOOPS_ABOVE: usize = 20_000;
 
 /// How a row's derivatives are taken.
 #[derive(Clone, Copy, PartialEq, Eq)]

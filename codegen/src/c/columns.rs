@@ -1,7 +1,8 @@
 //! `M X = B` for many columns by loops (`plan::Columns`): the C spelling of the runtime's
-//! `unicycle_dynamics::columns`, printed once into the file whose function needs it. Eight
-//! columns at a time in an accumulator that gcc keeps in registers (the block's width a
-//! constant once `P_columns_block` is inlined); the factor's zeros (a tree's) skipped.
+//! `unicycle_dynamics::columns`, printed once into the file whose function needs it. 32, 16,
+//! then 8 columns at a time in an accumulator that gcc keeps in registers (the block's width a
+//! constant once `P_columns_block` is inlined: independent chains of multiply-adds enough to
+//! fill the processor's units); the factor's zeros (a tree's) skipped.
 
 /// The helpers, `@p` standing for the file's prefix, `@UP` for its macros', `@T` for the
 /// float type and `@ZERO` for its zero.
@@ -12,7 +13,7 @@ const HELPERS: &str = "\
    row, d the reciprocal pivots (as unicycle_dynamics::columns). */
 static inline void @p_columns_block(const @T *l, const @T *d, @T *x, int w, int nc)
 {
-    @T acc[8];
+    @T acc[32];
     int i, k, c;
     for (i = 0; i < @UP_DOF; ++i) {
         @T *xi = x + (@UP_DOF - 1 - i) * w;
@@ -55,8 +56,16 @@ static inline void @p_columns_block(const @T *l, const @T *d, @T *x, int w, int 
 static void @p_columns(const @T *l, const @T *d, @T *x, int w)
 {
     int c0;
-    for (c0 = 0; c0 + 8 <= w; c0 += 8) {
+    for (c0 = 0; c0 + 32 <= w; c0 += 32) {
+        @p_columns_block(l, d, x + c0, w, 32);
+    }
+    if (c0 + 16 <= w) {
+        @p_columns_block(l, d, x + c0, w, 16);
+        c0 += 16;
+    }
+    if (c0 + 8 <= w) {
         @p_columns_block(l, d, x + c0, w, 8);
+        c0 += 8;
     }
     if (c0 < w) {
         @p_columns_block(l, d, x + c0, w, w - c0);
