@@ -1,11 +1,12 @@
 //! A model large enough that `forward_dynamics_derivatives` solves its columns by loops after
 //! the straight-line code (a 24-link spatial chain: `M` dense, about 81,000 operations of an
-//! unrolled solve), and its C body, of about 53,000 statements, is cut into part functions,
-//! in every output: the C against central differences of its own `forward_dynamics` (the
-//! articulated-body algorithm, which shares no code with the derivatives' solve); the
-//! interpreted path (`unicycle linearize`, whose `A` and `B` are those derivatives), the
-//! generated Rust (which calls the runtime's `unicycle_dynamics::columns`), MATLAB/Octave and
-//! the f32 C and Rust against the C.
+//! unrolled solve) and both derivatives take their pair terms by loops (300 pairs), in every
+//! output: the C against central differences of its own `forward_dynamics` (the
+//! articulated-body algorithm, which shares no code with the derivatives' solve) and
+//! `inverse_dynamics` (the link-frame recursion, which shares none with the pair terms); the
+//! interpreted path (`unicycle linearize`, whose `A` and `B` are the forward derivatives), the
+//! generated Rust (which calls the runtime's `unicycle_dynamics::columns` and `pairs`),
+//! MATLAB/Octave and the f32 C and Rust against the C.
 
 mod common;
 
@@ -57,16 +58,20 @@ fn chain() -> String {
     s + "</robot>\n"
 }
 
-/// The state: every joint turned and moving, every input set.
-fn state() -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+/// The state: every joint turned and moving, every input set (and, for the inverse
+/// dynamics, every acceleration: the fourth).
+fn state() -> (Vec<f64>, Vec<f64>, Vec<f64>, Vec<f64>) {
     let q = (0..N).map(|i| 0.3 * ((i as f64) * 1.7).sin()).collect();
     let u = (0..N).map(|i| 0.5 * ((i as f64) * 0.9).cos()).collect();
     let tau = (0..N).map(|i| 0.2 * ((i as f64) * 2.3).sin()).collect();
-    (q, u, tau)
+    let udot = (0..N).map(|i| 0.7 * ((i as f64) * 1.3).cos()).collect();
+    (q, u, tau, udot)
 }
 
 /// Prints `da_dq`, `da_du`, `da_dtau` (row-major), then each column of the three by central
-/// differences of `forward_dynamics` (step 1e-6).
+/// differences of `forward_dynamics` (step 1e-6); then `dtau_dq`, `dtau_du` at the
+/// accelerations (the fourth vector read), and each column of the two by central differences
+/// of `inverse_dynamics`.
 const DRIVER: &str = r#"
 #include <stdio.h>
 #include <string.h>
@@ -74,10 +79,10 @@ const DRIVER: &str = r#"
 #define N CHAIN24_DOF
 int main(void) {
     double p[CHAIN24_NPARAMS], q[N], u[N], tau[N], dq[N * N], du[N * N], dt[N * N];
-    double x[3][N], ap[N], am[N], h = 1e-6;
+    double x[4][N], ap[N], am[N], h = 1e-6;
     chain24_model m;
     int i, j, w;
-    for (w = 0; w < 3; ++w) for (i = 0; i < N; ++i) if (scanf("%lf", &x[w][i]) != 1) return 3;
+    for (w = 0; w < 4; ++w) for (i = 0; i < N; ++i) if (scanf("%lf", &x[w][i]) != 1) return 3;
     memcpy(q, x[0], sizeof q); memcpy(u, x[1], sizeof u); memcpy(tau, x[2], sizeof tau);
     chain24_default_params(p);
     if (chain24_init(&m, p)) return 2;
@@ -97,6 +102,21 @@ int main(void) {
         }
     }
     printf("\n");
+    chain24_inverse_dynamics_derivatives(&m, q, u, x[3], dq, du);
+    for (i = 0; i < N * N; ++i) printf("%.17g ", dq[i]);
+    for (i = 0; i < N * N; ++i) printf("%.17g ", du[i]);
+    printf("\n");
+    for (w = 0; w < 2; ++w) {
+        for (j = 0; j < N; ++j) {
+            double xp[4][N], xm[4][N];
+            memcpy(xp, x, sizeof x); memcpy(xm, x, sizeof x);
+            xp[w][j] += h; xm[w][j] -= h;
+            chain24_inverse_dynamics(&m, xp[0], xp[1], xp[3], ap);
+            chain24_inverse_dynamics(&m, xm[0], xm[1], xm[3], am);
+            for (i = 0; i < N; ++i) printf("%.17g ", (ap[i] - am[i]) / (2 * h));
+        }
+    }
+    printf("\n");
     return 0;
 }
 "#;
@@ -108,10 +128,10 @@ const F32_DRIVER: &str = r#"
 #define N CHAIN24_F32_DOF
 int main(void) {
     double p[CHAIN24_F32_NPARAMS], v;
-    float x[3][N], dq[N * N], du[N * N], dt[N * N];
+    float x[4][N], dq[N * N], du[N * N], dt[N * N];
     chain24_f32_model m;
     int i, w;
-    for (w = 0; w < 3; ++w) for (i = 0; i < N; ++i) {
+    for (w = 0; w < 4; ++w) for (i = 0; i < N; ++i) {
         if (scanf("%lf", &v) != 1) return 3;
         x[w][i] = (float)v;
     }
@@ -121,14 +141,17 @@ int main(void) {
     for (i = 0; i < N * N; ++i) printf("%.9g ", dq[i]);
     for (i = 0; i < N * N; ++i) printf("%.9g ", du[i]);
     for (i = 0; i < N * N; ++i) printf("%.9g ", dt[i]);
+    chain24_f32_inverse_dynamics_derivatives(&m, x[0], x[1], x[3], dq, du);
+    for (i = 0; i < N * N; ++i) printf("%.9g ", dq[i]);
+    for (i = 0; i < N * N; ++i) printf("%.9g ", du[i]);
     printf("\n");
     return 0;
 }
 "#;
 
-/// The generated Rust's `forward_dynamics_derivatives` at the state `input` (`q u tau`), built
-/// in a scratch crate on the runtime crate: `da_dq`, `da_du`, `da_dtau`, row-major, in f64
-/// and in f32.
+/// The generated Rust's `forward_dynamics_derivatives` at the state `input` (`q u tau udot`),
+/// built in a scratch crate on the runtime crate: `da_dq`, `da_du`, `da_dtau`, then the inverse
+/// derivatives `dtau_dq`, `dtau_du` at `udot`, row-major, in f64 and in f32.
 fn rust_values(out: &std::path::Path, dir: &std::path::Path, input: &str) -> (Vec<f64>, Vec<f64>) {
     let krate = dir.join("krate");
     std::fs::create_dir_all(krate.join("src")).unwrap();
@@ -144,7 +167,7 @@ fn rust_values(out: &std::path::Path, dir: &std::path::Path, input: &str) -> (Ve
     let module = out.join("rust/chain24.rs").canonicalize().unwrap();
     let main = format!(
         "// The generated module's `crate::` paths, from the runtime crate.\n\
-         pub use unicycle_dynamics::{{check_inputs, columns, lazy_pivot, trig, Error}};\n\
+         pub use unicycle_dynamics::{{check_inputs, columns, lazy_pivot, pairs, trig, Error}};\n\
          #[path = {:?}]\n#[allow(dead_code, clippy::all)]\nmod model;\n\
          use std::io::Read;\n\
          fn main() {{\n\
@@ -155,12 +178,14 @@ fn rust_values(out: &std::path::Path, dir: &std::path::Path, input: &str) -> (Ve
          \x20   let part = |k: usize| -> [f64; model::DOF] {{ std::array::from_fn(|i| v[k * n + i]) }};\n\
          \x20   let m = model::Model::new(model::Params::default()).unwrap();\n\
          \x20   let (dq, du, dt) = m.forward_dynamics_derivatives(&part(0), &part(1), &part(2)).unwrap();\n\
-         \x20   let all: Vec<String> = dq.iter().chain(&du).flatten().chain(dt.iter().flatten()).map(|x| format!(\"{{x:e}}\")).collect();\n\
+         \x20   let (iq, iu) = m.inverse_dynamics_derivatives(&part(0), &part(1), &part(3));\n\
+         \x20   let all: Vec<String> = dq.iter().chain(&du).flatten().chain(dt.iter().flatten()).chain(iq.iter().chain(&iu).flatten()).map(|x| format!(\"{{x:e}}\")).collect();\n\
          \x20   println!(\"{{}}\", all.join(\" \"));\n\
          \x20   let m = model::f32::Model::new(model::Params::default()).unwrap();\n\
          \x20   let f = |k: usize| -> [f32; model::DOF] {{ part(k).map(|x| x as f32) }};\n\
          \x20   let (dq, du, dt) = m.forward_dynamics_derivatives(&f(0), &f(1), &f(2)).unwrap();\n\
-         \x20   let all: Vec<String> = dq.iter().chain(&du).flatten().chain(dt.iter().flatten()).map(|x| format!(\"{{x:e}}\")).collect();\n\
+         \x20   let (iq, iu) = m.inverse_dynamics_derivatives(&f(0), &f(1), &f(3));\n\
+         \x20   let all: Vec<String> = dq.iter().chain(&du).flatten().chain(dt.iter().flatten()).chain(iq.iter().chain(&iu).flatten()).map(|x| format!(\"{{x:e}}\")).collect();\n\
          \x20   println!(\"{{}}\", all.join(\" \"));\n\
          }}\n",
         module.display().to_string()
@@ -201,6 +226,14 @@ fn relative(a: &[f64], b: &[f64]) -> f64 {
         / scale
 }
 
+/// [`relative`] of the forward derivatives (the first `3 N²` entries) and of the inverse
+/// ones (the rest), the larger.
+fn relative_each(a: &[f64], b: &[f64]) -> f64 {
+    assert_eq!(a.len(), b.len());
+    let k = 3 * N * N;
+    relative(&a[..k], &b[..k]).max(relative(&a[k..], &b[k..]))
+}
+
 #[test]
 fn derivatives_solved_by_loops_agree_everywhere() {
     let dir = scratch("columns");
@@ -213,7 +246,7 @@ fn derivatives_solved_by_loops_agree_everywhere() {
         "--emit",
         "c,matlab,rust",
         "--only",
-        "forward_dynamics,forward_dynamics_derivatives",
+        "forward_dynamics,forward_dynamics_derivatives,inverse_dynamics,inverse_dynamics_derivatives",
         "--out",
         out.to_str().unwrap(),
     ]);
@@ -223,15 +256,21 @@ fn derivatives_solved_by_loops_agree_everywhere() {
         c.contains("chain24_columns(l_, d_, x_ + 0, 24);"),
         "the columns are not solved by loops"
     );
-    assert!(
-        c.contains("chain24_part1(m, q, u, tau, w);"),
-        "the body is not cut into parts"
-    );
-    let (q, u, tau) = state();
+    for call in [
+        "chain24_pairs(p_, x_, x_ + 576, -1.0);",
+        "chain24_pairs(p_, dtau_dq, dtau_du, 1.0);",
+    ] {
+        assert!(
+            c.contains(call),
+            "the pair terms are not taken by loops: {call}"
+        );
+    }
+    let (q, u, tau, udot) = state();
     let input: Vec<String> = q
         .iter()
         .chain(&u)
         .chain(&tau)
+        .chain(&udot)
         .map(|v| format!("{v:.17e}"))
         .collect();
     let Some(exe) = c_driver(&out, "chain24", DRIVER) else {
@@ -258,6 +297,18 @@ fn derivatives_solved_by_loops_agree_everywhere() {
         eprintln!("C {name} against central differences: {r:.1e}");
         assert!(r < 1e-6, "C {name}: {r:e}");
     }
+    // The inverse derivatives: line 3 against line 4, column by column.
+    let inverse = numbers(lines.next().unwrap());
+    let fd = numbers(lines.next().unwrap());
+    for (w, name) in ["dtau_dq", "dtau_du"].iter().enumerate() {
+        let want: Vec<f64> = (0..N * N)
+            .map(|k| fd[(w * N + k % N) * N + k / N])
+            .collect();
+        let r = relative(&inverse[w * N * N..(w + 1) * N * N], &want);
+        eprintln!("C {name} against central differences: {r:.1e}");
+        assert!(r < 1e-7, "C {name}: {r:e}");
+    }
+    let got: Vec<f64> = got.into_iter().chain(inverse).collect();
 
     // The interpreted path: A = [0 I; da_dq da_du], B = [0; da_dtau].
     let mut args = vec!["linearize".to_string(), urdf.to_str().unwrap().to_string()];
@@ -286,14 +337,14 @@ fn derivatives_solved_by_loops_agree_everywhere() {
         interpreted[N * N + i * N..N * N + (i + 1) * N].copy_from_slice(&a[N..]);
         interpreted[2 * N * N + i * N..2 * N * N + (i + 1) * N].copy_from_slice(&b);
     }
-    let r = relative(&interpreted, &got);
+    let r = relative(&interpreted, &got[..3 * N * N]);
     eprintln!("interpreted against C: {r:.1e}");
     assert!(r < 1e-11, "interpreted: {r:e}");
 
     // The generated Rust, in a crate of its own on the runtime crate (which solves the
     // columns with `unicycle_dynamics::columns`).
     let (rust, rust32) = rust_values(&out, &dir, &input.join(" "));
-    let r = relative(&rust, &got);
+    let r = relative_each(&rust, &got);
     eprintln!("Rust against C: {r:.1e}");
     assert!(r < 1e-11, "Rust: {r:e}");
 
@@ -302,9 +353,10 @@ fn derivatives_solved_by_loops_agree_everywhere() {
     let exe32 = c_driver(&out, "chain24_f32", F32_DRIVER).expect("gcc ran above");
     let c32 = numbers(run_with_input(&exe32, &input.join(" ")).trim());
     for (name, v) in [("C f32", &c32), ("Rust f32", &rust32)] {
-        let r = relative(v, &got);
+        assert_eq!(v.len(), got.len(), "{name}");
+        let r = relative_each(v, &got);
         eprintln!("{name} against C: {r:.1e}");
-        assert!(v.len() == got.len() && r < 1e-2, "{name}: {r:e}");
+        assert!(r < 1e-2, "{name}: {r:e}");
     }
 
     // MATLAB/Octave, where installed.
@@ -320,11 +372,14 @@ fn derivatives_solved_by_loops_agree_everywhere() {
         format!("[{}]'", s.join(", "))
     };
     let script = format!(
-        "p = chain24_default_params(); [dq, du, dt] = chain24_forward_dynamics_derivatives(p, {}, {}, {}); \
-         x = [reshape(dq', 1, []), reshape(du', 1, []), reshape(dt', 1, [])]; printf('%.17g ', x); printf('\\n');",
-        vec(&q),
-        vec(&u),
-        vec(&tau)
+        "p = chain24_default_params(); [dq, du, dt] = chain24_forward_dynamics_derivatives(p, {q}, {u}, {t}); \
+         [iq, iu] = chain24_inverse_dynamics_derivatives(p, {q}, {u}, {a}); \
+         x = [reshape(dq', 1, []), reshape(du', 1, []), reshape(dt', 1, []), reshape(iq', 1, []), reshape(iu', 1, [])]; \
+         printf('%.17g ', x); printf('\\n');",
+        q = vec(&q),
+        u = vec(&u),
+        t = vec(&tau),
+        a = vec(&udot)
     );
     let mfile = out.join("matlab/chain24/chain24_forward_dynamics_derivatives.m");
     assert!(
@@ -346,7 +401,8 @@ fn derivatives_solved_by_loops_agree_everywhere() {
         String::from_utf8_lossy(&o.stderr)
     );
     let m = numbers(text.lines().next().unwrap_or_default());
-    let r = relative(&m, &got);
+    assert_eq!(m.len(), got.len(), "MATLAB");
+    let r = relative_each(&m, &got);
     eprintln!("MATLAB against C: {r:.1e}");
     assert!(r < 1e-11, "MATLAB: {r:e}");
 }

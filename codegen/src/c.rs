@@ -16,6 +16,7 @@ use crate::Error;
 mod columns;
 mod constraints;
 mod free;
+mod pairs;
 mod trig;
 
 /// The precision of one C translation unit.
@@ -455,8 +456,9 @@ impl Unit<'_> {
             }),
             sincos: Some(&sincos),
         };
-        // The statements: not the trigonometry, nor the loops that solve columns.
-        let statements = f.ops.total() - f.ops.trig - f.columns.as_ref().map_or(0, |c| c.ops);
+        // The statements: not the trigonometry, nor the loops (columns, pairs).
+        let loops = f.columns.as_ref().map_or(0, |c| c.ops) + f.pairs.as_ref().map_or(0, |p| p.ops);
+        let statements = f.ops.total() - f.ops.trig - loops;
         if split && statements > SPLIT_ABOVE {
             // As few parts as the bound allows, of equal size.
             let parts = statements.div_ceil(PART_OPS);
@@ -569,6 +571,16 @@ impl Unit<'_> {
             c.push_str(&self.unit_check());
         }
         c.push_str(&stmts);
+        let (outs, pairs) = match &f.pairs {
+            Some(pairs) => {
+                let (v, rest) = outs.split_at(pairs.vectors());
+                (rest.to_vec(), Some((pairs, self.pair_vectors(v))))
+            }
+            None => (outs, None),
+        };
+        if let Some((_, v)) = &pairs {
+            c.push_str(v);
+        }
         match row.outs {
             [Out::Scalar] if !row.fallible => {
                 let _ = writeln!(c, "    return {};", outs[0]);
@@ -594,6 +606,10 @@ impl Unit<'_> {
                 }
             }
             _ => c.push_str(&self.outputs(row, &outs, "    ")),
+        }
+        if let Some((pairs, _)) = pairs {
+            let names = Self::out_names(row);
+            let _ = writeln!(c, "{}", self.pairs_call(pairs, &names[0], &names[1]));
         }
         if row.fallible {
             let _ = writeln!(c, "    return {up}_OK;");
@@ -650,7 +666,10 @@ impl Unit<'_> {
                 checks.push(check);
             }
         }
-        let solved = f.columns.as_ref().map(|cols| self.columns(cols, &outs));
+        let solved = f
+            .columns
+            .as_ref()
+            .map(|cols| self.columns(cols, f.pairs.as_ref(), &outs));
         let outs = match &solved {
             Some((_, x)) => x.clone(),
             None => {
@@ -692,11 +711,20 @@ impl Unit<'_> {
     /// A [`Function::columns`] solve: the right-hand sides and the factor into arrays, the
     /// loops (`<m>_columns`, one call per output), the check that every entry is finite;
     /// and the entries' names for the outputs.
-    fn columns(&self, cols: &crate::plan::Columns, outs: &[String]) -> (String, Vec<String>) {
+    fn columns(
+        &self,
+        cols: &crate::plan::Columns,
+        pairs: Option<&crate::plan::Pairs>,
+        outs: &[String],
+    ) -> (String, Vec<String>) {
         let (p, up, ty) = (self.prefix, &self.upper, self.ty());
         let total = cols.outputs();
         let lower = cols.lower().max(1);
         let mut c = String::new();
+        let (vectors, outs) = outs.split_at(pairs.map_or(0, crate::plan::Pairs::vectors));
+        if pairs.is_some() {
+            c.push_str(&self.pair_vectors(vectors));
+        }
         let _ = writeln!(c, "    {ty} x_[{total}];");
         let _ = writeln!(
             c,
@@ -714,6 +742,10 @@ impl Unit<'_> {
         for (i, v) in b.iter().enumerate() {
             let _ = writeln!(c, "        x_[{i}] = {v};");
         }
+        if let Some(pairs) = pairs {
+            let du = format!("x_ + {}", cols.n * cols.n);
+            let _ = writeln!(c, "    {}", self.pairs_call(pairs, "x_", &du));
+        }
         let mut at = 0;
         for &w in &cols.widths {
             let _ = writeln!(c, "        {p}_columns(l_, d_, x_ + {at}, {w});");
@@ -726,6 +758,22 @@ impl Unit<'_> {
         );
         let names = (0..total).map(|i| format!("x_[{i}]")).collect();
         (c, names)
+    }
+
+    /// The vectors of a [`Function::pairs`] into `p_`.
+    fn pair_vectors(&self, vectors: &[String]) -> String {
+        let mut c = String::new();
+        let _ = writeln!(c, "    {} p_[{}];", self.ty(), vectors.len().max(1));
+        for (i, v) in vectors.iter().enumerate() {
+            let _ = writeln!(c, "    p_[{i}] = {v};");
+        }
+        c
+    }
+
+    /// The call of `<m>_pairs` that adds the pair terms to `dq` and `du`.
+    fn pairs_call(&self, pairs: &crate::plan::Pairs, dq: &str, du: &str) -> String {
+        let sign = self.prec.lit(if pairs.negate { -1.0 } else { 1.0 });
+        format!("    {}_pairs(p_, {dq}, {du}, {sign});", self.prefix)
     }
 
     /// A [`Kind::PerFrame`] row: a `switch` on the frame, each case one frame's body and
@@ -906,7 +954,14 @@ impl Unit<'_> {
         let _ = writeln!(c, "}}\n");
 
         let mut helpers = plan.constrained;
+        let mut pair_helper = true;
         for row in self.rows() {
+            // The pair loops' helper before its first user.
+            if let Some(pairs) = plan.get(row.id).and_then(|f| f.pairs.as_ref()) {
+                if std::mem::take(&mut pair_helper) {
+                    c.push_str(&pairs::helpers(p, up, ty, &pairs.coord, &pairs.parent));
+                }
+            }
             let text = match row.kind {
                 Kind::Straight => match plan.get(row.id) {
                     Some(f) => self.straight(row, f),

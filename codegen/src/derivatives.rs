@@ -18,7 +18,7 @@ use unicycle_derive::graph::{Graph, Id};
 use unicycle_derive::ir::Var;
 use unicycle_derive::Error;
 
-use crate::plan::Columns;
+use crate::plan::{Columns, Pairs, PAIR_OPS};
 use crate::table::Ctx;
 
 /// Above this many operations of their unrolled solve (`w (4 nnz(L) + n)` for `w` columns:
@@ -29,6 +29,17 @@ use crate::table::Ctx;
 /// 4.2 against 5.5, 14 (15,900) 6.6 against 7.5, 16 (23,800) 9.8 against 7.2; at 32 links
 /// (193,000) unrolled took 3.69× Pinocchio's time, by loops in blocks of 8 1.23×.
 pub const COLUMNS_BY_LOOPS_ABOVE: usize = 20_000;
+
+/// At and above this many operations of the pair loops ([`PAIR_OPS`] per pair of motions)
+/// `inverse_dynamics_derivatives` and `forward_dynamics_derivatives` (where it solves its
+/// columns by loops) leave the pair terms to loops after the straight-line code
+/// ([`Pairs`]), where the unrolled dot products would take no fewer operations than the
+/// loops' bound times [`PAIRS_AT_MOST`] (the planar chains' vectors have zeros that
+/// unrolled code skips).
+pub const PAIRS_BY_LOOPS_ABOVE: usize = 10_000;
+
+/// The loops' operations at most this many times the unrolled pair terms' (in tenths).
+const PAIRS_AT_MOST: usize = 13;
 
 /// How a row's derivatives are taken.
 #[derive(Clone, Copy, PartialEq, Eq)]
@@ -76,15 +87,101 @@ pub fn inverse_dynamics(c: &mut Ctx, how: How) -> Result<Vec<Id>, Error> {
     Ok(out)
 }
 
+/// Pair terms for loops: the per-motion vectors, what the loops add to (`∂τ/∂q`, `∂τ/∂u`
+/// without the pairs) and the loops' plan.
+struct Looped {
+    vectors: Vec<Id>,
+    extra_q: Vec<Id>,
+    extra_u: Vec<Id>,
+    plan: Pairs,
+}
+
+/// The analytical derivatives' pair terms and what is added to them (`Lowered::pair_terms`),
+/// where loops over the pairs are worth it ([`PAIRS_BY_LOOPS_ABOVE`]).
+fn pairs_by_loops(c: &Ctx) -> Option<Looped> {
+    let (terms, extra_q, extra_u) = c.ir.pair_terms.as_ref()?;
+    let (dq, du) = c.ir.inverse_dynamics_derivatives.as_ref()?;
+    let plan = Pairs {
+        n: c.n,
+        coord: terms.coord.clone(),
+        parent: terms.parent.clone(),
+        negate: false,
+        ops: 0,
+    };
+    let looped = PAIR_OPS * plan.pairs();
+    if looped < PAIRS_BY_LOOPS_ABOVE {
+        return None;
+    }
+    // The nodes only the unrolled pair terms need.
+    let base: Vec<Id> = terms
+        .vectors
+        .iter()
+        .chain(extra_q)
+        .chain(extra_u)
+        .copied()
+        .collect();
+    let all: Vec<Id> = base.iter().chain(dq).chain(du).copied().collect();
+    let unrolled = c.ir.graph.reachable(&all).len() - c.ir.graph.reachable(&base).len();
+    (10 * looped <= PAIRS_AT_MOST * unrolled).then(|| Looped {
+        vectors: terms.vectors.clone(),
+        extra_q: extra_q.clone(),
+        extra_u: extra_u.clone(),
+        plan,
+    })
+}
+
+/// The row `inverse_dynamics_derivatives`: [`inverse_dynamics`], or where loops over the
+/// pairs are worth it, the per-motion vectors and what the loops add to ([`Pairs`]).
+pub fn inverse_dynamics_row(c: &mut Ctx, how: How) -> Result<Vec<Id>, Error> {
+    if how == How::Analytical {
+        if let Some(l) = pairs_by_loops(c) {
+            c.pairs = Some(l.plan);
+            return Ok(l
+                .vectors
+                .into_iter()
+                .chain(l.extra_q)
+                .chain(l.extra_u)
+                .collect());
+        }
+    }
+    inverse_dynamics(c, how)
+}
+
 /// `(∂u̇/∂q, ∂u̇/∂u, ∂u̇/∂τ)` of the forward dynamics, row-major; empty where the model has
 /// no analytical derivatives and they are asked.
 pub fn forward_dynamics(c: &mut Ctx, how: How) -> Result<Vec<Id>, Error> {
-    // ∂τ_ID/∂q and ∂τ_ID/∂u, row-major.
-    let d = inverse_dynamics(c, how)?;
+    let (n, n_in) = (c.n, c.n_in);
+    // M from the analytical derivatives' composite inertias where the model has them (a dot
+    // product per pair, on the `Y S` the derivatives take anyway: spatial chains 8 / 16 / 32
+    // 13,226 → 11,686, 56,554 → 45,495, 314,874 → 236,018 operations), else the rows'.
+    // Forward mode keeps the rows' (measured: UR5, whose plan takes forward mode, 3,760
+    // operations with the rows' M and 4,273 with the composite one, whose inertias forward
+    // mode does not share).
+    let mass: Vec<Vec<Id>> = match (&c.ir.composite_mass, how) {
+        (Some(m), How::Analytical) => m.chunks(n.max(1)).map(<[Id]>::to_vec).collect(),
+        (None, How::Analytical) => return Ok(Vec::new()),
+        _ => c.ir.rows.mass.clone(),
+    };
+    let factor = factor(&mut c.ir.graph, &mass)?;
+    let nonzero: usize = factor.l.iter().map(|r| r.iter().flatten().count()).sum();
+    let by_loops = (2 * n + n_in) * (4 * nonzero + n) > COLUMNS_BY_LOOPS_ABOVE;
+    // ∂τ_ID/∂q and ∂τ_ID/∂u, row-major; where the loops take the pair terms, only what is
+    // added to them (the loops subtract them from the right-hand sides).
+    let pairs = match (by_loops, how) {
+        (true, How::Analytical) => pairs_by_loops(c),
+        _ => None,
+    };
+    let (vectors, d) = match pairs {
+        Some(mut l) => {
+            l.plan.negate = true;
+            c.pairs = Some(l.plan);
+            (l.vectors, l.extra_q.into_iter().chain(l.extra_u).collect())
+        }
+        None => (Vec::new(), inverse_dynamics(c, how)?),
+    };
     if d.is_empty() {
         return Ok(Vec::new());
     }
-    let (n, n_in) = (c.n, c.n_in);
     let (tq, tu) = d.split_at(n * n);
     let forces = c.ir.rows.forces.clone();
     // ∂E/∂x, one column per x.
@@ -111,16 +208,6 @@ pub fn forward_dynamics(c: &mut Ctx, how: How) -> Result<Vec<Id>, Error> {
             .collect::<Result<Vec<_>, _>>()?;
         cols.push(col);
     }
-    // M from the analytical derivatives' composite inertias where the model has them (a dot
-    // product per pair, on the `Y S` the derivatives take anyway: spatial chains 8 / 16 / 32
-    // 13,226 → 11,686, 56,554 → 45,495, 314,874 → 236,018 operations), else the rows'.
-    // Forward mode keeps the rows' (measured: UR5, whose plan takes forward mode, 3,760
-    // operations with the rows' M and 4,273 with the composite one, whose inertias forward
-    // mode does not share).
-    let mass: Vec<Vec<Id>> = match (&c.ir.composite_mass, how) {
-        (Some(m), How::Analytical) => m.chunks(n.max(1)).map(<[Id]>::to_vec).collect(),
-        _ => c.ir.rows.mass.clone(),
-    };
     // u̇ by the same LDLᵀ the columns take (one more column, where the articulated-body
     // algorithm would repeat the factorization's work): `Q − τ_ID(q, u, 0)` by the recursion
     // where the model has it.
@@ -128,11 +215,15 @@ pub fn forward_dynamics(c: &mut Ctx, how: How) -> Result<Vec<Id>, Error> {
         Some(rhs) => rhs,
         None => c.rhs.clone(),
     };
-    let factor = factor(&mut c.ir.graph, &mass)?;
     let accel = solve(&mut c.ir.graph, &factor, &[rhs], &[None]).remove(0);
     let at: HashMap<Var, Id> = (0..n).map(|j| (Var::Accel(j), accel[j])).collect();
-    let flat: Vec<Id> = cols.iter().flatten().copied().collect();
+    let flat: Vec<Id> = vectors
+        .iter()
+        .chain(cols.iter().flatten())
+        .copied()
+        .collect();
     let flat = c.ir.graph.substitute(&flat, &at);
+    let (vectors, flat) = flat.split_at(vectors.len());
     let cols: Vec<Vec<Id>> = flat.chunks(n).map(<[Id]>::to_vec).collect();
     // ∂u̇/∂τ_k is column r of M⁻¹ where τ_k drives coordinate r alone: half of each such
     // column is another's row (M⁻¹ is symmetric), taken from it instead of solved.
@@ -146,16 +237,14 @@ pub fn forward_dynamics(c: &mut Ctx, how: How) -> Result<Vec<Id>, Error> {
         .collect();
     // Row-major blocks: ∂u̇_i/∂q_l, then ∂u̇_i/∂u_l, then ∂u̇_i/∂τ_k.
     let blocks = [(0, n), (n, n), (2 * n, n_in)];
-    let nonzero: usize = factor.l.iter().map(|r| r.iter().flatten().count()).sum();
-    if cols.len() * (4 * nonzero + n) > COLUMNS_BY_LOOPS_ABOVE {
-        // The right-hand sides, then the factor: the printers solve them by loops.
-        let mut out: Vec<Id> = blocks
-            .iter()
-            .flat_map(|&(from, width)| {
-                let cols = &cols[from..from + width];
-                (0..n).flat_map(move |i| cols.iter().map(move |col| col[i]))
-            })
-            .collect();
+    if by_loops {
+        // The pairs' vectors, the right-hand sides, then the factor: the printers add the
+        // pairs and solve by loops.
+        let mut out: Vec<Id> = vectors.to_vec();
+        out.extend(blocks.iter().flat_map(|&(from, width)| {
+            let cols = &cols[from..from + width];
+            (0..n).flat_map(move |i| cols.iter().map(move |col| col[i]))
+        }));
         out.extend(factor.packed(&mut c.ir.graph));
         c.columns = Some(Columns {
             n,

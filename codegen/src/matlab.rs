@@ -124,6 +124,48 @@ fn columns(cols: &crate::plan::Columns, factor: &[String], names: &[&str]) -> St
     s
 }
 
+/// The [`Function::pairs`] loops (those of `unicycle_dynamics::pairs`) on the outputs `dq`
+/// and `du`, which hold what the pair terms are added to; `vectors` the per-motion vectors.
+fn pairs(p: &crate::plan::Pairs, vectors: &[String], dq: &str, du: &str) -> String {
+    let mut s = String::new();
+    let sign = if p.negate { "-" } else { "+" };
+    let coord: Vec<String> = p.coord.iter().map(|c| (c + 1).to_string()).collect();
+    let parent: Vec<String> = p
+        .parent
+        .iter()
+        .map(|x| x.map_or(0, |x| x + 1).to_string())
+        .collect();
+    let _ = writeln!(
+        s,
+        "% The pair terms by loops: 48 numbers per motion (w, c, S, Sdot; beta, Y S, phi, psi),
+         % each motion's coordinate and parent (0: none)."
+    );
+    let _ = writeln!(s, "pv_ = [{}];", vectors.join(", "));
+    let _ = writeln!(s, "pc_ = [{}];", coord.join(", "));
+    let _ = writeln!(s, "pp_ = [{}];", parent.join(", "));
+    let _ = writeln!(
+        s,
+        "for i_ = 1:{k}
+  ci_ = pc_(i_); o_ = 48 * (i_ - 1);
+           b_ = pv_(o_+25:o_+30); g_ = pv_(o_+31:o_+36); f_ = pv_(o_+37:o_+42); h_ = pv_(o_+43:o_+48);
+           j_ = i_;
+  while j_ > 0
+    cj_ = pc_(j_); r_ = 48 * (j_ - 1);
+             w_ = pv_(r_+1:r_+6); c_ = pv_(r_+7:r_+12); s_ = pv_(r_+13:r_+18); e_ = pv_(r_+19:r_+24);
+             {dq}(ci_, cj_) = {dq}(ci_, cj_) {sign} (w_ * b_' - c_ * g_');
+             {du}(ci_, cj_) = {du}(ci_, cj_) {sign} (2 * (e_ * g_') - s_ * b_');
+             if j_ ~= i_
+      {dq}(cj_, ci_) = {dq}(cj_, ci_) {sign} s_ * f_';
+               {du}(cj_, ci_) = {du}(cj_, ci_) {sign} s_ * h_';
+    end
+    j_ = pp_(j_);
+  end
+end",
+        k = p.coord.len()
+    );
+    s
+}
+
 impl Printer<'_> {
     fn header(&self, out: &str, func: &str, args: &str, doc: &str) -> String {
         let (name, model) = (self.name, &self.plan.model);
@@ -439,12 +481,15 @@ impl Printer<'_> {
             false => self.body(f),
         };
         s.push_str(&stmts);
-        let mut at = 0;
+        let mut at = f.pairs.as_ref().map_or(0, crate::plan::Pairs::vectors);
         for (&o, out) in row.outs.iter().zip(&names) {
             let size = plan.size(o);
             let value = self.value(o, &outs[at..at + size], "    ");
             let _ = writeln!(s, "{out} = {value};");
             at += size;
+        }
+        if let Some(p) = &f.pairs {
+            s.push_str(&pairs(p, &outs[..p.vectors()], names[0], names[1]));
         }
         if let Some(cols) = &f.columns {
             s.push_str(&columns(cols, &outs[at..], &names));

@@ -84,6 +84,41 @@ impl Columns {
     }
 }
 
+/// Outputs that take the pair terms of the inverse dynamics' derivatives by loops after the
+/// straight-line code (`unicycle_dynamics::pairs`, and its spelling in C and MATLAB): the
+/// function's first [`Pairs::vectors`] roots are the per-motion vectors (`pairs::STRIDE` per
+/// motion); the loops add the pair terms, times `-1` where `negate`, to the first two `n × n`
+/// blocks of what follows (the outputs `∂τ/∂q`, `∂τ/∂u`, or the right-hand sides of a
+/// [`Columns`] solve).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Pairs {
+    pub n: usize,
+    /// Per motion (parents first), its coordinate and its parent motion.
+    pub coord: Vec<usize>,
+    pub parent: Vec<Option<usize>>,
+    pub negate: bool,
+    /// The loops' operations at most (set by the plan).
+    pub ops: usize,
+}
+
+/// Multiplications and additions of the pair loops per pair of motions, at most: six dot
+/// products of 6-vectors, their sums and signs.
+pub const PAIR_OPS: usize = 80;
+
+impl Pairs {
+    /// The number of per-motion vector entries before the outputs.
+    pub fn vectors(&self) -> usize {
+        48 * self.coord.len()
+    }
+
+    /// Pairs of a motion and one at or above it.
+    pub fn pairs(&self) -> usize {
+        (0..self.coord.len())
+            .map(|e| std::iter::successors(Some(e), |&j| self.parent[j]).count())
+            .sum()
+    }
+}
+
 /// One generated function: straight-line code over its DAG.
 pub struct Function {
     pub args: Args,
@@ -113,6 +148,9 @@ pub struct Function {
     /// Outputs solved by loops after the straight-line code (its roots then hold more than
     /// the outputs); counted in `ops`.
     pub columns: Option<Columns>,
+    /// Pair terms added by loops after the straight-line code (its roots then begin with the
+    /// vectors), before any `columns`; counted in `ops`.
+    pub pairs: Option<Pairs>,
 }
 
 impl Function {
@@ -152,6 +190,7 @@ impl Function {
             note: None,
             pivots: row.kind == Kind::Pivoted,
             columns: None,
+            pairs: None,
         };
         for &id in &f.live {
             match f.dag.nodes[id] {
@@ -216,7 +255,7 @@ impl Function {
     /// Marks the outputs as right-hand sides solved by loops, their operations counted with
     /// the factor's nonzero entries.
     fn solve_by_loops(&mut self, mut cols: Columns) {
-        let at = cols.outputs();
+        let at = self.pairs.as_ref().map_or(0, Pairs::vectors) + cols.outputs();
         let nonzero = self.roots[at..at + cols.lower()]
             .iter()
             .filter(|r| r.is_some_and(|id| !matches!(self.dag.nodes[id], Node::Lit(0))))
@@ -226,6 +265,16 @@ impl Function {
         self.ops.adds += adds;
         cols.ops = muls + adds;
         self.columns = Some(cols);
+    }
+
+    /// Marks the first roots as the vectors of pair terms summed by loops, their operations
+    /// counted.
+    fn pairs_by_loops(&mut self, mut pairs: Pairs) {
+        let ops = PAIR_OPS * pairs.pairs();
+        self.ops.muls += ops / 2;
+        self.ops.adds += ops - ops / 2;
+        pairs.ops = ops;
+        self.pairs = Some(pairs);
     }
 }
 
@@ -399,6 +448,7 @@ pub fn plan_only<'d, D: Lower + ?Sized>(
         upper: upper.clone(),
         rhs: Vec::new(),
         columns: None,
+        pairs: None,
     };
     // r = Q − C − G.
     let rows = ctx.ir.rows.clone();
@@ -490,6 +540,9 @@ pub fn plan_only<'d, D: Lower + ?Sized>(
         let mut build = |ctx: &mut Ctx, ids: &[GraphId], name: &'static str| {
             let mut k = before.clone();
             let mut f = Function::build(&ctx.ir.graph, ids, &mut k, &mut memo, row, model)?;
+            if let Some(pairs) = ctx.pairs.take() {
+                f.pairs_by_loops(pairs);
+            }
             if let Some(cols) = ctx.columns.take() {
                 f.solve_by_loops(cols);
             }
@@ -529,11 +582,25 @@ pub fn plan_only<'d, D: Lower + ?Sized>(
         // building W for comparison)]." (nothing where nothing else was built or skipped).
         let total = f.ops.total();
         let mut note = format!("By {name}: {total} operations");
-        if let Some(cols) = &f.columns {
-            note.push_str(&format!(
-                " ({} of them in the loops that solve its columns)",
-                cols.ops
-            ));
+        // " (N of them in the loops over its pairs[, M in the loops that solve its columns])".
+        let loops: Vec<String> = [
+            f.pairs
+                .as_ref()
+                .map(|p| (p.ops, "the loops over its pairs")),
+            f.columns
+                .as_ref()
+                .map(|c| (c.ops, "the loops that solve its columns")),
+        ]
+        .into_iter()
+        .flatten()
+        .enumerate()
+        .map(|(k, (ops, what))| match k {
+            0 => format!("{ops} of them in {what}"),
+            _ => format!("{ops} in {what}"),
+        })
+        .collect();
+        if !loops.is_empty() {
+            note.push_str(&format!(" ({})", loops.join(", ")));
         }
         if !others.is_empty() {
             note.push_str(&format!(", where {}", others.join(" and ")));
@@ -546,7 +613,7 @@ pub fn plan_only<'d, D: Lower + ?Sized>(
             ));
         }
         note.push('.');
-        f.note = (skipped.is_some() || !others.is_empty() || f.columns.is_some()).then_some(note);
+        f.note = (skipped.is_some() || !others.is_empty() || !loops.is_empty()).then_some(note);
         // Only the constraint functions may divide or take roots (of the contact geometry).
         if !row.fallible
             && f.live

@@ -85,6 +85,34 @@ fn lazy_pivot(a: TokenStream) -> TokenStream {
     quote!(crate::lazy_pivot(#a, &mut pivots))
 }
 
+/// The [`Function::pairs`] loops after the straight-line code, whose first outputs are their
+/// vectors: the rest (`dq`, `du`, the right-hand sides of columns) into `x_`, the pair terms
+/// added by `unicycle_dynamics::pairs`; the outputs after the vectors, as names into `x_`.
+fn pairs(
+    pairs: &crate::plan::Pairs,
+    outputs: &[TokenStream],
+    fl: Float,
+) -> (TokenStream, Vec<TokenStream>) {
+    let (v, rest) = outputs.split_at(pairs.vectors());
+    let nn = pairs.n * pairs.n;
+    let coord = &pairs.coord;
+    let parent = pairs.parent.iter().map(|p| match p {
+        Some(x) => quote!(#x),
+        None => quote!(crate::pairs::NONE),
+    });
+    let (n, sign) = (pairs.n, fl.lit(if pairs.negate { -1.0 } else { 1.0 }));
+    let stmts = quote! {
+        let p_ = [#(#v),*];
+        let mut x_ = [#(#rest),*];
+        {
+            let (dq_, du_) = x_.split_at_mut(#nn);
+            crate::pairs::accumulate(&p_, &[#(#coord),*], &[#(#parent),*], #n, #sign, dq_, du_);
+        }
+    };
+    let names = (0..rest.len()).map(|i| quote!(x_[#i])).collect();
+    (stmts, names)
+}
+
 /// A [`Function::columns`] solve after the straight-line code: the right-hand sides into
 /// `x_`, solved in place block by block by `unicycle_dynamics::columns` with the factor the
 /// straight-line code took (not where a pivot failed: the check at the end reports it).
@@ -949,9 +977,16 @@ fn methods(
             }
             Kind::Straight => {
                 let f = plan.function(row.id)?;
-                let Body { stmts, outputs } = body(f, plan, fl);
+                let Body {
+                    mut stmts,
+                    mut outputs,
+                } = body(f, plan, fl);
+                if let Some(p) = &f.pairs {
+                    let (more, names) = pairs(p, &outputs, fl);
+                    stmts.extend(more);
+                    outputs = names;
+                }
                 let (mut ret, mut val, outs) = returned(plan, row, &outputs, &ty);
-                let mut stmts = stmts;
                 if row.fallible {
                     ret = quote!(Result<#ret, Error>);
                     val = quote!(Ok(#val));
@@ -982,7 +1017,15 @@ fn methods(
             }
             Kind::Pivoted => {
                 let f = plan.function(row.id)?;
-                let Body { mut stmts, outputs } = body_with(f, plan, fl, &lazy_pivot);
+                let Body {
+                    mut stmts,
+                    mut outputs,
+                } = body_with(f, plan, fl, &lazy_pivot);
+                if let Some(p) = &f.pairs {
+                    let (more, names) = pairs(p, &outputs, fl);
+                    stmts.extend(more);
+                    outputs = names;
+                }
                 let outputs = match &f.columns {
                     Some(cols) => {
                         stmts.extend(columns(cols, &outputs));

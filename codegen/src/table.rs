@@ -103,6 +103,9 @@ pub struct Ctx {
     /// Set by a row's roots that are right-hand sides for loops ([`crate::plan::Columns`]);
     /// the plan takes it with them.
     pub columns: Option<crate::plan::Columns>,
+    /// Set by a row's roots that begin with the vectors of pair terms for loops
+    /// ([`crate::plan::Pairs`]).
+    pub pairs: Option<crate::plan::Pairs>,
 }
 
 type Roots = fn(&mut Ctx) -> Result<Vec<Id>, Error>;
@@ -1160,7 +1163,7 @@ pub const ROWS: &[Row] = &[
         // Forward mode through the recursion (O(n) nodes per direction), or the recursion's
         // analytical derivatives (a few dot products per pair of coordinates).
         alternative: Some(Alternative {
-            roots: |c| crate::derivatives::inverse_dynamics(c, How::Analytical),
+            roots: |c| crate::derivatives::inverse_dynamics_row(c, How::Analytical),
             own: FORWARD_MODE,
             other: ANALYTICAL,
             more: None,

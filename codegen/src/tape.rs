@@ -34,6 +34,10 @@ enum Instr {
 #[path = "../../generated/src/columns.rs"]
 mod columns;
 
+/// The runtime's pair loops (`unicycle_dynamics::pairs`), included by path likewise.
+#[path = "../../generated/src/pairs.rs"]
+mod pairs;
+
 /// One function's instructions, each writing the next slot, and the slots of its outputs.
 #[derive(Clone, Debug)]
 pub struct Tape {
@@ -42,6 +46,9 @@ pub struct Tape {
     /// Outputs solved by loops after the instructions ([`Function::columns`]): the slots
     /// of the factor follow the outputs'.
     columns: Option<crate::plan::Columns>,
+    /// Pair terms added by loops after the instructions ([`Function::pairs`]): the slots of
+    /// their vectors precede the outputs'.
+    pairs: Option<crate::plan::Pairs>,
 }
 
 /// The inputs of an evaluation.
@@ -87,14 +94,16 @@ impl Tape {
             code,
             outputs,
             columns: f.columns.clone(),
+            pairs: f.pairs.clone(),
         }
     }
 
     /// Number of outputs.
     pub fn len(&self) -> usize {
+        let vectors = self.pairs.as_ref().map_or(0, crate::plan::Pairs::vectors);
         self.columns
             .as_ref()
-            .map_or(self.outputs.len(), |c| c.outputs())
+            .map_or(self.outputs.len() - vectors, |c| c.outputs())
     }
 
     pub fn is_empty(&self) -> bool {
@@ -129,11 +138,24 @@ impl Tape {
             scratch.push(x);
         }
         let value = |r: &Option<u32>| r.map_or(0.0, |i| scratch[i as usize]);
-        for (o, r) in out.iter_mut().zip(&self.outputs) {
+        let (vectors, outputs) = self
+            .outputs
+            .split_at(self.pairs.as_ref().map_or(0, crate::plan::Pairs::vectors));
+        for (o, r) in out.iter_mut().zip(outputs) {
             *o = value(r);
         }
+        if let Some(p) = &self.pairs {
+            let v: Vec<f64> = vectors.iter().map(value).collect();
+            let parent: Vec<usize> = p.parent.iter().map(|x| x.unwrap_or(pairs::NONE)).collect();
+            let nn = p.n * p.n;
+            if let Some(blocks) = out.get_mut(..2 * nn) {
+                let (dq, du) = blocks.split_at_mut(nn);
+                let sign = if p.negate { -1.0 } else { 1.0 };
+                pairs::accumulate(&v, &p.coord, &parent, p.n, sign, dq, du);
+            }
+        }
         if let Some(c) = &self.columns {
-            let factor = &self.outputs[c.outputs()..];
+            let factor = &outputs[c.outputs()..];
             let (l, d) = factor.split_at(c.lower());
             let l: Vec<f64> = l.iter().map(value).collect();
             let d: Vec<f64> = d.iter().map(value).collect();

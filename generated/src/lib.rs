@@ -23,6 +23,7 @@ extern crate std;
 
 pub mod columns;
 pub mod constrained;
+pub mod pairs;
 /// [`Dynamics`]: the one trait every generated model implements, so that simulation,
 /// linearization, control and tools are written once for any model — generic over the number
 /// of coordinates `N` and inputs `I`, with everything model-specific (names, which coordinate

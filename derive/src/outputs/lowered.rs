@@ -12,7 +12,7 @@ use crate::constrained::ConstraintRows;
 use crate::error::Error;
 use crate::graph::{Graph, Id};
 use crate::ir::{Poly, Rational, Var};
-use crate::structured::{Rows, Structured};
+use crate::structured::{PairTerms, Rows, Structured};
 use crate::{Derivation, Derived, Model};
 
 /// A derivation as code generation reads it (see the module doc).
@@ -42,6 +42,10 @@ pub struct Lowered {
     /// pair of coordinates (the composite rigid body algorithm in world axes); present with
     /// them, checked against the recursion's `∂/∂u̇` at random states.
     pub composite_mass: Option<Vec<Id>>,
+    /// The same derivatives as pair terms for loops ([`PairTerms`]), present with them, and
+    /// what is added to the pairs' sums: `−∂/∂q` and `−∂/∂u` of the state forces moved to C
+    /// and G (row-major `n × n`, zero without joint dampers).
+    pub pair_terms: Option<(PairTerms, Vec<Id>, Vec<Id>)>,
     /// `u̇` by the articulated-body algorithm, where the model is a tree of one-speed joints
     /// (`Structured::forward_dynamics`; it solves `M u̇ = Q − C − G`, which the split of the
     /// state forces leaves unchanged).
@@ -178,19 +182,26 @@ impl Lowered {
         };
         let composite_mass = inverse_dynamics_derivatives
             .as_ref()
-            .map(|(_, _, m): &(Vec<Id>, Vec<Id>, Vec<Id>)| m.clone());
+            .map(|d: &crate::structured::Derivatives| d.mass.clone());
+        let mut pair_terms = None;
         let inverse_dynamics_derivatives = match inverse_dynamics_derivatives {
-            Some((mut dq, mut du, _)) => {
+            Some(d) => {
+                let (mut dq, mut du) = (d.dq, d.du);
                 let n = s.model.n();
+                let zero = graph.zero();
+                let (mut extra_q, mut extra_u) = (vec![zero; n * n], vec![zero; n * n]);
                 for (i, part) in moved.iter().enumerate() {
                     let Some(state) = *part else { continue };
                     for l in 0..n {
                         let d = graph.partial(state, Var::Coord(l))?;
                         dq[i * n + l] = graph.sub(dq[i * n + l], d);
+                        extra_q[i * n + l] = graph.neg(d);
                         let d = graph.partial(state, Var::Rate(l))?;
                         du[i * n + l] = graph.sub(du[i * n + l], d);
+                        extra_u[i * n + l] = graph.neg(d);
                     }
                 }
+                pair_terms = Some((d.pairs, extra_q, extra_u));
                 Some((dq, du))
             }
             None => None,
@@ -208,6 +219,7 @@ impl Lowered {
             inverse_dynamics,
             inverse_dynamics_derivatives,
             composite_mass,
+            pair_terms,
             forward_dynamics: s.forward_dynamics.clone(),
             polys: HashMap::new(),
             free: s.model.free.iter().map(|f| f.coord).collect(),
@@ -231,6 +243,7 @@ impl Lowered {
             inverse_dynamics: None,
             inverse_dynamics_derivatives: None,
             composite_mass: None,
+            pair_terms: None,
             forward_dynamics: None,
             momentum: None,
             task_space: None,

@@ -34,8 +34,32 @@ type S6 = [Id; 6];
 /// `(∂τ/∂q, ∂τ/∂u)`, each row-major `n × n`, and the mass matrix `M` of the same
 /// recursion's composite inertias (row-major `n × n`): `M_ij = S_j · (Y_i S_i)` for `j` at or
 /// above `i` (the composite rigid body algorithm in world axes, a dot product per pair, from
-/// the `Y_i S_i` the derivatives take anyway).
-pub type Derivatives = (Vec<Id>, Vec<Id>, Vec<Id>);
+/// the `Y_i S_i` the derivatives take anyway); and the per-motion vectors the pair terms of
+/// the first two are dot products of ([`PairTerms`]).
+pub struct Derivatives {
+    pub dq: Vec<Id>,
+    pub du: Vec<Id>,
+    pub mass: Vec<Id>,
+    pub pairs: PairTerms,
+}
+
+/// The pair terms of `(∂τ/∂q, ∂τ/∂u)` as data, for code that evaluates them by loops over the
+/// pairs (`unicycle_dynamics::pairs`) instead of one unrolled dot product each: per motion `e`
+/// (parents first) its coordinate, its parent motion and [`PAIR_VECTORS`] 6-vectors, in this
+/// order: `w`, `c`, `S`, `Ṡ` (the column side, `j`), `β`, `Y S`, `φ`, `ψ` (the row side,
+/// `i`). For `j` at or above `i` (`j = i`, then up the parents):
+/// `∂τ_i/∂q_j += w_j·β_i − c_j·(Y S)_i`, `∂τ_i/∂u_j += 2 Ṡ_j·(Y S)_i − S_j·β_i`, and for
+/// `j ≠ i` `∂τ_j/∂q_i += S_j·φ_i`, `∂τ_j/∂u_i += S_j·ψ_i`; every other entry is zero.
+#[derive(Clone, Debug)]
+pub struct PairTerms {
+    pub coord: Vec<usize>,
+    pub parent: Vec<Option<usize>>,
+    /// `6 PAIR_VECTORS` entries per motion.
+    pub vectors: Vec<Id>,
+}
+
+/// The 6-vectors per motion of [`PairTerms`].
+pub const PAIR_VECTORS: usize = 8;
 
 /// A composite rigid body about `r₀` (`p` measured from it): its mass, first moment `Σ m p` and
 /// rotational inertia `Σ (R I Rᵀ + m [p]ᵀ[p])`.
@@ -298,7 +322,25 @@ impl Builder<'_> {
                 at = chain.motions[j].0;
             }
         }
-        Ok(Some((dq, du, mass)))
+        let vectors = (0..count)
+            .flat_map(|e| {
+                [
+                    w_[e], c_[e], axis[e], sdot[e], beta[e], gamma[e], phi[e], psi[e],
+                ]
+            })
+            .flatten()
+            .collect();
+        let pairs = PairTerms {
+            coord: coord_of,
+            parent: chain.motions.iter().map(|(p, _)| *p).collect(),
+            vectors,
+        };
+        Ok(Some(Derivatives {
+            dq,
+            du,
+            mass,
+            pairs,
+        }))
     }
 
     /// A body about `r₀`, `p` its centre of mass from there (see [`Inertia`]), and its rate:
@@ -440,7 +482,8 @@ impl Builder<'_> {
     /// states and the default parameters (relative 1e-6 of each matrix's largest entry), and
     /// the mass matrix its columns `raw(u̇ = e_k) − raw(u̇ = 0)` (`raw` is linear in `u̇`;
     /// relative 1e-9).
-    fn matches_differences(&mut self, raw: &[Id], (dq, du, mass): &Derivatives) -> bool {
+    fn matches_differences(&mut self, raw: &[Id], d: &Derivatives) -> bool {
+        let (dq, du, mass) = (&d.dq, &d.du, &d.mass);
         let model = self.model;
         let n = model.n();
         let Some(params) = model.with_derived(&model.default_values()) else {

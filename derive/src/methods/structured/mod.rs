@@ -52,7 +52,7 @@ mod rnea;
 mod task_space;
 mod welded;
 
-pub use derivatives::rnea_derivatives;
+pub use derivatives::{rnea_derivatives, Derivatives, PairTerms, PAIR_VECTORS};
 pub use kinematics::quaternion_rotation;
 pub use loops::LoopRows;
 pub use reactions::reaction_moments;
