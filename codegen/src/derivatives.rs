@@ -33,13 +33,16 @@ pub const COLUMNS_BY_LOOPS_ABOVE: usize = 20_000;
 /// At and above this many operations of the pair loops ([`PAIR_OPS`] per pair of motions)
 /// `inverse_dynamics_derivatives` and `forward_dynamics_derivatives` (where it solves its
 /// columns by loops) leave the pair terms to loops after the straight-line code
-/// ([`Pairs`]), where the unrolled dot products would take no fewer operations than the
-/// loops' bound times [`PAIRS_AT_MOST`] (the planar chains' vectors have zeros that
-/// unrolled code skips).
+/// ([`Pairs`]), where the loops' operations are at most [`PAIRS_AT_MOST`] tenths of the
+/// unrolled pair terms' (the planar chains' vectors have zeros that unrolled code skips:
+/// planar chain 24's whole inverse derivatives take 10,933 operations, its loops would take
+/// 24,000). Measured (spatial chain 16, C, gcc -O3 -march=native, alternating; loops 10,880
+/// operations where unrolled about 7,500): forward derivatives 6.3 µs by loops against 7.3
+/// unrolled, inverse 4.4 against 4.3, gcc 29 s against 61 s for the two.
 pub const PAIRS_BY_LOOPS_ABOVE: usize = 10_000;
 
-/// The loops' operations at most this many times the unrolled pair terms' (in tenths).
-const PAIRS_AT_MOST: usize = 13;
+/// The loops' operations at most this many tenths of the unrolled pair terms'.
+const PAIRS_AT_MOST: usize = 20;
 
 /// How a row's derivatives are taken.
 #[derive(Clone, Copy, PartialEq, Eq)]
