@@ -59,6 +59,11 @@ enum Command {
             requires = "emit"
         )]
         only: Vec<String>,
+        /// C: cut function bodies of more statements than this into part functions of at most
+        /// 16,000 each (gcc's register allocation grows faster than the function it
+        /// allocates: fewer statements compile faster, and may run slower).
+        #[arg(long, value_name = "STATEMENTS", default_value_t = unicycle_codegen::COptions::default().split_above, requires = "emit")]
+        c_split: usize,
         /// The frames whose placement, Jacobian and acceleration the task-space functions give
         /// (comma separated: links of a URDF, frames or bodies of a model file), in this
         /// order; default: the model file's `frames_out`, else every leaf link of a URDF and
@@ -173,6 +178,7 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             docs,
             emit,
             only,
+            c_split,
             frames,
             base,
             form,
@@ -180,8 +186,13 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
             models,
             out,
             docs,
-            &emit,
-            &only,
+            Emitting {
+                emit: &emit,
+                only: &only,
+                c: unicycle_codegen::COptions {
+                    split_above: c_split,
+                },
+            },
             Loading {
                 frames: &frames,
                 floating: base == BaseArg::Free,
@@ -211,6 +222,14 @@ fn run(cli: Cli) -> Result<(), Box<dyn std::error::Error>> {
 struct Loading<'a> {
     frames: &'a [String],
     floating: bool,
+}
+
+/// What `derive` prints as code: the languages (`--emit`), the functions (`--only`), how the
+/// C is cut (`--c-split`).
+struct Emitting<'a> {
+    emit: &'a [String],
+    only: &'a [String],
+    c: unicycle_codegen::COptions,
 }
 
 /// `--base`.
@@ -251,12 +270,12 @@ fn derive_models(
     models: Vec<PathBuf>,
     out: Option<PathBuf>,
     docs: Option<PathBuf>,
-    emit: &[String],
-    only: &[String],
+    emitting: Emitting<'_>,
     loading: Loading<'_>,
     form: Option<Form>,
 ) -> Result<(), Box<dyn std::error::Error>> {
     let Loading { frames, floating } = loading;
+    let Emitting { emit, only, c } = emitting;
     let langs = languages(emit)?;
     let models = if models.is_empty() {
         bundled()?
@@ -292,17 +311,16 @@ fn derive_models(
         }
         if let (Some(out), false) = (&out, langs.is_empty()) {
             let source = path.display().to_string();
-            let code = match only {
-                [] => unicycle_codegen::emit(&d, &source, &langs),
-                some => unicycle_codegen::emit_only(&d, &source, &langs, some),
-            }
-            .map_err(|e| match e {
-                // Already names its file (and line, for a model file).
-                unicycle_codegen::Error::Model(e) => named(e, path),
-                e @ unicycle_codegen::Error::Generate(_) => {
-                    Error::Derivation(format!("{}: {e}", path.display()))
-                }
-            })?;
+            let only = (!only.is_empty()).then_some(only);
+            let code = unicycle_codegen::plan::plan_only(&d, only)
+                .and_then(|plan| unicycle_codegen::print_with(&plan, &source, &langs, &c))
+                .map_err(|e| match e {
+                    // Already names its file (and line, for a model file).
+                    unicycle_codegen::Error::Model(e) => named(e, path),
+                    e @ unicycle_codegen::Error::Generate(_) => {
+                        Error::Derivation(format!("{}: {e}", path.display()))
+                    }
+                })?;
             for f in code {
                 files.push((out.join(f.language.name()).join(&f.path), f.code));
             }

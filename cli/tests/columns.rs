@@ -1,7 +1,7 @@
 //! A model large enough that `forward_dynamics_derivatives` solves its columns by loops after
 //! the straight-line code (a 24-link spatial chain: `M` dense, about 81,000 operations of an
-//! unrolled solve) and both derivatives take their pair terms by loops (300 pairs), in every
-//! output: the C against central differences of its own `forward_dynamics` (the
+//! unrolled solve) and both derivatives take their pair terms by loops (300 pairs), their C
+//! bodies cut into part functions (`--c-split 20000`), in every output: the C against central differences of its own `forward_dynamics` (the
 //! articulated-body algorithm, which shares no code with the derivatives' solve) and
 //! `inverse_dynamics` (the link-frame recursion, which shares none with the pair terms); the
 //! interpreted path (`unicycle linearize`, whose `A` and `B` are the forward derivatives), the
@@ -247,6 +247,8 @@ fn derivatives_solved_by_loops_agree_everywhere() {
         "c,matlab,rust",
         "--only",
         "forward_dynamics,forward_dynamics_derivatives,inverse_dynamics,inverse_dynamics_derivatives",
+        "--c-split",
+        "20000",
         "--out",
         out.to_str().unwrap(),
     ]);
@@ -264,6 +266,10 @@ fn derivatives_solved_by_loops_agree_everywhere() {
             c.contains(call),
             "the pair terms are not taken by loops: {call}"
         );
+    }
+    // Both derivatives' bodies (about 34,000 and 23,000 statements) cut into parts.
+    for call in ["(m, q, u, tau, w);", "(m, q, u, udot, w);"] {
+        assert!(c.contains(call), "the body is not cut into parts: {call}");
     }
     let (q, u, tau, udot) = state();
     let input: Vec<String> = q

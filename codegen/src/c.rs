@@ -49,8 +49,28 @@ impl Prec {
     }
 }
 
+/// How the C is printed.
+#[derive(Clone, Copy, Debug)]
+pub struct Options {
+    /// Function bodies of more statements than this are cut into part functions
+    /// ([`SPLIT_ABOVE`] by default): fewer compile faster, at some cost at run time.
+    pub split_above: usize,
+}
+
+impl Default for Options {
+    fn default() -> Options {
+        Options {
+            split_above: SPLIT_ABOVE,
+        }
+    }
+}
+
 /// The files of a model: `(file name, contents)`.
-pub fn files(plan: &Plan<'_>, source: &str) -> Result<Vec<(String, String)>, Error> {
+pub fn files(
+    plan: &Plan<'_>,
+    source: &str,
+    options: &Options,
+) -> Result<Vec<(String, String)>, Error> {
     let name = &plan.model.name;
     if !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
         return Err(Error::Generate(format!(
@@ -69,6 +89,7 @@ pub fn files(plan: &Plan<'_>, source: &str) -> Result<Vec<(String, String)>, Err
             upper: prefix.to_uppercase(),
             source,
             parts: Default::default(),
+            split_above: options.split_above,
         };
         out.push((format!("{prefix}.h"), unit.header()));
         out.push((format!("{prefix}.c"), unit.source()));
@@ -85,9 +106,12 @@ struct Unit<'a> {
     /// The part functions of the bodies printed so far ([`SPLIT_ABOVE`]), for the caller to
     /// put before the function they belong to; and how many there have been in the file.
     parts: std::cell::RefCell<(String, usize)>,
+    /// [`Options::split_above`].
+    split_above: usize,
 }
 
-/// Bodies of more statements than this are cut into functions of at most [`PART_OPS`], as
+/// By default ([`Options`]), bodies of more statements than this are cut into functions of at
+/// most [`PART_OPS`] (or of this many where it is smaller), as
 /// few as can be, of equal size (`text::pieces`): gcc's register allocation grows faster than
 /// the function it allocates, but the cut costs time at run time where the function is
 /// smaller. Measured, gcc 12 -O2 took 0.6 ms per operation on spatial chain 8's inverse
@@ -459,9 +483,9 @@ impl Unit<'_> {
         // The statements: not the trigonometry, nor the loops (columns, pairs).
         let loops = f.columns.as_ref().map_or(0, |c| c.ops) + f.pairs.as_ref().map_or(0, |p| p.ops);
         let statements = f.ops.total() - f.ops.trig - loops;
-        if split && statements > SPLIT_ABOVE {
-            // As few parts as the bound allows, of equal size.
-            let parts = statements.div_ceil(PART_OPS);
+        if split && statements > self.split_above {
+            // As few parts as the bounds allow, of equal size.
+            let parts = statements.div_ceil(PART_OPS.min(self.split_above.max(1)));
             let pieces = text::pieces(f, &sp, &st, statements.div_ceil(parts));
             return (self.parts_of(f, pieces.parts, pieces.carried), pieces.outs);
         }

@@ -9,6 +9,7 @@
 #![allow(clippy::needless_range_loop)]
 
 mod c;
+pub use c::Options as COptions;
 mod config;
 pub mod constants;
 pub mod constrained;
@@ -152,6 +153,16 @@ pub fn print(
     source: &str,
     languages: &[Language],
 ) -> Result<Vec<File>, Error> {
+    print_with(plan, source, languages, &COptions::default())
+}
+
+/// [`print`] with the C printed as `c` says.
+pub fn print_with(
+    plan: &plan::Plan<'_>,
+    source: &str,
+    languages: &[Language],
+    c: &COptions,
+) -> Result<Vec<File>, Error> {
     let mut out = Vec::new();
     for &language in languages {
         let files = match language {
@@ -159,7 +170,7 @@ pub fn print(
                 let m = rust::module(plan, source, None)?;
                 vec![(m.file_name, m.code)]
             }
-            Language::C => c::files(plan, source)?,
+            Language::C => c::files(plan, source, c)?,
             Language::Matlab => matlab::files(plan, source)?,
         };
         out.extend(files.into_iter().map(|(path, code)| File {

@@ -230,3 +230,47 @@ def test_latex(cart_pole):
     assert block.startswith("$$\\begin{gathered}") and block.endswith("\\end{gathered}$$")
     assert "M_{ss} = m_{c} + m_{p}" in block and "G_{t_{h}} = -g m_{p} l \\sin t_{h}" in block
     assert "Joint" not in block
+
+
+def spatial_chain(n):
+    """The spatial chain of benches/chains_pinocchio.py: axes x, y, z in turn, each link's
+    centre of mass off its axis, the next joint 0.3 m along."""
+    s = '<?xml version="1.0"?>\n<robot name="chain">\n  <link name="base"/>\n'
+    for k in range(1, n + 1):
+        parent = "base" if k == 1 else f"link{k - 1}"
+        origin = "0 0 0" if k == 1 else f"{0.02 * (k % 3):.2f} {0.01 * (k % 2):.2f} 0.3"
+        axis = ["1 0 0", "0 1 0", "0 0 1"][(k - 1) % 3]
+        s += (f'  <link name="link{k}"><inertial><origin xyz="{0.01 * (1 + k % 2):.2f} '
+              f'{-0.015 * (1 + k % 3):.3f} 0.15"/><mass value="{1 + 0.13 * k:.2f}"/>'
+              f'<inertia ixx="{0.01 + 0.001 * k:.4f}" ixy="0" ixz="0" iyy="{0.012 + 0.0013 * k:.4f}" '
+              f'iyz="0" izz="{0.008 + 0.0007 * k:.4f}"/></inertial></link>\n'
+              f'  <joint name="j{k:02d}" type="revolute"><parent link="{parent}"/>'
+              f'<child link="link{k}"/><origin xyz="{origin}"/><axis xyz="{axis}"/>'
+              f'<limit lower="-3" upper="3" effort="100" velocity="10"/></joint>\n')
+    return s + "</robot>\n"
+
+
+def test_inverse_derivatives_by_pair_loops_match_differences(tmp_path):
+    """A 24-link spatial chain, whose inverse dynamics' derivatives take their pair terms by
+    loops (the interpreted path runs the runtime's `pairs`): against central differences of
+    its inverse dynamics (the link-frame recursion, which shares no code with them)."""
+    urdf = tmp_path / "chain.urdf"
+    urdf.write_text(spatial_chain(24))
+    m = unicycle.load(str(urdf))
+    rng = np.random.default_rng(5)
+    q, u, a = (rng.uniform(-1, 1, 24) for _ in range(3))
+    dq, du = m.inverse_dynamics_derivatives(q, u, a)
+    h = 1e-6
+    for got, which in ((dq, 0), (du, 1)):
+        want = np.empty((24, 24))
+        for j in range(24):
+            e = np.zeros(24)
+            e[j] = h
+            args_p = [q + e, u, a] if which == 0 else [q, u + e, a]
+            args_m = [q - e, u, a] if which == 0 else [q, u - e, a]
+            want[:, j] = (m.inverse_dynamics(*args_p) - m.inverse_dynamics(*args_m)) / (2 * h)
+        assert relative(got, want) < 1e-7
+
+
+def relative(a, b):
+    return np.max(np.abs(a - b)) / max(1.0, np.max(np.abs(b)))

@@ -265,7 +265,9 @@ impl Builder<'_> {
             let sa = self.s_cross(&s, &a_before[e]);
             let wv = self.s_cross(&w, &v_before[e]);
             let c = self.s_sub(&sa, &wv);
-            let sd = self.s_cross(&v_before[e], &s);
+            // Ṡ = V_λ × S = −w (the motion cross product is antisymmetric), without the
+            // products again.
+            let sd: S6 = std::array::from_fn(|k| self.g.neg(w[k]));
             let (y, yd, h) = (inertia[e], rate[e], momentum[e]);
             // β = −Ẏ S + S ×* H.
             let yds = self.apply_rate(&yd, &s);
